@@ -1,0 +1,36 @@
+"""python -m derive [--check] [--out DIR]: regenerate generated/ from the symbolic model."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
+    ap.add_argument("--check", action="store_true",
+                    help="do not write; exit 1 if generated/ differs from a fresh derive")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="output directory (default: the checkout's generated/)")
+    args = ap.parse_args(argv)
+    from .pipeline import GENERATED_DIR, run
+
+    out = args.out or GENERATED_DIR
+    problems = run(out, check=args.check)
+    if args.check:
+        if problems:
+            print(f"derive --check: {out.name}/ is stale ({len(problems)} files differ):")
+            for p in problems:
+                print("  " + p)
+            print("run `python -m derive` and commit the result")
+            return 1
+        print(f"derive --check: {out.name}/ is fresh")
+        return 0
+    print(f"derive: wrote {out.name}/ ({len(problems)} files changed)")
+    for p in problems:
+        print("  " + p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,149 @@
+"""Load the generated evaluators: NumPy always, C when a compiler is present.
+
+Both backends expose the same functions with the same broadcasting signatures (the
+manifest written by derive lists them).  The C source is compiled once per source hash
+into a user cache directory and loaded with ctypes; without a compiler, get_backend("c")
+falls back to NumPy with a one-line notice on stderr.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
+
+
+def manifest() -> list[dict]:
+    """The generated functions: name, family, args, outputs, doc, op counts."""
+    text = resources.files("scalebeam_generated").joinpath("manifest.json").read_text("utf-8")
+    return json.loads(text)["functions"]
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("SCALEBEAM_CACHE") or os.environ.get("XDG_CACHE_HOME")
+    root = Path(base) if base else Path.home() / ".cache"
+    return (root / "scalebeam_sym") if not os.environ.get("SCALEBEAM_CACHE") else root
+
+
+def _compiler() -> str | None:
+    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cc and shutil.which(cc):
+            return cc
+    return None
+
+
+def compile_c(extra_flags: tuple[str, ...] = ()) -> Path:
+    """Compile generated/scalebeam.c (cached by source and flags); returns the library path."""
+    pkg = resources.files("scalebeam_generated")
+    source = pkg.joinpath("scalebeam.c").read_text("utf-8")
+    header = pkg.joinpath("scalebeam.h").read_text("utf-8")
+    cc = _compiler()
+    if cc is None:
+        raise RuntimeError("no C compiler found (set CC)")
+    flags = CFLAGS + tuple(extra_flags)
+    key = hashlib.sha256("\0".join((source, header, cc) + flags).encode()).hexdigest()[:16]
+    out_dir = cache_dir() / key
+    lib = out_dir / "libscalebeam.so"
+    if lib.is_file():
+        return lib
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
+        (Path(tmp) / "scalebeam.c").write_text(source, "utf-8")
+        (Path(tmp) / "scalebeam.h").write_text(header, "utf-8")
+        tmp_lib = Path(tmp) / "libscalebeam.so"
+        cmd = [cc, *flags, "-o", str(tmp_lib), str(Path(tmp) / "scalebeam.c"), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            errors = [ln for ln in proc.stderr.splitlines() if "error" in ln] or [proc.stderr]
+            raise RuntimeError(f"C compile failed: {errors[0].strip()[:200]}")
+        os.replace(tmp_lib, lib)  # atomic: a concurrent loader sees all or nothing
+    return lib
+
+
+def _as_double(x) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64)
+
+
+def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
+    fn = getattr(lib, f"{prefix}{entry['name']}_array")
+    nargs, nouts = len(entry["args"]), len(entry["outputs"])
+    dptr = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.c_long] + [dptr, ctypes.c_long] * nargs + [dptr] * nouts
+    fn.restype = None
+
+    def call(*args):
+        if len(args) != nargs:
+            raise TypeError(f"{entry['name']}() takes {nargs} arguments "
+                            f"({', '.join(entry['args'])}), got {len(args)}")
+        arrs = [_as_double(a) for a in args]
+        shape = np.broadcast_shapes(*(a.shape for a in arrs))
+        size = int(np.prod(shape)) if shape else 1
+        c_args: list = [size]
+        keep = []
+        for a in arrs:
+            if a.size == 1:
+                a = np.ascontiguousarray(a.reshape(1))
+                stride = 0
+            else:
+                a = np.ascontiguousarray(np.broadcast_to(a, shape))
+                stride = 1
+            keep.append(a)
+            c_args += [a.ctypes.data_as(dptr), stride]
+        outs = [np.empty(shape, dtype=np.float64) for _ in range(nouts)]
+        c_args += [o.ctypes.data_as(dptr) for o in outs]
+        fn(*c_args)
+        return outs[0] if nouts == 1 else tuple(outs)
+
+    call.__name__ = entry["name"]
+    call.__doc__ = entry["doc"] + f" (generated C; outputs: {', '.join(entry['outputs'])})"
+    return call
+
+
+@lru_cache(maxsize=None)
+def _numpy_backend() -> SimpleNamespace:
+    from scalebeam_generated import numpy_backend as mod
+
+    ns = SimpleNamespace(**{e["name"]: getattr(mod, e["name"]) for e in manifest()})
+    ns.name = "numpy"
+    return ns
+
+
+@lru_cache(maxsize=None)
+def _c_backend() -> SimpleNamespace:
+    lib = ctypes.CDLL(str(compile_c()))
+    ns = SimpleNamespace(**{e["name"]: _c_function(lib, e) for e in manifest()})
+    ns.name = "c"
+    return ns
+
+
+def get_backend(name: str = "numpy", fallback: bool = True) -> SimpleNamespace:
+    """The generated evaluators of one backend ("numpy" or "c") as a namespace.
+
+    With ``fallback``, a C backend that cannot be built gives NumPy and a one-line notice.
+    """
+    if name == "numpy":
+        return _numpy_backend()
+    if name == "c":
+        try:
+            return _c_backend()
+        except (RuntimeError, OSError) as exc:
+            if not fallback:
+                raise
+            print(f"scalebeam: C backend unavailable ({exc}); using NumPy", file=sys.stderr)
+            return _numpy_backend()
+    raise ValueError(f"backend must be 'numpy' or 'c', got {name!r}")
+
+
+BACKEND_NAMES = ("numpy", "c")

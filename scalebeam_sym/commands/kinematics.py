@@ -1,0 +1,66 @@
+"""scalebeam kinematics --eta ETA --psi P [P ...]: θ, θ', r̄, r̄' at given curvatures."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from ..errors import InputError
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="scale angle and sliding distance (and their ψ-derivatives)")
+    p.add_argument("--eta", type=float, required=True, help="overlap ratio l/d (> 1)")
+    p.add_argument("--psi", type=float, nargs="+", required=True,
+                   help="curvature angles in rad, |psi| < psi_lock(eta)")
+    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    return p
+
+
+def evaluate(eta: float, psi: list[float], backend: str = "numpy") -> dict:
+    """The kinematics command's result as a dict (the --json object)."""
+    from ..backends import get_backend
+    from ..numerics.roots import psi_lock
+
+    if not math.isfinite(eta) or eta <= 1:
+        raise InputError(f"--eta = {eta:g} is out of range: eta must be finite and > 1 "
+                         "(the scales must overlap)")
+    pl = psi_lock(eta)
+    for p in psi:
+        if not math.isfinite(p) or abs(p) >= pl:
+            raise InputError(f"--psi = {p:g} is out of range: |psi| must be < psi_lock = "
+                             f"{pl:.17g} for eta = {eta:g}")
+    be = get_backend(backend)
+    x = np.asarray(psi, dtype=float)
+    th, dth, rb, drb = be.kinematics(x, eta)
+    out: dict = {"eta": eta, "psi_lock": pl, "backend": be.name, "psi": x.tolist()}
+    notes: list[str] = []
+    for key, arr in (("theta", th), ("dtheta_dpsi", dth), ("rbar", rb), ("drbar_dpsi", drb)):
+        vals = []
+        for p, v in zip(x, np.atleast_1d(arr)):
+            if math.isfinite(v):
+                vals.append(float(v))
+            else:
+                vals.append(None)
+                notes.append(f"{key} undefined at psi = {p:g} (non-finite evaluation)")
+        out[key] = vals
+    out["notes"] = notes
+    return out
+
+
+def run(args) -> int:
+    res = evaluate(args.eta, args.psi, args.backend)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(f"eta = {res['eta']:g}   psi_lock = {res['psi_lock']:.12g} rad   "
+          f"backend = {res['backend']}")
+    print(f"{'psi':>14} {'theta':>14} {'dtheta_dpsi':>14} {'rbar':>14} {'drbar_dpsi':>14}")
+    for row in zip(res["psi"], res["theta"], res["dtheta_dpsi"], res["rbar"],
+                   res["drbar_dpsi"]):
+        print(" ".join(f"{v:14.8g}" if v is not None else f"{'undefined':>14}" for v in row))
+    for n in res["notes"]:
+        print("note: " + n)
+    return 0

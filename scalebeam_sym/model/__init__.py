@@ -1,0 +1,1 @@
+"""The symbolic model: the only place where physics is written."""

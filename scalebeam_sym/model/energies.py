@@ -1,0 +1,57 @@
+"""Energy terms per unit beam length (paper Eq. 2), one function per physical effect.
+
+Each is dimensional, in the paper's own quantities (E_B, I_B, K_θ, F_D); moment.py turns
+their sum into M̄.  The fluid term is a dissipated work written as the integral it is,
+(1/d)∫F_D dr from engagement, so that M̄ comes out by differentiation (Leibniz rule),
+not by typing its integrand.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import sympy as sp
+
+from ..symbols import C_B, D, E_B, H, L, b, d, l, n, psi, psidot, theta0
+from .rheology import couette_drag
+
+#: θ(ψ) and r̄(ψ) as undefined functions: the energies are written in them, and
+#: moment.substitute_kinematics() puts in the kinematics.  Keeps M̄ small and structured
+#: (θ, θ', r̄' appear as themselves) so CSE and the group rewrite stay cheap.
+theta_of = sp.Function("theta")(psi)
+rbar_of = sp.Function("rbar")(psi)
+theta = theta_of
+rbar = rbar_of
+
+#: ψ at engagement, θ(ψ_e) = θ0: the lower limit of the dissipation integral
+psi_e = sp.Symbol("psi_e", real=True)
+#: integration variable of the dissipation integral
+_s = sp.Symbol("s", real=True)
+
+#: second moment of area of the beam cross-section, b H³/12
+I_B = b * H**3 / 12
+#: rotational stiffness of the scale base, C_B E_B b D² (L/D)^n
+K_theta = C_B * E_B * b * D**2 * (L / D) ** n
+
+
+def bending_energy() -> sp.Expr:
+    """Substrate bending energy per length: ½ E_B I_B ψ²/d²."""
+    return E_B * I_B * psi**2 / (2 * d**2)
+
+
+def scale_energy() -> sp.Expr:
+    """Scale-rotation spring energy per length: K_θ (θ − θ0)²/(2d), valid when engaged."""
+    return K_theta * (theta - theta0) ** 2 / (2 * d)
+
+
+def sliding_velocity() -> sp.Expr:
+    """v_rel = ṙ = (∂r/∂ψ) ψ̇ with r = l r̄."""
+    return sp.diff(l * rbar, psi) * psidot
+
+
+def fluid_dissipation(viscosity_law: Callable[[sp.Expr], sp.Expr]) -> sp.Expr:
+    """Dissipated work per length, (1/d)∫_{r_e}^{r} F_D dr, written over ψ from ψ_e."""
+    v = sliding_velocity()
+    force = couette_drag(viscosity_law(v), v)
+    dr_dpsi = sp.diff(l * rbar, psi)
+    integrand = (force * dr_dpsi).subs(psi, _s)
+    return sp.Integral(integrand, (_s, psi_e, psi)) / d

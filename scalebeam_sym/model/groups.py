@@ -1,0 +1,73 @@
+"""Dimensionless groups (and time scales) through which M̄ depends on dimensional inputs.
+
+Each group is defined here once from the dimensional parameters; moment.py rewrites the
+derived M̄ in terms of them and tests prove that nothing dimensional is left over.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ..symbols import C_B, D, E_B, H, L, Lambda, alpha_L, d, delta_L, eta, l, mu0, mu_inf, n
+
+
+@dataclass(frozen=True)
+class Group:
+    symbol: sp.Symbol
+    definition: sp.Expr
+    meaning: str
+    unit: str
+    #: the dimensional parameter the group replaces when M̄ is rewritten in groups
+    solves_for: sp.Symbol
+
+
+K_s = sp.Symbol("K_s", positive=True)
+tau_f = sp.Symbol("tau_f", positive=True)
+tau_c = sp.Symbol("tau_c", nonnegative=True)
+mu_ratio = sp.Symbol("mu_ratio", nonnegative=True)
+
+GROUPS: dict[str, Group] = {
+    "K_s": Group(K_s, 12 * C_B * (L / D) ** n * (D / H) ** 2 * (d / H),
+                 "scale-spring prefactor K_θ d/(E_B I_B)", "1", C_B),
+    "tau_f": Group(tau_f, 12 * mu0 / E_B * (alpha_L / delta_L) * (l / H) ** 3,
+                   "fluid time scale (fluid prefactor per unit curvature rate)", "s", mu0),
+    "tau_c": Group(tau_c, Lambda * l / (delta_L * d),
+                   "Carreau time scale: Λ ṙ/h = τ_c ψ̇ r̄'", "s", Lambda),
+    "mu_ratio": Group(mu_ratio, mu_inf / mu0, "viscosity ratio μ∞/μ0", "1", mu_inf),
+}
+
+
+def group_values(**values: float) -> dict[str, float]:
+    """Numerical group values from dimensional inputs given by parameter name (l = η d)."""
+    from ..symbols import SYMBOLS
+
+    vals = dict(values)
+    if "l" not in vals and "eta" in vals and "d" in vals:
+        vals["l"] = vals["eta"] * vals["d"]
+    subs = {SYMBOLS[k]: v for k, v in vals.items() if k in SYMBOLS}
+    out = {}
+    for name, g in GROUPS.items():
+        if g.definition.free_symbols <= set(subs):
+            out[name] = float(g.definition.subs(subs))
+    return out
+
+
+def to_groups(expr: sp.Expr) -> sp.Expr:
+    """Rewrite a dimensional expression in the groups (each replaces its ``solves_for``)."""
+    subs = {}
+    for g in GROUPS.values():
+        definition = g.definition.subs(l, eta * d)
+        sol = sp.solve(sp.Eq(g.symbol, definition), g.solves_for, dict=True)
+        subs[g.solves_for] = sol[0][g.solves_for]
+    # mu_inf is defined through mu0: substitute mu_inf first, then mu0 inside it.
+    out = expr.subs(mu_inf, subs.pop(mu_inf))
+    out = out.subs(subs)
+    # expand_power_base + powsimp cancel the dimensional factors without a global
+    # simplify (which is slow and unstable on the Carreau term).
+    out = sp.powsimp(sp.expand_power_base(out, force=True), force=True)
+    return sp.factor_terms(out)
+
+
+__all__ = ["GROUPS", "Group", "K_s", "tau_f", "tau_c", "mu_ratio", "group_values", "to_groups",
+           "eta"]

@@ -1,0 +1,99 @@
+"""M̄ from the energy balance (paper Eq. 2): differentiate, substitute, normalize.
+
+(1/d)∫M dψ = Σ energy terms  ⇒  M = d · dΣ/dψ, and M̄ = M d/(E_B I_B).  The energies are
+written in θ(ψ), r̄(ψ) as undefined functions; after differentiation they are replaced by
+plain symbols (θ, θ', r̄') and the result is rewritten in the dimensionless groups of
+groups.py.  ``substitute_kinematics`` puts in the kinematics when a closed form is wanted.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import sympy as sp
+
+from ..symbols import E_B, a_c, alpha_L, b, d, delta_L, eta, h, l, psi
+from . import kinematics
+from .effects import EFFECTS
+from .energies import I_B, rbar_of, theta_of
+from .groups import to_groups
+
+#: plain symbols standing for the kinematic quantities inside M̄
+TH, DTH, RB, DRB = sp.symbols("theta dtheta_dpsi rbar drbar_dpsi", real=True)
+
+_PLACEHOLDERS = {
+    sp.Derivative(theta_of, psi): DTH,
+    sp.Derivative(rbar_of, psi): DRB,
+    theta_of: TH,
+    rbar_of: RB,
+}
+_KINEMATICS = {
+    TH: kinematics.theta,
+    DTH: kinematics.dtheta_dpsi,
+    RB: kinematics.rbar,
+    DRB: kinematics.drbar_dpsi,
+}
+
+#: a_c = α_L b l, h = δ_L d, l = η d: the paper's dimensionless tribology and overlap
+_TRIBOLOGY = {a_c: alpha_L * b * l, h: delta_L * d}
+
+
+def _plain(expr: sp.Expr) -> sp.Expr:
+    # Derivatives first: replacing θ(ψ) first would turn dθ/dψ into d(θ)/dψ = 0.
+    for k in (sp.Derivative(theta_of, psi), sp.Derivative(rbar_of, psi)):
+        expr = expr.subs(k, _PLACEHOLDERS[k])
+    return expr.subs({theta_of: TH, rbar_of: RB})
+
+
+def _nondimensionalize(expr: sp.Expr) -> sp.Expr:
+    return expr.subs(_TRIBOLOGY).subs(l, eta * d)
+
+
+@lru_cache(maxsize=None)
+def normalized_energy(effect_name: str) -> sp.Expr:
+    """Ū = d²/(E_B I_B) · (energy per length), dimensional, without the engagement step."""
+    return _nondimensionalize(EFFECTS[effect_name].energy() * d**2 / (E_B * I_B))
+
+
+@lru_cache(maxsize=None)
+def moment_term_dimensional(effect_name: str) -> sp.Expr:
+    """This effect's contribution to M̄ = dŪ/dψ in dimensional parameters and θ, θ', r̄'."""
+    term = _plain(sp.diff(normalized_energy(effect_name), psi).doit())
+    return sp.powsimp(sp.expand_power_base(term, force=True), force=True)
+
+
+@lru_cache(maxsize=None)
+def moment_term(effect_name: str) -> sp.Expr:
+    """This effect's contribution to M̄ in the groups and θ, θ', r̄' (engaged form)."""
+    return to_groups(moment_term_dimensional(effect_name))
+
+
+@lru_cache(maxsize=None)
+def energy_term(effect_name: str) -> sp.Expr:
+    """Normalized stored energy of a stored effect, in groups and θ (engaged form)."""
+    if EFFECTS[effect_name].kind != "stored":
+        raise ValueError(f"{effect_name} is dissipative: its energy is the integral of M̄")
+    return to_groups(_plain(normalized_energy(effect_name)))
+
+
+def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
+    """Replace the symbols θ, θ', r̄, r̄' by their closed forms in ψ and η."""
+    return expr.subs(_KINEMATICS)
+
+
+def total_moment(effect_names: tuple[str, ...], engaged: bool = True) -> sp.Expr:
+    """M̄ of a composition of effects (engaged terms dropped when ``engaged`` is False)."""
+    total = sp.Integer(0)
+    for name in effect_names:
+        if EFFECTS[name].engaged_only and not engaged:
+            continue
+        total += moment_term(name)
+    return total
+
+
+def carreau_ratio() -> sp.Expr:
+    """μ/μ0 of the Carreau law at ṙ = l ψ̇ r̄', in groups and r̄'."""
+    from ..symbols import mu0, psidot
+    from .rheology import carreau_viscosity
+
+    rdot = l * DRB * psidot
+    return to_groups(_nondimensionalize(carreau_viscosity(rdot) / mu0))

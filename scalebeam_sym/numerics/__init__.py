@@ -1,0 +1,1 @@
+"""Numerics on top of the generated evaluators: roots, quadrature, loads, energies, sweeps."""

@@ -1,0 +1,132 @@
+"""One table of the model's parameters: symbol, meaning, SI unit, valid range, default.
+
+Everything else (the symbolic model, scenes, the CLI, paper_check) reads this table, so a
+parameter is described in exactly one place.  Defaults are the paper's Results-section
+values converted to SI; where the paper prints none, the value of the authors' published
+scripts is used and ``source`` says so.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import sympy as sp
+
+
+@dataclass(frozen=True)
+class Param:
+    """A model parameter: its SymPy symbol and what a user may set it to."""
+
+    name: str
+    latex: str
+    meaning: str
+    unit: str
+    lower: float
+    upper: float
+    lower_open: bool = True
+    upper_open: bool = True
+    default: float | None = None
+    source: str = "paper"
+
+    @property
+    def symbol(self) -> sp.Symbol:
+        return SYMBOLS[self.name]
+
+    def range_text(self) -> str:
+        lo = "(" if self.lower_open else "["
+        hi = ")" if self.upper_open else "]"
+        return f"{lo}{_fmt(self.lower)}, {_fmt(self.upper)}{hi}"
+
+    def contains(self, value: float) -> bool:
+        if not math.isfinite(value):
+            return False
+        lo_ok = value > self.lower if self.lower_open else value >= self.lower
+        hi_ok = value < self.upper if self.upper_open else value <= self.upper
+        return lo_ok and hi_ok
+
+
+def _fmt(x: float) -> str:
+    if x == math.inf:
+        return "inf"
+    if x == -math.inf:
+        return "-inf"
+    return f"{x:g}"
+
+
+INF = math.inf
+
+PARAMS: dict[str, Param] = {
+    p.name: p
+    for p in [
+        Param("psi", r"\psi", "substrate curvature angle per scale spacing", "rad", -INF, INF),
+        Param("psidot", r"\dot{\psi}", "curvature rate", "rad/s", -INF, INF, default=1.0),
+        Param("eta", r"\eta", "overlap ratio l/d", "1", 1.0, INF, default=5.0),
+        Param("theta0", r"\theta_0", "initial scale inclination", "rad", -math.pi / 2, math.pi / 2,
+              lower_open=False, default=0.0),
+        Param("d", "d", "scale spacing", "m", 0.0, INF, default=5e-3),
+        Param("l", "l", "exposed scale length", "m", 0.0, INF, default=25e-3),
+        Param("L", "L", "embedded scale length", "m", 0.0, INF, default=1e-3),
+        Param("D", "D", "scale thickness", "m", 0.0, INF, default=0.1e-3),
+        Param("H", "H", "beam height", "m", 0.0, INF, default=5e-3, source="authors' scripts"),
+        Param("b", "b", "beam (and scale) width", "m", 0.0, INF, default=7e-3,
+              source="authors' scripts"),
+        Param("E_B", "E_B", "substrate Young's modulus", "Pa", 0.0, INF, default=0.34e6),
+        Param("E_sc", "E_{sc}", "scale Young's modulus", "Pa", 0.0, INF, default=1e9),
+        Param("C_B", "C_B", "scale-base stiffness coefficient", "1", 0.0, INF, default=0.66),
+        Param("n", "n", "scale-base stiffness exponent", "1", -INF, INF, default=1.75),
+        Param("mu0", r"\mu_0", "zero-shear viscosity", "Pa s", 0.0, INF, default=1.0),
+        Param("mu_inf", r"\mu_\infty", "infinite-shear viscosity", "Pa s", 0.0, INF,
+              lower_open=False, default=0.01),
+        Param("Lambda", r"\Lambda", "Carreau time constant", "s", 0.0, INF, lower_open=False,
+              default=0.05),
+        Param("m", "m", "Carreau power index (m<1 thinning, m>1 thickening)", "1", 0.0, INF,
+              default=1.0),
+        Param("a_c", "a_c", "fluid contact area", "m^2", 0.0, INF),
+        Param("h", "h", "lubrication gap", "m", 0.0, INF, default=1e-6),
+        Param("alpha_L", r"\alpha_L", "lubrication area ratio a_c/(b l)", "1", 0.0, INF,
+              default=0.01),
+        Param("delta_L", r"\delta_L", "lubrication gap ratio h/d", "1", 0.0, INF, default=2e-4),
+        Param("L_B", "L_B", "beam length", "m", 0.0, INF, default=64e-3),
+        Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 0.0, INF,
+              default=854e3, source="authors' scripts (854e-9 read in mm-MPa-s units)"),
+    ]
+}
+
+# Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
+_POSITIVE = {"eta", "d", "l", "L", "D", "H", "b", "E_B", "E_sc", "C_B", "mu0", "a_c", "h",
+             "alpha_L", "delta_L", "L_B", "rho_B", "m"}
+_NONNEGATIVE = {"mu_inf", "Lambda"}
+
+SYMBOLS: dict[str, sp.Symbol] = {}
+for _name, _p in PARAMS.items():
+    if _name in _POSITIVE:
+        SYMBOLS[_name] = sp.Symbol(_name, positive=True)
+    elif _name in _NONNEGATIVE:
+        SYMBOLS[_name] = sp.Symbol(_name, nonnegative=True)
+    else:
+        SYMBOLS[_name] = sp.Symbol(_name, real=True)
+
+psi, psidot, eta, theta0 = (SYMBOLS[k] for k in ("psi", "psidot", "eta", "theta0"))
+d, l, L, D, H, b = (SYMBOLS[k] for k in ("d", "l", "L", "D", "H", "b"))
+E_B, C_B, n = SYMBOLS["E_B"], SYMBOLS["C_B"], SYMBOLS["n"]
+mu0, mu_inf, Lambda, m = (SYMBOLS[k] for k in ("mu0", "mu_inf", "Lambda", "m"))
+a_c, h, alpha_L, delta_L = (SYMBOLS[k] for k in ("a_c", "h", "alpha_L", "delta_L"))
+L_B, rho_B = SYMBOLS["L_B"], SYMBOLS["rho_B"]
+
+# SI base dimensions (M, L, T) of each parameter: the dimensional-consistency checks use them.
+DIMENSIONS: dict[str, tuple[int, int, int]] = {
+    "psi": (0, 0, 0), "psidot": (0, 0, -1), "eta": (0, 0, 0), "theta0": (0, 0, 0),
+    "d": (0, 1, 0), "l": (0, 1, 0), "L": (0, 1, 0), "D": (0, 1, 0), "H": (0, 1, 0),
+    "b": (0, 1, 0), "E_B": (1, -1, -2), "E_sc": (1, -1, -2), "C_B": (0, 0, 0), "n": (0, 0, 0),
+    "mu0": (1, -1, -1), "mu_inf": (1, -1, -1), "Lambda": (0, 0, 1), "m": (0, 0, 0),
+    "a_c": (0, 2, 0), "h": (0, 1, 0), "alpha_L": (0, 0, 0), "delta_L": (0, 0, 0),
+    "L_B": (0, 1, 0), "rho_B": (1, -3, 0),
+}
+
+
+def param(name: str) -> Param:
+    """The table entry for ``name`` (KeyError names the valid keys)."""
+    try:
+        return PARAMS[name]
+    except KeyError:
+        raise KeyError(f"unknown parameter {name!r}; valid: {', '.join(PARAMS)}") from None
