@@ -1,0 +1,1 @@
+"""Accuracy-against-time benchmark (scalebeam bench)."""
