@@ -28,12 +28,22 @@ class FunctionSpec:
 
 
 KIN_ARGS = (psi, eta)
-_EFFECT_ARGS = {
-    "bending": (psi,),
-    "scales": (psi, eta, theta0, K_s),
-    "fluid_newtonian": (psi, eta, psidot, tau_f),
-    "fluid_carreau": (psi, eta, psidot, tau_f, tau_c, mu_ratio, m),
-}
+#: canonical argument order of generated functions: state first, then groups
+_ARG_CANON = (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m)
+
+
+def _args_of(expr: sp.Expr) -> tuple[sp.Symbol, ...]:
+    """The arguments an expression needs, in canonical order (new symbols sort last)."""
+    free = expr.free_symbols
+    extra = sorted(free - set(_ARG_CANON), key=lambda s: s.name)
+    return tuple(a for a in _ARG_CANON if a in free) + tuple(extra)
+
+
+def _effect_args(name: str) -> tuple[sp.Symbol, ...]:
+    # Every effect's function takes ψ; kinematic effects also η; engaged ones θ0 only
+    # when the term itself depends on it (the caller applies engagement).
+    args = _args_of(substitute_kinematics(moment_term(name)))
+    return args if psi in args else (psi,) + args
 
 
 def _engagement(expr: sp.Expr) -> sp.Expr:
@@ -69,8 +79,8 @@ def build_specs() -> list[FunctionSpec]:
                       ("rbar", kin.rbar), ("drbar_dpsi", kin.drbar_dpsi)),
                      "θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions)", "kinematics"),
     ]
-    for name, args in _EFFECT_ARGS.items():
-        eff = EFFECTS[name]
+    for name, eff in EFFECTS.items():
+        args = _effect_args(name)
         specs.append(FunctionSpec(
             f"Mbar_{name}", args, ((f"Mbar_{name}", substitute_kinematics(moment_term(name))),),
             f"{eff.description}: its M̄ term"
