@@ -7,11 +7,13 @@ forms against the unrewritten ones in high precision.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import sympy as sp
 from sympy.codegen.cfunctions import hypot
 from sympy.codegen.rewriting import ReplaceOptim, optimize
 
-from scalebeam_sym.symbols import psi
+from scalebeam_sym.symbols import eta, psi
 
 
 def _square_root(term: sp.Expr) -> sp.Expr | None:
@@ -78,9 +80,74 @@ def expand_angles(expr: sp.Expr) -> sp.Expr:
     return triple_angle(sp.expand_trig(expr))
 
 
+def pythagorean_square(norm: sp.Expr) -> sp.Expr:
+    """A² + B² of ``norm`` = sqrt(A² + B²), expanded with sin²u + cos²u = 1 applied."""
+    a, b = _two_squares(norm.base)
+    q = sp.expand(a**2 + b**2)
+    for s in sorted(q.atoms(sp.sin), key=sp.default_sort_key):
+        q = sp.expand(q.subs(s**2, 1 - sp.cos(s.args[0]) ** 2))
+    return q
+
+
+def hypot_gradient(norm: sp.Expr, var: sp.Symbol = psi,
+                   switch: sp.Basic | None = None) -> dict[sp.Expr, sp.Expr]:
+    """Stable first and second ``var``-derivatives of a norm r = sqrt(A² + B²).
+
+    The differentiated norm has numerator A A' + B B'.  For r̄ = |OE|/l both products are
+    O(η) while their sum is O(1): the cos φ sin φ parts cancel exactly, so the plain form
+    loses ~log10(η) digits (measured error/(eps·(|r'| + Σ|x ∂r'/∂x|)): 10 at η = 50, 2000 at
+    η = 1e4).  Differentiating the square with sin² + cos² = 1 already applied, q = r², gives
+    the same values without that cancellation: r' = q'/(2r), r'' = (q''/2 − r'²)/r.  With
+    ``switch`` the plain form is kept where it holds (a Piecewise); the keys of the returned
+    mapping are the exact trees sp.diff produces for the plain derivatives.
+    """
+    q = pythagorean_square(norm)
+    # Scale by a symbol k of the square's denominators (η for r̄): k q and k r hold no
+    # k² divisor, which the NumPy printer would render as a/k*k (x**2 is printed as x*x
+    # without parentheses), and they cannot overflow sooner than the plain form.
+    k = _lone_square_divisor(q)
+    kq = sp.expand(k * q)
+    a, b = _two_squares(norm.base)
+    k_norm = sp.sqrt(sp.expand(k * a) ** 2 + sp.expand(k * b) ** 2)  # = k r, k > 0
+    d1 = sp.diff(kq, var) / (2 * k_norm)
+    d2 = (sp.diff(kq, var, 2) / 2 - k * d1**2) / k_norm
+    plain1, plain2 = sp.diff(norm, var), sp.diff(norm, var, 2)
+    if switch is None:
+        return {plain1: d1, plain2: d2}
+    # The squared form loses digits where r is small (q' = 2 r r' is formed from O(1)
+    # terms), the plain form where r is not: keep each where it is accurate.
+    return {plain1: sp.Piecewise((plain1, switch), (d1, True)),
+            plain2: sp.Piecewise((plain2, switch), (d2, True))}
+
+
+def _lone_square_divisor(q: sp.Expr) -> sp.Expr:
+    dens = [t.as_numer_denom()[1] for t in sp.Add.make_args(q)]
+    syms = sorted({b for den in dens for b, e in (f.as_base_exp() for f in sp.Mul.make_args(den))
+                   if b.is_Symbol and e == 2}, key=sp.default_sort_key)
+    return syms[0] if syms else sp.Integer(1)
+
+
+@lru_cache(maxsize=None)
+def _model_gradients() -> dict[sp.Expr, sp.Expr]:
+    from scalebeam_sym.model import kinematics as kin
+
+    # r̄ ≥ 1 − 1/η: below η = 2 the plain form is the accurate one (measured ≤ 1.3 ulp·(1 +
+    # cond) for both forms at η = 1.5…2; the squared form reaches 1e6 at η = 1 + 1e-8).
+    return hypot_gradient(kin.rbar, switch=sp.StrictLessThan(eta, 2))
+
+
+def stable_gradients(expr: sp.Expr) -> sp.Expr:
+    """Put in the stable derivatives of r̄ (see hypot_gradient) for the plain ones.
+
+    Apply it to the kinematic closed forms *before* they are substituted into M̄: once
+    squared, (N/√S)² auto-expands to N²/S and the plain tree is no longer there to find.
+    """
+    return expr.xreplace(_model_gradients())
+
+
 RULES = [one_minus_square, pow_hypot]
 
 
 def stabilize(expr: sp.Expr) -> sp.Expr:
-    """Apply angle expansion, then the stability rules."""
+    """Apply angle expansion, then the stability rules (spec.py applies stable_gradients)."""
     return optimize(expand_angles(expr), RULES)

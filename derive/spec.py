@@ -12,9 +12,20 @@ import sympy as sp
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import EFFECTS
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
-from scalebeam_sym.model.moment import (TH, carreau_ratio, energy_term, moment_term,
-                                        substitute_kinematics)
+from scalebeam_sym.model.moment import DRB, DTH, RB, TH, carreau_ratio, energy_term, moment_term
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
+
+from .rewrites import stable_gradients
+
+#: r̄' and r̄'' in their stable forms (rewrites.hypot_gradient), put in before substitution
+DRBAR = stable_gradients(kin.drbar_dpsi)
+D2RBAR = stable_gradients(kin.d2rbar_dpsi2)
+_KINEMATICS = {TH: kin.theta, DTH: kin.dtheta_dpsi, RB: kin.rbar, DRB: DRBAR}
+
+
+def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
+    """moment.substitute_kinematics with the stable r̄' (same mathematics)."""
+    return expr.subs(_KINEMATICS)
 
 
 @dataclass(frozen=True)
@@ -69,14 +80,14 @@ def build_specs() -> list[FunctionSpec]:
         _kinematic("dtheta_dpsi", kin.dtheta_dpsi, "∂θ/∂ψ"),
         _kinematic("d2theta_dpsi2", kin.d2theta_dpsi2, "∂²θ/∂ψ²"),
         _kinematic("rbar", kin.rbar, "sliding distance r̄ = r/l, r = |OE|"),
-        _kinematic("drbar_dpsi", kin.drbar_dpsi, "∂r̄/∂ψ (= ṙ̄/ψ̇)"),
-        _kinematic("d2rbar_dpsi2", kin.d2rbar_dpsi2, "∂²r̄/∂ψ²"),
+        _kinematic("drbar_dpsi", DRBAR, "∂r̄/∂ψ (= ṙ̄/ψ̇)"),
+        _kinematic("d2rbar_dpsi2", D2RBAR, "∂²r̄/∂ψ²"),
         _kinematic("lock_residual", kin.lock_residual,
                    "g = ηψcos(ψ/2) − 1; ψ_lock is its first positive root"),
         _kinematic("dlock_residual_dpsi", kin.dlock_residual_dpsi, "∂g/∂ψ"),
         FunctionSpec("kinematics", KIN_ARGS,
                      (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi),
-                      ("rbar", kin.rbar), ("drbar_dpsi", kin.drbar_dpsi)),
+                      ("rbar", kin.rbar), ("drbar_dpsi", DRBAR)),
                      "θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions)", "kinematics"),
     ]
     for name, eff in EFFECTS.items():
@@ -110,7 +121,7 @@ def build_specs() -> list[FunctionSpec]:
     specs.append(FunctionSpec(
         "state_carreau", all_args,
         (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi), ("rbar", kin.rbar),
-         ("drbar_dpsi", kin.drbar_dpsi),
+         ("drbar_dpsi", DRBAR),
          ("Mbar", _moment_total(("bending", "scales", "fluid_carreau")))),
         "θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass", "fluid_carreau"))
     for gname, g in GROUPS.items():

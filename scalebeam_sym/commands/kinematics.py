@@ -44,7 +44,10 @@ def evaluate(eta: float, psi: list[float], backend: str = "numpy") -> dict:
                 vals.append(float(v))
             else:
                 vals.append(None)
-                notes.append(f"{key} undefined at psi = {p:g} (non-finite evaluation)")
+                # |ψ| < ψ_lock was checked: only a ψ within rounding of ψ_lock gets here,
+                # where 1 − ηψcos(ψ/2) rounds to 0 and the ψ-derivatives are singular.
+                notes.append(f"{key} undefined at psi = {p:.17g}: within rounding of "
+                             f"psi_lock = {pl:.17g}, where it is singular")
         out[key] = vals
     out["notes"] = notes
     return out

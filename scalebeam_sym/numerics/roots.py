@@ -24,6 +24,9 @@ def _bracketed_newton(f, df, lo, hi, max_iter: int = 200):
     """Root of f in [lo, hi] (f(lo) < 0 < f(hi)), elementwise on arrays."""
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
     x = 0.5 * (lo + hi)
+    # converged elements are frozen, so an element's root does not depend on its neighbours
+    # (a vectorized call returns the scalar call's value, bit for bit)
+    frozen = np.zeros(x.shape, dtype=bool)
     for _ in range(max_iter):
         fx = f(x)
         neg = fx < 0
@@ -36,8 +39,9 @@ def _bracketed_newton(f, df, lo, hi, max_iter: int = 200):
         x_new = np.where(fx == 0, x, x_new)
         done = (np.abs(x_new - x) <= 2 * np.finfo(float).eps * np.abs(x_new)) | (fx == 0) | (
             hi - lo <= 4 * np.finfo(float).eps * np.abs(hi))
-        x = x_new
-        if np.all(done):
+        x = np.where(frozen, x, x_new)
+        frozen |= done
+        if np.all(frozen):
             break
     return x
 
@@ -62,9 +66,9 @@ def psi_lock(eta, backend: str = "numpy") -> np.ndarray | float:
 
 
 def psi_engage(eta, theta0, backend: str = "numpy") -> np.ndarray | float:
-    """Engagement curvature: θ(ψ_e) = θ0 on (−ψ_lock, ψ_lock), θ0 in [0, θ(ψ_lock)).
+    """Engagement curvature: θ(ψ_e) = θ0 on (−ψ_lock, ψ_lock), |θ0| < θ(ψ_lock).
 
-    θ0 = 0 gives ψ_e = 0 exactly.  θ0 ≥ θ(ψ_lock) = π/2 − ψ_lock/2 means the scales lock
+    θ0 = 0 gives ψ_e = 0 exactly.  |θ0| ≥ θ(ψ_lock) = π/2 − ψ_lock/2 means the scales lock
     before they engage: ModelDomainError.
     """
     eta = check_overlap(eta)
@@ -79,6 +83,12 @@ def psi_engage(eta, theta0, backend: str = "numpy") -> np.ndarray | float:
         raise ModelDomainError(
             f"theta0 = {theta0.ravel()[i]:.6g} rad never engages: it must be below "
             f"theta(psi_lock) = {theta_max.ravel()[i]:.6g} rad for eta = {eta.ravel()[i]:g}")
+    # θ is odd in ψ: on the negative side the scales lock at θ(−ψ_lock) = −θ(ψ_lock) first.
+    if np.any(theta0 <= -theta_max):
+        i = np.argmax(theta0 <= -theta_max)
+        raise ModelDomainError(
+            f"theta0 = {theta0.ravel()[i]:.6g} rad never engages: it must be above "
+            f"theta(-psi_lock) = {-theta_max.ravel()[i]:.6g} rad for eta = {eta.ravel()[i]:g}")
     be = get_backend(backend)
     lo = np.where(theta0 >= 0, 0.0, -pl)
     hi = np.where(theta0 >= 0, pl, 0.0)

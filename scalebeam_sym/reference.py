@@ -1,0 +1,240 @@
+"""Independent high-precision evaluation of every generated function, for tests and benchmarks.
+
+The reference evaluates the *unrewritten* model expressions (scalebeam_sym.model with the
+kinematics substituted) in mpmath at ``dps`` significant digits.  It shares nothing with the
+generated code or derive's stability rewrites, so agreement between the two is evidence about
+the generated forms.  Engagement is applied as a Piecewise (θ ≥ θ0, H(0) = 1), independent of
+the printers' Heaviside.
+
+API (stable):
+
+- ``names()``: the function names covered (every name in generated/manifest.json).
+- ``arguments(name)``: argument names, in the generated functions' order (read from the
+  manifest; a closed form needing anything else raises RuntimeError).
+- ``outputs(name)``: output names (one, or several for fused functions).
+- ``reference(name, *args, dps=50)``: the value as ``mpmath.mpf`` (a tuple of them for fused
+  functions); ``mpf('nan')`` where the real function is undefined (e.g. |ψ| > ψ_lock).
+- ``reference_array(name, *arrays, dps=50)``: broadcasting; float64 array(s) of the values.
+- ``reference_derivative(name, *args, wrt=0, order=1, dps=50)``: ∂ⁿf/∂x_wrtⁿ by mpmath.diff.
+- ``sensitivity(name, *args, dps=50)``: Σ_i |x_i ∂f/∂x_i| (absolute; finite where f = 0).
+- ``condition_number(name, *args, dps=50)``: Σ_i |x_i ∂f/∂x_i| / |f| as float (inf if f = 0).
+
+Arguments are taken as exact binary floats: ``mpmath.mpf(float(x))``.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Callable, Sequence
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from .model import kinematics as kin
+from .model.effects import EFFECTS
+from .model.groups import GROUPS
+from .model.moment import TH, carreau_ratio, energy_term, moment_term, substitute_kinematics
+from .symbols import SYMBOLS, d, eta, l, theta0
+
+#: every symbol a generated function may take, by argument name
+_ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()}}
+
+_KIN_ARGS = ("psi", "eta")
+_EFFECT_ARGS = {
+    "bending": ("psi",),
+    "scales": ("psi", "eta", "theta0", "K_s"),
+    "fluid_newtonian": ("psi", "eta", "psidot", "tau_f"),
+    "fluid_carreau": ("psi", "eta", "psidot", "tau_f", "tau_c", "mu_ratio", "m"),
+}
+_ALL_ARGS = ("psi", "eta", "theta0", "psidot", "K_s", "tau_f", "tau_c", "mu_ratio", "m")
+
+
+def _engaged(expr: sp.Expr) -> sp.Expr:
+    # θ ≥ θ0 engages (the paper's convention, H(0) = 1).
+    return sp.Piecewise((expr, sp.Ge(TH - theta0, 0)), (0, True))
+
+
+def _total(effects: Sequence[str]) -> sp.Expr:
+    total = sp.Integer(0)
+    for e in effects:
+        term = moment_term(e)
+        total += _engaged(term) if EFFECTS[e].engaged_only else term
+    return substitute_kinematics(total)
+
+
+@lru_cache(maxsize=None)
+def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]]:
+    """name → (argument names, ((output name, closed form in the arguments), ...))."""
+    t: dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]] = {}
+    for name in ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
+                 "lock_residual", "dlock_residual_dpsi"):
+        t[name] = (_KIN_ARGS, ((name, getattr(kin, name)),))
+    t["kinematics"] = (_KIN_ARGS, tuple((k, getattr(kin, k)) for k in
+                                        ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi")))
+    for name, args in _EFFECT_ARGS.items():
+        t[f"Mbar_{name}"] = (args, ((f"Mbar_{name}", substitute_kinematics(moment_term(name))),))
+        if EFFECTS[name].kind == "stored":
+            t[f"U_{name}"] = (args, ((f"U_{name}", substitute_kinematics(energy_term(name))),))
+    t["viscosity_ratio_carreau"] = (
+        ("psi", "eta", "psidot", "tau_c", "mu_ratio", "m"),
+        (("viscosity_ratio_carreau", substitute_kinematics(carreau_ratio())),))
+    t["Mbar_total_newtonian"] = (_ALL_ARGS[:6], (
+        ("Mbar_total_newtonian", _total(("bending", "scales", "fluid_newtonian"))),))
+    t["Mbar_total_carreau"] = (_ALL_ARGS, (
+        ("Mbar_total_carreau", _total(("bending", "scales", "fluid_carreau"))),))
+    t["Mbar_total_dry"] = (("psi", "eta", "theta0", "K_s"),
+                           (("Mbar_total_dry", _total(("bending", "scales"))),))
+    t["state_carreau"] = (_ALL_ARGS, tuple((k, getattr(kin, k)) for k in
+                                           ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi"))
+                          + (("Mbar", _total(("bending", "scales", "fluid_carreau"))),))
+    for gname, g in GROUPS.items():
+        definition = g.definition.subs(l, eta * d)
+        order = list(SYMBOLS)
+        args = tuple(sorted((s.name for s in definition.free_symbols), key=order.index))
+        t[f"group_{gname}"] = (args, ((f"group_{gname}", definition),))
+    return t
+
+
+def names() -> list[str]:
+    """Every function the reference evaluates."""
+    return list(_table())
+
+
+def _entry(name: str):
+    try:
+        return _table()[name]
+    except KeyError:
+        raise KeyError(f"no reference for {name!r}; valid: {', '.join(_table())}") from None
+
+
+@lru_cache(maxsize=None)
+def _manifest_args() -> dict[str, tuple[str, ...]]:
+    from .backends import manifest
+
+    return {e["name"]: tuple(e["args"]) for e in manifest()}
+
+
+def arguments(name: str) -> tuple[str, ...]:
+    """Argument names of ``name``, in the generated functions' order (the manifest's)."""
+    own = _entry(name)[0]
+    return _manifest_args().get(name, own)
+
+
+def outputs(name: str) -> tuple[str, ...]:
+    """Output names of ``name``."""
+    return tuple(k for k, _ in _entry(name)[1])
+
+
+def expressions(name: str) -> tuple[sp.Expr, ...]:
+    """The unrewritten closed forms of ``name``'s outputs."""
+    return tuple(e for _, e in _entry(name)[1])
+
+
+@lru_cache(maxsize=None)
+def _lambdified(name: str) -> tuple[Callable, ...]:
+    outs = _entry(name)[1]
+    syms = [_ARG_SYMBOLS[a] for a in arguments(name)]
+    for out, e in outs:
+        extra = e.free_symbols - set(syms)
+        if extra:  # a closed form must depend on its arguments only
+            raise RuntimeError(f"{name}.{out} depends on {sorted(map(str, extra))} "
+                               "besides its arguments")
+    return tuple(sp.lambdify(syms, e, modules="mpmath") for _, e in outs)
+
+
+def _real(v) -> mpmath.mpf:
+    # Outside the real domain (asin of |x| > 1) mpmath returns mpc: report NaN like IEEE.
+    v = mpmath.mpmathify(v)
+    if isinstance(v, mpmath.mpc):
+        if v.imag == 0:
+            return mpmath.mpf(v.real)
+        return mpmath.mpf("nan")
+    return v
+
+
+def _mp_args(name: str, args) -> list[mpmath.mpf]:
+    n = len(arguments(name))
+    if len(args) != n:
+        raise TypeError(f"{name}() takes {n} arguments ({', '.join(arguments(name))}), "
+                        f"got {len(args)}")
+    return [mpmath.mpf(float(a)) for a in args]
+
+
+def _eval_all(name: str, xs: Sequence[mpmath.mpf]) -> tuple[mpmath.mpf, ...]:
+    out = []
+    for f in _lambdified(name):
+        try:
+            out.append(_real(f(*xs)))
+        except (ZeroDivisionError, ValueError):
+            out.append(mpmath.mpf("nan"))
+    return tuple(out)
+
+
+def reference(name: str, *args: float, dps: int = 50):
+    """``name`` at exact binary-float ``args`` with ``dps`` digits (tuple if fused)."""
+    with mpmath.workdps(dps):
+        vals = _eval_all(name, _mp_args(name, args))
+    return vals[0] if len(vals) == 1 else vals
+
+
+def reference_array(name: str, *arrays, dps: int = 50):
+    """``reference`` elementwise over broadcast ``arrays``; float64 array(s)."""
+    arrs = np.broadcast_arrays(*[np.asarray(a, dtype=np.float64) for a in arrays])
+    shape = arrs[0].shape if arrs else ()
+    nout = len(outputs(name))
+    res = [np.empty(shape, dtype=np.float64) for _ in range(nout)]
+    with mpmath.workdps(dps):
+        for idx in np.ndindex(shape):
+            vals = _eval_all(name, _mp_args(name, [a[idx] for a in arrs]))
+            for r, v in zip(res, vals):
+                r[idx] = float(v)
+    return res[0] if nout == 1 else tuple(res)
+
+
+def reference_derivative(name: str, *args: float, wrt: int = 0, order: int = 1,
+                         dps: int = 50):
+    """∂^order f/∂x_wrt^order at ``args`` (mpmath.diff, steps far below the precision)."""
+    with mpmath.workdps(dps):
+        xs = _mp_args(name, args)
+        out = []
+        for f in _lambdified(name):
+            def g(x, f=f):
+                ys = list(xs)
+                ys[wrt] = x
+                return _real(f(*ys))
+            try:
+                # a step relative to |x| (inputs span 1e-12 to 1e9), absolute at x = 0
+                out.append(_real(mpmath.diff(g, xs[wrt], order, relative=xs[wrt] != 0)))
+            except (ZeroDivisionError, ValueError):
+                out.append(mpmath.mpf("nan"))
+    return out[0] if len(out) == 1 else tuple(out)
+
+
+def sensitivity(name: str, *args: float, dps: int = 50):
+    """Σ_i |x_i ∂f/∂x_i|: the absolute first-order effect of relative input errors."""
+    n = len(arguments(name))
+    with mpmath.workdps(dps):
+        xs = _mp_args(name, args)
+        total = [mpmath.mpf(0)] * len(outputs(name))
+        for i in range(n):
+            if xs[i] == 0:
+                continue  # an exactly-zero input carries no relative error
+            der = reference_derivative(name, *args, wrt=i, dps=dps)
+            der = der if isinstance(der, tuple) else (der,)
+            total = [t + abs(xs[i] * dv) for t, dv in zip(total, der)]
+    return total[0] if len(total) == 1 else tuple(total)
+
+
+def condition_number(name: str, *args: float, dps: int = 50):
+    """Relative condition number Σ_i |x_i ∂f/∂x_i| / |f| (inf where f = 0)."""
+    s = sensitivity(name, *args, dps=dps)
+    v = reference(name, *args, dps=dps)
+    s = s if isinstance(s, tuple) else (s,)
+    v = v if isinstance(v, tuple) else (v,)
+    out = tuple(float(si / abs(vi)) if vi != 0 else (0.0 if si == 0 else float("inf"))
+                for si, vi in zip(s, v))
+    return out[0] if len(out) == 1 else out
+
+
+__all__ = ["names", "arguments", "outputs", "expressions", "reference", "reference_array",
+           "reference_derivative", "sensitivity", "condition_number"]

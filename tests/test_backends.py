@@ -1,0 +1,130 @@
+"""NumPy and C expose the same generated functions, broadcast alike, and C falls back."""
+from __future__ import annotations
+
+import inspect
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from scalebeam_sym.backends import get_backend, manifest
+
+MANIFEST = manifest()
+EPS = np.finfo(np.float64).eps
+
+#: one representative value per argument name (inside every valid domain)
+VALUES = dict(psi=0.1, eta=5.0, theta0=0.05, psidot=1.0, K_s=0.1781497, tau_f=0.2205882,
+              tau_c=1250.0, mu_ratio=0.01, m=1.25, d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66,
+              n=1.75, E_B=0.34e6, mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05,
+              mu_inf=0.01)
+
+
+def test_manifest_matches_the_numpy_module():
+    from scalebeam_generated import numpy_backend as mod
+
+    assert [e["name"] for e in MANIFEST] == list(mod.__all__)
+    for e in MANIFEST:
+        params = list(inspect.signature(getattr(mod, e["name"])).parameters)
+        assert params == e["args"], e["name"]
+
+
+def test_both_backends_expose_every_manifest_function(backend):
+    for e in MANIFEST:
+        fn = getattr(backend, e["name"])
+        out = fn(*(VALUES[a] for a in e["args"]))
+        n_out = len(e["outputs"])
+        if n_out == 1:
+            assert np.ndim(out) == 0 and np.isfinite(out), e["name"]
+        else:
+            assert isinstance(out, tuple) and len(out) == n_out, e["name"]
+
+
+def test_backends_agree():
+    c = get_backend("c", fallback=False) if _compiler_present() else None
+    if c is None:
+        pytest.skip("no C compiler on PATH: nothing to compare NumPy against")
+    npb = get_backend("numpy")
+    psi = np.linspace(-0.2, 0.2, 41)
+    for e in MANIFEST:
+        args = [psi if a == "psi" else VALUES[a] for a in e["args"]]
+        a, b = getattr(npb, e["name"])(*args), getattr(c, e["name"])(*args)
+        for x, y in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,)):
+            # both are within 8 ulp·(1 + cond) of the exact value (test_generated_accuracy);
+            # the condition number here is below 1e3
+            np.testing.assert_allclose(x, y, rtol=16 * EPS * 1e3, atol=1e-300, err_msg=e["name"])
+
+
+def _compiler_present() -> bool:
+    import shutil
+
+    return any(cc and shutil.which(cc) for cc in (os.environ.get("CC"), "cc", "gcc", "clang"))
+
+
+@pytest.mark.parametrize("name", ["theta", "kinematics", "Mbar_total_carreau", "group_K_s"])
+def test_broadcasting_shapes(backend, name):
+    e = next(x for x in MANIFEST if x["name"] == name)
+    args = [VALUES[a] for a in e["args"]]
+    # first argument a column, second a row, the rest scalars: result (3, 4)
+    args[0] = np.full((3, 1), args[0]) * np.array([[0.5], [1.0], [1.5]])
+    if len(args) > 1:
+        args[1] = np.full((1, 4), args[1]) * np.array([1.0, 1.1, 1.2, 1.3])
+    out = getattr(backend, name)(*args)
+    outs = out if isinstance(out, tuple) else (out,)
+    expected = (3, 4) if len(args) > 1 else (3, 1)
+    for o in outs:
+        assert np.shape(o) == expected
+    # each element equals the scalar call
+    scalar = getattr(backend, name)(*(np.asarray(a).ravel()[0] for a in args))
+    for o, s in zip(outs, scalar if isinstance(scalar, tuple) else (scalar,)):
+        assert o[0, 0] == s
+    # lists and 0-d inputs broadcast too
+    out2 = getattr(backend, name)(*([list(np.ravel(args[0]))] + [VALUES[a]
+                                                                 for a in e["args"][1:]]))
+    assert np.shape(out2 if not isinstance(out2, tuple) else out2[0]) == (3,)
+
+
+def test_empty_input(backend):
+    out = backend.theta(np.array([]), 5.0)
+    assert out.shape == (0,)
+
+
+def _run_without_compiler(tmp_path, fallback: bool):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    empty_bin = tmp_path / "bin"
+    empty_bin.mkdir()
+    # CC names a compiler that does not exist, and PATH holds no cc/gcc/clang: backends.py
+    # falls back from CC to cc, gcc, clang on PATH, so both are needed to lose the compiler
+    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"), SCALEBEAM_CACHE=str(cache),
+               PATH=str(empty_bin))
+    code = ("import json, sys; from scalebeam_sym.backends import get_backend; "
+            f"be = get_backend('c', fallback={fallback}); "
+            "print(json.dumps({'name': be.name, 'theta': float(be.theta(0.1, 5.0))}))")
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=60)
+    return proc, cache
+
+
+def test_c_falls_back_to_numpy_with_a_notice(tmp_path):
+    proc, cache = _run_without_compiler(tmp_path, fallback=True)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["name"] == "numpy"
+    assert out["theta"] == float(get_backend("numpy").theta(0.1, 5.0))
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "C backend unavailable" in lines[0] and "NumPy" in lines[0]
+    assert not any(cache.rglob("*.so"))  # nothing half-built left in the cache
+
+
+def test_c_without_fallback_raises(tmp_path):
+    proc, _ = _run_without_compiler(tmp_path, fallback=False)
+    assert proc.returncode != 0
+    assert "no C compiler found" in proc.stderr
+
+
+def test_unknown_backend_name():
+    with pytest.raises(ValueError, match="backend must be"):
+        get_backend("fortran")
