@@ -16,7 +16,7 @@ class ScalebeamNumPyPrinter(NumPyPrinter):
     def _print_Pow(self, expr, rational=False):
         if expr.exp == 2 and expr.base.is_Symbol:
             b = self._print(expr.base)
-            return f"{b}*{b}"
+            return f"({b}*{b})"  # parenthesised: a/x**2 must not print as a/x*x
         return super()._print_Pow(expr, rational=rational)
 
 

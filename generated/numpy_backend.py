@@ -54,7 +54,7 @@ def d2theta_dpsi2(psi, eta):
         x4 = x3 + 1
         x5 = 1 - x3
         x6 = numpy.sin(x0)
-        return eta*((1/4)*eta*eta*psi*x1*(psi*x6 - 2*x1)**2/(x4*x5) - 1/4*x2 - x6)/numpy.sqrt(x4*x5)
+        return eta*((1/4)*(eta*eta)*psi*x1*(psi*x6 - 2*x1)**2/(x4*x5) - 1/4*x2 - x6)/numpy.sqrt(x4*x5)
 
 
 def rbar(psi, eta):
@@ -71,8 +71,8 @@ def rbar(psi, eta):
         x3 = eta*psi
         x4 = x2*x3
         x5 = numpy.sin(x1)
-        x6 = x5*(3 - 4*x5*x5)
-        x7 = x2*x2
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x2*x2)
         x8 = 4*x7 - 3
         x9 = numpy.sqrt((1 - x4)*(x4 + 1))
         return numpy.hypot(x0 - x2*x8*x9 - x4*x6, x0*x1 + x3*x7*x8 - x6*x9)
@@ -81,7 +81,7 @@ def rbar(psi, eta):
 def drbar_dpsi(psi, eta):
     """∂r̄/∂ψ (= ṙ̄/ψ̇).
 
-    Outputs: drbar_dpsi. Ops after CSE: 50; transcendental calls: 4.
+    Outputs: drbar_dpsi. Ops after CSE: 65; transcendental calls: 5.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -92,8 +92,8 @@ def drbar_dpsi(psi, eta):
         x3 = numpy.cos(x2)
         x4 = eta*psi*x3
         x5 = numpy.sin(x2)
-        x6 = x5*(3 - 4*x5*x5)
-        x7 = x3*x3
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
         x8 = 4*x7 - 3
         x9 = numpy.sqrt((1 - x4)*(x4 + 1))
         x10 = x3*x8*x9 + x4*x6
@@ -101,45 +101,58 @@ def drbar_dpsi(psi, eta):
         x12 = eta*psi*x7*x8 - x6*x9
         x13 = x0*x2 + x12
         x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
-        return (-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/numpy.hypot(x11, x13)
+        x15 = -x12
+        x16 = 2*x14
+        return numpy.select([numpy.less(eta, 2),True], [(x11*x14*x15 + (1/2)*x13*(-x1 - x10*x16))/numpy.hypot(x11, x13),(1/2)*(-psi*x10*x14 + x13 + x15*x16)/numpy.hypot(-eta*x10 + 1, -eta*x15 + (1/2)*psi)], default=numpy.nan)
 
 
 def d2rbar_dpsi2(psi, eta):
     """∂²r̄/∂ψ².
 
-    Outputs: d2rbar_dpsi2. Ops after CSE: 94; transcendental calls: 4.
+    Outputs: d2rbar_dpsi2. Ops after CSE: 142; transcendental calls: 5.
     """
     psi = _arr(psi)
     eta = _arr(eta)
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
-        x2 = numpy.cos(x1)
-        x3 = numpy.sin(x1)
-        x4 = 3 - 4*x3*x3
-        x5 = psi*x3
-        x6 = x2*x2
+        x2 = numpy.sin(x1)
+        x3 = 3 - 4*(x2*x2)
+        x4 = psi*x2
+        x5 = numpy.cos(x1)
+        x6 = (x5*x5)
         x7 = 4*x6 - 3
-        x8 = psi*x2
+        x8 = psi*x5
         x9 = eta*x8
         x10 = x9 + 1
         x11 = 1 - x9
         x12 = numpy.sqrt(x10*x11)
-        x13 = eta*x2*x4*x5 + x12*x2*x7
+        x13 = eta*x3*x4*x5 + x12*x5*x7
         x14 = -x0 + x13
         x15 = eta*psi*x6*x7
-        x16 = -psi*x0 + 2*x12*x3*x4 - 2*x15
-        x17 = x14*x14 + (1/4)*x16*x16
-        x18 = x12*x3*x4 - x15
-        x19 = -2*x2 + x5
-        x20 = eta/x12
-        x21 = x19*x20 + 3
-        x22 = x21*x21
-        x23 = 4*x22
-        x24 = x0 + x13*(-x19*x20 - 3)
-        x25 = x14*x18
-        x26 = x20*(eta*eta*psi*x19*x19*x2/(x10*x11) - 4*x3 - x8)
-        return (1/16)*(-x13*x14*x23 - 2*x16*(x13*x26 + x18*x22) + x18*x18*x23 + 4*x24*x24 + 4*x25*x26 - (x16*x24 + 2*x21*x25)**2/x17)/numpy.sqrt(x17)
+        x16 = -psi*x0 + 2*x12*x2*x3 - 2*x15
+        x17 = (x14*x14) + (1/4)*(x16*x16)
+        x18 = -x12*x2*x3 + x15
+        x19 = -x18
+        x20 = x4 - 2*x5
+        x21 = x12**(-1.0)
+        x22 = eta*x21
+        x23 = x20*x22 + 3
+        x24 = (x23*x23)
+        x25 = 4*x24
+        x26 = x0 + x13*(-x20*x22 - 3)
+        x27 = eta*x19
+        x28 = x21*((eta*eta)*psi*(x20*x20)*x5/(x10*x11) - 4*x2 - x8)
+        x29 = x27*x28
+        x30 = x19*x24
+        x31 = eta*x13
+        x32 = x28*x31
+        x33 = 2*x19
+        x34 = 1 - x31
+        x35 = (1/2)*psi - x27
+        x36 = (1/8)*psi
+        x37 = -x21*(-eta*x1*x2 + eta*x5) + 3/2
+        return numpy.select([numpy.less(eta, 2),True], [(1/16)*(-x13*x14*x25 + 4*x14*x29 - 2*x16*(x30 + x32) + (x19*x19)*x25 + 4*(x26*x26) - (x14*x23*x33 + x16*x26)**2/x17)/numpy.sqrt(x17),(-1/4*eta*(-psi*x13*x37 + x0*x1 + x18 + x33*x37)**2/((x34*x34) + (x35*x35)) + (1/4)*x0 - 1/2*x13*x23 + (1/4)*x13*x24 - 1/4*x29 + x30*x36 + x32*x36)/numpy.hypot(x34, x35)], default=numpy.nan)
 
 
 def lock_residual(psi, eta):
@@ -168,7 +181,7 @@ def dlock_residual_dpsi(psi, eta):
 def kinematics(psi, eta):
     """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions).
 
-    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 56; transcendental calls: 5.
+    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 70; transcendental calls: 6.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -181,8 +194,8 @@ def kinematics(psi, eta):
         x5 = -(-eta*x0*x3 + eta*x1)/x4
         x6 = eta**(-1.0)
         x7 = -x6
-        x8 = x3*(3 - 4*x3*x3)
-        x9 = x1*x1
+        x8 = x3*(3 - 4*(x3*x3))
+        x9 = (x1*x1)
         x10 = 4*x9 - 3
         x11 = x1*x10*x4 + x2*x8
         x12 = -x11 - x7
@@ -190,7 +203,9 @@ def kinematics(psi, eta):
         x14 = x0*x6 + x13
         x15 = numpy.hypot(x12, x14)
         x16 = x5 + 3/2
-        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, x15, (-x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x7))/x15)
+        x17 = -x13
+        x18 = 2*x16
+        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, x15, numpy.select([numpy.less(eta, 2),True], [(x12*x16*x17 + (1/2)*x14*(-x11*x18 - x7))/x15,(1/2)*(-psi*x11*x16 + x14 + x17*x18)/numpy.hypot(-eta*x11 + 1, -eta*x17 + x0)], default=numpy.nan))
 
 
 def Mbar_bending(psi):
@@ -210,7 +225,7 @@ def U_bending(psi):
     """
     psi = _arr(psi)
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return (1/2)*psi*psi
+        return (1/2)*(psi*psi)
 
 
 def Mbar_scales(psi, eta, theta0, K_s):
@@ -246,7 +261,7 @@ def U_scales(psi, eta, theta0, K_s):
 def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
     """Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
 
-    Outputs: Mbar_fluid_newtonian. Ops after CSE: 55; transcendental calls: 3.
+    Outputs: Mbar_fluid_newtonian. Ops after CSE: 74; transcendental calls: 3.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -256,25 +271,27 @@ def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
-        x3 = x2*x2
+        x3 = (x2*x2)
         x4 = 4*x3 - 3
         x5 = eta*psi*x2
         x6 = numpy.sqrt((1 - x5)*(x5 + 1))
         x7 = numpy.sin(x1)
-        x8 = x7*(3 - 4*x7*x7)
+        x8 = x7*(3 - 4*(x7*x7))
         x9 = eta*psi*x3*x4 - x6*x8
         x10 = x0*x1 + x9
         x11 = -x0
         x12 = x2*x4*x6 + x5*x8
         x13 = -x11 - x12
         x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        return psidot*tau_f*((1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9)**2/(x10*x10 + x13*x13)
+        x15 = -x9
+        x16 = 2*x14
+        return psidot*tau_f*numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan)
 
 
 def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     """Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
 
-    Outputs: Mbar_fluid_carreau. Ops after CSE: 68; transcendental calls: 4.
+    Outputs: Mbar_fluid_carreau. Ops after CSE: 87; transcendental calls: 4.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -287,26 +304,28 @@ def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
-        x3 = x2*x2
+        x3 = (x2*x2)
         x4 = 4*x3 - 3
         x5 = eta*psi*x2
         x6 = numpy.sqrt((1 - x5)*(x5 + 1))
         x7 = numpy.sin(x1)
-        x8 = x7*(3 - 4*x7*x7)
+        x8 = x7*(3 - 4*(x7*x7))
         x9 = eta*psi*x3*x4 - x6*x8
         x10 = x0*x1 + x9
         x11 = -x0
         x12 = x2*x4*x6 + x5*x8
         x13 = -x11 - x12
         x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        x15 = ((1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9)**2/(x10*x10 + x13*x13)
-        return psidot*tau_f*x15*(mu_ratio + (1 - mu_ratio)*(psidot*psidot*tau_c*tau_c*x15 + 1)**((1/2)*m - 1/2))
+        x15 = -x9
+        x16 = 2*x14
+        x17 = numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan)
+        return psidot*tau_f*x17*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x17 + 1)**((1/2)*m - 1/2))
 
 
 def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
     """Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
 
-    Outputs: viscosity_ratio_carreau. Ops after CSE: 65; transcendental calls: 4.
+    Outputs: viscosity_ratio_carreau. Ops after CSE: 84; transcendental calls: 4.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -318,25 +337,27 @@ def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
-        x3 = x2*x2
+        x3 = (x2*x2)
         x4 = 4*x3 - 3
         x5 = eta*psi*x2
         x6 = numpy.sqrt((1 - x5)*(x5 + 1))
         x7 = numpy.sin(x1)
-        x8 = x7*(3 - 4*x7*x7)
+        x8 = x7*(3 - 4*(x7*x7))
         x9 = eta*psi*x3*x4 - x6*x8
         x10 = x0*x1 + x9
         x11 = -x0
         x12 = x2*x4*x6 + x5*x8
         x13 = -x11 - x12
         x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        return mu_ratio + (1 - mu_ratio)*(psidot*psidot*tau_c*tau_c*((1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9)**2/(x10*x10 + x13*x13) + 1)**((1/2)*m - 1/2)
+        x15 = -x9
+        x16 = 2*x14
+        return mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan) + 1)**((1/2)*m - 1/2)
 
 
 def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
     """M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_newtonian. Ops after CSE: 69; transcendental calls: 4.
+    Outputs: Mbar_total_newtonian. Ops after CSE: 87; transcendental calls: 4.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -354,22 +375,24 @@ def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
         x6 = numpy.sqrt((1 - x2)*(x2 + 1))
         x7 = -(-eta*x0*x5 + eta*x1)/x6
         x8 = eta**(-1.0)
-        x9 = x1*x1
+        x9 = (x1*x1)
         x10 = 4*x9 - 3
-        x11 = x5*(3 - 4*x5*x5)
+        x11 = x5*(3 - 4*(x5*x5))
         x12 = eta*psi*x10*x9 - x11*x6
         x13 = x0*x8 + x12
         x14 = -x8
         x15 = x1*x10*x6 + x11*x2
         x16 = -x14 - x15
         x17 = x7 + 3/2
-        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x4*(-x12*x16*x17 + (1/2)*x13*(-x14 - 2*x15*x17))**2/(x13*x13 + x16*x16)
+        x18 = -x12
+        x19 = 2*x17
+        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x4*numpy.select([numpy.less(eta, 2),True], [((1/2)*x13*(-x14 - x15*x19) + x16*x17*x18)**2/((x13*x13) + (x16*x16)),(1/4)*(-psi*x15*x17 + x13 + x18*x19)**2/((-eta*x15 + 1)**2 + (-eta*x18 + x0)**2)], default=numpy.nan)
 
 
 def Mbar_total_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
     """M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_carreau. Ops after CSE: 82; transcendental calls: 5.
+    Outputs: Mbar_total_carreau. Ops after CSE: 100; transcendental calls: 5.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -390,17 +413,19 @@ def Mbar_total_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m)
         x6 = numpy.sqrt((1 - x2)*(x2 + 1))
         x7 = -(-eta*x0*x5 + eta*x1)/x6
         x8 = eta**(-1.0)
-        x9 = x1*x1
+        x9 = (x1*x1)
         x10 = 4*x9 - 3
-        x11 = x5*(3 - 4*x5*x5)
+        x11 = x5*(3 - 4*(x5*x5))
         x12 = eta*psi*x10*x9 - x11*x6
         x13 = x0*x8 + x12
         x14 = -x8
         x15 = x1*x10*x6 + x11*x2
         x16 = -x14 - x15
         x17 = x7 + 3/2
-        x18 = (-x12*x16*x17 + (1/2)*x13*(-x14 - 2*x15*x17))**2/(x13*x13 + x16*x16)
-        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x18*x4*(mu_ratio + (1 - mu_ratio)*(psidot*psidot*tau_c*tau_c*x18 + 1)**((1/2)*m - 1/2))
+        x18 = -x12
+        x19 = 2*x17
+        x20 = numpy.select([numpy.less(eta, 2),True], [((1/2)*x13*(-x14 - x15*x19) + x16*x17*x18)**2/((x13*x13) + (x16*x16)),(1/4)*(-psi*x15*x17 + x13 + x18*x19)**2/((-eta*x15 + 1)**2 + (-eta*x18 + x0)**2)], default=numpy.nan)
+        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x20*x4*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x20 + 1)**((1/2)*m - 1/2))
 
 
 def Mbar_total_dry(psi, eta, theta0, K_s):
@@ -423,7 +448,7 @@ def Mbar_total_dry(psi, eta, theta0, K_s):
 def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
     """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass.
 
-    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 86; transcendental calls: 6.
+    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 109; transcendental calls: 7.
     """
     psi = _arr(psi)
     eta = _arr(eta)
@@ -445,8 +470,8 @@ def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
         x7 = -x6 - 1/2
         x8 = eta**(-1.0)
         x9 = -x8
-        x10 = x4*(3 - 4*x4*x4)
-        x11 = x1*x1
+        x10 = x4*(3 - 4*(x4*x4))
+        x11 = (x1*x1)
         x12 = 4*x11 - 3
         x13 = x1*x12*x5 + x10*x2
         x14 = -x13 - x9
@@ -454,11 +479,17 @@ def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
         x16 = x0*x8 + x15
         x17 = numpy.hypot(x14, x16)
         x18 = x6 + 3/2
-        x19 = -x14*x15*x18 + (1/2)*x16*(-2*x13*x18 - x9)
-        x20 = -theta0 - x3
-        x21 = numpy.heaviside(x20, 1.0)
-        x22 = x19*x19/(x14*x14 + x16*x16)
-        return (-x3, x7, x17, x19/x17, K_s*x20*x21*x7 + psi + psidot*tau_f*x21*x22*(mu_ratio + (1 - mu_ratio)*(psidot*psidot*tau_c*tau_c*x22 + 1)**((1/2)*m - 1/2)))
+        x19 = -x15
+        x20 = 2*x18
+        x21 = x14*x18*x19 + (1/2)*x16*(-x13*x20 - x9)
+        x22 = numpy.less(eta, 2)
+        x23 = -eta*x13 + 1
+        x24 = -eta*x19 + x0
+        x25 = -psi*x13*x18 + x16 + x19*x20
+        x26 = -theta0 - x3
+        x27 = numpy.heaviside(x26, 1.0)
+        x28 = numpy.select([x22,True], [(x21*x21)/((x14*x14) + (x16*x16)),(1/4)*(x25*x25)/((x23*x23) + (x24*x24))], default=numpy.nan)
+        return (-x3, x7, x17, numpy.select([x22,True], [x21/x17,(1/2)*x25/numpy.hypot(x23, x24)], default=numpy.nan), K_s*x26*x27*x7 + psi + psidot*tau_f*x27*x28*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x28 + 1)**((1/2)*m - 1/2)))
 
 
 def group_K_s(d, L, D, H, C_B, n):
@@ -473,7 +504,7 @@ def group_K_s(d, L, D, H, C_B, n):
     C_B = _arr(C_B)
     n = _arr(n)
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return 12*C_B*D*D*d*(L/D)**n/H**3
+        return 12*C_B*(D*D)*d*(L/D)**n/H**3
 
 
 def group_tau_f(eta, d, H, E_B, mu0, alpha_L, delta_L):

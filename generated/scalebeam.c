@@ -68,7 +68,7 @@ void sb_rbar_array(long sb_count, const double *psi, long psi_stride, const doub
     }
 }
 
-/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 50. */
+/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 65. */
 double sb_drbar_dpsi(double psi, double eta) {
     const double x0 = 1.0/eta;
     const double x1 = -x0;
@@ -85,7 +85,14 @@ double sb_drbar_dpsi(double psi, double eta) {
     const double x12 = eta*psi*x7*x8 - x6*x9;
     const double x13 = x0*x2 + x12;
     const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
-    return (-x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14))/hypot(x11, x13);
+    const double x15 = -x12;
+    const double x16 = 2*x14;
+    return ((eta < 2) ? (
+   (x11*x14*x15 + (1.0/2.0)*x13*(-x1 - x10*x16))/hypot(x11, x13)
+)
+: (
+   (1.0/2.0)*(-psi*x10*x14 + x13 + x15*x16)/hypot(-eta*x10 + 1, -eta*x15 + (1.0/2.0)*psi)
+));
 }
 
 void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *drbar_dpsi) {
@@ -94,36 +101,52 @@ void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, cons
     }
 }
 
-/* ∂²r̄/∂ψ². Ops after CSE: 94. */
+/* ∂²r̄/∂ψ². Ops after CSE: 142. */
 double sb_d2rbar_dpsi2(double psi, double eta) {
     const double x0 = 1.0/eta;
     const double x1 = (1.0/2.0)*psi;
-    const double x2 = cos(x1);
-    const double x3 = sin(x1);
-    const double x4 = 3 - 4*(x3*x3);
-    const double x5 = psi*x3;
-    const double x6 = (x2*x2);
+    const double x2 = sin(x1);
+    const double x3 = 3 - 4*(x2*x2);
+    const double x4 = psi*x2;
+    const double x5 = cos(x1);
+    const double x6 = (x5*x5);
     const double x7 = 4*x6 - 3;
-    const double x8 = psi*x2;
+    const double x8 = psi*x5;
     const double x9 = eta*x8;
     const double x10 = x9 + 1;
     const double x11 = 1 - x9;
     const double x12 = sqrt(x10*x11);
-    const double x13 = eta*x2*x4*x5 + x12*x2*x7;
+    const double x13 = eta*x3*x4*x5 + x12*x5*x7;
     const double x14 = -x0 + x13;
     const double x15 = eta*psi*x6*x7;
-    const double x16 = -psi*x0 + 2*x12*x3*x4 - 2*x15;
+    const double x16 = -psi*x0 + 2*x12*x2*x3 - 2*x15;
     const double x17 = (x14*x14) + (1.0/4.0)*(x16*x16);
-    const double x18 = x12*x3*x4 - x15;
-    const double x19 = -2*x2 + x5;
-    const double x20 = eta/x12;
-    const double x21 = x19*x20 + 3;
-    const double x22 = (x21*x21);
-    const double x23 = 4*x22;
-    const double x24 = x0 + x13*(-x19*x20 - 3);
-    const double x25 = x14*x18;
-    const double x26 = x20*((eta*eta)*psi*(x19*x19)*x2/(x10*x11) - 4*x3 - x8);
-    return (1.0/16.0)*(-x13*x14*x23 - 2*x16*(x13*x26 + x18*x22) + (x18*x18)*x23 + 4*(x24*x24) + 4*x25*x26 - pow(x16*x24 + 2*x21*x25, 2)/x17)/sqrt(x17);
+    const double x18 = -x12*x2*x3 + x15;
+    const double x19 = -x18;
+    const double x20 = x4 - 2*x5;
+    const double x21 = 1.0/x12;
+    const double x22 = eta*x21;
+    const double x23 = x20*x22 + 3;
+    const double x24 = (x23*x23);
+    const double x25 = 4*x24;
+    const double x26 = x0 + x13*(-x20*x22 - 3);
+    const double x27 = eta*x19;
+    const double x28 = x21*((eta*eta)*psi*(x20*x20)*x5/(x10*x11) - 4*x2 - x8);
+    const double x29 = x27*x28;
+    const double x30 = x19*x24;
+    const double x31 = eta*x13;
+    const double x32 = x28*x31;
+    const double x33 = 2*x19;
+    const double x34 = 1 - x31;
+    const double x35 = (1.0/2.0)*psi - x27;
+    const double x36 = (1.0/8.0)*psi;
+    const double x37 = -x21*(-eta*x1*x2 + eta*x5) + 3.0/2.0;
+    return ((eta < 2) ? (
+   (1.0/16.0)*(-x13*x14*x25 + 4*x14*x29 - 2*x16*(x30 + x32) + (x19*x19)*x25 + 4*(x26*x26) - pow(x14*x23*x33 + x16*x26, 2)/x17)/sqrt(x17)
+)
+: (
+   (-1.0/4.0*eta*pow(-psi*x13*x37 + x0*x1 + x18 + x33*x37, 2)/((x34*x34) + (x35*x35)) + (1.0/4.0)*x0 - 1.0/2.0*x13*x23 + (1.0/4.0)*x13*x24 - 1.0/4.0*x29 + x30*x36 + x32*x36)/hypot(x34, x35)
+));
 }
 
 void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *d2rbar_dpsi2) {
@@ -155,7 +178,7 @@ void sb_dlock_residual_dpsi_array(long sb_count, const double *psi, long psi_str
     }
 }
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 56. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 70. */
 void sb_kinematics(double psi, double eta, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = cos(x0);
@@ -174,10 +197,17 @@ void sb_kinematics(double psi, double eta, double *theta, double *dtheta_dpsi, d
     const double x14 = x0*x6 + x13;
     const double x15 = hypot(x12, x14);
     const double x16 = x5 + 3.0/2.0;
+    const double x17 = -x13;
+    const double x18 = 2*x16;
     *theta = -x0 + asin(x2);
     *dtheta_dpsi = -x5 - 1.0/2.0;
     *rbar = x15;
-    *drbar_dpsi = (-x12*x13*x16 + (1.0/2.0)*x14*(-2*x11*x16 - x7))/x15;
+    *drbar_dpsi = ((eta < 2) ? (
+   (x12*x16*x17 + (1.0/2.0)*x14*(-x11*x18 - x7))/x15
+)
+: (
+   (1.0/2.0)*(-psi*x11*x16 + x14 + x17*x18)/hypot(-eta*x11 + 1, -eta*x17 + x0)
+));
 }
 
 void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi) {
@@ -234,7 +264,7 @@ void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const 
     }
 }
 
-/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 55. */
+/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 74. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f) {
     const double x0 = 1.0/eta;
     const double x1 = (1.0/2.0)*psi;
@@ -251,7 +281,14 @@ double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau
     const double x12 = x2*x4*x6 + x5*x8;
     const double x13 = -x11 - x12;
     const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    return psidot*tau_f*pow((1.0/2.0)*x10*(-x11 - 2*x12*x14) - x13*x14*x9, 2)/((x10*x10) + (x13*x13));
+    const double x15 = -x9;
+    const double x16 = 2*x14;
+    return psidot*tau_f*((eta < 2) ? (
+   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
+)
+: (
+   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
+));
 }
 
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian) {
@@ -260,7 +297,7 @@ void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_st
     }
 }
 
-/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 68. */
+/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 87. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m) {
     const double x0 = 1.0/eta;
     const double x1 = (1.0/2.0)*psi;
@@ -277,8 +314,15 @@ double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f
     const double x12 = x2*x4*x6 + x5*x8;
     const double x13 = -x11 - x12;
     const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    const double x15 = pow((1.0/2.0)*x10*(-x11 - 2*x12*x14) - x13*x14*x9, 2)/((x10*x10) + (x13*x13));
-    return psidot*tau_f*x15*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x15 + 1, (1.0/2.0)*m - 1.0/2.0));
+    const double x15 = -x9;
+    const double x16 = 2*x14;
+    const double x17 = ((eta < 2) ? (
+   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
+)
+: (
+   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
+));
+    return psidot*tau_f*x17*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x17 + 1, (1.0/2.0)*m - 1.0/2.0));
 }
 
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau) {
@@ -287,7 +331,7 @@ void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stri
     }
 }
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 65. */
+/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 84. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m) {
     const double x0 = 1.0/eta;
     const double x1 = (1.0/2.0)*psi;
@@ -304,7 +348,14 @@ double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double 
     const double x12 = x2*x4*x6 + x5*x8;
     const double x13 = -x11 - x12;
     const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    return mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*pow((1.0/2.0)*x10*(-x11 - 2*x12*x14) - x13*x14*x9, 2)/((x10*x10) + (x13*x13)) + 1, (1.0/2.0)*m - 1.0/2.0);
+    const double x15 = -x9;
+    const double x16 = 2*x14;
+    return mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*((eta < 2) ? (
+   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
+)
+: (
+   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
+)) + 1, (1.0/2.0)*m - 1.0/2.0);
 }
 
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau) {
@@ -313,7 +364,7 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
     }
 }
 
-/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 69. */
+/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 87. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = cos(x0);
@@ -333,7 +384,14 @@ double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psi
     const double x15 = x1*x10*x6 + x11*x2;
     const double x16 = -x14 - x15;
     const double x17 = x7 + 3.0/2.0;
-    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x4*pow(-x12*x16*x17 + (1.0/2.0)*x13*(-x14 - 2*x15*x17), 2)/((x13*x13) + (x16*x16));
+    const double x18 = -x12;
+    const double x19 = 2*x17;
+    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x4*((eta < 2) ? (
+   pow((1.0/2.0)*x13*(-x14 - x15*x19) + x16*x17*x18, 2)/((x13*x13) + (x16*x16))
+)
+: (
+   (1.0/4.0)*pow(-psi*x15*x17 + x13 + x18*x19, 2)/(pow(-eta*x15 + 1, 2) + pow(-eta*x18 + x0, 2))
+));
 }
 
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian) {
@@ -342,7 +400,7 @@ void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_st
     }
 }
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 82. */
+/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 100. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = cos(x0);
@@ -362,8 +420,15 @@ double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psido
     const double x15 = x1*x10*x6 + x11*x2;
     const double x16 = -x14 - x15;
     const double x17 = x7 + 3.0/2.0;
-    const double x18 = pow(-x12*x16*x17 + (1.0/2.0)*x13*(-x14 - 2*x15*x17), 2)/((x13*x13) + (x16*x16));
-    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x18*x4*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x18 + 1, (1.0/2.0)*m - 1.0/2.0));
+    const double x18 = -x12;
+    const double x19 = 2*x17;
+    const double x20 = ((eta < 2) ? (
+   pow((1.0/2.0)*x13*(-x14 - x15*x19) + x16*x17*x18, 2)/((x13*x13) + (x16*x16))
+)
+: (
+   (1.0/4.0)*pow(-psi*x15*x17 + x13 + x18*x19, 2)/(pow(-eta*x15 + 1, 2) + pow(-eta*x18 + x0, 2))
+));
+    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x20*x4*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x20 + 1, (1.0/2.0)*m - 1.0/2.0));
 }
 
 void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_total_carreau) {
@@ -387,7 +452,7 @@ void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, 
     }
 }
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 86. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 109. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = cos(x0);
@@ -408,15 +473,31 @@ void sb_state_carreau(double psi, double eta, double theta0, double psidot, doub
     const double x16 = x0*x8 + x15;
     const double x17 = hypot(x14, x16);
     const double x18 = x6 + 3.0/2.0;
-    const double x19 = -x14*x15*x18 + (1.0/2.0)*x16*(-2*x13*x18 - x9);
-    const double x20 = -theta0 - x3;
-    const double x21 = ((x20) < 0 ? 0.0 : 1.0);
-    const double x22 = (x19*x19)/((x14*x14) + (x16*x16));
+    const double x19 = -x15;
+    const double x20 = 2*x18;
+    const double x21 = x14*x18*x19 + (1.0/2.0)*x16*(-x13*x20 - x9);
+    const double x22 = eta < 2;
+    const double x23 = -eta*x13 + 1;
+    const double x24 = -eta*x19 + x0;
+    const double x25 = -psi*x13*x18 + x16 + x19*x20;
+    const double x26 = -theta0 - x3;
+    const double x27 = ((x26) < 0 ? 0.0 : 1.0);
+    const double x28 = ((x22) ? (
+   (x21*x21)/((x14*x14) + (x16*x16))
+)
+: (
+   (1.0/4.0)*(x25*x25)/((x23*x23) + (x24*x24))
+));
     *theta = -x3;
     *dtheta_dpsi = x7;
     *rbar = x17;
-    *drbar_dpsi = x19/x17;
-    *Mbar = K_s*x20*x21*x7 + psi + psidot*tau_f*x21*x22*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x22 + 1, (1.0/2.0)*m - 1.0/2.0));
+    *drbar_dpsi = ((x22) ? (
+   x21/x17
+)
+: (
+   (1.0/2.0)*x25/hypot(x23, x24)
+));
+    *Mbar = K_s*x26*x27*x7 + psi + psidot*tau_f*x27*x28*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x28 + 1, (1.0/2.0)*m - 1.0/2.0));
 }
 
 void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar) {
