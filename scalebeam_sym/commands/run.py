@@ -1,0 +1,74 @@
+"""scalebeam run [SCENE.toml] [--json] [--out DIR]: simulate a scene (default: built-in).
+
+With --json one JSON object goes to stdout; with --out the files the scene's
+``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR atomically,
+all or none.  Invalid scenes end in one line on stderr and exit code 2.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="simulate a scene: ramp or sine bending (default scene "
+                       "when none is given)")
+    p.add_argument("scene", nargs="?", default=None,
+                   help="scene TOML file or built-in name (default, sine, dry, ramp_carreau)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
+    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    return p
+
+
+def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
+    """The files of a run, rendered in memory (nothing touches the disk here)."""
+    files: dict[Path, bytes | str] = {}
+    stem = result.scene
+    if "json" in write:
+        files[out_dir / f"{stem}.json"] = result.to_json(indent=1) + "\n"
+    if "csv" in write:
+        files[out_dir / f"{stem}.csv"] = result.to_csv()
+    if "png" in write:
+        from ..plots import render_png
+
+        files[out_dir / f"{stem}.png"] = render_png(result)
+    return files
+
+
+def _summary(result) -> str:
+    d = result.to_dict()
+    lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"]
+    keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
+            "RED_quarter", "RED_cycle", "error_estimate", "converged")
+    for k in keys:
+        if k in d:
+            val = d[k]
+            lines.append(f"  {k:<15} {val:.12g}" if isinstance(val, float) else
+                         f"  {k:<15} {val}")
+    for n in d["notes"]:
+        lines.append(f"  note: {n}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ..io import atomic_write_many
+    from ..scene import load_scene
+    from ..simulate import run as simulate
+
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out = {args.out!r} is not a directory")
+    scene = load_scene(args.scene)
+    result = simulate(scene, backend=args.backend)
+    written = []
+    if out_dir is not None:
+        written = atomic_write_many(output_files(result, scene.write, out_dir))
+    if args.json:
+        print(result.to_json())
+    else:
+        print(_summary(result))
+        for path in written:
+            print(f"  wrote {path}")
+    return 0

@@ -1,0 +1,339 @@
+"""Stored energy U_el, dissipated work W_D, RED = W_D/(U_el + W_D) and β = U_el/W_D.
+
+All functions take arrays of dimensionless groups (broadcast together: one entry per
+parameter point) and return arrays; nothing loops over points in Python.
+
+* Ramp (constant ψ̇ from 0 to ψ_end): U_el = Ū_bending(ψ_end) + Ū_scales(ψ_end)·H and
+  W_D = ∫_{ψ_e}^{ψ_end} M̄_fluid dψ.  For a Newtonian film M̄_fluid = τ_f ψ̇ r̄'², so
+  W_D = τ_f ψ̇ G(η, θ0, ψ_end) with the geometry integral G = ∫ r̄'² dψ computed once per
+  distinct geometry and reused for every (α_L, δ_L, μ0, E_B, ψ̇) point.
+* Sine ψ = A sin(Ωt): with φ = Ωt, W_D over the loading quarter is
+  ∫_{φ_e}^{π/2} M̄_fluid(A sin φ, AΩ cos φ)·A cos φ dφ (Newtonian: τ_f Ω G_s(η, θ0, A)
+  with G_s = A² ∫ cos²φ r̄'(A sin φ)² dφ); the unloading quarter is the same integral with
+  ψ̇ → −ψ̇.  RED_quarter = W_q/(U_el(A) + W_q) is the paper's Fig. 7 quantity;
+  RED_cycle = W_cycle/(U_el(A) + W_cycle) uses the dissipation of a whole cycle and the
+  peak stored energy (the model has no memory, so every cycle dissipates the same).
+
+Integrals start at engagement (ψ_e, φ_e) and use :func:`quadrature.integrate` with the
+mesh graded toward the locking singularity.  Scales that never engage (θ0 ≥ θ(ψ_end))
+give W_D = 0 and RED = 0 exactly.  :func:`published_trapezoid_red` ports the authors'
+method (trapezoid on uniform points, MATLAB heaviside(0) = 0.5) for comparisons.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..backends import get_backend
+from .quadrature import integrate
+from .roots import psi_engage, psi_lock
+
+FLUID_MODELS = ("newtonian", "carreau")
+
+
+@dataclass
+class RampEnergy:
+    """Energies of ramp loads, one entry per parameter point."""
+
+    U_el: np.ndarray
+    W_D: np.ndarray
+    RED: np.ndarray
+    beta: np.ndarray
+    psi_engage: np.ndarray
+    engaged: np.ndarray
+    #: absolute error estimates of W_D and of RED; whether W_D met its tolerance
+    W_D_error: np.ndarray
+    RED_error: np.ndarray
+    converged: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+
+@dataclass
+class SineEnergy:
+    """Energies of sine loads over the first quarter and a whole cycle, per point."""
+
+    U_peak: np.ndarray
+    W_quarter: np.ndarray
+    W_cycle: np.ndarray
+    RED_quarter: np.ndarray
+    RED_cycle: np.ndarray
+    psi_engage: np.ndarray
+    engaged: np.ndarray
+    W_quarter_error: np.ndarray
+    W_cycle_error: np.ndarray
+    RED_quarter_error: np.ndarray
+    RED_cycle_error: np.ndarray
+    converged: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+
+def _unique_rows(*arrays: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+    stacked = np.stack([np.ravel(a) for a in arrays], axis=1)
+    uniq, inverse = np.unique(stacked, axis=0, return_inverse=True)
+    return [uniq[:, i] for i in range(uniq.shape[1])], inverse.reshape(-1)
+
+
+def engagement(eta, theta0, psi_end, backend: str = "numpy"):
+    """(engaged, ψ_e): engaged iff θ0 < θ(ψ_end); ψ_e = NaN where never engaged."""
+    be = get_backend(backend)
+    eta, theta0, psi_end = np.broadcast_arrays(*(np.asarray(x, float) for x in
+                                                 (eta, theta0, psi_end)))
+    engaged = theta0 < be.theta(psi_end, eta)
+    psi_e = np.full(eta.shape, np.nan)
+    psi_e[engaged & (theta0 == 0)] = 0.0  # θ(0) = 0: no root search needed
+    todo = engaged & (theta0 != 0)
+    if todo.any():
+        # one root per distinct (η, θ0): sweeps over fluid parameters repeat geometries
+        (u_eta, u_th), inv = _unique_rows(eta[todo], theta0[todo])
+        psi_e[todo] = np.asarray(psi_engage(u_eta, u_th, backend))[inv]
+    return engaged, psi_e
+
+
+def stored_energy(psi, eta=None, theta0=None, K_s=None, scales: bool = True,
+                  backend: str = "numpy") -> np.ndarray:
+    """U_el(ψ) = Ū_bending + Ū_scales·H(θ − θ0) (scales term only if ``scales``)."""
+    be = get_backend(backend)
+    u = np.asarray(be.U_bending(psi), float)
+    if scales:
+        on = theta0 <= be.theta(psi, eta)
+        u = u + np.where(on, be.U_scales(psi, eta, theta0, K_s), 0.0)
+    return u
+
+
+def _red(U, W, W_err):
+    total = U + W
+    with np.errstate(divide="ignore", invalid="ignore"):
+        red = np.where(W > 0, W / total, 0.0)
+        beta = np.where(W > 0, U / W, np.inf)
+        red_err = np.where(W > 0, U / total**2 * W_err, 0.0)
+    return red, beta, red_err
+
+
+# ---------------------------------------------------------------- ramp
+def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
+                           backend: str = "numpy"):
+    """G = ∫_{ψ_e}^{ψ_end} r̄'² dψ per point (0 where never engaged): (G, error, converged).
+
+    Evaluated on distinct (η, θ0, ψ_end) only; W_D(Newtonian ramp) = τ_f ψ̇ G.
+    """
+    be = get_backend(backend)
+    (u_eta, u_th, u_end), inv = _unique_rows(eta, theta0, psi_end)
+    engaged, psi_e = engagement(u_eta, u_th, u_end, backend)
+    a = np.where(engaged, psi_e, u_end)
+    c = psi_lock(u_eta, backend) - u_end
+    res = integrate(lambda x, e: be.Mbar_fluid_newtonian(x, e, 1.0, 1.0), a, u_end,
+                    args=(u_eta,), rtol=rtol, singular_distance=c)
+    shape = np.broadcast_shapes(*(np.shape(x) for x in (eta, theta0, psi_end)))
+    out = [np.asarray(v)[inv].reshape(shape) for v in (res.value, res.error, res.converged)]
+    return out[0], out[1], out[2], {"distinct_geometries": int(u_eta.size),
+                                    "integrand_calls": res.n_calls,
+                                    "integrand_evals": res.n_evals}
+
+
+def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
+                tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
+                rtol: float = 1e-10, backend: str = "numpy") -> RampEnergy:
+    """U_el, W_D, RED, β of ramps to ψ_end at ψ̇, vectorized over the broadcast inputs.
+
+    ``fluid`` None means a dry beam (W_D = 0); "newtonian" uses the separable form;
+    "carreau" integrates M̄_fluid_carreau adaptively at every distinct point.
+    """
+    be = get_backend(backend)
+    if fluid is not None and not scales:
+        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
+    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
+        eta, theta0, psidot, psi_end, K_s,
+        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
+        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
+    eta, theta0, psidot, psi_end, K_s, tau_f, tau_c, mu_ratio, m = arrays
+    shape = eta.shape
+    if scales:
+        engaged, psi_e = engagement(eta, theta0, psi_end, backend)
+    else:
+        engaged, psi_e = np.zeros(shape, bool), np.full(shape, np.nan)
+    U = stored_energy(psi_end, eta, theta0, K_s, scales, backend)
+    stats: dict = {}
+    if fluid is None:
+        W = np.zeros(shape)
+        W_err = np.zeros(shape)
+        conv = np.ones(shape, bool)
+    elif fluid == "newtonian":
+        G, G_err, conv, stats = ramp_geometry_integral(eta, theta0, psi_end, rtol, backend)
+        W = tau_f * psidot * G
+        W_err = np.abs(tau_f * psidot) * G_err
+    elif fluid == "carreau":
+        cols, inv = _unique_rows(eta, theta0, psidot, psi_end, tau_f, tau_c, mu_ratio, m)
+        u_eta, u_th, u_pd, u_end, u_tf, u_tc, u_mr, u_m = cols
+        u_eng, u_pe = engagement(u_eta, u_th, u_end, backend)
+        a = np.where(u_eng, u_pe, u_end)
+        c = psi_lock(u_eta, backend) - u_end
+        res = integrate(be.Mbar_fluid_carreau, a, u_end,
+                        args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol,
+                        singular_distance=c)
+        W = res.value[inv].reshape(shape)
+        W_err = res.error[inv].reshape(shape)
+        conv = res.converged[inv].reshape(shape)
+        stats = {"distinct_points": int(u_eta.size), "integrand_calls": res.n_calls,
+                 "integrand_evals": res.n_evals}
+    else:
+        raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")
+    W = np.where(engaged, W, 0.0)
+    W_err = np.where(engaged, W_err, 0.0)
+    red, beta, red_err = _red(U, W, W_err)
+    return RampEnergy(U, W, red, beta, psi_e, engaged, W_err, red_err, conv, stats)
+
+
+def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = "newtonian",
+             tau_c=None, mu_ratio=None, m=None, rtol: float = 1e-10,
+             backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
+    """(RED, error estimate) of ramps, vectorized over group arrays (benchmark entry)."""
+    e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=fluid, tau_f=tau_f, tau_c=tau_c,
+                    mu_ratio=mu_ratio, m=m, rtol=rtol, backend=backend)
+    return e.RED, e.RED_error
+
+
+# ---------------------------------------------------------------- sine
+def _sine_integrand(be, fluid: str, sign: float):
+    """M̄_fluid(A sin φ, sAΩ cos φ)·sA cos φ: M̄_fluid ψ̇ dt written in φ = Ωt."""
+    if fluid == "newtonian":
+        def f(phi, eta, A, om, tau_f, *_):
+            cos = np.cos(phi)
+            return be.Mbar_fluid_newtonian(A * np.sin(phi), eta, sign * A * om * cos,
+                                           tau_f) * (sign * A * cos)
+    else:
+        def f(phi, eta, A, om, tau_f, tau_c, mu_ratio, m):
+            cos = np.cos(phi)
+            return be.Mbar_fluid_carreau(A * np.sin(phi), eta, sign * A * om * cos, tau_f,
+                                         tau_c, mu_ratio, m) * (sign * A * cos)
+    return f
+
+
+def _lock_phase_distance(eta, A, backend):
+    # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2.
+    return np.arccosh(np.maximum(psi_lock(eta, backend) / A, 1.0))
+
+
+def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newtonian",
+                tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
+                rtol: float = 1e-10, backend: str = "numpy") -> SineEnergy:
+    """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point."""
+    be = get_backend(backend)
+    if fluid is not None and not scales:
+        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
+    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
+        eta, theta0, amplitude, omega, K_s,
+        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
+        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
+    eta, theta0, A, om, K_s, tau_f, tau_c, mu_ratio, m = arrays
+    shape = eta.shape
+    if scales:
+        engaged, psi_e = engagement(eta, theta0, A, backend)
+    else:
+        engaged, psi_e = np.zeros(shape, bool), np.full(shape, np.nan)
+    U = stored_energy(A, eta, theta0, K_s, scales, backend)
+    zeros = np.zeros(shape)
+    stats: dict = {}
+    if fluid is None:
+        Wq, Wu, eq, eu, conv = zeros, zeros, zeros, zeros, np.ones(shape, bool)
+    elif fluid in FLUID_MODELS:
+        if fluid == "newtonian":
+            # Separable: W = τ_f Ω · G_s(η, θ0, A); integrate G_s on distinct geometries.
+            cols, inv = _unique_rows(eta, theta0, A)
+            u_eta, u_th, u_A = cols
+            pars = (u_eta, u_A, np.ones_like(u_A), np.ones_like(u_A))
+        else:
+            cols, inv = _unique_rows(eta, theta0, A, om, tau_f, tau_c, mu_ratio, m)
+            u_eta, u_th, u_A = cols[:3]
+            pars = (u_eta, u_A, *cols[3:])
+        u_eng, u_pe = engagement(u_eta, u_th, u_A, backend)
+        phi_e = np.where(u_eng, np.arcsin(np.clip(np.nan_to_num(u_pe) / u_A, 0.0, 1.0)),
+                         np.pi / 2)
+        c = _lock_phase_distance(u_eta, u_A, backend)
+        up = integrate(_sine_integrand(be, fluid, 1.0), phi_e, np.pi / 2, args=pars,
+                       rtol=rtol, singular_distance=c)
+        down = integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
+                         rtol=rtol, singular_distance=c)
+        # ∫ M̄ ψ̇ dt = ∫ M̄·A cos φ dφ; Newtonian G_s was taken at Ω = τ_f = 1.
+        if fluid == "newtonian":
+            scale = tau_f * om
+            Wq, Wu = scale * up.value[inv].reshape(shape), scale * down.value[inv].reshape(shape)
+            eq = np.abs(scale) * up.error[inv].reshape(shape)
+            eu = np.abs(scale) * down.error[inv].reshape(shape)
+        else:
+            Wq, Wu = up.value[inv].reshape(shape), down.value[inv].reshape(shape)
+            eq, eu = up.error[inv].reshape(shape), down.error[inv].reshape(shape)
+        conv = (up.converged & down.converged)[inv].reshape(shape)
+        stats = {"distinct_points": int(u_eta.size),
+                 "integrand_calls": up.n_calls + down.n_calls,
+                 "integrand_evals": up.n_evals + down.n_evals}
+    else:
+        raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")
+    Wq = np.where(engaged, Wq, 0.0)
+    Wc = np.where(engaged, Wq + Wu, 0.0)
+    eq = np.where(engaged, eq, 0.0)
+    ec = np.where(engaged, eq + eu, 0.0)
+    red_q, _, red_q_err = _red(U, Wq, eq)
+    red_c, _, red_c_err = _red(U, Wc, ec)
+    return SineEnergy(U, Wq, Wc, red_q, red_c, psi_e, engaged, eq, ec, red_q_err, red_c_err,
+                      conv, stats)
+
+
+def red_sine_quarter(eta, theta0, amplitude, omega, K_s, tau_f, *, fluid: str = "newtonian",
+                     tau_c=None, mu_ratio=None, m=None, rtol: float = 1e-10,
+                     backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
+    """(RED over the first quarter, error estimate), vectorized (benchmark entry)."""
+    e = sine_energy(eta, theta0, amplitude, omega, K_s, fluid=fluid, tau_f=tau_f, tau_c=tau_c,
+                    mu_ratio=mu_ratio, m=m, rtol=rtol, backend=backend)
+    return e.RED_quarter, e.RED_quarter_error
+
+
+# ---------------------------------------------------------------- published method
+def _matlab_heaviside(x):
+    return np.where(x > 0, 1.0, np.where(x == 0, 0.5, 0.0))
+
+
+def published_trapezoid_red(eta, theta0, K_s, tau_f, *, kind: str = "ramp", psidot=1.0,
+                            psi_end=None, amplitude=None, omega=None, fluid: str = "newtonian",
+                            tau_c=None, mu_ratio=None, m=None, points: int | None = None,
+                            backend: str = "numpy") -> np.ndarray:
+    """The authors' RED: trapz(ψ, M̄_fluid)/trapz(ψ, M̄_total) on uniform samples.
+
+    Ramp: ψ = linspace(0, ψ_end, points=100).  Sine (first quarter): t = linspace(0, T/4,
+    points=200), ψ = A sin(Ωt), ψ̇ = AΩ cos(Ωt).  MATLAB's heaviside(0) = 0.5 is used.
+    Vectorized: parameters broadcast, samples run along a trailing axis.
+    """
+    be = get_backend(backend)
+    if kind == "ramp":
+        n = points or 100
+        e = np.asarray(eta, float)
+        pe = 0.9 / e if psi_end is None else np.asarray(psi_end, float)
+        s = np.linspace(0.0, 1.0, n)
+        psi = np.asarray(pe)[..., None] * s
+        pdot = np.asarray(psidot, float)[..., None] * np.ones_like(psi)
+    elif kind == "sine":
+        n = points or 200
+        e = np.asarray(eta, float)
+        A = 0.9 / e if amplitude is None else np.asarray(amplitude, float)
+        om = np.asarray(omega, float)
+        T = 2 * np.pi / om
+        t = (T / 4)[..., None] * np.linspace(0.0, 1.0, n)
+        psi = np.asarray(A)[..., None] * np.sin(om[..., None] * t)
+        pdot = np.asarray(A)[..., None] * om[..., None] * np.cos(om[..., None] * t)
+    else:
+        raise ValueError(f"kind must be 'ramp' or 'sine', got {kind!r}")
+    ex = lambda v: np.asarray(v, float)[..., None]  # noqa: E731
+    eta_, th0 = ex(eta), ex(theta0)
+    Hv = _matlab_heaviside(be.theta(psi, eta_) - th0)
+    if fluid == "newtonian":
+        Mf = be.Mbar_fluid_newtonian(psi, eta_, pdot, ex(tau_f))
+    else:
+        Mf = be.Mbar_fluid_carreau(psi, eta_, pdot, ex(tau_f), ex(tau_c), ex(mu_ratio), ex(m))
+    Mf = Mf * Hv
+    Mt = be.Mbar_bending(psi) + be.Mbar_scales(psi, eta_, th0, ex(K_s)) * Hv + Mf
+    return np.trapezoid(Mf, psi, axis=-1) / np.trapezoid(Mt, psi, axis=-1)
+
+
+__all__ = ["RampEnergy", "SineEnergy", "engagement", "stored_energy", "ramp_geometry_integral",
+           "ramp_energy", "red_ramp", "sine_energy", "red_sine_quarter",
+           "published_trapezoid_red", "FLUID_MODELS"]

@@ -1,0 +1,209 @@
+"""Quadrature vectorized over parameter points: fixed Gauss–Legendre and adaptive Gauss–Kronrod.
+
+Every integral here is a batch: P intervals [a_p, b_p] with P parameter sets, and the
+integrand is called once per refinement round on a (intervals × nodes) array, never in a
+Python loop over points.  The integrand signature is ``f(x, *args)`` where ``x`` has shape
+(K, n) and each ``args[i]`` has shape (K, 1): the parameters of the interval's owner.
+
+:func:`integrate` is the adaptive, tolerance-driven integrator (Gauss–Kronrod 7–15 with
+bisection).  Its starting mesh is graded geometrically toward ``b`` when a singularity of
+the integrand is known to sit a distance ``c`` beyond ``b`` (W_D grows like
+1/(1 − ψ/ψ_lock) toward locking), so that each sub-interval is a fixed fraction of its
+distance to the singularity and Kronrod converges geometrically.  Callers put the
+engagement point ψ_e at ``a``: no interval ever straddles the Heaviside jump.
+
+Error estimate: Σ|K15 − G7| over the sub-intervals.  This is the error of the 7-point
+Gauss rule, so it bounds the (much smaller) error of the returned 15-point Kronrod value
+from above; it is reported as is (conservative), and ``converged`` says whether it met
+``max(atol, rtol·|value|)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+# Gauss–Kronrod 15-point nodes on [-1, 1] (x ≥ 0 half, QUADPACK qk15) and weights.
+_XGK = np.array([
+    0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+    0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+    0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+    0.207784955007898467600689403773245, 0.000000000000000000000000000000000])
+_WGK = np.array([
+    0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+    0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+    0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+    0.204432940075298892414161999234649, 0.209482141084727828012999174891714])
+_WG = np.array([
+    0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+    0.381830050505118944950369775488975, 0.417959183673469387755102040816327])
+
+KRONROD_NODES = np.concatenate([-_XGK[:-1], _XGK[::-1]])  # ascending, 15 nodes
+KRONROD_WEIGHTS = np.concatenate([_WGK[:-1], _WGK[::-1]])
+#: indices of the 7 Gauss nodes inside the 15 Kronrod nodes, and their weights
+_GAUSS_IDX = np.array([1, 3, 5, 7, 9, 11, 13])
+GAUSS7_WEIGHTS = np.concatenate([_WG[:-1], _WG[::-1]])
+
+
+@dataclass
+class QuadResult:
+    """Integrals of a batch: value, error estimate, whether each met its tolerance."""
+
+    value: np.ndarray
+    error: np.ndarray
+    converged: np.ndarray
+    n_intervals: np.ndarray
+    #: integrand calls (one per refinement round) and integrand evaluations in total
+    n_calls: int
+    n_evals: int
+
+    @property
+    def all_converged(self) -> bool:
+        return bool(np.all(self.converged))
+
+
+@lru_cache(maxsize=64)
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights of the n-point Gauss–Legendre rule on [-1, 1]."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
+def _as_batch(a, b, args) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], tuple]:
+    arrays = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float),
+                                 *(np.asarray(x, float) for x in args))
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(x).reshape(-1) for x in arrays]
+    return flat[0], flat[1], flat[2:], shape
+
+
+def fixed_gauss(f: Callable, a, b, n: int = 20, args: tuple = ()) -> np.ndarray:
+    """∫_a^b f with the n-point Gauss–Legendre rule, one call on a (points × n) array."""
+    a, b, pars, shape = _as_batch(a, b, args)
+    x, w = gauss_legendre(n)
+    mid, half = 0.5 * (a + b), 0.5 * (b - a)
+    vals = f(mid[:, None] + half[:, None] * x, *(p[:, None] for p in pars))
+    vals = np.broadcast_to(vals, (a.size, n))
+    return (half * (vals @ w)).reshape(shape)
+
+
+def graded_mesh(a, b, c, n: int) -> np.ndarray:
+    """Break points (points × n+1) from a to b, geometric in the distance to b + c.
+
+    ``c`` > 0 is the distance beyond ``b`` of the nearest singularity; c = inf gives a
+    uniform mesh.  Each sub-interval then spans the same fraction of its distance to the
+    singularity.
+    """
+    a, b, c = np.broadcast_arrays(*(np.asarray(v, float).reshape(-1) for v in (a, b, c)))
+    k = np.arange(n + 1) / n
+    uniform = a[:, None] + (b - a)[:, None] * k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_a = (b - a) + c
+        ratio = c / s_a
+        geometric = (b + c)[:, None] - s_a[:, None] * ratio[:, None] ** k
+    use_geo = np.isfinite(c) & (c > 0) & (ratio < 0.5)
+    mesh = np.where(use_geo[:, None], geometric, uniform)
+    mesh[:, 0], mesh[:, -1] = a, b
+    return mesh
+
+
+#: sub-intervals per integrand call: bounds the temporaries of the generated code
+#: (~1e6 nodes) while keeping every call a large vectorized batch
+CHUNK = 65536
+
+
+def _kronrod(f, lo, hi, pars, owner):
+    if lo.size > CHUNK:
+        parts = [_kronrod(f, lo[i:i + CHUNK], hi[i:i + CHUNK], pars, owner[i:i + CHUNK])
+                 for i in range(0, lo.size, CHUNK)]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    x = mid[:, None] + half[:, None] * KRONROD_NODES
+    vals = f(x, *(p[owner][:, None] for p in pars))
+    vals = np.broadcast_to(np.asarray(vals, float), x.shape)
+    k15 = half * (vals @ KRONROD_WEIGHTS)
+    g7 = half * (vals[:, _GAUSS_IDX] @ GAUSS7_WEIGHTS)
+    err = np.abs(k15 - g7)
+    # A non-finite integrand value is an unbounded error: the interval keeps splitting
+    # and, if it never becomes finite, the owner is reported as not converged.
+    bad = ~np.isfinite(k15)
+    err = np.where(bad, np.inf, err)
+    return k15, err
+
+
+def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
+              atol: float = 0.0, singular_distance=None, initial_intervals: int = 4,
+              max_rounds: int = 60, max_intervals: int = 4000) -> QuadResult:
+    """Adaptive ∫_a^b f(x, *args) dx for a batch of intervals, to max(atol, rtol·|value|).
+
+    ``a``, ``b`` and ``args`` broadcast to one batch shape; ``singular_distance`` (same
+    shape, or None) grades the starting mesh toward ``b`` (see :func:`graded_mesh`).
+    Each round evaluates the Kronrod rule on all new sub-intervals in one call of ``f``
+    (in blocks of :data:`CHUNK` sub-intervals for very large batches) and bisects, for every owner not yet within tolerance, the sub-intervals whose error
+    exceeds their length's share of that tolerance.
+    """
+    if not (1e-15 <= rtol < 1):
+        raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
+    a, b, pars, shape = _as_batch(a, b, args)
+    P = a.size
+    c = np.full(P, np.inf) if singular_distance is None else np.broadcast_to(
+        np.asarray(singular_distance, float), shape).reshape(-1)
+    S = max(1, int(initial_intervals))
+    mesh = graded_mesh(a, b, c, S)
+    owner = np.repeat(np.arange(P), S)
+    lo, hi = mesh[:, :-1].reshape(-1), mesh[:, 1:].reshape(-1)
+    val, err = _kronrod(f, lo, hi, pars, owner)
+    n_calls, n_evals = 1, lo.size * 15
+    length = np.abs(b - a)
+    converged = np.zeros(P, bool)
+    for _ in range(max_rounds):
+        total = np.bincount(owner, val, minlength=P)
+        total_err = np.bincount(owner, err, minlength=P)
+        tol = np.maximum(atol, rtol * np.abs(total))
+        converged = total_err <= tol
+        # Round-off floor: an error at the level of summation noise cannot shrink further.
+        floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
+        converged |= (total_err <= floor) & np.isfinite(total_err)
+        if converged.all() or lo.size >= max_intervals * max(P, 1):
+            break
+        share = np.where(length[owner] > 0, np.abs(hi - lo) / np.where(
+            length[owner] > 0, length[owner], 1.0), 1.0)
+        split = (~converged[owner]) & (err > 0.5 * tol[owner] * share)
+        # Stop splitting intervals that are already at the resolution of floating point.
+        split &= np.abs(hi - lo) > 64 * np.finfo(float).eps * np.maximum(
+            np.abs(lo), np.abs(hi))
+        if not split.any():
+            break
+        keep = ~split
+        mid = 0.5 * (lo[split] + hi[split])
+        new_lo = np.concatenate([lo[split], mid])
+        new_hi = np.concatenate([mid, hi[split]])
+        new_owner = np.concatenate([owner[split], owner[split]])
+        nv, ne = _kronrod(f, new_lo, new_hi, pars, new_owner)
+        n_calls += 1
+        n_evals += new_lo.size * 15
+        lo = np.concatenate([lo[keep], new_lo])
+        hi = np.concatenate([hi[keep], new_hi])
+        owner = np.concatenate([owner[keep], new_owner])
+        val = np.concatenate([val[keep], nv])
+        err = np.concatenate([err[keep], ne])
+    total = np.bincount(owner, val, minlength=P)
+    total_err = np.bincount(owner, err, minlength=P)
+    counts = np.bincount(owner, minlength=P)
+    return QuadResult(total.reshape(shape), total_err.reshape(shape),
+                      converged.reshape(shape), counts.reshape(shape), n_calls, n_evals)
+
+
+def trapezoid(y, x, axis: int = -1) -> np.ndarray:
+    """The trapezoid rule (the published scripts' quadrature), for comparisons."""
+    return np.trapezoid(y, x, axis=axis)
+
+
+__all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "integrate",
+           "trapezoid", "KRONROD_NODES", "KRONROD_WEIGHTS", "GAUSS7_WEIGHTS"]

@@ -1,0 +1,206 @@
+"""Sweeps: RED and the other scalar results of a scene over a grid of parameter values.
+
+``--vary KEY=START:STOP:N[:log]`` (or a dict key → 1-D array) defines one axis per key;
+the grid is their outer product.  The whole grid is evaluated at once: the scene is
+resolved with arrays (ranges checked elementwise), and the energy functions of
+:mod:`scalebeam_sym.numerics.energy` are vectorized over the points.  For a Newtonian
+fluid W_D = τ_f ψ̇ G (ramp) or τ_f Ω G_s (sine) with the geometry integral computed once
+per distinct (η, θ0, ψ_end or A): sweeping α_L, δ_L, μ0, E_B, ψ̇ or Ω/Ω_n costs one
+integral in total.  Varying a key no called effect uses is an error.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..result import jsonable
+from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
+from . import energy as en
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One sweep axis: a dotted scene key and its values."""
+
+    key: str
+    values: np.ndarray
+    log: bool = False
+
+    @property
+    def name(self) -> str:
+        return KEYS[self.key].name
+
+
+def varyable_keys(scene: Scene) -> list[str]:
+    """Bare names of the keys this scene lets a sweep vary."""
+    out = []
+    for p in NUMERIC_KEYS:
+        if p == "beam.E_sc":
+            continue  # only sets the reported ratio E_B/E_sc
+        if p in scene.used or (p in ("scales.eta", "scales.l") and
+                               ("scales.l" in scene.used or "scales.eta" in scene.used)):
+            out.append(KEYS[p].name)
+    return out
+
+
+def _key_path(name: str, scene: Scene) -> str:
+    path = name if name in KEYS else BY_NAME.get(name)
+    allowed = varyable_keys(scene)
+    if path is None or KEYS[path].name not in allowed:
+        why = ""
+        if path is not None and path in scene.ignored:
+            why = f" ({scene.ignored[path]})"
+        elif path is not None:
+            from ..scene import _ignore_reason
+
+            why = f" ({_ignore_reason(path, scene.effects, scene.fluid_model, scene.load)})"
+        raise SceneError(f"--vary {name!r} cannot be varied{why}"
+                         f"{_suggest(name, allowed) if path is None else ''}; "
+                         f"varyable keys: {', '.join(allowed)}")
+    return path
+
+
+def parse_vary(spec: str, scene: Scene) -> Axis:
+    """Parse ``KEY=START:STOP:N[:log]`` (or ``KEY=V1,V2,...``) into an :class:`Axis`."""
+    if "=" not in spec:
+        raise SceneError(f"--vary {spec!r} is not KEY=START:STOP:N[:log]")
+    name, _, rng = spec.partition("=")
+    path = _key_path(name.strip(), scene)
+    parts = rng.split(":")
+    try:
+        if len(parts) == 1:
+            values = np.array([float(x) for x in rng.split(",")])
+            return Axis(path, values)
+        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] not in ("log", "lin")):
+            raise ValueError
+        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise SceneError(f"--vary {spec!r} is not KEY=START:STOP:N[:log] (N an integer >= 1)"
+                         ) from None
+    if n < 1 or n > 10_000_000:
+        raise SceneError(f"--vary {spec!r}: N = {n} is out of range: valid range [1, 1e7]")
+    log = len(parts) == 4 and parts[3] == "log"
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise SceneError(f"--vary {spec!r}: START and STOP must be finite")
+    if log:
+        if start <= 0 or stop <= 0:
+            raise SceneError(f"--vary {spec!r}: a log axis needs START > 0 and STOP > 0")
+        values = np.geomspace(start, stop, n)
+    else:
+        values = np.linspace(start, stop, n)
+    return Axis(path, values, log)
+
+
+@dataclass
+class SweepResult:
+    """Axes (ordered, key → 1-D values) and result arrays of shape (len(ax1), len(ax2), ...)."""
+
+    scene: str
+    load: str
+    effects: list[str]
+    axes: dict[str, np.ndarray]
+    results: dict[str, np.ndarray]
+    stats: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    #: axis names spaced logarithmically (for plots)
+    log_axes: tuple[str, ...] = ()
+
+    @property
+    def main_quantity(self) -> str:
+        for k in ("RED", "RED_quarter", "U_el"):
+            if k in self.results:
+                return k
+        return next(iter(self.results))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.axes.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        return jsonable({"scene": self.scene, "load": self.load, "effects": self.effects,
+                         "axes": {k: v for k, v in self.axes.items()},
+                         "shape": list(self.shape), "results": self.results,
+                         "stats": self.stats, "notes": self.notes})
+
+    def to_csv(self) -> str:
+        """One row per grid point: the axis values, then every result."""
+        grids = np.meshgrid(*self.axes.values(), indexing="ij")
+        cols = [g.ravel() for g in grids] + [np.asarray(v, float).ravel()
+                                            for v in self.results.values()]
+        names = list(self.axes) + list(self.results)
+        rows = [",".join(names)]
+        for row in np.column_stack(cols):
+            rows.append(",".join(f"{x:.17g}" for x in row))
+        return "\n".join(rows) + "\n"
+
+
+def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
+          backend: str = "numpy") -> SweepResult:
+    """Evaluate the scene's scalar results over the grid given by ``vary``."""
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    if isinstance(vary, Mapping):
+        axes = [Axis(_key_path(k, scene), np.atleast_1d(np.asarray(v, float)))
+                for k, v in vary.items()]
+    else:
+        axes = [parse_vary(s, scene) for s in vary]
+    if not axes:
+        raise SceneError("a sweep needs at least one --vary KEY=START:STOP:N[:log]")
+    names = [a.key for a in axes]
+    if len(set(names)) != len(names):
+        raise SceneError(f"--vary: a key is given twice ({names})")
+    if {"scales.eta", "scales.l"} <= set(names):
+        raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
+    grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
+    v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
+    shape = grids[0].shape
+    fluid = scene.fluid_model if scene.has_fluid else None
+    results: dict[str, np.ndarray] = {}
+    stats: dict[str, Any] = {"points": int(np.prod(shape))}
+    bc = lambda x: np.broadcast_to(np.asarray(x, float), shape)  # noqa: E731
+    groups = {k: v.get(k) for k in ("tau_f", "tau_c", "mu_ratio", "m")}
+    if scene.load == "ramp":
+        if scene.has_scales:
+            e = en.ramp_energy(bc(v["eta"]), v["theta0"], v.get("psidot", 1.0), v["psi_end"],
+                               v["K_s"], fluid=fluid, **groups, rtol=scene.rtol,
+                               backend=backend)
+            results.update(U_el=e.U_el, psi_engage=e.psi_engage)
+            if fluid:
+                results.update(RED=e.RED, W_D=e.W_D, beta=e.beta, RED_error=e.RED_error,
+                               W_D_error=e.W_D_error, converged=e.converged)
+            stats.update(e.stats)
+        else:
+            results["U_el"] = bc(en.stored_energy(v["psi_end"], scales=False,
+                                                  backend=backend))
+    else:
+        results["omega_n"] = bc(v["omega_n"])
+        if scene.has_scales:
+            e = en.sine_energy(bc(v["eta"]), v["theta0"], v["amplitude"], v["omega"],
+                               v["K_s"], fluid=fluid, **groups, rtol=scene.rtol,
+                               backend=backend)
+            results.update(U_el=e.U_peak, psi_engage=e.psi_engage)
+            if fluid:
+                results.update(RED_quarter=e.RED_quarter, RED_cycle=e.RED_cycle,
+                               W_quarter=e.W_quarter, W_cycle=e.W_cycle,
+                               RED_quarter_error=e.RED_quarter_error,
+                               RED_cycle_error=e.RED_cycle_error, converged=e.converged)
+            stats.update(e.stats)
+        else:
+            results["U_el"] = bc(en.stored_energy(v["amplitude"], scales=False,
+                                                  backend=backend))
+    results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
+    notes = []
+    if "converged" in results and not results["converged"].all():
+        notes.append(f"{int((~results['converged']).sum())} points did not meet rtol = "
+                     f"{scene.rtol:g}")
+    if "psi_engage" in results and np.isnan(results["psi_engage"]).any():
+        notes.append("psi_engage is null where the scales never engage (W_D = 0, RED = 0)")
+    return SweepResult(scene.name, scene.load, list(scene.effects),
+                       {a.name: a.values for a in axes}, results, stats, notes,
+                       tuple(a.name for a in axes if a.log))
+
+
+__all__ = ["Axis", "SweepResult", "parse_vary", "sweep", "varyable_keys"]

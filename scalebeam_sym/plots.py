@@ -1,0 +1,126 @@
+"""PNG plots of a run (matplotlib, Agg, no global pyplot state), in the paper's symbols.
+
+Ramp: M̄ against ψ̄ = ψ/π with its parts per effect.  Sine: M̄ against t/T_n, with the
+imposed ψ̄(t) in a second panel.  :func:`render_png` returns the bytes, so the caller can
+write them atomically.
+"""
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from .result import Result
+
+_LABELS = {"Mbar_bending": "bending", "Mbar_scales": "scales",
+           "Mbar_fluid": "fluid"}
+
+
+def render_png(result: Result, dpi: int = 120) -> bytes:
+    """The run's figure as PNG bytes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if result.kind == "ramp":
+        fig = Figure(figsize=(6.4, 4.4))
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot(1, 1, 1)
+        x = np.asarray(result.curves["psi"]) / np.pi
+        ax.plot(x, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
+        for key, lab in _LABELS.items():
+            if key in result.curves:
+                ax.plot(x, result.curves[key], "--", lw=1, label=lab)
+        ax.set_xlabel(r"$\bar\psi = \psi/\pi$")
+        ax.set_ylabel(r"$\bar M$")
+        title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
+        if "RED" in result.scalars:
+            title += f", RED = {result.scalars['RED']:.6g}"
+        ax.set_title(title)
+        ax.legend(loc="upper left", fontsize=8)
+        ax.grid(alpha=0.3)
+    else:
+        fig = Figure(figsize=(6.4, 6.0))
+        FigureCanvasAgg(fig)
+        ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+        tt = np.asarray(result.curves["t_over_Tn"])
+        ax.plot(tt, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
+        for key, lab in _LABELS.items():
+            if key in result.curves:
+                ax.plot(tt, result.curves[key], "--", lw=1, label=lab)
+        ax.set_xlabel(r"$t/T_n$")
+        ax.set_ylabel(r"$\bar M$")
+        title = f"sine, $\\Omega/\\Omega_n$ = {result.load.get('omega_ratio', float('nan')):g}"
+        if "RED_quarter" in result.scalars:
+            title += f", RED (quarter) = {result.scalars['RED_quarter']:.6g}"
+        ax.set_title(title)
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax2.plot(tt, np.asarray(result.curves["psi"]) / np.pi, "b-")
+        ax2.set_xlabel(r"$t/T_n$")
+        ax2.set_ylabel(r"$\bar\psi = \psi/\pi$")
+        ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def axis_label(name: str) -> str:
+    """The paper's symbol (and unit) for a scene key, for axis labels."""
+    from .symbols import PARAMS
+
+    special = {"theta0_deg": r"$\theta_0$ (deg)", "omega_ratio": r"$\Omega/\Omega_n$",
+               "psi_end": r"$\psi_{end}$ (rad)", "amplitude": r"$A$ (rad)",
+               "RED": "RED", "RED_quarter": "RED (first quarter)", "U_el": r"$U_{el}$"}
+    if name in special:
+        return special[name]
+    if name in PARAMS:
+        p = PARAMS[name]
+        unit = "" if p.unit == "1" else f" ({p.unit})"
+        return f"${p.latex}${unit}"
+    return name
+
+
+def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) -> bytes | None:
+    """A line (one axis) or colour map (two axes) of a sweep's main result; None for more
+    axes (nothing sensible to draw)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    q = quantity or sweep_result.main_quantity
+    axes = list(sweep_result.axes.items())
+    z = np.asarray(sweep_result.results[q], float)
+    if len(axes) not in (1, 2):
+        return None
+    fig = Figure(figsize=(6.4, 4.8))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    logs = set(sweep_result.log_axes)
+    if len(axes) == 1:
+        (name, x), = axes
+        ax.plot(x, z, "k.-")
+        ax.set_xlabel(axis_label(name))
+        ax.set_ylabel(axis_label(q))
+        if name in logs:
+            ax.set_xscale("log")
+            if np.all(z > 0):
+                ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    else:
+        (nx, x), (ny, y) = axes
+        mesh = ax.pcolormesh(x, y, z.T, shading="auto")
+        fig.colorbar(mesh, ax=ax, label=axis_label(q))
+        ax.set_xlabel(axis_label(nx))
+        ax.set_ylabel(axis_label(ny))
+        if nx in logs:
+            ax.set_xscale("log")
+        if ny in logs:
+            ax.set_yscale("log")
+    ax.set_title(f"{sweep_result.scene}: {q} ({sweep_result.load})")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+__all__ = ["render_png", "render_sweep_png", "axis_label"]

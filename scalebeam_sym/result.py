@@ -1,0 +1,103 @@
+"""The result of a scene run: curves (arrays) and scalars, JSON- and CSV-ready.
+
+``Result.to_dict()`` is the ``scalebeam run --json`` object: ``effects``, ``load``,
+``assumptions``, ``parameters``, ``defaults_applied``, ``ignored``, ``notes`` and
+
+* ramp: arrays ``psi``, ``Mbar`` (+ ``Mbar_<effect>`` parts), scalars ``U_el``, ``W_D``,
+  ``RED``, ``beta``, ``psi_engage``, ``error_estimate``;
+* sine: arrays ``t``, ``t_over_Tn``, ``psi``, ``Mbar`` (+ parts, ``W_D_t`` the dissipated
+  energy accumulated since t = 0), scalars ``omega_n``, ``RED_quarter``, ``RED_cycle``,
+  ``W_quarter``, ``W_cycle``, ``U_el`` (at the peak), ``error_estimate``.
+
+Keys of effects a scene did not call are absent.  ``error_estimate`` is the largest
+relative error estimate of the integrated quantities (``errors`` has the absolute ones,
+``converged`` says whether all met ``rtol``).  Attribute access mirrors the keys
+(``result.RED``, ``result.psi``).
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+def jsonable(v: Any) -> Any:
+    """Plain JSON types; non-finite floats become None (JSON has no inf/NaN)."""
+    if isinstance(v, dict):
+        return {k: jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return jsonable(v.tolist())
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        x = float(v)
+        return x if math.isfinite(x) else None
+    return v
+
+
+@dataclass
+class Result:
+    """Curves and scalars of one run, plus where every input came from."""
+
+    scene: str
+    effects: list[str]
+    load: dict[str, Any]
+    curves: dict[str, np.ndarray]
+    scalars: dict[str, Any]
+    parameters: dict[str, dict]
+    assumptions: list[str] = field(default_factory=list)
+    defaults_applied: list[str] = field(default_factory=list)
+    ignored: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, name: str):
+        # Only called when normal lookup fails: expose curves and scalars as attributes.
+        d = self.__dict__
+        if name in d.get("curves", {}):
+            return d["curves"][name]
+        if name in d.get("scalars", {}):
+            return d["scalars"][name]
+        raise AttributeError(f"Result has no field {name!r}")
+
+    def __getitem__(self, name: str):
+        return self.to_dict()[name]
+
+    @property
+    def kind(self) -> str:
+        return self.load["kind"]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``scalebeam run --json``."""
+        out: dict[str, Any] = {"scene": self.scene, "effects": list(self.effects),
+                               "load": dict(self.load)}
+        out.update({k: v for k, v in self.curves.items()})
+        out.update(self.scalars)
+        out.update({"assumptions": list(self.assumptions), "parameters": self.parameters,
+                    "defaults_applied": list(self.defaults_applied),
+                    "ignored": dict(self.ignored), "notes": list(self.notes)})
+        out.update(self.meta)
+        return jsonable(out)
+
+    def to_json(self, indent: int | None = None) -> str:
+        return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
+
+    def to_csv(self) -> str:
+        """The curves as CSV: one header row of names, one row per sample."""
+        names = list(self.curves)
+        cols = np.column_stack([np.asarray(self.curves[n], float) for n in names])
+        buf = io.StringIO()
+        buf.write(",".join(names) + "\n")
+        np.savetxt(buf, cols, delimiter=",", fmt="%.17g")
+        return buf.getvalue()
+
+
+__all__ = ["Result", "jsonable"]

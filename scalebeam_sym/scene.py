@@ -1,0 +1,648 @@
+"""Scenes: a TOML file (or dict) saying what to simulate, validated into a :class:`Scene`.
+
+::
+
+    effects = ["bending", "scales", "fluid"]   # "bending" is always part of the model
+    rtol = 1e-10                                # tolerance of every integral
+    [beam]   E_B, H, L_B, rho_B, E_sc, b        # Pa, m, m, kg/m^3, Pa, m
+    [scales] d, l (or eta), L, D, theta0_deg, C_B, n
+    [fluid]  model = "newtonian" | "carreau", mu0, mu_inf, Lambda, m, alpha_L, delta_L
+    [load]   kind = "ramp" | "sine"
+             ramp: psidot, psi_end (default 0.9/eta)
+             sine: omega_ratio (required), amplitude (default 0.9/eta), cycles (default 1)
+    [output] points (default 200), write = ["json", "csv", "png"]
+
+Values are SI unless the key says otherwise (``theta0_deg``).  Defaults and valid ranges
+of the physical keys come from :data:`scalebeam_sym.symbols.PARAMS`; the scene-only keys
+are defined here.  Only the effects a scene names are composed (from
+:data:`scalebeam_sym.model.effects.EFFECTS`; "fluid" + model → fluid_newtonian or
+fluid_carreau), and a key is *used* only if a called effect or the load needs it; the
+others are listed as ignored.  Every mistake raises :class:`SceneError` (an
+:class:`~scalebeam_sym.errors.InputError`) with one line naming the key, the value and the
+valid range; misspelt keys get the nearest valid key (difflib).
+
+Required keys (no paper default): ``load.kind`` when a ``[load]`` table is given,
+``load.omega_ratio`` for a sine, ``fluid.m`` for a Carreau fluid.  ``output.points`` is the
+number of samples of the curves, ends included (ramp: ψ from 0 to ψ_end, the published
+grid; sine: t from 0 to cycles·T).  ``theta0_deg`` is in [0, 90]; a θ0 at or beyond
+θ(ψ_end) is valid (the scales never engage: W_D = 0, RED = 0).  ``b`` cancels from every
+normalized quantity and is always listed as ignored.
+
+Python API: ``load_scene(path | toml_text | dict | None) -> Scene``;
+``Scene.resolve(overrides)`` gives every used value and the derived groups (K_s, tau_f,
+tau_c, mu_ratio, psi_lock, omega_n, ...), vectorized when overrides are arrays.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import InputError, register_user_error
+from .model.effects import EFFECTS
+from .symbols import PARAMS
+
+
+class SceneError(InputError):
+    """An invalid scene: one line naming the key, the value and the valid range."""
+
+
+register_user_error(SceneError)
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key: its table, type, unit, valid range and default."""
+
+    table: str
+    name: str
+    kind: str  # "float" | "int" | "str" | "strlist"
+    unit: str = "1"
+    lower: float = -math.inf
+    upper: float = math.inf
+    lower_open: bool = True
+    upper_open: bool = True
+    choices: tuple[str, ...] = ()
+    default: Any = None
+    source: str = "paper"
+    meaning: str = ""
+
+    @property
+    def path(self) -> str:
+        return f"{self.table}.{self.name}" if self.table else self.name
+
+    def range_text(self) -> str:
+        if self.kind in ("str", "strlist"):
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo = "(" if self.lower_open else "["
+        hi = ")" if self.upper_open else "]"
+        f = lambda x: "inf" if x == math.inf else ("-inf" if x == -math.inf else f"{x:g}")  # noqa: E731
+        return f"{lo}{f(self.lower)}, {f(self.upper)}{hi}"
+
+    def contains(self, value) -> np.ndarray:
+        v = np.asarray(value, float)
+        ok = np.isfinite(v)
+        with np.errstate(invalid="ignore"):
+            ok &= (v > self.lower) if self.lower_open else (v >= self.lower)
+            ok &= (v < self.upper) if self.upper_open else (v <= self.upper)
+        return ok
+
+
+def _from_param(table: str, name: str, **override) -> Key:
+    p = PARAMS[name]
+    kw = dict(unit=p.unit, lower=p.lower, upper=p.upper, lower_open=p.lower_open,
+              upper_open=p.upper_open, default=p.default, source=p.source, meaning=p.meaning)
+    kw.update(override)
+    return Key(table, name, "float", **kw)
+
+
+EFFECT_NAMES = ("bending", "scales", "fluid")
+FLUID_MODELS = ("newtonian", "carreau")
+LOAD_KINDS = ("ramp", "sine")
+WRITE_KINDS = ("json", "csv", "png")
+
+_KEY_LIST = [
+    Key("", "effects", "strlist", choices=EFFECT_NAMES, default=EFFECT_NAMES,
+        meaning="effects the model is composed of"),
+    Key("", "rtol", "float", lower=1e-14, upper=1e-2, lower_open=False, upper_open=False,
+        default=1e-10, source="scene", meaning="relative tolerance of every integral"),
+    _from_param("beam", "E_B"),
+    _from_param("beam", "H"),
+    _from_param("beam", "L_B"),
+    _from_param("beam", "rho_B"),
+    _from_param("beam", "E_sc"),
+    _from_param("beam", "b"),
+    _from_param("scales", "d"),
+    _from_param("scales", "l"),
+    _from_param("scales", "eta", default=None),
+    _from_param("scales", "L"),
+    _from_param("scales", "D"),
+    Key("scales", "theta0_deg", "float", unit="deg", lower=0.0, upper=90.0, lower_open=False,
+        upper_open=False, default=0.0, meaning="initial scale inclination θ0 in degrees"),
+    _from_param("scales", "C_B"),
+    _from_param("scales", "n"),
+    Key("fluid", "model", "str", choices=FLUID_MODELS, default="newtonian", source="scene",
+        meaning="rheology of the trapped film"),
+    _from_param("fluid", "mu0"),
+    _from_param("fluid", "mu_inf"),
+    _from_param("fluid", "Lambda"),
+    _from_param("fluid", "m", default=None),
+    _from_param("fluid", "alpha_L"),
+    _from_param("fluid", "delta_L"),
+    Key("load", "kind", "str", choices=LOAD_KINDS, default="ramp", source="scene",
+        meaning="imposed curvature history"),
+    _from_param("load", "psidot", lower=0.0, meaning="constant curvature rate of the ramp"),
+    Key("load", "psi_end", "float", unit="rad", lower=0.0, meaning="final curvature of the "
+        "ramp (default 0.9/eta; must stay below psi_lock)"),
+    Key("load", "omega_ratio", "float", lower=0.0, meaning="Omega/Omega_n of the sine"),
+    Key("load", "amplitude", "float", unit="rad", lower=0.0,
+        meaning="sine amplitude A (default 0.9/eta; must stay below psi_lock)"),
+    Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
+        default=1, source="scene", meaning="whole periods of the sine"),
+    Key("output", "points", "int", lower=2, upper=10_000_000, lower_open=False,
+        upper_open=False, default=200, source="scene", meaning="samples of the curves"),
+    Key("output", "write", "strlist", choices=WRITE_KINDS, default=WRITE_KINDS,
+        source="scene", meaning="files written with --out"),
+]
+KEYS: dict[str, Key] = {k.path: k for k in _KEY_LIST}
+TABLES = ("beam", "scales", "fluid", "load", "output")
+#: bare key name → dotted path (names are unique across tables)
+BY_NAME: dict[str, str] = {k.name: k.path for k in _KEY_LIST}
+
+#: keys that may vary in a sweep (numbers that enter the physics or the load)
+NUMERIC_KEYS = tuple(k.path for k in _KEY_LIST if k.kind == "float" and k.name != "rtol")
+
+ASSUMPTION_TEXT = {
+    "H": "H = 5 mm (beam height) is not printed in the paper: value of the authors' "
+         "published scripts",
+    "b": "b (beam width) cancels from every normalized quantity; the scripts' 7 mm is listed "
+         "but never used",
+    "rho_B": "rho_B = 854e3 kg/m^3 is the authors' scripts' 854e-9 read in their mm-MPa-s "
+             "units: dimensionally implausible for a soft substrate (a consistent reading is "
+             "854 kg/m^3, which would give Omega_n about 31.6x larger); kept because it "
+             "reproduces the published T_n = 2.86319 s",
+}
+
+
+def _suggest(word: str, candidates) -> str:
+    match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.5)
+    if not match:
+        match = difflib.get_close_matches(word.lower(), [c.lower() for c in candidates], n=1,
+                                          cutoff=0.5)
+        if match:
+            match = [c for c in candidates if c.lower() == match[0]]
+    return f"; did you mean {match[0]!r}?" if match else ""
+
+
+def _fmt(v) -> str:
+    return repr(v)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene: what to simulate and where every value came from.
+
+    ``user`` holds the keys the scene set (dotted paths); :meth:`resolve` gives all values
+    the called effects and the load use, with defaults and derived quantities.
+    """
+
+    effects: tuple[str, ...]
+    model_effects: tuple[str, ...]
+    fluid_model: str | None
+    load: str
+    user: Mapping[str, Any]
+    used: Mapping[str, str]
+    ignored: Mapping[str, str]
+    name: str = "scene"
+    notes: tuple[str, ...] = ()
+
+    @property
+    def has_scales(self) -> bool:
+        return "scales" in self.effects
+
+    @property
+    def has_fluid(self) -> bool:
+        return "fluid" in self.effects
+
+    @property
+    def rtol(self) -> float:
+        return float(self.user.get("rtol", KEYS["rtol"].default))
+
+    @property
+    def points(self) -> int:
+        return int(self.user.get("output.points", KEYS["output.points"].default))
+
+    @property
+    def cycles(self) -> int:
+        return int(self.user.get("load.cycles", KEYS["load.cycles"].default))
+
+    @property
+    def write(self) -> tuple[str, ...]:
+        return tuple(self.user.get("output.write", KEYS["output.write"].default))
+
+    def defaults_applied(self) -> list[str]:
+        """Used keys the scene did not set (their defaults were applied)."""
+        return [p for p in self.used if p not in self.user and (
+            KEYS[p].default is not None or p in _COMPUTED_DEFAULTS)]
+
+    def assumptions(self) -> list[str]:
+        out = []
+        for p in self.defaults_applied():
+            name = KEYS[p].name
+            if name in ASSUMPTION_TEXT:
+                out.append(ASSUMPTION_TEXT[name])
+        if "beam.b" in self.ignored and "beam.b" not in self.user:
+            out.append(ASSUMPTION_TEXT["b"])
+        if self.load == "ramp" and "load.psi_end" not in self.user:
+            out.append("psi_end = 0.9/eta (the paper's 'psi_lock = 0.9/eta'), below the true "
+                       "locking curvature")
+        if self.load == "sine" and "load.amplitude" not in self.user:
+            out.append("amplitude = 0.9/eta (the paper's 'psi_lock = 0.9/eta'), below the "
+                       "true locking curvature")
+        if self.has_scales:
+            out.append("engagement H(theta - theta0) with H(0) = 1 (the paper's theta >= "
+                       "theta0); integrals start at psi_e, never across the jump")
+        if self.load == "sine" and self.has_fluid:
+            out.append("RED_quarter = W_D/(U_el + W_D) over the first loading quarter "
+                       "(t in [0, T/4], the paper's Fig. 7); RED_cycle = W_cycle/(U_el(A) + "
+                       "W_cycle) with the dissipation of one whole cycle and the peak stored "
+                       "energy U_el(A) (every cycle dissipates the same: the model has no "
+                       "memory)")
+        return out
+
+    def resolve(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """All values the model needs (SI, θ0 in rad), as floats or broadcast arrays.
+
+        ``overrides`` (dotted or bare key → value or array) replace user values, e.g. the
+        grid of a sweep; ranges are checked elementwise.  Derived: eta/l, theta0, psi_end or
+        amplitude, psi_lock, K_s, tau_f, tau_c, mu_ratio, omega_n, omega, T_n, E_B_bar.
+        """
+        return _resolve(self, dict(overrides or {}))
+
+    def describe_parameters(self, values: Mapping[str, Any]) -> dict[str, dict]:
+        """``parameters`` of a result: used keys with value, unit and source."""
+        out: dict[str, dict] = {}
+        for p in self.used:
+            k = KEYS[p]
+            if k.kind != "float":
+                continue
+            src = "user" if p in self.user else ("default" if (
+                k.default is not None or p in _COMPUTED_DEFAULTS) else "derived")
+            out[k.name] = {"value": _jsonable(values.get(k.name)), "unit": k.unit,
+                           "source": src}
+        for name, unit in DERIVED_UNITS.items():
+            if name in values and name not in out:
+                out[name] = {"value": _jsonable(values[name]), "unit": unit,
+                             "source": "derived"}
+        return out
+
+
+#: keys whose default is computed from others (0.9/eta)
+_COMPUTED_DEFAULTS = ("load.psi_end", "load.amplitude")
+
+DERIVED_UNITS = {"eta": "1", "l": "m", "theta0": "rad", "psi_end": "rad", "amplitude": "rad",
+                 "psi_lock": "rad", "K_s": "1", "tau_f": "s", "tau_c": "s", "mu_ratio": "1",
+                 "omega_n": "rad/s", "omega": "rad/s", "T_n": "s", "E_B_bar": "1"}
+
+
+def _unit(u: str) -> str:
+    return "" if u == "1" else f" {u}"
+
+
+def _jsonable(v):
+    if v is None:
+        return None
+    a = np.asarray(v)
+    if a.ndim == 0:
+        x = float(a)
+        return x if math.isfinite(x) else None
+    return [(_jsonable(x)) for x in a.tolist()]
+
+
+# ----------------------------------------------------------------------------- parsing
+def _check_type(key: Key, value):
+    p = key.path
+    if key.kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a number in "
+                             f"{key.range_text()}{_unit(key.unit)}")
+        v = float(value)
+        if not math.isfinite(v) or not key.contains(v):
+            raise SceneError(f"{p} = {_fmt(value)} is out of range: valid range "
+                             f"{key.range_text()}{_unit(key.unit)}")
+        return v
+    if key.kind == "int":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+                isinstance(value, float) and not value.is_integer()):
+            raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected an integer in "
+                             f"{key.range_text()}")
+        v = int(value)
+        if not key.contains(v):
+            raise SceneError(f"{p} = {_fmt(value)} is out of range: valid range "
+                             f"{key.range_text()}")
+        return v
+    if key.kind == "str":
+        if not isinstance(value, str):
+            raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a string, "
+                             f"{key.range_text()}")
+        if value not in key.choices:
+            raise SceneError(f"{p} = {value!r} is not valid: expected {key.range_text()}"
+                             f"{_suggest(value, key.choices)}")
+        return value
+    # strlist
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a list of "
+                         f"strings, each {key.range_text()}")
+    out = []
+    for item in value:
+        if not isinstance(item, str) or item not in key.choices:
+            raise SceneError(f"{p} contains {item!r}, which is not valid: each entry must be "
+                             f"{key.range_text()}"
+                             f"{_suggest(str(item), key.choices)}")
+        if item not in out:
+            out.append(item)
+    return tuple(out)
+
+
+def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise SceneError(f"a scene must be a table of keys, got {type(raw).__name__}")
+    flat: dict[str, Any] = {}
+    top_keys = [k.name for k in _KEY_LIST if not k.table]
+    for name, value in raw.items():
+        if name in TABLES:
+            if not isinstance(value, Mapping):
+                raise SceneError(f"{name} = {_fmt(value)} has the wrong type: expected a "
+                                 f"table [{name}]")
+            valid = [k.name for k in _KEY_LIST if k.table == name]
+            for key, v in value.items():
+                path = f"{name}.{key}"
+                if path not in KEYS:
+                    hint = _suggest(key, valid)
+                    if not hint and key in BY_NAME:
+                        hint = f"; did you mean {BY_NAME[key]!r}?"
+                    if not hint:
+                        hint = _suggest(path, list(KEYS))
+                    raise SceneError(f"unknown key {path!r} (value {_fmt(v)}){hint} "
+                                     f"valid keys in [{name}]: {', '.join(valid)}")
+                flat[path] = v
+        elif name in top_keys:
+            flat[name] = value
+        else:
+            hint = _suggest(name, list(TABLES) + top_keys)
+            if not hint and name in BY_NAME:
+                hint = f"; did you mean {BY_NAME[name]!r}?"
+            raise SceneError(f"unknown key {name!r}{hint} valid top-level keys: "
+                             f"{', '.join(top_keys + [f'[{t}]' for t in TABLES])}")
+    return flat
+
+
+def _used_keys(effects, fluid_model, load, user) -> dict[str, str]:
+    """Dotted key → why it is used, for this composition and load."""
+    used: dict[str, str] = {"effects": "model composition", "rtol": "integrals",
+                            "load.kind": "load", "output.points": "curves",
+                            "output.write": "output files"}
+    geometry = ("scales.d", "scales.l") if "scales.eta" not in user else ("scales.d",
+                                                                          "scales.eta")
+    if "scales" in effects:
+        for p in (*geometry, "scales.L", "scales.D", "scales.theta0_deg", "scales.C_B",
+                  "scales.n", "beam.H"):
+            used[p] = "scales"
+    if "fluid" in effects:
+        for p in ("fluid.model", "fluid.mu0", "fluid.alpha_L", "fluid.delta_L", "beam.E_B",
+                  "beam.H", *geometry):
+            used.setdefault(p, "fluid")
+        if fluid_model == "carreau":
+            for p in ("fluid.mu_inf", "fluid.Lambda", "fluid.m"):
+                used[p] = "fluid (carreau)"
+    if load == "ramp":
+        used["load.psi_end"] = "load"
+        if "fluid" in effects:
+            used["load.psidot"] = "load (rate of the fluid drag)"
+        if "load.psi_end" not in user and "scales" not in effects:
+            for p in geometry:
+                used.setdefault(p, "default psi_end = 0.9/eta")
+    else:
+        for p in ("load.omega_ratio", "load.amplitude", "load.cycles"):
+            used[p] = "load"
+        for p in ("beam.E_B", "beam.H", "beam.rho_B", "beam.L_B"):
+            used.setdefault(p, "load (natural frequency Omega_n)")
+        if "load.amplitude" not in user and "scales" not in effects:
+            for p in geometry:
+                used.setdefault(p, "default amplitude = 0.9/eta")
+    if "beam.E_B" in used:
+        used["beam.E_sc"] = "reported ratio E_B_bar = E_B/E_sc"
+    return used
+
+
+def _ignore_reason(path: str, effects, fluid_model, load) -> str:
+    table, _, name = path.partition(".")
+    if path == "beam.b":
+        return "b cancels from every normalized quantity"
+    if path == "beam.E_sc":
+        return "rigid scales: E_sc enters no called effect"
+    if table == "fluid" and "fluid" not in effects:
+        return "no fluid effect called"
+    if table == "fluid":
+        return f"not used by the {fluid_model} law"
+    if table == "scales":
+        return "no scales effect called"
+    if table == "load":
+        return f"not used by a {load} load" + (" without fluid" if name == "psidot" else "")
+    return f"not used by effects {list(effects)} with a {load} load"
+
+
+def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
+    """Validate a scene given as a dict (the parsed TOML)."""
+    flat = _flatten(raw)
+    user: dict[str, Any] = {}
+    for path, value in flat.items():
+        user[path] = _check_type(KEYS[path], value)
+    notes: list[str] = []
+    effects = list(user.get("effects", EFFECT_NAMES))
+    if "effects" in user and "bending" not in effects:
+        effects.insert(0, "bending")
+        notes.append("'bending' added to effects: the substrate always bends")
+    if "effects" in user and not user["effects"]:
+        raise SceneError("effects = [] is not valid: expected a list containing 'bending' "
+                         "and optionally 'scales', 'fluid'")
+    effects = [e for e in EFFECT_NAMES if e in effects]
+    if "fluid" in effects and "scales" not in effects:
+        raise SceneError(f"effects = {list(flat.get('effects', effects))!r} makes no sense: "
+                         "'fluid' needs 'scales' (the film is trapped between overlapping "
+                         "scales); valid: ['bending'], ['bending', 'scales'], ['bending', "
+                         "'scales', 'fluid']")
+    fluid_model = user.get("fluid.model", "newtonian") if "fluid" in effects else None
+    model_effects = [e for e in effects if e != "fluid"]
+    if fluid_model:
+        model_effects.append(f"fluid_{fluid_model}")
+    for e in model_effects:  # the registry's own composition rules
+        missing = [r for r in EFFECTS[e].requires if r not in model_effects]
+        if missing:
+            raise SceneError(f"effects: {e} requires {missing}")
+    load_keys = [p for p in flat if p.startswith("load.")]
+    if load_keys and "load.kind" not in user:
+        raise SceneError("missing required key 'load.kind' (a [load] table must say "
+                         "kind = 'ramp' or 'sine')")
+    load = user.get("load.kind", "ramp")
+    if load == "sine" and "load.omega_ratio" not in user:
+        raise SceneError("missing required key 'load.omega_ratio' for a sine load: "
+                         "Omega/Omega_n, a number in (0, inf)")
+    if fluid_model == "carreau" and "fluid.m" not in user:
+        raise SceneError("missing required key 'fluid.m' for a Carreau fluid: the power index, "
+                         "a number in (0, inf) (m < 1 thinning, m > 1 thickening)")
+    if "scales.eta" in user and "scales.l" in user:
+        d = user.get("scales.d", KEYS["scales.d"].default)
+        if not math.isclose(user["scales.l"] / d, user["scales.eta"], rel_tol=1e-12):
+            raise SceneError(f"scales.eta = {user['scales.eta']!r} is inconsistent with "
+                             f"scales.l / scales.d = {user['scales.l']!r} / {d!r} = "
+                             f"{user['scales.l'] / d!r}: give one of eta and l")
+    used = _used_keys(effects, fluid_model, load, user)
+    ignored = {p: _ignore_reason(p, effects, fluid_model, load) for p in user if p not in used}
+    if "beam.b" not in ignored:
+        ignored["beam.b"] = _ignore_reason("beam.b", effects, fluid_model, load)
+    scene = Scene(tuple(effects), tuple(model_effects), fluid_model, load, user, used, ignored,
+                  name, tuple(notes))
+    _resolve(scene, {})  # cross-key checks (eta > 1, psi_end < psi_lock, ...) now
+    return scene
+
+
+def default_scene_path() -> Path:
+    return Path(str(resources.files("scalebeam_sym").joinpath("scenes/default.toml")))
+
+
+def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
+    """A validated :class:`Scene` from a TOML file path, TOML text, a dict, or None (the
+    built-in default scene)."""
+    if source is None:
+        source = default_scene_path()
+    if isinstance(source, Mapping):
+        return from_dict(source)
+    if isinstance(source, Scene):
+        return source
+    name = "scene"
+    builtin_dir = Path(str(resources.files("scalebeam_sym").joinpath("scenes")))
+    path = Path(source)
+    text = str(source)
+    if "\n" not in text and path.is_file():
+        text, name = path.read_text("utf-8"), path.stem
+    elif "\n" not in text and (builtin_dir / (path.stem + ".toml")).is_file() and \
+            path.name in (path.stem, path.stem + ".toml"):
+        builtin = builtin_dir / (path.stem + ".toml")
+        text, name = builtin.read_text("utf-8"), builtin.stem
+    elif isinstance(source, str) and ("\n" in text or "=" in text) and not \
+            text.endswith(".toml"):
+        pass  # TOML text
+    else:
+        builtins = sorted(p.stem for p in builtin_dir.glob("*.toml"))
+        raise SceneError(f"scene file {text!r} not found (built-in scenes: "
+                         f"{', '.join(builtins)})")
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"scene {name!r} is not valid TOML: {exc}") from None
+    return from_dict(raw, name=name)
+
+
+# ----------------------------------------------------------------------------- resolve
+def _value(scene: Scene, overrides: dict, path: str):
+    name = KEYS[path].name
+    if path in overrides:
+        return overrides[path]
+    if name in overrides:
+        return overrides[name]
+    if path in scene.user:
+        return scene.user[path]
+    return KEYS[path].default
+
+
+def _check_array(path: str, value, key: Key | None = None, lower=None, upper=None,
+                 what: str = "") -> None:
+    key = key or KEYS[path]
+    v = np.asarray(value, float)
+    ok = key.contains(v) if lower is None else np.isfinite(v)
+    if lower is not None:
+        ok &= v > lower
+    if upper is not None:
+        ok &= v < upper
+    if not np.all(ok):
+        idx = np.flatnonzero(~np.broadcast_to(ok, np.broadcast(ok, v).shape))[0]
+        bad = float(np.broadcast_to(v, np.broadcast(ok, v).shape).ravel()[idx])
+        rng = what or f"{key.range_text()}{_unit(key.unit)}"
+        raise SceneError(f"{path} = {bad!r} is out of range: valid range {rng}")
+
+
+def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
+    from .backends import get_backend
+    from .numerics.loads import natural_frequency
+    from .numerics.roots import psi_lock
+
+    be = get_backend("numpy")
+    for k in list(overrides):
+        path = k if k in KEYS else BY_NAME.get(k)
+        if path is None or KEYS[path].kind != "float":
+            raise SceneError(f"cannot set {k!r}: not a numeric scene key"
+                             f"{_suggest(k, [KEYS[p].name for p in NUMERIC_KEYS])}")
+        if path in overrides and k != path:
+            raise SceneError(f"{k!r} given twice")
+        _check_array(path, overrides[k])
+        overrides[path] = overrides.pop(k)
+    vals: dict[str, Any] = {}
+    used = scene.used
+    for path in used:
+        if KEYS[path].kind == "float" and path not in ("scales.l", "scales.eta"):
+            vals[KEYS[path].name] = _value(scene, overrides, path)
+    # geometry: l = eta d (eta given or varied) or eta = l/d
+    d = _value(scene, overrides, "scales.d")
+    eta_set = "scales.eta" in overrides or ("scales.eta" in scene.user and
+                                            "scales.l" not in overrides)
+    if eta_set:
+        eta = np.asarray(_value(scene, overrides, "scales.eta"), float)
+        l_ = eta * d
+    else:
+        l_ = np.asarray(_value(scene, overrides, "scales.l"), float)
+        eta = l_ / d
+        if not np.all(KEYS["scales.eta"].contains(eta)):
+            i = int(np.argmax(~np.broadcast_to(KEYS["scales.eta"].contains(eta), eta.shape)))
+            lb, db = np.broadcast_arrays(l_, d)
+            raise SceneError(f"scales.l = {float(lb.ravel()[i])!r} gives eta = l/d = "
+                             f"{float(eta.ravel()[i])!r}: valid range l/d > 1 (the scales "
+                             f"must overlap; d = {float(db.ravel()[i]):g} m)")
+    geometric = any(p in used for p in ("scales.d", "scales.l", "scales.eta"))
+    if geometric:
+        vals["eta"], vals["l"], vals["d"] = _num(eta), _num(l_), _num(d)
+    if "scales.theta0_deg" in used:
+        vals["theta0"] = _num(np.radians(vals["theta0_deg"]))
+    pl = psi_lock(eta) if geometric else None
+    if geometric:
+        vals["psi_lock"] = _num(pl)
+    end_key = "load.psi_end" if scene.load == "ramp" else "load.amplitude"
+    end_name = KEYS[end_key].name
+    if end_key in overrides or end_key in scene.user:
+        end = np.asarray(_value(scene, overrides, end_key), float)
+    else:
+        end = 0.9 / eta
+    if scene.has_scales:
+        _check_array(end_key, np.broadcast_to(end, np.broadcast(end, pl).shape), lower=0.0,
+                     upper=None)
+        if np.any(end >= pl):
+            bad = np.broadcast_arrays(end, pl)
+            i = int(np.argmax(bad[0] >= bad[1]))
+            raise SceneError(f"{end_key} = {float(bad[0].ravel()[i])!r} is out of range: valid "
+                             f"range (0, psi_lock) = (0, {bad[1].ravel()[i]:.12g}) rad for "
+                             f"eta = {np.broadcast_to(eta, bad[0].shape).ravel()[i]:g}")
+    else:
+        _check_array(end_key, end, lower=0.0)
+    vals[end_name] = _num(end)
+    if scene.has_scales:
+        vals["K_s"] = _num(be.group_K_s(d, vals["L"], vals["D"], vals["H"], vals["C_B"],
+                                        vals["n"]))
+    if scene.has_fluid:
+        vals["tau_f"] = _num(be.group_tau_f(eta, d, vals["H"], vals["E_B"], vals["mu0"],
+                                            vals["alpha_L"], vals["delta_L"]))
+        if scene.fluid_model == "carreau":
+            vals["tau_c"] = _num(be.group_tau_c(eta, vals["Lambda"], vals["delta_L"]))
+            vals["mu_ratio"] = _num(be.group_mu_ratio(vals["mu0"], vals["mu_inf"]))
+    if scene.load == "sine":
+        om_n = natural_frequency(vals["E_B"], vals["H"], vals["rho_B"], vals["L_B"])
+        vals["omega_n"] = _num(om_n)
+        vals["T_n"] = _num(2 * np.pi / om_n)
+        vals["omega"] = _num(np.asarray(vals["omega_ratio"]) * om_n)
+    if "E_B" in vals and "E_sc" in vals:
+        vals["E_B_bar"] = _num(np.asarray(vals["E_B"]) / np.asarray(vals["E_sc"]))
+    return vals
+
+
+def _num(x):
+    a = np.asarray(x, float)
+    return float(a) if a.ndim == 0 else a
+
+
+__all__ = ["Scene", "SceneError", "Key", "KEYS", "BY_NAME", "NUMERIC_KEYS", "load_scene",
+           "from_dict", "default_scene_path", "EFFECT_NAMES", "FLUID_MODELS", "LOAD_KINDS"]
