@@ -90,9 +90,14 @@ def psi_engage(eta, theta0, backend: str = "numpy") -> np.ndarray | float:
             f"theta0 = {theta0.ravel()[i]:.6g} rad never engages: it must be above "
             f"theta(-psi_lock) = {-theta_max.ravel()[i]:.6g} rad for eta = {eta.ravel()[i]:g}")
     be = get_backend(backend)
-    lo = np.where(theta0 >= 0, 0.0, -pl)
-    hi = np.where(theta0 >= 0, pl, 0.0)
-    root = _bracketed_newton(lambda x: be.theta(x, eta) - theta0,
-                             lambda x: be.dtheta_dpsi(x, eta), lo, hi)
-    root = np.where(theta0 == 0, 0.0, root)
+    root = np.zeros(theta0.shape)
+    # θ(0) = 0 exactly: θ0 = 0 is engaged at ψ = 0 without iterating (and a zero residual
+    # at the bracket end would otherwise keep the bisection busy to no purpose).
+    solve = theta0 != 0
+    if np.any(solve):
+        e, t0, p = eta[solve], theta0[solve], pl[solve]
+        lo = np.where(t0 > 0, 0.0, -p)
+        hi = np.where(t0 > 0, p, 0.0)
+        root[solve] = _bracketed_newton(lambda x: be.theta(x, e) - t0,
+                                        lambda x: be.dtheta_dpsi(x, e), lo, hi)
     return float(root) if root.ndim == 0 else root
