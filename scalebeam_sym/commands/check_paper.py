@@ -1,0 +1,100 @@
+"""scalebeam check-paper [--json] [--out DIR] [--quick]: verify the paper's printed formulas,
+regenerate Figs. 2–7 beside the published data, and check the Results section's claims.
+
+Progress goes to stderr ("[k/N] equation eq1 ..."); with ``--json`` stdout holds only the
+JSON list of entries.  Exit code 0 whenever the check ran, whatever the verdicts; non-zero
+only when it could not run (e.g. the LaTeX parser's runtime is missing).
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from ..errors import register_user_error
+
+
+class CheckCannotRun(RuntimeError):
+    """The check cannot run at all (a missing runtime): one line, exit 2."""
+
+
+register_user_error(CheckCannotRun)
+
+PARTS = ("equations", "figures", "claims")
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="verify the paper's formulas, figures and claims")
+    p.add_argument("--json", action="store_true",
+                   help="print the list of entries {id, kind, where, verdict, detail, measured}")
+    p.add_argument("--out", metavar="DIR",
+                   help="write report.md, report.html and each panel's PNG and CSV into DIR")
+    p.add_argument("--quick", action="store_true", help="reduced grids and fewer points")
+    p.add_argument("--only", choices=PARTS, action="append",
+                   help="run only this part (repeatable)")
+    return p
+
+
+def _require_parser() -> None:
+    try:
+        import antlr4  # noqa: F401
+    except ImportError:
+        raise CheckCannotRun("the LaTeX parser needs antlr4-python3-runtime 4.11: "
+                             "pip install -e '.[latex]'") from None
+
+
+def run(args) -> int:
+    from paper_check import claims as C
+    from paper_check import equations as E
+    from paper_check import figures as F
+    from paper_check import report as R
+    from paper_check import verdicts as V
+
+    parts = tuple(args.only) if args.only else PARTS
+    if "equations" in parts:
+        _require_parser()
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        from ..errors import InputError
+
+        raise InputError(f"--out = {args.out!r} is not a directory")
+    eq_list = list(E.equations()) if "equations" in parts else []
+    panel_list = F.panel_ids() if "figures" in parts else []
+    claim_list = list(C.CLAIMS) if "claims" in parts else []
+    total = len(eq_list) + len(panel_list) + len(claim_list)
+    done = [0]
+    t0 = time.time()
+
+    def progress(kind: str, name: str) -> None:
+        done[0] += 1
+        print(f"[{done[0]}/{total}] {kind} {name} ... ({total - done[0]} left, "
+              f"{time.time() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+    n_points = 6 if args.quick else V.N_POINTS
+    eqs = []
+    for e in eq_list:
+        progress("equation", e.id)
+        eqs.append(V.check_equation(e, n=n_points))
+    panels = []
+    for pid in panel_list:
+        progress("panel", pid)
+        res = F.compute_panel(pid, quick=args.quick)
+        if out_dir is not None:
+            F.write_panel(res, out_dir)
+        panels.append(res)
+    claims = []
+    for c in claim_list:
+        progress("claim", c.id)
+        claims.extend(C.check_claims([c.id], quick=args.quick))
+    ents = R.entries(eqs, panels, claims)
+    if out_dir is not None:
+        path = R.write_report(out_dir, eqs, panels, claims, quick=args.quick)
+        print(f"report written to {path} (and report.html)", file=sys.stderr)
+    if args.json:
+        print(json.dumps(ents, indent=1, allow_nan=False))
+    else:
+        width = max((len(e["id"]) for e in ents), default=4)
+        for e in ents:
+            print(f"{e['kind']:9s} {e['id']:{width}s} {e['verdict']:14s} {e['detail'][:160]}")
+    return 0
