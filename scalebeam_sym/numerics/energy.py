@@ -131,6 +131,25 @@ def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
                                     "integrand_evals": res.n_evals}
 
 
+def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, tau_c,
+              mu_ratio, m):
+    """Broadcast inputs (absent fluid groups as neutral values), engagement and U_el at
+    the end of loading: the set-up ramp_energy and sine_energy share."""
+    if fluid is not None and not scales:
+        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
+    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
+        eta, theta0, rate, psi_end, K_s,
+        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
+        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
+    eta, theta0, _, psi_end, K_s = arrays[:5]
+    if scales:
+        engaged, psi_e = engagement(eta, theta0, psi_end, backend)
+    else:
+        engaged, psi_e = np.zeros(eta.shape, bool), np.full(eta.shape, np.nan)
+    U = stored_energy(psi_end, eta, theta0, K_s, scales, backend)
+    return get_backend(backend), arrays, engaged, psi_e, U
+
+
 def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
                 tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
                 rtol: float = 1e-10, backend: str = "numpy") -> RampEnergy:
@@ -139,20 +158,10 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
     ``fluid`` None means a dry beam (W_D = 0); "newtonian" uses the separable form;
     "carreau" integrates M̄_fluid_carreau adaptively at every distinct point.
     """
-    be = get_backend(backend)
-    if fluid is not None and not scales:
-        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
-    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
-        eta, theta0, psidot, psi_end, K_s,
-        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
-        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
+    be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, psidot,
+                                              psi_end, K_s, tau_f, tau_c, mu_ratio, m)
     eta, theta0, psidot, psi_end, K_s, tau_f, tau_c, mu_ratio, m = arrays
     shape = eta.shape
-    if scales:
-        engaged, psi_e = engagement(eta, theta0, psi_end, backend)
-    else:
-        engaged, psi_e = np.zeros(shape, bool), np.full(shape, np.nan)
-    U = stored_energy(psi_end, eta, theta0, K_s, scales, backend)
     stats: dict = {}
     if fluid is None:
         W = np.zeros(shape)
@@ -218,20 +227,11 @@ def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newt
                 tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
                 rtol: float = 1e-10, backend: str = "numpy") -> SineEnergy:
     """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point."""
-    be = get_backend(backend)
-    if fluid is not None and not scales:
-        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
-    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
-        eta, theta0, amplitude, omega, K_s,
-        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
-        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
-    eta, theta0, A, om, K_s, tau_f, tau_c, mu_ratio, m = arrays
+    # The stored energy and engagement are those of the peak curvature A (ψ_end = A).
+    be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, omega,
+                                              amplitude, K_s, tau_f, tau_c, mu_ratio, m)
+    eta, theta0, om, A, K_s, tau_f, tau_c, mu_ratio, m = arrays
     shape = eta.shape
-    if scales:
-        engaged, psi_e = engagement(eta, theta0, A, backend)
-    else:
-        engaged, psi_e = np.zeros(shape, bool), np.full(shape, np.nan)
-    U = stored_energy(A, eta, theta0, K_s, scales, backend)
     zeros = np.zeros(shape)
     stats: dict = {}
     if fluid is None:
