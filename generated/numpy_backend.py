@@ -2,10 +2,13 @@
 Do not edit: change the model and regenerate.
 
 Vectorized NumPy evaluators: every argument broadcasts; float32 inputs stay float32.
+Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
 __all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'Mbar_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio']
+
+NUMPY_CHUNK = 8192
 
 
 def _arr(x):
@@ -13,25 +16,71 @@ def _arr(x):
     return a if a.dtype.kind == 'f' else a.astype(numpy.float64)
 
 
-def theta(psi, eta):
-    """scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad].
+def _select(cond, first, second, args):
+    """Evaluate only the branch(es) ``cond`` needs; elementwise merge when mixed."""
+    if numpy.all(cond):
+        return first(*args)
+    if not numpy.any(cond):
+        return second(*args)
+    # mixed: each branch on its own elements only
+    shape = numpy.broadcast_shapes(cond.shape, *(x.shape for x in args))
+    mask = numpy.broadcast_to(cond, shape)
+    parts = []
+    for sel, fn in ((mask, first), (~mask, second)):
+        sub = [x if x.size == 1 else numpy.broadcast_to(x, shape)[sel] for x in args]
+        parts.append(fn(*(x.reshape(()) if x.size == 1 else x for x in sub)))
+    single = not isinstance(parts[0], tuple)
+    a, b = ((parts[0],), (parts[1],)) if single else parts
+    outs = []
+    for u, v in zip(a, b):
+        o = numpy.empty(shape, dtype=numpy.result_type(u, v))
+        o[mask] = u
+        o[~mask] = v
+        outs.append(o)
+    return outs[0] if single else tuple(outs)
 
-    Outputs: theta. Ops after CSE: 6; transcendental calls: 2.
-    """
-    psi = _arr(psi)
-    eta = _arr(eta)
+
+def _chunked(kernel, args):
+    """kernel(*args) in blocks of about NUMPY_CHUNK elements along the leading axis, so
+    temporaries stay in cache; arguments are sliced, never broadcast into copies."""
+    shape = numpy.broadcast_shapes(*(a.shape for a in args))
+    size = 1
+    for n in shape:
+        size *= n
+    if size <= 2 * NUMPY_CHUNK:
+        return kernel(*args)
+    nd = len(shape)
+    args = [a.reshape((1,) * (nd - a.ndim) + a.shape) for a in args]
+    inner = size // shape[0]
+    rows = max(1, NUMPY_CHUNK // max(inner, 1))
+    outs = None
+    for start in range(0, shape[0], rows):
+        stop = min(shape[0], start + rows)
+        part = kernel(*(a if a.shape[0] == 1 else a[start:stop] for a in args))
+        single = not isinstance(part, tuple)
+        part = (part,) if single else part
+        if outs is None:
+            outs = [numpy.empty(shape, dtype=numpy.result_type(q)) for q in part]
+        for o, q in zip(outs, part):
+            o[start:stop] = q
+    return outs[0] if single else tuple(outs)
+
+
+def _theta_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         return -x0 + numpy.arcsin(eta*psi*numpy.cos(x0))
 
 
-def dtheta_dpsi(psi, eta):
-    """∂θ/∂ψ.
+def theta(psi, eta):
+    """scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad].
 
-    Outputs: dtheta_dpsi. Ops after CSE: 17; transcendental calls: 3.
+    Outputs: theta. Ops after CSE: 6; transcendental calls: 2.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_theta_kernel, (_arr(psi), _arr(eta),))
+
+
+def _dtheta_dpsi_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
@@ -39,13 +88,15 @@ def dtheta_dpsi(psi, eta):
         return -1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1))
 
 
-def d2theta_dpsi2(psi, eta):
-    """∂²θ/∂ψ².
+def dtheta_dpsi(psi, eta):
+    """∂θ/∂ψ.
 
-    Outputs: d2theta_dpsi2. Ops after CSE: 26; transcendental calls: 3.
+    Outputs: dtheta_dpsi. Ops after CSE: 17; transcendental calls: 3.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_dtheta_dpsi_kernel, (_arr(psi), _arr(eta),))
+
+
+def _d2theta_dpsi2_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
@@ -57,13 +108,15 @@ def d2theta_dpsi2(psi, eta):
         return eta*((1/4)*(eta*eta)*psi*x1*(psi*x6 - 2*x1)**2/(x4*x5) - 1/4*x2 - x6)/numpy.sqrt(x4*x5)
 
 
-def rbar(psi, eta):
-    """sliding distance r̄ = r/l, r = |OE|.
+def d2theta_dpsi2(psi, eta):
+    """∂²θ/∂ψ².
 
-    Outputs: rbar. Ops after CSE: 30; transcendental calls: 4.
+    Outputs: d2theta_dpsi2. Ops after CSE: 26; transcendental calls: 3.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_d2theta_dpsi2_kernel, (_arr(psi), _arr(eta),))
+
+
+def _rbar_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
@@ -78,13 +131,16 @@ def rbar(psi, eta):
         return numpy.hypot(x0 - x2*x8*x9 - x4*x6, x0*x1 + x3*x7*x8 - x6*x9)
 
 
-def drbar_dpsi(psi, eta):
-    """∂r̄/∂ψ (= ṙ̄/ψ̇).
+def rbar(psi, eta):
+    """sliding distance r̄ = r/l, r = |OE|.
 
-    Outputs: drbar_dpsi. Ops after CSE: 65; transcendental calls: 5.
+    Outputs: rbar. Ops after CSE: 30; transcendental calls: 4.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_rbar_kernel, (_arr(psi), _arr(eta),))
+
+
+def _drbar_dpsi_branch0(psi, eta):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = eta**(-1.0)
         x1 = -x0
@@ -101,58 +157,120 @@ def drbar_dpsi(psi, eta):
         x12 = eta*psi*x7*x8 - x6*x9
         x13 = x0*x2 + x12
         x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
-        x15 = -x12
-        x16 = 2*x14
-        return numpy.select([numpy.less(eta, 2),True], [(x11*x14*x15 + (1/2)*x13*(-x1 - x10*x16))/numpy.hypot(x11, x13),(1/2)*(-psi*x10*x14 + x13 + x15*x16)/numpy.hypot(-eta*x10 + 1, -eta*x15 + (1/2)*psi)], default=numpy.nan)
+        return (-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/numpy.hypot(x11, x13)
+
+
+def _drbar_dpsi_branch1(psi, eta):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = eta*psi*x5*x6 - x4*x7
+        x10 = -x9
+        x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        return (1/2)*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/numpy.hypot(-eta*x8 + 1, -eta*x10 + (1/2)*psi)
+
+
+def _drbar_dpsi_kernel(psi, eta):
+    return _select(numpy.less(eta, 2), _drbar_dpsi_branch0, _drbar_dpsi_branch1, (psi, eta,))
+
+
+def drbar_dpsi(psi, eta):
+    """∂r̄/∂ψ (= ṙ̄/ψ̇).
+
+    Outputs: drbar_dpsi. Ops after CSE: 50; transcendental calls: 4.
+    """
+    return _chunked(_drbar_dpsi_kernel, (_arr(psi), _arr(eta),))
+
+
+def _d2rbar_dpsi2_branch0(psi, eta):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = eta**(-1.0)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = numpy.sin(x1)
+        x4 = 3 - 4*(x3*x3)
+        x5 = psi*x3
+        x6 = (x2*x2)
+        x7 = 4*x6 - 3
+        x8 = psi*x2
+        x9 = eta*x8
+        x10 = x9 + 1
+        x11 = 1 - x9
+        x12 = numpy.sqrt(x10*x11)
+        x13 = eta*x2*x4*x5 + x12*x2*x7
+        x14 = -x0 + x13
+        x15 = eta*psi*x6*x7
+        x16 = -psi*x0 + 2*x12*x3*x4 - 2*x15
+        x17 = (x14*x14) + (1/4)*(x16*x16)
+        x18 = x12*x3*x4 - x15
+        x19 = -2*x2 + x5
+        x20 = eta/x12
+        x21 = x19*x20 + 3
+        x22 = (x21*x21)
+        x23 = 4*x22
+        x24 = x0 + x13*(-x19*x20 - 3)
+        x25 = x14*x18
+        x26 = x20*((eta*eta)*psi*(x19*x19)*x2/(x10*x11) - 4*x3 - x8)
+        return (1/16)*(-x13*x14*x23 - 2*x16*(x13*x26 + x18*x22) + (x18*x18)*x23 + 4*(x24*x24) + 4*x25*x26 - (x16*x24 + 2*x21*x25)**2/x17)/numpy.sqrt(x17)
+
+
+def _d2rbar_dpsi2_branch1(psi, eta):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.sin(x0)
+        x2 = 3 - 4*(x1*x1)
+        x3 = psi*x1
+        x4 = numpy.cos(x0)
+        x5 = eta*x4
+        x6 = (x4*x4)
+        x7 = 4*x6 - 3
+        x8 = psi*x5
+        x9 = x8 + 1
+        x10 = 1 - x8
+        x11 = numpy.sqrt(x10*x9)
+        x12 = x11*x4*x7 + x2*x3*x5
+        x13 = eta*x12
+        x14 = 1 - x13
+        x15 = eta*psi*x6*x7 - x1*x11*x2
+        x16 = -x15
+        x17 = eta*x16
+        x18 = (1/2)*psi - x17
+        x19 = eta**(-1.0)
+        x20 = x3 - 2*x4
+        x21 = x11**(-1.0)
+        x22 = eta*x20*x21 + 3
+        x23 = (x22*x22)
+        x24 = (1/8)*psi
+        x25 = x21*((eta*eta)*psi*(x20*x20)*x4/(x10*x9) - psi*x4 - 4*x1)
+        x26 = -x21*(-eta*x0*x1 + eta*x4) + 3/2
+        return (-1/4*eta*(-psi*x12*x26 + x0*x19 + x15 + 2*x16*x26)**2/((x14*x14) + (x18*x18)) - 1/2*x12*x22 + (1/4)*x12*x23 + x13*x24*x25 + x16*x23*x24 - 1/4*x17*x25 + (1/4)*x19)/numpy.hypot(x14, x18)
+
+
+def _d2rbar_dpsi2_kernel(psi, eta):
+    return _select(numpy.less(eta, 2), _d2rbar_dpsi2_branch0, _d2rbar_dpsi2_branch1, (psi, eta,))
 
 
 def d2rbar_dpsi2(psi, eta):
     """∂²r̄/∂ψ².
 
-    Outputs: d2rbar_dpsi2. Ops after CSE: 142; transcendental calls: 5.
+    Outputs: d2rbar_dpsi2. Ops after CSE: 97; transcendental calls: 4.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_d2rbar_dpsi2_kernel, (_arr(psi), _arr(eta),))
+
+
+def _lock_residual_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
-        x1 = (1/2)*psi
-        x2 = numpy.sin(x1)
-        x3 = 3 - 4*(x2*x2)
-        x4 = psi*x2
-        x5 = numpy.cos(x1)
-        x6 = (x5*x5)
-        x7 = 4*x6 - 3
-        x8 = psi*x5
-        x9 = eta*x8
-        x10 = x9 + 1
-        x11 = 1 - x9
-        x12 = numpy.sqrt(x10*x11)
-        x13 = eta*x3*x4*x5 + x12*x5*x7
-        x14 = -x0 + x13
-        x15 = eta*psi*x6*x7
-        x16 = -psi*x0 + 2*x12*x2*x3 - 2*x15
-        x17 = (x14*x14) + (1/4)*(x16*x16)
-        x18 = -x12*x2*x3 + x15
-        x19 = -x18
-        x20 = x4 - 2*x5
-        x21 = x12**(-1.0)
-        x22 = eta*x21
-        x23 = x20*x22 + 3
-        x24 = (x23*x23)
-        x25 = 4*x24
-        x26 = x0 + x13*(-x20*x22 - 3)
-        x27 = eta*x19
-        x28 = x21*((eta*eta)*psi*(x20*x20)*x5/(x10*x11) - 4*x2 - x8)
-        x29 = x27*x28
-        x30 = x19*x24
-        x31 = eta*x13
-        x32 = x28*x31
-        x33 = 2*x19
-        x34 = 1 - x31
-        x35 = (1/2)*psi - x27
-        x36 = (1/8)*psi
-        x37 = -x21*(-eta*x1*x2 + eta*x5) + 3/2
-        return numpy.select([numpy.less(eta, 2),True], [(1/16)*(-x13*x14*x25 + 4*x14*x29 - 2*x16*(x30 + x32) + (x19*x19)*x25 + 4*(x26*x26) - (x14*x23*x33 + x16*x26)**2/x17)/numpy.sqrt(x17),(-1/4*eta*(-psi*x13*x37 + x0*x1 + x18 + x33*x37)**2/((x34*x34) + (x35*x35)) + (1/4)*x0 - 1/2*x13*x23 + (1/4)*x13*x24 - 1/4*x29 + x30*x36 + x32*x36)/numpy.hypot(x34, x35)], default=numpy.nan)
+        return eta*psi*numpy.cos((1/2)*psi) - 1
 
 
 def lock_residual(psi, eta):
@@ -160,10 +278,13 @@ def lock_residual(psi, eta):
 
     Outputs: lock_residual. Ops after CSE: 5; transcendental calls: 1.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
+    return _chunked(_lock_residual_kernel, (_arr(psi), _arr(eta),))
+
+
+def _dlock_residual_dpsi_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return eta*psi*numpy.cos((1/2)*psi) - 1
+        x0 = (1/2)*psi
+        return -eta*x0*numpy.sin(x0) + eta*numpy.cos(x0)
 
 
 def dlock_residual_dpsi(psi, eta):
@@ -171,20 +292,11 @@ def dlock_residual_dpsi(psi, eta):
 
     Outputs: dlock_residual_dpsi. Ops after CSE: 7; transcendental calls: 2.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = (1/2)*psi
-        return -eta*x0*numpy.sin(x0) + eta*numpy.cos(x0)
+    return _chunked(_dlock_residual_dpsi_kernel, (_arr(psi), _arr(eta),))
 
 
-def kinematics(psi, eta):
-    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions).
-
-    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 70; transcendental calls: 6.
-    """
-    psi = _arr(psi)
-    eta = _arr(eta)
+def _kinematics_branch0(psi, eta):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
@@ -203,9 +315,45 @@ def kinematics(psi, eta):
         x14 = x0*x6 + x13
         x15 = numpy.hypot(x12, x14)
         x16 = x5 + 3/2
-        x17 = -x13
-        x18 = 2*x16
-        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, x15, numpy.select([numpy.less(eta, 2),True], [(x12*x16*x17 + (1/2)*x14*(-x11*x18 - x7))/x15,(1/2)*(-psi*x11*x16 + x14 + x17*x18)/numpy.hypot(-eta*x11 + 1, -eta*x17 + x0)], default=numpy.nan))
+        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, x15, (-x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x7))/x15)
+
+
+def _kinematics_branch1(psi, eta):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x5 = -(-eta*x0*x3 + eta*x1)/x4
+        x6 = eta**(-1.0)
+        x7 = x3*(3 - 4*(x3*x3))
+        x8 = (x1*x1)
+        x9 = 4*x8 - 3
+        x10 = x1*x4*x9 + x2*x7
+        x11 = eta*psi*x8*x9 - x4*x7
+        x12 = x0*x6 + x11
+        x13 = -x11
+        x14 = x5 + 3/2
+        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, numpy.hypot(-x10 + x6, x12), (1/2)*(-psi*x10*x14 + x12 + 2*x13*x14)/numpy.hypot(-eta*x10 + 1, -eta*x13 + x0))
+
+
+def _kinematics_kernel(psi, eta):
+    return _select(numpy.less(eta, 2), _kinematics_branch0, _kinematics_branch1, (psi, eta,))
+
+
+def kinematics(psi, eta):
+    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions).
+
+    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 58; transcendental calls: 6.
+    """
+    return _chunked(_kinematics_kernel, (_arr(psi), _arr(eta),))
+
+
+def _Mbar_bending_kernel(psi):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return psi
 
 
 def Mbar_bending(psi):
@@ -213,9 +361,12 @@ def Mbar_bending(psi):
 
     Outputs: Mbar_bending. Ops after CSE: 0; transcendental calls: 0.
     """
-    psi = _arr(psi)
+    return _chunked(_Mbar_bending_kernel, (_arr(psi),))
+
+
+def _U_bending_kernel(psi):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return psi
+        return (1/2)*(psi*psi)
 
 
 def U_bending(psi):
@@ -223,20 +374,10 @@ def U_bending(psi):
 
     Outputs: U_bending. Ops after CSE: 2; transcendental calls: 0.
     """
-    psi = _arr(psi)
-    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return (1/2)*(psi*psi)
+    return _chunked(_U_bending_kernel, (_arr(psi),))
 
 
-def Mbar_scales(psi, eta, theta0, K_s):
-    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
-
-    Outputs: Mbar_scales. Ops after CSE: 22; transcendental calls: 4.
-    """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    K_s = _arr(K_s)
+def _Mbar_scales_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
@@ -244,29 +385,30 @@ def Mbar_scales(psi, eta, theta0, K_s):
         return K_s*(-1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1)))*(-theta0 - x0 + numpy.arcsin(x2))
 
 
-def U_scales(psi, eta, theta0, K_s):
-    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): normalized stored energy Ū when engaged.
+def Mbar_scales(psi, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
 
-    Outputs: U_scales. Ops after CSE: 10; transcendental calls: 2.
+    Outputs: Mbar_scales. Ops after CSE: 22; transcendental calls: 4.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    K_s = _arr(K_s)
+    return _chunked(_Mbar_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
+def _U_scales_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         return (1/2)*K_s*(-theta0 - x0 + numpy.arcsin(eta*psi*numpy.cos(x0)))**2
 
 
-def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
-    """Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
+def U_scales(psi, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): normalized stored energy Ū when engaged.
 
-    Outputs: Mbar_fluid_newtonian. Ops after CSE: 74; transcendental calls: 3.
+    Outputs: U_scales. Ops after CSE: 10; transcendental calls: 2.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    psidot = _arr(psidot)
-    tau_f = _arr(tau_f)
+    return _chunked(_U_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
+def _Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = eta**(-1.0)
         x1 = (1/2)*psi
@@ -283,182 +425,278 @@ def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
         x12 = x2*x4*x6 + x5*x8
         x13 = -x11 - x12
         x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        x15 = -x9
-        x16 = 2*x14
-        return psidot*tau_f*numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan)
+        return psidot*tau_f*((1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9)**2/((x10*x10) + (x13*x13))
+
+
+def _Mbar_fluid_newtonian_branch1(psi, eta, psidot, tau_f):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = eta*psi*x5*x6 - x4*x7
+        x10 = -x9
+        x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        return (1/4)*psidot*tau_f*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)**2/((-eta*x10 + (1/2)*psi)**2 + (-eta*x8 + 1)**2)
+
+
+def _Mbar_fluid_newtonian_kernel(psi, eta, psidot, tau_f):
+    return _select(numpy.less(eta, 2), _Mbar_fluid_newtonian_branch0, _Mbar_fluid_newtonian_branch1, (psi, eta, psidot, tau_f,))
+
+
+def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
+    """Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
+
+    Outputs: Mbar_fluid_newtonian. Ops after CSE: 56; transcendental calls: 3.
+    """
+    return _chunked(_Mbar_fluid_newtonian_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
+
+
+def _Mbar_fluid_carreau_branch0(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = eta**(-1.0)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = (x2*x2)
+        x4 = 4*x3 - 3
+        x5 = eta*psi*x2
+        x6 = numpy.sqrt((1 - x5)*(x5 + 1))
+        x7 = numpy.sin(x1)
+        x8 = x7*(3 - 4*(x7*x7))
+        x9 = eta*psi*x3*x4 - x6*x8
+        x10 = x0*x1 + x9
+        x11 = -x0
+        x12 = x2*x4*x6 + x5*x8
+        x13 = -x11 - x12
+        x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
+        x15 = (1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9
+        return psidot*tau_f*(x15*x15)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x15/numpy.hypot(x13, x10))**(m - 1))/((x10*x10) + (x13*x13))
+
+
+def _Mbar_fluid_carreau_branch1(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = -eta*x8 + 1
+        x10 = eta*psi*x5*x6 - x4*x7
+        x11 = -x10
+        x12 = -eta*x11 + (1/2)*psi
+        x13 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        x14 = -psi*x13*x8 + x10 + 2*x11*x13 + x0/eta
+        return (1/4)*psidot*tau_f*(x14*x14)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*x14/numpy.hypot(x9, x12))**(m - 1))/((x12*x12) + (x9*x9))
+
+
+def _Mbar_fluid_carreau_kernel(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    return _select(numpy.less(eta, 2), _Mbar_fluid_carreau_branch0, _Mbar_fluid_carreau_branch1, (psi, eta, psidot, tau_f, tau_c, mu_ratio, m,))
 
 
 def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     """Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
 
-    Outputs: Mbar_fluid_carreau. Ops after CSE: 87; transcendental calls: 4.
+    Outputs: Mbar_fluid_carreau. Ops after CSE: 68; transcendental calls: 6.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    psidot = _arr(psidot)
-    tau_f = _arr(tau_f)
-    tau_c = _arr(tau_c)
-    mu_ratio = _arr(mu_ratio)
-    m = _arr(m)
+    return _chunked(_Mbar_fluid_carreau_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _viscosity_ratio_carreau_branch0(psi, eta, psidot, tau_c, mu_ratio, m):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = eta**(-1.0)
-        x1 = (1/2)*psi
-        x2 = numpy.cos(x1)
-        x3 = (x2*x2)
-        x4 = 4*x3 - 3
-        x5 = eta*psi*x2
-        x6 = numpy.sqrt((1 - x5)*(x5 + 1))
-        x7 = numpy.sin(x1)
-        x8 = x7*(3 - 4*(x7*x7))
-        x9 = eta*psi*x3*x4 - x6*x8
-        x10 = x0*x1 + x9
-        x11 = -x0
-        x12 = x2*x4*x6 + x5*x8
-        x13 = -x11 - x12
-        x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        x15 = -x9
-        x16 = 2*x14
-        x17 = numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan)
-        return psidot*tau_f*x17*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x17 + 1)**((1/2)*m - 1/2))
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.cos(x2)
+        x4 = eta*psi*x3
+        x5 = numpy.sin(x2)
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
+        x8 = 4*x7 - 3
+        x9 = numpy.sqrt((1 - x4)*(x4 + 1))
+        x10 = x3*x8*x9 + x4*x6
+        x11 = -x1 - x10
+        x12 = eta*psi*x7*x8 - x6*x9
+        x13 = x0*x2 + x12
+        x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
+        return mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*(-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/numpy.hypot(x11, x13))**(m - 1)
+
+
+def _viscosity_ratio_carreau_branch1(psi, eta, psidot, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = eta*psi*x5*x6 - x4*x7
+        x10 = -x9
+        x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        return mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/numpy.hypot(-eta*x8 + 1, -eta*x10 + (1/2)*psi))**(m - 1)
+
+
+def _viscosity_ratio_carreau_kernel(psi, eta, psidot, tau_c, mu_ratio, m):
+    return _select(numpy.less(eta, 2), _viscosity_ratio_carreau_branch0, _viscosity_ratio_carreau_branch1, (psi, eta, psidot, tau_c, mu_ratio, m,))
 
 
 def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
     """Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
 
-    Outputs: viscosity_ratio_carreau. Ops after CSE: 84; transcendental calls: 4.
+    Outputs: viscosity_ratio_carreau. Ops after CSE: 58; transcendental calls: 6.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    psidot = _arr(psidot)
-    tau_c = _arr(tau_c)
-    mu_ratio = _arr(mu_ratio)
-    m = _arr(m)
+    return _chunked(_viscosity_ratio_carreau_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
-        x1 = (1/2)*psi
-        x2 = numpy.cos(x1)
-        x3 = (x2*x2)
-        x4 = 4*x3 - 3
-        x5 = eta*psi*x2
-        x6 = numpy.sqrt((1 - x5)*(x5 + 1))
-        x7 = numpy.sin(x1)
-        x8 = x7*(3 - 4*(x7*x7))
-        x9 = eta*psi*x3*x4 - x6*x8
-        x10 = x0*x1 + x9
-        x11 = -x0
-        x12 = x2*x4*x6 + x5*x8
-        x13 = -x11 - x12
-        x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
-        x15 = -x9
-        x16 = 2*x14
-        return mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*numpy.select([numpy.less(eta, 2),True], [((1/2)*x10*(-x11 - x12*x16) + x13*x14*x15)**2/((x10*x10) + (x13*x13)),(1/4)*(-psi*x12*x14 + x10 + x15*x16)**2/((-eta*x12 + 1)**2 + (-eta*x15 + (1/2)*psi)**2)], default=numpy.nan) + 1)**((1/2)*m - 1/2)
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = -theta0 - x0 + numpy.arcsin(x2)
+        x4 = numpy.sin(x0)
+        x5 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = -(-eta*x0*x4 + eta*x1)/x5
+        x7 = eta**(-1.0)
+        x8 = (x1*x1)
+        x9 = 4*x8 - 3
+        x10 = x4*(3 - 4*(x4*x4))
+        x11 = eta*psi*x8*x9 - x10*x5
+        x12 = x0*x7 + x11
+        x13 = -x7
+        x14 = x1*x5*x9 + x10*x2
+        x15 = -x13 - x14
+        x16 = x6 + 3/2
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, psidot*tau_f*(-x11*x15*x16 + (1/2)*x12*(-x13 - 2*x14*x16))**2/((x12*x12) + (x15*x15)))
+
+
+def _Mbar_total_newtonian_branch1(psi, eta, theta0, psidot, K_s, tau_f):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = -theta0 - x0 + numpy.arcsin(x2)
+        x4 = numpy.sin(x0)
+        x5 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = -(-eta*x0*x4 + eta*x1)/x5
+        x7 = x4*(3 - 4*(x4*x4))
+        x8 = (x1*x1)
+        x9 = 4*x8 - 3
+        x10 = x1*x5*x9 + x2*x7
+        x11 = eta*psi*x8*x9 - x5*x7
+        x12 = -x11
+        x13 = x6 + 3/2
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, (1/4)*psidot*tau_f*(-psi*x10*x13 + x11 + 2*x12*x13 + x0/eta)**2/((-eta*x10 + 1)**2 + (-eta*x12 + x0)**2))
+
+
+def _Mbar_total_newtonian_kernel(psi, eta, theta0, psidot, K_s, tau_f):
+    return _select(numpy.less(eta, 2), _Mbar_total_newtonian_branch0, _Mbar_total_newtonian_branch1, (psi, eta, theta0, psidot, K_s, tau_f,))
 
 
 def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
     """M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_newtonian. Ops after CSE: 87; transcendental calls: 4.
+    Outputs: Mbar_total_newtonian. Ops after CSE: 68; transcendental calls: 4.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    psidot = _arr(psidot)
-    K_s = _arr(K_s)
-    tau_f = _arr(tau_f)
+    return _chunked(_Mbar_total_newtonian_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f),))
+
+
+def _Mbar_total_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
         x2 = eta*psi*x1
         x3 = -theta0 - x0 + numpy.arcsin(x2)
-        x4 = numpy.heaviside(x3, 1.0)
-        x5 = numpy.sin(x0)
-        x6 = numpy.sqrt((1 - x2)*(x2 + 1))
-        x7 = -(-eta*x0*x5 + eta*x1)/x6
-        x8 = eta**(-1.0)
-        x9 = (x1*x1)
-        x10 = 4*x9 - 3
-        x11 = x5*(3 - 4*(x5*x5))
-        x12 = eta*psi*x10*x9 - x11*x6
-        x13 = x0*x8 + x12
-        x14 = -x8
-        x15 = x1*x10*x6 + x11*x2
-        x16 = -x14 - x15
-        x17 = x7 + 3/2
-        x18 = -x12
-        x19 = 2*x17
-        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x4*numpy.select([numpy.less(eta, 2),True], [((1/2)*x13*(-x14 - x15*x19) + x16*x17*x18)**2/((x13*x13) + (x16*x16)),(1/4)*(-psi*x15*x17 + x13 + x18*x19)**2/((-eta*x15 + 1)**2 + (-eta*x18 + x0)**2)], default=numpy.nan)
+        x4 = numpy.sin(x0)
+        x5 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = -(-eta*x0*x4 + eta*x1)/x5
+        x7 = eta**(-1.0)
+        x8 = (x1*x1)
+        x9 = 4*x8 - 3
+        x10 = x4*(3 - 4*(x4*x4))
+        x11 = eta*psi*x8*x9 - x10*x5
+        x12 = x0*x7 + x11
+        x13 = -x7
+        x14 = x1*x5*x9 + x10*x2
+        x15 = -x13 - x14
+        x16 = x6 + 3/2
+        x17 = -x11*x15*x16 + (1/2)*x12*(-x13 - 2*x14*x16)
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, psidot*tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x17/numpy.hypot(x15, x12))**(m - 1))/((x12*x12) + (x15*x15)))
+
+
+def _Mbar_total_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = -theta0 - x0 + numpy.arcsin(x2)
+        x4 = numpy.sin(x0)
+        x5 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = -(-eta*x0*x4 + eta*x1)/x5
+        x7 = x4*(3 - 4*(x4*x4))
+        x8 = (x1*x1)
+        x9 = 4*x8 - 3
+        x10 = x1*x5*x9 + x2*x7
+        x11 = -eta*x10 + 1
+        x12 = eta*psi*x8*x9 - x5*x7
+        x13 = -x12
+        x14 = -eta*x13 + x0
+        x15 = x6 + 3/2
+        x16 = -psi*x10*x15 + x12 + 2*x13*x15 + x0/eta
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, (1/4)*psidot*tau_f*(x16*x16)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*x16/numpy.hypot(x11, x14))**(m - 1))/((x11*x11) + (x14*x14)))
+
+
+def _Mbar_total_carreau_kernel(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    return _select(numpy.less(eta, 2), _Mbar_total_carreau_branch0, _Mbar_total_carreau_branch1, (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m,))
 
 
 def Mbar_total_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
     """M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_carreau. Ops after CSE: 100; transcendental calls: 5.
+    Outputs: Mbar_total_carreau. Ops after CSE: 80; transcendental calls: 7.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    psidot = _arr(psidot)
-    K_s = _arr(K_s)
-    tau_f = _arr(tau_f)
-    tau_c = _arr(tau_c)
-    mu_ratio = _arr(mu_ratio)
-    m = _arr(m)
+    return _chunked(_Mbar_total_carreau_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _Mbar_total_dry_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
         x2 = eta*psi*x1
         x3 = -theta0 - x0 + numpy.arcsin(x2)
-        x4 = numpy.heaviside(x3, 1.0)
-        x5 = numpy.sin(x0)
-        x6 = numpy.sqrt((1 - x2)*(x2 + 1))
-        x7 = -(-eta*x0*x5 + eta*x1)/x6
-        x8 = eta**(-1.0)
-        x9 = (x1*x1)
-        x10 = 4*x9 - 3
-        x11 = x5*(3 - 4*(x5*x5))
-        x12 = eta*psi*x10*x9 - x11*x6
-        x13 = x0*x8 + x12
-        x14 = -x8
-        x15 = x1*x10*x6 + x11*x2
-        x16 = -x14 - x15
-        x17 = x7 + 3/2
-        x18 = -x12
-        x19 = 2*x17
-        x20 = numpy.select([numpy.less(eta, 2),True], [((1/2)*x13*(-x14 - x15*x19) + x16*x17*x18)**2/((x13*x13) + (x16*x16)),(1/4)*(-psi*x15*x17 + x13 + x18*x19)**2/((-eta*x15 + 1)**2 + (-eta*x18 + x0)**2)], default=numpy.nan)
-        return K_s*x3*x4*(-x7 - 1/2) + psi + psidot*tau_f*x20*x4*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x20 + 1)**((1/2)*m - 1/2))
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1))))
 
 
 def Mbar_total_dry(psi, eta, theta0, K_s):
     """M̄ of bending + scales (no fluid), engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_dry. Ops after CSE: 25; transcendental calls: 4.
+    Outputs: Mbar_total_dry. Ops after CSE: 24; transcendental calls: 4.
     """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    K_s = _arr(K_s)
-    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = (1/2)*psi
-        x1 = numpy.cos(x0)
-        x2 = eta*psi*x1
-        x3 = -theta0 - x0 + numpy.arcsin(x2)
-        return K_s*x3*(-1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1)))*numpy.heaviside(x3, 1.0) + psi
+    return _chunked(_Mbar_total_dry_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
 
 
-def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
-    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass.
-
-    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 109; transcendental calls: 7.
-    """
-    psi = _arr(psi)
-    eta = _arr(eta)
-    theta0 = _arr(theta0)
-    psidot = _arr(psidot)
-    K_s = _arr(K_s)
-    tau_f = _arr(tau_f)
-    tau_c = _arr(tau_c)
-    mu_ratio = _arr(mu_ratio)
-    m = _arr(m)
+def _state_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
         x1 = numpy.cos(x0)
@@ -479,17 +717,55 @@ def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
         x16 = x0*x8 + x15
         x17 = numpy.hypot(x14, x16)
         x18 = x6 + 3/2
-        x19 = -x15
-        x20 = 2*x18
-        x21 = x14*x18*x19 + (1/2)*x16*(-x13*x20 - x9)
-        x22 = numpy.less(eta, 2)
-        x23 = -eta*x13 + 1
-        x24 = -eta*x19 + x0
-        x25 = -psi*x13*x18 + x16 + x19*x20
-        x26 = -theta0 - x3
-        x27 = numpy.heaviside(x26, 1.0)
-        x28 = numpy.select([x22,True], [(x21*x21)/((x14*x14) + (x16*x16)),(1/4)*(x25*x25)/((x23*x23) + (x24*x24))], default=numpy.nan)
-        return (-x3, x7, x17, numpy.select([x22,True], [x21/x17,(1/2)*x25/numpy.hypot(x23, x24)], default=numpy.nan), K_s*x26*x27*x7 + psi + psidot*tau_f*x27*x28*(mu_ratio + (1 - mu_ratio)*((psidot*psidot)*(tau_c*tau_c)*x28 + 1)**((1/2)*m - 1/2)))
+        x19 = -x14*x15*x18 + (1/2)*x16*(-2*x13*x18 - x9)
+        x20 = x19/x17
+        x21 = -theta0 - x3
+        return (-x3, x7, x17, x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x20)**(m - 1))/((x14*x14) + (x16*x16))))
+
+
+def _state_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = x0 - numpy.arcsin(x2)
+        x4 = numpy.sin(x0)
+        x5 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = -(-eta*x0*x4 + eta*x1)/x5
+        x7 = -x6 - 1/2
+        x8 = eta**(-1.0)
+        x9 = x4*(3 - 4*(x4*x4))
+        x10 = (x1*x1)
+        x11 = 4*x10 - 3
+        x12 = x1*x11*x5 + x2*x9
+        x13 = eta*psi*x10*x11 - x5*x9
+        x14 = x0*x8 + x13
+        x15 = -eta*x12 + 1
+        x16 = -x13
+        x17 = -eta*x16 + x0
+        x18 = x6 + 3/2
+        x19 = -psi*x12*x18 + x14 + 2*x16*x18
+        x20 = (1/2)*x19/numpy.hypot(x15, x17)
+        x21 = -theta0 - x3
+        return (-x3, x7, numpy.hypot(-x12 + x8, x14), x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, (1/4)*psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x20)**(m - 1))/((x15*x15) + (x17*x17))))
+
+
+def _state_carreau_kernel(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    return _select(numpy.less(eta, 2), _state_carreau_branch0, _state_carreau_branch1, (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m,))
+
+
+def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass.
+
+    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 85; transcendental calls: 8.
+    """
+    return _chunked(_state_carreau_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _group_K_s_kernel(d, L, D, H, C_B, n):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return 12*C_B*(D*D)*d*(L/D)**n/H**3
 
 
 def group_K_s(d, L, D, H, C_B, n):
@@ -497,14 +773,12 @@ def group_K_s(d, L, D, H, C_B, n):
 
     Outputs: group_K_s. Ops after CSE: 9; transcendental calls: 1.
     """
-    d = _arr(d)
-    L = _arr(L)
-    D = _arr(D)
-    H = _arr(H)
-    C_B = _arr(C_B)
-    n = _arr(n)
+    return _chunked(_group_K_s_kernel, (_arr(d), _arr(L), _arr(D), _arr(H), _arr(C_B), _arr(n),))
+
+
+def _group_tau_f_kernel(eta, d, H, E_B, mu0, alpha_L, delta_L):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return 12*C_B*(D*D)*d*(L/D)**n/H**3
+        return 12*alpha_L*d**3*eta**3*mu0/(E_B*H**3*delta_L)
 
 
 def group_tau_f(eta, d, H, E_B, mu0, alpha_L, delta_L):
@@ -512,15 +786,12 @@ def group_tau_f(eta, d, H, E_B, mu0, alpha_L, delta_L):
 
     Outputs: group_tau_f. Ops after CSE: 10; transcendental calls: 0.
     """
-    eta = _arr(eta)
-    d = _arr(d)
-    H = _arr(H)
-    E_B = _arr(E_B)
-    mu0 = _arr(mu0)
-    alpha_L = _arr(alpha_L)
-    delta_L = _arr(delta_L)
+    return _chunked(_group_tau_f_kernel, (_arr(eta), _arr(d), _arr(H), _arr(E_B), _arr(mu0), _arr(alpha_L), _arr(delta_L),))
+
+
+def _group_tau_c_kernel(eta, Lambda, delta_L):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return 12*alpha_L*d**3*eta**3*mu0/(E_B*H**3*delta_L)
+        return Lambda*eta/delta_L
 
 
 def group_tau_c(eta, Lambda, delta_L):
@@ -528,11 +799,12 @@ def group_tau_c(eta, Lambda, delta_L):
 
     Outputs: group_tau_c. Ops after CSE: 2; transcendental calls: 0.
     """
-    eta = _arr(eta)
-    Lambda = _arr(Lambda)
-    delta_L = _arr(delta_L)
+    return _chunked(_group_tau_c_kernel, (_arr(eta), _arr(Lambda), _arr(delta_L),))
+
+
+def _group_mu_ratio_kernel(mu0, mu_inf):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return Lambda*eta/delta_L
+        return mu_inf/mu0
 
 
 def group_mu_ratio(mu0, mu_inf):
@@ -540,7 +812,4 @@ def group_mu_ratio(mu0, mu_inf):
 
     Outputs: group_mu_ratio. Ops after CSE: 1; transcendental calls: 0.
     """
-    mu0 = _arr(mu0)
-    mu_inf = _arr(mu_inf)
-    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return mu_inf/mu0
+    return _chunked(_group_mu_ratio_kernel, (_arr(mu0), _arr(mu_inf),))

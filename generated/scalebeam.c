@@ -3,6 +3,17 @@
 #include <math.h>
 #include "scalebeam.h"
 
+/* elements per chunk of the array loops: the chunk's temporaries stay in
+ * cache and every loop without a libm call vectorizes */
+#define SB_CHUNK 256
+
+/* (1 + z^2)^(k/2) = hypot(1, z)^k without forming an overflowing z^2: below
+ * |z| = 1e150 the square is exact to one rounding; above it 1 + z^2 rounds to z^2. */
+static inline double sb_pow_1p2(double z, double k) {
+    const double az = fabs(z);
+    return az < 1e150 ? pow(1 + z*z, 0.5*k) : pow(az, k);
+}
+
 /* scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad]. Ops after CSE: 6. */
 double sb_theta(double psi, double eta) {
     const double x0 = (1.0/2.0)*psi;
@@ -10,8 +21,21 @@ double sb_theta(double psi, double eta) {
 }
 
 void sb_theta_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        theta[sb_i] = sb_theta(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            theta[sb_0 + sb_i] = -x0[sb_i] + asin(sb_a_eta[sb_i]*sb_a_psi[sb_i]*cos(x0[sb_i]));
+        }
     }
 }
 
@@ -24,8 +48,27 @@ double sb_dtheta_dpsi(double psi, double eta) {
 }
 
 void sb_dtheta_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *dtheta_dpsi) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        dtheta_dpsi[sb_i] = sb_dtheta_dpsi(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = cos(x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            dtheta_dpsi[sb_0 + sb_i] = -1.0/2.0 + (-sb_a_eta[sb_i]*x0[sb_i]*sin(x0[sb_i]) + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+        }
     }
 }
 
@@ -42,8 +85,33 @@ double sb_d2theta_dpsi2(double psi, double eta) {
 }
 
 void sb_d2theta_dpsi2_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *d2theta_dpsi2) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        d2theta_dpsi2[sb_i] = sb_d2theta_dpsi2(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = cos(x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_psi[sb_i]*x1[sb_i];
+            x3[sb_i] = sb_a_eta[sb_i]*x2[sb_i];
+            x4[sb_i] = x3[sb_i] + 1;
+            x5[sb_i] = 1 - x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x6[sb_i] = sin(x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d2theta_dpsi2[sb_0 + sb_i] = sb_a_eta[sb_i]*((1.0/4.0)*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*x1[sb_i]*pow(sb_a_psi[sb_i]*x6[sb_i] - 2*x1[sb_i], 2)/(x4[sb_i]*x5[sb_i]) - 1.0/4.0*x2[sb_i] - x6[sb_i])/sqrt(x4[sb_i]*x5[sb_i]);
+        }
     }
 }
 
@@ -63,95 +131,316 @@ double sb_rbar(double psi, double eta) {
 }
 
 void sb_rbar_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *rbar) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        rbar[sb_i] = sb_rbar(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = 1.0/sb_a_eta[sb_i];
+            x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = cos(x1[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i];
+            x4[sb_i] = x2[sb_i]*x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sin(x1[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+            x7[sb_i] = (x2[sb_i]*x2[sb_i]);
+            x8[sb_i] = 4*x7[sb_i] - 3;
+            x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            rbar[sb_0 + sb_i] = hypot(x0[sb_i] - x2[sb_i]*x8[sb_i]*x9[sb_i] - x4[sb_i]*x6[sb_i], x0[sb_i]*x1[sb_i] + x3[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i]);
+        }
     }
 }
 
-/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 65. */
+/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 50. */
 double sb_drbar_dpsi(double psi, double eta) {
-    const double x0 = 1.0/eta;
-    const double x1 = -x0;
-    const double x2 = (1.0/2.0)*psi;
-    const double x3 = cos(x2);
-    const double x4 = eta*psi*x3;
-    const double x5 = sin(x2);
-    const double x6 = x5*(3 - 4*(x5*x5));
-    const double x7 = (x3*x3);
-    const double x8 = 4*x7 - 3;
-    const double x9 = sqrt((1 - x4)*(x4 + 1));
-    const double x10 = x3*x8*x9 + x4*x6;
-    const double x11 = -x1 - x10;
-    const double x12 = eta*psi*x7*x8 - x6*x9;
-    const double x13 = x0*x2 + x12;
-    const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
-    const double x15 = -x12;
-    const double x16 = 2*x14;
-    return ((eta < 2) ? (
-   (x11*x14*x15 + (1.0/2.0)*x13*(-x1 - x10*x16))/hypot(x11, x13)
-)
-: (
-   (1.0/2.0)*(-psi*x10*x14 + x13 + x15*x16)/hypot(-eta*x10 + 1, -eta*x15 + (1.0/2.0)*psi)
-));
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = -x1 - x10;
+        const double x12 = eta*psi*x7*x8 - x6*x9;
+        const double x13 = x0*x2 + x12;
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        return (-x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14))/hypot(x11, x13);
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = eta*psi*x5*x6 - x4*x7;
+        const double x10 = -x9;
+        const double x11 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        return (1.0/2.0)*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/hypot(-eta*x8 + 1, -eta*x10 + (1.0/2.0)*psi);
+    }
 }
 
 void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *drbar_dpsi) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        drbar_dpsi[sb_i] = sb_drbar_dpsi(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = cos(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                drbar_dpsi[sb_0 + sb_i] = (-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/hypot(x11[sb_i], x13[sb_i]);
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x10[sb_i] = -x9[sb_i];
+                x11[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                drbar_dpsi[sb_0 + sb_i] = (1.0/2.0)*(-sb_a_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_a_eta[sb_i])/hypot(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                drbar_dpsi[sb_0 + sb_i] = sb_drbar_dpsi(sb_a_psi[sb_i], sb_a_eta[sb_i]);
+            }
+        }
     }
 }
 
-/* ∂²r̄/∂ψ². Ops after CSE: 142. */
+/* ∂²r̄/∂ψ². Ops after CSE: 97. */
 double sb_d2rbar_dpsi2(double psi, double eta) {
-    const double x0 = 1.0/eta;
-    const double x1 = (1.0/2.0)*psi;
-    const double x2 = sin(x1);
-    const double x3 = 3 - 4*(x2*x2);
-    const double x4 = psi*x2;
-    const double x5 = cos(x1);
-    const double x6 = (x5*x5);
-    const double x7 = 4*x6 - 3;
-    const double x8 = psi*x5;
-    const double x9 = eta*x8;
-    const double x10 = x9 + 1;
-    const double x11 = 1 - x9;
-    const double x12 = sqrt(x10*x11);
-    const double x13 = eta*x3*x4*x5 + x12*x5*x7;
-    const double x14 = -x0 + x13;
-    const double x15 = eta*psi*x6*x7;
-    const double x16 = -psi*x0 + 2*x12*x2*x3 - 2*x15;
-    const double x17 = (x14*x14) + (1.0/4.0)*(x16*x16);
-    const double x18 = -x12*x2*x3 + x15;
-    const double x19 = -x18;
-    const double x20 = x4 - 2*x5;
-    const double x21 = 1.0/x12;
-    const double x22 = eta*x21;
-    const double x23 = x20*x22 + 3;
-    const double x24 = (x23*x23);
-    const double x25 = 4*x24;
-    const double x26 = x0 + x13*(-x20*x22 - 3);
-    const double x27 = eta*x19;
-    const double x28 = x21*((eta*eta)*psi*(x20*x20)*x5/(x10*x11) - 4*x2 - x8);
-    const double x29 = x27*x28;
-    const double x30 = x19*x24;
-    const double x31 = eta*x13;
-    const double x32 = x28*x31;
-    const double x33 = 2*x19;
-    const double x34 = 1 - x31;
-    const double x35 = (1.0/2.0)*psi - x27;
-    const double x36 = (1.0/8.0)*psi;
-    const double x37 = -x21*(-eta*x1*x2 + eta*x5) + 3.0/2.0;
-    return ((eta < 2) ? (
-   (1.0/16.0)*(-x13*x14*x25 + 4*x14*x29 - 2*x16*(x30 + x32) + (x19*x19)*x25 + 4*(x26*x26) - pow(x14*x23*x33 + x16*x26, 2)/x17)/sqrt(x17)
-)
-: (
-   (-1.0/4.0*eta*pow(-psi*x13*x37 + x0*x1 + x18 + x33*x37, 2)/((x34*x34) + (x35*x35)) + (1.0/4.0)*x0 - 1.0/2.0*x13*x23 + (1.0/4.0)*x13*x24 - 1.0/4.0*x29 + x30*x36 + x32*x36)/hypot(x34, x35)
-));
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = cos(x1);
+        const double x3 = sin(x1);
+        const double x4 = 3 - 4*(x3*x3);
+        const double x5 = psi*x3;
+        const double x6 = (x2*x2);
+        const double x7 = 4*x6 - 3;
+        const double x8 = psi*x2;
+        const double x9 = eta*x8;
+        const double x10 = x9 + 1;
+        const double x11 = 1 - x9;
+        const double x12 = sqrt(x10*x11);
+        const double x13 = eta*x2*x4*x5 + x12*x2*x7;
+        const double x14 = -x0 + x13;
+        const double x15 = eta*psi*x6*x7;
+        const double x16 = -psi*x0 + 2*x12*x3*x4 - 2*x15;
+        const double x17 = (x14*x14) + (1.0/4.0)*(x16*x16);
+        const double x18 = x12*x3*x4 - x15;
+        const double x19 = -2*x2 + x5;
+        const double x20 = eta/x12;
+        const double x21 = x19*x20 + 3;
+        const double x22 = (x21*x21);
+        const double x23 = 4*x22;
+        const double x24 = x0 + x13*(-x19*x20 - 3);
+        const double x25 = x14*x18;
+        const double x26 = x20*((eta*eta)*psi*(x19*x19)*x2/(x10*x11) - 4*x3 - x8);
+        return (1.0/16.0)*(-x13*x14*x23 - 2*x16*(x13*x26 + x18*x22) + (x18*x18)*x23 + 4*(x24*x24) + 4*x25*x26 - pow(x16*x24 + 2*x21*x25, 2)/x17)/sqrt(x17);
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sin(x0);
+        const double x2 = 3 - 4*(x1*x1);
+        const double x3 = psi*x1;
+        const double x4 = cos(x0);
+        const double x5 = eta*x4;
+        const double x6 = (x4*x4);
+        const double x7 = 4*x6 - 3;
+        const double x8 = psi*x5;
+        const double x9 = x8 + 1;
+        const double x10 = 1 - x8;
+        const double x11 = sqrt(x10*x9);
+        const double x12 = x11*x4*x7 + x2*x3*x5;
+        const double x13 = eta*x12;
+        const double x14 = 1 - x13;
+        const double x15 = eta*psi*x6*x7 - x1*x11*x2;
+        const double x16 = -x15;
+        const double x17 = eta*x16;
+        const double x18 = (1.0/2.0)*psi - x17;
+        const double x19 = 1.0/eta;
+        const double x20 = x3 - 2*x4;
+        const double x21 = 1.0/x11;
+        const double x22 = eta*x20*x21 + 3;
+        const double x23 = (x22*x22);
+        const double x24 = (1.0/8.0)*psi;
+        const double x25 = x21*((eta*eta)*psi*(x20*x20)*x4/(x10*x9) - psi*x4 - 4*x1);
+        const double x26 = -x21*(-eta*x0*x1 + eta*x4) + 3.0/2.0;
+        return (-1.0/4.0*eta*pow(-psi*x12*x26 + x0*x19 + x15 + 2*x16*x26, 2)/((x14*x14) + (x18*x18)) - 1.0/2.0*x12*x22 + (1.0/4.0)*x12*x23 + x13*x24*x25 + x16*x23*x24 - 1.0/4.0*x17*x25 + (1.0/4.0)*x19)/hypot(x14, x18);
+    }
 }
 
 void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *d2rbar_dpsi2) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        d2rbar_dpsi2[sb_i] = sb_d2rbar_dpsi2(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK], x23[SB_CHUNK], x24[SB_CHUNK], x25[SB_CHUNK], x26[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = cos(x1[sb_i]);
+                x3[sb_i] = sin(x1[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                x5[sb_i] = sb_a_psi[sb_i]*x3[sb_i];
+                x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sb_a_psi[sb_i]*x2[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*x8[sb_i];
+                x10[sb_i] = x9[sb_i] + 1;
+                x11[sb_i] = 1 - x9[sb_i];
+                x12[sb_i] = sqrt(x10[sb_i]*x11[sb_i]);
+                x13[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x4[sb_i]*x5[sb_i] + x12[sb_i]*x2[sb_i]*x7[sb_i];
+                x14[sb_i] = -x0[sb_i] + x13[sb_i];
+                x15[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i];
+                x16[sb_i] = -sb_a_psi[sb_i]*x0[sb_i] + 2*x12[sb_i]*x3[sb_i]*x4[sb_i] - 2*x15[sb_i];
+                x17[sb_i] = (x14[sb_i]*x14[sb_i]) + (1.0/4.0)*(x16[sb_i]*x16[sb_i]);
+                x18[sb_i] = x12[sb_i]*x3[sb_i]*x4[sb_i] - x15[sb_i];
+                x19[sb_i] = -2*x2[sb_i] + x5[sb_i];
+                x20[sb_i] = sb_a_eta[sb_i]/x12[sb_i];
+                x21[sb_i] = x19[sb_i]*x20[sb_i] + 3;
+                x22[sb_i] = (x21[sb_i]*x21[sb_i]);
+                x23[sb_i] = 4*x22[sb_i];
+                x24[sb_i] = x0[sb_i] + x13[sb_i]*(-x19[sb_i]*x20[sb_i] - 3);
+                x25[sb_i] = x14[sb_i]*x18[sb_i];
+                x26[sb_i] = x20[sb_i]*((sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*(x19[sb_i]*x19[sb_i])*x2[sb_i]/(x10[sb_i]*x11[sb_i]) - 4*x3[sb_i] - x8[sb_i]);
+                d2rbar_dpsi2[sb_0 + sb_i] = (1.0/16.0)*(-x13[sb_i]*x14[sb_i]*x23[sb_i] - 2*x16[sb_i]*(x13[sb_i]*x26[sb_i] + x18[sb_i]*x22[sb_i]) + (x18[sb_i]*x18[sb_i])*x23[sb_i] + 4*(x24[sb_i]*x24[sb_i]) + 4*x25[sb_i]*x26[sb_i] - pow(x16[sb_i]*x24[sb_i] + 2*x21[sb_i]*x25[sb_i], 2)/x17[sb_i])/sqrt(x17[sb_i]);
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = 3 - 4*(x1[sb_i]*x1[sb_i]);
+                x3[sb_i] = sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sb_a_eta[sb_i]*x4[sb_i];
+                x6[sb_i] = (x4[sb_i]*x4[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sb_a_psi[sb_i]*x5[sb_i];
+                x9[sb_i] = x8[sb_i] + 1;
+                x10[sb_i] = 1 - x8[sb_i];
+                x11[sb_i] = sqrt(x10[sb_i]*x9[sb_i]);
+                x12[sb_i] = x11[sb_i]*x4[sb_i]*x7[sb_i] + x2[sb_i]*x3[sb_i]*x5[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*x12[sb_i];
+                x14[sb_i] = 1 - x13[sb_i];
+                x15[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i] - x1[sb_i]*x11[sb_i]*x2[sb_i];
+                x16[sb_i] = -x15[sb_i];
+                x17[sb_i] = sb_a_eta[sb_i]*x16[sb_i];
+                x18[sb_i] = (1.0/2.0)*sb_a_psi[sb_i] - x17[sb_i];
+                x19[sb_i] = 1.0/sb_a_eta[sb_i];
+                x20[sb_i] = x3[sb_i] - 2*x4[sb_i];
+                x21[sb_i] = 1.0/x11[sb_i];
+                x22[sb_i] = sb_a_eta[sb_i]*x20[sb_i]*x21[sb_i] + 3;
+                x23[sb_i] = (x22[sb_i]*x22[sb_i]);
+                x24[sb_i] = (1.0/8.0)*sb_a_psi[sb_i];
+                x25[sb_i] = x21[sb_i]*((sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*(x20[sb_i]*x20[sb_i])*x4[sb_i]/(x10[sb_i]*x9[sb_i]) - sb_a_psi[sb_i]*x4[sb_i] - 4*x1[sb_i]);
+                x26[sb_i] = -x21[sb_i]*(-sb_a_eta[sb_i]*x0[sb_i]*x1[sb_i] + sb_a_eta[sb_i]*x4[sb_i]) + 3.0/2.0;
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d2rbar_dpsi2[sb_0 + sb_i] = (-1.0/4.0*sb_a_eta[sb_i]*pow(-sb_a_psi[sb_i]*x12[sb_i]*x26[sb_i] + x0[sb_i]*x19[sb_i] + x15[sb_i] + 2*x16[sb_i]*x26[sb_i], 2)/((x14[sb_i]*x14[sb_i]) + (x18[sb_i]*x18[sb_i])) - 1.0/2.0*x12[sb_i]*x22[sb_i] + (1.0/4.0)*x12[sb_i]*x23[sb_i] + x13[sb_i]*x24[sb_i]*x25[sb_i] + x16[sb_i]*x23[sb_i]*x24[sb_i] - 1.0/4.0*x17[sb_i]*x25[sb_i] + (1.0/4.0)*x19[sb_i])/hypot(x14[sb_i], x18[sb_i]);
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d2rbar_dpsi2[sb_0 + sb_i] = sb_d2rbar_dpsi2(sb_a_psi[sb_i], sb_a_eta[sb_i]);
+            }
+        }
     }
 }
 
@@ -161,8 +450,17 @@ double sb_lock_residual(double psi, double eta) {
 }
 
 void sb_lock_residual_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        lock_residual[sb_i] = sb_lock_residual(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            lock_residual[sb_0 + sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*cos((1.0/2.0)*sb_a_psi[sb_i]) - 1;
+        }
     }
 }
 
@@ -173,46 +471,170 @@ double sb_dlock_residual_dpsi(double psi, double eta) {
 }
 
 void sb_dlock_residual_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *dlock_residual_dpsi) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        dlock_residual_dpsi[sb_i] = sb_dlock_residual_dpsi(psi[sb_i*psi_stride], eta[sb_i*eta_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            dlock_residual_dpsi[sb_0 + sb_i] = -sb_a_eta[sb_i]*x0[sb_i]*sin(x0[sb_i]) + sb_a_eta[sb_i]*cos(x0[sb_i]);
+        }
     }
 }
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 70. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 58. */
 void sb_kinematics(double psi, double eta, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = cos(x0);
-    const double x2 = eta*psi*x1;
-    const double x3 = sin(x0);
-    const double x4 = sqrt((1 - x2)*(x2 + 1));
-    const double x5 = -(-eta*x0*x3 + eta*x1)/x4;
-    const double x6 = 1.0/eta;
-    const double x7 = -x6;
-    const double x8 = x3*(3 - 4*(x3*x3));
-    const double x9 = (x1*x1);
-    const double x10 = 4*x9 - 3;
-    const double x11 = x1*x10*x4 + x2*x8;
-    const double x12 = -x11 - x7;
-    const double x13 = eta*psi*x10*x9 - x4*x8;
-    const double x14 = x0*x6 + x13;
-    const double x15 = hypot(x12, x14);
-    const double x16 = x5 + 3.0/2.0;
-    const double x17 = -x13;
-    const double x18 = 2*x16;
-    *theta = -x0 + asin(x2);
-    *dtheta_dpsi = -x5 - 1.0/2.0;
-    *rbar = x15;
-    *drbar_dpsi = ((eta < 2) ? (
-   (x12*x16*x17 + (1.0/2.0)*x14*(-x11*x18 - x7))/x15
-)
-: (
-   (1.0/2.0)*(-psi*x11*x16 + x14 + x17*x18)/hypot(-eta*x11 + 1, -eta*x17 + x0)
-));
+    if (eta < 2) {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = sqrt((1 - x2)*(x2 + 1));
+        const double x5 = -(-eta*x0*x3 + eta*x1)/x4;
+        const double x6 = 1.0/eta;
+        const double x7 = -x6;
+        const double x8 = x3*(3 - 4*(x3*x3));
+        const double x9 = (x1*x1);
+        const double x10 = 4*x9 - 3;
+        const double x11 = x1*x10*x4 + x2*x8;
+        const double x12 = -x11 - x7;
+        const double x13 = eta*psi*x10*x9 - x4*x8;
+        const double x14 = x0*x6 + x13;
+        const double x15 = hypot(x12, x14);
+        const double x16 = x5 + 3.0/2.0;
+        *theta = -x0 + asin(x2);
+        *dtheta_dpsi = -x5 - 1.0/2.0;
+        *rbar = x15;
+        *drbar_dpsi = (-x12*x13*x16 + (1.0/2.0)*x14*(-2*x11*x16 - x7))/x15;
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = sqrt((1 - x2)*(x2 + 1));
+        const double x5 = -(-eta*x0*x3 + eta*x1)/x4;
+        const double x6 = 1.0/eta;
+        const double x7 = x3*(3 - 4*(x3*x3));
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x1*x4*x9 + x2*x7;
+        const double x11 = eta*psi*x8*x9 - x4*x7;
+        const double x12 = x0*x6 + x11;
+        const double x13 = -x11;
+        const double x14 = x5 + 3.0/2.0;
+        *theta = -x0 + asin(x2);
+        *dtheta_dpsi = -x5 - 1.0/2.0;
+        *rbar = hypot(-x10 + x6, x12);
+        *drbar_dpsi = (1.0/2.0)*(-psi*x10*x14 + x12 + 2*x13*x14)/hypot(-eta*x10 + 1, -eta*x13 + x0);
+        return;
+    }
 }
 
 void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        sb_kinematics(psi[sb_i*psi_stride], eta[sb_i*eta_stride], &theta[sb_i], &dtheta_dpsi[sb_i], &rbar[sb_i], &drbar_dpsi[sb_i]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x5[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x4[sb_i];
+                x6[sb_i] = 1.0/sb_a_eta[sb_i];
+                x7[sb_i] = -x6[sb_i];
+                x8[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x9[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x10[sb_i] = 4*x9[sb_i] - 3;
+                x11[sb_i] = x1[sb_i]*x10[sb_i]*x4[sb_i] + x2[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i] - x7[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x10[sb_i]*x9[sb_i] - x4[sb_i]*x8[sb_i];
+                x14[sb_i] = x0[sb_i]*x6[sb_i] + x13[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = x5[sb_i] + 3.0/2.0;
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                theta[sb_0 + sb_i] = -x0[sb_i] + asin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dtheta_dpsi[sb_0 + sb_i] = -x5[sb_i] - 1.0/2.0;
+                rbar[sb_0 + sb_i] = x15[sb_i];
+                drbar_dpsi[sb_0 + sb_i] = (-x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x7[sb_i]))/x15[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x5[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x4[sb_i];
+                x6[sb_i] = 1.0/sb_a_eta[sb_i];
+                x7[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x1[sb_i]*x4[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x4[sb_i]*x7[sb_i];
+                x12[sb_i] = x0[sb_i]*x6[sb_i] + x11[sb_i];
+                x13[sb_i] = -x11[sb_i];
+                x14[sb_i] = x5[sb_i] + 3.0/2.0;
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                theta[sb_0 + sb_i] = -x0[sb_i] + asin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dtheta_dpsi[sb_0 + sb_i] = -x5[sb_i] - 1.0/2.0;
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                rbar[sb_0 + sb_i] = hypot(-x10[sb_i] + x6[sb_i], x12[sb_i]);
+                drbar_dpsi[sb_0 + sb_i] = (1.0/2.0)*(-sb_a_psi[sb_i]*x10[sb_i]*x14[sb_i] + x12[sb_i] + 2*x13[sb_i]*x14[sb_i])/hypot(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x13[sb_i] + x0[sb_i]);
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                sb_kinematics(sb_a_psi[sb_i], sb_a_eta[sb_i], &theta[sb_0 + sb_i], &dtheta_dpsi[sb_0 + sb_i], &rbar[sb_0 + sb_i], &drbar_dpsi[sb_0 + sb_i]);
+            }
+        }
     }
 }
 
@@ -222,8 +644,15 @@ double sb_Mbar_bending(double psi) {
 }
 
 void sb_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, double *Mbar_bending) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_bending[sb_i] = sb_Mbar_bending(psi[sb_i*psi_stride]);
+    double sb_a_psi[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar_bending[sb_0 + sb_i] = sb_a_psi[sb_i];
+        }
     }
 }
 
@@ -233,8 +662,15 @@ double sb_U_bending(double psi) {
 }
 
 void sb_U_bending_array(long sb_count, const double *psi, long psi_stride, double *U_bending) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        U_bending[sb_i] = sb_U_bending(psi[sb_i*psi_stride]);
+    double sb_a_psi[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            U_bending[sb_0 + sb_i] = (1.0/2.0)*(sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+        }
     }
 }
 
@@ -247,8 +683,31 @@ double sb_Mbar_scales(double psi, double eta, double theta0, double K_s) {
 }
 
 void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_scales) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_scales[sb_i] = sb_Mbar_scales(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], K_s[sb_i*K_s_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = cos(x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*x0[sb_i]*sin(x0[sb_i]) + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)))*(-sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]));
+        }
     }
 }
 
@@ -259,250 +718,900 @@ double sb_U_scales(double psi, double eta, double theta0, double K_s) {
 }
 
 void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *U_scales) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        U_scales[sb_i] = sb_U_scales(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], K_s[sb_i*K_s_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            U_scales[sb_0 + sb_i] = (1.0/2.0)*sb_a_K_s[sb_i]*pow(-sb_a_theta0[sb_i] - x0[sb_i] + asin(sb_a_eta[sb_i]*sb_a_psi[sb_i]*cos(x0[sb_i])), 2);
+        }
     }
 }
 
-/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 74. */
+/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 56. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f) {
-    const double x0 = 1.0/eta;
-    const double x1 = (1.0/2.0)*psi;
-    const double x2 = cos(x1);
-    const double x3 = (x2*x2);
-    const double x4 = 4*x3 - 3;
-    const double x5 = eta*psi*x2;
-    const double x6 = sqrt((1 - x5)*(x5 + 1));
-    const double x7 = sin(x1);
-    const double x8 = x7*(3 - 4*(x7*x7));
-    const double x9 = eta*psi*x3*x4 - x6*x8;
-    const double x10 = x0*x1 + x9;
-    const double x11 = -x0;
-    const double x12 = x2*x4*x6 + x5*x8;
-    const double x13 = -x11 - x12;
-    const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    const double x15 = -x9;
-    const double x16 = 2*x14;
-    return psidot*tau_f*((eta < 2) ? (
-   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
-)
-: (
-   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
-));
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = cos(x1);
+        const double x3 = (x2*x2);
+        const double x4 = 4*x3 - 3;
+        const double x5 = eta*psi*x2;
+        const double x6 = sqrt((1 - x5)*(x5 + 1));
+        const double x7 = sin(x1);
+        const double x8 = x7*(3 - 4*(x7*x7));
+        const double x9 = eta*psi*x3*x4 - x6*x8;
+        const double x10 = x0*x1 + x9;
+        const double x11 = -x0;
+        const double x12 = x2*x4*x6 + x5*x8;
+        const double x13 = -x11 - x12;
+        const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
+        return psidot*tau_f*pow((1.0/2.0)*x10*(-x11 - 2*x12*x14) - x13*x14*x9, 2)/((x10*x10) + (x13*x13));
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = eta*psi*x5*x6 - x4*x7;
+        const double x10 = -x9;
+        const double x11 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        return (1.0/4.0)*psidot*tau_f*pow(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta, 2)/(pow(-eta*x10 + (1.0/2.0)*psi, 2) + pow(-eta*x8 + 1, 2));
+    }
 }
 
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_fluid_newtonian[sb_i] = sb_Mbar_fluid_newtonian(psi[sb_i*psi_stride], eta[sb_i*eta_stride], psidot[sb_i*psidot_stride], tau_f[sb_i*tau_f_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = cos(x1[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x4[sb_i] = 4*x3[sb_i] - 3;
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x6[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = sin(x1[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = x7[sb_i]*(3 - 4*(x7[sb_i]*x7[sb_i]));
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i]*x4[sb_i] - x6[sb_i]*x8[sb_i];
+                x10[sb_i] = x0[sb_i]*x1[sb_i] + x9[sb_i];
+                x11[sb_i] = -x0[sb_i];
+                x12[sb_i] = x2[sb_i]*x4[sb_i]*x6[sb_i] + x5[sb_i]*x8[sb_i];
+                x13[sb_i] = -x11[sb_i] - x12[sb_i];
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x7[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x6[sb_i];
+                Mbar_fluid_newtonian[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow((1.0/2.0)*x10[sb_i]*(-x11[sb_i] - 2*x12[sb_i]*x14[sb_i]) - x13[sb_i]*x14[sb_i]*x9[sb_i], 2)/((x10[sb_i]*x10[sb_i]) + (x13[sb_i]*x13[sb_i]));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x10[sb_i] = -x9[sb_i];
+                x11[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                Mbar_fluid_newtonian[sb_0 + sb_i] = (1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-sb_a_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i], 2) + pow(-sb_a_eta[sb_i]*x8[sb_i] + 1, 2));
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_fluid_newtonian[sb_0 + sb_i] = sb_Mbar_fluid_newtonian(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_psidot[sb_i], sb_a_tau_f[sb_i]);
+            }
+        }
     }
 }
 
-/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 87. */
+/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 68. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m) {
-    const double x0 = 1.0/eta;
-    const double x1 = (1.0/2.0)*psi;
-    const double x2 = cos(x1);
-    const double x3 = (x2*x2);
-    const double x4 = 4*x3 - 3;
-    const double x5 = eta*psi*x2;
-    const double x6 = sqrt((1 - x5)*(x5 + 1));
-    const double x7 = sin(x1);
-    const double x8 = x7*(3 - 4*(x7*x7));
-    const double x9 = eta*psi*x3*x4 - x6*x8;
-    const double x10 = x0*x1 + x9;
-    const double x11 = -x0;
-    const double x12 = x2*x4*x6 + x5*x8;
-    const double x13 = -x11 - x12;
-    const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    const double x15 = -x9;
-    const double x16 = 2*x14;
-    const double x17 = ((eta < 2) ? (
-   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
-)
-: (
-   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
-));
-    return psidot*tau_f*x17*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x17 + 1, (1.0/2.0)*m - 1.0/2.0));
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = cos(x1);
+        const double x3 = (x2*x2);
+        const double x4 = 4*x3 - 3;
+        const double x5 = eta*psi*x2;
+        const double x6 = sqrt((1 - x5)*(x5 + 1));
+        const double x7 = sin(x1);
+        const double x8 = x7*(3 - 4*(x7*x7));
+        const double x9 = eta*psi*x3*x4 - x6*x8;
+        const double x10 = x0*x1 + x9;
+        const double x11 = -x0;
+        const double x12 = x2*x4*x6 + x5*x8;
+        const double x13 = -x11 - x12;
+        const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
+        const double x15 = (1.0/2.0)*x10*(-x11 - 2*x12*x14) - x13*x14*x9;
+        return psidot*tau_f*(x15*x15)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2(psidot*tau_c*x15/hypot(x13, x10), m - 1))/((x10*x10) + (x13*x13));
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = -eta*x8 + 1;
+        const double x10 = eta*psi*x5*x6 - x4*x7;
+        const double x11 = -x10;
+        const double x12 = -eta*x11 + (1.0/2.0)*psi;
+        const double x13 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        const double x14 = -psi*x13*x8 + x10 + 2*x11*x13 + x0/eta;
+        return (1.0/4.0)*psidot*tau_f*(x14*x14)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2((1.0/2.0)*psidot*tau_c*x14/hypot(x9, x12), m - 1))/((x12*x12) + (x9*x9));
+    }
 }
 
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_fluid_carreau[sb_i] = sb_Mbar_fluid_carreau(psi[sb_i*psi_stride], eta[sb_i*eta_stride], psidot[sb_i*psidot_stride], tau_f[sb_i*tau_f_stride], tau_c[sb_i*tau_c_stride], mu_ratio[sb_i*mu_ratio_stride], m[sb_i*m_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = cos(x1[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x4[sb_i] = 4*x3[sb_i] - 3;
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x6[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = sin(x1[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = x7[sb_i]*(3 - 4*(x7[sb_i]*x7[sb_i]));
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i]*x4[sb_i] - x6[sb_i]*x8[sb_i];
+                x10[sb_i] = x0[sb_i]*x1[sb_i] + x9[sb_i];
+                x11[sb_i] = -x0[sb_i];
+                x12[sb_i] = x2[sb_i]*x4[sb_i]*x6[sb_i] + x5[sb_i]*x8[sb_i];
+                x13[sb_i] = -x11[sb_i] - x12[sb_i];
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x7[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x6[sb_i];
+                x15[sb_i] = (1.0/2.0)*x10[sb_i]*(-x11[sb_i] - 2*x12[sb_i]*x14[sb_i]) - x13[sb_i]*x14[sb_i]*x9[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_fluid_carreau[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x15[sb_i]*x15[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2(sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x15[sb_i]/hypot(x13[sb_i], x10[sb_i]), sb_a_m[sb_i] - 1))/((x10[sb_i]*x10[sb_i]) + (x13[sb_i]*x13[sb_i]));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = -sb_a_eta[sb_i]*x8[sb_i] + 1;
+                x10[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x11[sb_i] = -x10[sb_i];
+                x12[sb_i] = -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i];
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                x14[sb_i] = -sb_a_psi[sb_i]*x13[sb_i]*x8[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x0[sb_i]/sb_a_eta[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_fluid_carreau[sb_0 + sb_i] = (1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x14[sb_i]*x14[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2((1.0/2.0)*sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x14[sb_i]/hypot(x9[sb_i], x12[sb_i]), sb_a_m[sb_i] - 1))/((x12[sb_i]*x12[sb_i]) + (x9[sb_i]*x9[sb_i]));
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_fluid_carreau[sb_0 + sb_i] = sb_Mbar_fluid_carreau(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_psidot[sb_i], sb_a_tau_f[sb_i], sb_a_tau_c[sb_i], sb_a_mu_ratio[sb_i], sb_a_m[sb_i]);
+            }
+        }
     }
 }
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 84. */
+/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 58. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m) {
-    const double x0 = 1.0/eta;
-    const double x1 = (1.0/2.0)*psi;
-    const double x2 = cos(x1);
-    const double x3 = (x2*x2);
-    const double x4 = 4*x3 - 3;
-    const double x5 = eta*psi*x2;
-    const double x6 = sqrt((1 - x5)*(x5 + 1));
-    const double x7 = sin(x1);
-    const double x8 = x7*(3 - 4*(x7*x7));
-    const double x9 = eta*psi*x3*x4 - x6*x8;
-    const double x10 = x0*x1 + x9;
-    const double x11 = -x0;
-    const double x12 = x2*x4*x6 + x5*x8;
-    const double x13 = -x11 - x12;
-    const double x14 = 3.0/2.0 - (-eta*x1*x7 + eta*x2)/x6;
-    const double x15 = -x9;
-    const double x16 = 2*x14;
-    return mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*((eta < 2) ? (
-   pow((1.0/2.0)*x10*(-x11 - x12*x16) + x13*x14*x15, 2)/((x10*x10) + (x13*x13))
-)
-: (
-   (1.0/4.0)*pow(-psi*x12*x14 + x10 + x15*x16, 2)/(pow(-eta*x12 + 1, 2) + pow(-eta*x15 + (1.0/2.0)*psi, 2))
-)) + 1, (1.0/2.0)*m - 1.0/2.0);
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = -x1 - x10;
+        const double x12 = eta*psi*x7*x8 - x6*x9;
+        const double x13 = x0*x2 + x12;
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        return mu_ratio + (1 - mu_ratio)*sb_pow_1p2(psidot*tau_c*(-x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14))/hypot(x11, x13), m - 1);
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = eta*psi*x5*x6 - x4*x7;
+        const double x10 = -x9;
+        const double x11 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        return mu_ratio + (1 - mu_ratio)*sb_pow_1p2((1.0/2.0)*psidot*tau_c*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/hypot(-eta*x8 + 1, -eta*x10 + (1.0/2.0)*psi), m - 1);
+    }
 }
 
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        viscosity_ratio_carreau[sb_i] = sb_viscosity_ratio_carreau(psi[sb_i*psi_stride], eta[sb_i*eta_stride], psidot[sb_i*psidot_stride], tau_c[sb_i*tau_c_stride], mu_ratio[sb_i*mu_ratio_stride], m[sb_i*m_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = cos(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                viscosity_ratio_carreau[sb_0 + sb_i] = sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2(sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*(-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/hypot(x11[sb_i], x13[sb_i]), sb_a_m[sb_i] - 1);
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x10[sb_i] = -x9[sb_i];
+                x11[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                viscosity_ratio_carreau[sb_0 + sb_i] = sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2((1.0/2.0)*sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*(-sb_a_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_a_eta[sb_i])/hypot(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]), sb_a_m[sb_i] - 1);
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                viscosity_ratio_carreau[sb_0 + sb_i] = sb_viscosity_ratio_carreau(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_psidot[sb_i], sb_a_tau_c[sb_i], sb_a_mu_ratio[sb_i], sb_a_m[sb_i]);
+            }
+        }
     }
 }
 
-/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 87. */
+/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = cos(x0);
-    const double x2 = eta*psi*x1;
-    const double x3 = -theta0 - x0 + asin(x2);
-    const double x4 = ((x3) < 0 ? 0.0 : 1.0);
-    const double x5 = sin(x0);
-    const double x6 = sqrt((1 - x2)*(x2 + 1));
-    const double x7 = -(-eta*x0*x5 + eta*x1)/x6;
-    const double x8 = 1.0/eta;
-    const double x9 = (x1*x1);
-    const double x10 = 4*x9 - 3;
-    const double x11 = x5*(3 - 4*(x5*x5));
-    const double x12 = eta*psi*x10*x9 - x11*x6;
-    const double x13 = x0*x8 + x12;
-    const double x14 = -x8;
-    const double x15 = x1*x10*x6 + x11*x2;
-    const double x16 = -x14 - x15;
-    const double x17 = x7 + 3.0/2.0;
-    const double x18 = -x12;
-    const double x19 = 2*x17;
-    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x4*((eta < 2) ? (
-   pow((1.0/2.0)*x13*(-x14 - x15*x19) + x16*x17*x18, 2)/((x13*x13) + (x16*x16))
-)
-: (
-   (1.0/4.0)*pow(-psi*x15*x17 + x13 + x18*x19, 2)/(pow(-eta*x15 + 1, 2) + pow(-eta*x18 + x0, 2))
-));
+    if (eta < 2) {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = 1.0/eta;
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x4*(3 - 4*(x4*x4));
+        const double x11 = eta*psi*x8*x9 - x10*x5;
+        const double x12 = x0*x7 + x11;
+        const double x13 = -x7;
+        const double x14 = x1*x5*x9 + x10*x2;
+        const double x15 = -x13 - x14;
+        const double x16 = x6 + 3.0/2.0;
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : (psidot*tau_f*pow(-x11*x15*x16 + (1.0/2.0)*x12*(-x13 - 2*x14*x16), 2)/((x12*x12) + (x15*x15))));
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = x4*(3 - 4*(x4*x4));
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x1*x5*x9 + x2*x7;
+        const double x11 = eta*psi*x8*x9 - x5*x7;
+        const double x12 = -x11;
+        const double x13 = x6 + 3.0/2.0;
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : ((1.0/4.0)*psidot*tau_f*pow(-psi*x10*x13 + x11 + 2*x12*x13 + x0/eta, 2)/(pow(-eta*x10 + 1, 2) + pow(-eta*x12 + x0, 2))));
+    }
 }
 
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_total_newtonian[sb_i] = sb_Mbar_total_newtonian(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], psidot[sb_i*psidot_stride], K_s[sb_i*K_s_stride], tau_f[sb_i*tau_f_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = 1.0/sb_a_eta[sb_i];
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
+                x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
+                x13[sb_i] = -x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
+                x15[sb_i] = -x13[sb_i] - x14[sb_i];
+                x16[sb_i] = x6[sb_i] + 3.0/2.0;
+                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i];
+                x13[sb_i] = x6[sb_i] + 3.0/2.0;
+                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-sb_a_psi[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x0[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_a_eta[sb_i]*x12[sb_i] + x0[sb_i], 2))));
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_total_newtonian[sb_0 + sb_i] = sb_Mbar_total_newtonian(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_theta0[sb_i], sb_a_psidot[sb_i], sb_a_K_s[sb_i], sb_a_tau_f[sb_i]);
+            }
+        }
     }
 }
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 100. */
+/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 80. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = cos(x0);
-    const double x2 = eta*psi*x1;
-    const double x3 = -theta0 - x0 + asin(x2);
-    const double x4 = ((x3) < 0 ? 0.0 : 1.0);
-    const double x5 = sin(x0);
-    const double x6 = sqrt((1 - x2)*(x2 + 1));
-    const double x7 = -(-eta*x0*x5 + eta*x1)/x6;
-    const double x8 = 1.0/eta;
-    const double x9 = (x1*x1);
-    const double x10 = 4*x9 - 3;
-    const double x11 = x5*(3 - 4*(x5*x5));
-    const double x12 = eta*psi*x10*x9 - x11*x6;
-    const double x13 = x0*x8 + x12;
-    const double x14 = -x8;
-    const double x15 = x1*x10*x6 + x11*x2;
-    const double x16 = -x14 - x15;
-    const double x17 = x7 + 3.0/2.0;
-    const double x18 = -x12;
-    const double x19 = 2*x17;
-    const double x20 = ((eta < 2) ? (
-   pow((1.0/2.0)*x13*(-x14 - x15*x19) + x16*x17*x18, 2)/((x13*x13) + (x16*x16))
-)
-: (
-   (1.0/4.0)*pow(-psi*x15*x17 + x13 + x18*x19, 2)/(pow(-eta*x15 + 1, 2) + pow(-eta*x18 + x0, 2))
-));
-    return K_s*x3*x4*(-x7 - 1.0/2.0) + psi + psidot*tau_f*x20*x4*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x20 + 1, (1.0/2.0)*m - 1.0/2.0));
+    if (eta < 2) {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = 1.0/eta;
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x4*(3 - 4*(x4*x4));
+        const double x11 = eta*psi*x8*x9 - x10*x5;
+        const double x12 = x0*x7 + x11;
+        const double x13 = -x7;
+        const double x14 = x1*x5*x9 + x10*x2;
+        const double x15 = -x13 - x14;
+        const double x16 = x6 + 3.0/2.0;
+        const double x17 = -x11*x15*x16 + (1.0/2.0)*x12*(-x13 - 2*x14*x16);
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : (psidot*tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2(psidot*tau_c*x17/hypot(x15, x12), m - 1))/((x12*x12) + (x15*x15))));
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = x4*(3 - 4*(x4*x4));
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x1*x5*x9 + x2*x7;
+        const double x11 = -eta*x10 + 1;
+        const double x12 = eta*psi*x8*x9 - x5*x7;
+        const double x13 = -x12;
+        const double x14 = -eta*x13 + x0;
+        const double x15 = x6 + 3.0/2.0;
+        const double x16 = -psi*x10*x15 + x12 + 2*x13*x15 + x0/eta;
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : ((1.0/4.0)*psidot*tau_f*(x16*x16)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2((1.0/2.0)*psidot*tau_c*x16/hypot(x11, x14), m - 1))/((x11*x11) + (x14*x14))));
+    }
 }
 
 void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_total_carreau) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_total_carreau[sb_i] = sb_Mbar_total_carreau(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], psidot[sb_i*psidot_stride], K_s[sb_i*K_s_stride], tau_f[sb_i*tau_f_stride], tau_c[sb_i*tau_c_stride], mu_ratio[sb_i*mu_ratio_stride], m[sb_i*m_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = 1.0/sb_a_eta[sb_i];
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
+                x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
+                x13[sb_i] = -x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
+                x15[sb_i] = -x13[sb_i] - x14[sb_i];
+                x16[sb_i] = x6[sb_i] + 3.0/2.0;
+                x17[sb_i] = -x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_total_carreau[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x17[sb_i]*x17[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2(sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x17[sb_i]/hypot(x15[sb_i], x12[sb_i]), sb_a_m[sb_i] - 1))/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
+                x11[sb_i] = -sb_a_eta[sb_i]*x10[sb_i] + 1;
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
+                x13[sb_i] = -x12[sb_i];
+                x14[sb_i] = -sb_a_eta[sb_i]*x13[sb_i] + x0[sb_i];
+                x15[sb_i] = x6[sb_i] + 3.0/2.0;
+                x16[sb_i] = -sb_a_psi[sb_i]*x10[sb_i]*x15[sb_i] + x12[sb_i] + 2*x13[sb_i]*x15[sb_i] + x0[sb_i]/sb_a_eta[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_total_carreau[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x16[sb_i]*x16[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2((1.0/2.0)*sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x16[sb_i]/hypot(x11[sb_i], x14[sb_i]), sb_a_m[sb_i] - 1))/((x11[sb_i]*x11[sb_i]) + (x14[sb_i]*x14[sb_i]))));
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar_total_carreau[sb_0 + sb_i] = sb_Mbar_total_carreau(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_theta0[sb_i], sb_a_psidot[sb_i], sb_a_K_s[sb_i], sb_a_tau_f[sb_i], sb_a_tau_c[sb_i], sb_a_mu_ratio[sb_i], sb_a_m[sb_i]);
+            }
+        }
     }
 }
 
-/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 25. */
+/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 24. */
 double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = cos(x0);
     const double x2 = eta*psi*x1;
     const double x3 = -theta0 - x0 + asin(x2);
-    return K_s*x3*(-1.0/2.0 + (-eta*x0*sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)))*((x3) < 0 ? 0.0 : 1.0) + psi;
+    return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-1.0/2.0 + (-eta*x0*sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)))));
 }
 
 void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        Mbar_total_dry[sb_i] = sb_Mbar_total_dry(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], K_s[sb_i*K_s_stride]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = cos(x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+            Mbar_total_dry[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*x0[sb_i]*sin(x0[sb_i]) + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)))));
+        }
     }
 }
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 109. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 85. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = cos(x0);
-    const double x2 = eta*psi*x1;
-    const double x3 = x0 - asin(x2);
-    const double x4 = sin(x0);
-    const double x5 = sqrt((1 - x2)*(x2 + 1));
-    const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
-    const double x7 = -x6 - 1.0/2.0;
-    const double x8 = 1.0/eta;
-    const double x9 = -x8;
-    const double x10 = x4*(3 - 4*(x4*x4));
-    const double x11 = (x1*x1);
-    const double x12 = 4*x11 - 3;
-    const double x13 = x1*x12*x5 + x10*x2;
-    const double x14 = -x13 - x9;
-    const double x15 = eta*psi*x11*x12 - x10*x5;
-    const double x16 = x0*x8 + x15;
-    const double x17 = hypot(x14, x16);
-    const double x18 = x6 + 3.0/2.0;
-    const double x19 = -x15;
-    const double x20 = 2*x18;
-    const double x21 = x14*x18*x19 + (1.0/2.0)*x16*(-x13*x20 - x9);
-    const double x22 = eta < 2;
-    const double x23 = -eta*x13 + 1;
-    const double x24 = -eta*x19 + x0;
-    const double x25 = -psi*x13*x18 + x16 + x19*x20;
-    const double x26 = -theta0 - x3;
-    const double x27 = ((x26) < 0 ? 0.0 : 1.0);
-    const double x28 = ((x22) ? (
-   (x21*x21)/((x14*x14) + (x16*x16))
-)
-: (
-   (1.0/4.0)*(x25*x25)/((x23*x23) + (x24*x24))
-));
-    *theta = -x3;
-    *dtheta_dpsi = x7;
-    *rbar = x17;
-    *drbar_dpsi = ((x22) ? (
-   x21/x17
-)
-: (
-   (1.0/2.0)*x25/hypot(x23, x24)
-));
-    *Mbar = K_s*x26*x27*x7 + psi + psidot*tau_f*x27*x28*(mu_ratio + (1 - mu_ratio)*pow((psidot*psidot)*(tau_c*tau_c)*x28 + 1, (1.0/2.0)*m - 1.0/2.0));
+    if (eta < 2) {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = x0 - asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = -x6 - 1.0/2.0;
+        const double x8 = 1.0/eta;
+        const double x9 = -x8;
+        const double x10 = x4*(3 - 4*(x4*x4));
+        const double x11 = (x1*x1);
+        const double x12 = 4*x11 - 3;
+        const double x13 = x1*x12*x5 + x10*x2;
+        const double x14 = -x13 - x9;
+        const double x15 = eta*psi*x11*x12 - x10*x5;
+        const double x16 = x0*x8 + x15;
+        const double x17 = hypot(x14, x16);
+        const double x18 = x6 + 3.0/2.0;
+        const double x19 = -x14*x15*x18 + (1.0/2.0)*x16*(-2*x13*x18 - x9);
+        const double x20 = x19/x17;
+        const double x21 = -theta0 - x3;
+        *theta = -x3;
+        *dtheta_dpsi = x7;
+        *rbar = x17;
+        *drbar_dpsi = x20;
+        *Mbar = psi + ((x21) < 0 ? 0.0 : (K_s*x21*x7)) + ((x21) < 0 ? 0.0 : (psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2(psidot*tau_c*x20, m - 1))/((x14*x14) + (x16*x16))));
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = x0 - asin(x2);
+        const double x4 = sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = -x6 - 1.0/2.0;
+        const double x8 = 1.0/eta;
+        const double x9 = x4*(3 - 4*(x4*x4));
+        const double x10 = (x1*x1);
+        const double x11 = 4*x10 - 3;
+        const double x12 = x1*x11*x5 + x2*x9;
+        const double x13 = eta*psi*x10*x11 - x5*x9;
+        const double x14 = x0*x8 + x13;
+        const double x15 = -eta*x12 + 1;
+        const double x16 = -x13;
+        const double x17 = -eta*x16 + x0;
+        const double x18 = x6 + 3.0/2.0;
+        const double x19 = -psi*x12*x18 + x14 + 2*x16*x18;
+        const double x20 = (1.0/2.0)*x19/hypot(x15, x17);
+        const double x21 = -theta0 - x3;
+        *theta = -x3;
+        *dtheta_dpsi = x7;
+        *rbar = hypot(-x12 + x8, x14);
+        *drbar_dpsi = x20;
+        *Mbar = psi + ((x21) < 0 ? 0.0 : (K_s*x21*x7)) + ((x21) < 0 ? 0.0 : ((1.0/4.0)*psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2(psidot*tau_c*x20, m - 1))/((x15*x15) + (x17*x17))));
+        return;
+    }
 }
 
 void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        sb_state_carreau(psi[sb_i*psi_stride], eta[sb_i*eta_stride], theta0[sb_i*theta0_stride], psidot[sb_i*psidot_stride], K_s[sb_i*K_s_stride], tau_f[sb_i*tau_f_stride], tau_c[sb_i*tau_c_stride], mu_ratio[sb_i*mu_ratio_stride], m[sb_i*m_stride], &theta[sb_i], &dtheta_dpsi[sb_i], &rbar[sb_i], &drbar_dpsi[sb_i], &Mbar[sb_i]);
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = x0[sb_i] - asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = -x6[sb_i] - 1.0/2.0;
+                x8[sb_i] = 1.0/sb_a_eta[sb_i];
+                x9[sb_i] = -x8[sb_i];
+                x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x11[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x12[sb_i] = 4*x11[sb_i] - 3;
+                x13[sb_i] = x1[sb_i]*x12[sb_i]*x5[sb_i] + x10[sb_i]*x2[sb_i];
+                x14[sb_i] = -x13[sb_i] - x9[sb_i];
+                x15[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x11[sb_i]*x12[sb_i] - x10[sb_i]*x5[sb_i];
+                x16[sb_i] = x0[sb_i]*x8[sb_i] + x15[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = hypot(x14[sb_i], x16[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = x6[sb_i] + 3.0/2.0;
+                x19[sb_i] = -x14[sb_i]*x15[sb_i]*x18[sb_i] + (1.0/2.0)*x16[sb_i]*(-2*x13[sb_i]*x18[sb_i] - x9[sb_i]);
+                x20[sb_i] = x19[sb_i]/x17[sb_i];
+                x21[sb_i] = -sb_a_theta0[sb_i] - x3[sb_i];
+                theta[sb_0 + sb_i] = -x3[sb_i];
+                dtheta_dpsi[sb_0 + sb_i] = x7[sb_i];
+                rbar[sb_0 + sb_i] = x17[sb_i];
+                drbar_dpsi[sb_0 + sb_i] = x20[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x21[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x21[sb_i]*x7[sb_i])) + ((x21[sb_i]) < 0 ? 0.0 : (sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x19[sb_i]*x19[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2(sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1))/((x14[sb_i]*x14[sb_i]) + (x16[sb_i]*x16[sb_i]))));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = cos(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = x0[sb_i] - asin(x2[sb_i]);
+                x4[sb_i] = sin(x0[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = -x6[sb_i] - 1.0/2.0;
+                x8[sb_i] = 1.0/sb_a_eta[sb_i];
+                x9[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x10[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x11[sb_i] = 4*x10[sb_i] - 3;
+                x12[sb_i] = x1[sb_i]*x11[sb_i]*x5[sb_i] + x2[sb_i]*x9[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x10[sb_i]*x11[sb_i] - x5[sb_i]*x9[sb_i];
+                x14[sb_i] = x0[sb_i]*x8[sb_i] + x13[sb_i];
+                x15[sb_i] = -sb_a_eta[sb_i]*x12[sb_i] + 1;
+                x16[sb_i] = -x13[sb_i];
+                x17[sb_i] = -sb_a_eta[sb_i]*x16[sb_i] + x0[sb_i];
+                x18[sb_i] = x6[sb_i] + 3.0/2.0;
+                x19[sb_i] = -sb_a_psi[sb_i]*x12[sb_i]*x18[sb_i] + x14[sb_i] + 2*x16[sb_i]*x18[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x20[sb_i] = (1.0/2.0)*x19[sb_i]/hypot(x15[sb_i], x17[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x21[sb_i] = -sb_a_theta0[sb_i] - x3[sb_i];
+                theta[sb_0 + sb_i] = -x3[sb_i];
+                dtheta_dpsi[sb_0 + sb_i] = x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                rbar[sb_0 + sb_i] = hypot(-x12[sb_i] + x8[sb_i], x14[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                drbar_dpsi[sb_0 + sb_i] = x20[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x21[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x21[sb_i]*x7[sb_i])) + ((x21[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*(x19[sb_i]*x19[sb_i])*(sb_a_mu_ratio[sb_i] + (1 - sb_a_mu_ratio[sb_i])*sb_pow_1p2(sb_a_psidot[sb_i]*sb_a_tau_c[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1))/((x15[sb_i]*x15[sb_i]) + (x17[sb_i]*x17[sb_i]))));
+            }
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                sb_state_carreau(sb_a_psi[sb_i], sb_a_eta[sb_i], sb_a_theta0[sb_i], sb_a_psidot[sb_i], sb_a_K_s[sb_i], sb_a_tau_f[sb_i], sb_a_tau_c[sb_i], sb_a_mu_ratio[sb_i], sb_a_m[sb_i], &theta[sb_0 + sb_i], &dtheta_dpsi[sb_0 + sb_i], &rbar[sb_0 + sb_i], &drbar_dpsi[sb_0 + sb_i], &Mbar[sb_0 + sb_i]);
+            }
+        }
     }
 }
 
@@ -512,8 +1621,25 @@ double sb_group_K_s(double d, double L, double D, double H, double C_B, double n
 }
 
 void sb_group_K_s_array(long sb_count, const double *d, long d_stride, const double *L, long L_stride, const double *D, long D_stride, const double *H, long H_stride, const double *C_B, long C_B_stride, const double *n, long n_stride, double *group_K_s) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        group_K_s[sb_i] = sb_group_K_s(d[sb_i*d_stride], L[sb_i*L_stride], D[sb_i*D_stride], H[sb_i*H_stride], C_B[sb_i*C_B_stride], n[sb_i*n_stride]);
+    double sb_a_d[SB_CHUNK];
+    double sb_a_L[SB_CHUNK];
+    double sb_a_D[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_C_B[SB_CHUNK];
+    double sb_a_n[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+            sb_a_L[sb_i] = L[(sb_0 + sb_i)*L_stride];
+            sb_a_D[sb_i] = D[(sb_0 + sb_i)*D_stride];
+            sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+            sb_a_C_B[sb_i] = C_B[(sb_0 + sb_i)*C_B_stride];
+            sb_a_n[sb_i] = n[(sb_0 + sb_i)*n_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            group_K_s[sb_0 + sb_i] = 12*sb_a_C_B[sb_i]*(sb_a_D[sb_i]*sb_a_D[sb_i])*sb_a_d[sb_i]*pow(sb_a_L[sb_i]/sb_a_D[sb_i], sb_a_n[sb_i])/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
+        }
     }
 }
 
@@ -523,8 +1649,27 @@ double sb_group_tau_f(double eta, double d, double H, double E_B, double mu0, do
 }
 
 void sb_group_tau_f_array(long sb_count, const double *eta, long eta_stride, const double *d, long d_stride, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *mu0, long mu0_stride, const double *alpha_L, long alpha_L_stride, const double *delta_L, long delta_L_stride, double *group_tau_f) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        group_tau_f[sb_i] = sb_group_tau_f(eta[sb_i*eta_stride], d[sb_i*d_stride], H[sb_i*H_stride], E_B[sb_i*E_B_stride], mu0[sb_i*mu0_stride], alpha_L[sb_i*alpha_L_stride], delta_L[sb_i*delta_L_stride]);
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+            sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+            sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+            sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+            sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+            sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            group_tau_f[sb_0 + sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_mu0[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*sb_a_delta_L[sb_i]);
+        }
     }
 }
 
@@ -534,8 +1679,19 @@ double sb_group_tau_c(double eta, double Lambda, double delta_L) {
 }
 
 void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, const double *Lambda, long Lambda_stride, const double *delta_L, long delta_L_stride, double *group_tau_c) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        group_tau_c[sb_i] = sb_group_tau_c(eta[sb_i*eta_stride], Lambda[sb_i*Lambda_stride], delta_L[sb_i*delta_L_stride]);
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_Lambda[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+            sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+            sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            group_tau_c[sb_0 + sb_i] = sb_a_Lambda[sb_i]*sb_a_eta[sb_i]/sb_a_delta_L[sb_i];
+        }
     }
 }
 
@@ -545,7 +1701,16 @@ double sb_group_mu_ratio(double mu0, double mu_inf) {
 }
 
 void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *group_mu_ratio) {
-    for (long sb_i = 0; sb_i < sb_count; ++sb_i) {
-        group_mu_ratio[sb_i] = sb_group_mu_ratio(mu0[sb_i*mu0_stride], mu_inf[sb_i*mu_inf_stride]);
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+            sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            group_mu_ratio[sb_0 + sb_i] = sb_a_mu_inf[sb_i]/sb_a_mu0[sb_i];
+        }
     }
 }

@@ -22,11 +22,11 @@ void sb_d2theta_dpsi2_array(long sb_count, const double *psi, long psi_stride, c
 double sb_rbar(double psi, double eta);
 void sb_rbar_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *rbar);
 
-/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 65. */
+/* ∂r̄/∂ψ (= ṙ̄/ψ̇). Ops after CSE: 50. */
 double sb_drbar_dpsi(double psi, double eta);
 void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *drbar_dpsi);
 
-/* ∂²r̄/∂ψ². Ops after CSE: 142. */
+/* ∂²r̄/∂ψ². Ops after CSE: 97. */
 double sb_d2rbar_dpsi2(double psi, double eta);
 void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *d2rbar_dpsi2);
 
@@ -38,7 +38,7 @@ void sb_lock_residual_array(long sb_count, const double *psi, long psi_stride, c
 double sb_dlock_residual_dpsi(double psi, double eta);
 void sb_dlock_residual_dpsi_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *dlock_residual_dpsi);
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 70. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 58. */
 void sb_kinematics(double psi, double eta, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi);
 void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi);
 
@@ -58,31 +58,31 @@ void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, con
 double sb_U_scales(double psi, double eta, double theta0, double K_s);
 void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *U_scales);
 
-/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 74. */
+/* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 56. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f);
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian);
 
-/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 87. */
+/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 68. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau);
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 84. */
+/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 58. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m);
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau);
 
-/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 87. */
+/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian);
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 100. */
+/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 80. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_total_carreau);
 
-/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 25. */
+/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 24. */
 double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s);
 void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry);
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 109. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 85. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 

@@ -1,0 +1,141 @@
+"""Benchmark output: JSON, a Markdown table and a log-log error-against-time plot.
+
+Every file is written atomically (temporary file in the target directory, then
+os.replace), so an interrupted run leaves the previous output intact.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from .runner import Results
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _clean(x):
+    # JSON has no inf/nan: write them as strings so the file stays standard JSON
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    return x
+
+
+def to_json(res: Results) -> str:
+    """The run as one JSON document: config, rows, ratios, facts."""
+    doc = {"config": dict(res.config.__dict__), "rows": [r.as_dict() for r in res.rows],
+           "ratios": res.ratios, "facts": res.facts}
+    return json.dumps(_clean(doc), indent=1, ensure_ascii=False) + "\n"
+
+
+def _cell(text: str) -> str:
+    # a literal | would end the Markdown table cell
+    return str(text).replace("|", "\\|")
+
+
+def _fmt_err(e: float) -> str:
+    if not math.isfinite(e):
+        return "non-finite"
+    return f"{e:.1e}"
+
+
+def _fmt_time(t: float) -> str:
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("ns", 1e-9)):
+        if t >= scale:
+            return f"{t / scale:.3g} {unit}"
+    return f"{t / 1e-9:.3g} ns"
+
+
+def to_markdown(res: Results) -> str:
+    """Markdown: one table per group, then the target ratios and facts of this run."""
+    lines = [f"Benchmark run ({'--quick' if res.config.quick else 'full'}), "
+             f"{res.facts.get('cpu_count', '?')} CPUs; errors are the largest relative "
+             "error against 50-digit mpmath references; times are best of "
+             f"{res.config.repeats} per result.", ""]
+    groups: dict[str, list] = {}
+    for r in res.rows:
+        groups.setdefault(r.group, []).append(r)
+    for g, rows in groups.items():
+        lines += [f"### {g}", "", "| case | method | setting | dtype | max rel. error | "
+                  "time per result |", "|---|---|---|---|---:|---:|"]
+        for r in rows:
+            case, method, setting = (_cell(v) for v in (r.case, r.method, r.setting))
+            lines.append(f"| {case} | {method} | {setting} | {r.dtype} | "
+                         f"{_fmt_err(r.max_rel_error)} | {_fmt_time(r.time_per_result)} |")
+        lines.append("")
+    if res.ratios:
+        lines += ["### ratios (this run)", "", "| quantity | value |", "|---|---:|"]
+        for k, v in res.ratios.items():
+            lines.append(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |")
+        lines.append("")
+    facts = {k: v for k, v in res.facts.items() if not isinstance(v, dict)}
+    if facts:
+        lines += ["### facts (this run)", "", "| quantity | value |", "|---|---:|"]
+        for k, v in facts.items():
+            lines.append(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot_png(res: Results) -> bytes:
+    """Log-log error against time per result, one marker per method and setting."""
+    import io
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = sorted({r.group for r in res.rows})
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 4.6), squeeze=False)
+    floor = 1e-17  # an exact result is drawn at the floor, not dropped
+    for ax, g in zip(axes[0], groups):
+        rows = [r for r in res.rows if r.group == g]
+        methods = sorted({r.method + (" (f32)" if r.dtype == "float32" else "") for r in rows})
+        markers = "os^vD<>pPX*h"
+        for k, meth in enumerate(methods):
+            pts = [r for r in rows
+                   if r.method + (" (f32)" if r.dtype == "float32" else "") == meth]
+            xs = [r.time_per_result for r in pts]
+            ys = [max(r.max_rel_error, floor) if math.isfinite(r.max_rel_error) else 10.0
+                  for r in pts]
+            ax.loglog(xs, ys, markers[k % len(markers)], label=meth, alpha=0.8)
+        ax.set_xlabel("time per result [s]")
+        ax.set_ylabel("max relative error")
+        ax.set_title(g)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=6, loc="best")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write(res: Results, out_dir: Path, plot: bool = True) -> list[Path]:
+    """bench.json, bench.md and (with ``plot``) bench.png in ``out_dir``, atomically."""
+    out_dir = Path(out_dir)
+    paths = [out_dir / "bench.json", out_dir / "bench.md"]
+    _atomic_write_bytes(paths[0], to_json(res).encode("utf-8"))
+    _atomic_write_bytes(paths[1], to_markdown(res).encode("utf-8"))
+    if plot:
+        paths.append(out_dir / "bench.png")
+        _atomic_write_bytes(paths[2], plot_png(res))
+    return paths

@@ -1,0 +1,415 @@
+"""Run the benchmark: cases, timing (best of k with time.perf_counter), errors, progress.
+
+Every row holds the largest relative error against a 50-digit mpmath reference and the
+time per result; speed claims are ratios between rows of the same run.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import methods as M
+from . import reference as R
+
+#: the published script values as groups (mm–MPa–s inputs, see the paper-data README)
+K_S = 0.17814973182030255
+TAU_F0 = 0.2205882352941177   # at δ_L = 2e-4
+TAU_C0 = 1250.0               # at δ_L = 2e-4, η = 5
+DELTA_L0 = 2e-4
+MU_RATIO = 0.01
+ETA = 5.0
+OMEGA_N = 2.1945              # the scripts' natural frequency (their density)
+
+
+@dataclass(frozen=True)
+class Config:
+    """Sizes of one benchmark run (``quick`` finishes within a minute on 2 cores)."""
+
+    quick: bool = False
+    sweep_points: int = 300
+    ref_points: int = 6
+    repeats: int = 5
+    eval_points: int = 1_000_000
+    eval_ref_points: int = 400
+    evalf_points: int = 20
+    map_side: int = 200
+    map_pointwise: int = 200
+    gl_orders: tuple[int, ...] = (8, 16, 32, 64)
+    uniform_points: tuple[int, ...] = (101, 1001, 10001)
+    big_sweep: int = 10_000_000
+    derive: bool = True
+    #: integration cases to run (None: all)
+    cases: tuple[str, ...] | None = None
+
+    @staticmethod
+    def make(quick: bool) -> "Config":
+        if not quick:
+            return Config()
+        return Config(quick=True, sweep_points=120, ref_points=3, repeats=3,
+                      eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
+                      map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
+                      big_sweep=0)
+
+
+def progress(msg: str) -> None:
+    print(f"[bench] {msg}", file=sys.stderr, flush=True)
+
+
+def best_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
+    """Best wall time of ``repeats`` calls (one warm-up call first) and the last result."""
+    out = fn()
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def _rel_err(values, refs) -> float:
+    v = np.asarray(values, float).ravel()
+    r = np.asarray(refs, float).ravel()
+    if not np.all(np.isfinite(v)):
+        return math.inf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where(r != 0, np.abs(v - r) / np.abs(r), np.abs(v - r))
+    return float(np.max(e)) if e.size else math.nan
+
+
+@dataclass
+class Row:
+    group: str
+    case: str
+    method: str
+    setting: str
+    max_rel_error: float
+    time_per_result: float
+    results: int
+    dtype: str = "float64"
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class Results:
+    config: Config
+    rows: list[Row] = field(default_factory=list)
+    ratios: dict = field(default_factory=dict)
+    facts: dict = field(default_factory=dict)
+
+    def add(self, row: Row) -> Row:
+        self.rows.append(row)
+        progress(f"{row.group:11s} {row.case:16s} {row.method:24s} {row.setting:14s} "
+                 f"err {row.max_rel_error:9.2e}  {row.time_per_result:9.3e} s/result")
+        return row
+
+    def find(self, group: str, case: str, method: str, setting: str = "") -> Row | None:
+        for r in self.rows:
+            if (r.group, r.case, r.method) == (group, case, method) and (
+                    not setting or r.setting == setting):
+                return r
+        return None
+
+
+# ---------------------------------------------------------------- integration
+
+
+def _sweep(P: int, m_values=(0.75, 1.0, 1.25)):
+    """δ_L on cubic spacing 2e-5..2e-3 (the paper's h sweep) × m cycled: (τ_f, τ_c, m)."""
+    dl = np.linspace((2e-5) ** (1 / 3), (2e-3) ** (1 / 3), P) ** 3
+    m = np.resize(np.asarray(m_values, float), P)
+    return TAU_F0 * DELTA_L0 / dl, TAU_C0 * DELTA_L0 / dl, m
+
+
+def integration_cases(cfg: Config) -> list[M.IntegrationCase]:
+    """Ramp, sine quarter and cycle, θ0 > 0 and ψ_end near ψ_lock, each a Carreau sweep."""
+    tf, tc, m = _sweep(cfg.sweep_points)
+    mr = np.full(tf.size, MU_RATIO)
+    ref = tuple(int(i) for i in np.linspace(0, tf.size - 1, cfg.ref_points).round())
+    pl = float(R.psi_lock(ETA))
+    common = dict(eta=ETA, K_s=K_S, tau_f=tf, tau_c=tc, mu_ratio=mr, m=m, ref_index=ref)
+    cases = [
+        M.IntegrationCase("ramp", "ramp", "RED", theta0=0.0, psi_end=0.9 / ETA,
+                          description="ramp to 0.9/η at ψ̇ = 1 rad/s, θ0 = 0", **common),
+        M.IntegrationCase("ramp_theta0", "ramp", "RED", theta0=math.radians(40),
+                          psi_end=0.9 / ETA, description="ramp, θ0 = 40°", **common),
+        M.IntegrationCase("ramp_near_lock", "ramp", "RED", theta0=0.0,
+                          psi_end=pl * (1 - 1e-6), description="ramp to ψ_lock(1 − 1e-6)",
+                          **common),
+        M.IntegrationCase("sine_quarter", "sine", "RED", theta0=0.0, amplitude=0.9 / ETA,
+                          omega=OMEGA_N, part="quarter",
+                          description="ψ = (0.9/η) sin(Ω_n t), first quarter", **common),
+        M.IntegrationCase("sine_cycle", "sine", "W_D", theta0=0.0, amplitude=0.9 / ETA,
+                          omega=OMEGA_N, part="cycle",
+                          description="the same sine, W_D over one full cycle", **common),
+    ]
+    return [c for c in cases if cfg.cases is None or c.name in cfg.cases]
+
+
+def case_reference(case: M.IntegrationCase) -> np.ndarray:
+    """50-digit references of the case's quantity at its reference indices."""
+    out = []
+    for i in case.ref_index:
+        fl = R.Fluid(float(case.tau_f[i]), float(case.tau_c[i]), float(case.mu_ratio[i]),
+                     float(case.m[i]))
+        if case.kind == "ramp":
+            if case.quantity == "RED":
+                v = R.ramp_RED(case.eta, case.theta0, case.psi_end, case.psidot, case.K_s,
+                               fl)[0]
+            else:
+                v = R.ramp_WD(case.eta, case.theta0, case.psi_end, case.psidot, fl)[0]
+        elif case.quantity == "RED" and case.part == "quarter":
+            v = R.sine_RED_quarter(case.eta, case.theta0, case.amplitude, case.omega,
+                                   case.K_s, fl)[0]
+        else:
+            v = R.sine_WD(case.eta, case.theta0, case.amplitude, case.omega, fl, case.part)[0]
+        out.append(float(v))
+    return np.array(out)
+
+
+def _integration_methods(case: M.IntegrationCase, cfg: Config):
+    """(method, setting, callable, per_point) for one case."""
+    out = [("default (adaptive GK15)", "rtol 1e-10", lambda c: M.default(c, 1e-10), False),
+           ("default (adaptive GK15)", "rtol 1e-6", lambda c: M.default(c, 1e-6), False)]
+    for n in cfg.gl_orders:
+        out.append(("Gauss-Legendre", f"n={n}", lambda c, n=n: M.gauss_legendre(c, n), False))
+    for N in cfg.uniform_points:
+        out.append(("trapezoid (engaged)", f"N={N}", lambda c, N=N: M.trapezoid(c, N), False))
+        out.append(("Simpson (engaged)", f"N={N}", lambda c, N=N: M.simpson(c, N), False))
+    pub_n = 100 if case.kind == "ramp" else 200
+    out.append(("published trapezoid", f"N={pub_n}, H(0)=1/2", lambda c: M.published(c),
+                True))
+    out.append(("published trapezoid", "N=10000, H(0)=1/2",
+                lambda c: M.published(c, 10000), True))
+    if case.quantity == "RED" and not (case.kind == "sine" and case.part != "quarter"):
+        out.append(("published, vectorized", f"N={pub_n}",
+                    lambda c: M.published_vectorized(c), False))
+    out.append(("scipy quad per point", "epsrel 1e-10", lambda c: M.scipy_quad(c), True))
+    return out
+
+
+def run_integration(res: Results) -> None:
+    cfg = res.config
+    for case in integration_cases(cfg):
+        progress(f"references for {case.name} ({len(case.ref_index)} points, 50 digits)")
+        t0 = time.perf_counter()
+        refs = case_reference(case)
+        res.facts.setdefault("reference_seconds", {})[case.name] = time.perf_counter() - t0
+        sub = case.subset(case.ref_index)
+        for name, setting, fn, per_point in _integration_methods(case, cfg):
+            # per-point methods are timed on the reference points only (a loop over points
+            # costs the same per point whatever the sweep size)
+            timed = sub if per_point else case
+            reps = 1 if per_point else cfg.repeats
+            t, out = best_time(lambda: fn(timed), reps)
+            vals = out if per_point else np.asarray(out)[list(case.ref_index)]
+            res.add(Row("integration", case.name, name, setting, _rel_err(vals, refs),
+                        t / timed.size, timed.size,
+                        note=f"{case.quantity}; {case.description}"))
+
+
+def run_newtonian_map(res: Results) -> None:
+    """Fig. 6: a side×side (α_L, δ_L) Newtonian map, separable against point by point."""
+    cfg = res.config
+    n = cfg.map_side
+    aL = np.logspace(-3, -1, n)
+    dL = np.logspace(-5, -2, n)
+    tf = TAU_F0 * (aL[:, None] / 0.01) * (DELTA_L0 / dL[None, :])
+    pe = 0.9 / ETA
+    progress(f"Newtonian map {n}x{n}: separable")
+    t_sep, red = best_time(lambda: M.newtonian_map_separable(ETA, 0.0, pe, 1.0, K_S, tf),
+                           cfg.repeats)
+    # references at the four corners and the centre (independent mpmath integrals)
+    pts = [(0, 0), (0, n - 1), (n - 1, 0), (n - 1, n - 1), (n // 2, n // 2)]
+    refs = np.array([float(R.ramp_RED(ETA, 0.0, pe, 1.0, K_S,
+                                      R.Fluid(float(tf[i, j]), newtonian=True))[0])
+                     for i, j in pts])
+    err_sep = _rel_err([red[i, j] for i, j in pts], refs)
+    res.add(Row("map", "newtonian_200x200", "separable (geometry integral once)",
+                f"{n}x{n}", err_sep, t_sep / tf.size, tf.size))
+    k = min(cfg.map_pointwise, tf.size)
+    sample = np.concatenate([[tf[i, j] for i, j in pts],
+                             tf.ravel()[np.linspace(0, tf.size - 1, k).astype(int)]])
+    progress(f"Newtonian map: point by point on {sample.size} of {tf.size} points")
+    t_pt, vals = best_time(lambda: M.newtonian_map_pointwise(ETA, 0.0, pe, 1.0, K_S, sample),
+                           1)
+    err_pt = _rel_err(vals[:len(pts)], refs)
+    res.add(Row("map", "newtonian_200x200", "point by point (adaptive each)",
+                f"{sample.size} of {tf.size}", err_pt, t_pt / sample.size, sample.size,
+                note="time per point measured on a sample; the full map costs "
+                     f"{tf.size} times that"))
+    res.ratios["newtonian_map_speedup"] = (t_pt / sample.size) / (t_sep / tf.size)
+
+
+# ---------------------------------------------------------------- evaluators
+
+
+def _eval_inputs(n: int, seed: int = 12345):
+    """n random valid points: η ∈ [1.5, 10], ψ/ψ_lock ∈ [1e-3, 0.95], θ0 = 0, ψ̇ ∈ [0.1, 2],
+    m ∈ [0.5, 1.5], τ_f, τ_c from δ_L ∈ [2e-5, 2e-3] (engaged everywhere)."""
+    from ..numerics.roots import psi_lock
+
+    rng = np.random.default_rng(seed)
+    eta = rng.uniform(1.5, 10.0, n)
+    psi = rng.uniform(1e-3, 0.95, n) * psi_lock(eta)
+    dl = 10 ** rng.uniform(np.log10(2e-5), np.log10(2e-3), n)
+    tf = TAU_F0 * DELTA_L0 / dl * (eta / 5.0) ** 3
+    tc = TAU_C0 * DELTA_L0 / dl * (eta / 5.0)
+    return (psi, eta, np.zeros(n), rng.uniform(0.1, 2.0, n), np.full(n, K_S), tf, tc,
+            np.full(n, MU_RATIO), rng.uniform(0.5, 1.5, n))
+
+
+def _curve_inputs(n: int, seed: int = 54321):
+    """n random ψ ∈ [1e-3, 0.95]ψ_lock at η = 5 with every other argument a scalar (one
+    M̄–ψ curve of the published parameters, m = 1.25): the common use."""
+    from ..numerics.roots import psi_lock
+
+    rng = np.random.default_rng(seed)
+    psi = rng.uniform(1e-3, 0.95, n) * psi_lock(ETA)
+    return (psi, ETA, 0.0, 1.0, K_S, TAU_F0, TAU_C0, MU_RATIO, 1.25)
+
+
+def _state_reference(args, k: int):
+    from ..reference import reference_array
+
+    sub = tuple(a[:k] if np.ndim(a) else a for a in args)
+    return reference_array("state_carreau", *sub)
+
+
+def run_evaluators(res: Results) -> None:
+    cfg = res.config
+    n = cfg.eval_points
+    label = "1e6" if n == 1_000_000 else f"{n}"
+    for scenario, args in (("curve", _curve_inputs(n)), ("random", _eval_inputs(n))):
+        setting = (f"{label} psi, scalar params" if scenario == "curve"
+                   else f"{label} random, all 9 args")
+        k = cfg.eval_ref_points
+        progress(f"evaluators ({scenario}): references at {k} points")
+        refs = _state_reference(args, k)
+
+        def err(outs):
+            return max(_rel_err(np.broadcast_to(o, (n,))[:k], r) for o, r in zip(outs, refs))
+
+        rows: dict[str, float] = {}
+        candidates = [("hand-written NumPy", M.handwritten_state(), "float64")]
+        for be in ("numpy", "c"):
+            try:
+                candidates.append((f"generated {be}", M.generated(be), "float64"))
+            except (RuntimeError, OSError) as exc:
+                progress(f"generated {be} unavailable: {exc}")
+        candidates += [("lambdify cse=True", M.lambdified(True), "float64"),
+                       ("lambdify (no cse)", M.lambdified(False), "float64"),
+                       ("hand-written NumPy", M.float32(M.handwritten_state()), "float32"),
+                       ("generated numpy", M.float32(M.generated("numpy")), "float32")]
+        for name, fn, dtype in candidates:
+            t, outs = best_time(lambda: fn(*args), cfg.repeats)
+            row = res.add(Row("evaluators", "state_carreau (5 outputs)", name, setting,
+                              err(outs), t / n, n, dtype))
+            if dtype == "float64":
+                rows[name] = row.time_per_result
+        base = rows["hand-written NumPy"]
+        for name, t in rows.items():
+            if name != "hand-written NumPy":
+                res.ratios[f"evaluator_time_vs_handwritten[{name}, {scenario}]"] = t / base
+    j = cfg.evalf_points
+    fn = M.sympy_evalf()
+    sub = tuple(a[:j] for a in args)
+    t, outs = best_time(lambda: fn(*sub), 1)
+    res.add(Row("evaluators", "state_carreau (5 outputs)", "SymPy subs/evalf",
+                f"{j} random points", max(_rel_err(o, r[:j]) for o, r in zip(outs, refs)),
+                t / j, j))
+
+
+def run_derivatives(res: Results) -> None:
+    cfg = res.config
+    from ..reference import reference_array
+
+    args = _eval_inputs(cfg.eval_points)
+    psi, eta = args[0], args[1]
+    k = cfg.eval_ref_points
+    progress(f"derivatives: references at {k} points")
+    r_th = reference_array("dtheta_dpsi", psi[:k], eta[:k])
+    r_rb = reference_array("drbar_dpsi", psi[:k], eta[:k])
+    cands = [("generated symbolic", "exact", M.derivatives_generated("numpy"))]
+    cands += [("central difference", f"h={h:g}*abs(psi)", M.derivatives_fd(h))
+              for h in (1e-3, 1e-5, 1e-7, 1e-9)]
+    for name, setting, fn in cands:
+        t, (d1, d2) = best_time(lambda: fn(psi, eta), cfg.repeats)
+        e = max(_rel_err(d1[:k], r_th), _rel_err(d2[:k], r_rb))
+        res.add(Row("derivatives", "theta', rbar'", name, setting, e,
+                    t / cfg.eval_points, cfg.eval_points))
+
+
+# ---------------------------------------------------------------- whole-model costs
+
+
+def run_costs(res: Results) -> None:
+    cfg = res.config
+    if cfg.derive:
+        progress("python -m derive (whole model, to a temporary directory)")
+        with tempfile.TemporaryDirectory() as tmp:
+            t = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-m", "derive", "--out", tmp],
+                                  capture_output=True, text=True,
+                                  cwd=str(Path(__file__).resolve().parents[2]))
+            res.facts["derive_seconds"] = time.perf_counter() - t
+            res.facts["derive_ok"] = proc.returncode == 0
+    if cfg.big_sweep:
+        progress(f"{cfg.big_sweep:.0e}-point state_carreau sweep: peak memory (subprocess)")
+        for be in ("numpy", "c"):
+            code = (
+                "import resource, numpy as np\n"
+                "from scalebeam_sym.backends import get_backend\n"
+                f"b = get_backend({be!r})\n"
+                f"psi = np.linspace(1e-3, 0.19, {cfg.big_sweep})\n"
+                "out = b.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)\n"
+                "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+            try:
+                res.facts[f"sweep_1e7_peak_MiB[{be}]"] = int(proc.stdout.split()[-1]) / 1024
+            except (ValueError, IndexError):
+                res.facts[f"sweep_1e7_peak_MiB[{be}]"] = None
+
+
+# ---------------------------------------------------------------- ratios
+
+
+def _targets(res: Results) -> None:
+    pub = res.find("integration", "ramp", "published trapezoid", "N=100, H(0)=1/2")
+    dflt = res.find("integration", "ramp", "default (adaptive GK15)", "rtol 1e-10")
+    if pub and dflt:
+        res.ratios["carreau_sweep_speedup_vs_published"] = (pub.time_per_result
+                                                            / dflt.time_per_result)
+        res.ratios["carreau_sweep_default_error"] = dflt.max_rel_error
+        res.ratios["carreau_sweep_published_error"] = pub.max_rel_error
+    vec = res.find("integration", "ramp", "published, vectorized")
+    if vec and dflt:
+        res.ratios["carreau_sweep_speedup_vs_published_vectorized"] = (
+            vec.time_per_result / dflt.time_per_result)
+
+
+SECTIONS = {"integration": run_integration, "map": run_newtonian_map,
+            "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs}
+
+
+def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:
+    """Run the selected sections; rows, ratios and facts of one run."""
+    res = Results(cfg)
+    res.facts["cpu_count"] = os.cpu_count()
+    t0 = time.perf_counter()
+    for s in sections:
+        SECTIONS[s](res)
+    _targets(res)
+    res.facts["total_seconds"] = time.perf_counter() - t0
+    return res

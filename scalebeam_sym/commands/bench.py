@@ -1,0 +1,49 @@
+"""scalebeam bench [--json] [--out DIR] [--quick]: accuracy against time, in one run.
+
+Each row: the largest relative error against a 50-digit mpmath reference and the time per
+result, for integration (RED, W_D), evaluators, derivatives and float32; target ratios
+between rows of the same run.  Progress goes to stderr.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help="accuracy against time of integration and evaluators")
+    p.add_argument("--quick", action="store_true",
+                   help="reduced sizes (within a minute on 2 cores)")
+    p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
+    p.add_argument("--out", type=Path, default=None,
+                   help="directory for bench.json, bench.md and bench.png")
+    p.add_argument("--sections", default=None,
+                   help="comma-separated subset of: integration, map, evaluators, "
+                        "derivatives, costs (default: all)")
+    p.add_argument("--no-plot", action="store_true", help="do not write bench.png")
+    return p
+
+
+def run(args) -> int:
+    from ..benchmark import report, runner
+
+    sections = tuple(runner.SECTIONS)
+    if args.sections:
+        sections = tuple(s.strip() for s in args.sections.split(",") if s.strip())
+        bad = [s for s in sections if s not in runner.SECTIONS]
+        if bad:
+            raise InputError(f"--sections = {bad[0]!r} is not a section: valid are "
+                             f"{', '.join(runner.SECTIONS)}")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out = {str(args.out)!r} exists and is not a directory")
+    res = runner.run(runner.Config.make(args.quick), sections)
+    if args.out is not None:
+        for p in report.write(res, args.out, plot=not args.no_plot):
+            runner.progress(f"wrote {p}")
+    if args.json:
+        print(report.to_json(res), end="")
+    else:
+        print(report.to_markdown(res))
+    return 0
+

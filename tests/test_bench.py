@@ -1,0 +1,124 @@
+"""The benchmark machinery on a tiny configuration: rows, errors, atomic output, CLI.
+
+No timing assertions: times are recorded, never compared with a threshold.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from scalebeam_sym.benchmark import methods as M
+from scalebeam_sym.benchmark import report, runner
+from scalebeam_sym.cli import main
+
+TINY = runner.Config(quick=True, sweep_points=4, ref_points=2, repeats=1, eval_points=500,
+                     eval_ref_points=4, evalf_points=1, map_side=3, map_pointwise=2,
+                     gl_orders=(8,), uniform_points=(11,), big_sweep=0, derive=False,
+                     cases=("ramp", "sine_cycle"))
+
+
+@pytest.fixture(scope="module")
+def results():
+    return runner.run(TINY)
+
+
+def test_every_section_has_rows(results):
+    groups = {r.group for r in results.rows}
+    assert groups == {"integration", "map", "evaluators", "derivatives"}
+    methods = {(r.group, r.method) for r in results.rows}
+    for need in [("integration", "default (adaptive GK15)"),
+                 ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
+                 ("integration", "trapezoid (engaged)"), ("integration", "Simpson (engaged)"),
+                 ("integration", "scipy quad per point"),
+                 ("evaluators", "hand-written NumPy"), ("evaluators", "generated numpy"),
+                 ("evaluators", "lambdify cse=True"), ("evaluators", "lambdify (no cse)"),
+                 ("evaluators", "SymPy subs/evalf"), ("derivatives", "generated symbolic"),
+                 ("derivatives", "central difference")]:
+        assert need in methods, need
+    assert any(r.dtype == "float32" for r in results.rows)
+
+
+def test_errors_are_measured_against_the_reference(results):
+    for r in results.rows:
+        assert r.results > 0 and r.time_per_result > 0
+        assert math.isfinite(r.max_rel_error) or r.method == "Gauss-Legendre", r
+    dflt = results.find("integration", "ramp", "default (adaptive GK15)", "rtol 1e-10")
+    pub = results.find("integration", "ramp", "published trapezoid", "N=100, H(0)=1/2")
+    # the tolerance-driven default meets its tolerance against the 50-digit reference;
+    # the published method is off by 4e-4..7e-2 (issue), far more than rounding
+    assert dflt.max_rel_error <= 1e-10
+    assert 1e-5 < pub.max_rel_error < 1e-1
+    f32 = [r for r in results.rows if r.dtype == "float32"]
+    assert all(1e-9 < r.max_rel_error < 1e-3 for r in f32)
+    ratios = results.ratios
+    assert "carreau_sweep_speedup_vs_published" in ratios
+    assert "newtonian_map_speedup" in ratios
+    assert "evaluator_time_vs_handwritten[generated numpy, curve]" in ratios
+    assert "evaluator_time_vs_handwritten[generated c, random]" in ratios
+
+
+def test_reference_is_independent_of_its_splitting():
+    # two different graded splittings of the same 50-digit integral agree far below 1e-10
+    from scalebeam_sym.benchmark import reference as R
+
+    fl = R.Fluid(0.2205882352941177, 1250.0, 0.01, 1.25)
+    a = R.ramp_WD(5.0, 0.0, 0.18, 1.0, fl)[0]
+    import mpmath
+    with mpmath.workdps(50):
+        b = mpmath.quad(lambda x: fl.moment(x, mpmath.mpf(5), mpmath.mpf(1)),
+                        mpmath.linspace(0, mpmath.mpf(0.18), 40))
+    assert abs(a - b) <= mpmath.mpf(10) ** -30 * abs(a)
+
+
+def test_outputs_written_atomically(results, tmp_path, monkeypatch):
+    paths = report.write(results, tmp_path)
+    assert sorted(p.name for p in paths) == ["bench.json", "bench.md", "bench.png"]
+    doc = json.loads((tmp_path / "bench.json").read_text("utf-8"))
+    assert len(doc["rows"]) == len(results.rows)
+    md = (tmp_path / "bench.md").read_text("utf-8")
+    assert "| case | method | setting | dtype | max rel. error | time per result |" in md
+    assert (tmp_path / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    before = (tmp_path / "bench.json").read_bytes()
+
+    def boom(src, dst):
+        raise OSError("disk full")
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError):
+        report.write(results, tmp_path, plot=False)
+    monkeypatch.undo()
+    # the old file is intact and no temporary file is left behind
+    assert (tmp_path / "bench.json").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json", "bench.md",
+                                                          "bench.png"]
+
+
+def test_json_is_standard(results):
+    text = report.to_json(results)
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
+
+
+def test_cli_bad_section_is_one_line_exit_2(capsys):
+    assert main(["bench", "--sections", "nonsense"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--sections" in err[0] and "integration" in err[0]
+
+
+def test_cli_runs_one_section(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(runner.Config, "make", staticmethod(lambda quick: TINY))
+    assert main(["bench", "--quick", "--sections", "derivatives", "--json",
+                 "--out", str(tmp_path), "--no-plot"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert {r["group"] for r in doc["rows"]} == {"derivatives"}
+    assert (tmp_path / "bench.json").is_file() and not (tmp_path / "bench.png").exists()
+
+
+def test_published_port_uses_matlab_heaviside():
+    # at θ0 = 0 the first sample ψ = 0 sits exactly on the jump: H(0) = 1/2 there
+    case = runner.integration_cases(TINY)[0].subset([0])
+    psi, psidot = M._published_grid(case, 100)
+    assert psi[0] == 0.0 and psidot[0] == case.psidot
+    assert np.isfinite(M.published(case)).all()
