@@ -165,7 +165,9 @@ def _eval_all(name: str, xs: Sequence[mpmath.mpf]) -> tuple[mpmath.mpf, ...]:
     for f in _lambdified(name):
         try:
             out.append(_real(f(*xs)))
-        except (ZeroDivisionError, ValueError):
+        except (ZeroDivisionError, ValueError, TypeError):
+            # TypeError: a Piecewise comparison met a complex value (outside the real
+            # domain), reported as NaN like every other out-of-domain value
             out.append(mpmath.mpf("nan"))
     return tuple(out)
 
@@ -202,10 +204,16 @@ def reference_derivative(name: str, *args: float, wrt: int = 0, order: int = 1,
                 ys = list(xs)
                 ys[wrt] = x
                 return _real(f(*ys))
+            # A step relative to |x| (inputs span 1e-300 to 1e300), absolute at x = 0,
+            # with the working precision doubled so the difference quotient keeps ``dps``
+            # digits.  (mpmath.diff's own relative mode returns wrong, complex values
+            # for |x| below about 1e-240.)
+            x0 = xs[wrt]
+            step = (abs(x0) if x0 != 0 else mpmath.mpf(1)) * mpmath.mpf(10) ** (-dps)
             try:
-                # a step relative to |x| (inputs span 1e-12 to 1e9), absolute at x = 0
-                out.append(_real(mpmath.diff(g, xs[wrt], order, relative=xs[wrt] != 0)))
-            except (ZeroDivisionError, ValueError):
+                with mpmath.workdps(2 * dps + 10):
+                    out.append(_real(mpmath.diff(g, x0, order, h=step)))
+            except (ZeroDivisionError, ValueError, TypeError):
                 out.append(mpmath.mpf("nan"))
     return out[0] if len(out) == 1 else tuple(out)
 
