@@ -143,9 +143,7 @@ def test_clear_errors_where_the_mathematics_is_singular():
 # property-based, over the valid domain (reproducible: derandomized, no example database)
 _domain = st.tuples(
     st.floats(1.0 + 1e-6, 50.0),                 # η
-    # ψ/ψ_lock; |ψ| below 1e-12ψ_lock (the ψ → 0 is 1e-12) is left out: there
-    # the reference's own derivative steps leave the real domain
-    st.floats(-(1 - 1e-9), 1 - 1e-9).filter(lambda s: s == 0 or abs(s) >= 1e-12),
+    st.floats(-(1 - 1e-9), 1 - 1e-9),            # ψ/ψ_lock, subnormal ψ included
     st.floats(0.0, 0.9),                         # θ0 as a fraction of θ(ψ_lock)
     st.floats(-2.0, 2.0),                        # ψ̇
     st.floats(-3.0, 300.0),                      # log10 τ_c
