@@ -15,19 +15,24 @@ parameter point) and return arrays; nothing loops over points in Python.
   peak stored energy (the model has no memory, so every cycle dissipates the same).
 
 Integrals start at engagement (ψ_e, φ_e) and use :func:`quadrature.integrate` with the
-mesh graded toward the locking singularity.  Scales that never engage (θ0 ≥ θ(ψ_end))
-give W_D = 0 and RED = 0 exactly.  :func:`published_trapezoid_red` ports the authors'
+mesh graded toward the locking singularity; Carreau integrals start from
+:func:`quadrature.carreau_panels`, graded also toward the branch points of the Carreau
+factor (distance :func:`carreau_branch_distance` from ψ_e; for a sine also those near
+the quarter point, where ψ̇ → 0), so that a sweep at rtol 1e-10 usually needs a single
+integrand call, with |K15 − G7| as the reported (conservative) error.  Scales that
+never engage (θ0 ≥ θ(ψ_end)) give W_D = 0 and RED = 0 exactly.  :func:`published_trapezoid_red` ports the authors'
 method (trapezoid on uniform points, MATLAB heaviside(0) = 0.5) for comparisons.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from ..backends import get_backend
-from .quadrature import integrate
-from .roots import psi_engage, psi_lock
+from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate
+from .roots import check_overlap, psi_engage, psi_lock
 
 FLUID_MODELS = ("newtonian", "carreau")
 
@@ -69,9 +74,70 @@ class SineEnergy:
 
 
 def _unique_rows(*arrays: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
-    stacked = np.stack([np.ravel(a) for a in arrays], axis=1)
-    uniq, inverse = np.unique(stacked, axis=0, return_inverse=True)
-    return [uniq[:, i] for i in range(uniq.shape[1])], inverse.reshape(-1)
+    """Distinct rows of the stacked columns (sorted) and the inverse index."""
+    cols = [np.ravel(np.asarray(a, float)) for a in arrays]
+    n = cols[0].size
+    if n == 0:
+        return [c.copy() for c in cols], np.zeros(0, np.intp)
+    # lexsort + neighbour comparison: far cheaper than np.unique(axis=0) on small batches
+    order = np.lexsort(cols[::-1])
+    new = np.zeros(n, bool)
+    new[0] = True
+    for c in cols:
+        sc = c[order]
+        new[1:] |= sc[1:] != sc[:-1]
+    group = np.cumsum(new) - 1
+    inverse = np.empty(n, np.intp)
+    inverse[order] = group
+    first = order[new]
+    return [c[first] for c in cols], inverse
+
+
+@lru_cache(maxsize=1024)
+def _psi_lock_one(eta: float, backend: str) -> float:
+    return float(psi_lock(np.array([eta]), backend)[0])
+
+
+@lru_cache(maxsize=1024)
+def _psi_engage_one(eta: float, theta0: float, backend: str) -> float:
+    return float(np.asarray(psi_engage(np.array([eta]), np.array([theta0]), backend))[0])
+
+
+#: up to this many distinct geometries, roots are solved one by one and memoized (a sweep
+#: over fluid groups repeats one geometry; each vectorized solve costs ~10 backend calls)
+_MEMO_ROOTS = 16
+
+
+def _psi_lock_distinct(eta, backend: str) -> np.ndarray:
+    """ψ_lock per entry, solved once per distinct η (sweeps repeat the geometry)."""
+    (u_eta,), inv = _unique_rows(eta)
+    if u_eta.size <= _MEMO_ROOTS:
+        check_overlap(u_eta)
+        roots_ = np.array([_psi_lock_one(float(e), backend) for e in u_eta])
+    else:
+        roots_ = np.asarray(psi_lock(u_eta, backend)).reshape(-1)
+    return roots_[inv].reshape(np.shape(eta))
+
+
+def carreau_branch_distance(psi_e, eta, psidot, tau_c, m, backend: str = "numpy"):
+    """Distance from ψ_e of the Carreau factor's branch points nearest the real axis.
+
+    (1 + (τ_c ψ̇ r̄')²)^((m−1)/2) branches where r̄' = ±i/(τ_c ψ̇); linearising r̄' about
+    ψ_e gives |ψ − ψ_e| ≈ |r̄'(ψ_e) ∓ i/(τ_c ψ̇)|/|r̄''(ψ_e)| (≈ 1/(τ_c |ψ̇| r̄''(0)) at
+    θ0 = 0, where r̄'(0) = 0).  +inf where there is no branch point ((m − 1)/2 ∈ {0, 1,
+    2, ...}, τ_c ψ̇ = 0) or r̄''(ψ_e) = 0.
+    """
+    be = get_backend(backend)
+    d1 = np.asarray(be.drbar_dpsi(psi_e, eta), float)
+    d2 = np.abs(np.asarray(be.d2rbar_dpsi2(psi_e, eta), float))
+    rate = np.abs(np.asarray(tau_c, float) * np.asarray(psidot, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dist = np.hypot(d1, 1.0 / rate) / d2
+    # (m − 1)/2 a non-negative integer: the factor is a polynomial in r̄', no branch point
+    k = (np.asarray(m, float) - 1) / 2
+    entire = (k >= 0) & (k == np.round(k))
+    off = entire | (rate == 0) | (d2 == 0) | ~np.isfinite(dist)
+    return np.where(off, np.inf, dist)
 
 
 def engagement(eta, theta0, psi_end, backend: str = "numpy"):
@@ -79,14 +145,24 @@ def engagement(eta, theta0, psi_end, backend: str = "numpy"):
     be = get_backend(backend)
     eta, theta0, psi_end = np.broadcast_arrays(*(np.asarray(x, float) for x in
                                                  (eta, theta0, psi_end)))
-    engaged = theta0 < be.theta(psi_end, eta)
+    return _engagement_at(eta, theta0, np.asarray(be.theta(psi_end, eta)), backend)
+
+
+def _engagement_at(eta, theta0, theta_end, backend: str):
+    """engagement() given θ(ψ_end) (callers that also need θ(ψ_end) compute it once)."""
+    engaged = theta0 < theta_end
     psi_e = np.full(eta.shape, np.nan)
     psi_e[engaged & (theta0 == 0)] = 0.0  # θ(0) = 0: no root search needed
     todo = engaged & (theta0 != 0)
     if todo.any():
         # one root per distinct (η, θ0): sweeps over fluid parameters repeat geometries
         (u_eta, u_th), inv = _unique_rows(eta[todo], theta0[todo])
-        psi_e[todo] = np.asarray(psi_engage(u_eta, u_th, backend))[inv]
+        if u_eta.size <= _MEMO_ROOTS:
+            u_pe = np.array([_psi_engage_one(float(e), float(t), backend)
+                             for e, t in zip(u_eta, u_th)])
+        else:
+            u_pe = np.asarray(psi_engage(u_eta, u_th, backend))
+        psi_e[todo] = u_pe.reshape(-1)[inv]
     return engaged, psi_e
 
 
@@ -94,9 +170,15 @@ def stored_energy(psi, eta=None, theta0=None, K_s=None, scales: bool = True,
                   backend: str = "numpy") -> np.ndarray:
     """U_el(ψ) = Ū_bending + Ū_scales·H(θ − θ0) (scales term only if ``scales``)."""
     be = get_backend(backend)
+    return _stored_at(be, psi, eta, theta0, K_s, scales,
+                      be.theta(psi, eta) if scales else None)
+
+
+def _stored_at(be, psi, eta, theta0, K_s, scales: bool, theta_psi):
+    """stored_energy() given θ(ψ)."""
     u = np.asarray(be.U_bending(psi), float)
     if scales:
-        on = theta0 <= be.theta(psi, eta)
+        on = theta0 <= theta_psi
         u = u + np.where(on, be.U_scales(psi, eta, theta0, K_s), 0.0)
     return u
 
@@ -121,7 +203,7 @@ def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
     (u_eta, u_th, u_end), inv = _unique_rows(eta, theta0, psi_end)
     engaged, psi_e = engagement(u_eta, u_th, u_end, backend)
     a = np.where(engaged, psi_e, u_end)
-    c = psi_lock(u_eta, backend) - u_end
+    c = _psi_lock_distinct(u_eta, backend) - u_end
     res = integrate(lambda x, e: be.Mbar_fluid_newtonian(x, e, 1.0, 1.0), a, u_end,
                     args=(u_eta,), rtol=rtol, singular_distance=c)
     shape = np.broadcast_shapes(*(np.shape(x) for x in (eta, theta0, psi_end)))
@@ -142,12 +224,15 @@ def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, ta
         tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
         mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
     eta, theta0, _, psi_end, K_s = arrays[:5]
+    be = get_backend(backend)
     if scales:
-        engaged, psi_e = engagement(eta, theta0, psi_end, backend)
+        th_end = np.asarray(be.theta(psi_end, eta))
+        engaged, psi_e = _engagement_at(eta, theta0, th_end, backend)
     else:
+        th_end = None
         engaged, psi_e = np.zeros(eta.shape, bool), np.full(eta.shape, np.nan)
-    U = stored_energy(psi_end, eta, theta0, K_s, scales, backend)
-    return get_backend(backend), arrays, engaged, psi_e, U
+    U = _stored_at(be, psi_end, eta, theta0, K_s, scales, th_end)
+    return be, arrays, engaged, psi_e, U
 
 
 def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
@@ -156,7 +241,8 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
     """U_el, W_D, RED, β of ramps to ψ_end at ψ̇, vectorized over the broadcast inputs.
 
     ``fluid`` None means a dry beam (W_D = 0); "newtonian" uses the separable form;
-    "carreau" integrates M̄_fluid_carreau adaptively at every distinct point.
+    "carreau" integrates M̄_fluid_carreau at every distinct point, from panels graded
+    toward ψ_e and ψ_lock (:func:`quadrature.carreau_panels`), refined where needed.
     """
     be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, psidot,
                                               psi_end, K_s, tau_f, tau_c, mu_ratio, m)
@@ -174,12 +260,19 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
     elif fluid == "carreau":
         cols, inv = _unique_rows(eta, theta0, psidot, psi_end, tau_f, tau_c, mu_ratio, m)
         u_eta, u_th, u_pd, u_end, u_tf, u_tc, u_mr, u_m = cols
-        u_eng, u_pe = engagement(u_eta, u_th, u_end, backend)
+        # engagement was solved for every entry already: take any entry of each distinct
+        # point (they share η, θ0, ψ_end, hence ψ_e)
+        first = np.zeros(u_eta.size, np.intp)
+        first[inv] = np.arange(inv.size)
+        u_eng, u_pe = engaged.reshape(-1)[first], psi_e.reshape(-1)[first]
         a = np.where(u_eng, u_pe, u_end)
-        c = psi_lock(u_eta, backend) - u_end
+        c = _psi_lock_distinct(u_eta, backend) - u_end
+        # start graded toward ψ_e (branch points) and ψ_lock; refine only what misses rtol
+        near = carreau_branch_distance(a, u_eta, u_pd, u_tc, u_m, backend)
+        panels = carreau_panels(a, u_end, near, c, rtol)
         res = integrate(be.Mbar_fluid_carreau, a, u_end,
                         args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol,
-                        singular_distance=c)
+                        panels=panels, error="gauss")
         W = res.value[inv].reshape(shape)
         W_err = res.error[inv].reshape(shape)
         conv = res.converged[inv].reshape(shape)
@@ -220,7 +313,63 @@ def _sine_integrand(be, fluid: str, sign: float):
 
 def _lock_phase_distance(eta, A, backend):
     # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2.
-    return np.arccosh(np.maximum(psi_lock(eta, backend) / A, 1.0))
+    return np.arccosh(np.maximum(_psi_lock_distinct(eta, backend) / A, 1.0))
+
+
+def _sine_branch_distances(be, phi_e, eta, A, om, tau_c, m):
+    """Distances in φ of the Carreau branch points from φ_e and from π/2.
+
+    The factor's argument g(φ) = τ_c AΩ cos φ · r̄'(A sin φ) vanishes at φ = π/2 (ψ̇ = 0)
+    and, for θ0 = 0, at φ_e = 0; it branches where g = ±i, at |φ − φ0| ≈ |g(φ0) ∓ i|/|g'(φ0)|
+    to first order.  +inf where there is no branch point (see carreau_branch_distance).
+    """
+    k = (np.asarray(m, float) - 1) / 2
+    entire = (k >= 0) & (k == np.round(k))
+    rate = np.abs(tau_c * A * om)
+    ends = []
+    for phi0 in (phi_e, np.full_like(phi_e, np.pi / 2)):
+        sn, cs = np.sin(phi0), np.cos(phi0)
+        psi0 = A * sn
+        d1 = np.asarray(be.drbar_dpsi(psi0, eta), float)
+        d2 = np.asarray(be.d2rbar_dpsi2(psi0, eta), float)
+        g = rate * cs * d1
+        dg = rate * (A * cs**2 * d2 - sn * d1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dist = np.hypot(g, 1.0) / np.abs(dg)
+        off = entire | (rate == 0) | ~np.isfinite(dist)
+        ends.append(np.where(off, np.inf, dist))
+    return ends
+
+
+def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend):
+    """Rising- and falling-quarter Carreau integrals as one batch on graded panels."""
+    u_eta, u_A, u_om, u_tf, u_tc, u_mr, u_m = pars
+    near_a, near_b = _sine_branch_distances(be, phi_e, u_eta, u_A, u_om, u_tc, u_m)
+    L = np.pi / 2 - phi_e
+    # Toward π/2 the integrand vanishes like cos^(m+1) φ (ψ̇ → 0): the branch points there
+    # need resolving only down to the panel whose share of W_D is below rtol; the lock's
+    # (complex) distance c limits the grading too.
+    share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
+    far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
+    far = np.where(np.isfinite(near_b), far, c)
+    lo, hi, owner = carreau_panels(phi_e, np.pi / 2, near_a, far, rtol)
+    P = phi_e.size
+    signs = np.concatenate([np.ones(P), -np.ones(P)])
+    panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
+              np.concatenate([owner, owner + P]))
+
+    def f(phi, eta, A, om, tau_f, tau_c, mu_ratio, m, sign):
+        cos = np.cos(phi)
+        return be.Mbar_fluid_carreau(A * np.sin(phi), eta, sign * A * om * cos, tau_f,
+                                     tau_c, mu_ratio, m) * (sign * A * cos)
+    two = tuple(np.concatenate([p, p]) for p in pars) + (signs,)
+    a2 = np.concatenate([phi_e, phi_e])
+    res = integrate(f, a2, np.pi / 2, args=two, rtol=rtol, panels=panels, error="gauss")
+    halves = []
+    for part in (slice(0, P), slice(P, 2 * P)):
+        halves.append(QuadResult(res.value[part], res.error[part], res.converged[part],
+                                 res.n_intervals[part], res.n_calls, res.n_evals // 2))
+    return halves[0], halves[1]
 
 
 def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newtonian",
@@ -250,10 +399,13 @@ def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newt
         phi_e = np.where(u_eng, np.arcsin(np.clip(np.nan_to_num(u_pe) / u_A, 0.0, 1.0)),
                          np.pi / 2)
         c = _lock_phase_distance(u_eta, u_A, backend)
-        up = integrate(_sine_integrand(be, fluid, 1.0), phi_e, np.pi / 2, args=pars,
-                       rtol=rtol, singular_distance=c)
-        down = integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
-                         rtol=rtol, singular_distance=c)
+        if fluid == "newtonian":
+            up = integrate(_sine_integrand(be, fluid, 1.0), phi_e, np.pi / 2, args=pars,
+                           rtol=rtol, singular_distance=c)
+            down = integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
+                             rtol=rtol, singular_distance=c)
+        else:
+            up, down = _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend)
         # ∫ M̄ ψ̇ dt = ∫ M̄·A cos φ dφ; Newtonian G_s was taken at Ω = τ_f = 1.
         if fluid == "newtonian":
             scale = tau_f * om
@@ -336,4 +488,4 @@ def published_trapezoid_red(eta, theta0, K_s, tau_f, *, kind: str = "ramp", psid
 
 __all__ = ["RampEnergy", "SineEnergy", "engagement", "stored_energy", "ramp_geometry_integral",
            "ramp_energy", "red_ramp", "sine_energy", "red_sine_quarter",
-           "published_trapezoid_red", "FLUID_MODELS"]
+           "published_trapezoid_red", "carreau_branch_distance", "FLUID_MODELS"]

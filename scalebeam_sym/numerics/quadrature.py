@@ -12,10 +12,18 @@ the integrand is known to sit a distance ``c`` beyond ``b`` (W_D grows like
 distance to the singularity and Kronrod converges geometrically.  Callers put the
 engagement point ψ_e at ``a``: no interval ever straddles the Heaviside jump.
 
+:func:`carreau_panels` builds a starting mesh graded toward both ends for the Carreau
+integrand: geometric panels from ``a`` scaled by the distance of the Carreau branch points
+(≈ 1/(τ_c ψ̇ r̄''(ψ_e)), close to the axis when r̄'(ψ_e) = 0) and geometric panels toward
+the lock beyond ``b``; its panel counts follow from rtol, and :func:`integrate` takes it
+through ``panels`` and refines only the points that miss their tolerance.
+
 Error estimate: Σ|K15 − G7| over the sub-intervals.  This is the error of the 7-point
 Gauss rule, so it bounds the (much smaller) error of the returned 15-point Kronrod value
 from above; it is reported as is (conservative), and ``converged`` says whether it met
-``max(atol, rtol·|value|)``.
+``max(atol, rtol·|value|)``.  ``error="quadpack"`` selects QUADPACK's qk15 estimate
+instead (|K15 − G7| scaled down by (200|K15 − G7|/resasc)^1.5), which is closer to the
+K15 error but a heuristic rather than a bound.
 """
 from __future__ import annotations
 
@@ -45,6 +53,10 @@ KRONROD_WEIGHTS = np.concatenate([_WGK[:-1], _WGK[::-1]])
 #: indices of the 7 Gauss nodes inside the 15 Kronrod nodes, and their weights
 _GAUSS_IDX = np.array([1, 3, 5, 7, 9, 11, 13])
 GAUSS7_WEIGHTS = np.concatenate([_WG[:-1], _WG[::-1]])
+#: columns: K15 weights and G7 weights on the 15 nodes (one matrix product gives both)
+_KG_WEIGHTS = np.zeros((15, 2))
+_KG_WEIGHTS[:, 0] = KRONROD_WEIGHTS
+_KG_WEIGHTS[_GAUSS_IDX, 1] = GAUSS7_WEIGHTS
 
 
 @dataclass
@@ -113,23 +125,117 @@ def graded_mesh(a, b, c, n: int) -> np.ndarray:
     return mesh
 
 
+#: scale of the first panel's length relative to L·rtol^(1/3) (see carreau_panels)
+FIRST_SHARE = 10.0
+#: panel growth away from the branch points and shrink factor toward the lock, at rtol 1e-10
+PANEL_RATIO_NEAR = 8.0
+PANEL_RATIO_LOCK = 0.5
+
+
+def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
+                   split: float = 0.25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Starting panels (lo, hi, owner) graded toward both ends of every [a_p, b_p].
+
+    ``near`` is the distance from ``a`` of complex singularities close to the real axis
+    (the Carreau branch points, ≈ 1/(τ_c |ψ̇| r̄''(ψ_e)) when r̄'(ψ_e) = 0), ``far`` the
+    distance beyond ``b`` of a singularity on the axis (the lock).  Where ``first``·near
+    < ``split``·(b − a), [a, a + split·L] is cut into a first panel [a, a + x0] and
+    geometric panels of ratio ≤ q, so every panel sees the branch points at a fixed
+    relative distance; x0 = L·rtol^(1/3)·FIRST_SHARE clipped to [near, first·near] (the
+    first panel holds a share ≈ (x0/L)³ of the integral, so it may be coarse).  The rest,
+    [a + split·L, b], is graded geometrically toward b + far, each panel ≥ r times the
+    previous one's distance to it.  q and r follow from ``rtol`` (PANEL_RATIO_NEAR = 8 and
+    PANEL_RATIO_LOCK = 0.5 at 1e-10, tuned so that Gauss-7 — whose error bounds the
+    reported Kronrod-15 value — meets 1e-10 on the benchmark's Carreau sweeps without
+    refinement), so fewer digits cost fewer panels.  Panel counts differ per point: the
+    result is flat, owner = point index.
+    """
+    a, b, near, far = (np.asarray(v, float).reshape(-1) for v in
+                       np.broadcast_arrays(a, b, near, far))
+    if a.size == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0, np.intp)
+    digits = max(1.0, -np.log10(rtol))
+    q = float(np.clip(PANEL_RATIO_NEAR ** (10.0 / digits), 2.0, 1e3))
+    r = float(np.clip(PANEL_RATIO_LOCK ** (10.0 / digits), 0.05, 0.8))
+    L = b - a
+    z = a + split * L
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # the first panel [a, a + x0] sees the branch points at relative distance
+        # near/x0; it may be long (up to first·near) only while its share of the
+        # integral (≈ (x0/L)³, r̄'² ∝ ψ²) keeps its error below rtol
+        x0 = np.minimum(np.maximum(np.abs(L) * (rtol ** (1 / 3) * FIRST_SHARE), near),
+                        first * near)
+        x0 = np.maximum(x0, split * 1e-10 * np.abs(L))
+        graded = np.isfinite(near) & (first * near < split * np.abs(L)) & (L > 0)
+        n_left = np.where(graded, np.ceil(np.log(split * L / x0) / np.log(q)), 0)
+        s = b - z + far
+        t = far / s
+        to_lock = np.isfinite(far) & (far > 0) & (t < 0.5) & (L > 0)
+        n_right = np.where(to_lock, np.maximum(1, np.ceil(np.log(t) / np.log(r))), 1)
+    # Breakpoints as a padded (points × columns) table, k = 0 … n_panels: a; then
+    # a + x0·ratio^(k−1) up to z where graded (z alone otherwise); then the lock side.
+    n_l = np.where(graded, n_left + 1, 1).astype(np.intp)   # panels on [a, z]
+    n_r = n_right.astype(np.intp)
+    n_p = n_l + n_r
+    k = np.arange(int(n_p.max()) + 1)[None, :]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ratio = (split * L / x0) ** (1.0 / np.maximum(n_left, 1))
+        left = np.where(graded[:, None], a[:, None] + x0[:, None] * ratio[:, None] ** (k - 1),
+                        z[:, None])
+        i = (k - n_l[:, None]) / n_r[:, None]
+        right = np.where(to_lock[:, None], (b + far)[:, None] - s[:, None] * t[:, None] ** i,
+                         z[:, None] + (b - z)[:, None] * i)
+    br = np.where(k < n_l[:, None], left, right)
+    br[:, 0] = a
+    br[k == n_l[:, None]] = z          # the split point exactly
+    br[k >= n_p[:, None]] = b[:, None].repeat(k.size, 1)[k >= n_p[:, None]]
+    valid = k[:, :-1] < n_p[:, None]
+    owner = np.broadcast_to(np.arange(a.size)[:, None], valid.shape)[valid]
+    return br[:, :-1][valid], br[:, 1:][valid], owner.astype(np.intp)
+
+
 #: sub-intervals per integrand call: bounds the temporaries of the generated code
 #: (~1e6 nodes) while keeping every call a large vectorized batch
 CHUNK = 65536
 
 
-def _kronrod(f, lo, hi, pars, owner):
+#: error models of one Kronrod panel (see :func:`integrate`)
+ERROR_MODELS = ("gauss", "quadpack")
+
+
+def _per_row(p: np.ndarray, owner: np.ndarray):
+    """The owners' parameter as a column, or a scalar when all points share it (sweeps
+    hold most groups fixed; a scalar spares the gather and the evaluator's broadcast)."""
+    if p.size and p[0] == p[-1] and np.all(p == p[0]):
+        return float(p[0])
+    return p[owner][:, None]
+
+
+def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
     if lo.size > CHUNK:
-        parts = [_kronrod(f, lo[i:i + CHUNK], hi[i:i + CHUNK], pars, owner[i:i + CHUNK])
+        parts = [_kronrod(f, lo[i:i + CHUNK], hi[i:i + CHUNK], pars, owner[i:i + CHUNK],
+                          error)
                  for i in range(0, lo.size, CHUNK)]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     x = mid[:, None] + half[:, None] * KRONROD_NODES
-    vals = f(x, *(p[owner][:, None] for p in pars))
+    vals = f(x, *(_per_row(p, owner) for p in pars))
     vals = np.broadcast_to(np.asarray(vals, float), x.shape)
-    k15 = half * (vals @ KRONROD_WEIGHTS)
-    g7 = half * (vals[:, _GAUSS_IDX] @ GAUSS7_WEIGHTS)
+    kg = vals @ _KG_WEIGHTS
+    k15 = half * kg[:, 0]
+    g7 = half * kg[:, 1]
     err = np.abs(k15 - g7)
+    if error == "quadpack":
+        # QUADPACK qk15: scale |K15 − G7| by (200|K15 − G7|/resasc)^1.5 ≤ 1, resasc the
+        # K15 integral of |f − mean f| (a smoothness measure); K15 converges about 3/2
+        # times faster than G7, which this power models.  Floor: 50 eps ∫|f|.
+        mean = 0.5 * (vals @ KRONROD_WEIGHTS)
+        resasc = np.abs(half) * (np.abs(vals - mean[:, None]) @ KRONROD_WEIGHTS)
+        resabs = np.abs(half) * (np.abs(vals) @ KRONROD_WEIGHTS)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scaled = resasc * np.minimum(1.0, (200.0 * err / resasc) ** 1.5)
+        err = np.where((resasc > 0) & (err > 0), scaled, err)
+        err = np.maximum(err, 50 * np.finfo(float).eps * resabs)
     # A non-finite integrand value is an unbounded error: the interval keeps splitting
     # and, if it never becomes finite, the owner is reported as not converged.
     bad = ~np.isfinite(k15)
@@ -139,26 +245,44 @@ def _kronrod(f, lo, hi, pars, owner):
 
 def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
               atol: float = 0.0, singular_distance=None, initial_intervals: int = 4,
-              max_rounds: int = 60, max_intervals: int = 4000) -> QuadResult:
+              max_rounds: int = 60, max_intervals: int = 4000, panels=None,
+              error: str = "gauss") -> QuadResult:
     """Adaptive ∫_a^b f(x, *args) dx for a batch of intervals, to max(atol, rtol·|value|).
 
     ``a``, ``b`` and ``args`` broadcast to one batch shape; ``singular_distance`` (same
     shape, or None) grades the starting mesh toward ``b`` (see :func:`graded_mesh`).
     Each round evaluates the Kronrod rule on all new sub-intervals in one call of ``f``
-    (in blocks of :data:`CHUNK` sub-intervals for very large batches) and bisects, for every owner not yet within tolerance, the sub-intervals whose error
-    exceeds their length's share of that tolerance.
+    (in blocks of :data:`CHUNK` sub-intervals for very large batches) and bisects, for
+    every owner not yet within tolerance, the sub-intervals whose error exceeds their
+    length's share of that tolerance.
+
+    ``panels`` = (lo, hi, owner), flat arrays of a starting mesh (e.g. from
+    :func:`carreau_panels`), replaces the graded start.  ``error`` "gauss" reports
+    Σ|K15 − G7| (an upper bound of the returned K15 value's error as long as K15 beats
+    G7); "quadpack" reports QUADPACK's qk15 estimate (|K15 − G7| scaled by
+    (200|K15 − G7|/resasc)^1.5), closer to the K15 error itself.
     """
     if not (1e-15 <= rtol < 1):
         raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
+    if error not in ERROR_MODELS:
+        raise ValueError(f"error must be one of {ERROR_MODELS}, got {error!r}")
     a, b, pars, shape = _as_batch(a, b, args)
     P = a.size
-    c = np.full(P, np.inf) if singular_distance is None else np.broadcast_to(
-        np.asarray(singular_distance, float), shape).reshape(-1)
-    S = max(1, int(initial_intervals))
-    mesh = graded_mesh(a, b, c, S)
-    owner = np.repeat(np.arange(P), S)
-    lo, hi = mesh[:, :-1].reshape(-1), mesh[:, 1:].reshape(-1)
-    val, err = _kronrod(f, lo, hi, pars, owner)
+    if panels is None:
+        c = np.full(P, np.inf) if singular_distance is None else np.broadcast_to(
+            np.asarray(singular_distance, float), shape).reshape(-1)
+        S = max(1, int(initial_intervals))
+        mesh = graded_mesh(a, b, c, S)
+        owner = np.repeat(np.arange(P), S)
+        lo, hi = mesh[:, :-1].reshape(-1), mesh[:, 1:].reshape(-1)
+    else:
+        lo, hi, owner = (np.asarray(v) for v in panels)
+        lo, hi, owner = lo.astype(float), hi.astype(float), owner.astype(np.intp)
+        if not (lo.shape == hi.shape == owner.shape) or (owner.size and (
+                owner.min() < 0 or owner.max() >= P)):
+            raise ValueError("panels must be flat (lo, hi, owner) arrays with owners in "
+                             f"[0, {P})")
+    val, err = _kronrod(f, lo, hi, pars, owner, error)
     n_calls, n_evals = 1, lo.size * 15
     length = np.abs(b - a)
     converged = np.zeros(P, bool)
@@ -185,7 +309,7 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         new_lo = np.concatenate([lo[split], mid])
         new_hi = np.concatenate([mid, hi[split]])
         new_owner = np.concatenate([owner[split], owner[split]])
-        nv, ne = _kronrod(f, new_lo, new_hi, pars, new_owner)
+        nv, ne = _kronrod(f, new_lo, new_hi, pars, new_owner, error)
         n_calls += 1
         n_evals += new_lo.size * 15
         lo = np.concatenate([lo[keep], new_lo])
@@ -195,6 +319,10 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         err = np.concatenate([err[keep], ne])
     total = np.bincount(owner, val, minlength=P)
     total_err = np.bincount(owner, err, minlength=P)
+    # judged on the final mesh (also when the round limit stopped refinement early)
+    converged = total_err <= np.maximum(atol, rtol * np.abs(total))
+    floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
+    converged |= (total_err <= floor) & np.isfinite(total_err)
     counts = np.bincount(owner, minlength=P)
     return QuadResult(total.reshape(shape), total_err.reshape(shape),
                       converged.reshape(shape), counts.reshape(shape), n_calls, n_evals)
@@ -205,5 +333,6 @@ def trapezoid(y, x, axis: int = -1) -> np.ndarray:
     return np.trapezoid(y, x, axis=axis)
 
 
-__all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "integrate",
+__all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "carreau_panels",
+           "integrate", "ERROR_MODELS",
            "trapezoid", "KRONROD_NODES", "KRONROD_WEIGHTS", "GAUSS7_WEIGHTS"]
