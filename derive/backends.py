@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .fast_forms import Engaged, fast_forms
+from .fast_forms import Engaged, FastCall, fast_calls, fast_forms
 from .printers import C_HELPERS, ScalebeamC99Printer, ScalebeamNumPyPrinter
 from .rewrites import stabilize
 from .spec import FunctionSpec
@@ -62,7 +62,7 @@ def _count_transcendentals(exprs) -> int:
     n = 0
     for e in exprs:
         n += sum(1 for a in sp.preorder_traversal(e)
-                 if isinstance(a, _TRANSCENDENTAL + (hypot,))
+                 if isinstance(a, _TRANSCENDENTAL + (hypot, FastCall))
                  or (isinstance(a, sp.Pow) and not a.exp.is_Integer))
     return n
 
@@ -92,7 +92,7 @@ def _cse(spec: FunctionSpec, exprs, condition) -> tuple[Branch, int, int]:
 
 
 def lower(spec: FunctionSpec) -> Lowered:
-    exprs = [stabilize(fast_forms(e)) for _, e in spec.outputs]
+    exprs = [fast_calls(stabilize(fast_forms(e))) for _, e in spec.outputs]
     cond = _single_condition(exprs)
     if cond is None:
         br, ops, trans = _cse(spec, exprs, None)
@@ -125,27 +125,55 @@ def _arr(x):
     return a if a.dtype.kind == 'f' else a.astype(numpy.float64)
 
 
-def _select(cond, first, second, args):
-    """Evaluate only the branch(es) ``cond`` needs; elementwise merge when mixed."""
+def _norm2(a, b):
+    """hypot(a, b) as sqrt(a*a + b*b) (SIMD in NumPy, hypot is not) where the sum of
+    squares is far from over- and underflow; hypot elsewhere (also NaN, inf)."""
+    s = a*a + b*b
+    r = numpy.sqrt(s)
+    fi = numpy.finfo(r.dtype)
+    bad = ~((s >= fi.tiny / fi.eps) & (s <= fi.max * fi.eps))
+    return numpy.where(bad, numpy.hypot(a, b), r) if bad.any() else r
+
+
+def _pow_1p2(z, k):
+    """hypot(1, z)**k = (1 + z*z)**(k/2), one power and no hypot; |z|**k where z*z
+    would overflow (there 1 + z*z rounds to z*z), and for NaN."""
+    r = (1 + z*z) ** (0.5*k)
+    fi = numpy.finfo(numpy.result_type(r))
+    bad = ~(numpy.abs(z) <= 0.25 * numpy.sqrt(fi.max))
+    return numpy.where(bad, numpy.abs(z) ** k, r) if numpy.any(bad) else r
+
+
+def _branched(condition, first, second, args):
+    """Evaluate only the branch(es) ``condition`` needs, in chunks.  Mixed: the branch of
+    the majority on every element (no gathering), then the other on its own elements only
+    (gathered from the whole input at once, so its per-call cost is paid once, not once
+    per chunk), written over the first's results there."""
+    cond = numpy.asarray(condition(*args))
     if numpy.all(cond):
-        return first(*args)
+        return _chunked(first, args)
     if not numpy.any(cond):
-        return second(*args)
-    # mixed: each branch on its own elements only
+        return _chunked(second, args)
     shape = numpy.broadcast_shapes(cond.shape, *(x.shape for x in args))
-    mask = numpy.broadcast_to(cond, shape)
-    parts = []
-    for sel, fn in ((mask, first), (~mask, second)):
-        sub = [x if x.size == 1 else numpy.broadcast_to(x, shape)[sel] for x in args]
-        parts.append(fn(*(x.reshape(()) if x.size == 1 else x for x in sub)))
-    single = not isinstance(parts[0], tuple)
-    a, b = ((parts[0],), (parts[1],)) if single else parts
+    mask = numpy.broadcast_to(cond, shape).reshape(-1)
+    major, minor = (first, second) if 2 * numpy.count_nonzero(mask) >= mask.size else (
+        second, first)
+    idx = numpy.flatnonzero(~mask if major is first else mask)
+    whole = _chunked(major, args)
+    sub = [x.reshape(()) if x.size == 1 else
+           (x if x.shape == shape else numpy.broadcast_to(x, shape)).reshape(-1).take(idx)
+           for x in args]
+    part = _chunked(minor, sub)
+    single = not isinstance(whole, tuple)
+    whole, part = ((whole,), (part,)) if single else (whole, part)
     outs = []
-    for u, v in zip(a, b):
-        o = numpy.empty(shape, dtype=numpy.result_type(u, v))
-        o[mask] = u
-        o[~mask] = v
-        outs.append(o)
+    for w, q in zip(whole, part):
+        dtype = numpy.result_type(w, q)
+        if not (w.shape == shape and w.dtype == dtype and w.flags.c_contiguous
+                and w.flags.writeable and not any(numpy.may_share_memory(w, x) for x in args)):
+            w = numpy.broadcast_to(w, shape).astype(dtype)  # a fresh copy to write into
+        w.reshape(-1)[idx] = q
+        outs.append(w)
     return outs[0] if single else tuple(outs)
 
 
@@ -213,16 +241,19 @@ class NumpyBackend:
                               f"    # where {br.condition}"]
                     lines += self._body(p, s, br)
                 cond = p.doprint(lw.branches[0].condition)
-                lines += ["", "", f"def _{s.name}_kernel({args}):",
-                          f"    return _select({cond}, _{s.name}_branch0, _{s.name}_branch1, "
-                          f"({args},))"]
+                lines += ["", "", f"def _{s.name}_condition({args}):",
+                          f"    return {cond}"]
             lines += ["", "", f"def {s.name}({args}):",
                       f'    """{s.doc}.', "",
                       f"    Outputs: {', '.join(n for n, _ in lw.outputs)}. "
                       f"Ops after CSE: {lw.ops}; transcendental calls: {lw.transcendentals}.",
                       '    """']
-            lines.append(f"    return _chunked(_{s.name}_kernel, ("
-                         + ", ".join(f"_arr({a.name})" for a in s.args) + ",))")
+            arrs = "(" + ", ".join(f"_arr({a.name})" for a in s.args) + ",)"
+            if len(lw.branches) == 1:
+                lines.append(f"    return _chunked(_{s.name}_kernel, {arrs})")
+            else:
+                lines.append(f"    return _branched(_{s.name}_condition, _{s.name}_branch0, "
+                             f"_{s.name}_branch1, {arrs})")
         return {self.config.module_name: "\n".join(lines) + "\n"}
 
 
@@ -273,49 +304,97 @@ class CBackend:
             body.append(f"{ind}return;")
         return body
 
-    def _elementwise(self, lw: Lowered, ind: str) -> list[str]:
-        """The per-element loop over chunk positions [sb_0, sb_0 + sb_n) (scalar calls)."""
-        s = lw.spec
-        call_args = ", ".join(f"sb_a_{a.name}[sb_i]" for a in s.args)
-        out = [f"{ind}for (long sb_i = 0; sb_i < sb_n; ++sb_i) {{"]
-        if len(lw.outputs) == 1:
-            out.append(f"{ind}    {lw.outputs[0][0]}[sb_0 + sb_i] = {self.config.prefix}"
-                       f"{s.name}({call_args});")
-        else:
-            outs = ", ".join(f"&{n}[sb_0 + sb_i]" for n, _ in lw.outputs)
-            out.append(f"{ind}    {self.config.prefix}{s.name}({call_args}, {outs});")
-        return out + [f"{ind}}}"]
-
     @staticmethod
-    def _staged(lw: Lowered, br: Branch, ind: str) -> list[str]:
-        """One loop per temporary over the chunk: arithmetic loops vectorize, and only
-        the loops holding a libm call stay scalar."""
-        names = {a.name: f"sb_a_{a.name}" for a in lw.spec.args}
-        names.update({str(sym): str(sym) for sym, _ in br.temps})
+    def _staged(plan: list[tuple[str, sp.Expr, str]], names: dict[str, str],
+                outputs: dict[str, str], ind: str, count: str = "sb_n") -> list[str]:
+        """One loop per run of statements of one kind over the chunk (see _plan):
+        arithmetic loops vectorize, libm loops stay scalar (sin and cos of one argument
+        pair into sincos there), and a run of fast calls is one vectorized loop followed
+        by a scalar repair of the elements outside the fast forms' range."""
+        names = dict(names)
+        names.update({t: t for t, _, _ in plan if t not in outputs})
         p = _ChunkPrinter(names)
-        stmts = [(f"{sym}[sb_i] = {p.doprint(e)};", _calls_libm(e)) for sym, e in br.temps]
-        stmts += [(f"{n}[sb_0 + sb_i] = {p.doprint(e)};", _calls_libm(e))
-                  for n, e in br.outputs]
-        # consecutive statements of one kind share a loop: the libm loops pair sin and
-        # cos of one argument into sincos, the arithmetic loops vectorize as a whole
+        loop = f"{ind}for (long sb_i = 0; sb_i < {count}; ++sb_i) {{"
         out: list[str] = []
         k = 0
-        while k < len(stmts):
-            j = k
-            while j < len(stmts) and stmts[j][1] == stmts[k][1]:
+        while k < len(plan):
+            kind = plan[k][2]
+            j = k + 1
+            defined = {plan[k][0]}
+            while j < len(plan) and plan[j][2] == kind and not (
+                    kind == "fast" and {str(x) for x in plan[j][1].free_symbols} & defined):
+                defined.add(plan[j][0])
                 j += 1
-            out.append(f"{ind}for (long sb_i = 0; sb_i < sb_n; ++sb_i) {{")
-            out += [f"{ind}    {st}" for st, _ in stmts[k:j]]
-            out.append(f"{ind}}}")
+            run = plan[k:j]
+            target = {t: outputs.get(t, f"{t}[sb_i]") for t, _, _ in run}
+            if kind != "fast":
+                out.append(loop)
+                out += [f"{ind}    {target[t]} = {p.doprint(e)};" for t, e, _ in run]
+                out.append(f"{ind}}}")
+            else:
+                flags = [f"sb_out{q}" for q in range(len(run))]
+                out.append(f"{ind}{{")
+                out.append(f"{ind}    int " + ", ".join(f"{fl} = 0" for fl in flags) + ";")
+                out.append("    " + loop)
+                for (t, e, _), fl in zip(run, flags):
+                    args = ", ".join(p.doprint(a) for a in e.args)
+                    out.append(f"{ind}        {target[t]} = {e.c_fast}({args});")
+                    out.append(f"{ind}        {fl} |= {e.c_out}({args});")
+                out.append(f"{ind}    }}")
+                for (t, e, _), fl in zip(run, flags):
+                    args = ", ".join(p.doprint(a) for a in e.args)
+                    out += [f"{ind}    if ({fl}) {{",
+                            "        " + loop,
+                            f"{ind}            if ({e.c_out}({args})) {target[t]} = "
+                            f"{e.c_exact}({args});",
+                            f"{ind}        }}",
+                            f"{ind}    }}"]
+                out.append(f"{ind}}}")
             k = j
         return out
 
+    @staticmethod
+    def _plan(br: Branch) -> tuple[list[tuple[str, sp.Expr, str]], int]:
+        """(target, expression, kind) per statement of a branch, and the number of extra
+        chunk arrays: every fast call becomes a statement of its own (kind "fast"), so
+        its repair pass can follow it; other kinds are "libm" and "arith"."""
+        plan: list[tuple[str, sp.Expr, str]] = []
+        hoisted: dict[sp.Expr, sp.Symbol] = {}
+
+        def call(c: FastCall) -> sp.Expr:
+            # arguments first: a fast call inside another's arguments is a statement too
+            return c.func(*(hoist(a) for a in c.args))
+
+        def hoist(e: sp.Expr) -> sp.Expr:
+            if isinstance(e, FastCall):
+                c = call(e)
+                if c not in hoisted:
+                    hoisted[c] = sp.Symbol(f"sb_f{len(hoisted)}")
+                    plan.append((str(hoisted[c]), c, "fast"))
+                return hoisted[c]
+            if not e.args or not e.has(FastCall):
+                return e
+            return e.func(*(hoist(a) for a in e.args))
+
+        stmts = [(str(sym), e) for sym, e in br.temps] + list(br.outputs)
+        for target, e in stmts:
+            e = call(e) if isinstance(e, FastCall) else hoist(e)
+            kind = ("fast" if isinstance(e, FastCall)
+                    else "libm" if _calls_libm(e) else "arith")
+            plan.append((target, e, kind))
+        return _schedule_fast(plan), len(hoisted)
+
     def _array_body(self, lw: Lowered) -> list[str]:
         s = lw.spec
+        plans = [self._plan(br) for br in lw.branches]
         ntemps = max(len(br.temps) for br in lw.branches)
+        nfast = max(n for _, n in plans)
         decl = [f"    double sb_a_{a.name}[SB_CHUNK];" for a in s.args]
         if ntemps:
             decl.append("    double " + ", ".join(f"x{k}[SB_CHUNK]" for k in range(ntemps))
+                        + ";")
+        if nfast:
+            decl.append("    double " + ", ".join(f"sb_f{k}[SB_CHUNK]" for k in range(nfast))
                         + ";")
         body = decl + [
             "    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {",
@@ -324,11 +403,13 @@ class CBackend:
         body += [f"            sb_a_{a.name}[sb_i] = {a.name}[(sb_0 + sb_i)*{a.name}_stride];"
                  for a in s.args]
         body.append("        }")
+        arg_names = {a.name: f"sb_a_{a.name}" for a in s.args}
+        direct = {n: f"{n}[sb_0 + sb_i]" for n, _ in lw.outputs}
         if len(lw.branches) == 1:
-            body += self._staged(lw, lw.branches[0], "        ")
+            body += self._staged(plans[0][0], arg_names, direct,
+                                 "        ")
         else:
-            names = {a.name: f"sb_a_{a.name}" for a in s.args}
-            cond = _ChunkPrinter(names).doprint(lw.branches[0].condition)
+            cond = _ChunkPrinter(arg_names).doprint(lw.branches[0].condition)
             body += ["        int sb_all = 1, sb_none = 1;",
                      "        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {",
                      f"            const int sb_c = ({cond}) != 0;",
@@ -336,14 +417,47 @@ class CBackend:
                      "            sb_none &= !sb_c;",
                      "        }",
                      "        if (sb_all) {"]
-            body += self._staged(lw, lw.branches[0], "            ")
+            body += self._staged(plans[0][0], arg_names, direct,
+                                 "            ")
             body.append("        } else if (sb_none) {")
-            body += self._staged(lw, lw.branches[1], "            ")
+            body += self._staged(plans[1][0], arg_names, direct,
+                                 "            ")
             body.append("        } else {")
-            body += self._elementwise(lw, "            ")
+            body += self._partitioned(lw, plans, cond, "            ")
             body.append("        }")
         body.append("    }")
         return body
+
+    def _partitioned(self, lw: Lowered, plans, cond: str, ind: str) -> list[str]:
+        """A chunk with both sides of the condition: gather each side's elements into
+        contiguous arrays, run that side's staged loops on them, scatter the outputs."""
+        s = lw.spec
+        gathered = {a.name: f"sb_g_{a.name}" for a in s.args}
+        out = [f"{ind}long sb_idx[2][SB_CHUNK], sb_m[2] = {{0, 0}};",
+               f"{ind}for (long sb_i = 0; sb_i < sb_n; ++sb_i) {{",
+               f"{ind}    const int sb_side = ({cond}) == 0;",
+               f"{ind}    sb_idx[sb_side][sb_m[sb_side]++] = sb_i;",
+               f"{ind}}}",
+               f"{ind}for (int sb_s = 0; sb_s < 2; ++sb_s) {{",
+               f"{ind}    const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];"]
+        out += [f"{ind}    double sb_g_{a.name}[SB_CHUNK];" for a in s.args]
+        out += [f"{ind}    double " + ", ".join(f"sb_o_{n}[SB_CHUNK]" for n, _ in lw.outputs)
+                + ";",
+                f"{ind}    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {{"]
+        out += [f"{ind}        sb_g_{a.name}[sb_i] = sb_a_{a.name}[sb_ix[sb_i]];"
+                for a in s.args]
+        out.append(f"{ind}    }}")
+        staged_out = {n: f"sb_o_{n}[sb_i]" for n, _ in lw.outputs}
+        out.append(f"{ind}    if (sb_s == 0) {{")
+        out += self._staged(plans[0][0], gathered, staged_out, ind + "        ", "sb_k")
+        out.append(f"{ind}    }} else {{")
+        out += self._staged(plans[1][0], gathered, staged_out, ind + "        ", "sb_k")
+        out.append(f"{ind}    }}")
+        out.append(f"{ind}    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {{")
+        out += [f"{ind}        {n}[sb_0 + sb_ix[sb_i]] = sb_o_{n}[sb_i];" for n, _ in lw.outputs]
+        out.append(f"{ind}    }}")
+        out.append(f"{ind}}}")
+        return out
 
     def render(self, lowered: list[Lowered]) -> dict[str, str]:
         p = ScalebeamC99Printer()
@@ -353,7 +467,8 @@ class CBackend:
                 " * arg_stride, ..., out...)`; a stride of 0 broadcasts a scalar argument. */",
                 f"#ifndef {guard}", f"#define {guard}", ""]
         src = ["/* " + PREAMBLE.replace("\n", "\n * ") + " */",
-               "#include <math.h>", f'#include "{self.config.header_name}"', "",
+               "#include <math.h>", "#include <stdint.h>", "#include <string.h>",
+               f'#include "{self.config.header_name}"', "",
                "/* elements per chunk of the array loops: the chunk's temporaries stay in",
                " * cache and every loop without a libm call vectorizes */",
                f"#define SB_CHUNK {C_CHUNK}", ""] + C_HELPERS.split("\n")
@@ -378,12 +493,28 @@ class CBackend:
                 self.config.source_name: "\n".join(src)}
 
 
+def _schedule_fast(plan: list[tuple[str, sp.Expr, str]]) -> list[tuple[str, sp.Expr, str]]:
+    """Move each fast call up to just after what it depends on, next to the fast calls
+    already there: sin and cos of ψ/2 then share one vectorized loop and one repair."""
+    out: list[tuple[str, sp.Expr, str]] = []
+    for st in plan:
+        if st[2] != "fast":
+            out.append(st)
+            continue
+        deps = {str(x) for x in st[1].free_symbols}
+        pos = 1 + max((k for k, (t, _, _) in enumerate(out) if t in deps), default=-1)
+        while pos < len(out) and out[pos][2] == "fast":
+            pos += 1
+        out.insert(pos, st)
+    return out
+
+
 def _calls_libm(e: sp.Expr) -> bool:
     """Whether printing ``e`` calls libm (a loop that cannot vectorize without libmvec);
     sqrt is an instruction and integer powers are products."""
     for a in sp.preorder_traversal(e):
         if isinstance(a, sp.Function) and not isinstance(a, (sp.Piecewise, sp.Heaviside,
-                                                             Engaged)):
+                                                             Engaged, FastCall)):
             return True
         if a.is_Pow and not a.exp.is_Integer and a.exp not in (sp.S.Half, -sp.S.Half):
             return True

@@ -1,4 +1,4 @@
-"""Cost and range rewrites applied by the backends before the stability rules.
+"""Cost and range rewrites applied by the backends around the stability rules.
 
 ``carreau_hypot``: (1 + t)^e → hypot(1, √t)^(2e) wherever t is provably the square of a
 real expression (a product of even powers, of non-negative sums of squares to any power,
@@ -9,6 +9,11 @@ rewritten form stays finite up to the top of the double range (and exactly 1 whe
 symbolically from the factors, so no square root is evaluated at run time; the
 sums of squares to half-integer powers become hypot through rewrites.pow_hypot, which CSE
 then shares with r̄' itself.
+
+``fast_calls`` (after the stability rules): the calls left after stabilization that have
+a short vectorizable form where the model puts their arguments — sin/cos(ψ/2), the
+kinematic hypot, the Carreau power — become FastCall functions, which the C backend
+evaluates branch-free in vectorized loops with a libm repair pass outside that range.
 """
 from __future__ import annotations
 
@@ -92,3 +97,92 @@ RULES = [carreau_hypot, engaged_select]
 def fast_forms(expr: sp.Expr) -> sp.Expr:
     """Apply the range and cost rules of this module (before rewrites.stabilize)."""
     return optimize(expr, RULES)
+
+
+# ---------------------------------------------------------------- vectorizable calls
+# After stabilization the remaining libm calls are scalar in C (no libmvec without
+# -ffast-math) while NumPy's are SIMD.  The functions below mark calls that have a short
+# branch-free form on the range the model puts them in, with the exact libm call kept as
+# a fallback outside it; the C backend evaluates the short form in a vectorized loop and
+# repairs the (rare) out-of-range elements in a scalar pass.  NumPy calls numpy's function
+# or, for Norm2 and Pow1p2, a helper of the same two-pass shape (see backends._NUMPY_HELPERS).
+
+
+class FastCall(sp.Function):
+    """A libm call with a vectorizable form on part of its domain (see printers.C_HELPERS).
+
+    ``c_fast``: the inline helper holding the short form; ``c_out``: the inline predicate,
+    true where the short form does not hold (NaN, ±inf and out-of-range arguments
+    included); ``c_exact``: the libm function used there; ``c_scalar``: the helper that
+    selects between the two for one element.
+    """
+
+    c_fast = c_out = c_exact = c_scalar = numpy_name = ""
+
+
+class SinHalf(FastCall):
+    """sin(x) for x = ψ/2, |x| < 0.62 on the valid domain |ψ| < ψ_lock < 1.23."""
+
+    nargs = 1
+    c_fast, c_out, c_exact, c_scalar, numpy_name = (
+        "sb_sin_poly", "sb_trig_out", "sin", "sb_sin", "numpy.sin")
+
+
+class CosHalf(FastCall):
+    """cos(x) for x = ψ/2 (see SinHalf)."""
+
+    nargs = 1
+    c_fast, c_out, c_exact, c_scalar, numpy_name = (
+        "sb_cos_poly", "sb_trig_out", "cos", "sb_cos", "numpy.cos")
+
+
+class Norm2(FastCall):
+    """hypot(a, b) of the kinematic coordinates (O(1), or O(η) when scaled by η): √(a²+b²)
+    while the sum of squares is a normal number, hypot where it over- or underflows."""
+
+    nargs = 2
+    c_fast, c_out, c_exact, c_scalar, numpy_name = (
+        "sb_norm2_fast", "sb_norm2_out", "hypot", "sb_norm2", "_norm2")
+
+
+class Pow1p2(FastCall):
+    """hypot(1, z)^k = (1 + z²)^(k/2), the Carreau factor (z = τ_c ψ̇ r̄', k = m − 1)."""
+
+    nargs = 2
+    c_fast, c_out, c_exact, c_scalar, numpy_name = (
+        "sb_pow_1p2_fast", "sb_pow_1p2_out", "sb_pow_1p2", "sb_pow_1p2_sel", "_pow_1p2")
+
+
+def _carreau_pow(e: sp.Expr) -> sp.Expr | None:
+    if (e.is_Pow and isinstance(e.base, hypot) and e.base.args[0] == 1
+            and not e.exp.is_Integer):
+        return Pow1p2(e.base.args[1], e.exp)
+    return None
+
+
+def _half_psi_trig(e: sp.Expr) -> sp.Expr | None:
+    from scalebeam_sym.symbols import psi
+
+    if isinstance(e, (sp.sin, sp.cos)) and e.args[0] == psi / 2:
+        return (SinHalf if isinstance(e, sp.sin) else CosHalf)(e.args[0])
+    return None
+
+
+def _kinematic_hypot(e: sp.Expr) -> sp.Expr | None:
+    # hypot(1, z) is the Carreau factor (z up to 1e300): printed as sb_pow_1p2, kept
+    if isinstance(e, hypot) and sp.Integer(1) not in e.args:
+        return Norm2(*e.args)
+    return None
+
+
+#: the Carreau power, sin/cos(ψ/2) and kinematic hypot → their vectorizable forms (after rewrites.stabilize)
+fast_calls_rules = [
+    ReplaceOptim(lambda e: _carreau_pow(e) is not None, _carreau_pow),
+    ReplaceOptim(lambda e: _half_psi_trig(e) is not None, _half_psi_trig),
+    ReplaceOptim(lambda e: _kinematic_hypot(e) is not None, _kinematic_hypot),
+]
+
+
+def fast_calls(expr: sp.Expr) -> sp.Expr:
+    """Mark the calls that have a vectorizable form (apply after rewrites.stabilize)."""
+    return optimize(expr, fast_calls_rules)

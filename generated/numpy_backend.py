@@ -16,27 +16,55 @@ def _arr(x):
     return a if a.dtype.kind == 'f' else a.astype(numpy.float64)
 
 
-def _select(cond, first, second, args):
-    """Evaluate only the branch(es) ``cond`` needs; elementwise merge when mixed."""
+def _norm2(a, b):
+    """hypot(a, b) as sqrt(a*a + b*b) (SIMD in NumPy, hypot is not) where the sum of
+    squares is far from over- and underflow; hypot elsewhere (also NaN, inf)."""
+    s = a*a + b*b
+    r = numpy.sqrt(s)
+    fi = numpy.finfo(r.dtype)
+    bad = ~((s >= fi.tiny / fi.eps) & (s <= fi.max * fi.eps))
+    return numpy.where(bad, numpy.hypot(a, b), r) if bad.any() else r
+
+
+def _pow_1p2(z, k):
+    """hypot(1, z)**k = (1 + z*z)**(k/2), one power and no hypot; |z|**k where z*z
+    would overflow (there 1 + z*z rounds to z*z), and for NaN."""
+    r = (1 + z*z) ** (0.5*k)
+    fi = numpy.finfo(numpy.result_type(r))
+    bad = ~(numpy.abs(z) <= 0.25 * numpy.sqrt(fi.max))
+    return numpy.where(bad, numpy.abs(z) ** k, r) if numpy.any(bad) else r
+
+
+def _branched(condition, first, second, args):
+    """Evaluate only the branch(es) ``condition`` needs, in chunks.  Mixed: the branch of
+    the majority on every element (no gathering), then the other on its own elements only
+    (gathered from the whole input at once, so its per-call cost is paid once, not once
+    per chunk), written over the first's results there."""
+    cond = numpy.asarray(condition(*args))
     if numpy.all(cond):
-        return first(*args)
+        return _chunked(first, args)
     if not numpy.any(cond):
-        return second(*args)
-    # mixed: each branch on its own elements only
+        return _chunked(second, args)
     shape = numpy.broadcast_shapes(cond.shape, *(x.shape for x in args))
-    mask = numpy.broadcast_to(cond, shape)
-    parts = []
-    for sel, fn in ((mask, first), (~mask, second)):
-        sub = [x if x.size == 1 else numpy.broadcast_to(x, shape)[sel] for x in args]
-        parts.append(fn(*(x.reshape(()) if x.size == 1 else x for x in sub)))
-    single = not isinstance(parts[0], tuple)
-    a, b = ((parts[0],), (parts[1],)) if single else parts
+    mask = numpy.broadcast_to(cond, shape).reshape(-1)
+    major, minor = (first, second) if 2 * numpy.count_nonzero(mask) >= mask.size else (
+        second, first)
+    idx = numpy.flatnonzero(~mask if major is first else mask)
+    whole = _chunked(major, args)
+    sub = [x.reshape(()) if x.size == 1 else
+           (x if x.shape == shape else numpy.broadcast_to(x, shape)).reshape(-1).take(idx)
+           for x in args]
+    part = _chunked(minor, sub)
+    single = not isinstance(whole, tuple)
+    whole, part = ((whole,), (part,)) if single else (whole, part)
     outs = []
-    for u, v in zip(a, b):
-        o = numpy.empty(shape, dtype=numpy.result_type(u, v))
-        o[mask] = u
-        o[~mask] = v
-        outs.append(o)
+    for w, q in zip(whole, part):
+        dtype = numpy.result_type(w, q)
+        if not (w.shape == shape and w.dtype == dtype and w.flags.c_contiguous
+                and w.flags.writeable and not any(numpy.may_share_memory(w, x) for x in args)):
+            w = numpy.broadcast_to(w, shape).astype(dtype)  # a fresh copy to write into
+        w.reshape(-1)[idx] = q
+        outs.append(w)
     return outs[0] if single else tuple(outs)
 
 
@@ -118,7 +146,7 @@ def d2theta_dpsi2(psi, eta):
 
 def _rbar_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
         x3 = eta*psi
@@ -128,7 +156,7 @@ def _rbar_kernel(psi, eta):
         x7 = (x2*x2)
         x8 = 4*x7 - 3
         x9 = numpy.sqrt((1 - x4)*(x4 + 1))
-        return numpy.hypot(x0 - x2*x8*x9 - x4*x6, x0*x1 + x3*x7*x8 - x6*x9)
+        return _norm2(x0 - x2*x8*x9 - x4*x6, x0*x1 + x3*x7*x8 - x6*x9)
 
 
 def rbar(psi, eta):
@@ -142,7 +170,7 @@ def rbar(psi, eta):
 def _drbar_dpsi_branch0(psi, eta):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = -x0
         x2 = (1/2)*psi
         x3 = numpy.cos(x2)
@@ -157,7 +185,7 @@ def _drbar_dpsi_branch0(psi, eta):
         x12 = eta*psi*x7*x8 - x6*x9
         x13 = x0*x2 + x12
         x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
-        return (-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/numpy.hypot(x11, x13)
+        return (-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/_norm2(x11, x13)
 
 
 def _drbar_dpsi_branch1(psi, eta):
@@ -175,11 +203,11 @@ def _drbar_dpsi_branch1(psi, eta):
         x9 = eta*psi*x5*x6 - x4*x7
         x10 = -x9
         x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
-        return (1/2)*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/numpy.hypot(-eta*x8 + 1, -eta*x10 + (1/2)*psi)
+        return (1/2)*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/_norm2(-eta*x8 + 1, -eta*x10 + (1/2)*psi)
 
 
-def _drbar_dpsi_kernel(psi, eta):
-    return _select(numpy.less(eta, 2), _drbar_dpsi_branch0, _drbar_dpsi_branch1, (psi, eta,))
+def _drbar_dpsi_condition(psi, eta):
+    return numpy.less(eta, 2)
 
 
 def drbar_dpsi(psi, eta):
@@ -187,13 +215,13 @@ def drbar_dpsi(psi, eta):
 
     Outputs: drbar_dpsi. Ops after CSE: 50; transcendental calls: 4.
     """
-    return _chunked(_drbar_dpsi_kernel, (_arr(psi), _arr(eta),))
+    return _branched(_drbar_dpsi_condition, _drbar_dpsi_branch0, _drbar_dpsi_branch1, (_arr(psi), _arr(eta),))
 
 
 def _d2rbar_dpsi2_branch0(psi, eta):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
         x3 = numpy.sin(x1)
@@ -245,19 +273,19 @@ def _d2rbar_dpsi2_branch1(psi, eta):
         x16 = -x15
         x17 = eta*x16
         x18 = (1/2)*psi - x17
-        x19 = eta**(-1.0)
+        x19 = (1/eta)
         x20 = x3 - 2*x4
-        x21 = x11**(-1.0)
+        x21 = (1/x11)
         x22 = eta*x20*x21 + 3
         x23 = (x22*x22)
         x24 = (1/8)*psi
         x25 = x21*((eta*eta)*psi*(x20*x20)*x4/(x10*x9) - psi*x4 - 4*x1)
         x26 = -x21*(-eta*x0*x1 + eta*x4) + 3/2
-        return (-1/4*eta*(-psi*x12*x26 + x0*x19 + x15 + 2*x16*x26)**2/((x14*x14) + (x18*x18)) - 1/2*x12*x22 + (1/4)*x12*x23 + x13*x24*x25 + x16*x23*x24 - 1/4*x17*x25 + (1/4)*x19)/numpy.hypot(x14, x18)
+        return (-1/4*eta*(-psi*x12*x26 + x0*x19 + x15 + 2*x16*x26)**2/((x14*x14) + (x18*x18)) - 1/2*x12*x22 + (1/4)*x12*x23 + x13*x24*x25 + x16*x23*x24 - 1/4*x17*x25 + (1/4)*x19)/_norm2(x14, x18)
 
 
-def _d2rbar_dpsi2_kernel(psi, eta):
-    return _select(numpy.less(eta, 2), _d2rbar_dpsi2_branch0, _d2rbar_dpsi2_branch1, (psi, eta,))
+def _d2rbar_dpsi2_condition(psi, eta):
+    return numpy.less(eta, 2)
 
 
 def d2rbar_dpsi2(psi, eta):
@@ -265,7 +293,7 @@ def d2rbar_dpsi2(psi, eta):
 
     Outputs: d2rbar_dpsi2. Ops after CSE: 97; transcendental calls: 4.
     """
-    return _chunked(_d2rbar_dpsi2_kernel, (_arr(psi), _arr(eta),))
+    return _branched(_d2rbar_dpsi2_condition, _d2rbar_dpsi2_branch0, _d2rbar_dpsi2_branch1, (_arr(psi), _arr(eta),))
 
 
 def _lock_residual_kernel(psi, eta):
@@ -304,7 +332,7 @@ def _kinematics_branch0(psi, eta):
         x3 = numpy.sin(x0)
         x4 = numpy.sqrt((1 - x2)*(x2 + 1))
         x5 = -(-eta*x0*x3 + eta*x1)/x4
-        x6 = eta**(-1.0)
+        x6 = (1/eta)
         x7 = -x6
         x8 = x3*(3 - 4*(x3*x3))
         x9 = (x1*x1)
@@ -313,7 +341,7 @@ def _kinematics_branch0(psi, eta):
         x12 = -x11 - x7
         x13 = eta*psi*x10*x9 - x4*x8
         x14 = x0*x6 + x13
-        x15 = numpy.hypot(x12, x14)
+        x15 = _norm2(x12, x14)
         x16 = x5 + 3/2
         return (-x0 + numpy.arcsin(x2), -x5 - 1/2, x15, (-x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x7))/x15)
 
@@ -327,7 +355,7 @@ def _kinematics_branch1(psi, eta):
         x3 = numpy.sin(x0)
         x4 = numpy.sqrt((1 - x2)*(x2 + 1))
         x5 = -(-eta*x0*x3 + eta*x1)/x4
-        x6 = eta**(-1.0)
+        x6 = (1/eta)
         x7 = x3*(3 - 4*(x3*x3))
         x8 = (x1*x1)
         x9 = 4*x8 - 3
@@ -336,11 +364,11 @@ def _kinematics_branch1(psi, eta):
         x12 = x0*x6 + x11
         x13 = -x11
         x14 = x5 + 3/2
-        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, numpy.hypot(-x10 + x6, x12), (1/2)*(-psi*x10*x14 + x12 + 2*x13*x14)/numpy.hypot(-eta*x10 + 1, -eta*x13 + x0))
+        return (-x0 + numpy.arcsin(x2), -x5 - 1/2, _norm2(-x10 + x6, x12), (1/2)*(-psi*x10*x14 + x12 + 2*x13*x14)/_norm2(-eta*x10 + 1, -eta*x13 + x0))
 
 
-def _kinematics_kernel(psi, eta):
-    return _select(numpy.less(eta, 2), _kinematics_branch0, _kinematics_branch1, (psi, eta,))
+def _kinematics_condition(psi, eta):
+    return numpy.less(eta, 2)
 
 
 def kinematics(psi, eta):
@@ -348,7 +376,7 @@ def kinematics(psi, eta):
 
     Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 58; transcendental calls: 6.
     """
-    return _chunked(_kinematics_kernel, (_arr(psi), _arr(eta),))
+    return _branched(_kinematics_condition, _kinematics_branch0, _kinematics_branch1, (_arr(psi), _arr(eta),))
 
 
 def _Mbar_bending_kernel(psi):
@@ -410,7 +438,7 @@ def U_scales(psi, eta, theta0, K_s):
 def _Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
         x3 = (x2*x2)
@@ -446,8 +474,8 @@ def _Mbar_fluid_newtonian_branch1(psi, eta, psidot, tau_f):
         return (1/4)*psidot*tau_f*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)**2/((-eta*x10 + (1/2)*psi)**2 + (-eta*x8 + 1)**2)
 
 
-def _Mbar_fluid_newtonian_kernel(psi, eta, psidot, tau_f):
-    return _select(numpy.less(eta, 2), _Mbar_fluid_newtonian_branch0, _Mbar_fluid_newtonian_branch1, (psi, eta, psidot, tau_f,))
+def _Mbar_fluid_newtonian_condition(psi, eta, psidot, tau_f):
+    return numpy.less(eta, 2)
 
 
 def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
@@ -455,13 +483,13 @@ def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
 
     Outputs: Mbar_fluid_newtonian. Ops after CSE: 56; transcendental calls: 3.
     """
-    return _chunked(_Mbar_fluid_newtonian_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
+    return _branched(_Mbar_fluid_newtonian_condition, _Mbar_fluid_newtonian_branch0, _Mbar_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
 
 
 def _Mbar_fluid_carreau_branch0(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = (1/2)*psi
         x2 = numpy.cos(x1)
         x3 = (x2*x2)
@@ -477,7 +505,7 @@ def _Mbar_fluid_carreau_branch0(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
         x13 = -x11 - x12
         x14 = 3/2 - (-eta*x1*x7 + eta*x2)/x6
         x15 = (1/2)*x10*(-x11 - 2*x12*x14) - x13*x14*x9
-        return psidot*tau_f*(x15*x15)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x15/numpy.hypot(x13, x10))**(m - 1))/((x10*x10) + (x13*x13))
+        return psidot*tau_f*(x15*x15)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(psidot*tau_c*x15/_norm2(x13, x10), m - 1))/((x10*x10) + (x13*x13))
 
 
 def _Mbar_fluid_carreau_branch1(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
@@ -498,25 +526,25 @@ def _Mbar_fluid_carreau_branch1(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
         x12 = -eta*x11 + (1/2)*psi
         x13 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
         x14 = -psi*x13*x8 + x10 + 2*x11*x13 + x0/eta
-        return (1/4)*psidot*tau_f*(x14*x14)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*x14/numpy.hypot(x9, x12))**(m - 1))/((x12*x12) + (x9*x9))
+        return (1/4)*psidot*tau_f*(x14*x14)*(mu_ratio + (1 - mu_ratio)*_pow_1p2((1/2)*psidot*tau_c*x14/_norm2(x9, x12), m - 1))/((x12*x12) + (x9*x9))
 
 
-def _Mbar_fluid_carreau_kernel(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
-    return _select(numpy.less(eta, 2), _Mbar_fluid_carreau_branch0, _Mbar_fluid_carreau_branch1, (psi, eta, psidot, tau_f, tau_c, mu_ratio, m,))
+def _Mbar_fluid_carreau_condition(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
 
 
 def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     """Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
 
-    Outputs: Mbar_fluid_carreau. Ops after CSE: 68; transcendental calls: 6.
+    Outputs: Mbar_fluid_carreau. Ops after CSE: 67; transcendental calls: 5.
     """
-    return _chunked(_Mbar_fluid_carreau_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+    return _branched(_Mbar_fluid_carreau_condition, _Mbar_fluid_carreau_branch0, _Mbar_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
 def _viscosity_ratio_carreau_branch0(psi, eta, psidot, tau_c, mu_ratio, m):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        x0 = eta**(-1.0)
+        x0 = (1/eta)
         x1 = -x0
         x2 = (1/2)*psi
         x3 = numpy.cos(x2)
@@ -531,7 +559,7 @@ def _viscosity_ratio_carreau_branch0(psi, eta, psidot, tau_c, mu_ratio, m):
         x12 = eta*psi*x7*x8 - x6*x9
         x13 = x0*x2 + x12
         x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
-        return mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*(-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/numpy.hypot(x11, x13))**(m - 1)
+        return mu_ratio + (1 - mu_ratio)*_pow_1p2(psidot*tau_c*(-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/_norm2(x11, x13), m - 1)
 
 
 def _viscosity_ratio_carreau_branch1(psi, eta, psidot, tau_c, mu_ratio, m):
@@ -549,19 +577,19 @@ def _viscosity_ratio_carreau_branch1(psi, eta, psidot, tau_c, mu_ratio, m):
         x9 = eta*psi*x5*x6 - x4*x7
         x10 = -x9
         x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
-        return mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/numpy.hypot(-eta*x8 + 1, -eta*x10 + (1/2)*psi))**(m - 1)
+        return mu_ratio + (1 - mu_ratio)*_pow_1p2((1/2)*psidot*tau_c*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/_norm2(-eta*x8 + 1, -eta*x10 + (1/2)*psi), m - 1)
 
 
-def _viscosity_ratio_carreau_kernel(psi, eta, psidot, tau_c, mu_ratio, m):
-    return _select(numpy.less(eta, 2), _viscosity_ratio_carreau_branch0, _viscosity_ratio_carreau_branch1, (psi, eta, psidot, tau_c, mu_ratio, m,))
+def _viscosity_ratio_carreau_condition(psi, eta, psidot, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
 
 
 def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
     """Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
 
-    Outputs: viscosity_ratio_carreau. Ops after CSE: 58; transcendental calls: 6.
+    Outputs: viscosity_ratio_carreau. Ops after CSE: 57; transcendental calls: 5.
     """
-    return _chunked(_viscosity_ratio_carreau_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+    return _branched(_viscosity_ratio_carreau_condition, _viscosity_ratio_carreau_branch0, _viscosity_ratio_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):
@@ -574,7 +602,7 @@ def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):
         x4 = numpy.sin(x0)
         x5 = numpy.sqrt((1 - x2)*(x2 + 1))
         x6 = -(-eta*x0*x4 + eta*x1)/x5
-        x7 = eta**(-1.0)
+        x7 = (1/eta)
         x8 = (x1*x1)
         x9 = 4*x8 - 3
         x10 = x4*(3 - 4*(x4*x4))
@@ -607,8 +635,8 @@ def _Mbar_total_newtonian_branch1(psi, eta, theta0, psidot, K_s, tau_f):
         return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, (1/4)*psidot*tau_f*(-psi*x10*x13 + x11 + 2*x12*x13 + x0/eta)**2/((-eta*x10 + 1)**2 + (-eta*x12 + x0)**2))
 
 
-def _Mbar_total_newtonian_kernel(psi, eta, theta0, psidot, K_s, tau_f):
-    return _select(numpy.less(eta, 2), _Mbar_total_newtonian_branch0, _Mbar_total_newtonian_branch1, (psi, eta, theta0, psidot, K_s, tau_f,))
+def _Mbar_total_newtonian_condition(psi, eta, theta0, psidot, K_s, tau_f):
+    return numpy.less(eta, 2)
 
 
 def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
@@ -616,7 +644,7 @@ def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
 
     Outputs: Mbar_total_newtonian. Ops after CSE: 68; transcendental calls: 4.
     """
-    return _chunked(_Mbar_total_newtonian_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f),))
+    return _branched(_Mbar_total_newtonian_condition, _Mbar_total_newtonian_branch0, _Mbar_total_newtonian_branch1, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f),))
 
 
 def _Mbar_total_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
@@ -629,7 +657,7 @@ def _Mbar_total_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_
         x4 = numpy.sin(x0)
         x5 = numpy.sqrt((1 - x2)*(x2 + 1))
         x6 = -(-eta*x0*x4 + eta*x1)/x5
-        x7 = eta**(-1.0)
+        x7 = (1/eta)
         x8 = (x1*x1)
         x9 = 4*x8 - 3
         x10 = x4*(3 - 4*(x4*x4))
@@ -640,7 +668,7 @@ def _Mbar_total_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_
         x15 = -x13 - x14
         x16 = x6 + 3/2
         x17 = -x11*x15*x16 + (1/2)*x12*(-x13 - 2*x14*x16)
-        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, psidot*tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x17/numpy.hypot(x15, x12))**(m - 1))/((x12*x12) + (x15*x15)))
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, psidot*tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(psidot*tau_c*x17/_norm2(x15, x12), m - 1))/((x12*x12) + (x15*x15)))
 
 
 def _Mbar_total_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
@@ -663,19 +691,19 @@ def _Mbar_total_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_
         x14 = -eta*x13 + x0
         x15 = x6 + 3/2
         x16 = -psi*x10*x15 + x12 + 2*x13*x15 + x0/eta
-        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, (1/4)*psidot*tau_f*(x16*x16)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, (1/2)*psidot*tau_c*x16/numpy.hypot(x11, x14))**(m - 1))/((x11*x11) + (x14*x14)))
+        return psi + numpy.where(numpy.less(x3, 0), 0.0, K_s*x3*(-x6 - 1/2)) + numpy.where(numpy.less(x3, 0), 0.0, (1/4)*psidot*tau_f*(x16*x16)*(mu_ratio + (1 - mu_ratio)*_pow_1p2((1/2)*psidot*tau_c*x16/_norm2(x11, x14), m - 1))/((x11*x11) + (x14*x14)))
 
 
-def _Mbar_total_carreau_kernel(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
-    return _select(numpy.less(eta, 2), _Mbar_total_carreau_branch0, _Mbar_total_carreau_branch1, (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m,))
+def _Mbar_total_carreau_condition(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
 
 
 def Mbar_total_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
     """M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1).
 
-    Outputs: Mbar_total_carreau. Ops after CSE: 80; transcendental calls: 7.
+    Outputs: Mbar_total_carreau. Ops after CSE: 79; transcendental calls: 6.
     """
-    return _chunked(_Mbar_total_carreau_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+    return _branched(_Mbar_total_carreau_condition, _Mbar_total_carreau_branch0, _Mbar_total_carreau_branch1, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
 def _Mbar_total_dry_kernel(psi, eta, theta0, K_s):
@@ -706,7 +734,7 @@ def _state_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio
         x5 = numpy.sqrt((1 - x2)*(x2 + 1))
         x6 = -(-eta*x0*x4 + eta*x1)/x5
         x7 = -x6 - 1/2
-        x8 = eta**(-1.0)
+        x8 = (1/eta)
         x9 = -x8
         x10 = x4*(3 - 4*(x4*x4))
         x11 = (x1*x1)
@@ -715,12 +743,12 @@ def _state_carreau_branch0(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio
         x14 = -x13 - x9
         x15 = eta*psi*x11*x12 - x10*x5
         x16 = x0*x8 + x15
-        x17 = numpy.hypot(x14, x16)
+        x17 = _norm2(x14, x16)
         x18 = x6 + 3/2
         x19 = -x14*x15*x18 + (1/2)*x16*(-2*x13*x18 - x9)
         x20 = x19/x17
         x21 = -theta0 - x3
-        return (-x3, x7, x17, x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x20)**(m - 1))/((x14*x14) + (x16*x16))))
+        return (-x3, x7, x17, x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(psidot*tau_c*x20, m - 1))/((x14*x14) + (x16*x16))))
 
 
 def _state_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
@@ -734,7 +762,7 @@ def _state_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio
         x5 = numpy.sqrt((1 - x2)*(x2 + 1))
         x6 = -(-eta*x0*x4 + eta*x1)/x5
         x7 = -x6 - 1/2
-        x8 = eta**(-1.0)
+        x8 = (1/eta)
         x9 = x4*(3 - 4*(x4*x4))
         x10 = (x1*x1)
         x11 = 4*x10 - 3
@@ -746,21 +774,21 @@ def _state_carreau_branch1(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio
         x17 = -eta*x16 + x0
         x18 = x6 + 3/2
         x19 = -psi*x12*x18 + x14 + 2*x16*x18
-        x20 = (1/2)*x19/numpy.hypot(x15, x17)
+        x20 = (1/2)*x19/_norm2(x15, x17)
         x21 = -theta0 - x3
-        return (-x3, x7, numpy.hypot(-x12 + x8, x14), x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, (1/4)*psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*numpy.hypot(1, psidot*tau_c*x20)**(m - 1))/((x15*x15) + (x17*x17))))
+        return (-x3, x7, _norm2(-x12 + x8, x14), x20, psi + numpy.where(numpy.less(x21, 0), 0.0, K_s*x21*x7) + numpy.where(numpy.less(x21, 0), 0.0, (1/4)*psidot*tau_f*(x19*x19)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(psidot*tau_c*x20, m - 1))/((x15*x15) + (x17*x17))))
 
 
-def _state_carreau_kernel(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
-    return _select(numpy.less(eta, 2), _state_carreau_branch0, _state_carreau_branch1, (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m,))
+def _state_carreau_condition(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
 
 
 def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
     """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass.
 
-    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 85; transcendental calls: 8.
+    Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 84; transcendental calls: 7.
     """
-    return _chunked(_state_carreau_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+    return _branched(_state_carreau_condition, _state_carreau_branch0, _state_carreau_branch1, (_arr(psi), _arr(eta), _arr(theta0), _arr(psidot), _arr(K_s), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
 def _group_K_s_kernel(d, L, D, H, C_B, n):

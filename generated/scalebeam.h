@@ -62,11 +62,11 @@ void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const 
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f);
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian);
 
-/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 68. */
+/* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 67. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau);
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 58. */
+/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 57. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m);
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau);
 
@@ -74,7 +74,7 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian);
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 80. */
+/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 79. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_total_carreau);
 
@@ -82,7 +82,7 @@ void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stri
 double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s);
 void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry);
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 85. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 84. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 

@@ -11,6 +11,7 @@ import ctypes
 import hashlib
 import json
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -23,6 +24,26 @@ from types import SimpleNamespace
 import numpy as np
 
 CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
+#: tried first: the host's vector width for the loops the generated source vectorizes (its
+#: polynomial sin/cos and sqrt-hypot loops need packed 64-bit compares, absent from SSE2);
+#: no -ffast-math anywhere, NaN/inf semantics are part of the evaluators' contract
+NATIVE_FLAGS = ("-march=native",)
+
+
+def _host_id() -> str:
+    """What -march=native depends on: a cached library built for one CPU is not reused on
+    another (a shared home directory on a cluster)."""
+    ident = [platform.machine()]
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.startswith(("model name", "flags", "Features", "CPU part")):
+                    ident.append(line.strip())
+                if line.strip() == "":
+                    break  # the first processor describes them all
+    except OSError:
+        ident.append(platform.processor())
+    return "\n".join(ident)
 
 
 def manifest() -> list[dict]:
@@ -44,8 +65,15 @@ def _compiler() -> str | None:
     return None
 
 
-def compile_c(extra_flags: tuple[str, ...] = ()) -> Path:
-    """Compile generated/scalebeam.c (cached by source and flags); returns the library path."""
+def compile_c(extra_flags: tuple[str, ...] = (), native: bool = True) -> Path:
+    """Compile generated/scalebeam.c (cached by source, flags and host); returns the
+    library path.  With ``native`` the host's instruction set is used when the compiler
+    accepts -march=native, else the portable flags alone."""
+    if native:
+        try:
+            return compile_c(NATIVE_FLAGS + tuple(extra_flags), native=False)
+        except RuntimeError:
+            pass
     pkg = resources.files("scalebeam_generated")
     source = pkg.joinpath("scalebeam.c").read_text("utf-8")
     header = pkg.joinpath("scalebeam.h").read_text("utf-8")
@@ -53,7 +81,8 @@ def compile_c(extra_flags: tuple[str, ...] = ()) -> Path:
     if cc is None:
         raise RuntimeError("no C compiler found (set CC)")
     flags = CFLAGS + tuple(extra_flags)
-    key = hashlib.sha256("\0".join((source, header, cc) + flags).encode()).hexdigest()[:16]
+    host = _host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
+    key = hashlib.sha256("\0".join((source, header, cc, host) + flags).encode()).hexdigest()[:16]
     out_dir = cache_dir() / key
     lib = out_dir / "libscalebeam.so"
     if lib.is_file():
