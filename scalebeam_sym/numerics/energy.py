@@ -188,7 +188,8 @@ def _red(U, W, W_err):
     with np.errstate(divide="ignore", invalid="ignore"):
         red = np.where(W > 0, W / total, 0.0)
         beta = np.where(W > 0, U / W, np.inf)
-        red_err = np.where(W > 0, U / total**2 * W_err, 0.0)
+        # dRED/dW = U/(U+W)², formed as two ratios so that huge W cannot overflow
+        red_err = np.where(W > 0, (U / total) * (W_err / total), 0.0)
     return red, beta, red_err
 
 
