@@ -25,36 +25,20 @@ def render_png(result: Result, dpi: int = 120) -> bytes:
         fig = Figure(figsize=(6.4, 4.4))
         FigureCanvasAgg(fig)
         ax = fig.add_subplot(1, 1, 1)
-        x = np.asarray(result.curves["psi"]) / np.pi
-        ax.plot(x, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
-        for key, lab in _LABELS.items():
-            if key in result.curves:
-                ax.plot(x, result.curves[key], "--", lw=1, label=lab)
-        ax.set_xlabel(r"$\bar\psi = \psi/\pi$")
-        ax.set_ylabel(r"$\bar M$")
         title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
         if "RED" in result.scalars:
             title += f", RED = {result.scalars['RED']:.6g}"
-        ax.set_title(title)
-        ax.legend(loc="upper left", fontsize=8)
-        ax.grid(alpha=0.3)
+        _moment_axes(ax, result, np.asarray(result.curves["psi"]) / np.pi,
+                     r"$\bar\psi = \psi/\pi$", title, "upper left")
     else:
         fig = Figure(figsize=(6.4, 6.0))
         FigureCanvasAgg(fig)
         ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
         tt = np.asarray(result.curves["t_over_Tn"])
-        ax.plot(tt, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
-        for key, lab in _LABELS.items():
-            if key in result.curves:
-                ax.plot(tt, result.curves[key], "--", lw=1, label=lab)
-        ax.set_xlabel(r"$t/T_n$")
-        ax.set_ylabel(r"$\bar M$")
         title = f"sine, $\\Omega/\\Omega_n$ = {result.load.get('omega_ratio', float('nan')):g}"
         if "RED_quarter" in result.scalars:
             title += f", RED (quarter) = {result.scalars['RED_quarter']:.6g}"
-        ax.set_title(title)
-        ax.legend(loc="upper right", fontsize=8)
-        ax.grid(alpha=0.3)
+        _moment_axes(ax, result, tt, r"$t/T_n$", title, "upper right")
         ax2.plot(tt, np.asarray(result.curves["psi"]) / np.pi, "b-")
         ax2.set_xlabel(r"$t/T_n$")
         ax2.set_ylabel(r"$\bar\psi = \psi/\pi$")
@@ -121,6 +105,19 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
+
+
+def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
+    """M̄ (total and per effect) against ``x`` on ``ax``."""
+    ax.plot(x, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
+    for key, lab in _LABELS.items():
+        if key in result.curves:
+            ax.plot(x, result.curves[key], "--", lw=1, label=lab)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(r"$\bar M$")
+    ax.set_title(title)
+    ax.legend(loc=legend_loc, fontsize=8)
+    ax.grid(alpha=0.3)
 
 
 __all__ = ["render_png", "render_sweep_png", "axis_label"]
