@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import json
+import math
 import os
 import platform
 import shutil
@@ -108,8 +109,10 @@ def _as_double(x) -> np.ndarray:
 def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     fn = getattr(lib, f"{prefix}{entry['name']}_array")
     nargs, nouts = len(entry["args"]), len(entry["outputs"])
-    dptr = ctypes.POINTER(ctypes.c_double)
-    fn.argtypes = [ctypes.c_long] + [dptr, ctypes.c_long] * nargs + [dptr] * nouts
+    # Pointers travel as plain addresses (c_void_p): ndarray.ctypes.data_as costs
+    # microseconds per argument, which dominated calls on a few hundred points.
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * nargs \
+        + [ctypes.c_void_p] * nouts
     fn.restype = None
 
     def call(*args):
@@ -118,20 +121,22 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
                             f"({', '.join(entry['args'])}), got {len(args)}")
         arrs = [_as_double(a) for a in args]
         shape = np.broadcast_shapes(*(a.shape for a in arrs))
-        size = int(np.prod(shape)) if shape else 1
+        size = math.prod(shape)
         c_args: list = [size]
-        keep = []
+        keep = []  # the arrays behind the addresses stay alive until the call returns
         for a in arrs:
             if a.size == 1:
                 a = np.ascontiguousarray(a.reshape(1))
                 stride = 0
+            elif a.shape == shape and a.flags.c_contiguous:
+                stride = 1
             else:
                 a = np.ascontiguousarray(np.broadcast_to(a, shape))
                 stride = 1
             keep.append(a)
-            c_args += [a.ctypes.data_as(dptr), stride]
+            c_args += [a.ctypes.data, stride]
         outs = [np.empty(shape, dtype=np.float64) for _ in range(nouts)]
-        c_args += [o.ctypes.data_as(dptr) for o in outs]
+        c_args += [o.ctypes.data for o in outs]
         fn(*c_args)
         return outs[0] if nouts == 1 else tuple(outs)
 
