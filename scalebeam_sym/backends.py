@@ -60,8 +60,13 @@ def cache_dir() -> Path:
 
 
 def _compiler() -> str | None:
-    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cc and shutil.which(cc):
+    """The C compiler: $CC when set (and then only it), else cc, gcc or clang on PATH."""
+    requested = os.environ.get("CC")
+    if requested:
+        # An explicit choice is honoured or reported, never silently replaced.
+        return requested if shutil.which(requested) else None
+    for cc in ("cc", "gcc", "clang"):
+        if shutil.which(cc):
             return cc
     return None
 
@@ -80,7 +85,8 @@ def compile_c(extra_flags: tuple[str, ...] = (), native: bool = True) -> Path:
     header = pkg.joinpath("scalebeam.h").read_text("utf-8")
     cc = _compiler()
     if cc is None:
-        raise RuntimeError("no C compiler found (set CC)")
+        cc_env = os.environ.get("CC")
+        raise RuntimeError(f"CC={cc_env} not found" if cc_env else "no C compiler found (set CC)")
     flags = CFLAGS + tuple(extra_flags)
     host = _host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
     key = hashlib.sha256("\0".join((source, header, cc, host) + flags).encode()).hexdigest()[:16]

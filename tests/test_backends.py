@@ -60,7 +60,9 @@ def test_backends_agree():
 def _compiler_present() -> bool:
     import shutil
 
-    return any(cc and shutil.which(cc) for cc in (os.environ.get("CC"), "cc", "gcc", "clang"))
+    if os.environ.get("CC"):
+        return bool(shutil.which(os.environ["CC"]))
+    return any(shutil.which(cc) for cc in ("cc", "gcc", "clang"))
 
 
 @pytest.mark.parametrize("name", ["theta", "kinematics", "Mbar_total_carreau", "group_K_s"])
@@ -91,15 +93,17 @@ def test_empty_input(backend):
     assert out.shape == (0,)
 
 
-def _run_without_compiler(tmp_path, fallback: bool):
+def _run_without_compiler(tmp_path, fallback: bool, how: str = "path"):
     cache = tmp_path / "cache"
     cache.mkdir()
-    empty_bin = tmp_path / "bin"
-    empty_bin.mkdir()
-    # CC names a compiler that does not exist, and PATH holds no cc/gcc/clang: backends.py
-    # falls back from CC to cc, gcc, clang on PATH, so both are needed to lose the compiler
-    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"), SCALEBEAM_CACHE=str(cache),
-               PATH=str(empty_bin))
+    if how == "cc":
+        # an explicit CC that does not exist is reported, not replaced by cc/gcc on PATH
+        env = dict(os.environ, CC=str(tmp_path / "no-such-cc"), SCALEBEAM_CACHE=str(cache))
+    else:
+        empty_bin = tmp_path / "bin"
+        empty_bin.mkdir()
+        env = {k: v for k, v in os.environ.items() if k != "CC"}
+        env.update(SCALEBEAM_CACHE=str(cache), PATH=str(empty_bin))
     code = ("import json, sys; from scalebeam_sym.backends import get_backend; "
             f"be = get_backend('c', fallback={fallback}); "
             "print(json.dumps({'name': be.name, 'theta': float(be.theta(0.1, 5.0))}))")
@@ -108,8 +112,9 @@ def _run_without_compiler(tmp_path, fallback: bool):
     return proc, cache
 
 
-def test_c_falls_back_to_numpy_with_a_notice(tmp_path):
-    proc, cache = _run_without_compiler(tmp_path, fallback=True)
+@pytest.mark.parametrize("how", ["path", "cc"])
+def test_c_falls_back_to_numpy_with_a_notice(tmp_path, how):
+    proc, cache = _run_without_compiler(tmp_path, fallback=True, how=how)
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["name"] == "numpy"
@@ -119,10 +124,12 @@ def test_c_falls_back_to_numpy_with_a_notice(tmp_path):
     assert not any(cache.rglob("*.so"))  # nothing half-built left in the cache
 
 
-def test_c_without_fallback_raises(tmp_path):
-    proc, _ = _run_without_compiler(tmp_path, fallback=False)
+@pytest.mark.parametrize("how,message", [("path", "no C compiler found"),
+                                         ("cc", "no-such-cc not found")])
+def test_c_without_fallback_raises(tmp_path, how, message):
+    proc, _ = _run_without_compiler(tmp_path, fallback=False, how=how)
     assert proc.returncode != 0
-    assert "no C compiler found" in proc.stderr
+    assert message in proc.stderr
 
 
 def test_unknown_backend_name():
