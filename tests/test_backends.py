@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import have_compiler
 from scalebeam_sym.backends import get_backend, manifest
 
 MANIFEST = manifest()
@@ -43,7 +44,7 @@ def test_both_backends_expose_every_manifest_function(backend):
 
 
 def test_backends_agree():
-    c = get_backend("c", fallback=False) if _compiler_present() else None
+    c = get_backend("c", fallback=False) if have_compiler() else None
     if c is None:
         pytest.skip("no C compiler on PATH: nothing to compare NumPy against")
     npb = get_backend("numpy")
@@ -55,14 +56,6 @@ def test_backends_agree():
             # both are within 8 ulp·(1 + cond) of the exact value (test_generated_accuracy);
             # the condition number here is below 1e3
             np.testing.assert_allclose(x, y, rtol=16 * EPS * 1e3, atol=1e-300, err_msg=e["name"])
-
-
-def _compiler_present() -> bool:
-    import shutil
-
-    if os.environ.get("CC"):
-        return bool(shutil.which(os.environ["CC"]))
-    return any(shutil.which(cc) for cc in ("cc", "gcc", "clang"))
 
 
 @pytest.mark.parametrize("name", ["theta", "kinematics", "Mbar_total_carreau", "group_K_s"])
