@@ -305,12 +305,17 @@ def _rounding_error(f: Callable[..., np.ndarray], args: list[np.ndarray], n_grou
     return total
 
 
-def _panel_drbar(spec: dict, quick: bool) -> PanelResult:
-    be = get_backend("numpy")
-    p, data = spec["panel"], spec["panel"].get("data")
-    rows = read_csv(data["file"])
+def _pointwise_panel(spec: dict):
+    """What every pointwise panel starts from: backend, panel spec, its published data
+    table, and an empty result whose error budget is rounding (no discretisation)."""
+    p, data = spec["panel"], spec["panel"]["data"]
     res = PanelResult(spec["id"], p["title"], p["quantity"], p["x_label"], p["y_label"])
     res.error_kind = "rounding"
+    return get_backend("numpy"), p, data, read_csv(data["file"]), res
+
+
+def _panel_drbar(spec: dict, quick: bool) -> PanelResult:
+    be, p, data, rows, res = _pointwise_panel(spec)
     scale = data.get("x_scale", 1.0)
     for entry, (cx, cy) in zip(p["series"], data["columns"]):
         label, ov, _ = _series_overrides(entry)
@@ -332,11 +337,7 @@ def _panel_drbar(spec: dict, quick: bool) -> PanelResult:
 
 
 def _panel_mbar_ramp(spec: dict, quick: bool) -> PanelResult:
-    be = get_backend("numpy")
-    p, data = spec["panel"], spec["panel"]["data"]
-    rows = read_csv(data["file"])
-    res = PanelResult(spec["id"], p["title"], p["quantity"], p["x_label"], p["y_label"])
-    res.error_kind = "rounding"
+    be, p, data, rows, res = _pointwise_panel(spec)
     scale = data.get("x_scale", 1.0)
     for entry, (cx, cy) in zip(p["series"], data["columns"]):
         label, ov, _ = _series_overrides(entry)
@@ -365,11 +366,7 @@ def _panel_mbar_ramp(spec: dict, quick: bool) -> PanelResult:
 
 
 def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
-    be = get_backend("numpy")
-    p, data = spec["panel"], spec["panel"]["data"]
-    rows = read_csv(data["file"])
-    res = PanelResult(spec["id"], p["title"], p["quantity"], p["x_label"], p["y_label"])
-    res.error_kind = "rounding"
+    be, p, data, rows, res = _pointwise_panel(spec)
     for entry, (ct, cy) in zip(p["series"], data["columns"]):
         label, ov, dry = _series_overrides(entry)
         scene = _scene(spec, dry=dry)
