@@ -25,6 +25,7 @@ method (trapezoid on uniform points, MATLAB heaviside(0) = 0.5) for comparisons.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -93,6 +94,42 @@ def _unique_rows(*arrays: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     return [c[first] for c in cols], inverse
 
 
+def _is_constant(x: np.ndarray) -> bool:
+    """Whether every entry of x equals the first (a broadcast scalar has zero strides)."""
+    if x.size <= 1 or not any(x.strides):
+        return True
+    f = x.reshape(-1)
+    return bool(f[0] == f[-1] and np.all(f == f[0]))
+
+
+def _distinct_points(shape: tuple, *arrays: np.ndarray) -> tuple[list, np.ndarray | None]:
+    """Distinct rows of columns broadcast to ``shape``, for evaluation (order not sorted).
+
+    Constant columns come back as 0-d arrays (scalars for the evaluators); the inverse is
+    None when the rows are already distinct (a strictly monotone column, as in a sweep),
+    which spares both the sort and the gathers back to the inputs.
+    """
+    n = math.prod(shape)
+    if n == 0:
+        return [np.zeros(0) for _ in arrays], None
+    const = [_is_constant(x) for x in arrays]
+    if all(const):
+        return [np.asarray(x.reshape(-1)[0], float) for x in arrays], np.zeros(n, np.intp)
+    flat = {i: (x if x.shape == shape else np.broadcast_to(x, shape)).reshape(-1)
+            for i, x in enumerate(arrays) if not const[i]}
+    for c in flat.values():
+        d = np.diff(c)
+        if np.all(d > 0) or np.all(d < 0):
+            cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else
+                    np.ascontiguousarray(flat[i]) for i, x in enumerate(arrays)]
+            return cols, None
+    varying, inv = _unique_rows(*flat.values())
+    it = iter(varying)
+    cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else next(it)
+            for i, x in enumerate(arrays)]
+    return cols, inv
+
+
 @lru_cache(maxsize=1024)
 def _psi_lock_one(eta: float, backend: str) -> float:
     return float(psi_lock(np.array([eta]), backend)[0])
@@ -110,6 +147,9 @@ _MEMO_ROOTS = 16
 
 def _psi_lock_distinct(eta, backend: str) -> np.ndarray:
     """ψ_lock per entry, solved once per distinct η (sweeps repeat the geometry)."""
+    if np.ndim(eta) == 0:
+        check_overlap(np.reshape(eta, 1))
+        return np.asarray(_psi_lock_one(float(eta), backend))
     (u_eta,), inv = _unique_rows(eta)
     if u_eta.size <= _MEMO_ROOTS:
         check_overlap(u_eta)
@@ -117,6 +157,14 @@ def _psi_lock_distinct(eta, backend: str) -> np.ndarray:
     else:
         roots_ = np.asarray(psi_lock(u_eta, backend)).reshape(-1)
     return roots_[inv].reshape(np.shape(eta))
+
+
+@lru_cache(maxsize=1024)
+def _rbar_slopes_one(psi: float, eta: float, backend: str) -> tuple[float, float]:
+    """(r̄'(ψ), |r̄''(ψ)|) at one point."""
+    be = get_backend(backend)
+    return (float(np.ravel(be.drbar_dpsi(psi, eta))[0]),
+            abs(float(np.ravel(be.d2rbar_dpsi2(psi, eta))[0])))
 
 
 def carreau_branch_distance(psi_e, eta, psidot, tau_c, m, backend: str = "numpy"):
@@ -127,9 +175,16 @@ def carreau_branch_distance(psi_e, eta, psidot, tau_c, m, backend: str = "numpy"
     θ0 = 0, where r̄'(0) = 0).  +inf where there is no branch point ((m − 1)/2 ∈ {0, 1,
     2, ...}, τ_c ψ̇ = 0) or r̄''(ψ_e) = 0.
     """
-    be = get_backend(backend)
-    d1 = np.asarray(be.drbar_dpsi(psi_e, eta), float)
-    d2 = np.abs(np.asarray(be.d2rbar_dpsi2(psi_e, eta), float))
+    if np.size(psi_e) == 1 and np.size(eta) == 1:
+        # one geometry: r̄' and r̄'' at ψ_e are memoized (two evaluator calls spared)
+        d1, d2 = _rbar_slopes_one(float(np.ravel(psi_e)[0]), float(np.ravel(eta)[0]),
+                                  backend)
+        shape = np.broadcast_shapes(np.shape(psi_e), np.shape(eta))
+        d1, d2 = np.full(shape, d1), np.full(shape, d2)
+    else:
+        be = get_backend(backend)
+        d1 = np.asarray(be.drbar_dpsi(psi_e, eta), float)
+        d2 = np.abs(np.asarray(be.d2rbar_dpsi2(psi_e, eta), float))
     rate = np.abs(np.asarray(tau_c, float) * np.asarray(psidot, float))
     with np.errstate(divide="ignore", invalid="ignore"):
         dist = np.hypot(d1, 1.0 / rate) / d2
@@ -215,25 +270,58 @@ def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
 
 
 def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, tau_c,
-              mu_ratio, m):
+              mu_ratio, m, broadcast: bool = True):
     """Broadcast inputs (absent fluid groups as neutral values), engagement and U_el at
-    the end of loading: the set-up ramp_energy and sine_energy share."""
+    the end of loading: the set-up ramp_energy and sine_energy share.  With
+    ``broadcast`` False the inputs come back as given (as float arrays) and engagement
+    and U_el in their common broadcast shape."""
     if fluid is not None and not scales:
         raise ValueError("a fluid needs scales: the film sits between overlapping scales")
-    arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (
+    arrays = [np.asarray(x, float) for x in (
         eta, theta0, rate, psi_end, K_s,
         tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
-        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)))
-    eta, theta0, _, psi_end, K_s = arrays[:5]
+        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)]
+    shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    if broadcast:
+        arrays = np.broadcast_arrays(*arrays)
     be = get_backend(backend)
+    if all(np.size(x) == 1 for x in (eta, theta0, psi_end, K_s)):
+        # one geometry (a sweep over the fluid or the load): its engagement and U_el are
+        # memoized like the roots, and spread over the points
+        eng1, pe1, U1 = _geometry_one(float(np.ravel(eta)[0]), float(np.ravel(theta0)[0]),
+                                      float(np.ravel(psi_end)[0]), float(np.ravel(K_s)[0]),
+                                      bool(scales), backend)
+        return (be, arrays, np.full(shape, eng1), np.full(shape, pe1), np.full(shape, U1))
+    # Engagement and U_el depend on the geometry alone: evaluate them on the geometry's
+    # own broadcast shape (one value when a sweep varies only the fluid) and spread after.
+    geo = np.broadcast_arrays(*(np.asarray(x, float) for x in (eta, theta0, psi_end, K_s)))
+    g_eta, g_th, g_end, g_K = geo
     if scales:
-        th_end = np.asarray(be.theta(psi_end, eta))
-        engaged, psi_e = _engagement_at(eta, theta0, th_end, backend)
+        th_end = np.asarray(be.theta(g_end, g_eta))
+        engaged, psi_e = _engagement_at(g_eta, g_th, th_end, backend)
     else:
         th_end = None
-        engaged, psi_e = np.zeros(eta.shape, bool), np.full(eta.shape, np.nan)
-    U = _stored_at(be, psi_end, eta, theta0, K_s, scales, th_end)
+        engaged, psi_e = np.zeros(g_eta.shape, bool), np.full(g_eta.shape, np.nan)
+    U = np.asarray(_stored_at(be, g_end, g_eta, g_th, g_K, scales, th_end), float)
+    if g_eta.shape != shape:
+        engaged, psi_e, U = (np.broadcast_to(v, shape).copy() for v in (engaged, psi_e, U))
     return be, arrays, engaged, psi_e, U
+
+
+@lru_cache(maxsize=256)
+def _geometry_one(eta: float, theta0: float, psi_end: float, K_s: float, scales: bool,
+                  backend: str) -> tuple[bool, float, float]:
+    """(engaged, ψ_e, U_el(ψ_end)) of one geometry (see _prepared)."""
+    be = get_backend(backend)
+    g_eta, g_th, g_end, g_K = (np.array([v]) for v in (eta, theta0, psi_end, K_s))
+    if scales:
+        th_end = np.asarray(be.theta(g_end, g_eta))
+        engaged, psi_e = _engagement_at(g_eta, g_th, th_end, backend)
+    else:
+        th_end = None
+        engaged, psi_e = np.zeros(1, bool), np.full(1, np.nan)
+    U = np.asarray(_stored_at(be, g_end, g_eta, g_th, g_K, scales, th_end), float)
+    return bool(engaged[0]), float(psi_e[0]), float(np.ravel(U)[0])
 
 
 def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
@@ -246,9 +334,12 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
     toward ψ_e and ψ_lock (:func:`quadrature.carreau_panels`), refined where needed.
     """
     be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, psidot,
-                                              psi_end, K_s, tau_f, tau_c, mu_ratio, m)
+                                              psi_end, K_s, tau_f, tau_c, mu_ratio, m,
+                                              broadcast=False)
+    shape = U.shape
+    if fluid != "carreau":
+        arrays = np.broadcast_arrays(*arrays)
     eta, theta0, psidot, psi_end, K_s, tau_f, tau_c, mu_ratio, m = arrays
-    shape = eta.shape
     stats: dict = {}
     if fluid is None:
         W = np.zeros(shape)
@@ -259,25 +350,37 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
         W = tau_f * psidot * G
         W_err = np.abs(tau_f * psidot) * G_err
     elif fluid == "carreau":
-        cols, inv = _unique_rows(eta, theta0, psidot, psi_end, tau_f, tau_c, mu_ratio, m)
+        cols, inv = _distinct_points(shape, eta, theta0, psidot, psi_end, tau_f, tau_c,
+                                     mu_ratio, m)
         u_eta, u_th, u_pd, u_end, u_tf, u_tc, u_mr, u_m = cols
         # engagement was solved for every entry already: take any entry of each distinct
         # point (they share η, θ0, ψ_end, hence ψ_e)
-        first = np.zeros(u_eta.size, np.intp)
-        first[inv] = np.arange(inv.size)
-        u_eng, u_pe = engaged.reshape(-1)[first], psi_e.reshape(-1)[first]
+        eng_f, pe_f = engaged.reshape(-1), psi_e.reshape(-1)
+        if all(np.ndim(v) == 0 for v in (u_eta, u_th, u_end)):
+            u_eng, u_pe = eng_f[:1].reshape(()), pe_f[:1].reshape(())
+        elif inv is None:
+            u_eng, u_pe = eng_f, pe_f
+        else:
+            first = np.zeros(int(inv.max()) + 1, np.intp)
+            first[inv] = np.arange(inv.size)
+            u_eng, u_pe = eng_f[first], pe_f[first]
         a = np.where(u_eng, u_pe, u_end)
         c = _psi_lock_distinct(u_eta, backend) - u_end
         # start graded toward ψ_e (branch points) and ψ_lock; refine only what misses rtol
         near = carreau_branch_distance(a, u_eta, u_pd, u_tc, u_m, backend)
+        n_pts = np.broadcast_shapes(*(np.shape(v) for v in (a, near, *cols)))
+        a, u_end = np.broadcast_to(a, n_pts), np.broadcast_to(u_end, n_pts)
         panels = carreau_panels(a, u_end, near, c, rtol)
         res = integrate(be.Mbar_fluid_carreau, a, u_end,
                         args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol,
                         panels=panels, error="gauss")
-        W = res.value[inv].reshape(shape)
-        W_err = res.error[inv].reshape(shape)
-        conv = res.converged[inv].reshape(shape)
-        stats = {"distinct_points": int(u_eta.size), "integrand_calls": res.n_calls,
+        if inv is None:
+            W, W_err, conv = (np.reshape(v, shape) for v in
+                              (res.value, res.error, res.converged))
+        else:
+            W, W_err, conv = (np.reshape(v, -1)[inv].reshape(shape)
+                              for v in (res.value, res.error, res.converged))
+        stats = {"distinct_points": int(np.size(res.value)), "integrand_calls": res.n_calls,
                  "integrand_evals": res.n_evals}
     else:
         raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")

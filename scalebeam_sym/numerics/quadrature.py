@@ -3,7 +3,8 @@
 Every integral here is a batch: P intervals [a_p, b_p] with P parameter sets, and the
 integrand is called once per refinement round on a (intervals × nodes) array, never in a
 Python loop over points.  The integrand signature is ``f(x, *args)`` where ``x`` has shape
-(K, n) and each ``args[i]`` has shape (K, 1): the parameters of the interval's owner.
+(K, n) and each ``args[i]`` has shape (K, 1): the parameters of the interval's owner
+(a float where every point shares the parameter, which spares the per-node gather).
 
 :func:`integrate` is the adaptive, tolerance-driven integrator (Gauss–Kronrod 7–15 with
 bisection).  Its starting mesh is graded geometrically toward ``b`` when a singularity of
@@ -27,6 +28,7 @@ K15 error but a heuristic rather than a bound.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Callable
@@ -57,6 +59,7 @@ GAUSS7_WEIGHTS = np.concatenate([_WG[:-1], _WG[::-1]])
 _KG_WEIGHTS = np.zeros((15, 2))
 _KG_WEIGHTS[:, 0] = KRONROD_WEIGHTS
 _KG_WEIGHTS[_GAUSS_IDX, 1] = GAUSS7_WEIGHTS
+_KG_WEIGHTS_T = np.ascontiguousarray(_KG_WEIGHTS.T)
 
 
 @dataclass
@@ -87,11 +90,20 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return x, w
 
 
-def _as_batch(a, b, args) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], tuple]:
-    arrays = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float),
-                                 *(np.asarray(x, float) for x in args))
-    shape = arrays[0].shape
-    flat = [np.ascontiguousarray(x).reshape(-1) for x in arrays]
+def _as_batch(a, b, args, keep_scalars: bool = False
+              ) -> tuple[np.ndarray, np.ndarray, list, tuple]:
+    arrays = [np.asarray(x, float) for x in (a, b, *args)]
+    shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    size = math.prod(shape)
+    flat = []
+    for i, x in enumerate(arrays):
+        if keep_scalars and i >= 2 and x.size == 1:
+            # a parameter shared by every point travels as a scalar: no gather per node
+            flat.append(float(x.reshape(-1)[0]))
+        elif x.shape == shape:
+            flat.append(np.ascontiguousarray(x).reshape(-1))
+        else:
+            flat.append(np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(size))
     return flat[0], flat[1], flat[2:], shape
 
 
@@ -154,44 +166,60 @@ def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
                        np.broadcast_arrays(a, b, near, far))
     if a.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0, np.intp)
-    digits = max(1.0, -np.log10(rtol))
-    q = float(np.clip(PANEL_RATIO_NEAR ** (10.0 / digits), 2.0, 1e3))
-    r = float(np.clip(PANEL_RATIO_LOCK ** (10.0 / digits), 0.05, 0.8))
+    digits = max(1.0, -math.log10(rtol))
+    q = min(max(PANEL_RATIO_NEAR ** (10.0 / digits), 2.0), 1e3)
+    r = min(max(PANEL_RATIO_LOCK ** (10.0 / digits), 0.05), 0.8)
     L = b - a
     z = a + split * L
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         # the first panel [a, a + x0] sees the branch points at relative distance
         # near/x0; it may be long (up to first·near) only while its share of the
         # integral (≈ (x0/L)³, r̄'² ∝ ψ²) keeps its error below rtol
-        x0 = np.minimum(np.maximum(np.abs(L) * (rtol ** (1 / 3) * FIRST_SHARE), near),
-                        first * near)
-        x0 = np.maximum(x0, split * 1e-10 * np.abs(L))
-        graded = np.isfinite(near) & (first * near < split * np.abs(L)) & (L > 0)
+        abs_L, first_near, positive = np.abs(L), first * near, L > 0
+        x0 = np.minimum(np.maximum(abs_L * (rtol ** (1 / 3) * FIRST_SHARE), near),
+                        first_near)
+        x0 = np.maximum(x0, split * 1e-10 * abs_L)
+        graded = np.isfinite(near) & (first_near < split * abs_L) & positive
         n_left = np.where(graded, np.ceil(np.log(split * L / x0) / np.log(q)), 0)
         s = b - z + far
         t = far / s
-        to_lock = np.isfinite(far) & (far > 0) & (t < 0.5) & (L > 0)
+        to_lock = np.isfinite(far) & (far > 0) & (t < 0.5) & positive
         n_right = np.where(to_lock, np.maximum(1, np.ceil(np.log(t) / np.log(r))), 1)
-    # Breakpoints as a padded (points × columns) table, k = 0 … n_panels: a; then
-    # a + x0·ratio^(k−1) up to z where graded (z alone otherwise); then the lock side.
+    # Flat breakpoints, point by point: a; then a + x0·ratio^(k−1), k = 1 … n_l − 1 (graded
+    # points only); then z (the split point, exactly); then the lock side, j = 1 … n_r − 1
+    # (geometric toward b + far, or uniform); each panel's hi is the next lo, and b ends
+    # the point.  Each side is one small (points × columns) table and one mask.
     n_l = np.where(graded, n_left + 1, 1).astype(np.intp)   # panels on [a, z]
     n_r = n_right.astype(np.intp)
     n_p = n_l + n_r
-    k = np.arange(int(n_p.max()) + 1)[None, :]
+    start = np.zeros(a.size, np.intp)
+    np.cumsum(n_p[:-1], out=start[1:])
+    lo = np.empty(int(start[-1] + n_p[-1]))
+    lo[start] = a
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        ratio = (split * L / x0) ** (1.0 / np.maximum(n_left, 1))
-        left = np.where(graded[:, None], a[:, None] + x0[:, None] * ratio[:, None] ** (k - 1),
-                        z[:, None])
-        i = (k - n_l[:, None]) / n_r[:, None]
-        right = np.where(to_lock[:, None], (b + far)[:, None] - s[:, None] * t[:, None] ** i,
-                         z[:, None] + (b - z)[:, None] * i)
-    br = np.where(k < n_l[:, None], left, right)
-    br[:, 0] = a
-    br[k == n_l[:, None]] = z          # the split point exactly
-    br[k >= n_p[:, None]] = b[:, None].repeat(k.size, 1)[k >= n_p[:, None]]
-    valid = k[:, :-1] < n_p[:, None]
-    owner = np.broadcast_to(np.arange(a.size)[:, None], valid.shape)[valid]
-    return br[:, :-1][valid], br[:, 1:][valid], owner.astype(np.intp)
+        if graded.any():
+            kl = np.arange(1, int(n_l.max()))
+            ratio = (split * L / x0) ** (1.0 / np.maximum(n_left, 1))
+            left = a[:, None] + x0[:, None] * ratio[:, None] ** (kl - 1)
+            on = kl < n_l[:, None]
+            lo[(start[:, None] + kl)[on]] = left[on]
+        lo[start + n_l] = z
+        if int(n_r.max()) > 1:
+            jr = np.arange(1, int(n_r.max()))
+            i = jr / n_r[:, None]
+            if to_lock.all():
+                right = (b + far)[:, None] - s[:, None] * t[:, None] ** i
+            else:
+                right = np.where(to_lock[:, None],
+                                 (b + far)[:, None] - s[:, None] * t[:, None] ** i,
+                                 z[:, None] + (b - z)[:, None] * i)
+            on = jr < n_r[:, None]
+            lo[((start + n_l)[:, None] + jr)[on]] = right[on]
+    hi = np.empty_like(lo)
+    hi[:-1] = lo[1:]
+    hi[start + n_p - 1] = b
+    owner = np.repeat(np.arange(a.size), n_p)
+    return lo, hi, owner
 
 
 #: sub-intervals per integrand call: bounds the temporaries of the generated code
@@ -203,9 +231,11 @@ CHUNK = 65536
 ERROR_MODELS = ("gauss", "quadpack")
 
 
-def _per_row(p: np.ndarray, owner: np.ndarray):
+def _per_row(p, owner: np.ndarray):
     """The owners' parameter as a column, or a scalar when all points share it (sweeps
     hold most groups fixed; a scalar spares the gather and the evaluator's broadcast)."""
+    if isinstance(p, float):
+        return p
     if p.size and p[0] == p[-1] and np.all(p == p[0]):
         return float(p[0])
     return p[owner][:, None]
@@ -218,10 +248,15 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
                  for i in range(0, lo.size, CHUNK)]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    x = mid[:, None] + half[:, None] * KRONROD_NODES
+    x = np.multiply.outer(half, KRONROD_NODES)
+    x += mid[:, None]
     vals = f(x, *(_per_row(p, owner) for p in pars))
-    vals = np.broadcast_to(np.asarray(vals, float), x.shape)
-    kg = vals @ _KG_WEIGHTS
+    vals = np.asarray(vals, float)
+    if vals.shape != x.shape:
+        vals = np.broadcast_to(vals, x.shape)
+    # einsum, not matmul: a BLAS product this small wakes BLAS worker threads, whose
+    # spinning afterwards costs more than the product itself on a loaded machine
+    kg = np.einsum("ij,kj->ik", vals, _KG_WEIGHTS_T)
     k15 = half * kg[:, 0]
     g7 = half * kg[:, 1]
     err = np.abs(k15 - g7)
@@ -239,7 +274,8 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
     # A non-finite integrand value is an unbounded error: the interval keeps splitting
     # and, if it never becomes finite, the owner is reported as not converged.
     bad = ~np.isfinite(k15)
-    err = np.where(bad, np.inf, err)
+    if bad.any():
+        err[bad] = np.inf
     return k15, err
 
 
@@ -266,7 +302,7 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
     if error not in ERROR_MODELS:
         raise ValueError(f"error must be one of {ERROR_MODELS}, got {error!r}")
-    a, b, pars, shape = _as_batch(a, b, args)
+    a, b, pars, shape = _as_batch(a, b, args, keep_scalars=True)
     P = a.size
     if panels is None:
         c = np.full(P, np.inf) if singular_distance is None else np.broadcast_to(
@@ -277,31 +313,29 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         lo, hi = mesh[:, :-1].reshape(-1), mesh[:, 1:].reshape(-1)
     else:
         lo, hi, owner = (np.asarray(v) for v in panels)
-        lo, hi, owner = lo.astype(float), hi.astype(float), owner.astype(np.intp)
+        lo, hi = lo.astype(float, copy=False), hi.astype(float, copy=False)
+        owner = owner.astype(np.intp, copy=False)
         if not (lo.shape == hi.shape == owner.shape) or (owner.size and (
                 owner.min() < 0 or owner.max() >= P)):
             raise ValueError("panels must be flat (lo, hi, owner) arrays with owners in "
                              f"[0, {P})")
     val, err = _kronrod(f, lo, hi, pars, owner, error)
     n_calls, n_evals = 1, lo.size * 15
-    length = np.abs(b - a)
-    converged = np.zeros(P, bool)
+    eps = np.finfo(float).eps
+    length = None
+    fresh = False  # whether (total, total_err, converged) describe the current mesh
     for _ in range(max_rounds):
-        total = np.bincount(owner, val, minlength=P)
-        total_err = np.bincount(owner, err, minlength=P)
-        tol = np.maximum(atol, rtol * np.abs(total))
-        converged = total_err <= tol
-        # Round-off floor: an error at the level of summation noise cannot shrink further.
-        floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
-        converged |= (total_err <= floor) & np.isfinite(total_err)
+        total, total_err, converged, tol = _judge(owner, val, err, P, rtol, atol)
+        fresh = True
         if converged.all() or lo.size >= max_intervals * max(P, 1):
             break
+        if length is None:
+            length = np.abs(b - a)
         share = np.where(length[owner] > 0, np.abs(hi - lo) / np.where(
             length[owner] > 0, length[owner], 1.0), 1.0)
         split = (~converged[owner]) & (err > 0.5 * tol[owner] * share)
         # Stop splitting intervals that are already at the resolution of floating point.
-        split &= np.abs(hi - lo) > 64 * np.finfo(float).eps * np.maximum(
-            np.abs(lo), np.abs(hi))
+        split &= np.abs(hi - lo) > 64 * eps * np.maximum(np.abs(lo), np.abs(hi))
         if not split.any():
             break
         keep = ~split
@@ -317,15 +351,26 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         owner = np.concatenate([owner[keep], new_owner])
         val = np.concatenate([val[keep], nv])
         err = np.concatenate([err[keep], ne])
-    total = np.bincount(owner, val, minlength=P)
-    total_err = np.bincount(owner, err, minlength=P)
-    # judged on the final mesh (also when the round limit stopped refinement early)
-    converged = total_err <= np.maximum(atol, rtol * np.abs(total))
-    floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
-    converged |= (total_err <= floor) & np.isfinite(total_err)
+        fresh = False
+    if not fresh:
+        # judged on the final mesh (also when the round limit stopped refinement early)
+        total, total_err, converged, _ = _judge(owner, val, err, P, rtol, atol)
     counts = np.bincount(owner, minlength=P)
     return QuadResult(total.reshape(shape), total_err.reshape(shape),
                       converged.reshape(shape), counts.reshape(shape), n_calls, n_evals)
+
+
+def _judge(owner, val, err, P: int, rtol: float, atol: float):
+    """Per-owner totals, error sums, tolerances and whether each met its tolerance."""
+    total = np.bincount(owner, val, minlength=P)
+    total_err = np.bincount(owner, err, minlength=P)
+    tol = np.maximum(atol, rtol * np.abs(total))
+    converged = total_err <= tol
+    if not converged.all():
+        # Round-off floor: an error at the level of summation noise cannot shrink further.
+        floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
+        converged |= (total_err <= floor) & np.isfinite(total_err)
+    return total, total_err, converged, tol
 
 
 def trapezoid(y, x, axis: int = -1) -> np.ndarray:
