@@ -211,8 +211,11 @@ def run_integration(res: Results) -> None:
             # per-point methods are timed on the reference points only (a loop over points
             # costs the same per point whatever the sweep size)
             timed = sub if per_point else case
-            reps = 1 if per_point else cfg.repeats
-            t, out = best_time(lambda: fn(timed), reps)
+            t, out = best_time(lambda: fn(timed), 1 if per_point else cfg.repeats)
+            if per_point and t < 0.1:
+                # cheap enough to repeat: best of k like every other row, so a one-off
+                # stall of the shared machine does not decide the ratio
+                t, out = best_time(lambda: fn(timed), cfg.repeats)
             vals = out if per_point else np.asarray(out)[list(case.ref_index)]
             res.add(Row("integration", case.name, name, setting, _rel_err(vals, refs),
                         t / timed.size, timed.size,
