@@ -431,25 +431,27 @@ def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
     return res
 
 
+def _fluid_kw(scene, v: dict) -> dict:
+    """The fluid arguments the energies and the published-method port share."""
+    return dict(fluid=scene.fluid_model, tau_c=v.get("tau_c"), mu_ratio=v.get("mu_ratio"),
+                m=v.get("m"))
+
+
 def _red_ramp(scene, v: dict, rtol: float = 1e-10):
+    fk = _fluid_kw(scene, v)
     e = en.ramp_energy(v["eta"], v["theta0"], v["psidot"], v["psi_end"], v["K_s"],
-                       fluid=scene.fluid_model, tau_f=v["tau_f"], tau_c=v.get("tau_c"),
-                       mu_ratio=v.get("mu_ratio"), m=v.get("m"), rtol=rtol)
+                       tau_f=v["tau_f"], rtol=rtol, **fk)
     rep = en.published_trapezoid_red(v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="ramp",
-                                     psidot=v["psidot"], psi_end=v["psi_end"],
-                                     fluid=scene.fluid_model, tau_c=v.get("tau_c"),
-                                     mu_ratio=v.get("mu_ratio"), m=v.get("m"))
+                                     psidot=v["psidot"], psi_end=v["psi_end"], **fk)
     return np.asarray(e.RED), np.asarray(e.RED_error), np.asarray(rep)
 
 
 def _red_sine(scene, v: dict, rtol: float = 1e-10):
+    fk = _fluid_kw(scene, v)
     e = en.sine_energy(v["eta"], v["theta0"], v["amplitude"], v["omega"], v["K_s"],
-                       fluid=scene.fluid_model, tau_f=v["tau_f"], tau_c=v.get("tau_c"),
-                       mu_ratio=v.get("mu_ratio"), m=v.get("m"), rtol=rtol)
+                       tau_f=v["tau_f"], rtol=rtol, **fk)
     rep = en.published_trapezoid_red(v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="sine",
-                                     amplitude=v["amplitude"], omega=v["omega"],
-                                     fluid=scene.fluid_model, tau_c=v.get("tau_c"),
-                                     mu_ratio=v.get("mu_ratio"), m=v.get("m"))
+                                     amplitude=v["amplitude"], omega=v["omega"], **fk)
     return np.asarray(e.RED_quarter), np.asarray(e.RED_quarter_error), np.asarray(rep)
 
 
