@@ -314,18 +314,29 @@ def _pointwise_panel(spec: dict):
     return get_backend("numpy"), p, data, read_csv(data["file"]), res
 
 
+def _published_columns(rows, cx: int, cy: int, need_y: bool = True):
+    """x, y and their printed quanta from two published columns, on the rows with a
+    finite x (and y, when ``need_y``)."""
+    x, y = _col(rows, cx), _col(rows, cy)
+    qx, qy = _col_quantum(rows, cx), _col_quantum(rows, cy)
+    ok = np.isfinite(x) & (np.isfinite(y) if need_y else True)
+    return x[ok], y[ok], qx[ok], qy[ok]
+
+
+def _thinned(quick: bool, *arrays):
+    """Every fifth sample for --quick (after the authors' grid is recognised on all)."""
+    return tuple(a[::5] for a in arrays) if quick else arrays
+
+
 def _panel_drbar(spec: dict, quick: bool) -> PanelResult:
     be, p, data, rows, res = _pointwise_panel(spec)
     scale = data.get("x_scale", 1.0)
     for entry, (cx, cy) in zip(p["series"], data["columns"]):
         label, ov, _ = _series_overrides(entry)
         v = _scene(spec).resolve(ov)
-        xb, pub, q = _col(rows, cx), _col(rows, cy), _col_quantum(rows, cy)
-        ok = np.isfinite(xb)
-        xb, pub, q = xb[ok], pub[ok], q[ok]
+        xb, pub, _, q = _published_columns(rows, cx, cy, need_y=False)
         psi, exact_grid = _authors_psi(xb, 0.9 / v["eta"], scale)
-        if quick:
-            xb, pub, psi, q = xb[::5], pub[::5], psi[::5], q[::5]
+        xb, pub, psi, q = _thinned(quick, xb, pub, psi, q)
         y = be.drbar_dpsi(psi, v["eta"])
         err = _double_error("drbar_dpsi", [psi, v["eta"]], y) + q
         if not exact_grid:
@@ -343,12 +354,9 @@ def _panel_mbar_ramp(spec: dict, quick: bool) -> PanelResult:
         label, ov, _ = _series_overrides(entry)
         scene = _scene(spec)
         v = scene.resolve(ov)
-        xb, pub, q = _col(rows, cx), _col(rows, cy), _col_quantum(rows, cy)
-        ok = np.isfinite(xb) & np.isfinite(pub)
-        xb, pub, q = xb[ok], pub[ok], q[ok]
+        xb, pub, _, q = _published_columns(rows, cx, cy)
         psi, exact_grid = _authors_psi(xb, v["psi_end"], scale)
-        if quick:
-            xb, pub, psi, q = xb[::5], pub[::5], psi[::5], q[::5]
+        xb, pub, psi, q = _thinned(quick, xb, pub, psi, q)
         pd = v["psidot"]
         y = _mbar(be, v, psi, pd, scene.fluid_model)
         dl = unit_system_input_errors(v)
@@ -371,12 +379,7 @@ def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
         label, ov, dry = _series_overrides(entry)
         scene = _scene(spec, dry=dry)
         v = scene.resolve(ov)
-        t, pub = _col(rows, ct), _col(rows, cy)
-        qt, q = _col_quantum(rows, ct), _col_quantum(rows, cy)
-        ok = np.isfinite(t) & np.isfinite(pub)
-        t, pub, qt, q = t[ok], pub[ok], qt[ok], q[ok]
-        if quick:
-            t, pub, qt, q = t[::5], pub[::5], qt[::5], q[::5]
+        t, pub, qt, q = _thinned(quick, *_published_columns(rows, ct, cy))
         A, om = v["amplitude"], v["omega"]
         fluid = None if dry else scene.fluid_model
 
