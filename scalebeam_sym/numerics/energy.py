@@ -295,15 +295,8 @@ def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, ta
     # Engagement and U_el depend on the geometry alone: evaluate them on the geometry's
     # own broadcast shape (one value when a sweep varies only the fluid) and spread after.
     geo = np.broadcast_arrays(*(np.asarray(x, float) for x in (eta, theta0, psi_end, K_s)))
-    g_eta, g_th, g_end, g_K = geo
-    if scales:
-        th_end = np.asarray(be.theta(g_end, g_eta))
-        engaged, psi_e = _engagement_at(g_eta, g_th, th_end, backend)
-    else:
-        th_end = None
-        engaged, psi_e = np.zeros(g_eta.shape, bool), np.full(g_eta.shape, np.nan)
-    U = np.asarray(_stored_at(be, g_end, g_eta, g_th, g_K, scales, th_end), float)
-    if g_eta.shape != shape:
+    engaged, psi_e, U = _geometry(be, *geo, scales, backend)
+    if geo[0].shape != shape:
         engaged, psi_e, U = (np.broadcast_to(v, shape).copy() for v in (engaged, psi_e, U))
     return be, arrays, engaged, psi_e, U
 
@@ -312,16 +305,22 @@ def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, ta
 def _geometry_one(eta: float, theta0: float, psi_end: float, K_s: float, scales: bool,
                   backend: str) -> tuple[bool, float, float]:
     """(engaged, ψ_e, U_el(ψ_end)) of one geometry (see _prepared)."""
-    be = get_backend(backend)
-    g_eta, g_th, g_end, g_K = (np.array([v]) for v in (eta, theta0, psi_end, K_s))
+    engaged, psi_e, U = _geometry(get_backend(backend),
+                                  *(np.array([v]) for v in (eta, theta0, psi_end, K_s)),
+                                  scales, backend)
+    return bool(engaged[0]), float(psi_e[0]), float(np.ravel(U)[0])
+
+
+def _geometry(be, g_eta, g_th, g_end, g_K, scales: bool, backend: str):
+    """(engaged, ψ_e, U_el(ψ_end)) on the geometry's own arrays (η, θ0, ψ_end, K_s)."""
     if scales:
         th_end = np.asarray(be.theta(g_end, g_eta))
         engaged, psi_e = _engagement_at(g_eta, g_th, th_end, backend)
     else:
         th_end = None
-        engaged, psi_e = np.zeros(1, bool), np.full(1, np.nan)
+        engaged, psi_e = np.zeros(g_eta.shape, bool), np.full(g_eta.shape, np.nan)
     U = np.asarray(_stored_at(be, g_end, g_eta, g_th, g_K, scales, th_end), float)
-    return bool(engaged[0]), float(psi_e[0]), float(np.ravel(U)[0])
+    return engaged, psi_e, U
 
 
 def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
