@@ -40,8 +40,3 @@ def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
             + tau_f * psidot * drbar**2 * mu * engaged)
     return theta, dtheta, rbar, drbar, Mbar
 
-
-def mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
-    """The Carreau fluid term of M̄ (engaged form), as typed by hand."""
-    drbar = kinematics(psi, eta)[3]
-    return tau_f * psidot * drbar**2 * carreau_factor(drbar, psidot, tau_c, mu_ratio, m)
