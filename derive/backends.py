@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from . import panel_rules
 from .fast_forms import Engaged, FastCall, fast_calls, fast_forms
 from .printers import C_HELPERS, ScalebeamC99Printer, ScalebeamNumPyPrinter
 from .rewrites import stabilize
@@ -465,7 +466,7 @@ class CBackend:
         head = ["/* " + PREAMBLE.replace("\n", "\n * ") + "\n *",
                 " * Each quantity: a scalar function and an array loop `<name>_array(n, arg,",
                 " * arg_stride, ..., out...)`; a stride of 0 broadcasts a scalar argument. */",
-                f"#ifndef {guard}", f"#define {guard}", ""]
+                f"#ifndef {guard}", f"#define {guard}", "", "#include <stdint.h>", ""]
         src = ["/* " + PREAMBLE.replace("\n", "\n * ") + " */",
                "#include <math.h>", "#include <stdint.h>", "#include <string.h>",
                f'#include "{self.config.header_name}"', "",
@@ -488,6 +489,27 @@ class CBackend:
                 src.append("    }")
             src += ["}", ""]
             src += [array + " {"] + self._array_body(lw) + ["}", ""]
+        rules = panel_rules.integrands([lw.spec for lw in lowered])
+        if rules:
+            src += panel_rules.constants()
+            head += ["/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:",
+                     " * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err)"
+                     " */"]
+        for s in rules:
+            head += [panel_rules.signature(s, self.config.prefix) + ";", ""]
+            src += panel_rules.kernel(s, self.config.prefix)
+        if rules:
+            src += panel_rules.mesh_source()
+            head += ["/* Graded starting meshes (quadrature.carreau_panels) and the per-point",
+                     " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
+                     " * par, par_stride, ..., value, error, abs_value, panels) */",
+                     "void sb_graded_mesh_array(long P, const double *a, long a_stride, "
+                     "const double *b, long b_stride, const double *near, long near_stride, "
+                     "const double *far, long far_stride, const double *opt, double *bp, "
+                     "int64_t *panels);", ""]
+        for s in rules:
+            head += [panel_rules.driver_signature(s, self.config.prefix) + ";", ""]
+            src += panel_rules.driver(s, self.config.prefix)
         head += [f"#endif /* {guard} */"]
         return {self.config.header_name: "\n".join(head) + "\n",
                 self.config.source_name: "\n".join(src)}
@@ -543,8 +565,11 @@ def manifest(lowered: list[Lowered]) -> dict[str, str]:
                 "args": [a.name for a in lw.spec.args],
                 "outputs": [n for n, _ in lw.outputs], "doc": lw.spec.doc,
                 "ops": lw.ops, "transcendentals": lw.transcendentals} for lw in lowered]
-    return {"manifest.json": json.dumps({"functions": entries}, indent=1, ensure_ascii=False)
-            + "\n"}
+    specs = [lw.spec for lw in lowered]
+    return {"manifest.json": json.dumps(
+        {"functions": entries, "panel_rules": panel_rules.manifest_entries(specs),
+         "graded_drivers": panel_rules.driver_manifest_entries(specs)},
+        indent=1, ensure_ascii=False) + "\n"}
 
 
 BACKENDS = {"numpy": NumpyBackend, "c": CBackend}

@@ -3734,3 +3734,288 @@ void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, 
         }
     }
 }
+
+/* gauss-kronrod 7-15: nodes on [-1, 1], Kronrod weights, embedded Gauss weights */
+#define SB_GK_NODES 15
+#define SB_GK_PANELS 17
+static const double sb_gk_x[SB_GK_NODES] = {-0.9914553711208126, -0.9491079123427585, -0.8648644233597691, -0.7415311855993945, -0.5860872354676911, -0.4058451513773972, -0.20778495500789848, 0.0, 0.20778495500789848, 0.4058451513773972, 0.5860872354676911, 0.7415311855993945, 0.8648644233597691, 0.9491079123427585, 0.9914553711208126};
+static const double sb_gk_wk[SB_GK_NODES] = {0.022935322010529224, 0.06309209262997856, 0.10479001032225019, 0.14065325971552592, 0.1690047266392679, 0.19035057806478542, 0.20443294007529889, 0.20948214108472782, 0.20443294007529889, 0.19035057806478542, 0.1690047266392679, 0.14065325971552592, 0.10479001032225019, 0.06309209262997856, 0.022935322010529224};
+static const double sb_gk_wg[SB_GK_NODES] = {0.0, 0.1294849661688697, 0.0, 0.27970539148927664, 0.0, 0.3818300505051189, 0.0, 0.4179591836734694, 0.0, 0.3818300505051189, 0.0, 0.27970539148927664, 0.0, 0.1294849661688697, 0.0};
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* Graded starting mesh of one interval [a, b], as quadrature.carreau_panels builds
+ * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns
+ * the panel count, or -1 when they exceed SB_MESH_MAX. */
+#define SB_MESH_MAX 512
+static long sb_graded_mesh(double a, double b, double near, double far,
+                           const double *opt, double *bp) {
+    const double q = opt[0], r = opt[1], first = opt[2], split = opt[3];
+    const double share = opt[4];
+    const double L = b - a, abs_L = fabs(L), z = a + split*L;
+    const int positive = L > 0;
+    const double first_near = first*near;
+    long n_left = 0;
+    double x0 = 0.0, log_ratio = 0.0;
+    /* comparisons are false for NaN and for near = inf: ungraded, as in NumPy */
+    if (first_near < split*abs_L && positive) {
+        const double lower = abs_L*share > near ? abs_L*share : near;
+        x0 = lower < first_near ? lower : first_near;
+        if (x0 < split*1e-10*abs_L) x0 = split*1e-10*abs_L;
+        const double log_span = log(split*L/x0);
+        n_left = (long)ceil(log_span*(1.0/log(q)));
+        log_ratio = log_span/(double)(n_left > 1 ? n_left : 1);
+    }
+    const double s = b - z + far, t = far/s;
+    const int to_lock = far > 0 && t < 0.5 && positive;
+    long n_right = 1;
+    if (to_lock) {
+        const double c = ceil(log(t)*(1.0/log(r)));
+        if (!(c < SB_MESH_MAX)) return -1;
+        n_right = c > 1 ? (long)c : 1;
+    }
+    const long n_l = n_left + 1, n_p = n_l + n_right;
+    if (n_p + 1 > SB_MESH_MAX) return -1;
+    bp[0] = a;
+    for (long k = 1; k < n_l; ++k) bp[k] = a + x0*exp(log_ratio*(double)(k - 1));
+    bp[n_l] = z;
+    const double log_t = log(t);
+    for (long i = 1; i < n_right; ++i) {
+        const double frac = (double)i/(double)n_right;
+        bp[n_l + i] = to_lock ? (b + far) - s*exp(log_t*frac) : z + (b - z)*frac;
+    }
+    bp[n_p] = b;
+    return n_p;
+}
+
+/* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */
+void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b,
+                          long b_stride, const double *near, long near_stride,
+                          const double *far, long far_stride, const double *opt,
+                          double *bp, int64_t *panels) {
+    for (long p = 0; p < P; ++p) {
+        panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],
+                                   far[p*far_stride], opt, bp + p*SB_MESH_MAX);
+    }
+}
+
+/* ∫_a^b Mbar_fluid_newtonian dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value, for the round-off floor); panels = the point's panel count, or -1
+ * (value NaN) when its mesh exceeds SB_MESH_MAX. */
+void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}
+
+/* ∫_a^b Mbar_fluid_carreau dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value, for the round-off floor); panels = the point's panel count, or -1
+ * (value NaN) when its mesh exceeds SB_MESH_MAX. */
+void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}

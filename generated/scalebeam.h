@@ -6,6 +6,8 @@
 #ifndef SCALEBEAM_GENERATED_H
 #define SCALEBEAM_GENERATED_H
 
+#include <stdint.h>
+
 /* scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad]. Ops after CSE: 6. */
 double sb_theta(double psi, double eta);
 void sb_theta_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta);
@@ -101,5 +103,20 @@ void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, con
 /* viscosity ratio μ∞/μ0 [1]. Ops after CSE: 1. */
 double sb_group_mu_ratio(double mu0, double mu_inf);
 void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *group_mu_ratio);
+
+/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:
+ * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */
+void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
+
+void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
+
+/* Graded starting meshes (quadrature.carreau_panels) and the per-point
+ * integrals on them: <integrand>_graded(points, a, b, near, far, opt,
+ * par, par_stride, ..., value, error, abs_value, panels) */
+void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, double *bp, int64_t *panels);
+
+void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, int64_t *panels);
+
+void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, int64_t *panels);
 
 #endif /* SCALEBEAM_GENERATED_H */

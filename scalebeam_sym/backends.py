@@ -47,10 +47,41 @@ def _host_id() -> str:
     return "\n".join(ident)
 
 
+@lru_cache(maxsize=None)
+def _manifest() -> dict:
+    text = resources.files("scalebeam_generated").joinpath("manifest.json").read_text("utf-8")
+    return json.loads(text)
+
+
 def manifest() -> list[dict]:
     """The generated functions: name, family, args, outputs, doc, op counts."""
-    text = resources.files("scalebeam_generated").joinpath("manifest.json").read_text("utf-8")
-    return json.loads(text)["functions"]
+    return _manifest()["functions"]
+
+
+def panel_rules() -> list[dict]:
+    """The generated C panel kernels: name, integrand, variable, parameters, rule."""
+    return _manifest().get("panel_rules", [])
+
+
+def graded_drivers() -> list[dict]:
+    """The generated C drivers that integrate on graded starting meshes, per point."""
+    return _manifest().get("graded_drivers", [])
+
+
+def _per_point(values, names, n: int) -> tuple[list, list]:
+    """(arrays, strides) of per-point arguments: a single value travels with stride 0,
+    an array must hold one entry per point."""
+    arrays, strides = [], []
+    for name, v in zip(names, values):
+        a = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
+        if a.size == 1:
+            strides.append(0)
+        elif a.size == n:
+            strides.append(1)
+        else:
+            raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
+        arrays.append(a)
+    return arrays, strides
 
 
 def cache_dir() -> Path:
@@ -151,6 +182,105 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     return call
 
 
+def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
+    """The Gauss–Kronrod kernel of one integrand: (lo, hi, owner, *parameters) → (K15, err)
+    per panel; each parameter is a float (shared) or an array with one entry per point,
+    read at owner[p] (no per-node copies)."""
+    fn = getattr(lib, f"{prefix}{entry['name']}")
+    npar = len(entry["parameters"])
+    fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p] \
+        + [ctypes.c_void_p, ctypes.c_long] * npar + [ctypes.c_void_p] * 2
+    fn.restype = None
+
+    def call(lo, hi, owner, *pars):
+        if len(pars) != npar:
+            raise TypeError(f"{entry['name']}() takes {npar} parameters "
+                            f"({', '.join(entry['parameters'])}), got {len(pars)}")
+        lo, hi = (np.ascontiguousarray(v, dtype=np.float64) for v in (lo, hi))
+        owner = np.ascontiguousarray(owner, dtype=np.int64)
+        n = lo.size
+        if hi.size != n or owner.size != n:
+            raise ValueError("lo, hi and owner must have one entry per panel")
+        keep = []
+        c_args: list = [n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data]
+        top = int(owner.max()) if n else -1
+        if n and int(owner.min()) < 0:
+            raise ValueError("owner must be non-negative")
+        for name, p in zip(entry["parameters"], pars):
+            a = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
+            if a.size == 1:
+                stride = 0
+            elif a.size > top:
+                stride = 1
+            else:
+                raise ValueError(f"parameter {name} has {a.size} entries; owners reach {top}")
+            keep.append(a)
+            c_args += [a.ctypes.data, stride]
+        k15, err = np.empty(n), np.empty(n)
+        fn(*c_args, k15.ctypes.data, err.ctypes.data)
+        return k15, err
+
+    call.__name__ = entry["name"]
+    call.__doc__ = (f"{entry['rule']} on panels of ∫ {entry['integrand']} d{entry['variable']}"
+                    " (generated C): (K15, |K15 − G7|) per panel")
+    return call
+
+
+def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
+    """Per-point integrals on graded meshes: (a, b, near, far, options, *parameters) →
+    (value, error, abs_value, panels); panels −1 marks a point whose mesh did not fit."""
+    fn = getattr(lib, f"{prefix}{entry['name']}")
+    npar = len(entry["parameters"])
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * 4 + [ctypes.c_void_p] \
+        + [ctypes.c_void_p, ctypes.c_long] * npar + [ctypes.c_void_p] * 4
+    fn.restype = None
+    names = ("a", "b", "near", "far", *entry["parameters"])
+    n_opt = len(entry["mesh_options"])
+
+    def call(a, b, near, far, options, *pars):
+        if len(pars) != npar:
+            raise TypeError(f"{entry['name']}() takes {npar} parameters "
+                            f"({', '.join(entry['parameters'])}), got {len(pars)}")
+        values = (a, b, near, far, *pars)
+        n = max(np.size(v) for v in values)
+        arrays, strides = _per_point(values, names, n)
+        opt = np.ascontiguousarray(options, dtype=np.float64)
+        if opt.shape != (n_opt,):
+            raise ValueError(f"options must be ({', '.join(entry['mesh_options'])})")
+        c_args: list = [n]
+        for k, (x, st) in enumerate(zip(arrays, strides)):
+            c_args += [x.ctypes.data, st]
+            if k == 3:
+                c_args.append(opt.ctypes.data)
+        outs = [np.empty(n) for _ in range(3)] + [np.empty(n, np.int64)]
+        fn(*c_args, *(o.ctypes.data for o in outs))
+        return tuple(outs)
+
+    call.__name__ = entry["name"]
+    call.__doc__ = (f"∫ {entry['integrand']} d{entry['variable']} per point on graded "
+                    f"meshes, {entry['rule']} (generated C)")
+    return call
+
+
+def _c_graded_mesh(lib: ctypes.CDLL, mesh_max: int):
+    """(a, b, near, far, options) → (breakpoints table (P × mesh_max), panels per point)."""
+    fn = lib.sb_graded_mesh_array
+    fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * 4 + [ctypes.c_void_p] * 3
+    fn.restype = None
+
+    def call(a, b, near, far, options):
+        values = (a, b, near, far)
+        n = max(np.size(v) for v in values)
+        arrays, strides = _per_point(values, ("a", "b", "near", "far"), n)
+        opt = np.ascontiguousarray(options, dtype=np.float64)
+        bp = np.full((n, mesh_max), np.nan)
+        panels = np.empty(n, np.int64)
+        fn(n, *(v for x, st in zip(arrays, strides) for v in (x.ctypes.data, st)),
+           opt.ctypes.data, bp.ctypes.data, panels.ctypes.data)
+        return bp, panels
+    return call
+
+
 @lru_cache(maxsize=None)
 def _numpy_backend() -> SimpleNamespace:
     from scalebeam_generated import numpy_backend as mod
@@ -164,6 +294,12 @@ def _numpy_backend() -> SimpleNamespace:
 def _c_backend() -> SimpleNamespace:
     lib = ctypes.CDLL(str(compile_c()))
     ns = SimpleNamespace(**{e["name"]: _c_function(lib, e) for e in manifest()})
+    for rule in panel_rules():
+        # the integrand carries its kernel: quadrature.integrate uses it when present
+        getattr(ns, rule["integrand"]).gk15 = _c_panel_rule(lib, rule)
+    for drv in graded_drivers():
+        getattr(ns, drv["integrand"]).graded = _c_graded(lib, drv)
+        ns.graded_mesh = _c_graded_mesh(lib, drv["mesh_max"])
     ns.name = "c"
     return ns
 

@@ -32,7 +32,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..backends import get_backend
-from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate
+from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate, integrate_graded
 from .roots import check_overlap, psi_engage, psi_lock
 
 FLUID_MODELS = ("newtonian", "carreau")
@@ -367,12 +367,10 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
         c = _psi_lock_distinct(u_eta, backend) - u_end
         # start graded toward ψ_e (branch points) and ψ_lock; refine only what misses rtol
         near = carreau_branch_distance(a, u_eta, u_pd, u_tc, u_m, backend)
-        n_pts = np.broadcast_shapes(*(np.shape(v) for v in (a, near, *cols)))
-        a, u_end = np.broadcast_to(a, n_pts), np.broadcast_to(u_end, n_pts)
-        panels = carreau_panels(a, u_end, near, c, rtol)
-        res = integrate(be.Mbar_fluid_carreau, a, u_end,
-                        args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol,
-                        panels=panels, error="gauss")
+        # one mesh per distinct point; a, ψ_end and the lock distance stay shared values
+        # when the sweep shares the geometry
+        res = integrate_graded(be.Mbar_fluid_carreau, a, u_end, near, c,
+                               args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol)
         if inv is None:
             W, W_err, conv = (np.reshape(v, shape) for v in
                               (res.value, res.error, res.converged))

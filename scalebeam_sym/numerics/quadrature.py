@@ -144,6 +144,17 @@ PANEL_RATIO_NEAR = 8.0
 PANEL_RATIO_LOCK = 0.5
 
 
+def grading(rtol: float, first: float = 10.0, split: float = 0.25
+            ) -> tuple[float, float, float, float, float]:
+    """The options of carreau_panels' mesh at ``rtol``: (q, r, first, split, share), q the
+    growth away from the branch points, r the shrink toward the lock and share the first
+    panel's length relative to the interval (the C mesh takes them in this order)."""
+    digits = max(1.0, -math.log10(rtol))
+    q = min(max(PANEL_RATIO_NEAR ** (10.0 / digits), 2.0), 1e3)
+    r = min(max(PANEL_RATIO_LOCK ** (10.0 / digits), 0.05), 0.8)
+    return q, r, float(first), float(split), rtol ** (1 / 3) * FIRST_SHARE
+
+
 def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
                    split: float = 0.25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Starting panels (lo, hi, owner) graded toward both ends of every [a_p, b_p].
@@ -162,63 +173,75 @@ def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
     refinement), so fewer digits cost fewer panels.  Panel counts differ per point: the
     result is flat, owner = point index.
     """
-    a, b, near, far = (np.asarray(v, float).reshape(-1) for v in
-                       np.broadcast_arrays(a, b, near, far))
-    if a.size == 0:
+    # 1-D, each of size 1 or P (a sweep over the fluid shares a, b and far: those stay
+    # single values and broadcast, which spares a copy and most of the work per point)
+    arrays = [np.asarray(v, float) for v in (a, b, near, far)]
+    P = max(x.size for x in arrays)
+    if any(x.size not in (1, P) or (x.size == P and x.ndim > 1) for x in arrays):
+        shape = np.broadcast_shapes(*(x.shape for x in arrays))  # raises if incompatible
+        arrays = [np.broadcast_to(x, shape) for x in arrays]
+        P = math.prod(shape)
+    if P == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0, np.intp)
-    digits = max(1.0, -math.log10(rtol))
-    q = min(max(PANEL_RATIO_NEAR ** (10.0 / digits), 2.0), 1e3)
-    r = min(max(PANEL_RATIO_LOCK ** (10.0 / digits), 0.05), 0.8)
-    L = b - a
-    z = a + split * L
+    a, b, near, far = (x.reshape(-1) for x in arrays)
+    q, r, first, split, share = grading(rtol, first, split)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        L = b - a
+        positive = L > 0
+        abs_L = np.abs(L)
+        z = a + split * L
         # the first panel [a, a + x0] sees the branch points at relative distance
         # near/x0; it may be long (up to first·near) only while its share of the
         # integral (≈ (x0/L)³, r̄'² ∝ ψ²) keeps its error below rtol
-        abs_L, first_near, positive = np.abs(L), first * near, L > 0
-        x0 = np.minimum(np.maximum(abs_L * (rtol ** (1 / 3) * FIRST_SHARE), near),
-                        first_near)
+        first_near = first * near
+        x0 = np.minimum(np.maximum(abs_L * share, near), first_near)
         x0 = np.maximum(x0, split * 1e-10 * abs_L)
-        graded = np.isfinite(near) & (first_near < split * abs_L) & positive
-        n_left = np.where(graded, np.ceil(np.log(split * L / x0) / np.log(q)), 0)
+        graded = (first_near < split * abs_L) & positive  # False where near is inf or NaN
+        span = split * L / x0
+        n_left = np.where(graded, np.ceil(np.log(span) * (1 / math.log(q))), 0.0)
         s = b - z + far
         t = far / s
-        to_lock = np.isfinite(far) & (far > 0) & (t < 0.5) & positive
-        n_right = np.where(to_lock, np.maximum(1, np.ceil(np.log(t) / np.log(r))), 1)
-    # Flat breakpoints, point by point: a; then a + x0·ratio^(k−1), k = 1 … n_l − 1 (graded
-    # points only); then z (the split point, exactly); then the lock side, j = 1 … n_r − 1
-    # (geometric toward b + far, or uniform); each panel's hi is the next lo, and b ends
-    # the point.  Each side is one small (points × columns) table and one mask.
-    n_l = np.where(graded, n_left + 1, 1).astype(np.intp)   # panels on [a, z]
-    n_r = n_right.astype(np.intp)
-    n_p = n_l + n_r
-    start = np.zeros(a.size, np.intp)
-    np.cumsum(n_p[:-1], out=start[1:])
-    lo = np.empty(int(start[-1] + n_p[-1]))
-    lo[start] = a
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        if graded.any():
-            kl = np.arange(1, int(n_l.max()))
-            ratio = (split * L / x0) ** (1.0 / np.maximum(n_left, 1))
-            left = a[:, None] + x0[:, None] * ratio[:, None] ** (kl - 1)
-            on = kl < n_l[:, None]
-            lo[(start[:, None] + kl)[on]] = left[on]
-        lo[start + n_l] = z
-        if int(n_r.max()) > 1:
-            jr = np.arange(1, int(n_r.max()))
-            i = jr / n_r[:, None]
-            if to_lock.all():
-                right = (b + far)[:, None] - s[:, None] * t[:, None] ** i
-            else:
-                right = np.where(to_lock[:, None],
-                                 (b + far)[:, None] - s[:, None] * t[:, None] ** i,
-                                 z[:, None] + (b - z)[:, None] * i)
-            on = jr < n_r[:, None]
-            lo[((start + n_l)[:, None] + jr)[on]] = right[on]
+        to_lock = (far > 0) & (t < 0.5) & positive  # False where far is inf or NaN
+        n_right = np.where(to_lock, np.maximum(1.0, np.ceil(np.log(t) * (1 / math.log(r)))),
+                           1.0)
+        # Flat breakpoints, point by point: a; a + x0·ratio^(k−1), k = 1 … n_l − 1
+        # (graded points only); z; the lock side z_i, i = 1 … n_r − 1 (geometric toward
+        # b + far, or uniform); each panel's hi is the next lo, and b ends the point.
+        # The lock side depends on the geometry alone: one row when the sweep shares it.
+        n_l = np.empty(P, np.intp)
+        n_l[:] = n_left
+        n_l += 1
+        n_r = n_right.astype(np.intp)
+        n_p = n_l + n_r
+        start = np.cumsum(n_p) - n_p
+        lo = np.empty(int(start[-1] + n_p[-1]))
+        W = int(n_l.max())
+        k = np.arange(W)
+        # powers as exp(k·log): numpy's pow is scalar per element, exp is vectorized
+        left = a[:, None] + x0[:, None] * np.exp(np.multiply.outer(
+            np.log(span) / np.maximum(n_left, 1.0), k - 1.0))
+        on = k < n_l[:, None]
+        lo[(start[:, None] + k)[on]] = np.broadcast_to(left, on.shape)[on]
+        lo[start] = a
+        R = int(n_r.max())
+        jr = np.arange(R)
+        frac = jr / n_r[:, None]
+        geometric = (b + far)[:, None] - s[:, None] * np.exp(np.log(t)[:, None] * frac)
+        if to_lock.all():
+            right = geometric
+        else:
+            right = np.where(to_lock[:, None], geometric, z[:, None] + (b - z)[:, None] * frac)
+        right[:, 0] = z
+        pos = (start + n_l)[:, None] + jr
+        if R > 1 and n_r.size > 1 and not np.all(n_r == R):
+            on_r = jr < n_r[:, None]
+            lo[pos[on_r]] = np.broadcast_to(right, pos.shape)[on_r]
+        else:
+            lo[pos] = right
     hi = np.empty_like(lo)
     hi[:-1] = lo[1:]
     hi[start + n_p - 1] = b
-    owner = np.repeat(np.arange(a.size), n_p)
+    owner = np.repeat(np.arange(P), n_p)
     return lo, hi, owner
 
 
@@ -247,6 +270,10 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
                           error)
                  for i in range(0, lo.size, CHUNK)]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    kernel = getattr(f, "gk15", None)
+    if kernel is not None and error == "gauss":
+        # the generated C kernel: the same rule and error, without per-node arrays
+        return kernel(lo, hi, owner, *pars)
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     x = np.multiply.outer(half, KRONROD_NODES)
     x += mid[:, None]
@@ -360,6 +387,46 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
                       converged.reshape(shape), counts.reshape(shape), n_calls, n_evals)
 
 
+def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: float = 1e-10,
+                     atol: float = 0.0) -> QuadResult:
+    """∫_a^b f(x, *args) dx per point, from carreau_panels' mesh, refined where needed.
+
+    The same result as ``integrate(f, a, b, args=args, rtol=rtol, panels=carreau_panels(a,
+    b, near, far, rtol))``.  When ``f`` carries a generated C driver (``f.graded``), the
+    starting mesh is built and integrated point by point in one C call, and only the
+    points that miss their tolerance go through :func:`integrate`.
+    """
+    driver = getattr(f, "graded", None)
+    if driver is None:
+        return integrate(f, a, b, args=args, rtol=rtol, atol=atol,
+                         panels=carreau_panels(a, b, near, far, rtol), error="gauss")
+    if not (1e-15 <= rtol < 1):
+        raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
+    arrays = [np.asarray(x, float) for x in (a, b, near, far, *args)]
+    shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    if any(x.ndim > 1 or x.size not in (1, math.prod(shape)) for x in arrays):
+        arrays = [np.broadcast_to(x, shape).reshape(-1) for x in arrays]
+    value, error, abs_value, panels = driver(*arrays[:4], grading(rtol), *arrays[4:])
+    tol = np.maximum(atol, rtol * np.abs(value))
+    converged = error <= tol
+    n_calls, n_evals = 1, 15 * int(panels[panels > 0].sum())
+    if not converged.all():
+        # round-off floor, as in _judge; then refine what is left on the NumPy-driven path
+        floor = 50 * np.finfo(float).eps * abs_value
+        converged |= (error <= floor) & np.isfinite(error)
+    if not converged.all():
+        redo = np.flatnonzero(~converged)
+        sub = [np.broadcast_to(x, shape).reshape(-1)[redo] for x in arrays]
+        res = integrate(f, sub[0], sub[1], args=tuple(sub[4:]), rtol=rtol, atol=atol,
+                        panels=carreau_panels(*sub[:4], rtol), error="gauss")
+        value[redo], error[redo], converged[redo] = res.value, res.error, res.converged
+        panels[redo] = res.n_intervals
+        n_calls += res.n_calls
+        n_evals += res.n_evals
+    return QuadResult(value.reshape(shape), error.reshape(shape), converged.reshape(shape),
+                      panels.reshape(shape), n_calls, n_evals)
+
+
 def _judge(owner, val, err, P: int, rtol: float, atol: float):
     """Per-owner totals, error sums, tolerances and whether each met its tolerance."""
     total = np.bincount(owner, val, minlength=P)
@@ -379,5 +446,5 @@ def trapezoid(y, x, axis: int = -1) -> np.ndarray:
 
 
 __all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "carreau_panels",
-           "integrate", "ERROR_MODELS",
+           "grading", "integrate", "integrate_graded", "ERROR_MODELS",
            "trapezoid", "KRONROD_NODES", "KRONROD_WEIGHTS", "GAUSS7_WEIGHTS"]
