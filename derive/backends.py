@@ -399,11 +399,19 @@ class CBackend:
                         + ";")
         body = decl + [
             "    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {",
-            "        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;",
-            "        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {"]
-        body += [f"            sb_a_{a.name}[sb_i] = {a.name}[(sb_0 + sb_i)*{a.name}_stride];"
-                 for a in s.args]
-        body.append("        }")
+            "        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;"]
+        # contiguous and broadcast arguments (the common strides) load as one memcpy or
+        # one fill, which vectorize; any other stride gathers element by element
+        for a in s.args:
+            n = a.name
+            body += [f"        if ({n}_stride == 1) {{",
+                     f"            memcpy(sb_a_{n}, {n} + sb_0, (size_t)sb_n*sizeof(double));",
+                     f"        }} else if ({n}_stride == 0) {{",
+                     f"            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_{n}[sb_i] = {n}[0];",
+                     "        } else {",
+                     "            for (long sb_i = 0; sb_i < sb_n; ++sb_i) "
+                     f"sb_a_{n}[sb_i] = {n}[(sb_0 + sb_i)*{n}_stride];",
+                     "        }"]
         arg_names = {a.name: f"sb_a_{a.name}" for a in s.args}
         direct = {n: f"{n}[sb_0 + sb_i]" for n, _ in lw.outputs}
         if len(lw.branches) == 1:

@@ -100,9 +100,19 @@ void sb_theta_array(long sb_count, const double *psi, long psi_stride, const dou
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -140,9 +150,19 @@ void sb_dtheta_dpsi_array(long sb_count, const double *psi, long psi_stride, con
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -191,9 +211,19 @@ void sb_d2theta_dpsi2_array(long sb_count, const double *psi, long psi_stride, c
     double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -248,9 +278,19 @@ void sb_rbar_array(long sb_count, const double *psi, long psi_stride, const doub
     double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = 1.0/sb_a_eta[sb_i];
@@ -341,9 +381,19 @@ void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, cons
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -647,9 +697,19 @@ void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, co
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -920,9 +980,19 @@ void sb_lock_residual_array(long sb_count, const double *psi, long psi_stride, c
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         {
             int sb_out0 = 0;
@@ -955,9 +1025,19 @@ void sb_dlock_residual_dpsi_array(long sb_count, const double *psi, long psi_str
     double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -1043,9 +1123,19 @@ void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, cons
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -1353,8 +1443,12 @@ void sb_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, do
     double sb_a_psi[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             Mbar_bending[sb_0 + sb_i] = sb_a_psi[sb_i];
@@ -1371,8 +1465,12 @@ void sb_U_bending_array(long sb_count, const double *psi, long psi_stride, doubl
     double sb_a_psi[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             U_bending[sb_0 + sb_i] = (1.0/2.0)*(sb_a_psi[sb_i]*sb_a_psi[sb_i]);
@@ -1397,11 +1495,33 @@ void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, con
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -1449,11 +1569,33 @@ void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const 
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -1520,11 +1662,33 @@ void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_st
     double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -1758,14 +1922,54 @@ void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stri
     double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
-            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
-            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
-            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -2120,13 +2324,47 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
     double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
-            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
-            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -2474,13 +2712,47 @@ void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_st
     double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -2748,16 +3020,68 @@ void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stri
     double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
-            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
-            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
-            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -3111,11 +3435,33 @@ void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, 
     double sb_f0[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
@@ -3228,16 +3574,68 @@ void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, c
     double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-            sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-            sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-            sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
-            sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
-            sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
-            sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
         }
         int sb_all = 1, sb_none = 1;
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
@@ -3649,13 +4047,47 @@ void sb_group_K_s_array(long sb_count, const double *d, long d_stride, const dou
     double sb_a_n[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
-            sb_a_L[sb_i] = L[(sb_0 + sb_i)*L_stride];
-            sb_a_D[sb_i] = D[(sb_0 + sb_i)*D_stride];
-            sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
-            sb_a_C_B[sb_i] = C_B[(sb_0 + sb_i)*C_B_stride];
-            sb_a_n[sb_i] = n[(sb_0 + sb_i)*n_stride];
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (L_stride == 1) {
+            memcpy(sb_a_L, L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L[sb_i] = L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L[sb_i] = L[(sb_0 + sb_i)*L_stride];
+        }
+        if (D_stride == 1) {
+            memcpy(sb_a_D, D + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (D_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_D[sb_i] = D[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_D[sb_i] = D[(sb_0 + sb_i)*D_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (C_B_stride == 1) {
+            memcpy(sb_a_C_B, C_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (C_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_C_B[sb_i] = C_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_C_B[sb_i] = C_B[(sb_0 + sb_i)*C_B_stride];
+        }
+        if (n_stride == 1) {
+            memcpy(sb_a_n, n + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (n_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_n[sb_i] = n[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_n[sb_i] = n[(sb_0 + sb_i)*n_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_K_s[sb_0 + sb_i] = 12*sb_a_C_B[sb_i]*(sb_a_D[sb_i]*sb_a_D[sb_i])*sb_a_d[sb_i]*pow(sb_a_L[sb_i]/sb_a_D[sb_i], sb_a_n[sb_i])/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
@@ -3678,14 +4110,54 @@ void sb_group_tau_f_array(long sb_count, const double *eta, long eta_stride, con
     double sb_a_delta_L[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
-            sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
-            sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
-            sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
-            sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
-            sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_tau_f[sb_0 + sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_mu0[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*sb_a_delta_L[sb_i]);
@@ -3704,10 +4176,26 @@ void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, con
     double sb_a_delta_L[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-            sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
-            sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (Lambda_stride == 1) {
+            memcpy(sb_a_Lambda, Lambda + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Lambda_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_tau_c[sb_0 + sb_i] = sb_a_Lambda[sb_i]*sb_a_eta[sb_i]/sb_a_delta_L[sb_i];
@@ -3725,9 +4213,19 @@ void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, 
     double sb_a_mu_inf[SB_CHUNK];
     for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
         const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
-            sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_mu_ratio[sb_0 + sb_i] = sb_a_mu_inf[sb_i]/sb_a_mu0[sb_i];

@@ -403,13 +403,18 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
     if not (1e-15 <= rtol < 1):
         raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
     arrays = [np.asarray(x, float) for x in (a, b, near, far, *args)]
-    shape = np.broadcast_shapes(*(x.shape for x in arrays))
-    if any(x.ndim > 1 or x.size not in (1, math.prod(shape)) for x in arrays):
+    n = max(x.size for x in arrays)
+    if all(x.size == 1 for x in arrays):
+        shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    elif all(x.size == 1 or (x.ndim == 1 and x.size == n) for x in arrays):
+        shape = (n,)  # 1-D points with shared values: the driver's strides take them as given
+    else:
+        shape = np.broadcast_shapes(*(x.shape for x in arrays))
         arrays = [np.broadcast_to(x, shape).reshape(-1) for x in arrays]
     value, error, abs_value, panels = driver(*arrays[:4], grading(rtol), *arrays[4:])
     tol = np.maximum(atol, rtol * np.abs(value))
     converged = error <= tol
-    n_calls, n_evals = 1, 15 * int(panels[panels > 0].sum())
+    n_calls, n_evals = 1, 15 * int(np.maximum(panels, 0).sum())
     if not converged.all():
         # round-off floor, as in _judge; then refine what is left on the NumPy-driven path
         floor = 50 * np.finfo(float).eps * abs_value
