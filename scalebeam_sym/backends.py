@@ -68,20 +68,47 @@ def graded_drivers() -> list[dict]:
     return _manifest().get("graded_drivers", [])
 
 
-def _per_point(values, names, n: int) -> tuple[list, list]:
-    """(arrays, strides) of per-point arguments: a single value travels with stride 0,
-    an array must hold one entry per point."""
-    arrays, strides = [], []
-    for name, v in zip(names, values):
-        a = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
-        if a.size == 1:
-            strides.append(0)
-        elif a.size == n:
-            strides.append(1)
-        else:
+def _scalar(v) -> float | None:
+    """v as a float when it is a single value, else None."""
+    if isinstance(v, (float, int)):
+        return float(v)
+    if isinstance(v, np.ndarray):
+        return float(v.item()) if v.size == 1 else None
+    return float(np.asarray(v).item()) if np.size(v) == 1 else None
+
+
+def _marshal(values, n: int | None, names=None) -> tuple[list, list]:
+    """(keep, [address, stride, ...]) of the arguments of one C call.
+
+    Single values are packed into one shared buffer (stride 0): an array's address costs
+    about a microsecond to look up, which on small batches was most of a call.  With
+    ``n`` set, every other argument must hold exactly n entries (stride 1); with n None
+    the caller has made them contiguous already.
+    """
+    singles: list[float] = []
+    slots: list = []
+    keep: list = []
+    for k, v in enumerate(values):
+        x = _scalar(v)
+        if x is not None:
+            slots.append(len(singles))
+            singles.append(x)
+            continue
+        a = np.ascontiguousarray(v, dtype=np.float64)
+        if n is not None and (a.size != n or a.ndim > 1):
+            name = names[k] if names else f"argument {k}"
             raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
-        arrays.append(a)
-    return arrays, strides
+        keep.append(a)
+        slots.append(a)
+    base = 0
+    if singles:
+        shared = np.array(singles)
+        keep.append(shared)
+        base = shared.ctypes.data
+    out: list = []
+    for sl in slots:
+        out += [base + 8 * sl, 0] if isinstance(sl, int) else [sl.ctypes.data, 1]
+    return keep, out
 
 
 def cache_dir() -> Path:
@@ -159,23 +186,14 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         arrs = [_as_double(a) for a in args]
         shape = np.broadcast_shapes(*(a.shape for a in arrs))
         size = math.prod(shape)
-        c_args: list = [size]
-        keep = []  # the arrays behind the addresses stay alive until the call returns
-        for a in arrs:
-            if a.size == 1:
-                a = np.ascontiguousarray(a.reshape(1))
-                stride = 0
-            elif a.shape == shape and a.flags.c_contiguous:
-                stride = 1
-            else:
-                a = np.ascontiguousarray(np.broadcast_to(a, shape))
-                stride = 1
-            keep.append(a)
-            c_args += [a.ctypes.data, stride]
-        outs = [np.empty(shape, dtype=np.float64) for _ in range(nouts)]
-        c_args += [o.ctypes.data for o in outs]
-        fn(*c_args)
-        return outs[0] if nouts == 1 else tuple(outs)
+        arrs = [a if a.size == 1 or (a.shape == shape and a.flags.c_contiguous)
+                else np.broadcast_to(a, shape) for a in arrs]
+        # keep: the arrays behind the addresses stay alive until the call returns
+        keep, c_args = _marshal(arrs, None)
+        block = np.empty((nouts,) + shape, dtype=np.float64)  # one address for all outputs
+        base, step = block.ctypes.data, 8 * size
+        fn(size, *c_args, *(base + k * step for k in range(nouts)))
+        return block[0] if nouts == 1 else tuple(block)
 
     call.__name__ = entry["name"]
     call.__doc__ = entry["doc"] + f" (generated C; outputs: {', '.join(entry['outputs'])})"
@@ -201,24 +219,18 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         n = lo.size
         if hi.size != n or owner.size != n:
             raise ValueError("lo, hi and owner must have one entry per panel")
-        keep = []
-        c_args: list = [n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data]
         top = int(owner.max()) if n else -1
         if n and int(owner.min()) < 0:
             raise ValueError("owner must be non-negative")
         for name, p in zip(entry["parameters"], pars):
-            a = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
-            if a.size == 1:
-                stride = 0
-            elif a.size > top:
-                stride = 1
-            else:
-                raise ValueError(f"parameter {name} has {a.size} entries; owners reach {top}")
-            keep.append(a)
-            c_args += [a.ctypes.data, stride]
-        k15, err = np.empty(n), np.empty(n)
-        fn(*c_args, k15.ctypes.data, err.ctypes.data)
-        return k15, err
+            if 1 < np.size(p) <= top:
+                raise ValueError(f"parameter {name} has {np.size(p)} entries; owners reach "
+                                 f"{top}")
+        keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars], None)
+        out = np.empty((2, n))
+        fn(n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data, *c_pars,
+           out.ctypes.data, out.ctypes.data + 8 * n)
+        return out[0], out[1]
 
     call.__name__ = entry["name"]
     call.__doc__ = (f"{entry['rule']} on panels of ∫ {entry['integrand']} d{entry['variable']}"
@@ -243,18 +255,17 @@ def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
                             f"({', '.join(entry['parameters'])}), got {len(pars)}")
         values = (a, b, near, far, *pars)
         n = max(np.size(v) for v in values)
-        arrays, strides = _per_point(values, names, n)
-        opt = np.ascontiguousarray(options, dtype=np.float64)
-        if opt.shape != (n_opt,):
+        if len(options) != n_opt:
             raise ValueError(f"options must be ({', '.join(entry['mesh_options'])})")
-        c_args: list = [n]
-        for k, (x, st) in enumerate(zip(arrays, strides)):
-            c_args += [x.ctypes.data, st]
-            if k == 3:
-                c_args.append(opt.ctypes.data)
-        outs = [np.empty(n) for _ in range(3)] + [np.empty(n, np.int64)]
-        fn(*c_args, *(o.ctypes.data for o in outs))
-        return tuple(outs)
+        # the options travel in the shared buffer of single values, after the arguments
+        keep, c_args = _marshal((*values, *options), n, names)
+        opt = c_args[2 * len(values)]
+        c_args = c_args[:8] + [opt] + c_args[8:2 * len(values)]
+        out = np.empty((3, n))
+        panels = np.empty(n, np.int64)
+        fn(n, *c_args, out.ctypes.data, out.ctypes.data + 8 * n, out.ctypes.data + 16 * n,
+           panels.ctypes.data)
+        return out[0], out[1], out[2], panels
 
     call.__name__ = entry["name"]
     call.__doc__ = (f"∫ {entry['integrand']} d{entry['variable']} per point on graded "
@@ -271,12 +282,11 @@ def _c_graded_mesh(lib: ctypes.CDLL, mesh_max: int):
     def call(a, b, near, far, options):
         values = (a, b, near, far)
         n = max(np.size(v) for v in values)
-        arrays, strides = _per_point(values, ("a", "b", "near", "far"), n)
+        keep, c_args = _marshal(values, n, ("a", "b", "near", "far"))
         opt = np.ascontiguousarray(options, dtype=np.float64)
         bp = np.full((n, mesh_max), np.nan)
         panels = np.empty(n, np.int64)
-        fn(n, *(v for x, st in zip(arrays, strides) for v in (x.ctypes.data, st)),
-           opt.ctypes.data, bp.ctypes.data, panels.ctypes.data)
+        fn(n, *c_args, opt.ctypes.data, bp.ctypes.data, panels.ctypes.data)
         return bp, panels
     return call
 

@@ -107,6 +107,8 @@ class Results:
     rows: list[Row] = field(default_factory=list)
     ratios: dict = field(default_factory=dict)
     facts: dict = field(default_factory=dict)
+    #: 50-digit references per integration case, at its ref_index (not reported)
+    references: dict = field(default_factory=dict, repr=False)
 
     def add(self, row: Row) -> Row:
         self.rows.append(row)
@@ -206,6 +208,7 @@ def run_integration(res: Results) -> None:
         t0 = time.perf_counter()
         refs = case_reference(case)
         res.facts.setdefault("reference_seconds", {})[case.name] = time.perf_counter() - t0
+        res.references[case.name] = refs
         sub = case.subset(case.ref_index)
         for name, setting, fn, per_point in _integration_methods(case, cfg):
             # per-point methods are timed on the reference points only (a loop over points
@@ -220,6 +223,36 @@ def run_integration(res: Results) -> None:
             res.add(Row("integration", case.name, name, setting, _rel_err(vals, refs),
                         t / timed.size, timed.size,
                         note=f"{case.quantity}; {case.description}"))
+
+
+#: sweep sizes of the fixed-cost series: Fig. 5a (30 δ_L × 3 m = 90) to Fig. 7 maps (900)
+#: and beyond; all ≡ 0 mod 3, so their first and last points are the ramp case's
+SWEEP_SIZES = (30, 90, 900, 3000)
+
+
+def run_sweep_sizes(res: Results) -> None:
+    """The default's time per point of the ramp sweep at other sizes: a vectorized call
+    has a fixed cost, so the speedup over a per-point loop grows with the sweep."""
+    cfg = res.config
+    base = next((c for c in integration_cases(cfg) if c.name == "ramp"), None)
+    ramp = res.find("integration", "ramp", "default (adaptive GK15)", "rtol 1e-10")
+    if base is None or ramp is None:
+        return
+    progress(f"ramp sweep at sizes {', '.join(map(str, SWEEP_SIZES))}")
+    # the first and last points of every size are the ramp case's first and last
+    refs = res.references["ramp"][[0, -1]]
+    for P in SWEEP_SIZES:
+        tf, tc, m = _sweep(P)
+        if not (tf[0] == base.tau_f[0] and tf[-1] == base.tau_f[-1] and m[0] == base.m[0]
+                and m[-1] == base.m[-1]):
+            raise RuntimeError(f"sweep of {P}: its end points are not the ramp case's")
+        case = M.IntegrationCase(**{**base.__dict__, "tau_f": tf, "tau_c": tc, "m": m,
+                                    "mu_ratio": np.full(P, MU_RATIO), "ref_index": (0, P - 1)})
+        t, out = best_time(lambda: M.default(case, 1e-10), cfg.repeats)
+        err = _rel_err([out[0], out[-1]], refs)
+        res.add(Row("integration", "ramp", "default (adaptive GK15)",
+                    f"rtol 1e-10, sweep of {P}", err, t / P, P,
+                    note="the ramp case's parameter range at another sweep size"))
 
 
 def run_newtonian_map(res: Results) -> None:
@@ -396,13 +429,24 @@ def _targets(res: Results) -> None:
                                                             / dflt.time_per_result)
         res.ratios["carreau_sweep_default_error"] = dflt.max_rel_error
         res.ratios["carreau_sweep_published_error"] = pub.max_rel_error
+    if pub:
+        for r in res.rows:
+            if r.case == "ramp" and r.setting.startswith("rtol 1e-10, sweep of "):
+                P = r.setting.rsplit(" ", 1)[-1]
+                res.ratios[f"carreau_sweep_speedup_vs_published[sweep of {P}]"] = (
+                    pub.time_per_result / r.time_per_result)
     vec = res.find("integration", "ramp", "published, vectorized")
     if vec and dflt:
         res.ratios["carreau_sweep_speedup_vs_published_vectorized"] = (
             vec.time_per_result / dflt.time_per_result)
 
 
-SECTIONS = {"integration": run_integration, "map": run_newtonian_map,
+def _run_integration_and_sizes(res: Results) -> None:
+    run_integration(res)
+    run_sweep_sizes(res)
+
+
+SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs}
 
 
