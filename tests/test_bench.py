@@ -56,6 +56,12 @@ def test_errors_are_measured_against_the_reference(results):
     assert all(1e-9 < r.max_rel_error < 1e-3 for r in f32)
     ratios = results.ratios
     assert "carreau_sweep_speedup_vs_published" in ratios
+    # the sweep-size series: every size measured against its own end-point references
+    for P in runner.SWEEP_SIZES:
+        row = results.find("integration", "ramp", "default (adaptive GK15)",
+                           f"rtol 1e-10, sweep of {P}")
+        assert row is not None and row.results == P and row.max_rel_error <= 1e-10
+        assert f"carreau_sweep_speedup_vs_published[sweep of {P}]" in ratios
     assert "newtonian_map_speedup" in ratios
     assert "evaluator_time_vs_handwritten[generated numpy, curve]" in ratios
     assert "evaluator_time_vs_handwritten[generated c, random]" in ratios

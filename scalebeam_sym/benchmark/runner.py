@@ -226,8 +226,9 @@ def run_integration(res: Results) -> None:
 
 
 #: sweep sizes of the fixed-cost series: Fig. 5a (30 δ_L × 3 m = 90) to Fig. 7 maps (900)
-#: and beyond; all ≡ 0 mod 3, so their first and last points are the ramp case's
+#: and beyond; all ≡ 0 mod 3, so they share their first and last points
 SWEEP_SIZES = (30, 90, 900, 3000)
+assert all(P % 3 == 0 for P in SWEEP_SIZES)
 
 
 def run_sweep_sizes(res: Results) -> None:
@@ -239,15 +240,18 @@ def run_sweep_sizes(res: Results) -> None:
     if base is None or ramp is None:
         return
     progress(f"ramp sweep at sizes {', '.join(map(str, SWEEP_SIZES))}")
-    # the first and last points of every size are the ramp case's first and last
-    refs = res.references["ramp"][[0, -1]]
+    refs = None
     for P in SWEEP_SIZES:
         tf, tc, m = _sweep(P)
-        if not (tf[0] == base.tau_f[0] and tf[-1] == base.tau_f[-1] and m[0] == base.m[0]
-                and m[-1] == base.m[-1]):
-            raise RuntimeError(f"sweep of {P}: its end points are not the ramp case's")
         case = M.IntegrationCase(**{**base.__dict__, "tau_f": tf, "tau_c": tc, "m": m,
                                     "mu_ratio": np.full(P, MU_RATIO), "ref_index": (0, P - 1)})
+        if refs is None:
+            # every size shares its first and last points (P ≡ 0 mod 3): one reference pair,
+            # the ramp case's own when it has the same end points
+            same = (tf[0] == base.tau_f[0] and tf[-1] == base.tau_f[-1]
+                    and m[0] == base.m[0] and m[-1] == base.m[-1])
+            refs = (res.references["ramp"][[0, -1]] if same and "ramp" in res.references
+                    else case_reference(case))
         t, out = best_time(lambda: M.default(case, 1e-10), cfg.repeats)
         err = _rel_err([out[0], out[-1]], refs)
         res.add(Row("integration", "ramp", "default (adaptive GK15)",
