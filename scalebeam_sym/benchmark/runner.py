@@ -201,6 +201,10 @@ def _integration_methods(case: M.IntegrationCase, cfg: Config):
     return out
 
 
+#: sweep points on which the cheap per-point methods are timed (best of k)
+PER_POINT_TIMED = 30
+
+
 def run_integration(res: Results) -> None:
     cfg = res.config
     for case in integration_cases(cfg):
@@ -210,15 +214,18 @@ def run_integration(res: Results) -> None:
         res.facts.setdefault("reference_seconds", {})[case.name] = time.perf_counter() - t0
         res.references[case.name] = refs
         sub = case.subset(case.ref_index)
+        # per-point methods run on the reference points (a loop over points costs the same
+        # per point whatever the sweep size); the cheap ones are timed on more points
+        wide = case.subset(np.linspace(0, case.size - 1, min(case.size, PER_POINT_TIMED)
+                                       ).round().astype(int))
         for name, setting, fn, per_point in _integration_methods(case, cfg):
-            # per-point methods are timed on the reference points only (a loop over points
-            # costs the same per point whatever the sweep size)
             timed = sub if per_point else case
             t, out = best_time(lambda: fn(timed), 1 if per_point else cfg.repeats)
             if per_point and t < 0.1:
-                # cheap enough to repeat: best of k like every other row, so a one-off
-                # stall of the shared machine does not decide the ratio
-                t, out = best_time(lambda: fn(timed), cfg.repeats)
+                # cheap enough to repeat: best of k on more points, like every other row,
+                # so a one-off stall of the shared machine does not decide the ratio
+                timed = wide
+                t, _ = best_time(lambda: fn(timed), cfg.repeats)
             vals = out if per_point else np.asarray(out)[list(case.ref_index)]
             res.add(Row("integration", case.name, name, setting, _rel_err(vals, refs),
                         t / timed.size, timed.size,
