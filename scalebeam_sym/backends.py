@@ -68,36 +68,34 @@ def graded_drivers() -> list[dict]:
     return _manifest().get("graded_drivers", [])
 
 
-def _scalar(v) -> float | None:
-    """v as a float when it is a single value, else None."""
-    if isinstance(v, (float, int)):
-        return float(v)
-    if isinstance(v, np.ndarray):
-        return float(v.item()) if v.size == 1 else None
-    return float(np.asarray(v).item()) if np.size(v) == 1 else None
-
-
-def _marshal(values, n: int | None, names=None) -> tuple[list, list]:
-    """(keep, [address, stride, ...]) of the arguments of one C call.
+def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
+    """(n, keep, [address, stride, ...]) of the arguments of one C call.
 
     Single values are packed into one shared buffer (stride 0): an array's address costs
     about a microsecond to look up, which on small batches was most of a call.  With
-    ``n`` set, every other argument must hold exactly n entries (stride 1); with n None
-    the caller has made them contiguous already.
+    ``points`` every other argument must hold the same number n of entries (stride 1);
+    without, the caller has made them contiguous already and n is the largest size.
     """
     singles: list[float] = []
     slots: list = []
     keep: list = []
+    n = 1
     for k, v in enumerate(values):
-        x = _scalar(v)
-        if x is not None:
+        if type(v) is float:
             slots.append(len(singles))
-            singles.append(x)
+            singles.append(v)
             continue
-        a = np.ascontiguousarray(v, dtype=np.float64)
-        if n is not None and (a.size != n or a.ndim > 1):
-            name = names[k] if names else f"argument {k}"
-            raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
+        a = v if (type(v) is np.ndarray and v.dtype == np.float64
+                  and v.flags.c_contiguous) else np.ascontiguousarray(v, dtype=np.float64)
+        if a.size == 1:
+            slots.append(len(singles))
+            singles.append(float(a.reshape(-1)[0]))
+            continue
+        if points:
+            if a.ndim > 1 or (n > 1 and a.size != n):
+                name = names[k] if names else f"argument {k}"
+                raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
+        n = max(n, a.size)
         keep.append(a)
         slots.append(a)
     base = 0
@@ -107,8 +105,8 @@ def _marshal(values, n: int | None, names=None) -> tuple[list, list]:
         base = shared.ctypes.data
     out: list = []
     for sl in slots:
-        out += [base + 8 * sl, 0] if isinstance(sl, int) else [sl.ctypes.data, 1]
-    return keep, out
+        out += [base + 8 * sl, 0] if type(sl) is int else [sl.ctypes.data, 1]
+    return n, keep, out
 
 
 def cache_dir() -> Path:
@@ -189,7 +187,7 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         arrs = [a if a.size == 1 or (a.shape == shape and a.flags.c_contiguous)
                 else np.broadcast_to(a, shape) for a in arrs]
         # keep: the arrays behind the addresses stay alive until the call returns
-        keep, c_args = _marshal(arrs, None)
+        _, keep, c_args = _marshal(arrs, False)
         block = np.empty((nouts,) + shape, dtype=np.float64)  # one address for all outputs
         base, step = block.ctypes.data, 8 * size
         fn(size, *c_args, *(base + k * step for k in range(nouts)))
@@ -226,7 +224,8 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
             if 1 < np.size(p) <= top:
                 raise ValueError(f"parameter {name} has {np.size(p)} entries; owners reach "
                                  f"{top}")
-        keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars], None)
+        _, keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars],
+                                   False)
         out = np.empty((2, n))
         fn(n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data, *c_pars,
            out.ctypes.data, out.ctypes.data + 8 * n)
@@ -254,11 +253,10 @@ def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
             raise TypeError(f"{entry['name']}() takes {npar} parameters "
                             f"({', '.join(entry['parameters'])}), got {len(pars)}")
         values = (a, b, near, far, *pars)
-        n = max(np.size(v) for v in values)
         if len(options) != n_opt:
             raise ValueError(f"options must be ({', '.join(entry['mesh_options'])})")
         # the options travel in the shared buffer of single values, after the arguments
-        keep, c_args = _marshal((*values, *options), n, names)
+        n, keep, c_args = _marshal((*values, *map(float, options)), True, names)
         opt = c_args[2 * len(values)]
         c_args = c_args[:8] + [opt] + c_args[8:2 * len(values)]
         out = np.empty((3, n))
@@ -280,9 +278,7 @@ def _c_graded_mesh(lib: ctypes.CDLL, mesh_max: int):
     fn.restype = None
 
     def call(a, b, near, far, options):
-        values = (a, b, near, far)
-        n = max(np.size(v) for v in values)
-        keep, c_args = _marshal(values, n, ("a", "b", "near", "far"))
+        n, keep, c_args = _marshal((a, b, near, far), True, ("a", "b", "near", "far"))
         opt = np.ascontiguousarray(options, dtype=np.float64)
         bp = np.full((n, mesh_max), np.nan)
         panels = np.empty(n, np.int64)

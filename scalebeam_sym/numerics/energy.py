@@ -94,6 +94,17 @@ def _unique_rows(*arrays: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     return [c[first] for c in cols], inverse
 
 
+def _common_shape(arrays) -> tuple:
+    """np.broadcast_shapes of the arrays' shapes, without its cost in the common cases
+    (all one shape, or one shape and 0-d values)."""
+    shapes = {x.shape for x in arrays}
+    if len(shapes) == 1:
+        return shapes.pop()
+    if len(shapes) == 2 and () in shapes:
+        return (shapes - {()}).pop()
+    return np.broadcast_shapes(*shapes)
+
+
 def _is_constant(x: np.ndarray) -> bool:
     """Whether every entry of x equals the first (a broadcast scalar has zero strides)."""
     if x.size <= 1 or not any(x.strides):
@@ -148,7 +159,7 @@ _MEMO_ROOTS = 16
 def _psi_lock_distinct(eta, backend: str) -> np.ndarray:
     """ψ_lock per entry, solved once per distinct η (sweeps repeat the geometry)."""
     if np.ndim(eta) == 0:
-        check_overlap(np.reshape(eta, 1))
+        # psi_lock validates η; only valid values reach the memo
         return np.asarray(_psi_lock_one(float(eta), backend))
     (u_eta,), inv = _unique_rows(eta)
     if u_eta.size <= _MEMO_ROOTS:
@@ -175,24 +186,25 @@ def carreau_branch_distance(psi_e, eta, psidot, tau_c, m, backend: str = "numpy"
     θ0 = 0, where r̄'(0) = 0).  +inf where there is no branch point ((m − 1)/2 ∈ {0, 1,
     2, ...}, τ_c ψ̇ = 0) or r̄''(ψ_e) = 0.
     """
-    if np.size(psi_e) == 1 and np.size(eta) == 1:
+    arrays = [np.asarray(x, float) for x in (psi_e, eta, tau_c, psidot, m)]
+    shape = _common_shape(arrays)
+    psi_e, eta, tau_c, psidot, m = arrays
+    if psi_e.size == 1 and eta.size == 1:
         # one geometry: r̄' and r̄'' at ψ_e are memoized (two evaluator calls spared)
-        d1, d2 = _rbar_slopes_one(float(np.ravel(psi_e)[0]), float(np.ravel(eta)[0]),
-                                  backend)
-        shape = np.broadcast_shapes(np.shape(psi_e), np.shape(eta))
-        d1, d2 = np.full(shape, d1), np.full(shape, d2)
+        d1, d2 = _rbar_slopes_one(psi_e.item(), eta.item(), backend)
     else:
         be = get_backend(backend)
         d1 = np.asarray(be.drbar_dpsi(psi_e, eta), float)
         d2 = np.abs(np.asarray(be.d2rbar_dpsi2(psi_e, eta), float))
-    rate = np.abs(np.asarray(tau_c, float) * np.asarray(psidot, float))
+    rate = np.abs(tau_c * psidot)
     with np.errstate(divide="ignore", invalid="ignore"):
+        # d2 = 0 gives inf or NaN here, both off below
         dist = np.hypot(d1, 1.0 / rate) / d2
     # (m − 1)/2 a non-negative integer: the factor is a polynomial in r̄', no branch point
-    k = (np.asarray(m, float) - 1) / 2
+    k = (m - 1) / 2
     entire = (k >= 0) & (k == np.round(k))
-    off = entire | (rate == 0) | (d2 == 0) | ~np.isfinite(dist)
-    return np.where(off, np.inf, dist)
+    out = np.where(entire | (rate == 0) | ~np.isfinite(dist), np.inf, dist)
+    return out if out.shape == shape else np.broadcast_to(out, shape).copy()
 
 
 def engagement(eta, theta0, psi_end, backend: str = "numpy"):
@@ -281,11 +293,12 @@ def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, ta
         eta, theta0, rate, psi_end, K_s,
         tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
         mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)]
-    shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    shape = _common_shape(arrays)
+    one_geometry = all(arrays[i].size == 1 for i in (0, 1, 3, 4))  # η, θ0, ψ_end, K_s
     if broadcast:
         arrays = np.broadcast_arrays(*arrays)
     be = get_backend(backend)
-    if all(np.size(x) == 1 for x in (eta, theta0, psi_end, K_s)):
+    if one_geometry:
         # one geometry (a sweep over the fluid or the load): its engagement and U_el are
         # memoized like the roots, and spread over the points
         eng1, pe1, U1 = _geometry_one(float(np.ravel(eta)[0]), float(np.ravel(theta0)[0]),

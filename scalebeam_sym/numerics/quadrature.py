@@ -414,13 +414,14 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
     value, error, abs_value, panels = driver(*arrays[:4], grading(rtol), *arrays[4:])
     tol = np.maximum(atol, rtol * np.abs(value))
     converged = error <= tol
-    n_calls, n_evals = 1, 15 * int(np.maximum(panels, 0).sum())
+    n_calls, n_evals = 1, 15 * int(panels.sum())  # corrected below if a mesh did not fit
     if not converged.all():
         # round-off floor, as in _judge; then refine what is left on the NumPy-driven path
         floor = 50 * np.finfo(float).eps * abs_value
         converged |= (error <= floor) & np.isfinite(error)
     if not converged.all():
         redo = np.flatnonzero(~converged)
+        n_evals += 15 * int(np.count_nonzero(panels < 0))  # the −1 of each unfitted mesh
         sub = [np.broadcast_to(x, shape).reshape(-1)[redo] for x in arrays]
         res = integrate(f, sub[0], sub[1], args=tuple(sub[4:]), rtol=rtol, atol=atol,
                         panels=carreau_panels(*sub[:4], rtol), error="gauss")
