@@ -54,7 +54,7 @@ class Config:
     def make(quick: bool) -> "Config":
         if not quick:
             return Config()
-        return Config(quick=True, sweep_points=120, ref_points=3, repeats=3,
+        return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
                       big_sweep=0)
