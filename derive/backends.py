@@ -572,7 +572,8 @@ def manifest(lowered: list[Lowered]) -> dict[str, str]:
     entries = [{"name": lw.spec.name, "family": lw.spec.family,
                 "args": [a.name for a in lw.spec.args],
                 "outputs": [n for n, _ in lw.outputs], "doc": lw.spec.doc,
-                "ops": lw.ops, "transcendentals": lw.transcendentals} for lw in lowered]
+                "ops": lw.ops, "transcendentals": lw.transcendentals,
+                "odd_in": list(lw.spec.odd_in)} for lw in lowered]
     specs = [lw.spec for lw in lowered]
     return {"manifest.json": json.dumps(
         {"functions": entries, "panel_rules": panel_rules.manifest_entries(specs),

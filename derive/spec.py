@@ -12,7 +12,8 @@ import sympy as sp
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import EFFECTS
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
-from scalebeam_sym.model.moment import DRB, DTH, RB, TH, carreau_ratio, energy_term, moment_term
+from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, carreau_ratio, energy_term, moment_term,
+                                        odd_in)
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
 
 from .rewrites import stable_gradients
@@ -36,6 +37,8 @@ class FunctionSpec:
     doc: str
     #: which effect this function belongs to ("kinematics", "groups" or an effect name)
     family: str
+    #: arguments in which the function is odd, f(−x) = −f(x) (shown symbolically)
+    odd_in: tuple[str, ...] = ()
 
 
 KIN_ARGS = (psi, eta)
@@ -96,7 +99,10 @@ def build_specs() -> list[FunctionSpec]:
             f"Mbar_{name}", args, ((f"Mbar_{name}", substitute_kinematics(moment_term(name))),),
             f"{eff.description}: its M̄ term"
             + (" when engaged (θ ≥ θ0); the caller applies engagement" if eff.engaged_only
-               else ""), name))
+               else ""), name,
+            # the kinematics do not depend on the rate, so the symmetry of the term in the
+            # groups is the symmetry of the generated function
+            odd_in=("psidot",) if odd_in(name, psidot) else ()))
         if eff.kind == "stored":
             specs.append(FunctionSpec(
                 f"U_{name}", args, ((f"U_{name}", substitute_kinematics(energy_term(name))),),

@@ -67,6 +67,22 @@ def moment_term(effect_name: str) -> sp.Expr:
     return to_groups(moment_term_dimensional(effect_name))
 
 
+def is_odd_in(expr: sp.Expr, symbol: sp.Symbol) -> bool:
+    """Whether expr(−x) = −expr(x) in ``symbol``, decided symbolically (False when SymPy
+    cannot show it, and for an expression without the symbol)."""
+    if not expr.has(symbol):
+        return False
+    flipped = expr.subs(symbol, -symbol)
+    return sp.simplify(flipped + expr) == 0
+
+
+@lru_cache(maxsize=None)
+def odd_in(effect_name: str, symbol: sp.Symbol) -> bool:
+    """Whether this effect's M̄ term changes sign with ``symbol`` (the fluid's with ψ̇:
+    then a sine load's falling arc dissipates what its rising arc does)."""
+    return is_odd_in(moment_term(effect_name), symbol)
+
+
 @lru_cache(maxsize=None)
 def energy_term(effect_name: str) -> sp.Expr:
     """Normalized stored energy of a stored effect, in groups and θ (engaged form)."""

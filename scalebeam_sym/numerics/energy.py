@@ -31,7 +31,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..backends import get_backend
+from ..backends import get_backend, manifest
 from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate, integrate_graded
 from .roots import check_overlap, psi_engage, psi_lock
 
@@ -455,8 +455,9 @@ def _sine_branch_distances(be, phi_e, eta, A, om, tau_c, m):
     return ends
 
 
-def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend):
-    """Rising- and falling-quarter Carreau integrals as one batch on graded panels."""
+def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend, falling: bool = True):
+    """Rising- and falling-quarter Carreau integrals as one batch on graded panels (the
+    falling one only with ``falling``; else the rising one stands for both)."""
     u_eta, u_A, u_om, u_tf, u_tc, u_mr, u_m = pars
     near_a, near_b = _sine_branch_distances(be, phi_e, u_eta, u_A, u_om, u_tc, u_m)
     L = np.pi / 2 - phi_e
@@ -468,14 +469,18 @@ def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend):
     far = np.where(np.isfinite(near_b), far, c)
     lo, hi, owner = carreau_panels(phi_e, np.pi / 2, near_a, far, rtol)
     P = phi_e.size
-    signs = np.concatenate([np.ones(P), -np.ones(P)])
-    panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
-              np.concatenate([owner, owner + P]))
 
     def f(phi, eta, A, om, tau_f, tau_c, mu_ratio, m, sign):
         cos = np.cos(phi)
         return be.Mbar_fluid_carreau(A * np.sin(phi), eta, sign * A * om * cos, tau_f,
                                      tau_c, mu_ratio, m) * (sign * A * cos)
+    if not falling:
+        res = integrate(f, phi_e, np.pi / 2, args=(*pars, 1.0), rtol=rtol,
+                        panels=(lo, hi, owner), error="gauss")
+        return res, res
+    signs = np.concatenate([np.ones(P), -np.ones(P)])
+    panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
+              np.concatenate([owner, owner + P]))
     two = tuple(np.concatenate([p, p]) for p in pars) + (signs,)
     a2 = np.concatenate([phi_e, phi_e])
     res = integrate(f, a2, np.pi / 2, args=two, rtol=rtol, panels=panels, error="gauss")
@@ -484,6 +489,14 @@ def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend):
         halves.append(QuadResult(res.value[part], res.error[part], res.converged[part],
                                  res.n_intervals[part], res.n_calls, res.n_evals // 2))
     return halves[0], halves[1]
+
+
+def falling_arc_mirrors_rising(fluid: str) -> bool:
+    """Whether the generated M̄ of ``fluid`` is odd in ψ̇ (derive shows it symbolically
+    and records it in the manifest): then M̄(ψ, −ψ̇)·(−ψ̇) = M̄(ψ, ψ̇)·ψ̇, and a sine
+    load's falling quarter dissipates exactly what its rising quarter does."""
+    entry = next((e for e in manifest() if e["name"] == f"Mbar_fluid_{fluid}"), None)
+    return entry is not None and "psidot" in entry.get("odd_in", [])
 
 
 def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newtonian",
@@ -513,13 +526,15 @@ def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newt
         phi_e = np.where(u_eng, np.arcsin(np.clip(np.nan_to_num(u_pe) / u_A, 0.0, 1.0)),
                          np.pi / 2)
         c = _lock_phase_distance(u_eta, u_A, backend)
+        # one quarter stands for both when the model's M̄_fluid is odd in ψ̇ (as derived)
+        falling = not falling_arc_mirrors_rising(fluid)
         if fluid == "newtonian":
             up = integrate(_sine_integrand(be, fluid, 1.0), phi_e, np.pi / 2, args=pars,
                            rtol=rtol, singular_distance=c)
-            down = integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
-                             rtol=rtol, singular_distance=c)
+            down = (integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
+                              rtol=rtol, singular_distance=c) if falling else up)
         else:
-            up, down = _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend)
+            up, down = _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend, falling)
         # ∫ M̄ ψ̇ dt = ∫ M̄·A cos φ dφ; Newtonian G_s was taken at Ω = τ_f = 1.
         if fluid == "newtonian":
             scale = tau_f * om
@@ -531,8 +546,9 @@ def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newt
             eq, eu = up.error[inv].reshape(shape), down.error[inv].reshape(shape)
         conv = (up.converged & down.converged)[inv].reshape(shape)
         stats = {"distinct_points": int(u_eta.size),
-                 "integrand_calls": up.n_calls + down.n_calls,
-                 "integrand_evals": up.n_evals + down.n_evals}
+                 "integrand_calls": up.n_calls + (down.n_calls if falling else 0),
+                 "integrand_evals": up.n_evals + (down.n_evals if falling else 0),
+                 "falling_quarter": "integrated" if falling else "mirrors the rising one"}
     else:
         raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")
     Wq = np.where(engaged, Wq, 0.0)
