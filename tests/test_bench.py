@@ -128,3 +128,10 @@ def test_published_port_uses_matlab_heaviside():
     psi, psidot = M._published_grid(case, 100)
     assert psi[0] == 0.0 and psidot[0] == case.psidot
     assert np.isfinite(M.published(case)).all()
+
+
+def test_times_print_in_the_unit_their_rounded_value_belongs_to():
+    assert report._fmt_time(9.996e-7) == "1 µs"  # not "1e+03 ns"
+    assert report._fmt_time(999.4e-9) == "999 ns"
+    assert report._fmt_time(1.4e-6) == "1.4 µs"
+    assert report._fmt_time(2.5) == "2.5 s"

@@ -58,10 +58,12 @@ def _fmt_err(e: float) -> str:
 
 
 def _fmt_time(t: float) -> str:
+    # the unit is chosen after rounding to 3 digits: 999.6 ns prints as 1 µs, not 1e+03 ns
+    r = float(f"{t:.3g}")
     for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6), ("ns", 1e-9)):
-        if t >= scale:
-            return f"{t / scale:.3g} {unit}"
-    return f"{t / 1e-9:.3g} ns"
+        if r >= scale:
+            return f"{r / scale:.3g} {unit}"
+    return f"{r / 1e-9:.3g} ns"
 
 
 def to_markdown(res: Results) -> str:
