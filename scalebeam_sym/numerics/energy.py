@@ -272,8 +272,9 @@ def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
     engaged, psi_e = engagement(u_eta, u_th, u_end, backend)
     a = np.where(engaged, psi_e, u_end)
     c = _psi_lock_distinct(u_eta, backend) - u_end
-    res = integrate(lambda x, e: be.Mbar_fluid_newtonian(x, e, 1.0, 1.0), a, u_end,
-                    args=(u_eta,), rtol=rtol, singular_distance=c)
+    # the generated integrand itself (at ψ̇ = τ_f = 1), so that its C panel kernel is used
+    res = integrate(be.Mbar_fluid_newtonian, a, u_end, args=(u_eta, 1.0, 1.0), rtol=rtol,
+                    singular_distance=c)
     shape = np.broadcast_shapes(*(np.shape(x) for x in (eta, theta0, psi_end)))
     out = [np.asarray(v)[inv].reshape(shape) for v in (res.value, res.error, res.converged)]
     return out[0], out[1], out[2], {"distinct_geometries": int(u_eta.size),
