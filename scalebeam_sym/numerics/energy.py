@@ -10,17 +10,21 @@ parameter point) and return arrays; nothing loops over points in Python.
 * Sine ψ = A sin(Ωt): with φ = Ωt, W_D over the loading quarter is
   ∫_{φ_e}^{π/2} M̄_fluid(A sin φ, AΩ cos φ)·A cos φ dφ (Newtonian: τ_f Ω G_s(η, θ0, A)
   with G_s = A² ∫ cos²φ r̄'(A sin φ)² dφ); the unloading quarter is the same integral with
-  ψ̇ → −ψ̇.  RED_quarter = W_q/(U_el(A) + W_q) is the paper's Fig. 7 quantity;
+  ψ̇ → −ψ̇, hence equal to the loading one wherever derive has shown M̄_fluid odd in ψ̇
+  (the manifest's ``odd_in``; then it is not integrated again).
+  RED_quarter = W_q/(U_el(A) + W_q) is the paper's Fig. 7 quantity;
   RED_cycle = W_cycle/(U_el(A) + W_cycle) uses the dissipation of a whole cycle and the
   peak stored energy (the model has no memory, so every cycle dissipates the same).
 
 Integrals start at engagement (ψ_e, φ_e) and use :func:`quadrature.integrate` with the
 mesh graded toward the locking singularity; Carreau integrals start from
-:func:`quadrature.carreau_panels`, graded also toward the branch points of the Carreau
+:func:`quadrature.carreau_panels` (ramps through :func:`quadrature.integrate_graded`,
+one C call per sweep with the C backend), graded also toward the branch points of the Carreau
 factor (distance :func:`carreau_branch_distance` from ψ_e; for a sine also those near
 the quarter point, where ψ̇ → 0), so that a sweep at rtol 1e-10 usually needs a single
 integrand call, with |K15 − G7| as the reported (conservative) error.  Scales that
-never engage (θ0 ≥ θ(ψ_end)) give W_D = 0 and RED = 0 exactly.  :func:`published_trapezoid_red` ports the authors'
+never engage (θ0 ≥ θ(ψ_end)) give W_D = 0 and RED = 0 exactly.
+:func:`published_trapezoid_red` ports the authors'
 method (trapezoid on uniform points, MATLAB heaviside(0) = 0.5) for comparisons.
 """
 from __future__ import annotations

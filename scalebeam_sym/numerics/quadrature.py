@@ -19,6 +19,12 @@ integrand: geometric panels from ``a`` scaled by the distance of the Carreau bra
 the lock beyond ``b``; its panel counts follow from rtol, and :func:`integrate` takes it
 through ``panels`` and refines only the points that miss their tolerance.
 
+:func:`integrate_graded` is the sweep entry point: that mesh and the adaptive rule in one
+call.  Where the integrand is a generated C function it carries a C panel kernel
+(``f.gk15``, used by :func:`integrate` for every round) and a driver (``f.graded``) that
+builds the same mesh point by point and sums per point in C, so a sweep costs one call;
+the points that miss their tolerance are then refined by :func:`integrate`.
+
 Error estimate: Σ|K15 − G7| over the sub-intervals.  This is the error of the 7-point
 Gauss rule, so it bounds the (much smaller) error of the returned 15-point Kronrod value
 from above; it is reported as is (conservative), and ``converged`` says whether it met
