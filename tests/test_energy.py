@@ -183,3 +183,18 @@ if given is not None:
             assert float(e.W_D_error) <= 1e-10 * W
         else:
             assert W == 0.0 and red == 0.0
+
+
+def test_negative_theta0_is_refused_with_the_reason():
+    # a load path starts at ψ = 0 (θ = 0): with θ0 < 0 the scales would start engaged and
+    # pre-stressed; integrating from the (negative) ψ_e would count dissipation off the path
+    from scalebeam_sym.numerics.roots import ModelDomainError
+
+    with pytest.raises(ModelDomainError, match=r"theta0 must be >= 0.*got -0.1"):
+        en.ramp_energy(5.0, -0.1, 1.0, 0.18, K_S, fluid="newtonian", tau_f=TAU_F)
+    with pytest.raises(ModelDomainError, match="theta0 must be >= 0"):
+        en.sine_energy(5.0, np.array([0.0, -0.2]), 0.18, 2.19, K_S, fluid="carreau",
+                       tau_f=TAU_F, tau_c=1.0, mu_ratio=0.01, m=1.2)
+    # without scales θ0 plays no part
+    e = en.ramp_energy(5.0, -0.1, 1.0, 0.18, K_S, fluid=None, scales=False)
+    assert float(e.W_D) == 0.0

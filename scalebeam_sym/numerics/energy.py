@@ -37,7 +37,7 @@ import numpy as np
 
 from ..backends import get_backend, manifest
 from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate, integrate_graded
-from .roots import check_overlap, psi_engage, psi_lock
+from .roots import ModelDomainError, check_overlap, psi_engage, psi_lock
 
 FLUID_MODELS = ("newtonian", "carreau")
 
@@ -299,6 +299,12 @@ def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, ta
         tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
         mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)]
     shape = _common_shape(arrays)
+    if scales and (arrays[1] < 0).any():
+        # A load path starts at ψ = 0, where θ = 0: with θ0 < 0 the scales would start
+        # engaged and pre-stressed, which the energies here (from engagement on) do not model.
+        bad = float(arrays[1][arrays[1] < 0].ravel()[0])
+        raise ModelDomainError(f"theta0 must be >= 0 for the energies (scales engage from "
+                               f"theta = theta0 on, starting at psi = 0), got {bad:g}")
     one_geometry = all(arrays[i].size == 1 for i in (0, 1, 3, 4))  # η, θ0, ψ_end, K_s
     if broadcast:
         arrays = np.broadcast_arrays(*arrays)
