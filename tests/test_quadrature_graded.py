@@ -160,6 +160,15 @@ def test_integrate_rejects_bad_panels_and_error_model():
         integrate(np.exp, 0.0, 1.0, panels=(np.zeros(2), np.ones(2), np.array([0, 1])))
     with pytest.raises(ValueError, match="error"):
         integrate(np.exp, 0.0, 1.0, error="guess")
+    # two points, panels for the first only: the second would silently integrate to 0
+    with pytest.raises(ValueError, match="no part of .* for point 1"):
+        integrate(lambda x, c: c * np.exp(x), 0.0, 1.0, args=(np.array([1.0, 2.0]),),
+                  panels=(np.array([0.0]), np.array([1.0]), np.array([0])))
+    # an empty interval needs no panel
+    r = integrate(lambda x, c: c * np.exp(x), 0.0, np.array([1.0, 0.0]),
+                  args=(np.array([1.0, 2.0]),),
+                  panels=(np.array([0.0]), np.array([1.0]), np.array([0])))
+    assert r.value[1] == 0.0 and r.value[0] == pytest.approx(np.e - 1, rel=1e-14)
 
 
 def test_unique_rows_matches_numpy_unique():

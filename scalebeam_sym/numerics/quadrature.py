@@ -352,6 +352,11 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
                 owner.min() < 0 or owner.max() >= P)):
             raise ValueError("panels must be flat (lo, hi, owner) arrays with owners in "
                              f"[0, {P})")
+        # a point without panels would silently integrate to 0
+        bare = (np.bincount(owner, minlength=P) == 0) & (a != b)
+        if bare.any():
+            raise ValueError(f"panels cover no part of [a, b] for point {int(np.argmax(bare))} "
+                             f"(of {P}): give every point with a != b its panels")
     val, err = _kronrod(f, lo, hi, pars, owner, error)
     n_calls, n_evals = 1, lo.size * 15
     eps = np.finfo(float).eps
