@@ -79,7 +79,7 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
     singles: list[float] = []
     slots: list = []
     keep: list = []
-    n = 1
+    n = None  # entries of the arrays (0 for an empty sweep); 1 when all are single values
     for k, v in enumerate(values):
         if type(v) is float:
             slots.append(len(singles))
@@ -91,11 +91,10 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
             slots.append(len(singles))
             singles.append(float(a.reshape(-1)[0]))
             continue
-        if points:
-            if a.ndim > 1 or (n > 1 and a.size != n):
-                name = names[k] if names else f"argument {k}"
-                raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
-        n = max(n, a.size)
+        if points and (a.ndim > 1 or (n is not None and a.size != n)):
+            name = names[k] if names else f"argument {k}"
+            raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
+        n = a.size if n is None else max(n, a.size)
         keep.append(a)
         slots.append(a)
     base = 0
@@ -106,7 +105,7 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
     out: list = []
     for sl in slots:
         out += [base + 8 * sl, 0] if type(sl) is int else [sl.ctypes.data, 1]
-    return n, keep, out
+    return (1 if n is None else n), keep, out
 
 
 def cache_dir() -> Path:

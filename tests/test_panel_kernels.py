@@ -156,3 +156,27 @@ def test_numpy_backend_takes_the_same_path_without_a_driver(c):
     got_n = Q.integrate_graded(nb.Mbar_fluid_carreau, 0.0, 0.18, near, 0.021, args=PARS)
     # generated NumPy and C evaluators agree to a few ulps (test_generated_accuracy)
     assert np.all(np.abs(got_c.value - got_n.value) <= 1e-13 * np.abs(got_n.value))
+
+
+def test_empty_sweeps_give_empty_results(c):
+    empty = np.zeros(0)
+    r = Q.integrate_graded(c.Mbar_fluid_carreau, 0.0, 0.18, empty, 0.02,
+                           args=(5.0, 1.0, empty, 1.0, 0.01, 1.2))
+    assert r.value.shape == r.error.shape == r.converged.shape == (0,) and r.n_evals == 0
+    value, error, abs_value, panels = c.Mbar_fluid_carreau.graded(
+        0.0, 0.18, empty, 0.02, Q.grading(1e-10), 5.0, 1.0, empty, 1.0, 0.01, 1.2)
+    assert value.size == panels.size == 0
+    # an empty array among per-point arrays of another size is an error, not a bad read
+    with pytest.raises(ValueError, match="expected 1 or 0"):
+        c.Mbar_fluid_carreau.graded(0.0, 0.18, empty, 0.02, Q.grading(1e-10), 5.0, 1.0,
+                                    np.ones(3), 1.0, 0.01, 1.2)
+
+
+@pytest.mark.parametrize("name", ["numpy", "c"])
+def test_empty_energy_sweeps_on_both_backends(name):
+    from scalebeam_sym.numerics import energy as en
+
+    empty = np.zeros(0)
+    kw = dict(fluid="carreau", tau_f=empty, tau_c=empty, mu_ratio=0.01, m=empty, backend=name)
+    assert en.ramp_energy(5.0, 0.0, 1.0, 0.18, 0.178, **kw).RED.shape == (0,)
+    assert en.sine_energy(5.0, 0.0, 0.18, 2.19, 0.178, **kw).RED_cycle.shape == (0,)

@@ -414,11 +414,11 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
     if not (1e-15 <= rtol < 1):
         raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
     arrays = [np.asarray(x, float) for x in (a, b, near, far, *args)]
-    n = max(x.size for x in arrays)
-    if all(x.size == 1 for x in arrays):
+    sizes = {x.size for x in arrays if x.size != 1}
+    if not sizes:
         shape = np.broadcast_shapes(*(x.shape for x in arrays))
-    elif all(x.size == 1 or (x.ndim == 1 and x.size == n) for x in arrays):
-        shape = (n,)  # 1-D points with shared values: the driver's strides take them as given
+    elif len(sizes) == 1 and all(x.size == 1 or x.ndim == 1 for x in arrays):
+        shape = (sizes.pop(),)  # 1-D points and shared values: the driver takes them as given
     else:
         shape = np.broadcast_shapes(*(x.shape for x in arrays))
         arrays = [np.broadcast_to(x, shape).reshape(-1) for x in arrays]
