@@ -220,7 +220,7 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         if n and int(owner.min()) < 0:
             raise ValueError("owner must be non-negative")
         for name, p in zip(entry["parameters"], pars):
-            if 1 < np.size(p) <= top:
+            if np.size(p) != 1 and np.size(p) <= top:  # an empty array too: no bad reads
                 raise ValueError(f"parameter {name} has {np.size(p)} entries; owners reach "
                                  f"{top}")
         _, keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars],

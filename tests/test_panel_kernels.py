@@ -73,6 +73,8 @@ def test_gk15_kernel_rejects_bad_arguments(c):
         c.Mbar_fluid_newtonian.gk15(lo, hi, owner, 5.0, 1.0, np.ones(2))
     with pytest.raises(ValueError, match="non-negative"):
         c.Mbar_fluid_newtonian.gk15(lo, hi, np.array([-1]), 5.0, 1.0, 0.2)
+    with pytest.raises(ValueError, match="has 0 entries"):
+        c.Mbar_fluid_newtonian.gk15(lo, hi, np.array([0]), 5.0, 1.0, np.zeros(0))
     with pytest.raises(TypeError, match="3 parameters"):
         c.Mbar_fluid_newtonian.gk15(lo, hi, np.array([0]), 5.0, 1.0)
 
