@@ -198,3 +198,14 @@ def test_negative_theta0_is_refused_with_the_reason():
     # without scales θ0 plays no part
     e = en.ramp_energy(5.0, -0.1, 1.0, 0.18, K_S, fluid=None, scales=False)
     assert float(e.W_D) == 0.0
+
+
+def test_carreau_sweep_over_tau_f_alone_integrates_every_point(backend):
+    # only τ_f varies: the branch distance (from τ_c, m, ψ̇) is one shared value, yet every
+    # point needs its own mesh; W_D is linear in τ_f for a fixed rheology
+    tf = np.array([0.1, 0.2, 0.3])
+    kw = dict(fluid="carreau", tau_c=100.0, mu_ratio=0.01, m=1.25, backend=backend.name)
+    e = en.ramp_energy(5.0, 0.0, 1.0, 0.18, K_S, tau_f=tf, **kw)
+    one = en.ramp_energy(5.0, 0.0, 1.0, 0.18, K_S, tau_f=1.0, **kw)
+    assert e.converged.all() and float(one.W_D) > 0
+    np.testing.assert_allclose(e.W_D, tf * float(one.W_D), rtol=1e-14)

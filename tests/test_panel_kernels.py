@@ -182,3 +182,16 @@ def test_empty_energy_sweeps_on_both_backends(name):
     kw = dict(fluid="carreau", tau_f=empty, tau_c=empty, mu_ratio=0.01, m=empty, backend=name)
     assert en.ramp_energy(5.0, 0.0, 1.0, 0.18, 0.178, **kw).RED.shape == (0,)
     assert en.sine_energy(5.0, 0.0, 0.18, 2.19, 0.178, **kw).RED_cycle.shape == (0,)
+
+
+def test_two_dimensional_batches_refine_alike_on_both_paths(c):
+    # a (2, 3) batch from broadcasting, starting on a mesh that misses rtol at most points:
+    # the C driver's refinement and the NumPy path give the same shape, values and flags
+    tc, m = np.array([[1.25e4], [1.25e6]]), np.array([[0.05, 3.0, 1.0]])
+    args = (5.0, 1.0, 0.22, tc, 0.01, m)
+    got = Q.integrate_graded(c.Mbar_fluid_carreau, 0.0, 0.18, np.inf, 0.021, args=args)
+    ref = Q.integrate_graded(get_backend("numpy").Mbar_fluid_carreau, 0.0, 0.18, np.inf,
+                             0.021, args=args)
+    assert got.value.shape == ref.value.shape == (2, 3) and got.n_calls > 1
+    assert got.converged.all() and ref.converged.all()
+    assert np.all(np.abs(got.value - ref.value) <= 1e-13 * np.abs(ref.value))

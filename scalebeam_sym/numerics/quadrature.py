@@ -113,6 +113,25 @@ def _as_batch(a, b, args, keep_scalars: bool = False
     return flat[0], flat[1], flat[2:], shape
 
 
+def _points(*values) -> tuple[tuple, list[np.ndarray]]:
+    """(batch shape, values as 1-D arrays of size 1 or P): a sweep over the fluid keeps its
+    shared values (a, b, the lock distance, the geometry) single, which spares copies and
+    most of the work per point; other broadcastable shapes are broadcast and flattened."""
+    arrays = [np.asarray(v, float) for v in values]
+    sizes = {x.size for x in arrays if x.size != 1}
+    if not sizes:
+        return np.broadcast_shapes(*(x.shape for x in arrays)), [x.reshape(1) for x in arrays]
+    if len(sizes) == 1 and all(x.size == 1 or x.ndim == 1 for x in arrays):
+        return (sizes.pop(),), [x.reshape(-1) for x in arrays]
+    shape = np.broadcast_shapes(*(x.shape for x in arrays))  # raises if incompatible
+    return shape, [np.broadcast_to(x, shape).reshape(-1) for x in arrays]
+
+
+def _check_rtol(rtol: float) -> None:
+    if not (1e-15 <= rtol < 1):
+        raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
+
+
 def fixed_gauss(f: Callable, a, b, n: int = 20, args: tuple = ()) -> np.ndarray:
     """∫_a^b f with the n-point Gauss–Legendre rule, one call on a (points × n) array."""
     a, b, pars, shape = _as_batch(a, b, args)
@@ -179,17 +198,10 @@ def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
     refinement), so fewer digits cost fewer panels.  Panel counts differ per point: the
     result is flat, owner = point index.
     """
-    # 1-D, each of size 1 or P (a sweep over the fluid shares a, b and far: those stay
-    # single values and broadcast, which spares a copy and most of the work per point)
-    arrays = [np.asarray(v, float) for v in (a, b, near, far)]
-    P = max(x.size for x in arrays)
-    if any(x.size not in (1, P) or (x.size == P and x.ndim > 1) for x in arrays):
-        shape = np.broadcast_shapes(*(x.shape for x in arrays))  # raises if incompatible
-        arrays = [np.broadcast_to(x, shape) for x in arrays]
-        P = math.prod(shape)
+    shape, (a, b, near, far) = _points(a, b, near, far)
+    P = math.prod(shape)
     if P == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0, np.intp)
-    a, b, near, far = (x.reshape(-1) for x in arrays)
     q, r, first, split, share = grading(rtol, first, split)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         L = b - a
@@ -331,8 +343,7 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
     G7); "quadpack" reports QUADPACK's qk15 estimate (|K15 − G7| scaled by
     (200|K15 − G7|/resasc)^1.5), closer to the K15 error itself.
     """
-    if not (1e-15 <= rtol < 1):
-        raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
+    _check_rtol(rtol)
     if error not in ERROR_MODELS:
         raise ValueError(f"error must be one of {ERROR_MODELS}, got {error!r}")
     a, b, pars, shape = _as_batch(a, b, args, keep_scalars=True)
@@ -403,39 +414,29 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
     """∫_a^b f(x, *args) dx per point, from carreau_panels' mesh, refined where needed.
 
     The same result as ``integrate(f, a, b, args=args, rtol=rtol, panels=carreau_panels(a,
-    b, near, far, rtol))``.  When ``f`` carries a generated C driver (``f.graded``), the
-    starting mesh is built and integrated point by point in one C call, and only the
-    points that miss their tolerance go through :func:`integrate`.
+    b, near, far, rtol))`` with one mesh for every point of the broadcast batch.  When
+    ``f`` carries a generated C driver (``f.graded``), the starting mesh is built and
+    integrated point by point in one C call, and only the points that miss their
+    tolerance go through :func:`integrate`.
     """
+    _check_rtol(rtol)
+    shape, arrays = _points(a, b, near, far, *args)
+    P = math.prod(shape)
     driver = getattr(f, "graded", None)
     if driver is None:
-        return integrate(f, a, b, args=args, rtol=rtol, atol=atol,
-                         panels=carreau_panels(a, b, near, far, rtol), error="gauss")
-    if not (1e-15 <= rtol < 1):
-        raise ValueError(f"rtol must be in [1e-15, 1), got {rtol!r}")
-    arrays = [np.asarray(x, float) for x in (a, b, near, far, *args)]
-    sizes = {x.size for x in arrays if x.size != 1}
-    if not sizes:
-        shape = np.broadcast_shapes(*(x.shape for x in arrays))
-    elif len(sizes) == 1 and all(x.size == 1 or x.ndim == 1 for x in arrays):
-        shape = (sizes.pop(),)  # 1-D points and shared values: the driver takes them as given
-    else:
-        shape = np.broadcast_shapes(*(x.shape for x in arrays))
-        arrays = [np.broadcast_to(x, shape).reshape(-1) for x in arrays]
+        res = _on_panels(f, P, arrays, rtol, atol)
+        return QuadResult(*(v.reshape(shape) for v in (res.value, res.error, res.converged,
+                                                       res.n_intervals)),
+                          res.n_calls, res.n_evals)
     value, error, abs_value, panels = driver(*arrays[:4], grading(rtol), *arrays[4:])
-    tol = np.maximum(atol, rtol * np.abs(value))
-    converged = error <= tol
+    converged, _ = _met(value, error, rtol, atol, lambda: abs_value)
     n_calls, n_evals = 1, 15 * int(panels.sum())  # corrected below if a mesh did not fit
     if not converged.all():
-        # round-off floor, as in _judge; then refine what is left on the NumPy-driven path
-        floor = 50 * np.finfo(float).eps * abs_value
-        converged |= (error <= floor) & np.isfinite(error)
-    if not converged.all():
+        # refine what is left on the NumPy-driven path
         redo = np.flatnonzero(~converged)
         n_evals += 15 * int(np.count_nonzero(panels < 0))  # the −1 of each unfitted mesh
-        sub = [np.broadcast_to(x, shape).reshape(-1)[redo] for x in arrays]
-        res = integrate(f, sub[0], sub[1], args=tuple(sub[4:]), rtol=rtol, atol=atol,
-                        panels=carreau_panels(*sub[:4], rtol), error="gauss")
+        res = _on_panels(f, redo.size, [np.broadcast_to(x, (P,))[redo] for x in arrays],
+                         rtol, atol)
         value[redo], error[redo], converged[redo] = res.value, res.error, res.converged
         panels[redo] = res.n_intervals
         n_calls += res.n_calls
@@ -444,17 +445,35 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
                       panels.reshape(shape), n_calls, n_evals)
 
 
+def _on_panels(f: Callable, P: int, arrays: list, rtol: float, atol: float) -> QuadResult:
+    """integrate() of P points from carreau_panels' mesh; ``arrays`` = (a, b, near, far,
+    *args), each of size 1 or P.  near carries the batch into the mesh (one panel set per
+    point even where it is shared) and a into integrate(); b and far stay shared."""
+    a, b, near, far, *args = arrays
+    panels = carreau_panels(a, b, np.broadcast_to(near, (P,)), far, rtol)
+    return integrate(f, np.broadcast_to(a, (P,)), b, args=tuple(args), rtol=rtol, atol=atol,
+                     panels=panels, error="gauss")
+
+
 def _judge(owner, val, err, P: int, rtol: float, atol: float):
     """Per-owner totals, error sums, tolerances and whether each met its tolerance."""
     total = np.bincount(owner, val, minlength=P)
     total_err = np.bincount(owner, err, minlength=P)
+    converged, tol = _met(total, total_err, rtol, atol,
+                          lambda: np.bincount(owner, np.abs(val), minlength=P))
+    return total, total_err, converged, tol
+
+
+def _met(total, total_err, rtol: float, atol: float, abs_sum: Callable[[], np.ndarray]):
+    """(converged, tol) per point: the error within max(atol, rtol·|total|), or at the
+    round-off floor 50 eps·Σ|panel values| (``abs_sum``, evaluated only when needed)."""
     tol = np.maximum(atol, rtol * np.abs(total))
     converged = total_err <= tol
     if not converged.all():
-        # Round-off floor: an error at the level of summation noise cannot shrink further.
-        floor = 50 * np.finfo(float).eps * np.bincount(owner, np.abs(val), minlength=P)
+        # an error at the level of summation noise cannot shrink further
+        floor = 50 * np.finfo(float).eps * abs_sum()
         converged |= (total_err <= floor) & np.isfinite(total_err)
-    return total, total_err, converged, tol
+    return converged, tol
 
 
 def trapezoid(y, x, axis: int = -1) -> np.ndarray:
