@@ -497,28 +497,10 @@ class CBackend:
                 src.append("    }")
             src += ["}", ""]
             src += [array + " {"] + self._array_body(lw) + ["}", ""]
-        rules = panel_rules.integrands([lw.spec for lw in lowered])
-        if rules:
-            src += panel_rules.constants()
-            head += ["/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:",
-                     " * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err)"
-                     " */"]
-        for s in rules:
-            head += [panel_rules.signature(s, self.config.prefix) + ";", ""]
-            src += panel_rules.kernel(s, self.config.prefix)
-        if rules:
-            src += panel_rules.mesh_source()
-            head += ["/* Graded starting meshes (quadrature.carreau_panels) and the per-point",
-                     " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
-                     " * par, par_stride, ..., value, error, abs_value, panels) */",
-                     "void sb_graded_mesh_array(long P, const double *a, long a_stride, "
-                     "const double *b, long b_stride, const double *near, long near_stride, "
-                     "const double *far, long far_stride, const double *opt, double *bp, "
-                     "int64_t *panels);", ""]
-        for s in rules:
-            head += [panel_rules.driver_signature(s, self.config.prefix) + ";", ""]
-            src += panel_rules.driver(s, self.config.prefix)
-        head += [f"#endif /* {guard} */"]
+        h, c = panel_rules.render(panel_rules.integrands([lw.spec for lw in lowered]),
+                                  self.config.prefix)
+        head += h + [f"#endif /* {guard} */"]
+        src += c
         return {self.config.header_name: "\n".join(head) + "\n",
                 self.config.source_name: "\n".join(src)}
 

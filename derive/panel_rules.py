@@ -130,6 +130,13 @@ DRIVER_BLOCK = 1024
 MESH_OPTIONS = ("q", "r", "first", "split", "share")
 
 
+#: the exported mesh table function (the header declares it with the same text)
+MESH_ARRAY_SIGNATURE = (
+    "void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, "
+    "long b_stride, const double *near, long near_stride, const double *far, "
+    "long far_stride, const double *opt, double *bp, int64_t *panels)")
+
+
 def mesh_source() -> list[str]:
     """C of the graded mesh (the rule of quadrature.carreau_panels, one point at a time)."""
     return [
@@ -178,10 +185,7 @@ def mesh_source() -> list[str]:
         "}",
         "",
         "/* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */",
-        "void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b,",
-        "                          long b_stride, const double *near, long near_stride,",
-        "                          const double *far, long far_stride, const double *opt,",
-        "                          double *bp, int64_t *panels) {",
+        MESH_ARRAY_SIGNATURE + " {",
         "    for (long p = 0; p < P; ++p) {",
         "        panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],",
         "                                   far[p*far_stride], opt, bp + p*SB_MESH_MAX);",
@@ -207,15 +211,17 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
     its panels through the kernel, in blocks of panels of many points."""
     pars = [a.name for a in spec.args[1:]]
     par_args = ", ".join(f"{p}, {p}_stride" for p in pars)
-    flush = [
-        f"            {prefix}{kernel_name(spec)}(sb_n, sb_lo, sb_hi, sb_own, {par_args}, "
-        "sb_k15, sb_err);",
-        "            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {",
-        "                value[sb_own[sb_j]] += sb_k15[sb_j];",
-        "                error[sb_own[sb_j]] += sb_err[sb_j];",
-        "                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);",
-        "            }",
-        "            sb_n = 0;"]
+
+    def flush(ind: str) -> list[str]:
+        # the block's panels through the kernel, summed into their points
+        return [f"{ind}{prefix}{kernel_name(spec)}(sb_n, sb_lo, sb_hi, sb_own, {par_args}, "
+                "sb_k15, sb_err);",
+                f"{ind}for (long sb_j = 0; sb_j < sb_n; ++sb_j) {{",
+                f"{ind}    value[sb_own[sb_j]] += sb_k15[sb_j];",
+                f"{ind}    error[sb_own[sb_j]] += sb_err[sb_j];",
+                f"{ind}    abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);",
+                f"{ind}}}",
+                f"{ind}sb_n = 0;"]
     return [
         f"/* ∫_a^b {spec.name} d{spec.args[0].name} per point on its graded starting mesh",
         " * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|",
@@ -240,7 +246,7 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
         "            error[sb_p] = INFINITY;",
         "            continue;",
         "        }",
-        f"        if (sb_n + sb_np > {DRIVER_BLOCK}) {{"] + flush + [
+        f"        if (sb_n + sb_np > {DRIVER_BLOCK}) {{"] + flush(" " * 12) + [
         "        }",
         "        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {",
         "            sb_lo[sb_n] = sb_bp[sb_k];",
@@ -249,7 +255,7 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
         "            ++sb_n;",
         "        }",
         "    }",
-        "    if (sb_n > 0) {"] + [ln[4:] for ln in flush] + [
+        "    if (sb_n > 0) {"] + flush(" " * 8) + [
         "    }",
         "}", ""]
 
@@ -259,3 +265,24 @@ def driver_manifest_entries(specs) -> list[dict]:
              "parameters": [a.name for a in s.args[1:]], "rule": RULE,
              "mesh_options": list(MESH_OPTIONS), "mesh_max": MESH_MAX}
             for s in integrands(specs)]
+
+
+def render(rules: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]]:
+    """(header lines, source lines) of every kernel, the mesh and every driver."""
+    if not rules:
+        return [], []
+    head = ["/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:",
+            " * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */"]
+    src = constants()
+    for s in rules:
+        head += [signature(s, prefix) + ";", ""]
+        src += kernel(s, prefix)
+    src += mesh_source()
+    head += ["/* Graded starting meshes (quadrature.carreau_panels) and the per-point",
+             " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
+             " * par, par_stride, ..., value, error, abs_value, panels) */",
+             MESH_ARRAY_SIGNATURE + ";", ""]
+    for s in rules:
+        head += [driver_signature(s, prefix) + ";", ""]
+        src += driver(s, prefix)
+    return head, src

@@ -4410,10 +4410,7 @@ static long sb_graded_mesh(double a, double b, double near, double far,
 }
 
 /* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */
-void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b,
-                          long b_stride, const double *near, long near_stride,
-                          const double *far, long far_stride, const double *opt,
-                          double *bp, int64_t *panels) {
+void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, double *bp, int64_t *panels) {
     for (long p = 0; p < P; ++p) {
         panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],
                                    far[p*far_stride], opt, bp + p*SB_MESH_MAX);

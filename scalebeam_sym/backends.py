@@ -68,6 +68,12 @@ def graded_drivers() -> list[dict]:
     return _manifest().get("graded_drivers", [])
 
 
+def _check_arity(name: str, expected, got: int, what: str = "arguments") -> None:
+    if got != len(expected):
+        raise TypeError(f"{name}() takes {len(expected)} {what} ({', '.join(expected)}), "
+                        f"got {got}")
+
+
 def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
     """(n, keep, [address, stride, ...]) of the arguments of one C call.
 
@@ -177,9 +183,7 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     fn.restype = None
 
     def call(*args):
-        if len(args) != nargs:
-            raise TypeError(f"{entry['name']}() takes {nargs} arguments "
-                            f"({', '.join(entry['args'])}), got {len(args)}")
+        _check_arity(entry["name"], entry["args"], len(args))
         arrs = [_as_double(a) for a in args]
         shape = np.broadcast_shapes(*(a.shape for a in arrs))
         size = math.prod(shape)
@@ -208,9 +212,7 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     fn.restype = None
 
     def call(lo, hi, owner, *pars):
-        if len(pars) != npar:
-            raise TypeError(f"{entry['name']}() takes {npar} parameters "
-                            f"({', '.join(entry['parameters'])}), got {len(pars)}")
+        _check_arity(entry["name"], entry["parameters"], len(pars), "parameters")
         lo, hi = (np.ascontiguousarray(v, dtype=np.float64) for v in (lo, hi))
         owner = np.ascontiguousarray(owner, dtype=np.int64)
         n = lo.size
@@ -248,9 +250,7 @@ def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     n_opt = len(entry["mesh_options"])
 
     def call(a, b, near, far, options, *pars):
-        if len(pars) != npar:
-            raise TypeError(f"{entry['name']}() takes {npar} parameters "
-                            f"({', '.join(entry['parameters'])}), got {len(pars)}")
+        _check_arity(entry["name"], entry["parameters"], len(pars), "parameters")
         values = (a, b, near, far, *pars)
         if len(options) != n_opt:
             raise ValueError(f"options must be ({', '.join(entry['mesh_options'])})")
@@ -302,9 +302,12 @@ def _c_backend() -> SimpleNamespace:
     for rule in panel_rules():
         # the integrand carries its kernel: quadrature.integrate uses it when present
         getattr(ns, rule["integrand"]).gk15 = _c_panel_rule(lib, rule)
-    for drv in graded_drivers():
+    drivers = graded_drivers()
+    for drv in drivers:
         getattr(ns, drv["integrand"]).graded = _c_graded(lib, drv)
-        ns.graded_mesh = _c_graded_mesh(lib, drv["mesh_max"])
+    if drivers:
+        # one mesh builder serves every driver
+        ns.graded_mesh = _c_graded_mesh(lib, drivers[0]["mesh_max"])
     ns.name = "c"
     return ns
 

@@ -243,8 +243,7 @@ def run_sweep_sizes(res: Results) -> None:
     has a fixed cost, so the speedup over a per-point loop grows with the sweep."""
     cfg = res.config
     base = next((c for c in integration_cases(cfg) if c.name == "ramp"), None)
-    ramp = res.find("integration", "ramp", "default (adaptive GK15)", "rtol 1e-10")
-    if base is None or ramp is None:
+    if base is None:  # the ramp case was not selected (and so not run)
         return
     progress(f"ramp sweep at sizes {', '.join(map(str, SWEEP_SIZES))}")
     refs = None
@@ -257,8 +256,7 @@ def run_sweep_sizes(res: Results) -> None:
             # the ramp case's own when it has the same end points
             same = (tf[0] == base.tau_f[0] and tf[-1] == base.tau_f[-1]
                     and m[0] == base.m[0] and m[-1] == base.m[-1])
-            refs = (res.references["ramp"][[0, -1]] if same and "ramp" in res.references
-                    else case_reference(case))
+            refs = res.references["ramp"][[0, -1]] if same else case_reference(case)
         t, out = best_time(lambda: M.default(case, 1e-10), cfg.repeats)
         err = _rel_err([out[0], out[-1]], refs)
         res.add(Row("integration", "ramp", "default (adaptive GK15)",
