@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 import difflib
-import os
-import tempfile
 from pathlib import Path
+
+from scalebeam_sym.io import atomic_write
 
 
 def compare_or_update_directory(expected: dict[str, str], directory: Path,
@@ -36,18 +36,5 @@ def compare_or_update_directory(expected: dict[str, str], directory: Path,
             first = next((ln for ln in diff[2:] if ln[:1] in "+-"), "")
             problems.append(f"changed file: {name} ({changed} lines differ; first: {first[:100]})")
         if update:
-            _atomic_write(path, text)
+            atomic_write(path, text)
     return problems
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise

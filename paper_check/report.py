@@ -11,10 +11,10 @@ from __future__ import annotations
 import base64
 import html
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from scalebeam_sym.io import atomic_write
 
 from .claims import ClaimResult
 from .figures import PanelResult
@@ -199,26 +199,12 @@ def _inline(text: str) -> str:
     return t
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write atomically (temp file + os.replace)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name + ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_report(out_dir: Path, eqs, panels, claims, quick: bool = False) -> Path:
     """report.md and report.html (+ the panels' PNG/CSV already in ``out_dir``)."""
     out_dir = Path(out_dir)
     md = markdown(eqs, panels, claims, quick)
-    write_text(out_dir / "report.md", md)
-    write_text(out_dir / "report.html", to_html(md, out_dir))
+    atomic_write(out_dir / "report.md", md)
+    atomic_write(out_dir / "report.html", to_html(md, out_dir))
     return out_dir / "report.md"
 
 

@@ -7,25 +7,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
+from ..io import atomic_write
 from .runner import Results
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _clean(x):
@@ -135,9 +120,9 @@ def write(res: Results, out_dir: Path, plot: bool = True) -> list[Path]:
     """bench.json, bench.md and (with ``plot``) bench.png in ``out_dir``, atomically."""
     out_dir = Path(out_dir)
     paths = [out_dir / "bench.json", out_dir / "bench.md"]
-    _atomic_write_bytes(paths[0], to_json(res).encode("utf-8"))
-    _atomic_write_bytes(paths[1], to_markdown(res).encode("utf-8"))
+    atomic_write(paths[0], to_json(res))
+    atomic_write(paths[1], to_markdown(res))
     if plot:
         paths.append(out_dir / "bench.png")
-        _atomic_write_bytes(paths[2], plot_png(res))
+        atomic_write(paths[2], plot_png(res))
     return paths
