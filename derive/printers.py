@@ -7,8 +7,6 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 
-from .fast_forms import FastCall
-
 
 class ScalebeamNumPyPrinter(NumPyPrinter):
     """NumPy printer: Heaviside with an explicit H(0), integer powers as products, 1/x

@@ -21,8 +21,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
-import tempfile
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -32,6 +30,7 @@ from typing import Any, Callable
 import numpy as np
 
 from scalebeam_sym.backends import get_backend
+from scalebeam_sym.io import atomic_write
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.scene import load_scene
 
@@ -535,19 +534,6 @@ def compute_panel(panel_id: str, quick: bool = False) -> PanelResult:
 
 
 # ------------------------------------------------------------------------ output
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name + ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def panel_csv(res: PanelResult) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -586,14 +572,12 @@ def panel_png(res: PanelResult, dpi: int = 110) -> bytes:
         fig.colorbar(cs, ax=ax, label="RED (computed)")
         if pub is not None:
             lv = np.linspace(np.nanmin(pub), np.nanmax(pub), 8)[1:-1]
-            c2 = ax.contour(gx, gy, pub, levels=lv, colors="w", linewidths=1.2,
-                            linestyles="--")
+            ax.contour(gx, gy, pub, levels=lv, colors="w", linewidths=1.2, linestyles="--")
             c3 = ax.contour(gx, gy, z, levels=lv, colors="k", linewidths=0.8)
             ax.clabel(c3, fmt="%.2g", fontsize=7)
             ax.plot([], [], "w--", label="published (same levels)")
             ax.plot([], [], "k-", label="computed")
             ax.legend(loc="lower right", fontsize=7, facecolor="0.6")
-            del c2
         if res.log:
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -636,8 +620,8 @@ def write_panel(res: PanelResult, out_dir: Path) -> None:
     """PNG and CSV of a panel, written atomically into ``out_dir``."""
     out_dir = Path(out_dir)
     png, csv_path = out_dir / f"{res.id}.png", out_dir / f"{res.id}.csv"
-    _atomic_write(png, panel_png(res))
-    _atomic_write(csv_path, panel_csv(res).encode())
+    atomic_write(png, panel_png(res))
+    atomic_write(csv_path, panel_csv(res))
     res.png, res.csv = png.name, csv_path.name
 
 
