@@ -46,7 +46,7 @@ import numpy as np
 
 from .errors import InputError, register_user_error
 from .model.effects import EFFECTS
-from .symbols import PARAMS
+from .symbols import PARAMS, in_interval, interval_text
 
 
 class SceneError(InputError):
@@ -80,18 +80,10 @@ class Key:
     def range_text(self) -> str:
         if self.kind in ("str", "strlist"):
             return "one of " + ", ".join(repr(c) for c in self.choices)
-        lo = "(" if self.lower_open else "["
-        hi = ")" if self.upper_open else "]"
-        f = lambda x: "inf" if x == math.inf else ("-inf" if x == -math.inf else f"{x:g}")  # noqa: E731
-        return f"{lo}{f(self.lower)}, {f(self.upper)}{hi}"
+        return interval_text(self.lower, self.upper, self.lower_open, self.upper_open)
 
     def contains(self, value) -> np.ndarray:
-        v = np.asarray(value, float)
-        ok = np.isfinite(v)
-        with np.errstate(invalid="ignore"):
-            ok &= (v > self.lower) if self.lower_open else (v >= self.lower)
-            ok &= (v < self.upper) if self.upper_open else (v <= self.upper)
-        return ok
+        return in_interval(value, self.lower, self.upper, self.lower_open, self.upper_open)
 
 
 def _from_param(table: str, name: str, **override) -> Key:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 
@@ -33,16 +34,11 @@ class Param:
         return SYMBOLS[self.name]
 
     def range_text(self) -> str:
-        lo = "(" if self.lower_open else "["
-        hi = ")" if self.upper_open else "]"
-        return f"{lo}{_fmt(self.lower)}, {_fmt(self.upper)}{hi}"
+        return interval_text(self.lower, self.upper, self.lower_open, self.upper_open)
 
     def contains(self, value: float) -> bool:
-        if not math.isfinite(value):
-            return False
-        lo_ok = value > self.lower if self.lower_open else value >= self.lower
-        hi_ok = value < self.upper if self.upper_open else value <= self.upper
-        return lo_ok and hi_ok
+        return bool(in_interval(value, self.lower, self.upper, self.lower_open,
+                                self.upper_open))
 
 
 def _fmt(x: float) -> str:
@@ -51,6 +47,22 @@ def _fmt(x: float) -> str:
     if x == -math.inf:
         return "-inf"
     return f"{x:g}"
+
+
+def interval_text(lower: float, upper: float, lower_open: bool, upper_open: bool) -> str:
+    """The interval as users read it in error messages: "(0, inf)", "[0, 1.5708]"."""
+    return (f"{'(' if lower_open else '['}{_fmt(lower)}, {_fmt(upper)}"
+            f"{')' if upper_open else ']'}")
+
+
+def in_interval(value, lower: float, upper: float, lower_open: bool, upper_open: bool):
+    """Elementwise: value finite and within the interval (open or closed at each end)."""
+    v = np.asarray(value, float)
+    ok = np.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        ok &= (v > lower) if lower_open else (v >= lower)
+        ok &= (v < upper) if upper_open else (v <= upper)
+    return ok
 
 
 INF = math.inf
