@@ -16,7 +16,6 @@ relative error estimate of the integrated quantities (``errors`` has the absolut
 """
 from __future__ import annotations
 
-import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -93,11 +92,16 @@ class Result:
     def to_csv(self) -> str:
         """The curves as CSV: one header row of names, one row per sample."""
         names = list(self.curves)
-        cols = np.column_stack([np.asarray(self.curves[n], float) for n in names])
-        buf = io.StringIO()
-        buf.write(",".join(names) + "\n")
-        np.savetxt(buf, cols, delimiter=",", fmt="%.17g")
-        return buf.getvalue()
+        return csv_text(names, [self.curves[n] for n in names])
 
 
-__all__ = ["Result", "jsonable"]
+def csv_text(names, columns) -> str:
+    """CSV of equal-length columns: a header row of names, then one row per sample, every
+    number with 17 significant digits (round-trips a float64)."""
+    rows = [",".join(names)]
+    cols = [np.asarray(c, float).ravel() for c in columns]
+    rows += [",".join(f"{x:.17g}" for x in row) for row in np.column_stack(cols)]
+    return "\n".join(rows) + "\n"
+
+
+__all__ = ["Result", "jsonable", "csv_text"]

@@ -16,7 +16,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..result import jsonable
+from ..result import csv_text, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
 from . import energy as en
 
@@ -128,13 +128,8 @@ class SweepResult:
     def to_csv(self) -> str:
         """One row per grid point: the axis values, then every result."""
         grids = np.meshgrid(*self.axes.values(), indexing="ij")
-        cols = [g.ravel() for g in grids] + [np.asarray(v, float).ravel()
-                                            for v in self.results.values()]
-        names = list(self.axes) + list(self.results)
-        rows = [",".join(names)]
-        for row in np.column_stack(cols):
-            rows.append(",".join(f"{x:.17g}" for x in row))
-        return "\n".join(rows) + "\n"
+        return csv_text(list(self.axes) + list(self.results),
+                        [*grids, *self.results.values()])
 
 
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
