@@ -20,9 +20,7 @@ COMMANDS = {
 }
 
 
-class UserError(Exception):
-    """A mistake in the user's input: printed as one line, exit code 2."""
-
+from .errors import UserError
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own errors: one line, exit 2
@@ -46,15 +44,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .errors import USER_ERRORS
-
     try:
         args = build_parser().parse_args(argv)
         return int(args._run(args) or 0)
-    except (UserError, *USER_ERRORS) as exc:
+    except UserError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"scalebeam: error: {msg}", file=sys.stderr)
-        return 2
+        return exc.exit_code
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:

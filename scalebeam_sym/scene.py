@@ -44,7 +44,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import InputError, register_user_error
+from .errors import InputError
 from .model.effects import EFFECTS
 from .symbols import PARAMS, in_interval, interval_text
 
@@ -52,8 +52,6 @@ from .symbols import PARAMS, in_interval, interval_text
 class SceneError(InputError):
     """An invalid scene: one line naming the key, the value and the valid range."""
 
-
-register_user_error(SceneError)
 
 
 @dataclass(frozen=True)

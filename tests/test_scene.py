@@ -18,7 +18,7 @@ def test_default_scene_is_the_papers_results_case():
     assert v["eta"] == 5.0 and v["psi_end"] == pytest.approx(0.18)
     assert v["K_s"] == pytest.approx(0.1781497, rel=1e-6)
     assert v["tau_f"] == pytest.approx(0.2205882, rel=1e-6)
-    assert issubclass(SceneError, InputError) and SceneError in errors.USER_ERRORS
+    assert issubclass(SceneError, InputError) and issubclass(SceneError, errors.UserError)
 
 
 def test_dict_file_and_text_sources_agree(tmp_path):

@@ -12,14 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import register_user_error
-
-
-class CheckCannotRun(RuntimeError):
-    """The check cannot run at all (a missing runtime): one line, exit 2."""
-
-
-register_user_error(CheckCannotRun)
+from ..errors import CannotRun as CheckCannotRun
 
 PARTS = ("equations", "figures", "claims")
 

@@ -9,15 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..backends import get_backend
+from ..errors import ModelDomainError
 
 #: ψ* where ψcos(ψ/2) peaks (u tan u = 1, u = ψ*/2); every ψ_lock lies in (0, ψ*)
 PSI_PEAK = 1.7206680622262145
 #: max of ψ cos(ψ/2): locking exists iff η ≥ 1/PEAK_VALUE (< 1, so for every η > 1)
 PEAK_VALUE = 1.1221953363806377
-
-
-class ModelDomainError(ValueError):
-    """The mathematics has no answer here (no overlap, no locking, no engagement)."""
 
 
 def _bracketed_newton(f, df, lo, hi, max_iter: int = 200):
