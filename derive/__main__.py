@@ -14,9 +14,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="output directory (default: the checkout's generated/)")
     args = ap.parse_args(argv)
     from .pipeline import GENERATED_DIR, run
+    from .spec import ModelError
 
     out = args.out or GENERATED_DIR
-    problems = run(out, check=args.check)
+    try:
+        problems = run(out, check=args.check)
+    except ModelError as exc:
+        print(f"derive: error: {exc}", file=sys.stderr)
+        return 2
     if args.check:
         if problems:
             print(f"derive --check: {out.name}/ is stale ({len(problems)} files differ):")

@@ -23,9 +23,9 @@ RULE = "gauss-kronrod 7-15"
 
 
 def integrands(specs) -> list[FunctionSpec]:
-    """The specs that get a panel kernel: the fluid's M̄ terms (W_D = ∫ M̄_fluid dψ), whose
-    first argument is the integration variable ψ."""
-    return [s for s in specs if s.name.startswith("Mbar_fluid_") and s.args[0].name == "psi"]
+    """The specs that get a panel kernel: the dissipated effects' M̄ terms (W = ∫ M̄ dψ),
+    whose first argument is the integration variable ψ."""
+    return [s for s in specs if s.integrand and s.args[0].name == "psi"]
 
 
 def kernel_name(spec: FunctionSpec) -> str:
@@ -271,7 +271,7 @@ def render(rules: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]
     """(header lines, source lines) of every kernel, the mesh and every driver."""
     if not rules:
         return [], []
-    head = ["/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:",
+    head = ["/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands:",
             " * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */"]
     src = constants()
     for s in rules:

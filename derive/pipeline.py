@@ -5,7 +5,8 @@ from pathlib import Path
 
 from .backends import BACKENDS, get_backend, lower, manifest
 from .golden import compare_or_update_directory
-from .spec import build_specs
+from .registry import model_manifest
+from .spec import FunctionSpec, ModelError, build_specs
 
 #: the committed output directory (derive/ and generated/ are siblings in the checkout)
 GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
@@ -21,13 +22,23 @@ if __name__ != "scalebeam_generated":
 '''
 
 
+def lower_named(spec: FunctionSpec):
+    """lower(spec), with a failure naming the function it happened in."""
+    try:
+        return lower(spec)
+    except Exception as exc:  # any SymPy failure: say where, keep the cause
+        raise ModelError(f"{spec.name}: cannot lower its expression "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from exc
+
+
 def render_all() -> dict[str, str]:
     """Every generated file's text, by file name."""
-    lowered = [lower(s) for s in build_specs()]
+    specs = build_specs()
+    lowered = [lower_named(s) for s in specs]
     files: dict[str, str] = {"__init__.py": INIT}
     for name in BACKENDS:
         files.update(get_backend(name).render(lowered))
-    files.update(manifest(lowered))
+    files.update(manifest(lowered, model_manifest(specs)))
     return files
 
 

@@ -1,7 +1,9 @@
 """What derive emits: one FunctionSpec per generated function, built from the model.
 
 Every expression here comes out of scalebeam_sym.model; this file only chooses names,
-argument lists and which outputs are fused into one function.
+and which outputs are fused into one function.  Argument lists are read off the
+expressions, and :func:`build_specs` refuses a function whose expression uses a symbol
+beyond its arguments (:class:`ModelError`, naming the function and the symbols).
 """
 from __future__ import annotations
 
@@ -10,13 +12,19 @@ from dataclasses import dataclass
 import sympy as sp
 
 from scalebeam_sym.model import kinematics as kin
-from scalebeam_sym.model.effects import EFFECTS
+from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
+from scalebeam_sym.model.energies import natural_frequency
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
-from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, carreau_ratio, energy_term, moment_term,
-                                        odd_in)
+from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_term, odd_in,
+                                        viscosity_ratio)
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
 
 from .rewrites import stable_gradients
+
+
+class ModelError(Exception):
+    """The model cannot be generated as written (the message names the function)."""
+
 
 #: r̄' and r̄'' in their stable forms (rewrites.hypot_gradient), put in before substitution
 DRBAR = stable_gradients(kin.drbar_dpsi)
@@ -35,13 +43,17 @@ class FunctionSpec:
     args: tuple[sp.Symbol, ...]
     outputs: tuple[tuple[str, sp.Expr], ...]
     doc: str
-    #: which effect this function belongs to ("kinematics", "groups" or an effect name)
+    #: which effect this function belongs to ("kinematics", "groups", "load" or an effect)
     family: str
     #: arguments in which the function is odd, f(−x) = −f(x) (shown symbolically)
     odd_in: tuple[str, ...] = ()
+    #: arguments that enter as a plain factor, f = x·f|_{x=1} (shown symbolically)
+    linear_in: tuple[str, ...] = ()
+    #: whether the function is a dissipation integrand (W = ∫ f dψ): it gets C panel
+    #: kernels and graded-mesh drivers
+    integrand: bool = False
 
 
-KIN_ARGS = (psi, eta)
 #: canonical argument order of generated functions: state first, then groups
 _ARG_CANON = (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m)
 
@@ -53,11 +65,13 @@ def _args_of(expr: sp.Expr) -> tuple[sp.Symbol, ...]:
     return tuple(a for a in _ARG_CANON if a in free) + tuple(extra)
 
 
-def _effect_args(name: str) -> tuple[sp.Symbol, ...]:
-    # Every effect's function takes ψ; kinematic effects also η; engaged ones θ0 only
-    # when the term itself depends on it (the caller applies engagement).
-    args = _args_of(substitute_kinematics(moment_term(name)))
+def _with_psi(args: tuple[sp.Symbol, ...]) -> tuple[sp.Symbol, ...]:
     return args if psi in args else (psi,) + args
+
+
+#: the kinematics' arguments: ψ and whatever parameters the kinematic relation uses
+_KIN_EXPRS = (kin.theta, kin.dtheta_dpsi, kin.rbar, DRBAR, kin.lock_residual)
+KIN_ARGS = _with_psi(_args_of(sp.Add(*_KIN_EXPRS)))
 
 
 def _engagement(expr: sp.Expr) -> sp.Expr:
@@ -77,65 +91,150 @@ def _moment_total(effects: tuple[str, ...]) -> sp.Expr:
     return substitute_kinematics(total)
 
 
+def linear_factors(expr: sp.Expr, args) -> tuple[str, ...]:
+    """Arguments x (other than ψ) with expr = x·g, g free of x: a sweep over x then needs
+    the integral of g once (W_D of a Newtonian film is τ_f ψ̇ ∫ r̄'² dψ)."""
+    out = []
+    for a in args:
+        if a == psi:
+            continue
+        indep, dep = expr.as_independent(a, as_Add=False)
+        if dep == a and not indep.has(a):
+            out.append(a.name)
+    return tuple(out)
+
+
+def branch_structure(term: sp.Expr) -> tuple[sp.Expr, sp.Expr] | None:
+    """(rate, exponent) if the term's only non-polynomial dependence on r̄' is one power
+    (α + β r̄'²)^k, k not a constant integer: it branches where r̄' = ±i/rate, rate =
+    √(β/α), with rate ∝ |ψ̇|.  None otherwise (no branch information: meshes then grade
+    toward the lock only and the adaptive rule resolves the rest)."""
+    pows = {p for p in term.atoms(sp.Pow) if p.base.has(DRB) and not p.exp.is_Integer}
+    if len(pows) != 1:
+        return None
+    (p,) = pows
+    try:
+        poly = sp.Poly(sp.expand(p.base), DRB)
+    except sp.PolynomialError:
+        return None
+    coeffs = dict(zip(poly.monoms(), poly.coeffs()))
+    if set(coeffs) != {(0,), (2,)}:
+        return None
+    alpha, beta = coeffs[(0,)], coeffs[(2,)]
+    if alpha.has(psi) or beta.has(psi):
+        return None
+    rate = sp.sqrt(sp.powsimp(beta / alpha, force=True))
+    # the sine loads scale the rate with the amplitude of ψ̇: rate(ψ̇) = |ψ̇| rate(1)
+    if sp.simplify(rate - sp.Abs(psidot) * rate.subs(psidot, 1)) != 0:
+        return None
+    return rate, p.exp
+
+
+def _checked(spec: FunctionSpec) -> FunctionSpec:
+    """The spec, if its expressions use no symbol beyond its arguments."""
+    free = set().union(*(e.free_symbols for _, e in spec.outputs))
+    extra = sorted(s.name for s in free - set(spec.args))
+    if extra:
+        raise ModelError(f"{spec.name}({', '.join(a.name for a in spec.args)}): its expression "
+                         f"uses {', '.join(extra)} beyond its arguments; add them to the "
+                         "model's argument lists (symbols.py and the registry in "
+                         "model/effects.py)")
+    return spec
+
+
+def _effect_specs(name: str) -> list[FunctionSpec]:
+    eff = EFFECTS[name]
+    term = moment_term(name)
+    expr = substitute_kinematics(term)
+    args = _with_psi(_args_of(expr))
+    dissipated = eff.kind == "dissipated"
+    specs = [FunctionSpec(
+        f"Mbar_{name}", args, ((f"Mbar_{name}", expr),),
+        f"{eff.description}: its M̄ term"
+        + (" when engaged (θ ≥ θ0); the caller applies engagement" if eff.engaged_only
+           else ""), name,
+        # the kinematics do not depend on the rate, so the symmetry of the term in the
+        # groups is the symmetry of the generated function
+        odd_in=("psidot",) if odd_in(name, psidot) else (),
+        linear_in=linear_factors(term, args) if dissipated else (),
+        integrand=dissipated)]
+    if eff.kind == "stored":
+        u = substitute_kinematics(energy_term(name))
+        specs.append(FunctionSpec(
+            f"U_{name}", _with_psi(_args_of(u)), ((f"U_{name}", u),),
+            f"{eff.description}: normalized stored energy Ū"
+            + (" when engaged" if eff.engaged_only else ""), name))
+    if dissipated:
+        branch = branch_structure(term)
+        if branch is not None:
+            for what, e in zip(("branch_rate", "branch_exponent"), branch):
+                specs.append(FunctionSpec(
+                    f"{what}_{name}", _args_of(e) or (psidot,), ((f"{what}_{name}", e),),
+                    ("rate c of the branch points r̄' = ±i/c of " if what == "branch_rate"
+                     else "exponent k of the branching power (α + β r̄'²)^k of ")
+                    + f"the {name} term", name))
+    if eff.viscosity is not None:
+        ratio = substitute_kinematics(viscosity_ratio(name))
+        label = eff.variant or name
+        specs.append(FunctionSpec(
+            f"viscosity_ratio_{label}", _with_psi(_args_of(ratio)),
+            ((f"viscosity_ratio_{label}", ratio),),
+            f"{label} μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ", name))
+    return specs
+
+
 def build_specs() -> list[FunctionSpec]:
+    """Every generated function, in a fixed order; raises ModelError on an inconsistent
+    model."""
     specs = [
-        _kinematic("theta", kin.theta, "scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad]"),
+        _kinematic("theta", kin.theta, "scale angle θ(ψ) [rad]"),
         _kinematic("dtheta_dpsi", kin.dtheta_dpsi, "∂θ/∂ψ"),
         _kinematic("d2theta_dpsi2", kin.d2theta_dpsi2, "∂²θ/∂ψ²"),
         _kinematic("rbar", kin.rbar, "sliding distance r̄ = r/l, r = |OE|"),
         _kinematic("drbar_dpsi", DRBAR, "∂r̄/∂ψ (= ṙ̄/ψ̇)"),
         _kinematic("d2rbar_dpsi2", D2RBAR, "∂²r̄/∂ψ²"),
         _kinematic("lock_residual", kin.lock_residual,
-                   "g = ηψcos(ψ/2) − 1; ψ_lock is its first positive root"),
+                   "locking residual g(ψ); ψ_lock is its first positive root"),
         _kinematic("dlock_residual_dpsi", kin.dlock_residual_dpsi, "∂g/∂ψ"),
         FunctionSpec("kinematics", KIN_ARGS,
                      (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi),
                       ("rbar", kin.rbar), ("drbar_dpsi", DRBAR)),
                      "θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions)", "kinematics"),
+        FunctionSpec("theta_with_slope", KIN_ARGS,
+                     (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi)),
+                     "θ and ∂θ/∂ψ in one pass (a Newton step of ψ_e)", "kinematics"),
+        FunctionSpec("lock_residual_with_slope", KIN_ARGS,
+                     (("lock_residual", kin.lock_residual),
+                      ("dlock_residual_dpsi", kin.dlock_residual_dpsi)),
+                     "g and ∂g/∂ψ in one pass (a Newton step of ψ_lock)", "kinematics"),
     ]
-    for name, eff in EFFECTS.items():
-        args = _effect_args(name)
+    for name in EFFECTS:
+        specs += _effect_specs(name)
+    for comp, effects in COMPOSITIONS.items():
+        expr = _moment_total(effects)
         specs.append(FunctionSpec(
-            f"Mbar_{name}", args, ((f"Mbar_{name}", substitute_kinematics(moment_term(name))),),
-            f"{eff.description}: its M̄ term"
-            + (" when engaged (θ ≥ θ0); the caller applies engagement" if eff.engaged_only
-               else ""), name,
-            # the kinematics do not depend on the rate, so the symmetry of the term in the
-            # groups is the symmetry of the generated function
-            odd_in=("psidot",) if odd_in(name, psidot) else ()))
-        if eff.kind == "stored":
-            specs.append(FunctionSpec(
-                f"U_{name}", args, ((f"U_{name}", substitute_kinematics(energy_term(name))),),
-                f"{eff.description}: normalized stored energy Ū"
-                + (" when engaged" if eff.engaged_only else ""), name))
-    specs.append(FunctionSpec(
-        "viscosity_ratio_carreau", (psi, eta, psidot, tau_c, mu_ratio, m),
-        (("viscosity_ratio_carreau", substitute_kinematics(carreau_ratio())),),
-        "Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ", "fluid_carreau"))
-    all_args = (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m)
-    for fluid in ("newtonian", "carreau"):
-        effects = ("bending", "scales", f"fluid_{fluid}")
-        args = all_args if fluid == "carreau" else all_args[:6]
+            f"Mbar_{comp}", _with_psi(_args_of(expr)), ((f"Mbar_{comp}", expr),),
+            f"M̄ of {' + '.join(effects)}, engagement applied (H(0) = 1)", effects[-1]))
+    for state, comp in STATE_COMPOSITIONS.items():
+        effects = COMPOSITIONS[comp]
+        outputs = (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi), ("rbar", kin.rbar),
+                   ("drbar_dpsi", DRBAR), ("Mbar", _moment_total(effects)))
+        args = _with_psi(_args_of(sp.Add(*(e for _, e in outputs))))
         specs.append(FunctionSpec(
-            f"Mbar_total_{fluid}", args, ((f"Mbar_total_{fluid}", _moment_total(effects)),),
-            f"M̄ of bending + scales + {fluid} fluid, engagement applied (H(0) = 1)",
-            f"fluid_{fluid}"))
-    specs.append(FunctionSpec(
-        "Mbar_total_dry", (psi, eta, theta0, K_s),
-        (("Mbar_total_dry", _moment_total(("bending", "scales"))),),
-        "M̄ of bending + scales (no fluid), engagement applied (H(0) = 1)", "scales"))
-    specs.append(FunctionSpec(
-        "state_carreau", all_args,
-        (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi), ("rbar", kin.rbar),
-         ("drbar_dpsi", DRBAR),
-         ("Mbar", _moment_total(("bending", "scales", "fluid_carreau")))),
-        "θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass", "fluid_carreau"))
+            state, args, outputs,
+            f"θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ ({' + '.join(effects)}, engaged) fused in one pass",
+            effects[-1]))
     for gname, g in GROUPS.items():
         definition = g.definition.subs(l, eta * d)
         args = tuple(sorted(definition.free_symbols, key=lambda s: _ARG_ORDER.index(s.name)))
         specs.append(FunctionSpec(f"group_{gname}", args, ((f"group_{gname}", definition),),
                                   f"{g.meaning} [{g.unit}]", "groups"))
-    return specs
+    om = natural_frequency()
+    specs.append(FunctionSpec(
+        "omega_n", tuple(sorted(om.free_symbols, key=lambda s: _ARG_ORDER.index(s.name))),
+        (("omega_n", om),), "natural frequency Ω_n of the unscaled simply supported beam "
+        "[rad/s]", "load"))
+    return [_checked(s) for s in specs]
 
 
 _ARG_ORDER = list(SYMBOLS)

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'Mbar_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n']
 
 NUMPY_CHUNK = 8192
 
@@ -101,7 +101,7 @@ def _theta_kernel(psi, eta):
 
 
 def theta(psi, eta):
-    """scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad].
+    """scale angle θ(ψ) [rad].
 
     Outputs: theta. Ops after CSE: 6; transcendental calls: 2.
     """
@@ -302,7 +302,7 @@ def _lock_residual_kernel(psi, eta):
 
 
 def lock_residual(psi, eta):
-    """g = ηψcos(ψ/2) − 1; ψ_lock is its first positive root.
+    """locking residual g(ψ); ψ_lock is its first positive root.
 
     Outputs: lock_residual. Ops after CSE: 5; transcendental calls: 1.
     """
@@ -377,6 +377,37 @@ def kinematics(psi, eta):
     Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi. Ops after CSE: 58; transcendental calls: 6.
     """
     return _branched(_kinematics_condition, _kinematics_branch0, _kinematics_branch1, (_arr(psi), _arr(eta),))
+
+
+def _theta_with_slope_kernel(psi, eta):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        return (-x0 + numpy.arcsin(x2), -1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1)))
+
+
+def theta_with_slope(psi, eta):
+    """θ and ∂θ/∂ψ in one pass (a Newton step of ψ_e).
+
+    Outputs: theta, dtheta_dpsi. Ops after CSE: 19; transcendental calls: 4.
+    """
+    return _chunked(_theta_with_slope_kernel, (_arr(psi), _arr(eta),))
+
+
+def _lock_residual_with_slope_kernel(psi, eta):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        return (eta*psi*x1 - 1, -eta*x0*numpy.sin(x0) + eta*x1)
+
+
+def lock_residual_with_slope(psi, eta):
+    """g and ∂g/∂ψ in one pass (a Newton step of ψ_lock).
+
+    Outputs: lock_residual, dlock_residual_dpsi. Ops after CSE: 10; transcendental calls: 2.
+    """
+    return _chunked(_lock_residual_with_slope_kernel, (_arr(psi), _arr(eta),))
 
 
 def _Mbar_bending_kernel(psi):
@@ -486,6 +517,19 @@ def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
     return _branched(_Mbar_fluid_newtonian_condition, _Mbar_fluid_newtonian_branch0, _Mbar_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
 
 
+def _viscosity_ratio_newtonian_kernel(psi):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return numpy.full_like(psi, 1)
+
+
+def viscosity_ratio_newtonian(psi):
+    """newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
+
+    Outputs: viscosity_ratio_newtonian. Ops after CSE: 0; transcendental calls: 0.
+    """
+    return _chunked(_viscosity_ratio_newtonian_kernel, (_arr(psi),))
+
+
 def _Mbar_fluid_carreau_branch0(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
@@ -541,6 +585,32 @@ def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     return _branched(_Mbar_fluid_carreau_condition, _Mbar_fluid_carreau_branch0, _Mbar_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
+def _branch_rate_fluid_carreau_kernel(psidot, tau_c):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return tau_c*abs(psidot)
+
+
+def branch_rate_fluid_carreau(psidot, tau_c):
+    """rate c of the branch points r̄' = ±i/c of the fluid_carreau term.
+
+    Outputs: branch_rate_fluid_carreau. Ops after CSE: 2; transcendental calls: 0.
+    """
+    return _chunked(_branch_rate_fluid_carreau_kernel, (_arr(psidot), _arr(tau_c),))
+
+
+def _branch_exponent_fluid_carreau_kernel(m):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return (1/2)*m - 1/2
+
+
+def branch_exponent_fluid_carreau(m):
+    """exponent k of the branching power (α + β r̄'²)^k of the fluid_carreau term.
+
+    Outputs: branch_exponent_fluid_carreau. Ops after CSE: 3; transcendental calls: 0.
+    """
+    return _chunked(_branch_exponent_fluid_carreau_kernel, (_arr(m),))
+
+
 def _viscosity_ratio_carreau_branch0(psi, eta, psidot, tau_c, mu_ratio, m):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
@@ -585,7 +655,7 @@ def _viscosity_ratio_carreau_condition(psi, eta, psidot, tau_c, mu_ratio, m):
 
 
 def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
-    """Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
+    """carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ.
 
     Outputs: viscosity_ratio_carreau. Ops after CSE: 57; transcendental calls: 5.
     """
@@ -640,7 +710,7 @@ def _Mbar_total_newtonian_condition(psi, eta, theta0, psidot, K_s, tau_f):
 
 
 def Mbar_total_newtonian(psi, eta, theta0, psidot, K_s, tau_f):
-    """M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1).
+    """M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1).
 
     Outputs: Mbar_total_newtonian. Ops after CSE: 68; transcendental calls: 4.
     """
@@ -699,7 +769,7 @@ def _Mbar_total_carreau_condition(psi, eta, theta0, psidot, K_s, tau_f, tau_c, m
 
 
 def Mbar_total_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
-    """M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1).
+    """M̄ of bending + scales + fluid_carreau, engagement applied (H(0) = 1).
 
     Outputs: Mbar_total_carreau. Ops after CSE: 79; transcendental calls: 6.
     """
@@ -716,7 +786,7 @@ def _Mbar_total_dry_kernel(psi, eta, theta0, K_s):
 
 
 def Mbar_total_dry(psi, eta, theta0, K_s):
-    """M̄ of bending + scales (no fluid), engagement applied (H(0) = 1).
+    """M̄ of bending + scales, engagement applied (H(0) = 1).
 
     Outputs: Mbar_total_dry. Ops after CSE: 24; transcendental calls: 4.
     """
@@ -784,7 +854,7 @@ def _state_carreau_condition(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_rat
 
 
 def state_carreau(psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m):
-    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass.
+    """θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (bending + scales + fluid_carreau, engaged) fused in one pass.
 
     Outputs: theta, dtheta_dpsi, rbar, drbar_dpsi, Mbar. Ops after CSE: 84; transcendental calls: 7.
     """
@@ -841,3 +911,16 @@ def group_mu_ratio(mu0, mu_inf):
     Outputs: group_mu_ratio. Ops after CSE: 1; transcendental calls: 0.
     """
     return _chunked(_group_mu_ratio_kernel, (_arr(mu0), _arr(mu_inf),))
+
+
+def _omega_n_kernel(H, E_B, L_B, rho_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return (1/6)*numpy.sqrt(3)*numpy.pi**2*numpy.sqrt(E_B)*H/((L_B*L_B)*numpy.sqrt(rho_B))
+
+
+def omega_n(H, E_B, L_B, rho_B):
+    """natural frequency Ω_n of the unscaled simply supported beam [rad/s].
+
+    Outputs: omega_n. Ops after CSE: 14; transcendental calls: 3.
+    """
+    return _chunked(_omega_n_kernel, (_arr(H), _arr(E_B), _arr(L_B), _arr(rho_B),))

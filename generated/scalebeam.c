@@ -87,7 +87,7 @@ static inline double sb_pow_1p2_sel(double z, double k) {
     return sb_pow_1p2_out(z, k) ? sb_pow_1p2(z, k) : sb_pow_1p2_fast(z, k);
 }
 
-/* scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad]. Ops after CSE: 6. */
+/* scale angle θ(ψ) [rad]. Ops after CSE: 6. */
 double sb_theta(double psi, double eta) {
     const double x0 = (1.0/2.0)*psi;
     return -x0 + asin(eta*psi*sb_cos(x0));
@@ -969,7 +969,7 @@ void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, co
     }
 }
 
-/* g = ηψcos(ψ/2) − 1; ψ_lock is its first positive root. Ops after CSE: 5. */
+/* locking residual g(ψ); ψ_lock is its first positive root. Ops after CSE: 5. */
 double sb_lock_residual(double psi, double eta) {
     return eta*psi*sb_cos((1.0/2.0)*psi) - 1;
 }
@@ -1434,6 +1434,130 @@ void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, cons
     }
 }
 
+/* θ and ∂θ/∂ψ in one pass (a Newton step of ψ_e). Ops after CSE: 19. */
+void sb_theta_with_slope(double psi, double eta, double *theta, double *dtheta_dpsi) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    *theta = -x0 + asin(x2);
+    *dtheta_dpsi = -1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1));
+    return;
+}
+
+void sb_theta_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            theta[sb_0 + sb_i] = -x0[sb_i] + asin(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            dtheta_dpsi[sb_0 + sb_i] = -1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+        }
+    }
+}
+
+/* g and ∂g/∂ψ in one pass (a Newton step of ψ_lock). Ops after CSE: 10. */
+void sb_lock_residual_with_slope(double psi, double eta, double *lock_residual, double *dlock_residual_dpsi) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    *lock_residual = eta*psi*x1 - 1;
+    *dlock_residual_dpsi = -eta*x0*sb_sin(x0) + eta*x1;
+    return;
+}
+
+void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual, double *dlock_residual_dpsi) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            lock_residual[sb_0 + sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i] - 1;
+            dlock_residual_dpsi[sb_0 + sb_i] = -sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i];
+        }
+    }
+}
+
 /* substrate bending, ½E_B I_B ψ²/d²: its M̄ term. Ops after CSE: 0. */
 double sb_Mbar_bending(double psi) {
     return psi;
@@ -1870,6 +1994,28 @@ void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_st
     }
 }
 
+/* newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 0. */
+double sb_viscosity_ratio_newtonian(double psi) {
+    return 1;
+}
+
+void sb_viscosity_ratio_newtonian_array(long sb_count, const double *psi, long psi_stride, double *viscosity_ratio_newtonian) {
+    double sb_a_psi[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            viscosity_ratio_newtonian[sb_0 + sb_i] = 1;
+        }
+    }
+}
+
 /* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 67. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m) {
     if (eta < 2) {
@@ -2277,7 +2423,59 @@ void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stri
     }
 }
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 57. */
+/* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
+double sb_branch_rate_fluid_carreau(double psidot, double tau_c) {
+    return tau_c*fabs(psidot);
+}
+
+void sb_branch_rate_fluid_carreau_array(long sb_count, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, double *branch_rate_fluid_carreau) {
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            branch_rate_fluid_carreau[sb_0 + sb_i] = sb_a_tau_c[sb_i]*fabs(sb_a_psidot[sb_i]);
+        }
+    }
+}
+
+/* exponent k of the branching power (α + β r̄'²)^k of the fluid_carreau term. Ops after CSE: 3. */
+double sb_branch_exponent_fluid_carreau(double m) {
+    return (1.0/2.0)*m - 1.0/2.0;
+}
+
+void sb_branch_exponent_fluid_carreau_array(long sb_count, const double *m, long m_stride, double *branch_exponent_fluid_carreau) {
+    double sb_a_m[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            branch_exponent_fluid_carreau[sb_0 + sb_i] = (1.0/2.0)*sb_a_m[sb_i] - 1.0/2.0;
+        }
+    }
+}
+
+/* carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 57. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m) {
     if (eta < 2) {
         const double x0 = 1.0/eta;
@@ -2662,7 +2860,7 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
     }
 }
 
-/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 68. */
+/* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
     if (eta < 2) {
         const double x0 = (1.0/2.0)*psi;
@@ -2962,7 +3160,7 @@ void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_st
     }
 }
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 79. */
+/* M̄ of bending + scales + fluid_carreau, engagement applied (H(0) = 1). Ops after CSE: 79. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m) {
     if (eta < 2) {
         const double x0 = (1.0/2.0)*psi;
@@ -3417,7 +3615,7 @@ void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stri
     }
 }
 
-/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 24. */
+/* M̄ of bending + scales, engagement applied (H(0) = 1). Ops after CSE: 24. */
 double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s) {
     const double x0 = (1.0/2.0)*psi;
     const double x1 = sb_cos(x0);
@@ -3497,7 +3695,7 @@ void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, 
     }
 }
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 84. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (bending + scales + fluid_carreau, engaged) fused in one pass. Ops after CSE: 84. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar) {
     if (eta < 2) {
         const double x0 = (1.0/2.0)*psi;
@@ -4229,6 +4427,52 @@ void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, 
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_mu_ratio[sb_0 + sb_i] = sb_a_mu_inf[sb_i]/sb_a_mu0[sb_i];
+        }
+    }
+}
+
+/* natural frequency Ω_n of the unscaled simply supported beam [rad/s]. Ops after CSE: 14. */
+double sb_omega_n(double H, double E_B, double L_B, double rho_B) {
+    return (1.0/6.0)*sqrt(3)*pow(M_PI, 2)*sqrt(E_B)*H/((L_B*L_B)*sqrt(rho_B));
+}
+
+void sb_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n) {
+    double sb_a_H[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_L_B[SB_CHUNK];
+    double sb_a_rho_B[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (L_B_stride == 1) {
+            memcpy(sb_a_L_B, L_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (L_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L_B[sb_i] = L_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L_B[sb_i] = L_B[(sb_0 + sb_i)*L_B_stride];
+        }
+        if (rho_B_stride == 1) {
+            memcpy(sb_a_rho_B, rho_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (rho_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_rho_B[sb_i] = rho_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_rho_B[sb_i] = rho_B[(sb_0 + sb_i)*rho_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            omega_n[sb_0 + sb_i] = (1.0/6.0)*sqrt(3)*pow(M_PI, 2)*sqrt(sb_a_E_B[sb_i])*sb_a_H[sb_i]/((sb_a_L_B[sb_i]*sb_a_L_B[sb_i])*sqrt(sb_a_rho_B[sb_i]));
         }
     }
 }

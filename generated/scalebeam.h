@@ -8,7 +8,7 @@
 
 #include <stdint.h>
 
-/* scale angle θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 [rad]. Ops after CSE: 6. */
+/* scale angle θ(ψ) [rad]. Ops after CSE: 6. */
 double sb_theta(double psi, double eta);
 void sb_theta_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta);
 
@@ -32,7 +32,7 @@ void sb_drbar_dpsi_array(long sb_count, const double *psi, long psi_stride, cons
 double sb_d2rbar_dpsi2(double psi, double eta);
 void sb_d2rbar_dpsi2_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *d2rbar_dpsi2);
 
-/* g = ηψcos(ψ/2) − 1; ψ_lock is its first positive root. Ops after CSE: 5. */
+/* locking residual g(ψ); ψ_lock is its first positive root. Ops after CSE: 5. */
 double sb_lock_residual(double psi, double eta);
 void sb_lock_residual_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual);
 
@@ -43,6 +43,14 @@ void sb_dlock_residual_dpsi_array(long sb_count, const double *psi, long psi_str
 /* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ in one pass (shared subexpressions). Ops after CSE: 58. */
 void sb_kinematics(double psi, double eta, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi);
 void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi);
+
+/* θ and ∂θ/∂ψ in one pass (a Newton step of ψ_e). Ops after CSE: 19. */
+void sb_theta_with_slope(double psi, double eta, double *theta, double *dtheta_dpsi);
+void sb_theta_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi);
+
+/* g and ∂g/∂ψ in one pass (a Newton step of ψ_lock). Ops after CSE: 10. */
+void sb_lock_residual_with_slope(double psi, double eta, double *lock_residual, double *dlock_residual_dpsi);
+void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual, double *dlock_residual_dpsi);
 
 /* substrate bending, ½E_B I_B ψ²/d²: its M̄ term. Ops after CSE: 0. */
 double sb_Mbar_bending(double psi);
@@ -64,27 +72,39 @@ void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const 
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f);
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian);
 
+/* newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 0. */
+double sb_viscosity_ratio_newtonian(double psi);
+void sb_viscosity_ratio_newtonian_array(long sb_count, const double *psi, long psi_stride, double *viscosity_ratio_newtonian);
+
 /* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 67. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau);
 
-/* Carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 57. */
+/* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
+double sb_branch_rate_fluid_carreau(double psidot, double tau_c);
+void sb_branch_rate_fluid_carreau_array(long sb_count, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, double *branch_rate_fluid_carreau);
+
+/* exponent k of the branching power (α + β r̄'²)^k of the fluid_carreau term. Ops after CSE: 3. */
+double sb_branch_exponent_fluid_carreau(double m);
+void sb_branch_exponent_fluid_carreau_array(long sb_count, const double *m, long m_stride, double *branch_exponent_fluid_carreau);
+
+/* carreau μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 57. */
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m);
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau);
 
-/* M̄ of bending + scales + newtonian fluid, engagement applied (H(0) = 1). Ops after CSE: 68. */
+/* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian);
 
-/* M̄ of bending + scales + carreau fluid, engagement applied (H(0) = 1). Ops after CSE: 79. */
+/* M̄ of bending + scales + fluid_carreau, engagement applied (H(0) = 1). Ops after CSE: 79. */
 double sb_Mbar_total_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_total_carreau);
 
-/* M̄ of bending + scales (no fluid), engagement applied (H(0) = 1). Ops after CSE: 24. */
+/* M̄ of bending + scales, engagement applied (H(0) = 1). Ops after CSE: 24. */
 double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s);
 void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry);
 
-/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (Carreau, engaged) fused in one pass. Ops after CSE: 84. */
+/* θ, ∂θ/∂ψ, r̄, ∂r̄/∂ψ and M̄ (bending + scales + fluid_carreau, engaged) fused in one pass. Ops after CSE: 84. */
 void sb_state_carreau(double psi, double eta, double theta0, double psidot, double K_s, double tau_f, double tau_c, double mu_ratio, double m, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *theta, double *dtheta_dpsi, double *rbar, double *drbar_dpsi, double *Mbar);
 
@@ -104,7 +124,11 @@ void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, con
 double sb_group_mu_ratio(double mu0, double mu_inf);
 void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *group_mu_ratio);
 
-/* Gauss-Kronrod 7-15 panel kernels of the fluid integrands:
+/* natural frequency Ω_n of the unscaled simply supported beam [rad/s]. Ops after CSE: 14. */
+double sb_omega_n(double H, double E_B, double L_B, double rho_B);
+void sb_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n);
+
+/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands:
  * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */
 void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
 

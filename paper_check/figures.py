@@ -29,9 +29,11 @@ from typing import Any, Callable
 
 import numpy as np
 
+from scalebeam_sym import registry
 from scalebeam_sym.backends import get_backend
 from scalebeam_sym.io import atomic_write
 from scalebeam_sym.numerics import energy as en
+from scalebeam_sym.numerics.published import published_red
 from scalebeam_sym.scene import load_scene
 
 EPS = np.finfo(float).eps
@@ -208,14 +210,10 @@ def _scene(spec: dict, dry: bool = False, extra: dict | None = None):
     return load_scene(raw)
 
 
-def _mbar(be, v: dict, psi, psidot, fluid: str | None):
-    if fluid is None:
-        return be.Mbar_total_dry(psi, v["eta"], v["theta0"], v["K_s"])
-    if fluid == "newtonian":
-        return be.Mbar_total_newtonian(psi, v["eta"], v["theta0"], psidot, v["K_s"],
-                                       v["tau_f"])
-    return be.Mbar_total_carreau(psi, v["eta"], v["theta0"], psidot, v["K_s"], v["tau_f"],
-                                 v["tau_c"], v["mu_ratio"], v["m"])
+def _mbar(be, v: dict, psi, psidot, scene):
+    """M̄ of the scene's composition by its fused generated evaluator."""
+    name, args = _mbar_call(v, psi, psidot, scene)
+    return getattr(be, name)(*args)
 
 
 def _naive_double(name: str):
@@ -252,14 +250,13 @@ def _authors_psi(xb: np.ndarray, psi_end: float, scale: float) -> tuple[np.ndarr
     return xb * scale, False
 
 
-def _mbar_call(v: dict, psi, psidot, fluid: str | None) -> tuple[str, list]:
-    if fluid is None:
-        return "Mbar_total_dry", [psi, v["eta"], v["theta0"], v["K_s"]]
-    if fluid == "newtonian":
-        return "Mbar_total_newtonian", [psi, v["eta"], v["theta0"], psidot, v["K_s"],
-                                        v["tau_f"]]
-    return "Mbar_total_carreau", [psi, v["eta"], v["theta0"], psidot, v["K_s"], v["tau_f"],
-                                  v["tau_c"], v["mu_ratio"], v["m"]]
+def _mbar_call(v: dict, psi, psidot, scene) -> tuple[str, list]:
+    """(fused M̄ function of the scene's effects, its arguments in the manifest's order)."""
+    name = registry.composition_function(scene.model_effects)
+    if name is None:
+        raise ValueError(f"no fused M̄ evaluator for {scene.model_effects}")
+    vals = {**v, "psi": psi, "psidot": psidot}
+    return name, [vals[a] for a in registry.args_of(name)]
 
 
 def unit_system_input_errors(v: dict) -> dict[str, float]:
@@ -357,15 +354,15 @@ def _panel_mbar_ramp(spec: dict, quick: bool) -> PanelResult:
         psi, exact_grid = _authors_psi(xb, v["psi_end"], scale)
         xb, pub, psi, q = _thinned(quick, xb, pub, psi, q)
         pd = v["psidot"]
-        y = _mbar(be, v, psi, pd, scene.fluid_model)
+        y = _mbar(be, v, psi, pd, scene)
         dl = unit_system_input_errors(v)
 
         def fm(a, ks, tf, v=v, pd=pd):
-            return _mbar(be, {**v, "K_s": ks, "tau_f": tf}, a, pd, scene.fluid_model)
+            return _mbar(be, {**v, "K_s": ks, "tau_f": tf}, a, pd, scene)
         err = _rounding_error(fm, [psi, np.full_like(psi, v["K_s"]),
                                    np.full_like(psi, v["tau_f"])], 0,
                               [0.0 if exact_grid else EPS, dl["K_s"], dl["tau_f"]]) + \
-            _double_error(*_mbar_call(v, psi, pd, scene.fluid_model), y) + q
+            _double_error(*_mbar_call(v, psi, pd, scene), y) + q
         res.series.append(Series(label, xb, y, pub, None, err))
     res.notes.append("Carreau with the physical sliding rate rdot = l psidot rbar' "
                      "(tau_c = Lambda eta/delta_L); m = 1 is the Newtonian film")
@@ -380,12 +377,12 @@ def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
         v = scene.resolve(ov)
         t, pub, qt, q = _thinned(quick, *_published_columns(rows, ct, cy))
         A, om = v["amplitude"], v["omega"]
-        fluid = None if dry else scene.fluid_model
+        fluid = scene if scene.dissipates else None
 
-        def f(tt, A=A, om=om, v=v, fluid=fluid, ks=None, tf=None):
+        def f(tt, A=A, om=om, v=v, scene=scene, ks=None, tf=None):
             vv = {**v, "K_s": v["K_s"] if ks is None else ks,
                   "tau_f": v.get("tau_f") if tf is None else tf}
-            return _mbar(be, vv, A * np.sin(om * tt), A * om * np.cos(om * tt), fluid)
+            return _mbar(be, vv, A * np.sin(om * tt), A * om * np.cos(om * tt), scene)
         y = f(t)
         dl = unit_system_input_errors(v)
         ins = [t, np.full_like(t, om), np.full_like(t, v["K_s"])]
@@ -396,7 +393,7 @@ def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
             rel.append(dl.get("tau_f", EPS))
         err = _rounding_error(lambda tt, o, ks, *tf: f(tt, om=o, ks=ks, tf=tf[0] if tf else
                                                        None), ins, 0, rel) + _double_error(
-            *_mbar_call(v, A * np.sin(om * t), A * om * np.cos(om * t), fluid), y) + q
+            *_mbar_call(v, A * np.sin(om * t), A * om * np.cos(om * t), scene), y) + q
         res.series.append(Series(label, t / v["T_n"], y, pub, None, err,
                                  candidate=bool(entry.get("candidate", False))))
         if entry.get("candidate"):
@@ -433,27 +430,16 @@ def _panel_mbar_sine(spec: dict, quick: bool) -> PanelResult:
     return res
 
 
-def _fluid_kw(scene, v: dict) -> dict:
-    """The fluid arguments the energies and the published-method port share."""
-    return dict(fluid=scene.fluid_model, tau_c=v.get("tau_c"), mu_ratio=v.get("mu_ratio"),
-                m=v.get("m"))
-
-
 def _red_ramp(scene, v: dict, rtol: float = 1e-10):
-    fk = _fluid_kw(scene, v)
-    e = en.ramp_energy(v["eta"], v["theta0"], v["psidot"], v["psi_end"], v["K_s"],
-                       tau_f=v["tau_f"], rtol=rtol, **fk)
-    rep = en.published_trapezoid_red(v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="ramp",
-                                     psidot=v["psidot"], psi_end=v["psi_end"], **fk)
+    e = en.ramp(scene.model_effects, v, v["psi_end"], rtol=rtol)
+    rep = published_red(scene.model_effects, v, kind="ramp", end=v["psi_end"])
     return np.asarray(e.RED), np.asarray(e.RED_error), np.asarray(rep)
 
 
 def _red_sine(scene, v: dict, rtol: float = 1e-10):
-    fk = _fluid_kw(scene, v)
-    e = en.sine_energy(v["eta"], v["theta0"], v["amplitude"], v["omega"], v["K_s"],
-                       tau_f=v["tau_f"], rtol=rtol, **fk)
-    rep = en.published_trapezoid_red(v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="sine",
-                                     amplitude=v["amplitude"], omega=v["omega"], **fk)
+    e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=rtol)
+    rep = published_red(scene.model_effects, v, kind="sine", end=v["amplitude"],
+                        omega=v["omega"])
     return np.asarray(e.RED_quarter), np.asarray(e.RED_quarter_error), np.asarray(rep)
 
 

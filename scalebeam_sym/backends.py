@@ -58,6 +58,11 @@ def manifest() -> list[dict]:
     return _manifest()["functions"]
 
 
+def model_section() -> dict:
+    """The manifest's model section (effects, groups, kinematics), see registry.py."""
+    return _manifest().get("model", {})
+
+
 def panel_rules() -> list[dict]:
     """The generated C panel kernels: name, integrand, variable, parameters, rule."""
     return _manifest().get("panel_rules", [])

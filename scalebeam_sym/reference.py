@@ -31,22 +31,20 @@ import numpy as np
 import sympy as sp
 
 from .model import kinematics as kin
-from .model.effects import EFFECTS
+from .model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
+from .model.energies import natural_frequency
 from .model.groups import GROUPS
-from .model.moment import TH, carreau_ratio, energy_term, moment_term, substitute_kinematics
-from .symbols import SYMBOLS, d, eta, l, theta0
+from .model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
+from .symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
 _ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()}}
 
-_KIN_ARGS = ("psi", "eta")
-_EFFECT_ARGS = {
-    "bending": ("psi",),
-    "scales": ("psi", "eta", "theta0", "K_s"),
-    "fluid_newtonian": ("psi", "eta", "psidot", "tau_f"),
-    "fluid_carreau": ("psi", "eta", "psidot", "tau_f", "tau_c", "mu_ratio", "m"),
-}
-_ALL_ARGS = ("psi", "eta", "theta0", "psidot", "K_s", "tau_f", "tau_c", "mu_ratio", "m")
+_KIN_NAMES = ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
+              "lock_residual", "dlock_residual_dpsi")
+_FUSED_KIN = {"kinematics": ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi"),
+              "theta_with_slope": ("theta", "dtheta_dpsi"),
+              "lock_residual_with_slope": ("lock_residual", "dlock_residual_dpsi")}
 
 
 def _engaged(expr: sp.Expr) -> sp.Expr:
@@ -62,36 +60,65 @@ def _total(effects: Sequence[str]) -> sp.Expr:
     return substitute_kinematics(total)
 
 
+def _own_args(*exprs: sp.Expr) -> tuple[str, ...]:
+    """The arguments the closed forms need (ψ first, then in the parameter table's order;
+    the generated order, read from the manifest, takes precedence in :func:`arguments`)."""
+    order = ["psi"] + [n for n in _ARG_SYMBOLS if n != "psi"]
+    free = set().union(*(e.free_symbols for e in exprs))
+    names_ = {s.name for s in free}
+    return tuple(n for n in order if n in names_)
+
+
+def _branch_reference(term: sp.Expr):
+    """(rate, exponent) of the term's branching power, found here on the unrewritten term
+    independently of derive: (α + β r̄'²)^k with rate √(β/α)."""
+    from .model.moment import DRB
+
+    pows = [p for p in term.atoms(sp.Pow) if p.base.has(DRB) and not p.exp.is_Integer]
+    if len(pows) != 1:
+        return None
+    base = sp.expand(pows[0].base)
+    beta = base.coeff(DRB, 2)
+    alpha = base.coeff(DRB, 0)
+    return sp.sqrt(beta / alpha), pows[0].exp
+
+
 @lru_cache(maxsize=None)
 def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]]:
     """name → (argument names, ((output name, closed form in the arguments), ...))."""
     t: dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]] = {}
-    for name in ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
-                 "lock_residual", "dlock_residual_dpsi"):
-        t[name] = (_KIN_ARGS, ((name, getattr(kin, name)),))
-    t["kinematics"] = (_KIN_ARGS, tuple((k, getattr(kin, k)) for k in
-                                        ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi")))
-    for name, args in _EFFECT_ARGS.items():
-        t[f"Mbar_{name}"] = (args, ((f"Mbar_{name}", substitute_kinematics(moment_term(name))),))
-        if EFFECTS[name].kind == "stored":
-            t[f"U_{name}"] = (args, ((f"U_{name}", substitute_kinematics(energy_term(name))),))
-    t["viscosity_ratio_carreau"] = (
-        ("psi", "eta", "psidot", "tau_c", "mu_ratio", "m"),
-        (("viscosity_ratio_carreau", substitute_kinematics(carreau_ratio())),))
-    t["Mbar_total_newtonian"] = (_ALL_ARGS[:6], (
-        ("Mbar_total_newtonian", _total(("bending", "scales", "fluid_newtonian"))),))
-    t["Mbar_total_carreau"] = (_ALL_ARGS, (
-        ("Mbar_total_carreau", _total(("bending", "scales", "fluid_carreau"))),))
-    t["Mbar_total_dry"] = (("psi", "eta", "theta0", "K_s"),
-                           (("Mbar_total_dry", _total(("bending", "scales"))),))
-    t["state_carreau"] = (_ALL_ARGS, tuple((k, getattr(kin, k)) for k in
-                                           ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi"))
-                          + (("Mbar", _total(("bending", "scales", "fluid_carreau"))),))
+
+    def add(name: str, outs: tuple[tuple[str, sp.Expr], ...], args=None) -> None:
+        t[name] = (args or _own_args(*(e for _, e in outs)), outs)
+
+    kin_args = _own_args(*(getattr(kin, k) for k in _KIN_NAMES))
+    for name in _KIN_NAMES:
+        add(name, ((name, getattr(kin, name)),), kin_args)
+    for name, outs in _FUSED_KIN.items():
+        add(name, tuple((k, getattr(kin, k)) for k in outs), kin_args)
+    for name, eff in EFFECTS.items():
+        term = moment_term(name)
+        add(f"Mbar_{name}", ((f"Mbar_{name}", substitute_kinematics(term)),))
+        if eff.kind == "stored":
+            add(f"U_{name}", ((f"U_{name}", substitute_kinematics(energy_term(name))),))
+        if eff.kind == "dissipated":
+            br = _branch_reference(term)
+            if br is not None:
+                add(f"branch_rate_{name}", ((f"branch_rate_{name}", br[0]),))
+                add(f"branch_exponent_{name}", ((f"branch_exponent_{name}", br[1]),))
+        if eff.viscosity is not None:
+            label = eff.variant or name
+            add(f"viscosity_ratio_{label}", ((f"viscosity_ratio_{label}",
+                                             substitute_kinematics(viscosity_ratio(name))),))
+    for comp, effects in COMPOSITIONS.items():
+        add(f"Mbar_{comp}", ((f"Mbar_{comp}", _total(effects)),))
+    for state, comp in STATE_COMPOSITIONS.items():
+        add(state, tuple((k, getattr(kin, k)) for k in
+                         ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi"))
+            + (("Mbar", _total(COMPOSITIONS[comp])),))
     for gname, g in GROUPS.items():
-        definition = g.definition.subs(l, eta * d)
-        order = list(SYMBOLS)
-        args = tuple(sorted((s.name for s in definition.free_symbols), key=order.index))
-        t[f"group_{gname}"] = (args, ((f"group_{gname}", definition),))
+        add(f"group_{gname}", ((f"group_{gname}", g.definition.subs(l, eta * d)),))
+    add("omega_n", (("omega_n", natural_frequency()),))
     return t
 
 

@@ -15,8 +15,9 @@
 Values are SI unless the key says otherwise (``theta0_deg``).  Defaults and valid ranges
 of the physical keys come from :data:`scalebeam_sym.symbols.PARAMS`; the scene-only keys
 are defined here.  Only the effects a scene names are composed (from
-:data:`scalebeam_sym.model.effects.EFFECTS`; "fluid" + model → fluid_newtonian or
-fluid_carreau), and a key is *used* only if a called effect or the load needs it; the
+:mod:`scalebeam_sym.registry`, the manifest's view of the model's effects registry;
+"fluid" + model → fluid_newtonian or fluid_carreau), and a key is *used* only if a called
+effect or the load needs it; the
 others are listed as ignored.  Every mistake raises :class:`SceneError` (an
 :class:`~scalebeam_sym.errors.InputError`) with one line naming the key, the value and the
 valid range; misspelt keys get the nearest valid key (difflib).
@@ -44,8 +45,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from . import registry
 from .errors import InputError
-from .model.effects import EFFECTS
 from .symbols import PARAMS, in_interval, interval_text
 
 
@@ -92,56 +93,89 @@ def _from_param(table: str, name: str, **override) -> Key:
     return Key(table, name, "float", **kw)
 
 
-EFFECT_NAMES = ("bending", "scales", "fluid")
-FLUID_MODELS = ("newtonian", "carreau")
 LOAD_KINDS = ("ramp", "sine")
 WRITE_KINDS = ("json", "csv", "png")
-
-_KEY_LIST = [
-    Key("", "effects", "strlist", choices=EFFECT_NAMES, default=EFFECT_NAMES,
-        meaning="effects the model is composed of"),
-    Key("", "rtol", "float", lower=1e-14, upper=1e-2, lower_open=False, upper_open=False,
-        default=1e-10, source="scene", meaning="relative tolerance of every integral"),
-    _from_param("beam", "E_B"),
-    _from_param("beam", "H"),
-    _from_param("beam", "L_B"),
-    _from_param("beam", "rho_B"),
-    _from_param("beam", "E_sc"),
-    _from_param("beam", "b"),
-    _from_param("scales", "d"),
-    _from_param("scales", "l"),
-    _from_param("scales", "eta", default=None),
-    _from_param("scales", "L"),
-    _from_param("scales", "D"),
-    Key("scales", "theta0_deg", "float", unit="deg", lower=0.0, upper=90.0, lower_open=False,
-        upper_open=False, default=0.0, meaning="initial scale inclination θ0 in degrees"),
-    _from_param("scales", "C_B"),
-    _from_param("scales", "n"),
-    Key("fluid", "model", "str", choices=FLUID_MODELS, default="newtonian", source="scene",
-        meaning="rheology of the trapped film"),
-    _from_param("fluid", "mu0"),
-    _from_param("fluid", "mu_inf"),
-    _from_param("fluid", "Lambda"),
-    _from_param("fluid", "m", default=None),
-    _from_param("fluid", "alpha_L"),
-    _from_param("fluid", "delta_L"),
-    Key("load", "kind", "str", choices=LOAD_KINDS, default="ramp", source="scene",
-        meaning="imposed curvature history"),
-    _from_param("load", "psidot", lower=0.0, meaning="constant curvature rate of the ramp"),
-    Key("load", "psi_end", "float", unit="rad", lower=0.0, meaning="final curvature of the "
-        "ramp (default 0.9/eta; must stay below psi_lock)"),
-    Key("load", "omega_ratio", "float", lower=0.0, meaning="Omega/Omega_n of the sine"),
-    Key("load", "amplitude", "float", unit="rad", lower=0.0,
-        meaning="sine amplitude A (default 0.9/eta; must stay below psi_lock)"),
-    Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
-        default=1, source="scene", meaning="whole periods of the sine"),
-    Key("output", "points", "int", lower=2, upper=10_000_000, lower_open=False,
-        upper_open=False, default=200, source="scene", meaning="samples of the curves"),
-    Key("output", "write", "strlist", choices=WRITE_KINDS, default=WRITE_KINDS,
-        source="scene", meaning="files written with --out"),
-]
-KEYS: dict[str, Key] = {k.path: k for k in _KEY_LIST}
 TABLES = ("beam", "scales", "fluid", "load", "output")
+
+#: the order keys are listed in messages (parameters not named here follow)
+_ORDER = ("E_B", "H", "L_B", "rho_B", "E_sc", "b", "d", "l", "eta", "L", "D", "theta0", "C_B",
+          "n", "mu0", "mu_inf", "Lambda", "m", "alpha_L", "delta_L", "psidot")
+#: per-parameter changes of the scene key from the table's entry: the key a scene uses
+#: (θ0 in degrees), a bound or a default the table cannot hold
+_OVERRIDES: dict[str, dict] = {
+    "eta": dict(default=None),
+    "m": dict(default=None),
+    "psidot": dict(lower=0.0, meaning="constant curvature rate of the ramp"),
+}
+#: the parameter each geometry key sets; the scene's η or l with d (l = η d)
+GEOMETRY = ("scales.d", "scales.l", "scales.eta")
+
+
+def _param_keys() -> list[Key]:
+    names = [n for n in _ORDER if n in PARAMS] + sorted(
+        n for n, p in PARAMS.items() if p.table and n not in _ORDER)
+    keys = []
+    for name in names:
+        p = PARAMS[name]
+        if p.table is None:
+            continue
+        if name == "theta0":
+            keys.append(Key(p.table, "theta0_deg", "float", unit="deg", lower=0.0, upper=90.0,
+                            lower_open=False, upper_open=False, default=0.0,
+                            meaning="initial scale inclination θ0 in degrees"))
+            continue
+        keys.append(_from_param(p.table, name, **_OVERRIDES.get(name, {})))
+    return keys
+
+
+def _variant_keys() -> list[Key]:
+    """``<token>.model`` for every token with variants (the fluid's rheology)."""
+    out = []
+    for token in registry.tokens():
+        vs = registry.variants(token)
+        if vs:
+            table, _, name = registry.variant_key(token).partition(".")
+            out.append(Key(table, name, "str", choices=tuple(vs),
+                           default=registry.default_variant(token), source="scene",
+                           meaning=f"which {token} law: " + "; ".join(
+                               f"{v}: {e.description}" for v, e in vs.items())))
+    return out
+
+
+def _key_list() -> list[Key]:
+    tokens = tuple(registry.tokens())
+    head = [Key("", "effects", "strlist", choices=tokens, default=registry.default_tokens(),
+                meaning="effects the model is composed of"),
+            Key("", "rtol", "float", lower=1e-14, upper=1e-2, lower_open=False,
+                upper_open=False, default=1e-10, source="scene",
+                meaning="relative tolerance of every integral")]
+    params = _param_keys()
+    variant = _variant_keys()
+    by_table = {t: [k for k in variant if k.table == t] + [k for k in params if k.table == t]
+                for t in TABLES}
+    load = [
+        Key("load", "kind", "str", choices=LOAD_KINDS, default="ramp", source="scene",
+            meaning="imposed curvature history"),
+        *by_table["load"],
+        Key("load", "psi_end", "float", unit="rad", lower=0.0, meaning="final curvature of "
+            "the ramp (default 0.9/eta; must stay below psi_lock)"),
+        Key("load", "omega_ratio", "float", lower=0.0, meaning="Omega/Omega_n of the sine"),
+        Key("load", "amplitude", "float", unit="rad", lower=0.0,
+            meaning="sine amplitude A (default 0.9/eta; must stay below psi_lock)"),
+        Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
+            default=1, source="scene", meaning="whole periods of the sine"),
+    ]
+    output = [
+        Key("output", "points", "int", lower=2, upper=10_000_000, lower_open=False,
+            upper_open=False, default=200, source="scene", meaning="samples of the curves"),
+        Key("output", "write", "strlist", choices=WRITE_KINDS, default=WRITE_KINDS,
+            source="scene", meaning="files written with --out"),
+    ]
+    return head + by_table["beam"] + by_table["scales"] + by_table["fluid"] + load + output
+
+
+_KEY_LIST = _key_list()
+KEYS: dict[str, Key] = {k.path: k for k in _KEY_LIST}
 #: bare key name → dotted path (names are unique across tables)
 BY_NAME: dict[str, str] = {k.name: k.path for k in _KEY_LIST}
 
@@ -182,9 +216,11 @@ class Scene:
     the called effects and the load use, with defaults and derived quantities.
     """
 
+    #: the scene's effect tokens, and the registry effects they compose
     effects: tuple[str, ...]
     model_effects: tuple[str, ...]
-    fluid_model: str | None
+    #: token → chosen variant (``<token>.model``) for the tokens that have variants
+    variants: Mapping[str, str]
     load: str
     user: Mapping[str, Any]
     used: Mapping[str, str]
@@ -193,12 +229,20 @@ class Scene:
     notes: tuple[str, ...] = ()
 
     @property
-    def has_scales(self) -> bool:
-        return "scales" in self.effects
+    def infos(self) -> list[registry.EffectInfo]:
+        """The registry entries of the model's effects."""
+        reg = registry.effects()
+        return [reg[e] for e in self.model_effects]
 
     @property
-    def has_fluid(self) -> bool:
-        return "fluid" in self.effects
+    def engages(self) -> bool:
+        """Whether an effect acts only while the scales are engaged."""
+        return any(i.engaged_only for i in self.infos)
+
+    @property
+    def dissipates(self) -> bool:
+        """Whether an effect dissipates energy."""
+        return any(i.dissipated for i in self.infos)
 
     @property
     def rtol(self) -> float:
@@ -235,10 +279,10 @@ class Scene:
         if self.load == "sine" and "load.amplitude" not in self.user:
             out.append("amplitude = 0.9/eta (the paper's 'psi_lock = 0.9/eta'), below the "
                        "true locking curvature")
-        if self.has_scales:
+        if self.engages:
             out.append("engagement H(theta - theta0) with H(0) = 1 (the paper's theta >= "
                        "theta0); integrals start at psi_e, never across the jump")
-        if self.load == "sine" and self.has_fluid:
+        if self.load == "sine" and self.dissipates:
             out.append("RED_quarter = W_D/(U_el + W_D) over the first loading quarter "
                        "(t in [0, T/4], the paper's Fig. 7); RED_cycle = W_cycle/(U_el(A) + "
                        "W_cycle) with the dissipation of one whole cycle and the peak stored "
@@ -373,37 +417,51 @@ def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
     return flat
 
 
-def _used_keys(effects, fluid_model, load, user) -> dict[str, str]:
-    """Dotted key → why it is used, for this composition and load."""
+def _param_path(name: str, user) -> tuple[str, ...]:
+    """The scene keys that set parameter ``name`` (the geometry: d with η or l)."""
+    if name in ("eta", "l", "d"):
+        return ("scales.d", "scales.eta") if "scales.eta" in user else ("scales.d",
+                                                                         "scales.l")
+    if name == "theta0":
+        return ("scales.theta0_deg",)
+    p = PARAMS.get(name)
+    if p is None or p.table is None or f"{p.table}.{name}" not in KEYS:
+        return ()
+    return (f"{p.table}.{name}",)
+
+
+def _used_keys(infos, load, user) -> dict[str, str]:
+    """Dotted key → why it is used, for this composition and load (from the registry)."""
     used: dict[str, str] = {"effects": "model composition", "rtol": "integrals",
                             "load.kind": "load", "output.points": "curves",
                             "output.write": "output files"}
-    geometry = ("scales.d", "scales.l") if "scales.eta" not in user else ("scales.d",
-                                                                          "scales.eta")
-    if "scales" in effects:
-        for p in (*geometry, "scales.L", "scales.D", "scales.theta0_deg", "scales.C_B",
-                  "scales.n", "beam.H"):
-            used[p] = "scales"
-    if "fluid" in effects:
-        for p in ("fluid.model", "fluid.mu0", "fluid.alpha_L", "fluid.delta_L", "beam.E_B",
-                  "beam.H", *geometry):
-            used.setdefault(p, "fluid")
-        if fluid_model == "carreau":
-            for p in ("fluid.mu_inf", "fluid.Lambda", "fluid.m"):
-                used[p] = "fluid (carreau)"
+    geometry = _param_path("eta", user)
+    engaged = any(i.engaged_only for i in infos)
+    for info in infos:
+        why = info.token + (f" ({info.variant})" if info.variant else "")
+        if info.variant:
+            used.setdefault(registry.variant_key(info.token), why)
+        if info.engaged_only:
+            for name in registry.kinematic_params():
+                for p in _param_path(name, user):
+                    used.setdefault(p, why)
+        for name in info.params:
+            for p in _param_path(name, user):
+                used.setdefault(p, why)
     if load == "ramp":
         used["load.psi_end"] = "load"
-        if "fluid" in effects:
-            used["load.psidot"] = "load (rate of the fluid drag)"
-        if "load.psi_end" not in user and "scales" not in effects:
+        if any(i.rate_dependent for i in infos):
+            used["load.psidot"] = "load (rate of the dissipation)"
+        if "load.psi_end" not in user and not engaged:
             for p in geometry:
                 used.setdefault(p, "default psi_end = 0.9/eta")
     else:
         for p in ("load.omega_ratio", "load.amplitude", "load.cycles"):
             used[p] = "load"
-        for p in ("beam.E_B", "beam.H", "beam.rho_B", "beam.L_B"):
-            used.setdefault(p, "load (natural frequency Omega_n)")
-        if "load.amplitude" not in user and "scales" not in effects:
+        for name in registry.args_of("omega_n"):
+            for p in _param_path(name, user):
+                used.setdefault(p, "load (natural frequency Omega_n)")
+        if "load.amplitude" not in user and not engaged:
             for p in geometry:
                 used.setdefault(p, "default amplitude = 0.9/eta")
     if "beam.E_B" in used:
@@ -411,21 +469,27 @@ def _used_keys(effects, fluid_model, load, user) -> dict[str, str]:
     return used
 
 
-def _ignore_reason(path: str, effects, fluid_model, load) -> str:
+def _ignore_reason(path: str, infos, load) -> str:
     table, _, name = path.partition(".")
     if path == "beam.b":
         return "b cancels from every normalized quantity"
     if path == "beam.E_sc":
         return "rigid scales: E_sc enters no called effect"
-    if table == "fluid" and "fluid" not in effects:
-        return "no fluid effect called"
-    if table == "fluid":
-        return f"not used by the {fluid_model} law"
-    if table == "scales":
-        return "no scales effect called"
+    owners = [i for i in registry.effects().values()
+              if any(path in _param_path(n, {}) + _param_path(n, {"scales.eta": 1})
+                     for n in i.params) or
+              (i.variant and path == registry.variant_key(i.token))]
+    called = {i.name for i in infos}
+    if owners and not any(o.name in called for o in owners):
+        tokens = sorted({o.token for o in owners})
+        active = [i for i in infos if i.token in tokens]
+        if active:
+            return f"not used by the {active[0].variant or active[0].name} law"
+        return f"no {' or '.join(tokens)} effect called"
     if table == "load":
-        return f"not used by a {load} load" + (" without fluid" if name == "psidot" else "")
-    return f"not used by effects {list(effects)} with a {load} load"
+        return f"not used by a {load} load" + (
+            " without a rate-dependent effect" if name == "psidot" else "")
+    return f"not used by effects {[i.token for i in infos]} with a {load} load"
 
 
 def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
@@ -435,27 +499,26 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     for path, value in flat.items():
         user[path] = _check_type(KEYS[path], value)
     notes: list[str] = []
-    effects = list(user.get("effects", EFFECT_NAMES))
-    if "effects" in user and "bending" not in effects:
-        effects.insert(0, "bending")
-        notes.append("'bending' added to effects: the substrate always bends")
+    tokens = list(registry.tokens())
     if "effects" in user and not user["effects"]:
-        raise SceneError("effects = [] is not valid: expected a list containing 'bending' "
-                         "and optionally 'scales', 'fluid'")
-    effects = [e for e in EFFECT_NAMES if e in effects]
-    if "fluid" in effects and "scales" not in effects:
-        raise SceneError(f"effects = {list(flat.get('effects', effects))!r} makes no sense: "
-                         "'fluid' needs 'scales' (the film is trapped between overlapping "
-                         "scales); valid: ['bending'], ['bending', 'scales'], ['bending', "
-                         "'scales', 'fluid']")
-    fluid_model = user.get("fluid.model", "newtonian") if "fluid" in effects else None
-    model_effects = [e for e in effects if e != "fluid"]
-    if fluid_model:
-        model_effects.append(f"fluid_{fluid_model}")
-    for e in model_effects:  # the registry's own composition rules
-        missing = [r for r in EFFECTS[e].requires if r not in model_effects]
+        raise SceneError(f"effects = [] is not valid: expected a list containing "
+                         f"{' and '.join(repr(t) for t in registry.always_tokens())} and "
+                         f"optionally {', '.join(repr(t) for t in tokens)}")
+    effects = list(user.get("effects", registry.default_tokens()))
+    for t in registry.always_tokens():
+        if t not in effects:
+            effects.insert(0, t)
+            notes.append(f"{t!r} added to effects: it is part of every model")
+    effects = [t for t in tokens if t in effects]
+    variants = {t: user.get(registry.variant_key(t), registry.default_variant(t))
+                for t in effects if registry.variants(t)}
+    infos = [registry.effect_for(t, variants.get(t)) for t in effects]
+    for info in infos:  # the registry's own composition rules
+        missing = [r for r in info.requires if r not in effects]
         if missing:
-            raise SceneError(f"effects: {e} requires {missing}")
+            raise SceneError(f"effects = {list(flat.get('effects', effects))!r} makes no "
+                             f"sense: {info.token!r} needs "
+                             f"{' and '.join(repr(m) for m in missing)}")
     load_keys = [p for p in flat if p.startswith("load.")]
     if load_keys and "load.kind" not in user:
         raise SceneError("missing required key 'load.kind' (a [load] table must say "
@@ -464,21 +527,25 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     if load == "sine" and "load.omega_ratio" not in user:
         raise SceneError("missing required key 'load.omega_ratio' for a sine load: "
                          "Omega/Omega_n, a number in (0, inf)")
-    if fluid_model == "carreau" and "fluid.m" not in user:
-        raise SceneError("missing required key 'fluid.m' for a Carreau fluid: the power index, "
-                         "a number in (0, inf) (m < 1 thinning, m > 1 thickening)")
+    for info in infos:
+        for k in info.required_keys:
+            if k not in user:
+                key = KEYS[k]
+                raise SceneError(f"missing required key {k!r} for the {info.variant or info.name}"
+                                 f" effect ({info.description}): {PARAMS[key.name].meaning}, "
+                                 f"a number in {key.range_text()}")
     if "scales.eta" in user and "scales.l" in user:
         d = user.get("scales.d", KEYS["scales.d"].default)
         if not math.isclose(user["scales.l"] / d, user["scales.eta"], rel_tol=1e-12):
             raise SceneError(f"scales.eta = {user['scales.eta']!r} is inconsistent with "
                              f"scales.l / scales.d = {user['scales.l']!r} / {d!r} = "
                              f"{user['scales.l'] / d!r}: give one of eta and l")
-    used = _used_keys(effects, fluid_model, load, user)
-    ignored = {p: _ignore_reason(p, effects, fluid_model, load) for p in user if p not in used}
+    used = _used_keys(infos, load, user)
+    ignored = {p: _ignore_reason(p, infos, load) for p in user if p not in used}
     if "beam.b" not in ignored:
-        ignored["beam.b"] = _ignore_reason("beam.b", effects, fluid_model, load)
-    scene = Scene(tuple(effects), tuple(model_effects), fluid_model, load, user, used, ignored,
-                  name, tuple(notes))
+        ignored["beam.b"] = _ignore_reason("beam.b", infos, load)
+    scene = Scene(tuple(effects), tuple(i.name for i in infos), variants, load, user, used,
+                  ignored, name, tuple(notes))
     _resolve(scene, {})  # cross-key checks (eta > 1, psi_end < psi_lock, ...) now
     return scene
 
@@ -550,7 +617,6 @@ def _check_array(path: str, value, key: Key | None = None, lower=None, upper=Non
 
 def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     from .backends import get_backend
-    from .numerics.loads import natural_frequency
     from .numerics.roots import psi_lock
 
     be = get_backend("numpy")
@@ -589,7 +655,8 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
         vals["eta"], vals["l"], vals["d"] = _num(eta), _num(l_), _num(d)
     if "scales.theta0_deg" in used:
         vals["theta0"] = _num(np.radians(vals["theta0_deg"]))
-    pl = psi_lock(eta) if geometric else None
+    kin = {n: vals[n] for n in registry.kinematic_params() if n in vals}
+    pl = psi_lock(kin) if geometric else None
     if geometric:
         vals["psi_lock"] = _num(pl)
     end_key = "load.psi_end" if scene.load == "ramp" else "load.amplitude"
@@ -598,7 +665,7 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
         end = np.asarray(_value(scene, overrides, end_key), float)
     else:
         end = 0.9 / eta
-    if scene.has_scales:
+    if scene.engages:
         _check_array(end_key, np.broadcast_to(end, np.broadcast(end, pl).shape), lower=0.0,
                      upper=None)
         if np.any(end >= pl):
@@ -610,17 +677,13 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     else:
         _check_array(end_key, end, lower=0.0)
     vals[end_name] = _num(end)
-    if scene.has_scales:
-        vals["K_s"] = _num(be.group_K_s(d, vals["L"], vals["D"], vals["H"], vals["C_B"],
-                                        vals["n"]))
-    if scene.has_fluid:
-        vals["tau_f"] = _num(be.group_tau_f(eta, d, vals["H"], vals["E_B"], vals["mu0"],
-                                            vals["alpha_L"], vals["delta_L"]))
-        if scene.fluid_model == "carreau":
-            vals["tau_c"] = _num(be.group_tau_c(eta, vals["Lambda"], vals["delta_L"]))
-            vals["mu_ratio"] = _num(be.group_mu_ratio(vals["mu0"], vals["mu_inf"]))
+    groups = registry.groups()
+    for info in scene.infos:
+        for g in info.groups:
+            if g not in vals:
+                vals[g] = _num(registry.call(be, groups[g].function, vals))
     if scene.load == "sine":
-        om_n = natural_frequency(vals["E_B"], vals["H"], vals["rho_B"], vals["L_B"])
+        om_n = np.asarray(registry.call(be, "omega_n", vals), float)
         vals["omega_n"] = _num(om_n)
         vals["T_n"] = _num(2 * np.pi / om_n)
         vals["omega"] = _num(np.asarray(vals["omega_ratio"]) * om_n)
@@ -635,4 +698,4 @@ def _num(x):
 
 
 __all__ = ["Scene", "SceneError", "Key", "KEYS", "BY_NAME", "NUMERIC_KEYS", "load_scene",
-           "from_dict", "default_scene_path", "EFFECT_NAMES", "FLUID_MODELS", "LOAD_KINDS"]
+           "from_dict", "default_scene_path", "LOAD_KINDS", "DERIVED_UNITS"]

@@ -2,10 +2,11 @@
 
 ``run(scene)`` is the Python twin of ``scalebeam run``; ``scene`` is a :class:`Scene`, a
 path, a dict or None (the built-in default).  Each called effect contributes its own
-generated M̄ term (``Mbar_bending``, ``Mbar_scales``, ``Mbar_fluid_newtonian`` or
-``Mbar_fluid_carreau``); engaged terms are multiplied by H(θ − θ0) with H(0) = 1, and an
-effect that is not called is never evaluated.  Energies come from
-:mod:`scalebeam_sym.numerics.energy` (tolerance ``scene.rtol``, error estimates attached).
+generated M̄ term (the registry's ``moment`` function, called by argument name); engaged
+terms are multiplied by H(θ − θ0) with H(0) = 1, and an effect that is not called is
+never evaluated.  Energies come from :mod:`scalebeam_sym.numerics.energy` (tolerance
+``scene.rtol``, error estimates attached): U_el sums the stored effects, W_D the
+dissipated ones, with ``W_D_parts`` per effect.
 """
 from __future__ import annotations
 
@@ -18,26 +19,21 @@ from .backends import get_backend
 from .numerics import energy as en
 from .numerics.loads import Ramp, Sine
 from .numerics.quadrature import integrate
+from .registry import EffectInfo, call
 from .result import Result
 from .scene import Scene, load_scene
 
-#: effect (registry name) → Result curve holding its M̄ part
-PART_NAMES = {"bending": "Mbar_bending", "scales": "Mbar_scales",
-              "fluid_newtonian": "Mbar_fluid", "fluid_carreau": "Mbar_fluid"}
+
+def part_name(info: EffectInfo) -> str:
+    """The Result curve holding an effect's M̄ part (a variant effect's is its token's:
+    ``Mbar_fluid`` whatever the law)."""
+    return f"Mbar_{info.label}"
 
 
-def moment_term(be, effect: str, psi, psidot, v: Mapping[str, Any]) -> np.ndarray:
+def moment_term(be, info: EffectInfo, psi, psidot, v: Mapping[str, Any]) -> np.ndarray:
     """One effect's M̄ term (engaged form, no Heaviside factor) from the generated code."""
-    if effect == "bending":
-        return np.broadcast_to(np.asarray(be.Mbar_bending(psi), float), np.shape(psi))
-    if effect == "scales":
-        return be.Mbar_scales(psi, v["eta"], v["theta0"], v["K_s"])
-    if effect == "fluid_newtonian":
-        return be.Mbar_fluid_newtonian(psi, v["eta"], psidot, v["tau_f"])
-    if effect == "fluid_carreau":
-        return be.Mbar_fluid_carreau(psi, v["eta"], psidot, v["tau_f"], v["tau_c"],
-                                     v["mu_ratio"], v["m"])
-    raise KeyError(f"no moment term for effect {effect!r}")
+    term = np.asarray(call(be, info.moment, v, psi=psi, psidot=psidot), float)
+    return np.broadcast_to(term, np.shape(psi))
 
 
 def moment_parts(scene: Scene, psi, psidot, v: Mapping[str, Any],
@@ -47,24 +43,16 @@ def moment_parts(scene: Scene, psi, psidot, v: Mapping[str, Any],
     psi = np.asarray(psi, float)
     parts: dict[str, np.ndarray] = {}
     engaged = None
-    if scene.has_scales:
-        engaged = be.theta(psi, v["eta"]) >= v["theta0"]  # H(0) = 1
-    for eff in scene.model_effects:
-        term = np.asarray(moment_term(be, eff, psi, psidot, v), float)
-        if eff != "bending":
+    if scene.engages:
+        engaged = np.asarray(call(be, "theta", v, psi=psi)) >= v["theta0"]  # H(0) = 1
+    for info in scene.infos:
+        term = moment_term(be, info, psi, psidot, v)
+        if info.engaged_only:
             # where not engaged the term is exactly zero (no evaluation noise leaks in)
             term = np.where(engaged, term, 0.0)
-        parts[PART_NAMES[eff]] = term
+        parts[part_name(info)] = term
     parts = {"Mbar": sum(parts.values()), **parts}
     return parts
-
-
-def _fluid(scene: Scene) -> str | None:
-    return scene.fluid_model if scene.has_fluid else None
-
-
-def _groups(v: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: v.get(k) for k in ("tau_f", "tau_c", "mu_ratio", "m")}
 
 
 def _rel(err: float, value: float) -> float:
@@ -88,51 +76,56 @@ def _common(scene: Scene, v: Mapping[str, Any], load: dict, curves, scalars, not
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=scene.assumptions(), defaults_applied=scene.defaults_applied(),
                   ignored=dict(scene.ignored), notes=list(scene.notes) + notes,
-                  meta={"model_effects": list(scene.model_effects), "backend": backend,
-                        "rtol": scene.rtol})
+                  meta={"model_effects": list(scene.model_effects),
+                        "backend": get_backend(backend).name, "rtol": scene.rtol})
+
+
+def _parts(scene: Scene, values: Mapping[str, Any]) -> dict[str, float]:
+    """Per-effect values by the effect's part name (``fluid``, ...)."""
+    reg = {i.name: i for i in scene.infos}
+    return {reg[k].label: float(np.asarray(x)) for k, x in values.items()}
+
+
+def _never_engaged_note(v, end_name: str, theta_end: float) -> str:
+    return (f"the scales never engage: theta0 = {v['theta0']:.6g} rad is at or beyond "
+            f"theta({end_name}) = {theta_end:.6g} rad; W_D = 0 and RED = 0 exactly")
 
 
 def _run_ramp(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
-    fluid = _fluid(scene)
     psidot = v.get("psidot", 1.0)
+    vals = {**v, "psidot": psidot}
     ramp = Ramp(psidot, v["psi_end"])
     psi = ramp.samples(scene.points)
-    curves = {"psi": psi, **moment_parts(scene, psi, psidot, v, backend)}
+    curves = {"psi": psi, **moment_parts(scene, psi, psidot, vals, backend)}
+    rate_dependent = any(i.rate_dependent for i in scene.infos)
     load = {"kind": "ramp", "psi_end": v["psi_end"]}
-    if fluid:
+    if rate_dependent:
         load["psidot"] = psidot
     scalars: dict[str, Any] = {}
     notes: list[str] = []
-    if scene.has_scales:
-        e = en.ramp_energy(v["eta"], v["theta0"], psidot, v["psi_end"], v["K_s"], fluid=fluid,
-                           **_groups(v), scales=True, rtol=scene.rtol, backend=backend)
-        U, W, W_err = float(e.U_el), float(e.W_D), float(e.W_D_error)
-        scalars["U_el"] = U
+    e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol, backend=backend)
+    U, W, W_err = float(e.U_el), float(e.W_D), float(e.W_D_error)
+    scalars["U_el"] = U
+    if scene.engages:
         scalars["psi_engage"] = float(e.psi_engage) if bool(e.engaged) else None
         scalars["psi_lock"] = v["psi_lock"]
         if not bool(e.engaged):
-            notes.append(f"the scales never engage: theta0 = {v['theta0']:.6g} rad is at or "
-                         f"beyond theta(psi_end) = "
-                         f"{float(get_backend(backend).theta(v['psi_end'], v['eta'])):.6g} "
-                         "rad; W_D = 0 and RED = 0 exactly")
-        if fluid:
-            scalars.update(W_D=W, RED=float(e.RED),
-                           beta=float(e.beta) if np.isfinite(e.beta) else None)
-            if scalars["beta"] is None:
-                notes.append("beta = U_el/W_D is infinite (W_D = 0): reported as null")
-            scalars["errors"] = {"W_D": W_err, "RED": float(e.RED_error),
-                                 "beta": float(e.beta * W_err / W) if W > 0 else 0.0}
-            converged = bool(e.converged)
-            scalars["error_estimate"] = _rel(W_err, W)
-        else:
-            converged = True
-            scalars["errors"] = {}
-            scalars["error_estimate"] = 0.0
-    else:
-        scalars["U_el"] = float(en.stored_energy(v["psi_end"], scales=False, backend=backend))
-        converged = True
-        scalars["errors"] = {}
-        scalars["error_estimate"] = 0.0
+            th = float(call(get_backend(backend), "theta", v, psi=v["psi_end"]))
+            notes.append(_never_engaged_note(v, "psi_end", th))
+    converged = True
+    scalars["errors"] = {}
+    scalars["error_estimate"] = 0.0
+    if scene.dissipates:
+        scalars.update(W_D=W, RED=float(e.RED),
+                       beta=float(e.beta) if np.isfinite(e.beta) else None)
+        scalars["W_D_parts"] = _parts(scene, e.W_parts)
+        if scalars["beta"] is None:
+            notes.append("beta = U_el/W_D is infinite (W_D = 0): reported as null")
+        scalars["errors"] = {"W_D": W_err, "RED": float(e.RED_error),
+                             "beta": float(e.beta * W_err / W) if W > 0 else 0.0,
+                             "W_D_parts": _parts(scene, e.W_parts_error)}
+        converged = bool(e.converged)
+        scalars["error_estimate"] = _rel(W_err, W)
     scalars["converged"] = converged
     if not converged:
         notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
@@ -142,28 +135,40 @@ def _run_ramp(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
 
 def dissipation_history(scene: Scene, v: Mapping[str, Any], sine: Sine, t: np.ndarray,
                         psi_e: float, backend: str = "numpy"):
-    """W_D(t): dissipated energy accumulated from 0 to each t (engaged windows only).
+    """W_D(t): dissipated energy accumulated from 0 to each t, summed over the dissipated
+    effects (engaged terms over their engaged windows only).
 
     Returns (W_D_t, absolute error estimate of the last value, converged).
     """
+    total = np.zeros(np.shape(t))
+    err_total, ok = 0.0, True
+    for info in scene.infos:
+        if info.dissipated:
+            W, err, conv = _term_history(scene, info, v, sine, t, psi_e, backend)
+            total, err_total, ok = total + W, err_total + err, ok and conv
+    return total, err_total, ok
+
+
+def _term_history(scene, info, v, sine, t, psi_e, backend):
     be = get_backend(backend)
     phi = sine.omega * np.asarray(t, float)  # phase φ = Ωt
-    phi_e = float(sine.engagement_phase(psi_e))
-    lo, hi = _engaged_pieces(phi[:-1], phi[1:], phi_e)
     A, om = sine.amplitude, sine.omega
-    if scene.fluid_model == "newtonian":
-        def f(x, *_):
-            c = np.cos(x)
-            return be.Mbar_fluid_newtonian(A * np.sin(x), v["eta"], A * om * c,
-                                           v["tau_f"]) * (A * c)
+    fn = getattr(be, info.moment)
+    names = info.moment_args[1:]
+
+    def f(x, *_):
+        c = np.cos(x)
+        args = [A * om * c if n == "psidot" else v[n] for n in names]
+        return fn(A * np.sin(x), *args) * (A * c)
+    if info.engaged_only:
+        phi_e = float(sine.engagement_phase(psi_e))
+        window = (phi_e, np.pi - phi_e)
     else:
-        def f(x, *_):
-            c = np.cos(x)
-            return be.Mbar_fluid_carreau(A * np.sin(x), v["eta"], A * om * c, v["tau_f"],
-                                         v["tau_c"], v["mu_ratio"], v["m"]) * (A * c)
-    # One whole engaged window first: it sets the absolute tolerance of the pieces, so
-    # that the accumulated W_D(t) of every cycle meets rtol relative to that cycle's W_D.
-    win = integrate(f, phi_e, np.pi - phi_e, rtol=scene.rtol)
+        window = (0.0, 2 * np.pi)
+    lo, hi = _engaged_pieces(phi[:-1], phi[1:], window)
+    # One whole window first: it sets the absolute tolerance of the pieces, so that the
+    # accumulated W_D(t) of every cycle meets rtol relative to that cycle's W_D.
+    win = integrate(f, window[0], window[1], rtol=scene.rtol)
     W_win = float(win.value)
     nonempty = (hi > lo).ravel()
     per_cycle = max(np.count_nonzero(nonempty) / sine.cycles, 1.0)
@@ -179,17 +184,18 @@ def dissipation_history(scene: Scene, v: Mapping[str, Any], sine: Sine, t: np.nd
     return W, err, bool(res.all_converged and win.all_converged)
 
 
-def _engaged_pieces(lo, hi, phi_e):
-    """Parts of [lo, hi] inside the engaged windows [2πk + φ_e, 2πk + π − φ_e] of the
-    first and the last cycle the interval touches, as phases reduced to that cycle
-    (in [φ_e, π − φ_e], so sin and cos lose no digits late in a long run): arrays
-    (intervals, 2), empty pieces with lo = hi."""
+def _engaged_pieces(lo, hi, window):
+    """Parts of [lo, hi] inside the windows [2πk + w0, 2πk + w1] of the first and the
+    last cycle the interval touches, as phases reduced to that cycle (in [w0, w1], so sin
+    and cos lose no digits late in a long run): arrays (intervals, 2), empty pieces with
+    lo = hi.  The engaged window of a sine is [φ_e, π − φ_e]."""
     two_pi = 2 * np.pi
+    w0, w1 = window
     k0, k1 = np.floor(lo / two_pi), np.floor(hi / two_pi)
     out_lo, out_hi = [], []
     for k in (k0, k1):
-        a = np.clip(lo - k * two_pi, phi_e, np.pi - phi_e)
-        b = np.clip(hi - k * two_pi, a, np.pi - phi_e)
+        a = np.clip(lo - k * two_pi, w0, w1)
+        b = np.clip(hi - k * two_pi, a, w1)
         out_lo.append(a)
         out_hi.append(b)
     same = k1 == k0  # one cycle only: do not count it twice
@@ -204,7 +210,6 @@ def _whole_windows(lo, hi):
 
 
 def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
-    fluid = _fluid(scene)
     sine = Sine(v["amplitude"], v["omega"], scene.cycles)
     t = sine.samples(scene.points)
     psi, psidot = sine.psi(t), sine.psidot_at(t)
@@ -218,41 +223,39 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     converged = True
     scalars["errors"] = {}
     scalars["error_estimate"] = 0.0
-    if scene.has_scales:
-        e = en.sine_energy(v["eta"], v["theta0"], v["amplitude"], v["omega"], v["K_s"],
-                           fluid=fluid, **_groups(v), scales=True, rtol=scene.rtol,
-                           backend=backend)
-        scalars["U_el"] = float(e.U_peak)
-        engaged = bool(e.engaged)
+    e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
+                backend=backend)
+    scalars["U_el"] = float(e.U_peak)
+    engaged = bool(e.engaged)
+    if scene.engages:
         scalars["psi_engage"] = float(e.psi_engage) if engaged else None
         scalars["psi_lock"] = v["psi_lock"]
         if engaged:
             phi_e = float(sine.engagement_phase(e.psi_engage))
             scalars["t_engage"] = phi_e / sine.omega
         else:
-            notes.append(f"the scales never engage: theta0 = {v['theta0']:.6g} rad is at or "
-                         "beyond theta(amplitude); W_D = 0 and RED = 0 exactly")
-        if fluid:
-            Wq, Wc = float(e.W_quarter), float(e.W_cycle)
-            scalars.update(W_quarter=Wq, W_cycle=Wc, RED_quarter=float(e.RED_quarter),
-                           RED_cycle=float(e.RED_cycle))
-            if engaged:
-                W_t, W_t_err, conv_t = dissipation_history(scene, v, sine, t,
-                                                           float(e.psi_engage), backend)
-            else:
-                W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
-            curves["W_D_t"] = W_t
-            scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
-                                 "W_cycle": float(e.W_cycle_error),
-                                 "RED_quarter": float(e.RED_quarter_error),
-                                 "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err}
-            scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
-                                            _rel(e.W_cycle_error, Wc),
-                                            _rel(W_t_err, float(W_t[-1])))
-            converged = bool(e.converged) and conv_t
-    else:
-        scalars["U_el"] = float(en.stored_energy(v["amplitude"], scales=False,
-                                                 backend=backend))
+            th = float(call(get_backend(backend), "theta", v, psi=v["amplitude"]))
+            notes.append(_never_engaged_note(v, "amplitude", th))
+    if scene.dissipates:
+        Wq, Wc = float(e.W_quarter), float(e.W_cycle)
+        scalars.update(W_quarter=Wq, W_cycle=Wc, RED_quarter=float(e.RED_quarter),
+                       RED_cycle=float(e.RED_cycle))
+        scalars["W_D_parts"] = _parts(scene, e.W_parts)
+        if engaged or not scene.engages:
+            W_t, W_t_err, conv_t = dissipation_history(
+                scene, v, sine, t, float(e.psi_engage) if engaged else 0.0, backend)
+        else:
+            W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
+        curves["W_D_t"] = W_t
+        scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
+                             "W_cycle": float(e.W_cycle_error),
+                             "RED_quarter": float(e.RED_quarter_error),
+                             "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
+                             "W_D_parts": _parts(scene, e.W_parts_error)}
+        scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
+                                        _rel(e.W_cycle_error, Wc),
+                                        _rel(W_t_err, float(W_t[-1])))
+        converged = bool(e.converged) and conv_t
     scalars["converged"] = converged
     if not converged:
         notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
@@ -260,4 +263,4 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     return _common(scene, v, load, curves, scalars, notes, backend)
 
 
-__all__ = ["run", "moment_parts", "moment_term", "dissipation_history", "PART_NAMES"]
+__all__ = ["run", "moment_parts", "moment_term", "dissipation_history", "part_name"]

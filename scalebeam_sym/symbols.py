@@ -1,17 +1,18 @@
 """One table of the model's parameters: symbol, meaning, SI unit, valid range, default.
 
 Everything else (the symbolic model, scenes, the CLI, paper_check) reads this table, so a
-parameter is described in exactly one place.  Defaults are the paper's Results-section
+parameter is described in exactly one place.  The table itself needs no SymPy: the
+symbols (``SYMBOLS`` and the module attributes ``psi``, ``eta``, ...) are made on first
+access, so the numeric path (scenes, generated code) never imports SymPy.  Defaults are the paper's Results-section
 values converted to SI; where the paper prints none, the value of the authors' published
 scripts is used and ``source`` says so.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-import sympy as sp
 
 
 @dataclass(frozen=True)
@@ -28,10 +29,13 @@ class Param:
     upper_open: bool = True
     default: float | None = None
     source: str = "paper"
+    #: the scene table whose key sets it (None: not a scene key, e.g. ψ or a derived area)
+    table: str | None = None
 
     @property
-    def symbol(self) -> sp.Symbol:
-        return SYMBOLS[self.name]
+    def symbol(self):
+        """The SymPy symbol (imports SymPy)."""
+        return _symbols()[self.name]
 
     def range_text(self) -> str:
         return interval_text(self.lower, self.upper, self.lower_open, self.upper_open)
@@ -104,26 +108,47 @@ PARAMS: dict[str, Param] = {
     ]
 }
 
+#: the scene table of each parameter a scene may set (a new parameter's row says its own)
+_TABLES = {"d": "scales", "l": "scales", "eta": "scales", "L": "scales", "D": "scales",
+           "C_B": "scales", "n": "scales", "theta0": "scales", "H": "beam", "b": "beam",
+           "E_B": "beam", "E_sc": "beam", "L_B": "beam", "rho_B": "beam", "mu0": "fluid",
+           "mu_inf": "fluid", "Lambda": "fluid", "m": "fluid", "alpha_L": "fluid",
+           "delta_L": "fluid", "psidot": "load"}
+for _name, _table in _TABLES.items():
+    if PARAMS[_name].table is None:
+        PARAMS[_name] = replace(PARAMS[_name], table=_table)
+
+
 # Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
 _POSITIVE = {"eta", "d", "l", "L", "D", "H", "b", "E_B", "E_sc", "C_B", "mu0", "a_c", "h",
              "alpha_L", "delta_L", "L_B", "rho_B", "m"}
 _NONNEGATIVE = {"mu_inf", "Lambda"}
+_SYMBOLS: dict = {}
 
-SYMBOLS: dict[str, sp.Symbol] = {}
-for _name, _p in PARAMS.items():
-    if _name in _POSITIVE:
-        SYMBOLS[_name] = sp.Symbol(_name, positive=True)
-    elif _name in _NONNEGATIVE:
-        SYMBOLS[_name] = sp.Symbol(_name, nonnegative=True)
-    else:
-        SYMBOLS[_name] = sp.Symbol(_name, real=True)
 
-psi, psidot, eta, theta0 = (SYMBOLS[k] for k in ("psi", "psidot", "eta", "theta0"))
-d, l, L, D, H, b = (SYMBOLS[k] for k in ("d", "l", "L", "D", "H", "b"))
-E_B, C_B, n = SYMBOLS["E_B"], SYMBOLS["C_B"], SYMBOLS["n"]
-mu0, mu_inf, Lambda, m = (SYMBOLS[k] for k in ("mu0", "mu_inf", "Lambda", "m"))
-a_c, h, alpha_L, delta_L = (SYMBOLS[k] for k in ("a_c", "h", "alpha_L", "delta_L"))
-L_B, rho_B = SYMBOLS["L_B"], SYMBOLS["rho_B"]
+def _symbols() -> dict:
+    """name → SymPy symbol of every parameter, made once (imports SymPy)."""
+    if not _SYMBOLS:
+        import sympy as sp
+
+        for name in PARAMS:
+            if name in _POSITIVE:
+                _SYMBOLS[name] = sp.Symbol(name, positive=True)
+            elif name in _NONNEGATIVE:
+                _SYMBOLS[name] = sp.Symbol(name, nonnegative=True)
+            else:
+                _SYMBOLS[name] = sp.Symbol(name, real=True)
+    return _SYMBOLS
+
+
+def __getattr__(name: str):
+    # PEP 562: `from scalebeam_sym.symbols import psi, SYMBOLS` makes the symbols lazily
+    if name == "SYMBOLS":
+        return _symbols()
+    if name in PARAMS:
+        return _symbols()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 # SI base dimensions (M, L, T) of each parameter: the dimensional-consistency checks use them.
 DIMENSIONS: dict[str, tuple[int, int, int]] = {

@@ -10,6 +10,8 @@ import sys
 import numpy as np
 import pytest
 
+from samples import sample_values
+
 from conftest import have_compiler
 from scalebeam_sym.backends import get_backend, manifest
 
@@ -17,10 +19,7 @@ MANIFEST = manifest()
 EPS = np.finfo(np.float64).eps
 
 #: one representative value per argument name (inside every valid domain)
-VALUES = dict(psi=0.1, eta=5.0, theta0=0.05, psidot=1.0, K_s=0.1781497, tau_f=0.2205882,
-              tau_c=1250.0, mu_ratio=0.01, m=1.25, d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66,
-              n=1.75, E_B=0.34e6, mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05,
-              mu_inf=0.01)
+VALUES = sample_values()
 
 
 def test_manifest_matches_the_numpy_module():

@@ -111,7 +111,7 @@ def test_newtonian_separable_path_equals_generic_carreau_m1():
     b = en.ramp_energy(eta, 0.0, 1.0, 0.9 / eta, K_S, fluid="carreau", tau_f=tf,
                        tau_c=0.05 * eta / dl, mu_ratio=0.01, m=1.0)
     np.testing.assert_allclose(a.RED, b.RED, rtol=1e-12)
-    assert a.stats["distinct_geometries"] == 3  # G once per η, shared by every δ_L
+    assert a.stats["distinct_points"] == 3  # G once per η, shared by every δ_L
 
 
 def test_never_engaged_gives_exact_zero():
@@ -190,9 +190,9 @@ def test_negative_theta0_is_refused_with_the_reason():
     # pre-stressed; integrating from the (negative) ψ_e would count dissipation off the path
     from scalebeam_sym.numerics.roots import ModelDomainError
 
-    with pytest.raises(ModelDomainError, match=r"theta0 must be >= 0.*got -0.1"):
+    with pytest.raises(ModelDomainError, match=r"theta0 = -0.1 rad is below theta\(0\) = 0"):
         en.ramp_energy(5.0, -0.1, 1.0, 0.18, K_S, fluid="newtonian", tau_f=TAU_F)
-    with pytest.raises(ModelDomainError, match="theta0 must be >= 0"):
+    with pytest.raises(ModelDomainError, match=r"theta0 = -0.2 rad is below theta\(0\)"):
         en.sine_energy(5.0, np.array([0.0, -0.2]), 0.18, 2.19, K_S, fluid="carreau",
                        tau_f=TAU_F, tau_c=1.0, mu_ratio=0.01, m=1.2)
     # without scales θ0 plays no part

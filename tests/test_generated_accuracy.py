@@ -37,16 +37,21 @@ PARAM_SETS = (
     dict(theta0=0.0, psidot=-0.3, K_s=2.5, tau_f=3.0, tau_c=20.0, mu_ratio=0.2, m=0.4),
 )
 
+#: dimensional inputs (and, for functions of the state alone, the state sets above)
 DIMENSIONAL = (
-    dict(d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6, mu0=1.0,
-         alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0),
-    dict(d=2e-4, L=3e-3, D=7e-5, H=1e-2, C_B=1.3, n=-0.5, E_B=2e9, mu0=1e-3,
-         alpha_L=0.3, delta_L=1e-6, Lambda=0.0, mu_inf=0.0, eta=1.0 + 1e-8),
+    dict(PARAM_SETS[0], d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6,
+         mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0,
+         L_B=64e-3, rho_B=854e3),
+    dict(PARAM_SETS[1], d=2e-4, L=3e-3, D=7e-5, H=1e-2, C_B=1.3, n=-0.5, E_B=2e9, mu0=1e-3,
+         alpha_L=0.3, delta_L=1e-6, Lambda=0.0, mu_inf=0.0, eta=1.0 + 1e-8, L_B=1.5,
+         rho_B=1.2e3),
 )
 
 MANIFEST = {e["name"]: e for e in manifest()}
-STATE_FUNCTIONS = [n for n, e in MANIFEST.items() if e["family"] != "groups"]
-GROUP_FUNCTIONS = [n for n, e in MANIFEST.items() if e["family"] == "groups"]
+#: functions of the curvature, on the ψ grid; the rest (groups, rates of rate laws, the
+#: natural frequency) at the dimensional sets
+STATE_FUNCTIONS = [n for n, e in MANIFEST.items() if "psi" in e["args"]]
+GROUP_FUNCTIONS = [n for n, e in MANIFEST.items() if "psi" not in e["args"]]
 
 
 def _points(name: str) -> list[tuple[float, ...]]:

@@ -132,12 +132,18 @@ def test_bench_sweep_converges_on_the_starting_mesh():
 
 
 def test_branch_distance_matches_linearisation_and_entire_cases():
+    from scalebeam_sym.registry import effects
+
     be = en.get_backend("numpy")
-    d = en.carreau_branch_distance(0.0, 5.0, 1.0, 1e4, 0.5)
+    info = effects()["fluid_carreau"]
+    v = {"eta": 5.0, "psidot": 1.0, "tau_c": 1e4, "m": 0.5}
+    d = en.branch_distance(info, 0.0, v)
     assert d == pytest.approx(1 / (1e4 * float(be.d2rbar_dpsi2(0.0, 5.0))), rel=1e-12)
     # (m − 1)/2 ∈ {0, 1}: the Carreau factor is a polynomial in r̄', no branch point
-    assert np.all(np.isinf(en.carreau_branch_distance(0.0, 5.0, 1.0, 1e4, [1.0, 3.0])))
-    assert np.isinf(en.carreau_branch_distance(0.0, 5.0, 0.0, 1e4, 0.5))
+    assert np.all(np.isinf(en.branch_distance(info, 0.0, {**v, "m": np.array([1.0, 3.0])})))
+    assert np.isinf(en.branch_distance(info, 0.0, {**v, "psidot": 0.0}))
+    # a term without a branching rate law has no branch point to grade toward
+    assert np.isinf(en.branch_distance(effects()["fluid_newtonian"], 0.0, v))
 
 
 def test_quadpack_error_model_covers_the_error_and_is_tighter():
@@ -174,7 +180,7 @@ def test_integrate_rejects_bad_panels_and_error_model():
 def test_unique_rows_matches_numpy_unique():
     rng = np.random.default_rng(0)
     cols = [rng.integers(0, 3, 50).astype(float) for _ in range(3)]
-    got, inv = en._unique_rows(*cols)
+    got, inv = en.unique_rows(*cols)
     want, winv = np.unique(np.stack(cols, 1), axis=0, return_inverse=True)
     np.testing.assert_array_equal(np.stack(got, 1), want)
     np.testing.assert_array_equal(inv, winv.reshape(-1))

@@ -62,7 +62,7 @@ def test_newtonian_map_integrates_one_geometry_in_few_calls(monkeypatch):
     monkeypatch.setattr(be, "Mbar_fluid_newtonian", spy)
     res = sweep(None, ["alpha_L=1e-3:1e-1:200:log", "delta_L=2e-5:2e-2:200:log"])
     assert res.results["RED"].shape == (200, 200)
-    assert res.stats["distinct_geometries"] == 1
+    assert res.stats["distinct_points"] == 1
     assert len(calls) == res.stats["integrand_calls"] <= 5
     assert all(np.prod(s) <= 15 * 64 for s in calls)
     assert res.results["converged"].all()

@@ -55,7 +55,7 @@ def test_integrating_the_falling_quarter_gives_the_rising_one(fluid, backend, mo
     mirrored = en.sine_energy(5.0, 0.0, 0.18, 2.19, 0.178, fluid=fluid, backend=backend.name,
                               **kw)
     assert mirrored.stats["falling_quarter"] == "mirrors the rising one"
-    monkeypatch.setattr(en, "falling_arc_mirrors_rising", lambda fluid: False)
+    monkeypatch.setattr(en, "falling_mirrors_rising", lambda info: False)
     both = en.sine_energy(5.0, 0.0, 0.18, 2.19, 0.178, fluid=fluid, backend=backend.name,
                           **kw)
     assert both.stats["falling_quarter"] == "integrated"

@@ -1,54 +1,100 @@
-"""The effects a model can be composed of: each is an energy term and the inputs it needs.
+"""The effects registry: every effect a model can be composed of, and all it declares.
 
-A scene names effects; only those are derived, emitted and evaluated.  Adding an effect
-(another rheology, an extra energy term) means adding one entry here.
+An effect is one energy term of the paper's energy balance (Eq. 2) with what the rest of
+the toolkit needs to know about it: whether it is stored or dissipated, whether it acts
+only while the scales are engaged, its dimensional parameters and dimensionless groups,
+which other effects it needs, how a scene names it, and whether a scene without an
+``effects`` key includes it.  derive reads this table and writes it, with the derived
+facts (argument lists, odd symmetry, separable factors, branch points), into the
+manifest; the numeric code reads only the manifest.  Adding an effect (another
+rheology, an extra energy term) is one entry here.
+
+Scene naming: an effect is selected by its ``token`` in the scene's ``effects`` list.
+Several effects may share a token as *variants* (the fluid: ``effects = ["fluid"]`` with
+``[fluid] model = "carreau"``); the variant key is ``<token>.model``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import sympy as sp
 
 from . import energies
-from .rheology import carreau_viscosity, newtonian_viscosity
+from .rheology import VISCOSITY_LAWS
 
 
 @dataclass(frozen=True)
 class Effect:
+    """One registry entry (see the module docstring)."""
+
     name: str
     energy: Callable[[], sp.Expr]
     #: "stored" (elastic, recoverable) or "dissipated"
     kind: str
     #: multiplied by the engagement step H(θ − θ0)
     engaged_only: bool
-    #: dimensional parameters of the energy term (besides ψ, ψ̇ and η)
+    #: dimensional parameters of the energy term (besides ψ, ψ̇ and the geometry)
     params: tuple[str, ...]
     #: groups (groups.GROUPS) the normalized term depends on
     groups: tuple[str, ...]
-    #: other effects this one cannot exist without
+    #: other effects (by token) this one cannot exist without
     requires: tuple[str, ...] = ()
     description: str = ""
+    #: the name a scene's ``effects`` list uses for it
+    token: str = ""
+    #: the value of ``<token>.model`` that selects it, when the token has variants
+    variant: str | None = None
+    #: whether a scene without an ``effects`` key includes this token (and, for a
+    #: variant, whether it is the variant chosen when ``<token>.model`` is not given)
+    default: bool = False
+    #: scene keys this effect needs that have no default (a scene must set them)
+    required_keys: tuple[str, ...] = ()
+    #: part of every model, listed or not (the substrate always bends)
+    always: bool = False
+    #: for a film effect: the viscosity law μ(ṙ), so derive can emit μ/μ0
+    viscosity: Callable[[sp.Expr], sp.Expr] | None = field(default=None, compare=False)
 
+    @property
+    def scene_token(self) -> str:
+        return self.token or self.name
+
+
+def _film(variant: str, params: tuple[str, ...], groups: tuple[str, ...], description: str,
+          default: bool = False, required_keys: tuple[str, ...] = ()) -> Effect:
+    law = VISCOSITY_LAWS[variant]
+    return Effect(f"fluid_{variant}", lambda: energies.fluid_dissipation(law), "dissipated",
+                  True, params, groups, ("scales",), description, token="fluid",
+                  variant=variant, default=default, required_keys=required_keys,
+                  viscosity=law)
+
+
+_FILM_PARAMS = ("mu0", "alpha_L", "delta_L", "E_B", "H", "d")
 
 EFFECTS: dict[str, Effect] = {
     e.name: e
     for e in [
         Effect("bending", energies.bending_energy, "stored", False, ("E_B", "H", "d"), (),
-               description="substrate bending, ½E_B I_B ψ²/d²"),
+               description="substrate bending, ½E_B I_B ψ²/d²", default=True, always=True),
         Effect("scales", energies.scale_energy, "stored", True,
                ("C_B", "n", "L", "D", "H", "d", "theta0"), ("K_s",), ("bending",),
-               description="scale-base rotation spring, K_θ(θ−θ0)²/(2d)"),
-        Effect("fluid_newtonian", lambda: energies.fluid_dissipation(newtonian_viscosity),
-               "dissipated", True, ("mu0", "alpha_L", "delta_L", "E_B", "H", "d"), ("tau_f",),
-               ("bending", "scales"), description="Couette drag of a Newtonian film"),
-        Effect("fluid_carreau", lambda: energies.fluid_dissipation(carreau_viscosity),
-               "dissipated", True,
-               ("mu0", "mu_inf", "Lambda", "m", "alpha_L", "delta_L", "E_B", "H", "d"),
-               ("tau_f", "tau_c", "mu_ratio"), ("bending", "scales"),
-               description="Couette drag of a Carreau film"),
+               description="scale-base rotation spring, K_θ(θ−θ0)²/(2d)", default=True),
+        _film("newtonian", _FILM_PARAMS, ("tau_f",), "Couette drag of a Newtonian film",
+              default=True),
+        _film("carreau", _FILM_PARAMS + ("mu_inf", "Lambda", "m"),
+              ("tau_f", "tau_c", "mu_ratio"), "Couette drag of a Carreau film",
+              required_keys=("fluid.m",)),
     ]
 }
+
+#: fused evaluators derive also emits: name → the effects summed (engagement applied)
+COMPOSITIONS: dict[str, tuple[str, ...]] = {
+    "total_newtonian": ("bending", "scales", "fluid_newtonian"),
+    "total_carreau": ("bending", "scales", "fluid_carreau"),
+    "total_dry": ("bending", "scales"),
+}
+#: compositions also emitted as one fused pass of the kinematics and M̄ ("state_<name>")
+STATE_COMPOSITIONS: dict[str, str] = {"state_carreau": "total_carreau"}
 
 
 def effect(name: str) -> Effect:
@@ -56,3 +102,6 @@ def effect(name: str) -> Effect:
         return EFFECTS[name]
     except KeyError:
         raise KeyError(f"unknown effect {name!r}; valid: {', '.join(EFFECTS)}") from None
+
+
+__all__ = ["Effect", "EFFECTS", "COMPOSITIONS", "STATE_COMPOSITIONS", "effect"]

@@ -11,7 +11,7 @@ from typing import Callable
 
 import sympy as sp
 
-from ..symbols import C_B, D, E_B, H, L, b, d, l, n, psi, psidot, theta0
+from ..symbols import C_B, D, E_B, H, L, L_B, b, d, l, n, psi, psidot, rho_B, theta0
 from .rheology import couette_drag
 
 #: θ(ψ) and r̄(ψ) as undefined functions: the energies are written in them, and
@@ -55,3 +55,8 @@ def fluid_dissipation(viscosity_law: Callable[[sp.Expr], sp.Expr]) -> sp.Expr:
     dr_dpsi = sp.diff(l * rbar, psi)
     integrand = (force * dr_dpsi).subs(psi, _s)
     return sp.Integral(integrand, (_s, psi_e, psi)) / d
+
+
+def natural_frequency() -> sp.Expr:
+    """Ω_n of the unscaled simply supported beam, π²√(E_B I_B/(ρ_B b H L_B⁴)) (b cancels)."""
+    return sp.pi**2 * sp.sqrt(sp.powsimp(E_B * I_B / (rho_B * b * H * L_B**4), force=True))

@@ -106,10 +106,12 @@ def total_moment(effect_names: tuple[str, ...], engaged: bool = True) -> sp.Expr
     return total
 
 
-def carreau_ratio() -> sp.Expr:
-    """μ/μ0 of the Carreau law at ṙ = l ψ̇ r̄', in groups and r̄'."""
+def viscosity_ratio(effect_name: str) -> sp.Expr:
+    """μ/μ0 of a film effect's viscosity law at ṙ = l ψ̇ r̄', in groups and r̄'."""
     from ..symbols import mu0, psidot
-    from .rheology import carreau_viscosity
 
+    law = EFFECTS[effect_name].viscosity
+    if law is None:
+        raise ValueError(f"{effect_name} has no viscosity law")
     rdot = l * DRB * psidot
-    return to_groups(_nondimensionalize(carreau_viscosity(rdot) / mu0))
+    return to_groups(_nondimensionalize(law(rdot) / mu0))

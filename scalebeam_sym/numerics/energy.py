@@ -1,45 +1,43 @@
 """Stored energy U_el, dissipated work W_D, RED = W_D/(U_el + W_D) and β = U_el/W_D.
 
-All functions take arrays of dimensionless groups (broadcast together: one entry per
-parameter point) and return arrays; nothing loops over points in Python.
+Every function takes the model as a list of registry effects and the values of their
+arguments by name (arrays broadcast together: one entry per parameter point), and reads
+everything else from the manifest: U_el is the sum of the stored effects' energies,
+W_D the sum over every dissipated effect of ∫ M̄_effect dψ (``W_parts`` per effect).
+Nothing loops over points in Python and nothing names an effect.
 
-* Ramp (constant ψ̇ from 0 to ψ_end): U_el = Ū_bending(ψ_end) + Ū_scales(ψ_end)·H and
-  W_D = ∫_{ψ_e}^{ψ_end} M̄_fluid dψ.  For a Newtonian film M̄_fluid = τ_f ψ̇ r̄'², so
-  W_D = τ_f ψ̇ G(η, θ0, ψ_end) with the geometry integral G = ∫ r̄'² dψ computed once per
-  distinct geometry and reused for every (α_L, δ_L, μ0, E_B, ψ̇) point.
-* Sine ψ = A sin(Ωt): with φ = Ωt, W_D over the loading quarter is
-  ∫_{φ_e}^{π/2} M̄_fluid(A sin φ, AΩ cos φ)·A cos φ dφ (Newtonian: τ_f Ω G_s(η, θ0, A)
-  with G_s = A² ∫ cos²φ r̄'(A sin φ)² dφ); the unloading quarter is the same integral with
-  ψ̇ → −ψ̇, hence equal to the loading one wherever derive has shown M̄_fluid odd in ψ̇
-  (the manifest's ``odd_in``; then it is not integrated again).
-  RED_quarter = W_q/(U_el(A) + W_q) is the paper's Fig. 7 quantity;
-  RED_cycle = W_cycle/(U_el(A) + W_cycle) uses the dissipation of a whole cycle and the
-  peak stored energy (the model has no memory, so every cycle dissipates the same).
+* Ramp (constant ψ̇ from 0 to ψ_end): engaged terms are integrated from ψ_e, the others
+  from 0, so no integral straddles the engagement jump.  Where derive has shown a term to
+  be a plain product of some arguments (``linear_in``: τ_f and ψ̇ for a Newtonian film),
+  the integral of the rest is taken once per distinct remaining row and scaled: a
+  Newtonian sweep over α_L, δ_L, μ0, E_B or ψ̇ costs one geometry integral in total.
+* Sine ψ = A sin(Ωt): with φ = Ωt, the loading quarter dissipates
+  ∫_{φ_e}^{π/2} M̄(A sin φ, AΩ cos φ)·A cos φ dφ; the unloading quarter is the same with
+  ψ̇ → −ψ̇, equal to the loading one wherever derive has shown the term odd in ψ̇ (the
+  manifest's ``odd_in``; then it is not integrated again).  RED_quarter is the paper's
+  Fig. 7 quantity, RED_cycle = W_cycle/(U_el(A) + W_cycle).
 
-Integrals start at engagement (ψ_e, φ_e) and use :func:`quadrature.integrate` with the
-mesh graded toward the locking singularity; Carreau integrals start from
-:func:`quadrature.carreau_panels` (ramps through :func:`quadrature.integrate_graded`,
-one C call per sweep with the C backend), graded also toward the branch points of the Carreau
-factor (distance :func:`carreau_branch_distance` from ψ_e; for a sine also those near
-the quarter point, where ψ̇ → 0), so that a sweep at rtol 1e-10 usually needs a single
-integrand call, with |K15 − G7| as the reported (conservative) error.  Scales that
-never engage (θ0 ≥ θ(ψ_end)) give W_D = 0 and RED = 0 exactly.
-:func:`published_trapezoid_red` ports the authors'
-method (trapezoid on uniform points, MATLAB heaviside(0) = 0.5) for comparisons.
+Meshes are graded toward the locking singularity (W_D grows like 1/(1 − ψ/ψ_lock)) and,
+where derive has found the term's rate law to branch at r̄' = ±i/c (the manifest's
+``branch``: a Carreau film), toward those branch points near ψ_e (and near the quarter
+point of a sine, where ψ̇ → 0), so a sweep at rtol 1e-10 usually needs one integrand call
+(one C call with the C backend), with |K15 − G7| as the reported, conservative error.
+Scales that never engage give engaged terms W = 0 exactly.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend, manifest
+from ..backends import get_backend
+from ..errors import ModelDomainError
+from ..registry import EffectInfo, call, effects as registry_effects
+from .geometry import Geometry, geometry, kinematic_values
+from .points import common_shape, distinct_points, unique_rows
 from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate, integrate_graded
-from .roots import ModelDomainError, check_overlap, psi_engage, psi_lock
-
-FLUID_MODELS = ("newtonian", "carreau")
 
 
 @dataclass
@@ -57,6 +55,9 @@ class RampEnergy:
     RED_error: np.ndarray
     converged: np.ndarray
     stats: dict = field(default_factory=dict)
+    #: W of each dissipated effect (by effect name) and its error estimate
+    W_parts: dict = field(default_factory=dict)
+    W_parts_error: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -76,187 +77,26 @@ class SineEnergy:
     RED_cycle_error: np.ndarray
     converged: np.ndarray
     stats: dict = field(default_factory=dict)
+    #: whole-cycle W of each dissipated effect (by effect name) and its error estimate
+    W_parts: dict = field(default_factory=dict)
+    W_parts_error: dict = field(default_factory=dict)
 
 
-def _unique_rows(*arrays: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
-    """Distinct rows of the stacked columns (sorted) and the inverse index."""
-    cols = [np.ravel(np.asarray(a, float)) for a in arrays]
-    n = cols[0].size
-    if n == 0:
-        return [c.copy() for c in cols], np.zeros(0, np.intp)
-    # lexsort + neighbour comparison: far cheaper than np.unique(axis=0) on small batches
-    order = np.lexsort(cols[::-1])
-    new = np.zeros(n, bool)
-    new[0] = True
-    for c in cols:
-        sc = c[order]
-        new[1:] |= sc[1:] != sc[:-1]
-    group = np.cumsum(new) - 1
-    inverse = np.empty(n, np.intp)
-    inverse[order] = group
-    first = order[new]
-    return [c[first] for c in cols], inverse
+def _infos(effects: Sequence[str]) -> list[EffectInfo]:
+    reg = registry_effects()
+    missing = [e for e in effects if e not in reg]
+    if missing:
+        raise KeyError(f"unknown effects {missing}; the registry has {list(reg)}")
+    return [reg[e] for e in effects]
 
 
-def _common_shape(arrays) -> tuple:
-    """np.broadcast_shapes of the arrays' shapes, without its cost in the common cases
-    (all one shape, or one shape and 0-d values)."""
-    shapes = {x.shape for x in arrays}
-    if len(shapes) == 1:
-        return shapes.pop()
-    if len(shapes) == 2 and () in shapes:
-        return (shapes - {()}).pop()
-    return np.broadcast_shapes(*shapes)
-
-
-def _is_constant(x: np.ndarray) -> bool:
-    """Whether every entry of x equals the first (a broadcast scalar has zero strides)."""
-    if x.size <= 1 or not any(x.strides):
-        return True
-    f = x.reshape(-1)
-    return bool(f[0] == f[-1] and np.all(f == f[0]))
-
-
-def _distinct_points(shape: tuple, *arrays: np.ndarray) -> tuple[list, np.ndarray | None]:
-    """Distinct rows of columns broadcast to ``shape``, for evaluation (order not sorted).
-
-    Constant columns come back as 0-d arrays (scalars for the evaluators); the inverse is
-    None when the rows are already distinct (a strictly monotone column, as in a sweep),
-    which spares both the sort and the gathers back to the inputs.
-    """
-    n = math.prod(shape)
-    if n == 0:
-        return [np.zeros(0) for _ in arrays], None
-    const = [_is_constant(x) for x in arrays]
-    if all(const):
-        return [np.asarray(x.reshape(-1)[0], float) for x in arrays], np.zeros(n, np.intp)
-    flat = {i: (x if x.shape == shape else np.broadcast_to(x, shape)).reshape(-1)
-            for i, x in enumerate(arrays) if not const[i]}
-    for c in flat.values():
-        d = np.diff(c)
-        if np.all(d > 0) or np.all(d < 0):
-            cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else
-                    np.ascontiguousarray(flat[i]) for i, x in enumerate(arrays)]
-            return cols, None
-    varying, inv = _unique_rows(*flat.values())
-    it = iter(varying)
-    cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else next(it)
-            for i, x in enumerate(arrays)]
-    return cols, inv
-
-
-@lru_cache(maxsize=1024)
-def _psi_lock_one(eta: float, backend: str) -> float:
-    return float(psi_lock(np.array([eta]), backend)[0])
-
-
-@lru_cache(maxsize=1024)
-def _psi_engage_one(eta: float, theta0: float, backend: str) -> float:
-    return float(np.asarray(psi_engage(np.array([eta]), np.array([theta0]), backend))[0])
-
-
-#: up to this many distinct geometries, roots are solved one by one and memoized (a sweep
-#: over fluid groups repeats one geometry; each vectorized solve costs ~10 backend calls)
-_MEMO_ROOTS = 16
-
-
-def _psi_lock_distinct(eta, backend: str) -> np.ndarray:
-    """ψ_lock per entry, solved once per distinct η (sweeps repeat the geometry)."""
-    if np.ndim(eta) == 0:
-        # psi_lock validates η; only valid values reach the memo
-        return np.asarray(_psi_lock_one(float(eta), backend))
-    (u_eta,), inv = _unique_rows(eta)
-    if u_eta.size <= _MEMO_ROOTS:
-        check_overlap(u_eta)
-        roots_ = np.array([_psi_lock_one(float(e), backend) for e in u_eta])
-    else:
-        roots_ = np.asarray(psi_lock(u_eta, backend)).reshape(-1)
-    return roots_[inv].reshape(np.shape(eta))
-
-
-@lru_cache(maxsize=1024)
-def _rbar_slopes_one(psi: float, eta: float, backend: str) -> tuple[float, float]:
-    """(r̄'(ψ), |r̄''(ψ)|) at one point."""
-    be = get_backend(backend)
-    return (float(np.ravel(be.drbar_dpsi(psi, eta))[0]),
-            abs(float(np.ravel(be.d2rbar_dpsi2(psi, eta))[0])))
-
-
-def carreau_branch_distance(psi_e, eta, psidot, tau_c, m, backend: str = "numpy"):
-    """Distance from ψ_e of the Carreau factor's branch points nearest the real axis.
-
-    (1 + (τ_c ψ̇ r̄')²)^((m−1)/2) branches where r̄' = ±i/(τ_c ψ̇); linearising r̄' about
-    ψ_e gives |ψ − ψ_e| ≈ |r̄'(ψ_e) ∓ i/(τ_c ψ̇)|/|r̄''(ψ_e)| (≈ 1/(τ_c |ψ̇| r̄''(0)) at
-    θ0 = 0, where r̄'(0) = 0).  +inf where there is no branch point ((m − 1)/2 ∈ {0, 1,
-    2, ...}, τ_c ψ̇ = 0) or r̄''(ψ_e) = 0.
-    """
-    arrays = [np.asarray(x, float) for x in (psi_e, eta, tau_c, psidot, m)]
-    shape = _common_shape(arrays)
-    psi_e, eta, tau_c, psidot, m = arrays
-    if psi_e.size == 1 and eta.size == 1:
-        # one geometry: r̄' and r̄'' at ψ_e are memoized (two evaluator calls spared)
-        d1, d2 = _rbar_slopes_one(psi_e.item(), eta.item(), backend)
-    else:
-        be = get_backend(backend)
-        d1 = np.asarray(be.drbar_dpsi(psi_e, eta), float)
-        d2 = np.abs(np.asarray(be.d2rbar_dpsi2(psi_e, eta), float))
-    rate = np.abs(tau_c * psidot)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # d2 = 0 gives inf or NaN here, both off below
-        dist = np.hypot(d1, 1.0 / rate) / d2
-    # (m − 1)/2 a non-negative integer: the factor is a polynomial in r̄', no branch point
-    k = (m - 1) / 2
-    entire = (k >= 0) & (k == np.round(k))
-    out = np.where(entire | (rate == 0) | ~np.isfinite(dist), np.inf, dist)
-    return out if out.shape == shape else np.broadcast_to(out, shape).copy()
-
-
-def engagement(eta, theta0, psi_end, backend: str = "numpy"):
-    """(engaged, ψ_e): engaged iff θ0 < θ(ψ_end); ψ_e = NaN where never engaged."""
-    be = get_backend(backend)
-    eta, theta0, psi_end = np.broadcast_arrays(*(np.asarray(x, float) for x in
-                                                 (eta, theta0, psi_end)))
-    return _engagement_at(eta, theta0, np.asarray(be.theta(psi_end, eta)), backend)
-
-
-def _engagement_at(eta, theta0, theta_end, backend: str):
-    """engagement() given θ(ψ_end) (callers that also need θ(ψ_end) compute it once)."""
-    engaged = theta0 < theta_end
-    psi_e = np.full(eta.shape, np.nan)
-    psi_e[engaged & (theta0 == 0)] = 0.0  # θ(0) = 0: no root search needed
-    todo = engaged & (theta0 != 0)
-    if todo.any():
-        # one root per distinct (η, θ0): sweeps over fluid parameters repeat geometries
-        (u_eta, u_th), inv = _unique_rows(eta[todo], theta0[todo])
-        if u_eta.size <= _MEMO_ROOTS:
-            u_pe = np.array([_psi_engage_one(float(e), float(t), backend)
-                             for e, t in zip(u_eta, u_th)])
-        else:
-            u_pe = np.asarray(psi_engage(u_eta, u_th, backend))
-        psi_e[todo] = u_pe.reshape(-1)[inv]
-    return engaged, psi_e
-
-
-def stored_energy(psi, eta=None, theta0=None, K_s=None, scales: bool = True,
-                  backend: str = "numpy") -> np.ndarray:
-    """U_el(ψ) = Ū_bending + Ū_scales·H(θ − θ0) (scales term only if ``scales``)."""
-    be = get_backend(backend)
-    return _stored_at(be, psi, eta, theta0, K_s, scales,
-                      be.theta(psi, eta) if scales else None)
-
-
-def _stored_at(be, psi, eta, theta0, K_s, scales: bool, theta_psi):
-    """stored_energy() given θ(ψ)."""
-    u = np.asarray(be.U_bending(psi), float)
-    if scales:
-        on = theta0 <= theta_psi
-        u = u + np.where(on, be.U_scales(psi, eta, theta0, K_s), 0.0)
-    return u
+def _arrays(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    return {k: np.asarray(v, float) for k, v in values.items() if v is not None}
 
 
 def _red(U, W, W_err):
     total = U + W
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         red = np.where(W > 0, W / total, 0.0)
         beta = np.where(W > 0, U / W, np.inf)
         # dRED/dW = U/(U+W)², formed as two ratios so that huge W cannot overflow
@@ -264,369 +104,404 @@ def _red(U, W, W_err):
     return red, beta, red_err
 
 
+def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
+                     engaged_at: np.ndarray | None = None, backend: str = "numpy"):
+    """U_el(ψ) = Σ of the stored effects' Ū, engaged ones only where ``engaged_at``."""
+    be = get_backend(backend)
+    u = np.zeros(np.shape(psi))
+    for info in _infos(effects):
+        if not info.stored:
+            continue
+        term = np.asarray(call(be, info.energy, values, psi=psi), float)
+        if info.engaged_only:
+            term = np.where(engaged_at, term, 0.0)
+        u = u + term
+    return u
+
+
+def _setup(effects, values, end, backend):
+    infos = _infos(effects)
+    vals = _arrays(values)
+    end = np.asarray(end, float)
+    shape = common_shape([end, *vals.values()])
+    engaged_terms = any(i.engaged_only for i in infos)
+    geo = geometry(vals, end, shape, engagement=engaged_terms, backend=backend)
+    U = stored_energy_of(effects, vals, np.broadcast_to(end, shape), geo.engaged_at_end,
+                         backend)
+    return infos, vals, end, shape, geo, np.broadcast_to(U, shape)
+
+
+# ---------------------------------------------------------------- branch points
+def _entire(exponent) -> np.ndarray:
+    """The power (1 + z²)^k is a polynomial (no branch point) for k = 0, 1, 2, ..."""
+    k = np.asarray(exponent, float)
+    return (k >= 0) & (k == np.round(k))
+
+
+def branch_distance(info: EffectInfo, psi0, values: Mapping[str, Any], backend: str = "numpy"):
+    """Distance from ψ0 of the nearest branch points of the term's rate law.
+
+    The law branches where r̄' = ±i/c (c = the manifest's ``branch`` rate, τ_c |ψ̇| for a
+    Carreau film); linearising r̄' about ψ0 gives |ψ − ψ0| ≈ |r̄'(ψ0) ∓ i/c|/|r̄''(ψ0)|
+    (≈ 1/(c r̄''(0)) at ψ0 = 0, where r̄'(0) = 0).  +inf where there is none (an integer
+    exponent, c = 0, r̄''(ψ0) = 0) or the term has no branch information.
+    """
+    psi0 = np.asarray(psi0, float)
+    if not info.branch:
+        return np.full(psi0.shape, np.inf)
+    be = get_backend(backend)
+    kin = kinematic_values(values)
+    d1 = np.asarray(call(be, "drbar_dpsi", kin, psi=psi0), float)
+    d2 = np.abs(np.asarray(call(be, "d2rbar_dpsi2", kin, psi=psi0), float))
+    rate = np.abs(np.asarray(call(be, info.branch["rate"], values), float))
+    k = call(be, info.branch["exponent"], values)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dist = np.hypot(d1, 1.0 / rate) / d2
+    return np.where(_entire(k) | (rate == 0) | ~np.isfinite(dist), np.inf, dist)
+
+
 # ---------------------------------------------------------------- ramp
-def ramp_geometry_integral(eta, theta0, psi_end, rtol: float = 1e-10,
-                           backend: str = "numpy"):
-    """G = ∫_{ψ_e}^{ψ_end} r̄'² dψ per point (0 where never engaged): (G, error, converged).
-
-    Evaluated on distinct (η, θ0, ψ_end) only; W_D(Newtonian ramp) = τ_f ψ̇ G.
-    """
-    be = get_backend(backend)
-    (u_eta, u_th, u_end), inv = _unique_rows(eta, theta0, psi_end)
-    engaged, psi_e = engagement(u_eta, u_th, u_end, backend)
-    a = np.where(engaged, psi_e, u_end)
-    c = _psi_lock_distinct(u_eta, backend) - u_end
-    # the generated integrand itself (at ψ̇ = τ_f = 1), so that its C panel kernel is used
-    res = integrate(be.Mbar_fluid_newtonian, a, u_end, args=(u_eta, 1.0, 1.0), rtol=rtol,
-                    singular_distance=c)
-    shape = np.broadcast_shapes(*(np.shape(x) for x in (eta, theta0, psi_end)))
-    out = [np.asarray(v)[inv].reshape(shape) for v in (res.value, res.error, res.converged)]
-    return out[0], out[1], out[2], {"distinct_geometries": int(u_eta.size),
-                                    "integrand_calls": res.n_calls,
-                                    "integrand_evals": res.n_evals}
+def _factor(info: EffectInfo, vals: Mapping[str, np.ndarray], skip=()) -> tuple[list, Any]:
+    """(plain factors of the term, their product) among its arguments."""
+    names = [n for n in info.linear_in if n not in skip]
+    prod = 1.0
+    for n in names:
+        prod = prod * vals[n]
+    return names, prod
 
 
-def _prepared(backend, fluid, scales, eta, theta0, rate, psi_end, K_s, tau_f, tau_c,
-              mu_ratio, m, broadcast: bool = True):
-    """Broadcast inputs (absent fluid groups as neutral values), engagement and U_el at
-    the end of loading: the set-up ramp_energy and sine_energy share.  With
-    ``broadcast`` False the inputs come back as given (as float arrays) and engagement
-    and U_el in their common broadcast shape."""
-    if fluid is not None and not scales:
-        raise ValueError("a fluid needs scales: the film sits between overlapping scales")
-    arrays = [np.asarray(x, float) for x in (
-        eta, theta0, rate, psi_end, K_s,
-        tau_f if tau_f is not None else 0.0, tau_c if tau_c is not None else 0.0,
-        mu_ratio if mu_ratio is not None else 0.0, m if m is not None else 1.0)]
-    shape = _common_shape(arrays)
-    if scales and (arrays[1] < 0).any():
-        # A load path starts at ψ = 0, where θ = 0: with θ0 < 0 the scales would start
-        # engaged and pre-stressed, which the energies here (from engagement on) do not model.
-        bad = float(arrays[1][arrays[1] < 0].ravel()[0])
-        raise ModelDomainError(f"theta0 must be >= 0 for the energies (scales engage from "
-                               f"theta = theta0 on, starting at psi = 0), got {bad:g}")
-    one_geometry = all(arrays[i].size == 1 for i in (0, 1, 3, 4))  # η, θ0, ψ_end, K_s
-    if broadcast:
-        arrays = np.broadcast_arrays(*arrays)
-    be = get_backend(backend)
-    if one_geometry:
-        # one geometry (a sweep over the fluid or the load): its engagement and U_el are
-        # memoized like the roots, and spread over the points
-        eng1, pe1, U1 = _geometry_one(float(np.ravel(eta)[0]), float(np.ravel(theta0)[0]),
-                                      float(np.ravel(psi_end)[0]), float(np.ravel(K_s)[0]),
-                                      bool(scales), backend)
-        return (be, arrays, np.full(shape, eng1), np.full(shape, pe1), np.full(shape, U1))
-    # Engagement and U_el depend on the geometry alone: evaluate them on the geometry's
-    # own broadcast shape (one value when a sweep varies only the fluid) and spread after.
-    geo = np.broadcast_arrays(*(np.asarray(x, float) for x in (eta, theta0, psi_end, K_s)))
-    engaged, psi_e, U = _geometry(be, *geo, scales, backend)
-    if geo[0].shape != shape:
-        engaged, psi_e, U = (np.broadcast_to(v, shape).copy() for v in (engaged, psi_e, U))
-    return be, arrays, engaged, psi_e, U
-
-
-@lru_cache(maxsize=256)
-def _geometry_one(eta: float, theta0: float, psi_end: float, K_s: float, scales: bool,
-                  backend: str) -> tuple[bool, float, float]:
-    """(engaged, ψ_e, U_el(ψ_end)) of one geometry (see _prepared)."""
-    engaged, psi_e, U = _geometry(get_backend(backend),
-                                  *(np.array([v]) for v in (eta, theta0, psi_end, K_s)),
-                                  scales, backend)
-    return bool(engaged[0]), float(psi_e[0]), float(np.ravel(U)[0])
-
-
-def _geometry(be, g_eta, g_th, g_end, g_K, scales: bool, backend: str):
-    """(engaged, ψ_e, U_el(ψ_end)) on the geometry's own arrays (η, θ0, ψ_end, K_s)."""
-    if scales:
-        th_end = np.asarray(be.theta(g_end, g_eta))
-        engaged, psi_e = _engagement_at(g_eta, g_th, th_end, backend)
+def _ramp_term(be, info: EffectInfo, vals, shape, a, b, lock, rtol, backend):
+    """∫_a^b M̄_info dψ per point: (value, error, converged, stats)."""
+    fn = getattr(be, info.moment)
+    rest = list(info.moment_args[1:])
+    lin, prod = _factor(info, vals)
+    pars = [1.0 if n in lin else vals[n] for n in rest]
+    cols, inv = distinct_points(shape, a, b, lock, *(np.asarray(p, float) for p in pars))
+    ua, ub, uc, *upars = cols
+    if info.branch:
+        near = branch_distance(info, ua, _row_values(vals, rest, upars), backend)
+        res = integrate_graded(fn, ua, ub, near, uc, args=tuple(upars), rtol=rtol)
     else:
-        th_end = None
-        engaged, psi_e = np.zeros(g_eta.shape, bool), np.full(g_eta.shape, np.nan)
-    U = np.asarray(_stored_at(be, g_end, g_eta, g_th, g_K, scales, th_end), float)
-    return engaged, psi_e, U
+        res = integrate(fn, ua, ub, args=tuple(upars), rtol=rtol, singular_distance=uc)
+
+    def back(x):
+        x = np.asarray(x).reshape(-1)
+        return (x if inv is None else x[inv]).reshape(shape)
+    W, err, conv = (back(v) for v in (res.value, res.error, res.converged))
+    stats = {"distinct_points": int(np.size(res.value)), "integrand_calls": res.n_calls,
+             "integrand_evals": res.n_evals}
+    return W * prod, err * np.abs(prod), conv, stats
 
 
-def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
-                tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
-                rtol: float = 1e-10, backend: str = "numpy") -> RampEnergy:
-    """U_el, W_D, RED, β of ramps to ψ_end at ψ̇, vectorized over the broadcast inputs.
+def _row_values(vals, names, row_pars) -> dict:
+    """Values for evaluating helper functions on the distinct rows: the rows' own columns
+    where they vary, the shared values otherwise."""
+    out = {k: v for k, v in vals.items() if np.size(v) == 1}
+    out.update(dict(zip(names, row_pars)))
+    return out
 
-    ``fluid`` None means a dry beam (W_D = 0); "newtonian" uses the separable form;
-    "carreau" integrates M̄_fluid_carreau at every distinct point, from panels graded
-    toward ψ_e and ψ_lock (:func:`quadrature.carreau_panels`), refined where needed.
-    """
-    be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, psidot,
-                                              psi_end, K_s, tau_f, tau_c, mu_ratio, m,
-                                              broadcast=False)
-    shape = U.shape
-    if fluid != "carreau":
-        arrays = np.broadcast_arrays(*arrays)
-    eta, theta0, psidot, psi_end, K_s, tau_f, tau_c, mu_ratio, m = arrays
-    stats: dict = {}
-    if fluid is None:
-        W = np.zeros(shape)
-        W_err = np.zeros(shape)
-        conv = np.ones(shape, bool)
-    elif fluid == "newtonian":
-        G, G_err, conv, stats = ramp_geometry_integral(eta, theta0, psi_end, rtol, backend)
-        W = tau_f * psidot * G
-        W_err = np.abs(tau_f * psidot) * G_err
-    elif fluid == "carreau":
-        cols, inv = _distinct_points(shape, eta, theta0, psidot, psi_end, tau_f, tau_c,
-                                     mu_ratio, m)
-        u_eta, u_th, u_pd, u_end, u_tf, u_tc, u_mr, u_m = cols
-        # engagement was solved for every entry already: take any entry of each distinct
-        # point (they share η, θ0, ψ_end, hence ψ_e)
-        eng_f, pe_f = engaged.reshape(-1), psi_e.reshape(-1)
-        if all(np.ndim(v) == 0 for v in (u_eta, u_th, u_end)):
-            u_eng, u_pe = eng_f[:1].reshape(()), pe_f[:1].reshape(())
-        elif inv is None:
-            u_eng, u_pe = eng_f, pe_f
-        else:
-            first = np.zeros(int(inv.max()) + 1, np.intp)
-            first[inv] = np.arange(inv.size)
-            u_eng, u_pe = eng_f[first], pe_f[first]
-        a = np.where(u_eng, u_pe, u_end)
-        c = _psi_lock_distinct(u_eta, backend) - u_end
-        # start graded toward ψ_e (branch points) and ψ_lock; refine only what misses rtol
-        near = carreau_branch_distance(a, u_eta, u_pd, u_tc, u_m, backend)
-        # one mesh per distinct point; a, ψ_end and the lock distance stay shared values
-        # when the sweep shares the geometry
-        res = integrate_graded(be.Mbar_fluid_carreau, a, u_end, near, c,
-                               args=(u_eta, u_pd, u_tf, u_tc, u_mr, u_m), rtol=rtol)
-        if inv is None:
-            W, W_err, conv = (np.reshape(v, shape) for v in
-                              (res.value, res.error, res.converged))
-        else:
-            W, W_err, conv = (np.reshape(v, -1)[inv].reshape(shape)
-                              for v in (res.value, res.error, res.converged))
-        stats = {"distinct_points": int(np.size(res.value)), "integrand_calls": res.n_calls,
-                 "integrand_evals": res.n_evals}
-    else:
-        raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")
-    W = np.where(engaged, W, 0.0)
-    W_err = np.where(engaged, W_err, 0.0)
+
+def ramp(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
+         rtol: float = 1e-10, backend: str = "numpy") -> RampEnergy:
+    """U_el, W_D (and W_parts), RED, β of ramps from 0 to ``psi_end`` at the rate
+    ``values["psidot"]``, vectorized over the broadcast values."""
+    be = get_backend(backend)
+    infos, vals, end, shape, geo, U = _setup(effects, values, psi_end, backend)
+    W = np.zeros(shape)
+    W_err = np.zeros(shape)
+    conv = np.ones(shape, bool)
+    parts, part_errs, stats = {}, {}, {}
+    lock = geo.psi_lock - end
+    for info in infos:
+        if not info.dissipated:
+            continue
+        a = geo.start(end) if info.engaged_only else np.zeros(shape)
+        w, e, c, st = _ramp_term(be, info, vals, shape, a, np.broadcast_to(end, shape),
+                                 np.broadcast_to(lock, shape), rtol, backend)
+        if info.engaged_only:
+            w, e = np.where(geo.engaged, w, 0.0), np.where(geo.engaged, e, 0.0)
+        _check_finite(info.name, w, e)
+        parts[info.name], part_errs[info.name] = w, e
+        W, W_err, conv = W + w, W_err + e, conv & c
+        stats = st if not stats else _merge(stats, st)
     red, beta, red_err = _red(U, W, W_err)
-    return RampEnergy(U, W, red, beta, psi_e, engaged, W_err, red_err, conv, stats)
+    return RampEnergy(np.asarray(U, float).copy(), W, red, beta, geo.psi_e, geo.engaged,
+                      W_err, red_err, conv, stats, parts, part_errs)
 
 
-def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = "newtonian",
-             tau_c=None, mu_ratio=None, m=None, rtol: float = 1e-10,
-             backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
-    """(RED, error estimate) of ramps, vectorized over group arrays (benchmark entry)."""
-    e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=fluid, tau_f=tau_f, tau_c=tau_c,
-                    mu_ratio=mu_ratio, m=m, rtol=rtol, backend=backend)
-    return e.RED, e.RED_error
+def _merge(a: dict, b: dict) -> dict:
+    return {k: a.get(k, 0) + b.get(k, 0) for k in set(a) | set(b)
+            if isinstance(a.get(k, 0), int) and isinstance(b.get(k, 0), int)}
+
+
+def _check_finite(name: str, w, e) -> None:
+    """A non-finite dissipated work is an error with the reason, never a converged NaN."""
+    bad = ~np.isfinite(w)
+    if np.any(bad):
+        raise ModelDomainError(f"the dissipated work of {name} is not finite at "
+                               f"{int(bad.sum())} of {bad.size} points (overflow of the "
+                               "rate law or a singular parameter combination)")
 
 
 # ---------------------------------------------------------------- sine
-def _sine_integrand(be, fluid: str, sign: float):
-    """M̄_fluid(A sin φ, sAΩ cos φ)·sA cos φ: M̄_fluid ψ̇ dt written in φ = Ωt."""
-    if fluid == "newtonian":
-        def f(phi, eta, A, om, tau_f, *_):
-            cos = np.cos(phi)
-            return be.Mbar_fluid_newtonian(A * np.sin(phi), eta, sign * A * om * cos,
-                                           tau_f) * (sign * A * cos)
-    else:
-        def f(phi, eta, A, om, tau_f, tau_c, mu_ratio, m):
-            cos = np.cos(phi)
-            return be.Mbar_fluid_carreau(A * np.sin(phi), eta, sign * A * om * cos, tau_f,
-                                         tau_c, mu_ratio, m) * (sign * A * cos)
+def _phase_integrand(fn, rest: list[str], sign: float):
+    """φ ↦ M̄(A sin φ, s A Ω cos φ, ...)·s A cos φ: M̄ ψ̇ dt written in φ = Ωt.  Its
+    arguments are (φ, A, Ω, *the term's other arguments in the manifest's order)."""
+    k_rate = rest.index("psidot") if "psidot" in rest else None
+
+    def f(phi, A, om, *pars):
+        cos = np.cos(phi)
+        args = list(pars)
+        if k_rate is not None:
+            args[k_rate] = sign * A * om * cos
+        return fn(A * np.sin(phi), *args) * (sign * A * cos)
     return f
 
 
-def _lock_phase_distance(eta, A, backend):
+def _lock_phase_distance(psi_lock, A):
     # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2.
-    return np.arccosh(np.maximum(_psi_lock_distinct(eta, backend) / A, 1.0))
+    return np.arccosh(np.maximum(psi_lock / A, 1.0))
 
 
-def _sine_branch_distances(be, phi_e, eta, A, om, tau_c, m):
-    """Distances in φ of the Carreau branch points from φ_e and from π/2.
+def _sine_branch_distances(be, info, phi_e, A, om, row_vals):
+    """Distances in φ of the branch points from φ_e and from π/2.
 
-    The factor's argument g(φ) = τ_c AΩ cos φ · r̄'(A sin φ) vanishes at φ = π/2 (ψ̇ = 0)
-    and, for θ0 = 0, at φ_e = 0; it branches where g = ±i, at |φ − φ0| ≈ |g(φ0) ∓ i|/|g'(φ0)|
-    to first order.  +inf where there is no branch point (see carreau_branch_distance).
+    The law's argument g(φ) = c(AΩ) cos φ · r̄'(A sin φ) (c ∝ |ψ̇|) vanishes at φ = π/2
+    (ψ̇ = 0) and, for ψ_e = 0, at φ_e = 0; it branches where g = ±i, at
+    |φ − φ0| ≈ |g(φ0) ∓ i|/|g'(φ0)| to first order.  +inf where there is no branch point.
     """
-    k = (np.asarray(m, float) - 1) / 2
-    entire = (k >= 0) & (k == np.round(k))
-    rate = np.abs(tau_c * A * om)
+    rate = np.abs(np.asarray(call(be, info.branch["rate"], row_vals, psidot=A * om), float))
+    k = call(be, info.branch["exponent"], row_vals)
+    kin = kinematic_values(row_vals)
     ends = []
     for phi0 in (phi_e, np.full_like(phi_e, np.pi / 2)):
         sn, cs = np.sin(phi0), np.cos(phi0)
         psi0 = A * sn
-        d1 = np.asarray(be.drbar_dpsi(psi0, eta), float)
-        d2 = np.asarray(be.d2rbar_dpsi2(psi0, eta), float)
+        d1 = np.asarray(call(be, "drbar_dpsi", kin, psi=psi0), float)
+        d2 = np.asarray(call(be, "d2rbar_dpsi2", kin, psi=psi0), float)
         g = rate * cs * d1
         dg = rate * (A * cs**2 * d2 - sn * d1)
         with np.errstate(divide="ignore", invalid="ignore"):
             dist = np.hypot(g, 1.0) / np.abs(dg)
-        off = entire | (rate == 0) | ~np.isfinite(dist)
+        off = _entire(k) | (rate == 0) | ~np.isfinite(dist)
         ends.append(np.where(off, np.inf, dist))
     return ends
 
 
-def _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend, falling: bool = True):
-    """Rising- and falling-quarter Carreau integrals as one batch on graded panels (the
-    falling one only with ``falling``; else the rising one stands for both)."""
-    u_eta, u_A, u_om, u_tf, u_tc, u_mr, u_m = pars
-    near_a, near_b = _sine_branch_distances(be, phi_e, u_eta, u_A, u_om, u_tc, u_m)
-    L = np.pi / 2 - phi_e
-    # Toward π/2 the integrand vanishes like cos^(m+1) φ (ψ̇ → 0): the branch points there
-    # need resolving only down to the panel whose share of W_D is below rtol; the lock's
-    # (complex) distance c limits the grading too.
-    share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
-    far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
-    far = np.where(np.isfinite(near_b), far, c)
-    lo, hi, owner = carreau_panels(phi_e, np.pi / 2, near_a, far, rtol)
-    P = phi_e.size
+def _sine_quarters(be, info, phi_e, A, om, c, rest, pars, row_vals, rtol, falling):
+    """(rising, falling) quarter integrals of one term on the distinct rows."""
+    fn = getattr(be, info.moment)
+    args = (A, om, *pars)
+    if info.branch:
+        near_a, near_b = _sine_branch_distances(be, info, phi_e, A, om, row_vals)
+        L = np.pi / 2 - phi_e
+        # Toward π/2 the integrand vanishes like cos^(m+1) φ (ψ̇ → 0): the branch points
+        # there need resolving only down to the panel whose share of W is below rtol;
+        # the lock's (complex) distance c limits the grading too.
+        share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
+        far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
+        far = np.where(np.isfinite(near_b), far, c)
+        lo, hi, owner = carreau_panels(phi_e, np.pi / 2, near_a, far, rtol)
+        P = phi_e.size
+        if not falling:
+            res = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args,
+                            rtol=rtol, panels=(lo, hi, owner), error="gauss")
+            return res, res
+        signs = np.concatenate([np.ones(P), -np.ones(P)])
+        panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
+                  np.concatenate([owner, owner + P]))
+        two = tuple(np.concatenate([np.broadcast_to(p, (P,)), np.broadcast_to(p, (P,))])
+                    for p in args)
+        kr = rest.index("psidot") if "psidot" in rest else None
 
-    def f(phi, eta, A, om, tau_f, tau_c, mu_ratio, m, sign):
-        cos = np.cos(phi)
-        return be.Mbar_fluid_carreau(A * np.sin(phi), eta, sign * A * om * cos, tau_f,
-                                     tau_c, mu_ratio, m) * (sign * A * cos)
-    if not falling:
-        res = integrate(f, phi_e, np.pi / 2, args=(*pars, 1.0), rtol=rtol,
-                        panels=(lo, hi, owner), error="gauss")
-        return res, res
-    signs = np.concatenate([np.ones(P), -np.ones(P)])
-    panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
-              np.concatenate([owner, owner + P]))
-    two = tuple(np.concatenate([p, p]) for p in pars) + (signs,)
-    a2 = np.concatenate([phi_e, phi_e])
-    res = integrate(f, a2, np.pi / 2, args=two, rtol=rtol, panels=panels, error="gauss")
-    halves = []
-    for part in (slice(0, P), slice(P, 2 * P)):
-        halves.append(QuadResult(res.value[part], res.error[part], res.converged[part],
-                                 res.n_intervals[part], res.n_calls, res.n_evals // 2))
-    return halves[0], halves[1]
+        def f2(phi, A_, om_, *rest_and_sign):
+            *prs, sgn = rest_and_sign
+            cos = np.cos(phi)
+            prs = list(prs)
+            if kr is not None:
+                prs[kr] = sgn * A_ * om_ * cos
+            return fn(A_ * np.sin(phi), *prs) * (sgn * A_ * cos)
+        res = integrate(f2, np.concatenate([phi_e, phi_e]), np.pi / 2, args=two + (signs,),
+                        rtol=rtol, panels=panels, error="gauss")
+        halves = []
+        for part in (slice(0, P), slice(P, 2 * P)):
+            halves.append(QuadResult(res.value[part], res.error[part], res.converged[part],
+                                     res.n_intervals[part], res.n_calls, res.n_evals // 2))
+        return halves[0], halves[1]
+    up = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args, rtol=rtol,
+                   singular_distance=c)
+    down = (integrate(_phase_integrand(fn, rest, -1.0), phi_e, np.pi / 2, args=args,
+                      rtol=rtol, singular_distance=c) if falling else up)
+    return up, down
 
 
-def falling_arc_mirrors_rising(fluid: str) -> bool:
-    """Whether the generated M̄ of ``fluid`` is odd in ψ̇ (derive shows it symbolically
-    and records it in the manifest): then M̄(ψ, −ψ̇)·(−ψ̇) = M̄(ψ, ψ̇)·ψ̇, and a sine
-    load's falling quarter dissipates exactly what its rising quarter does."""
-    entry = next((e for e in manifest() if e["name"] == f"Mbar_fluid_{fluid}"), None)
-    return entry is not None and "psidot" in entry.get("odd_in", [])
+def falling_mirrors_rising(info: EffectInfo) -> bool:
+    """Whether the term is odd in ψ̇ (derive shows it symbolically and records it in the
+    manifest): then M̄(ψ, −ψ̇)·(−ψ̇) = M̄(ψ, ψ̇)·ψ̇, and a sine load's falling quarter
+    dissipates exactly what its rising quarter does."""
+    return "psidot" in info.odd_in
+
+
+def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
+         rtol: float = 1e-10, backend: str = "numpy") -> SineEnergy:
+    """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point."""
+    be = get_backend(backend)
+    # The stored energy and engagement are those of the peak curvature A (ψ_end = A).
+    infos, vals, A, shape, geo, U = _setup(effects, values, amplitude, backend)
+    om = np.asarray(omega, float)
+    shape = np.broadcast_shapes(shape, om.shape)
+    A_b = np.broadcast_to(A, shape)
+    Wq = np.zeros(shape)
+    Wc = np.zeros(shape)
+    eq = np.zeros(shape)
+    ec = np.zeros(shape)
+    conv = np.ones(shape, bool)
+    parts, part_errs, stats = {}, {}, {}
+    for info in infos:
+        if not info.dissipated:
+            continue
+        rest = [n for n in info.moment_args[1:] if n != "psidot"]
+        lin, prod = _factor(info, vals, skip=("psidot",))
+        rate_linear = "psidot" in info.linear_in
+        pars = [1.0 if n in lin else vals[n] for n in rest]
+        psi_e = (np.where(geo.engaged, geo.psi_e, A) if info.engaged_only
+                 else np.zeros(np.shape(A)))
+        om_col = np.ones(()) if rate_linear else om
+        cols, inv = distinct_points(shape, A_b, np.broadcast_to(psi_e, shape),
+                                    np.broadcast_to(geo.psi_lock, shape),
+                                    om_col, *(np.asarray(p, float) for p in pars))
+        cols = [np.atleast_1d(np.asarray(x, float)) for x in cols]
+        P = max(x.size for x in cols)
+        uA, upe, upl, uom, *upars = (np.broadcast_to(x, (P,)) for x in cols)
+        phi_e = np.where(upe < uA, np.arcsin(np.clip(np.nan_to_num(upe) / uA, 0.0, 1.0)),
+                         np.pi / 2)
+        c = _lock_phase_distance(upl, uA)
+        falling = not falling_mirrors_rising(info)
+        full_rest = list(info.moment_args[1:])
+        row_vals = _row_values(vals, rest, upars)
+        # the integrand's own argument list: psidot in its manifest slot, filled per node
+        ipars = []
+        it = iter(upars)
+        for n in full_rest:
+            ipars.append(np.zeros(P) if n == "psidot" else next(it))
+        up, down = _sine_quarters(be, info, phi_e, uA, uom, c, full_rest, ipars, row_vals,
+                                  rtol, falling)
+        if not info.engaged_only:
+            # a term active on both sides of ψ = 0 dissipates in the negative half too
+            # (ψ = −A sin φ'), which the engaged terms never reach
+            nu, nd = _sine_quarters(be, info, phi_e, -uA, uom, c, full_rest, ipars,
+                                    row_vals, rtol, falling)
+            up_neg = nu.value + nd.value
+            up_neg_err = nu.error + nd.error
+            neg_conv = nu.converged & nd.converged
+        else:
+            up_neg, up_neg_err, neg_conv = 0.0, 0.0, True
+
+        def back(x):
+            x = np.asarray(x).reshape(-1)
+            return (x[inv] if inv is not None else x).reshape(shape)
+        scale = prod * (om if rate_linear else 1.0)
+        wq = back(up.value) * scale
+        wu = back(down.value + up_neg) * scale
+        e_q = back(up.error) * np.abs(scale)
+        e_u = back(down.error + up_neg_err) * np.abs(scale)
+        cv = back(up.converged & down.converged & neg_conv)
+        if info.engaged_only:
+            on = np.broadcast_to(geo.engaged, shape)
+            wq, wu, e_q, e_u = (np.where(on, x, 0.0) for x in (wq, wu, e_q, e_u))
+        _check_finite(info.name, wq + wu, e_q + e_u)
+        parts[info.name], part_errs[info.name] = wq + wu, e_q + e_u
+        Wq, Wc, eq, ec = Wq + wq, Wc + wq + wu, eq + e_q, ec + e_q + e_u
+        conv &= cv
+        st = {"distinct_points": int(P),
+              "integrand_calls": up.n_calls + (down.n_calls if falling else 0),
+              "integrand_evals": up.n_evals + (down.n_evals if falling else 0)}
+        stats = st if not stats else _merge(stats, st)
+        stats["falling_quarter"] = ("integrated" if falling else "mirrors the rising one")
+    Ub = np.broadcast_to(U, shape)
+    red_q, _, red_q_err = _red(Ub, Wq, eq)
+    red_c, _, red_c_err = _red(Ub, Wc, ec)
+    return SineEnergy(np.asarray(Ub, float).copy(), Wq, Wc, red_q, red_c,
+                      np.broadcast_to(geo.psi_e, shape).copy(),
+                      np.broadcast_to(geo.engaged, shape).copy(), eq, ec, red_q_err,
+                      red_c_err, conv, stats, parts, part_errs)
+
+
+# ---------------------------------------------------------------- the paper's composition
+def paper_effects(fluid: str | None, scales: bool = True) -> tuple[str, ...]:
+    """The paper's compositions by their scene names: the default stored effects (only
+    those not needing engagement without ``scales``), plus the dissipated effect that is
+    the variant ``fluid`` of its token (None: dry)."""
+    reg = registry_effects()
+    out = [e.name for e in reg.values() if e.stored and e.default and
+           (scales or not e.engaged_only)]
+    if fluid is not None:
+        match = [e.name for e in reg.values() if e.dissipated and e.variant == fluid]
+        if not match:
+            variants = [e.variant for e in reg.values() if e.dissipated and e.variant]
+            raise ValueError(f"fluid must be None or one of {variants}, got {fluid!r}")
+        out.append(match[0])
+    return tuple(out)
+
+
+def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
+                scales: bool = True, rtol: float = 1e-10, backend: str = "numpy",
+                **groups) -> RampEnergy:
+    """:func:`ramp` of the paper's composition with the paper's arguments (η, θ0, ψ̇,
+    ψ_end, K_s and the fluid's groups by name)."""
+    vals = {"eta": eta, "theta0": theta0, "psidot": psidot, "K_s": K_s,
+            **{k: v for k, v in groups.items() if v is not None}}
+    return ramp(paper_effects(fluid, scales), vals, psi_end, rtol=rtol, backend=backend)
 
 
 def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newtonian",
-                tau_f=None, tau_c=None, mu_ratio=None, m=None, scales: bool = True,
-                rtol: float = 1e-10, backend: str = "numpy") -> SineEnergy:
-    """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point."""
-    # The stored energy and engagement are those of the peak curvature A (ψ_end = A).
-    be, arrays, engaged, psi_e, U = _prepared(backend, fluid, scales, eta, theta0, omega,
-                                              amplitude, K_s, tau_f, tau_c, mu_ratio, m)
-    eta, theta0, om, A, K_s, tau_f, tau_c, mu_ratio, m = arrays
-    shape = eta.shape
-    zeros = np.zeros(shape)
-    stats: dict = {}
-    if fluid is None:
-        Wq, Wu, eq, eu, conv = zeros, zeros, zeros, zeros, np.ones(shape, bool)
-    elif fluid in FLUID_MODELS:
-        if fluid == "newtonian":
-            # Separable: W = τ_f Ω · G_s(η, θ0, A); integrate G_s on distinct geometries.
-            cols, inv = _unique_rows(eta, theta0, A)
-            u_eta, u_th, u_A = cols
-            pars = (u_eta, u_A, np.ones_like(u_A), np.ones_like(u_A))
-        else:
-            cols, inv = _unique_rows(eta, theta0, A, om, tau_f, tau_c, mu_ratio, m)
-            u_eta, u_th, u_A = cols[:3]
-            pars = (u_eta, u_A, *cols[3:])
-        u_eng, u_pe = engagement(u_eta, u_th, u_A, backend)
-        phi_e = np.where(u_eng, np.arcsin(np.clip(np.nan_to_num(u_pe) / u_A, 0.0, 1.0)),
-                         np.pi / 2)
-        c = _lock_phase_distance(u_eta, u_A, backend)
-        # one quarter stands for both when the model's M̄_fluid is odd in ψ̇ (as derived)
-        falling = not falling_arc_mirrors_rising(fluid)
-        if fluid == "newtonian":
-            up = integrate(_sine_integrand(be, fluid, 1.0), phi_e, np.pi / 2, args=pars,
-                           rtol=rtol, singular_distance=c)
-            down = (integrate(_sine_integrand(be, fluid, -1.0), phi_e, np.pi / 2, args=pars,
-                              rtol=rtol, singular_distance=c) if falling else up)
-        else:
-            up, down = _sine_carreau_quarters(be, phi_e, c, pars, rtol, backend, falling)
-        # ∫ M̄ ψ̇ dt = ∫ M̄·A cos φ dφ; Newtonian G_s was taken at Ω = τ_f = 1.
-        if fluid == "newtonian":
-            scale = tau_f * om
-            Wq, Wu = scale * up.value[inv].reshape(shape), scale * down.value[inv].reshape(shape)
-            eq = np.abs(scale) * up.error[inv].reshape(shape)
-            eu = np.abs(scale) * down.error[inv].reshape(shape)
-        else:
-            Wq, Wu = up.value[inv].reshape(shape), down.value[inv].reshape(shape)
-            eq, eu = up.error[inv].reshape(shape), down.error[inv].reshape(shape)
-        conv = (up.converged & down.converged)[inv].reshape(shape)
-        stats = {"distinct_points": int(u_eta.size),
-                 "integrand_calls": up.n_calls + (down.n_calls if falling else 0),
-                 "integrand_evals": up.n_evals + (down.n_evals if falling else 0),
-                 "falling_quarter": "integrated" if falling else "mirrors the rising one"}
-    else:
-        raise ValueError(f"fluid must be None or one of {FLUID_MODELS}, got {fluid!r}")
-    Wq = np.where(engaged, Wq, 0.0)
-    Wc = np.where(engaged, Wq + Wu, 0.0)
-    eq = np.where(engaged, eq, 0.0)
-    ec = np.where(engaged, eq + eu, 0.0)
-    red_q, _, red_q_err = _red(U, Wq, eq)
-    red_c, _, red_c_err = _red(U, Wc, ec)
-    return SineEnergy(U, Wq, Wc, red_q, red_c, psi_e, engaged, eq, ec, red_q_err, red_c_err,
-                      conv, stats)
+                scales: bool = True, rtol: float = 1e-10, backend: str = "numpy",
+                **groups) -> SineEnergy:
+    """:func:`sine` of the paper's composition with the paper's arguments."""
+    vals = {"eta": eta, "theta0": theta0, "K_s": K_s,
+            **{k: v for k, v in groups.items() if v is not None}}
+    return sine(paper_effects(fluid, scales), vals, amplitude, omega, rtol=rtol,
+                backend=backend)
+
+
+def stored_energy(psi, eta=None, theta0=None, K_s=None, scales: bool = True,
+                  backend: str = "numpy") -> np.ndarray:
+    """U_el(ψ) of the paper's stored effects, engaged terms where θ(ψ) ≥ θ0."""
+    effects = paper_effects(None, scales)
+    vals = {k: v for k, v in (("eta", eta), ("theta0", theta0), ("K_s", K_s)) if v is not None}
+    on = None
+    if scales:
+        on = np.asarray(call(get_backend(backend), "theta", vals, psi=psi)) >= theta0
+    return stored_energy_of(effects, vals, psi, on, backend)
+
+
+def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = "newtonian",
+             rtol: float = 1e-10, backend: str = "numpy", **groups):
+    """(RED, error estimate) of ramps, vectorized over group arrays (benchmark entry)."""
+    e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=fluid, tau_f=tau_f, rtol=rtol,
+                    backend=backend, **groups)
+    return e.RED, e.RED_error
 
 
 def red_sine_quarter(eta, theta0, amplitude, omega, K_s, tau_f, *, fluid: str = "newtonian",
-                     tau_c=None, mu_ratio=None, m=None, rtol: float = 1e-10,
-                     backend: str = "numpy") -> tuple[np.ndarray, np.ndarray]:
+                     rtol: float = 1e-10, backend: str = "numpy", **groups):
     """(RED over the first quarter, error estimate), vectorized (benchmark entry)."""
-    e = sine_energy(eta, theta0, amplitude, omega, K_s, fluid=fluid, tau_f=tau_f, tau_c=tau_c,
-                    mu_ratio=mu_ratio, m=m, rtol=rtol, backend=backend)
+    e = sine_energy(eta, theta0, amplitude, omega, K_s, fluid=fluid, tau_f=tau_f, rtol=rtol,
+                    backend=backend, **groups)
     return e.RED_quarter, e.RED_quarter_error
 
 
-# ---------------------------------------------------------------- published method
-def _matlab_heaviside(x):
-    return np.where(x > 0, 1.0, np.where(x == 0, 0.5, 0.0))
+def engagement(eta, theta0, psi_end, backend: str = "numpy"):
+    """(engaged, ψ_e): engaged iff θ0 < θ(ψ_end); ψ_e = NaN where never engaged."""
+    vals = {"eta": np.asarray(eta, float), "theta0": np.asarray(theta0, float)}
+    shape = common_shape([np.asarray(psi_end, float), *vals.values()])
+    g = geometry(vals, psi_end, shape, engagement=True, backend=backend)
+    return g.engaged, g.psi_e
 
 
-def published_trapezoid_red(eta, theta0, K_s, tau_f, *, kind: str = "ramp", psidot=1.0,
-                            psi_end=None, amplitude=None, omega=None, fluid: str = "newtonian",
-                            tau_c=None, mu_ratio=None, m=None, points: int | None = None,
-                            backend: str = "numpy") -> np.ndarray:
-    """The authors' RED: trapz(ψ, M̄_fluid)/trapz(ψ, M̄_total) on uniform samples.
+from .published import published_trapezoid_red  # noqa: E402  (re-exported)
 
-    Ramp: ψ = linspace(0, ψ_end, points=100).  Sine (first quarter): t = linspace(0, T/4,
-    points=200), ψ = A sin(Ωt), ψ̇ = AΩ cos(Ωt).  MATLAB's heaviside(0) = 0.5 is used.
-    Vectorized: parameters broadcast, samples run along a trailing axis.
-    """
-    be = get_backend(backend)
-    if kind == "ramp":
-        n = points or 100
-        e = np.asarray(eta, float)
-        pe = 0.9 / e if psi_end is None else np.asarray(psi_end, float)
-        s = np.linspace(0.0, 1.0, n)
-        psi = np.asarray(pe)[..., None] * s
-        pdot = np.asarray(psidot, float)[..., None] * np.ones_like(psi)
-    elif kind == "sine":
-        n = points or 200
-        e = np.asarray(eta, float)
-        A = 0.9 / e if amplitude is None else np.asarray(amplitude, float)
-        om = np.asarray(omega, float)
-        T = 2 * np.pi / om
-        t = (T / 4)[..., None] * np.linspace(0.0, 1.0, n)
-        psi = np.asarray(A)[..., None] * np.sin(om[..., None] * t)
-        pdot = np.asarray(A)[..., None] * om[..., None] * np.cos(om[..., None] * t)
-    else:
-        raise ValueError(f"kind must be 'ramp' or 'sine', got {kind!r}")
-    ex = lambda v: np.asarray(v, float)[..., None]  # noqa: E731
-    eta_, th0 = ex(eta), ex(theta0)
-    Hv = _matlab_heaviside(be.theta(psi, eta_) - th0)
-    if fluid == "newtonian":
-        Mf = be.Mbar_fluid_newtonian(psi, eta_, pdot, ex(tau_f))
-    else:
-        Mf = be.Mbar_fluid_carreau(psi, eta_, pdot, ex(tau_f), ex(tau_c), ex(mu_ratio), ex(m))
-    Mf = Mf * Hv
-    Mt = be.Mbar_bending(psi) + be.Mbar_scales(psi, eta_, th0, ex(K_s)) * Hv + Mf
-    return np.trapezoid(Mf, psi, axis=-1) / np.trapezoid(Mt, psi, axis=-1)
-
-
-__all__ = ["RampEnergy", "SineEnergy", "engagement", "stored_energy", "ramp_geometry_integral",
-           "ramp_energy", "red_ramp", "sine_energy", "red_sine_quarter",
-           "published_trapezoid_red", "carreau_branch_distance", "FLUID_MODELS"]
+__all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "stored_energy_of", "branch_distance",
+           "falling_mirrors_rising", "paper_effects", "ramp_energy", "sine_energy",
+           "stored_energy", "red_ramp", "red_sine_quarter", "engagement",
+           "published_trapezoid_red", "Geometry", "unique_rows"]

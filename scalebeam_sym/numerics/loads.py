@@ -9,28 +9,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 
-@lru_cache(maxsize=1)
-def _omega_n_function():
-    import sympy as sp
+def natural_frequency(E_B, H, rho_B, L_B, backend: str = "numpy"):
+    """Ω_n [rad/s] of the unscaled beam: π² √(E_B I_B/(ρ_B A L_B⁴)), A = b H (the
+    generated ``omega_n``, derived from the model's I_B; b cancels)."""
+    from ..backends import get_backend
+    from ..registry import call
 
-    from ..model.energies import I_B
-    from ..symbols import E_B, H, L_B, b, rho_B
-
-    expr = sp.pi**2 * sp.sqrt(E_B * I_B / (rho_B * b * H * L_B**4))
-    expr = sp.simplify(expr)  # b cancels; checked by the free symbols below
-    assert b not in expr.free_symbols
-    return sp.lambdify((E_B, H, rho_B, L_B), expr, "numpy")
-
-
-def natural_frequency(E_B, H, rho_B, L_B):
-    """Ω_n [rad/s] of the unscaled beam: π² √(E_B I_B/(ρ_B A L_B⁴)), A = b H."""
-    return _omega_n_function()(np.asarray(E_B, float), np.asarray(H, float),
-                               np.asarray(rho_B, float), np.asarray(L_B, float))
+    vals = {"E_B": E_B, "H": H, "rho_B": rho_B, "L_B": L_B}
+    return call(get_backend(backend), "omega_n", {k: np.asarray(v, float)
+                                                  for k, v in vals.items()})
 
 
 @dataclass(frozen=True)

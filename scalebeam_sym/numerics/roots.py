@@ -6,10 +6,13 @@ exists the caller gets a ModelDomainError saying why, never a NaN.
 """
 from __future__ import annotations
 
+from typing import Mapping
+
 import numpy as np
 
 from ..backends import get_backend
 from ..errors import ModelDomainError
+from ..registry import call, kinematic_params
 
 #: ψ* where ψcos(ψ/2) peaks (u tan u = 1, u = ψ*/2); every ψ_lock lies in (0, ψ*)
 PSI_PEAK = 1.7206680622262145
@@ -17,20 +20,35 @@ PSI_PEAK = 1.7206680622262145
 PEAK_VALUE = 1.1221953363806377
 
 
-def _bracketed_newton(f, df, lo, hi, max_iter: int = 200):
-    """Root of f in [lo, hi] (f(lo) < 0 < f(hi)), elementwise on arrays."""
+def _kin(kin) -> dict[str, np.ndarray]:
+    """The kinematic parameters by name: a mapping, or one array when the kinematics have
+    a single parameter (η in the paper's model)."""
+    names = kinematic_params()
+    if isinstance(kin, Mapping):
+        missing = [n for n in names if n not in kin]
+        if missing:
+            raise KeyError(f"the kinematics need {missing}")
+        return {n: np.asarray(kin[n], dtype=float) for n in names}
+    if len(names) != 1:
+        raise TypeError(f"the kinematics take {names}: pass them as a mapping")
+    return {names[0]: np.asarray(kin, dtype=float)}
+
+
+def _bracketed_newton(fdf, lo, hi, max_iter: int = 200):
+    """Root of f in [lo, hi] (f(lo) < 0 < f(hi)), elementwise on arrays; ``fdf(x)`` gives
+    (f, f') in one backend call."""
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
     x = 0.5 * (lo + hi)
     # converged elements are frozen, so an element's root does not depend on its neighbours
     # (a vectorized call returns the scalar call's value, bit for bit)
     frozen = np.zeros(x.shape, dtype=bool)
     for _ in range(max_iter):
-        fx = f(x)
+        fx, dfx = fdf(x)
         neg = fx < 0
         lo = np.where(neg, x, lo)
         hi = np.where(neg, hi, x)
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = x - fx / df(x)
+            step = x - fx / dfx
         ok = np.isfinite(step) & (step > lo) & (step < hi)
         x_new = np.where(ok, step, 0.5 * (lo + hi))
         x_new = np.where(fx == 0, x, x_new)
@@ -52,49 +70,78 @@ def check_overlap(eta) -> np.ndarray:
     return eta
 
 
-def psi_lock(eta, backend: str = "numpy") -> np.ndarray | float:
-    """Locking curvature: the first positive root of η ψ cos(ψ/2) = 1 (η > 1)."""
-    eta = check_overlap(eta)
+def _checked(kin) -> dict[str, np.ndarray]:
+    k = _kin(kin)
+    if "eta" in k:
+        check_overlap(k["eta"])
+    for name, v in k.items():
+        if not np.all(np.isfinite(v)):
+            raise ModelDomainError(f"{name} must be finite")
+    return k
+
+
+def psi_lock(kin, backend: str = "numpy") -> np.ndarray | float:
+    """Locking curvature: the first positive root of the generated locking residual g(ψ)
+    (η ψ cos(ψ/2) = 1 in the paper's kinematics), bracketed in (0, PSI_PEAK]."""
+    k = _checked(kin)
     be = get_backend(backend)
-    root = _bracketed_newton(lambda x: be.lock_residual(x, eta),
-                             lambda x: be.dlock_residual_dpsi(x, eta),
-                             np.zeros_like(eta), np.full_like(eta, PSI_PEAK))
+    shape = np.broadcast_shapes(*(v.shape for v in k.values()))
+    hi = np.full(shape, PSI_PEAK)
+    g_hi = np.asarray(call(be, "lock_residual", k, psi=hi))
+    if np.any(~(g_hi >= 0)):
+        raise ModelDomainError("the scales never lock on (0, "
+                               f"{PSI_PEAK:.6g}] rad for these kinematic parameters")
+    root = _bracketed_newton(lambda x: call(be, "lock_residual_with_slope", k, psi=x),
+                             np.zeros(shape), hi)
     return float(root) if root.ndim == 0 else root
 
 
-def psi_engage(eta, theta0, backend: str = "numpy") -> np.ndarray | float:
-    """Engagement curvature: θ(ψ_e) = θ0 on (−ψ_lock, ψ_lock), |θ0| < θ(ψ_lock).
+def theta_at(psi, kin, backend: str = "numpy") -> np.ndarray:
+    """θ(ψ) from the generated kinematics."""
+    return np.asarray(call(get_backend(backend), "theta", _kin(kin), psi=psi), float)
 
-    θ0 = 0 gives ψ_e = 0 exactly.  |θ0| ≥ θ(ψ_lock) = π/2 − ψ_lock/2 means the scales lock
-    before they engage: ModelDomainError.
+
+def psi_engage(kin, theta0, backend: str = "numpy") -> np.ndarray | float:
+    """Engagement curvature: θ(ψ_e) = θ0 on (−ψ_lock, ψ_lock).
+
+    θ0 = θ(0) (computed from the kinematics, 0 in the paper's) gives ψ_e = 0 exactly.  θ0
+    at or beyond θ(±ψ_lock) means the scales lock before they engage: ModelDomainError.
     """
-    eta = check_overlap(eta)
+    k = _checked(kin)
     theta0 = np.asarray(theta0, dtype=float)
-    eta, theta0 = np.broadcast_arrays(eta, theta0)
     if not np.all(np.isfinite(theta0)):
         raise ModelDomainError("theta0 must be finite")
-    pl = np.asarray(psi_lock(eta, backend))
-    theta_max = np.pi / 2 - pl / 2
+    shape = np.broadcast_shapes(theta0.shape, *(v.shape for v in k.values()))
+    k = {n: np.broadcast_to(v, shape) for n, v in k.items()}
+    theta0 = np.broadcast_to(theta0, shape)
+    pl = np.asarray(psi_lock(k, backend))
+    be = get_backend(backend)
+    theta_max = np.asarray(call(be, "theta", k, psi=pl), float)
+    theta_min = np.asarray(call(be, "theta", k, psi=-pl), float)
+    theta_rest = np.asarray(call(be, "theta", k, psi=np.zeros(shape)), float)
+    names = ", ".join(f"{n} = {float(np.ravel(v)[0]):g}" for n, v in k.items())
     if np.any(theta0 >= theta_max):
         i = np.argmax(theta0 >= theta_max)
         raise ModelDomainError(
             f"theta0 = {theta0.ravel()[i]:.6g} rad never engages: it must be below "
-            f"theta(psi_lock) = {theta_max.ravel()[i]:.6g} rad for eta = {eta.ravel()[i]:g}")
-    # θ is odd in ψ: on the negative side the scales lock at θ(−ψ_lock) = −θ(ψ_lock) first.
-    if np.any(theta0 <= -theta_max):
-        i = np.argmax(theta0 <= -theta_max)
+            f"theta(psi_lock) = {theta_max.ravel()[i]:.6g} rad for {names}")
+    if np.any(theta0 <= theta_min):
+        i = np.argmax(theta0 <= theta_min)
         raise ModelDomainError(
             f"theta0 = {theta0.ravel()[i]:.6g} rad never engages: it must be above "
-            f"theta(-psi_lock) = {-theta_max.ravel()[i]:.6g} rad for eta = {eta.ravel()[i]:g}")
-    be = get_backend(backend)
-    root = np.zeros(theta0.shape)
-    # θ(0) = 0 exactly: θ0 = 0 is engaged at ψ = 0 without iterating (and a zero residual
-    # at the bracket end would otherwise keep the bisection busy to no purpose).
-    solve = theta0 != 0
+            f"theta(-psi_lock) = {theta_min.ravel()[i]:.6g} rad for {names}")
+    root = np.zeros(shape)
+    # θ0 = θ(0): engaged at ψ = 0 without iterating (a zero residual at the bracket end
+    # would otherwise keep the bisection busy to no purpose)
+    solve = theta0 != theta_rest
     if np.any(solve):
-        e, t0, p = eta[solve], theta0[solve], pl[solve]
-        lo = np.where(t0 > 0, 0.0, -p)
-        hi = np.where(t0 > 0, p, 0.0)
-        root[solve] = _bracketed_newton(lambda x: be.theta(x, e) - t0,
-                                        lambda x: be.dtheta_dpsi(x, e), lo, hi)
+        ks = {n: v[solve] for n, v in k.items()}
+        t0, p = theta0[solve], pl[solve]
+        lo = np.where(t0 > theta_rest[solve], 0.0, -p)
+        hi = np.where(t0 > theta_rest[solve], p, 0.0)
+
+        def fdf(x):
+            th, dth = call(be, "theta_with_slope", ks, psi=x)
+            return th - t0, dth
+        root[solve] = _bracketed_newton(fdf, lo, hi)
     return float(root) if root.ndim == 0 else root

@@ -56,7 +56,7 @@ def _key_path(name: str, scene: Scene) -> str:
         elif path is not None:
             from ..scene import _ignore_reason
 
-            why = f" ({_ignore_reason(path, scene.effects, scene.fluid_model, scene.load)})"
+            why = f" ({_ignore_reason(path, scene.infos, scene.load)})"
         raise SceneError(f"--vary {name!r} cannot be varied{why}"
                          f"{_suggest(name, allowed) if path is None else ''}; "
                          f"varyable keys: {', '.join(allowed)}")
@@ -132,6 +132,41 @@ class SweepResult:
                         [*grids, *self.results.values()])
 
 
+def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
+                   backend: str = "numpy") -> dict[str, Any]:
+    """The scalar results of the scene at every point of resolved (array) values ``v``:
+    U_el always, the engagement when an effect engages, W_D, its parts (``W_D_<part>``),
+    RED, β and their errors when one dissipates (sine: per quarter and per cycle)."""
+    bc = lambda x: np.broadcast_to(np.asarray(x, float), shape)  # noqa: E731
+    results: dict[str, Any] = {}
+    labels = {i.name: i.label for i in scene.infos}
+    if scene.load == "ramp":
+        e = en.ramp(scene.model_effects, {**v, "psidot": v.get("psidot", 1.0)},
+                    v["psi_end"], rtol=scene.rtol, backend=backend)
+        results["U_el"] = bc(e.U_el)
+        if scene.engages:
+            results["psi_engage"] = e.psi_engage
+        if scene.dissipates:
+            results.update(RED=e.RED, W_D=e.W_D, beta=e.beta, RED_error=e.RED_error,
+                           W_D_error=e.W_D_error, converged=e.converged)
+            results.update({f"W_D_{labels[k]}": w for k, w in e.W_parts.items()})
+    else:
+        results["omega_n"] = bc(v["omega_n"])
+        e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
+                    backend=backend)
+        results["U_el"] = bc(e.U_peak)
+        if scene.engages:
+            results["psi_engage"] = e.psi_engage
+        if scene.dissipates:
+            results.update(RED_quarter=e.RED_quarter, RED_cycle=e.RED_cycle,
+                           W_quarter=e.W_quarter, W_cycle=e.W_cycle,
+                           RED_quarter_error=e.RED_quarter_error,
+                           RED_cycle_error=e.RED_cycle_error, converged=e.converged)
+            results.update({f"W_cycle_{labels[k]}": w for k, w in e.W_parts.items()})
+    results["_stats"] = dict(e.stats)
+    return results
+
+
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
           backend: str = "numpy") -> SweepResult:
     """Evaluate the scene's scalar results over the grid given by ``vary``."""
@@ -152,40 +187,8 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     shape = grids[0].shape
-    fluid = scene.fluid_model if scene.has_fluid else None
-    results: dict[str, np.ndarray] = {}
-    stats: dict[str, Any] = {"points": int(np.prod(shape))}
-    bc = lambda x: np.broadcast_to(np.asarray(x, float), shape)  # noqa: E731
-    groups = {k: v.get(k) for k in ("tau_f", "tau_c", "mu_ratio", "m")}
-    if scene.load == "ramp":
-        if scene.has_scales:
-            e = en.ramp_energy(bc(v["eta"]), v["theta0"], v.get("psidot", 1.0), v["psi_end"],
-                               v["K_s"], fluid=fluid, **groups, rtol=scene.rtol,
-                               backend=backend)
-            results.update(U_el=e.U_el, psi_engage=e.psi_engage)
-            if fluid:
-                results.update(RED=e.RED, W_D=e.W_D, beta=e.beta, RED_error=e.RED_error,
-                               W_D_error=e.W_D_error, converged=e.converged)
-            stats.update(e.stats)
-        else:
-            results["U_el"] = bc(en.stored_energy(v["psi_end"], scales=False,
-                                                  backend=backend))
-    else:
-        results["omega_n"] = bc(v["omega_n"])
-        if scene.has_scales:
-            e = en.sine_energy(bc(v["eta"]), v["theta0"], v["amplitude"], v["omega"],
-                               v["K_s"], fluid=fluid, **groups, rtol=scene.rtol,
-                               backend=backend)
-            results.update(U_el=e.U_peak, psi_engage=e.psi_engage)
-            if fluid:
-                results.update(RED_quarter=e.RED_quarter, RED_cycle=e.RED_cycle,
-                               W_quarter=e.W_quarter, W_cycle=e.W_cycle,
-                               RED_quarter_error=e.RED_quarter_error,
-                               RED_cycle_error=e.RED_cycle_error, converged=e.converged)
-            stats.update(e.stats)
-        else:
-            results["U_el"] = bc(en.stored_energy(v["amplitude"], scales=False,
-                                                  backend=backend))
+    results = scalar_results(scene, v, shape, backend)
+    stats: dict[str, Any] = {"points": int(np.prod(shape)), **results.pop("_stats")}
     results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
     notes = []
     if "converged" in results and not results["converged"].all():
@@ -198,4 +201,4 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
                        tuple(a.name for a in axes if a.log))
 
 
-__all__ = ["Axis", "SweepResult", "parse_vary", "sweep", "varyable_keys"]
+__all__ = ["Axis", "SweepResult", "parse_vary", "sweep", "varyable_keys", "scalar_results"]

@@ -1,0 +1,82 @@
+"""The manifest's view of the model: effects, groups and kinematics, for the runtime.
+
+The numeric code never imports the symbolic model (nor SymPy); everything it needs to
+know about an effect comes from here: its kind, engagement, scene naming, parameters,
+the generated functions that evaluate it, and the facts derive has shown about it
+(odd in ψ̇, plain factors, branch points of its rate law).
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from scalebeam_sym.model import kinematics as kin
+from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS
+from scalebeam_sym.model.groups import GROUPS
+from scalebeam_sym.symbols import SYMBOLS, d, eta, l, psi
+
+from .spec import KIN_ARGS, FunctionSpec
+
+
+def _order(names) -> list[str]:
+    canon = list(SYMBOLS)
+    return sorted(set(names), key=lambda n: (canon.index(n) if n in canon else len(canon), n))
+
+
+def _group_params(group: str) -> set[str]:
+    return {s.name for s in GROUPS[group].definition.subs(l, eta * d).free_symbols}
+
+
+def effect_entries(specs: list[FunctionSpec]) -> list[dict]:
+    """One manifest row per registry effect."""
+    by_name = {s.name: s for s in specs}
+    rows = []
+    for name, eff in EFFECTS.items():
+        moment = by_name[f"Mbar_{name}"]
+        # the dimensional inputs its evaluation needs: the normalized functions' arguments,
+        # each group replaced by the parameters it is made of (bending needs none)
+        args = {a.name for s in specs if s.family == name and s.name.startswith(("Mbar_", "U_"))
+                for a in s.args} - {"psi", "psidot"}
+        params = set()
+        for a in args:
+            params |= _group_params(a) if a in GROUPS else {a}
+        branch = None
+        if f"branch_rate_{name}" in by_name:
+            branch = {"rate": f"branch_rate_{name}", "exponent": f"branch_exponent_{name}"}
+        label = eff.variant or name
+        rows.append({
+            "name": name, "kind": eff.kind, "engaged_only": eff.engaged_only,
+            "token": eff.scene_token, "variant": eff.variant, "default": eff.default,
+            "always": eff.always,
+            "requires": list(eff.requires), "required_keys": list(eff.required_keys),
+            "params": _order(params), "energy_params": list(eff.params),
+            "groups": list(eff.groups),
+            "description": eff.description,
+            "moment": moment.name, "moment_args": [a.name for a in moment.args],
+            "energy": f"U_{name}" if f"U_{name}" in by_name else None,
+            "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
+            "branch": branch,
+            "viscosity_ratio": (f"viscosity_ratio_{label}"
+                                if f"viscosity_ratio_{label}" in by_name else None),
+        })
+    return rows
+
+
+def group_entries() -> list[dict]:
+    return [{"name": g, "function": f"group_{g}", "unit": grp.unit, "meaning": grp.meaning,
+             "params": _order(_group_params(g))} for g, grp in GROUPS.items()]
+
+
+def kinematics_entry() -> dict:
+    """The kinematics' arguments, and θ(0) as derived (engagement at ψ = 0 is decided
+    from it, never assumed)."""
+    theta_at_zero = sp.simplify(kin.theta.subs(psi, 0))
+    return {"args": [a.name for a in KIN_ARGS],
+            "theta_at_zero": sp.sstr(theta_at_zero),
+            "theta_at_zero_is_zero": bool(theta_at_zero == 0)}
+
+
+def model_manifest(specs: list[FunctionSpec]) -> dict:
+    """The manifest's model section."""
+    return {"effects": effect_entries(specs), "groups": group_entries(),
+            "kinematics": kinematics_entry(),
+            "compositions": {k: list(v) for k, v in COMPOSITIONS.items()}}

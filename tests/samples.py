@@ -1,0 +1,27 @@
+"""Sample argument values for every generated function, from the parameter table.
+
+Tests take their sample points from here, so a new parameter (a row of symbols.PARAMS)
+or a new group (model/groups.py) is covered without editing a test table: each value is
+the parameter's default, the groups are computed from those by their generated
+definitions, and the state (ψ, θ0, ψ̇, m) sits inside the valid domain.
+"""
+from __future__ import annotations
+
+from scalebeam_sym import registry
+from scalebeam_sym.backends import get_backend
+from scalebeam_sym.symbols import PARAMS
+
+#: the state and the parameters without a usable default
+STATE = dict(psi=0.1, theta0=0.05, psidot=1.0, m=1.25)
+
+
+def sample_values(**override: float) -> dict[str, float]:
+    """Every argument name of the generated functions → a valid sample value."""
+    vals = {name: float(p.default) for name, p in PARAMS.items() if p.default is not None}
+    vals.update(STATE)
+    vals.update(override)
+    be = get_backend("numpy")
+    for g in registry.groups().values():
+        if g.name not in override:
+            vals[g.name] = float(registry.call(be, g.function, vals))
+    return vals
