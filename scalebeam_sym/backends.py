@@ -2,21 +2,21 @@
 
 Both backends expose the same functions with the same broadcasting signatures (the
 manifest written by derive lists them).  The C source is compiled once per source hash
-into a user cache directory and loaded with ctypes; without a compiler, get_backend("c")
-falls back to NumPy with a one-line notice on stderr.
+into a user cache directory (:mod:`scalebeam_sym.c_build`) and loaded with ctypes only
+after its size and SHA-256 match its build record; once loaded it must pass a
+known-answer self-test against NumPy (:mod:`scalebeam_sym.c_selftest`).  A cached library
+that fails either check is discarded and rebuilt once; if that fails too, or there is no
+compiler, get_backend("c") and get_backend("auto") give NumPy with one notice on stderr,
+and the failure is remembered for the rest of the process.
 """
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import json
 import math
 import os
-import platform
-import shutil
 import subprocess
 import sys
-import tempfile
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -24,27 +24,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
-#: tried first: the host's vector width for the loops the generated source vectorizes (its
-#: polynomial sin/cos and sqrt-hypot loops need packed 64-bit compares, absent from SSE2);
-#: no -ffast-math anywhere, NaN/inf semantics are part of the evaluators' contract
-NATIVE_FLAGS = ("-march=native",)
-
-
-def _host_id() -> str:
-    """What -march=native depends on: a cached library built for one CPU is not reused on
-    another (a shared home directory on a cluster)."""
-    ident = [platform.machine()]
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.startswith(("model name", "flags", "Features", "CPU part")):
-                    ident.append(line.strip())
-                if line.strip() == "":
-                    break  # the first processor describes them all
-    except OSError:
-        ident.append(platform.processor())
-    return "\n".join(ident)
+from . import c_build
+from .c_build import CFLAGS, NATIVE_FLAGS, BuildError, cache_dir  # noqa: F401  (re-exported)
 
 
 @lru_cache(maxsize=None)
@@ -114,59 +95,32 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
     return (1 if n is None else n), keep, out
 
 
-def cache_dir() -> Path:
-    base = os.environ.get("SCALEBEAM_CACHE") or os.environ.get("XDG_CACHE_HOME")
-    root = Path(base) if base else Path.home() / ".cache"
-    return (root / "scalebeam_sym") if not os.environ.get("SCALEBEAM_CACHE") else root
-
-
-def _compiler() -> str | None:
-    """The C compiler: $CC when set (and then only it), else cc, gcc or clang on PATH."""
-    requested = os.environ.get("CC")
-    if requested:
-        # An explicit choice is honoured or reported, never silently replaced.
-        return requested if shutil.which(requested) else None
-    for cc in ("cc", "gcc", "clang"):
-        if shutil.which(cc):
-            return cc
-    return None
+def _compiler() -> list[str] | None:
+    """The C compiler command (``$CC``, which may carry flags, else cc, gcc or clang)."""
+    return c_build.compiler_command()
 
 
 def compile_c(extra_flags: tuple[str, ...] = (), native: bool = True) -> Path:
-    """Compile generated/scalebeam.c (cached by source, flags and host); returns the
-    library path.  With ``native`` the host's instruction set is used when the compiler
-    accepts -march=native, else the portable flags alone."""
-    if native:
-        try:
-            return compile_c(NATIVE_FLAGS + tuple(extra_flags), native=False)
-        except RuntimeError:
-            pass
-    pkg = resources.files("scalebeam_generated")
-    source = pkg.joinpath("scalebeam.c").read_text("utf-8")
-    header = pkg.joinpath("scalebeam.h").read_text("utf-8")
+    """Build (or find, verified, in the cache) generated/scalebeam.c; returns the library
+    path.  With ``native`` the host's instruction set is used when the compiler accepts
+    -march=native, else the portable flags alone.  Raises :class:`BuildError`."""
     cc = _compiler()
     if cc is None:
-        cc_env = os.environ.get("CC")
-        raise RuntimeError(f"CC={cc_env} not found" if cc_env else "no C compiler found (set CC)")
-    flags = CFLAGS + tuple(extra_flags)
-    host = _host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
-    key = hashlib.sha256("\0".join((source, header, cc, host) + flags).encode()).hexdigest()[:16]
-    out_dir = cache_dir() / key
-    lib = out_dir / "libscalebeam.so"
-    if lib.is_file():
-        return lib
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
-        (Path(tmp) / "scalebeam.c").write_text(source, "utf-8")
-        (Path(tmp) / "scalebeam.h").write_text(header, "utf-8")
-        tmp_lib = Path(tmp) / "libscalebeam.so"
-        cmd = [cc, *flags, "-o", str(tmp_lib), str(Path(tmp) / "scalebeam.c"), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            errors = [ln for ln in proc.stderr.splitlines() if "error" in ln] or [proc.stderr]
-            raise RuntimeError(f"C compile failed: {errors[0].strip()[:200]}")
-        os.replace(tmp_lib, lib)  # atomic: a concurrent loader sees all or nothing
-    return lib
+        raise BuildError(c_build.missing_compiler_reason(), retry=False)
+    flag_sets = ([NATIVE_FLAGS] if native else []) + [()]
+    for k, first in enumerate(flag_sets):
+        entry = c_build.entry(cc, CFLAGS + tuple(first) + tuple(extra_flags))
+        lib, reason = entry.verified()
+        if lib is not None:
+            return lib
+        try:
+            if reason:
+                entry.discard()
+            return entry.build(c_build.build_timeout(), check=_check_in_child)
+        except BuildError as exc:
+            if not exc.retry or k == len(flag_sets) - 1:
+                raise
+    raise AssertionError("unreachable")
 
 
 def _as_double(x) -> np.ndarray:
@@ -295,9 +249,10 @@ def _numpy_backend() -> SimpleNamespace:
     return ns
 
 
-@lru_cache(maxsize=None)
-def _c_backend() -> SimpleNamespace:
-    lib = ctypes.CDLL(str(compile_c()))
+def bind_library(path: str | os.PathLike) -> SimpleNamespace:
+    """Load the library at ``path`` and bind every generated function, kernel and driver
+    (raises OSError when it does not load, AttributeError for a missing symbol)."""
+    lib = ctypes.CDLL(str(path))
     ns = SimpleNamespace(**{e["name"]: _c_function(lib, e) for e in manifest()})
     for rule in panel_rules():
         # the integrand carries its kernel: quadrature.integrate uses it when present
@@ -312,22 +267,134 @@ def _c_backend() -> SimpleNamespace:
     return ns
 
 
-def get_backend(name: str = "numpy", fallback: bool = True) -> SimpleNamespace:
-    """The generated evaluators of one backend ("numpy" or "c") as a namespace.
+def _notice(text: str) -> None:
+    print(f"scalebeam: {text}", file=sys.stderr)
 
-    With ``fallback``, a C backend that cannot be built gives NumPy and a one-line notice.
+
+def _checked(path: Path) -> SimpleNamespace:
+    """The library at ``path`` loaded, bound and through the known-answer self-test."""
+    from .c_selftest import failure
+
+    try:
+        ns = bind_library(path)
+    except (OSError, AttributeError) as exc:
+        raise BuildError(f"{path.name} does not load: {exc}") from None
+    msg = failure(ns, _numpy_backend())
+    if msg is not None:
+        raise BuildError(f"self-test failed: {msg}")
+    return ns
+
+
+def _check_in_child(path: Path) -> None:
+    """Self-test a freshly built library in a child process, so that one which crashes
+    when called never enters the cache."""
+    code = (f"import sys; sys.path[:0] = {sys.path!r}; "
+            "from scalebeam_sym.c_selftest import main; sys.exit(main(sys.argv[1:]))")
+    try:
+        proc = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                              text=True, errors="replace", stdin=subprocess.DEVNULL,
+                              timeout=c_build.build_timeout())
+    except subprocess.TimeoutExpired:
+        raise BuildError("the built library hangs in its self-test") from None
+    except OSError as exc:
+        raise BuildError(f"cannot run the self-test: {exc.strerror or exc}") from None
+    if proc.returncode < 0:
+        raise BuildError(f"the built library crashes in its self-test (signal "
+                         f"{-proc.returncode})")
+    if proc.returncode != 0:
+        why = (proc.stderr.strip().splitlines() or ["no message"])[-1][:200]
+        raise BuildError(f"the built library fails its self-test: {why}")
+
+
+def _load_entry(entry: c_build.Entry, timeout: float) -> SimpleNamespace:
+    """Load a verified cached library; anything else is discarded and rebuilt once."""
+    lib, reason = entry.verified()
+    if lib is not None:
+        try:
+            return _checked(lib)
+        except BuildError as exc:
+            reason = str(exc)
+    if reason:
+        entry.discard()
+        _notice(f"discarded the cached C library in {entry.directory} ({reason}); "
+                "rebuilding it")
+    lib = entry.build(timeout, check=_check_in_child)
+    try:
+        return _checked(lib)
+    except BuildError:
+        entry.discard()
+        raise
+
+
+def _load_c() -> SimpleNamespace:
+    cc = _compiler()
+    if cc is None:
+        raise BuildError(c_build.missing_compiler_reason(), retry=False)
+    timeout = c_build.build_timeout()
+    failed: BuildError | None = None
+    for flags in (CFLAGS + NATIVE_FLAGS, CFLAGS):
+        try:
+            return _load_entry(c_build.entry(cc, flags), timeout)
+        except BuildError as exc:
+            if not exc.retry:
+                raise
+            failed = failed or exc  # the native build's reason is the informative one
+    assert failed is not None
+    raise failed
+
+
+#: the C backend of this process, or why it could not be had: a failed build is never
+#: retried within a process, and its notice is printed once
+_C_STATE: dict[str, object] = {}
+
+
+def _c_backend() -> SimpleNamespace:
+    if "backend" in _C_STATE:
+        return _C_STATE["backend"]  # type: ignore[return-value]
+    if "error" in _C_STATE:
+        raise _C_STATE["error"]  # type: ignore[misc]
+    try:
+        ns = _load_c()
+    except BuildError as exc:
+        _C_STATE["error"] = exc
+        raise
+    except OSError as exc:  # the cache's location itself is unusable
+        _C_STATE["error"] = BuildError(f"{exc.strerror or exc}", retry=False)
+        raise _C_STATE["error"] from None  # type: ignore[misc]
+    _C_STATE["backend"] = ns
+    return ns
+
+
+def forget_c_backend() -> None:
+    """Forget this process's C backend or build failure (the next request builds again)."""
+    _C_STATE.clear()
+
+
+def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
+    """The generated evaluators of one backend as a namespace; ``.name`` says which ran.
+
+    ``"numpy"``; ``"c"``, which with ``fallback`` gives NumPy and a one-line notice when
+    the C library cannot be built or fails its checks (without, raises BuildError); or
+    ``"auto"`` (the default): C when it can be had, else NumPy with the notice.
     """
     if name == "numpy":
         return _numpy_backend()
-    if name == "c":
+    if name in ("c", "auto"):
         try:
             return _c_backend()
-        except (RuntimeError, OSError) as exc:
-            if not fallback:
+        except BuildError as exc:
+            if not fallback and name == "c":
                 raise
-            print(f"scalebeam: C backend unavailable ({exc}); using NumPy", file=sys.stderr)
+            if not _C_STATE.get("noticed"):
+                _C_STATE["noticed"] = True
+                _notice(f"C backend unavailable ({exc}); using NumPy")
             return _numpy_backend()
-    raise ValueError(f"backend must be 'numpy' or 'c', got {name!r}")
+    raise ValueError(f"backend must be one of {', '.join(BACKEND_NAMES)}; got {name!r}")
 
 
-BACKEND_NAMES = ("numpy", "c")
+def backend_name(name: str = "auto") -> str:
+    """The backend that ``name`` gives in this process ("numpy" or "c")."""
+    return get_backend(name).name
+
+
+BACKEND_NAMES = ("auto", "numpy", "c")

@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .backends import get_backend
+from .backends import backend_name, get_backend
 from .numerics import energy as en
 from .numerics.loads import Ramp, Sine
 from .numerics.quadrature import integrate
@@ -72,11 +72,13 @@ def _rel(err: float, value: float) -> float:
 
 
 def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
-        backend: str = "numpy") -> Result:
-    """Simulate a scene (ramp or sine) and return its :class:`Result`."""
+        backend: str = "auto") -> Result:
+    """Simulate a scene (ramp or sine) and return its :class:`Result`; ``backend`` is
+    "auto" (C when it can be had), "c" or "numpy", and the result names the one that ran."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     v = scene.resolve()
+    backend = backend_name(backend)
     if scene.load == "ramp":
         return _run_ramp(scene, v, backend)
     return _run_sine(scene, v, backend)

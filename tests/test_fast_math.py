@@ -49,11 +49,11 @@ def lib(request, tmp_path_factory):
                    + C_HELPERS + WRAPPERS, "utf-8")
     flags = B.CFLAGS + (B.NATIVE_FLAGS if request.param == "native" else ())
     so = d / "helpers.so"
-    proc = subprocess.run([cc, *flags, "-o", str(so), str(src), "-lm"],
+    proc = subprocess.run([*cc, *flags, "-o", str(so), str(src), "-lm"],
                           capture_output=True, text=True)
     if proc.returncode != 0:
         if request.param == "native":
-            pytest.skip(f"{cc} does not take {B.NATIVE_FLAGS}: the backend uses the portable "
+            pytest.skip(f"{cc[0]} does not take {B.NATIVE_FLAGS}: the backend uses the portable "
                         "flags only")
         raise AssertionError(proc.stderr)
     L = ctypes.CDLL(str(so))

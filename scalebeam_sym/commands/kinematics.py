@@ -14,12 +14,13 @@ def add_parser(sub, name):
     p.add_argument("--eta", type=float, required=True, help="overlap ratio l/d (> 1)")
     p.add_argument("--psi", type=float, nargs="+", required=True,
                    help="curvature angles in rad, |psi| < psi_lock(eta)")
-    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     return p
 
 
-def evaluate(eta: float, psi: list[float], backend: str = "numpy") -> dict:
+def evaluate(eta: float, psi: list[float], backend: str = "auto") -> dict:
     """The kinematics command's result as a dict (the --json object)."""
     from ..backends import get_backend
     from ..numerics.roots import psi_lock

@@ -18,7 +18,8 @@ def add_parser(sub, name):
                    help="scene TOML file or built-in name (default, sine, dry, ramp_carreau)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
-    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
     return p
 
 

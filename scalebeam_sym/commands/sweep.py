@@ -19,7 +19,8 @@ def add_parser(sub, name):
                    help="one grid axis (repeatable); KEY is a scene key, e.g. delta_L, eta")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write JSON, CSV (and PNG) of the grid to DIR")
-    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
     return p
 
 

@@ -16,6 +16,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..backends import backend_name
 from ..result import csv_text, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
 from . import energy as en
@@ -133,8 +134,9 @@ class SweepResult:
 
 
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
-          backend: str = "numpy") -> SweepResult:
-    """Evaluate the scene's scalar results over the grid given by ``vary``."""
+          backend: str = "auto") -> SweepResult:
+    """Evaluate the scene's scalar results over the grid given by ``vary``; ``stats``
+    names the backend that ran ("auto": C when it can be had)."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if isinstance(vary, Mapping):
@@ -150,11 +152,12 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
+    backend = backend_name(backend)
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     shape = grids[0].shape
     fluid = scene.fluid_model if scene.has_fluid else None
     results: dict[str, np.ndarray] = {}
-    stats: dict[str, Any] = {"points": int(np.prod(shape))}
+    stats: dict[str, Any] = {"points": int(np.prod(shape)), "backend": backend}
     bc = lambda x: np.broadcast_to(np.asarray(x, float), shape)  # noqa: E731
     groups = {k: v.get(k) for k in ("tau_f", "tau_c", "mu_ratio", "m")}
     if scene.load == "ramp":
