@@ -1,19 +1,22 @@
-"""Known-answer self-test of a loaded C library against the generated NumPy backend.
+"""Known-answer self-test of a loaded C library against the NumPy evaluators.
 
-Every generated evaluator is called at a few fixed points, and every panel kernel and
-graded driver on a fixed short interval; the C values must agree with NumPy's within
-``RTOL`` and be finite exactly where NumPy's are.  Both backends are accurate to
+Every evaluator of the library is called at a few fixed points, and every panel kernel
+and graded driver on a fixed short interval (:func:`probe`); the C values must agree with
+the NumPy reference's within ``RTOL`` and be finite exactly where NumPy's are
+(:func:`failure`).  Both backends are accurate to
 8 ulp·(1 + condition number) of the exact value, and the fixed points are well
 conditioned (cond < 1e3), so a correct build passes with a wide margin and a
 miscompiled, tampered or foreign library fails.  The points come from the parameter
 table (defaults, scaled), so a new parameter of the model needs no entry here.
 
-``python -m scalebeam_sym.c_selftest LIB`` runs the test on a library in a child process
-(the builder does so before a new library enters the cache, so one that crashes is never
-cached): exit 0 when it passes, 1 with the first failure on stderr otherwise.
+``python -m scalebeam_sym.c_selftest LIB`` probes a library in a child process, reading
+the library's entries (:meth:`CLibrary.spec`) as JSON on stdin and writing the probe as
+JSON on stdout; the loader does so before a new library enters the cache, so that one
+which crashes when called is never cached.
 """
 from __future__ import annotations
 
+import json
 import sys
 from types import SimpleNamespace
 
@@ -43,6 +46,39 @@ def point_values(name: str) -> np.ndarray:
     return base * np.array(SCALE)
 
 
+#: the kernels' panel and the drivers' interval (ψ; η = 6.25 there, ψ_lock = 0.16)
+PANEL = (0.02, 0.06)
+INTERVAL = (0.02, 0.1)
+#: (q, r, first, split, share) with near = far = 1: an ungraded two-panel mesh
+MESH_OPTIONS = (8.0, 0.5, 10.0, 0.25, 1e-4)
+
+
+def _kernel_pars(entry: dict) -> list[float]:
+    # the second point: m ≠ 1 there, so a power law in a kernel is exercised
+    return [float(point_values(p)[1]) for p in entry["parameters"]]
+
+
+def probe(c: SimpleNamespace, spec: dict) -> dict:
+    """The library's values at the fixed points: per evaluator a list of outputs, per
+    kernel its K15 on PANEL, per driver (value, error, panels) on INTERVAL."""
+    out: dict = {"functions": {}, "panel_rules": {}, "graded_drivers": {}}
+    with np.errstate(all="ignore"):
+        for e in spec["functions"]:
+            got = getattr(c, e["name"])(*(point_values(a) for a in e["args"]))
+            out["functions"][e["name"]] = [np.asarray(g, float).tolist() for g in
+                                           (got if isinstance(got, tuple) else (got,))]
+        for rule in spec["panel_rules"]:
+            k15, _ = getattr(c, rule["integrand"]).gk15(
+                np.array([PANEL[0]]), np.array([PANEL[1]]), np.array([0]), *_kernel_pars(rule))
+            out["panel_rules"][rule["name"]] = float(k15[0])
+        for drv in spec["graded_drivers"]:
+            value, error, _, panels = getattr(c, drv["integrand"]).graded(
+                *INTERVAL, 1.0, 1.0, MESH_OPTIONS, *_kernel_pars(drv))
+            out["graded_drivers"][drv["name"]] = [float(value[0]), float(error[0]),
+                                                  int(panels[0])]
+    return out
+
+
 def _compare(what: str, got, want) -> str | None:
     got = np.atleast_1d(np.asarray(got, float))
     want = np.atleast_1d(np.asarray(want, float))
@@ -59,18 +95,6 @@ def _compare(what: str, got, want) -> str | None:
     return None
 
 
-def _evaluators(c: SimpleNamespace, ref: SimpleNamespace, entries) -> str | None:
-    for e in entries:
-        args = [point_values(a) for a in e["args"]]
-        got, want = getattr(c, e["name"])(*args), getattr(ref, e["name"])(*args)
-        outs = zip(got if isinstance(got, tuple) else (got,),
-                   want if isinstance(want, tuple) else (want,))
-        for out_name, (g, w) in zip(e["outputs"], outs):
-            if (msg := _compare(f"{e['name']} ({out_name})", g, w)) is not None:
-                return msg
-    return None
-
-
 def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20) -> float:
     """Composite Gauss–Legendre of the NumPy integrand: the reference of the kernels."""
     x, w = np.polynomial.legendre.leggauss(n)
@@ -80,60 +104,57 @@ def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20) -> float:
     return float(np.sum(half[:, None] * w * f(nodes, *pars)))
 
 
-def _kernels(c: SimpleNamespace, ref: SimpleNamespace, rules, drivers) -> str | None:
-    # the second point: m ≠ 1 there, so the Carreau power is exercised
-    for rule in rules:
-        pars = [float(point_values(p)[1]) for p in rule["parameters"]]
-        lo, hi = 0.02, 0.06
-        k15, _ = getattr(c, rule["integrand"]).gk15(np.array([lo]), np.array([hi]),
-                                                    np.array([0]), *pars)
-        want = _gauss(getattr(ref, rule["integrand"]), lo, hi, pars, panels=1)
-        if (msg := _compare(rule["name"], k15, want)) is not None:
+def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
+    for e in spec["functions"]:
+        want = getattr(ref, e["name"])(*(point_values(a) for a in e["args"]))
+        want = want if isinstance(want, tuple) else (want,)
+        outs = got["functions"].get(e["name"], [])
+        if len(outs) != len(want):
+            return f"{e['name']}: {len(outs)} outputs, expected {len(want)}"
+        for out_name, g, w in zip(e["outputs"], outs, want):
+            if (msg := _compare(f"{e['name']} ({out_name})", g, w)) is not None:
+                return msg
+    for rule in spec["panel_rules"]:
+        want = _gauss(getattr(ref, rule["integrand"]), *PANEL, _kernel_pars(rule), panels=1)
+        if (msg := _compare(rule["name"], got["panel_rules"][rule["name"]], want)):
             return msg
-    for drv in drivers:
-        pars = [float(point_values(p)[1]) for p in drv["parameters"]]
-        a, b = 0.02, 0.1
-        # near = far = 1: an ungraded two-panel mesh, the same on every build
-        options = (8.0, 0.5, 10.0, 0.25, 1e-4)
-        value, error, _, panels = getattr(c, drv["integrand"]).graded(a, b, 1.0, 1.0,
-                                                                      options, *pars)
-        want = _gauss(getattr(ref, drv["integrand"]), a, b, pars)
-        if panels[0] < 1:
-            return f"{drv['name']}: no mesh ({int(panels[0])} panels)"
+    for drv in spec["graded_drivers"]:
+        value, error, panels = got["graded_drivers"][drv["name"]]
+        want = _gauss(getattr(ref, drv["integrand"]), *INTERVAL, _kernel_pars(drv))
+        if panels < 1:
+            return f"{drv['name']}: no mesh ({panels} panels)"
         # the driver's own error estimate bounds its difference from the reference
-        tol = max(abs(float(error[0])), RTOL * abs(want))
-        if not abs(float(value[0]) - want) <= tol:
-            return f"{drv['name']}: {float(value[0])!r}, expected {want!r} ± {tol:.3g}"
+        tol = max(abs(error), RTOL * abs(want))
+        if not abs(value - want) <= tol:
+            return f"{drv['name']}: {value!r}, expected {want!r} ± {tol:.3g}"
     return None
 
 
-def failure(c: SimpleNamespace, ref: SimpleNamespace) -> str | None:
-    """The first disagreement of the C namespace ``c`` with the NumPy namespace ``ref``
-    (a one-line description), or None when every check passes."""
-    from .backends import graded_drivers, manifest, panel_rules
-
+def failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
+    """The first disagreement of a :func:`probe` result with the NumPy namespace ``ref``
+    (one line), or None when every check passes."""
     try:
         with np.errstate(all="ignore"):
-            return _evaluators(c, ref, manifest()) or _kernels(c, ref, panel_rules(),
-                                                              graded_drivers())
-    except (AttributeError, TypeError, ValueError) as exc:
-        return f"{type(exc).__name__}: {exc}"
+            return _failure(got, ref, spec)
+    except (KeyError, TypeError, ValueError) as exc:
+        return f"a malformed probe ({type(exc).__name__}: {exc})"
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Load the library named on the command line and self-test it (exit 0 or 1)."""
-    from .backends import bind_library, get_backend
+    """Bind the library named on the command line (entries as JSON on stdin) and write its
+    probe as JSON on stdout; exit 1 with the reason on stderr when it does not bind."""
+    from .cbind import bind_library
 
     argv = sys.argv[1:] if argv is None else argv
+    spec = json.loads(sys.stdin.read())
     try:
-        ns = bind_library(argv[0])
-    except (OSError, AttributeError) as exc:
-        print(f"does not load: {exc}", file=sys.stderr)
+        ns = bind_library(argv[0], spec)
+        result = probe(ns, spec)
+    except (OSError, AttributeError, TypeError, ValueError) as exc:
+        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
-    msg = failure(ns, get_backend("numpy"))
-    if msg is not None:
-        print(msg, file=sys.stderr)
-        return 1
+    # NaN and inf travel as JSON's NaN/Infinity extensions, which json.loads reads back
+    sys.stdout.write(json.dumps(result))
     return 0
 
 

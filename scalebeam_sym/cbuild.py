@@ -1,9 +1,12 @@
-"""Build and cache the generated C library, and never hand out a cache entry unverified.
+"""Build and cache C libraries, and never hand out a cache entry unverified.
 
-One cache entry per (source, header, compiler command, flags, host) lives in
-``cache_dir()/<key>/``: the library ``libscalebeam-<sha>.so`` (named by the first hex digits
-of its own SHA-256) and beside it ``build.json``, which records the key, the source hash,
-the library's name, size and SHA-256, the compiler and the flags.  A build compiles in a
+Any C source with its header goes through here: the generated ``scalebeam.c``, or code
+generated on demand.  One cache entry per (name, source, header, compiler command, flags,
+host) lives in ``cache_dir()/<key>/``: the library ``lib<name>-<sha>.so`` (named by the
+first hex digits of its own SHA-256, so that a rebuilt library never shares a file name,
+and hence a dlopen handle, with a different one) and beside it ``build.json``, which
+records the key, the source hash, the library's name, size and SHA-256, the compiler and
+the flags.  A build compiles in a
 temporary directory inside the entry, optionally runs a check on the result there, then
 renames the library and only afterwards ``build.json`` into place, so a crash at any point
 leaves either nothing or a complete entry.  :meth:`Entry.verified` checks the record, the
@@ -26,7 +29,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Callable
@@ -43,7 +46,7 @@ DEFAULT_TIMEOUT = 120.0
 #: bumped when the layout of an entry changes: older entries are then never read
 FORMAT = 2
 RECORD = "build.json"
-_LIB_PREFIX, _LIB_SUFFIX = "libscalebeam-", ".so"
+_LIB_SUFFIX = ".so"
 
 
 class BuildError(RuntimeError):
@@ -120,7 +123,7 @@ def host_id() -> str:
 
 
 def sources() -> tuple[str, str]:
-    """The generated C source and header."""
+    """The generated C source and header (``scalebeam.c``, ``scalebeam.h``)."""
     pkg = resources.files("scalebeam_generated")
     return pkg.joinpath("scalebeam.c").read_text("utf-8"), \
         pkg.joinpath("scalebeam.h").read_text("utf-8")
@@ -147,6 +150,14 @@ class Entry:
     source_sha256: str
     cc: tuple[str, ...]
     flags: tuple[str, ...]
+    #: the library's stem: the source is ``<stem>.c`` and includes ``"<stem>.h"``
+    stem: str
+    source: str = field(repr=False)
+    header: str = field(repr=False)
+
+    @property
+    def _prefix(self) -> str:
+        return f"lib{self.stem}-"
 
     @property
     def record_path(self) -> Path:
@@ -158,7 +169,7 @@ class Entry:
         try:
             text = self.record_path.read_text("utf-8")
         except FileNotFoundError:
-            stray = any(self.directory.glob(f"{_LIB_PREFIX}*{_LIB_SUFFIX}"))
+            stray = any(self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}"))
             return None, ("a library without its build record" if stray else "")
         except (OSError, UnicodeDecodeError) as exc:
             return None, f"unreadable build record ({exc})"
@@ -172,7 +183,7 @@ class Entry:
         if rec.get("format") != FORMAT or rec.get("key") != self.key \
                 or rec.get("source_sha256") != self.source_sha256:
             return None, "a build record for another source or build"
-        if name != f"{_LIB_PREFIX}{sha[:16]}{_LIB_SUFFIX}" or Path(name).name != name:
+        if name != f"{self._prefix}{sha[:16]}{_LIB_SUFFIX}" or Path(name).name != name:
             return None, "a build record naming another file"
         lib = self.directory / name
         try:
@@ -188,7 +199,7 @@ class Entry:
     def discard(self) -> None:
         """Remove the record and every library of this entry (a process that has one
         mapped keeps its copy: unlinking does not unmap)."""
-        for path in [self.record_path, *self.directory.glob(f"{_LIB_PREFIX}*{_LIB_SUFFIX}")]:
+        for path in [self.record_path, *self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}")]:
             try:
                 path.unlink()
             except FileNotFoundError:
@@ -200,7 +211,6 @@ class Entry:
         """Compile into a temporary directory of the entry, run ``check`` on the library
         there (it raises BuildError to reject it), then rename library and record into
         place; returns the library's path."""
-        source, header = sources()
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             tmp_dir = tempfile.mkdtemp(prefix=".build-", dir=self.directory)
@@ -209,20 +219,20 @@ class Entry:
                              f"{exc.strerror or exc}", retry=False) from None
         tmp = Path(tmp_dir)
         try:
-            (tmp / "scalebeam.c").write_text(source, "utf-8")
-            (tmp / "scalebeam.h").write_text(header, "utf-8")
+            (tmp / f"{self.stem}.c").write_text(self.source, "utf-8")
+            (tmp / f"{self.stem}.h").write_text(self.header, "utf-8")
             # relative names and cwd: the library's bytes do not depend on the temp path
             # the words of $CC after the compiler come last, so that they take precedence
-            cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", "libscalebeam.so",
-                   "scalebeam.c", "-lm"]
+            built = tmp / f"lib{self.stem}{_LIB_SUFFIX}"
+            cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", built.name,
+                   f"{self.stem}.c", "-lm"]
             _compile(cmd, tmp, timeout)
-            built = tmp / "libscalebeam.so"
             if not built.is_file() or built.stat().st_size == 0:
                 raise BuildError(f"{self.cc[0]} reported success but wrote no library")
             if check is not None:
                 check(built)
             sha = _sha256_file(built)
-            name = f"{_LIB_PREFIX}{sha[:16]}{_LIB_SUFFIX}"
+            name = f"{self._prefix}{sha[:16]}{_LIB_SUFFIX}"
             record = {"format": FORMAT, "key": self.key, "source_sha256": self.source_sha256,
                       "library": name, "size": built.stat().st_size, "sha256": sha,
                       "cc": list(self.cc), "flags": list(self.flags)}
@@ -237,13 +247,16 @@ class Entry:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def entry(cc: list[str], flags: tuple[str, ...]) -> Entry:
-    """The cache entry of this source built by ``cc`` with ``flags`` on this host."""
-    source, header = sources()
+def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
+          stem: str = "scalebeam") -> Entry:
+    """The cache entry of ``source`` (``<stem>.c``, including ``"<stem>.h"``, the text
+    ``header``) built by ``cc`` with ``flags`` on this host."""
+    if not stem.isidentifier():
+        raise ValueError(f"library stem must be an identifier, got {stem!r}")
     host = host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
-    key = _sha256_text(f"format {FORMAT}", source, header, *cc, host, *flags)[:16]
-    return Entry(cache_dir() / key, key, _sha256_text(source, header), tuple(cc),
-                 tuple(flags))
+    key = _sha256_text(f"format {FORMAT}", stem, source, header, *cc, host, *flags)[:16]
+    return Entry(cache_dir() / key, key, _sha256_text(stem, source, header), tuple(cc),
+                 tuple(flags), stem, source, header)
 
 
 def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
