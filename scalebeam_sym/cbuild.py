@@ -168,8 +168,9 @@ class Entry:
         none; (None, reason) when there is one that must not be loaded."""
         try:
             text = self.record_path.read_text("utf-8")
-        except FileNotFoundError:
-            stray = any(self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}"))
+        except (FileNotFoundError, NotADirectoryError):
+            stray = self.directory.is_dir() and any(
+                self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}"))
             return None, ("a library without its build record" if stray else "")
         except (OSError, UnicodeDecodeError) as exc:
             return None, f"unreadable build record ({exc})"

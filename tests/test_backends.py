@@ -86,7 +86,7 @@ def test_empty_input(backend):
     assert out.shape == (0,)
 
 
-def _run_without_compiler(tmp_path, fallback: bool, how: str = "path"):
+def _run_without_compiler(tmp_path, fallback: bool, how: str = "path", name: str = "c"):
     cache = tmp_path / "cache"
     cache.mkdir()
     if how == "cc":
@@ -98,16 +98,17 @@ def _run_without_compiler(tmp_path, fallback: bool, how: str = "path"):
         env = {k: v for k, v in os.environ.items() if k != "CC"}
         env.update(SCALEBEAM_CACHE=str(cache), PATH=str(empty_bin))
     code = ("import json, sys; from scalebeam_sym.backends import get_backend; "
-            f"be = get_backend('c', fallback={fallback}); "
+            f"be = get_backend({name!r}, fallback={fallback}); "
             "print(json.dumps({'name': be.name, 'theta': float(be.theta(0.1, 5.0))}))")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                           text=True, timeout=60)
     return proc, cache
 
 
+@pytest.mark.parametrize("name", ["c", "auto"])
 @pytest.mark.parametrize("how", ["path", "cc"])
-def test_c_falls_back_to_numpy_with_a_notice(tmp_path, how):
-    proc, cache = _run_without_compiler(tmp_path, fallback=True, how=how)
+def test_c_falls_back_to_numpy_with_a_notice(tmp_path, how, name):
+    proc, cache = _run_without_compiler(tmp_path, fallback=True, how=how, name=name)
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["name"] == "numpy"
@@ -123,6 +124,19 @@ def test_c_without_fallback_raises(tmp_path, how, message):
     proc, _ = _run_without_compiler(tmp_path, fallback=False, how=how)
     assert proc.returncode != 0
     assert message in proc.stderr
+
+
+def test_auto_is_the_default_and_names_what_runs():
+    from scalebeam_sym.backends import backend_name
+
+    assert get_backend() is get_backend("auto")
+    assert get_backend("auto").name == backend_name() == ("c" if have_compiler() else "numpy")
+
+
+def test_auto_without_fallback_still_falls_back(tmp_path):
+    """fallback=False is for an explicit "c"; "auto" means "whichever works"."""
+    proc, _ = _run_without_compiler(tmp_path, fallback=False, name="auto")
+    assert proc.returncode == 0 and json.loads(proc.stdout)["name"] == "numpy"
 
 
 def test_unknown_backend_name():
