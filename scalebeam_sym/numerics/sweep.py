@@ -152,8 +152,8 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
-    backend = backend_name(backend)
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
+    backend = backend_name(backend)  # after the input checks: a first build takes seconds
     shape = grids[0].shape
     fluid = scene.fluid_model if scene.has_fluid else None
     results: dict[str, np.ndarray] = {}
