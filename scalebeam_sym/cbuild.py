@@ -29,6 +29,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import time
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -46,6 +47,8 @@ DEFAULT_TIMEOUT = 120.0
 #: bumped when the layout of an entry changes: older entries are then never read
 FORMAT = 2
 RECORD = "build.json"
+#: a temporary build directory this old (seconds) belongs to a build that died
+STALE_BUILD_AGE = 3600.0
 _LIB_SUFFIX = ".so"
 
 
@@ -208,12 +211,24 @@ class Entry:
             except OSError as exc:
                 raise BuildError(f"cannot discard {path}: {exc.strerror or exc}") from None
 
+    def _remove_stale_builds(self, timeout: float) -> None:
+        """Remove the temporary directories of builds that died (a process killed by a
+        signal it could not handle): older than any live build could be."""
+        limit = time.time() - max(2 * timeout, STALE_BUILD_AGE)
+        for d in self.directory.glob(".build-*"):
+            try:
+                if d.stat().st_mtime < limit:
+                    shutil.rmtree(d, ignore_errors=True)
+            except OSError:
+                pass
+
     def build(self, timeout: float, check: Callable[[Path], None] | None = None) -> Path:
         """Compile into a temporary directory of the entry, run ``check`` on the library
         there (it raises BuildError to reject it), then rename library and record into
         place; returns the library's path."""
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
+            self._remove_stale_builds(timeout)
             tmp_dir = tempfile.mkdtemp(prefix=".build-", dir=self.directory)
         except OSError as exc:
             raise BuildError(f"cannot write the C cache {self.directory}: "

@@ -14,8 +14,10 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -278,6 +280,50 @@ def _alive(pid: int) -> bool:
     except OSError:
         return False
     return state not in ("Z", "X")
+
+
+def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path):
+    cc, log = _fake_cc(tmp_path, "hang")
+    cache_dir = tmp_path / "cache"
+    pid_file = Path(str(log) + ".pid")
+    proc = subprocess.Popen([sys.executable, "-m", "scalebeam_sym", "run", "--json",
+                             "--backend", "c"], env=_env(cache_dir, cc),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # wait until the compiler runs (a guard against a hang, not a timing assertion)
+        for _ in range(600):
+            if pid_file.exists() and pid_file.read_text():
+                break
+            if proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        assert pid_file.exists(), proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and out == "" and "Traceback" not in err, err
+    assert not _alive(int(pid_file.read_text()))
+    _nothing_cached(cache_dir)
+
+
+def test_a_dead_builds_temporary_directory_is_removed_by_the_next_build(tmp_path,
+                                                                      monkeypatch):
+    monkeypatch.setenv("SCALEBEAM_CACHE", str(tmp_path / "cache"))
+    source, header = cbuild.sources()
+    entry = cbuild.entry(_real_cc() + ["-O0"], cbuild.CFLAGS, source, header)
+    dead = entry.directory / ".build-dead"
+    live = entry.directory / ".build-live"
+    for d in (dead, live):
+        d.mkdir(parents=True)
+        (d / "scalebeam.c").write_text("half a file")
+    old = dead.stat().st_mtime - 2 * cbuild.STALE_BUILD_AGE
+    os.utime(dead, (old, old))
+    entry.build(timeout=cbuild.DEFAULT_TIMEOUT)
+    assert not dead.exists() and live.exists()  # a live build's directory is not touched
+    lib, reason = entry.verified()
+    assert lib is not None and reason == ""
 
 
 def test_unwritable_cache_location_gives_numpy(tmp_path):
