@@ -179,8 +179,10 @@ class Entry:
             return None, f"unreadable build record ({exc})"
         try:
             rec = json.loads(text)
+            if not isinstance(rec, dict):
+                raise TypeError
             name, size, sha = rec["library"], int(rec["size"]), str(rec["sha256"])
-            if not isinstance(rec, dict) or not isinstance(name, str):
+            if not isinstance(name, str):
                 raise TypeError
         except (ValueError, KeyError, TypeError):
             return None, "a malformed build record"
