@@ -16,6 +16,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..backends import backend_name
 from ..result import csv_text, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
 from . import energy as en
@@ -168,8 +169,9 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
 
 
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
-          backend: str = "numpy") -> SweepResult:
-    """Evaluate the scene's scalar results over the grid given by ``vary``."""
+          backend: str = "auto") -> SweepResult:
+    """Evaluate the scene's scalar results over the grid given by ``vary``; ``stats``
+    names the backend that ran ("auto": C when it can be had)."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if isinstance(vary, Mapping):
@@ -186,9 +188,11 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
+    backend = backend_name(backend)  # after the input checks: a first build takes seconds
     shape = grids[0].shape
     results = scalar_results(scene, v, shape, backend)
-    stats: dict[str, Any] = {"points": int(np.prod(shape)), **results.pop("_stats")}
+    stats: dict[str, Any] = {"points": int(np.prod(shape)), "backend": backend,
+                             **results.pop("_stats")}
     results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
     notes = []
     if "converged" in results and not results["converged"].all():
