@@ -8,6 +8,26 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 
+class RealAbs(sp.Function):
+    """|x| of an expression known to be real on the valid domain (r̄', ψ̇).  Unlike Abs it
+    never rewrites itself as sqrt(x·conj(x)) when SymPy cannot prove x real, which no
+    printer could emit; it prints as fabs / numpy.abs."""
+
+    nargs = 1
+
+
+class RealSign(sp.Function):
+    """sign(x) of a real x (see RealAbs): −1, 0 or 1."""
+
+    nargs = 1
+
+
+def real_abs_sign(expr: sp.Expr) -> sp.Expr:
+    """Abs and sign of real arguments as RealAbs/RealSign, before a substitution that would
+    make SymPy lose track of their reality."""
+    return expr.replace(sp.Abs, RealAbs).replace(sp.sign, RealSign)
+
+
 class ScalebeamNumPyPrinter(NumPyPrinter):
     """NumPy printer: Heaviside with an explicit H(0), integer powers as products, 1/x
     as a division, the fast calls of fast_forms as NumPy functions or _NUMPY_HELPERS."""
@@ -25,6 +45,12 @@ class ScalebeamNumPyPrinter(NumPyPrinter):
 
     # SymPy dispatches a Function subclass on its own name only
     _print_SinHalf = _print_CosHalf = _print_Norm2 = _print_Pow1p2 = _print_FastCall
+
+    def _print_RealAbs(self, expr):
+        return f"numpy.abs({self._print(expr.args[0])})"
+
+    def _print_RealSign(self, expr):
+        return f"numpy.sign({self._print(expr.args[0])})"
 
     def _print_Pow(self, expr, rational=False):
         if expr.exp == -1:
@@ -55,6 +81,13 @@ class ScalebeamC99Printer(C99CodePrinter):
         return f"{expr.c_scalar}({', '.join(self._print(a) for a in expr.args)})"
 
     _print_SinHalf = _print_CosHalf = _print_Norm2 = _print_Pow1p2 = _print_FastCall
+
+    def _print_RealAbs(self, expr):
+        return f"fabs({self._print(expr.args[0])})"
+
+    def _print_RealSign(self, expr):
+        x = self._print(expr.args[0])
+        return f"(double)((({x}) > 0) - (({x}) < 0))"
 
     def _print_Pow(self, expr):
         base, exp = expr.args

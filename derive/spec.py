@@ -19,6 +19,7 @@ from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_te
                                         viscosity_ratio)
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
 
+from .printers import real_abs_sign
 from .rewrites import stable_gradients
 
 
@@ -33,8 +34,9 @@ _KINEMATICS = {TH: kin.theta, DTH: kin.dtheta_dpsi, RB: kin.rbar, DRB: DRBAR}
 
 
 def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
-    """moment.substitute_kinematics with the stable r̄' (same mathematics)."""
-    return expr.subs(_KINEMATICS)
+    """moment.substitute_kinematics with the stable r̄' (same mathematics); |·| and sign of
+    the real kinematic symbols stay printable (printers.RealAbs)."""
+    return real_abs_sign(expr).subs(_KINEMATICS)
 
 
 @dataclass(frozen=True)

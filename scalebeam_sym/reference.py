@@ -271,5 +271,116 @@ def condition_number(name: str, *args: float, dps: int = 50):
     return out[0] if len(out) == 1 else out
 
 
+# ---------------------------------------------------------------- integrated quantities
+def _at(name: str, values, **given):
+    """``name`` with arguments by name, at full working precision (no float rounding)."""
+    xs = []
+    for a in arguments(name):
+        v = given[a] if a in given else values[a]
+        xs.append(v if isinstance(v, mpmath.mpf) else mpmath.mpf(float(v)))
+    out = _eval_all(name, xs)
+    return out[0] if len(out) == 1 else out
+
+
+def _kin_values(values) -> dict:
+    return {a: values[a] for a in arguments("theta") if a != "psi"}
+
+
+def psi_lock_reference(values, dps: int = 50) -> mpmath.mpf:
+    """ψ_lock: the first positive root of the unrewritten locking residual."""
+    kin = _kin_values(values)
+    with mpmath.workdps(dps):
+        f = lambda x: _at("lock_residual", kin, psi=x)  # noqa: E731
+        # bracket on a coarse scan from 0 (g(0) < 0), then refine
+        lo, hi, x = mpmath.mpf(0), None, mpmath.mpf("0.001")
+        while x < 4:
+            if f(x) >= 0:
+                hi = x
+                break
+            lo, x = x, x * mpmath.mpf("1.25")
+        if hi is None:
+            raise ValueError("no locking curvature below 4 rad")
+        return mpmath.findroot(f, (lo, hi), solver="anderson")
+
+
+def psi_engage_reference(values, theta0_value, dps: int = 50) -> mpmath.mpf:
+    """ψ_e: θ(ψ_e) = θ0 on (0, ψ_lock) from the unrewritten θ (0 if θ0 = θ(0))."""
+    kin = _kin_values(values)
+    with mpmath.workdps(dps):
+        t0 = mpmath.mpf(float(theta0_value))
+        rest = _at("theta", kin, psi=mpmath.mpf(0))
+        if t0 == rest:
+            return mpmath.mpf(0)
+        pl = psi_lock_reference(values, dps)
+        return mpmath.findroot(lambda x: _at("theta", kin, psi=x) - t0,
+                               (mpmath.mpf(0), pl * (1 - mpmath.mpf(10) ** (-dps // 2))),
+                               solver="anderson")
+
+
+def _quad(f, a, b, pl, dps: int):
+    # graded toward both ends: branch points near a, the lock singularity beyond b
+    pts = [a]
+    span = b - a
+    for x in (mpmath.mpf("1e-6"), mpmath.mpf("1e-4"), mpmath.mpf("1e-2"), mpmath.mpf("0.1"),
+              mpmath.mpf("0.5")):
+        pts.append(a + span * x)
+    c = pl - b
+    for r in (8, 4, 2, 1):
+        x = b - c * r
+        if a < x < b and x > pts[-1]:
+            pts.append(x)
+    pts.append(b)
+    return mpmath.quad(f, sorted(set(pts)))
+
+
+def ramp_work_reference(effect: str, values, psi_end, *, engaged_only: bool = True,
+                        dps: int = 30) -> mpmath.mpf:
+    """∫ M̄_effect dψ over a ramp to ψ_end at ψ̇ = values["psidot"], from ψ_e (engaged
+    effects) or 0, on the unrewritten model at ``dps`` digits (0 if never engaged)."""
+    with mpmath.workdps(dps):
+        b = mpmath.mpf(float(psi_end))
+        a = mpmath.mpf(0)
+        if engaged_only:
+            kin = _kin_values(values)
+            if mpmath.mpf(float(values["theta0"])) >= _at("theta", kin, psi=b):
+                return mpmath.mpf(0)
+            a = psi_engage_reference(values, values["theta0"], dps)
+        pl = psi_lock_reference(values, dps)
+        name = f"Mbar_{effect}"
+        return _quad(lambda x: _at(name, values, psi=x), a, b, pl, dps)
+
+
+def sine_work_reference(effect: str, values, amplitude, omega, *, engaged_only: bool = True,
+                        dps: int = 30) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """(rising-quarter work, whole-cycle work) of ψ = A sin(Ωt) for one effect, both
+    quarters of the positive half integrated (and the negative half for a term that is
+    not engaged-only), on the unrewritten model at ``dps`` digits."""
+    name = f"Mbar_{effect}"
+    with mpmath.workdps(dps):
+        A, om = mpmath.mpf(float(amplitude)), mpmath.mpf(float(omega))
+        phi_e = mpmath.mpf(0)
+        if engaged_only:
+            kin = _kin_values(values)
+            if mpmath.mpf(float(values["theta0"])) >= _at("theta", kin, psi=A):
+                return mpmath.mpf(0), mpmath.mpf(0)
+            phi_e = mpmath.asin(psi_engage_reference(values, values["theta0"], dps) / A)
+
+        def f(phi, sign, amp):
+            c = mpmath.cos(phi)
+            return _at(name, values, psi=amp * mpmath.sin(phi),
+                       psidot=sign * amp * om * c) * (sign * amp * c)
+        half = mpmath.pi / 2
+        pts = [phi_e, phi_e + (half - phi_e) * mpmath.mpf("1e-3"),
+               phi_e + (half - phi_e) * mpmath.mpf("0.1"), half - (half - phi_e) / 10, half]
+        up = mpmath.quad(lambda x: f(x, 1, A), pts)
+        down = mpmath.quad(lambda x: f(x, -1, A), pts)
+        cycle = up + down
+        if not engaged_only:
+            cycle += mpmath.quad(lambda x: f(x, 1, -A), pts) + mpmath.quad(
+                lambda x: f(x, -1, -A), pts)
+        return up, cycle
+
+
 __all__ = ["names", "arguments", "outputs", "expressions", "reference", "reference_array",
-           "reference_derivative", "sensitivity", "condition_number"]
+           "reference_derivative", "sensitivity", "condition_number", "psi_lock_reference",
+           "psi_engage_reference", "ramp_work_reference", "sine_work_reference"]

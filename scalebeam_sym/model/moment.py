@@ -61,10 +61,62 @@ def moment_term_dimensional(effect_name: str) -> sp.Expr:
     return sp.powsimp(sp.expand_power_base(term, force=True), force=True)
 
 
+def _abs_factors(base: sp.Expr) -> tuple[sp.Expr, list[sp.Expr]] | None:
+    """(c, [u_1, ...]) when base = c·|u_1 u_2 ...| with c ≥ 0 and real u_j."""
+    c, absval = sp.Integer(1), None
+    for f in sp.Mul.make_args(base):
+        if isinstance(f, sp.Abs) and absval is None:
+            absval = f
+        elif f.is_nonnegative:
+            c *= f
+        else:
+            return None
+    if absval is None:
+        return None
+    us = list(sp.Mul.make_args(absval.args[0]))
+    if not all(u.is_real for u in us):
+        return None
+    return c, us
+
+
+def combine_abs_powers(expr: sp.Expr) -> sp.Expr:
+    """u^k·(c|u·w|)^a → sign(u)^k |u|^(k+a) c^a |w|^a in every product (exact for real u,
+    c ≥ 0): a rate law singular at zero shear rate (a power law with m < 1, |γ̇|^(m−1))
+    times the rate it multiplies keeps its finite limit, 0 instead of 0·∞ = NaN."""
+    def rule(mul: sp.Mul) -> sp.Expr:
+        factors = list(mul.args)
+        for i, f in enumerate(factors):
+            if not (f.is_Pow and not f.exp.is_Integer):
+                continue
+            split = _abs_factors(f.base)
+            if split is None:
+                continue
+            c, us = split
+            a = f.exp
+            rest = factors[:i] + factors[i + 1:]
+            out = [c**a]
+            changed = False
+            for u in us:
+                power = [k for k, g in enumerate(rest) if (g == u) or (
+                    g.is_Pow and g.base == u and g.exp.is_Integer and g.exp > 0)]
+                if power:
+                    k = power[0]
+                    n = 1 if rest[k] == u else int(rest[k].exp)
+                    rest.pop(k)
+                    out.append(sp.sign(u) ** (n % 2) * sp.Abs(u) ** (n + a))
+                    changed = True
+                else:
+                    out.append(sp.Abs(u) ** a)
+            if changed:
+                return sp.Mul(*rest, *out)
+        return mul
+    return expr.replace(lambda e: e.is_Mul, rule)
+
+
 @lru_cache(maxsize=None)
 def moment_term(effect_name: str) -> sp.Expr:
     """This effect's contribution to M̄ in the groups and θ, θ', r̄' (engaged form)."""
-    return to_groups(moment_term_dimensional(effect_name))
+    return combine_abs_powers(to_groups(moment_term_dimensional(effect_name)))
 
 
 def is_odd_in(expr: sp.Expr, symbol: sp.Symbol) -> bool:
