@@ -26,11 +26,13 @@ def _group_params(group: str) -> set[str]:
     return {s.name for s in GROUPS[group].definition.subs(l, eta * d).free_symbols}
 
 
-def effect_entries(specs: list[FunctionSpec]) -> list[dict]:
-    """One manifest row per registry effect."""
+def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
+    """One manifest row per registry effect (or per effect of ``names``)."""
     by_name = {s.name: s for s in specs}
     rows = []
     for name, eff in EFFECTS.items():
+        if names is not None and name not in names:
+            continue
         moment = by_name[f"Mbar_{name}"]
         # the dimensional inputs its evaluation needs: the normalized functions' arguments,
         # each group replaced by the parameters it is made of (bending needs none)
@@ -75,8 +77,19 @@ def kinematics_entry() -> dict:
             "theta_at_zero_is_zero": bool(theta_at_zero == 0)}
 
 
+def custom_entries() -> dict:
+    """Where scenes may write their own laws (model/custom_effects.py)."""
+    from scalebeam_sym.model.custom_effects import CUSTOM_SLOTS
+
+    return {t: {"key": s.key, "variant": s.variant, "variable": s.variable, "unit": s.unit,
+                "meaning": s.meaning} for t, s in CUSTOM_SLOTS.items()}
+
+
 def model_manifest(specs: list[FunctionSpec]) -> dict:
     """The manifest's model section."""
+    from scalebeam_sym.model.custom_effects import CUSTOM_SLOTS  # noqa: F401 (registers)
+
     return {"effects": effect_entries(specs), "groups": group_entries(),
             "kinematics": kinematics_entry(),
-            "compositions": {k: list(v) for k, v in COMPOSITIONS.items()}}
+            "compositions": {k: list(v) for k, v in COMPOSITIONS.items()},
+            "custom": custom_entries()}

@@ -76,16 +76,7 @@ def _tuple(row: dict, key: str) -> tuple:
 @lru_cache(maxsize=None)
 def effects() -> dict[str, EffectInfo]:
     """Every registry effect by name, in registry order."""
-    out = {}
-    for row in model_section().get("effects", []):
-        out[row["name"]] = EffectInfo(
-            row["name"], row["kind"], bool(row["engaged_only"]), row["token"], row["variant"],
-            bool(row["default"]), _tuple(row, "requires"), _tuple(row, "required_keys"),
-            _tuple(row, "params"), _tuple(row, "groups"), row.get("description", ""),
-            row["moment"], _tuple(row, "moment_args"), row.get("energy"),
-            _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
-            row.get("viscosity_ratio"), bool(row.get("always", False)))
-    return out
+    return {row["name"]: _row_info(row) for row in model_section().get("effects", [])}
 
 
 @lru_cache(maxsize=None)
@@ -109,7 +100,8 @@ def tokens() -> dict[str, list[EffectInfo]]:
     """Scene token → its effects (one, or the variants of the token), in registry order."""
     out: dict[str, list[EffectInfo]] = {}
     for e in effects().values():
-        out.setdefault(e.token, []).append(e)
+        if e.name not in _custom:
+            out.setdefault(e.token, []).append(e)
     return out
 
 
@@ -186,6 +178,41 @@ def call(be, name: str, values: Mapping[str, Any], **given: Any):
     return getattr(be, name)(*args)
 
 
+def custom_slots() -> dict[str, dict]:
+    """token → {"key", "variant", "variable", "unit", "meaning"}: where a scene may write its
+    own law (``<token>.model = <variant>`` with the law in ``<token>.<key>``)."""
+    return dict(model_section().get("custom", {}))
+
+
+def _row_info(row: dict) -> EffectInfo:
+    return EffectInfo(
+        row["name"], row["kind"], bool(row["engaged_only"]), row["token"], row["variant"],
+        bool(row["default"]), _tuple(row, "requires"), _tuple(row, "required_keys"),
+        _tuple(row, "params"), _tuple(row, "groups"), row.get("description", ""),
+        row["moment"], _tuple(row, "moment_args"), row.get("energy"),
+        _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
+        row.get("viscosity_ratio"), bool(row.get("always", False)))
+
+
+def register(document: dict) -> list[EffectInfo]:
+    """Add the functions and effects of a manifest generated on demand (a user's law) to
+    this process's registry; its effects are reachable by name, never by a token's
+    variants (a scene names them through its own law)."""
+    fns = _functions()
+    for entry in document.get("functions", []):
+        fns[entry["name"]] = entry
+    infos = [_row_info(row) for row in document.get("model", {}).get("effects", [])]
+    reg = effects()
+    for info in infos:
+        reg.setdefault(info.name, info)
+    _custom.update(info.name for info in infos)
+    return infos
+
+
+#: names of the effects added by register() (not the token's variants)
+_custom: set[str] = set()
+
+
 def composition_function(effects) -> str | None:
     """The fused M̄ evaluator of exactly these effects (``Mbar_<composition>``), if derive
     emits one (model/effects.py COMPOSITIONS)."""
@@ -204,4 +231,5 @@ def clear_caches() -> None:
 
 __all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinematic_params",
            "tokens", "default_tokens", "variants", "variant_key", "default_variant",
-           "effect_for", "function", "args_of", "call", "composition_function", "clear_caches"]
+           "effect_for", "function", "args_of", "call", "composition_function", "clear_caches",
+           "custom_slots", "register"]

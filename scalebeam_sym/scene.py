@@ -38,7 +38,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
@@ -129,17 +129,39 @@ def _param_keys() -> list[Key]:
 
 
 def _variant_keys() -> list[Key]:
-    """``<token>.model`` for every token with variants (the fluid's rheology)."""
+    """``<token>.model`` for every token with variants (the fluid's rheology), and the
+    key of a law written in the scene where the token takes one (``fluid.viscosity``)."""
     out = []
+    slots = registry.custom_slots()
     for token in registry.tokens():
         vs = registry.variants(token)
         if vs:
             table, _, name = registry.variant_key(token).partition(".")
-            out.append(Key(table, name, "str", choices=tuple(vs),
+            choices = tuple(vs) + ((slots[token]["variant"],) if token in slots else ())
+            out.append(Key(table, name, "str", choices=choices,
                            default=registry.default_variant(token), source="scene",
                            meaning=f"which {token} law: " + "; ".join(
                                f"{v}: {e.description}" for v, e in vs.items())))
+        if token in slots:
+            out.append(Key(token, slots[token]["key"], "text", source="scene",
+                           meaning=slots[token]["meaning"]))
     return out
+
+
+def _custom_slot(token: str, raw_table) -> dict | None:
+    """The custom-law slot of ``token`` if the scene selects it (``<token>.model``)."""
+    slot = registry.custom_slots().get(token)
+    if slot is None or not isinstance(raw_table, Mapping):
+        return None
+    return slot if raw_table.get(registry.variant_key(token).partition(".")[2]) == \
+        slot["variant"] else None
+
+
+def _custom_key(table: str, name: str) -> Key:
+    """A parameter of a law written in the scene: any finite number (its sign is part of
+    the law: a law derived with a positive parameter refuses other values)."""
+    return Key(table, name, "float", unit="(law)", source="scene",
+               meaning="parameter of the scene's own law")
 
 
 def _key_list() -> list[Key]:
@@ -227,12 +249,26 @@ class Scene:
     ignored: Mapping[str, str]
     name: str = "scene"
     notes: tuple[str, ...] = ()
+    #: laws written in the scene: (token, text, parameter values, law function)
+    custom: tuple = ()
+    #: keys of those laws' parameters (dotted path → Key)
+    extra_keys: Mapping[str, "Key"] = field(default_factory=dict)
 
     @property
     def infos(self) -> list[registry.EffectInfo]:
-        """The registry entries of the model's effects."""
+        """The registry entries of the model's effects (a scene's own law is derived or
+        loaded from the cache first, also in a process that unpickled the scene)."""
         reg = registry.effects()
+        if any(e not in reg for e in self.model_effects):
+            from .custom_laws import ensure
+
+            for token, text, values, _ in self.custom:
+                ensure(token, text, values)
         return [reg[e] for e in self.model_effects]
+
+    def key(self, path: str) -> "Key":
+        """The Key of a dotted path, the scene's own law's parameters included."""
+        return KEYS[path] if path in KEYS else self.extra_keys[path]
 
     @property
     def engages(self) -> bool:
@@ -263,12 +299,12 @@ class Scene:
     def defaults_applied(self) -> list[str]:
         """Used keys the scene did not set (their defaults were applied)."""
         return [p for p in self.used if p not in self.user and (
-            KEYS[p].default is not None or p in _COMPUTED_DEFAULTS)]
+            self.key(p).default is not None or p in _COMPUTED_DEFAULTS)]
 
     def assumptions(self) -> list[str]:
         out = []
         for p in self.defaults_applied():
-            name = KEYS[p].name
+            name = self.key(p).name
             if name in ASSUMPTION_TEXT:
                 out.append(ASSUMPTION_TEXT[name])
         if "beam.b" in self.ignored and "beam.b" not in self.user:
@@ -303,7 +339,7 @@ class Scene:
         """``parameters`` of a result: used keys with value, unit and source."""
         out: dict[str, dict] = {}
         for p in self.used:
-            k = KEYS[p]
+            k = self.key(p)
             if k.kind != "float":
                 continue
             src = "user" if p in self.user else ("default" if (
@@ -361,6 +397,11 @@ def _check_type(key: Key, value):
             raise SceneError(f"{p} = {_fmt(value)} is out of range: valid range "
                              f"{key.range_text()}")
         return v
+    if key.kind == "text":
+        if not isinstance(value, str) or not value.strip():
+            raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a non-empty "
+                             "text expression")
+        return value
     if key.kind == "str":
         if not isinstance(value, str):
             raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a string, "
@@ -395,8 +436,13 @@ def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
                 raise SceneError(f"{name} = {_fmt(value)} has the wrong type: expected a "
                                  f"table [{name}]")
             valid = [k.name for k in _KEY_LIST if k.table == name]
+            slot = _custom_slot(name, value)
             for key, v in value.items():
                 path = f"{name}.{key}"
+                if path not in KEYS and slot is not None and key.isidentifier() and \
+                        not key.startswith("_"):
+                    flat[path] = v  # a parameter of the scene's own law
+                    continue
                 if path not in KEYS:
                     hint = _suggest(key, valid)
                     if not hint and key in BY_NAME:
@@ -417,8 +463,12 @@ def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
     return flat
 
 
-def _param_path(name: str, user) -> tuple[str, ...]:
-    """The scene keys that set parameter ``name`` (the geometry: d with η or l)."""
+def _param_path(name: str, user, extra=()) -> tuple[str, ...]:
+    """The scene keys that set parameter ``name`` (the geometry: d with η or l; a
+    parameter of the scene's own law: its key in ``extra``)."""
+    for p in extra:
+        if p.partition(".")[2] == name:
+            return (p,)
     if name in ("eta", "l", "d"):
         return ("scales.d", "scales.eta") if "scales.eta" in user else ("scales.d",
                                                                          "scales.l")
@@ -430,7 +480,7 @@ def _param_path(name: str, user) -> tuple[str, ...]:
     return (f"{p.table}.{name}",)
 
 
-def _used_keys(infos, load, user) -> dict[str, str]:
+def _used_keys(infos, load, user, extra=()) -> dict[str, str]:
     """Dotted key → why it is used, for this composition and load (from the registry)."""
     used: dict[str, str] = {"effects": "model composition", "rtol": "integrals",
                             "load.kind": "load", "output.points": "curves",
@@ -446,7 +496,7 @@ def _used_keys(infos, load, user) -> dict[str, str]:
                 for p in _param_path(name, user):
                     used.setdefault(p, why)
         for name in info.params:
-            for p in _param_path(name, user):
+            for p in _param_path(name, user, extra):
                 used.setdefault(p, why)
     if load == "ramp":
         used["load.psi_end"] = "load"
@@ -492,12 +542,35 @@ def _ignore_reason(path: str, infos, load) -> str:
     return f"not used by effects {[i.token for i in infos]} with a {load} load"
 
 
+def _law_values(token: str, slot: dict, user) -> dict[str, float]:
+    """The numbers given in the token's table: the names a scene's law may use."""
+    from .custom_laws import law_parameters
+
+    given = {p.partition(".")[2]: v for p, v in user.items()
+             if p.partition(".")[0] == token and isinstance(v, float)}
+    return law_parameters(user[f"{token}.{slot['key']}"], given)
+
+
+def _custom_info(token: str, slot: dict, user):
+    """The registry effect of the scene's own law (derived and compiled on first use)."""
+    from .custom_laws import ensure
+
+    key = f"{token}.{slot['key']}"
+    if key not in user:
+        raise SceneError(f"missing required key {key!r} for {registry.variant_key(token)} = "
+                         f"{slot['variant']!r}: the {slot['meaning']}")
+    given = {p.partition(".")[2]: v for p, v in user.items()
+             if p.partition(".")[0] == token and isinstance(v, float)}
+    return ensure(token, user[key], given)
+
+
 def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     """Validate a scene given as a dict (the parsed TOML)."""
     flat = _flatten(raw)
     user: dict[str, Any] = {}
+    extra = {p: _custom_key(*p.split(".", 1)) for p in flat if p not in KEYS}
     for path, value in flat.items():
-        user[path] = _check_type(KEYS[path], value)
+        user[path] = _check_type(KEYS[path] if path in KEYS else extra[path], value)
     notes: list[str] = []
     tokens = list(registry.tokens())
     if "effects" in user and not user["effects"]:
@@ -512,7 +585,22 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     effects = [t for t in tokens if t in effects]
     variants = {t: user.get(registry.variant_key(t), registry.default_variant(t))
                 for t in effects if registry.variants(t)}
-    infos = [registry.effect_for(t, variants.get(t)) for t in effects]
+    slots = registry.custom_slots()
+    custom: list[tuple] = []
+    infos = []
+    for t in effects:
+        slot = slots.get(t)
+        if slot is not None and variants.get(t) == slot["variant"]:
+            info, law_fn = _custom_info(t, slot, user)
+            custom.append((t, user[f"{t}.{slot['key']}"], _law_values(t, slot, user), law_fn))
+            infos.append(info)
+        else:
+            infos.append(registry.effect_for(t, variants.get(t)))
+    unused = [p for p in extra if p.partition(".")[2] not in
+              {n for c in custom for n in c[2]}]
+    if unused:
+        raise SceneError(f"unknown key {unused[0]!r}: the scene's law does not use "
+                         f"{unused[0].partition('.')[2]!r}")
     for info in infos:  # the registry's own composition rules
         missing = [r for r in info.requires if r not in effects]
         if missing:
@@ -540,12 +628,14 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
             raise SceneError(f"scales.eta = {user['scales.eta']!r} is inconsistent with "
                              f"scales.l / scales.d = {user['scales.l']!r} / {d!r} = "
                              f"{user['scales.l'] / d!r}: give one of eta and l")
-    used = _used_keys(infos, load, user)
+    used = _used_keys(infos, load, user, extra)
+    for c in custom:
+        used[f"{c[0]}.{slots[c[0]]['key']}"] = f"{c[0]} (custom law)"
     ignored = {p: _ignore_reason(p, infos, load) for p in user if p not in used}
-    if "beam.b" not in ignored:
+    if "beam.b" not in ignored and "beam.b" not in used:
         ignored["beam.b"] = _ignore_reason("beam.b", infos, load)
     scene = Scene(tuple(effects), tuple(i.name for i in infos), variants, load, user, used,
-                  ignored, name, tuple(notes))
+                  ignored, name, tuple(notes), tuple(custom), extra)
     _resolve(scene, {})  # cross-key checks (eta > 1, psi_end < psi_lock, ...) now
     return scene
 
@@ -589,14 +679,14 @@ def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
 
 # ----------------------------------------------------------------------------- resolve
 def _value(scene: Scene, overrides: dict, path: str):
-    name = KEYS[path].name
+    name = scene.key(path).name
     if path in overrides:
         return overrides[path]
     if name in overrides:
         return overrides[name]
     if path in scene.user:
         return scene.user[path]
-    return KEYS[path].default
+    return scene.key(path).default
 
 
 def _check_array(path: str, value, key: Key | None = None, lower=None, upper=None,
@@ -620,20 +710,22 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     from .numerics.roots import psi_lock
 
     be = get_backend("numpy")
+    extra_by_name = {p.partition(".")[2]: p for p in scene.extra_keys}
     for k in list(overrides):
-        path = k if k in KEYS else BY_NAME.get(k)
-        if path is None or KEYS[path].kind != "float":
+        path = k if (k in KEYS or k in scene.extra_keys) else (BY_NAME.get(k)
+                                                              or extra_by_name.get(k))
+        if path is None or scene.key(path).kind != "float":
             raise SceneError(f"cannot set {k!r}: not a numeric scene key"
                              f"{_suggest(k, [KEYS[p].name for p in NUMERIC_KEYS])}")
         if path in overrides and k != path:
             raise SceneError(f"{k!r} given twice")
-        _check_array(path, overrides[k])
+        _check_array(path, overrides[k], scene.key(path))
         overrides[path] = overrides.pop(k)
     vals: dict[str, Any] = {}
     used = scene.used
     for path in used:
-        if KEYS[path].kind == "float" and path not in ("scales.l", "scales.eta"):
-            vals[KEYS[path].name] = _value(scene, overrides, path)
+        if scene.key(path).kind == "float" and path not in ("scales.l", "scales.eta"):
+            vals[scene.key(path).name] = _value(scene, overrides, path)
     # geometry: l = eta d (eta given or varied) or eta = l/d
     d = _value(scene, overrides, "scales.d")
     eta_set = "scales.eta" in overrides or ("scales.eta" in scene.user and
@@ -682,6 +774,8 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
         for g in info.groups:
             if g not in vals:
                 vals[g] = _num(registry.call(be, groups[g].function, vals))
+    for token, _, _, law_fn in scene.custom:
+        _check_reached_rates(scene, token, law_fn, vals, be)
     if scene.load == "sine":
         om_n = np.asarray(registry.call(be, "omega_n", vals), float)
         vals["omega_n"] = _num(om_n)
@@ -690,6 +784,28 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     if "E_B" in vals and "E_sc" in vals:
         vals["E_B_bar"] = _num(np.asarray(vals["E_B"]) / np.asarray(vals["E_sc"]))
     return vals
+
+
+def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) -> None:
+    """A scene's own law must be positive and finite at every shear rate the load reaches:
+    up to l·max|ψ̇|·max r̄'/h (h = δ_L d), r̄' sampled over the path."""
+    from .custom_laws import check_rates
+
+    end = np.asarray(vals.get("psi_end", vals.get("amplitude")), float)
+    s = np.linspace(0.0, 1.0, 65)
+    kin = {n: np.asarray(vals[n], float)[..., None] for n in registry.kinematic_params()}
+    drb = np.abs(np.asarray(registry.call(be, "drbar_dpsi", kin, psi=end[..., None] * s)))
+    rate = np.abs(np.asarray(vals.get("psidot", 1.0), float)) if scene.load == "ramp" else \
+        np.asarray(vals["amplitude"], float) * np.asarray(vals.get("omega_ratio", 1.0), float) * \
+        np.asarray(vals.get("omega_n", 1.0), float)
+    if scene.load != "ramp" and "omega_n" not in vals:
+        om_n = np.asarray(registry.call(be, "omega_n", vals), float)
+        rate = np.asarray(vals["amplitude"], float) * np.asarray(vals["omega_ratio"]) * om_n
+    gmax = float(np.max(np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
+                        (np.asarray(vals["delta_L"]) * np.asarray(vals["d"]))))
+    values = {k: float(np.ravel(v)[0]) for k, v in vals.items() if np.size(v) == 1}
+    slot = registry.custom_slots()[token]
+    check_rates(law_fn, values, gmax, f"{token}.{slot['key']}")
 
 
 def _num(x):
