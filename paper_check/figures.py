@@ -616,12 +616,13 @@ def panel_png(res: PanelResult, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def write_panel(res: PanelResult, out_dir: Path) -> None:
-    """PNG and CSV of a panel, written atomically into ``out_dir``."""
+def write_panel(res: PanelResult, out_dir: Path, write=atomic_write) -> None:
+    """PNG and CSV of a panel, written atomically into ``out_dir`` (``write(path, data)``:
+    e.g. an output transaction's, to join the files of a whole command)."""
     out_dir = Path(out_dir)
     png, csv_path = out_dir / f"{res.id}.png", out_dir / f"{res.id}.csv"
-    atomic_write(png, panel_png(res))
-    atomic_write(csv_path, panel_csv(res))
+    write(png, panel_png(res))
+    write(csv_path, panel_csv(res))
     res.png, res.csv = png.name, csv_path.name
 
 

@@ -9,12 +9,13 @@ claim with its number.
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import math
 from pathlib import Path
 from typing import Any
 
-from scalebeam_sym.io import atomic_write
+from scalebeam_sym.io import OutputTransaction
 
 from .claims import ClaimResult
 from .figures import PanelResult
@@ -133,7 +134,7 @@ def _short(s: str, n: int = 600) -> str:
     return s if len(s) <= n else s[:n] + " …"
 
 
-def to_html(md_text: str, out_dir: Path) -> str:
+def to_html(md_text: str, out_dir: Path, read=None) -> str:
     """A self-contained HTML page from the report's Markdown (images inlined)."""
     lines = md_text.splitlines()
     body: list[str] = []
@@ -164,8 +165,11 @@ def to_html(md_text: str, out_dir: Path) -> str:
         if line.startswith("!["):
             src = line[line.index("(") + 1:-1]
             path = out_dir / src
-            if path.exists():
-                b64 = base64.b64encode(path.read_bytes()).decode()
+            data = read(path) if read is not None else None
+            if data is None and path.exists():
+                data = path.read_bytes()
+            if data is not None:
+                b64 = base64.b64encode(data).decode()
                 body.append(f"<img src='data:image/png;base64,{b64}' style='max-width:720px'>")
             continue
         if line.startswith("#"):
@@ -199,12 +203,16 @@ def _inline(text: str) -> str:
     return t
 
 
-def write_report(out_dir: Path, eqs, panels, claims, quick: bool = False) -> Path:
-    """report.md and report.html (+ the panels' PNG/CSV already in ``out_dir``)."""
+def write_report(out_dir: Path, eqs, panels, claims, quick: bool = False,
+                 tx: OutputTransaction | None = None) -> Path:
+    """report.md and report.html (+ the panels' PNG/CSV already in ``out_dir``, or staged
+    in ``tx``).  With ``tx`` the files join that transaction (committed by its owner);
+    without, they are written all or nothing on their own."""
     out_dir = Path(out_dir)
     md = markdown(eqs, panels, claims, quick)
-    atomic_write(out_dir / "report.md", md)
-    atomic_write(out_dir / "report.html", to_html(md, out_dir))
+    with contextlib.nullcontext(tx) if tx is not None else OutputTransaction(out_dir) as t:
+        t.write(out_dir / "report.md", md)
+        t.write(out_dir / "report.html", to_html(md, out_dir, read=t.read))
     return out_dir / "report.md"
 
 

@@ -1,12 +1,16 @@
 """The `scalebeam` command: one subcommand per module in scalebeam_sym.commands.
 
-User mistakes end in a one-line message on stderr and exit code 2, never a traceback.
+Exit codes: 0 ok; 1 an internal bug (a traceback); 2 a mistake in the input or a point
+outside the model's domain; 3 an output file could not be written; 130 interrupted by
+SIGINT, 143 by SIGTERM.  Every error but 1 is one line on stderr, and no failure leaves
+a file of the command behind (:mod:`scalebeam_sym.io`).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import os
+import re
 import sys
 
 #: subcommand name → module in scalebeam_sym.commands (each owns its options)
@@ -19,10 +23,19 @@ COMMANDS = {
     "bench": "bench",
 }
 
+from .errors import Interrupted, UserError
+from .io import interrupt_handlers
 
-from .errors import UserError
+#: what argparse must read as a (negative) number, not an option: -1e-3, -inf, -nan, -.5
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?"
+                              r"|inf|infinity|nan)$", re.IGNORECASE)
+
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message):  # argparse's own errors: one line, exit 2
         raise UserError(message)
 
@@ -45,14 +58,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
-        return int(args._run(args) or 0)
+        with interrupt_handlers():
+            args = build_parser().parse_args(argv)
+            return int(args._run(args) or 0)
     except UserError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"scalebeam: error: {msg}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
+        print("scalebeam: interrupted (SIGINT); no output written", file=sys.stderr)
         return 130
+    except Interrupted as exc:
+        print(f"scalebeam: interrupted (signal {exc.signum}); no output written",
+              file=sys.stderr)
+        return exc.exit_code
     except BrokenPipeError:
         # stdout closed early (`scalebeam run --json | head`): not an error of ours.
         devnull = os.open(os.devnull, os.O_WRONLY)

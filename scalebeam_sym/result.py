@@ -98,10 +98,18 @@ class Result:
 def csv_text(names, columns) -> str:
     """CSV of equal-length columns: a header row of names, then one row per sample, every
     number with 17 significant digits (round-trips a float64)."""
-    rows = [",".join(names)]
+    return "".join(csv_chunks(names, columns))
+
+
+def csv_chunks(names, columns, rows_per_chunk: int = 10_000):
+    """:func:`csv_text` as a sequence of strings of ``rows_per_chunk`` rows each, so a large
+    grid is streamed to its file and never held as one string."""
+    yield ",".join(names) + "\n"
     cols = [np.asarray(c, float).ravel() for c in columns]
-    rows += [",".join(f"{x:.17g}" for x in row) for row in np.column_stack(cols)]
-    return "\n".join(rows) + "\n"
+    n = len(cols[0]) if cols else 0
+    for i in range(0, n, rows_per_chunk):
+        block = np.column_stack([c[i:i + rows_per_chunk] for c in cols])
+        yield "".join(",".join(f"{x:.17g}" for x in row) + "\n" for row in block)
 
 
-__all__ = ["Result", "jsonable", "csv_text"]
+__all__ = ["Result", "jsonable", "csv_text", "csv_chunks"]

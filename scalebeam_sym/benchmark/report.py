@@ -1,15 +1,17 @@
 """Benchmark output: JSON, a Markdown table and a log-log error-against-time plot.
 
-Every file is written atomically (temporary file in the target directory, then
-os.replace), so an interrupted run leaves the previous output intact.
+The files are written as one output transaction (temporaries in the target directory,
+renamed together at the end), so a failed or interrupted run leaves the previous output
+intact and nothing of its own.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from pathlib import Path
 
-from ..io import atomic_write
+from ..io import OutputTransaction
 from .runner import Results
 
 
@@ -116,13 +118,16 @@ def plot_png(res: Results) -> bytes:
     return buf.getvalue()
 
 
-def write(res: Results, out_dir: Path, plot: bool = True) -> list[Path]:
-    """bench.json, bench.md and (with ``plot``) bench.png in ``out_dir``, atomically."""
+def write(res: Results, out_dir: Path, plot: bool = True,
+          tx: OutputTransaction | None = None) -> list[Path]:
+    """bench.json, bench.md and (with ``plot``) bench.png in ``out_dir``, all or nothing.
+    With ``tx`` they join that transaction (its owner commits)."""
     out_dir = Path(out_dir)
     paths = [out_dir / "bench.json", out_dir / "bench.md"]
-    atomic_write(paths[0], to_json(res))
-    atomic_write(paths[1], to_markdown(res))
-    if plot:
-        paths.append(out_dir / "bench.png")
-        atomic_write(paths[2], plot_png(res))
+    with contextlib.nullcontext(tx) if tx is not None else OutputTransaction(out_dir) as t:
+        t.write(paths[0], to_json(res))
+        t.write(paths[1], to_markdown(res))
+        if plot:
+            paths.append(out_dir / "bench.png")
+            t.write(paths[2], plot_png(res))
     return paths

@@ -6,6 +6,7 @@ between rows of the same run.  Progress goes to stderr.
 """
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 from ..errors import InputError
@@ -17,7 +18,7 @@ def add_parser(sub, name):
                    help="reduced sizes (within a minute on 2 cores)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.add_argument("--out", type=Path, default=None,
-                   help="directory for bench.json, bench.md and bench.png")
+                   help="directory for bench.json, bench.md and bench.png (all or none)")
     p.add_argument("--sections", default=None,
                    help="comma-separated subset of: integration, map, evaluators, "
                         "derivatives, costs (default: all)")
@@ -27,6 +28,7 @@ def add_parser(sub, name):
 
 def run(args) -> int:
     from ..benchmark import report, runner
+    from ..io import OutputTransaction
 
     sections = tuple(runner.SECTIONS)
     if args.sections:
@@ -35,12 +37,11 @@ def run(args) -> int:
         if bad:
             raise InputError(f"--sections = {bad[0]!r} is not a section: valid are "
                              f"{', '.join(runner.SECTIONS)}")
-    if args.out is not None and args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out = {str(args.out)!r} exists and is not a directory")
-    res = runner.run(runner.Config.make(args.quick), sections)
-    if args.out is not None:
-        for p in report.write(res, args.out, plot=not args.no_plot):
-            runner.progress(f"wrote {p}")
+    with OutputTransaction(args.out) if args.out else contextlib.nullcontext() as tx:
+        res = runner.run(runner.Config.make(args.quick), sections)
+        written = report.write(res, args.out, plot=not args.no_plot, tx=tx) if tx else []
+    for p in written:
+        runner.progress(f"wrote {p}")
     if args.json:
         print(report.to_json(res), end="")
     else:

@@ -7,12 +7,14 @@ only when it could not run (e.g. the LaTeX parser's runtime is missing).
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import time
 from pathlib import Path
 
 from ..errors import CannotRun as CheckCannotRun
+from ..io import OutputTransaction
 
 PARTS = ("equations", "figures", "claims")
 
@@ -38,20 +40,34 @@ def _require_parser() -> None:
 
 
 def run(args) -> int:
+    parts = tuple(args.only) if args.only else PARTS
+    if "equations" in parts:
+        _require_parser()
+    out_dir = Path(args.out) if args.out else None
+    # The whole report is one transaction: an unwritable DIR fails before the first
+    # check, and an interrupted or failed check leaves none of its files.
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        ents = _check(args, parts, out_dir, tx)
+    if tx is not None:
+        print(f"report written to {out_dir / 'report.md'} (and report.html)",
+              file=sys.stderr)
+    if args.json:
+        print(json.dumps(ents, indent=1, allow_nan=False))
+    else:
+        width = max((len(e["id"]) for e in ents), default=4)
+        for e in ents:
+            print(f"{e['kind']:9s} {e['id']:{width}s} {e['verdict']:14s} {e['detail'][:160]}")
+    return 0
+
+
+def _check(args, parts, out_dir, tx) -> list[dict]:
+    """Run the selected parts; with ``tx``, stage every panel and the report in it."""
     from paper_check import claims as C
     from paper_check import equations as E
     from paper_check import figures as F
     from paper_check import report as R
     from paper_check import verdicts as V
 
-    parts = tuple(args.only) if args.only else PARTS
-    if "equations" in parts:
-        _require_parser()
-    out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        from ..errors import InputError
-
-        raise InputError(f"--out = {args.out!r} is not a directory")
     eq_list = list(E.equations()) if "equations" in parts else []
     panel_list = F.panel_ids() if "figures" in parts else []
     claim_list = list(C.CLAIMS) if "claims" in parts else []
@@ -73,21 +89,13 @@ def run(args) -> int:
     for pid in panel_list:
         progress("panel", pid)
         res = F.compute_panel(pid, quick=args.quick)
-        if out_dir is not None:
-            F.write_panel(res, out_dir)
+        if tx is not None:
+            F.write_panel(res, out_dir, write=tx.write)
         panels.append(res)
     claims = []
     for c in claim_list:
         progress("claim", c.id)
         claims.extend(C.check_claims([c.id], quick=args.quick))
-    ents = R.entries(eqs, panels, claims)
-    if out_dir is not None:
-        path = R.write_report(out_dir, eqs, panels, claims, quick=args.quick)
-        print(f"report written to {path} (and report.html)", file=sys.stderr)
-    if args.json:
-        print(json.dumps(ents, indent=1, allow_nan=False))
-    else:
-        width = max((len(e["id"]) for e in ents), default=4)
-        for e in ents:
-            print(f"{e['kind']:9s} {e['id']:{width}s} {e['verdict']:14s} {e['detail'][:160]}")
-    return 0
+    if tx is not None:
+        R.write_report(out_dir, eqs, panels, claims, quick=args.quick, tx=tx)
+    return R.entries(eqs, panels, claims)

@@ -1,14 +1,14 @@
 """scalebeam run [SCENE.toml] [--json] [--out DIR]: simulate a scene (default: built-in).
 
 With --json one JSON object goes to stdout; with --out the files the scene's
-``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR atomically,
-all or none.  Invalid scenes end in one line on stderr and exit code 2.
+``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR as one
+output transaction: all or none.  Invalid scenes end in one line on stderr and exit code
+2; an unwritable DIR in one line and exit code 3, before the simulation starts.
 """
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
-
-from ..errors import InputError
 
 
 def add_parser(sub, name):
@@ -53,18 +53,18 @@ def _summary(result) -> str:
 
 
 def run(args) -> int:
-    from ..io import atomic_write_many
+    from ..io import OutputTransaction
     from ..scene import load_scene
     from ..simulate import run as simulate
 
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out = {args.out!r} is not a directory")
     scene = load_scene(args.scene)
-    result = simulate(scene, backend=args.backend)
     written = []
-    if out_dir is not None:
-        written = atomic_write_many(output_files(result, scene.write, out_dir))
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        result = simulate(scene, backend=args.backend)
+        if tx is not None:
+            for path, data in output_files(result, scene.write, out_dir).items():
+                written.append(tx.write(path, data))
     if args.json:
         print(result.to_json())
     else:

@@ -3,13 +3,13 @@
 RED and the other scalar results over the outer-product grid, evaluated vectorized.
 --json prints one object with ``axes`` (key → values) and ``results`` (name → nested
 arrays of the grid's shape); --out writes ``<scene>_sweep.json``, ``.csv`` and (one or two
-axes) a ``.png`` map of RED, atomically.
+axes) a ``.png`` map of RED as one output transaction: all or none.  A grid too large for
+the memory is refused before any work; an unwritable DIR before the sweep starts.
 """
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
-
-from ..errors import InputError
 
 
 def add_parser(sub, name):
@@ -28,26 +28,26 @@ def run(args) -> int:
 
     import numpy as np
 
-    from ..io import atomic_write_many
+    from ..io import OutputTransaction
     from ..numerics.sweep import sweep
     from ..scene import load_scene
 
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out = {args.out!r} is not a directory")
     scene = load_scene(args.scene)
-    res = sweep(scene, args.vary, backend=args.backend)
-    if out_dir is not None:
-        from ..plots import render_sweep_png
+    doc = None
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        res = sweep(scene, args.vary, backend=args.backend)
+        doc = json.dumps(res.to_dict(), allow_nan=False)
+        if tx is not None:
+            from ..plots import render_sweep_png
 
-        files = {out_dir / f"{res.scene}_sweep.json": json.dumps(res.to_dict()) + "\n",
-                 out_dir / f"{res.scene}_sweep.csv": res.to_csv()}
-        png = render_sweep_png(res)
-        if png is not None:
-            files[out_dir / f"{res.scene}_sweep.png"] = png
-        atomic_write_many(files)
+            tx.write(out_dir / f"{res.scene}_sweep.json", doc + "\n")
+            tx.write(out_dir / f"{res.scene}_sweep.csv", res.csv_chunks())
+            png = render_sweep_png(res)
+            if png is not None:
+                tx.write(out_dir / f"{res.scene}_sweep.png", png)
     if args.json:
-        print(json.dumps(res.to_dict(), allow_nan=False))
+        print(doc)
         return 0
     print(f"sweep of scene {res.scene} ({res.load}), grid {' x '.join(map(str, res.shape))} "
           f"= {res.stats['points']} points")

@@ -16,9 +16,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..result import csv_text, jsonable
+from ..result import csv_chunks, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
 from . import energy as en
+from .sizes import check_grid_size
 
 
 @dataclass(frozen=True)
@@ -127,9 +128,13 @@ class SweepResult:
 
     def to_csv(self) -> str:
         """One row per grid point: the axis values, then every result."""
+        return "".join(self.csv_chunks())
+
+    def csv_chunks(self):
+        """:meth:`to_csv` in pieces, for streaming a large grid to a file."""
         grids = np.meshgrid(*self.axes.values(), indexing="ij")
-        return csv_text(list(self.axes) + list(self.results),
-                        [*grids, *self.results.values()])
+        return csv_chunks(list(self.axes) + list(self.results),
+                          [*grids, *self.results.values()])
 
 
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
@@ -149,6 +154,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
         raise SceneError(f"--vary: a key is given twice ({names})")
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
+    check_grid_size([len(a.values) for a in axes])  # before any grid-sized array exists
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     shape = grids[0].shape

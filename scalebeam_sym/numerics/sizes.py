@@ -1,0 +1,75 @@
+"""Sizes checked before work: a sweep whose grid would not fit in memory is refused at once.
+
+The estimate is deliberately coarse and on the safe side: every grid point holds up to
+:data:`RESULTS_PER_POINT` float64 results plus one value per axis, and the evaluation
+and the JSON/CSV rendering hold :data:`WORK_FACTOR` times that at their peak (the
+resolved parameter arrays, the quadrature's per-point work arrays, Python floats of the
+JSON document).  It is compared with the memory the system says is available.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import InputError
+
+#: the most scalar results a sweep returns per point (a sine load with a fluid film)
+RESULTS_PER_POINT = 10
+#: peak working memory as a multiple of the result arrays: a 10^6-point Newtonian ramp
+#: sweep with --json and --out peaked at about 8x (630 MB over the interpreter's 73 MB);
+#: doubled, since a Carreau or sine sweep holds more work arrays per point
+WORK_FACTOR = 16
+
+
+def grid_bytes(shape: Sequence[int]) -> float:
+    """Estimated peak bytes of a sweep over a grid of ``shape`` (a float: may be huge)."""
+    points = math.prod(int(n) for n in shape)
+    return float(points) * (RESULTS_PER_POINT + len(shape)) * 8.0 * WORK_FACTOR
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available to this process now (None if the system does not say):
+    the smaller of the kernel's MemAvailable and the cgroup's remaining limit."""
+    found: list[float] = []
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                found.append(float(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        used = Path("/sys/fs/cgroup/memory.current").read_text().strip()
+        if limit != "max":
+            found.append(float(limit) - float(used))
+    except (OSError, ValueError):
+        pass
+    if not found:
+        try:
+            found.append(float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")))
+        except (ValueError, OSError, AttributeError):
+            return None
+    return max(min(found), 0.0)
+
+
+def _gib(x: float) -> str:
+    return f"{x / 2**30:.3g} GiB"
+
+
+def check_grid_size(shape: Sequence[int], available: float | None = None) -> None:
+    """Raise :class:`InputError` (one line, exit 2) when a grid of ``shape`` would not fit
+    in ``available`` bytes (default: :func:`available_memory`)."""
+    need = grid_bytes(shape)
+    have = available_memory() if available is None else available
+    if have is None or need <= have:
+        return
+    points = math.prod(int(n) for n in shape)
+    raise InputError(f"--vary grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
+                     f"points needs about {_gib(need)} of memory, but {_gib(have)} is "
+                     "available: use fewer points per axis or split the sweep")
+
+
+__all__ = ["grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",
+           "WORK_FACTOR"]
