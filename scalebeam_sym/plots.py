@@ -3,14 +3,46 @@
 Ramp: M̄ against ψ̄ = ψ/π with its parts per effect.  Sine: M̄ against t/T_n, with the
 imposed ψ̄(t) in a second panel.  :func:`render_png` returns the bytes, so the caller can
 write them atomically.
+
+Non-finite values (a point that overflowed, a null result) are left out of a plot and
+counted on it, and values beyond what matplotlib's tick and colour arithmetic can
+handle (|z| > 1e100 or < 1e-100) are drawn scaled by a power of ten, named in the label:
+a plot never fails because of the numbers it shows.
 """
 from __future__ import annotations
 
 import io
+import math
 
 import numpy as np
 
 from .result import Result
+
+#: beyond these magnitudes matplotlib's limits and ticks overflow or underflow
+_TOO_BIG, _TOO_SMALL = 1e100, 1e-100
+
+
+def _plot_scale(*arrays) -> float:
+    """A power of ten to divide ``arrays`` by so that matplotlib can draw them (1.0 when
+    their finite values are of ordinary size)."""
+    finite = [np.abs(a[np.isfinite(a)]) for a in map(lambda x: np.asarray(x, float), arrays)]
+    finite = np.concatenate([f for f in finite if f.size] or [np.zeros(0)])
+    big = float(finite.max()) if finite.size else 0.0
+    if big == 0.0 or _TOO_SMALL <= big <= _TOO_BIG:
+        return 1.0
+    return 10.0 ** math.floor(math.log10(big))
+
+
+def _for_plot(a, scale: float) -> np.ndarray:
+    """``a / scale`` with every non-finite value turned into NaN (matplotlib skips NaN)."""
+    a = np.asarray(a, float)
+    with np.errstate(all="ignore"):
+        return np.where(np.isfinite(a), a / scale, np.nan)
+
+
+def _scaled(label: str, scale: float) -> str:
+    return label if scale == 1.0 else f"{label} / 1e{int(round(math.log10(scale)))}"
+
 
 _LABELS = {"Mbar_bending": "bending", "Mbar_scales": "scales",
            "Mbar_fluid": "fluid"}
@@ -80,26 +112,34 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     logs = set(sweep_result.log_axes)
+    scale = _plot_scale(z)
+    zp = _for_plot(z, scale)
+    finite = np.isfinite(zp)
+    label = _scaled(axis_label(q), scale)
     if len(axes) == 1:
         (name, x), = axes
-        ax.plot(x, z, "k.-")
+        ax.plot(x, zp, "k.-")
         ax.set_xlabel(axis_label(name))
-        ax.set_ylabel(axis_label(q))
+        ax.set_ylabel(label)
         if name in logs:
             ax.set_xscale("log")
-            if np.all(z > 0):
+            if finite.any() and np.all(zp[finite] > 0):
                 ax.set_yscale("log")
         ax.grid(alpha=0.3)
     else:
         (nx, x), (ny, y) = axes
-        mesh = ax.pcolormesh(x, y, z.T, shading="auto")
-        fig.colorbar(mesh, ax=ax, label=axis_label(q))
+        if finite.any():
+            mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(zp).T, shading="auto")
+            fig.colorbar(mesh, ax=ax, label=label)
         ax.set_xlabel(axis_label(nx))
         ax.set_ylabel(axis_label(ny))
         if nx in logs:
             ax.set_xscale("log")
         if ny in logs:
             ax.set_yscale("log")
+    if not finite.all():
+        ax.text(0.5, 0.02, f"{int((~finite).sum())} of {finite.size} points not finite: "
+                "not drawn", transform=ax.transAxes, ha="center", fontsize=8)
     ax.set_title(f"{sweep_result.scene}: {q} ({sweep_result.load})")
     fig.tight_layout()
     buf = io.BytesIO()
@@ -109,12 +149,13 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
 
 def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
     """M̄ (total and per effect) against ``x`` on ``ax``."""
-    ax.plot(x, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
-    for key, lab in _LABELS.items():
-        if key in result.curves:
-            ax.plot(x, result.curves[key], "--", lw=1, label=lab)
+    keys = ["Mbar"] + [k for k in _LABELS if k in result.curves]
+    scale = _plot_scale(*(result.curves[k] for k in keys))
+    ax.plot(x, _for_plot(result.curves["Mbar"], scale), "k-", lw=2, label=r"$\bar M$ (total)")
+    for key in keys[1:]:
+        ax.plot(x, _for_plot(result.curves[key], scale), "--", lw=1, label=_LABELS[key])
     ax.set_xlabel(xlabel)
-    ax.set_ylabel(r"$\bar M$")
+    ax.set_ylabel(_scaled(r"$\bar M$", scale))
     ax.set_title(title)
     ax.legend(loc=legend_loc, fontsize=8)
     ax.grid(alpha=0.3)
