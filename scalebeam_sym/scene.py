@@ -28,7 +28,11 @@ grid; sine: t from 0 to cycles·T).  ``theta0_deg`` is in [0, 90]; a θ0 at or b
 θ(ψ_end) is valid (the scales never engage: W_D = 0, RED = 0).  ``b`` cancels from every
 normalized quantity and is always listed as ignored.
 
-Python API: ``load_scene(path | toml_text | dict | None) -> Scene``;
+Python API: ``load_scene_file(path)``, ``load_scene_text(toml_text)``, and
+``load_scene(path | builtin name | toml_text | dict | None) -> Scene``, which dispatches
+(a str is TOML text only if it has a newline).  A file is read as UTF-8, at most
+:data:`MAX_SCENE_BYTES` bytes; anything else (binary, Latin-1, a directory, a device) is
+one line, exit 2;
 ``Scene.resolve(overrides)`` gives every used value and the derived groups (K_s, tau_f,
 tau_c, mu_ratio, psi_lock, omega_n, ...), vectorized when overrides are arrays.
 """
@@ -127,10 +131,12 @@ _KEY_LIST = [
     _from_param("fluid", "delta_L"),
     Key("load", "kind", "str", choices=LOAD_KINDS, default="ramp", source="scene",
         meaning="imposed curvature history"),
-    _from_param("load", "psidot", lower=0.0, meaning="constant curvature rate of the ramp"),
+    _from_param("load", "psidot", lower=0.0, lower_open=True,
+                meaning="constant curvature rate of the ramp"),
     Key("load", "psi_end", "float", unit="rad", lower=0.0, meaning="final curvature of the "
         "ramp (default 0.9/eta; must stay below psi_lock)"),
-    Key("load", "omega_ratio", "float", lower=0.0, meaning="Omega/Omega_n of the sine"),
+    Key("load", "omega_ratio", "float", lower=0.0, upper=1e6, upper_open=False,
+        meaning="Omega/Omega_n of the sine"),
     Key("load", "amplitude", "float", unit="rad", lower=0.0,
         meaning="sine amplitude A (default 0.9/eta; must stay below psi_lock)"),
     Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
@@ -296,8 +302,34 @@ def _jsonable(v):
 
 
 # ----------------------------------------------------------------------------- parsing
+_FLOAT_MAX = 1.7976931348623157e308
+
+
+def _short_int(value: int) -> str:
+    """A huge integer as users can read it in one line: its first digits and length."""
+    digits = str(abs(value))
+    sign = "-" if value < 0 else ""
+    return f"{sign}{digits[:6]}...({len(digits)} digits)" if len(digits) > 20 else \
+        f"{sign}{digits}"
+
+
+def _belongs_in(name: str, where: str) -> str:
+    """The hint for a known key written in the wrong table (or at the top level)."""
+    path = BY_NAME.get(name)
+    if path is None:
+        return ""
+    table = KEYS[path].table
+    return (f"; {name!r} belongs in table [{table}] ({path!r}), not {where};" if table
+            else f"; {name!r} is a top-level key, not {where};")
+
+
 def _check_type(key: Key, value):
     p = key.path
+    if key.kind in ("float", "int") and isinstance(value, int) and \
+            not isinstance(value, bool) and abs(value) > _FLOAT_MAX:
+        # TOML integers are unbounded; float() of one this large raises OverflowError
+        raise SceneError(f"{p} = {_short_int(value)} is out of range (too large for a "
+                         f"float): valid range {key.range_text()}{_unit(key.unit)}")
     if key.kind == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a number in "
@@ -354,9 +386,7 @@ def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
             for key, v in value.items():
                 path = f"{name}.{key}"
                 if path not in KEYS:
-                    hint = _suggest(key, valid)
-                    if not hint and key in BY_NAME:
-                        hint = f"; did you mean {BY_NAME[key]!r}?"
+                    hint = _belongs_in(key, f"in [{name}]") or _suggest(key, valid)
                     if not hint:
                         hint = _suggest(path, list(KEYS))
                     raise SceneError(f"unknown key {path!r} (value {_fmt(v)}){hint} "
@@ -365,9 +395,8 @@ def _flatten(raw: Mapping[str, Any]) -> dict[str, Any]:
         elif name in top_keys:
             flat[name] = value
         else:
-            hint = _suggest(name, list(TABLES) + top_keys)
-            if not hint and name in BY_NAME:
-                hint = f"; did you mean {BY_NAME[name]!r}?"
+            hint = _belongs_in(name, "at the top level") or _suggest(name,
+                                                                     list(TABLES) + top_keys)
             raise SceneError(f"unknown key {name!r}{hint} valid top-level keys: "
                              f"{', '.join(top_keys + [f'[{t}]' for t in TABLES])}")
     return flat
@@ -487,37 +516,120 @@ def default_scene_path() -> Path:
     return Path(str(resources.files("scalebeam_sym").joinpath("scenes/default.toml")))
 
 
-def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
-    """A validated :class:`Scene` from a TOML file path, TOML text, a dict, or None (the
-    built-in default scene)."""
-    if source is None:
-        source = default_scene_path()
-    if isinstance(source, Mapping):
-        return from_dict(source)
-    if isinstance(source, Scene):
-        return source
-    name = "scene"
-    builtin_dir = Path(str(resources.files("scalebeam_sym").joinpath("scenes")))
-    path = Path(source)
-    text = str(source)
-    if "\n" not in text and path.is_file():
-        text, name = path.read_text("utf-8"), path.stem
-    elif "\n" not in text and (builtin_dir / (path.stem + ".toml")).is_file() and \
-            path.name in (path.stem, path.stem + ".toml"):
-        builtin = builtin_dir / (path.stem + ".toml")
-        text, name = builtin.read_text("utf-8"), builtin.stem
-    elif isinstance(source, str) and ("\n" in text or "=" in text) and not \
-            text.endswith(".toml"):
-        pass  # TOML text
-    else:
-        builtins = sorted(p.stem for p in builtin_dir.glob("*.toml"))
-        raise SceneError(f"scene file {text!r} not found (built-in scenes: "
-                         f"{', '.join(builtins)})")
+#: a scene is a few hundred bytes; reading stops here, so a device or a huge file is refused
+#: at once instead of being read (``/dev/zero`` would never end)
+MAX_SCENE_BYTES = 1 << 20
+
+
+def _builtin_dir() -> Path:
+    return Path(str(resources.files("scalebeam_sym").joinpath("scenes")))
+
+
+def _not_found(text: str) -> SceneError:
+    builtins = sorted(p.stem for p in _builtin_dir().glob("*.toml"))
+    hint = ("; a path is never read as TOML text (load_scene_text takes text)"
+            if "=" in text else "")
+    return SceneError(f"scene file {text!r} not found (built-in scenes: "
+                      f"{', '.join(builtins)}){hint}")
+
+
+def _read_scene_bytes(path: Path) -> bytes:
+    """At most :data:`MAX_SCENE_BYTES` of ``path``; one-line :class:`SceneError` for a
+    directory, an unreadable file, or a file (or device) larger than a scene can be."""
+    import os
+    import stat
+
+    try:
+        # O_NONBLOCK: opening a FIFO without a writer must not hang
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise _not_found(str(path)) from None
+    except OSError as exc:
+        raise SceneError(f"cannot read scene file {str(path)!r}: "
+                         f"{exc.strerror or exc}") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise SceneError(f"scene file {str(path)!r} is a directory, not a TOML file")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        chunks, size = [], 0
+        while size <= MAX_SCENE_BYTES:
+            chunk = os.read(fd, MAX_SCENE_BYTES + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise SceneError(f"cannot read scene file {str(path)!r}: "
+                         f"{exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if size > MAX_SCENE_BYTES:
+        raise SceneError(f"scene file {str(path)!r} is larger than {MAX_SCENE_BYTES} bytes: "
+                         "not a scene (a scene is a short TOML text)")
+    return b"".join(chunks)
+
+
+def _decode_scene(data: bytes, where: str) -> str:
+    if b"\x00" in data:
+        raise SceneError(f"scene {where} is binary (it contains NUL bytes), not TOML text")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"scene {where} is not UTF-8 text: byte 0x{data[exc.start]:02x} at "
+                         f"offset {exc.start} (save it as UTF-8)") from None
+
+
+def load_scene_text(text: str, name: str = "scene") -> Scene:
+    """A validated :class:`Scene` from TOML text."""
+    if not isinstance(text, str):
+        raise SceneError(f"scene text must be a str, got {type(text).__name__}")
+    if "\x00" in text:
+        raise SceneError(f"scene {name!r} is binary (it contains NUL bytes), not TOML text")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"scene {name!r} is not valid TOML: {exc}") from None
     return from_dict(raw, name=name)
+
+
+def load_scene_file(path: str | Path) -> Scene:
+    """A validated :class:`Scene` from a TOML file: read as UTF-8, at most
+    :data:`MAX_SCENE_BYTES`; named by the file's stem."""
+    path = Path(path)
+    text = _decode_scene(_read_scene_bytes(path), repr(str(path)))
+    return load_scene_text(text, name=path.stem)
+
+
+def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
+    """A validated :class:`Scene` from a file path, a built-in scene name, TOML text, a
+    dict, or None (the built-in default scene).
+
+    A :class:`~pathlib.Path`, or a ``str`` without a newline, is a file path or a built-in
+    name (never TOML text: a missing ``runs/eta=5.toml`` is "not found"); a ``str`` with a
+    newline is TOML text.  :func:`load_scene_file` and :func:`load_scene_text` take one
+    kind each.
+    """
+    if source is None:
+        return load_scene_file(default_scene_path())
+    if isinstance(source, Scene):
+        return source
+    if isinstance(source, Mapping):
+        return from_dict(source)
+    if isinstance(source, str) and "\n" in source:
+        return load_scene_text(source)
+    if not isinstance(source, (str, Path)):
+        raise SceneError(f"a scene is a file path, TOML text or a table, got "
+                         f"{type(source).__name__}")
+    path = Path(source)
+    if path.exists() or path.is_symlink():
+        return load_scene_file(path)
+    builtin = _builtin_dir() / (path.stem + ".toml")
+    if path.name in (path.stem, path.stem + ".toml") and path.parent == Path(".") and \
+            builtin.is_file():
+        return load_scene_file(builtin)
+    raise _not_found(str(source))
 
 
 # ----------------------------------------------------------------------------- resolve
@@ -635,4 +747,5 @@ def _num(x):
 
 
 __all__ = ["Scene", "SceneError", "Key", "KEYS", "BY_NAME", "NUMERIC_KEYS", "load_scene",
-           "from_dict", "default_scene_path", "EFFECT_NAMES", "FLUID_MODELS", "LOAD_KINDS"]
+           "load_scene_file", "load_scene_text", "MAX_SCENE_BYTES", "from_dict",
+           "default_scene_path", "EFFECT_NAMES", "FLUID_MODELS", "LOAD_KINDS"]

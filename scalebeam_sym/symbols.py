@@ -66,40 +66,69 @@ def in_interval(value, lower: float, upper: float, lower_open: bool, upper_open:
 
 
 INF = math.inf
+# (lower, upper, lower_open, upper_open) of the bands below
+_LENGTH = (1e-9, 1e3, False, False)
+_MODULUS = (1e-3, 1e15, False, False)
+_VISCOSITY = (1e-6, 1e15, False, False)
+_RATIO = (1e-12, 1e3, False, False)
 
+# Valid ranges: wide but finite bands of physically meaningful values.  Far outside them
+# the model's arithmetic leaves float64 (a modulus of 1e-320 Pa or a spacing of 1e308 m
+# gives inf/NaN, reported as a number), so a value outside its band is refused at input.
+# Each band is set by what exists, with decades of margin on both sides:
+#   lengths      1 nm (a molecule) .. 1 km; beams, scales and gaps are all far inside
+#   gap h        0.1 nm .. 1 m (a lubricating film is thinner than the scale spacing)
+#   moduli       1e-3 Pa (softer than any gel, ~1e2 Pa) .. 1e15 Pa (diamond is ~1.2e12)
+#   viscosity    1e-6 Pa s (below any gas, ~1e-5) .. 1e15 Pa s (pitch ~1e8, ice, glass)
+#   density      1e-2 kg/m^3 (rarefied gas) .. 1e7 kg/m^3 (osmium is 2.3e4; the scripts'
+#                default 8.54e5, read in the wrong units, must stay valid)
+#   rates        |psidot| <= 1e6 rad/s (a beam bending at ultrasonic speed is out of scope)
+#   time Lambda  0 .. 1e6 s (polymer melts relax in up to ~1e3 s)
+#   Carreau m    (0, 10]: measured indices lie in 0.1..3; (τ_c ψ̇ r̄′)^(m−1) overflows
+#                float64 much sooner for m beyond 10
+#   ratios       alpha_L, delta_L in [1e-12, 1e3]; C_B in [1e-9, 1e9]; |n| <= 10
+#                ((L/D)^n with L/D up to 1e12 stays below 1e120)
+#   eta          (1, 1e3]: l/d beyond 1000 would mean scales a thousand spacings long
+#   psi          (-pi, pi): psi_lock < 1.1 rad for every eta > 1
 PARAMS: dict[str, Param] = {
     p.name: p
     for p in [
-        Param("psi", r"\psi", "substrate curvature angle per scale spacing", "rad", -INF, INF),
-        Param("psidot", r"\dot{\psi}", "curvature rate", "rad/s", -INF, INF, default=1.0),
-        Param("eta", r"\eta", "overlap ratio l/d", "1", 1.0, INF, default=5.0),
+        Param("psi", r"\psi", "substrate curvature angle per scale spacing", "rad", -math.pi,
+              math.pi),
+        Param("psidot", r"\dot{\psi}", "curvature rate", "rad/s", -1e6, 1e6, False, False,
+              default=1.0),
+        Param("eta", r"\eta", "overlap ratio l/d", "1", 1.0, 1e3, upper_open=False,
+              default=5.0),
         Param("theta0", r"\theta_0", "initial scale inclination", "rad", -math.pi / 2, math.pi / 2,
               lower_open=False, default=0.0),
-        Param("d", "d", "scale spacing", "m", 0.0, INF, default=5e-3),
-        Param("l", "l", "exposed scale length", "m", 0.0, INF, default=25e-3),
-        Param("L", "L", "embedded scale length", "m", 0.0, INF, default=1e-3),
-        Param("D", "D", "scale thickness", "m", 0.0, INF, default=0.1e-3),
-        Param("H", "H", "beam height", "m", 0.0, INF, default=5e-3, source="authors' scripts"),
-        Param("b", "b", "beam (and scale) width", "m", 0.0, INF, default=7e-3,
+        Param("d", "d", "scale spacing", "m", *_LENGTH, default=5e-3),
+        Param("l", "l", "exposed scale length", "m", *_LENGTH, default=25e-3),
+        Param("L", "L", "embedded scale length", "m", *_LENGTH, default=1e-3),
+        Param("D", "D", "scale thickness", "m", *_LENGTH, default=0.1e-3),
+        Param("H", "H", "beam height", "m", *_LENGTH, default=5e-3, source="authors' scripts"),
+        Param("b", "b", "beam (and scale) width", "m", *_LENGTH, default=7e-3,
               source="authors' scripts"),
-        Param("E_B", "E_B", "substrate Young's modulus", "Pa", 0.0, INF, default=0.34e6),
-        Param("E_sc", "E_{sc}", "scale Young's modulus", "Pa", 0.0, INF, default=1e9),
-        Param("C_B", "C_B", "scale-base stiffness coefficient", "1", 0.0, INF, default=0.66),
-        Param("n", "n", "scale-base stiffness exponent", "1", -INF, INF, default=1.75),
-        Param("mu0", r"\mu_0", "zero-shear viscosity", "Pa s", 0.0, INF, default=1.0),
-        Param("mu_inf", r"\mu_\infty", "infinite-shear viscosity", "Pa s", 0.0, INF,
-              lower_open=False, default=0.01),
-        Param("Lambda", r"\Lambda", "Carreau time constant", "s", 0.0, INF, lower_open=False,
-              default=0.05),
-        Param("m", "m", "Carreau power index (m<1 thinning, m>1 thickening)", "1", 0.0, INF,
-              default=1.0),
-        Param("a_c", "a_c", "fluid contact area", "m^2", 0.0, INF),
-        Param("h", "h", "lubrication gap", "m", 0.0, INF, default=1e-6),
-        Param("alpha_L", r"\alpha_L", "lubrication area ratio a_c/(b l)", "1", 0.0, INF,
+        Param("E_B", "E_B", "substrate Young's modulus", "Pa", *_MODULUS, default=0.34e6),
+        Param("E_sc", "E_{sc}", "scale Young's modulus", "Pa", *_MODULUS, default=1e9),
+        Param("C_B", "C_B", "scale-base stiffness coefficient", "1", 1e-9, 1e9, False, False,
+              default=0.66),
+        Param("n", "n", "scale-base stiffness exponent", "1", -10.0, 10.0, False, False,
+              default=1.75),
+        Param("mu0", r"\mu_0", "zero-shear viscosity", "Pa s", *_VISCOSITY, default=1.0),
+        Param("mu_inf", r"\mu_\infty", "infinite-shear viscosity", "Pa s", 0.0, 1e15,
+              lower_open=False, upper_open=False, default=0.01),
+        Param("Lambda", r"\Lambda", "Carreau time constant", "s", 0.0, 1e6, lower_open=False,
+              upper_open=False, default=0.05),
+        Param("m", "m", "Carreau power index (m<1 thinning, m>1 thickening)", "1", 0.0, 10.0,
+              upper_open=False, default=1.0),
+        Param("a_c", "a_c", "fluid contact area", "m^2", 1e-18, 1e6, False, False),
+        Param("h", "h", "lubrication gap", "m", 1e-10, 1.0, False, False, default=1e-6),
+        Param("alpha_L", r"\alpha_L", "lubrication area ratio a_c/(b l)", "1", *_RATIO,
               default=0.01),
-        Param("delta_L", r"\delta_L", "lubrication gap ratio h/d", "1", 0.0, INF, default=2e-4),
-        Param("L_B", "L_B", "beam length", "m", 0.0, INF, default=64e-3),
-        Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 0.0, INF,
+        Param("delta_L", r"\delta_L", "lubrication gap ratio h/d", "1", *_RATIO,
+              default=2e-4),
+        Param("L_B", "L_B", "beam length", "m", *_LENGTH, default=64e-3),
+        Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 1e-2, 1e7, False, False,
               default=854e3, source="authors' scripts (854e-9 read in mm-MPa-s units)"),
     ]
 }

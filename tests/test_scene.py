@@ -86,7 +86,7 @@ BAD = [
     ({"fluid": {"mu0": True}}, "fluid.mu0 = True has the wrong type"),
     ({"scales": 5}, "scales = 5 has the wrong type"),
     # non-finite / out of range
-    ({"scales": {"eta": 1.0}}, r"scales.eta = 1.0 is out of range: valid range \(1, inf\)"),
+    ({"scales": {"eta": 1.0}}, r"scales.eta = 1.0 is out of range: valid range \(1, 1000\]"),
     ({"scales": {"l": 4e-3}}, r"scales.l = 0.004 gives eta = l/d = 0.8: valid range l/d > 1"),
     ({"fluid": {"model": "carreau", "m": 0.0}}, r"fluid.m = 0.0 is out of range"),
     ({"fluid": {"model": "carreau", "m": -1.0}}, r"fluid.m = -1.0 is out of range"),
