@@ -8,9 +8,11 @@ a file of the command behind (:mod:`scalebeam_sym.io`).
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import os
 import re
+import signal
 import sys
 
 #: subcommand name → module in scalebeam_sym.commands (each owns its options)
@@ -56,27 +58,46 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+#: errors of a write to standard output that are the output's fault (full, broken device)
+_STDOUT_ERRNOS = (errno.ENOSPC, errno.EIO, errno.EFBIG, getattr(errno, "EDQUOT", errno.ENOSPC))
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         with interrupt_handlers():
             args = build_parser().parse_args(argv)
-            return int(args._run(args) or 0)
+            code = int(args._run(args) or 0)
+            sys.stdout.flush()  # a full stdout fails here, not at interpreter exit
+            return code
     except UserError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"scalebeam: error: {msg}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
-        print("scalebeam: interrupted (SIGINT); no output written", file=sys.stderr)
+        print("scalebeam: interrupted (SIGINT)", file=sys.stderr)
         return 130
     except Interrupted as exc:
-        print(f"scalebeam: interrupted (signal {exc.signum}); no output written",
-              file=sys.stderr)
+        print(f"scalebeam: interrupted ({signal.Signals(exc.signum).name})", file=sys.stderr)
         return exc.exit_code
     except BrokenPipeError:
         # stdout closed early (`scalebeam run --json | head`): not an error of ours.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        _silence_stdout()
         return 1
+    except OSError as exc:
+        # Only a write to stdout fails without a file name (files go through io's output
+        # transaction, which names them); anything else is a bug and keeps its traceback.
+        if exc.filename is not None or exc.errno not in _STDOUT_ERRNOS:
+            raise
+        print(f"scalebeam: error: cannot write standard output: {exc.strerror}",
+              file=sys.stderr)
+        _silence_stdout()
+        return 3
 
 
 if __name__ == "__main__":

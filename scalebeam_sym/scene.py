@@ -302,7 +302,12 @@ def _jsonable(v):
 
 
 # ----------------------------------------------------------------------------- parsing
-_FLOAT_MAX = 1.7976931348623157e308
+def _fits_float(value: int) -> bool:
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
 
 
 def _short_int(value: int) -> str:
@@ -326,7 +331,7 @@ def _belongs_in(name: str, where: str) -> str:
 def _check_type(key: Key, value):
     p = key.path
     if key.kind in ("float", "int") and isinstance(value, int) and \
-            not isinstance(value, bool) and abs(value) > _FLOAT_MAX:
+            not isinstance(value, bool) and not _fits_float(value):
         # TOML integers are unbounded; float() of one this large raises OverflowError
         raise SceneError(f"{p} = {_short_int(value)} is out of range (too large for a "
                          f"float): valid range {key.range_text()}{_unit(key.unit)}")

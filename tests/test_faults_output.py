@@ -385,3 +385,15 @@ def test_signal_during_a_real_sweep_write(tmp_path, sig, code):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
     assert _entries(out) == []
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+@pytest.mark.parametrize("argv", [["kinematics", "--eta", "5", "--psi", "0.1"],
+                                  [*SWEEP, "--json"]], ids=["kinematics", "sweep"])
+def test_full_standard_output_exit_3_one_line(argv):
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *argv], stdout=full,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    assert proc.returncode == 3
+    assert proc.stderr == ("scalebeam: error: cannot write standard output: No space left "
+                           "on device\n")
