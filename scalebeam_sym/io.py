@@ -199,10 +199,15 @@ class OutputTransaction:
     def _make_dirs(self, directory: Path) -> None:
         missing = []
         p = directory
-        while not p.exists() and not p.is_symlink() and p != p.parent:
-            missing.append(p)
-            p = p.parent
-        if p.exists() and not p.is_dir():
+        try:
+            while not p.exists() and not p.is_symlink() and p != p.parent:
+                missing.append(p)
+                p = p.parent
+            blocked = p.exists() and not p.is_dir()
+        except OSError as exc:  # e.g. a parent we may not even look into
+            self.rollback()
+            raise output_error(p, exc, "cannot create directory") from None
+        if blocked:
             self.rollback()
             raise OutputError(f"cannot write in directory {directory}: {p} is a file, not a "
                               "directory")
