@@ -238,3 +238,8 @@ def test_negative_number_in_a_sweep_axis_is_checked_as_a_value(capsys):
     assert main(["sweep", "--vary", "psidot=-1e-3:1:3"]) == 2
     err = _one_line_error(capsys)
     assert "load.psidot = -0.001 is out of range" in err
+
+
+def test_kinematics_eta_outside_its_band(capsys):
+    assert main(["kinematics", "--eta", "1e308", "--psi", "1e-309"]) == 2
+    assert "--eta = 1e+308 is out of range: valid range (1, 1000]" in _one_line_error(capsys)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..symbols import PARAMS
 
 
 def add_parser(sub, name):
@@ -24,9 +25,10 @@ def evaluate(eta: float, psi: list[float], backend: str = "numpy") -> dict:
     from ..backends import get_backend
     from ..numerics.roots import psi_lock
 
-    if not math.isfinite(eta) or eta <= 1:
-        raise InputError(f"--eta = {eta:g} is out of range: eta must be finite and > 1 "
-                         "(the scales must overlap)")
+    band = PARAMS["eta"]
+    if not math.isfinite(eta) or not band.contains(eta):
+        raise InputError(f"--eta = {eta:g} is out of range: valid range {band.range_text()} "
+                         "(eta = l/d: overlapping scales, at most 1000 spacings long)")
     pl = psi_lock(eta)
     for p in psi:
         if not math.isfinite(p) or abs(p) >= pl:
