@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -101,7 +101,7 @@ def csv_text(names, columns) -> str:
     return "".join(csv_chunks(names, columns))
 
 
-def csv_chunks(names, columns, rows_per_chunk: int = 10_000):
+def csv_chunks(names, columns, rows_per_chunk: int = 10_000) -> Iterator[str]:
     """:func:`csv_text` as a sequence of strings of ``rows_per_chunk`` rows each, so a large
     grid is streamed to its file and never held as one string."""
     yield ",".join(names) + "\n"

@@ -39,7 +39,8 @@ def run(args) -> int:
                              f"{', '.join(runner.SECTIONS)}")
     with OutputTransaction(args.out) if args.out else contextlib.nullcontext() as tx:
         res = runner.run(runner.Config.make(args.quick), sections)
-        written = report.write(res, args.out, plot=not args.no_plot, tx=tx) if tx else []
+        written = report.write(res, args.out, plot=not args.no_plot, tx=tx) \
+            if tx is not None else []
     for p in written:
         runner.progress(f"wrote {p}")
     if args.json:

@@ -34,10 +34,10 @@ def run(args) -> int:
 
     out_dir = Path(args.out) if args.out else None
     scene = load_scene(args.scene)
-    doc = None
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         res = sweep(scene, args.vary, backend=args.backend)
-        doc = json.dumps(res.to_dict(), allow_nan=False)
+        doc = json.dumps(res.to_dict(), allow_nan=False) if tx is not None or args.json \
+            else None
         if tx is not None:
             from ..plots import render_sweep_png
 

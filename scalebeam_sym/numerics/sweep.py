@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -130,7 +130,7 @@ class SweepResult:
         """One row per grid point: the axis values, then every result."""
         return "".join(self.csv_chunks())
 
-    def csv_chunks(self):
+    def csv_chunks(self) -> Iterator[str]:
         """:meth:`to_csv` in pieces, for streaming a large grid to a file."""
         grids = np.meshgrid(*self.axes.values(), indexing="ij")
         return csv_chunks(list(self.axes) + list(self.results),
