@@ -307,10 +307,22 @@ def test_grid_size_estimate_against_given_memory():
     from scalebeam_sym.numerics.sizes import check_grid_size, grid_bytes
 
     need = grid_bytes((1000, 1000))
-    assert need == 1e6 * (10 + 2) * 8 * 16
     check_grid_size((1000, 1000), available=need)
     with pytest.raises(InputError, match="1000 x 1000"):
         check_grid_size((1000, 1000), available=need / 2)
+
+
+@pytest.mark.parametrize("scene", ["default", "sine", "dry"])
+def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
+    from scalebeam_sym.numerics.sizes import grid_bytes
+    from scalebeam_sym.numerics.sweep import sweep
+
+    extra = {"sine": ["omega_ratio=0.5:2:5"]}.get(scene, ["eta=3:6:5"])
+    res = sweep(scene, ["delta_L=1e-4:1e-2:4:log", *extra] if scene != "dry" else extra)
+    points = int(np.prod(res.shape))
+    held = sum(np.asarray(a).nbytes for a in res.results.values()) + \
+        len(res.axes) * points * 8  # the results and the grids of the axes
+    assert held <= grid_bytes(res.shape)
 
 
 # ----------------------------------------------------------------------------- signals
@@ -328,6 +340,12 @@ _DRIVER = textwrap.dedent("""
             marker.touch()
             time.sleep(60)
         sio._write_all = stall
+    elif where == "compute":  # stall while the sweep computes, the target already open
+        import scalebeam_sym.numerics.sweep as sw
+        def stall(*a, **k):
+            marker.touch()
+            time.sleep(60)
+        sw.sweep = stall
     else:                   # stall between two renames of the commit
         real = os.replace
         def stall(src, dst):
@@ -360,7 +378,7 @@ def _signal_case(tmp_path, where, sig):
     return proc.returncode, err, out
 
 
-@pytest.mark.parametrize("where", ["write", "commit"])
+@pytest.mark.parametrize("where", ["compute", "write", "commit"])
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
                          ids=["SIGTERM", "SIGINT"])
 def test_signal_mid_output_leaves_nothing(tmp_path, where, sig, code):
