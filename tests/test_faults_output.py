@@ -314,7 +314,7 @@ def test_grid_size_estimate_against_given_memory():
 
 @pytest.mark.parametrize("scene", ["default", "sine", "dry"])
 def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
-    from scalebeam_sym.numerics.sizes import grid_bytes
+    from scalebeam_sym.numerics.sizes import WORK_FACTOR, grid_bytes
     from scalebeam_sym.numerics.sweep import sweep
 
     extra = {"sine": ["omega_ratio=0.5:2:5"]}.get(scene, ["eta=3:6:5"])
@@ -322,7 +322,8 @@ def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
     points = int(np.prod(res.shape))
     held = sum(np.asarray(a).nbytes for a in res.results.values()) + \
         len(res.axes) * points * 8  # the results and the grids of the axes
-    assert held <= grid_bytes(res.shape)
+    # the result arrays alone, before the working factor: RESULTS_PER_POINT is a bound
+    assert held <= grid_bytes(res.shape) / WORK_FACTOR
 
 
 # ----------------------------------------------------------------------------- signals
