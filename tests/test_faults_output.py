@@ -172,13 +172,15 @@ def test_full_disk_during_bench(tmp_path, monkeypatch, capsys):
     assert not out.exists()
 
 
-def test_directory_named_like_an_output_file(tmp_path, capsys):
+@pytest.mark.parametrize("argv,name", [(RUN, "dry.csv"), (SWEEP, "dry_sweep.csv")],
+                         ids=["run", "sweep"])
+def test_directory_named_like_an_output_file(tmp_path, capsys, argv, name):
     out = tmp_path / "out"
-    (out / "dry.csv").mkdir(parents=True)
-    assert main([*RUN, "--out", str(out)]) == 3
+    (out / name).mkdir(parents=True)
+    assert main([*argv, "--out", str(out)]) == 3
     err = _one_line_error(capsys)
-    assert str(out / "dry.csv") in err and "directory" in err
-    assert _entries(out) == ["dry.csv"] and _entries(out / "dry.csv") == []
+    assert str(out / name) in err and "directory" in err
+    assert _entries(out) == [name] and _entries(out / name) == []
 
 
 def test_rename_failing_half_way_undoes_the_renames(tmp_path, monkeypatch, capsys):
