@@ -232,27 +232,28 @@ class OutputTransaction:
             raise RuntimeError("output transaction already committed or rolled back")
         path = self.target(name)
         self._make_dirs(path.parent)
+        fd = None
         try:
-            with _critical():
+            with _critical():  # a temporary exists only once it is registered for cleanup
                 fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
                                            dir=path.parent)
                 old = self._staged.pop(path, None)
                 self._staged[path] = Path(tmp)
             if old is not None:
                 old.unlink(missing_ok=True)
-            try:
-                os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would surprise for outputs
-                for chunk in _chunks(data):
-                    _write_all(fd, chunk)
-                _fsync(fd)
-            finally:
-                os.close(fd)
+            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would surprise for outputs
+            for chunk in _chunks(data):
+                _write_all(fd, chunk)
+            _fsync(fd)
         except OSError as exc:
             self.rollback()
             raise output_error(path, exc) from None
         except BaseException:
             self.rollback()
             raise
+        finally:
+            if fd is not None:
+                os.close(fd)
         return path
 
     def read(self, name: str | os.PathLike) -> bytes | None:
