@@ -241,7 +241,7 @@ class OutputTransaction:
                 self._staged[path] = Path(tmp)
             if old is not None:
                 old.unlink(missing_ok=True)
-            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would surprise for outputs
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would surprise for outputs
             for chunk in _chunks(data):
                 _write_all(fd, chunk)
             _fsync(fd)
