@@ -187,24 +187,28 @@ def ensure(token: str, text: str, values: Mapping[str, float]) -> tuple[registry
     return _LOADED[key]
 
 
-def check_rates(law_function: str, values: Mapping[str, float], rate_max: float,
-                key: str, points: int = 400) -> None:
+def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: str,
+                points: int = 400) -> None:
     """Refuse a law that is not positive and finite at the shear rates in [0, rate_max]
-    (sampled at 0 and log-spaced from 1e-9·rate_max), naming the first failing rate."""
-    rates = np.concatenate(([0.0], np.geomspace(1e-9 * rate_max, rate_max, points)
-                            if rate_max > 0 else []))
+    (sampled at 0 and log-spaced from 1e-9·rate_max), naming the first failing rate;
+    ``values`` and ``rate_max`` may be arrays over the points of a sweep."""
+    rate_max = np.asarray(rate_max, float)
+    grid = np.concatenate(([0.0], np.geomspace(1e-9, 1.0, points)))
+    rates = rate_max[..., None] * grid
     fn = registry.function(law_function)
     rate_arg = fn["args"][0]
+    vals = {k: np.asarray(v, float)[..., None] for k, v in values.items()
+            if k in fn["args"]}
     be = backends.get_backend("numpy")
     with np.errstate(all="ignore"):
-        mu = np.broadcast_to(np.asarray(registry.call(be, law_function, values,
-                                                       **{rate_arg: rates}), float),
-                             rates.shape)
+        mu = np.asarray(registry.call(be, law_function, vals, **{rate_arg: rates}), float)
+    mu, rates = np.broadcast_arrays(mu, rates)
     good = np.isfinite(mu) & (mu > 0)
     if not good.all():
-        i = int(np.argmin(good))
+        i = np.unravel_index(int(np.argmin(good)), good.shape)
+        reach = float(np.max(np.broadcast_to(rate_max[..., None], rates.shape)[i]))
         raise InputError(f"{key}: not positive and finite at {rate_arg} = {rates[i]:.6g} "
-                         f"1/s (value {mu[i]:.6g}); the scene reaches {rate_max:.6g} 1/s")
+                         f"1/s (value {mu[i]:.6g}); the scene reaches {reach:.6g} 1/s")
 
 
 __all__ = ["ensure", "law_key", "law_parameters", "check_rates", "GENERATOR",

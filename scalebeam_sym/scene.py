@@ -109,7 +109,7 @@ _ORDER = ("E_B", "H", "L_B", "rho_B", "E_sc", "b", "d", "l", "eta", "L", "D", "t
 _OVERRIDES: dict[str, dict] = {
     "eta": dict(default=None),
     "m": dict(default=None),
-    "psidot": dict(lower=0.0, meaning="constant curvature rate of the ramp"),
+    "psidot": dict(lower=0.0, lower_open=True, meaning="constant curvature rate of the ramp"),
 }
 #: the parameter each geometry key sets; the scene's η or l with d (l = η d)
 GEOMETRY = ("scales.d", "scales.l", "scales.eta")
@@ -917,11 +917,10 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     if scene.load != "ramp" and "omega_n" not in vals:
         om_n = np.asarray(registry.call(be, "omega_n", vals), float)
         rate = np.asarray(vals["amplitude"], float) * np.asarray(vals["omega_ratio"]) * om_n
-    gmax = float(np.max(np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
-                        (np.asarray(vals["delta_L"]) * np.asarray(vals["d"]))))
-    values = {k: float(np.ravel(v)[0]) for k, v in vals.items() if np.size(v) == 1}
+    gmax = (np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
+            (np.asarray(vals["delta_L"]) * np.asarray(vals["d"])))
     slot = registry.custom_slots()[token]
-    check_rates(law_fn, values, gmax, f"{token}.{slot['key']}")
+    check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}")
 
 
 def _num(x):

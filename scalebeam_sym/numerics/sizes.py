@@ -15,7 +15,8 @@ from typing import Sequence
 
 from ..errors import InputError
 
-#: the most scalar results a sweep returns per point (a sine load with a fluid film)
+#: the most scalar results a sweep returns per point besides the per-effect parts (a sine
+#: load with a fluid film); each dissipated effect adds one part
 RESULTS_PER_POINT = 10
 #: peak working memory as a multiple of the result arrays: a 10^6-point Newtonian ramp
 #: sweep with --json and --out peaked at about 8x (630 MB over the interpreter's 73 MB);
@@ -23,10 +24,11 @@ RESULTS_PER_POINT = 10
 WORK_FACTOR = 16
 
 
-def grid_bytes(shape: Sequence[int]) -> float:
-    """Estimated peak bytes of a sweep over a grid of ``shape`` (a float: may be huge)."""
+def grid_bytes(shape: Sequence[int], parts: int = 1) -> float:
+    """Estimated peak bytes of a sweep over a grid of ``shape`` whose model has ``parts``
+    dissipated effects (a float: may be huge)."""
     points = math.prod(int(n) for n in shape)
-    return float(points) * (RESULTS_PER_POINT + len(shape)) * 8.0 * WORK_FACTOR
+    return float(points) * (RESULTS_PER_POINT + parts + len(shape)) * 8.0 * WORK_FACTOR
 
 
 def available_memory() -> float | None:
@@ -58,10 +60,11 @@ def _gib(x: float) -> str:
     return f"{x / 2**30:.3g} GiB"
 
 
-def check_grid_size(shape: Sequence[int], available: float | None = None) -> None:
+def check_grid_size(shape: Sequence[int], available: float | None = None,
+                    parts: int = 1) -> None:
     """Raise :class:`InputError` (one line, exit 2) when a grid of ``shape`` would not fit
     in ``available`` bytes (default: :func:`available_memory`)."""
-    need = grid_bytes(shape)
+    need = grid_bytes(shape, parts)
     have = available_memory() if available is None else available
     if have is None or need <= have:
         return

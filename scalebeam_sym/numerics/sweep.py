@@ -33,11 +33,12 @@ class Axis:
 
     @property
     def name(self) -> str:
-        return KEYS[self.key].name
+        return self.key.partition(".")[2] or self.key
 
 
 def varyable_keys(scene: Scene) -> list[str]:
-    """Bare names of the keys this scene lets a sweep vary."""
+    """Bare names of the keys this scene lets a sweep vary (the parameters of a law
+    written in the scene included)."""
     out = []
     for p in NUMERIC_KEYS:
         if p == "beam.E_sc":
@@ -45,13 +46,16 @@ def varyable_keys(scene: Scene) -> list[str]:
         if p in scene.used or (p in ("scales.eta", "scales.l") and
                                ("scales.l" in scene.used or "scales.eta" in scene.used)):
             out.append(KEYS[p].name)
+    out += [p.partition(".")[2] for p in scene.extra_keys if p in scene.used]
     return out
 
 
 def _key_path(name: str, scene: Scene) -> str:
-    path = name if name in KEYS else BY_NAME.get(name)
+    extra = {p.partition(".")[2]: p for p in scene.extra_keys}
+    path = name if (name in KEYS or name in scene.extra_keys) else (
+        BY_NAME.get(name) or extra.get(name))
     allowed = varyable_keys(scene)
-    if path is None or KEYS[path].name not in allowed:
+    if path is None or scene.key(path).name not in allowed:
         why = ""
         if path is not None and path in scene.ignored:
             why = f" ({scene.ignored[path]})"
@@ -191,7 +195,9 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
         raise SceneError(f"--vary: a key is given twice ({names})")
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
-    check_grid_size([len(a.values) for a in axes])  # before any grid-sized array exists
+    # before any grid-sized array exists
+    check_grid_size([len(a.values) for a in axes],
+                    parts=sum(1 for i in scene.infos if i.dissipated))
     grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     backend = backend_name(backend)  # after the input checks: a first build takes seconds
