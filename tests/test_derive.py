@@ -171,3 +171,40 @@ def test_stable_rbar_derivatives_are_the_plain_ones(eta_value):
             for stable, plain in pairs:
                 assert mpmath.almosteq(stable(x, e), plain(x, e), rel_eps=mpmath.mpf(10) ** -35,
                                        abs_eps=mpmath.mpf(10) ** -35)
+
+
+def test_derive_refuses_a_function_using_symbols_beyond_its_arguments():
+    """A spec whose expression uses a symbol it does not take is refused by name (a
+    generated function would fail only at run time: a NameError, a C compile error)."""
+    from derive.spec import FunctionSpec, ModelError, _checked
+    from scalebeam_sym.symbols import eta, psi
+
+    bad = FunctionSpec("theta_like", (psi,), (("theta_like", psi * eta),), "test", "test")
+    with pytest.raises(ModelError, match=r"theta_like\(psi\): its expression uses eta"):
+        _checked(bad)
+    assert _checked(FunctionSpec("ok", (psi, eta), (("ok", psi * eta),), "t", "t")).name == "ok"
+
+
+def test_a_printer_failure_names_the_function():
+    import sympy as sp
+
+    from derive.backends import NumpyBackend
+    from derive.pipeline import lower_named
+    from derive.spec import FunctionSpec, ModelError
+    from scalebeam_sym.symbols import psi
+
+    z = sp.Symbol("z")  # complex: conjugate(z) has no NumPy form in our printer
+    spec = FunctionSpec("needs_conjugate", (psi, z), (("needs_conjugate", sp.conjugate(z) * psi),),
+                        "test", "test")
+    with pytest.raises(ModelError, match="needs_conjugate: cannot print it in NumPy"):
+        NumpyBackend().render([lower_named(spec)])
+
+
+def test_theta_at_rest_is_derived_not_assumed():
+    import json
+
+    from scalebeam_sym.backends import model_section
+
+    kin = model_section()["kinematics"]
+    assert kin["theta_at_zero"] == "0" and kin["theta_at_zero_is_zero"] is True
+    assert json.loads(json.dumps(kin))["args"][0] == "psi"

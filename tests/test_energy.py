@@ -10,6 +10,10 @@ from scalebeam_sym.backends import get_backend
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.numerics.roots import psi_lock
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 K_S = 0.1781497318203026   # d = H = 5 mm, L = 1 mm, D = 0.1 mm, C_B = 0.66, n = 1.75
 TAU_F = 0.22058823529411764  # mu0 = 1 Pa s, E_B = 0.34 MPa, alpha_L = 0.01, delta_L = 2e-4
 

@@ -9,6 +9,10 @@ import pytest
 from paper_check import claims as C
 from scalebeam_sym.cli import main
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 
 def _one(cid):
     return C.check_claims([cid], quick=True)[0]

@@ -12,6 +12,10 @@ from paper_check.equations import equation, equations
 from scalebeam_sym import symbols as S
 from scalebeam_sym.model import kinematics
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 
 def test_every_equation_is_stored_once_with_location():
     ids = [e.id for e in equations()]

@@ -9,6 +9,10 @@ import pytest
 
 from paper_check import figures as F
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 
 def test_every_panel_of_figs_2_to_7_has_a_scene():
     ids = F.panel_ids()

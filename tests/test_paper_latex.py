@@ -10,6 +10,10 @@ from paper_check import latex as L
 from paper_check.equations import equations
 from paper_check.figures import _pkg_file
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 
 def _val(expr: sp.Expr, **vals: float) -> float:
     """Evaluate a parsed expression with its symbols set by decoded printed name."""

@@ -37,8 +37,9 @@ def _data_dir() -> Path | None:
 
 
 DATA = _data_dir()
-pytestmark = pytest.mark.skipif(DATA is None, reason="published figure data not found "
-                                "(set SCALEBEAM_PAPER_DATA)")
+pytestmark = [pytest.mark.paper,
+              pytest.mark.skipif(DATA is None, reason="published figure data not found "
+                                 "(set SCALEBEAM_PAPER_DATA)")]
 
 
 def csv(name: str) -> np.ndarray:

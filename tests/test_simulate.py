@@ -1,4 +1,5 @@
 """run(): composition per effect, engagement, ramp and sine results, field presence."""
+import json
 import math
 
 import numpy as np
@@ -22,12 +23,11 @@ def _boom(*_a, **_k):
                                 "Mbar_fluid_carreau", "theta"]),
 ])
 @pytest.mark.parametrize("load", [{"kind": "ramp"}, {"kind": "sine", "omega_ratio": 1.0}])
-def test_effects_not_called_are_never_evaluated(monkeypatch, scene, forbidden, load):
-    be = get_backend("numpy")
+def test_effects_not_called_are_never_evaluated(monkeypatch, backend, scene, forbidden, load):
     for name in forbidden:
-        monkeypatch.setattr(be, name, _boom)
-    res = run({**scene, "load": load, "output": {"points": 20}})
-    assert res.scalars["converged"]
+        monkeypatch.setattr(backend, name, _boom)
+    res = run({**scene, "load": load, "output": {"points": 20}}, backend=backend.name)
+    assert res.scalars["converged"] and res.meta["backend"] == backend.name
 
 
 def test_ramp_fields_and_parts():
@@ -118,3 +118,21 @@ def test_dissipation_history_for_sparse_and_dense_sampling(cycles, points):
              "output": {"points": points}})
     assert r.W_D_t[-1] == pytest.approx(cycles * r.W_cycle, rel=1e-10)
     assert np.all(np.diff(r.W_D_t) >= 0)
+
+
+def test_a_builtin_run_never_imports_sympy():
+    """The numeric path reads the manifest, not the symbolic model: SymPy stays unloaded
+    (it loads only to derive, or for a law written in a scene that is not cached yet)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, json\n"
+            "from scalebeam_sym.simulate import run\n"
+            "from scalebeam_sym.numerics.sweep import sweep\n"
+            "r = run(); s = run('sine'); w = sweep(None, ['delta_L=1e-4:1e-3:3'])\n"
+            "print(json.dumps({'sympy': 'sympy' in sys.modules, 'RED': r.scalars['RED']}))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.splitlines()[-1])
+    assert out["sympy"] is False and 0 < out["RED"] < 1

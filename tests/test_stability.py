@@ -28,6 +28,10 @@ from scalebeam_sym.benchmark import reference as R
 from scalebeam_sym.numerics import energy
 from scalebeam_sym.numerics.roots import ModelDomainError, psi_engage, psi_lock
 
+#: pinned to the paper's model (its printed formulas and values): after a model change,
+#: `pytest -m "not paper"` runs the consistency tests alone
+pytestmark = pytest.mark.paper
+
 EPS = np.finfo(np.float64).eps
 C_ULP = 8.0
 RTOL = 1e-10
