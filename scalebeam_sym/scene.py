@@ -221,6 +221,11 @@ ASSUMPTION_TEXT = {
 }
 
 
+def suggest(word: str, candidates) -> str:
+    """"; did you mean 'x'?" for the nearest of ``candidates`` (or "")."""
+    return _suggest(word, candidates)
+
+
 def _suggest(word: str, candidates) -> str:
     match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.5)
     if not match:
@@ -550,6 +555,11 @@ def _used_keys(infos, load, user, extra=()) -> dict[str, str]:
     if "beam.E_B" in used:
         used["beam.E_sc"] = "reported ratio E_B_bar = E_B/E_sc"
     return used
+
+
+def ignore_reason(path: str, infos, load) -> str:
+    """Why a key is not used by these effects and this load."""
+    return _ignore_reason(path, infos, load)
 
 
 def _ignore_reason(path: str, infos, load) -> str:

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..backends import backend_name
 from ..result import csv_chunks, jsonable
-from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
+from ..scene import (BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, ignore_reason, load_scene,
+                     suggest)
 from . import energy as en
 from .sizes import check_grid_size
 
@@ -60,11 +61,9 @@ def _key_path(name: str, scene: Scene) -> str:
         if path is not None and path in scene.ignored:
             why = f" ({scene.ignored[path]})"
         elif path is not None:
-            from ..scene import _ignore_reason
-
-            why = f" ({_ignore_reason(path, scene.infos, scene.load)})"
+            why = f" ({ignore_reason(path, scene.infos, scene.load)})"
         raise SceneError(f"--vary {name!r} cannot be varied{why}"
-                         f"{_suggest(name, allowed) if path is None else ''}; "
+                         f"{suggest(name, allowed) if path is None else ''}; "
                          f"varyable keys: {', '.join(allowed)}")
     return path
 
