@@ -399,8 +399,36 @@ def run_derivatives(res: Results) -> None:
 # ---------------------------------------------------------------- whole-model costs
 
 
+def _startup_seconds(args: list[str], repeats: int) -> float:
+    """Best wall time of ``python -m scalebeam_sym ARGS`` over ``repeats`` fresh processes
+    (the C library is cached by then: the first run of the benchmark built it)."""
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
+                              capture_output=True, text=True)
+        dt = time.perf_counter() - t
+        if proc.returncode == 0:
+            best = min(best, dt)
+    return best
+
+
+def run_startup(res: Results) -> None:
+    """What a command costs before it computes: the CLI's start-up (imports, manifest,
+    the verified C cache) and a whole built-in run, with and without SymPy imported."""
+    progress("CLI start-up: `scalebeam kinematics` and `scalebeam run` in fresh processes")
+    k = 3 if res.config.quick else 5
+    res.facts["cli_startup_seconds[kinematics]"] = _startup_seconds(
+        ["kinematics", "--eta", "5", "--psi", "0.1", "--json"], k)
+    res.facts["cli_startup_seconds[run default]"] = _startup_seconds(["run", "--json"], k)
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import sympy"], capture_output=True)
+    res.facts["sympy_import_seconds"] = time.perf_counter() - t
+
+
 def run_costs(res: Results) -> None:
     cfg = res.config
+    run_startup(res)
     if cfg.derive:
         progress("python -m derive (whole model, to a temporary directory)")
         with tempfile.TemporaryDirectory() as tmp:
