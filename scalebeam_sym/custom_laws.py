@@ -115,15 +115,22 @@ def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> d
     from .model.custom_effects import CUSTOM_SLOTS, custom_effect
     from .model.custom_law import parse_viscosity
 
+    from .model.effects import EFFECTS
+
     slot = CUSTOM_SLOTS[token]
     law = parse_viscosity(text, values, key=f"{token}.{slot.key}")
     name = f"{token}_custom_{key[:10]}"
-    custom_effect(token, law, name)
     try:
         from scalebeam_derive.custom import render_custom
     except ImportError:  # running from a checkout without the installed name
         from derive.custom import render_custom
-    return render_custom(name, token, law, f"law_{key}")
+    try:
+        # registered for the derivation only: the model's own registry (what `python -m
+        # derive` emits) never holds a scene's law
+        custom_effect(token, law, name)
+        return render_custom(name, token, law, f"law_{key}")
+    finally:
+        EFFECTS.pop(name, None)
 
 
 def _module(path: Path, key: str) -> ModuleType:
