@@ -1,43 +1,122 @@
-"""scalebeam sweep [SCENE] --vary KEY=START:STOP:N[:log] [--vary ...] [--json] [--out DIR].
+"""scalebeam sweep [SCENE] --vary KEY=START:STOP:N[:log] [--vary ...] [--json] [--out DIR]
+[--format zarr|netcdf|npz|csv|json] [--resume] [--workers N] [--chunk POINTS]
+[--dask ADDRESS|local] [--backend numpy|c] [--quiet].
 
-RED and the other scalar results over the outer-product grid, evaluated vectorized.
---json prints one object with ``axes`` (key → values) and ``results`` (name → nested
-arrays of the grid's shape); --out writes ``<scene>_sweep.json``, ``.csv`` and (one or two
-axes) a ``.png`` map of RED, atomically.
+RED and the other scalar results over the outer-product grid, evaluated chunk by chunk
+on every core (or on Dask).  --json prints one object with ``axes`` (key → values) and
+``results`` (name → nested arrays of the grid's shape); --out without --format writes
+``<scene>_sweep.json``, ``.csv`` and (one or two axes) a ``.png`` map of RED,
+atomically; --format writes ``<scene>_sweep.<ext>`` in that format only, Zarr chunk by
+chunk (then --resume finishes an interrupted one).  Progress goes to stderr.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..errors import InputError
 
+#: --json prints every value; past this many points the text is no use on a terminal
+JSON_MAX_POINTS = 100_000
+#: bytes of Python objects and text per value when a result is turned into CSV or JSON
+TEXT_BYTES_PER_VALUE = 80
+
 
 def add_parser(sub, name):
+    from ..numerics.sweep import DEFAULT_BACKEND
+    from ..store import FORMATS
+
     p = sub.add_parser(name, help="RED (and other scalars) of a scene over a parameter grid")
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N[:log]",
                    help="one grid axis (repeatable); KEY is a scene key, e.g. delta_L, eta")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write JSON, CSV (and PNG) of the grid to DIR")
-    p.add_argument("--backend", choices=("numpy", "c"), default="numpy")
+    p.add_argument("--out", metavar="DIR", help="write the grid to DIR (JSON, CSV and PNG "
+                   "unless --format says otherwise)")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="one output format; zarr is written chunk by chunk")
+    p.add_argument("--resume", action="store_true",
+                   help="finish an interrupted --format zarr sweep in DIR")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads (or Dask worker processes with --dask local); "
+                        "default: every core")
+    p.add_argument("--chunk", type=int, default=None, metavar="POINTS",
+                   help="points per chunk (default: from the grid size and the workers)")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the chunks on the Dask scheduler at ADDRESS, or 'local' for a "
+                        "LocalCluster on this machine")
+    p.add_argument("--backend", choices=("numpy", "c"), default=DEFAULT_BACKEND)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
+
+
+def _check_args(args, points: int) -> None:
+    if args.json and points > JSON_MAX_POINTS:
+        raise InputError(f"--json: the sweep has {points} points, too many to print usefully "
+                         f"(at most {JSON_MAX_POINTS}): write it with --out DIR --format "
+                         f"zarr (or netcdf, npz)")
+    if args.format and not args.out:
+        raise InputError(f"--format {args.format} needs --out DIR")
+    if args.resume and args.format != "zarr":
+        raise InputError("--resume needs --out DIR --format zarr (only Zarr is written "
+                         "chunk by chunk)")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers = {args.workers} is out of range: valid range >= 1")
+    if args.chunk is not None and args.chunk < 1:
+        raise InputError(f"--chunk = {args.chunk} is out of range: valid range >= 1")
 
 
 def run(args) -> int:
     import json
-
-    import numpy as np
+    import sys
 
     from ..io import atomic_write_many
-    from ..numerics.sweep import sweep
+    from ..numerics.chunks import ChunkPlan
+    from ..numerics.sweep import prepare
+    from ..numerics.sweep_driver import MemorySink, run_sweep
+    from ..progress import make_progress
     from ..scene import load_scene
+    from .. import store
 
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out = {args.out!r} is not a directory")
-    scene = load_scene(args.scene)
-    res = sweep(scene, args.vary, backend=args.backend)
-    if out_dir is not None:
+    scene, axes = prepare(load_scene(args.scene), args.vary)
+    shape = tuple(len(a.values) for a in axes)
+    _check_args(args, math.prod(shape))
+    if args.format == "zarr" or args.dask:
+        store.need("zarr") if args.format == "zarr" else None
+        if args.dask:
+            from ..numerics.dask_pool import _distributed
+
+            _distributed()  # a missing extra stops here, before any work
+    progress = None if args.quiet else (
+        lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
+    common = dict(backend=args.backend, workers=args.workers, chunk_points=args.chunk,
+                  dask=args.dask, progress=progress)
+    if args.format == "zarr":
+        path = store.out_path(out_dir, scene.name, "zarr")
+        plan = None
+        if args.resume:
+            cs = store.stored_chunk_shape(path)
+            plan = ChunkPlan(shape, cs) if cs and len(cs) == len(shape) else None
+        sink = store.ZarrSink(path, scene, axes, args.backend, resume=args.resume)
+        res = run_sweep(scene, axes, sink=sink, plan=plan, **common)
+        summary = {"scene": res.scene, "load": res.load, "effects": res.effects,
+                   "shape": list(res.shape), "store": str(path), "stats": res.stats,
+                   "ranges": res.ranges, "notes": res.notes}
+        if args.json:
+            print(json.dumps(summary, allow_nan=False))
+        else:
+            _print_summary(res)
+            print(f"  wrote {path}")
+        return 0
+    text = args.json or args.format in ("csv", "json") or (out_dir and not args.format)
+    sink = MemorySink(text_bytes_per_value=TEXT_BYTES_PER_VALUE if text else 0.0)
+    res = run_sweep(scene, axes, sink=sink, **common)
+    if out_dir is not None and args.format:
+        store.write(res, store.out_path(out_dir, res.scene, args.format), args.format)
+    elif out_dir is not None:
         from ..plots import render_sweep_png
 
         files = {out_dir / f"{res.scene}_sweep.json": json.dumps(res.to_dict()) + "\n",
@@ -49,14 +128,17 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(res.to_dict(), allow_nan=False))
         return 0
+    _print_summary(res)
+    return 0
+
+
+def _print_summary(res) -> None:
     print(f"sweep of scene {res.scene} ({res.load}), grid {' x '.join(map(str, res.shape))} "
-          f"= {res.stats['points']} points")
+          f"= {res.stats['points']} points in {res.stats['chunks']} chunks")
     for k, v in res.axes.items():
         print(f"  axis {k}: {v[0]:.6g} .. {v[-1]:.6g} ({len(v)} values)")
-    for k, v in res.results.items():
-        a = np.asarray(v, float)
-        if a.size and np.isfinite(a).any():
-            print(f"  {k:<18} min {np.nanmin(a):.9g}  max {np.nanmax(a):.9g}")
+    for k, r in res.ranges.items():
+        if r is not None:
+            print(f"  {k:<18} min {r[0]:.9g}  max {r[1]:.9g}")
     for n in res.notes:
         print(f"  note: {n}")
-    return 0

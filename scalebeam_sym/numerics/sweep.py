@@ -20,6 +20,9 @@ from ..result import csv_text, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
 from . import energy as en
 
+#: the backend of a sweep when none is named
+DEFAULT_BACKEND = "c"
+
 
 @dataclass(frozen=True)
 class Axis:
@@ -107,6 +110,18 @@ class SweepResult:
     notes: list[str] = field(default_factory=list)
     #: axis names spaced logarithmically (for plots)
     log_axes: tuple[str, ...] = ()
+    #: finite (min, max) of each result over the grid (None where none is finite)
+    ranges: dict[str, Any] = field(default_factory=dict)
+    #: units of the axes and the results, and the scene's own values (for attributes)
+    units: dict[str, str] = field(default_factory=dict)
+    scene_values: dict[str, Any] = field(default_factory=dict)
+
+    def to_xarray(self):
+        """An ``xarray.Dataset``: one dimension per axis, one variable per result, units
+        and the scene in attributes (needs the ``xarray`` extra)."""
+        from ..store import to_xarray
+
+        return to_xarray(self)
 
     @property
     def main_quantity(self) -> str:
@@ -132,9 +147,9 @@ class SweepResult:
                         [*grids, *self.results.values()])
 
 
-def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
-          backend: str = "numpy") -> SweepResult:
-    """Evaluate the scene's scalar results over the grid given by ``vary``."""
+def prepare(scene: Scene | str | Mapping | None,
+            vary: Sequence[str] | Mapping[str, Any]) -> tuple[Scene, list[Axis]]:
+    """The validated scene and the sweep's axes (the grid is their outer product)."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if isinstance(vary, Mapping):
@@ -149,7 +164,27 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
         raise SceneError(f"--vary: a key is given twice ({names})")
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
-    grids = np.meshgrid(*(a.values for a in axes), indexing="ij")
+    return scene, axes
+
+
+def block_grids(axes: Sequence[Axis], block: Sequence[slice]) -> list[np.ndarray]:
+    """The axis values of every point of ``block`` (one slice per axis), as grids."""
+    return np.meshgrid(*(a.values[s] for a, s in zip(axes, block)), indexing="ij")
+
+
+def resolve_block(scene: Scene, axes: Sequence[Axis], block: Sequence[slice]) -> dict:
+    """The scene resolved on the block's points: checks every value, computes nothing."""
+    return scene.resolve({a.key: g for a, g in zip(axes, block_grids(axes, block))})
+
+
+def evaluate_points(scene: Scene, axes: Sequence[Axis], block: Sequence[slice],
+                    backend: str = DEFAULT_BACKEND) -> tuple[dict[str, np.ndarray], dict]:
+    """(result arrays of the block's shape, stats) of the grid points in ``block``.
+
+    Every point's result depends on that point alone, so blocks can be evaluated in any
+    order, anywhere, and put together into the same grid bit for bit.
+    """
+    grids = block_grids(axes, block)
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     shape = grids[0].shape
     fluid = scene.fluid_model if scene.has_fluid else None
@@ -187,15 +222,60 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
             results["U_el"] = bc(en.stored_energy(v["amplitude"], scales=False,
                                                   backend=backend))
     results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
+    stats.update(block_counts(results))
+    return results, stats
+
+
+#: units of the results that are not normalized (the rest are dimensionless, "1")
+RESULT_UNITS = {"psi_engage": "rad", "omega_n": "rad/s"}
+
+
+def sweep_units(axes: Sequence[Axis], results: Sequence[str]) -> dict[str, str]:
+    """Units of the axes (their scene keys') and of the named results."""
+    out = {a.name: KEYS[a.key].unit for a in axes}
+    out.update({k: RESULT_UNITS.get(k, "1") for k in results})
+    return out
+
+
+def block_counts(results: Mapping[str, np.ndarray]) -> dict[str, int]:
+    """Counts behind the sweep's notes, additive over blocks."""
+    out = {}
+    if "converged" in results:
+        out["not_converged"] = int((~results["converged"]).sum())
+    if "psi_engage" in results:
+        out["never_engaged"] = int(np.isnan(results["psi_engage"]).sum())
+    return out
+
+
+def sweep_notes(stats: Mapping[str, Any], rtol: float) -> list[str]:
+    """The notes of a whole sweep from its summed :func:`block_counts`."""
     notes = []
-    if "converged" in results and not results["converged"].all():
-        notes.append(f"{int((~results['converged']).sum())} points did not meet rtol = "
-                     f"{scene.rtol:g}")
-    if "psi_engage" in results and np.isnan(results["psi_engage"]).any():
+    if stats.get("not_converged"):
+        notes.append(f"{stats['not_converged']} points did not meet rtol = {rtol:g}")
+    if stats.get("never_engaged"):
         notes.append("psi_engage is null where the scales never engage (W_D = 0, RED = 0)")
-    return SweepResult(scene.name, scene.load, list(scene.effects),
-                       {a.name: a.values for a in axes}, results, stats, notes,
-                       tuple(a.name for a in axes if a.log))
+    return notes
 
 
-__all__ = ["Axis", "SweepResult", "parse_vary", "sweep", "varyable_keys"]
+def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
+          backend: str = DEFAULT_BACKEND, *, workers: int | None = None,
+          chunk_points: int | None = None, dask: str | None = None,
+          progress: Any = None) -> SweepResult:
+    """Evaluate the scene's scalar results over the grid given by ``vary``.
+
+    The grid is split into chunks of points (``chunk_points``, default from the grid's
+    size and ``workers``) evaluated on ``workers`` threads (default: every core), or on
+    a Dask cluster (``dask``: a scheduler address or "local"); the result is the same
+    bit for bit whatever the chunking.  ``progress``: a
+    :class:`scalebeam_sym.progress.Progress` factory, or None for none.
+    """
+    from .sweep_driver import run_sweep
+
+    scene, axes = prepare(scene, vary)
+    return run_sweep(scene, axes, backend=backend, workers=workers,
+                     chunk_points=chunk_points, dask=dask, progress=progress)
+
+
+__all__ = ["Axis", "SweepResult", "DEFAULT_BACKEND", "block_counts", "block_grids",
+           "evaluate_points", "parse_vary", "prepare", "resolve_block", "sweep",
+           "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS"]

@@ -1,0 +1,133 @@
+"""Chunks of a sweep's grid and their execution on a thread pool (or Dask).
+
+A chunk is a hyper-rectangle of the grid: the trailing axes whole, one axis cut, the
+leading axes one value wide.  Such a chunk is also a contiguous range of the grid's
+points in C order, and the chunks tile the grid regularly, so a chunk is exactly one
+Zarr chunk of every output variable.
+
+Threads suffice: the C evaluators are called through ctypes, which releases the GIL for
+the call, and NumPy releases it inside its large array operations, so the Python glue
+between them is the only serial part (``scalebeam bench`` measures the scaling).
+"""
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Iterator
+
+#: below this many points per chunk the fixed cost of a vectorized call (NumPy set-up,
+#: resolving the scene, one C call) starts to show (see the sweep scaling in the bench)
+MIN_CHUNK_POINTS = 32_768
+#: above it a chunk's working arrays (quadrature nodes × points) grow past tens of MiB
+MAX_CHUNK_POINTS = 262_144
+#: chunks per worker when the grid allows: evens out chunks of unequal cost
+CHUNKS_PER_WORKER = 4
+
+
+@dataclass(frozen=True)
+class ChunkPlan:
+    """A regular tiling of a grid of ``shape`` by chunks of ``chunk_shape``."""
+
+    shape: tuple[int, ...]
+    chunk_shape: tuple[int, ...]
+
+    @property
+    def counts(self) -> tuple[int, ...]:
+        """Chunks along each axis."""
+        return tuple(-(-n // c) for n, c in zip(self.shape, self.chunk_shape))
+
+    def __len__(self) -> int:
+        return math.prod(self.counts)
+
+    @property
+    def chunk_points(self) -> int:
+        return math.prod(self.chunk_shape)
+
+    def block(self, k: int) -> tuple[slice, ...]:
+        """Chunk ``k`` (C order over the chunk grid) as one slice per axis."""
+        if not 0 <= k < len(self):
+            raise IndexError(k)
+        out = []
+        for n, c, cnt in zip(reversed(self.shape), reversed(self.chunk_shape),
+                             reversed(self.counts)):
+            k, i = divmod(k, cnt)
+            out.append(slice(i * c, min(n, (i + 1) * c)))
+        return tuple(reversed(out))
+
+    def points(self, k: int) -> int:
+        return math.prod(s.stop - s.start for s in self.block(k))
+
+
+def plan_chunks(shape: tuple[int, ...], chunk_points: int) -> ChunkPlan:
+    """Chunks of at most ``chunk_points`` points (at least one grid row of one value)."""
+    chunk = [1] * len(shape)
+    room = max(1, int(chunk_points))
+    for ax in reversed(range(len(shape))):
+        if shape[ax] <= room:
+            chunk[ax] = shape[ax]
+            room //= max(shape[ax], 1)
+        else:
+            chunk[ax] = room
+            break
+    return ChunkPlan(tuple(shape), tuple(max(c, 1) for c in chunk))
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def default_chunk_points(total: int, workers: int) -> int:
+    """Chunk size for ``total`` points on ``workers``: a grid too small to split
+    profitably is one chunk; otherwise about CHUNKS_PER_WORKER chunks per worker, within
+    [MIN_CHUNK_POINTS, MAX_CHUNK_POINTS], and a multiple of the workers in number."""
+    if workers <= 1 and total <= MAX_CHUNK_POINTS:
+        return total
+    if total < 2 * MIN_CHUNK_POINTS:
+        return total
+    per = min(CHUNKS_PER_WORKER, max(1, total // (workers * MIN_CHUNK_POINTS)))
+    n = workers * per
+    size = -(-total // n)
+    if size > MAX_CHUNK_POINTS:
+        n = workers * -(-total // (workers * MAX_CHUNK_POINTS))
+        size = -(-total // n)
+    return size
+
+
+def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
+               window: int | None = None) -> Iterator[tuple[int, Any]]:
+    """``(k, fn(k))`` for every chunk index in ``todo``, in the order they finish.
+
+    One worker runs in the calling thread.  More run on a thread pool with at most
+    ``window`` (default 2 × workers) chunks in flight, so that finished chunks wait for
+    the consumer in bounded number; an exception or interrupt cancels the rest.
+    """
+    todo = list(todo)
+    if workers <= 1:
+        for k in todo:
+            yield k, fn(k)
+        return
+    window = window or 2 * workers
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="sweep")
+    try:
+        pending: dict = {}
+        it = iter(todo)
+        for k in it:
+            pending[pool.submit(fn, k)] = k
+            if len(pending) >= window:
+                break
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in sorted(done, key=lambda f: pending[f]):
+                k = pending.pop(f)
+                yield k, f.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending[pool.submit(fn, nxt)] = nxt
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+__all__ = ["ChunkPlan", "plan_chunks", "default_chunk_points", "default_workers",
+           "run_blocks", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]

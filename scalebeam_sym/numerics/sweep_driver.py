@@ -1,0 +1,195 @@
+"""Run a sweep chunk by chunk into a sink: arrays in memory, or a Zarr store on disk.
+
+:func:`run_sweep` checks the whole grid first (the scene resolved on every chunk, no
+integral yet), so a bad value fails before any output exists; then one probe point tells
+the sink which variables to expect; then the chunks not already in the sink are
+evaluated by :func:`scalebeam_sym.numerics.sweep.evaluate_points` on threads or on Dask,
+and each finished chunk goes to the sink (from the calling thread only).
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Mapping, Protocol, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from ..scene import Scene
+from . import chunks as ch
+from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, resolve_block,
+                    sweep_notes, sweep_units)
+
+
+class Sink(Protocol):
+    """Where finished chunks go."""
+
+    def open(self, plan: ch.ChunkPlan, variables: Mapping[str, np.dtype]) -> set[int]:
+        """Prepare for the plan's chunks; returns the chunks already there (skip them)."""
+
+    def put(self, k: int, block: tuple[slice, ...], results: Mapping[str, np.ndarray],
+            summary: dict) -> None:
+        """Store chunk ``k``."""
+
+    def summaries(self) -> list[dict]:
+        """The summaries of every stored chunk (including those found by ``open``)."""
+
+
+def available_memory() -> int:
+    """Bytes of memory available to this process (MemAvailable; physical otherwise)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 1 << 62
+
+
+class MemorySink:
+    """Whole result arrays in memory (the Python API's :class:`SweepResult`).
+
+    ``text_bytes_per_value`` is what the caller will spend per value afterwards (text
+    for CSV or JSON), so that the refusal to start is honest about it; ``memory``
+    overrides the available memory (tests).
+    """
+
+    def __init__(self, text_bytes_per_value: float = 0.0, memory: int | None = None):
+        self.text = text_bytes_per_value
+        self.memory = memory
+        self.arrays: dict[str, np.ndarray] = {}
+        self._summaries: list[dict] = []
+
+    def open(self, plan, variables):
+        points = math.prod(plan.shape)
+        per_point = sum(np.dtype(d).itemsize for d in variables.values()) + self.text * (
+            len(variables) + len(plan.shape))
+        need, have = points * per_point, (self.memory if self.memory is not None
+                                          else available_memory())
+        if need > 0.8 * have:
+            raise InputError(
+                f"the sweep's {points} points need about {need / 2**30:.3g} GiB in memory, "
+                f"more than the {have / 2**30:.3g} GiB available: write it chunk by chunk "
+                f"with --out DIR --format zarr")
+        self.arrays = {k: np.empty(plan.shape, d) for k, d in variables.items()}
+        return set()
+
+    def put(self, k, block, results, summary):
+        for name, a in results.items():
+            self.arrays[name][block] = a
+        self._summaries.append(summary)
+
+    def summaries(self):
+        return self._summaries
+
+
+def merge_stats(parts: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Sum the integer stats of the chunks; keep a text stat when every chunk agrees."""
+    out: dict[str, Any] = {}
+    for p in parts:
+        for k, v in p.items():
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                if out.get(k, v) == v:
+                    out[k] = v
+                else:
+                    out[k] = "varies by chunk"
+            else:
+                out[k] = int(out.get(k, 0)) + int(v)
+    return out
+
+
+def _ranges(results: Mapping[str, np.ndarray]) -> dict[str, list]:
+    out = {}
+    for k, a in results.items():
+        f = np.asarray(a, float)
+        fin = f[np.isfinite(f)]
+        out[k] = [float(fin.min()), float(fin.max())] if fin.size else None
+    return out
+
+
+def merge_ranges(parts: Sequence[Mapping[str, Any]]) -> dict[str, list | None]:
+    out: dict[str, list | None] = {}
+    for p in parts:
+        for k, r in p.items():
+            if r is None:
+                out.setdefault(k, None)
+            elif out.get(k) is None:
+                out[k] = list(r)
+            else:
+                out[k] = [min(out[k][0], r[0]), max(out[k][1], r[1])]
+    return out
+
+
+def _evaluate_chunk(scene: Scene, axes: Sequence[Axis], block, backend: str):
+    """(results, summary) of one chunk: what a worker computes and ships back."""
+    results, stats = evaluate_points(scene, axes, block, backend)
+    return results, {"stats": stats, "ranges": _ranges(results)}
+
+
+def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACKEND,
+              workers: int | None = None, chunk_points: int | None = None,
+              dask: str | None = None, progress: Any = None, sink: Sink | None = None,
+              plan: ch.ChunkPlan | None = None) -> SweepResult:
+    """Evaluate the grid of ``axes`` chunk by chunk into ``sink`` (default: memory).
+
+    ``progress``: None, or a factory ``(total, label, unit) -> Progress``.  The returned
+    :class:`SweepResult` holds the arrays when the sink is in memory and none otherwise;
+    its ``stats`` and ``ranges`` cover the whole grid either way.
+    """
+    from ..backends import get_backend
+
+    shape = tuple(len(a.values) for a in axes)
+    total = math.prod(shape)
+    if workers is None:
+        workers = 2 if dask else ch.default_workers()
+    if workers < 1:
+        raise InputError(f"--workers = {workers} is out of range: valid range >= 1")
+    if chunk_points is not None and chunk_points < 1:
+        raise InputError(f"--chunk = {chunk_points} is out of range: valid range >= 1")
+    plan = plan or ch.plan_chunks(shape, chunk_points or ch.default_chunk_points(total, workers))
+    # the whole grid is checked before anything is computed or written
+    for k in range(len(plan)):
+        resolve_block(scene, axes, plan.block(k))
+    get_backend(backend)  # compile (once) here, not in every worker at once
+    probe, _ = evaluate_points(scene, axes, tuple(slice(0, 1) for _ in shape), backend)
+    sink = sink if sink is not None else MemorySink()
+    have = sink.open(plan, {k: v.dtype for k, v in probe.items()})
+    todo = [k for k in range(len(plan)) if k not in have]
+    bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if progress else None
+    try:
+        if dask:
+            from .dask_pool import run_blocks_dask
+
+            done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers)
+        else:
+            done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend),
+                                 todo, workers)
+        for k, (results, summary) in done:
+            sink.put(k, plan.block(k), results, summary)
+            if bar:
+                bar.update(plan.points(k))
+    finally:
+        if bar:
+            bar.close()
+    summaries = sink.summaries()
+    stats = merge_stats([s["stats"] for s in summaries])
+    stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
+                 computed_chunks=len(todo), workers=workers)
+    return SweepResult(scene.name, scene.load, list(scene.effects),
+                       {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
+                       sweep_notes(stats, scene.rtol), tuple(a.name for a in axes if a.log),
+                       ranges=merge_ranges([s["ranges"] for s in summaries]),
+                       units=sweep_units(axes, list(probe)), scene_values=scene_values(scene))
+
+
+def scene_values(scene: Scene) -> dict[str, Any]:
+    """The scene as given (dotted key → value), for a result's attributes."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in scene.user.items()}
+
+
+__all__ = ["run_sweep", "MemorySink", "Sink", "merge_stats", "merge_ranges",
+           "available_memory"]
