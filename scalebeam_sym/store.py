@@ -167,8 +167,8 @@ class ZarrSink:
         self._arrays: dict[str, Any] = {}
         self._summaries: dict[int, dict] = {}
 
-    def open(self, plan, variables) -> set[int]:
-        want = _describe(self.scene, self.axes, self.backend, plan.chunk_shape, variables)
+    def start(self, plan) -> set[int]:
+        self.plan = plan
         have = _read_description(self.path)
         if have is not None and not self.resume:
             raise InputError(f"{str(self.path)!r} exists: add --resume to finish that sweep, "
@@ -177,15 +177,10 @@ class ZarrSink:
             if self.path.exists():
                 raise InputError(f"{str(self.path)!r} exists and is not a sweep store")
             shutil.rmtree(self.done_dir, ignore_errors=True)  # markers of a removed store
-            self._create(plan, variables, want)
-        else:
-            diff = [k for k in want if want[k] != have.get(k)]
-            if diff:
-                raise InputError(f"--resume: {str(self.path)!r} holds another sweep (its "
-                                 f"{diff[0]} differs); remove it or write to another --out")
-        group = self.zarr.open_group(str(self.path), mode="r+")
-        self._arrays = {k: group[k] for k in variables}
-        self.done_dir.mkdir(parents=True, exist_ok=True)
+            return set()
+        self.variables = {k: np.dtype(v) for k, v in have.get("variables", {}).items()}
+        self._check(have, _describe(self.scene, self.axes, self.backend, plan.chunk_shape,
+                                    self.variables))
         for f in self.done_dir.glob("*.json"):
             try:
                 k = int(f.stem)
@@ -193,6 +188,23 @@ class ZarrSink:
             except (ValueError, OSError):
                 continue  # an unreadable marker: the chunk is computed again
         return {k for k in self._summaries if 0 <= k < len(plan)}
+
+    def _check(self, have: dict, want: dict) -> None:
+        diff = [k for k in want if want[k] != have.get(k)]
+        if diff:
+            raise InputError(f"--resume: {str(self.path)!r} holds another sweep (its "
+                             f"{diff[0]} differs); remove it or write to another --out")
+
+    def prepare(self, variables) -> None:
+        want = _describe(self.scene, self.axes, self.backend, self.plan.chunk_shape, variables)
+        have = _read_description(self.path)
+        if have is None:
+            self._create(self.plan, variables, want)
+        else:
+            self._check(have, want)
+        group = self.zarr.open_group(str(self.path), mode="r+")
+        self._arrays = {k: group[k] for k in variables}
+        self.done_dir.mkdir(parents=True, exist_ok=True)
 
     def _create(self, plan, variables, description) -> None:
         from .numerics.sweep import sweep_units

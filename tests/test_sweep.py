@@ -60,7 +60,8 @@ def test_newtonian_map_integrates_one_geometry_in_few_calls(monkeypatch):
         return orig(psi, *args)
 
     monkeypatch.setattr(be, "Mbar_fluid_newtonian", spy)
-    res = sweep(None, ["alpha_L=1e-3:1e-1:200:log", "delta_L=2e-5:2e-2:200:log"])
+    res = sweep(None, ["alpha_L=1e-3:1e-1:200:log", "delta_L=2e-5:2e-2:200:log"],
+                backend="numpy")
     assert res.results["RED"].shape == (200, 200)
     assert res.stats["distinct_geometries"] == 1
     assert len(calls) == res.stats["integrand_calls"] <= 5
@@ -84,7 +85,7 @@ def test_vectorized_carreau_sweep_calls_integrand_per_round_not_per_point(monkey
 
     monkeypatch.setattr(be, "Mbar_fluid_carreau", spy)
     res = sweep({"fluid": {"model": "carreau", "m": 1.0}},
-                ["delta_L=2e-5:2e-2:30:log", "m=0.75:1.25:3"])
+                ["delta_L=2e-5:2e-2:30:log", "m=0.75:1.25:3"], backend="numpy")
     assert res.stats["distinct_points"] == 90
     assert len(calls) == res.stats["integrand_calls"] < 30  # rounds, not points
     assert res.results["converged"].all()
@@ -133,5 +134,5 @@ def test_sweep_never_evaluates_uncalled_effects(monkeypatch):
 
     for name in ("Mbar_fluid_carreau", "viscosity_ratio_carreau", "Mbar_total_carreau"):
         monkeypatch.setattr(be, name, boom)
-    sweep(None, ["delta_L=1e-4:1e-2:3:log"])
-    sweep({"load": {"kind": "sine", "omega_ratio": 1.0}}, ["eta=3:5:2"])
+    sweep(None, ["delta_L=1e-4:1e-2:3:log"], backend="numpy")
+    sweep({"load": {"kind": "sine", "omega_ratio": 1.0}}, ["eta=3:5:2"], backend="numpy")

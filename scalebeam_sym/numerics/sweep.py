@@ -159,6 +159,9 @@ def prepare(scene: Scene | str | Mapping | None,
         axes = [parse_vary(s, scene) for s in vary]
     if not axes:
         raise SceneError("a sweep needs at least one --vary KEY=START:STOP:N[:log]")
+    empty = next((a for a in axes if a.values.size == 0), None)
+    if empty is not None:
+        raise SceneError(f"--vary {empty.name}: N = 0 values: valid range N >= 1")
     names = [a.key for a in axes]
     if len(set(names)) != len(names):
         raise SceneError(f"--vary: a key is given twice ({names})")

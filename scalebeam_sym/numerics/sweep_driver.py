@@ -24,15 +24,22 @@ from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, resolve
 class Sink(Protocol):
     """Where finished chunks go."""
 
-    def open(self, plan: ch.ChunkPlan, variables: Mapping[str, np.dtype]) -> set[int]:
+    def start(self, plan: ch.ChunkPlan) -> set[int]:
         """Prepare for the plan's chunks; returns the chunks already there (skip them)."""
+
+    def prepare(self, variables: Mapping[str, np.dtype]) -> None:
+        """Make room for these variables (called once, before the first ``put``)."""
 
     def put(self, k: int, block: tuple[slice, ...], results: Mapping[str, np.ndarray],
             summary: dict) -> None:
         """Store chunk ``k``."""
 
     def summaries(self) -> list[dict]:
-        """The summaries of every stored chunk (including those found by ``open``)."""
+        """The summaries of every stored chunk (including those found by ``start``)."""
+
+
+#: grids above this many points learn their variables before the first chunk
+PROBE_ABOVE = 1_000_000
 
 
 def available_memory() -> int:
@@ -64,10 +71,14 @@ class MemorySink:
         self.arrays: dict[str, np.ndarray] = {}
         self._summaries: list[dict] = []
 
-    def open(self, plan, variables):
-        points = math.prod(plan.shape)
+    def start(self, plan):
+        self.plan = plan
+        return set()
+
+    def prepare(self, variables):
+        points = math.prod(self.plan.shape)
         per_point = sum(np.dtype(d).itemsize for d in variables.values()) + self.text * (
-            len(variables) + len(plan.shape))
+            len(variables) + len(self.plan.shape))
         need, have = points * per_point, (self.memory if self.memory is not None
                                           else available_memory())
         if need > 0.8 * have:
@@ -75,8 +86,7 @@ class MemorySink:
                 f"the sweep's {points} points need about {need / 2**30:.3g} GiB in memory, "
                 f"more than the {have / 2**30:.3g} GiB available: write it chunk by chunk "
                 f"with --out DIR --format zarr")
-        self.arrays = {k: np.empty(plan.shape, d) for k, d in variables.items()}
-        return set()
+        self.arrays = {k: np.empty(self.plan.shape, d) for k, d in variables.items()}
 
     def put(self, k, block, results, summary):
         for name, a in results.items():
@@ -155,11 +165,18 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     for k in range(len(plan)):
         resolve_block(scene, axes, plan.block(k))
     get_backend(backend)  # compile (once) here, not in every worker at once
-    probe, _ = evaluate_points(scene, axes, tuple(slice(0, 1) for _ in shape), backend)
     sink = sink if sink is not None else MemorySink()
-    have = sink.open(plan, {k: v.dtype for k, v in probe.items()})
+    have = sink.start(plan)
     todo = [k for k in range(len(plan)) if k not in have]
-    bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if progress else None
+    variables = None
+    if total > PROBE_ABOVE:
+        # a big grid learns its variables from an empty block (no integral), so that a
+        # sink that cannot hold them refuses before any work
+        probe, _ = evaluate_points(scene, axes, tuple(slice(0, 0) for _ in shape), backend)
+        variables = {k: v.dtype for k, v in probe.items()}
+        sink.prepare(variables)
+    bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if (
+        progress and todo) else None
     try:
         if dask:
             from .dask_pool import run_blocks_dask
@@ -169,6 +186,9 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
             done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend),
                                  todo, workers)
         for k, (results, summary) in done:
+            if variables is None:
+                variables = {n: v.dtype for n, v in results.items()}
+                sink.prepare(variables)
             sink.put(k, plan.block(k), results, summary)
             if bar:
                 bar.update(plan.points(k))
@@ -176,6 +196,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         if bar:
             bar.close()
     summaries = sink.summaries()
+    if variables is None:  # nothing left to compute (a finished store resumed)
+        variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
                  computed_chunks=len(todo), workers=workers)
@@ -183,7 +205,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol), tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
-                       units=sweep_units(axes, list(probe)), scene_values=scene_values(scene))
+                       units=sweep_units(axes, list(variables or ())),
+                       scene_values=scene_values(scene))
 
 
 def scene_values(scene: Scene) -> dict[str, Any]:

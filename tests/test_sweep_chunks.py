@@ -1,0 +1,223 @@
+"""Chunked sweeps: the chunk plan, identical results for any chunking and any number of
+threads, merged stats, refusals, and the progress printer."""
+import io
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+
+from scalebeam_sym.cli import main
+from scalebeam_sym.errors import InputError
+from scalebeam_sym.numerics import chunks as ch
+from scalebeam_sym.numerics.sweep import evaluate_points, prepare, sweep
+from scalebeam_sym.numerics.sweep_driver import MemorySink, merge_stats, run_sweep
+from scalebeam_sym.progress import BarProgress, LineProgress, Progress, make_progress
+from scalebeam_sym.scene import SceneError
+
+#: scenes covering both loads, both fluids, the separable Newtonian path, never-engaged
+#: points (θ0 up to 70°) and more than 16 distinct geometries in a chunk (vectorized roots)
+CASES = {
+    "carreau_theta0_psidot": ({"fluid": {"model": "carreau", "m": 1.25}},
+                              ["theta0_deg=0:70:13", "psidot=0.1:10:11:log"]),
+    "newtonian_eta_delta": (None, ["eta=3:8:19", "delta_L=1e-4:1e-2:7:log"]),
+    "sine_carreau": ({"load": {"kind": "sine", "omega_ratio": 1.0},
+                      "fluid": {"model": "carreau", "m": 0.75}},
+                     ["omega_ratio=0.3:3:5", "theta0_deg=0:40:4"]),
+    "sine_newtonian_3d": ({"load": {"kind": "sine", "omega_ratio": 1.0}},
+                          ["eta=3:8:4", "theta0_deg=0:40:3", "alpha_L=0.005:0.02:3"]),
+}
+
+
+def test_plan_tiles_the_grid_with_contiguous_chunks():
+    for shape, cp in [((7,), 3), ((4, 5), 7), ((3, 4, 5), 12), ((3, 4, 5), 1),
+                      ((2, 3), 100), ((5, 4, 3), 25)]:
+        plan = ch.plan_chunks(shape, cp)
+        assert plan.chunk_points <= max(cp, 1)
+        seen = np.zeros(shape, int)
+        starts = []
+        for k in range(len(plan)):
+            b = plan.block(k)
+            seen[b] += 1
+            idx = np.ravel_multi_index(np.meshgrid(*(np.arange(s.start, s.stop) for s in b),
+                                                   indexing="ij"), shape).ravel()
+            # a chunk is a contiguous range of the C-order grid, and chunks come in order
+            np.testing.assert_array_equal(idx, np.arange(idx[0], idx[0] + idx.size))
+            starts.append((idx[0], idx.size))
+            assert plan.points(k) == idx.size
+        assert (seen == 1).all(), (shape, cp)
+        assert [s for s, _ in starts] == list(itertools.accumulate(
+            [0] + [n for _, n in starts[:-1]]))
+    with pytest.raises(IndexError):
+        ch.plan_chunks((3,), 1).block(3)
+
+
+def test_default_chunk_size():
+    # a grid too small to split is one chunk; a big one gets a multiple of the workers
+    assert ch.default_chunk_points(40_000, 2) == 40_000
+    assert ch.default_chunk_points(10, 1) == 10
+    for total, w in [(160_000, 2), (10**6, 2), (10**7, 2), (10**6, 3)]:
+        size = ch.default_chunk_points(total, w)
+        n = -(-total // size)
+        assert ch.MIN_CHUNK_POINTS <= size <= ch.MAX_CHUNK_POINTS
+        assert n % w == 0 or n * size - total >= size - w, (total, w, size)
+
+
+def _same(a, b):
+    assert a.results.keys() == b.results.keys()
+    for k in a.results:
+        # bit for bit: the same bytes (NaN where NaN)
+        assert a.results[k].dtype == b.results[k].dtype
+        assert a.results[k].tobytes() == b.results[k].tobytes(), k
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_results_are_identical_for_any_chunking_and_workers(case, backend):
+    scene, vary = CASES[case]
+    one = sweep(scene, vary, backend=backend.name, workers=1, chunk_points=10**9)
+    assert one.stats["chunks"] == 1
+    total = one.stats["points"]
+    for cp, w in [(1, 1), (7, 2), (total // 3 + 1, 3), (total - 1, 2)]:
+        res = sweep(scene, vary, backend=backend.name, workers=w, chunk_points=cp)
+        assert res.stats["chunks"] == len(ch.plan_chunks(res.shape, cp)) > 1
+        _same(one, res)
+        assert res.notes == one.notes
+        assert res.stats["points"] == total
+
+
+def test_chunks_evaluated_in_any_order_assemble_the_same_grid():
+    scene, vary = CASES["carreau_theta0_psidot"]
+    s, axes = prepare(*CASES["carreau_theta0_psidot"])
+    whole, _ = evaluate_points(s, axes, tuple(slice(None) for _ in axes), "c")
+    plan = ch.plan_chunks(tuple(len(a.values) for a in axes), 17)
+    out = {k: np.full(plan.shape, np.nan) for k in whole}
+    for k in reversed(range(len(plan))):
+        part, _ = evaluate_points(s, axes, plan.block(k), "c")
+        for n, v in part.items():
+            out[n][plan.block(k)] = v
+    for n in whole:
+        assert np.asarray(out[n], whole[n].dtype).tobytes() == whole[n].tobytes()
+
+
+def test_stats_add_up_over_chunks():
+    res = sweep(*CASES["newtonian_eta_delta"], workers=2, chunk_points=7 * 3)
+    assert res.stats["chunks"] == 7 and res.stats["computed_chunks"] == 7
+    # one geometry integral per distinct η in each chunk: 19 η over 7 chunks
+    assert res.stats["distinct_geometries"] == 19
+    assert res.stats["chunk_shape"] == [3, 7]
+    assert merge_stats([{"a": 1, "s": "x"}, {"a": 2, "s": "x"}]) == {"a": 3, "s": "x"}
+    assert merge_stats([{"s": "x"}, {"s": "y"}]) == {"s": "varies by chunk"}
+
+
+def test_never_engaged_notes_survive_chunking():
+    res = sweep(None, ["theta0_deg=0:80:5"], chunk_points=1)
+    assert res.stats["never_engaged"] == 2
+    assert any("never engage" in n for n in res.notes)
+
+
+def test_refusals():
+    with pytest.raises(SceneError, match="N = 0"):
+        sweep(None, {"delta_L": []})
+    with pytest.raises(SceneError, match="did you mean"):
+        sweep(None, ["dleta_L=1e-4:1e-3:3"])
+    with pytest.raises(SceneError, match="out of range"):
+        sweep(None, ["delta_L=1e-4:1e-3:0"])
+    with pytest.raises(InputError, match="workers"):
+        sweep(None, ["delta_L=1e-4:1e-3:3"], workers=0)
+    s, axes = prepare(None, ["delta_L=1e-4:1e-3:30", "eta=3:5:40"])
+    with pytest.raises(InputError, match="--format zarr"):
+        run_sweep(s, axes, sink=MemorySink(memory=10_000), workers=1)
+
+
+def test_a_bad_value_anywhere_fails_before_any_chunk_is_computed(monkeypatch):
+    import scalebeam_sym.numerics.sweep_driver as drv
+
+    calls = []
+    monkeypatch.setattr(drv, "_evaluate_chunk", lambda *a: calls.append(a))
+    # psi_end above psi_lock only for the last η values: found by resolving every chunk
+    with pytest.raises(SceneError, match="psi_lock"):
+        sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, ["eta=3:8:60"], chunk_points=5)
+    assert calls == []
+
+
+def test_cli_refusals(capsys, tmp_path):
+    assert main(["sweep", "--vary", "delta_L=1e-4:1e-2:400:log", "--vary", "eta=3:5:400",
+                 "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out" in err and "too many" in err
+    assert main(["sweep", "--vary", "delta_L=1e-4:1e-2:0:log"]) == 2
+    assert "N = 0" in capsys.readouterr().err
+    assert main(["sweep", "--vary", "nokey=1:2:3"]) == 2
+    assert "nokey" in capsys.readouterr().err
+    assert main(["sweep", "--vary", "eta=3:4:2", "--format", "zarr"]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert main(["sweep", "--vary", "eta=3:4:2", "--out", str(tmp_path), "--resume"]) == 2
+    assert "zarr" in capsys.readouterr().err
+    assert main(["sweep", "--vary", "eta=3:4:2", "--workers", "0"]) == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_workers_and_chunks_print_the_same_json(capsys):
+    outs = []
+    for extra in ([], ["--workers", "1", "--chunk", "3"], ["--workers", "2", "--chunk", "5"]):
+        assert main(["sweep", "--vary", "eta=3:7:5", "--vary", "delta_L=1e-4:1e-2:4:log",
+                     "--json", "--quiet", *extra]) == 0
+        cap = capsys.readouterr()
+        assert cap.err == ""
+        d = json.loads(cap.out)
+        outs.append(json.dumps([d["axes"], d["results"], d["notes"]]))
+    assert outs[0] == outs[1] == outs[2]
+
+
+class _Clock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_line_progress_prints_a_few_lines_with_rate_and_time_left():
+    clock, buf = _Clock(), io.StringIO()
+    p = LineProgress(1000, "sweep", "points", stream=buf, clock=clock)
+    for _ in range(100):
+        clock.t += 1.0
+        p.update(10)
+    p.close()
+    lines = buf.getvalue().splitlines()
+    assert 5 <= len(lines) <= 12
+    assert lines[-1].startswith("[sweep] 1k/1k points (100%)")
+    assert "10 points/s" in lines[0] and "left" in lines[0]
+    # half way at 10 points/s: 50 s left
+    p2 = Progress(1000, "x", clock=clock)
+    clock.t = 0.0
+    p2._t0 = 0.0
+    clock.t = 50.0
+    p2.update(500)
+    assert p2.rate == 10.0 and p2.remaining == 50.0
+
+
+def test_bar_progress_redraws_in_place():
+    clock, buf = _Clock(), io.StringIO()
+    p = BarProgress(4, "sweep", stream=buf, clock=clock)
+    for _ in range(4):
+        clock.t += 1.0
+        p.update(1)
+    p.close()
+    out = buf.getvalue()
+    assert out.count("\r") >= 2 and out.endswith("\n") and "[####" in out
+
+
+def test_quiet_and_non_terminal_streams():
+    buf = io.StringIO()
+    assert type(make_progress(10, "x", quiet=True)) is Progress
+    p = make_progress(10, "x", stream=buf)
+    assert isinstance(p, LineProgress)
+    p.update(10)
+    p.close()
+    assert "x" in buf.getvalue() and "\r" not in buf.getvalue()
+    q = make_progress(10, "x", quiet=True)
+    q.update(5)
+    q.close()
+    assert q.done == 5 and math.isfinite(q.rate)
