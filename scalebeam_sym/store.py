@@ -167,6 +167,10 @@ class ZarrSink:
         self._arrays: dict[str, Any] = {}
         self._summaries: dict[int, dict] = {}
 
+    def stored_chunk_shape(self) -> tuple[int, ...] | None:
+        """The chunk shape of the store being resumed (None for a new store)."""
+        return stored_chunk_shape(self.path) if self.resume else None
+
     def start(self, plan) -> set[int]:
         self.plan = plan
         have = _read_description(self.path)

@@ -71,7 +71,6 @@ def run(args) -> int:
     import sys
 
     from ..io import atomic_write_many
-    from ..numerics.chunks import ChunkPlan
     from ..numerics.sweep import prepare
     from ..numerics.sweep_driver import MemorySink, run_sweep
     from ..progress import make_progress
@@ -96,12 +95,8 @@ def run(args) -> int:
                   dask=args.dask, progress=progress)
     if args.format == "zarr":
         path = store.out_path(out_dir, scene.name, "zarr")
-        plan = None
-        if args.resume:
-            cs = store.stored_chunk_shape(path)
-            plan = ChunkPlan(shape, cs) if cs and len(cs) == len(shape) else None
         sink = store.ZarrSink(path, scene, axes, args.backend, resume=args.resume)
-        res = run_sweep(scene, axes, sink=sink, plan=plan, **common)
+        res = run_sweep(scene, axes, sink=sink, **common)
         summary = {"scene": res.scene, "load": res.load, "effects": res.effects,
                    "shape": list(res.shape), "store": str(path), "stats": res.stats,
                    "ranges": res.ranges, "notes": res.notes}

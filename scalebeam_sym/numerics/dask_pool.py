@@ -10,6 +10,7 @@ points × the result variables × 8 bytes, plus a small summary).
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import uuid
 from typing import Iterator, Sequence
@@ -71,7 +72,7 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
             futures[f.key] = k
             return f
 
-        first = [submit(k) for k, _ in zip(it, range(window))]
+        first = [submit(k) for k in itertools.islice(it, window)]
         done = distributed.as_completed(first)
         for f in done:
             k = futures.pop(f.key)

@@ -160,6 +160,9 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         raise InputError(f"--workers = {workers} is out of range: valid range >= 1")
     if chunk_points is not None and chunk_points < 1:
         raise InputError(f"--chunk = {chunk_points} is out of range: valid range >= 1")
+    stored = getattr(sink, "stored_chunk_shape", lambda: None)()
+    if plan is None and stored is not None and len(stored) == len(shape):
+        plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
     plan = plan or ch.plan_chunks(shape, chunk_points or ch.default_chunk_points(total, workers))
     # the whole grid is checked before anything is computed or written
     for k in range(len(plan)):
@@ -185,13 +188,17 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         else:
             done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend),
                                  todo, workers)
+        finished = set()
         for k, (results, summary) in done:
+            finished.add(k)
             if variables is None:
                 variables = {n: v.dtype for n, v in results.items()}
                 sink.prepare(variables)
             sink.put(k, plan.block(k), results, summary)
             if bar:
                 bar.update(plan.points(k))
+        if finished != set(todo):  # an executor that lost a chunk must not pass silently
+            raise RuntimeError(f"sweep chunks never finished: {sorted(set(todo) - finished)}")
     finally:
         if bar:
             bar.close()

@@ -1,0 +1,44 @@
+"""Sweeps on a real Dask LocalCluster with two worker processes: the same chunks give
+the same results bit for bit as the thread pool."""
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from scalebeam_sym.numerics.sweep import sweep  # noqa: E402
+
+SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
+VARY = ["theta0_deg=0:60:9", "psidot=0.1:10:8:log"]
+
+
+def test_local_cluster_matches_threads_bit_for_bit():
+    threads = sweep(SCENE, VARY, workers=2, chunk_points=8)
+    on_dask = sweep(SCENE, VARY, workers=2, chunk_points=8, dask="local")
+    assert on_dask.stats["chunks"] == threads.stats["chunks"] == 9
+    assert on_dask.results.keys() == threads.results.keys()
+    for k, v in threads.results.items():
+        assert on_dask.results[k].tobytes() == v.tobytes(), k
+    assert on_dask.notes == threads.notes
+
+
+def test_dask_runs_in_other_processes(monkeypatch):
+    """The chunks really run in the workers: a patch in this process does not reach them."""
+    import scalebeam_sym.numerics.sweep as sw
+
+    def boom(*a, **kw):
+        raise AssertionError("evaluated in the calling process")
+
+    ref = sweep(SCENE, VARY[:1], workers=1)
+    monkeypatch.setattr(sw, "evaluate_points", boom)
+    res = sweep(SCENE, VARY[:1], workers=2, chunk_points=3, dask="local")
+    assert res.results["RED"].tobytes() == ref.results["RED"].tobytes()
+
+
+def test_unreachable_scheduler_is_one_line(capsys, monkeypatch):
+    import scalebeam_sym.numerics.dask_pool as dp
+
+    monkeypatch.setattr(dp, "CONNECT_TIMEOUT", 2)
+    from scalebeam_sym.cli import main
+
+    assert main(["sweep", "--vary", "eta=3:4:2", "--dask", "tcp://127.0.0.1:9", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--dask" in err
