@@ -99,6 +99,7 @@ class LineProgress(Progress):
         self._step = self._next
         self._min_interval = min_interval
         self._last = -math.inf
+        self._shown = -1
         self._closed = False
 
     def _show(self, final: bool) -> None:
@@ -107,11 +108,13 @@ class LineProgress(Progress):
         now = self._clock()
         if final:
             self._closed = True
+            if self._shown == self.done:
+                return  # the last line said it already
         elif self.done < self._next or now - self._last < self._min_interval:
             return
         while self._next <= self.done:
             self._next += self._step or math.inf
-        self._last = now
+        self._last, self._shown = now, self.done
         print(f"[{self.label}] {self.text().split(': ', 1)[1]}", file=self.stream, flush=True)
 
 

@@ -18,7 +18,8 @@ from scalebeam_sym.cli import main
 TINY = runner.Config(quick=True, sweep_points=4, ref_points=2, repeats=1, eval_points=500,
                      eval_ref_points=4, evalf_points=1, map_side=3, map_pointwise=2,
                      gl_orders=(8,), uniform_points=(11,), big_sweep=0, derive=False,
-                     cases=("ramp", "sine_cycle"))
+                     cases=("ramp", "sine_cycle"), sweep_side=4, scaling_side=6,
+                     dask_points=0, zarr_points=0)
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,7 @@ def results():
 
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
-    assert groups == {"integration", "map", "evaluators", "derivatives"}
+    assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),

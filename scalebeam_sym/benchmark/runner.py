@@ -49,6 +49,12 @@ class Config:
     derive: bool = True
     #: integration cases to run (None: all)
     cases: tuple[str, ...] | None = None
+    #: whole sweeps (benchmark/sweeps.py): the (θ0, ψ̇) map's side, the scaling map's
+    #: side, the Dask and Zarr sweeps' points (0: not run)
+    sweep_side: int = 200
+    scaling_side: int = 400
+    dask_points: int = 1_000_000
+    zarr_points: int = 10_000_000
 
     @staticmethod
     def make(quick: bool) -> "Config":
@@ -57,7 +63,7 @@ class Config:
         return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
-                      big_sweep=0)
+                      big_sweep=0, dask_points=0, zarr_points=0)
 
 
 def progress(msg: str) -> None:
@@ -455,8 +461,15 @@ def _run_integration_and_sizes(res: Results) -> None:
     run_sweep_sizes(res)
 
 
+def _run_sweeps(res: Results) -> None:
+    from .sweeps import run_sweeps
+
+    run_sweeps(res)
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
-            "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs}
+            "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
+            "sweeps": _run_sweeps}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:

@@ -20,7 +20,7 @@ def add_parser(sub, name):
                    help="directory for bench.json, bench.md and bench.png")
     p.add_argument("--sections", default=None,
                    help="comma-separated subset of: integration, map, evaluators, "
-                        "derivatives, costs (default: all)")
+                        "derivatives, costs, sweeps (default: all)")
     p.add_argument("--no-plot", action="store_true", help="do not write bench.png")
     return p
 

@@ -1,0 +1,263 @@
+"""Benchmark rows of whole sweeps: against the published method, from Python and from the
+CLI, thread scaling and chunk size, Dask against threads, and a big sweep to Zarr.
+
+Every speed is a ratio between rows of the same run; errors are against 50-digit
+references at a few grid points.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from . import methods as M
+from . import reference as R
+
+#: the (θ0, ψ̇) Carreau sweep of the issue, on the built-in Carreau ramp scene
+SCENE = "ramp_carreau"
+PUBLISHED_SAMPLE = 30
+
+
+def _vary(n0: int, n1: int) -> list[str]:
+    return [f"theta0_deg=0:50:{n0}", f"psidot=0.1:10:{n1}:log"]
+
+
+def _reference_points(scene, axes, pts) -> np.ndarray:
+    """50-digit RED at the grid points ``pts`` (index tuples)."""
+    from ..numerics.sweep import resolve_block
+
+    out = []
+    for p in pts:
+        v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
+        f = lambda k: float(np.ravel(v[k])[0])  # noqa: E731
+        fl = R.Fluid(f("tau_f"), f("tau_c"), f("mu_ratio"), f("m"))
+        out.append(float(R.ramp_RED(f("eta"), f("theta0"), f("psi_end"), f("psidot"),
+                                    f("K_s"), fl)[0]))
+    return np.array(out)
+
+
+def _published_loop(scene, axes, flat) -> tuple:
+    """The published method (trapezoid on 100 points from ψ = 0, H(0) = ½) on the grid
+    points ``flat``, one point at a time as a port of the scripts would run a map: returns
+    a callable for the timing (the groups are resolved once, outside it)."""
+    shape = tuple(len(a.values) for a in axes)
+    idx = np.unravel_index(np.asarray(flat), shape)
+    v = scene.resolve({a.key: a.values[i] for a, i in zip(axes, idx)})
+    g = {k: np.broadcast_to(np.asarray(v[k], float), np.shape(flat)) for k in
+         ("eta", "theta0", "K_s", "tau_f", "tau_c", "mu_ratio", "m", "psi_end", "psidot")}
+
+    def loop() -> np.ndarray:
+        out = np.empty(len(flat))
+        for j in range(len(flat)):
+            case = M.IntegrationCase(
+                "point", "ramp", "RED", eta=float(g["eta"][j]), theta0=float(g["theta0"][j]),
+                K_s=float(g["K_s"][j]), tau_f=g["tau_f"][j:j + 1], tau_c=g["tau_c"][j:j + 1],
+                mu_ratio=g["mu_ratio"][j:j + 1], m=g["m"][j:j + 1],
+                psi_end=float(g["psi_end"][j]), psidot=float(g["psidot"][j]))
+            out[j] = M.published(case)[0]
+        return out
+    return loop
+
+
+def _threads_control(Row, best_time, res) -> None:
+    """The machine's own parallelism: one GIL-free C evaluator call per thread, on 2
+    threads against 1.  Near 1 means the second core was busy (the machine is shared),
+    and then no thread or process ratio of this run can exceed it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..backends import get_backend
+
+    be = get_backend("c")
+    psi = np.linspace(1e-3, 0.19, 1_000_000)
+    work = lambda: be.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)  # noqa: E731
+    with ThreadPoolExecutor(2) as pool:
+        t1, _ = best_time(lambda: [work(), work()], res.config.repeats)
+        t2, _ = best_time(lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]],
+                          res.config.repeats)
+    res.ratios["machine_control_two_C_calls_2_threads_vs_1"] = t1 / t2
+
+
+def _cli(args: list[str]) -> float:
+    """Wall time of one ``scalebeam`` subprocess (start-up included)."""
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
+                          capture_output=True, text=True)
+    dt = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"scalebeam {' '.join(args)} failed: {proc.stderr.strip()}")
+    return dt
+
+
+def run_sweeps(res) -> None:
+    """The sweep rows, ratios and facts (sizes from ``res.config``)."""
+    from ..numerics import chunks as ch
+    from ..numerics.sweep import prepare, sweep
+    from .runner import Row, _rel_err, best_time, progress
+
+    cfg = res.config
+    n = cfg.sweep_side
+    vary = _vary(n, n)
+    scene, axes = prepare(SCENE, vary)
+    # the corners first: every grid of this module shares them (same axis end points),
+    # so their references serve the larger sweeps too
+    pts = [(0, 0), (n - 1, n - 1), (n // 2, n // 3)]
+    progress(f"sweeps: references at {len(pts)} points of the {n}x{n} (theta0, psidot) map")
+    refs = _reference_points(scene, axes, pts)
+    case = f"carreau {n}x{n} (theta0, psidot)"
+    pick = lambda red: [red[p] for p in pts]  # noqa: E731
+
+    progress(f"sweeps: {n}x{n} from Python, default settings")
+    t_py, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    workers = out.stats["workers"]
+    row_py = res.add(Row("sweeps", case, "sweep() (C, threads)", f"workers {workers}",
+                         _rel_err(pick(out.results["RED"]), refs), t_py / n**2, n**2,
+                         note=f"chunks {out.stats['chunks']}"))
+    t1, out1 = best_time(lambda: sweep(scene, vary, workers=1), cfg.repeats)
+    res.add(Row("sweeps", case, "sweep() (C, threads)", "workers 1",
+                _rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
+
+    flat = np.linspace(0, n * n - 1, min(PUBLISHED_SAMPLE, n * n)).round().astype(int)
+    ref_flat = [int(np.ravel_multi_index(p, (n, n))) for p in pts]
+    progress(f"sweeps: published method, loop over {flat.size} points")
+    t_pub, _ = best_time(_published_loop(scene, axes, flat), cfg.repeats)
+    pub_ref = _published_loop(scene, axes, ref_flat)()
+    row_pub = res.add(Row("sweeps", case, "published trapezoid, loop per point", "N=100",
+                          _rel_err(pub_ref, refs), t_pub / flat.size, int(flat.size),
+                          note="timed on a sample of the grid"))
+    res.ratios[f"sweep_speedup_vs_published[{n}x{n}, python]"] = (
+        row_pub.time_per_result / row_py.time_per_result)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cli_vary = sum((["--vary", v] for v in vary), [])
+        for fmt in ("npz", "zarr"):
+            progress(f"sweeps: {n}x{n} through the CLI, --out --format {fmt}")
+            best = math.inf
+            for r in range(max(1, cfg.repeats // 2)):
+                out_dir = os.path.join(tmp, f"{fmt}{r}")
+                best = min(best, _cli(["sweep", SCENE, *cli_vary, "--out", out_dir,
+                                       "--format", fmt, "--quiet"]))
+            red = _read_red(os.path.join(out_dir, f"{SCENE}_sweep.{fmt}"), fmt)
+            row = res.add(Row("sweeps", case, f"scalebeam sweep --out --format {fmt}",
+                              "subprocess, start-up included",
+                              _rel_err(pick(red), refs), best / n**2, n**2))
+            res.ratios[f"sweep_speedup_vs_published[{n}x{n}, cli --format {fmt}]"] = (
+                row_pub.time_per_result / row.time_per_result)
+
+    corners = lambda red: _rel_err([red[(0,) * red.ndim], red[(-1,) * red.ndim]],  # noqa: E731
+                                   refs[:2])
+    _threads_control(Row, best_time, res)
+    _scaling(res, ch, sweep, Row, best_time, progress, corners)
+    if cfg.dask_points:
+        _dask(res, sweep, Row, best_time, progress, corners)
+    if cfg.zarr_points:
+        _zarr_big(res, Row, progress, corners)
+
+
+def _read_red(path: str, fmt: str) -> np.ndarray:
+    if fmt == "npz":
+        with np.load(path) as z:
+            return z["RED"]
+    import zarr
+
+    return zarr.open_group(path, mode="r")["RED"][...]
+
+
+def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
+    cfg = res.config
+    s = cfg.scaling_side
+    vary = _vary(s, s)
+    total = s * s
+    chosen = ch.default_chunk_points(total, 2)
+    sizes = sorted({chosen, *(c for c in (total // 32, total // 8, total // 4, total // 2)
+                              if c >= 1)})
+    progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}")
+    times = {}
+    for c in sizes:
+        for w in (1, 2):
+            t, out = best_time(lambda: sweep(SCENE, vary, workers=w, chunk_points=c),
+                               cfg.repeats)
+            times[w, c] = t
+            res.add(Row("sweeps", f"carreau {s}x{s} scaling", "sweep() (C, threads)",
+                        f"workers {w}, chunk {c}", corners(out.results["RED"]), t / total,
+                        total,
+                        note=f"{out.stats['chunks']} chunks"))
+    res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
+        times[1, chosen] / times[2, chosen])
+    for c in sizes:
+        res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
+    res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
+
+
+def _dask(res, sweep, Row, best_time, progress, corners) -> None:
+    from ..numerics.dask_pool import connect
+
+    cfg = res.config
+    side = int(round(math.sqrt(cfg.dask_points)))
+    vary, total = _vary(side, side), side * side
+    progress(f"sweeps: {total:.0e} points, threads against Dask (2 worker processes)")
+    t_thr, ref = best_time(lambda: sweep(SCENE, vary, workers=2), 1)
+    res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep() (C, threads)", "workers 2",
+                corners(ref.results["RED"]), t_thr / total, total))
+    t = time.perf_counter()
+    out = sweep(SCENE, vary, workers=2, dask="local")
+    t_local = time.perf_counter() - t
+    same = out.results["RED"].tobytes() == ref.results["RED"].tobytes()
+    res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep(dask='local')",
+                "LocalCluster, 2 processes, start-up included", corners(out.results["RED"]),
+                t_local / total, total, note=f"identical to threads: {same}"))
+    client, close = connect("local", 2)
+    try:
+        address = client.scheduler.address
+        t_run, run = best_time(lambda: sweep(SCENE, vary, workers=2, dask=address), 1)
+    finally:
+        close()
+    res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep(dask=ADDRESS)",
+                "running cluster, 2 processes", corners(run.results["RED"]), t_run / total,
+                total))
+    res.ratios[f"dask_local_vs_workers2[{total:.0e}, start-up included]"] = t_local / t_thr
+    res.ratios[f"dask_running_cluster_vs_workers2[{total:.0e}]"] = t_run / t_thr
+
+
+def _zarr_big(res, Row, progress, corners) -> None:
+    cfg = res.config
+    total = cfg.zarr_points
+    n0 = 1000
+    n1 = -(-total // n0)
+    progress(f"sweeps: {n0 * n1:.0e}-point sweep to Zarr (subprocess, peak RSS)")
+    code = ("import resource, sys, time\n"
+            "from scalebeam_sym.cli import main\n"
+            "t = time.perf_counter()\n"
+            "rc = main(sys.argv[1:])\n"
+            "dt = time.perf_counter() - t\n"
+            "print(dt, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, rc)\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.run([sys.executable, "-c", code, "sweep", SCENE,
+                               *sum((["--vary", v] for v in _vary(n0, n1)), []), "--out", tmp,
+                               "--format", "zarr", "--quiet"], capture_output=True, text=True)
+        try:
+            import zarr
+
+            g = zarr.open_group(os.path.join(tmp, f"{SCENE}_sweep.zarr"), mode="r")["RED"]
+            err = corners(np.array([[g[0, 0], 0.0], [0.0, g[-1, -1]]]))
+        except Exception:  # noqa: BLE001 - reported below as a failed run
+            err = math.inf
+    try:
+        dt, rss, rc = proc.stdout.split()[-3:]
+        ok = rc == "0"
+    except ValueError:
+        ok = False
+    if not ok:
+        res.facts["sweep_1e7_zarr_error"] = proc.stderr.strip().splitlines()[-1:] or "failed"
+        return
+    res.add(Row("sweeps", f"carreau {n0 * n1:.0e} points to Zarr", "scalebeam sweep --format zarr",
+                "default workers and chunks", err, float(dt) / (n0 * n1), n0 * n1))
+    res.facts["sweep_1e7_zarr_peak_MiB"] = int(rss) / 1024
+    res.facts["sweep_1e7_zarr_points_per_s"] = (n0 * n1) / float(dt)
+
+
+__all__ = ["run_sweeps"]
