@@ -221,3 +221,30 @@ def test_quiet_and_non_terminal_streams():
     q.update(5)
     q.close()
     assert q.done == 5 and math.isfinite(q.rate)
+
+
+def test_a_big_grid_that_cannot_fit_is_refused_before_any_chunk(monkeypatch):
+    import scalebeam_sym.numerics.sweep_driver as drv
+
+    calls = []
+    real = drv._evaluate_chunk
+    monkeypatch.setattr(drv, "_evaluate_chunk", lambda *a: calls.append(a) or real(*a))
+    monkeypatch.setattr(drv, "PROBE_ABOVE", 0)  # as for a grid above a million points
+    s, axes = prepare(None, ["delta_L=1e-4:1e-3:30", "eta=3:5:40"])
+    with pytest.raises(InputError, match="--format zarr"):
+        run_sweep(s, axes, sink=MemorySink(memory=10_000), workers=2, chunk_points=40)
+    assert calls == []
+    # with room, the probed variables are the ones the chunks produce
+    res = run_sweep(s, axes, workers=2, chunk_points=40)
+    assert len(calls) == 30 and set(res.results) == set(sweep(None, ["eta=3:4:2"]).results)
+
+
+def test_cli_progress_on_stderr_unless_quiet(capsys):
+    argv = ["sweep", "--vary", "eta=3:7:5", "--vary", "delta_L=1e-4:1e-2:4:log",
+            "--chunk", "4"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err and all(line.startswith("[sweep] ") for line in err)
+    assert "20/20 points (100%)" in err[-1] and "points/s" in err[-1]
+    assert main([*argv, "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
