@@ -42,3 +42,20 @@ def test_unreachable_scheduler_is_one_line(capsys, monkeypatch):
     assert main(["sweep", "--vary", "eta=3:4:2", "--dask", "tcp://127.0.0.1:9", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--dask" in err
+
+
+def test_cli_dask_local_writes_the_same_zarr_store(tmp_path):
+    pytest.importorskip("zarr")
+    xr = pytest.importorskip("xarray")
+    from scalebeam_sym import store
+    from scalebeam_sym.cli import main
+
+    argv = ["sweep", "ramp_carreau", "--vary", "theta0_deg=0:60:5", "--vary",
+            "psidot=0.1:10:4:log", "--format", "zarr", "--chunk", "4", "--quiet"]
+    assert main([*argv, "--out", str(tmp_path / "a"), "--dask", "local"]) == 0
+    assert main([*argv, "--out", str(tmp_path / "b"), "--workers", "2"]) == 0
+    a = store.open_dataset(tmp_path / "a" / "ramp_carreau_sweep.zarr").load()
+    b = store.open_dataset(tmp_path / "b" / "ramp_carreau_sweep.zarr").load()
+    xr.testing.assert_identical(a, b)
+    for k in a.data_vars:
+        assert a[k].values.tobytes() == b[k].values.tobytes()

@@ -83,12 +83,15 @@ def run(args) -> int:
     scene, axes = prepare(load_scene(args.scene), args.vary)
     shape = tuple(len(a.values) for a in axes)
     _check_args(args, math.prod(shape))
-    if args.format == "zarr" or args.dask:
-        store.need("zarr") if args.format == "zarr" else None
-        if args.dask:
-            from ..numerics.dask_pool import _distributed
+    # a missing extra stops here, before any work
+    if args.format == "zarr":
+        store.need("zarr")
+    if args.format == "netcdf":
+        store.need("xarray")
+    if args.dask:
+        from ..numerics.dask_pool import _distributed
 
-            _distributed()  # a missing extra stops here, before any work
+        _distributed()
     progress = None if args.quiet else (
         lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
     common = dict(backend=args.backend, workers=args.workers, chunk_points=args.chunk,

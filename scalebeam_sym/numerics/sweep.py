@@ -1,9 +1,10 @@
 """Sweeps: RED and the other scalar results of a scene over a grid of parameter values.
 
 ``--vary KEY=START:STOP:N[:log]`` (or a dict key → 1-D array) defines one axis per key;
-the grid is their outer product.  The whole grid is evaluated at once: the scene is
-resolved with arrays (ranges checked elementwise), and the energy functions of
-:mod:`scalebeam_sym.numerics.energy` are vectorized over the points.  For a Newtonian
+the grid is their outer product.  :func:`evaluate_points` evaluates a block of it at
+once: the scene is resolved with arrays (ranges checked elementwise), and the energy
+functions of :mod:`scalebeam_sym.numerics.energy` are vectorized over the points;
+:func:`sweep` runs the grid as such blocks (:mod:`.sweep_driver`).  For a Newtonian
 fluid W_D = τ_f ψ̇ G (ramp) or τ_f Ω G_s (sine) with the geometry integral computed once
 per distinct (η, θ0, ψ_end or A): sweeping α_L, δ_L, μ0, E_B, ψ̇ or Ω/Ω_n costs one
 integral in total.  Varying a key no called effect uses is an error.

@@ -164,9 +164,11 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     if plan is None and stored is not None and len(stored) == len(shape):
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
     plan = plan or ch.plan_chunks(shape, chunk_points or ch.default_chunk_points(total, workers))
-    # the whole grid is checked before anything is computed or written
-    for k in range(len(plan)):
-        resolve_block(scene, axes, plan.block(k))
+    # the whole grid is checked before anything is computed or written, in blocks of
+    # bounded size however small the chunks are
+    check = ch.plan_chunks(shape, max(plan.chunk_points, ch.MAX_CHUNK_POINTS))
+    for k in range(len(check)):
+        resolve_block(scene, axes, check.block(k))
     get_backend(backend)  # compile (once) here, not in every worker at once
     sink = sink if sink is not None else MemorySink()
     have = sink.start(plan)
