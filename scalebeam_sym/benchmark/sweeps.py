@@ -134,7 +134,7 @@ def run_sweeps(res) -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         cli_vary = sum((["--vary", v] for v in vary), [])
-        for fmt in ("npz", "zarr"):
+        for fmt in ("npz",) if cfg.quick else ("npz", "zarr"):
             progress(f"sweeps: {n}x{n} through the CLI, --out --format {fmt}")
             best = math.inf
             for r in range(max(1, cfg.repeats // 2)):
@@ -173,8 +173,8 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
     vary = _vary(s, s)
     total = s * s
     chosen = ch.default_chunk_points(total, 2)
-    sizes = sorted({chosen, *(c for c in (total // 32, total // 8, total // 4, total // 2)
-                              if c >= 1)})
+    curve = (total // 16,) if cfg.quick else (total // 32, total // 8, total // 4, total // 2)
+    sizes = sorted({chosen, *(c for c in curve if c >= 1)})
     progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}")
     times = {}
     for c in sizes:

@@ -104,7 +104,7 @@ def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
     the consumer in bounded number; an exception or interrupt cancels the rest.
     """
     todo = list(todo)
-    if workers <= 1:
+    if workers <= 1 or len(todo) <= 1:
         for k in todo:
             yield k, fn(k)
         return
