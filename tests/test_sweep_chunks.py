@@ -248,3 +248,10 @@ def test_cli_progress_on_stderr_unless_quiet(capsys):
     assert "20/20 points (100%)" in err[-1] and "points/s" in err[-1]
     assert main([*argv, "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_python_api_progress_is_opt_in(capsys):
+    sweep(None, ["eta=3:7:5"], chunk_points=2)
+    assert capsys.readouterr().err == ""
+    sweep(None, ["eta=3:7:5"], chunk_points=2, progress=True)
+    assert "[sweep] 5/5 points (100%)" in capsys.readouterr().err

@@ -270,8 +270,8 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     The grid is split into chunks of points (``chunk_points``, default from the grid's
     size and ``workers``) evaluated on ``workers`` threads (default: every core), or on
     a Dask cluster (``dask``: a scheduler address or "local"); the result is the same
-    bit for bit whatever the chunking.  ``progress``: a
-    :class:`scalebeam_sym.progress.Progress` factory, or None for none.
+    bit for bit whatever the chunking.  ``progress``: True for progress on stderr, a
+    factory ``(total, label, unit) -> scalebeam_sym.progress.Progress``, or None.
     """
     from .sweep_driver import run_sweep
 

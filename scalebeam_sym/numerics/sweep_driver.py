@@ -146,7 +146,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
               plan: ch.ChunkPlan | None = None) -> SweepResult:
     """Evaluate the grid of ``axes`` chunk by chunk into ``sink`` (default: memory).
 
-    ``progress``: None, or a factory ``(total, label, unit) -> Progress``.  The returned
+    ``progress``: None, True (a bar or lines on stderr), or a factory
+    ``(total, label, unit) -> Progress``.  The returned
     :class:`SweepResult` holds the arrays when the sink is in memory and none otherwise;
     its ``stats`` and ``ranges`` cover the whole grid either way.
     """
@@ -180,6 +181,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         probe, _ = evaluate_points(scene, axes, tuple(slice(0, 0) for _ in shape), backend)
         variables = {k: v.dtype for k, v in probe.items()}
         sink.prepare(variables)
+    if progress is True:
+        from ..progress import make_progress as progress
     bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if (
         progress and todo) else None
     try:
