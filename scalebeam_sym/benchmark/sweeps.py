@@ -76,9 +76,12 @@ def _threads_control(Row, best_time, res) -> None:
     psi = np.linspace(1e-3, 0.19, 1_000_000)
     work = lambda: be.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)  # noqa: E731
     with ThreadPoolExecutor(2) as pool:
-        t1, _ = best_time(lambda: [work(), work()], res.config.repeats)
-        t2, _ = best_time(lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]],
-                          res.config.repeats)
+        two = lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]]  # noqa: E731
+        t1 = t2 = math.inf
+        work()
+        for _ in range(res.config.repeats):  # in turns, like the sweeps
+            t1 = min(t1, best_time(lambda: [work(), work()], 1)[0])
+            t2 = min(t2, best_time(two, 1)[0])
     res.ratios["machine_control_two_C_calls_2_threads_vs_1"] = t1 / t2
 
 
@@ -178,14 +181,18 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
     progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}")
     times = {}
     for c in sizes:
+        # one worker and two taken in turns, best of k each: a load that comes and goes
+        # on the shared machine then weighs on both alike
+        outs = {w: sweep(SCENE, vary, workers=w, chunk_points=c) for w in (1, 2)}  # warm-up
+        for _ in range(cfg.repeats):
+            for w in (1, 2):
+                t = time.perf_counter()
+                outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
+                times[w, c] = min(times.get((w, c), math.inf), time.perf_counter() - t)
         for w in (1, 2):
-            t, out = best_time(lambda: sweep(SCENE, vary, workers=w, chunk_points=c),
-                               cfg.repeats)
-            times[w, c] = t
             res.add(Row("sweeps", f"carreau {s}x{s} scaling", "sweep() (C, threads)",
-                        f"workers {w}, chunk {c}", corners(out.results["RED"]), t / total,
-                        total,
-                        note=f"{out.stats['chunks']} chunks"))
+                        f"workers {w}, chunk {c}", corners(outs[w].results["RED"]),
+                        times[w, c] / total, total, note=f"{outs[w].stats['chunks']} chunks"))
     res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
         times[1, chosen] / times[2, chosen])
     for c in sizes:
