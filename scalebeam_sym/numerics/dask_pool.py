@@ -15,7 +15,7 @@ import logging
 import uuid
 from typing import Iterator, Sequence
 
-from ..errors import CannotRun
+from ..errors import CannotRun, UserError
 
 #: seconds to wait for a scheduler to answer
 CONNECT_TIMEOUT = 20
@@ -76,7 +76,14 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
         done = distributed.as_completed(first)
         for f in done:
             k = futures.pop(f.key)
-            out = f.result()
+            try:
+                out = f.result()
+            except UserError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - a worker's environment, not ours
+                raise CannotRun(f"--dask: chunk {k} failed on a worker ({type(exc).__name__}: "
+                                f"{str(exc).splitlines()[0] if str(exc) else ''}); is "
+                                f"scalebeam-sym installed on every worker?") from exc
             nxt = next(it, None)
             if nxt is not None:
                 done.add(submit(nxt))
