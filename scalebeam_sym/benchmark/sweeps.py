@@ -195,9 +195,43 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
                         times[w, c] / total, total, note=f"{outs[w].stats['chunks']} chunks"))
     res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
         times[1, chosen] / times[2, chosen])
+    _processes(res, vary, chosen, times[1, chosen], Row, progress, corners)
     for c in sizes:
         res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
     res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
+
+
+def _processes(res, vary, chunk: int, t_one: float, Row, progress, corners) -> None:
+    """The same chunks on a pool of 2 processes (results shipped back by pickle): the
+    alternative to threads, measured so that the choice of threads stays checked."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..numerics import chunks as ch
+    from ..numerics.sweep import prepare
+    from ..numerics.sweep_driver import _evaluate_chunk
+
+    scene, axes = prepare(SCENE, vary)
+    plan = ch.plan_chunks(tuple(len(a.values) for a in axes), chunk)
+    total = math.prod(plan.shape)
+    progress(f"sweeps: the same {len(plan)} chunks on 2 processes")
+    blocks = [plan.block(k) for k in range(len(plan))]
+    with ProcessPoolExecutor(2) as pool:
+        run = lambda: list(pool.map(_evaluate_chunk, [scene] * len(blocks),  # noqa: E731
+                                    [axes] * len(blocks), blocks, ["c"] * len(blocks)))
+        run()  # start the processes and compile nothing twice
+        best = math.inf
+        for _ in range(res.config.repeats):
+            t = time.perf_counter()
+            parts = run()
+            best = min(best, time.perf_counter() - t)
+    red = np.empty(plan.shape)
+    for b, (r, _) in zip(blocks, parts):
+        red[b] = r["RED"]
+    res.add(Row("sweeps", f"carreau {plan.shape[0]}x{plan.shape[1]} scaling",
+                "process pool (2 processes)", f"chunk {chunk}", corners(red), best / total,
+                total, note="the alternative to threads"))
+    res.ratios[f"sweep_processes2_vs_workers1[{plan.shape[0]}x{plan.shape[1]}, default "
+               f"chunk]"] = t_one / best
 
 
 def _dask(res, sweep, Row, best_time, progress, corners) -> None:
