@@ -92,7 +92,7 @@ def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, 
     monkeypatch.setattr(runner, "run", no_work)
     monkeypatch.setattr(simulate, "run", no_work)
     monkeypatch.setattr(figures, "compute_panel", no_work)
-    monkeypatch.setattr("scalebeam_sym.numerics.sweep.sweep", no_work)
+    monkeypatch.setattr("scalebeam_sym.numerics.sweep_driver.run_sweep", no_work)
     for out in (blocker / "sub", blocker):
         assert main([*argv, "--out", str(out)]) == 3
         err = _one_line_error(capsys)
@@ -274,16 +274,16 @@ def test_sweep_plot_with_non_finite_or_extreme_values(values, two_axes):
 
 
 def test_sweep_with_infinite_results_writes_its_plot(tmp_path, monkeypatch, capsys):
-    import scalebeam_sym.numerics.sweep as sw
+    import scalebeam_sym.numerics.sweep_driver as sw
 
-    real = sw.sweep
+    real = sw.run_sweep
 
     def with_inf(*a, **k):
         res = real(*a, **k)
         res.results["U_el"][1] = np.inf
         return res
 
-    monkeypatch.setattr(sw, "sweep", with_inf)
+    monkeypatch.setattr(sw, "run_sweep", with_inf)
     assert main([*SWEEP, "--out", str(tmp_path)]) == 0
     assert (tmp_path / "dry_sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert json.loads((tmp_path / "dry_sweep.json").read_text())["results"]["U_el"][1] is None
@@ -344,11 +344,11 @@ _DRIVER = textwrap.dedent("""
             time.sleep(60)
         sio._write_all = stall
     elif where == "compute":  # stall while the sweep computes, the target already open
-        import scalebeam_sym.numerics.sweep as sw
+        import scalebeam_sym.numerics.sweep_driver as sw
         def stall(*a, **k):
             marker.touch()
             time.sleep(60)
-        sw.sweep = stall
+        sw.run_sweep = stall
     else:                   # stall between two renames of the commit
         real = os.replace
         def stall(src, dst):
