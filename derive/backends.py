@@ -233,9 +233,7 @@ class NumpyBackend:
             for sym, e in br.temps:
                 lines.append(f"        {sym} = {p.doprint(e)}")
             outs = [p.doprint(e) for _, e in br.outputs]
-            first = s.args[0].name
-            outs = [o if _mentions_args(e, s.args) else f"numpy.full_like({first}, {o})"
-                    for o, (_, e) in zip(outs, br.outputs)]
+            outs = [_shaped(o, e, s.args) for o, (_, e) in zip(outs, br.outputs)]
             lines.append("        return " + (outs[0] if len(outs) == 1
                                               else "(" + ", ".join(outs) + ")"))
         return lines
@@ -296,6 +294,18 @@ class numpy_errstate:
 
     def __exit__(self, *exc):
         return False
+
+
+def _shaped(out: str, e: sp.Expr, args) -> str:
+    """The printed output, broadcast to ψ's shape when it does not depend on ψ (τ_B ψ̇ of
+    a viscous substrate: the quadrature needs one value per node)."""
+    first = args[0].name
+    if not _mentions_args(e, args):
+        return f"numpy.full_like({first}, {out})"
+    if first == "psi" and args[0] not in e.free_symbols and not any(
+            str(s).startswith("x") for s in e.free_symbols):
+        return f"({out}) + numpy.zeros_like({first})"
+    return out
 
 
 def _mentions_args(e: sp.Expr, args) -> bool:

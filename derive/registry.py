@@ -46,7 +46,7 @@ def effect_entries(specs: list[FunctionSpec]) -> list[dict]:
         rows.append({
             "name": name, "kind": eff.kind, "engaged_only": eff.engaged_only,
             "token": eff.scene_token, "variant": eff.variant, "default": eff.default,
-            "always": eff.always,
+            "always": eff.always, "conditional": eff.conditional,
             "requires": list(eff.requires), "required_keys": list(eff.required_keys),
             "params": _order(params), "energy_params": list(eff.params),
             "groups": list(eff.groups),

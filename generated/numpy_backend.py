@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n']
 
 NUMPY_CHUNK = 8192
 
@@ -660,6 +660,35 @@ def viscosity_ratio_carreau(psi, eta, psidot, tau_c, mu_ratio, m):
     Outputs: viscosity_ratio_carreau. Ops after CSE: 57; transcendental calls: 5.
     """
     return _branched(_viscosity_ratio_carreau_condition, _viscosity_ratio_carreau_branch0, _viscosity_ratio_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _Mbar_kelvin_voigt_bending_kernel(psi, psidot, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return (psidot*tau_B) + numpy.zeros_like(psi)
+
+
+def Mbar_kelvin_voigt_bending(psi, psidot, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term.
+
+    Outputs: Mbar_kelvin_voigt_bending. Ops after CSE: 1; transcendental calls: 0.
+    """
+    return _chunked(_Mbar_kelvin_voigt_bending_kernel, (_arr(psi), _arr(psidot), _arr(tau_B),))
+
+
+def _Mbar_kelvin_voigt_scales_kernel(psi, eta, psidot, K_s, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        return K_s*psidot*tau_B*(-1/2 + (-eta*x0*numpy.sin(x0) + eta*x1)/numpy.sqrt((1 - x2)*(x2 + 1)))**2
+
+
+def Mbar_kelvin_voigt_scales(psi, eta, psidot, K_s, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement.
+
+    Outputs: Mbar_kelvin_voigt_scales. Ops after CSE: 21; transcendental calls: 3.
+    """
+    return _chunked(_Mbar_kelvin_voigt_scales_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(K_s), _arr(tau_B),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):

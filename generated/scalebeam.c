@@ -2860,6 +2860,126 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
     }
 }
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term. Ops after CSE: 1. */
+double sb_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B) {
+    return psidot*tau_B;
+}
+
+void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_bending) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
+double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    return K_s*psidot*tau_B*pow(-1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)), 2);
+}
+
+void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            Mbar_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)), 2);
+        }
+    }
+}
+
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
     if (eta < 2) {
@@ -4609,6 +4729,110 @@ void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* Graded starting mesh of one interval [a, b], as quadrature.carreau_panels builds
  * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns
  * the panel count, or -1 when they exceed SB_MESH_MAX. */
@@ -4750,6 +4974,104 @@ void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride
     }
     if (sb_n > 0) {
         sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}
+
+/* ∫_a^b Mbar_kelvin_voigt_bending dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value, for the round-off floor); panels = the point's panel count, or -1
+ * (value NaN) when its mesh exceeds SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}
+
+/* ∫_a^b Mbar_kelvin_voigt_scales dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value, for the round-off floor); panels = the point's panel count, or -1
+ * (value NaN) when its mesh exceeds SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
         for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
             value[sb_own[sb_j]] += sb_k15[sb_j];
             error[sb_own[sb_j]] += sb_err[sb_j];

@@ -92,6 +92,14 @@ void sb_branch_exponent_fluid_carreau_array(long sb_count, const double *m, long
 double sb_viscosity_ratio_carreau(double psi, double eta, double psidot, double tau_c, double mu_ratio, double m);
 void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *viscosity_ratio_carreau);
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term. Ops after CSE: 1. */
+double sb_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B);
+void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_bending);
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
+double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B);
+void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales);
+
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
 void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian);
@@ -134,6 +142,10 @@ void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double
 
 void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
 
+void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
+void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
 /* Graded starting meshes (quadrature.carreau_panels) and the per-point
  * integrals on them: <integrand>_graded(points, a, b, near, far, opt,
  * par, par_stride, ..., value, error, abs_value, panels) */
@@ -142,5 +154,9 @@ void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *
 void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, int64_t *panels);
 
 void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, int64_t *panels);
+
+void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels);
+
+void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels);
 
 #endif /* SCALEBEAM_GENERATED_H */

@@ -39,6 +39,8 @@ class EffectInfo:
     branch: Mapping[str, str] | None
     viscosity_ratio: str | None
     always: bool = False
+    #: one of several parts of its token, present only with the tokens it requires
+    conditional: bool = False
 
     @property
     def stored(self) -> bool:
@@ -84,7 +86,8 @@ def effects() -> dict[str, EffectInfo]:
             _tuple(row, "params"), _tuple(row, "groups"), row.get("description", ""),
             row["moment"], _tuple(row, "moment_args"), row.get("energy"),
             _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
-            row.get("viscosity_ratio"), bool(row.get("always", False)))
+            row.get("viscosity_ratio"), bool(row.get("always", False)),
+            bool(row.get("conditional", False)))
     return out
 
 
@@ -140,19 +143,24 @@ def default_variant(token: str) -> str | None:
     return next(iter(vs), None)
 
 
-def effect_for(token: str, variant: str | None = None) -> EffectInfo:
-    """The effect a scene means by ``token`` (and ``<token>.model`` = ``variant``)."""
+def effect_for(token: str, variant: str | None = None,
+               present: tuple[str, ...] | None = None) -> list[EffectInfo]:
+    """The effects a scene means by ``token``: its variant ``<token>.model`` = ``variant``
+    for a token with variants (one effect), else every part of the token, a
+    ``conditional`` part only when the tokens it requires are ``present`` (all of them
+    when ``present`` is None)."""
     effs = tokens().get(token)
     if not effs:
         raise InputError(f"unknown effect {token!r}: valid {', '.join(tokens())}")
     vs = variants(token)
     if not vs:
-        return effs[0]
+        return [e for e in effs if not e.conditional or present is None
+                or all(r in present for r in e.requires)]
     v = variant or default_variant(token)
     if v not in vs:
         raise InputError(f"{variant_key(token)} = {v!r} is not valid: expected one of "
                          f"{', '.join(repr(x) for x in vs)}")
-    return vs[v]
+    return [vs[v]]
 
 
 @lru_cache(maxsize=None)

@@ -512,7 +512,8 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     effects = [t for t in tokens if t in effects]
     variants = {t: user.get(registry.variant_key(t), registry.default_variant(t))
                 for t in effects if registry.variants(t)}
-    infos = [registry.effect_for(t, variants.get(t)) for t in effects]
+    infos = [i for t in effects
+             for i in registry.effect_for(t, variants.get(t), tuple(effects))]
     for info in infos:  # the registry's own composition rules
         missing = [r for r in info.requires if r not in effects]
         if missing:

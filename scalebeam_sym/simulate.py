@@ -16,6 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .backends import backend_name, get_backend
+from .numerics import damping
 from .numerics import energy as en
 from .numerics.loads import Ramp, Sine
 from .numerics.quadrature import integrate
@@ -228,6 +229,10 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
                 backend=backend)
     scalars["U_el"] = float(e.U_peak)
+    m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                               rtol=scene.rtol, backend=backend, energy=e)
+    scalars.update({k: float(x) for k, x in m.values().items()})
+    scalars["W_parts"] = _parts(scene, m.W_parts)
     engaged = bool(e.engaged)
     if scene.engages:
         scalars["psi_engage"] = float(e.psi_engage) if engaged else None
@@ -249,7 +254,9 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
         else:
             W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
         curves["W_D_t"] = W_t
-        scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
+        scalars["errors"] = {**{k: float(x) for k, x in m.errors.items()},
+                             "W_parts": _parts(scene, m.W_parts_error),
+                             "W_quarter": float(e.W_quarter_error),
                              "W_cycle": float(e.W_cycle_error),
                              "RED_quarter": float(e.RED_quarter_error),
                              "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
@@ -258,6 +265,9 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
                                         _rel(e.W_cycle_error, Wc),
                                         _rel(W_t_err, float(W_t[-1])))
         converged = bool(e.converged) and conv_t
+    else:
+        scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
+    converged = converged and bool(m.converged)
     scalars["converged"] = converged
     if not converged:
         notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "

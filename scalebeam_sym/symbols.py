@@ -105,6 +105,9 @@ PARAMS: dict[str, Param] = {
         Param("L_B", "L_B", "beam length", "m", 0.0, INF, default=64e-3),
         Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 0.0, INF,
               default=854e3, source="authors' scripts (854e-9 read in mm-MPa-s units)"),
+        Param("tau_B", r"\tau_B", "substrate retardation time (Kelvin-Voigt viscosity "
+              "eta_B/E_B)", "s", 0.0, INF, lower_open=False, source="scene (no paper value)",
+              table="beam"),
     ]
 }
 
@@ -122,7 +125,7 @@ for _name, _table in _TABLES.items():
 # Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
 _POSITIVE = {"eta", "d", "l", "L", "D", "H", "b", "E_B", "E_sc", "C_B", "mu0", "a_c", "h",
              "alpha_L", "delta_L", "L_B", "rho_B", "m"}
-_NONNEGATIVE = {"mu_inf", "Lambda"}
+_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B"}
 _SYMBOLS: dict = {}
 
 
@@ -157,7 +160,7 @@ DIMENSIONS: dict[str, tuple[int, int, int]] = {
     "b": (0, 1, 0), "E_B": (1, -1, -2), "E_sc": (1, -1, -2), "C_B": (0, 0, 0), "n": (0, 0, 0),
     "mu0": (1, -1, -1), "mu_inf": (1, -1, -1), "Lambda": (0, 0, 1), "m": (0, 0, 0),
     "a_c": (0, 2, 0), "h": (0, 1, 0), "alpha_L": (0, 0, 0), "delta_L": (0, 0, 0),
-    "L_B": (0, 1, 0), "rho_B": (1, -3, 0),
+    "L_B": (0, 1, 0), "rho_B": (1, -3, 0), "tau_B": (0, 0, 1),
 }
 
 

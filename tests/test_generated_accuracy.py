@@ -33,8 +33,9 @@ PSI_TINY = (1e-12, -1e-12, 1e-6)
 #: non-kinematic arguments: two sets (engaged shear-thickening / thinning at another rate)
 PARAM_SETS = (
     dict(theta0=0.05, psidot=1.0, K_s=0.1781497, tau_f=0.2205882, tau_c=1250.0,
-         mu_ratio=0.01, m=1.25),
-    dict(theta0=0.0, psidot=-0.3, K_s=2.5, tau_f=3.0, tau_c=20.0, mu_ratio=0.2, m=0.4),
+         mu_ratio=0.01, m=1.25, tau_B=0.05),
+    dict(theta0=0.0, psidot=-0.3, K_s=2.5, tau_f=3.0, tau_c=20.0, mu_ratio=0.2, m=0.4,
+         tau_B=3e-4),
 )
 
 #: dimensional inputs (and, for functions of the state alone, the state sets above)

@@ -18,12 +18,13 @@ from scalebeam_sym.symbols import (DIMENSIONS, PARAMS, SYMBOLS, E_B, H, a_c, b, 
 
 STORED = [n for n, e in EFFECTS.items() if e.kind == "stored"]
 DISSIPATED = [n for n, e in EFFECTS.items() if e.kind == "dissipated"]
+FILMS = [n for n in DISSIPATED if EFFECTS[n].viscosity is not None]
 PLACEHOLDERS = {TH, DTH, RB, DRB}
 
 #: a point of the dimensional parameter space (SI), generic so no identity holds by accident
 SAMPLE = dict(d=4.3e-3, L=1.7e-3, D=0.11e-3, H=6.1e-3, b=7.3e-3, E_B=0.29e6, C_B=0.71,
               n=1.63, mu0=1.9, mu_inf=0.037, Lambda=0.043, m=1.31, alpha_L=0.013,
-              delta_L=3.1e-4, eta=4.7, psidot=0.83, theta0=0.061)
+              delta_L=3.1e-4, eta=4.7, psidot=0.83, theta0=0.061, tau_B=0.023)
 KIN_SAMPLE = {TH: 0.23, DTH: 3.1, RB: 0.87, DRB: 0.61, psi: 0.12}
 
 
@@ -70,19 +71,20 @@ def test_bending_and_scale_terms_are_the_papers():
 @pytest.mark.parametrize("name", DISSIPATED)
 def test_dissipation_moment_by_leibniz_rule(name):
     # Ū_D = ∫_{ψe}^{ψ} f(s) ds  ⇒  dŪ_D/dψ = f(ψ): nothing from the fixed lower limit
+    # (ψ_e for an engaged term, 0 for one acting from rest)
     energy = normalized_energy(name)
     integrals = list(energy.atoms(sp.Integral))
     assert len(integrals) == 1
     (integral,) = integrals
     (s, lo, hi), = integral.limits
-    assert lo == psi_e and hi == psi
+    assert lo == (psi_e if EFFECTS[name].engaged_only else 0) and hi == psi
     expected = _plain(energy.xreplace({integral: integral.function.subs(s, psi)}).doit())
     got = moment_term_dimensional(name)
     assert psi_e not in got.free_symbols
     assert sp.simplify(got - expected) == 0
 
 
-@pytest.mark.parametrize("name", DISSIPATED)
+@pytest.mark.parametrize("name", FILMS)
 def test_dissipation_moment_from_couette_drag(name):
     # M̄ = d²/(E_B I_B) · (1/d) F_D dr/dψ with F_D = μ a_c ṙ/h, ṙ = l r̄' ψ̇, dr/dψ = l r̄',
     # a_c = α_L b l, h = δ_L d, l = η d (written out here, independently of energies.py)
@@ -114,8 +116,9 @@ def test_fluid_terms_in_groups_are_the_stated_forms():
 
 # --- groups and dimensions --------------------------------------------------------------
 
-#: symbols an M̄ term may contain after the group rewrite: state, shape, groups
-ALLOWED = {psi, psidot, eta, theta0, SYMBOLS["m"]} | PLACEHOLDERS | {
+#: symbols an M̄ term may contain after the group rewrite: state, shape, groups, and a
+#: parameter that is a time scale by itself (the substrate's τ_B: τ_B ψ̇ needs no group)
+ALLOWED = {psi, psidot, eta, theta0, SYMBOLS["m"], SYMBOLS["tau_B"]} | PLACEHOLDERS | {
     g.symbol for g in GROUPS.values()}
 
 

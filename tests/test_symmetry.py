@@ -21,8 +21,10 @@ SWEEP = dict(tau_f=0.22 * np.array([1.0, 10.0, 0.1]), tau_c=np.array([1250.0, 1.
 
 
 def test_fluid_terms_are_odd_in_the_rate_and_others_are_not_claimed():
+    # every dissipated law of the registry is a viscous force (a film's drag, the
+    # substrate's Kelvin–Voigt stress): odd in the rate; no stored term is
     for name in EFFECTS:
-        expected = name.startswith("fluid_")
+        expected = EFFECTS[name].kind == "dissipated"
         assert odd_in(name, psidot) is expected, name
     # a change to the model that breaks the symmetry is not claimed as odd
     broken = moment_term("fluid_carreau") + tau_f * psidot**2
@@ -32,7 +34,9 @@ def test_fluid_terms_are_odd_in_the_rate_and_others_are_not_claimed():
 
 def test_manifest_records_exactly_the_derived_symmetry():
     for e in manifest():
-        expected = ["psidot"] if e["name"].startswith("Mbar_fluid_") else []
+        dissipated = e["name"].startswith("Mbar_") and e["name"][5:] in EFFECTS and \
+            EFFECTS[e["name"][5:]].kind == "dissipated"
+        expected = ["psidot"] if dissipated or e["name"].startswith("Mbar_fluid_") else []
         assert e["odd_in"] == expected, e["name"]
 
 

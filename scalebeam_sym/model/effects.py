@@ -11,7 +11,12 @@ rheology, an extra energy term) is one entry here.
 
 Scene naming: an effect is selected by its ``token`` in the scene's ``effects`` list.
 Several effects may share a token as *variants* (the fluid: ``effects = ["fluid"]`` with
-``[fluid] model = "carreau"``); the variant key is ``<token>.model``.
+``[fluid] model = "carreau"``); the variant key is ``<token>.model``.  Several effects may
+also share a token as *parts* of one mechanism, all selected together: the substrate's
+viscosity (``kelvin_voigt``) is a bending part, always active, and a scale-root part,
+active while engaged and present only when the model has scales (``conditional``).  Each
+part is an ordinary effect with one engagement, so no integral or fused evaluator ever
+mixes an engaged and an unengaged term.
 """
 from __future__ import annotations
 
@@ -52,6 +57,10 @@ class Effect:
     required_keys: tuple[str, ...] = ()
     #: part of every model, listed or not (the substrate always bends)
     always: bool = False
+    #: with a token shared by several effects (not variants): join the model only when the
+    #: tokens in ``requires`` are there too (the scale roots' share of the substrate's
+    #: viscosity exists only on a scaled beam)
+    conditional: bool = False
     #: for a film effect: the viscosity law μ(ṙ), so derive can emit μ/μ0
     viscosity: Callable[[sp.Expr], sp.Expr] | None = field(default=None, compare=False)
 
@@ -70,6 +79,7 @@ def _film(variant: str, params: tuple[str, ...], groups: tuple[str, ...], descri
 
 
 _FILM_PARAMS = ("mu0", "alpha_L", "delta_L", "E_B", "H", "d")
+_KV = "substrate viscosity (Kelvin–Voigt, retardation time τ_B)"
 
 EFFECTS: dict[str, Effect] = {
     e.name: e
@@ -84,6 +94,14 @@ EFFECTS: dict[str, Effect] = {
         _film("carreau", _FILM_PARAMS + ("mu_inf", "Lambda", "m"),
               ("tau_f", "tau_c", "mu_ratio"), "Couette drag of a Carreau film",
               required_keys=("fluid.m",)),
+        Effect("kelvin_voigt_bending", lambda: energies.rayleigh_dissipation("bending", False),
+               "dissipated", False, ("E_B", "H", "d", "tau_B"), (),
+               description=f"{_KV} in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²",
+               token="kelvin_voigt", required_keys=("beam.tau_B",)),
+        Effect("kelvin_voigt_scales", lambda: energies.rayleigh_dissipation("scales", True),
+               "dissipated", True, ("C_B", "n", "L", "D", "H", "d", "tau_B"), ("K_s",),
+               ("scales",), description=f"{_KV} of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d",
+               token="kelvin_voigt", required_keys=("beam.tau_B",), conditional=True),
     ]
 }
 

@@ -11,7 +11,7 @@ from typing import Callable
 
 import sympy as sp
 
-from ..symbols import C_B, D, E_B, H, L, L_B, b, d, l, n, psi, psidot, rho_B, theta0
+from ..symbols import C_B, D, E_B, H, L, L_B, b, d, l, n, psi, psidot, rho_B, tau_B, theta0
 from .rheology import couette_drag
 
 #: θ(ψ) and r̄(ψ) as undefined functions: the energies are written in them, and
@@ -55,6 +55,28 @@ def fluid_dissipation(viscosity_law: Callable[[sp.Expr], sp.Expr]) -> sp.Expr:
     dr_dpsi = sp.diff(l * rbar, psi)
     integrand = (force * dr_dpsi).subs(psi, _s)
     return sp.Integral(integrand, (_s, psi_e, psi)) / d
+
+
+def substrate_rayleigh() -> dict[str, sp.Expr]:
+    """Rayleigh dissipation function per length of a Kelvin–Voigt substrate, by the
+    substrate part it belongs to.
+
+    Each stored substrate energy ½k q² gets its viscous twin ½k τ_B q̇² (stress
+    E(ε + τ_B ε̇)): the beam's bending ½E_B I_B τ_B ψ̇²/d², and the scale-root springs,
+    which are the same material, ½K_θ τ_B θ̇²/d with θ̇ = θ'(ψ) ψ̇ (acting only while
+    engaged, as the springs do).
+    """
+    theta_rate = sp.diff(theta, psi) * psidot
+    return {"bending": E_B * I_B * tau_B * psidot**2 / (2 * d**2),
+            "scales": K_theta * tau_B * theta_rate**2 / (2 * d)}
+
+
+def rayleigh_dissipation(part: str, engaged: bool) -> sp.Expr:
+    """Dissipated work per length of one Rayleigh part: ∫ (∂R/∂ψ̇) dψ, from ψ_e for an
+    engaged part and from 0 otherwise (M̄ = dŪ/dψ is then ∂R/∂ψ̇ by the Leibniz rule)."""
+    force = sp.diff(substrate_rayleigh()[part], psidot)
+    lower = psi_e if engaged else sp.Integer(0)
+    return sp.Integral(force.subs(psi, _s), (_s, lower, psi))
 
 
 def natural_frequency() -> sp.Expr:

@@ -343,8 +343,10 @@ def falling_mirrors_rising(info: EffectInfo) -> bool:
 
 
 def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
-         rtol: float = 1e-10, backend: str = "numpy") -> SineEnergy:
-    """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point."""
+         rtol: float = 1e-10, backend: str = "numpy", mirror: bool = True) -> SineEnergy:
+    """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point.
+    ``mirror=False`` integrates every falling quarter, even of a term odd in ψ̇ (a check
+    of the symmetry the default relies on)."""
     be = get_backend(backend)
     # The stored energy and engagement are those of the peak curvature A (ψ_end = A).
     infos, vals, A, shape, geo, U = _setup(effects, values, amplitude, backend)
@@ -376,7 +378,7 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
         phi_e = np.where(upe < uA, np.arcsin(np.clip(np.nan_to_num(upe) / uA, 0.0, 1.0)),
                          np.pi / 2)
         c = _lock_phase_distance(upl, uA)
-        falling = not falling_mirrors_rising(info)
+        falling = not (mirror and falling_mirrors_rising(info))
         full_rest = list(info.moment_args[1:])
         row_vals = _row_values(vals, rest, upars)
         # the integrand's own argument list: psidot in its manifest slot, filled per node

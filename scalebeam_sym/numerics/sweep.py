@@ -19,6 +19,7 @@ import numpy as np
 from ..backends import backend_name
 from ..result import csv_text, jsonable
 from ..scene import BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, _suggest, load_scene
+from . import damping
 from . import energy as en
 
 
@@ -163,7 +164,10 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
                            W_quarter=e.W_quarter, W_cycle=e.W_cycle,
                            RED_quarter_error=e.RED_quarter_error,
                            RED_cycle_error=e.RED_cycle_error, converged=e.converged)
-            results.update({f"W_cycle_{labels[k]}": w for k, w in e.W_parts.items()})
+        m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                                   rtol=scene.rtol, backend=backend, energy=e)
+        results.update(damping.result_arrays(m, labels))
+        results["converged"] = m.converged
     results["_stats"] = dict(e.stats)
     return results
 

@@ -1,0 +1,199 @@
+"""Damping of a steady sine cycle ψ = A sin Ωt as damping engineers report it.
+
+From the cycle's dissipated work W_cycle = ∮ M̄ dψ (the dissipated effects' integrals of
+:func:`scalebeam_sym.numerics.energy.sine`, per effect in ``W_parts``) and the stored
+energy at the peak U_max = U_el(A):
+
+* ``loss_factor`` η = W_cycle/(2π U_max), ``zeta_eq`` = W_cycle/(4π U_max) and the
+  specific damping capacity ``SDC`` = W_cycle/U_max;
+* the first harmonic of the whole moment M̄(t) (every effect, stored and dissipated), with
+  φ = Ωt: ``M_storage`` = (1/(πA))∫₀^{2π} M̄ sin φ dφ (in phase with ψ),
+  ``M_loss`` = (1/(πA))∫₀^{2π} M̄ cos φ dφ (in phase with ψ̇) and ``tan_delta`` =
+  M_loss/M_storage.  Since dψ = A cos φ dφ, πA² M_loss = ∮ M̄ dψ = W_cycle whatever the
+  law: the first harmonic carries all the loop area, which the tests use as a check of
+  two independent integrations.
+
+The harmonic integrals are taken quarter by quarter, each written over φ' ∈ [0, π/2] with
+ψ = ±A sin φ', ψ̇ = ±AΩ cos φ', and an engaged term only over its engaged window
+[φ_e, π/2] of the two positive quarters, so no integral straddles an engagement jump.
+Every measure carries an absolute error estimate (``errors``), propagated from the
+integrals' |K15 − G7| estimates and the rounding of U_max.  Nothing here names an effect:
+kinds, engagement and argument names come from the registry.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..backends import get_backend
+from ..registry import effects as registry_effects
+from .energy import SineEnergy, sine
+from .geometry import geometry
+from .points import common_shape
+from .quadrature import integrate
+
+#: the measures of :class:`CycleMeasures`, in the order results list them
+MEASURES = ("W_cycle", "U_max", "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss",
+            "tan_delta")
+#: relative rounding of a closed-form evaluation (U_max), a few ulps
+_ROUNDING = 8 * np.finfo(float).eps
+
+
+@dataclass
+class CycleMeasures:
+    """Per-cycle damping measures of sine loads, one entry per parameter point."""
+
+    W_cycle: np.ndarray
+    U_max: np.ndarray
+    loss_factor: np.ndarray
+    zeta_eq: np.ndarray
+    SDC: np.ndarray
+    M_storage: np.ndarray
+    M_loss: np.ndarray
+    tan_delta: np.ndarray
+    #: absolute error estimate of each measure, by measure name
+    errors: dict = field(default_factory=dict)
+    converged: np.ndarray = None
+    #: whole-cycle W of each dissipated effect (by effect name) and its error estimate
+    W_parts: dict = field(default_factory=dict)
+    W_parts_error: dict = field(default_factory=dict)
+
+    def values(self) -> dict[str, np.ndarray]:
+        """The measures by name (:data:`MEASURES`)."""
+        return {k: getattr(self, k) for k in MEASURES}
+
+
+@dataclass
+class Harmonic:
+    """The first harmonic of M̄(t) over one cycle, per point."""
+
+    M_storage: np.ndarray
+    M_loss: np.ndarray
+    M_storage_error: np.ndarray
+    M_loss_error: np.ndarray
+    converged: np.ndarray
+
+
+def _quarters(engaged_only: bool) -> list[tuple[float, float]]:
+    """(sign of ψ, sign of ψ̇) of the quarters a term acts in, each written over
+    φ' ∈ [0, π/2]: rising, falling (ψ > 0), then ψ < 0 for a term active on both sides
+    (an engaged term never is: θ < θ(0) ≤ θ0 there)."""
+    positive = [(1.0, 1.0), (1.0, -1.0)]
+    return positive if engaged_only else positive + [(-1.0, -1.0), (-1.0, 1.0)]
+
+
+def _weighted(fn, rest: Sequence[str]):
+    """φ' ↦ M̄(s_ψ A sin φ', s_r AΩ cos φ', ...)·weight, the weight s_ψ sin φ' (= sin φ)
+    for the storage rows and s_r cos φ' (= cos φ) for the loss rows.  Arguments:
+    (φ', A, Ω, s_ψ, s_r, storage row?, *the term's other arguments in manifest order)."""
+    k_rate = list(rest).index("psidot") if "psidot" in rest else None
+
+    def f(phi, A, om, s_psi, s_rate, storage, *pars):
+        sn, cs = np.sin(phi), np.cos(phi)
+        args = list(pars)
+        if k_rate is not None:
+            args[k_rate] = s_rate * A * om * cs
+        m = fn(s_psi * A * sn, *args)
+        return m * np.where(storage > 0, s_psi * sn, s_rate * cs)
+    return f
+
+
+def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
+             rtol: float = 1e-10, backend: str = "numpy") -> Harmonic:
+    """M_storage and M_loss of ψ = A sin Ωt for the composition ``effects``, with error
+    estimates, by direct integration of M̄(t) sin φ and M̄(t) cos φ over every quarter."""
+    be = get_backend(backend)
+    reg = registry_effects()
+    infos = [reg[e] for e in effects]
+    vals = {k: np.asarray(v, float) for k, v in values.items() if v is not None}
+    A = np.asarray(amplitude, float)
+    om = np.asarray(omega, float)
+    shape = common_shape([A, om, *vals.values()])
+    engaged_terms = any(i.engaged_only for i in infos)
+    geo = geometry(vals, A, shape, engagement=engaged_terms, backend=backend)
+    P = int(np.prod(shape))
+    flat = lambda x: np.broadcast_to(np.asarray(x, float), shape).reshape(-1)  # noqa: E731
+    Af, omf = flat(A), flat(om)
+    c = np.arccosh(np.maximum(flat(geo.psi_lock) / Af, 1.0))
+    if engaged_terms:
+        pe = flat(np.where(geo.engaged, geo.psi_e, np.inf))
+        phi_e = np.where(pe < Af, np.arcsin(np.clip(np.nan_to_num(pe, posinf=0.0) / Af,
+                                                    0.0, 1.0)), np.pi / 2)
+    S, L = np.zeros(P), np.zeros(P)
+    eS, eL = np.zeros(P), np.zeros(P)
+    conv = np.ones(P, bool)
+    for info in infos:
+        quarters = _quarters(info.engaged_only)
+        a0 = phi_e if info.engaged_only else np.zeros(P)
+        rest = list(info.moment_args[1:])
+        pars = [np.zeros(P) if n == "psidot" else flat(vals[n]) for n in rest]
+        rows = [(sp_, sr, st) for sp_, sr in quarters for st in (1.0, 0.0)]
+        R = len(rows)
+        tile = lambda x: np.tile(x, R)  # noqa: E731
+        col = lambda k: np.repeat([r[k] for r in rows], P)  # noqa: E731
+        res = integrate(_weighted(getattr(be, info.moment), rest), tile(a0), np.pi / 2,
+                        args=(tile(Af), tile(omf), col(0), col(1), col(2),
+                              *(tile(p) for p in pars)),
+                        rtol=rtol, singular_distance=tile(c))
+        val = res.value.reshape(R, P)
+        err = res.error.reshape(R, P)
+        storage = np.array([r[2] > 0 for r in rows])
+        S, eS = S + val[storage].sum(0), eS + err[storage].sum(0)
+        L, eL = L + val[~storage].sum(0), eL + err[~storage].sum(0)
+        conv &= res.converged.reshape(R, P).all(0)
+    scale = 1.0 / (np.pi * Af)
+    back = lambda x: x.reshape(shape)  # noqa: E731
+    return Harmonic(back(S * scale), back(L * scale), back(eS * scale), back(eL * scale),
+                    back(conv))
+
+
+def _ratio(num, num_err, den, den_err):
+    """num/den with the propagated error (0/0 read as 0: nothing dissipated)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(den != 0, num / den, np.where(num == 0, 0.0, np.inf))
+        e = np.where(den != 0, (num_err + np.abs(q) * den_err) / np.abs(den), 0.0)
+    return q, e
+
+
+def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
+                   rtol: float = 1e-10, backend: str = "numpy",
+                   energy: SineEnergy | None = None) -> CycleMeasures:
+    """Every per-cycle measure of ψ = A sin Ωt (see the module docstring); ``energy`` is
+    the :func:`~scalebeam_sym.numerics.energy.sine` result of the same arguments, if the
+    caller has it already."""
+    e = energy if energy is not None else sine(effects, values, amplitude, omega, rtol=rtol,
+                                               backend=backend)
+    h = harmonic(effects, values, amplitude, omega, rtol=rtol, backend=backend)
+    shape = np.broadcast_shapes(np.shape(e.W_cycle), np.shape(h.M_loss))
+    bc = lambda x: np.broadcast_to(np.asarray(x, float), shape).copy()  # noqa: E731
+    W, eW = bc(e.W_cycle), bc(e.W_cycle_error)
+    U = bc(e.U_peak)
+    eU = _ROUNDING * np.abs(U)
+    eta, e_eta = _ratio(W, eW, 2 * np.pi * U, 2 * np.pi * eU)
+    tan, e_tan = _ratio(bc(h.M_loss), bc(h.M_loss_error), bc(h.M_storage),
+                        bc(h.M_storage_error))
+    errors = {"W_cycle": eW, "U_max": eU, "loss_factor": e_eta, "zeta_eq": e_eta / 2,
+              "SDC": 2 * np.pi * e_eta, "M_storage": bc(h.M_storage_error),
+              "M_loss": bc(h.M_loss_error), "tan_delta": e_tan}
+    return CycleMeasures(W, U, eta, eta / 2, 2 * np.pi * eta, bc(h.M_storage),
+                         bc(h.M_loss), tan, errors,
+                         np.broadcast_to(e.converged & h.converged, shape).copy(),
+                         dict(e.W_parts), dict(e.W_parts_error))
+
+
+def result_arrays(m: CycleMeasures, labels: Mapping[str, str]) -> dict[str, np.ndarray]:
+    """The measures, their errors (``<measure>_error``) and the per-effect works
+    (``W_cycle_<label>``, ``labels``: effect name → result label) by result name."""
+    out: dict[str, np.ndarray] = {}
+    for k in MEASURES:
+        out[k] = getattr(m, k)
+        out[f"{k}_error"] = m.errors[k]
+    for name, w in m.W_parts.items():
+        out[f"W_cycle_{labels.get(name, name)}"] = w
+    return out
+
+
+__all__ = ["MEASURES", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures",
+           "result_arrays"]
