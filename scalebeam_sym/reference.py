@@ -14,6 +14,8 @@ API (stable):
 - ``outputs(name)``: output names (one, or several for fused functions).
 - ``reference(name, *args, dps=50)``: the value as ``mpmath.mpf`` (a tuple of them for fused
   functions); ``mpf('nan')`` where the real function is undefined (e.g. |ψ| > ψ_lock).
+- ``reference_mp(name, *args)``: the value at mpmath arguments as given, at the caller's
+  working precision (quadrature of the reference at 50 digits).
 - ``reference_array(name, *arrays, dps=50)``: broadcasting; float64 array(s) of the values.
 - ``reference_derivative(name, *args, wrt=0, order=1, dps=50)``: ∂ⁿf/∂x_wrtⁿ by mpmath.diff.
 - ``sensitivity(name, *args, dps=50)``: Σ_i |x_i ∂f/∂x_i| (absolute; finite where f = 0).
@@ -203,6 +205,13 @@ def reference(name: str, *args: float, dps: int = 50):
     """``name`` at exact binary-float ``args`` with ``dps`` digits (tuple if fused)."""
     with mpmath.workdps(dps):
         vals = _eval_all(name, _mp_args(name, args))
+    return vals[0] if len(vals) == 1 else vals
+
+
+def reference_mp(name: str, *args):
+    """``name`` at mpmath ``args`` taken as they are (no rounding to binary floats), at the
+    caller's working precision (``mpmath.workdps``): for integrals of the reference."""
+    vals = _eval_all(name, [mpmath.mpmathify(a) for a in args])
     return vals[0] if len(vals) == 1 else vals
 
 

@@ -74,6 +74,8 @@ class Harmonic:
     M_storage_error: np.ndarray
     M_loss_error: np.ndarray
     converged: np.ndarray
+    #: what the rounding of ψ_e can move W_cycle by (a late engagement amplifies it)
+    W_engagement_error: np.ndarray = None
 
 
 def _quarters(engaged_only: bool) -> list[tuple[float, float]]:
@@ -121,8 +123,9 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
         pe = flat(np.where(geo.engaged, geo.psi_e, np.inf))
         phi_e = np.where(pe < Af, np.arcsin(np.clip(np.nan_to_num(pe, posinf=0.0) / Af,
                                                     0.0, 1.0)), np.pi / 2)
+        dphi_e = _engagement_rounding(be, vals, shape, pe, phi_e, Af)
     S, L = np.zeros(P), np.zeros(P)
-    eS, eL = np.zeros(P), np.zeros(P)
+    eS, eL, eW = np.zeros(P), np.zeros(P), np.zeros(P)
     conv = np.ones(P, bool)
     for info in infos:
         quarters = _quarters(info.engaged_only)
@@ -133,20 +136,48 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
         R = len(rows)
         tile = lambda x: np.tile(x, R)  # noqa: E731
         col = lambda k: np.repeat([r[k] for r in rows], P)  # noqa: E731
-        res = integrate(_weighted(getattr(be, info.moment), rest), tile(a0), np.pi / 2,
-                        args=(tile(Af), tile(omf), col(0), col(1), col(2),
-                              *(tile(p) for p in pars)),
-                        rtol=rtol, singular_distance=tile(c))
+        f = _weighted(getattr(be, info.moment), rest)
+        args = (tile(Af), tile(omf), col(0), col(1), col(2), *(tile(p) for p in pars))
+        res = integrate(f, tile(a0), np.pi / 2, args=args, rtol=rtol,
+                        singular_distance=tile(c))
         val = res.value.reshape(R, P)
         err = res.error.reshape(R, P)
         storage = np.array([r[2] > 0 for r in rows])
+        if info.engaged_only:
+            # the lower limit φ_e is known to rounding only: |integrand(φ_e)|·δφ_e
+            with np.errstate(invalid="ignore"):
+                edge = np.abs(np.asarray(f(tile(a0), *args), float)).reshape(R, P)
+            edge = np.where(np.isfinite(edge), edge, 0.0) * dphi_e
+            err = err + edge
+            if info.dissipated:
+                eW = eW + edge[~storage].sum(0) * Af
         S, eS = S + val[storage].sum(0), eS + err[storage].sum(0)
         L, eL = L + val[~storage].sum(0), eL + err[~storage].sum(0)
         conv &= res.converged.reshape(R, P).all(0)
     scale = 1.0 / (np.pi * Af)
     back = lambda x: x.reshape(shape)  # noqa: E731
     return Harmonic(back(S * scale), back(L * scale), back(eS * scale), back(eL * scale),
-                    back(conv))
+                    back(conv), back(eW))
+
+
+def _engagement_rounding(be, vals, shape, pe, phi_e, A):
+    """δφ_e: θ(ψ_e) = θ0 holds to the rounding of θ (ε|θ0|) and ψ_e is a float (ε|ψ_e|),
+    so ψ_e is known to δψ = 4ε(|ψ_e| + |θ0|/θ'(ψ_e)), φ_e = asin(ψ_e/A) to
+    δψ/(A cos φ_e).  Zero where ψ_e = 0 exactly (θ0 = θ(0)) or the scales never engage."""
+    from ..registry import call
+    from .geometry import kinematic_values
+
+    eps = np.finfo(float).eps
+    th0 = np.broadcast_to(np.asarray(vals["theta0"], float), shape).reshape(-1)
+    kin = {k: np.broadcast_to(np.asarray(x, float), shape).reshape(-1)
+           for k, x in kinematic_values(vals).items()}
+    on = np.isfinite(pe) & (pe > 0) & (pe < A)
+    p = np.where(on, pe, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.abs(np.asarray(call(be, "dtheta_dpsi", kin, psi=p), float))
+        dpsi = 4 * eps * (p + np.abs(th0) / slope)
+        dphi = dpsi / (A * np.cos(phi_e))
+    return np.where(on & np.isfinite(dphi), dphi, 0.0)
 
 
 def _ratio(num, num_err, den, den_err):
@@ -168,7 +199,7 @@ def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude,
     h = harmonic(effects, values, amplitude, omega, rtol=rtol, backend=backend)
     shape = np.broadcast_shapes(np.shape(e.W_cycle), np.shape(h.M_loss))
     bc = lambda x: np.broadcast_to(np.asarray(x, float), shape).copy()  # noqa: E731
-    W, eW = bc(e.W_cycle), bc(e.W_cycle_error)
+    W, eW = bc(e.W_cycle), bc(e.W_cycle_error) + bc(h.W_engagement_error)
     U = bc(e.U_peak)
     eU = _ROUNDING * np.abs(U)
     eta, e_eta = _ratio(W, eW, 2 * np.pi * U, 2 * np.pi * eU)
