@@ -57,6 +57,9 @@ class Result:
     ignored: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    #: curves on grids of their own (a sine's hysteresis loop: ``tables["loop"]``), not in
+    #: the JSON; ``--out`` writes each as ``<scene>_<name>.csv``
+    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def __getattr__(self, name: str):
         # Only called when normal lookup fails: expose curves and scalars as attributes.

@@ -16,6 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .backends import backend_name, get_backend
+from .hysteresis import loop_curves
 from .numerics import damping
 from .numerics import energy as en
 from .numerics.loads import Ramp, Sine
@@ -272,7 +273,10 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     if not converged:
         notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
                      f"{scalars['error_estimate']:.3g}")
-    return _common(scene, v, load, curves, scalars, notes, backend)
+    result = _common(scene, v, load, curves, scalars, notes, backend)
+    result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
+                                        backend)
+    return result
 
 
 __all__ = ["run", "moment_parts", "moment_term", "dissipation_history", "part_name"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InputError
+from ..result import csv_text
 
 
 def add_parser(sub, name):
@@ -31,10 +32,16 @@ def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
         files[out_dir / f"{stem}.json"] = result.to_json(indent=1) + "\n"
     if "csv" in write:
         files[out_dir / f"{stem}.csv"] = result.to_csv()
+        for name, cols in result.tables.items():
+            files[out_dir / f"{stem}_{name}.csv"] = csv_text(list(cols), list(cols.values()))
     if "png" in write:
         from ..plots import render_png
 
         files[out_dir / f"{stem}.png"] = render_png(result)
+        if "loop" in result.tables:
+            from ..plots_damping import render_loop_png
+
+            files[out_dir / f"{stem}_loop.png"] = render_loop_png(result)
     return files
 
 
@@ -42,7 +49,8 @@ def _summary(result) -> str:
     d = result.to_dict()
     lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"]
     keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
-            "RED_quarter", "RED_cycle", "error_estimate", "converged")
+            "RED_quarter", "RED_cycle", "loss_factor", "zeta_eq", "SDC", "tan_delta",
+            "error_estimate", "converged")
     for k in keys:
         if k in d:
             val = d[k]

@@ -46,6 +46,11 @@ def run(args) -> int:
         png = render_sweep_png(res)
         if png is not None:
             files[out_dir / f"{res.scene}_sweep.png"] = png
+        from ..plots_damping import render_damping_sweep_png
+
+        png = render_damping_sweep_png(res)
+        if png is not None:
+            files[out_dir / f"{res.scene}_damping.png"] = png
         atomic_write_many(files)
     if args.json:
         print(json.dumps(res.to_dict(), allow_nan=False))
