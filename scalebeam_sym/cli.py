@@ -15,6 +15,7 @@ COMMANDS = {
     "kinematics": "kinematics",
     "run": "run",
     "sweep": "sweep",
+    "compare": "compare",
     "check-paper": "check_paper",
     "bench": "bench",
 }

@@ -90,9 +90,12 @@ def render_compare_png(series, dpi: int = 120) -> bytes:
     mechanism: ``series`` = [(label, x_omega, eta_omega, x_amplitude, eta_amplitude)]."""
     fig = _figure((10.0, 4.4))
     left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
-    for label, xo, yo, xa, ya in series:
-        left.plot(xo, yo, ".-", ms=3, label=label)
-        right.plot(xa, ya, ".-", ms=3, label=label)
+    styles = ("-", "--", "-.", ":")
+    for k, (label, xo, yo, xa, ya) in enumerate(series):
+        # distinct dashes: mechanisms matched at one point can overlie each other
+        ls = styles[k % len(styles)]
+        left.plot(xo, yo, ls, lw=1.6, label=label)
+        right.plot(xa, ya, ls, lw=1.6, label=label)
     left.set_xscale("log")
     left.set_yscale("log")
     left.set_xlabel(r"$\Omega/\Omega_n$")

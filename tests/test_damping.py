@@ -182,3 +182,19 @@ def test_measures_are_in_run_and_sweep_results():
     assert s.results["loss_factor"].shape == (5,)
     assert np.allclose(s.results["loss_factor"][2], r.scalars["loss_factor"], rtol=1e-12,
                        atol=0)
+
+
+def test_kelvin_voigt_ramp_sweep_over_tau_B():
+    # W_D of a ramp is linear in τ_B (derive finds τ_B a plain factor) and the paper's
+    # RED = W_D/(U_el + W_D) follows
+    from scalebeam_sym.numerics.sweep import sweep
+
+    raw = {"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": 0.01},
+           "load": {"kind": "ramp", "psidot": 0.4}}
+    taus = np.array([1e-4, 1e-2, 1.0])
+    s = sweep(raw, {"tau_B": taus}, backend="numpy")
+    W, U = s.results["W_D"], s.results["U_el"]
+    assert np.all(np.abs(W / taus / (W[0] / taus[0]) - 1) <= 4 * EPS)
+    assert np.all(np.abs(s.results["RED"] - W / (U + W)) <= 4 * EPS)
+    info = {n: i for n, i in registry.effects().items() if i.token == "kelvin_voigt"}
+    assert all("tau_B" in i.linear_in for i in info.values())
