@@ -2,9 +2,10 @@
 
 ::
 
-    effects = ["bending", "scales", "fluid"]   # "bending" is always part of the model
+    effects = ["bending", "scales", "fluid"]   # "bending" is always part of the model;
+                                                # "kelvin_voigt": a viscous substrate
     rtol = 1e-10                                # tolerance of every integral
-    [beam]   E_B, H, L_B, rho_B, E_sc, b        # Pa, m, m, kg/m^3, Pa, m
+    [beam]   E_B, H, L_B, rho_B, E_sc, b, tau_B # Pa, m, m, kg/m^3, Pa, m, s
     [scales] d, l (or eta), L, D, theta0_deg, C_B, n
     [fluid]  model = "newtonian" | "carreau", mu0, mu_inf, Lambda, m, alpha_L, delta_L
     [load]   kind = "ramp" | "sine"
@@ -23,7 +24,8 @@ others are listed as ignored.  Every mistake raises :class:`SceneError` (an
 valid range; misspelt keys get the nearest valid key (difflib).
 
 Required keys (no paper default): ``load.kind`` when a ``[load]`` table is given,
-``load.omega_ratio`` for a sine, ``fluid.m`` for a Carreau fluid.  ``output.points`` is the
+``load.omega_ratio`` for a sine, ``fluid.m`` for a Carreau fluid, ``beam.tau_B`` for
+``kelvin_voigt``.  ``output.points`` is the
 number of samples of the curves, ends included (ramp: ψ from 0 to ψ_end, the published
 grid; sine: t from 0 to cycles·T).  ``theta0_deg`` is in [0, 90]; a θ0 at or beyond
 θ(ψ_end) is valid (the scales never engage: W_D = 0, RED = 0).  ``b`` cancels from every
