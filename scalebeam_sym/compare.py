@@ -87,21 +87,21 @@ def _axis(raw: dict, key: str, log: bool) -> np.ndarray:
     return np.geomspace(a, b, n) if log else np.linspace(a, b, n)
 
 
-def _point(scene: Scene, overrides: dict[str, float]) -> dict[str, np.ndarray]:
-    res = sweep(scene, {"omega_ratio": [1.0]} if not overrides else
-                {"omega_ratio": [1.0], **{k: [v] for k, v in overrides.items()}},
-                backend="numpy")
+def _point(scene: Scene, overrides: dict[str, float],
+           backend: str = "numpy") -> dict[str, np.ndarray]:
+    res = sweep(scene, {"omega_ratio": [1.0], **{k: [v] for k, v in overrides.items()}},
+                backend=backend)
     return {k: np.asarray(v).reshape(-1)[0] for k, v in res.results.items()}
 
 
-def _match(scene: Scene, key: str, target: float) -> float:
+def _match(scene: Scene, key: str, target: float, backend: str) -> float:
     """The value of ``key`` giving loss factor ``target`` at Ω = Ω_n (secant in log–log,
     from the scene's own value)."""
     x0 = float(scene.resolve()[key])
     x1 = 2 * x0
-    y0 = float(_point(scene, {key: x0})["loss_factor"])
+    y0 = float(_point(scene, {key: x0}, backend)["loss_factor"])
     for _ in range(40):
-        y1 = float(_point(scene, {key: x1})["loss_factor"])
+        y1 = float(_point(scene, {key: x1}, backend)["loss_factor"])
         if abs(y1 / target - 1) < 1e-13:
             return x1
         slope = math.log(y1 / y0) / math.log(x1 / x0)
@@ -121,8 +121,8 @@ def _engaged_share(scene: Scene, point: dict) -> float:
     return engaged / W
 
 
-def compare(path: str | Path | None = None) -> Comparison:
-    """Evaluate a comparison set (default: the built-in one)."""
+def compare(path: str | Path | None = None, backend: str = "numpy") -> Comparison:
+    """Evaluate a comparison set (default: the built-in one) with ``backend``."""
     path = Path(path) if path is not None else default_set_path()
     if not path.is_file():
         raise SceneError(f"comparison set {str(path)!r} not found")
@@ -148,12 +148,12 @@ def compare(path: str | Path | None = None) -> Comparison:
             raise SceneError(f"mechanism {m['label']!r}: scene {m['scene']!r} is not a sine")
         overrides: dict[str, float] = {}
         if "match" in m:
-            overrides[m["match"]] = _match(scene, m["match"], target)
-        point = _point(scene, overrides)
+            overrides[m["match"]] = _match(scene, m["match"], target, backend)
+        point = _point(scene, overrides, backend)
         by_om = sweep(scene, {"omega_ratio": om, **{k: [v] for k, v in overrides.items()}},
-                      backend="numpy")
+                      backend=backend)
         by_amp = sweep(scene, {"amplitude": amp, **{k: [v] for k, v in overrides.items()}},
-                       backend="numpy")
+                       backend=backend)
         flat = lambda r, k: np.asarray(r.results[k]).reshape(-1)  # noqa: E731
         mech = Mechanism(m["label"], scene, overrides, om, flat(by_om, "loss_factor"),
                          flat(by_om, "tan_delta"), amp, flat(by_amp, "loss_factor"),

@@ -12,8 +12,6 @@ import numpy as np
 
 from .result import Result
 
-_LABELS = {"Mbar_bending": "bending", "Mbar_scales": "scales",
-           "Mbar_fluid": "fluid"}
 
 
 def render_png(result: Result, dpi: int = 120) -> bytes:
@@ -110,9 +108,10 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
 def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
     """M̄ (total and per effect) against ``x`` on ``ax``."""
     ax.plot(x, result.curves["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
-    for key, lab in _LABELS.items():
-        if key in result.curves:
-            ax.plot(x, result.curves[key], "--", lw=1, label=lab)
+    # every effect's part, whatever effects the scene composed (curves "Mbar_<label>")
+    for key, curve in result.curves.items():
+        if key.startswith("Mbar_"):
+            ax.plot(x, curve, "--", lw=1, label=key[5:].replace("_", " "))
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"$\bar M$")
     ax.set_title(title)

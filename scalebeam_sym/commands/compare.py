@@ -20,6 +20,8 @@ def add_parser(sub, name):
                    "built-in compare.toml)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write compare.png/.json/.csv to DIR")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
     return p
 
 
@@ -29,7 +31,7 @@ def _csv(c) -> str:
     names, cols = [], []
     for m in c.mechanisms:
         tag = m.label.replace(",", "").replace(" ", "_").replace("=", "")
-        names += [f"omega_ratio", f"loss_factor[{tag}]", f"tan_delta[{tag}]"]
+        names += ["omega_ratio", f"loss_factor[{tag}]", f"tan_delta[{tag}]"]
         cols += [m.omega_ratio, m.loss_factor_omega, m.tan_delta_omega]
     # one block per axis: frequency first, amplitude rows after with their own header
     text = csv_text(names, cols)
@@ -50,7 +52,9 @@ def run(args) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out = {args.out!r} is not a directory")
-    c = compare(args.set)
+    from ..backends import backend_name
+
+    c = compare(args.set, backend=backend_name(args.backend))
     if out_dir is not None:
         from ..plots_damping import render_compare_png
 
