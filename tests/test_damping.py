@@ -198,3 +198,25 @@ def test_kelvin_voigt_ramp_sweep_over_tau_B():
     assert np.all(np.abs(s.results["RED"] - W / (U + W)) <= 4 * EPS)
     info = {n: i for n, i in registry.effects().items() if i.token == "kelvin_voigt"}
     assert all("tau_B" in i.linear_in for i in info.values())
+
+
+def test_unengaged_term_on_both_backends_and_over_several_cycles(backend):
+    # the path an unengaged dissipated term takes: integrated from ψ = 0 and over the
+    # negative half-cycle, on each backend; and W_D(t) over whole cycles
+    from scalebeam_sym.simulate import run
+
+    tau, cycles = 0.04, 3
+    r = run({"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": tau},
+             "scales": {"theta0_deg": 3.0},
+             "load": {"kind": "sine", "omega_ratio": 0.5, "cycles": cycles}},
+            backend=backend.name)
+    assert r.meta["backend"] == backend.name
+    A, om = r.load["amplitude"], r.load["omega"]
+    exact = np.pi * tau * om * A**2
+    bend = r.scalars["W_parts"]["kelvin_voigt_bending"]
+    err = r.scalars["errors"]["W_parts"]["kelvin_voigt_bending"]
+    assert abs(bend - exact) <= err + 4 * EPS * exact
+    W_t = r.curves["W_D_t"]
+    assert abs(W_t[-1] - cycles * r.scalars["W_cycle"]) <= r.scalars["errors"]["W_D_t"] \
+        + cycles * r.scalars["errors"]["W_cycle"]
+    assert np.all(np.diff(W_t) >= 0)  # every part dissipates: W_D(t) never decreases

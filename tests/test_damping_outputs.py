@@ -61,3 +61,21 @@ def test_sweep_out_writes_the_damping_plot(tmp_path, vary):
     for k in ("loss_factor", "tan_delta", "M_storage", "M_loss", "zeta_eq", "SDC", "U_max",
               "loss_factor_error", "tan_delta_error"):
         assert k in header
+
+
+def test_damping_path_keeps_sympy_out():
+    # run, measures, loops and a sweep of the viscous substrate read only the manifest
+    import subprocess
+    import sys
+
+    code = ("import sys, json; from scalebeam_sym.simulate import run; "
+            "from scalebeam_sym.numerics.sweep import sweep; "
+            "raw = {'effects': ['bending', 'scales', 'kelvin_voigt'], "
+            "'beam': {'tau_B': 0.01}, 'load': {'kind': 'sine', 'omega_ratio': 1.0}}; "
+            "r = run(raw, backend='numpy'); sweep(raw, ['amplitude=0.05:0.15:3'], "
+            "backend='numpy'); print(json.dumps(['sympy' in sys.modules, "
+            "r.scalars['loss_factor'] > 0]))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[false, true]"

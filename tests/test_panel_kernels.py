@@ -41,7 +41,11 @@ def _numpy_kronrod(f, lo, hi, owner, pars):
 
 
 def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
-    fluid = {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")}
+    # every dissipated effect's M̄ term is an integrand: the films' and the substrate's
+    from scalebeam_sym import registry
+
+    fluid = {i.moment for i in registry.effects().values() if i.dissipated}
+    assert {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")} <= fluid
     assert fluid and {r["integrand"] for r in panel_rules()} == fluid
     assert {d["integrand"] for d in graded_drivers()} == fluid
     for d in graded_drivers():
