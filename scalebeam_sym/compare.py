@@ -1,6 +1,6 @@
 """Damping mechanisms side by side: loss factor against frequency and amplitude.
 
-A *comparison set* is a TOML file (the built-in ``scenes/compare.toml``) listing
+A *comparison set* is a TOML file (the built-in ``scenes/compare/set.toml``) listing
 mechanisms, each a sine scene with a label, and the two axes::
 
     omega_ratio = [1e-3, 1e3, 61]    # log axis at the scene's amplitude
@@ -73,7 +73,7 @@ class Comparison:
 
 
 def default_set_path() -> Path:
-    return Path(str(resources.files("scalebeam_sym").joinpath("scenes/compare.toml")))
+    return Path(str(resources.files("scalebeam_sym").joinpath("scenes/compare/set.toml")))
 
 
 def _axis(raw: dict, key: str, log: bool) -> np.ndarray:

@@ -1,7 +1,7 @@
 """scalebeam compare [SET.toml] [--json] [--out DIR]: damping mechanisms side by side.
 
 The loss factor of each mechanism of a comparison set (default: the built-in
-``scenes/compare.toml``: the trapped Carreau film at m = 0.75, 1, 1.25 and the
+``scenes/compare/set.toml``: the trapped Carreau film at m = 0.75, 1, 1.25 and the
 Kelvin-Voigt substrate tuned to the Newtonian film at Omega = Omega_n) against
 Omega/Omega_n and against the amplitude, and a few measured sentences on how they
 differ.  --out writes ``compare.png``, ``compare.json`` and ``compare.csv`` atomically.
@@ -17,7 +17,7 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help="loss factor of damping mechanisms against frequency and "
                        "amplitude (built-in set: trapped film vs Kelvin-Voigt substrate)")
     p.add_argument("set", nargs="?", default=None, help="comparison set TOML (default: "
-                   "built-in compare.toml)")
+                   "built-in compare/set.toml)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write compare.png/.json/.csv to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
