@@ -31,7 +31,7 @@ from ..backends import get_backend
 from ..registry import effects as registry_effects
 from .energy import SineEnergy, sine
 from .geometry import geometry
-from .points import common_shape
+from .points import common_shape, distinct_points
 from .quadrature import integrate
 
 #: the measures of :class:`CycleMeasures`, in the order results list them
@@ -102,6 +102,30 @@ def _weighted(fn, rest: Sequence[str]):
     return f
 
 
+def _rows(info) -> list[tuple[float, float, float]]:
+    """(s_ψ, s_r, storage row?) of the integrals of one term."""
+    return [(sp_, sr, st) for sp_, sr in _quarters(info.engaged_only) for st in (1.0, 0.0)]
+
+
+def _term_rows(be, info, rest, a0, A, om, c, pars, rtol):
+    """The storage and loss integrals of one term over its quarters, on U distinct rows:
+    (values (R, U), errors (R, U), |integrand| at the lower limit (R, U), converged (U,))."""
+    rows = _rows(info)
+    R, U = len(rows), a0.size
+    tile = lambda x: np.tile(x, R)  # noqa: E731
+    col = lambda k: np.repeat([r[k] for r in rows], U)  # noqa: E731
+    f = _weighted(getattr(be, info.moment), rest)
+    args = (tile(A), tile(om), col(0), col(1), col(2), *(tile(p) for p in pars))
+    res = integrate(f, tile(a0), np.pi / 2, args=args, rtol=rtol, singular_distance=tile(c))
+    edge = np.zeros((R, U))
+    if info.engaged_only:
+        with np.errstate(invalid="ignore"):
+            edge = np.abs(np.asarray(f(tile(a0), *args), float)).reshape(R, U)
+        edge = np.where(np.isfinite(edge), edge, 0.0)
+    return (res.value.reshape(R, U), res.error.reshape(R, U), edge,
+            res.converged.reshape(R, U).all(0))
+
+
 def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
              rtol: float = 1e-10, backend: str = "numpy") -> Harmonic:
     """M_storage and M_loss of ψ = A sin Ωt for the composition ``effects``, with error
@@ -128,32 +152,37 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
     eS, eL, eW = np.zeros(P), np.zeros(P), np.zeros(P)
     conv = np.ones(P, bool)
     for info in infos:
-        quarters = _quarters(info.engaged_only)
         a0 = phi_e if info.engaged_only else np.zeros(P)
         rest = list(info.moment_args[1:])
-        pars = [np.zeros(P) if n == "psidot" else flat(vals[n]) for n in rest]
-        rows = [(sp_, sr, st) for sp_, sr in quarters for st in (1.0, 0.0)]
-        R = len(rows)
-        tile = lambda x: np.tile(x, R)  # noqa: E731
-        col = lambda k: np.repeat([r[k] for r in rows], P)  # noqa: E731
-        f = _weighted(getattr(be, info.moment), rest)
-        args = (tile(Af), tile(omf), col(0), col(1), col(2), *(tile(p) for p in pars))
-        res = integrate(f, tile(a0), np.pi / 2, args=args, rtol=rtol,
-                        singular_distance=tile(c))
-        val = res.value.reshape(R, P)
-        err = res.error.reshape(R, P)
-        storage = np.array([r[2] > 0 for r in rows])
+        # plain factors (derived: the manifest's linear_in) are set to 1 and multiplied
+        # back, and only distinct rows are integrated: a sweep over Ω, τ_f or τ_B costs
+        # one integral per geometry
+        lin = [n for n in info.linear_in if n != "psidot"]
+        rate_linear = "psidot" in info.linear_in
+        factor = np.ones(P) * (omf if rate_linear else 1.0)
+        for n in lin:
+            factor = factor * flat(vals[n])
+        pars = [np.zeros(P) if n == "psidot" else np.ones(P) if n in lin else flat(vals[n])
+                for n in rest]
+        cols, inv = distinct_points((P,), a0, Af, np.ones(P) if rate_linear else omf, c,
+                                    *pars)
+        cols = [np.atleast_1d(np.asarray(x, float)) for x in cols]
+        U = max(x.size for x in cols)
+        ua0, uA, uom, uc, *upars = (np.broadcast_to(x, (U,)) for x in cols)
+        val, err, edge, ok = _term_rows(be, info, rest, ua0, uA, uom, uc, upars, rtol)
+        spread = (lambda x: x) if inv is None else (lambda x: x[:, inv])  # noqa: E731
+        val, err, edge = (spread(x) * np.abs(factor) for x in (val, err, edge))
+        val = val * np.sign(factor)
+        storage = np.array([r[2] > 0 for r in _rows(info)])
         if info.engaged_only:
             # the lower limit φ_e is known to rounding only: |integrand(φ_e)|·δφ_e
-            with np.errstate(invalid="ignore"):
-                edge = np.abs(np.asarray(f(tile(a0), *args), float)).reshape(R, P)
-            edge = np.where(np.isfinite(edge), edge, 0.0) * dphi_e
+            edge = edge * dphi_e
             err = err + edge
             if info.dissipated:
                 eW = eW + edge[~storage].sum(0) * Af
         S, eS = S + val[storage].sum(0), eS + err[storage].sum(0)
         L, eL = L + val[~storage].sum(0), eL + err[~storage].sum(0)
-        conv &= res.converged.reshape(R, P).all(0)
+        conv &= ok if inv is None else ok[inv]
     scale = 1.0 / (np.pi * Af)
     back = lambda x: x.reshape(shape)  # noqa: E731
     return Harmonic(back(S * scale), back(L * scale), back(eS * scale), back(eL * scale),
