@@ -7,7 +7,10 @@
   ``RED``, ``beta``, ``psi_engage``, ``error_estimate``;
 * sine: arrays ``t``, ``t_over_Tn``, ``psi``, ``Mbar`` (+ parts, ``W_D_t`` the dissipated
   energy accumulated since t = 0), scalars ``omega_n``, ``RED_quarter``, ``RED_cycle``,
-  ``W_quarter``, ``W_cycle``, ``U_el`` (at the peak), ``error_estimate``.
+  ``W_quarter``, ``W_cycle``, ``U_el`` (at the peak), ``error_estimate``, and the
+  per-cycle damping measures ``U_max``, ``loss_factor``, ``zeta_eq``, ``SDC``,
+  ``M_storage``, ``M_loss``, ``tan_delta``, ``W_parts`` (numerics/damping.py); the
+  hysteresis loop is ``tables["loop"]``.
 
 Keys of effects a scene did not call are absent.  ``error_estimate`` is the largest
 relative error estimate of the integrated quantities (``errors`` has the absolute ones,

@@ -255,13 +255,13 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
         else:
             W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
         curves["W_D_t"] = W_t
-        scalars["errors"] = {**{k: float(x) for k, x in m.errors.items()},
-                             "W_parts": _parts(scene, m.W_parts_error),
-                             "W_quarter": float(e.W_quarter_error),
-                             "W_cycle": float(e.W_cycle_error),
+        scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
                              "RED_quarter": float(e.RED_quarter_error),
                              "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
-                             "W_D_parts": _parts(scene, e.W_parts_error)}
+                             "W_D_parts": _parts(scene, e.W_parts_error),
+                             # the measures' W_cycle error includes the ψ_e rounding
+                             **{k: float(x) for k, x in m.errors.items()},
+                             "W_parts": _parts(scene, m.W_parts_error)}
         scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
                                         _rel(e.W_cycle_error, Wc),
                                         _rel(W_t_err, float(W_t[-1])))
