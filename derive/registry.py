@@ -48,7 +48,7 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
         rows.append({
             "name": name, "kind": eff.kind, "engaged_only": eff.engaged_only,
             "token": eff.scene_token, "variant": eff.variant, "default": eff.default,
-            "always": eff.always,
+            "always": eff.always, "conditional": eff.conditional,
             "requires": list(eff.requires), "required_keys": list(eff.required_keys),
             "params": _order(params), "energy_params": list(eff.params),
             "groups": list(eff.groups),

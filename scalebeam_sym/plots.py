@@ -44,9 +44,6 @@ def _scaled(label: str, scale: float) -> str:
     return label if scale == 1.0 else f"{label} / 1e{int(round(math.log10(scale)))}"
 
 
-_LABELS = {"Mbar_bending": "bending", "Mbar_scales": "scales",
-           "Mbar_fluid": "fluid"}
-
 
 def render_png(result: Result, dpi: int = 120) -> bytes:
     """The run's figure as PNG bytes."""
@@ -149,11 +146,13 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
 
 def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
     """M̄ (total and per effect) against ``x`` on ``ax``."""
-    keys = ["Mbar"] + [k for k in _LABELS if k in result.curves]
+    keys = ["Mbar"] + [k for k in result.curves if k.startswith("Mbar_")]
     scale = _plot_scale(*(result.curves[k] for k in keys))
     ax.plot(x, _for_plot(result.curves["Mbar"], scale), "k-", lw=2, label=r"$\bar M$ (total)")
+    # every effect's part, whatever effects the scene composed (curves "Mbar_<label>")
     for key in keys[1:]:
-        ax.plot(x, _for_plot(result.curves[key], scale), "--", lw=1, label=_LABELS[key])
+        ax.plot(x, _for_plot(result.curves[key], scale), "--", lw=1,
+                label=key[5:].replace("_", " "))
     ax.set_xlabel(xlabel)
     ax.set_ylabel(_scaled(r"$\bar M$", scale))
     ax.set_title(title)

@@ -7,7 +7,10 @@
   ``RED``, ``beta``, ``psi_engage``, ``error_estimate``;
 * sine: arrays ``t``, ``t_over_Tn``, ``psi``, ``Mbar`` (+ parts, ``W_D_t`` the dissipated
   energy accumulated since t = 0), scalars ``omega_n``, ``RED_quarter``, ``RED_cycle``,
-  ``W_quarter``, ``W_cycle``, ``U_el`` (at the peak), ``error_estimate``.
+  ``W_quarter``, ``W_cycle``, ``U_el`` (at the peak), ``error_estimate``, and the
+  per-cycle damping measures ``U_max``, ``loss_factor``, ``zeta_eq``, ``SDC``,
+  ``M_storage``, ``M_loss``, ``tan_delta``, ``W_parts`` (numerics/damping.py); the
+  hysteresis loop is ``tables["loop"]``.
 
 Keys of effects a scene did not call are absent.  ``error_estimate`` is the largest
 relative error estimate of the integrated quantities (``errors`` has the absolute ones,
@@ -57,6 +60,9 @@ class Result:
     ignored: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    #: curves on grids of their own (a sine's hysteresis loop: ``tables["loop"]``), not in
+    #: the JSON; ``--out`` writes each as ``<scene>_<name>.csv``
+    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def __getattr__(self, name: str):
         # Only called when normal lookup fails: expose curves and scalars as attributes.

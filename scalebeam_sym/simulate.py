@@ -16,6 +16,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .backends import backend_name, get_backend
+from .hysteresis import loop_curves
+from .numerics import damping
 from .numerics import energy as en
 from .numerics.loads import Ramp, Sine
 from .numerics.quadrature import integrate
@@ -228,6 +230,10 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
                 backend=backend)
     scalars["U_el"] = float(e.U_peak)
+    m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                               rtol=scene.rtol, backend=backend, energy=e)
+    scalars.update({k: float(x) for k, x in m.values().items()})
+    scalars["W_parts"] = _parts(scene, m.W_parts)
     engaged = bool(e.engaged)
     if scene.engages:
         scalars["psi_engage"] = float(e.psi_engage) if engaged else None
@@ -250,19 +256,27 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
             W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
         curves["W_D_t"] = W_t
         scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
-                             "W_cycle": float(e.W_cycle_error),
                              "RED_quarter": float(e.RED_quarter_error),
                              "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
-                             "W_D_parts": _parts(scene, e.W_parts_error)}
+                             "W_D_parts": _parts(scene, e.W_parts_error),
+                             # the measures' W_cycle error includes the ψ_e rounding
+                             **{k: float(x) for k, x in m.errors.items()},
+                             "W_parts": _parts(scene, m.W_parts_error)}
         scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
                                         _rel(e.W_cycle_error, Wc),
                                         _rel(W_t_err, float(W_t[-1])))
         converged = bool(e.converged) and conv_t
+    else:
+        scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
+    converged = converged and bool(m.converged)
     scalars["converged"] = converged
     if not converged:
         notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
                      f"{scalars['error_estimate']:.3g}")
-    return _common(scene, v, load, curves, scalars, notes, backend)
+    result = _common(scene, v, load, curves, scalars, notes, backend)
+    result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
+                                        backend)
+    return result
 
 
 __all__ = ["run", "moment_parts", "moment_term", "dissipation_history", "part_name"]

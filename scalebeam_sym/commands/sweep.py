@@ -133,6 +133,11 @@ def run(args) -> int:
                 png = render_sweep_png(res)
                 if png is not None:
                     tx.write(out_dir / f"{res.scene}_sweep.png", png)
+                from ..plots_damping import render_damping_sweep_png
+
+                png = render_damping_sweep_png(res)
+                if png is not None:
+                    tx.write(out_dir / f"{res.scene}_damping.png", png)
     if args.json:
         print(doc)
         return 0

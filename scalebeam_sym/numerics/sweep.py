@@ -21,6 +21,7 @@ from ..backends import backend_name
 from ..result import csv_chunks, jsonable
 from ..scene import (BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, ignore_reason, load_scene,
                      suggest)
+from . import damping
 from . import energy as en
 from .sizes import check_grid_size
 
@@ -187,7 +188,10 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
                            W_quarter=e.W_quarter, W_cycle=e.W_cycle,
                            RED_quarter_error=e.RED_quarter_error,
                            RED_cycle_error=e.RED_cycle_error, converged=e.converged)
-            results.update({f"W_cycle_{labels[k]}": w for k, w in e.W_parts.items()})
+        m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                                   rtol=scene.rtol, backend=backend, energy=e)
+        results.update(damping.result_arrays(m, labels))
+        results["converged"] = m.converged
     results["_stats"] = dict(e.stats)
     return results
 
