@@ -14,6 +14,7 @@ import sympy as sp
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
 from scalebeam_sym.model.energies import natural_frequency
+from scalebeam_sym.model import modes
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
 from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_term, odd_in,
                                         viscosity_ratio)
@@ -234,6 +235,12 @@ def build_specs() -> list[FunctionSpec]:
         "omega_n", tuple(sorted(om.free_symbols, key=lambda s: _ARG_ORDER.index(s.name))),
         (("omega_n", om),), "natural frequency Ω_n of the unscaled simply supported beam "
         "[rad/s]", "load"))
+    for fname, expr, doc in (
+            ("modal_force_factor", modes.force_factor(),
+             "c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span"),
+            ("modal_kinetic_factor", modes.kinetic_factor(),
+             "kappa_k of mode k: kinetic energy kappa_k (da_k/dt)^2/Omega_n^2 in E_B I_B L_B/d^2")):
+        specs.append(FunctionSpec(fname, (modes.k,), ((fname, expr),), doc, "load"))
     return [_checked(s) for s in specs]
 
 

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -924,3 +924,29 @@ def omega_n(H, E_B, L_B, rho_B):
     Outputs: omega_n. Ops after CSE: 14; transcendental calls: 3.
     """
     return _chunked(_omega_n_kernel, (_arr(H), _arr(E_B), _arr(L_B), _arr(rho_B),))
+
+
+def _modal_force_factor_kernel(k):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return 2*k**4
+
+
+def modal_force_factor(k):
+    """c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span.
+
+    Outputs: modal_force_factor. Ops after CSE: 2; transcendental calls: 0.
+    """
+    return _chunked(_modal_force_factor_kernel, (_arr(k),))
+
+
+def _modal_kinetic_factor_kernel(k):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return (1/4)/k**4
+
+
+def modal_kinetic_factor(k):
+    """kappa_k of mode k: kinetic energy kappa_k (da_k/dt)^2/Omega_n^2 in E_B I_B L_B/d^2.
+
+    Outputs: modal_kinetic_factor. Ops after CSE: 3; transcendental calls: 0.
+    """
+    return _chunked(_modal_kinetic_factor_kernel, (_arr(k),))

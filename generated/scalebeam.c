@@ -4477,6 +4477,50 @@ void sb_omega_n_array(long sb_count, const double *H, long H_stride, const doubl
     }
 }
 
+/* c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span. Ops after CSE: 2. */
+double sb_modal_force_factor(double k) {
+    return 2*(k*k*k*k);
+}
+
+void sb_modal_force_factor_array(long sb_count, const double *k, long k_stride, double *modal_force_factor) {
+    double sb_a_k[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (k_stride == 1) {
+            memcpy(sb_a_k, k + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k[sb_i] = k[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k[sb_i] = k[(sb_0 + sb_i)*k_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            modal_force_factor[sb_0 + sb_i] = 2*(sb_a_k[sb_i]*sb_a_k[sb_i]*sb_a_k[sb_i]*sb_a_k[sb_i]);
+        }
+    }
+}
+
+/* kappa_k of mode k: kinetic energy kappa_k (da_k/dt)^2/Omega_n^2 in E_B I_B L_B/d^2. Ops after CSE: 3. */
+double sb_modal_kinetic_factor(double k) {
+    return (1.0/4.0)/(k*k*k*k);
+}
+
+void sb_modal_kinetic_factor_array(long sb_count, const double *k, long k_stride, double *modal_kinetic_factor) {
+    double sb_a_k[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (k_stride == 1) {
+            memcpy(sb_a_k, k + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k[sb_i] = k[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k[sb_i] = k[(sb_0 + sb_i)*k_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            modal_kinetic_factor[sb_0 + sb_i] = (1.0/4.0)/(sb_a_k[sb_i]*sb_a_k[sb_i]*sb_a_k[sb_i]*sb_a_k[sb_i]);
+        }
+    }
+}
+
 /* gauss-kronrod 7-15: nodes on [-1, 1], Kronrod weights, embedded Gauss weights */
 #define SB_GK_NODES 15
 #define SB_GK_PANELS 17

@@ -128,6 +128,14 @@ void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, 
 double sb_omega_n(double H, double E_B, double L_B, double rho_B);
 void sb_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n);
 
+/* c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span. Ops after CSE: 2. */
+double sb_modal_force_factor(double k);
+void sb_modal_force_factor_array(long sb_count, const double *k, long k_stride, double *modal_force_factor);
+
+/* kappa_k of mode k: kinetic energy kappa_k (da_k/dt)^2/Omega_n^2 in E_B I_B L_B/d^2. Ops after CSE: 3. */
+double sb_modal_kinetic_factor(double k);
+void sb_modal_kinetic_factor_array(long sb_count, const double *k, long k_stride, double *modal_kinetic_factor);
+
 /* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands:
  * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */
 void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);

@@ -33,12 +33,14 @@ import sympy as sp
 from .model import kinematics as kin
 from .model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
 from .model.energies import natural_frequency
+from .model import modes
 from .model.groups import GROUPS
 from .model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
 from .symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
-_ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()}}
+_ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()},
+                                      "k": modes.k}
 
 _KIN_NAMES = ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
               "lock_residual", "dlock_residual_dpsi")
@@ -119,6 +121,8 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
     for gname, g in GROUPS.items():
         add(f"group_{gname}", ((f"group_{gname}", g.definition.subs(l, eta * d)),))
     add("omega_n", (("omega_n", natural_frequency()),))
+    add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
+    add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t
 
 

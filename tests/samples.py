@@ -12,7 +12,7 @@ from scalebeam_sym.backends import get_backend
 from scalebeam_sym.symbols import PARAMS
 
 #: the state and the parameters without a usable default
-STATE = dict(psi=0.1, theta0=0.05, psidot=1.0, m=1.25)
+STATE = dict(psi=0.1, theta0=0.05, psidot=1.0, m=1.25, k=3.0)
 
 
 def sample_values(**override: float) -> dict[str, float]:

@@ -41,10 +41,10 @@ PARAM_SETS = (
 DIMENSIONAL = (
     dict(PARAM_SETS[0], d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6,
          mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0,
-         L_B=64e-3, rho_B=854e3),
+         L_B=64e-3, rho_B=854e3, k=1.0),
     dict(PARAM_SETS[1], d=2e-4, L=3e-3, D=7e-5, H=1e-2, C_B=1.3, n=-0.5, E_B=2e9, mu0=1e-3,
          alpha_L=0.3, delta_L=1e-6, Lambda=0.0, mu_inf=0.0, eta=1.0 + 1e-8, L_B=1.5,
-         rho_B=1.2e3),
+         rho_B=1.2e3, k=5.0),
 )
 
 MANIFEST = {e["name"]: e for e in manifest()}
