@@ -7,9 +7,11 @@
     [beam]   E_B, H, L_B, rho_B, E_sc, b        # Pa, m, m, kg/m^3, Pa, m
     [scales] d, l (or eta), L, D, theta0_deg, C_B, n
     [fluid]  model = "newtonian" | "carreau", mu0, mu_inf, Lambda, m, alpha_L, delta_L
-    [load]   kind = "ramp" | "sine"
+    [load]   kind = "ramp" | "sine" | "free"
              ramp: psidot, psi_end (default 0.9/eta)
              sine: omega_ratio (required), amplitude (default 0.9/eta), cycles (default 1)
+             free: amplitude (mid-span psi at rest at t = 0, default 0.9/eta),
+                   periods (default 20, in T_n = 2 pi/Omega_n), modes (default 1)
     [output] points (default 200), write = ["json", "csv", "png"]
 
 Values are SI unless the key says otherwise (``theta0_deg``).  Defaults and valid ranges
@@ -93,7 +95,7 @@ def _from_param(table: str, name: str, **override) -> Key:
     return Key(table, name, "float", **kw)
 
 
-LOAD_KINDS = ("ramp", "sine")
+LOAD_KINDS = ("ramp", "sine", "free")
 WRITE_KINDS = ("json", "csv", "png")
 TABLES = ("beam", "scales", "fluid", "load", "output")
 
@@ -164,6 +166,11 @@ def _key_list() -> list[Key]:
             meaning="sine amplitude A (default 0.9/eta; must stay below psi_lock)"),
         Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
             default=1, source="scene", meaning="whole periods of the sine"),
+        Key("load", "periods", "int", lower=1, upper=100_000, lower_open=False,
+            upper_open=False, default=20, source="scene",
+            meaning="length of a free vibration in periods T_n = 2 pi/Omega_n"),
+        Key("load", "modes", "int", lower=1, upper=50, lower_open=False, upper_open=False,
+            default=1, source="scene", meaning="odd modes k = 1, 3, ... of a free vibration"),
     ]
     output = [
         Key("output", "points", "int", lower=2, upper=10_000_000, lower_open=False,
@@ -456,7 +463,9 @@ def _used_keys(infos, load, user) -> dict[str, str]:
             for p in geometry:
                 used.setdefault(p, "default psi_end = 0.9/eta")
     else:
-        for p in ("load.omega_ratio", "load.amplitude", "load.cycles"):
+        load_keys = (("load.amplitude", "load.periods", "load.modes") if load == "free"
+                     else ("load.omega_ratio", "load.amplitude", "load.cycles"))
+        for p in load_keys:
             used[p] = "load"
         for name in registry.args_of("omega_n"):
             for p in _param_path(name, user):
@@ -522,7 +531,7 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     load_keys = [p for p in flat if p.startswith("load.")]
     if load_keys and "load.kind" not in user:
         raise SceneError("missing required key 'load.kind' (a [load] table must say "
-                         "kind = 'ramp' or 'sine')")
+                         "kind = 'ramp', 'sine' or 'free')")
     load = user.get("load.kind", "ramp")
     if load == "sine" and "load.omega_ratio" not in user:
         raise SceneError("missing required key 'load.omega_ratio' for a sine load: "
@@ -682,10 +691,11 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
         for g in info.groups:
             if g not in vals:
                 vals[g] = _num(registry.call(be, groups[g].function, vals))
-    if scene.load == "sine":
+    if scene.load in ("sine", "free"):
         om_n = np.asarray(registry.call(be, "omega_n", vals), float)
         vals["omega_n"] = _num(om_n)
         vals["T_n"] = _num(2 * np.pi / om_n)
+    if scene.load == "sine":
         vals["omega"] = _num(np.asarray(vals["omega_ratio"]) * om_n)
     if "E_B" in vals and "E_sc" in vals:
         vals["E_B_bar"] = _num(np.asarray(vals["E_B"]) / np.asarray(vals["E_sc"]))

@@ -61,14 +61,19 @@ def _rel(err: float, value: float) -> float:
 
 def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
         backend: str = "auto") -> Result:
-    """Simulate a scene (ramp or sine) and return its :class:`Result`; ``backend`` is
-    "auto" (C when it can be had), "c" or "numpy", and the result names the one that ran."""
+    """Simulate a scene (ramp, sine or free vibration) and return its :class:`Result`;
+    ``backend`` is "auto" (C when it can be had), "c" or "numpy", and the result names
+    the one that ran."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     v = scene.resolve()
     backend = backend_name(backend)
     if scene.load == "ramp":
         return _run_ramp(scene, v, backend)
+    if scene.load == "free":
+        from .free_vibration import run_free
+
+        return run_free(scene, v, backend)
     return _run_sine(scene, v, backend)
 
 

@@ -25,6 +25,10 @@ def add_parser(sub, name):
 
 def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
     """The files of a run, rendered in memory (nothing touches the disk here)."""
+    if result.kind == "free":
+        from ..vibration_output import output_files as free_files
+
+        return free_files(result, write, out_dir)
     files: dict[Path, bytes | str] = {}
     stem = result.scene
     if "json" in write:
@@ -42,7 +46,7 @@ def _summary(result) -> str:
     d = result.to_dict()
     lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"]
     keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
-            "RED_quarter", "RED_cycle", "error_estimate", "converged")
+            "RED_quarter", "RED_cycle", "error_estimate", "converged", "energy_error")
     for k in keys:
         if k in d:
             val = d[k]

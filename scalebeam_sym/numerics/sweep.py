@@ -141,6 +141,10 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
     bc = lambda x: np.broadcast_to(np.asarray(x, float), shape)  # noqa: E731
     results: dict[str, Any] = {}
     labels = {i.name: i.label for i in scene.infos}
+    if scene.load == "free":
+        from .ringdown import sweep_point_results
+
+        return sweep_point_results(scene, v, shape, backend)
     if scene.load == "ramp":
         e = en.ramp(scene.model_effects, {**v, "psidot": v.get("psidot", 1.0)},
                     v["psi_end"], rtol=scene.rtol, backend=backend)

@@ -1,0 +1,234 @@
+"""Free vibration of a simply supported beam: modes, span quadrature, right-hand side.
+
+The deflection is w = Σ_k W_k sin(kπx/L_B) over the odd modes k = 1, 3, ..., and mode k
+carries the curvature angle ψ with amplitude a_k = d (kπ/L_B)² W_k, so that
+ψ(ξ) = Σ a_k sin(kπξ) with ξ = x/L_B (model/modes.py).  In the time τ = Ω_n t the
+Galerkin equations are
+
+    a_k'' = −c_k ∫₀¹ M̄(ψ, Ω_n ψ') sin(kπξ) dξ,     D' = ∫₀¹ M̄_dissipated ψ' dξ,
+
+with c_k the generated ``modal_force_factor`` and D the dissipated energy (in the energy
+scale E_B I_B L_B/d², an extra state of the ODE).  The total energy is
+Σ κ_k a_k'² + ∫₀¹ Ū(ψ) dξ + D, κ_k the generated ``modal_kinetic_factor``.
+
+M̄ is the sum of the called effects' generated terms, evaluated at every quadrature node
+(all nodes and modes in one call per effect); engaged terms count where θ(ψ) ≥ θ0 and
+ψ > 0, i.e. where ψ ≥ ψ_e (θ increases on (−ψ_lock, ψ_lock), so θ(ψ) = θ0 has the one
+root ψ_e; numerics/roots.py).  The odd modes are symmetric about mid-span, so the span
+integral is twice the integral over [0, ½].  That half is cut into fixed panels and, at
+every evaluation, also at each root in ξ of ψ(ξ) = ψ_e (the engagement boundary, where
+the film's term jumps): no panel straddles the jump, and Gauss–Kronrod 15 on each panel
+converges geometrically.  Its |K15 − G7| estimate is tracked over the run.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..backends import get_backend
+from ..registry import EffectInfo, call
+from .quadrature import KRONROD_NODES, KRONROD_WEIGHTS, _GAUSS_IDX, GAUSS7_WEIGHTS
+
+_G7_ON_15 = np.zeros(15)
+_G7_ON_15[_GAUSS_IDX] = GAUSS7_WEIGHTS
+
+
+def odd_modes(count: int) -> np.ndarray:
+    """The mode numbers 1, 3, ..., 2·count − 1."""
+    return 2.0 * np.arange(count) + 1.0
+
+
+@dataclass
+class ModalModel:
+    """The generalized forces of the called effects on the odd modes of the beam.
+
+    ``values`` holds every argument of the effects' generated terms (groups, η, θ0, ...)
+    and ``omega_n``; ``psi_e`` is the engagement curvature (None: no engaged effect).
+    """
+
+    infos: Sequence[EffectInfo]
+    values: Mapping[str, Any]
+    modes: int = 1
+    psi_e: float | None = None
+    backend: str = "auto"
+    panels: int = 2
+    #: largest |K15 − G7| of a generalized force over the run, relative to the largest
+    #: ∫|M̄ sin(kπξ)| dξ (a conservative estimate of the quadrature's relative error)
+    max_quad_error: float = field(default=0.0, init=False)
+    n_rhs: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        self.be = get_backend(self.backend)
+        self.k = odd_modes(self.modes)
+        self.c = np.asarray(call(self.be, "modal_force_factor", {}, k=self.k), float)
+        self.kappa = np.asarray(call(self.be, "modal_kinetic_factor", {}, k=self.k), float)
+        self.s_mid = np.sin(self.k * np.pi / 2)  # ψ at mid-span = s_mid · a
+        self.omega_n = float(self.values["omega_n"])
+        self.engaged_terms = any(i.engaged_only for i in self.infos)
+        # one sample per eighth of the shortest half-wave brackets every engagement root
+        # that is not a near-double root
+        n = 16 * self.modes + 1
+        self._grid = np.linspace(0.0, 0.5, n)
+        self._S_grid = np.sin(np.pi * np.outer(self._grid, self.k))
+        self.set_panels(self.panels)
+
+    # ------------------------------------------------------------ span quadrature
+    def set_panels(self, panels: int) -> None:
+        """Use ``panels`` equal fixed panels on [0, ½] (besides the engagement cuts)."""
+        self.panels = int(panels)
+        self._fixed = np.linspace(0.0, 0.5, self.panels + 1)
+        self._plain = None
+
+    def engagement_roots(self, a: np.ndarray) -> np.ndarray:
+        """The roots in (0, ½) of ψ(ξ) = ψ_e (where the engagement boundary crosses)."""
+        if not self.engaged_terms:
+            return np.empty(0)
+        pe = float(self.psi_e)
+        g = self._S_grid @ a - pe
+        if pe == 0.0:
+            # ψ(0) = 0 at the support: the side of ψ_e just inside is the slope's
+            g[0] = float(np.dot(self.k, a))
+        pos = g > 0
+        idx = np.flatnonzero(pos[:-1] != pos[1:])
+        if idx.size == 0:
+            return np.empty(0)
+        lo, hi = self._grid[idx].copy(), self._grid[idx + 1].copy()
+        glo = g[idx]
+        x = 0.5 * (lo + hi)
+        kpi = np.pi * self.k
+        for _ in range(60):  # safeguarded Newton on the trigonometric polynomial
+            s = np.sin(np.outer(x, kpi))
+            f = s @ a - pe
+            df = np.cos(np.outer(x, kpi)) @ (kpi * a)
+            same = (f > 0) == (glo > 0)
+            lo, hi = np.where(same, x, lo), np.where(same, hi, x)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = x - f / df
+            ok = np.isfinite(step) & (step > lo) & (step < hi)
+            new = np.where(ok, step, 0.5 * (lo + hi))
+            if np.all(np.abs(new - x) <= 4e-16) or np.all(f == 0):
+                x = new
+                break
+            x = new
+        return x
+
+    def nodes(self, a: np.ndarray):
+        """Kronrod nodes (panels × 15) and the K15 and G7 weights of the half span."""
+        return self._layout(self.engagement_roots(a))[:3]
+
+    def _layout(self, roots: np.ndarray):
+        """(nodes, K15 weights, G7 weights, sin(kπξ) at the nodes) of the fixed panels cut
+        at ``roots``; the uncut layout is kept, as most evaluations use it."""
+        if roots.size == 0 and self._plain is not None:
+            return self._plain
+        br = self._fixed if roots.size == 0 else np.unique(np.concatenate([self._fixed,
+                                                                            roots]))
+        lo, hi = br[:-1], br[1:]
+        keep = hi > lo
+        lo, hi = lo[keep], hi[keep]
+        half = 0.5 * (hi - lo)
+        xi = (0.5 * (lo + hi))[:, None] + half[:, None] * KRONROD_NODES
+        # flat (nodes × modes) sine table, weights flat over the nodes
+        S = np.sin(np.pi * xi.reshape(-1, 1) * self.k)
+        out = (xi, half[:, None] * KRONROD_WEIGHTS, half[:, None] * _G7_ON_15, S)
+        if roots.size == 0:
+            self._plain = out
+        return out
+
+    def _terms(self, psi: np.ndarray, psidot: np.ndarray):
+        """(M̄ of every effect summed, its dissipated part) at the nodes; engaged terms are
+        evaluated on the engaged nodes only."""
+        total = np.zeros(psi.shape)
+        diss = np.zeros(psi.shape)
+        engaged = (psi >= self.psi_e) & (psi > 0) if self.engaged_terms else None
+        idx = np.flatnonzero(engaged) if self.engaged_terms else None
+        for info in self.infos:
+            if info.engaged_only:
+                if idx.size == 0:
+                    continue
+                term = np.asarray(call(self.be, info.moment, self.values, psi=psi[idx],
+                                       psidot=psidot[idx]), float)
+                total[idx] += term
+                if info.dissipated:
+                    diss[idx] += term
+                continue
+            term = np.asarray(call(self.be, info.moment, self.values, psi=psi,
+                                   psidot=psidot), float)
+            total += term
+            if info.dissipated:
+                diss += term
+        return total, diss
+
+    def forces(self, a: np.ndarray, adot: np.ndarray):
+        """(∫₀¹ M̄ sin(kπξ) dξ per mode, dissipated power ∫₀¹ M̄_diss ψ' dξ) at the state
+        (a, a' = da/dτ), and the relative quadrature error estimate."""
+        xi, wk, wg, S = self._layout(self.engagement_roots(a))
+        psi = S @ a
+        psip = S @ adot
+        M, Md = self._terms(psi, self.omega_n * psip)
+        MS = (M[:, None] * S).reshape(wk.shape + (self.modes,))
+        fk = 2.0 * np.einsum("pn,pnm->pm", wk, MS)
+        fg = 2.0 * np.einsum("pn,pnm->pm", wg, MS)
+        F = fk.sum(axis=0)
+        err = np.abs(fk - fg).sum(axis=0)
+        scale = 2.0 * (wk.ravel() @ np.abs(MS).reshape(-1, self.modes))
+        power = 2.0 * float(wk.ravel() @ (Md * psip))
+        top = float(scale.max())
+        rel = float(err.max() / top) if top > 0 else 0.0
+        return F, power, rel
+
+    # ------------------------------------------------------------ ODE and energies
+    def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
+        """d/dτ of y = (a, a', D)."""
+        m = self.modes
+        a, adot = y[:m], y[m:2 * m]
+        F, power, rel = self.forces(a, adot)
+        self.n_rhs += 1
+        if rel > self.max_quad_error:
+            self.max_quad_error = rel
+        out = np.empty_like(y)
+        out[:m] = adot
+        out[m:2 * m] = -self.c * F
+        out[2 * m] = power
+        return out
+
+    def stored(self, a: np.ndarray) -> float:
+        """∫₀¹ Ū(ψ) dξ: the stored energy of the called effects (engaged terms where
+        engaged), in E_B I_B L_B/d²."""
+        xi, wk, _, S = self._layout(self.engagement_roots(a))
+        psi = S @ a
+        u = np.zeros(psi.shape)
+        engaged = (psi >= self.psi_e) & (psi > 0) if self.engaged_terms else None
+        for info in self.infos:
+            if not info.stored:
+                continue
+            term = np.asarray(call(self.be, info.energy, self.values, psi=psi), float)
+            u = u + (np.where(engaged, term, 0.0) if info.engaged_only else term)
+        return 2.0 * float(np.sum(wk * u.reshape(wk.shape)))
+
+    def kinetic(self, adot: np.ndarray) -> float:
+        """Σ κ_k a_k'² (a' = da/dτ), in E_B I_B L_B/d²."""
+        return float(np.sum(self.kappa * adot**2))
+
+    def initial_state(self, amplitude: float) -> np.ndarray:
+        """At rest in the first mode's shape with mid-span ψ = ``amplitude``."""
+        y = np.zeros(2 * self.modes + 1)
+        y[0] = amplitude / self.s_mid[0]
+        return y
+
+    def choose_panels(self, amplitude: float, rtol: float, max_panels: int = 256) -> int:
+        """The fewest fixed panels (doubling from the current count) whose error estimate
+        meets ``rtol`` at rest at the amplitude and in motion through ψ = amplitude/√2."""
+        m = self.modes
+        a0 = self.initial_state(amplitude)[:m]
+        states = [(a0, np.zeros(m)), (a0 / np.sqrt(2), -a0 / np.sqrt(2))]
+        while True:
+            worst = max(self.forces(a, ad)[2] for a, ad in states)
+            if worst <= rtol or self.panels >= max_panels:
+                return self.panels
+            self.set_panels(2 * self.panels)
+
+
+__all__ = ["ModalModel", "odd_modes"]
