@@ -1,7 +1,8 @@
 """Decay of a ring-down: peaks, logarithmic decrement, damping ratio and frequency per cycle.
 
-From the extrema of a signal (times and values, both signs), each cycle between two
-successive positive peaks p_i, p_{i+1} gives the logarithmic decrement δ = ln(p_i/p_{i+1}),
+From the extrema of a signal (times and values, both signs; of each run of same-signed
+extrema only the largest, so that the ripples of higher modes are not counted as cycles),
+each cycle between two successive positive peaks p_i, p_{i+1} gives the logarithmic decrement δ = ln(p_i/p_{i+1}),
 the damping ratio ζ = δ/√(4π² + δ²) (exact for a linear viscously damped oscillator), the
 frequency 2π/(t_{i+1} − t_i) and the amplitude (p_i + p_{i+1})/2; the negative peaks
 give the same from |values|.  For a linear oscillator the two agree; a stiffness that
@@ -47,10 +48,23 @@ def cycles(times, peaks) -> CycleDecay:
                       zeta_from_decrement(delta), 2 * np.pi / np.diff(t))
 
 
-def split_peaks(times, values):
-    """(times, values) of the positive and of the negative extrema."""
+def principal_extrema(times, values):
+    """(times, values) of the largest |extremum| of every run of same-signed extrema: the
+    turning points of the fundamental, without the ripples of the higher modes."""
     t = np.asarray(times, float)
     v = np.asarray(values, float)
+    if v.size == 0:
+        return t, v
+    sign = np.sign(v)
+    starts = np.flatnonzero(np.concatenate([[True], sign[1:] != sign[:-1]]))
+    ends = np.append(starts[1:], v.size)
+    pick = np.array([s + int(np.argmax(np.abs(v[s:e]))) for s, e in zip(starts, ends)])
+    return t[pick], v[pick]
+
+
+def split_peaks(times, values):
+    """(times, values) of the positive and of the negative principal extrema."""
+    t, v = principal_extrema(times, values)
     pos, neg = v > 0, v < 0
     return (t[pos], v[pos]), (t[neg], v[neg])
 
@@ -71,4 +85,4 @@ def asymmetry(positive: CycleDecay, negative: CycleDecay) -> dict:
             "frequency_ratio": fn / fp if fp else None}
 
 
-__all__ = ["CycleDecay", "cycles", "split_peaks", "asymmetry", "zeta_from_decrement"]
+__all__ = ["CycleDecay", "cycles", "split_peaks", "principal_extrema", "asymmetry", "zeta_from_decrement"]

@@ -271,7 +271,7 @@ def comparison(scene: Scene, v: Mapping[str, Any], rd: RingDown, pos: decay.Cycl
     at the same amplitude and the vibration's own frequency ω, and at the frequency
     ω_engaged of its engaged half-cycle (where the engaged effects dissipate)."""
     (tp, vp), _ = decay.split_peaks(rd.peak_t, rd.peak_psi)
-    dp = rd.peak_dissipated[rd.peak_psi > 0]
+    dp = np.interp(tp, rd.peak_t, rd.peak_dissipated)  # D at exactly those peaks
     rows = []
     for i in range(min(cycles, pos.zeta.size)):
         A, om = float(pos.amplitude[i]), float(pos.frequency[i])

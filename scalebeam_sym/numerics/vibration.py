@@ -71,7 +71,7 @@ class ModalModel:
         # that is not a near-double root
         n = 16 * self.modes + 1
         self._grid = np.linspace(0.0, 0.5, n)
-        self._S_grid = np.sin(np.pi * np.outer(self._grid, self.k))
+        self._C_grid = np.cos(np.pi * np.outer(self._grid, self.k))
         self.set_panels(self.panels)
 
     # ------------------------------------------------------------ span quadrature
@@ -81,38 +81,57 @@ class ModalModel:
         self._fixed = np.linspace(0.0, 0.5, self.panels + 1)
         self._plain = None
 
-    def engagement_roots(self, a: np.ndarray) -> np.ndarray:
-        """The roots in (0, ½) of ψ(ξ) = ψ_e (where the engagement boundary crosses)."""
-        if not self.engaged_terms:
-            return np.empty(0)
-        pe = float(self.psi_e)
-        g = self._S_grid @ a - pe
-        if pe == 0.0:
-            # ψ(0) = 0 at the support: the side of ψ_e just inside is the slope's
-            g[0] = float(np.dot(self.k, a))
-        pos = g > 0
-        idx = np.flatnonzero(pos[:-1] != pos[1:])
-        if idx.size == 0:
-            return np.empty(0)
-        lo, hi = self._grid[idx].copy(), self._grid[idx + 1].copy()
-        glo = g[idx]
-        x = 0.5 * (lo + hi)
+    def _newton(self, a, coef, lo, hi, glo, target, deriv: int):
+        """Roots of Σ coef_k d^deriv/dξ^deriv sin(kπξ) = target in the brackets [lo, hi]
+        (the sign at lo is glo's): safeguarded Newton, vectorized over the brackets."""
         kpi = np.pi * self.k
-        for _ in range(60):  # safeguarded Newton on the trigonometric polynomial
-            s = np.sin(np.outer(x, kpi))
-            f = s @ a - pe
-            df = np.cos(np.outer(x, kpi)) @ (kpi * a)
+        fun = (np.sin, np.cos, lambda z: -np.sin(z))
+        x = 0.5 * (lo + hi)
+        for _ in range(60):
+            arg = np.outer(x, kpi)
+            f = fun[deriv](arg) @ (coef * kpi**deriv) - target
+            df = fun[deriv + 1](arg) @ (coef * kpi ** (deriv + 1))
             same = (f > 0) == (glo > 0)
             lo, hi = np.where(same, x, lo), np.where(same, hi, x)
             with np.errstate(divide="ignore", invalid="ignore"):
                 step = x - f / df
-            ok = np.isfinite(step) & (step > lo) & (step < hi)
-            new = np.where(ok, step, 0.5 * (lo + hi))
-            if np.all(np.abs(new - x) <= 4e-16) or np.all(f == 0):
-                x = new
-                break
+            ok = np.isfinite(step) & (step >= lo) & (step <= hi)
+            new = np.where(f == 0, x, np.where(ok, step, 0.5 * (lo + hi)))
+            done = np.all(np.abs(new - x) <= 4e-16)
             x = new
+            if done:
+                break
         return x
+
+    def _brackets(self, xs, g):
+        pos = g > 0
+        idx = np.flatnonzero(pos[:-1] != pos[1:])
+        return xs[idx], xs[idx + 1], g[idx]
+
+    def engagement_roots(self, a: np.ndarray) -> np.ndarray:
+        """The roots in (0, ½) of ψ(ξ) = ψ_e (where the engagement boundary crosses).
+
+        With several modes the extrema of ψ(ξ) are found first (roots of ψ' bracketed on
+        a grid); between two of them ψ is monotone, so every root of ψ = ψ_e is
+        bracketed, also two close ones near a tangency."""
+        if not self.engaged_terms:
+            return np.empty(0)
+        pe = float(self.psi_e)
+        xs = self._grid
+        if self.modes > 1:
+            gd = self._C_grid @ (np.pi * self.k * a)
+            lo, hi, glo = self._brackets(xs, gd)
+            if lo.size:
+                ext = self._newton(a, a, lo, hi, glo, 0.0, 1)
+                xs = np.sort(np.concatenate([xs, ext]))
+        g = np.sin(np.pi * np.outer(xs, self.k)) @ a - pe
+        if pe == 0.0:
+            # ψ(0) = 0 at the support: the side of ψ_e just inside is the slope's
+            g[0] = float(np.dot(self.k, a))
+        lo, hi, glo = self._brackets(xs, g)
+        if lo.size == 0:
+            return np.empty(0)
+        return self._newton(a, a, lo, hi, glo, pe, 0)
 
     def nodes(self, a: np.ndarray):
         """Kronrod nodes (panels × 15) and the K15 and G7 weights of the half span."""

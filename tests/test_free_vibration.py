@@ -1,0 +1,119 @@
+"""Free-vibration scenes: keys, the result, the asymmetry, the quasi-static comparison, CLI."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from scalebeam_sym.cli import main
+from scalebeam_sym.scene import load_scene
+from scalebeam_sym.simulate import run
+
+WET = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-9,
+       "load": {"kind": "free", "amplitude": 0.15, "periods": 3}}
+
+
+@pytest.fixture(scope="module")
+def wet():
+    return run(WET)
+
+
+def test_scene_keys_of_a_free_load():
+    sc = load_scene(WET)
+    for key in ("load.amplitude", "load.periods", "load.modes", "beam.rho_B", "beam.L_B"):
+        assert key in sc.used, key
+    sc2 = load_scene({"load": {"kind": "free", "cycles": 3, "omega_ratio": 1.0}})
+    assert "load.cycles" in sc2.ignored and "load.omega_ratio" in sc2.ignored
+    # the density is used with its default, so the units warning is repeated
+    assert any("rho_B" in a for a in run({**WET, "effects": ["bending"],
+                                           "load": {**WET["load"], "periods": 1}}
+                                          ).assumptions)
+
+
+@pytest.mark.parametrize("key, value", [("modes", 0), ("modes", 51), ("periods", 0),
+                                        ("amplitude", -0.1)])
+def test_bad_free_keys_are_one_line_errors(key, value, capsys):
+    from scalebeam_sym.errors import UserError
+
+    with pytest.raises(UserError, match=f"load.{key}"):
+        load_scene({"load": {"kind": "free", key: value}})
+
+
+def test_cli_amplitude_beyond_lock_exits_2(tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[load]\nkind = "free"\namplitude = 0.21\n')
+    assert main(["run", str(scene), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "load.amplitude" in err[0] and "psi_lock" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_result_fields(wet):
+    d = wet.to_dict()
+    for k in ("t", "psi_mid", "omega_n", "peaks", "amplitude", "log_decrement", "zeta",
+              "frequency", "energy_error", "asymmetry", "quasi_static"):
+        assert k in d, k
+    assert set(d["zeta"]) == {"positive", "negative"}
+    pk = np.asarray(d["peaks"]["psi_mid"])
+    assert pk[0] == 0.15 and (pk > 0).any() and (pk < 0).any()
+    assert d["energy_error"] < 1e-8
+    assert d["backend"] in ("c", "numpy")
+
+
+def test_half_cycles_decay_differently_as_the_stiffness_says(wet):
+    # ζ from peak ratios is ΔE/(2π n E), n = d ln U/d ln A of that side: 2 on the linear
+    # negative side (scales disengaged), larger on the stiffened positive side
+    asym = wet.scalars["asymmetry"]
+    assert asym["zeta_ratio"] > 1.02
+    for row in wet.scalars["quasi_static"]["cycles"]:
+        n_pos = row["stiffness_exponent_positive"]
+        assert row["stiffness_exponent_negative"] == pytest.approx(2.0, abs=1e-9)
+        assert n_pos > 2.1
+        assert row["zeta_positive"] == pytest.approx(row["zeta_energy"] * 2 / n_pos,
+                                                     rel=5e-3)
+
+
+def test_quasi_static_cycle_at_the_engaged_half_frequency_matches(wet):
+    # the film dissipates only in the engaged half-cycle, which runs faster than the mean
+    # frequency; the sine cycle at the mean frequency misses that, at the half's own
+    # frequency it matches the energy-based ζ
+    for row in wet.scalars["quasi_static"]["cycles"]:
+        assert row["frequency_engaged"] > 1.3 * row["frequency"]
+        assert abs(row["zeta_span"] / row["zeta_energy"] - 1) > 0.2
+        assert row["zeta_span_engaged"] == pytest.approx(row["zeta_energy"], rel=0.02)
+
+
+def test_cli_out_writes_history_envelope_backbone(tmp_path, capsys):
+    scene = tmp_path / "ring.toml"
+    scene.write_text('effects = ["bending", "scales", "fluid"]\nrtol = 1e-7\n'
+                     '[load]\nkind = "free"\namplitude = 0.12\nperiods = 2\n')
+    assert main(["run", str(scene), "--out", str(tmp_path / "o")]) == 0
+    names = sorted(p.name for p in (tmp_path / "o").iterdir())
+    assert names == ["ring.csv", "ring.json", "ring_backbone.csv", "ring_backbone.png",
+                     "ring_envelope.csv", "ring_history.png"]
+    head = (tmp_path / "o" / "ring_backbone.csv").read_text().splitlines()[0]
+    assert head == "sign,amplitude,log_decrement,zeta,frequency,frequency_over_omega_n"
+    d = json.loads((tmp_path / "o" / "ring.json").read_text())
+    assert d["load"]["kind"] == "free"
+
+
+def test_sweep_over_amplitude_gives_zeta_and_frequency():
+    from scalebeam_sym.numerics.sweep import sweep
+
+    res = sweep({**WET, "rtol": 1e-7, "load": {**WET["load"], "periods": 2}},
+                {"amplitude": [0.08, 0.14]})
+    z, f = res.results["zeta_positive"], res.results["frequency_over_omega_n"]
+    assert z.shape == (2,) and np.all(z > 0) and z[1] > z[0]
+    assert np.all(f > 1) and f[1] > f[0]  # the scales stiffen more at larger amplitude
+
+
+def test_free_run_does_not_import_sympy():
+    code = ("import sys\nfrom scalebeam_sym.simulate import run\n"
+            "run({'load': {'kind': 'free', 'periods': 1}, 'rtol': 1e-6})\n"
+            "print('sympy' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out[-1] == "False"
