@@ -18,7 +18,7 @@ from scalebeam_sym.cli import main
 TINY = runner.Config(quick=True, sweep_points=4, ref_points=2, repeats=1, eval_points=500,
                      eval_ref_points=4, evalf_points=1, map_side=3, map_pointwise=2,
                      gl_orders=(8,), uniform_points=(11,), big_sweep=0, derive=False,
-                     cases=("ramp", "sine_cycle"))
+                     cases=("ramp", "sine_cycle"), vibration_runs=((1, 1, 1),))
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def results():
 
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
-    assert groups == {"integration", "map", "evaluators", "derivatives"}
+    assert groups == {"integration", "map", "evaluators", "derivatives", "vibration"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
@@ -135,3 +135,12 @@ def test_times_print_in_the_unit_their_rounded_value_belongs_to():
     assert report._fmt_time(999.4e-9) == "999 ns"
     assert report._fmt_time(1.4e-6) == "1.4 µs"
     assert report._fmt_time(2.5) == "2.5 s"
+
+
+def test_vibration_rows_and_ratio(results):
+    rows = [r for r in results.rows if r.group == "vibration"]
+    assert {r.method for r in rows} == {"toolkit (GK15 span panels, DOP853)",
+                                        "solve_ivp + quad (hand-written NumPy)"}
+    # both are measured against the rtol 1e-13 reference ring-down over the same periods
+    assert all(0 < r.max_rel_error < 1e-5 for r in rows)
+    assert results.ratios["free_vibration_speedup[1 modes]"] > 0

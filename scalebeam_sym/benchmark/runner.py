@@ -49,6 +49,8 @@ class Config:
     derive: bool = True
     #: integration cases to run (None: all)
     cases: tuple[str, ...] | None = None
+    #: free-vibration runs: (modes, periods of the toolkit, periods of the baseline)
+    vibration_runs: tuple[tuple[int, int, int], ...] = ((1, 20, 20), (3, 20, 2))
 
     @staticmethod
     def make(quick: bool) -> "Config":
@@ -57,7 +59,7 @@ class Config:
         return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
-                      big_sweep=0)
+                      big_sweep=0, vibration_runs=((1, 1, 1),))
 
 
 def progress(msg: str) -> None:
@@ -455,8 +457,29 @@ def _run_integration_and_sizes(res: Results) -> None:
     run_sweep_sizes(res)
 
 
+def run_vibration(res: Results) -> None:
+    from .vibration import compare
+
+    for modes, periods, base_periods in res.config.vibration_runs:
+        progress(f"free vibration, {modes} mode(s): toolkit {periods} periods, baseline "
+                 f"{base_periods}")
+        c = compare(modes, periods, baseline_periods=base_periods)
+        case = f"free, {modes} mode{'s' if modes > 1 else ''}"
+        res.add(Row("vibration", case, "toolkit (GK15 span panels, DOP853)",
+                    f"rtol 1e-8, {periods} periods", c["toolkit_error"],
+                    c["toolkit_seconds"] / periods, periods,
+                    note=f"{c['toolkit_rhs']} RHS calls, energy error "
+                         f"{c['toolkit_energy_error']:.1e}, backend {c['backend']}"))
+        res.add(Row("vibration", case, "solve_ivp + quad (hand-written NumPy)",
+                    f"rtol 1e-8, {base_periods} periods", c["baseline_error"],
+                    c["baseline_seconds"] / base_periods, base_periods,
+                    note=f"{c['baseline_rhs']} RHS calls"))
+        res.ratios[f"free_vibration_speedup[{modes} modes]"] = c["speedup_per_period"]
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
-            "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs}
+            "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
+            "vibration": run_vibration}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:
