@@ -144,6 +144,7 @@ def test_fuzzed_scenes_are_valid_or_one_line_scene_errors():
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
 
+    from scalebeam_sym.errors import UserError
     from scalebeam_sym.scene import KEYS
     from scalebeam_sym.simulate import run
 
@@ -167,7 +168,13 @@ def test_fuzzed_scenes_are_valid_or_one_line_scene_errors():
         except SceneError as exc:
             assert "\n" not in str(exc) and str(exc)
             return
-        res = run(scene)
+        try:
+            res = run(scene)
+        except UserError as exc:
+            # a value the scene's ranges admit but the model cannot take (d = 5e-253
+            # overflows τ_f): one line, the CLI's exit code 2
+            assert "\n" not in str(exc) and str(exc)
+            return
         assert res.scalars["converged"]
 
     check()
