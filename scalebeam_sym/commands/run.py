@@ -28,6 +28,10 @@ def add_parser(sub, name):
 
 def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
     """The files of a run, rendered in memory (nothing touches the disk here)."""
+    if result.kind == "free":
+        from ..vibration_output import output_files as free_files
+
+        return free_files(result, write, out_dir)
     files: dict[Path, bytes | str] = {}
     stem = result.scene
     if "json" in write:
@@ -52,7 +56,7 @@ def _summary(result) -> str:
     lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"]
     keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
             "RED_quarter", "RED_cycle", "loss_factor", "zeta_eq", "SDC", "tan_delta",
-            "error_estimate", "converged")
+            "error_estimate", "converged", "energy_error")
     for k in keys:
         if k in d:
             val = d[k]

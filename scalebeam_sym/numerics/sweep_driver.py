@@ -212,7 +212,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
-                 computed_chunks=len(todo), workers=workers)
+                 computed_chunks=len(todo), workers=workers, backend=backend)
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol), tuple(a.name for a in axes if a.log),
