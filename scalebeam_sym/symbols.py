@@ -135,7 +135,7 @@ PARAMS: dict[str, Param] = {
         Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 1e-2, 1e7, False, False,
               default=854e3, source="authors' scripts (854e-9 read in mm-MPa-s units)"),
         Param("tau_B", r"\tau_B", "substrate retardation time (Kelvin-Voigt viscosity "
-              "eta_B/E_B)", "s", 0.0, INF, lower_open=False, source="scene (no paper value)",
+              "eta_B/E_B)", "s", 0.0, 1e6, False, False, source="scene (no paper value)",
               table="beam"),
     ]
 }

@@ -29,7 +29,8 @@ def results():
 
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
-    assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps", "vibration"}
+    assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
+                      "vibration"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),

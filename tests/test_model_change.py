@@ -131,10 +131,10 @@ def test_a_new_rheology_is_rheology_plus_effects(tmp_path):
         VISCOSITY_LAWS["power"] = power_law_viscosity
         ''')
     ov.replace("scalebeam_sym/model/effects.py", '''              required_keys=("fluid.m",)),
-    ]''', '''              required_keys=("fluid.m",)),
+''', '''              required_keys=("fluid.m",)),
         _film("power", _FILM_PARAMS + ("Lambda", "m"), ("tau_f", "tau_c"),
               "Couette drag of a power-law film", required_keys=("fluid.m",)),
-    ]''')
+''')
     man = _derived(ov)
     e = _effect(man, "fluid_power")
     assert e["token"] == "fluid" and e["variant"] == "power" and e["kind"] == "dissipated"
@@ -188,11 +188,11 @@ def test_an_energy_term_is_energies_plus_effects_plus_symbols(tmp_path):
             return sp.Integral(integrand, (_s, psi_e, psi)) / d
         ''')
     ov.replace("scalebeam_sym/model/effects.py", '''              required_keys=("fluid.m",)),
-    ]''', '''              required_keys=("fluid.m",)),
+''', '''              required_keys=("fluid.m",)),
         Effect("friction", energies.contact_friction, "dissipated", True,
                ("f_c", "v_s", "E_B", "H", "d"), (), ("scales",),
                "regularized Coulomb friction at the scale contact"),
-    ]''')
+''')
     man = _derived(ov)
     e = _effect(man, "friction")
     assert {"f_c", "v_s"} <= set(e["params"]) and e["odd_in"] == ["psidot"]

@@ -42,9 +42,11 @@ def _numpy_kronrod(f, lo, hi, owner, pars):
 
 def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
     # every dissipated effect's M̄ term is an integrand: the films' and the substrate's
-    from scalebeam_sym import registry
+    from scalebeam_sym.backends import model_section
 
-    fluid = {i.moment for i in registry.effects().values() if i.dissipated}
+    # the built-in model's effects (laws derived from scenes in this process have their own
+    # libraries and manifests)
+    fluid = {e["moment"] for e in model_section()["effects"] if e["kind"] == "dissipated"}
     assert {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")} <= fluid
     assert fluid and {r["integrand"] for r in panel_rules()} == fluid
     assert {d["integrand"] for d in graded_drivers()} == fluid

@@ -65,7 +65,8 @@ class Config:
         return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
-                      big_sweep=0, dask_points=0, zarr_points=0, vibration_runs=((1, 1, 1),))
+                      big_sweep=0, dask_points=0, zarr_points=0,
+                      vibration_runs=((1, 1, 1),))
 
 
 def progress(msg: str) -> None:
@@ -519,10 +520,7 @@ def run_vibration(res: Results) -> None:
 
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
-            "sweeps": _run_sweeps}
-
-
-            "vibration": run_vibration}
+            "sweeps": _run_sweeps, "vibration": run_vibration}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:

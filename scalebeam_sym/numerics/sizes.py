@@ -16,8 +16,9 @@ from typing import Sequence
 from ..errors import InputError
 
 #: the most scalar results a sweep returns per point besides the per-effect parts (a sine
-#: load with a fluid film); each dissipated effect adds one part
-RESULTS_PER_POINT = 10
+#: load with a film: RED, W and the damping measures with their errors); each dissipated
+#: effect adds its parts and their errors
+RESULTS_PER_POINT = 28
 #: peak working memory as a multiple of the result arrays: a 10^6-point Newtonian ramp
 #: sweep with --json and --out peaked at about 8x (630 MB over the interpreter's 73 MB);
 #: doubled, since a Carreau or sine sweep holds more work arrays per point
@@ -28,7 +29,7 @@ def grid_bytes(shape: Sequence[int], parts: int = 1) -> float:
     """Estimated peak bytes of a sweep over a grid of ``shape`` whose model has ``parts``
     dissipated effects (a float: may be huge)."""
     points = math.prod(int(n) for n in shape)
-    return float(points) * (RESULTS_PER_POINT + parts + len(shape)) * 8.0 * WORK_FACTOR
+    return float(points) * (RESULTS_PER_POINT + 3 * parts + len(shape)) * 8.0 * WORK_FACTOR
 
 
 def available_memory() -> float | None:
