@@ -231,6 +231,24 @@ def composition_function(effects) -> str | None:
     return None
 
 
+def bind(be, name: str, values: Mapping[str, Any], free: tuple[str, ...] = ("psi",)):
+    """The generated function ``name`` of ``be`` as a function of the ``free`` arguments
+    (positional, in that order), every other argument taken by name from ``values`` once:
+    a call costs what the generated function costs."""
+    args = args_of(name)
+    missing = [a for a in args if a not in free and a not in values]
+    if missing:
+        raise KeyError(f"{name} needs {missing}, which were not given")
+    fn = getattr(be, name)
+    slots = [free.index(a) if a in free else None for a in args]
+    fixed = [None if k is not None else values[a] for a, k in zip(args, slots)]
+
+    def bound(*x):
+        return fn(*(x[k] if k is not None else v for k, v in zip(slots, fixed)))
+    bound.__name__ = name
+    return bound
+
+
 def clear_caches() -> None:
     """Forget what was read (after the manifest changed, e.g. in tests)."""
     for f in (effects, groups, _functions):
@@ -240,4 +258,4 @@ def clear_caches() -> None:
 __all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinematic_params",
            "tokens", "default_tokens", "variants", "variant_key", "default_variant",
            "effect_for", "function", "args_of", "call", "composition_function", "clear_caches",
-           "custom_slots", "register"]
+           "custom_slots", "register", "bind"]

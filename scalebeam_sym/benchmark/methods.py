@@ -20,6 +20,12 @@ from . import handwritten
 # ---------------------------------------------------------------- integration cases
 
 
+
+#: the film law of the integration cases and of the (α_L, δ_L) map: the paper's Carreau
+#: and Newtonian variants, by their scene names (data: the registry says what they are)
+FLUID = "carreau"
+MAP_FLUID = "newtonian"
+
 @dataclass(frozen=True)
 class IntegrationCase:
     """One geometry and load with a sweep of P fluid-parameter points.
@@ -87,19 +93,35 @@ def engaged_interval(case: IntegrationCase) -> tuple[float, float] | None:
     return math.asin(min(1.0, pe / case.amplitude)), math.pi / 2
 
 
+def _film_term(be, values: dict) -> Callable:
+    """The benchmark's film term (the case's fluid, a registry variant) as f(ψ, ψ̇), every
+    other argument bound by name."""
+    from .. import registry
+    from ..numerics.energy import paper_effects
+
+    info = registry.effects()[paper_effects(FLUID)[-1]]
+    return registry.bind(be, info.moment, values, free=("psi", "psidot"))
+
+
+def _case_values(case: IntegrationCase, index=None) -> dict:
+    cols = {"tau_f": case.tau_f, "tau_c": case.tau_c, "mu_ratio": case.mu_ratio, "m": case.m}
+    if index is None:
+        vals = {k: np.asarray(v, float)[:, None] for k, v in cols.items()}
+    else:
+        vals = {k: float(np.asarray(v)[index]) for k, v in cols.items()}
+    return {"eta": case.eta, **vals}
+
+
 def _integrand(case: IntegrationCase, backend: str, sign: float = 1.0) -> Callable:
     """x (points × nodes) → M̄_fluid (× dψ/du for a sine), parameters broadcast per row."""
-    be = get_backend(backend)
-    cols = [np.asarray(v, float)[:, None] for v in (case.tau_f, case.tau_c, case.mu_ratio,
-                                                    case.m)]
+    term = _film_term(get_backend(backend), _case_values(case))
     if case.kind == "ramp":
-        return lambda x: be.Mbar_fluid_carreau(x, case.eta, case.psidot, *cols)
+        return lambda x: term(x, case.psidot)
     A, W = case.amplitude, case.omega
 
     def f(u):
         c = np.cos(u)
-        return be.Mbar_fluid_carreau(A * np.sin(u), case.eta, sign * A * W * c,
-                                     *cols) * (sign * A * c)
+        return term(A * np.sin(u), sign * A * W * c) * (sign * A * c)
     return f
 
 
@@ -170,7 +192,7 @@ def default(case: IntegrationCase, rtol: float = 1e-10, backend: str = "c") -> n
     """The project's tolerance-driven integrator (numerics.energy), vectorized over points."""
     from ..numerics import energy
 
-    kw = dict(fluid="carreau", tau_f=case.tau_f, tau_c=case.tau_c, mu_ratio=case.mu_ratio,
+    kw = dict(fluid=FLUID, tau_f=case.tau_f, tau_c=case.tau_c, mu_ratio=case.mu_ratio,
               m=case.m, rtol=rtol, backend=backend)
     if case.kind == "ramp":
         e = energy.ramp_energy(case.eta, case.theta0, case.psidot, case.psi_end, case.K_s, **kw)
@@ -188,17 +210,16 @@ def scipy_quad(case: IntegrationCase, epsrel: float = 1e-10) -> np.ndarray:
     be = get_backend("numpy")
     out = np.zeros(case.size)
     for i in range(case.size):
-        pars = (case.tau_f[i], case.tau_c[i], case.mu_ratio[i], case.m[i])
+        term = _film_term(be, _case_values(case, i))
         for lo, hi, sign in _segments(case):
             if case.kind == "ramp":
-                f = lambda x: float(be.Mbar_fluid_carreau(x, case.eta, case.psidot, *pars))
+                f = lambda x: float(term(x, case.psidot))  # noqa: E731
             else:
                 A, W = case.amplitude, case.omega
 
                 def f(u, sign=sign):
                     c = math.cos(u)
-                    return float(be.Mbar_fluid_carreau(A * math.sin(u), case.eta,
-                                                        sign * A * W * c, *pars)) * sign * A * c
+                    return float(term(A * math.sin(u), sign * A * W * c)) * sign * A * c
             out[i] += quad(f, lo, hi, epsabs=0.0, epsrel=epsrel, limit=200)[0]
     return _finish(case, out)
 
@@ -240,7 +261,7 @@ def published_vectorized(case: IntegrationCase, N: int | None = None,
 
     if case.quantity != "RED" or (case.kind == "sine" and case.part != "quarter"):
         raise ValueError("the vectorized published port computes RED of a ramp or quarter")
-    kw = dict(fluid="carreau", tau_c=case.tau_c, mu_ratio=case.mu_ratio, m=case.m,
+    kw = dict(fluid=FLUID, tau_c=case.tau_c, mu_ratio=case.mu_ratio, m=case.m,
               points=N, backend=backend)
     if case.kind == "ramp":
         return published_trapezoid_red(case.eta, case.theta0, case.K_s, case.tau_f,
@@ -259,7 +280,7 @@ def newtonian_map_separable(eta: float, theta0: float, psi_end: float, psidot: f
     """RED on a (α_L, δ_L) map: one geometry integral, then τ_f ψ̇ G per point."""
     from ..numerics.energy import ramp_energy
 
-    e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid="newtonian", tau_f=tau_f)
+    e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=MAP_FLUID, tau_f=tau_f)
     return e.RED
 
 
@@ -272,7 +293,7 @@ def newtonian_map_pointwise(eta: float, theta0: float, psi_end: float, psidot: f
     out = np.empty(flat.size)
     for i, tf in enumerate(flat):
         # the Carreau integrand with m = 1 is the Newtonian one, without the separable path
-        out[i] = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid="carreau", tau_f=tf,
+        out[i] = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=FLUID, tau_f=tf,
                              tau_c=0.0, mu_ratio=0.0, m=1.0).RED
     return out.reshape(np.shape(tau_f))
 
