@@ -117,3 +117,26 @@ def test_free_run_does_not_import_sympy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out[-1] == "False"
+
+
+def test_kelvin_voigt_substrate_alone_decays_with_zeta_tau_B_omega_over_two():
+    """A viscoelastic beam without scales is a linear damped oscillator in each mode:
+    M̄ = ψ + τ_B ψ̇ gives ζ = τ_B Ω_n/2 and the damped frequency Ω_n √(1 − ζ²)."""
+    import math
+
+    from scalebeam_sym.simulate import run
+
+    tau_B = 0.01
+    r = run({"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": tau_B},
+             "load": {"kind": "free", "amplitude": 0.1, "periods": 6}, "rtol": 1e-10})
+    s = r.scalars
+    om = s["omega_n"]
+    zeta = tau_B * om / 2
+    for sign in ("positive", "negative"):
+        # the ODE is solved to rtol 1e-10; ζ comes from ratios of successive peaks, each
+        # located to that tolerance: 1e-6 of ζ is far above that and far below any model
+        # error (the undamped frequency in place of the damped one would be 6e-5 off)
+        assert max(abs(z / zeta - 1) for z in s["zeta"][sign]) < 1e-6, s["zeta"][sign]
+        f = om * math.sqrt(1 - zeta**2)
+        assert max(abs(x / f - 1) for x in s["frequency"][sign]) < 1e-8
+    assert s["energy_error"] < 1e-8
