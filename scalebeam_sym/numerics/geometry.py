@@ -85,9 +85,11 @@ def geometry(values: Mapping[str, Any], end, shape: tuple, *, engagement: bool,
         engaged = th0 < th_end
         at_end = th0 <= th_end
         psi_e = np.full(n_rows, np.nan)
-        if engaged.any():
-            sub = {k: v[engaged] for k, v in ukin.items()}
-            psi_e[engaged] = np.atleast_1d(psi_engage(sub, th0[engaged], backend))
+        psi_e[engaged & (th0 == rest)] = 0.0  # engaged from rest: no root to solve
+        solve = engaged & (th0 != rest)
+        if solve.any():
+            sub = {k: v[solve] for k, v in ukin.items()}
+            psi_e[solve] = np.atleast_1d(psi_engage(sub, th0[solve], backend, pl[solve]))
     else:
         engaged = np.zeros(n_rows, bool)
         at_end = np.zeros(n_rows, bool)

@@ -34,11 +34,11 @@ def _kin(kin) -> dict[str, np.ndarray]:
     return {names[0]: np.asarray(kin, dtype=float)}
 
 
-def _bracketed_newton(fdf, lo, hi, max_iter: int = 200):
+def _bracketed_newton(fdf, lo, hi, max_iter: int = 200, x0=None):
     """Root of f in [lo, hi] (f(lo) < 0 < f(hi)), elementwise on arrays; ``fdf(x)`` gives
-    (f, f') in one backend call."""
+    (f, f') in one backend call; ``x0`` (inside the bracket) starts the iteration."""
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
-    x = 0.5 * (lo + hi)
+    x = 0.5 * (lo + hi) if x0 is None else np.array(x0, dtype=float)
     # converged elements are frozen, so an element's root does not depend on its neighbours
     # (a vectorized call returns the scalar call's value, bit for bit)
     frozen = np.zeros(x.shape, dtype=bool)
@@ -49,7 +49,9 @@ def _bracketed_newton(fdf, lo, hi, max_iter: int = 200):
         hi = np.where(neg, hi, x)
         with np.errstate(divide="ignore", invalid="ignore"):
             step = x - fx / dfx
-        ok = np.isfinite(step) & (step > lo) & (step < hi)
+        # a step onto the bracket's end is the root to rounding (f below resolution there):
+        # accepted, not replaced by a bisection that would throw the converged x away
+        ok = np.isfinite(step) & (step >= lo) & (step <= hi)
         x_new = np.where(ok, step, 0.5 * (lo + hi))
         x_new = np.where(fx == 0, x, x_new)
         done = (np.abs(x_new - x) <= 2 * np.finfo(float).eps * np.abs(x_new)) | (fx == 0) | (
@@ -87,12 +89,18 @@ def psi_lock(kin, backend: str = "numpy") -> np.ndarray | float:
     be = get_backend(backend)
     shape = np.broadcast_shapes(*(v.shape for v in k.values()))
     hi = np.full(shape, PSI_PEAK)
-    g_hi = np.asarray(call(be, "lock_residual", k, psi=hi))
+    lo = np.zeros(shape)
+    g_lo, g_hi = (np.asarray(call(be, "lock_residual", k, psi=x)) for x in (lo, hi))
     if np.any(~(g_hi >= 0)):
         raise ModelDomainError("the scales never lock on (0, "
                                f"{PSI_PEAK:.6g}] rad for these kinematic parameters")
+    # start from the chord's root (regula falsi): Newton from the bracket's middle
+    # overshoots on this concave residual and takes a dozen steps, from here a few
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x0 = np.where(g_hi > g_lo, lo - g_lo * (hi - lo) / (g_hi - g_lo), 0.5 * (lo + hi))
+    x0 = np.where(np.isfinite(x0) & (x0 > lo) & (x0 < hi), x0, 0.5 * (lo + hi))
     root = _bracketed_newton(lambda x: call(be, "lock_residual_with_slope", k, psi=x),
-                             np.zeros(shape), hi)
+                             lo, hi, x0=x0)
     return float(root) if root.ndim == 0 else root
 
 
@@ -101,11 +109,12 @@ def theta_at(psi, kin, backend: str = "numpy") -> np.ndarray:
     return np.asarray(call(get_backend(backend), "theta", _kin(kin), psi=psi), float)
 
 
-def psi_engage(kin, theta0, backend: str = "numpy") -> np.ndarray | float:
+def psi_engage(kin, theta0, backend: str = "numpy", psi_lock_value=None) -> np.ndarray | float:
     """Engagement curvature: θ(ψ_e) = θ0 on (−ψ_lock, ψ_lock).
 
     θ0 = θ(0) (computed from the kinematics, 0 in the paper's) gives ψ_e = 0 exactly.  θ0
     at or beyond θ(±ψ_lock) means the scales lock before they engage: ModelDomainError.
+    ``psi_lock_value``: ψ_lock of the same points when the caller has it already.
     """
     k = _checked(kin)
     theta0 = np.asarray(theta0, dtype=float)
@@ -114,7 +123,8 @@ def psi_engage(kin, theta0, backend: str = "numpy") -> np.ndarray | float:
     shape = np.broadcast_shapes(theta0.shape, *(v.shape for v in k.values()))
     k = {n: np.broadcast_to(v, shape) for n, v in k.items()}
     theta0 = np.broadcast_to(theta0, shape)
-    pl = np.asarray(psi_lock(k, backend))
+    pl = np.asarray(psi_lock(k, backend) if psi_lock_value is None else
+                    np.broadcast_to(np.asarray(psi_lock_value, float), shape))
     be = get_backend(backend)
     theta_max = np.asarray(call(be, "theta", k, psi=pl), float)
     theta_min = np.asarray(call(be, "theta", k, psi=-pl), float)
