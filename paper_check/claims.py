@@ -13,11 +13,14 @@ from typing import Any, Callable
 
 import numpy as np
 
+from scalebeam_sym import registry
 from scalebeam_sym.backends import get_backend
 from scalebeam_sym.numerics import energy as en
+from scalebeam_sym.numerics.published import published_red
 from scalebeam_sym.numerics.quadrature import integrate
 from scalebeam_sym.numerics.roots import psi_lock
 from scalebeam_sym.scene import load_scene
+from scalebeam_sym.simulate import moment_parts
 
 
 @dataclass
@@ -38,62 +41,74 @@ class Claim:
     check: Callable[[bool], tuple[str, str, dict]]
 
 
-def _scene(fluid: str = "newtonian", load: str = "ramp", m: float | None = None, **load_keys):
-    raw: dict = {"effects": ["bending", "scales", "fluid"], "fluid": {"model": fluid},
-                 "load": {"kind": load, **load_keys}}
-    if fluid == "carreau":
-        raw["fluid"]["m"] = 1.0 if m is None else m
+def _model(fluid: dict | None) -> dict:
+    """The scene's model part: bending and scales, with the film ``fluid`` (a scene's
+    ``[fluid]`` table) or dry (None)."""
+    if fluid is None:
+        return {"effects": ["bending", "scales"]}
+    return {"effects": ["bending", "scales", "fluid"], "fluid": dict(fluid)}
+
+
+#: the claims' models: a claim about a particular film says which in its scene
+NEWTONIAN = _model({"model": "newtonian"})
+DRY = _model(None)
+
+
+def carreau(m: float) -> dict:
+    """A Carreau film of index ``m`` (the scripts' other parameters)."""
+    return _model({"model": "carreau", "m": m})
+
+
+def _scene(model: dict = NEWTONIAN, load: str = "ramp", **load_keys):
+    raw: dict = {**model, "load": {"kind": load, **load_keys}}
     if load == "sine" and "omega_ratio" not in load_keys:
         raw["load"]["omega_ratio"] = 1.0
     return load_scene(raw)
 
 
-def red_ramp(overrides: dict, fluid: str = "newtonian", m: float | None = None,
-             psidot: float = 1.0, published: bool = False) -> np.ndarray:
+def _mbar(scene, v: dict, **at):
+    """M̄ of the scene's composition at ``at`` (ψ, ψ̇), arguments by name: its fused
+    generated evaluator, else the sum of its effects' parts."""
+    name = registry.composition_function(scene.model_effects)
+    if name is None:
+        return moment_parts(scene, at["psi"], at.get("psidot", 0.0), {**v, **at})["Mbar"]
+    return registry.call(get_backend("numpy"), name, v, **at)
+
+
+def _kinematic(name: str, eta: float, psi):
+    """A generated kinematic function at ψ, its parameters from the default scene at η."""
+    v = _scene().resolve({"scales.eta": eta})
+    return registry.call(get_backend("numpy"), name, v, psi=psi)
+
+
+def red_ramp(overrides: dict, model: dict = NEWTONIAN, psidot: float = 1.0,
+             published: bool = False) -> np.ndarray:
     """RED of the ramp (adaptive quadrature, or the published trapezoid) on overrides."""
-    scene = _scene(fluid, "ramp", m, psidot=psidot)
+    scene = _scene(model, "ramp", psidot=psidot)
     v = scene.resolve(overrides)
     if published:
-        return np.asarray(en.published_trapezoid_red(
-            v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="ramp", psidot=v["psidot"],
-            psi_end=v["psi_end"], fluid=fluid, tau_c=v.get("tau_c"),
-            mu_ratio=v.get("mu_ratio"), m=v.get("m")))
-    e = en.ramp_energy(v["eta"], v["theta0"], v["psidot"], v["psi_end"], v["K_s"], fluid=fluid,
-                       tau_f=v["tau_f"], tau_c=v.get("tau_c"), mu_ratio=v.get("mu_ratio"),
-                       m=v.get("m"))
-    return np.asarray(e.RED)
+        return np.asarray(published_red(scene.model_effects, v, kind="ramp",
+                                        end=v["psi_end"]))
+    return np.asarray(en.ramp(scene.model_effects, v, v["psi_end"]).RED)
 
 
-def red_sine(overrides: dict, fluid: str = "newtonian", published: bool = False,
+def red_sine(overrides: dict, model: dict = NEWTONIAN, published: bool = False,
              rho_B: float | None = None) -> np.ndarray:
     """RED over the first quarter of the sine load (paper's Fig. 7c, d)."""
     raw_over = dict(overrides)
     if rho_B is not None:
         raw_over["beam.rho_B"] = rho_B
-    scene = _scene(fluid, "sine")
+    scene = _scene(model, "sine")
     v = scene.resolve(raw_over)
     if published:
-        return np.asarray(en.published_trapezoid_red(
-            v["eta"], v["theta0"], v["K_s"], v["tau_f"], kind="sine", amplitude=v["amplitude"],
-            omega=v["omega"], fluid=fluid))
-    e = en.sine_energy(v["eta"], v["theta0"], v["amplitude"], v["omega"], v["K_s"],
-                       fluid=fluid, tau_f=v["tau_f"])
-    return np.asarray(e.RED_quarter)
+        return np.asarray(published_red(scene.model_effects, v, kind="sine",
+                                        end=v["amplitude"], omega=v["omega"]))
+    return np.asarray(en.sine(scene.model_effects, v, v["amplitude"], v["omega"]).RED_quarter)
 
 
 def _log_slope(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """d log y / d log x by centred differences on a log grid."""
     return np.gradient(np.log(y), np.log(x))
-
-
-def _mbar_state(fluid: str, m: float | None, eta: float, psi, psidot, theta0: float = 0.0):
-    be = get_backend("numpy")
-    scene = _scene(fluid, "ramp", m)
-    v = scene.resolve({"scales.eta": eta})
-    if fluid == "newtonian":
-        return be.Mbar_total_newtonian(psi, eta, theta0, psidot, v["K_s"], v["tau_f"]), v
-    return be.Mbar_total_carreau(psi, eta, theta0, psidot, v["K_s"], v["tau_f"], v["tau_c"],
-                                 v["mu_ratio"], v["m"]), v
 
 
 # ------------------------------------------------------------------------------ claims
@@ -112,18 +127,17 @@ def c_psi_lock(quick: bool):
 
 
 def c_fig2_growth(quick: bool):
-    be = get_backend("numpy")
     out, mono, ratio = {}, True, {}
     for eta in (3.0, 4.0, 5.0, 6.0, 7.0):
         psi = np.linspace(0, 0.9 / eta, 400)
-        y = be.drbar_dpsi(psi, eta)
+        y = _kinematic("drbar_dpsi", eta, psi)
         mono &= bool(np.all(np.diff(y) > 0))
         ratio[eta] = float(y[-1] / y[len(y) // 2])
         out[f"eta={eta:g}"] = {"rbar_prime_end": float(y[-1]), "rbar_prime_mid": float(
             y[len(y) // 2])}
     # same curvature, more overlap: faster sliding
     psi0 = 0.5 * 0.9 / 7
-    at = [float(be.drbar_dpsi(psi0, e)) for e in (3.0, 4.0, 5.0, 6.0, 7.0)]
+    at = [float(_kinematic("drbar_dpsi", e, psi0)) for e in (3.0, 4.0, 5.0, 6.0, 7.0)]
     inc_eta = bool(np.all(np.diff(at) > 0))
     det = (f"rbar' rises monotonically on [0, 0.9/eta] for every eta ({mono}); end/mid ratio "
            + ", ".join(f"eta={k:g}: {v:.3g}" for k, v in ratio.items())
@@ -134,13 +148,12 @@ def c_fig2_growth(quick: bool):
 
 
 def c_fig2_exponential(quick: bool):
-    be = get_backend("numpy")
     res = {}
     worst_exp, worst_sing = 0.0, 0.0
     for eta in (3.0, 5.0, 7.0):
         pe = 0.9 / eta
         psi = np.linspace(0.2 * pe, pe, 200)
-        y = be.drbar_dpsi(psi, eta)
+        y = _kinematic("drbar_dpsi", eta, psi)
         a, b = np.polyfit(psi, np.log(y), 1)
         r_exp = float(np.max(np.abs(np.exp(b + a * psi) - y) / y))
         # the growth is the locking singularity: y ≈ c/sqrt(psi_lock - psi) near lock
@@ -148,7 +161,7 @@ def c_fig2_exponential(quick: bool):
         k = np.polyfit(np.log(pl - psi[-40:]), np.log(y[-40:]), 1)[0]
         res[f"eta={eta:g}"] = {"exp_fit_max_rel_residual": r_exp,
                                "local_exponent_vs_lock_distance": float(k),
-                               "rbar_prime_at_0": float(be.drbar_dpsi(0.0, eta))}
+                               "rbar_prime_at_0": float(_kinematic("drbar_dpsi", eta, 0.0))}
         worst_exp = max(worst_exp, r_exp)
         worst_sing = max(worst_sing, abs(k + 0.5))
     det = (f"rbar'(0) = 0 exactly, so no exponential a·e^(b psi) holds from psi = 0; a best "
@@ -161,11 +174,13 @@ def c_fig2_exponential(quick: bool):
 
 
 def _rate_sensitivity(eta: float, m: float) -> tuple[float, float, float]:
+    """M̄ at ψ = 0.9/η of a Carreau film of index m at ψ̇ = 1 and 0.5, and of the dry beam."""
     pe = 0.9 / eta
-    fluid = "carreau"
-    M1, _ = _mbar_state(fluid, m, eta, pe, 1.0)
-    M05, _ = _mbar_state(fluid, m, eta, pe, 0.5)
-    Md = get_backend("numpy").Mbar_total_dry(pe, eta, 0.0, _scene().resolve({})["K_s"])
+    wet, dry = _scene(carreau(m)), _scene(DRY)
+    v = wet.resolve({"scales.eta": eta})
+    M1 = _mbar(wet, v, psi=pe, psidot=1.0)
+    M05 = _mbar(wet, v, psi=pe, psidot=0.5)
+    Md = _mbar(dry, dry.resolve({"scales.eta": eta}), psi=pe)
     return float(M1), float(M05), float(Md)
 
 
@@ -202,29 +217,18 @@ def c_fig3b_overlap(quick: bool):
     return ("agrees" if ok else "disagrees"), det, out
 
 
-def _sine_peak(ratio: float, fluid: str, m: float | None, n: int):
-    be = get_backend("numpy")
-    scene = _scene(fluid, "sine", m, omega_ratio=ratio)
+def _sine_peak(ratio: float, model: dict, n: int):
+    scene = _scene(model, "sine", omega_ratio=ratio)
     v = scene.resolve({})
     A, om, T = v["amplitude"], v["omega"], 2 * np.pi / v["omega"]
     t = np.linspace(0, T / 2, n)
-    psi, pd = A * np.sin(om * t), A * om * np.cos(om * t)
-    if fluid == "newtonian":
-        M = be.Mbar_total_newtonian(psi, v["eta"], v["theta0"], pd, v["K_s"], v["tau_f"])
-    else:
-        M = be.Mbar_total_carreau(psi, v["eta"], v["theta0"], pd, v["K_s"], v["tau_f"],
-                                  v["tau_c"], v["mu_ratio"], v["m"])
+    M = _mbar(scene, v, psi=A * np.sin(om * t), psidot=A * om * np.cos(om * t))
     i = int(np.argmax(M))
     # refine the grid maximum to ~1e-12 T (bounded scalar search in the bracketing cells)
     from scipy.optimize import minimize_scalar
 
     def negM(tt):
-        ps, pdd = A * np.sin(om * tt), A * om * np.cos(om * tt)
-        if fluid == "newtonian":
-            return -float(be.Mbar_total_newtonian(ps, v["eta"], v["theta0"], pdd, v["K_s"],
-                                                  v["tau_f"]))
-        return -float(be.Mbar_total_carreau(ps, v["eta"], v["theta0"], pdd, v["K_s"],
-                                            v["tau_f"], v["tau_c"], v["mu_ratio"], v["m"]))
+        return -float(_mbar(scene, v, psi=A * np.sin(om * tt), psidot=A * om * np.cos(om * tt)))
     lo, hi = t[max(i - 1, 0)], t[min(i + 1, n - 1)]
     opt = minimize_scalar(negM, bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-12 * T})
@@ -237,7 +241,7 @@ def _sine_peak(ratio: float, fluid: str, m: float | None, n: int):
 
 def c_fig3c_lag(quick: bool):
     n = 20001 if not quick else 4001
-    r = {w: _sine_peak(w, "newtonian", None, n) for w in (0.5, 1.0, 2.0)}
+    r = {w: _sine_peak(w, NEWTONIAN, n) for w in (0.5, 1.0, 2.0)}
     frac = [r[w]["lead_fraction_of_period"] for w in (0.5, 1.0, 2.0)]
     abs_ = [r[w]["lead_over_Tn"] for w in (0.5, 1.0, 2.0)]
     dec_frac = frac[0] > frac[1] > frac[2]
@@ -255,17 +259,16 @@ def c_fig3c_lag(quick: bool):
 
 def c_fig3d_peaks(quick: bool):
     n = 20001 if not quick else 4001
-    r = {m: _sine_peak(1.0, "carreau", m, n) for m in (0.75, 1.0, 1.25)}
+    r = {m: _sine_peak(1.0, carreau(m), n) for m in (0.75, 1.0, 1.25)}
     peaks = [r[m]["Mbar_peak"] for m in (0.75, 1.0, 1.25)]
     leads = [r[m]["lead_fraction_of_period"] for m in (0.75, 1.0, 1.25)]
-    be = get_backend("numpy")
-    v = _scene("carreau", "sine", 0.75).resolve({})
+    thinning = _scene(carreau(0.75), "sine")
+    v = thinning.resolve({})
     A, om = v["amplitude"], v["omega"]
     t = np.linspace(0, 2 * np.pi / om, 2001)
     psi, pd = A * np.sin(om * t), A * om * np.cos(om * t)
-    dry = be.Mbar_total_dry(psi, v["eta"], v["theta0"], v["K_s"])
-    thin = be.Mbar_total_carreau(psi, v["eta"], v["theta0"], pd, v["K_s"], v["tau_f"],
-                                 v["tau_c"], v["mu_ratio"], 0.75)
+    dry = _mbar(_scene(DRY, "sine"), v, psi=psi)
+    thin = _mbar(thinning, v, psi=psi, psidot=pd)
     close = float(np.max(np.abs(thin - dry)) / np.max(np.abs(dry)))
     ok = peaks[2] == max(peaks) and leads[2] == max(leads)
     det = ("Mbar peak: " + ", ".join(f"m={m:g}: {p:.6g}" for m, p in zip((0.75, 1, 1.25), peaks))
@@ -322,7 +325,7 @@ def c_theta0_peak_ramp(key: str, value: float, fig: str):
                f"{th[i]:.1f} deg (RED {red[i]:.4f}; RED(0) = {red[0]:.4f}, RED(58 deg) = "
                f"{red[-1]:.4f}); with the published trapezoid the peak is at {thp[j]:.1f} deg "
                f"(RED {redp[j]:.4f}); the scales engage only for theta0 < theta(0.9/eta) = "
-               f"{np.degrees(float(get_backend('numpy').theta(0.18, 5.0))):.2f} deg")
+               f"{np.degrees(float(_kinematic('theta', 5.0, 0.18))):.2f} deg")
         return ("agrees" if nonmono else "disagrees"), det, {
             "theta0_deg_peak": float(th[i]), "RED_peak": float(red[i]),
             "theta0_deg_peak_published_method": float(thp[j]), "fig": fig}
@@ -352,7 +355,7 @@ def c_fig5a_rheology(quick: bool):
     x = np.geomspace(2e-5, 2e-3, 25 if not quick else 9)
     out = {}
     for m in (0.75, 1.0, 1.25):
-        red = red_ramp({"fluid.delta_L": x}, fluid="carreau", m=m)
+        red = red_ramp({"fluid.delta_L": x}, carreau(m))
         s = _log_slope(x, red)
         k = int(np.argmin(np.abs(x - 2e-4)))
         out[m] = {"RED_low_gap": float(red[0]), "exponent_low_gap": float(s[0]),
@@ -396,11 +399,11 @@ def c_fig5b_rate(quick: bool):
     return ("agrees" if ok else "disagrees"), det, {str(k): v for k, v in out.items()}
 
 
-def _iso_slope(fluid: str, m: float | None, quick: bool) -> dict:
+def _iso_slope(model: dict, quick: bool) -> dict:
     n = 31 if not quick else 9
     da, dd = np.geomspace(1e-3, 0.1, n), np.geomspace(2e-5, 2e-3, n)
     A, Dl = np.meshgrid(da, dd)
-    red = red_ramp({"fluid.alpha_L": A, "fluid.delta_L": Dl}, fluid=fluid, m=m)
+    red = red_ramp({"fluid.alpha_L": A, "fluid.delta_L": Dl}, model)
     la, ld = np.log(A), np.log(Dl)
     g_d, g_a = np.gradient(red, ld[:, 0], la[0, :])
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -411,8 +414,8 @@ def _iso_slope(fluid: str, m: float | None, quick: bool) -> dict:
 
 
 def c_fig6_iso(quick: bool):
-    newt = _iso_slope("newtonian", None, quick)
-    thick = _iso_slope("carreau", 1.25, quick)
+    newt = _iso_slope(NEWTONIAN, quick)
+    thick = _iso_slope(carreau(1.25), quick)
     det = (f"iso-RED lines on the computed map (eta = 5, Newtonian) have d log delta_L / d log "
            f"alpha_L = {newt['median']:.6f} (range {newt['min']:.6f}..{newt['max']:.6f}): the "
            "Newtonian RED depends on alpha_L/delta_L only (W_D ∝ tau_f ∝ alpha_L/delta_L), so "
@@ -423,17 +426,17 @@ def c_fig6_iso(quick: bool):
     return "disagrees", det, {"newtonian": newt, "carreau_m1.25": thick}
 
 
-def _map_eb_eta(fluid: str, m: float | None, quick: bool):
+def _map_eb_eta(model: dict, quick: bool):
     eb = np.linspace(0.1e6, 1.0e6, 10 if not quick else 5)
     et = np.linspace(3.0, 10.0, 30 if not quick else 8)
     E, H = np.meshgrid(eb, et, indexing="ij")
-    red = red_ramp({"beam.E_B": E, "scales.eta": H}, fluid=fluid, m=m)
+    red = red_ramp({"beam.E_B": E, "scales.eta": H}, model)
     return eb / 1e9, et, red
 
 
-def c_fig7ab(fluid: str, m: float | None):
+def c_fig7ab(model: dict):
     def check(quick: bool):
-        ebar, et, red = _map_eb_eta(fluid, m, quick)
+        ebar, et, red = _map_eb_eta(model, quick)
         dec_E = bool(np.all(np.diff(red, axis=0) < 0))
         inc_eta = bool(np.all(np.diff(red, axis=1) > 0))
         g_E, g_eta = np.gradient(red, ebar, et)
@@ -464,8 +467,8 @@ def c_fig7ab(fluid: str, m: float | None):
 
 
 def c_fig7b_stronger(quick: bool):
-    _, _, r1 = _map_eb_eta("newtonian", None, quick)
-    _, _, r2 = _map_eb_eta("carreau", 1.25, quick)
+    _, _, r1 = _map_eb_eta(NEWTONIAN, quick)
+    _, _, r2 = _map_eb_eta(carreau(1.25), quick)
     ok = bool(np.all(r2 > r1))
     det = (f"RED(m = 1.25) > RED(m = 1) at every (E_B, eta): {ok}; mean RED {r1.mean():.4f} → "
            f"{r2.mean():.4f}")
@@ -530,20 +533,20 @@ def c_rho_units(quick: bool):
 def c_red_balance(quick: bool):
     be = get_backend("numpy")
     scene = _scene()
-    v = scene.resolve({"scales.theta0_deg": np.array([0.0, 30.0])})
-    e = en.ramp_energy(v["eta"], v["theta0"], 1.0, v["psi_end"], v["K_s"], fluid="newtonian",
-                       tau_f=v["tau_f"])
-    pe = en.engagement(v["eta"], v["theta0"], v["psi_end"])[1]
+    v = {**scene.resolve({"scales.theta0_deg": np.array([0.0, 30.0])}), "psidot": 1.0}
+    e = en.ramp(scene.model_effects, v, v["psi_end"])
+    # before engagement only the effects that act without it load the beam
+    free = [i for i in scene.infos if not i.engaged_only]
     tot = []
     for k in range(2):
-        lo = float(pe[k])
+        lo = float(e.psi_engage[k])
+        vk = {**v, "theta0": float(v["theta0"][k])}
         # ∫_0^{ψ_end} M̄ dψ split at engagement so no integral crosses the jump
-        a = integrate(lambda x: be.Mbar_bending(x), np.array([0.0]), np.array([lo]),
-                      rtol=1e-12).value[0]
-        b = integrate(lambda x: be.Mbar_total_newtonian(x, v["eta"], float(v["theta0"][k]), 1.0,
-                                                        v["K_s"], float(v["tau_f"])),
+        a = integrate(lambda x: sum(registry.call(be, i.moment, vk, psi=x) for i in free),
+                      np.array([0.0]), np.array([lo]), rtol=1e-12).value[0]
+        b = integrate(lambda x: _mbar(scene, vk, psi=x),
                       np.array([lo]), np.array([float(v["psi_end"])]), rtol=1e-12,
-                      singular_distance=np.array([float(psi_lock(5.0)) - 0.18])).value[0]
+                      singular_distance=np.array([float(psi_lock(v)) - v["psi_end"]])).value[0]
         tot.append(float(a + b))
     rel = [abs(t - (u + w)) / t for t, u, w in zip(tot, e.U_el, e.W_D)]
     ok = max(rel) < 1e-9
@@ -642,9 +645,9 @@ CLAIMS: tuple[Claim, ...] = (
           "iso-dissipation lines delta_L·alpha_L^0.87 = constant (slope 0.87)", c_fig6_iso),
     Claim("fig7a_trends", "Sec. IV ¶7 (Fig. 7a)",
           "RED falls with E_B, rises with eta; iso-damping slopes d eta/d E_B decrease as "
-          "E_B and eta increase", c_fig7ab("newtonian", None)),
+          "E_B and eta increase", c_fig7ab(NEWTONIAN)),
     Claim("fig7b_trends", "Sec. IV ¶7 (Fig. 7b)",
-          "the same trends for shear thickening (m = 1.25)", c_fig7ab("carreau", 1.25)),
+          "the same trends for shear thickening (m = 1.25)", c_fig7ab(carreau(1.25))),
     Claim("fig7b_stronger", "Sec. IV ¶7 (Fig. 7b)",
           "effects even more pronounced for shear-thickening fluids", c_fig7b_stronger),
     Claim("fig7c_frequency", "Sec. IV ¶7 (Fig. 7c)",

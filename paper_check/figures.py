@@ -213,7 +213,7 @@ def _scene(spec: dict, dry: bool = False, extra: dict | None = None):
 def _mbar(be, v: dict, psi, psidot, scene):
     """M̄ of the scene's composition by its fused generated evaluator."""
     name, args = _mbar_call(v, psi, psidot, scene)
-    return getattr(be, name)(*args)
+    return registry.call(be, name, args)
 
 
 def _naive_double(name: str):
@@ -229,12 +229,13 @@ def _naive_double(name: str):
     return sp.lambdify(syms, expr.xreplace(subs), modules="numpy")
 
 
-def _double_error(name: str, args: list, ours: np.ndarray) -> np.ndarray:
+def _double_error(name: str, values: dict, ours: np.ndarray) -> np.ndarray:
     """Measured double-precision evaluation error at the panel's points: the larger of
-    |generated − exact| and |naive printed formula − exact| (exact: 50-digit mpmath)."""
+    |generated − exact| and |naive printed formula − exact| (exact: 50-digit mpmath);
+    the function's arguments are taken from ``values`` by name."""
     from scalebeam_sym import reference as R
 
-    arrs = np.broadcast_arrays(*[np.asarray(a, float) for a in args])
+    arrs = np.broadcast_arrays(*[np.asarray(values[a], float) for a in R.arguments(name)])
     exact = R.reference_array(name, *arrs)
     with np.errstate(all="ignore"):
         naive = np.asarray(_naive_double(name)(*arrs), float)
@@ -250,13 +251,12 @@ def _authors_psi(xb: np.ndarray, psi_end: float, scale: float) -> tuple[np.ndarr
     return xb * scale, False
 
 
-def _mbar_call(v: dict, psi, psidot, scene) -> tuple[str, list]:
-    """(fused M̄ function of the scene's effects, its arguments in the manifest's order)."""
+def _mbar_call(v: dict, psi, psidot, scene) -> tuple[str, dict]:
+    """(fused M̄ function of the scene's effects, the values it takes its arguments from)."""
     name = registry.composition_function(scene.model_effects)
     if name is None:
         raise ValueError(f"no fused M̄ evaluator for {scene.model_effects}")
-    vals = {**v, "psi": psi, "psidot": psidot}
-    return name, [vals[a] for a in registry.args_of(name)]
+    return name, {**v, "psi": psi, "psidot": psidot}
 
 
 def unit_system_input_errors(v: dict) -> dict[str, float]:
@@ -268,13 +268,14 @@ def unit_system_input_errors(v: dict) -> dict[str, float]:
     eta = float(np.ravel(v["eta"])[0])
     mm = {"d": 5.0, "L": 1.0, "D": 0.1, "H": 5.0, "E_B": 0.34, "mu0": 1e-6}
     out = {}
-    k_si = float(be.group_K_s(v["d"], v["L"], v["D"], v["H"], v["C_B"], v["n"]))
-    k_mm = float(be.group_K_s(mm["d"], mm["L"], mm["D"], mm["H"], v["C_B"], v["n"]))
+    K_s, tau_f = (registry.groups()[g].function for g in ("K_s", "tau_f"))
+    k_si = float(registry.call(be, K_s, v))
+    k_mm = float(registry.call(be, K_s, v, **mm))
     out["K_s"] = abs(k_si - k_mm) / k_si
     if "mu0" in v:
-        t_si = float(be.group_tau_f(eta, v["d"], v["H"], 0.34e6, 1.0, 0.01, 2e-4))
-        t_mm = float(be.group_tau_f(eta, mm["d"], mm["H"], mm["E_B"], mm["mu0"], 0.01,
-                                    1e-3 / 5.0))
+        si = {"eta": eta, "E_B": 0.34e6, "mu0": 1.0, "alpha_L": 0.01, "delta_L": 2e-4}
+        t_si = float(registry.call(be, tau_f, v, **si))
+        t_mm = float(registry.call(be, tau_f, v, **{**si, **mm, "delta_L": 1e-3 / 5.0}))
         out["tau_f"] = abs(t_si - t_mm) / t_si
     om_si = float(natural_frequency(0.34e6, 5e-3, 854e3, 64e-3))
     om_mm = float(natural_frequency(0.34, 5.0, 854e-9, 64.0))
@@ -333,10 +334,11 @@ def _panel_drbar(spec: dict, quick: bool) -> PanelResult:
         xb, pub, _, q = _published_columns(rows, cx, cy, need_y=False)
         psi, exact_grid = _authors_psi(xb, 0.9 / v["eta"], scale)
         xb, pub, psi, q = _thinned(quick, xb, pub, psi, q)
-        y = be.drbar_dpsi(psi, v["eta"])
-        err = _double_error("drbar_dpsi", [psi, v["eta"]], y) + q
+        y = registry.call(be, "drbar_dpsi", v, psi=psi)
+        err = _double_error("drbar_dpsi", {**v, "psi": psi}, y) + q
         if not exact_grid:
-            err = err + _rounding_error(lambda a: be.drbar_dpsi(a, v["eta"]), [psi], 0)
+            err = err + _rounding_error(lambda a: registry.call(be, "drbar_dpsi", v, psi=a),
+                                        [psi], 0)
         res.series.append(Series(label, xb, y, pub, None, err))
     res.notes.append("rdot_bar/psidot = rbar'(psi) (the ramp's psidot cancels); psi = "
                      "psi_bar * 3.1416 as published")
