@@ -13,6 +13,7 @@ import pytest
 from samples import sample_values
 
 from conftest import have_compiler
+from scalebeam_sym import registry
 from scalebeam_sym.backends import get_backend, manifest
 
 MANIFEST = manifest()
@@ -81,7 +82,7 @@ def test_broadcasting_shapes(backend, name):
 
 
 def test_empty_input(backend):
-    out = backend.theta(np.array([]), 5.0)
+    out = registry.call(backend, "theta", sample_values(), psi=np.array([]))
     assert out.shape == (0,)
 
 
@@ -98,7 +99,10 @@ def _run_without_compiler(tmp_path, fallback: bool, how: str = "path", name: str
         env.update(SCALEBEAM_CACHE=str(cache), PATH=str(empty_bin))
     code = ("import json, sys; from scalebeam_sym.backends import get_backend; "
             f"be = get_backend({name!r}, fallback={fallback}); "
-            "print(json.dumps({'name': be.name, 'theta': float(be.theta(0.1, 5.0))}))")
+            "from scalebeam_sym.registry import call; "
+            "from scalebeam_sym.scene import load_scene; "
+            "print(json.dumps({'name': be.name, "
+            "'theta': float(call(be, 'theta', load_scene().resolve(), psi=0.1))}))")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                           text=True, timeout=60)
     return proc, cache
@@ -111,7 +115,8 @@ def test_c_falls_back_to_numpy_with_a_notice(tmp_path, how, name):
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["name"] == "numpy"
-    assert out["theta"] == float(get_backend("numpy").theta(0.1, 5.0))
+    assert out["theta"] == float(registry.call(get_backend("numpy"), "theta",
+                                               sample_values(), psi=0.1))
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "C backend unavailable" in lines[0] and "NumPy" in lines[0]
     assert not any(cache.rglob("*.so"))  # nothing half-built left in the cache

@@ -1,29 +1,44 @@
 """Symbolic identities of the model: energy balance, Leibniz rule, groups, dimensions."""
 from __future__ import annotations
 
+import math
+
 import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
+from scalebeam_sym import registry
 from scalebeam_sym.model import kinematics as kin
-from scalebeam_sym.model.effects import EFFECTS
+from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS
 from scalebeam_sym.model.energies import psi_e, theta_of
 from scalebeam_sym.model.groups import GROUPS, group_values, to_groups
 from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, _plain, energy_term, moment_term,
                                         moment_term_dimensional, normalized_energy,
                                         substitute_kinematics, total_moment)
 from scalebeam_sym.symbols import (DIMENSIONS, PARAMS, SYMBOLS, E_B, H, a_c, b, d, eta, h, l,
-                                   psi, psidot, theta0)
+                                   in_interval, psi, psidot, theta0)
+from samples import sample_values
 
 STORED = [n for n, e in EFFECTS.items() if e.kind == "stored"]
 DISSIPATED = [n for n, e in EFFECTS.items() if e.kind == "dissipated"]
 PLACEHOLDERS = {TH, DTH, RB, DRB}
 
-#: a point of the dimensional parameter space (SI), generic so no identity holds by accident
-SAMPLE = dict(d=4.3e-3, L=1.7e-3, D=0.11e-3, H=6.1e-3, b=7.3e-3, E_B=0.29e6, C_B=0.71,
-              n=1.63, mu0=1.9, mu_inf=0.037, Lambda=0.043, m=1.31, alpha_L=0.013,
-              delta_L=3.1e-4, eta=4.7, psidot=0.83, theta0=0.061)
+
+
+def _generic(values: dict[str, float]) -> dict[str, float]:
+    """Each value moved off its sample by its own factor in [1.05, 1.45) (a golden-ratio
+    sequence), so no identity holds by accident: no parameter is 1 (μ0, ψ̇), m is not 1
+    (where Carreau is Newtonian), no two share a value.  Three digits: short exact
+    rationals keep SymPy's 40-digit evaluation of powers like r^((m−1)/2) fast."""
+    golden = (math.sqrt(5) - 1) / 2
+    return {k: float(f"{v * (1.05 + 0.4 * ((i + 1) * golden % 1.0)):.3g}")
+            for i, (k, v) in enumerate(sorted(values.items()))}
+
+
+#: a point of the dimensional parameter space (SI): every parameter of the table
+#: (symbols.PARAMS, with the samples' state), generic so no identity holds by accident
+SAMPLE = _generic({k: v for k, v in sample_values().items() if k in PARAMS and k != "psi"})
 KIN_SAMPLE = {TH: 0.23, DTH: 3.1, RB: 0.87, DRB: 0.61, psi: 0.12}
 
 
@@ -40,6 +55,24 @@ def _sample(**extra) -> dict:
     return vals
 
 
+def _group_sample() -> dict:
+    """SAMPLE and the groups it gives (generated definitions), as exact rationals."""
+    vals = sample_values(**SAMPLE)
+    syms = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()}}
+    return {syms[k]: sp.Rational(repr(v)) for k, v in vals.items() if k in syms and k != "psi"}
+
+
+def test_sample_is_generic_and_valid():
+    # inside every parameter's band, and no accidental identities between values
+    for k, v in SAMPLE.items():
+        p = PARAMS[k]
+        assert in_interval(v, p.lower, p.upper, p.lower_open, p.upper_open), (k, v)
+        assert v not in (0.0, 1.0), k
+    assert len(set(SAMPLE.values())) == len(SAMPLE)
+    assert set(SAMPLE) >= {s.name for e in EFFECTS for s in
+                           moment_term_dimensional(e).free_symbols - PLACEHOLDERS} - {"psi"}
+
+
 # --- energy balance ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name", STORED)
@@ -51,15 +84,17 @@ def test_stored_moment_is_psi_derivative_of_normalized_energy(name):
     # and in closed form, against a 40-digit derivative of the substituted energy
     u_closed = substitute_kinematics(energy_term(name))
     m_closed = substitute_kinematics(moment_term(name))
-    vals = {eta: 5, theta0: sp.Rational(1, 20), GROUPS["K_s"].symbol: sp.Rational(9, 7)}
+    vals = _group_sample()
     f = sp.lambdify(psi, u_closed.subs(vals), "mpmath")
     with mpmath.workdps(40):
-        for p in ("0.01", "-0.07", "0.19"):
-            x = mpmath.mpf(p)
+        # inside the locking curvature (ψ_lock > 1/η)
+        for p in ("0.05", "-0.35", "0.95"):
+            x = mpmath.mpf(p) / vals[eta]
             assert mpmath.almosteq(mpmath.diff(f, x), sp.N(m_closed.subs(vals).subs(psi, x), 40),
                                    rel_eps=mpmath.mpf(10) ** -30)
 
 
+@pytest.mark.paper
 def test_bending_and_scale_terms_are_the_papers():
     K_s = GROUPS["K_s"].symbol
     assert moment_term("bending") == psi
@@ -82,15 +117,13 @@ def test_dissipation_moment_by_leibniz_rule(name):
     assert sp.simplify(got - expected) == 0
 
 
-@pytest.mark.parametrize("name", DISSIPATED)
+@pytest.mark.parametrize("name", [n for n in DISSIPATED if EFFECTS[n].viscosity])
 def test_dissipation_moment_from_couette_drag(name):
     # M̄ = d²/(E_B I_B) · (1/d) F_D dr/dψ with F_D = μ a_c ṙ/h, ṙ = l r̄' ψ̇, dr/dψ = l r̄',
-    # a_c = α_L b l, h = δ_L d, l = η d (written out here, independently of energies.py)
-    from scalebeam_sym.model import rheology
-
+    # a_c = α_L b l, h = δ_L d, l = η d (written out here, independently of energies.py),
+    # μ the film's own law (rheology.py, through the registry entry)
     alpha_L, delta_L = SYMBOLS["alpha_L"], SYMBOLS["delta_L"]
-    law = rheology.newtonian_viscosity if name.endswith("newtonian") else \
-        rheology.carreau_viscosity
+    law = EFFECTS[name].viscosity
     rdot = l * DRB * psidot
     force = law(rdot) * a_c * rdot / h
     expected = d**2 / (E_B * b * H**3 / 12) / d * force * l * DRB
@@ -99,6 +132,7 @@ def test_dissipation_moment_from_couette_drag(name):
     assert float(abs(_num(got - expected, _sample()) / _num(expected, _sample()))) < 1e-25
 
 
+@pytest.mark.paper
 def test_fluid_terms_in_groups_are_the_stated_forms():
     tau_f, tau_c, mu_ratio = (GROUPS[k].symbol for k in ("tau_f", "tau_c", "mu_ratio"))
     m = SYMBOLS["m"]
@@ -114,14 +148,21 @@ def test_fluid_terms_in_groups_are_the_stated_forms():
 
 # --- groups and dimensions --------------------------------------------------------------
 
-#: symbols an M̄ term may contain after the group rewrite: state, shape, groups
-ALLOWED = {psi, psidot, eta, theta0, SYMBOLS["m"]} | PLACEHOLDERS | {
-    g.symbol for g in GROUPS.values()}
+def allowed(name: str) -> set:
+    """Symbols the effect's M̄ term may contain after the group rewrite: the state (ψ, ψ̇),
+    the kinematics' parameters and placeholders, the groups, and the effect's own
+    dimensionless parameters that none of its groups absorbs (θ0 of the scales, m)."""
+    e = EFFECTS[name]
+    absorbed = {p for g in e.groups for p in registry.groups()[g].params}
+    own = {p for p in e.params if p not in absorbed and DIMENSIONS[p] == (0, 0, 0)}
+    names = {"psi", "psidot", *registry.kinematic_params(), *own}
+    return {SYMBOLS[n] for n in names} | PLACEHOLDERS | {g.symbol for g in GROUPS.values()}
 
 
 @pytest.mark.parametrize("name", list(EFFECTS))
 def test_group_rewrite_leaves_no_dimensional_symbol(name):
     term = moment_term(name)
+    ALLOWED = allowed(name)
     assert term.free_symbols <= ALLOWED, term.free_symbols - ALLOWED
     # the groups used are the ones the effect declares
     used = {k for k, g in GROUPS.items() if g.symbol in term.free_symbols}
@@ -175,8 +216,9 @@ def test_groups_carry_their_stated_units(gname):
 
 
 def test_moment_depends_on_dimensional_inputs_only_through_groups():
-    """Two dimensional parameter sets that differ in every input but share K_s, mu_ratio,
-    tau_f ψ̇ and tau_c ψ̇ give the same M̄ to rounding (generated groups and M̄)."""
+    """Two dimensional parameter sets that differ in every input but share the groups
+    (a time group times ψ̇) give the same M̄ of every effect and composition to rounding
+    (generated groups and M̄, called by name)."""
     from scalebeam_sym.backends import get_backend
 
     be = get_backend("numpy")
@@ -189,27 +231,36 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
     other["alpha_L"] *= 2.5
     other["delta_L"] *= 2.5
     other["Lambda"] *= 2.5
+    groups = registry.groups()
+    psis = np.linspace(-0.75, 0.95, 8) / base["eta"]
 
     def state(p):
-        K_s = be.group_K_s(p["d"], p["L"], p["D"], p["H"], p["C_B"], p["n"])
-        tau_f = be.group_tau_f(p["eta"], p["d"], p["H"], p["E_B"], p["mu0"], p["alpha_L"],
-                               p["delta_L"])
-        tau_c = be.group_tau_c(p["eta"], p["Lambda"], p["delta_L"])
-        mu_ratio = be.group_mu_ratio(p["mu0"], p["mu_inf"])
-        psis = np.linspace(-0.15, 0.2, 8)
-        return (K_s, tau_f * p["psidot"], tau_c * p["psidot"], mu_ratio,
-                be.Mbar_total_carreau(psis, p["eta"], p["theta0"], p["psidot"], K_s, tau_f,
-                                      tau_c, mu_ratio, p["m"]))
+        g = {k: float(registry.call(be, gi.function, p)) for k, gi in groups.items()}
+        invariant = {k: g[k] * (p["psidot"] if groups[k].unit == "s" else 1.0) for k in g}
+        vals = {**p, **g, "psi": psis}
+        mbar = {e: np.asarray(registry.call(be, registry.effects()[e].moment, vals), float)
+                * np.ones_like(psis) for e in EFFECTS}
+        mbar.update({c: registry.call(be, f"Mbar_{c}", vals) for c in COMPOSITIONS})
+        return invariant, mbar
 
-    s1, s2 = state(base), state(other)
-    for a, c in zip(s1[:4], s2[:4]):
-        assert float(a) == pytest.approx(float(c), rel=1e-14)
-    np.testing.assert_allclose(s1[4], s2[4], rtol=1e-13)
-    # while changing one group does change M̄ (the comparison is not vacuous)
-    moved = dict(other, mu0=other["mu0"] * 2)
-    assert not np.allclose(state(moved)[4], s1[4], rtol=1e-6)
+    (g1, m1), (g2, m2) = state(base), state(other)
+    assert set(g1) == set(GROUPS)
+    for k in g1:
+        assert g1[k] == pytest.approx(g2[k], rel=1e-14), k
+    for k in m1:
+        assert np.all(np.isfinite(m1[k])), k
+        np.testing.assert_allclose(m1[k], m2[k], rtol=1e-13, err_msg=k)
+    # while changing a group does change the M̄ of every effect using it (not vacuous)
+    for gname, gi in groups.items():
+        p = next(p for p in gi.params if p != "eta")
+        moved = state(dict(other, **{p: other[p] * 2}))
+        assert moved[0][gname] != pytest.approx(g1[gname], rel=1e-6), (gname, p)
+        for e, info in EFFECTS.items():
+            if gname in info.groups:
+                assert not np.allclose(moved[1][e], m1[e], rtol=1e-6), (gname, e)
 
 
+@pytest.mark.paper
 def test_group_values_reproduce_the_published_parameters():
     # fig3a of the authors' scripts: K_s = 0.1781497, tau_f = 0.2205882 s, tau_c = 1250 s
     g = group_values(d=5e-3, L=1e-3, D=0.1e-3, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6, mu0=1.0,
@@ -253,28 +304,28 @@ def test_kinematic_derivatives_are_derivatives():
 
 # --- no engagement ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("fluid", ["fluid_newtonian", "fluid_carreau"])
-def test_moment_is_psi_when_nothing_is_engaged(fluid):
-    assert total_moment(("bending", "scales", fluid), engaged=False) == psi
-    assert total_moment(("bending", "scales"), engaged=False) == psi
+@pytest.mark.parametrize("composition", list(COMPOSITIONS))
+def test_moment_is_psi_when_nothing_is_engaged(composition):
+    # only the effects acting without engagement are left (in the paper's model: bending)
+    free = tuple(e for e in COMPOSITIONS[composition] if not EFFECTS[e].engaged_only)
+    assert total_moment(COMPOSITIONS[composition], engaged=False) == total_moment(free)
+    assert total_moment(tuple(e for e in EFFECTS if not EFFECTS[e].engaged_only)) == psi
 
 
 def test_generated_totals_are_psi_before_engagement(backend):
     # θ < θ0: for ψ < 0 with θ0 ≥ 0, and for 0 < ψ < ψ_e with θ0 > 0 — exactly ψ
     from scalebeam_sym.numerics.roots import psi_engage
 
-    eta, theta0 = 5.0, 0.3
-    pe = psi_engage(eta, theta0)
+    vals = sample_values(theta0=0.3, psidot=2.0)
+    pe = psi_engage(vals["eta"], vals["theta0"])
     psis = np.array([-0.2, -0.05, -1e-12, 0.0, 1e-12, 0.5 * pe, pe * (1 - 1e-9)])
-    assert np.all(backend.theta(psis, eta) < theta0)
-    args = dict(psidot=2.0, K_s=0.5, tau_f=0.3, tau_c=50.0, mu_ratio=0.1, m=1.4)
-    assert np.array_equal(backend.Mbar_total_dry(psis, eta, theta0, args["K_s"]), psis)
-    assert np.array_equal(backend.Mbar_total_newtonian(psis, eta, theta0, args["psidot"],
-                                                       args["K_s"], args["tau_f"]), psis)
-    assert np.array_equal(backend.Mbar_total_carreau(psis, eta, theta0, *args.values()), psis)
-    # and just after engagement the scale and fluid terms are switched on
+    assert np.all(registry.call(backend, "theta", vals, psi=psis) < vals["theta0"])
     after = pe * (1 + 1e-6)
-    assert backend.Mbar_total_newtonian(after, eta, theta0, 2.0, 0.5, 0.3) > after
+    for c, members in COMPOSITIONS.items():
+        assert np.array_equal(registry.call(backend, f"Mbar_{c}", vals, psi=psis), psis), c
+        # and just after engagement the engaged terms are switched on
+        if any(EFFECTS[e].engaged_only for e in members):
+            assert registry.call(backend, f"Mbar_{c}", vals, psi=after) > after, c
 
 
 def test_parameter_table_covers_every_model_symbol():

@@ -18,7 +18,9 @@ from scalebeam_sym.numerics import quadrature as Q
 
 from conftest import have_compiler
 
-pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C kernels")
+# the Carreau film's C panel kernels, called with the paper's argument lists
+pytestmark = [pytest.mark.paper,
+              pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C kernels")]
 
 #: a Carreau sweep like the published one (one geometry, fluid varying per point)
 P = 60

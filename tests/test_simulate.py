@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from scalebeam_sym import registry
 from scalebeam_sym.backends import get_backend
+from scalebeam_sym.scene import load_scene
 from scalebeam_sym.simulate import run
 
 
@@ -72,11 +74,13 @@ def test_scales_that_never_engage_give_zero_dissipation_and_a_note():
 
 
 def test_engagement_starts_at_psi_e():
-    r = run({"scales": {"theta0_deg": 30.0}, "output": {"points": 400}})
+    raw = {"scales": {"theta0_deg": 30.0}, "output": {"points": 400}}
+    r = run(raw)
     be = get_backend()
     on = r.psi >= r.psi_engage
     assert np.all(r.Mbar_fluid[~on] == 0) and np.all(r.Mbar_fluid[on][1:] > 0)
-    assert float(be.theta(r.psi_engage, 5.0)) == pytest.approx(math.radians(30), rel=1e-14)
+    theta = registry.call(be, "theta", load_scene(raw).resolve(), psi=r.psi_engage)
+    assert float(theta) == pytest.approx(math.radians(30), rel=1e-14)
 
 
 def test_sine_whole_cycles_and_disengaged_half():

@@ -16,7 +16,7 @@ from scalebeam_sym.model.groups import tau_f
 from scalebeam_sym.model.moment import is_odd_in, moment_term, odd_in
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.symbols import psi, psidot
-from tests.samples import sample_values
+from samples import sample_values
 
 #: group and parameter values swept by name (an effect takes those among its arguments)
 SWEEP = dict(tau_f=0.22 * np.array([1.0, 10.0, 0.1]), tau_c=np.array([1250.0, 1.25e4, 10.0]),
