@@ -23,6 +23,7 @@ SWEEP = dict(tau_f=0.22 * np.array([1.0, 10.0, 0.1]), tau_c=np.array([1250.0, 1.
              mu_ratio=0.01, m=np.array([0.05, 1.25, 3.0]))
 
 
+@pytest.mark.paper
 def test_fluid_terms_are_odd_in_the_rate_and_others_are_not_claimed():
     for name in EFFECTS:
         expected = name.startswith("fluid_")
