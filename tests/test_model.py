@@ -20,6 +20,8 @@ from scalebeam_sym.symbols import (DIMENSIONS, PARAMS, SYMBOLS, E_B, H, a_c, b, 
                                    in_interval, psi, psidot, theta0)
 from samples import sample_values
 
+#: the model as imported (laws a scene writes are added to EFFECTS later in a test run)
+MODEL = dict(EFFECTS)
 STORED = [n for n, e in EFFECTS.items() if e.kind == "stored"]
 DISSIPATED = [n for n, e in EFFECTS.items() if e.kind == "dissipated"]
 PLACEHOLDERS = {TH, DTH, RB, DRB}
@@ -69,7 +71,7 @@ def test_sample_is_generic_and_valid():
         assert in_interval(v, p.lower, p.upper, p.lower_open, p.upper_open), (k, v)
         assert v not in (0.0, 1.0), k
     assert len(set(SAMPLE.values())) == len(SAMPLE)
-    assert set(SAMPLE) >= {s.name for e in EFFECTS for s in
+    assert set(SAMPLE) >= {s.name for e in MODEL for s in
                            moment_term_dimensional(e).free_symbols - PLACEHOLDERS} - {"psi"}
 
 
@@ -239,7 +241,7 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
         invariant = {k: g[k] * (p["psidot"] if groups[k].unit == "s" else 1.0) for k in g}
         vals = {**p, **g, "psi": psis}
         mbar = {e: np.asarray(registry.call(be, registry.effects()[e].moment, vals), float)
-                * np.ones_like(psis) for e in EFFECTS}
+                * np.ones_like(psis) for e in MODEL}
         mbar.update({c: registry.call(be, f"Mbar_{c}", vals) for c in COMPOSITIONS})
         return invariant, mbar
 
@@ -255,7 +257,7 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
         p = next(p for p in gi.params if p != "eta")
         moved = state(dict(other, **{p: other[p] * 2}))
         assert moved[0][gname] != pytest.approx(g1[gname], rel=1e-6), (gname, p)
-        for e, info in EFFECTS.items():
+        for e, info in MODEL.items():
             if gname in info.groups:
                 assert not np.allclose(moved[1][e], m1[e], rtol=1e-6), (gname, e)
 
@@ -330,7 +332,7 @@ def test_generated_totals_are_psi_before_engagement(backend):
 
 def test_parameter_table_covers_every_model_symbol():
     used = set()
-    for name in EFFECTS:
+    for name in MODEL:
         used |= moment_term_dimensional(name).free_symbols
     used -= PLACEHOLDERS
     assert {s.name for s in used} <= set(PARAMS)

@@ -36,13 +36,19 @@ def test_fluid_terms_are_odd_in_the_rate_and_others_are_not_claimed():
 
 #: effects whose M̄ term derive has shown odd in ψ̇
 ODD = [e for e in registry.effects().values() if "psidot" in e.odd_in]
+#: the model's effects and generated functions as imported (laws a scene writes are
+#: registered later in a test run)
+MODEL = dict(EFFECTS)
+FUNCTIONS = [e["name"] for e in manifest()]
 
 
 def test_manifest_records_exactly_the_derived_symmetry():
     odd = {info.moment for name, info in registry.effects().items()
-           if name in EFFECTS and odd_in(name, psidot)}
+           if name in MODEL and odd_in(name, psidot)}
     assert odd == {e.moment for e in ODD} and odd
     for e in manifest():
+        if e["name"] not in FUNCTIONS:
+            continue
         expected = ["psidot"] if e["name"] in odd else []
         assert e["odd_in"] == expected, e["name"]
 
