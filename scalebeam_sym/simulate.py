@@ -129,10 +129,24 @@ def _run_ramp(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
         converged = bool(e.converged)
         scalars["error_estimate"] = _rel(W_err, W)
     scalars["converged"] = converged
-    if not converged:
-        notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
-                     f"{scalars['error_estimate']:.3g}")
+    notes += _convergence_notes(scene, scalars, {"W_D": scalars["error_estimate"]})
     return _common(scene, v, load, curves, scalars, notes, backend)
+
+
+def _convergence_notes(scene: Scene, scalars: Mapping[str, Any],
+                       estimates: Mapping[str, float]) -> list[str]:
+    """Why a result is not converged (the quantity whose estimate misses rtol), or why a
+    converged one reports an estimate above rtol (it is at the round-off floor)."""
+    worst = max(estimates, key=lambda k: estimates[k]) if estimates else None
+    est = scalars["error_estimate"]
+    if not scalars["converged"]:
+        return [f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = {est:.3g}"
+                f" (relative, of {worst}; it includes what rounding alone costs, which grows "
+                "like eps/(1 - psi/psi_lock) near locking)"]
+    if est > scene.rtol:
+        return [f"error_estimate = {est:.3g} is above rtol = {scene.rtol:g} but at the "
+                "round-off floor of the sums, which no refinement can lower"]
+    return []
 
 
 def dissipation_history(scene: Scene, v: Mapping[str, Any], sine: Sine, t: np.ndarray,
@@ -254,14 +268,18 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
                              "RED_quarter": float(e.RED_quarter_error),
                              "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
                              "W_D_parts": _parts(scene, e.W_parts_error)}
-        scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
-                                        _rel(e.W_cycle_error, Wc),
-                                        _rel(W_t_err, float(W_t[-1])))
-        converged = bool(e.converged) and conv_t
+        estimates = {"W_quarter": _rel(e.W_quarter_error, Wq),
+                     "W_cycle": _rel(e.W_cycle_error, Wc),
+                     "W_D_t": _rel(W_t_err, float(W_t[-1]))}
+        scalars["error_estimate"] = max(estimates.values())
+        # judged on the reported estimates (each piece of W_D(t) has its own absolute
+        # tolerance, and one piece missing it says nothing about the sum's error)
+        converged = bool(e.converged) and bool(
+            en.meets(float(W_t[-1]), W_t_err, scene.rtol, conv_t))
+    else:
+        estimates = {}
     scalars["converged"] = converged
-    if not converged:
-        notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
-                     f"{scalars['error_estimate']:.3g}")
+    notes += _convergence_notes(scene, scalars, estimates)
     return _common(scene, v, load, curves, scalars, notes, backend)
 
 

@@ -39,8 +39,13 @@ def test_graded_mesh_handles_a_pole_just_beyond_b(c):
     res = integrate(lambda x, c: 1.0 / ((1.0 - x) + c), 0.0, 1.0, args=(np.array(c),),
                     rtol=1e-10, singular_distance=c)
     exact = np.log1p(1 / c)
-    assert res.all_converged
     assert abs(res.value - exact) <= 1e-10 * exact
+    # the estimate bounds the error, and converged says whether it met rtol: at c = 1e-8
+    # the rounding of the nodes alone may cost eps·|b|·f(b) = eps/c ≈ 2e-8 (1.2e-9
+    # relative), which no mesh can lower, so that point is honestly not converged
+    assert abs(res.value - exact) <= res.error
+    assert bool(res.converged) == bool(res.error <= 1e-10 * abs(res.value))
+    assert bool(res.converged) == (np.finfo(float).eps / c < 1e-10 * exact)
 
 
 def test_graded_mesh_is_geometric_toward_b():

@@ -220,10 +220,11 @@ def ramp(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
                                  np.broadcast_to(lock, shape), rtol, backend)
         if info.engaged_only:
             w, e = np.where(geo.engaged, w, 0.0), np.where(geo.engaged, e, 0.0)
-        _check_finite(info.name, w, e)
+        _check_finite(info.name, w, e, end, geo.psi_lock)
         parts[info.name], part_errs[info.name] = w, e
         W, W_err, conv = W + w, W_err + e, conv & c
         stats = st if not stats else _merge(stats, st)
+    conv = meets(W, W_err, rtol, conv)
     red, beta, red_err = _red(U, W, W_err)
     return RampEnergy(np.asarray(U, float).copy(), W, red, beta, geo.psi_e, geo.engaged,
                       W_err, red_err, conv, stats, parts, part_errs)
@@ -234,13 +235,50 @@ def _merge(a: dict, b: dict) -> dict:
             if isinstance(a.get(k, 0), int) and isinstance(b.get(k, 0), int)}
 
 
-def _check_finite(name: str, w, e) -> None:
-    """A non-finite dissipated work is an error with the reason, never a converged NaN."""
-    bad = ~np.isfinite(w)
-    if np.any(bad):
-        raise ModelDomainError(f"the dissipated work of {name} is not finite at "
-                               f"{int(bad.sum())} of {bad.size} points (overflow of the "
-                               "rate law or a singular parameter combination)")
+#: a relative error estimate this small is at the round-off floor of a sum of positive
+#: panel values (the integrator stops at 50 eps·Σ|panel|; doubled for sums over the parts
+#: and quarters), where no refinement can lower it
+ROUNDOFF = 100 * np.finfo(float).eps
+
+
+def meets(value, error, rtol: float, parts_converged=True) -> np.ndarray:
+    """Whether an error estimate meets ``rtol``·|value| or, where the integrators stopped
+    at the round-off floor (``parts_converged``), is within that floor: the one rule that
+    makes ``converged`` and the reported estimate agree."""
+    v = np.abs(np.asarray(value, float))
+    e = np.asarray(error, float)
+    with np.errstate(invalid="ignore", over="ignore"):
+        return (e <= rtol * v) | (np.asarray(parts_converged, bool) & (e <= ROUNDOFF * v))
+
+
+def _check_finite(name: str, w, e, end=None, psi_lock=None, end_name: str = "psi_end") -> None:
+    """A non-finite or negative dissipated work is a one-line error naming the cause,
+    never a converged NaN: an end within rounding of ψ_lock (where the integrand is not
+    finite in float64), an overflow of float64, or a law dissipating negative work."""
+    w, e = np.asarray(w, float), np.asarray(e, float)
+    bad = ~np.isfinite(w) | ~np.isfinite(e)
+    n, size = int(np.count_nonzero(bad)), bad.size
+    if n:
+        where = f" at {n} of {size} points" if size > 1 else ""
+        if end is not None and psi_lock is not None:
+            with np.errstate(all="ignore"):
+                gap = np.broadcast_to(1 - np.asarray(end, float) / psi_lock, bad.shape)[bad]
+            if gap.size and np.nanmin(gap) < 1e-13:
+                raise ModelDomainError(
+                    f"the dissipated work of {name} is not finite{where}: {end_name} is "
+                    f"within rounding of psi_lock (1 - {end_name}/psi_lock = "
+                    f"{float(np.nanmin(gap)):.3g}); keep 1 - {end_name}/psi_lock >= 1e-13")
+        kind = ("overflows float64 (above 1.8e308)" if np.all(np.isinf(w[bad]) |
+                                                          np.isinf(e[bad]))
+                else "is NaN (overflow or underflow of an intermediate of the rate law)")
+        raise ModelDomainError(f"the dissipated work of {name} {kind}{where}")
+    with np.errstate(invalid="ignore"):
+        neg = w < -np.abs(e)
+    if np.any(neg):
+        raise ModelDomainError(
+            f"the dissipated work of {name} is negative ({float(w[neg].min()):.3g}) at "
+            f"{int(neg.sum())} of {neg.size} points: its law dissipates negative work for "
+            "these parameters (outside the law's physical domain)")
 
 
 # ---------------------------------------------------------------- sine
@@ -409,7 +447,7 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
         if info.engaged_only:
             on = np.broadcast_to(geo.engaged, shape)
             wq, wu, e_q, e_u = (np.where(on, x, 0.0) for x in (wq, wu, e_q, e_u))
-        _check_finite(info.name, wq + wu, e_q + e_u)
+        _check_finite(info.name, wq + wu, e_q + e_u, A, geo.psi_lock, "amplitude")
         parts[info.name], part_errs[info.name] = wq + wu, e_q + e_u
         Wq, Wc, eq, ec = Wq + wq, Wc + wq + wu, eq + e_q, ec + e_q + e_u
         conv &= cv
@@ -418,6 +456,9 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
               "integrand_evals": up.n_evals + (down.n_evals if falling else 0)}
         stats = st if not stats else _merge(stats, st)
         stats["falling_quarter"] = ("integrated" if falling else "mirrors the rising one")
+    # judged on the reported sums, as ramp() does: the quarters' own flags may disagree
+    # with the estimate of their sum
+    conv = meets(Wq, eq, rtol, conv) & meets(Wc, ec, rtol, conv)
     Ub = np.broadcast_to(U, shape)
     red_q, _, red_q_err = _red(Ub, Wq, eq)
     red_c, _, red_c_err = _red(Ub, Wc, ec)
@@ -501,7 +542,7 @@ def engagement(eta, theta0, psi_end, backend: str = "numpy"):
 
 from .published import published_trapezoid_red  # noqa: E402  (re-exported)
 
-__all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "stored_energy_of", "branch_distance",
+__all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "meets", "ROUNDOFF", "stored_energy_of", "branch_distance",
            "falling_mirrors_rising", "paper_effects", "ramp_energy", "sine_energy",
            "stored_energy", "red_ramp", "red_sine_quarter", "engagement",
            "published_trapezoid_red", "Geometry", "unique_rows"]
