@@ -272,3 +272,94 @@ def test_sine_quarter_and_cycle(theta0):
         # the falling arc is the rising one with ψ̇ → −ψ̇: the same floor again
         bound = RTOL * abs(W) + C_ULP * EPS * f
         assert abs(mpmath.mpf(float(got)) - W) <= bound
+
+
+# ---------------------------------------------------------------- honest error estimates
+# The reported estimate must bound the true error (against the 50-digit reference, whose
+# own error estimate is added: ~1e-40, it never decides), and `converged` must say
+# exactly whether that estimate met rtol (or the round-off floor, energy.meets).  No
+# slack: the estimate is a bound by construction (Σ|K15 − G7| plus the conditioning floor
+# eps·Σ|x|·|Δf|, see quadrature.conditioning); measured margins are 3x–1e6x.
+
+HARD_RAMPS = {
+    # the case: 2.6e-7 reported, 1.2e-6 true before the conditioning floor
+    "eta50-newtonian-gap1e-12": dict(eta=50.0, gap=1e-12, newtonian=True),
+    "eta50-carreau-gap1e-12": dict(eta=50.0, gap=1e-12),
+    "eta5-carreau-gap1e-6": dict(eta=5.0, gap=1e-6),
+    "eta5-carreau-gap1e-9": dict(eta=5.0, gap=1e-9),
+    # ψ_e within 1e-9 of ψ_end: the rounding of ψ_e costs ~1e-8 relative
+    "theta0-near-theta-end": dict(eta=5.0, theta0_gap=1e-9),
+    "tau_c-1e12-thinning": dict(eta=5.0, tau_c=1e12, m=0.5),
+    "tau_c-1e-3": dict(eta=5.0, tau_c=1e-3, m=0.5),
+}
+
+
+def _consistent(converged, W, est) -> bool:
+    return bool(converged) == bool(energy.meets(W, est, RTOL))
+
+
+@pytest.mark.parametrize("case", list(HARD_RAMPS))
+def test_ramp_error_estimate_bounds_the_true_error(case):
+    from scalebeam_sym.backends import get_backend
+
+    c = dict(HARD_RAMPS[case])
+    eta = c["eta"]
+    newtonian = c.get("newtonian", False)
+    psi_end = (1 - c.get("gap", 0.0)) * psi_lock(eta) if "gap" in c else 0.9 / eta
+    theta0 = 0.0
+    if "theta0_gap" in c:
+        theta0 = float(get_backend("numpy").theta(psi_end - c["theta0_gap"], eta))
+    fl = _carreau(m=c.get("m", 1.25), tau_c=c.get("tau_c", TAU_C))
+    fluid = R.Fluid(TAU_F, fl["tau_c"], fl["mu_ratio"], fl["m"], newtonian)
+    W, W_ref_err = R.ramp_WD(eta, theta0, psi_end, 1.0, fluid)
+    for be in ("numpy", "c"):
+        if newtonian:
+            e = energy.ramp_energy(eta, theta0, 1.0, psi_end, K_S, fluid="newtonian",
+                                   tau_f=TAU_F, rtol=RTOL, backend=be)
+        else:
+            e = energy.ramp_energy(eta, theta0, 1.0, psi_end, K_S, fluid="carreau", **fl,
+                                   rtol=RTOL, backend=be)
+        got, est = float(e.W_D), float(e.W_D_error)
+        err = abs(mpmath.mpf(got) - W)
+        assert err <= est + W_ref_err, (f"{be}: true error {mpmath.nstr(err, 3)} > "
+                                        f"estimate {est:.3g} (W = {mpmath.nstr(W, 17)})")
+        assert _consistent(e.converged, got, est), (be, bool(e.converged), est / got)
+
+
+def test_sine_near_locking_error_estimate_bounds_the_true_error():
+    eta, om = 50.0, 2.1945
+    A = (1 - 1e-12) * psi_lock(eta)
+    fl = _carreau()
+    fluid = R.Fluid(TAU_F, TAU_C, MU_R, 1.25)
+    Wq, eq_ref = R.sine_WD(eta, 0.0, A, om, fluid, "quarter")
+    Wc, ec_ref = R.sine_WD(eta, 0.0, A, om, fluid, "cycle")
+    for be in ("numpy", "c"):
+        e = energy.sine_energy(eta, 0.0, A, om, K_S, fluid="carreau", **fl, rtol=RTOL,
+                               backend=be)
+        for got, est, W, ref_err in ((e.W_quarter, e.W_quarter_error, Wq, eq_ref),
+                                     (e.W_cycle, e.W_cycle_error, Wc, ec_ref)):
+            err = abs(mpmath.mpf(float(got)) - W)
+            assert err <= float(est) + ref_err, (be, float(err), float(est))
+        both = energy.meets(e.W_quarter, e.W_quarter_error, RTOL) & energy.meets(
+            e.W_cycle, e.W_cycle_error, RTOL)
+        assert bool(e.converged) == bool(both)
+
+
+@pytest.mark.parametrize("load,gap,cycles", [("sine", 1e-12, 3), ("sine", 1e-12, 1),
+                                             ("ramp", 1e-12, 1), ("ramp", 1e-6, 1)])
+def test_run_converged_agrees_with_its_error_estimate(load, gap, cycles):
+    # the sine near locking (η = 50, 3 cycles) was flagged with an estimate of
+    # 7e-11 < rtol: one piece of W_D(t) missed its own absolute tolerance.  Now converged
+    # iff the largest relative estimate meets rtol (or sits at the round-off floor,
+    # which then has its note)
+    from scalebeam_sym import simulate
+
+    eta = 50.0
+    end = (1 - gap) * psi_lock(eta)
+    ld = ({"kind": "ramp", "psi_end": end} if load == "ramp" else
+          {"kind": "sine", "amplitude": end, "omega_ratio": 1.0, "cycles": cycles})
+    sc = {"effects": ["bending", "scales", "fluid"], "scales": {"eta": eta},
+          "fluid": {"model": "carreau", "m": 1.25}, "load": ld}
+    s = simulate.run(sc, backend="c").scalars
+    est = s["error_estimate"]
+    assert s["converged"] == (est <= RTOL or est <= energy.ROUNDOFF), (s["converged"], est)

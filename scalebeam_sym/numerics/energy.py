@@ -297,8 +297,10 @@ def _phase_integrand(fn, rest: list[str], sign: float):
 
 
 def _lock_phase_distance(psi_lock, A):
-    # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2.
-    return np.arccosh(np.maximum(psi_lock / A, 1.0))
+    # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2
+    # (+inf for an amplitude so small that the ratio overflows: no grading needed)
+    with np.errstate(over="ignore", divide="ignore"):
+        return np.arccosh(np.maximum(psi_lock / A, 1.0))
 
 
 def _sine_branch_distances(be, info, phi_e, A, om, row_vals):

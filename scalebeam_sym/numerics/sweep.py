@@ -176,6 +176,22 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
     return results
 
 
+def _flagged_note(results: Mapping[str, np.ndarray], rtol: float) -> str:
+    """How many points are flagged and the largest relative error estimate among them
+    (which includes what rounding alone costs, large within ~1e-6 of locking)."""
+    flagged = ~results["converged"]
+    note = f"{int(flagged.sum())} points did not meet rtol = {rtol:g} (converged = false)"
+    pairs = [("W_D", "W_D_error"), ("RED_quarter", "RED_quarter_error")]
+    for value, error in pairs:
+        if value in results and error in results:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rel = np.abs(results[error][flagged]) / np.abs(results[value][flagged])
+            worst = np.nanmax(rel) if np.any(np.isfinite(rel)) else math.nan
+            note += f"; largest relative error estimate of {value} there: {worst:.3g}"
+            break
+    return note
+
+
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
           backend: str = "auto") -> SweepResult:
     """Evaluate the scene's scalar results over the grid given by ``vary``; ``stats``
@@ -207,8 +223,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
     notes = []
     if "converged" in results and not results["converged"].all():
-        notes.append(f"{int((~results['converged']).sum())} points did not meet rtol = "
-                     f"{scene.rtol:g}")
+        notes.append(_flagged_note(results, scene.rtol))
     if "psi_engage" in results and np.isnan(results["psi_engage"]).any():
         notes.append("psi_engage is null where the scales never engage (W_D = 0, RED = 0)")
     return SweepResult(scene.name, scene.load, list(scene.effects),
