@@ -25,10 +25,12 @@ call.  Where the integrand is a generated C function it carries a C panel kernel
 builds the same mesh point by point and sums per point in C, so a sweep costs one call;
 the points that miss their tolerance are then refined by :func:`integrate`.
 
-Error estimate: Σ|K15 − G7| over the sub-intervals.  This is the error of the 7-point
-Gauss rule, so it bounds the (much smaller) error of the returned 15-point Kronrod value
-from above; it is reported as is (conservative), and ``converged`` says whether it met
-``max(atol, rtol·|value|)``.  ``error="quadpack"`` selects QUADPACK's qk15 estimate
+Error estimate: Σ|K15 − G7| over the sub-intervals plus the conditioning floor of
+:func:`conditioning` (what rounding the nodes costs, eps·Σ|x|·|Δf|, which both rules share
+and so their difference cannot see; it dominates within ~1e-6 of locking).  |K15 − G7| is
+the error of the 7-point Gauss rule, so it bounds the (much smaller) error of the returned
+15-point Kronrod value from above; refinement is driven by it alone, and ``converged``
+says whether the sum met ``max(atol, rtol·|value|)``.  ``error="quadpack"`` selects QUADPACK's qk15 estimate
 instead (|K15 − G7| scaled down by (200|K15 − G7|/resasc)^1.5), which is closer to the
 K15 error but a heuristic rather than a bound.
 """
