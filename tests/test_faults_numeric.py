@@ -137,15 +137,23 @@ def test_sweep_over_each_range_is_finite_or_flagged(load, fluid):
 
 
 @pytest.mark.parametrize("key", ("psi_end", "amplitude"))
-def test_one_ulp_below_the_lock_is_an_error_naming_it(key):
-    # float64 cannot resolve 1 − ψ/ψ_lock = 1e-16: the integrand is not finite at the end
-    # nodes, which is a one-line error naming psi_lock, not a null reported as converged
+@pytest.mark.parametrize("fluid", ("newtonian", "carreau"))
+def test_one_ulp_below_the_lock_is_an_error_naming_it(key, fluid, backend):
+    # float64 cannot resolve 1 − ψ/ψ_lock = 1e-16.  Where the integrand is not finite at
+    # the end nodes (NumPy) that is a one-line error naming psi_lock; where the evaluator
+    # stays finite (C) the result is flagged with its huge estimate.  Never a null, an
+    # infinity or a NaN reported as converged.
     load = "ramp" if key == "psi_end" else "sine"
-    sc = _scene(load, "newtonian")
+    sc = _scene(load, fluid)
     sc["load"][key] = float(np.nextafter(psi_lock(5.0), 0.0))
-    with pytest.raises(ModelDomainError, match="within rounding of psi_lock") as exc:
-        simulate.run(sc, backend="numpy")
-    _assert_one_line(exc.value)
+    try:
+        r = simulate.run(sc, backend=backend.name)
+    except ModelDomainError as e:
+        assert "within rounding of psi_lock" in str(e)
+        _assert_one_line(e)
+        return
+    _check_result(r)
+    assert backend.name == "c", "the NumPy backend's integrand is not finite there"
 
 
 @pytest.mark.parametrize("load", ("ramp", "sine"))

@@ -250,7 +250,8 @@ def meets(value, error, rtol: float, parts_converged=True) -> np.ndarray:
     v = np.abs(np.asarray(value, float))
     e = np.asarray(error, float)
     with np.errstate(invalid="ignore", over="ignore"):
-        return (e <= rtol * v) | (np.asarray(parts_converged, bool) & (e <= ROUNDOFF * v))
+        ok = (e <= rtol * v) | (np.asarray(parts_converged, bool) & (e <= ROUNDOFF * v))
+    return ok & np.isfinite(v) & np.isfinite(e)  # inf <= rtol·inf must not pass
 
 
 def _check_finite(name: str, w, e, end=None, psi_lock=None, end_name: str = "psi_end") -> None:

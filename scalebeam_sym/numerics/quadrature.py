@@ -290,7 +290,8 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
     kg = np.einsum("ij,kj->ik", vals, _KG_WEIGHTS_T)
     k15 = half * kg[:, 0]
     g7 = half * kg[:, 1]
-    err = np.abs(k15 - g7)
+    with np.errstate(invalid="ignore"):  # inf − inf: set to inf below
+        err = np.abs(k15 - g7)
     if error == "quadpack":
         # QUADPACK qk15: scale |K15 − G7| by (200|K15 − G7|/resasc)^1.5 ≤ 1, resasc the
         # K15 integral of |f − mean f| (a smoothness measure); K15 converges about 3/2
