@@ -189,14 +189,18 @@ def _term_history(scene, info, v, sine, t, psi_e, backend):
     nonempty = (hi > lo).ravel()
     per_cycle = max(np.count_nonzero(nonempty) / sine.cycles, 1.0)
     # sample intervals are short: one Kronrod panel each to start, refined if needed
+    # the pieces tile the path: the rounding of their shared ends telescopes in W_D(t),
+    # so their floors leave the end terms out and the whole window's floor is counted
+    # once per cycle below instead
     res = integrate(f, lo.ravel()[nonempty], hi.ravel()[nonempty], rtol=scene.rtol,
-                    atol=scene.rtol * abs(W_win) / per_cycle, initial_intervals=1)
+                    atol=scene.rtol * abs(W_win) / per_cycle, initial_intervals=1,
+                    floor_ends=False)
     values = np.zeros(lo.size)
     values[nonempty] = res.value
     pieces = values.reshape(-1, 2).sum(axis=1)
     n_whole = _whole_windows(phi[:-1], phi[1:])
     W = np.concatenate([[0.0], np.cumsum(pieces + n_whole * W_win)])
-    err = float(res.error.sum() + n_whole.sum() * float(win.error))
+    err = float(res.error.sum() + max(n_whole.sum(), sine.cycles) * float(win.error))
     return W, err, bool(res.all_converged and win.all_converged)
 
 

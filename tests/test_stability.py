@@ -363,3 +363,25 @@ def test_run_converged_agrees_with_its_error_estimate(load, gap, cycles):
     s = simulate.run(sc, backend="c").scalars
     est = s["error_estimate"]
     assert s["converged"] == (est <= RTOL or est <= energy.ROUNDOFF), (s["converged"], est)
+
+
+@pytest.mark.parametrize("points", (200,))
+def test_sine_history_estimate_bounds_its_error_near_locking(points):
+    # W_D(t) at the end of one cycle is the cycle's work: its estimate (pieces' errors,
+    # without the telescoping end terms, plus the whole window's once) must bound the
+    # error against the reference and agree with converged
+    from scalebeam_sym import simulate
+    from scalebeam_sym.scene import load_scene
+
+    A = (1 - 1e-12) * psi_lock(50.0)
+    scene = load_scene({"effects": ["bending", "scales", "fluid"], "scales": {"eta": 50.0},
+                        "fluid": {"model": "carreau", "m": 1.25},
+                        "load": {"kind": "sine", "amplitude": A, "omega_ratio": 1.0},
+                        "output": {"points": points}})
+    v = scene.resolve()
+    r = simulate.run(scene, backend="c")
+    _, cycle = ref.sine_work_reference("fluid_carreau", v, A, v["omega"], dps=30)
+    err = abs(mpmath.mpf(float(r.curves["W_D_t"][-1])) - cycle)
+    est = r.scalars["errors"]["W_D_t"]
+    assert err <= est
+    assert r.scalars["converged"] == bool(energy.meets(cycle, est, RTOL))

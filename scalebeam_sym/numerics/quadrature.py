@@ -314,7 +314,7 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
 def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
               atol: float = 0.0, singular_distance=None, initial_intervals: int = 4,
               max_rounds: int = 60, max_intervals: int = 4000, panels=None,
-              error: str = "gauss") -> QuadResult:
+              error: str = "gauss", floor_ends: bool = True) -> QuadResult:
     """Adaptive ∫_a^b f(x, *args) dx for a batch of intervals, to max(atol, rtol·|value|).
 
     ``a``, ``b`` and ``args`` broadcast to one batch shape; ``singular_distance`` (same
@@ -328,7 +328,10 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
     :func:`carreau_panels`), replaces the graded start.  ``error`` "gauss" reports
     Σ|K15 − G7| (an upper bound of the returned K15 value's error as long as K15 beats
     G7); "quadpack" reports QUADPACK's qk15 estimate (|K15 − G7| scaled by
-    (200|K15 − G7|/resasc)^1.5), closer to the K15 error itself.
+    (200|K15 − G7|/resasc)^1.5), closer to the K15 error itself.  Both add the
+    conditioning floor (:func:`conditioning`); ``floor_ends=False`` leaves out its end
+    terms, for intervals that are consecutive pieces of one path (their shared ends'
+    rounding telescopes in the path's sum).
     """
     _check_rtol(rtol)
     if error not in ERROR_MODELS:
@@ -389,7 +392,8 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
     # rounding of the nodes costs); the reported error adds that conditioning floor, and
     # convergence is judged once more on the sum.
     total, total_err, converged, _ = _judge(owner, val, err, P, rtol, atol,
-                                            conditioning(owner, lo, hi, val, P))
+                                            conditioning(owner, lo, hi, val, P,
+                                                         floor_ends))
     counts = np.bincount(owner, minlength=P)
     return QuadResult(total.reshape(shape), total_err.reshape(shape),
                       converged.reshape(shape), counts.reshape(shape), n_calls, n_evals)
@@ -465,7 +469,7 @@ def _on_panels(f: Callable, P: int, arrays: list, rtol: float, atol: float) -> Q
 COND_FACTOR = 1.0
 
 
-def conditioning(owner, lo, hi, val, P: int) -> np.ndarray:
+def conditioning(owner, lo, hi, val, P: int, ends: bool = True) -> np.ndarray:
     """Per point, the error that rounding alone costs: COND_FACTOR·eps·Σ|x|·|Δf|.
 
     A node is a float, so the rule integrates f at x(1 + δ), |δ| ≤ eps/2, and a stable
@@ -474,7 +478,8 @@ def conditioning(owner, lo, hi, val, P: int) -> np.ndarray:
     share the rounded nodes); it dominates near a singularity beyond b (the lock: f ~
     1/(b + c − x) gives ≈ eps·|b|·|f(b)|, relative eps/(1 − ψ/ψ_lock)/log).  TV(f) is
     taken from the panel means (jumps between neighbours, and |mean| at both ends for
-    the rise inside the end panels and the rounding of a and b themselves).
+    the rise inside the end panels and the rounding of a and b themselves; ``ends`` =
+    False counts the jumps between panels only).
     """
     if lo.size == 0:
         return np.zeros(P)
@@ -490,11 +495,11 @@ def conditioning(owner, lo, hi, val, P: int) -> np.ndarray:
     first[1:] = owner[1:] != owner[:-1]
     last = np.ones(lo.size, bool)
     last[:-1] = first[1:]
-    jump = np.abs(mean)
+    jump = np.where(first, np.abs(mean) if ends else 0.0, 0.0)
     jump[1:] = np.where(first[1:], jump[1:], np.abs(mean[1:] - mean[:-1]))
     xj = x.copy()
     xj[1:] = np.where(first[1:], x[1:], np.maximum(x[1:], x[:-1]))
-    tv_x = xj * jump + np.where(last, x * np.abs(mean), 0.0)
+    tv_x = xj * jump + (np.where(last, x * np.abs(mean), 0.0) if ends else 0.0)
     return COND_FACTOR * np.finfo(float).eps * np.bincount(owner, tv_x, minlength=P)
 
 
