@@ -79,8 +79,26 @@ def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
     return _run_sine(scene, v, backend)
 
 
+def _non_finite(tree, path: str = "") -> list[str]:
+    """The dotted names of the non-finite numbers in a tree of scalars (None is a
+    reported "not defined", not a failure)."""
+    if isinstance(tree, dict):
+        return [n for k, x in tree.items() for n in _non_finite(x, f"{path}{k}.")]
+    if isinstance(tree, (float, int)) and not isinstance(tree, bool):
+        return [] if np.isfinite(tree) else [path.rstrip(".")]
+    return []
+
+
 def _common(scene: Scene, v: Mapping[str, Any], load: dict, curves, scalars, notes,
             backend: str) -> Result:
+    # the last line of defence: a NaN or an infinity is never reported as converged
+    # (β = U/W is infinite by definition when W = 0; it is reported as null already)
+    bad = [n for n in _non_finite(scalars) if n not in ("beta", "errors.beta")]
+    if bad and scalars.get("converged"):
+        scalars["converged"] = False
+        notes = list(notes) + [f"an integral did not meet rtol = {scene.rtol:g}: "
+                               f"{', '.join(bad[:3])} not finite, so the result is not "
+                               "converged (an extreme parameter combination)"]
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=scene.assumptions(), defaults_applied=scene.defaults_applied(),
@@ -136,10 +154,24 @@ def _run_ramp(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
         converged = bool(e.converged)
         scalars["error_estimate"] = _rel(W_err, W)
     scalars["converged"] = converged
-    if not converged:
-        notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
-                     f"{scalars['error_estimate']:.3g}")
+    notes += _convergence_notes(scene, scalars, {"W_D": scalars["error_estimate"]})
     return _common(scene, v, load, curves, scalars, notes, backend)
+
+
+def _convergence_notes(scene: Scene, scalars: Mapping[str, Any],
+                       estimates: Mapping[str, float]) -> list[str]:
+    """Why a result is not converged (the quantity whose estimate misses rtol), or why a
+    converged one reports an estimate above rtol (it is at the round-off floor)."""
+    worst = max(estimates, key=lambda k: estimates[k]) if estimates else None
+    est = scalars["error_estimate"]
+    if not scalars["converged"]:
+        return [f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = {est:.3g}"
+                f" (relative, of {worst}; it includes what rounding alone costs, which grows "
+                "like eps/(1 - psi/psi_lock) near locking)"]
+    if est > scene.rtol:
+        return [f"error_estimate = {est:.3g} is above rtol = {scene.rtol:g} but at the "
+                "round-off floor of the sums, which no refinement can lower"]
+    return []
 
 
 def dissipation_history(scene: Scene, v: Mapping[str, Any], sine: Sine, t: np.ndarray,
@@ -182,14 +214,18 @@ def _term_history(scene, info, v, sine, t, psi_e, backend):
     nonempty = (hi > lo).ravel()
     per_cycle = max(np.count_nonzero(nonempty) / sine.cycles, 1.0)
     # sample intervals are short: one Kronrod panel each to start, refined if needed
+    # the pieces tile the path: the rounding of their shared ends telescopes in W_D(t),
+    # so their floors leave the end terms out and the whole window's floor is counted
+    # once per cycle below instead
     res = integrate(f, lo.ravel()[nonempty], hi.ravel()[nonempty], rtol=scene.rtol,
-                    atol=scene.rtol * abs(W_win) / per_cycle, initial_intervals=1)
+                    atol=scene.rtol * abs(W_win) / per_cycle, initial_intervals=1,
+                    floor_ends=False)
     values = np.zeros(lo.size)
     values[nonempty] = res.value
     pieces = values.reshape(-1, 2).sum(axis=1)
     n_whole = _whole_windows(phi[:-1], phi[1:])
     W = np.concatenate([[0.0], np.cumsum(pieces + n_whole * W_win)])
-    err = float(res.error.sum() + n_whole.sum() * float(win.error))
+    err = float(res.error.sum() + max(n_whole.sum(), sine.cycles) * float(win.error))
     return W, err, bool(res.all_converged and win.all_converged)
 
 
@@ -267,17 +303,20 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
                              # the measures' W_cycle error includes the ψ_e rounding
                              **{k: float(x) for k, x in m.errors.items()},
                              "W_parts": _parts(scene, m.W_parts_error)}
-        scalars["error_estimate"] = max(_rel(e.W_quarter_error, Wq),
-                                        _rel(e.W_cycle_error, Wc),
-                                        _rel(W_t_err, float(W_t[-1])))
-        converged = bool(e.converged) and conv_t
+        estimates = {"W_quarter": _rel(e.W_quarter_error, Wq),
+                     "W_cycle": _rel(e.W_cycle_error, Wc),
+                     "W_D_t": _rel(W_t_err, float(W_t[-1]))}
+        scalars["error_estimate"] = max(estimates.values())
+        # judged on the reported estimates (each piece of W_D(t) has its own absolute
+        # tolerance, and one piece missing it says nothing about the sum's error)
+        converged = bool(e.converged) and bool(
+            en.meets(float(W_t[-1]), W_t_err, scene.rtol, conv_t))
     else:
         scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
+        estimates = {}
     converged = converged and bool(m.converged)
     scalars["converged"] = converged
-    if not converged:
-        notes.append(f"an integral did not meet rtol = {scene.rtol:g}: error_estimate = "
-                     f"{scalars['error_estimate']:.3g}")
+    notes += _convergence_notes(scene, scalars, estimates)
     result = _common(scene, v, load, curves, scalars, notes, backend)
     result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
                                         backend)
