@@ -314,7 +314,14 @@ def _run_sine(scene: Scene, v: Mapping[str, Any], backend: str) -> Result:
     else:
         scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
         estimates = {}
-    converged = converged and bool(m.converged)
+    # the damping measures are judged by the same rule, on their own reported estimates
+    measures = {k: (scalars[k], float(x)) for k, x in m.errors.items()
+                if isinstance(scalars.get(k), float)} if scene.dissipates else {}
+    estimates.update({k: _rel(err, val) for k, (val, err) in measures.items()})
+    if estimates:
+        scalars["error_estimate"] = max(estimates.values())
+    converged = converged and all(bool(en.meets(val, err, scene.rtol, bool(m.converged)))
+                                  for val, err in measures.values())
     scalars["converged"] = converged
     notes += _convergence_notes(scene, scalars, estimates)
     result = _common(scene, v, load, curves, scalars, notes, backend)

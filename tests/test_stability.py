@@ -384,4 +384,8 @@ def test_sine_history_estimate_bounds_its_error_near_locking(points):
     err = abs(mpmath.mpf(float(r.curves["W_D_t"][-1])) - cycle)
     est = r.scalars["errors"]["W_D_t"]
     assert err <= est
-    assert r.scalars["converged"] == bool(energy.meets(cycle, est, RTOL))
+    # converged needs every reported estimate (W_D(t)'s among them) to meet rtol
+    if r.scalars["converged"]:
+        assert bool(energy.meets(cycle, est, RTOL))
+    e = r.scalars["error_estimate"]
+    assert r.scalars["converged"] == (e <= RTOL or e <= energy.ROUNDOFF)
