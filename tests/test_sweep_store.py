@@ -162,3 +162,18 @@ def test_missing_extra_is_one_line(monkeypatch, capsys, tmp_path):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "scalebeam-sym[zarr]" in err
     assert not list(Path(tmp_path).iterdir())
+
+
+def test_a_zarr_sweep_is_not_limited_by_memory_an_in_memory_one_is(tmp_path, monkeypatch,
+                                                                     capsys):
+    # with almost no memory left, the in-memory result is refused at once, while the Zarr
+    # store (one chunk in memory at a time) is written
+    import scalebeam_sym.numerics.sizes as sizes
+
+    monkeypatch.setattr(sizes, "available_memory", lambda: 1e3)
+    argv = ["sweep", "--vary", "eta=3:6:4", "--vary", "delta_L=1e-4:1e-3:3", "--quiet"]
+    assert main([*argv, "--json"]) == 2
+    assert "memory" in capsys.readouterr().err
+    assert main([*argv, "--out", str(tmp_path), "--format", "zarr"]) == 0
+    ds = store.open_dataset(tmp_path / "default_sweep.zarr")
+    assert dict(ds.sizes) == {"eta": 4, "delta_L": 3}

@@ -74,7 +74,7 @@ def run(args) -> int:
     import sys
 
     from ..io import OutputTransaction
-    from ..numerics.sweep import prepare
+    from ..numerics.sweep import check_in_memory, prepare
     from ..numerics.sweep_driver import MemorySink, run_sweep
     from ..progress import make_progress
     from ..scene import load_scene
@@ -86,6 +86,8 @@ def run(args) -> int:
 
         raise OutputError(f"cannot write {out_dir}: not a directory")
     scene, axes = prepare(load_scene(args.scene), args.vary)
+    if args.format != "zarr":
+        check_in_memory(scene, axes)
     shape = tuple(len(a.values) for a in axes)
     _check_args(args, math.prod(shape))
     # a missing extra stops here, before any work

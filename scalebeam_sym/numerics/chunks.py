@@ -18,8 +18,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator
 
 #: below this many points per chunk the fixed cost of a vectorized call (NumPy set-up,
-#: resolving the scene, one C call) starts to show (see the sweep scaling in the bench)
-MIN_CHUNK_POINTS = 32_768
+#: resolving the scene, one C call) starts to show: on the 400 x 400 Carreau sweep with 2
+#: workers, chunks of 20k/40k/80k points gave 1.70x/1.63x/1.93x over one worker in one
+#: bench run (see the sweep scaling in the bench)
+MIN_CHUNK_POINTS = 65_536
 #: above it a chunk's working arrays (quadrature nodes × points) grow past tens of MiB
 MAX_CHUNK_POINTS = 262_144
 #: chunks per worker when the grid allows: evens out chunks of unequal cost

@@ -220,10 +220,14 @@ def prepare(scene: Scene | str | Mapping | None,
         raise SceneError(f"--vary: a key is given twice ({names})")
     if {"scales.eta", "scales.l"} <= set(names):
         raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
-    # before any grid-sized array exists
+    return scene, axes
+
+
+def check_in_memory(scene: Scene, axes: Sequence[Axis]) -> None:
+    """Refuse, before any grid-sized array exists, a grid whose results would not fit in
+    memory (a sweep streamed to Zarr holds one chunk at a time and is not limited)."""
     check_grid_size([len(a.values) for a in axes],
                     parts=sum(1 for i in scene.infos if i.dissipated))
-    return scene, axes
 
 
 def block_grids(axes: Sequence[Axis], block: Sequence[slice]) -> list[np.ndarray]:
@@ -299,6 +303,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     from .sweep_driver import run_sweep
 
     scene, axes = prepare(scene, vary)
+    check_in_memory(scene, axes)
     return run_sweep(scene, axes, backend=backend, workers=workers,
                      chunk_points=chunk_points, dask=dask, progress=progress)
 
