@@ -285,17 +285,22 @@ def _check_finite(name: str, w, e, end=None, psi_lock=None, end_name: str = "psi
 
 
 # ---------------------------------------------------------------- sine
-def _phase_integrand(fn, rest: list[str], sign: float):
+def _phase_integrand(fn, rest: list[str], sign: float | None):
     """φ ↦ M̄(A sin φ, s A Ω cos φ, ...)·s A cos φ: M̄ ψ̇ dt written in φ = Ωt.  Its
-    arguments are (φ, A, Ω, *the term's other arguments in the manifest's order)."""
+    arguments are (φ, A, Ω, *the term's other arguments in the manifest's order), and the
+    sign s last when ``sign`` is None (both quarters in one batch)."""
     k_rate = rest.index("psidot") if "psidot" in rest else None
 
     def f(phi, A, om, *pars):
+        if sign is None:
+            *pars, s = pars
+        else:
+            s = sign
         cos = np.cos(phi)
         args = list(pars)
         if k_rate is not None:
-            args[k_rate] = sign * A * om * cos
-        return fn(A * np.sin(phi), *args) * (sign * A * cos)
+            args[k_rate] = s * A * om * cos
+        return fn(A * np.sin(phi), *args) * (s * A * cos)
     return f
 
 
@@ -355,16 +360,8 @@ def _sine_quarters(be, info, phi_e, A, om, c, rest, pars, row_vals, rtol, fallin
                   np.concatenate([owner, owner + P]))
         two = tuple(np.concatenate([np.broadcast_to(p, (P,)), np.broadcast_to(p, (P,))])
                     for p in args)
-        kr = rest.index("psidot") if "psidot" in rest else None
-
-        def f2(phi, A_, om_, *rest_and_sign):
-            *prs, sgn = rest_and_sign
-            cos = np.cos(phi)
-            prs = list(prs)
-            if kr is not None:
-                prs[kr] = sgn * A_ * om_ * cos
-            return fn(A_ * np.sin(phi), *prs) * (sgn * A_ * cos)
-        res = integrate(f2, np.concatenate([phi_e, phi_e]), np.pi / 2, args=two + (signs,),
+        res = integrate(_phase_integrand(fn, rest, None), np.concatenate([phi_e, phi_e]),
+                        np.pi / 2, args=two + (signs,),
                         rtol=rtol, panels=panels, error="gauss")
         halves = []
         for part in (slice(0, P), slice(P, 2 * P)):
