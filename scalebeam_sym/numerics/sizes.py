@@ -72,7 +72,8 @@ def check_grid_size(shape: Sequence[int], available: float | None = None,
     points = math.prod(int(n) for n in shape)
     raise InputError(f"--vary grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
                      f"points needs about {_gib(need)} of memory, but {_gib(have)} is "
-                     "available: use fewer points per axis or split the sweep")
+                     "available: write it chunk by chunk with --out DIR --format zarr, or use "
+                     "fewer points per axis")
 
 
 __all__ = ["grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",
