@@ -114,15 +114,15 @@ def manifest_entries(specs) -> list[dict]:
 
 # ---------------------------------------------------------------- graded starting mesh
 #
-# A sweep's default integral is one graded starting mesh per point (carreau_panels), which
+# A sweep's default integral is one graded starting mesh per point (graded_panels), which
 # meets the tolerance without refinement on the published sweeps.  Building that mesh in
 # NumPy costs a few dozen small array operations per call, as much as the integrand on a
 # few hundred points; the driver below builds it point by point in C and feeds the panels
-# to the kernel above.  carreau_panels stays the reference (and the NumPy path); tests hold
+# to the kernel above.  graded_panels stays the reference (and the NumPy path); tests hold
 # the two meshes equal.  Points whose mesh does not fit MESH_MAX are returned with
 # panels = −1 for the caller to integrate on its own path.
 
-#: breakpoints per point the C mesh holds (carreau_panels needs at most ~170 at rtol 1e-15)
+#: breakpoints per point the C mesh holds (graded_panels needs at most ~170 at rtol 1e-15)
 MESH_MAX = 512
 #: panels per kernel call inside the driver (bounds its stack arrays to ~40 KB)
 DRIVER_BLOCK = 1024
@@ -138,9 +138,9 @@ MESH_ARRAY_SIGNATURE = (
 
 
 def mesh_source() -> list[str]:
-    """C of the graded mesh (the rule of quadrature.carreau_panels, one point at a time)."""
+    """C of the graded mesh (the rule of quadrature.graded_panels, one point at a time)."""
     return [
-        "/* Graded starting mesh of one interval [a, b], as quadrature.carreau_panels builds",
+        "/* Graded starting mesh of one interval [a, b], as quadrature.graded_panels builds",
         " * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns",
         " * the panel count, or -1 when they exceed SB_MESH_MAX. */",
         f"#define SB_MESH_MAX {MESH_MAX}",
@@ -278,7 +278,7 @@ def render(rules: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]
         head += [signature(s, prefix) + ";", ""]
         src += kernel(s, prefix)
     src += mesh_source()
-    head += ["/* Graded starting meshes (quadrature.carreau_panels) and the per-point",
+    head += ["/* Graded starting meshes (quadrature.graded_panels) and the per-point",
              " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
              " * par, par_stride, ..., value, error, abs_value, panels) */",
              MESH_ARRAY_SIGNATURE + ";", ""]

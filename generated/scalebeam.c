@@ -4877,7 +4877,7 @@ void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const do
     }
 }
 
-/* Graded starting mesh of one interval [a, b], as quadrature.carreau_panels builds
+/* Graded starting mesh of one interval [a, b], as quadrature.graded_panels builds
  * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns
  * the panel count, or -1 when they exceed SB_MESH_MAX. */
 #define SB_MESH_MAX 512

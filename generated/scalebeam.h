@@ -154,7 +154,7 @@ void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const d
 
 void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
-/* Graded starting meshes (quadrature.carreau_panels) and the per-point
+/* Graded starting meshes (quadrature.graded_panels) and the per-point
  * integrals on them: <integrand>_graded(points, a, b, near, far, opt,
  * par, par_stride, ..., value, error, abs_value, panels) */
 void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, double *bp, int64_t *panels);

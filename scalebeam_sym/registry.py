@@ -126,6 +126,10 @@ def variants(token: str) -> dict[str, EffectInfo]:
     return {e.variant: e for e in tokens().get(token, []) if e.variant}
 
 
+#: a variant name that means "the token's default variant" (the paper-signature wrappers)
+DEFAULT_VARIANT = "default"
+
+
 def default_variant(token: str) -> str | None:
     vs = variants(token)
     for v, e in vs.items():

@@ -1,9 +1,9 @@
 """The generated C quadrature kernels against the NumPy quadrature they stand in for.
 
 The C panel kernel (<integrand>.gk15) must return the Kronrod-15 values and |K15 − G7|
-errors of quadrature._kronrod's NumPy path; the C graded mesh must be carreau_panels'
+errors of quadrature._kronrod's NumPy path; the C graded mesh must be graded_panels'
 mesh; the driver (<integrand>.graded, behind integrate_graded) must give what integrate()
-gives on carreau_panels' mesh, refinement included.  Tolerances: the two paths evaluate
+gives on graded_panels' mesh, refinement included.  Tolerances: the two paths evaluate
 the same generated integrand at nodes that may differ by an ulp (the C compiler may fuse
 mid + half·x into one FMA, NumPy's exp/log are not libm's), so values agree to a few
 ulps of the integral, never exactly; 1e-13 relative leaves a factor ~100 over that.
@@ -57,7 +57,7 @@ def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
 
 
 def test_gk15_kernel_matches_numpy_kronrod(c):
-    lo, hi, owner = Q.carreau_panels(0.0, 0.18, 1e-4 * np.arange(1, P + 1), 0.02)
+    lo, hi, owner = Q.graded_panels(0.0, 0.18, 1e-4 * np.arange(1, P + 1), 0.02)
     k_c, e_c = c.Mbar_fluid_carreau.gk15(lo, hi, owner, *PARS)
     k_n, e_n = _numpy_kronrod(c.Mbar_fluid_carreau, lo, hi, owner,
                               [np.asarray(p, float) if np.ndim(p) else float(p)
@@ -101,9 +101,9 @@ def _mesh_inputs(n, seed):
 
 
 @pytest.mark.parametrize("rtol", [1e-15, 1e-10, 1e-6, 1e-2])
-def test_c_mesh_is_carreau_panels_mesh(c, rtol):
+def test_c_mesh_is_graded_panels_mesh(c, rtol):
     a, b, near, far = _mesh_inputs(300, int(-math.log10(rtol)))
-    lo, hi, owner = Q.carreau_panels(a, b, near, far, rtol)
+    lo, hi, owner = Q.graded_panels(a, b, near, far, rtol)
     bp, panels = c.graded_mesh(a, b, near, far, Q.grading(rtol))
     np.testing.assert_array_equal(panels, np.bincount(owner, minlength=a.size))
     for p in range(a.size):
@@ -114,13 +114,13 @@ def test_c_mesh_is_carreau_panels_mesh(c, rtol):
         np.testing.assert_allclose(mine, ref, rtol=0, atol=tol)
 
 
-def test_driver_matches_integrate_on_carreau_panels(c):
+def test_driver_matches_integrate_on_graded_panels(c):
     f = c.Mbar_fluid_carreau
     a, b = 0.0, 0.18
     near = 1.0 / (np.asarray(PARS[3]) * 0.5)  # ≈ the branch distance scale of the sweep
     for rtol in (1e-12, 1e-10, 1e-6):
         ref = Q.integrate(f, a, b, args=PARS, rtol=rtol,
-                          panels=Q.carreau_panels(a, b, near, 0.021, rtol))
+                          panels=Q.graded_panels(a, b, near, 0.021, rtol))
         got = Q.integrate_graded(f, a, b, near, 0.021, args=PARS, rtol=rtol)
         assert np.all(np.abs(got.value - ref.value) <= 1e-13 * np.abs(ref.value))
         np.testing.assert_allclose(got.error, ref.error, rtol=1e-6, atol=1e-14 * np.max(
@@ -136,7 +136,7 @@ def test_driver_refines_points_its_mesh_misses_like_integrate(c):
     f = c.Mbar_fluid_carreau
     pars = (5.0, 1.0, 0.22, np.array([1.25e4, 1.25e6, 1.0]), 0.01, np.array([0.05, 3.0, 1.0]))
     ref = Q.integrate(f, 0.0, 0.18, args=pars, rtol=1e-10,
-                      panels=Q.carreau_panels(0.0, 0.18, np.full(3, np.inf), 0.021, 1e-10))
+                      panels=Q.graded_panels(0.0, 0.18, np.full(3, np.inf), 0.021, 1e-10))
     got = Q.integrate_graded(f, 0.0, 0.18, np.inf, 0.021, args=pars, rtol=1e-10)
     assert got.n_calls > 1  # the refinement ran
     assert np.all(np.abs(got.value - ref.value) <= 1e-13 * np.abs(ref.value))
@@ -146,14 +146,14 @@ def test_driver_refines_points_its_mesh_misses_like_integrate(c):
 
 def test_driver_hands_meshes_too_long_for_c_to_the_numpy_path(c):
     # a lock 1e-200 beyond b needs more breakpoints than the C mesh holds (SB_MESH_MAX):
-    # the driver marks the point and integrate_graded integrates it on carreau_panels' mesh
+    # the driver marks the point and integrate_graded integrates it on graded_panels' mesh
     f = c.Mbar_fluid_newtonian
     far = np.array([0.02, 1e-200])
     _, panels = c.graded_mesh(0.0, 0.18, np.inf, far, Q.grading(1e-12))
     assert panels[0] > 0 and panels[1] == -1
     got = Q.integrate_graded(f, 0.0, 0.18, np.inf, far, args=(5.0, 1.0, 1.0), rtol=1e-12)
     ref = Q.integrate(f, 0.0, 0.18, args=(5.0, 1.0, np.ones(2)), rtol=1e-12,
-                      panels=Q.carreau_panels(0.0, 0.18, np.inf, far, 1e-12))
+                      panels=Q.graded_panels(0.0, 0.18, np.inf, far, 1e-12))
     assert np.all(np.abs(got.value - ref.value) <= 1e-13 * np.abs(ref.value))
     assert got.n_intervals[1] == ref.n_intervals[1] > 512
 

@@ -10,7 +10,7 @@ import pytest
 
 from scalebeam_sym.benchmark import reference as R
 from scalebeam_sym.numerics import energy as en
-from scalebeam_sym.numerics.quadrature import carreau_panels, integrate
+from scalebeam_sym.numerics.quadrature import graded_panels, integrate
 
 RTOL = 1e-10
 DPS = 30
@@ -89,7 +89,7 @@ def test_panels_tile_each_interval_exactly():
     b = a + rng.uniform(1e-3, 0.2, P)
     near = np.where(rng.random(P) < 0.3, np.inf, 10 ** rng.uniform(-7, 0, P))
     far = np.where(rng.random(P) < 0.2, np.inf, 10 ** rng.uniform(-8, 0, P))
-    lo, hi, owner = carreau_panels(a, b, near, far)
+    lo, hi, owner = graded_panels(a, b, near, far)
     for p, (l, h) in enumerate(_per_owner(lo, hi, owner, P)):
         assert l[0] == a[p] and h[-1] == b[p]
         np.testing.assert_array_equal(l[1:], h[:-1])  # contiguous, no gap or overlap
@@ -99,7 +99,7 @@ def test_panels_tile_each_interval_exactly():
 def test_panels_are_geometric_from_the_branch_points():
     # branch points 1e-6 from a = 0 on [0, 1]: the first panel is a few of their distances
     # long and the following ones grow by a bounded factor, up to a quarter of the interval
-    lo, hi, owner = carreau_panels(0.0, 1.0, 1e-6, np.inf, rtol=RTOL)
+    lo, hi, owner = graded_panels(0.0, 1.0, 1e-6, np.inf, rtol=RTOL)
     (l, h), = _per_owner(lo, hi, owner, 1)
     length = h - l
     assert 1e-6 <= length[0] <= 1e-5
@@ -107,7 +107,7 @@ def test_panels_are_geometric_from_the_branch_points():
     growth = length[left][1:] / length[left][:-1]
     assert np.all(growth <= 16) and np.all(growth > 1)
     # toward a pole 1e-6 beyond b the panels shrink geometrically to its distance
-    lo, hi, owner = carreau_panels(0.0, 1.0, np.inf, 1e-6, rtol=RTOL)
+    lo, hi, owner = graded_panels(0.0, 1.0, np.inf, 1e-6, rtol=RTOL)
     (l, h), = _per_owner(lo, hi, owner, 1)
     right = (h - l)[l >= 0.25]
     assert right[-1] <= 1e-5
@@ -115,7 +115,7 @@ def test_panels_are_geometric_from_the_branch_points():
 
 
 def test_fewer_digits_need_fewer_panels():
-    n = [carreau_panels(0.0, 0.18, 2e-5, 0.02, rtol=r)[0].size for r in (1e-6, 1e-10, 1e-13)]
+    n = [graded_panels(0.0, 0.18, 2e-5, 0.02, rtol=r)[0].size for r in (1e-6, 1e-10, 1e-13)]
     assert n[0] < n[1] < n[2]
 
 

@@ -36,10 +36,10 @@ import numpy as np
 
 from ..backends import get_backend
 from ..errors import ModelDomainError
-from ..registry import EffectInfo, call, effects as registry_effects
+from ..registry import DEFAULT_VARIANT, EffectInfo, call, effects as registry_effects
 from .geometry import Geometry, geometry, kinematic_values
 from .points import common_shape, distinct_points, unique_rows
-from .quadrature import FIRST_SHARE, QuadResult, carreau_panels, integrate, integrate_graded
+from .quadrature import FIRST_SHARE, QuadResult, graded_panels, integrate, integrate_graded
 
 
 @dataclass
@@ -349,7 +349,7 @@ def _sine_quarters(be, info, phi_e, A, om, c, rest, pars, row_vals, rtol, fallin
         share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
         far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
         far = np.where(np.isfinite(near_b), far, c)
-        lo, hi, owner = carreau_panels(phi_e, np.pi / 2, near_a, far, rtol)
+        lo, hi, owner = graded_panels(phi_e, np.pi / 2, near_a, far, rtol)
         P = phi_e.size
         if not falling:
             res = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args,
@@ -473,15 +473,20 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
 
 
 # ---------------------------------------------------------------- the paper's composition
+#: ``fluid`` of the paper-signature wrappers: the registry's default variant of the film
+DEFAULT_FLUID = DEFAULT_VARIANT
+
+
 def paper_effects(fluid: str | None, scales: bool = True) -> tuple[str, ...]:
     """The paper's compositions by their scene names: the default stored effects (only
     those not needing engagement without ``scales``), plus the dissipated effect that is
-    the variant ``fluid`` of its token (None: dry)."""
+    the variant ``fluid`` of its token (None: dry; DEFAULT_FLUID: the default variant)."""
     reg = registry_effects()
     out = [e.name for e in reg.values() if e.stored and e.default and
            (scales or not e.engaged_only)]
     if fluid is not None:
-        match = [e.name for e in reg.values() if e.dissipated and e.variant == fluid]
+        match = [e.name for e in reg.values() if e.dissipated and e.variant and (
+            e.variant == fluid or (fluid == DEFAULT_FLUID and e.default))]
         if not match:
             variants = [e.variant for e in reg.values() if e.dissipated and e.variant]
             raise ValueError(f"fluid must be None or one of {variants}, got {fluid!r}")
@@ -489,7 +494,7 @@ def paper_effects(fluid: str | None, scales: bool = True) -> tuple[str, ...]:
     return tuple(out)
 
 
-def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newtonian",
+def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = DEFAULT_FLUID,
                 scales: bool = True, rtol: float = 1e-10, backend: str = "numpy",
                 **groups) -> RampEnergy:
     """:func:`ramp` of the paper's composition with the paper's arguments (η, θ0, ψ̇,
@@ -499,7 +504,7 @@ def ramp_energy(eta, theta0, psidot, psi_end, K_s, *, fluid: str | None = "newto
     return ramp(paper_effects(fluid, scales), vals, psi_end, rtol=rtol, backend=backend)
 
 
-def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = "newtonian",
+def sine_energy(eta, theta0, amplitude, omega, K_s, *, fluid: str | None = DEFAULT_FLUID,
                 scales: bool = True, rtol: float = 1e-10, backend: str = "numpy",
                 **groups) -> SineEnergy:
     """:func:`sine` of the paper's composition with the paper's arguments."""
@@ -520,7 +525,7 @@ def stored_energy(psi, eta=None, theta0=None, K_s=None, scales: bool = True,
     return stored_energy_of(effects, vals, psi, on, backend)
 
 
-def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = "newtonian",
+def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = DEFAULT_FLUID,
              rtol: float = 1e-10, backend: str = "numpy", **groups):
     """(RED, error estimate) of ramps, vectorized over group arrays (benchmark entry)."""
     e = ramp_energy(eta, theta0, psidot, psi_end, K_s, fluid=fluid, tau_f=tau_f, rtol=rtol,
@@ -528,7 +533,7 @@ def red_ramp(eta, theta0, psidot, psi_end, K_s, tau_f, *, fluid: str = "newtonia
     return e.RED, e.RED_error
 
 
-def red_sine_quarter(eta, theta0, amplitude, omega, K_s, tau_f, *, fluid: str = "newtonian",
+def red_sine_quarter(eta, theta0, amplitude, omega, K_s, tau_f, *, fluid: str = DEFAULT_FLUID,
                      rtol: float = 1e-10, backend: str = "numpy", **groups):
     """(RED over the first quarter, error estimate), vectorized (benchmark entry)."""
     e = sine_energy(eta, theta0, amplitude, omega, K_s, fluid=fluid, tau_f=tau_f, rtol=rtol,
@@ -546,7 +551,8 @@ def engagement(eta, theta0, psi_end, backend: str = "numpy"):
 
 from .published import published_trapezoid_red  # noqa: E402  (re-exported)
 
-__all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "meets", "ROUNDOFF", "stored_energy_of", "branch_distance",
+__all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "meets", "ROUNDOFF", "stored_energy_of",
+           "branch_distance", "DEFAULT_FLUID",
            "falling_mirrors_rising", "paper_effects", "ramp_energy", "sine_energy",
            "stored_energy", "red_ramp", "red_sine_quarter", "engagement",
            "published_trapezoid_red", "Geometry", "unique_rows"]

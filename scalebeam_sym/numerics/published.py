@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..backends import get_backend
-from ..registry import call, effects as registry_effects
+from ..registry import DEFAULT_VARIANT, call, effects as registry_effects
 
 
 def _matlab_heaviside(x):
@@ -60,8 +60,9 @@ def published_red(effects: Sequence[str], values: Mapping[str, Any], *, kind: st
 
 
 def published_trapezoid_red(eta, theta0, K_s, tau_f, *, kind: str = "ramp", psidot=1.0,
-                            psi_end=None, amplitude=None, omega=None, fluid: str = "newtonian",
-                            points: int | None = None, backend: str = "numpy",
+                            psi_end=None, amplitude=None, omega=None,
+                            fluid: str | None = DEFAULT_VARIANT, points: int | None = None,
+                            backend: str = "numpy",
                             **groups) -> np.ndarray:
     """:func:`published_red` of the paper's composition with the paper's arguments."""
     from .energy import paper_effects

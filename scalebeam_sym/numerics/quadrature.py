@@ -13,7 +13,7 @@ the integrand is known to sit a distance ``c`` beyond ``b`` (W_D grows like
 distance to the singularity and Kronrod converges geometrically.  Callers put the
 engagement point ψ_e at ``a``: no interval ever straddles the Heaviside jump.
 
-:func:`carreau_panels` builds a starting mesh graded toward both ends for the Carreau
+:func:`graded_panels` builds a starting mesh graded toward both ends for the Carreau
 integrand: geometric panels from ``a`` scaled by the distance of the Carreau branch points
 (≈ 1/(τ_c ψ̇ r̄''(ψ_e)), close to the axis when r̄'(ψ_e) = 0) and geometric panels toward
 the lock beyond ``b``; its panel counts follow from rtol, and :func:`integrate` takes it
@@ -148,7 +148,7 @@ def graded_mesh(a, b, c, n: int) -> np.ndarray:
     return mesh
 
 
-#: scale of the first panel's length relative to L·rtol^(1/3) (see carreau_panels)
+#: scale of the first panel's length relative to L·rtol^(1/3) (see graded_panels)
 FIRST_SHARE = 10.0
 #: panel growth away from the branch points and shrink factor toward the lock, at rtol 1e-10
 PANEL_RATIO_NEAR = 8.0
@@ -157,7 +157,7 @@ PANEL_RATIO_LOCK = 0.5
 
 def grading(rtol: float, first: float = 10.0, split: float = 0.25
             ) -> tuple[float, float, float, float, float]:
-    """The options of carreau_panels' mesh at ``rtol``: (q, r, first, split, share), q the
+    """The options of graded_panels' mesh at ``rtol``: (q, r, first, split, share), q the
     growth away from the branch points, r the shrink toward the lock and share the first
     panel's length relative to the interval (the C mesh takes them in this order)."""
     digits = max(1.0, -math.log10(rtol))
@@ -166,7 +166,7 @@ def grading(rtol: float, first: float = 10.0, split: float = 0.25
     return q, r, float(first), float(split), rtol ** (1 / 3) * FIRST_SHARE
 
 
-def carreau_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
+def graded_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
                    split: float = 0.25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Starting panels (lo, hi, owner) graded toward both ends of every [a_p, b_p].
 
@@ -325,7 +325,7 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
     length's share of that tolerance.
 
     ``panels`` = (lo, hi, owner), flat arrays of a starting mesh (e.g. from
-    :func:`carreau_panels`), replaces the graded start.  ``error`` "gauss" reports
+    :func:`graded_panels`), replaces the graded start.  ``error`` "gauss" reports
     Σ|K15 − G7| (an upper bound of the returned K15 value's error as long as K15 beats
     G7); "quadpack" reports QUADPACK's qk15 estimate (|K15 − G7| scaled by
     (200|K15 − G7|/resasc)^1.5), closer to the K15 error itself.  Both add the
@@ -401,9 +401,9 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
 
 def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: float = 1e-10,
                      atol: float = 0.0) -> QuadResult:
-    """∫_a^b f(x, *args) dx per point, from carreau_panels' mesh, refined where needed.
+    """∫_a^b f(x, *args) dx per point, from graded_panels' mesh, refined where needed.
 
-    The same result as ``integrate(f, a, b, args=args, rtol=rtol, panels=carreau_panels(a,
+    The same result as ``integrate(f, a, b, args=args, rtol=rtol, panels=graded_panels(a,
     b, near, far, rtol))`` with one mesh for every point of the broadcast batch.  When
     ``f`` carries a generated C driver (``f.graded``), the starting mesh is built and
     integrated point by point in one C call, and only the points that miss their
@@ -454,11 +454,11 @@ def _end_floor(f: Callable, arrays: list, P: int) -> np.ndarray:
 
 
 def _on_panels(f: Callable, P: int, arrays: list, rtol: float, atol: float) -> QuadResult:
-    """integrate() of P points from carreau_panels' mesh; ``arrays`` = (a, b, near, far,
+    """integrate() of P points from graded_panels' mesh; ``arrays`` = (a, b, near, far,
     *args), each of size 1 or P.  near carries the batch into the mesh (one panel set per
     point even where it is shared) and a into integrate(); b and far stay shared."""
     a, b, near, far, *args = arrays
-    panels = carreau_panels(a, b, np.broadcast_to(near, (P,)), far, rtol)
+    panels = graded_panels(a, b, np.broadcast_to(near, (P,)), far, rtol)
     return integrate(f, np.broadcast_to(a, (P,)), b, args=tuple(args), rtol=rtol, atol=atol,
                      panels=panels, error="gauss")
 
@@ -532,6 +532,6 @@ def trapezoid(y, x, axis: int = -1) -> np.ndarray:
     return np.trapezoid(y, x, axis=axis)
 
 
-__all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "carreau_panels",
+__all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "graded_panels",
            "grading", "integrate", "integrate_graded", "ERROR_MODELS",
            "trapezoid", "KRONROD_NODES", "KRONROD_WEIGHTS", "GAUSS7_WEIGHTS"]
