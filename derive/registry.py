@@ -55,6 +55,9 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "description": eff.description,
             "moment": moment.name, "moment_args": [a.name for a in moment.args],
             "energy": f"U_{name}" if f"U_{name}" in by_name else None,
+            # value and d_<arg> for every argument, in one pass (derive.gradients)
+            "moment_gradient": f"grad_Mbar_{name}",
+            "energy_gradient": f"grad_U_{name}" if f"grad_U_{name}" in by_name else None,
             "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
             "branch": branch,
             "viscosity_ratio": (f"viscosity_ratio_{label}"
@@ -64,7 +67,8 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
 
 
 def group_entries() -> list[dict]:
-    return [{"name": g, "function": f"group_{g}", "unit": grp.unit, "meaning": grp.meaning,
+    return [{"name": g, "function": f"group_{g}", "gradient": f"grad_group_{g}",
+             "unit": grp.unit, "meaning": grp.meaning,
              "params": _order(_group_params(g))} for g, grp in GROUPS.items()]
 
 
@@ -72,7 +76,7 @@ def kinematics_entry() -> dict:
     """The kinematics' arguments, and θ(0) as derived (engagement at ψ = 0 is decided
     from it, never assumed)."""
     theta_at_zero = sp.simplify(kin.theta.subs(psi, 0))
-    return {"args": [a.name for a in KIN_ARGS],
+    return {"args": [a.name for a in KIN_ARGS], "theta_gradient": "grad_theta",
             "theta_at_zero": sp.sstr(theta_at_zero),
             "theta_at_zero_is_zero": bool(theta_at_zero == 0)}
 

@@ -20,6 +20,7 @@ from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_te
                                         viscosity_ratio)
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
 
+from .gradients import D2RB, D2TH, closed_gradient, gradient_outputs
 from .printers import real_abs_sign
 from .rewrites import stable_gradients
 
@@ -31,7 +32,8 @@ class ModelError(Exception):
 #: r̄' and r̄'' in their stable forms (rewrites.hypot_gradient), put in before substitution
 DRBAR = stable_gradients(kin.drbar_dpsi)
 D2RBAR = stable_gradients(kin.d2rbar_dpsi2)
-_KINEMATICS = {TH: kin.theta, DTH: kin.dtheta_dpsi, RB: kin.rbar, DRB: DRBAR}
+_KINEMATICS = {TH: kin.theta, DTH: kin.dtheta_dpsi, RB: kin.rbar, DRB: DRBAR,
+               D2TH: kin.d2theta_dpsi2, D2RB: D2RBAR}
 
 
 def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
@@ -161,12 +163,23 @@ def _effect_specs(name: str) -> list[FunctionSpec]:
         odd_in=("psidot",) if odd_in(name, psidot) else (),
         linear_in=linear_factors(term, args) if dissipated else (),
         integrand=dissipated)]
+    specs.append(FunctionSpec(
+        f"grad_Mbar_{name}", args, gradient_outputs(term, args, "Mbar", substitute_kinematics,
+                                          _KINEMATICS),
+        f"{eff.description}: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics "
+        "included (engaged form)", name))
     if eff.kind == "stored":
         u = substitute_kinematics(energy_term(name))
+        u_args = _with_psi(_args_of(u))
         specs.append(FunctionSpec(
-            f"U_{name}", _with_psi(_args_of(u)), ((f"U_{name}", u),),
+            f"U_{name}", u_args, ((f"U_{name}", u),),
             f"{eff.description}: normalized stored energy Ū"
             + (" when engaged" if eff.engaged_only else ""), name))
+        specs.append(FunctionSpec(
+            f"grad_U_{name}", u_args,
+            gradient_outputs(energy_term(name), u_args, "U", substitute_kinematics,
+                             _KINEMATICS),
+            f"{eff.description}: Ū and ∂Ū/∂(each argument) (engaged form)", name))
     if dissipated:
         branch = branch_structure(term)
         if branch is not None:
@@ -206,6 +219,9 @@ def build_specs() -> list[FunctionSpec]:
         FunctionSpec("theta_with_slope", KIN_ARGS,
                      (("theta", kin.theta), ("dtheta_dpsi", kin.dtheta_dpsi)),
                      "θ and ∂θ/∂ψ in one pass (a Newton step of ψ_e)", "kinematics"),
+        FunctionSpec("grad_theta", KIN_ARGS, closed_gradient(kin.theta, KIN_ARGS, "theta"),
+                     "θ and ∂θ/∂(each kinematic argument): the engagement point moves by "
+                     "dψ_e = (dθ0 − ∂θ/∂p dp)/θ'", "kinematics"),
         FunctionSpec("lock_residual_with_slope", KIN_ARGS,
                      (("lock_residual", kin.lock_residual),
                       ("dlock_residual_dpsi", kin.dlock_residual_dpsi)),
@@ -232,11 +248,17 @@ def build_specs() -> list[FunctionSpec]:
         args = tuple(sorted(definition.free_symbols, key=lambda s: _ARG_ORDER.index(s.name)))
         specs.append(FunctionSpec(f"group_{gname}", args, ((f"group_{gname}", definition),),
                                   f"{g.meaning} [{g.unit}]", "groups"))
+        specs.append(FunctionSpec(f"grad_group_{gname}", args,
+                                  closed_gradient(definition, args, gname),
+                                  f"{gname} and its derivative in each parameter", "groups"))
     om = natural_frequency()
     specs.append(FunctionSpec(
         "omega_n", tuple(sorted(om.free_symbols, key=lambda s: _ARG_ORDER.index(s.name))),
         (("omega_n", om),), "natural frequency Ω_n of the unscaled simply supported beam "
         "[rad/s]", "load"))
+    om_args = specs[-1].args
+    specs.append(FunctionSpec("grad_omega_n", om_args, closed_gradient(om, om_args, "omega_n"),
+                              "Ω_n and its derivative in each parameter", "load"))
     for fname, expr, doc in (
             ("modal_force_factor", modes.force_factor(),
              "c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span"),

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'lock_residual_with_slope', 'Mbar_bending', 'U_bending', 'Mbar_scales', 'U_scales', 'Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'group_tau_f', 'group_tau_c', 'group_mu_ratio', 'omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -395,6 +395,23 @@ def theta_with_slope(psi, eta):
     return _chunked(_theta_with_slope_kernel, (_arr(psi), _arr(eta),))
 
 
+def _grad_theta_kernel(psi, eta):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = 1/numpy.sqrt((1 - x2)*(x2 + 1))
+        return (-x0 + numpy.arcsin(x2), x3*(-eta*x0*numpy.sin(x0) + eta*x1) - 1/2, psi*x1*x3)
+
+
+def grad_theta(psi, eta):
+    """θ and ∂θ/∂(each kinematic argument): the engagement point moves by dψ_e = (dθ0 − ∂θ/∂p dp)/θ'.
+
+    Outputs: theta, d_psi, d_eta. Ops after CSE: 22; transcendental calls: 4.
+    """
+    return _chunked(_grad_theta_kernel, (_arr(psi), _arr(eta),))
+
+
 def _lock_residual_with_slope_kernel(psi, eta):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -423,6 +440,19 @@ def Mbar_bending(psi):
     return _chunked(_Mbar_bending_kernel, (_arr(psi),))
 
 
+def _grad_Mbar_bending_kernel(psi):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return (psi, numpy.full_like(psi, 1))
+
+
+def grad_Mbar_bending(psi):
+    """substrate bending, ½E_B I_B ψ²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi. Ops after CSE: 0; transcendental calls: 0.
+    """
+    return _chunked(_grad_Mbar_bending_kernel, (_arr(psi),))
+
+
 def _U_bending_kernel(psi):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return (1/2)*(psi*psi)
@@ -434,6 +464,19 @@ def U_bending(psi):
     Outputs: U_bending. Ops after CSE: 2; transcendental calls: 0.
     """
     return _chunked(_U_bending_kernel, (_arr(psi),))
+
+
+def _grad_U_bending_kernel(psi):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return ((1/2)*(psi*psi), psi)
+
+
+def grad_U_bending(psi):
+    """substrate bending, ½E_B I_B ψ²/d²: Ū and ∂Ū/∂(each argument) (engaged form).
+
+    Outputs: U, d_psi. Ops after CSE: 2; transcendental calls: 0.
+    """
+    return _chunked(_grad_U_bending_kernel, (_arr(psi),))
 
 
 def _Mbar_scales_kernel(psi, eta, theta0, K_s):
@@ -452,6 +495,34 @@ def Mbar_scales(psi, eta, theta0, K_s):
     return _chunked(_Mbar_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
 
 
+def _grad_Mbar_scales_kernel(psi, eta, theta0, K_s):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = -theta0 - x0 + numpy.arcsin(x2)
+        x4 = numpy.sin(x0)
+        x5 = x0*x4
+        x6 = eta*x1 - eta*x5
+        x7 = x2 + 1
+        x8 = 1 - x2
+        x9 = x7*x8
+        x10 = 1/numpy.sqrt(x9)
+        x11 = x10*x6 - 1/2
+        x12 = K_s*x11
+        x13 = psi*x1
+        x14 = K_s*x3
+        return (x12*x3, K_s*(x11*x11) + eta*x10*x14*((1/4)*(eta*eta)*psi*x1*(psi*x4 - 2*x1)**2/(x7*x8) - 1/4*x13 - x4), x10*x12*x13 + x14*(eta*(psi*psi)*(x1*x1)*x6/x9**(3/2) + x10*(x1 - x5)), -x12, x11*x3)
+
+
+def grad_Mbar_scales(psi, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi, d_eta, d_theta0, d_K_s. Ops after CSE: 62; transcendental calls: 5.
+    """
+    return _chunked(_grad_Mbar_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
 def _U_scales_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -464,6 +535,28 @@ def U_scales(psi, eta, theta0, K_s):
     Outputs: U_scales. Ops after CSE: 10; transcendental calls: 2.
     """
     return _chunked(_U_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
+def _grad_U_scales_kernel(psi, eta, theta0, K_s):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.arcsin(x2)
+        x4 = (1/2)*(-theta0 - x0 + x3)**2
+        x5 = 1/numpy.sqrt((1 - x2)*(x2 + 1))
+        x6 = psi + 2*theta0 - 2*x3
+        x7 = -x6
+        x8 = (1/2)*K_s
+        return (K_s*x4, x7*x8*(x5*(-eta*x0*numpy.sin(x0) + eta*x1) - 1/2), K_s*x0*x1*x5*x7, x6*x8, x4)
+
+
+def grad_U_scales(psi, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): Ū and ∂Ū/∂(each argument) (engaged form).
+
+    Outputs: U, d_psi, d_eta, d_theta0, d_K_s. Ops after CSE: 37; transcendental calls: 4.
+    """
+    return _chunked(_grad_U_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
 
 
 def _Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
@@ -515,6 +608,133 @@ def Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
     Outputs: Mbar_fluid_newtonian. Ops after CSE: 56; transcendental calls: 3.
     """
     return _branched(_Mbar_fluid_newtonian_condition, _Mbar_fluid_newtonian_branch0, _Mbar_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
+
+
+def _grad_Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = (x2*x2)
+        x4 = 4*x3 - 3
+        x5 = eta*x3
+        x6 = psi*x4*x5
+        x7 = numpy.sin(x1)
+        x8 = 3 - 4*(x7*x7)
+        x9 = eta*x2
+        x10 = psi*x9
+        x11 = x10 + 1
+        x12 = 1 - x10
+        x13 = x11*x12
+        x14 = numpy.sqrt(x13)
+        x15 = -x14*x7*x8 + x6
+        x16 = x0*x1 + x15
+        x17 = -x0
+        x18 = psi*x7
+        x19 = x14*x2*x4 + x18*x8*x9
+        x20 = x17 + x19
+        x21 = -x20
+        x22 = -x15
+        x23 = x1*x7
+        x24 = eta*x2 - eta*x23
+        x25 = (1/x14)
+        x26 = -x24*x25 + 3/2
+        x27 = x22*x26
+        x28 = 2*x19
+        x29 = -1/2*x17 - 1/2*x26*x28
+        x30 = x16*x29 + x21*x27
+        x31 = (x30*x30)/((x16*x16) + (x21*x21))
+        x32 = tau_f*x31
+        x33 = -psi*x0 + 2*x14*x7*x8 - 2*x6
+        x34 = (x20*x20) + (1/4)*(x33*x33)
+        x35 = x18 - 2*x2
+        x36 = eta*x25
+        x37 = x35*x36 + 3
+        x38 = (x37*x37)
+        x39 = 4*x38
+        x40 = x0 + x19*(-x35*x36 - 3)
+        x41 = x20*x22
+        x42 = psi*x2
+        x43 = (eta*eta)
+        x44 = x36*(psi*x2*(x35*x35)*x43/(x11*x12) - x42 - 4*x7)
+        x45 = _norm2(x21, x16)
+        x46 = (1/x45)
+        x47 = psidot*tau_f*x30*x46
+        x48 = (1/x43)
+        x49 = 2*psi*x2*x25
+        x50 = (1/2)*x16
+        x51 = x25*x42
+        x52 = x19*x51
+        x53 = -(psi*psi)*x24*x5/x13**(3/2) - x25*(x2 - x23)
+        return (psidot*x32, (1/8)*x47*(-x19*x20*x39 + (x22*x22)*x39 - 2*x33*(x19*x44 + x22*x38) + 4*(x40*x40) + 4*x41*x44 - (x33*x40 + 2*x37*x41)**2/x34)/numpy.sqrt(x34), 2*x47*(x30*(-1/2*x21*(-x22*x49 - 2*x48) - x50*(-psi*x48 + x19*x49))/x45**3 + x46*(x21*x22*x53 - x21*x26*x52 + x27*(-x22*x51 - x48) + x29*(-x1*x48 + x52) + x50*(-x27*x49 - x28*x53 - x48))), x32, psidot*x31)
+
+
+def _grad_Mbar_fluid_newtonian_branch1(psi, eta, psidot, tau_f):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.sin(x0)
+        x2 = 3 - 4*(x1*x1)
+        x3 = numpy.cos(x0)
+        x4 = eta*x3
+        x5 = psi*x1
+        x6 = x2*x4*x5
+        x7 = psi*x4
+        x8 = x7 + 1
+        x9 = 1 - x7
+        x10 = x8*x9
+        x11 = numpy.sqrt(x10)
+        x12 = (x3*x3)
+        x13 = 4*x12 - 3
+        x14 = x11*x13
+        x15 = x14*x3 + x6
+        x16 = eta*x15
+        x17 = 1 - x16
+        x18 = eta*x12
+        x19 = psi*x13*x18
+        x20 = x1*x11*x2
+        x21 = x19 - x20
+        x22 = -x21
+        x23 = eta*x22
+        x24 = (1/2)*psi - x23
+        x25 = (1/eta)
+        x26 = x0*x1
+        x27 = -eta*x26 + eta*x3
+        x28 = (1/x11)
+        x29 = -x27*x28 + 3/2
+        x30 = psi*x15
+        x31 = x29*x30
+        x32 = x0*x25 + x21 + 2*x22*x29 - x31
+        x33 = (1/4)*(x32*x32)/((x17*x17) + (x24*x24))
+        x34 = tau_f*x33
+        x35 = _norm2(x17, x24)
+        x36 = 2*x3
+        x37 = -x36 + x5
+        x38 = eta*x28*x37 + 3
+        x39 = (x38*x38)
+        x40 = (1/8)*psi
+        x41 = (eta*eta)
+        x42 = x28*(psi*x3*(x37*x37)*x41/(x8*x9) - psi*x3 - 4*x1)
+        x43 = psidot*tau_f*x32
+        x44 = (1/x35)
+        x45 = x28*x36
+        x46 = (psi*psi)
+        x47 = -x28*(-x26 + x3) - x18*x27*x46/x10**(3/2)
+        x48 = psi*x45
+        return (psidot*x34, x43*(-eta*x33 - 1/2*x15*x38 + (1/4)*x15*x39 + x16*x40*x42 + x22*x39*x40 - 1/4*x23*x42 + (1/4)*x25)/(x35*x35), x43*x44*((1/2)*x32*(-1/2*x17*(-x14*x36 - x23*x48 - 2*x6) - 1/2*x24*(x16*x48 + 2*x19 - 2*x20))/x35**3 + (1/2)*x44*(psi*x15*x28*x3 - x0/x41 - x22*x28*x29*x3*x46 + 2*x22*x47 - x30*x47 - x31*x45)), x34, psidot*x33)
+
+
+def _grad_Mbar_fluid_newtonian_condition(psi, eta, psidot, tau_f):
+    return numpy.less(eta, 2)
+
+
+def grad_Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
+    """Couette drag of a Newtonian film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi, d_eta, d_psidot, d_tau_f. Ops after CSE: 188; transcendental calls: 6.
+    """
+    return _branched(_grad_Mbar_fluid_newtonian_condition, _grad_Mbar_fluid_newtonian_branch0, _grad_Mbar_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
 
 
 def _viscosity_ratio_newtonian_kernel(psi):
@@ -583,6 +803,168 @@ def Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     Outputs: Mbar_fluid_carreau. Ops after CSE: 67; transcendental calls: 5.
     """
     return _branched(_Mbar_fluid_carreau_condition, _Mbar_fluid_carreau_branch0, _Mbar_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
+def _grad_Mbar_fluid_carreau_branch0(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.sin(x2)
+        x4 = 3 - 4*(x3*x3)
+        x5 = numpy.cos(x2)
+        x6 = eta*x5
+        x7 = psi*x3
+        x8 = (x5*x5)
+        x9 = 4*x8 - 3
+        x10 = psi*x6
+        x11 = x10 + 1
+        x12 = 1 - x10
+        x13 = x11*x12
+        x14 = numpy.sqrt(x13)
+        x15 = x14*x5*x9 + x4*x6*x7
+        x16 = x1 + x15
+        x17 = -x16
+        x18 = eta*x8
+        x19 = psi*x18*x9
+        x20 = -x14*x3*x4 + x19
+        x21 = x0*x2 + x20
+        x22 = _norm2(x17, x21)
+        x23 = (1/x22)
+        x24 = -x20
+        x25 = x2*x3
+        x26 = -eta*x25 + eta*x5
+        x27 = (1/x14)
+        x28 = -x26*x27 + 3/2
+        x29 = x24*x28
+        x30 = 2*x15
+        x31 = -1/2*x1 - 1/2*x28*x30
+        x32 = x17*x29 + x21*x31
+        x33 = psidot*x23*x32
+        x34 = (1 - mu_ratio)*_pow_1p2(tau_c*x33, m - 1)
+        x35 = mu_ratio + x34
+        x36 = (x17*x17) + (x21*x21)
+        x37 = (x32*x32)/x36
+        x38 = x35*x37
+        x39 = tau_f*x38
+        x40 = -psi*x0 + 2*x14*x3*x4 - 2*x19
+        x41 = (x16*x16) + (1/4)*(x40*x40)
+        x42 = -2*x5 + x7
+        x43 = eta*x27
+        x44 = x42*x43 + 3
+        x45 = (x44*x44)
+        x46 = 4*x45
+        x47 = x0 + x15*(-x42*x43 - 3)
+        x48 = x16*x24
+        x49 = psi*x5
+        x50 = (eta*eta)
+        x51 = x43*(psi*(x42*x42)*x5*x50/(x11*x12) - 4*x3 - x49)
+        x52 = 2*tau_f
+        x53 = x22**(-3.0)
+        x54 = (tau_c*tau_c)
+        x55 = (1/2)*m - 1/2
+        x56 = (psidot*psidot)*x54
+        x57 = x37*x56
+        x58 = x34*x52*x55/(x57 + 1)
+        x59 = psidot**3*x58
+        x60 = x32**3*x53*x54*x59 + x33*x35*x52
+        x61 = (1/x50)
+        x62 = 2*psi*x27*x5
+        x63 = (1/2)*x21
+        x64 = x27*x49
+        x65 = x15*x64
+        x66 = -(psi*psi)*x18*x26/x13**(3/2) - x27*(-x25 + x5)
+        x67 = x32**4/(x36*x36)
+        x68 = numpy.log1p(x57)
+        x69 = psidot*tau_f*x37
+        return (psidot*x39, (1/16)*x60*(-x15*x16*x46 + (x24*x24)*x46 - 2*x40*(x15*x51 + x24*x45) + 4*(x47*x47) + 4*x48*x51 - (x40*x47 + 2*x44*x48)**2/x41)/numpy.sqrt(x41), x60*(x23*(x17*x24*x66 - x17*x28*x65 + x29*(-x24*x64 - x61) + x31*(-x2*x61 + x65) + x63*(-x29*x62 - x30*x66 - x61)) + x32*x53*(-1/2*x17*(-x24*x62 - 2*x61) - x63*(-psi*x61 + x15*x62))), x39 + x56*x58*x67, psidot*x38, tau_c*x59*x67, -x69*numpy.expm1(x55*x68), (1/2)*x34*x68*x69)
+
+
+def _grad_Mbar_fluid_carreau_branch1(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.sin(x0)
+        x2 = 3 - 4*(x1*x1)
+        x3 = numpy.cos(x0)
+        x4 = eta*x3
+        x5 = psi*x1
+        x6 = x2*x4*x5
+        x7 = psi*x4
+        x8 = x7 + 1
+        x9 = 1 - x7
+        x10 = x8*x9
+        x11 = numpy.sqrt(x10)
+        x12 = (x3*x3)
+        x13 = 4*x12 - 3
+        x14 = x11*x13
+        x15 = x14*x3 + x6
+        x16 = eta*x15
+        x17 = 1 - x16
+        x18 = eta*x12
+        x19 = psi*x13*x18
+        x20 = x1*x11*x2
+        x21 = x19 - x20
+        x22 = -x21
+        x23 = eta*x22
+        x24 = (1/2)*psi - x23
+        x25 = (x17*x17) + (x24*x24)
+        x26 = (1/eta)
+        x27 = x0*x1
+        x28 = -eta*x27 + eta*x3
+        x29 = (1/x11)
+        x30 = -x28*x29 + 3/2
+        x31 = psi*x15
+        x32 = x30*x31
+        x33 = x0*x26 + x21 + 2*x22*x30 - x32
+        x34 = (x33*x33)/x25
+        x35 = (1/4)*x34
+        x36 = _norm2(x17, x24)
+        x37 = (1/x36)
+        x38 = (1/2)*x37
+        x39 = psidot*x33
+        x40 = (1 - mu_ratio)*_pow_1p2(tau_c*x38*x39, m - 1)
+        x41 = mu_ratio + x40
+        x42 = tau_f*x41
+        x43 = x35*x42
+        x44 = 2*x3
+        x45 = -x44 + x5
+        x46 = eta*x29*x45 + 3
+        x47 = (x46*x46)
+        x48 = (1/8)*psi
+        x49 = (eta*eta)
+        x50 = x29*(psi*x3*(x45*x45)*x49/(x8*x9) - psi*x3 - 4*x1)
+        x51 = x36**(-3.0)
+        x52 = (tau_c*tau_c)
+        x53 = tau_f*x40
+        x54 = (1/2)*m - 1/2
+        x55 = (psidot*psidot)*x52
+        x56 = x35*x55
+        x57 = x54/(x56 + 1)
+        x58 = psidot**3*x57
+        x59 = (1/4)*x33**3*x51*x52*x53*x58 + x37*x39*x42
+        x60 = x29*x44
+        x61 = (psi*psi)
+        x62 = -x29*(-x27 + x3) - x18*x28*x61/x10**(3/2)
+        x63 = psi*x60
+        x64 = (1/8)*x53
+        x65 = x33**4*x64/(x25*x25)
+        x66 = psidot*x35
+        x67 = numpy.log1p(x56)
+        return (psidot*x43, x37*x59*(-eta*x35 - 1/2*x15*x46 + (1/4)*x15*x47 + x16*x48*x50 + x22*x47*x48 - 1/4*x23*x50 + (1/4)*x26), x59*((1/2)*x33*x51*(-1/2*x17*(-x14*x44 - x23*x63 - 2*x6) - 1/2*x24*(x16*x63 + 2*x19 - 2*x20)) + x38*(psi*x15*x29*x3 - x0/x49 - x22*x29*x3*x30*x61 + 2*x22*x62 - x31*x62 - x32*x60)), x43 + x55*x57*x65, x41*x66, tau_c*x58*x65, -tau_f*x66*numpy.expm1(x54*x67), psidot*x34*x64*x67)
+
+
+def _grad_Mbar_fluid_carreau_condition(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
+
+
+def grad_Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
+    """Couette drag of a Carreau film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi, d_eta, d_psidot, d_tau_f, d_tau_c, d_mu_ratio, d_m. Ops after CSE: 233; transcendental calls: 7.
+    """
+    return _branched(_grad_Mbar_fluid_carreau_condition, _grad_Mbar_fluid_carreau_branch0, _grad_Mbar_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
 def _branch_rate_fluid_carreau_kernel(psidot, tau_c):
@@ -675,6 +1057,19 @@ def Mbar_kelvin_voigt_bending(psi, psidot, tau_B):
     return _chunked(_Mbar_kelvin_voigt_bending_kernel, (_arr(psi), _arr(psidot), _arr(tau_B),))
 
 
+def _grad_Mbar_kelvin_voigt_bending_kernel(psi, psidot, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        return ((psidot*tau_B) + numpy.zeros_like(psi), numpy.full_like(psi, 0), (tau_B) + numpy.zeros_like(psi), (psidot) + numpy.zeros_like(psi))
+
+
+def grad_Mbar_kelvin_voigt_bending(psi, psidot, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi, d_psidot, d_tau_B. Ops after CSE: 1; transcendental calls: 0.
+    """
+    return _chunked(_grad_Mbar_kelvin_voigt_bending_kernel, (_arr(psi), _arr(psidot), _arr(tau_B),))
+
+
 def _Mbar_kelvin_voigt_scales_kernel(psi, eta, psidot, K_s, tau_B):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -689,6 +1084,35 @@ def Mbar_kelvin_voigt_scales(psi, eta, psidot, K_s, tau_B):
     Outputs: Mbar_kelvin_voigt_scales. Ops after CSE: 21; transcendental calls: 3.
     """
     return _chunked(_Mbar_kelvin_voigt_scales_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(K_s), _arr(tau_B),))
+
+
+def _grad_Mbar_kelvin_voigt_scales_kernel(psi, eta, psidot, K_s, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = numpy.sin(x0)
+        x3 = x0*x2
+        x4 = eta*x1 - eta*x3
+        x5 = eta*psi*x1
+        x6 = x5 + 1
+        x7 = 1 - x5
+        x8 = x6*x7
+        x9 = 1/numpy.sqrt(x8)
+        x10 = x4*x9 - 1/2
+        x11 = (x10*x10)
+        x12 = tau_B*x11
+        x13 = K_s*x12
+        x14 = K_s*psidot
+        x15 = 2*tau_B*x10*x14
+        return (psidot*x13, eta*x15*x9*((1/4)*(eta*eta)*psi*x1*(psi*x2 - 2*x1)**2/(x6*x7) - 1/4*psi*x1 - x2), x15*(eta*(psi*psi)*(x1*x1)*x4/x8**(3/2) + x9*(x1 - x3)), x13, psidot*x12, x11*x14)
+
+
+def grad_Mbar_kelvin_voigt_scales(psi, eta, psidot, K_s, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form).
+
+    Outputs: Mbar, d_psi, d_eta, d_psidot, d_K_s, d_tau_B. Ops after CSE: 58; transcendental calls: 4.
+    """
+    return _chunked(_grad_Mbar_kelvin_voigt_scales_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(K_s), _arr(tau_B),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):
@@ -903,6 +1327,28 @@ def group_K_s(d, L, D, H, C_B, n):
     return _chunked(_group_K_s_kernel, (_arr(d), _arr(L), _arr(D), _arr(H), _arr(C_B), _arr(n),))
 
 
+def _grad_group_K_s_kernel(d, L, D, H, C_B, n):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = H**(-3.0)
+        x1 = L/D
+        x2 = x1**n
+        x3 = C_B*x0*x2
+        x4 = (D*D)
+        x5 = 12*x4
+        x6 = x3*x5
+        x7 = d*x6
+        x8 = d*x2
+        return (x7, x6, n*x7/L, 24*C_B*D*d*x0*x2 - 12*D*d*n*x3, -36*C_B*x4*x8/H**4, x0*x5*x8, x7*numpy.log(x1))
+
+
+def grad_group_K_s(d, L, D, H, C_B, n):
+    """K_s and its derivative in each parameter.
+
+    Outputs: K_s, d_d, d_L, d_D, d_H, d_C_B, d_n. Ops after CSE: 33; transcendental calls: 2.
+    """
+    return _chunked(_grad_group_K_s_kernel, (_arr(d), _arr(L), _arr(D), _arr(H), _arr(C_B), _arr(n),))
+
+
 def _group_tau_f_kernel(eta, d, H, E_B, mu0, alpha_L, delta_L):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return 12*alpha_L*d**3*eta**3*mu0/(E_B*H**3*delta_L)
@@ -914,6 +1360,32 @@ def group_tau_f(eta, d, H, E_B, mu0, alpha_L, delta_L):
     Outputs: group_tau_f. Ops after CSE: 10; transcendental calls: 0.
     """
     return _chunked(_group_tau_f_kernel, (_arr(eta), _arr(d), _arr(H), _arr(E_B), _arr(mu0), _arr(alpha_L), _arr(delta_L),))
+
+
+def _grad_group_tau_f_kernel(eta, d, H, E_B, mu0, alpha_L, delta_L):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/E_B)
+        x1 = H**(-3.0)
+        x2 = d**3
+        x3 = (1/delta_L)
+        x4 = alpha_L*x0*x1*x2*x3
+        x5 = eta**3
+        x6 = 12*x5
+        x7 = x4*x6
+        x8 = 36*mu0
+        x9 = mu0*x0*x1*x3
+        x10 = alpha_L*x5
+        x11 = x2*x6
+        x12 = alpha_L*mu0*x1*x11
+        return (mu0*x7, (eta*eta)*x4*x8, 36*(d*d)*x10*x9, -x0*x10*x2*x3*x8/H**4, -x12*x3/(E_B*E_B), x7, x11*x9, -x0*x12/(delta_L*delta_L))
+
+
+def grad_group_tau_f(eta, d, H, E_B, mu0, alpha_L, delta_L):
+    """tau_f and its derivative in each parameter.
+
+    Outputs: tau_f, d_eta, d_d, d_H, d_E_B, d_mu0, d_alpha_L, d_delta_L. Ops after CSE: 45; transcendental calls: 0.
+    """
+    return _chunked(_grad_group_tau_f_kernel, (_arr(eta), _arr(d), _arr(H), _arr(E_B), _arr(mu0), _arr(alpha_L), _arr(delta_L),))
 
 
 def _group_tau_c_kernel(eta, Lambda, delta_L):
@@ -929,6 +1401,21 @@ def group_tau_c(eta, Lambda, delta_L):
     return _chunked(_group_tau_c_kernel, (_arr(eta), _arr(Lambda), _arr(delta_L),))
 
 
+def _grad_group_tau_c_kernel(eta, Lambda, delta_L):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = Lambda*x0
+        return (eta*x1, x1, eta*x0, -Lambda*eta/(delta_L*delta_L))
+
+
+def grad_group_tau_c(eta, Lambda, delta_L):
+    """tau_c and its derivative in each parameter.
+
+    Outputs: tau_c, d_eta, d_Lambda, d_delta_L. Ops after CSE: 8; transcendental calls: 0.
+    """
+    return _chunked(_grad_group_tau_c_kernel, (_arr(eta), _arr(Lambda), _arr(delta_L),))
+
+
 def _group_mu_ratio_kernel(mu0, mu_inf):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return mu_inf/mu0
@@ -942,6 +1429,20 @@ def group_mu_ratio(mu0, mu_inf):
     return _chunked(_group_mu_ratio_kernel, (_arr(mu0), _arr(mu_inf),))
 
 
+def _grad_group_mu_ratio_kernel(mu0, mu_inf):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/mu0)
+        return (mu_inf*x0, -mu_inf/(mu0*mu0), x0)
+
+
+def grad_group_mu_ratio(mu0, mu_inf):
+    """mu_ratio and its derivative in each parameter.
+
+    Outputs: mu_ratio, d_mu0, d_mu_inf. Ops after CSE: 5; transcendental calls: 0.
+    """
+    return _chunked(_grad_group_mu_ratio_kernel, (_arr(mu0), _arr(mu_inf),))
+
+
 def _omega_n_kernel(H, E_B, L_B, rho_B):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return (1/6)*numpy.sqrt(3)*numpy.pi**2*numpy.sqrt(E_B)*H/((L_B*L_B)*numpy.sqrt(rho_B))
@@ -953,6 +1454,28 @@ def omega_n(H, E_B, L_B, rho_B):
     Outputs: omega_n. Ops after CSE: 14; transcendental calls: 3.
     """
     return _chunked(_omega_n_kernel, (_arr(H), _arr(E_B), _arr(L_B), _arr(rho_B),))
+
+
+def _grad_omega_n_kernel(H, E_B, L_B, rho_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.sqrt(E_B)
+        x1 = numpy.sqrt(3)
+        x2 = numpy.pi**2
+        x3 = L_B**(-2.0)
+        x4 = 1/numpy.sqrt(rho_B)
+        x5 = x1*x2*x3*x4
+        x6 = (1/6)*x0*x5
+        x7 = (1/12)*H
+        x8 = x0*x1*x2
+        return (H*x6, x6, x5*x7/x0, -1/3*H*x4*x8/L_B**3, -x3*x7*x8/rho_B**(3/2))
+
+
+def grad_omega_n(H, E_B, L_B, rho_B):
+    """Ω_n and its derivative in each parameter.
+
+    Outputs: omega_n, d_H, d_E_B, d_L_B, d_rho_B. Ops after CSE: 33; transcendental calls: 4.
+    """
+    return _chunked(_grad_omega_n_kernel, (_arr(H), _arr(E_B), _arr(L_B), _arr(rho_B),))
 
 
 def _modal_force_factor_kernel(k):

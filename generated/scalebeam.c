@@ -1499,6 +1499,75 @@ void sb_theta_with_slope_array(long sb_count, const double *psi, long psi_stride
     }
 }
 
+/* θ and ∂θ/∂(each kinematic argument): the engagement point moves by dψ_e = (dθ0 − ∂θ/∂p dp)/θ'. Ops after CSE: 22. */
+void sb_grad_theta(double psi, double eta, double *theta, double *d_psi, double *d_eta) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    const double x3 = pow((1 - x2)*(x2 + 1), -1.0/2.0);
+    *theta = -x0 + asin(x2);
+    *d_psi = x3*(-eta*x0*sb_sin(x0) + eta*x1) - 1.0/2.0;
+    *d_eta = psi*x1*x3;
+    return;
+}
+
+void sb_grad_theta_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *d_psi, double *d_eta) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            x3[sb_i] = pow((1 - x2[sb_i])*(x2[sb_i] + 1), -1.0/2.0);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            theta[sb_0 + sb_i] = -x0[sb_i] + asin(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_psi[sb_0 + sb_i] = x3[sb_i]*(-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i]) - 1.0/2.0;
+            d_eta[sb_0 + sb_i] = sb_a_psi[sb_i]*x1[sb_i]*x3[sb_i];
+        }
+    }
+}
+
 /* g and ∂g/∂ψ in one pass (a Newton step of ψ_lock). Ops after CSE: 10. */
 void sb_lock_residual_with_slope(double psi, double eta, double *lock_residual, double *dlock_residual_dpsi) {
     const double x0 = (1.0/2.0)*psi;
@@ -1580,6 +1649,31 @@ void sb_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, do
     }
 }
 
+/* substrate bending, ½E_B I_B ψ²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 0. */
+void sb_grad_Mbar_bending(double psi, double *Mbar, double *d_psi) {
+    *Mbar = psi;
+    *d_psi = 1;
+    return;
+}
+
+void sb_grad_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, double *Mbar, double *d_psi) {
+    double sb_a_psi[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar[sb_0 + sb_i] = sb_a_psi[sb_i];
+            d_psi[sb_0 + sb_i] = 1;
+        }
+    }
+}
+
 /* substrate bending, ½E_B I_B ψ²/d²: normalized stored energy Ū. Ops after CSE: 2. */
 double sb_U_bending(double psi) {
     return (1.0/2.0)*(psi*psi);
@@ -1598,6 +1692,31 @@ void sb_U_bending_array(long sb_count, const double *psi, long psi_stride, doubl
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             U_bending[sb_0 + sb_i] = (1.0/2.0)*(sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+        }
+    }
+}
+
+/* substrate bending, ½E_B I_B ψ²/d²: Ū and ∂Ū/∂(each argument) (engaged form). Ops after CSE: 2. */
+void sb_grad_U_bending(double psi, double *U, double *d_psi) {
+    *U = (1.0/2.0)*(psi*psi);
+    *d_psi = psi;
+    return;
+}
+
+void sb_grad_U_bending_array(long sb_count, const double *psi, long psi_stride, double *U, double *d_psi) {
+    double sb_a_psi[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            U[sb_0 + sb_i] = (1.0/2.0)*(sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+            d_psi[sb_0 + sb_i] = sb_a_psi[sb_i];
         }
     }
 }
@@ -1678,6 +1797,119 @@ void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, con
     }
 }
 
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 62. */
+void sb_grad_Mbar_scales(double psi, double eta, double theta0, double K_s, double *Mbar, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    const double x3 = -theta0 - x0 + asin(x2);
+    const double x4 = sb_sin(x0);
+    const double x5 = x0*x4;
+    const double x6 = eta*x1 - eta*x5;
+    const double x7 = x2 + 1;
+    const double x8 = 1 - x2;
+    const double x9 = x7*x8;
+    const double x10 = pow(x9, -1.0/2.0);
+    const double x11 = x10*x6 - 1.0/2.0;
+    const double x12 = K_s*x11;
+    const double x13 = psi*x1;
+    const double x14 = K_s*x3;
+    *Mbar = x12*x3;
+    *d_psi = K_s*(x11*x11) + eta*x10*x14*((1.0/4.0)*(eta*eta)*psi*x1*pow(psi*x4 - 2*x1, 2)/(x7*x8) - 1.0/4.0*x13 - x4);
+    *d_eta = x10*x12*x13 + x14*(eta*(psi*psi)*(x1*x1)*x6/pow(x9, 3.0/2.0) + x10*(x1 - x5));
+    *d_theta0 = -x12;
+    *d_K_s = x11*x3;
+    return;
+}
+
+void sb_grad_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                x4[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = x0[sb_i]*x4[sb_i];
+            x6[sb_i] = sb_a_eta[sb_i]*x1[sb_i] - sb_a_eta[sb_i]*x5[sb_i];
+            x7[sb_i] = x2[sb_i] + 1;
+            x8[sb_i] = 1 - x2[sb_i];
+            x9[sb_i] = x7[sb_i]*x8[sb_i];
+            x10[sb_i] = pow(x9[sb_i], -1.0/2.0);
+            x11[sb_i] = x10[sb_i]*x6[sb_i] - 1.0/2.0;
+            x12[sb_i] = sb_a_K_s[sb_i]*x11[sb_i];
+            x13[sb_i] = sb_a_psi[sb_i]*x1[sb_i];
+            x14[sb_i] = sb_a_K_s[sb_i]*x3[sb_i];
+            Mbar[sb_0 + sb_i] = x12[sb_i]*x3[sb_i];
+            d_psi[sb_0 + sb_i] = sb_a_K_s[sb_i]*(x11[sb_i]*x11[sb_i]) + sb_a_eta[sb_i]*x10[sb_i]*x14[sb_i]*((1.0/4.0)*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*x1[sb_i]*pow(sb_a_psi[sb_i]*x4[sb_i] - 2*x1[sb_i], 2)/(x7[sb_i]*x8[sb_i]) - 1.0/4.0*x13[sb_i] - x4[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_eta[sb_0 + sb_i] = x10[sb_i]*x12[sb_i]*x13[sb_i] + x14[sb_i]*(sb_a_eta[sb_i]*(sb_a_psi[sb_i]*sb_a_psi[sb_i])*(x1[sb_i]*x1[sb_i])*x6[sb_i]/pow(x9[sb_i], 3.0/2.0) + x10[sb_i]*(x1[sb_i] - x5[sb_i]));
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_theta0[sb_0 + sb_i] = -x12[sb_i];
+            d_K_s[sb_0 + sb_i] = x11[sb_i]*x3[sb_i];
+        }
+    }
+}
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): normalized stored energy Ū when engaged. Ops after CSE: 10. */
 double sb_U_scales(double psi, double eta, double theta0, double K_s) {
     const double x0 = (1.0/2.0)*psi;
@@ -1738,6 +1970,105 @@ void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const 
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             U_scales[sb_0 + sb_i] = (1.0/2.0)*sb_a_K_s[sb_i]*pow(-sb_a_theta0[sb_i] - x0[sb_i] + asin(sb_a_eta[sb_i]*sb_a_psi[sb_i]*sb_f0[sb_i]), 2);
+        }
+    }
+}
+
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): Ū and ∂Ū/∂(each argument) (engaged form). Ops after CSE: 37. */
+void sb_grad_U_scales(double psi, double eta, double theta0, double K_s, double *U, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    const double x3 = asin(x2);
+    const double x4 = (1.0/2.0)*pow(-theta0 - x0 + x3, 2);
+    const double x5 = pow((1 - x2)*(x2 + 1), -1.0/2.0);
+    const double x6 = psi + 2*theta0 - 2*x3;
+    const double x7 = -x6;
+    const double x8 = (1.0/2.0)*K_s;
+    *U = K_s*x4;
+    *d_psi = x7*x8*(x5*(-eta*x0*sb_sin(x0) + eta*x1) - 1.0/2.0);
+    *d_eta = K_s*x0*x1*x5*x7;
+    *d_theta0 = x6*x8;
+    *d_K_s = x4;
+    return;
+}
+
+void sb_grad_U_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *U, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = asin(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = (1.0/2.0)*pow(-sb_a_theta0[sb_i] - x0[sb_i] + x3[sb_i], 2);
+            x5[sb_i] = pow((1 - x2[sb_i])*(x2[sb_i] + 1), -1.0/2.0);
+            x6[sb_i] = sb_a_psi[sb_i] + 2*sb_a_theta0[sb_i] - 2*x3[sb_i];
+            x7[sb_i] = -x6[sb_i];
+            x8[sb_i] = (1.0/2.0)*sb_a_K_s[sb_i];
+            U[sb_0 + sb_i] = sb_a_K_s[sb_i]*x4[sb_i];
+            d_psi[sb_0 + sb_i] = x7[sb_i]*x8[sb_i]*(x5[sb_i]*(-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i]) - 1.0/2.0);
+            d_eta[sb_0 + sb_i] = sb_a_K_s[sb_i]*x0[sb_i]*x1[sb_i]*x5[sb_i]*x7[sb_i];
+            d_theta0[sb_0 + sb_i] = x6[sb_i]*x8[sb_i];
+            d_K_s[sb_0 + sb_i] = x4[sb_i];
         }
     }
 }
@@ -1988,6 +2319,584 @@ void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_st
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     Mbar_fluid_newtonian[sb_0 + sb_ix[sb_i]] = sb_o_Mbar_fluid_newtonian[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Newtonian film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 188. */
+void sb_grad_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = (x2*x2);
+        const double x4 = 4*x3 - 3;
+        const double x5 = eta*x3;
+        const double x6 = psi*x4*x5;
+        const double x7 = sb_sin(x1);
+        const double x8 = 3 - 4*(x7*x7);
+        const double x9 = eta*x2;
+        const double x10 = psi*x9;
+        const double x11 = x10 + 1;
+        const double x12 = 1 - x10;
+        const double x13 = x11*x12;
+        const double x14 = sqrt(x13);
+        const double x15 = -x14*x7*x8 + x6;
+        const double x16 = x0*x1 + x15;
+        const double x17 = -x0;
+        const double x18 = psi*x7;
+        const double x19 = x14*x2*x4 + x18*x8*x9;
+        const double x20 = x17 + x19;
+        const double x21 = -x20;
+        const double x22 = -x15;
+        const double x23 = x1*x7;
+        const double x24 = eta*x2 - eta*x23;
+        const double x25 = 1.0/x14;
+        const double x26 = -x24*x25 + 3.0/2.0;
+        const double x27 = x22*x26;
+        const double x28 = 2*x19;
+        const double x29 = -1.0/2.0*x17 - 1.0/2.0*x26*x28;
+        const double x30 = x16*x29 + x21*x27;
+        const double x31 = (x30*x30)/((x16*x16) + (x21*x21));
+        const double x32 = tau_f*x31;
+        const double x33 = -psi*x0 + 2*x14*x7*x8 - 2*x6;
+        const double x34 = (x20*x20) + (1.0/4.0)*(x33*x33);
+        const double x35 = x18 - 2*x2;
+        const double x36 = eta*x25;
+        const double x37 = x35*x36 + 3;
+        const double x38 = (x37*x37);
+        const double x39 = 4*x38;
+        const double x40 = x0 + x19*(-x35*x36 - 3);
+        const double x41 = x20*x22;
+        const double x42 = psi*x2;
+        const double x43 = (eta*eta);
+        const double x44 = x36*(psi*x2*(x35*x35)*x43/(x11*x12) - x42 - 4*x7);
+        const double x45 = sb_norm2(x21, x16);
+        const double x46 = 1.0/x45;
+        const double x47 = psidot*tau_f*x30*x46;
+        const double x48 = 1.0/x43;
+        const double x49 = 2*psi*x2*x25;
+        const double x50 = (1.0/2.0)*x16;
+        const double x51 = x25*x42;
+        const double x52 = x19*x51;
+        const double x53 = -(psi*psi)*x24*x5/pow(x13, 3.0/2.0) - x25*(x2 - x23);
+        *Mbar = psidot*x32;
+        *d_psi = (1.0/8.0)*x47*(-x19*x20*x39 + (x22*x22)*x39 - 2*x33*(x19*x44 + x22*x38) + 4*(x40*x40) + 4*x41*x44 - pow(x33*x40 + 2*x37*x41, 2)/x34)/sqrt(x34);
+        *d_eta = 2*x47*(x30*(-1.0/2.0*x21*(-x22*x49 - 2*x48) - x50*(-psi*x48 + x19*x49))/(x45*x45*x45) + x46*(x21*x22*x53 - x21*x26*x52 + x27*(-x22*x51 - x48) + x29*(-x1*x48 + x52) + x50*(-x27*x49 - x28*x53 - x48)));
+        *d_psidot = x32;
+        *d_tau_f = psidot*x31;
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_sin(x0);
+        const double x2 = 3 - 4*(x1*x1);
+        const double x3 = sb_cos(x0);
+        const double x4 = eta*x3;
+        const double x5 = psi*x1;
+        const double x6 = x2*x4*x5;
+        const double x7 = psi*x4;
+        const double x8 = x7 + 1;
+        const double x9 = 1 - x7;
+        const double x10 = x8*x9;
+        const double x11 = sqrt(x10);
+        const double x12 = (x3*x3);
+        const double x13 = 4*x12 - 3;
+        const double x14 = x11*x13;
+        const double x15 = x14*x3 + x6;
+        const double x16 = eta*x15;
+        const double x17 = 1 - x16;
+        const double x18 = eta*x12;
+        const double x19 = psi*x13*x18;
+        const double x20 = x1*x11*x2;
+        const double x21 = x19 - x20;
+        const double x22 = -x21;
+        const double x23 = eta*x22;
+        const double x24 = (1.0/2.0)*psi - x23;
+        const double x25 = 1.0/eta;
+        const double x26 = x0*x1;
+        const double x27 = -eta*x26 + eta*x3;
+        const double x28 = 1.0/x11;
+        const double x29 = -x27*x28 + 3.0/2.0;
+        const double x30 = psi*x15;
+        const double x31 = x29*x30;
+        const double x32 = x0*x25 + x21 + 2*x22*x29 - x31;
+        const double x33 = (1.0/4.0)*(x32*x32)/((x17*x17) + (x24*x24));
+        const double x34 = tau_f*x33;
+        const double x35 = sb_norm2(x17, x24);
+        const double x36 = 2*x3;
+        const double x37 = -x36 + x5;
+        const double x38 = eta*x28*x37 + 3;
+        const double x39 = (x38*x38);
+        const double x40 = (1.0/8.0)*psi;
+        const double x41 = (eta*eta);
+        const double x42 = x28*(psi*x3*(x37*x37)*x41/(x8*x9) - psi*x3 - 4*x1);
+        const double x43 = psidot*tau_f*x32;
+        const double x44 = 1.0/x35;
+        const double x45 = x28*x36;
+        const double x46 = (psi*psi);
+        const double x47 = -x28*(-x26 + x3) - x18*x27*x46/pow(x10, 3.0/2.0);
+        const double x48 = psi*x45;
+        *Mbar = psidot*x34;
+        *d_psi = x43*(-eta*x33 - 1.0/2.0*x15*x38 + (1.0/4.0)*x15*x39 + x16*x40*x42 + x22*x39*x40 - 1.0/4.0*x23*x42 + (1.0/4.0)*x25)/(x35*x35);
+        *d_eta = x43*x44*((1.0/2.0)*x32*(-1.0/2.0*x17*(-x14*x36 - x23*x48 - 2*x6) - 1.0/2.0*x24*(x16*x48 + 2*x19 - 2*x20))/(x35*x35*x35) + (1.0/2.0)*x44*(psi*x15*x28*x3 - x0/x41 - x22*x28*x29*x3*x46 + 2*x22*x47 - x30*x47 - x31*x45));
+        *d_psidot = x34;
+        *d_tau_f = psidot*x33;
+        return;
+    }
+}
+
+void sb_grad_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK], x23[SB_CHUNK], x24[SB_CHUNK], x25[SB_CHUNK], x26[SB_CHUNK], x27[SB_CHUNK], x28[SB_CHUNK], x29[SB_CHUNK], x30[SB_CHUNK], x31[SB_CHUNK], x32[SB_CHUNK], x33[SB_CHUNK], x34[SB_CHUNK], x35[SB_CHUNK], x36[SB_CHUNK], x37[SB_CHUNK], x38[SB_CHUNK], x39[SB_CHUNK], x40[SB_CHUNK], x41[SB_CHUNK], x42[SB_CHUNK], x43[SB_CHUNK], x44[SB_CHUNK], x45[SB_CHUNK], x46[SB_CHUNK], x47[SB_CHUNK], x48[SB_CHUNK], x49[SB_CHUNK], x50[SB_CHUNK], x51[SB_CHUNK], x52[SB_CHUNK], x53[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x7[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x7[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x4[sb_i] = 4*x3[sb_i] - 3;
+                x5[sb_i] = sb_a_eta[sb_i]*x3[sb_i];
+                x6[sb_i] = sb_a_psi[sb_i]*x4[sb_i]*x5[sb_i];
+                x8[sb_i] = 3 - 4*(x7[sb_i]*x7[sb_i]);
+                x9[sb_i] = sb_a_eta[sb_i]*x2[sb_i];
+                x10[sb_i] = sb_a_psi[sb_i]*x9[sb_i];
+                x11[sb_i] = x10[sb_i] + 1;
+                x12[sb_i] = 1 - x10[sb_i];
+                x13[sb_i] = x11[sb_i]*x12[sb_i];
+                x14[sb_i] = sqrt(x13[sb_i]);
+                x15[sb_i] = -x14[sb_i]*x7[sb_i]*x8[sb_i] + x6[sb_i];
+                x16[sb_i] = x0[sb_i]*x1[sb_i] + x15[sb_i];
+                x17[sb_i] = -x0[sb_i];
+                x18[sb_i] = sb_a_psi[sb_i]*x7[sb_i];
+                x19[sb_i] = x14[sb_i]*x2[sb_i]*x4[sb_i] + x18[sb_i]*x8[sb_i]*x9[sb_i];
+                x20[sb_i] = x17[sb_i] + x19[sb_i];
+                x21[sb_i] = -x20[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x45[sb_i] = sb_norm2_fast(x21[sb_i], x16[sb_i]);
+                    sb_out0 |= sb_norm2_out(x21[sb_i], x16[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x21[sb_i], x16[sb_i])) x45[sb_i] = hypot(x21[sb_i], x16[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x22[sb_i] = -x15[sb_i];
+                x23[sb_i] = x1[sb_i]*x7[sb_i];
+                x24[sb_i] = sb_a_eta[sb_i]*x2[sb_i] - sb_a_eta[sb_i]*x23[sb_i];
+                x25[sb_i] = 1.0/x14[sb_i];
+                x26[sb_i] = -x24[sb_i]*x25[sb_i] + 3.0/2.0;
+                x27[sb_i] = x22[sb_i]*x26[sb_i];
+                x28[sb_i] = 2*x19[sb_i];
+                x29[sb_i] = -1.0/2.0*x17[sb_i] - 1.0/2.0*x26[sb_i]*x28[sb_i];
+                x30[sb_i] = x16[sb_i]*x29[sb_i] + x21[sb_i]*x27[sb_i];
+                x31[sb_i] = (x30[sb_i]*x30[sb_i])/((x16[sb_i]*x16[sb_i]) + (x21[sb_i]*x21[sb_i]));
+                x32[sb_i] = sb_a_tau_f[sb_i]*x31[sb_i];
+                x33[sb_i] = -sb_a_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x7[sb_i]*x8[sb_i] - 2*x6[sb_i];
+                x34[sb_i] = (x20[sb_i]*x20[sb_i]) + (1.0/4.0)*(x33[sb_i]*x33[sb_i]);
+                x35[sb_i] = x18[sb_i] - 2*x2[sb_i];
+                x36[sb_i] = sb_a_eta[sb_i]*x25[sb_i];
+                x37[sb_i] = x35[sb_i]*x36[sb_i] + 3;
+                x38[sb_i] = (x37[sb_i]*x37[sb_i]);
+                x39[sb_i] = 4*x38[sb_i];
+                x40[sb_i] = x0[sb_i] + x19[sb_i]*(-x35[sb_i]*x36[sb_i] - 3);
+                x41[sb_i] = x20[sb_i]*x22[sb_i];
+                x42[sb_i] = sb_a_psi[sb_i]*x2[sb_i];
+                x43[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x44[sb_i] = x36[sb_i]*(sb_a_psi[sb_i]*x2[sb_i]*(x35[sb_i]*x35[sb_i])*x43[sb_i]/(x11[sb_i]*x12[sb_i]) - x42[sb_i] - 4*x7[sb_i]);
+                x46[sb_i] = 1.0/x45[sb_i];
+                x47[sb_i] = sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*x30[sb_i]*x46[sb_i];
+                x48[sb_i] = 1.0/x43[sb_i];
+                x49[sb_i] = 2*sb_a_psi[sb_i]*x2[sb_i]*x25[sb_i];
+                x50[sb_i] = (1.0/2.0)*x16[sb_i];
+                x51[sb_i] = x25[sb_i]*x42[sb_i];
+                x52[sb_i] = x19[sb_i]*x51[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x53[sb_i] = -(sb_a_psi[sb_i]*sb_a_psi[sb_i])*x24[sb_i]*x5[sb_i]/pow(x13[sb_i], 3.0/2.0) - x25[sb_i]*(x2[sb_i] - x23[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x32[sb_i];
+                d_psi[sb_0 + sb_i] = (1.0/8.0)*x47[sb_i]*(-x19[sb_i]*x20[sb_i]*x39[sb_i] + (x22[sb_i]*x22[sb_i])*x39[sb_i] - 2*x33[sb_i]*(x19[sb_i]*x44[sb_i] + x22[sb_i]*x38[sb_i]) + 4*(x40[sb_i]*x40[sb_i]) + 4*x41[sb_i]*x44[sb_i] - pow(x33[sb_i]*x40[sb_i] + 2*x37[sb_i]*x41[sb_i], 2)/x34[sb_i])/sqrt(x34[sb_i]);
+                d_eta[sb_0 + sb_i] = 2*x47[sb_i]*(x30[sb_i]*(-1.0/2.0*x21[sb_i]*(-x22[sb_i]*x49[sb_i] - 2*x48[sb_i]) - x50[sb_i]*(-sb_a_psi[sb_i]*x48[sb_i] + x19[sb_i]*x49[sb_i]))/(x45[sb_i]*x45[sb_i]*x45[sb_i]) + x46[sb_i]*(x21[sb_i]*x22[sb_i]*x53[sb_i] - x21[sb_i]*x26[sb_i]*x52[sb_i] + x27[sb_i]*(-x22[sb_i]*x51[sb_i] - x48[sb_i]) + x29[sb_i]*(-x1[sb_i]*x48[sb_i] + x52[sb_i]) + x50[sb_i]*(-x27[sb_i]*x49[sb_i] - x28[sb_i]*x53[sb_i] - x48[sb_i])));
+                d_psidot[sb_0 + sb_i] = x32[sb_i];
+                d_tau_f[sb_0 + sb_i] = sb_a_psidot[sb_i]*x31[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x3[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x3[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = 3 - 4*(x1[sb_i]*x1[sb_i]);
+                x4[sb_i] = sb_a_eta[sb_i]*x3[sb_i];
+                x5[sb_i] = sb_a_psi[sb_i]*x1[sb_i];
+                x6[sb_i] = x2[sb_i]*x4[sb_i]*x5[sb_i];
+                x7[sb_i] = sb_a_psi[sb_i]*x4[sb_i];
+                x8[sb_i] = x7[sb_i] + 1;
+                x9[sb_i] = 1 - x7[sb_i];
+                x10[sb_i] = x8[sb_i]*x9[sb_i];
+                x11[sb_i] = sqrt(x10[sb_i]);
+                x12[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x13[sb_i] = 4*x12[sb_i] - 3;
+                x14[sb_i] = x11[sb_i]*x13[sb_i];
+                x15[sb_i] = x14[sb_i]*x3[sb_i] + x6[sb_i];
+                x16[sb_i] = sb_a_eta[sb_i]*x15[sb_i];
+                x17[sb_i] = 1 - x16[sb_i];
+                x18[sb_i] = sb_a_eta[sb_i]*x12[sb_i];
+                x19[sb_i] = sb_a_psi[sb_i]*x13[sb_i]*x18[sb_i];
+                x20[sb_i] = x1[sb_i]*x11[sb_i]*x2[sb_i];
+                x21[sb_i] = x19[sb_i] - x20[sb_i];
+                x22[sb_i] = -x21[sb_i];
+                x23[sb_i] = sb_a_eta[sb_i]*x22[sb_i];
+                x24[sb_i] = (1.0/2.0)*sb_a_psi[sb_i] - x23[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x35[sb_i] = sb_norm2_fast(x17[sb_i], x24[sb_i]);
+                    sb_out0 |= sb_norm2_out(x17[sb_i], x24[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x17[sb_i], x24[sb_i])) x35[sb_i] = hypot(x17[sb_i], x24[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x25[sb_i] = 1.0/sb_a_eta[sb_i];
+                x26[sb_i] = x0[sb_i]*x1[sb_i];
+                x27[sb_i] = -sb_a_eta[sb_i]*x26[sb_i] + sb_a_eta[sb_i]*x3[sb_i];
+                x28[sb_i] = 1.0/x11[sb_i];
+                x29[sb_i] = -x27[sb_i]*x28[sb_i] + 3.0/2.0;
+                x30[sb_i] = sb_a_psi[sb_i]*x15[sb_i];
+                x31[sb_i] = x29[sb_i]*x30[sb_i];
+                x32[sb_i] = x0[sb_i]*x25[sb_i] + x21[sb_i] + 2*x22[sb_i]*x29[sb_i] - x31[sb_i];
+                x33[sb_i] = (1.0/4.0)*(x32[sb_i]*x32[sb_i])/((x17[sb_i]*x17[sb_i]) + (x24[sb_i]*x24[sb_i]));
+                x34[sb_i] = sb_a_tau_f[sb_i]*x33[sb_i];
+                x36[sb_i] = 2*x3[sb_i];
+                x37[sb_i] = -x36[sb_i] + x5[sb_i];
+                x38[sb_i] = sb_a_eta[sb_i]*x28[sb_i]*x37[sb_i] + 3;
+                x39[sb_i] = (x38[sb_i]*x38[sb_i]);
+                x40[sb_i] = (1.0/8.0)*sb_a_psi[sb_i];
+                x41[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x42[sb_i] = x28[sb_i]*(sb_a_psi[sb_i]*x3[sb_i]*(x37[sb_i]*x37[sb_i])*x41[sb_i]/(x8[sb_i]*x9[sb_i]) - sb_a_psi[sb_i]*x3[sb_i] - 4*x1[sb_i]);
+                x43[sb_i] = sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*x32[sb_i];
+                x44[sb_i] = 1.0/x35[sb_i];
+                x45[sb_i] = x28[sb_i]*x36[sb_i];
+                x46[sb_i] = (sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x47[sb_i] = -x28[sb_i]*(-x26[sb_i] + x3[sb_i]) - x18[sb_i]*x27[sb_i]*x46[sb_i]/pow(x10[sb_i], 3.0/2.0);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x48[sb_i] = sb_a_psi[sb_i]*x45[sb_i];
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x34[sb_i];
+                d_psi[sb_0 + sb_i] = x43[sb_i]*(-sb_a_eta[sb_i]*x33[sb_i] - 1.0/2.0*x15[sb_i]*x38[sb_i] + (1.0/4.0)*x15[sb_i]*x39[sb_i] + x16[sb_i]*x40[sb_i]*x42[sb_i] + x22[sb_i]*x39[sb_i]*x40[sb_i] - 1.0/4.0*x23[sb_i]*x42[sb_i] + (1.0/4.0)*x25[sb_i])/(x35[sb_i]*x35[sb_i]);
+                d_eta[sb_0 + sb_i] = x43[sb_i]*x44[sb_i]*((1.0/2.0)*x32[sb_i]*(-1.0/2.0*x17[sb_i]*(-x14[sb_i]*x36[sb_i] - x23[sb_i]*x48[sb_i] - 2*x6[sb_i]) - 1.0/2.0*x24[sb_i]*(x16[sb_i]*x48[sb_i] + 2*x19[sb_i] - 2*x20[sb_i]))/(x35[sb_i]*x35[sb_i]*x35[sb_i]) + (1.0/2.0)*x44[sb_i]*(sb_a_psi[sb_i]*x15[sb_i]*x28[sb_i]*x3[sb_i] - x0[sb_i]/x41[sb_i] - x22[sb_i]*x28[sb_i]*x29[sb_i]*x3[sb_i]*x46[sb_i] + 2*x22[sb_i]*x47[sb_i] - x30[sb_i]*x47[sb_i] - x31[sb_i]*x45[sb_i]));
+                d_psidot[sb_0 + sb_i] = x34[sb_i];
+                d_tau_f[sb_0 + sb_i] = sb_a_psidot[sb_i]*x33[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_o_Mbar[SB_CHUNK], sb_o_d_psi[SB_CHUNK], sb_o_d_eta[SB_CHUNK], sb_o_d_psidot[SB_CHUNK], sb_o_d_tau_f[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x7[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x7[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x4[sb_i] = 4*x3[sb_i] - 3;
+                        x5[sb_i] = sb_g_eta[sb_i]*x3[sb_i];
+                        x6[sb_i] = sb_g_psi[sb_i]*x4[sb_i]*x5[sb_i];
+                        x8[sb_i] = 3 - 4*(x7[sb_i]*x7[sb_i]);
+                        x9[sb_i] = sb_g_eta[sb_i]*x2[sb_i];
+                        x10[sb_i] = sb_g_psi[sb_i]*x9[sb_i];
+                        x11[sb_i] = x10[sb_i] + 1;
+                        x12[sb_i] = 1 - x10[sb_i];
+                        x13[sb_i] = x11[sb_i]*x12[sb_i];
+                        x14[sb_i] = sqrt(x13[sb_i]);
+                        x15[sb_i] = -x14[sb_i]*x7[sb_i]*x8[sb_i] + x6[sb_i];
+                        x16[sb_i] = x0[sb_i]*x1[sb_i] + x15[sb_i];
+                        x17[sb_i] = -x0[sb_i];
+                        x18[sb_i] = sb_g_psi[sb_i]*x7[sb_i];
+                        x19[sb_i] = x14[sb_i]*x2[sb_i]*x4[sb_i] + x18[sb_i]*x8[sb_i]*x9[sb_i];
+                        x20[sb_i] = x17[sb_i] + x19[sb_i];
+                        x21[sb_i] = -x20[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x45[sb_i] = sb_norm2_fast(x21[sb_i], x16[sb_i]);
+                            sb_out0 |= sb_norm2_out(x21[sb_i], x16[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x21[sb_i], x16[sb_i])) x45[sb_i] = hypot(x21[sb_i], x16[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x22[sb_i] = -x15[sb_i];
+                        x23[sb_i] = x1[sb_i]*x7[sb_i];
+                        x24[sb_i] = sb_g_eta[sb_i]*x2[sb_i] - sb_g_eta[sb_i]*x23[sb_i];
+                        x25[sb_i] = 1.0/x14[sb_i];
+                        x26[sb_i] = -x24[sb_i]*x25[sb_i] + 3.0/2.0;
+                        x27[sb_i] = x22[sb_i]*x26[sb_i];
+                        x28[sb_i] = 2*x19[sb_i];
+                        x29[sb_i] = -1.0/2.0*x17[sb_i] - 1.0/2.0*x26[sb_i]*x28[sb_i];
+                        x30[sb_i] = x16[sb_i]*x29[sb_i] + x21[sb_i]*x27[sb_i];
+                        x31[sb_i] = (x30[sb_i]*x30[sb_i])/((x16[sb_i]*x16[sb_i]) + (x21[sb_i]*x21[sb_i]));
+                        x32[sb_i] = sb_g_tau_f[sb_i]*x31[sb_i];
+                        x33[sb_i] = -sb_g_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x7[sb_i]*x8[sb_i] - 2*x6[sb_i];
+                        x34[sb_i] = (x20[sb_i]*x20[sb_i]) + (1.0/4.0)*(x33[sb_i]*x33[sb_i]);
+                        x35[sb_i] = x18[sb_i] - 2*x2[sb_i];
+                        x36[sb_i] = sb_g_eta[sb_i]*x25[sb_i];
+                        x37[sb_i] = x35[sb_i]*x36[sb_i] + 3;
+                        x38[sb_i] = (x37[sb_i]*x37[sb_i]);
+                        x39[sb_i] = 4*x38[sb_i];
+                        x40[sb_i] = x0[sb_i] + x19[sb_i]*(-x35[sb_i]*x36[sb_i] - 3);
+                        x41[sb_i] = x20[sb_i]*x22[sb_i];
+                        x42[sb_i] = sb_g_psi[sb_i]*x2[sb_i];
+                        x43[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x44[sb_i] = x36[sb_i]*(sb_g_psi[sb_i]*x2[sb_i]*(x35[sb_i]*x35[sb_i])*x43[sb_i]/(x11[sb_i]*x12[sb_i]) - x42[sb_i] - 4*x7[sb_i]);
+                        x46[sb_i] = 1.0/x45[sb_i];
+                        x47[sb_i] = sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*x30[sb_i]*x46[sb_i];
+                        x48[sb_i] = 1.0/x43[sb_i];
+                        x49[sb_i] = 2*sb_g_psi[sb_i]*x2[sb_i]*x25[sb_i];
+                        x50[sb_i] = (1.0/2.0)*x16[sb_i];
+                        x51[sb_i] = x25[sb_i]*x42[sb_i];
+                        x52[sb_i] = x19[sb_i]*x51[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x53[sb_i] = -(sb_g_psi[sb_i]*sb_g_psi[sb_i])*x24[sb_i]*x5[sb_i]/pow(x13[sb_i], 3.0/2.0) - x25[sb_i]*(x2[sb_i] - x23[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x32[sb_i];
+                        sb_o_d_psi[sb_i] = (1.0/8.0)*x47[sb_i]*(-x19[sb_i]*x20[sb_i]*x39[sb_i] + (x22[sb_i]*x22[sb_i])*x39[sb_i] - 2*x33[sb_i]*(x19[sb_i]*x44[sb_i] + x22[sb_i]*x38[sb_i]) + 4*(x40[sb_i]*x40[sb_i]) + 4*x41[sb_i]*x44[sb_i] - pow(x33[sb_i]*x40[sb_i] + 2*x37[sb_i]*x41[sb_i], 2)/x34[sb_i])/sqrt(x34[sb_i]);
+                        sb_o_d_eta[sb_i] = 2*x47[sb_i]*(x30[sb_i]*(-1.0/2.0*x21[sb_i]*(-x22[sb_i]*x49[sb_i] - 2*x48[sb_i]) - x50[sb_i]*(-sb_g_psi[sb_i]*x48[sb_i] + x19[sb_i]*x49[sb_i]))/(x45[sb_i]*x45[sb_i]*x45[sb_i]) + x46[sb_i]*(x21[sb_i]*x22[sb_i]*x53[sb_i] - x21[sb_i]*x26[sb_i]*x52[sb_i] + x27[sb_i]*(-x22[sb_i]*x51[sb_i] - x48[sb_i]) + x29[sb_i]*(-x1[sb_i]*x48[sb_i] + x52[sb_i]) + x50[sb_i]*(-x27[sb_i]*x49[sb_i] - x28[sb_i]*x53[sb_i] - x48[sb_i])));
+                        sb_o_d_psidot[sb_i] = x32[sb_i];
+                        sb_o_d_tau_f[sb_i] = sb_g_psidot[sb_i]*x31[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x3[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x3[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = 3 - 4*(x1[sb_i]*x1[sb_i]);
+                        x4[sb_i] = sb_g_eta[sb_i]*x3[sb_i];
+                        x5[sb_i] = sb_g_psi[sb_i]*x1[sb_i];
+                        x6[sb_i] = x2[sb_i]*x4[sb_i]*x5[sb_i];
+                        x7[sb_i] = sb_g_psi[sb_i]*x4[sb_i];
+                        x8[sb_i] = x7[sb_i] + 1;
+                        x9[sb_i] = 1 - x7[sb_i];
+                        x10[sb_i] = x8[sb_i]*x9[sb_i];
+                        x11[sb_i] = sqrt(x10[sb_i]);
+                        x12[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x13[sb_i] = 4*x12[sb_i] - 3;
+                        x14[sb_i] = x11[sb_i]*x13[sb_i];
+                        x15[sb_i] = x14[sb_i]*x3[sb_i] + x6[sb_i];
+                        x16[sb_i] = sb_g_eta[sb_i]*x15[sb_i];
+                        x17[sb_i] = 1 - x16[sb_i];
+                        x18[sb_i] = sb_g_eta[sb_i]*x12[sb_i];
+                        x19[sb_i] = sb_g_psi[sb_i]*x13[sb_i]*x18[sb_i];
+                        x20[sb_i] = x1[sb_i]*x11[sb_i]*x2[sb_i];
+                        x21[sb_i] = x19[sb_i] - x20[sb_i];
+                        x22[sb_i] = -x21[sb_i];
+                        x23[sb_i] = sb_g_eta[sb_i]*x22[sb_i];
+                        x24[sb_i] = (1.0/2.0)*sb_g_psi[sb_i] - x23[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x35[sb_i] = sb_norm2_fast(x17[sb_i], x24[sb_i]);
+                            sb_out0 |= sb_norm2_out(x17[sb_i], x24[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x17[sb_i], x24[sb_i])) x35[sb_i] = hypot(x17[sb_i], x24[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x25[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x26[sb_i] = x0[sb_i]*x1[sb_i];
+                        x27[sb_i] = -sb_g_eta[sb_i]*x26[sb_i] + sb_g_eta[sb_i]*x3[sb_i];
+                        x28[sb_i] = 1.0/x11[sb_i];
+                        x29[sb_i] = -x27[sb_i]*x28[sb_i] + 3.0/2.0;
+                        x30[sb_i] = sb_g_psi[sb_i]*x15[sb_i];
+                        x31[sb_i] = x29[sb_i]*x30[sb_i];
+                        x32[sb_i] = x0[sb_i]*x25[sb_i] + x21[sb_i] + 2*x22[sb_i]*x29[sb_i] - x31[sb_i];
+                        x33[sb_i] = (1.0/4.0)*(x32[sb_i]*x32[sb_i])/((x17[sb_i]*x17[sb_i]) + (x24[sb_i]*x24[sb_i]));
+                        x34[sb_i] = sb_g_tau_f[sb_i]*x33[sb_i];
+                        x36[sb_i] = 2*x3[sb_i];
+                        x37[sb_i] = -x36[sb_i] + x5[sb_i];
+                        x38[sb_i] = sb_g_eta[sb_i]*x28[sb_i]*x37[sb_i] + 3;
+                        x39[sb_i] = (x38[sb_i]*x38[sb_i]);
+                        x40[sb_i] = (1.0/8.0)*sb_g_psi[sb_i];
+                        x41[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x42[sb_i] = x28[sb_i]*(sb_g_psi[sb_i]*x3[sb_i]*(x37[sb_i]*x37[sb_i])*x41[sb_i]/(x8[sb_i]*x9[sb_i]) - sb_g_psi[sb_i]*x3[sb_i] - 4*x1[sb_i]);
+                        x43[sb_i] = sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*x32[sb_i];
+                        x44[sb_i] = 1.0/x35[sb_i];
+                        x45[sb_i] = x28[sb_i]*x36[sb_i];
+                        x46[sb_i] = (sb_g_psi[sb_i]*sb_g_psi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x47[sb_i] = -x28[sb_i]*(-x26[sb_i] + x3[sb_i]) - x18[sb_i]*x27[sb_i]*x46[sb_i]/pow(x10[sb_i], 3.0/2.0);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x48[sb_i] = sb_g_psi[sb_i]*x45[sb_i];
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x34[sb_i];
+                        sb_o_d_psi[sb_i] = x43[sb_i]*(-sb_g_eta[sb_i]*x33[sb_i] - 1.0/2.0*x15[sb_i]*x38[sb_i] + (1.0/4.0)*x15[sb_i]*x39[sb_i] + x16[sb_i]*x40[sb_i]*x42[sb_i] + x22[sb_i]*x39[sb_i]*x40[sb_i] - 1.0/4.0*x23[sb_i]*x42[sb_i] + (1.0/4.0)*x25[sb_i])/(x35[sb_i]*x35[sb_i]);
+                        sb_o_d_eta[sb_i] = x43[sb_i]*x44[sb_i]*((1.0/2.0)*x32[sb_i]*(-1.0/2.0*x17[sb_i]*(-x14[sb_i]*x36[sb_i] - x23[sb_i]*x48[sb_i] - 2*x6[sb_i]) - 1.0/2.0*x24[sb_i]*(x16[sb_i]*x48[sb_i] + 2*x19[sb_i] - 2*x20[sb_i]))/(x35[sb_i]*x35[sb_i]*x35[sb_i]) + (1.0/2.0)*x44[sb_i]*(sb_g_psi[sb_i]*x15[sb_i]*x28[sb_i]*x3[sb_i] - x0[sb_i]/x41[sb_i] - x22[sb_i]*x28[sb_i]*x29[sb_i]*x3[sb_i]*x46[sb_i] + 2*x22[sb_i]*x47[sb_i] - x30[sb_i]*x47[sb_i] - x31[sb_i]*x45[sb_i]));
+                        sb_o_d_psidot[sb_i] = x34[sb_i];
+                        sb_o_d_tau_f[sb_i] = sb_g_psidot[sb_i]*x33[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    d_psi[sb_0 + sb_ix[sb_i]] = sb_o_d_psi[sb_i];
+                    d_eta[sb_0 + sb_ix[sb_i]] = sb_o_d_eta[sb_i];
+                    d_psidot[sb_0 + sb_ix[sb_i]] = sb_o_d_psidot[sb_i];
+                    d_tau_f[sb_0 + sb_ix[sb_i]] = sb_o_d_tau_f[sb_i];
                 }
             }
         }
@@ -2417,6 +3326,829 @@ void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stri
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     Mbar_fluid_carreau[sb_0 + sb_ix[sb_i]] = sb_o_Mbar_fluid_carreau[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Carreau film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 233. */
+void sb_grad_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f, double *d_tau_c, double *d_mu_ratio, double *d_m) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_sin(x2);
+        const double x4 = 3 - 4*(x3*x3);
+        const double x5 = sb_cos(x2);
+        const double x6 = eta*x5;
+        const double x7 = psi*x3;
+        const double x8 = (x5*x5);
+        const double x9 = 4*x8 - 3;
+        const double x10 = psi*x6;
+        const double x11 = x10 + 1;
+        const double x12 = 1 - x10;
+        const double x13 = x11*x12;
+        const double x14 = sqrt(x13);
+        const double x15 = x14*x5*x9 + x4*x6*x7;
+        const double x16 = x1 + x15;
+        const double x17 = -x16;
+        const double x18 = eta*x8;
+        const double x19 = psi*x18*x9;
+        const double x20 = -x14*x3*x4 + x19;
+        const double x21 = x0*x2 + x20;
+        const double x22 = sb_norm2(x17, x21);
+        const double x23 = 1.0/x22;
+        const double x24 = -x20;
+        const double x25 = x2*x3;
+        const double x26 = -eta*x25 + eta*x5;
+        const double x27 = 1.0/x14;
+        const double x28 = -x26*x27 + 3.0/2.0;
+        const double x29 = x24*x28;
+        const double x30 = 2*x15;
+        const double x31 = -1.0/2.0*x1 - 1.0/2.0*x28*x30;
+        const double x32 = x17*x29 + x21*x31;
+        const double x33 = psidot*x23*x32;
+        const double x34 = (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x33, m - 1);
+        const double x35 = mu_ratio + x34;
+        const double x36 = (x17*x17) + (x21*x21);
+        const double x37 = (x32*x32)/x36;
+        const double x38 = x35*x37;
+        const double x39 = tau_f*x38;
+        const double x40 = -psi*x0 + 2*x14*x3*x4 - 2*x19;
+        const double x41 = (x16*x16) + (1.0/4.0)*(x40*x40);
+        const double x42 = -2*x5 + x7;
+        const double x43 = eta*x27;
+        const double x44 = x42*x43 + 3;
+        const double x45 = (x44*x44);
+        const double x46 = 4*x45;
+        const double x47 = x0 + x15*(-x42*x43 - 3);
+        const double x48 = x16*x24;
+        const double x49 = psi*x5;
+        const double x50 = (eta*eta);
+        const double x51 = x43*(psi*(x42*x42)*x5*x50/(x11*x12) - 4*x3 - x49);
+        const double x52 = 2*tau_f;
+        const double x53 = (1.0/(x22*x22*x22));
+        const double x54 = (tau_c*tau_c);
+        const double x55 = (1.0/2.0)*m - 1.0/2.0;
+        const double x56 = (psidot*psidot)*x54;
+        const double x57 = x37*x56;
+        const double x58 = x34*x52*x55/(x57 + 1);
+        const double x59 = (psidot*psidot*psidot)*x58;
+        const double x60 = (x32*x32*x32)*x53*x54*x59 + x33*x35*x52;
+        const double x61 = 1.0/x50;
+        const double x62 = 2*psi*x27*x5;
+        const double x63 = (1.0/2.0)*x21;
+        const double x64 = x27*x49;
+        const double x65 = x15*x64;
+        const double x66 = -(psi*psi)*x18*x26/pow(x13, 3.0/2.0) - x27*(-x25 + x5);
+        const double x67 = (x32*x32*x32*x32)/(x36*x36);
+        const double x68 = log1p(x57);
+        const double x69 = psidot*tau_f*x37;
+        *Mbar = psidot*x39;
+        *d_psi = (1.0/16.0)*x60*(-x15*x16*x46 + (x24*x24)*x46 - 2*x40*(x15*x51 + x24*x45) + 4*(x47*x47) + 4*x48*x51 - pow(x40*x47 + 2*x44*x48, 2)/x41)/sqrt(x41);
+        *d_eta = x60*(x23*(x17*x24*x66 - x17*x28*x65 + x29*(-x24*x64 - x61) + x31*(-x2*x61 + x65) + x63*(-x29*x62 - x30*x66 - x61)) + x32*x53*(-1.0/2.0*x17*(-x24*x62 - 2*x61) - x63*(-psi*x61 + x15*x62)));
+        *d_psidot = x39 + x56*x58*x67;
+        *d_tau_f = psidot*x38;
+        *d_tau_c = tau_c*x59*x67;
+        *d_mu_ratio = -x69*expm1(x55*x68);
+        *d_m = (1.0/2.0)*x34*x68*x69;
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_sin(x0);
+        const double x2 = 3 - 4*(x1*x1);
+        const double x3 = sb_cos(x0);
+        const double x4 = eta*x3;
+        const double x5 = psi*x1;
+        const double x6 = x2*x4*x5;
+        const double x7 = psi*x4;
+        const double x8 = x7 + 1;
+        const double x9 = 1 - x7;
+        const double x10 = x8*x9;
+        const double x11 = sqrt(x10);
+        const double x12 = (x3*x3);
+        const double x13 = 4*x12 - 3;
+        const double x14 = x11*x13;
+        const double x15 = x14*x3 + x6;
+        const double x16 = eta*x15;
+        const double x17 = 1 - x16;
+        const double x18 = eta*x12;
+        const double x19 = psi*x13*x18;
+        const double x20 = x1*x11*x2;
+        const double x21 = x19 - x20;
+        const double x22 = -x21;
+        const double x23 = eta*x22;
+        const double x24 = (1.0/2.0)*psi - x23;
+        const double x25 = (x17*x17) + (x24*x24);
+        const double x26 = 1.0/eta;
+        const double x27 = x0*x1;
+        const double x28 = -eta*x27 + eta*x3;
+        const double x29 = 1.0/x11;
+        const double x30 = -x28*x29 + 3.0/2.0;
+        const double x31 = psi*x15;
+        const double x32 = x30*x31;
+        const double x33 = x0*x26 + x21 + 2*x22*x30 - x32;
+        const double x34 = (x33*x33)/x25;
+        const double x35 = (1.0/4.0)*x34;
+        const double x36 = sb_norm2(x17, x24);
+        const double x37 = 1.0/x36;
+        const double x38 = (1.0/2.0)*x37;
+        const double x39 = psidot*x33;
+        const double x40 = (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x38*x39, m - 1);
+        const double x41 = mu_ratio + x40;
+        const double x42 = tau_f*x41;
+        const double x43 = x35*x42;
+        const double x44 = 2*x3;
+        const double x45 = -x44 + x5;
+        const double x46 = eta*x29*x45 + 3;
+        const double x47 = (x46*x46);
+        const double x48 = (1.0/8.0)*psi;
+        const double x49 = (eta*eta);
+        const double x50 = x29*(psi*x3*(x45*x45)*x49/(x8*x9) - psi*x3 - 4*x1);
+        const double x51 = (1.0/(x36*x36*x36));
+        const double x52 = (tau_c*tau_c);
+        const double x53 = tau_f*x40;
+        const double x54 = (1.0/2.0)*m - 1.0/2.0;
+        const double x55 = (psidot*psidot)*x52;
+        const double x56 = x35*x55;
+        const double x57 = x54/(x56 + 1);
+        const double x58 = (psidot*psidot*psidot)*x57;
+        const double x59 = (1.0/4.0)*(x33*x33*x33)*x51*x52*x53*x58 + x37*x39*x42;
+        const double x60 = x29*x44;
+        const double x61 = (psi*psi);
+        const double x62 = -x29*(-x27 + x3) - x18*x28*x61/pow(x10, 3.0/2.0);
+        const double x63 = psi*x60;
+        const double x64 = (1.0/8.0)*x53;
+        const double x65 = (x33*x33*x33*x33)*x64/(x25*x25);
+        const double x66 = psidot*x35;
+        const double x67 = log1p(x56);
+        *Mbar = psidot*x43;
+        *d_psi = x37*x59*(-eta*x35 - 1.0/2.0*x15*x46 + (1.0/4.0)*x15*x47 + x16*x48*x50 + x22*x47*x48 - 1.0/4.0*x23*x50 + (1.0/4.0)*x26);
+        *d_eta = x59*((1.0/2.0)*x33*x51*(-1.0/2.0*x17*(-x14*x44 - x23*x63 - 2*x6) - 1.0/2.0*x24*(x16*x63 + 2*x19 - 2*x20)) + x38*(psi*x15*x29*x3 - x0/x49 - x22*x29*x3*x30*x61 + 2*x22*x62 - x31*x62 - x32*x60));
+        *d_psidot = x43 + x55*x57*x65;
+        *d_tau_f = x41*x66;
+        *d_tau_c = tau_c*x58*x65;
+        *d_mu_ratio = -tau_f*x66*expm1(x54*x67);
+        *d_m = psidot*x34*x64*x67;
+        return;
+    }
+}
+
+void sb_grad_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f, double *d_tau_c, double *d_mu_ratio, double *d_m) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK], x23[SB_CHUNK], x24[SB_CHUNK], x25[SB_CHUNK], x26[SB_CHUNK], x27[SB_CHUNK], x28[SB_CHUNK], x29[SB_CHUNK], x30[SB_CHUNK], x31[SB_CHUNK], x32[SB_CHUNK], x33[SB_CHUNK], x34[SB_CHUNK], x35[SB_CHUNK], x36[SB_CHUNK], x37[SB_CHUNK], x38[SB_CHUNK], x39[SB_CHUNK], x40[SB_CHUNK], x41[SB_CHUNK], x42[SB_CHUNK], x43[SB_CHUNK], x44[SB_CHUNK], x45[SB_CHUNK], x46[SB_CHUNK], x47[SB_CHUNK], x48[SB_CHUNK], x49[SB_CHUNK], x50[SB_CHUNK], x51[SB_CHUNK], x52[SB_CHUNK], x53[SB_CHUNK], x54[SB_CHUNK], x55[SB_CHUNK], x56[SB_CHUNK], x57[SB_CHUNK], x58[SB_CHUNK], x59[SB_CHUNK], x60[SB_CHUNK], x61[SB_CHUNK], x62[SB_CHUNK], x63[SB_CHUNK], x64[SB_CHUNK], x65[SB_CHUNK], x66[SB_CHUNK], x67[SB_CHUNK], x68[SB_CHUNK], x69[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                x6[sb_i] = sb_a_eta[sb_i]*x5[sb_i];
+                x7[sb_i] = sb_a_psi[sb_i]*x3[sb_i];
+                x8[sb_i] = (x5[sb_i]*x5[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sb_a_psi[sb_i]*x6[sb_i];
+                x11[sb_i] = x10[sb_i] + 1;
+                x12[sb_i] = 1 - x10[sb_i];
+                x13[sb_i] = x11[sb_i]*x12[sb_i];
+                x14[sb_i] = sqrt(x13[sb_i]);
+                x15[sb_i] = x14[sb_i]*x5[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i]*x7[sb_i];
+                x16[sb_i] = x1[sb_i] + x15[sb_i];
+                x17[sb_i] = -x16[sb_i];
+                x18[sb_i] = sb_a_eta[sb_i]*x8[sb_i];
+                x19[sb_i] = sb_a_psi[sb_i]*x18[sb_i]*x9[sb_i];
+                x20[sb_i] = -x14[sb_i]*x3[sb_i]*x4[sb_i] + x19[sb_i];
+                x21[sb_i] = x0[sb_i]*x2[sb_i] + x20[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x22[sb_i] = sb_norm2_fast(x17[sb_i], x21[sb_i]);
+                    sb_out0 |= sb_norm2_out(x17[sb_i], x21[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x17[sb_i], x21[sb_i])) x22[sb_i] = hypot(x17[sb_i], x21[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x23[sb_i] = 1.0/x22[sb_i];
+                x24[sb_i] = -x20[sb_i];
+                x25[sb_i] = x2[sb_i]*x3[sb_i];
+                x26[sb_i] = -sb_a_eta[sb_i]*x25[sb_i] + sb_a_eta[sb_i]*x5[sb_i];
+                x27[sb_i] = 1.0/x14[sb_i];
+                x28[sb_i] = -x26[sb_i]*x27[sb_i] + 3.0/2.0;
+                x29[sb_i] = x24[sb_i]*x28[sb_i];
+                x30[sb_i] = 2*x15[sb_i];
+                x31[sb_i] = -1.0/2.0*x1[sb_i] - 1.0/2.0*x28[sb_i]*x30[sb_i];
+                x32[sb_i] = x17[sb_i]*x29[sb_i] + x21[sb_i]*x31[sb_i];
+                x33[sb_i] = sb_a_psidot[sb_i]*x23[sb_i]*x32[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x33[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x33[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x33[sb_i], sb_a_m[sb_i] - 1)) sb_f0[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x33[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x34[sb_i] = sb_f0[sb_i]*(1 - sb_a_mu_ratio[sb_i]);
+                x35[sb_i] = sb_a_mu_ratio[sb_i] + x34[sb_i];
+                x36[sb_i] = (x17[sb_i]*x17[sb_i]) + (x21[sb_i]*x21[sb_i]);
+                x37[sb_i] = (x32[sb_i]*x32[sb_i])/x36[sb_i];
+                x38[sb_i] = x35[sb_i]*x37[sb_i];
+                x39[sb_i] = sb_a_tau_f[sb_i]*x38[sb_i];
+                x40[sb_i] = -sb_a_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x3[sb_i]*x4[sb_i] - 2*x19[sb_i];
+                x41[sb_i] = (x16[sb_i]*x16[sb_i]) + (1.0/4.0)*(x40[sb_i]*x40[sb_i]);
+                x42[sb_i] = -2*x5[sb_i] + x7[sb_i];
+                x43[sb_i] = sb_a_eta[sb_i]*x27[sb_i];
+                x44[sb_i] = x42[sb_i]*x43[sb_i] + 3;
+                x45[sb_i] = (x44[sb_i]*x44[sb_i]);
+                x46[sb_i] = 4*x45[sb_i];
+                x47[sb_i] = x0[sb_i] + x15[sb_i]*(-x42[sb_i]*x43[sb_i] - 3);
+                x48[sb_i] = x16[sb_i]*x24[sb_i];
+                x49[sb_i] = sb_a_psi[sb_i]*x5[sb_i];
+                x50[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x51[sb_i] = x43[sb_i]*(sb_a_psi[sb_i]*(x42[sb_i]*x42[sb_i])*x5[sb_i]*x50[sb_i]/(x11[sb_i]*x12[sb_i]) - 4*x3[sb_i] - x49[sb_i]);
+                x52[sb_i] = 2*sb_a_tau_f[sb_i];
+                x53[sb_i] = (1.0/(x22[sb_i]*x22[sb_i]*x22[sb_i]));
+                x54[sb_i] = (sb_a_tau_c[sb_i]*sb_a_tau_c[sb_i]);
+                x55[sb_i] = (1.0/2.0)*sb_a_m[sb_i] - 1.0/2.0;
+                x56[sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x54[sb_i];
+                x57[sb_i] = x37[sb_i]*x56[sb_i];
+                x58[sb_i] = x34[sb_i]*x52[sb_i]*x55[sb_i]/(x57[sb_i] + 1);
+                x59[sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x58[sb_i];
+                x60[sb_i] = (x32[sb_i]*x32[sb_i]*x32[sb_i])*x53[sb_i]*x54[sb_i]*x59[sb_i] + x33[sb_i]*x35[sb_i]*x52[sb_i];
+                x61[sb_i] = 1.0/x50[sb_i];
+                x62[sb_i] = 2*sb_a_psi[sb_i]*x27[sb_i]*x5[sb_i];
+                x63[sb_i] = (1.0/2.0)*x21[sb_i];
+                x64[sb_i] = x27[sb_i]*x49[sb_i];
+                x65[sb_i] = x15[sb_i]*x64[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x66[sb_i] = -(sb_a_psi[sb_i]*sb_a_psi[sb_i])*x18[sb_i]*x26[sb_i]/pow(x13[sb_i], 3.0/2.0) - x27[sb_i]*(-x25[sb_i] + x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x67[sb_i] = (x32[sb_i]*x32[sb_i]*x32[sb_i]*x32[sb_i])/(x36[sb_i]*x36[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x68[sb_i] = log1p(x57[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x69[sb_i] = sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*x37[sb_i];
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x39[sb_i];
+                d_psi[sb_0 + sb_i] = (1.0/16.0)*x60[sb_i]*(-x15[sb_i]*x16[sb_i]*x46[sb_i] + (x24[sb_i]*x24[sb_i])*x46[sb_i] - 2*x40[sb_i]*(x15[sb_i]*x51[sb_i] + x24[sb_i]*x45[sb_i]) + 4*(x47[sb_i]*x47[sb_i]) + 4*x48[sb_i]*x51[sb_i] - pow(x40[sb_i]*x47[sb_i] + 2*x44[sb_i]*x48[sb_i], 2)/x41[sb_i])/sqrt(x41[sb_i]);
+                d_eta[sb_0 + sb_i] = x60[sb_i]*(x23[sb_i]*(x17[sb_i]*x24[sb_i]*x66[sb_i] - x17[sb_i]*x28[sb_i]*x65[sb_i] + x29[sb_i]*(-x24[sb_i]*x64[sb_i] - x61[sb_i]) + x31[sb_i]*(-x2[sb_i]*x61[sb_i] + x65[sb_i]) + x63[sb_i]*(-x29[sb_i]*x62[sb_i] - x30[sb_i]*x66[sb_i] - x61[sb_i])) + x32[sb_i]*x53[sb_i]*(-1.0/2.0*x17[sb_i]*(-x24[sb_i]*x62[sb_i] - 2*x61[sb_i]) - x63[sb_i]*(-sb_a_psi[sb_i]*x61[sb_i] + x15[sb_i]*x62[sb_i])));
+                d_psidot[sb_0 + sb_i] = x39[sb_i] + x56[sb_i]*x58[sb_i]*x67[sb_i];
+                d_tau_f[sb_0 + sb_i] = sb_a_psidot[sb_i]*x38[sb_i];
+                d_tau_c[sb_0 + sb_i] = sb_a_tau_c[sb_i]*x59[sb_i]*x67[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d_mu_ratio[sb_0 + sb_i] = -x69[sb_i]*expm1(x55[sb_i]*x68[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d_m[sb_0 + sb_i] = (1.0/2.0)*x34[sb_i]*x68[sb_i]*x69[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x3[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x3[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = 3 - 4*(x1[sb_i]*x1[sb_i]);
+                x4[sb_i] = sb_a_eta[sb_i]*x3[sb_i];
+                x5[sb_i] = sb_a_psi[sb_i]*x1[sb_i];
+                x6[sb_i] = x2[sb_i]*x4[sb_i]*x5[sb_i];
+                x7[sb_i] = sb_a_psi[sb_i]*x4[sb_i];
+                x8[sb_i] = x7[sb_i] + 1;
+                x9[sb_i] = 1 - x7[sb_i];
+                x10[sb_i] = x8[sb_i]*x9[sb_i];
+                x11[sb_i] = sqrt(x10[sb_i]);
+                x12[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x13[sb_i] = 4*x12[sb_i] - 3;
+                x14[sb_i] = x11[sb_i]*x13[sb_i];
+                x15[sb_i] = x14[sb_i]*x3[sb_i] + x6[sb_i];
+                x16[sb_i] = sb_a_eta[sb_i]*x15[sb_i];
+                x17[sb_i] = 1 - x16[sb_i];
+                x18[sb_i] = sb_a_eta[sb_i]*x12[sb_i];
+                x19[sb_i] = sb_a_psi[sb_i]*x13[sb_i]*x18[sb_i];
+                x20[sb_i] = x1[sb_i]*x11[sb_i]*x2[sb_i];
+                x21[sb_i] = x19[sb_i] - x20[sb_i];
+                x22[sb_i] = -x21[sb_i];
+                x23[sb_i] = sb_a_eta[sb_i]*x22[sb_i];
+                x24[sb_i] = (1.0/2.0)*sb_a_psi[sb_i] - x23[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x36[sb_i] = sb_norm2_fast(x17[sb_i], x24[sb_i]);
+                    sb_out0 |= sb_norm2_out(x17[sb_i], x24[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x17[sb_i], x24[sb_i])) x36[sb_i] = hypot(x17[sb_i], x24[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x25[sb_i] = (x17[sb_i]*x17[sb_i]) + (x24[sb_i]*x24[sb_i]);
+                x26[sb_i] = 1.0/sb_a_eta[sb_i];
+                x27[sb_i] = x0[sb_i]*x1[sb_i];
+                x28[sb_i] = -sb_a_eta[sb_i]*x27[sb_i] + sb_a_eta[sb_i]*x3[sb_i];
+                x29[sb_i] = 1.0/x11[sb_i];
+                x30[sb_i] = -x28[sb_i]*x29[sb_i] + 3.0/2.0;
+                x31[sb_i] = sb_a_psi[sb_i]*x15[sb_i];
+                x32[sb_i] = x30[sb_i]*x31[sb_i];
+                x33[sb_i] = x0[sb_i]*x26[sb_i] + x21[sb_i] + 2*x22[sb_i]*x30[sb_i] - x32[sb_i];
+                x34[sb_i] = (x33[sb_i]*x33[sb_i])/x25[sb_i];
+                x35[sb_i] = (1.0/4.0)*x34[sb_i];
+                x37[sb_i] = 1.0/x36[sb_i];
+                x38[sb_i] = (1.0/2.0)*x37[sb_i];
+                x39[sb_i] = sb_a_psidot[sb_i]*x33[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_a_m[sb_i] - 1)) sb_f0[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x40[sb_i] = sb_f0[sb_i]*(1 - sb_a_mu_ratio[sb_i]);
+                x41[sb_i] = sb_a_mu_ratio[sb_i] + x40[sb_i];
+                x42[sb_i] = sb_a_tau_f[sb_i]*x41[sb_i];
+                x43[sb_i] = x35[sb_i]*x42[sb_i];
+                x44[sb_i] = 2*x3[sb_i];
+                x45[sb_i] = -x44[sb_i] + x5[sb_i];
+                x46[sb_i] = sb_a_eta[sb_i]*x29[sb_i]*x45[sb_i] + 3;
+                x47[sb_i] = (x46[sb_i]*x46[sb_i]);
+                x48[sb_i] = (1.0/8.0)*sb_a_psi[sb_i];
+                x49[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x50[sb_i] = x29[sb_i]*(sb_a_psi[sb_i]*x3[sb_i]*(x45[sb_i]*x45[sb_i])*x49[sb_i]/(x8[sb_i]*x9[sb_i]) - sb_a_psi[sb_i]*x3[sb_i] - 4*x1[sb_i]);
+                x51[sb_i] = (1.0/(x36[sb_i]*x36[sb_i]*x36[sb_i]));
+                x52[sb_i] = (sb_a_tau_c[sb_i]*sb_a_tau_c[sb_i]);
+                x53[sb_i] = sb_a_tau_f[sb_i]*x40[sb_i];
+                x54[sb_i] = (1.0/2.0)*sb_a_m[sb_i] - 1.0/2.0;
+                x55[sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x52[sb_i];
+                x56[sb_i] = x35[sb_i]*x55[sb_i];
+                x57[sb_i] = x54[sb_i]/(x56[sb_i] + 1);
+                x58[sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x57[sb_i];
+                x59[sb_i] = (1.0/4.0)*(x33[sb_i]*x33[sb_i]*x33[sb_i])*x51[sb_i]*x52[sb_i]*x53[sb_i]*x58[sb_i] + x37[sb_i]*x39[sb_i]*x42[sb_i];
+                x60[sb_i] = x29[sb_i]*x44[sb_i];
+                x61[sb_i] = (sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x62[sb_i] = -x29[sb_i]*(-x27[sb_i] + x3[sb_i]) - x18[sb_i]*x28[sb_i]*x61[sb_i]/pow(x10[sb_i], 3.0/2.0);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x63[sb_i] = sb_a_psi[sb_i]*x60[sb_i];
+                x64[sb_i] = (1.0/8.0)*x53[sb_i];
+                x65[sb_i] = (x33[sb_i]*x33[sb_i]*x33[sb_i]*x33[sb_i])*x64[sb_i]/(x25[sb_i]*x25[sb_i]);
+                x66[sb_i] = sb_a_psidot[sb_i]*x35[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x67[sb_i] = log1p(x56[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x43[sb_i];
+                d_psi[sb_0 + sb_i] = x37[sb_i]*x59[sb_i]*(-sb_a_eta[sb_i]*x35[sb_i] - 1.0/2.0*x15[sb_i]*x46[sb_i] + (1.0/4.0)*x15[sb_i]*x47[sb_i] + x16[sb_i]*x48[sb_i]*x50[sb_i] + x22[sb_i]*x47[sb_i]*x48[sb_i] - 1.0/4.0*x23[sb_i]*x50[sb_i] + (1.0/4.0)*x26[sb_i]);
+                d_eta[sb_0 + sb_i] = x59[sb_i]*((1.0/2.0)*x33[sb_i]*x51[sb_i]*(-1.0/2.0*x17[sb_i]*(-x14[sb_i]*x44[sb_i] - x23[sb_i]*x63[sb_i] - 2*x6[sb_i]) - 1.0/2.0*x24[sb_i]*(x16[sb_i]*x63[sb_i] + 2*x19[sb_i] - 2*x20[sb_i])) + x38[sb_i]*(sb_a_psi[sb_i]*x15[sb_i]*x29[sb_i]*x3[sb_i] - x0[sb_i]/x49[sb_i] - x22[sb_i]*x29[sb_i]*x3[sb_i]*x30[sb_i]*x61[sb_i] + 2*x22[sb_i]*x62[sb_i] - x31[sb_i]*x62[sb_i] - x32[sb_i]*x60[sb_i]));
+                d_psidot[sb_0 + sb_i] = x43[sb_i] + x55[sb_i]*x57[sb_i]*x65[sb_i];
+                d_tau_f[sb_0 + sb_i] = x41[sb_i]*x66[sb_i];
+                d_tau_c[sb_0 + sb_i] = sb_a_tau_c[sb_i]*x58[sb_i]*x65[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d_mu_ratio[sb_0 + sb_i] = -sb_a_tau_f[sb_i]*x66[sb_i]*expm1(x54[sb_i]*x67[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                d_m[sb_0 + sb_i] = sb_a_psidot[sb_i]*x34[sb_i]*x64[sb_i]*x67[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_g_tau_c[SB_CHUNK];
+                double sb_g_mu_ratio[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_o_Mbar[SB_CHUNK], sb_o_d_psi[SB_CHUNK], sb_o_d_eta[SB_CHUNK], sb_o_d_psidot[SB_CHUNK], sb_o_d_tau_f[SB_CHUNK], sb_o_d_tau_c[SB_CHUNK], sb_o_d_mu_ratio[SB_CHUNK], sb_o_d_m[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                    sb_g_tau_c[sb_i] = sb_a_tau_c[sb_ix[sb_i]];
+                    sb_g_mu_ratio[sb_i] = sb_a_mu_ratio[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                        x6[sb_i] = sb_g_eta[sb_i]*x5[sb_i];
+                        x7[sb_i] = sb_g_psi[sb_i]*x3[sb_i];
+                        x8[sb_i] = (x5[sb_i]*x5[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sb_g_psi[sb_i]*x6[sb_i];
+                        x11[sb_i] = x10[sb_i] + 1;
+                        x12[sb_i] = 1 - x10[sb_i];
+                        x13[sb_i] = x11[sb_i]*x12[sb_i];
+                        x14[sb_i] = sqrt(x13[sb_i]);
+                        x15[sb_i] = x14[sb_i]*x5[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i]*x7[sb_i];
+                        x16[sb_i] = x1[sb_i] + x15[sb_i];
+                        x17[sb_i] = -x16[sb_i];
+                        x18[sb_i] = sb_g_eta[sb_i]*x8[sb_i];
+                        x19[sb_i] = sb_g_psi[sb_i]*x18[sb_i]*x9[sb_i];
+                        x20[sb_i] = -x14[sb_i]*x3[sb_i]*x4[sb_i] + x19[sb_i];
+                        x21[sb_i] = x0[sb_i]*x2[sb_i] + x20[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x22[sb_i] = sb_norm2_fast(x17[sb_i], x21[sb_i]);
+                            sb_out0 |= sb_norm2_out(x17[sb_i], x21[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x17[sb_i], x21[sb_i])) x22[sb_i] = hypot(x17[sb_i], x21[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x23[sb_i] = 1.0/x22[sb_i];
+                        x24[sb_i] = -x20[sb_i];
+                        x25[sb_i] = x2[sb_i]*x3[sb_i];
+                        x26[sb_i] = -sb_g_eta[sb_i]*x25[sb_i] + sb_g_eta[sb_i]*x5[sb_i];
+                        x27[sb_i] = 1.0/x14[sb_i];
+                        x28[sb_i] = -x26[sb_i]*x27[sb_i] + 3.0/2.0;
+                        x29[sb_i] = x24[sb_i]*x28[sb_i];
+                        x30[sb_i] = 2*x15[sb_i];
+                        x31[sb_i] = -1.0/2.0*x1[sb_i] - 1.0/2.0*x28[sb_i]*x30[sb_i];
+                        x32[sb_i] = x17[sb_i]*x29[sb_i] + x21[sb_i]*x31[sb_i];
+                        x33[sb_i] = sb_g_psidot[sb_i]*x23[sb_i]*x32[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x33[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x33[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x33[sb_i], sb_g_m[sb_i] - 1)) sb_f0[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x33[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x34[sb_i] = sb_f0[sb_i]*(1 - sb_g_mu_ratio[sb_i]);
+                        x35[sb_i] = sb_g_mu_ratio[sb_i] + x34[sb_i];
+                        x36[sb_i] = (x17[sb_i]*x17[sb_i]) + (x21[sb_i]*x21[sb_i]);
+                        x37[sb_i] = (x32[sb_i]*x32[sb_i])/x36[sb_i];
+                        x38[sb_i] = x35[sb_i]*x37[sb_i];
+                        x39[sb_i] = sb_g_tau_f[sb_i]*x38[sb_i];
+                        x40[sb_i] = -sb_g_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x3[sb_i]*x4[sb_i] - 2*x19[sb_i];
+                        x41[sb_i] = (x16[sb_i]*x16[sb_i]) + (1.0/4.0)*(x40[sb_i]*x40[sb_i]);
+                        x42[sb_i] = -2*x5[sb_i] + x7[sb_i];
+                        x43[sb_i] = sb_g_eta[sb_i]*x27[sb_i];
+                        x44[sb_i] = x42[sb_i]*x43[sb_i] + 3;
+                        x45[sb_i] = (x44[sb_i]*x44[sb_i]);
+                        x46[sb_i] = 4*x45[sb_i];
+                        x47[sb_i] = x0[sb_i] + x15[sb_i]*(-x42[sb_i]*x43[sb_i] - 3);
+                        x48[sb_i] = x16[sb_i]*x24[sb_i];
+                        x49[sb_i] = sb_g_psi[sb_i]*x5[sb_i];
+                        x50[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x51[sb_i] = x43[sb_i]*(sb_g_psi[sb_i]*(x42[sb_i]*x42[sb_i])*x5[sb_i]*x50[sb_i]/(x11[sb_i]*x12[sb_i]) - 4*x3[sb_i] - x49[sb_i]);
+                        x52[sb_i] = 2*sb_g_tau_f[sb_i];
+                        x53[sb_i] = (1.0/(x22[sb_i]*x22[sb_i]*x22[sb_i]));
+                        x54[sb_i] = (sb_g_tau_c[sb_i]*sb_g_tau_c[sb_i]);
+                        x55[sb_i] = (1.0/2.0)*sb_g_m[sb_i] - 1.0/2.0;
+                        x56[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x54[sb_i];
+                        x57[sb_i] = x37[sb_i]*x56[sb_i];
+                        x58[sb_i] = x34[sb_i]*x52[sb_i]*x55[sb_i]/(x57[sb_i] + 1);
+                        x59[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x58[sb_i];
+                        x60[sb_i] = (x32[sb_i]*x32[sb_i]*x32[sb_i])*x53[sb_i]*x54[sb_i]*x59[sb_i] + x33[sb_i]*x35[sb_i]*x52[sb_i];
+                        x61[sb_i] = 1.0/x50[sb_i];
+                        x62[sb_i] = 2*sb_g_psi[sb_i]*x27[sb_i]*x5[sb_i];
+                        x63[sb_i] = (1.0/2.0)*x21[sb_i];
+                        x64[sb_i] = x27[sb_i]*x49[sb_i];
+                        x65[sb_i] = x15[sb_i]*x64[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x66[sb_i] = -(sb_g_psi[sb_i]*sb_g_psi[sb_i])*x18[sb_i]*x26[sb_i]/pow(x13[sb_i], 3.0/2.0) - x27[sb_i]*(-x25[sb_i] + x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x67[sb_i] = (x32[sb_i]*x32[sb_i]*x32[sb_i]*x32[sb_i])/(x36[sb_i]*x36[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x68[sb_i] = log1p(x57[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x69[sb_i] = sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*x37[sb_i];
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x39[sb_i];
+                        sb_o_d_psi[sb_i] = (1.0/16.0)*x60[sb_i]*(-x15[sb_i]*x16[sb_i]*x46[sb_i] + (x24[sb_i]*x24[sb_i])*x46[sb_i] - 2*x40[sb_i]*(x15[sb_i]*x51[sb_i] + x24[sb_i]*x45[sb_i]) + 4*(x47[sb_i]*x47[sb_i]) + 4*x48[sb_i]*x51[sb_i] - pow(x40[sb_i]*x47[sb_i] + 2*x44[sb_i]*x48[sb_i], 2)/x41[sb_i])/sqrt(x41[sb_i]);
+                        sb_o_d_eta[sb_i] = x60[sb_i]*(x23[sb_i]*(x17[sb_i]*x24[sb_i]*x66[sb_i] - x17[sb_i]*x28[sb_i]*x65[sb_i] + x29[sb_i]*(-x24[sb_i]*x64[sb_i] - x61[sb_i]) + x31[sb_i]*(-x2[sb_i]*x61[sb_i] + x65[sb_i]) + x63[sb_i]*(-x29[sb_i]*x62[sb_i] - x30[sb_i]*x66[sb_i] - x61[sb_i])) + x32[sb_i]*x53[sb_i]*(-1.0/2.0*x17[sb_i]*(-x24[sb_i]*x62[sb_i] - 2*x61[sb_i]) - x63[sb_i]*(-sb_g_psi[sb_i]*x61[sb_i] + x15[sb_i]*x62[sb_i])));
+                        sb_o_d_psidot[sb_i] = x39[sb_i] + x56[sb_i]*x58[sb_i]*x67[sb_i];
+                        sb_o_d_tau_f[sb_i] = sb_g_psidot[sb_i]*x38[sb_i];
+                        sb_o_d_tau_c[sb_i] = sb_g_tau_c[sb_i]*x59[sb_i]*x67[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_d_mu_ratio[sb_i] = -x69[sb_i]*expm1(x55[sb_i]*x68[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_d_m[sb_i] = (1.0/2.0)*x34[sb_i]*x68[sb_i]*x69[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x3[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x3[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = 3 - 4*(x1[sb_i]*x1[sb_i]);
+                        x4[sb_i] = sb_g_eta[sb_i]*x3[sb_i];
+                        x5[sb_i] = sb_g_psi[sb_i]*x1[sb_i];
+                        x6[sb_i] = x2[sb_i]*x4[sb_i]*x5[sb_i];
+                        x7[sb_i] = sb_g_psi[sb_i]*x4[sb_i];
+                        x8[sb_i] = x7[sb_i] + 1;
+                        x9[sb_i] = 1 - x7[sb_i];
+                        x10[sb_i] = x8[sb_i]*x9[sb_i];
+                        x11[sb_i] = sqrt(x10[sb_i]);
+                        x12[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x13[sb_i] = 4*x12[sb_i] - 3;
+                        x14[sb_i] = x11[sb_i]*x13[sb_i];
+                        x15[sb_i] = x14[sb_i]*x3[sb_i] + x6[sb_i];
+                        x16[sb_i] = sb_g_eta[sb_i]*x15[sb_i];
+                        x17[sb_i] = 1 - x16[sb_i];
+                        x18[sb_i] = sb_g_eta[sb_i]*x12[sb_i];
+                        x19[sb_i] = sb_g_psi[sb_i]*x13[sb_i]*x18[sb_i];
+                        x20[sb_i] = x1[sb_i]*x11[sb_i]*x2[sb_i];
+                        x21[sb_i] = x19[sb_i] - x20[sb_i];
+                        x22[sb_i] = -x21[sb_i];
+                        x23[sb_i] = sb_g_eta[sb_i]*x22[sb_i];
+                        x24[sb_i] = (1.0/2.0)*sb_g_psi[sb_i] - x23[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x36[sb_i] = sb_norm2_fast(x17[sb_i], x24[sb_i]);
+                            sb_out0 |= sb_norm2_out(x17[sb_i], x24[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x17[sb_i], x24[sb_i])) x36[sb_i] = hypot(x17[sb_i], x24[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x25[sb_i] = (x17[sb_i]*x17[sb_i]) + (x24[sb_i]*x24[sb_i]);
+                        x26[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x27[sb_i] = x0[sb_i]*x1[sb_i];
+                        x28[sb_i] = -sb_g_eta[sb_i]*x27[sb_i] + sb_g_eta[sb_i]*x3[sb_i];
+                        x29[sb_i] = 1.0/x11[sb_i];
+                        x30[sb_i] = -x28[sb_i]*x29[sb_i] + 3.0/2.0;
+                        x31[sb_i] = sb_g_psi[sb_i]*x15[sb_i];
+                        x32[sb_i] = x30[sb_i]*x31[sb_i];
+                        x33[sb_i] = x0[sb_i]*x26[sb_i] + x21[sb_i] + 2*x22[sb_i]*x30[sb_i] - x32[sb_i];
+                        x34[sb_i] = (x33[sb_i]*x33[sb_i])/x25[sb_i];
+                        x35[sb_i] = (1.0/4.0)*x34[sb_i];
+                        x37[sb_i] = 1.0/x36[sb_i];
+                        x38[sb_i] = (1.0/2.0)*x37[sb_i];
+                        x39[sb_i] = sb_g_psidot[sb_i]*x33[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_g_m[sb_i] - 1)) sb_f0[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x38[sb_i]*x39[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x40[sb_i] = sb_f0[sb_i]*(1 - sb_g_mu_ratio[sb_i]);
+                        x41[sb_i] = sb_g_mu_ratio[sb_i] + x40[sb_i];
+                        x42[sb_i] = sb_g_tau_f[sb_i]*x41[sb_i];
+                        x43[sb_i] = x35[sb_i]*x42[sb_i];
+                        x44[sb_i] = 2*x3[sb_i];
+                        x45[sb_i] = -x44[sb_i] + x5[sb_i];
+                        x46[sb_i] = sb_g_eta[sb_i]*x29[sb_i]*x45[sb_i] + 3;
+                        x47[sb_i] = (x46[sb_i]*x46[sb_i]);
+                        x48[sb_i] = (1.0/8.0)*sb_g_psi[sb_i];
+                        x49[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x50[sb_i] = x29[sb_i]*(sb_g_psi[sb_i]*x3[sb_i]*(x45[sb_i]*x45[sb_i])*x49[sb_i]/(x8[sb_i]*x9[sb_i]) - sb_g_psi[sb_i]*x3[sb_i] - 4*x1[sb_i]);
+                        x51[sb_i] = (1.0/(x36[sb_i]*x36[sb_i]*x36[sb_i]));
+                        x52[sb_i] = (sb_g_tau_c[sb_i]*sb_g_tau_c[sb_i]);
+                        x53[sb_i] = sb_g_tau_f[sb_i]*x40[sb_i];
+                        x54[sb_i] = (1.0/2.0)*sb_g_m[sb_i] - 1.0/2.0;
+                        x55[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x52[sb_i];
+                        x56[sb_i] = x35[sb_i]*x55[sb_i];
+                        x57[sb_i] = x54[sb_i]/(x56[sb_i] + 1);
+                        x58[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x57[sb_i];
+                        x59[sb_i] = (1.0/4.0)*(x33[sb_i]*x33[sb_i]*x33[sb_i])*x51[sb_i]*x52[sb_i]*x53[sb_i]*x58[sb_i] + x37[sb_i]*x39[sb_i]*x42[sb_i];
+                        x60[sb_i] = x29[sb_i]*x44[sb_i];
+                        x61[sb_i] = (sb_g_psi[sb_i]*sb_g_psi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x62[sb_i] = -x29[sb_i]*(-x27[sb_i] + x3[sb_i]) - x18[sb_i]*x28[sb_i]*x61[sb_i]/pow(x10[sb_i], 3.0/2.0);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x63[sb_i] = sb_g_psi[sb_i]*x60[sb_i];
+                        x64[sb_i] = (1.0/8.0)*x53[sb_i];
+                        x65[sb_i] = (x33[sb_i]*x33[sb_i]*x33[sb_i]*x33[sb_i])*x64[sb_i]/(x25[sb_i]*x25[sb_i]);
+                        x66[sb_i] = sb_g_psidot[sb_i]*x35[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x67[sb_i] = log1p(x56[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x43[sb_i];
+                        sb_o_d_psi[sb_i] = x37[sb_i]*x59[sb_i]*(-sb_g_eta[sb_i]*x35[sb_i] - 1.0/2.0*x15[sb_i]*x46[sb_i] + (1.0/4.0)*x15[sb_i]*x47[sb_i] + x16[sb_i]*x48[sb_i]*x50[sb_i] + x22[sb_i]*x47[sb_i]*x48[sb_i] - 1.0/4.0*x23[sb_i]*x50[sb_i] + (1.0/4.0)*x26[sb_i]);
+                        sb_o_d_eta[sb_i] = x59[sb_i]*((1.0/2.0)*x33[sb_i]*x51[sb_i]*(-1.0/2.0*x17[sb_i]*(-x14[sb_i]*x44[sb_i] - x23[sb_i]*x63[sb_i] - 2*x6[sb_i]) - 1.0/2.0*x24[sb_i]*(x16[sb_i]*x63[sb_i] + 2*x19[sb_i] - 2*x20[sb_i])) + x38[sb_i]*(sb_g_psi[sb_i]*x15[sb_i]*x29[sb_i]*x3[sb_i] - x0[sb_i]/x49[sb_i] - x22[sb_i]*x29[sb_i]*x3[sb_i]*x30[sb_i]*x61[sb_i] + 2*x22[sb_i]*x62[sb_i] - x31[sb_i]*x62[sb_i] - x32[sb_i]*x60[sb_i]));
+                        sb_o_d_psidot[sb_i] = x43[sb_i] + x55[sb_i]*x57[sb_i]*x65[sb_i];
+                        sb_o_d_tau_f[sb_i] = x41[sb_i]*x66[sb_i];
+                        sb_o_d_tau_c[sb_i] = sb_g_tau_c[sb_i]*x58[sb_i]*x65[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_d_mu_ratio[sb_i] = -sb_g_tau_f[sb_i]*x66[sb_i]*expm1(x54[sb_i]*x67[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_d_m[sb_i] = sb_g_psidot[sb_i]*x34[sb_i]*x64[sb_i]*x67[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    d_psi[sb_0 + sb_ix[sb_i]] = sb_o_d_psi[sb_i];
+                    d_eta[sb_0 + sb_ix[sb_i]] = sb_o_d_eta[sb_i];
+                    d_psidot[sb_0 + sb_ix[sb_i]] = sb_o_d_psidot[sb_i];
+                    d_tau_f[sb_0 + sb_ix[sb_i]] = sb_o_d_tau_f[sb_i];
+                    d_tau_c[sb_0 + sb_ix[sb_i]] = sb_o_d_tau_c[sb_i];
+                    d_mu_ratio[sb_0 + sb_ix[sb_i]] = sb_o_d_mu_ratio[sb_i];
+                    d_m[sb_0 + sb_ix[sb_i]] = sb_o_d_m[sb_i];
                 }
             }
         }
@@ -2898,6 +4630,51 @@ void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long p
     }
 }
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 1. */
+void sb_grad_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
+    *Mbar = psidot*tau_B;
+    *d_psi = 0;
+    *d_psidot = tau_B;
+    *d_tau_B = psidot;
+    return;
+}
+
+void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
+            d_psi[sb_0 + sb_i] = 0;
+            d_psidot[sb_0 + sb_i] = sb_a_tau_B[sb_i];
+            d_tau_B[sb_0 + sb_i] = sb_a_psidot[sb_i];
+        }
+    }
+}
+
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
 double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
     const double x0 = (1.0/2.0)*psi;
@@ -2976,6 +4753,127 @@ void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long ps
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
             Mbar_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)), 2);
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 58. */
+void sb_grad_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = sb_sin(x0);
+    const double x3 = x0*x2;
+    const double x4 = eta*x1 - eta*x3;
+    const double x5 = eta*psi*x1;
+    const double x6 = x5 + 1;
+    const double x7 = 1 - x5;
+    const double x8 = x6*x7;
+    const double x9 = pow(x8, -1.0/2.0);
+    const double x10 = x4*x9 - 1.0/2.0;
+    const double x11 = (x10*x10);
+    const double x12 = tau_B*x11;
+    const double x13 = K_s*x12;
+    const double x14 = K_s*psidot;
+    const double x15 = 2*tau_B*x10*x14;
+    *Mbar = psidot*x13;
+    *d_psi = eta*x15*x9*((1.0/4.0)*(eta*eta)*psi*x1*pow(psi*x2 - 2*x1, 2)/(x6*x7) - 1.0/4.0*psi*x1 - x2);
+    *d_eta = x15*(eta*(psi*psi)*(x1*x1)*x4/pow(x8, 3.0/2.0) + x9*(x1 - x3));
+    *d_psidot = x13;
+    *d_K_s = psidot*x12;
+    *d_tau_B = x11*x14;
+    return;
+}
+
+void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                x2[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x2[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = x0[sb_i]*x2[sb_i];
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i] - sb_a_eta[sb_i]*x3[sb_i];
+            x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            x6[sb_i] = x5[sb_i] + 1;
+            x7[sb_i] = 1 - x5[sb_i];
+            x8[sb_i] = x6[sb_i]*x7[sb_i];
+            x9[sb_i] = pow(x8[sb_i], -1.0/2.0);
+            x10[sb_i] = x4[sb_i]*x9[sb_i] - 1.0/2.0;
+            x11[sb_i] = (x10[sb_i]*x10[sb_i]);
+            x12[sb_i] = sb_a_tau_B[sb_i]*x11[sb_i];
+            x13[sb_i] = sb_a_K_s[sb_i]*x12[sb_i];
+            x14[sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i];
+            x15[sb_i] = 2*sb_a_tau_B[sb_i]*x10[sb_i]*x14[sb_i];
+            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x13[sb_i];
+            d_psi[sb_0 + sb_i] = sb_a_eta[sb_i]*x15[sb_i]*x9[sb_i]*((1.0/4.0)*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*x1[sb_i]*pow(sb_a_psi[sb_i]*x2[sb_i] - 2*x1[sb_i], 2)/(x6[sb_i]*x7[sb_i]) - 1.0/4.0*sb_a_psi[sb_i]*x1[sb_i] - x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_eta[sb_0 + sb_i] = x15[sb_i]*(sb_a_eta[sb_i]*(sb_a_psi[sb_i]*sb_a_psi[sb_i])*(x1[sb_i]*x1[sb_i])*x4[sb_i]/pow(x8[sb_i], 3.0/2.0) + x9[sb_i]*(x1[sb_i] - x3[sb_i]));
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_psidot[sb_0 + sb_i] = x13[sb_i];
+            d_K_s[sb_0 + sb_i] = sb_a_psidot[sb_i]*x12[sb_i];
+            d_tau_B[sb_0 + sb_i] = x11[sb_i]*x14[sb_i];
         }
     }
 }
@@ -4413,6 +6311,106 @@ void sb_group_K_s_array(long sb_count, const double *d, long d_stride, const dou
     }
 }
 
+/* K_s and its derivative in each parameter. Ops after CSE: 33. */
+void sb_grad_group_K_s(double d, double L, double D, double H, double C_B, double n, double *K_s, double *d_d, double *d_L, double *d_D, double *d_H, double *d_C_B, double *d_n) {
+    const double x0 = (1.0/(H*H*H));
+    const double x1 = L/D;
+    const double x2 = pow(x1, n);
+    const double x3 = C_B*x0*x2;
+    const double x4 = (D*D);
+    const double x5 = 12*x4;
+    const double x6 = x3*x5;
+    const double x7 = d*x6;
+    const double x8 = d*x2;
+    *K_s = x7;
+    *d_d = x6;
+    *d_L = n*x7/L;
+    *d_D = 24*C_B*D*d*x0*x2 - 12*D*d*n*x3;
+    *d_H = -36*C_B*x4*x8/(H*H*H*H);
+    *d_C_B = x0*x5*x8;
+    *d_n = x7*log(x1);
+    return;
+}
+
+void sb_grad_group_K_s_array(long sb_count, const double *d, long d_stride, const double *L, long L_stride, const double *D, long D_stride, const double *H, long H_stride, const double *C_B, long C_B_stride, const double *n, long n_stride, double *K_s, double *d_d, double *d_L, double *d_D, double *d_H, double *d_C_B, double *d_n) {
+    double sb_a_d[SB_CHUNK];
+    double sb_a_L[SB_CHUNK];
+    double sb_a_D[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_C_B[SB_CHUNK];
+    double sb_a_n[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (L_stride == 1) {
+            memcpy(sb_a_L, L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L[sb_i] = L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L[sb_i] = L[(sb_0 + sb_i)*L_stride];
+        }
+        if (D_stride == 1) {
+            memcpy(sb_a_D, D + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (D_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_D[sb_i] = D[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_D[sb_i] = D[(sb_0 + sb_i)*D_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (C_B_stride == 1) {
+            memcpy(sb_a_C_B, C_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (C_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_C_B[sb_i] = C_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_C_B[sb_i] = C_B[(sb_0 + sb_i)*C_B_stride];
+        }
+        if (n_stride == 1) {
+            memcpy(sb_a_n, n + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (n_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_n[sb_i] = n[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_n[sb_i] = n[(sb_0 + sb_i)*n_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+            x1[sb_i] = sb_a_L[sb_i]/sb_a_D[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = pow(x1[sb_i], sb_a_n[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = sb_a_C_B[sb_i]*x0[sb_i]*x2[sb_i];
+            x4[sb_i] = (sb_a_D[sb_i]*sb_a_D[sb_i]);
+            x5[sb_i] = 12*x4[sb_i];
+            x6[sb_i] = x3[sb_i]*x5[sb_i];
+            x7[sb_i] = sb_a_d[sb_i]*x6[sb_i];
+            x8[sb_i] = sb_a_d[sb_i]*x2[sb_i];
+            K_s[sb_0 + sb_i] = x7[sb_i];
+            d_d[sb_0 + sb_i] = x6[sb_i];
+            d_L[sb_0 + sb_i] = sb_a_n[sb_i]*x7[sb_i]/sb_a_L[sb_i];
+            d_D[sb_0 + sb_i] = 24*sb_a_C_B[sb_i]*sb_a_D[sb_i]*sb_a_d[sb_i]*x0[sb_i]*x2[sb_i] - 12*sb_a_D[sb_i]*sb_a_d[sb_i]*sb_a_n[sb_i]*x3[sb_i];
+            d_H[sb_0 + sb_i] = -36*sb_a_C_B[sb_i]*x4[sb_i]*x8[sb_i]/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
+            d_C_B[sb_0 + sb_i] = x0[sb_i]*x5[sb_i]*x8[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_n[sb_0 + sb_i] = x7[sb_i]*log(x1[sb_i]);
+        }
+    }
+}
+
 /* fluid time scale (fluid prefactor per unit curvature rate) [s]. Ops after CSE: 10. */
 double sb_group_tau_f(double eta, double d, double H, double E_B, double mu0, double alpha_L, double delta_L) {
     return 12*alpha_L*(d*d*d)*(eta*eta*eta)*mu0/(E_B*(H*H*H)*delta_L);
@@ -4483,6 +6481,118 @@ void sb_group_tau_f_array(long sb_count, const double *eta, long eta_stride, con
     }
 }
 
+/* tau_f and its derivative in each parameter. Ops after CSE: 45. */
+void sb_grad_group_tau_f(double eta, double d, double H, double E_B, double mu0, double alpha_L, double delta_L, double *tau_f, double *d_eta, double *d_d, double *d_H, double *d_E_B, double *d_mu0, double *d_alpha_L, double *d_delta_L) {
+    const double x0 = 1.0/E_B;
+    const double x1 = (1.0/(H*H*H));
+    const double x2 = (d*d*d);
+    const double x3 = 1.0/delta_L;
+    const double x4 = alpha_L*x0*x1*x2*x3;
+    const double x5 = (eta*eta*eta);
+    const double x6 = 12*x5;
+    const double x7 = x4*x6;
+    const double x8 = 36*mu0;
+    const double x9 = mu0*x0*x1*x3;
+    const double x10 = alpha_L*x5;
+    const double x11 = x2*x6;
+    const double x12 = alpha_L*mu0*x1*x11;
+    *tau_f = mu0*x7;
+    *d_eta = (eta*eta)*x4*x8;
+    *d_d = 36*(d*d)*x10*x9;
+    *d_H = -x0*x10*x2*x3*x8/(H*H*H*H);
+    *d_E_B = -x12*x3/(E_B*E_B);
+    *d_mu0 = x7;
+    *d_alpha_L = x11*x9;
+    *d_delta_L = -x0*x12/(delta_L*delta_L);
+    return;
+}
+
+void sb_grad_group_tau_f_array(long sb_count, const double *eta, long eta_stride, const double *d, long d_stride, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *mu0, long mu0_stride, const double *alpha_L, long alpha_L_stride, const double *delta_L, long delta_L_stride, double *tau_f, double *d_eta, double *d_d, double *d_H, double *d_E_B, double *d_mu0, double *d_alpha_L, double *d_delta_L) {
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = 1.0/sb_a_E_B[sb_i];
+            x1[sb_i] = (1.0/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+            x2[sb_i] = (sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i]);
+            x3[sb_i] = 1.0/sb_a_delta_L[sb_i];
+            x4[sb_i] = sb_a_alpha_L[sb_i]*x0[sb_i]*x1[sb_i]*x2[sb_i]*x3[sb_i];
+            x5[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+            x6[sb_i] = 12*x5[sb_i];
+            x7[sb_i] = x4[sb_i]*x6[sb_i];
+            x8[sb_i] = 36*sb_a_mu0[sb_i];
+            x9[sb_i] = sb_a_mu0[sb_i]*x0[sb_i]*x1[sb_i]*x3[sb_i];
+            x10[sb_i] = sb_a_alpha_L[sb_i]*x5[sb_i];
+            x11[sb_i] = x2[sb_i]*x6[sb_i];
+            x12[sb_i] = sb_a_alpha_L[sb_i]*sb_a_mu0[sb_i]*x1[sb_i]*x11[sb_i];
+            tau_f[sb_0 + sb_i] = sb_a_mu0[sb_i]*x7[sb_i];
+            d_eta[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*x4[sb_i]*x8[sb_i];
+            d_d[sb_0 + sb_i] = 36*(sb_a_d[sb_i]*sb_a_d[sb_i])*x10[sb_i]*x9[sb_i];
+            d_H[sb_0 + sb_i] = -x0[sb_i]*x10[sb_i]*x2[sb_i]*x3[sb_i]*x8[sb_i]/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
+            d_E_B[sb_0 + sb_i] = -x12[sb_i]*x3[sb_i]/(sb_a_E_B[sb_i]*sb_a_E_B[sb_i]);
+            d_mu0[sb_0 + sb_i] = x7[sb_i];
+            d_alpha_L[sb_0 + sb_i] = x11[sb_i]*x9[sb_i];
+            d_delta_L[sb_0 + sb_i] = -x0[sb_i]*x12[sb_i]/(sb_a_delta_L[sb_i]*sb_a_delta_L[sb_i]);
+        }
+    }
+}
+
 /* Carreau time scale: Λ ṙ/h = τ_c ψ̇ r̄' [s]. Ops after CSE: 2. */
 double sb_group_tau_c(double eta, double Lambda, double delta_L) {
     return Lambda*eta/delta_L;
@@ -4521,6 +6631,56 @@ void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, con
     }
 }
 
+/* tau_c and its derivative in each parameter. Ops after CSE: 8. */
+void sb_grad_group_tau_c(double eta, double Lambda, double delta_L, double *tau_c, double *d_eta, double *d_Lambda, double *d_delta_L) {
+    const double x0 = 1.0/delta_L;
+    const double x1 = Lambda*x0;
+    *tau_c = eta*x1;
+    *d_eta = x1;
+    *d_Lambda = eta*x0;
+    *d_delta_L = -Lambda*eta/(delta_L*delta_L);
+    return;
+}
+
+void sb_grad_group_tau_c_array(long sb_count, const double *eta, long eta_stride, const double *Lambda, long Lambda_stride, const double *delta_L, long delta_L_stride, double *tau_c, double *d_eta, double *d_Lambda, double *d_delta_L) {
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_Lambda[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (Lambda_stride == 1) {
+            memcpy(sb_a_Lambda, Lambda + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Lambda_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+            x1[sb_i] = sb_a_Lambda[sb_i]*x0[sb_i];
+            tau_c[sb_0 + sb_i] = sb_a_eta[sb_i]*x1[sb_i];
+            d_eta[sb_0 + sb_i] = x1[sb_i];
+            d_Lambda[sb_0 + sb_i] = sb_a_eta[sb_i]*x0[sb_i];
+            d_delta_L[sb_0 + sb_i] = -sb_a_Lambda[sb_i]*sb_a_eta[sb_i]/(sb_a_delta_L[sb_i]*sb_a_delta_L[sb_i]);
+        }
+    }
+}
+
 /* viscosity ratio μ∞/μ0 [1]. Ops after CSE: 1. */
 double sb_group_mu_ratio(double mu0, double mu_inf) {
     return mu_inf/mu0;
@@ -4547,6 +6707,44 @@ void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, 
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             group_mu_ratio[sb_0 + sb_i] = sb_a_mu_inf[sb_i]/sb_a_mu0[sb_i];
+        }
+    }
+}
+
+/* mu_ratio and its derivative in each parameter. Ops after CSE: 5. */
+void sb_grad_group_mu_ratio(double mu0, double mu_inf, double *mu_ratio, double *d_mu0, double *d_mu_inf) {
+    const double x0 = 1.0/mu0;
+    *mu_ratio = mu_inf*x0;
+    *d_mu0 = -mu_inf/(mu0*mu0);
+    *d_mu_inf = x0;
+    return;
+}
+
+void sb_grad_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *mu_ratio, double *d_mu0, double *d_mu_inf) {
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = 1.0/sb_a_mu0[sb_i];
+            mu_ratio[sb_0 + sb_i] = sb_a_mu_inf[sb_i]*x0[sb_i];
+            d_mu0[sb_0 + sb_i] = -sb_a_mu_inf[sb_i]/(sb_a_mu0[sb_i]*sb_a_mu0[sb_i]);
+            d_mu_inf[sb_0 + sb_i] = x0[sb_i];
         }
     }
 }
@@ -4593,6 +6791,82 @@ void sb_omega_n_array(long sb_count, const double *H, long H_stride, const doubl
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             omega_n[sb_0 + sb_i] = (1.0/6.0)*sqrt(3)*pow(M_PI, 2)*sqrt(sb_a_E_B[sb_i])*sb_a_H[sb_i]/((sb_a_L_B[sb_i]*sb_a_L_B[sb_i])*sqrt(sb_a_rho_B[sb_i]));
+        }
+    }
+}
+
+/* Ω_n and its derivative in each parameter. Ops after CSE: 33. */
+void sb_grad_omega_n(double H, double E_B, double L_B, double rho_B, double *omega_n, double *d_H, double *d_E_B, double *d_L_B, double *d_rho_B) {
+    const double x0 = sqrt(E_B);
+    const double x1 = sqrt(3);
+    const double x2 = pow(M_PI, 2);
+    const double x3 = (1.0/(L_B*L_B));
+    const double x4 = pow(rho_B, -1.0/2.0);
+    const double x5 = x1*x2*x3*x4;
+    const double x6 = (1.0/6.0)*x0*x5;
+    const double x7 = (1.0/12.0)*H;
+    const double x8 = x0*x1*x2;
+    *omega_n = H*x6;
+    *d_H = x6;
+    *d_E_B = x5*x7/x0;
+    *d_L_B = -1.0/3.0*H*x4*x8/(L_B*L_B*L_B);
+    *d_rho_B = -x3*x7*x8/pow(rho_B, 3.0/2.0);
+    return;
+}
+
+void sb_grad_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n, double *d_H, double *d_E_B, double *d_L_B, double *d_rho_B) {
+    double sb_a_H[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_L_B[SB_CHUNK];
+    double sb_a_rho_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (L_B_stride == 1) {
+            memcpy(sb_a_L_B, L_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (L_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L_B[sb_i] = L_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_L_B[sb_i] = L_B[(sb_0 + sb_i)*L_B_stride];
+        }
+        if (rho_B_stride == 1) {
+            memcpy(sb_a_rho_B, rho_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (rho_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_rho_B[sb_i] = rho_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_rho_B[sb_i] = rho_B[(sb_0 + sb_i)*rho_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = sqrt(sb_a_E_B[sb_i]);
+            x1[sb_i] = sqrt(3);
+            x2[sb_i] = pow(M_PI, 2);
+            x3[sb_i] = (1.0/(sb_a_L_B[sb_i]*sb_a_L_B[sb_i]));
+            x4[sb_i] = pow(sb_a_rho_B[sb_i], -1.0/2.0);
+            x5[sb_i] = x1[sb_i]*x2[sb_i]*x3[sb_i]*x4[sb_i];
+            x6[sb_i] = (1.0/6.0)*x0[sb_i]*x5[sb_i];
+            x7[sb_i] = (1.0/12.0)*sb_a_H[sb_i];
+            x8[sb_i] = x0[sb_i]*x1[sb_i]*x2[sb_i];
+            omega_n[sb_0 + sb_i] = sb_a_H[sb_i]*x6[sb_i];
+            d_H[sb_0 + sb_i] = x6[sb_i];
+            d_E_B[sb_0 + sb_i] = x5[sb_i]*x7[sb_i]/x0[sb_i];
+            d_L_B[sb_0 + sb_i] = -1.0/3.0*sb_a_H[sb_i]*x4[sb_i]*x8[sb_i]/(sb_a_L_B[sb_i]*sb_a_L_B[sb_i]*sb_a_L_B[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_rho_B[sb_0 + sb_i] = -x3[sb_i]*x7[sb_i]*x8[sb_i]/pow(sb_a_rho_B[sb_i], 3.0/2.0);
         }
     }
 }

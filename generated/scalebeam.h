@@ -48,6 +48,10 @@ void sb_kinematics_array(long sb_count, const double *psi, long psi_stride, cons
 void sb_theta_with_slope(double psi, double eta, double *theta, double *dtheta_dpsi);
 void sb_theta_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *dtheta_dpsi);
 
+/* θ and ∂θ/∂(each kinematic argument): the engagement point moves by dψ_e = (dθ0 − ∂θ/∂p dp)/θ'. Ops after CSE: 22. */
+void sb_grad_theta(double psi, double eta, double *theta, double *d_psi, double *d_eta);
+void sb_grad_theta_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *theta, double *d_psi, double *d_eta);
+
 /* g and ∂g/∂ψ in one pass (a Newton step of ψ_lock). Ops after CSE: 10. */
 void sb_lock_residual_with_slope(double psi, double eta, double *lock_residual, double *dlock_residual_dpsi);
 void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual, double *dlock_residual_dpsi);
@@ -56,21 +60,41 @@ void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long ps
 double sb_Mbar_bending(double psi);
 void sb_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, double *Mbar_bending);
 
+/* substrate bending, ½E_B I_B ψ²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 0. */
+void sb_grad_Mbar_bending(double psi, double *Mbar, double *d_psi);
+void sb_grad_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, double *Mbar, double *d_psi);
+
 /* substrate bending, ½E_B I_B ψ²/d²: normalized stored energy Ū. Ops after CSE: 2. */
 double sb_U_bending(double psi);
 void sb_U_bending_array(long sb_count, const double *psi, long psi_stride, double *U_bending);
+
+/* substrate bending, ½E_B I_B ψ²/d²: Ū and ∂Ū/∂(each argument) (engaged form). Ops after CSE: 2. */
+void sb_grad_U_bending(double psi, double *U, double *d_psi);
+void sb_grad_U_bending_array(long sb_count, const double *psi, long psi_stride, double *U, double *d_psi);
 
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 22. */
 double sb_Mbar_scales(double psi, double eta, double theta0, double K_s);
 void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_scales);
 
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 62. */
+void sb_grad_Mbar_scales(double psi, double eta, double theta0, double K_s, double *Mbar, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s);
+void sb_grad_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s);
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): normalized stored energy Ū when engaged. Ops after CSE: 10. */
 double sb_U_scales(double psi, double eta, double theta0, double K_s);
 void sb_U_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *U_scales);
 
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): Ū and ∂Ū/∂(each argument) (engaged form). Ops after CSE: 37. */
+void sb_grad_U_scales(double psi, double eta, double theta0, double K_s, double *U, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s);
+void sb_grad_U_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *U, double *d_psi, double *d_eta, double *d_theta0, double *d_K_s);
+
 /* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 56. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f);
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian);
+
+/* Couette drag of a Newtonian film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 188. */
+void sb_grad_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f);
+void sb_grad_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f);
 
 /* newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 0. */
 double sb_viscosity_ratio_newtonian(double psi);
@@ -79,6 +103,10 @@ void sb_viscosity_ratio_newtonian_array(long sb_count, const double *psi, long p
 /* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 67. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar_fluid_carreau);
+
+/* Couette drag of a Carreau film: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 233. */
+void sb_grad_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f, double *d_tau_c, double *d_mu_ratio, double *d_m);
+void sb_grad_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_tau_f, double *d_tau_c, double *d_mu_ratio, double *d_m);
 
 /* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
 double sb_branch_rate_fluid_carreau(double psidot, double tau_c);
@@ -96,9 +124,17 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
 double sb_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B);
 void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_bending);
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 1. */
+void sb_grad_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B);
+void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B);
+
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
 double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B);
 void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales);
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 58. */
+void sb_grad_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B);
+void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B);
 
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
@@ -120,21 +156,41 @@ void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, c
 double sb_group_K_s(double d, double L, double D, double H, double C_B, double n);
 void sb_group_K_s_array(long sb_count, const double *d, long d_stride, const double *L, long L_stride, const double *D, long D_stride, const double *H, long H_stride, const double *C_B, long C_B_stride, const double *n, long n_stride, double *group_K_s);
 
+/* K_s and its derivative in each parameter. Ops after CSE: 33. */
+void sb_grad_group_K_s(double d, double L, double D, double H, double C_B, double n, double *K_s, double *d_d, double *d_L, double *d_D, double *d_H, double *d_C_B, double *d_n);
+void sb_grad_group_K_s_array(long sb_count, const double *d, long d_stride, const double *L, long L_stride, const double *D, long D_stride, const double *H, long H_stride, const double *C_B, long C_B_stride, const double *n, long n_stride, double *K_s, double *d_d, double *d_L, double *d_D, double *d_H, double *d_C_B, double *d_n);
+
 /* fluid time scale (fluid prefactor per unit curvature rate) [s]. Ops after CSE: 10. */
 double sb_group_tau_f(double eta, double d, double H, double E_B, double mu0, double alpha_L, double delta_L);
 void sb_group_tau_f_array(long sb_count, const double *eta, long eta_stride, const double *d, long d_stride, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *mu0, long mu0_stride, const double *alpha_L, long alpha_L_stride, const double *delta_L, long delta_L_stride, double *group_tau_f);
+
+/* tau_f and its derivative in each parameter. Ops after CSE: 45. */
+void sb_grad_group_tau_f(double eta, double d, double H, double E_B, double mu0, double alpha_L, double delta_L, double *tau_f, double *d_eta, double *d_d, double *d_H, double *d_E_B, double *d_mu0, double *d_alpha_L, double *d_delta_L);
+void sb_grad_group_tau_f_array(long sb_count, const double *eta, long eta_stride, const double *d, long d_stride, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *mu0, long mu0_stride, const double *alpha_L, long alpha_L_stride, const double *delta_L, long delta_L_stride, double *tau_f, double *d_eta, double *d_d, double *d_H, double *d_E_B, double *d_mu0, double *d_alpha_L, double *d_delta_L);
 
 /* Carreau time scale: Λ ṙ/h = τ_c ψ̇ r̄' [s]. Ops after CSE: 2. */
 double sb_group_tau_c(double eta, double Lambda, double delta_L);
 void sb_group_tau_c_array(long sb_count, const double *eta, long eta_stride, const double *Lambda, long Lambda_stride, const double *delta_L, long delta_L_stride, double *group_tau_c);
 
+/* tau_c and its derivative in each parameter. Ops after CSE: 8. */
+void sb_grad_group_tau_c(double eta, double Lambda, double delta_L, double *tau_c, double *d_eta, double *d_Lambda, double *d_delta_L);
+void sb_grad_group_tau_c_array(long sb_count, const double *eta, long eta_stride, const double *Lambda, long Lambda_stride, const double *delta_L, long delta_L_stride, double *tau_c, double *d_eta, double *d_Lambda, double *d_delta_L);
+
 /* viscosity ratio μ∞/μ0 [1]. Ops after CSE: 1. */
 double sb_group_mu_ratio(double mu0, double mu_inf);
 void sb_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *group_mu_ratio);
 
+/* mu_ratio and its derivative in each parameter. Ops after CSE: 5. */
+void sb_grad_group_mu_ratio(double mu0, double mu_inf, double *mu_ratio, double *d_mu0, double *d_mu_inf);
+void sb_grad_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, double *mu_ratio, double *d_mu0, double *d_mu_inf);
+
 /* natural frequency Ω_n of the unscaled simply supported beam [rad/s]. Ops after CSE: 14. */
 double sb_omega_n(double H, double E_B, double L_B, double rho_B);
 void sb_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n);
+
+/* Ω_n and its derivative in each parameter. Ops after CSE: 33. */
+void sb_grad_omega_n(double H, double E_B, double L_B, double rho_B, double *omega_n, double *d_H, double *d_E_B, double *d_L_B, double *d_rho_B);
+void sb_grad_omega_n_array(long sb_count, const double *H, long H_stride, const double *E_B, long E_B_stride, const double *L_B, long L_B_stride, const double *rho_B, long rho_B_stride, double *omega_n, double *d_H, double *d_E_B, double *d_L_B, double *d_rho_B);
 
 /* c_k of mode k: a_k'' = -c_k Omega_n^2 * integral of Mbar sin(k pi xi) over the span. Ops after CSE: 2. */
 double sb_modal_force_factor(double k);

@@ -51,6 +51,16 @@ _FUSED_KIN = {"kinematics": ("theta", "dtheta_dpsi", "rbar", "drbar_dpsi"),
               "lock_residual_with_slope": ("lock_residual", "dlock_residual_dpsi")}
 
 
+def _gradient_bases(t: dict) -> list[tuple[str, str]]:
+    """(value function, its value output's name in the gradient kernel) for every value
+    whose gradient derive emits: each effect's M̄ and Ū, θ, the groups and Ω_n."""
+    out = [(f"Mbar_{e}", "Mbar") for e in EFFECTS]
+    out += [(f"U_{e}", "U") for e in EFFECTS if f"U_{e}" in t]
+    out += [("theta", "theta"), ("omega_n", "omega_n")]
+    out += [(f"group_{g}", g) for g in GROUPS]
+    return [(b, v) for b, v in out if b in t]
+
+
 def _engaged(expr: sp.Expr) -> sp.Expr:
     # θ ≥ θ0 engages (the paper's convention, H(0) = 1).
     return sp.Piecewise((expr, sp.Ge(TH - theta0, 0)), (0, True))
@@ -123,6 +133,14 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
     for gname, g in GROUPS.items():
         add(f"group_{gname}", ((f"group_{gname}", g.definition.subs(l, eta * d)),))
     add("omega_n", (("omega_n", natural_frequency()),))
+    # gradient kernels: the value and d_<arg> of the unrewritten closed form, differentiated
+    # here after the kinematics are substituted (derive differentiates before, through the
+    # placeholders, on its stable forms): two routes to the same derivative
+    for base, value_name in _gradient_bases(t):
+        args, ((_, expr),) = t[base]
+        order = _manifest_args().get(f"grad_{base}", args)
+        t[f"grad_{base}"] = (args, ((value_name, expr),) + tuple(
+            (f"d_{a}", sp.diff(expr, _ARG_SYMBOLS[a])) for a in order))
     add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
     add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t

@@ -8,6 +8,13 @@ C_ULP = 8 (measured worst case over this grid, both backends: 3.0, in `kinematic
 form that loses one decimal digit more than the conditioning explains (≥ 10×) fails,
 whatever η or ψ it happens at.  (The plain ∂r̄/∂ψ, before rewrites.hypot_gradient, is at
 10 at η = 50 and 110 at η = 500: both in the grid.)
+
+One term more for the η-derivatives of the gradient kernels (``d_eta``): the kinematics
+form r̄ from A = 1/η − cos φ, which rounding leaves with an absolute error eps, a relative
+eps·η/(η − 1).  r̄' → 0 with r̄ as η → 1 and its condition in η grows with it, so the values
+carry that error inside their bound; ∂r̄'/∂η stays finite there, so the same error is not in
+its condition number and is added as eps·|f|·η/(η − 1) (1.25 eps·|f| at η = 5; it matters
+only at η = 1 + 1e-8, the grid's barely overlapping scales).
 """
 from __future__ import annotations
 
@@ -86,6 +93,15 @@ def _near_engagement(name: str, args: tuple[float, ...]) -> bool:
     return abs(th - args[a.index("theta0")]) < 1e-9 and th != args[a.index("theta0")]
 
 
+def _overlap_term(name: str, out: str, args: tuple[float, ...], v) -> float:
+    """|f|·η/(η − 1) for an η-derivative (see the module docstring), else 0."""
+    a = MANIFEST[name]["args"]
+    if out != "d_eta" or "eta" not in a:
+        return 0.0
+    eta = args[a.index("eta")]
+    return abs(v) * eta / (eta - 1.0)
+
+
 def _check(backend, name: str, points) -> float:
     fn = getattr(backend, name)
     worst = 0.0
@@ -100,7 +116,7 @@ def _check(backend, name: str, points) -> float:
                 if not np.isnan(g):
                     failures.append(f"{out}{args}: reference undefined, generated {g!r}")
                 continue
-            bound = C_ULP * EPS * (abs(v) + s)
+            bound = C_ULP * EPS * (abs(v) + s + _overlap_term(name, out, args, v))
             err = abs(mpmath.mpf(g) - v)
             if not np.isfinite(g) or err > bound:
                 failures.append(f"{out}{args}: generated {g!r}, exact {mpmath.nstr(v, 17)}, "

@@ -1,0 +1,100 @@
+"""Gradient kernels: SymPy differentiates every term the energies integrate or evaluate.
+
+For a term written in the kinematic placeholders θ, θ', r̄, r̄' (moment.TH, ...), the
+total derivative in an argument a at fixed ψ is the chain rule through the placeholders,
+
+    dF/da = ∂F/∂a + Σ_K ∂F/∂K · dK/da,
+
+with dK/dψ the next placeholder (θ → θ', θ' → θ'', r̄ → r̄', r̄' → r̄'') and dK/dp of a
+kinematic parameter p the derivative of K's closed form.  Differentiating at the
+placeholder level keeps the kernels as structured as the values (θ, r̄' and their
+derivatives appear once each, so CSE shares them), and |r̄'| of a real r̄' differentiates
+to sign(r̄'), which the printers emit as a real sign.
+
+Each kernel returns the value first, then ``d_<arg>`` for every argument, in the
+argument order: one pass gives the value and its whole gradient.
+"""
+from __future__ import annotations
+
+import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
+from sympy.codegen.rewriting import ReplaceOptim, log1p_opt, optimize
+
+from scalebeam_sym.model.moment import DRB, DTH, RB, TH
+from scalebeam_sym.symbols import psi
+
+#: placeholders of the second ψ-derivatives (dθ'/dψ, dr̄'/dψ), put in with the others
+D2TH, D2RB = sp.symbols("d2theta_dpsi2 d2rbar_dpsi2", real=True)
+
+#: d(placeholder)/dψ as placeholders
+_NEXT = {TH: DTH, DTH: D2TH, RB: DRB, DRB: D2RB}
+
+
+def total_derivative(term: sp.Expr, a: sp.Symbol, closed: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
+    """dF/da of a term in the placeholders, ψ-derivatives as placeholders (``closed``:
+    each placeholder's closed form, differentiated for a kinematic parameter)."""
+    out = sp.diff(term, a)
+    for K in (TH, DTH, RB, DRB):
+        if not term.has(K):
+            continue
+        if a == psi:
+            dK = _NEXT[K]
+        else:
+            dK = sp.diff(closed[K], a)
+            if dK == 0:
+                continue
+        out += sp.diff(term, K) * dK
+    return out
+
+
+def _pow_minus_one(add: sp.Expr):
+    """(s, x, k) when ``add`` is s·(1 − (1 + x)^k) literally (s = ±1, k not an integer)."""
+    if not (add.is_Add and len(add.args) == 2):
+        return None
+    for one, other in ((add.args[0], add.args[1]), (add.args[1], add.args[0])):
+        if one not in (1, -1):
+            continue
+        coeff, p = other.as_coeff_Mul()
+        if coeff != -one or not (p.is_Pow and not p.exp.is_Integer and p.base.is_Add
+                                  and 1 in p.base.args):
+            continue
+        return one, p.base - 1, p.exp
+    return None
+
+
+#: 1 − (1 + x)^k → −expm1(k log1p(x)): ∂M̄/∂(μ∞/μ0) of a Carreau film is ∝ 1 − (1 + z²)^k,
+#: which the plain form rounds to 0 for z² below eps (z → 0 near ψ = 0 and at slow rates)
+pow_minus_one = ReplaceOptim(
+    lambda e: e.is_Add and _pow_minus_one(e) is not None,
+    lambda e: (lambda s, x, k: -s * expm1(k * log1p(x)))(*_pow_minus_one(e)),
+)
+
+#: the rules the derivatives get (log(1 + x) → log1p(x): ∂/∂m of (1 + z²)^k)
+RULES = [pow_minus_one, log1p_opt]
+
+
+def stable_derivative(expr: sp.Expr) -> sp.Expr:
+    """A derivative with the rules above applied (same mathematics, no cancellation)."""
+    return optimize(expr, RULES)
+
+
+def gradient_outputs(term: sp.Expr, args: tuple[sp.Symbol, ...], value_name: str,
+                     substitute, closed: dict[sp.Symbol, sp.Expr]
+                     ) -> tuple[tuple[str, sp.Expr], ...]:
+    """(value, d_<arg> for each arg), each with the kinematics substituted by
+    ``substitute`` (which must also replace D2TH and D2RB); ``closed``: the placeholders'
+    closed forms (the stable r̄', so that its parameter derivatives start from it)."""
+    outs = [(value_name, substitute(term))]
+    for a in args:
+        outs.append((f"d_{a.name}",
+                     substitute(stable_derivative(total_derivative(term, a, closed)))))
+    return tuple(outs)
+
+
+def closed_gradient(expr: sp.Expr, args: tuple[sp.Symbol, ...], value_name: str
+                    ) -> tuple[tuple[str, sp.Expr], ...]:
+    """(value, d_<arg>...) of an expression already in closed form (a group, θ, Ω_n)."""
+    return ((value_name, expr),) + tuple((f"d_{a.name}", sp.diff(expr, a)) for a in args)
+
+
+__all__ = ["D2TH", "D2RB", "total_derivative", "stable_derivative", "gradient_outputs", "closed_gradient"]

@@ -1,0 +1,74 @@
+"""The gradient kernels derive emits against mpmath's numerical derivative of the value.
+
+test_generated_accuracy compares each kernel with the reference's SymPy derivative of
+the unrewritten closed form; here the derivative comes from mpmath.diff of the reference
+value itself at 50 digits (no symbolic differentiation at all), at points of both
+r̄' branches (η < 2 and η ≥ 2), engaged, at both rate signs.  Agreement to 1e-12
+relative (the kernels are within a few ulp of the 50-digit value by the accuracy test,
+and mpmath.diff at 50 digits is exact to far below that) shows the chain rule through the
+kinematic placeholders is the derivative of what the value functions compute.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scalebeam_sym import reference as ref
+from scalebeam_sym.backends import manifest
+
+MANIFEST = {e["name"]: e for e in manifest()}
+GRADIENTS = sorted(n for n in MANIFEST if n.startswith("grad_"))
+
+POINTS = [
+    dict(psi=0.11, eta=1.6, theta0=0.02, psidot=0.7, K_s=0.3, tau_f=0.2, tau_c=2.0,
+         mu_ratio=0.01, m=0.4, tau_B=0.1),
+    dict(psi=0.07, eta=5.0, theta0=0.05, psidot=-2.0, K_s=1.7, tau_f=3.0, tau_c=40.0,
+         mu_ratio=0.2, m=1.3, tau_B=1e-3),
+]
+DIMENSIONAL = dict(d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6, mu0=1.0,
+                   alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0,
+                   L_B=64e-3, rho_B=854e3)
+
+
+def _value_function(grad: str) -> str:
+    return grad[len("grad_"):]
+
+
+@pytest.mark.parametrize("name", GRADIENTS)
+def test_every_value_function_has_its_gradient_named(name):
+    entry = MANIFEST[name]
+    base = MANIFEST[_value_function(name)]
+    assert entry["args"] == base["args"]
+    assert entry["outputs"][1:] == [f"d_{a}" for a in entry["args"]]
+
+
+@pytest.mark.parametrize("name", GRADIENTS)
+def test_gradient_is_the_derivative_of_the_value(backend, name):
+    args = MANIFEST[name]["args"]
+    points = POINTS if "psi" in args else [dict(POINTS[0], **DIMENSIONAL)]
+    for point in points:
+        x = [float(point[a]) for a in args]
+        got = getattr(backend, name)(*x)
+        value = float(ref.reference(_value_function(name), *x))
+        assert float(got[0]) == pytest.approx(value, rel=1e-13, abs=1e-300)
+        for i, a in enumerate(args):
+            exact = float(ref.reference_derivative(_value_function(name), *x, wrt=i))
+            assert float(got[1 + i]) == pytest.approx(exact, rel=1e-12, abs=1e-14 * (
+                abs(value) + 1e-300)), f"{name} d_{a} at {point}"
+
+
+def test_tampered_chain_rule_is_caught():
+    # the check above can fail: drop the kinematic chain (∂M̄/∂η at fixed θ, r̄') and
+    # the η-derivative of an engaged scale term no longer matches mpmath's
+    import sympy as sp
+
+    from scalebeam_sym.model.moment import moment_term, substitute_kinematics
+    from scalebeam_sym.symbols import eta
+
+    explicit = substitute_kinematics(sp.diff(moment_term("scales"), eta))
+    args = MANIFEST["Mbar_scales"]["args"]
+    p = POINTS[1]
+    subs = {s: p[s.name] for s in explicit.free_symbols}
+    exact = float(ref.reference_derivative("Mbar_scales", *[p[a] for a in args],
+                                           wrt=args.index("eta")))
+    assert abs(float(explicit.subs(subs)) - exact) > 1e-3 * abs(exact)
