@@ -41,6 +41,10 @@ class EffectInfo:
     always: bool = False
     #: one of several parts of its token, present only with the tokens it requires
     conditional: bool = False
+    #: M̄ and ∂M̄/∂(each of moment_args) in one pass (outputs "Mbar", "d_<arg>")
+    moment_gradient: str | None = None
+    #: Ū and its derivatives, for a stored effect (outputs "U", "d_<arg>")
+    energy_gradient: str | None = None
 
     @property
     def stored(self) -> bool:
@@ -69,6 +73,8 @@ class GroupInfo:
     unit: str
     meaning: str
     params: tuple[str, ...]
+    #: the group's value and its derivative in each parameter (``d_<param>``)
+    gradient: str | None = None
 
 
 def _tuple(row: dict, key: str) -> tuple:
@@ -84,7 +90,7 @@ def effects() -> dict[str, EffectInfo]:
 @lru_cache(maxsize=None)
 def groups() -> dict[str, GroupInfo]:
     return {r["name"]: GroupInfo(r["name"], r["function"], r["unit"], r["meaning"],
-                                 tuple(r["params"]))
+                                 tuple(r["params"]), r.get("gradient"))
             for r in model_section().get("groups", [])}
 
 
@@ -175,6 +181,11 @@ def args_of(name: str) -> tuple[str, ...]:
     return tuple(function(name)["args"])
 
 
+def call_outputs(be, name: str, values: Mapping[str, Any], **given: Any) -> dict[str, Any]:
+    """:func:`call` of a function with several outputs, as {output name: value}."""
+    return dict(zip(function(name)["outputs"], call(be, name, values, **given)))
+
+
 def call(be, name: str, values: Mapping[str, Any], **given: Any):
     """Evaluate the generated function ``name`` of backend ``be`` with its arguments taken
     by name from ``given`` first, then ``values``."""
@@ -203,7 +214,8 @@ def _row_info(row: dict) -> EffectInfo:
         row["moment"], _tuple(row, "moment_args"), row.get("energy"),
         _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
         row.get("viscosity_ratio"), bool(row.get("always", False)),
-        bool(row.get("conditional", False)))
+        bool(row.get("conditional", False)), row.get("moment_gradient"),
+        row.get("energy_gradient"))
 
 
 def register(document: dict) -> list[EffectInfo]:
@@ -261,5 +273,5 @@ def clear_caches() -> None:
 
 __all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinematic_params",
            "tokens", "default_tokens", "variants", "variant_key", "default_variant",
-           "effect_for", "function", "args_of", "call", "composition_function", "clear_caches",
+           "effect_for", "function", "args_of", "call", "call_outputs", "composition_function", "clear_caches",
            "custom_slots", "register", "bind"]

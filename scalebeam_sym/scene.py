@@ -193,6 +193,10 @@ class Scene:
         return out
 
 
+#: the end curvature (ramp) or amplitude (sine, free) a scene gets when it sets none, as a
+#: fraction of 1/eta (the paper's "psi_lock = 0.9/eta")
+DEFAULT_END_FRACTION = 0.9
+
 #: keys whose default is computed from others (0.9/eta)
 _COMPUTED_DEFAULTS = ("load.psi_end", "load.amplitude")
 
@@ -714,7 +718,7 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     if end_key in overrides or end_key in scene.user:
         end = np.asarray(_value(scene, overrides, end_key), float)
     else:
-        end = 0.9 / eta
+        end = DEFAULT_END_FRACTION / eta
     if scene.engages:
         _check_array(end_key, np.broadcast_to(end, np.broadcast(end, pl).shape), lower=0.0,
                      upper=None)
@@ -773,4 +777,4 @@ def _num(x):
 
 __all__ = ["Scene", "SceneError", "Key", "KEYS", "BY_NAME", "NUMERIC_KEYS", "load_scene",
            "load_scene_file", "load_scene_text", "MAX_SCENE_BYTES", "from_dict",
-           "default_scene_path", "LOAD_KINDS", "DERIVED_UNITS"]
+           "default_scene_path", "LOAD_KINDS", "DERIVED_UNITS", "DEFAULT_END_FRACTION"]
