@@ -45,6 +45,15 @@ class Chain:
     sources: dict[str, str]
     by_arg: dict[str, dict[str, Any]]
 
+    def contract(self, grads: Mapping[str, Any]) -> dict[str, Any]:
+        """{input: dF/d input} from {model argument: ∂F/∂argument} (the chain rule; an
+        argument without a chain, ψ itself, is skipped)."""
+        out: dict[str, Any] = {n: 0.0 for n in self.inputs}
+        for arg, g in grads.items():
+            for n, c in self.by_arg.get(arg, {}).items():
+                out[n] = out[n] + np.asarray(g, float) * c
+        return out
+
     def of(self, arg: str) -> dict[str, Any]:
         try:
             return self.by_arg[arg]
