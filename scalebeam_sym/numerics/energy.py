@@ -304,7 +304,7 @@ def _phase_integrand(fn, rest: list[str], sign: float | None):
     return f
 
 
-def _lock_phase_distance(psi_lock, A):
+def lock_phase_distance(psi_lock, A):
     # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2
     # (+inf for an amplitude so small that the ratio overflows: no grading needed)
     with np.errstate(over="ignore", divide="ignore"):
@@ -336,20 +336,27 @@ def _sine_branch_distances(be, info, phi_e, A, om, row_vals):
     return ends
 
 
+def sine_panels(be, info: EffectInfo, phi_e, A, om, c, row_vals, rtol: float):
+    """Starting panels (lo, hi, owner) over [φ_e, π/2] for a term whose rate law branches:
+    graded toward the branch points near φ_e and near π/2 and toward the lock's phase
+    distance ``c``."""
+    near_a, near_b = _sine_branch_distances(be, info, phi_e, A, om, row_vals)
+    L = np.pi / 2 - phi_e
+    # Toward π/2 the integrand vanishes like cos^(m+1) φ (ψ̇ → 0): the branch points
+    # there need resolving only down to the panel whose share of W is below rtol;
+    # the lock's (complex) distance c limits the grading too.
+    share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
+    far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
+    far = np.where(np.isfinite(near_b), far, c)
+    return graded_panels(phi_e, np.pi / 2, near_a, far, rtol)
+
+
 def _sine_quarters(be, info, phi_e, A, om, c, rest, pars, row_vals, rtol, falling):
     """(rising, falling) quarter integrals of one term on the distinct rows."""
     fn = getattr(be, info.moment)
     args = (A, om, *pars)
     if info.branch:
-        near_a, near_b = _sine_branch_distances(be, info, phi_e, A, om, row_vals)
-        L = np.pi / 2 - phi_e
-        # Toward π/2 the integrand vanishes like cos^(m+1) φ (ψ̇ → 0): the branch points
-        # there need resolving only down to the panel whose share of W is below rtol;
-        # the lock's (complex) distance c limits the grading too.
-        share = np.abs(L) * rtol ** (1 / 3) * FIRST_SHARE
-        far = np.minimum(c, np.clip(share, near_b, 10 * near_b))
-        far = np.where(np.isfinite(near_b), far, c)
-        lo, hi, owner = graded_panels(phi_e, np.pi / 2, near_a, far, rtol)
+        lo, hi, owner = sine_panels(be, info, phi_e, A, om, c, row_vals, rtol)
         P = phi_e.size
         if not falling:
             res = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args,
@@ -417,7 +424,7 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
         uA, upe, upl, uom, *upars = (np.broadcast_to(x, (P,)) for x in cols)
         phi_e = np.where(upe < uA, np.arcsin(np.clip(np.nan_to_num(upe) / uA, 0.0, 1.0)),
                          np.pi / 2)
-        c = _lock_phase_distance(upl, uA)
+        c = lock_phase_distance(upl, uA)
         falling = not (mirror and falling_mirrors_rising(info))
         full_rest = list(info.moment_args[1:])
         row_vals = _row_values(vals, rest, upars)
@@ -552,7 +559,7 @@ def engagement(eta, theta0, psi_end, backend: str = "numpy"):
 from .published import published_trapezoid_red  # noqa: E402  (re-exported)
 
 __all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "meets", "ROUNDOFF", "stored_energy_of",
-           "branch_distance", "DEFAULT_FLUID",
+           "branch_distance", "DEFAULT_FLUID", "sine_panels", "lock_phase_distance",
            "falling_mirrors_rising", "paper_effects", "ramp_energy", "sine_energy",
            "stored_energy", "red_ramp", "red_sine_quarter", "engagement",
            "published_trapezoid_red", "Geometry", "unique_rows"]
