@@ -61,13 +61,21 @@ class Chain:
             raise InputError(f"no derivative of {arg!r} in the scene's inputs") from None
 
 
-def scene_inputs(scene: Scene, values: Mapping[str, Any]) -> dict[str, dict]:
-    """The scene's numeric inputs: name → {"value", "unit", "source"} (user or default),
-    the keys that set tolerances and output sizes left out."""
+def scene_inputs(scene: Scene, values: Mapping[str, Any], overrides=()) -> dict[str, dict]:
+    """The scene's numeric inputs: name → {"value", "unit", "source"} (user, default, or
+    "override" for the names in ``overrides``, e.g. a design variable), the keys that set
+    tolerances and output sizes left out.  Setting η makes l = η d derived."""
+    rows = scene.describe_parameters(values)
     out = {}
-    for name, row in scene.describe_parameters(values).items():
+    for name, row in rows.items():
         if row["source"] in ("user", "default") and name not in _NOT_PHYSICAL:
             out[name] = row
+    for name in overrides:
+        name = name.rpartition(".")[2]
+        if name in rows:
+            out[name] = dict(rows[name], source="override")
+    if "eta" in out and out["eta"]["source"] in ("user", "override"):
+        out.pop("l", None)
     return out
 
 
@@ -76,14 +84,15 @@ def _add(into: dict[str, Any], scale, chain: Mapping[str, Any]) -> None:
         into[k] = into.get(k, 0.0) + scale * v
 
 
-def input_chain(scene: Scene, values: Mapping[str, Any], args, backend: str = "numpy"
-                ) -> Chain:
-    """The :class:`Chain` of the model arguments ``args`` at the resolved ``values``."""
+def input_chain(scene: Scene, values: Mapping[str, Any], args, backend: str = "numpy",
+                overrides=()) -> Chain:
+    """The :class:`Chain` of the model arguments ``args`` at the resolved ``values``
+    (``values = scene.resolve(overrides)``; overridden keys are inputs)."""
     be = get_backend(backend)
-    inputs = scene_inputs(scene, values)
+    inputs = scene_inputs(scene, values, overrides)
     # the end of the path is an input only where the scene sets it (else 0.9/η)
     end_name = "psi_end" if scene.load == "ramp" else "amplitude"
-    end_is_input = end_name in inputs and inputs[end_name]["source"] == "user"
+    end_is_input = end_name in inputs and inputs[end_name]["source"] in ("user", "override")
     if not end_is_input:
         inputs.pop(end_name, None)
     groups = registry.groups()
@@ -128,10 +137,11 @@ def input_chain(scene: Scene, values: Mapping[str, Any], args, backend: str = "n
                  {n: inputs[n]["source"] for n in used}, by_arg)
 
 
-def unused_inputs(scene: Scene, values: Mapping[str, Any], chain: Chain) -> list[str]:
+def unused_inputs(scene: Scene, values: Mapping[str, Any], chain: Chain,
+                  overrides=()) -> list[str]:
     """The scene's inputs that no model argument depends on (a reported ratio, ...)."""
     end_name = "psi_end" if scene.load == "ramp" else "amplitude"
-    return [n for n in scene_inputs(scene, values)
+    return [n for n in scene_inputs(scene, values, overrides)
             if n not in chain.inputs and n != end_name]
 
 

@@ -1,0 +1,172 @@
+"""Exact sensitivities of a scene's energies to every numeric input it uses.
+
+``sensitivities(scene)`` returns ∂q/∂p for the load's quantities q (ramp: RED, W_D, U_el;
+sine: RED_quarter, RED_cycle, W_quarter, W_cycle, U_el at the peak, loss_factor) and every
+input p of the scene (SI per unit of p; θ0 per degree, as the scene gives it), and the
+elasticities p/q·∂q/∂p.  The derivatives in the model's arguments come from
+numerics.gradients (generated gradient kernels and the Leibniz terms), those of the
+arguments in the inputs from scene_chain (the groups' generated gradients, η = l/d, the
+default end 0.9/η, Ω = ratio·Ω_n): nothing is differenced.
+
+Error estimates are the quadrature estimates carried through the chain (absolute values
+of the chain factors); ``converged`` says whether every interior integral met rtol.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from .backends import backend_name
+from .errors import InputError
+from .numerics import energy as en
+from .numerics.gradients import END, ramp_gradient, ratio_gradient, sine_gradient
+from .scene import Scene, load_scene
+from .scene_chain import input_chain, unused_inputs
+
+#: the quantities of each load, in report order
+QUANTITIES = {"ramp": ("RED", "W_D", "U_el"),
+              "sine": ("RED_quarter", "RED_cycle", "W_quarter", "W_cycle", "U_el",
+                       "loss_factor")}
+
+
+@dataclass
+class Sensitivities:
+    """∂q/∂p, elasticities and their error estimates, by input then quantity."""
+
+    scene: str
+    load: str
+    values: dict[str, float]
+    inputs: dict[str, dict]
+    sensitivities: dict[str, dict[str, float]]
+    elasticities: dict[str, dict[str, float | None]]
+    errors: dict[str, dict[str, float]]
+    converged: bool
+    notes: list[str] = field(default_factory=list)
+    #: derivatives in the model's own arguments (η, θ0 in rad, the groups, ...)
+    model: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        from .result import jsonable
+
+        return jsonable({"scene": self.scene, "load": self.load, "values": self.values,
+                         "inputs": self.inputs, "sensitivities": self.sensitivities,
+                         "elasticities": self.elasticities,
+                         "sensitivity_errors": self.errors,
+                         "sensitivities_converged": self.converged,
+                         "model_sensitivities": self.model, "notes": self.notes})
+
+
+def _f(x) -> float:
+    return float(np.asarray(x, float).reshape(-1)[0])
+
+
+def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
+    """(values, d[q][arg], err[q][arg], converged, notes) in the model's arguments."""
+    notes: list[str] = []
+    if scene.load == "ramp":
+        vals = {**v, "psidot": v.get("psidot", 1.0)}
+        e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol, backend=backend)
+        g = ramp_gradient(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
+                          backend=backend)
+        U, W = e.U_el, e.W_D
+        values = {"RED": e.RED, "W_D": W, "U_el": U}
+        d = {"W_D": g.d["W_D"], "U_el": g.d["U_el"],
+             "RED": ratio_gradient(U, W, g.d["U_el"], g.d["W_D"])}
+        err = {"W_D": g.error["W_D"], "U_el": g.error["U_el"],
+               "RED": _ratio_error(U, W, g.error["W_D"])}
+        conv = bool(np.all(g.converged)) and bool(np.all(e.converged))
+        engaged = bool(np.all(e.engaged))
+    elif scene.load == "sine":
+        e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
+                    backend=backend)
+        g = sine_gradient(scene.model_effects, v, v["amplitude"], v["omega"],
+                          rtol=scene.rtol, backend=backend)
+        U = e.U_peak
+        values = {"RED_quarter": e.RED_quarter, "RED_cycle": e.RED_cycle,
+                  "W_quarter": e.W_quarter, "W_cycle": e.W_cycle, "U_el": U}
+        dU = g.d["U_peak"]
+        d = {"W_quarter": g.d["W_quarter"], "W_cycle": g.d["W_cycle"], "U_el": dU,
+             "RED_quarter": ratio_gradient(U, e.W_quarter, dU, g.d["W_quarter"]),
+             "RED_cycle": ratio_gradient(U, e.W_cycle, dU, g.d["W_cycle"])}
+        err = {"W_quarter": g.error["W_quarter"], "W_cycle": g.error["W_cycle"],
+               "U_el": g.error["U_peak"],
+               "RED_quarter": _ratio_error(U, e.W_quarter, g.error["W_quarter"]),
+               "RED_cycle": _ratio_error(U, e.W_cycle, g.error["W_cycle"])}
+        if np.all(np.asarray(U) > 0):
+            # loss factor η = W_cycle/(2π U_max): (U ∂W − W ∂U)/(2π U²)
+            values["loss_factor"] = e.W_cycle / (2 * math.pi * U)
+            keys = set(dU) | set(g.d["W_cycle"])
+            d["loss_factor"] = {k: (np.asarray(g.d["W_cycle"].get(k, 0.0)) * U -
+                                    e.W_cycle * np.asarray(dU.get(k, 0.0))) /
+                                (2 * math.pi * U**2) for k in keys}
+            err["loss_factor"] = {k: np.asarray(x) / (2 * math.pi * U)
+                                  for k, x in g.error["W_cycle"].items()}
+        conv = bool(np.all(g.converged)) and bool(np.all(e.converged))
+        engaged = bool(np.all(e.engaged))
+    else:
+        raise InputError(f"sensitivities need a ramp or sine load, not load.kind = "
+                         f"{scene.load!r}")
+    if scene.engages and not engaged:
+        notes.append("the scales never engage: the engaged terms and their derivatives are 0 "
+                     "(one-sided at the theta0 where engagement stops)")
+    if scene.engages and _f(v["theta0"]) == 0.0:
+        notes.append("theta0 = theta(0): derivatives in theta0_deg are for theta0 increasing "
+                     "(the model admits no theta0 below theta(0))")
+    return values, d, err, conv, notes
+
+
+def _ratio_error(U, W, errs: Mapping[str, Any]) -> dict[str, Any]:
+    total = np.asarray(U, float) + np.asarray(W, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(total > 0, np.asarray(U, float) / total**2, 0.0)
+    return {k: f * np.asarray(e, float) for k, e in errs.items()}
+
+
+def sensitivities(scene: Scene | str | Mapping[str, Any] | None = None,
+                  backend: str = "auto", overrides: Mapping[str, Any] | None = None
+                  ) -> Sensitivities:
+    """The scene's :class:`Sensitivities`, with ``overrides`` (bare or dotted key →
+    value, as Scene.resolve takes them) replacing its values; overridden keys are inputs
+    (``eta`` then replaces ``l``)."""
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    if not scene.dissipates and scene.load != "ramp":
+        raise InputError("sensitivities of a sine load need a dissipated effect")
+    overrides = dict(overrides or {})
+    v = scene.resolve(overrides)
+    backend = backend_name(backend)
+    vals, d, err, conv, notes = model_gradient(scene, v, backend)
+    args = sorted({a for q in d.values() for a in q})
+    chain = input_chain(scene, v, args, backend, overrides=tuple(overrides))
+    sens, errs, elast = {}, {}, {}
+    qs = [q for q in QUANTITIES[scene.load] if q in d]
+    by_q = {q: chain.contract(d[q]) for q in qs}
+    abs_chain = type(chain)(chain.inputs, chain.units, chain.sources,
+                            {a: {n: abs(c) for n, c in m.items()}
+                             for a, m in chain.by_arg.items()})
+    err_q = {q: abs_chain.contract(err.get(q, {})) for q in qs}
+    inputs = {}
+    for n in chain.inputs:
+        p = _f(v[n]) if n in v else None
+        inputs[n] = {"value": p, "unit": chain.units[n], "source": chain.sources[n]}
+        sens[n] = {q: _f(by_q[q][n]) for q in qs}
+        errs[n] = {q: _f(err_q[q][n]) for q in qs}
+        elast[n] = {q: (p * sens[n][q] / _f(vals[q]) if _f(vals[q]) != 0 else None)
+                    for q in qs}
+    bad = [n for n in chain.inputs for q in qs if not math.isfinite(sens[n][q])]
+    if bad:
+        conv = False
+        notes.append(f"a derivative is not finite (in {', '.join(sorted(set(bad))[:3])}): "
+                     "not converged")
+    skipped = unused_inputs(scene, v, chain, tuple(overrides))
+    if skipped:
+        notes.append(f"inputs without effect on the energies: {', '.join(skipped)}")
+    model = {q: {a: _f(x) for a, x in d[q].items()} for q in qs}
+    return Sensitivities(scene.name, scene.load, {q: _f(vals[q]) for q in qs}, inputs, sens,
+                         elast, errs, conv, notes, model)
+
+
+__all__ = ["Sensitivities", "sensitivities", "model_gradient", "QUANTITIES", "END"]
