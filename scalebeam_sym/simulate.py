@@ -62,21 +62,38 @@ def _rel(err: float, value: float) -> float:
 
 
 def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
-        backend: str = "auto") -> Result:
+        backend: str = "auto", sensitivities: bool = False) -> Result:
     """Simulate a scene (ramp, sine or free vibration) and return its :class:`Result`;
     ``backend`` is "auto" (C when it can be had), "c" or "numpy", and the result names
-    the one that ran."""
+    the one that ran.  ``sensitivities`` adds the exact derivatives of the energies in
+    every input (scalebeam_sym.sensitivity): keys ``sensitivities``, ``elasticities``,
+    ``sensitivity_errors``."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     v = scene.resolve()
     backend = backend_name(backend)
+    if sensitivities and scene.load == "free":
+        from .errors import InputError
+
+        raise InputError("--sensitivities needs a ramp or sine load (load.kind = 'free' "
+                         "has none)")
     if scene.load == "ramp":
-        return _run_ramp(scene, v, backend)
-    if scene.load == "free":
+        result = _run_ramp(scene, v, backend)
+    elif scene.load == "free":
         from .free_vibration import run_free
 
         return run_free(scene, v, backend)
-    return _run_sine(scene, v, backend)
+    else:
+        result = _run_sine(scene, v, backend)
+    if sensitivities:
+        from .sensitivity import sensitivities as exact
+
+        s = exact(scene, backend)
+        result.scalars.update(sensitivities=s.sensitivities, elasticities=s.elasticities,
+                              sensitivity_errors=s.errors,
+                              sensitivities_converged=s.converged)
+        result.notes.extend(f"sensitivities: {n}" for n in s.notes)
+    return result
 
 
 def _non_finite(tree, path: str = "") -> list[str]:

@@ -21,6 +21,10 @@ def add_parser(sub, name):
                    help="scene TOML file or built-in name (default, sine, dry, ramp_carreau)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
+    p.add_argument("--sensitivities", action="store_true",
+                   help="add exact derivatives of RED, W_D, U_el (sine: the quarter and cycle "
+                   "quantities and the loss factor) in every input, elasticities, and with "
+                   "--out a tornado plot of the elasticities")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
     return p
@@ -48,6 +52,10 @@ def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
             from ..plots_damping import render_loop_png
 
             files[out_dir / f"{stem}_loop.png"] = render_loop_png(result)
+    if "elasticities" in result.scalars:
+        from ..plots_sensitivity import render_tornado_png
+
+        files[out_dir / f"{stem}_tornado.png"] = render_tornado_png(result)
     return files
 
 
@@ -62,9 +70,24 @@ def _summary(result) -> str:
             val = d[k]
             lines.append(f"  {k:<15} {val:.12g}" if isinstance(val, float) else
                          f"  {k:<15} {val}")
+    if "elasticities" in d:
+        lines.append(_elasticity_lines(d))
     for n in d["notes"]:
         lines.append(f"  note: {n}")
     return "\n".join(lines)
+
+
+def _elasticity_lines(d: dict) -> str:
+    """The elasticities of the first quantity, largest first (the tornado as text)."""
+    el = d["elasticities"]
+    q = next(iter(next(iter(el.values())))) if el else None
+    if q is None:
+        return "  elasticities: none"
+    rows = sorted(el.items(), key=lambda kv: -abs(kv[1][q] or 0.0))
+    out = [f"  elasticities of {q} (p/{q} d{q}/dp), largest first:"]
+    out += [f"    {name:<12} {vals[q]:+.6g}" if vals[q] is not None else f"    {name:<12} n/a"
+            for name, vals in rows]
+    return "\n".join(out)
 
 
 def run(args) -> int:
@@ -76,7 +99,7 @@ def run(args) -> int:
     scene = load_scene(args.scene)
     written = []
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
-        result = simulate(scene, backend=args.backend)
+        result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities)
         if tx is not None:
             for path, data in output_files(result, scene.write, out_dir).items():
                 written.append(tx.write(path, data))
