@@ -98,7 +98,7 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
         if np.all(np.asarray(U) > 0):
             # loss factor η = W_cycle/(2π U_max): (U ∂W − W ∂U)/(2π U²)
             values["loss_factor"] = e.W_cycle / (2 * math.pi * U)
-            keys = set(dU) | set(g.d["W_cycle"])
+            keys = sorted(set(dU) | set(g.d["W_cycle"]))
             d["loss_factor"] = {k: (np.asarray(g.d["W_cycle"].get(k, 0.0)) * U -
                                     e.W_cycle * np.asarray(dU.get(k, 0.0))) /
                                 (2 * math.pi * U**2) for k in keys}

@@ -174,7 +174,8 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         for k, v in mine_e.items():
             _add(eW, k, v)
     d = {"U_el": dU, "W_D": dW}
-    err = {"U_el": {k: np.zeros(P) for k in dU}, "W_D": eW}
+    # the Leibniz and end-point terms are pointwise values: no quadrature error of their own
+    err = {"U_el": {k: np.zeros(P) for k in dU}, "W_D": {k: eW.get(k, np.zeros(P)) for k in dW}}
     return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls}), shape)
 
 
@@ -297,7 +298,9 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
             for k, v in src.items():
                 _add(tgt, k, v)
     d = {"U_peak": dU, "W_quarter": dq, "W_cycle": dc}
-    err = {"U_peak": {k: np.zeros(P) for k in dU}, "W_quarter": eq, "W_cycle": ec}
+    err = {"U_peak": {k: np.zeros(P) for k in dU},
+           "W_quarter": {k: eq.get(k, np.zeros(P)) for k in dq},
+           "W_cycle": {k: ec.get(k, np.zeros(P)) for k in dc}}
     return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls}), shape)
 
 
@@ -316,7 +319,7 @@ def ratio_gradient(U, W, dU: Mapping[str, Any], dW: Mapping[str, Any]) -> dict[s
     U, W = np.asarray(U, float), np.asarray(W, float)
     total = U + W
     out = {}
-    for k in set(dU) | set(dW):
+    for k in sorted(set(dU) | set(dW)):
         du = np.asarray(dU.get(k, 0.0), float)
         dw = np.asarray(dW.get(k, 0.0), float)
         with np.errstate(divide="ignore", invalid="ignore"):
