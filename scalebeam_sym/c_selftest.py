@@ -24,6 +24,11 @@ import numpy as np
 
 #: allowed relative difference between C and NumPy (both within ~1e-12 at these points)
 RTOL = 1e-11
+#: the same for a derivative output (``d_<arg>`` of a gradient kernel): its terms have both
+#: signs and cancel by up to ~1e3 at these points (a user law's ∂M̄/∂E_B: 4e-11 between two
+#: correct builds), which says nothing about the build; a miscompiled or tampered library
+#: is off by far more than this
+RTOL_DERIVATIVE = 1e-8
 #: ψ at the test points; η at them is 5, 6.25 and 4 (ψ_lock 0.20, 0.16, 0.25)
 PSI = (0.1, 0.13, -0.07)
 SCALE = (1.0, 1.25, 0.8)
@@ -79,7 +84,7 @@ def probe(c: SimpleNamespace, spec: dict) -> dict:
     return out
 
 
-def _compare(what: str, got, want) -> str | None:
+def _compare(what: str, got, want, rtol: float = RTOL) -> str | None:
     got = np.atleast_1d(np.asarray(got, float))
     want = np.atleast_1d(np.asarray(want, float))
     if got.shape != want.shape:
@@ -88,7 +93,7 @@ def _compare(what: str, got, want) -> str | None:
     if not np.array_equal(np.isfinite(got), fin):
         return f"{what}: finite at {np.isfinite(got).tolist()}, expected {fin.tolist()}"
     diff = np.abs(got[fin] - want[fin])
-    bad = diff > RTOL * np.maximum(np.abs(want[fin]), 1e-300)
+    bad = diff > rtol * np.maximum(np.abs(want[fin]), 1e-300)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         return f"{what}: {got[fin][k]!r}, expected {want[fin][k]!r}"
@@ -112,7 +117,8 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
         if len(outs) != len(want):
             return f"{e['name']}: {len(outs)} outputs, expected {len(want)}"
         for out_name, g, w in zip(e["outputs"], outs, want):
-            if (msg := _compare(f"{e['name']} ({out_name})", g, w)) is not None:
+            rtol = RTOL_DERIVATIVE if out_name.startswith("d_") else RTOL
+            if (msg := _compare(f"{e['name']} ({out_name})", g, w, rtol)) is not None:
                 return msg
     for rule in spec["panel_rules"]:
         want = _gauss(getattr(ref, rule["integrand"]), *PANEL, _kernel_pars(rule), panels=1)

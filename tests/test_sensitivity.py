@@ -196,3 +196,46 @@ def test_sensitivities_are_finite_and_the_api_matches_the_cli(tmp_path):
     assert d["sensitivities"] == s.sensitivities
     assert d["sensitivities_converged"] is True
     assert all(math.isfinite(x) for row in d["sensitivities"].values() for x in row.values())
+
+
+@pytest.fixture(scope="module")
+def law_cache(tmp_path_factory):
+    import os
+
+    path = tmp_path_factory.mktemp("laws")
+    old = os.environ.get("SCALEBEAM_CACHE")
+    os.environ["SCALEBEAM_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("SCALEBEAM_CACHE", None)
+    else:
+        os.environ["SCALEBEAM_CACHE"] = old
+
+
+def test_a_scene_law_gets_exact_sensitivities_in_its_own_parameters(law_cache):
+    # a law written in the scene, with a parameter of its own (τ_y): derive emits its
+    # gradient kernel like a built-in one's, and τ_y is an input like any other
+    scene = load_scene({"fluid": {"model": "custom", "mu0": 1.0, "mu_inf": 0.01,
+                                  "Lambda": 0.05, "tau_y": 2.0,
+                                  "viscosity": "mu_inf + tau_y*Lambda/(1 + Lambda*gamma_dot)"},
+                        "scales": {"theta0_deg": 10.0}})
+    s = sensitivities(scene, backend="numpy")
+    assert s.converged and "tau_y" in s.inputs
+    qs = list(s.values)
+    for name in ("tau_y", "Lambda", "theta0_deg", "l"):
+        fd = _richardson_numpy(scene, name, s.inputs[name]["value"], qs)
+        for q in qs:
+            r, trunc, h = fd[q]
+            bound = trunc + 3 * (1e-13 + 4 * EPS) * abs(s.values[q]) / h + s.errors[name][q]
+            assert abs(s.sensitivities[name][q] - r) <= bound + 1e-14 * abs(r), (name, q)
+
+
+def _richardson_numpy(scene, name, p0, qs):
+    h = 1e-3 * abs(p0)
+
+    def D(step):
+        up = sensitivities(scene, backend="numpy", overrides={name: p0 + step}).values
+        down = sensitivities(scene, backend="numpy", overrides={name: p0 - step}).values
+        return {q: (up[q] - down[q]) / (2 * step) for q in qs}
+    d1, d2 = D(h), D(h / 2)
+    return {q: ((4 * d2[q] - d1[q]) / 3, abs(d2[q] - d1[q]), h) for q in qs}
