@@ -74,7 +74,13 @@ RULES = [pow_minus_one, log1p_opt]
 
 
 def stable_derivative(expr: sp.Expr) -> sp.Expr:
-    """A derivative with the rules above applied (same mathematics, no cancellation)."""
+    """A derivative with the rules above applied (same mathematics, no cancellation), and
+    the derivative of sign(u) — 2δ(u), from a law written with |u| — dropped: it is zero
+    except where u = 0 exactly (the derivative everywhere else, which is what the integrals
+    and the fits use)."""
+    deltas = expr.atoms(sp.DiracDelta)
+    if deltas:
+        expr = expr.xreplace({dd: sp.Integer(0) for dd in deltas})
     return optimize(expr, RULES)
 
 

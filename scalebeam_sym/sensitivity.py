@@ -21,7 +21,6 @@ import numpy as np
 
 from .backends import backend_name
 from .errors import InputError
-from .numerics import energy as en
 from .numerics.gradients import END, ramp_gradient, ratio_gradient, sine_gradient
 from .scene import Scene, load_scene
 from .scene_chain import input_chain, unused_inputs
@@ -68,47 +67,42 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
     notes: list[str] = []
     if scene.load == "ramp":
         vals = {**v, "psidot": v.get("psidot", 1.0)}
-        e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol, backend=backend)
         g = ramp_gradient(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
                           backend=backend)
-        U, W = e.U_el, e.W_D
-        values = {"RED": e.RED, "W_D": W, "U_el": U}
+        U, W = g.values["U_el"], g.values["W_D"]
+        values = {"RED": _red(U, W), "W_D": W, "U_el": U}
         d = {"W_D": g.d["W_D"], "U_el": g.d["U_el"],
              "RED": ratio_gradient(U, W, g.d["U_el"], g.d["W_D"])}
         err = {"W_D": g.error["W_D"], "U_el": g.error["U_el"],
                "RED": _ratio_error(U, W, g.error["W_D"])}
-        conv = bool(np.all(g.converged)) and bool(np.all(e.converged))
-        engaged = bool(np.all(e.engaged))
     elif scene.load == "sine":
-        e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
-                    backend=backend)
         g = sine_gradient(scene.model_effects, v, v["amplitude"], v["omega"],
                           rtol=scene.rtol, backend=backend)
-        U = e.U_peak
-        values = {"RED_quarter": e.RED_quarter, "RED_cycle": e.RED_cycle,
-                  "W_quarter": e.W_quarter, "W_cycle": e.W_cycle, "U_el": U}
+        U, Wq, Wc = g.values["U_peak"], g.values["W_quarter"], g.values["W_cycle"]
+        values = {"RED_quarter": _red(U, Wq), "RED_cycle": _red(U, Wc),
+                  "W_quarter": Wq, "W_cycle": Wc, "U_el": U}
         dU = g.d["U_peak"]
         d = {"W_quarter": g.d["W_quarter"], "W_cycle": g.d["W_cycle"], "U_el": dU,
-             "RED_quarter": ratio_gradient(U, e.W_quarter, dU, g.d["W_quarter"]),
-             "RED_cycle": ratio_gradient(U, e.W_cycle, dU, g.d["W_cycle"])}
+             "RED_quarter": ratio_gradient(U, Wq, dU, g.d["W_quarter"]),
+             "RED_cycle": ratio_gradient(U, Wc, dU, g.d["W_cycle"])}
         err = {"W_quarter": g.error["W_quarter"], "W_cycle": g.error["W_cycle"],
                "U_el": g.error["U_peak"],
-               "RED_quarter": _ratio_error(U, e.W_quarter, g.error["W_quarter"]),
-               "RED_cycle": _ratio_error(U, e.W_cycle, g.error["W_cycle"])}
+               "RED_quarter": _ratio_error(U, Wq, g.error["W_quarter"]),
+               "RED_cycle": _ratio_error(U, Wc, g.error["W_cycle"])}
         if np.all(np.asarray(U) > 0):
             # loss factor η = W_cycle/(2π U_max): (U ∂W − W ∂U)/(2π U²)
-            values["loss_factor"] = e.W_cycle / (2 * math.pi * U)
+            values["loss_factor"] = Wc / (2 * math.pi * U)
             keys = sorted(set(dU) | set(g.d["W_cycle"]))
             d["loss_factor"] = {k: (np.asarray(g.d["W_cycle"].get(k, 0.0)) * U -
-                                    e.W_cycle * np.asarray(dU.get(k, 0.0))) /
+                                    Wc * np.asarray(dU.get(k, 0.0))) /
                                 (2 * math.pi * U**2) for k in keys}
             err["loss_factor"] = {k: np.asarray(x) / (2 * math.pi * U)
                                   for k, x in g.error["W_cycle"].items()}
-        conv = bool(np.all(g.converged)) and bool(np.all(e.converged))
-        engaged = bool(np.all(e.engaged))
     else:
         raise InputError(f"sensitivities need a ramp or sine load, not load.kind = "
                          f"{scene.load!r}")
+    conv = bool(np.all(g.converged))
+    engaged = bool(np.all(g.engaged))
     if scene.engages and not engaged:
         notes.append("the scales never engage: the engaged terms and their derivatives are 0 "
                      "(one-sided at the theta0 where engagement stops)")
@@ -116,6 +110,13 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
         notes.append("theta0 = theta(0): derivatives in theta0_deg are for theta0 increasing "
                      "(the model admits no theta0 below theta(0))")
     return values, d, err, conv, notes
+
+
+def _red(U, W):
+    """RED = W/(U + W), 0 where W = 0 (as numerics.energy reports it)."""
+    U, W = np.asarray(U, float), np.asarray(W, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(W > 0, W / (U + W), 0.0)
 
 
 def _ratio_error(U, W, errs: Mapping[str, Any]) -> dict[str, Any]:

@@ -57,6 +57,11 @@ class Gradient:
     converged: np.ndarray
     parts: dict[str, dict[str, dict[str, np.ndarray]]] = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    #: the quantities themselves, from the same pass (``values[q]``, ``value_errors[q]``)
+    values: dict[str, np.ndarray] = field(default_factory=dict)
+    value_errors: dict[str, np.ndarray] = field(default_factory=dict)
+    #: whether the scales engage on the path (the geometry stage's answer)
+    engaged: np.ndarray | None = None
 
 
 def _infos(effects: Sequence[str]) -> list[EffectInfo]:
@@ -99,16 +104,19 @@ def _add(into: dict, key: str, value) -> None:
 
 
 def _stored_gradient(be, infos, vals, end, engaged_at_end, end_name):
+    """(U_el at ``end``, its derivatives) from the stored effects' gradient kernels."""
     dU: dict[str, Any] = {}
+    U = np.zeros(np.shape(end))
     for info in infos:
         if not info.stored:
             continue
         g = call_outputs(be, info.energy_gradient, vals, psi=end)
         on = engaged_at_end if info.engaged_only else True
+        U = U + np.where(on, np.asarray(g["U"], float), 0.0)
         for a in args_of(info.energy_gradient):
             key = end_name if a == "psi" else a
             _add(dU, key, np.where(on, np.asarray(g[f"d_{a}"], float), 0.0))
-    return dU
+    return U, dU
 
 
 def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
@@ -124,7 +132,9 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     endf = np.broadcast_to(end, shape).reshape(P)
     engaged_terms = any(i.engaged_only for i in infos)
     geo = geometry(vals, endf, (P,), engagement=engaged_terms, backend=backend)
-    dU = _stored_gradient(be, infos, vals, endf, geo.engaged_at_end, "psi_end")
+    U, dU = _stored_gradient(be, infos, vals, endf, geo.engaged_at_end, "psi_end")
+    W = np.zeros(P)
+    W_err = np.zeros(P)
     dpe = engagement_gradient(be, vals, geo.psi_e, geo.engaged) if engaged_terms else {}
     dW: dict[str, Any] = {}
     eW: dict[str, Any] = {}
@@ -136,7 +146,8 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
             continue
         fn = getattr(be, info.moment_gradient)
         args = list(info.moment_args)
-        outs = [f"d_{a}" for a in args[1:]]
+        # the value first: W and its derivatives from one pass over the same nodes
+        outs = ["Mbar"] + [f"d_{a}" for a in args[1:]]
         names = list(function(info.moment_gradient)["outputs"])
         idx = [names.index(o) for o in outs]
 
@@ -157,9 +168,11 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         calls += res.n_calls
         mine_d: dict[str, Any] = {}
         mine_e: dict[str, Any] = {}
+        w = np.where(engaged, res.value[0], 0.0)
+        W, W_err = W + w, W_err + np.where(engaged, res.error[0], 0.0)
         for k, arg in enumerate(args[1:]):
-            mine_d[arg] = np.where(engaged, res.value[k], 0.0)
-            mine_e[arg] = np.where(engaged, res.error[k], 0.0)
+            mine_d[arg] = np.where(engaged, res.value[k + 1], 0.0)
+            mine_e[arg] = np.where(engaged, res.error[k + 1], 0.0)
         top = np.asarray(call(be, info.moment, vals, psi=endf), float)
         _add(mine_d, "psi_end", np.where(engaged, top, 0.0))
         if info.engaged_only:
@@ -168,7 +181,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
             for p, dp in dpe.items():
                 _add(mine_d, p, np.where(geo.engaged, -low * dp, 0.0))
         conv &= res.converged | ~engaged
-        parts[info.name] = {"W": mine_d}
+        parts[info.name] = {"W": mine_d, "value": w}
         for k, v in mine_d.items():
             _add(dW, k, v)
         for k, v in mine_e.items():
@@ -176,7 +189,9 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     d = {"U_el": dU, "W_D": dW}
     # the Leibniz and end-point terms are pointwise values: no quadrature error of their own
     err = {"U_el": {k: np.zeros(P) for k in dU}, "W_D": {k: eW.get(k, np.zeros(P)) for k in dW}}
-    return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls}), shape)
+    return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls},
+                            {"U_el": U, "W_D": W}, {"U_el": np.zeros(P), "W_D": W_err},
+                            geo.engaged), shape)
 
 
 def _phase_gradient(fn, names: list[str], rest: list[str], sign: float):
@@ -194,7 +209,7 @@ def _phase_gradient(fn, names: list[str], rest: list[str], sign: float):
             args[k_rate] = sign * A * om * c
         res = fn(A * sn, *args)
         w = sign * A * c
-        out = [res[at[f"d_{a}"]] * w for a in others]
+        out = [res[at["Mbar"]] * w] + [res[at[f"d_{a}"]] * w for a in others]
         dpsi = res[at["d_psi"]] * sn
         if k_rate is not None:
             drate = res[at["d_psidot"]]
@@ -203,7 +218,7 @@ def _phase_gradient(fn, names: list[str], rest: list[str], sign: float):
         if k_rate is not None:
             out.append(drate * (A * c) ** 2)
         return tuple(out)
-    return f, others + ["amplitude"] + (["omega"] if k_rate is not None else [])
+    return f, ["value"] + others + ["amplitude"] + (["omega"] if k_rate is not None else [])
 
 
 def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
@@ -222,7 +237,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
     om = np.broadcast_to(om0, shape).reshape(P)
     engaged_terms = any(i.engaged_only for i in infos)
     geo = geometry(vals, A, (P,), engagement=engaged_terms, backend=backend)
-    dU = _stored_gradient(be, infos, vals, A, geo.engaged_at_end, "amplitude")
+    U, dU = _stored_gradient(be, infos, vals, A, geo.engaged_at_end, "amplitude")
     dpe = engagement_gradient(be, vals, geo.psi_e, geo.engaged) if engaged_terms else {}
     c = lock_phase_distance(geo.psi_lock, A)
     dq: dict[str, Any] = {}
@@ -297,11 +312,19 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
         for tgt, src in ((dq, mine_q), (dc, mine_c), (eq, err_q), (ec, err_c)):
             for k, v in src.items():
                 _add(tgt, k, v)
+    wq, wc = dq.pop("value", np.zeros(P)), dc.pop("value", np.zeros(P))
+    ewq, ewc = eq.pop("value", np.zeros(P)), ec.pop("value", np.zeros(P))
+    for part in parts.values():
+        part["value_quarter"] = part["W_quarter"].pop("value", 0.0)
+        part["value_cycle"] = part["W_cycle"].pop("value", 0.0)
     d = {"U_peak": dU, "W_quarter": dq, "W_cycle": dc}
     err = {"U_peak": {k: np.zeros(P) for k in dU},
            "W_quarter": {k: eq.get(k, np.zeros(P)) for k in dq},
            "W_cycle": {k: ec.get(k, np.zeros(P)) for k in dc}}
-    return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls}), shape)
+    return _shaped(Gradient(d, err, conv, parts, {"integrand_calls": calls},
+                            {"U_peak": U, "W_quarter": wq, "W_cycle": wc},
+                            {"U_peak": np.zeros(P), "W_quarter": ewq, "W_cycle": ewc},
+                            geo.engaged), shape)
 
 
 def _shaped(g: Gradient, shape) -> Gradient:
@@ -310,7 +333,10 @@ def _shaped(g: Gradient, shape) -> Gradient:
             return {k: fix(v) for k, v in tree.items()}
         return np.broadcast_to(np.asarray(tree, float), (int(np.prod(shape)),)).reshape(shape)
     g.d, g.error, g.parts = fix(g.d), fix(g.error), fix(g.parts)
+    g.values, g.value_errors = fix(g.values), fix(g.value_errors)
     g.converged = np.asarray(g.converged).reshape(shape)
+    if g.engaged is not None:
+        g.engaged = np.asarray(g.engaged).reshape(shape)
     return g
 
 
