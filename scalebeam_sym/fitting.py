@@ -211,7 +211,7 @@ def _uncertainty(J: np.ndarray, r: np.ndarray, dof: int, weighted: bool):
     return se, corr, cond
 
 
-def _warnings(free, norms_zero, corr, cond, x, se, lb, ub) -> list[str]:
+def _warnings(free, norms_zero, corr, cond, x, se, start, lb, ub) -> list[str]:
     out = []
     for n, z in zip(free, norms_zero):
         if z:
@@ -233,10 +233,10 @@ def _warnings(free, norms_zero, corr, cond, x, se, lb, ub) -> list[str]:
         if not z and np.isfinite(e) and e > abs(xi):
             out.append(f"{n} is poorly determined: its standard error {e:.3g} exceeds "
                        f"|{n}| = {abs(xi):.3g}")
-    for n, xi, lo, hi in zip(free, x, lb, ub):
-        span = (hi - lo) if np.isfinite(hi - lo) else max(abs(xi), 1.0)
-        if np.isfinite(lo) and xi - lo <= 1e-10 * span or np.isfinite(hi) and \
-                hi - xi <= 1e-10 * span:
+    for n, xi, x0, lo, hi in zip(free, x, start, lb, ub):
+        # "at" a bound: closer to it than the fit could resolve on the scale of the values
+        near = 1e-8 * max(abs(x0), abs(xi))
+        if any(np.isfinite(b) and abs(xi - b) <= max(near, 1e-8 * abs(b)) for b in (lo, hi)):
             out.append(f"{n} = {xi:.12g} is at its bound: the optimum may lie beyond it and "
                        "its standard error is not meaningful")
     return out
@@ -295,7 +295,7 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
     weighted = prob.sigma is not None
     se, corr, cond = _uncertainty(J, r, dof, weighted)
     zero = ~(np.linalg.norm(J, axis=0) > 0)
-    warns = _warnings(free, zero, corr, cond, x, se, lb, ub)
+    warns = _warnings(free, zero, corr, cond, x, se, prob.x0, lb, ub)
     fitted = prob.model(x)
     finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(r)))
     converged = bool(res.status > 0 and finite)
