@@ -30,7 +30,7 @@ def results():
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
     assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
-                      "vibration"}
+                      "vibration", "fit"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
@@ -146,3 +146,14 @@ def test_vibration_rows_and_ratio(results):
     # both are measured against the rtol 1e-13 reference ring-down over the same periods
     assert all(0 < r.max_rel_error < 1e-5 for r in rows)
     assert results.ratios["free_vibration_speedup[1 modes]"] > 0
+
+
+def test_fit_rows_and_ratio(results):
+    rows = [r for r in results.rows if r.group == "fit"]
+    assert {r.method for r in rows} == {"least_squares, exact Jacobian",
+                                        "least_squares, 2-point Jacobian"}
+    # noise-free 50-digit data: the exact-Jacobian fit recovers the parameters that made
+    # them to far below the data's rounding-limited resolution
+    exact = [r for r in rows if r.method == "least_squares, exact Jacobian"]
+    assert all(r.max_rel_error < 1e-8 for r in exact)
+    assert all(results.ratios[f"fit_time_2point_vs_exact[{r.case}]"] > 0 for r in exact)
