@@ -227,8 +227,9 @@ def _warnings(free, norms_zero, corr, cond, x, se, start, lb, ub) -> list[str]:
             c = corr[i, j]
             if np.isfinite(c) and abs(c) > CORRELATION_LIMIT:
                 out.append(f"{free[i]} and {free[j]} are correlated at {c:.4f} (|corr| > "
-                           f"{CORRELATION_LIMIT}): the data hardly tell them apart; fix one "
-                           "or add data (another rate, a wider psi range)")
+                           f"{CORRELATION_LIMIT}): the data determine mainly a combination "
+                           "of the two, each alone only to its (inflated) standard error; "
+                           "fix one or add data (another rate, a wider psi range)")
     for n, xi, e, z in zip(free, x, se, norms_zero):
         if not z and np.isfinite(e) and e > abs(xi):
             out.append(f"{n} is poorly determined: its standard error {e:.3g} exceeds "
