@@ -524,10 +524,16 @@ def _run_sensitivities(res: Results) -> None:
     run_sensitivities(res)
 
 
+def _run_fit(res: Results) -> None:
+    from .fitting import run_fit
+
+    run_fit(res)
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
             "sweeps": _run_sweeps, "vibration": run_vibration,
-            "sensitivities": _run_sensitivities}
+            "sensitivities": _run_sensitivities, "fit": _run_fit}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:
