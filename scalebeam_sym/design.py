@@ -1,0 +1,357 @@
+"""Inverse design: the inputs (within bounds) that maximize a quantity or hit a target.
+
+``design(scene, maximize="RED", vary={"theta0_deg": (0, 55)})`` runs SLSQP
+(scipy.optimize) from several deterministic starts on the design variables scaled to
+[0, 1], with the exact gradients of :func:`scalebeam_sym.sensitivity.sensitivities`
+(one call per point gives the objective, every constraint and their gradients), and
+returns the best feasible end point as a :class:`DesignResult`.  Several starts because
+RED is not concave in θ0: it rises, falls, and is flat (0) once the scales stop
+engaging.  ``target=("RED", 0.3)`` minimizes (RED − 0.3)².  Constraints are text
+(``"U_el>=0.05"``) or tuples, parsed with a regular expression (never evaluated).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import asdict, dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .errors import InputError
+from .scene import Scene, load_scene
+from .sensitivity import QUANTITIES, sensitivities
+
+#: a constraint's margin (scaled by its bound) counts as met above −FEASIBLE_TOL ...
+FEASIBLE_TOL = 1e-6
+#: ... and as active (the optimum sits on it) within ±ACTIVE_TOL
+ACTIVE_TOL = 1e-6
+#: SLSQP stops when the scaled objective changes by less than this (near an interior
+#: optimum the scaled variables are then within ~sqrt(2 FTOL / curvature) of it)
+FTOL = 1e-12
+MAXITER = 200
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_CONSTRAINT = re.compile(rf"^\s*([A-Za-z_]\w*)\s*(>=|<=)\s*({_NUMBER})\s*$")
+_BOUNDS = re.compile(rf"^\s*([A-Za-z_][\w.]*)\s*=\s*({_NUMBER})\s*:\s*({_NUMBER})\s*$")
+_TARGET = re.compile(rf"^\s*([A-Za-z_]\w*)\s*=\s*({_NUMBER})\s*$")
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``quantity op bound`` with op ``>=`` or ``<=``."""
+
+    quantity: str
+    op: str
+    bound: float
+
+    @property
+    def text(self) -> str:
+        return f"{self.quantity}{self.op}{self.bound:g}"
+
+    def margin(self, value: float) -> float:
+        """>= 0 where the constraint holds."""
+        return value - self.bound if self.op == ">=" else self.bound - value
+
+
+@dataclass
+class StartResult:
+    """One SLSQP run: where it started and ended (physical units)."""
+
+    start: dict[str, float]
+    end: dict[str, float]
+    objective: float
+    feasible: bool
+    success: bool
+    message: str
+    iterations: int
+
+
+@dataclass
+class DesignResult:
+    """The optimum of a design and how it was found (plain values, JSON-ready)."""
+
+    scene: str
+    load: str
+    goal: str
+    quantity: str
+    optimum: dict[str, float]
+    objective: float
+    values: dict[str, float]
+    gradient: dict[str, float]
+    gradients: dict[str, dict[str, float]]
+    bounds: dict[str, list[float]]
+    active_bounds: dict[str, str]
+    constraints: list[dict[str, Any]]
+    active_constraints: list[str]
+    feasible: bool
+    converged: bool
+    message: str
+    n_evaluations: int
+    gradient_method: str
+    starts: list[StartResult] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    #: the sensitivities' notes at the optimum
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        from .result import jsonable
+
+        return jsonable(asdict(self))
+
+
+def parse_constraint(spec: str | Sequence, quantities: Sequence[str]) -> Constraint:
+    """``"U_el>=0.05"`` or ``("U_el", ">=", 0.05)`` → :class:`Constraint`."""
+    if isinstance(spec, str):
+        m = _CONSTRAINT.match(spec)
+        if not m:
+            raise InputError(f"--constraint {spec!r} is not QUANTITY>=VALUE or "
+                             f"QUANTITY<=VALUE (quantities: {', '.join(quantities)})")
+        q, op, b = m.group(1), m.group(2), float(m.group(3))
+    else:
+        q, op, b = spec
+        if op not in (">=", "<="):
+            raise InputError(f"constraint operator {op!r}: valid are >=, <=")
+        b = float(b)
+    check_quantity(q, quantities, "--constraint")
+    if not math.isfinite(b):
+        raise InputError(f"--constraint {q}{op}{b}: the bound must be finite")
+    return Constraint(q, op, b)
+
+
+def parse_bounds(spec: str) -> tuple[str, tuple[float, float]]:
+    """``"eta=2:10"`` → ("eta", (2.0, 10.0))."""
+    m = _BOUNDS.match(spec)
+    if not m:
+        raise InputError(f"--vary {spec!r} is not KEY=LOWER:UPPER")
+    return m.group(1), (float(m.group(2)), float(m.group(3)))
+
+
+def parse_target(spec: str, quantities: Sequence[str]) -> tuple[str, float]:
+    """``"RED=0.3"`` → ("RED", 0.3)."""
+    m = _TARGET.match(spec)
+    if not m:
+        raise InputError(f"--target {spec!r} is not QUANTITY=VALUE")
+    check_quantity(m.group(1), quantities, "--target")
+    return m.group(1), float(m.group(2))
+
+
+def check_quantity(q: str, quantities: Sequence[str], what: str) -> None:
+    if q not in quantities:
+        raise InputError(f"{what}: {q!r} is not a quantity of this load: valid are "
+                         f"{', '.join(quantities)}")
+
+
+def check_vary(scene: Scene, vary: Mapping[str, Sequence[float]]) -> dict[str, tuple]:
+    """Validated design variables: bare name → (lower, upper) inside the key's range."""
+    from .numerics.sweep import prepare
+
+    if not vary:
+        raise InputError("a design needs at least one --vary KEY=LOWER:UPPER")
+    out = {}
+    _, axes = prepare(scene, {k: [float(v) for v in b] for k, b in vary.items()})
+    for axis in axes:
+        key = scene.key(axis.key)
+        lo, hi = (float(x) for x in axis.values)
+        spec = f"--vary {axis.name}={lo:g}:{hi:g}"
+        if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+            raise InputError(f"{spec}: need finite LOWER < UPPER")
+        for x in (lo, hi):
+            if not bool(key.contains(x)):
+                raise InputError(f"{spec}: {axis.name} = {x:g} is out of range: valid "
+                                 f"range {key.range_text()}")
+        out[axis.name] = (lo, hi)
+    return out
+
+
+def starts_01(n: int, k: int) -> np.ndarray:
+    """k deterministic starts in [0, 1]^n: the centres of k equal strata per variable,
+    paired by fixed permutations (a Latin hypercube; the stratum centres for n = 1)."""
+    centres = (np.arange(k) + 0.5) / k
+    rng = np.random.default_rng(0)
+    cols = [centres] + [rng.permutation(centres) for _ in range(n - 1)]
+    return np.column_stack(cols)
+
+
+class Evaluator:
+    """Quantities and their gradients in the scaled variables, one model call per point."""
+
+    def __init__(self, scene: Scene, bounds: Mapping[str, tuple], backend: str,
+                 exact: bool = True):
+        self.scene, self.backend, self.exact = scene, backend, exact
+        self.names = list(bounds)
+        self.lo = np.array([bounds[n][0] for n in self.names])
+        self.span = np.array([bounds[n][1] - bounds[n][0] for n in self.names])
+        self.cache: dict[tuple, tuple] = {}
+        self.calls = 0
+
+    def physical(self, x01) -> dict[str, float]:
+        x = self.lo + self.span * np.clip(np.asarray(x01, float), 0.0, 1.0)
+        return {n: float(v) for n, v in zip(self.names, x)}
+
+    def __call__(self, x01) -> tuple[dict[str, float], dict[str, np.ndarray] | None]:
+        """(values, d value/d x01 per quantity, or None for values only)."""
+        p = self.physical(x01)
+        key = tuple(p.values())
+        if key not in self.cache:
+            self.calls += 1
+            self.cache[key] = self._exact(p) if self.exact else self._values(p)
+        return self.cache[key]
+
+    def _exact(self, p):
+        s = sensitivities(self.scene, backend=self.backend, overrides=p)
+        missing = [n for n in self.names if n not in s.sensitivities]
+        if missing:
+            raise InputError(f"--vary {missing[0]}: not an input of this scene's energies "
+                             f"(inputs: {', '.join(s.sensitivities)})")
+        g = {q: np.array([s.sensitivities[n][q] for n in self.names]) * self.span
+             for q in s.values}
+        vals = dict(s.values)
+        if not s.converged:
+            vals = {q: math.nan for q in vals}  # never optimize on an unconverged point
+        return vals, g
+
+    def _values(self, p):
+        from .numerics.sweep import scalar_results
+
+        v = self.scene.resolve(p)
+        r = scalar_results(self.scene, v, (), self.backend)
+        conv = bool(np.all(r.get("converged", True)))
+        return {q: (float(np.asarray(r[q]).reshape(-1)[0]) if conv else math.nan)
+                for q in QUANTITIES[self.scene.load] if q in r}, None
+
+
+def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
+           maximize: str | None = None, target: tuple[str, float] | None = None,
+           vary: Mapping[str, Sequence[float]], constraints: Sequence = (),
+           starts: int = 5, backend: str = "auto", gradient: str = "exact"
+           ) -> DesignResult:
+    """The inputs in ``vary`` (name → (lower, upper)) that maximize ``maximize`` or bring
+    ``target = (quantity, value)`` closest, subject to ``constraints``.
+
+    ``gradient="exact"`` (default) uses the exact sensitivities; ``"2-point"`` lets
+    SLSQP difference values instead (for comparison only).
+    """
+    from scipy.optimize import minimize
+
+    from .backends import backend_name
+
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    quantities = QUANTITIES.get(scene.load, ())
+    if not quantities:
+        raise InputError(f"a design needs a ramp or sine load, not load.kind = {scene.load!r}")
+    if (maximize is None) == (target is None):
+        raise InputError("a design needs exactly one of --maximize QUANTITY or "
+                         "--target QUANTITY=VALUE")
+    q = maximize if maximize is not None else target[0]
+    check_quantity(q, quantities, "--maximize" if maximize else "--target")
+    if target is not None and not math.isfinite(float(target[1])):
+        raise InputError(f"--target {q}={target[1]}: the value must be finite")
+    cons = [parse_constraint(c, quantities) for c in constraints]
+    if not 1 <= int(starts) <= 1000:
+        raise InputError(f"--starts = {starts} is out of range: valid range [1, 1000]")
+    if gradient not in ("exact", "2-point"):
+        raise InputError(f"gradient = {gradient!r}: valid are 'exact', '2-point'")
+    bounds = check_vary(scene, vary)
+    ev = Evaluator(scene, bounds, backend_name(backend), exact=gradient == "exact")
+    x0s = starts_01(len(bounds), int(starts))
+    first = [ev(x)[0] for x in x0s]
+
+    def typical(name: str, fallback: float = 1.0) -> float:
+        # scale of a quantity over the starts, so that SLSQP sees numbers of order one
+        m = max((abs(v.get(name, 0.0)) for v in first if math.isfinite(v.get(name, 0.0))),
+                default=0.0)
+        return m if m > 0 else fallback
+
+    if q not in first[0]:
+        raise InputError(f"{q} is not defined for this scene (values: {', '.join(first[0])})")
+    if target is None:
+        qs = typical(q)
+        f_of = lambda v: -v[q] / qs  # noqa: E731
+        df_of = lambda v, g: -g[q] / qs  # noqa: E731
+    else:
+        tv = float(target[1])
+        qs = abs(tv) if tv != 0 else typical(q)
+        f_of = lambda v: ((v[q] - tv) / qs) ** 2  # noqa: E731
+        df_of = lambda v, g: 2 * (v[q] - tv) / qs**2 * g[q]  # noqa: E731
+    cscale = [abs(c.bound) if c.bound != 0 else typical(c.quantity) for c in cons]
+    sign = [1.0 if c.op == ">=" else -1.0 for c in cons]
+
+    def fun(x):
+        return f_of(ev(x)[0])
+
+    def jac(x):
+        v, g = ev(x)
+        return df_of(v, g)
+
+    scipy_cons = []
+    for c, s, sg in zip(cons, cscale, sign):
+        con = {"type": "ineq",
+               "fun": (lambda x, c=c, s=s: c.margin(ev(x)[0][c.quantity]) / s)}
+        if ev.exact:
+            con["jac"] = lambda x, c=c, s=s, sg=sg: sg * ev(x)[1][c.quantity] / s
+        scipy_cons.append(con)
+    runs = []
+    for x0 in x0s:
+        with np.errstate(invalid="ignore"):
+            r = minimize(fun, x0, jac=jac if ev.exact else "2-point", method="SLSQP",
+                         bounds=[(0.0, 1.0)] * len(bounds), constraints=scipy_cons,
+                         options={"ftol": FTOL, "maxiter": MAXITER})
+        xe = np.clip(r.x, 0.0, 1.0)
+        v = ev(xe)[0]
+        feas = all(c.margin(v[c.quantity]) / s >= -FEASIBLE_TOL for c, s in zip(cons, cscale))
+        runs.append((xe, StartResult(ev.physical(x0), ev.physical(xe), f_of(v),
+                                     bool(feas and math.isfinite(f_of(v))), bool(r.success),
+                                     str(r.message), int(r.nit))))
+    return _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient)
+
+
+def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> DesignResult:
+    warnings = []
+    ok = [r for r in runs if r[1].feasible]
+    if ok:
+        xbest, best = min(ok, key=lambda r: r[1].objective)
+    else:
+        warnings.append("no start ended feasible: the least infeasible end point is reported")
+        xbest, best = min(runs, key=lambda r: sum(max(0.0, -c.margin(ev(r[0])[0][c.quantity])
+                                                      / s) for c, s in zip(cons, cscale)))
+    # the gradient at the optimum is always the exact one (also after a 2-point design)
+    s = sensitivities(ev.scene, backend=ev.backend, overrides=best.end)
+    vals = dict(s.values)
+    grads = {qq: {n: s.sensitivities[n][qq] for n in ev.names} for qq in vals}
+    active_b = {}
+    for i, n in enumerate(ev.names):
+        if xbest[i] <= 1e-9:
+            active_b[n] = "lower"
+        elif xbest[i] >= 1 - 1e-9:
+            active_b[n] = "upper"
+    crep, active = [], []
+    for c, sc in zip(cons, cscale):
+        m = c.margin(vals[c.quantity])
+        is_active = abs(m) / sc <= ACTIVE_TOL
+        crep.append({"constraint": c.text, "value": vals[c.quantity], "margin": m,
+                     "active": bool(is_active), "satisfied": bool(m / sc >= -FEASIBLE_TOL)})
+        if is_active:
+            active.append(c.text)
+    finite = all(math.isfinite(x) for x in vals.values())
+    converged = bool(ok) and best.success and s.converged and finite
+    if not s.converged:
+        warnings.append("the integrals at the optimum did not meet rtol")
+    if not best.success:
+        warnings.append(f"the best start did not converge: {best.message}")
+    if target is None:
+        goal, objective = f"maximize {q}", vals[q]
+    else:
+        goal, objective = f"target {q}={float(target[1]):g}", (vals[q] - float(target[1]))**2
+    return DesignResult(
+        scene.name, scene.load, goal, q, dict(best.end), objective, vals, grads[q], grads,
+        {n: list(b) for n, b in bounds.items()}, active_b, crep, active,
+        bool(ok), converged, best.message, ev.calls + 1,
+        "exact" if gradient == "exact" else "2-point (SLSQP finite differences)",
+        [r[1] for r in runs], warnings, list(s.notes))
+
+
+__all__ = ["Constraint", "DesignResult", "StartResult", "design", "parse_bounds",
+           "parse_constraint", "parse_target", "check_vary", "starts_01", "Evaluator",
+           "ACTIVE_TOL", "FEASIBLE_TOL"]
