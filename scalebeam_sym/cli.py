@@ -24,6 +24,7 @@ COMMANDS = {
     "compare": "compare",
     "check-paper": "check_paper",
     "bench": "bench",
+    "design": "design",
 }
 
 from .errors import Interrupted, UserError

@@ -47,7 +47,7 @@ class Constraint:
 
     @property
     def text(self) -> str:
-        return f"{self.quantity}{self.op}{self.bound:g}"
+        return f"{self.quantity}{self.op}{self.bound!r}"
 
     def margin(self, value: float) -> float:
         """>= 0 where the constraint holds."""
@@ -330,7 +330,8 @@ def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> Desig
     for c, sc in zip(cons, cscale):
         m = c.margin(vals[c.quantity])
         is_active = abs(m) / sc <= ACTIVE_TOL
-        crep.append({"constraint": c.text, "value": vals[c.quantity], "margin": m,
+        crep.append({"constraint": c.text, "quantity": c.quantity, "op": c.op,
+                     "bound": c.bound, "value": vals[c.quantity], "margin": m,
                      "active": bool(is_active), "satisfied": bool(m / sc >= -FEASIBLE_TOL)})
         if is_active:
             active.append(c.text)
@@ -352,6 +353,28 @@ def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> Desig
         [r[1] for r in runs], warnings, list(s.notes))
 
 
-__all__ = ["Constraint", "DesignResult", "StartResult", "design", "parse_bounds",
-           "parse_constraint", "parse_target", "check_vary", "starts_01", "Evaluator",
-           "ACTIVE_TOL", "FEASIBLE_TOL"]
+
+def landscape(result: DesignResult, scene: Scene | str | Mapping | None,
+              points: int | None = None, backend: str = "auto") -> dict[str, Any]:
+    """The quantities over a ``points``-per-axis grid (default 201 for one design
+    variable, 41 for more) of the first two design variables (the others at the
+    optimum), by :func:`scalebeam_sym.numerics.sweep.sweep`."""
+    from .numerics.sweep import sweep
+
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    names = list(result.bounds)[:2]
+    points = points or (201 if len(names) == 1 else 41)
+    vary = {n: (np.linspace(*result.bounds[n], points) if n in names
+                else [result.optimum[n]]) for n in result.bounds}
+    sw = sweep(scene, vary, backend=backend)
+    cons = [Constraint(c["quantity"], c["op"], c["bound"]) for c in result.constraints]
+    shape = tuple(points for _ in names)
+    res = {k: np.asarray(v, float).reshape(shape) for k, v in sw.results.items()
+           if k in QUANTITIES[scene.load]}
+    return {"axes": {n: sw.axes[n] for n in names}, "results": res, "constraints": cons}
+
+
+__all__ = ["Constraint", "DesignResult", "StartResult", "design", "landscape",
+           "parse_bounds", "parse_constraint", "parse_target", "check_vary", "starts_01",
+           "Evaluator", "ACTIVE_TOL", "FEASIBLE_TOL"]
