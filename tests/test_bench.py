@@ -30,7 +30,7 @@ def results():
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
     assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
-                      "vibration"}
+                      "vibration", "design"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
@@ -146,3 +146,12 @@ def test_vibration_rows_and_ratio(results):
     # both are measured against the rtol 1e-13 reference ring-down over the same periods
     assert all(0 < r.max_rel_error < 1e-5 for r in rows)
     assert results.ratios["free_vibration_speedup[1 modes]"] > 0
+
+
+def test_design_rows_and_ratio(results):
+    rows = [r for r in results.rows if r.group == "design"]
+    assert {r.method for r in rows} == {"SLSQP, exact gradients",
+                                        "SLSQP, 2-point finite differences"}
+    # both end stationary (scaled gradient along the free variables; SLSQP ftol 1e-12)
+    assert all(r.max_rel_error < 1e-3 for r in rows)
+    assert any(k.startswith("design_time_2point_vs_exact[") for k in results.ratios)

@@ -518,9 +518,15 @@ def run_vibration(res: Results) -> None:
         res.ratios[f"free_vibration_speedup[{modes} modes]"] = c["speedup_per_period"]
 
 
+def _run_design(res: Results) -> None:
+    from .design import run_design
+
+    run_design(res)
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
-            "sweeps": _run_sweeps, "vibration": run_vibration}
+            "sweeps": _run_sweeps, "vibration": run_vibration, "design": _run_design}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:

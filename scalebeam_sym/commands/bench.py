@@ -21,7 +21,7 @@ def add_parser(sub, name):
                    help="directory for bench.json, bench.md and bench.png (all or none)")
     p.add_argument("--sections", default=None,
                    help="comma-separated subset of: integration, map, evaluators, "
-                        "derivatives, costs, sweeps (default: all)")
+                        "derivatives, costs, sweeps, vibration, design (default: all)")
     p.add_argument("--no-plot", action="store_true", help="do not write bench.png")
     return p
 
