@@ -30,6 +30,10 @@ ACTIVE_TOL = 1e-6
 #: optimum the scaled variables are then within ~sqrt(2 FTOL / curvature) of it)
 FTOL = 1e-12
 MAXITER = 200
+#: the end point is a KKT point when the scaled objective's gradient (objective and
+#: variables of order one) is a non-negative combination of the active constraints' and
+#: bounds' gradients to this (SLSQP's ends reach ~1e-8)
+KKT_TOL = 1e-5
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _CONSTRAINT = re.compile(rf"^\s*([A-Za-z_]\w*)\s*(>=|<=)\s*({_NUMBER})\s*$")
@@ -87,6 +91,9 @@ class DesignResult:
     feasible: bool
     converged: bool
     message: str
+    #: largest residual of the KKT conditions at the optimum (scaled objective and
+    #: variables; converged needs it below KKT_TOL)
+    kkt_residual: float
     n_evaluations: int
     gradient_method: str
     starts: list[StartResult] = field(default_factory=list)
@@ -304,10 +311,24 @@ def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
         runs.append((xe, StartResult(ev.physical(x0), ev.physical(xe), f_of(v),
                                      bool(feas and math.isfinite(f_of(v))), bool(r.success),
                                      str(r.message), int(r.nit))))
-    return _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient)
+    return _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient, df_of)
 
 
-def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> DesignResult:
+def kkt_residual(grad_f: np.ndarray, active: Sequence[np.ndarray]
+                 ) -> tuple[float, list[float]]:
+    """(largest residual, multipliers) of grad f = sum lambda_i grad g_i, lambda >= 0
+    (min f subject to g_i >= 0, only the active g_i), by non-negative least squares."""
+    from scipy.optimize import nnls
+
+    if not active:
+        return float(np.max(np.abs(grad_f))), []
+    A = np.column_stack(active)
+    lam, _ = nnls(A, grad_f)
+    return float(np.max(np.abs(A @ lam - grad_f))), [float(x) for x in lam]
+
+
+def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient, df_of
+            ) -> DesignResult:
     warnings = []
     ok = [r for r in runs if r[1].feasible]
     if ok:
@@ -336,11 +357,23 @@ def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> Desig
         if is_active:
             active.append(c.text)
     finite = all(math.isfinite(x) for x in vals.values())
-    converged = bool(ok) and best.success and s.converged and finite
+    # first-order optimality, checked with the exact gradients in the scaled variables
+    gs = {qq: np.array([grads[qq][n] for n in ev.names]) * ev.span for qq in vals}
+    act = [(1.0 if c.op == ">=" else -1.0) * gs[c.quantity] / sc
+           for c, sc, r in zip(cons, cscale, crep) if r["active"]]
+    eye = np.eye(len(ev.names))
+    act += [eye[i] if active_b[n] == "lower" else -eye[i]
+            for i, n in enumerate(ev.names) if n in active_b]
+    kkt, _ = kkt_residual(df_of(vals, gs), act) if finite else (math.nan, [])
+    kkt_ok = kkt <= KKT_TOL
+    converged = bool(ok) and kkt_ok and s.converged and finite
+    message = f"SLSQP: {best.message}"
     if not s.converged:
         warnings.append("the integrals at the optimum did not meet rtol")
-    if not best.success:
-        warnings.append(f"the best start did not converge: {best.message}")
+    if not kkt_ok:
+        warnings.append(f"the end point is not a KKT point (residual {kkt:.1e} > {KKT_TOL:g})")
+    elif not best.success:
+        message += f"; the KKT conditions hold at the end point (residual {kkt:.1e})"
     if target is None:
         goal, objective = f"maximize {q}", vals[q]
     else:
@@ -348,7 +381,7 @@ def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient) -> Desig
     return DesignResult(
         scene.name, scene.load, goal, q, dict(best.end), objective, vals, grads[q], grads,
         {n: list(b) for n, b in bounds.items()}, active_b, crep, active,
-        bool(ok), converged, best.message, ev.calls + 1,
+        bool(ok), converged, message, kkt, ev.calls + 1,
         "exact" if gradient == "exact" else "2-point (SLSQP finite differences)",
         [r[1] for r in runs], warnings, list(s.notes))
 
@@ -377,4 +410,4 @@ def landscape(result: DesignResult, scene: Scene | str | Mapping | None,
 
 __all__ = ["Constraint", "DesignResult", "StartResult", "design", "landscape",
            "parse_bounds", "parse_constraint", "parse_target", "check_vary", "starts_01",
-           "Evaluator", "ACTIVE_TOL", "FEASIBLE_TOL"]
+           "Evaluator", "kkt_residual", "ACTIVE_TOL", "FEASIBLE_TOL", "KKT_TOL"]

@@ -193,3 +193,29 @@ def test_cli_errors_are_one_line_exit_2_and_write_nothing(argv, words, tmp_path,
     for w in words:
         assert w in lines[0]
     assert not out.exists()
+
+
+def test_kkt_residual_needs_non_negative_multipliers():
+    from scalebeam_sym.design import kkt_residual
+
+    # min f with grad f = (1, 0): the bound x0 >= lower (grad g = +e0) can hold it ...
+    r, lam = kkt_residual(np.array([1.0, 0.0]), [np.array([1.0, 0.0])])
+    assert r == 0.0 and lam == [1.0]
+    # ... an upper bound (grad g = -e0) cannot (its multiplier would be negative)
+    r, lam = kkt_residual(np.array([1.0, 0.0]), [np.array([-1.0, 0.0])])
+    assert r == 1.0 and lam == [0.0]
+    assert kkt_residual(np.array([0.0, -2.0]), [])[0] == 2.0
+
+
+def test_two_variables_with_an_active_constraint():
+    bounds = {"eta": (2.0, 10.0), "theta0_deg": THETA}
+    res = design("default", maximize="RED", vary=bounds, constraints=["U_el>=0.03"])
+    assert res.converged and res.kkt_residual <= 1e-5
+    assert res.active_constraints == ["U_el>=0.03"] and res.active_bounds == {"eta": "upper"}
+    # along the constraint boundary at eta = 10: no feasible point of a theta0 sweep
+    # is better (U_el falls with theta0, so feasible means theta0 at most the optimum's)
+    theta = np.linspace(*THETA, 1101)
+    r = _red_sweep(theta, eta=10.0)
+    ok = r["U_el"] >= 0.03
+    assert res.values["RED"] >= r["RED"][ok].max() * (1 - SAME)
+    assert abs(res.optimum["theta0_deg"] - theta[ok][-1]) <= STEP
