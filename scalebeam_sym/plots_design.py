@@ -46,6 +46,8 @@ def render_design_png(result, landscape, dpi: int = 120) -> bytes:
         if infeasible.any():
             ax.contourf(x, y, infeasible.T.astype(float), levels=[0.5, 1.5], colors="none",
                         hatches=["//"])
+            ax.text(0.01, 0.01, "hatched: infeasible", transform=ax.transAxes, fontsize=8,
+                    color="w")
         for i, c in enumerate(landscape["constraints"]):
             v = np.asarray(landscape["results"][c.quantity], float)
             if np.nanmin(v) < c.bound < np.nanmax(v):
