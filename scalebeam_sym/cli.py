@@ -25,6 +25,7 @@ COMMANDS = {
     "check-paper": "check_paper",
     "bench": "bench",
     "fit": "fit",
+    "design": "design",
 }
 
 from .errors import Interrupted, UserError

@@ -30,7 +30,7 @@ def results():
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
     assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
-                      "vibration", "fit"}
+                      "vibration", "sensitivities", "fit", "design"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
@@ -157,3 +157,25 @@ def test_fit_rows_and_ratio(results):
     exact = [r for r in rows if r.method == "least_squares, exact Jacobian"]
     assert all(r.max_rel_error < 1e-8 for r in exact)
     assert all(results.ratios[f"fit_time_2point_vs_exact[{r.case}]"] > 0 for r in exact)
+
+
+def test_design_rows_and_ratio(results):
+    rows = [r for r in results.rows if r.group == "design"]
+    assert {r.method for r in rows} == {"SLSQP, exact gradients",
+                                        "SLSQP, 2-point finite differences"}
+    # both end stationary (scaled gradient along the free variables; SLSQP ftol 1e-12)
+    assert all(r.max_rel_error < 1e-3 for r in rows)
+    assert any(k.startswith("design_time_2point_vs_exact[") for k in results.ratios)
+
+
+def test_sensitivity_rows_and_ratios(results):
+    rows = [r for r in results.rows if r.group == "sensitivities"]
+    assert {r.method for r in rows} == {"value alone", "exact sensitivity vector",
+                                        "central differences"}
+    # central differences at a step of 1e-6 agree with the exact vector to about
+    # sqrt(eps)·(step-limited truncation), far below 1e-6: a wrong exact vector would not
+    fd = [r for r in rows if r.method == "central differences"]
+    assert all(r.max_rel_error < 1e-6 for r in fd)
+    for key in ("ramp", "sine"):
+        assert results.ratios[f"sensitivities_cost_vs_value[{key}]"] > 0
+        assert results.ratios[f"inputs[{key}]"] >= 10

@@ -530,10 +530,17 @@ def _run_fit(res: Results) -> None:
     run_fit(res)
 
 
+def _run_design(res: Results) -> None:
+    from .design import run_design
+
+    run_design(res)
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
             "sweeps": _run_sweeps, "vibration": run_vibration,
-            "sensitivities": _run_sensitivities, "fit": _run_fit}
+            "sensitivities": _run_sensitivities, "fit": _run_fit,
+            "design": _run_design}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:
