@@ -69,8 +69,28 @@ pow_minus_one = ReplaceOptim(
     lambda e: (lambda s, x, k: -s * expm1(k * log1p(x)))(*_pow_minus_one(e)),
 )
 
+def _tanh_square(add: sp.Expr):
+    """(a, u) when ``add`` is literally a − a·tanh(u)² with a a number, else None."""
+    if not (add.is_Add and len(add.args) == 2):
+        return None
+    for a, other in ((add.args[0], add.args[1]), (add.args[1], add.args[0])):
+        if not a.is_Number:
+            continue
+        coeff, p = other.as_coeff_Mul()
+        if coeff == -a and p.is_Pow and p.exp == 2 and isinstance(p.base, sp.tanh):
+            return a, p.base.args[0]
+    return None
+
+
+#: a(1 − tanh(u)²) → a/cosh(u)²: d tanh(u)/du as SymPy writes it cancels to nothing once
+#: |u| is a few units (a regularized friction tanh(ṙ/v_s) at speeds ≫ v_s)
+tanh_derivative = ReplaceOptim(
+    lambda e: e.is_Add and _tanh_square(e) is not None,
+    lambda e: (lambda a, u: a / sp.cosh(u) ** 2)(*_tanh_square(e)),
+)
+
 #: the rules the derivatives get (log(1 + x) → log1p(x): ∂/∂m of (1 + z²)^k)
-RULES = [pow_minus_one, log1p_opt]
+RULES = [pow_minus_one, tanh_derivative, log1p_opt]
 
 
 def stable_derivative(expr: sp.Expr) -> sp.Expr:

@@ -72,3 +72,23 @@ def test_tampered_chain_rule_is_caught():
     exact = float(ref.reference_derivative("Mbar_scales", *[p[a] for a in args],
                                            wrt=args.index("eta")))
     assert abs(float(explicit.subs(subs)) - exact) > 1e-3 * abs(exact)
+
+
+def test_derivative_rules_keep_the_small_values():
+    # d tanh(u)/du at u = 20 is 4/(e^20 + e^-20)² ≈ 1.7e-17: the plain 1 − tanh² is 0 in
+    # float64; 1 − (1 + z)^k at z = 1e-20 is −k·1e-20, the plain form 0
+    import math
+
+    import sympy as sp
+
+    from derive.gradients import stable_derivative
+
+    u, z, k = sp.symbols("u z k", real=True)
+    d = stable_derivative(sp.diff(sp.tanh(u), u))
+    assert float(d.subs(u, 20)) == pytest.approx(1 / math.cosh(20) ** 2, rel=1e-15)
+    assert float(sp.diff(sp.tanh(u), u).evalf(subs={u: 20}, n=15)) != 0.0  # the maths
+    f = sp.lambdify(u, sp.diff(sp.tanh(u), u), "math")
+    assert f(20.0) == 0.0  # what the plain form gives in float64
+    g = stable_derivative(1 - (1 + z) ** k)
+    fg = sp.lambdify((z, k), g, "numpy")
+    assert float(fg(1e-20, 0.5)) == pytest.approx(-0.5e-20, rel=1e-15)
