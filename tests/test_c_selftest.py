@@ -52,7 +52,11 @@ def test_numpy_agrees_with_itself():
 
 @pytest.mark.parametrize("name", [e["name"] for e in manifest()])
 def test_a_change_of_one_part_in_1e9_in_any_function_fails(name):
-    ns = _numpy_as_c(name, 1 + 1e-9)
+    # the perturbed output is the last; a derivative output (a gradient kernel's d_<arg>)
+    # is compared at RTOL_DERIVATIVE, so it gets ten times that, a value 100 times RTOL
+    last = next(e for e in manifest() if e["name"] == name)["outputs"][-1]
+    factor = 10 * st.RTOL_DERIVATIVE if last.startswith("d_") else 1e-9
+    ns = _numpy_as_c(name, 1 + factor)
     msg = st.failure(st.probe(ns, SPEC), get_backend("numpy"), SPEC)
     assert msg is not None and msg.startswith(f"{name} ("), msg
 
