@@ -239,3 +239,42 @@ def _richardson_numpy(scene, name, p0, qs):
         return {q: (up[q] - down[q]) / (2 * step) for q in qs}
     d1, d2 = D(h), D(h / 2)
     return {q: ((4 * d2[q] - d1[q]) / 3, abs(d2[q] - d1[q]), h) for q in qs}
+
+
+NEWTONIAN = dict(eta=5.0, theta0=0.98, psidot=1.0, K_s=0.178, tau_f=0.22)
+
+
+def test_theta0_near_disengagement_matches_the_reference():
+    # θ(0.18) = 0.9893 at η = 5: θ0 = 0.98 engages only over the last 2% of the ramp, where
+    # ∂W/∂θ0 is the Leibniz term −M̄(ψ_e)/θ'(ψ_e) plus nothing else
+    effects = ("bending", "scales", "fluid_newtonian")
+    g = ramp_gradient(effects, NEWTONIAN, 0.18, backend="c")
+    exact = float(g.parts["fluid_newtonian"]["W"]["theta0"])
+    want = _ref_derivative(lambda x: ref.ramp_work_reference(
+        "fluid_newtonian", dict(NEWTONIAN, theta0=x), 0.18, dps=30), 0.98, h=2.0 ** -24)
+    assert abs(exact - want) <= float(g.error["W_D"]["theta0"]) + 1e-11 * abs(want)
+
+
+def test_default_end_moves_with_eta_as_the_reference_says():
+    # W(η, ψ_end = 0.9/η): the total η-derivative is ∂W/∂η + ∂W/∂ψ_end·(−0.9/η²).  The
+    # reference rounds ψ_end = 0.9/x to float64, an error ≤ eps·ψ_end·|∂W/∂ψ_end| in W,
+    # ≤ that over h in the difference quotient: added to the bound
+    effects = ("bending", "scales", "fluid_newtonian")
+    vals = dict(NEWTONIAN, theta0=0.1)
+    g = ramp_gradient(effects, vals, 0.18, backend="c")
+    part = g.parts["fluid_newtonian"]["W"]
+    exact = float(part["eta"] + part["psi_end"] * (-0.9 / 25.0))
+    h = 2.0 ** -16
+    want = _ref_derivative(lambda x: ref.ramp_work_reference(
+        "fluid_newtonian", dict(vals, eta=x), 0.9 / float(x), dps=30), 5.0, h=h)
+    rounding = EPS * 0.18 * abs(float(part["psi_end"])) / h
+    assert abs(exact - want) <= float(g.error["W_D"]["eta"]) + rounding + 1e-12 * abs(want)
+
+
+def test_extreme_tau_c_derivative_in_m_matches_the_reference():
+    vals = dict(CARREAU, tau_c=1.25e6, m=0.6)
+    g = ramp_gradient(EFFECTS, vals, 0.18, backend="c")
+    exact = float(g.parts["fluid_carreau"]["W"]["m"])
+    want = _ref_derivative(lambda x: ref.ramp_work_reference(
+        "fluid_carreau", dict(vals, m=x), 0.18, dps=30), 0.6)
+    assert abs(exact - want) <= float(g.error["W_D"]["m"]) + 1e-12 * abs(want), (exact, want)
