@@ -62,8 +62,9 @@ def _f(x) -> float:
     return float(np.asarray(x, float).reshape(-1)[0])
 
 
-def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
-    """(values, d[q][arg], err[q][arg], converged, notes) in the model's arguments."""
+def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str, per_point: bool = False):
+    """(values, d[q][arg], err[q][arg], converged, notes) in the model's arguments;
+    ``converged`` per point with ``per_point``, else for all points together."""
     notes: list[str] = []
     if scene.load == "ramp":
         vals = {**v, "psidot": v.get("psidot", 1.0)}
@@ -89,7 +90,7 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
                "U_el": g.error["U_peak"],
                "RED_quarter": _ratio_error(U, Wq, g.error["W_quarter"]),
                "RED_cycle": _ratio_error(U, Wc, g.error["W_cycle"])}
-        if np.all(np.asarray(U) > 0):
+        if np.all(np.asarray(U) > 0) and np.size(U):
             # loss factor η = W_cycle/(2π U_max): (U ∂W − W ∂U)/(2π U²)
             values["loss_factor"] = Wc / (2 * math.pi * U)
             keys = sorted(set(dU) | set(g.d["W_cycle"]))
@@ -101,7 +102,7 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str):
     else:
         raise InputError(f"sensitivities need a ramp or sine load, not load.kind = "
                          f"{scene.load!r}")
-    conv = bool(np.all(g.converged))
+    conv = np.asarray(g.converged, bool) if per_point else bool(np.all(g.converged))
     engaged = bool(np.all(g.engaged))
     if scene.engages and not engaged:
         notes.append("the scales never engage: the engaged terms and their derivatives are 0 "
@@ -170,4 +171,33 @@ def sensitivities(scene: Scene | str | Mapping[str, Any] | None = None,
                          elast, errs, conv, notes, model)
 
 
-__all__ = ["Sensitivities", "sensitivities", "model_gradient", "QUANTITIES", "END"]
+def gradient_name(quantity: str, name: str) -> str:
+    """The sweep result holding ∂quantity/∂name."""
+    return f"d{quantity}_d{name}"
+
+
+def gradient_arrays(scene: Scene, v: Mapping[str, Any], shape: tuple, wrt: tuple[str, ...],
+                    backend: str, overrides=()) -> dict[str, np.ndarray]:
+    """∂q/∂p for the load's quantities q and the inputs ``wrt``, vectorized over the
+    points of the resolved array values ``v`` (a sweep's block), and ``converged`` of
+    the derivatives' integrals; names from :func:`gradient_name`."""
+    vals, d, _, conv_all, _ = model_gradient(scene, v, backend, per_point=True)
+    args = sorted({a for q in d.values() for a in q})
+    chain = input_chain(scene, v, args, backend, overrides=tuple(overrides))
+    unknown = [p for p in wrt if p not in chain.inputs]
+    if unknown:
+        raise InputError(f"--gradients {unknown[0]!r} is not an input of this scene's "
+                         f"energies: valid {', '.join(chain.inputs)}")
+    out: dict[str, np.ndarray] = {}
+    for q in QUANTITIES[scene.load]:
+        if q not in d:
+            continue
+        by = chain.contract(d[q])
+        for p in wrt:
+            out[gradient_name(q, p)] = np.broadcast_to(np.asarray(by[p], float), shape)
+    out["_converged"] = np.broadcast_to(np.asarray(conv_all, bool), shape)
+    return out
+
+
+__all__ = ["Sensitivities", "sensitivities", "model_gradient", "QUANTITIES", "END",
+           "gradient_arrays", "gradient_name"]

@@ -49,6 +49,9 @@ def add_parser(sub, name):
                         "LocalCluster on this machine")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default=DEFAULT_BACKEND,
                    help="auto (default): C when a compiler works, else NumPy with a notice")
+    p.add_argument("--gradients", nargs="?", const=True, default=False, metavar="KEYS",
+                   help="add the exact derivatives of the load's quantities (d<q>_d<key>) in "
+                   "the varied keys, or in the comma-separated scene inputs KEYS")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -74,7 +77,7 @@ def run(args) -> int:
     import sys
 
     from ..io import OutputTransaction
-    from ..numerics.sweep import check_in_memory, prepare
+    from ..numerics.sweep import check_in_memory, gradient_inputs, prepare
     from ..numerics.sweep_driver import MemorySink, run_sweep
     from ..progress import make_progress
     from ..scene import load_scene
@@ -86,8 +89,11 @@ def run(args) -> int:
 
         raise OutputError(f"cannot write {out_dir}: not a directory")
     scene, axes = prepare(load_scene(args.scene), args.vary)
+    wrt = gradient_inputs(args.gradients if args.gradients is True else (
+        [x.strip() for x in args.gradients.split(",") if x.strip()] if args.gradients
+        else False), axes)
     if args.format != "zarr":
-        check_in_memory(scene, axes)
+        check_in_memory(scene, axes, len(wrt))
     shape = tuple(len(a.values) for a in axes)
     _check_args(args, math.prod(shape))
     # a missing extra stops here, before any work
@@ -102,7 +108,7 @@ def run(args) -> int:
     progress = None if args.quiet else (
         lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
     common = dict(backend=args.backend, workers=args.workers, chunk_points=args.chunk,
-                  dask=args.dask, progress=progress)
+                  dask=args.dask, progress=progress, gradients=wrt)
     if args.format == "zarr":
         path = store.out_path(out_dir, scene.name, "zarr")
         sink = store.ZarrSink(path, scene, axes, args.backend, resume=args.resume)

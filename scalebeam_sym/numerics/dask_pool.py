@@ -52,7 +52,8 @@ def connect(address: str, workers: int = 2):
 
 
 def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[int],
-                    backend: str, workers: int) -> Iterator[tuple[int, tuple]]:
+                    backend: str, workers: int, gradients: tuple[str, ...] = ()
+                    ) -> Iterator[tuple[int, tuple]]:
     """``(k, (results, summary))`` for the chunks in ``todo``, as they finish on Dask."""
     from .sweep_driver import _evaluate_chunk
 
@@ -68,7 +69,7 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
 
         def submit(k):
             f = client.submit(_evaluate_chunk, scene_f, axes_f, plan.block(k), backend,
-                              key=f"scalebeam-chunk-{tag}-{k}", pure=False)
+                              tuple(gradients), key=f"scalebeam-chunk-{tag}-{k}", pure=False)
             futures[f.key] = k
             return f
 

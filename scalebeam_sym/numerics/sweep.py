@@ -223,11 +223,14 @@ def prepare(scene: Scene | str | Mapping | None,
     return scene, axes
 
 
-def check_in_memory(scene: Scene, axes: Sequence[Axis]) -> None:
+def check_in_memory(scene: Scene, axes: Sequence[Axis], gradients: int = 0) -> None:
     """Refuse, before any grid-sized array exists, a grid whose results would not fit in
     memory (a sweep streamed to Zarr holds one chunk at a time and is not limited)."""
+    from ..sensitivity import QUANTITIES
+
+    extra = gradients * len(QUANTITIES.get(scene.load, ()))
     check_grid_size([len(a.values) for a in axes],
-                    parts=sum(1 for i in scene.infos if i.dissipated))
+                    parts=sum(1 for i in scene.infos if i.dissipated) + extra)
 
 
 def block_grids(axes: Sequence[Axis], block: Sequence[slice]) -> list[np.ndarray]:
@@ -241,8 +244,11 @@ def resolve_block(scene: Scene, axes: Sequence[Axis], block: Sequence[slice]) ->
 
 
 def evaluate_points(scene: Scene, axes: Sequence[Axis], block: Sequence[slice],
-                    backend: str = DEFAULT_BACKEND) -> tuple[dict[str, np.ndarray], dict]:
-    """(result arrays of the block's shape, stats) of the grid points in ``block``.
+                    backend: str = DEFAULT_BACKEND, gradients: Sequence[str] = ()
+                    ) -> tuple[dict[str, np.ndarray], dict]:
+    """(result arrays of the block's shape, stats) of the grid points in ``block``;
+    with ``gradients`` (scene input names) also ∂q/∂p of the load's quantities
+    (``d<q>_d<p>``, exact: scalebeam_sym.sensitivity.gradient_arrays).
 
     Every point's result depends on that point alone, so blocks can be evaluated in any
     order, anywhere, and put together into the same grid bit for bit.
@@ -251,6 +257,15 @@ def evaluate_points(scene: Scene, axes: Sequence[Axis], block: Sequence[slice],
     v = scene.resolve({a.key: g for a, g in zip(axes, grids)})
     shape = grids[0].shape
     results = scalar_results(scene, v, shape, backend)
+    if gradients:
+        from ..sensitivity import gradient_arrays
+
+        grads = gradient_arrays(scene, v, shape, tuple(gradients), backend,
+                                overrides=[a.key for a in axes])
+        conv = grads.pop("_converged")
+        results.update(grads)
+        if "converged" in results:
+            results["converged"] = np.asarray(results["converged"], bool) & conv
     stats: dict[str, Any] = {"points": int(np.prod(shape)), **results.pop("_stats")}
     results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
     stats.update(block_counts(results))
@@ -262,10 +277,27 @@ RESULT_UNITS = {"psi_engage": "rad", "omega_n": "rad/s"}
 
 
 def sweep_units(axes: Sequence[Axis], results: Sequence[str]) -> dict[str, str]:
-    """Units of the axes (their scene keys') and of the named results."""
+    """Units of the axes (their scene keys') and of the named results (a derivative
+    d<q>_d<p> of a normalized quantity: 1/(the unit of p))."""
     out = {a.name: (KEYS[a.key].unit if a.key in KEYS else "(law)") for a in axes}
-    out.update({k: RESULT_UNITS.get(k, "1") for k in results})
+    for k in results:
+        out[k] = RESULT_UNITS.get(k) or _derivative_unit(k) or "1"
     return out
+
+
+def _derivative_unit(name: str) -> str | None:
+    from ..sensitivity import QUANTITIES
+
+    qs = {q for qq in QUANTITIES.values() for q in qq}
+    p = next((name[len(f"d{q}_d"):] for q in sorted(qs, key=len, reverse=True)
+              if name.startswith(f"d{q}_d")), None)
+    path = BY_NAME.get(p) if p else None
+    if path is None:
+        return None
+    unit = KEYS[path].unit
+    if unit in ("", "1"):
+        return "1"
+    return f"1/({unit})" if "/" in unit else f"1/{unit}"
 
 
 def block_counts(results: Mapping[str, np.ndarray]) -> dict[str, int]:
@@ -291,7 +323,7 @@ def sweep_notes(stats: Mapping[str, Any], rtol: float) -> list[str]:
 def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
           backend: str = DEFAULT_BACKEND, *, workers: int | None = None,
           chunk_points: int | None = None, dask: str | None = None,
-          progress: Any = None) -> SweepResult:
+          progress: Any = None, gradients: bool | Sequence[str] = False) -> SweepResult:
     """Evaluate the scene's scalar results over the grid given by ``vary``.
 
     The grid is split into chunks of points (``chunk_points``, default from the grid's
@@ -299,15 +331,32 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     a Dask cluster (``dask``: a scheduler address or "local"); the result is the same
     bit for bit whatever the chunking.  ``progress``: True for progress on stderr, a
     factory ``(total, label, unit) -> scalebeam_sym.progress.Progress``, or None.
+    ``gradients``: True for the exact derivatives of the load's quantities in the varied
+    keys (results ``d<q>_d<key>``), or the scene inputs to differentiate in.
     """
     from .sweep_driver import run_sweep
 
     scene, axes = prepare(scene, vary)
-    check_in_memory(scene, axes)
+    wrt = gradient_inputs(gradients, axes)
+    check_in_memory(scene, axes, len(wrt))
     return run_sweep(scene, axes, backend=backend, workers=workers,
-                     chunk_points=chunk_points, dask=dask, progress=progress)
+                     chunk_points=chunk_points, dask=dask, progress=progress, gradients=wrt)
+
+
+def gradient_inputs(gradients: bool | Sequence[str] | None, axes: Sequence[Axis]
+                    ) -> tuple[str, ...]:
+    """The inputs a sweep differentiates in: none, the axes' keys (True), or the names."""
+    if not gradients:
+        return ()
+    if gradients is True:
+        return tuple(a.name for a in axes)
+    names = tuple(gradients)
+    if len(set(names)) != len(names):
+        raise SceneError(f"--gradients: a name is given twice ({', '.join(names)})")
+    return names
 
 
 __all__ = ["Axis", "SweepResult", "DEFAULT_BACKEND", "block_counts", "block_grids",
            "evaluate_points", "parse_vary", "prepare", "resolve_block", "sweep",
-           "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results"]
+           "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results",
+           "gradient_inputs"]

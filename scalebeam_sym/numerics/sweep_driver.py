@@ -134,16 +134,18 @@ def merge_ranges(parts: Sequence[Mapping[str, Any]]) -> dict[str, list | None]:
     return out
 
 
-def _evaluate_chunk(scene: Scene, axes: Sequence[Axis], block, backend: str):
+def _evaluate_chunk(scene: Scene, axes: Sequence[Axis], block, backend: str,
+                    gradients: tuple[str, ...] = ()):
     """(results, summary) of one chunk: what a worker computes and ships back."""
-    results, stats = evaluate_points(scene, axes, block, backend)
+    results, stats = evaluate_points(scene, axes, block, backend, gradients)
     return results, {"stats": stats, "ranges": _ranges(results)}
 
 
 def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACKEND,
               workers: int | None = None, chunk_points: int | None = None,
               dask: str | None = None, progress: Any = None, sink: Sink | None = None,
-              plan: ch.ChunkPlan | None = None) -> SweepResult:
+              plan: ch.ChunkPlan | None = None, gradients: tuple[str, ...] = ()
+              ) -> SweepResult:
     """Evaluate the grid of ``axes`` chunk by chunk into ``sink`` (default: memory).
 
     ``progress``: None, True (a bar or lines on stderr), or a factory
@@ -178,7 +180,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     if total > PROBE_ABOVE:
         # a big grid learns its variables from an empty block (no integral), so that a
         # sink that cannot hold them refuses before any work
-        probe, _ = evaluate_points(scene, axes, tuple(slice(0, 0) for _ in shape), backend)
+        probe, _ = evaluate_points(scene, axes, tuple(slice(0, 0) for _ in shape), backend,
+                                   gradients)
         variables = {k: v.dtype for k, v in probe.items()}
         sink.prepare(variables)
     if progress is True:
@@ -189,10 +192,10 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         if dask:
             from .dask_pool import run_blocks_dask
 
-            done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers)
+            done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers, gradients)
         else:
-            done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend),
-                                 todo, workers)
+            done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend,
+                                                           gradients), todo, workers)
         finished = set()
         for k, (results, summary) in done:
             finished.add(k)
