@@ -18,3 +18,18 @@ def backend(request):
     if request.param == "c" and not have_compiler():
         pytest.skip("no C compiler on PATH (CC, cc, gcc, clang): C backend not testable here")
     return get_backend(request.param, fallback=False)
+
+
+@pytest.fixture(scope="module")
+def law_cache(tmp_path_factory):
+    """One law cache per test module (each law is derived and compiled once)."""
+    import os
+
+    path = tmp_path_factory.mktemp("laws")
+    old = os.environ.get("SCALEBEAM_CACHE")
+    os.environ["SCALEBEAM_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("SCALEBEAM_CACHE", None)
+    else:
+        os.environ["SCALEBEAM_CACHE"] = old

@@ -21,19 +21,6 @@ FILM = {"mu0": 1.0, "mu_inf": 0.01, "Lambda": 0.05, "m": 1.25}
 YIELD_TEXT = "mu_inf + tau_y*Lambda/(1 + Lambda*gamma_dot)"
 
 
-@pytest.fixture(scope="module")
-def law_cache(tmp_path_factory):
-    """One law cache for the module (each law is derived and compiled once)."""
-    path = tmp_path_factory.mktemp("laws")
-    old = os.environ.get("SCALEBEAM_CACHE")
-    os.environ["SCALEBEAM_CACHE"] = str(path)
-    yield path
-    if old is None:
-        os.environ.pop("SCALEBEAM_CACHE", None)
-    else:
-        os.environ["SCALEBEAM_CACHE"] = old
-
-
 def _custom(text=CARREAU_TEXT, **extra):
     return {"model": "custom", "viscosity": text, **FILM, **extra}
 

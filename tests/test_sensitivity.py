@@ -198,20 +198,6 @@ def test_sensitivities_are_finite_and_the_api_matches_the_cli(tmp_path):
     assert all(math.isfinite(x) for row in d["sensitivities"].values() for x in row.values())
 
 
-@pytest.fixture(scope="module")
-def law_cache(tmp_path_factory):
-    import os
-
-    path = tmp_path_factory.mktemp("laws")
-    old = os.environ.get("SCALEBEAM_CACHE")
-    os.environ["SCALEBEAM_CACHE"] = str(path)
-    yield path
-    if old is None:
-        os.environ.pop("SCALEBEAM_CACHE", None)
-    else:
-        os.environ["SCALEBEAM_CACHE"] = old
-
-
 def test_a_scene_law_gets_exact_sensitivities_in_its_own_parameters(law_cache):
     # a law written in the scene, with a parameter of its own (τ_y): derive emits its
     # gradient kernel like a built-in one's, and τ_y is an input like any other

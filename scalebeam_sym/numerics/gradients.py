@@ -119,6 +119,15 @@ def _stored_gradient(be, infos, vals, end, engaged_at_end, end_name):
     return U, dU
 
 
+def _path(be, infos, vals, end, end_name: str, backend: str):
+    """(geometry, U_el at ``end``, its derivatives, ∂ψ_e/∂a) of a path to ``end``."""
+    engaged_terms = any(i.engaged_only for i in infos)
+    geo = geometry(vals, end, (end.size,), engagement=engaged_terms, backend=backend)
+    U, dU = _stored_gradient(be, infos, vals, end, geo.engaged_at_end, end_name)
+    dpe = engagement_gradient(be, vals, geo.psi_e, geo.engaged) if engaged_terms else {}
+    return geo, U, dU, dpe
+
+
 def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
                   rtol: float = 1e-10, backend: str = "numpy") -> Gradient:
     """∂U_el/∂a and ∂W_D/∂a (and per effect) of ramps to ``psi_end``, for every model
@@ -130,12 +139,9 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     P = int(np.prod(shape))
     vals = _flat_values(values, shape)
     endf = np.broadcast_to(end, shape).reshape(P)
-    engaged_terms = any(i.engaged_only for i in infos)
-    geo = geometry(vals, endf, (P,), engagement=engaged_terms, backend=backend)
-    U, dU = _stored_gradient(be, infos, vals, endf, geo.engaged_at_end, "psi_end")
+    geo, U, dU, dpe = _path(be, infos, vals, endf, "psi_end", backend)
     W = np.zeros(P)
     W_err = np.zeros(P)
-    dpe = engagement_gradient(be, vals, geo.psi_e, geo.engaged) if engaged_terms else {}
     dW: dict[str, Any] = {}
     eW: dict[str, Any] = {}
     parts: dict[str, dict] = {}
@@ -235,10 +241,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
     vals = _flat_values(values, shape)
     A = np.broadcast_to(A0, shape).reshape(P)
     om = np.broadcast_to(om0, shape).reshape(P)
-    engaged_terms = any(i.engaged_only for i in infos)
-    geo = geometry(vals, A, (P,), engagement=engaged_terms, backend=backend)
-    U, dU = _stored_gradient(be, infos, vals, A, geo.engaged_at_end, "amplitude")
-    dpe = engagement_gradient(be, vals, geo.psi_e, geo.engaged) if engaged_terms else {}
+    geo, U, dU, dpe = _path(be, infos, vals, A, "amplitude", backend)
     c = lock_phase_distance(geo.psi_lock, A)
     dq: dict[str, Any] = {}
     dc: dict[str, Any] = {}

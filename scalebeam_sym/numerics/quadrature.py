@@ -311,6 +311,24 @@ def _kronrod(f, lo, hi, pars, owner, error: str = "gauss"):
     return k15, err
 
 
+def panel_share(lo, hi, owner, length) -> np.ndarray:
+    """Each panel's length as a share of its owner's interval (1 for an empty interval)."""
+    own = length[owner]
+    return np.where(own > 0, np.abs(hi - lo) / np.where(own > 0, own, 1.0), 1.0)
+
+
+def splittable(lo, hi) -> np.ndarray:
+    """Panels wider than the resolution of floating point (64 ulp): the others stay."""
+    return np.abs(hi - lo) > 64 * np.finfo(float).eps * np.maximum(np.abs(lo), np.abs(hi))
+
+
+def bisect(lo, hi, owner, split):
+    """(keep, new lo, new hi, new owner): the ``split`` panels cut in two halves."""
+    mid = 0.5 * (lo[split] + hi[split])
+    return (~split, np.concatenate([lo[split], mid]), np.concatenate([mid, hi[split]]),
+            np.concatenate([owner[split], owner[split]]))
+
+
 def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
               atol: float = 0.0, singular_distance=None, initial_intervals: int = 4,
               max_rounds: int = 60, max_intervals: int = 4000, panels=None,
@@ -360,7 +378,6 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
                              f"(of {P}): give every point with a != b its panels")
     val, err = _kronrod(f, lo, hi, pars, owner, error)
     n_calls, n_evals = 1, lo.size * 15
-    eps = np.finfo(float).eps
     length = None
     for _ in range(max_rounds):
         total, total_err, converged, tol = _judge(owner, val, err, P, rtol, atol)
@@ -368,18 +385,12 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
             break
         if length is None:
             length = np.abs(b - a)
-        share = np.where(length[owner] > 0, np.abs(hi - lo) / np.where(
-            length[owner] > 0, length[owner], 1.0), 1.0)
-        split = (~converged[owner]) & (err > 0.5 * tol[owner] * share)
-        # Stop splitting intervals that are already at the resolution of floating point.
-        split &= np.abs(hi - lo) > 64 * eps * np.maximum(np.abs(lo), np.abs(hi))
+        split = (~converged[owner]) & (err > 0.5 * tol[owner] * panel_share(lo, hi, owner,
+                                                                             length))
+        split &= splittable(lo, hi)
         if not split.any():
             break
-        keep = ~split
-        mid = 0.5 * (lo[split] + hi[split])
-        new_lo = np.concatenate([lo[split], mid])
-        new_hi = np.concatenate([mid, hi[split]])
-        new_owner = np.concatenate([owner[split], owner[split]])
+        keep, new_lo, new_hi, new_owner = bisect(lo, hi, owner, split)
         nv, ne = _kronrod(f, new_lo, new_hi, pars, new_owner, error)
         n_calls += 1
         n_evals += new_lo.size * 15

@@ -20,8 +20,8 @@ from typing import Callable
 
 import numpy as np
 
-from .quadrature import (_KG_WEIGHTS_T, CHUNK, KRONROD_NODES, _per_row, conditioning,
-                         graded_mesh)
+from .quadrature import (_KG_WEIGHTS_T, CHUNK, KRONROD_NODES, _per_row, bisect, conditioning,
+                         graded_mesh, panel_share, splittable)
 
 
 @dataclass
@@ -90,17 +90,12 @@ def integrate_many(f: Callable, n_out: int, a, b, *, args: tuple = (), rtol: flo
         miss = _sums(owner, err, P) > tol  # (n_out, P)
         if not miss.any() or lo.size >= max_intervals * max(P, 1):
             break
-        share = np.where(length[owner] > 0, np.abs(hi - lo) / np.where(
-            length[owner] > 0, length[owner], 1.0), 1.0)
+        share = panel_share(lo, hi, owner, length)
         split = np.any(miss[:, owner] & (err > 0.5 * tol[:, owner] * share), axis=0)
-        split &= np.abs(hi - lo) > 64 * eps * np.maximum(np.abs(lo), np.abs(hi))
+        split &= splittable(lo, hi)
         if not split.any():
             break
-        keep = ~split
-        mid = 0.5 * (lo[split] + hi[split])
-        new_lo = np.concatenate([lo[split], mid])
-        new_hi = np.concatenate([mid, hi[split]])
-        new_owner = np.concatenate([owner[split], owner[split]])
+        keep, new_lo, new_hi, new_owner = bisect(lo, hi, owner, split)
         nv, ne = _kronrod_many(f, n_out, new_lo, new_hi, pars, new_owner)
         n_calls += 1
         n_evals += new_lo.size * 15
