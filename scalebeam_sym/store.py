@@ -114,7 +114,9 @@ def write(res, path: Path, fmt: str) -> Path:
         meta = {"axes": list(res.axes), "results": list(res.results), "units": res.units,
                 **header(res.scene, res.load, res.effects, res.scene_values)}
         arrays["meta_json"] = np.array(json.dumps(meta))
-        np.savez_compressed(buf, **arrays)
+        # uncompressed: zlib costs 18× the write for a 30% smaller file of doubles (the
+        # 200×200 map: 79 ms against 4.5 ms, 1.8 MB against 2.6 MB); Zarr compresses
+        np.savez(buf, **arrays)
         return atomic_write(path, buf.getvalue())
     if fmt == "netcdf":
         # scipy's netCDF-3 writer: scipy is a base dependency already (h5netcdf would
