@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from scalebeam_sym.cli import main
-from scalebeam_sym.design import FEASIBLE_TOL, design, parse_constraint
+from scalebeam_sym.design import FEASIBLE_TOL, design
+from scalebeam_sym.design_spec import parse_constraint
 from scalebeam_sym.errors import InputError
 from scalebeam_sym.numerics.sweep import sweep
 

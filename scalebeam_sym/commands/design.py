@@ -38,7 +38,8 @@ def add_parser(sub, name):
 def run(args) -> int:
     import json
 
-    from ..design import design, landscape, parse_bounds, parse_target
+    from ..design import design, landscape
+    from ..design_spec import parse_bounds, parse_target
     from ..errors import InputError, OutputError
     from ..io import OutputTransaction
     from ..scene import load_scene
