@@ -158,6 +158,10 @@ def sensitivities(scene: Scene | str | Mapping[str, Any] | None = None,
         errs[n] = {q: _f(err_q[q][n]) for q in qs}
         elast[n] = {q: (p * sens[n][q] / _f(vals[q]) if _f(vals[q]) != 0 else None)
                     for q in qs}
+    if not conv:
+        notes.append(f"a derivative's integral did not meet rtol = {scene.rtol:g}; its error "
+                     "estimate is in sensitivity_errors (near locking it is at the rounding "
+                     "floor, relative eps/(1 - psi/psi_lock), which no refinement lowers)")
     bad = [n for n in chain.inputs for q in qs if not math.isfinite(sens[n][q])]
     if bad:
         conv = False

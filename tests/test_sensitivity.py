@@ -264,3 +264,25 @@ def test_extreme_tau_c_derivative_in_m_matches_the_reference():
     want = _ref_derivative(lambda x: ref.ramp_work_reference(
         "fluid_carreau", dict(vals, m=x), 0.18, dps=30), 0.6)
     assert abs(exact - want) <= float(g.error["W_D"]["m"]) + 1e-12 * abs(want), (exact, want)
+
+
+@pytest.mark.parametrize("scene", [
+    {"load": {"kind": "ramp", "psi_end": 0.2010144395 * (1 - 1e-9)}},
+    {"scales": {"theta0_deg": 56.7}},
+    {"fluid": {"model": "carreau", "m": 0.05, "Lambda": 50.0, "mu_inf": 0.0}},
+    {"fluid": {"model": "carreau", "m": 1.5, "Lambda": 1.0, "mu_inf": 0.01},
+     "load": {"kind": "ramp", "psidot": 1e6}},
+    {"load": {"kind": "ramp", "psidot": 1e-300}},
+    {"scales": {"eta": 1.0001}},
+    {"load": {"kind": "sine", "omega_ratio": 1.0, "amplitude": 1e-300}},
+    {"fluid": {"delta_L": 1e-12}},
+], ids=["near_lock", "theta0_at_end", "carreau_m_0.05", "carreau_fast", "psidot_1e-300",
+        "eta_1.0001", "amplitude_1e-300", "delta_L_1e-12"])
+def test_hard_cases_are_finite_or_flagged(scene):
+    # every derivative finite, and where an integral misses rtol it says so with a note:
+    # never a NaN reported as converged
+    s = sensitivities(scene, backend="c")
+    finite = all(math.isfinite(x) for row in s.sensitivities.values() for x in row.values())
+    assert finite or not s.converged
+    if not s.converged:
+        assert any("did not meet rtol" in n or "not finite" in n for n in s.notes)
