@@ -65,7 +65,9 @@ def scene_inputs(scene: Scene, values: Mapping[str, Any], overrides=()) -> dict[
     """The scene's numeric inputs: name → {"value", "unit", "source"} (user, default, or
     "override" for the names in ``overrides``, e.g. a design variable), the keys that set
     tolerances and output sizes left out.  Setting η makes l = η d derived."""
-    rows = scene.describe_parameters(values)
+    # the rows' values are for reports only: a sweep's arrays are not turned into lists
+    rows = scene.describe_parameters({k: (v if np.ndim(v) == 0 else np.asarray(v).flat[0])
+                                      for k, v in values.items()})
     out = {}
     for name, row in rows.items():
         if row["source"] in ("user", "default") and name not in _NOT_PHYSICAL:
