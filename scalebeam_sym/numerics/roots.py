@@ -6,6 +6,7 @@ exists the caller gets a ModelDomainError saying why, never a NaN.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Mapping
 
 import numpy as np
@@ -84,9 +85,32 @@ def _checked(kin) -> dict[str, np.ndarray]:
 
 def psi_lock(kin, backend: str = "numpy") -> np.ndarray | float:
     """Locking curvature: the first positive root of the generated locking residual g(ψ)
-    (η ψ cos(ψ/2) = 1 in the paper's kinematics), bracketed in (0, PSI_PEAK]."""
+    (η ψ cos(ψ/2) = 1 in the paper's kinematics), bracketed in (0, PSI_PEAK].
+
+    One set of kinematic parameters (a sweep over anything else: one geometry row) is
+    solved once per process and backend: the root of a row does not depend on its
+    neighbours, so the remembered value is the one a new solve would return, bit for bit.
+    """
     k = _checked(kin)
     be = get_backend(backend)
+    if all(v.size == 1 for v in k.values()):
+        items = tuple((n, float(v.reshape(-1)[0])) for n, v in k.items())
+        root = _psi_lock_row(be.lock_residual_with_slope, items, backend)
+        shape = np.broadcast_shapes(*(v.shape for v in k.values()))
+        return root if not shape else np.full(shape, root)
+    return _psi_lock(k, be)
+
+
+@lru_cache(maxsize=256)
+def _psi_lock_row(residual, items: tuple, backend: str) -> float:
+    # ``residual`` (the backend's generated function) keys the cache to the evaluator
+    # that solved it
+    del residual
+    k = {n: np.asarray(v) for n, v in items}
+    return float(_psi_lock(k, get_backend(backend)))
+
+
+def _psi_lock(k: dict, be) -> np.ndarray | float:
     shape = np.broadcast_shapes(*(v.shape for v in k.values()))
     hi = np.full(shape, PSI_PEAK)
     lo = np.zeros(shape)
