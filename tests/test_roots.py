@@ -144,3 +144,18 @@ def test_roots_with_each_backend(backend):
             eta, exact)
         got = psi_engage(eta, 0.05, backend=backend.name)
         assert abs(mpmath.mpf(got) - _exact_engage(eta, 0.05)) <= 1e-14
+
+
+def test_a_remembered_lock_is_the_solved_one_bit_for_bit():
+    # one kinematic row is solved once per process: the value must be what a vectorized
+    # solve (which never uses the memory) gives for that row, and a new row a new solve
+    import numpy as np
+
+    from scalebeam_sym.numerics.roots import psi_lock
+
+    etas = np.array([3.0, 5.0, 7.5])
+    many = psi_lock(etas)
+    for e, want in zip(etas, many):
+        assert psi_lock(float(e)) == want
+        assert psi_lock(float(e)) == want  # from memory the second time
+    assert psi_lock(5.000000000000001) != psi_lock(5.0)
