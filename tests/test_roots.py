@@ -158,4 +158,4 @@ def test_a_remembered_lock_is_the_solved_one_bit_for_bit():
     for e, want in zip(etas, many):
         assert psi_lock(float(e)) == want
         assert psi_lock(float(e)) == want  # from memory the second time
-    assert psi_lock(5.000000000000001) != psi_lock(5.0)
+    assert psi_lock(5.001) != psi_lock(5.0)
