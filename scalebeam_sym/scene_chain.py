@@ -29,6 +29,7 @@ import numpy as np
 from . import registry
 from .backends import get_backend
 from .errors import InputError
+from .numerics.gradients import END
 from .scene import DEFAULT_END_FRACTION, Scene
 
 #: keys that steer the computation, not the physics
@@ -45,20 +46,15 @@ class Chain:
     sources: dict[str, str]
     by_arg: dict[str, dict[str, Any]]
 
-    def contract(self, grads: Mapping[str, Any]) -> dict[str, Any]:
+    def contract(self, grads: Mapping[str, Any], absolute: bool = False) -> dict[str, Any]:
         """{input: dF/d input} from {model argument: ∂F/∂argument} (the chain rule; an
-        argument without a chain, ψ itself, is skipped)."""
+        argument without a chain, ψ itself, is skipped); ``absolute`` sums |chain factor|
+        times ``grads`` (error estimates carried through the chain)."""
         out: dict[str, Any] = {n: 0.0 for n in self.inputs}
         for arg, g in grads.items():
             for n, c in self.by_arg.get(arg, {}).items():
-                out[n] = out[n] + np.asarray(g, float) * c
+                out[n] = out[n] + np.asarray(g, float) * (np.abs(c) if absolute else c)
         return out
-
-    def of(self, arg: str) -> dict[str, Any]:
-        try:
-            return self.by_arg[arg]
-        except KeyError:
-            raise InputError(f"no derivative of {arg!r} in the scene's inputs") from None
 
 
 def scene_inputs(scene: Scene, values: Mapping[str, Any], overrides=()) -> dict[str, dict]:
@@ -93,7 +89,7 @@ def input_chain(scene: Scene, values: Mapping[str, Any], args, backend: str = "n
     be = get_backend(backend)
     inputs = scene_inputs(scene, values, overrides)
     # the end of the path is an input only where the scene sets it (else 0.9/η)
-    end_name = "psi_end" if scene.load == "ramp" else "amplitude"
+    end_name = END[scene.load]
     end_is_input = end_name in inputs and inputs[end_name]["source"] in ("user", "override")
     if not end_is_input:
         inputs.pop(end_name, None)
@@ -142,7 +138,7 @@ def input_chain(scene: Scene, values: Mapping[str, Any], args, backend: str = "n
 def unused_inputs(scene: Scene, values: Mapping[str, Any], chain: Chain,
                   overrides=()) -> list[str]:
     """The scene's inputs that no model argument depends on (a reported ratio, ...)."""
-    end_name = "psi_end" if scene.load == "ramp" else "amplitude"
+    end_name = END[scene.load]
     return [n for n in scene_inputs(scene, values, overrides)
             if n not in chain.inputs and n != end_name]
 

@@ -146,10 +146,7 @@ def sensitivities(scene: Scene | str | Mapping[str, Any] | None = None,
     sens, errs, elast = {}, {}, {}
     qs = [q for q in QUANTITIES[scene.load] if q in d]
     by_q = {q: chain.contract(d[q]) for q in qs}
-    abs_chain = type(chain)(chain.inputs, chain.units, chain.sources,
-                            {a: {n: abs(c) for n, c in m.items()}
-                             for a, m in chain.by_arg.items()})
-    err_q = {q: abs_chain.contract(err.get(q, {})) for q in qs}
+    err_q = {q: chain.contract(err.get(q, {}), absolute=True) for q in qs}
     inputs = {}
     for n in chain.inputs:
         p = _f(v[n]) if n in v else None
@@ -180,6 +177,14 @@ def gradient_name(quantity: str, name: str) -> str:
     return f"d{quantity}_d{name}"
 
 
+def gradient_input(result: str) -> str | None:
+    """The input a sweep result named by :func:`gradient_name` differentiates in (None
+    for any other result); the longest quantity matches first (RED_quarter before RED)."""
+    qs = sorted({q for qq in QUANTITIES.values() for q in qq}, key=len, reverse=True)
+    return next((result[len(gradient_name(q, "")):] for q in qs
+                 if result.startswith(gradient_name(q, ""))), None)
+
+
 def gradient_arrays(scene: Scene, v: Mapping[str, Any], shape: tuple, wrt: tuple[str, ...],
                     backend: str, overrides=()) -> dict[str, np.ndarray]:
     """∂q/∂p for the load's quantities q and the inputs ``wrt``, vectorized over the
@@ -204,4 +209,4 @@ def gradient_arrays(scene: Scene, v: Mapping[str, Any], shape: tuple, wrt: tuple
 
 
 __all__ = ["Sensitivities", "sensitivities", "model_gradient", "QUANTITIES", "END",
-           "gradient_arrays", "gradient_name"]
+           "gradient_arrays", "gradient_name", "gradient_input"]

@@ -69,12 +69,6 @@ def _infos(effects: Sequence[str]) -> list[EffectInfo]:
     return [reg[e] for e in effects]
 
 
-def _flat(x, P):
-    a = np.asarray(x, float)
-    return float(a.reshape(-1)[0]) if a.size == 1 else np.broadcast_to(a, (P,)) if a.ndim <= 1 \
-        else a.reshape(-1)
-
-
 def _flat_values(vals: Mapping[str, Any], shape) -> dict[str, Any]:
     P = int(np.prod(shape))
     out = {}
@@ -139,7 +133,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     P = int(np.prod(shape))
     vals = _flat_values(values, shape)
     endf = np.broadcast_to(end, shape).reshape(P)
-    geo, U, dU, dpe = _path(be, infos, vals, endf, "psi_end", backend)
+    geo, U, dU, dpe = _path(be, infos, vals, endf, END["ramp"], backend)
     W = np.zeros(P)
     W_err = np.zeros(P)
     dW: dict[str, Any] = {}
@@ -163,7 +157,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         engaged = geo.engaged if info.engaged_only else np.ones(P, bool)
         a = np.where(geo.engaged, geo.psi_e, endf) if info.engaged_only else np.zeros(P)
         lock = geo.psi_lock - endf
-        pars = tuple(_flat(vals[n], P) if n in vals else 0.0 for n in args[1:])
+        pars = tuple(vals[n] for n in args[1:])
         if info.branch:
             near = branch_distance(info, a, vals, backend)
             panels = graded_panels(a, endf, near, lock, rtol)
@@ -180,7 +174,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
             mine_d[arg] = np.where(engaged, res.value[k + 1], 0.0)
             mine_e[arg] = np.where(engaged, res.error[k + 1], 0.0)
         top = np.asarray(call(be, info.moment, vals, psi=endf), float)
-        _add(mine_d, "psi_end", np.where(engaged, top, 0.0))
+        _add(mine_d, END["ramp"], np.where(engaged, top, 0.0))
         if info.engaged_only:
             low = np.asarray(call(be, info.moment, vals, psi=np.where(geo.engaged, geo.psi_e,
                                                                         0.0)), float)
@@ -224,7 +218,7 @@ def _phase_gradient(fn, names: list[str], rest: list[str], sign: float):
         if k_rate is not None:
             out.append(drate * (A * c) ** 2)
         return tuple(out)
-    return f, ["value"] + others + ["amplitude"] + (["omega"] if k_rate is not None else [])
+    return f, ["value"] + others + [END["sine"]] + (["omega"] if k_rate is not None else [])
 
 
 def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
@@ -241,7 +235,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
     vals = _flat_values(values, shape)
     A = np.broadcast_to(A0, shape).reshape(P)
     om = np.broadcast_to(om0, shape).reshape(P)
-    geo, U, dU, dpe = _path(be, infos, vals, A, "amplitude", backend)
+    geo, U, dU, dpe = _path(be, infos, vals, A, END["sine"], backend)
     c = lock_phase_distance(geo.psi_lock, A)
     dq: dict[str, Any] = {}
     dc: dict[str, Any] = {}
@@ -256,29 +250,27 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
         fn = getattr(be, info.moment_gradient)
         names = list(function(info.moment_gradient)["outputs"])
         rest = list(info.moment_args[1:])
-        pars = tuple(0.0 if n == "psidot" else _flat(vals[n], P) for n in rest)
+        # ψ̇'s slot is filled per node by the phase integrand
+        pars = tuple(0.0 if n == "psidot" else vals[n] for n in rest)
         engaged = geo.engaged if info.engaged_only else np.ones(P, bool)
         psi_e = np.where(geo.engaged, geo.psi_e, A) if info.engaged_only else np.zeros(P)
         phi_e = np.where(psi_e < A, np.arcsin(np.clip(np.nan_to_num(psi_e) / A, 0.0, 1.0)),
                          np.pi / 2)
-        row_vals = {k: v for k, v in vals.items()}
-        panels = sine_panels(be, info, phi_e, A, om, c, row_vals, rtol) if info.branch \
-            else None
+        panels = sine_panels(be, info, phi_e, A, om, c, vals, rtol) if info.branch else None
         falling = not (mirror and falling_mirrors_rising(info))
 
         def quarter(sign, amp):
+            nonlocal calls
             f, keys = _phase_gradient(fn, names, rest, sign)
             res = integrate_many(f, len(keys), phi_e, np.pi / 2, args=(amp, om, *pars),
                                  rtol=rtol, panels=panels,
                                  singular_distance=None if panels is not None else c)
-            d = {k: res.value[i] for i, k in enumerate(keys)}
-            e = {k: res.error[i] for i, k in enumerate(keys)}
-            return d, e, res
-        pieces = []  # (d, e, in the first quarter, amplitude factor)
+            calls += res.n_calls
+            return ({k: res.value[i] for i, k in enumerate(keys)},
+                    {k: res.error[i] for i, k in enumerate(keys)}, res.converged)
+        # (derivatives, errors, converged), whether in the first quarter, factor of ∂/∂A
         up = quarter(1.0, A)
-        pieces.append((up, True, 1.0))
-        down = quarter(-1.0, A) if falling else up
-        pieces.append((down, False, 1.0))
+        pieces = [(up, True, 1.0), (quarter(-1.0, A) if falling else up, False, 1.0)]
         if not info.engaged_only:
             # the negative half, ψ = −A sin φ: its amplitude is −A, so ∂/∂A flips sign
             pieces.append((quarter(1.0, -A), False, -1.0))
@@ -287,11 +279,10 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
         mine_c: dict[str, Any] = {}
         err_q: dict[str, Any] = {}
         err_c: dict[str, Any] = {}
-        for (d, e, res), first, flip in pieces:
-            calls += res.n_calls if (res is not up[2] or first) else 0
-            conv &= res.converged | ~engaged
+        for (d, e, converged), first, flip in pieces:
+            conv &= converged | ~engaged
             for k, v in d.items():
-                v = v * (flip if k == "amplitude" else 1.0)
+                v = v * (flip if k == END["sine"] else 1.0)
                 v = np.where(engaged, v, 0.0)
                 _add(mine_c, k, v)
                 _add(err_c, k, np.where(engaged, e[k], 0.0))
@@ -305,9 +296,9 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
                 rate = {"psidot": sign * A * om * cos_e} if "psidot" in rest else {}
                 low = np.asarray(call(be, info.moment, vals, psi=pe, **rate), float) * sign
                 moves = dict(dpe)
-                moves["amplitude"] = -pe / A
+                moves[END["sine"]] = -pe / A
                 for p, dp in moves.items():
-                    term = np.where(geo.engaged, -low * (dp if p != "amplitude" else dp), 0.0)
+                    term = np.where(geo.engaged, -low * dp, 0.0)
                     _add(mine_c, p, term)
                     if first:
                         _add(mine_q, p, term)
@@ -357,4 +348,5 @@ def ratio_gradient(U, W, dU: Mapping[str, Any], dW: Mapping[str, Any]) -> dict[s
     return out
 
 
-__all__ = ["Gradient", "END", "ramp_gradient", "sine_gradient", "ratio_gradient", "engagement_gradient"]
+__all__ = ["Gradient", "END", "ramp_gradient", "sine_gradient", "ratio_gradient",
+           "engagement_gradient"]

@@ -286,11 +286,9 @@ def sweep_units(axes: Sequence[Axis], results: Sequence[str]) -> dict[str, str]:
 
 
 def _derivative_unit(name: str) -> str | None:
-    from ..sensitivity import QUANTITIES
+    from ..sensitivity import gradient_input
 
-    qs = {q for qq in QUANTITIES.values() for q in qq}
-    p = next((name[len(f"d{q}_d"):] for q in sorted(qs, key=len, reverse=True)
-              if name.startswith(f"d{q}_d")), None)
+    p = gradient_input(name)
     path = BY_NAME.get(p) if p else None
     if path is None:
         return None
