@@ -22,6 +22,24 @@ from .result import Result
 _TOO_BIG, _TOO_SMALL = 1e100, 1e-100
 
 
+def new_figure(size=(6.4, 4.8)):
+    """A matplotlib Figure on its own Agg canvas (no pyplot state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def png_bytes(fig, dpi: int) -> bytes:
+    """The figure, laid out tight, as PNG bytes (the caller writes them atomically)."""
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
 def _plot_scale(*arrays) -> float:
     """A power of ten to divide ``arrays`` by so that matplotlib can draw them (1.0 when
     their finite values are of ordinary size)."""
@@ -47,12 +65,8 @@ def _scaled(label: str, scale: float) -> str:
 
 def render_png(result: Result, dpi: int = 120) -> bytes:
     """The run's figure as PNG bytes."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     if result.kind == "ramp":
-        fig = Figure(figsize=(6.4, 4.4))
-        FigureCanvasAgg(fig)
+        fig = new_figure((6.4, 4.4))
         ax = fig.add_subplot(1, 1, 1)
         title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
         if "RED" in result.scalars:
@@ -60,8 +74,7 @@ def render_png(result: Result, dpi: int = 120) -> bytes:
         _moment_axes(ax, result, np.asarray(result.curves["psi"]) / np.pi,
                      r"$\bar\psi = \psi/\pi$", title, "upper left")
     else:
-        fig = Figure(figsize=(6.4, 6.0))
-        FigureCanvasAgg(fig)
+        fig = new_figure((6.4, 6.0))
         ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
         tt = np.asarray(result.curves["t_over_Tn"])
         title = f"sine, $\\Omega/\\Omega_n$ = {result.load.get('omega_ratio', float('nan')):g}"
@@ -72,10 +85,7 @@ def render_png(result: Result, dpi: int = 120) -> bytes:
         ax2.set_xlabel(r"$t/T_n$")
         ax2.set_ylabel(r"$\bar\psi = \psi/\pi$")
         ax2.grid(alpha=0.3)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return png_bytes(fig, dpi)
 
 
 def axis_label(name: str) -> str:
@@ -97,16 +107,12 @@ def axis_label(name: str) -> str:
 def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) -> bytes | None:
     """A line (one axis) or colour map (two axes) of a sweep's main result; None for more
     axes (nothing sensible to draw)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     q = quantity or sweep_result.main_quantity
     axes = list(sweep_result.axes.items())
     z = np.asarray(sweep_result.results[q], float)
     if len(axes) not in (1, 2):
         return None
-    fig = Figure(figsize=(6.4, 4.8))
-    FigureCanvasAgg(fig)
+    fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot(1, 1, 1)
     logs = set(sweep_result.log_axes)
     scale = _plot_scale(z)
@@ -138,10 +144,7 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
         ax.text(0.5, 0.02, f"{int((~finite).sum())} of {finite.size} points not finite: "
                 "not drawn", transform=ax.transAxes, ha="center", fontsize=8)
     ax.set_title(f"{sweep_result.scene}: {q} ({sweep_result.load})")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return png_bytes(fig, dpi)
 
 
 def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
@@ -160,4 +163,4 @@ def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> Non
     ax.grid(alpha=0.3)
 
 
-__all__ = ["render_png", "render_sweep_png", "axis_label"]
+__all__ = ["render_png", "render_sweep_png", "axis_label", "new_figure", "png_bytes"]

@@ -6,34 +6,16 @@ the caller writes all files atomically.  Curves are named from the result's colu
 """
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
-from .plots import axis_label
-
-
-def _png(fig, dpi: int) -> bytes:
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
-def _figure(size=(6.4, 4.8)):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size)
-    FigureCanvasAgg(fig)
-    return fig
+from .plots import axis_label, new_figure, png_bytes
 
 
 def render_loop_png(result, dpi: int = 120) -> bytes:
     """M̄ against ψ over one cycle (``result.tables["loop"]``): the total, each effect's
     part, and the engagement (ψ_e, and the jumps) marked."""
     cols = result.tables["loop"]
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     psi = np.asarray(cols["psi"])
     ax.plot(psi, cols["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
@@ -58,7 +40,7 @@ def render_loop_png(result, dpi: int = 120) -> bytes:
     ax.set_ylabel(r"$\bar M$")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
@@ -68,7 +50,7 @@ def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
     if sweep_result.load != "sine" or len(sweep_result.axes) != 1 or "loss_factor" not in r:
         return None
     (name, x), = sweep_result.axes.items()
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     eta, tan = np.asarray(r["loss_factor"], float), np.asarray(r["tan_delta"], float)
     ax.plot(x, eta, "k.-", label=r"loss factor $W_{cycle}/(2\pi U_{max})$")
@@ -82,13 +64,13 @@ def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
     ax.set_title(f"{sweep_result.scene}: damping per cycle")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 def render_compare_png(series, dpi: int = 120) -> bytes:
     """Two panels, loss factor against Ω/Ω_n and against the amplitude A, one line per
     mechanism: ``series`` = [(label, x_omega, eta_omega, x_amplitude, eta_amplitude)]."""
-    fig = _figure((10.0, 4.4))
+    fig = new_figure((10.0, 4.4))
     left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     styles = ("-", "--", "-.", ":")
     for k, (label, xo, yo, xa, ya) in enumerate(series):
@@ -107,7 +89,7 @@ def render_compare_png(series, dpi: int = 120) -> bytes:
     left.set_title("frequency response (A fixed)", fontsize=10)
     right.set_title(r"amplitude response ($\Omega = \Omega_n$)", fontsize=10)
     left.legend(fontsize=7)
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 __all__ = ["render_loop_png", "render_damping_sweep_png", "render_compare_png"]

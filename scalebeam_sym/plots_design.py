@@ -3,18 +3,13 @@ for one), the infeasible region shaded, each constraint's boundary drawn and the
 marked.  Returns PNG bytes (matplotlib Agg, no pyplot state)."""
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
-from .plots import axis_label
+from .plots import axis_label, new_figure, png_bytes
 
 
 def render_design_png(result, landscape, dpi: int = 120) -> bytes:
     """The figure of ``result`` (a DesignResult) over ``landscape`` (design.landscape)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     q = result.quantity
     names = list(landscape["axes"])
     z = np.asarray(landscape["results"][q], float)
@@ -22,8 +17,7 @@ def render_design_png(result, landscape, dpi: int = 120) -> bytes:
     for c in landscape["constraints"]:
         v = np.asarray(landscape["results"][c.quantity], float)
         infeasible |= ~(c.margin(v) >= 0)
-    fig = Figure(figsize=(6.4, 4.8))
-    FigureCanvasAgg(fig)
+    fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot(1, 1, 1)
     opt = result.optimum
     if len(names) == 1:
@@ -64,7 +58,4 @@ def render_design_png(result, landscape, dpi: int = 120) -> bytes:
                  f"{q} = {result.values[q]:.4g}", fontsize=10)
     if len(names) == 1:
         ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return png_bytes(fig, dpi)

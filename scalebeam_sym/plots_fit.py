@@ -2,25 +2,19 @@
 residuals in a second panel.  Returns bytes, so the caller writes them atomically."""
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
-from .plots import _for_plot, _plot_scale, _scaled
+from .plots import _for_plot, _plot_scale, _scaled, new_figure, png_bytes
 
 
 def render_fit_png(result, dpi: int = 120) -> bytes:
     """The figure of a :class:`~scalebeam_sym.fitting.FitResult` as PNG bytes."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     psi = np.asarray(result.data["psi"], float)
     Mb = np.asarray(result.data["Mbar"], float)
     rate = np.asarray(result.data["psidot"], float)
     fitted = np.asarray(result.fitted, float)
     resid = np.asarray(result.residuals, float)
-    fig = Figure(figsize=(6.4, 6.0))
-    FigureCanvasAgg(fig)
+    fig = new_figure((6.4, 6.0))
     ax = fig.add_subplot(2, 1, 1)
     ax2 = fig.add_subplot(2, 1, 2, sharex=ax)
     scale, rscale = _plot_scale(Mb, fitted), _plot_scale(resid)
@@ -43,10 +37,7 @@ def render_fit_png(result, dpi: int = 120) -> bytes:
     ax2.set_ylabel(_scaled(r"$\bar M_{fit} - \bar M_{data}$", rscale))
     ax2.set_title(f"residuals (RMS {result.residual_rms:.3g})", fontsize=9)
     ax2.grid(alpha=0.3)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return png_bytes(fig, dpi)
 
 
 __all__ = ["render_fit_png"]

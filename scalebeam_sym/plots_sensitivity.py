@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots_damping import _figure, _png
+from .plots import new_figure, png_bytes
 
 
 def render_tornado_png(result, dpi: int = 120, max_panels: int = 3) -> bytes:
@@ -19,7 +19,7 @@ def render_tornado_png(result, dpi: int = 120, max_panels: int = 3) -> bytes:
     quantities = quantities[:max_panels]
     first = quantities[0] if quantities else None
     order = sorted(names, key=lambda n: abs(el[n][first] or 0.0)) if first else names
-    fig = _figure(size=(3.4 * max(1, len(quantities)), 0.32 * len(order) + 1.6))
+    fig = new_figure((3.4 * max(1, len(quantities)), 0.32 * len(order) + 1.6))
     for k, q in enumerate(quantities):
         ax = fig.add_subplot(1, len(quantities), k + 1)
         vals = np.array([el[n][q] if el[n][q] is not None else np.nan for n in order])
@@ -31,7 +31,7 @@ def render_tornado_png(result, dpi: int = 120, max_panels: int = 3) -> bytes:
         ax.set_title(f"{q}: p/{q} d{q}/dp", fontsize=9)
         ax.grid(axis="x", alpha=0.3)
     fig.suptitle(f"elasticities, scene {result.scene}", fontsize=10)
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 __all__ = ["render_tornado_png"]

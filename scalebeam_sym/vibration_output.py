@@ -8,11 +8,11 @@ cycle's amplitude, from the positive and from the negative peaks).
 """
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
+from .plots import new_figure, png_bytes
 from .result import Result, csv_text
 
 SIGNS = ("positive", "negative")
@@ -40,26 +40,10 @@ def backbone_columns(result: Result) -> tuple[list[str], list[np.ndarray]]:
     return names, [np.asarray(c, float) for c in cols]
 
 
-def _figure(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _png(fig, dpi: int) -> bytes:
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
 def history_png(result: Result, dpi: int = 120) -> bytes:
     """Mid-span ψ against t/T_n, with the peaks of both signs (the decay envelope)."""
     s = result.scalars
-    fig = _figure((7.0, 4.2))
+    fig = new_figure((7.0, 4.2))
     ax = fig.add_subplot(1, 1, 1)
     tt = np.asarray(result.curves["t_over_Tn"])
     ax.plot(tt, result.curves["psi_mid"], "k-", lw=0.8, label=r"$\psi$ at mid-span")
@@ -74,13 +58,13 @@ def history_png(result: Result, dpi: int = 120) -> bytes:
                  f"{result.load['modes']} mode(s)")
     ax.legend(fontsize=8, loc="upper right")
     ax.grid(alpha=0.3)
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 def backbone_png(result: Result, dpi: int = 120) -> bytes:
     """ζ and ω/Ω_n per cycle against the cycle's amplitude, both signs."""
     s = result.scalars
-    fig = _figure((7.0, 6.0))
+    fig = new_figure((7.0, 6.0))
     ax1, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
     for label, style in (("positive", "r.-"), ("negative", "b.-")):
         A = np.asarray(s["amplitude"][label], float)
@@ -97,7 +81,7 @@ def backbone_png(result: Result, dpi: int = 120) -> bytes:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     ax1.set_title("damping ratio and frequency against amplitude (backbone)")
-    return _png(fig, dpi)
+    return png_bytes(fig, dpi)
 
 
 def output_files(result: Result, write, out_dir: Path) -> dict[Path, bytes | str]:
