@@ -15,7 +15,7 @@ from ..errors import InputError
 
 def add_parser(sub, name):
     p = sub.add_parser(name, help="loss factor of damping mechanisms against frequency and "
-                       "amplitude (built-in set: trapped film vs Kelvin-Voigt substrate)")
+                       "amplitude (built-in set: scenes/compare/set.toml)")
     p.add_argument("set", nargs="?", default=None, help="comparison set TOML (default: "
                    "built-in compare/set.toml)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")

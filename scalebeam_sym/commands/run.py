@@ -18,7 +18,8 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help="simulate a scene: ramp or sine bending (default scene "
                        "when none is given)")
     p.add_argument("scene", nargs="?", default=None,
-                   help="scene TOML file or built-in name (default, sine, dry, ramp_carreau)")
+                   help="scene TOML file or the name of a built-in scene (scalebeam_sym/scenes; "
+                   "default: the built-in default)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
     p.add_argument("--sensitivities", action="store_true",
