@@ -456,12 +456,14 @@ def _end_floor(f: Callable, arrays: list, P: int) -> np.ndarray:
     """COND_FACTOR·eps·max(|a|, |b|)·(|f(a)| + |f(b)|) per point (see :func:`conditioning`);
     ``arrays`` = (a, b, near, far, *args), each of size 1 or P."""
     a, b, _, _, *args = arrays
-    x = np.stack([np.broadcast_to(a, (P,)), np.broadcast_to(b, (P,))], axis=1)
+    # one call per end on the points' own (contiguous) columns: a (P, 2) batch would copy
+    # every parameter column into a broadcast layout first
+    pars = [float(p[0]) if p.size == 1 else p for p in args]
     with np.errstate(all="ignore"):
-        vals = f(x, *(float(p[0]) if p.size == 1 else p[:, None] for p in args))
-        vals = np.broadcast_to(np.asarray(vals, float), x.shape)
-        return COND_FACTOR * np.finfo(float).eps * np.abs(x).max(axis=1) * np.abs(vals).sum(
-            axis=1)
+        fa, fb = (np.broadcast_to(np.abs(np.asarray(f(x, *pars), float)), (P,))
+                  for x in (a, b))
+        x = np.maximum(np.abs(np.broadcast_to(a, (P,))), np.abs(np.broadcast_to(b, (P,))))
+        return COND_FACTOR * np.finfo(float).eps * x * (fa + fb)
 
 
 def _on_panels(f: Callable, P: int, arrays: list, rtol: float, atol: float) -> QuadResult:
