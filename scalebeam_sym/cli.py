@@ -45,7 +45,9 @@ class _Parser(argparse.ArgumentParser):
         raise UserError(message)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand; with ``command``, only that one gets its options
+    (the others are listed by name and help), so a start pays for one command's imports."""
     ap = _Parser(prog="scalebeam", description="Scale-covered beams with trapped complex "
                  "fluids: derive, simulate, verify.")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -56,9 +58,16 @@ def build_parser() -> argparse.ArgumentParser:
             if exc.name == f"scalebeam_sym.commands.{module}":
                 continue  # a command not built yet
             raise
-        p = mod.add_parser(sub, name)
+        p = mod.add_parser(sub, name) if command in (None, name) else \
+            sub.add_parser(name, help=mod.HELP)
         p.set_defaults(_run=mod.run)
     return ap
+
+
+def _command(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option), if any."""
+    word = next((w for w in argv if not w.startswith("-")), None)
+    return word if word in COMMANDS else None
 
 
 #: errors of a write to standard output that are the output's fault (full, broken device)
@@ -74,7 +83,9 @@ def _silence_stdout() -> None:
 def main(argv: list[str] | None = None) -> int:
     try:
         with interrupt_handlers():
-            args = build_parser().parse_args(argv)
+            argv = sys.argv[1:] if argv is None else list(argv)
+            # no command or an unknown one: the names and helps suffice (argparse lists them)
+            args = build_parser(_command(argv) or "").parse_args(argv)
             code = int(args._run(args) or 0)
             sys.stdout.flush()  # a full stdout fails here, not at interpreter exit
             return code

@@ -12,8 +12,12 @@ from pathlib import Path
 from ..errors import InputError
 
 
+#: the one-line help of the command (read without building its options)
+HELP = "accuracy against time of integration and evaluators"
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="accuracy against time of integration and evaluators")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("--quick", action="store_true",
                    help="reduced sizes (within a minute on 2 cores)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")

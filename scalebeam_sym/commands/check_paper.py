@@ -19,8 +19,12 @@ from ..io import OutputTransaction
 PARTS = ("equations", "figures", "claims")
 
 
+#: the one-line help of the command (read without building its options)
+HELP = "verify the paper's formulas, figures and claims"
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="verify the paper's formulas, figures and claims")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("--json", action="store_true",
                    help="print the list of entries {id, kind, where, verdict, detail, measured}")
     p.add_argument("--out", metavar="DIR",

@@ -13,9 +13,13 @@ from pathlib import Path
 from ..errors import InputError
 
 
+#: the one-line help of the command (read without building its options)
+HELP = ("loss factor of damping mechanisms against frequency and "
+        "amplitude (built-in set: scenes/compare/set.toml)")
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="loss factor of damping mechanisms against frequency and "
-                       "amplitude (built-in set: scenes/compare/set.toml)")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("set", nargs="?", default=None, help="comparison set TOML (default: "
                    "built-in compare/set.toml)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")

@@ -14,9 +14,13 @@ import contextlib
 from pathlib import Path
 
 
+#: the one-line help of the command (read without building its options)
+HELP = ("inverse design: inputs that maximize a quantity or hit "
+        "a target, under constraints")
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="inverse design: inputs that maximize a quantity or hit "
-                       "a target, under constraints")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
     goal = p.add_mutually_exclusive_group(required=True)
     goal.add_argument("--maximize", metavar="QUANTITY", help="e.g. RED, W_D, loss_factor")

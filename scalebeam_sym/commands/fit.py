@@ -14,9 +14,13 @@ import json
 from pathlib import Path
 
 
+#: the one-line help of the command (read without building its options)
+HELP = ("fit scene inputs (m, Lambda, ...) to measured M̄(ψ) "
+        "curves")
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="fit scene inputs (m, Lambda, ...) to measured M̄(ψ) "
-                       "curves")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", help="scene TOML file or built-in name (its values are the start)")
     p.add_argument("data", help="CSV with a header: psi, Mbar[, psidot][, sigma]")
     p.add_argument("--free", required=True, metavar="NAMES",

@@ -10,8 +10,12 @@ from ..errors import InputError
 from ..symbols import PARAMS
 
 
+#: the one-line help of the command (read without building its options)
+HELP = "scale angle and sliding distance (and their ψ-derivatives)"
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="scale angle and sliding distance (and their ψ-derivatives)")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("--eta", type=float, required=True, help="overlap ratio l/d (> 1)")
     p.add_argument("--psi", type=float, nargs="+", required=True,
                    help="curvature angles in rad, |psi| < psi_lock(eta)")

@@ -14,9 +14,13 @@ from ..errors import InputError
 from ..result import csv_text
 
 
+#: the one-line help of the command (read without building its options)
+HELP = ("simulate a scene: ramp or sine bending (default scene "
+        "when none is given)")
+
+
 def add_parser(sub, name):
-    p = sub.add_parser(name, help="simulate a scene: ramp or sine bending (default scene "
-                       "when none is given)")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", nargs="?", default=None,
                    help="scene TOML file or the name of a built-in scene (scalebeam_sym/scenes; "
                    "default: the built-in default)")

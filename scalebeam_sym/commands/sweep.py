@@ -24,11 +24,15 @@ JSON_MAX_POINTS = 100_000
 TEXT_BYTES_PER_VALUE = 80
 
 
+#: the one-line help of the command (read without building its options)
+HELP = "RED (and other scalars) of a scene over a parameter grid"
+
+
 def add_parser(sub, name):
     from ..numerics.sweep import DEFAULT_BACKEND
     from ..store import FORMATS
 
-    p = sub.add_parser(name, help="RED (and other scalars) of a scene over a parameter grid")
+    p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N[:log]",
                    help="one grid axis (repeatable); KEY is a scene key, e.g. delta_L, eta")
