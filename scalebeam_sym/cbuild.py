@@ -23,7 +23,6 @@ import hashlib
 import json
 import math
 import os
-import platform
 import shlex
 import shutil
 import signal
@@ -112,7 +111,8 @@ def build_timeout() -> float:
 def host_id() -> str:
     """What -march=native depends on: a cached library built for one CPU is not reused on
     another (a shared home directory on a cluster)."""
-    ident = [platform.machine()]
+    # os.uname, not the platform module: importing that costs a few ms on every start
+    ident = [os.uname().machine if hasattr(os, "uname") else _platform().machine()]
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
             for line in fh:
@@ -121,8 +121,14 @@ def host_id() -> str:
                 if line.strip() == "":
                     break  # the first processor describes them all
     except OSError:
-        ident.append(platform.processor())
+        ident.append(_platform().processor())
     return "\n".join(ident)
+
+
+def _platform():
+    import platform
+
+    return platform
 
 
 def sources() -> tuple[str, str]:

@@ -63,8 +63,9 @@ def test_newtonian_map_integrates_one_geometry_in_few_calls(monkeypatch):
     res = sweep(None, ["alpha_L=1e-3:1e-1:200:log", "delta_L=2e-5:2e-2:200:log"],
                 backend="numpy")
     assert res.results["RED"].shape == (200, 200)
-    assert res.stats["distinct_points"] == 1
-    assert len(calls) == res.stats["integrand_calls"] <= 5
+    # one geometry integral per chunk (each chunk is evaluated on its own)
+    assert res.stats["distinct_points"] == res.stats["chunks"]
+    assert len(calls) == res.stats["integrand_calls"] <= 5 * res.stats["chunks"]
     assert all(np.prod(s) <= 15 * 64 for s in calls)
     assert res.results["converged"].all()
     # RED depends on (α_L, δ_L) only through α_L/δ_L (τ_f ∝ α_L/δ_L)

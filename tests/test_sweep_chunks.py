@@ -55,12 +55,17 @@ def test_plan_tiles_the_grid_with_contiguous_chunks():
 
 def test_default_chunk_size():
     # a grid too small to split is one chunk; a big one gets a multiple of the workers
-    assert ch.default_chunk_points(40_000, 2) == 40_000
+    assert ch.default_chunk_points(20_000, 2) == 20_000
+    assert ch.default_chunk_points(40_000, 1) == 40_000
     assert ch.default_chunk_points(10, 1) == 10
-    for total, w in [(160_000, 2), (10**6, 2), (10**7, 2), (10**6, 3)]:
+    # the 200 x 200 map on two workers: one chunk each; 400 x 400: four each
+    assert ch.default_chunk_points(40_000, 2) == 20_000
+    assert ch.default_chunk_points(160_000, 2) == 20_000
+    for total, w in [(40_000, 2), (160_000, 2), (10**6, 2), (10**7, 2), (10**6, 3), (10**5, 8)]:
         size = ch.default_chunk_points(total, w)
         n = -(-total // size)
-        assert ch.MIN_CHUNK_POINTS <= size <= ch.MAX_CHUNK_POINTS
+        # at least MIN points, unless that would leave a worker without a chunk
+        assert min(ch.MIN_CHUNK_POINTS, -(-total // w)) <= size <= ch.MAX_CHUNK_POINTS
         assert n % w == 0 or n * size - total >= size - w, (total, w, size)
 
 

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator
 
 #: below this many points per chunk the fixed cost of a vectorized call (NumPy set-up,
-#: resolving the scene, one C call) starts to show: on the 400 x 400 Carreau sweep with 2
-#: workers, chunks of 20k/40k/80k points gave 1.70x/1.63x/1.93x over one worker in one
-#: bench run (see the sweep scaling in the bench)
-MIN_CHUNK_POINTS = 65_536
+#: resolving the scene, one C call) starts to show: on the 400 x 400 Carreau sweep, one
+#: thread, 4 000/10 000/20 000/40 000/160 000-point chunks cost 1.22/0.98/1.03/1.00/0.94
+#: µs a point; a 200 x 200 sweep on 2 threads took 29 ms in two chunks, 37 ms in one
+MIN_CHUNK_POINTS = 16_384
 #: above it a chunk's working arrays (quadrature nodes × points) grow past tens of MiB
 MAX_CHUNK_POINTS = 262_144
 #: chunks per worker when the grid allows: evens out chunks of unequal cost
@@ -83,7 +83,8 @@ def default_workers() -> int:
 def default_chunk_points(total: int, workers: int) -> int:
     """Chunk size for ``total`` points on ``workers``: a grid too small to split
     profitably is one chunk; otherwise about CHUNKS_PER_WORKER chunks per worker, within
-    [MIN_CHUNK_POINTS, MAX_CHUNK_POINTS], and a multiple of the workers in number."""
+    [MIN_CHUNK_POINTS, MAX_CHUNK_POINTS] (smaller where one chunk per worker needs it),
+    and a multiple of the workers in number."""
     if workers <= 1 and total <= MAX_CHUNK_POINTS:
         return total
     if total < 2 * MIN_CHUNK_POINTS:
