@@ -58,9 +58,9 @@ def test_default_chunk_size():
     assert ch.default_chunk_points(20_000, 2) == 20_000
     assert ch.default_chunk_points(40_000, 1) == 40_000
     assert ch.default_chunk_points(10, 1) == 10
-    # the 200 x 200 map on two workers: one chunk each; 400 x 400: four each
+    # the 200 x 200 map on two workers: one chunk each; 400 x 400: two each
     assert ch.default_chunk_points(40_000, 2) == 20_000
-    assert ch.default_chunk_points(160_000, 2) == 20_000
+    assert ch.default_chunk_points(160_000, 2) == 40_000
     for total, w in [(40_000, 2), (160_000, 2), (10**6, 2), (10**7, 2), (10**6, 3), (10**5, 8)]:
         size = ch.default_chunk_points(total, w)
         n = -(-total // size)

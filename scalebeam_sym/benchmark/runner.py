@@ -408,18 +408,25 @@ def run_derivatives(res: Results) -> None:
 # ---------------------------------------------------------------- whole-model costs
 
 
-def _startup_seconds(args: list[str], repeats: int) -> float:
-    """Best wall time of ``python -m scalebeam_sym ARGS`` over ``repeats`` fresh processes
-    (the C library is cached by then: the first run of the benchmark built it)."""
-    best = math.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
-                              capture_output=True, text=True)
-        dt = time.perf_counter() - t
-        if proc.returncode == 0:
-            best = min(best, dt)
-    return best
+def cli_once(args: list[str]) -> float:
+    """Wall time of ``python -m scalebeam_sym ARGS`` in a fresh process, with byte-compiled
+    modules as an installed package has them (PYTHONDONTWRITEBYTECODE would make every
+    start compile the package again, about 60 ms); raises RuntimeError when it fails."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
+                          capture_output=True, text=True, env=env)
+    dt = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"scalebeam {' '.join(args)} failed: {proc.stderr.strip()}")
+    return dt
+
+
+def cli_seconds(args: list[str], repeats: int) -> float:
+    """Best :func:`cli_once` time of ``repeats`` runs after one warm-up run (which writes
+    the bytecode; the C library is cached by then)."""
+    cli_once(args)
+    return min(cli_once(args) for _ in range(repeats))
 
 
 def run_startup(res: Results) -> None:
@@ -427,9 +434,9 @@ def run_startup(res: Results) -> None:
     the verified C cache) and a whole built-in run, with and without SymPy imported."""
     progress("CLI start-up: `scalebeam kinematics` and `scalebeam run` in fresh processes")
     k = 3 if res.config.quick else 5
-    res.facts["cli_startup_seconds[kinematics]"] = _startup_seconds(
+    res.facts["cli_startup_seconds[kinematics]"] = cli_seconds(
         ["kinematics", "--eta", "5", "--psi", "0.1", "--json"], k)
-    res.facts["cli_startup_seconds[run default]"] = _startup_seconds(["run", "--json"], k)
+    res.facts["cli_startup_seconds[run default]"] = cli_seconds(["run", "--json"], k)
     t = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import sympy"], capture_output=True)
     res.facts["sympy_import_seconds"] = time.perf_counter() - t

@@ -17,15 +17,17 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator
 
-#: below this many points per chunk the fixed cost of a vectorized call (NumPy set-up,
-#: resolving the scene, one C call) starts to show: on the 400 x 400 Carreau sweep, one
-#: thread, 4 000/10 000/20 000/40 000/160 000-point chunks cost 1.22/0.98/1.03/1.00/0.94
-#: µs a point; a 200 x 200 sweep on 2 threads took 29 ms in two chunks, 37 ms in one
+#: below this many points per chunk the fixed cost of a vectorized call (resolving the
+#: scene, the geometry, some 25 small C calls: about 1.3 ms) starts to show: on the 400 x
+#: 400 Carreau sweep, one thread, 5 000/20 000/40 000/80 000-point chunks cost
+#: 1.15/0.94/0.88/0.86 µs a point in one bench run; a 200 x 200 sweep on 2 threads took
+#: 29 ms in two chunks, 37 ms in one
 MIN_CHUNK_POINTS = 16_384
 #: above it a chunk's working arrays (quadrature nodes × points) grow past tens of MiB
 MAX_CHUNK_POINTS = 262_144
-#: chunks per worker when the grid allows: evens out chunks of unequal cost
-CHUNKS_PER_WORKER = 4
+#: chunks per worker when the grid allows: evens out chunks of unequal cost (in the same
+#: bench run, 400 x 400 on 2 threads: 0.65/0.55/0.56 µs a point in 8/4/2 chunks)
+CHUNKS_PER_WORKER = 2
 
 
 @dataclass(frozen=True)
