@@ -521,8 +521,7 @@ class CBackend:
                 h, c = self._function(p, lw)
             head += h
             src += c
-        h, c = panel_rules.render(panel_rules.integrands([lw.spec for lw in lowered]),
-                                  self.config.prefix)
+        h, c = panel_rules.render([lw.spec for lw in lowered], self.config.prefix)
         head += h + [f"#endif /* {guard} */"]
         src += c
         return {self.config.header_name: "\n".join(head) + "\n",

@@ -28,6 +28,13 @@ def integrands(specs) -> list[FunctionSpec]:
     return [s for s in specs if s.integrand and s.args[0].name == "psi"]
 
 
+def kernel_specs(specs) -> list[FunctionSpec]:
+    """The specs that get a panel kernel: the integrands and their gradients (one K15 and
+    |K15 − G7| per output)."""
+    return [s for s in specs if (s.integrand or s.gradient_integrand)
+            and s.args[0].name == "psi"]
+
+
 def kernel_name(spec: FunctionSpec) -> str:
     return f"{spec.name}_gk15"
 
@@ -58,12 +65,20 @@ def signature(spec: FunctionSpec, prefix: str) -> str:
 def kernel(spec: FunctionSpec, prefix: str) -> list[str]:
     """C text of the kernel: k15[p] = ∫_{lo[p]}^{hi[p]} f by Kronrod-15 and err[p] =
     |K15 − G7| (inf where K15 is not finite), parameters of point owner[p] read at
-    owner[p]·stride (stride 0: shared by every point)."""
+    owner[p]·stride (stride 0: shared by every point).  A function of n outputs writes
+    output o of panel p at o·panels + p."""
     pars = [a.name for a in spec.args[1:]]
+    n_out = len(spec.outputs)
+    # one output keeps the plain names (its text is the kernel's since the start)
+    bufs = ["sb_f"] if n_out == 1 else [f"sb_f{o}" for o in range(n_out)]
+    at = ["sb_0 + sb_j"] if n_out == 1 else [f"{o}*sb_panels + sb_0 + sb_j"
+                                              for o in range(n_out)]
     lines = [f"/* {RULE} on panels of ∫ {spec.name} d{spec.args[0].name}: K15 and |K15 − G7|",
-             " * per panel; the parameters of panel p are those of point owner[p]. */",
+             " * per panel" + ("" if n_out == 1 else f" and output ({n_out} outputs)")
+             + "; the parameters of panel p are those of point owner[p]. */",
              signature(spec, prefix) + " {",
-             "    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];"]
+             "    double sb_x[SB_GK_PANELS*SB_GK_NODES], "
+             + ", ".join(f"{b}[SB_GK_PANELS*SB_GK_NODES]" for b in bufs) + ";"]
     lines += [f"    double sb_p_{p}[SB_GK_PANELS*SB_GK_NODES];" for p in pars]
     lines += [f"    const double *sb_q_{p} = {p}_stride ? sb_p_{p} : {p};" for p in pars]
     lines += [f"    const long sb_s_{p} = {p}_stride ? 1 : 0;" for p in pars]
@@ -85,31 +100,41 @@ def kernel(spec: FunctionSpec, prefix: str) -> list[str]:
                   "            }"]
     call_args = ", ".join(["sb_x, 1"] + [f"sb_q_{p}, sb_s_{p}" for p in pars])
     lines += ["        }",
-              f"        {prefix}{spec.name}_array(sb_n*SB_GK_NODES, {call_args}, sb_f);",
+              f"        {prefix}{spec.name}_array(sb_n*SB_GK_NODES, {call_args}, "
+              f"{', '.join(bufs)});",
               "        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {",
-              "            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);",
-              "            double sb_k15 = 0.0, sb_g7 = 0.0;",
-              "            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {",
-              "                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];",
-              "                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];",
-              "            }",
-              "            sb_k15 *= sb_half;",
-              "            k15[sb_0 + sb_j] = sb_k15;",
-              "            /* a non-finite value is an unbounded error: the panel keeps",
-              "             * splitting, and its owner is reported unconverged if it stays */",
-              "            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7)"
-              " : INFINITY;",
-              "        }",
+              "            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);"]
+    for buf, pos in zip(bufs, at):
+        ind = "            " if n_out == 1 else "                "
+        if n_out > 1:
+            lines.append("            {")
+        lines += [f"{ind}double sb_k15 = 0.0, sb_g7 = 0.0;",
+                  f"{ind}for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {{",
+                  f"{ind}    sb_k15 += sb_gk_wk[sb_k]*{buf}[sb_j*SB_GK_NODES + sb_k];",
+                  f"{ind}    sb_g7 += sb_gk_wg[sb_k]*{buf}[sb_j*SB_GK_NODES + sb_k];",
+                  f"{ind}}}",
+                  f"{ind}sb_k15 *= sb_half;",
+                  f"{ind}k15[{pos}] = sb_k15;"]
+        if n_out == 1:
+            lines += [f"{ind}/* a non-finite value is an unbounded error: the panel keeps",
+                      f"{ind} * splitting, and its owner is reported unconverged if it stays */"]
+        lines.append(f"{ind}err[{pos}] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7)"
+                     " : INFINITY;")
+        if n_out > 1:
+            lines.append("            }")
+    lines += ["        }",
               "    }",
               "}", ""]
     return lines
 
 
 def manifest_entries(specs) -> list[dict]:
-    """Manifest rows of the kernels: name, integrand, parameters (after the variable)."""
+    """Manifest rows of the kernels: name, integrand, parameters (after the variable) and
+    the integrand's outputs (one K15 and error each)."""
     return [{"name": kernel_name(s), "integrand": s.name, "variable": s.args[0].name,
-             "parameters": [a.name for a in s.args[1:]], "rule": RULE}
-            for s in integrands(specs)]
+             "parameters": [a.name for a in s.args[1:]], "rule": RULE,
+             "outputs": [n for n, _ in s.outputs]}
+            for s in kernel_specs(specs)]
 
 
 # ---------------------------------------------------------------- graded starting mesh
@@ -267,14 +292,16 @@ def driver_manifest_entries(specs) -> list[dict]:
             for s in integrands(specs)]
 
 
-def render(rules: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]]:
+def render(specs: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]]:
     """(header lines, source lines) of every kernel, the mesh and every driver."""
+    rules = integrands(specs)
     if not rules:
         return [], []
-    head = ["/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands:",
-            " * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */"]
+    head = ["/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands and their",
+            " * gradients: <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ...,",
+            " * k15, err), output o of panel p at o*panels + p */"]
     src = constants()
-    for s in rules:
+    for s in kernel_specs(specs):
         head += [signature(s, prefix) + ";", ""]
         src += kernel(s, prefix)
     src += mesh_source()

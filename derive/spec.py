@@ -57,6 +57,9 @@ class FunctionSpec:
     #: whether the function is a dissipation integrand (W = ∫ f dψ): it gets C panel
     #: kernels and graded-mesh drivers
     integrand: bool = False
+    #: whether the function is the gradient of a dissipation integrand (∇W = ∫ ∇f dψ): it
+    #: gets a C panel kernel with one K15 and |K15 − G7| per output
+    gradient_integrand: bool = False
 
 
 #: canonical argument order of generated functions: state first, then groups
@@ -167,7 +170,7 @@ def _effect_specs(name: str) -> list[FunctionSpec]:
         f"grad_Mbar_{name}", args, gradient_outputs(term, args, "Mbar", substitute_kinematics,
                                           _KINEMATICS),
         f"{eff.description}: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics "
-        "included (engaged form)", name))
+        "included (engaged form)", name, gradient_integrand=dissipated))
     if eff.kind == "stored":
         u = substitute_kinematics(energy_term(name))
         u_args = _with_psi(_args_of(u))

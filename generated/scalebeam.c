@@ -6974,6 +6974,98 @@ void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
+ * per panel and output (5 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
@@ -7047,6 +7139,149 @@ void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
+ * per panel and output (8 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES], sb_f6[SB_GK_PANELS*SB_GK_NODES], sb_f7[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5, sb_f6, sb_f7);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[6*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[6*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[7*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[7*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
@@ -7088,6 +7323,81 @@ void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const d
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
+ * per panel and output (4 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }
@@ -7147,6 +7457,115 @@ void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const do
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
+ * per panel and output (6 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }

@@ -200,15 +200,24 @@ void sb_modal_force_factor_array(long sb_count, const double *k, long k_stride, 
 double sb_modal_kinetic_factor(double k);
 void sb_modal_kinetic_factor_array(long sb_count, const double *k, long k_stride, double *modal_kinetic_factor);
 
-/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands:
- * <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ..., k15, err) */
+/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands and their
+ * gradients: <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ...,
+ * k15, err), output o of panel p at o*panels + p */
 void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
+
+void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
 
 void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
 
+void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
+
 void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
+void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
 void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
+void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
 /* Graded starting meshes (quadrature.graded_panels) and the per-point
  * integrals on them: <integrand>_graded(points, a, b, near, far, opt,

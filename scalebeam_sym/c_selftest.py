@@ -75,7 +75,7 @@ def probe(c: SimpleNamespace, spec: dict) -> dict:
         for rule in spec["panel_rules"]:
             k15, _ = getattr(c, rule["integrand"]).gk15(
                 np.array([PANEL[0]]), np.array([PANEL[1]]), np.array([0]), *_kernel_pars(rule))
-            out["panel_rules"][rule["name"]] = float(k15[0])
+            out["panel_rules"][rule["name"]] = np.asarray(k15, float).reshape(-1).tolist()
         for drv in spec["graded_drivers"]:
             value, error, _, panels = getattr(c, drv["integrand"]).graded(
                 *INTERVAL, 1.0, 1.0, MESH_OPTIONS, *_kernel_pars(drv))
@@ -100,13 +100,20 @@ def _compare(what: str, got, want, rtol: float = RTOL) -> str | None:
     return None
 
 
-def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20) -> float:
-    """Composite Gauss–Legendre of the NumPy integrand: the reference of the kernels."""
+def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Composite Gauss–Legendre of the NumPy integrand, the reference of the kernels: per
+    output, ∫ f_k and ∫ |f_k|."""
     x, w = np.polynomial.legendre.leggauss(n)
     edges = np.linspace(a, b, panels + 1)
     half = 0.5 * np.diff(edges)
     nodes = (edges[:-1] + half)[:, None] + half[:, None] * x
-    return float(np.sum(half[:, None] * w * f(nodes, *pars)))
+    outs = f(nodes, *pars)
+    weights = half[:, None] * w
+    vals = [np.broadcast_to(np.asarray(o, float), nodes.shape)
+            for o in (outs if isinstance(outs, tuple) else (outs,))]
+    return (np.array([np.sum(weights * v) for v in vals]),
+            np.array([np.sum(weights * np.abs(v)) for v in vals]))
 
 
 def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
@@ -121,12 +128,21 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
             if (msg := _compare(f"{e['name']} ({out_name})", g, w, rtol)) is not None:
                 return msg
     for rule in spec["panel_rules"]:
-        want = _gauss(getattr(ref, rule["integrand"]), *PANEL, _kernel_pars(rule), panels=1)
-        if (msg := _compare(rule["name"], got["panel_rules"][rule["name"]], want)):
-            return msg
+        want, l1 = _gauss(getattr(ref, rule["integrand"]), *PANEL, _kernel_pars(rule),
+                          panels=1)
+        k15 = np.asarray(got["panel_rules"][rule["name"]], float)
+        names = rule.get("outputs") or [rule["integrand"]]
+        if k15.shape != want.shape or len(names) != want.size:
+            return f"{rule['name']}: {k15.size} outputs, expected {want.size}"
+        for name, g, w, s in zip(names, k15, want, l1):
+            rtol = RTOL_DERIVATIVE if name.startswith("d_") else RTOL
+            # a derivative may integrate to nearly 0: the scale is ∫|f_k|, not |∫ f_k|
+            if not np.isfinite(g) == np.isfinite(w) or (np.isfinite(w) and
+                                                        not abs(g - w) <= rtol * s):
+                return f"{rule['name']} ({name}): {g!r}, expected {w!r}"
     for drv in spec["graded_drivers"]:
         value, error, panels = got["graded_drivers"][drv["name"]]
-        want = _gauss(getattr(ref, drv["integrand"]), *INTERVAL, _kernel_pars(drv))
+        want = float(_gauss(getattr(ref, drv["integrand"]), *INTERVAL, _kernel_pars(drv))[0][0])
         if panels < 1:
             return f"{drv['name']}: no mesh ({panels} panels)"
         # the driver's own error estimate bounds its difference from the reference

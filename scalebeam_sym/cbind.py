@@ -116,10 +116,12 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
 
 def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     """The Gauss–Kronrod kernel of one integrand: (lo, hi, owner, *parameters) → (K15, err)
-    per panel; each parameter is a float (shared) or an array with one entry per point,
-    read at owner[p] (no per-node copies)."""
+    per panel (arrays of outputs × panels when the integrand has several outputs); each
+    parameter is a float (shared) or an array with one entry per point, read at owner[p]
+    (no per-node copies)."""
     fn = getattr(lib, f"{prefix}{entry['name']}")
     npar = len(entry["parameters"])
+    n_out = len(entry.get("outputs", ())) or 1
     fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p] \
         + [ctypes.c_void_p, ctypes.c_long] * npar + [ctypes.c_void_p] * 2
     fn.restype = None
@@ -140,10 +142,10 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
                                  f"{top}")
         _, keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars],
                                    False)
-        out = np.empty((2, n))
+        out = np.empty((2, n_out, n))  # output o of panel p at o·n + p
         fn(n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data, *c_pars,
-           out.ctypes.data, out.ctypes.data + 8 * n)
-        return out[0], out[1]
+           out.ctypes.data, out.ctypes.data + 8 * n_out * n)
+        return (out[0, 0], out[1, 0]) if n_out == 1 else (out[0], out[1])
 
     call.__name__ = entry["name"]
     call.__doc__ = (f"{entry['rule']} on panels of ∫ {entry['integrand']} d{entry['variable']}"

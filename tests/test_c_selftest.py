@@ -79,10 +79,18 @@ def test_the_built_library_passes_and_a_wrong_kernel_or_driver_fails():
     c, ref = get_backend("c", fallback=False), get_backend("numpy")
     got = st.probe(c, spec)
     assert st.failure(got, ref, spec) is None
-    rule = spec["panel_rules"][0]["name"]
-    bad = copy.deepcopy(got)
-    bad["panel_rules"][rule] *= 1 + 1e-9
-    assert st.failure(bad, ref, spec).startswith(rule)
+    # every output of every kernel (the gradients' too) is checked on its own: ten times
+    # its tolerance off fails, naming the kernel and the output (an output that is zero
+    # everywhere, as ∂/∂ψ of a rate-only term, must stay exactly zero)
+    assert any(len(r["outputs"]) > 1 for r in spec["panel_rules"])
+    for rule in spec["panel_rules"]:
+        _, l1 = st._gauss(getattr(ref, rule["integrand"]), *st.PANEL, st._kernel_pars(rule),
+                          panels=1)
+        for k, out in enumerate(rule["outputs"]):
+            tol = (st.RTOL_DERIVATIVE if out.startswith("d_") else st.RTOL) * l1[k]
+            bad = copy.deepcopy(got)
+            bad["panel_rules"][rule["name"]][k] += 10 * tol if tol > 0 else 1e-12  # ∫|f| = 0
+            assert st.failure(bad, ref, spec).startswith(f"{rule['name']} ({out})"), out
     drv = spec["graded_drivers"][0]["name"]
     bad = copy.deepcopy(got)
     value, error, panels = bad["graded_drivers"][drv]

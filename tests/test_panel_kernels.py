@@ -48,9 +48,15 @@ def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
 
     # the built-in model's effects (laws derived from scenes in this process have their own
     # libraries and manifests)
-    fluid = {e["moment"] for e in model_section()["effects"] if e["kind"] == "dissipated"}
+    dissipated = [e for e in model_section()["effects"] if e["kind"] == "dissipated"]
+    fluid = {e["moment"] for e in dissipated}
     assert {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")} <= fluid
-    assert fluid and {r["integrand"] for r in panel_rules()} == fluid
+    # one kernel per integrand, and one per integrand's gradient with a K15 per output
+    kernels = {r["integrand"]: r["outputs"] for r in panel_rules()}
+    assert fluid and set(kernels) == fluid | {e["moment_gradient"] for e in dissipated}
+    outputs = {e["name"]: e["outputs"] for e in manifest()}
+    assert all(kernels[f] == outputs[f] for f in kernels)
+    assert all(len(kernels[e["moment_gradient"]]) > 1 for e in dissipated)
     assert {d["integrand"] for d in graded_drivers()} == fluid
     for d in graded_drivers():
         assert d["mesh_options"] == ["q", "r", "first", "split", "share"]
@@ -65,6 +71,29 @@ def test_gk15_kernel_matches_numpy_kronrod(c):
     scale = np.bincount(owner, np.abs(k_n))[owner]
     assert np.all(np.abs(k_c - k_n) <= 1e-13 * scale)
     assert np.all(np.abs(e_c - e_n) <= 1e-13 * scale)
+
+
+def test_gradient_kernel_matches_the_numpy_path_of_integrate_many(c):
+    from scalebeam_sym.numerics import quadrature_many as QM
+
+    lo, hi, owner = Q.graded_panels(0.0, 0.18, 1e-4 * np.arange(1, P + 1), 0.02)
+    f = c.grad_Mbar_fluid_carreau
+    pars = [np.asarray(p, float) if np.ndim(p) else float(p) for p in PARS]
+    n_out = len(c.grad_Mbar_fluid_carreau(0.1, *(np.ravel(p)[0] for p in pars)))
+    k_c, e_c = f.gk15(lo, hi, owner, *PARS)
+    assert k_c.shape == e_c.shape == (n_out, lo.size)
+
+    def plain(*a):  # the same integrand without its kernel
+        return f(*a)
+    k_n, e_n = QM._kronrod_many(plain, n_out, lo, hi, pars, owner)
+    # per output, the scale is the point's ∫|f_k| (a derivative may cancel to ~0)
+    scale = np.stack([np.bincount(owner, np.abs(k))[owner] for k in k_n])
+    assert np.all(np.abs(k_c - k_n) <= 1e-13 * scale)
+    assert np.all(np.abs(e_c - e_n) <= 1e-13 * scale)
+    # and integrate_many takes the kernel when the integrand carries one
+    plain.gk15 = f.gk15
+    k_k, _ = QM._kronrod_many(plain, n_out, lo, hi, pars, owner)
+    assert np.array_equal(k_k, k_c)
 
 
 def test_gk15_kernel_flags_non_finite_values_as_unbounded_error(c):

@@ -154,6 +154,10 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         def f(x, *pars, fn=fn, idx=idx):
             res = fn(x, *pars)
             return tuple(res[i] for i in idx)
+        kernel = getattr(fn, "gk15", None)
+        if kernel is not None:  # the generated C panel kernel, on the same outputs
+            f.gk15 = lambda lo, hi, owner, *pars, kernel=kernel, idx=idx: tuple(
+                r[idx] for r in kernel(lo, hi, owner, *pars))
         engaged = geo.engaged if info.engaged_only else np.ones(P, bool)
         a = np.where(geo.engaged, geo.psi_e, endf) if info.engaged_only else np.zeros(P)
         lock = geo.psi_lock - endf

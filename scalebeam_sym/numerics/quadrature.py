@@ -492,14 +492,16 @@ def conditioning(owner, lo, hi, val, P: int, ends: bool = True) -> np.ndarray:
     1/(b + c − x) gives ≈ eps·|b|·|f(b)|, relative eps/(1 − ψ/ψ_lock)/log).  TV(f) is
     taken from the panel means (jumps between neighbours, and |mean| at both ends for
     the rise inside the end panels and the rounding of a and b themselves; ``ends`` =
-    False counts the jumps between panels only).
+    False counts the jumps between panels only).  ``val`` may hold several integrands
+    (outputs × panels on the same panels): one floor per output and point.
     """
+    val = np.asarray(val)
     if lo.size == 0:
-        return np.zeros(P)
+        return np.zeros(val.shape[:-1] + (P,))
     d_own, d_lo = np.diff(owner), np.diff(lo)
     if not np.all((d_own > 0) | ((d_own == 0) & (d_lo > 0))):
         order = np.lexsort((lo, owner))
-        owner, lo, hi, val = owner[order], lo[order], hi[order], val[order]
+        owner, lo, hi, val = owner[order], lo[order], hi[order], val[..., order]
     length = hi - lo
     with np.errstate(divide="ignore", invalid="ignore"):
         mean = np.where(length != 0, val / np.where(length != 0, length, 1.0), 0.0)
@@ -509,11 +511,14 @@ def conditioning(owner, lo, hi, val, P: int, ends: bool = True) -> np.ndarray:
     last = np.ones(lo.size, bool)
     last[:-1] = first[1:]
     jump = np.where(first, np.abs(mean) if ends else 0.0, 0.0)
-    jump[1:] = np.where(first[1:], jump[1:], np.abs(mean[1:] - mean[:-1]))
+    jump[..., 1:] = np.where(first[1:], jump[..., 1:], np.abs(mean[..., 1:] - mean[..., :-1]))
     xj = x.copy()
     xj[1:] = np.where(first[1:], x[1:], np.maximum(x[1:], x[:-1]))
     tv_x = xj * jump + (np.where(last, x * np.abs(mean), 0.0) if ends else 0.0)
-    return COND_FACTOR * np.finfo(float).eps * np.bincount(owner, tv_x, minlength=P)
+    scale = COND_FACTOR * np.finfo(float).eps
+    if tv_x.ndim == 1:
+        return scale * np.bincount(owner, tv_x, minlength=P)
+    return scale * np.stack([np.bincount(owner, t, minlength=P) for t in tv_x])
 
 
 def _judge(owner, val, err, P: int, rtol: float, atol: float, floor=None):

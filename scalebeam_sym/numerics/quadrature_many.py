@@ -41,6 +41,15 @@ def _kronrod_many(f, n_out, lo, hi, pars, owner):
                                owner[i:i + CHUNK]) for i in range(0, lo.size, CHUNK)]
         return (np.concatenate([p[0] for p in parts], axis=1),
                 np.concatenate([p[1] for p in parts], axis=1))
+    kernel = getattr(f, "gk15", None)
+    if kernel is not None:
+        # the generated C kernel: the same rule and error per output, without per-node
+        # arrays (the parameters are read at each panel's owner)
+        k15, err = (np.atleast_2d(v) for v in kernel(lo, hi, owner, *pars))
+        if k15.shape[0] != n_out:
+            raise ValueError(f"the integrand's kernel returned {k15.shape[0]} outputs, "
+                             f"expected {n_out}")
+        return k15, err
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     x = np.multiply.outer(half, KRONROD_NODES)
     x += mid[:, None]
@@ -65,7 +74,9 @@ def integrate_many(f: Callable, n_out: int, a, b, *, args: tuple = (), rtol: flo
                    max_rounds: int = 40, max_intervals: int = 4000) -> ManyResult:
     """∫_a^b f_k(x, *args) dx for the ``n_out`` outputs of ``f`` (a tuple of arrays of the
     nodes' shape), for a flat batch of P intervals; ``panels`` = (lo, hi, owner) or a
-    start graded toward ``b`` by ``singular_distance`` (as quadrature.integrate)."""
+    start graded toward ``b`` by ``singular_distance`` (as quadrature.integrate).  When
+    ``f`` carries a panel kernel (``f.gk15(lo, hi, owner, *args)`` → K15 and |K15 − G7|,
+    outputs × panels), every round uses it."""
     a = np.asarray(a, float).reshape(-1)
     b = np.broadcast_to(np.asarray(b, float).reshape(-1), a.shape)
     P = a.size
@@ -105,7 +116,7 @@ def integrate_many(f: Callable, n_out: int, a, b, *, args: tuple = (), rtol: flo
         val = np.concatenate([val[:, keep], nv], axis=1)
         err = np.concatenate([err[:, keep], ne], axis=1)
     total = _sums(owner, val, P)
-    floor = np.stack([conditioning(owner, lo, hi, v, P) for v in val])
+    floor = conditioning(owner, lo, hi, val, P)  # one per output
     total_err = _sums(owner, err, P) + floor
     l1 = _sums(owner, np.abs(val), P)
     ok = (total_err <= np.maximum(rtol * l1, 50 * eps * l1)) & np.isfinite(total)
