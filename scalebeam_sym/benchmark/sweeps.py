@@ -113,6 +113,13 @@ def run_sweeps(res) -> None:
     res.add(Row("sweeps", case, "sweep() (C, threads)", "workers 1",
                 _rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
 
+    progress(f"sweeps: {n}x{n} with the exact derivatives in both keys")
+    t_g, out_g = best_time(lambda: sweep(scene, vary, gradients=True), cfg.repeats)
+    res.add(Row("sweeps", case, "sweep(gradients=True) (C, threads)", f"workers {workers}",
+                _rel_err(pick(out_g.results["RED"]), refs), t_g / n**2, n**2,
+                note="the values and their exact derivatives in both keys"))
+    res.ratios[f"sweep_gradients_vs_values[{n}x{n}]"] = t_g / t_py
+
     flat = np.linspace(0, n * n - 1, min(PUBLISHED_SAMPLE, n * n)).round().astype(int)
     ref_flat = [int(np.ravel_multi_index(p, (n, n))) for p in pts]
     progress(f"sweeps: published method, loop over {flat.size} points")
