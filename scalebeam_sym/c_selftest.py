@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import sys
+from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
@@ -100,11 +101,17 @@ def _compare(what: str, got, want, rtol: float = RTOL) -> str | None:
     return None
 
 
+@lru_cache(maxsize=None)
+def _legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    # computed once per load: each kernel and driver is checked with the same rule
+    return np.polynomial.legendre.leggauss(n)
+
+
 def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20
            ) -> tuple[np.ndarray, np.ndarray]:
     """Composite Gauss–Legendre of the NumPy integrand, the reference of the kernels: per
     output, ∫ f_k and ∫ |f_k|."""
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = _legendre(n)
     edges = np.linspace(a, b, panels + 1)
     half = 0.5 * np.diff(edges)
     nodes = (edges[:-1] + half)[:, None] + half[:, None] * x
