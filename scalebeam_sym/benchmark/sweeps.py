@@ -193,63 +193,9 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
     res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
         times[1, chosen] / times[2, chosen])
     _processes(res, vary, chosen, times[1, chosen], Row, progress, corners)
-    _forked_ceiling(res, vary, chosen, total, Row, progress, corners)
     for c in sizes:
         res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
     res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
-
-
-def _forked_ceiling(res, vary, chunk: int, total: int, Row, progress, corners) -> None:
-    """What any pool of two could reach on this machine for this work: the same chunks
-    split between two forked processes that share no interpreter and ship nothing back,
-    against one process evaluating them all (POSIX only).  Threads at this ratio lose
-    nothing to the GIL."""
-    if not hasattr(os, "fork"):
-        return
-    from ..numerics import chunks as ch
-    from ..numerics.sweep import prepare
-    from ..numerics.sweep_driver import _evaluate_chunk
-
-    scene, axes = prepare(SCENE, vary)
-    plan = ch.plan_chunks(tuple(len(a.values) for a in axes), chunk)
-    blocks = [plan.block(k) for k in range(len(plan))]
-    progress(f"sweeps: the same {len(plan)} chunks in 2 forked processes (the ceiling)")
-
-    def part(bs) -> list:
-        return [_evaluate_chunk(scene, axes, b, "c")[0]["RED"] for b in bs]
-
-    def forked() -> None:
-        pids = []
-        for half in (blocks[0::2], blocks[1::2]):
-            pid = os.fork()
-            if pid == 0:  # the child: evaluate, then leave without running any cleanup
-                code = 0
-                try:
-                    part(half)
-                except BaseException:
-                    code = 1
-                os._exit(code)
-            pids.append(pid)
-        codes = [os.waitstatus_to_exitcode(os.waitpid(p, 0)[1]) for p in pids]
-        if any(codes):
-            raise RuntimeError(f"a forked sweep half failed (exit codes {codes})")
-
-    red = np.empty(plan.shape)  # the values both halves compute (children ship nothing)
-    for b, r in zip(blocks, part(blocks)):  # also warms the caches before the fork
-        red[b] = r
-    t1 = t2 = math.inf
-    for _ in range(res.config.repeats):  # in turns, like the thread scaling
-        t = time.perf_counter()
-        part(blocks)
-        t1 = min(t1, time.perf_counter() - t)
-        t = time.perf_counter()
-        forked()
-        t2 = min(t2, time.perf_counter() - t)
-    res.add(Row("sweeps", f"carreau {plan.shape[0]}x{plan.shape[1]} scaling",
-                "2 forked processes, nothing shipped", f"chunk {chunk}", corners(red), t2 / total,
-                total, note="the machine's ceiling for this work"))
-    res.ratios[f"sweep_forked2_vs_one_process[{plan.shape[0]}x{plan.shape[1]}, default "
-               f"chunk]"] = t1 / t2
 
 
 def _processes(res, vary, chunk: int, t_one: float, Row, progress, corners) -> None:
