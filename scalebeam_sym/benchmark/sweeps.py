@@ -168,6 +168,14 @@ def _read_red(path: str, fmt: str) -> np.ndarray:
 
 
 def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
+    """Two workers against one over the chunk size, and at the default chunk the same
+    chunks on a pool of 2 processes (results shipped back by pickle), the alternative to
+    threads, timed in the same turns so that the choice of threads stays checked."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..numerics.sweep import prepare
+    from ..numerics.sweep_driver import _evaluate_chunk
+
     cfg = res.config
     s = cfg.scaling_side
     vary = _vary(s, s)
@@ -175,60 +183,48 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
     chosen = ch.default_chunk_points(total, 2)
     curve = (total // 16,) if cfg.quick else (total // 32, total // 8, total // 4, total // 2)
     sizes = sorted({chosen, *(c for c in curve if c >= 1)})
-    progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}")
-    times = {}
-    for c in sizes:
-        # one worker and two taken in turns, best of k each: a load that comes and goes
-        # on the shared machine then weighs on both alike
-        outs = {w: sweep(SCENE, vary, workers=w, chunk_points=c) for w in (1, 2)}  # warm-up
-        for _ in range(cfg.repeats):
-            for w in (1, 2):
-                t = time.perf_counter()
-                outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
-                times[w, c] = min(times.get((w, c), math.inf), time.perf_counter() - t)
-        for w in (1, 2):
-            res.add(Row("sweeps", f"carreau {s}x{s} scaling", "sweep() (C, threads)",
-                        f"workers {w}, chunk {c}", corners(outs[w].results["RED"]),
-                        times[w, c] / total, total, note=f"{outs[w].stats['chunks']} chunks"))
-    res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
-        times[1, chosen] / times[2, chosen])
-    _processes(res, vary, chosen, times[1, chosen], Row, progress, corners)
-    for c in sizes:
-        res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
-    res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
-
-
-def _processes(res, vary, chunk: int, t_one: float, Row, progress, corners) -> None:
-    """The same chunks on a pool of 2 processes (results shipped back by pickle): the
-    alternative to threads, measured so that the choice of threads stays checked."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    from ..numerics import chunks as ch
-    from ..numerics.sweep import prepare
-    from ..numerics.sweep_driver import _evaluate_chunk
-
+    progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}; 2 processes at "
+             f"chunk {chosen}")
     scene, axes = prepare(SCENE, vary)
-    plan = ch.plan_chunks(tuple(len(a.values) for a in axes), chunk)
-    total = math.prod(plan.shape)
-    progress(f"sweeps: the same {len(plan)} chunks on 2 processes")
+    plan = ch.plan_chunks((s, s), chosen)
     blocks = [plan.block(k) for k in range(len(plan))]
+    times = {}
     with ProcessPoolExecutor(2) as pool:
-        run = lambda: list(pool.map(_evaluate_chunk, [scene] * len(blocks),  # noqa: E731
-                                    [axes] * len(blocks), blocks, ["c"] * len(blocks)))
-        run()  # start the processes and compile nothing twice
-        best = math.inf
-        for _ in range(res.config.repeats):
-            t = time.perf_counter()
-            parts = run()
-            best = min(best, time.perf_counter() - t)
+        def processes():
+            return list(pool.map(_evaluate_chunk, [scene] * len(blocks), [axes] * len(blocks),
+                                 blocks, ["c"] * len(blocks)))
+        parts = processes()  # start the processes (nothing is compiled twice)
+        for c in sizes:
+            # one worker, two and (at the default chunk) two processes taken in turns, best
+            # of k each: a load that comes and goes on the shared machine weighs on all
+            outs = {w: sweep(SCENE, vary, workers=w, chunk_points=c) for w in (1, 2)}  # warm
+            for _ in range(cfg.repeats):
+                for w in (1, 2):
+                    t = time.perf_counter()
+                    outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
+                    times[w, c] = min(times.get((w, c), math.inf), time.perf_counter() - t)
+                if c == chosen:
+                    t = time.perf_counter()
+                    parts = processes()
+                    times["processes"] = min(times.get("processes", math.inf),
+                                             time.perf_counter() - t)
+            for w in (1, 2):
+                res.add(Row("sweeps", f"carreau {s}x{s} scaling", "sweep() (C, threads)",
+                            f"workers {w}, chunk {c}", corners(outs[w].results["RED"]),
+                            times[w, c] / total, total, note=f"{outs[w].stats['chunks']} chunks"))
     red = np.empty(plan.shape)
     for b, (r, _) in zip(blocks, parts):
         red[b] = r["RED"]
-    res.add(Row("sweeps", f"carreau {plan.shape[0]}x{plan.shape[1]} scaling",
-                "process pool (2 processes)", f"chunk {chunk}", corners(red), best / total,
-                total, note="the alternative to threads"))
-    res.ratios[f"sweep_processes2_vs_workers1[{plan.shape[0]}x{plan.shape[1]}, default "
-               f"chunk]"] = t_one / best
+    res.add(Row("sweeps", f"carreau {s}x{s} scaling", "process pool (2 processes)",
+                f"chunk {chosen}", corners(red), times["processes"] / total, total,
+                note="the alternative to threads, timed in the same turns"))
+    res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, default chunk]"] = (
+        times[1, chosen] / times[2, chosen])
+    res.ratios[f"sweep_processes2_vs_workers1[{s}x{s}, default chunk]"] = (
+        times[1, chosen] / times["processes"])
+    for c in sizes:
+        res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
+    res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
 
 
 def _dask(res, sweep, Row, best_time, progress, corners) -> None:
