@@ -144,8 +144,8 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
         for name, g, w, s in zip(names, k15, want, l1):
             rtol = RTOL_DERIVATIVE if name.startswith("d_") else RTOL
             # a derivative may integrate to nearly 0: the scale is ∫|f_k|, not |∫ f_k|
-            if not np.isfinite(g) == np.isfinite(w) or (np.isfinite(w) and
-                                                        not abs(g - w) <= rtol * s):
+            if np.isfinite(g) != np.isfinite(w) or (np.isfinite(w) and
+                                                    not abs(g - w) <= rtol * s):
                 return f"{rule['name']} ({name}): {g!r}, expected {w!r}"
     for drv in spec["graded_drivers"]:
         value, error, panels = got["graded_drivers"][drv["name"]]
