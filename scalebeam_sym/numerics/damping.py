@@ -142,7 +142,8 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
     P = int(np.prod(shape))
     flat = lambda x: np.broadcast_to(np.asarray(x, float), shape).reshape(-1)  # noqa: E731
     Af, omf = flat(A), flat(om)
-    c = np.arccosh(np.maximum(flat(geo.psi_lock) / Af, 1.0))
+    with np.errstate(over="ignore"):  # a subnormal amplitude: ψ_lock/A = inf, c = inf
+        c = np.arccosh(np.maximum(flat(geo.psi_lock) / Af, 1.0))
     if engaged_terms:
         pe = flat(np.where(geo.engaged, geo.psi_e, np.inf))
         phi_e = np.where(pe < Af, np.arcsin(np.clip(np.nan_to_num(pe, posinf=0.0) / Af,
@@ -183,10 +184,11 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
         S, eS = S + val[storage].sum(0), eS + err[storage].sum(0)
         L, eL = L + val[~storage].sum(0), eL + err[~storage].sum(0)
         conv &= ok if inv is None else ok[inv]
-    scale = 1.0 / (np.pi * Af)
     back = lambda x: x.reshape(shape)  # noqa: E731
-    return Harmonic(back(S * scale), back(L * scale), back(eS * scale), back(eL * scale),
-                    back(conv), back(eW))
+    with np.errstate(over="ignore", invalid="ignore"):  # a subnormal amplitude: flagged
+        scale = 1.0 / (np.pi * Af)
+        return Harmonic(back(S * scale), back(L * scale), back(eS * scale),
+                        back(eL * scale), back(conv), back(eW))
 
 
 def _engagement_rounding(be, vals, shape, pe, phi_e, A):
@@ -202,7 +204,7 @@ def _engagement_rounding(be, vals, shape, pe, phi_e, A):
            for k, x in kinematic_values(vals).items()}
     on = np.isfinite(pe) & (pe > 0) & (pe < A)
     p = np.where(on, pe, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         slope = np.abs(np.asarray(call(be, "dtheta_dpsi", kin, psi=p), float))
         dpsi = 4 * eps * (p + np.abs(th0) / slope)
         dphi = dpsi / (A * np.cos(phi_e))
@@ -210,8 +212,9 @@ def _engagement_rounding(be, vals, shape, pe, phi_e, A):
 
 
 def _ratio(num, num_err, den, den_err):
-    """num/den with the propagated error (0/0 read as 0: nothing dissipated)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
+    """num/den with the propagated error (0/0 read as 0: nothing dissipated; an error
+    past float64 is inf, which the caller reports as not converged)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         q = np.where(den != 0, num / den, np.where(num == 0, 0.0, np.inf))
         e = np.where(den != 0, (num_err + np.abs(q) * den_err) / np.abs(den), 0.0)
     return q, e
