@@ -82,6 +82,9 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
     return (1 if n is None else n), keep, out
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _as_double(x) -> np.ndarray:
     return np.asarray(x, dtype=np.float64)
 
@@ -96,17 +99,49 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     fn.restype = None
 
     def call(*args):
-        _check_arity(entry["name"], entry["args"], len(args))
-        arrs = [_as_double(a) for a in args]
-        shape = np.broadcast_shapes(*(a.shape for a in arrs))
+        if len(args) != nargs:
+            _check_arity(entry["name"], entry["args"], len(args))
+        # One pass over the arguments: single values go into one shared buffer (stride
+        # 0), arrays are used in place when they already have the result's shape.  On a
+        # few hundred points the bookkeeping of a call is most of its cost.
+        singles: list[float] = []
+        slots: list = []
+        shapes = set()
+        for v in args:
+            if type(v) is float:
+                slots.append(len(singles))
+                singles.append(v)
+                continue
+            a = v if type(v) is np.ndarray and v.dtype == _F64 else _as_double(v)
+            if a.ndim:
+                shapes.add(a.shape)
+            if a.size == 1:
+                slots.append(len(singles))
+                singles.append(float(a.reshape(-1)[0]))
+            else:
+                slots.append(a)
+        shape = (shapes.pop() if len(shapes) == 1 else
+                 np.broadcast_shapes(*shapes) if shapes else ())
         size = math.prod(shape)
-        arrs = [a if a.size == 1 or (a.shape == shape and a.flags.c_contiguous)
-                else np.broadcast_to(a, shape) for a in arrs]
         # keep: the arrays behind the addresses stay alive until the call returns
-        _, keep, c_args = _marshal(arrs, False)
+        keep: list = []
+        c_args: list = []
+        base = 0
+        if singles:
+            shared = np.array(singles)
+            keep.append(shared)
+            base = shared.ctypes.data
+        for sl in slots:
+            if type(sl) is int:
+                c_args += (base + 8 * sl, 0)
+                continue
+            if sl.shape != shape or not sl.flags.c_contiguous:
+                sl = np.ascontiguousarray(np.broadcast_to(sl, shape))
+            keep.append(sl)
+            c_args += (sl.ctypes.data, 1)
         block = np.empty((nouts,) + shape, dtype=np.float64)  # one address for all outputs
-        base, step = block.ctypes.data, 8 * size
-        fn(size, *c_args, *(base + k * step for k in range(nouts)))
+        out, step = block.ctypes.data, 8 * size
+        fn(size, *c_args, *(out + k * step for k in range(nouts)))
         return block[0] if nouts == 1 else tuple(block)
 
     call.__name__ = entry["name"]
