@@ -124,6 +124,17 @@ def test_cli_runs_one_section(tmp_path, capsys, monkeypatch):
     assert (tmp_path / "bench.json").is_file() and not (tmp_path / "bench.png").exists()
 
 
+def test_a_run_without_rows_still_writes_its_three_files(tmp_path):
+    # `bench --sections costs` records facts and ratios only: the plot says so instead
+    # of failing on zero panels
+    empty = runner.Results(TINY)
+    empty.facts["total_seconds"] = 1.0
+    paths = report.write(empty, tmp_path)
+    assert [p.name for p in paths] == ["bench.json", "bench.md", "bench.png"]
+    assert (tmp_path / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "total_seconds" in (tmp_path / "bench.md").read_text()
+
+
 def test_published_port_uses_matlab_heaviside():
     # at θ0 = 0 the first sample ψ = 0 sits exactly on the jump: H(0) = 1/2 there
     case = runner.integration_cases(TINY)[0].subset([0])

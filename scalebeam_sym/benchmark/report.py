@@ -93,7 +93,12 @@ def plot_png(res: Results) -> bytes:
     import matplotlib.pyplot as plt
 
     groups = sorted({r.group for r in res.rows})
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 4.6), squeeze=False)
+    fig, axes = plt.subplots(1, max(len(groups), 1), figsize=(5.2 * max(len(groups), 1), 4.6),
+                             squeeze=False)
+    if not groups:  # sections of facts and ratios only (costs, say): no panel to draw
+        axes[0][0].axis("off")
+        axes[0][0].text(0.5, 0.5, "no error-against-time rows in this run\n"
+                        "(its facts and ratios are in bench.md)", ha="center", va="center")
     floor = 1e-17  # an exact result is drawn at the floor, not dropped
     for ax, g in zip(axes[0], groups):
         rows = [r for r in res.rows if r.group == g]
