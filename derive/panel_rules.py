@@ -29,10 +29,10 @@ def integrands(specs) -> list[FunctionSpec]:
 
 
 def kernel_specs(specs) -> list[FunctionSpec]:
-    """The specs that get a panel kernel: the integrands and their gradients (one K15 and
-    |K15 − G7| per output)."""
-    return [s for s in specs if (s.integrand or s.gradient_integrand)
-            and s.args[0].name == "psi"]
+    """The specs that get a panel kernel: the integrands, their gradients (one K15 and
+    |K15 − G7| per output) and their forms in a sine load's phase."""
+    return [s for s in specs if ((s.integrand or s.gradient_integrand)
+                                 and s.args[0].name == "psi") or s.phase_integrand]
 
 
 def kernel_name(spec: FunctionSpec) -> str:

@@ -57,6 +57,10 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "energy": f"U_{name}" if f"U_{name}" in by_name else None,
             # value and d_<arg> for every argument, in one pass (derive.gradients)
             "moment_gradient": f"grad_Mbar_{name}",
+            # M̄ in a sine load's phase, weighted (derive.spec.phase_form)
+            "phase": f"Mphase_{name}" if f"Mphase_{name}" in by_name else None,
+            "phase_args": ([a.name for a in by_name[f"Mphase_{name}"].args]
+                           if f"Mphase_{name}" in by_name else []),
             "energy_gradient": f"grad_U_{name}" if f"grad_U_{name}" in by_name else None,
             "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
             "branch": branch,

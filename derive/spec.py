@@ -15,6 +15,7 @@ from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
 from scalebeam_sym.model.energies import natural_frequency
 from scalebeam_sym.model import modes
+from scalebeam_sym.model.phase import PHASE_ARGS, phase_form
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
 from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_term, odd_in,
                                         viscosity_ratio)
@@ -60,6 +61,9 @@ class FunctionSpec:
     #: whether the function is the gradient of a dissipation integrand (∇W = ∫ ∇f dψ): it
     #: gets a C panel kernel with one K15 and |K15 − G7| per output
     gradient_integrand: bool = False
+    #: whether the function is a moment term in the phase of a sine load (∫ f dφ): it
+    #: gets a C panel kernel
+    phase_integrand: bool = False
 
 
 #: canonical argument order of generated functions: state first, then groups
@@ -183,6 +187,13 @@ def _effect_specs(name: str) -> list[FunctionSpec]:
             gradient_outputs(energy_term(name), u_args, "U", substitute_kinematics,
                              _KINEMATICS),
             f"{eff.description}: Ū and ∂Ū/∂(each argument) (engaged form)", name))
+    # every term: the first harmonic of a sine load integrates the stored ones too
+    rest = tuple(a for a in args if a not in (psi, psidot))
+    specs.append(FunctionSpec(
+        f"Mphase_{name}", PHASE_ARGS + rest, ((f"Mphase_{name}", phase_form(expr)),),
+        f"{eff.description}: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by "
+        "w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase)", name,
+        phase_integrand=True))
     if dissipated:
         branch = branch_structure(term)
         if branch is not None:

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -479,6 +479,20 @@ def grad_U_bending(psi):
     return _chunked(_grad_U_bending_kernel, (_arr(psi),))
 
 
+def _Mphase_bending_kernel(phi, A, Omega, s_psi, s_rate, w_sin, w_cos):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.sin(phi)
+        return A*s_psi*x0*(w_cos*numpy.cos(phi) + w_sin*x0)
+
+
+def Mphase_bending(phi, A, Omega, s_psi, s_rate, w_sin, w_cos):
+    """substrate bending, ½E_B I_B ψ²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_bending. Ops after CSE: 8; transcendental calls: 2.
+    """
+    return _chunked(_Mphase_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos),))
+
+
 def _Mbar_scales_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -557,6 +571,24 @@ def grad_U_scales(psi, eta, theta0, K_s):
     Outputs: U, d_psi, d_eta, d_theta0, d_K_s. Ops after CSE: 37; transcendental calls: 4.
     """
     return _chunked(_grad_U_scales_kernel, (_arr(psi), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
+def _Mphase_scales_kernel(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, theta0, K_s):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.sin(phi)
+        x1 = A*s_psi*x0
+        x2 = (1/2)*x1
+        x3 = numpy.cos(x2)
+        x4 = eta*x1*x3
+        return K_s*(-1/2 + (-eta*x2*numpy.sin(x2) + eta*x3)/numpy.sqrt((1 - x4)*(x4 + 1)))*(w_cos*numpy.cos(phi) + w_sin*x0)*(-theta0 - x2 + numpy.arcsin(x4))
+
+
+def Mphase_scales(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_scales. Ops after CSE: 30; transcendental calls: 6.
+    """
+    return _chunked(_Mphase_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(theta0), _arr(K_s),))
 
 
 def _Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
@@ -735,6 +767,61 @@ def grad_Mbar_fluid_newtonian(psi, eta, psidot, tau_f):
     Outputs: Mbar, d_psi, d_eta, d_psidot, d_tau_f. Ops after CSE: 188; transcendental calls: 6.
     """
     return _branched(_grad_Mbar_fluid_newtonian_condition, _grad_Mbar_fluid_newtonian_branch0, _grad_Mbar_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f),))
+
+
+def _Mphase_fluid_newtonian_branch0(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = numpy.sin(phi)
+        x2 = (1/eta)
+        x3 = -x2
+        x4 = A*s_psi*x1
+        x5 = (3/2)*x4
+        x6 = numpy.sin(x5)
+        x7 = (1/2)*x4
+        x8 = numpy.cos(x7)
+        x9 = eta*x4*x8
+        x10 = numpy.cos(x5)
+        x11 = numpy.sqrt((1 - x9)*(x9 + 1))
+        x12 = x10*x11 + x6*x9
+        x13 = -x12 - x3
+        x14 = x10*x9 - x11*x6
+        x15 = x14 + x2*x7
+        x16 = 3/2 - (-eta*x7*numpy.sin(x7) + eta*x8)/x11
+        return A*Omega*s_rate*tau_f*x0*(w_cos*x0 + w_sin*x1)*(-x13*x14*x16 + (1/2)*x15*(-2*x12*x16 - x3))**2/((x13*x13) + (x15*x15))
+
+
+def _Mphase_fluid_newtonian_branch1(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = numpy.sin(phi)
+        x2 = A*s_psi*x1
+        x3 = (3/2)*x2
+        x4 = numpy.sin(x3)
+        x5 = (1/2)*x2
+        x6 = numpy.cos(x5)
+        x7 = eta*x2*x6
+        x8 = numpy.cos(x3)
+        x9 = numpy.sqrt((1 - x7)*(x7 + 1))
+        x10 = x4*x7 + x8*x9
+        x11 = -x4*x9 + x7*x8
+        x12 = -x11
+        x13 = 3/2 - (-eta*x5*numpy.sin(x5) + eta*x6)/x9
+        return (1/4)*A*Omega*s_rate*tau_f*x0*(w_cos*x0 + w_sin*x1)*(-x10*x13*x2 + x11 + 2*x12*x13 + x5/eta)**2/((-eta*x10 + 1)**2 + (-eta*x12 + x5)**2)
+
+
+def _Mphase_fluid_newtonian_condition(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f):
+    return numpy.less(eta, 2)
+
+
+def Mphase_fluid_newtonian(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f):
+    """Couette drag of a Newtonian film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_fluid_newtonian. Ops after CSE: 60; transcendental calls: 7.
+    """
+    return _branched(_Mphase_fluid_newtonian_condition, _Mphase_fluid_newtonian_branch0, _Mphase_fluid_newtonian_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(tau_f),))
 
 
 def _viscosity_ratio_newtonian_kernel(psi):
@@ -967,6 +1054,69 @@ def grad_Mbar_fluid_carreau(psi, eta, psidot, tau_f, tau_c, mu_ratio, m):
     return _branched(_grad_Mbar_fluid_carreau_condition, _grad_Mbar_fluid_carreau_branch0, _grad_Mbar_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
+def _Mphase_fluid_carreau_branch0(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = numpy.sin(phi)
+        x3 = A*s_psi*x2
+        x4 = (3/2)*x3
+        x5 = numpy.sin(x4)
+        x6 = (1/2)*x3
+        x7 = numpy.cos(x6)
+        x8 = eta*x3*x7
+        x9 = numpy.cos(x4)
+        x10 = numpy.sqrt((1 - x8)*(x8 + 1))
+        x11 = x10*x9 + x5*x8
+        x12 = -x1 - x11
+        x13 = -x10*x5 + x8*x9
+        x14 = x0*x6 + x13
+        x15 = 3/2 - (-eta*x6*numpy.sin(x6) + eta*x7)/x10
+        x16 = -x12*x13*x15 + (1/2)*x14*(-x1 - 2*x11*x15)
+        x17 = numpy.cos(phi)
+        x18 = A*Omega*s_rate*x17
+        return tau_f*(x16*x16)*x18*(mu_ratio + (1 - mu_ratio)*_pow_1p2(tau_c*x16*x18/_norm2(x12, x14), m - 1))*(w_cos*x17 + w_sin*x2)/((x12*x12) + (x14*x14))
+
+
+def _Mphase_fluid_carreau_branch1(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.sin(phi)
+        x1 = s_psi*x0
+        x2 = A*x1
+        x3 = (3/2)*x2
+        x4 = numpy.sin(x3)
+        x5 = (1/2)*A
+        x6 = x1*x5
+        x7 = numpy.cos(x6)
+        x8 = eta*x2*x7
+        x9 = numpy.cos(x3)
+        x10 = numpy.sqrt((1 - x8)*(x8 + 1))
+        x11 = x10*x9 + x4*x8
+        x12 = -eta*x11 + 1
+        x13 = -x10*x4 + x8*x9
+        x14 = -x13
+        x15 = -eta*x14 + x6
+        x16 = 3/2 - (-eta*x6*numpy.sin(x6) + eta*x7)/x10
+        x17 = -x11*x16*x2 + x13 + 2*x14*x16 + x6/eta
+        x18 = numpy.cos(phi)
+        x19 = Omega*s_rate*x18
+        return (1/4)*A*tau_f*(x17*x17)*x19*(mu_ratio + (1 - mu_ratio)*_pow_1p2(tau_c*x17*x19*x5/_norm2(x12, x15), m - 1))*(w_cos*x18 + w_sin*x0)/((x12*x12) + (x15*x15))
+
+
+def _Mphase_fluid_carreau_condition(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
+
+
+def Mphase_fluid_carreau(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f, tau_c, mu_ratio, m):
+    """Couette drag of a Carreau film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_fluid_carreau. Ops after CSE: 72; transcendental calls: 9.
+    """
+    return _branched(_Mphase_fluid_carreau_condition, _Mphase_fluid_carreau_branch0, _Mphase_fluid_carreau_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
 def _branch_rate_fluid_carreau_kernel(psidot, tau_c):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return tau_c*abs(psidot)
@@ -1070,6 +1220,20 @@ def grad_Mbar_kelvin_voigt_bending(psi, psidot, tau_B):
     return _chunked(_grad_Mbar_kelvin_voigt_bending_kernel, (_arr(psi), _arr(psidot), _arr(tau_B),))
 
 
+def _Mphase_kelvin_voigt_bending_kernel(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        return A*Omega*s_rate*tau_B*x0*(w_cos*x0 + w_sin*numpy.sin(phi))
+
+
+def Mphase_kelvin_voigt_bending(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_kelvin_voigt_bending. Ops after CSE: 10; transcendental calls: 2.
+    """
+    return _chunked(_Mphase_kelvin_voigt_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(tau_B),))
+
+
 def _Mbar_kelvin_voigt_scales_kernel(psi, eta, psidot, K_s, tau_B):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -1113,6 +1277,25 @@ def grad_Mbar_kelvin_voigt_scales(psi, eta, psidot, K_s, tau_B):
     Outputs: Mbar, d_psi, d_eta, d_psidot, d_K_s, d_tau_B. Ops after CSE: 58; transcendental calls: 4.
     """
     return _chunked(_grad_Mbar_kelvin_voigt_scales_kernel, (_arr(psi), _arr(eta), _arr(psidot), _arr(K_s), _arr(tau_B),))
+
+
+def _Mphase_kelvin_voigt_scales_kernel(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, K_s, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = numpy.sin(phi)
+        x2 = A*s_psi*x1
+        x3 = (1/2)*x2
+        x4 = numpy.cos(x3)
+        x5 = eta*x2*x4
+        return A*K_s*Omega*s_rate*tau_B*x0*(-1/2 + (-eta*x3*numpy.sin(x3) + eta*x4)/numpy.sqrt((1 - x5)*(x5 + 1)))**2*(w_cos*x0 + w_sin*x1)
+
+
+def Mphase_kelvin_voigt_scales(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, K_s, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase).
+
+    Outputs: Mphase_kelvin_voigt_scales. Ops after CSE: 32; transcendental calls: 5.
+    """
+    return _chunked(_Mphase_kelvin_voigt_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(K_s), _arr(tau_B),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):

@@ -1721,6 +1721,79 @@ void sb_grad_U_bending_array(long sb_count, const double *psi, long psi_stride, 
     }
 }
 
+/* substrate bending, ½E_B I_B ψ²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 8. */
+double sb_Mphase_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos) {
+    const double x0 = sin(phi);
+    return A*s_psi*x0*(w_cos*cos(phi) + w_sin*x0);
+}
+
+void sb_Mphase_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *Mphase_bending) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = sin(sb_a_phi[sb_i]);
+            Mphase_bending[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*cos(sb_a_phi[sb_i]) + sb_a_w_sin[sb_i]*x0[sb_i]);
+        }
+    }
+}
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 22. */
 double sb_Mbar_scales(double psi, double eta, double theta0, double K_s) {
     const double x0 = (1.0/2.0)*psi;
@@ -2069,6 +2142,119 @@ void sb_grad_U_scales_array(long sb_count, const double *psi, long psi_stride, c
             d_eta[sb_0 + sb_i] = sb_a_K_s[sb_i]*x0[sb_i]*x1[sb_i]*x5[sb_i]*x7[sb_i];
             d_theta0[sb_0 + sb_i] = x6[sb_i]*x8[sb_i];
             d_K_s[sb_0 + sb_i] = x4[sb_i];
+        }
+    }
+}
+
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 30. */
+double sb_Mphase_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double theta0, double K_s) {
+    const double x0 = sin(phi);
+    const double x1 = A*s_psi*x0;
+    const double x2 = (1.0/2.0)*x1;
+    const double x3 = cos(x2);
+    const double x4 = eta*x1*x3;
+    return K_s*(-1.0/2.0 + (-eta*x2*sin(x2) + eta*x3)/sqrt((1 - x4)*(x4 + 1)))*(w_cos*cos(phi) + w_sin*x0)*(-theta0 - x2 + asin(x4));
+}
+
+void sb_Mphase_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mphase_scales) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x0[sb_i];
+            x2[sb_i] = (1.0/2.0)*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = cos(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mphase_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)))*(sb_a_w_cos[sb_i]*cos(sb_a_phi[sb_i]) + sb_a_w_sin[sb_i]*x0[sb_i])*(-sb_a_theta0[sb_i] - x2[sb_i] + asin(x4[sb_i]));
         }
     }
 }
@@ -2897,6 +3083,316 @@ void sb_grad_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long p
                     d_eta[sb_0 + sb_ix[sb_i]] = sb_o_d_eta[sb_i];
                     d_psidot[sb_0 + sb_ix[sb_i]] = sb_o_d_psidot[sb_i];
                     d_tau_f[sb_0 + sb_ix[sb_i]] = sb_o_d_tau_f[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Newtonian film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 60. */
+double sb_Mphase_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f) {
+    if (eta < 2) {
+        const double x0 = cos(phi);
+        const double x1 = sin(phi);
+        const double x2 = 1.0/eta;
+        const double x3 = -x2;
+        const double x4 = A*s_psi*x1;
+        const double x5 = (3.0/2.0)*x4;
+        const double x6 = sin(x5);
+        const double x7 = (1.0/2.0)*x4;
+        const double x8 = cos(x7);
+        const double x9 = eta*x4*x8;
+        const double x10 = cos(x5);
+        const double x11 = sqrt((1 - x9)*(x9 + 1));
+        const double x12 = x10*x11 + x6*x9;
+        const double x13 = -x12 - x3;
+        const double x14 = x10*x9 - x11*x6;
+        const double x15 = x14 + x2*x7;
+        const double x16 = 3.0/2.0 - (-eta*x7*sin(x7) + eta*x8)/x11;
+        return A*Omega*s_rate*tau_f*x0*(w_cos*x0 + w_sin*x1)*pow(-x13*x14*x16 + (1.0/2.0)*x15*(-2*x12*x16 - x3), 2)/((x13*x13) + (x15*x15));
+    } else {
+        const double x0 = cos(phi);
+        const double x1 = sin(phi);
+        const double x2 = A*s_psi*x1;
+        const double x3 = (3.0/2.0)*x2;
+        const double x4 = sin(x3);
+        const double x5 = (1.0/2.0)*x2;
+        const double x6 = cos(x5);
+        const double x7 = eta*x2*x6;
+        const double x8 = cos(x3);
+        const double x9 = sqrt((1 - x7)*(x7 + 1));
+        const double x10 = x4*x7 + x8*x9;
+        const double x11 = -x4*x9 + x7*x8;
+        const double x12 = -x11;
+        const double x13 = 3.0/2.0 - (-eta*x5*sin(x5) + eta*x6)/x9;
+        return (1.0/4.0)*A*Omega*s_rate*tau_f*x0*(w_cos*x0 + w_sin*x1)*pow(-x10*x13*x2 + x11 + 2*x12*x13 + x5/eta, 2)/(pow(-eta*x10 + 1, 2) + pow(-eta*x12 + x5, 2));
+    }
+}
+
+void sb_Mphase_fluid_newtonian_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *Mphase_fluid_newtonian) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+                x1[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = 1.0/sb_a_eta[sb_i];
+                x3[sb_i] = -x2[sb_i];
+                x4[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x1[sb_i];
+                x5[sb_i] = (3.0/2.0)*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sin(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = (1.0/2.0)*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x7[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sb_a_eta[sb_i]*x4[sb_i]*x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                x13[sb_i] = -x12[sb_i] - x3[sb_i];
+                x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                x15[sb_i] = x14[sb_i] + x2[sb_i]*x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_a_eta[sb_i]*x8[sb_i])/x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mphase_fluid_newtonian[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_f[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i])*pow(-x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x3[sb_i]), 2)/((x13[sb_i]*x13[sb_i]) + (x15[sb_i]*x15[sb_i]));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+                x1[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x1[sb_i];
+                x3[sb_i] = (3.0/2.0)*x2[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sin(x3[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = (1.0/2.0)*x2[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x6[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x3[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sqrt((1 - x7[sb_i])*(x7[sb_i] + 1));
+                x10[sb_i] = x4[sb_i]*x7[sb_i] + x8[sb_i]*x9[sb_i];
+                x11[sb_i] = -x4[sb_i]*x9[sb_i] + x7[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x5[sb_i]*sin(x5[sb_i]) + sb_a_eta[sb_i]*x6[sb_i])/x9[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mphase_fluid_newtonian[sb_0 + sb_i] = (1.0/4.0)*sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_f[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i])*pow(-x10[sb_i]*x13[sb_i]*x2[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x5[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_a_eta[sb_i]*x12[sb_i] + x5[sb_i], 2));
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_w_sin[SB_CHUNK];
+                double sb_g_w_cos[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_o_Mphase_fluid_newtonian[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_w_sin[sb_i] = sb_a_w_sin[sb_ix[sb_i]];
+                    sb_g_w_cos[sb_i] = sb_a_w_cos[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                        x1[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x3[sb_i] = -x2[sb_i];
+                        x4[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*x1[sb_i];
+                        x5[sb_i] = (3.0/2.0)*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sin(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = (1.0/2.0)*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x7[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sb_g_eta[sb_i]*x4[sb_i]*x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = -x12[sb_i] - x3[sb_i];
+                        x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                        x15[sb_i] = x14[sb_i] + x2[sb_i]*x7[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_g_eta[sb_i]*x8[sb_i])/x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mphase_fluid_newtonian[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*sb_g_tau_f[sb_i]*x0[sb_i]*(sb_g_w_cos[sb_i]*x0[sb_i] + sb_g_w_sin[sb_i]*x1[sb_i])*pow(-x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x3[sb_i]), 2)/((x13[sb_i]*x13[sb_i]) + (x15[sb_i]*x15[sb_i]));
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                        x1[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*x1[sb_i];
+                        x3[sb_i] = (3.0/2.0)*x2[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sin(x3[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = (1.0/2.0)*x2[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = sb_g_eta[sb_i]*x2[sb_i]*x6[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x3[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sqrt((1 - x7[sb_i])*(x7[sb_i] + 1));
+                        x10[sb_i] = x4[sb_i]*x7[sb_i] + x8[sb_i]*x9[sb_i];
+                        x11[sb_i] = -x4[sb_i]*x9[sb_i] + x7[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x5[sb_i]*sin(x5[sb_i]) + sb_g_eta[sb_i]*x6[sb_i])/x9[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mphase_fluid_newtonian[sb_i] = (1.0/4.0)*sb_g_A[sb_i]*sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*sb_g_tau_f[sb_i]*x0[sb_i]*(sb_g_w_cos[sb_i]*x0[sb_i] + sb_g_w_sin[sb_i]*x1[sb_i])*pow(-x10[sb_i]*x13[sb_i]*x2[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x5[sb_i]/sb_g_eta[sb_i], 2)/(pow(-sb_g_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_g_eta[sb_i]*x12[sb_i] + x5[sb_i], 2));
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mphase_fluid_newtonian[sb_0 + sb_ix[sb_i]] = sb_o_Mphase_fluid_newtonian[sb_i];
                 }
             }
         }
@@ -4155,6 +4651,495 @@ void sb_grad_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi
     }
 }
 
+/* Couette drag of a Carreau film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 72. */
+double sb_Mphase_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f, double tau_c, double mu_ratio, double m) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = sin(phi);
+        const double x3 = A*s_psi*x2;
+        const double x4 = (3.0/2.0)*x3;
+        const double x5 = sin(x4);
+        const double x6 = (1.0/2.0)*x3;
+        const double x7 = cos(x6);
+        const double x8 = eta*x3*x7;
+        const double x9 = cos(x4);
+        const double x10 = sqrt((1 - x8)*(x8 + 1));
+        const double x11 = x10*x9 + x5*x8;
+        const double x12 = -x1 - x11;
+        const double x13 = -x10*x5 + x8*x9;
+        const double x14 = x0*x6 + x13;
+        const double x15 = 3.0/2.0 - (-eta*x6*sin(x6) + eta*x7)/x10;
+        const double x16 = -x12*x13*x15 + (1.0/2.0)*x14*(-x1 - 2*x11*x15);
+        const double x17 = cos(phi);
+        const double x18 = A*Omega*s_rate*x17;
+        return tau_f*(x16*x16)*x18*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x16*x18/sb_norm2(x12, x14), m - 1))*(w_cos*x17 + w_sin*x2)/((x12*x12) + (x14*x14));
+    } else {
+        const double x0 = sin(phi);
+        const double x1 = s_psi*x0;
+        const double x2 = A*x1;
+        const double x3 = (3.0/2.0)*x2;
+        const double x4 = sin(x3);
+        const double x5 = (1.0/2.0)*A;
+        const double x6 = x1*x5;
+        const double x7 = cos(x6);
+        const double x8 = eta*x2*x7;
+        const double x9 = cos(x3);
+        const double x10 = sqrt((1 - x8)*(x8 + 1));
+        const double x11 = x10*x9 + x4*x8;
+        const double x12 = -eta*x11 + 1;
+        const double x13 = -x10*x4 + x8*x9;
+        const double x14 = -x13;
+        const double x15 = -eta*x14 + x6;
+        const double x16 = 3.0/2.0 - (-eta*x6*sin(x6) + eta*x7)/x10;
+        const double x17 = -x11*x16*x2 + x13 + 2*x14*x16 + x6/eta;
+        const double x18 = cos(phi);
+        const double x19 = Omega*s_rate*x18;
+        return (1.0/4.0)*A*tau_f*(x17*x17)*x19*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x17*x19*x5/sb_norm2(x12, x15), m - 1))*(w_cos*x18 + w_sin*x0)/((x12*x12) + (x15*x15));
+    }
+}
+
+void sb_Mphase_fluid_carreau_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mphase_fluid_carreau) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK];
+    double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x2[sb_i];
+                x4[sb_i] = (3.0/2.0)*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = (1.0/2.0)*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = cos(x6[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = sb_a_eta[sb_i]*x3[sb_i]*x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = cos(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                x12[sb_i] = -x1[sb_i] - x11[sb_i];
+                x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                x14[sb_i] = x0[sb_i]*x6[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_a_eta[sb_i]*x7[sb_i])/x10[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = -x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-x1[sb_i] - 2*x11[sb_i]*x15[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*x17[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mphase_fluid_carreau[sb_0 + sb_i] = sb_a_tau_f[sb_i]*(x16[sb_i]*x16[sb_i])*x18[sb_i]*(sb_a_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_a_mu_ratio[sb_i]))*(sb_a_w_cos[sb_i]*x17[sb_i] + sb_a_w_sin[sb_i]*x2[sb_i])/((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i]));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_a_s_psi[sb_i]*x0[sb_i];
+                x2[sb_i] = sb_a_A[sb_i]*x1[sb_i];
+                x3[sb_i] = (3.0/2.0)*x2[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sin(x3[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = (1.0/2.0)*sb_a_A[sb_i];
+                x6[sb_i] = x1[sb_i]*x5[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = cos(x6[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = cos(x3[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x9[sb_i] + x4[sb_i]*x8[sb_i];
+                x12[sb_i] = -sb_a_eta[sb_i]*x11[sb_i] + 1;
+                x13[sb_i] = -x10[sb_i]*x4[sb_i] + x8[sb_i]*x9[sb_i];
+                x14[sb_i] = -x13[sb_i];
+                x15[sb_i] = -sb_a_eta[sb_i]*x14[sb_i] + x6[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x15[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x15[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x15[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_a_eta[sb_i]*x7[sb_i])/x10[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = -x11[sb_i]*x16[sb_i]*x2[sb_i] + x13[sb_i] + 2*x14[sb_i]*x16[sb_i] + x6[sb_i]/sb_a_eta[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*x18[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mphase_fluid_carreau[sb_0 + sb_i] = (1.0/4.0)*sb_a_A[sb_i]*sb_a_tau_f[sb_i]*(x17[sb_i]*x17[sb_i])*x19[sb_i]*(sb_a_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_a_mu_ratio[sb_i]))*(sb_a_w_cos[sb_i]*x18[sb_i] + sb_a_w_sin[sb_i]*x0[sb_i])/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]));
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_w_sin[SB_CHUNK];
+                double sb_g_w_cos[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_g_tau_c[SB_CHUNK];
+                double sb_g_mu_ratio[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_o_Mphase_fluid_carreau[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_w_sin[sb_i] = sb_a_w_sin[sb_ix[sb_i]];
+                    sb_g_w_cos[sb_i] = sb_a_w_cos[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                    sb_g_tau_c[sb_i] = sb_a_tau_c[sb_ix[sb_i]];
+                    sb_g_mu_ratio[sb_i] = sb_a_mu_ratio[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*x2[sb_i];
+                        x4[sb_i] = (3.0/2.0)*x3[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sin(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = (1.0/2.0)*x3[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = cos(x6[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = sb_g_eta[sb_i]*x3[sb_i]*x7[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = cos(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x1[sb_i] - x11[sb_i];
+                        x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                        x14[sb_i] = x0[sb_i]*x6[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_g_eta[sb_i]*x7[sb_i])/x10[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = -x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-x1[sb_i] - 2*x11[sb_i]*x15[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*x17[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x16[sb_i]*x18[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mphase_fluid_carreau[sb_i] = sb_g_tau_f[sb_i]*(x16[sb_i]*x16[sb_i])*x18[sb_i]*(sb_g_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_g_mu_ratio[sb_i]))*(sb_g_w_cos[sb_i]*x17[sb_i] + sb_g_w_sin[sb_i]*x2[sb_i])/((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i]));
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x1[sb_i] = sb_g_s_psi[sb_i]*x0[sb_i];
+                        x2[sb_i] = sb_g_A[sb_i]*x1[sb_i];
+                        x3[sb_i] = (3.0/2.0)*x2[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sin(x3[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = (1.0/2.0)*sb_g_A[sb_i];
+                        x6[sb_i] = x1[sb_i]*x5[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = cos(x6[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = sb_g_eta[sb_i]*x2[sb_i]*x7[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = cos(x3[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x9[sb_i] + x4[sb_i]*x8[sb_i];
+                        x12[sb_i] = -sb_g_eta[sb_i]*x11[sb_i] + 1;
+                        x13[sb_i] = -x10[sb_i]*x4[sb_i] + x8[sb_i]*x9[sb_i];
+                        x14[sb_i] = -x13[sb_i];
+                        x15[sb_i] = -sb_g_eta[sb_i]*x14[sb_i] + x6[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x15[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x15[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x15[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_g_eta[sb_i]*x7[sb_i])/x10[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = -x11[sb_i]*x16[sb_i]*x2[sb_i] + x13[sb_i] + 2*x14[sb_i]*x16[sb_i] + x6[sb_i]/sb_g_eta[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*x18[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x17[sb_i]*x19[sb_i]*x5[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mphase_fluid_carreau[sb_i] = (1.0/4.0)*sb_g_A[sb_i]*sb_g_tau_f[sb_i]*(x17[sb_i]*x17[sb_i])*x19[sb_i]*(sb_g_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_g_mu_ratio[sb_i]))*(sb_g_w_cos[sb_i]*x18[sb_i] + sb_g_w_sin[sb_i]*x0[sb_i])/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]));
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mphase_fluid_carreau[sb_0 + sb_ix[sb_i]] = sb_o_Mphase_fluid_carreau[sb_i];
+                }
+            }
+        }
+    }
+}
+
 /* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
 double sb_branch_rate_fluid_carreau(double psidot, double tau_c) {
     return tau_c*fabs(psidot);
@@ -4675,6 +5660,87 @@ void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, l
     }
 }
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 10. */
+double sb_Mphase_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double tau_B) {
+    const double x0 = cos(phi);
+    return A*Omega*s_rate*tau_B*x0*(w_cos*x0 + w_sin*sin(phi));
+}
+
+void sb_Mphase_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_bending) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            Mphase_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*sin(sb_a_phi[sb_i]));
+        }
+    }
+}
+
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
 double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
     const double x0 = (1.0/2.0)*psi;
@@ -4874,6 +5940,121 @@ void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, lo
             d_psidot[sb_0 + sb_i] = x13[sb_i];
             d_K_s[sb_0 + sb_i] = sb_a_psidot[sb_i]*x12[sb_i];
             d_tau_B[sb_0 + sb_i] = x11[sb_i]*x14[sb_i];
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 32. */
+double sb_Mphase_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double K_s, double tau_B) {
+    const double x0 = cos(phi);
+    const double x1 = sin(phi);
+    const double x2 = A*s_psi*x1;
+    const double x3 = (1.0/2.0)*x2;
+    const double x4 = cos(x3);
+    const double x5 = eta*x2*x4;
+    return A*K_s*Omega*s_rate*tau_B*x0*pow(-1.0/2.0 + (-eta*x3*sin(x3) + eta*x4)/sqrt((1 - x5)*(x5 + 1)), 2)*(w_cos*x0 + w_sin*x1);
+}
+
+void sb_Mphase_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_scales) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            x1[sb_i] = sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x1[sb_i];
+            x3[sb_i] = (1.0/2.0)*x2[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = cos(x3[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x4[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mphase_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x3[sb_i]*sin(x3[sb_i]) + sb_a_eta[sb_i]*x4[sb_i])/sqrt((1 - x5[sb_i])*(x5[sb_i] + 1)), 2)*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i]);
         }
     }
 }
@@ -6922,6 +8103,173 @@ static const double sb_gk_x[SB_GK_NODES] = {-0.9914553711208126, -0.949107912342
 static const double sb_gk_wk[SB_GK_NODES] = {0.022935322010529224, 0.06309209262997856, 0.10479001032225019, 0.14065325971552592, 0.1690047266392679, 0.19035057806478542, 0.20443294007529889, 0.20948214108472782, 0.20443294007529889, 0.19035057806478542, 0.1690047266392679, 0.14065325971552592, 0.10479001032225019, 0.06309209262997856, 0.022935322010529224};
 static const double sb_gk_wg[SB_GK_NODES] = {0.0, 0.1294849661688697, 0.0, 0.27970539148927664, 0.0, 0.3818300505051189, 0.0, 0.4179591836734694, 0.0, 0.3818300505051189, 0.0, 0.27970539148927664, 0.0, 0.1294849661688697, 0.0};
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_bending dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_scales dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_theta0 = theta0_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (theta0_stride) {
+                const double sb_v = theta0[sb_o*theta0_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
@@ -7062,6 +8410,93 @@ void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const d
                 k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
                 err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
             }
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_newtonian dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
         }
     }
 }
@@ -7282,6 +8717,114 @@ void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const dou
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_carreau dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
@@ -7398,6 +8941,86 @@ void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, co
                 k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
                 err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
             }
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_bending dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
         }
     }
 }
@@ -7566,6 +9189,100 @@ void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, con
                 k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
                 err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
             }
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_scales dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
         }
     }
 }

@@ -35,6 +35,9 @@ PSI = (0.1, 0.13, -0.07)
 SCALE = (1.0, 1.25, 0.8)
 #: values of parameters without a default in the table (the dimensionless groups)
 GROUP_VALUE = 0.5
+#: the amplitude of the phase forms (ψ = s_ψ A sin φ): small enough that ψ stays below
+#: ψ_lock at every test point, where M̄ is finite
+AMPLITUDE = 0.2
 #: an argument whose table default is 0 takes these instead (θ0: engaged at every ψ > 0)
 ZERO_DEFAULT = (0.0, 0.02, 0.05)
 
@@ -46,7 +49,8 @@ def point_values(name: str) -> np.ndarray:
     if name == "psi":
         return np.array(PSI)
     p = PARAMS.get(name)
-    base = p.default if p is not None and p.default is not None else GROUP_VALUE
+    base = p.default if p is not None and p.default is not None else (
+        AMPLITUDE if name == "A" else GROUP_VALUE)
     if base == 0.0:
         return np.array(ZERO_DEFAULT)
     return base * np.array(SCALE)

@@ -38,11 +38,12 @@ from .model.energies import natural_frequency
 from .model import modes
 from .model.groups import GROUPS
 from .model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
+from .model.phase import PHASE_ARGS, phase_form
 from .symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
 _ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()},
-                                      "k": modes.k}
+                                      "k": modes.k, **{s.name: s for s in PHASE_ARGS}}
 
 _KIN_NAMES = ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
               "lock_residual", "dlock_residual_dpsi")
@@ -113,6 +114,8 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
     for name, eff in EFFECTS.items():
         term = moment_term(name)
         add(f"Mbar_{name}", ((f"Mbar_{name}", substitute_kinematics(term)),))
+        # the unrewritten term in a sine load's phase
+        add(f"Mphase_{name}", ((f"Mphase_{name}", phase_form(substitute_kinematics(term))),))
         if eff.kind == "stored":
             add(f"U_{name}", ((f"U_{name}", substitute_kinematics(energy_term(name))),))
         if eff.kind == "dissipated":

@@ -45,6 +45,10 @@ class EffectInfo:
     moment_gradient: str | None = None
     #: Ū and its derivatives, for a stored effect (outputs "U", "d_<arg>")
     energy_gradient: str | None = None
+    #: M̄ in a sine load's phase, weighted; its arguments are
+    #: phi, A, Omega, s_psi, s_rate, w_sin, w_cos and then the moment's others but ψ̇
+    phase: str | None = None
+    phase_args: tuple[str, ...] = ()
 
     @property
     def stored(self) -> bool:
@@ -215,7 +219,7 @@ def _row_info(row: dict) -> EffectInfo:
         _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
         row.get("viscosity_ratio"), bool(row.get("always", False)),
         bool(row.get("conditional", False)), row.get("moment_gradient"),
-        row.get("energy_gradient"))
+        row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"))
 
 
 def register(document: dict) -> list[EffectInfo]:

@@ -59,7 +59,18 @@ MANIFEST = {e["name"]: e for e in manifest()}
 #: functions of the curvature, on the ψ grid; the rest (groups, rates of rate laws, the
 #: natural frequency) at the dimensional sets
 STATE_FUNCTIONS = [n for n, e in MANIFEST.items() if "psi" in e["args"]]
-GROUP_FUNCTIONS = [n for n, e in MANIFEST.items() if "psi" not in e["args"]]
+#: the terms in a sine load's phase: on a grid of phases and amplitudes of their own
+PHASE_FUNCTIONS = [n for n, e in MANIFEST.items() if e["args"][:1] == ["phi"]]
+GROUP_FUNCTIONS = [n for n, e in MANIFEST.items()
+                   if "psi" not in e["args"] and n not in PHASE_FUNCTIONS]
+#: (φ, A/ψ_lock) of the phase grid: the start, the middle and the end of a quarter (cos φ
+#: = 0 exactly at the float π/2 only to 6e-17), at moderate and near-locking amplitudes
+PHASE_GRID = [(phi, a) for phi in (0.0, 0.4, 1.2, np.pi / 2) for a in (0.3, -0.7, 1 - 1e-9)]
+#: (s_ψ, s_r) and the weight (w_sin, w_cos) as functions of them and A: a quarter's
+#: work, the storage part and the loss part of the first harmonic
+PHASE_ROWS = [(1.0, 1.0, lambda sp_, sr, A: (0.0, sr * A)),
+              (1.0, -1.0, lambda sp_, sr, A: (sp_, 0.0)),
+              (-1.0, -1.0, lambda sp_, sr, A: (0.0, sr))]
 
 
 def _points(name: str) -> list[tuple[float, ...]]:
@@ -133,6 +144,35 @@ def test_state_functions_match_reference(backend, name):
     pts = [p for p in _points(name) if not _near_engagement(name, p)]
     assert len(pts) >= 20
     _check(backend, name, pts)
+
+
+def _phase_points(name: str) -> list[tuple[float, ...]]:
+    args = MANIFEST[name]["args"]
+    pts = []
+    for eta in ETAS[1:]:  # η = 1 + 1e-8 leaves ψ_lock too small for a phase grid of use
+        pl = psi_lock(eta)
+        for i, params in enumerate(PARAM_SETS):
+            for phi, frac in PHASE_GRID[i::2]:
+                for s_psi, s_rate, weight in PHASE_ROWS:
+                    A = frac * pl
+                    w_sin, w_cos = weight(s_psi, s_rate, A)
+                    vals = dict(params, eta=eta, phi=phi, A=A, Omega=params["psidot"] + 2.0,
+                                s_psi=s_psi, s_rate=s_rate, w_sin=w_sin, w_cos=w_cos)
+                    pts.append(tuple(float(vals[a]) for a in args))
+    return sorted(set(pts))
+
+
+@pytest.mark.parametrize("name", PHASE_FUNCTIONS)
+def test_phase_forms_match_reference(backend, name):
+    pts = _phase_points(name)
+    assert len(pts) >= 40
+    _check(backend, name, pts)
+
+
+def test_every_term_has_a_phase_form():
+    from scalebeam_sym.backends import model_section
+
+    assert {e["phase"] for e in model_section()["effects"]} == set(PHASE_FUNCTIONS)
 
 
 @pytest.mark.parametrize("name", GROUP_FUNCTIONS)

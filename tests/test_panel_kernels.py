@@ -51,9 +51,13 @@ def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
     dissipated = [e for e in model_section()["effects"] if e["kind"] == "dissipated"]
     fluid = {e["moment"] for e in dissipated}
     assert {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")} <= fluid
-    # one kernel per integrand, and one per integrand's gradient with a K15 per output
+    # one kernel per integrand, one per integrand's gradient with a K15 per output, and
+    # one per term in a sine load's phase (the first harmonic integrates every term)
     kernels = {r["integrand"]: r["outputs"] for r in panel_rules()}
-    assert fluid and set(kernels) == fluid | {e["moment_gradient"] for e in dissipated}
+    phases = {e["phase"] for e in model_section()["effects"]}
+    assert None not in phases
+    assert fluid and set(kernels) == (fluid | {e["moment_gradient"] for e in dissipated}
+                                      | phases)
     outputs = {e["name"]: e["outputs"] for e in manifest()}
     assert all(kernels[f] == outputs[f] for f in kernels)
     assert all(len(kernels[e["moment_gradient"]]) > 1 for e in dissipated)

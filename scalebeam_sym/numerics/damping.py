@@ -31,6 +31,7 @@ from ..backends import get_backend
 from ..registry import effects as registry_effects
 from .energy import SineEnergy, sine
 from .geometry import geometry
+from .phase import phase_integrand
 from .points import common_shape, distinct_points
 from .quadrature import integrate
 
@@ -86,22 +87,6 @@ def _quarters(engaged_only: bool) -> list[tuple[float, float]]:
     return positive if engaged_only else positive + [(-1.0, -1.0), (-1.0, 1.0)]
 
 
-def _weighted(fn, rest: Sequence[str]):
-    """φ' ↦ M̄(s_ψ A sin φ', s_r AΩ cos φ', ...)·weight, the weight s_ψ sin φ' (= sin φ)
-    for the storage rows and s_r cos φ' (= cos φ) for the loss rows.  Arguments:
-    (φ', A, Ω, s_ψ, s_r, storage row?, *the term's other arguments in manifest order)."""
-    k_rate = list(rest).index("psidot") if "psidot" in rest else None
-
-    def f(phi, A, om, s_psi, s_rate, storage, *pars):
-        sn, cs = np.sin(phi), np.cos(phi)
-        args = list(pars)
-        if k_rate is not None:
-            args[k_rate] = s_rate * A * om * cs
-        m = fn(s_psi * A * sn, *args)
-        return m * np.where(storage > 0, s_psi * sn, s_rate * cs)
-    return f
-
-
 def _rows(info) -> list[tuple[float, float, float]]:
     """(s_ψ, s_r, storage row?) of the integrals of one term."""
     return [(sp_, sr, st) for sp_, sr in _quarters(info.engaged_only) for st in (1.0, 0.0)]
@@ -114,8 +99,11 @@ def _term_rows(be, info, rest, a0, A, om, c, pars, rtol):
     R, U = len(rows), a0.size
     tile = lambda x: np.tile(x, R)  # noqa: E731
     col = lambda k: np.repeat([r[k] for r in rows], U)  # noqa: E731
-    f = _weighted(getattr(be, info.moment), rest)
-    args = (tile(A), tile(om), col(0), col(1), col(2), *(tile(p) for p in pars))
+    f = phase_integrand(be, info, rest)
+    # the storage rows weigh M̄ by s_ψ sin φ' (= sin φ), the loss rows by s_r cos φ' (= cos φ)
+    s_psi, s_rate, storage = col(0), col(1), col(2) > 0
+    args = (tile(A), tile(om), s_psi, s_rate, np.where(storage, s_psi, 0.0),
+            np.where(storage, 0.0, s_rate), *(tile(p) for p in pars))
     res = integrate(f, tile(a0), np.pi / 2, args=args, rtol=rtol, singular_distance=tile(c))
     edge = np.zeros((R, U))
     if info.engaged_only:

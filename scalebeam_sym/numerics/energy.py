@@ -38,6 +38,7 @@ from ..backends import get_backend
 from ..errors import ModelDomainError
 from ..registry import DEFAULT_VARIANT, EffectInfo, call, effects as registry_effects
 from .geometry import Geometry, geometry, kinematic_values
+from .phase import phase_integrand
 from .points import common_shape, distinct_points, unique_rows
 from .quadrature import FIRST_SHARE, QuadResult, graded_panels, integrate, integrate_graded
 
@@ -285,25 +286,6 @@ def _check_finite(name: str, w, e, end=None, psi_lock=None, end_name: str = "psi
 
 
 # ---------------------------------------------------------------- sine
-def _phase_integrand(fn, rest: list[str], sign: float | None):
-    """φ ↦ M̄(A sin φ, s A Ω cos φ, ...)·s A cos φ: M̄ ψ̇ dt written in φ = Ωt.  Its
-    arguments are (φ, A, Ω, *the term's other arguments in the manifest's order), and the
-    sign s last when ``sign`` is None (both quarters in one batch)."""
-    k_rate = rest.index("psidot") if "psidot" in rest else None
-
-    def f(phi, A, om, *pars):
-        if sign is None:
-            *pars, s = pars
-        else:
-            s = sign
-        cos = np.cos(phi)
-        args = list(pars)
-        if k_rate is not None:
-            args[k_rate] = s * A * om * cos
-        return fn(A * np.sin(phi), *args) * (s * A * cos)
-    return f
-
-
 def lock_phase_distance(psi_lock, A):
     # A sin φ = ψ_lock at φ = π/2 ± i·acosh(ψ_lock/A): the singularity's distance from π/2
     # (+inf for an amplitude so small that the ratio overflows: no grading needed)
@@ -352,33 +334,36 @@ def sine_panels(be, info: EffectInfo, phi_e, A, om, c, row_vals, rtol: float):
 
 
 def _sine_quarters(be, info, phi_e, A, om, c, rest, pars, row_vals, rtol, falling):
-    """(rising, falling) quarter integrals of one term on the distinct rows."""
-    fn = getattr(be, info.moment)
-    args = (A, om, *pars)
+    """(rising, falling) quarter integrals of one term on the distinct rows: M̄ ψ̇ dt in
+    the phase, ψ = A sin φ and ψ̇ = s A Ω cos φ, weighted by s A cos φ."""
+    f = phase_integrand(be, info, rest)
+
+    def quarter(s):  # the phase form's arguments after φ for the quarter of sign s
+        return (A, om, 1.0, s, 0.0, s * A, *pars)
     if info.branch:
         lo, hi, owner = sine_panels(be, info, phi_e, A, om, c, row_vals, rtol)
         P = phi_e.size
         if not falling:
-            res = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args,
-                            rtol=rtol, panels=(lo, hi, owner), error="gauss")
+            res = integrate(f, phi_e, np.pi / 2, args=quarter(1.0), rtol=rtol,
+                            panels=(lo, hi, owner), error="gauss")
             return res, res
         signs = np.concatenate([np.ones(P), -np.ones(P)])
         panels = (np.concatenate([lo, lo]), np.concatenate([hi, hi]),
                   np.concatenate([owner, owner + P]))
         two = tuple(np.concatenate([np.broadcast_to(p, (P,)), np.broadcast_to(p, (P,))])
-                    for p in args)
-        res = integrate(_phase_integrand(fn, rest, None), np.concatenate([phi_e, phi_e]),
-                        np.pi / 2, args=two + (signs,),
+                    for p in (A, om, *pars))
+        A2, om2, *pars2 = two
+        res = integrate(f, np.concatenate([phi_e, phi_e]), np.pi / 2,
+                        args=(A2, om2, 1.0, signs, 0.0, signs * A2, *pars2),
                         rtol=rtol, panels=panels, error="gauss")
         halves = []
         for part in (slice(0, P), slice(P, 2 * P)):
             halves.append(QuadResult(res.value[part], res.error[part], res.converged[part],
                                      res.n_intervals[part], res.n_calls, res.n_evals // 2))
         return halves[0], halves[1]
-    up = integrate(_phase_integrand(fn, rest, 1.0), phi_e, np.pi / 2, args=args, rtol=rtol,
-                   singular_distance=c)
-    down = (integrate(_phase_integrand(fn, rest, -1.0), phi_e, np.pi / 2, args=args,
-                      rtol=rtol, singular_distance=c) if falling else up)
+    up = integrate(f, phi_e, np.pi / 2, args=quarter(1.0), rtol=rtol, singular_distance=c)
+    down = (integrate(f, phi_e, np.pi / 2, args=quarter(-1.0), rtol=rtol,
+                      singular_distance=c) if falling else up)
     return up, down
 
 

@@ -1,0 +1,29 @@
+"""A sine load in its phase: ψ = s_ψ A sin φ and ψ̇ = s_r A Ω cos φ (φ = Ωt).
+
+A moment term written in the phase and weighted by w_sin sin φ + w_cos cos φ gives every
+integral a sine load needs over φ: with w_cos = s_r A, M̄ ψ̇ dt of a quarter's work; with
+w_sin = s_ψ or w_cos = s_r, the storage and loss parts of the first harmonic.  derive
+emits the form of every term (``Mphase_<effect>``); the reference composes the same from
+the unrewritten term.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..symbols import psi, psidot
+
+#: the form's leading arguments, in order
+PHASE_ARGS = tuple(sp.Symbol(n, real=True)
+                   for n in ("phi", "A", "Omega", "s_psi", "s_rate", "w_sin", "w_cos"))
+
+
+def phase_form(expr: sp.Expr) -> sp.Expr:
+    """``expr`` (a function of ψ and ψ̇) at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, times
+    w_sin sin φ + w_cos cos φ."""
+    phi, A, om, s_psi, s_rate, w_sin, w_cos = PHASE_ARGS
+    sin, cos = sp.sin(phi), sp.cos(phi)
+    return expr.xreplace({psi: s_psi * A * sin, psidot: s_rate * A * om * cos}) \
+        * (w_sin * sin + w_cos * cos)
+
+
+__all__ = ["PHASE_ARGS", "phase_form"]
