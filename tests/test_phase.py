@@ -69,3 +69,9 @@ def test_a_harmonic_is_the_same_with_the_generated_forms_or_without(backend, mon
                     (with_forms.M_loss, without.M_loss, without.M_loss_error)]:
         assert np.all(np.abs(a - b) <= 2 * e + 1e-14 * np.abs(b))
     assert with_forms.converged.all() and without.converged.all()
+
+
+def test_the_runtime_splits_the_arguments_where_the_model_does():
+    from scalebeam_sym.model.phase import PHASE_ARGS
+
+    assert phase.LEADING == tuple(s.name for s in PHASE_ARGS)
