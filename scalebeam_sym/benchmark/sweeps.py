@@ -41,6 +41,43 @@ def _reference_points(scene, axes, pts) -> np.ndarray:
     return np.array(out)
 
 
+def _sine_reference_points(scene, axes, pts) -> np.ndarray:
+    """30-digit W_cycle (the dissipated terms' sum) at the grid points ``pts``."""
+    from .. import reference as ref
+    from ..numerics.sweep import resolve_block
+
+    out = []
+    for p in pts:
+        v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
+        vals = {k: float(np.ravel(x)[0]) for k, x in v.items()
+                if isinstance(x, (float, int, np.ndarray)) and np.size(x) == 1}
+        out.append(float(sum(ref.sine_work_reference(i.name, vals, vals["amplitude"],
+                                                     vals["omega"],
+                                                     engaged_only=i.engaged_only)[1]
+                             for i in scene.infos if i.dissipated)))
+    return np.array(out)
+
+
+def _sine_sweep(res, sweep, Row, _rel_err, best_time, progress) -> None:
+    """The built-in sine scene over (Ω/Ω_n, θ0) with every damping measure: the first
+    harmonic integrates every term through its generated phase form."""
+    from ..numerics.sweep import prepare
+
+    cfg = res.config
+    n0, n1 = (20, 10) if cfg.quick else (100, 50)
+    vary = [f"omega_ratio=0.01:100:{n0}:log", f"theta0_deg=0:40:{n1}"]
+    scene, axes = prepare("sine", vary)
+    pts = [(0, 0), (n0 - 1, n1 - 1)]
+    progress(f"sweeps: sine {n0}x{n1} (omega_ratio, theta0), references at {len(pts)} points")
+    refs = _sine_reference_points(scene, axes, pts)
+    t, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    w = out.results["W_cycle"]
+    res.add(Row("sweeps", f"sine {n0}x{n1} (omega_ratio, theta0)", "sweep() (C, threads)",
+                f"workers {out.stats['workers']}", _rel_err([w[p] for p in pts], refs),
+                t / (n0 * n1), n0 * n1,
+                note="every damping measure; W_cycle against 30 digits"))
+
+
 def _published_loop(scene, axes, flat) -> tuple:
     """The published method (trapezoid on 100 points from ψ = 0, H(0) = ½) on the grid
     points ``flat``, one point at a time as a port of the scripts would run a map: returns
@@ -119,6 +156,7 @@ def run_sweeps(res) -> None:
                 _rel_err(pick(out_g.results["RED"]), refs), t_g / n**2, n**2,
                 note="the values and their exact derivatives in both keys"))
     res.ratios[f"sweep_gradients_vs_values[{n}x{n}]"] = t_g / t_py
+    _sine_sweep(res, sweep, Row, _rel_err, best_time, progress)
 
     flat = np.linspace(0, n * n - 1, min(PUBLISHED_SAMPLE, n * n)).round().astype(int)
     ref_flat = [int(np.ravel_multi_index(p, (n, n))) for p in pts]
