@@ -42,13 +42,14 @@ def _check_arity(name: str, expected, got: int, what: str = "arguments") -> None
                         f"got {got}")
 
 
-def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
+def _marshal(values, points: bool, names=None, shape=None) -> tuple[int, list, list]:
     """(n, keep, [address, stride, ...]) of the arguments of one C call.
 
     Single values are packed into one shared buffer (stride 0): an array's address costs
     about a microsecond to look up, which on small batches was most of a call.  With
     ``points`` every other argument must hold the same number n of entries (stride 1);
-    without, the caller has made them contiguous already and n is the largest size.
+    without, n is the largest size, and with ``shape`` an array of another shape is
+    broadcast to it (arrays that have it are used in place).
     """
     singles: list[float] = []
     slots: list = []
@@ -68,6 +69,8 @@ def _marshal(values, points: bool, names=None) -> tuple[int, list, list]:
         if points and (a.ndim > 1 or (n is not None and a.size != n)):
             name = names[k] if names else f"argument {k}"
             raise ValueError(f"{name} has {a.size} entries; expected 1 or {n}")
+        if shape is not None and a.shape != shape:
+            a = np.ascontiguousarray(np.broadcast_to(a, shape))
         n = a.size if n is None else max(n, a.size)
         keep.append(a)
         slots.append(a)
@@ -101,44 +104,17 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     def call(*args):
         if len(args) != nargs:
             _check_arity(entry["name"], entry["args"], len(args))
-        # One pass over the arguments: single values go into one shared buffer (stride
-        # 0), arrays are used in place when they already have the result's shape.  On a
-        # few hundred points the bookkeeping of a call is most of its cost.
-        singles: list[float] = []
-        slots: list = []
-        shapes = set()
-        for v in args:
-            if type(v) is float:
-                slots.append(len(singles))
-                singles.append(v)
-                continue
-            a = v if type(v) is np.ndarray and v.dtype == _F64 else _as_double(v)
-            if a.ndim:
-                shapes.add(a.shape)
-            if a.size == 1:
-                slots.append(len(singles))
-                singles.append(float(a.reshape(-1)[0]))
-            else:
-                slots.append(a)
+        # the result's shape without broadcast_shapes in the common cases (one shape, or
+        # one shape and single values): on a few hundred points the bookkeeping of a call
+        # is most of its cost
+        vals = [v if type(v) is float or (type(v) is np.ndarray and v.dtype == _F64)
+                else _as_double(v) for v in args]
+        shapes = {v.shape for v in vals if type(v) is not float and v.ndim}
         shape = (shapes.pop() if len(shapes) == 1 else
                  np.broadcast_shapes(*shapes) if shapes else ())
         size = math.prod(shape)
         # keep: the arrays behind the addresses stay alive until the call returns
-        keep: list = []
-        c_args: list = []
-        base = 0
-        if singles:
-            shared = np.array(singles)
-            keep.append(shared)
-            base = shared.ctypes.data
-        for sl in slots:
-            if type(sl) is int:
-                c_args += (base + 8 * sl, 0)
-                continue
-            if sl.shape != shape or not sl.flags.c_contiguous:
-                sl = np.ascontiguousarray(np.broadcast_to(sl, shape))
-            keep.append(sl)
-            c_args += (sl.ctypes.data, 1)
+        _, keep, c_args = _marshal(vals, False, shape=shape)
         block = np.empty((nouts,) + shape, dtype=np.float64)  # one address for all outputs
         out, step = block.ctypes.data, 8 * size
         fn(size, *c_args, *(out + k * step for k in range(nouts)))
