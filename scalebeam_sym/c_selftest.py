@@ -89,7 +89,9 @@ def probe(c: SimpleNamespace, spec: dict) -> dict:
     return out
 
 
-def _compare(what: str, got, want, rtol: float = RTOL) -> str | None:
+def _compare(what: str, got, want, rtol: float = RTOL, scale=None) -> str | None:
+    """The first disagreement beyond rtol·|want| (rtol·``scale`` where given: an integral
+    that may cancel to ~0 is judged against ∫|f|), or a differing finite pattern."""
     got = np.atleast_1d(np.asarray(got, float))
     want = np.atleast_1d(np.asarray(want, float))
     if got.shape != want.shape:
@@ -98,7 +100,9 @@ def _compare(what: str, got, want, rtol: float = RTOL) -> str | None:
     if not np.array_equal(np.isfinite(got), fin):
         return f"{what}: finite at {np.isfinite(got).tolist()}, expected {fin.tolist()}"
     diff = np.abs(got[fin] - want[fin])
-    bad = diff > rtol * np.maximum(np.abs(want[fin]), 1e-300)
+    size = (np.maximum(np.abs(want[fin]), 1e-300) if scale is None
+            else np.atleast_1d(np.asarray(scale, float))[fin])
+    bad = ~(diff <= rtol * size)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         return f"{what}: {got[fin][k]!r}, expected {want[fin][k]!r}"
@@ -148,9 +152,8 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
         for name, g, w, s in zip(names, k15, want, l1):
             rtol = RTOL_DERIVATIVE if name.startswith("d_") else RTOL
             # a derivative may integrate to nearly 0: the scale is ∫|f_k|, not |∫ f_k|
-            if np.isfinite(g) != np.isfinite(w) or (np.isfinite(w) and
-                                                    not abs(g - w) <= rtol * s):
-                return f"{rule['name']} ({name}): {g!r}, expected {w!r}"
+            if (msg := _compare(f"{rule['name']} ({name})", g, w, rtol, scale=s)):
+                return msg
     for drv in spec["graded_drivers"]:
         value, error, panels = got["graded_drivers"][drv["name"]]
         want = float(_gauss(getattr(ref, drv["integrand"]), *INTERVAL, _kernel_pars(drv))[0][0])
