@@ -27,32 +27,34 @@ def _vary(n0: int, n1: int) -> list[str]:
     return [f"theta0_deg=0:50:{n0}", f"psidot=0.1:10:{n1}:log"]
 
 
-def _reference_points(scene, axes, pts) -> np.ndarray:
-    """50-digit RED at the grid points ``pts`` (index tuples)."""
+def _point_values(scene, axes, p) -> dict[str, float]:
+    """The scene's resolved single values at the grid point ``p`` (an index tuple)."""
     from ..numerics.sweep import resolve_block
 
+    v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
+    return {k: float(np.ravel(x)[0]) for k, x in v.items()
+            if isinstance(x, (float, int, np.ndarray)) and np.size(x) == 1}
+
+
+def _reference_points(scene, axes, pts) -> np.ndarray:
+    """50-digit RED at the grid points ``pts`` (index tuples)."""
     out = []
     for p in pts:
-        v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
-        f = lambda k: float(np.ravel(v[k])[0])  # noqa: E731
-        fl = R.Fluid(f("tau_f"), f("tau_c"), f("mu_ratio"), f("m"))
-        out.append(float(R.ramp_RED(f("eta"), f("theta0"), f("psi_end"), f("psidot"),
-                                    f("K_s"), fl)[0]))
+        v = _point_values(scene, axes, p)
+        fl = R.Fluid(v["tau_f"], v["tau_c"], v["mu_ratio"], v["m"])
+        out.append(float(R.ramp_RED(v["eta"], v["theta0"], v["psi_end"], v["psidot"],
+                                    v["K_s"], fl)[0]))
     return np.array(out)
 
 
 def _sine_reference_points(scene, axes, pts) -> np.ndarray:
     """30-digit W_cycle (the dissipated terms' sum) at the grid points ``pts``."""
     from .. import reference as ref
-    from ..numerics.sweep import resolve_block
 
     out = []
     for p in pts:
-        v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
-        vals = {k: float(np.ravel(x)[0]) for k, x in v.items()
-                if isinstance(x, (float, int, np.ndarray)) and np.size(x) == 1}
-        out.append(float(sum(ref.sine_work_reference(i.name, vals, vals["amplitude"],
-                                                     vals["omega"],
+        v = _point_values(scene, axes, p)
+        out.append(float(sum(ref.sine_work_reference(i.name, v, v["amplitude"], v["omega"],
                                                      engaged_only=i.engaged_only)[1]
                              for i in scene.infos if i.dissipated)))
     return np.array(out)
