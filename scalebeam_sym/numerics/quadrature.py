@@ -329,6 +329,19 @@ def bisect(lo, hi, owner, split):
             np.concatenate([owner[split], owner[split]]))
 
 
+def refine(lo, hi, owner, val, err, split, kronrod: Callable):
+    """One refinement round: the ``split`` panels bisected and their halves integrated by
+    ``kronrod(lo, hi, owner) -> (values, errors)``, kept panels first; ``val`` and ``err``
+    hold the panels along their last axis (one row per output for several).  Returns the
+    new (lo, hi, owner, val, err) and the number of new panels."""
+    keep, new_lo, new_hi, new_owner = bisect(lo, hi, owner, split)
+    nv, ne = kronrod(new_lo, new_hi, new_owner)
+    return (np.concatenate([lo[keep], new_lo]), np.concatenate([hi[keep], new_hi]),
+            np.concatenate([owner[keep], new_owner]),
+            np.concatenate([val[..., keep], nv], axis=-1),
+            np.concatenate([err[..., keep], ne], axis=-1)), new_lo.size
+
+
 def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
               atol: float = 0.0, singular_distance=None, initial_intervals: int = 4,
               max_rounds: int = 60, max_intervals: int = 4000, panels=None,
@@ -390,15 +403,11 @@ def integrate(f: Callable, a, b, *, args: tuple = (), rtol: float = 1e-10,
         split &= splittable(lo, hi)
         if not split.any():
             break
-        keep, new_lo, new_hi, new_owner = bisect(lo, hi, owner, split)
-        nv, ne = _kronrod(f, new_lo, new_hi, pars, new_owner, error)
+        (lo, hi, owner, val, err), added = refine(
+            lo, hi, owner, val, err, split,
+            lambda l, h, o: _kronrod(f, l, h, pars, o, error))
         n_calls += 1
-        n_evals += new_lo.size * 15
-        lo = np.concatenate([lo[keep], new_lo])
-        hi = np.concatenate([hi[keep], new_hi])
-        owner = np.concatenate([owner[keep], new_owner])
-        val = np.concatenate([val[keep], nv])
-        err = np.concatenate([err[keep], ne])
+        n_evals += added * 15
     # Refinement above judged the quadrature error alone (splitting cannot lower what the
     # rounding of the nodes costs); the reported error adds that conditioning floor, and
     # convergence is judged once more on the sum.
@@ -551,5 +560,6 @@ def trapezoid(y, x, axis: int = -1) -> np.ndarray:
 
 
 __all__ = ["QuadResult", "gauss_legendre", "fixed_gauss", "graded_mesh", "graded_panels",
+           "refine",
            "grading", "integrate", "integrate_graded", "ERROR_MODELS",
            "trapezoid", "KRONROD_NODES", "KRONROD_WEIGHTS", "GAUSS7_WEIGHTS"]

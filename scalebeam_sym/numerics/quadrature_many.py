@@ -20,8 +20,8 @@ from typing import Callable
 
 import numpy as np
 
-from .quadrature import (_KG_WEIGHTS_T, CHUNK, KRONROD_NODES, _per_row, bisect, conditioning,
-                         graded_mesh, panel_share, splittable)
+from .quadrature import (_KG_WEIGHTS_T, CHUNK, KRONROD_NODES, _per_row, conditioning,
+                         graded_mesh, panel_share, refine, splittable)
 
 
 @dataclass
@@ -106,15 +106,11 @@ def integrate_many(f: Callable, n_out: int, a, b, *, args: tuple = (), rtol: flo
         split &= splittable(lo, hi)
         if not split.any():
             break
-        keep, new_lo, new_hi, new_owner = bisect(lo, hi, owner, split)
-        nv, ne = _kronrod_many(f, n_out, new_lo, new_hi, pars, new_owner)
+        (lo, hi, owner, val, err), added = refine(
+            lo, hi, owner, val, err, split,
+            lambda l, h, o: _kronrod_many(f, n_out, l, h, pars, o))
         n_calls += 1
-        n_evals += new_lo.size * 15
-        lo = np.concatenate([lo[keep], new_lo])
-        hi = np.concatenate([hi[keep], new_hi])
-        owner = np.concatenate([owner[keep], new_owner])
-        val = np.concatenate([val[:, keep], nv], axis=1)
-        err = np.concatenate([err[:, keep], ne], axis=1)
+        n_evals += added * 15
     total = _sums(owner, val, P)
     floor = conditioning(owner, lo, hi, val, P)  # one per output
     total_err = _sums(owner, err, P) + floor
