@@ -2,12 +2,11 @@
 
 ::
 
-    effects = ["bending", "scales", "fluid"]   # "bending" is always part of the model;
-                                                # "kelvin_voigt": a viscous substrate
+    effects = [<scene tokens of the registry>]  # the always-on effects need not be named
     rtol = 1e-10                                # tolerance of every integral
     [beam]   E_B, H, L_B, rho_B, E_sc, b, tau_B # Pa, m, m, kg/m^3, Pa, m, s
     [scales] d, l (or eta), L, D, theta0_deg, C_B, n
-    [fluid]  model = "newtonian" | "carreau", mu0, mu_inf, Lambda, m, alpha_L, delta_L
+    [fluid]  model = <a variant of the token>, the keys its law requires
     [load]   kind = "ramp" | "sine" | "free"
              ramp: psidot, psi_end (default 0.9/eta)
              sine: omega_ratio (required), amplitude (default 0.9/eta), cycles (default 1)
@@ -18,16 +17,17 @@
 Values are SI unless the key says otherwise (``theta0_deg``).  Defaults and valid ranges
 of the physical keys come from :data:`scalebeam_sym.symbols.PARAMS`; the scene-only keys
 are defined here.  Only the effects a scene names are composed (from
-:mod:`scalebeam_sym.registry`, the manifest's view of the model's effects registry;
-"fluid" + model → fluid_newtonian or fluid_carreau), and a key is *used* only if a called
+:mod:`scalebeam_sym.registry`, the manifest's view of the model's effects registry; a
+token with variants takes the one its table's ``model`` names, else its default), and
+a key is *used* only if a called
 effect or the load needs it; the
 others are listed as ignored.  Every mistake raises :class:`SceneError` (an
 :class:`~scalebeam_sym.errors.InputError`) with one line naming the key, the value and the
 valid range; misspelt keys get the nearest valid key (difflib).
 
 Required keys (no paper default): ``load.kind`` when a ``[load]`` table is given,
-``load.omega_ratio`` for a sine, ``fluid.m`` for a Carreau fluid, ``beam.tau_B`` for
-``kelvin_voigt``.  ``output.points`` is the
+``load.omega_ratio`` for a sine, and an effect's ``required_keys`` in the registry when
+it is named.  ``output.points`` is the
 number of samples of the curves, ends included (ramp: ψ from 0 to ψ_end, the published
 grid; sine: t from 0 to cycles·T).  ``theta0_deg`` is in [0, 90]; a θ0 at or beyond
 θ(ψ_end) is valid (the scales never engage: W_D = 0, RED = 0).  ``b`` cancels from every
