@@ -50,12 +50,31 @@ def is_constant(x: np.ndarray) -> bool:
     return bool(f[0] == f[-1] and np.all(f == f[0]))
 
 
+def _constant_along(x: np.ndarray, axis: int) -> bool:
+    """Whether x (of the batch shape) repeats its first slice along ``axis``."""
+    if x.shape[axis] <= 1 or x.strides[axis] == 0:
+        return True
+    first = x[(slice(None),) * axis + (slice(0, 1),)]
+    return bool(np.all(x == first))
+
+
+def _strictly_monotone(c: np.ndarray) -> bool:
+    d = np.diff(c)
+    return bool(np.all(d > 0) or np.all(d < 0))
+
+
 def distinct_points(shape: tuple, *arrays: np.ndarray) -> tuple[list, np.ndarray | None]:
     """Distinct rows of columns broadcast to ``shape``, for evaluation (order not sorted).
 
     Constant columns come back as 0-d arrays (scalars for the evaluators); the inverse is
-    None when the rows are already distinct (a strictly monotone column, as in a sweep),
-    which spares both the sort and the gathers back to the inputs.
+    None when the rows are already distinct, which spares the gathers back to the inputs.
+
+    A sweep's chunk is a block of a grid, so before any sort the grid's structure is
+    used: axes along which no column varies are dropped (a geometry that depends on θ0
+    alone is solved once per θ0 of the block), and the rows of what is left are known to
+    be distinct when every remaining axis has a column that varies along it alone and
+    strictly monotonically (θ0 along one axis, ψ̇ along the other).  Only a batch
+    without that structure is sorted.
     """
     n = math.prod(shape)
     if n == 0:
@@ -63,15 +82,28 @@ def distinct_points(shape: tuple, *arrays: np.ndarray) -> tuple[list, np.ndarray
     const = [is_constant(x) for x in arrays]
     if all(const):
         return [np.asarray(x.reshape(-1)[0], float) for x in arrays], np.zeros(n, np.intp)
-    flat = {i: (x if x.shape == shape else np.broadcast_to(x, shape)).reshape(-1)
+    grid = {i: (x if x.shape == shape else np.broadcast_to(x, shape))
             for i, x in enumerate(arrays) if not const[i]}
-    for c in flat.values():
-        d = np.diff(c)
-        if np.all(d > 0) or np.all(d < 0):
-            cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else
-                    np.ascontiguousarray(flat[i]) for i, x in enumerate(arrays)]
-            return cols, None
-    varying, inv = unique_rows(*flat.values())
+    along = {i: {k for k in range(len(shape)) if not _constant_along(x, k)}
+             for i, x in grid.items()}
+    used = sorted(set().union(*along.values()))
+    # the sub-grid over the used axes: index 0 along the others
+    pick = tuple(slice(None) if k in used else 0 for k in range(len(shape)))
+    sub = {i: np.ascontiguousarray(x[pick]).reshape(-1) for i, x in grid.items()}
+    sub_shape = tuple(shape[k] for k in used)
+    distinct = all(any(along[i] == {k} and _strictly_monotone(
+        grid[i][tuple(slice(None) if j == k else 0 for j in range(len(shape)))])
+        for i in grid) for k in used)
+    if distinct:
+        varying, inv = list(sub.values()), None
+    else:
+        varying, inv = unique_rows(*sub.values())
+    if len(used) < len(shape):
+        # each point's row in the sub-grid, spread over the dropped axes
+        index = np.arange(math.prod(sub_shape)).reshape(
+            tuple(shape[k] if k in used else 1 for k in range(len(shape))))
+        index = np.broadcast_to(index, shape).reshape(-1)
+        inv = index if inv is None else inv[index]
     it = iter(varying)
     cols = [np.asarray(x.reshape(-1)[0], float) if const[i] else next(it)
             for i, x in enumerate(arrays)]
