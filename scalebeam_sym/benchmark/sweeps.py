@@ -103,25 +103,38 @@ def _published_loop(scene, axes, flat) -> tuple:
     return loop
 
 
+def _numpy_passes(n: int = 40_000, passes: int = 200) -> float:
+    """Elementwise NumPy passes over arrays of a default chunk's size (the kind of work
+    a chunk does outside its C calls)."""
+    a, b = np.linspace(0.0, 1.0, n), np.linspace(1.0, 2.0, n)
+    s = 0.0
+    for _ in range(passes):
+        s += float(np.where(a > 0.5, a * b + 1.0, np.hypot(a, b))[0])
+    return s
+
+
 def _threads_control(Row, best_time, res) -> None:
-    """The machine's own parallelism: one GIL-free C evaluator call per thread, on 2
-    threads against 1.  Near 1 means the second core was busy (the machine is shared),
-    and then no thread or process ratio of this run can exceed it."""
+    """The machine's own parallelism, on 2 threads against 1: one GIL-free C evaluator
+    call per thread, and NumPy passes over chunk-sized arrays per thread.  Near 1 means
+    the second core was busy (the machine is shared), and then no thread or process
+    ratio of this run can exceed it."""
     from concurrent.futures import ThreadPoolExecutor
 
     from ..backends import get_backend
 
     be = get_backend("c")
     psi = np.linspace(1e-3, 0.19, 1_000_000)
-    work = lambda: be.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)  # noqa: E731
+    c_call = lambda: be.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)  # noqa: E731
     with ThreadPoolExecutor(2) as pool:
-        two = lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]]  # noqa: E731
-        t1 = t2 = math.inf
-        work()
-        for _ in range(res.config.repeats):  # in turns, like the sweeps
-            t1 = min(t1, best_time(lambda: [work(), work()], 1)[0])
-            t2 = min(t2, best_time(two, 1)[0])
-    res.ratios["machine_control_two_C_calls_2_threads_vs_1"] = t1 / t2
+        for key, work in (("machine_control_two_C_calls_2_threads_vs_1", c_call),
+                          ("machine_control_numpy_passes_2_threads_vs_1", _numpy_passes)):
+            two = lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]]  # noqa: E731
+            t1 = t2 = math.inf
+            work()
+            for _ in range(res.config.repeats):  # in turns, like the sweeps
+                t1 = min(t1, best_time(lambda: [work(), work()], 1)[0])
+                t2 = min(t2, best_time(two, 1)[0])
+            res.ratios[key] = t1 / t2
 
 
 def run_sweeps(res) -> None:
