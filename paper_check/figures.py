@@ -23,7 +23,6 @@ import io
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
@@ -34,6 +33,7 @@ from scalebeam_sym.backends import get_backend
 from scalebeam_sym.io import atomic_write
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.numerics.published import published_red
+from scalebeam_sym.package_files import package_file
 from scalebeam_sym.scene import load_scene
 
 EPS = np.finfo(float).eps
@@ -41,8 +41,8 @@ EPS = np.finfo(float).eps
 PI_PUBLISHED = 3.1416
 
 
-def _pkg_file(*parts: str):
-    return resources.files("paper_check").joinpath(*parts)
+def _pkg_file(*parts: str) -> Path:
+    return package_file("paper_check", *parts)
 
 
 def panel_ids() -> list[str]:

@@ -13,18 +13,18 @@ from __future__ import annotations
 
 import json
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from types import SimpleNamespace
 
 from . import cbuild, cload
 from .cbind import CLibrary
+from .package_files import package_file
 from .cbuild import CFLAGS, NATIVE_FLAGS, BuildError, cache_dir  # noqa: F401  (re-exported)
 
 
 @lru_cache(maxsize=None)
 def _manifest() -> dict:
-    text = resources.files("scalebeam_generated").joinpath("manifest.json").read_text("utf-8")
+    text = package_file("scalebeam_generated", "manifest.json").read_text("utf-8")
     return json.loads(text)
 
 

@@ -25,16 +25,13 @@ import math
 import os
 import shlex
 import shutil
-import signal
-import subprocess
-import tempfile
 import time
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Callable
 
 from .errors import InputError
+from .package_files import package_file
 
 CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
 #: tried first: the host's vector width for the loops the generated source vectorizes (its
@@ -133,9 +130,8 @@ def _platform():
 
 def sources() -> tuple[str, str]:
     """The generated C source and header (``scalebeam.c``, ``scalebeam.h``)."""
-    pkg = resources.files("scalebeam_generated")
-    return pkg.joinpath("scalebeam.c").read_text("utf-8"), \
-        pkg.joinpath("scalebeam.h").read_text("utf-8")
+    return (package_file("scalebeam_generated", "scalebeam.c").read_text("utf-8"),
+            package_file("scalebeam_generated", "scalebeam.h").read_text("utf-8"))
 
 
 def _sha256_file(path: Path) -> str:
@@ -237,6 +233,8 @@ class Entry:
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             self._remove_stale_builds(timeout)
+            import tempfile  # only a build needs it (as subprocess): not every start-up
+
             tmp_dir = tempfile.mkdtemp(prefix=".build-", dir=self.directory)
         except OSError as exc:
             raise BuildError(f"cannot write the C cache {self.directory}: "
@@ -286,6 +284,8 @@ def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
 def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
     """Run the compiler in its own process group; on the time limit (or an interrupt)
     the whole group is killed, so no cc1 or linker outlives it."""
+    import subprocess
+
     try:
         proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -307,7 +307,10 @@ def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
         raise BuildError(f"C compile failed: {why}")
 
 
-def _kill_group(proc: subprocess.Popen) -> None:
+def _kill_group(proc) -> None:
+    import signal
+    import subprocess
+
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import subprocess
 import sys
 from pathlib import Path
 from types import SimpleNamespace
@@ -151,6 +150,8 @@ def _child_check(library: CLibrary, reference: SimpleNamespace,
     spec = library.spec()
 
     def check(path: Path) -> None:
+        import subprocess  # only a build checks in a child: not every start-up
+
         code = (f"import sys; sys.path[:0] = {sys.path!r}; "
                 "from scalebeam_sym.c_selftest import main; sys.exit(main(sys.argv[1:]))")
         try:

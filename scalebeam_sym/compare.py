@@ -22,13 +22,13 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .numerics.sweep import sweep
+from .package_files import package_file
 from .registry import effects as registry_effects
 from .scene import Scene, SceneError, load_scene
 
@@ -73,7 +73,7 @@ class Comparison:
 
 
 def default_set_path() -> Path:
-    return Path(str(resources.files("scalebeam_sym").joinpath("scenes/compare/set.toml")))
+    return package_file("scalebeam_sym", "scenes", "compare", "set.toml")
 
 
 def _axis(raw: dict, key: str, log: bool) -> np.ndarray:

@@ -46,7 +46,6 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -54,6 +53,7 @@ import numpy as np
 
 from . import registry
 from .errors import InputError
+from .package_files import package_file
 # the keys live in scene_keys; re-exported here, where scenes have always found them
 from .scene_keys import (_KEY_LIST, ASSUMPTION_TEXT, BY_NAME, GEOMETRY, KEYS,  # noqa: F401
                          LOAD_KINDS, NUMERIC_KEYS, TABLES, WRITE_KINDS, Key, _custom_key,
@@ -520,7 +520,7 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
 
 
 def default_scene_path() -> Path:
-    return Path(str(resources.files("scalebeam_sym").joinpath("scenes/default.toml")))
+    return package_file("scalebeam_sym", "scenes", "default.toml")
 
 
 #: a scene is a few hundred bytes; reading stops here, so a device or a huge file is refused
@@ -529,7 +529,7 @@ MAX_SCENE_BYTES = 1 << 20
 
 
 def _builtin_dir() -> Path:
-    return Path(str(resources.files("scalebeam_sym").joinpath("scenes")))
+    return package_file("scalebeam_sym", "scenes")
 
 
 def _not_found(text: str) -> SceneError:
