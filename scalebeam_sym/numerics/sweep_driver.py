@@ -113,11 +113,18 @@ def merge_stats(parts: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _ranges(results: Mapping[str, np.ndarray]) -> dict[str, list]:
+    """[min, max] of the finite values of each result (None if it has none)."""
     out = {}
     for k, a in results.items():
-        f = np.asarray(a, float)
-        fin = f[np.isfinite(f)]
-        out[k] = [float(fin.min()), float(fin.max())] if fin.size else None
+        a = np.asarray(a)
+        if a.size == 0:
+            out[k] = None
+            continue
+        lo, hi = float(a.min()), float(a.max())
+        if not (np.isfinite(lo) and np.isfinite(hi)):  # only then filter (a copy)
+            fin = np.asarray(a, float)[np.isfinite(np.asarray(a, float))]
+            lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (None, None)
+        out[k] = None if lo is None else [lo, hi]
     return out
 
 
