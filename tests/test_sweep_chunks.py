@@ -265,3 +265,13 @@ def test_python_api_progress_is_opt_in(capsys, monkeypatch):
     assert capsys.readouterr().err == ""
     sweep(None, ["eta=3:7:5"], chunk_points=2, progress=True)
     assert "[sweep] 5/5 points (100%)" in capsys.readouterr().err
+
+
+def test_chunk_ranges_skip_non_finite_values():
+    from scalebeam_sym.numerics.sweep_driver import _ranges
+
+    got = _ranges({"nan": np.array([1.0, np.nan, 3.0]), "inf": np.array([np.inf, 2.0, -1.0]),
+                   "flag": np.array([True, False]), "none": np.array([np.nan, -np.inf]),
+                   "empty": np.zeros(0), "plain": np.array([[5.0, 2.0], [4.0, 7.0]])})
+    assert got == {"nan": [1.0, 3.0], "inf": [-1.0, 2.0], "flag": [0.0, 1.0], "none": None,
+                   "empty": None, "plain": [2.0, 7.0]}
