@@ -153,6 +153,11 @@ MESH_MAX = 512
 DRIVER_BLOCK = 1024
 #: order of the grading options array passed to the C mesh (see quadrature.grading)
 MESH_OPTIONS = ("q", "r", "first", "split", "share")
+#: a driver's options: the mesh's, then the factor of the round-off floor from the end
+#: values (the runtime's COND_FACTOR·eps, so the constant has one home)
+DRIVER_OPTIONS = MESH_OPTIONS + ("floor",)
+#: points per block of the end values (two stack buffers of this many doubles)
+FLOOR_BLOCK = 256
 
 
 #: the exported mesh table function (the header declares it with the same text)
@@ -228,7 +233,8 @@ def driver_signature(spec: FunctionSpec, prefix: str) -> str:
     return (f"void {prefix}{driver_name(spec)}(long sb_points, const double *a, long a_stride, "
             "const double *b, long b_stride, const double *near, long near_stride, "
             "const double *far, long far_stride, const double *opt, "
-            f"{pars}, double *value, double *error, double *abs_value, int64_t *panels)")
+            f"{pars}, double *value, double *error, double *abs_value, double *floor, "
+            "int64_t *panels)")
 
 
 def driver(spec: FunctionSpec, prefix: str) -> list[str]:
@@ -247,12 +253,31 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
                 f"{ind}    abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);",
                 f"{ind}}}",
                 f"{ind}sb_n = 0;"]
+    ends = ", ".join(f"{p} + sb_0*{p}_stride, {p}_stride" for p in pars)
+    floor_at = len(MESH_OPTIONS)
     return [
         f"/* ∫_a^b {spec.name} d{spec.args[0].name} per point on its graded starting mesh",
         " * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|",
-        " * (abs_value, for the round-off floor); panels = the point's panel count, or -1",
-        " * (value NaN) when its mesh exceeds SB_MESH_MAX. */",
+        " * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off",
+        " * floor of the end values (through the array loop, as the kernel evaluates f);",
+        " * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds",
+        " * SB_MESH_MAX. */",
         driver_signature(spec, prefix) + " {",
+        f"    double sb_fa[{FLOOR_BLOCK}], sb_fb[{FLOOR_BLOCK}];",
+        f"    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += {FLOOR_BLOCK}) {{",
+        f"        const long sb_m = sb_points - sb_0 < {FLOOR_BLOCK} ? sb_points - sb_0 : "
+        f"{FLOOR_BLOCK};",
+        f"        {prefix}{spec.name}_array(sb_m, a + sb_0*a_stride, a_stride, {ends}, sb_fa);",
+        f"        {prefix}{spec.name}_array(sb_m, b + sb_0*b_stride, b_stride, {ends}, sb_fb);",
+        "        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {",
+        "            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);",
+        "            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);",
+        "            /* the larger end, NaN if either is (as numpy.maximum) */",
+        "            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;",
+        f"            floor[sb_0 + sb_j] = opt[{floor_at}]*sb_x*(fabs(sb_fa[sb_j]) + "
+        "fabs(sb_fb[sb_j]));",
+        "        }",
+        "    }",
         f"    double sb_lo[{DRIVER_BLOCK}], sb_hi[{DRIVER_BLOCK}], sb_k15[{DRIVER_BLOCK}], "
         f"sb_err[{DRIVER_BLOCK}];",
         f"    int64_t sb_own[{DRIVER_BLOCK}];",
@@ -288,7 +313,8 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
 def driver_manifest_entries(specs) -> list[dict]:
     return [{"name": driver_name(s), "integrand": s.name, "variable": s.args[0].name,
              "parameters": [a.name for a in s.args[1:]], "rule": RULE,
-             "mesh_options": list(MESH_OPTIONS), "mesh_max": MESH_MAX}
+             "mesh_options": list(MESH_OPTIONS), "options": list(DRIVER_OPTIONS),
+             "mesh_max": MESH_MAX}
             for s in integrands(specs)]
 
 
@@ -307,7 +333,7 @@ def render(specs: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]
     src += mesh_source()
     head += ["/* Graded starting meshes (quadrature.graded_panels) and the per-point",
              " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
-             " * par, par_stride, ..., value, error, abs_value, panels) */",
+             " * par, par_stride, ..., value, error, abs_value, floor, panels) */",
              MESH_ARRAY_SIGNATURE + ";", ""]
     for s in rules:
         head += [driver_signature(s, prefix) + ";", ""]

@@ -9341,9 +9341,24 @@ void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *
 
 /* ∫_a^b Mbar_fluid_newtonian dpsi per point on its graded starting mesh
  * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value, for the round-off floor); panels = the point's panel count, or -1
- * (value NaN) when its mesh exceeds SB_MESH_MAX. */
-void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_fluid_newtonian_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fa);
+        sb_Mbar_fluid_newtonian_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
     double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
     int64_t sb_own[1024];
     double sb_bp[SB_MESH_MAX];
@@ -9390,9 +9405,24 @@ void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stri
 
 /* ∫_a^b Mbar_fluid_carreau dpsi per point on its graded starting mesh
  * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value, for the round-off floor); panels = the point's panel count, or -1
- * (value NaN) when its mesh exceeds SB_MESH_MAX. */
-void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_fluid_carreau_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fa);
+        sb_Mbar_fluid_carreau_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
     double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
     int64_t sb_own[1024];
     double sb_bp[SB_MESH_MAX];
@@ -9439,9 +9469,24 @@ void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride
 
 /* ∫_a^b Mbar_kelvin_voigt_bending dpsi per point on its graded starting mesh
  * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value, for the round-off floor); panels = the point's panel count, or -1
- * (value NaN) when its mesh exceeds SB_MESH_MAX. */
-void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_kelvin_voigt_bending_array(sb_m, a + sb_0*a_stride, a_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
+        sb_Mbar_kelvin_voigt_bending_array(sb_m, b + sb_0*b_stride, b_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
     double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
     int64_t sb_own[1024];
     double sb_bp[SB_MESH_MAX];
@@ -9488,9 +9533,24 @@ void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a
 
 /* ∫_a^b Mbar_kelvin_voigt_scales dpsi per point on its graded starting mesh
  * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value, for the round-off floor); panels = the point's panel count, or -1
- * (value NaN) when its mesh exceeds SB_MESH_MAX. */
-void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels) {
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_kelvin_voigt_scales_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
+        sb_Mbar_kelvin_voigt_scales_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
     double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
     int64_t sb_own[1024];
     double sb_bp[SB_MESH_MAX];

@@ -257,15 +257,15 @@ void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const 
 
 /* Graded starting meshes (quadrature.graded_panels) and the per-point
  * integrals on them: <integrand>_graded(points, a, b, near, far, opt,
- * par, par_stride, ..., value, error, abs_value, panels) */
+ * par, par_stride, ..., value, error, abs_value, floor, panels) */
 void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, double *bp, int64_t *panels);
 
-void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, int64_t *panels);
+void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels);
 
-void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, int64_t *panels);
+void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels);
 
-void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels);
+void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels);
 
-void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, int64_t *panels);
+void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels);
 
 #endif /* SCALEBEAM_GENERATED_H */

@@ -59,8 +59,10 @@ def point_values(name: str) -> np.ndarray:
 #: the kernels' panel and the drivers' interval (ψ; η = 6.25 there, ψ_lock = 0.16)
 PANEL = (0.02, 0.06)
 INTERVAL = (0.02, 0.1)
-#: (q, r, first, split, share) with near = far = 1: an ungraded two-panel mesh
+#: (q, r, first, split, share) with near = far = 1: an ungraded two-panel mesh; then the
+#: floor's factor, 1 so that the floor is max(|a|, |b|)·(|f(a)| + |f(b)|) itself
 MESH_OPTIONS = (8.0, 0.5, 10.0, 0.25, 1e-4)
+DRIVER_OPTIONS = (*MESH_OPTIONS, 1.0)
 
 
 def _kernel_pars(entry: dict) -> list[float]:
@@ -70,7 +72,7 @@ def _kernel_pars(entry: dict) -> list[float]:
 
 def probe(c: SimpleNamespace, spec: dict) -> dict:
     """The library's values at the fixed points: per evaluator a list of outputs, per
-    kernel its K15 on PANEL, per driver (value, error, panels) on INTERVAL."""
+    kernel its K15 on PANEL, per driver (value, error, panels, floor) on INTERVAL."""
     out: dict = {"functions": {}, "panel_rules": {}, "graded_drivers": {}}
     with np.errstate(all="ignore"):
         for e in spec["functions"]:
@@ -82,10 +84,10 @@ def probe(c: SimpleNamespace, spec: dict) -> dict:
                 np.array([PANEL[0]]), np.array([PANEL[1]]), np.array([0]), *_kernel_pars(rule))
             out["panel_rules"][rule["name"]] = np.asarray(k15, float).reshape(-1).tolist()
         for drv in spec["graded_drivers"]:
-            value, error, _, panels = getattr(c, drv["integrand"]).graded(
-                *INTERVAL, 1.0, 1.0, MESH_OPTIONS, *_kernel_pars(drv))
+            value, error, _, floor, panels = getattr(c, drv["integrand"]).graded(
+                *INTERVAL, 1.0, 1.0, DRIVER_OPTIONS, *_kernel_pars(drv))
             out["graded_drivers"][drv["name"]] = [float(value[0]), float(error[0]),
-                                                  int(panels[0])]
+                                                  int(panels[0]), float(floor[0])]
     return out
 
 
@@ -155,10 +157,15 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
             if (msg := _compare(f"{rule['name']} ({name})", g, w, rtol, scale=s)):
                 return msg
     for drv in spec["graded_drivers"]:
-        value, error, panels = got["graded_drivers"][drv["name"]]
-        want = float(_gauss(getattr(ref, drv["integrand"]), *INTERVAL, _kernel_pars(drv))[0][0])
+        value, error, panels, floor = got["graded_drivers"][drv["name"]]
+        f = getattr(ref, drv["integrand"])
+        want = float(_gauss(f, *INTERVAL, _kernel_pars(drv))[0][0])
         if panels < 1:
             return f"{drv['name']}: no mesh ({panels} panels)"
+        ends = max(map(abs, INTERVAL)) * sum(abs(float(np.asarray(f(x, *_kernel_pars(drv)))))
+                                             for x in INTERVAL)
+        if (msg := _compare(f"{drv['name']} (floor)", floor, ends)) is not None:
+            return msg
         # the driver's own error estimate bounds its difference from the reference
         tol = max(abs(error), RTOL * abs(want))
         if not abs(value - want) <= tol:

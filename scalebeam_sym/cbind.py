@@ -166,33 +166,34 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
 
 def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
     """Per-point integrals on graded meshes: (a, b, near, far, options, *parameters) →
-    (value, error, abs_value, panels); panels −1 marks a point whose mesh did not fit."""
+    (value, error, abs_value, floor, panels); panels −1 marks a point whose mesh did not
+    fit."""
     fn = getattr(lib, f"{prefix}{entry['name']}")
     npar = len(entry["parameters"])
     fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * 4 + [ctypes.c_void_p] \
-        + [ctypes.c_void_p, ctypes.c_long] * npar + [ctypes.c_void_p] * 4
+        + [ctypes.c_void_p, ctypes.c_long] * npar + [ctypes.c_void_p] * 5
     fn.restype = None
     names = ("a", "b", "near", "far", *entry["parameters"])
-    n_opt = len(entry["mesh_options"])
+    options = entry["options"]
 
-    def call(a, b, near, far, options, *pars):
+    def call(a, b, near, far, opt, *pars):
         _check_arity(entry["name"], entry["parameters"], len(pars), "parameters")
         values = (a, b, near, far, *pars)
-        if len(options) != n_opt:
-            raise ValueError(f"options must be ({', '.join(entry['mesh_options'])})")
+        if len(opt) != len(options):
+            raise ValueError(f"options must be ({', '.join(options)})")
         # the options travel in the shared buffer of single values, after the arguments
-        n, keep, c_args = _marshal((*values, *map(float, options)), True, names)
-        opt = c_args[2 * len(values)]
-        c_args = c_args[:8] + [opt] + c_args[8:2 * len(values)]
-        out = np.empty((3, n))
+        n, keep, c_args = _marshal((*values, *map(float, opt)), True, names)
+        opt_ptr = c_args[2 * len(values)]
+        c_args = c_args[:8] + [opt_ptr] + c_args[8:2 * len(values)]
+        out = np.empty((4, n))
         panels = np.empty(n, np.int64)
-        fn(n, *c_args, out.ctypes.data, out.ctypes.data + 8 * n, out.ctypes.data + 16 * n,
-           panels.ctypes.data)
-        return out[0], out[1], out[2], panels
+        fn(n, *c_args, *(out.ctypes.data + 8 * k * n for k in range(4)), panels.ctypes.data)
+        return out[0], out[1], out[2], out[3], panels
 
     call.__name__ = entry["name"]
     call.__doc__ = (f"∫ {entry['integrand']} d{entry['variable']} per point on graded "
-                    f"meshes, {entry['rule']} (generated C)")
+                    f"meshes, {entry['rule']} (generated C), with the round-off floor of its "
+                    "end values")
     return call
 
 

@@ -93,8 +93,13 @@ def test_the_built_library_passes_and_a_wrong_kernel_or_driver_fails():
             assert st.failure(bad, ref, spec).startswith(f"{rule['name']} ({out})"), out
     drv = spec["graded_drivers"][0]["name"]
     bad = copy.deepcopy(got)
-    value, error, panels = bad["graded_drivers"][drv]
+    value, error, panels, floor = bad["graded_drivers"][drv]
     # off by 1e-6 of the value: far beyond the driver's own error estimate
     assert abs(error) < 1e-6 * abs(value)
     bad["graded_drivers"][drv][0] = value * (1 + 1e-6)
     assert st.failure(bad, ref, spec).startswith(drv)
+    # the round-off floor of the end values, off by 10 RTOL of itself
+    assert floor > 0
+    bad = copy.deepcopy(got)
+    bad["graded_drivers"][drv][3] = floor * (1 + 10 * st.RTOL)
+    assert st.failure(bad, ref, spec).startswith(f"{drv} (floor)")

@@ -64,6 +64,7 @@ def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
     assert {d["integrand"] for d in graded_drivers()} == fluid
     for d in graded_drivers():
         assert d["mesh_options"] == ["q", "r", "first", "split", "share"]
+        assert d["options"] == [*d["mesh_options"], "floor"]
 
 
 def test_gk15_kernel_matches_numpy_kronrod(c):
@@ -162,6 +163,27 @@ def test_driver_matches_integrate_on_graded_panels(c):
         assert got.converged.all()
 
 
+def test_driver_floor_is_the_end_values_formula_at_every_point(c):
+    # 600 points: more than one block of the driver's end values (256), with per-point a,
+    # b and parameters mixed with shared ones, so a wrong offset or stride shows
+    n = 600
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0.0, 0.05, n)
+    b = rng.uniform(0.1, 0.18, n)
+    pars = (5.0, rng.uniform(0.5, 2.0, n), 0.22, 10 ** rng.uniform(1, 4, n), 0.01,
+            rng.choice([0.75, 1.0, 1.25], n))
+    scale = 3.0
+    *_, floor, _ = c.Mbar_fluid_carreau.graded(a, b, np.inf, 0.02,
+                                               (*Q.grading(1e-10), scale), *pars)
+    # the same array evaluator the driver calls: equal to the last bit
+    fa, fb = (np.abs(c.Mbar_fluid_carreau(x, *pars)) for x in (a, b))
+    np.testing.assert_array_equal(floor, scale * np.maximum(np.abs(a), np.abs(b)) * (fa + fb))
+    # and the generated NumPy evaluator, independently, to a few ulps
+    nb = get_backend("numpy").Mbar_fluid_carreau
+    ref = scale * b * (np.abs(nb(a, *pars)) + np.abs(nb(b, *pars)))
+    assert np.all(np.abs(floor - ref) <= 1e-13 * ref)
+
+
 def test_driver_refines_points_its_mesh_misses_like_integrate(c):
     # a mesh graded for a far-away branch point (near = inf) on an integrand whose branch
     # points sit 1e-6 from a: the starting mesh misses rtol and integrate_graded must
@@ -206,13 +228,16 @@ def test_empty_sweeps_give_empty_results(c):
     r = Q.integrate_graded(c.Mbar_fluid_carreau, 0.0, 0.18, empty, 0.02,
                            args=(5.0, 1.0, empty, 1.0, 0.01, 1.2))
     assert r.value.shape == r.error.shape == r.converged.shape == (0,) and r.n_evals == 0
-    value, error, abs_value, panels = c.Mbar_fluid_carreau.graded(
-        0.0, 0.18, empty, 0.02, Q.grading(1e-10), 5.0, 1.0, empty, 1.0, 0.01, 1.2)
-    assert value.size == panels.size == 0
+    value, error, abs_value, floor, panels = c.Mbar_fluid_carreau.graded(
+        0.0, 0.18, empty, 0.02, Q.driver_options(1e-10), 5.0, 1.0, empty, 1.0, 0.01, 1.2)
+    assert value.size == floor.size == panels.size == 0
     # an empty array among per-point arrays of another size is an error, not a bad read
     with pytest.raises(ValueError, match="expected 1 or 0"):
+        c.Mbar_fluid_carreau.graded(0.0, 0.18, empty, 0.02, Q.driver_options(1e-10), 5.0,
+                                    1.0, np.ones(3), 1.0, 0.01, 1.2)
+    with pytest.raises(ValueError, match="options must be"):
         c.Mbar_fluid_carreau.graded(0.0, 0.18, empty, 0.02, Q.grading(1e-10), 5.0, 1.0,
-                                    np.ones(3), 1.0, 0.01, 1.2)
+                                    empty, 1.0, 0.01, 1.2)
 
 
 @pytest.mark.parametrize("name", ["numpy", "c"])

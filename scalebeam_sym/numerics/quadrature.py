@@ -155,6 +155,13 @@ PANEL_RATIO_NEAR = 8.0
 PANEL_RATIO_LOCK = 0.5
 
 
+def driver_options(rtol: float) -> tuple[float, ...]:
+    """The options of a generated graded driver at ``rtol``: :func:`grading`'s, then the
+    factor COND_FACTOR·eps of the round-off floor it computes from the end values,
+    COND_FACTOR·eps·max(|a|, |b|)·(|f(a)| + |f(b)|) (see :func:`conditioning`)."""
+    return (*grading(rtol), COND_FACTOR * np.finfo(float).eps)
+
+
 def grading(rtol: float, first: float = 10.0, split: float = 0.25
             ) -> tuple[float, float, float, float, float]:
     """The options of graded_panels' mesh at ``rtol``: (q, r, first, split, share), q the
@@ -438,11 +445,12 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
         return QuadResult(*(v.reshape(shape) for v in (res.value, res.error, res.converged,
                                                        res.n_intervals)),
                           res.n_calls, res.n_evals)
-    value, error, abs_value, panels = driver(*arrays[:4], grading(rtol), *arrays[4:])
-    # The driver returns sums only: the conditioning floor from the end values (exact for
-    # an integrand monotone toward a singularity beyond b); where it is not negligible the
-    # point goes through the NumPy-driven path, which takes it from every panel.
-    floor = _end_floor(f, arrays, P)
+    value, error, abs_value, floor, panels = driver(*arrays[:4], driver_options(rtol),
+                                                    *arrays[4:])
+    # The driver returns sums only, and the conditioning floor from the end values (exact
+    # for an integrand monotone toward a singularity beyond b); where that floor is not
+    # negligible the point goes through the NumPy-driven path, which takes it from every
+    # panel.
     error = error + floor
     converged, tol = _met(value, error, rtol, atol, lambda: abs_value)
     n_calls, n_evals = 2, 15 * int(panels.sum()) + 2 * P  # corrected below if a mesh did not fit
@@ -459,20 +467,6 @@ def integrate_graded(f: Callable, a, b, near, far, *, args: tuple = (), rtol: fl
         n_evals += res.n_evals
     return QuadResult(value.reshape(shape), error.reshape(shape), converged.reshape(shape),
                       panels.reshape(shape), n_calls, n_evals)
-
-
-def _end_floor(f: Callable, arrays: list, P: int) -> np.ndarray:
-    """COND_FACTOR·eps·max(|a|, |b|)·(|f(a)| + |f(b)|) per point (see :func:`conditioning`);
-    ``arrays`` = (a, b, near, far, *args), each of size 1 or P."""
-    a, b, _, _, *args = arrays
-    # one call per end on the points' own (contiguous) columns: a (P, 2) batch would copy
-    # every parameter column into a broadcast layout first
-    pars = [float(p[0]) if p.size == 1 else p for p in args]
-    with np.errstate(all="ignore"):
-        fa, fb = (np.broadcast_to(np.abs(np.asarray(f(x, *pars), float)), (P,))
-                  for x in (a, b))
-        x = np.maximum(np.abs(np.broadcast_to(a, (P,))), np.abs(np.broadcast_to(b, (P,))))
-        return COND_FACTOR * np.finfo(float).eps * x * (fa + fb)
 
 
 def _on_panels(f: Callable, P: int, arrays: list, rtol: float, atol: float) -> QuadResult:
