@@ -65,12 +65,14 @@ def geometry(values: Mapping[str, Any], end, shape: tuple, *, engagement: bool,
         cols.append(np.asarray(values["theta0"], float))
     cols.append(np.asarray(end, float))
     u, inv = distinct_points(shape, *cols)
-    u = [np.atleast_1d(np.asarray(x, float)) for x in u]
-    n_rows = max(x.size for x in u)
-    u = [np.broadcast_to(x, (n_rows,)) for x in u]
+    n_rows = max(np.size(x) for x in u)
+    # the kinematics as distinct_points gives them (a shared value stays a scalar, so a
+    # sweep that keeps them solves ψ_lock once per process, see roots.psi_lock)
+    pl = np.broadcast_to(np.asarray(psi_lock(dict(zip(names, u[:len(names)])), backend),
+                                    float), (n_rows,)).copy()
+    u = [np.broadcast_to(np.asarray(x, float), (n_rows,)) for x in u]
     ukin = dict(zip(names, u[:len(names)]))
     uend = u[-1]
-    pl = np.atleast_1d(np.asarray(psi_lock(ukin, backend), float))
     be = get_backend(backend)
     if engagement:
         th0 = u[len(names)]
