@@ -4,12 +4,15 @@
 integral yet), so a bad value fails before any output exists; then one probe point tells
 the sink which variables to expect; then the chunks not already in the sink are
 evaluated by :func:`scalebeam_sym.numerics.sweep.evaluate_points` on threads or on Dask,
-and each finished chunk goes to the sink (from the calling thread only).
+and each finished chunk goes to the sink: from the worker that computed it where the
+sink says it can take chunks at once (``concurrent_put``, the arrays in memory), from the
+calling thread otherwise (a Zarr store).
 """
 from __future__ import annotations
 
 import math
 import os
+import threading
 from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
@@ -22,7 +25,8 @@ from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, resolve
 
 
 class Sink(Protocol):
-    """Where finished chunks go."""
+    """Where finished chunks go.  A sink with a true ``concurrent_put`` attribute takes
+    ``put`` from several threads at once (each chunk a disjoint block)."""
 
     def start(self, plan: ch.ChunkPlan) -> set[int]:
         """Prepare for the plan's chunks; returns the chunks already there (skip them)."""
@@ -64,6 +68,9 @@ class MemorySink:
     for CSV or JSON), so that the refusal to start is honest about it; ``memory``
     overrides the available memory (tests).
     """
+
+    #: chunks may be put from the worker threads at once (disjoint blocks of the arrays)
+    concurrent_put = True
 
     def __init__(self, text_bytes_per_value: float = 0.0, memory: int | None = None):
         self.text = text_bytes_per_value
@@ -195,21 +202,37 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         from ..progress import make_progress as progress
     bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if (
         progress and todo) else None
+    learned = {"variables": variables}
+    lock = threading.Lock()
+
+    def place(k: int, results, summary) -> None:
+        with lock:  # the first chunk to finish tells the sink its variables
+            if learned["variables"] is None:
+                learned["variables"] = {n: v.dtype for n, v in results.items()}
+                sink.prepare(learned["variables"])
+        sink.put(k, plan.block(k), results, summary)
+
+    def work(k: int):
+        results, summary = _evaluate_chunk(scene, axes, plan.block(k), backend, gradients)
+        if getattr(sink, "concurrent_put", False):
+            # in the worker: the copy runs beside the other workers' chunks instead of
+            # queueing for the GIL in the calling thread while they hold it
+            place(k, results, summary)
+            return None
+        return results, summary
+
     try:
         if dask:
             from .dask_pool import run_blocks_dask
 
             done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers, gradients)
         else:
-            done = ch.run_blocks(lambda k: _evaluate_chunk(scene, axes, plan.block(k), backend,
-                                                           gradients), todo, workers)
+            done = ch.run_blocks(work, todo, workers)
         finished = set()
-        for k, (results, summary) in done:
+        for k, item in done:
             finished.add(k)
-            if variables is None:
-                variables = {n: v.dtype for n, v in results.items()}
-                sink.prepare(variables)
-            sink.put(k, plan.block(k), results, summary)
+            if item is not None:
+                place(k, *item)
             if bar:
                 bar.update(plan.points(k))
         if finished != set(todo):  # an executor that lost a chunk must not pass silently
@@ -218,6 +241,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         if bar:
             bar.close()
     summaries = sink.summaries()
+    variables = learned["variables"]
     if variables is None:  # nothing left to compute (a finished store resumed)
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
