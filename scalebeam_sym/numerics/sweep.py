@@ -267,7 +267,7 @@ def evaluate_points(scene: Scene, axes: Sequence[Axis], block: Sequence[slice],
         if "converged" in results:
             results["converged"] = np.asarray(results["converged"], bool) & conv
     stats: dict[str, Any] = {"points": int(np.prod(shape)), **results.pop("_stats")}
-    results = {k: np.broadcast_to(np.asarray(x), shape).copy() for k, x in results.items()}
+    results = {k: _block_array(x, shape) for k, x in results.items()}
     stats.update(block_counts(results))
     return results, stats
 
@@ -296,6 +296,15 @@ def _derivative_unit(name: str) -> str | None:
     if unit in ("", "1"):
         return "1"
     return f"1/({unit})" if "/" in unit else f"1/{unit}"
+
+
+def _block_array(x, shape: tuple) -> np.ndarray:
+    """A result as a contiguous array of the block's shape: as it is when it is one
+    already (the chunk's own fresh result), a copy of a broadcast or strided value."""
+    a = np.asarray(x)
+    if a.shape == shape and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(np.broadcast_to(a, shape))
 
 
 def block_counts(results: Mapping[str, np.ndarray]) -> dict[str, int]:
