@@ -113,8 +113,13 @@ def _compare(what: str, got, want, rtol: float = RTOL, scale=None) -> str | None
 
 @lru_cache(maxsize=None)
 def _legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
-    # computed once per load: each kernel and driver is checked with the same rule
-    return np.polynomial.legendre.leggauss(n)
+    """Gauss–Legendre nodes and weights on [-1, 1] (Golub–Welsch: the eigenvalues of the
+    Jacobi matrix and the first components of its eigenvectors), computed once per load.
+    numpy.polynomial would give the same rule and cost every load its import."""
+    k = np.arange(1.0, n)
+    beta = k / np.sqrt(4.0 * k * k - 1.0)
+    x, v = np.linalg.eigh(np.diag(beta, 1) + np.diag(beta, -1))
+    return x, 2.0 * v[0] ** 2
 
 
 def _gauss(f, a: float, b: float, pars, panels: int = 8, n: int = 20

@@ -27,6 +27,7 @@ import shlex
 import shutil
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Callable
 
@@ -144,6 +145,14 @@ def _sha256_file(path: Path) -> str:
 
 def _sha256_text(*parts: str) -> str:
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+@lru_cache(maxsize=16)
+def content_digest(stem: str, source: str, header: str) -> str:
+    """SHA-256 of a library's text: remembered, because every load asks for it (the
+    entry's key, its record, this process's table of loaded libraries) and the
+    generated source is half a megabyte."""
+    return _sha256_text(stem, source, header)
 
 
 @dataclass(frozen=True)
@@ -276,8 +285,9 @@ def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
     if not stem.isidentifier():
         raise ValueError(f"library stem must be an identifier, got {stem!r}")
     host = host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
-    key = _sha256_text(f"format {FORMAT}", stem, source, header, *cc, host, *flags)[:16]
-    return Entry(cache_dir() / key, key, _sha256_text(stem, source, header), tuple(cc),
+    content = content_digest(stem, source, header)
+    key = _sha256_text(f"format {FORMAT}", content, *cc, host, *flags)[:16]
+    return Entry(cache_dir() / key, key, content, tuple(cc),
                  tuple(flags), stem, source, header)
 
 

@@ -16,7 +16,6 @@ evaluators, the reference of its self-test:
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 from pathlib import Path
@@ -38,8 +37,7 @@ def notice(text: str) -> None:
 
 
 def _content_key(library: CLibrary) -> str:
-    return hashlib.sha256("\0".join((library.stem, library.source, library.header))
-                          .encode()).hexdigest()
+    return cbuild.content_digest(library.stem, library.source, library.header)
 
 
 def load_c(library: CLibrary, reference: SimpleNamespace) -> SimpleNamespace:
