@@ -300,9 +300,14 @@ def _derivative_unit(name: str) -> str | None:
 
 def _block_array(x, shape: tuple) -> np.ndarray:
     """A result as a contiguous array of the block's shape: as it is when it is one
-    already (the chunk's own fresh result), a copy of a broadcast or strided value."""
+    already and holds no larger buffer alive (the chunk's own fresh result), else a copy
+    (a broadcast or strided value, or one row of a driver's several outputs)."""
     a = np.asarray(x)
-    if a.shape == shape and a.flags.c_contiguous:
+    base = a.base
+    while isinstance(getattr(base, "base", None), np.ndarray):
+        base = base.base
+    if a.shape == shape and a.flags.c_contiguous and (
+            base is None or getattr(base, "nbytes", None) == a.nbytes):
         return a
     return np.ascontiguousarray(np.broadcast_to(a, shape))
 
