@@ -11,8 +11,14 @@ VARY = ["theta0_deg=0:60:9", "psidot=0.1:10:8:log"]
 
 
 def test_local_cluster_matches_threads_bit_for_bit():
+    import os
+
     threads = sweep(SCENE, VARY, workers=2, chunk_points=8)
+    before = dict(os.environ)
     on_dask = sweep(SCENE, VARY, workers=2, chunk_points=8, dask="local")
+    # the cluster's workers got their environment (dask sets OMP_NUM_THREADS=1 and
+    # MALLOC_TRIM_THRESHOLD_ for them); the calling process keeps its own
+    assert dict(os.environ) == before
     assert on_dask.stats["chunks"] == threads.stats["chunks"] == 9
     assert on_dask.results.keys() == threads.results.keys()
     for k, v in threads.results.items():

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import os
 import uuid
 from typing import Iterator, Sequence
 
@@ -35,9 +36,19 @@ def connect(address: str, workers: int = 2):
     ``LocalCluster`` of ``workers`` processes for ``"local"``."""
     distributed = _distributed()
     if address == "local":
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=None,
-                                           silence_logs=logging.ERROR)
+        saved = dict(os.environ)
+        try:
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                               processes=True, dashboard_address=None,
+                                               silence_logs=logging.ERROR)
+        finally:
+            # a nanny puts its workers' pre-spawn environment (OMP_NUM_THREADS=1,
+            # MALLOC_TRIM_THRESHOLD_, ...) into the environment of the process that runs
+            # it, dask's documented behaviour: the workers are spawned with it now, and
+            # the caller's process (its later subprocesses, its BLAS) must not keep it
+            if dict(os.environ) != saved:
+                os.environ.clear()
+                os.environ.update(saved)
         client = distributed.Client(cluster)
 
         def close():
