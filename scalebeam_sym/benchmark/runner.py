@@ -30,6 +30,18 @@ ETA = 5.0
 OMEGA_N = 2.1945              # the scripts' natural frequency (their density)
 
 
+#: Python source of ``peak_kib()``, a process's own peak memory in KiB, for the bench's
+#: subprocesses: VmHWM, not ru_maxrss, which for a child also counts its parent's memory
+#: at the fork (Linux keeps the larger across exec), here the bench's own
+PEAK_KIB = ("def peak_kib():\n"
+            "    import resource\n"
+            "    try:\n"
+            "        with open('/proc/self/status') as fh:\n"
+            "            return next(int(x.split()[1]) for x in fh if x.startswith('VmHWM:'))\n"
+            "    except (OSError, StopIteration):\n"
+            "        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n")
+
+
 @dataclass(frozen=True)
 class Config:
     """Sizes of one benchmark run (``quick`` finishes within a minute on 2 cores)."""
@@ -458,12 +470,12 @@ def run_costs(res: Results) -> None:
         progress(f"{cfg.big_sweep:.0e}-point state_carreau sweep: peak memory (subprocess)")
         for be in ("numpy", "c"):
             code = (
-                "import resource, numpy as np\n"
+                PEAK_KIB + "import numpy as np\n"
                 "from scalebeam_sym.backends import get_backend\n"
                 f"b = get_backend({be!r})\n"
                 f"psi = np.linspace(1e-3, 0.19, {cfg.big_sweep})\n"
                 "out = b.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)\n"
-                "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+                "print(peak_kib())\n")
             proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
             try:
                 res.facts[f"sweep_1e7_peak_MiB[{be}]"] = int(proc.stdout.split()[-1]) / 1024

@@ -316,12 +316,14 @@ def _zarr_big(res, Row, progress, corners) -> None:
     n0 = 1000
     n1 = -(-total // n0)
     progress(f"sweeps: {n0 * n1:.0e}-point sweep to Zarr (subprocess, peak RSS)")
-    code = ("import resource, sys, time\n"
+    from .runner import PEAK_KIB
+
+    code = (PEAK_KIB + "import sys, time\n"
             "from scalebeam_sym.cli import main\n"
             "t = time.perf_counter()\n"
             "rc = main(sys.argv[1:])\n"
             "dt = time.perf_counter() - t\n"
-            "print(dt, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, rc)\n")
+            "print(dt, peak_kib(), rc)\n")
     with tempfile.TemporaryDirectory() as tmp:
         proc = subprocess.run([sys.executable, "-c", code, "sweep", SCENE,
                                *sum((["--vary", v] for v in _vary(n0, n1)), []), "--out", tmp,
