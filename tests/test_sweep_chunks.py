@@ -275,3 +275,18 @@ def test_chunk_ranges_skip_non_finite_values():
                    "empty": np.zeros(0), "plain": np.array([[5.0, 2.0], [4.0, 7.0]])})
     assert got == {"nan": [1.0, 3.0], "inf": [-1.0, 2.0], "flag": [0.0, 1.0], "none": None,
                    "empty": None, "plain": [2.0, 7.0]}
+
+
+def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
+    from scalebeam_sym.numerics.sweep import _block_array
+
+    fresh = np.arange(6.0).reshape(2, 3)
+    assert _block_array(fresh, (2, 3)) is fresh  # nothing to copy
+    wide = _block_array(np.float64(2.5), (2, 3))  # a scalar result of the whole block
+    assert wide.shape == (2, 3) and wide.flags.c_contiguous and np.all(wide == 2.5)
+    rows = np.arange(24.0).reshape(4, 6)  # a driver's outputs, one per row
+    one = _block_array(rows[1].reshape(2, 3), (2, 3))
+    assert np.array_equal(one, rows[1].reshape(2, 3))
+    assert not np.shares_memory(one, rows)  # a view would keep all four rows alive
+    strided = _block_array(rows[:, ::2][:2], (2, 3))
+    assert strided.flags.c_contiguous and np.array_equal(strided, rows[:2, ::2])
