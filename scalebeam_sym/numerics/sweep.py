@@ -309,7 +309,7 @@ def _block_array(x, shape: tuple) -> np.ndarray:
     if a.shape == shape and a.flags.c_contiguous and (
             base is None or getattr(base, "nbytes", None) == a.nbytes):
         return a
-    return np.ascontiguousarray(np.broadcast_to(a, shape))
+    return np.broadcast_to(a, shape).copy()  # C order, its own buffer
 
 
 def block_counts(results: Mapping[str, np.ndarray]) -> dict[str, int]:
