@@ -251,7 +251,8 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
             # one worker, two and (at the default chunk) two processes taken in turns, best
             # of k each: a load that comes and goes on the shared machine weighs on all
             outs = {w: sweep(SCENE, vary, workers=w, chunk_points=c) for w in (1, 2)}  # warm
-            for _ in range(cfg.repeats):
+            # twice the usual turns: a ratio of two bests needs a quiet turn for each
+            for _ in range(2 * cfg.repeats):
                 for w in (1, 2):
                     t = time.perf_counter()
                     outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
