@@ -64,6 +64,12 @@ class EffectInfo:
         return "psidot" in self.moment_args
 
     @property
+    def rate_separable(self) -> bool:
+        """Whether ψ̇ enters its M̄ term as a plain factor or not at all: then its integral
+        along a load path is one per geometry at every rate (times the rate if a factor)."""
+        return "psidot" in self.linear_in or not self.rate_dependent
+
+    @property
     def label(self) -> str:
         """The name of its part in results: its variant's token for a variant effect
         ("fluid"), else its own name."""

@@ -220,3 +220,31 @@ def test_unengaged_term_on_both_backends_and_over_several_cycles(backend):
     assert abs(W_t[-1] - cycles * r.scalars["W_cycle"]) <= r.scalars["errors"]["W_D_t"] \
         + cycles * r.scalars["errors"]["W_cycle"]
     assert np.all(np.diff(W_t) >= 0)  # every part dissipates: W_D(t) never decreases
+
+
+def test_first_harmonic_integrates_rate_separable_terms_once_per_geometry(monkeypatch):
+    # a sweep over Ω at one geometry: a term of ψ alone (bending, scales) or linear in ψ̇
+    # (the Newtonian film) is the same integral at every Ω, so one set of rows each; the
+    # Carreau film depends on ψ̇ otherwise, so one set per Ω
+    rows = []
+    real = damping.integrate
+
+    def counting(f, a, b, **kw):
+        res = real(f, a, b, **kw)
+        rows.append(np.size(res.value))
+        return res
+    monkeypatch.setattr(damping, "integrate", counting)
+    omegas = np.linspace(0.5, 2.0, 7) * 2.19
+    vals = {"eta": 5.0, "theta0": 0.0, "K_s": 0.178, "tau_f": 0.22, "tau_c": 1250.0,
+            "mu_ratio": 0.01, "m": 1.25}
+    infos = registry.effects()
+    for fluid in ("fluid_newtonian", "fluid_carreau"):
+        rows.clear()
+        effects = ["bending", "scales", fluid]
+        h = damping.harmonic(effects, vals, 0.18, omegas, backend="c")
+        assert np.all(np.isfinite(h.M_loss)) and h.converged.all()
+        assert len(rows) == len(effects)  # one integral call per term, in order
+        for e, n in zip(effects, rows):
+            per_row_set = len(damping._rows(infos[e]))
+            want = len(omegas) if e == "fluid_carreau" else 1
+            assert n == want * per_row_set, (e, n)

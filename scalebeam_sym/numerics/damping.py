@@ -153,8 +153,10 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
             factor = factor * flat(vals[n])
         pars = [np.zeros(P) if n == "psidot" else np.ones(P) if n in lin else flat(vals[n])
                 for n in rest]
-        cols, inv = distinct_points((P,), a0, Af, np.ones(P) if rate_linear else omf, c,
-                                    *pars)
+        # Ω enters a term only through ψ̇: a term of ψ alone (the elastic ones) or linear
+        # in ψ̇ is one integral per geometry at every Ω
+        cols, inv = distinct_points((P,), a0, Af, np.ones(P) if info.rate_separable else omf,
+                                    c, *pars)
         cols = [np.atleast_1d(np.asarray(x, float)) for x in cols]
         U = max(x.size for x in cols)
         ua0, uA, uom, uc, *upars = (np.broadcast_to(x, (U,)) for x in cols)

@@ -400,7 +400,7 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
         pars = [1.0 if n in lin else vals[n] for n in rest]
         psi_e = (np.where(geo.engaged, geo.psi_e, A) if info.engaged_only
                  else np.zeros(np.shape(A)))
-        om_col = np.ones(()) if rate_linear else om
+        om_col = np.ones(()) if info.rate_separable else om
         cols, inv = distinct_points(shape, A_b, np.broadcast_to(psi_e, shape),
                                     np.broadcast_to(geo.psi_lock, shape),
                                     om_col, *(np.asarray(p, float) for p in pars))
