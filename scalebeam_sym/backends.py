@@ -18,8 +18,8 @@ from types import SimpleNamespace
 
 from . import cbuild, cload
 from .cbind import CLibrary
-from .package_files import package_file
 from .cbuild import CFLAGS, NATIVE_FLAGS, BuildError, cache_dir  # noqa: F401  (re-exported)
+from .package_files import package_file
 
 
 @lru_cache(maxsize=None)

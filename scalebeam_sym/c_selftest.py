@@ -163,11 +163,11 @@ def _failure(got: dict, ref: SimpleNamespace, spec: dict) -> str | None:
                 return msg
     for drv in spec["graded_drivers"]:
         value, error, panels, floor = got["graded_drivers"][drv["name"]]
-        f = getattr(ref, drv["integrand"])
-        want = float(_gauss(f, *INTERVAL, _kernel_pars(drv))[0][0])
+        f, pars = getattr(ref, drv["integrand"]), _kernel_pars(drv)
+        want = float(_gauss(f, *INTERVAL, pars)[0][0])
         if panels < 1:
             return f"{drv['name']}: no mesh ({panels} panels)"
-        ends = max(map(abs, INTERVAL)) * sum(abs(float(np.asarray(f(x, *_kernel_pars(drv)))))
+        ends = max(map(abs, INTERVAL)) * sum(abs(float(np.asarray(f(x, *pars))))
                                              for x in INTERVAL)
         if (msg := _compare(f"{drv['name']} (floor)", floor, ends)) is not None:
             return msg

@@ -42,6 +42,9 @@ def _check_arity(name: str, expected, got: int, what: str = "arguments") -> None
                         f"got {got}")
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _marshal(values, points: bool, names=None, shape=None) -> tuple[int, list, list]:
     """(n, keep, [address, stride, ...]) of the arguments of one C call.
 
@@ -60,7 +63,7 @@ def _marshal(values, points: bool, names=None, shape=None) -> tuple[int, list, l
             slots.append(len(singles))
             singles.append(v)
             continue
-        a = v if (type(v) is np.ndarray and v.dtype == np.float64
+        a = v if (type(v) is np.ndarray and v.dtype == _F64
                   and v.flags.c_contiguous) else np.ascontiguousarray(v, dtype=np.float64)
         if a.size == 1:
             slots.append(len(singles))
@@ -83,9 +86,6 @@ def _marshal(values, points: bool, names=None, shape=None) -> tuple[int, list, l
     for sl in slots:
         out += [base + 8 * sl, 0] if type(sl) is int else [sl.ctypes.data, 1]
     return (1 if n is None else n), keep, out
-
-
-_F64 = np.dtype(np.float64)
 
 
 def _as_double(x) -> np.ndarray:

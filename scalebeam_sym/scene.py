@@ -19,25 +19,24 @@ of the physical keys come from :data:`scalebeam_sym.symbols.PARAMS`; the scene-o
 are defined here.  Only the effects a scene names are composed (from
 :mod:`scalebeam_sym.registry`, the manifest's view of the model's effects registry; a
 token with variants takes the one its table's ``model`` names, else its default), and
-a key is *used* only if a called
-effect or the load needs it; the
-others are listed as ignored.  Every mistake raises :class:`SceneError` (an
+a key is *used* only if a called effect or the load needs it; the others are listed as
+ignored.  Every mistake raises :class:`SceneError` (an
 :class:`~scalebeam_sym.errors.InputError`) with one line naming the key, the value and the
 valid range; misspelt keys get the nearest valid key (difflib).
 
 Required keys (no paper default): ``load.kind`` when a ``[load]`` table is given,
 ``load.omega_ratio`` for a sine, and an effect's ``required_keys`` in the registry when
-it is named.  ``output.points`` is the
-number of samples of the curves, ends included (ramp: ψ from 0 to ψ_end, the published
-grid; sine: t from 0 to cycles·T).  ``theta0_deg`` is in [0, 90]; a θ0 at or beyond
-θ(ψ_end) is valid (the scales never engage: W_D = 0, RED = 0).  ``b`` cancels from every
-normalized quantity and is always listed as ignored.
+it is named.  ``output.points`` is the number of samples of the curves, ends included
+(ramp: ψ from 0 to ψ_end, the published grid; sine: t from 0 to cycles·T).
+``theta0_deg`` is in [0, 90]; a θ0 at or beyond θ(ψ_end) is valid (the scales never
+engage: W_D = 0, RED = 0).  ``b`` cancels from every normalized quantity and is always
+listed as ignored.
 
 Python API: ``load_scene_file(path)``, ``load_scene_text(toml_text)``, and
 ``load_scene(path | builtin name | toml_text | dict | None) -> Scene``, which dispatches
 (a str is TOML text only if it has a newline).  A file is read as UTF-8, at most
 :data:`MAX_SCENE_BYTES` bytes; anything else (binary, Latin-1, a directory, a device) is
-one line, exit 2;
+one line, exit 2.
 ``Scene.resolve(overrides)`` gives every used value and the derived groups (K_s, tau_f,
 tau_c, mu_ratio, psi_lock, omega_n, ...), vectorized when overrides are arrays.
 """

@@ -129,7 +129,8 @@ def _ranges(results: Mapping[str, np.ndarray]) -> dict[str, list]:
             continue
         lo, hi = float(a.min()), float(a.max())
         if not (np.isfinite(lo) and np.isfinite(hi)):  # only then filter (a copy)
-            fin = np.asarray(a, float)[np.isfinite(np.asarray(a, float))]
+            f = np.asarray(a, float)
+            fin = f[np.isfinite(f)]
             lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (None, None)
         out[k] = None if lo is None else [lo, hi]
     return out
@@ -202,21 +203,22 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         from ..progress import make_progress as progress
     bar = progress(sum(plan.points(k) for k in todo), "sweep", "points") if (
         progress and todo) else None
-    learned = {"variables": variables}
     lock = threading.Lock()
+    # in the worker where the sink allows it: the copy runs beside the other workers'
+    # chunks instead of queueing for the GIL in the calling thread while they hold it
+    in_worker = getattr(sink, "concurrent_put", False)
 
     def place(k: int, results, summary) -> None:
+        nonlocal variables
         with lock:  # the first chunk to finish tells the sink its variables
-            if learned["variables"] is None:
-                learned["variables"] = {n: v.dtype for n, v in results.items()}
-                sink.prepare(learned["variables"])
+            if variables is None:
+                variables = {n: v.dtype for n, v in results.items()}
+                sink.prepare(variables)
         sink.put(k, plan.block(k), results, summary)
 
     def work(k: int):
         results, summary = _evaluate_chunk(scene, axes, plan.block(k), backend, gradients)
-        if getattr(sink, "concurrent_put", False):
-            # in the worker: the copy runs beside the other workers' chunks instead of
-            # queueing for the GIL in the calling thread while they hold it
+        if in_worker:
             place(k, results, summary)
             return None
         return results, summary
@@ -241,7 +243,6 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         if bar:
             bar.close()
     summaries = sink.summaries()
-    variables = learned["variables"]
     if variables is None:  # nothing left to compute (a finished store resumed)
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
