@@ -134,8 +134,8 @@ PARAMS: dict[str, Param] = {
         Param("L_B", "L_B", "beam length", "m", *_LENGTH, default=64e-3),
         Param("rho_B", r"\rho_B", "substrate density", "kg/m^3", 1e-2, 1e7, False, False,
               default=854e3, source="authors' scripts (854e-9 read in mm-MPa-s units)"),
-        Param("tau_B", r"\tau_B", "substrate retardation time (Kelvin-Voigt viscosity "
-              "eta_B/E_B)", "s", 0.0, 1e6, False, False, source="scene (no paper value)",
+        Param("tau_B", r"\tau_B", "substrate retardation time (its viscosity over its "
+              "modulus, eta_B/E_B)", "s", 0.0, 1e6, False, False, source="scene (no paper value)",
               table="beam"),
     ]
 }

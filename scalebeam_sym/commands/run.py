@@ -15,7 +15,7 @@ from ..result import csv_text
 
 
 #: the one-line help of the command (read without building its options)
-HELP = ("simulate a scene: ramp or sine bending (default scene "
+HELP = ("simulate a scene: a ramp, sine or free load (default scene "
         "when none is given)")
 
 
