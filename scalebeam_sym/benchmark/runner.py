@@ -86,10 +86,13 @@ def progress(msg: str) -> None:
 
 
 def best_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
-    """Best wall time of ``repeats`` calls (one warm-up call first) and the last result."""
+    """Best wall time of ``repeats`` calls (one warm-up call first) and the last result.
+    The previous call's result is freed before the clock starts: freeing it (megabytes of
+    arrays for a sweep) is not the cost of the call being timed."""
     out = fn()
     best = math.inf
     for _ in range(repeats):
+        out = None
         t = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t)

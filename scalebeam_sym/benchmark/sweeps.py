@@ -254,10 +254,12 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
             # twice the usual turns: a ratio of two bests needs a quiet turn for each
             for _ in range(2 * cfg.repeats):
                 for w in (1, 2):
+                    outs[w] = None  # freed before the clock starts, as in best_time
                     t = time.perf_counter()
                     outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
                     times[w, c] = min(times.get((w, c), math.inf), time.perf_counter() - t)
                 if c == chosen:
+                    parts = None
                     t = time.perf_counter()
                     parts = processes()
                     times["processes"] = min(times.get("processes", math.inf),
