@@ -61,6 +61,10 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "phase": f"Mphase_{name}" if f"Mphase_{name}" in by_name else None,
             "phase_args": ([a.name for a in by_name[f"Mphase_{name}"].args]
                            if f"Mphase_{name}" in by_name else []),
+            # its storage and loss integrands fused (derive.spec, Mharmonic_<effect>)
+            "harmonic": f"Mharmonic_{name}" if f"Mharmonic_{name}" in by_name else None,
+            "harmonic_args": ([a.name for a in by_name[f"Mharmonic_{name}"].args]
+                              if f"Mharmonic_{name}" in by_name else []),
             "energy_gradient": f"grad_U_{name}" if f"grad_U_{name}" in by_name else None,
             "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
             "branch": branch,

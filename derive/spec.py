@@ -15,7 +15,7 @@ from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
 from scalebeam_sym.model.energies import natural_frequency
 from scalebeam_sym.model import modes
-from scalebeam_sym.model.phase import PHASE_ARGS, phase_form
+from scalebeam_sym.model.phase import HARMONIC_ARGS, PHASE_ARGS, harmonic_forms, phase_form
 from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
 from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_term, odd_in,
                                         viscosity_ratio)
@@ -193,6 +193,14 @@ def _effect_specs(name: str) -> list[FunctionSpec]:
         f"Mphase_{name}", PHASE_ARGS + rest, ((f"Mphase_{name}", phase_form(expr)),),
         f"{eff.description}: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by "
         "w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase)", name,
+        phase_integrand=True))
+    # the storage and loss parts of the first harmonic share M̄: one pass gives both
+    specs.append(FunctionSpec(
+        f"Mharmonic_{name}", HARMONIC_ARGS + rest,
+        tuple(zip((f"Mharmonic_{name}_storage", f"Mharmonic_{name}_loss"),
+                  harmonic_forms(expr))),
+        f"{eff.description}: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, "
+        "ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused)", name,
         phase_integrand=True))
     if dissipated:
         branch = branch_structure(term)

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -493,6 +493,20 @@ def Mphase_bending(phi, A, Omega, s_psi, s_rate, w_sin, w_cos):
     return _chunked(_Mphase_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos),))
 
 
+def _Mharmonic_bending_kernel(phi, A, Omega, s_psi, s_rate):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.sin(phi)
+        return (A*(s_psi*s_psi)*(x0*x0), A*s_psi*s_rate*x0*numpy.cos(phi))
+
+
+def Mharmonic_bending(phi, A, Omega, s_psi, s_rate):
+    """substrate bending, ½E_B I_B ψ²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_bending_storage, Mharmonic_bending_loss. Ops after CSE: 10; transcendental calls: 2.
+    """
+    return _chunked(_Mharmonic_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate),))
+
+
 def _Mbar_scales_kernel(psi, eta, theta0, K_s):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -589,6 +603,25 @@ def Mphase_scales(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, theta0, K_s):
     Outputs: Mphase_scales. Ops after CSE: 30; transcendental calls: 6.
     """
     return _chunked(_Mphase_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(theta0), _arr(K_s),))
+
+
+def _Mharmonic_scales_kernel(phi, A, Omega, s_psi, s_rate, eta, theta0, K_s):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = s_psi*numpy.sin(phi)
+        x1 = A*x0
+        x2 = (1/2)*x1
+        x3 = numpy.cos(x2)
+        x4 = eta*x1*x3
+        x5 = K_s*(-1/2 + (-eta*x2*numpy.sin(x2) + eta*x3)/numpy.sqrt((1 - x4)*(x4 + 1)))*(-theta0 - x2 + numpy.arcsin(x4))
+        return (x0*x5, s_rate*x5*numpy.cos(phi))
+
+
+def Mharmonic_scales(phi, A, Omega, s_psi, s_rate, eta, theta0, K_s):
+    """scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_scales_storage, Mharmonic_scales_loss. Ops after CSE: 29; transcendental calls: 6.
+    """
+    return _chunked(_Mharmonic_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(theta0), _arr(K_s),))
 
 
 def _Mbar_fluid_newtonian_branch0(psi, eta, psidot, tau_f):
@@ -822,6 +855,61 @@ def Mphase_fluid_newtonian(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_
     Outputs: Mphase_fluid_newtonian. Ops after CSE: 60; transcendental calls: 7.
     """
     return _branched(_Mphase_fluid_newtonian_condition, _Mphase_fluid_newtonian_branch0, _Mphase_fluid_newtonian_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(tau_f),))
+
+
+def _Mharmonic_fluid_newtonian_branch0(phi, A, Omega, s_psi, s_rate, eta, tau_f):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = A*s_psi*numpy.sin(phi)
+        x2 = (1/eta)
+        x3 = -x2
+        x4 = (3/2)*x1
+        x5 = numpy.sin(x4)
+        x6 = (1/2)*x1
+        x7 = numpy.cos(x6)
+        x8 = eta*x1*x7
+        x9 = numpy.cos(x4)
+        x10 = numpy.sqrt((1 - x8)*(x8 + 1))
+        x11 = x10*x9 + x5*x8
+        x12 = -x11 - x3
+        x13 = -x10*x5 + x8*x9
+        x14 = x13 + x2*x6
+        x15 = 3/2 - (-eta*x6*numpy.sin(x6) + eta*x7)/x10
+        x16 = Omega*tau_f*(-x12*x13*x15 + (1/2)*x14*(-2*x11*x15 - x3))**2/((x12*x12) + (x14*x14))
+        return (s_rate*x0*x1*x16, A*(s_rate*s_rate)*(x0*x0)*x16)
+
+
+def _Mharmonic_fluid_newtonian_branch1(phi, A, Omega, s_psi, s_rate, eta, tau_f):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = A*s_psi*numpy.sin(phi)
+        x2 = (3/2)*x1
+        x3 = numpy.sin(x2)
+        x4 = (1/2)*x1
+        x5 = numpy.cos(x4)
+        x6 = eta*x1*x5
+        x7 = numpy.cos(x2)
+        x8 = numpy.sqrt((1 - x6)*(x6 + 1))
+        x9 = x3*x6 + x7*x8
+        x10 = -x3*x8 + x6*x7
+        x11 = -x10
+        x12 = 3/2 - (-eta*x4*numpy.sin(x4) + eta*x5)/x8
+        x13 = (1/4)*Omega*tau_f*(-x1*x12*x9 + x10 + 2*x11*x12 + x4/eta)**2/((-eta*x11 + x4)**2 + (-eta*x9 + 1)**2)
+        return (s_rate*x0*x1*x13, A*(s_rate*s_rate)*(x0*x0)*x13)
+
+
+def _Mharmonic_fluid_newtonian_condition(phi, A, Omega, s_psi, s_rate, eta, tau_f):
+    return numpy.less(eta, 2)
+
+
+def Mharmonic_fluid_newtonian(phi, A, Omega, s_psi, s_rate, eta, tau_f):
+    """Couette drag of a Newtonian film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_fluid_newtonian_storage, Mharmonic_fluid_newtonian_loss. Ops after CSE: 61; transcendental calls: 7.
+    """
+    return _branched(_Mharmonic_fluid_newtonian_condition, _Mharmonic_fluid_newtonian_branch0, _Mharmonic_fluid_newtonian_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(tau_f),))
 
 
 def _viscosity_ratio_newtonian_kernel(psi):
@@ -1117,6 +1205,70 @@ def Mphase_fluid_carreau(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, tau_f,
     return _branched(_Mphase_fluid_carreau_condition, _Mphase_fluid_carreau_branch0, _Mphase_fluid_carreau_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
 
 
+def _Mharmonic_fluid_carreau_branch0(phi, A, Omega, s_psi, s_rate, eta, tau_f, tau_c, mu_ratio, m):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = A*s_psi*numpy.sin(phi)
+        x1 = numpy.cos(phi)
+        x2 = s_rate*x1
+        x3 = (1/eta)
+        x4 = -x3
+        x5 = (3/2)*x0
+        x6 = numpy.sin(x5)
+        x7 = (1/2)*x0
+        x8 = numpy.cos(x7)
+        x9 = eta*x0*x8
+        x10 = numpy.cos(x5)
+        x11 = numpy.sqrt((1 - x9)*(x9 + 1))
+        x12 = x10*x11 + x6*x9
+        x13 = -x12 - x4
+        x14 = x10*x9 - x11*x6
+        x15 = x14 + x3*x7
+        x16 = 3/2 - (-eta*x7*numpy.sin(x7) + eta*x8)/x11
+        x17 = -x13*x14*x16 + (1/2)*x15*(-2*x12*x16 - x4)
+        x18 = A*Omega
+        x19 = tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(tau_c*x17*x18*x2/_norm2(x13, x15), m - 1))/((x13*x13) + (x15*x15))
+        return (Omega*x0*x19*x2, (s_rate*s_rate)*(x1*x1)*x18*x19)
+
+
+def _Mharmonic_fluid_carreau_branch1(phi, A, Omega, s_psi, s_rate, eta, tau_f, tau_c, mu_ratio, m):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = s_psi*numpy.sin(phi)
+        x1 = A*x0
+        x2 = numpy.cos(phi)
+        x3 = Omega*s_rate*x2
+        x4 = (3/2)*x1
+        x5 = numpy.sin(x4)
+        x6 = (1/2)*A
+        x7 = x0*x6
+        x8 = numpy.cos(x7)
+        x9 = eta*x1*x8
+        x10 = numpy.cos(x4)
+        x11 = numpy.sqrt((1 - x9)*(x9 + 1))
+        x12 = x10*x11 + x5*x9
+        x13 = -eta*x12 + 1
+        x14 = x10*x9 - x11*x5
+        x15 = -x14
+        x16 = -eta*x15 + x7
+        x17 = 3/2 - (-eta*x7*numpy.sin(x7) + eta*x8)/x11
+        x18 = -x1*x12*x17 + x14 + 2*x15*x17 + x7/eta
+        x19 = (1/4)*tau_f*(x18*x18)*(mu_ratio + (1 - mu_ratio)*_pow_1p2(tau_c*x18*x3*x6/_norm2(x13, x16), m - 1))/((x13*x13) + (x16*x16))
+        return (x1*x19*x3, A*Omega*(s_rate*s_rate)*x19*(x2*x2))
+
+
+def _Mharmonic_fluid_carreau_condition(phi, A, Omega, s_psi, s_rate, eta, tau_f, tau_c, mu_ratio, m):
+    return numpy.less(eta, 2)
+
+
+def Mharmonic_fluid_carreau(phi, A, Omega, s_psi, s_rate, eta, tau_f, tau_c, mu_ratio, m):
+    """Couette drag of a Carreau film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_fluid_carreau_storage, Mharmonic_fluid_carreau_loss. Ops after CSE: 74; transcendental calls: 9.
+    """
+    return _branched(_Mharmonic_fluid_carreau_condition, _Mharmonic_fluid_carreau_branch0, _Mharmonic_fluid_carreau_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(tau_f), _arr(tau_c), _arr(mu_ratio), _arr(m),))
+
+
 def _branch_rate_fluid_carreau_kernel(psidot, tau_c):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         return tau_c*abs(psidot)
@@ -1234,6 +1386,21 @@ def Mphase_kelvin_voigt_bending(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, tau_
     return _chunked(_Mphase_kelvin_voigt_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(tau_B),))
 
 
+def _Mharmonic_kelvin_voigt_bending_kernel(phi, A, Omega, s_psi, s_rate, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = A*Omega*tau_B
+        return (s_psi*s_rate*x0*x1*numpy.sin(phi), (s_rate*s_rate)*(x0*x0)*x1)
+
+
+def Mharmonic_kelvin_voigt_bending(phi, A, Omega, s_psi, s_rate, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_kelvin_voigt_bending_storage, Mharmonic_kelvin_voigt_bending_loss. Ops after CSE: 12; transcendental calls: 2.
+    """
+    return _chunked(_Mharmonic_kelvin_voigt_bending_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(tau_B),))
+
+
 def _Mbar_kelvin_voigt_scales_kernel(psi, eta, psidot, K_s, tau_B):
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
         x0 = (1/2)*psi
@@ -1296,6 +1463,25 @@ def Mphase_kelvin_voigt_scales(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, 
     Outputs: Mphase_kelvin_voigt_scales. Ops after CSE: 32; transcendental calls: 5.
     """
     return _chunked(_Mphase_kelvin_voigt_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(K_s), _arr(tau_B),))
+
+
+def _Mharmonic_kelvin_voigt_scales_kernel(phi, A, Omega, s_psi, s_rate, eta, K_s, tau_B):
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = A*s_psi*numpy.sin(phi)
+        x2 = (1/2)*x1
+        x3 = numpy.cos(x2)
+        x4 = eta*x1*x3
+        x5 = K_s*Omega*tau_B*(-1/2 + (-eta*x2*numpy.sin(x2) + eta*x3)/numpy.sqrt((1 - x4)*(x4 + 1)))**2
+        return (s_rate*x0*x1*x5, A*(s_rate*s_rate)*(x0*x0)*x5)
+
+
+def Mharmonic_kelvin_voigt_scales(phi, A, Omega, s_psi, s_rate, eta, K_s, tau_B):
+    """substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused).
+
+    Outputs: Mharmonic_kelvin_voigt_scales_storage, Mharmonic_kelvin_voigt_scales_loss. Ops after CSE: 33; transcendental calls: 5.
+    """
+    return _chunked(_Mharmonic_kelvin_voigt_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(K_s), _arr(tau_B),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):

@@ -1794,6 +1794,70 @@ void sb_Mphase_bending_array(long sb_count, const double *phi, long phi_stride, 
     }
 }
 
+/* substrate bending, ½E_B I_B ψ²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 10. */
+void sb_Mharmonic_bending(double phi, double A, double Omega, double s_psi, double s_rate, double *Mharmonic_bending_storage, double *Mharmonic_bending_loss) {
+    const double x0 = sin(phi);
+    *Mharmonic_bending_storage = A*(s_psi*s_psi)*(x0*x0);
+    *Mharmonic_bending_loss = A*s_psi*s_rate*x0*cos(phi);
+    return;
+}
+
+void sb_Mharmonic_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *Mharmonic_bending_storage, double *Mharmonic_bending_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_bending_storage[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_psi[sb_i]*sb_a_s_psi[sb_i])*(x0[sb_i]*x0[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_bending_loss[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*cos(sb_a_phi[sb_i]);
+        }
+    }
+}
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 22. */
 double sb_Mbar_scales(double psi, double eta, double theta0, double K_s) {
     const double x0 = (1.0/2.0)*psi;
@@ -2255,6 +2319,112 @@ void sb_Mphase_scales_array(long sb_count, const double *phi, long phi_stride, c
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             Mphase_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)))*(sb_a_w_cos[sb_i]*cos(sb_a_phi[sb_i]) + sb_a_w_sin[sb_i]*x0[sb_i])*(-sb_a_theta0[sb_i] - x2[sb_i] + asin(x4[sb_i]));
+        }
+    }
+}
+
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 29. */
+void sb_Mharmonic_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double theta0, double K_s, double *Mharmonic_scales_storage, double *Mharmonic_scales_loss) {
+    const double x0 = s_psi*sin(phi);
+    const double x1 = A*x0;
+    const double x2 = (1.0/2.0)*x1;
+    const double x3 = cos(x2);
+    const double x4 = eta*x1*x3;
+    const double x5 = K_s*(-1.0/2.0 + (-eta*x2*sin(x2) + eta*x3)/sqrt((1 - x4)*(x4 + 1)))*(-theta0 - x2 + asin(x4));
+    *Mharmonic_scales_storage = x0*x5;
+    *Mharmonic_scales_loss = s_rate*x5*cos(phi);
+    return;
+}
+
+void sb_Mharmonic_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mharmonic_scales_storage, double *Mharmonic_scales_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = sb_a_A[sb_i]*x0[sb_i];
+            x2[sb_i] = (1.0/2.0)*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = cos(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sb_a_K_s[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)))*(-sb_a_theta0[sb_i] - x2[sb_i] + asin(x4[sb_i]));
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_scales_storage[sb_0 + sb_i] = x0[sb_i]*x5[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_scales_loss[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x5[sb_i]*cos(sb_a_phi[sb_i]);
         }
     }
 }
@@ -3393,6 +3563,305 @@ void sb_Mphase_fluid_newtonian_array(long sb_count, const double *phi, long phi_
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     Mphase_fluid_newtonian[sb_0 + sb_ix[sb_i]] = sb_o_Mphase_fluid_newtonian[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Newtonian film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 61. */
+void sb_Mharmonic_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double *Mharmonic_fluid_newtonian_storage, double *Mharmonic_fluid_newtonian_loss) {
+    if (eta < 2) {
+        const double x0 = cos(phi);
+        const double x1 = A*s_psi*sin(phi);
+        const double x2 = 1.0/eta;
+        const double x3 = -x2;
+        const double x4 = (3.0/2.0)*x1;
+        const double x5 = sin(x4);
+        const double x6 = (1.0/2.0)*x1;
+        const double x7 = cos(x6);
+        const double x8 = eta*x1*x7;
+        const double x9 = cos(x4);
+        const double x10 = sqrt((1 - x8)*(x8 + 1));
+        const double x11 = x10*x9 + x5*x8;
+        const double x12 = -x11 - x3;
+        const double x13 = -x10*x5 + x8*x9;
+        const double x14 = x13 + x2*x6;
+        const double x15 = 3.0/2.0 - (-eta*x6*sin(x6) + eta*x7)/x10;
+        const double x16 = Omega*tau_f*pow(-x12*x13*x15 + (1.0/2.0)*x14*(-2*x11*x15 - x3), 2)/((x12*x12) + (x14*x14));
+        *Mharmonic_fluid_newtonian_storage = s_rate*x0*x1*x16;
+        *Mharmonic_fluid_newtonian_loss = A*(s_rate*s_rate)*(x0*x0)*x16;
+        return;
+    } else {
+        const double x0 = cos(phi);
+        const double x1 = A*s_psi*sin(phi);
+        const double x2 = (3.0/2.0)*x1;
+        const double x3 = sin(x2);
+        const double x4 = (1.0/2.0)*x1;
+        const double x5 = cos(x4);
+        const double x6 = eta*x1*x5;
+        const double x7 = cos(x2);
+        const double x8 = sqrt((1 - x6)*(x6 + 1));
+        const double x9 = x3*x6 + x7*x8;
+        const double x10 = -x3*x8 + x6*x7;
+        const double x11 = -x10;
+        const double x12 = 3.0/2.0 - (-eta*x4*sin(x4) + eta*x5)/x8;
+        const double x13 = (1.0/4.0)*Omega*tau_f*pow(-x1*x12*x9 + x10 + 2*x11*x12 + x4/eta, 2)/(pow(-eta*x11 + x4, 2) + pow(-eta*x9 + 1, 2));
+        *Mharmonic_fluid_newtonian_storage = s_rate*x0*x1*x13;
+        *Mharmonic_fluid_newtonian_loss = A*(s_rate*s_rate)*(x0*x0)*x13;
+        return;
+    }
+}
+
+void sb_Mharmonic_fluid_newtonian_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *Mharmonic_fluid_newtonian_storage, double *Mharmonic_fluid_newtonian_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+                x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = 1.0/sb_a_eta[sb_i];
+                x3[sb_i] = -x2[sb_i];
+                x4[sb_i] = (3.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = (1.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = cos(x6[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = cos(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i] - x3[sb_i];
+                x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                x14[sb_i] = x13[sb_i] + x2[sb_i]*x6[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_a_eta[sb_i]*x7[sb_i])/x10[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = sb_a_Omega[sb_i]*sb_a_tau_f[sb_i]*pow(-x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x3[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i]));
+                Mharmonic_fluid_newtonian_storage[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x16[sb_i];
+                Mharmonic_fluid_newtonian_loss[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x16[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+                x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = (3.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = (1.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = cos(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x5[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = cos(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = sqrt((1 - x6[sb_i])*(x6[sb_i] + 1));
+                x9[sb_i] = x3[sb_i]*x6[sb_i] + x7[sb_i]*x8[sb_i];
+                x10[sb_i] = -x3[sb_i]*x8[sb_i] + x6[sb_i]*x7[sb_i];
+                x11[sb_i] = -x10[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x12[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x4[sb_i]*sin(x4[sb_i]) + sb_a_eta[sb_i]*x5[sb_i])/x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x13[sb_i] = (1.0/4.0)*sb_a_Omega[sb_i]*sb_a_tau_f[sb_i]*pow(-x1[sb_i]*x12[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x12[sb_i] + x4[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x11[sb_i] + x4[sb_i], 2) + pow(-sb_a_eta[sb_i]*x9[sb_i] + 1, 2));
+                Mharmonic_fluid_newtonian_storage[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x13[sb_i];
+                Mharmonic_fluid_newtonian_loss[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x13[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_o_Mharmonic_fluid_newtonian_storage[SB_CHUNK], sb_o_Mharmonic_fluid_newtonian_loss[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                        x1[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x3[sb_i] = -x2[sb_i];
+                        x4[sb_i] = (3.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sin(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = (1.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = cos(x6[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = sb_g_eta[sb_i]*x1[sb_i]*x7[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = cos(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x3[sb_i];
+                        x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                        x14[sb_i] = x13[sb_i] + x2[sb_i]*x6[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_g_eta[sb_i]*x7[sb_i])/x10[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = sb_g_Omega[sb_i]*sb_g_tau_f[sb_i]*pow(-x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x3[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i]));
+                        sb_o_Mharmonic_fluid_newtonian_storage[sb_i] = sb_g_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x16[sb_i];
+                        sb_o_Mharmonic_fluid_newtonian_loss[sb_i] = sb_g_A[sb_i]*(sb_g_s_rate[sb_i]*sb_g_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x16[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                        x1[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = (3.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sin(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = (1.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = cos(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sb_g_eta[sb_i]*x1[sb_i]*x5[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = cos(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = sqrt((1 - x6[sb_i])*(x6[sb_i] + 1));
+                        x9[sb_i] = x3[sb_i]*x6[sb_i] + x7[sb_i]*x8[sb_i];
+                        x10[sb_i] = -x3[sb_i]*x8[sb_i] + x6[sb_i]*x7[sb_i];
+                        x11[sb_i] = -x10[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x12[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x4[sb_i]*sin(x4[sb_i]) + sb_g_eta[sb_i]*x5[sb_i])/x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x13[sb_i] = (1.0/4.0)*sb_g_Omega[sb_i]*sb_g_tau_f[sb_i]*pow(-x1[sb_i]*x12[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x12[sb_i] + x4[sb_i]/sb_g_eta[sb_i], 2)/(pow(-sb_g_eta[sb_i]*x11[sb_i] + x4[sb_i], 2) + pow(-sb_g_eta[sb_i]*x9[sb_i] + 1, 2));
+                        sb_o_Mharmonic_fluid_newtonian_storage[sb_i] = sb_g_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x13[sb_i];
+                        sb_o_Mharmonic_fluid_newtonian_loss[sb_i] = sb_g_A[sb_i]*(sb_g_s_rate[sb_i]*sb_g_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x13[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mharmonic_fluid_newtonian_storage[sb_0 + sb_ix[sb_i]] = sb_o_Mharmonic_fluid_newtonian_storage[sb_i];
+                    Mharmonic_fluid_newtonian_loss[sb_0 + sb_ix[sb_i]] = sb_o_Mharmonic_fluid_newtonian_loss[sb_i];
                 }
             }
         }
@@ -5140,6 +5609,475 @@ void sb_Mphase_fluid_carreau_array(long sb_count, const double *phi, long phi_st
     }
 }
 
+/* Couette drag of a Carreau film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 74. */
+void sb_Mharmonic_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double tau_c, double mu_ratio, double m, double *Mharmonic_fluid_carreau_storage, double *Mharmonic_fluid_carreau_loss) {
+    if (eta < 2) {
+        const double x0 = A*s_psi*sin(phi);
+        const double x1 = cos(phi);
+        const double x2 = s_rate*x1;
+        const double x3 = 1.0/eta;
+        const double x4 = -x3;
+        const double x5 = (3.0/2.0)*x0;
+        const double x6 = sin(x5);
+        const double x7 = (1.0/2.0)*x0;
+        const double x8 = cos(x7);
+        const double x9 = eta*x0*x8;
+        const double x10 = cos(x5);
+        const double x11 = sqrt((1 - x9)*(x9 + 1));
+        const double x12 = x10*x11 + x6*x9;
+        const double x13 = -x12 - x4;
+        const double x14 = x10*x9 - x11*x6;
+        const double x15 = x14 + x3*x7;
+        const double x16 = 3.0/2.0 - (-eta*x7*sin(x7) + eta*x8)/x11;
+        const double x17 = -x13*x14*x16 + (1.0/2.0)*x15*(-2*x12*x16 - x4);
+        const double x18 = A*Omega;
+        const double x19 = tau_f*(x17*x17)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x17*x18*x2/sb_norm2(x13, x15), m - 1))/((x13*x13) + (x15*x15));
+        *Mharmonic_fluid_carreau_storage = Omega*x0*x19*x2;
+        *Mharmonic_fluid_carreau_loss = (s_rate*s_rate)*(x1*x1)*x18*x19;
+        return;
+    } else {
+        const double x0 = s_psi*sin(phi);
+        const double x1 = A*x0;
+        const double x2 = cos(phi);
+        const double x3 = Omega*s_rate*x2;
+        const double x4 = (3.0/2.0)*x1;
+        const double x5 = sin(x4);
+        const double x6 = (1.0/2.0)*A;
+        const double x7 = x0*x6;
+        const double x8 = cos(x7);
+        const double x9 = eta*x1*x8;
+        const double x10 = cos(x4);
+        const double x11 = sqrt((1 - x9)*(x9 + 1));
+        const double x12 = x10*x11 + x5*x9;
+        const double x13 = -eta*x12 + 1;
+        const double x14 = x10*x9 - x11*x5;
+        const double x15 = -x14;
+        const double x16 = -eta*x15 + x7;
+        const double x17 = 3.0/2.0 - (-eta*x7*sin(x7) + eta*x8)/x11;
+        const double x18 = -x1*x12*x17 + x14 + 2*x15*x17 + x7/eta;
+        const double x19 = (1.0/4.0)*tau_f*(x18*x18)*(mu_ratio + (1 - mu_ratio)*sb_pow_1p2_sel(tau_c*x18*x3*x6/sb_norm2(x13, x16), m - 1))/((x13*x13) + (x16*x16));
+        *Mharmonic_fluid_carreau_storage = x1*x19*x3;
+        *Mharmonic_fluid_carreau_loss = A*Omega*(s_rate*s_rate)*x19*(x2*x2);
+        return;
+    }
+}
+
+void sb_Mharmonic_fluid_carreau_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mharmonic_fluid_carreau_storage, double *Mharmonic_fluid_carreau_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double sb_a_tau_c[SB_CHUNK];
+    double sb_a_mu_ratio[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK];
+    double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        if (tau_c_stride == 1) {
+            memcpy(sb_a_tau_c, tau_c + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_c_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_c[sb_i] = tau_c[(sb_0 + sb_i)*tau_c_stride];
+        }
+        if (mu_ratio_stride == 1) {
+            memcpy(sb_a_mu_ratio, mu_ratio + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_ratio_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_ratio[sb_i] = mu_ratio[(sb_0 + sb_i)*mu_ratio_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+                x1[sb_i] = cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_s_rate[sb_i]*x1[sb_i];
+                x3[sb_i] = 1.0/sb_a_eta[sb_i];
+                x4[sb_i] = -x3[sb_i];
+                x5[sb_i] = (3.0/2.0)*x0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sin(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = (1.0/2.0)*x0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x7[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sb_a_eta[sb_i]*x0[sb_i]*x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                x13[sb_i] = -x12[sb_i] - x4[sb_i];
+                x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                x15[sb_i] = x14[sb_i] + x3[sb_i]*x7[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                    sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_a_eta[sb_i]*x8[sb_i])/x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = -x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x4[sb_i]);
+                x18[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = sb_a_tau_f[sb_i]*(x17[sb_i]*x17[sb_i])*(sb_a_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_a_mu_ratio[sb_i]))/((x13[sb_i]*x13[sb_i]) + (x15[sb_i]*x15[sb_i]));
+                Mharmonic_fluid_carreau_storage[sb_0 + sb_i] = sb_a_Omega[sb_i]*x0[sb_i]*x19[sb_i]*x2[sb_i];
+                Mharmonic_fluid_carreau_loss[sb_0 + sb_i] = (sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x1[sb_i]*x1[sb_i])*x18[sb_i]*x19[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_a_A[sb_i]*x0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*x2[sb_i];
+                x4[sb_i] = (3.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = (1.0/2.0)*sb_a_A[sb_i];
+                x7[sb_i] = x0[sb_i]*x6[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x7[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = cos(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i] + x5[sb_i]*x9[sb_i];
+                x13[sb_i] = -sb_a_eta[sb_i]*x12[sb_i] + 1;
+                x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x5[sb_i];
+                x15[sb_i] = -x14[sb_i];
+                x16[sb_i] = -sb_a_eta[sb_i]*x15[sb_i] + x7[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x16[sb_i]);
+                    sb_out0 |= sb_norm2_out(x13[sb_i], x16[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x13[sb_i], x16[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x16[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_a_eta[sb_i]*x8[sb_i])/x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = -x1[sb_i]*x12[sb_i]*x17[sb_i] + x14[sb_i] + 2*x15[sb_i]*x17[sb_i] + x7[sb_i]/sb_a_eta[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = (1.0/4.0)*sb_a_tau_f[sb_i]*(x18[sb_i]*x18[sb_i])*(sb_a_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_a_mu_ratio[sb_i]))/((x13[sb_i]*x13[sb_i]) + (x16[sb_i]*x16[sb_i]));
+                Mharmonic_fluid_carreau_storage[sb_0 + sb_i] = x1[sb_i]*x19[sb_i]*x3[sb_i];
+                Mharmonic_fluid_carreau_loss[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*x19[sb_i]*(x2[sb_i]*x2[sb_i]);
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_g_tau_c[SB_CHUNK];
+                double sb_g_mu_ratio[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_o_Mharmonic_fluid_carreau_storage[SB_CHUNK], sb_o_Mharmonic_fluid_carreau_loss[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                    sb_g_tau_c[sb_i] = sb_a_tau_c[sb_ix[sb_i]];
+                    sb_g_mu_ratio[sb_i] = sb_a_mu_ratio[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                        x1[sb_i] = cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_s_rate[sb_i]*x1[sb_i];
+                        x3[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x4[sb_i] = -x3[sb_i];
+                        x5[sb_i] = (3.0/2.0)*x0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sin(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = (1.0/2.0)*x0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x7[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sb_g_eta[sb_i]*x0[sb_i]*x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = -x12[sb_i] - x4[sb_i];
+                        x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                        x15[sb_i] = x14[sb_i] + x3[sb_i]*x7[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                            sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_g_eta[sb_i]*x8[sb_i])/x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = -x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x4[sb_i]);
+                        x18[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x17[sb_i]*x18[sb_i]*x2[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = sb_g_tau_f[sb_i]*(x17[sb_i]*x17[sb_i])*(sb_g_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_g_mu_ratio[sb_i]))/((x13[sb_i]*x13[sb_i]) + (x15[sb_i]*x15[sb_i]));
+                        sb_o_Mharmonic_fluid_carreau_storage[sb_i] = sb_g_Omega[sb_i]*x0[sb_i]*x19[sb_i]*x2[sb_i];
+                        sb_o_Mharmonic_fluid_carreau_loss[sb_i] = (sb_g_s_rate[sb_i]*sb_g_s_rate[sb_i])*(x1[sb_i]*x1[sb_i])*x18[sb_i]*x19[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x1[sb_i] = sb_g_A[sb_i]*x0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*x2[sb_i];
+                        x4[sb_i] = (3.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sin(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = (1.0/2.0)*sb_g_A[sb_i];
+                        x7[sb_i] = x0[sb_i]*x6[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x7[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sb_g_eta[sb_i]*x1[sb_i]*x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = cos(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i] + x5[sb_i]*x9[sb_i];
+                        x13[sb_i] = -sb_g_eta[sb_i]*x12[sb_i] + 1;
+                        x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x5[sb_i];
+                        x15[sb_i] = -x14[sb_i];
+                        x16[sb_i] = -sb_g_eta[sb_i]*x15[sb_i] + x7[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x16[sb_i]);
+                            sb_out0 |= sb_norm2_out(x13[sb_i], x16[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x13[sb_i], x16[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x16[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_g_eta[sb_i]*x8[sb_i])/x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = -x1[sb_i]*x12[sb_i]*x17[sb_i] + x14[sb_i] + 2*x15[sb_i]*x17[sb_i] + x7[sb_i]/sb_g_eta[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_tau_c[sb_i]*x18[sb_i]*x3[sb_i]*x6[sb_i]/sb_f0[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = (1.0/4.0)*sb_g_tau_f[sb_i]*(x18[sb_i]*x18[sb_i])*(sb_g_mu_ratio[sb_i] + sb_f1[sb_i]*(1 - sb_g_mu_ratio[sb_i]))/((x13[sb_i]*x13[sb_i]) + (x16[sb_i]*x16[sb_i]));
+                        sb_o_Mharmonic_fluid_carreau_storage[sb_i] = x1[sb_i]*x19[sb_i]*x3[sb_i];
+                        sb_o_Mharmonic_fluid_carreau_loss[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i]*(sb_g_s_rate[sb_i]*sb_g_s_rate[sb_i])*x19[sb_i]*(x2[sb_i]*x2[sb_i]);
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mharmonic_fluid_carreau_storage[sb_0 + sb_ix[sb_i]] = sb_o_Mharmonic_fluid_carreau_storage[sb_i];
+                    Mharmonic_fluid_carreau_loss[sb_0 + sb_ix[sb_i]] = sb_o_Mharmonic_fluid_carreau_loss[sb_i];
+                }
+            }
+        }
+    }
+}
+
 /* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
 double sb_branch_rate_fluid_carreau(double psidot, double tau_c) {
     return tau_c*fabs(psidot);
@@ -5741,6 +6679,82 @@ void sb_Mphase_kelvin_voigt_bending_array(long sb_count, const double *phi, long
     }
 }
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 12. */
+void sb_Mharmonic_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double tau_B, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
+    const double x0 = cos(phi);
+    const double x1 = A*Omega*tau_B;
+    *Mharmonic_kelvin_voigt_bending_storage = s_psi*s_rate*x0*x1*sin(phi);
+    *Mharmonic_kelvin_voigt_bending_loss = (s_rate*s_rate)*(x0*x0)*x1;
+    return;
+}
+
+void sb_Mharmonic_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_bending_storage[sb_0 + sb_i] = sb_a_s_psi[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_bending_loss[sb_0 + sb_i] = (sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x1[sb_i];
+        }
+    }
+}
+
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
 double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
     const double x0 = (1.0/2.0)*psi;
@@ -6055,6 +7069,110 @@ void sb_Mphase_kelvin_voigt_scales_array(long sb_count, const double *phi, long 
         }
         for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
             Mphase_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x3[sb_i]*sin(x3[sb_i]) + sb_a_eta[sb_i]*x4[sb_i])/sqrt((1 - x5[sb_i])*(x5[sb_i] + 1)), 2)*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i]);
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 33. */
+void sb_Mharmonic_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double K_s, double tau_B, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
+    const double x0 = cos(phi);
+    const double x1 = A*s_psi*sin(phi);
+    const double x2 = (1.0/2.0)*x1;
+    const double x3 = cos(x2);
+    const double x4 = eta*x1*x3;
+    const double x5 = K_s*Omega*tau_B*pow(-1.0/2.0 + (-eta*x2*sin(x2) + eta*x3)/sqrt((1 - x4)*(x4 + 1)), 2);
+    *Mharmonic_kelvin_voigt_scales_storage = s_rate*x0*x1*x5;
+    *Mharmonic_kelvin_voigt_scales_loss = A*(s_rate*s_rate)*(x0*x0)*x5;
+    return;
+}
+
+void sb_Mharmonic_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = (1.0/2.0)*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = cos(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)), 2);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_scales_storage[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x5[sb_i];
+            Mharmonic_kelvin_voigt_scales_loss[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x5[sb_i];
         }
     }
 }
@@ -8176,6 +9294,75 @@ void sb_Mphase_bending_gk15(long sb_panels, const double *lo, const double *hi, 
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_bending dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mphase_scales dphi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
@@ -8266,6 +9453,96 @@ void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, c
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_scales dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_theta0 = theta0_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (theta0_stride) {
+                const double sb_v = theta0[sb_o*theta0_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }
@@ -8497,6 +9774,89 @@ void sb_Mphase_fluid_newtonian_gk15(long sb_panels, const double *lo, const doub
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_newtonian dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }
@@ -8825,6 +10185,110 @@ void sb_Mphase_fluid_carreau_gk15(long sb_panels, const double *lo, const double
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_carreau dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
  * per panel; the parameters of panel p are those of point owner[p]. */
 void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
@@ -9021,6 +10485,82 @@ void sb_Mphase_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_bending dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }
@@ -9283,6 +10823,96 @@ void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const 
             /* a non-finite value is an unbounded error: the panel keeps
              * splitting, and its owner is reported unconverged if it stays */
             err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_scales dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
         }
     }
 }

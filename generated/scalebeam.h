@@ -76,6 +76,10 @@ void sb_grad_U_bending_array(long sb_count, const double *psi, long psi_stride, 
 double sb_Mphase_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos);
 void sb_Mphase_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *Mphase_bending);
 
+/* substrate bending, ½E_B I_B ψ²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 10. */
+void sb_Mharmonic_bending(double phi, double A, double Omega, double s_psi, double s_rate, double *Mharmonic_bending_storage, double *Mharmonic_bending_loss);
+void sb_Mharmonic_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *Mharmonic_bending_storage, double *Mharmonic_bending_loss);
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 22. */
 double sb_Mbar_scales(double psi, double eta, double theta0, double K_s);
 void sb_Mbar_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_scales);
@@ -96,6 +100,10 @@ void sb_grad_U_scales_array(long sb_count, const double *psi, long psi_stride, c
 double sb_Mphase_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double theta0, double K_s);
 void sb_Mphase_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mphase_scales);
 
+/* scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 29. */
+void sb_Mharmonic_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double theta0, double K_s, double *Mharmonic_scales_storage, double *Mharmonic_scales_loss);
+void sb_Mharmonic_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mharmonic_scales_storage, double *Mharmonic_scales_loss);
+
 /* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 56. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f);
 void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *Mbar_fluid_newtonian);
@@ -107,6 +115,10 @@ void sb_grad_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long p
 /* Couette drag of a Newtonian film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 60. */
 double sb_Mphase_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f);
 void sb_Mphase_fluid_newtonian_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *Mphase_fluid_newtonian);
+
+/* Couette drag of a Newtonian film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 61. */
+void sb_Mharmonic_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double *Mharmonic_fluid_newtonian_storage, double *Mharmonic_fluid_newtonian_loss);
+void sb_Mharmonic_fluid_newtonian_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *Mharmonic_fluid_newtonian_storage, double *Mharmonic_fluid_newtonian_loss);
 
 /* newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 0. */
 double sb_viscosity_ratio_newtonian(double psi);
@@ -123,6 +135,10 @@ void sb_grad_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi
 /* Couette drag of a Carreau film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 72. */
 double sb_Mphase_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f, double tau_c, double mu_ratio, double m);
 void sb_Mphase_fluid_carreau_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mphase_fluid_carreau);
+
+/* Couette drag of a Carreau film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 74. */
+void sb_Mharmonic_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double tau_c, double mu_ratio, double m, double *Mharmonic_fluid_carreau_storage, double *Mharmonic_fluid_carreau_loss);
+void sb_Mharmonic_fluid_carreau_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *Mharmonic_fluid_carreau_storage, double *Mharmonic_fluid_carreau_loss);
 
 /* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
 double sb_branch_rate_fluid_carreau(double psidot, double tau_c);
@@ -148,6 +164,10 @@ void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, l
 double sb_Mphase_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double tau_B);
 void sb_Mphase_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_bending);
 
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 12. */
+void sb_Mharmonic_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double tau_B, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss);
+void sb_Mharmonic_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss);
+
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
 double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B);
 void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales);
@@ -159,6 +179,10 @@ void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, lo
 /* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 32. */
 double sb_Mphase_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double K_s, double tau_B);
 void sb_Mphase_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_scales);
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 33. */
+void sb_Mharmonic_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double K_s, double tau_B, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss);
+void sb_Mharmonic_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss);
 
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f);
@@ -229,7 +253,11 @@ void sb_modal_kinetic_factor_array(long sb_count, const double *k, long k_stride
  * k15, err), output o of panel p at o*panels + p */
 void sb_Mphase_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *k15, double *err);
 
+void sb_Mharmonic_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *k15, double *err);
+
 void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err);
+
+void sb_Mharmonic_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err);
 
 void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
 
@@ -237,11 +265,15 @@ void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const d
 
 void sb_Mphase_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
 
+void sb_Mharmonic_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err);
+
 void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
 
 void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
 
 void sb_Mphase_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
+
+void sb_Mharmonic_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err);
 
 void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
@@ -249,11 +281,15 @@ void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, co
 
 void sb_Mphase_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
+void sb_Mharmonic_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
 void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
 void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
 void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
+
+void sb_Mharmonic_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err);
 
 /* Graded starting meshes (quadrature.graded_panels) and the per-point
  * integrals on them: <integrand>_graded(points, a, b, near, far, opt,

@@ -38,7 +38,7 @@ from .model.energies import natural_frequency
 from .model import modes
 from .model.groups import GROUPS
 from .model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
-from .model.phase import PHASE_ARGS, phase_form
+from .model.phase import PHASE_ARGS, harmonic_forms, phase_form
 from .symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
@@ -116,6 +116,9 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
         add(f"Mbar_{name}", ((f"Mbar_{name}", substitute_kinematics(term)),))
         # the unrewritten term in a sine load's phase
         add(f"Mphase_{name}", ((f"Mphase_{name}", phase_form(substitute_kinematics(term))),))
+        add(f"Mharmonic_{name}", tuple(zip(
+            (f"Mharmonic_{name}_storage", f"Mharmonic_{name}_loss"),
+            harmonic_forms(substitute_kinematics(term)))))
         if eff.kind == "stored":
             add(f"U_{name}", ((f"U_{name}", substitute_kinematics(energy_term(name))),))
         if eff.kind == "dissipated":

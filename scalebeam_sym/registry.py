@@ -49,6 +49,10 @@ class EffectInfo:
     #: phi, A, Omega, s_psi, s_rate, w_sin, w_cos and then the moment's others but ψ̇
     phase: str | None = None
     phase_args: tuple[str, ...] = ()
+    #: the first harmonic's storage and loss integrands in one pass (outputs in that
+    #: order); its arguments are phi, A, Omega, s_psi, s_rate and the phase form's others
+    harmonic: str | None = None
+    harmonic_args: tuple[str, ...] = ()
 
     @property
     def stored(self) -> bool:
@@ -225,7 +229,8 @@ def _row_info(row: dict) -> EffectInfo:
         _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
         row.get("viscosity_ratio"), bool(row.get("always", False)),
         bool(row.get("conditional", False)), row.get("moment_gradient"),
-        row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"))
+        row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
+        row.get("harmonic"), _tuple(row, "harmonic_args"))
 
 
 def register(document: dict) -> list[EffectInfo]:

@@ -227,13 +227,19 @@ def test_first_harmonic_integrates_rate_separable_terms_once_per_geometry(monkey
     # (the Newtonian film) is the same integral at every Ω, so one set of rows each; the
     # Carreau film depends on ψ̇ otherwise, so one set per Ω
     rows = []
-    real = damping.integrate
+    real, real_many = damping.integrate, damping.integrate_many
 
     def counting(f, a, b, **kw):
         res = real(f, a, b, **kw)
         rows.append(np.size(res.value))
         return res
+
+    def counting_many(f, n_out, a, b, **kw):  # the fused form: both rows of a quarter
+        res = real_many(f, n_out, a, b, **kw)
+        rows.append(np.size(res.value))
+        return res
     monkeypatch.setattr(damping, "integrate", counting)
+    monkeypatch.setattr(damping, "integrate_many", counting_many)
     omegas = np.linspace(0.5, 2.0, 7) * 2.19
     vals = {"eta": 5.0, "theta0": 0.0, "K_s": 0.178, "tau_f": 0.22, "tau_c": 1250.0,
             "mu_ratio": 0.01, "m": 1.25}

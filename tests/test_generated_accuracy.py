@@ -170,9 +170,13 @@ def test_phase_forms_match_reference(backend, name):
 
 
 def test_every_term_has_a_phase_form():
+    # and its fused first harmonic: both are functions of the phase, checked above
     from scalebeam_sym.backends import model_section
 
-    assert {e["phase"] for e in model_section()["effects"]} == set(PHASE_FUNCTIONS)
+    rows = model_section()["effects"]
+    assert {e["phase"] for e in rows} | {e["harmonic"] for e in rows} == set(PHASE_FUNCTIONS)
+    assert all(MANIFEST[e["harmonic"]]["outputs"] == [f"{e['harmonic']}_storage",
+                                                      f"{e['harmonic']}_loss"] for e in rows)
 
 
 @pytest.mark.parametrize("name", GROUP_FUNCTIONS)

@@ -52,15 +52,18 @@ def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
     fluid = {e["moment"] for e in dissipated}
     assert {e["name"] for e in manifest() if e["name"].startswith("Mbar_fluid_")} <= fluid
     # one kernel per integrand, one per integrand's gradient with a K15 per output, and
-    # one per term in a sine load's phase (the first harmonic integrates every term)
+    # one per term in a sine load's phase and one for its fused first harmonic (storage
+    # and loss, two outputs): the first harmonic integrates every term
     kernels = {r["integrand"]: r["outputs"] for r in panel_rules()}
     phases = {e["phase"] for e in model_section()["effects"]}
-    assert None not in phases
+    harmonics = {e["harmonic"] for e in model_section()["effects"]}
+    assert None not in phases and None not in harmonics
     assert fluid and set(kernels) == (fluid | {e["moment_gradient"] for e in dissipated}
-                                      | phases)
+                                      | phases | harmonics)
     outputs = {e["name"]: e["outputs"] for e in manifest()}
     assert all(kernels[f] == outputs[f] for f in kernels)
     assert all(len(kernels[e["moment_gradient"]]) > 1 for e in dissipated)
+    assert all(len(kernels[h]) == 2 for h in harmonics)
     assert {d["integrand"] for d in graded_drivers()} == fluid
     for d in graded_drivers():
         assert d["mesh_options"] == ["q", "r", "first", "split", "share"]

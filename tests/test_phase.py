@@ -55,23 +55,53 @@ def test_generated_phase_form_is_the_moment_in_the_phase(backend, name):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("name", sorted(effects()))
+def test_fused_harmonic_is_the_phase_form_at_its_two_weights(backend, name):
+    # (M̄ s_ψ sin φ, M̄ s_r cos φ) from one pass: the phase form at (w_sin, w_cos) =
+    # (s_ψ, 0) and (0, s_r), to the rounding of the two orders of evaluation
+    be = get_backend(backend)
+    info = effects()[name]
+    assert info.harmonic and info.harmonic_args[:5] == phase.HARMONIC_LEADING
+    assert info.harmonic_args[5:] == info.phase_args[len(phase.LEADING):]
+    lead, rest, pars = _inputs(info)
+    phi, A, om, s_psi, s_rate = lead[:5]
+    storage, loss = phase.harmonic_integrand(be, info, rest)(phi, A, om, s_psi, s_rate, *pars)
+    form = phase.phase_integrand(be, info, rest)
+    zero = np.zeros(N)
+    for got, w in ((storage, (s_psi, zero)), (loss, (zero, s_rate))):
+        want = form(phi, A, om, s_psi, s_rate, *w, *pars)
+        size = np.abs(want)
+        assert np.all(np.isfinite(got)), name
+        assert np.all(np.abs(got - want) <= 1e-13 * size + 1e-300), (
+            name, np.max(np.abs(got - want) / size))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_a_harmonic_is_the_same_with_the_generated_forms_or_without(backend, monkeypatch):
     kw = dict(values={"eta": 5.0, "theta0": 0.02, "K_s": 0.05, "tau_f": 0.02,
                       "tau_c": 5.0, "mu_ratio": 0.01, "m": np.array([0.6, 1.0, 1.6])},
               amplitude=0.15, omega=np.array([0.3, 1.0, 3.0]), rtol=1e-10, backend=backend)
     names = ["bending", "scales", "fluid_carreau"]
-    with_forms = damping.harmonic(names, **kw)
+    fused = damping.harmonic(names, **kw)  # storage and loss of a quarter in one pass
     reg = effects()
     for n in names:
+        monkeypatch.setitem(reg, n, dataclasses.replace(reg[n], harmonic=None))
+    with_forms = damping.harmonic(names, **kw)  # the phase form, one integral per row
+    for n in names:
         monkeypatch.setitem(reg, n, dataclasses.replace(reg[n], phase=None))
-    without = damping.harmonic(names, **kw)
-    for a, b, e in [(with_forms.M_storage, without.M_storage, without.M_storage_error),
-                    (with_forms.M_loss, without.M_loss, without.M_loss_error)]:
-        assert np.all(np.abs(a - b) <= 2 * e + 1e-14 * np.abs(b))
-    assert with_forms.converged.all() and without.converged.all()
+    without = damping.harmonic(names, **kw)  # composed here from the moment
+    for got in (fused, with_forms):
+        for a, b, e in [(got.M_storage, without.M_storage, without.M_storage_error),
+                        (got.M_loss, without.M_loss, without.M_loss_error)]:
+            assert np.all(np.abs(a - b) <= 2 * e + 1e-14 * np.abs(b))
+        assert got.converged.all()
+    assert without.converged.all()
+    # the fused rows are not the separate ones reordered: storage and loss differ here
+    assert np.all(np.abs(fused.M_storage - fused.M_loss) > 1e-3 * np.abs(fused.M_loss))
 
 
 def test_the_runtime_splits_the_arguments_where_the_model_does():
-    from scalebeam_sym.model.phase import PHASE_ARGS
+    from scalebeam_sym.model.phase import HARMONIC_ARGS, PHASE_ARGS
 
     assert phase.LEADING == tuple(s.name for s in PHASE_ARGS)
+    assert phase.HARMONIC_LEADING == tuple(s.name for s in HARMONIC_ARGS)

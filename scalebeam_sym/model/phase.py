@@ -4,7 +4,9 @@ A moment term written in the phase and weighted by w_sin sin φ + w_cos cos φ g
 integral a sine load needs over φ: with w_cos = s_r A, M̄ ψ̇ dt of a quarter's work; with
 w_sin = s_ψ or w_cos = s_r, the storage and loss parts of the first harmonic.  derive
 emits the form of every term (``Mphase_<effect>``); the reference composes the same from
-the unrewritten term.
+the unrewritten term.  The harmonic's two parts also come fused (``Mharmonic_<effect>``:
+M̄ s_ψ sin φ and M̄ s_r cos φ from one evaluation of M̄), since they integrate over the
+same quarters.
 """
 from __future__ import annotations
 
@@ -26,4 +28,17 @@ def phase_form(expr: sp.Expr) -> sp.Expr:
         * (w_sin * sin + w_cos * cos)
 
 
-__all__ = ["PHASE_ARGS", "phase_form"]
+#: the fused harmonic's leading arguments: the phase form's without the weights
+HARMONIC_ARGS = PHASE_ARGS[:5]
+
+
+def harmonic_forms(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """The storage and loss integrands of the first harmonic, the phase form at
+    (w_sin, w_cos) = (s_ψ, 0) and (0, s_r)."""
+    form = phase_form(expr)
+    _, _, _, s_psi, s_rate, w_sin, w_cos = PHASE_ARGS
+    return (form.xreplace({w_sin: s_psi, w_cos: sp.Integer(0)}),
+            form.xreplace({w_sin: sp.Integer(0), w_cos: s_rate}))
+
+
+__all__ = ["PHASE_ARGS", "HARMONIC_ARGS", "phase_form", "harmonic_forms"]

@@ -31,9 +31,10 @@ from ..backends import get_backend
 from ..registry import effects as registry_effects
 from .energy import SineEnergy, sine
 from .geometry import geometry
-from .phase import phase_integrand
+from .phase import harmonic_integrand, phase_integrand
 from .points import common_shape, distinct_points
 from .quadrature import integrate
+from .quadrature_many import integrate_many
 
 #: the measures of :class:`CycleMeasures`, in the order results list them
 MEASURES = ("W_cycle", "U_max", "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss",
@@ -94,7 +95,11 @@ def _rows(info) -> list[tuple[float, float, float]]:
 
 def _term_rows(be, info, rest, a0, A, om, c, pars, rtol):
     """The storage and loss integrals of one term over its quarters, on U distinct rows:
-    (values (R, U), errors (R, U), |integrand| at the lower limit (R, U), converged (U,))."""
+    (values (R, U), errors (R, U), |integrand| at the lower limit (R, U), converged (U,)),
+    the rows in the order of :func:`_rows`."""
+    fused = harmonic_integrand(be, info, rest)
+    if fused is not None:
+        return _fused_rows(fused, info, a0, A, om, c, pars, rtol)
     rows = _rows(info)
     R, U = len(rows), a0.size
     tile = lambda x: np.tile(x, R)  # noqa: E731
@@ -112,6 +117,29 @@ def _term_rows(be, info, rest, a0, A, om, c, pars, rtol):
         edge = np.where(np.isfinite(edge), edge, 0.0)
     return (res.value.reshape(R, U), res.error.reshape(R, U), edge,
             res.converged.reshape(R, U).all(0))
+
+
+def _fused_rows(f, info, a0, A, om, c, pars, rtol):
+    """:func:`_term_rows` through the fused form: each quarter integrated once for both
+    of its rows (M̄ evaluated once per node), every panel split while either misses
+    rtol.  Within a quarter M̄ keeps its sign, so the L1 tolerance of integrate_many is
+    the same as rtol·|value| of a single integral."""
+    quarters = _quarters(info.engaged_only)
+    Q, U = len(quarters), a0.size
+    tile = lambda x: np.tile(x, Q)  # noqa: E731
+    col = lambda k: np.repeat([q[k] for q in quarters], U)  # noqa: E731
+    args = (tile(A), tile(om), col(0), col(1), *(tile(p) for p in pars))
+    res = integrate_many(f, 2, tile(a0), np.pi / 2, args=args, rtol=rtol,
+                         singular_distance=tile(c), max_rounds=60)
+
+    def rows(x):  # (2, Q·U) outputs → (2Q, U) rows: per quarter, storage then loss
+        return np.asarray(x, float).reshape(2, Q, U).transpose(1, 0, 2).reshape(2 * Q, U)
+    edge = np.zeros((2 * Q, U))
+    if info.engaged_only:
+        with np.errstate(invalid="ignore"):
+            edge = rows(np.abs(np.stack([np.asarray(o, float) for o in f(tile(a0), *args)])))
+        edge = np.where(np.isfinite(edge), edge, 0.0)
+    return rows(res.value), rows(res.error), edge, res.converged.reshape(Q, U).all(0)
 
 
 def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,

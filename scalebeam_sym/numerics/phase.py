@@ -5,7 +5,9 @@ w_sin sin φ + w_cos cos φ: with w_cos = s_r A it is M̄ ψ̇ dt of a quarter's
 w_sin = s_ψ or w_cos = s_r the storage or loss part of the first harmonic.  derive emits
 the form (``Mphase_<effect>``, the manifest's ``phase``) with a C panel kernel, so the
 integrator evaluates it node by node in C; a manifest without it (a law derived before
-the form existed) gets the same mathematics composed here from the moment.
+the form existed) gets the same mathematics composed here from the moment.  The storage
+and loss parts also come fused (``Mharmonic_<effect>``, the manifest's ``harmonic``): two
+outputs from one evaluation of M̄, with a two-output C panel kernel.
 """
 from __future__ import annotations
 
@@ -17,6 +19,8 @@ from ..registry import EffectInfo
 
 #: the form's leading arguments, before the term's own (derive.spec.PHASE_ARGS)
 LEADING = ("phi", "A", "Omega", "s_psi", "s_rate", "w_sin", "w_cos")
+#: the fused harmonic's leading arguments (model.phase.HARMONIC_ARGS): no weights
+HARMONIC_LEADING = LEADING[:5]
 
 
 def phase_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable:
@@ -40,6 +44,28 @@ def phase_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable:
     return f
 
 
+def harmonic_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable | None:
+    """f(φ, A, Ω, s_ψ, s_r, *pars) → (M̄ s_ψ sin φ, M̄ s_r cos φ), the first harmonic's
+    storage and loss integrands of the term from one evaluation of M̄ (``pars`` in the
+    order of ``rest``), with its two-output C panel kernel as ``f.gk15`` when there is
+    one; None for a manifest without the fused form."""
+    if not info.harmonic:
+        return None
+    rest = list(rest)
+    fn = getattr(be, info.harmonic)
+    pick = [rest.index(n) for n in info.harmonic_args[len(HARMONIC_LEADING):]]
+
+    def f(phi, A, om, s_psi, s_rate, *pars):
+        return fn(phi, A, om, s_psi, s_rate, *(pars[i] for i in pick))
+    kernel = getattr(fn, "gk15", None)
+    if kernel is not None:
+        def gk15(lo, hi, owner, *args):
+            lead, pars = args[:len(HARMONIC_LEADING) - 1], args[len(HARMONIC_LEADING) - 1:]
+            return kernel(lo, hi, owner, *lead, *(pars[i] for i in pick))
+        f.gk15 = gk15
+    return f
+
+
 def _composed(fn, rest: list[str]) -> Callable:
     k_rate = rest.index("psidot") if "psidot" in rest else None
 
@@ -52,4 +78,4 @@ def _composed(fn, rest: list[str]) -> Callable:
     return f
 
 
-__all__ = ["phase_integrand", "LEADING"]
+__all__ = ["phase_integrand", "harmonic_integrand", "LEADING", "HARMONIC_LEADING"]
