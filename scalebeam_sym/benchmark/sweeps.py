@@ -78,6 +78,33 @@ def _sine_sweep(res, sweep, Row, _rel_err, best_time, progress) -> None:
                 f"workers {out.stats['workers']}", _rel_err([w[p] for p in pts], refs),
                 t / (n0 * n1), n0 * n1,
                 note="every damping measure; W_cycle against 30 digits"))
+    # the same map with the Carreau film of the ramp scene: its M̄ depends on ψ̇ other
+    # than linearly, so every point integrates it (the fused first harmonic's case)
+    carreau = _sine_of(SCENE)
+    scene, axes = prepare(carreau, vary)
+    progress(f"sweeps: sine {n0}x{n1} with the Carreau film, references at {len(pts)} "
+             "points")
+    refs = _sine_reference_points(scene, axes, pts)
+    t, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    w = out.results["W_cycle"]
+    res.add(Row("sweeps", f"sine carreau {n0}x{n1} (omega_ratio, theta0)",
+                "sweep() (C, threads)", f"workers {out.stats['workers']}",
+                _rel_err([w[p] for p in pts], refs), t / (n0 * n1), n0 * n1,
+                note="every damping measure; W_cycle against 30 digits"))
+
+
+def _sine_of(name: str) -> dict:
+    """The built-in scene ``name`` as a table, its load replaced by the built-in sine
+    scene's (the effects and their parameters kept)."""
+    import tomllib
+
+    from ..package_files import package_file
+
+    raw = tomllib.loads(package_file("scalebeam_sym", "scenes", f"{name}.toml").read_text())
+    sine = tomllib.loads(package_file("scalebeam_sym", "scenes", "sine.toml").read_text())
+    raw["load"] = sine["load"]
+    raw.pop("output", None)
+    return raw
 
 
 def _published_loop(scene, axes, flat) -> tuple:
