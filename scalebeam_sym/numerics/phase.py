@@ -27,21 +27,9 @@ def phase_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable:
     """f(φ, A, Ω, s_ψ, s_r, w_sin, w_cos, *pars) of the term on backend ``be``, with
     ``pars`` in the order of ``rest`` (the moment's arguments after ψ; ψ̇ among them is a
     placeholder, ignored); it carries the C panel kernel as ``f.gk15`` when there is one."""
-    rest = list(rest)
     if not info.phase:
-        return _composed(getattr(be, info.moment), rest)
-    fn = getattr(be, info.phase)
-    pick = [rest.index(n) for n in info.phase_args[len(LEADING):]]
-
-    def f(phi, A, om, s_psi, s_rate, w_sin, w_cos, *pars):
-        return fn(phi, A, om, s_psi, s_rate, w_sin, w_cos, *(pars[i] for i in pick))
-    kernel = getattr(fn, "gk15", None)
-    if kernel is not None:
-        def gk15(lo, hi, owner, *args):
-            lead, pars = args[:len(LEADING) - 1], args[len(LEADING) - 1:]
-            return kernel(lo, hi, owner, *lead, *(pars[i] for i in pick))
-        f.gk15 = gk15
-    return f
+        return _composed(getattr(be, info.moment), list(rest))
+    return _picked(getattr(be, info.phase), len(LEADING), info.phase_args, rest)
 
 
 def harmonic_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable | None:
@@ -51,16 +39,24 @@ def harmonic_integrand(be, info: EffectInfo, rest: Sequence[str]) -> Callable | 
     one; None for a manifest without the fused form."""
     if not info.harmonic:
         return None
-    rest = list(rest)
-    fn = getattr(be, info.harmonic)
-    pick = [rest.index(n) for n in info.harmonic_args[len(HARMONIC_LEADING):]]
+    return _picked(getattr(be, info.harmonic), len(HARMONIC_LEADING), info.harmonic_args,
+                   rest)
 
-    def f(phi, A, om, s_psi, s_rate, *pars):
-        return fn(phi, A, om, s_psi, s_rate, *(pars[i] for i in pick))
+
+def _picked(fn, n_lead: int, fn_args: Sequence[str], rest: Sequence[str]) -> Callable:
+    """``fn`` (its first ``n_lead`` arguments leading, then some of ``rest`` by name)
+    called as f(*leading, *pars) with ``pars`` in the order of ``rest``, and its panel
+    kernel (the integration variable first) the same way."""
+    rest = list(rest)
+    pick = [rest.index(n) for n in fn_args[n_lead:]]
+
+    def f(*args):
+        lead, pars = args[:n_lead], args[n_lead:]
+        return fn(*lead, *(pars[i] for i in pick))
     kernel = getattr(fn, "gk15", None)
     if kernel is not None:
         def gk15(lo, hi, owner, *args):
-            lead, pars = args[:len(HARMONIC_LEADING) - 1], args[len(HARMONIC_LEADING) - 1:]
+            lead, pars = args[:n_lead - 1], args[n_lead - 1:]
             return kernel(lo, hi, owner, *lead, *(pars[i] for i in pick))
         f.gk15 = gk15
     return f
