@@ -33,7 +33,9 @@ def test_custom_carreau_equals_the_builtin_law(law_cache, backend, load):
     ref = run({"fluid": {"model": "carreau", **FILM}, **load}, backend=backend.name)
     assert mine.meta["backend"] == backend.name
     assert mine.meta["model_effects"][-1].startswith("fluid_custom_")
-    keys = ["U_el", "W_D", "RED"] if not load else ["W_quarter", "W_cycle", "RED_quarter"]
+    # a sine load's first harmonic goes through the law's own fused form (Mharmonic)
+    keys = ["U_el", "W_D", "RED"] if not load else ["W_quarter", "W_cycle", "RED_quarter",
+                                                   "M_storage", "M_loss", "tan_delta"]
     for k in keys:
         assert mine.scalars[k] == pytest.approx(ref.scalars[k], rel=1e-13, abs=0), k
     np.testing.assert_allclose(mine.curves["Mbar"], ref.curves["Mbar"], rtol=1e-13, atol=0)
