@@ -100,6 +100,17 @@ def default_chunk_points(total: int, workers: int) -> int:
     return size
 
 
+#: chunks per worker for a load computed point by point (a second or more a point): small
+#: chunks keep the workers evenly busy, and a chunk's fixed cost is nothing beside a point
+POINTWISE_CHUNKS_PER_WORKER = 16
+
+
+def pointwise_chunk_points(total: int, workers: int) -> int:
+    """Chunk size for ``total`` points of a load computed point by point on ``workers``:
+    about POINTWISE_CHUNKS_PER_WORKER chunks per worker, one point at least."""
+    return max(1, -(-total // (max(workers, 1) * POINTWISE_CHUNKS_PER_WORKER)))
+
+
 def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
                window: int | None = None) -> Iterator[tuple[int, Any]]:
     """``(k, fn(k))`` for every chunk index in ``todo``, in the order they finish.
@@ -135,4 +146,4 @@ def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
 
 
 __all__ = ["ChunkPlan", "plan_chunks", "default_chunk_points", "default_workers",
-           "run_blocks", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]
+           "pointwise_chunk_points", "run_blocks", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]

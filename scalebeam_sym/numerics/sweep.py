@@ -158,6 +158,17 @@ class SweepResult:
                           [*grids, *self.results.values()])
 
 
+#: loads computed one point at a time in Python: a free vibration integrates an ODE whose
+#: right-hand side is Python code, which holds the GIL, so its sweeps run on processes
+POINTWISE_LOADS = frozenset({"free"})
+
+
+def pointwise(scene: Scene) -> bool:
+    """Whether the scene's points are computed one at a time in Python (see
+    :data:`POINTWISE_LOADS`): threads would not run them in parallel."""
+    return scene.load in POINTWISE_LOADS
+
+
 def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
                    backend: str = "numpy") -> dict[str, Any]:
     """The scalar results of the scene at every point of resolved (array) values ``v``:
@@ -371,4 +382,4 @@ def gradient_inputs(gradients: bool | Sequence[str] | None, axes: Sequence[Axis]
 __all__ = ["Axis", "SweepResult", "DEFAULT_BACKEND", "block_counts", "block_grids",
            "evaluate_points", "parse_vary", "prepare", "resolve_block", "sweep",
            "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results",
-           "gradient_inputs"]
+           "gradient_inputs", "pointwise", "POINTWISE_LOADS"]

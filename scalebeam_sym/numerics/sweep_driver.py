@@ -20,8 +20,8 @@ import numpy as np
 from ..errors import InputError
 from ..scene import Scene
 from . import chunks as ch
-from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, resolve_block,
-                    sweep_notes, sweep_units)
+from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, pointwise,
+                    resolve_block, sweep_notes, sweep_units)
 
 
 class Sink(Protocol):
@@ -181,7 +181,11 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     stored = getattr(sink, "stored_chunk_shape", lambda: None)()
     if plan is None and stored is not None and len(stored) == len(shape):
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
-    plan = plan or ch.plan_chunks(shape, chunk_points or ch.default_chunk_points(total, workers))
+    # a load computed point by point runs on processes (threads would share one GIL), in
+    # small chunks; the rest on threads, in chunks of many points
+    processes = pointwise(scene) and not dask and workers > 1
+    size = (ch.pointwise_chunk_points if pointwise(scene) else ch.default_chunk_points)
+    plan = plan or ch.plan_chunks(shape, chunk_points or size(total, workers))
     # the whole grid is checked before anything is computed or written, in blocks of
     # bounded size however small the chunks are
     check = ch.plan_chunks(shape, max(plan.chunk_points, ch.MAX_CHUNK_POINTS))
@@ -228,7 +232,12 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
             from .dask_pool import run_blocks_dask
 
             done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers, gradients)
+        elif processes and len(todo) > 1:
+            from .process_pool import run_blocks_processes
+
+            done = run_blocks_processes(scene, axes, plan, todo, backend, workers, gradients)
         else:
+            processes = False
             done = ch.run_blocks(work, todo, workers)
         finished = set()
         for k, item in done:
@@ -247,7 +256,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
-                 computed_chunks=len(todo), workers=workers, backend=backend)
+                 computed_chunks=len(todo), workers=workers, backend=backend,
+                 pool="dask" if dask else "processes" if processes else "threads")
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol), tuple(a.name for a in axes if a.log),

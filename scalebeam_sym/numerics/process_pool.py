@@ -1,0 +1,75 @@
+"""Sweep chunks on a pool of worker processes, for loads whose points hold the GIL.
+
+A free vibration integrates an ODE whose right-hand side is Python (scipy's
+``solve_ivp``), point by point, so two threads would take turns at the GIL and run no
+faster than one.  Its chunks go to ``workers`` processes instead, each running the same
+``evaluate_points`` on the same block as a thread would, so the results are the same bit
+for bit.  The processes are spawned (fresh interpreters: a fork of a process that may
+have threads can inherit a lock held by one of them); each gets the scene and the axes
+once, a task carries only its block, and its result arrays come back by pickle.  As
+with any spawned pool, a script that sweeps such a load on several workers needs the
+``if __name__ == "__main__":`` guard around its entry point.
+"""
+from __future__ import annotations
+
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Iterator, Sequence
+
+from ..errors import CannotRun
+
+#: what a worker process was given at its start: (scene, axes, backend, gradients)
+_TASK: list = []
+
+
+def _start(scene, axes, backend: str, gradients: tuple[str, ...]) -> None:
+    _TASK[:] = [scene, axes, backend, gradients]
+
+
+def _chunk(block):
+    from .sweep_driver import _evaluate_chunk
+
+    scene, axes, backend, gradients = _TASK
+    return _evaluate_chunk(scene, axes, block, backend, gradients)
+
+
+def run_blocks_processes(scene, axes: Sequence, plan, todo: Sequence[int], backend: str,
+                         workers: int, gradients: tuple[str, ...] = ()
+                         ) -> Iterator[tuple[int, tuple]]:
+    """``(k, (results, summary))`` for the chunks in ``todo`` as they finish on
+    ``workers`` processes, at most 2 × workers in flight; an error or an interrupt cancels
+    the chunks not started and waits for the running ones."""
+    import multiprocessing
+
+    pool = ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_start,
+                               initargs=(scene, list(axes), backend, tuple(gradients)))
+    try:
+        it = iter(todo)
+        pending = {}
+        for k in it:
+            pending[pool.submit(_chunk, plan.block(k))] = k
+            if len(pending) >= 2 * workers:
+                break
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in sorted(done, key=lambda f: pending[f]):
+                k = pending.pop(f)
+                try:
+                    out = f.result()
+                except BrokenProcessPool:
+                    raise CannotRun(
+                        "a sweep worker process ended abruptly (killed, out of memory, "
+                        "or a script without the if __name__ == '__main__': guard that "
+                        "spawned processes need); --workers 1 runs in this process"
+                    ) from None
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending[pool.submit(_chunk, plan.block(nxt))] = nxt
+                yield k, out
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+__all__ = ["run_blocks_processes"]
