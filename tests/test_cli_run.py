@@ -20,6 +20,15 @@ def test_run_default_json(capsys):
     assert d["effects"] == ["bending", "scales", "fluid"]
 
 
+def test_run_summary_names_the_backend_that_ran(capsys):
+    from scalebeam_sym.backends import backend_name
+
+    for argv, be in ((["run"], backend_name("auto")), (["run", "--backend", "numpy"], "numpy")):
+        assert main(argv) == 0
+        first = capsys.readouterr().out.splitlines()[0]
+        assert first == f"scene default: effects bending, scales, fluid; load ramp; backend {be}"
+
+
 def test_run_sine_json(capsys):
     d = _json(capsys, ["run", "sine", "--json"])
     for k in ("t", "t_over_Tn", "psi", "Mbar", "omega_n", "RED_quarter", "RED_cycle",

@@ -175,6 +175,21 @@ def test_cli_workers_and_chunks_print_the_same_json(capsys):
     assert outs[0] == outs[1] == outs[2]
 
 
+def test_cli_summary_says_how_the_sweep_ran(capsys):
+    from scalebeam_sym.backends import backend_name
+
+    be = backend_name("auto")
+    for extra, head in (([], f"= 20 points in 1 chunk on 1 thread, backend {be}"),
+                        (["--workers", "2", "--chunk", "5"],
+                         f"= 20 points in 5 chunks on 2 threads, backend {be}"),
+                        (["--workers", "1", "--chunk", "5", "--backend", "numpy"],
+                         "= 20 points in 5 chunks on 1 thread, backend numpy")):
+        assert main(["sweep", "--vary", "eta=3:7:5", "--vary", "delta_L=1e-4:1e-2:4:log",
+                     "--quiet", *extra]) == 0
+        first = capsys.readouterr().out.splitlines()[0]
+        assert first.endswith(head), first
+
+
 class _Clock:
     def __init__(self):
         self.t = 0.0

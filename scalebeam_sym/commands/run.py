@@ -66,7 +66,8 @@ def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
 
 def _summary(result) -> str:
     d = result.to_dict()
-    lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"]
+    lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"
+             + (f"; backend {d['backend']}" if d.get("backend") else "")]
     keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
             "RED_quarter", "RED_cycle", "loss_factor", "zeta_eq", "SDC", "tan_delta",
             "error_estimate", "converged", "energy_error")

@@ -158,8 +158,13 @@ def run(args) -> int:
 
 
 def _print_summary(res) -> None:
+    st = res.stats
+    chunks = f"{st['chunks']} chunk{'s' if st['chunks'] != 1 else ''}"
+    pool = st.get("pool", "threads")
+    busy = max(1, min(st["workers"], st.get("computed_chunks", st["chunks"])))  # in use
+    where = "on Dask" if pool == "dask" else f"on {busy} {pool if busy != 1 else pool[:-1]}"
     print(f"sweep of scene {res.scene} ({res.load}), grid {' x '.join(map(str, res.shape))} "
-          f"= {res.stats['points']} points in {res.stats['chunks']} chunks")
+          f"= {st['points']} points in {chunks} {where}, backend {st['backend']}")
     for k, v in res.axes.items():
         print(f"  axis {k}: {v[0]:.6g} .. {v[-1]:.6g} ({len(v)} values)")
     for k, r in res.ranges.items():
