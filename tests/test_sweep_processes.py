@@ -50,6 +50,16 @@ def test_two_workers_run_processes_with_the_same_results(one_worker):
     assert np.all(np.isfinite(two.results["zeta_positive"]))
 
 
+def test_a_daemonic_process_sweeps_on_threads(monkeypatch, one_worker):
+    # a worker of another pool may not start processes of its own
+    import multiprocessing
+
+    monkeypatch.setattr(multiprocessing.current_process(), "daemon", True, raising=False)
+    res = sweep(FREE, VARY[:1], workers=2)
+    assert res.stats["pool"] == "threads"
+    assert res.results["zeta_positive"].tobytes() == one_worker.results["zeta_positive"].tobytes()
+
+
 class _DiesWhenUnpickled:
     """Sent to a worker as its scene: the worker process exits while it starts."""
 

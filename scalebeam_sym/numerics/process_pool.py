@@ -33,6 +33,14 @@ def _chunk(block):
     return _evaluate_chunk(scene, axes, block, backend, gradients)
 
 
+def can_spawn() -> bool:
+    """Whether this process may start worker processes (a daemonic one, e.g. a worker of
+    another pool, may not: its sweeps stay on threads)."""
+    import multiprocessing
+
+    return not multiprocessing.current_process().daemon
+
+
 def run_blocks_processes(scene, axes: Sequence, plan, todo: Sequence[int], backend: str,
                          workers: int, gradients: tuple[str, ...] = ()
                          ) -> Iterator[tuple[int, tuple]]:
@@ -72,4 +80,4 @@ def run_blocks_processes(scene, axes: Sequence, plan, todo: Sequence[int], backe
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-__all__ = ["run_blocks_processes"]
+__all__ = ["can_spawn", "run_blocks_processes"]

@@ -3,8 +3,9 @@
 :func:`run_sweep` checks the whole grid first (the scene resolved on every chunk, no
 integral yet), so a bad value fails before any output exists; then one probe point tells
 the sink which variables to expect; then the chunks not already in the sink are
-evaluated by :func:`scalebeam_sym.numerics.sweep.evaluate_points` on threads or on Dask,
-and each finished chunk goes to the sink: from the worker that computed it where the
+evaluated by :func:`scalebeam_sym.numerics.sweep.evaluate_points` on threads, on
+processes (a load computed point by point, :func:`~.sweep.pointwise`) or on Dask, and
+each finished chunk goes to the sink: from the worker that computed it where the
 sink says it can take chunks at once (``concurrent_put``, the arrays in memory), from the
 calling thread otherwise (a Zarr store).
 """
@@ -149,6 +150,12 @@ def merge_ranges(parts: Sequence[Mapping[str, Any]]) -> dict[str, list | None]:
     return out
 
 
+def _can_spawn() -> bool:
+    from .process_pool import can_spawn  # multiprocessing: only for a pointwise load
+
+    return can_spawn()
+
+
 def _evaluate_chunk(scene: Scene, axes: Sequence[Axis], block, backend: str,
                     gradients: tuple[str, ...] = ()):
     """(results, summary) of one chunk: what a worker computes and ships back."""
@@ -183,7 +190,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
     # a load computed point by point runs on processes (threads would share one GIL), in
     # small chunks; the rest on threads, in chunks of many points
-    processes = pointwise(scene) and not dask and workers > 1
+    processes = pointwise(scene) and not dask and workers > 1 and _can_spawn()
     size = (ch.pointwise_chunk_points if pointwise(scene) else ch.default_chunk_points)
     plan = plan or ch.plan_chunks(shape, chunk_points or size(total, workers))
     # the whole grid is checked before anything is computed or written, in blocks of
