@@ -232,6 +232,8 @@ def run_sweeps(res) -> None:
                                    refs[:2])
     _threads_control(Row, best_time, res)
     _scaling(res, ch, sweep, Row, best_time, progress, corners)
+    if not cfg.quick:
+        _free_sweep(res, sweep, Row, progress)
     if cfg.dask_points:
         _dask(res, sweep, Row, best_time, progress, corners)
     if cfg.zarr_points:
@@ -308,6 +310,33 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
     for c in sizes:
         res.ratios[f"sweep_workers2_vs_workers1[{s}x{s}, chunk {c}]"] = times[1, c] / times[2, c]
     res.facts[f"sweep_default_chunk_points[{s}x{s}, 2 workers]"] = chosen
+
+
+#: a ring-down of the built-in free scene shortened to ten periods, six points over θ0
+FREE_SWEEP = ({"load": {"kind": "free", "amplitude": 0.15, "periods": 10}, "rtol": 1e-7},
+              ["theta0_deg=0:20:6"])
+
+
+def _free_sweep(res, sweep, Row, progress) -> None:
+    """A free-vibration sweep on one worker and on two (spawned processes, its points
+    holding the GIL), one timed run each: the processes' start is part of the cost."""
+    scene, vary = FREE_SWEEP
+    progress("sweeps: free vibration, 6 points, 1 worker and 2 processes")
+    times, outs = {}, {}
+    for w in (1, 2):
+        t = time.perf_counter()
+        outs[w] = sweep(scene, vary, workers=w)
+        times[w] = time.perf_counter() - t
+    same = all(outs[1].results[k].tobytes() == outs[2].results[k].tobytes()
+               for k in outs[1].results)
+    for w in (1, 2):
+        # no reference for a ring-down: the error column is its relative energy balance
+        res.add(Row("sweeps", "free vibration, 6 points (theta0)", "sweep()",
+                    f"workers {w} ({outs[w].stats['pool']})",
+                    float(np.max(outs[w].results["energy_error"])), times[w] / 6, 6,
+                    note="start-up included; error: the energy balance" + (
+                        f"; identical to 1 worker: {same}" if w == 2 else "")))
+    res.ratios["free_sweep_workers2_vs_workers1[6 points]"] = times[1] / times[2]
 
 
 def _dask(res, sweep, Row, best_time, progress, corners) -> None:
