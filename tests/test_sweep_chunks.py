@@ -61,6 +61,8 @@ def test_default_chunk_size():
     # the 200 x 200 map on two workers: one chunk each; 400 x 400: two each
     assert ch.default_chunk_points(40_000, 2) == 20_000
     assert ch.default_chunk_points(160_000, 2) == 40_000
+    assert ch.default_chunk_points(5_000, 2, min_points=2048) == 2_500
+    assert ch.default_chunk_points(4_000, 2, min_points=2048) == 4_000
     for total, w in [(40_000, 2), (160_000, 2), (10**6, 2), (10**7, 2), (10**6, 3), (10**5, 8)]:
         size = ch.default_chunk_points(total, w)
         n = -(-total // size)
@@ -173,6 +175,27 @@ def test_cli_workers_and_chunks_print_the_same_json(capsys):
         d = json.loads(cap.out)
         outs.append(json.dumps([d["axes"], d["results"], d["notes"]]))
     assert outs[0] == outs[1] == outs[2]
+
+
+def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
+    # every point of a Carreau film under a sine load integrates the film through the
+    # adaptive phase integrals (tens of µs), so 5 000 points are worth two threads; the
+    # Newtonian film's (one integral per geometry) and a ramp's stay one chunk
+    from scalebeam_sym.benchmark.sweeps import _sine_of
+    from scalebeam_sym.numerics.sweep import min_chunk_points
+
+    vary = ["omega_ratio=0.01:100:100:log", "theta0_deg=0:40:50"]
+    carreau, _ = prepare(_sine_of("ramp_carreau"), vary)
+    newtonian, _ = prepare("sine", vary)
+    ramp, _ = prepare("ramp_carreau", ["theta0_deg=0:50:100", "psidot=0.1:10:50:log"])
+    assert min_chunk_points(carreau) < min_chunk_points(newtonian) == ch.MIN_CHUNK_POINTS
+    assert min_chunk_points(ramp) == ch.MIN_CHUNK_POINTS
+    two = sweep(carreau, vary, workers=2)
+    assert two.stats["chunks"] == 2
+    assert sweep(newtonian, vary, workers=2).stats["chunks"] == 1
+    one = sweep(carreau, vary, workers=1)
+    assert one.stats["chunks"] == 1
+    assert all(one.results[k].tobytes() == two.results[k].tobytes() for k in one.results)
 
 
 def test_cli_summary_says_how_the_sweep_ran(capsys):

@@ -82,16 +82,16 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def default_chunk_points(total: int, workers: int) -> int:
+def default_chunk_points(total: int, workers: int, min_points: int = MIN_CHUNK_POINTS) -> int:
     """Chunk size for ``total`` points on ``workers``: a grid too small to split
-    profitably is one chunk; otherwise about CHUNKS_PER_WORKER chunks per worker, within
-    [MIN_CHUNK_POINTS, MAX_CHUNK_POINTS] (smaller where one chunk per worker needs it),
-    and a multiple of the workers in number."""
+    profitably (below 2 × ``min_points``) is one chunk; otherwise about CHUNKS_PER_WORKER
+    chunks per worker, within [``min_points``, MAX_CHUNK_POINTS] (smaller where one chunk
+    per worker needs it), and a multiple of the workers in number."""
     if workers <= 1 and total <= MAX_CHUNK_POINTS:
         return total
-    if total < 2 * MIN_CHUNK_POINTS:
+    if total < 2 * min_points:
         return total
-    per = min(CHUNKS_PER_WORKER, max(1, total // (workers * MIN_CHUNK_POINTS)))
+    per = min(CHUNKS_PER_WORKER, max(1, total // (workers * min_points)))
     n = workers * per
     size = -(-total // n)
     if size > MAX_CHUNK_POINTS:

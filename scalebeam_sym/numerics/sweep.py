@@ -169,6 +169,24 @@ def pointwise(scene: Scene) -> bool:
     return scene.load in POINTWISE_LOADS
 
 
+#: points of a chunk below which two threads stop paying for a sine load whose every
+#: point integrates a rate law through the adaptive phase integrals (a term with ψ̇ other
+#: than as a factor): about 40 µs a point, so 2 048 points carry some 80 ms against a
+#: chunk's fixed 5 ms.  On a 100×50 Carreau sine map, 2 threads: 189 ms in one chunk,
+#: 119 ms in two, 126 ms in four; the Newtonian one takes 7.7 ms in one and 14.7 ms in two
+COSTLY_POINT_MIN_CHUNK = 2048
+
+
+def min_chunk_points(scene: Scene) -> int:
+    """The smallest chunk worth a thread of its own for this scene (chunks.MIN_CHUNK_POINTS
+    for points of about a microsecond, fewer where each point costs tens of them)."""
+    from .chunks import MIN_CHUNK_POINTS
+
+    costly = scene.load == "sine" and any(i.dissipated and not i.rate_separable
+                                          for i in scene.infos)
+    return COSTLY_POINT_MIN_CHUNK if costly else MIN_CHUNK_POINTS
+
+
 def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
                    backend: str = "numpy") -> dict[str, Any]:
     """The scalar results of the scene at every point of resolved (array) values ``v``:
@@ -382,4 +400,4 @@ def gradient_inputs(gradients: bool | Sequence[str] | None, axes: Sequence[Axis]
 __all__ = ["Axis", "SweepResult", "DEFAULT_BACKEND", "block_counts", "block_grids",
            "evaluate_points", "parse_vary", "prepare", "resolve_block", "sweep",
            "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results",
-           "gradient_inputs", "pointwise", "POINTWISE_LOADS"]
+           "gradient_inputs", "pointwise", "POINTWISE_LOADS", "min_chunk_points"]

@@ -21,8 +21,8 @@ import numpy as np
 from ..errors import InputError
 from ..scene import Scene
 from . import chunks as ch
-from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, pointwise,
-                    resolve_block, sweep_notes, sweep_units)
+from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, min_chunk_points,
+                    pointwise, resolve_block, sweep_notes, sweep_units)
 
 
 class Sink(Protocol):
@@ -191,8 +191,10 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     # a load computed point by point runs on processes (threads would share one GIL), in
     # small chunks; the rest on threads, in chunks of many points
     processes = pointwise(scene) and not dask and workers > 1 and _can_spawn()
-    size = (ch.pointwise_chunk_points if pointwise(scene) else ch.default_chunk_points)
-    plan = plan or ch.plan_chunks(shape, chunk_points or size(total, workers))
+    if plan is None and not chunk_points:
+        chunk_points = (ch.pointwise_chunk_points(total, workers) if pointwise(scene) else
+                        ch.default_chunk_points(total, workers, min_chunk_points(scene)))
+    plan = plan or ch.plan_chunks(shape, chunk_points)
     # the whole grid is checked before anything is computed or written, in blocks of
     # bounded size however small the chunks are
     check = ch.plan_chunks(shape, max(plan.chunk_points, ch.MAX_CHUNK_POINTS))
