@@ -124,13 +124,21 @@ def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
         for k in todo:
             yield k, fn(k)
         return
-    window = window or 2 * workers
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="sweep")
+    yield from run_on_pool(pool, lambda k: pool.submit(fn, k), todo, window or 2 * workers)
+
+
+def run_on_pool(pool, submit: Callable[[int], Any], todo: Iterable[int], window: int
+                ) -> Iterator[tuple[int, Any]]:
+    """``(k, result)`` for every chunk index in ``todo`` as its future finishes on
+    ``pool`` (``submit(k)`` gives the future), at most ``window`` in flight; the pool is
+    shut down at the end, and an exception or interrupt cancels the chunks not started
+    and waits for the running ones."""
     try:
         pending: dict = {}
         it = iter(todo)
         for k in it:
-            pending[pool.submit(fn, k)] = k
+            pending[submit(k)] = k
             if len(pending) >= window:
                 break
         while pending:
@@ -140,10 +148,9 @@ def run_blocks(fn: Callable[[int], Any], todo: Iterable[int], workers: int,
                 yield k, f.result()
                 nxt = next(it, None)
                 if nxt is not None:
-                    pending[pool.submit(fn, nxt)] = nxt
+                    pending[submit(nxt)] = nxt
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
-
 __all__ = ["ChunkPlan", "plan_chunks", "default_chunk_points", "default_workers",
-           "pointwise_chunk_points", "run_blocks", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]
+           "pointwise_chunk_points", "run_blocks", "run_on_pool", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]

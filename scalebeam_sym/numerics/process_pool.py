@@ -12,11 +12,12 @@ with any spawned pool, a script that sweeps such a load on several workers needs
 """
 from __future__ import annotations
 
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterator, Sequence
 
 from ..errors import CannotRun
+from .chunks import run_on_pool
 
 #: what a worker process was given at its start: (scene, axes, backend, gradients)
 _TASK: list = []
@@ -54,30 +55,13 @@ def run_blocks_processes(scene, axes: Sequence, plan, todo: Sequence[int], backe
                                initializer=_start,
                                initargs=(scene, list(axes), backend, tuple(gradients)))
     try:
-        it = iter(todo)
-        pending = {}
-        for k in it:
-            pending[pool.submit(_chunk, plan.block(k))] = k
-            if len(pending) >= 2 * workers:
-                break
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for f in sorted(done, key=lambda f: pending[f]):
-                k = pending.pop(f)
-                try:
-                    out = f.result()
-                except BrokenProcessPool:
-                    raise CannotRun(
-                        "a sweep worker process ended abruptly (killed, out of memory, "
-                        "or a script without the if __name__ == '__main__': guard that "
-                        "spawned processes need); --workers 1 runs in this process"
-                    ) from None
-                nxt = next(it, None)
-                if nxt is not None:
-                    pending[pool.submit(_chunk, plan.block(nxt))] = nxt
-                yield k, out
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        yield from run_on_pool(pool, lambda k: pool.submit(_chunk, plan.block(k)), todo,
+                               2 * workers)
+    except BrokenProcessPool:
+        raise CannotRun(
+            "a sweep worker process ended abruptly (killed, out of memory, or a script "
+            "without the if __name__ == '__main__': guard that spawned processes need); "
+            "--workers 1 runs in this process") from None
 
 
 __all__ = ["can_spawn", "run_blocks_processes"]
