@@ -172,15 +172,16 @@ def pointwise(scene: Scene) -> bool:
 #: points of a chunk below which two threads stop paying for a sine load whose every
 #: point integrates a rate law through the adaptive phase integrals (a term with ψ̇ other
 #: than as a factor): about 40 µs a point, so 2 048 points carry some 80 ms against a
-#: chunk's fixed 5 ms.  On a 100×50 Carreau sine map, 2 threads: 189 ms in one chunk,
-#: 119 ms in two, 126 ms in four; the Newtonian one takes 7.7 ms in one and 14.7 ms in two
+#: chunk's fixed 5 ms.  On the bench's 100×50 sine map with a rate law, 2 threads: 189 ms
+#: in one chunk, 119 ms in two, 126 ms in four; with ψ̇ as a factor, 7.7 ms in one and
+#: 14.7 ms in two
 COSTLY_POINT_MIN_CHUNK = 2048
 
 
 def min_chunk_points(scene: Scene) -> int:
     """The smallest chunk worth a thread of its own for this scene (chunks.MIN_CHUNK_POINTS
     for points of about a microsecond, fewer where each point costs tens of them)."""
-    from .chunks import MIN_CHUNK_POINTS
+    from .chunks import MIN_CHUNK_POINTS  # not at the top: every command imports this
 
     costly = scene.load == "sine" and any(i.dissipated and not i.rate_separable
                                           for i in scene.infos)

@@ -190,9 +190,10 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
     # a load computed point by point runs on processes (threads would share one GIL), in
     # small chunks; the rest on threads, in chunks of many points
-    processes = pointwise(scene) and not dask and workers > 1 and _can_spawn()
+    one_by_one = pointwise(scene)
+    processes = one_by_one and not dask and workers > 1 and _can_spawn()
     if plan is None and not chunk_points:
-        chunk_points = (ch.pointwise_chunk_points(total, workers) if pointwise(scene) else
+        chunk_points = (ch.pointwise_chunk_points(total, workers) if one_by_one else
                         ch.default_chunk_points(total, workers, min_chunk_points(scene)))
     plan = plan or ch.plan_chunks(shape, chunk_points)
     # the whole grid is checked before anything is computed or written, in blocks of
