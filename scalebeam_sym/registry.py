@@ -200,9 +200,9 @@ def call_outputs(be, name: str, values: Mapping[str, Any], **given: Any) -> dict
     return dict(zip(function(name)["outputs"], call(be, name, values, **given)))
 
 
-def call(be, name: str, values: Mapping[str, Any], **given: Any):
-    """Evaluate the generated function ``name`` of backend ``be`` with its arguments taken
-    by name from ``given`` first, then ``values``."""
+def call_args(name: str, values: Mapping[str, Any], **given: Any) -> list:
+    """The arguments of the generated function ``name`` in its order, taken by name from
+    ``given`` first, then ``values``."""
     args = []
     for a in args_of(name):
         if a in given:
@@ -211,7 +211,13 @@ def call(be, name: str, values: Mapping[str, Any], **given: Any):
             args.append(values[a])
         else:
             raise KeyError(f"{name} needs {a!r}, which was not given")
-    return getattr(be, name)(*args)
+    return args
+
+
+def call(be, name: str, values: Mapping[str, Any], **given: Any):
+    """Evaluate the generated function ``name`` of backend ``be`` with its arguments taken
+    by name from ``given`` first, then ``values``."""
+    return getattr(be, name)(*call_args(name, values, **given))
 
 
 def custom_slots() -> dict[str, dict]:
@@ -288,5 +294,6 @@ def clear_caches() -> None:
 
 __all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinematic_params",
            "tokens", "default_tokens", "variants", "variant_key", "default_variant",
-           "effect_for", "function", "args_of", "call", "call_outputs", "composition_function", "clear_caches",
+           "effect_for", "function", "args_of", "call_args", "call",
+           "call_outputs", "composition_function", "clear_caches",
            "custom_slots", "register", "bind"]

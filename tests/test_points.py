@@ -7,7 +7,7 @@ back to the sort (repeated values along an axis, rows equal across axes, NaN).
 import numpy as np
 import pytest
 
-from scalebeam_sym.numerics.points import distinct_points
+from scalebeam_sym.numerics.points import distinct_points, on_varying_axes
 
 
 def _rebuilt(shape, cols, inv):
@@ -90,3 +90,55 @@ def test_one_dimensional_and_trivial_batches():
     assert rows == 2
     cols, inv = distinct_points((0, 3), np.zeros((0, 3)))
     assert inv is None and cols[0].size == 0
+
+
+# ---------------------------------------------------------------- on_varying_axes
+def _recording(fn):
+    """fn, recording the number of entries of its largest argument at each call."""
+    sizes = []
+
+    def wrapped(*args):
+        sizes.append(max(np.size(a) for a in args))
+        return fn(*args)
+    return wrapped, sizes
+
+
+def _law(x, y, z):
+    return np.exp(-x) * np.sin(3.0 * y) + z
+
+
+@pytest.mark.parametrize("arrays, evaluated", [
+    # a geometry factor of θ0 alone on a (θ0, ψ̇) block, materialised: one per θ0
+    ([np.broadcast_to(G0, SHAPE).copy(), np.asarray(0.5), np.asarray(2.0)], 5),
+    # broadcast (zero strides) and a column of the other axis: the full grid, as given
+    ([np.broadcast_to(G0, SHAPE), np.broadcast_to(G1, SHAPE).copy(), 1.0], 35),
+    # every argument constant
+    ([np.full(SHAPE, 0.25), 2.0, np.asarray(1.0)], 1),
+    # a column of axis 1 only
+    ([0.1, np.broadcast_to(G1, SHAPE).copy(), G1], 7),
+])
+def test_on_varying_axes_is_the_direct_evaluation_on_fewer_points(arrays, evaluated):
+    fn, sizes = _recording(_law)
+    got = on_varying_axes(fn, SHAPE, *arrays)
+    want = _law(*(np.broadcast_to(np.asarray(a, float), SHAPE) for a in arrays))
+    assert got.shape == SHAPE
+    assert np.array_equal(got, want)  # an elementwise law: the same bits, point by point
+    assert sizes == [evaluated]
+
+
+def test_on_varying_axes_of_three_axes_drops_only_the_unused_one():
+    shape = (4, 3, 6)
+    a = np.broadcast_to(np.arange(4.0)[:, None, None], shape).copy()
+    b = np.broadcast_to(np.linspace(0, 1, 6)[None, None, :], shape).copy()
+    fn, sizes = _recording(_law)
+    got = on_varying_axes(fn, shape, a, b, 0.0)
+    assert np.array_equal(got, _law(a, b, 0.0)) and sizes == [24]
+
+
+def test_on_varying_axes_leaves_one_dimensional_and_empty_batches_alone():
+    fn, sizes = _recording(_law)
+    x = np.array([0.0, 0.0, 1.0])
+    assert np.array_equal(on_varying_axes(fn, (3,), x, x, x), _law(x, x, x))
+    empty = np.zeros((0, 4))
+    assert on_varying_axes(fn, (0, 4), empty, empty, empty).shape == (0, 4)
+    assert sizes == [3, 0]

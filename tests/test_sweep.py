@@ -92,6 +92,37 @@ def test_vectorized_carreau_sweep_calls_integrand_per_round_not_per_point(monkey
     assert res.results["converged"].all()
 
 
+def test_geometry_factors_are_evaluated_once_per_geometry_row(monkeypatch):
+    """On a (θ0, ψ̇) Carreau grid the stored energies and the kinematics' derivatives in
+    the branch distance depend on θ0 alone: they are evaluated once per θ0, and the grid
+    equals, bit for bit, the same sweep with every factor evaluated at every point."""
+    import scalebeam_sym.numerics.energy as energy
+    from scalebeam_sym.registry import effects
+
+    vary = ["theta0_deg=5:45:12", "psidot=0.1:10:9:log"]
+    scene = {"fluid": {"model": "carreau", "m": 1.25}}
+    be = get_backend("c")
+    names = ["drbar_dpsi", "d2rbar_dpsi2",
+             *{i.energy for i in effects().values() if i.stored}]
+    sizes: dict[str, list] = {n: [] for n in names}
+    for n in names:
+        def spy(*args, _orig=getattr(be, n), _n=n):
+            sizes[_n].append(max(np.size(a) for a in args))
+            return _orig(*args)
+        monkeypatch.setattr(be, n, spy)
+    fast = sweep(scene, vary, backend="c")
+    used = {n: s for n, s in sizes.items() if s}
+    assert {"drbar_dpsi", "d2rbar_dpsi2"} <= set(used) and len(used) >= 3
+    # 12 θ0 values, of which one may be never engaged (a row of no branch distance)
+    assert all(max(s) <= 12 for s in used.values()), used
+    monkeypatch.setattr(energy, "on_varying_axes", lambda fn, shape, *a: fn(*(
+        np.broadcast_to(np.asarray(x, float), shape) for x in a)))
+    slow = sweep(scene, vary, backend="c")
+    assert max(max(s) for n, s in sizes.items() if n in used) == 12 * 9
+    for k, v in fast.results.items():
+        assert np.array_equal(v, slow.results[k], equal_nan=True), k
+
+
 def test_invalid_grids():
     with pytest.raises(SceneError, match="out of range"):
         sweep(None, ["delta_L=-1:1:3"])

@@ -36,10 +36,11 @@ import numpy as np
 
 from ..backends import get_backend
 from ..errors import ModelDomainError
-from ..registry import DEFAULT_VARIANT, EffectInfo, call, effects as registry_effects
+from ..registry import (DEFAULT_VARIANT, EffectInfo, call, call_args,
+                        effects as registry_effects)
 from .geometry import Geometry, geometry, kinematic_values
 from .phase import phase_integrand
-from .points import common_shape, distinct_points, unique_rows
+from .points import common_shape, distinct_points, on_varying_axes, unique_rows
 from .quadrature import FIRST_SHARE, QuadResult, graded_panels, integrate, integrate_graded
 
 
@@ -115,7 +116,10 @@ def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
     for info in _infos(effects):
         if not info.stored:
             continue
-        term = np.asarray(call(be, info.energy, values, psi=psi), float)
+        args = call_args(info.energy, values, psi=psi)
+        shape = common_shape([np.asarray(x) for x in args])
+        # once per geometry row of a grid (the energies depend on θ0, not on ψ̇)
+        term = np.asarray(on_varying_axes(getattr(be, info.energy), shape, *args), float)
         if info.engaged_only:
             term = np.where(engaged_at, term, 0.0)
         u = u + term
@@ -154,13 +158,23 @@ def branch_distance(info: EffectInfo, psi0, values: Mapping[str, Any], backend: 
         return np.full(psi0.shape, np.inf)
     be = get_backend(backend)
     kin = kinematic_values(values)
-    d1 = np.asarray(call(be, "drbar_dpsi", kin, psi=psi0), float)
-    d2 = np.abs(np.asarray(call(be, "d2rbar_dpsi2", kin, psi=psi0), float))
-    rate = np.abs(np.asarray(call(be, info.branch["rate"], values), float))
+
+    def grid_call(name, vals, **given):
+        # on a grid, once per row of the axes its arguments vary along (the kinematics'
+        # derivatives once per θ0 of a (θ0, ψ̇) chunk, the rate once per ψ̇)
+        args = call_args(name, vals, **given)
+        shape = common_shape([np.asarray(x) for x in args])
+        return np.asarray(on_varying_axes(getattr(be, name), shape, *args), float)
+    d1 = grid_call("drbar_dpsi", kin, psi=psi0)
+    d2 = np.abs(grid_call("d2rbar_dpsi2", kin, psi=psi0))
+    rate = np.abs(grid_call(info.branch["rate"], values))
     k = call(be, info.branch["exponent"], values)
     with np.errstate(divide="ignore", invalid="ignore"):
-        dist = np.hypot(d1, 1.0 / rate) / d2
-    return np.where(_entire(k) | (rate == 0) | ~np.isfinite(dist), np.inf, dist)
+        dist = np.asarray(np.hypot(d1, 1.0 / rate))
+        dist /= d2  # in place: the one array of the grid's size here
+    np.copyto(dist, np.inf, where=~np.isfinite(dist))
+    off = _entire(k) | (rate == 0)  # on the rows of the rate: no pass over the grid
+    return np.where(off, np.inf, dist) if off.any() else dist
 
 
 # ---------------------------------------------------------------- ramp
@@ -179,12 +193,19 @@ def _ramp_term(be, info: EffectInfo, vals, shape, a, b, lock, rtol, backend):
     rest = list(info.moment_args[1:])
     lin, prod = _factor(info, vals)
     pars = [1.0 if n in lin else vals[n] for n in rest]
-    cols, inv = distinct_points(shape, a, b, lock, *(np.asarray(p, float) for p in pars))
-    ua, ub, uc, *upars = cols
+    pars = [np.asarray(p, float) for p in pars]
     if info.branch:
-        near = branch_distance(info, ua, _row_values(vals, rest, upars), backend)
-        res = integrate_graded(fn, ua, ub, near, uc, args=tuple(upars), rtol=rtol)
+        # on the grid, before its distinct rows are taken, where the factors of the
+        # distance that depend on the geometry alone are evaluated once per geometry row;
+        # it is a function of the integrand's arguments, so it splits no row
+        near = np.broadcast_to(branch_distance(
+            info, a, {**vals, **dict(zip(rest, pars))}, backend), shape)
+        cols, inv = distinct_points(shape, a, b, lock, near, *pars)
+        ua, ub, uc, unear, *upars = cols
+        res = integrate_graded(fn, ua, ub, unear, uc, args=tuple(upars), rtol=rtol)
     else:
+        cols, inv = distinct_points(shape, a, b, lock, *pars)
+        ua, ub, uc, *upars = cols
         res = integrate(fn, ua, ub, args=tuple(upars), rtol=rtol, singular_distance=uc)
 
     def back(x):

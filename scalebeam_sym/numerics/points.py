@@ -7,6 +7,7 @@ columns stay scalars; a strictly monotone column means every row is distinct alr
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 
 import numpy as np
 
@@ -110,4 +111,27 @@ def distinct_points(shape: tuple, *arrays: np.ndarray) -> tuple[list, np.ndarray
     return cols, inv
 
 
-__all__ = ["unique_rows", "common_shape", "is_constant", "distinct_points"]
+def on_varying_axes(fn: Callable[..., Any], shape: tuple, *arrays) -> np.ndarray:
+    """``fn(*arrays)`` of an elementwise ``fn``, the arrays broadcast to ``shape``: evaluated
+    once per point of the sub-grid of the axes along which some argument varies, and
+    broadcast back over the others (a read-only view).
+
+    A chunk of a (θ0, ψ̇) grid evaluates a geometry factor once per θ0, not once per
+    point; where every axis varies, ``fn`` gets the arrays as they are.  No sort: this
+    only reads the grid's structure, so it never costs more than a pass per argument.
+    """
+    arrays = [np.asarray(x, float) for x in arrays]
+    if len(shape) < 2 or math.prod(shape) == 0:
+        return fn(*arrays)
+    const = [is_constant(x) for x in arrays]
+    grid = {i: (x if x.shape == shape else np.broadcast_to(x, shape))
+            for i, x in enumerate(arrays) if not const[i]}
+    used = {k for x in grid.values() for k in range(len(shape)) if not _constant_along(x, k)}
+    if len(used) == len(shape):
+        return fn(*arrays)
+    pick = tuple(slice(None) if k in used else slice(0, 1) for k in range(len(shape)))
+    args = [grid[i][pick] if i in grid else x.reshape(-1)[0] for i, x in enumerate(arrays)]
+    return np.broadcast_to(fn(*args), shape)
+
+
+__all__ = ["unique_rows", "common_shape", "is_constant", "distinct_points", "on_varying_axes"]
