@@ -17,6 +17,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from .turns import handed_on
+
 
 @dataclass(frozen=True)
 class CLibrary:
@@ -154,8 +156,9 @@ def _c_panel_rule(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         _, keep, c_pars = _marshal([np.ravel(p) if np.ndim(p) > 1 else p for p in pars],
                                    False)
         out = np.empty((2, n_out, n))  # output o of panel p at o·n + p
-        fn(n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data, *c_pars,
-           out.ctypes.data, out.ctypes.data + 8 * n_out * n)
+        with handed_on():  # 15 integrand evaluations a panel: the other threads' turn
+            fn(n, lo.ctypes.data, hi.ctypes.data, owner.ctypes.data, *c_pars,
+               out.ctypes.data, out.ctypes.data + 8 * n_out * n)
         return (out[0, 0], out[1, 0]) if n_out == 1 else (out[0], out[1])
 
     call.__name__ = entry["name"]
@@ -187,7 +190,9 @@ def _c_graded(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
         c_args = c_args[:8] + [opt_ptr] + c_args[8:2 * len(values)]
         out = np.empty((4, n))
         panels = np.empty(n, np.int64)
-        fn(n, *c_args, *(out.ctypes.data + 8 * k * n for k in range(4)), panels.ctypes.data)
+        with handed_on():  # a whole chunk's integrals: the other threads' turn
+            fn(n, *c_args, *(out.ctypes.data + 8 * k * n for k in range(4)),
+               panels.ctypes.data)
         return out[0], out[1], out[2], out[3], panels
 
     call.__name__ = entry["name"]
@@ -232,6 +237,9 @@ def bind_library(path: str | os.PathLike, library: CLibrary | dict) -> SimpleNam
         # one mesh builder serves every driver
         ns.graded_mesh = _c_graded_mesh(lib, drivers[0]["mesh_max"], prefix)
     ns.name = "c"
+    # the integrators' calls run without the GIL and hand a sweep thread's turn on
+    # (turns.py): threads of a sweep on this backend take turns at their Python
+    ns.gil_free = True
     return ns
 
 

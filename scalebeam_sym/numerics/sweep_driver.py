@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 import os
 import threading
+from contextlib import nullcontext
 from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
 from ..errors import InputError
 from ..scene import Scene
+from ..turns import Turns
 from . import chunks as ch
 from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, min_chunk_points,
                     pointwise, resolve_block, sweep_notes, sweep_units)
@@ -201,7 +203,8 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     check = ch.plan_chunks(shape, max(plan.chunk_points, ch.MAX_CHUNK_POINTS))
     for k in range(len(check)):
         resolve_block(scene, axes, check.block(k))
-    backend = get_backend(backend).name  # compile (once) here, not in every worker at once
+    be = get_backend(backend)  # compile (once) here, not in every worker at once
+    backend = be.name
     sink = sink if sink is not None else MemorySink()
     have = sink.start(plan)
     todo = [k for k in range(len(plan)) if k not in have]
@@ -230,9 +233,17 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                 sink.prepare(variables)
         sink.put(k, plan.block(k), results, summary)
 
+    # threads whose chunks spend their time in GIL-free integrator calls take turns at
+    # the Python between them (turns.py); a load computed point by point is Python
+    # throughout and gains nothing
+    turns = Turns() if (workers > 1 and getattr(be, "gil_free", False)
+                        and not one_by_one) else None
+
     def work(k: int):
-        results, summary = _evaluate_chunk(scene, axes, plan.block(k), backend, gradients)
-        if in_worker:
+        with turns.turn() if turns else nullcontext():
+            results, summary = _evaluate_chunk(scene, axes, plan.block(k), backend,
+                                               gradients)
+        if in_worker:  # a copy that releases the GIL: beside the other's turn
             place(k, results, summary)
             return None
         return results, summary
