@@ -190,3 +190,22 @@ def test_sensitivity_rows_and_ratios(results):
     for key in ("ramp", "sine"):
         assert results.ratios[f"sensitivities_cost_vs_value[{key}]"] > 0
         assert results.ratios[f"inputs[{key}]"] >= 10
+
+
+def test_best_times_in_turns_alternates_the_calls_and_keeps_each_best(monkeypatch):
+    import scalebeam_sym.benchmark.runner as runner
+
+    now, order = [0.0], []
+    costs = iter([0.03, 0.01, 0.02, 0.05, 0.04, 0.02])  # warm-ups, then two turns
+
+    def fake(name):
+        def call():
+            order.append(name)
+            now[0] += next(costs)
+            return len(order)
+        return call
+    monkeypatch.setattr(runner.time, "perf_counter", lambda: now[0])
+    best, outs = runner.best_times_in_turns({"a": fake("a"), "b": fake("b")}, 2)
+    assert order == ["a", "b", "a", "b", "a", "b"]
+    assert best == {"a": pytest.approx(0.02), "b": pytest.approx(0.02)}
+    assert outs == {"a": 5, "b": 6}

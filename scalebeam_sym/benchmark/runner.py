@@ -99,6 +99,22 @@ def best_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
     return best, out
 
 
+def best_times_in_turns(fns: dict[str, Callable[[], object]], repeats: int
+                        ) -> tuple[dict[str, float], dict[str, object]]:
+    """Best wall time of each callable and its last result, the calls taken in turns (one
+    warm-up call of each, then ``repeats`` turns of one call each): a load that comes and
+    goes on a shared machine weighs on every callable, not on the one it met."""
+    outs = {k: fn() for k, fn in fns.items()}
+    best = {k: math.inf for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            outs[k] = None  # freed before the clock starts, as in best_time
+            t = time.perf_counter()
+            outs[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best, outs
+
+
 def _rel_err(values, refs) -> float:
     v = np.asarray(values, float).ravel()
     r = np.asarray(refs, float).ravel()

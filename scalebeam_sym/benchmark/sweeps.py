@@ -168,7 +168,7 @@ def run_sweeps(res) -> None:
     """The sweep rows, ratios and facts (sizes from ``res.config``)."""
     from ..numerics import chunks as ch
     from ..numerics.sweep import prepare, sweep
-    from .runner import Row, _rel_err, best_time, cli_once, progress
+    from .runner import Row, _rel_err, best_time, best_times_in_turns, cli_once, progress
 
     cfg = res.config
     n = cfg.sweep_side
@@ -182,13 +182,17 @@ def run_sweeps(res) -> None:
     case = f"carreau {n}x{n} (theta0, psidot)"
     pick = lambda red: [red[p] for p in pts]  # noqa: E731
 
-    progress(f"sweeps: {n}x{n} from Python, default settings")
-    t_py, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    progress(f"sweeps: {n}x{n} from Python, default settings and one worker, in turns")
+    # twice the usual turns: a few tens of milliseconds each, and their ratio needs a
+    # quiet turn for both
+    t, outs = best_times_in_turns({"default": lambda: sweep(scene, vary),
+                                   "one": lambda: sweep(scene, vary, workers=1)},
+                                  2 * cfg.repeats)
+    t_py, out, t1, out1 = t["default"], outs["default"], t["one"], outs["one"]
     workers = out.stats["workers"]
     row_py = res.add(Row("sweeps", case, "sweep() (C, threads)", f"workers {workers}",
                          _rel_err(pick(out.results["RED"]), refs), t_py / n**2, n**2,
                          note=f"chunks {out.stats['chunks']}"))
-    t1, out1 = best_time(lambda: sweep(scene, vary, workers=1), cfg.repeats)
     res.add(Row("sweeps", case, "sweep() (C, threads)", "workers 1",
                 _rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
 
