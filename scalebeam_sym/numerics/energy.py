@@ -108,6 +108,15 @@ def _red(U, W, W_err):
     return red, beta, red_err
 
 
+def grid_call(be, name: str, values: Mapping[str, Any], **given: Any) -> np.ndarray:
+    """registry.call of an elementwise generated function on a grid of values, evaluated
+    once per point of the grid axes its arguments vary along (points.on_varying_axes)
+    and broadcast over the others."""
+    args = call_args(name, values, **given)
+    shape = common_shape([np.asarray(x) for x in args])
+    return np.asarray(on_varying_axes(getattr(be, name), shape, *args), float)
+
+
 def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
                      engaged_at: np.ndarray | None = None, backend: str = "numpy"):
     """U_el(ψ) = Σ of the stored effects' Ū, engaged ones only where ``engaged_at``."""
@@ -116,10 +125,7 @@ def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
     for info in _infos(effects):
         if not info.stored:
             continue
-        args = call_args(info.energy, values, psi=psi)
-        shape = common_shape([np.asarray(x) for x in args])
-        # once per geometry row of a grid (the energies depend on θ0, not on ψ̇)
-        term = np.asarray(on_varying_axes(getattr(be, info.energy), shape, *args), float)
+        term = grid_call(be, info.energy, values, psi=psi)  # once per θ0, not per ψ̇
         if info.engaged_only:
             term = np.where(engaged_at, term, 0.0)
         u = u + term
@@ -158,16 +164,10 @@ def branch_distance(info: EffectInfo, psi0, values: Mapping[str, Any], backend: 
         return np.full(psi0.shape, np.inf)
     be = get_backend(backend)
     kin = kinematic_values(values)
-
-    def grid_call(name, vals, **given):
-        # on a grid, once per row of the axes its arguments vary along (the kinematics'
-        # derivatives once per θ0 of a (θ0, ψ̇) chunk, the rate once per ψ̇)
-        args = call_args(name, vals, **given)
-        shape = common_shape([np.asarray(x) for x in args])
-        return np.asarray(on_varying_axes(getattr(be, name), shape, *args), float)
-    d1 = grid_call("drbar_dpsi", kin, psi=psi0)
-    d2 = np.abs(grid_call("d2rbar_dpsi2", kin, psi=psi0))
-    rate = np.abs(grid_call(info.branch["rate"], values))
+    # the kinematics' derivatives once per θ0 of a (θ0, ψ̇) chunk, the rate once per ψ̇
+    d1 = grid_call(be, "drbar_dpsi", kin, psi=psi0)
+    d2 = np.abs(grid_call(be, "d2rbar_dpsi2", kin, psi=psi0))
+    rate = np.abs(grid_call(be, info.branch["rate"], values))
     k = call(be, info.branch["exponent"], values)
     with np.errstate(divide="ignore", invalid="ignore"):
         dist = np.asarray(np.hypot(d1, 1.0 / rate))
