@@ -58,23 +58,23 @@ def test_two_threads_never_run_in_their_turn_at_once():
 
 def test_a_handed_on_turn_lets_the_other_thread_run():
     # thread 0 waits, inside handed_on, for thread 1 to have run in its turn: without the
-    # hand-on thread 1 could never take the turn and the wait would time out
-    turns, ran = Turns(), threading.Event()
-    first = threading.Event()
+    # hand-on thread 1 could not take the turn before thread 0's wait timed out
+    turns, ran, first = Turns(), threading.Event(), threading.Event()
+    waited = []
 
     def body(i):
         if i == 0:
             first.set()
             with handed_on():
-                assert ran.wait(5), "the turn was not handed on"
+                waited.append(ran.wait(2))
         else:
             ran.set()
-    t0 = threading.Thread(target=lambda: _in_turns(turns, 1, body))
+    t0 = threading.Thread(target=_in_turns, args=(turns, 1, body))
     t0.start()
     assert first.wait(5)
     _in_turns(turns, 1, lambda i: body(1))
     t0.join(10)
-    assert ran.is_set() and not t0.is_alive()
+    assert not t0.is_alive() and waited == [True], "the turn was not handed on"
 
 
 def test_the_turn_is_given_back_after_an_error_and_nested_turns_do_not_wait():
