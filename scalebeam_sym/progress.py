@@ -6,13 +6,15 @@ throttling that keeps a non-terminal log to about ten lines) fit in this module,
 dependency for them would be one more thing to install on every Dask worker.
 
 Use: ``p = make_progress(total, "sweep", unit="points")``, then ``p.update(n)`` per step
-and ``p.close()`` (or ``with make_progress(...) as p:``).  ``make_progress(..., quiet=True)``
+(``p.note(text)`` to say what runs now) and ``p.close()`` (or ``with make_progress(...)
+as p:``).  ``make_progress(..., quiet=True)``
 gives a :class:`Progress` that prints nothing, so callers need no branches.
 """
 from __future__ import annotations
 
 import math
 import os
+import shutil
 import sys
 import time
 from typing import TextIO
@@ -46,6 +48,8 @@ class Progress:
         self.unit = unit
         self.stream = stream
         self.done = 0
+        #: what runs now (``note``), shown after the counts
+        self.status = ""
         self._clock = clock
         self._t0 = clock()
 
@@ -75,7 +79,14 @@ class Progress:
         self.done = min(self.total, self.done + int(n))
         self._show(final=False)
 
+    def note(self, status: str) -> None:
+        """Say what runs now, without counting a step: a bar shows it at once, plain
+        lines with their next count."""
+        self.status = status
+        self._show(final=False)
+
     def close(self) -> None:
+        self.status = ""  # the last line is the total, not the last step's name
         self._show(final=True)
 
     def _show(self, final: bool) -> None:
@@ -87,7 +98,8 @@ class Progress:
         unit = f" {self.unit}" if self.unit else ""
         return (f"{self.label}: {_count(self.done)}/{_count(self.total)}{unit} ({pct:.0f}%), "
                 f"{_count(self.rate)}{unit}/s, {_duration(self.elapsed)} elapsed, "
-                f"{_duration(self.remaining if self.done < self.total else 0)} left")
+                f"{_duration(self.remaining if self.done < self.total else 0)} left"
+                + (f"; {self.status}" if self.status else ""))
 
 
 #: plain progress lines start only for work still running after this many seconds
@@ -150,8 +162,11 @@ class BarProgress(Progress):
         frac = self.done / self.total if self.total else 1.0
         fill = int(round(frac * self._width))
         bar = "#" * fill + "-" * (self._width - fill)
-        print(f"\r{self.label} [{bar}] {self.text().split(': ', 1)[1]}\033[K",
-              end="\n" if final else "", file=self.stream, flush=True)
+        line = f"{self.label} [{bar}] {self.text().split(': ', 1)[1]}"
+        # within the terminal's width: a wrapped line could not be redrawn in place
+        cols = shutil.get_terminal_size(fallback=(100, 24)).columns
+        print(f"\r{line[:max(cols - 1, 20)]}\033[K", end="\n" if final else "",
+              file=self.stream, flush=True)
         if final:
             self._closed = True
 

@@ -64,7 +64,8 @@ def test_every_claim_runs_to_a_verdict():
     assert not [r.id for r in res if r.detail.startswith("computation failed")]
 
 
-def test_check_paper_command_json_and_progress(capsys, tmp_path):
+def test_check_paper_command_json_and_progress(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)  # lines from the start
     rc = main(["check-paper", "--json", "--quick", "--only", "claims", "--only", "figures",
                "--out", str(tmp_path)])
     out, err = capsys.readouterr()
@@ -74,7 +75,7 @@ def test_check_paper_command_json_and_progress(capsys, tmp_path):
     assert kinds == {"claim", "figure"}
     for e in entries:
         assert set(e) == {"id", "kind", "where", "verdict", "detail", "measured"}
-    assert "[1/" in err and "panel fig2" in err
+    assert "[check-paper] " in err and "checks (100%)" in err and "; panel fig" in err
     report = (tmp_path / "report.md").read_text()
     assert "fig4a.png" in report and "## Claims" in report
     assert (tmp_path / "report.html").read_text().count("data:image/png;base64") == 16

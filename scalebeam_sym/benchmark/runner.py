@@ -81,8 +81,17 @@ class Config:
                       vibration_runs=((1, 1, 1),))
 
 
+#: the progress of the command's run (commands/bench.py), while it runs; without one each
+#: step is a line on stderr, as for a run from Python
+_ACTIVE: list = []
+
+
 def progress(msg: str) -> None:
-    print(f"[bench] {msg}", file=sys.stderr, flush=True)
+    """Say what the bench does now: the command's bar or lines, else a line on stderr."""
+    if _ACTIVE:
+        _ACTIVE[-1].note(msg)
+    else:
+        print(f"[bench] {msg}", file=sys.stderr, flush=True)
 
 
 def best_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
@@ -581,13 +590,22 @@ SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "design": _run_design}
 
 
-def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS)) -> Results:
-    """Run the selected sections; rows, ratios and facts of one run."""
+def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS), bar=None) -> Results:
+    """Run the selected sections; rows, ratios and facts of one run.  ``bar``: a
+    scalebeam_sym.progress.Progress over the sections, which also shows each step."""
     res = Results(cfg)
     res.facts["cpu_count"] = os.cpu_count()
     t0 = time.perf_counter()
-    for s in sections:
-        SECTIONS[s](res)
+    if bar is not None:
+        _ACTIVE.append(bar)
+    try:
+        for s in sections:
+            SECTIONS[s](res)
+            if bar is not None:
+                bar.update()
+    finally:
+        if bar is not None:
+            _ACTIVE.remove(bar)
     _targets(res)
     res.facts["total_seconds"] = time.perf_counter() - t0
     return res

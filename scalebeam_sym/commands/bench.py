@@ -1,15 +1,19 @@
-"""scalebeam bench [--json] [--out DIR] [--quick]: accuracy against time, in one run.
+"""scalebeam bench [--json] [--out DIR] [--quick] [--quiet]: accuracy against time, in one run.
 
 Each row: the largest relative error against a 50-digit mpmath reference and the time per
 result, for integration (RED, W_D), evaluators, derivatives and float32; target ratios
-between rows of the same run.  Progress goes to stderr.
+between rows of the same run.  Progress goes to stderr (scalebeam_sym.progress, over the
+sections: a bar with rate, time left and the step running on a terminal, a few plain
+lines otherwise, none with ``--quiet``).
 """
 from __future__ import annotations
 
 import contextlib
+import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..progress import make_progress
 
 
 #: the one-line help of the command (read without building its options)
@@ -27,6 +31,7 @@ def add_parser(sub, name):
                    help="comma-separated subset of: integration, map, evaluators, "
                         "derivatives, costs, sweeps, vibration, sensitivities, fit, design (default: all)")
     p.add_argument("--no-plot", action="store_true", help="do not write bench.png")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -42,11 +47,14 @@ def run(args) -> int:
             raise InputError(f"--sections = {bad[0]!r} is not a section: valid are "
                              f"{', '.join(runner.SECTIONS)}")
     with OutputTransaction(args.out) if args.out else contextlib.nullcontext() as tx:
-        res = runner.run(runner.Config.make(args.quick), sections)
+        with make_progress(len(sections), "bench", "sections", quiet=args.quiet,
+                           stream=sys.stderr) as bar:
+            res = runner.run(runner.Config.make(args.quick), sections, bar)
         written = report.write(res, args.out, plot=not args.no_plot, tx=tx) \
             if tx is not None else []
-    for p in written:
-        runner.progress(f"wrote {p}")
+    if not args.quiet:
+        for p in written:
+            print(f"[bench] wrote {p}", file=sys.stderr)
     if args.json:
         print(report.to_json(res), end="")
     else:

@@ -1,8 +1,10 @@
-"""scalebeam check-paper [--json] [--out DIR] [--quick]: verify the paper's printed formulas,
-regenerate Figs. 2–7 beside the published data, and check the Results section's claims.
+"""scalebeam check-paper [--json] [--out DIR] [--quick] [--quiet]: verify the paper's printed
+formulas, regenerate Figs. 2–7 beside the published data, and check the Results section's
+claims.
 
-Progress goes to stderr ("[k/N] equation eq1 ..."); with ``--json`` stdout holds only the
-JSON list of entries.  Exit code 0 whenever the check ran, whatever the verdicts; non-zero
+Progress goes to stderr (scalebeam_sym.progress: a bar with rate, time left and the check
+running on a terminal, a few plain lines otherwise, none with ``--quiet``); with
+``--json`` stdout holds only the JSON list of entries.  Exit code 0 whenever the check ran, whatever the verdicts; non-zero
 only when it could not run (e.g. the LaTeX parser's runtime is missing).
 """
 from __future__ import annotations
@@ -10,11 +12,11 @@ from __future__ import annotations
 import contextlib
 import json
 import sys
-import time
 from pathlib import Path
 
 from ..errors import CannotRun as CheckCannotRun
 from ..io import OutputTransaction
+from ..progress import make_progress
 
 PARTS = ("equations", "figures", "claims")
 
@@ -32,6 +34,7 @@ def add_parser(sub, name):
     p.add_argument("--quick", action="store_true", help="reduced grids and fewer points")
     p.add_argument("--only", choices=PARTS, action="append",
                    help="run only this part (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -76,30 +79,25 @@ def _check(args, parts, out_dir, tx) -> list[dict]:
     panel_list = F.panel_ids() if "figures" in parts else []
     claim_list = list(C.CLAIMS) if "claims" in parts else []
     total = len(eq_list) + len(panel_list) + len(claim_list)
-    done = [0]
-    t0 = time.time()
-
-    def progress(kind: str, name: str) -> None:
-        done[0] += 1
-        print(f"[{done[0]}/{total}] {kind} {name} ... ({total - done[0]} left, "
-              f"{time.time() - t0:.0f} s)", file=sys.stderr, flush=True)
-
     n_points = 6 if args.quick else V.N_POINTS
-    eqs = []
-    for e in eq_list:
-        progress("equation", e.id)
-        eqs.append(V.check_equation(e, n=n_points))
-    panels = []
-    for pid in panel_list:
-        progress("panel", pid)
-        res = F.compute_panel(pid, quick=args.quick)
-        if tx is not None:
-            F.write_panel(res, out_dir, write=tx.write)
-        panels.append(res)
-    claims = []
-    for c in claim_list:
-        progress("claim", c.id)
-        claims.extend(C.check_claims([c.id], quick=args.quick))
+    eqs, panels, claims = [], [], []
+    with make_progress(total, "check-paper", "checks", quiet=args.quiet,
+                       stream=sys.stderr) as bar:
+        for e in eq_list:
+            bar.note(f"equation {e.id}")
+            eqs.append(V.check_equation(e, n=n_points))
+            bar.update()
+        for pid in panel_list:
+            bar.note(f"panel {pid}")
+            res = F.compute_panel(pid, quick=args.quick)
+            if tx is not None:
+                F.write_panel(res, out_dir, write=tx.write)
+            panels.append(res)
+            bar.update()
+        for c in claim_list:
+            bar.note(f"claim {c.id}")
+            claims.extend(C.check_claims([c.id], quick=args.quick))
+            bar.update()
     if tx is not None:
         R.write_report(out_dir, eqs, panels, claims, quick=args.quick, tx=tx)
     return R.entries(eqs, panels, claims)
