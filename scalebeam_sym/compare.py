@@ -121,8 +121,12 @@ def _engaged_share(scene: Scene, point: dict) -> float:
     return engaged / W
 
 
-def compare(path: str | Path | None = None, backend: str = "numpy") -> Comparison:
-    """Evaluate a comparison set (default: the built-in one) with ``backend``."""
+def compare(path: str | Path | None = None, backend: str = "auto") -> Comparison:
+    """Evaluate a comparison set (default: the built-in one) with ``backend`` ("auto": C
+    when it can be had, as every command and the rest of the Python API)."""
+    from .backends import backend_name
+
+    backend = backend_name(backend)  # resolved once, for every sweep of the set
     path = Path(path) if path is not None else default_set_path()
     if not path.is_file():
         raise SceneError(f"comparison set {str(path)!r} not found")

@@ -137,6 +137,21 @@ def test_auto_is_the_default_and_names_what_runs():
     assert get_backend("auto").name == backend_name() == ("c" if have_compiler() else "numpy")
 
 
+def test_the_python_api_defaults_to_auto():
+    """Every public entry point that takes a backend defaults to "auto", as the commands
+    do: a user who never names one gets C where a compiler works."""
+    import inspect
+
+    from scalebeam_sym.compare import compare
+    from scalebeam_sym.design import design
+    from scalebeam_sym.fitting import fit
+    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.simulate import run
+
+    for fn in (run, sweep, fit, design, compare):
+        assert inspect.signature(fn).parameters["backend"].default == "auto", fn.__name__
+
+
 def test_auto_without_fallback_still_falls_back(tmp_path):
     """fallback=False is for an explicit "c"; "auto" means "whichever works"."""
     proc, _ = _run_without_compiler(tmp_path, fallback=False, name="auto")
