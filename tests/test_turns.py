@@ -130,3 +130,30 @@ def test_one_worker_and_the_numpy_backend_take_no_turns(spied):
     sweep(SCENE, VARY, backend="c", workers=1, chunk_points=12)
     sweep(SCENE, VARY, backend="numpy", workers=2, chunk_points=12)
     assert len(spied["chunks"]) == 8 and not any(spied["chunks"])
+
+
+def test_a_chunk_that_fails_in_its_turn_stops_the_sweep_and_blocks_nothing(monkeypatch):
+    from scalebeam_sym.errors import ModelDomainError
+
+    orig = driver._evaluate_chunk
+    calls = []
+
+    def failing(scene, axes, block, *a, **k):
+        calls.append(block)
+        if len(calls) == 2:  # the second chunk fails inside its turn
+            raise ModelDomainError("boom in a chunk")
+        return orig(scene, axes, block, *a, **k)
+    monkeypatch.setattr(driver, "_evaluate_chunk", failing)
+    done = []
+
+    def run():
+        with pytest.raises(ModelDomainError, match="boom in a chunk"):
+            sweep(SCENE, VARY, backend="c", workers=2, chunk_points=12)
+        done.append(True)
+    t = threading.Thread(target=run)
+    t.start()
+    t.join(60)
+    assert done and not t.is_alive(), "the failed sweep never returned"
+    monkeypatch.setattr(driver, "_evaluate_chunk", orig)
+    res = sweep(SCENE, VARY, backend="c", workers=2, chunk_points=12)  # nothing held
+    assert res.stats["chunks"] == 4 and res.results["converged"].all()
