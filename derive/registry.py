@@ -45,6 +45,8 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
         if f"branch_rate_{name}" in by_name:
             branch = {"rate": f"branch_rate_{name}", "exponent": f"branch_exponent_{name}"}
         label = eff.variant or name
+        phase, phase_args = _emitted(by_name, f"Mphase_{name}")
+        harmonic, harmonic_args = _emitted(by_name, f"Mharmonic_{name}")
         rows.append({
             "name": name, "kind": eff.kind, "engaged_only": eff.engaged_only,
             "token": eff.scene_token, "variant": eff.variant, "default": eff.default,
@@ -58,13 +60,9 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             # value and d_<arg> for every argument, in one pass (derive.gradients)
             "moment_gradient": f"grad_Mbar_{name}",
             # M̄ in a sine load's phase, weighted (derive.spec.phase_form)
-            "phase": f"Mphase_{name}" if f"Mphase_{name}" in by_name else None,
-            "phase_args": ([a.name for a in by_name[f"Mphase_{name}"].args]
-                           if f"Mphase_{name}" in by_name else []),
+            "phase": phase, "phase_args": phase_args,
             # its storage and loss integrands fused (derive.spec, Mharmonic_<effect>)
-            "harmonic": f"Mharmonic_{name}" if f"Mharmonic_{name}" in by_name else None,
-            "harmonic_args": ([a.name for a in by_name[f"Mharmonic_{name}"].args]
-                              if f"Mharmonic_{name}" in by_name else []),
+            "harmonic": harmonic, "harmonic_args": harmonic_args,
             "energy_gradient": f"grad_U_{name}" if f"grad_U_{name}" in by_name else None,
             "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
             "branch": branch,
@@ -72,6 +70,12 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
                                 if f"viscosity_ratio_{label}" in by_name else None),
         })
     return rows
+
+
+def _emitted(by_name: dict, fname: str) -> tuple[str | None, list[str]]:
+    """(name, argument names) of an emitted function, (None, []) where none is."""
+    spec = by_name.get(fname)
+    return (fname, [a.name for a in spec.args]) if spec is not None else (None, [])
 
 
 def group_entries() -> list[dict]:
