@@ -140,7 +140,7 @@ def _numpy_passes(n: int = 40_000, passes: int = 200) -> float:
     return s
 
 
-def _threads_control(Row, best_time, res) -> None:
+def _threads_control(res, best_times_in_turns) -> None:
     """The machine's own parallelism, on 2 threads against 1: one GIL-free C evaluator
     call per thread, and NumPy passes over chunk-sized arrays per thread.  Near 1 means
     the second core was busy (the machine is shared), and then no thread or process
@@ -156,12 +156,9 @@ def _threads_control(Row, best_time, res) -> None:
         for key, work in (("machine_control_two_C_calls_2_threads_vs_1", c_call),
                           ("machine_control_numpy_passes_2_threads_vs_1", _numpy_passes)):
             two = lambda: [f.result() for f in [pool.submit(work) for _ in "ab"]]  # noqa: E731
-            t1 = t2 = math.inf
-            work()
-            for _ in range(res.config.repeats):  # in turns, like the sweeps
-                t1 = min(t1, best_time(lambda: [work(), work()], 1)[0])
-                t2 = min(t2, best_time(two, 1)[0])
-            res.ratios[key] = t1 / t2
+            best, _ = best_times_in_turns(  # in turns, like the sweeps
+                {1: lambda: [work(), work()], 2: two}, res.config.repeats)
+            res.ratios[key] = best[1] / best[2]
 
 
 def run_sweeps(res) -> None:
@@ -234,8 +231,8 @@ def run_sweeps(res) -> None:
 
     corners = lambda red: _rel_err([red[(0,) * red.ndim], red[(-1,) * red.ndim]],  # noqa: E731
                                    refs[:2])
-    _threads_control(Row, best_time, res)
-    _scaling(res, ch, sweep, Row, best_time, progress, corners)
+    _threads_control(res, best_times_in_turns)
+    _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners)
     if not cfg.quick:
         _free_sweep(res, sweep, Row, progress)
     if cfg.dask_points:
@@ -253,7 +250,7 @@ def _read_red(path: str, fmt: str) -> np.ndarray:
     return zarr.open_group(path, mode="r")["RED"][...]
 
 
-def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
+def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> None:
     """Two workers against one over the chunk size, and at the default chunk the same
     chunks on a pool of 2 processes (results shipped back by pickle), the alternative to
     threads, timed in the same turns so that the choice of threads stays checked."""
@@ -279,24 +276,18 @@ def _scaling(res, ch, sweep, Row, best_time, progress, corners) -> None:
         def processes():
             return list(pool.map(_evaluate_chunk, [scene] * len(blocks), [axes] * len(blocks),
                                  blocks, ["c"] * len(blocks)))
-        parts = processes()  # start the processes (nothing is compiled twice)
         for c in sizes:
             # one worker, two and (at the default chunk) two processes taken in turns, best
             # of k each: a load that comes and goes on the shared machine weighs on all
-            outs = {w: sweep(SCENE, vary, workers=w, chunk_points=c) for w in (1, 2)}  # warm
+            fns = {w: (lambda w=w: sweep(SCENE, vary, workers=w, chunk_points=c))
+                   for w in (1, 2)}
+            if c == chosen:
+                fns["processes"] = processes  # its warm-up call starts the processes
             # twice the usual turns: a ratio of two bests needs a quiet turn for each
-            for _ in range(2 * cfg.repeats):
-                for w in (1, 2):
-                    outs[w] = None  # freed before the clock starts, as in best_time
-                    t = time.perf_counter()
-                    outs[w] = sweep(SCENE, vary, workers=w, chunk_points=c)
-                    times[w, c] = min(times.get((w, c), math.inf), time.perf_counter() - t)
-                if c == chosen:
-                    parts = None
-                    t = time.perf_counter()
-                    parts = processes()
-                    times["processes"] = min(times.get("processes", math.inf),
-                                             time.perf_counter() - t)
+            best, outs = best_times_in_turns(fns, 2 * cfg.repeats)
+            times.update({(w, c): best[w] for w in (1, 2)})
+            if c == chosen:
+                times["processes"], parts = best["processes"], outs["processes"]
             for w in (1, 2):
                 res.add(Row("sweeps", f"carreau {s}x{s} scaling", "sweep() (C, threads)",
                             f"workers {w}, chunk {c}", corners(outs[w].results["RED"]),
