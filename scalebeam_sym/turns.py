@@ -3,9 +3,9 @@ integrator's GIL-free C call hands the turn on for its duration.
 
 Two threads that both run a chunk's Python (resolving the scene, the geometry, the
 assembly) share one GIL, and passing it back and forth between them every few
-microseconds costs more than taking turns: measured on 200 × 200 and 400 × 400 Carreau
-sweeps on two threads, the chunks' Python took 3–5 times its time alone when both ran
-it at once.  With turns, a thread waits (without asking for the GIL) while the other
+microseconds costs more than taking turns: measured on the bench's 200 × 200 and
+400 × 400 (θ0, ψ̇) sweeps on two threads, the chunks' Python took 3–5 times its time
+alone when both ran it at once.  With turns, a thread waits (without asking for the GIL) while the other
 runs its Python, and runs its own while the other is in the C driver.  Only threads
 inside :meth:`Turns.turn` wait; everything else, and a call from any other thread,
 runs as before.

@@ -1,9 +1,8 @@
 """scalebeam compare [SET.toml] [--json] [--out DIR]: damping mechanisms side by side.
 
 The loss factor of each mechanism of a comparison set (default: the built-in
-``scenes/compare/set.toml``: the trapped Carreau film at m = 0.75, 1, 1.25 and the
-Kelvin-Voigt substrate tuned to the Newtonian film at Omega = Omega_n) against
-Omega/Omega_n and against the amplitude, and a few measured sentences on how they
+``scenes/compare/set.toml``, which lists its mechanisms and how each is matched to the
+reference) against Omega/Omega_n and against the amplitude, and a few measured sentences on how they
 differ.  --out writes ``compare.png``, ``compare.json`` and ``compare.csv`` atomically.
 """
 from __future__ import annotations
