@@ -162,7 +162,8 @@ def _print_summary(res) -> None:
     chunks = f"{st['chunks']} chunk{'s' if st['chunks'] != 1 else ''}"
     pool = st.get("pool", "threads")
     busy = max(1, min(st["workers"], st.get("computed_chunks", st["chunks"])))  # in use
-    where = "on Dask" if pool == "dask" else f"on {busy} {pool if busy != 1 else pool[:-1]}"
+    one = {"threads": "thread", "processes": "process"}
+    where = "on Dask" if pool == "dask" else f"on {busy} {pool if busy != 1 else one[pool]}"
     print(f"sweep of scene {res.scene} ({res.load}), grid {' x '.join(map(str, res.shape))} "
           f"= {st['points']} points in {chunks} {where}, backend {st['backend']}")
     for k, v in res.axes.items():

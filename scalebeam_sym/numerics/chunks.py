@@ -152,5 +152,7 @@ def run_on_pool(pool, submit: Callable[[int], Any], todo: Iterable[int], window:
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
+
 __all__ = ["ChunkPlan", "plan_chunks", "default_chunk_points", "default_workers",
-           "pointwise_chunk_points", "run_blocks", "run_on_pool", "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]
+           "pointwise_chunk_points", "run_blocks", "run_on_pool", "MIN_CHUNK_POINTS",
+           "MAX_CHUNK_POINTS"]
