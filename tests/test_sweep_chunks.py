@@ -31,9 +31,13 @@ CASES = {
 
 
 def test_plan_tiles_the_grid_with_contiguous_chunks():
-    for shape, cp in [((7,), 3), ((4, 5), 7), ((3, 4, 5), 12), ((3, 4, 5), 1),
-                      ((2, 3), 100), ((5, 4, 3), 25)]:
-        plan = ch.plan_chunks(shape, cp)
+    cases = [((7,), 3), ((4, 5), 7), ((3, 4, 5), 12), ((3, 4, 5), 1), ((2, 3), 100),
+             ((5, 4, 3), 25), ((1, 37, 5), 20), ((13, 11), 48), ((400,), 100)]
+    plans = [ch.plan_chunks(shape, cp) for shape, cp in cases]
+    staggered = [ch.staggered(p) for p in plans]
+    assert sum(p.lead > 0 for p in staggered) == 3  # the single-row plans of 4+ rows
+    for plan, cp in zip(plans + staggered, [cp for _, cp in cases] * 2):
+        shape = plan.shape
         assert plan.chunk_points <= max(cp, 1)
         seen = np.zeros(shape, int)
         starts = []
@@ -51,6 +55,23 @@ def test_plan_tiles_the_grid_with_contiguous_chunks():
             [0] + [n for _, n in starts[:-1]]))
     with pytest.raises(IndexError):
         ch.plan_chunks((3,), 1).block(3)
+
+
+def test_a_staggered_plan_leads_with_a_quarter_chunk_on_single_row_grids_only():
+    plan = ch.staggered(ch.plan_chunks((400, 400), 40_000))
+    assert plan.chunk_shape == (100, 400) and plan.lead == 25
+    assert [plan.block(k)[0] for k in range(len(plan))] == [
+        slice(0, 25), slice(25, 125), slice(125, 225), slice(225, 325), slice(325, 400)]
+    assert [plan.points(k) for k in range(len(plan))] == [10_000, 40_000, 40_000, 40_000,
+                                                        30_000]
+    assert ch.staggered(plan) is plan  # once
+    # the axes before the cut one are one value wide: one row of chunks only
+    assert ch.staggered(ch.plan_chunks((1, 400, 400), 40_000)).lead == 25
+    for shape, cp in [((3, 400, 400), 40_000),  # many rows: the start's wait is small
+                      ((400, 400), 160_000),    # one chunk: nothing to stagger
+                      ((13, 11), 33)]:          # chunks of 3 rows: no lead of 1/4
+        plan = ch.plan_chunks(shape, cp)
+        assert ch.staggered(plan) is plan, shape
 
 
 def test_default_chunk_size():
@@ -191,7 +212,9 @@ def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
     assert min_chunk_points(carreau) < min_chunk_points(newtonian) == ch.MIN_CHUNK_POINTS
     assert min_chunk_points(ramp) == ch.MIN_CHUNK_POINTS
     two = sweep(carreau, vary, workers=2)
-    assert two.stats["chunks"] == 2
+    # two chunks' worth (100 x 50 points), staggered on threads taking turns: a lead of
+    # a quarter of a chunk, then the rest
+    assert two.stats["chunk_shape"] == [50, 50] and two.stats["chunks"] == 3
     assert sweep(newtonian, vary, workers=2).stats["chunks"] == 1
     one = sweep(carreau, vary, workers=1)
     assert one.stats["chunks"] == 1
@@ -328,3 +351,37 @@ def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
     assert not np.shares_memory(one, rows)  # a view would keep all four rows alive
     strided = _block_array(rows[:, ::2][:2], (2, 3))
     assert strided.flags.c_contiguous and np.array_equal(strided, rows[:2, ::2])
+
+
+def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps_its_own(
+        monkeypatch, tmp_path):
+    from conftest import have_compiler
+    import scalebeam_sym.numerics.sweep_driver as driver
+
+    if not have_compiler():
+        pytest.skip("no C compiler: no turns")
+    blocks = []
+    orig = driver._evaluate_chunk
+
+    def spy(scene, axes, block, *a, **k):
+        blocks.append((block[0].start, block[0].stop))
+        return orig(scene, axes, block, *a, **k)
+    monkeypatch.setattr(driver, "_evaluate_chunk", spy)
+    vary = ["theta0_deg=5:45:16", "psidot=0.1:10:6:log"]  # chunks of 8 x 6: a lead of 2
+    scene = CASES["carreau_theta0_psidot"][0]
+    runs, cut = {}, {}
+    for name, backend, workers in [("turns", "c", 2), ("one", "c", 1),
+                                   ("numpy", "numpy", 2)]:
+        blocks.clear()
+        runs[name] = sweep(scene, vary, backend=backend, workers=workers, chunk_points=48)
+        cut[name] = sorted(blocks)
+    assert cut["turns"] == [(0, 2), (2, 10), (10, 16)]
+    assert runs["turns"].stats["chunks"] == 3 and runs["turns"].stats["chunk_shape"] == [8, 6]
+    assert cut["one"] == cut["numpy"] == [(0, 8), (8, 16)]
+    _same(runs["one"], runs["turns"])
+    # a Zarr store is written in its regular chunks, whoever computes them
+    blocks.clear()
+    assert main(["sweep", "ramp_carreau", *sum((["--vary", v] for v in vary), []),
+                 "--out", str(tmp_path), "--format", "zarr", "--quiet", "--backend", "c",
+                 "--workers", "2", "--chunk", "48"]) == 0
+    assert sorted(blocks) == [(0, 8), (8, 16)]

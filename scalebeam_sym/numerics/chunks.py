@@ -3,7 +3,8 @@
 A chunk is a hyper-rectangle of the grid: the trailing axes whole, one axis cut, the
 leading axes one value wide.  Such a chunk is also a contiguous range of the grid's
 points in C order, and the chunks tile the grid regularly, so a chunk is exactly one
-Zarr chunk of every output variable.
+Zarr chunk of every output variable.  Arrays in memory take any tiling, and threads
+taking turns get a staggered one (:func:`staggered`: a short first chunk).
 
 Threads suffice: the C evaluators are called through ctypes, which releases the GIL for
 the call, and NumPy releases it inside its large array operations, so the Python glue
@@ -32,15 +33,28 @@ CHUNKS_PER_WORKER = 2
 
 @dataclass(frozen=True)
 class ChunkPlan:
-    """A regular tiling of a grid of ``shape`` by chunks of ``chunk_shape``."""
+    """A regular tiling of a grid of ``shape`` by chunks of ``chunk_shape``; with a
+    ``lead`` > 0 (see :func:`staggered`), the first chunk along the cut axis is ``lead``
+    wide and the others follow it, so that the last one is short too."""
 
     shape: tuple[int, ...]
     chunk_shape: tuple[int, ...]
+    lead: int = 0
+
+    @property
+    def cut_axis(self) -> int | None:
+        """The axis the chunks cut (the last one not whole), None for one chunk."""
+        cut = [ax for ax, (n, c) in enumerate(zip(self.shape, self.chunk_shape)) if c < n]
+        return cut[-1] if cut else None
 
     @property
     def counts(self) -> tuple[int, ...]:
         """Chunks along each axis."""
-        return tuple(-(-n // c) for n, c in zip(self.shape, self.chunk_shape))
+        out = [-(-n // c) for n, c in zip(self.shape, self.chunk_shape)]
+        if self.lead:
+            ax = self.cut_axis
+            out[ax] = 1 + -(-(self.shape[ax] - self.lead) // self.chunk_shape[ax])
+        return tuple(out)
 
     def __len__(self) -> int:
         return math.prod(self.counts)
@@ -54,10 +68,16 @@ class ChunkPlan:
         if not 0 <= k < len(self):
             raise IndexError(k)
         out = []
-        for n, c, cnt in zip(reversed(self.shape), reversed(self.chunk_shape),
-                             reversed(self.counts)):
-            k, i = divmod(k, cnt)
-            out.append(slice(i * c, min(n, (i + 1) * c)))
+        cut = self.cut_axis if self.lead else None
+        for ax in reversed(range(len(self.shape))):
+            n, c = self.shape[ax], self.chunk_shape[ax]
+            k, i = divmod(k, self.counts[ax])
+            if ax == cut:  # the lead, then whole chunks after it
+                lo, hi = (0, self.lead) if i == 0 else (self.lead + (i - 1) * c,
+                                                         self.lead + i * c)
+            else:
+                lo, hi = i * c, (i + 1) * c
+            out.append(slice(lo, min(n, hi)))
         return tuple(reversed(out))
 
     def points(self, k: int) -> int:
@@ -76,6 +96,29 @@ def plan_chunks(shape: tuple[int, ...], chunk_points: int) -> ChunkPlan:
             chunk[ax] = room
             break
     return ChunkPlan(tuple(shape), tuple(max(c, 1) for c in chunk))
+
+
+#: the lead chunk of a staggered plan is this fraction of a chunk: small, so that the
+#: second thread waits little for the first chunk's Python (a turn, turns.py), and big
+#: enough that its C call (about 6 times its Python on the bench's Carreau maps)
+#: outlasts the second chunk's Python.  The 400 x 400 map on two threads, best of 15
+#: interleaved: 70.3 ms regular, 67.1/65.2/66.5 ms with a lead of 0.15/0.25/0.35
+LEAD_FRACTION = 0.25
+
+
+def staggered(plan: ChunkPlan) -> ChunkPlan:
+    """``plan`` with a short first chunk (LEAD_FRACTION of a chunk along the cut axis)
+    and the rest shifted after it, for threads taking turns: the second worker starts
+    after the lead's Python instead of a whole chunk's, and the last chunk, now short,
+    ends the sweep sooner.  Only a plan whose grid is one row of chunks (the axes before
+    the cut axis one value wide) is staggered; any other is returned as it is."""
+    ax = plan.cut_axis
+    if plan.lead or ax is None or math.prod(plan.shape[:ax]) != 1:
+        return plan
+    lead = int(plan.chunk_shape[ax] * LEAD_FRACTION)
+    if lead < 1:
+        return plan
+    return ChunkPlan(plan.shape, plan.chunk_shape, lead)
 
 
 def default_workers() -> int:
@@ -153,6 +196,6 @@ def run_on_pool(pool, submit: Callable[[int], Any], todo: Iterable[int], window:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-__all__ = ["ChunkPlan", "plan_chunks", "default_chunk_points", "default_workers",
+__all__ = ["ChunkPlan", "plan_chunks", "staggered", "default_chunk_points", "default_workers",
            "pointwise_chunk_points", "run_blocks", "run_on_pool", "MIN_CHUNK_POINTS",
            "MAX_CHUNK_POINTS"]

@@ -29,7 +29,8 @@ from .sweep import (DEFAULT_BACKEND, Axis, SweepResult, evaluate_points, min_chu
 
 class Sink(Protocol):
     """Where finished chunks go.  A sink with a true ``concurrent_put`` attribute takes
-    ``put`` from several threads at once (each chunk a disjoint block)."""
+    ``put`` from several threads at once (each chunk a disjoint block); one with a true
+    ``any_tiling`` takes a staggered plan's blocks (any other gets a regular plan)."""
 
     def start(self, plan: ch.ChunkPlan) -> set[int]:
         """Prepare for the plan's chunks; returns the chunks already there (skip them)."""
@@ -74,6 +75,8 @@ class MemorySink:
 
     #: chunks may be put from the worker threads at once (disjoint blocks of the arrays)
     concurrent_put = True
+    #: any tiling of the grid will do (a store on disk wants its regular chunks)
+    any_tiling = True
 
     def __init__(self, text_bytes_per_value: float = 0.0, memory: int | None = None):
         self.text = text_bytes_per_value
@@ -206,6 +209,13 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     be = get_backend(backend)  # compile (once) here, not in every worker at once
     backend = be.name
     sink = sink if sink is not None else MemorySink()
+    # threads whose chunks spend their time in GIL-free integrator calls take turns at
+    # the Python between them (turns.py); a load computed point by point is Python
+    # throughout and gains nothing
+    turns = Turns() if (workers > 1 and not dask and getattr(be, "gil_free", False)
+                        and not one_by_one) else None
+    if turns and getattr(sink, "any_tiling", False):
+        plan = ch.staggered(plan)  # the second thread's first turn comes sooner
     have = sink.start(plan)
     todo = [k for k in range(len(plan)) if k not in have]
     variables = None
@@ -232,12 +242,6 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                 variables = {n: v.dtype for n, v in results.items()}
                 sink.prepare(variables)
         sink.put(k, plan.block(k), results, summary)
-
-    # threads whose chunks spend their time in GIL-free integrator calls take turns at
-    # the Python between them (turns.py); a load computed point by point is Python
-    # throughout and gains nothing
-    turns = Turns() if (workers > 1 and getattr(be, "gil_free", False)
-                        and not one_by_one) else None
 
     def work(k: int):
         with turns.turn() if turns else nullcontext():
