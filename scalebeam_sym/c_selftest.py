@@ -66,7 +66,7 @@ DRIVER_OPTIONS = (*MESH_OPTIONS, 1.0)
 
 
 def _kernel_pars(entry: dict) -> list[float]:
-    # the second point: m ≠ 1 there, so a power law in a kernel is exercised
+    # the second point: m ≠ 1 there, so a non-integer power in a kernel is exercised
     return [float(point_values(p)[1]) for p in entry["parameters"]]
 
 

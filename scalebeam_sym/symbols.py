@@ -88,7 +88,7 @@ _RATIO = (1e-12, 1e3, False, False)
 #                default 8.54e5, read in the wrong units, must stay valid)
 #   rates        |psidot| <= 1e6 rad/s (a beam bending at ultrasonic speed is out of scope)
 #   time Lambda  0 .. 1e6 s (polymer melts relax in up to ~1e3 s)
-#   Carreau m    (0, 10]: measured indices lie in 0.1..3; (τ_c ψ̇ r̄′)^(m−1) overflows
+#   flow index m (0, 10]: measured indices lie in 0.1..3; (τ_c ψ̇ r̄′)^(m−1) overflows
 #                float64 much sooner for m beyond 10
 #   ratios       alpha_L, delta_L in [1e-12, 1e3]; C_B in [1e-9, 1e9]; |n| <= 10
 #                ((L/D)^n with L/D up to 1e12 stays below 1e120)

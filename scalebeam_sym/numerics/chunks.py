@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator
 
 #: below this many points per chunk the fixed cost of a vectorized call (resolving the
-#: scene, the geometry, some 25 small C calls: about 1.3 ms) starts to show: on the 400 x
-#: 400 Carreau sweep, one thread, 5 000/20 000/40 000/80 000-point chunks cost
+#: scene, the geometry, some 25 small C calls: about 1.3 ms) starts to show: on the bench's
+#: 400 x 400 (θ0, ψ̇) ramp sweep, one thread, 5 000/20 000/40 000/80 000-point chunks cost
 #: 1.15/0.94/0.88/0.86 µs a point in one bench run; a 200 x 200 sweep on 2 threads took
 #: 29 ms in two chunks, 37 ms in one
 MIN_CHUNK_POINTS = 16_384
@@ -100,7 +100,7 @@ def plan_chunks(shape: tuple[int, ...], chunk_points: int) -> ChunkPlan:
 
 #: the lead chunk of a staggered plan is this fraction of a chunk: small, so that the
 #: second thread waits little for the first chunk's Python (a turn, turns.py), and big
-#: enough that its C call (about 6 times its Python on the bench's Carreau maps)
+#: enough that its C call (about 6 times its Python on the bench's ramp maps)
 #: outlasts the second chunk's Python.  The 400 x 400 map on two threads, best of 15
 #: interleaved: 70.3 ms regular, 67.1/65.2/66.5 ms with a lead of 0.15/0.25/0.35
 LEAD_FRACTION = 0.25

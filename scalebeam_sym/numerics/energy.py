@@ -8,9 +8,10 @@ Nothing loops over points in Python and nothing names an effect.
 
 * Ramp (constant ψ̇ from 0 to ψ_end): engaged terms are integrated from ψ_e, the others
   from 0, so no integral straddles the engagement jump.  Where derive has shown a term to
-  be a plain product of some arguments (``linear_in``: τ_f and ψ̇ for a Newtonian film),
-  the integral of the rest is taken once per distinct remaining row and scaled: a
-  Newtonian sweep over α_L, δ_L, μ0, E_B or ψ̇ costs one geometry integral in total.
+  be a plain product of some arguments (``linear_in``: τ_f and ψ̇ for a film linear in
+  its rate), the integral of the rest is taken once per distinct remaining row and
+  scaled: a sweep of such terms over α_L, δ_L, μ0, E_B or ψ̇ costs one geometry integral
+  in total.
 * Sine ψ = A sin(Ωt): with φ = Ωt, the loading quarter dissipates
   ∫_{φ_e}^{π/2} M̄(A sin φ, AΩ cos φ)·A cos φ dφ; the unloading quarter is the same with
   ψ̇ → −ψ̇, equal to the loading one wherever derive has shown the term odd in ψ̇ (the
@@ -19,7 +20,7 @@ Nothing loops over points in Python and nothing names an effect.
 
 Meshes are graded toward the locking singularity (W_D grows like 1/(1 − ψ/ψ_lock)) and,
 where derive has found the term's rate law to branch at r̄' = ±i/c (the manifest's
-``branch``: a Carreau film), toward those branch points near ψ_e (and near the quarter
+``branch``: a rate law with a non-integer power), toward those branch points near ψ_e (and near the quarter
 point of a sine, where ψ̇ → 0), so a sweep at rtol 1e-10 usually needs one integrand call
 (one C call with the C backend), with |K15 − G7| plus the rounding floor as the reported,
 conservative error; ``converged`` is judged on the reported sums (:func:`meets`).  A
@@ -154,8 +155,8 @@ def _entire(exponent) -> np.ndarray:
 def branch_distance(info: EffectInfo, psi0, values: Mapping[str, Any], backend: str = "numpy"):
     """Distance from ψ0 of the nearest branch points of the term's rate law.
 
-    The law branches where r̄' = ±i/c (c = the manifest's ``branch`` rate, τ_c |ψ̇| for a
-    Carreau film); linearising r̄' about ψ0 gives |ψ − ψ0| ≈ |r̄'(ψ0) ∓ i/c|/|r̄''(ψ0)|
+    The law branches where r̄' = ±i/c (c = the manifest's ``branch`` rate, a time scale
+    times |ψ̇|); linearising r̄' about ψ0 gives |ψ − ψ0| ≈ |r̄'(ψ0) ∓ i/c|/|r̄''(ψ0)|
     (≈ 1/(c r̄''(0)) at ψ0 = 0, where r̄'(0) = 0).  +inf where there is none (an integer
     exponent, c = 0, r̄''(ψ0) = 0) or the term has no branch information.
     """

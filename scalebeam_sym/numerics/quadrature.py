@@ -13,9 +13,9 @@ the integrand is known to sit a distance ``c`` beyond ``b`` (W_D grows like
 distance to the singularity and Kronrod converges geometrically.  Callers put the
 engagement point ψ_e at ``a``: no interval ever straddles the Heaviside jump.
 
-:func:`graded_panels` builds a starting mesh graded toward both ends for the Carreau
-integrand: geometric panels from ``a`` scaled by the distance of the Carreau branch points
-(≈ 1/(τ_c ψ̇ r̄''(ψ_e)), close to the axis when r̄'(ψ_e) = 0) and geometric panels toward
+:func:`graded_panels` builds a starting mesh graded toward both ends for an integrand
+whose rate law branches: geometric panels from ``a`` scaled by the distance of its branch
+points (≈ 1/(c r̄''(ψ_e)) for the branch rate c, close to the axis when r̄'(ψ_e) = 0) and geometric panels toward
 the lock beyond ``b``; its panel counts follow from rtol, and :func:`integrate` takes it
 through ``panels`` and refines only the points that miss their tolerance.
 
@@ -178,7 +178,7 @@ def graded_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
     """Starting panels (lo, hi, owner) graded toward both ends of every [a_p, b_p].
 
     ``near`` is the distance from ``a`` of complex singularities close to the real axis
-    (the Carreau branch points, ≈ 1/(τ_c |ψ̇| r̄''(ψ_e)) when r̄'(ψ_e) = 0), ``far`` the
+    (a rate law's branch points, ≈ 1/(c r̄''(ψ_e)) when r̄'(ψ_e) = 0), ``far`` the
     distance beyond ``b`` of a singularity on the axis (the lock).  Where ``first``·near
     < ``split``·(b − a), [a, a + split·L] is cut into a first panel [a, a + x0] and
     geometric panels of ratio ≤ q, so every panel sees the branch points at a fixed
@@ -187,7 +187,7 @@ def graded_panels(a, b, near, far, rtol: float = 1e-10, first: float = 10.0,
     [a + split·L, b], is graded geometrically toward b + far, each panel ≥ r times the
     previous one's distance to it.  q and r follow from ``rtol`` (PANEL_RATIO_NEAR = 8 and
     PANEL_RATIO_LOCK = 0.5 at 1e-10, tuned so that Gauss-7 — whose error bounds the
-    reported Kronrod-15 value — meets 1e-10 on the benchmark's Carreau sweeps without
+    reported Kronrod-15 value — meets 1e-10 on the benchmark's ramp sweeps without
     refinement), so fewer digits cost fewer panels.  Panel counts differ per point: the
     result is flat, owner = point index.
     """

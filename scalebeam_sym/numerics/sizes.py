@@ -19,9 +19,10 @@ from ..errors import InputError
 #: load with a film: RED, W and the damping measures with their errors); each dissipated
 #: effect adds its parts and their errors
 RESULTS_PER_POINT = 28
-#: peak working memory as a multiple of the result arrays: a 10^6-point Newtonian ramp
-#: sweep with --json and --out peaked at about 8x (630 MB over the interpreter's 73 MB);
-#: doubled, since a Carreau or sine sweep holds more work arrays per point
+#: peak working memory as a multiple of the result arrays: a 10^6-point ramp sweep of the
+#: default scene with --json and --out peaked at about 8x (630 MB over the interpreter's
+#: 73 MB); doubled, since a sweep that integrates a rate law at every point, or a sine
+#: sweep, holds more work arrays per point
 WORK_FACTOR = 16
 
 

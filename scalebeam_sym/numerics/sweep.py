@@ -4,8 +4,8 @@
 the grid is their outer product.  :func:`evaluate_points` evaluates a block of it at
 once: the scene is resolved with arrays (ranges checked elementwise), and the energy
 functions of :mod:`scalebeam_sym.numerics.energy` are vectorized over the points;
-:func:`sweep` runs the grid as such blocks (:mod:`.sweep_driver`).  For a Newtonian
-fluid W_D = τ_f ψ̇ G (ramp) or τ_f Ω G_s (sine) with the geometry integral computed once
+:func:`sweep` runs the grid as such blocks (:mod:`.sweep_driver`).  For a film linear in
+its rate W_D = τ_f ψ̇ G (ramp) or τ_f Ω G_s (sine) with the geometry integral computed once
 per distinct (η, θ0, ψ_end or A): sweeping α_L, δ_L, μ0, E_B, ψ̇ or Ω/Ω_n costs one
 integral in total.  Varying a key no called effect uses is an error.
 """
