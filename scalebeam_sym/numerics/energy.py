@@ -22,10 +22,10 @@ Meshes are graded toward the locking singularity (W_D grows like 1/(1 − ψ/ψ_
 where derive has found the term's rate law to branch at r̄' = ±i/c (the manifest's
 ``branch``: a rate law with a non-integer power), toward those branch points near ψ_e
 (and near the quarter point of a sine, where ψ̇ → 0), so a sweep at rtol 1e-10 usually
-needs one integrand call (one C call with the C backend), with |K15 − G7| plus the rounding floor as the reported,
-conservative error; ``converged`` is judged on the reported sums (:func:`meets`).  A
-non-finite or negative dissipated work is a one-line :class:`ModelDomainError`.
-Scales that never engage give engaged terms W = 0 exactly.
+needs one integrand call (one C call with the C backend), with |K15 − G7| plus the
+rounding floor as the reported, conservative error; ``converged`` is judged on the
+reported sums (:func:`meets`).  A non-finite or negative dissipated work is a one-line
+:class:`ModelDomainError`.  Scales that never engage give engaged terms W = 0 exactly.
 """
 from __future__ import annotations
 
