@@ -15,10 +15,10 @@ engagement point ψ_e at ``a``: no interval ever straddles the Heaviside jump.
 
 :func:`graded_panels` builds a starting mesh graded toward both ends for an integrand
 whose rate law branches: geometric panels from ``a`` scaled by the distance of its
-branch points (≈ 1/(c r̄''(ψ_e)) for the branch rate c, close to the axis when r̄'(ψ_e)
-= 0) and geometric panels toward the lock beyond ``b``; its panel counts follow from
-rtol, and :func:`integrate` takes it through ``panels`` and refines only the points that
-miss their tolerance.
+branch points (≈ 1/(c r̄''(ψ_e)) for the branch rate c, close to the axis where r̄'
+vanishes at ψ_e) and geometric panels toward the lock beyond ``b``; its panel counts
+follow from rtol, and :func:`integrate` takes it through ``panels`` and refines only the
+points that miss their tolerance.
 
 :func:`integrate_graded` is the sweep entry point: that mesh and the adaptive rule in one
 call.  Where the integrand is a generated C function it carries a C panel kernel
