@@ -197,5 +197,5 @@ def run_on_pool(pool, submit: Callable[[int], Any], todo: Iterable[int], window:
 
 
 __all__ = ["ChunkPlan", "plan_chunks", "staggered", "default_chunk_points",
-           "default_workers", "pointwise_chunk_points", "run_blocks", "run_on_pool", "MIN_CHUNK_POINTS",
-           "MAX_CHUNK_POINTS"]
+           "default_workers", "pointwise_chunk_points", "run_blocks", "run_on_pool",
+           "MIN_CHUNK_POINTS", "MAX_CHUNK_POINTS"]
