@@ -19,20 +19,28 @@ CHECKED = [p for p in sorted((ROOT / "scalebeam_sym").rglob("*.py"))
 DERIVE = sorted((ROOT / "derive").rglob("*.py"))
 
 
+def _built_in() -> list[dict]:
+    """The model's own effects, as the committed manifest lists them (not the laws that
+    other tests of this session registered)."""
+    return registry.model_section()["effects"]
+
+
+def _variants() -> set[str]:
+    return {row["variant"] for row in _built_in() if row["variant"]}
+
+
 def _names() -> set[str]:
-    """Every effect, token and fluid variant name the registry knows, less the scene's
-    table names."""
-    eff = registry.effects()
-    names = set(eff) | {e.token for e in eff.values()} | {
-        e.variant for e in eff.values() if e.variant}
+    """Every effect, token and fluid variant name of the model, less the scene's table
+    names."""
+    rows = _built_in()
+    names = {row["name"] for row in rows} | {row["token"] for row in rows} | _variants()
     return names - set(TABLES)
 
 
 def _prose_pattern(names: set[str]) -> re.Pattern:
     """The names that are not plain words (a variant, a compound name) in any spelling:
     "kelvin_voigt", "Kelvin-Voigt", "kelvin voigt"; "Carreau"."""
-    eff = registry.effects()
-    words = {n for n in names if "_" in n} | {e.variant for e in eff.values() if e.variant}
+    words = {n for n in names if "_" in n} | _variants()
     alt = "|".join(sorted(re.escape(w).replace("_", "[_\\- ]") for w in words))
     return re.compile(rf"\b({alt})\b", re.IGNORECASE)
 
@@ -46,7 +54,7 @@ def literal_names(source: str, names: set[str]) -> list[tuple[int, str]]:
 
 def test_the_checks_see_what_they_look_for():
     names = _names()
-    variant = next(e.variant for e in registry.effects().values() if e.variant)
+    variant = sorted(_variants())[0]
     compound = next(n for n in names if "_" in n)
     src = f"def f(fluid):\n    if fluid == {variant!r}:\n        return {compound!r}\n"
     assert literal_names(src, names) == [(2, variant), (3, compound)]
