@@ -1,9 +1,9 @@
 """Cost and range rewrites applied by the backends around the stability rules.
 
-``carreau_hypot``: (1 + t)^e → hypot(1, √t)^(2e) wherever t is provably the square of a
+``square_hypot``: (1 + t)^e → hypot(1, √t)^(2e) wherever t is provably the square of a
 real expression (a product of even powers, of non-negative sums of squares to any power,
-and of positive numbers, possibly inside a Piecewise whose every branch is such).  In the
-Carreau factor t = (τ_c ψ̇ r̄')², whose square overflows from Λṙ/h ≈ 1e154 on: the
+and of positive numbers, possibly inside a Piecewise whose every branch is such).  In a
+rate law's factor with t = (τ_c ψ̇ r̄')², whose square overflows from Λṙ/h ≈ 1e154 on: the
 rewritten form stays finite up to the top of the double range (and exactly 1 where
 τ_c ψ̇ r̄' = 0, where the squared form gave 0·inf = NaN for τ_c ≳ 1e155).  √t is formed
 symbolically from the factors, so no square root is evaluated at run time; the
@@ -12,7 +12,7 @@ then shares with r̄' itself.
 
 ``fast_calls`` (after the stability rules): the calls left after stabilization that have
 a short vectorizable form where the model puts their arguments — sin/cos(ψ/2), the
-kinematic hypot, the Carreau power — become FastCall functions, which the C backend
+kinematic hypot, a rate law's power hypot(1, z)^k — become FastCall functions, which the C backend
 evaluates branch-free in vectorized loops with a libm repair pass outside that range.
 """
 from __future__ import annotations
@@ -60,8 +60,8 @@ def _one_plus_square(e: sp.Expr) -> sp.Expr | None:
     return None
 
 
-#: (1 + t)^e → hypot(1, √t)^(2e) for t a literal square (the Carreau factor)
-carreau_hypot = ReplaceOptim(
+#: (1 + t)^e → hypot(1, √t)^(2e) for t a literal square (a rate law's factor)
+square_hypot = ReplaceOptim(
     lambda e: _one_plus_square(e) is not None,
     lambda e: hypot(sp.Integer(1), _one_plus_square(e)) ** (2 * e.exp),
 )
@@ -70,8 +70,8 @@ carreau_hypot = ReplaceOptim(
 class Engaged(sp.Function):
     """Engaged(a, x) = x where a ≥ 0, else exactly 0 (H(a)·x with H(0) = 1, as a select).
 
-    The product H(θ − θ0)·x is 0·inf = NaN where a disengaged term overflows (a Carreau
-    term with m > 1 at huge τ_c ψ̇ r̄'); the select returns the 0 the mathematics says.
+    The product H(θ − θ0)·x is 0·inf = NaN where a disengaged term overflows (a rate law
+    with m > 1 at huge τ_c ψ̇ r̄'); the select returns the 0 the mathematics says.
     """
 
     nargs = 2
@@ -91,7 +91,7 @@ def _engaged(e: sp.Expr) -> sp.Expr | None:
 #: H(a)·x → Engaged(a, x): disengaged terms are 0 even where x is not finite
 engaged_select = ReplaceOptim(lambda e: _engaged(e) is not None, _engaged)
 
-RULES = [carreau_hypot, engaged_select]
+RULES = [square_hypot, engaged_select]
 
 
 def fast_forms(expr: sp.Expr) -> sp.Expr:
@@ -146,14 +146,14 @@ class Norm2(FastCall):
 
 
 class Pow1p2(FastCall):
-    """hypot(1, z)^k = (1 + z²)^(k/2), the Carreau factor (z = τ_c ψ̇ r̄', k = m − 1)."""
+    """hypot(1, z)^k = (1 + z²)^(k/2), a rate law's factor (z = τ_c ψ̇ r̄', k = m − 1)."""
 
     nargs = 2
     c_fast, c_out, c_exact, c_scalar, numpy_name = (
         "sb_pow_1p2_fast", "sb_pow_1p2_out", "sb_pow_1p2", "sb_pow_1p2_sel", "_pow_1p2")
 
 
-def _carreau_pow(e: sp.Expr) -> sp.Expr | None:
+def _hypot_pow(e: sp.Expr) -> sp.Expr | None:
     if (e.is_Pow and isinstance(e.base, hypot) and e.base.args[0] == 1
             and not e.exp.is_Integer):
         return Pow1p2(e.base.args[1], e.exp)
@@ -169,15 +169,16 @@ def _half_psi_trig(e: sp.Expr) -> sp.Expr | None:
 
 
 def _kinematic_hypot(e: sp.Expr) -> sp.Expr | None:
-    # hypot(1, z) is the Carreau factor (z up to 1e300): printed as sb_pow_1p2, kept
+    # hypot(1, z) is a rate law's factor (z up to 1e300): printed as sb_pow_1p2, kept
     if isinstance(e, hypot) and sp.Integer(1) not in e.args:
         return Norm2(*e.args)
     return None
 
 
-#: the Carreau power, sin/cos(ψ/2) and kinematic hypot → their vectorizable forms (after rewrites.stabilize)
+#: a rate law's power, sin/cos(ψ/2) and kinematic hypot → their vectorizable forms (after
+#: rewrites.stabilize)
 fast_calls_rules = [
-    ReplaceOptim(lambda e: _carreau_pow(e) is not None, _carreau_pow),
+    ReplaceOptim(lambda e: _hypot_pow(e) is not None, _hypot_pow),
     ReplaceOptim(lambda e: _half_psi_trig(e) is not None, _half_psi_trig),
     ReplaceOptim(lambda e: _kinematic_hypot(e) is not None, _kinematic_hypot),
 ]

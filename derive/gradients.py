@@ -62,7 +62,7 @@ def _pow_minus_one(add: sp.Expr):
     return None
 
 
-#: 1 − (1 + x)^k → −expm1(k log1p(x)): ∂M̄/∂(μ∞/μ0) of a Carreau film is ∝ 1 − (1 + z²)^k,
+#: 1 − (1 + x)^k → −expm1(k log1p(x)): ∂M̄/∂(μ∞/μ0) of a film's rate law is ∝ 1 − (1 + z²)^k,
 #: which the plain form rounds to 0 for z² below eps (z → 0 near ψ = 0 and at slow rates)
 pow_minus_one = ReplaceOptim(
     lambda e: e.is_Add and _pow_minus_one(e) is not None,

@@ -60,8 +60,8 @@ one_minus_square = ReplaceOptim(
     lambda e: (1 - _one_minus_square(e)[0]) * (1 + _one_minus_square(e)[0]),
 )
 
-#: (a² + b²)^(k/2) → hypot(a, b)^k: no overflow of the squares (Carreau arguments up to
-#: 1e300) and no underflow for tiny sliding distances.
+#: (a² + b²)^(k/2) → hypot(a, b)^k: no overflow of the squares (a rate law's arguments up
+#: to 1e300) and no underflow for tiny sliding distances.
 pow_hypot = ReplaceOptim(
     lambda e: e.is_Pow and not e.exp.is_Integer and _two_squares(e.base) is not None,
     lambda e: hypot(*_two_squares(e.base)) ** (2 * e.exp),

@@ -73,9 +73,9 @@ def test_no_code_outside_the_model_names_an_effect_or_a_fluid():
         found)
 
 
-def test_no_docstring_or_comment_in_the_library_outside_the_model_names_a_fluid():
+def test_no_docstring_or_comment_outside_the_model_names_a_fluid():
     prose = _prose_pattern(_names())
-    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()}" for p in CHECKED
+    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()}" for p in CHECKED + DERIVE
              for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
              if prose.search(line)]
     assert not found, "named outside the model:\n" + "\n".join(found)
