@@ -105,7 +105,7 @@ def _moment_total(effects: tuple[str, ...]) -> sp.Expr:
 
 def linear_factors(expr: sp.Expr, args) -> tuple[str, ...]:
     """Arguments x (other than ψ) with expr = x·g, g free of x: a sweep over x then needs
-    the integral of g once (W_D of a Newtonian film is τ_f ψ̇ ∫ r̄'² dψ)."""
+    the integral of g once (W_D of a film linear in its rate is τ_f ψ̇ ∫ r̄'² dψ)."""
     out = []
     for a in args:
         if a == psi:
