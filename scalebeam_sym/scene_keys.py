@@ -14,7 +14,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import registry
-from .symbols import PARAMS, in_interval, interval_text
+from .symbols import PARAM_TABLES, PARAMS, in_interval, interval_text
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ def _from_param(table: str, name: str, **override) -> Key:
 
 LOAD_KINDS = ("ramp", "sine", "free")
 WRITE_KINDS = ("json", "csv", "png")
-TABLES = ("beam", "scales", "fluid", "load", "output")
+TABLES = (*PARAM_TABLES, "load", "output")
 
 #: the order keys are listed in messages (parameters not named here follow)
 _ORDER = ("E_B", "H", "L_B", "rho_B", "E_sc", "b", "d", "l", "eta", "L", "D", "theta0", "C_B",
@@ -161,7 +161,7 @@ def _key_list() -> list[Key]:
         Key("output", "write", "strlist", choices=WRITE_KINDS, default=WRITE_KINDS,
             source="scene", meaning="files written with --out"),
     ]
-    return head + by_table["beam"] + by_table["scales"] + by_table["fluid"] + load + output
+    return head + [k for t in PARAM_TABLES for k in by_table[t]] + load + output
 
 
 _KEY_LIST = _key_list()

@@ -146,6 +146,9 @@ _TABLES = {"d": "scales", "l": "scales", "eta": "scales", "L": "scales", "D": "s
            "E_B": "beam", "E_sc": "beam", "L_B": "beam", "rho_B": "beam", "mu0": "fluid",
            "mu_inf": "fluid", "Lambda": "fluid", "m": "fluid", "alpha_L": "fluid",
            "delta_L": "fluid", "psidot": "load"}
+#: the scene tables of the model's parameters, in the order their keys are listed (every
+#: parameter's table is one of these or the load's)
+PARAM_TABLES = ("beam", "scales", "fluid")
 for _name, _table in _TABLES.items():
     if PARAMS[_name].table is None:
         PARAMS[_name] = replace(PARAMS[_name], table=_table)

@@ -178,3 +178,16 @@ def test_fuzzed_scenes_are_valid_or_one_line_scene_errors():
         assert res.scalars["converged"]
 
     check()
+
+
+def test_every_parameter_and_variant_key_has_its_scene_table():
+    # a key whose table is not a scene table would be left out of KEYS without a word
+    from scalebeam_sym import registry
+    from scalebeam_sym.scene_keys import KEYS, TABLES
+    from scalebeam_sym.symbols import PARAMS
+
+    tables = {p.table for p in PARAMS.values() if p.table}
+    tables |= {registry.variant_key(t).partition(".")[0] for t in registry.tokens()
+               if registry.variants(t)}
+    assert tables <= set(TABLES), tables - set(TABLES)
+    assert {k.table for k in KEYS.values() if k.table} == tables | {"load", "output"}
