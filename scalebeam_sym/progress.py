@@ -6,9 +6,9 @@ throttling that keeps a non-terminal log to about ten lines) fit in this module,
 dependency for them would be one more thing to install on every Dask worker.
 
 Use: ``p = make_progress(total, "sweep", unit="points")``, then ``p.update(n)`` per step
-(``p.note(text)`` to say what runs now) and ``p.close()`` (or ``with make_progress(...)
-as p:``).  ``make_progress(..., quiet=True)``
-gives a :class:`Progress` that prints nothing, so callers need no branches.
+(``p.note(text)`` to say what runs now) and ``p.close()`` (or ``with
+make_progress(...) as p:``).  ``make_progress(..., quiet=True)`` gives a
+:class:`Progress` that prints nothing, so callers need no branches.
 """
 from __future__ import annotations
 

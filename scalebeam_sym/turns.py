@@ -5,10 +5,10 @@ Two threads that both run a chunk's Python (resolving the scene, the geometry, t
 assembly) share one GIL, and passing it back and forth between them every few
 microseconds costs more than taking turns: measured on the bench's 200 × 200 and
 400 × 400 (θ0, ψ̇) sweeps on two threads, the chunks' Python took 3–5 times its time
-alone when both ran it at once.  With turns, a thread waits (without asking for the GIL) while the other
-runs its Python, and runs its own while the other is in the C driver.  Only threads
-inside :meth:`Turns.turn` wait; everything else, and a call from any other thread,
-runs as before.
+alone when both ran it at once.  With turns, a thread waits (without asking for the GIL)
+while the other runs its Python, and runs its own while the other is in the C driver.
+Only threads inside :meth:`Turns.turn` wait; everything else, and a call from any other
+thread, runs as before.
 """
 from __future__ import annotations
 

@@ -22,13 +22,15 @@ class _Clock:
 
 def test_a_note_shows_on_the_bar_at_once_and_on_lines_with_their_count(monkeypatch):
     clock, buf = _Clock(), io.StringIO()
-    monkeypatch.setattr("shutil.get_terminal_size", lambda fallback=None: os.terminal_size((200, 24)))
+    monkeypatch.setattr("shutil.get_terminal_size",
+                        lambda fallback=None: os.terminal_size((200, 24)))
     bar = BarProgress(3, "bench", "sections", stream=buf, clock=clock)
     clock.t = 1.0
     bar.note("sweeps: 400x400 scaling")
     assert buf.getvalue().endswith("; sweeps: 400x400 scaling\033[K")
     # a long step name is cut at the terminal's width: a wrapped line is not redrawn
-    monkeypatch.setattr("shutil.get_terminal_size", lambda fallback=None: os.terminal_size((40, 24)))
+    monkeypatch.setattr("shutil.get_terminal_size",
+                        lambda fallback=None: os.terminal_size((40, 24)))
     clock.t = 2.0
     bar.note("x" * 200)
     last = buf.getvalue().rsplit("\r", 1)[1]

@@ -4,8 +4,9 @@ claims.
 
 Progress goes to stderr (scalebeam_sym.progress: a bar with rate, time left and the check
 running on a terminal, a few plain lines otherwise, none with ``--quiet``); with
-``--json`` stdout holds only the JSON list of entries.  Exit code 0 whenever the check ran, whatever the verdicts; non-zero
-only when it could not run (e.g. the LaTeX parser's runtime is missing).
+``--json`` stdout holds only the JSON list of entries.  Exit code 0 whenever the check
+ran, whatever the verdicts; non-zero only when it could not run (e.g. the LaTeX parser's
+runtime is missing).
 """
 from __future__ import annotations
 

@@ -2,8 +2,9 @@
 
 The loss factor of each mechanism of a comparison set (default: the built-in
 ``scenes/compare/set.toml``, which lists its mechanisms and how each is matched to the
-reference) against Omega/Omega_n and against the amplitude, and a few measured sentences on how they
-differ.  --out writes ``compare.png``, ``compare.json`` and ``compare.csv`` atomically.
+reference) against Omega/Omega_n and against the amplitude, and a few measured sentences
+on how they differ.  --out writes ``compare.png``, ``compare.json`` and ``compare.csv``
+atomically.
 """
 from __future__ import annotations
 
