@@ -69,9 +69,10 @@ class ChunkPlan:
             raise IndexError(k)
         out = []
         cut = self.cut_axis if self.lead else None
+        counts = self.counts
         for ax in reversed(range(len(self.shape))):
             n, c = self.shape[ax], self.chunk_shape[ax]
-            k, i = divmod(k, self.counts[ax])
+            k, i = divmod(k, counts[ax])
             if ax == cut:  # the lead, then whole chunks after it
                 lo, hi = (0, self.lead) if i == 0 else (self.lead + (i - 1) * c,
                                                          self.lead + i * c)
