@@ -140,18 +140,19 @@ PARAMS: dict[str, Param] = {
     ]
 }
 
-#: the scene table of each parameter a scene may set (a new parameter's row says its own)
-_TABLES = {"d": "scales", "l": "scales", "eta": "scales", "L": "scales", "D": "scales",
-           "C_B": "scales", "n": "scales", "theta0": "scales", "H": "beam", "b": "beam",
-           "E_B": "beam", "E_sc": "beam", "L_B": "beam", "rho_B": "beam", "mu0": "fluid",
-           "mu_inf": "fluid", "Lambda": "fluid", "m": "fluid", "alpha_L": "fluid",
-           "delta_L": "fluid", "psidot": "load"}
-#: the scene tables of the model's parameters, in the order their keys are listed (every
-#: parameter's table is one of these or the load's)
-PARAM_TABLES = ("beam", "scales", "fluid")
-for _name, _table in _TABLES.items():
-    if PARAMS[_name].table is None:
-        PARAMS[_name] = replace(PARAMS[_name], table=_table)
+#: the parameters a scene may set, by scene table, the tables in the order their keys are
+#: listed (a new parameter's row may say its own table instead)
+_TABLES = {"beam": ("H", "b", "E_B", "E_sc", "L_B", "rho_B"),
+           "scales": ("d", "l", "eta", "L", "D", "C_B", "n", "theta0"),
+           "fluid": ("mu0", "mu_inf", "Lambda", "m", "alpha_L", "delta_L"),
+           "load": ("psidot",)}
+#: the scene tables of the model's parameters (every parameter's table is one of these or
+#: the load's)
+PARAM_TABLES = tuple(t for t in _TABLES if t != "load")
+for _table, _names in _TABLES.items():
+    for _name in _names:
+        if PARAMS[_name].table is None:
+            PARAMS[_name] = replace(PARAMS[_name], table=_table)
 
 
 # Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
