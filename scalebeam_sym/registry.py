@@ -75,8 +75,8 @@ class EffectInfo:
 
     @property
     def label(self) -> str:
-        """The name of its part in results: its variant's token for a variant effect
-        ("fluid"), else its own name."""
+        """The name of its part in results: its variant's token for a variant effect (the
+        same part whichever variant a scene picks), else its own name."""
         return self.token if self.variant else self.name
 
 

@@ -28,7 +28,7 @@ from .scene import Scene, load_scene
 
 def part_name(info: EffectInfo) -> str:
     """The Result curve holding an effect's M̄ part (a variant effect's is its token's:
-    ``Mbar_fluid`` whatever the law)."""
+    ``Mbar_<token>`` whatever the law)."""
     return f"Mbar_{info.label}"
 
 
