@@ -125,7 +125,7 @@ def _common(scene: Scene, v: Mapping[str, Any], load: dict, curves, scalars, not
 
 
 def _parts(scene: Scene, values: Mapping[str, Any]) -> dict[str, float]:
-    """Per-effect values by the effect's part name (``fluid``, ...)."""
+    """Per-effect values by the effect's part name (EffectInfo.label)."""
     reg = {i.name: i for i in scene.infos}
     return {reg[k].label: float(np.asarray(x)) for k, x in values.items()}
 
