@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-from scalebeam_sym.io import atomic_write
+from scalebeam_sym.results.transaction import atomic_write
 
 
 def compare_or_update_directory(expected: dict[str, str], directory: Path,

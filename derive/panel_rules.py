@@ -7,12 +7,12 @@ hundred points that bookkeeping costs more than the integrand.  The kernel here 
 same in C, one cache-sized block of panels at a time, and calls the generated ``_array``
 loop of the integrand on each block: no formula is written here, only the rule.
 
-The nodes and weights come from scalebeam_sym.gauss_kronrod (one source for both paths), printed
+The nodes and weights come from scalebeam_sym.numerics.rules.gauss_kronrod (one source for both paths), printed
 with repr() so the text is the same on every machine.
 """
 from __future__ import annotations
 
-from scalebeam_sym.gauss_kronrod import GAUSS7_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS
+from scalebeam_sym.numerics.rules.gauss_kronrod import GAUSS7_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS
 
 from .spec import FunctionSpec
 

@@ -13,7 +13,7 @@ GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
 
 INIT = '''"""Generated evaluators of scalebeam-sym (see manifest.json); do not edit.
 
-Import through scalebeam_sym.backends.get_backend("numpy" | "c") for the same functions
+Import through scalebeam_sym.evaluators.backends.get_backend("numpy" | "c") for the same functions
 from either backend, or use scalebeam_generated.numpy_backend directly.
 """
 # The checkout's directory is named generated/; only the installed name is importable.

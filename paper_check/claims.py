@@ -13,14 +13,15 @@ from typing import Any, Callable
 
 import numpy as np
 
-from scalebeam_sym import registry
-from scalebeam_sym.backends import get_backend
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.numerics import energy as en
-from scalebeam_sym.numerics.published import published_red
+from scalebeam_sym.loads import get as get_load
+from scalebeam_sym.loads.published import published_red
 from scalebeam_sym.numerics.quadrature import integrate
 from scalebeam_sym.numerics.roots import psi_lock
-from scalebeam_sym.scene import load_scene
-from scalebeam_sym.simulate import moment_parts
+from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.analysis.run import moment_parts
 
 
 @dataclass
@@ -61,8 +62,8 @@ def carreau(m: float) -> dict:
 
 def _scene(model: dict = NEWTONIAN, load: str = "ramp", **load_keys):
     raw: dict = {**model, "load": {"kind": load, **load_keys}}
-    if load == "sine" and "omega_ratio" not in load_keys:
-        raw["load"]["omega_ratio"] = 1.0
+    for key in get_load(load).required:  # Ω/Ω_n = 1 where the load needs one
+        raw["load"].setdefault(key.partition(".")[2], 1.0)
     return load_scene(raw)
 
 
@@ -512,7 +513,7 @@ def c_fig7d_theta0(quick: bool):
 
 
 def c_rho_units(quick: bool):
-    from scalebeam_sym.numerics.loads import natural_frequency
+    from scalebeam_sym.numerics.paths import natural_frequency
 
     om_s = float(natural_frequency(0.34e6, 5e-3, 854e3, 64e-3))
     om_c = float(natural_frequency(0.34e6, 5e-3, 854.0, 64e-3))

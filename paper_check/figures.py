@@ -1,7 +1,7 @@
 """Every panel of Figs. 2–7 regenerated from a scene in ``scenes/``, beside the published data.
 
 A panel file holds ``[panel]`` (what is plotted, the series, the published file and its
-columns) and ``[scene]`` (a scene for :func:`scalebeam_sym.scene.load_scene`).  Values come
+columns) and ``[scene]`` (a scene for :func:`scalebeam_sym.scene.scene.load_scene`).  Values come
 from the scene API: ``Scene.resolve`` with array overrides gives the groups of every grid
 point, and :mod:`scalebeam_sym.numerics.energy` integrates the energies (adaptive, error
 estimates attached).  Curves are generated functions evaluated pointwise.
@@ -10,7 +10,7 @@ For each panel the largest deviation from the published numbers is compared with
 published method's own numerical error, *computed*:
 
 * RED (integrated) — the authors' trapezoid rule on 100 (ramp) / 200 (sine) uniform points
-  with MATLAB's heaviside(0) = 0.5, ported in ``energy.published_trapezoid_red``; its
+  with MATLAB's heaviside(0) = 0.5, ported in ``numerics.published.published_trapezoid_red``; its
   error is |trapezoid − adaptive quadrature| at each point.  The replica's distance from the
   published numbers shows whether the inputs are the authors'.
 * pointwise curves (ṙ̄/ψ̇, M̄) — the first-order rounding error of a double-precision
@@ -28,13 +28,13 @@ from typing import Any, Callable
 
 import numpy as np
 
-from scalebeam_sym import registry
-from scalebeam_sym.backends import get_backend
-from scalebeam_sym.io import atomic_write
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import get_backend
+from scalebeam_sym.results.transaction import atomic_write
 from scalebeam_sym.numerics import energy as en
-from scalebeam_sym.numerics.published import published_red
+from scalebeam_sym.loads.published import published_red
 from scalebeam_sym.package_files import package_file
-from scalebeam_sym.scene import load_scene
+from scalebeam_sym.scene.scene import load_scene
 
 EPS = np.finfo(float).eps
 #: published ψ̄ = ψ/3.1416 (the authors' π)
@@ -221,7 +221,7 @@ def _naive_double(name: str):
     how a script that types the printed formula evaluates it."""
     import sympy as sp
 
-    from scalebeam_sym import reference as R
+    from scalebeam_sym.evaluators import reference as R
 
     syms = [sp.Symbol(a) for a in R.arguments(name)]
     expr = R.expressions(name)[0]
@@ -233,7 +233,7 @@ def _double_error(name: str, values: dict, ours: np.ndarray) -> np.ndarray:
     """Measured double-precision evaluation error at the panel's points: the larger of
     |generated − exact| and |naive printed formula − exact| (exact: 50-digit mpmath);
     the function's arguments are taken from ``values`` by name."""
-    from scalebeam_sym import reference as R
+    from scalebeam_sym.evaluators import reference as R
 
     arrs = np.broadcast_arrays(*[np.asarray(values[a], float) for a in R.arguments(name)])
     exact = R.reference_array(name, *arrs)
@@ -262,7 +262,7 @@ def _mbar_call(v: dict, psi, psidot, scene) -> tuple[str, dict]:
 def unit_system_input_errors(v: dict) -> dict[str, float]:
     """Relative differences of the groups computed in SI and in the scripts' mm–MPa–s
     units (double precision): how far the authors' inputs can sit from ours."""
-    from scalebeam_sym.numerics.loads import natural_frequency
+    from scalebeam_sym.numerics.paths import natural_frequency
 
     be = get_backend("numpy")
     eta = float(np.ravel(v["eta"])[0])

@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from scalebeam_sym.io import OutputTransaction
+from scalebeam_sym.results.transaction import OutputTransaction
 
 from .claims import ClaimResult
 from .figures import PanelResult

@@ -5,7 +5,7 @@ effects, moment); the generated evaluators come from :func:`get_backend`.  The m
 modules (and SymPy) are imported only when one of their names is first used, so the
 numeric path stays free of SymPy.
 """
-from .backends import get_backend, manifest
+from .evaluators.backends import get_backend, manifest
 from .errors import ModelDomainError
 from .numerics.roots import psi_engage, psi_lock
 from .symbols import PARAMS

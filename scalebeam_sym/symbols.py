@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -67,6 +68,37 @@ def in_interval(value, lower: float, upper: float, lower_open: bool, upper_open:
         ok &= (v > lower) if lower_open else (v >= lower)
         ok &= (v < upper) if upper_open else (v <= upper)
     return ok
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key: its table, type, unit, valid range and default (the scene's tables
+    are built of these: the parameters' rows, the registry's variants, each load's keys)."""
+
+    table: str
+    name: str
+    kind: str  # "float" | "int" | "str" | "strlist"
+    unit: str = "1"
+    lower: float = -math.inf
+    upper: float = math.inf
+    lower_open: bool = True
+    upper_open: bool = True
+    choices: tuple[str, ...] = ()
+    default: Any = None
+    source: str = "paper"
+    meaning: str = ""
+
+    @property
+    def path(self) -> str:
+        return f"{self.table}.{self.name}" if self.table else self.name
+
+    def range_text(self) -> str:
+        if self.kind in ("str", "strlist"):
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        return interval_text(self.lower, self.upper, self.lower_open, self.upper_open)
+
+    def contains(self, value) -> np.ndarray:
+        return in_interval(value, self.lower, self.upper, self.lower_open, self.upper_open)
 
 
 INF = math.inf

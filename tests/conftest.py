@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from scalebeam_sym.backends import _compiler, get_backend
+from scalebeam_sym.evaluators.backends import _compiler, get_backend
 
 
 def have_compiler() -> bool:

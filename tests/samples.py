@@ -7,8 +7,8 @@ definitions, and the state (ψ, θ0, ψ̇, m) sits inside the valid domain.
 """
 from __future__ import annotations
 
-from scalebeam_sym import registry
-from scalebeam_sym.backends import get_backend
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.symbols import PARAMS
 
 #: the state and the parameters without a usable default; a sine load's phase (ψ =

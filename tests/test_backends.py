@@ -13,8 +13,8 @@ import pytest
 from samples import sample_values
 
 from conftest import have_compiler
-from scalebeam_sym import registry
-from scalebeam_sym.backends import get_backend, manifest
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import get_backend, manifest
 
 MANIFEST = manifest()
 EPS = np.finfo(np.float64).eps
@@ -97,10 +97,10 @@ def _run_without_compiler(tmp_path, fallback: bool, how: str = "path", name: str
         empty_bin.mkdir()
         env = {k: v for k, v in os.environ.items() if k != "CC"}
         env.update(SCALEBEAM_CACHE=str(cache), PATH=str(empty_bin))
-    code = ("import json, sys; from scalebeam_sym.backends import get_backend; "
+    code = ("import json, sys; from scalebeam_sym.evaluators.backends import get_backend; "
             f"be = get_backend({name!r}, fallback={fallback}); "
-            "from scalebeam_sym.registry import call; "
-            "from scalebeam_sym.scene import load_scene; "
+            "from scalebeam_sym.evaluators.registry import call; "
+            "from scalebeam_sym.scene.scene import load_scene; "
             "print(json.dumps({'name': be.name, "
             "'theta': float(call(be, 'theta', load_scene().resolve(), psi=0.1))}))")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
@@ -131,7 +131,7 @@ def test_c_without_fallback_raises(tmp_path, how, message):
 
 
 def test_auto_is_the_default_and_names_what_runs():
-    from scalebeam_sym.backends import backend_name
+    from scalebeam_sym.evaluators.backends import backend_name
 
     assert get_backend() is get_backend("auto")
     assert get_backend("auto").name == backend_name() == ("c" if have_compiler() else "numpy")
@@ -142,11 +142,11 @@ def test_the_python_api_defaults_to_auto():
     do: a user who never names one gets C where a compiler works."""
     import inspect
 
-    from scalebeam_sym.compare import compare
-    from scalebeam_sym.design import design
-    from scalebeam_sym.fitting import fit
-    from scalebeam_sym.numerics.sweep import sweep
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.studies.compare import compare
+    from scalebeam_sym.studies.design import design
+    from scalebeam_sym.analysis.fitting import fit
+    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.analysis.run import run
 
     for fn in (run, sweep, fit, design, compare):
         assert inspect.signature(fn).parameters["backend"].default == "auto", fn.__name__

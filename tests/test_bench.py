@@ -13,7 +13,7 @@ import pytest
 
 from scalebeam_sym.benchmark import methods as M
 from scalebeam_sym.benchmark import report, runner
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 
 TINY = runner.Config(quick=True, sweep_points=4, ref_points=2, repeats=1, eval_points=500,
                      eval_ref_points=4, evalf_points=1, map_side=3, map_pointwise=2,

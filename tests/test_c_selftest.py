@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import have_compiler
-from scalebeam_sym import c_selftest as st
-from scalebeam_sym.backends import builtin_library, get_backend, manifest
+from scalebeam_sym.evaluators.c import selftest as st
+from scalebeam_sym.evaluators.backends import builtin_library, get_backend, manifest
 
 
 def test_every_function_is_finite_at_every_test_point():

@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
-from scalebeam_sym.backends import get_backend
-from scalebeam_sym.cli import main
+from scalebeam_sym.evaluators import reference as ref
+from scalebeam_sym.evaluators.backends import get_backend
+from scalebeam_sym.cli.app import main
 from scalebeam_sym.numerics.roots import psi_lock
 
 KEYS = {"eta", "psi_lock", "backend", "psi", "theta", "dtheta_dpsi", "rbar", "drbar_dpsi",

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from scalebeam_sym import cli
+from scalebeam_sym.cli import app as cli
 
 
 def _subparsers(ap):
@@ -40,10 +40,10 @@ def test_the_command_is_the_first_word_that_is_not_an_option():
 
 
 def test_a_start_imports_only_the_modules_of_its_command():
-    code = ("import sys; from scalebeam_sym import cli; cli.build_parser('kinematics'); "
+    code = ("import sys; from scalebeam_sym.cli import app; app.build_parser('kinematics'); "
             "print(sorted(m for m in sys.modules if m.startswith('scalebeam_sym.')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     # the sweep's options import the sweep driver and the stores: not for kinematics
-    assert "scalebeam_sym.numerics.sweep" not in out and "scalebeam_sym.store" not in out
-    assert "scalebeam_sym.commands.kinematics" in out
+    assert "scalebeam_sym.sweep.grid" not in out and "scalebeam_sym.sweep.stores" not in out
+    assert "scalebeam_sym.cli.commands.kinematics" in out

@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 
 
 def _json(capsys, argv):
@@ -21,7 +21,7 @@ def test_run_default_json(capsys):
 
 
 def test_run_summary_names_the_backend_that_ran(capsys):
-    from scalebeam_sym.backends import backend_name
+    from scalebeam_sym.evaluators.backends import backend_name
 
     for argv, be in ((["run"], backend_name("auto")), (["run", "--backend", "numpy"], "numpy")):
         assert main(argv) == 0
@@ -66,7 +66,7 @@ def test_bad_scene_exit_2_one_line_no_files(tmp_path, capsys, text):
 
 
 def test_failure_while_rendering_leaves_no_files(tmp_path, monkeypatch):
-    import scalebeam_sym.plots as plots
+    import scalebeam_sym.plot.base as plots
 
     def fail(_):
         raise RuntimeError("render failed")

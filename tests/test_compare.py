@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from scalebeam_sym.cli import main
-from scalebeam_sym.compare import compare
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.studies.compare import compare
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +34,7 @@ def test_film_work_is_all_engaged_and_the_substrate_is_not(builtin):
 
 
 def test_statements_are_measured(builtin):
-    from scalebeam_sym.compare import statements
+    from scalebeam_sym.studies.compare import statements
 
     text = statements(builtin)
     assert len(text) == 2 * len(builtin.mechanisms) - 1

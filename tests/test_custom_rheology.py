@@ -27,7 +27,7 @@ def _custom(text=CARREAU_TEXT, **extra):
 
 @pytest.mark.parametrize("load", [{}, {"load": {"kind": "sine", "omega_ratio": 2.0}}])
 def test_custom_carreau_equals_the_builtin_law(law_cache, backend, load):
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.analysis.run import run
 
     mine = run({"fluid": _custom(), **load}, backend=backend.name)
     ref = run({"fluid": {"model": "carreau", **FILM}, **load}, backend=backend.name)
@@ -43,13 +43,13 @@ def test_custom_carreau_equals_the_builtin_law(law_cache, backend, load):
 
 
 def test_custom_law_sweep_and_vary_by_parameter_name(law_cache):
-    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.sweep.driver import sweep
 
     base = {"fluid": _custom(YIELD_TEXT, tau_y=2.0)}
     res = sweep(base, ["tau_y=1:10:5", "delta_L=1e-4:1e-3:3:log"], backend="c")
     assert res.results["RED"].shape == (5, 3) and res.results["converged"].all()
     # each point equals its own single run (the law's parameter reaches the evaluators)
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.analysis.run import run
 
     one = run({"fluid": {**base["fluid"], "tau_y": 10.0, "delta_L": 1e-3}}, backend="c")
     assert res.results["W_D"][-1, -1] == pytest.approx(one.scalars["W_D"], rel=1e-13)
@@ -71,7 +71,7 @@ def test_a_cached_law_loads_without_sympy_and_a_tampered_entry_is_rebuilt(law_ca
     env = {**os.environ, "SCALEBEAM_CACHE": str(law_cache)}
     code = textwrap.dedent(f'''
         import json, sys
-        from scalebeam_sym.simulate import run
+        from scalebeam_sym.analysis.run import run
         r = run({{"fluid": {_custom()!r}}})
         print(json.dumps({{"W_D": r.scalars["W_D"], "sympy": "sympy" in sys.modules}}))
         ''')
@@ -124,7 +124,7 @@ def test_hostile_laws_are_one_line_errors(tmp_path, text, what):
 
 def test_a_law_that_is_not_positive_where_the_load_reaches_is_refused(law_cache):
     from scalebeam_sym.errors import UserError
-    from scalebeam_sym.scene import load_scene
+    from scalebeam_sym.scene.scene import load_scene
 
     # μ = μ0 − Λ γ̇ turns negative at γ̇ = μ0/Λ = 20 1/s; this ramp reaches far more
     with pytest.raises(UserError, match=r"fluid.viscosity: not positive and finite at "

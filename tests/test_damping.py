@@ -3,7 +3,7 @@
 The measures are checked against facts that hold exactly (a linear viscous beam's loss
 factor is τ_B Ω; a Newtonian film's work is ∝ Ω; a law odd in ψ̇ dissipates on the
 unloading quarter what it does on the loading one; the first harmonic carries the whole
-loop area) and against a 50-digit evaluation built from ``scalebeam_sym.reference`` on
+loop area) and against a 50-digit evaluation built from ``scalebeam_sym.evaluators.reference`` on
 the hard cases: late engagement, amplitude near ψ_lock, Ω/Ω_n from 1e-3 to 1e3.
 """
 from __future__ import annotations
@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scalebeam_sym import registry
+from scalebeam_sym.evaluators import registry
 from scalebeam_sym.numerics import damping
 from scalebeam_sym.numerics.energy import sine
 from scalebeam_sym.numerics.roots import psi_lock
-from scalebeam_sym.scene import load_scene
+from scalebeam_sym.scene.scene import load_scene
 
 EPS = np.finfo(float).eps
 RTOL = 1e-10
@@ -45,7 +45,7 @@ def test_kelvin_voigt_parts_follow_the_scales_token():
 
 
 def test_kelvin_voigt_needs_tau_B():
-    from scalebeam_sym.scene import SceneError
+    from scalebeam_sym.scene.scene import SceneError
 
     with pytest.raises(SceneError, match="beam.tau_B"):
         _scene(["bending", "kelvin_voigt"])
@@ -69,7 +69,7 @@ def test_kelvin_voigt_terms_are_the_rayleigh_forces():
 @pytest.mark.parametrize("load", [{"kind": "ramp", "psidot": 0.3},
                                   {"kind": "sine", "omega_ratio": 2.0}])
 def test_viscoelastic_beam_without_scales_in_ramp_and_sine(load):
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.analysis.run import run
 
     tau = 0.07
     r = run({"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": tau}, "load": load},
@@ -169,8 +169,8 @@ def test_dry_beam_does_not_dissipate():
 
 
 def test_measures_are_in_run_and_sweep_results():
-    from scalebeam_sym.numerics.sweep import sweep
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.analysis.run import run
 
     raw = {"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": 0.02},
            "load": {"kind": "sine", "omega_ratio": 1.0}}
@@ -187,7 +187,7 @@ def test_measures_are_in_run_and_sweep_results():
 def test_kelvin_voigt_ramp_sweep_over_tau_B():
     # W_D of a ramp is linear in τ_B (derive finds τ_B a plain factor) and the paper's
     # RED = W_D/(U_el + W_D) follows
-    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.sweep.driver import sweep
 
     raw = {"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": 0.01},
            "load": {"kind": "ramp", "psidot": 0.4}}
@@ -203,7 +203,7 @@ def test_kelvin_voigt_ramp_sweep_over_tau_B():
 def test_unengaged_term_on_both_backends_and_over_several_cycles(backend):
     # the path an unengaged dissipated term takes: integrated from ψ = 0 and over the
     # negative half-cycle, on each backend; and W_D(t) over whole cycles
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.analysis.run import run
 
     tau, cycles = 0.04, 3
     r = run({"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": tau},

@@ -7,9 +7,9 @@ import io
 import numpy as np
 import pytest
 
-from scalebeam_sym.cli import main
-from scalebeam_sym.hysteresis import loop_area
-from scalebeam_sym.simulate import run
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.loads.loop import loop_area
+from scalebeam_sym.analysis.run import run
 
 FILM = {"effects": ["bending", "scales", "fluid"], "scales": {"theta0_deg": 4.0},
         "load": {"kind": "sine", "omega_ratio": 1.0}}
@@ -68,8 +68,8 @@ def test_damping_path_keeps_sympy_out():
     import subprocess
     import sys
 
-    code = ("import sys, json; from scalebeam_sym.simulate import run; "
-            "from scalebeam_sym.numerics.sweep import sweep; "
+    code = ("import sys, json; from scalebeam_sym.analysis.run import run; "
+            "from scalebeam_sym.sweep.driver import sweep; "
             "raw = {'effects': ['bending', 'scales', 'kelvin_voigt'], "
             "'beam': {'tau_B': 0.01}, 'load': {'kind': 'sine', 'omega_ratio': 1.0}}; "
             "r = run(raw, backend='numpy'); sweep(raw, ['amplitude=0.05:0.15:3'], "

@@ -1,7 +1,7 @@
 """Every per-cycle damping measure against a 50-digit evaluation, on the hard cases.
 
 The reference integrates, in mpmath at 50 digits, the unrewritten model's M̄ terms
-(``scalebeam_sym.reference``, which shares nothing with the generated code) over
+(``scalebeam_sym.evaluators.reference``, which shares nothing with the generated code) over
 φ = Ωt ∈ [0, 2π], split at the engagement phases φ_e and π − φ_e (found by root-finding
 θ(ψ) = θ0 on the reference θ), at π/2 (ψ = A, where a near-locking amplitude peaks the
 integrand) and at π and 3π/2.  Its own quadrature error is checked to be negligible.
@@ -14,10 +14,10 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
-from scalebeam_sym import registry
+from scalebeam_sym.evaluators import reference as ref
+from scalebeam_sym.evaluators import registry
 from scalebeam_sym.numerics import damping
-from scalebeam_sym.scene import load_scene
+from scalebeam_sym.scene.scene import load_scene
 
 RTOL = 1e-10
 DPS = 50
@@ -82,7 +82,7 @@ def reference_measures(effects, vals, A, om) -> dict[str, mpmath.mpf]:
 
 def _late(effects, **tables):
     """θ0 just below θ(A): engagement at φ_e close to π/2."""
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     sc = load_scene({"effects": effects, "load": {"kind": "sine", "omega_ratio": 1.0},
                      **tables})

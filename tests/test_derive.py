@@ -86,7 +86,7 @@ def test_check_reports_a_tampered_copy(tmp_path, capsys, cached_render):
     assert _digest(GENERATED) == real_before
 
     # the CLI subcommand is the same check
-    from scalebeam_sym.cli import main as cli_main
+    from scalebeam_sym.cli.app import main as cli_main
 
     assert cli_main(["derive", "--check", "--out", str(copy)]) == 1
     assert "stale" in capsys.readouterr().out
@@ -146,7 +146,7 @@ def test_generated_is_importable_only_under_its_installed_name(tmp_path):
         ok = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True,
                             text=True, timeout=60)
         assert ok.returncode == 0, ok.stderr
-        from scalebeam_sym.reference import reference
+        from scalebeam_sym.evaluators.reference import reference
 
         assert float(ok.stdout) == pytest.approx(float(reference("theta", 0.1, 5.0)), rel=1e-15)
 
@@ -203,7 +203,7 @@ def test_a_printer_failure_names_the_function():
 def test_theta_at_rest_is_derived_not_assumed():
     import json
 
-    from scalebeam_sym.backends import model_section
+    from scalebeam_sym.evaluators.backends import model_section
 
     kin = model_section()["kinematics"]
     assert kin["theta_at_zero"] == "0" and kin["theta_at_zero_is_zero"] is True

@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from scalebeam_sym.cli import main
-from scalebeam_sym.design import FEASIBLE_TOL, design
-from scalebeam_sym.design_spec import parse_constraint
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.studies.design import FEASIBLE_TOL, design
+from scalebeam_sym.studies.design_spec import parse_constraint
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.numerics.sweep import sweep
+from scalebeam_sym.sweep.driver import sweep
 
 THETA = (0.0, 55.0)
 #: the dense sweep's spacing in theta0_deg (1101 points over [0, 55])
@@ -197,7 +197,7 @@ def test_cli_errors_are_one_line_exit_2_and_write_nothing(argv, words, tmp_path,
 
 
 def test_kkt_residual_needs_non_negative_multipliers():
-    from scalebeam_sym.design import kkt_residual
+    from scalebeam_sym.studies.design import kkt_residual
 
     # min f with grad f = (1, 0): the bound x0 >= lower (grad g = +e0) can hold it ...
     r, lam = kkt_residual(np.array([1.0, 0.0]), [np.array([1.0, 0.0])])

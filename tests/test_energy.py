@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from scalebeam_sym.backends import get_backend
+from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.numerics import energy as en
+from scalebeam_sym.loads.published import published_trapezoid_red
 from scalebeam_sym.numerics.roots import psi_lock
 
 #: pinned to the paper's model (its printed formulas and values): after a model change,
@@ -147,8 +148,8 @@ def test_sine_quarter_matches_mpmath_and_cycle_is_two_quarters():
 def test_trapezoid_port_converges_to_accurate_value_at_second_order():
     eta = 5.0
     acc = float(en.ramp_energy(eta, 0.0, 1.0, 0.18, K_S, fluid="newtonian", tau_f=TAU_F).RED)
-    e100 = abs(float(en.published_trapezoid_red(eta, 0.0, K_S, TAU_F, points=100)) - acc)
-    e1000 = abs(float(en.published_trapezoid_red(eta, 0.0, K_S, TAU_F, points=1000)) - acc)
+    e100 = abs(float(published_trapezoid_red(eta, 0.0, K_S, TAU_F, points=100)) - acc)
+    e1000 = abs(float(published_trapezoid_red(eta, 0.0, K_S, TAU_F, points=1000)) - acc)
     # trapezoid error ∝ h²: 10x finer mesh → ~100x smaller error (h = 1/(N−1))
     assert 70 < e100 / e1000 < 130
 

@@ -19,7 +19,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import backends as B
+from scalebeam_sym.evaluators import backends as B
 
 mpmath.mp.prec = 120
 

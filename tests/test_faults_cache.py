@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 from conftest import have_compiler
-from scalebeam_sym import cbuild
+from scalebeam_sym.evaluators.c import build as cbuild
 
 pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C cache")
 
@@ -335,7 +335,7 @@ def test_unwritable_cache_location_gives_numpy(tmp_path):
 
 def test_failed_build_is_not_retried_within_a_process(tmp_path):
     cc, log = _fake_cc(tmp_path, "fail")
-    code = ("from scalebeam_sym.backends import get_backend, BuildError\n"
+    code = ("from scalebeam_sym.evaluators.backends import get_backend, BuildError\n"
             "names = [get_backend(b).name for b in ('c', 'auto', 'c', 'auto', 'c')]\n"
             "try:\n    get_backend('c', fallback=False)\n    raised = False\n"
             "except BuildError:\n    raised = True\n"

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from scalebeam_sym.cli import main
-from scalebeam_sym.scene import (KEYS, MAX_SCENE_BYTES, SceneError, from_dict, load_scene,
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.scene.scene import (KEYS, MAX_SCENE_BYTES, SceneError, from_dict, load_scene,
                                  load_scene_file, load_scene_text)
 from scalebeam_sym.symbols import PARAMS
 

@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from scalebeam_sym import simulate
+from scalebeam_sym.analysis import run as simulate
 from scalebeam_sym.errors import ModelDomainError, UserError
 from scalebeam_sym.numerics.roots import psi_lock
-from scalebeam_sym.numerics.sweep import sweep
-from scalebeam_sym.scene import KEYS, NUMERIC_KEYS
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.scene.scene import KEYS, NUMERIC_KEYS
 
 #: keys whose range is set relative to ψ_lock (their scene range is open above)
 _END_KEYS = ("load.psi_end", "load.amplitude")

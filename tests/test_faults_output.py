@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import scalebeam_sym.io as sio
-from scalebeam_sym.cli import main
+import scalebeam_sym.results.transaction as sio
+from scalebeam_sym.cli.app import main
 from scalebeam_sym.errors import OutputError, UserError
-from scalebeam_sym.io import OutputTransaction
+from scalebeam_sym.results.transaction import OutputTransaction
 
 RUN = ["run", "dry"]
 SWEEP = ["sweep", "dry", "--vary", "eta=3:5:3"]
@@ -83,7 +83,7 @@ def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, 
     blocker.write_text("not a directory")
     # the command must refuse the target before computing anything
     import scalebeam_sym.benchmark.runner as runner
-    import scalebeam_sym.simulate as simulate
+    import scalebeam_sym.analysis.run as simulate
     import paper_check.figures as figures
 
     def no_work(*a, **k):
@@ -92,7 +92,7 @@ def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, 
     monkeypatch.setattr(runner, "run", no_work)
     monkeypatch.setattr(simulate, "run", no_work)
     monkeypatch.setattr(figures, "compute_panel", no_work)
-    monkeypatch.setattr("scalebeam_sym.numerics.sweep_driver.run_sweep", no_work)
+    monkeypatch.setattr("scalebeam_sym.sweep.driver.run_sweep", no_work)
     for out in (blocker / "sub", blocker):
         assert main([*argv, "--out", str(out)]) == 3
         err = _one_line_error(capsys)
@@ -223,7 +223,7 @@ def test_bad_input_after_the_target_was_created_removes_it(tmp_path, capsys):
 
 
 def test_internal_error_while_rendering_leaves_nothing(tmp_path, monkeypatch):
-    import scalebeam_sym.plots as plots
+    import scalebeam_sym.plot.base as plots
 
     monkeypatch.setattr(plots, "render_sweep_png", lambda r: 1 / 0)
     out = tmp_path / "out"
@@ -259,8 +259,8 @@ def test_transaction_used_directly_rolls_back_on_exception(tmp_path):
                          ids=["inf", "all-nan", "all-inf", "huge", "span", "subnormal"])
 @pytest.mark.parametrize("two_axes", [False, True])
 def test_sweep_plot_with_non_finite_or_extreme_values(values, two_axes):
-    from scalebeam_sym.numerics.sweep import SweepResult
-    from scalebeam_sym.plots import render_sweep_png
+    from scalebeam_sym.sweep.result import SweepResult
+    from scalebeam_sym.plot.base import render_sweep_png
 
     z = np.array(values)
     axes = {"delta_L": np.array([1e-4, 1e-3, 1e-2])}
@@ -274,7 +274,7 @@ def test_sweep_plot_with_non_finite_or_extreme_values(values, two_axes):
 
 
 def test_sweep_with_infinite_results_writes_its_plot(tmp_path, monkeypatch, capsys):
-    import scalebeam_sym.numerics.sweep_driver as sw
+    import scalebeam_sym.sweep.driver as sw
 
     real = sw.run_sweep
 
@@ -291,7 +291,7 @@ def test_sweep_with_infinite_results_writes_its_plot(tmp_path, monkeypatch, caps
 
 # ----------------------------------------------------------------------------- sizes
 def test_grid_too_large_for_memory_is_refused_before_resolving(monkeypatch, capsys):
-    from scalebeam_sym.scene import Scene
+    from scalebeam_sym.scene.scene import Scene
 
     def no_resolve(*a, **k):
         raise AssertionError("the grid was resolved before its size was checked")
@@ -306,7 +306,7 @@ def test_grid_too_large_for_memory_is_refused_before_resolving(monkeypatch, caps
 
 def test_grid_size_estimate_against_given_memory():
     from scalebeam_sym.errors import InputError
-    from scalebeam_sym.numerics.sizes import check_grid_size, grid_bytes
+    from scalebeam_sym.sweep.sizes import check_grid_size, grid_bytes
 
     need = grid_bytes((1000, 1000))
     check_grid_size((1000, 1000), available=need)
@@ -316,8 +316,8 @@ def test_grid_size_estimate_against_given_memory():
 
 @pytest.mark.parametrize("scene", ["default", "sine", "dry"])
 def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
-    from scalebeam_sym.numerics.sizes import WORK_FACTOR, grid_bytes
-    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.sweep.sizes import WORK_FACTOR, grid_bytes
+    from scalebeam_sym.sweep.driver import sweep
 
     extra = {"sine": ["omega_ratio=0.5:2:5"]}.get(scene, ["eta=3:6:5"])
     res = sweep(scene, ["delta_L=1e-4:1e-2:4:log", *extra] if scene != "dry" else extra)
@@ -332,8 +332,8 @@ def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
 _DRIVER = textwrap.dedent("""
     import os, sys, time
     from pathlib import Path
-    import scalebeam_sym.io as sio
-    from scalebeam_sym.cli import main
+    import scalebeam_sym.results.transaction as sio
+    from scalebeam_sym.cli.app import main
 
     marker, where, argv = Path(sys.argv[1]), sys.argv[2], sys.argv[3:]
     if where == "write":    # stall while a temporary is being written
@@ -344,7 +344,7 @@ _DRIVER = textwrap.dedent("""
             time.sleep(60)
         sio._write_all = stall
     elif where == "compute":  # stall while the sweep computes, the target already open
-        import scalebeam_sym.numerics.sweep_driver as sw
+        import scalebeam_sym.sweep.driver as sw
         def stall(*a, **k):
             marker.touch()
             time.sleep(60)

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as R
-from scalebeam_sym import registry
-from scalebeam_sym.cli import main
+from scalebeam_sym.evaluators import reference as R
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.cli.app import main
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.fitting import Problem, fit
-from scalebeam_sym.scene import load_scene
+from scalebeam_sym.analysis.fitting import Problem, fit
+from scalebeam_sym.scene.scene import load_scene
 
 SCENE = load_scene("ramp_carreau")
 TRUE = {"m": 0.8, "Lambda": 0.03}
@@ -154,7 +154,7 @@ def _off_engagement(scene, x):
 
 
 def registry_backend():
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     return get_backend("numpy")
 
@@ -207,7 +207,7 @@ def test_fig3a_gives_back_the_scripts_m_and_Lambda(m, cols):
 
 @pytest.mark.paper
 def test_shipped_fit_csv_is_fig3a_converted():
-    from scalebeam_sym.fit_data import read_data
+    from scalebeam_sym.analysis.fit_data import read_data
 
     got, want = read_data(PUBLISHED / "fig3a_m125.csv"), _fig3a((8, 9))
     for k in want:

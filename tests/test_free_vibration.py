@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from scalebeam_sym.cli import main
-from scalebeam_sym.scene import load_scene
-from scalebeam_sym.simulate import run
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.analysis.run import run
 
 WET = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-9,
        "load": {"kind": "free", "amplitude": 0.15, "periods": 3}}
@@ -101,7 +101,7 @@ def test_cli_out_writes_history_envelope_backbone(tmp_path, capsys):
 
 
 def test_sweep_over_amplitude_gives_zeta_and_frequency():
-    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.sweep.driver import sweep
 
     res = sweep({**WET, "rtol": 1e-7, "load": {**WET["load"], "periods": 2}},
                 {"amplitude": [0.08, 0.14]})
@@ -111,7 +111,7 @@ def test_sweep_over_amplitude_gives_zeta_and_frequency():
 
 
 def test_free_run_does_not_import_sympy():
-    code = ("import sys\nfrom scalebeam_sym.simulate import run\n"
+    code = ("import sys\nfrom scalebeam_sym.analysis.run import run\n"
             "run({'load': {'kind': 'free', 'periods': 1}, 'rtol': 1e-6})\n"
             "print('sympy' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -124,7 +124,7 @@ def test_kelvin_voigt_substrate_alone_decays_with_zeta_tau_B_omega_over_two():
     M̄ = ψ + τ_B ψ̇ gives ζ = τ_B Ω_n/2 and the damped frequency Ω_n √(1 − ζ²)."""
     import math
 
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.analysis.run import run
 
     tau_B = 0.01
     r = run({"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": tau_B},

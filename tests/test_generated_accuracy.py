@@ -24,8 +24,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
-from scalebeam_sym.backends import manifest
+from scalebeam_sym.evaluators import reference as ref
+from scalebeam_sym.evaluators.backends import manifest
 from scalebeam_sym.numerics.roots import psi_lock
 
 EPS = np.finfo(np.float64).eps
@@ -171,7 +171,7 @@ def test_phase_forms_match_reference(backend, name):
 
 def test_every_term_has_a_phase_form():
     # and its fused first harmonic: both are functions of the phase, checked above
-    from scalebeam_sym.backends import model_section
+    from scalebeam_sym.evaluators.backends import model_section
 
     rows = model_section()["effects"]
     assert {e["phase"] for e in rows} | {e["harmonic"] for e in rows} == set(PHASE_FUNCTIONS)
@@ -232,7 +232,7 @@ def test_condition_number_is_the_relative_sensitivity():
 
 def worst_ratios(backend_name: str = "numpy") -> dict[str, float]:
     """error/(eps·(|f| + Σ|x ∂f/∂x|)) per function over the grid (for reports, not a test)."""
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     be = get_backend(backend_name)
     return {n: _check(be, n, [p for p in _points(n) if not _near_engagement(n, p)])

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
-from scalebeam_sym.backends import manifest
+from scalebeam_sym.evaluators import reference as ref
+from scalebeam_sym.evaluators.backends import manifest
 
 MANIFEST = {e["name"]: e for e in manifest()}
 GRADIENTS = sorted(n for n in MANIFEST if n.startswith("grad_"))

@@ -22,8 +22,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
-from scalebeam_sym.backends import manifest
+from scalebeam_sym.evaluators import reference as ref
+from scalebeam_sym.evaluators.backends import manifest
 from scalebeam_sym.numerics.roots import psi_lock
 
 EPS = np.finfo(np.float64).eps
@@ -118,7 +118,7 @@ def test_derivative_matches_finite_difference(backend, f, g, eta):
 @pytest.mark.parametrize("eta", (1.5, 50.0))
 @pytest.mark.parametrize("where,perturb", [("near_lock", 1e-4), ("mid", 1e-8)])
 def test_finite_difference_detects_a_wrong_derivative(eta, where, perturb):
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     be = get_backend("numpy")
     psi = psi_lock(eta) - 1e-6 if where == "near_lock" else 0.4 * psi_lock(eta)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from scalebeam_sym import registry
+from scalebeam_sym.evaluators import registry
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS
 from scalebeam_sym.model.energies import psi_e, theta_of
@@ -224,7 +224,7 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
     """Two dimensional parameter sets that differ in every input but share the groups
     (a time group times ψ̇) give the same M̄ of every effect and composition to rounding
     (generated groups and M̄, called by name)."""
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     be = get_backend("numpy")
     base = dict(SAMPLE)

@@ -5,7 +5,7 @@ as the README says (a rheology: rheology.py + effects.py; an energy term: energi
 effects.py + a symbols.py row; a kinematic relation: kinematics.py + a symbols.py row),
 runs ``python -m derive`` into the copy, and runs a ramp, a sine and a sweep scene on the
 changed model with both backends.  Every dissipated work is compared with the 50-digit
-reference of the *changed, unrewritten* model (scalebeam_sym.reference, in the copy): the
+reference of the *changed, unrewritten* model (scalebeam_sym.evaluators.reference, in the copy): the
 true error must lie within the reported error estimate (which must itself meet rtol).
 """
 from __future__ import annotations
@@ -23,9 +23,9 @@ CHECK = '''
 import json
 import numpy as np
 from scalebeam_sym import reference as R
-from scalebeam_sym.numerics.sweep import sweep
-from scalebeam_sym.scene import load_scene
-from scalebeam_sym.simulate import run
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.analysis.run import run
 
 SCENES = {scenes!r}
 SWEEP = {sweep!r}
@@ -150,8 +150,8 @@ def test_a_new_rheology_is_rheology_plus_effects(tmp_path):
     # the term is finite where the law is singular (zero shear rate): at ψ = 0 and ψ̇ = 0
     lim = ov.run_json('''
         import json
-        from scalebeam_sym.backends import get_backend
-        from scalebeam_sym.registry import call
+        from scalebeam_sym.evaluators.backends import get_backend
+        from scalebeam_sym.evaluators.registry import call
         v = dict(eta=5.0, tau_f=0.22, tau_c=1250.0, m=0.6)
         out = {}
         for b in ("numpy", "c"):
@@ -238,10 +238,10 @@ def test_a_kinematic_relation_with_a_new_parameter_reaches_every_caller(tmp_path
     msg = ov.run_json('''
         import json
         from scalebeam_sym.errors import UserError
-        from scalebeam_sym.scene import load_scene
+        from scalebeam_sym.scene.scene import load_scene
         try:
             load_scene({"scales": {"theta0_deg": 0.5}})
-            from scalebeam_sym.simulate import run
+            from scalebeam_sym.analysis.run import run
             run({"scales": {"theta0_deg": 0.5}})
             print(json.dumps({"error": None}))
         except UserError as exc:

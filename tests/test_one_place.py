@@ -9,8 +9,8 @@ import ast
 import re
 from pathlib import Path
 
-from scalebeam_sym import registry
-from scalebeam_sym.scene_keys import TABLES
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.scene.keys import TABLES
 
 ROOT = Path(__file__).resolve().parents[1]
 #: where the rule holds: the library outside its model and its benchmark, and derive

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from scalebeam_sym.backends import get_backend, graded_drivers, manifest, panel_rules
+from scalebeam_sym.evaluators.backends import get_backend, graded_drivers, manifest, panel_rules
 from scalebeam_sym.numerics import quadrature as Q
 
 from conftest import have_compiler
@@ -44,7 +44,7 @@ def _numpy_kronrod(f, lo, hi, owner, pars):
 
 def test_manifest_lists_a_kernel_and_a_driver_for_every_fluid_integrand():
     # every dissipated effect's M̄ term is an integrand: the films' and the substrate's
-    from scalebeam_sym.backends import model_section
+    from scalebeam_sym.evaluators.backends import model_section
 
     # the built-in model's effects (laws derived from scenes in this process have their own
     # libraries and manifests)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from paper_check import claims as C
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 
 #: pinned to the paper's model (its printed formulas and values): after a model change,
 #: `pytest -m "not paper"` runs the consistency tests alone
@@ -65,7 +65,7 @@ def test_every_claim_runs_to_a_verdict():
 
 
 def test_check_paper_command_json_and_progress(capsys, tmp_path, monkeypatch):
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)  # lines from the start
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)  # lines from the start
     rc = main(["check-paper", "--json", "--quick", "--only", "claims", "--only", "figures",
                "--out", str(tmp_path)])
     out, err = capsys.readouterr()

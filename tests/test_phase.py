@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from scalebeam_sym.backends import get_backend
+from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.numerics import damping, phase
-from scalebeam_sym.registry import effects
+from scalebeam_sym.evaluators.registry import effects
 
 from conftest import have_compiler
 

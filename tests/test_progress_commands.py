@@ -6,8 +6,8 @@ import os
 import pytest
 
 from scalebeam_sym.benchmark import runner
-from scalebeam_sym.cli import main
-from scalebeam_sym.progress import BarProgress, LineProgress
+from scalebeam_sym.cli.app import main
+from scalebeam_sym.results.progress import BarProgress, LineProgress
 
 from test_bench import TINY
 
@@ -58,7 +58,7 @@ def test_a_note_shows_on_the_bar_at_once_and_on_lines_with_their_count(monkeypat
 
 
 def test_check_paper_progress_lines_and_quiet(capsys, monkeypatch):
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)  # as for a long run
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)  # as for a long run
     argv = ["check-paper", "--json", "--quick", "--only", "claims"]
     assert main(argv) == 0
     err = capsys.readouterr().err.splitlines()
@@ -71,7 +71,7 @@ def test_check_paper_progress_lines_and_quiet(capsys, monkeypatch):
 
 def test_bench_progress_over_sections_and_quiet(capsys, monkeypatch, tmp_path):
     monkeypatch.setattr(runner.Config, "make", staticmethod(lambda quick: TINY))
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)
     argv = ["bench", "--quick", "--sections", "derivatives,costs", "--json", "--no-plot"]
     assert main([*argv, "--out", str(tmp_path / "a")]) == 0
     err = capsys.readouterr().err.splitlines()

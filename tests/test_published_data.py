@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 
 from scalebeam_sym.numerics import energy as en
-from scalebeam_sym.numerics.sweep import sweep
-from scalebeam_sym.simulate import run
+from scalebeam_sym.loads.published import published_trapezoid_red
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.analysis.run import run
 
 PI_PUBLISHED = 3.1416  # the scripts' ψ̄ = ψ/3.1416
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,7 +55,7 @@ def close_pointwise(ours, published, ulps=64):
 
 # ------------------------------------------------------------------ pointwise
 def test_fig2_sliding_rate():
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     be = get_backend()
     f = csv("fig2.csv")
@@ -135,7 +136,7 @@ def test_fig4a_red_vs_delta_L(K_s):
     res = sweep(None, {"delta_L": f[:, 0], "eta": etas})
     dl, eta = np.meshgrid(f[:, 0], etas, indexing="ij")
     tau_f = 12 * 1.0 / 0.34e6 * (0.01 / dl) * eta**3
-    port = en.published_trapezoid_red(eta, 0.0, K_s, tau_f)
+    port = published_trapezoid_red(eta, 0.0, K_s, tau_f)
     check_red(res.results["RED"], port, f[:, 1:5])
 
 
@@ -145,7 +146,7 @@ def test_fig4c_red_vs_alpha_L(K_s):
     res = sweep(None, {"alpha_L": f[:, 0], "eta": etas})
     al, eta = np.meshgrid(f[:, 0], etas, indexing="ij")
     tau_f = 12 * 1.0 / 0.34e6 * (al / 2e-4) * eta**3
-    port = en.published_trapezoid_red(eta, 0.0, K_s, tau_f)
+    port = published_trapezoid_red(eta, 0.0, K_s, tau_f)
     check_red(res.results["RED"], port, f[:, 1:5])
 
 
@@ -155,7 +156,7 @@ def test_fig5a_red_vs_delta_L_rheologies(K_s):
     res = sweep({"fluid": {"model": "carreau", "m": 1.0}}, {"delta_L": f[:, 0], "m": ms})
     dl, m = np.meshgrid(f[:, 0], ms, indexing="ij")
     tau_f = 12 / 0.34e6 * (0.01 / dl) * 125.0
-    port = en.published_trapezoid_red(5.0, 0.0, K_s, tau_f, fluid="carreau",
+    port = published_trapezoid_red(5.0, 0.0, K_s, tau_f, fluid="carreau",
                                       tau_c=0.05 * 5 / dl, mu_ratio=0.01, m=m)
     check_red(res.results["RED"], port, f[:, 1:4], port_tol=1e-11)
 
@@ -166,7 +167,7 @@ def test_fig5b_red_vs_delta_L_rates(K_s):
     res = sweep(None, {"delta_L": f[:, 0], "psidot": rates})
     dl, pd = np.meshgrid(f[:, 0], rates, indexing="ij")
     tau_f = 12 / 0.34e6 * (0.01 / dl) * 125.0
-    port = en.published_trapezoid_red(5.0, 0.0, K_s, tau_f, psidot=pd)
+    port = published_trapezoid_red(5.0, 0.0, K_s, tau_f, psidot=pd)
     check_red(res.results["RED"], port, f[:, 1:5])
 
 
@@ -177,7 +178,7 @@ def test_fig7a_red_vs_E_B_and_eta(K_s):
     res = sweep(None, {"E_B": E_B, "eta": etas})
     E, eta = np.meshgrid(E_B, etas, indexing="ij")
     tau_f = 12 / E * (0.01 / 2e-4) * eta**3
-    port = en.published_trapezoid_red(eta, 0.0, K_s, tau_f)
+    port = published_trapezoid_red(eta, 0.0, K_s, tau_f)
     check_red(res.results["RED"], port, pub)
 
 
@@ -190,7 +191,7 @@ def test_fig7c_red_first_quarter_vs_frequency_and_eta(K_s):
     R, eta = np.meshgrid(ratios, etas, indexing="ij")
     om = R * res.results["omega_n"]
     tau_f = 12 / 0.34e6 * (0.01 / 2e-4) * eta**3
-    port = en.published_trapezoid_red(eta, 0.0, K_s, tau_f, kind="sine", omega=om)
+    port = published_trapezoid_red(eta, 0.0, K_s, tau_f, kind="sine", omega=om)
     check_red(res.results["RED_quarter"], port, pub)
 
 
@@ -204,7 +205,7 @@ def test_fig4bd_red_vs_tribology_and_theta0(K_s, name, key):
     X, th = np.meshgrid(x, np.radians(th_deg), indexing="ij")
     ratio = (0.01 / X) if key == "delta_L" else (X / 2e-4)
     tau_f = 12 / 0.34e6 * ratio * 125.0
-    port = en.published_trapezoid_red(5.0, th, K_s, tau_f)
+    port = published_trapezoid_red(5.0, th, K_s, tau_f)
     # For θ0 > 0 the uniform grid straddles the engagement jump: the published method is
     # then only first order, with errors up to 7% at θ0 = 58° (measured); at θ0 = 0 they
     # stay below 5e-4.
@@ -222,7 +223,7 @@ def test_fig7d_red_first_quarter_vs_frequency_and_theta0(K_s):
                 {"omega_ratio": ratios, "theta0_deg": th_deg})
     R, th = np.meshgrid(ratios, np.radians(th_deg), indexing="ij")
     tau_f = 12 / 0.34e6 * (0.01 / 2e-4) * 125.0
-    port = en.published_trapezoid_red(5.0, th, K_s, tau_f, kind="sine",
+    port = published_trapezoid_red(5.0, th, K_s, tau_f, kind="sine",
                                       omega=R * res.results["omega_n"])
     # Late engagement again straddles the jump with the uniform t grid: the published
     # values carry errors up to ~30% at θ0 = 58.5° (RED ~ 5e-6), all of it the method's.

@@ -132,7 +132,7 @@ def test_bench_sweep_converges_on_the_starting_mesh():
 
 
 def test_branch_distance_matches_linearisation_and_entire_cases():
-    from scalebeam_sym.registry import effects
+    from scalebeam_sym.evaluators.registry import effects
 
     be = en.get_backend("numpy")
     info = effects()["fluid_carreau"]

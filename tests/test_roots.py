@@ -10,7 +10,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
+from scalebeam_sym.evaluators import reference as ref
 from scalebeam_sym.numerics.roots import ModelDomainError, psi_engage, psi_lock
 
 #: pinned to the paper's model (its printed formulas and values): after a model change,

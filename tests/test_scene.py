@@ -6,7 +6,7 @@ import pytest
 from scalebeam_sym import errors
 from scalebeam_sym.errors import InputError
 from scalebeam_sym.numerics.roots import psi_lock
-from scalebeam_sym.scene import SceneError, load_scene
+from scalebeam_sym.scene.scene import SceneError, load_scene
 
 
 def test_default_scene_is_the_papers_results_case():
@@ -145,8 +145,8 @@ def test_fuzzed_scenes_are_valid_or_one_line_scene_errors():
     from hypothesis import strategies as st
 
     from scalebeam_sym.errors import UserError
-    from scalebeam_sym.scene import KEYS
-    from scalebeam_sym.simulate import run
+    from scalebeam_sym.scene.scene import KEYS
+    from scalebeam_sym.analysis.run import run
 
     values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 300),
                        st.booleans(), st.sampled_from(["ramp", "sine", "carreau", "newtonian",
@@ -182,8 +182,8 @@ def test_fuzzed_scenes_are_valid_or_one_line_scene_errors():
 
 def test_every_parameter_and_variant_key_has_its_scene_table():
     # a key whose table is not a scene table would be left out of KEYS without a word
-    from scalebeam_sym import registry
-    from scalebeam_sym.scene_keys import KEYS, TABLES
+    from scalebeam_sym.evaluators import registry
+    from scalebeam_sym.scene.keys import KEYS, TABLES
     from scalebeam_sym.symbols import PARAMS
 
     tables = {p.table for p in PARAMS.values() if p.table}

@@ -22,11 +22,11 @@ import mpmath
 import numpy as np
 import pytest
 
-from scalebeam_sym import reference as ref
+from scalebeam_sym.evaluators import reference as ref
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.numerics.gradients import ramp_gradient, sine_gradient
-from scalebeam_sym.scene import load_scene
-from scalebeam_sym.sensitivity import sensitivities
+from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.analysis.sensitivity import sensitivities
 
 EPS = np.finfo(float).eps
 
@@ -158,7 +158,7 @@ def test_a_missing_leibniz_term_is_caught():
     # tamper: without the engagement term −M̄(ψ_e)·∂ψ_e/∂θ0 the θ0-derivative of the film's
     # work would be its interior integral alone, 0 (the film's M̄ has no θ0 argument),
     # which the comparison above rejects by orders of magnitude
-    from scalebeam_sym.registry import effects
+    from scalebeam_sym.evaluators.registry import effects
 
     assert "theta0" not in effects()["fluid_carreau"].moment_args
     g = ramp_gradient(EFFECTS, CARREAU, 0.18, backend="c")

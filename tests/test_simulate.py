@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from scalebeam_sym import registry
-from scalebeam_sym.backends import get_backend
-from scalebeam_sym.scene import load_scene
-from scalebeam_sym.simulate import run
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import get_backend
+from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.analysis.run import run
 
 
 def _boom(*_a, **_k):
@@ -131,8 +131,8 @@ def test_a_builtin_run_never_imports_sympy():
     import sys
 
     code = ("import sys, json\n"
-            "from scalebeam_sym.simulate import run\n"
-            "from scalebeam_sym.numerics.sweep import sweep\n"
+            "from scalebeam_sym.analysis.run import run\n"
+            "from scalebeam_sym.sweep.driver import sweep\n"
             "r = run(); s = run('sine'); w = sweep(None, ['delta_L=1e-4:1e-3:3'])\n"
             "print(json.dumps({'sympy': 'sympy' in sys.modules, 'RED': r.scalars['RED']}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

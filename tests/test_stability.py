@@ -23,7 +23,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scalebeam_sym import reference as ref
+from scalebeam_sym.evaluators import reference as ref
 from scalebeam_sym.benchmark import reference as R
 from scalebeam_sym.numerics import energy
 from scalebeam_sym.numerics.roots import ModelDomainError, psi_engage, psi_lock
@@ -160,7 +160,7 @@ _domain = st.tuples(
           suppress_health_check=[HealthCheck.too_slow])
 @given(_domain)
 def test_state_carreau_property(point):
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     eta, s, t0, pdot, ltc, mr, m = point
     pl = psi_lock(eta)
@@ -213,7 +213,7 @@ def test_ramp_extreme_overlap(eta):
 
 
 def test_ramp_engaging_within_1e_9_of_the_end():
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     eta, psi_end = 5.0, 0.18
     theta0 = float(get_backend("numpy").theta(psi_end - 1e-9, eta))
@@ -223,7 +223,7 @@ def test_ramp_engaging_within_1e_9_of_the_end():
 
 @pytest.mark.parametrize("kind", ("ramp", "sine"))
 def test_no_engagement_gives_exactly_zero(kind):
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     eta, end = 5.0, 0.18
     theta0 = float(get_backend("numpy").theta(end, eta)) + 1e-3
@@ -300,7 +300,7 @@ def _consistent(converged, W, est) -> bool:
 
 @pytest.mark.parametrize("case", list(HARD_RAMPS))
 def test_ramp_error_estimate_bounds_the_true_error(case):
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     c = dict(HARD_RAMPS[case])
     eta = c["eta"]
@@ -352,7 +352,7 @@ def test_run_converged_agrees_with_its_error_estimate(load, gap, cycles):
     # 7e-11 < rtol: one piece of W_D(t) missed its own absolute tolerance.  Now converged
     # iff the largest relative estimate meets rtol (or sits at the round-off floor,
     # which then has its note)
-    from scalebeam_sym import simulate
+    from scalebeam_sym.analysis import run as simulate
 
     eta = 50.0
     end = (1 - gap) * psi_lock(eta)
@@ -370,8 +370,8 @@ def test_sine_history_estimate_bounds_its_error_near_locking(points):
     # W_D(t) at the end of one cycle is the cycle's work: its estimate (pieces' errors,
     # without the telescoping end terms, plus the whole window's once) must bound the
     # error against the reference and agree with converged
-    from scalebeam_sym import simulate
-    from scalebeam_sym.scene import load_scene
+    from scalebeam_sym.analysis import run as simulate
+    from scalebeam_sym.scene.scene import load_scene
 
     A = (1 - 1e-12) * psi_lock(50.0)
     scene = load_scene({"effects": ["bending", "scales", "fluid"], "scales": {"eta": 50.0},

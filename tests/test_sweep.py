@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
-from scalebeam_sym.backends import get_backend
-from scalebeam_sym.numerics.sweep import parse_vary, sweep, varyable_keys
-from scalebeam_sym.scene import SceneError, load_scene
-from scalebeam_sym.simulate import run
+from scalebeam_sym.evaluators.backends import get_backend
+from scalebeam_sym.sweep.grid import parse_vary, varyable_keys
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.scene.scene import SceneError, load_scene
+from scalebeam_sym.analysis.run import run
 
 
 def test_parse_vary():
@@ -97,7 +98,7 @@ def test_geometry_factors_are_evaluated_once_per_geometry_row(monkeypatch):
     the branch distance depend on θ0 alone: they are evaluated once per θ0, and the grid
     equals, bit for bit, the same sweep with every factor evaluated at every point."""
     import scalebeam_sym.numerics.energy as energy
-    from scalebeam_sym.registry import effects
+    from scalebeam_sym.evaluators.registry import effects
 
     vary = ["theta0_deg=5:45:12", "psidot=0.1:10:9:log"]
     scene = {"fluid": {"model": "carreau", "m": 1.25}}

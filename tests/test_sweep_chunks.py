@@ -8,13 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.numerics import chunks as ch
-from scalebeam_sym.numerics.sweep import evaluate_points, prepare, sweep
-from scalebeam_sym.numerics.sweep_driver import MemorySink, merge_stats, run_sweep
-from scalebeam_sym.progress import BarProgress, LineProgress, Progress, make_progress
-from scalebeam_sym.scene import SceneError
+from scalebeam_sym.sweep import chunks as ch
+from scalebeam_sym.sweep.grid import evaluate_points, prepare
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweep.driver import MemorySink, merge_stats, run_sweep
+from scalebeam_sym.results.progress import BarProgress, LineProgress, Progress, make_progress
+from scalebeam_sym.scene.scene import SceneError
 
 #: scenes covering both loads, both fluids, the separable Newtonian path, never-engaged
 #: points (θ0 up to 70°) and more than 16 distinct geometries in a chunk (vectorized roots)
@@ -159,10 +160,10 @@ def test_refusals():
 
 
 def test_a_bad_value_anywhere_fails_before_any_chunk_is_computed(monkeypatch):
-    import scalebeam_sym.numerics.sweep_driver as drv
+    import scalebeam_sym.sweep.driver as drv
 
     calls = []
-    monkeypatch.setattr(drv, "_evaluate_chunk", lambda *a: calls.append(a))
+    monkeypatch.setattr(drv, "evaluate_chunk", lambda *a: calls.append(a))
     # psi_end above psi_lock only for the last η values: found by resolving every chunk
     with pytest.raises(SceneError, match="psi_lock"):
         sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, ["eta=3:8:60"], chunk_points=5)
@@ -203,7 +204,7 @@ def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
     # adaptive phase integrals (tens of µs), so 5 000 points are worth two threads; the
     # Newtonian film's (one integral per geometry) and a ramp's stay one chunk
     from scalebeam_sym.benchmark.sweeps import _sine_of
-    from scalebeam_sym.numerics.sweep import min_chunk_points
+    from scalebeam_sym.sweep.grid import min_chunk_points
 
     vary = ["omega_ratio=0.01:100:100:log", "theta0_deg=0:40:50"]
     carreau, _ = prepare(_sine_of("ramp_carreau"), vary)
@@ -222,7 +223,7 @@ def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
 
 
 def test_cli_summary_says_how_the_sweep_ran(capsys):
-    from scalebeam_sym.backends import backend_name
+    from scalebeam_sym.evaluators.backends import backend_name
 
     be = backend_name("auto")
     for extra, head in (([], f"= 20 points in 1 chunk on 1 thread, backend {be}"),
@@ -278,7 +279,7 @@ def test_bar_progress_redraws_in_place():
 def test_quiet_and_non_terminal_streams(monkeypatch):
     buf = io.StringIO()
     assert make_progress(10, "x", stream=buf).update(10) is None and buf.getvalue() == ""
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)  # as for a long run
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)  # as for a long run
     assert type(make_progress(10, "x", quiet=True)) is Progress
     p = make_progress(10, "x", stream=buf)
     assert isinstance(p, LineProgress)
@@ -292,11 +293,11 @@ def test_quiet_and_non_terminal_streams(monkeypatch):
 
 
 def test_a_big_grid_that_cannot_fit_is_refused_before_any_chunk(monkeypatch):
-    import scalebeam_sym.numerics.sweep_driver as drv
+    import scalebeam_sym.sweep.driver as drv
 
     calls = []
-    real = drv._evaluate_chunk
-    monkeypatch.setattr(drv, "_evaluate_chunk", lambda *a: calls.append(a) or real(*a))
+    real = drv.evaluate_chunk
+    monkeypatch.setattr(drv, "evaluate_chunk", lambda *a: calls.append(a) or real(*a))
     monkeypatch.setattr(drv, "PROBE_ABOVE", 0)  # as for a grid above a million points
     s, axes = prepare(None, ["delta_L=1e-4:1e-3:30", "eta=3:5:40"])
     with pytest.raises(InputError, match="--format zarr"):
@@ -309,7 +310,7 @@ def test_a_big_grid_that_cannot_fit_is_refused_before_any_chunk(monkeypatch):
 
 def test_cli_progress_on_stderr_unless_quiet(capsys, monkeypatch):
     # lines start only for work still running after QUIET_BELOW seconds: as for a long run
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)
     argv = ["sweep", "--vary", "eta=3:7:5", "--vary", "delta_L=1e-4:1e-2:4:log",
             "--chunk", "4"]
     assert main(argv) == 0
@@ -321,7 +322,7 @@ def test_cli_progress_on_stderr_unless_quiet(capsys, monkeypatch):
 
 
 def test_python_api_progress_is_opt_in(capsys, monkeypatch):
-    monkeypatch.setattr("scalebeam_sym.progress.QUIET_BELOW", 0.0)
+    monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)
     sweep(None, ["eta=3:7:5"], chunk_points=2)
     assert capsys.readouterr().err == ""
     sweep(None, ["eta=3:7:5"], chunk_points=2, progress=True)
@@ -329,7 +330,7 @@ def test_python_api_progress_is_opt_in(capsys, monkeypatch):
 
 
 def test_chunk_ranges_skip_non_finite_values():
-    from scalebeam_sym.numerics.sweep_driver import _ranges
+    from scalebeam_sym.sweep.grid import result_ranges as _ranges
 
     got = _ranges({"nan": np.array([1.0, np.nan, 3.0]), "inf": np.array([np.inf, 2.0, -1.0]),
                    "flag": np.array([True, False]), "none": np.array([np.nan, -np.inf]),
@@ -339,7 +340,7 @@ def test_chunk_ranges_skip_non_finite_values():
 
 
 def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
-    from scalebeam_sym.numerics.sweep import _block_array
+    from scalebeam_sym.sweep.grid import _block_array
 
     fresh = np.arange(6.0).reshape(2, 3)
     assert _block_array(fresh, (2, 3)) is fresh  # nothing to copy
@@ -356,17 +357,17 @@ def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
 def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps_its_own(
         monkeypatch, tmp_path):
     from conftest import have_compiler
-    import scalebeam_sym.numerics.sweep_driver as driver
+    import scalebeam_sym.sweep.driver as driver
 
     if not have_compiler():
         pytest.skip("no C compiler: no turns")
     blocks = []
-    orig = driver._evaluate_chunk
+    orig = driver.evaluate_chunk
 
     def spy(scene, axes, block, *a, **k):
         blocks.append((block[0].start, block[0].stop))
         return orig(scene, axes, block, *a, **k)
-    monkeypatch.setattr(driver, "_evaluate_chunk", spy)
+    monkeypatch.setattr(driver, "evaluate_chunk", spy)
     vary = ["theta0_deg=5:45:16", "psidot=0.1:10:6:log"]  # chunks of 8 x 6: a lead of 2
     scene = CASES["carreau_theta0_psidot"][0]
     runs, cut = {}, {}

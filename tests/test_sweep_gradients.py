@@ -1,6 +1,6 @@
 """Sweeps with --gradients: the exact derivatives of a scene's energies over a grid.
 
-The derivatives a sweep returns are those of scalebeam_sym.sensitivity at each point
+The derivatives a sweep returns are those of scalebeam_sym.analysis.sensitivity at each point
 (checked there against Richardson differences and the 50-digit reference), vectorized:
 equal to the one-point computation, identical whatever the chunking and the workers, with
 units 1/(unit of the key), and refused at once for a name that is not an input.
@@ -14,8 +14,8 @@ import sys
 import numpy as np
 import pytest
 
-from scalebeam_sym.numerics.sweep import sweep
-from scalebeam_sym.sensitivity import sensitivities
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.analysis.sensitivity import sensitivities
 
 VARY = ["theta0_deg=0:50:4", "psidot=0.5:2:3"]
 

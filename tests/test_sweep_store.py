@@ -14,10 +14,11 @@ import pytest
 xr = pytest.importorskip("xarray")
 zarr = pytest.importorskip("zarr")
 
-from scalebeam_sym import store  # noqa: E402
-from scalebeam_sym.cli import main  # noqa: E402
-from scalebeam_sym.numerics.sweep import prepare, sweep  # noqa: E402
-from scalebeam_sym.numerics.sweep_driver import run_sweep  # noqa: E402
+from scalebeam_sym.sweep import stores as store  # noqa: E402
+from scalebeam_sym.cli.app import main  # noqa: E402
+from scalebeam_sym.sweep.grid import prepare  # noqa: E402
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweep.driver import run_sweep  # noqa: E402
 
 VARY = ["eta=3:7:6", "delta_L=1e-4:1e-2:5:log"]
 
@@ -168,7 +169,7 @@ def test_a_zarr_sweep_is_not_limited_by_memory_an_in_memory_one_is(tmp_path, mon
                                                                      capsys):
     # with almost no memory left, the in-memory result is refused at once, while the Zarr
     # store (one chunk in memory at a time) is written
-    import scalebeam_sym.numerics.sizes as sizes
+    import scalebeam_sym.sweep.sizes as sizes
 
     monkeypatch.setattr(sizes, "available_memory", lambda: 1e3)
     argv = ["sweep", "--vary", "eta=3:6:4", "--vary", "delta_L=1e-4:1e-3:3", "--quiet"]

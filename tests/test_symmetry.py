@@ -9,8 +9,8 @@ random points, and by integrating the falling quarter anyway.
 import numpy as np
 import pytest
 
-from scalebeam_sym import registry
-from scalebeam_sym.backends import manifest
+from scalebeam_sym.evaluators import registry
+from scalebeam_sym.evaluators.backends import manifest
 from scalebeam_sym.model.effects import EFFECTS
 from scalebeam_sym.model.groups import tau_f
 from scalebeam_sym.model.moment import is_odd_in, moment_term, odd_in

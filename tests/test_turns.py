@@ -8,10 +8,10 @@ import time
 import numpy as np
 import pytest
 
-import scalebeam_sym.cbind as cbind
-import scalebeam_sym.numerics.sweep_driver as driver
-from scalebeam_sym.numerics.sweep import sweep
-from scalebeam_sym.turns import Turns, handed_on, holding
+import scalebeam_sym.evaluators.c.bind as cbind
+import scalebeam_sym.sweep.driver as driver
+from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.evaluators.c.turns import Turns, handed_on, holding
 
 VARY = ["theta0_deg=5:45:8", "psidot=0.1:10:6:log"]
 SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
@@ -95,12 +95,12 @@ def test_the_turn_is_given_back_after_an_error_and_nested_turns_do_not_wait():
 @pytest.fixture
 def spied(monkeypatch):
     """Whether each chunk ran in a turn, and whether each integrator call found one."""
-    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.evaluators.backends import get_backend
 
     if get_backend("c").name != "c":  # loaded (and self-tested) before the spies
         pytest.skip("no C compiler")
     seen = {"chunks": [], "calls": []}
-    orig = driver._evaluate_chunk
+    orig = driver.evaluate_chunk
 
     def chunk(*a, **k):
         seen["chunks"].append(holding())
@@ -111,7 +111,7 @@ def spied(monkeypatch):
         seen["calls"].append(holding())
         with handed_on():
             yield
-    monkeypatch.setattr(driver, "_evaluate_chunk", chunk)
+    monkeypatch.setattr(driver, "evaluate_chunk", chunk)
     # the bound C integrators look the name up in cbind at every call
     monkeypatch.setattr(cbind, "handed_on", spy)
     return seen
@@ -135,7 +135,7 @@ def test_one_worker_and_the_numpy_backend_take_no_turns(spied):
 def test_a_chunk_that_fails_in_its_turn_stops_the_sweep_and_blocks_nothing(monkeypatch):
     from scalebeam_sym.errors import ModelDomainError
 
-    orig = driver._evaluate_chunk
+    orig = driver.evaluate_chunk
     calls = []
 
     def failing(scene, axes, block, *a, **k):
@@ -143,7 +143,7 @@ def test_a_chunk_that_fails_in_its_turn_stops_the_sweep_and_blocks_nothing(monke
         if len(calls) == 2:  # the second chunk fails inside its turn
             raise ModelDomainError("boom in a chunk")
         return orig(scene, axes, block, *a, **k)
-    monkeypatch.setattr(driver, "_evaluate_chunk", failing)
+    monkeypatch.setattr(driver, "evaluate_chunk", failing)
     done = []
 
     def run():
@@ -154,6 +154,6 @@ def test_a_chunk_that_fails_in_its_turn_stops_the_sweep_and_blocks_nothing(monke
     t.start()
     t.join(60)
     assert done and not t.is_alive(), "the failed sweep never returned"
-    monkeypatch.setattr(driver, "_evaluate_chunk", orig)
+    monkeypatch.setattr(driver, "evaluate_chunk", orig)
     res = sweep(SCENE, VARY, backend="c", workers=2, chunk_points=12)  # nothing held
     assert res.stats["chunks"] == 4 and res.results["converged"].all()

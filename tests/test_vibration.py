@@ -6,9 +6,9 @@ import pytest
 from scipy.integrate import quad
 
 from scalebeam_sym.numerics import decay
-from scalebeam_sym.numerics.ringdown import _engagement_curvature, _integrate, ring_down
+from scalebeam_sym.loads.ringdown import _engagement_curvature, _integrate, ring_down
 from scalebeam_sym.numerics.vibration import ModalModel, odd_modes
-from scalebeam_sym.scene import load_scene
+from scalebeam_sym.scene.scene import load_scene
 
 WET = ["bending", "scales", "fluid"]
 

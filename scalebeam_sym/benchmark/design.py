@@ -27,8 +27,8 @@ def stationarity(res) -> float:
 
 
 def run_design(res) -> None:
-    from ..design import design
-    from .runner import Row, best_time, progress
+    from ..studies.design import design
+    from .measure import Row, best_time, progress
 
     for case, vary in CASES:
         times = {}

@@ -20,8 +20,8 @@ CASES = (
 
 
 def _data(scene, true, points: int) -> dict:
-    from .. import reference as R
-    from .. import registry
+    from ..evaluators import reference as R
+    from ..evaluators import registry
 
     name = registry.composition_function(scene.model_effects)
     v = scene.resolve(true)
@@ -34,9 +34,9 @@ def _data(scene, true, points: int) -> dict:
 
 def run_fit(res) -> None:
     """Rows per case and Jacobian; ratio fit_time_2point_vs_exact[case]."""
-    from ..fitting import fit
-    from ..scene import load_scene
-    from .runner import Row, best_time, progress
+    from ..analysis.fitting import fit
+    from ..scene.scene import load_scene
+    from .measure import Row, best_time, progress
 
     cfg = res.config
     points = 30 if cfg.quick else 100

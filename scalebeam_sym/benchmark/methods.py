@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Callable
+from typing import Callable, ClassVar
 
 import numpy as np
 
-from ..backends import get_backend
+from ..evaluators.backends import get_backend
 from . import handwritten
 
 # ---------------------------------------------------------------- integration cases
@@ -30,13 +30,13 @@ MAP_FLUID = "newtonian"
 class IntegrationCase:
     """One geometry and load with a sweep of P fluid-parameter points.
 
-    ``kind`` "ramp" integrates in ψ from 0 to ``psi_end`` at ``psidot``; "sine" follows
-    ψ = A sin(Ωt) over the first quarter (``part`` "quarter") or one cycle ("cycle").
-    ``quantity`` is "RED" or "W_D".  Sweep arrays have one entry per point.
+    :class:`RampCase` integrates in ψ from 0 to ``psi_end`` at ``psidot``;
+    :class:`SineCase` follows ψ = A sin(Ωt) over the first quarter (``part`` "quarter") or
+    one cycle ("cycle").  ``quantity`` is "RED" or "W_D".  Sweep arrays have one entry per
+    point.  The methods ask the case for what differs between the two paths.
     """
 
     name: str
-    kind: str
     quantity: str
     eta: float
     theta0: float
@@ -61,14 +61,169 @@ class IntegrationCase:
     def subset(self, index) -> "IntegrationCase":
         """The same case restricted to the sweep points ``index``."""
         idx = np.asarray(index, dtype=int)
-        return IntegrationCase(**{**self.__dict__, "tau_f": self.tau_f[idx],
+        return type(self)(**{**self.__dict__, "tau_f": self.tau_f[idx],
                                   "tau_c": self.tau_c[idx], "mu_ratio": self.mu_ratio[idx],
                                   "m": self.m[idx], "ref_index": tuple(range(idx.size))})
+
+    #: the scripts' number of samples of the published method
+    published_points: ClassVar[int] = 100
 
     @property
     def end(self) -> float:
         """ψ at the end of the load (ψ_end, or the amplitude of a sine)."""
-        return self.psi_end if self.kind == "ramp" else self.amplitude
+        raise NotImplementedError
+
+    def interval(self, pe: float) -> tuple[float, float]:
+        """The engaged interval in the integration variable from ψ_e."""
+        raise NotImplementedError
+
+    def integrand(self, term, sign: float = 1.0) -> Callable:
+        """x → M̄_fluid in the integration variable (× dψ/du for a sine)."""
+        raise NotImplementedError
+
+    def scalar_integrand(self, term, sign: float = 1.0) -> Callable:
+        """The same integrand on one float, for scipy's quad."""
+        raise NotImplementedError
+
+    @property
+    def arcs(self) -> tuple[float, ...]:
+        """The signs of ψ̇ on the engaged arcs integrated (one, or rising and falling)."""
+        return (1.0,)
+
+    def default(self, rtol: float, backend: str) -> np.ndarray:
+        """The project's tolerance-driven integrator (numerics.energy) on the case."""
+        raise NotImplementedError
+
+    def published_grid(self, N: int):
+        """The scripts' uniform grid from ψ = 0 (ramp) or t = 0 (sine): (ψ, ψ̇)."""
+        raise NotImplementedError
+
+    #: whether the vectorized published port computes the case's quantity
+    @property
+    def vectorized_published(self) -> bool:
+        return self.quantity == "RED"
+
+    def published_vectorized(self, kw: dict) -> np.ndarray:
+        raise NotImplementedError
+
+    def reference(self, fluid) -> float:
+        """The 50-digit value of the case's quantity for one fluid point."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class RampCase(IntegrationCase):
+    @property
+    def end(self) -> float:
+        return self.psi_end
+
+    def interval(self, pe: float) -> tuple[float, float]:
+        return pe, self.psi_end
+
+    def integrand(self, term, sign: float = 1.0) -> Callable:
+        return lambda x: term(x, self.psidot)
+
+    def scalar_integrand(self, term, sign: float = 1.0) -> Callable:
+        return lambda x: float(term(x, self.psidot))
+
+    def default(self, rtol: float, backend: str) -> np.ndarray:
+        from ..numerics import energy
+
+        e = energy.ramp_energy(self.eta, self.theta0, self.psidot, self.psi_end, self.K_s,
+                               **_fluid_kw(self, rtol, backend))
+        return e.RED if self.quantity == "RED" else e.W_D
+
+    def reference(self, fluid) -> float:
+        from . import reference as R
+
+        if self.quantity == "RED":
+            return R.ramp_RED(self.eta, self.theta0, self.psi_end, self.psidot, self.K_s,
+                              fluid)[0]
+        return R.ramp_WD(self.eta, self.theta0, self.psi_end, self.psidot, fluid)[0]
+
+    def published_grid(self, N: int):
+        psi = np.linspace(0.0, self.psi_end, N)
+        return psi, np.full(N, self.psidot)
+
+    def published_vectorized(self, kw: dict) -> np.ndarray:
+        from ..loads.published import published_trapezoid_red
+
+        return published_trapezoid_red(self.eta, self.theta0, self.K_s, self.tau_f,
+                                       kind="ramp", psidot=self.psidot,
+                                       psi_end=self.psi_end, **kw)
+
+
+@dataclass(frozen=True)
+class SineCase(IntegrationCase):
+    part: str = "quarter"
+    published_points: ClassVar[int] = 200
+
+    @property
+    def end(self) -> float:
+        return self.amplitude
+
+    def interval(self, pe: float) -> tuple[float, float]:
+        return math.asin(min(1.0, pe / self.amplitude)), math.pi / 2
+
+    def integrand(self, term, sign: float = 1.0) -> Callable:
+        A, W = self.amplitude, self.omega
+
+        def f(u):
+            c = np.cos(u)
+            return term(A * np.sin(u), sign * A * W * c) * (sign * A * c)
+        return f
+
+    def scalar_integrand(self, term, sign: float = 1.0) -> Callable:
+        A, W = self.amplitude, self.omega
+
+        def f(u):
+            c = math.cos(u)
+            return float(term(A * math.sin(u), sign * A * W * c)) * sign * A * c
+        return f
+
+    @property
+    def arcs(self) -> tuple[float, ...]:
+        return (1.0, -1.0) if self.part == "cycle" else (1.0,)
+
+    def default(self, rtol: float, backend: str) -> np.ndarray:
+        from ..numerics import energy
+
+        e = energy.sine_energy(self.eta, self.theta0, self.amplitude, self.omega, self.K_s,
+                               **_fluid_kw(self, rtol, backend))
+        if self.part == "quarter":
+            return e.RED_quarter if self.quantity == "RED" else e.W_quarter
+        return e.RED_cycle if self.quantity == "RED" else e.W_cycle
+
+    def reference(self, fluid) -> float:
+        from . import reference as R
+
+        if self.quantity == "RED" and self.part == "quarter":
+            return R.sine_RED_quarter(self.eta, self.theta0, self.amplitude, self.omega,
+                                      self.K_s, fluid)[0]
+        return R.sine_WD(self.eta, self.theta0, self.amplitude, self.omega, fluid,
+                         self.part)[0]
+
+    def published_grid(self, N: int):
+        T = 2 * math.pi / self.omega
+        t = np.linspace(0.0, T / 4 if self.part == "quarter" else T, N)
+        return (self.amplitude * np.sin(self.omega * t),
+                self.amplitude * self.omega * np.cos(self.omega * t))
+
+    @property
+    def vectorized_published(self) -> bool:
+        return self.quantity == "RED" and self.part == "quarter"
+
+    def published_vectorized(self, kw: dict) -> np.ndarray:
+        from ..loads.published import published_trapezoid_red
+
+        return published_trapezoid_red(self.eta, self.theta0, self.K_s, self.tau_f,
+                                       kind="sine", amplitude=self.amplitude,
+                                       omega=np.full(self.size, self.omega), **kw)
+
+
+def _fluid_kw(case: IntegrationCase, rtol: float, backend: str) -> dict:
+    return dict(fluid=FLUID, tau_f=case.tau_f, tau_c=case.tau_c, mu_ratio=case.mu_ratio,
+                m=case.m, rtol=rtol, backend=backend)
 
 
 @lru_cache(maxsize=256)
@@ -88,15 +243,13 @@ def engaged_interval(case: IntegrationCase) -> tuple[float, float] | None:
     pe = _psi_engage(case.eta, case.theta0, case.end)
     if not math.isfinite(pe):
         return None
-    if case.kind == "ramp":
-        return pe, case.psi_end
-    return math.asin(min(1.0, pe / case.amplitude)), math.pi / 2
+    return case.interval(pe)
 
 
 def _film_term(be, values: dict) -> Callable:
     """The benchmark's film term (the case's fluid, a registry variant) as f(ψ, ψ̇), every
     other argument bound by name."""
-    from .. import registry
+    from ..evaluators import registry
     from ..numerics.energy import paper_effects
 
     info = registry.effects()[paper_effects(FLUID)[-1]]
@@ -114,15 +267,7 @@ def _case_values(case: IntegrationCase, index=None) -> dict:
 
 def _integrand(case: IntegrationCase, backend: str, sign: float = 1.0) -> Callable:
     """x (points × nodes) → M̄_fluid (× dψ/du for a sine), parameters broadcast per row."""
-    term = _film_term(get_backend(backend), _case_values(case))
-    if case.kind == "ramp":
-        return lambda x: term(x, case.psidot)
-    A, W = case.amplitude, case.omega
-
-    def f(u):
-        c = np.cos(u)
-        return term(A * np.sin(u), sign * A * W * c) * (sign * A * c)
-    return f
+    return case.integrand(_film_term(get_backend(backend), _case_values(case)), sign)
 
 
 def _segments(case: IntegrationCase):
@@ -131,10 +276,7 @@ def _segments(case: IntegrationCase):
     iv = engaged_interval(case)
     if iv is None:
         return []
-    segs = [(iv[0], iv[1], 1.0)]
-    if case.kind == "sine" and case.part == "cycle":
-        segs.append((iv[0], iv[1], -1.0))
-    return segs
+    return [(iv[0], iv[1], sign) for sign in case.arcs]
 
 
 def elastic_energy(case: IntegrationCase) -> float:
@@ -190,17 +332,7 @@ def simpson(case: IntegrationCase, N: int, backend: str = "c") -> np.ndarray:
 
 def default(case: IntegrationCase, rtol: float = 1e-10, backend: str = "c") -> np.ndarray:
     """The project's tolerance-driven integrator (numerics.energy), vectorized over points."""
-    from ..numerics import energy
-
-    kw = dict(fluid=FLUID, tau_f=case.tau_f, tau_c=case.tau_c, mu_ratio=case.mu_ratio,
-              m=case.m, rtol=rtol, backend=backend)
-    if case.kind == "ramp":
-        e = energy.ramp_energy(case.eta, case.theta0, case.psidot, case.psi_end, case.K_s, **kw)
-        return e.RED if case.quantity == "RED" else e.W_D
-    e = energy.sine_energy(case.eta, case.theta0, case.amplitude, case.omega, case.K_s, **kw)
-    if case.part == "quarter":
-        return e.RED_quarter if case.quantity == "RED" else e.W_quarter
-    return e.RED_cycle if case.quantity == "RED" else e.W_cycle
+    return case.default(rtol, backend)
 
 
 def scipy_quad(case: IntegrationCase, epsrel: float = 1e-10) -> np.ndarray:
@@ -212,35 +344,17 @@ def scipy_quad(case: IntegrationCase, epsrel: float = 1e-10) -> np.ndarray:
     for i in range(case.size):
         term = _film_term(be, _case_values(case, i))
         for lo, hi, sign in _segments(case):
-            if case.kind == "ramp":
-                f = lambda x: float(term(x, case.psidot))  # noqa: E731
-            else:
-                A, W = case.amplitude, case.omega
-
-                def f(u, sign=sign):
-                    c = math.cos(u)
-                    return float(term(A * math.sin(u), sign * A * W * c)) * sign * A * c
+            f = case.scalar_integrand(term, sign)
             out[i] += quad(f, lo, hi, epsabs=0.0, epsrel=epsrel, limit=200)[0]
     return _finish(case, out)
-
-
-def _published_grid(case: IntegrationCase, N: int):
-    """The scripts' uniform grid from ψ = 0 (ramp) or t = 0 (sine): (ψ, ψ̇)."""
-    if case.kind == "ramp":
-        psi = np.linspace(0.0, case.psi_end, N)
-        return psi, np.full(N, case.psidot)
-    T = 2 * math.pi / case.omega
-    t = np.linspace(0.0, T / 4 if case.part == "quarter" else T, N)
-    return (case.amplitude * np.sin(case.omega * t),
-            case.amplitude * case.omega * np.cos(case.omega * t))
 
 
 def published(case: IntegrationCase, N: int | None = None) -> np.ndarray:
     """The authors' method as a user would port it: for each parameter point, the hand-
     written NumPy on a uniform grid from 0, MATLAB heaviside (H(0) = 0.5) and trapz;
     RED = trapz(ψ, M̄_fluid)/trapz(ψ, M̄_total)."""
-    N = N or (100 if case.kind == "ramp" else 200)
-    psi, psidot = _published_grid(case, N)
+    N = N or case.published_points
+    psi, psidot = case.published_grid(N)
     out = np.empty(case.size)
     for i in range(case.size):
         th, dth, rb, drb = handwritten.kinematics(psi, case.eta)
@@ -257,19 +371,11 @@ def published(case: IntegrationCase, N: int | None = None) -> np.ndarray:
 def published_vectorized(case: IntegrationCase, N: int | None = None,
                          backend: str = "c") -> np.ndarray:
     """The same published method vectorized over the sweep (numerics.energy's port)."""
-    from ..numerics.energy import published_trapezoid_red
-
-    if case.quantity != "RED" or (case.kind == "sine" and case.part != "quarter"):
+    if not case.vectorized_published:
         raise ValueError("the vectorized published port computes RED of a ramp or quarter")
-    kw = dict(fluid=FLUID, tau_c=case.tau_c, mu_ratio=case.mu_ratio, m=case.m,
-              points=N, backend=backend)
-    if case.kind == "ramp":
-        return published_trapezoid_red(case.eta, case.theta0, case.K_s, case.tau_f,
-                                       kind="ramp", psidot=case.psidot, psi_end=case.psi_end,
-                                       **kw)
-    return published_trapezoid_red(case.eta, case.theta0, case.K_s, case.tau_f, kind="sine",
-                                   amplitude=case.amplitude, omega=np.full(case.size,
-                                                                           case.omega), **kw)
+    return case.published_vectorized(dict(fluid=FLUID, tau_c=case.tau_c,
+                                          mu_ratio=case.mu_ratio, m=case.m, points=N,
+                                          backend=backend))
 
 
 # ---------------------------------------------------------------- Newtonian map (Fig. 6)
@@ -314,13 +420,13 @@ def handwritten_state() -> Callable:
 
 @lru_cache(maxsize=None)
 def _sympy_state_exprs():
-    from ..reference import expressions
+    from ..evaluators.reference import expressions
 
     return expressions("state_carreau")
 
 
 def _state_symbols():
-    from ..reference import arguments
+    from ..evaluators.reference import arguments
     from ..model.groups import GROUPS
     from ..symbols import SYMBOLS
 

@@ -11,8 +11,8 @@ import json
 import math
 from pathlib import Path
 
-from ..io import OutputTransaction
-from .runner import Results
+from ..results.transaction import OutputTransaction
+from .measure import Results
 
 
 def _clean(x):

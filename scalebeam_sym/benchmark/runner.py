@@ -11,13 +11,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from . import methods as M
+from .measure import (_ACTIVE, Config, Results, Row, best_time, best_times_in_turns,  # noqa: F401
+                      cli_once, cli_seconds,
+                      progress, rel_err, PEAK_KIB)
 from . import reference as R
 
 #: the published script values as groups (mm–MPa–s inputs, see the paper-data README)
@@ -30,149 +31,6 @@ ETA = 5.0
 OMEGA_N = 2.1945              # the scripts' natural frequency (their density)
 
 
-#: Python source of ``peak_kib()``, a process's own peak memory in KiB, for the bench's
-#: subprocesses: VmHWM, not ru_maxrss, which for a child also counts its parent's memory
-#: at the fork (Linux keeps the larger across exec), here the bench's own
-PEAK_KIB = ("def peak_kib():\n"
-            "    import resource\n"
-            "    try:\n"
-            "        with open('/proc/self/status') as fh:\n"
-            "            return next(int(x.split()[1]) for x in fh if x.startswith('VmHWM:'))\n"
-            "    except (OSError, StopIteration):\n"
-            "        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n")
-
-
-@dataclass(frozen=True)
-class Config:
-    """Sizes of one benchmark run (``quick`` finishes within a minute on 2 cores)."""
-
-    quick: bool = False
-    sweep_points: int = 300
-    ref_points: int = 6
-    repeats: int = 5
-    eval_points: int = 1_000_000
-    eval_ref_points: int = 400
-    evalf_points: int = 20
-    map_side: int = 200
-    map_pointwise: int = 200
-    gl_orders: tuple[int, ...] = (8, 16, 32, 64)
-    uniform_points: tuple[int, ...] = (101, 1001, 10001)
-    big_sweep: int = 10_000_000
-    derive: bool = True
-    #: integration cases to run (None: all)
-    cases: tuple[str, ...] | None = None
-    #: whole sweeps (benchmark/sweeps.py): the (θ0, ψ̇) map's side, the scaling map's
-    #: side, the Dask and Zarr sweeps' points (0: not run)
-    sweep_side: int = 200
-    scaling_side: int = 400
-    dask_points: int = 1_000_000
-    zarr_points: int = 10_000_000
-    #: free-vibration runs: (modes, periods of the toolkit, periods of the baseline)
-    vibration_runs: tuple[tuple[int, int, int], ...] = ((1, 20, 20), (3, 20, 2))
-
-    @staticmethod
-    def make(quick: bool) -> "Config":
-        if not quick:
-            return Config()
-        return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
-                      eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
-                      map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
-                      big_sweep=0, dask_points=0, zarr_points=0,
-                      vibration_runs=((1, 1, 1),))
-
-
-#: the progress of the command's run (commands/bench.py), while it runs; without one each
-#: step is a line on stderr, as for a run from Python
-_ACTIVE: list = []
-
-
-def progress(msg: str) -> None:
-    """Say what the bench does now: the command's bar or lines, else a line on stderr."""
-    if _ACTIVE:
-        _ACTIVE[-1].note(msg)
-    else:
-        print(f"[bench] {msg}", file=sys.stderr, flush=True)
-
-
-def best_time(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
-    """Best wall time of ``repeats`` calls (one warm-up call first) and the last result.
-    The previous call's result is freed before the clock starts: freeing it (megabytes of
-    arrays for a sweep) is not the cost of the call being timed."""
-    out = fn()
-    best = math.inf
-    for _ in range(repeats):
-        out = None
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
-
-def best_times_in_turns(fns: dict[str, Callable[[], object]], repeats: int
-                        ) -> tuple[dict[str, float], dict[str, object]]:
-    """Best wall time of each callable and its last result, the calls taken in turns (one
-    warm-up call of each, then ``repeats`` turns of one call each): a load that comes and
-    goes on a shared machine weighs on every callable, not on the one it met."""
-    outs = {k: fn() for k, fn in fns.items()}
-    best = {k: math.inf for k in fns}
-    for _ in range(repeats):
-        for k, fn in fns.items():
-            outs[k] = None  # freed before the clock starts, as in best_time
-            t = time.perf_counter()
-            outs[k] = fn()
-            best[k] = min(best[k], time.perf_counter() - t)
-    return best, outs
-
-
-def _rel_err(values, refs) -> float:
-    v = np.asarray(values, float).ravel()
-    r = np.asarray(refs, float).ravel()
-    if not np.all(np.isfinite(v)):
-        return math.inf
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.where(r != 0, np.abs(v - r) / np.abs(r), np.abs(v - r))
-    return float(np.max(e)) if e.size else math.nan
-
-
-@dataclass
-class Row:
-    group: str
-    case: str
-    method: str
-    setting: str
-    max_rel_error: float
-    time_per_result: float
-    results: int
-    dtype: str = "float64"
-    note: str = ""
-
-    def as_dict(self) -> dict:
-        return dict(self.__dict__)
-
-
-@dataclass
-class Results:
-    config: Config
-    rows: list[Row] = field(default_factory=list)
-    ratios: dict = field(default_factory=dict)
-    facts: dict = field(default_factory=dict)
-    #: 50-digit references per integration case, at its ref_index (not reported)
-    references: dict = field(default_factory=dict, repr=False)
-
-    def add(self, row: Row) -> Row:
-        self.rows.append(row)
-        progress(f"{row.group:11s} {row.case:16s} {row.method:24s} {row.setting:14s} "
-                 f"err {row.max_rel_error:9.2e}  {row.time_per_result:9.3e} s/result")
-        return row
-
-    def find(self, group: str, case: str, method: str, setting: str = "") -> Row | None:
-        for r in self.rows:
-            if (r.group, r.case, r.method) == (group, case, method) and (
-                    not setting or r.setting == setting):
-                return r
-        return None
-
-
 # ---------------------------------------------------------------- integration
 
 
@@ -183,6 +41,10 @@ def _sweep(P: int, m_values=(0.75, 1.0, 1.25)):
     return TAU_F0 * DELTA_L0 / dl, TAU_C0 * DELTA_L0 / dl, m
 
 
+#: the integration case the sweep-size rows and the headline ratios are measured on
+BASE_CASE = "ramp"
+
+
 def integration_cases(cfg: Config) -> list[M.IntegrationCase]:
     """Ramp, sine quarter and cycle, θ0 > 0 and ψ_end near ψ_lock, each a Carreau sweep."""
     tf, tc, m = _sweep(cfg.sweep_points)
@@ -191,17 +53,17 @@ def integration_cases(cfg: Config) -> list[M.IntegrationCase]:
     pl = float(R.psi_lock(ETA))
     common = dict(eta=ETA, K_s=K_S, tau_f=tf, tau_c=tc, mu_ratio=mr, m=m, ref_index=ref)
     cases = [
-        M.IntegrationCase("ramp", "ramp", "RED", theta0=0.0, psi_end=0.9 / ETA,
+        M.RampCase("ramp", "RED", theta0=0.0, psi_end=0.9 / ETA,
                           description="ramp to 0.9/η at ψ̇ = 1 rad/s, θ0 = 0", **common),
-        M.IntegrationCase("ramp_theta0", "ramp", "RED", theta0=math.radians(40),
+        M.RampCase("ramp_theta0", "RED", theta0=math.radians(40),
                           psi_end=0.9 / ETA, description="ramp, θ0 = 40°", **common),
-        M.IntegrationCase("ramp_near_lock", "ramp", "RED", theta0=0.0,
+        M.RampCase("ramp_near_lock", "RED", theta0=0.0,
                           psi_end=pl * (1 - 1e-6), description="ramp to ψ_lock(1 − 1e-6)",
                           **common),
-        M.IntegrationCase("sine_quarter", "sine", "RED", theta0=0.0, amplitude=0.9 / ETA,
+        M.SineCase("sine_quarter", "RED", theta0=0.0, amplitude=0.9 / ETA,
                           omega=OMEGA_N, part="quarter",
                           description="ψ = (0.9/η) sin(Ω_n t), first quarter", **common),
-        M.IntegrationCase("sine_cycle", "sine", "W_D", theta0=0.0, amplitude=0.9 / ETA,
+        M.SineCase("sine_cycle", "W_D", theta0=0.0, amplitude=0.9 / ETA,
                           omega=OMEGA_N, part="cycle",
                           description="the same sine, W_D over one full cycle", **common),
     ]
@@ -214,18 +76,7 @@ def case_reference(case: M.IntegrationCase) -> np.ndarray:
     for i in case.ref_index:
         fl = R.Fluid(float(case.tau_f[i]), float(case.tau_c[i]), float(case.mu_ratio[i]),
                      float(case.m[i]))
-        if case.kind == "ramp":
-            if case.quantity == "RED":
-                v = R.ramp_RED(case.eta, case.theta0, case.psi_end, case.psidot, case.K_s,
-                               fl)[0]
-            else:
-                v = R.ramp_WD(case.eta, case.theta0, case.psi_end, case.psidot, fl)[0]
-        elif case.quantity == "RED" and case.part == "quarter":
-            v = R.sine_RED_quarter(case.eta, case.theta0, case.amplitude, case.omega,
-                                   case.K_s, fl)[0]
-        else:
-            v = R.sine_WD(case.eta, case.theta0, case.amplitude, case.omega, fl, case.part)[0]
-        out.append(float(v))
+        out.append(float(case.reference(fl)))
     return np.array(out)
 
 
@@ -238,12 +89,12 @@ def _integration_methods(case: M.IntegrationCase, cfg: Config):
     for N in cfg.uniform_points:
         out.append(("trapezoid (engaged)", f"N={N}", lambda c, N=N: M.trapezoid(c, N), False))
         out.append(("Simpson (engaged)", f"N={N}", lambda c, N=N: M.simpson(c, N), False))
-    pub_n = 100 if case.kind == "ramp" else 200
+    pub_n = case.published_points
     out.append(("published trapezoid", f"N={pub_n}, H(0)=1/2", lambda c: M.published(c),
                 True))
     out.append(("published trapezoid", "N=10000, H(0)=1/2",
                 lambda c: M.published(c, 10000), True))
-    if case.quantity == "RED" and not (case.kind == "sine" and case.part != "quarter"):
+    if case.vectorized_published:
         out.append(("published, vectorized", f"N={pub_n}",
                     lambda c: M.published_vectorized(c), False))
     out.append(("scipy quad per point", "epsrel 1e-10", lambda c: M.scipy_quad(c), True))
@@ -276,7 +127,7 @@ def run_integration(res: Results) -> None:
                 timed = wide
                 t, _ = best_time(lambda: fn(timed), cfg.repeats)
             vals = out if per_point else np.asarray(out)[list(case.ref_index)]
-            res.add(Row("integration", case.name, name, setting, _rel_err(vals, refs),
+            res.add(Row("integration", case.name, name, setting, rel_err(vals, refs),
                         t / timed.size, timed.size,
                         note=f"{case.quantity}; {case.description}"))
 
@@ -291,23 +142,23 @@ def run_sweep_sizes(res: Results) -> None:
     """The default's time per point of the ramp sweep at other sizes: a vectorized call
     has a fixed cost, so the speedup over a per-point loop grows with the sweep."""
     cfg = res.config
-    base = next((c for c in integration_cases(cfg) if c.name == "ramp"), None)
+    base = next((c for c in integration_cases(cfg) if c.name == BASE_CASE), None)
     if base is None:  # the ramp case was not selected (and so not run)
         return
     progress(f"ramp sweep at sizes {', '.join(map(str, SWEEP_SIZES))}")
     refs = None
     for P in SWEEP_SIZES:
         tf, tc, m = _sweep(P)
-        case = M.IntegrationCase(**{**base.__dict__, "tau_f": tf, "tau_c": tc, "m": m,
+        case = type(base)(**{**base.__dict__, "tau_f": tf, "tau_c": tc, "m": m,
                                     "mu_ratio": np.full(P, MU_RATIO), "ref_index": (0, P - 1)})
         if refs is None:
             # every size shares its first and last points (P ≡ 0 mod 3): one reference pair,
             # the ramp case's own when it has the same end points
             same = (tf[0] == base.tau_f[0] and tf[-1] == base.tau_f[-1]
                     and m[0] == base.m[0] and m[-1] == base.m[-1])
-            refs = res.references["ramp"][[0, -1]] if same else case_reference(case)
+            refs = res.references[BASE_CASE][[0, -1]] if same else case_reference(case)
         t, out = best_time(lambda: M.default(case, 1e-10), cfg.repeats)
-        err = _rel_err([out[0], out[-1]], refs)
+        err = rel_err([out[0], out[-1]], refs)
         res.add(Row("integration", "ramp", "default (adaptive GK15)",
                     f"rtol 1e-10, sweep of {P}", err, t / P, P,
                     note="the ramp case's parameter range at another sweep size"))
@@ -329,7 +180,7 @@ def run_newtonian_map(res: Results) -> None:
     refs = np.array([float(R.ramp_RED(ETA, 0.0, pe, 1.0, K_S,
                                       R.Fluid(float(tf[i, j]), newtonian=True))[0])
                      for i, j in pts])
-    err_sep = _rel_err([red[i, j] for i, j in pts], refs)
+    err_sep = rel_err([red[i, j] for i, j in pts], refs)
     res.add(Row("map", "newtonian_200x200", "separable (geometry integral once)",
                 f"{n}x{n}", err_sep, t_sep / tf.size, tf.size))
     k = min(cfg.map_pointwise, tf.size)
@@ -338,7 +189,7 @@ def run_newtonian_map(res: Results) -> None:
     progress(f"Newtonian map: point by point on {sample.size} of {tf.size} points")
     t_pt, vals = best_time(lambda: M.newtonian_map_pointwise(ETA, 0.0, pe, 1.0, K_S, sample),
                            1)
-    err_pt = _rel_err(vals[:len(pts)], refs)
+    err_pt = rel_err(vals[:len(pts)], refs)
     res.add(Row("map", "newtonian_200x200", "point by point (adaptive each)",
                 f"{sample.size} of {tf.size}", err_pt, t_pt / sample.size, sample.size,
                 note="time per point measured on a sample; the full map costs "
@@ -375,7 +226,7 @@ def _curve_inputs(n: int, seed: int = 54321):
 
 
 def _state_reference(args, k: int):
-    from ..reference import reference_array
+    from ..evaluators.reference import reference_array
 
     sub = tuple(a[:k] if np.ndim(a) else a for a in args)
     return reference_array("state_carreau", *sub)
@@ -393,7 +244,7 @@ def run_evaluators(res: Results) -> None:
         refs = _state_reference(args, k)
 
         def err(outs):
-            return max(_rel_err(np.broadcast_to(o, (n,))[:k], r) for o, r in zip(outs, refs))
+            return max(rel_err(np.broadcast_to(o, (n,))[:k], r) for o, r in zip(outs, refs))
 
         rows: dict[str, float] = {}
         candidates = [("hand-written NumPy", M.handwritten_state(), "float64")]
@@ -421,13 +272,13 @@ def run_evaluators(res: Results) -> None:
     sub = tuple(a[:j] for a in args)
     t, outs = best_time(lambda: fn(*sub), 1)
     res.add(Row("evaluators", "state_carreau (5 outputs)", "SymPy subs/evalf",
-                f"{j} random points", max(_rel_err(o, r[:j]) for o, r in zip(outs, refs)),
+                f"{j} random points", max(rel_err(o, r[:j]) for o, r in zip(outs, refs)),
                 t / j, j))
 
 
 def run_derivatives(res: Results) -> None:
     cfg = res.config
-    from ..reference import reference_array
+    from ..evaluators.reference import reference_array
 
     args = _eval_inputs(cfg.eval_points)
     psi, eta = args[0], args[1]
@@ -440,33 +291,12 @@ def run_derivatives(res: Results) -> None:
               for h in (1e-3, 1e-5, 1e-7, 1e-9)]
     for name, setting, fn in cands:
         t, (d1, d2) = best_time(lambda: fn(psi, eta), cfg.repeats)
-        e = max(_rel_err(d1[:k], r_th), _rel_err(d2[:k], r_rb))
+        e = max(rel_err(d1[:k], r_th), rel_err(d2[:k], r_rb))
         res.add(Row("derivatives", "theta', rbar'", name, setting, e,
                     t / cfg.eval_points, cfg.eval_points))
 
 
 # ---------------------------------------------------------------- whole-model costs
-
-
-def cli_once(args: list[str]) -> float:
-    """Wall time of ``python -m scalebeam_sym ARGS`` in a fresh process, with byte-compiled
-    modules as an installed package has them (PYTHONDONTWRITEBYTECODE would make every
-    start compile the package again, about 60 ms); raises RuntimeError when it fails."""
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    t = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
-                          capture_output=True, text=True, env=env)
-    dt = time.perf_counter() - t
-    if proc.returncode != 0:
-        raise RuntimeError(f"scalebeam {' '.join(args)} failed: {proc.stderr.strip()}")
-    return dt
-
-
-def cli_seconds(args: list[str], repeats: int) -> float:
-    """Best :func:`cli_once` time of ``repeats`` runs after one warm-up run (which writes
-    the bytecode; the C library is cached by then)."""
-    cli_once(args)
-    return min(cli_once(args) for _ in range(repeats))
 
 
 def run_startup(res: Results) -> None:
@@ -499,7 +329,7 @@ def run_costs(res: Results) -> None:
         for be in ("numpy", "c"):
             code = (
                 PEAK_KIB + "import numpy as np\n"
-                "from scalebeam_sym.backends import get_backend\n"
+                "from scalebeam_sym.evaluators.backends import get_backend\n"
                 f"b = get_backend({be!r})\n"
                 f"psi = np.linspace(1e-3, 0.19, {cfg.big_sweep})\n"
                 "out = b.state_carreau(psi, 5.0, 0.0, 1.0, 0.178, 0.22, 1250.0, 0.01, 1.25)\n"
@@ -524,7 +354,7 @@ def _targets(res: Results) -> None:
         res.ratios["carreau_sweep_published_error"] = pub.max_rel_error
     if pub:
         for r in res.rows:
-            if r.case == "ramp" and r.setting.startswith("rtol 1e-10, sweep of "):
+            if r.case == BASE_CASE and r.setting.startswith("rtol 1e-10, sweep of "):
                 P = r.setting.rsplit(" ", 1)[-1]
                 res.ratios[f"carreau_sweep_speedup_vs_published[sweep of {P}]"] = (
                     pub.time_per_result / r.time_per_result)
@@ -592,7 +422,7 @@ SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS), bar=None) -> Results:
     """Run the selected sections; rows, ratios and facts of one run.  ``bar``: a
-    scalebeam_sym.progress.Progress over the sections, which also shows each step."""
+    scalebeam_sym.results.progress.Progress over the sections, which also shows each step."""
     res = Results(cfg)
     res.facts["cpu_count"] = os.cpu_count()
     t0 = time.perf_counter()

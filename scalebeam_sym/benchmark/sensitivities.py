@@ -11,25 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..backends import backend_name
-from ..numerics import energy as en
-from ..scene import load_scene
-from ..sensitivity import sensitivities
+from ..evaluators.backends import backend_name
+from ..scene.scene import load_scene
+from ..analysis.sensitivity import sensitivities
 
 SCENES = {"ramp, Carreau": "ramp_carreau", "sine, Newtonian": "sine"}
 
 
 def _value(scene, over, backend):
-    v = scene.resolve(over)
-    if scene.load == "ramp":
-        return en.ramp(scene.model_effects, {**v, "psidot": v.get("psidot", 1.0)},
-                       v["psi_end"], rtol=scene.rtol, backend=backend)
-    return en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
-                   backend=backend)
+    return scene.loading.energies(scene, scene.resolve(over), backend)
 
 
 def run_sensitivities(res) -> None:
-    from .runner import Row, best_time, progress
+    from .measure import Row, best_time, progress
 
     backend = backend_name("auto")
     reps = res.config.repeats

@@ -29,7 +29,7 @@ def _vary(n0: int, n1: int) -> list[str]:
 
 def _point_values(scene, axes, p) -> dict[str, float]:
     """The scene's resolved single values at the grid point ``p`` (an index tuple)."""
-    from ..numerics.sweep import resolve_block
+    from ..sweep.grid import resolve_block
 
     v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
     return {k: float(np.ravel(x)[0]) for k, x in v.items()
@@ -49,7 +49,7 @@ def _reference_points(scene, axes, pts) -> np.ndarray:
 
 def _sine_reference_points(scene, axes, pts) -> np.ndarray:
     """30-digit W_cycle (the dissipated terms' sum) at the grid points ``pts``."""
-    from .. import reference as ref
+    from ..evaluators import reference as ref
 
     out = []
     for p in pts:
@@ -60,10 +60,10 @@ def _sine_reference_points(scene, axes, pts) -> np.ndarray:
     return np.array(out)
 
 
-def _sine_sweep(res, sweep, Row, _rel_err, best_time, progress) -> None:
+def _sine_sweep(res, sweep, Row, rel_err, best_time, progress) -> None:
     """The built-in sine scene over (Ω/Ω_n, θ0) with every damping measure: the first
     harmonic integrates every term through its generated phase form."""
-    from ..numerics.sweep import prepare
+    from ..sweep.grid import prepare
 
     cfg = res.config
     n0, n1 = (20, 10) if cfg.quick else (100, 50)
@@ -75,7 +75,7 @@ def _sine_sweep(res, sweep, Row, _rel_err, best_time, progress) -> None:
     t, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
     w = out.results["W_cycle"]
     res.add(Row("sweeps", f"sine {n0}x{n1} (omega_ratio, theta0)", "sweep() (C, threads)",
-                f"workers {out.stats['workers']}", _rel_err([w[p] for p in pts], refs),
+                f"workers {out.stats['workers']}", rel_err([w[p] for p in pts], refs),
                 t / (n0 * n1), n0 * n1,
                 note="every damping measure; W_cycle against 30 digits"))
     # the same map with the Carreau film of the ramp scene: its M̄ depends on ψ̇ other
@@ -89,7 +89,7 @@ def _sine_sweep(res, sweep, Row, _rel_err, best_time, progress) -> None:
     w = out.results["W_cycle"]
     res.add(Row("sweeps", f"sine carreau {n0}x{n1} (omega_ratio, theta0)",
                 "sweep() (C, threads)", f"workers {out.stats['workers']}",
-                _rel_err([w[p] for p in pts], refs), t / (n0 * n1), n0 * n1,
+                rel_err([w[p] for p in pts], refs), t / (n0 * n1), n0 * n1,
                 note="every damping measure; W_cycle against 30 digits"))
 
 
@@ -120,8 +120,8 @@ def _published_loop(scene, axes, flat) -> tuple:
     def loop() -> np.ndarray:
         out = np.empty(len(flat))
         for j in range(len(flat)):
-            case = M.IntegrationCase(
-                "point", "ramp", "RED", eta=float(g["eta"][j]), theta0=float(g["theta0"][j]),
+            case = M.RampCase(
+                "point", "RED", eta=float(g["eta"][j]), theta0=float(g["theta0"][j]),
                 K_s=float(g["K_s"][j]), tau_f=g["tau_f"][j:j + 1], tau_c=g["tau_c"][j:j + 1],
                 mu_ratio=g["mu_ratio"][j:j + 1], m=g["m"][j:j + 1],
                 psi_end=float(g["psi_end"][j]), psidot=float(g["psidot"][j]))
@@ -147,7 +147,7 @@ def _threads_control(res, best_times_in_turns) -> None:
     ratio of this run can exceed it."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from ..backends import get_backend
+    from ..evaluators.backends import get_backend
 
     be = get_backend("c")
     psi = np.linspace(1e-3, 0.19, 1_000_000)
@@ -163,9 +163,10 @@ def _threads_control(res, best_times_in_turns) -> None:
 
 def run_sweeps(res) -> None:
     """The sweep rows, ratios and facts (sizes from ``res.config``)."""
-    from ..numerics import chunks as ch
-    from ..numerics.sweep import prepare, sweep
-    from .runner import Row, _rel_err, best_time, best_times_in_turns, cli_once, progress
+    from ..sweep import chunks as ch
+    from ..sweep.grid import prepare
+    from ..sweep.driver import sweep
+    from .measure import Row, rel_err, best_time, best_times_in_turns, cli_once, progress
 
     cfg = res.config
     n = cfg.sweep_side
@@ -188,18 +189,18 @@ def run_sweeps(res) -> None:
     t_py, out, t1, out1 = t["default"], outs["default"], t["one"], outs["one"]
     workers = out.stats["workers"]
     row_py = res.add(Row("sweeps", case, "sweep() (C, threads)", f"workers {workers}",
-                         _rel_err(pick(out.results["RED"]), refs), t_py / n**2, n**2,
+                         rel_err(pick(out.results["RED"]), refs), t_py / n**2, n**2,
                          note=f"chunks {out.stats['chunks']}"))
     res.add(Row("sweeps", case, "sweep() (C, threads)", "workers 1",
-                _rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
+                rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
 
     progress(f"sweeps: {n}x{n} with the exact derivatives in both keys")
     t_g, out_g = best_time(lambda: sweep(scene, vary, gradients=True), cfg.repeats)
     res.add(Row("sweeps", case, "sweep(gradients=True) (C, threads)", f"workers {workers}",
-                _rel_err(pick(out_g.results["RED"]), refs), t_g / n**2, n**2,
+                rel_err(pick(out_g.results["RED"]), refs), t_g / n**2, n**2,
                 note="the values and their exact derivatives in both keys"))
     res.ratios[f"sweep_gradients_vs_values[{n}x{n}]"] = t_g / t_py
-    _sine_sweep(res, sweep, Row, _rel_err, best_time, progress)
+    _sine_sweep(res, sweep, Row, rel_err, best_time, progress)
 
     flat = np.linspace(0, n * n - 1, min(PUBLISHED_SAMPLE, n * n)).round().astype(int)
     ref_flat = [int(np.ravel_multi_index(p, (n, n))) for p in pts]
@@ -207,7 +208,7 @@ def run_sweeps(res) -> None:
     t_pub, _ = best_time(_published_loop(scene, axes, flat), cfg.repeats)
     pub_ref = _published_loop(scene, axes, ref_flat)()
     row_pub = res.add(Row("sweeps", case, "published trapezoid, loop per point", "N=100",
-                          _rel_err(pub_ref, refs), t_pub / flat.size, int(flat.size),
+                          rel_err(pub_ref, refs), t_pub / flat.size, int(flat.size),
                           note="timed on a sample of the grid"))
     res.ratios[f"sweep_speedup_vs_published[{n}x{n}, python]"] = (
         row_pub.time_per_result / row_py.time_per_result)
@@ -225,11 +226,11 @@ def run_sweeps(res) -> None:
             red = _read_red(os.path.join(out_dir, f"{SCENE}_sweep.{fmt}"), fmt)
             row = res.add(Row("sweeps", case, f"scalebeam sweep --out --format {fmt}",
                               "subprocess, start-up included",
-                              _rel_err(pick(red), refs), best / n**2, n**2))
+                              rel_err(pick(red), refs), best / n**2, n**2))
             res.ratios[f"sweep_speedup_vs_published[{n}x{n}, cli --format {fmt}]"] = (
                 row_pub.time_per_result / row.time_per_result)
 
-    corners = lambda red: _rel_err([red[(0,) * red.ndim], red[(-1,) * red.ndim]],  # noqa: E731
+    corners = lambda red: rel_err([red[(0,) * red.ndim], red[(-1,) * red.ndim]],  # noqa: E731
                                    refs[:2])
     _threads_control(res, best_times_in_turns)
     _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners)
@@ -256,8 +257,8 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
     threads, timed in the same turns so that the choice of threads stays checked."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..numerics.sweep import prepare
-    from ..numerics.sweep_driver import _evaluate_chunk
+    from ..sweep.grid import prepare
+    from ..sweep.grid import evaluate_chunk
 
     cfg = res.config
     s = cfg.scaling_side
@@ -274,7 +275,7 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
     times = {}
     with ProcessPoolExecutor(2) as pool:
         def processes():
-            return list(pool.map(_evaluate_chunk, [scene] * len(blocks), [axes] * len(blocks),
+            return list(pool.map(evaluate_chunk, [scene] * len(blocks), [axes] * len(blocks),
                                  blocks, ["c"] * len(blocks)))
         for c in sizes:
             # one worker, two and (at the default chunk) two processes taken in turns, best
@@ -335,7 +336,7 @@ def _free_sweep(res, sweep, Row, progress) -> None:
 
 
 def _dask(res, sweep, Row, best_time, progress, corners) -> None:
-    from ..numerics.dask_pool import connect
+    from ..sweep.executors.dask_cluster import connect
 
     cfg = res.config
     side = int(round(math.sqrt(cfg.dask_points)))
@@ -370,10 +371,10 @@ def _zarr_big(res, Row, progress, corners) -> None:
     n0 = 1000
     n1 = -(-total // n0)
     progress(f"sweeps: {n0 * n1:.0e}-point sweep to Zarr (subprocess, peak RSS)")
-    from .runner import PEAK_KIB
+    from .measure import PEAK_KIB
 
     code = (PEAK_KIB + "import sys, time\n"
-            "from scalebeam_sym.cli import main\n"
+            "from scalebeam_sym.cli.app import main\n"
             "t = time.perf_counter()\n"
             "rc = main(sys.argv[1:])\n"
             "dt = time.perf_counter() - t\n"

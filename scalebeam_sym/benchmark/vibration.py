@@ -63,8 +63,8 @@ def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.nda
 
 def toolkit(modes: int, periods: int, rtol: float, samples: int, backend: str = "auto"):
     """(the RingDown, seconds) of the toolkit's ring-down."""
-    from ..numerics.ringdown import ring_down
-    from ..scene import load_scene
+    from ..loads.ringdown import ring_down
+    from ..scene.scene import load_scene
 
     sc = load_scene(scene(modes, periods, rtol))
     v = sc.resolve()
@@ -77,7 +77,7 @@ def compare(modes: int, periods: int, rtol: float = 1e-8, baseline_periods: int 
             samples_per_period: int = 40, backend: str = "auto") -> dict:
     """Times and errors of one free-vibration run of both; the baseline may run fewer
     periods (its time is then compared per period)."""
-    from ..scene import load_scene
+    from ..scene.scene import load_scene
 
     bp = baseline_periods or periods
     n = samples_per_period * periods + 1

@@ -27,8 +27,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend
-from ..registry import effects as registry_effects
+from ..evaluators.backends import get_backend
+from ..evaluators.registry import effects as registry_effects
 from .energy import SineEnergy, sine
 from .geometry import geometry
 from .phase import harmonic_integrand, phase_integrand
@@ -213,7 +213,7 @@ def _engagement_rounding(be, vals, shape, pe, phi_e, A):
     """δφ_e: θ(ψ_e) = θ0 holds to the rounding of θ (ε|θ0|) and ψ_e is a float (ε|ψ_e|),
     so ψ_e is known to δψ = 4ε(|ψ_e| + |θ0|/θ'(ψ_e)), φ_e = asin(ψ_e/A) to
     δψ/(A cos φ_e).  Zero where ψ_e = 0 exactly (θ0 = θ(0)) or the scales never engage."""
-    from ..registry import call
+    from ..evaluators.registry import call
     from .geometry import kinematic_values
 
     eps = np.finfo(float).eps

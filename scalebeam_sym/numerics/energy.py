@@ -35,9 +35,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend
+from ..evaluators.backends import get_backend
 from ..errors import ModelDomainError
-from ..registry import (DEFAULT_VARIANT, EffectInfo, call, call_args,
+from ..evaluators.registry import (DEFAULT_VARIANT, EffectInfo, call, call_args,
                         effects as registry_effects)
 from .geometry import Geometry, geometry, kinematic_values
 from .phase import phase_integrand
@@ -563,10 +563,8 @@ def engagement(eta, theta0, psi_end, backend: str = "numpy"):
     return g.engaged, g.psi_e
 
 
-from .published import published_trapezoid_red  # noqa: E402  (re-exported)
-
 __all__ = ["RampEnergy", "SineEnergy", "ramp", "sine", "meets", "ROUNDOFF", "stored_energy_of",
            "branch_distance", "DEFAULT_FLUID", "sine_panels", "lock_phase_distance",
            "falling_mirrors_rising", "paper_effects", "ramp_energy", "sine_energy",
-           "stored_energy", "red_ramp", "red_sine_quarter", "engagement",
-           "published_trapezoid_red", "Geometry", "unique_rows"]
+           "stored_energy", "red_ramp", "red_sine_quarter", "engagement", "Geometry",
+           "unique_rows"]

@@ -13,9 +13,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..backends import get_backend
+from ..evaluators.backends import get_backend
 from ..errors import ModelDomainError
-from ..registry import call, kinematic_params
+from ..evaluators.registry import call, kinematic_params
 from .points import distinct_points
 from .roots import psi_engage, psi_lock
 

@@ -29,8 +29,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend
-from ..registry import (EffectInfo, args_of, call, call_outputs, effects as registry_effects,
+from ..evaluators.backends import get_backend
+from ..evaluators.registry import (EffectInfo, args_of, call, call_outputs, effects as registry_effects,
                         function)
 from .energy import (branch_distance, falling_mirrors_rising, lock_phase_distance,
                      sine_panels)
@@ -40,7 +40,8 @@ from .quadrature import graded_panels
 from .quadrature_many import integrate_many
 
 #: the name of the end of the path among the derivatives (the ramp's ψ_end, the sine's A)
-END = {"ramp": "psi_end", "sine": "amplitude"}
+RAMP_END = "psi_end"
+SINE_END = "amplitude"
 
 
 @dataclass
@@ -133,7 +134,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     P = int(np.prod(shape))
     vals = _flat_values(values, shape)
     endf = np.broadcast_to(end, shape).reshape(P)
-    geo, U, dU, dpe = _path(be, infos, vals, endf, END["ramp"], backend)
+    geo, U, dU, dpe = _path(be, infos, vals, endf, RAMP_END, backend)
     W = np.zeros(P)
     W_err = np.zeros(P)
     dW: dict[str, Any] = {}
@@ -178,7 +179,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
             mine_d[arg] = np.where(engaged, res.value[k + 1], 0.0)
             mine_e[arg] = np.where(engaged, res.error[k + 1], 0.0)
         top = np.asarray(call(be, info.moment, vals, psi=endf), float)
-        _add(mine_d, END["ramp"], np.where(engaged, top, 0.0))
+        _add(mine_d, RAMP_END, np.where(engaged, top, 0.0))
         if info.engaged_only:
             low = np.asarray(call(be, info.moment, vals, psi=np.where(geo.engaged, geo.psi_e,
                                                                         0.0)), float)
@@ -222,7 +223,7 @@ def _phase_gradient(fn, names: list[str], rest: list[str], sign: float):
         if k_rate is not None:
             out.append(drate * (A * c) ** 2)
         return tuple(out)
-    return f, ["value"] + others + [END["sine"]] + (["omega"] if k_rate is not None else [])
+    return f, ["value"] + others + [SINE_END] + (["omega"] if k_rate is not None else [])
 
 
 def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
@@ -239,7 +240,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
     vals = _flat_values(values, shape)
     A = np.broadcast_to(A0, shape).reshape(P)
     om = np.broadcast_to(om0, shape).reshape(P)
-    geo, U, dU, dpe = _path(be, infos, vals, A, END["sine"], backend)
+    geo, U, dU, dpe = _path(be, infos, vals, A, SINE_END, backend)
     c = lock_phase_distance(geo.psi_lock, A)
     dq: dict[str, Any] = {}
     dc: dict[str, Any] = {}
@@ -286,7 +287,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
         for (d, e, converged), first, flip in pieces:
             conv &= converged | ~engaged
             for k, v in d.items():
-                v = v * (flip if k == END["sine"] else 1.0)
+                v = v * (flip if k == SINE_END else 1.0)
                 v = np.where(engaged, v, 0.0)
                 _add(mine_c, k, v)
                 _add(err_c, k, np.where(engaged, e[k], 0.0))
@@ -300,7 +301,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
                 rate = {"psidot": sign * A * om * cos_e} if "psidot" in rest else {}
                 low = np.asarray(call(be, info.moment, vals, psi=pe, **rate), float) * sign
                 moves = dict(dpe)
-                moves[END["sine"]] = -pe / A
+                moves[SINE_END] = -pe / A
                 for p, dp in moves.items():
                     term = np.where(geo.engaged, -low * dp, 0.0)
                     _add(mine_c, p, term)
@@ -352,5 +353,5 @@ def ratio_gradient(U, W, dU: Mapping[str, Any], dW: Mapping[str, Any]) -> dict[s
     return out
 
 
-__all__ = ["Gradient", "END", "ramp_gradient", "sine_gradient", "ratio_gradient",
+__all__ = ["Gradient", "RAMP_END", "SINE_END", "ramp_gradient", "sine_gradient", "ratio_gradient",
            "engagement_gradient"]

@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..registry import EffectInfo
+from ..evaluators.registry import EffectInfo
 
 #: the form's leading arguments, before the term's own (derive.spec.PHASE_ARGS)
 LEADING = ("phi", "A", "Omega", "s_psi", "s_rate", "w_sin", "w_cos")

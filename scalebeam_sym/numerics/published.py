@@ -12,35 +12,37 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend
-from ..registry import DEFAULT_VARIANT, call, effects as registry_effects
+from ..evaluators.backends import get_backend
+from ..evaluators.registry import call, effects as registry_effects
 
 
 def _matlab_heaviside(x):
     return np.where(x > 0, 1.0, np.where(x == 0, 0.5, 0.0))
 
 
-def published_red(effects: Sequence[str], values: Mapping[str, Any], *, kind: str = "ramp",
-                  end=None, omega=None, points: int | None = None,
-                  backend: str = "numpy") -> np.ndarray:
-    """The published RED of a composition: ``end`` is ψ_end (ramp) or A (sine), default
-    0.9/η; ``values["psidot"]`` is the ramp's rate."""
+def ramp_samples(end, psidot, points: int = 100):
+    """(ψ, ψ̇) of the scripts' ramp: ``points`` uniform samples of ψ in [0, ψ_end]."""
+    psi = np.asarray(end, float)[..., None] * np.linspace(0.0, 1.0, points)
+    pdot = np.asarray(psidot, float)[..., None] * np.ones_like(psi)
+    return psi, pdot
+
+
+def sine_quarter_samples(end, omega, points: int = 200):
+    """(ψ, ψ̇) of the scripts' sine: ``points`` uniform samples of t over the first
+    loading quarter [0, T/4]."""
+    om = np.asarray(omega, float)
+    t = (2 * np.pi / om / 4)[..., None] * np.linspace(0.0, 1.0, points)
+    psi = np.asarray(end, float)[..., None] * np.sin(om[..., None] * t)
+    pdot = np.asarray(end, float)[..., None] * om[..., None] * np.cos(om[..., None] * t)
+    return psi, pdot
+
+
+def published_red_on(effects: Sequence[str], values: Mapping[str, Any], psi, pdot,
+                     backend: str = "numpy") -> np.ndarray:
+    """The published RED of a composition on sampled (ψ, ψ̇): the trapezoid rule of the
+    dissipated terms over that of all terms, with MATLAB's heaviside(0) = 1/2."""
     be = get_backend(backend)
     reg = registry_effects()
-    e = np.asarray(values["eta"], float)
-    end = 0.9 / e if end is None else np.asarray(end, float)
-    if kind == "ramp":
-        n = points or 100
-        psi = np.asarray(end)[..., None] * np.linspace(0.0, 1.0, n)
-        pdot = np.asarray(values.get("psidot", 1.0), float)[..., None] * np.ones_like(psi)
-    elif kind == "sine":
-        n = points or 200
-        om = np.asarray(omega, float)
-        t = (2 * np.pi / om / 4)[..., None] * np.linspace(0.0, 1.0, n)
-        psi = np.asarray(end)[..., None] * np.sin(om[..., None] * t)
-        pdot = np.asarray(end)[..., None] * om[..., None] * np.cos(om[..., None] * t)
-    else:
-        raise ValueError(f"kind must be 'ramp' or 'sine', got {kind!r}")
     ex = {k: np.asarray(v, float)[..., None] for k, v in values.items()
           if v is not None and k != "psidot"}
     Hv = None
@@ -59,19 +61,9 @@ def published_red(effects: Sequence[str], values: Mapping[str, Any], *, kind: st
     return np.trapezoid(dissipated, psi, axis=-1) / np.trapezoid(total, psi, axis=-1)
 
 
-def published_trapezoid_red(eta, theta0, K_s, tau_f, *, kind: str = "ramp", psidot=1.0,
-                            psi_end=None, amplitude=None, omega=None,
-                            fluid: str | None = DEFAULT_VARIANT, points: int | None = None,
-                            backend: str = "numpy",
-                            **groups) -> np.ndarray:
-    """:func:`published_red` of the paper's composition with the paper's arguments."""
-    from .energy import paper_effects
-
-    vals = {"eta": eta, "theta0": theta0, "K_s": K_s, "tau_f": tau_f, "psidot": psidot,
-            **{k: v for k, v in groups.items() if v is not None}}
-    end = psi_end if kind == "ramp" else amplitude
-    return published_red(paper_effects(fluid), vals, kind=kind, end=end, omega=omega,
-                         points=points, backend=backend)
+def default_end(values: Mapping[str, Any], end=None) -> np.ndarray:
+    """The scripts' end curvature or amplitude: ``end``, else 0.9/η."""
+    return 0.9 / np.asarray(values["eta"], float) if end is None else np.asarray(end, float)
 
 
-__all__ = ["published_red", "published_trapezoid_red"]
+__all__ = ["published_red_on", "ramp_samples", "sine_quarter_samples", "default_end"]

@@ -44,7 +44,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..gauss_kronrod import GAUSS7_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS
+from .rules.gauss_kronrod import GAUSS7_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS
 
 #: indices of the 7 Gauss nodes inside the 15 Kronrod nodes, and their weights
 _GAUSS_IDX = np.array([1, 3, 5, 7, 9, 11, 13])

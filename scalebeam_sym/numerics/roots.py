@@ -11,9 +11,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..backends import get_backend
+from ..evaluators.backends import get_backend
 from ..errors import ModelDomainError
-from ..registry import call, kinematic_params
+from ..evaluators.registry import call, kinematic_params
 
 #: ψ* where ψcos(ψ/2) peaks (u tan u = 1, u = ψ*/2); every ψ_lock lies in (0, ψ*)
 PSI_PEAK = 1.7206680622262145

@@ -27,8 +27,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..backends import get_backend
-from ..registry import EffectInfo, call
+from ..evaluators.backends import get_backend
+from ..evaluators.registry import EffectInfo, call
 from .quadrature import KRONROD_NODES, KRONROD_WEIGHTS, _GAUSS_IDX, GAUSS7_WEIGHTS
 
 _G7_ON_15 = np.zeros(15)

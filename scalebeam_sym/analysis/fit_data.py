@@ -1,0 +1,168 @@
+"""Measured M̄(ψ) curves and fit bounds as the user gives them: read, checked, one-line errors.
+
+A data file is CSV with a header row naming its columns: ``psi`` (rad) and ``Mbar``
+(the normalized moment) always, ``psidot`` (rad/s, one value per row: several rates in
+one file) and ``sigma`` (the standard deviation of each ``Mbar``, same unit) optionally.
+Every value must be a finite number; nothing in the file is evaluated.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+
+COLUMNS = ("psi", "Mbar", "psidot", "sigma")
+REQUIRED = ("psi", "Mbar")
+#: a data file larger than this is not a measured curve (and is refused before reading)
+MAX_DATA_BYTES = 64 << 20
+
+
+def check_data(data: Mapping[str, Any], where: str = "data") -> dict[str, np.ndarray]:
+    """The columns of ``data`` as float arrays of one length, every value finite,
+    ``sigma`` > 0 and ``psi`` >= 0; an InputError naming the column otherwise."""
+    unknown = [k for k in data if k not in COLUMNS]
+    if unknown:
+        raise InputError(f"{where}: unknown column {unknown[0]!r}: valid columns are "
+                         f"{', '.join(COLUMNS)}")
+    missing = [k for k in REQUIRED if k not in data or data[k] is None]
+    if missing:
+        raise InputError(f"{where}: missing column {missing[0]!r} (required: "
+                         f"{', '.join(REQUIRED)}; optional: psidot, sigma)")
+    out: dict[str, np.ndarray] = {}
+    for k in COLUMNS:
+        if k not in data or data[k] is None:
+            continue
+        try:
+            a = np.asarray(data[k], dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: column {k!r} is not numeric") from None
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise InputError(f"{where}: {k} = {float(a[bad[0]])!r} at data row {bad[0] + 1} is not a "
+                             "finite number")
+        out[k] = a
+    n = {k: a.size for k, a in out.items()}
+    if len(set(n.values())) != 1:
+        raise InputError(f"{where}: columns of different lengths {n}")
+    if out["psi"].size == 0:
+        raise InputError(f"{where}: no data rows")
+    _positive(out, "sigma", where, "sigma > 0")
+    _positive(out, "psidot", where, "psidot > 0 rad/s")
+    neg = np.flatnonzero(out["psi"] < 0)
+    if neg.size:
+        raise InputError(f"{where}: psi = {float(out['psi'][neg[0]])!r} at data row {neg[0] + 1} is out "
+                         "of range: valid range [0, psi_lock) rad")
+    return out
+
+
+def _positive(out: dict, key: str, where: str, rng: str) -> None:
+    if key in out:
+        bad = np.flatnonzero(out[key] <= 0)
+        if bad.size:
+            raise InputError(f"{where}: {key} = {float(out[key][bad[0]])!r} at data row {bad[0] + 1} is "
+                             f"out of range: valid range {rng}")
+
+
+def read_data(path: str | Path) -> dict[str, np.ndarray]:
+    """The checked columns of a data CSV file (see the module docstring)."""
+    path = Path(path)
+    where = str(path)
+    try:
+        if path.stat().st_size > MAX_DATA_BYTES:
+            raise InputError(f"{where}: larger than {MAX_DATA_BYTES >> 20} MiB")
+        text = path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise InputError(f"data file {where!r} not found") from None
+    except IsADirectoryError:
+        raise InputError(f"data file {where!r} is a directory") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{where}: not UTF-8 text") from None
+    except OSError as exc:
+        raise InputError(f"cannot read data file {where!r}: {exc.strerror}") from None
+    return parse_csv(text, where)
+
+
+def parse_csv(text: str, where: str = "data") -> dict[str, np.ndarray]:
+    """The checked columns of CSV ``text`` with a header row."""
+    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    if not rows:
+        raise InputError(f"{where}: empty file (expected a header row psi,Mbar[,psidot]"
+                         "[,sigma] and data rows)")
+    header = [c.strip() for c in rows[0]]
+    if len(set(header)) != len(header):
+        raise InputError(f"{where}: a column is named twice in the header {header}")
+    cols: dict[str, list[float]] = {h: [] for h in header}
+    if any(h not in COLUMNS for h in header):
+        bad = next(h for h in header if h not in COLUMNS)
+        hint = " (the first row must be a header)" if _is_number(bad) else ""
+        raise InputError(f"{where}: unknown column {bad!r}{hint}: valid columns are "
+                         f"{', '.join(COLUMNS)}")
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise InputError(f"{where}: line {i} has {len(row)} fields, the header "
+                             f"{len(header)}")
+        for h, cell in zip(header, row):
+            try:
+                cols[h].append(float(cell))
+            except ValueError:
+                raise InputError(f"{where}: line {i}: {h} = {cell.strip()!r} is not a "
+                                 "number") from None
+    return check_data(cols, where)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def parse_assignments(texts, option: str) -> dict[str, str]:
+    """``["m=0.2:3", "Lambda=0:1,l=..."]`` → {"m": "0.2:3", ...} (comma-separated or
+    repeated; a name given twice is an error)."""
+    out: dict[str, str] = {}
+    for text in texts or ():
+        for item in str(text).split(","):
+            item = item.strip()
+            if not item:
+                continue
+            name, eq, value = item.partition("=")
+            if not eq or not name.strip():
+                raise InputError(f"{option} {item!r}: expected NAME=VALUE")
+            name = name.strip()
+            if name in out:
+                raise InputError(f"{option}: {name!r} given twice")
+            out[name] = value.strip()
+    return out
+
+
+def parse_number(text: str, what: str) -> float:
+    """A finite float from user text (never evaluated)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise InputError(f"{what} = {text!r} is not a number") from None
+    if not math.isfinite(x):
+        raise InputError(f"{what} = {text!r} is not a finite number")
+    return x
+
+
+def parse_bound(text: str, name: str) -> tuple[float | None, float | None]:
+    """``"0.2:3"`` → (0.2, 3.0); an empty side is None (the key's own limit)."""
+    lo, colon, hi = text.partition(":")
+    if not colon:
+        raise InputError(f"--bounds {name}={text!r}: expected {name}=LOWER:UPPER "
+                         "(either side may be empty)")
+    return (parse_number(lo, f"lower bound of {name}") if lo.strip() else None,
+            parse_number(hi, f"upper bound of {name}") if hi.strip() else None)
+
+
+__all__ = ["COLUMNS", "check_data", "read_data", "parse_csv", "parse_assignments",
+           "parse_number", "parse_bound"]

@@ -1,0 +1,323 @@
+"""Fit scene inputs to measured M̄(ψ) curves by least squares with the exact Jacobian.
+
+The model of a data point is the scene's total M̄ at (ψ_i, ψ̇_i), composed exactly as
+``scalebeam run`` composes it (:func:`scalebeam_sym.analysis.run.moment_parts`); the residual
+is r_i = (M̄_model(ψ_i, ψ̇_i) − M̄_i)/σ_i (σ_i = 1 without a ``sigma`` column).  ψ̇_i is
+the data's ``psidot`` column, else the scene's ψ̇.
+
+The Jacobian ∂r_i/∂p comes from the generated gradient kernels (the registry's
+``moment_gradient`` of each effect: ∂M̄/∂argument at fixed ψ) contracted through the
+scene's resolution (:func:`scalebeam_sym.scene.chain.input_chain`).  The engagement step
+H(θ − θ0) is differentiated as zero: its derivative is a Dirac mass at the engagement
+curvature, which a data point meets with probability zero.
+
+Uncertainties come from the Jacobian J at the optimum (linearized): cov = (JᵀJ)⁻¹·s².
+Without ``sigma``, s² = Σr²/(N − p) (the residual variance estimates the noise); with
+``sigma`` the σ_i are taken as the true standard deviations, s² = 1 (the χ² convention;
+χ²/dof near 1 says they were right).  A parameter the data cannot determine (a
+near-singular column-normalized J, or a correlation above 0.99) is reported in
+``warnings``; its standard error is then not meaningful.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..evaluators import registry
+from ..evaluators.backends import backend_name, get_backend
+from ..errors import InputError
+from .fit_data import check_data
+from ..scene.scene import Scene, load_scene
+from ..scene.chain import input_chain
+
+#: |correlation| above which two parameters are reported as not separately identifiable
+CORRELATION_LIMIT = 0.99
+#: condition number of the column-normalized Jacobian above which it is near-singular
+CONDITION_LIMIT = 1e8
+JACOBIANS = ("exact", "2-point")
+
+
+@dataclass
+class FitResult:
+    """What a fit found, as plain values (``to_dict`` is the ``--json`` object)."""
+
+    scene: str
+    free: list[str]
+    units: dict[str, str]
+    start: dict[str, float]
+    bounds: dict[str, list[float]]
+    estimates: dict[str, float]
+    standard_errors: dict[str, float]
+    correlation: dict[str, Any]
+    residual_rms: float
+    chi2: float | None
+    chi2_dof: float | None
+    dof: int
+    weighted: bool
+    converged: bool
+    message: str
+    n_evals: int
+    n_jacobian_evals: int
+    jacobian: str
+    condition_number: float
+    warnings: list[str]
+    backend: str
+    data: dict[str, list[float]] = field(repr=False)
+    fitted: list[float] = field(repr=False)
+    residuals: list[float] = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        from ..results.result import jsonable
+
+        return jsonable(dict(self.__dict__))
+
+
+def _key_of(scene: Scene, name: str):
+    from ..scene.keys import BY_NAME
+
+    extra = {p.partition(".")[2]: p for p in scene.extra_keys}
+    return scene.key(BY_NAME.get(name) or extra[name])
+
+
+def _default_bounds(scene: Scene, name: str) -> tuple[float, float]:
+    k = _key_of(scene, name)
+    return float(k.lower), float(k.upper)
+
+
+def _check_bounds(scene: Scene, name: str, lo, hi) -> tuple[float, float]:
+    k = _key_of(scene, name)
+    klo, khi = _default_bounds(scene, name)
+    lo = klo if lo is None else float(lo)
+    hi = khi if hi is None else float(hi)
+    rng = f"{k.range_text()}{'' if k.unit == '1' else ' ' + k.unit}"
+    for side, x in (("lower", lo), ("upper", hi)):
+        if x not in (klo, khi) and not bool(k.contains(x)):
+            raise InputError(f"{side} bound {x!r} of {name} is out of range: valid range "
+                             f"{rng}")
+        if x in (-np.inf, np.inf) and x not in (klo, khi) or np.isnan(x):
+            raise InputError(f"{side} bound {x!r} of {name} is not valid: valid range {rng}")
+    if not lo < hi:
+        raise InputError(f"bounds of {name}: lower {lo!r} must be below upper {hi!r}")
+    return lo, hi
+
+
+class Problem:
+    """Residuals and their exact Jacobian in the free inputs (one data set, one scene)."""
+
+    def __init__(self, scene: Scene, data: Mapping[str, np.ndarray], free: Sequence[str],
+                 start: Mapping[str, float] | None = None, backend: str = "auto"):
+        self.scene, self.free = scene, tuple(free)
+        self.backend = backend_name(backend)
+        self.be = get_backend(self.backend)
+        self.psi, self.Mbar = data["psi"], data["Mbar"]
+        self.sigma = data.get("sigma")
+        self.weights = 1.0 / self.sigma if self.sigma is not None else np.ones_like(self.psi)
+        self.base = dict(start or {})
+        v0 = scene.resolve(self.base)
+        rate = any(i.rate_dependent for i in scene.infos)
+        if "psidot" in data:
+            self.psidot = data["psidot"]
+        elif rate and "psidot" not in v0:
+            raise InputError(f"the scene's {scene.load} load has no constant rate: the data "
+                             "need a psidot column")
+        else:
+            self.psidot = np.full_like(self.psi, float(v0.get("psidot", 1.0)))
+        self.args = sorted({a for i in scene.infos for a in i.moment_args if a != "psi"})
+        chain = input_chain(scene, v0, self.args, self.backend)
+        valid = [n for n in chain.inputs if not (n == "psidot" and "psidot" in data)]
+        for n in self.free:
+            if n not in valid:
+                raise InputError(f"--free {n!r} is not an input the model depends on here: "
+                                 f"valid are {', '.join(valid)}")
+        if len(set(self.free)) != len(self.free):
+            raise InputError("--free names a parameter twice")
+        if not self.free:
+            raise InputError("--free names no parameter")
+        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
+        self.units = {n: chain.units[n] for n in self.free}
+        self.exact = all(i.moment_gradient for i in scene.infos)
+        self._cache: tuple[bytes, dict] | None = None
+
+    def values(self, x) -> dict[str, Any]:
+        key = np.asarray(x, float).tobytes()
+        if self._cache is None or self._cache[0] != key:
+            over = {**self.base, **{n: float(xi) for n, xi in zip(self.free, x)}}
+            self._cache = (key, self.scene.resolve(over))
+        return self._cache[1]
+
+    def model(self, x) -> np.ndarray:
+        from .run import moment_parts
+
+        return moment_parts(self.scene, self.psi, self.psidot, self.values(x),
+                            self.backend)["Mbar"]
+
+    def residuals(self, x) -> np.ndarray:
+        from ..scene.scene import SceneError
+
+        try:
+            r = (self.model(x) - self.Mbar) * self.weights
+        except SceneError:
+            # a trial point the scene refuses (the trust region shrinks away from it)
+            return np.full_like(self.psi, np.nan)
+        lock = self.values(x).get("psi_lock")
+        if lock is not None and self.scene.engages:
+            # beyond locking the model has no value (the scales cannot rotate further)
+            r = np.where(self.psi < lock, r, np.nan)
+        return r
+
+    def jacobian(self, x) -> np.ndarray:
+        """∂r_i/∂x_j from the gradient kernels and the scene's input chain."""
+        v = self.values(x)
+        be, psi = self.be, self.psi
+        grads: dict[str, np.ndarray] = {}
+        engaged = None
+        if self.scene.engages:
+            engaged = np.asarray(registry.call(be, "theta", v, psi=psi)) >= v["theta0"]
+        for info in self.scene.infos:
+            if not info.moment_gradient:
+                raise InputError(f"no gradient kernel for {info.name}: fit with "
+                                 "jacobian='2-point'")
+            outs = registry.call_outputs(be, info.moment_gradient, v, psi=psi,
+                                         psidot=self.psidot)
+            for a in info.moment_args[1:]:
+                g = np.broadcast_to(np.asarray(outs[f"d_{a}"], float), psi.shape)
+                if info.engaged_only:
+                    # dH/dθ0 is a Dirac mass at engagement: zero at every data point
+                    g = np.where(engaged, g, 0.0)
+                grads[a] = grads.get(a, 0.0) + g
+        d = input_chain(self.scene, v, list(grads), self.backend).contract(grads)
+        cols = [np.broadcast_to(np.asarray(d[n], float), psi.shape) for n in self.free]
+        return np.stack(cols, axis=1) * self.weights[:, None]
+
+
+def _uncertainty(J: np.ndarray, r: np.ndarray, dof: int, weighted: bool):
+    """Standard errors, correlation matrix and condition number (column-normalized)."""
+    p = J.shape[1]
+    norms = np.linalg.norm(J, axis=0)
+    s2 = 1.0 if weighted else float(r @ r) / dof
+    if not np.all(norms > 0):
+        return np.full(p, np.inf), np.full((p, p), np.nan), np.inf
+    _, S, Vt = np.linalg.svd(J / norms, full_matrices=False)
+    cond = float(S[0] / S[-1]) if S[-1] > 0 else np.inf
+    if not np.isfinite(cond):
+        return np.full(p, np.inf), np.full((p, p), np.nan), np.inf
+    cov_n = (Vt.T / S**2) @ Vt
+    dn = np.sqrt(np.diag(cov_n))
+    se = dn / norms * np.sqrt(s2)
+    corr = cov_n / np.outer(dn, dn)
+    np.fill_diagonal(corr, 1.0)
+    return se, corr, cond
+
+
+def _warnings(free, norms_zero, corr, cond, x, se, start, lb, ub) -> list[str]:
+    out = []
+    for n, z in zip(free, norms_zero):
+        if z:
+            out.append(f"{n} is not identifiable: the model does not change with it at the "
+                       "data points (a zero column of the Jacobian)")
+    if cond > CONDITION_LIMIT and not any(norms_zero):
+        out.append(f"the Jacobian is near-singular (condition number {cond:.3g} after "
+                   "scaling its columns): the data do not determine the free parameters "
+                   "separately; their standard errors are not meaningful")
+    p = len(free)
+    for i in range(p):
+        for j in range(i + 1, p):
+            c = corr[i, j]
+            if np.isfinite(c) and abs(c) > CORRELATION_LIMIT:
+                out.append(f"{free[i]} and {free[j]} are correlated at {c:.4f} (|corr| > "
+                           f"{CORRELATION_LIMIT}): the data determine mainly a combination "
+                           "of the two, each alone only to its (inflated) standard error; "
+                           "fix one or add data (another rate, a wider psi range)")
+    for n, xi, e, z in zip(free, x, se, norms_zero):
+        if not z and np.isfinite(e) and e > abs(xi):
+            out.append(f"{n} is poorly determined: its standard error {e:.3g} exceeds "
+                       f"|{n}| = {abs(xi):.3g}")
+    for n, xi, x0, lo, hi in zip(free, x, start, lb, ub):
+        # "at" a bound: closer to it than the fit could resolve on the scale of the values
+        near = 1e-8 * max(abs(x0), abs(xi))
+        if any(np.isfinite(b) and abs(xi - b) <= max(near, 1e-8 * abs(b)) for b in (lo, hi)):
+            out.append(f"{n} = {xi:.12g} is at its bound: the optimum may lie beyond it and "
+                       "its standard error is not meaningful")
+    return out
+
+
+def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
+        free: Sequence[str], bounds: Mapping[str, tuple] | None = None,
+        backend: str = "auto", jacobian: str = "exact",
+        start: Mapping[str, float] | None = None, max_nfev: int | None = None) -> FitResult:
+    """Fit the scene inputs ``free`` (e.g. ``("m", "Lambda")``) to ``data`` (columns
+    ``psi``, ``Mbar``, optional ``psidot``, ``sigma``; or a CSV path), starting from the
+    scene's values with ``start`` overriding them.  ``bounds`` maps a name to
+    (lower, upper) (None: the scene key's own limit; the default).  ``jacobian`` is
+    "exact" (generated gradient kernels) or "2-point" (scipy's finite differences)."""
+    from scipy.optimize import least_squares
+
+    from .fit_data import read_data
+
+    if jacobian not in JACOBIANS:
+        raise InputError(f"jacobian = {jacobian!r}: valid are {', '.join(JACOBIANS)}")
+    scene = scene if isinstance(scene, Scene) else load_scene(scene)
+    data = read_data(data) if isinstance(data, str) else check_data(data)
+    free = tuple(free)
+    prob = Problem(scene, data, free, start, backend)
+    unknown = [n for n in (bounds or {}) if n not in free]
+    if unknown:
+        raise InputError(f"--bounds {unknown[0]!r} is not a free parameter: free are "
+                         f"{', '.join(free)}")
+    bl = [_check_bounds(scene, n, *(bounds or {}).get(n, (None, None))) for n in free]
+    lb, ub = np.array([b[0] for b in bl]), np.array([b[1] for b in bl])
+    for n, x0, lo, hi in zip(free, prob.x0, lb, ub):
+        if not lo <= x0 <= hi:
+            raise InputError(f"the start {n} = {float(x0)!r} is outside its bounds "
+                             f"[{float(lo)!r}, {float(hi)!r}]"
+                             ": set the start (--start) or widen the bounds")
+    N, p = prob.psi.size, len(free)
+    if N <= p:
+        raise InputError(f"{N} data points cannot determine {p} free parameters: need "
+                         "more points than parameters")
+    r0 = prob.residuals(prob.x0)
+    bad = np.flatnonzero(~np.isfinite(r0))
+    if bad.size:
+        i = bad[0]
+        lock = float(np.asarray(prob.values(prob.x0).get("psi_lock", np.nan)))
+        raise InputError(f"data row {i + 1}: psi = {float(prob.psi[i])!r} is out of range "
+                         f"at the start values: valid range [0, psi_lock) = [0, {lock:.12g})"
+                         " rad (the model is not finite there)")
+    jac = prob.jacobian if jacobian == "exact" else "2-point"
+    res = least_squares(prob.residuals, prob.x0, jac=jac, bounds=(lb, ub), method="trf",
+                        x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
+                        max_nfev=max_nfev or 200 * (p + 1))
+    x = res.x
+    r = prob.residuals(x)
+    J = prob.jacobian(x) if prob.exact else res.jac
+    dof = N - p
+    weighted = prob.sigma is not None
+    se, corr, cond = _uncertainty(J, r, dof, weighted)
+    zero = ~(np.linalg.norm(J, axis=0) > 0)
+    warns = _warnings(free, zero, corr, cond, x, se, prob.x0, lb, ub)
+    fitted = prob.model(x)
+    finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(r)))
+    converged = bool(res.status > 0 and finite)
+    message = res.message if finite else "the fit ended at a non-finite point"
+    resid = fitted - prob.Mbar
+    chi2 = float(r @ r) if weighted else None
+    return FitResult(
+        scene=scene.name, free=list(free), units=prob.units,
+        start=dict(zip(free, map(float, prob.x0))),
+        bounds={n: [float(a), float(b)] for n, a, b in zip(free, lb, ub)},
+        estimates=dict(zip(free, map(float, x))),
+        standard_errors=dict(zip(free, map(float, se))),
+        correlation={"names": list(free), "matrix": corr.tolist()},
+        residual_rms=float(np.sqrt(np.mean(resid**2))), chi2=chi2,
+        chi2_dof=chi2 / dof if weighted else None, dof=dof, weighted=weighted,
+        converged=converged, message=message, n_evals=int(res.nfev),
+        n_jacobian_evals=int(res.njev or 0), jacobian=jacobian,
+        condition_number=float(cond), warnings=warns, backend=prob.be.name,
+        data={k: a.tolist() for k, a in {**data, "psidot": prob.psidot}.items()},
+        fitted=fitted.tolist(), residuals=resid.tolist())
+
+
+__all__ = ["FitResult", "Problem", "fit", "CORRELATION_LIMIT", "CONDITION_LIMIT",
+           "JACOBIANS"]

@@ -1,0 +1,95 @@
+"""scalebeam design [SCENE] (--maximize Q | --target Q=V) --vary KEY=LOWER:UPPER [...]
+[--constraint "Q>=V" ...] [--starts N] [--json] [--out DIR] [--backend auto|numpy|c].
+
+Inverse design: the inputs within the bounds that maximize a quantity of the load (ramp:
+RED, W_D, U_el; sine: RED_quarter, RED_cycle, W_quarter, W_cycle, U_el, loss_factor) or
+bring it to a target, subject to the constraints, by SLSQP from several starts with exact
+gradients (:mod:`scalebeam_sym.studies.design`).  --out writes ``<scene>_design.json`` and
+``<scene>_design.png`` (the quantity over the first two design variables, the optimum
+and the constraint boundaries marked) as one output transaction: all or none.
+"""
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+
+
+#: the one-line help of the command (read without building its options)
+HELP = ("inverse design: inputs that maximize a quantity or hit "
+        "a target, under constraints")
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help=HELP)
+    p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
+    goal = p.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--maximize", metavar="QUANTITY", help="e.g. RED, W_D, loss_factor")
+    goal.add_argument("--target", metavar="QUANTITY=VALUE",
+                      help="minimize (QUANTITY - VALUE)^2, e.g. RED=0.3")
+    p.add_argument("--vary", action="append", required=True, metavar="KEY=LOWER:UPPER",
+                   help="one design variable and its bounds (repeatable), e.g. eta=2:10")
+    p.add_argument("--constraint", action="append", default=[], metavar="Q>=V|Q<=V",
+                   help="an inequality on a quantity (repeatable), e.g. 'U_el>=0.05'")
+    p.add_argument("--starts", type=int, default=5, metavar="N",
+                   help="optimizer starts (a deterministic Latin hypercube; default 5)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the JSON and the PNG to DIR")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
+    return p
+
+
+def run(args) -> int:
+    import json
+
+    from ...studies.design import design, landscape
+    from ...studies.design_spec import parse_bounds, parse_target
+    from ...errors import InputError, OutputError
+    from ...results.transaction import OutputTransaction
+    from ...scene.scene import load_scene
+
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"cannot write {out_dir}: not a directory")
+    scene = load_scene(args.scene)
+    vary = {}
+    for spec in args.vary:
+        name, bounds = parse_bounds(spec)
+        if name in vary:
+            raise InputError(f"--vary {name} is given twice")
+        vary[name] = bounds
+    target = parse_target(args.target, scene.loading.quantities) if args.target \
+        else None
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        res = design(scene, maximize=args.maximize, target=target, vary=vary,
+                     constraints=args.constraint, starts=args.starts, backend=args.backend)
+        doc = json.dumps(res.to_dict(), allow_nan=False)
+        if tx is not None:
+            from ...plot.design import render_design_png
+
+            tx.write(out_dir / f"{res.scene}_design.json", doc + "\n")
+            png = render_design_png(res, landscape(res, scene, backend=args.backend))
+            tx.write(out_dir / f"{res.scene}_design.png", png)
+    if args.json:
+        print(doc)
+    else:
+        _print_summary(res)
+    return 0
+
+
+def _print_summary(res) -> None:
+    print(f"design of scene {res.scene} ({res.load}): {res.goal}"
+          f"{' (converged)' if res.converged else ' (NOT converged)'}")
+    for n, x in res.optimum.items():
+        lo, hi = res.bounds[n]
+        at = f", at its {res.active_bounds[n]} bound" if n in res.active_bounds else ""
+        print(f"  {n:<12} = {x:.9g}   in [{lo:g}, {hi:g}]{at}; "
+              f"d{res.quantity}/d{n} = {res.gradient[n]:.3e}")
+    for q, v in res.values.items():
+        print(f"  {q:<12} = {v:.9g}")
+    for c in res.constraints:
+        state = "active" if c["active"] else ("met" if c["satisfied"] else "VIOLATED")
+        print(f"  constraint {c['constraint']}: {c['value']:.9g} ({state})")
+    print(f"  {len(res.starts)} starts, {res.n_evaluations} evaluations; {res.message}")
+    for w in res.warnings:
+        print(f"  warning: {w}")

@@ -1,0 +1,97 @@
+"""scalebeam fit SCENE DATA.csv --free m,Lambda [--bounds m=0.2:3] [--start m=0.5]
+[--json] [--out DIR]: fit scene inputs to measured M̄(ψ) curves.
+
+The data CSV has a header row: psi, Mbar, optional psidot (several rates in one file) and
+sigma.  Least squares (scipy's trust-region reflective) with the exact Jacobian of the
+generated gradient kernels; estimates, standard errors, correlations, residual RMS and
+warnings about parameters the data cannot determine.  Bad input: one line, exit 2,
+nothing written; --out writes <scene>_fit.json and <scene>_fit.png, all or none.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+from pathlib import Path
+
+
+#: the one-line help of the command (read without building its options)
+HELP = ("fit scene inputs (m, Lambda, ...) to measured M̄(ψ) "
+        "curves")
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help=HELP)
+    p.add_argument("scene", help="scene TOML file or built-in name (its values are the start)")
+    p.add_argument("data", help="CSV with a header: psi, Mbar[, psidot][, sigma]")
+    p.add_argument("--free", required=True, metavar="NAMES",
+                   help="comma-separated scene inputs to fit, e.g. m,Lambda")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
+                   help="bounds of a free input (repeatable or comma-separated; an empty "
+                        "side keeps the key's own limit; default: the key's valid range)")
+    p.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
+                   help="start values replacing the scene's (repeatable or comma-separated)")
+    p.add_argument("--jacobian", choices=("exact", "2-point"), default="exact",
+                   help="exact (generated gradient kernels, default) or scipy's 2-point "
+                        "finite differences")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the fit's JSON and PNG to DIR")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy")
+    return p
+
+
+def _summary(r) -> str:
+    lines = [f"fit of {', '.join(r.free)} to {len(r.fitted)} points (scene {r.scene}, "
+             f"{r.jacobian} Jacobian, backend {r.backend})"]
+    for n in r.free:
+        se = r.standard_errors[n]
+        unit = "" if r.units.get(n, "1") == "1" else f" {r.units[n]}"
+        lines.append(f"  {n:<12} {r.estimates[n]:.12g} ± {se:.3g}{unit}")
+    if len(r.free) > 1:
+        lines.append("  correlation " + "; ".join(
+            f"{a},{b} {r.correlation['matrix'][i][j]:+.4f}"
+            for i, a in enumerate(r.free) for j, b in enumerate(r.free) if j > i))
+    lines.append(f"  residual RMS {r.residual_rms:.6g}")
+    if r.weighted:
+        lines.append(f"  chi2/dof     {r.chi2_dof:.6g} (dof {r.dof})")
+    lines.append(f"  converged    {r.converged} ({r.message}; {r.n_evals} evaluations, "
+                 f"{r.n_jacobian_evals} Jacobians)")
+    lines += [f"  warning: {w}" for w in r.warnings]
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ...errors import InputError
+    from ...analysis.fit_data import parse_assignments, parse_bound, parse_number, read_data
+    from ...analysis.fitting import fit
+    from ...results.transaction import OutputTransaction
+    from ...scene.scene import load_scene
+
+    free = [n.strip() for n in args.free.split(",") if n.strip()]
+    if not free:
+        raise InputError("--free names no parameter: e.g. --free m,Lambda")
+    bounds = {n: parse_bound(t, n) for n, t in parse_assignments(args.bounds,
+                                                                 "--bounds").items()}
+    start = {n: parse_number(t, f"--start {n}") for n, t in parse_assignments(
+        args.start, "--start").items()}
+    scene = load_scene(args.scene)
+    data = read_data(args.data)
+    out_dir = Path(args.out) if args.out else None
+    written = []
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        result = fit(scene, data, free, bounds=bounds, backend=args.backend,
+                     jacobian=args.jacobian, start=start)
+        if tx is not None:
+            from ...plot.fit import render_fit_png
+
+            text = json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n"
+            written.append(tx.write(out_dir / f"{scene.name}_fit.json", text))
+            written.append(tx.write(out_dir / f"{scene.name}_fit.png",
+                                    render_fit_png(result)))
+    if args.json:
+        print(json.dumps(result.to_dict(), allow_nan=False))
+    else:
+        print(_summary(result))
+        for path in written:
+            print(f"  wrote {path}")
+    return 0

@@ -1,0 +1,120 @@
+"""scalebeam run [SCENE.toml] [--json] [--out DIR]: simulate a scene (default: built-in).
+
+With --json one JSON object goes to stdout; with --out the files the scene's
+``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR as one
+output transaction: all or none.  Invalid scenes end in one line on stderr and exit code
+2; an unwritable DIR in one line and exit code 3, before the simulation starts.
+"""
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+
+from ...errors import InputError
+from ...results.result import csv_text
+
+
+#: the one-line help of the command (read without building its options)
+HELP = ("simulate a scene: a ramp, sine or free load (default scene "
+        "when none is given)")
+
+
+def add_parser(sub, name):
+    p = sub.add_parser(name, help=HELP)
+    p.add_argument("scene", nargs="?", default=None,
+                   help="scene TOML file or the name of a built-in scene (scalebeam_sym/scenes; "
+                   "default: the built-in default)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
+    p.add_argument("--sensitivities", action="store_true",
+                   help="add exact derivatives of RED, W_D, U_el (sine: the quarter and cycle "
+                   "quantities and the loss factor) in every input, elasticities, and with "
+                   "--out a tornado plot of the elasticities")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
+    return p
+
+
+def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
+    """The files of a run, rendered in memory (nothing touches the disk here)."""
+    from ...loads import get
+
+    if get(result.kind).files == "vibration":
+        from ...plot.vibration import output_files as free_files
+
+        return free_files(result, write, out_dir)
+    files: dict[Path, bytes | str] = {}
+    stem = result.scene
+    if "json" in write:
+        files[out_dir / f"{stem}.json"] = result.to_json(indent=1) + "\n"
+    if "csv" in write:
+        files[out_dir / f"{stem}.csv"] = result.to_csv()
+        for name, cols in result.tables.items():
+            files[out_dir / f"{stem}_{name}.csv"] = csv_text(list(cols), list(cols.values()))
+    if "png" in write:
+        from ...plot.base import render_png
+
+        files[out_dir / f"{stem}.png"] = render_png(result)
+        if "loop" in result.tables:
+            from ...plot.damping import render_loop_png
+
+            files[out_dir / f"{stem}_loop.png"] = render_loop_png(result)
+    if "elasticities" in result.scalars:
+        from ...plot.sensitivity import render_tornado_png
+
+        files[out_dir / f"{stem}_tornado.png"] = render_tornado_png(result)
+    return files
+
+
+def _summary(result) -> str:
+    d = result.to_dict()
+    lines = [f"scene {d['scene']}: effects {', '.join(d['effects'])}; load {d['load']['kind']}"
+             + (f"; backend {d['backend']}" if d.get("backend") else "")]
+    keys = ("U_el", "W_D", "RED", "beta", "psi_engage", "omega_n", "W_quarter", "W_cycle",
+            "RED_quarter", "RED_cycle", "loss_factor", "zeta_eq", "SDC", "tan_delta",
+            "error_estimate", "converged", "energy_error")
+    for k in keys:
+        if k in d:
+            val = d[k]
+            lines.append(f"  {k:<15} {val:.12g}" if isinstance(val, float) else
+                         f"  {k:<15} {val}")
+    if "elasticities" in d:
+        lines.append(_elasticity_lines(d))
+    for n in d["notes"]:
+        lines.append(f"  note: {n}")
+    return "\n".join(lines)
+
+
+def _elasticity_lines(d: dict) -> str:
+    """The elasticities of the first quantity, largest first (the tornado as text)."""
+    el = d["elasticities"]
+    q = next(iter(next(iter(el.values())))) if el else None
+    if q is None:
+        return "  elasticities: none"
+    rows = sorted(el.items(), key=lambda kv: -abs(kv[1][q] or 0.0))
+    out = [f"  elasticities of {q} (p/{q} d{q}/dp), largest first:"]
+    out += [f"    {name:<12} {vals[q]:+.6g}" if vals[q] is not None else f"    {name:<12} n/a"
+            for name, vals in rows]
+    return "\n".join(out)
+
+
+def run(args) -> int:
+    from ...results.transaction import OutputTransaction
+    from ...scene.scene import load_scene
+    from ...analysis.run import run as simulate
+
+    out_dir = Path(args.out) if args.out else None
+    scene = load_scene(args.scene)
+    written = []
+    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+        result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities)
+        if tx is not None:
+            for path, data in output_files(result, scene.write, out_dir).items():
+                written.append(tx.write(path, data))
+    if args.json:
+        print(result.to_json())
+    else:
+        print(_summary(result))
+        for path in written:
+            print(f"  wrote {path}")
+    return 0

@@ -1,0 +1,175 @@
+"""scalebeam sweep [SCENE] --vary KEY=START:STOP:N[:log] [--vary ...] [--json] [--out DIR]
+[--format zarr|netcdf|npz|csv|json] [--resume] [--workers N] [--chunk POINTS]
+[--dask ADDRESS|local] [--backend numpy|c] [--quiet].
+
+RED and the other scalar results over the outer-product grid, evaluated chunk by chunk
+on every core (or on Dask).  --json prints one object with ``axes`` (key → values) and
+``results`` (name → nested arrays of the grid's shape); --out without --format writes
+``<scene>_sweep.json``, ``.csv`` and (one or two axes) a ``.png`` map of RED as one output
+transaction (all or none); --format writes ``<scene>_sweep.<ext>`` in that format only,
+Zarr chunk by chunk (then --resume finishes an interrupted one).  A grid too large for
+the memory is refused before any work.  Progress goes to stderr.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+from pathlib import Path
+
+from ...errors import InputError
+
+#: --json prints every value; past this many points the text is no use on a terminal
+JSON_MAX_POINTS = 100_000
+#: bytes of Python objects and text per value when a result is turned into CSV or JSON
+TEXT_BYTES_PER_VALUE = 80
+
+
+#: the one-line help of the command (read without building its options)
+HELP = "RED (and other scalars) of a scene over a parameter grid"
+
+
+def add_parser(sub, name):
+    from ...sweep.grid import DEFAULT_BACKEND
+    from ...sweep.stores import FORMATS
+
+    p = sub.add_parser(name, help=HELP)
+    p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
+    p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N[:log]",
+                   help="one grid axis (repeatable); KEY is a scene key, e.g. delta_L, eta")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the grid to DIR (JSON, CSV and PNG "
+                   "unless --format says otherwise)")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="one output format; zarr is written chunk by chunk")
+    p.add_argument("--resume", action="store_true",
+                   help="finish an interrupted --format zarr sweep in DIR")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads (or Dask worker processes with --dask local); "
+                        "default: every core")
+    p.add_argument("--chunk", type=int, default=None, metavar="POINTS",
+                   help="points per chunk (default: from the grid size and the workers)")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the chunks on the Dask scheduler at ADDRESS, or 'local' for a "
+                        "LocalCluster on this machine")
+    p.add_argument("--backend", choices=("auto", "numpy", "c"), default=DEFAULT_BACKEND,
+                   help="auto (default): C when a compiler works, else NumPy with a notice")
+    p.add_argument("--gradients", nargs="?", const=True, default=False, metavar="KEYS",
+                   help="add the exact derivatives of the load's quantities (d<q>_d<key>) in "
+                   "the varied keys, or in the comma-separated scene inputs KEYS")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return p
+
+
+def _check_args(args, points: int) -> None:
+    if args.json and points > JSON_MAX_POINTS:
+        raise InputError(f"--json: the sweep has {points} points, too many to print usefully "
+                         f"(at most {JSON_MAX_POINTS}): write it with --out DIR --format "
+                         f"zarr (or netcdf, npz)")
+    if args.format and not args.out:
+        raise InputError(f"--format {args.format} needs --out DIR")
+    if args.resume and args.format != "zarr":
+        raise InputError("--resume needs --out DIR --format zarr (only Zarr is written "
+                         "chunk by chunk)")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers = {args.workers} is out of range: valid range >= 1")
+    if args.chunk is not None and args.chunk < 1:
+        raise InputError(f"--chunk = {args.chunk} is out of range: valid range >= 1")
+
+
+def run(args) -> int:
+    import json
+    import sys
+
+    from ...results.transaction import OutputTransaction
+    from ...sweep.grid import check_in_memory, gradient_inputs, prepare
+    from ...sweep.driver import MemorySink, run_sweep
+    from ...results.progress import make_progress
+    from ...scene.scene import load_scene
+    from ...sweep import stores as store
+
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        from ...errors import OutputError
+
+        raise OutputError(f"cannot write {out_dir}: not a directory")
+    scene, axes = prepare(load_scene(args.scene), args.vary)
+    wrt = gradient_inputs(args.gradients if args.gradients is True else (
+        [x.strip() for x in args.gradients.split(",") if x.strip()] if args.gradients
+        else False), axes)
+    if args.format != "zarr":
+        check_in_memory(scene, axes, len(wrt))
+    shape = tuple(len(a.values) for a in axes)
+    _check_args(args, math.prod(shape))
+    # a missing extra stops here, before any work
+    if args.format == "zarr":
+        store.need("zarr")
+    if args.format == "netcdf":
+        store.need("xarray")
+    if args.dask:
+        from ...sweep.executors.dask_cluster import _distributed
+
+        _distributed()
+    progress = None if args.quiet else (
+        lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
+    common = dict(backend=args.backend, workers=args.workers, chunk_points=args.chunk,
+                  dask=args.dask, progress=progress, gradients=wrt)
+    if args.format == "zarr":
+        path = store.out_path(out_dir, scene.name, "zarr")
+        sink = store.ZarrSink(path, scene, axes, args.backend, resume=args.resume)
+        res = run_sweep(scene, axes, sink=sink, **common)
+        summary = {"scene": res.scene, "load": res.load, "effects": res.effects,
+                   "shape": list(res.shape), "store": str(path), "stats": res.stats,
+                   "ranges": res.ranges, "notes": res.notes}
+        if args.json:
+            print(json.dumps(summary, allow_nan=False))
+        else:
+            _print_summary(res)
+            print(f"  wrote {path}")
+        return 0
+    text = args.json or args.format in ("csv", "json") or (out_dir and not args.format)
+    sink = MemorySink(text_bytes_per_value=TEXT_BYTES_PER_VALUE if text else 0.0)
+    if out_dir is not None and args.format:
+        res = run_sweep(scene, axes, sink=sink, **common)
+        store.write(res, store.out_path(out_dir, res.scene, args.format), args.format)
+        doc = json.dumps(res.to_dict(), allow_nan=False) if args.json else None
+    else:
+        with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
+            res = run_sweep(scene, axes, sink=sink, **common)
+            doc = json.dumps(res.to_dict(), allow_nan=False) if tx is not None or \
+                args.json else None
+            if tx is not None:
+                from ...plot.base import render_sweep_png
+
+                tx.write(out_dir / f"{res.scene}_sweep.json", doc + "\n")
+                tx.write(out_dir / f"{res.scene}_sweep.csv", res.csv_chunks())
+                png = render_sweep_png(res)
+                if png is not None:
+                    tx.write(out_dir / f"{res.scene}_sweep.png", png)
+                from ...plot.damping import render_damping_sweep_png
+
+                png = render_damping_sweep_png(res)
+                if png is not None:
+                    tx.write(out_dir / f"{res.scene}_damping.png", png)
+    if args.json:
+        print(doc)
+        return 0
+    _print_summary(res)
+    return 0
+
+
+def _print_summary(res) -> None:
+    st = res.stats
+    chunks = f"{st['chunks']} chunk{'s' if st['chunks'] != 1 else ''}"
+    pool = st.get("pool", "threads")
+    busy = max(1, min(st["workers"], st.get("computed_chunks", st["chunks"])))  # in use
+    one = {"threads": "thread", "processes": "process"}
+    where = "on Dask" if pool == "dask" else f"on {busy} {pool if busy != 1 else one[pool]}"
+    print(f"sweep of scene {res.scene} ({res.load}), grid {' x '.join(map(str, res.shape))} "
+          f"= {st['points']} points in {chunks} {where}, backend {st['backend']}")
+    for k, v in res.axes.items():
+        print(f"  axis {k}: {v[0]:.6g} .. {v[-1]:.6g} ({len(v)} values)")
+    for k, r in res.ranges.items():
+        if r is not None:
+            print(f"  {k:<18} min {r[0]:.9g}  max {r[1]:.9g}")
+    for n in res.notes:
+        print(f"  note: {n}")

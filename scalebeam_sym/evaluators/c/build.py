@@ -1,0 +1,336 @@
+"""Build and cache C libraries, and never hand out a cache entry unverified.
+
+Any C source with its header goes through here: the generated ``scalebeam.c``, or code
+generated on demand.  One cache entry per (name, source, header, compiler command, flags,
+host) lives in ``cache_dir()/<key>/``: the library ``lib<name>-<sha>.so`` (named by the
+first hex digits of its own SHA-256, so that a rebuilt library never shares a file name,
+and hence a dlopen handle, with a different one) and beside it ``build.json``, which
+records the key, the source hash, the library's name, size and SHA-256, the compiler and
+the flags.  A build compiles in a
+temporary directory inside the entry, optionally runs a check on the result there, then
+renames the library and only afterwards ``build.json`` into place, so a crash at any point
+leaves either nothing or a complete entry.  :meth:`Entry.verified` checks the record, the
+size and the hash before anything may load the library: a truncated, replaced or
+half-written file is reported and discarded, never mapped (a truncated mapping ends the
+process with SIGBUS).
+
+The compile has a time limit (``SCALEBEAM_CC_TIMEOUT`` seconds, default 120), after which
+the compiler's whole process group is killed.  ``CC`` may carry flags (``CC="gcc -O2"``); they come after the toolkit's own, so they win.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shlex
+import shutil
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable
+
+from ...errors import InputError
+from ...package_files import package_file
+
+CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
+#: tried first: the host's vector width for the loops the generated source vectorizes (its
+#: polynomial sin/cos and sqrt-hypot loops need packed 64-bit compares, absent from SSE2);
+#: no -ffast-math anywhere, NaN/inf semantics are part of the evaluators' contract
+NATIVE_FLAGS = ("-march=native",)
+TIMEOUT_ENV = "SCALEBEAM_CC_TIMEOUT"
+DEFAULT_TIMEOUT = 120.0
+#: bumped when the layout of an entry changes: older entries are then never read
+FORMAT = 2
+RECORD = "build.json"
+#: a temporary build directory this old (seconds) belongs to a build that died
+STALE_BUILD_AGE = 3600.0
+_LIB_SUFFIX = ".so"
+
+
+class BuildError(RuntimeError):
+    """The C library cannot be built or does not pass its checks; ``retry`` says whether
+    another flag set may still succeed (False for a missing or hanging compiler)."""
+
+    def __init__(self, message: str, retry: bool = True):
+        super().__init__(message)
+        self.retry = retry
+
+
+def cache_dir() -> Path:
+    """Where entries live: ``$SCALEBEAM_CACHE``, else ``$XDG_CACHE_HOME/scalebeam_sym``,
+    else ``~/.cache/scalebeam_sym``."""
+    if os.environ.get("SCALEBEAM_CACHE"):
+        return Path(os.environ["SCALEBEAM_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME")
+    return (Path(base) if base else Path.home() / ".cache") / "scalebeam_sym"
+
+
+def compiler_command() -> list[str] | None:
+    """The compiler as an argument list: ``$CC`` when set (and then only it; it may carry
+    flags), else the first of cc, gcc and clang on PATH; None when there is none."""
+    requested = os.environ.get("CC", "").strip()
+    if requested:
+        try:
+            words = shlex.split(requested)
+        except ValueError:
+            return None
+        # an explicit choice is honoured or reported, never silently replaced
+        return words if words and shutil.which(words[0]) else None
+    for cc in ("cc", "gcc", "clang"):
+        if shutil.which(cc):
+            return [cc]
+    return None
+
+
+def missing_compiler_reason() -> str:
+    """Why :func:`compiler_command` found nothing, as users read it."""
+    cc_env = os.environ.get("CC", "").strip()
+    return f"CC={cc_env} not found" if cc_env else "no C compiler found (set CC)"
+
+
+def build_timeout() -> float:
+    """``$SCALEBEAM_CC_TIMEOUT`` in seconds (default 120); any other value than a finite
+    number > 0 is an input error."""
+    text = os.environ.get(TIMEOUT_ENV, "").strip()
+    if not text:
+        return DEFAULT_TIMEOUT
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{TIMEOUT_ENV} = {text!r} is out of range: valid range (0, inf) "
+                         "seconds")
+    return value
+
+
+def host_id() -> str:
+    """What -march=native depends on: a cached library built for one CPU is not reused on
+    another (a shared home directory on a cluster)."""
+    # os.uname, not the platform module: importing that costs a few ms on every start
+    ident = [os.uname().machine if hasattr(os, "uname") else _platform().machine()]
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.startswith(("model name", "flags", "Features", "CPU part")):
+                    ident.append(line.strip())
+                if line.strip() == "":
+                    break  # the first processor describes them all
+    except OSError:
+        ident.append(_platform().processor())
+    return "\n".join(ident)
+
+
+def _platform():
+    import platform
+
+    return platform
+
+
+def sources() -> tuple[str, str]:
+    """The generated C source and header (``scalebeam.c``, ``scalebeam.h``)."""
+    return (package_file("scalebeam_generated", "scalebeam.c").read_text("utf-8"),
+            package_file("scalebeam_generated", "scalebeam.h").read_text("utf-8"))
+
+
+def _sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _sha256_text(*parts: str) -> str:
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+@lru_cache(maxsize=16)
+def content_digest(stem: str, source: str, header: str) -> str:
+    """SHA-256 of a library's text: remembered, because every load asks for it (the
+    entry's key, its record, this process's table of loaded libraries) and the
+    generated source is half a megabyte."""
+    return _sha256_text(stem, source, header)
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One cache entry: where it lives and what its record must say."""
+
+    directory: Path
+    key: str
+    source_sha256: str
+    cc: tuple[str, ...]
+    flags: tuple[str, ...]
+    #: the library's stem: the source is ``<stem>.c`` and includes ``"<stem>.h"``
+    stem: str
+    source: str = field(repr=False)
+    header: str = field(repr=False)
+
+    @property
+    def _prefix(self) -> str:
+        return f"lib{self.stem}-"
+
+    @property
+    def record_path(self) -> Path:
+        return self.directory / RECORD
+
+    def verified(self) -> tuple[Path | None, str]:
+        """(library, "") when the entry is complete and intact; (None, "") when there is
+        none; (None, reason) when there is one that must not be loaded."""
+        try:
+            text = self.record_path.read_text("utf-8")
+        except (FileNotFoundError, NotADirectoryError):
+            stray = self.directory.is_dir() and any(
+                self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}"))
+            return None, ("a library without its build record" if stray else "")
+        except (OSError, UnicodeDecodeError) as exc:
+            return None, f"unreadable build record ({exc})"
+        try:
+            rec = json.loads(text)
+            if not isinstance(rec, dict):
+                raise TypeError
+            name, size, sha = rec["library"], int(rec["size"]), str(rec["sha256"])
+            if not isinstance(name, str):
+                raise TypeError
+        except (ValueError, KeyError, TypeError):
+            return None, "a malformed build record"
+        if rec.get("format") != FORMAT or rec.get("key") != self.key \
+                or rec.get("source_sha256") != self.source_sha256:
+            return None, "a build record for another source or build"
+        if name != f"{self._prefix}{sha[:16]}{_LIB_SUFFIX}" or Path(name).name != name:
+            return None, "a build record naming another file"
+        lib = self.directory / name
+        try:
+            actual_size = lib.stat().st_size
+            if actual_size != size:
+                return None, f"size {actual_size} bytes, recorded {size}"
+            if _sha256_file(lib) != sha:
+                return None, "its SHA-256 differs from the recorded one"
+        except OSError as exc:
+            return None, f"unreadable library ({exc.strerror or exc})"
+        return lib, ""
+
+    def discard(self) -> None:
+        """Remove the record and every library of this entry (a process that has one
+        mapped keeps its copy: unlinking does not unmap)."""
+        for path in [self.record_path, *self.directory.glob(f"{self._prefix}*{_LIB_SUFFIX}")]:
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                raise BuildError(f"cannot discard {path}: {exc.strerror or exc}") from None
+
+    def _remove_stale_builds(self, timeout: float) -> None:
+        """Remove the temporary directories of builds that died (a process killed by a
+        signal it could not handle): older than any live build could be."""
+        limit = time.time() - max(2 * timeout, STALE_BUILD_AGE)
+        for d in self.directory.glob(".build-*"):
+            try:
+                if d.stat().st_mtime < limit:
+                    shutil.rmtree(d, ignore_errors=True)
+            except OSError:
+                pass
+
+    def build(self, timeout: float, check: Callable[[Path], None] | None = None) -> Path:
+        """Compile into a temporary directory of the entry, run ``check`` on the library
+        there (it raises BuildError to reject it), then rename library and record into
+        place; returns the library's path."""
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            self._remove_stale_builds(timeout)
+            import tempfile  # only a build needs it (as subprocess): not every start-up
+
+            tmp_dir = tempfile.mkdtemp(prefix=".build-", dir=self.directory)
+        except OSError as exc:
+            raise BuildError(f"cannot write the C cache {self.directory}: "
+                             f"{exc.strerror or exc}", retry=False) from None
+        tmp = Path(tmp_dir)
+        try:
+            (tmp / f"{self.stem}.c").write_text(self.source, "utf-8")
+            (tmp / f"{self.stem}.h").write_text(self.header, "utf-8")
+            # relative names and cwd: the library's bytes do not depend on the temp path
+            # the words of $CC after the compiler come last, so that they take precedence
+            built = tmp / f"lib{self.stem}{_LIB_SUFFIX}"
+            cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", built.name,
+                   f"{self.stem}.c", "-lm"]
+            _compile(cmd, tmp, timeout)
+            if not built.is_file() or built.stat().st_size == 0:
+                raise BuildError(f"{self.cc[0]} reported success but wrote no library")
+            if check is not None:
+                check(built)
+            sha = _sha256_file(built)
+            name = f"{self._prefix}{sha[:16]}{_LIB_SUFFIX}"
+            record = {"format": FORMAT, "key": self.key, "source_sha256": self.source_sha256,
+                      "library": name, "size": built.stat().st_size, "sha256": sha,
+                      "cc": list(self.cc), "flags": list(self.flags)}
+            (tmp / RECORD).write_text(json.dumps(record, indent=1) + "\n", "utf-8")
+            os.replace(built, self.directory / name)
+            os.replace(tmp / RECORD, self.record_path)  # last: it makes the entry valid
+            return self.directory / name
+        except OSError as exc:
+            raise BuildError(f"cannot write the C cache {self.directory}: "
+                             f"{exc.strerror or exc}", retry=False) from None
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
+          stem: str = "scalebeam") -> Entry:
+    """The cache entry of ``source`` (``<stem>.c``, including ``"<stem>.h"``, the text
+    ``header``) built by ``cc`` with ``flags`` on this host."""
+    if not stem.isidentifier():
+        raise ValueError(f"library stem must be an identifier, got {stem!r}")
+    host = host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
+    content = content_digest(stem, source, header)
+    key = _sha256_text(f"format {FORMAT}", content, *cc, host, *flags)[:16]
+    return Entry(cache_dir() / key, key, content, tuple(cc),
+                 tuple(flags), stem, source, header)
+
+
+def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
+    """Run the compiler in its own process group; on the time limit (or an interrupt)
+    the whole group is killed, so no cc1 or linker outlives it."""
+    import subprocess
+
+    try:
+        proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                errors="replace", start_new_session=True)
+    except OSError as exc:
+        raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}", retry=False) from None
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        _kill_group(proc)
+        raise BuildError(f"{cmd[0]} did not finish within {timeout:g} s ({TIMEOUT_ENV})",
+                         retry=False) from None
+    except BaseException:
+        _kill_group(proc)
+        raise
+    if proc.returncode != 0:
+        lines = [ln for ln in err.splitlines() if "error" in ln] or err.splitlines() or [""]
+        why = lines[0].strip()[:200] or f"exit status {proc.returncode}"
+        raise BuildError(f"C compile failed: {why}")
+
+
+def _kill_group(proc) -> None:
+    import signal
+    import subprocess
+
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        proc.communicate(timeout=10)  # the pipes close once every member of the group is gone
+    except subprocess.TimeoutExpired:
+        pass  # a member that left the group still holds them; it is not ours to wait for
+
+
+__all__ = ["BuildError", "CFLAGS", "NATIVE_FLAGS", "TIMEOUT_ENV", "DEFAULT_TIMEOUT", "Entry",
+           "build_timeout", "cache_dir", "compiler_command", "entry", "host_id",
+           "missing_compiler_reason", "sources"]

@@ -1,0 +1,299 @@
+"""The effects registry as the runtime sees it: read from the manifest, never from SymPy.
+
+derive writes, beside the generated functions, what the model declares and what derive
+has shown about every effect (``generated/manifest.json``, section ``model``).  Scenes,
+the energies, simulate, sweeps, the reference and the paper check all take their effects,
+parameters and generated function names from here, and call generated functions by
+argument name (:func:`call`), never by position.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Mapping
+
+from .backends import manifest, model_section
+from ..errors import InputError
+
+
+@dataclass(frozen=True)
+class EffectInfo:
+    """One effect as the manifest describes it (see model/effects.py for the meaning)."""
+
+    name: str
+    kind: str
+    engaged_only: bool
+    token: str
+    variant: str | None
+    default: bool
+    requires: tuple[str, ...]
+    required_keys: tuple[str, ...]
+    params: tuple[str, ...]
+    groups: tuple[str, ...]
+    description: str
+    moment: str
+    moment_args: tuple[str, ...]
+    energy: str | None
+    odd_in: tuple[str, ...]
+    linear_in: tuple[str, ...]
+    branch: Mapping[str, str] | None
+    viscosity_ratio: str | None
+    always: bool = False
+    #: one of several parts of its token, present only with the tokens it requires
+    conditional: bool = False
+    #: M̄ and ∂M̄/∂(each of moment_args) in one pass (outputs "Mbar", "d_<arg>")
+    moment_gradient: str | None = None
+    #: Ū and its derivatives, for a stored effect (outputs "U", "d_<arg>")
+    energy_gradient: str | None = None
+    #: M̄ in a sine load's phase, weighted; its arguments are
+    #: phi, A, Omega, s_psi, s_rate, w_sin, w_cos and then the moment's others but ψ̇
+    phase: str | None = None
+    phase_args: tuple[str, ...] = ()
+    #: the first harmonic's storage and loss integrands in one pass (outputs in that
+    #: order); its arguments are phi, A, Omega, s_psi, s_rate and the phase form's others
+    harmonic: str | None = None
+    harmonic_args: tuple[str, ...] = ()
+
+    @property
+    def stored(self) -> bool:
+        return self.kind == "stored"
+
+    @property
+    def dissipated(self) -> bool:
+        return self.kind == "dissipated"
+
+    @property
+    def rate_dependent(self) -> bool:
+        """Whether its M̄ term depends on the curvature rate ψ̇."""
+        return "psidot" in self.moment_args
+
+    @property
+    def rate_separable(self) -> bool:
+        """Whether ψ̇ enters its M̄ term as a plain factor or not at all: then its integral
+        along a load path is one per geometry at every rate (times the rate if a factor)."""
+        return "psidot" in self.linear_in or not self.rate_dependent
+
+    @property
+    def label(self) -> str:
+        """The name of its part in results: its variant's token for a variant effect (the
+        same part whichever variant a scene picks), else its own name."""
+        return self.token if self.variant else self.name
+
+
+@dataclass(frozen=True)
+class GroupInfo:
+    name: str
+    function: str
+    unit: str
+    meaning: str
+    params: tuple[str, ...]
+    #: the group's value and its derivative in each parameter (``d_<param>``)
+    gradient: str | None = None
+
+
+def _tuple(row: dict, key: str) -> tuple:
+    return tuple(row.get(key) or ())
+
+
+@lru_cache(maxsize=None)
+def effects() -> dict[str, EffectInfo]:
+    """Every registry effect by name, in registry order."""
+    return {row["name"]: _row_info(row) for row in model_section().get("effects", [])}
+
+
+@lru_cache(maxsize=None)
+def groups() -> dict[str, GroupInfo]:
+    return {r["name"]: GroupInfo(r["name"], r["function"], r["unit"], r["meaning"],
+                                 tuple(r["params"]), r.get("gradient"))
+            for r in model_section().get("groups", [])}
+
+
+def kinematics() -> dict:
+    """{"args": [...], "theta_at_zero": "...", "theta_at_zero_is_zero": bool}."""
+    return dict(model_section().get("kinematics", {"args": ["psi", "eta"]}))
+
+
+def kinematic_params() -> tuple[str, ...]:
+    """The kinematics' parameters (its arguments after ψ)."""
+    return tuple(a for a in kinematics()["args"] if a != "psi")
+
+
+def tokens() -> dict[str, list[EffectInfo]]:
+    """Scene token → its effects (one, or the variants of the token), in registry order."""
+    out: dict[str, list[EffectInfo]] = {}
+    for e in effects().values():
+        if e.name not in _custom:
+            out.setdefault(e.token, []).append(e)
+    return out
+
+
+def default_tokens() -> tuple[str, ...]:
+    """The tokens a scene without an ``effects`` key is composed of."""
+    return tuple(t for t, effs in tokens().items() if any(e.default for e in effs))
+
+
+def always_tokens() -> tuple[str, ...]:
+    """The tokens every model includes, listed or not."""
+    return tuple(t for t, effs in tokens().items() if any(e.always for e in effs))
+
+
+def variant_key(token: str) -> str:
+    """The scene key that selects a variant of ``token``."""
+    return f"{token}.model"
+
+
+def variants(token: str) -> dict[str, EffectInfo]:
+    return {e.variant: e for e in tokens().get(token, []) if e.variant}
+
+
+#: a variant name that means "the token's default variant" (the paper-signature wrappers)
+DEFAULT_VARIANT = "default"
+
+
+def default_variant(token: str) -> str | None:
+    vs = variants(token)
+    for v, e in vs.items():
+        if e.default:
+            return v
+    return next(iter(vs), None)
+
+
+def effect_for(token: str, variant: str | None = None,
+               present: tuple[str, ...] | None = None) -> list[EffectInfo]:
+    """The effects a scene means by ``token``: its variant ``<token>.model`` = ``variant``
+    for a token with variants (one effect), else every part of the token, a
+    ``conditional`` part only when the tokens it requires are ``present`` (all of them
+    when ``present`` is None)."""
+    effs = tokens().get(token)
+    if not effs:
+        raise InputError(f"unknown effect {token!r}: valid {', '.join(tokens())}")
+    vs = variants(token)
+    if not vs:
+        return [e for e in effs if not e.conditional or present is None
+                or all(r in present for r in e.requires)]
+    v = variant or default_variant(token)
+    if v not in vs:
+        raise InputError(f"{variant_key(token)} = {v!r} is not valid: expected one of "
+                         f"{', '.join(repr(x) for x in vs)}")
+    return [vs[v]]
+
+
+@lru_cache(maxsize=None)
+def _functions() -> dict[str, dict]:
+    return {e["name"]: e for e in manifest()}
+
+
+def function(name: str) -> dict:
+    """The manifest entry of a generated function."""
+    try:
+        return _functions()[name]
+    except KeyError:
+        raise KeyError(f"no generated function {name!r} (run `python -m derive`)") from None
+
+
+def args_of(name: str) -> tuple[str, ...]:
+    return tuple(function(name)["args"])
+
+
+def call_outputs(be, name: str, values: Mapping[str, Any], **given: Any) -> dict[str, Any]:
+    """:func:`call` of a function with several outputs, as {output name: value}."""
+    return dict(zip(function(name)["outputs"], call(be, name, values, **given)))
+
+
+def call_args(name: str, values: Mapping[str, Any], **given: Any) -> list:
+    """The arguments of the generated function ``name`` in its order, taken by name from
+    ``given`` first, then ``values``."""
+    args = []
+    for a in args_of(name):
+        if a in given:
+            args.append(given[a])
+        elif a in values:
+            args.append(values[a])
+        else:
+            raise KeyError(f"{name} needs {a!r}, which was not given")
+    return args
+
+
+def call(be, name: str, values: Mapping[str, Any], **given: Any):
+    """Evaluate the generated function ``name`` of backend ``be`` with its arguments taken
+    by name from ``given`` first, then ``values``."""
+    return getattr(be, name)(*call_args(name, values, **given))
+
+
+def custom_slots() -> dict[str, dict]:
+    """token → {"key", "variant", "variable", "unit", "meaning"}: where a scene may write its
+    own law (``<token>.model = <variant>`` with the law in ``<token>.<key>``)."""
+    return dict(model_section().get("custom", {}))
+
+
+def _row_info(row: dict) -> EffectInfo:
+    return EffectInfo(
+        row["name"], row["kind"], bool(row["engaged_only"]), row["token"], row["variant"],
+        bool(row["default"]), _tuple(row, "requires"), _tuple(row, "required_keys"),
+        _tuple(row, "params"), _tuple(row, "groups"), row.get("description", ""),
+        row["moment"], _tuple(row, "moment_args"), row.get("energy"),
+        _tuple(row, "odd_in"), _tuple(row, "linear_in"), row.get("branch"),
+        row.get("viscosity_ratio"), bool(row.get("always", False)),
+        bool(row.get("conditional", False)), row.get("moment_gradient"),
+        row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
+        row.get("harmonic"), _tuple(row, "harmonic_args"))
+
+
+def register(document: dict) -> list[EffectInfo]:
+    """Add the functions and effects of a manifest generated on demand (a user's law) to
+    this process's registry; its effects are reachable by name, never by a token's
+    variants (a scene names them through its own law)."""
+    fns = _functions()
+    for entry in document.get("functions", []):
+        fns[entry["name"]] = entry
+    infos = [_row_info(row) for row in document.get("model", {}).get("effects", [])]
+    reg = effects()
+    for info in infos:
+        reg.setdefault(info.name, info)
+    _custom.update(info.name for info in infos)
+    return infos
+
+
+#: names of the effects added by register() (not the token's variants)
+_custom: set[str] = set()
+
+
+def composition_function(effects) -> str | None:
+    """The fused M̄ evaluator of exactly these effects (``Mbar_<composition>``), if derive
+    emits one (model/effects.py COMPOSITIONS)."""
+    want = set(effects)
+    for name, members in model_section().get("compositions", {}).items():
+        if set(members) == want:
+            return f"Mbar_{name}"
+    return None
+
+
+def bind(be, name: str, values: Mapping[str, Any], free: tuple[str, ...] = ("psi",)):
+    """The generated function ``name`` of ``be`` as a function of the ``free`` arguments
+    (positional, in that order), every other argument taken by name from ``values`` once:
+    a call costs what the generated function costs."""
+    args = args_of(name)
+    missing = [a for a in args if a not in free and a not in values]
+    if missing:
+        raise KeyError(f"{name} needs {missing}, which were not given")
+    fn = getattr(be, name)
+    slots = [free.index(a) if a in free else None for a in args]
+    fixed = [None if k is not None else values[a] for a, k in zip(args, slots)]
+
+    def bound(*x):
+        return fn(*(x[k] if k is not None else v for k, v in zip(slots, fixed)))
+    bound.__name__ = name
+    return bound
+
+
+def clear_caches() -> None:
+    """Forget what was read (after the manifest changed, e.g. in tests)."""
+    for f in (effects, groups, _functions):
+        f.cache_clear()
+
+
+__all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinematic_params",
+           "tokens", "default_tokens", "variants", "variant_key", "default_variant",
+           "effect_for", "function", "args_of", "call_args", "call",
+           "call_outputs", "composition_function", "clear_caches",
+           "custom_slots", "register", "bind"]

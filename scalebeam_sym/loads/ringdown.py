@@ -1,0 +1,320 @@
+"""Ring-down of a free vibration, its decay, and the quasi-static comparison.
+
+``ring_down(scene, values)`` integrates the Galerkin equations of
+:mod:`scalebeam_sym.numerics.vibration` with DOP853 (scipy's ``solve_ivp``) from rest in
+the first mode's shape with mid-span ψ = ``amplitude``, for ``periods`` periods
+T_n = 2π/Ω_n; every extremum of the mid-span ψ is an event of the integrator (located on
+its dense output).  The dissipated energy is a state of the ODE, so the energy balance
+kinetic + stored + dissipated = initial is an independent check of the run.
+:class:`scalebeam_sym.loads.free.FreeLoad` turns it into a Result, and
+:func:`sweep_point_results` gives the scalars of a sweep, one ring-down per point.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import ModelDomainError
+from ..numerics import decay
+from ..numerics import energy as en
+from ..numerics.vibration import ModalModel
+
+#: samples of the curves per period when the scene does not set output.points
+SAMPLES_PER_PERIOD = 40
+#: reruns with twice the panels when the quadrature estimate missed rtol during a run
+MAX_RERUNS = 3
+
+
+def scene_int(scene, key: str) -> int:
+    """An integer key of the scene, its default where the scene sets none."""
+    return int(scene.user.get(key, scene.key(key).default))
+
+
+@dataclass
+class RingDown:
+    """A free-vibration run in physical time (s) and energies in E_B I_B L_B/d²."""
+
+    t: np.ndarray
+    psi_mid: np.ndarray
+    modal: np.ndarray  # (samples, modes): ψ amplitude of each mode
+    kinetic: np.ndarray
+    stored: np.ndarray
+    dissipated: np.ndarray
+    peak_t: np.ndarray
+    peak_psi: np.ndarray
+    peak_dissipated: np.ndarray
+    energy0: float
+    energy_error: float
+    model: ModalModel
+    steps: int
+    status: str
+    #: times (s) at which mid-span ψ crossed ψ_e, down and up alternately
+    crossings: np.ndarray = field(default_factory=lambda: np.empty(0))
+
+
+def _engagement_curvature(scene, v: Mapping[str, Any]) -> float | None:
+    if not scene.engages:
+        return None
+    from ..evaluators.registry import kinematic_params
+    from ..numerics.roots import psi_engage
+
+    try:
+        return float(psi_engage({n: v[n] for n in kinematic_params()}, v["theta0"]))
+    except ModelDomainError:
+        return float("inf")  # θ0 beyond θ(ψ_lock): the scales never engage
+
+
+def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
+              modes: int | None = None, periods: int | None = None,
+              rtol: float | None = None, samples: int | None = None) -> RingDown:
+    """Integrate the free vibration of ``scene`` (values ``v`` from ``scene.resolve()``);
+    the keyword arguments override the scene's."""
+    modes = modes or scene_int(scene, "load.modes")
+    periods = periods or scene_int(scene, "load.periods")
+    rtol = rtol or scene.rtol
+    A = float(v["amplitude"])
+    if samples is None:
+        samples = (scene.points if "output.points" in scene.user
+                   else SAMPLES_PER_PERIOD * periods + 1)
+    model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
+    # the quadrature is held an order tighter than the ODE, so it does not limit it
+    qtol = 0.1 * rtol
+    model.choose_panels(A, qtol)
+    om = model.omega_n
+    m = modes
+    tau_end = 2 * np.pi * periods
+    y0 = model.initial_state(A)
+    E0 = model.stored(y0[:m])
+    atol = np.full(y0.size, rtol * A)
+    atol[-1] = rtol * E0
+
+    t_eval = np.linspace(0.0, tau_end, samples)
+    for _ in range(MAX_RERUNS + 1):
+        model.max_quad_error = 0.0
+        sol = _integrate(model, y0, tau_end, t_eval, rtol, atol)
+        if model.max_quad_error <= qtol or model.panels >= 256:
+            break
+        model.set_panels(2 * model.panels)
+    Y = sol.y
+    a, ad, D = Y[:m].T, Y[m:2 * m].T, Y[2 * m]
+    kin = np.array([model.kinetic(x) for x in ad])
+    sto = np.array([model.stored(x) for x in a])
+    total = kin + sto + D
+    # the start is the first extremum (at rest); an event found at τ = 0 is that one
+    te, ye = sol.t_events[0], sol.y_events[0]
+    keep = te > 1e-9 * tau_end
+    te, ye = te[keep], ye[keep]
+    pt = np.concatenate([[0.0], te])
+    pp = np.concatenate([[A], ye[:, :m] @ model.s_mid if ye.size else []])
+    pd = np.concatenate([[0.0], ye[:, 2 * m] if ye.size else []])
+    ek = np.array([model.kinetic(y[m:2 * m]) for y in ye]) if ye.size else np.empty(0)
+    es = np.array([model.stored(y[:m]) for y in ye]) if ye.size else np.empty(0)
+    etot = np.concatenate([total, ek + es + pd[1:]])
+    err = float(np.max(np.abs(etot - E0)) / E0) if E0 > 0 else 0.0
+    return RingDown(sol.t / om, a @ model.s_mid, a, kin, sto, D, pt / om, pp, pd, E0, err,
+                    model, sol.segments, sol.message, sol.crossings / om)
+
+
+@dataclass
+class _Solution:
+    t: np.ndarray
+    y: np.ndarray
+    t_events: list
+    y_events: list
+    segments: int
+    message: str
+    #: times at which ψ_mid crossed ψ_e (the first switch), down and up alternately
+    crossings: np.ndarray
+
+
+def _switches(model: ModalModel) -> list:
+    """Event functions of the states where the generalized force is not smooth: the
+    engagement boundary enters the span at mid-span (ψ_mid = ψ_e) or, for ψ_e = 0, at
+    the supports (the slope of ψ there changes sign)."""
+    m = model.modes
+    if not model.engaged_terms or not np.isfinite(model.psi_e):
+        return []
+    pe = float(model.psi_e)
+    out = [lambda tau, y: float(model.s_mid @ y[:m]) - pe]
+    if pe == 0.0 and m > 1:
+        out.append(lambda tau, y: float(model.k @ y[:m]))
+    return out
+
+
+def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol) -> _Solution:
+    """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
+    at every switch.  The step in which a switch is found straddled it, and its stages
+    (and dense output) saw the kink: that step is redone from its start up to the switch,
+    so no accepted step crosses one."""
+    from scipy.integrate import solve_ivp
+
+    m = model.modes
+
+    def extremum(tau, y):
+        return float(model.s_mid @ y[m:2 * m])
+
+    switches = _switches(model)
+    # every switch is crossed downward first (the start is at ψ_mid = A > ψ_e, at rest
+    # with a positive slope at the supports); then the direction alternates, and a
+    # restart never sees its own crossing again
+    directions = [-1.0] * len(switches)
+    t0, y = 0.0, np.asarray(y0, float)
+    ts, ys, te, ye, segments, msg, cross = [], [], [], [], 0, "", []
+
+    def keep(sol, upto):
+        sel = t_eval[(t_eval >= sol.t[0]) & (t_eval <= upto)]
+        if sel.size:
+            ts.append(sel)
+            ys.append(sol.sol(sel))
+        e = sol.t_events[0]
+        take = e <= upto
+        if np.any(take):
+            te.append(e[take])
+            ye.append(sol.y_events[0][take])
+
+    while True:
+        events = [extremum]
+        for g, d in zip(switches, directions):
+            def ev(tau, yy, g=g):
+                return g(tau, yy)
+            ev.terminal, ev.direction = True, d
+            events.append(ev)
+        sol = solve_ivp(model.rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True, events=events)
+        segments += 1
+        msg = sol.message
+        if sol.status != 1:
+            keep(sol, tau_end)
+            break
+        hit = [i for i in range(len(switches)) if sol.t_events[i + 1].size]
+        t_hit = min(float(sol.t_events[i + 1][0]) for i in hit)
+        for i in hit:
+            directions[i] = -directions[i]
+        if 0 in hit:
+            cross.append(float(sol.t_events[1][0]))
+        t_prev = float(sol.sol.ts[-2]) if sol.sol.ts.size > 1 else t0
+        keep(sol, np.nextafter(t_prev, -np.inf))
+        if t_hit > t_prev:
+            redo = solve_ivp(model.rhs, (t_prev, t_hit), sol.sol(t_prev), method="DOP853",
+                             rtol=rtol, atol=atol, dense_output=True, events=[extremum])
+            keep(redo, t_hit)
+            y = redo.y[:, -1].copy()
+        else:
+            y = sol.sol(t_hit)
+        if t_hit >= tau_end:
+            break
+        t0 = t_hit
+    t = np.concatenate(ts)
+    Y = np.concatenate(ys, axis=1)
+    t, idx = np.unique(t, return_index=True)
+    te_all = np.concatenate(te) if te else np.empty(0)
+    ye_all = np.concatenate(ye) if ye else np.empty((0, y.size))
+    return _Solution(t, Y[:, idx], [te_all], [ye_all], segments, msg, np.array(cross))
+
+
+# ---------------------------------------------------------------- the quasi-static view
+def _stiffness_exponent(model: ModalModel, amplitude: float) -> float:
+    """d ln U/d ln p of the stored energy in the first mode's shape at mid-span ψ = p
+    (2 for a linear beam; larger where the scales stiffen it)."""
+    h = 1e-4
+    m = model.modes
+    u = [model.stored(model.initial_state(amplitude * (1 + s * h))[:m]) for s in (-1, 1)]
+    return float(np.log(u[1] / u[0]) / np.log((1 + h) / (1 - h)))
+
+
+def quasi_static(scene, v: Mapping[str, Any], amplitude: float, omega: float,
+                 model: ModalModel, backend: str = "auto") -> dict:
+    """ζ = loss factor/2 = W_cycle/(4π U_max) of the sine cycle ψ = A sin(ωt): of the
+    mid-span section alone, and of the whole span in the first mode's shape (each
+    section at its own amplitude A sin(πξ), W and U integrated over the span)."""
+    sec = en.sine(scene.model_effects, v, amplitude, omega, rtol=1e-10, backend=backend)
+    xi, wk, _ = model.nodes(np.zeros(model.modes))
+    amps = amplitude * np.sin(np.pi * xi.ravel())
+    span = en.sine(scene.model_effects, v, amps, omega, rtol=1e-10, backend=backend)
+    W = float(np.sum(wk.ravel() * span.W_cycle))
+    U = float(np.sum(wk.ravel() * span.U_peak))
+    return {"zeta_section": float(sec.W_cycle) / (4 * np.pi * float(sec.U_peak)),
+            "zeta_span": W / (4 * np.pi * U)}
+
+
+COMPARISON_NOTE = (
+    "zeta_energy = dissipated energy per cycle/(4 pi E) is the loss-factor definition; "
+    "zeta from the negative peaks matches it where the negative side is linear "
+    "(stiffness exponent 2), and zeta from the positive peaks is smaller by 2/n with "
+    "n = dlnU/dlnA of the stiffer positive side. The quasi-static sine cycle at the "
+    "vibration's mean frequency (zeta_span) underestimates the film's dissipation: the "
+    "engaged half-cycle runs faster than the mean (the scales stiffen it), and the film's "
+    "work grows with the rate; at the engaged half-cycle's own frequency "
+    "(zeta_span_engaged) the two agree closely. zeta_section is the mid-span section "
+    "alone (no averaging over the mode shape)")
+
+
+def engaged_half_frequency(rd: RingDown, t_peak: float) -> float | None:
+    """π/(duration of the engaged half-cycle around the positive peak at ``t_peak``): the
+    frequency of a sine whose positive half lasts as long as the vibration's does."""
+    c = rd.crossings
+    up = c[1::2]  # ψ_mid rising through ψ_e (the first crossing is downward)
+    down = c[0::2]
+    before = up[up < t_peak]
+    after = down[down > t_peak]
+    if not before.size or not after.size:
+        return None
+    return float(np.pi / (after[0] - before[-1]))
+
+
+def comparison(scene, v: Mapping[str, Any], rd: RingDown, pos: decay.CycleDecay,
+               neg: decay.CycleDecay, backend: str = "auto", cycles: int = 3) -> dict:
+    """ζ of the first ``cycles`` cycles: from the positive peaks, from the energy
+    dissipated per cycle (ΔD/(4πE)), and of the quasi-static sine cycle (loss factor/2)
+    at the same amplitude and the vibration's own frequency ω, and at the frequency
+    ω_engaged of its engaged half-cycle (where the engaged effects dissipate)."""
+    (tp, vp), _ = decay.split_peaks(rd.peak_t, rd.peak_psi)
+    dp = np.interp(tp, rd.peak_t, rd.peak_dissipated)  # D at exactly those peaks
+    rows = []
+    for i in range(min(cycles, pos.zeta.size)):
+        A, om = float(pos.amplitude[i]), float(pos.frequency[i])
+        e_start, e_end = rd.energy0 - dp[i], rd.energy0 - dp[i + 1]
+        z_energy = (dp[i + 1] - dp[i]) / (4 * np.pi * 0.5 * (e_start + e_end))
+        qs = quasi_static(scene, v, A, om, rd.model, backend)
+        om_e = engaged_half_frequency(rd, float(tp[i + 1]))
+        if om_e is not None:
+            qe = quasi_static(scene, v, A, om_e, rd.model, backend)
+            qs.update(frequency_engaged=om_e, zeta_span_engaged=qe["zeta_span"])
+        rows.append({"amplitude": A, "frequency": om, "zeta_positive": float(pos.zeta[i]),
+                     "zeta_negative": (float(neg.zeta[i]) if i < neg.zeta.size
+                                                        else None), "zeta_energy": float(z_energy), **qs,
+                     "stiffness_exponent_positive": _stiffness_exponent(rd.model, A),
+                     "stiffness_exponent_negative": _stiffness_exponent(rd.model, -A)})
+    return {"cycles": rows, "explanation": COMPARISON_NOTE}
+
+
+def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple,
+                        backend: str = "auto") -> dict[str, Any]:
+    """Scalars of a free vibration at every point of resolved (array) values ``v``: the
+    first cycle's ζ and ω from the positive and from the negative peaks, ω/Ω_n, and the
+    energy error (one ring-down per point: a free vibration does not vectorize)."""
+    names = ("zeta_positive", "zeta_negative", "frequency_positive", "frequency_negative",
+             "frequency_over_omega_n", "energy_error", "omega_n")
+    out = {n: np.full(shape, np.nan) for n in names}
+    arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
+              if isinstance(x, (int, float, np.ndarray))}
+    for idx in np.ndindex(shape):
+        vi = {**v, **{k: float(a[idx]) for k, a in arrays.items()}}
+        rd = ring_down(scene, vi, backend)
+        (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
+        pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
+        for sign, c in (("positive", pos), ("negative", neg)):
+            if c.zeta.size:
+                out[f"zeta_{sign}"][idx] = c.zeta[0]
+                out[f"frequency_{sign}"][idx] = c.frequency[0]
+        out["omega_n"][idx] = vi["omega_n"]
+        out["frequency_over_omega_n"][idx] = out["frequency_positive"][idx] / vi["omega_n"]
+        out["energy_error"][idx] = rd.energy_error
+    out["_stats"] = {"ring_downs": int(np.prod(shape))}
+    return out
+
+
+__all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
+           "sweep_point_results", "scene_int", "COMPARISON_NOTE"]

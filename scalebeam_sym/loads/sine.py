@@ -1,0 +1,300 @@
+"""The sine: ψ = A sin(Ωt) imposed for whole cycles, Ω = (Ω/Ω_n)·Ω_n (the paper's Fig. 7).
+
+Results: the M̄ curves in time, U_el at the peak, the damping measures of a steady cycle
+(loss factor, tan δ, ζ_eq, SDC, the loop), and with a dissipated effect W over the first
+quarter and the whole cycle, RED_quarter and RED_cycle, and W_D(t) accumulated along the
+run, each with its error estimate.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+from ..evaluators.backends import get_backend
+from ..evaluators.registry import call
+from ..numerics import damping
+from ..numerics import energy as en
+from ..numerics.gradients import ratio_gradient, sine_gradient
+from ..numerics.paths import Sine as SinePath
+from ..numerics.published import default_end, sine_quarter_samples
+from ..numerics.quadrature import integrate
+from ..results.result import Result
+from ..symbols import Key
+from .base import (AMPLITUDE, Load, assemble, by_label, convergence_notes, moment_parts,
+                   never_engaged_note, ratio_error, red, rel)
+from .loop import loop_curves
+
+#: points of a chunk below which two threads stop paying for a sine load whose every
+#: point integrates a rate law through the adaptive phase integrals (a term with ψ̇ other
+#: than as a factor): about 40 µs a point, so 2 048 points carry some 80 ms against a
+#: chunk's fixed 5 ms.  On the bench's 100×50 sine map with a rate law, 2 threads: 189 ms
+#: in one chunk, 119 ms in two, 126 ms in four; with ψ̇ as a factor, 7.7 ms in one and
+#: 14.7 ms in two
+COSTLY_POINT_MIN_CHUNK = 2048
+
+
+class SineLoad(Load):
+    kind: ClassVar[str] = "sine"
+    meaning: ClassVar[str] = "psi = A sin(Omega t) for whole cycles at Omega/Omega_n"
+    keys: ClassVar[tuple[Key, ...]] = (
+        Key("load", "omega_ratio", "float", lower=0.0, upper=1e6, upper_open=False,
+            meaning="Omega/Omega_n of the sine"),
+        AMPLITUDE,
+        Key("load", "cycles", "int", lower=1, upper=1000, lower_open=False, upper_open=False,
+            default=1, source="scene", meaning="whole periods of the sine"),
+    )
+    end_key: ClassVar[str] = "load.amplitude"
+    required: ClassVar[tuple[str, ...]] = ("load.omega_ratio",)
+    needs_natural_frequency: ClassVar[bool] = True
+    quantities: ClassVar[tuple[str, ...]] = ("RED_quarter", "RED_cycle", "W_quarter",
+                                             "W_cycle", "U_el", "loss_factor")
+    result_units: ClassVar[Mapping[str, str]] = {"omega_n": "rad/s"}
+    figure: ClassVar[str] = "moment_vs_time"
+    cyclic: ClassVar[bool] = True
+
+    def assumptions(self, scene) -> list[str]:
+        out = []
+        if scene.dissipates:
+            out.append("RED_quarter = W_D/(U_el + W_D) over the first loading quarter "
+                       "(t in [0, T/4], the paper's Fig. 7); RED_cycle = W_cycle/(U_el(A) + "
+                       "W_cycle) with the dissipation of one whole cycle and the peak stored "
+                       "energy U_el(A) (every cycle dissipates the same: the model has no "
+                       "memory)")
+        return out
+
+    def derive_values(self, vals: dict[str, Any], natural_frequency) -> None:
+        super().derive_values(vals, natural_frequency)
+        om = np.asarray(vals["omega_ratio"]) * np.asarray(vals["omega_n"])
+        vals["omega"] = float(om) if np.ndim(om) == 0 else om
+
+    def energies(self, scene, v: Mapping[str, Any], backend: str):
+        """U_el at the peak and the quarter's and cycle's W (with parts, RED, errors)."""
+        return en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
+                       backend=backend)
+
+    def published_samples(self, values: Mapping[str, Any], end, omega=None,
+                          points: int | None = None):
+        """(ψ, ψ̇) of the authors' scripts for this load: the first loading quarter."""
+        return sine_quarter_samples(default_end(values, end), omega, points or 200)
+
+    def peak_rate(self, vals: Mapping[str, Any], natural_frequency) -> np.ndarray:
+        om_n = vals["omega_n"] if "omega_n" in vals else natural_frequency(vals)
+        return (np.asarray(vals["amplitude"], float) * np.asarray(vals["omega_ratio"]) *
+                np.asarray(om_n, float))
+
+    def check_sensitivities(self, scene) -> None:
+        if not scene.dissipates:
+            raise InputError("sensitivities of a sine load need a dissipated effect")
+
+    def min_chunk_points(self, scene, default: int) -> int:
+        costly = any(i.dissipated and not i.rate_separable for i in scene.infos)
+        return COSTLY_POINT_MIN_CHUNK if costly else default
+
+    def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+        sine = SinePath(v["amplitude"], v["omega"], scene.cycles)
+        t = sine.samples(scene.points)
+        psi, psidot = sine.psi(t), sine.psidot_at(t)
+        curves: dict[str, np.ndarray] = {"t": t, "t_over_Tn": t / v["T_n"], "psi": psi,
+                                         "psidot": psidot}
+        curves.update(moment_parts(scene, psi, psidot, v, backend))
+        load = {"kind": self.kind, "amplitude": v["amplitude"], "omega_ratio": v["omega_ratio"],
+                "omega": v["omega"], "cycles": scene.cycles, "period": sine.period}
+        scalars: dict[str, Any] = {"omega_n": v["omega_n"], "T_n": v["T_n"]}
+        notes: list[str] = []
+        converged = True
+        scalars["errors"] = {}
+        scalars["error_estimate"] = 0.0
+        e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
+                    backend=backend)
+        scalars["U_el"] = float(e.U_peak)
+        m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                                   rtol=scene.rtol, backend=backend, energy=e)
+        scalars.update({k: float(x) for k, x in m.values().items()})
+        scalars["W_parts"] = by_label(scene, m.W_parts)
+        engaged = bool(e.engaged)
+        if scene.engages:
+            scalars["psi_engage"] = float(e.psi_engage) if engaged else None
+            scalars["psi_lock"] = v["psi_lock"]
+            if engaged:
+                phi_e = float(sine.engagement_phase(e.psi_engage))
+                scalars["t_engage"] = phi_e / sine.omega
+            else:
+                th = float(call(get_backend(backend), "theta", v, psi=v["amplitude"]))
+                notes.append(never_engaged_note(v, "amplitude", th))
+        if scene.dissipates:
+            Wq, Wc = float(e.W_quarter), float(e.W_cycle)
+            scalars.update(W_quarter=Wq, W_cycle=Wc, RED_quarter=float(e.RED_quarter),
+                           RED_cycle=float(e.RED_cycle))
+            scalars["W_D_parts"] = by_label(scene, e.W_parts)
+            if engaged or not scene.engages:
+                W_t, W_t_err, conv_t = dissipation_history(
+                    scene, v, sine, t, float(e.psi_engage) if engaged else 0.0, backend)
+            else:
+                W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
+            curves["W_D_t"] = W_t
+            scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
+                                 "RED_quarter": float(e.RED_quarter_error),
+                                 "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
+                                 "W_D_parts": by_label(scene, e.W_parts_error),
+                                 # the measures' W_cycle error includes the ψ_e rounding
+                                 **{k: float(x) for k, x in m.errors.items()},
+                                 "W_parts": by_label(scene, m.W_parts_error)}
+            estimates = {"W_quarter": rel(e.W_quarter_error, Wq),
+                         "W_cycle": rel(e.W_cycle_error, Wc),
+                         "W_D_t": rel(W_t_err, float(W_t[-1]))}
+            scalars["error_estimate"] = max(estimates.values())
+            # judged on the reported estimates (each piece of W_D(t) has its own absolute
+            # tolerance, and one piece missing it says nothing about the sum's error)
+            converged = bool(e.converged) and bool(
+                en.meets(float(W_t[-1]), W_t_err, scene.rtol, conv_t))
+        else:
+            scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
+            estimates = {}
+        # the damping measures are judged by the same rule, on their own reported estimates
+        measures = {k: (scalars[k], float(x)) for k, x in m.errors.items()
+                    if isinstance(scalars.get(k), float)} if scene.dissipates else {}
+        estimates.update({k: rel(err, val) for k, (val, err) in measures.items()})
+        if estimates:
+            scalars["error_estimate"] = max(estimates.values())
+        converged = converged and all(bool(en.meets(val, err, scene.rtol, bool(m.converged)))
+                                      for val, err in measures.values())
+        scalars["converged"] = converged
+        notes += convergence_notes(scene, scalars, estimates)
+        result = assemble(scene, v, load, curves, scalars, notes, backend)
+        result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
+                                            backend)
+        return result
+
+    def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
+              ) -> dict[str, Any]:
+        labels = {i.name: i.label for i in scene.infos}
+        results: dict[str, Any] = {
+            "omega_n": np.broadcast_to(np.asarray(v["omega_n"], float), shape)}
+        e = self.energies(scene, v, backend)
+        results["U_el"] = np.broadcast_to(np.asarray(e.U_peak, float), shape)
+        if scene.engages:
+            results["psi_engage"] = e.psi_engage
+        if scene.dissipates:
+            results.update(RED_quarter=e.RED_quarter, RED_cycle=e.RED_cycle,
+                           W_quarter=e.W_quarter, W_cycle=e.W_cycle,
+                           RED_quarter_error=e.RED_quarter_error,
+                           RED_cycle_error=e.RED_cycle_error, converged=e.converged)
+        m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
+                                   rtol=scene.rtol, backend=backend, energy=e)
+        results.update(damping.result_arrays(m, labels))
+        results["converged"] = m.converged
+        results["_stats"] = dict(e.stats)
+        return results
+
+    def gradient(self, scene, v: Mapping[str, Any], backend: str, per_point: bool = False):
+        self.check_sensitivities(scene)
+        g = sine_gradient(scene.model_effects, v, v["amplitude"], v["omega"],
+                          rtol=scene.rtol, backend=backend)
+        U, Wq, Wc = g.values["U_peak"], g.values["W_quarter"], g.values["W_cycle"]
+        values = {"RED_quarter": red(U, Wq), "RED_cycle": red(U, Wc),
+                  "W_quarter": Wq, "W_cycle": Wc, "U_el": U}
+        dU = g.d["U_peak"]
+        d = {"W_quarter": g.d["W_quarter"], "W_cycle": g.d["W_cycle"], "U_el": dU,
+             "RED_quarter": ratio_gradient(U, Wq, dU, g.d["W_quarter"]),
+             "RED_cycle": ratio_gradient(U, Wc, dU, g.d["W_cycle"])}
+        err = {"W_quarter": g.error["W_quarter"], "W_cycle": g.error["W_cycle"],
+               "U_el": g.error["U_peak"],
+               "RED_quarter": ratio_error(U, Wq, g.error["W_quarter"]),
+               "RED_cycle": ratio_error(U, Wc, g.error["W_cycle"])}
+        if np.all(np.asarray(U) > 0) and np.size(U):
+            # loss factor η = W_cycle/(2π U_max): (U ∂W − W ∂U)/(2π U²)
+            values["loss_factor"] = Wc / (2 * math.pi * U)
+            keys = sorted(set(dU) | set(g.d["W_cycle"]))
+            d["loss_factor"] = {k: (np.asarray(g.d["W_cycle"].get(k, 0.0)) * U -
+                                    Wc * np.asarray(dU.get(k, 0.0))) /
+                                (2 * math.pi * U**2) for k in keys}
+            err["loss_factor"] = {k: np.asarray(x) / (2 * math.pi * U)
+                                  for k, x in g.error["W_cycle"].items()}
+        return values, d, err, g
+
+
+def dissipation_history(scene, v: Mapping[str, Any], sine: SinePath, t: np.ndarray,
+                        psi_e: float, backend: str = "numpy"):
+    """W_D(t): dissipated energy accumulated from 0 to each t, summed over the dissipated
+    effects (engaged terms over their engaged windows only).
+
+    Returns (W_D_t, absolute error estimate of the last value, converged).
+    """
+    total = np.zeros(np.shape(t))
+    err_total, ok = 0.0, True
+    for info in scene.infos:
+        if info.dissipated:
+            W, err, conv = _term_history(scene, info, v, sine, t, psi_e, backend)
+            total, err_total, ok = total + W, err_total + err, ok and conv
+    return total, err_total, ok
+
+
+def _term_history(scene, info, v, sine, t, psi_e, backend):
+    be = get_backend(backend)
+    phi = sine.omega * np.asarray(t, float)  # phase φ = Ωt
+    A, om = sine.amplitude, sine.omega
+    fn = getattr(be, info.moment)
+    names = info.moment_args[1:]
+
+    def f(x, *_):
+        c = np.cos(x)
+        args = [A * om * c if n == "psidot" else v[n] for n in names]
+        return fn(A * np.sin(x), *args) * (A * c)
+    if info.engaged_only:
+        phi_e = float(sine.engagement_phase(psi_e))
+        window = (phi_e, np.pi - phi_e)
+    else:
+        window = (0.0, 2 * np.pi)
+    lo, hi = _engaged_pieces(phi[:-1], phi[1:], window)
+    # One whole window first: it sets the absolute tolerance of the pieces, so that the
+    # accumulated W_D(t) of every cycle meets rtol relative to that cycle's W_D.
+    win = integrate(f, window[0], window[1], rtol=scene.rtol)
+    W_win = float(win.value)
+    nonempty = (hi > lo).ravel()
+    per_cycle = max(np.count_nonzero(nonempty) / sine.cycles, 1.0)
+    # sample intervals are short: one Kronrod panel each to start, refined if needed
+    # the pieces tile the path: the rounding of their shared ends telescopes in W_D(t),
+    # so their floors leave the end terms out and the whole window's floor is counted
+    # once per cycle below instead
+    res = integrate(f, lo.ravel()[nonempty], hi.ravel()[nonempty], rtol=scene.rtol,
+                    atol=scene.rtol * abs(W_win) / per_cycle, initial_intervals=1,
+                    floor_ends=False)
+    values = np.zeros(lo.size)
+    values[nonempty] = res.value
+    pieces = values.reshape(-1, 2).sum(axis=1)
+    n_whole = _whole_windows(phi[:-1], phi[1:])
+    W = np.concatenate([[0.0], np.cumsum(pieces + n_whole * W_win)])
+    err = float(res.error.sum() + max(n_whole.sum(), sine.cycles) * float(win.error))
+    return W, err, bool(res.all_converged and win.all_converged)
+
+
+def _engaged_pieces(lo, hi, window):
+    """Parts of [lo, hi] inside the windows [2πk + w0, 2πk + w1] of the first and the
+    last cycle the interval touches, as phases reduced to that cycle (in [w0, w1], so sin
+    and cos lose no digits late in a long run): arrays (intervals, 2), empty pieces with
+    lo = hi.  The engaged window of a sine is [φ_e, π − φ_e]."""
+    two_pi = 2 * np.pi
+    w0, w1 = window
+    k0, k1 = np.floor(lo / two_pi), np.floor(hi / two_pi)
+    out_lo, out_hi = [], []
+    for k in (k0, k1):
+        a = np.clip(lo - k * two_pi, w0, w1)
+        b = np.clip(hi - k * two_pi, a, w1)
+        out_lo.append(a)
+        out_hi.append(b)
+    same = k1 == k0  # one cycle only: do not count it twice
+    out_hi[1] = np.where(same, out_lo[1], out_hi[1])
+    return np.stack(out_lo, axis=1), np.stack(out_hi, axis=1)
+
+
+def _whole_windows(lo, hi):
+    """Number of engaged windows lying strictly between the first and last cycle."""
+    two_pi = 2 * np.pi
+    return np.maximum(np.floor(hi / two_pi) - np.floor(lo / two_pi) - 1, 0)
+
+
+
+__all__ = ["SineLoad", "dissipation_history", "COSTLY_POINT_MIN_CHUNK"]

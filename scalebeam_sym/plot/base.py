@@ -1,0 +1,178 @@
+"""PNG plots of a run (matplotlib, Agg, no global pyplot state), in the paper's symbols.
+
+Ramp: M̄ against ψ̄ = ψ/π with its parts per effect.  Sine: M̄ against t/T_n, with the
+imposed ψ̄(t) in a second panel.  :func:`render_png` returns the bytes, so the caller can
+write them atomically.
+
+Non-finite values (a point that overflowed, a null result) are left out of a plot and
+counted on it, and values beyond what matplotlib's tick and colour arithmetic can
+handle (|z| > 1e100 or < 1e-100) are drawn scaled by a power of ten, named in the label:
+a plot never fails because of the numbers it shows.
+"""
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+
+from ..results.result import Result
+
+#: beyond these magnitudes matplotlib's limits and ticks overflow or underflow
+_TOO_BIG, _TOO_SMALL = 1e100, 1e-100
+
+
+def new_figure(size=(6.4, 4.8)):
+    """A matplotlib Figure on its own Agg canvas (no pyplot state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def png_bytes(fig, dpi: int) -> bytes:
+    """The figure, laid out tight, as PNG bytes (the caller writes them atomically)."""
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def _plot_scale(*arrays) -> float:
+    """A power of ten to divide ``arrays`` by so that matplotlib can draw them (1.0 when
+    their finite values are of ordinary size)."""
+    finite = [np.abs(a[np.isfinite(a)]) for a in map(lambda x: np.asarray(x, float), arrays)]
+    finite = np.concatenate([f for f in finite if f.size] or [np.zeros(0)])
+    big = float(finite.max()) if finite.size else 0.0
+    if big == 0.0 or _TOO_SMALL <= big <= _TOO_BIG:
+        return 1.0
+    return 10.0 ** math.floor(math.log10(big))
+
+
+def _for_plot(a, scale: float) -> np.ndarray:
+    """``a / scale`` with every non-finite value turned into NaN (matplotlib skips NaN)."""
+    a = np.asarray(a, float)
+    with np.errstate(all="ignore"):
+        return np.where(np.isfinite(a), a / scale, np.nan)
+
+
+def _scaled(label: str, scale: float) -> str:
+    return label if scale == 1.0 else f"{label} / 1e{int(round(math.log10(scale)))}"
+
+
+
+def _moment_vs_psi(result: Result):
+    fig = new_figure((6.4, 4.4))
+    ax = fig.add_subplot(1, 1, 1)
+    title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
+    if "RED" in result.scalars:
+        title += f", RED = {result.scalars['RED']:.6g}"
+    _moment_axes(ax, result, np.asarray(result.curves["psi"]) / np.pi,
+                 r"$\bar\psi = \psi/\pi$", title, "upper left")
+    return fig
+
+
+def _moment_vs_time(result: Result):
+    fig = new_figure((6.4, 6.0))
+    ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    tt = np.asarray(result.curves["t_over_Tn"])
+    title = f"sine, $\\Omega/\\Omega_n$ = {result.load.get('omega_ratio', float('nan')):g}"
+    if "RED_quarter" in result.scalars:
+        title += f", RED (quarter) = {result.scalars['RED_quarter']:.6g}"
+    _moment_axes(ax, result, tt, r"$t/T_n$", title, "upper right")
+    ax2.plot(tt, np.asarray(result.curves["psi"]) / np.pi, "b-")
+    ax2.set_xlabel(r"$t/T_n$")
+    ax2.set_ylabel(r"$\bar\psi = \psi/\pi$")
+    ax2.grid(alpha=0.3)
+    return fig
+
+
+#: the run figures by the name a load gives (``Load.figure``)
+RUN_FIGURES = {"moment_vs_psi": _moment_vs_psi, "moment_vs_time": _moment_vs_time}
+
+
+def render_png(result: Result, dpi: int = 120) -> bytes:
+    """The run's figure as PNG bytes: the one its load names."""
+    from ..loads import get
+
+    return png_bytes(RUN_FIGURES[get(result.kind).figure](result), dpi)
+
+
+def axis_label(name: str) -> str:
+    """The paper's symbol (and unit) for a scene key, for axis labels."""
+    from ..symbols import PARAMS
+
+    special = {"theta0_deg": r"$\theta_0$ (deg)", "omega_ratio": r"$\Omega/\Omega_n$",
+               "psi_end": r"$\psi_{end}$ (rad)", "amplitude": r"$A$ (rad)",
+               "RED": "RED", "RED_quarter": "RED (first quarter)", "U_el": r"$U_{el}$"}
+    if name in special:
+        return special[name]
+    if name in PARAMS:
+        p = PARAMS[name]
+        unit = "" if p.unit == "1" else f" ({p.unit})"
+        return f"${p.latex}${unit}"
+    return name
+
+
+def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) -> bytes | None:
+    """A line (one axis) or colour map (two axes) of a sweep's main result; None for more
+    axes (nothing sensible to draw)."""
+    q = quantity or sweep_result.main_quantity
+    axes = list(sweep_result.axes.items())
+    z = np.asarray(sweep_result.results[q], float)
+    if len(axes) not in (1, 2):
+        return None
+    fig = new_figure((6.4, 4.8))
+    ax = fig.add_subplot(1, 1, 1)
+    logs = set(sweep_result.log_axes)
+    scale = _plot_scale(z)
+    zp = _for_plot(z, scale)
+    finite = np.isfinite(zp)
+    label = _scaled(axis_label(q), scale)
+    if len(axes) == 1:
+        (name, x), = axes
+        ax.plot(x, zp, "k.-")
+        ax.set_xlabel(axis_label(name))
+        ax.set_ylabel(label)
+        if name in logs:
+            ax.set_xscale("log")
+            if finite.any() and np.all(zp[finite] > 0):
+                ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    else:
+        (nx, x), (ny, y) = axes
+        if finite.any():
+            mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(zp).T, shading="auto")
+            fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(axis_label(nx))
+        ax.set_ylabel(axis_label(ny))
+        if nx in logs:
+            ax.set_xscale("log")
+        if ny in logs:
+            ax.set_yscale("log")
+    if not finite.all():
+        ax.text(0.5, 0.02, f"{int((~finite).sum())} of {finite.size} points not finite: "
+                "not drawn", transform=ax.transAxes, ha="center", fontsize=8)
+    ax.set_title(f"{sweep_result.scene}: {q} ({sweep_result.load})")
+    return png_bytes(fig, dpi)
+
+
+def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
+    """M̄ (total and per effect) against ``x`` on ``ax``."""
+    keys = ["Mbar"] + [k for k in result.curves if k.startswith("Mbar_")]
+    scale = _plot_scale(*(result.curves[k] for k in keys))
+    ax.plot(x, _for_plot(result.curves["Mbar"], scale), "k-", lw=2, label=r"$\bar M$ (total)")
+    # every effect's part, whatever effects the scene composed (curves "Mbar_<label>")
+    for key in keys[1:]:
+        ax.plot(x, _for_plot(result.curves[key], scale), "--", lw=1,
+                label=key[5:].replace("_", " "))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(_scaled(r"$\bar M$", scale))
+    ax.set_title(title)
+    ax.legend(loc=legend_loc, fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+__all__ = ["render_png", "render_sweep_png", "axis_label", "new_figure", "png_bytes"]

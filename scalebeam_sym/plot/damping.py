@@ -1,0 +1,98 @@
+"""PNG plots of damping: a sine run's hysteresis loop, a sweep's loss factor and tan δ.
+
+Matplotlib with the Agg canvas and no pyplot state; every function returns PNG bytes so
+the caller writes all files atomically.  Curves are named from the result's columns
+(``Mbar_<label>``), never from a list of known effects.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .base import axis_label, new_figure, png_bytes
+
+
+def render_loop_png(result, dpi: int = 120) -> bytes:
+    """M̄ against ψ over one cycle (``result.tables["loop"]``): the total, each effect's
+    part, and the engagement (ψ_e, and the jumps) marked."""
+    cols = result.tables["loop"]
+    fig = new_figure()
+    ax = fig.add_subplot(1, 1, 1)
+    psi = np.asarray(cols["psi"])
+    ax.plot(psi, cols["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
+    for name, m in cols.items():
+        if name.startswith("Mbar_"):
+            ax.plot(psi, m, "--", lw=1, label=name[5:].replace("_", " "))
+    psi_e = result.scalars.get("psi_engage")
+    if psi_e is not None:
+        ax.axvline(psi_e, color="tab:red", lw=0.8, ls=":",
+                   label=rf"engagement $\psi_e$ = {psi_e:.4g}")
+        on = np.asarray(cols["engaged"]) > 0
+        jump = np.flatnonzero(np.diff(on.astype(int)) != 0)
+        for k in jump:
+            ax.plot(psi[k:k + 2], np.asarray(cols["Mbar"])[k:k + 2], "o", color="tab:red",
+                    ms=3)
+    s = result.scalars
+    title = f"hysteresis loop, $\\Omega/\\Omega_n$ = {result.load['omega_ratio']:g}"
+    if "loss_factor" in s:
+        title += f"\nloss factor {s['loss_factor']:.4g}, tan $\\delta$ {s['tan_delta']:.4g}"
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel(r"$\psi$ (rad)")
+    ax.set_ylabel(r"$\bar M$")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    return png_bytes(fig, dpi)
+
+
+def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
+    """Loss factor and tan δ against the one axis of a sine sweep (log–log where the axis
+    is logarithmic and the values positive); None for other sweeps."""
+    r = sweep_result.results
+    from ..loads import get
+
+    if not get(sweep_result.load).cyclic or len(sweep_result.axes) != 1 or \
+            "loss_factor" not in r:
+        return None
+    (name, x), = sweep_result.axes.items()
+    fig = new_figure()
+    ax = fig.add_subplot(1, 1, 1)
+    eta, tan = np.asarray(r["loss_factor"], float), np.asarray(r["tan_delta"], float)
+    ax.plot(x, eta, "k.-", label=r"loss factor $W_{cycle}/(2\pi U_{max})$")
+    ax.plot(x, tan, "b.--", label=r"$\tan\delta = M_{loss}/M_{storage}$")
+    if name in sweep_result.log_axes:
+        ax.set_xscale("log")
+    if np.all(eta > 0) and np.all(tan > 0):
+        ax.set_yscale("log")
+    ax.set_xlabel(axis_label(name))
+    ax.set_ylabel("damping")
+    ax.set_title(f"{sweep_result.scene}: damping per cycle")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return png_bytes(fig, dpi)
+
+
+def render_compare_png(series, dpi: int = 120) -> bytes:
+    """Two panels, loss factor against Ω/Ω_n and against the amplitude A, one line per
+    mechanism: ``series`` = [(label, x_omega, eta_omega, x_amplitude, eta_amplitude)]."""
+    fig = new_figure((10.0, 4.4))
+    left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    styles = ("-", "--", "-.", ":")
+    for k, (label, xo, yo, xa, ya) in enumerate(series):
+        # distinct dashes: mechanisms matched at one point can overlie each other
+        ls = styles[k % len(styles)]
+        left.plot(xo, yo, ls, lw=1.6, label=label)
+        right.plot(xa, ya, ls, lw=1.6, label=label)
+    left.set_xscale("log")
+    left.set_yscale("log")
+    left.set_xlabel(r"$\Omega/\Omega_n$")
+    right.set_xlabel(r"amplitude $A$ (rad)")
+    right.set_yscale("log")
+    for ax in (left, right):
+        ax.set_ylabel("loss factor")
+        ax.grid(alpha=0.3, which="both")
+    left.set_title("frequency response (A fixed)", fontsize=10)
+    right.set_title(r"amplitude response ($\Omega = \Omega_n$)", fontsize=10)
+    left.legend(fontsize=7)
+    return png_bytes(fig, dpi)
+
+
+__all__ = ["render_loop_png", "render_damping_sweep_png", "render_compare_png"]

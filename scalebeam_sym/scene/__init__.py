@@ -1,0 +1,5 @@
+"""Scenes: reading a TOML file or a dict, the keys a scene may set (``keys``), validation,
+resolution into the model's values (``scene``), and the Jacobian of that resolution
+(``chain``).  It may import ``errors``, ``symbols``, ``package_files``, ``evaluators``,
+``numerics`` and ``loads``; nothing that runs, sweeps, writes or draws."""
+from .scene import Scene, SceneError, load_scene  # noqa: F401

@@ -1,0 +1,108 @@
+"""Sweep chunks on a Dask cluster (``dask.distributed``, the ``dask`` extra).
+
+``address`` is a running scheduler (``tcp://host:8786``) or ``"local"``: a
+``LocalCluster`` of worker processes on this machine, one thread each, started for the
+sweep and closed after it.  Each chunk is one task running the same
+``evaluate_points`` on the same block as the thread pool would, so the results are the
+same bit for bit.  The scene and the axes are scattered to the workers once; a task then
+carries only its block (a few slices), and sends back its result arrays (the chunk's
+points × the result variables × 8 bytes, plus a small summary).
+"""
+from __future__ import annotations
+
+import itertools
+import logging
+import os
+import uuid
+from typing import Iterator, Sequence
+
+from ...errors import CannotRun, UserError
+
+#: seconds to wait for a scheduler to answer
+CONNECT_TIMEOUT = 20
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise CannotRun("--dask needs dask.distributed, which is not installed: "
+                        "pip install 'scalebeam-sym[dask]'") from None
+    return distributed
+
+
+def connect(address: str, workers: int = 2):
+    """(client, close): a client of the scheduler at ``address``, or of a new
+    ``LocalCluster`` of ``workers`` processes for ``"local"``."""
+    distributed = _distributed()
+    if address == "local":
+        saved = dict(os.environ)
+        try:
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                               processes=True, dashboard_address=None,
+                                               silence_logs=logging.ERROR)
+        finally:
+            # a nanny puts its workers' pre-spawn environment (OMP_NUM_THREADS=1,
+            # MALLOC_TRIM_THRESHOLD_, ...) into the environment of the process that runs
+            # it, dask's documented behaviour: the workers are spawned with it now, and
+            # the caller's process (its later subprocesses, its BLAS) must not keep it
+            if dict(os.environ) != saved:
+                os.environ.clear()
+                os.environ.update(saved)
+        client = distributed.Client(cluster)
+
+        def close():
+            client.close()
+            cluster.close()
+        return client, close
+    try:
+        client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise CannotRun(f"--dask {address!r}: no scheduler answered ({exc})") from None
+    return client, client.close
+
+
+def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[int],
+                    backend: str, workers: int, gradients: tuple[str, ...] = ()
+                    ) -> Iterator[tuple[int, tuple]]:
+    """``(k, (results, summary))`` for the chunks in ``todo``, as they finish on Dask."""
+    from ..grid import evaluate_chunk
+
+    distributed = _distributed()
+    client, close = connect(address, workers)
+    try:
+        n = max(len(client.scheduler_info().get("workers", {})), 1)
+        scene_f, axes_f = client.scatter([scene, list(axes)], broadcast=True)
+        tag = uuid.uuid4().hex[:8]
+        it = iter(todo)
+        window = 2 * n
+        futures = {}
+
+        def submit(k):
+            f = client.submit(evaluate_chunk, scene_f, axes_f, plan.block(k), backend,
+                              tuple(gradients), key=f"scalebeam-chunk-{tag}-{k}", pure=False)
+            futures[f.key] = k
+            return f
+
+        first = [submit(k) for k in itertools.islice(it, window)]
+        done = distributed.as_completed(first)
+        for f in done:
+            k = futures.pop(f.key)
+            try:
+                out = f.result()
+            except UserError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - a worker's environment, not ours
+                raise CannotRun(f"--dask: chunk {k} failed on a worker ({type(exc).__name__}: "
+                                f"{str(exc).splitlines()[0] if str(exc) else ''}); is "
+                                f"scalebeam-sym installed on every worker?") from exc
+            nxt = next(it, None)
+            if nxt is not None:
+                done.add(submit(nxt))
+            f.release()
+            yield k, out
+    finally:
+        close()
+
+
+__all__ = ["connect", "run_blocks_dask"]
