@@ -26,7 +26,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..evaluators import registry
-from ..evaluators.backends import backend_name, get_backend
+from ..evaluators.backends import backend_name
 from ..errors import InputError
 from .fit_data import check_data
 from ..scene.scene import Scene, load_scene
@@ -110,7 +110,7 @@ class Problem:
                  start: Mapping[str, float] | None = None, backend: str = "auto"):
         self.scene, self.free = scene, tuple(free)
         self.backend = backend_name(backend)
-        self.be = get_backend(self.backend)
+        self.be = scene.backend(self.backend)  # the scene's model: its own law included
         self.psi, self.Mbar = data["psi"], data["Mbar"]
         self.sigma = data.get("sigma")
         self.weights = 1.0 / self.sigma if self.sigma is not None else np.ones_like(self.psi)
@@ -151,7 +151,7 @@ class Problem:
         from .run import moment_parts
 
         return moment_parts(self.scene, self.psi, self.psidot, self.values(x),
-                            self.backend)["Mbar"]
+                            self.be)["Mbar"]
 
     def residuals(self, x) -> np.ndarray:
         from ..scene.scene import SceneError

@@ -108,8 +108,11 @@ def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
 
     ``"numpy"``; ``"c"``, which with ``fallback`` gives NumPy and a one-line notice when
     the C library cannot be built or fails its checks (without, raises BuildError); or
-    ``"auto"`` (the default): C when it can be had, else NumPy with the notice.
+    ``"auto"`` (the default): C when it can be had, else NumPy with the notice.  A
+    model's evaluators (``Model.backend``, a scene's own law included) are passed through.
     """
+    if not isinstance(name, str):
+        return name
     if name == "numpy":
         return _numpy_backend()
     if name in ("c", "auto"):
@@ -126,7 +129,10 @@ def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
 
 
 def backend_name(name: str = "auto") -> str:
-    """The backend that ``name`` gives in this process ("numpy" or "c")."""
+    """The backend that ``name`` gives in this process ("numpy" or "c"); a model's
+    evaluators are passed through (they carry their model)."""
+    if not isinstance(name, str):
+        return name
     return get_backend(name).name
 
 

@@ -19,6 +19,8 @@ import json
 import os
 import shutil
 import tempfile
+import threading
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType, SimpleNamespace
 from typing import Mapping
@@ -27,14 +29,27 @@ import numpy as np
 
 from . import backends, registry
 from .c.build import BuildError
+from .model import Overlay
 from ..errors import InputError
 
 #: changes whenever the files generated for a law would change
 GENERATOR = "custom-law/2"
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
-#: this process's laws by key: (effect info, law function name)
-_LOADED: dict[str, tuple[registry.EffectInfo, str]] = {}
+#: this process's laws by key, as model overlays (a cache keyed by its inputs: the key
+#: hashes the law, its parameters' signs and the built-in model)
+_LOADED: dict[str, "Law"] = {}
+_LOCK = threading.Lock()
+
+
+@dataclass(frozen=True)
+class Law:
+    """A scene's own law, derived and loaded: its model overlay, its effect and the name of
+    its generated law function."""
+
+    overlay: Overlay
+    info: registry.EffectInfo
+    function: str
 
 
 class CustomLawCacheError(InputError):
@@ -140,43 +155,47 @@ def _module(path: Path, key: str) -> ModuleType:
     return mod
 
 
-def _attach(files: dict[str, Path], key: str) -> tuple[registry.EffectInfo, str]:
-    """Register the entry's effect and put its functions on both backends."""
+def _attach(files: dict[str, Path], key: str) -> Law:
+    """The entry's effect and functions as a model overlay: its NumPy module, and its C
+    library when a C backend can be had and the law's build verifies."""
     doc = json.loads(files["manifest.json"].read_text("utf-8"))
     mod = _module(files["numpy_law.py"], key)
     names = [e["name"] for e in doc["functions"]]
-    numpy_ns = SimpleNamespace(**{n: getattr(mod, n) for n in names})
-    numpy_ns.name = "numpy"
-    for n in names:
-        setattr(backends.get_backend("numpy"), n, getattr(mod, n))
-    c = backends.get_backend("auto")
-    if c.name == "c":
+    numpy_fns = {n: getattr(mod, n) for n in names}
+    c_fns, failure = None, None
+    if backends.get_backend("auto").name == "c":
         from .c.bind import CLibrary
         from .c.load import load_c, notice
 
         lib = CLibrary(f"law_{key}", files["law.c"].read_text("utf-8"),
                        files["law.h"].read_text("utf-8"), tuple(doc["functions"]),
                        tuple(doc.get("panel_rules", ())), tuple(doc.get("graded_drivers", ())))
+        numpy_ns = SimpleNamespace(**numpy_fns, name="numpy")
         try:
             cns = load_c(lib, numpy_ns)
-            for n in names:
-                setattr(c, n, getattr(cns, n))
+            c_fns = {n: getattr(cns, n) for n in names}
         except BuildError as exc:
-            notice(f"C build of the custom law failed ({exc}); its terms run in NumPy")
-            for n in names:
-                setattr(c, n, getattr(mod, n))
-    (info,) = registry.register(doc)
+            failure = f"the C build of the scene's law failed ({exc}); its terms run in NumPy"
+            notice(failure)
+    infos = [registry.row_info(row) for row in doc.get("model", {}).get("effects", [])]
+    (info,) = infos
+    overlay = Overlay(key, {e["name"]: e for e in doc["functions"]}, {info.name: info},
+                      numpy_fns, c_fns, failure)
     law_fn = next(iter(doc["model"]["laws"].values()))["function"]
-    return info, law_fn
+    return Law(overlay, info, law_fn)
 
 
-def ensure(token: str, text: str, values: Mapping[str, float]) -> tuple[registry.EffectInfo,
-                                                                        str]:
-    """(effect, name of the generated law function) of a scene's law, derived and compiled
-    once per law (then loaded from the verified cache)."""
+def ensure(token: str, text: str, values: Mapping[str, float]) -> Law:
+    """A scene's law (its model overlay, effect and law function), derived and compiled
+    once per law (then loaded from the verified cache), once per process."""
     key = law_key(token, text, values)
-    if key in _LOADED:
+    with _LOCK:  # one derivation per law when threads meet the same new law
+        if key not in _LOADED:
+            _LOADED[key] = _load(token, text, values, key)
         return _LOADED[key]
+
+
+def _load(token: str, text: str, values: Mapping[str, float], key: str) -> Law:
     directory = _directory(key)
     files = _verified(directory)
     if files is None:
@@ -190,23 +209,22 @@ def ensure(token: str, text: str, values: Mapping[str, float]) -> tuple[registry
         if files is None:
             raise CustomLawCacheError(f"the custom law's cache entry {directory} does not "
                                       "verify right after writing it")
-    _LOADED[key] = _attach(files, key)
-    return _LOADED[key]
+    return _attach(files, key)
 
 
 def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: str,
-                points: int = 400) -> None:
+                points: int = 400, be=None) -> None:
     """Refuse a law that is not positive and finite at the shear rates in [0, rate_max]
     (sampled at 0 and log-spaced from 1e-9·rate_max), naming the first failing rate;
     ``values`` and ``rate_max`` may be arrays over the points of a sweep."""
     rate_max = np.asarray(rate_max, float)
     grid = np.concatenate(([0.0], np.geomspace(1e-9, 1.0, points)))
     rates = rate_max[..., None] * grid
-    fn = registry.function(law_function)
+    be = be if be is not None else backends.get_backend("numpy")
+    fn = registry.function(law_function, be)
     rate_arg = fn["args"][0]
     vals = {k: np.asarray(v, float)[..., None] for k, v in values.items()
             if k in fn["args"]}
-    be = backends.get_backend("numpy")
     with np.errstate(all="ignore"):
         mu = np.asarray(registry.call(be, law_function, vals, **{rate_arg: rates}), float)
     mu, rates = np.broadcast_arrays(mu, rates)
@@ -218,5 +236,5 @@ def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: 
                          f"1/s (value {mu[i]:.6g}); the scene reaches {reach:.6g} 1/s")
 
 
-__all__ = ["ensure", "law_key", "law_parameters", "check_rates", "GENERATOR",
+__all__ = ["Law", "ensure", "law_key", "law_parameters", "check_rates", "GENERATOR",
            "CustomLawCacheError"]

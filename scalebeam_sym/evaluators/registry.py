@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from types import MappingProxyType
 from typing import Any, Mapping
 
 from .backends import manifest, model_section
@@ -96,9 +97,34 @@ def _tuple(row: dict, key: str) -> tuple:
 
 
 @lru_cache(maxsize=None)
-def effects() -> dict[str, EffectInfo]:
-    """Every registry effect by name, in registry order."""
-    return {row["name"]: _row_info(row) for row in model_section().get("effects", [])}
+def _builtin_effects() -> MappingProxyType:
+    return MappingProxyType({row["name"]: _row_info(row)
+                             for row in model_section().get("effects", [])})
+
+
+def builtin_effects() -> Mapping[str, EffectInfo]:
+    """Every effect of the built-in model by name, in registry order (read-only: a
+    scene's own law lives in its model's overlay, scalebeam_sym.evaluators.model)."""
+    return _builtin_effects()
+
+
+#: the built-in model's effects (the name the numerics and scenes have always used)
+effects = builtin_effects
+
+
+def effects_of(be=None) -> Mapping[str, EffectInfo]:
+    """The effects of ``be``'s model (a model's evaluators), else the built-in ones."""
+    model = getattr(be, "model", None) if be is not None else None
+    return model.effects if model is not None else builtin_effects()
+
+
+def infos_of(names, be=None) -> list[EffectInfo]:
+    """The effects ``names`` of ``be``'s model, in that order (KeyError names the valid)."""
+    reg = effects_of(be)
+    missing = [e for e in names if e not in reg]
+    if missing:
+        raise KeyError(f"unknown effects {missing}; the registry has {list(reg)}")
+    return [reg[e] for e in names]
 
 
 @lru_cache(maxsize=None)
@@ -122,8 +148,7 @@ def tokens() -> dict[str, list[EffectInfo]]:
     """Scene token → its effects (one, or the variants of the token), in registry order."""
     out: dict[str, list[EffectInfo]] = {}
     for e in effects().values():
-        if e.name not in _custom:
-            out.setdefault(e.token, []).append(e)
+        out.setdefault(e.token, []).append(e)
     return out
 
 
@@ -179,32 +204,48 @@ def effect_for(token: str, variant: str | None = None,
 
 
 @lru_cache(maxsize=None)
-def _functions() -> dict[str, dict]:
-    return {e["name"]: e for e in manifest()}
+def _functions() -> MappingProxyType:
+    return MappingProxyType({e["name"]: e for e in manifest()})
 
 
-def function(name: str) -> dict:
-    """The manifest entry of a generated function."""
+def builtin_function(name: str) -> dict:
+    """The manifest entry of a generated function of the built-in model."""
     try:
         return _functions()[name]
     except KeyError:
         raise KeyError(f"no generated function {name!r} (run `python -m derive`)") from None
 
 
-def args_of(name: str) -> tuple[str, ...]:
-    return tuple(function(name)["args"])
+def function(name: str, be=None) -> dict:
+    """The manifest entry of a generated function: of ``be``'s model when ``be`` is a
+    model's evaluators (a scene's own law included), else of the built-in model."""
+    entry = getattr(be, "entry", None) if be is not None else None
+    return entry(name) if entry is not None else builtin_function(name)
+
+
+def args_of(name: str, be=None) -> tuple[str, ...]:
+    return tuple(function(name, be)["args"])
 
 
 def call_outputs(be, name: str, values: Mapping[str, Any], **given: Any) -> dict[str, Any]:
     """:func:`call` of a function with several outputs, as {output name: value}."""
-    return dict(zip(function(name)["outputs"], call(be, name, values, **given)))
+    return dict(zip(function(name, be)["outputs"], call(be, name, values, **given)))
 
 
 def call_args(name: str, values: Mapping[str, Any], **given: Any) -> list:
-    """The arguments of the generated function ``name`` in its order, taken by name from
-    ``given`` first, then ``values``."""
+    """The arguments of the built-in generated function ``name`` in its order, taken by
+    name from ``given`` first, then ``values`` (:func:`args_for` for a model's own)."""
+    return _ordered(name, args_of(name), values, given)
+
+
+def args_for(be, name: str, values: Mapping[str, Any], **given: Any) -> list:
+    """:func:`call_args` of the function ``name`` of ``be``'s model."""
+    return _ordered(name, args_of(name, be), values, given)
+
+
+def _ordered(name: str, names, values: Mapping[str, Any], given: Mapping[str, Any]) -> list:
     args = []
-    for a in args_of(name):
+    for a in names:
         if a in given:
             args.append(given[a])
         elif a in values:
@@ -217,13 +258,18 @@ def call_args(name: str, values: Mapping[str, Any], **given: Any) -> list:
 def call(be, name: str, values: Mapping[str, Any], **given: Any):
     """Evaluate the generated function ``name`` of backend ``be`` with its arguments taken
     by name from ``given`` first, then ``values``."""
-    return getattr(be, name)(*call_args(name, values, **given))
+    return getattr(be, name)(*args_for(be, name, values, **given))
 
 
 def custom_slots() -> dict[str, dict]:
     """token → {"key", "variant", "variable", "unit", "meaning"}: where a scene may write its
     own law (``<token>.model = <variant>`` with the law in ``<token>.<key>``)."""
     return dict(model_section().get("custom", {}))
+
+
+def row_info(row: dict) -> EffectInfo:
+    """An effect of a manifest's model section (a generated law's too)."""
+    return _row_info(row)
 
 
 def _row_info(row: dict) -> EffectInfo:
@@ -237,25 +283,6 @@ def _row_info(row: dict) -> EffectInfo:
         bool(row.get("conditional", False)), row.get("moment_gradient"),
         row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
         row.get("harmonic"), _tuple(row, "harmonic_args"))
-
-
-def register(document: dict) -> list[EffectInfo]:
-    """Add the functions and effects of a manifest generated on demand (a user's law) to
-    this process's registry; its effects are reachable by name, never by a token's
-    variants (a scene names them through its own law)."""
-    fns = _functions()
-    for entry in document.get("functions", []):
-        fns[entry["name"]] = entry
-    infos = [_row_info(row) for row in document.get("model", {}).get("effects", [])]
-    reg = effects()
-    for info in infos:
-        reg.setdefault(info.name, info)
-    _custom.update(info.name for info in infos)
-    return infos
-
-
-#: names of the effects added by register() (not the token's variants)
-_custom: set[str] = set()
 
 
 def composition_function(effects) -> str | None:
@@ -272,7 +299,7 @@ def bind(be, name: str, values: Mapping[str, Any], free: tuple[str, ...] = ("psi
     """The generated function ``name`` of ``be`` as a function of the ``free`` arguments
     (positional, in that order), every other argument taken by name from ``values`` once:
     a call costs what the generated function costs."""
-    args = args_of(name)
+    args = args_of(name, be)
     missing = [a for a in args if a not in free and a not in values]
     if missing:
         raise KeyError(f"{name} needs {missing}, which were not given")
@@ -288,7 +315,7 @@ def bind(be, name: str, values: Mapping[str, Any], free: tuple[str, ...] = ("psi
 
 def clear_caches() -> None:
     """Forget what was read (after the manifest changed, e.g. in tests)."""
-    for f in (effects, groups, _functions):
+    for f in (_builtin_effects, groups, _functions):
         f.cache_clear()
 
 
@@ -296,4 +323,5 @@ __all__ = ["EffectInfo", "GroupInfo", "effects", "groups", "kinematics", "kinema
            "tokens", "default_tokens", "variants", "variant_key", "default_variant",
            "effect_for", "function", "args_of", "call_args", "call",
            "call_outputs", "composition_function", "clear_caches",
-           "custom_slots", "register", "bind"]
+           "custom_slots", "bind", "builtin_effects", "builtin_function", "args_for",
+           "row_info", "effects_of", "infos_of"]

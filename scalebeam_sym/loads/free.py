@@ -104,10 +104,12 @@ class FreeLoad(Load):
         return np.asarray(vals["amplitude"], float) * np.asarray(om_n, float)
 
     def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         return run_free(scene, v, backend)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         return sweep_point_results(scene, v, shape, backend)
 
 

@@ -34,6 +34,7 @@ class RampLoad(Load):
 
     def energies(self, scene, v: Mapping[str, Any], backend: str):
         """U_el and W_D (with their parts, RED, β, errors) at every point of ``v``."""
+        backend = scene.backend(backend)  # the scene's model, its own law included
         return en.ramp(scene.model_effects, {**v, "psidot": v.get("psidot", 1.0)},
                        v["psi_end"], rtol=scene.rtol, backend=backend)
 
@@ -47,6 +48,7 @@ class RampLoad(Load):
         return np.abs(np.asarray(vals.get("psidot", 1.0), float))
 
     def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         psidot = v.get("psidot", 1.0)
         vals = {**v, "psidot": psidot}
         ramp = RampPath(psidot, v["psi_end"])
@@ -87,6 +89,7 @@ class RampLoad(Load):
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         labels = {i.name: i.label for i in scene.infos}
         e = self.energies(scene, v, backend)
         results: dict[str, Any] = {"U_el": np.broadcast_to(np.asarray(e.U_el, float), shape)}
@@ -100,6 +103,7 @@ class RampLoad(Load):
         return results
 
     def gradient(self, scene, v: Mapping[str, Any], backend: str, per_point: bool = False):
+        backend = scene.backend(backend)  # the scene's model, its own law included
         vals = {**v, "psidot": v.get("psidot", 1.0)}
         g = ramp_gradient(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
                           backend=backend)

@@ -72,6 +72,7 @@ class SineLoad(Load):
 
     def energies(self, scene, v: Mapping[str, Any], backend: str):
         """U_el at the peak and the quarter's and cycle's W (with parts, RED, errors)."""
+        backend = scene.backend(backend)  # the scene's model, its own law included
         return en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
                        backend=backend)
 
@@ -94,6 +95,7 @@ class SineLoad(Load):
         return COSTLY_POINT_MIN_CHUNK if costly else default
 
     def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         sine = SinePath(v["amplitude"], v["omega"], scene.cycles)
         t = sine.samples(scene.points)
         psi, psidot = sine.psi(t), sine.psidot_at(t)
@@ -170,6 +172,7 @@ class SineLoad(Load):
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
+        backend = scene.backend(backend)  # the scene's model, its own law included
         labels = {i.name: i.label for i in scene.infos}
         results: dict[str, Any] = {
             "omega_n": np.broadcast_to(np.asarray(v["omega_n"], float), shape)}
@@ -190,6 +193,7 @@ class SineLoad(Load):
         return results
 
     def gradient(self, scene, v: Mapping[str, Any], backend: str, per_point: bool = False):
+        backend = scene.backend(backend)  # the scene's model, its own law included
         self.check_sensitivities(scene)
         g = sine_gradient(scene.model_effects, v, v["amplitude"], v["omega"],
                           rtol=scene.rtol, backend=backend)

@@ -28,7 +28,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..evaluators.backends import get_backend
-from ..evaluators.registry import effects as registry_effects
+from ..evaluators.registry import effects_of
 from .energy import SineEnergy, sine
 from .geometry import geometry
 from .phase import harmonic_integrand, phase_integrand
@@ -147,7 +147,7 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
     """M_storage and M_loss of ψ = A sin Ωt for the composition ``effects``, with error
     estimates, by direct integration of M̄(t) sin φ and M̄(t) cos φ over every quarter."""
     be = get_backend(backend)
-    reg = registry_effects()
+    reg = effects_of(be)
     infos = [reg[e] for e in effects]
     vals = {k: np.asarray(v, float) for k, v in values.items() if v is not None}
     A = np.asarray(amplitude, float)

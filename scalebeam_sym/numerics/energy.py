@@ -37,7 +37,7 @@ import numpy as np
 
 from ..evaluators.backends import get_backend
 from ..errors import ModelDomainError
-from ..evaluators.registry import (DEFAULT_VARIANT, EffectInfo, call, call_args,
+from ..evaluators.registry import (DEFAULT_VARIANT, EffectInfo, args_for, call, infos_of,
                         effects as registry_effects)
 from .geometry import Geometry, geometry, kinematic_values
 from .phase import phase_integrand
@@ -87,12 +87,9 @@ class SineEnergy:
     W_parts_error: dict = field(default_factory=dict)
 
 
-def _infos(effects: Sequence[str]) -> list[EffectInfo]:
-    reg = registry_effects()
-    missing = [e for e in effects if e not in reg]
-    if missing:
-        raise KeyError(f"unknown effects {missing}; the registry has {list(reg)}")
-    return [reg[e] for e in effects]
+def _infos(effects: Sequence[str], backend) -> list[EffectInfo]:
+    """The effects of the backend's model (a scene's own law included)."""
+    return infos_of(effects, get_backend(backend))
 
 
 def _arrays(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
@@ -113,7 +110,7 @@ def grid_call(be, name: str, values: Mapping[str, Any], **given: Any) -> np.ndar
     """registry.call of an elementwise generated function on a grid of values, evaluated
     once per point of the grid axes its arguments vary along (points.on_varying_axes)
     and broadcast over the others."""
-    args = call_args(name, values, **given)
+    args = args_for(be, name, values, **given)
     shape = common_shape([np.asarray(x) for x in args])
     return np.asarray(on_varying_axes(getattr(be, name), shape, *args), float)
 
@@ -123,7 +120,7 @@ def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
     """U_el(ψ) = Σ of the stored effects' Ū, engaged ones only where ``engaged_at``."""
     be = get_backend(backend)
     u = np.zeros(np.shape(psi))
-    for info in _infos(effects):
+    for info in _infos(effects, be):
         if not info.stored:
             continue
         term = grid_call(be, info.energy, values, psi=psi)  # once per θ0, not per ψ̇
@@ -134,7 +131,7 @@ def stored_energy_of(effects: Sequence[str], values: Mapping[str, Any], psi,
 
 
 def _setup(effects, values, end, backend):
-    infos = _infos(effects)
+    infos = _infos(effects, backend)
     vals = _arrays(values)
     end = np.asarray(end, float)
     shape = common_shape([end, *vals.values()])

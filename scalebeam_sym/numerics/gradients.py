@@ -30,7 +30,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..evaluators.backends import get_backend
-from ..evaluators.registry import (EffectInfo, args_of, call, call_outputs, effects as registry_effects,
+from ..evaluators.registry import (EffectInfo, args_of, call, call_outputs, effects_of,
                         function)
 from .energy import (branch_distance, falling_mirrors_rising, lock_phase_distance,
                      sine_panels)
@@ -65,8 +65,8 @@ class Gradient:
     engaged: np.ndarray | None = None
 
 
-def _infos(effects: Sequence[str]) -> list[EffectInfo]:
-    reg = registry_effects()
+def _infos(effects: Sequence[str], be=None) -> list[EffectInfo]:
+    reg = effects_of(be)
     return [reg[e] for e in effects]
 
 
@@ -108,7 +108,7 @@ def _stored_gradient(be, infos, vals, end, engaged_at_end, end_name):
         g = call_outputs(be, info.energy_gradient, vals, psi=end)
         on = engaged_at_end if info.engaged_only else True
         U = U + np.where(on, np.asarray(g["U"], float), 0.0)
-        for a in args_of(info.energy_gradient):
+        for a in args_of(info.energy_gradient, be):
             key = end_name if a == "psi" else a
             _add(dU, key, np.where(on, np.asarray(g[f"d_{a}"], float), 0.0))
     return U, dU
@@ -128,7 +128,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
     """∂U_el/∂a and ∂W_D/∂a (and per effect) of ramps to ``psi_end``, for every model
     argument a of the effects and for ``psi_end`` itself."""
     be = get_backend(backend)
-    infos = _infos(effects)
+    infos = _infos(effects, be)
     end = np.asarray(psi_end, float)
     shape = common_shape([end, *(np.asarray(v, float) for v in values.values())])
     P = int(np.prod(shape))
@@ -149,7 +149,7 @@ def ramp_gradient(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         args = list(info.moment_args)
         # the value first: W and its derivatives from one pass over the same nodes
         outs = ["Mbar"] + [f"d_{a}" for a in args[1:]]
-        names = list(function(info.moment_gradient)["outputs"])
+        names = list(function(info.moment_gradient, be)["outputs"])
         idx = [names.index(o) for o in outs]
 
         def f(x, *pars, fn=fn, idx=idx):
@@ -232,7 +232,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
     """∂U_peak, ∂W_quarter and ∂W_cycle of ψ = A sin(Ωt) in every model argument, in
     ``amplitude`` and in ``omega``."""
     be = get_backend(backend)
-    infos = _infos(effects)
+    infos = _infos(effects, be)
     A0 = np.asarray(amplitude, float)
     om0 = np.asarray(omega, float)
     shape = common_shape([A0, om0, *(np.asarray(v, float) for v in values.values())])
@@ -253,7 +253,7 @@ def sine_gradient(effects: Sequence[str], values: Mapping[str, Any], amplitude, 
         if not info.dissipated:
             continue
         fn = getattr(be, info.moment_gradient)
-        names = list(function(info.moment_gradient)["outputs"])
+        names = list(function(info.moment_gradient, be)["outputs"])
         rest = list(info.moment_args[1:])
         # ψ̇'s slot is filled per node by the phase integrand
         pars = tuple(0.0 if n == "psidot" else vals[n] for n in rest)

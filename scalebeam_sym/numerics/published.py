@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..evaluators.backends import get_backend
-from ..evaluators.registry import call, effects as registry_effects
+from ..evaluators.registry import call, effects_of
 
 
 def _matlab_heaviside(x):
@@ -42,7 +42,7 @@ def published_red_on(effects: Sequence[str], values: Mapping[str, Any], psi, pdo
     """The published RED of a composition on sampled (ψ, ψ̇): the trapezoid rule of the
     dissipated terms over that of all terms, with MATLAB's heaviside(0) = 1/2."""
     be = get_backend(backend)
-    reg = registry_effects()
+    reg = effects_of(be)
     ex = {k: np.asarray(v, float)[..., None] for k, v in values.items()
           if v is not None and k != "psidot"}
     Hv = None

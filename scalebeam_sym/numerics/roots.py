@@ -92,10 +92,11 @@ def psi_lock(kin, backend: str = "numpy") -> np.ndarray | float:
     neighbours, so the remembered value is the one a new solve would return, bit for bit.
     """
     k = _checked(kin)
-    be = get_backend(backend)
+    # a model's evaluators share the built-in kinematics: solve (and remember) on those
+    be = getattr(get_backend(backend), "base", get_backend(backend))
     if all(v.size == 1 for v in k.values()):
         items = tuple((n, float(v.reshape(-1)[0])) for n, v in k.items())
-        root = _psi_lock_row(be.lock_residual_with_slope, items, backend)
+        root = _psi_lock_row(be.lock_residual_with_slope, items, be.name)
         shape = np.broadcast_shapes(*(v.shape for v in k.values()))
         return root if not shape else np.full(shape, root)
     return _psi_lock(k, be)

@@ -45,12 +45,14 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from ..evaluators import registry
+from ..evaluators.model import BUILTIN, Model
 from ..errors import InputError
 from ..loads import DEFAULT_KIND, LOADS, Load
 from ..loads.base import DEFAULT_END_FRACTION
@@ -95,17 +97,41 @@ class Scene:
     #: keys of those laws' parameters (dotted path → Key)
     extra_keys: Mapping[str, "Key"] = field(default_factory=dict)
 
-    @property
-    def infos(self) -> list[registry.EffectInfo]:
-        """The registry entries of the model's effects (a scene's own law is derived or
-        loaded from the cache first, also in a process that unpickled the scene)."""
-        reg = registry.effects()
-        if any(e not in reg for e in self.model_effects):
+    @cached_property
+    def model(self) -> Model:
+        """The model this scene runs on: the built-in one, with the scene's own laws as
+        overlays (derived or loaded from the cache on first use, also in a process that
+        unpickled the scene).  A value: nothing is registered in the process."""
+        model = BUILTIN
+        if self.custom:
             from ..evaluators.laws import ensure
 
             for token, text, values, _ in self.custom:
-                ensure(token, text, values)
+                model = model.with_overlay(ensure(token, text, values).overlay)
+        return model
+
+    @property
+    def infos(self) -> list[registry.EffectInfo]:
+        """The effects of the scene's composition, from its model."""
+        reg = self.model.effects
         return [reg[e] for e in self.model_effects]
+
+    def backend(self, name: str = "auto"):
+        """The evaluators of backend ``name`` ("auto", "c", "numpy") for the scene's model:
+        what the numerics take where they take a backend."""
+        if not isinstance(name, str):
+            return name
+        return self.model.backend(name)
+
+    def __getstate__(self):
+        # the model holds loaded libraries: a process that unpickles the scene loads its
+        # laws again from the verified cache
+        state = dict(self.__dict__)
+        state.pop("model", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
 
     def key(self, path: str) -> "Key":
         """The Key of a dotted path, the scene's own law's parameters included."""
@@ -414,7 +440,8 @@ def _law_values(token: str, slot: dict, user) -> dict[str, float]:
 
 
 def _custom_info(token: str, slot: dict, user):
-    """The registry effect of the scene's own law (derived and compiled on first use)."""
+    """The scene's own law (derived and compiled on first use): its effect and its law
+    function's name."""
     from ..evaluators.laws import ensure
 
     key = f"{token}.{slot['key']}"
@@ -423,7 +450,8 @@ def _custom_info(token: str, slot: dict, user):
                          f"{slot['variant']!r}: the {slot['meaning']}")
     given = {p.partition(".")[2]: v for p, v in user.items()
              if p.partition(".")[0] == token and isinstance(v, float)}
-    return ensure(token, user[key], given)
+    law = ensure(token, user[key], given)
+    return law.info, law.function
 
 
 def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
@@ -655,7 +683,7 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
     from ..evaluators.backends import get_backend
     from ..numerics.roots import psi_lock
 
-    be = get_backend("numpy")
+    be = scene.backend("numpy")
     extra_by_name = {p.partition(".")[2]: p for p in scene.extra_keys}
     for k in list(overrides):
         path = k if (k in KEYS or k in scene.extra_keys) else (BY_NAME.get(k)
@@ -742,7 +770,7 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     gmax = (np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
             (np.asarray(vals["delta_L"]) * np.asarray(vals["d"])))
     slot = registry.custom_slots()[token]
-    check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}")
+    check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}", be=scene.backend("numpy"))
 
 
 def _num(x):
