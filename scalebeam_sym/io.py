@@ -143,9 +143,11 @@ class OutputTransaction:
     """The files of one command, written all or nothing.
 
     ``with OutputTransaction(out_dir) as tx: tx.write("a.json", text); ...`` commits when
-    the block ends normally and rolls back when it raises.  Relative targets are taken in
-    ``directory``; the directory (and missing parents) is created on :meth:`open`, which
-    ``__enter__`` calls, so an unwritable target fails before any work is done.
+    the block ends normally and rolls back when it raises.  A target is taken as the
+    caller spells it when it is absolute or already starts with ``directory``
+    (``tx.write(out_dir / "a.json", ...)``), else in ``directory``; the directory (and
+    missing parents) is created on :meth:`open`, which ``__enter__`` calls, so an
+    unwritable target fails before any work is done.
     """
 
     def __init__(self, directory: str | os.PathLike | None = None):
@@ -178,9 +180,20 @@ class OutputTransaction:
 
     # -- staging
     def target(self, name: str | os.PathLike) -> Path:
-        """The final path of ``name`` (relative names are in ``directory``)."""
+        """The final path of ``name``: as given when absolute or already under
+        ``directory`` as spelt there, else in ``directory``."""
         p = Path(name)
-        return p if self.directory is None or p.is_absolute() else self.directory / p
+        if self.directory is None or p.is_absolute():
+            return p
+        # Callers name files as out_dir / "x.json", out_dir often relative to the working
+        # directory: joining such a path onto the directory again would write into
+        # out_dir/out_dir.  Lexical normalisation only: "./out/x" is under "out".
+        inside = Path(os.path.normpath(self.directory)).parts
+        parts = Path(os.path.normpath(p)).parts
+        if not self.directory.is_absolute() and len(parts) > len(inside) and \
+                parts[:len(inside)] == inside:
+            return p
+        return self.directory / p
 
     def open(self) -> None:
         """Create the directory if needed and check that a file can be created in it."""
