@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from pathlib import Path
 
+from . import out_dir
 from ..errors import InputError
 from ..progress import make_progress
 
@@ -25,7 +25,7 @@ def add_parser(sub, name):
     p.add_argument("--quick", action="store_true",
                    help="reduced sizes (within a minute on 2 cores)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
-    p.add_argument("--out", type=Path, default=None,
+    p.add_argument("--out", metavar="DIR", type=out_dir, default=None,
                    help="directory for bench.json, bench.md and bench.png (all or none)")
     p.add_argument("--sections", default=None,
                    help="comma-separated subset of: integration, map, evaluators, "

@@ -15,6 +15,7 @@ import json
 import sys
 from pathlib import Path
 
+from . import out_dir
 from ..errors import CannotRun as CheckCannotRun
 from ..io import OutputTransaction
 from ..progress import make_progress
@@ -30,7 +31,7 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help=HELP)
     p.add_argument("--json", action="store_true",
                    help="print the list of entries {id, kind, where, verdict, detail, measured}")
-    p.add_argument("--out", metavar="DIR",
+    p.add_argument("--out", metavar="DIR", type=out_dir,
                    help="write report.md, report.html and each panel's PNG and CSV into DIR")
     p.add_argument("--quick", action="store_true", help="reduced grids and fewer points")
     p.add_argument("--only", choices=PARTS, action="append",

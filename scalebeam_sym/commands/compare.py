@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from . import out_dir
 from ..errors import InputError
 
 
@@ -23,7 +24,8 @@ def add_parser(sub, name):
     p.add_argument("set", nargs="?", default=None, help="comparison set TOML (default: "
                    "built-in compare/set.toml)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write compare.png/.json/.csv to DIR")
+    p.add_argument("--out", metavar="DIR", type=out_dir,
+                   help="write compare.png/.json/.csv to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
     return p

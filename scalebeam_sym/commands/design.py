@@ -13,6 +13,8 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
+from . import out_dir
+
 
 #: the one-line help of the command (read without building its options)
 HELP = ("inverse design: inputs that maximize a quantity or hit "
@@ -33,7 +35,8 @@ def add_parser(sub, name):
     p.add_argument("--starts", type=int, default=5, metavar="N",
                    help="optimizer starts (a deterministic Latin hypercube; default 5)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the JSON and the PNG to DIR")
+    p.add_argument("--out", metavar="DIR", type=out_dir,
+                   help="write the JSON and the PNG to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
     return p

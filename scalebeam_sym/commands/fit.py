@@ -13,6 +13,8 @@ import contextlib
 import json
 from pathlib import Path
 
+from . import out_dir
+
 
 #: the one-line help of the command (read without building its options)
 HELP = ("fit scene inputs (m, Lambda, ...) to measured M̄(ψ) "
@@ -34,7 +36,8 @@ def add_parser(sub, name):
                    help="exact (generated gradient kernels, default) or scipy's 2-point "
                         "finite differences")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the fit's JSON and PNG to DIR")
+    p.add_argument("--out", metavar="DIR", type=out_dir,
+                   help="write the fit's JSON and PNG to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy")
     return p

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
+from . import out_dir
 from ..errors import InputError
 from ..result import csv_text
 
@@ -25,7 +26,8 @@ def add_parser(sub, name):
                    help="scene TOML file or the name of a built-in scene (scalebeam_sym/scenes; "
                    "default: the built-in default)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the scene's JSON/CSV/PNG files to DIR")
+    p.add_argument("--out", metavar="DIR", type=out_dir,
+                   help="write the scene's JSON/CSV/PNG files to DIR")
     p.add_argument("--sensitivities", action="store_true",
                    help="add exact derivatives of RED, W_D, U_el (sine: the quarter and cycle "
                    "quantities and the loss factor) in every input, elasticities, and with "

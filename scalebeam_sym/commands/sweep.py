@@ -16,6 +16,7 @@ import contextlib
 import math
 from pathlib import Path
 
+from . import out_dir
 from ..errors import InputError
 
 #: --json prints every value; past this many points the text is no use on a terminal
@@ -37,8 +38,8 @@ def add_parser(sub, name):
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N[:log]",
                    help="one grid axis (repeatable); KEY is a scene key, e.g. delta_L, eta")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the grid to DIR (JSON, CSV and PNG "
-                   "unless --format says otherwise)")
+    p.add_argument("--out", metavar="DIR", type=out_dir, help="write the grid to DIR "
+                   "(JSON, CSV and PNG unless --format says otherwise)")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="one output format; zarr is written chunk by chunk")
     p.add_argument("--resume", action="store_true",
