@@ -1,8 +1,9 @@
 """The `scalebeam` command: one subcommand per module in scalebeam_sym.commands.
 
 Exit codes: 0 ok; 1 an internal bug (a traceback); 2 a mistake in the input or a point
-outside the model's domain; 3 an output file could not be written; 130 interrupted by
-SIGINT, 143 by SIGTERM.  Every error but 1 is one line on stderr, and no failure leaves
+outside the model's domain; 3 an output file or standard output could not be written
+(also when stdout is closed, or its reader went away); 130 interrupted by SIGINT, 143 by
+SIGTERM.  Every error but 1 is one line on stderr, and no failure leaves
 a file of the command behind (:mod:`scalebeam_sym.io`).
 """
 from __future__ import annotations
@@ -28,7 +29,7 @@ COMMANDS = {
     "design": "design",
 }
 
-from .errors import Interrupted, UserError
+from .errors import Interrupted, OutputError, UserError
 from .io import interrupt_handlers
 
 #: what argparse must read as a (negative) number, not an option: -1e-3, -inf, -nan, -.5
@@ -86,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
             argv = sys.argv[1:] if argv is None else list(argv)
             # no command or an unknown one: the names and helps suffice (argparse lists them)
             args = build_parser(_command(argv) or "").parse_args(argv)
+            if sys.stdout is None:
+                # fd 1 was closed at start-up: every command's result goes there, so
+                # refuse before any work rather than compute and print into nothing
+                raise OutputError("cannot write standard output: it is closed")
             code = int(args._run(args) or 0)
             sys.stdout.flush()  # a full stdout fails here, not at interpreter exit
             return code
@@ -100,9 +105,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"scalebeam: interrupted ({signal.Signals(exc.signum).name})", file=sys.stderr)
         return exc.exit_code
     except BrokenPipeError:
-        # stdout closed early (`scalebeam run --json | head`): not an error of ours.
+        # stdout's reader went away (`scalebeam run --json | head -c0`): the result was not
+        # delivered, an output fault like a full disk
+        print("scalebeam: error: cannot write standard output: its reader closed it "
+              "(broken pipe)", file=sys.stderr)
         _silence_stdout()
-        return 1
+        return 3
     except OSError as exc:
         # Only a write to stdout fails without a file name (files go through io's output
         # transaction, which names them); anything else is a bug and keeps its traceback.
