@@ -7,7 +7,9 @@ after its size and SHA-256 match its build record; once loaded it must pass a
 known-answer self-test against NumPy (:mod:`scalebeam_sym.c_selftest`).  A cached library
 that fails either check is discarded and rebuilt once; if that fails too, or there is no
 compiler, get_backend("c") and get_backend("auto") give NumPy with one notice on stderr,
-and the failure is remembered for the rest of the process.
+and the failure is remembered for the rest of the process and, in the cache, for later
+ones: they fall back at once, without compiling, until the source, the flags or the
+compiler change, ``SCALEBEAM_C_RETRY=1`` is set or :func:`retry_c_backend` is called.
 """
 from __future__ import annotations
 
@@ -99,6 +101,13 @@ def forget_c_backend() -> None:
     _NOTICED.clear()
 
 
+def retry_c_backend() -> None:
+    """Forget a failed build of the C backend, in this process and in the cache: the next
+    request builds again (the Python form of ``SCALEBEAM_C_RETRY=1``)."""
+    cload.forget_failures(builtin_library())
+    forget_c_backend()
+
+
 #: whether the fallback notice was printed in this process (once is enough)
 _NOTICED: list[bool] = []
 
@@ -120,7 +129,9 @@ def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
                 raise
             if not _NOTICED:
                 _NOTICED.append(True)
-                cload.notice(f"C backend unavailable ({exc}); using NumPy")
+                hint = cbuild.retry_hint(exc)
+                cload.notice(f"C backend unavailable ({exc}{'; ' + hint if hint else ''}); "
+                             "using NumPy")
             return _numpy_backend()
     raise ValueError(f"backend must be one of {', '.join(BACKEND_NAMES)}; got {name!r}")
 

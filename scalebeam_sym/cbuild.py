@@ -16,9 +16,18 @@ process with SIGBUS).
 
 The compile has a time limit (``SCALEBEAM_CC_TIMEOUT`` seconds, default 120), after which
 the compiler's whole process group is killed.  ``CC`` may carry flags (``CC="gcc -O2"``); they come after the toolkit's own, so they win.
+
+A build that fails (the compiler's error, the time limit, a library that fails its
+checks) is remembered in the entry as ``failed.json``, so that later processes fall back
+at once instead of paying for the compile again: :meth:`Entry.remembered_failure` hands
+it out only when it verifies (its checksum, key, source hash, compiler and flags) and,
+for a time limit, only while the limit is not larger now.  Other inputs are another entry,
+hence a new build; ``SCALEBEAM_C_RETRY=1`` (:func:`retry_requested`) or
+:meth:`Entry.forget_failure` builds again.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -40,10 +49,16 @@ CFLAGS = ("-O3", "-fno-math-errno", "-fPIC", "-shared")
 #: no -ffast-math anywhere, NaN/inf semantics are part of the evaluators' contract
 NATIVE_FLAGS = ("-march=native",)
 TIMEOUT_ENV = "SCALEBEAM_CC_TIMEOUT"
+#: set to 1 to build again despite a remembered failure
+RETRY_ENV = "SCALEBEAM_C_RETRY"
 DEFAULT_TIMEOUT = 120.0
 #: bumped when the layout of an entry changes: older entries are then never read
 FORMAT = 2
 RECORD = "build.json"
+#: the record of a failed build, beside (instead of) the library
+FAILURE = "failed.json"
+#: the longest reason a failure record may hold (it is printed: one short line)
+MAX_REASON = 400
 #: a temporary build directory this old (seconds) belongs to a build that died
 STALE_BUILD_AGE = 3600.0
 _LIB_SUFFIX = ".so"
@@ -51,11 +66,21 @@ _LIB_SUFFIX = ".so"
 
 class BuildError(RuntimeError):
     """The C library cannot be built or does not pass its checks; ``retry`` says whether
-    another flag set may still succeed (False for a missing or hanging compiler)."""
+    another flag set may still succeed (False for a missing or hanging compiler).
 
-    def __init__(self, message: str, retry: bool = True):
+    ``remember``: whether the failure belongs to the build's inputs (worth recording, so
+    that the next process does not compile again) rather than to the surroundings (no
+    cache to write, a compiler that cannot be started).  ``timeout``: the limit a compile
+    exceeded.  ``remembered``: "" if not recorded, "now" when this build recorded it,
+    "earlier" when it was read from the record (no compile ran)."""
+
+    def __init__(self, message: str, retry: bool = True, remember: bool = True,
+                 timeout: float | None = None):
         super().__init__(message)
         self.retry = retry
+        self.remember = remember
+        self.timeout = timeout
+        self.remembered = ""
 
 
 def cache_dir() -> Path:
@@ -106,6 +131,25 @@ def build_timeout() -> float:
     return value
 
 
+def retry_requested() -> bool:
+    """Whether ``$SCALEBEAM_C_RETRY`` asks to build despite a remembered failure: 1 yes, 0
+    or unset no; any other value is an input error."""
+    text = os.environ.get(RETRY_ENV, "").strip()
+    if text not in ("", "0", "1"):
+        raise InputError(f"{RETRY_ENV} = {text!r} is out of range: valid are 0 and 1")
+    return text == "1"
+
+
+def retry_hint(exc: BuildError) -> str:
+    """How to build again after a remembered failure, as a clause of a notice."""
+    how = f"{RETRY_ENV}=1" + (f" or a larger {TIMEOUT_ENV}" if exc.timeout else "")
+    if exc.remembered == "earlier":
+        return f"remembered from an earlier build: {how} builds again"
+    if exc.remembered == "now":
+        return f"remembered: later runs use NumPy at once, {how} builds again"
+    return ""
+
+
 def host_id() -> str:
     """What -march=native depends on: a cached library built for one CPU is not reused on
     another (a shared home directory on a cluster)."""
@@ -147,6 +191,16 @@ def _sha256_text(*parts: str) -> str:
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()
 
 
+def _checksum(body: dict) -> str:
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+
+
+def _clean(text: str) -> str:
+    """``text`` as one printable line of at most MAX_REASON characters: what a failure
+    record may hold, since it ends up on a terminal."""
+    return "".join(c if c.isprintable() else " " for c in text).strip()[:MAX_REASON]
+
+
 @lru_cache(maxsize=16)
 def content_digest(stem: str, source: str, header: str) -> str:
     """SHA-256 of a library's text: remembered, because every load asks for it (the
@@ -176,6 +230,65 @@ class Entry:
     @property
     def record_path(self) -> Path:
         return self.directory / RECORD
+
+    @property
+    def failure_path(self) -> Path:
+        return self.directory / FAILURE
+
+    def _failure_body(self, reason: str, retry: bool, timeout: float | None) -> dict:
+        return {"format": FORMAT, "key": self.key, "source_sha256": self.source_sha256,
+                "cc": list(self.cc), "flags": list(self.flags), "reason": reason,
+                "retry": retry, "timeout": timeout}
+
+    def remember_failure(self, exc: BuildError) -> None:
+        """Record ``exc`` as this entry's failed build (atomically; a cache that cannot
+        be written records nothing, and the next process simply tries again)."""
+        reason = _clean(str(exc))
+        if not exc.remember or not reason:
+            return
+        body = self._failure_body(reason, bool(exc.retry), exc.timeout)
+        text = json.dumps({**body, "checksum": _checksum(body)}, indent=1) + "\n"
+        tmp = self.directory / f".{FAILURE}.{os.getpid()}.tmp"
+        try:
+            tmp.write_text(text, "utf-8")
+            os.replace(tmp, self.failure_path)
+        except OSError:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            return
+        exc.remembered = "now"
+
+    def remembered_failure(self, timeout: float) -> BuildError | None:
+        """The recorded failure of this entry's build, or None: none recorded, a record
+        that does not verify (it is never trusted as it stands: corrupt or edited, it is
+        ignored), or a time limit exceeded that is smaller than ``timeout``."""
+        try:
+            rec = json.loads(self.failure_path.read_text("utf-8"))
+            if not isinstance(rec, dict):
+                return None
+            body = {k: rec.get(k) for k in self._failure_body("", True, None)}
+            reason, retry, limit = body["reason"], body["retry"], body["timeout"]
+            if rec.get("checksum") != _checksum(body) or set(rec) != {*body, "checksum"} \
+                    or body != self._failure_body(reason, retry, limit) \
+                    or not isinstance(reason, str) or not reason or _clean(reason) != reason \
+                    or not isinstance(retry, bool):
+                return None
+            if limit is not None:
+                if isinstance(limit, bool) or not isinstance(limit, (int, float)) or \
+                        not (math.isfinite(limit) and limit > 0):
+                    return None
+                if timeout > limit:
+                    return None  # a longer limit may be enough
+        except (OSError, UnicodeDecodeError, ValueError, TypeError, RecursionError):
+            return None
+        exc = BuildError(reason, retry=retry, timeout=limit)
+        exc.remembered = "earlier"
+        return exc
+
+    def forget_failure(self) -> None:
+        """Remove the record of a failed build (the next request builds again)."""
+        with contextlib.suppress(OSError):
+            self.failure_path.unlink()
 
     def verified(self) -> tuple[Path | None, str]:
         """(library, "") when the entry is complete and intact; (None, "") when there is
@@ -235,10 +348,12 @@ class Entry:
             except OSError:
                 pass
 
-    def build(self, timeout: float, check: Callable[[Path], None] | None = None) -> Path:
+    def build(self, timeout: float, check: Callable[[Path], None] | None = None,
+              started: Callable[[], None] | None = None) -> Path:
         """Compile into a temporary directory of the entry, run ``check`` on the library
         there (it raises BuildError to reject it), then rename library and record into
-        place; returns the library's path."""
+        place; returns the library's path.  ``started`` is called just before the
+        compiler runs."""
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             self._remove_stale_builds(timeout)
@@ -247,7 +362,7 @@ class Entry:
             tmp_dir = tempfile.mkdtemp(prefix=".build-", dir=self.directory)
         except OSError as exc:
             raise BuildError(f"cannot write the C cache {self.directory}: "
-                             f"{exc.strerror or exc}", retry=False) from None
+                             f"{exc.strerror or exc}", retry=False, remember=False) from None
         tmp = Path(tmp_dir)
         try:
             (tmp / f"{self.stem}.c").write_text(self.source, "utf-8")
@@ -257,6 +372,8 @@ class Entry:
             built = tmp / f"lib{self.stem}{_LIB_SUFFIX}"
             cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", built.name,
                    f"{self.stem}.c", "-lm"]
+            if started is not None:
+                started()
             _compile(cmd, tmp, timeout)
             if not built.is_file() or built.stat().st_size == 0:
                 raise BuildError(f"{self.cc[0]} reported success but wrote no library")
@@ -270,10 +387,11 @@ class Entry:
             (tmp / RECORD).write_text(json.dumps(record, indent=1) + "\n", "utf-8")
             os.replace(built, self.directory / name)
             os.replace(tmp / RECORD, self.record_path)  # last: it makes the entry valid
+            self.forget_failure()
             return self.directory / name
         except OSError as exc:
             raise BuildError(f"cannot write the C cache {self.directory}: "
-                             f"{exc.strerror or exc}", retry=False) from None
+                             f"{exc.strerror or exc}", retry=False, remember=False) from None
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
@@ -301,13 +419,14 @@ def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 errors="replace", start_new_session=True)
     except OSError as exc:
-        raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}", retry=False) from None
+        raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}", retry=False,
+                         remember=False) from None
     try:
         _, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         _kill_group(proc)
         raise BuildError(f"{cmd[0]} did not finish within {timeout:g} s ({TIMEOUT_ENV})",
-                         retry=False) from None
+                         retry=False, timeout=timeout) from None
     except BaseException:
         _kill_group(proc)
         raise
@@ -331,6 +450,6 @@ def _kill_group(proc) -> None:
         pass  # a member that left the group still holds them; it is not ours to wait for
 
 
-__all__ = ["BuildError", "CFLAGS", "NATIVE_FLAGS", "TIMEOUT_ENV", "DEFAULT_TIMEOUT", "Entry",
-           "build_timeout", "cache_dir", "compiler_command", "entry", "host_id",
-           "missing_compiler_reason", "sources"]
+__all__ = ["BuildError", "CFLAGS", "NATIVE_FLAGS", "TIMEOUT_ENV", "RETRY_ENV",
+           "DEFAULT_TIMEOUT", "Entry", "build_timeout", "cache_dir", "compiler_command", "entry",
+           "host_id", "missing_compiler_reason", "retry_hint", "retry_requested", "sources"]

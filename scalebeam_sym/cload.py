@@ -12,7 +12,12 @@ evaluators, the reference of its self-test:
    library is probed in a child process before it enters the cache, so one that crashes
    when called is never cached;
 3. if that fails too, :class:`~scalebeam_sym.cbuild.BuildError` says why, and the failure
-   is remembered: within a process a library is built at most once.
+   is remembered: within a process a library is built at most once, and across processes
+   the cache records it (:meth:`cbuild.Entry.remember_failure`), so the next one raises
+   the same reason at once, without compiling, until the build's inputs change,
+   ``SCALEBEAM_C_RETRY=1`` is set or :func:`forget_failures` is called.
+
+A build announces itself with one line on stderr (a cache hit says nothing).
 """
 from __future__ import annotations
 
@@ -63,8 +68,26 @@ def load_c(library: CLibrary, reference: SimpleNamespace) -> SimpleNamespace:
 
 def forget() -> None:
     """Forget this process's loaded libraries and failures (the next request checks the
-    cache and, if need be, builds again)."""
+    cache and, if need be, builds again; a failure recorded there stays)."""
     _LOADED.clear()
+
+
+def forget_failures(library: CLibrary) -> None:
+    """Remove the cache's records of failed builds of ``library`` (every flag set, with
+    the current compiler) and this process's memory of them: the next request builds."""
+    key = _content_key(library)
+    if isinstance(_LOADED.get(key), BuildError):
+        del _LOADED[key]
+    try:
+        entries = _entries(library)
+    except BuildError:
+        return  # no compiler: a missing compiler is never recorded
+    for entry in entries:
+        entry.forget_failure()
+
+
+def _what(library: CLibrary) -> str:
+    return "the C backend" if library.stem == "scalebeam" else f"the C library {library.stem}"
 
 
 def _entries(library: CLibrary, extra_flags: tuple[str, ...] = (),
@@ -79,7 +102,9 @@ def _entries(library: CLibrary, extra_flags: tuple[str, ...] = (),
 
 def _load(library: CLibrary, reference: SimpleNamespace) -> SimpleNamespace:
     timeout = cbuild.build_timeout()
+    retry = cbuild.retry_requested()
     entries = _entries(library)
+    announced = False
     for entry in entries:  # whatever is cached, native or portable, and intact
         lib, reason = entry.verified()
         if lib is not None:
@@ -91,16 +116,49 @@ def _load(library: CLibrary, reference: SimpleNamespace) -> SimpleNamespace:
             entry.discard()
             notice(f"discarded the cached C library in {entry.directory} ({reason}); "
                    "rebuilding it")
+            announced = True  # that notice says a build follows
+    return _build(entries, library, reference, timeout, retry, announced, load=True)
+
+
+def _build(entries: list[cbuild.Entry], library: CLibrary, reference: SimpleNamespace,
+           timeout: float, retry: bool, announced: bool, load: bool):
+    """Build the first entry that builds (its namespace with ``load``; else its path, or
+    that of an intact cached library met on the way), skipping those whose failure is
+    recorded unless ``retry``; record each new failure.  One notice when the first
+    compile starts."""
     failed: BuildError | None = None
+
+    def started() -> None:
+        nonlocal announced
+        if not announced:
+            announced = True
+            notice(f"compiling {_what(library)}, once (cached in {cbuild.cache_dir()})")
+
     for entry in entries:
+        if not load:
+            lib, reason = entry.verified()
+            if lib is not None:
+                return lib
+            if reason:
+                entry.discard()
+        known = None if retry else entry.remembered_failure(timeout)
+        if known is not None:
+            if not known.retry:
+                raise known
+            failed = failed or known
+            continue
         try:
-            lib = entry.build(timeout, check=_child_check(library, reference, timeout))
+            lib = entry.build(timeout, check=_child_check(library, reference, timeout),
+                              started=started)
+            if not load:
+                return lib
             try:
                 return _checked(lib, library, reference)
             except BuildError:
                 entry.discard()
                 raise
         except BuildError as exc:
+            entry.remember_failure(exc)
             if not exc.retry:
                 raise
             failed = failed or exc  # the first flag set's reason is the informative one
@@ -113,21 +171,9 @@ def build_library(library: CLibrary, reference: SimpleNamespace,
     """The path of a verified cached build of ``library`` (building it if need be) without
     loading it here; raises BuildError."""
     timeout = cbuild.build_timeout()
-    failed: BuildError | None = None
-    for entry in _entries(library, extra_flags, native):
-        lib, reason = entry.verified()
-        if lib is not None:
-            return lib
-        try:
-            if reason:
-                entry.discard()
-            return entry.build(timeout, check=_child_check(library, reference, timeout))
-        except BuildError as exc:
-            if not exc.retry:
-                raise
-            failed = failed or exc
-    assert failed is not None
-    raise failed
+    retry = cbuild.retry_requested()
+    return _build(_entries(library, extra_flags, native), library, reference, timeout, retry,
+                  False, load=False)
 
 
 def _checked(path: Path, library: CLibrary, reference: SimpleNamespace) -> SimpleNamespace:
@@ -159,7 +205,8 @@ def _child_check(library: CLibrary, reference: SimpleNamespace,
         except subprocess.TimeoutExpired:
             raise BuildError("the built library hangs in its self-test") from None
         except OSError as exc:
-            raise BuildError(f"cannot run the self-test: {exc.strerror or exc}") from None
+            raise BuildError(f"cannot run the self-test: {exc.strerror or exc}",
+                             remember=False) from None
         if proc.returncode < 0:
             raise BuildError(f"the built library crashes in its self-test (signal "
                              f"{-proc.returncode})")
@@ -177,4 +224,4 @@ def _child_check(library: CLibrary, reference: SimpleNamespace,
     return check
 
 
-__all__ = ["BuildError", "build_library", "forget", "load_c", "notice"]
+__all__ = ["BuildError", "build_library", "forget", "forget_failures", "load_c", "notice"]

@@ -26,7 +26,7 @@ from typing import Mapping
 import numpy as np
 
 from . import backends, registry
-from .cbuild import BuildError
+from .cbuild import BuildError, retry_hint
 from .errors import InputError
 
 #: changes whenever the files generated for a law would change
@@ -162,7 +162,9 @@ def _attach(files: dict[str, Path], key: str) -> tuple[registry.EffectInfo, str]
             for n in names:
                 setattr(c, n, getattr(cns, n))
         except BuildError as exc:
-            notice(f"C build of the custom law failed ({exc}); its terms run in NumPy")
+            hint = retry_hint(exc)
+            notice(f"C build of the custom law failed ({exc}{'; ' + hint if hint else ''}); "
+                   "its terms run in NumPy")
             for n in names:
                 setattr(c, n, getattr(mod, n))
     (info,) = registry.register(doc)

@@ -3,9 +3,10 @@
 The promise: a cached library is loaded only when its build record, size and SHA-256
 agree and it passes the known-answer self-test; anything else is discarded (one notice)
 and rebuilt once; when no good library can be had, NumPy runs with one notice, the result
-says "numpy", and nothing is left in the cache; a compile has a time limit; ``CC`` may
-carry flags.  Every case runs in a child process against its own ``SCALEBEAM_CACHE``
-(copied from one seed build), never the user's cache.  Builds use ``CC="<cc> -O0"``: the
+says "numpy", and nothing but the record of the failure is left in the cache (the next run
+falls back without compiling); a compile has a time limit; ``CC`` may carry flags.
+Every case runs in a child process against its own ``SCALEBEAM_CACHE`` (copied from one
+seed build), never the user's cache.  Builds use ``CC="<cc> -O0"``: the
 fastest compile, and a compiler command with flags in it.
 """
 from __future__ import annotations
@@ -109,7 +110,8 @@ def seed(tmp_path_factory):
     """One good build (CC with a flag) and its run: (cache, JSON result)."""
     cache = tmp_path_factory.mktemp("seed") / "cache"
     result, notices = _run_c(_env(cache))
-    assert result["backend"] == "c" and notices == []
+    assert result["backend"] == "c"
+    assert notices == [f"scalebeam: compiling the C backend, once (cached in {cache})"]
     _intact(cache)
     return cache, result
 
@@ -223,16 +225,26 @@ def test_library_with_the_wrong_symbols_is_rebuilt(seed, cache, tmp_path):
 # -- no good library can be had: NumPy, one notice, nothing cached ---------------------
 
 
-def _assert_numpy_fallback(env: dict, cache_dir: Path, why: str) -> list[str]:
+def _assert_numpy_fallback(env: dict, cache_dir: Path, why: str,
+                           remembered: bool = True) -> list[str]:
+    """Both runs give NumPy with one notice; with ``remembered`` the first compiles (and
+    says so) and records the failure, and the second only reads the record."""
     reference, _ = _run_c(env, backend="numpy")
-    for backend in ("c", "auto"):
+    for k, backend in enumerate(("c", "auto")):
         result, notices = _run_c(env, backend)
         assert result["backend"] == "numpy"
         assert result["RED"] == reference["RED"]
+        if remembered and k == 0:
+            assert notices[0].startswith("scalebeam: compiling the C backend, once ("), notices
+            notices = notices[1:]
         assert len(notices) == 1, notices
         assert notices[0].startswith("scalebeam: C backend unavailable (")
         assert notices[0].endswith("; using NumPy") and why in notices[0], notices
+        if remembered:
+            assert ("; remembered: later runs use NumPy at once" if k == 0 else
+                    "; remembered from an earlier build: SCALEBEAM_C_RETRY=1") in notices[0]
     _nothing_cached(cache_dir)
+    assert bool(list(cache_dir.rglob(cbuild.FAILURE))) == remembered
     return notices
 
 
@@ -261,12 +273,17 @@ def test_hanging_compiler_is_stopped_at_the_time_limit(tmp_path):
     env = _env(cache_dir, cc, **{cbuild.TIMEOUT_ENV: "1"})
     result, notices = _run_c(env)
     assert result["backend"] == "numpy"
-    assert len(notices) == 1 and "did not finish within 1 s (SCALEBEAM_CC_TIMEOUT)" \
-        in notices[0], notices
+    assert len(notices) == 2 and "did not finish within 1 s (SCALEBEAM_CC_TIMEOUT)" \
+        in notices[1], notices
     # one attempt only (a hang is not retried with other flags), and its child is gone
     assert len(log.read_text().splitlines()) == 1
     assert not _alive(int(Path(str(log) + ".pid").read_text()))
     _nothing_cached(cache_dir)
+    # the next run does not wait for the time limit again: it falls back at once
+    result, notices = _run_c(env)
+    assert result["backend"] == "numpy" and len(log.read_text().splitlines()) == 1
+    assert len(notices) == 1 and "remembered from an earlier build: SCALEBEAM_C_RETRY=1 or " \
+        "a larger SCALEBEAM_CC_TIMEOUT builds again" in notices[0], notices
 
 
 def _alive(pid: int) -> bool:
@@ -306,6 +323,7 @@ def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path
     assert proc.returncode == 130 and out == "" and "Traceback" not in err, err
     assert not _alive(int(pid_file.read_text()))
     _nothing_cached(cache_dir)
+    assert not list(cache_dir.rglob(cbuild.FAILURE))  # an interrupt is not a failed build
 
 
 def test_a_dead_builds_temporary_directory_is_removed_by_the_next_build(tmp_path,
@@ -330,7 +348,8 @@ def test_unwritable_cache_location_gives_numpy(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
     cache_dir = blocker / "cache"
-    _assert_numpy_fallback(_env(cache_dir), tmp_path, "cannot write the C cache")
+    _assert_numpy_fallback(_env(cache_dir), tmp_path, "cannot write the C cache",
+                           remembered=False)
 
 
 def test_failed_build_is_not_retried_within_a_process(tmp_path):
@@ -344,7 +363,8 @@ def test_failed_build_is_not_retried_within_a_process(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "['numpy', 'numpy', 'numpy', 'numpy', 'numpy'] True"
-    assert len(proc.stderr.strip().splitlines()) == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 2 and "compiling the C backend" in lines[0], lines
     # built once per flag set (-march=native, then portable), never again
     assert len(log.read_text().splitlines()) == 2
 
@@ -355,7 +375,9 @@ def test_sweep_with_a_failing_compiler_notices_once_and_reports_numpy(tmp_path):
                       "--json", "--backend", "c")
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["stats"]["backend"] == "numpy"
-    assert len(proc.stderr.strip().splitlines()) == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 2 and "compiling the C backend" in lines[0], lines
+    assert "C backend unavailable" in lines[1]
 
 
 # -- the compiler command and its time limit -------------------------------------------
