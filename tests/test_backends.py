@@ -12,7 +12,7 @@ import pytest
 
 from samples import sample_values
 
-from conftest import have_compiler
+from conftest import have_compiler, need_c
 from scalebeam_sym import registry
 from scalebeam_sym.backends import get_backend, manifest
 
@@ -44,9 +44,7 @@ def test_both_backends_expose_every_manifest_function(backend):
 
 
 def test_backends_agree():
-    c = get_backend("c", fallback=False) if have_compiler() else None
-    if c is None:
-        pytest.skip("no C compiler on PATH: nothing to compare NumPy against")
+    c = need_c()
     npb = get_backend("numpy")
     psi = np.linspace(-0.2, 0.2, 41)
     for e in MANIFEST:

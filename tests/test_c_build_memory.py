@@ -1,10 +1,13 @@
-"""The C build under load: a build says so once, a failed one is remembered.
+"""The C build under load: a build says so once, a failed one is remembered, and a test
+session builds once.
 
 A build prints one line when its first compile starts (none on a cache hit).  A build
 that fails or runs out of time is recorded in the cache, keyed by its inputs, so the next
 process falls back at once, without compiling, and says why and how to retry; it builds
 again only when the source, the flags or the compiler change, when SCALEBEAM_C_RETRY=1
-is set or retry is asked for from Python.  A record that does not verify is ignored.
+is set or retry is asked for from Python.  A record that does not verify is ignored.  In
+a test session whose build fails, each test that needs C fails with that one reason; it
+is skipped only when there is no compiler.
 
 Every build here is a tiny library or a fake compiler that logs its calls (a new process
 is simulated by dropping the library from the loader's memory): no real compile of the
@@ -26,6 +29,8 @@ from conftest import have_compiler
 from scalebeam_sym import cbuild, cload
 from scalebeam_sym.cbind import CLibrary
 from scalebeam_sym.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 FAKE_CC = '''#!{python}
 """A compiler that logs each call; {mode}: fails, hangs, or hands over to the real one."""
@@ -333,3 +338,46 @@ def test_the_next_command_falls_back_at_once_saying_why_and_how_to_retry(fake):
     assert bad.stderr.splitlines() == [f"scalebeam: error: {cbuild.RETRY_ENV} = 'yes' is out "
                                        "of range: valid are 0 and 1"]
 
+
+# -- the test session: one build, one reason -------------------------------------------
+
+#: tests that need C, through the conftest's one build of the session
+C_TESTS = ["tests/test_c_selftest.py::test_the_built_library_passes_and_a_wrong_kernel_or_"
+           "driver_fails", "tests/test_backends.py::test_backends_agree"]
+
+
+def _pytest(env: dict) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-rfs", "-p",
+                           "no:cacheprovider", *C_TESTS], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_a_session_whose_build_fails_fails_its_c_tests_with_one_reason(fake):
+    _, log = fake("fail")
+    env = dict(os.environ)
+    proc = _pytest(env)
+    out = proc.stdout
+    assert proc.returncode == 1 and "2 failed" in out, out
+    reason = "C compile failed: fakecc: error: this compiler is broken"
+    assert out.count("the C backend did not build; the tests that need it fail: "
+                     f"{reason}") == 1, out  # said once, before the tests
+    assert out.count(f"\nthe C backend did not build (once for the session): {reason}") \
+        == 2, out  # and as the one line of each test's failure
+    assert proc.stderr.count("scalebeam: compiling the C backend, once") == 1
+    assert "Traceback" not in out and "BuildError" not in out and "skipped" not in out
+    assert _calls(log) == 2  # one build for the session (two flag sets), not one per test
+    # the next session reuses the recorded failure and says how to retry
+    again = _pytest(env)
+    assert "2 failed" in again.stdout and _calls(log) == 2
+    assert again.stdout.count("remembered from an earlier build: SCALEBEAM_C_RETRY=1") >= 2
+
+
+def test_a_session_without_a_compiler_skips_its_c_tests_saying_so(fake, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "CC"}
+    env["PATH"] = str(tmp_path / "no-such-bin")
+    proc = _pytest(env)
+    assert proc.returncode == 0 and "2 skipped" in proc.stdout, proc.stdout
+    skips = [ln for ln in proc.stdout.splitlines() if ln.startswith("SKIPPED")]
+    assert len(skips) == 1 and skips[0].startswith("SKIPPED [2] "), proc.stdout
+    assert skips[0].endswith(": no C compiler on PATH (CC, cc, gcc, clang): C backend not "
+                             "testable here")

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from conftest import have_compiler
+from conftest import need_c
 from scalebeam_sym import c_selftest as st
 from scalebeam_sym.backends import builtin_library, get_backend, manifest
 
@@ -71,12 +71,11 @@ def test_a_malformed_probe_fails_instead_of_raising():
     assert "0 outputs" in st.failure({"functions": {}}, get_backend("numpy"), SPEC)
 
 
-@pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C library to test")
 def test_the_built_library_passes_and_a_wrong_kernel_or_driver_fails():
     lib = builtin_library()
     spec = lib.spec()
     assert spec["panel_rules"] and spec["graded_drivers"]
-    c, ref = get_backend("c", fallback=False), get_backend("numpy")
+    c, ref = need_c(), get_backend("numpy")
     got = st.probe(c, spec)
     assert st.failure(got, ref, spec) is None
     # every output of every kernel (the gradients' too) is checked on its own: ten times

@@ -136,10 +136,9 @@ def test_carreau_power_is_libm_outside_its_range(lib):
 def test_chunk_paths_agree_with_one_point_at_a_time():
     """Mixed η < 2 / η ≥ 2 chunks (gathered per side), out-of-range ψ (libm repair) and
     NaN inside a chunk give what each point gives alone."""
-    try:
-        c = B.get_backend("c", fallback=False)
-    except (RuntimeError, OSError) as exc:
-        pytest.skip(f"C backend unavailable: {exc}")
+    from conftest import need_c
+
+    c = need_c()
     rng = np.random.default_rng(3)
     n = 700  # several chunks, the last one partial
     eta = rng.choice([1.2, 1.9, 2.0, 5.0, 50.0], n)

@@ -16,7 +16,7 @@ import pytest
 from scalebeam_sym.backends import get_backend, graded_drivers, manifest, panel_rules
 from scalebeam_sym.numerics import quadrature as Q
 
-from conftest import have_compiler
+from conftest import have_compiler, need_c
 
 # the Carreau film's C panel kernels, called with the paper's argument lists
 pytestmark = [pytest.mark.paper,
@@ -32,7 +32,7 @@ PARS = (5.0, 1.0, 0.22 * 2e-4 / DL, 1250 * 2e-4 / DL, 0.01,
 
 @pytest.fixture(scope="module")
 def c():
-    return get_backend("c", fallback=False)
+    return need_c()
 
 
 def _numpy_kronrod(f, lo, hi, owner, pars):

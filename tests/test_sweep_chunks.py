@@ -355,11 +355,10 @@ def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
 
 def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps_its_own(
         monkeypatch, tmp_path):
-    from conftest import have_compiler
+    from conftest import need_c
     import scalebeam_sym.numerics.sweep_driver as driver
 
-    if not have_compiler():
-        pytest.skip("no C compiler: no turns")
+    need_c()  # without a compiler no turns are taken
     blocks = []
     orig = driver._evaluate_chunk
 

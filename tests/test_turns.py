@@ -95,10 +95,9 @@ def test_the_turn_is_given_back_after_an_error_and_nested_turns_do_not_wait():
 @pytest.fixture
 def spied(monkeypatch):
     """Whether each chunk ran in a turn, and whether each integrator call found one."""
-    from scalebeam_sym.backends import get_backend
+    from conftest import need_c
 
-    if get_backend("c").name != "c":  # loaded (and self-tested) before the spies
-        pytest.skip("no C compiler")
+    need_c()  # loaded (and self-tested) before the spies
     seen = {"chunks": [], "calls": []}
     orig = driver._evaluate_chunk
 
