@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -67,12 +68,8 @@ def fake(tmp_path, monkeypatch):
     monkeypatch.setenv("SCALEBEAM_CACHE", str(cache))
     for name in (cbuild.RETRY_ENV, cbuild.TIMEOUT_ENV):
         monkeypatch.delenv(name, raising=False)
-    real = cbuild.compiler_command()
-    real = real[0] if real else "/nonexistent-cc"
-    if real != "/nonexistent-cc" and not os.path.isabs(real):
-        import shutil
-
-        real = shutil.which(real)
+    real = cbuild.compiler_command()  # only the modes that hand over need one
+    real = shutil.which(real[0]) if real else "/nonexistent-cc"
 
     def make(mode: str, name: str = "fakecc") -> tuple[str, Path]:
         log = tmp_path / f"{name}.log"
