@@ -28,7 +28,7 @@ from typing import Mapping
 import numpy as np
 
 from . import backends, registry
-from .c.build import BuildError
+from .c.build import BuildError, retry_hint
 from .model import Overlay
 from ..errors import InputError
 
@@ -175,7 +175,9 @@ def _attach(files: dict[str, Path], key: str) -> Law:
             cns = load_c(lib, numpy_ns)
             c_fns = {n: getattr(cns, n) for n in names}
         except BuildError as exc:
-            failure = f"the C build of the scene's law failed ({exc}); its terms run in NumPy"
+            hint = retry_hint(exc)
+            failure = (f"the C build of the scene's law failed ({exc}"
+                       f"{'; ' + hint if hint else ''}); its terms run in NumPy")
             notice(failure)
     infos = [registry.row_info(row) for row in doc.get("model", {}).get("effects", [])]
     (info,) = infos
