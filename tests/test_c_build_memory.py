@@ -27,8 +27,8 @@ from types import SimpleNamespace
 import pytest
 
 from conftest import have_compiler
-from scalebeam_sym import cbuild, cload
-from scalebeam_sym.cbind import CLibrary
+from scalebeam_sym.evaluators.c import build as cbuild, load as cload
+from scalebeam_sym.evaluators.c.bind import CLibrary
 from scalebeam_sym.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -325,7 +325,7 @@ def test_the_next_command_falls_back_at_once_saying_why_and_how_to_retry(fake):
     third = _scalebeam({**env, cbuild.RETRY_ENV: "1"}, *argv)
     assert third.returncode == 0 and "compiling the C backend" in third.stderr
     assert _calls(log) == 4
-    code = ("from scalebeam_sym.backends import get_backend, retry_c_backend\n"
+    code = ("from scalebeam_sym.evaluators.backends import get_backend, retry_c_backend\n"
             "retry_c_backend()\nprint(get_backend('auto').name)\n")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                           text=True, timeout=300)

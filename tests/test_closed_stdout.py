@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 
 RUN = [sys.executable, "-m", "scalebeam_sym", "run", "dry", "--backend", "numpy", "--json"]
 

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from scalebeam_sym import cbuild
+from scalebeam_sym.evaluators.c import build as cbuild
 from scalebeam_sym.benchmark import runner
-from scalebeam_sym.cli import main
+from scalebeam_sym.cli.app import main
 
 from test_bench import TINY
 
