@@ -1,4 +1,4 @@
-"""python -m derive [--check] [--out DIR]: regenerate generated/ from the symbolic model."""
+"""python -m derive [--check | --lint] [--out DIR]: regenerate generated/ from the symbolic model."""
 from __future__ import annotations
 
 import argparse
@@ -10,9 +10,19 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
     ap.add_argument("--check", action="store_true",
                     help="do not write; exit 1 if generated/ differs from a fresh derive")
+    ap.add_argument("--lint", action="store_true",
+                    help="derive nothing; list what each effect and parameter still lacks "
+                         "(group, default, dimensions, range, sign, meaning, sample) and "
+                         "exit 1 if anything does")
     ap.add_argument("--out", type=Path, default=None,
                     help="output directory (default: the checkout's generated/)")
     args = ap.parse_args(argv)
+    if args.lint:
+        if args.check:
+            ap.error("--lint and --check are separate runs")
+        from .lint import main as lint_main
+
+        return lint_main()
     from .pipeline import GENERATED_DIR, run
     from .spec import ModelError
 
