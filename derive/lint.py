@@ -296,7 +296,8 @@ def _effect_findings(m: _Model, name: str, eff) -> list[Finding]:
     raw = {s.name for s in dimensional.free_symbols - m.placeholders}
     for p in sorted(raw - state - set(m.GROUPS)):
         if p not in m.PARAMS:
-            f.append(Finding(f"{who}, parameter {p!r}", "no PARAMS row", sym))
+            if p not in eff.params:  # a listed one is reported above
+                f.append(Finding(f"{who}, parameter {p!r}", "no PARAMS row", sym))
         elif p not in eff.params:
             f.append(Finding(f"{who}, parameter {p!r}", "its M̄ uses it but its params do "
                              "not list it", eff_file))
@@ -331,17 +332,17 @@ def _group_use(m: _Model, name: str, eff, term: sp.Expr, who: str) -> list[Findi
         if g in m.GROUPS:
             absorbed |= {s.name for s in m.GROUPS[g].definition.subs(
                 m.symbols.l, m.symbols.eta * m.symbols.d).free_symbols}
-    own = {p for p in eff.params if p not in absorbed
-           and tuple(m.DIMENSIONS.get(p, (9, 9, 9))) in ((0, 0, 0), (0, 0, 1))}
+    own = {p for p in eff.params if p not in absorbed and p in m.DIMENSIONS
+           and tuple(m.DIMENSIONS[p]) in ((0, 0, 0), (0, 0, 1))}
     allowed = {"psi", "psidot"} | m.kinematic | own | set(m.GROUPS)
-    for s in sorted(term.free_symbols - m.placeholders, key=lambda s: s.name):
-        if s.name in allowed or s.name not in m.PARAMS or s.name not in eff.params:
-            continue  # allowed, or reported as a missing row or an unlisted parameter
-        if s.name not in m.DIMENSIONS:
-            continue  # its missing DIMENSIONS is reported; a group cannot be judged
-        f.append(Finding(f"{who}, parameter {s.name!r}", "reaches M̄ outside any group: "
-                         "define a dimensionless group (or time scale) of it in GROUPS and "
-                         "name it in the effect's groups (effects.py)", m.files["groups"]))
+    outside = sorted(s.name for s in term.free_symbols - m.placeholders
+                     if s.name not in allowed and s.name in eff.params
+                     # a missing DIMENSIONS entry is reported; a group cannot be judged
+                     and s.name in m.DIMENSIONS)
+    if outside:
+        f.append(Finding(who, f"its M̄ depends on {', '.join(outside)} outside any group "
+                         "(define a dimensionless group or time scale of them in GROUPS and "
+                         "name it in the effect's groups)", m.files["groups"]))
     used = {g for g, grp in m.GROUPS.items() if grp.symbol in term.free_symbols}
     for g in sorted(used - set(eff.groups)):
         f.append(Finding(who, f"its M̄ uses group {g!r} but its groups do not name it",
