@@ -50,6 +50,10 @@ class Overlay:
         out = str(self.root / "scalebeam_generated")
         return self._run("-m", "derive", "--out", out, *(["--check"] if check else []))
 
+    def lint(self) -> subprocess.CompletedProcess:
+        """``python -m derive --lint`` on the changed model (nothing is derived)."""
+        return self._run("-m", "derive", "--lint", timeout=120)
+
     def run_json(self, code: str) -> dict:
         """Run ``code`` (which prints one JSON document) against the changed model."""
         proc = self._run("-c", textwrap.dedent(code))

@@ -1,0 +1,201 @@
+"""python -m derive --lint: the model as committed lacks nothing, and each omission of a
+model change is named, with its file, and fails the run.
+
+The planted change is the torsional spring at the scale base, ½k_t(θ − θ0)² per scale:
+a stored effect with a new constant k_t and a group K_t = 12 k_t d/(E_B b H³).  Written
+completely (a symbols.py row, DIMENSIONS, the sign, the energy, the group, the effect and
+the unit a result reports the group in) it lints clean; each test leaves one piece out or
+gets it wrong, in its own copy of the model (tests/model_overlay.py).
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from derive import lint as L
+from model_overlay import ROOT, Overlay
+
+SYMBOLS_PY = "scalebeam_sym/symbols.py"
+EFFECTS_PY = "scalebeam_sym/model/effects.py"
+GROUPS_PY = "scalebeam_sym/model/groups.py"
+SCENE_PY = "scalebeam_sym/scene.py"
+
+#: the pieces of the complete change, as source text; a test replaces one of them
+COMPLETE = dict(
+    meaning='"torsional stiffness of a scale base"', unit='"N m"', upper="1e3",
+    default="2e-4", table='"scales"', dims="(1, 2, -2)", sign=True, row=True, group=True,
+    groups='("K_t",)', params='("k_t", "E_B", "b", "H", "d", "theta0")',
+    description='"torsional spring at the scale base, ½k_t(θ−θ0)²/d"', required_keys="()",
+    derived_units=True)
+
+
+def planted(where, **change) -> Overlay:
+    """A copy of the model with the torsional spring added (``change``: pieces that
+    differ from the complete change)."""
+    c = {**COMPLETE, **change}
+    ov = Overlay(where)
+    if c["row"]:
+        anchor = '''        Param("rho_B", r"\\rho_B",'''
+        row = (f'''        Param("k_t", "k_t", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
+              lower_open=False, upper_open=False, default={c["default"]},
+              table={c["table"]}),
+''')
+        ov.replace(SYMBOLS_PY, anchor, row + anchor)
+        if c["dims"] is not None:
+            ov.replace(SYMBOLS_PY, '"L_B": (0, 1, 0), "rho_B": (1, -3, 0),',
+                       f'"L_B": (0, 1, 0), "rho_B": (1, -3, 0), "k_t": {c["dims"]},')
+        if c["sign"]:
+            ov.replace(SYMBOLS_PY, '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B"}',
+                       '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "k_t"}')
+        constant = "from ..symbols import k_t"
+    else:  # the constant made where it is used, with no row in the table
+        constant = 'k_t = sp.Symbol("k_t", nonnegative=True)'
+    ov.append("scalebeam_sym/model/energies.py", f'''
+        def torsion_energy() -> sp.Expr:
+            """A torsional spring at each scale base, ½k_t(θ − θ0)² per scale, per length."""
+            {constant}
+
+            return k_t * (theta - theta0) ** 2 / (2 * d)
+        ''')
+    if c["group"]:
+        ov.append(GROUPS_PY, '''
+            from ..symbols import b, k_t  # noqa: E402
+
+            K_t = sp.Symbol("K_t", nonnegative=True)
+            GROUPS["K_t"] = Group(K_t, 12 * k_t * d / (E_B * b * H**3),
+                                  "torsion prefactor k_t d/(E_B I_B)", "1", k_t)
+            ''')
+    ov.replace(EFFECTS_PY, '''              required_keys=("fluid.m",)),
+''', f'''              required_keys=("fluid.m",)),
+        Effect("torsion", energies.torsion_energy, "stored", True, {c["params"]},
+               {c["groups"]}, ("scales",), description={c["description"]},
+               required_keys={c["required_keys"]}),
+''')
+    if c["derived_units"]:
+        ov.replace(SCENE_PY, '"tau_c": "s", "mu_ratio": "1",',
+                   '"tau_c": "s", "mu_ratio": "1", "K_t": "1",')
+    return ov
+
+
+def _lines(proc: subprocess.CompletedProcess) -> list[str]:
+    assert not proc.stderr.strip() or proc.returncode in (0, 1), proc.stderr[-2000:]
+    return proc.stdout.strip().splitlines()
+
+
+def test_the_model_lints_clean():
+    findings, n_effects, n_params = L.lint()
+    assert findings == []
+    assert n_effects >= 6 and n_params >= 25
+
+
+def test_the_command_lints_clean_without_a_compiler():
+    # no PATH and no CC: nothing of the C toolchain can be found, nor is it needed
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "PATH")}
+    proc = subprocess.run([sys.executable, "-m", "derive", "--lint"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    findings, n_effects, n_params = L.lint()
+    assert proc.stdout.strip().splitlines() == [
+        f"lint: {n_effects} effects, {n_params} parameters, nothing missing"]
+
+
+def test_a_complete_change_lints_clean(tmp_path):
+    proc = planted(tmp_path).lint()
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    findings, n_effects, n_params = L.lint()
+    assert _lines(proc) == [
+        f"lint: {n_effects + 1} effects, {n_params + 1} parameters, nothing missing"]
+
+
+def test_a_required_key_stands_for_a_default(tmp_path):
+    proc = planted(tmp_path, default="None", required_keys='("scales.k_t",)').lint()
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+_EFF = "effect 'torsion', parameter 'k_t'"
+_PAR = "parameter 'k_t'"
+#: one omission each → a line the lint must print (among others it may print)
+DEFECTS = {
+    "no group": (dict(group=False, groups="()", derived_units=False),
+                 "effect 'torsion': its M̄ depends on E_B, H, b, d, k_t outside any group "
+                 "(define a dimensionless group or time scale of them in GROUPS and name it "
+                 f"in the effect's groups) ({GROUPS_PY})"),
+    "group not named by the effect": (
+        dict(groups="()"),
+        f"effect 'torsion': its M̄ uses group 'K_t' but its groups do not name it "
+        f"({EFFECTS_PY})"),
+    "no default": (dict(default="None"),
+                   f"{_EFF}: no default ({SYMBOLS_PY}) and 'scales.k_t' not in the effect's "
+                   f"required_keys ({EFFECTS_PY})"),
+    "no finite range": (dict(upper="INF"),
+                        f"{_PAR}: no finite valid range ([0, inf]): the table's bands are "
+                        f"wide but finite ({SYMBOLS_PY})"),
+    "no meaning": (dict(meaning='""'), f"{_PAR}: no meaning (its documentation) ({SYMBOLS_PY})"),
+    "no sample": (dict(default="None", upper="INF", required_keys='("scales.k_t",)'),
+                  f"{_PAR}: no sample value for the tests (tests/samples.py takes the default, "
+                  f"or a point of a finite band) ({SYMBOLS_PY})"),
+    "no DIMENSIONS": (dict(dims=None), f"{_PAR}: no DIMENSIONS entry ({SYMBOLS_PY})"),
+    "unit against DIMENSIONS": (
+        dict(unit='"N"'),
+        f"{_PAR}: unit 'N' is (M, L, T) = (1, 1, -2), DIMENSIONS says (1, 2, -2) "
+        f"({SYMBOLS_PY})"),
+    "wrong dimensions": (
+        dict(unit='"N"', dims="(1, 1, -2)"),
+        "effect 'torsion': its M̄ is not dimensionless with the DIMENSIONS of E_B, H, b, d, "
+        f"k_t, theta0 ({SYMBOLS_PY})"),
+    "no sign": (dict(sign=False),
+                f"{_PAR}: its range [0, 1000] is nonnegative but it is not in _NONNEGATIVE "
+                f"(SymPy cannot use its sign) ({SYMBOLS_PY})"),
+    "not a scene key": (dict(table="None"),
+                        f"{_EFF}: not a scene key (give its row table='beam'|'scales'|'fluid')"
+                        f" ({SYMBOLS_PY})"),
+    "not in the effect's params": (
+        dict(params='("E_B", "b", "H", "d", "theta0")'),
+        f"{_EFF}: its M̄ uses it but its params do not list it ({EFFECTS_PY})"),
+    "no description": (dict(description='""'),
+                       f"effect 'torsion': no description (its documentation) ({EFFECTS_PY})"),
+    "no row": (dict(row=False, group=False, groups="()", derived_units=False),
+               f"effect 'torsion': lists parameter 'k_t', which has no PARAMS row ({SYMBOLS_PY})"),
+    "no row, not listed": (dict(row=False, group=False, groups="()", derived_units=False,
+                                params='("E_B", "b", "H", "d", "theta0")'),
+                           f"{_EFF}: no PARAMS row ({SYMBOLS_PY})"),
+    "group left out of the results": (
+        dict(derived_units=False),
+        "group 'K_t': not in DERIVED_UNITS (a result's parameters would leave it out) "
+        f"({SCENE_PY})"),
+}
+
+
+@pytest.mark.parametrize("defect", list(DEFECTS))
+def test_each_omission_is_one_line_and_fails(tmp_path, defect):
+    change, expected = DEFECTS[defect]
+    proc = planted(tmp_path, **change).lint()
+    lines = _lines(proc)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert expected in lines, "\n".join(lines)
+    assert lines[-1].startswith("lint: ") and lines[-1].endswith(" missing")
+    # every finding names its file, and none is about the model as committed
+    assert all(line.endswith(".py)") and ("torsion" in line or "k_t" in line
+                                          or "K_t" in line) for line in lines[:-1]), lines
+
+
+def test_units_as_the_table_writes_them():
+    assert L.unit_dimensions("kg/m^3") == (1, -3, 0)
+    assert L.unit_dimensions("Pa s") == (1, -1, -1)
+    assert L.unit_dimensions("N/m^2") == L.unit_dimensions("Pa")
+    assert L.unit_dimensions("rad/s") == (0, 0, -1)
+    assert L.unit_dimensions("1") == (0, 0, 0)
+    assert L.unit_dimensions("furlong") is None and L.unit_dimensions("m/") is None
+
+
+def test_every_row_has_a_sample_inside_its_band():
+    from scalebeam_sym.symbols import PARAMS
+
+    for name, p in PARAMS.items():
+        v = L.table_sample(p)
+        assert v is not None and p.contains(v), (name, v)
+        b = L.band_sample(p)
+        assert b is not None and p.contains(b), (name, b)
