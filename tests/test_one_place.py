@@ -4,9 +4,23 @@ The names come from the registry (what the model declares), so an effect added t
 model is covered without editing this file.  The scene's table names ("scales",
 "fluid") are the scene format's, shared with tokens by design, and stay allowed; the
 benchmark and paper_check pick the paper's cases by name, as data, like the scenes.
+
+What counts as naming, so that a name which is also an English word ("cross", a Cross
+law) does not collide with prose ("cross-check", "never cross the jump"):
+
+- code, by whole tokens: a string literal that is a name, and an identifier whose words
+  (split at ``_`` and at camel case) contain a name's words in a row (``carreau_ratio``,
+  ``KelvinVoigt``), never part of a word (``crossing`` is not ``cross``);
+- prose (comments and the text of every string): a compound name (``kelvin_voigt``) in
+  any spelling and case ("Kelvin–Voigt", "kelvin voigt"); a one-word variant only where
+  it is used as a name: capitalized as the proper noun it is ("a Carreau film", "the
+  Cross law") or quoted ('cross', ``carreau``).  A lowercase word in running text is
+  English.  (A sentence opening with "Cross-check" would be read as the name: reword it.)
 """
 import ast
+import io
 import re
+import tokenize
 from pathlib import Path
 
 from scalebeam_sym import registry
@@ -37,12 +51,21 @@ def _names() -> set[str]:
     return names - set(TABLES)
 
 
-def _prose_pattern(names: set[str]) -> re.Pattern:
-    """The names that are not plain words (a variant, a compound name) in any spelling:
-    "kelvin_voigt", "Kelvin-Voigt", "kelvin voigt"; "Carreau"."""
-    words = {n for n in names if "_" in n} | _variants()
-    alt = "|".join(sorted(re.escape(w).replace("_", "[_\\- ]") for w in words))
-    return re.compile(rf"\b({alt})\b", re.IGNORECASE)
+def _prose_pattern(names: set[str], variants: set[str] | None = None) -> re.Pattern:
+    """Where prose uses a name (see the module docstring): the compound names in any
+    spelling and case, "kelvin_voigt", "Kelvin-Voigt", "Kelvin–Voigt", "kelvin voigt";
+    the one-word variants capitalized ("Carreau") or quoted ('carreau')."""
+    variants = _variants() if variants is None else variants
+    compounds = sorted(re.escape(n).replace("_", "[_\\-– ]") for n in names if "_" in n)
+    single = sorted(v for v in variants if "_" not in v)
+    alts = []
+    if compounds:
+        alts.append(rf"(?i:\b(?:{'|'.join(compounds)})\b)")
+    if single:
+        alts.append(rf"\b(?:{'|'.join(re.escape(v.capitalize()) for v in single)})\b")
+        quoted = "|".join(re.escape(v) for v in single)
+        alts.append(rf"(?i:(?:['\"`])(?:{quoted})(?:['\"`]))")
+    return re.compile("|".join(alts) if alts else r"(?!x)x")
 
 
 def literal_names(source: str, names: set[str]) -> list[tuple[int, str]]:
@@ -50,6 +73,57 @@ def literal_names(source: str, names: set[str]) -> list[tuple[int, str]]:
     return [(node.lineno, node.value) for node in ast.walk(ast.parse(source))
             if isinstance(node, ast.Constant) and isinstance(node.value, str)
             and node.value in names]
+
+
+def _words(identifier: str) -> list[str]:
+    """An identifier's words: split at underscores and at camel case, lowercased."""
+    spaced = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", identifier)
+    return [w for w in spaced.lower().split("_") if w]
+
+
+def _identifiers(tree: ast.AST):
+    """(line, identifier) of every name the code defines or uses."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            yield node.lineno, node.id
+        elif isinstance(node, ast.Attribute):
+            yield node.lineno, node.attr
+        elif isinstance(node, ast.arg):
+            yield node.lineno, node.arg
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            yield node.lineno, node.name
+        elif isinstance(node, ast.keyword) and node.arg:
+            yield node.value.lineno, node.arg
+        elif isinstance(node, ast.alias):
+            for part in (node.asname or node.name).split("."):
+                yield getattr(node, "lineno", 0), part
+
+
+def identifier_names(source: str, names: set[str]) -> list[tuple[int, str]]:
+    """(line, identifier) of every identifier of ``source`` whose words contain the words
+    of one of ``names`` in a row."""
+    runs = [n.split("_") for n in names]
+    found = []
+    for line, ident in _identifiers(ast.parse(source)):
+        w = _words(ident)
+        if any(w[i:i + len(r)] == r for r in runs for i in range(len(w) - len(r) + 1)):
+            found.append((line, ident))
+    return sorted(set(found))
+
+
+def prose_names(source: str, pattern: re.Pattern) -> list[tuple[int, str]]:
+    """(line, text) of every comment and line of string text of ``source`` where
+    ``pattern`` finds a name."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            for i, text in enumerate(node.value.splitlines()):
+                if pattern.search(text):
+                    found.append((node.lineno + i, text.strip()))
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        if tok.type == tokenize.COMMENT and pattern.search(tok.string):
+            found.append((tok.start[0], tok.string.strip()))
+    return sorted(set(found))
 
 
 def test_the_checks_see_what_they_look_for():
@@ -63,6 +137,44 @@ def test_the_checks_see_what_they_look_for():
     assert prose.search(f"a {compound.replace('_', '-').title()} term")
     assert not prose.search("the scales and the fluid table; a beam bending")
     assert len(CHECKED) > 40 and DERIVE  # the trees are where this test looks
+    # identifiers by whole words, in any of their spellings
+    src = (f"{variant}_ratio = 1\nclass {compound.title().replace('_', '')}Law:\n    pass\n"
+           f"def g({compound}_k, x):\n    return x.{variant}\n")
+    assert identifier_names(src, names) == [
+        (1, f"{variant}_ratio"), (2, f"{compound.title().replace('_', '')}Law"),
+        (4, f"{compound}_k"), (5, variant)]
+    # prose in comments, docstrings and messages, compounds in every spelling
+    src = (f'"""The {variant.capitalize()} law."""\n# a {compound.replace("_", "–")} term\n'
+           f'msg = "set model = {variant!r}"\n')
+    assert [line for line, _ in prose_names(src, prose)] == [1, 2, 3]
+
+
+def test_a_name_that_is_an_english_word_is_matched_as_a_name_only():
+    """A Cross law (variant "cross") beside the word: prose and identifiers that use
+    the word pass, the name used as one fails."""
+    names, variants = _names() | {"cross"}, _variants() | {"cross"}
+    prose = _prose_pattern(names, variants)
+    english = ('"""Two ways to cross-check: never cross the jump."""\n'
+               "# cross-key checks; the crossings of psi_e, crossed downward\n"
+               "def crossing_times(crossings, across):\n"
+               "    n_crossings = len(crossings)  # cross-check\n"
+               '    return n_crossings, "the arc crosses zero"\n')
+    assert literal_names(english, names) == []
+    assert identifier_names(english, names) == []
+    assert prose_names(english, prose) == []
+    # the name used as a name: a literal, an identifier, the proper noun, a quoted key
+    assert literal_names('if law == "cross":\n    pass\n', names) == [(1, "cross")]
+    assert identifier_names("def cross_viscosity(x):\n    return x\n", names) == [
+        (1, "cross_viscosity")]
+    assert prose_names("# the Cross law\n", prose) == [(1, "# the Cross law")]
+    assert prose_names("x = 1  # set model = 'cross'\n", prose) == [
+        (1, "# set model = 'cross'")]
+    # and the library's own prose, which uses the word, stays clean
+    found = [f"{p.relative_to(ROOT)}:{line}: {text}" for p in CHECKED + DERIVE
+             for line, text in prose_names(p.read_text(encoding="utf-8"), prose)]
+    assert not found, "\n".join(found)
+    assert any(re.search(r"\bcross\b", p.read_text(encoding="utf-8"))
+               for p in CHECKED + DERIVE)  # the collision is really there
 
 
 def test_no_code_outside_the_model_names_an_effect_or_a_fluid():
@@ -73,9 +185,16 @@ def test_no_code_outside_the_model_names_an_effect_or_a_fluid():
         found)
 
 
+def test_no_identifier_outside_the_model_names_an_effect_or_a_fluid():
+    names = _names()
+    found = [f"{p.relative_to(ROOT)}:{line}: {ident}" for p in CHECKED + DERIVE
+             for line, ident in identifier_names(p.read_text(encoding="utf-8"), names)]
+    assert not found, "named outside the model (read the registry instead):\n" + "\n".join(
+        found)
+
+
 def test_no_docstring_or_comment_outside_the_model_names_a_fluid():
     prose = _prose_pattern(_names())
-    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()}" for p in CHECKED + DERIVE
-             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
-             if prose.search(line)]
+    found = [f"{p.relative_to(ROOT)}:{line}: {text}" for p in CHECKED + DERIVE
+             for line, text in prose_names(p.read_text(encoding="utf-8"), prose)]
     assert not found, "named outside the model:\n" + "\n".join(found)
