@@ -28,6 +28,8 @@ from scalebeam_sym import reference as ref
 from scalebeam_sym.backends import manifest
 from scalebeam_sym.numerics.roots import psi_lock
 
+from samples import sample_values, second_sample
+
 EPS = np.finfo(np.float64).eps
 C_ULP = 8.0
 
@@ -37,23 +39,31 @@ PSI_FRACTIONS = (0.0, 0.3, -0.5, 0.999, 1 - 1e-6, 1 - 1e-9, 1 - 1e-12, -(1 - 1e-
 #: absolute tiny curvatures (ψ → 0)
 PSI_TINY = (1e-12, -1e-12, 1e-6)
 
-#: non-kinematic arguments: two sets (engaged shear-thickening / thinning at another rate)
-PARAM_SETS = (
+#: non-kinematic arguments chosen for two sets (engaged shear-thickening / thinning at
+#: another rate)
+_CHOSEN = (
     dict(theta0=0.05, psidot=1.0, K_s=0.1781497, tau_f=0.2205882, tau_c=1250.0,
          mu_ratio=0.01, m=1.25, tau_B=0.05),
     dict(theta0=0.0, psidot=-0.3, K_s=2.5, tau_f=3.0, tau_c=20.0, mu_ratio=0.2, m=0.4,
          tau_B=3e-4),
 )
-
-#: dimensional inputs (and, for functions of the state alone, the state sets above)
-DIMENSIONAL = (
-    dict(PARAM_SETS[0], d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6,
-         mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0,
-         L_B=64e-3, rho_B=854e3, k=1.0),
-    dict(PARAM_SETS[1], d=2e-4, L=3e-3, D=7e-5, H=1e-2, C_B=1.3, n=-0.5, E_B=2e9, mu0=1e-3,
-         alpha_L=0.3, delta_L=1e-6, Lambda=0.0, mu_inf=0.0, eta=1.0 + 1e-8, L_B=1.5,
-         rho_B=1.2e3, k=5.0),
+#: dimensional inputs chosen for the same two sets
+_CHOSEN_DIMENSIONAL = (
+    dict(d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6, mu0=1.0,
+         alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0, L_B=64e-3,
+         rho_B=854e3, k=1.0),
+    dict(d=2e-4, L=3e-3, D=7e-5, H=1e-2, C_B=1.3, n=-0.5, E_B=2e9, mu0=1e-3, alpha_L=0.3,
+         delta_L=1e-6, Lambda=0.0, mu_inf=0.0, eta=1.0 + 1e-8, L_B=1.5, rho_B=1.2e3, k=5.0),
 )
+#: every argument the model has beyond the chosen ones (a new constant, a new group) from
+#: the parameter table: its sample (the first set) or another valid value (the second),
+#: groups computed from the set's dimensional inputs
+_TABLE = (sample_values(**_CHOSEN_DIMENSIONAL[0]),
+          sample_values(**{**second_sample(), **_CHOSEN_DIMENSIONAL[1]}))
+PARAM_SETS = tuple({**t, **c} for t, c in zip(_TABLE, _CHOSEN))
+#: dimensional inputs (and, for functions of the state alone, the state sets above)
+DIMENSIONAL = tuple({**t, **c, **dim}
+                    for t, c, dim in zip(_TABLE, _CHOSEN, _CHOSEN_DIMENSIONAL))
 
 MANIFEST = {e["name"]: e for e in manifest()}
 #: functions of the curvature, on the ψ grid; the rest (groups, rates of rate laws, the

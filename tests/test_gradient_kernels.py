@@ -16,18 +16,26 @@ import pytest
 from scalebeam_sym import reference as ref
 from scalebeam_sym.backends import manifest
 
+from samples import sample_values, second_sample
+
 MANIFEST = {e["name"]: e for e in manifest()}
 GRADIENTS = sorted(n for n in MANIFEST if n.startswith("grad_"))
 
-POINTS = [
+#: two engaged points of both r̄' branches, at both rate signs
+_CHOSEN = [
     dict(psi=0.11, eta=1.6, theta0=0.02, psidot=0.7, K_s=0.3, tau_f=0.2, tau_c=2.0,
          mu_ratio=0.01, m=0.4, tau_B=0.1),
     dict(psi=0.07, eta=5.0, theta0=0.05, psidot=-2.0, K_s=1.7, tau_f=3.0, tau_c=40.0,
          mu_ratio=0.2, m=1.3, tau_B=1e-3),
 ]
-DIMENSIONAL = dict(d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6, mu0=1.0,
-                   alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01, eta=5.0,
-                   L_B=64e-3, rho_B=854e3)
+_CHOSEN_DIMENSIONAL = dict(d=5e-3, L=1e-3, D=1e-4, H=5e-3, C_B=0.66, n=1.75, E_B=0.34e6,
+                           mu0=1.0, alpha_L=0.01, delta_L=2e-4, Lambda=0.05, mu_inf=0.01,
+                           eta=5.0, L_B=64e-3, rho_B=854e3)
+#: any other argument of the model (a new constant or group) from the parameter table:
+#: its sample at the first point, another valid value at the second
+_TABLE = [sample_values(), sample_values(**second_sample())]
+POINTS = [{**t, **c} for t, c in zip(_TABLE, _CHOSEN)]
+DIMENSIONAL = {**_TABLE[0], **_CHOSEN[0], **_CHOSEN_DIMENSIONAL}
 
 
 def _value_function(grad: str) -> str:

@@ -12,6 +12,7 @@ from scalebeam_sym.numerics import damping, phase
 from scalebeam_sym.registry import effects
 
 from conftest import have_compiler
+from samples import sample_values
 
 BACKENDS = ["numpy"] + (["c"] if have_compiler() else [])
 RNG = np.random.default_rng(5)
@@ -32,7 +33,10 @@ def _inputs(info):
     lead = (phi, A, 10 ** RNG.uniform(-2, 2, N), RNG.choice([-1.0, 1.0], N),
             RNG.choice([-1.0, 1.0], N), RNG.uniform(-2, 2, N), RNG.uniform(-2, 2, N))
     rest = list(info.moment_args[1:])
-    pars = [np.zeros(N) if n == "psidot" else VALUES[n] for n in rest]
+    # an argument without a drawn range (a new constant or group): its table sample
+    table = sample_values()
+    pars = [np.zeros(N) if n == "psidot" else VALUES[n] if n in VALUES
+            else np.full(N, table[n]) for n in rest]
     return lead, rest, pars
 
 
