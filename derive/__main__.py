@@ -1,4 +1,4 @@
-"""python -m derive [--check | --lint] [--out DIR]: regenerate generated/ from the symbolic model."""
+"""python -m derive [--check | --lint] [--out DIR]: regenerate generated/ from the model."""
 from __future__ import annotations
 
 import argparse
