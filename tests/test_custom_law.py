@@ -210,9 +210,11 @@ def test_calls_are_checked(text, words):
 
 
 def test_every_allowed_function_parses_and_evaluates():
+    special = {"sign": "2 + sign(2 - gamma_dot)",  # sign(2 + gamma_dot) folds to 1
+               "where": "where(gamma_dot < 1, 2 + gamma_dot, 3)"}
     for name in ALLOWED_FUNCTIONS:
         lo = {"min": 2, "max": 2, "pow": 2}.get(name, 1)
-        text = f"{name}({', '.join(['2 + gamma_dot'] * lo)})"
+        text = special.get(name, f"{name}({', '.join(['2 + gamma_dot'] * lo)})")
         law = parse_viscosity(text, {})
         assert law.expr.free_symbols == {law.variable}, text
         check_viscosity(law, {}, 10.0)

@@ -6,6 +6,11 @@ calls of :data:`ALLOWED_FUNCTIONS` by plain name).  Nothing of the text is hande
 ``eval``, ``exec``, ``sympify`` or ``parse_expr``.  Anything else is a
 :class:`CustomLawError` naming the construct.
 
+The one conditional is ``where(condition, a, b)`` (a where the condition holds, else b, as
+``numpy.where``), a SymPy Piecewise.  Comparisons (``< <= > >=``, chained) and ``and``,
+``or``, ``not`` are allowed in its condition only, where they cannot become a value;
+``==`` and ``!=`` are refused (floating-point equality of a computed rate is chance).
+
 Numbers never grow without bound: integer literals stay exact only while small, every
 exact constant that grows past :data:`_EXACT_LIMIT` becomes a Float, constant powers fold
 in floating point unless the exact result is small, and a numeric exponent is limited to
@@ -31,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
 
 from ..errors import InputError
 
@@ -43,24 +49,32 @@ _EXACT_LIMIT = 10**15          # exact rationals beyond this become Floats
 _EXACT_LITERAL_LIMIT = 10**6   # integer literals at or beyond this are read as Floats
 _EXACT_POWER_BITS = 64         # a constant power stays exact only if it fits in this
 
+
+def _where(condition: sp.Basic, a: sp.Expr, b: sp.Expr) -> sp.Expr:
+    return sp.Piecewise((a, condition), (b, True))
+
+
 ALLOWED_FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
-    "exp": sp.exp, "log": sp.log, "sqrt": sp.sqrt, "tanh": sp.tanh, "sinh": sp.sinh,
-    "cosh": sp.cosh, "atan": sp.atan, "asinh": sp.asinh, "erf": sp.erf,
-    "abs": sp.Abs, "min": sp.Min, "max": sp.Max, "pow": sp.Pow,
+    "exp": sp.exp, "expm1": expm1, "log": sp.log, "log1p": log1p, "sqrt": sp.sqrt,
+    "tanh": sp.tanh, "sinh": sp.sinh, "cosh": sp.cosh, "atan": sp.atan, "asinh": sp.asinh,
+    "erf": sp.erf, "abs": sp.Abs, "sign": sp.sign, "min": sp.Min, "max": sp.Max,
+    "pow": sp.Pow, "where": _where,
 }
-# functions of one number, folded in floating point (abs, min, max stay exact)
+# functions of one number, folded in floating point (abs, sign, min, max stay exact)
 _FLOAT_FUNCTIONS: dict[str, Callable[[float], float]] = {
-    "exp": math.exp, "log": math.log, "sqrt": math.sqrt, "tanh": math.tanh,
-    "sinh": math.sinh, "cosh": math.cosh, "atan": math.atan, "asinh": math.asinh,
-    "erf": math.erf,
+    "exp": math.exp, "expm1": math.expm1, "log": math.log, "log1p": math.log1p,
+    "sqrt": math.sqrt, "tanh": math.tanh, "sinh": math.sinh, "cosh": math.cosh,
+    "atan": math.atan, "asinh": math.asinh, "erf": math.erf,
 }
 # (fewest, most) positional arguments; None: no upper bound
 _ARITY: dict[str, tuple[int, int | None]] = {
     **{name: (1, 1) for name in ALLOWED_FUNCTIONS}, "min": (2, None), "max": (2, None),
-    "pow": (2, 2),
+    "pow": (2, 2), "where": (3, 3),
 }
 _ALLOWED_TEXT = ("allowed: numbers, names, + - * / **, unary - and +, calls of "
-                 + ", ".join(sorted(ALLOWED_FUNCTIONS)))
+                 + ", ".join(sorted(ALLOWED_FUNCTIONS))
+                 + "; comparisons < <= > >= with and, or, not only in where's condition")
+_COMPARISONS = {ast.Lt: sp.Lt, ast.LtE: sp.Le, ast.Gt: sp.Gt, ast.GtE: sp.Ge}
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: None}
@@ -169,7 +183,10 @@ def check_viscosity(law: CustomLaw, values: Mapping[str, float], gamma_dot_max: 
     symbols = [law.variable, *(law.symbol(n) for n in law.parameters)]
     f = sp.lambdify(symbols, law.expr, modules=["scipy", "numpy"])
     with np.errstate(all="ignore"):
-        mu = np.broadcast_to(np.asarray(f(rates, *args), dtype=complex), rates.shape)
+        # parameters as arrays of the rates' shape: a condition on parameters alone
+        # (where(mu0 > 2, ...)) must give a mask like one on the rate
+        mu = np.broadcast_to(np.asarray(f(rates, *(np.full_like(rates, a) for a in args)),
+                                        dtype=complex), rates.shape)
     good = np.isfinite(mu) & (mu.imag == 0) & (mu.real > 0)
     if not good.all():
         i = int(np.argmin(good))
@@ -354,17 +371,45 @@ class _Builder:
         for arg in node.args:
             if isinstance(arg, ast.Starred):
                 raise self.fail(arg, "starred argument")
-        args = [self.build(a) for a in node.args]
         lo, hi = _ARITY[name]
-        if len(args) < lo or (hi is not None and len(args) > hi):
+        given = len(node.args)
+        if given < lo or (hi is not None and given > hi):
             want = f"{lo}" if lo == hi else f"at least {lo}"
             raise CustomLawError(f"{self.key}: {name}() takes {want} argument"
-                                 f"{'s' if want != '1' else ''}, {len(args)} given")
+                                 f"{'s' if want != '1' else ''}, {given} given")
+        args = [self._condition(a) if name == "where" and k == 0 else self.build(a)
+                for k, a in enumerate(node.args)]
         if name == "pow":
             return self._power(node, *args)
         if name in _FLOAT_FUNCTIONS and all(a.is_Number for a in args):
             return self._constant_call(node, name, float(args[0]))
         return ALLOWED_FUNCTIONS[name](*args)
+
+    def _condition(self, node: ast.AST) -> sp.Basic:
+        """The condition of where(): comparisons of values, combined by and, or, not."""
+        if isinstance(node, ast.BoolOp):
+            parts = [self._condition(v) for v in node.values]
+            return (sp.And if isinstance(node.op, ast.And) else sp.Or)(*parts)
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+            return sp.Not(self._condition(node.operand))
+        if isinstance(node, ast.Compare):
+            for op in node.ops:
+                if type(op) not in _COMPARISONS:
+                    symbol = {ast.Eq: "==", ast.NotEq: "!=", ast.Is: "is", ast.IsNot: "is not",
+                              ast.In: "in", ast.NotIn: "not in"}.get(type(op), "?")
+                    raise CustomLawError(
+                        f"{self.key}: comparison '{symbol}' in {self.src(node)!r} is not "
+                        "allowed; a condition compares with <, <=, > or >= (equality of "
+                        "computed numbers holds by chance)")
+            values = [self.build(v) for v in (node.left, *node.comparators)]
+            try:
+                return sp.And(*(_COMPARISONS[type(op)](a, b)
+                                for op, a, b in zip(node.ops, values, values[1:])))
+            except TypeError:  # SymPy refuses to order a number it knows is not real
+                raise CustomLawError(f"{self.key}: {self.src(node)!r} compares a number "
+                                     "that is not real") from None
+        raise CustomLawError(f"{self.key}: the condition {self.src(node)!r} of where() is not a "
+                             "comparison; write where(a < b, value_if_true, value_if_false)")
 
     def _constant_call(self, node: ast.AST, name: str, x: float) -> sp.Expr:
         """A function of a number folds to a Float, so a constant is always a Number
