@@ -3,7 +3,7 @@ loop per spec, the shared helpers, and the panel rules and graded drivers
 (derive.panel_rules) of the dissipation integrands."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import sympy as sp
 
@@ -11,7 +11,7 @@ from . import panel_rules
 from .emit import PREAMBLE, printing
 from .fast_forms import Engaged, FastCall
 from .lowering import Branch, Lowered
-from .printers import C_HELPERS, ScalebeamC99Printer
+from .printers import C_HELPERS, LAW_C_HELPERS, ScalebeamC99Printer
 from .spec import FunctionSpec
 
 
@@ -213,6 +213,7 @@ class CBackend:
         return out
 
     def render(self, lowered: list[Lowered]) -> dict[str, str]:
+        lowered = [_c_names(lw) for lw in lowered]
         p = ScalebeamC99Printer()
         guard = "SCALEBEAM_GENERATED_H"
         head = ["/* " + PREAMBLE.replace("\n", "\n * ") + "\n *",
@@ -225,11 +226,15 @@ class CBackend:
                "/* elements per chunk of the array loops: the chunk's temporaries stay in",
                " * cache and every loop without a libm call vectorizes */",
                f"#define SB_CHUNK {C_CHUNK}", ""] + C_HELPERS.split("\n")
+        at = len(src)
         for lw in lowered:
             with printing(lw.spec.name, "C"):
                 h, c = self._function(p, lw)
             head += h
             src += c
+        text = "\n".join(src[at:])
+        used = [h for name, h in LAW_C_HELPERS.items() if f"{name}(" in text]
+        src[at:at] = "\n".join(used + [""]).split("\n") if used else []
         h, c = panel_rules.render([lw.spec for lw in lowered], self.config.prefix)
         head += h + [f"#endif /* {guard} */"]
         src += c
@@ -288,6 +293,43 @@ def _calls_libm(e: sp.Expr) -> bool:
 
 #: elements per chunk of the C array loops
 C_CHUNK = 256
+
+#: identifiers of the generated C an argument may not take (a scene's law names its own
+#: constants): keywords, the library calls, the panel kernels' and drivers' parameters
+C_RESERVED = frozenset("""
+    auto break case char const continue default do double else enum extern float for goto
+    if inline int long register restrict return short signed sizeof static struct switch
+    typedef union unsigned void volatile while _Bool _Complex _Imaginary bool
+    sin cos tan asin acos atan atan2 sinh cosh tanh asinh acosh atanh exp exp2 expm1 log
+    log2 log10 log1p sqrt cbrt pow hypot fabs floor ceil round trunc fmod erf erfc tgamma
+    lgamma copysign fmin fmax fma isnan isfinite isinf signbit sincos memcpy memset
+    NAN INFINITY int64_t uint64_t int32_t size_t
+    lo hi owner k15 err a b near far opt value error abs_value panels
+    """.split())
+
+
+def _c_names(lw: Lowered) -> Lowered:
+    """``lw`` with every argument that could clash in C renamed sb_p<k>_<name>: a name of
+    :data:`C_RESERVED`, the code's own prefix, a name the code derives from another
+    argument (<name>_stride) or an output's name.  Callers bind arguments by position, so
+    the name in C is free; the built-in model's arguments need no renaming.  k keeps two
+    renamed names apart (a and a_stride); no name left as it is starts with sb_."""
+    outputs = {n for n, _ in lw.spec.outputs}
+    clash = [a for a in lw.spec.args if a.name in C_RESERVED or a.name in outputs
+             or a.name.lower().startswith("sb_") or a.name.endswith("_stride")]
+    if not clash:
+        return lw
+    ren = {a: sp.Symbol(f"sb_p{k}_{a.name}", **a.assumptions0) for k, a in enumerate(clash)}
+
+    def branch(br: Branch) -> Branch:
+        cond = None if br.condition is None else br.condition.xreplace(ren)
+        return replace(br, condition=cond,
+                       temps=tuple((t, e.xreplace(ren)) for t, e in br.temps),
+                       outputs=tuple((n, e.xreplace(ren)) for n, e in br.outputs))
+
+    spec = replace(lw.spec, args=tuple(ren.get(a, a) for a in lw.spec.args),
+                   outputs=tuple((n, e.xreplace(ren)) for n, e in lw.spec.outputs))
+    return replace(lw, spec=spec, branches=tuple(branch(br) for br in lw.branches))
 
 
 class _ChunkPrinter(ScalebeamC99Printer):

@@ -15,6 +15,9 @@ from .spec import FunctionSpec
 @dataclass(frozen=True)
 class NumpyConfig:
     module_name: str = "numpy_backend.py"
+    #: first arguments that are sampled (ψ of an integrand, the rate of a scene's law): an
+    #: output without them is broadcast to their shape, one value per sample
+    sampled: tuple[str, ...] = ("psi",)
 
 
 #: elements per chunk of the NumPy evaluators: the temporaries of one chunk stay in cache
@@ -116,7 +119,8 @@ class NumpyBackend:
             for sym, e in br.temps:
                 lines.append(f"        {sym} = {p.doprint(e)}")
             outs = [p.doprint(e) for _, e in br.outputs]
-            outs = [_shaped(o, e, s.args) for o, (_, e) in zip(outs, br.outputs)]
+            outs = [_shaped(o, e, s.args, self.config.sampled)
+                    for o, (_, e) in zip(outs, br.outputs)]
             lines.append("        return " + (outs[0] if len(outs) == 1
                                               else "(" + ", ".join(outs) + ")"))
         return lines
@@ -161,6 +165,11 @@ class NumpyBackend:
         for lw in lowered:
             with printing(lw.spec.name, "NumPy"):
                 lines += self._function(p, lw)
+        # every module a printed function names (scipy.special for a law's erf), so no
+        # function can fail on a missing import
+        extra = sorted(m for m in p.module_imports if m != "numpy")
+        at = lines.index("import numpy") + 1
+        lines[at:at] = [f"import {m}" for m in extra]
         return {self.config.module_name: "\n".join(lines) + "\n"}
 
 
@@ -179,13 +188,13 @@ class numpy_errstate:
         return False
 
 
-def _shaped(out: str, e: sp.Expr, args) -> str:
+def _shaped(out: str, e: sp.Expr, args, sampled=("psi",)) -> str:
     """The printed output, broadcast to ψ's shape when it does not depend on ψ (τ_B ψ̇ of
     a viscous substrate: the quadrature needs one value per node)."""
     first = args[0].name
     if not _mentions_args(e, args):
         return f"numpy.full_like({first}, {out})"
-    if first == "psi" and args[0] not in e.free_symbols and not any(
+    if first in sampled and args[0] not in e.free_symbols and not any(
             str(s).startswith("x") for s in e.free_symbols):
         return f"({out}) + numpy.zeros_like({first})"
     return out

@@ -32,13 +32,18 @@ def _law_spec(name: str, token: str, law: CustomLaw) -> FunctionSpec:
                         f"the user's law {law.text.strip()} [{slot.unit}]", name)
 
 
+def numpy_config(token: str) -> NumpyConfig:
+    """The NumPy module of a law: the law's rate is sampled like ψ (one value per rate)."""
+    return NumpyConfig(module_name=NUMPY_MODULE, sampled=("psi", CUSTOM_SLOTS[token].variable))
+
+
 def render_custom(name: str, token: str, law: CustomLaw, stem: str) -> dict[str, str]:
     """Files (name → text) of the registered effect ``name`` built from ``law``; the C
     source includes ``<stem>.h``, the name its build gives the header."""
     specs = _effect_specs(name) + [_law_spec(name, token, law)]
     specs = [_checked(s) for s in specs]
     lowered = [lower_named(s) for s in specs]
-    files = NumpyBackend(NumpyConfig(module_name=NUMPY_MODULE)).render(lowered)
+    files = NumpyBackend(numpy_config(token)).render(lowered)
     c = CBackend(CConfig(source_name=C_SOURCE, header_name=f"{stem}.h")).render(lowered)
     files.update({C_SOURCE: c[C_SOURCE], C_HEADER: c[f"{stem}.h"]})
     model = {"effects": effect_entries(specs, names=[name]),
@@ -48,4 +53,4 @@ def render_custom(name: str, token: str, law: CustomLaw, stem: str) -> dict[str,
     return files
 
 
-__all__ = ["render_custom", "NUMPY_MODULE", "C_SOURCE", "C_HEADER"]
+__all__ = ["render_custom", "numpy_config", "NUMPY_MODULE", "C_SOURCE", "C_HEADER"]

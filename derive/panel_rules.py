@@ -56,10 +56,14 @@ def constants() -> list[str]:
             f"static const double sb_gk_wg[SB_GK_NODES] = {{{_doubles(gauss)}}};", ""]
 
 
+def _pars(spec: FunctionSpec) -> str:
+    # each parameter with a trailing ", ": none (an integrand of ψ alone) leaves no ", ,"
+    return "".join(f"const double *{a.name}, long {a.name}_stride, " for a in spec.args[1:])
+
+
 def signature(spec: FunctionSpec, prefix: str) -> str:
-    pars = ", ".join(f"const double *{a.name}, long {a.name}_stride" for a in spec.args[1:])
     return (f"void {prefix}{kernel_name(spec)}(long sb_panels, const double *lo, "
-            f"const double *hi, const int64_t *owner, {pars}, double *k15, double *err)")
+            f"const double *hi, const int64_t *owner, {_pars(spec)}double *k15, double *err)")
 
 
 def kernel(spec: FunctionSpec, prefix: str) -> list[str]:
@@ -229,11 +233,10 @@ def driver_name(spec: FunctionSpec) -> str:
 
 
 def driver_signature(spec: FunctionSpec, prefix: str) -> str:
-    pars = ", ".join(f"const double *{a.name}, long {a.name}_stride" for a in spec.args[1:])
     return (f"void {prefix}{driver_name(spec)}(long sb_points, const double *a, long a_stride, "
             "const double *b, long b_stride, const double *near, long near_stride, "
             "const double *far, long far_stride, const double *opt, "
-            f"{pars}, double *value, double *error, double *abs_value, double *floor, "
+            f"{_pars(spec)}double *value, double *error, double *abs_value, double *floor, "
             "int64_t *panels)")
 
 
@@ -241,11 +244,11 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
     """C of the driver: per point, the graded mesh, then K15 sums and |K15 − G7| sums of
     its panels through the kernel, in blocks of panels of many points."""
     pars = [a.name for a in spec.args[1:]]
-    par_args = ", ".join(f"{p}, {p}_stride" for p in pars)
+    par_args = "".join(f"{p}, {p}_stride, " for p in pars)
 
     def flush(ind: str) -> list[str]:
         # the block's panels through the kernel, summed into their points
-        return [f"{ind}{prefix}{kernel_name(spec)}(sb_n, sb_lo, sb_hi, sb_own, {par_args}, "
+        return [f"{ind}{prefix}{kernel_name(spec)}(sb_n, sb_lo, sb_hi, sb_own, {par_args}"
                 "sb_k15, sb_err);",
                 f"{ind}for (long sb_j = 0; sb_j < sb_n; ++sb_j) {{",
                 f"{ind}    value[sb_own[sb_j]] += sb_k15[sb_j];",
@@ -253,7 +256,7 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
                 f"{ind}    abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);",
                 f"{ind}}}",
                 f"{ind}sb_n = 0;"]
-    ends = ", ".join(f"{p} + sb_0*{p}_stride, {p}_stride" for p in pars)
+    ends = "".join(f"{p} + sb_0*{p}_stride, {p}_stride, " for p in pars)
     floor_at = len(MESH_OPTIONS)
     return [
         f"/* ∫_a^b {spec.name} d{spec.args[0].name} per point on its graded starting mesh",
@@ -267,8 +270,8 @@ def driver(spec: FunctionSpec, prefix: str) -> list[str]:
         f"    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += {FLOOR_BLOCK}) {{",
         f"        const long sb_m = sb_points - sb_0 < {FLOOR_BLOCK} ? sb_points - sb_0 : "
         f"{FLOOR_BLOCK};",
-        f"        {prefix}{spec.name}_array(sb_m, a + sb_0*a_stride, a_stride, {ends}, sb_fa);",
-        f"        {prefix}{spec.name}_array(sb_m, b + sb_0*b_stride, b_stride, {ends}, sb_fb);",
+        f"        {prefix}{spec.name}_array(sb_m, a + sb_0*a_stride, a_stride, {ends}sb_fa);",
+        f"        {prefix}{spec.name}_array(sb_m, b + sb_0*b_stride, b_stride, {ends}sb_fb);",
         "        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {",
         "            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);",
         "            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);",

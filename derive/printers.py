@@ -52,6 +52,43 @@ class ScalebeamNumPyPrinter(NumPyPrinter):
     def _print_RealSign(self, expr):
         return f"numpy.sign({self._print(expr.args[0])})"
 
+    # The functions below occur only in laws written in scenes (the built-in model prints
+    # none of them).  SymPy's own forms need imports the module does not make
+    # (functools.reduce, math.erf) or work on scalars only.
+    def _print_Min(self, expr):
+        return self._nested("numpy.minimum", expr.args)
+
+    def _print_Max(self, expr):
+        return self._nested("numpy.maximum", expr.args)
+
+    def _nested(self, func, args):
+        # f(a, f(b, c)): numpy.minimum/maximum propagate NaN, as sb_min/sb_max in C
+        text = self._print(args[-1])
+        for a in reversed(args[:-1]):
+            text = f"{func}({self._print(a)}, {text})"
+        return text
+
+    def _print_And(self, expr):
+        # logical_and.reduce of a tuple needs operands of one shape
+        return self._nested("numpy.logical_and", expr.args)
+
+    def _print_Or(self, expr):
+        return self._nested("numpy.logical_or", expr.args)
+
+    def _print_erf(self, expr):
+        return f"{self._module_format('scipy.special.erf')}({self._print(expr.args[0])})"
+
+    def _print_Piecewise(self, expr):
+        # nested numpy.where: every piece broadcasts (numpy.select needs array conditions),
+        # and no piece left is NaN, as in C
+        text = "numpy.nan"
+        for e, c in reversed(expr.args):
+            if c == sp.true:
+                text = self._print(e)
+            else:
+                text = f"numpy.where({self._print(c)}, {self._print(e)}, {text})"
+        return text
+
     def _print_Pow(self, expr, rational=False):
         if expr.exp == -1:
             # a division, not numpy.power(x, -1.0) (a pow per element)
@@ -88,6 +125,32 @@ class ScalebeamC99Printer(C99CodePrinter):
     def _print_RealSign(self, expr):
         x = self._print(expr.args[0])
         return f"(double)((({x}) > 0) - (({x}) < 0))"
+
+    # the law-only functions (see the NumPy printer); their helpers are LAW_C_HELPERS
+    def _print_Min(self, expr):
+        return self._nested("sb_min", expr.args)
+
+    def _print_Max(self, expr):
+        return self._nested("sb_max", expr.args)
+
+    def _nested(self, func, args):
+        text = self._print(args[-1])
+        for a in reversed(args[:-1]):
+            text = f"{func}({self._print(a)}, {text})"
+        return text
+
+    def _print_sign(self, expr):
+        return f"sb_sign({self._print(expr.args[0])})"
+
+    def _print_Piecewise(self, expr):
+        # one line, and NaN where no piece holds (as the NumPy printer)
+        text = "NAN"
+        for e, c in reversed(expr.args):
+            if c == sp.true:
+                text = self._print(e)
+            else:
+                text = f"(({self._print(c)}) ? ({self._print(e)}) : ({text}))"
+        return text
 
     def _print_Pow(self, expr):
         base, exp = expr.args
@@ -225,3 +288,19 @@ static inline double sb_pow_1p2(double z, double k) {
     return az < 1e150 ? pow(1 + z*z, 0.5*k) : pow(az, k);
 }
 """ + _trig_helpers() + _pow_helpers()
+
+
+#: helpers of the law-only functions, emitted into a source only where it calls them (so
+#: the built-in source is unchanged).  They propagate NaN as NumPy does (fmin, fmax and
+#: a comparison would drop it).
+LAW_C_HELPERS = {
+    "sb_min": """static inline double sb_min(double a, double b) {
+    return (a < b || isnan(a)) ? a : b;
+}""",
+    "sb_max": """static inline double sb_max(double a, double b) {
+    return (a > b || isnan(a)) ? a : b;
+}""",
+    "sb_sign": """static inline double sb_sign(double x) {
+    return isnan(x) ? x : (double)((x > 0) - (x < 0));
+}""",
+}
