@@ -753,6 +753,12 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     up to l·max|ψ̇|·max r̄'/h (h = δ_L d), r̄' sampled over the path."""
     from .custom_laws import check_rates
 
+    slot = registry.custom_slots()[token]
+    if not all(k in vals for k in ("l", "d", "delta_L", *registry.kinematic_params())):
+        # the derived terms use no film geometry (a law that is 0 cancels it): no rate is
+        # reached, and the law is checked at rest
+        check_rates(law_fn, vals, 0.0, f"{token}.{slot['key']}")
+        return
     end = np.asarray(vals.get("psi_end", vals.get("amplitude")), float)
     s = np.linspace(0.0, 1.0, 65)
     kin = {n: np.asarray(vals[n], float)[..., None] for n in registry.kinematic_params()}
@@ -765,7 +771,6 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
         rate = np.asarray(vals["amplitude"], float) * np.asarray(vals["omega_ratio"]) * om_n
     gmax = (np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
             (np.asarray(vals["delta_L"]) * np.asarray(vals["d"])))
-    slot = registry.custom_slots()[token]
     check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}")
 
 
