@@ -30,7 +30,7 @@ from .cbuild import BuildError
 from .errors import InputError
 
 #: changes whenever the files generated for a law would change
-GENERATOR = "custom-law/2"
+GENERATOR = "custom-law/3"
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
 #: this process's laws by key: (effect info, law function name)
@@ -66,6 +66,53 @@ def law_parameters(text: str, values: Mapping[str, float]) -> dict[str, float]:
     """The given values the law's text names (the law's parameters)."""
     used = _names(text)
     return {k: v for k, v in values.items() if k in used}
+
+
+class CustomLawNameError(InputError):
+    """A law's constant is named like a model quantity of another table (one line, exit 2)."""
+
+
+#: names the generated NumPy module uses for the modules it calls
+_MODULE_NAMES = ("numpy", "scipy", "math", "functools")
+
+
+def _taken(token: str, name: str) -> str | None:
+    """What ``name`` already is in the model, if a law of ``token`` may not redefine it.
+
+    The model's names are one namespace (a bare name sets, sweeps and reports one value,
+    see scene_keys.BY_NAME), so a law may use the parameters of its own table (μ0, δ_L of
+    [fluid]) but not name a constant like another table's parameter, a key of another
+    table or a derived value: its value would silently replace that one.
+    """
+    from .scene import DERIVED_UNITS
+    from .scene_keys import BY_NAME, KEYS
+    from .symbols import PARAMS
+
+    if f"{token}.{name}" in KEYS:
+        return None
+    if name in PARAMS:
+        p = PARAMS[name]
+        where = f" of [{p.table}]" if p.table else ""
+        return f"the model parameter {name}{where} ({p.meaning})"
+    if name in BY_NAME:
+        return f"the scene key {BY_NAME[name]}"
+    if name in DERIVED_UNITS or name in registry.groups():
+        return f"the derived value {name} the model computes"
+    if name in _MODULE_NAMES:
+        return f"the name of the module {name} the generated code calls"
+    return None
+
+
+def check_names(token: str, text: str, values: Mapping[str, float]) -> None:
+    """Refuse a law's constant that is named like a model quantity (see :func:`_taken`)."""
+    slot = registry.custom_slots()[token]
+    for name in sorted(law_parameters(text, values)):
+        taken = _taken(token, name)
+        if taken is not None:
+            raise CustomLawNameError(
+                f"{token}.{name}: the law's constant {name!r} is {taken}; a law may not "
+                f"redefine it: rename it in {token}.{slot['key']} and in [{token}] "
+                f"(e.g. {name}_{token})")
 
 
 def _directory(key: str) -> Path:
@@ -174,6 +221,7 @@ def ensure(token: str, text: str, values: Mapping[str, float]) -> tuple[registry
                                                                         str]:
     """(effect, name of the generated law function) of a scene's law, derived and compiled
     once per law (then loaded from the verified cache)."""
+    check_names(token, text, values)
     key = law_key(token, text, values)
     if key in _LOADED:
         return _LOADED[key]
@@ -218,5 +266,5 @@ def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: 
                          f"1/s (value {mu[i]:.6g}); the scene reaches {reach:.6g} 1/s")
 
 
-__all__ = ["ensure", "law_key", "law_parameters", "check_rates", "GENERATOR",
-           "CustomLawCacheError"]
+__all__ = ["ensure", "law_key", "law_parameters", "check_rates", "check_names", "GENERATOR",
+           "CustomLawCacheError", "CustomLawNameError"]

@@ -1,0 +1,79 @@
+"""A scene's own law within the scene: its constants' names and a law that is 0.
+
+The laws here are cheap to derive (a constant viscosity times a law constant, or 0).
+"""
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from scalebeam_sym.errors import UserError
+
+NEWTONIAN = {"mu0": 1.0, "alpha_L": 0.01, "delta_L": 2e-4}
+
+
+@pytest.fixture(scope="module")
+def laws(tmp_path_factory):
+    """A law cache of this module's own; the built-in C library is loaded first from the
+    usual cache, so that it is not built again in the new one."""
+    from scalebeam_sym.backends import get_backend
+
+    get_backend("auto")
+    path = tmp_path_factory.mktemp("laws")
+    old = os.environ.get("SCALEBEAM_CACHE")
+    os.environ["SCALEBEAM_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("SCALEBEAM_CACHE", None)
+    else:
+        os.environ["SCALEBEAM_CACHE"] = old
+
+
+def _law(text, **params):
+    return {"model": "custom", "viscosity": text, **params}
+
+
+@pytest.mark.parametrize("name, taken", [
+    ("n", "the model parameter n of [scales] (scale-base stiffness exponent)"),
+    ("E_B", "the model parameter E_B of [beam]"),
+    ("psi", "the model parameter psi (substrate curvature angle"),
+    ("psi_end", "the scene key load.psi_end"),
+    ("K_s", "the derived value K_s"),
+    ("omega_n", "the derived value omega_n"),
+    ("numpy", "the module numpy"),
+])
+def test_a_constant_named_like_a_model_quantity_is_refused(laws, name, taken):
+    from scalebeam_sym.scene import load_scene
+
+    scene = {"scales": {"n": 1.75},
+             "fluid": _law(f"mu0*(1 + {name}*gamma_dot)", **NEWTONIAN, **{name: 0.5})}
+    with pytest.raises(UserError) as info:
+        load_scene(scene)
+    message = str(info.value)
+    assert message.startswith(f"fluid.{name}: the law's constant {name!r} is ")
+    assert taken in message and f"rename it in fluid.viscosity and in [fluid] (e.g. " \
+        f"{name}_fluid)" in message and "\n" not in message
+    assert info.value.exit_code == 2
+    assert not (laws / "laws").exists() or not any((laws / "laws").iterdir())  # not derived
+
+
+def test_the_scales_exponent_stays_the_scales_when_a_law_has_its_own(laws):
+    from scalebeam_sym.scene import load_scene
+
+    scales = {"n": 1.75, "C_B": 0.66}
+    own = load_scene({"scales": scales,
+                      "fluid": _law("mu0*n_fl + 0*gamma_dot", **NEWTONIAN, n_fl=0.5)}).resolve()
+    ref = load_scene({"scales": scales, "fluid": {"model": "newtonian", **NEWTONIAN}}).resolve()
+    assert own["n"] == 1.75 and own["n_fl"] == 0.5
+    assert own["K_s"] == ref["K_s"]
+
+
+def test_a_law_that_is_zero_is_refused_at_rest_in_one_line(laws):
+    from scalebeam_sym.scene import load_scene
+
+    # its M̄ is 0 and uses no film geometry: derived and built, then refused by the check
+    with pytest.raises(UserError, match=r"^fluid\.viscosity: not positive and finite at "
+                                        r"gamma_dot = 0 1/s \(value 0\)"):
+        load_scene({"fluid": _law("0*gamma_dot")})
+
