@@ -35,6 +35,11 @@ _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
 #: this process's laws by key: (effect info, law function name)
 _LOADED: dict[str, tuple[registry.EffectInfo, str]] = {}
+#: this process's laws whose C build failed, by effect name: why (their terms run in NumPy
+#: on the C backend)
+_IN_NUMPY: dict[str, str] = {}
+#: the backend a result reports when it ran on C but a scene's law ran in NumPy
+C_LAW_IN_NUMPY = "c (law in numpy)"
 
 
 class CustomLawCacheError(InputError):
@@ -197,6 +202,7 @@ def _attach(files: dict[str, Path], key: str) -> tuple[registry.EffectInfo, str]
     for n in names:
         setattr(backends.get_backend("numpy"), n, getattr(mod, n))
     c = backends.get_backend("auto")
+    failed = None
     if c.name == "c":
         from .cbind import CLibrary
         from .cload import load_c, notice
@@ -209,10 +215,13 @@ def _attach(files: dict[str, Path], key: str) -> tuple[registry.EffectInfo, str]
             for n in names:
                 setattr(c, n, getattr(cns, n))
         except BuildError as exc:
+            failed = str(exc)
             notice(f"C build of the custom law failed ({exc}); its terms run in NumPy")
             for n in names:
                 setattr(c, n, getattr(mod, n))
     (info,) = registry.register(doc)
+    if failed is not None:
+        _IN_NUMPY[info.name] = failed
     law_fn = next(iter(doc["model"]["laws"].values()))["function"]
     return info, law_fn
 
@@ -242,6 +251,22 @@ def ensure(token: str, text: str, values: Mapping[str, float]) -> tuple[registry
     return _LOADED[key]
 
 
+def backend_ran(backend: str, effects) -> str:
+    """What ran for ``effects`` on ``backend`` ("numpy" or "c"): :data:`C_LAW_IN_NUMPY`
+    when a scene's law among them runs in NumPy because its C build failed."""
+    if backend == "c" and any(e in _IN_NUMPY for e in effects):
+        return C_LAW_IN_NUMPY
+    return backend
+
+
+def backend_notes(backend: str, effects) -> list[str]:
+    """A result's notes on the laws among ``effects`` that ran in NumPy on C."""
+    if backend != "c":
+        return []
+    return [f"the scene's law {e} ran in NumPy, not C: its C build failed ({_IN_NUMPY[e]})"
+            for e in effects if e in _IN_NUMPY]
+
+
 def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: str,
                 points: int = 400) -> None:
     """Refuse a law that is not positive and finite at the shear rates in [0, rate_max]
@@ -266,5 +291,6 @@ def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: 
                          f"1/s (value {mu[i]:.6g}); the scene reaches {reach:.6g} 1/s")
 
 
-__all__ = ["ensure", "law_key", "law_parameters", "check_rates", "check_names", "GENERATOR",
-           "CustomLawCacheError", "CustomLawNameError"]
+__all__ = ["ensure", "law_key", "law_parameters", "check_rates", "check_names", "backend_ran",
+           "backend_notes", "C_LAW_IN_NUMPY", "GENERATOR", "CustomLawCacheError",
+           "CustomLawNameError"]

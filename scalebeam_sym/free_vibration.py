@@ -23,6 +23,7 @@ from .scene import Scene
 def run_free(scene: Scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     """Run a ``[load] kind = "free"`` scene and return its Result."""
     from .backends import get_backend
+    from .custom_laws import backend_notes, backend_ran
 
     rd = ring_down(scene, v, backend)
     (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
@@ -67,12 +68,14 @@ def run_free(scene: Scene, v: Mapping[str, Any], backend: str = "auto") -> Resul
     assumptions.append("simply supported beam, odd modes sin(k pi x/L_B); starts at rest in "
                        "the first mode's shape; the section moment is the toolkit's M(psi, "
                        "psidot) at every x (no rotary inertia, no shear deformation)")
+    ran = get_backend(backend).name
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=assumptions, defaults_applied=scene.defaults_applied(),
-                  ignored=dict(scene.ignored), notes=list(scene.notes) + notes,
+                  ignored=dict(scene.ignored),
+                  notes=list(scene.notes) + notes + backend_notes(ran, scene.model_effects),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": get_backend(backend).name, "rtol": scene.rtol})
+                        "backend": backend_ran(ran, scene.model_effects), "rtol": scene.rtol})
 
 
 __all__ = ["run_free"]

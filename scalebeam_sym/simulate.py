@@ -16,6 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .backends import backend_name, get_backend
+from .custom_laws import backend_notes, backend_ran
 from .hysteresis import loop_curves
 from .numerics import damping
 from .numerics import energy as en
@@ -116,12 +117,14 @@ def _common(scene: Scene, v: Mapping[str, Any], load: dict, curves, scalars, not
         notes = list(notes) + [f"an integral did not meet rtol = {scene.rtol:g}: "
                                f"{', '.join(bad[:3])} not finite, so the result is not "
                                "converged (an extreme parameter combination)"]
+    ran = get_backend(backend).name
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=scene.assumptions(), defaults_applied=scene.defaults_applied(),
-                  ignored=dict(scene.ignored), notes=list(scene.notes) + notes,
+                  ignored=dict(scene.ignored),
+                  notes=list(scene.notes) + notes + backend_notes(ran, scene.model_effects),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": get_backend(backend).name, "rtol": scene.rtol})
+                        "backend": backend_ran(ran, scene.model_effects), "rtol": scene.rtol})
 
 
 def _parts(scene: Scene, values: Mapping[str, Any]) -> dict[str, float]:

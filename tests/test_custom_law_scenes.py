@@ -1,4 +1,5 @@
-"""A scene's own law within the scene: its constants' names and a law that is 0.
+"""A scene's own law within the scene: its constants' names, a law that is 0, and which
+backend a result says ran when the law's C build fails.
 
 The laws here are cheap to derive (a constant viscosity times a law constant, or 0).
 """
@@ -77,3 +78,33 @@ def test_a_law_that_is_zero_is_refused_at_rest_in_one_line(laws):
                                         r"gamma_dot = 0 1/s \(value 0\)"):
         load_scene({"fluid": _law("0*gamma_dot")})
 
+
+def test_a_law_whose_c_build_fails_is_reported_as_run_in_numpy(laws, monkeypatch):
+    from scalebeam_sym import cload
+    from scalebeam_sym.backends import get_backend
+    from scalebeam_sym.cbuild import BuildError
+    from scalebeam_sym.numerics.sweep import sweep
+    from scalebeam_sym.simulate import run
+
+    if get_backend("auto").name != "c":
+        pytest.skip("no C backend here: nothing can run in C")
+    real = cload.load_c
+
+    def failing(library, reference):
+        if library.stem.startswith("law_"):
+            raise BuildError("C compile failed: forced by the test")
+        return real(library, reference)
+
+    monkeypatch.setattr(cload, "load_c", failing)
+    scene = {"fluid": _law("mu0*c_fl + 0*gamma_dot", **NEWTONIAN, c_fl=1.5)}
+    res = run(scene, backend="c")
+    assert res.meta["backend"] == "c (law in numpy)"
+    assert any("ran in NumPy, not C" in n and "forced by the test" in n for n in res.notes)
+    assert run(scene, backend="numpy").meta["backend"] == "numpy"
+    sw = sweep(scene, ["c_fl=1:2:2"], backend="c", workers=1)
+    assert sw.stats["backend"] == "c (law in numpy)"
+    assert any("ran in NumPy, not C" in n for n in sw.notes)
+    # a law whose C builds says plain "c"
+    monkeypatch.setattr(cload, "load_c", real)
+    ok = run({"fluid": _law("c_fl*mu0 + 0*gamma_dot", **NEWTONIAN, c_fl=1.5)}, backend="c")
+    assert ok.meta["backend"] == "c" and not any("ran in NumPy" in n for n in ok.notes)

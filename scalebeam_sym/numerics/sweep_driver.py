@@ -181,6 +181,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     its ``stats`` and ``ranges`` cover the whole grid either way.
     """
     from ..backends import get_backend
+    from ..custom_laws import backend_notes, backend_ran
 
     shape = tuple(len(a.values) for a in axes)
     total = math.prod(shape)
@@ -281,11 +282,14 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
-                 computed_chunks=len(todo), workers=workers, backend=backend,
+                 computed_chunks=len(todo), workers=workers,
+                 backend=backend_ran(backend, scene.model_effects),
                  pool="dask" if dask else "processes" if processes else "threads")
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
-                       sweep_notes(stats, scene.rtol), tuple(a.name for a in axes if a.log),
+                       sweep_notes(stats, scene.rtol)
+                       + backend_notes(backend, scene.model_effects),
+                       tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
                        units=sweep_units(axes, list(variables or ())),
                        scene_values=scene_values(scene))
