@@ -128,7 +128,8 @@ class _Model:
     """The symbolic model as lint reads it, with the files each part is written in."""
 
     def __init__(self):
-        from scalebeam_sym import scene, scene_keys, symbols
+        from scalebeam_sym import symbols
+        from scalebeam_sym.scene import keys as scene_keys, scene
         from scalebeam_sym.model import effects, energies, groups, moment
 
         self.symbols, self.effects, self.groups, self.moment = symbols, effects, groups, moment

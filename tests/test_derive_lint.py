@@ -21,7 +21,7 @@ from model_overlay import ROOT, Overlay
 SYMBOLS_PY = "scalebeam_sym/symbols.py"
 EFFECTS_PY = "scalebeam_sym/model/effects.py"
 GROUPS_PY = "scalebeam_sym/model/groups.py"
-SCENE_PY = "scalebeam_sym/scene.py"
+SCENE_PY = "scalebeam_sym/scene/scene.py"
 
 #: the pieces of the complete change, as source text; a test replaces one of them
 COMPLETE = dict(

@@ -33,7 +33,7 @@ from .model import Overlay
 from ..errors import InputError
 
 #: changes whenever the files generated for a law would change
-GENERATOR = "custom-law/2"
+GENERATOR = "custom-law/3"
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
 #: this process's laws by key, as model overlays (a cache keyed by its inputs: the key
@@ -175,10 +175,10 @@ def _attach(files: dict[str, Path], key: str) -> Law:
             cns = load_c(lib, numpy_ns)
             c_fns = {n: getattr(cns, n) for n in names}
         except BuildError as exc:
+            failure = str(exc)
             hint = retry_hint(exc)
-            failure = (f"the C build of the scene's law failed ({exc}"
-                       f"{'; ' + hint if hint else ''}); its terms run in NumPy")
-            notice(failure)
+            notice(f"C build of the custom law failed ({exc}{'; ' + hint if hint else ''}); "
+                   "its terms run in NumPy")
     infos = [registry.row_info(row) for row in doc.get("model", {}).get("effects", [])]
     (info,) = infos
     overlay = Overlay(key, {e["name"]: e for e in doc["functions"]}, {info.name: info},

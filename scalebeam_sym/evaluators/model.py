@@ -93,7 +93,7 @@ class Model:
             else:
                 extra.update(o.numpy)
                 if base.name == "c":
-                    notes.append(o.c_failure or "no C build")
+                    notes += [(e, o.c_failure or "no C build") for e in o.effects]
         return Evaluators(base, MappingProxyType(extra), self, tuple(notes))
 
 
@@ -106,8 +106,8 @@ class Evaluators:
     base: Any
     extra: Mapping[str, Callable]
     model: Model
-    #: why some overlay runs in NumPy under a C base
-    numpy_parts: tuple[str, ...] = field(default=())
+    #: (effect, why) of the overlays that run in NumPy under a C base
+    numpy_parts: tuple[tuple[str, str], ...] = field(default=())
 
     def __getattr__(self, name: str):
         # only called for names that are not fields: the generated functions
@@ -137,4 +137,15 @@ class Evaluators:
 BUILTIN = Model()
 
 
-__all__ = ["Model", "Overlay", "Evaluators", "BUILTIN"]
+def ran_on(be) -> str:
+    """What ran, for a result's ``backend``: "numpy", "c", or "c (law in numpy)"."""
+    return be.name
+
+
+def law_notes(be) -> list[str]:
+    """A result's notes on the scene's laws that ran in NumPy on the C backend."""
+    return [f"the scene's law {e} ran in NumPy, not C: its C build failed ({why})"
+            for e, why in getattr(be, "numpy_parts", ())]
+
+
+__all__ = ["Model", "Overlay", "Evaluators", "BUILTIN", "ran_on", "law_notes"]

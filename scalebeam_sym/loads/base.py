@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..evaluators.backends import get_backend
+from ..evaluators.model import law_notes, ran_on
 from ..evaluators.registry import EffectInfo, call
 from ..results.result import Result
 from ..symbols import Key
@@ -199,13 +200,15 @@ def assemble(scene, v: Mapping[str, Any], load: dict, curves, scalars, notes,
         notes = list(notes) + [f"an integral did not meet rtol = {scene.rtol:g}: "
                                f"{', '.join(bad[:3])} not finite, so the result is not "
                                "converged (an extreme parameter combination)"]
+    be = get_backend(backend)
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=scene.assumptions() if assumptions is None else assumptions,
                   defaults_applied=scene.defaults_applied(),
-                  ignored=dict(scene.ignored), notes=list(scene.notes) + notes,
+                  ignored=dict(scene.ignored),
+                  notes=list(scene.notes) + list(notes) + law_notes(be),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": get_backend(backend).name, "rtol": scene.rtol})
+                        "backend": ran_on(be), "rtol": scene.rtol})
 
 
 def by_label(scene, values: Mapping[str, Any]) -> dict[str, float]:

@@ -14,6 +14,7 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 from ..evaluators.backends import get_backend
+from ..evaluators.model import law_notes, ran_on
 from ..numerics import decay
 from .ringdown import comparison, ring_down, scene_int, sweep_point_results
 from ..results.result import Result
@@ -71,9 +72,10 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=assumptions, defaults_applied=scene.defaults_applied(),
-                  ignored=dict(scene.ignored), notes=list(scene.notes) + notes,
+                  ignored=dict(scene.ignored),
+                  notes=list(scene.notes) + notes + law_notes(get_backend(backend)),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": get_backend(backend).name, "rtol": scene.rtol})
+                        "backend": ran_on(get_backend(backend)), "rtol": scene.rtol})
 
 
 class FreeLoad(Load):

@@ -450,6 +450,9 @@ def _custom_info(token: str, slot: dict, user):
                          f"{slot['variant']!r}: the {slot['meaning']}")
     given = {p.partition(".")[2]: v for p, v in user.items()
              if p.partition(".")[0] == token and isinstance(v, float)}
+    from .law_names import check_names
+
+    check_names(token, user[key], given, DERIVED_UNITS)  # before anything is derived
     law = ensure(token, user[key], given)
     return law.info, law.function
 
@@ -762,6 +765,12 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     up to l·max|ψ̇|·max r̄'/h (h = δ_L d), r̄' sampled over the path."""
     from ..evaluators.laws import check_rates
 
+    slot = registry.custom_slots()[token]
+    if not all(k in vals for k in ("l", "d", "delta_L", *registry.kinematic_params())):
+        # the derived terms use no film geometry (a law that is 0 cancels it): no rate is
+        # reached, and the law is checked at rest
+        check_rates(law_fn, vals, 0.0, f"{token}.{slot['key']}", be=scene.backend("numpy"))
+        return
     end = np.asarray(vals.get("psi_end", vals.get("amplitude")), float)
     s = np.linspace(0.0, 1.0, 65)
     kin = {n: np.asarray(vals[n], float)[..., None] for n in registry.kinematic_params()}
