@@ -180,7 +180,7 @@ def test_a_new_load_goes_through_the_cli(toy):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert json.loads(proc.stdout)["load"]["kind"] == "updown"
     proc = toy._run("-m", "scalebeam_sym", "run", "toy.toml", "--backend", "numpy",
-                    "--out", str(toy.root / "res"))
+                    "--out", "res")  # relative to the copy, where the command runs
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert {p.name for p in (toy.root / "res").iterdir()} >= {"toy.json", "toy.csv",
                                                               "toy.png"}
