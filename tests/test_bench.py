@@ -138,7 +138,7 @@ def test_a_run_without_rows_still_writes_its_three_files(tmp_path):
 def test_published_port_uses_matlab_heaviside():
     # at θ0 = 0 the first sample ψ = 0 sits exactly on the jump: H(0) = 1/2 there
     case = runner.integration_cases(TINY)[0].subset([0])
-    psi, psidot = M._published_grid(case, 100)
+    psi, psidot = case.published_grid(100)
     assert psi[0] == 0.0 and psidot[0] == case.psidot
     assert np.isfinite(M.published(case)).all()
 
