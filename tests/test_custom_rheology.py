@@ -46,7 +46,8 @@ def test_custom_law_sweep_and_vary_by_parameter_name(law_cache):
     from scalebeam_sym.sweep.driver import sweep
 
     base = {"fluid": _custom(YIELD_TEXT, tau_y=2.0)}
-    res = sweep(base, ["tau_y=1:10:5", "delta_L=1e-4:1e-3:3:log"], backend="c")
+    res = sweep(base, {"tau_y": np.linspace(1, 10, 5), "delta_L": np.geomspace(1e-4, 1e-3, 3)},
+                backend="c")
     assert res.results["RED"].shape == (5, 3) and res.results["converged"].all()
     # each point equals its own single run (the law's parameter reaches the evaluators)
     from scalebeam_sym.analysis.run import run
@@ -55,9 +56,9 @@ def test_custom_law_sweep_and_vary_by_parameter_name(law_cache):
     assert res.results["W_D"][-1, -1] == pytest.approx(one.scalars["W_D"], rel=1e-13)
     assert np.all(np.diff(res.results["W_D"], axis=0) > 0)  # more yield stress, more work
     # the custom Carreau law swept like the built-in one
-    a = sweep({"fluid": _custom()}, ["delta_L=2e-5:2e-3:4:log"], backend="c")
-    b = sweep({"fluid": {"model": "carreau", **FILM}}, ["delta_L=2e-5:2e-3:4:log"],
-              backend="c")
+    film = {"delta_L": np.geomspace(2e-5, 2e-3, 4)}
+    a = sweep({"fluid": _custom()}, film, backend="c")
+    b = sweep({"fluid": {"model": "carreau", **FILM}}, film, backend="c")
     np.testing.assert_allclose(a.results["RED"], b.results["RED"], rtol=1e-13)
 
 

@@ -178,7 +178,7 @@ def test_measures_are_in_run_and_sweep_results():
     for k in damping.MEASURES:
         assert np.isfinite(r.scalars[k]) and r.scalars["errors"][k] >= 0, k
     assert set(r.scalars["W_parts"]) == {"kelvin_voigt_bending", "kelvin_voigt_scales"}
-    s = sweep(raw, ["omega_ratio=0.01:100:5:log"], backend="numpy")
+    s = sweep(raw, {"omega_ratio": np.geomspace(0.01, 100, 5)}, backend="numpy")
     assert s.results["loss_factor"].shape == (5,)
     assert np.allclose(s.results["loss_factor"][2], r.scalars["loss_factor"], rtol=1e-12,
                        atol=0)

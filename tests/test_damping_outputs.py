@@ -72,7 +72,7 @@ def test_damping_path_keeps_sympy_out():
             "from scalebeam_sym.sweep.driver import sweep; "
             "raw = {'effects': ['bending', 'scales', 'kelvin_voigt'], "
             "'beam': {'tau_B': 0.01}, 'load': {'kind': 'sine', 'omega_ratio': 1.0}}; "
-            "r = run(raw, backend='numpy'); sweep(raw, ['amplitude=0.05:0.15:3'], "
+            "r = run(raw, backend='numpy'); sweep(raw, {'amplitude': [0.05, 0.1, 0.15]}, "
             "backend='numpy'); print(json.dumps(['sympy' in sys.modules, "
             "r.scalars['loss_factor'] > 0]))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -302,6 +302,8 @@ def test_grid_too_large_for_memory_is_refused_before_resolving(monkeypatch, caps
                  "--vary", "eta=3:10:100000"]) == 2
     err = _one_line_error(capsys)
     assert "100000 x 100000" in err and "memory" in err
+    # the library's hint, as the command line says it
+    assert err.startswith("scalebeam: error: --vary: grid") and "--out DIR --format zarr" in err
 
 
 def test_grid_size_estimate_against_given_memory():
@@ -319,8 +321,10 @@ def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
     from scalebeam_sym.sweep.sizes import WORK_FACTOR, grid_bytes
     from scalebeam_sym.sweep.driver import sweep
 
-    extra = {"sine": ["omega_ratio=0.5:2:5"]}.get(scene, ["eta=3:6:5"])
-    res = sweep(scene, ["delta_L=1e-4:1e-2:4:log", *extra] if scene != "dry" else extra)
+    extra = {"sine": {"omega_ratio": np.linspace(0.5, 2, 5)}}.get(
+        scene, {"eta": np.linspace(3, 6, 5)})
+    res = sweep(scene, {"delta_L": np.geomspace(1e-4, 1e-2, 4), **extra} if scene != "dry"
+                else extra)
     points = int(np.prod(res.shape))
     held = sum(np.asarray(a).nbytes for a in res.results.values()) + \
         len(res.axes) * points * 8  # the results and the grids of the axes

@@ -3,32 +3,40 @@ import numpy as np
 import pytest
 
 from scalebeam_sym.evaluators.backends import get_backend
-from scalebeam_sym.sweep.grid import parse_vary, varyable_keys
+from scalebeam_sym.cli.grammar import parse_grid, parse_vary
+from scalebeam_sym.errors import InputError
+from scalebeam_sym.sweep.grid import prepare, varyable_keys
 from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.scene.scene import SceneError, load_scene
 from scalebeam_sym.analysis.run import run
 
 
 def test_parse_vary():
+    """The text is the grammar's to read, the keys prepare()'s to check."""
     s = load_scene(None)
-    a = parse_vary("delta_L=1e-4:1e-2:5:log", s)
-    np.testing.assert_allclose(a.values, [1e-4, 10**-3.5, 1e-3, 10**-2.5, 1e-2], rtol=1e-14)
-    assert a.key == "fluid.delta_L" and a.log
-    b = parse_vary("scales.eta=3:7:3", s)
-    np.testing.assert_array_equal(b.values, [3, 5, 7])
-    c = parse_vary("alpha_L=0.01,0.02", s)
-    np.testing.assert_array_equal(c.values, [0.01, 0.02])
+    vary, log = parse_grid(["delta_L=1e-4:1e-2:5:log", "scales.eta=3:7:3"])
+    np.testing.assert_allclose(vary["delta_L"], [1e-4, 10**-3.5, 1e-3, 10**-2.5, 1e-2],
+                               rtol=1e-14)
+    np.testing.assert_array_equal(vary["scales.eta"], [3, 5, 7])
+    _, (a, b) = prepare(s, vary, log)
+    assert a.key == "fluid.delta_L" and a.log and b.key == "scales.eta" and not b.log
+    name, c, c_log = parse_vary("alpha_L=0.01,0.02")
+    assert name == "alpha_L" and not c_log
+    np.testing.assert_array_equal(c, [0.01, 0.02])
     for bad in ("delta_L", "delta_L=1:2", "delta_L=1:2:x", "delta_L=0:1:3:log",
-                "dleta_L=1:2:3", "mu_inf=0:1:3", "rho_B=1:2:2"):
+                "delta_L=1e-4:1e-3:0"):
+        with pytest.raises(InputError):
+            parse_vary(bad)
+    for bad in ("dleta_L", "mu_inf", "rho_B"):
         with pytest.raises(SceneError):
-            parse_vary(bad, s)
+            prepare(s, {bad: [1.0, 2.0]})
     with pytest.raises(SceneError, match="did you mean 'delta_L'"):
-        parse_vary("dleta_L=1:2:3", s)
+        prepare(s, {"dleta_L": [1.0, 2.0]})
     assert "mu_inf" not in varyable_keys(s) and "delta_L" in varyable_keys(s)
 
 
 def test_sweep_matches_single_runs():
-    res = sweep(None, ["eta=3:7:3", "delta_L=1e-4:1e-3:2:log"])
+    res = sweep(None, {"eta": np.linspace(3, 7, 3), "delta_L": np.geomspace(1e-4, 1e-3, 2)})
     assert res.shape == (3, 2) and res.results["RED"].shape == (3, 2)
     for i, eta in enumerate(res.axes["eta"]):
         for j, dl in enumerate(res.axes["delta_L"]):
@@ -61,8 +69,8 @@ def test_newtonian_map_integrates_one_geometry_in_few_calls(monkeypatch):
         return orig(psi, *args)
 
     monkeypatch.setattr(be, "Mbar_fluid_newtonian", spy)
-    res = sweep(None, ["alpha_L=1e-3:1e-1:200:log", "delta_L=2e-5:2e-2:200:log"],
-                backend="numpy")
+    res = sweep(None, {"alpha_L": np.geomspace(1e-3, 1e-1, 200),
+                       "delta_L": np.geomspace(2e-5, 2e-2, 200)}, backend="numpy")
     assert res.results["RED"].shape == (200, 200)
     # one geometry integral per chunk (each chunk is evaluated on its own)
     assert res.stats["distinct_points"] == res.stats["chunks"]
@@ -87,7 +95,8 @@ def test_vectorized_carreau_sweep_calls_integrand_per_round_not_per_point(monkey
 
     monkeypatch.setattr(be, "Mbar_fluid_carreau", spy)
     res = sweep({"fluid": {"model": "carreau", "m": 1.0}},
-                ["delta_L=2e-5:2e-2:30:log", "m=0.75:1.25:3"], backend="numpy")
+                {"delta_L": np.geomspace(2e-5, 2e-2, 30), "m": np.linspace(0.75, 1.25, 3)},
+                backend="numpy")
     assert res.stats["distinct_points"] == 90
     assert len(calls) == res.stats["integrand_calls"] < 30  # rounds, not points
     assert res.results["converged"].all()
@@ -100,7 +109,7 @@ def test_geometry_factors_are_evaluated_once_per_geometry_row(monkeypatch):
     import scalebeam_sym.numerics.energy as energy
     from scalebeam_sym.evaluators.registry import effects
 
-    vary = ["theta0_deg=5:45:12", "psidot=0.1:10:9:log"]
+    vary = {"theta0_deg": np.linspace(5, 45, 12), "psidot": np.geomspace(0.1, 10, 9)}
     scene = {"fluid": {"model": "carreau", "m": 1.25}}
     be = get_backend("c")
     names = ["drbar_dpsi", "d2rbar_dpsi2",
@@ -126,17 +135,17 @@ def test_geometry_factors_are_evaluated_once_per_geometry_row(monkeypatch):
 
 def test_invalid_grids():
     with pytest.raises(SceneError, match="out of range"):
-        sweep(None, ["delta_L=-1:1:3"])
+        sweep(None, {"delta_L": np.linspace(-1, 1, 3)})
     with pytest.raises(SceneError, match="psi_lock"):
-        sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, ["eta=3:8:6"])
+        sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, {"eta": np.linspace(3, 8, 6)})
     with pytest.raises(SceneError, match="both vary"):
-        sweep(None, ["eta=3:4:2", "l=0.02:0.03:2"])
+        sweep(None, {"eta": np.linspace(3, 4, 2), "l": np.linspace(0.02, 0.03, 2)})
     with pytest.raises(SceneError, match="at least one"):
-        sweep(None, [])
+        sweep(None, {})
 
 
 def test_never_engaged_points_in_a_sweep_are_exact_zeros():
-    res = sweep(None, ["theta0_deg=0:80:5"])
+    res = sweep(None, {"theta0_deg": np.linspace(0, 80, 5)})
     red = res.results["RED"]
     never = np.isnan(res.results["psi_engage"])  # 60° and 80° are beyond θ(ψ_end) = 58.53°
     np.testing.assert_array_equal(never, [False, False, False, True, True])
@@ -147,15 +156,15 @@ def test_never_engaged_points_in_a_sweep_are_exact_zeros():
 
 
 def test_varying_l_derives_eta():
-    res = sweep(None, ["l=15e-3:35e-3:3"])
-    ref = sweep(None, ["eta=3:7:3"])
+    res = sweep(None, {"l": np.linspace(15e-3, 35e-3, 3)})
+    ref = sweep(None, {"eta": np.linspace(3, 7, 3)})
     np.testing.assert_allclose(res.results["RED"], ref.results["RED"], rtol=1e-13)
 
 
 def test_backends_agree_on_a_sweep(backend):
-    a = sweep({"fluid": {"model": "carreau", "m": 0.75}}, ["delta_L=1e-5:1e-2:4:log"],
-              backend=backend.name)
-    b = sweep({"fluid": {"model": "carreau", "m": 0.75}}, ["delta_L=1e-5:1e-2:4:log"])
+    vary = {"delta_L": np.geomspace(1e-5, 1e-2, 4)}
+    a = sweep({"fluid": {"model": "carreau", "m": 0.75}}, vary, backend=backend.name)
+    b = sweep({"fluid": {"model": "carreau", "m": 0.75}}, vary)
     np.testing.assert_allclose(a.results["RED"], b.results["RED"], rtol=1e-11)
 
 
@@ -167,5 +176,6 @@ def test_sweep_never_evaluates_uncalled_effects(monkeypatch):
 
     for name in ("Mbar_fluid_carreau", "viscosity_ratio_carreau", "Mbar_total_carreau"):
         monkeypatch.setattr(be, name, boom)
-    sweep(None, ["delta_L=1e-4:1e-2:3:log"], backend="numpy")
-    sweep({"load": {"kind": "sine", "omega_ratio": 1.0}}, ["eta=3:5:2"], backend="numpy")
+    sweep(None, {"delta_L": np.geomspace(1e-4, 1e-2, 3)}, backend="numpy")
+    sweep({"load": {"kind": "sine", "omega_ratio": 1.0}}, {"eta": np.linspace(3, 5, 2)},
+          backend="numpy")

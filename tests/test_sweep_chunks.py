@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from scalebeam_sym.cli.app import main
+from scalebeam_sym.cli.grammar import parse_grid, parse_vary
 from scalebeam_sym.errors import InputError
 from scalebeam_sym.sweep import chunks as ch
 from scalebeam_sym.sweep.grid import evaluate_points, prepare
@@ -21,14 +22,20 @@ from scalebeam_sym.scene.scene import SceneError
 #: points (θ0 up to 70°) and more than 16 distinct geometries in a chunk (vectorized roots)
 CASES = {
     "carreau_theta0_psidot": ({"fluid": {"model": "carreau", "m": 1.25}},
-                              ["theta0_deg=0:70:13", "psidot=0.1:10:11:log"]),
-    "newtonian_eta_delta": (None, ["eta=3:8:19", "delta_L=1e-4:1e-2:7:log"]),
+                              {"theta0_deg": np.linspace(0, 70, 13),
+                               "psidot": np.geomspace(0.1, 10, 11)}),
+    "newtonian_eta_delta": (None, {"eta": np.linspace(3, 8, 19),
+                                   "delta_L": np.geomspace(1e-4, 1e-2, 7)}),
     "sine_carreau": ({"load": {"kind": "sine", "omega_ratio": 1.0},
                       "fluid": {"model": "carreau", "m": 0.75}},
-                     ["omega_ratio=0.3:3:5", "theta0_deg=0:40:4"]),
+                     {"omega_ratio": np.linspace(0.3, 3, 5), "theta0_deg": np.linspace(0, 40, 4)}),
     "sine_newtonian_3d": ({"load": {"kind": "sine", "omega_ratio": 1.0}},
-                          ["eta=3:8:4", "theta0_deg=0:40:3", "alpha_L=0.005:0.02:3"]),
+                          {"eta": np.linspace(3, 8, 4), "theta0_deg": np.linspace(0, 40, 3),
+                           "alpha_L": np.linspace(0.005, 0.02, 3)}),
 }
+
+#: a 30 x 40 (delta_L, eta) grid of the default scene
+GRID_30_40 = {"delta_L": np.linspace(1e-4, 1e-3, 30), "eta": np.linspace(3, 5, 40)}
 
 
 def test_plan_tiles_the_grid_with_contiguous_chunks():
@@ -140,7 +147,7 @@ def test_stats_add_up_over_chunks():
 
 
 def test_never_engaged_notes_survive_chunking():
-    res = sweep(None, ["theta0_deg=0:80:5"], chunk_points=1)
+    res = sweep(None, {"theta0_deg": np.linspace(0, 80, 5)}, chunk_points=1)
     assert res.stats["never_engaged"] == 2
     assert any("never engage" in n for n in res.notes)
 
@@ -149,13 +156,13 @@ def test_refusals():
     with pytest.raises(SceneError, match="N = 0"):
         sweep(None, {"delta_L": []})
     with pytest.raises(SceneError, match="did you mean"):
-        sweep(None, ["dleta_L=1e-4:1e-3:3"])
-    with pytest.raises(SceneError, match="out of range"):
-        sweep(None, ["delta_L=1e-4:1e-3:0"])
+        sweep(None, {"dleta_L": np.linspace(1e-4, 1e-3, 3)})
+    with pytest.raises(InputError, match="out of range"):
+        parse_vary("delta_L=1e-4:1e-3:0")
     with pytest.raises(InputError, match="workers"):
-        sweep(None, ["delta_L=1e-4:1e-3:3"], workers=0)
-    s, axes = prepare(None, ["delta_L=1e-4:1e-3:30", "eta=3:5:40"])
-    with pytest.raises(InputError, match="--format zarr"):
+        sweep(None, {"delta_L": np.linspace(1e-4, 1e-3, 3)}, workers=0)
+    s, axes = prepare(None, GRID_30_40)
+    with pytest.raises(InputError, match="chunk by chunk to a Zarr store"):
         run_sweep(s, axes, sink=MemorySink(memory=10_000), workers=1)
 
 
@@ -166,7 +173,8 @@ def test_a_bad_value_anywhere_fails_before_any_chunk_is_computed(monkeypatch):
     monkeypatch.setattr(drv, "evaluate_chunk", lambda *a: calls.append(a))
     # psi_end above psi_lock only for the last η values: found by resolving every chunk
     with pytest.raises(SceneError, match="psi_lock"):
-        sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, ["eta=3:8:60"], chunk_points=5)
+        sweep({"load": {"kind": "ramp", "psi_end": 0.15}}, {"eta": np.linspace(3, 8, 60)},
+              chunk_points=5)
     assert calls == []
 
 
@@ -206,10 +214,11 @@ def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
     from scalebeam_sym.benchmark.sweeps import _sine_of
     from scalebeam_sym.sweep.grid import min_chunk_points
 
-    vary = ["omega_ratio=0.01:100:100:log", "theta0_deg=0:40:50"]
+    vary = {"omega_ratio": np.geomspace(0.01, 100, 100), "theta0_deg": np.linspace(0, 40, 50)}
     carreau, _ = prepare(_sine_of("ramp_carreau"), vary)
     newtonian, _ = prepare("sine", vary)
-    ramp, _ = prepare("ramp_carreau", ["theta0_deg=0:50:100", "psidot=0.1:10:50:log"])
+    ramp, _ = prepare("ramp_carreau", {"theta0_deg": np.linspace(0, 50, 100),
+                                       "psidot": np.geomspace(0.1, 10, 50)})
     assert min_chunk_points(carreau) < min_chunk_points(newtonian) == ch.MIN_CHUNK_POINTS
     assert min_chunk_points(ramp) == ch.MIN_CHUNK_POINTS
     two = sweep(carreau, vary, workers=2)
@@ -299,13 +308,13 @@ def test_a_big_grid_that_cannot_fit_is_refused_before_any_chunk(monkeypatch):
     real = drv.evaluate_chunk
     monkeypatch.setattr(drv, "evaluate_chunk", lambda *a: calls.append(a) or real(*a))
     monkeypatch.setattr(drv, "PROBE_ABOVE", 0)  # as for a grid above a million points
-    s, axes = prepare(None, ["delta_L=1e-4:1e-3:30", "eta=3:5:40"])
-    with pytest.raises(InputError, match="--format zarr"):
+    s, axes = prepare(None, GRID_30_40)
+    with pytest.raises(InputError, match="chunk by chunk to a Zarr store"):
         run_sweep(s, axes, sink=MemorySink(memory=10_000), workers=2, chunk_points=40)
     assert calls == []
     # with room, the probed variables are the ones the chunks produce
     res = run_sweep(s, axes, workers=2, chunk_points=40)
-    assert len(calls) == 30 and set(res.results) == set(sweep(None, ["eta=3:4:2"]).results)
+    assert len(calls) == 30 and set(res.results) == set(sweep(None, {"eta": [3.0, 4.0]}).results)
 
 
 def test_cli_progress_on_stderr_unless_quiet(capsys, monkeypatch):
@@ -323,9 +332,9 @@ def test_cli_progress_on_stderr_unless_quiet(capsys, monkeypatch):
 
 def test_python_api_progress_is_opt_in(capsys, monkeypatch):
     monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)
-    sweep(None, ["eta=3:7:5"], chunk_points=2)
+    sweep(None, {"eta": np.linspace(3, 7, 5)}, chunk_points=2)
     assert capsys.readouterr().err == ""
-    sweep(None, ["eta=3:7:5"], chunk_points=2, progress=True)
+    sweep(None, {"eta": np.linspace(3, 7, 5)}, chunk_points=2, progress=True)
     assert "[sweep] 5/5 points (100%)" in capsys.readouterr().err
 
 
@@ -368,7 +377,8 @@ def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps
         blocks.append((block[0].start, block[0].stop))
         return orig(scene, axes, block, *a, **k)
     monkeypatch.setattr(driver, "evaluate_chunk", spy)
-    vary = ["theta0_deg=5:45:16", "psidot=0.1:10:6:log"]  # chunks of 8 x 6: a lead of 2
+    text = ["theta0_deg=5:45:16", "psidot=0.1:10:6:log"]  # chunks of 8 x 6: a lead of 2
+    vary, _ = parse_grid(text)
     scene = CASES["carreau_theta0_psidot"][0]
     runs, cut = {}, {}
     for name, backend, workers in [("turns", "c", 2), ("one", "c", 1),
@@ -382,7 +392,7 @@ def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps
     _same(runs["one"], runs["turns"])
     # a Zarr store is written in its regular chunks, whoever computes them
     blocks.clear()
-    assert main(["sweep", "ramp_carreau", *sum((["--vary", v] for v in vary), []),
+    assert main(["sweep", "ramp_carreau", *sum((["--vary", v] for v in text), []),
                  "--out", str(tmp_path), "--format", "zarr", "--quiet", "--backend", "c",
                  "--workers", "2", "--chunk", "48"]) == 0
     assert sorted(blocks) == [(0, 8), (8, 16)]

@@ -1,5 +1,6 @@
 """Sweeps on a real Dask LocalCluster with two worker processes: the same chunks give
 the same results bit for bit as the thread pool."""
+import numpy as np
 import pytest
 
 distributed = pytest.importorskip("distributed")
@@ -7,7 +8,8 @@ distributed = pytest.importorskip("distributed")
 from scalebeam_sym.sweep.driver import sweep  # noqa: E402
 
 SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
-VARY = ["theta0_deg=0:60:9", "psidot=0.1:10:8:log"]
+VARY = {"theta0_deg": np.linspace(0, 60, 9), "psidot": np.geomspace(0.1, 10, 8)}
+THETA0 = {"theta0_deg": VARY["theta0_deg"]}
 
 
 def test_local_cluster_matches_threads_bit_for_bit():
@@ -33,9 +35,9 @@ def test_dask_runs_in_other_processes(monkeypatch):
     def boom(*a, **kw):
         raise AssertionError("evaluated in the calling process")
 
-    ref = sweep(SCENE, VARY[:1], workers=1)
+    ref = sweep(SCENE, THETA0, workers=1)
     monkeypatch.setattr(sw, "evaluate_points", boom)
-    res = sweep(SCENE, VARY[:1], workers=2, chunk_points=3, dask="local")
+    res = sweep(SCENE, THETA0, workers=2, chunk_points=3, dask="local")
     assert res.results["RED"].tobytes() == ref.results["RED"].tobytes()
 
 

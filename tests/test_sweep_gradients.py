@@ -17,7 +17,7 @@ import pytest
 from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.analysis.sensitivity import sensitivities
 
-VARY = ["theta0_deg=0:50:4", "psidot=0.5:2:3"]
+VARY = {"theta0_deg": np.linspace(0, 50, 4), "psidot": np.linspace(0.5, 2, 3)}
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +47,13 @@ def test_chunks_and_workers_do_not_change_a_bit(carreau):
 
 
 def test_named_inputs_and_units():
-    r = sweep("sine", ["omega_ratio=0.5:2:3"], backend="c", gradients=["omega_ratio", "l"])
+    r = sweep("sine", {"omega_ratio": np.linspace(0.5, 2, 3)}, backend="c",
+              gradients=["omega_ratio", "l"])
     assert r.units["dloss_factor_domega_ratio"] == "1"
     assert r.units["dRED_cycle_dl"] == "1/m"
     # the loss factor of a Newtonian film grows like Ω at low Ω (W ∝ Ω, U fixed)
     assert np.all(r.results["dloss_factor_domega_ratio"] > 0)
-    ramp = sweep("ramp_carreau", ["psidot=0.5:2:2"], backend="c", gradients=True)
+    ramp = sweep("ramp_carreau", {"psidot": np.linspace(0.5, 2, 2)}, backend="c", gradients=True)
     assert ramp.units["dRED_dpsidot"] == "1/(rad/s)"
 
 
@@ -61,7 +62,7 @@ def test_an_unknown_name_is_one_line_and_exit_2(tmp_path):
                           "--vary", "theta0_deg=0:50:3", "--gradients", "E_sc",
                           "--out", str(tmp_path / "o")], capture_output=True, text=True)
     assert out.returncode == 2
-    assert out.stderr.count("\n") == 1 and "--gradients 'E_sc'" in out.stderr
+    assert out.stderr.count("\n") == 1 and "--gradients: 'E_sc'" in out.stderr
     assert not (tmp_path / "o").exists()
 
 

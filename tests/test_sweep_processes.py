@@ -19,7 +19,8 @@ from scalebeam_sym.sweep.grid import pointwise, prepare
 from scalebeam_sym.sweep.driver import sweep
 FREE = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-7,
         "load": {"kind": "free", "amplitude": 0.15, "periods": 2}}
-VARY = ["theta0_deg=0:20:4"]
+VARY_TEXT = "theta0_deg=0:20:4"
+VARY = {"theta0_deg": np.linspace(0, 20, 4)}  # the same grid
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +30,8 @@ def one_worker():
 
 def test_only_the_pointwise_load_is_pointwise():
     assert pointwise(prepare(FREE, VARY)[0])
-    assert not pointwise(prepare("ramp_carreau", ["psidot=1:2:2"])[0])
-    assert not pointwise(prepare("sine", ["omega_ratio=1:2:2"])[0])
+    assert not pointwise(prepare("ramp_carreau", {"psidot": np.linspace(1, 2, 2)})[0])
+    assert not pointwise(prepare("sine", {"omega_ratio": np.linspace(1, 2, 2)})[0])
 
 
 def test_pointwise_chunks_are_small_and_cover_the_grid():
@@ -56,7 +57,7 @@ def test_a_daemonic_process_sweeps_on_threads(monkeypatch, one_worker):
     import multiprocessing
 
     monkeypatch.setattr(multiprocessing.current_process(), "daemon", True, raising=False)
-    res = sweep(FREE, VARY[:1], workers=2)
+    res = sweep(FREE, VARY, workers=2)
     assert res.stats["pool"] == "threads"
     assert res.results["zeta_positive"].tobytes() == one_worker.results["zeta_positive"].tobytes()
 
@@ -85,7 +86,7 @@ def test_cli_sweeps_a_pointwise_load_on_processes(tmp_path, one_worker):
     scene.write_text('effects = ["bending", "scales", "fluid"]\nrtol = 1e-7\n'
                      '[load]\nkind = "free"\namplitude = 0.15\nperiods = 2\n')
     proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", "sweep", str(scene),
-                           "--vary", VARY[0], "--workers", "2", "--json", "--quiet"],
+                           "--vary", VARY_TEXT, "--workers", "2", "--json", "--quiet"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)

@@ -19,13 +19,17 @@ from scalebeam_sym.cli.app import main  # noqa: E402
 from scalebeam_sym.sweep.grid import prepare  # noqa: E402
 from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.sweep.driver import run_sweep  # noqa: E402
+from scalebeam_sym.cli.grammar import parse_grid  # noqa: E402
 
-VARY = ["eta=3:7:6", "delta_L=1e-4:1e-2:5:log"]
+#: the grid as the command line says it, and as the library takes it (the same values)
+VARY_TEXT = ["eta=3:7:6", "delta_L=1e-4:1e-2:5:log"]
+VARY, LOG = parse_grid(VARY_TEXT)
 
 
 def test_to_xarray_has_dimensions_coordinates_units_and_the_scene():
     res = sweep({"fluid": {"model": "carreau", "m": 1.25}, "scales": {"theta0_deg": 10.0}},
-                ["theta0_deg=0:40:4", "psidot=0.1:10:3:log"])
+                {"theta0_deg": np.linspace(0, 40, 4), "psidot": np.geomspace(0.1, 10, 3)},
+                log=("psidot",))
     ds = res.to_xarray()
     assert ds.sizes == {"theta0_deg": 4, "psidot": 3}
     np.testing.assert_array_equal(ds["theta0_deg"].values, res.axes["theta0_deg"])
@@ -42,9 +46,9 @@ def test_to_xarray_has_dimensions_coordinates_units_and_the_scene():
 
 @pytest.mark.parametrize("fmt", ["netcdf", "npz", "csv", "json"])
 def test_every_format_round_trips_the_values(fmt, tmp_path):
-    assert main(["sweep", *sum((["--vary", v] for v in VARY), []), "--out", str(tmp_path),
+    assert main(["sweep", *sum((["--vary", v] for v in VARY_TEXT), []), "--out", str(tmp_path),
                  "--format", fmt, "--quiet"]) == 0
-    ref = sweep(None, VARY)
+    ref = sweep(None, VARY, log=LOG)
     files = list(tmp_path.iterdir())
     assert [f.name for f in files] == [f"default_sweep{store.SUFFIX[fmt]}"]
     path = files[0]
@@ -64,7 +68,7 @@ def test_every_format_round_trips_the_values(fmt, tmp_path):
         assert json.loads(path.read_text())["results"] == ref.to_dict()["results"]
 
 
-def _zarr_cli(out, *extra, vary=VARY):
+def _zarr_cli(out, *extra, vary=VARY_TEXT):
     return main(["sweep", *sum((["--vary", v] for v in vary), []), "--out", str(out),
                  "--format", "zarr", "--quiet", *extra])
 
@@ -73,7 +77,7 @@ def test_zarr_store_equals_the_in_memory_result(tmp_path):
     assert _zarr_cli(tmp_path, "--chunk", "5", "--workers", "2") == 0
     path = tmp_path / "default_sweep.zarr"
     ds = store.open_dataset(path).load()
-    xr.testing.assert_identical(ds, sweep(None, VARY).to_xarray())
+    xr.testing.assert_identical(ds, sweep(None, VARY, log=LOG).to_xarray())
     # one Zarr chunk per computed chunk: chunk (1, 5) over a 6 x 5 grid; one marker each
     g = zarr.open_group(str(path), mode="r")
     assert g["RED"].chunks == (1, 5)
@@ -94,11 +98,11 @@ def test_existing_store_is_refused_without_resume_and_resume_checks_the_sweep(tm
     # a finished store resumed: nothing to compute, still the same data
     assert _zarr_cli(tmp_path, "--resume") == 0
     ds = store.open_dataset(tmp_path / "default_sweep.zarr").load()
-    xr.testing.assert_identical(ds, sweep(None, VARY).to_xarray())
+    xr.testing.assert_identical(ds, sweep(None, VARY, log=LOG).to_xarray())
 
 
 def test_resume_recomputes_chunks_without_a_marker_even_if_their_data_is_there(tmp_path):
-    s, axes = prepare(None, VARY)
+    s, axes = prepare(None, VARY, LOG)
     path = tmp_path / "default_sweep.zarr"
     run_sweep(s, axes, sink=store.ZarrSink(path, s, axes, "c"), chunk_points=5, workers=1)
     done = tmp_path / "default_sweep.zarr.done"
@@ -112,7 +116,7 @@ def test_resume_recomputes_chunks_without_a_marker_even_if_their_data_is_there(t
                     chunk_points=999, workers=2)  # the store's own chunking wins
     assert res.stats["computed_chunks"] == 2 and res.stats["chunks"] == 6
     ds = store.open_dataset(path).load()
-    xr.testing.assert_identical(ds, sweep(None, VARY).to_xarray())
+    xr.testing.assert_identical(ds, sweep(None, VARY, log=LOG).to_xarray())
 
 
 KILL_SCENE = """
@@ -123,7 +127,7 @@ omega_ratio = 1.0
 model = "carreau"
 m = 0.75
 """
-KILL_VARY = ["omega_ratio=0.3:3:40", "theta0_deg=0:40:6"]
+KILL_VARY_TEXT = ["omega_ratio=0.3:3:40", "theta0_deg=0:40:6"]
 
 
 def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
@@ -131,7 +135,7 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     scene.write_text(KILL_SCENE)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "scalebeam_sym", "sweep", str(scene),
-           *sum((["--vary", v] for v in KILL_VARY), []), "--out", str(out), "--format",
+           *sum((["--vary", v] for v in KILL_VARY_TEXT), []), "--out", str(out), "--format",
            "zarr", "--chunk", "6", "--workers", "1", "--backend", "numpy", "--quiet"]
     done = out / "kill_sweep.zarr.done"
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -147,12 +151,12 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
         proc.wait(timeout=60)
     markers = len(list(done.glob("*.json")))
     assert 3 <= markers < 40
-    assert main(["sweep", str(scene), *sum((["--vary", v] for v in KILL_VARY), []),
+    assert main(["sweep", str(scene), *sum((["--vary", v] for v in KILL_VARY_TEXT), []),
                  "--out", str(out), "--format", "zarr", "--backend", "numpy", "--quiet",
                  "--resume"]) == 0
     assert len(list(done.glob("*.json"))) == 40
     ds = store.open_dataset(out / "kill_sweep.zarr").load()
-    ref = sweep(KILL_SCENE, KILL_VARY, backend="numpy").to_xarray()
+    ref = sweep(KILL_SCENE, parse_grid(KILL_VARY_TEXT)[0], backend="numpy").to_xarray()
     ref.attrs["scene_name"], ref.attrs["title"] = "kill", "scalebeam sweep of scene kill"
     xr.testing.assert_identical(ds, ref)
 

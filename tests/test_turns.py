@@ -13,7 +13,7 @@ import scalebeam_sym.sweep.driver as driver
 from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.evaluators.c.turns import Turns, handed_on, holding
 
-VARY = ["theta0_deg=5:45:8", "psidot=0.1:10:6:log"]
+VARY = {"theta0_deg": np.linspace(5, 45, 8), "psidot": np.geomspace(0.1, 10, 6)}
 SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
 
 

@@ -140,8 +140,9 @@ def gradient_arrays(scene: Scene, v: Mapping[str, Any], shape: tuple, wrt: tuple
     chain = input_chain(scene, v, args, backend, overrides=tuple(overrides))
     unknown = [p for p in wrt if p not in chain.inputs]
     if unknown:
-        raise InputError(f"--gradients {unknown[0]!r} is not an input of this scene's "
-                         f"energies: valid {', '.join(chain.inputs)}")
+        raise InputError(f"gradients: {unknown[0]!r} is not an input of this scene's "
+                         f"energies: valid {', '.join(chain.inputs)}", argument="gradients",
+                         key=unknown[0], valid=", ".join(chain.inputs))
     out: dict[str, np.ndarray] = {}
     for q in scene.loading.quantities:
         if q not in d:

@@ -23,8 +23,18 @@ SCENE = "ramp_carreau"
 PUBLISHED_SAMPLE = 30
 
 
-def _vary(n0: int, n1: int) -> list[str]:
-    return [f"theta0_deg=0:50:{n0}", f"psidot=0.1:10:{n1}:log"]
+def _vary(n0: int, n1: int) -> dict[str, np.ndarray]:
+    """The (θ0, ψ̇) grid: ψ̇ on a log axis (:data:`LOG`)."""
+    return {"theta0_deg": np.linspace(0, 50, n0), "psidot": np.geomspace(0.1, 10, n1)}
+
+
+#: the log axis of :func:`_vary`
+LOG = ("psidot",)
+
+
+def _cli_vary(n0: int, n1: int) -> list[str]:
+    """The command-line words of the same grid as :func:`_vary`."""
+    return ["--vary", f"theta0_deg=0:50:{n0}", "--vary", f"psidot=0.1:10:{n1}:log"]
 
 
 def _point_values(scene, axes, p) -> dict[str, float]:
@@ -67,12 +77,12 @@ def _sine_sweep(res, sweep, Row, rel_err, best_time, progress) -> None:
 
     cfg = res.config
     n0, n1 = (20, 10) if cfg.quick else (100, 50)
-    vary = [f"omega_ratio=0.01:100:{n0}:log", f"theta0_deg=0:40:{n1}"]
-    scene, axes = prepare("sine", vary)
+    vary = {"omega_ratio": np.geomspace(0.01, 100, n0), "theta0_deg": np.linspace(0, 40, n1)}
+    scene, axes = prepare("sine", vary, ("omega_ratio",))
     pts = [(0, 0), (n0 - 1, n1 - 1)]
     progress(f"sweeps: sine {n0}x{n1} (omega_ratio, theta0), references at {len(pts)} points")
     refs = _sine_reference_points(scene, axes, pts)
-    t, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    t, out = best_time(lambda: sweep(scene, vary, log=("omega_ratio",)), cfg.repeats)
     w = out.results["W_cycle"]
     res.add(Row("sweeps", f"sine {n0}x{n1} (omega_ratio, theta0)", "sweep() (C, threads)",
                 f"workers {out.stats['workers']}", rel_err([w[p] for p in pts], refs),
@@ -81,11 +91,11 @@ def _sine_sweep(res, sweep, Row, rel_err, best_time, progress) -> None:
     # the same map with the Carreau film of the ramp scene: its M̄ depends on ψ̇ other
     # than linearly, so every point integrates it (the fused first harmonic's case)
     carreau = _sine_of(SCENE)
-    scene, axes = prepare(carreau, vary)
+    scene, axes = prepare(carreau, vary, ("omega_ratio",))
     progress(f"sweeps: sine {n0}x{n1} with the Carreau film, references at {len(pts)} "
              "points")
     refs = _sine_reference_points(scene, axes, pts)
-    t, out = best_time(lambda: sweep(scene, vary), cfg.repeats)
+    t, out = best_time(lambda: sweep(scene, vary, log=("omega_ratio",)), cfg.repeats)
     w = out.results["W_cycle"]
     res.add(Row("sweeps", f"sine carreau {n0}x{n1} (omega_ratio, theta0)",
                 "sweep() (C, threads)", f"workers {out.stats['workers']}",
@@ -171,7 +181,7 @@ def run_sweeps(res) -> None:
     cfg = res.config
     n = cfg.sweep_side
     vary = _vary(n, n)
-    scene, axes = prepare(SCENE, vary)
+    scene, axes = prepare(SCENE, vary, LOG)
     # the corners first: every grid of this module shares them (same axis end points),
     # so their references serve the larger sweeps too
     pts = [(0, 0), (n - 1, n - 1), (n // 2, n // 3)]
@@ -183,8 +193,8 @@ def run_sweeps(res) -> None:
     progress(f"sweeps: {n}x{n} from Python, default settings and one worker, in turns")
     # twice the usual turns: a few tens of milliseconds each, and their ratio needs a
     # quiet turn for both
-    t, outs = best_times_in_turns({"default": lambda: sweep(scene, vary),
-                                   "one": lambda: sweep(scene, vary, workers=1)},
+    t, outs = best_times_in_turns({"default": lambda: sweep(scene, vary, log=LOG),
+                                   "one": lambda: sweep(scene, vary, log=LOG, workers=1)},
                                   2 * cfg.repeats)
     t_py, out, t1, out1 = t["default"], outs["default"], t["one"], outs["one"]
     workers = out.stats["workers"]
@@ -195,7 +205,7 @@ def run_sweeps(res) -> None:
                 rel_err(pick(out1.results["RED"]), refs), t1 / n**2, n**2))
 
     progress(f"sweeps: {n}x{n} with the exact derivatives in both keys")
-    t_g, out_g = best_time(lambda: sweep(scene, vary, gradients=True), cfg.repeats)
+    t_g, out_g = best_time(lambda: sweep(scene, vary, log=LOG, gradients=True), cfg.repeats)
     res.add(Row("sweeps", case, "sweep(gradients=True) (C, threads)", f"workers {workers}",
                 rel_err(pick(out_g.results["RED"]), refs), t_g / n**2, n**2,
                 note="the values and their exact derivatives in both keys"))
@@ -214,9 +224,9 @@ def run_sweeps(res) -> None:
         row_pub.time_per_result / row_py.time_per_result)
 
     with tempfile.TemporaryDirectory() as tmp:
-        cli_vary = sum((["--vary", v] for v in vary), [])
+        cli_vary = _cli_vary(n, n)
         for fmt in ("npz",) if cfg.quick else ("npz", "zarr"):
-            progress(f"sweeps: {n}x{n} through the CLI, --out --format {fmt}")
+            progress(f"sweeps: {n}x{n} through the CLI (scalebeam sweep --out --format {fmt})")
             cmd = ["sweep", SCENE, *cli_vary, "--format", fmt, "--quiet", "--out"]
             cli_once([*cmd, os.path.join(tmp, f"{fmt}-warm")])  # writes the bytecode
             # a fresh output directory for each run: an existing store is refused
@@ -227,7 +237,7 @@ def run_sweeps(res) -> None:
             row = res.add(Row("sweeps", case, f"scalebeam sweep --out --format {fmt}",
                               "subprocess, start-up included",
                               rel_err(pick(red), refs), best / n**2, n**2))
-            res.ratios[f"sweep_speedup_vs_published[{n}x{n}, cli --format {fmt}]"] = (
+            res.ratios[f"sweep_speedup_vs_published[{n}x{n}, scalebeam sweep --format {fmt}]"] = (
                 row_pub.time_per_result / row.time_per_result)
 
     corners = lambda red: rel_err([red[(0,) * red.ndim], red[(-1,) * red.ndim]],  # noqa: E731
@@ -269,7 +279,7 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
     sizes = sorted({chosen, *(c for c in curve if c >= 1)})
     progress(f"sweeps: {s}x{s} scaling, workers 1 and 2, chunks {sizes}; 2 processes at "
              f"chunk {chosen}")
-    scene, axes = prepare(SCENE, vary)
+    scene, axes = prepare(SCENE, vary, LOG)
     plan = ch.plan_chunks((s, s), chosen)
     blocks = [plan.block(k) for k in range(len(plan))]
     times = {}
@@ -280,7 +290,7 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
         for c in sizes:
             # one worker, two and (at the default chunk) two processes taken in turns, best
             # of k each: a load that comes and goes on the shared machine weighs on all
-            fns = {w: (lambda w=w: sweep(SCENE, vary, workers=w, chunk_points=c))
+            fns = {w: (lambda w=w: sweep(SCENE, vary, log=LOG, workers=w, chunk_points=c))
                    for w in (1, 2)}
             if c == chosen:
                 fns["processes"] = processes  # its warm-up call starts the processes
@@ -310,7 +320,7 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
 
 #: a ring-down of the built-in free scene shortened to ten periods, six points over θ0
 FREE_SWEEP = ({"load": {"kind": "free", "amplitude": 0.15, "periods": 10}, "rtol": 1e-7},
-              ["theta0_deg=0:20:6"])
+              {"theta0_deg": np.linspace(0, 20, 6)})
 
 
 def _free_sweep(res, sweep, Row, progress) -> None:
@@ -342,11 +352,11 @@ def _dask(res, sweep, Row, best_time, progress, corners) -> None:
     side = int(round(math.sqrt(cfg.dask_points)))
     vary, total = _vary(side, side), side * side
     progress(f"sweeps: {total:.0e} points, threads against Dask (2 worker processes)")
-    t_thr, ref = best_time(lambda: sweep(SCENE, vary, workers=2), 1)
+    t_thr, ref = best_time(lambda: sweep(SCENE, vary, log=LOG, workers=2), 1)
     res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep() (C, threads)", "workers 2",
                 corners(ref.results["RED"]), t_thr / total, total))
     t = time.perf_counter()
-    out = sweep(SCENE, vary, workers=2, dask="local")
+    out = sweep(SCENE, vary, log=LOG, workers=2, dask="local")
     t_local = time.perf_counter() - t
     same = out.results["RED"].tobytes() == ref.results["RED"].tobytes()
     res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep(dask='local')",
@@ -355,7 +365,7 @@ def _dask(res, sweep, Row, best_time, progress, corners) -> None:
     client, close = connect("local", 2)
     try:
         address = client.scheduler.address
-        t_run, run = best_time(lambda: sweep(SCENE, vary, workers=2, dask=address), 1)
+        t_run, run = best_time(lambda: sweep(SCENE, vary, log=LOG, workers=2, dask=address), 1)
     finally:
         close()
     res.add(Row("sweeps", f"carreau {total:.0e} points", "sweep(dask=ADDRESS)",
@@ -381,7 +391,7 @@ def _zarr_big(res, Row, progress, corners) -> None:
             "print(dt, peak_kib(), rc)\n")
     with tempfile.TemporaryDirectory() as tmp:
         proc = subprocess.run([sys.executable, "-c", code, "sweep", SCENE,
-                               *sum((["--vary", v] for v in _vary(n0, n1)), []), "--out", tmp,
+                               *_cli_vary(n0, n1), "--out", tmp,
                                "--format", "zarr", "--quiet"], capture_output=True, text=True)
         try:
             import zarr

@@ -4,6 +4,12 @@ Exit codes: 0 ok; 1 an internal bug (a traceback); 2 a mistake in the input or a
 outside the model's domain; 3 an output file could not be written; 130 interrupted by
 SIGINT, 143 by SIGTERM.  Every error but 1 is one line on stderr, and no failure leaves
 a file of the command behind (:mod:`scalebeam_sym.results.transaction`).
+
+The library's errors name Python arguments (``workers = 0 is out of range``); the line
+printed here names the command's flag instead (``--workers = 0 is out of range``):
+:func:`render_error` with the command's map of argument → flag (its options' ``dest``,
+plus the command module's ``FLAGS`` where an argument and a flag differ, and its
+``HINTS`` where the library's hint has a command-line form of its own).
 """
 from __future__ import annotations
 
@@ -45,6 +51,51 @@ class _Parser(argparse.ArgumentParser):
         raise UserError(message)
 
 
+def flag_map(parser: argparse.ArgumentParser, extra: dict[str, str] | None = None
+             ) -> dict[str, str]:
+    """Python argument → flag of a command: each option's ``dest`` → its first long
+    option string, then ``extra`` (the command's ``FLAGS``) on top."""
+    out = {}
+    for action in parser._actions:
+        longs = [o for o in action.option_strings if o.startswith("--") and o != "--help"]
+        if longs:
+            out.setdefault(action.dest, longs[0])
+    out.update(extra or {})
+    return out
+
+
+QUOTES = "'\""
+
+
+def _keyword_to_flag(match: re.Match, flags: dict[str, str]) -> str:
+    flag, value = flags[match.group(1)], match.group(2)
+    if value in ("", "True"):
+        return flag
+    return f"{flag} {value.strip(QUOTES)}"
+
+
+def render_error(exc: UserError, flags: dict[str, str] | None = None,
+                 hints: dict[str, str] | None = None) -> str:
+    """The one line printed for ``exc``: its message with its ``argument`` (the first
+    word) written as the command's flag, and its hint as the command's own (``hints``)
+    or with each ``name=VALUE`` of a mapped argument written ``--flag VALUE``."""
+    flags = flags or {}
+    message = getattr(exc, "message", str(exc))
+    arg = getattr(exc, "argument", None)
+    if arg in flags and re.match(rf"{re.escape(arg)}(?!\w)", message):
+        message = flags[arg] + message[len(arg):]
+    hint = getattr(exc, "hint", None)
+    if hint and hint in (hints or {}):
+        hint = hints[hint]
+    elif hint and flags:
+        names = "|".join(re.escape(n) for n in sorted(flags, key=len, reverse=True))
+        hint = re.sub(rf"(?<![\w.-])({names})=([^\s,;)]*)",
+                      lambda m: _keyword_to_flag(m, flags), hint)
+    if hint:
+        message = f"{message}; {hint}"
+    return message.splitlines()[0] if message else type(exc).__name__
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser of every subcommand; with ``command``, only that one gets its options
     (the others are listed by name and help), so a start pays for one command's imports."""
@@ -58,8 +109,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             if exc.name == f"scalebeam_sym.cli.commands.{module}":
                 continue  # a command not built yet
             raise
-        p = mod.add_parser(sub, name) if command in (None, name) else \
-            sub.add_parser(name, help=mod.HELP)
+        if command in (None, name):
+            p = mod.add_parser(sub, name)
+            p.set_defaults(_flags=flag_map(p, getattr(mod, "FLAGS", None)),
+                           _hints=dict(getattr(mod, "HINTS", {})))
+        else:
+            p = sub.add_parser(name, help=mod.HELP)
         p.set_defaults(_run=mod.run)
     return ap
 
@@ -81,6 +136,7 @@ def _silence_stdout() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    args = None
     try:
         with interrupt_handlers():
             argv = sys.argv[1:] if argv is None else list(argv)
@@ -90,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()  # a full stdout fails here, not at interpreter exit
             return code
     except UserError as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        msg = render_error(exc, getattr(args, "_flags", None), getattr(args, "_hints", None))
         print(f"scalebeam: error: {msg}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:

@@ -27,6 +27,7 @@ from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, evaluate_chunk, gradi
                    evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
                    scene_values, sweep_notes, sweep_units)
 from .result import SweepResult
+from .sizes import ZARR_HINT
 
 
 class Sink(Protocol):
@@ -99,8 +100,8 @@ class MemorySink:
         if need > 0.8 * have:
             raise InputError(
                 f"the sweep's {points} points need about {need / 2**30:.3g} GiB in memory, "
-                f"more than the {have / 2**30:.3g} GiB available: write it chunk by chunk "
-                f"with --out DIR --format zarr")
+                f"more than the {have / 2**30:.3g} GiB available", value=points,
+                valid=f"sweeps that fit in {have / 2**30:.3g} GiB", hint=ZARR_HINT)
         self.arrays = {k: np.empty(self.plan.shape, d) for k, d in variables.items()}
 
     def put(self, k, block, results, summary):
@@ -165,9 +166,12 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     if workers is None:
         workers = 2 if dask else ch.default_workers()
     if workers < 1:
-        raise InputError(f"--workers = {workers} is out of range: valid range >= 1")
+        raise InputError(f"workers = {workers} is out of range: valid range >= 1",
+                         argument="workers", key="workers", value=workers, valid=">= 1")
     if chunk_points is not None and chunk_points < 1:
-        raise InputError(f"--chunk = {chunk_points} is out of range: valid range >= 1")
+        raise InputError(f"chunk_points = {chunk_points} is out of range: valid range >= 1",
+                         argument="chunk_points", key="chunk_points", value=chunk_points,
+                         valid=">= 1")
     stored = getattr(sink, "stored_chunk_shape", lambda: None)()
     if plan is None and stored is not None and len(stored) == len(shape):
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
@@ -269,11 +273,14 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                        scene_values=scene_values(scene))
 
 
-def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str, Any],
-          backend: str = DEFAULT_BACKEND, *, workers: int | None = None,
+def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
+          backend: str = DEFAULT_BACKEND, *, log: Sequence[str] = (),
+          workers: int | None = None,
           chunk_points: int | None = None, dask: str | None = None,
           progress: Any = None, gradients: bool | Sequence[str] = False) -> SweepResult:
-    """Evaluate the scene's scalar results over the grid given by ``vary``.
+    """Evaluate the scene's scalar results over the grid given by ``vary`` (scene key →
+    1-D values, one axis each; ``log``: the keys whose axes are logarithmic, as the
+    figures draw them), e.g. ``sweep("ramp", {"eta": np.linspace(3, 7, 5)})``.
 
     The grid is split into chunks of points (``chunk_points``, default from the grid's
     size and ``workers``) evaluated on ``workers`` threads (default: every core), or on
@@ -283,7 +290,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Sequence[str] | Mapping[str
     ``gradients``: True for the exact derivatives of the load's quantities in the varied
     keys (results ``d<q>_d<key>``), or the scene inputs to differentiate in.
     """
-    scene, axes = prepare(scene, vary)
+    scene, axes = prepare(scene, vary, log)
     wrt = gradient_inputs(gradients, axes)
     check_in_memory(scene, axes, len(wrt))
     return run_sweep(scene, axes, backend=backend, workers=workers,

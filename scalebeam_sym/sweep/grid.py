@@ -1,7 +1,9 @@
 """Sweeps: RED and the other scalar results of a scene over a grid of parameter values.
 
-``--vary KEY=START:STOP:N[:log]`` (or a dict key → 1-D array) defines one axis per key;
-the grid is their outer product.  :func:`evaluate_points` evaluates a block of it at
+``vary`` maps a scene key to its 1-D values, one axis per key (``log`` names the axes the
+figures draw on a log scale); the grid is their outer product.  The text form
+``KEY=START:STOP:N[:log]`` is the command line's (:mod:`scalebeam_sym.cli.grammar`).
+:func:`evaluate_points` evaluates a block of it at
 once: the scene is resolved with arrays (ranges checked elementwise), and the energy
 functions of :mod:`scalebeam_sym.numerics.energy` are vectorized over the points;
 :func:`sweep` runs the grid as such blocks (:mod:`.sweep_driver`).  For a film linear in
@@ -11,7 +13,6 @@ integral in total.  Varying a key no called effect uses is an error.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -52,6 +53,13 @@ def varyable_keys(scene: Scene) -> list[str]:
     return out
 
 
+#: what ``vary`` takes, for the errors
+VARY_VALID = "a mapping scene key -> 1-D values, e.g. {'psidot': np.geomspace(0.1, 10, 5)}"
+#: where the command line's text form of an axis is read
+VARY_TEXT_HINT = ("the text form KEY=START:STOP:N[:log] is read by "
+                  "scalebeam_sym.cli.grammar.parse_grid")
+
+
 def _key_path(name: str, scene: Scene) -> str:
     extra = {p.partition(".")[2]: p for p in scene.extra_keys}
     path = name if (name in KEYS or name in scene.extra_keys) else (
@@ -63,41 +71,29 @@ def _key_path(name: str, scene: Scene) -> str:
             why = f" ({scene.ignored[path]})"
         elif path is not None:
             why = f" ({ignore_reason(path, scene.infos, scene.load)})"
-        raise SceneError(f"--vary {name!r} cannot be varied{why}"
+        raise SceneError(f"vary: {name!r} cannot be varied{why}"
                          f"{suggest(name, allowed) if path is None else ''}; "
-                         f"varyable keys: {', '.join(allowed)}")
+                         f"varyable keys: {', '.join(allowed)}", argument="vary", key=name,
+                         valid=", ".join(allowed))
     return path
 
 
-def parse_vary(spec: str, scene: Scene) -> Axis:
-    """Parse ``KEY=START:STOP:N[:log]`` (or ``KEY=V1,V2,...``) into an :class:`Axis`."""
-    if "=" not in spec:
-        raise SceneError(f"--vary {spec!r} is not KEY=START:STOP:N[:log]")
-    name, _, rng = spec.partition("=")
-    path = _key_path(name.strip(), scene)
-    parts = rng.split(":")
+def _axis_values(name: str, values: Any) -> np.ndarray:
+    """The 1-D float values of one axis; text (the command line's form) is refused."""
+    if isinstance(values, (str, bytes)) or (
+            isinstance(values, Sequence) and any(isinstance(v, str) for v in values)):
+        raise SceneError(f"vary: {name} = {values!r} is text, not values: pass 1-D numbers",
+                         argument="vary", key=name, value=values, valid=VARY_VALID,
+                         hint=VARY_TEXT_HINT)
     try:
-        if len(parts) == 1:
-            values = np.array([float(x) for x in rng.split(",")])
-            return Axis(path, values)
-        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] not in ("log", "lin")):
-            raise ValueError
-        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
-    except ValueError:
-        raise SceneError(f"--vary {spec!r} is not KEY=START:STOP:N[:log] (N an integer >= 1)"
-                         ) from None
-    if n < 1 or n > 10_000_000:
-        raise SceneError(f"--vary {spec!r}: N = {n} is out of range: valid range [1, 1e7]")
-    log = len(parts) == 4 and parts[3] == "log"
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise SceneError(f"--vary {spec!r}: START and STOP must be finite")
-    if log:
-        if start <= 0 or stop <= 0:
-            raise SceneError(f"--vary {spec!r}: a log axis needs START > 0 and STOP > 0")
-        values = np.geomspace(start, stop, n)
-    else:
-        values = np.linspace(start, stop, n)
-    return Axis(path, values, log)
+        a = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise SceneError(f"vary: {name} = {values!r} is not numbers: pass 1-D numbers",
+                         argument="vary", key=name, value=values, valid=VARY_VALID) from None
+    if a.ndim != 1:
+        raise SceneError(f"vary: {name} has shape {a.shape}: pass 1-D values (one axis per "
+                         "key)", argument="vary", key=name, value=values, valid=VARY_VALID)
+    return a
 
 
 def pointwise(scene: Scene) -> bool:
@@ -124,26 +120,47 @@ def scalar_results(scene: Scene, v: Mapping[str, Any], shape: tuple,
     return scene.loading.batch(scene, v, shape, backend)
 
 
-def prepare(scene: Scene | str | Mapping | None,
-            vary: Sequence[str] | Mapping[str, Any]) -> tuple[Scene, list[Axis]]:
-    """The validated scene and the sweep's axes (the grid is their outer product)."""
+def prepare(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
+            log: Sequence[str] = ()) -> tuple[Scene, list[Axis]]:
+    """The validated scene and the sweep's axes (the grid is their outer product).
+
+    ``vary``: scene key (bare or dotted) → 1-D values; ``log``: the keys of ``vary`` whose
+    axes are logarithmic (their values > 0; the figures draw them on a log scale).
+    """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
-    if isinstance(vary, Mapping):
-        axes = [Axis(_key_path(k, scene), np.atleast_1d(np.asarray(v, float)))
-                for k, v in vary.items()]
-    else:
-        axes = [parse_vary(s, scene) for s in vary]
+    if not isinstance(vary, Mapping):
+        raise SceneError(f"vary = {vary!r} is not a mapping: pass {VARY_VALID}",
+                         argument="vary", value=vary, valid=VARY_VALID,
+                         hint=VARY_TEXT_HINT if any(isinstance(v, str) for v in vary or ())
+                         else None)
+    if isinstance(log, str):
+        log = (log,)
+    unknown = [k for k in log if k not in vary]
+    if unknown:
+        raise SceneError(f"log: {unknown[0]!r} is not a key of vary: valid are "
+                         f"{', '.join(map(str, vary)) or 'none'}", argument="log",
+                         key=unknown[0], valid=", ".join(map(str, vary)))
+    axes = [Axis(_key_path(k, scene), _axis_values(k, v), k in log) for k, v in vary.items()]
     if not axes:
-        raise SceneError("a sweep needs at least one --vary KEY=START:STOP:N[:log]")
+        raise SceneError("vary: a sweep needs at least one axis", argument="vary",
+                         value=vary, valid=VARY_VALID)
     empty = next((a for a in axes if a.values.size == 0), None)
     if empty is not None:
-        raise SceneError(f"--vary {empty.name}: N = 0 values: valid range N >= 1")
+        raise SceneError(f"vary: {empty.name}: N = 0 values: valid range N >= 1",
+                         argument="vary", key=empty.name, value=0, valid="N >= 1")
+    nonpositive = next((a for a in axes if a.log and not np.all(a.values > 0)), None)
+    if nonpositive is not None:
+        raise SceneError(f"log: the axis {nonpositive.name} has values <= 0: a log axis "
+                         "needs values > 0", argument="log", key=nonpositive.name,
+                         valid="values > 0")
     names = [a.key for a in axes]
     if len(set(names)) != len(names):
-        raise SceneError(f"--vary: a key is given twice ({names})")
+        raise SceneError(f"vary: a key is given twice ({names})", argument="vary",
+                         value=names)
     if {"scales.eta", "scales.l"} <= set(names):
-        raise SceneError("--vary: eta and l cannot both vary (l = eta d)")
+        raise SceneError("vary: eta and l cannot both vary (l = eta d)", argument="vary",
+                         value=names)
     return scene, axes
 
 
@@ -267,9 +284,14 @@ def gradient_inputs(gradients: bool | Sequence[str] | None, axes: Sequence[Axis]
         return ()
     if gradients is True:
         return tuple(a.name for a in axes)
+    if isinstance(gradients, str):
+        raise SceneError(f"gradients = {gradients!r} is text: pass True or a sequence of "
+                         "scene input names, e.g. ('eta', 'l')", argument="gradients",
+                         value=gradients, valid="True or a sequence of scene input names")
     names = tuple(gradients)
     if len(set(names)) != len(names):
-        raise SceneError(f"--gradients: a name is given twice ({', '.join(names)})")
+        raise SceneError(f"gradients: a name is given twice ({', '.join(names)})",
+                         argument="gradients", value=names)
     return names
 
 
@@ -303,7 +325,7 @@ def scene_values(scene: Scene) -> dict[str, Any]:
 
 
 __all__ = ["Axis", "DEFAULT_BACKEND", "block_counts", "block_grids",
-           "evaluate_points", "parse_vary", "prepare", "resolve_block",
+           "evaluate_points", "prepare", "resolve_block",
            "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results",
            "gradient_inputs", "pointwise", "min_chunk_points",
            "evaluate_chunk", "result_ranges", "scene_values"]

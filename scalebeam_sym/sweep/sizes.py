@@ -58,6 +58,11 @@ def available_memory() -> float | None:
     return max(min(found), 0.0)
 
 
+#: what to do about a grid too large for the memory (the CLI prints its own flags instead)
+ZARR_HINT = ("write it chunk by chunk to a Zarr store (run_sweep(..., sink=ZarrSink(...))), "
+             "or use fewer points per axis")
+
+
 def _gib(x: float) -> str:
     return f"{x / 2**30:.3g} GiB"
 
@@ -71,11 +76,11 @@ def check_grid_size(shape: Sequence[int], available: float | None = None,
     if have is None or need <= have:
         return
     points = math.prod(int(n) for n in shape)
-    raise InputError(f"--vary grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
+    raise InputError(f"vary: grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
                      f"points needs about {_gib(need)} of memory, but {_gib(have)} is "
-                     "available: write it chunk by chunk with --out DIR --format zarr, or use "
-                     "fewer points per axis")
+                     "available", argument="vary", value=tuple(int(n) for n in shape),
+                     valid=f"grids that fit in {_gib(have)}", hint=ZARR_HINT)
 
 
-__all__ = ["grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",
+__all__ = ["ZARR_HINT", "grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",
            "WORK_FACTOR"]

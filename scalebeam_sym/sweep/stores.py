@@ -8,7 +8,7 @@ own values as JSON), load and effects as dataset attributes.
 Zarr (:class:`ZarrSink`) is written as chunks finish, one Zarr chunk per computed chunk
 and variable, so memory stays bounded by the chunk size.  After a chunk's data is
 written, a marker file ``<k>.json`` (the chunk's stats, written atomically) goes into the
-directory ``<store>.done`` beside the store; ``--resume`` trusts a chunk only if its
+directory ``<store>.done`` beside the store; a resumed sink trusts a chunk only if its
 marker exists, so a chunk cut off by a kill is simply computed again.  The store itself
 is created in a temporary directory and renamed into place, so it is never seen
 half-initialised.  xarray and zarr come with the ``zarr`` extra.
@@ -83,7 +83,7 @@ def to_xarray(res) -> Any:
 
 def open_dataset(path: str | os.PathLike) -> Any:
     """A sweep written by :func:`write` or :class:`ZarrSink`, as an ``xarray.Dataset``
-    (a Zarr store without the description ``--resume`` reads, so that it is identical
+    (a Zarr store without the description a resumed sink reads, so that it is identical
     to the in-memory result's :func:`to_xarray`)."""
     xr = need("xarray")
     path = Path(path)
@@ -122,7 +122,8 @@ def write(res, path: Path, fmt: str) -> Path:
         # scipy's netCDF-3 writer: scipy is a base dependency already (h5netcdf would
         # bring h5py and HDF5); bool variables are stored as int8 with dtype=bool
         return atomic_write(path, to_xarray(res).to_netcdf(None, engine="scipy"))
-    raise InputError(f"--format = {fmt!r} is not a format: valid are {', '.join(FORMATS)}")
+    raise InputError(f"format = {fmt!r} is not a format: valid are {', '.join(FORMATS)}",
+                     argument="format", key="format", value=fmt, valid=", ".join(FORMATS))
 
 
 def _describe(scene, axes, backend: str, chunk_shape, variables: Mapping[str, Any]) -> dict:
@@ -177,8 +178,8 @@ class ZarrSink:
         self.plan = plan
         have = _read_description(self.path)
         if have is not None and not self.resume:
-            raise InputError(f"{str(self.path)!r} exists: add --resume to finish that sweep, "
-                             f"or remove it")
+            raise InputError(f"{str(self.path)!r} exists", value=str(self.path),
+                             hint="resume=True finishes that sweep, or remove it")
         if have is None:
             if self.path.exists():
                 raise InputError(f"{str(self.path)!r} exists and is not a sweep store")
@@ -198,8 +199,10 @@ class ZarrSink:
     def _check(self, have: dict, want: dict) -> None:
         diff = [k for k in want if want[k] != have.get(k)]
         if diff:
-            raise InputError(f"--resume: {str(self.path)!r} holds another sweep (its "
-                             f"{diff[0]} differs); remove it or write to another --out")
+            raise InputError(f"resume: {str(self.path)!r} holds another sweep (its "
+                             f"{diff[0]} differs)", argument="resume", key=diff[0],
+                             value=str(self.path),
+                             hint="remove it or write to another directory")
 
     def prepare(self, variables) -> None:
         want = _describe(self.scene, self.axes, self.backend, self.plan.chunk_shape, variables)

@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 
 from ...errors import InputError
+from ...sweep.sizes import ZARR_HINT
 
 #: --json prints every value; past this many points the text is no use on a terminal
 JSON_MAX_POINTS = 100_000
@@ -26,6 +27,11 @@ TEXT_BYTES_PER_VALUE = 80
 
 #: the one-line help of the command (read without building its options)
 HELP = "RED (and other scalars) of a scene over a parameter grid"
+#: the library's arguments whose flag is not their name
+FLAGS = {"chunk_points": "--chunk", "log": "--vary"}
+#: the library's hints that have a command-line form of their own
+HINTS = {ZARR_HINT: "write it chunk by chunk with --out DIR --format zarr, or use fewer "
+                    "points per axis"}
 
 
 def add_parser(sub, name):
@@ -80,6 +86,7 @@ def run(args) -> int:
     import json
     import sys
 
+    from ..grammar import parse_grid, parse_names
     from ...results.transaction import OutputTransaction
     from ...sweep.grid import check_in_memory, gradient_inputs, prepare
     from ...sweep.driver import MemorySink, run_sweep
@@ -92,10 +99,10 @@ def run(args) -> int:
         from ...errors import OutputError
 
         raise OutputError(f"cannot write {out_dir}: not a directory")
-    scene, axes = prepare(load_scene(args.scene), args.vary)
+    vary, log = parse_grid(args.vary)
+    scene, axes = prepare(load_scene(args.scene), vary, log)
     wrt = gradient_inputs(args.gradients if args.gradients is True else (
-        [x.strip() for x in args.gradients.split(",") if x.strip()] if args.gradients
-        else False), axes)
+        parse_names(args.gradients) if args.gradients else False), axes)
     if args.format != "zarr":
         check_in_memory(scene, axes, len(wrt))
     shape = tuple(len(a.values) for a in axes)

@@ -26,8 +26,8 @@ def _distributed():
     try:
         import distributed
     except ImportError:
-        raise CannotRun("--dask needs dask.distributed, which is not installed: "
-                        "pip install 'scalebeam-sym[dask]'") from None
+        raise CannotRun("dask needs dask.distributed, which is not installed",
+                        argument="dask", hint="pip install 'scalebeam-sym[dask]'") from None
     return distributed
 
 
@@ -58,7 +58,8 @@ def connect(address: str, workers: int = 2):
     try:
         client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise CannotRun(f"--dask {address!r}: no scheduler answered ({exc})") from None
+        raise CannotRun(f"dask = {address!r}: no scheduler answered ({exc})",
+                        argument="dask", key="dask", value=address) from None
     return client, client.close
 
 
@@ -93,9 +94,10 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
             except UserError:
                 raise
             except Exception as exc:  # noqa: BLE001 - a worker's environment, not ours
-                raise CannotRun(f"--dask: chunk {k} failed on a worker ({type(exc).__name__}: "
-                                f"{str(exc).splitlines()[0] if str(exc) else ''}); is "
-                                f"scalebeam-sym installed on every worker?") from exc
+                raise CannotRun(f"dask: chunk {k} failed on a worker ({type(exc).__name__}: "
+                                f"{str(exc).splitlines()[0] if str(exc) else ''})",
+                                argument="dask", hint="is scalebeam-sym installed on every "
+                                "worker?") from exc
             nxt = next(it, None)
             if nxt is not None:
                 done.add(submit(nxt))

@@ -60,8 +60,8 @@ def run_blocks_processes(scene, axes: Sequence, plan, todo: Sequence[int], backe
     except BrokenProcessPool:
         raise CannotRun(
             "a sweep worker process ended abruptly (killed, out of memory, or a script "
-            "without the if __name__ == '__main__': guard that spawned processes need); "
-            "--workers 1 runs in this process") from None
+            "without the if __name__ == '__main__': guard that spawned processes need)",
+            hint="workers=1 runs in this process") from None
 
 
 __all__ = ["can_spawn", "run_blocks_processes"]
