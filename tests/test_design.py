@@ -9,7 +9,8 @@ import pytest
 
 from scalebeam_sym.cli.app import main
 from scalebeam_sym.studies.design import FEASIBLE_TOL, design
-from scalebeam_sym.studies.design_spec import parse_constraint
+from scalebeam_sym.cli.grammar import parse_constraint
+from scalebeam_sym.studies.design_spec import check_constraint
 from scalebeam_sym.errors import InputError
 from scalebeam_sym.sweep.driver import sweep
 
@@ -67,7 +68,7 @@ def test_constraint_cuts_off_the_optimum_and_is_active(best, dense):
     theta, r = dense
     need = 1.3 * best.values["U_el"]  # the unconstrained optimum violates this
     res = design("default", maximize="RED", vary={"theta0_deg": THETA},
-                 constraints=[f"U_el>={need!r}", ("RED", "<=", 0.9)])
+                 constraints=[("U_el", ">=", need), ("RED", "<=", 0.9)])
     assert res.converged and res.feasible
     assert res.values["U_el"] >= need * (1 - FEASIBLE_TOL)
     assert res.active_constraints == [f"U_el>={need!r}"]
@@ -86,7 +87,7 @@ def test_constraint_cuts_off_the_optimum_and_is_active(best, dense):
 
 def test_upper_constraint_on_the_objective_is_active():
     res = design("default", maximize="RED", vary={"theta0_deg": THETA},
-                 constraints=["RED<=0.3"])
+                 constraints=[("RED", "<=", 0.3)])
     assert res.active_constraints == ["RED<=0.3"]
     assert res.values["RED"] == pytest.approx(0.3, rel=1e-6)
     assert res.values["RED"] <= 0.3 * (1 + FEASIBLE_TOL)
@@ -94,7 +95,7 @@ def test_upper_constraint_on_the_objective_is_active():
 
 def test_infeasible_design_says_so():
     res = design("default", maximize="RED", vary={"theta0_deg": THETA},
-                 constraints=["U_el>=10"])
+                 constraints=[("U_el", ">=", 10.0)])
     assert not res.feasible and not res.converged and res.warnings
     assert not res.constraints[0]["satisfied"]
 
@@ -149,14 +150,14 @@ def test_result_is_plain_and_json_ready(best):
 
 def test_constraints_are_parsed_not_evaluated():
     q = ("RED", "W_D", "U_el")
-    assert parse_constraint(" U_el >= 5e-2 ", q).bound == 0.05
-    assert parse_constraint("RED<=.4", q).op == "<="
+    assert parse_constraint(" U_el >= 5e-2 ") == ("U_el", ">=", 0.05)
+    assert check_constraint(parse_constraint("RED<=.4"), q).op == "<="
     for bad in ("U_el>=0.05; import os", "U_el>=__import__('os')", "U_el=0.05",
                 "U_el>0.05", "RED<=0.3 and 1"):
         with pytest.raises(InputError):
-            parse_constraint(bad, q)
+            parse_constraint(bad)
     with pytest.raises(InputError, match="valid are RED, W_D, U_el"):
-        parse_constraint("loss_factor>=0.1", q)
+        check_constraint(parse_constraint("loss_factor>=0.1"), q)
 
 
 def test_cli_json_and_out_match_the_api(best, tmp_path, capsys):
@@ -210,7 +211,7 @@ def test_kkt_residual_needs_non_negative_multipliers():
 
 def test_two_variables_with_an_active_constraint():
     bounds = {"eta": (2.0, 10.0), "theta0_deg": THETA}
-    res = design("default", maximize="RED", vary=bounds, constraints=["U_el>=0.03"])
+    res = design("default", maximize="RED", vary=bounds, constraints=[("U_el", ">=", 0.03)])
     assert res.converged and res.kkt_residual <= 1e-5
     assert res.active_constraints == ["U_el>=0.03"] and res.active_bounds == {"eta": "upper"}
     # along the constraint boundary at eta = 10: no feasible point of a theta0 sweep

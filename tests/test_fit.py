@@ -42,9 +42,9 @@ def exact_data():
 
 
 # ----------------------------------------------------------------- recovery
-@pytest.mark.parametrize("jacobian", ["exact", "2-point"])
-def test_noise_free_data_give_back_the_parameters(exact_data, jacobian):
-    r = fit(SCENE, exact_data, ["m", "Lambda"], start=START, jacobian=jacobian)
+@pytest.mark.parametrize("derivatives", ["exact", "difference"])
+def test_noise_free_data_give_back_the_parameters(exact_data, derivatives):
+    r = fit(SCENE, exact_data, ["m", "Lambda"], start=START, derivatives=derivatives)
     assert r.converged
     for n, x in TRUE.items():
         assert abs(r.estimates[n] - x) <= 1e-8 * abs(x), (n, r.estimates[n])

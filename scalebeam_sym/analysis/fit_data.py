@@ -1,4 +1,4 @@
-"""Measured M̄(ψ) curves and fit bounds as the user gives them: read, checked, one-line errors.
+"""Measured M̄(ψ) curves as the user gives them: read, checked, one-line errors.
 
 A data file is CSV with a header row naming its columns: ``psi`` (rad) and ``Mbar``
 (the normalized moment) always, ``psidot`` (rad/s, one value per row: several rates in
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -124,45 +123,4 @@ def _is_number(text: str) -> bool:
         return False
 
 
-def parse_assignments(texts, option: str) -> dict[str, str]:
-    """``["m=0.2:3", "Lambda=0:1,l=..."]`` → {"m": "0.2:3", ...} (comma-separated or
-    repeated; a name given twice is an error)."""
-    out: dict[str, str] = {}
-    for text in texts or ():
-        for item in str(text).split(","):
-            item = item.strip()
-            if not item:
-                continue
-            name, eq, value = item.partition("=")
-            if not eq or not name.strip():
-                raise InputError(f"{option} {item!r}: expected NAME=VALUE")
-            name = name.strip()
-            if name in out:
-                raise InputError(f"{option}: {name!r} given twice")
-            out[name] = value.strip()
-    return out
-
-
-def parse_number(text: str, what: str) -> float:
-    """A finite float from user text (never evaluated)."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise InputError(f"{what} = {text!r} is not a number") from None
-    if not math.isfinite(x):
-        raise InputError(f"{what} = {text!r} is not a finite number")
-    return x
-
-
-def parse_bound(text: str, name: str) -> tuple[float | None, float | None]:
-    """``"0.2:3"`` → (0.2, 3.0); an empty side is None (the key's own limit)."""
-    lo, colon, hi = text.partition(":")
-    if not colon:
-        raise InputError(f"--bounds {name}={text!r}: expected {name}=LOWER:UPPER "
-                         "(either side may be empty)")
-    return (parse_number(lo, f"lower bound of {name}") if lo.strip() else None,
-            parse_number(hi, f"upper bound of {name}") if hi.strip() else None)
-
-
-__all__ = ["COLUMNS", "check_data", "read_data", "parse_csv", "parse_assignments",
-           "parse_number", "parse_bound"]
+__all__ = ["COLUMNS", "check_data", "read_data", "parse_csv"]

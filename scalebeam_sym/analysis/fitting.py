@@ -29,6 +29,7 @@ from ..evaluators import registry
 from ..evaluators.backends import backend_name, get_backend
 from ..errors import InputError
 from .fit_data import check_data
+from .sensitivity import check_derivatives
 from ..scene.scene import Scene, load_scene
 from ..scene.chain import input_chain
 
@@ -36,12 +37,14 @@ from ..scene.chain import input_chain
 CORRELATION_LIMIT = 0.99
 #: condition number of the column-normalized Jacobian above which it is near-singular
 CONDITION_LIMIT = 1e8
-JACOBIANS = ("exact", "2-point")
+#: FitResult.jacobian of each ``derivatives`` (the method scipy is given)
+JACOBIAN_OF = {"exact": "exact", "difference": "2-point"}
 
 
 @dataclass
 class FitResult:
-    """What a fit found, as plain values (``to_dict`` is the ``--json`` object)."""
+    """What a fit found, as plain values (``to_dict`` is what ``scalebeam fit --json``
+    prints)."""
 
     scene: str
     free: list[str]
@@ -94,12 +97,34 @@ def _check_bounds(scene: Scene, name: str, lo, hi) -> tuple[float, float]:
     rng = f"{k.range_text()}{'' if k.unit == '1' else ' ' + k.unit}"
     for side, x in (("lower", lo), ("upper", hi)):
         if x not in (klo, khi) and not bool(k.contains(x)):
-            raise InputError(f"{side} bound {x!r} of {name} is out of range: valid range "
-                             f"{rng}")
+            raise InputError(f"bounds: {side} bound {x!r} of {name} is out of range: valid "
+                             f"range {rng}", argument="bounds", key=name, value=x, valid=rng)
         if x in (-np.inf, np.inf) and x not in (klo, khi) or np.isnan(x):
-            raise InputError(f"{side} bound {x!r} of {name} is not valid: valid range {rng}")
+            raise InputError(f"bounds: {side} bound {x!r} of {name} is not valid: valid "
+                             f"range {rng}", argument="bounds", key=name, value=x, valid=rng)
     if not lo < hi:
-        raise InputError(f"bounds of {name}: lower {lo!r} must be below upper {hi!r}")
+        raise InputError(f"bounds of {name}: lower {lo!r} must be below upper {hi!r}",
+                         argument="bounds", key=name, value=(lo, hi), valid="lower < upper")
+    return lo, hi
+
+
+def _bound_pair(name: str, b: Any) -> tuple:
+    """(lower, upper) of ``bounds[name]``: numbers or None; text is refused."""
+    valid = "(lower, upper), numbers or None (the key's own limit)"
+    if isinstance(b, str):
+        raise InputError(f"bounds: {name} = {b!r} is text: pass {valid}", argument="bounds",
+                         key=name, value=b, valid=valid,
+                         hint="the text form is read by scalebeam_sym.cli.grammar."
+                              "parse_fit_bounds")
+    try:
+        lo, hi = b
+    except (TypeError, ValueError):
+        raise InputError(f"bounds: {name} = {b!r} is not {valid}", argument="bounds",
+                         key=name, value=b, valid=valid) from None
+    for x in (lo, hi):
+        if x is not None and (isinstance(x, str) or not isinstance(x, (int, float, np.number))):
+            raise InputError(f"bounds: {name} = {b!r} is not {valid}", argument="bounds",
+                             key=name, value=b, valid=valid)
     return lo, hi
 
 
@@ -114,7 +139,7 @@ class Problem:
         self.psi, self.Mbar = data["psi"], data["Mbar"]
         self.sigma = data.get("sigma")
         self.weights = 1.0 / self.sigma if self.sigma is not None else np.ones_like(self.psi)
-        self.base = dict(start or {})
+        self.base = _start_values(start)
         v0 = scene.resolve(self.base)
         rate = any(i.rate_dependent for i in scene.infos)
         if "psidot" in data:
@@ -129,12 +154,15 @@ class Problem:
         valid = [n for n in chain.inputs if not (n == "psidot" and "psidot" in data)]
         for n in self.free:
             if n not in valid:
-                raise InputError(f"--free {n!r} is not an input the model depends on here: "
-                                 f"valid are {', '.join(valid)}")
+                raise InputError(f"free: {n!r} is not an input the model depends on here: "
+                                 f"valid are {', '.join(valid)}", argument="free", key=n,
+                                 valid=", ".join(valid))
         if len(set(self.free)) != len(self.free):
-            raise InputError("--free names a parameter twice")
+            raise InputError("free names a parameter twice", argument="free",
+                             value=self.free)
         if not self.free:
-            raise InputError("--free names no parameter")
+            raise InputError("free names no parameter", argument="free", value=self.free,
+                             valid=", ".join(valid))
         self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
         self.units = {n: chain.units[n] for n in self.free}
         self.exact = all(i.moment_gradient for i in scene.infos)
@@ -177,8 +205,8 @@ class Problem:
             engaged = np.asarray(registry.call(be, "theta", v, psi=psi)) >= v["theta0"]
         for info in self.scene.infos:
             if not info.moment_gradient:
-                raise InputError(f"no gradient kernel for {info.name}: fit with "
-                                 "jacobian='2-point'")
+                raise InputError(f"no gradient kernel for {info.name}",
+                                 hint="fit with derivatives='difference'")
             outs = registry.call_outputs(be, info.moment_gradient, v, psi=psi,
                                          psidot=self.psidot)
             for a in info.moment_args[1:]:
@@ -243,36 +271,63 @@ def _warnings(free, norms_zero, corr, cond, x, se, start, lb, ub) -> list[str]:
     return out
 
 
+def _free_names(free: Any) -> tuple[str, ...]:
+    """The names in ``free``; text (the command line's ``m,Lambda``) is refused."""
+    valid = "a sequence of scene input names, e.g. ('m', 'Lambda')"
+    if isinstance(free, str):
+        raise InputError(f"free = {free!r} is text: pass {valid}", argument="free",
+                         key="free", value=free, valid=valid)
+    names = tuple(free)
+    bad = next((n for n in names if not isinstance(n, str)), None)
+    if bad is not None:
+        raise InputError(f"free: {bad!r} is not a name: pass {valid}", argument="free",
+                         key="free", value=bad, valid=valid)
+    return names
+
+
+def _start_values(start: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``start`` as a dict of numbers (arrays pass through); text is refused."""
+    out = dict(start or {})
+    for n, x in out.items():
+        if isinstance(x, str):
+            raise InputError(f"start: {n} = {x!r} is text: pass a number", argument="start",
+                             key=n, value=x, valid="a number")
+    return out
+
+
 def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         free: Sequence[str], bounds: Mapping[str, tuple] | None = None,
-        backend: str = "auto", jacobian: str = "exact",
+        backend: str = "auto", derivatives: str = "exact",
         start: Mapping[str, float] | None = None, max_nfev: int | None = None) -> FitResult:
-    """Fit the scene inputs ``free`` (e.g. ``("m", "Lambda")``) to ``data`` (columns
-    ``psi``, ``Mbar``, optional ``psidot``, ``sigma``; or a CSV path), starting from the
-    scene's values with ``start`` overriding them.  ``bounds`` maps a name to
-    (lower, upper) (None: the scene key's own limit; the default).  ``jacobian`` is
-    "exact" (generated gradient kernels) or "2-point" (scipy's finite differences)."""
+    """Fit the scene inputs ``free`` (a sequence of names, e.g. ``("m", "Lambda")``) to
+    ``data`` (columns ``psi``, ``Mbar``, optional ``psidot``, ``sigma``; or a CSV path),
+    starting from the scene's values with ``start`` (name → number) overriding them.
+    ``bounds`` maps a name to (lower, upper), either side None for the scene key's own
+    limit (the default).  ``derivatives`` is "exact" (generated gradient kernels) or
+    "difference" (scipy's 2-point finite differences)."""
     from scipy.optimize import least_squares
 
     from .fit_data import read_data
 
-    if jacobian not in JACOBIANS:
-        raise InputError(f"jacobian = {jacobian!r}: valid are {', '.join(JACOBIANS)}")
+    check_derivatives(derivatives)
     scene = scene if isinstance(scene, Scene) else load_scene(scene)
     data = read_data(data) if isinstance(data, str) else check_data(data)
-    free = tuple(free)
+    free = _free_names(free)
+    bounds = {n: _bound_pair(n, b) for n, b in (bounds or {}).items()}
     prob = Problem(scene, data, free, start, backend)
-    unknown = [n for n in (bounds or {}) if n not in free]
+    unknown = [n for n in bounds if n not in free]
     if unknown:
-        raise InputError(f"--bounds {unknown[0]!r} is not a free parameter: free are "
-                         f"{', '.join(free)}")
-    bl = [_check_bounds(scene, n, *(bounds or {}).get(n, (None, None))) for n in free]
+        raise InputError(f"bounds: {unknown[0]!r} is not a free parameter: free are "
+                         f"{', '.join(free)}", argument="bounds", key=unknown[0],
+                         valid=", ".join(free))
+    bl = [_check_bounds(scene, n, *bounds.get(n, (None, None))) for n in free]
     lb, ub = np.array([b[0] for b in bl]), np.array([b[1] for b in bl])
     for n, x0, lo, hi in zip(free, prob.x0, lb, ub):
         if not lo <= x0 <= hi:
-            raise InputError(f"the start {n} = {float(x0)!r} is outside its bounds "
-                             f"[{float(lo)!r}, {float(hi)!r}]"
-                             ": set the start (--start) or widen the bounds")
+            raise InputError(f"start: {n} = {float(x0)!r} is outside its bounds "
+                             f"[{float(lo)!r}, {float(hi)!r}]", argument="start", key=n,
+                             value=float(x0), valid=f"[{float(lo)!r}, {float(hi)!r}]",
+                             hint="set the start (start=) or widen the bounds (bounds=)")
     N, p = prob.psi.size, len(free)
     if N <= p:
         raise InputError(f"{N} data points cannot determine {p} free parameters: need "
@@ -285,7 +340,7 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         raise InputError(f"data row {i + 1}: psi = {float(prob.psi[i])!r} is out of range "
                          f"at the start values: valid range [0, psi_lock) = [0, {lock:.12g})"
                          " rad (the model is not finite there)")
-    jac = prob.jacobian if jacobian == "exact" else "2-point"
+    jac = prob.jacobian if derivatives == "exact" else "2-point"
     res = least_squares(prob.residuals, prob.x0, jac=jac, bounds=(lb, ub), method="trf",
                         x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
                         max_nfev=max_nfev or 200 * (p + 1))
@@ -313,11 +368,11 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         residual_rms=float(np.sqrt(np.mean(resid**2))), chi2=chi2,
         chi2_dof=chi2 / dof if weighted else None, dof=dof, weighted=weighted,
         converged=converged, message=message, n_evals=int(res.nfev),
-        n_jacobian_evals=int(res.njev or 0), jacobian=jacobian,
+        n_jacobian_evals=int(res.njev or 0), jacobian=JACOBIAN_OF[derivatives],
         condition_number=float(cond), warnings=warns, backend=prob.be.name,
         data={k: a.tolist() for k, a in {**data, "psidot": prob.psidot}.items()},
         fitted=fitted.tolist(), residuals=resid.tolist())
 
 
 __all__ = ["FitResult", "Problem", "fit", "CORRELATION_LIMIT", "CONDITION_LIMIT",
-           "JACOBIANS"]
+           "JACOBIAN_OF"]

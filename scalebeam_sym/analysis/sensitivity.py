@@ -154,5 +154,21 @@ def gradient_arrays(scene: Scene, v: Mapping[str, Any], shape: tuple, wrt: tuple
     return out
 
 
+#: how a fit or a design gets its derivatives: the exact ones (generated gradient
+#: kernels through the scene's input chain) or the optimizer's finite differences of values
+DERIVATIVES = ("exact", "difference")
+
+
+def check_derivatives(derivatives: str) -> str:
+    """``derivatives`` if it is one of :data:`DERIVATIVES`, else a one-line InputError."""
+    if derivatives not in DERIVATIVES:
+        raise InputError(f"derivatives = {derivatives!r} is not valid: valid are "
+                         f"{', '.join(map(repr, DERIVATIVES))}", argument="derivatives",
+                         key="derivatives", value=derivatives,
+                         valid=", ".join(DERIVATIVES))
+    return derivatives
+
+
 __all__ = ["Sensitivities", "sensitivities", "model_gradient",
-           "gradient_arrays", "gradient_name", "gradient_input"]
+           "gradient_arrays", "gradient_name", "gradient_input", "DERIVATIVES",
+           "check_derivatives"]

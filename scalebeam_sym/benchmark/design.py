@@ -16,6 +16,8 @@ CASES = (
 )
 METHODS = (("exact", "SLSQP, exact gradients"),
            ("2-point", "SLSQP, 2-point finite differences"))
+#: design()'s ``derivatives`` of each method (the rows keep the method's own word)
+DERIVATIVES = {"exact": "exact", "2-point": "difference"}
 
 
 def stationarity(res) -> float:
@@ -35,7 +37,8 @@ def run_design(res) -> None:
         for gradient, method in METHODS:
             progress(f"design: maximize RED over {case}, {method}")
             t, out = best_time(lambda: design("default", maximize="RED", vary=vary,
-                                              gradient=gradient), res.config.repeats)
+                                              derivatives=DERIVATIVES[gradient]),
+                               res.config.repeats)
             times[gradient] = t
             res.add(Row("design", case, method, f"{len(out.starts)} starts, ftol 1e-12",
                         stationarity(out), t, 1,

@@ -17,6 +17,8 @@ CASES = (
     ("m, l, mu0 (2 rates)", "ramp_carreau", {"m": 0.8, "l": 0.03, "mu0": 2.0},
      {"m": 1.2, "l": 0.025, "mu0": 1.0}),
 )
+#: fit()'s ``derivatives`` of each Jacobian the rows name (scipy's words)
+DERIVATIVES = {"exact": "exact", "2-point": "difference"}
 
 
 def _data(scene, true, points: int) -> dict:
@@ -47,7 +49,7 @@ def run_fit(res) -> None:
         times = {}
         for jac in ("exact", "2-point"):
             t, r = best_time(lambda: fit(scene, data, list(true), start=start,
-                                         jacobian=jac), cfg.repeats)
+                                         derivatives=DERIVATIVES[jac]), cfg.repeats)
             err = max(abs(r.estimates[n] - x) / abs(x) for n, x in true.items())
             res.add(Row("fit", case, f"least_squares, {jac} Jacobian", f"{2 * points} points",
                         err if r.converged else float("inf"), t, 1,

@@ -6,8 +6,9 @@
 (one call per point gives the objective, every constraint and their gradients), and
 returns the best feasible end point as a :class:`DesignResult`.  Several starts because
 RED is not concave in θ0: it rises, falls, and is flat (0) once the scales stop
-engaging.  ``target=("RED", 0.3)`` minimizes (RED − 0.3)².  Constraints are text
-(``"U_el>=0.05"``) or tuples, parsed with a regular expression (never evaluated).
+engaging.  ``target=("RED", 0.3)`` minimizes (RED − 0.3)².  Constraints are tuples
+``("U_el", ">=", 0.05)`` or :class:`Constraint` objects (the text ``"U_el>=0.05"`` is the
+command line's, :func:`scalebeam_sym.cli.grammar.parse_constraint`).
 """
 from __future__ import annotations
 
@@ -17,10 +18,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .design_spec import Constraint, check_quantity, check_vary, parse_constraint
+from .design_spec import Constraint, check_constraint, check_quantity, check_target, check_vary
 from ..errors import InputError
 from ..scene.scene import Scene, load_scene
-from ..analysis.sensitivity import sensitivities
+from ..analysis.sensitivity import check_derivatives, sensitivities
 
 #: a constraint's margin (scaled by its bound) counts as met above −FEASIBLE_TOL ...
 FEASIBLE_TOL = 1e-6
@@ -122,8 +123,9 @@ class Evaluator:
         s = sensitivities(self.scene, backend=self.backend, overrides=p)
         missing = [n for n in self.names if n not in s.sensitivities]
         if missing:
-            raise InputError(f"--vary {missing[0]}: not an input of this scene's energies "
-                             f"(inputs: {', '.join(s.sensitivities)})")
+            raise InputError(f"vary: {missing[0]} is not an input of this scene's energies "
+                             f"(inputs: {', '.join(s.sensitivities)})", argument="vary",
+                             key=missing[0], valid=", ".join(s.sensitivities))
         g = {q: np.array([s.sensitivities[n][q] for n in self.names]) * self.span
              for q in s.values}
         vals = dict(s.values)
@@ -143,14 +145,17 @@ class Evaluator:
 
 def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
            maximize: str | None = None, target: tuple[str, float] | None = None,
-           vary: Mapping[str, Sequence[float]], constraints: Sequence = (),
-           starts: int = 5, backend: str = "auto", gradient: str = "exact"
+           vary: Mapping[str, tuple[float, float]],
+           constraints: Sequence[Constraint | tuple[str, str, float]] = (),
+           starts: int = 5, backend: str = "auto", derivatives: str = "exact"
            ) -> DesignResult:
-    """The inputs in ``vary`` (name → (lower, upper)) that maximize ``maximize`` or bring
-    ``target = (quantity, value)`` closest, subject to ``constraints``.
+    """The inputs in ``vary`` (scene key → (lower, upper)) that maximize the quantity
+    ``maximize`` or bring ``target = (quantity, value)`` closest, subject to
+    ``constraints``: each a tuple ``(quantity, ">=" or "<=", bound)``, e.g.
+    ``("U_el", ">=", 0.03)``, or a :class:`Constraint`.
 
-    ``gradient="exact"`` (default) uses the exact sensitivities; ``"2-point"`` lets
-    SLSQP difference values instead (for comparison only).
+    ``derivatives="exact"`` (default) uses the exact sensitivities; ``"difference"`` lets
+    SLSQP difference values instead (2-point, for comparison only).
     """
     from scipy.optimize import minimize
 
@@ -163,19 +168,23 @@ def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
         raise InputError(f"a design needs a load with exact sensitivities, not load.kind = "
                          f"{scene.load!r}")
     if (maximize is None) == (target is None):
-        raise InputError("a design needs exactly one of --maximize QUANTITY or "
-                         "--target QUANTITY=VALUE")
-    q = maximize if maximize is not None else target[0]
-    check_quantity(q, quantities, "--maximize" if maximize else "--target")
-    if target is not None and not math.isfinite(float(target[1])):
-        raise InputError(f"--target {q}={target[1]}: the value must be finite")
-    cons = [parse_constraint(c, quantities) for c in constraints]
-    if not 1 <= int(starts) <= 1000:
-        raise InputError(f"--starts = {starts} is out of range: valid range [1, 1000]")
-    if gradient not in ("exact", "2-point"):
-        raise InputError(f"gradient = {gradient!r}: valid are 'exact', '2-point'")
+        raise InputError("a design needs exactly one of maximize=QUANTITY or "
+                         "target=(QUANTITY, VALUE)", valid="exactly one of maximize, target")
+    if isinstance(constraints, str):
+        constraints = (constraints,)  # refused below, with the tuple to pass instead
+    if target is not None:
+        target = check_target(target, quantities)
+        q = target[0]
+    else:
+        q = maximize
+        check_quantity(q, quantities, "maximize")
+    cons = [check_constraint(c, quantities) for c in constraints]
+    if isinstance(starts, str) or not 1 <= int(starts) <= 1000:
+        raise InputError(f"starts = {starts!r} is out of range: valid range [1, 1000]",
+                         argument="starts", key="starts", value=starts, valid="[1, 1000]")
+    check_derivatives(derivatives)
     bounds = check_vary(scene, vary)
-    ev = Evaluator(scene, bounds, backend_name(backend), exact=gradient == "exact")
+    ev = Evaluator(scene, bounds, backend_name(backend), exact=derivatives == "exact")
     x0s = starts_01(len(bounds), int(starts))
     first = [ev(x)[0] for x in x0s]
 
@@ -225,7 +234,7 @@ def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
         runs.append((xe, StartResult(ev.physical(x0), ev.physical(xe), f_of(v),
                                      bool(feas and math.isfinite(f_of(v))), bool(r.success),
                                      str(r.message), int(r.nit))))
-    return _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient, df_of)
+    return _result(scene, q, target, bounds, cons, cscale, ev, runs, derivatives, df_of)
 
 
 def kkt_residual(grad_f: np.ndarray, active: Sequence[np.ndarray]
@@ -241,7 +250,7 @@ def kkt_residual(grad_f: np.ndarray, active: Sequence[np.ndarray]
     return float(np.max(np.abs(A @ lam - grad_f))), [float(x) for x in lam]
 
 
-def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient, df_of
+def _result(scene, q, target, bounds, cons, cscale, ev, runs, derivatives, df_of
             ) -> DesignResult:
     warnings = []
     ok = [r for r in runs if r[1].feasible]
@@ -296,7 +305,7 @@ def _result(scene, q, target, bounds, cons, cscale, ev, runs, gradient, df_of
         scene.name, scene.load, goal, q, dict(best.end), objective, vals, grads[q], grads,
         {n: list(b) for n, b in bounds.items()}, active_b, crep, active,
         bool(ok), converged, message, kkt, ev.calls + 1,
-        "exact" if gradient == "exact" else "2-point (SLSQP finite differences)",
+        "exact" if derivatives == "exact" else "2-point (SLSQP finite differences)",
         [r[1] for r in runs], warnings, list(s.notes))
 
 
@@ -323,5 +332,5 @@ def landscape(result: DesignResult, scene: Scene | str | Mapping | None,
 
 
 __all__ = ["Constraint", "DesignResult", "StartResult", "design", "landscape",
-           "parse_constraint", "check_vary", "starts_01",
+           "check_constraint", "check_vary", "starts_01",
            "Evaluator", "kkt_residual", "ACTIVE_TOL", "FEASIBLE_TOL", "KKT_TOL"]

@@ -17,6 +17,8 @@ from pathlib import Path
 #: the one-line help of the command (read without building its options)
 HELP = ("inverse design: inputs that maximize a quantity or hit "
         "a target, under constraints")
+#: the library's arguments whose flag is not their name
+FLAGS = {"constraints": "--constraint"}
 
 
 def add_parser(sub, name):
@@ -42,9 +44,9 @@ def add_parser(sub, name):
 def run(args) -> int:
     import json
 
+    from ..grammar import parse_constraint, parse_design_vary, parse_target
     from ...studies.design import design, landscape
-    from ...studies.design_spec import parse_bounds, parse_target
-    from ...errors import InputError, OutputError
+    from ...errors import OutputError
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
 
@@ -52,17 +54,12 @@ def run(args) -> int:
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"cannot write {out_dir}: not a directory")
     scene = load_scene(args.scene)
-    vary = {}
-    for spec in args.vary:
-        name, bounds = parse_bounds(spec)
-        if name in vary:
-            raise InputError(f"--vary {name} is given twice")
-        vary[name] = bounds
-    target = parse_target(args.target, scene.loading.quantities) if args.target \
-        else None
+    vary = parse_design_vary(args.vary)
+    target = parse_target(args.target) if args.target else None
+    constraints = [parse_constraint(c) for c in args.constraint]
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         res = design(scene, maximize=args.maximize, target=target, vary=vary,
-                     constraints=args.constraint, starts=args.starts, backend=args.backend)
+                     constraints=constraints, starts=args.starts, backend=args.backend)
         doc = json.dumps(res.to_dict(), allow_nan=False)
         if tx is not None:
             from ...plot.design import render_design_png

@@ -17,6 +17,12 @@ from pathlib import Path
 #: the one-line help of the command (read without building its options)
 HELP = ("fit scene inputs (m, Lambda, ...) to measured M̄(ψ) "
         "curves")
+#: the library's arguments whose flag is not their name
+FLAGS = {"derivatives": "--jacobian"}
+#: --jacobian's words → fit()'s ``derivatives``
+DERIVATIVES = {"exact": "exact", "2-point": "difference"}
+#: the library's hints that have a command-line form of their own
+HINTS = {"fit with derivatives='difference'": "fit with --jacobian 2-point"}
 
 
 def add_parser(sub, name):
@@ -30,7 +36,7 @@ def add_parser(sub, name):
                         "side keeps the key's own limit; default: the key's valid range)")
     p.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                    help="start values replacing the scene's (repeatable or comma-separated)")
-    p.add_argument("--jacobian", choices=("exact", "2-point"), default="exact",
+    p.add_argument("--jacobian", choices=tuple(DERIVATIVES), default="exact",
                    help="exact (generated gradient kernels, default) or scipy's 2-point "
                         "finite differences")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -61,26 +67,26 @@ def _summary(r) -> str:
 
 
 def run(args) -> int:
+    from ..grammar import parse_fit_bounds, parse_names, parse_values
     from ...errors import InputError
-    from ...analysis.fit_data import parse_assignments, parse_bound, parse_number, read_data
+    from ...analysis.fit_data import read_data
     from ...analysis.fitting import fit
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
 
-    free = [n.strip() for n in args.free.split(",") if n.strip()]
+    free = parse_names(args.free)
     if not free:
-        raise InputError("--free names no parameter: e.g. --free m,Lambda")
-    bounds = {n: parse_bound(t, n) for n, t in parse_assignments(args.bounds,
-                                                                 "--bounds").items()}
-    start = {n: parse_number(t, f"--start {n}") for n, t in parse_assignments(
-        args.start, "--start").items()}
+        raise InputError("--free names no parameter: e.g. --free m,Lambda", key="free",
+                         value=args.free)
+    bounds = parse_fit_bounds(args.bounds, "--bounds")
+    start = parse_values(args.start, "--start")
     scene = load_scene(args.scene)
     data = read_data(args.data)
     out_dir = Path(args.out) if args.out else None
     written = []
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         result = fit(scene, data, free, bounds=bounds, backend=args.backend,
-                     jacobian=args.jacobian, start=start)
+                     derivatives=DERIVATIVES[args.jacobian], start=start)
         if tx is not None:
             from ...plot.fit import render_fit_png
 
