@@ -128,7 +128,7 @@ def _key_list() -> list[Key]:
         Key("output", "points", "int", lower=2, upper=10_000_000, lower_open=False,
             upper_open=False, default=200, source="scene", meaning="samples of the curves"),
         Key("output", "write", "strlist", choices=WRITE_KINDS, default=WRITE_KINDS,
-            source="scene", meaning="files written with --out"),
+            source="scene", meaning="files a run writes to its output directory"),
     ]
     return head + [k for t in PARAM_TABLES for k in by_table[t]] + load + output
 
