@@ -101,7 +101,7 @@ def test_a_law_whose_c_build_fails_is_reported_as_run_in_numpy(laws, monkeypatch
     assert res.meta["backend"] == "c (law in numpy)"
     assert any("ran in NumPy, not C" in n and "forced by the test" in n for n in res.notes)
     assert run(scene, backend="numpy").meta["backend"] == "numpy"
-    sw = sweep(scene, ["c_fl=1:2:2"], backend="c", workers=1)
+    sw = sweep(scene, {"c_fl": [1.0, 2.0]}, backend="c", workers=1)
     assert sw.stats["backend"] == "c (law in numpy)"
     assert any("ran in NumPy, not C" in n for n in sw.notes)
     # a law whose C builds says plain "c"
