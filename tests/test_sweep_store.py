@@ -182,3 +182,40 @@ def test_a_zarr_sweep_is_not_limited_by_memory_an_in_memory_one_is(tmp_path, mon
     assert main([*argv, "--out", str(tmp_path), "--format", "zarr"]) == 0
     ds = store.open_dataset(tmp_path / "default_sweep.zarr")
     assert dict(ds.sizes) == {"eta": 4, "delta_L": 3}
+
+
+def test_python_sweeps_to_every_store_and_resumes_a_zarr_store(tmp_path):
+    ref = sweep(None, VARY, log=LOG)
+    path = tmp_path / "from_python.zarr"
+    res = sweep(None, VARY, log=LOG, store=path, chunk_points=5, workers=1)
+    assert res.results == {} and res.stats["chunks"] == 6  # the arrays are in the store
+    xr.testing.assert_identical(store.open_dataset(path).load(), ref.to_xarray())
+    for k in (1, 3):  # two chunks lost: a resume computes those two only
+        (tmp_path / "from_python.zarr.done" / f"{k}.json").unlink()
+    again = sweep(None, VARY, log=LOG, store=path, resume=True, workers=1)
+    assert again.stats["computed_chunks"] == 2
+    xr.testing.assert_identical(store.open_dataset(path).load(), ref.to_xarray())
+    for suffix in (".nc", ".npz", ".csv", ".json"):
+        out = sweep(None, VARY, log=LOG, store=tmp_path / f"s{suffix}")
+        assert (tmp_path / f"s{suffix}").stat().st_size > 0
+        np.testing.assert_array_equal(out.results["RED"], ref.results["RED"])
+    xr.testing.assert_identical(store.open_dataset(tmp_path / "s.nc").load(),
+                                ref.to_xarray())
+
+
+@pytest.mark.parametrize("kwargs, argument", [
+    (dict(resume=True), "resume"),
+    (dict(format="zarr"), "format"),
+    (dict(store="x.unknown"), "store"),
+    (dict(store="x.zarr", format="hdf9"), "format"),
+    (dict(store="x.nc", resume=True), "resume"),
+])
+def test_python_store_arguments_are_checked_before_work(tmp_path, kwargs, argument):
+    from scalebeam_sym.errors import InputError
+
+    if "store" in kwargs:
+        kwargs = {**kwargs, "store": tmp_path / kwargs["store"]}
+    with pytest.raises(InputError) as info:
+        sweep(None, VARY, log=LOG, **kwargs)
+    assert info.value.argument == argument
+    assert not any(tmp_path.iterdir())  # nothing half-written

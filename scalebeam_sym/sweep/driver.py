@@ -15,6 +15,7 @@ import math
 import os
 import threading
 from contextlib import nullcontext
+from pathlib import Path
 from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
@@ -281,7 +282,9 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
           backend: str = DEFAULT_BACKEND, *, log: Sequence[str] = (),
           workers: int | None = None,
           chunk_points: int | None = None, dask: str | None = None,
-          progress: Any = None, gradients: bool | Sequence[str] = False) -> SweepResult:
+          progress: Any = None, gradients: bool | Sequence[str] = False,
+          store: str | os.PathLike | None = None, format: str | None = None,
+          resume: bool = False) -> SweepResult:
     """Evaluate the scene's scalar results over the grid given by ``vary`` (scene key →
     1-D values, one axis each; ``log``: the keys whose axes are logarithmic, as the
     figures draw them), e.g. ``sweep("ramp", {"eta": np.linspace(3, 7, 5)})``.
@@ -293,12 +296,59 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     factory ``(total, label, unit) -> scalebeam_sym.results.progress.Progress``, or None.
     ``gradients``: True for the exact derivatives of the load's quantities in the varied
     keys (results ``d<q>_d<key>``), or the scene inputs to differentiate in.
+
+    ``store``: where the result goes besides the returned value.  A Zarr store (``format``
+    "zarr", the default for a path ending in ``.zarr``) is written chunk by chunk, so a
+    grid larger than memory fits, and ``resume=True`` computes only the chunks a store of
+    the same sweep lacks; the returned result then holds no arrays (open the store with
+    ``sweep.stores.open_dataset``).  Any other format ("netcdf", "npz", "csv", "json", or
+    the path's suffix) is written once, atomically, from the result in memory.
     """
+    from . import stores
+
     scene, axes = prepare(scene, vary, log)
     wrt = gradient_inputs(gradients, axes)
+    common = dict(backend=backend, workers=workers, chunk_points=chunk_points, dask=dask,
+                  progress=progress, gradients=wrt)
+    fmt = _store_format(store, format)
+    if resume and fmt != "zarr":
+        raise InputError("resume=True needs a Zarr store (only Zarr is written chunk by "
+                         "chunk)", argument="resume", key="resume", value=resume,
+                         valid="True with store=<path>.zarr", hint="store='out.zarr'")
+    if fmt == "zarr":
+        stores.need("zarr")
+        sink = stores.ZarrSink(Path(store), scene, axes, backend,
+                               resume=resume)
+        return run_sweep(scene, axes, sink=sink, **common)
     check_in_memory(scene, axes, len(wrt))
-    return run_sweep(scene, axes, backend=backend, workers=workers,
-                     chunk_points=chunk_points, dask=dask, progress=progress, gradients=wrt)
+    if fmt is not None and fmt == "netcdf":
+        stores.need("xarray")
+    res = run_sweep(scene, axes, **common)
+    if fmt is not None:
+        stores.write(res, Path(store), fmt)
+    return res
+
+
+def _store_format(store, fmt: str | None) -> str | None:
+    """The format of a sweep's ``store``: ``fmt``, else the path's suffix."""
+    from .stores import FORMATS, SUFFIX
+
+    if store is None:
+        if fmt is not None:
+            raise InputError(f"format = {fmt!r} needs store=<path>", argument="format",
+                             key="format", value=fmt, valid="a format with a store path")
+        return None
+    if fmt is None:
+        by_suffix = {v: k for k, v in SUFFIX.items()}
+        fmt = by_suffix.get(Path(store).suffix)
+        if fmt is None:
+            raise InputError(f"store = {str(store)!r}: its suffix names no format: give "
+                             f"format= one of {', '.join(FORMATS)}", argument="store",
+                             key="store", value=str(store), valid=", ".join(SUFFIX.values()))
+    if fmt not in FORMATS:
+        raise InputError(f"format = {fmt!r} is not a format: valid are {', '.join(FORMATS)}",
+                         argument="format", key="format", value=fmt, valid=", ".join(FORMATS))
+    return fmt
 
 
 __all__ = ["sweep", "run_sweep", "MemorySink", "Sink", "merge_stats", "merge_ranges",
