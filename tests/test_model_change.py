@@ -22,7 +22,7 @@ EPS = 2.220446049250313e-16
 CHECK = '''
 import json
 import numpy as np
-from scalebeam_sym import reference as R
+from scalebeam_sym.evaluators import reference as R
 from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.scene.scene import load_scene
 from scalebeam_sym.analysis.run import run
