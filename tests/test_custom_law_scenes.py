@@ -5,7 +5,6 @@ The laws here are cheap to derive (a constant viscosity times a law constant, or
 """
 from __future__ import annotations
 
-import os
 
 import pytest
 
@@ -15,20 +14,10 @@ NEWTONIAN = {"mu0": 1.0, "alpha_L": 0.01, "delta_L": 2e-4}
 
 
 @pytest.fixture(scope="module")
-def laws(tmp_path_factory):
-    """A law cache of this module's own; the built-in C library is loaded first from the
-    usual cache, so that it is not built again in the new one."""
-    from scalebeam_sym.evaluators.backends import get_backend
-
-    get_backend("auto")
-    path = tmp_path_factory.mktemp("laws")
-    old = os.environ.get("SCALEBEAM_CACHE")
-    os.environ["SCALEBEAM_CACHE"] = str(path)
-    yield path
-    if old is None:
-        os.environ.pop("SCALEBEAM_CACHE", None)
-    else:
-        os.environ["SCALEBEAM_CACHE"] = old
+def laws(law_cache):
+    """The module's own law cache (conftest.law_cache); the session has loaded the
+    built-in C library from the usual cache before, so it is not built again in it."""
+    return law_cache
 
 
 def _law(text, **params):
