@@ -208,3 +208,12 @@ def test_derive_is_reached_only_for_a_user_law_and_the_commands():
 def test_numerics_never_imports_scenes_sweeps_results_figures_or_the_cli():
     deps = {unit(d) for m, ds in GRAPH.items() if unit(m) == "numerics" for d in ds}
     assert not deps & {"scene", "loads", "sweep", "results", "plot", "cli", "analysis"}, deps
+
+
+def test_the_architecture_doc_lists_every_module_and_no_other():
+    import re
+
+    doc = (ROOT / "docs" / "architecture.md").read_text("utf-8")
+    listed = set(re.findall(r"^\| `(scalebeam_sym/[\w/]+\.py)` \|", doc, re.M))
+    actual = {p.relative_to(ROOT).as_posix() for p in LIB.rglob("*.py")}
+    assert listed == actual, (sorted(actual - listed), sorted(listed - actual))

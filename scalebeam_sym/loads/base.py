@@ -135,8 +135,9 @@ class Load:
         return default
 
     def gradient(self, scene, v: Mapping[str, Any], backend: str, per_point: bool = False):
-        """(values, d[q][arg], err[q][arg], converged, notes) of its quantities in the
-        model's arguments."""
+        """(values, d[q][arg], err[q][arg], gradient) of its quantities in the model's
+        arguments; ``gradient`` is the numerics' Gradient (its ``converged`` and
+        ``engaged``), which ``analysis.sensitivity.model_gradient`` reads."""
         self.check_sensitivities(scene)
         raise NotImplementedError
 
