@@ -1,9 +1,12 @@
 """scalebeam-sym: mechanics of scale-covered beams with trapped complex fluids.
 
-The symbolic model lives in :mod:`scalebeam_sym.model` (kinematics, rheology, energies,
-effects, moment); the generated evaluators come from :func:`get_backend`.  The model's
-modules (and SymPy) are imported only when one of their names is first used, so the
-numeric path stays free of SymPy.
+``import scalebeam_sym as sb``: ``sb.load_scene`` (a path, built-in name, TOML text or
+dict), ``sb.run(scene)``, ``sb.sweep(scene, vary={key: values})``,
+``sb.sensitivities(scene)``, ``sb.fit(scene, data, free=[...])``, ``sb.design(scene,
+maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``; the generated evaluators come
+from :func:`get_backend`.  The symbolic model lives in :mod:`scalebeam_sym.model`
+(kinematics, rheology, energies, effects, moment).  Each name is imported when it is
+first used, so ``import scalebeam_sym`` stays cheap and the numeric path free of SymPy.
 """
 from .evaluators.backends import get_backend, manifest
 from .errors import ModelDomainError
@@ -12,10 +15,21 @@ from .symbols import PARAMS
 
 _LAZY = {"kinematics", "rheology", "energies", "effects", "groups", "moment"}
 
+#: the Python API: name → (module, attribute), imported on first use
+_API = {"run": (".analysis.run", "run"), "sweep": (".sweep.driver", "sweep"),
+        "sensitivities": (".analysis.sensitivity", "sensitivities"),
+        "fit": (".analysis.fitting", "fit"), "design": (".studies.design", "design"),
+        "compare": (".studies.compare", "compare"), "Scene": (".scene.scene", "Scene"),
+        "load_scene": (".scene.scene", "load_scene"), "Model": (".evaluators.model", "Model"),
+        "LOADS": (".loads", "LOADS")}
+
 
 def __getattr__(name: str):
     import importlib
 
+    if name in _API:
+        module, attr = _API[name]
+        return getattr(importlib.import_module(module, __name__), attr)
     if name in _LAZY:
         return importlib.import_module(f".model.{name}", __name__)
     if name == "EFFECTS":
@@ -27,6 +41,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
+__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "Scene", "load_scene",
+           "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",
            "psi_engage", "ModelDomainError"]
