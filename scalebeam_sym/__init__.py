@@ -16,7 +16,7 @@ from .symbols import PARAMS
 _LAZY = {"kinematics", "rheology", "energies", "effects", "groups", "moment"}
 
 #: the Python API: name → (module, attribute), imported on first use
-_API = {"run": (".analysis.run", "run"), "sweep": (".sweep.driver", "sweep"),
+_API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "sensitivities": (".analysis.sensitivity", "sensitivities"),
         "fit": (".analysis.fitting", "fit"), "design": (".studies.design", "design"),
         "compare": (".studies.compare", "compare"), "Scene": (".scene.scene", "Scene"),

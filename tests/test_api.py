@@ -15,7 +15,7 @@ def test_every_public_name_resolves():
 
 def test_the_api_names_are_the_layers_functions():
     from scalebeam_sym.analysis.run import run
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
 
     assert sb.run is run and sb.sweep is sweep
     assert sb.run(backend="numpy").scalars["RED"] == run(backend="numpy").scalars["RED"]
@@ -23,7 +23,7 @@ def test_the_api_names_are_the_layers_functions():
 
 def test_importing_the_package_loads_no_layer_above_the_evaluators():
     code = ("import sys, scalebeam_sym; print(sorted(m for m in sys.modules "
-            "if m.startswith(('scalebeam_sym.analysis', 'scalebeam_sym.sweep', "
+            "if m.startswith(('scalebeam_sym.analysis', 'scalebeam_sym.sweeps', "
             "'scalebeam_sym.studies', 'sympy'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

@@ -143,7 +143,7 @@ def test_the_python_api_defaults_to_auto():
     from scalebeam_sym.studies.compare import compare
     from scalebeam_sym.studies.design import design
     from scalebeam_sym.analysis.fitting import fit
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
     from scalebeam_sym.analysis.run import run
 
     for fn in (run, sweep, fit, design, compare):

@@ -45,5 +45,5 @@ def test_a_start_imports_only_the_modules_of_its_command():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     # the sweep's options import the sweep driver and the stores: not for kinematics
-    assert "scalebeam_sym.sweep.grid" not in out and "scalebeam_sym.sweep.stores" not in out
+    assert "scalebeam_sym.sweeps.grid" not in out and "scalebeam_sym.sweeps.stores" not in out
     assert "scalebeam_sym.cli.commands.kinematics" in out

@@ -72,7 +72,7 @@ def test_a_law_whose_c_build_fails_is_reported_as_run_in_numpy(laws, monkeypatch
     from scalebeam_sym.evaluators.c import load as cload
     from scalebeam_sym.evaluators.backends import get_backend
     from scalebeam_sym.evaluators.c.build import BuildError
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
     from scalebeam_sym.analysis.run import run
 
     if get_backend("auto").name != "c":

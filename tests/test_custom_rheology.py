@@ -43,7 +43,7 @@ def test_custom_carreau_equals_the_builtin_law(law_cache, backend, load):
 
 
 def test_custom_law_sweep_and_vary_by_parameter_name(law_cache):
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
 
     base = {"fluid": _custom(YIELD_TEXT, tau_y=2.0)}
     res = sweep(base, {"tau_y": np.linspace(1, 10, 5), "delta_L": np.geomspace(1e-4, 1e-3, 3)},

@@ -169,7 +169,7 @@ def test_dry_beam_does_not_dissipate():
 
 
 def test_measures_are_in_run_and_sweep_results():
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
     from scalebeam_sym.analysis.run import run
 
     raw = {"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": 0.02},
@@ -187,7 +187,7 @@ def test_measures_are_in_run_and_sweep_results():
 def test_kelvin_voigt_ramp_sweep_over_tau_B():
     # W_D of a ramp is linear in τ_B (derive finds τ_B a plain factor) and the paper's
     # RED = W_D/(U_el + W_D) follows
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
 
     raw = {"effects": ["bending", "scales", "kelvin_voigt"], "beam": {"tau_B": 0.01},
            "load": {"kind": "ramp", "psidot": 0.4}}

@@ -69,7 +69,7 @@ def test_damping_path_keeps_sympy_out():
     import sys
 
     code = ("import sys, json; from scalebeam_sym.analysis.run import run; "
-            "from scalebeam_sym.sweep.driver import sweep; "
+            "from scalebeam_sym.sweeps.driver import sweep; "
             "raw = {'effects': ['bending', 'scales', 'kelvin_voigt'], "
             "'beam': {'tau_B': 0.01}, 'load': {'kind': 'sine', 'omega_ratio': 1.0}}; "
             "r = run(raw, backend='numpy'); sweep(raw, {'amplitude': [0.05, 0.1, 0.15]}, "

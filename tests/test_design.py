@@ -12,7 +12,7 @@ from scalebeam_sym.studies.design import FEASIBLE_TOL, design
 from scalebeam_sym.cli.grammar import parse_constraint
 from scalebeam_sym.studies.design_spec import check_constraint
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 
 THETA = (0.0, 55.0)
 #: the dense sweep's spacing in theta0_deg (1101 points over [0, 55])

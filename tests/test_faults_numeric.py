@@ -18,7 +18,7 @@ import pytest
 from scalebeam_sym.analysis import run as simulate
 from scalebeam_sym.errors import ModelDomainError, UserError
 from scalebeam_sym.numerics.roots import psi_lock
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.scene.scene import KEYS, NUMERIC_KEYS
 
 #: keys whose range is set relative to ψ_lock (their scene range is open above)

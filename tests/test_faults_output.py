@@ -92,7 +92,7 @@ def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, 
     monkeypatch.setattr(runner, "run", no_work)
     monkeypatch.setattr(simulate, "run", no_work)
     monkeypatch.setattr(figures, "compute_panel", no_work)
-    monkeypatch.setattr("scalebeam_sym.sweep.driver.run_sweep", no_work)
+    monkeypatch.setattr("scalebeam_sym.sweeps.driver.run_sweep", no_work)
     for out in (blocker / "sub", blocker):
         assert main([*argv, "--out", str(out)]) == 3
         err = _one_line_error(capsys)
@@ -259,7 +259,7 @@ def test_transaction_used_directly_rolls_back_on_exception(tmp_path):
                          ids=["inf", "all-nan", "all-inf", "huge", "span", "subnormal"])
 @pytest.mark.parametrize("two_axes", [False, True])
 def test_sweep_plot_with_non_finite_or_extreme_values(values, two_axes):
-    from scalebeam_sym.sweep.result import SweepResult
+    from scalebeam_sym.sweeps.result import SweepResult
     from scalebeam_sym.plot.base import render_sweep_png
 
     z = np.array(values)
@@ -274,7 +274,7 @@ def test_sweep_plot_with_non_finite_or_extreme_values(values, two_axes):
 
 
 def test_sweep_with_infinite_results_writes_its_plot(tmp_path, monkeypatch, capsys):
-    import scalebeam_sym.sweep.driver as sw
+    import scalebeam_sym.sweeps.driver as sw
 
     real = sw.run_sweep
 
@@ -308,7 +308,7 @@ def test_grid_too_large_for_memory_is_refused_before_resolving(monkeypatch, caps
 
 def test_grid_size_estimate_against_given_memory():
     from scalebeam_sym.errors import InputError
-    from scalebeam_sym.sweep.sizes import check_grid_size, grid_bytes
+    from scalebeam_sym.sweeps.sizes import check_grid_size, grid_bytes
 
     need = grid_bytes((1000, 1000))
     check_grid_size((1000, 1000), available=need)
@@ -318,8 +318,8 @@ def test_grid_size_estimate_against_given_memory():
 
 @pytest.mark.parametrize("scene", ["default", "sine", "dry"])
 def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
-    from scalebeam_sym.sweep.sizes import WORK_FACTOR, grid_bytes
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.sizes import WORK_FACTOR, grid_bytes
+    from scalebeam_sym.sweeps.driver import sweep
 
     extra = {"sine": {"omega_ratio": np.linspace(0.5, 2, 5)}}.get(
         scene, {"eta": np.linspace(3, 6, 5)})
@@ -348,7 +348,7 @@ _DRIVER = textwrap.dedent("""
             time.sleep(60)
         sio._write_all = stall
     elif where == "compute":  # stall while the sweep computes, the target already open
-        import scalebeam_sym.sweep.driver as sw
+        import scalebeam_sym.sweeps.driver as sw
         def stall(*a, **k):
             marker.touch()
             time.sleep(60)

@@ -101,7 +101,7 @@ def test_cli_out_writes_history_envelope_backbone(tmp_path, capsys):
 
 
 def test_sweep_over_amplitude_gives_zeta_and_frequency():
-    from scalebeam_sym.sweep.driver import sweep
+    from scalebeam_sym.sweeps.driver import sweep
 
     res = sweep({**WET, "rtol": 1e-7, "load": {**WET["load"], "periods": 2}},
                 {"amplitude": [0.08, 0.14]})

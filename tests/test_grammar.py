@@ -22,8 +22,8 @@ from scalebeam_sym.cli.app import COMMANDS, build_parser, flag_map, main, render
 from scalebeam_sym.errors import CannotRun, InputError
 from scalebeam_sym.scene.scene import SceneError
 from scalebeam_sym.studies.design import design
-from scalebeam_sym.sweep.driver import sweep
-from scalebeam_sym.sweep.grid import prepare
+from scalebeam_sym.sweeps.driver import sweep
+from scalebeam_sym.sweeps.grid import prepare
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "scalebeam_sym"
@@ -190,7 +190,7 @@ def test_the_cli_maps_an_argument_back_to_its_flag():
     assert render_error(died, flags) == "a worker died; --workers 1 runs in this process"
     exists = InputError("'x' exists", hint="resume=True finishes that sweep, or remove it")
     assert render_error(exists, flags) == "'x' exists; --resume finishes that sweep, or remove it"
-    from scalebeam_sym.sweep.sizes import ZARR_HINT, check_grid_size
+    from scalebeam_sym.sweeps.sizes import ZARR_HINT, check_grid_size
 
     with pytest.raises(InputError) as e:
         check_grid_size([1000, 1000], available=1.0)

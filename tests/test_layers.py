@@ -25,7 +25,7 @@ LAYERS = [
     {"loads"},
     {"scene"},
     {"analysis"},
-    {"sweep"},
+    {"sweeps"},
     {"studies"},
     {"plot"},
     {"benchmark", "paper_check"},
@@ -207,7 +207,7 @@ def test_derive_is_reached_only_for_a_user_law_and_the_commands():
 
 def test_numerics_never_imports_scenes_sweeps_results_figures_or_the_cli():
     deps = {unit(d) for m, ds in GRAPH.items() if unit(m) == "numerics" for d in ds}
-    assert not deps & {"scene", "loads", "sweep", "results", "plot", "cli", "analysis"}, deps
+    assert not deps & {"scene", "loads", "sweeps", "results", "plot", "cli", "analysis"}, deps
 
 
 def test_the_architecture_doc_lists_every_module_and_no_other():

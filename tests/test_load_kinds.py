@@ -153,7 +153,7 @@ def test_a_new_load_runs_sweeps_and_reports_with_no_other_edit(toy):
         import numpy as np
         from scalebeam_sym.analysis.run import run
         from scalebeam_sym.scene.scene import load_scene
-        from scalebeam_sym.sweep.driver import sweep
+        from scalebeam_sym.sweeps.driver import sweep
 
         toy = load_scene("toy.toml")
         ramp = load_scene({"load": {"kind": "ramp", "psidot": 2.0, "psi_end": 0.15}})

@@ -23,7 +23,7 @@ CHECK = '''
 import json
 import numpy as np
 from scalebeam_sym.evaluators import reference as R
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.scene.scene import load_scene
 from scalebeam_sym.analysis.run import run
 

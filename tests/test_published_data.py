@@ -21,7 +21,7 @@ import pytest
 
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.loads.published import published_trapezoid_red
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.analysis.run import run
 
 PI_PUBLISHED = 3.1416  # the scripts' ψ̄ = ψ/3.1416

@@ -132,7 +132,7 @@ def test_a_builtin_run_never_imports_sympy():
 
     code = ("import sys, json\n"
             "from scalebeam_sym.analysis.run import run\n"
-            "from scalebeam_sym.sweep.driver import sweep\n"
+            "from scalebeam_sym.sweeps.driver import sweep\n"
             "r = run(); s = run('sine'); w = sweep(None, {'delta_L': [1e-4, 5.5e-4, 1e-3]})\n"
             "print(json.dumps({'sympy': 'sympy' in sys.modules, 'RED': r.scalars['RED']}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -5,8 +5,8 @@ import pytest
 from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.cli.grammar import parse_grid, parse_vary
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.sweep.grid import prepare, varyable_keys
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.grid import prepare, varyable_keys
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.scene.scene import SceneError, load_scene
 from scalebeam_sym.analysis.run import run
 

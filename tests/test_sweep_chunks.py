@@ -11,10 +11,10 @@ import pytest
 from scalebeam_sym.cli.app import main
 from scalebeam_sym.cli.grammar import parse_grid, parse_vary
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.sweep import chunks as ch
-from scalebeam_sym.sweep.grid import evaluate_points, prepare
-from scalebeam_sym.sweep.driver import sweep
-from scalebeam_sym.sweep.driver import MemorySink, merge_stats, run_sweep
+from scalebeam_sym.sweeps import chunks as ch
+from scalebeam_sym.sweeps.grid import evaluate_points, prepare
+from scalebeam_sym.sweeps.driver import sweep
+from scalebeam_sym.sweeps.driver import MemorySink, merge_stats, run_sweep
 from scalebeam_sym.results.progress import BarProgress, LineProgress, Progress, make_progress
 from scalebeam_sym.scene.scene import SceneError
 
@@ -167,7 +167,7 @@ def test_refusals():
 
 
 def test_a_bad_value_anywhere_fails_before_any_chunk_is_computed(monkeypatch):
-    import scalebeam_sym.sweep.driver as drv
+    import scalebeam_sym.sweeps.driver as drv
 
     calls = []
     monkeypatch.setattr(drv, "evaluate_chunk", lambda *a: calls.append(a))
@@ -212,7 +212,7 @@ def test_a_sine_map_of_a_rate_law_splits_where_cheap_points_would_not():
     # adaptive phase integrals (tens of µs), so 5 000 points are worth two threads; the
     # Newtonian film's (one integral per geometry) and a ramp's stay one chunk
     from scalebeam_sym.benchmark.sweeps import _sine_of
-    from scalebeam_sym.sweep.grid import min_chunk_points
+    from scalebeam_sym.sweeps.grid import min_chunk_points
 
     vary = {"omega_ratio": np.geomspace(0.01, 100, 100), "theta0_deg": np.linspace(0, 40, 50)}
     carreau, _ = prepare(_sine_of("ramp_carreau"), vary)
@@ -302,7 +302,7 @@ def test_quiet_and_non_terminal_streams(monkeypatch):
 
 
 def test_a_big_grid_that_cannot_fit_is_refused_before_any_chunk(monkeypatch):
-    import scalebeam_sym.sweep.driver as drv
+    import scalebeam_sym.sweeps.driver as drv
 
     calls = []
     real = drv.evaluate_chunk
@@ -339,7 +339,7 @@ def test_python_api_progress_is_opt_in(capsys, monkeypatch):
 
 
 def test_chunk_ranges_skip_non_finite_values():
-    from scalebeam_sym.sweep.grid import result_ranges as _ranges
+    from scalebeam_sym.sweeps.grid import result_ranges as _ranges
 
     got = _ranges({"nan": np.array([1.0, np.nan, 3.0]), "inf": np.array([np.inf, 2.0, -1.0]),
                    "flag": np.array([True, False]), "none": np.array([np.nan, -np.inf]),
@@ -349,7 +349,7 @@ def test_chunk_ranges_skip_non_finite_values():
 
 
 def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
-    from scalebeam_sym.sweep.grid import _block_array
+    from scalebeam_sym.sweeps.grid import _block_array
 
     fresh = np.arange(6.0).reshape(2, 3)
     assert _block_array(fresh, (2, 3)) is fresh  # nothing to copy
@@ -366,7 +366,7 @@ def test_chunk_results_are_contiguous_and_hold_no_larger_buffer():
 def test_threads_taking_turns_run_a_staggered_plan_into_memory_and_a_store_keeps_its_own(
         monkeypatch, tmp_path):
     from conftest import need_c
-    import scalebeam_sym.sweep.driver as driver
+    import scalebeam_sym.sweeps.driver as driver
 
     need_c()  # without a compiler no turns are taken
     blocks = []

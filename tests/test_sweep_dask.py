@@ -5,7 +5,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from scalebeam_sym.sweep.driver import sweep  # noqa: E402
+from scalebeam_sym.sweeps.driver import sweep  # noqa: E402
 
 SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
 VARY = {"theta0_deg": np.linspace(0, 60, 9), "psidot": np.geomspace(0.1, 10, 8)}
@@ -30,7 +30,7 @@ def test_local_cluster_matches_threads_bit_for_bit():
 
 def test_dask_runs_in_other_processes(monkeypatch):
     """The chunks really run in the workers: a patch in this process does not reach them."""
-    import scalebeam_sym.sweep.grid as sw
+    import scalebeam_sym.sweeps.grid as sw
 
     def boom(*a, **kw):
         raise AssertionError("evaluated in the calling process")
@@ -42,7 +42,7 @@ def test_dask_runs_in_other_processes(monkeypatch):
 
 
 def test_unreachable_scheduler_is_one_line(capsys, monkeypatch):
-    import scalebeam_sym.sweep.executors.dask_cluster as dp
+    import scalebeam_sym.sweeps.executors.dask_cluster as dp
 
     monkeypatch.setattr(dp, "CONNECT_TIMEOUT", 2)
     from scalebeam_sym.cli.app import main
@@ -55,7 +55,7 @@ def test_unreachable_scheduler_is_one_line(capsys, monkeypatch):
 def test_cli_dask_local_writes_the_same_zarr_store(tmp_path):
     pytest.importorskip("zarr")
     xr = pytest.importorskip("xarray")
-    from scalebeam_sym.sweep import stores as store
+    from scalebeam_sym.sweeps import stores as store
     from scalebeam_sym.cli.app import main
 
     argv = ["sweep", "ramp_carreau", "--vary", "theta0_deg=0:60:5", "--vary",

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.analysis.sensitivity import sensitivities
 
 VARY = {"theta0_deg": np.linspace(0, 50, 4), "psidot": np.linspace(0.5, 2, 3)}

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from scalebeam_sym.errors import CannotRun
-from scalebeam_sym.sweep import chunks as ch
-from scalebeam_sym.sweep.grid import pointwise, prepare
+from scalebeam_sym.sweeps import chunks as ch
+from scalebeam_sym.sweeps.grid import pointwise, prepare
 
 #: a short ring-down (two periods, one mode): about 0.7 s a point here
-from scalebeam_sym.sweep.driver import sweep
+from scalebeam_sym.sweeps.driver import sweep
 FREE = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-7,
         "load": {"kind": "free", "amplitude": 0.15, "periods": 2}}
 VARY_TEXT = "theta0_deg=0:20:4"
@@ -70,7 +70,7 @@ class _DiesWhenUnpickled:
 
 
 def test_a_worker_that_dies_is_a_one_line_error():
-    from scalebeam_sym.sweep.executors.processes import run_blocks_processes
+    from scalebeam_sym.sweeps.executors.processes import run_blocks_processes
 
     scene, axes = prepare(FREE, VARY)
     plan = ch.plan_chunks((4,), 1)

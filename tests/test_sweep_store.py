@@ -14,11 +14,11 @@ import pytest
 xr = pytest.importorskip("xarray")
 zarr = pytest.importorskip("zarr")
 
-from scalebeam_sym.sweep import stores as store  # noqa: E402
+from scalebeam_sym.sweeps import stores as store  # noqa: E402
 from scalebeam_sym.cli.app import main  # noqa: E402
-from scalebeam_sym.sweep.grid import prepare  # noqa: E402
-from scalebeam_sym.sweep.driver import sweep
-from scalebeam_sym.sweep.driver import run_sweep  # noqa: E402
+from scalebeam_sym.sweeps.grid import prepare  # noqa: E402
+from scalebeam_sym.sweeps.driver import sweep
+from scalebeam_sym.sweeps.driver import run_sweep  # noqa: E402
 from scalebeam_sym.cli.grammar import parse_grid  # noqa: E402
 
 #: the grid as the command line says it, and as the library takes it (the same values)
@@ -173,7 +173,7 @@ def test_a_zarr_sweep_is_not_limited_by_memory_an_in_memory_one_is(tmp_path, mon
                                                                      capsys):
     # with almost no memory left, the in-memory result is refused at once, while the Zarr
     # store (one chunk in memory at a time) is written
-    import scalebeam_sym.sweep.sizes as sizes
+    import scalebeam_sym.sweeps.sizes as sizes
 
     monkeypatch.setattr(sizes, "available_memory", lambda: 1e3)
     argv = ["sweep", "--vary", "eta=3:6:4", "--vary", "delta_L=1e-4:1e-3:3", "--quiet"]

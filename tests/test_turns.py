@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import scalebeam_sym.evaluators.c.bind as cbind
-import scalebeam_sym.sweep.driver as driver
-from scalebeam_sym.sweep.driver import sweep
+import scalebeam_sym.sweeps.driver as driver
+from scalebeam_sym.sweeps.driver import sweep
 from scalebeam_sym.evaluators.c.turns import Turns, handed_on, holding
 
 VARY = {"theta0_deg": np.linspace(5, 45, 8), "psidot": np.geomspace(0.1, 10, 6)}

@@ -39,7 +39,7 @@ def _cli_vary(n0: int, n1: int) -> list[str]:
 
 def _point_values(scene, axes, p) -> dict[str, float]:
     """The scene's resolved single values at the grid point ``p`` (an index tuple)."""
-    from ..sweep.grid import resolve_block
+    from ..sweeps.grid import resolve_block
 
     v = resolve_block(scene, axes, tuple(slice(i, i + 1) for i in p))
     return {k: float(np.ravel(x)[0]) for k, x in v.items()
@@ -73,7 +73,7 @@ def _sine_reference_points(scene, axes, pts) -> np.ndarray:
 def _sine_sweep(res, sweep, Row, rel_err, best_time, progress) -> None:
     """The built-in sine scene over (Ω/Ω_n, θ0) with every damping measure: the first
     harmonic integrates every term through its generated phase form."""
-    from ..sweep.grid import prepare
+    from ..sweeps.grid import prepare
 
     cfg = res.config
     n0, n1 = (20, 10) if cfg.quick else (100, 50)
@@ -173,9 +173,9 @@ def _threads_control(res, best_times_in_turns) -> None:
 
 def run_sweeps(res) -> None:
     """The sweep rows, ratios and facts (sizes from ``res.config``)."""
-    from ..sweep import chunks as ch
-    from ..sweep.grid import prepare
-    from ..sweep.driver import sweep
+    from ..sweeps import chunks as ch
+    from ..sweeps.grid import prepare
+    from ..sweeps.driver import sweep
     from .measure import Row, rel_err, best_time, best_times_in_turns, cli_once, progress
 
     cfg = res.config
@@ -267,8 +267,8 @@ def _scaling(res, ch, sweep, Row, best_times_in_turns, progress, corners) -> Non
     threads, timed in the same turns so that the choice of threads stays checked."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..sweep.grid import prepare
-    from ..sweep.grid import evaluate_chunk
+    from ..sweeps.grid import prepare
+    from ..sweeps.grid import evaluate_chunk
 
     cfg = res.config
     s = cfg.scaling_side
@@ -346,7 +346,7 @@ def _free_sweep(res, sweep, Row, progress) -> None:
 
 
 def _dask(res, sweep, Row, best_time, progress, corners) -> None:
-    from ..sweep.executors.dask_cluster import connect
+    from ..sweeps.executors.dask_cluster import connect
 
     cfg = res.config
     side = int(round(math.sqrt(cfg.dask_points)))

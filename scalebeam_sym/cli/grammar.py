@@ -132,7 +132,7 @@ def parse_vary(spec: str, option: str = "--vary") -> tuple[str, np.ndarray, bool
 def parse_grid(specs: Iterable[str], option: str = "--vary"
                ) -> tuple[dict[str, np.ndarray], tuple[str, ...]]:
     """Repeated ``--vary`` texts → (vary, log): the mapping key → values that
-    :func:`scalebeam_sym.sweep.driver.sweep` takes and the keys of its log axes."""
+    :func:`scalebeam_sym.sweeps.driver.sweep` takes and the keys of its log axes."""
     vary: dict[str, np.ndarray] = {}
     log = []
     for spec in specs:

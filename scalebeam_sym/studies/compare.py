@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sweep.driver import sweep
+from ..sweeps.driver import sweep
 from ..package_files import package_file
 from ..evaluators.registry import effects as registry_effects
 from ..scene.scene import Scene, SceneError, load_scene

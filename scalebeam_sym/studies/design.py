@@ -134,7 +134,7 @@ class Evaluator:
         return vals, g
 
     def _values(self, p):
-        from ..sweep.grid import scalar_results
+        from ..sweeps.grid import scalar_results
 
         v = self.scene.resolve(p)
         r = scalar_results(self.scene, v, (), self.backend)
@@ -314,8 +314,8 @@ def landscape(result: DesignResult, scene: Scene | str | Mapping | None,
               points: int | None = None, backend: str = "auto") -> dict[str, Any]:
     """The quantities over a ``points``-per-axis grid (default 201 for one design
     variable, 41 for more) of the first two design variables (the others at the
-    optimum), by :func:`scalebeam_sym.sweep.driver.sweep`."""
-    from ..sweep.driver import sweep
+    optimum), by :func:`scalebeam_sym.sweeps.driver.sweep`."""
+    from ..sweeps.driver import sweep
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

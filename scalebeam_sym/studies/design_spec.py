@@ -106,7 +106,7 @@ def check_quantity(q: str, quantities: Sequence[str], argument: str) -> None:
 
 def check_vary(scene: Scene, vary: Mapping[str, Sequence[float]]) -> dict[str, tuple]:
     """Validated design variables: bare name → (lower, upper) inside the key's range."""
-    from ..sweep.grid import prepare
+    from ..sweeps.grid import prepare
 
     valid = "a mapping scene key -> (lower, upper), e.g. {'eta': (2, 10)}"
     if not isinstance(vary, Mapping) or not vary:

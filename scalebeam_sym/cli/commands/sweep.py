@@ -18,7 +18,7 @@ from pathlib import Path
 
 from . import out_dir
 from ...errors import InputError
-from ...sweep.sizes import ZARR_HINT
+from ...sweeps.sizes import ZARR_HINT
 
 #: --json prints every value; past this many points the text is no use on a terminal
 JSON_MAX_POINTS = 100_000
@@ -36,8 +36,8 @@ HINTS = {ZARR_HINT: "write it chunk by chunk with --out DIR --format zarr, or us
 
 
 def add_parser(sub, name):
-    from ...sweep.grid import DEFAULT_BACKEND
-    from ...sweep.stores import FORMATS
+    from ...sweeps.grid import DEFAULT_BACKEND
+    from ...sweeps.stores import FORMATS
 
     p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name")
@@ -89,11 +89,11 @@ def run(args) -> int:
 
     from ..grammar import parse_grid, parse_names
     from ...results.transaction import OutputTransaction
-    from ...sweep.grid import check_in_memory, gradient_inputs, prepare
-    from ...sweep.driver import MemorySink, run_sweep
+    from ...sweeps.grid import check_in_memory, gradient_inputs, prepare
+    from ...sweeps.driver import MemorySink, run_sweep
     from ...results.progress import make_progress
     from ...scene.scene import load_scene
-    from ...sweep import stores as store
+    from ...sweeps import stores as store
 
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
@@ -114,7 +114,7 @@ def run(args) -> int:
     if args.format == "netcdf":
         store.need("xarray")
     if args.dask:
-        from ...sweep.executors.dask_cluster import _distributed
+        from ...sweeps.executors.dask_cluster import _distributed
 
         _distributed()
     progress = None if args.quiet else (

@@ -69,7 +69,7 @@ def _axis_attrs(name: str, unit: str, log: bool) -> dict[str, str]:
 
 
 def to_xarray(res) -> Any:
-    """The :class:`~scalebeam_sym.sweep.result.SweepResult` as an ``xarray.Dataset``."""
+    """The :class:`~scalebeam_sym.sweeps.result.SweepResult` as an ``xarray.Dataset``."""
     xr = need("xarray")
     dims = tuple(res.axes)
     coords = {k: (k, np.asarray(v), _axis_attrs(k, res.units.get(k, "1"), k in res.log_axes))

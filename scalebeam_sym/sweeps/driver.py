@@ -3,8 +3,8 @@
 :func:`run_sweep` checks the whole grid first (the scene resolved on every chunk, no
 integral yet), so a bad value fails before any output exists; then one probe point tells
 the sink which variables to expect; then the chunks not already in the sink are
-evaluated by :func:`scalebeam_sym.sweep.grid.evaluate_points` on threads, on
-processes (a load computed point by point, :func:`~.sweep.pointwise`) or on Dask, and
+evaluated by :func:`scalebeam_sym.sweeps.grid.evaluate_points` on threads, on
+processes (a load computed point by point, :func:`~.grid.pointwise`) or on Dask, and
 each finished chunk goes to the sink: from the worker that computed it where the
 sink says it can take chunks at once (``concurrent_put``, the arrays in memory), from the
 calling thread otherwise (a Zarr store).
@@ -301,7 +301,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     "zarr", the default for a path ending in ``.zarr``) is written chunk by chunk, so a
     grid larger than memory fits, and ``resume=True`` computes only the chunks a store of
     the same sweep lacks; the returned result then holds no arrays (open the store with
-    ``sweep.stores.open_dataset``).  Any other format ("netcdf", "npz", "csv", "json", or
+    ``sweeps.stores.open_dataset``).  Any other format ("netcdf", "npz", "csv", "json", or
     the path's suffix) is written once, atomically, from the result in memory.
     """
     from . import stores
