@@ -140,3 +140,19 @@ def test_kelvin_voigt_substrate_alone_decays_with_zeta_tau_B_omega_over_two():
         f = om * math.sqrt(1 - zeta**2)
         assert max(abs(x / f - 1) for x in s["frequency"][sign]) < 1e-8
     assert s["energy_error"] < 1e-8
+
+
+def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound():
+    from scalebeam_sym.loads.free import ENERGY_ERROR_FACTOR
+
+    ok = run({**WET, "load": {**WET["load"], "periods": 2}})
+    s = ok.scalars
+    assert s["converged"] is True and s["error_estimate"] == s["energy_error"]
+    assert s["energy_error"] <= ENERGY_ERROR_FACTOR * ok.meta["rtol"]
+    # bending alone at the default rtol = 1e-10 over 10 periods: the balance drifts to
+    # about 1.1e-9, past 10 rtol, and the result says so instead of claiming convergence
+    drift = run({"effects": ["bending"], "load": {"kind": "free", "periods": 10}})
+    t = drift.scalars
+    assert t["energy_error"] > ENERGY_ERROR_FACTOR * drift.meta["rtol"]
+    assert t["converged"] is False
+    assert any("energy balance misses its bound" in n for n in drift.notes)

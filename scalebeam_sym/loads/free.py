@@ -19,7 +19,12 @@ from ..numerics import decay
 from .ringdown import comparison, ring_down, scene_int, sweep_point_results
 from ..results.result import Result
 from ..symbols import Key
-from .base import AMPLITUDE, Load
+from .base import AMPLITUDE, Load, non_finite
+
+
+#: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
+#: initial) holds to this many times rtol over the whole run
+ENERGY_ERROR_FACTOR = 10.0
 
 
 # ---------------------------------------------------------------- the Result
@@ -58,8 +63,19 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
         scalars["quasi_static"] = comparison(scene, v, rd, pos, neg, backend)
     if rd.model.psi_e is not None and not np.isfinite(rd.model.psi_e):
         notes.append("the scales never engage: theta0 is at or beyond theta(psi_lock)")
-    if rd.status and "success" not in rd.status.lower() and "reached" not in rd.status:
+    integrated = not rd.status or "success" in rd.status.lower() or "reached" in rd.status
+    if not integrated:
         notes.append(f"integrator: {rd.status}")
+    # judged by the energy balance, an independent check of the whole run: the ODE keeps
+    # rtol per step, and the balance over the run may drift to a few rtol
+    bound = ENERGY_ERROR_FACTOR * scene.rtol
+    bad = non_finite({k: x for k, x in scalars.items() if k in ("energy_error", "omega_n")})
+    scalars["error_estimate"] = rd.energy_error
+    scalars["converged"] = bool(integrated and not bad and rd.energy_error <= bound)
+    if not scalars["converged"] and integrated and not bad:
+        notes.append(f"the energy balance misses its bound: energy_error = "
+                     f"{rd.energy_error:.3g} > {ENERGY_ERROR_FACTOR:g} rtol = {bound:.3g} "
+                     "(a smaller rtol, or fewer periods, meets it)")
     load = {"kind": FreeLoad.kind, "amplitude": float(v["amplitude"]), "periods":
             scene_int(scene, "load.periods"), "modes": m, "rtol": scene.rtol}
     assumptions = list(scene.assumptions())
@@ -115,4 +131,4 @@ class FreeLoad(Load):
         return sweep_point_results(scene, v, shape, backend)
 
 
-__all__ = ["FreeLoad", "run_free"]
+__all__ = ["FreeLoad", "run_free", "ENERGY_ERROR_FACTOR"]
