@@ -25,7 +25,7 @@ from scalebeam_sym.sweep.driver import sweep
 from scalebeam_sym.analysis.run import run
 
 PI_PUBLISHED = 3.1416  # the scripts' ψ̄ = ψ/3.1416
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _data_dir() -> Path | None:

@@ -12,7 +12,7 @@ from pathlib import Path
 from scalebeam_sym.evaluators import registry
 from scalebeam_sym.scene.keys import TABLES
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: where the rule holds: the library outside its model and its benchmark, and derive
 CHECKED = [p for p in sorted((ROOT / "scalebeam_sym").rglob("*.py"))
            if not {"model", "benchmark"} & set(p.relative_to(ROOT / "scalebeam_sym").parts)]

@@ -20,7 +20,7 @@ from scalebeam_sym.loads import LOADS
 
 from model_overlay import Overlay
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 KINDS = set(LOADS)
 SCANNED = ("scalebeam_sym", "paper_check", "derive")
 

@@ -20,7 +20,7 @@ SCENE = load_scene("ramp_carreau")
 TRUE = {"m": 0.8, "Lambda": 0.03}
 START = {"m": 1.3, "Lambda": 0.1}
 RATES = (0.5, 2.0)
-PUBLISHED = Path(__file__).resolve().parents[1] / "paper_check" / "published_data"
+PUBLISHED = Path(__file__).resolve().parents[2] / "paper_check" / "published_data"
 PI_PUBLISHED = 3.1416  # the authors' scripts' π
 
 

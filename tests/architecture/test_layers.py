@@ -9,7 +9,7 @@ import ast
 from collections import defaultdict
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIB = ROOT / "scalebeam_sym"
 #: the project's other top-level packages, as the library imports them
 OTHERS = {"derive": "derive", "scalebeam_derive": "derive", "paper_check": "paper_check",
