@@ -1,0 +1,104 @@
+"""The tests mirror the layout: every test module lives in a folder named for the layer it
+proves, or in one of the cross-cutting folders, so the layout does not drift.
+
+A layer folder is named for a subpackage of the library (``tests/sweep/`` for
+``scalebeam_sym/sweep/``), read from the source tree, so a new layer is allowed without
+editing this file.  Derive's tests are in ``generation/`` and the paper check's in
+``paper/``: a test folder never takes the name of a top-level package (it would shadow
+it for imports).  The shared helpers (conftest, model_overlay, samples) stay in
+``tests/`` itself, beside no test module.  Basenames are unique across folders (the test
+folders are not packages, so pytest imports each module by its basename).
+"""
+import tomllib
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+TESTS = ROOT / "tests"
+LIB = ROOT / "scalebeam_sym"
+#: folders for what is not a subpackage of the library
+OTHER_FOLDERS = {
+    "generation": "derive (python -m derive) and the committed generated/",
+    "paper": "the paper check and the published data",
+    "faults": "fault injection across the layers (test_faults_*)",
+    "architecture": "rules over the whole source: layers, one place per idea, load kinds, this",
+}
+
+
+def layer_folders(lib: Path = LIB) -> set[str]:
+    """The library's subpackages: each is a layer with its own test folder."""
+    return {p.parent.name for p in lib.glob("*/__init__.py")}
+
+
+def top_level_packages(root: Path = ROOT) -> set[str]:
+    """Names importable at the top: the installed packages and the checkout's folders."""
+    names = {p.parent.name for p in root.glob("*/__init__.py")}
+    pyproject = root / "pyproject.toml"
+    if pyproject.is_file():
+        setup = tomllib.loads(pyproject.read_text("utf-8")).get("tool", {}).get("setuptools", {})
+        names |= {name.split(".")[0] for name in setup.get("packages", [])}
+    return names
+
+
+def is_test_module(path: Path) -> bool:
+    """pytest's default python_files: test_*.py and *_test.py."""
+    return path.suffix == ".py" and (path.name.startswith("test_") or path.stem.endswith("_test"))
+
+
+def misplaced(tests: Path, allowed: set[str], forbidden: set[str] = frozenset()) -> list[str]:
+    """Every breach of the layout under ``tests``, one line each (empty when it holds)."""
+    problems, seen = [], defaultdict(list)
+    for path in sorted(tests.rglob("*.py")):
+        rel = path.relative_to(tests)
+        if "__pycache__" in rel.parts or not is_test_module(path):
+            continue
+        seen[path.name].append(rel.as_posix())
+        if len(rel.parts) == 1:
+            problems.append(f"{rel.as_posix()}: a test module directly in tests/, not in a folder")
+        elif len(rel.parts) > 2:
+            problems.append(f"{rel.as_posix()}: nested below its folder")
+        elif rel.parts[0] not in allowed:
+            problems.append(f"{rel.as_posix()}: {rel.parts[0]!r} is neither a layer nor a "
+                            f"cross-cutting folder")
+    for folder in sorted(p.name for p in tests.iterdir() if p.is_dir()):
+        if folder in forbidden:
+            problems.append(f"{folder}/: named like a top-level package")
+    for name, where in sorted(seen.items()):
+        if len(where) > 1:
+            problems.append(f"{name}: the same basename in {', '.join(where)}")
+    return problems
+
+
+def test_other_folders_do_not_shadow_a_layer_or_a_package():
+    assert not set(OTHER_FOLDERS) & layer_folders()
+    assert not set(OTHER_FOLDERS) & top_level_packages()
+    assert {"model", "sweep", "cli"} <= layer_folders()
+    assert {"scalebeam_sym", "derive", "paper_check"} <= top_level_packages()
+
+
+def test_every_test_module_is_in_a_folder_named_for_its_layer():
+    allowed = layer_folders() | set(OTHER_FOLDERS)
+    assert misplaced(TESTS, allowed, top_level_packages()) == []
+
+
+def test_the_scanner_catches_a_planted_module(tmp_path):
+    allowed = {"model", "sweep", "faults"}
+    for rel in ("conftest.py", "samples.py", "model/test_a.py", "sweep/test_b.py",
+                "faults/helper.py"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("")
+    assert misplaced(tmp_path, allowed) == []
+
+    for rel in ("test_x.py", "misc/test_c.py", "sweep/deep/test_d.py", "faults/test_a.py",
+                "derive/test_e.py", "misc/chunk_test.py"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("")
+    found = misplaced(tmp_path, allowed | {"derive"}, forbidden={"derive"})
+    assert found == [
+        "misc/chunk_test.py: 'misc' is neither a layer nor a cross-cutting folder",
+        "misc/test_c.py: 'misc' is neither a layer nor a cross-cutting folder",
+        "sweep/deep/test_d.py: nested below its folder",
+        "test_x.py: a test module directly in tests/, not in a folder",
+        "derive/: named like a top-level package",
+        "test_a.py: the same basename in faults/test_a.py, model/test_a.py",
+    ]
