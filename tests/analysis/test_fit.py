@@ -42,6 +42,7 @@ def exact_data():
 
 
 # ----------------------------------------------------------------- recovery
+@pytest.mark.slow
 @pytest.mark.parametrize("jacobian", ["exact", "2-point"])
 def test_noise_free_data_give_back_the_parameters(exact_data, jacobian):
     r = fit(SCENE, exact_data, ["m", "Lambda"], start=START, jacobian=jacobian)
@@ -69,6 +70,7 @@ def _noisy(data, sigma, seed, weighted):
     return out
 
 
+@pytest.mark.slow
 def test_standard_errors_match_the_scatter_of_noisy_fits(exact_data):
     # 20 seeds with known sigma (chi^2 convention): z = (estimate - true)/se is ~ N(0, 1)
     # when the standard errors are right, so mean z^2 ~ chi^2_20/20 per parameter; its
@@ -214,6 +216,7 @@ def test_shipped_fit_csv_is_fig3a_converted():
         np.testing.assert_array_equal(got[k], want[k])
 
 
+@pytest.mark.slow
 @pytest.mark.paper
 def test_cli_fit_of_fig3a(tmp_path, capsys):
     csv = str(PUBLISHED / "fig3a_m125.csv")

@@ -28,6 +28,8 @@ from scalebeam_sym.numerics.gradients import ramp_gradient, sine_gradient
 from scalebeam_sym.scene.scene import load_scene
 from scalebeam_sym.analysis.sensitivity import sensitivities
 
+pytestmark = pytest.mark.slow
+
 EPS = np.finfo(float).eps
 
 SCENES = {

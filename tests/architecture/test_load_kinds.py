@@ -174,6 +174,7 @@ def test_a_new_load_runs_sweeps_and_reports_with_no_other_edit(toy):
     assert out["samples"] == 400  # up and down, 200 points each
 
 
+@pytest.mark.slow
 def test_a_new_load_goes_through_the_cli(toy):
     proc = toy._run("-m", "scalebeam_sym", "run", "toy.toml", "--json", "--backend",
                     "numpy")

@@ -27,6 +27,7 @@ def results():
     return runner.run(TINY)
 
 
+@pytest.mark.slow
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
     assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
@@ -44,6 +45,7 @@ def test_every_section_has_rows(results):
     assert any(r.dtype == "float32" for r in results.rows)
 
 
+@pytest.mark.slow
 def test_errors_are_measured_against_the_reference(results):
     for r in results.rows:
         assert r.results > 0 and r.time_per_result > 0
@@ -69,6 +71,7 @@ def test_errors_are_measured_against_the_reference(results):
     assert "evaluator_time_vs_handwritten[generated c, random]" in ratios
 
 
+@pytest.mark.slow
 def test_reference_is_independent_of_its_splitting():
     # two different graded splittings of the same 50-digit integral agree far below 1e-10
     from scalebeam_sym.benchmark import reference as R
@@ -82,6 +85,7 @@ def test_reference_is_independent_of_its_splitting():
     assert abs(a - b) <= mpmath.mpf(10) ** -30 * abs(a)
 
 
+@pytest.mark.slow
 def test_outputs_written_atomically(results, tmp_path, monkeypatch):
     paths = report.write(results, tmp_path)
     assert sorted(p.name for p in paths) == ["bench.json", "bench.md", "bench.png"]
@@ -104,6 +108,7 @@ def test_outputs_written_atomically(results, tmp_path, monkeypatch):
                                                           "bench.png"]
 
 
+@pytest.mark.slow
 def test_json_is_standard(results):
     text = report.to_json(results)
     json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
@@ -150,6 +155,7 @@ def test_times_print_in_the_unit_their_rounded_value_belongs_to():
     assert report._fmt_time(2.5) == "2.5 s"
 
 
+@pytest.mark.slow
 def test_vibration_rows_and_ratio(results):
     rows = [r for r in results.rows if r.group == "vibration"]
     assert {r.method for r in rows} == {"toolkit (GK15 span panels, DOP853)",
@@ -159,6 +165,7 @@ def test_vibration_rows_and_ratio(results):
     assert results.ratios["free_vibration_speedup[1 modes]"] > 0
 
 
+@pytest.mark.slow
 def test_fit_rows_and_ratio(results):
     rows = [r for r in results.rows if r.group == "fit"]
     assert {r.method for r in rows} == {"least_squares, exact Jacobian",
@@ -170,6 +177,7 @@ def test_fit_rows_and_ratio(results):
     assert all(results.ratios[f"fit_time_2point_vs_exact[{r.case}]"] > 0 for r in exact)
 
 
+@pytest.mark.slow
 def test_design_rows_and_ratio(results):
     rows = [r for r in results.rows if r.group == "design"]
     assert {r.method for r in rows} == {"SLSQP, exact gradients",
@@ -179,6 +187,7 @@ def test_design_rows_and_ratio(results):
     assert any(k.startswith("design_time_2point_vs_exact[") for k in results.ratios)
 
 
+@pytest.mark.slow
 def test_sensitivity_rows_and_ratios(results):
     rows = [r for r in results.rows if r.group == "sensitivities"]
     assert {r.method for r in rows} == {"value alone", "exact sensitivity vector",

@@ -69,6 +69,7 @@ def test_check_paper_progress_lines_and_quiet(capsys, monkeypatch):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow
 def test_bench_progress_over_sections_and_quiet(capsys, monkeypatch, tmp_path):
     monkeypatch.setattr(runner.Config, "make", staticmethod(lambda quick: TINY))
     monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)

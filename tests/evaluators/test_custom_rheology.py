@@ -16,6 +16,8 @@ import textwrap
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow
+
 CARREAU_TEXT = "mu_inf + (mu0 - mu_inf)*(1 + (Lambda*gamma_dot)**2)**((m - 1)/2)"
 FILM = {"mu0": 1.0, "mu_inf": 0.01, "Lambda": 0.05, "m": 1.25}
 YIELD_TEXT = "mu_inf + tau_y*Lambda/(1 + Lambda*gamma_dot)"

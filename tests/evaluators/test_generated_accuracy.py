@@ -28,6 +28,8 @@ from scalebeam_sym.evaluators import reference as ref
 from scalebeam_sym.evaluators.backends import manifest
 from scalebeam_sym.numerics.roots import psi_lock
 
+pytestmark = pytest.mark.slow
+
 EPS = np.finfo(np.float64).eps
 C_ULP = 8.0
 

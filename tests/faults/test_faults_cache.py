@@ -25,7 +25,8 @@ import pytest
 from conftest import have_compiler
 from scalebeam_sym.evaluators.c import build as cbuild
 
-pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C cache")
+pytestmark = [pytest.mark.skipif(not have_compiler(), reason="no C compiler: no C cache"),
+              pytest.mark.slow]
 
 #: one function changed, the same symbols: M̄_bending = ψ becomes 1.000001 ψ
 TAMPER_OLD = "Mbar_bending[sb_0 + sb_i] = sb_a_psi[sb_i];"

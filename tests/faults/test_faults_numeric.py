@@ -136,6 +136,7 @@ def test_sweep_over_each_range_is_finite_or_flagged(load, fluid):
     assert checked >= 10  # most keys sweep (the others are one-line errors, checked above)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key", ("psi_end", "amplitude"))
 @pytest.mark.parametrize("fluid", ("newtonian", "carreau"))
 def test_one_ulp_below_the_lock_is_an_error_naming_it(key, fluid, backend):

@@ -157,6 +157,7 @@ def test_full_disk_during_check_paper_report(tmp_path, monkeypatch, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_full_disk_during_bench(tmp_path, monkeypatch, capsys):
     from scalebeam_sym.benchmark import runner
 
@@ -253,6 +254,7 @@ def test_transaction_used_directly_rolls_back_on_exception(tmp_path):
 
 
 # ----------------------------------------------------------------------------- plots
+@pytest.mark.slow
 @pytest.mark.parametrize("values", [[1.0, np.inf, 2.0], [np.nan] * 3, [np.inf] * 3,
                                     [1e308, -1e308, 0.0], [5e-324, 1.0, 1e308],
                                     [1e-320, 2e-320, 3e-320]],
@@ -381,6 +383,7 @@ def _signal_case(tmp_path, where, sig):
     return proc.returncode, err, out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["compute", "write", "commit"])
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
                          ids=["SIGTERM", "SIGINT"])
@@ -391,6 +394,7 @@ def test_signal_mid_output_leaves_nothing(tmp_path, where, sig, code):
     assert _entries(out) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
                          ids=["SIGTERM", "SIGINT"])
 def test_signal_during_a_real_sweep_write(tmp_path, sig, code):

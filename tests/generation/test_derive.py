@@ -45,6 +45,7 @@ def test_committed_generated_is_a_fresh_derive():
     assert not stale, f"generated/ is stale in {stale}: run `python -m derive`"
 
 
+@pytest.mark.slow
 def test_output_is_identical_across_hash_seeds():
     code = ("import hashlib, json; from scalebeam_derive.pipeline import render_all; "
             "print(json.dumps({k: hashlib.sha256(v.encode()).hexdigest() "
@@ -96,6 +97,7 @@ def test_check_reports_a_tampered_copy(tmp_path, capsys, cached_render):
     assert not list(copy.glob(".*"))  # no temporary files left behind
 
 
+@pytest.mark.slow
 def test_check_command_line_exit_code(tmp_path):
     copy = tmp_path / "generated"
     shutil.copytree(GENERATED, copy)

@@ -100,6 +100,7 @@ def test_cli_out_writes_history_envelope_backbone(tmp_path, capsys):
     assert d["load"]["kind"] == "free"
 
 
+@pytest.mark.slow
 def test_sweep_over_amplitude_gives_zeta_and_frequency():
     from scalebeam_sym.sweep.driver import sweep
 

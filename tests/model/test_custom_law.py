@@ -339,6 +339,7 @@ def test_digest_depends_on_the_law_not_its_spelling():
     assert parse_viscosity(CARREAU_TEXT, {**CARREAU, "m": -0.5}).digest() != digests[0]
 
 
+@pytest.mark.slow
 def test_digest_is_stable_across_hash_seeds():
     script = ("import json, sys\n"
               "from scalebeam_sym.model.custom_law import parse_viscosity\n"

@@ -16,6 +16,8 @@ import pytest
 
 from model_overlay import Overlay
 
+pytestmark = pytest.mark.slow
+
 EPS = 2.220446049250313e-16
 
 #: run in the copy: every scene on both backends against the changed model's reference

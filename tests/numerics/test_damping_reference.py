@@ -19,6 +19,8 @@ from scalebeam_sym.evaluators import registry
 from scalebeam_sym.numerics import damping
 from scalebeam_sym.scene.scene import load_scene
 
+pytestmark = pytest.mark.slow
+
 RTOL = 1e-10
 DPS = 50
 

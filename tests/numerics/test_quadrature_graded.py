@@ -12,6 +12,8 @@ from scalebeam_sym.benchmark import reference as R
 from scalebeam_sym.numerics import energy as en
 from scalebeam_sym.numerics.quadrature import graded_panels, integrate
 
+pytestmark = pytest.mark.slow
+
 RTOL = 1e-10
 DPS = 30
 PSI_LOCK5 = float(R.psi_lock(5.0))

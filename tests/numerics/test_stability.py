@@ -30,7 +30,7 @@ from scalebeam_sym.numerics.roots import ModelDomainError, psi_engage, psi_lock
 
 #: pinned to the paper's model (its printed formulas and values): after a model change,
 #: `pytest -m "not paper"` runs the consistency tests alone
-pytestmark = pytest.mark.paper
+pytestmark = [pytest.mark.paper, pytest.mark.slow]
 
 EPS = np.finfo(np.float64).eps
 C_ULP = 8.0

@@ -45,6 +45,7 @@ def test_bending_alone_each_mode_rings_at_k_squared_omega_n():
     assert np.all(err < 1e-9), err
 
 
+@pytest.mark.slow
 def test_bending_alone_frequency_no_decay_energy_over_100_periods():
     sc = _scene(["bending"], rtol=1e-12, periods=100)
     rd = ring_down(sc, sc.resolve(), samples=2001)
@@ -104,6 +105,7 @@ def test_theta0_engagement_inside_the_span_keeps_the_energy_balance():
     assert rd.energy_error < 1e-8
 
 
+@pytest.mark.slow
 def test_more_modes_converge():
     # from rest in the first mode's shape: the first cycle carries the transient of the
     # higher modes; from the second on, 3 and 5 modes agree far better than 1 and 3

@@ -64,6 +64,7 @@ def test_every_claim_runs_to_a_verdict():
     assert not [r.id for r in res if r.detail.startswith("computation failed")]
 
 
+@pytest.mark.slow
 def test_check_paper_command_json_and_progress(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)  # lines from the start
     rc = main(["check-paper", "--json", "--quick", "--only", "claims", "--only", "figures",

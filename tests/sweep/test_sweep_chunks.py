@@ -101,6 +101,7 @@ def _same(a, b):
         assert a.results[k].tobytes() == b.results[k].tobytes(), k
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_results_are_identical_for_any_chunking_and_workers(case, backend):
     scene, vary = CASES[case]

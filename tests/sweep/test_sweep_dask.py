@@ -6,6 +6,8 @@ distributed = pytest.importorskip("distributed")
 
 from scalebeam_sym.sweep.driver import sweep  # noqa: E402
 
+pytestmark = pytest.mark.slow
+
 SCENE = {"fluid": {"model": "carreau", "m": 1.25}}
 VARY = ["theta0_deg=0:60:9", "psidot=0.1:10:8:log"]
 

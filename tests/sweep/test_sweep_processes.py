@@ -17,6 +17,9 @@ from scalebeam_sym.sweep.grid import pointwise, prepare
 
 #: a short ring-down (two periods, one mode): about 0.7 s a point here
 from scalebeam_sym.sweep.driver import sweep
+
+pytestmark = pytest.mark.slow
+
 FREE = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-7,
         "load": {"kind": "free", "amplitude": 0.15, "periods": 2}}
 VARY = ["theta0_deg=0:20:4"]

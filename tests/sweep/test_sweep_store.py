@@ -126,6 +126,7 @@ m = 0.75
 KILL_VARY = ["omega_ratio=0.3:3:40", "theta0_deg=0:40:6"]
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     scene = tmp_path / "kill.toml"
     scene.write_text(KILL_SCENE)
