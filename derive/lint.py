@@ -6,7 +6,7 @@ requires), the groups through which M̄ sees dimensional inputs, the effect's ow
 and the units a result reports its groups in.  The tests find each omission, one
 traceback at a time and after a full derive; this reads the symbolic model (never the
 manifest, so it works before derive has run) and names every one at once, with the file
-it goes in.  Its rules are the ones the tests hold the model to (tests/test_model.py,
+it goes in.  Its rules are the ones the tests hold the model to (tests/model/test_model.py,
 tests/samples.py, the scene's validation); no C compiler, no code generation.
 """
 from __future__ import annotations
@@ -325,7 +325,7 @@ def _effect_findings(m: _Model, name: str, eff) -> list[Finding]:
 
 def _group_use(m: _Model, name: str, eff, term: sp.Expr, who: str) -> list[Finding]:
     """Every dimensional input reaches M̄ through a group the effect declares (the rule
-    of tests/test_model.py: what is left is the state, the kinematics' parameters, and
+    of tests/model/test_model.py: what is left is the state, the kinematics' parameters, and
     the effect's own dimensionless parameters or time scales no group absorbs)."""
     f = []
     absorbed = set()
