@@ -10,6 +10,7 @@ import pytest
 from scalebeam_sym.evaluators.backends import get_backend
 from scalebeam_sym.numerics import damping, phase
 from scalebeam_sym.evaluators.registry import effects
+from scalebeam_sym.evaluators.model import Model, Overlay
 
 from conftest import have_compiler
 from samples import sample_values
@@ -81,19 +82,25 @@ def test_fused_harmonic_is_the_phase_form_at_its_two_weights(backend, name):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_a_harmonic_is_the_same_with_the_generated_forms_or_without(backend, monkeypatch):
+def test_a_harmonic_is_the_same_with_the_generated_forms_or_without(backend):
     kw = dict(values={"eta": 5.0, "theta0": 0.02, "K_s": 0.05, "tau_f": 0.02,
                       "tau_c": 5.0, "mu_ratio": 0.01, "m": np.array([0.6, 1.0, 1.6])},
-              amplitude=0.15, omega=np.array([0.3, 1.0, 3.0]), rtol=1e-10, backend=backend)
+              amplitude=0.15, omega=np.array([0.3, 1.0, 3.0]), rtol=1e-10)
     names = ["bending", "scales", "fluid_carreau"]
-    fused = damping.harmonic(names, **kw)  # storage and loss of a quarter in one pass
+    fused = damping.harmonic(names, **kw, backend=backend)  # storage and loss in one pass
     reg = effects()
-    for n in names:
-        monkeypatch.setitem(reg, n, dataclasses.replace(reg[n], harmonic=None))
-    with_forms = damping.harmonic(names, **kw)  # the phase form, one integral per row
-    for n in names:
-        monkeypatch.setitem(reg, n, dataclasses.replace(reg[n], phase=None))
-    without = damping.harmonic(names, **kw)  # composed here from the moment
+
+    def without_forms(**gone):
+        # the same effects without some generated forms: a model of their own, an overlay
+        # of the built-in one (the registry itself is never changed)
+        changed = {n: dataclasses.replace(reg[n], **gone) for n in names}
+        return Model((Overlay("test:" + ",".join(gone), {}, changed, {}, {}),)).backend(
+            backend)
+
+    # the phase form, one integral per row
+    with_forms = damping.harmonic(names, **kw, backend=without_forms(harmonic=None))
+    # composed here from the moment
+    without = damping.harmonic(names, **kw, backend=without_forms(harmonic=None, phase=None))
     for got in (fused, with_forms):
         for a, b, e in [(got.M_storage, without.M_storage, without.M_storage_error),
                         (got.M_loss, without.M_loss, without.M_loss_error)]:
