@@ -37,6 +37,7 @@ def _key(result) -> tuple:
     return (s["W_D"], s["U_el"], s["RED"], tuple(np.asarray(result.curves["Mbar"]).tolist()))
 
 
+@pytest.mark.slow  # the laws are derived and compiled first
 def test_a_scenes_law_is_an_overlay_of_its_own_model(scenes):
     law_effects = {e for sc in scenes for e in sc.model_effects} - set(registry.effects())
     assert law_effects, "the laws' effects are not built-in effects"
@@ -57,6 +58,7 @@ def test_a_scenes_law_is_an_overlay_of_its_own_model(scenes):
     assert len(set().union(*names)) == len(LAWS)
 
 
+@pytest.mark.slow  # the laws are derived and compiled first
 def test_two_models_in_one_process_are_independent(scenes):
     a, b = scenes[0], scenes[-1]
     ra, rb = run(a, backend="numpy"), run(b, backend="numpy")
@@ -69,7 +71,7 @@ def test_two_models_in_one_process_are_independent(scenes):
     assert run(plain, backend="numpy").scalars["W_D"] == before
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # the laws are derived and compiled first
 @pytest.mark.parametrize("backend", ["numpy", "auto"])
 def test_threads_with_different_laws_give_their_sequential_results(scenes, backend):
     sequential = [_key(run(sc, backend=backend)) for sc in scenes]

@@ -169,6 +169,7 @@ DEFECTS = {
 }
 
 
+@pytest.mark.slow  # a copy of the model per defect: about 3 s each
 @pytest.mark.parametrize("defect", list(DEFECTS))
 def test_each_omission_is_one_line_and_fails(tmp_path, defect):
     change, expected = DEFECTS[defect]
