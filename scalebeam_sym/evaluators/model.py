@@ -123,11 +123,6 @@ class Evaluators:
             return "c (law in numpy)"
         return self.base.name
 
-    @property
-    def kind(self) -> str:
-        """The base backend ("c" or "numpy"), for choosing code paths."""
-        return self.base.name
-
     def entry(self, name: str) -> dict:
         """The manifest entry of a generated function of this model."""
         return self.model.function(name)
@@ -137,15 +132,10 @@ class Evaluators:
 BUILTIN = Model()
 
 
-def ran_on(be) -> str:
-    """What ran, for a result's ``backend``: "numpy", "c", or "c (law in numpy)"."""
-    return be.name
-
-
 def law_notes(be) -> list[str]:
     """A result's notes on the scene's laws that ran in NumPy on the C backend."""
     return [f"the scene's law {e} ran in NumPy, not C: its C build failed ({why})"
             for e, why in getattr(be, "numpy_parts", ())]
 
 
-__all__ = ["Model", "Overlay", "Evaluators", "BUILTIN", "ran_on", "law_notes"]
+__all__ = ["Model", "Overlay", "Evaluators", "BUILTIN", "law_notes"]

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..evaluators.backends import get_backend
-from ..evaluators.model import law_notes, ran_on
+from ..evaluators.model import law_notes
 from ..evaluators.registry import EffectInfo, call
 from ..results.result import Result
 from ..symbols import Key
@@ -209,7 +209,7 @@ def assemble(scene, v: Mapping[str, Any], load: dict, curves, scalars, notes,
                   ignored=dict(scene.ignored),
                   notes=list(scene.notes) + list(notes) + law_notes(be),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": ran_on(be), "rtol": scene.rtol})
+                        "backend": be.name, "rtol": scene.rtol})
 
 
 def by_label(scene, values: Mapping[str, Any]) -> dict[str, float]:

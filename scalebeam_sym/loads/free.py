@@ -14,7 +14,7 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 from ..evaluators.backends import get_backend
-from ..evaluators.model import law_notes, ran_on
+from ..evaluators.model import law_notes
 from ..numerics import decay
 from .ringdown import comparison, ring_down, scene_int, sweep_point_results
 from ..results.result import Result
@@ -85,13 +85,14 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     assumptions.append("simply supported beam, odd modes sin(k pi x/L_B); starts at rest in "
                        "the first mode's shape; the section moment is the toolkit's M(psi, "
                        "psidot) at every x (no rotary inertia, no shear deformation)")
+    be = get_backend(backend)
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=assumptions, defaults_applied=scene.defaults_applied(),
                   ignored=dict(scene.ignored),
-                  notes=list(scene.notes) + notes + law_notes(get_backend(backend)),
+                  notes=list(scene.notes) + notes + law_notes(be),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": ran_on(get_backend(backend)), "rtol": scene.rtol})
+                        "backend": be.name, "rtol": scene.rtol})
 
 
 class FreeLoad(Load):

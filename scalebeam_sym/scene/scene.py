@@ -769,7 +769,7 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     if not all(k in vals for k in ("l", "d", "delta_L", *registry.kinematic_params())):
         # the derived terms use no film geometry (a law that is 0 cancels it): no rate is
         # reached, and the law is checked at rest
-        check_rates(law_fn, vals, 0.0, f"{token}.{slot['key']}", be=scene.backend("numpy"))
+        check_rates(law_fn, vals, 0.0, f"{token}.{slot['key']}", be=be)
         return
     end = np.asarray(vals.get("psi_end", vals.get("amplitude")), float)
     s = np.linspace(0.0, 1.0, 65)
@@ -779,7 +779,7 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
     gmax = (np.asarray(vals["l"]) * rate * drb.max(axis=-1) /
             (np.asarray(vals["delta_L"]) * np.asarray(vals["d"])))
     slot = registry.custom_slots()[token]
-    check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}", be=scene.backend("numpy"))
+    check_rates(law_fn, vals, gmax, f"{token}.{slot['key']}", be=be)
 
 
 def _num(x):

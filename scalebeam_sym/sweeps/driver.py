@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..scene.scene import Scene
 from ..evaluators.c.turns import Turns
-from ..evaluators.model import law_notes, ran_on
+from ..evaluators.model import law_notes
 from . import chunks as ch
 from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, evaluate_chunk, gradient_inputs,
                    evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
@@ -264,14 +264,15 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     if variables is None:  # nothing left to compute (a finished store resumed)
         variables = getattr(sink, "variables", None) or {}
     stats = merge_stats([s["stats"] for s in summaries])
+    ran = scene.backend(backend)  # what ran: the scene's law may have run in NumPy
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
                  computed_chunks=len(todo), workers=workers,
-                 backend=ran_on(scene.backend(backend)),
+                 backend=ran.name,
                  pool="dask" if dask else "processes" if processes else "threads")
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol)
-                       + law_notes(scene.backend(backend)),
+                       + law_notes(ran),
                        tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
                        units=sweep_units(axes, list(variables or ())),
