@@ -3,7 +3,8 @@
 ``import scalebeam_sym as sb``: ``sb.load_scene`` (a path, built-in name, TOML text or
 dict), ``sb.run(scene)``, ``sb.sweep(scene, vary={key: values})``,
 ``sb.sensitivities(scene)``, ``sb.fit(scene, data, free=[...])``, ``sb.design(scene,
-maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``; the generated evaluators come
+maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``, ``sb.save(result, dir)`` (the
+files a command writes to its output directory); the generated evaluators come
 from :func:`get_backend`.  The symbolic model lives in :mod:`scalebeam_sym.model`
 (kinematics, rheology, energies, effects, moment).  Each name is imported when it is
 first used, so ``import scalebeam_sym`` stays cheap and the numeric path free of SymPy.
@@ -21,7 +22,7 @@ _API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "fit": (".analysis.fitting", "fit"), "design": (".studies.design", "design"),
         "compare": (".studies.compare", "compare"), "Scene": (".scene.scene", "Scene"),
         "load_scene": (".scene.scene", "load_scene"), "Model": (".evaluators.model", "Model"),
-        "LOADS": (".loads", "LOADS")}
+        "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save")}
 
 
 def __getattr__(name: str):
@@ -41,7 +42,8 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "Scene", "load_scene",
+__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "save", "Scene",
+           "load_scene",
            "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",
            "psi_engage", "ModelDomainError"]

@@ -51,6 +51,11 @@ class Sink(Protocol):
         """The summaries of every stored chunk (including those found by ``start``)."""
 
 
+#: bytes of Python objects and text per value when a result is turned into CSV or JSON
+TEXT_BYTES_PER_VALUE = 80
+#: the store formats written as text
+TEXT_FORMATS = ("csv", "json")
+
 #: grids above this many points learn their variables before the first chunk
 PROBE_ABOVE = 1_000_000
 
@@ -285,7 +290,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
           chunk_points: int | None = None, dask: str | None = None,
           progress: Any = None, gradients: bool | Sequence[str] = False,
           store: str | os.PathLike | None = None, format: str | None = None,
-          resume: bool = False) -> SweepResult:
+          resume: bool = False, as_text: bool = False) -> SweepResult:
     """Evaluate the scene's scalar results over the grid given by ``vary`` (scene key →
     1-D values, one axis each; ``log``: the keys whose axes are logarithmic, as the
     figures draw them), e.g. ``sweep("ramp", {"eta": np.linspace(3, 7, 5)})``.
@@ -304,6 +309,10 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     the same sweep lacks; the returned result then holds no arrays (open the store with
     ``sweeps.stores.open_dataset``).  Any other format ("netcdf", "npz", "csv", "json", or
     the path's suffix) is written once, atomically, from the result in memory.
+    ``as_text``: the caller will turn the result into text (CSV or JSON) afterwards, so
+    the refusal of a grid too large for the memory counts that text too (a CSV or JSON
+    store always does).  Everything is checked before any work: the values of the whole
+    grid, the memory, the optional packages a store or ``dask`` needs.
     """
     from . import stores
 
@@ -312,6 +321,10 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     common = dict(backend=backend, workers=workers, chunk_points=chunk_points, dask=dask,
                   progress=progress, gradients=wrt)
     fmt = _store_format(store, format)
+    if dask:
+        from .executors.dask_cluster import need_distributed
+
+        need_distributed()
     if resume and fmt != "zarr":
         raise InputError("resume=True needs a Zarr store (only Zarr is written chunk by "
                          "chunk)", argument="resume", key="resume", value=resume,
@@ -320,13 +333,18 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
         stores.need("zarr")
         sink = stores.ZarrSink(Path(store), scene, axes, backend,
                                resume=resume)
-        return run_sweep(scene, axes, sink=sink, **common)
+        res = run_sweep(scene, axes, sink=sink, **common)
+        res.store = str(store)
+        return res
     check_in_memory(scene, axes, len(wrt))
     if fmt is not None and fmt == "netcdf":
         stores.need("xarray")
-    res = run_sweep(scene, axes, **common)
+    text = as_text or fmt in TEXT_FORMATS
+    res = run_sweep(scene, axes, sink=MemorySink(TEXT_BYTES_PER_VALUE if text else 0.0),
+                    **common)
     if fmt is not None:
         stores.write(res, Path(store), fmt)
+        res.store = str(store)
     return res
 
 

@@ -28,6 +28,8 @@ class SweepResult:
     #: units of the axes and the results, and the scene's own values (for attributes)
     units: dict[str, str] = field(default_factory=dict)
     scene_values: dict[str, Any] = field(default_factory=dict)
+    #: the path of the store the sweep was written to (None: in memory only)
+    store: str | None = None
 
     def to_xarray(self):
         """An ``xarray.Dataset``: one dimension per axis, one variable per result, units
@@ -48,6 +50,13 @@ class SweepResult:
         return tuple(len(v) for v in self.axes.values())
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``scalebeam sweep --json``: axes and result arrays, or, for
+        a sweep streamed to a store (no arrays here), where it went and its ranges."""
+        if self.store is not None and not self.results:
+            return jsonable({"scene": self.scene, "load": self.load, "effects": self.effects,
+                             "shape": list(self.shape), "store": self.store,
+                             "stats": self.stats, "ranges": self.ranges,
+                             "notes": self.notes})
         return jsonable({"scene": self.scene, "load": self.load, "effects": self.effects,
                          "axes": {k: v for k, v in self.axes.items()},
                          "shape": list(self.shape), "results": self.results,

@@ -102,3 +102,33 @@ def test_the_scanner_catches_a_planted_module(tmp_path):
         "derive/: named like a top-level package",
         "test_a.py: the same basename in faults/test_a.py, model/test_a.py",
     ]
+
+
+def imports_of_test_modules(tests: Path) -> list[str]:
+    """Test modules that import another test module: such an import resolves only when
+    pytest happens to have put the other's folder on the path (the whole suite), so the
+    folder alone, or one file, fails to collect.  Shared pieces live in helper modules."""
+    import ast
+
+    found = []
+    for path in sorted(tests.rglob("*.py")):
+        if "__pycache__" in path.parts:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) and
+                     not node.level else [])
+            found += [f"{path.relative_to(tests).as_posix()}: imports {n}" for n in names
+                      if n.split(".")[-1].startswith("test_")]
+    return found
+
+
+def test_no_test_module_imports_another():
+    assert imports_of_test_modules(TESTS) == []
+
+
+def test_the_import_scan_catches_a_planted_import(tmp_path):
+    (tmp_path / "cli").mkdir()
+    (tmp_path / "cli" / "test_a.py").write_text("from test_bench import TINY\nimport os\n")
+    (tmp_path / "cli" / "test_b.py").write_text("from bench_config import TINY\n")
+    assert imports_of_test_modules(tmp_path) == ["cli/test_a.py: imports test_bench"]

@@ -9,7 +9,7 @@ from scalebeam_sym.benchmark import runner
 from scalebeam_sym.cli.app import main
 from scalebeam_sym.results.progress import BarProgress, LineProgress
 
-from test_bench import TINY
+from bench_config import TINY
 
 
 class _Clock:

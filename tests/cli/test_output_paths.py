@@ -16,7 +16,7 @@ from scalebeam_sym.evaluators.c import build as cbuild
 from scalebeam_sym.benchmark import runner
 from scalebeam_sym.cli.app import main
 
-from test_bench import TINY
+from bench_config import TINY
 
 pytestmark = pytest.mark.slow
 

@@ -11,8 +11,6 @@ import contextlib
 from pathlib import Path
 
 from . import out_dir
-from ...errors import InputError
-from ...results.result import csv_text
 
 
 #: the one-line help of the command (read without building its options)
@@ -35,37 +33,6 @@ def add_parser(sub, name):
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
     return p
-
-
-def output_files(result, write, out_dir: Path) -> dict[Path, bytes | str]:
-    """The files of a run, rendered in memory (nothing touches the disk here)."""
-    from ...loads import get
-
-    if get(result.kind).files == "vibration":
-        from ...plot.vibration import output_files as free_files
-
-        return free_files(result, write, out_dir)
-    files: dict[Path, bytes | str] = {}
-    stem = result.scene
-    if "json" in write:
-        files[out_dir / f"{stem}.json"] = result.to_json(indent=1) + "\n"
-    if "csv" in write:
-        files[out_dir / f"{stem}.csv"] = result.to_csv()
-        for name, cols in result.tables.items():
-            files[out_dir / f"{stem}_{name}.csv"] = csv_text(list(cols), list(cols.values()))
-    if "png" in write:
-        from ...plot.base import render_png
-
-        files[out_dir / f"{stem}.png"] = render_png(result)
-        if "loop" in result.tables:
-            from ...plot.damping import render_loop_png
-
-            files[out_dir / f"{stem}_loop.png"] = render_loop_png(result)
-    if "elasticities" in result.scalars:
-        from ...plot.sensitivity import render_tornado_png
-
-        files[out_dir / f"{stem}_tornado.png"] = render_tornado_png(result)
-    return files
 
 
 def _summary(result) -> str:
@@ -104,6 +71,7 @@ def run(args) -> int:
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
     from ...analysis.run import run as simulate
+    from ...plot.files import run_files
 
     out_dir = Path(args.out) if args.out else None
     scene = load_scene(args.scene)
@@ -111,7 +79,7 @@ def run(args) -> int:
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities)
         if tx is not None:
-            for path, data in output_files(result, scene.write, out_dir).items():
+            for path, data in run_files(result, scene.write, out_dir).items():
                 written.append(tx.write(path, data))
     if args.json:
         print(result.to_json())

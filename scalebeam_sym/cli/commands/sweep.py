@@ -22,8 +22,6 @@ from ...sweeps.sizes import ZARR_HINT
 
 #: --json prints every value; past this many points the text is no use on a terminal
 JSON_MAX_POINTS = 100_000
-#: bytes of Python objects and text per value when a result is turned into CSV or JSON
-TEXT_BYTES_PER_VALUE = 80
 
 
 #: the one-line help of the command (read without building its options)
@@ -88,12 +86,12 @@ def run(args) -> int:
     import sys
 
     from ..grammar import parse_grid, parse_names
-    from ...results.transaction import OutputTransaction
-    from ...sweeps.grid import check_in_memory, gradient_inputs, prepare
-    from ...sweeps.driver import MemorySink, run_sweep
+    from ...plot.files import sweep_files
     from ...results.progress import make_progress
+    from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
-    from ...sweeps import stores as store
+    from ...sweeps.driver import sweep
+    from ...sweeps.stores import out_path
 
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
@@ -101,67 +99,29 @@ def run(args) -> int:
 
         raise OutputError(f"cannot write {out_dir}: not a directory")
     vary, log = parse_grid(args.vary)
-    scene, axes = prepare(load_scene(args.scene), vary, log)
-    wrt = gradient_inputs(args.gradients if args.gradients is True else (
-        parse_names(args.gradients) if args.gradients else False), axes)
-    if args.format != "zarr":
-        check_in_memory(scene, axes, len(wrt))
-    shape = tuple(len(a.values) for a in axes)
-    _check_args(args, math.prod(shape))
-    # a missing extra stops here, before any work
-    if args.format == "zarr":
-        store.need("zarr")
-    if args.format == "netcdf":
-        store.need("xarray")
-    if args.dask:
-        from ...sweeps.executors.dask_cluster import _distributed
-
-        _distributed()
+    _check_args(args, math.prod(len(v) for v in vary.values()))
+    scene = load_scene(args.scene)
+    gradients = args.gradients if args.gradients is True else (
+        parse_names(args.gradients) if args.gradients else False)
     progress = None if args.quiet else (
         lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
-    common = dict(backend=args.backend, workers=args.workers, chunk_points=args.chunk,
-                  dask=args.dask, progress=progress, gradients=wrt)
-    if args.format == "zarr":
-        path = store.out_path(out_dir, scene.name, "zarr")
-        sink = store.ZarrSink(path, scene, axes, args.backend, resume=args.resume)
-        res = run_sweep(scene, axes, sink=sink, **common)
-        summary = {"scene": res.scene, "load": res.load, "effects": res.effects,
-                   "shape": list(res.shape), "store": str(path), "stats": res.stats,
-                   "ranges": res.ranges, "notes": res.notes}
-        if args.json:
-            print(json.dumps(summary, allow_nan=False))
-        else:
-            _print_summary(res)
-            print(f"  wrote {path}")
-        return 0
-    text = args.json or args.format in ("csv", "json") or (out_dir and not args.format)
-    sink = MemorySink(text_bytes_per_value=TEXT_BYTES_PER_VALUE if text else 0.0)
-    if out_dir is not None and args.format:
-        res = run_sweep(scene, axes, sink=sink, **common)
-        store.write(res, store.out_path(out_dir, res.scene, args.format), args.format)
-        doc = json.dumps(res.to_dict(), allow_nan=False) if args.json else None
-    else:
-        with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
-            res = run_sweep(scene, axes, sink=sink, **common)
-            doc = json.dumps(res.to_dict(), allow_nan=False) if tx is not None or \
-                args.json else None
-            if tx is not None:
-                from ...plot.base import render_sweep_png
-
-                tx.write(out_dir / f"{res.scene}_sweep.json", doc + "\n")
-                tx.write(out_dir / f"{res.scene}_sweep.csv", res.csv_chunks())
-                png = render_sweep_png(res)
-                if png is not None:
-                    tx.write(out_dir / f"{res.scene}_sweep.png", png)
-                from ...plot.damping import render_damping_sweep_png
-
-                png = render_damping_sweep_png(res)
-                if png is not None:
-                    tx.write(out_dir / f"{res.scene}_damping.png", png)
+    files = out_dir is not None and not args.format  # JSON, CSV and PNG as one transaction
+    with OutputTransaction(out_dir) if files else contextlib.nullcontext() as tx:
+        res = sweep(scene, vary, backend=args.backend, log=log, workers=args.workers,
+                    chunk_points=args.chunk, dask=args.dask, progress=progress,
+                    gradients=gradients, resume=args.resume, format=args.format,
+                    store=out_path(out_dir, scene.name, args.format) if args.format else None,
+                    as_text=bool(args.json or files))
+        doc = json.dumps(res.to_dict(), allow_nan=False) if args.json or files else None
+        if tx is not None:
+            for path, data in sweep_files(res, out_dir, doc).items():
+                tx.write(path, data)
     if args.json:
         print(doc)
         return 0
     _print_summary(res)
+    if res.store:
+        print(f"  wrote {res.store}")
     return 0
 
 

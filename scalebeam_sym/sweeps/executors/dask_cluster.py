@@ -22,7 +22,8 @@ from ...errors import CannotRun, UserError
 CONNECT_TIMEOUT = 20
 
 
-def _distributed():
+def need_distributed():
+    """dask.distributed, or one line saying how to install it."""
     try:
         import distributed
     except ImportError:
@@ -34,7 +35,7 @@ def _distributed():
 def connect(address: str, workers: int = 2):
     """(client, close): a client of the scheduler at ``address``, or of a new
     ``LocalCluster`` of ``workers`` processes for ``"local"``."""
-    distributed = _distributed()
+    distributed = need_distributed()
     if address == "local":
         saved = dict(os.environ)
         try:
@@ -69,7 +70,7 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
     """``(k, (results, summary))`` for the chunks in ``todo``, as they finish on Dask."""
     from ..grid import evaluate_chunk
 
-    distributed = _distributed()
+    distributed = need_distributed()
     client, close = connect(address, workers)
     try:
         n = max(len(client.scheduler_info().get("workers", {})), 1)
@@ -107,4 +108,4 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
         close()
 
 
-__all__ = ["connect", "run_blocks_dask"]
+__all__ = ["connect", "need_distributed", "run_blocks_dask"]

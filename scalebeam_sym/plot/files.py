@@ -1,0 +1,93 @@
+"""The files of a run or a sweep, rendered in memory, and :func:`save`, which writes them
+as one all-or-nothing transaction (the files ``scalebeam run`` and ``scalebeam sweep``
+write to their output directory).
+
+A run writes what its scene's ``output.write`` lists: ``<scene>.json``, ``<scene>.csv``
+(the curves, and one ``<scene>_<table>.csv`` per table such as the sine's loop),
+``<scene>.png`` (and ``<scene>_loop.png``, ``<scene>_tornado.png`` where they exist); a
+free vibration writes its own set (:mod:`.vibration`).  A sweep in memory writes
+``<scene>_sweep.json``, ``<scene>_sweep.csv`` and, where the grid has a map to draw, the
+PNG of RED and of the damping measures.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Iterable
+
+from ..results.result import Result, csv_text
+from ..results.transaction import OutputTransaction
+
+#: what a run writes when nothing says otherwise (the default of ``output.write``)
+ALL = ("json", "csv", "png")
+
+
+def run_files(result: Result, write: Iterable[str], out_dir: Path) -> dict[Path, bytes | str]:
+    """The files of a run (``write``: some of "json", "csv", "png"), in memory."""
+    from ..loads import get
+
+    write = tuple(write)
+    if get(result.kind).files == "vibration":
+        from .vibration import output_files
+
+        return output_files(result, write, out_dir)
+    files: dict[Path, bytes | str] = {}
+    stem = result.scene
+    if "json" in write:
+        files[out_dir / f"{stem}.json"] = result.to_json(indent=1) + "\n"
+    if "csv" in write:
+        files[out_dir / f"{stem}.csv"] = result.to_csv()
+        for name, cols in result.tables.items():
+            files[out_dir / f"{stem}_{name}.csv"] = csv_text(list(cols), list(cols.values()))
+    if "png" in write:
+        from .base import render_png
+
+        files[out_dir / f"{stem}.png"] = render_png(result)
+        if "loop" in result.tables:
+            from .damping import render_loop_png
+
+            files[out_dir / f"{stem}_loop.png"] = render_loop_png(result)
+    if "elasticities" in result.scalars:
+        from .sensitivity import render_tornado_png
+
+        files[out_dir / f"{stem}_tornado.png"] = render_tornado_png(result)
+    return files
+
+
+def sweep_files(res, out_dir: Path, doc: str | None = None):
+    """The files of a sweep held in memory (a :class:`~scalebeam_sym.sweeps.result.
+    SweepResult`): JSON, CSV (streamed, never one string) and the PNG maps it has.
+    ``doc``: its JSON text when the caller has it already."""
+    import json
+
+    from .base import render_sweep_png
+    from .damping import render_damping_sweep_png
+
+    if not res.results and res.stats.get("points"):
+        raise ValueError("the sweep holds no arrays (it went to a store): open the store")
+    doc = doc if doc is not None else json.dumps(res.to_dict(), allow_nan=False)
+    files = {out_dir / f"{res.scene}_sweep.json": doc + "\n",
+             out_dir / f"{res.scene}_sweep.csv": res.csv_chunks()}
+    for name, render in (("sweep", render_sweep_png), ("damping", render_damping_sweep_png)):
+        png = render(res)
+        if png is not None:
+            files[out_dir / f"{res.scene}_{name}.png"] = png
+    return files
+
+
+def save(result, out_dir: str | os.PathLike, write: Iterable[str] | None = None
+         ) -> list[Path]:
+    """Write the files of a run's :class:`Result` (``write``: some of "json", "csv",
+    "png", default all) or of a sweep's result to ``out_dir``, all or none; returns the
+    paths written.  A failure to write is one :class:`~scalebeam_sym.errors.OutputError`
+    and leaves nothing behind."""
+    out = Path(out_dir)
+    with OutputTransaction(out) as tx:
+        if isinstance(result, Result):
+            files = run_files(result, ALL if write is None else write, out)
+        else:
+            files = sweep_files(result, out)
+        return [tx.write(path, data) for path, data in files.items()]
+
+
+__all__ = ["run_files", "sweep_files", "save", "ALL"]
