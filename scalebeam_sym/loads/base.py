@@ -3,9 +3,10 @@
 A :class:`Load` is a value: its scene keys, the key of its end curvature (bounded by
 ψ_lock), whether it needs the natural frequency, how it runs one scene into a
 :class:`~scalebeam_sym.results.result.Result`, how it evaluates a batch of points for a
-sweep, the quantities it differentiates and the figure that shows it.  The scene, run,
-sweep, sensitivities, design, compare, the figures and the paper check ask the load; none
-of them compares its name.
+sweep, its named results (a :class:`~scalebeam_sym.results.schema.Schema`: the run's
+scalars and the sweep's columns are two views of it), the quantities it differentiates
+and the figure that shows it.  The scene, run, sweep, sensitivities, design, compare, the
+figures and the paper check ask the load; none of them compares its name.
 
 A load takes the scene as an argument and reads only its public attributes (``infos``,
 ``engages``, ``dissipates``, ``rtol``, ``points``, ``user``, ``key``, ...): the scene layer
@@ -23,6 +24,7 @@ from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..evaluators.registry import EffectInfo, call
 from ..results.result import Result
+from ..results.schema import Schema
 from ..symbols import Key
 
 #: the end curvature (ramp) or amplitude (sine, free) a scene gets when it sets none, as a
@@ -56,16 +58,21 @@ class Load:
     #: its points are computed one at a time in Python (an ODE whose right-hand side holds
     #: the GIL): a sweep runs them on processes, not threads
     pointwise: ClassVar[bool] = False
-    #: the quantities whose exact sensitivities it has, in report order (none: it has none)
-    quantities: ClassVar[tuple[str, ...]] = ()
-    #: units of its sweep results beyond the energies'
-    result_units: ClassVar[Mapping[str, str]] = {}
+    #: its named results, their units and the views that show them: its run's scalars
+    #: and its sweep's columns are both made from it (none declared: it has none)
+    schema: ClassVar[Schema] = Schema(())
     #: the run figure of the plot layer that shows it
     figure: ClassVar[str] = "moment_vs_psi"
     #: the plot layer's set of files for a run ("run": JSON, CSV, PNG of the curves)
     files: ClassVar[str] = "run"
     #: whether damping measures of a steady cycle exist for it (loss factor, tan δ)
     cyclic: ClassVar[bool] = False
+
+    @property
+    def quantities(self) -> tuple[str, ...]:
+        """The quantities whose exact sensitivities it has, in report order (its schema's
+        exact ones)."""
+        return self.schema.exact
 
     # ---------------------------------------------------------------- scene
     @property

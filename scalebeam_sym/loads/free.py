@@ -18,6 +18,7 @@ from ..evaluators.model import law_notes
 from ..numerics import decay
 from .ringdown import comparison, ring_down, scene_int, sweep_point_results
 from ..results.result import Result
+from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
 from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
 
@@ -25,6 +26,46 @@ from .base import AMPLITUDE, Load, non_finite
 #: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
 #: initial) holds to this many times rtol over the whole run
 ENERGY_ERROR_FACTOR = 10.0
+
+
+#: the free vibration's named results.  Per sign (the positive and the negative peaks) the
+#: run shows every cycle, the sweep the first; the layouts are the order its run's JSON
+#: and its sweep's columns have always had
+_per_sign = lambda name, unit, meaning, views=(RUN,): Quantity(  # noqa: E731
+    name, unit, meaning, shown=(), parts=views, parts_key=name)
+SCHEMA = Schema(
+    quantities=(
+        Quantity("omega_n", "rad/s", "natural frequency of the first mode"),
+        Quantity("T_n", "s", "natural period 2 pi/Omega_n", shown=(RUN,)),
+        Quantity("peaks", "s, rad", "times (s) and mid-span psi (rad) of the extrema",
+                 shown=(), parts=(RUN,), parts_key="peaks"),
+        _per_sign("amplitude", "rad", "mean peak of each cycle"),
+        _per_sign("log_decrement", "1", "logarithmic decrement of each cycle"),
+        _per_sign("zeta", "1", "damping ratio of each cycle", BOTH),
+        _per_sign("frequency", "rad/s", "2 pi over the length of each cycle", BOTH),
+        Quantity("frequency_over_omega_n", "1", "frequency/Omega_n (sweep: of the first "
+                 "positive cycle)", shown=(SWEEP,), parts=(RUN,),
+                 parts_key="frequency_over_omega_n"),
+        _per_sign("asymmetry", "1", "the positive against the negative peaks' decay"),
+        Quantity("energy_error", "1", "largest drift of the energy balance, relative"),
+        Quantity("quadrature_error", "1", "largest estimate of the modal quadrature",
+                 shown=(RUN,)),
+        Quantity("panels", "1", "panels of the modal quadrature", shown=(RUN,)),
+        Quantity("rhs_evaluations", "1", "evaluations of the ODE's right-hand side",
+                 shown=(RUN,)),
+        Quantity("modes", "1", "the odd modes k of the model", shown=(RUN,)),
+        Quantity("psi_engage", "rad", "curvature at which the scales engage", shown=(RUN,)),
+        Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
+        Quantity("quasi_static", "1", "the decay against the quasi-static loss factor",
+                 shown=(RUN,)),
+    ),
+    run_order=("omega_n", "T_n", "peaks", "amplitude", "log_decrement", "zeta", "frequency",
+               "frequency_over_omega_n", "asymmetry", "energy_error", "quadrature_error",
+               "panels", "rhs_evaluations", "modes", "psi_engage", "psi_lock",
+               "quasi_static", ESTIMATE, CONVERGED),
+    sweep_orders=(("zeta_*", "frequency_*", "frequency_over_omega_n", "energy_error",
+                   "omega_n"),),
+)
 
 
 # ---------------------------------------------------------------- the Result
@@ -43,24 +84,21 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     curves.update(E_kinetic=rd.kinetic / rd.energy0, E_stored=rd.stored / rd.energy0,
                   E_dissipated=rd.dissipated / rd.energy0)
     per_sign = {"positive": pos, "negative": neg}
-    scalars: dict[str, Any] = {
-        "omega_n": om_n, "T_n": float(v["T_n"]),
-        "peaks": {"t": rd.peak_t, "psi_mid": rd.peak_psi},
-        **{name: {s: getattr(c, name) for s, c in per_sign.items()}
-           for name in ("amplitude", "log_decrement", "zeta", "frequency")},
-        "frequency_over_omega_n": {s: c.frequency / om_n for s, c in per_sign.items()},
-        "asymmetry": decay.asymmetry(pos, neg),
-        "energy_error": rd.energy_error,
-        "quadrature_error": rd.model.max_quad_error,
-        "panels": rd.model.panels, "rhs_evaluations": rd.model.n_rhs,
-        "modes": [int(k) for k in rd.model.k],
-    }
+    out = SCHEMA.values().set("omega_n", om_n).set("T_n", float(v["T_n"]))
+    out.set("peaks", parts={"t": rd.peak_t, "psi_mid": rd.peak_psi})
+    for name in ("amplitude", "log_decrement", "zeta", "frequency"):
+        out.set(name, parts={s: getattr(c, name) for s, c in per_sign.items()})
+    out.set("frequency_over_omega_n",
+            parts={s: c.frequency / om_n for s, c in per_sign.items()})
+    out.set("asymmetry", parts=decay.asymmetry(pos, neg))
+    out.set("energy_error", rd.energy_error).set("quadrature_error", rd.model.max_quad_error)
+    out.set("panels", rd.model.panels).set("rhs_evaluations", rd.model.n_rhs)
+    out.set("modes", [int(k) for k in rd.model.k])
     if rd.model.psi_e is not None and np.isfinite(rd.model.psi_e):
-        scalars["psi_engage"] = rd.model.psi_e
-        scalars["psi_lock"] = float(v["psi_lock"])
+        out.set("psi_engage", rd.model.psi_e).set("psi_lock", float(v["psi_lock"]))
     notes: list[str] = []
     if scene.dissipates and pos.zeta.size:
-        scalars["quasi_static"] = comparison(scene, v, rd, pos, neg, backend)
+        out.set("quasi_static", comparison(scene, v, rd, pos, neg, backend))
     if rd.model.psi_e is not None and not np.isfinite(rd.model.psi_e):
         notes.append("the scales never engage: theta0 is at or beyond theta(psi_lock)")
     integrated = not rd.status or "success" in rd.status.lower() or "reached" in rd.status
@@ -69,10 +107,10 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     # judged by the energy balance, an independent check of the whole run: the ODE keeps
     # rtol per step, and the balance over the run may drift to a few rtol
     bound = ENERGY_ERROR_FACTOR * scene.rtol
-    bad = non_finite({k: x for k, x in scalars.items() if k in ("energy_error", "omega_n")})
-    scalars["error_estimate"] = rd.energy_error
-    scalars["converged"] = bool(integrated and not bad and rd.energy_error <= bound)
-    if not scalars["converged"] and integrated and not bad:
+    bad = non_finite({k: out.value[k] for k in ("omega_n", "energy_error")})
+    converged = bool(integrated and not bad and rd.energy_error <= bound)
+    scalars = SCHEMA.nested(out.judge(error_estimate=rd.energy_error, converged=converged))
+    if not converged and integrated and not bad:
         notes.append(f"the energy balance misses its bound: energy_error = "
                      f"{rd.energy_error:.3g} > {ENERGY_ERROR_FACTOR:g} rtol = {bound:.3g} "
                      "(a smaller rtol, or fewer periods, meets it)")
@@ -110,7 +148,7 @@ class FreeLoad(Load):
     end_key: ClassVar[str] = "load.amplitude"
     needs_natural_frequency: ClassVar[bool] = True
     pointwise: ClassVar[bool] = True
-    result_units: ClassVar[Mapping[str, str]] = {"omega_n": "rad/s"}
+    schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "ringdown"
     files: ClassVar[str] = "vibration"
 
@@ -129,7 +167,13 @@ class FreeLoad(Load):
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
         backend = scene.backend(backend)  # the scene's model, its own law included
-        return sweep_point_results(scene, v, shape, backend)
+        per_sign, rest, stats = sweep_point_results(scene, v, shape, backend)
+        out = SCHEMA.values()
+        for name, parts in per_sign.items():
+            out.set(name, parts=parts)
+        for name, x in rest.items():
+            out.set(name, x)
+        return {**SCHEMA.flat(out), "_stats": stats}
 
 
-__all__ = ["FreeLoad", "run_free", "ENERGY_ERROR_FACTOR"]
+__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR"]

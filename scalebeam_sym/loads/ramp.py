@@ -16,9 +16,63 @@ from ..numerics.gradients import ramp_gradient, ratio_gradient
 from ..numerics.paths import Ramp as RampPath
 from ..numerics.published import default_end, ramp_samples
 from ..results.result import Result
+from ..results.schema import (BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, Quantity, Schema,
+                              Values)
 from ..symbols import Key
-from .base import (Load, assemble, by_label, convergence_notes, moment_parts,
+from .base import (Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
+
+#: the ramp's named results (energies in E_B I_B L_B/d², so "1"); the layouts are the
+#: order its run's JSON and its sweep's columns have always had
+SCHEMA = Schema(
+    quantities=(
+        Quantity("RED", meaning="W_D/(U_el + W_D) at psi_end", error=BOTH, exact=True),
+        Quantity("W_D", meaning="energy dissipated by the ramp", error=BOTH, parts=BOTH,
+                 part_errors=(RUN,), exact=True),
+        Quantity("U_el", meaning="elastic energy stored at psi_end", exact=True),
+        Quantity("beta", meaning="U_el/W_D (null where W_D = 0)", error=(RUN,)),
+        Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
+        Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
+    ),
+    run_order=("U_el", "psi_engage", "psi_lock", ERRORS, ESTIMATE, "W_D", "RED", "beta",
+               "W_D_parts", CONVERGED),
+    error_order=("W_D", "RED", "beta", "W_D_parts"),
+    sweep_orders=(("U_el", "psi_engage", "RED", "W_D", "beta", "RED_error", "W_D_error",
+                   CONVERGED, "W_D_*"),),
+)
+
+
+def ramp_values(scene, v: Mapping[str, Any], e, shape: tuple | None = None) -> Values:
+    """The ramp's results from its energies ``e`` at the resolved values ``v``: at one
+    point (``shape`` None: floats, null for what is not defined) or on a block of that
+    shape (arrays, as the energies give them)."""
+    one = shape is None
+    num = float if one else (lambda x: x)  # noqa: E731
+    labels = {i.name: i.label for i in scene.infos}
+    out = SCHEMA.values()
+    out.set("U_el", float(e.U_el) if one else
+            np.broadcast_to(np.asarray(e.U_el, float), shape))
+    if scene.engages:
+        out.set("psi_engage", (float(e.psi_engage) if bool(e.engaged) else None) if one
+                else e.psi_engage)
+        out.set("psi_lock", v["psi_lock"])
+    if scene.dissipates:
+        W, W_err = num(e.W_D), num(e.W_D_error)
+        out.set("W_D", W, error=W_err,
+                parts={labels[k]: num(x) for k, x in e.W_parts.items()},
+                part_errors={labels[k]: num(x) for k, x in e.W_parts_error.items()})
+        out.set("RED", num(e.RED), error=num(e.RED_error))
+        if one:
+            out.set("beta", float(e.beta) if np.isfinite(e.beta) else None,
+                    error=float(e.beta * W_err / W) if W > 0 else 0.0)
+        else:
+            out.set("beta", e.beta)
+        out.judge(converged=bool(e.converged) if one else e.converged)
+        if one:
+            out.judge(error_estimate=rel(W_err, W))
+    elif one:
+        out.judge(converged=True, error_estimate=0.0)
+    return out
 
 
 class RampLoad(Load):
@@ -29,7 +83,7 @@ class RampLoad(Load):
             "the ramp (default 0.9/eta; must stay below psi_lock)"),)
     rate_key: ClassVar[str] = "load.psidot"
     end_key: ClassVar[str] = "load.psi_end"
-    quantities: ClassVar[tuple[str, ...]] = ("RED", "W_D", "U_el")
+    schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "moment_vs_psi"
 
     def energies(self, scene, v: Mapping[str, Any], backend: str):
@@ -57,48 +111,23 @@ class RampLoad(Load):
         load = {"kind": self.kind, "psi_end": v["psi_end"]}
         if any(i.rate_dependent for i in scene.infos):
             load["psidot"] = psidot
-        scalars: dict[str, Any] = {}
         notes: list[str] = []
         e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
                     backend=backend)
-        U, W, W_err = float(e.U_el), float(e.W_D), float(e.W_D_error)
-        scalars["U_el"] = U
-        if scene.engages:
-            scalars["psi_engage"] = float(e.psi_engage) if bool(e.engaged) else None
-            scalars["psi_lock"] = v["psi_lock"]
-            if not bool(e.engaged):
-                th = float(call(get_backend(backend), "theta", v, psi=v["psi_end"]))
-                notes.append(never_engaged_note(v, "psi_end", th))
-        converged = True
-        scalars["errors"] = {}
-        scalars["error_estimate"] = 0.0
-        if scene.dissipates:
-            scalars.update(W_D=W, RED=float(e.RED),
-                           beta=float(e.beta) if np.isfinite(e.beta) else None)
-            scalars["W_D_parts"] = by_label(scene, e.W_parts)
-            if scalars["beta"] is None:
-                notes.append("beta = U_el/W_D is infinite (W_D = 0): reported as null")
-            scalars["errors"] = {"W_D": W_err, "RED": float(e.RED_error),
-                                 "beta": float(e.beta * W_err / W) if W > 0 else 0.0,
-                                 "W_D_parts": by_label(scene, e.W_parts_error)}
-            converged = bool(e.converged)
-            scalars["error_estimate"] = rel(W_err, W)
-        scalars["converged"] = converged
+        scalars = SCHEMA.nested(ramp_values(scene, v, e))
+        if scene.engages and not bool(e.engaged):
+            th = float(call(get_backend(backend), "theta", v, psi=v["psi_end"]))
+            notes.append(never_engaged_note(v, "psi_end", th))
+        if scene.dissipates and scalars["beta"] is None:
+            notes.append("beta = U_el/W_D is infinite (W_D = 0): reported as null")
         notes += convergence_notes(scene, scalars, {"W_D": scalars["error_estimate"]})
         return assemble(scene, v, load, curves, scalars, notes, backend)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
         backend = scene.backend(backend)  # the scene's model, its own law included
-        labels = {i.name: i.label for i in scene.infos}
         e = self.energies(scene, v, backend)
-        results: dict[str, Any] = {"U_el": np.broadcast_to(np.asarray(e.U_el, float), shape)}
-        if scene.engages:
-            results["psi_engage"] = e.psi_engage
-        if scene.dissipates:
-            results.update(RED=e.RED, W_D=e.W_D, beta=e.beta, RED_error=e.RED_error,
-                           W_D_error=e.W_D_error, converged=e.converged)
-            results.update({f"W_D_{labels[k]}": w for k, w in e.W_parts.items()})
+        results = SCHEMA.flat(ramp_values(scene, v, e, shape))
         results["_stats"] = dict(e.stats)
         return results
 
@@ -116,4 +145,4 @@ class RampLoad(Load):
         return values, d, err, g
 
 
-__all__ = ["RampLoad"]
+__all__ = ["RampLoad", "SCHEMA", "ramp_values"]

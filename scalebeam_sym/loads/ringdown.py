@@ -290,14 +290,17 @@ def comparison(scene, v: Mapping[str, Any], rd: RingDown, pos: decay.CycleDecay,
     return {"cycles": rows, "explanation": COMPARISON_NOTE}
 
 
-def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple,
-                        backend: str = "auto") -> dict[str, Any]:
-    """Scalars of a free vibration at every point of resolved (array) values ``v``: the
-    first cycle's ζ and ω from the positive and from the negative peaks, ω/Ω_n, and the
-    energy error (one ring-down per point: a free vibration does not vectorize)."""
-    names = ("zeta_positive", "zeta_negative", "frequency_positive", "frequency_negative",
-             "frequency_over_omega_n", "energy_error", "omega_n")
-    out = {n: np.full(shape, np.nan) for n in names}
+def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str = "auto"
+                        ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, np.ndarray],
+                                   dict[str, Any]]:
+    """The first cycle of a free vibration at every point of resolved (array) values
+    ``v``, one ring-down per point (a free vibration does not vectorize): (ζ and ω from
+    the positive and from the negative peaks, by quantity and sign; ω/Ω_n of the positive
+    peaks, the energy error and Ω_n; the block's stats)."""
+    per_sign = {n: {s: np.full(shape, np.nan) for s in ("positive", "negative")}
+                for n in ("zeta", "frequency")}
+    rest = {n: np.full(shape, np.nan)
+            for n in ("frequency_over_omega_n", "energy_error", "omega_n")}
     arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
               if isinstance(x, (int, float, np.ndarray))}
     for idx in np.ndindex(shape):
@@ -307,13 +310,13 @@ def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple,
         pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
         for sign, c in (("positive", pos), ("negative", neg)):
             if c.zeta.size:
-                out[f"zeta_{sign}"][idx] = c.zeta[0]
-                out[f"frequency_{sign}"][idx] = c.frequency[0]
-        out["omega_n"][idx] = vi["omega_n"]
-        out["frequency_over_omega_n"][idx] = out["frequency_positive"][idx] / vi["omega_n"]
-        out["energy_error"][idx] = rd.energy_error
-    out["_stats"] = {"ring_downs": int(np.prod(shape))}
-    return out
+                per_sign["zeta"][sign][idx] = c.zeta[0]
+                per_sign["frequency"][sign][idx] = c.frequency[0]
+        rest["omega_n"][idx] = vi["omega_n"]
+        rest["frequency_over_omega_n"][idx] = (per_sign["frequency"]["positive"][idx] /
+                                               vi["omega_n"])
+        rest["energy_error"][idx] = rd.energy_error
+    return per_sign, rest, {"ring_downs": int(np.prod(shape))}
 
 
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",

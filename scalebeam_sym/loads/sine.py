@@ -22,8 +22,10 @@ from ..numerics.paths import Sine as SinePath
 from ..numerics.published import default_end, sine_quarter_samples
 from ..numerics.quadrature import integrate
 from ..results.result import Result
+from ..results.schema import (BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, Quantity, Schema,
+                              Values)
 from ..symbols import Key
-from .base import (AMPLITUDE, Load, assemble, by_label, convergence_notes, moment_parts,
+from .base import (AMPLITUDE, Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
 from .loop import loop_curves
 
@@ -34,6 +36,93 @@ from .loop import loop_curves
 #: in one chunk, 119 ms in two, 126 ms in four; with ψ̇ as a factor, 7.7 ms in one and
 #: 14.7 ms in two
 COSTLY_POINT_MIN_CHUNK = 2048
+
+#: a damping measure of the cycle (numerics.damping.MEASURES), shown with its error
+_measure = lambda name, meaning, **kw: Quantity(name, meaning=meaning, error=BOTH, **kw)  # noqa: E731
+
+#: the sine's named results (energies in E_B I_B L_B/d², so "1"); the layouts are the
+#: order its run's JSON and its sweep's columns have always had
+SCHEMA = Schema(
+    quantities=(
+        Quantity("RED_quarter", meaning="W_quarter/(U_el + W_quarter)", error=BOTH,
+                 exact=True),
+        Quantity("RED_cycle", meaning="W_cycle/(U_el(A) + W_cycle)", error=BOTH, exact=True),
+        Quantity("W_quarter", meaning="energy dissipated over the first loading quarter",
+                 error=(RUN,), exact=True),
+        _measure("W_cycle", "energy dissipated over one whole cycle", parts=BOTH,
+                 part_errors=(RUN,), parts_key="W_parts", exact=True),
+        Quantity("U_el", meaning="elastic energy stored at the peak psi = A", exact=True),
+        _measure("loss_factor", "W_cycle/(2 pi U_max)", exact=True),
+        Quantity("omega_n", "rad/s", "natural frequency of the first mode"),
+        Quantity("T_n", "s", "natural period 2 pi/Omega_n", shown=(RUN,)),
+        _measure("U_max", "elastic energy stored at the peak"),
+        _measure("zeta_eq", "W_cycle/(4 pi U_max)"),
+        _measure("SDC", "specific damping capacity W_cycle/U_max"),
+        _measure("M_storage", "first harmonic of M in phase with psi"),
+        _measure("M_loss", "first harmonic of M in phase with psidot"),
+        _measure("tan_delta", "M_loss/M_storage"),
+        # the run has always also listed the cycle's parts under the ramp's name
+        Quantity("W_D", meaning="energy dissipated over one whole cycle, per effect",
+                 shown=(), parts=(RUN,), part_errors=(RUN,)),
+        Quantity("W_D_t", meaning="W_D(t) accumulated from t = 0 (a curve: its error at "
+                 "the end)", shown=(), error=(RUN,)),
+        Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
+        Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
+        Quantity("t_engage", "s", "time of the first engagement", shown=(RUN,)),
+    ),
+    run_order=("omega_n", "T_n", ERRORS, ESTIMATE, "U_el", "W_cycle", "U_max",
+               "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss", "tan_delta",
+               "W_parts", "psi_engage", "psi_lock", "t_engage", "W_quarter", "RED_quarter",
+               "RED_cycle", "W_D_parts", CONVERGED),
+    error_order=("W_quarter", "RED_quarter", "RED_cycle", "W_D_t", "W_D_parts", "W_cycle",
+                 "U_max", "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss",
+                 "tan_delta", "W_parts"),
+    sweep_orders=(
+        # nothing dissipated: the measures of the elastic cycle alone
+        ("omega_n", "U_el", "psi_engage", "W_cycle", "W_cycle_error", "U_max",
+         "U_max_error", "loss_factor", "loss_factor_error", "zeta_eq", "zeta_eq_error",
+         "SDC", "SDC_error", "M_storage", "M_storage_error", "M_loss", "M_loss_error",
+         "tan_delta", "tan_delta_error", "W_cycle_*", CONVERGED),
+        ("omega_n", "U_el", "psi_engage", "RED_quarter", "RED_cycle", "W_quarter", "W_cycle",
+         "RED_quarter_error", "RED_cycle_error", CONVERGED, "W_cycle_error", "U_max",
+         "U_max_error", "loss_factor", "loss_factor_error", "zeta_eq", "zeta_eq_error",
+         "SDC", "SDC_error", "M_storage", "M_storage_error", "M_loss", "M_loss_error",
+         "tan_delta", "tan_delta_error", "W_cycle_*"),
+    ),
+)
+
+
+def sine_values(scene, v: Mapping[str, Any], e, m, shape: tuple | None = None) -> Values:
+    """The sine's results from its energies ``e`` and cycle measures ``m`` at the resolved
+    values ``v``: at one point (``shape`` None: floats) or on a block of that shape
+    (arrays, as they come); the sweep's ``converged`` is the measures' (the run judges
+    its own)."""
+    one = shape is None
+    num = float if one else (lambda x: x)  # noqa: E731
+    labels = {i.name: i.label for i in scene.infos}
+    by_label = lambda d: {labels.get(k, k): num(x) for k, x in d.items()}  # noqa: E731
+    out = SCHEMA.values()
+    bc = (lambda x: float(x)) if one else (  # noqa: E731
+        lambda x: np.broadcast_to(np.asarray(x, float), shape))
+    out.set("omega_n", v["omega_n"] if one else bc(v["omega_n"]))
+    out.set("U_el", bc(e.U_peak))
+    if scene.engages:
+        out.set("psi_engage", (float(e.psi_engage) if bool(e.engaged) else None) if one
+                else e.psi_engage)
+        out.set("psi_lock", v["psi_lock"])
+    for k, x in m.values().items():
+        out.set(k, num(x), error=num(m.errors[k]))
+    out.set("W_cycle", parts=by_label(m.W_parts))
+    if scene.dissipates:
+        # the W_cycle of the measures, with their error: it includes the ψ_e rounding
+        out.set("W_cycle", part_errors=by_label(m.W_parts_error))
+        out.set("W_quarter", num(e.W_quarter), error=num(e.W_quarter_error))
+        out.set("RED_quarter", num(e.RED_quarter), error=num(e.RED_quarter_error))
+        out.set("RED_cycle", num(e.RED_cycle), error=num(e.RED_cycle_error))
+        out.set("W_D", parts=by_label(e.W_parts), part_errors=by_label(e.W_parts_error))
+    if not one:
+        out.judge(converged=m.converged)
+    return out
 
 
 class SineLoad(Load):
@@ -49,9 +138,7 @@ class SineLoad(Load):
     end_key: ClassVar[str] = "load.amplitude"
     required: ClassVar[tuple[str, ...]] = ("load.omega_ratio",)
     needs_natural_frequency: ClassVar[bool] = True
-    quantities: ClassVar[tuple[str, ...]] = ("RED_quarter", "RED_cycle", "W_quarter",
-                                             "W_cycle", "U_el", "loss_factor")
-    result_units: ClassVar[Mapping[str, str]] = {"omega_n": "rad/s"}
+    schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "moment_vs_time"
     cyclic: ClassVar[bool] = True
 
@@ -104,66 +191,46 @@ class SineLoad(Load):
         curves.update(moment_parts(scene, psi, psidot, v, backend))
         load = {"kind": self.kind, "amplitude": v["amplitude"], "omega_ratio": v["omega_ratio"],
                 "omega": v["omega"], "cycles": scene.cycles, "period": sine.period}
-        scalars: dict[str, Any] = {"omega_n": v["omega_n"], "T_n": v["T_n"]}
         notes: list[str] = []
-        converged = True
-        scalars["errors"] = {}
-        scalars["error_estimate"] = 0.0
         e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
                     backend=backend)
-        scalars["U_el"] = float(e.U_peak)
         m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
                                    rtol=scene.rtol, backend=backend, energy=e)
-        scalars.update({k: float(x) for k, x in m.values().items()})
-        scalars["W_parts"] = by_label(scene, m.W_parts)
+        out = sine_values(scene, v, e, m).set("T_n", v["T_n"])
         engaged = bool(e.engaged)
         if scene.engages:
-            scalars["psi_engage"] = float(e.psi_engage) if engaged else None
-            scalars["psi_lock"] = v["psi_lock"]
             if engaged:
                 phi_e = float(sine.engagement_phase(e.psi_engage))
-                scalars["t_engage"] = phi_e / sine.omega
+                out.set("t_engage", phi_e / sine.omega)
             else:
                 th = float(call(get_backend(backend), "theta", v, psi=v["amplitude"]))
                 notes.append(never_engaged_note(v, "amplitude", th))
+        converged, estimates = True, {}
         if scene.dissipates:
-            Wq, Wc = float(e.W_quarter), float(e.W_cycle)
-            scalars.update(W_quarter=Wq, W_cycle=Wc, RED_quarter=float(e.RED_quarter),
-                           RED_cycle=float(e.RED_cycle))
-            scalars["W_D_parts"] = by_label(scene, e.W_parts)
+            Wq, Wc = out.value["W_quarter"], out.value["W_cycle"]
             if engaged or not scene.engages:
                 W_t, W_t_err, conv_t = dissipation_history(
                     scene, v, sine, t, float(e.psi_engage) if engaged else 0.0, backend)
             else:
                 W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
             curves["W_D_t"] = W_t
-            scalars["errors"] = {"W_quarter": float(e.W_quarter_error),
-                                 "RED_quarter": float(e.RED_quarter_error),
-                                 "RED_cycle": float(e.RED_cycle_error), "W_D_t": W_t_err,
-                                 "W_D_parts": by_label(scene, e.W_parts_error),
-                                 # the measures' W_cycle error includes the ψ_e rounding
-                                 **{k: float(x) for k, x in m.errors.items()},
-                                 "W_parts": by_label(scene, m.W_parts_error)}
+            out.set("W_D_t", error=W_t_err)
             estimates = {"W_quarter": rel(e.W_quarter_error, Wq),
                          "W_cycle": rel(e.W_cycle_error, Wc),
                          "W_D_t": rel(W_t_err, float(W_t[-1]))}
-            scalars["error_estimate"] = max(estimates.values())
             # judged on the reported estimates (each piece of W_D(t) has its own absolute
             # tolerance, and one piece missing it says nothing about the sum's error)
             converged = bool(e.converged) and bool(
                 en.meets(float(W_t[-1]), W_t_err, scene.rtol, conv_t))
-        else:
-            scalars["errors"] = {k: float(x) for k, x in m.errors.items()}
-            estimates = {}
         # the damping measures are judged by the same rule, on their own reported estimates
-        measures = {k: (scalars[k], float(x)) for k, x in m.errors.items()
-                    if isinstance(scalars.get(k), float)} if scene.dissipates else {}
+        measures = {k: (out.value[k], out.error[k]) for k in m.errors
+                    if isinstance(out.value.get(k), float)} if scene.dissipates else {}
         estimates.update({k: rel(err, val) for k, (val, err) in measures.items()})
-        if estimates:
-            scalars["error_estimate"] = max(estimates.values())
         converged = converged and all(bool(en.meets(val, err, scene.rtol, bool(m.converged)))
                                       for val, err in measures.values())
-        scalars["converged"] = converged
+        out.judge(converged=converged,
+                  error_estimate=max(estimates.values()) if estimates else 0.0)
+        scalars = SCHEMA.nested(out)
         notes += convergence_notes(scene, scalars, estimates)
         result = assemble(scene, v, load, curves, scalars, notes, backend)
         result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
@@ -173,22 +240,10 @@ class SineLoad(Load):
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
         backend = scene.backend(backend)  # the scene's model, its own law included
-        labels = {i.name: i.label for i in scene.infos}
-        results: dict[str, Any] = {
-            "omega_n": np.broadcast_to(np.asarray(v["omega_n"], float), shape)}
         e = self.energies(scene, v, backend)
-        results["U_el"] = np.broadcast_to(np.asarray(e.U_peak, float), shape)
-        if scene.engages:
-            results["psi_engage"] = e.psi_engage
-        if scene.dissipates:
-            results.update(RED_quarter=e.RED_quarter, RED_cycle=e.RED_cycle,
-                           W_quarter=e.W_quarter, W_cycle=e.W_cycle,
-                           RED_quarter_error=e.RED_quarter_error,
-                           RED_cycle_error=e.RED_cycle_error, converged=e.converged)
         m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
                                    rtol=scene.rtol, backend=backend, energy=e)
-        results.update(damping.result_arrays(m, labels))
-        results["converged"] = m.converged
+        results = SCHEMA.flat(sine_values(scene, v, e, m, shape))
         results["_stats"] = dict(e.stats)
         return results
 
@@ -301,4 +356,4 @@ def _whole_windows(lo, hi):
 
 
 
-__all__ = ["SineLoad", "dissipation_history", "COSTLY_POINT_MIN_CHUNK"]
+__all__ = ["SineLoad", "SCHEMA", "sine_values", "dissipation_history", "COSTLY_POINT_MIN_CHUNK"]
