@@ -264,17 +264,4 @@ def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude,
                          dict(e.W_parts), dict(e.W_parts_error))
 
 
-def result_arrays(m: CycleMeasures, labels: Mapping[str, str]) -> dict[str, np.ndarray]:
-    """The measures, their errors (``<measure>_error``) and the per-effect works
-    (``W_cycle_<label>``, ``labels``: effect name → result label) by result name."""
-    out: dict[str, np.ndarray] = {}
-    for k in MEASURES:
-        out[k] = getattr(m, k)
-        out[f"{k}_error"] = m.errors[k]
-    for name, w in m.W_parts.items():
-        out[f"W_cycle_{labels.get(name, name)}"] = w
-    return out
-
-
-__all__ = ["MEASURES", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures",
-           "result_arrays"]
+__all__ = ["MEASURES", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures"]

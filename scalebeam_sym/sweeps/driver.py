@@ -275,7 +275,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                        + law_notes(ran),
                        tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
-                       units=sweep_units(axes, list(variables or ())),
+                       units=sweep_units(scene, axes, list(variables or ())),
                        scene_values=scene_values(scene))
 
 

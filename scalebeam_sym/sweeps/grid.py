@@ -217,16 +217,15 @@ def evaluate_points(scene: Scene, axes: Sequence[Axis], block: Sequence[slice],
     return results, stats
 
 
-#: units of the results that are not normalized (the rest are dimensionless, "1")
-RESULT_UNITS = {"psi_engage": "rad", "omega_n": "rad/s"}
-
-
-def sweep_units(axes: Sequence[Axis], results: Sequence[str]) -> dict[str, str]:
-    """Units of the axes (their scene keys') and of the named results (a derivative
-    d<q>_d<p> of a normalized quantity: 1/(the unit of p))."""
+def sweep_units(scene: Scene, axes: Sequence[Axis], results: Sequence[str]
+                ) -> dict[str, str]:
+    """Units of the axes (their scene keys') and of the named results: the load's schema
+    declares its columns', a derivative d<q>_d<p> of a normalized quantity is 1/(the unit
+    of p)."""
     out = {a.name: (KEYS[a.key].unit if a.key in KEYS else "(law)") for a in axes}
+    schema = scene.loading.schema
     for k in results:
-        out[k] = RESULT_UNITS.get(k) or _derivative_unit(k) or "1"
+        out[k] = schema.unit(k) or _derivative_unit(k) or "1"
     return out
 
 
@@ -326,6 +325,6 @@ def scene_values(scene: Scene) -> dict[str, Any]:
 
 __all__ = ["Axis", "DEFAULT_BACKEND", "block_counts", "block_grids",
            "evaluate_points", "prepare", "resolve_block",
-           "sweep_notes", "sweep_units", "varyable_keys", "RESULT_UNITS", "scalar_results",
+           "sweep_notes", "sweep_units", "varyable_keys", "scalar_results",
            "gradient_inputs", "pointwise", "min_chunk_points",
            "evaluate_chunk", "result_ranges", "scene_values"]

@@ -223,7 +223,7 @@ class ZarrSink:
         try:
             group = self.zarr.open_group(str(tmp), mode="w")
             dims = tuple(a.name for a in self.axes)
-            units = sweep_units(self.axes, list(variables))
+            units = sweep_units(self.scene, self.axes, list(variables))
             for a in self.axes:
                 arr = group.create_array(a.name, shape=(len(a.values),),
                                          chunks=(len(a.values),), dtype="f8",

@@ -91,8 +91,15 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 from ..numerics import energy as en
+from ..results.schema import BOTH, Quantity, Schema
 from ..symbols import Key
 from .base import Load, assemble, moment_parts
+
+#: its named results: the run's scalars and the sweep's columns in declaration order
+SCHEMA = Schema((
+    Quantity("U_el", meaning="elastic energy stored at psi_top"),
+    Quantity("W_D", meaning="energy dissipated up and down", error=BOTH),
+))
 
 
 class UpDownLoad(Load):
@@ -104,6 +111,7 @@ class UpDownLoad(Load):
     rate_key: ClassVar[str] = "load.psidot"
     end_key: ClassVar[str] = "load.psi_top"
     figure: ClassVar[str] = "moment_vs_psi"
+    schema: ClassVar[Schema] = SCHEMA
 
     def peak_rate(self, vals, natural_frequency):
         return np.abs(np.asarray(vals.get("psidot", 1.0), float))
@@ -113,6 +121,11 @@ class UpDownLoad(Load):
         return en.ramp(scene.model_effects, {**v, "psidot": v.get("psidot", 1.0)},
                        v["psi_top"], rtol=scene.rtol, backend=backend)
 
+    def _values(self, e, num):
+        out = SCHEMA.values().set("U_el", num(e.U_el))
+        out.set("W_D", 2 * num(e.W_D), error=2 * num(e.W_D_error))
+        return out.judge(converged=num(e.converged))
+
     def run(self, scene, v, backend):
         e = self._energies(scene, v, backend)
         rate = v.get("psidot", 1.0)
@@ -121,16 +134,16 @@ class UpDownLoad(Load):
         pdot = np.concatenate([np.full(up.size, rate), np.full(up.size, -rate)])
         curves = {"psi": psi, **moment_parts(scene, psi, pdot, {**v, "psidot": pdot},
                                              backend)}
-        scalars = {"U_el": float(e.U_el), "W_D": 2 * float(e.W_D),
-                   "converged": bool(e.converged), "error_estimate": 0.0, "errors": {}}
+        scalars = SCHEMA.nested(self._values(e, float).judge(error_estimate=0.0))
+        scalars["converged"] = bool(scalars["converged"])
         load = {"kind": self.kind, "psi_top": v["psi_top"], "psidot": rate}
         return assemble(scene, v, load, curves, scalars, [], backend)
 
     def batch(self, scene, v, shape, backend):
         e = self._energies(scene, v, backend)
-        return {"U_el": np.broadcast_to(np.asarray(e.U_el, float), shape),
-                "W_D": 2 * np.asarray(e.W_D), "converged": e.converged,
-                "_stats": dict(e.stats)}
+        out = self._values(e, np.asarray)
+        out.set("U_el", np.broadcast_to(out.value["U_el"], shape))
+        return {**SCHEMA.flat(out), "_stats": dict(e.stats)}
 '''
 
 
@@ -162,12 +175,17 @@ def test_a_new_load_runs_sweeps_and_reports_with_no_other_edit(toy):
         print(json.dumps({"W": r.scalars["W_D"], "W_ramp": q.scalars["W_D"],
                           "U": r.scalars["U_el"], "U_ramp": q.scalars["U_el"],
                           "sweep_W": np.asarray(s.results["W_D"]).tolist(),
+                          "columns": list(s.results), "units": s.units,
                           "kind": r.to_dict()["load"]["kind"],
                           "used": sorted(toy.used), "samples": len(r.curves["psi"])}))
         ''')
     assert out["kind"] == "updown"
     assert out["W"] == 2 * out["W_ramp"] and out["U"] == out["U_ramp"]
     assert out["sweep_W"][1] == out["W"]
+    # the sweep's columns and their units come from the toy's own schema
+    assert out["columns"] == ["U_el", "W_D", "W_D_error", "converged"]
+    assert out["units"] == {"psidot": "rad/s", "U_el": "1", "W_D": "1", "W_D_error": "1",
+                            "converged": "1"}
     # W_D of a Newtonian film is linear in the rate: half the rate, half the work
     assert out["sweep_W"][0] == pytest.approx(out["W"] / 2, rel=1e-9)
     assert "load.psi_top" in out["used"] and "load.psidot" in out["used"]
