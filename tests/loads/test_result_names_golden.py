@@ -17,9 +17,9 @@ from scalebeam_sym.analysis.run import run
 from scalebeam_sym.scene.scene import load_scene
 from scalebeam_sym.sweeps.driver import sweep
 
-#: name -> (scene, the sweep's small grid, whether it differentiates)
 FLUID = ["bending", "scales", "fluid"]
 KV = ["bending", "scales", "kelvin_voigt"]
+#: name -> (scene, the sweep's small grid, whether it differentiates)
 CASES = {
     "default": ("default", {"eta": [4.0, 5.0]}, True),
     "dry": ("dry", {"eta": [4.0, 5.0]}, False),
