@@ -277,7 +277,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol)
-                       + law_notes(ran),
+                       + law_notes(ran) + getattr(sink, "notes", lambda: [])(),
                        tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
                        units=sweep_units(scene, axes, list(variables or ())),
@@ -331,8 +331,8 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
                          valid="True with store=<path>.zarr", hint="store='out.zarr'")
     if fmt == "zarr":
         stores.need("zarr")
-        sink = stores.ZarrSink(Path(store), scene, axes, backend,
-                               resume=resume)
+        sink = stores.ZarrSink(Path(store), scene, axes, backend, resume=resume,
+                               gradients=wrt)
         res = run_sweep(scene, axes, sink=sink, **common)
         res.store = str(store)
         return res

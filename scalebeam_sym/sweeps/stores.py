@@ -9,12 +9,18 @@ Zarr (:class:`ZarrSink`) is written as chunks finish, one Zarr chunk per compute
 and variable, so memory stays bounded by the chunk size.  After a chunk's data is
 written, a marker file ``<k>.json`` (the chunk's stats, written atomically) goes into the
 directory ``<store>.done`` beside the store; a resumed sink trusts a chunk only if its
-marker exists, so a chunk cut off by a kill is simply computed again.  The store itself
+marker exists, so a chunk cut off by a kill is simply computed again.  The marker holds a
+digest of every variable's chunk as written; a resume reads each marked chunk back and
+computes again the chunks whose data no longer matches (a chunk file deleted, truncated
+or overwritten), and refuses a store whose structure is broken (a variable or an axis
+missing or changed) or that holds another sweep (scene, axes, backend, gradients,
+variables), naming what differs.  The store itself
 is created in a temporary directory and renamed into place, so it is never seen
 half-initialised.  xarray and zarr come with the ``zarr`` extra.
 """
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import os
@@ -31,7 +37,7 @@ from ..results.transaction import atomic_write
 FORMATS = ("zarr", "netcdf", "npz", "csv", "json")
 SUFFIX = {"zarr": ".zarr", "netcdf": ".nc", "npz": ".npz", "csv": ".csv", "json": ".json"}
 #: format version of the stored sweep description (resume refuses other versions)
-STORE_VERSION = 1
+STORE_VERSION = 2
 
 
 def need(module: str, extra: str = "zarr"):
@@ -126,11 +132,13 @@ def write(res, path: Path, fmt: str) -> Path:
                      argument="format", key="format", value=fmt, valid=", ".join(FORMATS))
 
 
-def _describe(scene, axes, backend: str, chunk_shape, variables: Mapping[str, Any]) -> dict:
+def _describe(scene, axes, backend: str, chunk_shape, variables: Mapping[str, Any],
+              gradients: Sequence[str] = ()) -> dict:
     from .grid import scene_values
 
     return {"version": STORE_VERSION, "scene_name": scene.name, "scene": scene_values(scene),
             "load": scene.load, "effects": list(scene.effects), "backend": backend,
+            "gradients": list(gradients),
             "axes": [{"name": a.name, "key": a.key, "values": [float(x) for x in a.values]}
                      for a in axes],
             "chunk_shape": [int(c) for c in chunk_shape],
@@ -162,13 +170,20 @@ class ZarrSink:
     """
 
     def __init__(self, path: str | os.PathLike, scene, axes, backend: str,
-                 resume: bool = False):
+                 resume: bool = False, gradients: Sequence[str] = ()):
         self.zarr = need("zarr")
         self.path = Path(path)
         self.done_dir = self.path.with_name(self.path.name + ".done")
         self.scene, self.axes, self.backend, self.resume = scene, axes, backend, resume
+        self.gradients = tuple(gradients)
         self._arrays: dict[str, Any] = {}
         self._summaries: dict[int, dict] = {}
+        #: marked chunks whose data no longer matched their digest (computed again)
+        self.damaged: list[int] = []
+
+    def _description(self, chunk_shape, variables) -> dict:
+        return _describe(self.scene, self.axes, self.backend, chunk_shape, variables,
+                         self.gradients)
 
     def stored_chunk_shape(self) -> tuple[int, ...] | None:
         """The chunk shape of the store being resumed (None for a new store)."""
@@ -183,18 +198,63 @@ class ZarrSink:
         if have is None:
             if self.path.exists():
                 raise InputError(f"{str(self.path)!r} exists and is not a sweep store")
+            if self.resume:
+                raise InputError(f"resume: there is no sweep store at {str(self.path)!r} to "
+                                 "finish", argument="resume", value=str(self.path),
+                                 hint="sweep without resume to start it")
             shutil.rmtree(self.done_dir, ignore_errors=True)  # markers of a removed store
             return set()
         self.variables = {k: np.dtype(v) for k, v in have.get("variables", {}).items()}
-        self._check(have, _describe(self.scene, self.axes, self.backend, plan.chunk_shape,
-                                    self.variables))
-        for f in self.done_dir.glob("*.json"):
+        self._check(have, self._description(plan.chunk_shape, self.variables))
+        group = self._open_checked(plan, have)
+        for f in sorted(self.done_dir.glob("*.json")):
             try:
                 k = int(f.stem)
-                self._summaries[k] = json.loads(f.read_text("utf-8"))
-            except (ValueError, OSError):
+                marker = json.loads(f.read_text("utf-8"))
+                digest = marker.pop("digest")
+            except (ValueError, OSError, KeyError, AttributeError, TypeError):
                 continue  # an unreadable marker: the chunk is computed again
-        return {k for k in self._summaries if 0 <= k < len(plan)}
+            if not 0 <= k < len(plan):
+                continue
+            if not isinstance(digest, dict) or set(digest) != set(self.variables) or \
+                    self._digests(k, {n: _read(group[n], plan.block(k)) for n in digest}
+                                  ) != digest:
+                self.damaged.append(k)  # its data changed since it was marked
+                continue
+            self._summaries[k] = marker
+        return set(self._summaries)
+
+    def _open_checked(self, plan, have: dict):
+        """The store's group, its axes and variables checked against its description."""
+        try:
+            group = self.zarr.open_group(str(self.path), mode="r")
+            for a in have["axes"]:
+                if not np.array_equal(group[a["name"]][...], np.asarray(a["values"])):
+                    raise ValueError(f"axis {a['name']} changed")
+            for k, dt in self.variables.items():
+                arr = group[k]
+                if tuple(arr.shape) != plan.shape or arr.dtype != dt:
+                    raise ValueError(f"variable {k} changed")
+        except Exception as exc:  # noqa: BLE001: zarr raises many kinds for a damaged store
+            what = exc.args[0] if isinstance(exc, ValueError) and exc.args else \
+                f"{type(exc).__name__}"
+            raise InputError(f"resume: {str(self.path)!r} is damaged ({what}): it cannot be "
+                             "finished", argument="resume", value=str(self.path),
+                             hint="remove it and sweep again") from None
+        return group
+
+    def _digests(self, k: int, results: Mapping[str, Any]) -> dict[str, str] | None:
+        """The digest of each variable's chunk ``k`` as stored (its dtype, C order);
+        None when a chunk cannot be read back."""
+        out = {}
+        for name, a in results.items():
+            if a is None:
+                return None
+            dt = self.variables[name] if name in self.variables else np.asarray(a).dtype
+            data = np.ascontiguousarray(np.broadcast_to(np.asarray(a, dt),
+                                                        _block_shape(self.plan.block(k))))
+            out[name] = hashlib.blake2b(data.tobytes(), digest_size=16).hexdigest()
+        return out
 
     def _check(self, have: dict, want: dict) -> None:
         diff = [k for k in want if want[k] != have.get(k)]
@@ -205,7 +265,8 @@ class ZarrSink:
                              hint="remove it or write to another directory")
 
     def prepare(self, variables) -> None:
-        want = _describe(self.scene, self.axes, self.backend, self.plan.chunk_shape, variables)
+        self.variables = {k: np.dtype(v) for k, v in variables.items()}
+        want = self._description(self.plan.chunk_shape, variables)
         have = _read_description(self.path)
         if have is None:
             self._create(self.plan, variables, want)
@@ -248,12 +309,34 @@ class ZarrSink:
     def put(self, k, block, results, summary) -> None:
         for name, a in results.items():
             self._arrays[name][block] = a
-        # only now, with every variable of the chunk written, is the chunk trusted
-        atomic_write(self.done_dir / f"{k}.json", json.dumps(summary))
+        # only now, with every variable of the chunk written, is the chunk trusted; the
+        # digest lets a resume tell a chunk changed since
+        atomic_write(self.done_dir / f"{k}.json",
+                     json.dumps({**summary, "digest": self._digests(k, results)}))
         self._summaries[k] = summary
+
+    def notes(self) -> list[str]:
+        """What a resume found (chunks computed again because their data had changed)."""
+        if not self.damaged:
+            return []
+        return [f"resume: {len(self.damaged)} chunk(s) of the store no longer matched their "
+                f"digest (changed or damaged since written) and were computed again: "
+                f"{', '.join(map(str, sorted(self.damaged)[:10]))}"]
 
     def summaries(self) -> list[dict]:
         return [self._summaries[k] for k in sorted(self._summaries)]
+
+
+def _read(arr, block):
+    """A chunk read back, or None when its data cannot be decoded (truncated, garbage)."""
+    try:
+        return arr[block]
+    except Exception:  # noqa: BLE001: a codec's error for damaged bytes
+        return None
+
+
+def _block_shape(block) -> tuple[int, ...]:
+    return tuple(s.stop - s.start for s in block)
 
 
 __all__ = ["FORMATS", "ZarrSink", "to_xarray", "open_dataset", "write", "out_path", "need",
