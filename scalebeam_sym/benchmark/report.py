@@ -1,4 +1,6 @@
-"""Benchmark output: JSON, a Markdown table and a log-log error-against-time plot.
+"""Benchmark output: JSON, a Markdown table, a log-log error-against-time plot, and the
+stated run as a page (``performance.md``: the date, the machine's cores, the command,
+quick or full, what each section measures, then the run's tables).
 
 The files are written as one output transaction (temporaries in the target directory,
 renamed together at the end), so a failed or interrupted run leaves the previous output
@@ -79,8 +81,77 @@ def to_markdown(res: Results) -> str:
     if facts:
         lines += ["### facts (this run)", "", "| quantity | value |", "|---|---:|"]
         for k, v in facts.items():
+            if isinstance(v, (list, tuple)):
+                v = ", ".join(str(x) for x in v)
             lines.append(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |")
         lines.append("")
+    return "\n".join(lines)
+
+
+#: what each section measures, in words (its numbers are the run's tables)
+SECTION_TEXT = {
+    "integration": "RED of a Carreau ramp sweep (η = 5, θ0 = 0, ψ_end = 0.9/η, "
+                   "δ_L and m varied) by every method side by side: the default adaptive "
+                   "Gauss–Kronrod 7–15 on a mesh graded toward ψ_e and ψ_lock, "
+                   "Gauss–Legendre on one panel, Simpson, the published trapezoid method "
+                   "(from ψ = 0 with H(0) = ½, a loop per point, and vectorized), and "
+                   "scipy's quad per point; then the harder cases (θ0 > 0, an end near "
+                   "ψ_lock, a sine's first quarter and full cycle) and the same sweep at "
+                   "other sizes, where the fixed cost of a vectorized call shows",
+    "map": "a Newtonian (α_L, δ_L) map, where W_D = τ_f ψ̇ G(η, θ0, ψ_end) separates, "
+           "against the same map point by point",
+    "evaluators": "θ, θ′, r̄, r̄′ and the Carreau M̄ (the fused state) on many points: "
+                  "hand-written NumPy (the baseline), the generated NumPy and C, "
+                  "sympy.lambdify with and without CSE, and float32",
+    "derivatives": "the generated derivatives against the 50-digit reference",
+    "costs": "start-up of fresh processes (the C library cached), importing SymPy, "
+             "python -m derive, and the peak memory of a large sweep",
+    "sweeps": "whole sweeps: the Carreau (θ0, ψ̇) map from Python and from the command "
+              "line against the published loop, with gradients, sine maps, two workers "
+              "against one and over the chunk size, processes, Dask, and a large sweep "
+              "to Zarr with its peak memory",
+    "vibration": "the free vibration's ring-down against solve_ivp with quad and "
+                 "hand-written NumPy, errors against a ring-down at rtol 1e-13",
+    "sensitivities": "the exact sensitivity vector (every input, every quantity) against "
+                     "the value alone and against central differences",
+    "fit": "a least-squares fit with the exact Jacobian against scipy's 2-point one",
+    "design": "inverse design with exact gradients against SLSQP's 2-point differences",
+}
+
+
+def to_performance(res: Results, command: str) -> str:
+    """docs/performance.md: the stated run (date, cores, ``command``, quick or full, the
+    sections and what each measures), the files beside it, then :func:`to_markdown`'s
+    tables."""
+    f = res.facts
+    kind = "quick (reduced sizes and repeats)" if res.config.quick else "full"
+    sections = f.get("sections") or list(SECTION_TEXT)
+    lines = ["# Performance", "",
+             "<!-- Written by `scalebeam bench` into its output directory, beside bench.json, "
+             "bench.md and bench.png; do not edit by hand. -->", "",
+             "This page is one stated run of `scalebeam bench`, written by the run itself: "
+             "every number below comes from it.  The machine is shared, so compare rows of "
+             "the same run with each other (ratios), not with another run's.", "",
+             f"- command: `{command}`", f"- run: {kind}",
+             f"- date: {f.get('date', '?')}",
+             f"- machine: {f.get('cpu_count', '?')} cores (os.cpu_count())",
+             f"- wall time of the run: {_fmt_time(f['total_seconds'])}"
+             if isinstance(f.get("total_seconds"), float) else "- wall time of the run: ?",
+             "- errors: the largest relative error against 50-digit mpmath references "
+             "(integrals split at ψ_e and taken on the unrewritten model); times: best of "
+             f"{res.config.repeats} per result (`time.perf_counter`)", "",
+             "The run's files: [bench.json](bench.json) (every row, ratio and fact), "
+             "[bench.md](bench.md) (the tables below alone) and [bench.png](bench.png) "
+             "(error against time, log-log).", "",
+             "![error against time](bench.png)", "", "## What each section measures", ""]
+    for name in sections:
+        if name in SECTION_TEXT:
+            lines.append(f"- **{name}**: {SECTION_TEXT[name]}.")
+    if res.config.quick:
+        lines += ["", "A quick run leaves out the largest cases (the 10⁷-point sweep, the "
+                  "Dask and Zarr sweeps, derive's timing) and runs the ring-down over one "
+                  "period; the full run (`scalebeam bench` alone) runs them all."]
+    lines += ["", "## The run's tables", "", to_markdown(res)]
     return "\n".join(lines)
 
 
@@ -124,15 +195,17 @@ def plot_png(res: Results) -> bytes:
 
 
 def write(res: Results, out_dir: Path, plot: bool = True,
-          tx: OutputTransaction | None = None) -> list[Path]:
-    """bench.json, bench.md and (with ``plot``) bench.png in ``out_dir``, all or nothing.
-    With ``tx`` they join that transaction (its owner commits)."""
+          tx: OutputTransaction | None = None, command: str = "scalebeam bench") -> list[Path]:
+    """bench.json, bench.md, performance.md (the stated run of ``command``) and (with
+    ``plot``) bench.png in ``out_dir``, all or nothing.  With ``tx`` they join that
+    transaction (its owner commits)."""
     out_dir = Path(out_dir)
-    paths = [out_dir / "bench.json", out_dir / "bench.md"]
+    paths = [out_dir / "bench.json", out_dir / "bench.md", out_dir / "performance.md"]
     with contextlib.nullcontext(tx) if tx is not None else OutputTransaction(out_dir) as t:
         t.write(paths[0], to_json(res))
         t.write(paths[1], to_markdown(res))
+        t.write(paths[2], to_performance(res, command))
         if plot:
             paths.append(out_dir / "bench.png")
-            t.write(paths[2], plot_png(res))
+            t.write(paths[3], plot_png(res))
     return paths

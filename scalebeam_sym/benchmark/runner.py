@@ -5,6 +5,7 @@ time per result; speed claims are ratios between rows of the same run.
 """
 from __future__ import annotations
 
+import datetime
 import math
 import os
 import subprocess
@@ -425,6 +426,8 @@ def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS), bar=None) -> R
     scalebeam_sym.results.progress.Progress over the sections, which also shows each step."""
     res = Results(cfg)
     res.facts["cpu_count"] = os.cpu_count()
+    res.facts["date"] = datetime.date.today().isoformat()
+    res.facts["sections"] = list(sections)
     t0 = time.perf_counter()
     if bar is not None:
         _ACTIVE.append(bar)

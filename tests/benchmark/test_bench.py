@@ -84,7 +84,8 @@ def test_reference_is_independent_of_its_splitting():
 @pytest.mark.slow
 def test_outputs_written_atomically(results, tmp_path, monkeypatch):
     paths = report.write(results, tmp_path)
-    assert sorted(p.name for p in paths) == ["bench.json", "bench.md", "bench.png"]
+    assert sorted(p.name for p in paths) == ["bench.json", "bench.md", "bench.png",
+                                             "performance.md"]
     doc = json.loads((tmp_path / "bench.json").read_text("utf-8"))
     assert len(doc["rows"]) == len(results.rows)
     md = (tmp_path / "bench.md").read_text("utf-8")
@@ -101,7 +102,7 @@ def test_outputs_written_atomically(results, tmp_path, monkeypatch):
     # the old file is intact and no temporary file is left behind
     assert (tmp_path / "bench.json").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json", "bench.md",
-                                                          "bench.png"]
+                                                          "bench.png", "performance.md"]
 
 
 @pytest.mark.slow
@@ -125,15 +126,39 @@ def test_cli_runs_one_section(tmp_path, capsys, monkeypatch):
     assert (tmp_path / "bench.json").is_file() and not (tmp_path / "bench.png").exists()
 
 
-def test_a_run_without_rows_still_writes_its_three_files(tmp_path):
+def test_a_run_without_rows_still_writes_its_files(tmp_path):
     # `bench --sections costs` records facts and ratios only: the plot says so instead
     # of failing on zero panels
     empty = runner.Results(TINY)
     empty.facts["total_seconds"] = 1.0
     paths = report.write(empty, tmp_path)
-    assert [p.name for p in paths] == ["bench.json", "bench.md", "bench.png"]
+    assert [p.name for p in paths] == ["bench.json", "bench.md", "performance.md",
+                                       "bench.png"]
     assert (tmp_path / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "total_seconds" in (tmp_path / "bench.md").read_text()
+
+
+def test_the_performance_page_states_its_run(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(runner.Config, "make", staticmethod(lambda quick: TINY))
+    out = tmp_path / "docs"
+    assert main(["bench", "--quick", "--sections", "derivatives", "--out", str(out),
+                 "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.md", "bench.png",
+                                                     "performance.md"]
+    page = (out / "performance.md").read_text("utf-8")
+    facts = json.loads((out / "bench.json").read_text("utf-8"))["facts"]
+    # the command (the directory by its name, no path of the machine), quick, the date
+    # and the cores of this run, and its tables
+    assert "- command: `scalebeam bench --quick --sections derivatives --out docs/`" in page
+    assert str(tmp_path) not in page
+    assert "- run: quick" in page
+    assert f"- date: {facts['date']}" in page and facts["sections"] == ["derivatives"]
+    assert f"- machine: {os.cpu_count()} cores" in page
+    assert "**derivatives**" in page and "**sweeps**" not in page
+    assert (out / "bench.md").read_text("utf-8") in page
+    full = runner.Results(runner.Config())
+    full.facts.update(cpu_count=2, date="2000-01-01", total_seconds=1.0)
+    assert "- run: full" in report.to_performance(full, "scalebeam bench")
 
 
 def test_published_port_uses_matlab_heaviside():

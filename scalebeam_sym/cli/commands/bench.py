@@ -1,5 +1,8 @@
 """scalebeam bench [--json] [--out DIR] [--quick] [--quiet]: accuracy against time, in one run.
 
+``--out DIR`` writes bench.json, bench.md, bench.png and performance.md, the run stated
+(date, cores, this command, quick or full) with its tables.
+
 Each row: the largest relative error against a 50-digit mpmath reference and the time per
 result, for integration (RED, W_D), evaluators, derivatives and float32; target ratios
 between rows of the same run.  Progress goes to stderr (scalebeam_sym.results.progress, over the
@@ -26,13 +29,25 @@ def add_parser(sub, name):
                    help="reduced sizes (within a minute on 2 cores)")
     p.add_argument("--json", action="store_true", help="print the JSON document on stdout")
     p.add_argument("--out", metavar="DIR", type=out_dir, default=None,
-                   help="directory for bench.json, bench.md and bench.png (all or none)")
+                   help="directory for bench.json, bench.md, performance.md and bench.png "
+                        "(all or none)")
     p.add_argument("--sections", default=None,
                    help="comma-separated subset of: integration, map, evaluators, "
                         "derivatives, costs, sweeps, vibration, sensitivities, fit, design (default: all)")
     p.add_argument("--no-plot", action="store_true", help="do not write bench.png")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
+
+
+def _command(args) -> str:
+    """The command line of this run as its page states it (the output directory by its
+    name alone, so no path of the machine is written)."""
+    words = ["scalebeam", "bench"] + (["--quick"] if args.quick else [])
+    if args.sections:
+        words += ["--sections", args.sections]
+    if args.no_plot:
+        words.append("--no-plot")
+    return " ".join(words + ["--out", f"{args.out.name or '.'}/"])
 
 
 def run(args) -> int:
@@ -50,8 +65,8 @@ def run(args) -> int:
         with make_progress(len(sections), "bench", "sections", quiet=args.quiet,
                            stream=sys.stderr) as bar:
             res = runner.run(runner.Config.make(args.quick), sections, bar)
-        written = report.write(res, args.out, plot=not args.no_plot, tx=tx) \
-            if tx is not None else []
+        written = report.write(res, args.out, plot=not args.no_plot, tx=tx,
+                               command=_command(args)) if tx is not None else []
     if not args.quiet:
         for p in written:
             print(f"[bench] wrote {p}", file=sys.stderr)
