@@ -119,6 +119,21 @@ SECTION_TEXT = {
 }
 
 
+def _left_out(cfg) -> list[str]:
+    """What a run of these sizes does not measure that a full run does."""
+    full, out = type(cfg)(), []
+    for field, text in (("big_sweep", "the 10⁷-point sweep's memory"),
+                        ("dask_points", "the Dask sweep"), ("zarr_points", "the sweep to Zarr"),
+                        ("derive", "the timing of python -m derive")):
+        if getattr(full, field) and not getattr(cfg, field):
+            out.append(text)
+    if cfg.vibration_runs != full.vibration_runs:
+        runs = ", ".join(f"{m} mode{'s' if m > 1 else ''} over {p} period{'s' if p > 1 else ''}"
+                         for m, p, _ in cfg.vibration_runs)
+        out.append(f"the longer ring-downs (this run: {runs})")
+    return out
+
+
 def to_performance(res: Results, command: str) -> str:
     """docs/performance.md: the stated run (date, cores, ``command``, quick or full, the
     sections and what each measures), the files beside it, then :func:`to_markdown`'s
@@ -147,10 +162,10 @@ def to_performance(res: Results, command: str) -> str:
     for name in sections:
         if name in SECTION_TEXT:
             lines.append(f"- **{name}**: {SECTION_TEXT[name]}.")
-    if res.config.quick:
-        lines += ["", "A quick run leaves out the largest cases (the 10⁷-point sweep, the "
-                  "Dask and Zarr sweeps, derive's timing) and runs the ring-down over one "
-                  "period; the full run (`scalebeam bench` alone) runs them all."]
+    left_out = _left_out(res.config)
+    if left_out:
+        lines += ["", f"This run leaves out {', '.join(left_out)}; the full run "
+                  "(`scalebeam bench` alone) runs every case at its full size."]
     lines += ["", "## The run's tables", "", to_markdown(res)]
     return "\n".join(lines)
 
