@@ -1,8 +1,8 @@
 """Extreme values inside the accepted ranges: every result is finite, or flagged.
 
 Each numeric scene key is set to both ends of its valid range, one at a time, from the
-built-in scene (ramp and sine, Newtonian and Carreau film).  The promise checked is the
-README's: a result is either finite with ``converged: true``, or ``converged: false`` with
+built-in scene (ramp and sine, Newtonian and Carreau film).  The promise checked is
+that of docs/reliability.md: a result is either finite with ``converged: true``, or ``converged: false`` with
 a note saying why, or a one-line :class:`UserError` naming the cause; never a NaN, an
 infinity or a null reported as converged.  The only nulls allowed in a converged result
 are the documented ones, each with its note: ``psi_engage`` where the scales never engage

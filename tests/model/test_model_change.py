@@ -1,7 +1,7 @@
-"""A model change flows through by itself: the README's recipe, end to end.
+"""A model change flows through by itself: docs/changing-the-model.md, end to end.
 
 Each test changes the symbolic model in a temporary copy (tests/model_overlay.py) exactly
-as the README says (a rheology: rheology.py + effects.py; an energy term: energies.py +
+as that page says (a rheology: rheology.py + effects.py; an energy term: energies.py +
 effects.py + a symbols.py row; a kinematic relation: kinematics.py + a symbols.py row),
 runs ``python -m derive`` into the copy, and runs a ramp, a sine and a sweep scene on the
 changed model with both backends.  Every dissipated work is compared with the 50-digit

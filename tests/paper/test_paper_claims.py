@@ -86,6 +86,6 @@ def test_check_paper_bad_out_is_a_one_line_error(tmp_path, capsys):
     f = tmp_path / "file"
     f.write_text("x")
     rc = main(["check-paper", "--only", "claims", "--out", str(f)])
-    assert rc == 3  # an output I/O failure (the README's promises)
+    assert rc == 3  # an output I/O failure (docs/reliability.md's promises)
     err = capsys.readouterr().err
     assert err.startswith("scalebeam: error: ") and err.count("\n") == 1 and str(f) in err
