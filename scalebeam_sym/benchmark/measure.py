@@ -49,6 +49,8 @@ class Config:
     #: side, the Dask and Zarr sweeps' points (0: not run)
     sweep_side: int = 200
     scaling_side: int = 400
+    #: the side of the grid on which threads meet two independent processes (0: not run)
+    executor_side: int = 1500
     dask_points: int = 1_000_000
     zarr_points: int = 10_000_000
     #: free-vibration runs: (modes, periods of the toolkit, periods of the baseline)
@@ -61,7 +63,7 @@ class Config:
         return Config(quick=True, sweep_points=300, ref_points=3, repeats=3,
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
-                      big_sweep=0, dask_points=0, zarr_points=0,
+                      big_sweep=0, dask_points=0, zarr_points=0, executor_side=0,
                       vibration_runs=((1, 1, 1),))
 
 

@@ -108,8 +108,9 @@ SECTION_TEXT = {
              "python -m derive, and the peak memory of a large sweep",
     "sweeps": "whole sweeps: the Carreau (θ0, ψ̇) map from Python and from the command "
               "line against the published loop, with gradients, sine maps, two workers "
-              "against one and over the chunk size, processes, Dask, and a large sweep "
-              "to Zarr with its peak memory",
+              "against one and over the chunk size, processes, Dask, a large sweep "
+              "to Zarr with its peak memory, and two threads against two independent "
+              "processes (the machine's control) on a large grid",
     "vibration": "the free vibration's ring-down against solve_ivp with quad and "
                  "hand-written NumPy, errors against a ring-down at rtol 1e-13",
     "sensitivities": "the exact sensitivity vector (every input, every quantity) against "
@@ -124,6 +125,8 @@ def _left_out(cfg) -> list[str]:
     full, out = type(cfg)(), []
     for field, text in (("big_sweep", "the 10⁷-point sweep's memory"),
                         ("dask_points", "the Dask sweep"), ("zarr_points", "the sweep to Zarr"),
+                        ("executor_side", "threads against two independent processes on "
+                                          "a 1500 x 1500 grid"),
                         ("derive", "the timing of python -m derive")):
         if getattr(full, field) and not getattr(cfg, field):
             out.append(text)

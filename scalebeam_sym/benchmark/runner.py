@@ -371,9 +371,11 @@ def _run_integration_and_sizes(res: Results) -> None:
 
 
 def _run_sweeps(res: Results) -> None:
+    from .executors import run_executors
     from .sweeps import run_sweeps
 
     run_sweeps(res)
+    run_executors(res)
 
 
 def run_vibration(res: Results) -> None:

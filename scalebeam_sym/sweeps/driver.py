@@ -56,6 +56,13 @@ TEXT_BYTES_PER_VALUE = 80
 #: the store formats written as text
 TEXT_FORMATS = ("csv", "json")
 
+#: the most threads a sweep of a vectorized load runs on; more workers are processes.  A
+#: chunk's Python and NumPy between its GIL-free C calls run one thread at a time (the
+#: turns, evaluators/c/turns.py): about a fifth of a chunk's time on the bench's
+#: 1500 x 1500 ramp map (benchmark/executors.py), so threads stop gaining near five;
+#: processes have no shared part but pay their start and the pickling of the results
+THREAD_WORKERS_MAX = 4
+
 #: grids above this many points learn their variables before the first chunk
 PROBE_ABOVE = 1_000_000
 
@@ -183,9 +190,12 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     if plan is None and stored is not None and len(stored) == len(shape):
         plan = ch.ChunkPlan(shape, tuple(stored))  # a resumed store keeps its chunks
     # a load computed point by point runs on processes (threads would share one GIL), in
-    # small chunks; the rest on threads, in chunks of many points
+    # small chunks; the rest on threads, in chunks of many points, up to the number of
+    # threads their serial part leaves room for (THREAD_WORKERS_MAX), and on processes
+    # beyond it
     one_by_one = pointwise(scene)
-    processes = one_by_one and not dask and workers > 1 and _can_spawn()
+    processes = (one_by_one or workers > THREAD_WORKERS_MAX) and not dask and \
+        workers > 1 and _can_spawn()
     if plan is None and not chunk_points:
         chunk_points = (ch.pointwise_chunk_points(total, workers) if one_by_one else
                         ch.default_chunk_points(total, workers, min_chunk_points(scene)))
@@ -202,7 +212,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     # the Python between them (turns.py); a load computed point by point is Python
     # throughout and gains nothing
     turns = Turns() if (workers > 1 and not dask and getattr(be, "gil_free", False)
-                        and not one_by_one) else None
+                        and not processes) else None
     if turns and getattr(sink, "any_tiling", False):
         plan = ch.staggered(plan)  # the second thread's first turn comes sooner
     have = sink.start(plan)

@@ -78,7 +78,7 @@ def test_bench_progress_over_sections_and_quiet(capsys, monkeypatch, tmp_path):
     err = capsys.readouterr().err.splitlines()
     assert err and all(line.startswith("[bench] ") for line in err)
     assert any("/2 sections" in line and "left; " in line for line in err)
-    assert sum("wrote" in line for line in err) == 2  # bench.json, bench.md
+    assert sum("wrote" in line for line in err) == 3  # bench.json, bench.md, performance.md
     assert main([*argv, "--quiet", "--out", str(tmp_path / "b")]) == 0
     assert capsys.readouterr().err == ""
     # from Python, without a bar, each step is still a line

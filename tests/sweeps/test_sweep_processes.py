@@ -96,3 +96,19 @@ def test_cli_sweeps_a_pointwise_load_on_processes(tmp_path, one_worker):
     assert doc["stats"]["pool"] == "processes"
     got = np.array(doc["results"]["zeta_positive"], float)
     assert got.tobytes() == one_worker.results["zeta_positive"].tobytes()
+
+
+def test_more_workers_than_threads_serve_go_to_processes_with_the_same_results(monkeypatch):
+    # a vectorized load on more workers than THREAD_WORKERS_MAX runs on processes; the
+    # limit is lowered here so that two workers are "more" on this machine
+    from scalebeam_sym.sweeps import driver
+
+    vary = {"eta": np.linspace(3, 7, 4), "theta0_deg": np.linspace(0, 20, 3)}
+    threads = sweep("ramp_carreau", vary, workers=2, chunk_points=3)
+    assert threads.stats["pool"] == "threads"
+    monkeypatch.setattr(driver, "THREAD_WORKERS_MAX", 1)
+    procs = sweep("ramp_carreau", vary, workers=2, chunk_points=3)
+    assert procs.stats["pool"] == "processes" and procs.stats["chunks"] == 4
+    assert sorted(procs.results) == sorted(threads.results)
+    for k in threads.results:
+        np.testing.assert_array_equal(procs.results[k], threads.results[k], err_msg=k)
