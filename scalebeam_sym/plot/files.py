@@ -7,7 +7,8 @@ A run writes what its scene's ``output.write`` lists: ``<scene>.json``, ``<scene
 ``<scene>.png`` (and ``<scene>_loop.png``, ``<scene>_tornado.png`` where they exist); a
 free vibration writes its own set (:mod:`.vibration`).  A sweep in memory writes
 ``<scene>_sweep.json``, ``<scene>_sweep.csv`` and, where the grid has a map to draw, the
-PNG of RED and of the damping measures.
+PNG of RED and of the damping measures; a fit ``<scene>_fit.json`` and ``.png``; a design
+``<scene>_design.json`` and ``.png`` (its landscape, which needs the design's scene).
 """
 from __future__ import annotations
 
@@ -75,19 +76,56 @@ def sweep_files(res, out_dir: Path, doc: str | None = None):
     return files
 
 
-def save(result, out_dir: str | os.PathLike, write: Iterable[str] | None = None
-         ) -> list[Path]:
-    """Write the files of a run's :class:`Result` (``write``: some of "json", "csv",
-    "png", default all) or of a sweep's result to ``out_dir``, all or none; returns the
-    paths written.  A failure to write is one :class:`~scalebeam_sym.errors.OutputError`
-    and leaves nothing behind."""
+def fit_files(result, out_dir: Path) -> dict[Path, bytes | str]:
+    """The files of a fit (its JSON and the figure of data, curve and residuals)."""
+    import json
+
+    from .fit import render_fit_png
+
+    text = json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n"
+    return {out_dir / f"{result.scene}_fit.json": text,
+            out_dir / f"{result.scene}_fit.png": render_fit_png(result)}
+
+
+def design_files(result, out_dir: Path, scene, backend: str = "auto",
+                 doc: str | None = None) -> dict[Path, bytes | str]:
+    """The files of a design: its JSON and the landscape around the optimum (computed
+    here, on ``scene``: the design's own)."""
+    import json
+
+    from ..studies.design import landscape
+    from .design import render_design_png
+
+    doc = doc if doc is not None else json.dumps(result.to_dict(), allow_nan=False)
+    return {out_dir / f"{result.scene}_design.json": doc + "\n",
+            out_dir / f"{result.scene}_design.png":
+                render_design_png(result, landscape(result, scene, backend=backend))}
+
+
+def save(result, out_dir: str | os.PathLike, write: Iterable[str] | None = None, *,
+         scene=None, backend: str = "auto") -> list[Path]:
+    """Write the files the command line writes for ``result`` to ``out_dir``, all or
+    none, and return their paths: a run's :class:`Result` (``write``: some of "json",
+    "csv", "png", default all), a sweep's result held in memory, a fit's, or a design's
+    (``scene``: the design's scene, for its landscape; ``backend`` computes it).  A
+    failure to write is one :class:`~scalebeam_sym.errors.OutputError` and leaves
+    nothing behind."""
     out = Path(out_dir)
+    kind = type(result).__name__
+    if kind == "DesignResult" and scene is None:
+        raise TypeError("save(design) needs scene=: the design's scene, for its landscape")
+    if kind not in ("Result", "SweepResult", "FitResult", "DesignResult"):
+        raise TypeError(f"save() takes the result of run, sweep, fit or design, not {kind}")
     with OutputTransaction(out) as tx:
         if isinstance(result, Result):
             files = run_files(result, ALL if write is None else write, out)
-        else:
+        elif kind == "SweepResult":
             files = sweep_files(result, out)
+        elif kind == "FitResult":
+            files = fit_files(result, out)
+        else:
+            files = design_files(result, out, scene, backend)
         return [tx.write(path, data) for path, data in files.items()]
 
 
-__all__ = ["run_files", "sweep_files", "save", "ALL"]
+__all__ = ["run_files", "sweep_files", "fit_files", "design_files", "save", "ALL"]

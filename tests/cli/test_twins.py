@@ -112,3 +112,30 @@ def test_a_missing_dask_is_one_line_before_any_work(monkeypatch, tmp_path):
         sb.sweep(None, VARY, log=LOG, dask="local", store=tmp_path / "s.npz")
     assert info.value.argument == "dask"
     assert not any(tmp_path.iterdir())
+
+
+def test_fit_out_equals_save_of_fit(tmp_path):
+    csv = Path(__file__).resolve().parents[2] / "paper_check" / "published_data" / \
+        "fig3a_m125.csv"
+    assert main(["fit", "ramp_carreau", str(csv), "--free", "m", "--start", "m=0.5",
+                 "--backend", "numpy", "--out", str(tmp_path / "cli")]) == 0
+    res = sb.fit("ramp_carreau", str(csv), ["m"], start={"m": 0.5}, backend="numpy")
+    sb.save(res, tmp_path / "py")
+    _same(_files(tmp_path / "cli"), _files(tmp_path / "py"))
+
+
+def test_design_out_equals_save_of_design(tmp_path):
+    argv = ["design", "--maximize", "RED", "--vary", "theta0_deg=0:55", "--backend", "numpy"]
+    assert main([*argv, "--out", str(tmp_path / "cli")]) == 0
+    res = sb.design(None, maximize="RED", vary={"theta0_deg": (0, 55)}, backend="numpy")
+    with pytest.raises(TypeError, match="scene"):
+        sb.save(res, tmp_path / "py")
+    assert not (tmp_path / "py").exists()
+    sb.save(res, tmp_path / "py", scene="default", backend="numpy")
+    _same(_files(tmp_path / "cli"), _files(tmp_path / "py"))
+
+
+def test_save_refuses_what_is_not_a_result(tmp_path):
+    with pytest.raises(TypeError, match="run, sweep, fit or design"):
+        sb.save({"RED": 1.0}, tmp_path)
+    assert not any(tmp_path.iterdir())

@@ -48,7 +48,7 @@ def run(args) -> int:
     import json
 
     from ..grammar import parse_constraint, parse_design_vary, parse_target
-    from ...studies.design import design, landscape
+    from ...studies.design import design
     from ...errors import OutputError
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
@@ -65,11 +65,10 @@ def run(args) -> int:
                      constraints=constraints, starts=args.starts, backend=args.backend)
         doc = json.dumps(res.to_dict(), allow_nan=False)
         if tx is not None:
-            from ...plot.design import render_design_png
+            from ...plot.files import design_files
 
-            tx.write(out_dir / f"{res.scene}_design.json", doc + "\n")
-            png = render_design_png(res, landscape(res, scene, backend=args.backend))
-            tx.write(out_dir / f"{res.scene}_design.png", png)
+            for path, data in design_files(res, out_dir, scene, args.backend, doc).items():
+                tx.write(path, data)
     if args.json:
         print(doc)
     else:

@@ -91,12 +91,9 @@ def run(args) -> int:
         result = fit(scene, data, free, bounds=bounds, backend=args.backend,
                      derivatives=DERIVATIVES[args.jacobian], start=start)
         if tx is not None:
-            from ...plot.fit import render_fit_png
+            from ...plot.files import fit_files
 
-            text = json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n"
-            written.append(tx.write(out_dir / f"{scene.name}_fit.json", text))
-            written.append(tx.write(out_dir / f"{scene.name}_fit.png",
-                                    render_fit_png(result)))
+            written += [tx.write(path, data) for path, data in fit_files(result, out_dir).items()]
     if args.json:
         print(json.dumps(result.to_dict(), allow_nan=False))
     else:
