@@ -223,7 +223,9 @@ class SineLoad(Load):
             converged = bool(e.converged) and bool(
                 en.meets(float(W_t[-1]), W_t_err, scene.rtol, conv_t))
         # the damping measures are judged by the same rule, on their own reported estimates
-        measures = {k: (out.value[k], out.error[k]) for k in m.errors
+        # (a harmonic's component and tan δ against the harmonic's size: one can be zero
+        # to rounding where the harmonic is not)
+        measures = {k: (damping.judged_scale(k, out.value), out.error[k]) for k in m.errors
                     if isinstance(out.value.get(k), float)} if scene.dissipates else {}
         estimates.update({k: rel(err, val) for k, (val, err) in measures.items()})
         converged = converged and all(bool(en.meets(val, err, scene.rtol, bool(m.converged)))

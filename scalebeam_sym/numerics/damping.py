@@ -22,6 +22,8 @@ kinds, engagement and argument names come from the registry.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
@@ -264,4 +266,17 @@ def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude,
                          dict(e.W_parts), dict(e.W_parts_error))
 
 
-__all__ = ["MEASURES", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures"]
+def judged_scale(name: str, values: Mapping[str, Any]) -> float:
+    """The size an error estimate of measure ``name`` is judged against (and made
+    relative to): a component of the first harmonic (``M_storage``, ``M_loss``) against
+    the harmonic's magnitude, since one may be zero where the other is not (the M_loss of
+    an elastic cycle is zero to rounding); ``tan_delta`` against sqrt(1 + tan²δ), so that
+    the phase δ = atan(tan δ) is known to rtol; every other measure against itself."""
+    if name in ("M_storage", "M_loss"):
+        return math.hypot(float(values["M_storage"]), float(values["M_loss"]))
+    if name == "tan_delta":
+        return math.hypot(1.0, float(values["tan_delta"]))  # sqrt(1 + t²), no overflow
+    return abs(float(values[name]))
+
+
+__all__ = ["MEASURES", "judged_scale", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures"]
