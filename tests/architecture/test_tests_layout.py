@@ -22,6 +22,7 @@ OTHER_FOLDERS = {
     "paper": "the paper check and the published data",
     "faults": "fault injection across the layers (test_faults_*)",
     "architecture": "rules over the whole source: layers, one place per idea, load kinds, this",
+    "examples": "the scripts in examples/, run as a user runs them",
 }
 
 
