@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..errors import InputError
 from .keys import KEYS, Key
 
 #: the heading of each scene table, in the order a scene file lists them
@@ -39,19 +40,6 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def _default(k: Key) -> str:
-    d = k.default
-    if d is None:
-        return "none"
-    if isinstance(d, (tuple, list)):
-        return "[" + ", ".join(f'"{x}"' for x in d) + "]"
-    if isinstance(d, str):
-        return f'"{d}"'
-    if isinstance(d, float):
-        return f"{d:g}"
-    return str(d)
-
-
 def _range(k: Key) -> str:
     if k.kind == "text":
         return "a formula (see below)"
@@ -64,25 +52,90 @@ _KIND = {"float": "number", "int": "integer", "str": "string", "strlist": "list 
          "text": "string"}
 
 
+def _json_default(d):
+    return list(d) if isinstance(d, tuple) else d
+
+
+def _order(tables) -> list[str]:
+    """The scene's tables in the order a scene file lists them, unknown ones last."""
+    tables = set(tables)
+    return [t for t in _HEADINGS if t in tables] + sorted(t for t in tables
+                                                          if t not in _HEADINGS)
+
+
+def tables(keys: dict[str, Key] | None = None) -> list[str]:
+    """The scene's tables, in order (``""`` is the top level)."""
+    return _order(k.table for k in (KEYS if keys is None else keys).values())
+
+
+def _row(k: Key) -> dict:
+    return {"table": k.table, "key": k.name, "path": k.path, "type": _KIND.get(k.kind, k.kind),
+            "unit": k.unit, "range": _range(k), "default": _json_default(k.default),
+            "source": k.source, "meaning": k.meaning}
+
+
+def key_rows(table: str | None = None, keys: dict[str, Key] | None = None) -> list[dict]:
+    """Every scene key as a dict (``table``, ``key``, ``path``, ``type``, ``unit``,
+    ``range``, ``default``, ``source``, ``meaning``), table by table in the order a scene
+    lists them; with ``table``, only that table's keys (``""``: the top level).  An
+    unknown table is an :class:`~scalebeam_sym.errors.InputError` naming the valid ones.
+    ``keys``: the mapping to read, default :data:`~scalebeam_sym.scene.keys.KEYS`."""
+    keys = KEYS if keys is None else keys
+    order = tables(keys)
+    if table is not None and table not in order:
+        valid = ", ".join(t or '"" (top level)' for t in order)
+        raise InputError(f"table = {table!r} is not a scene table: valid {valid}",
+                         argument="table", key="table", value=table, valid=valid)
+    chosen = order if table is None else [table]
+    return [_row(k) for t in chosen for k in keys.values() if k.table == t]
+
+
+def default_text(value) -> str:
+    """A row's default as a scene writes it ("none" when it has none)."""
+    if value is None:
+        return "none"
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(f'"{x}"' for x in value) + "]"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+#: the columns of the plain-text table: heading → row field
+_TEXT_COLUMNS = {"key": "path", "unit": "unit", "default": "default", "valid range": "range",
+                 "meaning": "meaning"}
+
+
+def keys_text(table: str | None = None, keys: dict[str, Key] | None = None) -> str:
+    """The rows of :func:`key_rows` as an aligned plain-text table (one key a line, the
+    meaning last)."""
+    rows = key_rows(table, keys)
+    cells = [[default_text(r[f]) if f == "default" else str(r[f])
+              for f in _TEXT_COLUMNS.values()] for r in rows]
+    head = list(_TEXT_COLUMNS)
+    widths = [max(len(c[i]) for c in [head, *cells]) for i in range(len(head) - 1)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(line, widths)) + "  " + line[-1]
+             for line in [head, *cells]]
+    return "\n".join(line.rstrip() for line in lines)
+
+
 def keys_markdown(keys: dict[str, Key] | None = None) -> str:
     """docs/scenes.md: one table per scene table, every key with its type, unit, valid
     range, default, source and meaning (``keys``: the mapping to render, default
     :data:`~scalebeam_sym.scene.keys.KEYS`)."""
-    keys = KEYS if keys is None else keys
-    by_table: dict[str, list[Key]] = {}
-    for k in keys.values():
-        by_table.setdefault(k.table, []).append(k)
-    order = [t for t in _HEADINGS if t in by_table] + sorted(t for t in by_table
-                                                             if t not in _HEADINGS)
+    rows = key_rows(keys=keys)
     lines = [_INTRO]
-    for t in order:
+    for t in tables(keys):
         lines += [f"## {_HEADINGS.get(t, f'`[{t}]`')}", "",
                   "| key | type | unit | valid range | default | source | meaning |",
                   "|---|---|---|---|---|---|---|"]
-        for k in by_table[t]:
-            lines.append(f"| `{k.name}` | {_KIND.get(k.kind, k.kind)} | {_cell(k.unit)} | "
-                         f"{_cell(_range(k))} | {_cell(_default(k))} | {_cell(k.source)} | "
-                         f"{_cell(k.meaning)} |")
+        for r in rows:
+            if r["table"] == t:
+                lines.append(f"| `{r['key']}` | {r['type']} | {_cell(r['unit'])} | "
+                             f"{_cell(r['range'])} | {_cell(default_text(r['default']))} | "
+                             f"{_cell(r['source'])} | {_cell(r['meaning'])} |")
         lines.append("")
     lines += ["A formula key (`viscosity`) is the law μ(γ̇) of a custom film; its grammar, "
               "the names it may use and its checks are in "
