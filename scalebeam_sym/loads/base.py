@@ -53,6 +53,9 @@ class Load:
     end_key: ClassVar[str]
     #: keys a scene must set for this load
     required: ClassVar[tuple[str, ...]] = ()
+    #: a valid value of each required key, which a new scene's template sets (an example
+    #: that runs, not advice)
+    example: ClassVar[Mapping[str, Any]] = {}
     #: whether its values include Ω_n (and T_n)
     needs_natural_frequency: ClassVar[bool] = False
     #: its points are computed one at a time in Python (an ODE whose right-hand side holds

@@ -137,6 +137,7 @@ class SineLoad(Load):
     )
     end_key: ClassVar[str] = "load.amplitude"
     required: ClassVar[tuple[str, ...]] = ("load.omega_ratio",)
+    example: ClassVar[Mapping[str, Any]] = {"load.omega_ratio": 1.0}
     needs_natural_frequency: ClassVar[bool] = True
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "moment_vs_time"
