@@ -24,9 +24,10 @@ $title
 #
 # Every key a scene may set is listed below, commented out at its default: uncomment a
 # line and change its value to set it.  The load's kind, and any key it requires, are
-# set (to a valid value).  Values are SI unless the unit says otherwise; a range in [ ] includes its end,
-# in ( ) excludes it; a default of (none) means the key is derived, optional, or
-# required only by an effect or law that uses it.  The reference: docs/scenes.md.""")
+# set (to a valid value).  Values are SI unless the unit says otherwise; a range in [ ]
+# includes its end, in ( ) excludes it; a default of (none) means the key is derived,
+# optional, or required only by an effect or law that uses it.  The reference:
+# docs/scenes.md.""")
 
 #: one key: its meaning, unit and range, then the line that sets it
 _KEY = Template("""\
