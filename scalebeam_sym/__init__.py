@@ -4,7 +4,8 @@
 dict), ``sb.run(scene)``, ``sb.sweep(scene, vary={key: values})``,
 ``sb.sensitivities(scene)``, ``sb.fit(scene, data, free=[...])``, ``sb.design(scene,
 maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``, ``sb.save(result, dir)`` (the
-files a command writes to its output directory); the generated evaluators come
+files a command writes to its output directory), ``sb.keys(table)`` (every scene key as
+a dict) and ``sb.scene_template(load)`` (a new scene's TOML text); the generated evaluators come
 from :func:`get_backend`.  The symbolic model lives in :mod:`scalebeam_sym.model`
 (kinematics, rheology, energies, effects, moment).  Each name is imported when it is
 first used, so ``import scalebeam_sym`` stays cheap and the numeric path free of SymPy.
@@ -22,7 +23,9 @@ _API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "fit": (".analysis.fitting", "fit"), "design": (".studies.design", "design"),
         "compare": (".studies.compare", "compare"), "Scene": (".scene.scene", "Scene"),
         "load_scene": (".scene.scene", "load_scene"), "Model": (".evaluators.model", "Model"),
-        "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save")}
+        "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save"),
+        "keys": (".scene.keys_doc", "key_rows"),
+        "scene_template": (".scene.template", "scene_template")}
 
 
 def __getattr__(name: str):
@@ -43,7 +46,7 @@ def __getattr__(name: str):
 
 
 __all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "save", "Scene",
-           "load_scene",
+           "load_scene", "keys", "scene_template",
            "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",
            "psi_engage", "ModelDomainError"]

@@ -33,6 +33,8 @@ COMMANDS = {
     "bench": "bench",
     "fit": "fit",
     "design": "design",
+    "keys": "keys",
+    "new": "new",
 }
 
 from ..errors import Interrupted, OutputError, UserError
