@@ -216,7 +216,8 @@ def assemble(scene, v: Mapping[str, Any], load: dict, curves, scalars, notes,
                   ignored=dict(scene.ignored),
                   notes=list(scene.notes) + list(notes) + law_notes(be),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": be.name, "rtol": scene.rtol})
+                        "backend": be.name, "rtol": scene.rtol},
+                  units={q.name: q.unit for q in scene.loading.schema.quantities})
 
 
 def by_label(scene, values: Mapping[str, Any]) -> dict[str, float]:

@@ -130,7 +130,8 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
                   ignored=dict(scene.ignored),
                   notes=list(scene.notes) + notes + law_notes(be),
                   meta={"model_effects": list(scene.model_effects),
-                        "backend": be.name, "rtol": scene.rtol})
+                        "backend": be.name, "rtol": scene.rtol},
+                  units={q.name: q.unit for q in scene.loading.schema.quantities})
 
 
 class FreeLoad(Load):

@@ -15,7 +15,8 @@
 Keys of effects a scene did not call are absent.  ``error_estimate`` is the largest
 relative error estimate of the integrated quantities (``errors`` has the absolute ones,
 ``converged`` says whether all met ``rtol``).  Attribute access mirrors the keys
-(``result.RED``, ``result.psi``).
+(``result.RED``, ``result.psi``).  ``repr`` is a few lines (scene, load, the scalars with
+their units, converged, backend), ``to_dataframe()`` the curves, one row per sample.
 """
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterator
 
 import numpy as np
+
+from .summary import Summary, capped, number, pandas
 
 
 def jsonable(v: Any) -> Any:
@@ -45,8 +48,8 @@ def jsonable(v: Any) -> Any:
     return v
 
 
-@dataclass
-class Result:
+@dataclass(repr=False)
+class Result(Summary):
     """Curves and scalars of one run, plus where every input came from."""
 
     scene: str
@@ -63,6 +66,9 @@ class Result:
     #: curves on grids of their own (a sine's hysteresis loop: ``tables["loop"]``), not in
     #: the JSON; ``--out`` writes each as ``<scene>_<name>.csv``
     tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    #: the unit of each scalar the load declares (its schema's; "1": dimensionless), for
+    #: the summary; not in the JSON
+    units: dict[str, str] = field(default_factory=dict)
 
     def __getattr__(self, name: str):
         # Only called when normal lookup fails: expose curves and scalars as attributes.
@@ -91,6 +97,30 @@ class Result:
                     "ignored": dict(self.ignored), "notes": list(self.notes)})
         out.update(self.meta)
         return jsonable(out)
+
+    def to_dataframe(self):
+        """The curves as a ``pandas.DataFrame``, one row per sample (needs pandas)."""
+        pd = pandas()
+        return pd.DataFrame({k: np.asarray(v) for k, v in self.curves.items()})
+
+    def _summary(self):
+        load = ", ".join(f"{k} = {number(v)}" for k, v in self.load.items() if k != "kind")
+        title = f"{self.scene}: {self.load.get('kind')} ({load})" if load else \
+            f"{self.scene}: {self.load.get('kind')}"
+        skip = {"converged", "error_estimate"}
+        # the load's quantities in their declared order first, then any other scalar
+        order = [k for k in self.units if k in self.scalars]
+        order += [k for k in self.scalars if k not in self.units]
+        rows = [(k, number(self.scalars[k], self.units.get(k))) for k in order
+                if k not in skip and (self.scalars[k] is None or
+                                      isinstance(self.scalars[k], (int, float, np.number)))]
+        rows = capped(rows, 10)
+        n = len(next(iter(self.curves.values()))) if self.curves else 0
+        rows += [("converged", number(self.scalars.get("converged"))),
+                 ("error_estimate", number(self.scalars.get("error_estimate"))),
+                 ("backend", str(self.meta.get("backend"))),
+                 ("curves", f"{len(self.curves)} × {n} samples")]
+        return title, rows
 
     def to_json(self, indent: int | None = None) -> str:
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
