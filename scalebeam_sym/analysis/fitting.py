@@ -28,6 +28,7 @@ import numpy as np
 from ..evaluators import registry
 from ..evaluators.backends import backend_name
 from ..errors import InputError
+from ..results.summary import Summary, capped, number, pandas
 from .fit_data import check_data
 from .sensitivity import check_derivatives
 from ..scene.scene import Scene, load_scene
@@ -41,8 +42,8 @@ CONDITION_LIMIT = 1e8
 JACOBIAN_OF = {"exact": "exact", "difference": "2-point"}
 
 
-@dataclass
-class FitResult:
+@dataclass(repr=False)
+class FitResult(Summary):
     """What a fit found, as plain values (``to_dict`` is what ``scalebeam fit --json``
     prints)."""
 
@@ -75,6 +76,24 @@ class FitResult:
         from ..results.result import jsonable
 
         return jsonable(dict(self.__dict__))
+
+    def to_dataframe(self):
+        """One row per data point: the data's columns, ``fitted`` (the model's M̄ there)
+        and ``residuals``, as a ``pandas.DataFrame`` (needs pandas)."""
+        pd = pandas()
+        cols = {k: np.asarray(v) for k, v in self.data.items()}
+        cols.update(fitted=np.asarray(self.fitted), residuals=np.asarray(self.residuals))
+        return pd.DataFrame(cols)
+
+    def _summary(self):
+        rows = capped([(n, f"{number(self.estimates[n], self.units.get(n))} ± "
+                           f"{number(self.standard_errors[n])}") for n in self.free], 8)
+        rows += [("points", str(len(self.residuals))), ("residual_rms", number(self.residual_rms)),
+                 ("chi2_dof", number(self.chi2_dof)), ("converged", str(self.converged)),
+                 ("backend", self.backend)]
+        if self.warnings:
+            rows.append(("warnings", str(len(self.warnings))))
+        return f"{self.scene}: fit of {', '.join(self.free)}", rows
 
 
 def _key_of(scene: Scene, name: str):

@@ -24,9 +24,10 @@ from ..errors import InputError
 from ..loads import all_quantities
 from ..scene.scene import Scene, load_scene
 from ..scene.chain import input_chain, unused_inputs
+from ..results.summary import Summary, capped, number, pandas
 
-@dataclass
-class Sensitivities:
+@dataclass(repr=False)
+class Sensitivities(Summary):
     """∂q/∂p, elasticities and their error estimates, by input then quantity."""
 
     scene: str
@@ -50,6 +51,30 @@ class Sensitivities:
                          "sensitivity_errors": self.errors,
                          "sensitivities_converged": self.converged,
                          "model_sensitivities": self.model, "notes": self.notes})
+
+    def to_dataframe(self):
+        """One row per input: its ``value``, ``unit`` and ``source``, then ``d<q>`` (∂q/∂p)
+        and ``elasticity_<q>`` of every quantity q, as a ``pandas.DataFrame`` indexed by
+        the input (needs pandas)."""
+        pd = pandas()
+        rows = {}
+        for n, info in self.inputs.items():
+            row = {"value": info["value"], "unit": info["unit"], "source": info["source"]}
+            row.update({f"d{q}": d for q, d in self.sensitivities[n].items()})
+            row.update({f"elasticity_{q}": e for q, e in self.elasticities[n].items()})
+            rows[n] = row
+        return pd.DataFrame.from_dict(rows, orient="index")
+
+    def _summary(self):
+        rows = [(q, number(v)) for q, v in self.values.items()]
+        rows = capped(rows, 6)
+        first = next(iter(self.values), None)
+        if first is not None:
+            top = sorted(self.elasticities, key=lambda n: -abs(self.elasticities[n][first] or 0))
+            rows.append((f"largest elasticities of {first}", ", ".join(
+                f"{n} {number(self.elasticities[n][first])}" for n in top[:3])))
+        rows += [("inputs", str(len(self.inputs))), ("converged", str(self.converged))]
+        return f"{self.scene}: {self.load}", rows
 
 
 def _f(x) -> float:

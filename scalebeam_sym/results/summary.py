@@ -56,11 +56,10 @@ def text_view(kind: str, title: str, rows: Sequence[tuple[str, str]]) -> str:
 
 def html_view(kind: str, title: str, rows: Sequence[tuple[str, str]]) -> str:
     """A two-column HTML table of the rows under a bold caption, every text escaped."""
-    body = "".join(f"<tr><th style=\"text-align:left\">{html.escape(label)}</th>"
-                   f"<td style=\"text-align:left\">{html.escape(text)}</td></tr>"
+    body = "".join(f"<tr><th>{html.escape(label)}</th><td>{html.escape(text)}</td></tr>"
                    for label, text in rows)
-    return (f"<table><caption style=\"text-align:left\"><b>{html.escape(kind)}</b> "
-            f"{html.escape(title)}</caption>{body}</table>")
+    return (f"<table><caption><b>{html.escape(kind)}</b> {html.escape(title)}</caption>"
+            f"{body}</table>")
 
 
 class Summary:

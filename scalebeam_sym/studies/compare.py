@@ -31,6 +31,7 @@ from ..sweeps.driver import sweep
 from ..package_files import package_file
 from ..evaluators.registry import effects as registry_effects
 from ..scene.scene import Scene, SceneError, load_scene
+from ..results.summary import Summary, capped, number, pandas, span
 
 
 @dataclass
@@ -51,10 +52,39 @@ class Mechanism:
     converged: bool = True
 
 
-@dataclass
-class Comparison:
+@dataclass(repr=False)
+class Comparison(Summary):
     reference: str
     mechanisms: list[Mechanism] = field(default_factory=list)
+
+    def to_dataframe(self):
+        """The comparison's table, one row per mechanism and point of an axis: columns
+        ``mechanism``, ``axis`` ("omega_ratio" or "amplitude"), ``x``, ``loss_factor``
+        and ``tan_delta`` (NaN on the amplitude axis, which does not have it), as a
+        ``pandas.DataFrame`` (needs pandas)."""
+        pd = pandas()
+        frames = []
+        for m in self.mechanisms:
+            for axis, x, eta, tan in (
+                    ("omega_ratio", m.omega_ratio, m.loss_factor_omega, m.tan_delta_omega),
+                    ("amplitude", m.amplitude, m.loss_factor_amplitude,
+                     np.full(len(m.amplitude), np.nan))):
+                frames.append(pd.DataFrame({"mechanism": m.label, "axis": axis,
+                                            "x": np.asarray(x, float),
+                                            "loss_factor": np.asarray(eta, float),
+                                            "tan_delta": np.asarray(tan, float)}))
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
+            columns=["mechanism", "axis", "x", "loss_factor", "tan_delta"])
+
+    def _summary(self):
+        rows = capped([(m.label, f"loss factor {number(m.loss_factor_at_n)} at Omega_n"
+                                 + ("" if m.converged else ", not converged"))
+                       for m in self.mechanisms], 8)
+        if self.mechanisms:
+            m = self.mechanisms[0]
+            rows += [("omega_ratio", span(m.omega_ratio)), ("amplitude", span(m.amplitude, "rad"))]
+        rows.append(("converged", str(all(m.converged for m in self.mechanisms))))
+        return f"{len(self.mechanisms)} mechanisms, reference {self.reference}", rows
 
     def by_label(self, label: str) -> Mechanism:
         return next(m for m in self.mechanisms if m.label == label)

@@ -20,6 +20,7 @@ import numpy as np
 
 from .design_spec import Constraint, check_constraint, check_quantity, check_target, check_vary
 from ..errors import InputError
+from ..results.summary import Summary, capped, number
 from ..scene.scene import Scene, load_scene
 from ..analysis.sensitivity import check_derivatives, sensitivities
 
@@ -49,8 +50,8 @@ class StartResult:
     iterations: int
 
 
-@dataclass
-class DesignResult:
+@dataclass(repr=False)
+class DesignResult(Summary):
     """The optimum of a design and how it was found (plain values, JSON-ready)."""
 
     scene: str
@@ -83,6 +84,15 @@ class DesignResult:
         from ..results.result import jsonable
 
         return jsonable(asdict(self))
+
+    def _summary(self):
+        rows = capped([(n, number(v)) for n, v in self.optimum.items()], 6)
+        rows.append((self.quantity, number(self.values.get(self.quantity))))
+        rows += [("active", ", ".join(self.active_constraints + list(self.active_bounds))
+                  or "none"), ("feasible", str(self.feasible)),
+                 ("converged", str(self.converged)), ("kkt_residual", number(self.kkt_residual)),
+                 ("evaluations", str(self.n_evaluations))]
+        return f"{self.scene}: {self.load}, {self.goal}", rows
 
 
 def starts_01(n: int, k: int) -> np.ndarray:

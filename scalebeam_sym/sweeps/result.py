@@ -8,10 +8,11 @@ from typing import Any, Iterator
 import numpy as np
 
 from ..results.result import csv_chunks, jsonable
+from ..results.summary import Summary, capped, number, pandas, span
 
 
-@dataclass
-class SweepResult:
+@dataclass(repr=False)
+class SweepResult(Summary):
     """Axes (ordered, key → 1-D values) and result arrays of shape (len(ax1), len(ax2), ...)."""
 
     scene: str
@@ -61,6 +62,44 @@ class SweepResult:
                          "axes": {k: v for k, v in self.axes.items()},
                          "shape": list(self.shape), "results": self.results,
                          "stats": self.stats, "notes": self.notes})
+
+    def to_dataframe(self):
+        """One row per grid point, the axes' values then every result (C order, as
+        :meth:`to_csv`), as a ``pandas.DataFrame`` (needs pandas)."""
+        pd = pandas()
+        if not self.results and self.store is not None:
+            raise ValueError("the sweep holds no arrays (it went to a store): open the store")
+        grids = np.meshgrid(*self.axes.values(), indexing="ij")
+        cols = {k: g.ravel() for k, g in zip(self.axes, grids)}
+        cols.update({k: np.asarray(v).ravel() for k, v in self.results.items()})
+        return pd.DataFrame(cols)
+
+    def _summary(self):
+        rows = [(k, span(v, self.units.get(k)) + (", log" if k in self.log_axes else ""))
+                for k, v in self.axes.items()]
+        rows.append(("points", f"{int(np.prod(self.shape))} {self.shape}"))
+        ranges = dict(self.ranges)
+        for k, v in self.results.items():
+            if k not in ranges and v.dtype.kind == "f":
+                finite = v[np.isfinite(v)]
+                ranges[k] = [finite.min(), finite.max()] if finite.size else None
+        quantities = [self.main_quantity] if self.results or self.ranges else []
+        quantities += [k for k in ranges if k not in quantities and
+                       not k.endswith("_error") and k != "converged"]
+        found = []
+        for k in quantities:
+            r = ranges.get(k)
+            unit = self.units.get(k)
+            found.append((k, "none finite" if r is None else
+                          f"{number(r[0])} … {number(r[1], unit)}"))
+        rows += capped(found, 6)
+        if "not_converged" in self.stats:
+            rows.append(("converged", f"{self.stats.get('points', 0) - self.stats['not_converged']}"
+                                      f" of {self.stats.get('points', 0)} points"))
+        rows.append(("backend", str(self.stats.get("backend"))))
+        if self.store is not None:
+            rows.append(("store", self.store))
+        return f"{self.scene}: {self.load}", rows
 
     def to_csv(self) -> str:
         """One row per grid point: the axis values, then every result."""
