@@ -1,8 +1,9 @@
 """PNG plots of a run (matplotlib, Agg, no global pyplot state), in the paper's symbols.
 
 Ramp: M̄ against ψ̄ = ψ/π with its parts per effect.  Sine: M̄ against t/T_n, with the
-imposed ψ̄(t) in a second panel.  :func:`render_png` returns the bytes, so the caller can
-write them atomically.
+imposed ψ̄(t) in a second panel.  :func:`run_figure` returns the matplotlib Figure
+(a one-panel figure draws into a given Axes instead), :func:`render_png` its PNG bytes,
+so the caller can write them atomically.
 
 Non-finite values (a point that overflowed, a null result) are left out of a plot and
 counted on it, and values beyond what matplotlib's tick and colour arithmetic can
@@ -30,6 +31,22 @@ def new_figure(size=(6.4, 4.8)):
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     return fig
+
+
+def one_panel(ax, size):
+    """(figure, axes) to draw a one-panel figure on: ``ax`` and its figure when given,
+    else a new figure of ``size`` with one Axes."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = new_figure(size)
+    return fig, fig.add_subplot(1, 1, 1)
+
+
+def no_axes(ax, what: str) -> None:
+    """A one-line ValueError when ``ax`` is given to a figure of several panels."""
+    if ax is not None:
+        raise ValueError(f"ax= is for a one-panel figure; {what} has several panels: "
+                         "call it without ax")
 
 
 def png_bytes(fig, dpi: int) -> bytes:
@@ -63,9 +80,8 @@ def _scaled(label: str, scale: float) -> str:
 
 
 
-def _moment_vs_psi(result: Result):
-    fig = new_figure((6.4, 4.4))
-    ax = fig.add_subplot(1, 1, 1)
+def _moment_vs_psi(result: Result, ax=None):
+    fig, ax = one_panel(ax, (6.4, 4.4))
     title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
     if "RED" in result.scalars:
         title += f", RED = {result.scalars['RED']:.6g}"
@@ -74,7 +90,8 @@ def _moment_vs_psi(result: Result):
     return fig
 
 
-def _moment_vs_time(result: Result):
+def _moment_vs_time(result: Result, ax=None):
+    no_axes(ax, "a run against time (moment and curvature)")
     fig = new_figure((6.4, 6.0))
     ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
     tt = np.asarray(result.curves["t_over_Tn"])
@@ -93,11 +110,16 @@ def _moment_vs_time(result: Result):
 RUN_FIGURES = {"moment_vs_psi": _moment_vs_psi, "moment_vs_time": _moment_vs_time}
 
 
-def render_png(result: Result, dpi: int = 120) -> bytes:
-    """The run's figure as PNG bytes: the one its load names."""
+def run_figure(result: Result, ax=None):
+    """The run's figure (a matplotlib Figure): the one its load names."""
     from ..loads import get
 
-    return png_bytes(RUN_FIGURES[get(result.kind).figure](result), dpi)
+    return RUN_FIGURES[get(result.kind).figure](result, ax)
+
+
+def render_png(result: Result, dpi: int = 120) -> bytes:
+    """The run's figure as PNG bytes."""
+    return png_bytes(run_figure(result), dpi)
 
 
 def axis_label(name: str) -> str:
@@ -117,6 +139,12 @@ def axis_label(name: str) -> str:
 
 
 def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) -> bytes | None:
+    """:func:`sweep_figure` as PNG bytes (None where it has none)."""
+    fig = sweep_figure(sweep_result, quantity)
+    return None if fig is None else png_bytes(fig, dpi)
+
+
+def sweep_figure(sweep_result, quantity: str | None = None, ax=None):
     """A line (one axis) or colour map (two axes) of a sweep's main result; None for more
     axes (nothing sensible to draw)."""
     q = quantity or sweep_result.main_quantity
@@ -124,8 +152,7 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
     z = np.asarray(sweep_result.results[q], float)
     if len(axes) not in (1, 2):
         return None
-    fig = new_figure((6.4, 4.8))
-    ax = fig.add_subplot(1, 1, 1)
+    fig, ax = one_panel(ax, (6.4, 4.8))
     logs = set(sweep_result.log_axes)
     scale = _plot_scale(z)
     zp = _for_plot(z, scale)
@@ -156,7 +183,7 @@ def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) 
         ax.text(0.5, 0.02, f"{int((~finite).sum())} of {finite.size} points not finite: "
                 "not drawn", transform=ax.transAxes, ha="center", fontsize=8)
     ax.set_title(f"{sweep_result.scene}: {q} ({sweep_result.load})")
-    return png_bytes(fig, dpi)
+    return fig
 
 
 def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
@@ -175,4 +202,5 @@ def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> Non
     ax.grid(alpha=0.3)
 
 
-__all__ = ["render_png", "render_sweep_png", "axis_label", "new_figure", "png_bytes"]
+__all__ = ["render_png", "render_sweep_png", "run_figure", "sweep_figure", "axis_label",
+           "new_figure", "png_bytes", "one_panel", "no_axes"]

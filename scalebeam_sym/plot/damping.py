@@ -1,22 +1,26 @@
 """PNG plots of damping: a sine run's hysteresis loop, a sweep's loss factor and tan δ.
 
-Matplotlib with the Agg canvas and no pyplot state; every function returns PNG bytes so
-the caller writes all files atomically.  Curves are named from the result's columns
+Matplotlib with the Agg canvas and no pyplot state; each ``*_figure`` function returns the
+Figure and its ``render_*_png`` the PNG bytes, so the caller writes all files atomically.  Curves are named from the result's columns
 (``Mbar_<label>``), never from a list of known effects.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .base import axis_label, new_figure, png_bytes
+from .base import axis_label, new_figure, no_axes, one_panel, png_bytes
 
 
 def render_loop_png(result, dpi: int = 120) -> bytes:
+    """:func:`loop_figure` as PNG bytes."""
+    return png_bytes(loop_figure(result), dpi)
+
+
+def loop_figure(result, ax=None):
     """M̄ against ψ over one cycle (``result.tables["loop"]``): the total, each effect's
     part, and the engagement (ψ_e, and the jumps) marked."""
     cols = result.tables["loop"]
-    fig = new_figure()
-    ax = fig.add_subplot(1, 1, 1)
+    fig, ax = one_panel(ax, (6.4, 4.8))
     psi = np.asarray(cols["psi"])
     ax.plot(psi, cols["Mbar"], "k-", lw=2, label=r"$\bar M$ (total)")
     for name, m in cols.items():
@@ -40,10 +44,16 @@ def render_loop_png(result, dpi: int = 120) -> bytes:
     ax.set_ylabel(r"$\bar M$")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    return png_bytes(fig, dpi)
+    return fig
 
 
 def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
+    """:func:`damping_sweep_figure` as PNG bytes (None where it has none)."""
+    fig = damping_sweep_figure(sweep_result)
+    return None if fig is None else png_bytes(fig, dpi)
+
+
+def damping_sweep_figure(sweep_result, ax=None):
     """Loss factor and tan δ against the one axis of a sine sweep (log–log where the axis
     is logarithmic and the values positive); None for other sweeps."""
     r = sweep_result.results
@@ -53,8 +63,7 @@ def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
             "loss_factor" not in r:
         return None
     (name, x), = sweep_result.axes.items()
-    fig = new_figure()
-    ax = fig.add_subplot(1, 1, 1)
+    fig, ax = one_panel(ax, (6.4, 4.8))
     eta, tan = np.asarray(r["loss_factor"], float), np.asarray(r["tan_delta"], float)
     ax.plot(x, eta, "k.-", label=r"loss factor $W_{cycle}/(2\pi U_{max})$")
     ax.plot(x, tan, "b.--", label=r"$\tan\delta = M_{loss}/M_{storage}$")
@@ -67,12 +76,26 @@ def render_damping_sweep_png(sweep_result, dpi: int = 120) -> bytes | None:
     ax.set_title(f"{sweep_result.scene}: damping per cycle")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return png_bytes(fig, dpi)
+    return fig
+
+
+def compare_series(comparison) -> list[tuple]:
+    """The lines of :func:`compare_figure` for a comparison of mechanisms (its
+    ``mechanisms``): each labelled with the keys it set to match the reference."""
+    return [(m.label + "".join(f", {k} = {v:.3g}" for k, v in m.overrides.items()),
+             m.omega_ratio, m.loss_factor_omega, m.amplitude, m.loss_factor_amplitude)
+            for m in comparison.mechanisms]
 
 
 def render_compare_png(series, dpi: int = 120) -> bytes:
+    """:func:`compare_figure` as PNG bytes."""
+    return png_bytes(compare_figure(series), dpi)
+
+
+def compare_figure(series, ax=None):
     """Two panels, loss factor against Ω/Ω_n and against the amplitude A, one line per
     mechanism: ``series`` = [(label, x_omega, eta_omega, x_amplitude, eta_amplitude)]."""
+    no_axes(ax, "a comparison (frequency and amplitude)")
     fig = new_figure((10.0, 4.4))
     left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     styles = ("-", "--", "-.", ":")
@@ -92,7 +115,8 @@ def render_compare_png(series, dpi: int = 120) -> bytes:
     left.set_title("frequency response (A fixed)", fontsize=10)
     right.set_title(r"amplitude response ($\Omega = \Omega_n$)", fontsize=10)
     left.legend(fontsize=7)
-    return png_bytes(fig, dpi)
+    return fig
 
 
-__all__ = ["render_loop_png", "render_damping_sweep_png", "render_compare_png"]
+__all__ = ["render_loop_png", "render_damping_sweep_png", "render_compare_png",
+           "loop_figure", "damping_sweep_figure", "compare_figure", "compare_series"]

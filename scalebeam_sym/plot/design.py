@@ -1,14 +1,20 @@
 """PNG of a design: the objective's quantity over the first two design variables (a line
 for one), the infeasible region shaded, each constraint's boundary drawn and the optimum
-marked.  Returns PNG bytes (matplotlib Agg, no pyplot state)."""
+marked.  :func:`design_figure` returns the Figure, :func:`render_design_png` its PNG bytes
+(matplotlib Agg, no pyplot state)."""
 from __future__ import annotations
 
 import numpy as np
 
-from .base import axis_label, new_figure, png_bytes
+from .base import axis_label, one_panel, png_bytes
 
 
 def render_design_png(result, landscape, dpi: int = 120) -> bytes:
+    """:func:`design_figure` as PNG bytes."""
+    return png_bytes(design_figure(result, landscape), dpi)
+
+
+def design_figure(result, landscape, ax=None):
     """The figure of ``result`` (a DesignResult) over ``landscape`` (design.landscape)."""
     q = result.quantity
     names = list(landscape["axes"])
@@ -17,8 +23,7 @@ def render_design_png(result, landscape, dpi: int = 120) -> bytes:
     for c in landscape["constraints"]:
         v = np.asarray(landscape["results"][c.quantity], float)
         infeasible |= ~(c.margin(v) >= 0)
-    fig = new_figure((6.4, 4.8))
-    ax = fig.add_subplot(1, 1, 1)
+    fig, ax = one_panel(ax, (6.4, 4.8))
     opt = result.optimum
     if len(names) == 1:
         x = landscape["axes"][names[0]]
@@ -58,4 +63,4 @@ def render_design_png(result, landscape, dpi: int = 120) -> bytes:
                  f"{q} = {result.values[q]:.4g}", fontsize=10)
     if len(names) == 1:
         ax.legend(loc="best", fontsize=8)
-    return png_bytes(fig, dpi)
+    return fig

@@ -1,14 +1,21 @@
 """PNG of a fit: the data and the fitted M̄ against ψ̄ = ψ/π (one curve per rate), and the
-residuals in a second panel.  Returns bytes, so the caller writes them atomically."""
+residuals in a second panel.  :func:`fit_figure` returns the Figure, :func:`render_fit_png`
+its PNG bytes, so the caller writes them atomically."""
 from __future__ import annotations
 
 import numpy as np
 
-from .base import _for_plot, _plot_scale, _scaled, new_figure, png_bytes
+from .base import _for_plot, _plot_scale, _scaled, new_figure, no_axes, png_bytes
 
 
 def render_fit_png(result, dpi: int = 120) -> bytes:
-    """The figure of a :class:`~scalebeam_sym.analysis.fitting.FitResult` as PNG bytes."""
+    """:func:`fit_figure` as PNG bytes."""
+    return png_bytes(fit_figure(result), dpi)
+
+
+def fit_figure(result, ax=None):
+    """The figure of a :class:`~scalebeam_sym.analysis.fitting.FitResult`."""
+    no_axes(ax, "a fit (data and residuals)")
     psi = np.asarray(result.data["psi"], float)
     Mb = np.asarray(result.data["Mbar"], float)
     rate = np.asarray(result.data["psidot"], float)
@@ -37,7 +44,7 @@ def render_fit_png(result, dpi: int = 120) -> bytes:
     ax2.set_ylabel(_scaled(r"$\bar M_{fit} - \bar M_{data}$", rscale))
     ax2.set_title(f"residuals (RMS {result.residual_rms:.3g})", fontsize=9)
     ax2.grid(alpha=0.3)
-    return png_bytes(fig, dpi)
+    return fig
 
 
-__all__ = ["render_fit_png"]
+__all__ = ["render_fit_png", "fit_figure"]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .base import new_figure, png_bytes
+from .base import new_figure, no_axes, one_panel, png_bytes
 from ..results.result import Result, csv_text
 
 SIGNS = ("positive", "negative")
@@ -41,10 +41,14 @@ def backbone_columns(result: Result) -> tuple[list[str], list[np.ndarray]]:
 
 
 def history_png(result: Result, dpi: int = 120) -> bytes:
+    """:func:`history_figure` as PNG bytes."""
+    return png_bytes(history_figure(result), dpi)
+
+
+def history_figure(result: Result, ax=None):
     """Mid-span ψ against t/T_n, with the peaks of both signs (the decay envelope)."""
     s = result.scalars
-    fig = new_figure((7.0, 4.2))
-    ax = fig.add_subplot(1, 1, 1)
+    fig, ax = one_panel(ax, (7.0, 4.2))
     tt = np.asarray(result.curves["t_over_Tn"])
     ax.plot(tt, result.curves["psi_mid"], "k-", lw=0.8, label=r"$\psi$ at mid-span")
     pt = np.asarray(s["peaks"]["t"], float) * s["omega_n"] / (2 * np.pi)
@@ -58,11 +62,17 @@ def history_png(result: Result, dpi: int = 120) -> bytes:
                  f"{result.load['modes']} mode(s)")
     ax.legend(fontsize=8, loc="upper right")
     ax.grid(alpha=0.3)
-    return png_bytes(fig, dpi)
+    return fig
 
 
 def backbone_png(result: Result, dpi: int = 120) -> bytes:
+    """:func:`backbone_figure` as PNG bytes."""
+    return png_bytes(backbone_figure(result), dpi)
+
+
+def backbone_figure(result: Result, ax=None):
     """ζ and ω/Ω_n per cycle against the cycle's amplitude, both signs."""
+    no_axes(ax, "the backbone (damping ratio and frequency)")
     s = result.scalars
     fig = new_figure((7.0, 6.0))
     ax1, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
@@ -81,7 +91,7 @@ def backbone_png(result: Result, dpi: int = 120) -> bytes:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     ax1.set_title("damping ratio and frequency against amplitude (backbone)")
-    return png_bytes(fig, dpi)
+    return fig
 
 
 def output_files(result: Result, write, out_dir: Path) -> dict[Path, bytes | str]:
@@ -100,4 +110,5 @@ def output_files(result: Result, write, out_dir: Path) -> dict[Path, bytes | str
     return files
 
 
-__all__ = ["output_files", "history_png", "backbone_png", "envelope_csv", "backbone_columns"]
+__all__ = ["output_files", "history_png", "backbone_png", "history_figure", "backbone_figure",
+           "envelope_csv", "backbone_columns"]

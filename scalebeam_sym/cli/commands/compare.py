@@ -62,12 +62,9 @@ def run(args) -> int:
 
     c = compare(args.set, backend=backend_name(args.backend))
     if out_dir is not None:
-        from ...plot.damping import render_compare_png
+        from ...plot.damping import compare_series, render_compare_png
 
-        series = [(m.label + "".join(f", {k} = {v:.3g}" for k, v in m.overrides.items()),
-                   m.omega_ratio, m.loss_factor_omega, m.amplitude, m.loss_factor_amplitude)
-                  for m in c.mechanisms]
-        atomic_write_many({out_dir / "compare.png": render_compare_png(series),
+        atomic_write_many({out_dir / "compare.png": render_compare_png(compare_series(c)),
                            out_dir / "compare.json": json.dumps(c.to_dict()) + "\n",
                            out_dir / "compare.csv": _csv(c)})
     if args.json:
