@@ -4,7 +4,9 @@
 dict), ``sb.run(scene)``, ``sb.sweep(scene, vary={key: values})``,
 ``sb.sensitivities(scene)``, ``sb.fit(scene, data, free=[...])``, ``sb.design(scene,
 maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``, ``sb.save(result, dir)`` (the
-files a command writes to its output directory); the generated evaluators come
+files a command writes to its output directory), ``sb.figure(result)`` (the matplotlib
+Figure of its PNG); every result has a short ``repr``, ``to_dict()`` and, where it is a
+table, ``to_dataframe()``; the generated evaluators come
 from :func:`get_backend`.  The symbolic model lives in :mod:`scalebeam_sym.model`
 (kinematics, rheology, energies, effects, moment).  Each name is imported when it is
 first used, so ``import scalebeam_sym`` stays cheap and the numeric path free of SymPy.
@@ -22,7 +24,8 @@ _API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "fit": (".analysis.fitting", "fit"), "design": (".studies.design", "design"),
         "compare": (".studies.compare", "compare"), "Scene": (".scene.scene", "Scene"),
         "load_scene": (".scene.scene", "load_scene"), "Model": (".evaluators.model", "Model"),
-        "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save")}
+        "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save"),
+        "figure": (".plot.figures", "figure")}
 
 
 def __getattr__(name: str):
@@ -42,7 +45,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "save", "Scene",
+__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "save", "figure", "Scene",
            "load_scene",
            "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",
