@@ -41,10 +41,12 @@ class SweepResult(Summary):
 
     @property
     def main_quantity(self) -> str:
+        # a sweep streamed to a store has no arrays here, but the ranges of its results
+        names = self.results or self.ranges
         for k in ("RED", "RED_quarter", "U_el"):
-            if k in self.results:
+            if k in names:
                 return k
-        return next(iter(self.results))
+        return next(iter(names))
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -66,9 +68,9 @@ class SweepResult(Summary):
     def to_dataframe(self):
         """One row per grid point, the axes' values then every result (C order, as
         :meth:`to_csv`), as a ``pandas.DataFrame`` (needs pandas)."""
-        pd = pandas()
         if not self.results and self.store is not None:
             raise ValueError("the sweep holds no arrays (it went to a store): open the store")
+        pd = pandas()
         grids = np.meshgrid(*self.axes.values(), indexing="ij")
         cols = {k: g.ravel() for k, g in zip(self.axes, grids)}
         cols.update({k: np.asarray(v).ravel() for k, v in self.results.items()})

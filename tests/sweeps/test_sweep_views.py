@@ -47,3 +47,16 @@ def test_to_dataframe_is_the_grid_exactly(grid):
 def test_to_dict_keeps_its_keys(grid):
     assert list(grid.to_dict()) == ["scene", "load", "effects", "axes", "shape", "results",
                                     "stats", "notes"]
+
+
+def test_a_sweep_streamed_to_a_store_shows_its_ranges(tmp_path):
+    pytest.importorskip("zarr")
+    w = sb.sweep("default", vary={"theta0_deg": [5.0, 10.0, 20.0]}, backend="numpy",
+                 store=tmp_path / "grid.zarr")
+    assert not w.results
+    text = repr(w)
+    lo, hi = w.ranges["RED"]
+    assert f"RED = {lo:.6g} … {hi:.6g}" in text and f"store = {w.store}" in text
+    assert w.main_quantity == "RED"
+    with pytest.raises(ValueError, match="store"):
+        w.to_dataframe()
