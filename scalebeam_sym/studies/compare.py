@@ -39,13 +39,14 @@ class Mechanism:
     """One mechanism's curves."""
 
     label: str
-    scene: Scene
+    scene: Scene = field(repr=False)
     overrides: dict[str, float]
-    omega_ratio: np.ndarray
-    loss_factor_omega: np.ndarray
-    tan_delta_omega: np.ndarray
-    amplitude: np.ndarray
-    loss_factor_amplitude: np.ndarray
+    # the curves stay out of the repr (the comparison's to_dataframe() has them)
+    omega_ratio: np.ndarray = field(repr=False)
+    loss_factor_omega: np.ndarray = field(repr=False)
+    tan_delta_omega: np.ndarray = field(repr=False)
+    amplitude: np.ndarray = field(repr=False)
+    loss_factor_amplitude: np.ndarray = field(repr=False)
     #: loss factor at Ω = Ω_n and the scene's amplitude, and W_cycle's engaged share there
     loss_factor_at_n: float = math.nan
     engaged_share: float = math.nan
