@@ -17,6 +17,9 @@ from scalebeam_sym.scene.keys_doc import keys_text
 from scalebeam_sym.scene.scene import load_scene
 
 KIND_NAMES = [cls.kind for cls in KINDS]
+#: the same, a load whose points are ring-downs (costly) in the slow run only
+KIND_PARAMS = [pytest.param(cls.kind, marks=[pytest.mark.slow] if cls.pointwise else [])
+               for cls in KINDS]
 
 
 def _run(capsys, argv):
@@ -72,7 +75,7 @@ def test_an_unknown_table_is_one_line_exit_2_naming_the_tables(capsys):
 
 
 # ----------------------------------------------------------------------- new
-@pytest.mark.parametrize("kind", KIND_NAMES)
+@pytest.mark.parametrize("kind", KIND_PARAMS)
 def test_new_writes_a_scene_that_runs_for_every_load(kind, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     rc, out, err = _run(capsys, ["new", "beam", "--load", kind])

@@ -31,7 +31,8 @@ def _same(cli: dict[str, bytes], py: dict[str, bytes]) -> None:
             assert cli[name] == py[name], name
 
 
-@pytest.mark.parametrize("scene", ["default", "sine", "free"])
+@pytest.mark.parametrize("scene", ["default", "sine",
+                                   pytest.param("free", marks=pytest.mark.slow)])
 def test_run_out_equals_save_of_run(scene, tmp_path):
     assert main(["run", scene, "--backend", "numpy", "--out", str(tmp_path / "cli")]) == 0
     res = sb.run(scene, backend="numpy")

@@ -20,9 +20,14 @@ GENERATED = pipeline.GENERATED_DIR
 ROOT = GENERATED.parent
 
 
+#: the real renderer, taken before any test replaces it by the cached one (calling
+#: pipeline.render_all inside _fresh would call _fresh again once patched)
+_RENDER_ALL = pipeline.render_all
+
+
 @lru_cache(maxsize=None)
 def _fresh() -> dict[str, str]:
-    return pipeline.render_all()
+    return _RENDER_ALL()
 
 
 def _digest(directory: Path) -> dict[str, str]:
@@ -36,6 +41,7 @@ def cached_render(monkeypatch):
     monkeypatch.setattr(pipeline, "render_all", _fresh)
 
 
+@pytest.mark.slow  # a whole derive (5 s); `python -m derive --check` is its twin in CI
 def test_committed_generated_is_a_fresh_derive():
     fresh = _fresh()
     on_disk = {p.name for p in GENERATED.iterdir() if p.is_file()}

@@ -60,6 +60,7 @@ def test_every_figure_of_a_run_is_its_file(ramp, sine, tmp_path):
     assert png(sb.figure(sine, which="loop")) == files["sine_loop.png"]
 
 
+@pytest.mark.slow
 def test_a_free_vibration_has_its_history_and_backbone(tmp_path):
     r = sb.run("free", backend="numpy")
     files = saved(r, tmp_path)

@@ -43,7 +43,8 @@ def test_the_text_table_is_aligned_one_key_a_line():
     assert all(line[col - 2:col] == "  " for line in lines)
 
 
-@pytest.mark.parametrize("kind", [cls.kind for cls in KINDS])
+@pytest.mark.parametrize("kind", [pytest.param(cls.kind, marks=[pytest.mark.slow]
+                                                if cls.pointwise else []) for cls in KINDS])
 def test_the_template_runs_unchanged_for_every_load_kind(kind):
     text = scene_template(kind)
     raw = tomllib.loads(text)
