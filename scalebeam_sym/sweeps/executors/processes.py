@@ -1,13 +1,15 @@
-"""Sweep chunks on a pool of worker processes, for loads whose points hold the GIL.
+"""Sweep chunks on a pool of worker processes: for loads whose points hold the GIL, and
+for any load on more workers than threads serve (``driver.THREAD_WORKERS_MAX``).
 
 A free vibration integrates an ODE whose right-hand side is Python (scipy's
 ``solve_ivp``), point by point, so two threads would take turns at the GIL and run no
 faster than one.  Its chunks go to ``workers`` processes instead, each running the same
 ``evaluate_points`` on the same block as a thread would, so the results are the same bit
-for bit.  The processes are spawned (fresh interpreters: a fork of a process that may
+for bit; so do a vectorized load's chunks on more workers than the threads' serial part
+leaves room for.  The processes are spawned (fresh interpreters: a fork of a process that may
 have threads can inherit a lock held by one of them); each gets the scene and the axes
 once, a task carries only its block, and its result arrays come back by pickle.  As
-with any spawned pool, a script that sweeps such a load on several workers needs the
+with any spawned pool, a script that sweeps on processes needs the
 ``if __name__ == "__main__":`` guard around its entry point.
 """
 from __future__ import annotations
