@@ -20,6 +20,7 @@ half-initialised.  xarray and zarr come with the ``zarr`` extra.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
@@ -31,8 +32,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import CannotRun, InputError
-from ..results.transaction import atomic_write
+from ..errors import CannotRun, InputError, OutputError
+from ..results.transaction import atomic_write, output_error
 
 FORMATS = ("zarr", "netcdf", "npz", "csv", "json")
 SUFFIX = {"zarr": ".zarr", "netcdf": ".nc", "npz": ".npz", "csv": ".csv", "json": ".json"}
@@ -189,7 +190,7 @@ class ZarrSink:
         """The chunk shape of the store being resumed (None for a new store)."""
         return stored_chunk_shape(self.path) if self.resume else None
 
-    def start(self, plan) -> set[int]:
+    def _start(self, plan) -> set[int]:
         self.plan = plan
         have = _read_description(self.path)
         if have is not None and not self.resume:
@@ -264,7 +265,7 @@ class ZarrSink:
                              value=str(self.path),
                              hint="remove it or write to another directory")
 
-    def prepare(self, variables) -> None:
+    def _prepare(self, variables) -> None:
         self.variables = {k: np.dtype(v) for k, v in variables.items()}
         want = self._description(self.plan.chunk_shape, variables)
         have = _read_description(self.path)
@@ -306,7 +307,7 @@ class ZarrSink:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
 
-    def put(self, k, block, results, summary) -> None:
+    def _put(self, k, block, results, summary) -> None:
         for name, a in results.items():
             self._arrays[name][block] = a
         # only now, with every variable of the chunk written, is the chunk trusted; the
@@ -325,6 +326,30 @@ class ZarrSink:
 
     def summaries(self) -> list[dict]:
         return [self._summaries[k] for k in sorted(self._summaries)]
+
+    # the sink's steps: a failure of the file system (a name too long, a component that
+    # is a file, a full disk) is one OutputError naming the store, never a traceback
+    def start(self, plan) -> set[int]:
+        with _writing(self.path):
+            return self._start(plan)
+
+    def prepare(self, variables) -> None:
+        with _writing(self.path):
+            self._prepare(variables)
+
+    def put(self, k, block, results, summary) -> None:
+        with _writing(self.path):
+            self._put(k, block, results, summary)
+
+
+@contextlib.contextmanager
+def _writing(path: Path):
+    try:
+        yield
+    except OutputError:
+        raise  # already one line naming its own path
+    except OSError as exc:
+        raise output_error(path, exc) from None
 
 
 def _read(arr, block):

@@ -43,7 +43,7 @@ COMMANDS = {
     "check-paper": (["check-paper", "--quick", "--only", "claims", "--quiet"],
                     ["report.md", "report.html"]),
     "bench": (["bench", "--quick", "--sections", "derivatives", "--no-plot"],
-              ["bench.json", "bench.md"]),
+              ["bench.json", "bench.md", "performance.md"]),
 }
 
 #: what a command prints about a file it wrote (stdout or stderr)
