@@ -206,6 +206,21 @@ class Schema:
         return None
 
 
+    def long_name(self, column: str) -> str | None:
+        """What a column of the sweep holds, in words (None: not one of this schema's)."""
+        if column == CONVERGED:
+            return "whether every estimate met rtol"
+        for q in sorted(self.quantities, key=lambda q: len(q.name), reverse=True):
+            what = q.meaning or q.name
+            if SWEEP in q.shown and column == q.name:
+                return what
+            if SWEEP in q.error and column == f"{q.name}_error":
+                return f"absolute error estimate of {q.name} ({what})"
+            if SWEEP in q.parts and column.startswith(f"{q.name}_"):
+                return f"{what}: part {column[len(q.name) + 1:]}"
+        return None
+
+
 @dataclass
 class Values:
     """What one evaluation computed of a schema's quantities (scalars or arrays)."""

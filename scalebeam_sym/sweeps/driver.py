@@ -27,7 +27,8 @@ from ..evaluators.model import law_notes
 from . import chunks as ch
 from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, evaluate_chunk, gradient_inputs,
                    evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
-                   scene_values, sweep_notes, sweep_units)
+                   scene_values, sweep_long_names, sweep_notes,
+                   sweep_units)
 from .result import SweepResult
 from .sizes import ZARR_HINT
 
@@ -275,6 +276,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     finally:
         if bar:
             bar.close()
+    getattr(sink, "finish", lambda: None)()  # e.g. a store's consolidated metadata
     summaries = sink.summaries()
     if variables is None:  # nothing left to compute (a finished store resumed)
         variables = getattr(sink, "variables", None) or {}
@@ -291,6 +293,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
                        tuple(a.name for a in axes if a.log),
                        ranges=merge_ranges([s["ranges"] for s in summaries]),
                        units=sweep_units(scene, axes, list(variables or ())),
+                       long_names=sweep_long_names(scene, axes, list(variables or ())),
                        scene_values=scene_values(scene))
 
 
@@ -331,6 +334,10 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     common = dict(backend=backend, workers=workers, chunk_points=chunk_points, dask=dask,
                   progress=progress, gradients=wrt)
     fmt = _store_format(store, format)
+    if dask is not None and not (isinstance(dask, str) and dask.strip()):
+        raise InputError(f"dask = {dask!r} is not a scheduler address: valid is "
+                         "'tcp://host:port' or 'local'", argument="dask", key="dask",
+                         value=dask, valid="'tcp://host:port' or 'local'")
     if dask:
         from .executors.dask_cluster import need_distributed
 

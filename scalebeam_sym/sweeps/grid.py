@@ -229,6 +229,29 @@ def sweep_units(scene: Scene, axes: Sequence[Axis], results: Sequence[str]
     return out
 
 
+def sweep_long_names(scene: Scene, axes: Sequence[Axis], results: Sequence[str]
+                     ) -> dict[str, str]:
+    """What each axis and result of a sweep holds, in words (a store's ``long_name``):
+    the scene key's meaning, the schema's words for a result, and for a derivative
+    d<q>_d<p> "d<q>/d<p>"."""
+    out = {a.name: (KEYS[a.key].meaning or a.name if a.key in KEYS else a.name)
+           for a in axes}
+    schema = scene.loading.schema
+    for k in results:
+        q, p = _derivative_parts(k)
+        out[k] = schema.long_name(k) or (f"derivative d{q}/d{p}" if q else k)
+    return out
+
+
+def _derivative_parts(name: str) -> tuple[str | None, str | None]:
+    from ..analysis.sensitivity import gradient_input
+
+    p = gradient_input(name)
+    if not p or not name.startswith("d"):
+        return None, None
+    return name[1:len(name) - len(p) - 2], p
+
+
 def _derivative_unit(name: str) -> str | None:
     from ..analysis.sensitivity import gradient_input
 

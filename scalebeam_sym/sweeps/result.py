@@ -29,6 +29,8 @@ class SweepResult(Summary):
     #: units of the axes and the results, and the scene's own values (for attributes)
     units: dict[str, str] = field(default_factory=dict)
     scene_values: dict[str, Any] = field(default_factory=dict)
+    #: what each result holds, in words (a store's ``long_name``)
+    long_names: dict[str, str] = field(default_factory=dict)
     #: the path of the store the sweep was written to (None: in memory only)
     store: str | None = None
 

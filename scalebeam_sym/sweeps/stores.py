@@ -81,7 +81,8 @@ def to_xarray(res) -> Any:
     dims = tuple(res.axes)
     coords = {k: (k, np.asarray(v), _axis_attrs(k, res.units.get(k, "1"), k in res.log_axes))
               for k, v in res.axes.items()}
-    data = {k: (dims, np.asarray(v), {"units": res.units.get(k, "1")})
+    data = {k: (dims, np.asarray(v), {"units": res.units.get(k, "1"),
+                                      "long_name": res.long_names.get(k, k)})
             for k, v in res.results.items()}
     rtol = res.scene_values.get("rtol")
     return xr.Dataset(data, coords=coords,
@@ -228,7 +229,7 @@ class ZarrSink:
     def _open_checked(self, plan, have: dict):
         """The store's group, its axes and variables checked against its description."""
         try:
-            group = self.zarr.open_group(str(self.path), mode="r")
+            group = self.zarr.open_group(str(self.path), mode="r", use_consolidated=False)
             for a in have["axes"]:
                 if not np.array_equal(group[a["name"]][...], np.asarray(a["values"])):
                     raise ValueError(f"axis {a['name']} changed")
@@ -273,12 +274,12 @@ class ZarrSink:
             self._create(self.plan, variables, want)
         else:
             self._check(have, want)
-        group = self.zarr.open_group(str(self.path), mode="r+")
+        group = self.zarr.open_group(str(self.path), mode="r+", use_consolidated=False)
         self._arrays = {k: group[k] for k in variables}
         self.done_dir.mkdir(parents=True, exist_ok=True)
 
     def _create(self, plan, variables, description) -> None:
-        from .grid import sweep_units
+        from .grid import sweep_long_names, sweep_units
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
@@ -286,6 +287,7 @@ class ZarrSink:
             group = self.zarr.open_group(str(tmp), mode="w")
             dims = tuple(a.name for a in self.axes)
             units = sweep_units(self.scene, self.axes, list(variables))
+            names = sweep_long_names(self.scene, self.axes, list(variables))
             for a in self.axes:
                 arr = group.create_array(a.name, shape=(len(a.values),),
                                          chunks=(len(a.values),), dtype="f8",
@@ -297,7 +299,7 @@ class ZarrSink:
                 fill = False if dt == bool else (np.nan if dt.kind == "f" else 0)
                 arr = group.create_array(k, shape=plan.shape, chunks=plan.chunk_shape,
                                          dtype=dt, fill_value=fill, dimension_names=dims)
-                arr.attrs["units"] = units[k]
+                arr.attrs.update(units=units[k], long_name=names[k])
             attrs = header(self.scene.name, self.scene.load, self.scene.effects,
                            description["scene"], self.scene.user.get("rtol"))
             attrs["sweep"] = json.dumps(description)
@@ -315,6 +317,17 @@ class ZarrSink:
         atomic_write(self.done_dir / f"{k}.json",
                      json.dumps({**summary, "digest": self._digests(k, results)}))
         self._summaries[k] = summary
+
+    def finish(self) -> None:
+        """Every chunk is in: consolidate the store's metadata, so that a reader opens it
+        in one read (zarr 3 keeps it inside ``zarr.json``, where a reader that does not
+        know it ignores it; zarr warns that the v3 specification does not name it yet,
+        which says nothing to a user of the store)."""
+        import warnings
+
+        with _writing(self.path), warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Consolidated metadata is currently")
+            self.zarr.consolidate_metadata(str(self.path))
 
     def notes(self) -> list[str]:
         """What a resume found (chunks computed again because their data had changed)."""

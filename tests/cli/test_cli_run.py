@@ -90,3 +90,17 @@ def test_sweep_json(capsys, tmp_path):
 def test_sweep_bad_key_exit_2(capsys):
     assert main(["sweep", "--vary", "delta=1:2:3"]) == 2
     assert "delta_L" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # a whole ring-down
+def test_run_free_summary_gives_the_damping_ratio_and_the_frequency(capsys):
+    import scalebeam_sym as sb
+
+    assert main(["run", "free", "--backend", "numpy"]) == 0
+    out = capsys.readouterr().out
+    res = sb.run("free", backend="numpy").to_dict()
+    for key, unit in (("zeta", ""), ("frequency", " rad/s")):
+        first, last = res[key]["positive"][0], res[key]["positive"][-1]
+        n = len(res[key]["positive"])
+        assert f"{key} positive" in out
+        assert f"{first:.6g}{unit} (cycle 1) .. {last:.6g}{unit} (cycle {n})" in out

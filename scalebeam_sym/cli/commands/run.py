@@ -47,11 +47,32 @@ def _summary(result) -> str:
             val = d[k]
             lines.append(f"  {k:<15} {val:.12g}" if isinstance(val, float) else
                          f"  {k:<15} {val}")
+    lines += _per_cycle_lines(d, getattr(result, "units", {}) or {})
     if "elasticities" in d:
         lines.append(_elasticity_lines(d))
     for n in d["notes"]:
         lines.append(f"  note: {n}")
     return "\n".join(lines)
+
+
+#: results given per cycle (a ring-down's), summarized by their first and last cycle
+PER_CYCLE = ("zeta", "frequency", "amplitude")
+
+
+def _per_cycle_lines(d: dict, units: dict) -> list[str]:
+    """The first and the last cycle of each per-cycle result, per sign of the swing."""
+    lines = []
+    for k in PER_CYCLE:
+        by_sign = d.get(k)
+        if not isinstance(by_sign, dict):
+            continue
+        unit = "" if units.get(k, "1") == "1" else f" {units[k]}"
+        for sign, seq in by_sign.items():
+            vals = [x for x in (seq or []) if x is not None]
+            if vals:
+                lines.append(f"  {k + ' ' + sign:<19} {vals[0]:.6g}{unit} (cycle 1) .. "
+                             f"{vals[-1]:.6g}{unit} (cycle {len(seq)})")
+    return lines
 
 
 def _elasticity_lines(d: dict) -> str:

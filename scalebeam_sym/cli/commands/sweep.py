@@ -16,7 +16,7 @@ import contextlib
 import math
 from pathlib import Path
 
-from . import out_dir
+from . import address, names, out_dir
 from ...errors import InputError
 from ...sweeps.sizes import ZARR_HINT
 
@@ -53,12 +53,13 @@ def add_parser(sub, name):
                         "default: every core")
     p.add_argument("--chunk", type=int, default=None, metavar="POINTS",
                    help="points per chunk (default: from the grid size and the workers)")
-    p.add_argument("--dask", metavar="ADDRESS", default=None,
+    p.add_argument("--dask", metavar="ADDRESS", default=None, type=address,
                    help="run the chunks on the Dask scheduler at ADDRESS, or 'local' for a "
                         "LocalCluster on this machine")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default=DEFAULT_BACKEND,
                    help="auto (default): C when a compiler works, else NumPy with a notice")
     p.add_argument("--gradients", nargs="?", const=True, default=False, metavar="KEYS",
+                   type=names,
                    help="add the exact derivatives of the load's quantities (d<q>_d<key>) in "
                    "the varied keys, or in the comma-separated scene inputs KEYS")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
