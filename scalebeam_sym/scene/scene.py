@@ -479,6 +479,13 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     variants = {t: user.get(registry.variant_key(t), registry.default_variant(t))
                 for t in effects if registry.variants(t)}
     slots = registry.custom_slots()
+    for t, slot in slots.items():  # a law written for a token whose model is another
+        law_key, model_key = f"{t}.{slot['key']}", registry.variant_key(t)
+        if law_key in user and user.get(model_key) != slot["variant"]:
+            raise SceneError(f"{law_key} is a law of your own, used only with {model_key} = "
+                             f"{slot['variant']!r} (this scene's is "
+                             f"{user.get(model_key, registry.default_variant(t))!r})",
+                             key=law_key, valid=f"{model_key} = {slot['variant']!r}")
     custom: list[tuple] = []
     infos = []
     for t in effects:
@@ -590,6 +597,10 @@ def _read_scene_bytes(path: Path) -> bytes:
     if size > MAX_SCENE_BYTES:
         raise SceneError(f"scene file {str(path)!r} is larger than {MAX_SCENE_BYTES} bytes: "
                          "not a scene (a scene is a short TOML text)")
+    if not size and not stat.S_ISREG(st.st_mode):
+        # a FIFO without a writer, or a device, reads as nothing: not an empty scene
+        raise SceneError(f"scene file {str(path)!r} is not a regular file and gave nothing "
+                         "to read (a pipe without a writer?)")
     return b"".join(chunks)
 
 
@@ -603,12 +614,55 @@ def _decode_scene(data: bytes, where: str) -> str:
                          f"offset {exc.start} (save it as UTF-8)") from None
 
 
+#: the deepest nesting of arrays and inline tables, and the most parts of a dotted key,
+#: a scene may have: a scene needs two or three; the TOML parser takes quadratic time in a
+#: dotted key's parts (45 s for 50 000) and recurses once per level of nesting
+MAX_NESTING, MAX_KEY_PARTS = 32, 16
+
+
+def _check_shape(text: str, name: str) -> None:
+    """Refuse, in one linear pass before parsing, a text nested or dotted past what any
+    scene needs (the parser would take minutes or exhaust the stack)."""
+    depth = top = 0
+    quote = None
+    parts = 1
+    for ch in text:
+        if quote:
+            if ch == quote:
+                quote = None
+            elif ch == "\n":
+                quote = None  # an unclosed string: the parser says so
+            continue
+        if ch in "\"'":
+            quote = ch
+        elif ch == ".":  # a key's (or a table header's) parts; a number has one dot
+            parts += 1
+            if parts > MAX_KEY_PARTS:
+                break
+        elif ch in "=,\n":
+            parts = 1
+        elif ch in "[{":
+            depth += 1
+            top = max(top, depth)
+        elif ch in "]}":
+            depth -= 1
+        if top > MAX_NESTING:
+            break
+    if top > MAX_NESTING:
+        raise SceneError(f"scene {name!r} nests arrays or tables more than {MAX_NESTING} "
+                         "deep: not a scene")
+    if parts > MAX_KEY_PARTS:
+        raise SceneError(f"scene {name!r} has a dotted key of more than {MAX_KEY_PARTS} "
+                         "parts: not a scene")
+
+
 def load_scene_text(text: str, name: str = "scene") -> Scene:
     """A validated :class:`Scene` from TOML text."""
     if not isinstance(text, str):
         raise SceneError(f"scene text must be a str, got {type(text).__name__}")
     if "\x00" in text:
         raise SceneError(f"scene {name!r} is binary (it contains NUL bytes), not TOML text")
+    _check_shape(text, name)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
