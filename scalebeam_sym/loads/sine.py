@@ -95,8 +95,8 @@ SCHEMA = Schema(
 def sine_values(scene, v: Mapping[str, Any], e, m, shape: tuple | None = None) -> Values:
     """The sine's results from its energies ``e`` and cycle measures ``m`` at the resolved
     values ``v``: at one point (``shape`` None: floats) or on a block of that shape
-    (arrays, as they come); the sweep's ``converged`` is the measures' (the run judges
-    its own)."""
+    (arrays, as they come); the sweep's ``converged`` judges the measures' estimates by
+    the run's rule (the run also judges its W_D(t) curve)."""
     one = shape is None
     num = float if one else (lambda x: x)  # noqa: E731
     labels = {i.name: i.label for i in scene.infos}
@@ -121,7 +121,14 @@ def sine_values(scene, v: Mapping[str, Any], e, m, shape: tuple | None = None) -
         out.set("RED_cycle", num(e.RED_cycle), error=num(e.RED_cycle_error))
         out.set("W_D", parts=by_label(e.W_parts), part_errors=by_label(e.W_parts_error))
     if not one:
-        out.judge(converged=m.converged)
+        # the run's rule on the measures' estimates (their judged sizes), point by point;
+        # a run also judges its W_D(t) curve, which a sweep does not compute
+        conv = np.asarray(m.converged, bool)
+        if scene.dissipates:
+            for k, err in m.errors.items():
+                conv = conv & en.meets(damping.judged_scale(k, out.value), err, scene.rtol,
+                                       m.converged)
+        out.judge(converged=conv)
     return out
 
 

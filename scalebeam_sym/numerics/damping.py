@@ -22,8 +22,6 @@ kinds, engagement and argument names come from the registry.
 """
 from __future__ import annotations
 
-import math
-
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
@@ -266,17 +264,18 @@ def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude,
                          dict(e.W_parts), dict(e.W_parts_error))
 
 
-def judged_scale(name: str, values: Mapping[str, Any]) -> float:
+def judged_scale(name: str, values: Mapping[str, Any]):
     """The size an error estimate of measure ``name`` is judged against (and made
     relative to): a component of the first harmonic (``M_storage``, ``M_loss``) against
     the harmonic's magnitude, since one may be zero where the other is not (the M_loss of
     an elastic cycle is zero to rounding); ``tan_delta`` against sqrt(1 + tan²δ), so that
-    the phase δ = atan(tan δ) is known to rtol; every other measure against itself."""
+    the phase δ = atan(tan δ) is known to rtol; every other measure against itself.  A
+    number for numbers, an array for arrays (a sweep's block)."""
     if name in ("M_storage", "M_loss"):
-        return math.hypot(float(values["M_storage"]), float(values["M_loss"]))
+        return np.hypot(values["M_storage"], values["M_loss"])
     if name == "tan_delta":
-        return math.hypot(1.0, float(values["tan_delta"]))  # sqrt(1 + t²), no overflow
-    return abs(float(values[name]))
+        return np.hypot(1.0, values["tan_delta"])  # sqrt(1 + t²), no overflow
+    return np.abs(values[name])
 
 
 __all__ = ["MEASURES", "judged_scale", "CycleMeasures", "Harmonic", "harmonic", "cycle_measures"]

@@ -53,3 +53,21 @@ def test_the_scales_are_finite_for_extreme_values():
     big = {"M_storage": 1e-300, "M_loss": 1e300, "tan_delta": 1e300}
     assert judged_scale("tan_delta", big) == 1e300
     assert judged_scale("M_loss", big) == 1e300
+
+
+def test_a_sweep_judges_the_measures_as_the_run_does(monkeypatch):
+    # the same elastic cycle in a sweep: converged like the run; and with the harmonic's
+    # error inflated, not converged at any point, like the run
+    from scalebeam_sym.numerics import damping
+
+    vary = {"eta": np.linspace(4.5, 5.5, 3)}
+    assert sb.sweep(NEVER, vary, backend="numpy").results["converged"].all()
+    real = damping.harmonic
+    monkeypatch.setattr(damping, "harmonic", lambda *a, **kw: dataclasses.replace(
+        real(*a, **kw), M_loss_error=np.asarray(real(*a, **kw).M_storage, float) * 1e-6))
+    assert not sb.sweep(NEVER, vary, backend="numpy").results["converged"].any()
+
+
+def test_the_scales_work_on_arrays():
+    v = {"M_storage": np.array([3.0, 1.0]), "M_loss": np.array([4.0, 0.0])}
+    np.testing.assert_array_equal(judged_scale("M_loss", v), [5.0, 1.0])
