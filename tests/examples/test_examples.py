@@ -15,6 +15,9 @@ import pytest
 
 import scalebeam_sym as sb
 
+#: each example is a fresh interpreter (imports, C library loaded): a few seconds apiece
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 TIMEOUT = 300  # s; each takes a few seconds once the C evaluators are compiled

@@ -95,7 +95,14 @@ def _check_result(r) -> None:
         assert "did not meet rtol" in notes, f"flagged without a note: {notes!r}"
 
 
-@pytest.mark.parametrize("path,x,load,fluid", CASES,
+#: a sine whose amplitude sits at the top of its band integrates next to locking, the
+#: costliest of these cases (seconds each): in the full run only
+_COSTLY = {"load.amplitude"}
+_PARAMS = [pytest.param(*c, marks=[pytest.mark.slow] if c[0] in _COSTLY and c[2] == "sine"
+                        else []) for c in CASES]
+
+
+@pytest.mark.parametrize("path,x,load,fluid", _PARAMS,
                          ids=[f"{l}-{f}-{p.partition('.')[2]}={x:g}" for p, x, l, f in CASES])
 def test_every_key_at_both_ends_is_finite_or_flagged(path, x, load, fluid):
     sc = _scene(load, fluid)

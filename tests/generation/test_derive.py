@@ -70,6 +70,7 @@ def test_output_is_identical_across_hash_seeds():
     assert outs[0] == outs[1] == mine
 
 
+@pytest.mark.slow  # renders the whole model once (its cache is empty in the fast subset)
 def test_check_reports_a_tampered_copy(tmp_path, capsys, cached_render):
     copy = tmp_path / "generated"
     shutil.copytree(GENERATED, copy)

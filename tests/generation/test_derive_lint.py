@@ -91,6 +91,7 @@ def test_the_model_lints_clean():
     assert n_effects >= 6 and n_params >= 25
 
 
+@pytest.mark.slow  # a model copy linted whole: seconds
 def test_the_command_lints_clean_without_a_compiler():
     # no PATH and no CC: nothing of the C toolchain can be found, nor is it needed
     env = {k: v for k, v in os.environ.items() if k not in ("CC", "PATH")}
@@ -102,6 +103,7 @@ def test_the_command_lints_clean_without_a_compiler():
         f"lint: {n_effects} effects, {n_params} parameters, nothing missing"]
 
 
+@pytest.mark.slow  # a model copy linted whole: seconds
 def test_a_complete_change_lints_clean(tmp_path):
     proc = planted(tmp_path).lint()
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -110,6 +112,7 @@ def test_a_complete_change_lints_clean(tmp_path):
         f"lint: {n_effects + 1} effects, {n_params + 1} parameters, nothing missing"]
 
 
+@pytest.mark.slow  # a model copy linted whole: seconds
 def test_a_required_key_stands_for_a_default(tmp_path):
     proc = planted(tmp_path, default="None", required_keys='("scales.k_t",)').lint()
     assert proc.returncode == 0, proc.stdout + proc.stderr

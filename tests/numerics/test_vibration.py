@@ -32,6 +32,7 @@ def test_modal_factors_are_the_derived_ones():
     np.testing.assert_allclose(m.kappa * m.c, 0.5, rtol=1e-15)
 
 
+@pytest.mark.slow  # three ring-downs
 def test_bending_alone_each_mode_rings_at_k_squared_omega_n():
     # every odd mode is its own oscillator a_k(τ) = a_k(0) cos(k²τ) (τ = Ω_n t)
     sc = _scene(["bending"])
