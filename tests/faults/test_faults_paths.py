@@ -55,3 +55,14 @@ def test_an_error_line_is_bounded_whatever_it_echoes():
     many = " ".join(["word"] * 1000)
     assert len(bounded(many)) == LINE_MAX and bounded(many).endswith("…")
     assert bounded("short line") == "short line"
+
+
+@pytest.mark.parametrize("where", ["long", "a_file"])
+def test_design_refuses_the_same_paths_the_same_way(where, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    out = {"long": LONG, "a_file": "afile"}[where]
+    assert main(["design", "--maximize", "RED", "--vary", "theta0_deg=0:55", "--backend",
+                 "numpy", "--out", out]) == 3
+    assert "Traceback" not in _err(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]

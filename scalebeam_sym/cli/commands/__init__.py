@@ -31,3 +31,22 @@ def address(text: str) -> str:
         raise argparse.ArgumentTypeError("'' is empty: valid is a scheduler address "
                                          "(tcp://host:port) or 'local'")
     return text
+
+
+def check_out_dir(out_dir: Path) -> None:
+    """Refuse, before any work, an output directory that is a file or whose path the
+    system refuses (a name too long, a component that is a file): one OutputError."""
+    import os
+    import stat
+
+    from ...errors import OutputError
+    from ...results.transaction import output_error
+
+    try:
+        st = os.stat(out_dir)
+    except FileNotFoundError:
+        return  # created when the command writes
+    except OSError as exc:
+        raise output_error(out_dir, exc) from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"cannot write {out_dir}: not a directory")

@@ -13,7 +13,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from . import out_dir
+from . import check_out_dir, out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -49,13 +49,12 @@ def run(args) -> int:
 
     from ..grammar import parse_constraint, parse_design_vary, parse_target
     from ...studies.design import design
-    from ...errors import OutputError
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
 
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise OutputError(f"cannot write {out_dir}: not a directory")
+    if out_dir is not None:
+        check_out_dir(out_dir)
     scene = load_scene(args.scene)
     vary = parse_design_vary(args.vary)
     target = parse_target(args.target) if args.target else None

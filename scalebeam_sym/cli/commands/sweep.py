@@ -16,7 +16,7 @@ import contextlib
 import math
 from pathlib import Path
 
-from . import address, names, out_dir
+from . import address, check_out_dir, names, out_dir
 from ...errors import InputError
 from ...sweeps.sizes import ZARR_HINT
 
@@ -96,7 +96,7 @@ def run(args) -> int:
 
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
-        _writable_dir(out_dir)
+        check_out_dir(out_dir)
     vary, log = parse_grid(args.vary)
     _check_args(args, math.prod(len(v) for v in vary.values()))
     scene = load_scene(args.scene)
@@ -122,26 +122,6 @@ def run(args) -> int:
     if res.store:
         print(f"  wrote {res.store}")
     return 0
-
-
-def _writable_dir(out_dir: Path) -> None:
-    """Refuse, before any work, an output directory that is a file or whose path the
-    system refuses (a name too long, a component that is a file)."""
-    import os
-
-    from ...errors import OutputError
-    from ...results.transaction import output_error
-
-    try:
-        st = os.stat(out_dir)
-    except FileNotFoundError:
-        return  # created when the sweep writes
-    except OSError as exc:
-        raise output_error(out_dir, exc) from None
-    import stat
-
-    if not stat.S_ISDIR(st.st_mode):
-        raise OutputError(f"cannot write {out_dir}: not a directory")
 
 
 def _print_summary(res) -> None:
