@@ -112,20 +112,22 @@ def save(result, out_dir: str | os.PathLike, write: Iterable[str] | None = None,
     nothing behind."""
     out = Path(out_dir)
     kind = type(result).__name__
+    if kind not in FILES:
+        raise TypeError(f"save() takes the result of run, sweep, fit or design, not {kind}")
     if kind == "DesignResult" and scene is None:
         raise TypeError("save(design) needs scene=: the design's scene, for its landscape")
-    if kind not in ("Result", "SweepResult", "FitResult", "DesignResult"):
-        raise TypeError(f"save() takes the result of run, sweep, fit or design, not {kind}")
     with OutputTransaction(out) as tx:
-        if isinstance(result, Result):
-            files = run_files(result, ALL if write is None else write, out)
-        elif kind == "SweepResult":
-            files = sweep_files(result, out)
-        elif kind == "FitResult":
-            files = fit_files(result, out)
-        else:
-            files = design_files(result, out, scene, backend)
+        files = FILES[kind](result, out, ALL if write is None else tuple(write), scene,
+                            backend)
         return [tx.write(path, data) for path, data in files.items()]
 
 
-__all__ = ["run_files", "sweep_files", "fit_files", "design_files", "save", "ALL"]
+#: the files of each result type, by its class name: (result, dir, write, scene, backend)
+FILES = {
+    "Result": lambda r, out, write, scene, backend: run_files(r, write, out),
+    "SweepResult": lambda r, out, write, scene, backend: sweep_files(r, out),
+    "FitResult": lambda r, out, write, scene, backend: fit_files(r, out),
+    "DesignResult": lambda r, out, write, scene, backend: design_files(r, out, scene, backend),
+}
+
+__all__ = ["run_files", "sweep_files", "fit_files", "design_files", "save", "ALL", "FILES"]
