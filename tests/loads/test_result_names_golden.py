@@ -6,7 +6,8 @@ The expectations were recorded from the code before the result schema
 (``results/schema.py``) existed and are written here as literals, so a change of a name,
 of a key's place or of a column's order fails here.  The values are pinned as well: every
 column of the sweep at the scene's own point equals the run's scalar it names, bit for bit
-(``PAIRS``, also recorded), and a few numbers are written out.
+(``PAIRS``, also recorded), and a few numbers are written out, reproduced to the precision
+they are computed to (a NumPy or SciPy release may move their last digits).
 """
 import math
 
@@ -341,8 +342,36 @@ def test_the_sweep_at_the_scene_point_is_the_run_bit_for_bit(case):
             assert x == y, (column, path, x, y)
 
 
+#: the scenes' relative tolerance of every integral (the default rtol)
+RTOL = 1e-10
+#: columns that are error estimates: their magnitude is what they say, while their digits
+#: are rounding of O(1) sums and depend on the step sequence, which a NumPy or SciPy
+#: release may change
+ESTIMATES = {"W_D_error", "W_cycle_error", "energy_error"}
+
+
+def reproduced(column, value, recorded):
+    """Whether ``value`` reproduces ``recorded`` to the precision it is computed to."""
+    if column in ESTIMATES:
+        return 0.5 <= value / recorded <= 2.0
+    if column.startswith("zeta_"):
+        # zeta = ln(p_k/p_k+1)/(2 pi): a relative error rtol in each peak moves it by
+        # rtol/pi absolute, rtol/(pi zeta) relative
+        return abs(value - recorded) <= 2 * RTOL / math.pi
+    # every value is an integral (or a ratio of two) computed to rtol
+    return abs(value - recorded) <= 2 * RTOL * abs(recorded)
+
+
 def test_the_recorded_numbers_are_reproduced(case):
     name, _, swept = case
     for (where, column), value in NUMBERS.items():
         if where == name:
-            assert np.asarray(swept.results[column]).ravel()[0].item() == value, column
+            x = np.asarray(swept.results[column]).ravel()[0].item()
+            assert reproduced(column, x, value), (column, x, value)
+
+
+def test_the_reproduction_rule_refuses_a_changed_number():
+    assert not reproduced("W_D", 0.0106497641, 0.010649764136215267 * (1 + 1e-9))
+    assert not reproduced("energy_error", 3e-10 * 2.1, 3e-10)
+    assert not reproduced("zeta_positive", 0.0042 + 1e-10, 0.0042)
+    assert reproduced("RED", 0.08585735354835379 * (1 + 1e-11), 0.08585735354835379)
