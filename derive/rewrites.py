@@ -76,8 +76,13 @@ def triple_angle(expr: sp.Expr) -> sp.Expr:
 
 
 def expand_angles(expr: sp.Expr) -> sp.Expr:
-    """Expand sin/cos of (3ψ/2 − asin(·)) so no asin is fed back into a trig call."""
-    return triple_angle(sp.expand_trig(expr))
+    """Expand sin/cos of (3ψ/2 − asin(·)) so no asin is fed back into a trig call.
+
+    Only sin and cos are expanded: ``expand_trig`` of the whole expression would also
+    expand hyperbolic functions of sums, which for a nested law (tanh(tanh(tanh(x + y))))
+    grows without bound."""
+    angles = lambda e: isinstance(e, (sp.sin, sp.cos)) and e.args[0].is_Add  # noqa: E731
+    return triple_angle(expr.replace(angles, lambda e: sp.expand_trig(e, deep=False)))
 
 
 def pythagorean_square(norm: sp.Expr) -> sp.Expr:

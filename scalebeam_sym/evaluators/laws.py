@@ -128,12 +128,15 @@ def _write(directory: Path, files: dict[str, str]) -> None:
 def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> dict[str, str]:
     """Parse and derive (imports SymPy): the files of the law's effect."""
     from ..model.custom_effects import CUSTOM_SLOTS, custom_effect
-    from ..model.custom_law import parse_viscosity
+    from ..model.custom_law import check_viscosity, parse_viscosity
 
     from ..model.effects import EFFECTS
 
     slot = CUSTOM_SLOTS[token]
     law = parse_viscosity(text, values, key=f"{token}.{slot.key}")
+    # every scene's film is checked at rest (check_rates samples 0): a law that fails
+    # there is refused now, in milliseconds, not after the derivation and the C build
+    check_viscosity(law, values, 0.0, key=f"{token}.{slot.key}")
     name = f"{token}_custom_{key[:10]}"
     try:
         from scalebeam_derive.custom import render_custom

@@ -44,6 +44,10 @@ VARIABLE = "gamma_dot"
 MAX_TEXT_LENGTH = 2000
 MAX_NODES = 400
 MAX_DEPTH = 100
+#: calls inside calls: SymPy's assumptions on a nest of hyperbolic functions cost about
+#: 3x per level (tanh nested 4 deep derives in about 20 s, 8 deep in hours), while the
+#: laws of the literature nest two or three (a where of an exp of a log)
+MAX_CALL_DEPTH = 4
 MAX_EXPONENT = 1000
 _EXACT_LIMIT = 10**15          # exact rationals beyond this become Floats
 _EXACT_LITERAL_LIMIT = 10**6   # integer literals at or beyond this are read as Floats
@@ -221,16 +225,19 @@ def _checked_parameters(parameters: Mapping[str, float], key: str) -> dict[str, 
 
 
 def _check_size(tree: ast.AST, key: str) -> None:
-    """Bound the node count and depth before the recursive build (no deep recursion)."""
-    count, stack = 0, [(tree, 0)]
+    """Bound the node count, the depth and the nesting of calls before the recursive
+    build (no deep recursion, and no derivation that cannot finish)."""
+    count, stack = 0, [(tree, 0, 0)]
     while stack:
-        node, depth = stack.pop()
+        node, depth, calls = stack.pop()
         count += 1
-        if count > MAX_NODES or depth > MAX_DEPTH:
+        calls += isinstance(node, ast.Call)
+        if count > MAX_NODES or depth > MAX_DEPTH or calls > MAX_CALL_DEPTH:
             limit = (f"more than {MAX_NODES} nodes" if count > MAX_NODES
-                     else f"nesting deeper than {MAX_DEPTH}")
+                     else f"nesting deeper than {MAX_DEPTH}" if depth > MAX_DEPTH
+                     else f"calls nested more than {MAX_CALL_DEPTH} deep")
             raise CustomLawError(f"{key}: the expression is too large ({limit})")
-        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+        stack.extend((child, depth + 1, calls) for child in ast.iter_child_nodes(node))
 
 
 def _short(snippet: str | None, width: int = 40) -> str:
