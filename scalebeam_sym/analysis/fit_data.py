@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError
+from ..symbols import PARAMS
 
 COLUMNS = ("psi", "Mbar", "psidot", "sigma")
 REQUIRED = ("psi", "Mbar")
@@ -24,7 +25,8 @@ MAX_DATA_BYTES = 64 << 20
 
 def check_data(data: Mapping[str, Any], where: str = "data") -> dict[str, np.ndarray]:
     """The columns of ``data`` as float arrays of one length, every value finite,
-    ``sigma`` > 0 and ``psi`` >= 0; an InputError naming the column otherwise."""
+    ``psi`` >= 0, ``psidot`` in (0, 1e6] rad/s (the parameter's band) and ``sigma`` at
+    least eps·max|Mbar|; an InputError naming the column otherwise."""
     unknown = [k for k in data if k not in COLUMNS]
     if unknown:
         raise InputError(f"{where}: unknown column {unknown[0]!r}: valid columns are "
@@ -53,6 +55,22 @@ def check_data(data: Mapping[str, Any], where: str = "data") -> dict[str, np.nda
         raise InputError(f"{where}: no data rows")
     _positive(out, "sigma", where, "sigma > 0")
     _positive(out, "psidot", where, "psidot > 0 rad/s")
+    if "psidot" in out:
+        top = PARAMS["psidot"].upper
+        fast = np.flatnonzero(out["psidot"] > top)
+        if fast.size:
+            raise InputError(f"{where}: psidot = {float(out['psidot'][fast[0]])!r} at data row "
+                             f"{fast[0] + 1} is out of range: valid range (0, {top:g}] rad/s")
+    if "sigma" in out:
+        # a standard deviation below the rounding of the data's own float64 numbers
+        # claims a precision they do not carry (and its weights 1/sigma overflow)
+        floor = np.finfo(float).eps * max(float(np.max(np.abs(out["Mbar"]))),
+                                          np.finfo(float).tiny)
+        small = np.flatnonzero(out["sigma"] < floor)
+        if small.size:
+            raise InputError(f"{where}: sigma = {float(out['sigma'][small[0]])!r} at data row "
+                             f"{small[0] + 1} is out of range: valid range >= eps*max|Mbar| "
+                             f"= {floor:.3g} (below the data's own float64 rounding)")
     neg = np.flatnonzero(out["psi"] < 0)
     if neg.size:
         raise InputError(f"{where}: psi = {float(out['psi'][neg[0]])!r} at data row {neg[0] + 1} is out "
@@ -70,26 +88,26 @@ def _positive(out: dict, key: str, where: str, rng: str) -> None:
 
 def read_data(path: str | Path) -> dict[str, np.ndarray]:
     """The checked columns of a data CSV file (see the module docstring)."""
-    path = Path(path)
+    from ..input_files import read_bounded
+
     where = str(path)
+    data = read_bounded(path, MAX_DATA_BYTES, f"data file {where!r}")
     try:
-        if path.stat().st_size > MAX_DATA_BYTES:
-            raise InputError(f"{where}: larger than {MAX_DATA_BYTES >> 20} MiB")
-        text = path.read_bytes().decode("utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"data file {where!r} not found") from None
-    except IsADirectoryError:
-        raise InputError(f"data file {where!r} is a directory") from None
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not UTF-8 text") from None
-    except OSError as exc:
-        raise InputError(f"cannot read data file {where!r}: {exc.strerror}") from None
+    if "\x00" in text:
+        raise InputError(f"{where}: binary (it contains NUL bytes), not CSV text")
     return parse_csv(text, where)
 
 
 def parse_csv(text: str, where: str = "data") -> dict[str, np.ndarray]:
     """The checked columns of CSV ``text`` with a header row."""
-    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    reader = csv.reader(io.StringIO(text))
+    try:
+        rows = [r for r in reader if any(c.strip() for c in r)]
+    except csv.Error as exc:  # a field over csv's limit (128 kB), a NUL, a stray quote
+        raise InputError(f"{where}: line {reader.line_num} is not CSV: {exc}") from None
     if not rows:
         raise InputError(f"{where}: empty file (expected a header row psi,Mbar[,psidot]"
                          "[,sigma] and data rows)")

@@ -564,44 +564,13 @@ def _not_found(text: str) -> SceneError:
 
 def _read_scene_bytes(path: Path) -> bytes:
     """At most :data:`MAX_SCENE_BYTES` of ``path``; one-line :class:`SceneError` for a
-    directory, an unreadable file, or a file (or device) larger than a scene can be."""
-    import os
-    import stat
+    directory, an unreadable file, a file (or device) larger than a scene can be, or a
+    pipe that gives nothing."""
+    from ..input_files import read_bounded
 
-    try:
-        # O_NONBLOCK: opening a FIFO without a writer must not hang
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except FileNotFoundError:
-        raise _not_found(str(path)) from None
-    except OSError as exc:
-        raise SceneError(f"cannot read scene file {str(path)!r}: "
-                         f"{exc.strerror or exc}") from None
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise SceneError(f"scene file {str(path)!r} is a directory, not a TOML file")
-        if hasattr(os, "set_blocking"):
-            os.set_blocking(fd, True)
-        chunks, size = [], 0
-        while size <= MAX_SCENE_BYTES:
-            chunk = os.read(fd, MAX_SCENE_BYTES + 1 - size)
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    except OSError as exc:
-        raise SceneError(f"cannot read scene file {str(path)!r}: "
-                         f"{exc.strerror or exc}") from None
-    finally:
-        os.close(fd)
-    if size > MAX_SCENE_BYTES:
-        raise SceneError(f"scene file {str(path)!r} is larger than {MAX_SCENE_BYTES} bytes: "
-                         "not a scene (a scene is a short TOML text)")
-    if not size and not stat.S_ISREG(st.st_mode):
-        # a FIFO without a writer, or a device, reads as nothing: not an empty scene
-        raise SceneError(f"scene file {str(path)!r} is not a regular file and gave nothing "
-                         "to read (a pipe without a writer?)")
-    return b"".join(chunks)
+    return read_bounded(path, MAX_SCENE_BYTES, f"scene file {str(path)!r}", SceneError,
+                        too_large=": not a scene (a scene is a short TOML text)",
+                        missing=_not_found(str(path)))
 
 
 def _decode_scene(data: bytes, where: str) -> str:

@@ -17,7 +17,7 @@ OTHERS = {"derive": "derive", "scalebeam_derive": "derive", "paper_check": "pape
 
 #: the layers from the bottom up; a unit of a row may import the rows at or below its own
 LAYERS = [
-    {"errors", "symbols", "package_files"},
+    {"errors", "symbols", "package_files", "input_files"},
     {"model"},
     {"generated", "derive", "evaluators"},
     {"numerics"},

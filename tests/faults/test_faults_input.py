@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from scalebeam_sym.cli.app import main
+from scalebeam_sym.errors import InputError
 from scalebeam_sym.scene.scene import (KEYS, MAX_SCENE_BYTES, SceneError, from_dict, load_scene,
                                  load_scene_file, load_scene_text)
 from scalebeam_sym.symbols import PARAMS
@@ -243,3 +244,63 @@ def test_negative_number_in_a_sweep_axis_is_checked_as_a_value(capsys):
 def test_kinematics_eta_outside_its_band(capsys):
     assert main(["kinematics", "--eta", "1e308", "--psi", "1e-309"]) == 2
     assert "--eta = 1e+308 is out of range: valid range (1, 1000]" in _one_line_error(capsys)
+
+
+# ----------------------------------------------------------------------------- fit data
+
+
+def _rows(column: str, value: str) -> str:
+    """Five data rows with one more column of one value."""
+    return f"psi,Mbar,{column}\n" + "".join(f"{0.01 * k},{0.1 * k},{value}\n"
+                                            for k in range(1, 6))
+
+
+#: a data file's text -> a fragment of its one-line refusal
+DATA_FAULTS = {
+    _rows("sigma", "1e-300"): "sigma = 1e-300 at data row 1 is out of range",
+    _rows("sigma", "1e-17"): "below the data's own float64 rounding",
+    _rows("psidot", "1e7"):
+        "psidot = 10000000.0 at data row 1 is out of range: valid range (0, 1e+06]",
+    _rows("psidot", "0"): "psidot = 0.0 at data row 1",
+    "psi,Mbar\n" + "1" * (10 << 20) + ",1\n": "line 2 is not CSV: field larger than field limit",
+    "psi,Mbar\n0.1,1\x00\n": "binary",
+}
+
+
+@pytest.mark.parametrize("text", list(DATA_FAULTS), ids=lambda t: t[:24].replace("\n", "|"))
+def test_a_bad_data_file_is_one_line_exit_2(tmp_path, capsys, text):
+    path = tmp_path / "data.csv"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["fit", "default", str(path), "--free", "mu0", "--out", str(out)]) == 2
+    err = _one_line_error(capsys)
+    assert DATA_FAULTS[text] in err, err
+    assert len(err) < 400 and not out.exists()
+
+
+def test_the_sigma_floor_follows_the_data_scale():
+    from scalebeam_sym.analysis.fit_data import check_data
+
+    eps = sys.float_info.epsilon
+    ok = check_data({"psi": [0.1, 0.2], "Mbar": [1e-9, 2e-9], "sigma": [2e-9 * eps] * 2})
+    assert ok["sigma"][0] == 2e-9 * eps
+    with pytest.raises(InputError, match="sigma"):
+        check_data({"psi": [0.1, 0.2], "Mbar": [1e-9, 2e-9], "sigma": [1.9e-9 * eps] * 2})
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dev_zero", "directory"])
+def test_a_data_path_that_is_no_file_is_refused_at_once(tmp_path, capsys, kind):
+    if kind == "fifo":
+        path = tmp_path / "pipe"
+        os.mkfifo(path)
+        fragment = "gave nothing to read"
+    elif kind == "dev_zero":
+        path = Path("/dev/zero")
+        if not path.exists():
+            pytest.skip("no /dev/zero")
+        fragment = "larger than"
+    else:
+        path = tmp_path
+        fragment = "is a directory"
+    assert main(["fit", "default", str(path), "--free", "mu0"]) == 2
+    assert fragment in _one_line_error(capsys)
