@@ -44,6 +44,8 @@ if {mode!r} == "fail":
     sys.stderr.write("fakecc: error: this compiler is broken\\n")
     sys.exit(1)
 if {mode!r} == "hang":
+    # as cc1 and as do: a temporary in TMPDIR that only a finished compile removes
+    open(os.path.join(os.environ.get("TMPDIR", "/tmp"), "ccFAKE.s"), "w").write("; asm")
     child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(300)"])
     with open({log!r} + ".pid", "w") as fh:
         fh.write(str(child.pid))
@@ -300,12 +302,15 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path):
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path, sig, code):
     cc, log = _fake_cc(tmp_path, "hang")
     cache_dir = tmp_path / "cache"
     pid_file = Path(str(log) + ".pid")
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
     proc = subprocess.Popen([sys.executable, "-m", "scalebeam_sym", "run", "--json",
-                             "--backend", "c"], env=_env(cache_dir, cc),
+                             "--backend", "c"], env=_env(cache_dir, cc, TMPDIR=str(tmpdir)),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         # wait until the compiler runs (a guard against a hang, not a timing assertion)
@@ -316,13 +321,14 @@ def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path
                 break
             time.sleep(0.1)
         assert pid_file.exists(), proc.communicate()
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130 and out == "" and "Traceback" not in err, err
+    assert proc.returncode == code and out == "" and "Traceback" not in err, err
     assert not _alive(int(pid_file.read_text()))
+    assert not list(tmpdir.iterdir())  # the compiler's temporaries went with its build
     _nothing_cached(cache_dir)
     assert not list(cache_dir.rglob(cbuild.FAILURE))  # an interrupt is not a failed build
 

@@ -304,3 +304,52 @@ def test_a_data_path_that_is_no_file_is_refused_at_once(tmp_path, capsys, kind):
         fragment = "is a directory"
     assert main(["fit", "default", str(path), "--free", "mu0"]) == 2
     assert fragment in _one_line_error(capsys)
+
+
+# ----------------------------------------------------------------------------- dask
+def _garbage_server():
+    """A TCP port that answers every connection with bytes no scheduler sends (dask
+    reads their first eight as a frame length of exabytes)."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            try:
+                conn.sendall(b"\xff\x7f" * 512)
+            except OSError:
+                pass
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv
+
+
+@pytest.mark.parametrize("answer", ["garbage", pytest.param("closed port", marks=pytest.mark.slow)])
+def test_a_dask_address_without_a_scheduler_is_one_line_exit_2(capsys, answer):
+    pytest.importorskip("distributed")
+    import socket
+
+    if answer == "garbage":
+        srv = _garbage_server()
+        port = srv.getsockname()[1]
+    else:
+        srv = socket.socket()
+        srv.bind(("127.0.0.1", 0))
+        port = srv.getsockname()[1]  # bound, never listening: connections are refused
+    try:
+        code = main(["sweep", "dry", "--vary", "eta=3:5:3", "--quiet",
+                     "--dask", f"tcp://127.0.0.1:{port}"])
+    finally:
+        srv.close()
+    assert code == 2
+    err = _one_line_error(capsys)
+    assert "--dask" in err and "no scheduler answered" in err and len(err) < 400, err

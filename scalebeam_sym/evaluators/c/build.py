@@ -415,9 +415,12 @@ def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
     import subprocess
 
     try:
+        # TMPDIR: the compiler's own temporaries (cc*.s, cc*.o) go into the build's
+        # directory, which is removed whatever happens, also when the group is killed
         proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                errors="replace", start_new_session=True)
+                                errors="replace", start_new_session=True,
+                                env={**os.environ, "TMPDIR": str(cwd)})
     except OSError as exc:
         raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}", retry=False,
                          remember=False) from None

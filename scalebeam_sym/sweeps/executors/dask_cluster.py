@@ -37,11 +37,24 @@ def connect(address: str, workers: int = 2):
     ``LocalCluster`` of ``workers`` processes for ``"local"``."""
     distributed = need_distributed()
     if address == "local":
+        import shutil
+        import tempfile
+
         saved = dict(os.environ)
+        # the workers' scratch (dask-scratch-space, their locks and spill files) in a
+        # directory of this sweep's own, removed with the cluster
+        scratch = tempfile.mkdtemp(prefix="scalebeam-dask-")
         try:
-            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                               processes=True, dashboard_address=None,
-                                               silence_logs=logging.ERROR)
+            import dask
+
+            with dask.config.set({"temporary-directory": scratch}):
+                cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                   processes=True, dashboard_address=None,
+                                                   silence_logs=logging.ERROR,
+                                                   local_directory=scratch)
+        except BaseException:
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
         finally:
             # a nanny puts its workers' pre-spawn environment (OMP_NUM_THREADS=1,
             # MALLOC_TRIM_THRESHOLD_, ...) into the environment of the process that runs
@@ -50,16 +63,26 @@ def connect(address: str, workers: int = 2):
             if dict(os.environ) != saved:
                 os.environ.clear()
                 os.environ.update(saved)
-        client = distributed.Client(cluster)
+        try:
+            client = distributed.Client(cluster)
+        except BaseException:
+            cluster.close()
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
 
         def close():
-            client.close()
-            cluster.close()
+            try:
+                client.close()
+                cluster.close()
+            finally:
+                shutil.rmtree(scratch, ignore_errors=True)
         return client, close
     try:
         client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise CannotRun(f"dask = {address!r}: no scheduler answered ({exc})",
+    except Exception as exc:  # noqa: BLE001 - whatever answers there is not a scheduler
+        # (a closed port, a time-out, or a service whose bytes dask reads as a 3 EiB frame)
+        why = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+        raise CannotRun(f"dask = {address!r}: no scheduler answered ({why})",
                         argument="dask", key="dask", value=address) from None
     return client, client.close
 
