@@ -25,8 +25,8 @@ from ..scene.scene import Scene
 from ..evaluators.c.turns import Turns
 from ..evaluators.model import law_notes
 from . import chunks as ch
-from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, evaluate_chunk, gradient_inputs,
-                   evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
+from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, check_on_disk, evaluate_chunk,
+                   gradient_inputs, evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
                    scene_values, sweep_long_names, sweep_notes,
                    sweep_units)
 from .result import SweepResult
@@ -348,6 +348,7 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
                          valid="True with store=<path>.zarr", hint="store='out.zarr'")
     if fmt == "zarr":
         stores.need("zarr")
+        check_on_disk(scene, axes, store, len(wrt))
         sink = stores.ZarrSink(Path(store), scene, axes, backend, resume=resume,
                                gradients=wrt)
         res = run_sweep(scene, axes, sink=sink, **common)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..scene.scene import (BY_NAME, KEYS, NUMERIC_KEYS, Scene, SceneError, ignore_reason, load_scene,
                      suggest)
-from .sizes import check_grid_size
+from .sizes import check_grid_size, check_store_size
 
 #: the backend of a sweep when none is named: C when a compiler works, else NumPy
 DEFAULT_BACKEND = "auto"
@@ -167,9 +167,19 @@ def prepare(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
 def check_in_memory(scene: Scene, axes: Sequence[Axis], gradients: int = 0) -> None:
     """Refuse, before any grid-sized array exists, a grid whose results would not fit in
     memory (a sweep streamed to Zarr holds one chunk at a time and is not limited)."""
-    extra = gradients * len(scene.loading.quantities)
-    check_grid_size([len(a.values) for a in axes],
-                    parts=sum(1 for i in scene.infos if i.dissipated) + extra)
+    check_grid_size([len(a.values) for a in axes], parts=result_parts(scene, gradients))
+
+
+def result_parts(scene: Scene, gradients: int = 0) -> int:
+    """The count of a sweep's result groups beyond the load's own (each dissipated effect's
+    parts, each gradient's quantities), as :mod:`.sizes` counts them."""
+    return (sum(1 for i in scene.infos if i.dissipated)
+            + gradients * len(scene.loading.quantities))
+
+
+def check_on_disk(scene: Scene, axes: Sequence, store, gradients: int = 0) -> None:
+    """Refuse, before the store is created, a Zarr store that would not fit on its disk."""
+    check_store_size([len(a.values) for a in axes], store, parts=result_parts(scene, gradients))
 
 
 def block_grids(axes: Sequence[Axis], block: Sequence[slice], copy: bool = True

@@ -1,4 +1,5 @@
-"""Sizes checked before work: a sweep whose grid would not fit in memory is refused at once.
+"""Sizes checked before work: a sweep whose grid would not fit in memory, or whose Zarr
+store would not fit on its disk, is refused at once.
 
 The estimate is deliberately coarse and on the safe side: every grid point holds up to
 :data:`RESULTS_PER_POINT` float64 results plus one value per axis, and the evaluation
@@ -82,5 +83,65 @@ def check_grid_size(shape: Sequence[int], available: float | None = None,
                      valid=f"grids that fit in {_gib(have)}", hint=ZARR_HINT)
 
 
+def store_bytes(shape: Sequence[int], parts: int = 1) -> float:
+    """Estimated bytes of a Zarr store of a sweep over ``shape``: its result arrays as
+    float64, uncompressed (Zstd saves little on float64 results that vary in every digit)."""
+    points = math.prod(int(n) for n in shape)
+    return float(points) * (RESULTS_PER_POINT + 3 * parts + len(shape)) * 8.0
+
+
+def _tree_bytes(path: Path) -> float:
+    """Bytes of the files under ``path`` (an existing store being resumed)."""
+    total, stack = 0.0, [path]
+    while stack:
+        try:
+            with os.scandir(stack.pop()) as it:
+                for e in it:
+                    if e.is_dir(follow_symlinks=False):
+                        stack.append(e.path)
+                    elif e.is_file(follow_symlinks=False):
+                        total += e.stat(follow_symlinks=False).st_size
+        except OSError:
+            continue
+    return total
+
+
+def free_disk(path: str | os.PathLike) -> float | None:
+    """Bytes free for this user on the file system that ``path`` (or its nearest existing
+    parent) is on; None if the system does not say."""
+    import shutil
+
+    p = Path(os.path.abspath(path))
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    try:
+        return float(shutil.disk_usage(p).free)
+    except OSError:
+        return None
+
+
+def check_store_size(shape: Sequence[int], store: str | os.PathLike, parts: int = 1,
+                     available: float | None = None) -> None:
+    """Raise :class:`InputError` (one line, exit 2) when a Zarr store of a sweep over
+    ``shape`` would not fit on the disk of ``store`` (``available`` bytes, default: what
+    the file system has free, plus what a store being resumed holds already)."""
+    need = store_bytes(shape, parts)
+    have = available
+    if have is None:
+        have = free_disk(store)
+        if have is None:
+            return
+        if Path(store).is_dir():
+            have += _tree_bytes(Path(store))
+    if need <= have:
+        return
+    points = math.prod(int(n) for n in shape)
+    raise InputError(f"vary: grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
+                     f"points needs about {_gib(need)} of disk for its store, but "
+                     f"{_gib(have)} is free there", argument="vary",
+                     value=tuple(int(n) for n in shape), valid=f"stores that fit in {_gib(have)}",
+                     hint="use fewer points per axis, or a store on a larger disk")
+
+
 __all__ = ["ZARR_HINT", "grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",
-           "WORK_FACTOR"]
+           "WORK_FACTOR", "store_bytes", "free_disk", "check_store_size"]

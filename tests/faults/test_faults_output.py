@@ -334,6 +334,39 @@ def test_grid_size_estimate_covers_the_arrays_a_sweep_returns(scene):
     assert held <= grid_bytes(res.shape) / WORK_FACTOR
 
 
+def test_a_store_too_large_for_its_disk_is_refused_before_it_exists(tmp_path, monkeypatch,
+                                                                   capsys):
+    from scalebeam_sym.sweeps import sizes
+
+    monkeypatch.setattr(sizes, "free_disk", lambda path: 2.0**20)  # a disk with 1 MiB free
+    out = tmp_path / "out"
+    assert main(["sweep", "dry", "--format", "zarr", "--out", str(out), "--quiet",
+                 "--vary", "eta=3:5:1000", "--vary", "n=1:9:1000"]) == 2
+    err = _one_line_error(capsys)
+    assert "1000 x 1000" in err and "of disk for its store" in err and "1 MiB" not in err
+    assert "0.000977 GiB is free" in err
+    assert not out.exists()
+
+
+def test_store_size_estimate_covers_a_real_store(tmp_path):
+    from scalebeam_sym.errors import InputError
+    from scalebeam_sym.sweeps.driver import sweep
+    from scalebeam_sym.sweeps.sizes import check_store_size, store_bytes
+
+    store = tmp_path / "s.zarr"
+    sweep("default", {"eta": np.linspace(3, 6, 40), "delta_L": np.geomspace(1e-4, 1e-2, 30)},
+          store=store, backend="numpy")
+    written = sum(p.stat().st_size for p in store.rglob("*") if p.is_file())
+    # the estimate is an upper bound of what the store holds (metadata included)
+    assert written <= store_bytes((40, 30), parts=1)
+    need = store_bytes((40, 30))
+    check_store_size((40, 30), tmp_path / "new.zarr", available=need)
+    with pytest.raises(InputError, match="40 x 30"):
+        check_store_size((40, 30), tmp_path / "new.zarr", available=need / 2)
+    # a store being resumed counts what it holds already as room
+    check_store_size((40, 30), store, available=None)
+
+
 # ----------------------------------------------------------------------------- signals
 _DRIVER = textwrap.dedent("""
     import os, sys, time
