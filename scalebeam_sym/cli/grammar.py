@@ -109,12 +109,13 @@ def parse_vary(spec: str, option: str = "--vary") -> tuple[str, np.ndarray, bool
         return name, np.array([parse_number(x, f"{option} {name}")
                                for x in rng.split(",")]), False
     try:
-        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] not in ("log", "lin")):
+        # an axis is linear unless it says log: one spelling per meaning
+        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] != "log"):
             raise ValueError
         start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise InputError(f"{option} {spec!r} is not KEY=START:STOP:N[:log] (N an integer "
-                         ">= 1)", **bad) from None
+                         ">= 1; linear spacing unless :log)", **bad) from None
     if not 1 <= n <= MAX_AXIS_POINTS:
         raise InputError(f"{option} {spec!r}: N = {n} is out of range: valid range "
                          f"[1, {MAX_AXIS_POINTS:.0e}]", key=name, value=n,

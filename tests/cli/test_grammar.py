@@ -37,7 +37,8 @@ def test_a_sweep_axis_in_text():
                                rtol=1e-15)
     name, values, log = g.parse_vary("eta=3:7:3")
     assert (name, values.tolist(), log) == ("eta", [3.0, 5.0, 7.0], False)
-    assert g.parse_vary("eta=3:7:3:lin")[2] is False
+    with pytest.raises(InputError, match="linear spacing unless :log"):
+        g.parse_vary("eta=3:7:3:lin")  # one spelling per meaning: linear is the default
     assert g.parse_vary(" eta = 3, 4.5 ,6")[1].tolist() == [3.0, 4.5, 6.0]
     vary, log = g.parse_grid(["eta=3:7:3", "delta_L=1e-4:1e-2:3:log"])
     assert list(vary) == ["eta", "delta_L"] and log == ("delta_L",)

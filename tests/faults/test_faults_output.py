@@ -76,8 +76,8 @@ def test_read_only_directory_exit_3_names_it(tmp_path, monkeypatch, capsys, argv
 
 
 @pytest.mark.parametrize("argv", [RUN, SWEEP, ["check-paper", "--only", "figures", "--quick"],
-                                  ["bench", "--quick"]],
-                         ids=["run", "sweep", "check-paper", "bench"])
+                                  ["bench", "--quick"], ["compare"]],
+                         ids=["run", "sweep", "check-paper", "bench", "compare"])
 def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, argv):
     blocker = tmp_path / "results.txt"
     blocker.write_text("not a directory")
@@ -93,6 +93,7 @@ def test_out_below_a_file_exit_3_before_any_work(tmp_path, monkeypatch, capsys, 
     monkeypatch.setattr(simulate, "run", no_work)
     monkeypatch.setattr(figures, "compute_panel", no_work)
     monkeypatch.setattr("scalebeam_sym.sweeps.driver.run_sweep", no_work)
+    monkeypatch.setattr("scalebeam_sym.studies.compare.compare", no_work)
     for out in (blocker / "sub", blocker):
         assert main([*argv, "--out", str(out)]) == 3
         err = _one_line_error(capsys)

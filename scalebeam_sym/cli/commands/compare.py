@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import out_dir
-from ...errors import InputError
+from . import check_out_dir, out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -56,8 +55,8 @@ def run(args) -> int:
     from ...results.transaction import atomic_write_many
 
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out = {args.out!r} is not a directory")
+    if out_dir is not None:
+        check_out_dir(out_dir)
     from ...evaluators.backends import backend_name
 
     c = compare(args.set, backend=backend_name(args.backend))
