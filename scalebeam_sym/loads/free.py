@@ -16,9 +16,11 @@ import numpy as np
 from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..numerics import decay
-from .ringdown import comparison, ring_down, scene_int, sweep_point_results
+from .ringdown import (MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, comparison, ring_down,
+                       ring_down_cost, scene_int, sweep_point_results)
 from ..results.result import Result
 from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
+from ..errors import InputError
 from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
 
@@ -26,6 +28,21 @@ from .base import AMPLITUDE, Load, non_finite
 #: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
 #: initial) holds to this many times rtol over the whole run
 ENERGY_ERROR_FACTOR = 10.0
+
+
+def check_cost(scene) -> None:
+    """Refuse, before any work, a ring-down whose estimated cost passes the budget."""
+    periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
+    cost = ring_down_cost(periods, modes, scene.rtol)
+    if cost > MAX_RHS_EVALUATIONS:
+        raise InputError(
+            f"load: a ring-down of {periods} periods with {modes} mode"
+            f"{'s' if modes > 1 else ''} at rtol {scene.rtol:g} needs about {cost:.2g} "
+            f"evaluations of its right-hand side; at most {MAX_RHS_EVALUATIONS:.0e} "
+            "(about 15 minutes) are allowed", key="load.periods", value=periods,
+            valid=f"periods x (2 modes - 1)^2 x {RHS_PER_PERIOD:g} <= "
+                  f"{MAX_RHS_EVALUATIONS:.0e}", hint="fewer periods or modes, or a "
+            "larger rtol")
 
 
 #: the free vibration's named results.  Per sign (the positive and the negative peaks) the
@@ -114,6 +131,13 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
         notes.append(f"the energy balance misses its bound: energy_error = "
                      f"{rd.energy_error:.3g} > {ENERGY_ERROR_FACTOR:g} rtol = {bound:.3g} "
                      "(a smaller rtol, or fewer periods, meets it)")
+    nulls = _null_paths({**scalars, "quasi_static": out.value.get("quasi_static")})
+    if nulls:
+        few = min(pos.zeta.size, neg.zeta.size) == 0
+        why = ("a decay needs two peaks of a sign, and the run has fewer of one sign "
+               "(more periods give them)" if few else
+               "a ratio to a zero zeta or frequency")
+        notes.append(f"null (undefined): {', '.join(nulls)}: {why}")
     load = {"kind": FreeLoad.kind, "amplitude": float(v["amplitude"]), "periods":
             scene_int(scene, "load.periods"), "modes": m, "rtol": scene.rtol}
     assumptions = list(scene.assumptions())
@@ -162,11 +186,13 @@ class FreeLoad(Load):
         return np.asarray(vals["amplitude"], float) * np.asarray(om_n, float)
 
     def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+        check_cost(scene)
         backend = scene.backend(backend)  # the scene's model, its own law included
         return run_free(scene, v, backend)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
+        check_cost(scene)
         backend = scene.backend(backend)  # the scene's model, its own law included
         per_sign, rest, stats = sweep_point_results(scene, v, shape, backend)
         out = SCHEMA.values()
@@ -177,4 +203,21 @@ class FreeLoad(Load):
         return {**SCHEMA.flat(out), "_stats": stats}
 
 
-__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR"]
+def _null_paths(tree, prefix: str = "") -> list[str]:
+    """The dotted paths of the None values in a result's nested scalars (lists of
+    cycles as ``name[*]``, each path once)."""
+    out: list[str] = []
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            out += _null_paths(v, f"{prefix}{k}." if prefix or k else "")
+    elif isinstance(tree, (list, tuple)):
+        for v in tree:
+            out += [p for p in _null_paths(v, prefix[:-1] + "[*].") if p not in out]
+    elif tree is None and prefix:
+        out.append(prefix[:-1])
+    return list(dict.fromkeys(out))
+
+
+__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR", "MAX_RHS_EVALUATIONS",
+           "RHS_PER_PERIOD", "check_cost", "ring_down_cost"]
+

@@ -16,15 +16,32 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import ModelDomainError
+from ..errors import CannotRun, ModelDomainError
 from ..numerics import decay
 from ..numerics import energy as en
-from ..numerics.vibration import ModalModel
+from ..numerics.vibration import ModalModel, RhsBudgetExceeded
 
 #: samples of the curves per period when the scene does not set output.points
 SAMPLES_PER_PERIOD = 40
 #: reruns with twice the panels when the quadrature estimate missed rtol during a run
 MAX_RERUNS = 3
+
+
+#: right-hand-side evaluations of DOP853 per period of the first mode at rtol 1e-10, per
+#: k_max**2 (the highest mode's frequency over the first's): 1330 measured for one mode,
+#: 240 to 900 per k_max**2 for 4 to 8 modes; an estimate of the order of the work, for a
+#: refusal before it starts (the count during the run is the exact bound)
+RHS_PER_PERIOD = 1400.0
+#: the most evaluations a ring-down may take (about 15 minutes at 0.1 ms each, what one
+#: evaluation of the modal sums costs on this toolkit's backends on a laptop core)
+MAX_RHS_EVALUATIONS = 1e7
+
+
+def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
+    """Estimated right-hand-side evaluations of a ring-down: the step of an explicit
+    8th-order pair scales with the highest mode's period and with rtol**(1/8)."""
+    k_max = 2 * int(modes) - 1
+    return RHS_PER_PERIOD * int(periods) * k_max**2 * (1e-10 / float(rtol)) ** 0.125
 
 
 def scene_int(scene, key: str) -> int:
@@ -91,9 +108,18 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     atol[-1] = rtol * E0
 
     t_eval = np.linspace(0.0, tau_end, samples)
+    model.rhs_budget = MAX_RHS_EVALUATIONS
     for _ in range(MAX_RERUNS + 1):
         model.max_quad_error = 0.0
-        sol = _integrate(model, y0, tau_end, t_eval, rtol, atol)
+        try:
+            sol = _integrate(model, y0, tau_end, t_eval, rtol, atol)
+        except RhsBudgetExceeded as exc:
+            raise CannotRun(
+                f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
+                f"right-hand side (about 15 minutes) at t = {exc.tau / (2 * np.pi):.3g} T_n "
+                f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
+                f"{model.panels} panels", key="load.periods", value=periods,
+                hint="fewer periods or modes, or a larger rtol") from None
         if model.max_quad_error <= qtol or model.panels >= 256:
             break
         model.set_panels(2 * model.panels)
@@ -320,4 +346,5 @@ def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str 
 
 
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
-           "sweep_point_results", "scene_int", "COMPARISON_NOTE"]
+           "sweep_point_results", "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
+           "RHS_PER_PERIOD", "ring_down_cost"]

@@ -40,6 +40,14 @@ def odd_modes(count: int) -> np.ndarray:
     return 2.0 * np.arange(count) + 1.0
 
 
+class RhsBudgetExceeded(Exception):
+    """The integration took more right-hand-side evaluations than its budget."""
+
+    def __init__(self, tau: float, evaluations: int):
+        super().__init__(f"{evaluations} evaluations at tau = {tau:g}")
+        self.tau, self.evaluations = float(tau), int(evaluations)
+
+
 @dataclass
 class ModalModel:
     """The generalized forces of the called effects on the odd modes of the beam.
@@ -58,6 +66,8 @@ class ModalModel:
     #: ∫|M̄ sin(kπξ)| dξ (a conservative estimate of the quadrature's relative error)
     max_quad_error: float = field(default=0.0, init=False)
     n_rhs: int = field(default=0, init=False)
+    #: the most right-hand-side evaluations allowed (RhsBudgetExceeded beyond)
+    rhs_budget: float = field(default=float("inf"), init=False)
 
     def __post_init__(self) -> None:
         self.be = get_backend(self.backend)
@@ -203,6 +213,8 @@ class ModalModel:
         """d/dτ of y = (a, a', D)."""
         m = self.modes
         a, adot = y[:m], y[m:2 * m]
+        if self.n_rhs >= self.rhs_budget:
+            raise RhsBudgetExceeded(tau, self.n_rhs)
         F, power, rel = self.forces(a, adot)
         self.n_rhs += 1
         if rel > self.max_quad_error:
@@ -250,4 +262,4 @@ class ModalModel:
             self.set_panels(2 * self.panels)
 
 
-__all__ = ["ModalModel", "odd_modes"]
+__all__ = ["ModalModel", "RhsBudgetExceeded", "odd_modes"]

@@ -157,3 +157,59 @@ def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound():
     assert t["energy_error"] > ENERGY_ERROR_FACTOR * drift.meta["rtol"]
     assert t["converged"] is False
     assert any("energy balance misses its bound" in n for n in drift.notes)
+
+
+# ----------------------------------------------------------------------------- bounds
+@pytest.mark.parametrize("modes,periods", [(1, 3), (2, 2), (3, 1)])
+def test_the_cost_estimate_bounds_the_evaluations_a_ring_down_takes(modes, periods):
+    from scalebeam_sym.loads.free import ring_down_cost
+
+    r = run({"effects": ["bending", "scales", "fluid"],
+             "load": {"kind": "free", "modes": modes, "periods": periods}}, backend="numpy")
+    taken = r.scalars["rhs_evaluations"]
+    est = ring_down_cost(periods, modes, 1e-10)
+    # the estimate only places a run on one side of a budget of minutes, before the run
+    # (the count during the run is the exact bound): within a factor 5 of the work, on
+    # the safe side for these few-mode runs
+    assert taken <= est <= 5 * taken, (taken, est)
+
+
+def test_a_ring_down_past_its_budget_stops_with_one_line(monkeypatch):
+    from scalebeam_sym.errors import CannotRun
+    from scalebeam_sym.loads import ringdown
+
+    monkeypatch.setattr(ringdown, "MAX_RHS_EVALUATIONS", 2000)
+    with pytest.raises(CannotRun, match=r"passed 2e\+03 evaluations .* at t = .* T_n of 3 "
+                                         r"periods, with 1 mode"):
+        run({"load": {"kind": "free", "periods": 3}}, backend="numpy")
+
+
+@pytest.mark.parametrize("load", [{"modes": 50, "periods": 1}, {"periods": 100_000},
+                                  {"modes": 12, "periods": 50}])
+def test_a_ring_down_beyond_the_budget_is_refused_before_work(load, monkeypatch):
+    from scalebeam_sym.errors import InputError
+    from scalebeam_sym.loads import ringdown
+    from scalebeam_sym.sweeps.driver import sweep
+
+    def no_work(*a, **k):
+        raise AssertionError("the ring-down started")
+
+    monkeypatch.setattr(ringdown, "_integrate", no_work)
+    scene = {"load": {"kind": "free", **load}}
+    with pytest.raises(InputError, match=r"load: a ring-down of .* needs about .* "
+                                         r"evaluations .* at most 1e\+07"):
+        run(scene)
+    with pytest.raises(InputError, match="at most 1e\\+07"):
+        sweep(scene, {"amplitude": [0.1, 0.15]}, workers=1)
+
+
+def test_a_one_period_ring_down_says_why_its_nulls_are_null():
+    r = run({"load": {"kind": "free", "periods": 1}}, backend="numpy")
+    d = r.to_dict()
+    assert d["asymmetry"]["zeta_ratio"] is None and r.scalars["converged"]
+    (note,) = [n for n in r.notes if n.startswith("null (undefined)")]
+    assert "asymmetry.zeta_ratio" in note and "two peaks of a sign" in note
+    # a run long enough has none, and no such note
+    r3 = run({"load": {"kind": "free", "periods": 3}}, backend="numpy")
+    assert r3.to_dict()["asymmetry"]["zeta_ratio"] is not None
+    assert not [n for n in r3.notes if n.startswith("null")]
