@@ -16,8 +16,9 @@ import numpy as np
 from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..numerics import decay
-from .ringdown import (MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, comparison, ring_down,
-                       ring_down_cost, scene_int, sweep_point_results)
+from .ringdown import (ENERGY_ERROR_FACTOR, MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, comparison,
+                       integrated, ring_down, ring_down_cost, scene_int,
+                       sweep_point_results)
 from ..results.result import Result
 from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
 from ..errors import InputError
@@ -25,9 +26,6 @@ from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
 
 
-#: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
-#: initial) holds to this many times rtol over the whole run
-ENERGY_ERROR_FACTOR = 10.0
 
 
 def check_cost(scene) -> None:
@@ -81,7 +79,7 @@ SCHEMA = Schema(
                "panels", "rhs_evaluations", "modes", "psi_engage", "psi_lock",
                "quasi_static", ESTIMATE, CONVERGED),
     sweep_orders=(("zeta_*", "frequency_*", "frequency_over_omega_n", "energy_error",
-                   "omega_n"),),
+                   "omega_n", CONVERGED),),
 )
 
 
@@ -118,16 +116,16 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
         out.set("quasi_static", comparison(scene, v, rd, pos, neg, backend))
     if rd.model.psi_e is not None and not np.isfinite(rd.model.psi_e):
         notes.append("the scales never engage: theta0 is at or beyond theta(psi_lock)")
-    integrated = not rd.status or "success" in rd.status.lower() or "reached" in rd.status
-    if not integrated:
+    reached = integrated(rd)
+    if not reached:
         notes.append(f"integrator: {rd.status}")
     # judged by the energy balance, an independent check of the whole run: the ODE keeps
     # rtol per step, and the balance over the run may drift to a few rtol
     bound = ENERGY_ERROR_FACTOR * scene.rtol
     bad = non_finite({k: out.value[k] for k in ("omega_n", "energy_error")})
-    converged = bool(integrated and not bad and rd.energy_error <= bound)
+    converged = bool(reached and not bad and rd.energy_error <= bound)
     scalars = SCHEMA.nested(out.judge(error_estimate=rd.energy_error, converged=converged))
-    if not converged and integrated and not bad:
+    if not converged and reached and not bad:
         notes.append(f"the energy balance misses its bound: energy_error = "
                      f"{rd.energy_error:.3g} > {ENERGY_ERROR_FACTOR:g} rtol = {bound:.3g} "
                      "(a smaller rtol, or fewer periods, meets it)")
@@ -194,12 +192,13 @@ class FreeLoad(Load):
               ) -> dict[str, Any]:
         check_cost(scene)
         backend = scene.backend(backend)  # the scene's model, its own law included
-        per_sign, rest, stats = sweep_point_results(scene, v, shape, backend)
+        per_sign, rest, conv, stats = sweep_point_results(scene, v, shape, backend)
         out = SCHEMA.values()
         for name, parts in per_sign.items():
             out.set(name, parts=parts)
         for name, x in rest.items():
             out.set(name, x)
+        out.judge(converged=conv)
         return {**SCHEMA.flat(out), "_stats": stats}
 
 

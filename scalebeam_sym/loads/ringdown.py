@@ -37,6 +37,22 @@ RHS_PER_PERIOD = 1400.0
 MAX_RHS_EVALUATIONS = 1e7
 
 
+#: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
+#: initial) holds to this many times rtol over the whole run
+ENERGY_ERROR_FACTOR = 10.0
+
+
+def integrated(rd: "RingDown") -> bool:
+    """Whether the integrator reached the end of the run."""
+    return not rd.status or "success" in rd.status.lower() or "reached" in rd.status
+
+
+def balanced(rd: "RingDown", rtol: float) -> bool:
+    """Whether the run's energy balance holds to ENERGY_ERROR_FACTOR x rtol (finite)."""
+    e = float(rd.energy_error)
+    return bool(np.isfinite(e) and e <= ENERGY_ERROR_FACTOR * rtol)
+
+
 def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
     """Estimated right-hand-side evaluations of a ring-down: the step of an explicit
     8th-order pair scales with the highest mode's period and with rtol**(1/8)."""
@@ -322,11 +338,12 @@ def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str 
     """The first cycle of a free vibration at every point of resolved (array) values
     ``v``, one ring-down per point (a free vibration does not vectorize): (ζ and ω from
     the positive and from the negative peaks, by quantity and sign; ω/Ω_n of the positive
-    peaks, the energy error and Ω_n; the block's stats)."""
+    peaks, the energy error and Ω_n; whether each point converged; the block's stats)."""
     per_sign = {n: {s: np.full(shape, np.nan) for s in ("positive", "negative")}
                 for n in ("zeta", "frequency")}
     rest = {n: np.full(shape, np.nan)
             for n in ("frequency_over_omega_n", "energy_error", "omega_n")}
+    conv = np.zeros(shape, bool)
     arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
               if isinstance(x, (int, float, np.ndarray))}
     for idx in np.ndindex(shape):
@@ -342,9 +359,12 @@ def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str 
         rest["frequency_over_omega_n"][idx] = (per_sign["frequency"]["positive"][idx] /
                                                vi["omega_n"])
         rest["energy_error"][idx] = rd.energy_error
-    return per_sign, rest, {"ring_downs": int(np.prod(shape))}
+        # as the run judges it, and a first positive cycle to report
+        conv[idx] = (integrated(rd) and balanced(rd, scene.rtol)
+                     and bool(np.isfinite(per_sign["zeta"]["positive"][idx])))
+    return per_sign, rest, conv, {"ring_downs": int(np.prod(shape))}
 
 
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
            "sweep_point_results", "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
-           "RHS_PER_PERIOD", "ring_down_cost"]
+           "RHS_PER_PERIOD", "ring_down_cost", "ENERGY_ERROR_FACTOR", "integrated", "balanced"]

@@ -213,3 +213,15 @@ def test_a_one_period_ring_down_says_why_its_nulls_are_null():
     r3 = run({"load": {"kind": "free", "periods": 3}}, backend="numpy")
     assert r3.to_dict()["asymmetry"]["zeta_ratio"] is not None
     assert not [n for n in r3.notes if n.startswith("null")]
+
+
+def test_a_free_sweep_judges_each_point_as_the_run_does():
+    from scalebeam_sym.sweeps.driver import sweep
+
+    # bending alone over 10 periods misses the energy bound (see above); 2 periods meets it
+    for periods, expected in ((2, True), (10, False)):
+        scene = {"effects": ["bending"], "load": {"kind": "free", "periods": periods}}
+        res = sweep(scene, {"amplitude": [0.1, 0.15]}, workers=1, backend="numpy")
+        one = run({**scene, "load": {**scene["load"], "amplitude": 0.15}}, backend="numpy")
+        assert one.scalars["converged"] is expected
+        assert res.results["converged"].tolist() == [expected, expected], periods

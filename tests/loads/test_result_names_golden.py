@@ -174,7 +174,7 @@ COLUMNS = {
         'dloss_factor_deta'],
     'free': [
         'zeta_positive', 'zeta_negative', 'frequency_positive', 'frequency_negative',
-        'frequency_over_omega_n', 'energy_error', 'omega_n'],
+        'frequency_over_omega_n', 'energy_error', 'omega_n', 'converged'],
     'sine_dry': [
         'omega_n', 'U_el', 'psi_engage', 'W_cycle', 'W_cycle_error', 'U_max', 'U_max_error',
         'loss_factor', 'loss_factor_error', 'zeta_eq', 'zeta_eq_error', 'SDC', 'SDC_error',
@@ -232,7 +232,7 @@ PAIRS = {
         'zeta_positive': 'zeta.positive', 'zeta_negative': 'zeta.negative',
         'frequency_positive': 'frequency.positive', 'frequency_negative':
         'frequency.negative', 'frequency_over_omega_n': 'frequency_over_omega_n.positive',
-        'energy_error': 'energy_error', 'omega_n': 'omega_n'},
+        'energy_error': 'energy_error', 'omega_n': 'omega_n', 'converged': 'converged'},
     'sine_dry': {
         'omega_n': 'omega_n', 'U_el': 'U_el', 'psi_engage': 'psi_engage', 'W_cycle':
         'W_cycle', 'W_cycle_error': 'errors.W_cycle', 'U_max': 'U_max', 'U_max_error':
