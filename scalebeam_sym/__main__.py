@@ -1,5 +1,5 @@
 import sys
 
-from .cli.app import main
+from .cli.app import console_main
 
-sys.exit(main())
+sys.exit(console_main())

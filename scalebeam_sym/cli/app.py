@@ -197,5 +197,16 @@ def main(argv: list[str] | None = None) -> int:
         return 3
 
 
+def console_main() -> int:
+    """The process's entry (``scalebeam``, ``python -m scalebeam_sym``): :func:`main`, with
+    SIGINT and SIGTERM ignored outside it.  While the command runs its own handlers turn
+    them into an interrupt (exit 130/143, nothing left); once it has returned, its output is
+    complete, and a signal before the interpreter exits must not turn the finished
+    command into a killed one (exit 128+n from the default handler)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    return main()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())

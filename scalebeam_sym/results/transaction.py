@@ -68,6 +68,13 @@ def _critical() -> Iterator[None]:
             _raise_for(signum)
 
 
+def signals_held():
+    """A block during which SIGINT/SIGTERM wait (when the command's handlers are
+    installed) and are raised at its end: for work that must finish or be undone whole,
+    such as creating a store in a temporary directory and renaming it."""
+    return _critical()
+
+
 def _signal_held() -> bool:
     return bool(_held)
 

@@ -9,6 +9,7 @@ JSON document).  It is compared with the memory the system says is available.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from pathlib import Path
@@ -112,12 +113,13 @@ def free_disk(path: str | os.PathLike) -> float | None:
     import shutil
 
     p = Path(os.path.abspath(path))
-    while not p.exists() and p != p.parent:
-        p = p.parent
-    try:
-        return float(shutil.disk_usage(p).free)
-    except OSError:
-        return None
+    while True:
+        try:
+            return float(shutil.disk_usage(p).free)
+        except OSError:  # missing, or a name the system refuses: its parent's disk
+            if p == p.parent:
+                return None
+            p = p.parent
 
 
 def check_store_size(shape: Sequence[int], store: str | os.PathLike, parts: int = 1,
@@ -131,8 +133,9 @@ def check_store_size(shape: Sequence[int], store: str | os.PathLike, parts: int 
         have = free_disk(store)
         if have is None:
             return
-        if Path(store).is_dir():
-            have += _tree_bytes(Path(store))
+        with contextlib.suppress(OSError):  # a path the system refuses holds nothing
+            if os.path.isdir(store):
+                have += _tree_bytes(Path(store))
     if need <= have:
         return
     points = math.prod(int(n) for n in shape)

@@ -460,3 +460,62 @@ def test_full_standard_output_exit_3_one_line(argv):
     assert proc.returncode == 3
     assert proc.stderr == ("scalebeam: error: cannot write standard output: No space left "
                            "on device\n")
+
+
+_STORE_DRIVER = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    import scalebeam_sym.sweeps.stores as stores
+    from scalebeam_sym.cli.app import main
+
+    marker, argv = Path(sys.argv[1]), sys.argv[2:]
+    real = stores._axis_attrs
+    def stall(*a, **k):   # inside the store's creation, in its temporary directory
+        marker.touch()
+        time.sleep(2.0)
+        return real(*a, **k)
+    stores._axis_attrs = stall
+    sys.exit(main(argv))
+""")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)],
+                         ids=["SIGTERM", "SIGINT"])
+def test_a_signal_while_a_store_is_created_leaves_no_temporary(tmp_path, sig, code):
+    out = tmp_path / "new" / "out"
+    marker = tmp_path / "marker"
+    proc = subprocess.Popen([sys.executable, "-c", _STORE_DRIVER, str(marker), *SWEEP,
+                             "--format", "zarr", "--quiet", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for(marker.exists, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    # the creation finished before the signal took effect: the store is whole (a later
+    # --resume computes its chunks), and no hidden temporary store is left beside it
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+    assert (out / "dry_sweep.zarr" / "zarr.json").is_file()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_after_the_command_returned_does_not_kill_a_finished_command(sig):
+    # the command's output is complete when main returns; a signal between then and the
+    # interpreter's exit (its teardown) must not turn exit 0 into 143 or 130
+    code = textwrap.dedent(f"""
+        import os, sys, time
+        import scalebeam_sym.cli.app as app
+        real = app.main
+        def main(argv=None):
+            code = real(["kinematics", "--eta", "5", "--psi", "0.1"])
+            return code
+        app.main = main
+        code = app.console_main()
+        os.kill(os.getpid(), {int(sig)})
+        time.sleep(0.5)
+        sys.exit(code)
+        """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout and not proc.stderr
