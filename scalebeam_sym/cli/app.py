@@ -96,24 +96,29 @@ def render_error(exc: UserError, flags: dict[str, str] | None = None,
                       lambda m: _keyword_to_flag(m, flags), hint)
     if hint:
         message = f"{message}; {hint}"
-    return bounded(message.splitlines()[0]) if message else type(exc).__name__
+    if not message:
+        return type(exc).__name__
+    return bounded(message.splitlines()[0], OUTPUT_LINE_MAX if isinstance(exc, OutputError)
+                   else LINE_MAX)
 
 
 #: a word of an error line longer than this (a path, a value echoed) is shortened to
 #: its ends, and the line to LINE_MAX characters: one line stays readable whatever the
 #: input was (a 300-character file name, a 1 MB value)
 WORD_MAX, LINE_MAX = 120, 1000
+#: an output fault names a path and a reason: its line is held shorter
+OUTPUT_LINE_MAX = 300
 
 
-def bounded(line: str) -> str:
+def bounded(line: str, limit: int = LINE_MAX) -> str:
     """``line`` with each over-long word cut to its two ends (saying how long it was) and
-    the whole cut to LINE_MAX characters."""
+    the whole cut to ``limit`` characters."""
     def cut(m: re.Match) -> str:
         w = m.group(0)
         return f"{w[:50]}…({len(w)} characters)…{w[-50:]}"
 
     line = re.sub(rf"\S{{{WORD_MAX + 1},}}", cut, line)
-    return line if len(line) <= LINE_MAX else line[:LINE_MAX - 1] + "…"
+    return line if len(line) <= limit else line[:limit - 1] + "…"
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:

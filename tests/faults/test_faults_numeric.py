@@ -193,3 +193,41 @@ def test_negative_dissipation_is_an_error_not_a_converged_number():
     with pytest.raises(ModelDomainError, match="negative") as exc:
         simulate.run(sc, backend="numpy")
     _assert_one_line(exc.value)
+
+
+# ----------------------------------------------------------------------------- free load
+def _applies_free(path: str) -> bool:
+    name = path.partition(".")[2]
+    return (path.partition(".")[0] != "load" or name == "amplitude") and \
+        name not in ("mu_inf", "Lambda", "m")
+
+
+FREE_CASES = [(path, x) for path in NUMERIC_KEYS if _applies_free(path) for x in _ends(path)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path,x", FREE_CASES,
+                         ids=[f"free-{p.partition('.')[2]}={x:g}" for p, x in FREE_CASES])
+def test_a_free_vibration_at_both_ends_of_every_key_is_finite_flagged_or_refused(path, x):
+    """As above, for a ring-down of two periods: a converged result holds only finite
+    numbers, or nulls a note names; one that is not converged says why; or one line."""
+    sc = {"effects": ["bending", "scales", "fluid"], "fluid": {"model": "newtonian"},
+          "load": {"kind": "free", "periods": 2}}
+    table, _, name = path.partition(".")
+    sc.setdefault(table, {})[name] = x
+    try:
+        r = simulate.run(sc, backend="numpy")
+    except UserError as e:
+        _assert_one_line(e)
+        return
+    notes = " ".join(r.notes)
+    d = r.to_dict()
+    bad = [k for k, v in _numbers({k: d[k] for k in r.scalars if k in d})
+           if v is None or (isinstance(v, float) and not math.isfinite(v))]
+    if r.scalars["converged"]:
+        curves = [k for k, c in r.curves.items() if not np.all(np.isfinite(c))]
+        assert not curves, f"non-finite curves {curves} in a converged result"
+        for k in bad:
+            assert k.rpartition(".")[2] in _NULLS or k in notes, (k, notes)
+    else:
+        assert notes, "flagged without a note"

@@ -5,7 +5,7 @@ path or value it echoes."""
 import pytest
 
 import scalebeam_sym as sb
-from scalebeam_sym.cli.app import LINE_MAX, bounded, main, render_error
+from scalebeam_sym.cli.app import LINE_MAX, OUTPUT_LINE_MAX, bounded, main, render_error
 from scalebeam_sym.errors import InputError, OutputError
 
 GRID = ["--vary", "eta=3:4:2", "--quiet", "--backend", "numpy"]
@@ -30,7 +30,7 @@ def test_a_refused_output_path_is_exit_3_in_one_line(fmt, where, tmp_path, monke
     out = {"long": LONG, "under_a_file": "afile/sub", "a_file": "afile"}[where]
     assert main(["sweep", *GRID, "--out", out, *fmt]) == 3
     line = _err(capsys)
-    assert len(line) <= LINE_MAX + len("scalebeam: error: \n")
+    assert len(line.encode()) <= OUTPUT_LINE_MAX + len("scalebeam: error: \n")
     assert "Traceback" not in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # nothing written
 
