@@ -164,7 +164,7 @@ def _can_spawn() -> bool:
 
 def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACKEND,
               workers: int | None = None, chunk_points: int | None = None,
-              dask: str | None = None, progress: Any = None, sink: Sink | None = None,
+              dask: Any = None, progress: Any = None, sink: Sink | None = None,
               plan: ch.ChunkPlan | None = None, gradients: tuple[str, ...] = ()
               ) -> SweepResult:
     """Evaluate the grid of ``axes`` chunk by chunk into ``sink`` (default: memory).
@@ -179,7 +179,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     shape = tuple(len(a.values) for a in axes)
     total = math.prod(shape)
     if workers is None:
-        workers = 2 if dask else ch.default_workers()
+        workers = 2 if dask is not None else ch.default_workers()
     if workers < 1:
         raise InputError(f"workers = {workers} is out of range: valid range >= 1",
                          argument="workers", key="workers", value=workers, valid=">= 1")
@@ -195,7 +195,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     # threads their serial part leaves room for (THREAD_WORKERS_MAX), and on processes
     # beyond it
     one_by_one = pointwise(scene)
-    processes = (one_by_one or workers > THREAD_WORKERS_MAX) and not dask and \
+    processes = (one_by_one or workers > THREAD_WORKERS_MAX) and dask is None and \
         workers > 1 and _can_spawn()
     if plan is None and not chunk_points:
         chunk_points = (ch.pointwise_chunk_points(total, workers) if one_by_one else
@@ -212,7 +212,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     # threads whose chunks spend their time in GIL-free integrator calls take turns at
     # the Python between them (turns.py); a load computed point by point is Python
     # throughout and gains nothing
-    turns = Turns() if (workers > 1 and not dask and getattr(be, "gil_free", False)
+    turns = Turns() if (workers > 1 and dask is None and getattr(be, "gil_free", False)
                         and not processes) else None
     if turns and getattr(sink, "any_tiling", False):
         plan = ch.staggered(plan)  # the second thread's first turn comes sooner
@@ -253,7 +253,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         return results, summary
 
     try:
-        if dask:
+        if dask is not None:
             from .executors.dask_cluster import run_blocks_dask
 
             done = run_blocks_dask(dask, scene, axes, plan, todo, backend, workers, gradients)
@@ -285,7 +285,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
     stats.update(points=total, chunks=len(plan), chunk_shape=list(plan.chunk_shape),
                  computed_chunks=len(todo), workers=workers,
                  backend=ran.name,
-                 pool="dask" if dask else "processes" if processes else "threads")
+                 pool="dask" if dask is not None else "processes" if processes else "threads")
     return SweepResult(scene.name, scene.load, list(scene.effects),
                        {a.name: a.values for a in axes}, getattr(sink, "arrays", {}), stats,
                        sweep_notes(stats, scene.rtol)
@@ -300,7 +300,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
 def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
           backend: str = DEFAULT_BACKEND, *, log: Sequence[str] = (),
           workers: int | None = None,
-          chunk_points: int | None = None, dask: str | None = None,
+          chunk_points: int | None = None, dask: Any = None,
           progress: Any = None, gradients: bool | Sequence[str] = False,
           store: str | os.PathLike | None = None, format: str | None = None,
           resume: bool = False, as_text: bool = False) -> SweepResult:
@@ -310,7 +310,8 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
 
     The grid is split into chunks of points (``chunk_points``, default from the grid's
     size and ``workers``) evaluated on ``workers`` threads (default: every core), or on
-    a Dask cluster (``dask``: a scheduler address or "local"); the result is the same
+    a Dask cluster (``dask``: a scheduler address, "local", or a ``distributed.Client``
+    of your own, which the sweep uses and leaves open); the result is the same
     bit for bit whatever the chunking.  ``progress``: True for progress on stderr, a
     factory ``(total, label, unit) -> scalebeam_sym.results.progress.Progress``, or None.
     ``gradients``: True for the exact derivatives of the load's quantities in the varied
@@ -334,11 +335,15 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     common = dict(backend=backend, workers=workers, chunk_points=chunk_points, dask=dask,
                   progress=progress, gradients=wrt)
     fmt = _store_format(store, format)
-    if dask is not None and not (isinstance(dask, str) and dask.strip()):
+    from .executors.dask_cluster import is_client
+
+    if dask is not None and not (isinstance(dask, str) and dask.strip()) and \
+            not is_client(dask):
         raise InputError(f"dask = {dask!r} is not a scheduler address: valid is "
-                         "'tcp://host:port' or 'local'", argument="dask", key="dask",
-                         value=dask, valid="'tcp://host:port' or 'local'")
-    if dask:
+                         "'tcp://host:port', 'local' or a distributed.Client",
+                         argument="dask", key="dask", value=dask,
+                         valid="'tcp://host:port', 'local' or a distributed.Client")
+    if dask is not None:
         from .executors.dask_cluster import need_distributed
 
         need_distributed()

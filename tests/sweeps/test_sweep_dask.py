@@ -69,3 +69,28 @@ def test_cli_dask_local_writes_the_same_zarr_store(tmp_path):
     xr.testing.assert_identical(a, b)
     for k in a.data_vars:
         assert a[k].values.tobytes() == b[k].values.tobytes()
+
+
+def test_a_client_of_the_callers_own_is_used_and_left_open():
+    threads = sweep(SCENE, THETA0, workers=1)
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+    client = distributed.Client(cluster)
+    try:
+        res = sweep(SCENE, THETA0, chunk_points=3, dask=client)
+        assert res.results["RED"].tobytes() == threads.results["RED"].tobytes()
+        assert res.stats["chunks"] == 3
+        assert client.status == "running"  # not closed by the sweep
+        again = sweep(SCENE, THETA0, chunk_points=3, dask=client)
+        assert again.results["RED"].tobytes() == threads.results["RED"].tobytes()
+    finally:
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.parametrize("bad", ["", "  ", 3, object()])
+def test_a_dask_that_is_no_address_and_no_client_is_refused(bad):
+    from scalebeam_sym.errors import InputError
+
+    with pytest.raises(InputError, match="or a distributed.Client"):
+        sweep(SCENE, THETA0, dask=bad)

@@ -1,8 +1,9 @@
 """Sweep chunks on a Dask cluster (``dask.distributed``, the ``dask`` extra).
 
-``address`` is a running scheduler (``tcp://host:8786``) or ``"local"``: a
+``address`` is a running scheduler (``tcp://host:8786``), ``"local"``: a
 ``LocalCluster`` of worker processes on this machine, one thread each, started for the
-sweep and closed after it.  Each chunk is one task running the same
+sweep and closed after it, or a ``distributed.Client`` of the caller's, used and left
+open.  Each chunk is one task running the same
 ``evaluate_points`` on the same block as the thread pool would, so the results are the
 same bit for bit.  The scene and the axes are scattered to the workers once; a task then
 carries only its block (a few slices), and sends back its result arrays (the chunk's
@@ -32,9 +33,17 @@ def need_distributed():
     return distributed
 
 
-def connect(address: str, workers: int = 2):
+def is_client(obj) -> bool:
+    """Whether ``obj`` is a ``distributed.Client`` (without importing distributed)."""
+    return type(obj).__name__ == "Client" and type(obj).__module__.startswith("distributed")
+
+
+def connect(address, workers: int = 2):
     """(client, close): a client of the scheduler at ``address``, or of a new
-    ``LocalCluster`` of ``workers`` processes for ``"local"``."""
+    ``LocalCluster`` of ``workers`` processes for ``"local"``; a ``distributed.Client``
+    given is used as it is and left open (its owner closes it)."""
+    if is_client(address):
+        return address, lambda: None
     distributed = need_distributed()
     if address == "local":
         import shutil
@@ -87,7 +96,7 @@ def connect(address: str, workers: int = 2):
     return client, client.close
 
 
-def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[int],
+def run_blocks_dask(address, scene, axes: Sequence, plan, todo: Sequence[int],
                     backend: str, workers: int, gradients: tuple[str, ...] = ()
                     ) -> Iterator[tuple[int, tuple]]:
     """``(k, (results, summary))`` for the chunks in ``todo``, as they finish on Dask."""
@@ -97,7 +106,9 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
     client, close = connect(address, workers)
     try:
         n = max(len(client.scheduler_info().get("workers", {})), 1)
-        scene_f, axes_f = client.scatter([scene, list(axes)], broadcast=True)
+        # hash=False: keys of this sweep's own, so that a Client reused by the next sweep
+        # never finds them released with the last one's
+        scene_f, axes_f = client.scatter([scene, list(axes)], broadcast=True, hash=False)
         tag = uuid.uuid4().hex[:8]
         it = iter(todo)
         window = 2 * n
@@ -131,4 +142,4 @@ def run_blocks_dask(address: str, scene, axes: Sequence, plan, todo: Sequence[in
         close()
 
 
-__all__ = ["connect", "need_distributed", "run_blocks_dask"]
+__all__ = ["connect", "is_client", "need_distributed", "run_blocks_dask"]
