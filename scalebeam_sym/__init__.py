@@ -3,7 +3,8 @@
 ``import scalebeam_sym as sb``: ``sb.load_scene`` (a path, built-in name, TOML text or
 dict), ``sb.run(scene)``, ``sb.sweep(scene, vary={key: values})``,
 ``sb.sensitivities(scene)``, ``sb.fit(scene, data, free=[...])``, ``sb.design(scene,
-maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``, ``sb.save(result, dir)`` (the
+maximize=..., vary={key: (lo, hi)})``, ``sb.compare(path)``, ``sb.check_paper()`` (the
+paper's formulas, figures and claims with verdicts), ``sb.save(result, dir)`` (the
 files a command writes to its output directory), ``sb.figure(result)`` (the matplotlib
 Figure of its PNG), ``sb.keys(table)`` (every scene key as a dict) and
 ``sb.scene_template(load)`` (a new scene's TOML text); every result has a short ``repr``,
@@ -28,7 +29,7 @@ _API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save"),
         "keys": (".scene.keys_doc", "key_rows"),
         "scene_template": (".scene.template", "scene_template"),
-        "figure": (".plot.figures", "figure")}
+        "figure": (".plot.figures", "figure"), "check_paper": ("paper_check.check", "check_paper")}
 
 
 def __getattr__(name: str):
@@ -36,7 +37,8 @@ def __getattr__(name: str):
 
     if name in _API:
         module, attr = _API[name]
-        return getattr(importlib.import_module(module, __name__), attr)
+        return getattr(importlib.import_module(module, __name__ if module.startswith(".")
+                                               else None), attr)
     if name in _LAZY:
         return importlib.import_module(f".model.{name}", __name__)
     if name == "EFFECTS":
@@ -48,7 +50,8 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "save", "figure",
+__all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "check_paper", "save",
+           "figure",
            "Scene", "load_scene", "keys", "scene_template",
            "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",

@@ -140,3 +140,22 @@ def test_save_refuses_what_is_not_a_result(tmp_path):
     with pytest.raises(TypeError, match="run, sweep, fit or design"):
         sb.save({"RED": 1.0}, tmp_path)
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_check_paper_json_and_out_equal_check_paper(tmp_path, capsys):
+    assert main(["check-paper", "--only", "claims", "--quick", "--quiet", "--json",
+                 "--out", str(tmp_path / "cli")]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    py = sb.check_paper(["claims"], quick=True, out=tmp_path / "py")
+    assert cli == json.loads(json.dumps(py.entries))
+    assert py.counts == {v: sum(e["verdict"] == v for e in cli) for v in py.counts}
+    assert sorted(_files(tmp_path / "cli")) == sorted(_files(tmp_path / "py"))
+    assert repr(py).startswith(f"<PaperCheck {len(cli)} checks of claims (quick)")
+
+
+def test_check_paper_refuses_an_unknown_part():
+    from scalebeam_sym.errors import InputError
+
+    with pytest.raises(InputError, match="'nope' is not a part of the check"):
+        sb.check_paper(["nope"])

@@ -208,9 +208,16 @@ FREE_CASES = [(path, x) for path in NUMERIC_KEYS if _applies_free(path) for x in
 @pytest.mark.slow
 @pytest.mark.parametrize("path,x", FREE_CASES,
                          ids=[f"free-{p.partition('.')[2]}={x:g}" for p, x in FREE_CASES])
-def test_a_free_vibration_at_both_ends_of_every_key_is_finite_flagged_or_refused(path, x):
+def test_a_free_vibration_at_both_ends_of_every_key_is_finite_flagged_or_refused(path, x,
+                                                                                monkeypatch):
     """As above, for a ring-down of two periods: a converged result holds only finite
-    numbers, or nulls a note names; one that is not converged says why; or one line."""
+    numbers, or nulls a note names; one that is not converged says why; or one line.
+    The ring-down's budget is cut to 1e5 evaluations (two periods of the built-in scene
+    take about 3e3): an extreme that makes the run stiff is then a one-line stop in
+    seconds rather than at the 15-minute budget."""
+    from scalebeam_sym.loads import ringdown
+
+    monkeypatch.setattr(ringdown, "MAX_RHS_EVALUATIONS", 1e5)
     sc = {"effects": ["bending", "scales", "fluid"], "fluid": {"model": "newtonian"},
           "load": {"kind": "free", "periods": 2}}
     table, _, name = path.partition(".")

@@ -10,17 +10,14 @@ runtime is missing).
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
+
 from pathlib import Path
 
-from . import out_dir
-from ...errors import CannotRun as CheckCannotRun
-from ...results.transaction import OutputTransaction
-from ...results.progress import make_progress
+from paper_check.check import PARTS
 
-PARTS = ("equations", "figures", "claims")
+from . import out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -40,26 +37,14 @@ def add_parser(sub, name):
     return p
 
 
-def _require_parser() -> None:
-    try:
-        import antlr4  # noqa: F401
-    except ImportError:
-        raise CheckCannotRun("the LaTeX parser needs antlr4-python3-runtime 4.11: "
-                             "pip install -e '.[latex]'") from None
-
-
 def run(args) -> int:
-    parts = tuple(args.only) if args.only else PARTS
-    if "equations" in parts:
-        _require_parser()
-    out_dir = Path(args.out) if args.out else None
-    # The whole report is one transaction: an unwritable DIR fails before the first
-    # check, and an interrupted or failed check leaves none of its files.
-    with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
-        ents = _check(args, parts, out_dir, tx)
-    if tx is not None:
-        print(f"report written to {out_dir / 'report.md'} (and report.html)",
+    from paper_check.check import check_paper
+
+    res = check_paper(args.only, quick=args.quick, out=args.out, quiet=args.quiet)
+    if res.out is not None:
+        print(f"report written to {Path(res.out) / 'report.md'} (and report.html)",
               file=sys.stderr)
+    ents = res.entries
     if args.json:
         print(json.dumps(ents, indent=1, allow_nan=False))
     else:
@@ -67,39 +52,3 @@ def run(args) -> int:
         for e in ents:
             print(f"{e['kind']:9s} {e['id']:{width}s} {e['verdict']:14s} {e['detail'][:160]}")
     return 0
-
-
-def _check(args, parts, out_dir, tx) -> list[dict]:
-    """Run the selected parts; with ``tx``, stage every panel and the report in it."""
-    from paper_check import claims as C
-    from paper_check import equations as E
-    from paper_check import figures as F
-    from paper_check import report as R
-    from paper_check import verdicts as V
-
-    eq_list = list(E.equations()) if "equations" in parts else []
-    panel_list = F.panel_ids() if "figures" in parts else []
-    claim_list = list(C.CLAIMS) if "claims" in parts else []
-    total = len(eq_list) + len(panel_list) + len(claim_list)
-    n_points = 6 if args.quick else V.N_POINTS
-    eqs, panels, claims = [], [], []
-    with make_progress(total, "check-paper", "checks", quiet=args.quiet,
-                       stream=sys.stderr) as bar:
-        for e in eq_list:
-            bar.note(f"equation {e.id}")
-            eqs.append(V.check_equation(e, n=n_points))
-            bar.update()
-        for pid in panel_list:
-            bar.note(f"panel {pid}")
-            res = F.compute_panel(pid, quick=args.quick)
-            if tx is not None:
-                F.write_panel(res, out_dir, write=tx.write)
-            panels.append(res)
-            bar.update()
-        for c in claim_list:
-            bar.note(f"claim {c.id}")
-            claims.extend(C.check_claims([c.id], quick=args.quick))
-            bar.update()
-    if tx is not None:
-        R.write_report(out_dir, eqs, panels, claims, quick=args.quick, tx=tx)
-    return R.entries(eqs, panels, claims)
