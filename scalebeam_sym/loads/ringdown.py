@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import CannotRun, ModelDomainError
+from ..errors import CannotRun, InputError, ModelDomainError
 from ..numerics import decay
 from ..numerics import energy as en
 from ..numerics.vibration import ModalModel, RhsBudgetExceeded
@@ -120,6 +120,7 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     tau_end = 2 * np.pi * periods
     y0 = model.initial_state(A)
     E0 = model.stored(y0[:m])
+    _check_resolvable(model, A, E0, rtol)
     atol = np.full(y0.size, rtol * A)
     atol[-1] = rtol * E0
 
@@ -157,6 +158,25 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     err = float(np.max(np.abs(etot - E0)) / E0) if E0 > 0 else 0.0
     return RingDown(sol.t / om, a @ model.s_mid, a, kin, sto, D, pt / om, pp, pd, E0, err,
                     model, sol.segments, sol.message, sol.crossings / om)
+
+
+#: the smallest rtol x (state or energy) the step control resolves: below it the scales
+#: of the error norm are subnormal floats and lose the digits rtol asks for
+_RESOLVABLE = np.finfo(float).tiny / np.finfo(float).eps
+
+
+def _check_resolvable(model: ModalModel, amplitude: float, energy: float, rtol: float) -> None:
+    """Refuse an amplitude whose state (∝ A) or energy (∝ A², in E_B I_B L_B/d²) is too
+    small for float64 at ``rtol``, naming the smallest amplitude that is not."""
+    if rtol * amplitude >= _RESOLVABLE and rtol * energy >= _RESOLVABLE:
+        return
+    a0 = 1e-6  # below any engagement: the stored energy is quadratic there
+    c = model.stored(model.initial_state(a0)[:model.modes]) / a0**2
+    a_min = max(_RESOLVABLE / rtol, np.sqrt(_RESOLVABLE / (rtol * c)) if c > 0 else 0.0)
+    raise InputError(f"load.amplitude = {amplitude:.3g} is too small for a ring-down in "
+                     f"float64 at rtol {rtol:g} (its energy {energy:.3g} E_B I_B L_B/d^2 "
+                     f"leaves no digits for rtol): valid range >= {a_min:.2g} rad",
+                     key="load.amplitude", value=amplitude, valid=f">= {a_min:.2g}")
 
 
 @dataclass

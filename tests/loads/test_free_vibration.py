@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
@@ -225,3 +226,16 @@ def test_a_free_sweep_judges_each_point_as_the_run_does():
         one = run({**scene, "load": {**scene["load"], "amplitude": 0.15}}, backend="numpy")
         assert one.scalars["converged"] is expected
         assert res.results["converged"].tolist() == [expected, expected], periods
+
+
+def test_an_amplitude_too_small_for_float64_is_refused_naming_the_smallest():
+    from scalebeam_sym.errors import InputError
+
+    with pytest.raises(InputError, match=r"load.amplitude = 1e-300 is too small .* valid "
+                                         r"range >= (\S+) rad") as info:
+        run({"load": {"kind": "free", "periods": 2, "amplitude": 1e-300}}, backend="numpy")
+    smallest = float(info.value.valid.split()[-1])
+    # the smallest amplitude named runs (its energy ∝ A² is still a normal float)
+    ok = run({"load": {"kind": "free", "periods": 2, "amplitude": 4 * smallest}},
+             backend="numpy")
+    assert ok.scalars["converged"] and math.isfinite(ok.scalars["zeta"]["positive"][0])
