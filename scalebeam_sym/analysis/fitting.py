@@ -71,6 +71,10 @@ class FitResult(Summary):
     data: dict[str, list[float]] = field(repr=False)
     fitted: list[float] = field(repr=False)
     residuals: list[float] = field(repr=False)
+    #: with ``profile=True``: name -> [lower, upper] of the profile-likelihood interval
+    #: (68.3 %, one parameter); a side is None where the profile stays below the level
+    #: up to the parameter's bound
+    intervals: dict[str, list[float | None]] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         from ..results.result import jsonable
@@ -86,8 +90,15 @@ class FitResult(Summary):
         return pd.DataFrame(cols)
 
     def _summary(self):
+        def interval(n):
+            if not self.intervals:
+                return ""
+            lo, hi = self.intervals[n]
+            return f"  (profile [{number(lo)}, {number(hi)}])"
+
         rows = capped([(n, f"{number(self.estimates[n], self.units.get(n))} ± "
-                           f"{number(self.standard_errors[n])}") for n in self.free], 8)
+                           f"{number(self.standard_errors[n])}{interval(n)}")
+                       for n in self.free], 8)
         rows += [("points", str(len(self.residuals))), ("residual_rms", number(self.residual_rms)),
                  ("chi2_dof", number(self.chi2_dof)), ("converged", str(self.converged)),
                  ("backend", self.backend)]
@@ -314,16 +325,93 @@ def _start_values(start: Mapping[str, Any] | None) -> dict[str, Any]:
     return out
 
 
+#: the rise of the cost that bounds a one-parameter 68.3 % interval: Δχ² = 1 (weighted);
+#: unweighted, the residual variance s² = SSR/dof stands for σ²
+PROFILE_LEVEL = 1.0
+#: the most doublings of the step outward from the optimum before a side is called open
+PROFILE_STEPS = 40
+
+
+def _cost(prob: "Problem", x: np.ndarray) -> float:
+    r = prob.residuals(x)
+    return float(r @ r)
+
+
+def _profile_cost(prob, x_opt, i: int, theta: float, lb, ub) -> float:
+    """The least cost with parameter ``i`` held at ``theta`` and the others refitted
+    (from the optimum)."""
+    from scipy.optimize import least_squares
+
+    rest = [j for j in range(x_opt.size) if j != i]
+
+    def full(y):
+        x = np.array(x_opt, float)
+        x[i] = theta
+        x[rest] = y
+        return x
+    if not rest:
+        return _cost(prob, full(np.empty(0)))
+    jac = (lambda y: prob.jacobian(full(y))[:, rest]) if prob.exact else "2-point"
+    y0 = np.clip(x_opt[rest], lb[rest], ub[rest])
+    res = least_squares(lambda y: prob.residuals(full(y)), y0, jac=jac,
+                        bounds=(lb[rest], ub[rest]), method="trf", x_scale="jac",
+                        ftol=1e-14, xtol=1e-14, gtol=1e-14, max_nfev=100 * len(rest))
+    return _cost(prob, full(res.x))
+
+
+def _profile_side(prob, x_opt, i, step, bound, target, lb, ub) -> float | None:
+    """Where the profile cost crosses ``target`` beyond the optimum in the direction of
+    ``step``, or None if it stays below up to ``bound``."""
+    from scipy.optimize import brentq
+
+    f = lambda t: _profile_cost(prob, x_opt, i, t, lb, ub) - target  # noqa: E731
+    inner, h = float(x_opt[i]), float(step)
+    for _ in range(PROFILE_STEPS):
+        outer = inner + h
+        if (outer - bound) * np.sign(h) >= 0:
+            outer = bound
+        if f(outer) > 0:
+            # to 1e-12 of the parameter's own scale (a step of a poorly determined
+            # parameter may be many times its value)
+            tol = 1e-12 * max(abs(inner), abs(outer), np.finfo(float).tiny)
+            return float(brentq(f, inner, outer, xtol=tol, rtol=1e-12))
+        if outer == bound:
+            return None
+        inner, h = outer, 2 * h
+    return None
+
+
+def profile_intervals(prob, x_opt, se, lb, ub, dof: int, weighted: bool
+                      ) -> dict[str, list[float | None]]:
+    """The profile-likelihood interval of each free parameter: where the cost, minimised
+    over the other parameters, rises by PROFILE_LEVEL (times s² when unweighted)."""
+    cost = _cost(prob, x_opt)
+    rise = PROFILE_LEVEL * (1.0 if weighted else cost / dof)
+    out = {}
+    for i, n in enumerate(prob.free):
+        h = se[i] if np.isfinite(se[i]) and se[i] > 0 else 0.1 * max(abs(x_opt[i]), 1e-12)
+        out[n] = [_profile_side(prob, x_opt, i, -h, lb[i], cost + rise, lb, ub),
+                  _profile_side(prob, x_opt, i, h, ub[i], cost + rise, lb, ub)]
+    return out
+
+
 def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         free: Sequence[str], bounds: Mapping[str, tuple] | None = None,
         backend: str = "auto", derivatives: str = "exact",
-        start: Mapping[str, float] | None = None, max_nfev: int | None = None) -> FitResult:
+        start: Mapping[str, float] | None = None, max_nfev: int | None = None,
+        profile: bool = False) -> FitResult:
     """Fit the scene inputs ``free`` (a sequence of names, e.g. ``("m", "Lambda")``) to
     ``data`` (columns ``psi``, ``Mbar``, optional ``psidot``, ``sigma``; or a CSV path),
     starting from the scene's values with ``start`` (name → number) overriding them.
     ``bounds`` maps a name to (lower, upper), either side None for the scene key's own
     limit (the default).  ``derivatives`` is "exact" (generated gradient kernels) or
-    "difference" (scipy's 2-point finite differences)."""
+    "difference" (scipy's 2-point finite differences).  With ``profile``, each
+    parameter also gets its profile-likelihood interval (``intervals``): exact where the
+    model is nonlinear in it, where the standard error is only the linearization.
+
+    >>> r = fit("default", "data.csv", free=("mu0",), profile=True)   # doctest: +SKIP
+    >>> r.estimates["mu0"], r.intervals["mu0"]                        # doctest: +SKIP
+    """
     from scipy.optimize import least_squares
 
     from .fit_data import read_data
@@ -377,6 +465,8 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
     message = res.message if finite else "the fit ended at a non-finite point"
     resid = fitted - prob.Mbar
     chi2 = float(r @ r) if weighted else None
+    intervals = (profile_intervals(prob, np.asarray(x, float), se, lb, ub, dof, weighted)
+                 if profile and converged else None)
     return FitResult(
         scene=scene.name, free=list(free), units=prob.units,
         start=dict(zip(free, map(float, prob.x0))),
@@ -390,8 +480,8 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         n_jacobian_evals=int(res.njev or 0), jacobian=JACOBIAN_OF[derivatives],
         condition_number=float(cond), warnings=warns, backend=prob.be.name,
         data={k: a.tolist() for k, a in {**data, "psidot": prob.psidot}.items()},
-        fitted=fitted.tolist(), residuals=resid.tolist())
+        fitted=fitted.tolist(), residuals=resid.tolist(), intervals=intervals)
 
 
 __all__ = ["FitResult", "Problem", "fit", "CORRELATION_LIMIT", "CONDITION_LIMIT",
-           "JACOBIAN_OF"]
+           "JACOBIAN_OF", "PROFILE_LEVEL", "profile_intervals"]

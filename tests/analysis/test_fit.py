@@ -269,3 +269,69 @@ def test_cli_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, text
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not out.exists() or not any(out.iterdir())
+
+
+# ----------------------------------------------------------------------------- profile
+def _noisy(scene="default", seed=3, rel=1e-3):
+    from scalebeam_sym.analysis.run import run
+
+    r = run(scene, backend="numpy")
+    psi = np.asarray(r.curves["psi"])[1::8]
+    M = np.asarray(r.curves["Mbar"])[1::8]
+    sig = rel * float(np.max(np.abs(M)))
+    noise = np.random.default_rng(seed).standard_normal(psi.size)
+    return {"psi": psi, "Mbar": M + sig * noise, "sigma": np.full(psi.size, sig)}
+
+
+def test_a_linear_parameters_profile_interval_is_its_standard_error():
+    # M̄ is linear in mu0 (the Newtonian film's moment is mu0 times a rate term), so the
+    # cost is exactly quadratic in it: the profile interval is x ± se, to brentq's 1e-12
+    data = _noisy()
+    f = fit("default", data, free=("mu0",), profile=True, backend="numpy")
+    x, se = f.estimates["mu0"], f.standard_errors["mu0"]
+    lo, hi = f.intervals["mu0"]
+    assert abs(lo - (x - se)) <= 1e-7 * se and abs(hi - (x + se)) <= 1e-7 * se
+    assert f.to_dict()["intervals"] == {"mu0": [lo, hi]}
+
+
+def test_a_nonlinear_parameters_profile_interval_raises_chi2_by_one():
+    data = _noisy()
+    f = fit("default", data, free=("delta_L",), profile=True, backend="numpy")
+    x = f.estimates["delta_L"]
+    lo, hi = f.intervals["delta_L"]
+    assert lo < x < hi
+    # each end lies where chi² is the minimum plus 1; checked with the fit's own cost
+    # (brentq stops within 1e-12 of the parameter, where chi² moves by far less than 1e-6)
+    from scalebeam_sym.analysis.fitting import Problem
+
+    prob = Problem(load_scene("default"), data, ("delta_L",), None, "numpy")
+    c = lambda v: float(np.sum(prob.residuals(np.array([v])) ** 2))  # noqa: E731
+    for end in (lo, hi):
+        assert c(end) - c(x) == pytest.approx(1.0, abs=1e-6)
+    # nonlinear: the interval is not symmetric about the estimate
+    assert abs((hi - x) - (x - lo)) > 1e-3 * (hi - lo)
+
+
+def test_profile_of_a_pair_refits_the_other_and_flags_an_open_side():
+    data = _noisy()
+    # mu0 and delta_L enter the film's moment only as mu0/delta_L: each alone is free to
+    # run to its bound, so one side of each interval stays open
+    f = fit("default", data, free=("mu0", "delta_L"), profile=True, backend="numpy")
+    assert f.intervals["mu0"][0] is None and f.intervals["delta_L"][1] is None
+    # a well-determined pair has both sides
+    g = fit("default", data, free=("mu0", "n"), profile=True, backend="numpy")
+    for n in ("mu0", "n"):
+        lo, hi = g.intervals[n]
+        assert lo is not None and hi is not None and lo < g.estimates[n] < hi
+
+
+def test_the_command_prints_the_profile(tmp_path, capsys):
+    data = _noisy()
+    path = tmp_path / "d.csv"
+    rows = zip(data["psi"], data["Mbar"], data["sigma"])
+    path.write_text("psi,Mbar,sigma\n" + "".join(f"{float(a)!r},{float(b)!r},{float(c)!r}\n"
+                                                  for a, b, c in rows))
+    assert main(["fit", "default", str(path), "--free", "mu0", "--profile",
+                 "--backend", "numpy"]) == 0
+    out = capsys.readouterr().out
+    assert "profile 68% [" in out

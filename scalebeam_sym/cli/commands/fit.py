@@ -41,6 +41,8 @@ def add_parser(sub, name):
     p.add_argument("--jacobian", choices=tuple(DERIVATIVES), default="exact",
                    help="exact (generated gradient kernels, default) or scipy's 2-point "
                         "finite differences")
+    p.add_argument("--profile", action="store_true",
+                   help="also each parameter's profile-likelihood interval (68%%)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", type=out_dir,
                    help="write the fit's JSON and PNG to DIR")
@@ -56,6 +58,9 @@ def _summary(r) -> str:
         se = r.standard_errors[n]
         unit = "" if r.units.get(n, "1") == "1" else f" {r.units[n]}"
         lines.append(f"  {n:<12} {r.estimates[n]:.12g} ± {se:.3g}{unit}")
+        if r.intervals:
+            lo, hi = (f"{x:.6g}" if x is not None else "open" for x in r.intervals[n])
+            lines.append(f"  {'':<12} profile 68% [{lo}, {hi}]{unit}")
     if len(r.free) > 1:
         lines.append("  correlation " + "; ".join(
             f"{a},{b} {r.correlation['matrix'][i][j]:+.4f}"
@@ -89,7 +94,8 @@ def run(args) -> int:
     written = []
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         result = fit(scene, data, free, bounds=bounds, backend=args.backend,
-                     derivatives=DERIVATIVES[args.jacobian], start=start)
+                     derivatives=DERIVATIVES[args.jacobian], start=start,
+                     profile=args.profile)
         if tx is not None:
             from ...plot.files import fit_files
 
