@@ -137,6 +137,11 @@ def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> d
     # every scene's film is checked at rest (check_rates samples 0): a law that fails
     # there is refused now, in milliseconds, not after the derivation and the C build
     check_viscosity(law, values, 0.0, key=f"{token}.{slot.key}")
+    from .c.load import notice
+
+    # a derivation takes seconds (SymPy): said once, as a C build is, after the checks
+    # that refuse a law in milliseconds
+    notice(f"deriving the scene's {token} law, once (cached in {_directory(key).parent})")
     name = f"{token}_custom_{key[:10]}"
     try:
         from scalebeam_derive.custom import render_custom
