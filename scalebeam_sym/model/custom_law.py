@@ -48,6 +48,11 @@ MAX_DEPTH = 100
 #: 3x per level (tanh nested 4 deep derives in about 20 s, 8 deep in hours), while the
 #: laws of the literature nest two or three (a where of an exp of a log)
 MAX_CALL_DEPTH = 4
+#: calls in all, and uses of the rate: the derivation's cost grows with each (SymPy's
+#: assumptions on every function of the rate, the gradients' products); 17 tanh of the
+#: rate side by side, or a product of 17 factors in it, took 60 to 110 s to derive
+MAX_CALLS = 6
+MAX_RATE_USES = 8
 MAX_EXPONENT = 1000
 _EXACT_LIMIT = 10**15          # exact rationals beyond this become Floats
 _EXACT_LITERAL_LIMIT = 10**6   # integer literals at or beyond this are read as Floats
@@ -227,16 +232,23 @@ def _checked_parameters(parameters: Mapping[str, float], key: str) -> dict[str, 
 def _check_size(tree: ast.AST, key: str) -> None:
     """Bound the node count, the depth and the nesting of calls before the recursive
     build (no deep recursion, and no derivation that cannot finish)."""
-    count, stack = 0, [(tree, 0, 0)]
+    count, stack, n_calls, n_rate = 0, [(tree, 0, 0)], 0, 0
     while stack:
         node, depth, calls = stack.pop()
         count += 1
         calls += isinstance(node, ast.Call)
-        if count > MAX_NODES or depth > MAX_DEPTH or calls > MAX_CALL_DEPTH:
-            limit = (f"more than {MAX_NODES} nodes" if count > MAX_NODES
-                     else f"nesting deeper than {MAX_DEPTH}" if depth > MAX_DEPTH
-                     else f"calls nested more than {MAX_CALL_DEPTH} deep")
-            raise CustomLawError(f"{key}: the expression is too large ({limit})")
+        n_calls += isinstance(node, ast.Call)
+        n_rate += isinstance(node, ast.Name) and node.id == VARIABLE
+        limit = (f"more than {MAX_NODES} nodes" if count > MAX_NODES
+                 else f"nesting deeper than {MAX_DEPTH}" if depth > MAX_DEPTH
+                 else f"calls nested more than {MAX_CALL_DEPTH} deep"
+                 if calls > MAX_CALL_DEPTH
+                 else f"more than {MAX_CALLS} function calls" if n_calls > MAX_CALLS
+                 else f"{VARIABLE} used more than {MAX_RATE_USES} times"
+                 if n_rate > MAX_RATE_USES else None)
+        if limit:
+            raise CustomLawError(f"{key}: the expression is too large ({limit}; a law's "
+                                 "derivation cost grows with each)")
         stack.extend((child, depth + 1, calls) for child in ast.iter_child_nodes(node))
 
 

@@ -16,7 +16,8 @@ import sys
 import pytest
 
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.model.custom_law import MAX_CALL_DEPTH, MAX_NODES, MAX_TEXT_LENGTH
+from scalebeam_sym.model.custom_law import (MAX_CALL_DEPTH, MAX_CALLS, MAX_NODES,
+                                             MAX_RATE_USES, MAX_TEXT_LENGTH)
 from scalebeam_sym.scene.scene import load_scene
 
 
@@ -37,6 +38,12 @@ REFUSED = {
     "".join(["where(gamma_dot < 1, "] * (MAX_CALL_DEPTH + 1)) + "mu0"
     + ", mu0)" * (MAX_CALL_DEPTH + 1): "nested more than",
     "+".join(["mu0"] * (MAX_NODES + 1)): "the expression is too large",
+    # within the node limit, yet 60 to 110 s of derivation each before the call and
+    # rate-use bounds
+    "+".join(f"tanh(mu0*gamma_dot+{k})" for k in range(1, 18)):
+        f"more than {MAX_CALLS} function calls",
+    "*".join(f"(mu0 + gamma_dot**{k})" for k in range(1, 18)):
+        f"gamma_dot used more than {MAX_RATE_USES} times",
     "mu0" + " + gamma_dot" * (MAX_TEXT_LENGTH // 12 + 1): f"at most {MAX_TEXT_LENGTH}",
 }
 
@@ -63,8 +70,12 @@ def test_the_call_depth_limit_counts_calls_not_parentheses():
     # as deep as allowed, and deep parentheses, parse
     parse_viscosity(nest("tanh", MAX_CALL_DEPTH, "mu0 + gamma_dot"), {"mu0": 1.0})
     parse_viscosity("(" * 60 + "mu0" + ")" * 60, {"mu0": 1.0})
-    # calls side by side are not nested
-    parse_viscosity(" + ".join([nest("exp", MAX_CALL_DEPTH, "-gamma_dot")] * 3), {"mu0": 1.0})
+    # calls side by side are not nested: as many as allowed, in three nests of two
+    parse_viscosity(" + ".join([nest("exp", 2, "-gamma_dot")] * (MAX_CALLS // 2)),
+                    {"mu0": 1.0})
+    with pytest.raises(InputError, match=f"more than {MAX_CALLS} function calls"):
+        parse_viscosity(" + ".join([nest("exp", 2, "-gamma_dot")] * (MAX_CALLS // 2))
+                        + " + exp(-gamma_dot)", {"mu0": 1.0})
 
 
 def test_a_law_refused_from_the_command_line_is_one_line_exit_2(tmp_path):
