@@ -105,15 +105,20 @@ _PARAMS = [pytest.param(*c, marks=[pytest.mark.slow] if c[0] in _COSTLY and c[2]
 @pytest.mark.parametrize("path,x,load,fluid", _PARAMS,
                          ids=[f"{l}-{f}-{p.partition('.')[2]}={x:g}" for p, x, l, f in CASES])
 def test_every_key_at_both_ends_is_finite_or_flagged(path, x, load, fluid):
-    sc = _scene(load, fluid)
+    r = _run_at(_scene(load, fluid), path, x)
+    if r is not None:
+        _check_result(r)
+
+
+def _run_at(scene: dict, path: str, x: float):
+    """The run of ``scene`` with ``path`` = x, or None when it is refused in one line."""
     table, _, name = path.partition(".")
-    sc.setdefault(table, {})[name] = x
+    scene.setdefault(table, {})[name] = x
     try:
-        r = simulate.run(sc, backend="numpy")
+        return simulate.run(scene, backend="numpy")
     except UserError as e:
         _assert_one_line(e)
-        return
-    _check_result(r)
+        return None
 
 
 @pytest.mark.parametrize("load", ("ramp", "sine"))
@@ -218,14 +223,9 @@ def test_a_free_vibration_at_both_ends_of_every_key_is_finite_flagged_or_refused
     from scalebeam_sym.loads import ringdown
 
     monkeypatch.setattr(ringdown, "MAX_RHS_EVALUATIONS", 1e5)
-    sc = {"effects": ["bending", "scales", "fluid"], "fluid": {"model": "newtonian"},
-          "load": {"kind": "free", "periods": 2}}
-    table, _, name = path.partition(".")
-    sc.setdefault(table, {})[name] = x
-    try:
-        r = simulate.run(sc, backend="numpy")
-    except UserError as e:
-        _assert_one_line(e)
+    r = _run_at({"effects": ["bending", "scales", "fluid"], "fluid": {"model": "newtonian"},
+                 "load": {"kind": "free", "periods": 2}}, path, x)
+    if r is None:
         return
     notes = " ".join(r.notes)
     d = r.to_dict()
