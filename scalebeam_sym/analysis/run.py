@@ -25,7 +25,12 @@ def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
     ``backend`` is "auto" (C when it can be had), "c" or "numpy", and the result names
     the one that ran.  ``sensitivities`` adds the exact derivatives of the energies in
     every input (scalebeam_sym.analysis.sensitivity): keys ``sensitivities``,
-    ``elasticities``, ``sensitivity_errors``."""
+    ``elasticities``, ``sensitivity_errors``.
+
+    >>> r = run("default", backend="numpy")
+    >>> round(r.scalars["RED"], 6), r.scalars["converged"]   # RED is dimensionless
+    (0.144371, True)
+    """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     v = scene.resolve()

@@ -119,6 +119,9 @@ def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
     the C library cannot be built or fails its checks (without, raises BuildError); or
     ``"auto"`` (the default): C when it can be had, else NumPy with the notice.  A
     model's evaluators (``Model.backend``, a scene's own law included) are passed through.
+
+    >>> get_backend("numpy").name
+    'numpy'
     """
     if not isinstance(name, str):
         return name

@@ -90,6 +90,9 @@ def psi_lock(kin, backend: str = "numpy") -> np.ndarray | float:
     One set of kinematic parameters (a sweep over anything else: one geometry row) is
     solved once per process and backend: the root of a row does not depend on its
     neighbours, so the remembered value is the one a new solve would return, bit for bit.
+
+    >>> round(float(psi_lock({"eta": 5.0})), 9)   # rad, for scales overlapping eta = 5
+    0.20101444
     """
     k = _checked(kin)
     # a model's evaluators share the built-in kinematics: solve (and remember) on those

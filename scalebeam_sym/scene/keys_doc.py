@@ -79,7 +79,11 @@ def key_rows(table: str | None = None, keys: dict[str, Key] | None = None) -> li
     ``range``, ``default``, ``source``, ``meaning``), table by table in the order a scene
     lists them; with ``table``, only that table's keys (``""``: the top level).  An
     unknown table is an :class:`~scalebeam_sym.errors.InputError` naming the valid ones.
-    ``keys``: the mapping to read, default :data:`~scalebeam_sym.scene.keys.KEYS`."""
+    ``keys``: the mapping to read, default :data:`~scalebeam_sym.scene.keys.KEYS`.
+
+    >>> [(r["key"], r["unit"]) for r in key_rows("load")][:2]
+    [('kind', '1'), ('psidot', 'rad/s')]
+    """
     keys = KEYS if keys is None else keys
     order = tables(keys)
     if table is not None and table not in order:

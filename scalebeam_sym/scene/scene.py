@@ -655,6 +655,10 @@ def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
     name (never TOML text: a missing ``runs/eta=5.toml`` is "not found"); a ``str`` with a
     newline is TOML text.  :func:`load_scene_file` and :func:`load_scene_text` take one
     kind each.
+
+    >>> s = load_scene({"load": {"kind": "sine", "omega_ratio": 0.5}})
+    >>> s.load, s.user["load.omega_ratio"]
+    ('sine', 0.5)
     """
     if source is None:
         return load_scene_file(default_scene_path())

@@ -67,7 +67,11 @@ def _key(row: dict, setting: dict) -> str:
 def scene_template(load: str | None = None) -> str:
     """The TOML text of a new scene with a ``load`` load (default: the default kind): it
     runs unchanged.  An unknown kind is an :class:`~scalebeam_sym.errors.InputError`
-    naming the valid ones."""
+    naming the valid ones.
+
+    >>> 'kind = "sine"' in scene_template("sine")
+    True
+    """
     kind = DEFAULT_KIND if load is None else load
     if kind not in LOADS:
         valid = ", ".join(LOADS)

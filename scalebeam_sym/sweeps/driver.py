@@ -327,6 +327,10 @@ def sweep(scene: Scene | str | Mapping | None, vary: Mapping[str, Any],
     the refusal of a grid too large for the memory counts that text too (a CSV or JSON
     store always does).  Everything is checked before any work: the values of the whole
     grid, the memory, the optional packages a store or ``dask`` needs.
+
+    >>> s = sweep("dry", {"eta": [3.0, 4.0, 5.0]}, backend="numpy")
+    >>> s.shape, [round(float(u), 4) for u in s.results["U_el"]]   # U_el in units of 1
+    ((3,), [0.0769, 0.0624, 0.0565])
     """
     from . import stores
 
