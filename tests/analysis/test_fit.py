@@ -272,7 +272,7 @@ def test_cli_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, text
 
 
 # ----------------------------------------------------------------------------- profile
-def _noisy(scene="default", seed=3, rel=1e-3):
+def _noisy_curve(scene="default", seed=3, rel=1e-3):
     from scalebeam_sym.analysis.run import run
 
     r = run(scene, backend="numpy")
@@ -286,7 +286,7 @@ def _noisy(scene="default", seed=3, rel=1e-3):
 def test_a_linear_parameters_profile_interval_is_its_standard_error():
     # M̄ is linear in mu0 (the Newtonian film's moment is mu0 times a rate term), so the
     # cost is exactly quadratic in it: the profile interval is x ± se, to brentq's 1e-12
-    data = _noisy()
+    data = _noisy_curve()
     f = fit("default", data, free=("mu0",), profile=True, backend="numpy")
     x, se = f.estimates["mu0"], f.standard_errors["mu0"]
     lo, hi = f.intervals["mu0"]
@@ -295,7 +295,7 @@ def test_a_linear_parameters_profile_interval_is_its_standard_error():
 
 
 def test_a_nonlinear_parameters_profile_interval_raises_chi2_by_one():
-    data = _noisy()
+    data = _noisy_curve()
     f = fit("default", data, free=("delta_L",), profile=True, backend="numpy")
     x = f.estimates["delta_L"]
     lo, hi = f.intervals["delta_L"]
@@ -313,7 +313,7 @@ def test_a_nonlinear_parameters_profile_interval_raises_chi2_by_one():
 
 
 def test_profile_of_a_pair_refits_the_other_and_flags_an_open_side():
-    data = _noisy()
+    data = _noisy_curve()
     # mu0 and delta_L enter the film's moment only as mu0/delta_L: each alone is free to
     # run to its bound, so one side of each interval stays open
     f = fit("default", data, free=("mu0", "delta_L"), profile=True, backend="numpy")
@@ -326,7 +326,7 @@ def test_profile_of_a_pair_refits_the_other_and_flags_an_open_side():
 
 
 def test_the_command_prints_the_profile(tmp_path, capsys):
-    data = _noisy()
+    data = _noisy_curve()
     path = tmp_path / "d.csv"
     rows = zip(data["psi"], data["Mbar"], data["sigma"])
     path.write_text("psi,Mbar,sigma\n" + "".join(f"{float(a)!r},{float(b)!r},{float(c)!r}\n"
