@@ -133,3 +133,28 @@ def test_the_import_scan_catches_a_planted_import(tmp_path):
     (tmp_path / "cli" / "test_a.py").write_text("from test_bench import TINY\nimport os\n")
     (tmp_path / "cli" / "test_b.py").write_text("from bench_config import TINY\n")
     assert imports_of_test_modules(tmp_path) == ["cli/test_a.py: imports test_bench"]
+
+
+def _defined_twice(path: Path) -> list[str]:
+    """Top-level functions and classes a module defines more than once (the later one
+    silently replaces the earlier, and its callers call the wrong one)."""
+    import ast
+    from collections import Counter
+
+    tree = ast.parse(path.read_text("utf-8"))
+    names = Counter(n.name for n in tree.body
+                    if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)))
+    return sorted(n for n, c in names.items() if c > 1)
+
+
+def test_no_module_defines_a_name_twice():
+    roots = [TESTS, LIB, ROOT / "derive", ROOT / "paper_check", ROOT / "examples"]
+    twice = {str(p.relative_to(ROOT)): names for r in roots for p in sorted(r.rglob("*.py"))
+             if (names := _defined_twice(p))}
+    assert twice == {}
+
+
+def test_a_name_defined_twice_is_found(tmp_path):
+    module = tmp_path / "m.py"
+    module.write_text("def f():\n    return 1\n\n\ndef g():\n    pass\n\n\ndef f():\n    return 2\n")
+    assert _defined_twice(module) == ["f"]
