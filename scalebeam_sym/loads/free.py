@@ -16,8 +16,8 @@ import numpy as np
 from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..numerics import decay
-from .ringdown import (ENERGY_ERROR_FACTOR, MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, comparison,
-                       integrated, ring_down, ring_down_cost, scene_int,
+from .ringdown import (ENERGY_ERROR_FACTOR, MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, balanced,
+                       comparison, integrated, ring_down, ring_down_cost, scene_int,
                        sweep_point_results)
 from ..results.result import Result
 from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
@@ -123,7 +123,7 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     # rtol per step, and the balance over the run may drift to a few rtol
     bound = ENERGY_ERROR_FACTOR * scene.rtol
     bad = non_finite({k: out.value[k] for k in ("omega_n", "energy_error")})
-    converged = bool(reached and not bad and rd.energy_error <= bound)
+    converged = bool(reached and not bad and balanced(rd, scene.rtol))
     scalars = SCHEMA.nested(out.judge(error_estimate=rd.energy_error, converged=converged))
     if not converged and reached and not bad:
         notes.append(f"the energy balance misses its bound: energy_error = "
