@@ -10,20 +10,22 @@ from __future__ import annotations
 import os
 import stat
 from pathlib import Path
+from typing import Callable
 
 from .errors import InputError
 
 
 def read_bounded(path: str | Path, limit: int, what: str, error: type[InputError] = InputError,
-                 too_large: str = "", missing: InputError | None = None) -> bytes:
+                 too_large: str = "", missing: Callable[[], InputError] | None = None
+                 ) -> bytes:
     """The bytes of ``path``, at most ``limit``; one-line ``error`` naming ``what`` (e.g.
     ``"scene file 'a.toml'"``) for a missing or unreadable path, a directory, more than
     ``limit`` bytes (with ``too_large`` appended), or a pipe or device that gives nothing;
-    ``missing`` is raised for a path that does not exist, if given."""
+    ``missing()`` gives the error for a path that does not exist, if given."""
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
-        raise (missing or error(f"{what} not found")) from None
+        raise (missing() if missing else error(f"{what} not found")) from None
     except OSError as exc:
         raise error(f"cannot read {what}: {exc.strerror or exc}") from None
     try:

@@ -325,6 +325,8 @@ def _start_values(start: Mapping[str, Any] | None) -> dict[str, Any]:
     return out
 
 
+#: scipy's least_squares as every fit here runs it (the fit and each profile point)
+LSQ = dict(method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14)
 #: the rise of the cost that bounds a one-parameter 68.3 % interval: Δχ² = 1 (weighted);
 #: unweighted, the residual variance s² = SSR/dof stands for σ²
 PROFILE_LEVEL = 1.0
@@ -354,8 +356,7 @@ def _profile_cost(prob, x_opt, i: int, theta: float, lb, ub) -> float:
     jac = (lambda y: prob.jacobian(full(y))[:, rest]) if prob.exact else "2-point"
     y0 = np.clip(x_opt[rest], lb[rest], ub[rest])
     res = least_squares(lambda y: prob.residuals(full(y)), y0, jac=jac,
-                        bounds=(lb[rest], ub[rest]), method="trf", x_scale="jac",
-                        ftol=1e-14, xtol=1e-14, gtol=1e-14, max_nfev=100 * len(rest))
+                        bounds=(lb[rest], ub[rest]), max_nfev=100 * len(rest), **LSQ)
     return _cost(prob, full(res.x))
 
 
@@ -448,9 +449,8 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
                          f"at the start values: valid range [0, psi_lock) = [0, {lock:.12g})"
                          " rad (the model is not finite there)")
     jac = prob.jacobian if derivatives == "exact" else "2-point"
-    res = least_squares(prob.residuals, prob.x0, jac=jac, bounds=(lb, ub), method="trf",
-                        x_scale="jac", ftol=1e-14, xtol=1e-14, gtol=1e-14,
-                        max_nfev=max_nfev or 200 * (p + 1))
+    res = least_squares(prob.residuals, prob.x0, jac=jac, bounds=(lb, ub),
+                        max_nfev=max_nfev or 200 * (p + 1), **LSQ)
     x = res.x
     r = prob.residuals(x)
     J = prob.jacobian(x) if prob.exact else res.jac

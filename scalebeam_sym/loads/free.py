@@ -16,31 +16,12 @@ import numpy as np
 from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..numerics import decay
-from .ringdown import (ENERGY_ERROR_FACTOR, MAX_RHS_EVALUATIONS, RHS_PER_PERIOD, balanced,
-                       comparison, integrated, ring_down, ring_down_cost, scene_int,
-                       sweep_point_results)
+from .ringdown import (ENERGY_ERROR_FACTOR, balanced, check_cost, comparison, integrated,
+                       ring_down, scene_int, sweep_point_results)
 from ..results.result import Result
 from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
-from ..errors import InputError
 from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
-
-
-
-
-def check_cost(scene) -> None:
-    """Refuse, before any work, a ring-down whose estimated cost passes the budget."""
-    periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
-    cost = ring_down_cost(periods, modes, scene.rtol)
-    if cost > MAX_RHS_EVALUATIONS:
-        raise InputError(
-            f"load: a ring-down of {periods} periods with {modes} mode"
-            f"{'s' if modes > 1 else ''} at rtol {scene.rtol:g} needs about {cost:.2g} "
-            f"evaluations of its right-hand side; at most {MAX_RHS_EVALUATIONS:.0e} "
-            "(about 15 minutes) are allowed", key="load.periods", value=periods,
-            valid=f"periods x (2 modes - 1)^2 x {RHS_PER_PERIOD:g} <= "
-                  f"{MAX_RHS_EVALUATIONS:.0e}", hint="fewer periods or modes, or a "
-            "larger rtol")
 
 
 #: the free vibration's named results.  Per sign (the positive and the negative peaks) the
@@ -211,12 +192,10 @@ def _null_paths(tree, prefix: str = "") -> list[str]:
             out += _null_paths(v, f"{prefix}{k}." if prefix or k else "")
     elif isinstance(tree, (list, tuple)):
         for v in tree:
-            out += [p for p in _null_paths(v, prefix[:-1] + "[*].") if p not in out]
+            out += _null_paths(v, prefix[:-1] + "[*].")
     elif tree is None and prefix:
         out.append(prefix[:-1])
     return list(dict.fromkeys(out))
 
 
-__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR", "MAX_RHS_EVALUATIONS",
-           "RHS_PER_PERIOD", "check_cost", "ring_down_cost"]
-
+__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR"]

@@ -35,6 +35,7 @@ RHS_PER_PERIOD = 1400.0
 #: the most evaluations a ring-down may take (about 15 minutes at 0.1 ms each, what one
 #: evaluation of the modal sums costs on this toolkit's backends on a laptop core)
 MAX_RHS_EVALUATIONS = 1e7
+BUDGET_TIME = "about 15 minutes"
 
 
 #: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
@@ -58,6 +59,21 @@ def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
     8th-order pair scales with the highest mode's period and with rtol**(1/8)."""
     k_max = 2 * int(modes) - 1
     return RHS_PER_PERIOD * int(periods) * k_max**2 * (1e-10 / float(rtol)) ** 0.125
+
+
+def check_cost(scene) -> None:
+    """Refuse, before any work, a ring-down whose estimated cost passes the budget."""
+    periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
+    cost = ring_down_cost(periods, modes, scene.rtol)
+    if cost > MAX_RHS_EVALUATIONS:
+        raise InputError(
+            f"load: a ring-down of {periods} periods with {modes} mode"
+            f"{'s' if modes > 1 else ''} at rtol {scene.rtol:g} needs about {cost:.2g} "
+            f"evaluations of its right-hand side; at most {MAX_RHS_EVALUATIONS:.0e} "
+            f"({BUDGET_TIME}) are allowed", key="load.periods", value=periods,
+            valid=f"periods x (2 modes - 1)^2 x {RHS_PER_PERIOD:g} <= "
+                  f"{MAX_RHS_EVALUATIONS:.0e}", hint="fewer periods or modes, or a "
+            "larger rtol")
 
 
 def scene_int(scene, key: str) -> int:
@@ -133,7 +149,7 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
         except RhsBudgetExceeded as exc:
             raise CannotRun(
                 f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
-                f"right-hand side (about 15 minutes) at t = {exc.tau / (2 * np.pi):.3g} T_n "
+                f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
                 f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
                 f"{model.panels} panels", key="load.periods", value=periods,
                 hint="fewer periods or modes, or a larger rtol") from None
@@ -387,4 +403,5 @@ def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str 
 
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
            "sweep_point_results", "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
-           "RHS_PER_PERIOD", "ring_down_cost", "ENERGY_ERROR_FACTOR", "integrated", "balanced"]
+           "RHS_PER_PERIOD", "ring_down_cost", "check_cost", "ENERGY_ERROR_FACTOR", "integrated",
+           "balanced"]

@@ -570,7 +570,7 @@ def _read_scene_bytes(path: Path) -> bytes:
 
     return read_bounded(path, MAX_SCENE_BYTES, f"scene file {str(path)!r}", SceneError,
                         too_large=": not a scene (a scene is a short TOML text)",
-                        missing=_not_found(str(path)))
+                        missing=lambda: _not_found(str(path)))
 
 
 def _decode_scene(data: bytes, where: str) -> str:

@@ -26,9 +26,8 @@ from ..evaluators.c.turns import Turns
 from ..evaluators.model import law_notes
 from . import chunks as ch
 from .grid import (DEFAULT_BACKEND, Axis, check_in_memory, check_on_disk, evaluate_chunk,
-                   gradient_inputs, evaluate_points, min_chunk_points, pointwise, prepare, resolve_block,
-                   scene_values, sweep_long_names, sweep_notes,
-                   sweep_units)
+                   gradient_inputs, evaluate_points, min_chunk_points, pointwise, prepare,
+                   resolve_block, scene_values, sweep_long_names, sweep_notes, sweep_units)
 from .result import SweepResult
 from .sizes import ZARR_HINT
 

@@ -31,8 +31,7 @@ WORK_FACTOR = 16
 def grid_bytes(shape: Sequence[int], parts: int = 1) -> float:
     """Estimated peak bytes of a sweep over a grid of ``shape`` whose model has ``parts``
     dissipated effects (a float: may be huge)."""
-    points = math.prod(int(n) for n in shape)
-    return float(points) * (RESULTS_PER_POINT + 3 * parts + len(shape)) * 8.0 * WORK_FACTOR
+    return store_bytes(shape, parts) * WORK_FACTOR
 
 
 def available_memory() -> float | None:
@@ -65,6 +64,12 @@ ZARR_HINT = ("write it chunk by chunk to a Zarr store (run_sweep(..., sink=ZarrS
              "or use fewer points per axis")
 
 
+def _grid_text(shape: Sequence[int]) -> str:
+    """``grid 100 x 200 = 2e+04 points``."""
+    points = math.prod(int(n) for n in shape)
+    return f"grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} points"
+
+
 def _gib(x: float) -> str:
     return f"{x / 2**30:.3g} GiB"
 
@@ -77,10 +82,8 @@ def check_grid_size(shape: Sequence[int], available: float | None = None,
     have = available_memory() if available is None else available
     if have is None or need <= have:
         return
-    points = math.prod(int(n) for n in shape)
-    raise InputError(f"vary: grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
-                     f"points needs about {_gib(need)} of memory, but {_gib(have)} is "
-                     "available", argument="vary", value=tuple(int(n) for n in shape),
+    raise InputError(f"vary: {_grid_text(shape)} needs about {_gib(need)} of memory, but "
+                     f"{_gib(have)} is available", argument="vary", value=tuple(int(n) for n in shape),
                      valid=f"grids that fit in {_gib(have)}", hint=ZARR_HINT)
 
 
@@ -138,12 +141,11 @@ def check_store_size(shape: Sequence[int], store: str | os.PathLike, parts: int 
                 have += _tree_bytes(Path(store))
     if need <= have:
         return
-    points = math.prod(int(n) for n in shape)
-    raise InputError(f"vary: grid {' x '.join(str(int(n)) for n in shape)} = {points:.3g} "
-                     f"points needs about {_gib(need)} of disk for its store, but "
+    raise InputError(f"vary: {_grid_text(shape)} needs about {_gib(need)} of disk for its "
+                     f"store, but "
                      f"{_gib(have)} is free there", argument="vary",
-                     value=tuple(int(n) for n in shape), valid=f"stores that fit in {_gib(have)}",
-                     hint="use fewer points per axis, or a store on a larger disk")
+                     value=tuple(int(n) for n in shape),
+                     valid=f"stores that fit in {_gib(have)}", hint="use fewer points per axis, or a store on a larger disk")
 
 
 __all__ = ["ZARR_HINT", "grid_bytes", "available_memory", "check_grid_size", "RESULTS_PER_POINT",

@@ -279,17 +279,12 @@ class ZarrSink:
         self.done_dir.mkdir(parents=True, exist_ok=True)
 
     def _create(self, plan, variables, description) -> None:
-        from ..results.transaction import signals_held
+        from ..results.transaction import OutputTransaction, signals_held
 
-        with signals_held():  # a signal waits until the store is in place or gone
-            created = _make_parents(self.path.parent)
-            try:
-                self._create_in_place(plan, variables, description)
-            except BaseException:
-                for d in created:  # the directories this sweep made, if still empty
-                    with contextlib.suppress(OSError):
-                        d.rmdir()
-                raise
+        # a signal waits until the store is in place or gone; the transaction makes the
+        # missing directories and takes them back if the creation fails
+        with signals_held(), OutputTransaction(self.path.parent):
+            self._create_in_place(plan, variables, description)
 
     def _create_in_place(self, plan, variables, description) -> None:
         from .grid import sweep_long_names, sweep_units
@@ -365,17 +360,6 @@ class ZarrSink:
     def put(self, k, block, results, summary) -> None:
         with _writing(self.path):
             self._put(k, block, results, summary)
-
-
-def _make_parents(directory: Path) -> list[Path]:
-    """Create ``directory`` and its missing parents; the ones created, deepest first."""
-    missing = []
-    d = directory
-    while not d.exists() and d != d.parent:
-        missing.append(d)
-        d = d.parent
-    directory.mkdir(parents=True, exist_ok=True)
-    return missing
 
 
 @contextlib.contextmanager

@@ -163,7 +163,7 @@ def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound():
 # ----------------------------------------------------------------------------- bounds
 @pytest.mark.parametrize("modes,periods", [(1, 3), (2, 2), (3, 1)])
 def test_the_cost_estimate_bounds_the_evaluations_a_ring_down_takes(modes, periods):
-    from scalebeam_sym.loads.free import ring_down_cost
+    from scalebeam_sym.loads.ringdown import ring_down_cost
 
     r = run({"effects": ["bending", "scales", "fluid"],
              "load": {"kind": "free", "modes": modes, "periods": periods}}, backend="numpy")
@@ -180,6 +180,8 @@ def test_a_ring_down_past_its_budget_stops_with_one_line(monkeypatch):
     from scalebeam_sym.loads import ringdown
 
     monkeypatch.setattr(ringdown, "MAX_RHS_EVALUATIONS", 2000)
+    # the estimate before the run would refuse it already: this is the count during it
+    monkeypatch.setattr(ringdown, "RHS_PER_PERIOD", 1.0)
     with pytest.raises(CannotRun, match=r"passed 2e\+03 evaluations .* at t = .* T_n of 3 "
                                          r"periods, with 1 mode"):
         run({"load": {"kind": "free", "periods": 3}}, backend="numpy")
