@@ -70,6 +70,12 @@ class Load:
     files: ClassVar[str] = "run"
     #: whether damping measures of a steady cycle exist for it (loss factor, tan δ)
     cyclic: ClassVar[bool] = False
+    #: what a fit of this load compares with measured data (the analysis layer's fit
+    #: models): "moment" (M̄ at the data's (ψ, ψ̇)), "peaks" (the extrema of a ring-down)
+    fit_data: ClassVar[str] = "moment"
+    #: whether its rate ψ̇ changes sign along the path (a cycle: a fit's data may have
+    #: either sign), or is positive (a monotone loading)
+    signed_rate: ClassVar[bool] = False
 
     @property
     def quantities(self) -> tuple[str, ...]:

@@ -155,6 +155,8 @@ class FreeLoad(Load):
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "ringdown"
     files: ClassVar[str] = "vibration"
+    fit_data: ClassVar[str] = "peaks"
+    signed_rate: ClassVar[bool] = True
 
     def end_assumption(self, scene) -> list[str]:
         # the run adds the amplitude's default itself, after the model's assumptions

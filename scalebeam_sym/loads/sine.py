@@ -149,6 +149,7 @@ class SineLoad(Load):
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "moment_vs_time"
     cyclic: ClassVar[bool] = True
+    signed_rate: ClassVar[bool] = True
 
     def assumptions(self, scene) -> list[str]:
         out = []
