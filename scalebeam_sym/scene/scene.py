@@ -137,6 +137,68 @@ class Scene:
         """The Key of a dotted path, the scene's own law's parameters included."""
         return KEYS[path] if path in KEYS else self.extra_keys[path]
 
+    # ------------------------------------------------------------ construction
+    @staticmethod
+    def from_dict(raw: Mapping[str, Any], name: str = "scene") -> "Scene":
+        """:func:`from_dict`: a scene from a dict shaped like its TOML (tables as dicts)."""
+        return from_dict(raw, name)
+
+    def replace(self, changes: Mapping[str, Any] | None = None, /, **keys: Any) -> "Scene":
+        """A new scene, validated again, with keys changed: ``changes`` maps dotted paths
+        (``"load.periods"``) or bare names (``"eta"``) to values, keyword arguments take
+        bare names; None removes a key (its default applies again).  Values are SI, as in
+        a scene file (``theta0_deg`` in degrees).
+
+        >>> s = Scene.load("default").replace(eta=5.0, **{"load.psi_end": 0.1})
+        >>> s.user["scales.eta"], s.user["load.psi_end"]
+        (5.0, 0.1)
+        """
+        user = dict(self.user)
+        for name, value in {**dict(changes or {}), **keys}.items():
+            path = self._path(name)
+            if value is None:
+                user.pop(path, None)
+            else:
+                user[path] = value
+        return from_dict(_nest(user), self.name)
+
+    def _path(self, name: str) -> str:
+        if name in KEYS or name in self.extra_keys:
+            return name
+        by_name = {**{p.partition(".")[2]: p for p in self.extra_keys}, **BY_NAME}
+        if name in by_name:
+            return by_name[name]
+        raise SceneError(f"unknown key {name!r}{_suggest(name, list(by_name) + list(KEYS))}"
+                         " (a dotted path such as 'load.periods' or a parameter's name)",
+                         key=name)
+
+    def keys(self) -> list[dict]:
+        """The keys this scene uses, one dict each: the reference row of
+        :func:`~scalebeam_sym.scene.keys_doc.key_rows` (``path``, ``unit``, ``range``,
+        ``default``, ``meaning``, ...) plus ``value`` (the scene's, else the default) and
+        ``set_by`` ("scene" or "default") and ``used_by`` (why the scene uses it).
+
+        >>> [(r["path"], r["value"], r["unit"]) for r in Scene.load("default").keys()
+        ...  if r["path"] == "fluid.mu0"]
+        [('fluid.mu0', 1.0, 'Pa s')]
+        """
+        from .keys_doc import key_rows
+
+        rows = {r["path"]: r for r in key_rows(keys={**KEYS, **self.extra_keys})}
+        values = self.resolve()
+        out = []
+        for path, why in self.used.items():
+            k, mine = self.key(path), path in self.user
+            if k.kind == "float":
+                # the value the model uses: a computed default (0.9/eta) included
+                value = _jsonable(values.get(k.name, self.user.get(path, k.default)))
+            else:
+                value = self.user[path] if mine else k.default
+                value = list(value) if isinstance(value, tuple) else value
+            out.append({**rows[path], "value": value,
+                        "set_by": "scene" if mine else "default", "used_by": why})
+        return out
+
     @property
     def loading(self) -> Load:
         """The scene's load (ask it: its keys, its end, how it runs, sweeps and plots)."""
@@ -221,6 +283,31 @@ _COMPUTED_DEFAULTS = tuple(dict.fromkeys(ld.end_key for ld in LOADS.values()))
 DERIVED_UNITS = {"eta": "1", "l": "m", "theta0": "rad", "psi_end": "rad", "amplitude": "rad",
                  "psi_lock": "rad", "K_s": "1", "tau_f": "s", "tau_c": "s", "mu_ratio": "1",
                  "omega_n": "rad/s", "omega": "rad/s", "T_n": "s", "E_B_bar": "1"}
+
+
+class _OnTheClass:
+    """``Scene.load(source)`` reads a scene; ``scene.load`` is its load kind (the
+    instance's field, which a non-data descriptor leaves in front)."""
+
+    def __get__(self, obj, cls=None):
+        if obj is None:
+            return load_scene
+        raise AttributeError("load")  # not reached: the field is in the instance's dict
+
+
+Scene.load = _OnTheClass()  # type: ignore[assignment]
+
+
+def _nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """A scene's dotted keys as the tables of its TOML."""
+    raw: dict[str, Any] = {}
+    for path, value in flat.items():
+        table, dot, key = path.partition(".")
+        if dot:
+            raw.setdefault(table, {})[key] = value
+        else:
+            raw[path] = value
+    return raw
 
 
 def _unit(u: str) -> str:
