@@ -17,6 +17,17 @@ viscosity (``kelvin_voigt``) is a bending part, always active, and a scale-root 
 active while engaged and present only when the model has scales (``conditional``).  Each
 part is an ordinary effect with one engagement, so no integral or fused evaluator ever
 mixes an engaged and an unengaged term.
+
+Units: an effect's energy is per unit beam length (J/m, see energies.py) and its
+``params`` are the SI parameters of :data:`~scalebeam_sym.symbols.PARAMS`, each with its
+unit there; its ``groups`` are the dimensionless groups and time scales of groups.py.
+
+>>> import scalebeam_sym as sb
+>>> fluid = sb.effects.effect("fluid_newtonian")
+>>> fluid.kind, fluid.engaged_only, fluid.groups, fluid.requires
+('dissipated', True, ('tau_f',), ('scales',))
+>>> [(p, sb.PARAMS[p].unit) for p in fluid.params[:3]]
+[('mu0', 'Pa s'), ('alpha_L', '1'), ('delta_L', '1')]
 """
 from __future__ import annotations
 

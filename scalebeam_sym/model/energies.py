@@ -4,6 +4,20 @@ Each is dimensional, in the paper's own quantities (E_B, I_B, K_θ, F_D); moment
 their sum into M̄.  The fluid term is a dissipated work written as the integral it is,
 (1/d)∫F_D dr from engagement, so that M̄ comes out by differentiation (Leibniz rule),
 not by typing its integrand.
+
+Units (SI): every energy term is per unit beam length, in J/m; E_B in Pa, lengths in m,
+ψ and θ in rad, ψ̇ in rad/s, τ_B in s; :func:`natural_frequency` is in rad/s.
+
+>>> import scalebeam_sym as sb
+>>> S = sb.SYMBOLS
+>>> sb.energies.bending_energy()
+E_B*H**3*b*psi**2/(24*d**2)
+>>> at = {S["E_B"]: 3.4e5, S["b"]: 0.007, S["H"]: 0.005, S["d"]: 0.005, S["psi"]: 0.1}
+>>> round(float(sb.energies.bending_energy().subs(at)), 6)   # J/m
+0.004958
+>>> round(float(sb.energies.natural_frequency().subs({S["E_B"]: 3.4e5, S["H"]: 0.005,
+...     S["rho_B"]: 854000.0, S["L_B"]: 0.064})), 4)   # Omega_n in rad/s
+2.1945
 """
 from __future__ import annotations
 

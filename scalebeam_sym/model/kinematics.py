@@ -3,6 +3,16 @@
 The scale angle θ(ψ) is the kinematic relation of the biomimetic-beam literature; the
 sliding distance r is *derived* as the distance to point E from its coordinates, never
 typed from the printed closed form.  Derivatives come from SymPy differentiation.
+
+Units: ψ, θ and θ0 in rad, η = l/d dimensionless, d and l in m; r̄ = r/l and
+g(ψ) = η ψ cos(ψ/2) − 1 are dimensionless.
+
+>>> import scalebeam_sym as sb
+>>> at = {sb.SYMBOLS["psi"]: 0.1, sb.SYMBOLS["eta"]: 5.0}   # psi in rad, eta = l/d
+>>> round(float(sb.kinematics.theta.subs(at)), 4)   # theta in rad
+0.4729
+>>> round(float(sb.kinematics.rbar.subs(at)), 4)    # r/l, dimensionless
+0.8215
 """
 from __future__ import annotations
 

@@ -4,6 +4,16 @@
 written in θ(ψ), r̄(ψ) as undefined functions; after differentiation they are replaced by
 plain symbols (θ, θ', r̄') and the result is rewritten in the dimensionless groups of
 groups.py.  ``substitute_kinematics`` puts in the kinematics when a closed form is wanted.
+
+Units: M is a moment in N m; M̄ = M d/(E_B I_B) is dimensionless, and so is every term
+:func:`moment_term` returns, written in ψ, θ (rad), the dimensionless groups (K_s) and
+time scales times rates (τ_f in s, ψ̇ in rad/s).
+
+>>> import scalebeam_sym as sb
+>>> sb.moment.moment_term("bending"), sb.moment.moment_term("fluid_newtonian")
+(psi, drbar_dpsi**2*psidot*tau_f)
+>>> sb.moment.total_moment(("bending", "scales"))
+K_s*dtheta_dpsi*(theta - theta0) + psi
 """
 from __future__ import annotations
 

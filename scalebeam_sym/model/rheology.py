@@ -1,4 +1,17 @@
-"""Viscosity laws of the trapped fluid and the Couette drag (paper Sec. III)."""
+"""Viscosity laws of the trapped fluid and the Couette drag (paper Sec. III).
+
+Units (SI): viscosities μ0, μ∞, μ in Pa s, Λ in s, m dimensionless, the gap h in m,
+the sliding rate ṙ in m/s (shear rate ṙ/h in 1/s), the area a_c in m², the drag F_D in N.
+
+>>> import sympy as sp, scalebeam_sym as sb
+>>> S, rdot = sb.SYMBOLS, sp.Symbol("rdot")
+>>> mu = sb.rheology.carreau_viscosity(rdot).subs({S["mu0"]: 1.0, S["mu_inf"]: 0.01,
+...     S["Lambda"]: 0.05, S["m"]: 0.5, S["h"]: 1e-6, rdot: 1e-4})   # shear rate 100 1/s
+>>> round(float(mu), 4)   # Pa s: a thinning film (m < 1) below mu0 = 1 Pa s
+0.4484
+>>> sb.rheology.couette_drag(S["mu0"], sp.Symbol("v_rel"))   # N
+a_c*mu0*v_rel/h
+"""
 from __future__ import annotations
 
 import sympy as sp
