@@ -6,9 +6,10 @@ throttling that keeps a non-terminal log to about ten lines) fit in this module,
 dependency for them would be one more thing to install on every Dask worker.
 
 Use: ``p = make_progress(total, "sweep", unit="points")``, then ``p.update(n)`` per step
-(``p.note(text)`` to say what runs now) and ``p.close()`` (or ``with
-make_progress(...) as p:``).  ``make_progress(..., quiet=True)`` gives a
-:class:`Progress` that prints nothing, so callers need no branches.
+(``p.note(text)`` to say what runs now, ``p.restart(text)`` for work that starts over)
+and ``p.close()`` (or ``with make_progress(...) as p:``).  ``make_progress(...,
+quiet=True)`` gives a :class:`Progress` that prints nothing, so callers need no
+branches.
 """
 from __future__ import annotations
 
@@ -85,9 +86,21 @@ class Progress:
         self.status = status
         self._show(final=False)
 
+    def restart(self, status: str = "") -> None:
+        """Count again from 0, for work that starts over (a rerun): the rate and the time
+        left are measured from now, and ``status`` says why."""
+        self.done = 0
+        self.status = status
+        self._t0 = self._clock()
+        self._restarted()
+        self._show(final=False)
+
     def close(self) -> None:
         self.status = ""  # the last line is the total, not the last step's name
         self._show(final=True)
+
+    def _restarted(self) -> None:
+        pass
 
     def _show(self, final: bool) -> None:
         pass
@@ -115,30 +128,38 @@ class LineProgress(Progress):
                  quiet_below: float | None = None, **kw):
         super().__init__(*a, **kw)
         self._t0 = self._clock()
+        #: when the work began (a restart keeps it: the quiet start is the work's)
+        self._begun = self._t0
         self._quiet_below = QUIET_BELOW if quiet_below is None else quiet_below
         self._next = self.total / lines if self.total else math.inf
         self._step = self._next
         self._min_interval = min_interval
         self._last = -math.inf
         self._shown = -1
+        self._say = False
         self._closed = False
+
+    def _restarted(self) -> None:
+        self._next, self._shown = self._step, -1
+        self._say = True  # the restart is said at once
 
     def _show(self, final: bool) -> None:
         if self._closed:
             return
         now = self._clock()
-        if now - self._t0 < self._quiet_below:
+        if now - self._begun < self._quiet_below:
             self._closed = final
             return
         if final:
             self._closed = True
             if self._shown == self.done:
                 return  # the last line said it already
-        elif self.done < self._next or now - self._last < self._min_interval:
+        elif not self._say and (self.done < self._next or
+                                now - self._last < self._min_interval):
             return
         while self._next <= self.done:
             self._next += self._step or math.inf
-        self._last, self._shown = now, self.done
+        self._last, self._shown, self._say = now, self.done, False
         print(f"[{self.label}] {self.text().split(': ', 1)[1]}", file=self.stream, flush=True)
 
 
@@ -151,6 +172,9 @@ class BarProgress(Progress):
         self._interval = 1.0 / fps
         self._last = -math.inf
         self._closed = False
+
+    def _restarted(self) -> None:
+        self._last = -math.inf  # the restart is drawn at once
 
     def _show(self, final: bool) -> None:
         if self._closed:
