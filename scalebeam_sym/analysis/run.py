@@ -20,12 +20,16 @@ from ..scene.scene import Scene, load_scene
 
 
 def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
-        backend: str = "auto", sensitivities: bool = False) -> Result:
+        backend: str = "auto", sensitivities: bool = False, progress: Any = None) -> Result:
     """Simulate a scene (ramp, sine or free vibration) and return its :class:`Result`;
     ``backend`` is "auto" (C when it can be had), "c" or "numpy", and the result names
     the one that ran.  ``sensitivities`` adds the exact derivatives of the energies in
     every input (scalebeam_sym.analysis.sensitivity): keys ``sensitivities``,
-    ``elasticities``, ``sensitivity_errors``.
+    ``elasticities``, ``sensitivity_errors``.  ``progress``, as a sweep's: None (silent),
+    True for progress on stderr, or a factory ``(total, label, unit) ->
+    scalebeam_sym.results.progress.Progress``; a load whose run can take long reports
+    through it (a free vibration: the simulated periods done), the others are quick and
+    say nothing.  The result is the same with or without it.
 
     >>> r = run("default", backend="numpy")
     >>> round(r.scalars["RED"], 6), r.scalars["converged"]   # RED is dimensionless
@@ -37,7 +41,12 @@ def run(scene: Scene | str | Path | Mapping[str, Any] | None = None,
     backend = backend_name(backend)
     if sensitivities:
         scene.loading.check_sensitivities(scene)
-    result = scene.loading.run(scene, v, backend)
+    if progress is True:
+        from ..results.progress import make_progress as progress
+    if progress and scene.loading.reports_progress:
+        result = scene.loading.run(scene, v, backend, progress=progress)
+    else:
+        result = scene.loading.run(scene, v, backend)
     if sensitivities:
         from .sensitivity import sensitivities as exact
 

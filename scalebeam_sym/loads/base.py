@@ -76,6 +76,10 @@ class Load:
     #: whether its rate ψ̇ changes sign along the path (a cycle: a fit's data may have
     #: either sign), or is positive (a monotone loading)
     signed_rate: ClassVar[bool] = False
+    #: whether its run can take long and reports its progress (a ring-down: in simulated
+    #: periods); only then is :meth:`run` passed a ``progress``, so a load whose run
+    #: takes no such argument still runs
+    reports_progress: ClassVar[bool] = False
 
     @property
     def quantities(self) -> tuple[str, ...]:
@@ -126,8 +130,11 @@ class Load:
                              f"sine quantities); load.kind = {self.kind!r} has none")
 
     # ---------------------------------------------------------------- evaluation
-    def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
-        """The Result of one scene with its resolved values ``v``."""
+    def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
+        """The Result of one scene with its resolved values ``v``.  ``progress``: None,
+        or (where :attr:`reports_progress`) a factory ``(total, label, unit) ->
+        scalebeam_sym.results.progress.Progress`` for the run's progress, which the load
+        makes, updates and closes (on an error and an interrupt too)."""
         raise NotImplementedError
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str

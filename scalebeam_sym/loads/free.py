@@ -65,10 +65,11 @@ SCHEMA = Schema(
 
 
 # ---------------------------------------------------------------- the Result
-def run_free(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
-    """Run a ``[load] kind = "free"`` scene and return its Result."""
+def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) -> Result:
+    """Run a ``[load] kind = "free"`` scene and return its Result; ``progress``: None or
+    a factory ``(total, label, unit) -> Progress``, told the simulated periods done."""
 
-    rd = ring_down(scene, v, backend)
+    rd = ring_down(scene, v, backend, progress=progress)
     (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
     pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
     om_n = float(v["omega_n"])
@@ -157,6 +158,7 @@ class FreeLoad(Load):
     files: ClassVar[str] = "vibration"
     fit_data: ClassVar[str] = "peaks"
     signed_rate: ClassVar[bool] = True
+    reports_progress: ClassVar[bool] = True
 
     def end_assumption(self, scene) -> list[str]:
         # the run adds the amplitude's default itself, after the model's assumptions
@@ -166,10 +168,10 @@ class FreeLoad(Load):
         om_n = vals["omega_n"] if "omega_n" in vals else natural_frequency(vals)
         return np.asarray(vals["amplitude"], float) * np.asarray(om_n, float)
 
-    def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+    def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
         check_cost(scene)
         backend = scene.backend(backend)  # the scene's model, its own law included
-        return run_free(scene, v, backend)
+        return run_free(scene, v, backend, progress)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:

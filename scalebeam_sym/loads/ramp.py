@@ -101,7 +101,8 @@ class RampLoad(Load):
     def peak_rate(self, vals: Mapping[str, Any], natural_frequency) -> np.ndarray:
         return np.abs(np.asarray(vals.get("psidot", 1.0), float))
 
-    def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+    def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
+        # a ramp takes milliseconds: no progress (reports_progress is False)
         backend = scene.backend(backend)  # the scene's model, its own law included
         psidot = v.get("psidot", 1.0)
         vals = {**v, "psidot": psidot}

@@ -5,7 +5,8 @@
 the first mode's shape with mid-span ψ = ``amplitude``, for ``periods`` periods
 T_n = 2π/Ω_n; every extremum of the mid-span ψ is an event of the integrator (located on
 its dense output).  The dissipated energy is a state of the ODE, so the energy balance
-kinetic + stored + dissipated = initial is an independent check of the run.
+kinetic + stored + dissipated = initial is an independent check of the run.  Given a
+``progress`` factory it reports the simulated periods t/T_n done (:class:`_Watch`).
 :class:`scalebeam_sym.loads.free.FreeLoad` turns it into a Result, and
 :func:`sweep_point_results` gives the scalars of a sweep, one ring-down per point.
 """
@@ -25,6 +26,9 @@ from ..numerics.vibration import ModalModel, RhsBudgetExceeded
 SAMPLES_PER_PERIOD = 40
 #: reruns with twice the panels when the quadrature estimate missed rtol during a run
 MAX_RERUNS = 3
+#: right-hand-side evaluations between two looks at the simulated time for the progress
+#: (a few milliseconds of a run; the printer throttles what it shows further)
+PROGRESS_EVERY = 64
 
 
 #: right-hand-side evaluations of DOP853 per period of the first mode at rtol 1e-10, per
@@ -45,7 +49,11 @@ ENERGY_ERROR_FACTOR = 10.0
 
 def integrated(rd: "RingDown") -> bool:
     """Whether the integrator reached the end of the run."""
-    return not rd.status or "success" in rd.status.lower() or "reached" in rd.status
+    return _reached(rd.status)
+
+
+def _reached(status: str) -> bool:
+    return not status or "success" in status.lower() or "reached" in status
 
 
 def balanced(rd: "RingDown", rtol: float) -> bool:
@@ -115,11 +123,38 @@ def _engagement_curvature(scene, v: Mapping[str, Any]) -> float | None:
         return float("inf")  # θ0 beyond θ(ψ_lock): the scales never engage
 
 
+class _Watch:
+    """The simulated periods of a ring-down, told to a progress: every PROGRESS_EVERY
+    evaluations of the right-hand side it reads their time τ (τ = Ω_n t, a period is
+    2π) and counts the whole periods done (the stages of a step look ahead of it by less
+    than a step, and a step redone up to a switch looks back; the count only grows)."""
+
+    def __init__(self, progress, periods: int):
+        self.progress, self.periods, self._calls = progress, int(periods), 0
+
+    def wrap(self, rhs):
+        """``rhs`` that looks at its time every PROGRESS_EVERY calls (the same values)."""
+        def watched(tau, y):
+            self._calls += 1
+            if self._calls % PROGRESS_EVERY == 0:
+                self.reached(tau)
+            return rhs(tau, y)
+        return watched
+
+    def reached(self, tau: float) -> None:
+        done = min(self.periods, int(tau / (2 * np.pi)))
+        if done > self.progress.done:
+            self.progress.update(done - self.progress.done)
+
+
 def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
               modes: int | None = None, periods: int | None = None,
-              rtol: float | None = None, samples: int | None = None) -> RingDown:
+              rtol: float | None = None, samples: int | None = None,
+              progress=None) -> RingDown:
     """Integrate the free vibration of ``scene`` (values ``v`` from ``scene.resolve()``);
-    the keyword arguments override the scene's."""
+    the keyword arguments override the scene's.  ``progress``: None, or a factory
+    ``(total, label, unit) -> scalebeam_sym.results.progress.Progress`` that is given the
+    simulated periods done (closed when the run ends, fails or is interrupted)."""
     modes = modes or scene_int(scene, "load.modes")
     periods = periods or scene_int(scene, "load.periods")
     rtol = rtol or scene.rtol
@@ -142,20 +177,15 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
 
     t_eval = np.linspace(0.0, tau_end, samples)
     model.rhs_budget = MAX_RHS_EVALUATIONS
-    for _ in range(MAX_RERUNS + 1):
-        model.max_quad_error = 0.0
-        try:
-            sol = _integrate(model, y0, tau_end, t_eval, rtol, atol)
-        except RhsBudgetExceeded as exc:
-            raise CannotRun(
-                f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
-                f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
-                f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
-                f"{model.panels} panels", key="load.periods", value=periods,
-                hint="fewer periods or modes, or a larger rtol") from None
-        if model.max_quad_error <= qtol or model.panels >= 256:
-            break
-        model.set_panels(2 * model.panels)
+    bar = progress(periods, "ring-down", "periods") if progress else None
+    try:
+        sol = _reruns(model, y0, tau_end, t_eval, rtol, atol, qtol, periods, modes,
+                      _Watch(bar, periods) if bar else None)
+        if bar and _reached(sol.message):
+            bar.update(periods - bar.done)  # the last steps since the last look
+    finally:
+        if bar:
+            bar.close()
     Y = sol.y
     a, ad, D = Y[:m].T, Y[m:2 * m].T, Y[2 * m]
     kin = np.array([model.kinetic(x) for x in ad])
@@ -174,6 +204,30 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     err = float(np.max(np.abs(etot - E0)) / E0) if E0 > 0 else 0.0
     return RingDown(sol.t / om, a @ model.s_mid, a, kin, sto, D, pt / om, pp, pd, E0, err,
                     model, sol.segments, sol.message, sol.crossings / om)
+
+
+def _reruns(model: ModalModel, y0, tau_end, t_eval, rtol, atol, qtol, periods: int,
+            modes: int, watch: "_Watch | None") -> "_Solution":
+    """The ring-down, run again with twice the panels while the span quadrature's
+    estimate missed ``qtol`` during the run (at most MAX_RERUNS times)."""
+    for _ in range(MAX_RERUNS + 1):
+        model.max_quad_error = 0.0
+        try:
+            sol = _integrate(model, y0, tau_end, t_eval, rtol, atol, watch)
+        except RhsBudgetExceeded as exc:
+            raise CannotRun(
+                f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
+                f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
+                f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
+                f"{model.panels} panels", key="load.periods", value=periods,
+                hint="fewer periods or modes, or a larger rtol") from None
+        if model.max_quad_error <= qtol or model.panels >= 256:
+            return sol
+        model.set_panels(2 * model.panels)
+        if watch:
+            watch.progress.restart(f"rerun with {model.panels} panels (the span quadrature "
+                                   "missed its tolerance)")
+    return sol
 
 
 #: the smallest rtol x (state or energy) the step control resolves: below it the scales
@@ -221,14 +275,16 @@ def _switches(model: ModalModel) -> list:
     return out
 
 
-def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol) -> _Solution:
+def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
+               watch: "_Watch | None" = None) -> _Solution:
     """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
     at every switch.  The step in which a switch is found straddled it, and its stages
     (and dense output) saw the kink: that step is redone from its start up to the switch,
-    so no accepted step crosses one."""
+    so no accepted step crosses one.  ``watch`` is told the simulated time as it goes."""
     from scipy.integrate import solve_ivp
 
     m = model.modes
+    rhs = watch.wrap(model.rhs) if watch else model.rhs
 
     def extremum(tau, y):
         return float(model.s_mid @ y[m:2 * m])
@@ -259,7 +315,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol) -> _Solution:
                 return g(tau, yy)
             ev.terminal, ev.direction = True, d
             events.append(ev)
-        sol = solve_ivp(model.rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
+        sol = solve_ivp(rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
                         dense_output=True, events=events)
         segments += 1
         msg = sol.message
@@ -275,7 +331,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol) -> _Solution:
         t_prev = float(sol.sol.ts[-2]) if sol.sol.ts.size > 1 else t0
         keep(sol, np.nextafter(t_prev, -np.inf))
         if t_hit > t_prev:
-            redo = solve_ivp(model.rhs, (t_prev, t_hit), sol.sol(t_prev), method="DOP853",
+            redo = solve_ivp(rhs, (t_prev, t_hit), sol.sol(t_prev), method="DOP853",
                              rtol=rtol, atol=atol, dense_output=True, events=[extremum])
             keep(redo, t_hit)
             y = redo.y[:, -1].copy()

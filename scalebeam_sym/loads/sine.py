@@ -190,7 +190,8 @@ class SineLoad(Load):
         costly = any(i.dissipated and not i.rate_separable for i in scene.infos)
         return COSTLY_POINT_MIN_CHUNK if costly else default
 
-    def run(self, scene, v: Mapping[str, Any], backend: str) -> Result:
+    def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
+        # a sine's cycles take well under a second: no progress (reports_progress is False)
         backend = scene.backend(backend)  # the scene's model, its own law included
         sine = SinePath(v["amplitude"], v["omega"], scene.cycles)
         t = sine.samples(scene.points)

@@ -1,9 +1,13 @@
-"""scalebeam run [SCENE.toml] [--json] [--out DIR]: simulate a scene (default: built-in).
+"""scalebeam run [SCENE.toml] [--json] [--out DIR] [--quiet]: simulate a scene (default:
+built-in).
 
 With --json one JSON object goes to stdout; with --out the files the scene's
 ``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR as one
 output transaction: all or none.  Invalid scenes end in one line on stderr and exit code
-2; an unwritable DIR in one line and exit code 3, before the simulation starts.
+2; an unwritable DIR in one line and exit code 3, before the simulation starts.  A load
+whose run can take long (a free vibration) shows its progress on stderr
+(scalebeam_sym.results.progress: a bar on a terminal, a few plain lines otherwise, none
+with --quiet or for a run of a second or two).
 """
 from __future__ import annotations
 
@@ -32,6 +36,8 @@ def add_parser(sub, name):
                    "--out a tornado plot of the elasticities")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress on stderr (a free vibration's simulated periods)")
     return p
 
 
@@ -89,6 +95,9 @@ def _elasticity_lines(d: dict) -> str:
 
 
 def run(args) -> int:
+    import sys
+
+    from ...results.progress import make_progress
     from ...results.transaction import OutputTransaction
     from ...scene.scene import load_scene
     from ...analysis.run import run as simulate
@@ -97,8 +106,11 @@ def run(args) -> int:
     out_dir = Path(args.out) if args.out else None
     scene = load_scene(args.scene)
     written = []
+    progress = None if args.quiet else (
+        lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
-        result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities)
+        result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities,
+                          progress=progress)
         if tx is not None:
             for path, data in run_files(result, scene.write, out_dir).items():
                 written.append(tx.write(path, data))
