@@ -64,7 +64,18 @@ class InputError(UserError, ValueError):
 
 
 class ModelDomainError(UserError, ValueError):
-    """The mathematics has no answer here (no overlap, no locking, no engagement)."""
+    """The mathematics has no answer here (no overlap, no locking, no engagement).
+
+    Its message gives the offending values in the model's units (angles in rad, η = l/d
+    dimensionless); a ``ValueError`` too, exit code 2 on the command line.
+
+    >>> import scalebeam_sym as sb
+    >>> try:
+    ...     sb.psi_engage({"eta": 5.0}, 1.5)   # theta0 = 1.5 rad: locks before engaging
+    ... except ModelDomainError as exc:
+    ...     print(exc)
+    theta0 = 1.5 rad never engages: it must be below theta(psi_lock) = 1.47029 rad for eta = 5
+    """
 
 
 class CannotRun(UserError, RuntimeError):

@@ -103,7 +103,21 @@ def sensitivities(scene: Scene | str | Mapping[str, Any] | None = None,
                   ) -> Sensitivities:
     """The scene's :class:`Sensitivities`, with ``overrides`` (bare or dotted key →
     value, as Scene.resolve takes them) replacing its values; overridden keys are inputs
-    (``eta`` then replaces ``l``)."""
+    (``eta`` then replaces ``l``).
+
+    Units: ``sensitivities[p][q]`` = ∂q/∂p is in the unit of q per unit of p, each input
+    p in the SI unit its ``inputs[p]["unit"]`` says (``theta0_deg`` in degrees); the
+    load's quantities (U_el, W_D, RED, ...) are dimensionless.  ``elasticities`` (p/q)
+    ∂q/∂p are dimensionless.
+
+    >>> s = sensitivities("default", backend="numpy")
+    >>> s.inputs["mu0"]["unit"], round(s.sensitivities["mu0"]["W_D"], 6)   # per Pa s
+    ('Pa s', 0.018416)
+    >>> round(s.elasticities["mu0"]["W_D"], 9)   # W_D is proportional to mu0
+    1.0
+    >>> round(s.elasticities["l"]["RED"], 4)     # RED rises 2.14 % per 1 % of l
+    2.1428
+    """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     scene.loading.check_sensitivities(scene)

@@ -31,7 +31,19 @@ def _manifest() -> dict:
 
 
 def manifest() -> list[dict]:
-    """The generated functions: name, family, args, outputs, doc, op counts."""
+    """The generated functions: name, family, args, outputs, doc, op counts.
+
+    ``args`` are the model's arguments by name; their SI units are those of
+    :data:`~scalebeam_sym.symbols.PARAMS` (ψ in rad, ψ̇ in rad/s; the groups' in
+    ``GROUPS``).  Some ``doc`` texts end with the output's unit in brackets (θ [rad], Ω_n
+    [rad/s], the groups'); M̄, the normalized energies Ū and r̄ are dimensionless.
+
+    >>> f = {e["name"]: e for e in manifest()}
+    >>> f["theta"]["args"], f["theta"]["doc"]
+    (['psi', 'eta'], 'scale angle θ(ψ) [rad]')
+    >>> f["omega_n"]["doc"]
+    'natural frequency Ω_n of the unscaled simply supported beam [rad/s]'
+    """
     return _manifest()["functions"]
 
 
@@ -119,9 +131,15 @@ def get_backend(name: str = "auto", fallback: bool = True) -> SimpleNamespace:
     the C library cannot be built or fails its checks (without, raises BuildError); or
     ``"auto"`` (the default): C when it can be had, else NumPy with the notice.  A
     model's evaluators (``Model.backend``, a scene's own law included) are passed through.
+    Its functions take their arguments by position in the order of :func:`manifest`'s
+    ``args``, in SI units (ψ in rad, lengths in m, E_B in Pa), and return SI values or
+    dimensionless ones (M̄, Ū).
 
-    >>> get_backend("numpy").name
+    >>> be = get_backend("numpy")
+    >>> be.name
     'numpy'
+    >>> round(float(be.omega_n(0.005, 3.4e5, 0.064, 854000.0)), 4)   # H, E_B, L_B, rho_B
+    2.1945
     """
     if not isinstance(name, str):
         return name

@@ -41,7 +41,21 @@ class Overlay:
 
 @dataclass(frozen=True)
 class Model:
-    """The built-in model and its overlays, in order (an overlay's names are its own)."""
+    """The built-in model and its overlays, in order (an overlay's names are its own).
+
+    Its evaluators take and return the model's quantities in SI units (ψ in rad, ψ̇ in
+    rad/s, the groups' units in ``GROUPS``; M̄ and Ū dimensionless); each function's
+    manifest entry (:meth:`function`) names its arguments and says its output's unit.
+
+    >>> model = Model()                       # the built-in model, no overlay
+    >>> model.function("theta")["doc"]
+    'scale angle θ(ψ) [rad]'
+    >>> theta = model.backend("numpy").theta
+    >>> round(float(theta(0.1, 5.0)), 4)     # theta in rad at psi = 0.1 rad, eta = 5
+    0.4729
+    >>> model.effects["scales"].groups        # dimensionless K_s
+    ('K_s',)
+    """
 
     overlays: tuple[Overlay, ...] = ()
 

@@ -143,6 +143,12 @@ def psi_engage(kin, theta0, backend: str = "numpy", psi_lock_value=None) -> np.n
     θ0 = θ(0) (computed from the kinematics, 0 in the paper's) gives ψ_e = 0 exactly.  θ0
     at or beyond θ(±ψ_lock) means the scales lock before they engage: ModelDomainError.
     ``psi_lock_value``: ψ_lock of the same points when the caller has it already.
+    θ0 and the returned ψ_e are in rad; the kinematic parameters (η) are dimensionless.
+
+    >>> round(float(psi_engage({"eta": 5.0}, 0.05)), 6)   # rad, for theta0 = 0.05 rad
+    0.011105
+    >>> [round(float(p), 5) for p in psi_engage({"eta": 5.0}, [0.0, 0.1])]   # rad
+    [0.0, 0.02217]
     """
     k = _checked(kin)
     theta0 = np.asarray(theta0, dtype=float)

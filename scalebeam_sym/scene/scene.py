@@ -78,7 +78,17 @@ class Scene:
     """A validated scene: what to simulate and where every value came from.
 
     ``user`` holds the keys the scene set (dotted paths); :meth:`resolve` gives all values
-    the called effects and the load use, with defaults and derived quantities.
+    the called effects and the load use, with defaults and derived quantities.  Units are
+    SI throughout, as in a scene file, except ``theta0_deg`` in degrees (resolved into
+    ``theta0`` in rad); each key's unit is in ``sb.keys()`` and :meth:`key`.
+
+    >>> import scalebeam_sym as sb
+    >>> s = sb.load_scene({"scales": {"eta": 4.0}})
+    >>> s.user, s.load
+    ({'scales.eta': 4.0}, 'ramp')
+    >>> v = s.resolve()       # l = eta d in m, psi_lock in rad
+    >>> round(v["l"], 6), round(v["psi_lock"], 6), s.key("scales.d").unit
+    (0.02, 0.251998, 'm')
     """
 
     #: the scene's effect tokens, and the registry effects they compose
@@ -741,7 +751,8 @@ def load_scene(source: str | Path | Mapping[str, Any] | None = None) -> Scene:
     A :class:`~pathlib.Path`, or a ``str`` without a newline, is a file path or a built-in
     name (never TOML text: a missing ``runs/eta=5.toml`` is "not found"); a ``str`` with a
     newline is TOML text.  :func:`load_scene_file` and :func:`load_scene_text` take one
-    kind each.
+    kind each.  Values are in the keys' SI units (``theta0_deg`` in degrees), as in a
+    scene file; ``omega_ratio`` (Ω/Ω_n) is dimensionless.
 
     >>> s = load_scene({"load": {"kind": "sine", "omega_ratio": 0.5}})
     >>> s.load, s.user["load.omega_ratio"]

@@ -67,9 +67,12 @@ def _key(row: dict, setting: dict) -> str:
 def scene_template(load: str | None = None) -> str:
     """The TOML text of a new scene with a ``load`` load (default: the default kind): it
     runs unchanged.  An unknown kind is an :class:`~scalebeam_sym.errors.InputError`
-    naming the valid ones.
+    naming the valid ones.  Each key is commented with its unit (values are SI unless
+    the unit says otherwise, e.g. ``theta0_deg`` in deg).
 
     >>> 'kind = "sine"' in scene_template("sine")
+    True
+    >>> "# substrate Young's modulus (unit Pa;" in scene_template()
     True
     """
     kind = DEFAULT_KIND if load is None else load

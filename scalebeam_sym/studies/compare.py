@@ -154,7 +154,20 @@ def _engaged_share(scene: Scene, point: dict) -> float:
 
 def compare(path: str | Path | None = None, backend: str = "auto") -> Comparison:
     """Evaluate a comparison set (default: the built-in one) with ``backend`` ("auto": C
-    when it can be had, as every command and the rest of the Python API)."""
+    when it can be had, as every command and the rest of the Python API).
+
+    Units: the loss factors are dimensionless, the frequency axis is Ω/Ω_n
+    (dimensionless), the amplitude axis is in rad, and a matched key is in its scene
+    key's SI unit (``tau_B`` in s).
+
+    >>> c = compare(backend="numpy")
+    >>> [(m.label, round(m.loss_factor_at_n, 5)) for m in c.mechanisms][:2]
+    [('film, m = 0.75', 0.0027), ('film, m = 1', 0.01003)]
+    >>> matched = c.mechanisms[-1]   # its tau_B (in s) set to match the reference
+    >>> list(matched.overrides), round(matched.loss_factor_at_n
+    ...                                / c.by_label(c.reference).loss_factor_at_n, 9)
+    (['tau_B'], 1.0)
+    """
     from ..evaluators.backends import backend_name
 
     backend = backend_name(backend)  # resolved once, for every sweep of the set

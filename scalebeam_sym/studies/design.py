@@ -166,6 +166,19 @@ def design(scene: Scene | str | Mapping[str, Any] | None = None, *,
 
     ``derivatives="exact"`` (default) uses the exact sensitivities; ``"difference"`` lets
     SLSQP difference values instead (2-point, for comparison only).
+
+    Units: the bounds, the optimum and the gradient's inputs are in the scene keys' SI
+    units (``sb.keys()`` lists them; η is dimensionless); the quantities, the target and
+    the constraints' bounds in the load's (U_el, W_D, RED: dimensionless).
+
+    >>> r = design("default", target=("RED", 0.2), vary={"eta": (3.0, 7.0)}, starts=1,
+    ...            backend="numpy")
+    >>> round(r.optimum["eta"], 3), round(r.values["RED"], 4), r.converged
+    (5.876, 0.2, True)
+    >>> r = design("default", maximize="RED", vary={"eta": (2.0, 10.0)}, starts=1,
+    ...            constraints=[("U_el", ">=", 0.107)], backend="numpy")
+    >>> round(r.optimum["eta"], 3), r.active_constraints
+    (6.461, ['U_el>=0.107'])
     """
     from scipy.optimize import minimize
 
