@@ -1,9 +1,11 @@
-"""PNG plots of a run (matplotlib, Agg, no global pyplot state), in the paper's symbols.
+"""Figures of a run (matplotlib, Agg, no global pyplot state), in the paper's symbols.
 
 Ramp: M̄ against ψ̄ = ψ/π with its parts per effect.  Sine: M̄ against t/T_n, with the
 imposed ψ̄(t) in a second panel.  :func:`run_figure` returns the matplotlib Figure
 (a one-panel figure draws into a given Axes instead), :func:`render_png` its PNG bytes,
-so the caller can write them atomically.
+so the caller can write them atomically (:mod:`.formats` writes PDF and SVG).  Every
+axis says its quantity and unit (:data:`DIMENSIONLESS` where it has none), and legends
+stand outside the axes (:func:`outside_legend`), so they hide no curve.
 
 Non-finite values (a point that overflowed, a null result) are left out of a plot and
 counted on it, and values beyond what matplotlib's tick and colour arithmetic can
@@ -12,12 +14,12 @@ a plot never fails because of the numbers it shows.
 """
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 
 from ..results.result import Result
+from .formats import figure_bytes
 
 #: beyond these magnitudes matplotlib's limits and ticks overflow or underflow
 _TOO_BIG, _TOO_SMALL = 1e100, 1e-100
@@ -51,10 +53,21 @@ def no_axes(ax, what: str) -> None:
 
 def png_bytes(fig, dpi: int) -> bytes:
     """The figure, laid out tight, as PNG bytes (the caller writes them atomically)."""
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return figure_bytes(fig, "png", dpi)
+
+
+#: the unit written on the axis of a dimensionless quantity
+DIMENSIONLESS = "(dimensionless)"
+#: the label of M̄, the moment normalized as in the paper
+MBAR = rf"$\bar M$ {DIMENSIONLESS}"
+#: inches a figure is widened by to hold a legend beside its axes
+LEGEND_WIDTH = 2.0
+
+
+def outside_legend(ax, fontsize: float = 8, **kw):
+    """The legend of ``ax`` beside it, right of the axes, where it covers no data."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                     fontsize=fontsize, frameon=False, **kw)
 
 
 def _plot_scale(*arrays) -> float:
@@ -81,24 +94,24 @@ def _scaled(label: str, scale: float) -> str:
 
 
 def _moment_vs_psi(result: Result, ax=None):
-    fig, ax = one_panel(ax, (6.4, 4.4))
+    fig, ax = one_panel(ax, (6.4 + LEGEND_WIDTH, 4.4))
     title = f"ramp, $\\dot\\psi$ = {result.load.get('psidot', float('nan')):g} rad/s"
     if "RED" in result.scalars:
         title += f", RED = {result.scalars['RED']:.6g}"
     _moment_axes(ax, result, np.asarray(result.curves["psi"]) / np.pi,
-                 r"$\bar\psi = \psi/\pi$", title, "upper left")
+                 r"$\bar\psi = \psi/\pi$", title)
     return fig
 
 
 def _moment_vs_time(result: Result, ax=None):
     no_axes(ax, "a run against time (moment and curvature)")
-    fig = new_figure((6.4, 6.0))
-    ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    fig = new_figure((6.4 + LEGEND_WIDTH, 6.0))
+    ax, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2, sharex=ax)
     tt = np.asarray(result.curves["t_over_Tn"])
     title = f"sine, $\\Omega/\\Omega_n$ = {result.load.get('omega_ratio', float('nan')):g}"
     if "RED_quarter" in result.scalars:
         title += f", RED (quarter) = {result.scalars['RED_quarter']:.6g}"
-    _moment_axes(ax, result, tt, r"$t/T_n$", title, "upper right")
+    _moment_axes(ax, result, tt, r"$t/T_n$", title)
     ax2.plot(tt, np.asarray(result.curves["psi"]) / np.pi, "b-")
     ax2.set_xlabel(r"$t/T_n$")
     ax2.set_ylabel(r"$\bar\psi = \psi/\pi$")
@@ -122,20 +135,27 @@ def render_png(result: Result, dpi: int = 120) -> bytes:
     return png_bytes(run_figure(result), dpi)
 
 
-def axis_label(name: str) -> str:
-    """The paper's symbol (and unit) for a scene key, for axis labels."""
+def unit_text(unit: str) -> str:
+    """A unit as an axis writes it: "(Pa s)", or :data:`DIMENSIONLESS` for "1"."""
+    return DIMENSIONLESS if unit == "1" else f"({unit})"
+
+
+def axis_label(name: str, unit: str | None = None) -> str:
+    """The paper's symbol and unit of a scene key or a result, for axis labels; ``unit``
+    (a result's declared unit) for a name the parameter table does not hold."""
     from ..symbols import PARAMS
 
     special = {"theta0_deg": r"$\theta_0$ (deg)", "omega_ratio": r"$\Omega/\Omega_n$",
                "psi_end": r"$\psi_{end}$ (rad)", "amplitude": r"$A$ (rad)",
-               "RED": "RED", "RED_quarter": "RED (first quarter)", "U_el": r"$U_{el}$"}
+               "RED": f"RED {DIMENSIONLESS}",
+               "RED_quarter": f"RED (first quarter) {DIMENSIONLESS}",
+               "U_el": rf"$U_{{el}}$ {DIMENSIONLESS}"}
     if name in special:
         return special[name]
     if name in PARAMS:
         p = PARAMS[name]
-        unit = "" if p.unit == "1" else f" ({p.unit})"
-        return f"${p.latex}${unit}"
-    return name
+        return f"${p.latex}$ {unit_text(p.unit)}"
+    return name if unit is None else f"{name} {unit_text(unit)}"
 
 
 def render_sweep_png(sweep_result, quantity: str | None = None, dpi: int = 120) -> bytes | None:
@@ -157,7 +177,7 @@ def sweep_figure(sweep_result, quantity: str | None = None, ax=None):
     scale = _plot_scale(z)
     zp = _for_plot(z, scale)
     finite = np.isfinite(zp)
-    label = _scaled(axis_label(q), scale)
+    label = _scaled(axis_label(q, getattr(sweep_result, "units", {}).get(q)), scale)
     if len(axes) == 1:
         (name, x), = axes
         ax.plot(x, zp, "k.-")
@@ -186,7 +206,7 @@ def sweep_figure(sweep_result, quantity: str | None = None, ax=None):
     return fig
 
 
-def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> None:
+def _moment_axes(ax, result, x, xlabel: str, title: str) -> None:
     """M̄ (total and per effect) against ``x`` on ``ax``."""
     keys = ["Mbar"] + [k for k in result.curves if k.startswith("Mbar_")]
     scale = _plot_scale(*(result.curves[k] for k in keys))
@@ -196,11 +216,12 @@ def _moment_axes(ax, result, x, xlabel: str, title: str, legend_loc: str) -> Non
         ax.plot(x, _for_plot(result.curves[key], scale), "--", lw=1,
                 label=key[5:].replace("_", " "))
     ax.set_xlabel(xlabel)
-    ax.set_ylabel(_scaled(r"$\bar M$", scale))
+    ax.set_ylabel(_scaled(MBAR, scale))
     ax.set_title(title)
-    ax.legend(loc=legend_loc, fontsize=8)
+    outside_legend(ax)
     ax.grid(alpha=0.3)
 
 
 __all__ = ["render_png", "render_sweep_png", "run_figure", "sweep_figure", "axis_label",
-           "new_figure", "png_bytes", "one_panel", "no_axes"]
+           "unit_text", "new_figure", "png_bytes", "one_panel", "no_axes",
+           "outside_legend", "DIMENSIONLESS", "MBAR", "LEGEND_WIDTH"]

@@ -1,12 +1,20 @@
-"""PNG of a design: the objective's quantity over the first two design variables (a line
-for one), the infeasible region shaded, each constraint's boundary drawn and the optimum
-marked.  :func:`design_figure` returns the Figure, :func:`render_design_png` its PNG bytes
-(matplotlib Agg, no pyplot state)."""
+"""The figure of a design: the objective's quantity over the first two design variables
+(a line for one), the infeasible region shaded, each constraint's boundary drawn and the
+optimum marked.  :func:`design_figure` returns the Figure, :func:`render_design_png` its
+PNG bytes (matplotlib Agg, no pyplot state).  The quantity's unit is its load's
+(the schema's), and the legend of a line stands beside the axes."""
 from __future__ import annotations
 
 import numpy as np
 
-from .base import axis_label, one_panel, png_bytes
+from .base import LEGEND_WIDTH, axis_label, one_panel, outside_legend, png_bytes
+
+
+def quantity_label(load: str, quantity: str) -> str:
+    """The axis label of a load's named result, with the unit its schema declares."""
+    from ..loads import get
+
+    return axis_label(quantity, get(load).schema.unit(quantity))
 
 
 def render_design_png(result, landscape, dpi: int = 120) -> bytes:
@@ -23,11 +31,12 @@ def design_figure(result, landscape, ax=None):
     for c in landscape["constraints"]:
         v = np.asarray(landscape["results"][c.quantity], float)
         infeasible |= ~(c.margin(v) >= 0)
-    fig, ax = one_panel(ax, (6.4, 4.8))
+    fig, ax = one_panel(ax, (6.4 + (LEGEND_WIDTH if len(names) == 1 else 0.0), 4.8))
     opt = result.optimum
+    label = quantity_label(result.load, q)
     if len(names) == 1:
         x = landscape["axes"][names[0]]
-        ax.plot(x, z, "k-", lw=1.5, label=axis_label(q))
+        ax.plot(x, z, "k-", lw=1.5, label=label)
         if infeasible.any():
             ax.fill_between(x, 0, 1, where=infeasible, transform=ax.get_xaxis_transform(),
                             color="0.85", step="mid", label="infeasible")
@@ -36,12 +45,12 @@ def design_figure(result, landscape, ax=None):
             ax.axhline(float(result.goal.rpartition("=")[2]), color="C0", ls=":",
                        label="target")
         ax.set_xlabel(axis_label(names[0]))
-        ax.set_ylabel(axis_label(q))
+        ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     else:
         x, y = (landscape["axes"][n] for n in names)
         mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(z).T, shading="auto", cmap="viridis")
-        fig.colorbar(mesh, ax=ax, label=axis_label(q))
+        fig.colorbar(mesh, ax=ax, label=label)
         if infeasible.any():
             ax.contourf(x, y, infeasible.T.astype(float), levels=[0.5, 1.5], colors="none",
                         hatches=["//"])
@@ -62,5 +71,5 @@ def design_figure(result, landscape, ax=None):
     ax.set_title(f"{result.scene}: {result.goal}{cons}{sub}\noptimum {where}, "
                  f"{q} = {result.values[q]:.4g}", fontsize=10)
     if len(names) == 1:
-        ax.legend(loc="best", fontsize=8)
+        outside_legend(ax)
     return fig

@@ -1,17 +1,20 @@
-"""``sb.figure(result)``: the matplotlib Figure that the command line writes as PNG for a
+"""``sb.figure(result)``: the matplotlib Figure that the command line writes for a
 result, to show in a notebook, restyle or save in another format.
 
 One table (:data:`FIGURES`) maps a result's class name to its figures, by the name the
-command line gives the PNG file (``None``: the main one, ``<scene>.png``,
-``<scene>_sweep.png``, ``<scene>_fit.png``...; ``"loop"``, ``"tornado"``, ``"history"``,
-``"backbone"`` for a run's others, ``"damping"`` for a sweep's).  The figure is laid out
-as the PNG is, so ``fig.savefig(f, format="png", dpi=120)`` writes the command's bytes.
-A result's own methods never draw: the plot layer sits above the results.
+command line gives the file (``None``: the main one, ``<scene>.png``,
+``<scene>_sweep.png``, ``<scene>_fit.png``...; ``"loop"``, ``"loop_dissipated"``,
+``"tornado"``, ``"history"``, ``"backbone"`` for a run's others, ``"damping"`` for a
+sweep's).  The figure is laid out as the file is, so ``fig.savefig(f, format="png",
+dpi=120)`` writes the command's PNG bytes (:func:`~scalebeam_sym.plot.formats.
+figure_bytes` its PDF and SVG).  A result's own methods never draw: the plot layer sits
+above the results.
 """
 from __future__ import annotations
 
 from .base import run_figure, sweep_figure
-from .damping import compare_figure, compare_series, damping_sweep_figure, loop_figure
+from .damping import (compare_figure, compare_series, damping_sweep_figure,
+                      dissipated_loop_figure, has_dissipated_loop, loop_figure)
 from .fit import fit_figure
 from .sensitivity import tornado_figure
 from .vibration import backbone_figure, history_figure
@@ -20,14 +23,17 @@ from .vibration import backbone_figure, history_figure
 RUN_MAIN = {"run": run_figure, "vibration": history_figure}
 
 
-def run_names(result) -> tuple:
-    """The figures a run has, as the command line writes them (plot/files.py)."""
+def run_names(result, scene=None) -> tuple:
+    """The figures a run has, as the command line writes them (plot/files.py);
+    ``scene``: the run's scene, whose effect infos say which loop parts dissipate."""
     from ..loads import get
 
     if get(result.kind).files == "vibration":
         return (None, "history", "backbone")
-    return ((None,) + (("loop",) if "loop" in result.tables else ())
-            + (("tornado",) if "elasticities" in result.scalars else ()))
+    loop = ("loop",) if "loop" in result.tables else ()
+    if loop and has_dissipated_loop(result, scene):
+        loop += ("loop_dissipated",)
+    return (None,) + loop + (("tornado",) if "elasticities" in result.scalars else ())
 
 
 def _run_main(result, ax, **_):
@@ -68,6 +74,8 @@ def _damping(result, ax, **_):
 FIGURES = {
     "Result": {None: _run_main, "history": _run_main,
                "loop": lambda r, ax, **_: loop_figure(r, ax),
+               "loop_dissipated": lambda r, ax, scene=None, **_: dissipated_loop_figure(
+                   r, ax, scene=scene),
                "tornado": lambda r, ax, **_: tornado_figure(r.scalars["elasticities"],
                                                             r.scene, ax),
                "backbone": lambda r, ax, **_: backbone_figure(r, ax)},
@@ -87,20 +95,26 @@ def figure(result, ax=None, *, which: str | None = None, scene=None, backend: st
 
     ``ax``: draw into this matplotlib Axes instead (and return its figure), for a
     one-panel figure only; a figure of several panels refuses it with a ValueError.
-    ``which``: another PNG of the result, by the name its file ends with ("loop",
-    "tornado", "history", "backbone" of a run; "damping" of a sweep).  ``scene`` (and
-    ``backend``): a design's scene, whose landscape its figure draws."""
+    ``which``: another figure of the result, by the name its file ends with ("loop",
+    "loop_dissipated", "tornado", "history", "backbone" of a run; "damping" of a sweep).
+    ``scene`` (and ``backend``): a design's scene, whose landscape its figure draws; a
+    run's scene, whose effect infos say which parts of its loop dissipate (default: the
+    run's own record, its dissipated work per effect)."""
     kind = type(result).__name__
     if kind not in FIGURES:
         raise TypeError(f"figure() takes the result of run, sweep, fit, design, compare or "
                         f"sensitivities, not {kind}")
-    names = AVAILABLE[kind](result) if kind in AVAILABLE else tuple(FIGURES[kind])
+    if kind in AVAILABLE and scene is not None:
+        from ..scene.scene import Scene, load_scene
+
+        scene = scene if isinstance(scene, Scene) else load_scene(scene)
+    names = AVAILABLE[kind](result, scene) if kind in AVAILABLE else tuple(FIGURES[kind])
     if which not in names:
         have = ", ".join(repr(n) for n in names)
         raise ValueError(f"figure(which={which!r}): this {kind} has the figures {have}")
     fig = FIGURES[kind][which](result, ax, scene=scene, backend=backend)
     if ax is None:
-        fig.tight_layout()  # as the PNG is laid out (base.png_bytes)
+        fig.tight_layout()  # as the file is laid out (formats.figure_bytes)
     return fig
 
 

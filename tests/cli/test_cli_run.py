@@ -66,12 +66,12 @@ def test_bad_scene_exit_2_one_line_no_files(tmp_path, capsys, text):
 
 
 def test_failure_while_rendering_leaves_no_files(tmp_path, monkeypatch):
-    import scalebeam_sym.plot.base as plots
+    import scalebeam_sym.plot.files as files
 
-    def fail(_):
+    def fail(*_):
         raise RuntimeError("render failed")
 
-    monkeypatch.setattr(plots, "render_png", fail)
+    monkeypatch.setattr(files, "figure_bytes", fail)
     with pytest.raises(RuntimeError):
         main(["run", "--out", str(tmp_path)])
     assert list(tmp_path.iterdir()) == []

@@ -227,7 +227,7 @@ def test_bad_input_after_the_target_was_created_removes_it(tmp_path, capsys):
 def test_internal_error_while_rendering_leaves_nothing(tmp_path, monkeypatch):
     import scalebeam_sym.plot.base as plots
 
-    monkeypatch.setattr(plots, "render_sweep_png", lambda r: 1 / 0)
+    monkeypatch.setattr(plots, "sweep_figure", lambda r: 1 / 0)
     out = tmp_path / "out"
     with pytest.raises(ZeroDivisionError):
         main([*SWEEP, "--out", str(out)])
