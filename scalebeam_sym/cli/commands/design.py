@@ -1,11 +1,12 @@
 """scalebeam design [SCENE] (--maximize Q | --target Q=V) --vary KEY=LOWER:UPPER [...]
-[--constraint "Q>=V" ...] [--starts N] [--json] [--out DIR] [--backend auto|numpy|c].
+[--constraint "Q>=V" ...] [--starts N] [--json] [--out DIR] [--backend auto|numpy|c]
+[--figure-format png|pdf|svg] [--dpi N].
 
 Inverse design: the inputs within the bounds that maximize a quantity of the load (ramp:
 RED, W_D, U_el; sine: RED_quarter, RED_cycle, W_quarter, W_cycle, U_el, loss_factor) or
 bring it to a target, subject to the constraints, by SLSQP from several starts with exact
 gradients (:mod:`scalebeam_sym.studies.design`).  --out writes ``<scene>_design.json`` and
-``<scene>_design.png`` (the quantity over the first two design variables, the optimum
+``<scene>_design.png`` (or --figure-format at --dpi; the quantity over the first two design variables, the optimum
 and the constraint boundaries marked) as one output transaction: all or none.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from . import check_out_dir, out_dir
+from . import add_figure_options, check_out_dir, figure_options, out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -38,9 +39,10 @@ def add_parser(sub, name):
                    help="optimizer starts (a deterministic Latin hypercube; default 5)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", type=out_dir,
-                   help="write the JSON and the PNG to DIR")
+                   help="write the JSON and the figure to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
+    add_figure_options(p, "the design's figure")
     return p
 
 
@@ -55,6 +57,7 @@ def run(args) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
         check_out_dir(out_dir)
+    figures = figure_options(args, out_dir is not None)
     scene = load_scene(args.scene)
     vary = parse_design_vary(args.vary)
     target = parse_target(args.target) if args.target else None
@@ -66,7 +69,8 @@ def run(args) -> int:
         if tx is not None:
             from ...plot.files import design_files
 
-            for path, data in design_files(res, out_dir, scene, args.backend, doc).items():
+            for path, data in design_files(res, out_dir, scene, args.backend, doc,
+                                           **figures).items():
                 tx.write(path, data)
     if args.json:
         print(doc)

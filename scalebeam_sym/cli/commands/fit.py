@@ -5,7 +5,7 @@ The data CSV has a header row: psi, Mbar, optional psidot (several rates in one 
 sigma.  Least squares (scipy's trust-region reflective) with the exact Jacobian of the
 generated gradient kernels; estimates, standard errors, correlations, residual RMS and
 warnings about parameters the data cannot determine.  Bad input: one line, exit 2,
-nothing written; --out writes <scene>_fit.json and <scene>_fit.png, all or none.
+nothing written; --out writes <scene>_fit.json and <scene>_fit.png (or --figure-format png|pdf|svg at --dpi N), all or none.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import contextlib
 import json
 from pathlib import Path
 
-from . import out_dir
+from . import add_figure_options, figure_options, out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -45,9 +45,10 @@ def add_parser(sub, name):
                    help="also each parameter's profile-likelihood interval (68%%)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", type=out_dir,
-                   help="write the fit's JSON and PNG to DIR")
+                   help="write the fit's JSON and figure to DIR")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy")
+    add_figure_options(p, "the fit's figure")
     return p
 
 
@@ -91,6 +92,7 @@ def run(args) -> int:
     scene = load_scene(args.scene)
     data = read_data(args.data)
     out_dir = Path(args.out) if args.out else None
+    figures = figure_options(args, out_dir is not None)
     written = []
     with OutputTransaction(out_dir) if out_dir else contextlib.nullcontext() as tx:
         result = fit(scene, data, free, bounds=bounds, backend=args.backend,
@@ -99,7 +101,8 @@ def run(args) -> int:
         if tx is not None:
             from ...plot.files import fit_files
 
-            written += [tx.write(path, data) for path, data in fit_files(result, out_dir).items()]
+            written += [tx.write(path, data) for path, data in fit_files(result, out_dir,
+                                                                       **figures).items()]
     if args.json:
         print(json.dumps(result.to_dict(), allow_nan=False))
     else:

@@ -3,7 +3,8 @@ built-in).
 
 With --json one JSON object goes to stdout; with --out the files the scene's
 ``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR as one
-output transaction: all or none.  Invalid scenes end in one line on stderr and exit code
+output transaction: all or none ("png" in it means the figures, in --figure-format
+png|pdf|svg at --dpi N).  Invalid scenes end in one line on stderr and exit code
 2; an unwritable DIR in one line and exit code 3, before the simulation starts.  A load
 whose run can take long (a free vibration) shows its progress on stderr
 (scalebeam_sym.results.progress: a bar on a terminal, a few plain lines otherwise, none
@@ -14,7 +15,7 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from . import out_dir
+from . import add_figure_options, figure_options, out_dir
 
 
 #: the one-line help of the command (read without building its options)
@@ -29,13 +30,14 @@ def add_parser(sub, name):
                    "default: the built-in default)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", type=out_dir,
-                   help="write the scene's JSON/CSV/PNG files to DIR")
+                   help="write the scene's JSON/CSV files and figures to DIR")
     p.add_argument("--sensitivities", action="store_true",
                    help="add exact derivatives of RED, W_D, U_el (sine: the quarter and cycle "
                    "quantities and the loss factor) in every input, elasticities, and with "
                    "--out a tornado plot of the elasticities")
     p.add_argument("--backend", choices=("auto", "numpy", "c"), default="auto",
                    help="auto (default): C when a compiler works, else NumPy with a notice")
+    add_figure_options(p, "the figures (the scene's output.write has \"png\")")
     p.add_argument("--quiet", action="store_true",
                    help="no progress on stderr (a free vibration's simulated periods)")
     return p
@@ -105,6 +107,8 @@ def run(args) -> int:
 
     out_dir = Path(args.out) if args.out else None
     scene = load_scene(args.scene)
+    figures = figure_options(args, out_dir is not None and "png" in scene.write,
+                             "needs --out DIR and a scene whose output.write has \"png\"")
     written = []
     progress = None if args.quiet else (
         lambda total, label, unit: make_progress(total, label, unit, stream=sys.stderr))
@@ -112,7 +116,8 @@ def run(args) -> int:
         result = simulate(scene, backend=args.backend, sensitivities=args.sensitivities,
                           progress=progress)
         if tx is not None:
-            for path, data in run_files(result, scene.write, out_dir).items():
+            for path, data in run_files(result, scene.write, out_dir, scene=scene,
+                                        **figures).items():
                 written.append(tx.write(path, data))
     if args.json:
         print(result.to_json())

@@ -1,12 +1,13 @@
 """scalebeam sweep [SCENE] --vary KEY=START:STOP:N[:log] [--vary ...] [--json] [--out DIR]
 [--format zarr|netcdf|npz|csv|json] [--resume] [--workers N] [--chunk POINTS]
-[--dask ADDRESS|local] [--backend numpy|c] [--quiet].
+[--dask ADDRESS|local] [--backend numpy|c] [--figure-format png|pdf|svg] [--dpi N]
+[--quiet].
 
 RED and the other scalar results over the outer-product grid, evaluated chunk by chunk
 on every core (or on Dask).  --json prints one object with ``axes`` (key → values) and
 ``results`` (name → nested arrays of the grid's shape); --out without --format writes
-``<scene>_sweep.json``, ``.csv`` and (one or two axes) a ``.png`` map of RED as one output
-transaction (all or none); --format writes ``<scene>_sweep.<ext>`` in that format only,
+``<scene>_sweep.json``, ``.csv`` and (one or two axes) a map of RED (PNG, or
+--figure-format at --dpi) as one output transaction (all or none); --format writes ``<scene>_sweep.<ext>`` in that format only,
 Zarr chunk by chunk (then --resume finishes an interrupted one).  A grid too large for
 the memory is refused before any work.  Progress goes to stderr.
 """
@@ -16,7 +17,7 @@ import contextlib
 import math
 from pathlib import Path
 
-from . import address, check_out_dir, names, out_dir
+from . import add_figure_options, address, check_out_dir, figure_options, names, out_dir
 from ...errors import InputError
 from ...sweeps.sizes import ZARR_HINT
 
@@ -62,6 +63,7 @@ def add_parser(sub, name):
                    type=names,
                    help="add the exact derivatives of the load's quantities (d<q>_d<key>) in "
                    "the varied keys, or in the comma-separated scene inputs KEYS")
+    add_figure_options(p, "the sweep's figures (written without --format)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -99,6 +101,8 @@ def run(args) -> int:
         check_out_dir(out_dir)
     vary, log = parse_grid(args.vary)
     _check_args(args, math.prod(len(v) for v in vary.values()))
+    figures = figure_options(args, out_dir is not None and not args.format,
+                             "needs --out DIR without --format")
     scene = load_scene(args.scene)
     gradients = args.gradients if args.gradients is True else (
         parse_names(args.gradients) if args.gradients else False)
@@ -113,7 +117,7 @@ def run(args) -> int:
                     as_text=bool(args.json or files))
         doc = json.dumps(res.to_dict(), allow_nan=False) if args.json or files else None
         if tx is not None:
-            for path, data in sweep_files(res, out_dir, doc).items():
+            for path, data in sweep_files(res, out_dir, doc, **figures).items():
                 tx.write(path, data)
     if args.json:
         print(doc)
