@@ -1,38 +1,34 @@
-"""Fit scene inputs to measured M̄(ψ) curves by least squares with the exact Jacobian.
+"""Fit scene inputs to measured data by least squares: M̄(ψ) curves of a ramp, the loops
+of a sine, the peaks of a ring-down (what the scene's load compares: its ``fit_data``).
 
-The model of a data point is the scene's total M̄ at (ψ_i, ψ̇_i), composed exactly as
-``scalebeam run`` composes it (:func:`scalebeam_sym.analysis.run.moment_parts`); the residual
-is r_i = (M̄_model(ψ_i, ψ̇_i) − M̄_i)/σ_i (σ_i = 1 without a ``sigma`` column).  ψ̇_i is
-the data's ``psidot`` column, else the scene's ψ̇.
-
-The Jacobian ∂r_i/∂p comes from the generated gradient kernels (the registry's
-``moment_gradient`` of each effect: ∂M̄/∂argument at fixed ψ) contracted through the
-scene's resolution (:func:`scalebeam_sym.scene.chain.input_chain`).  The engagement step
-H(θ − θ0) is differentiated as zero: its derivative is a Dirac mass at the engagement
-curvature, which a data point meets with probability zero.
+The residuals and their Jacobian are the problem's (:mod:`.fit_problems`): the exact
+Jacobian of the generated gradient kernels for M̄, forward differences for a ring-down.
+Inputs are free (fitted), fixed (the scene's value, or ``start``), bounded (``bounds``)
+or tied to the free ones by an expression (``tied``: :mod:`.fit_ties`).
 
 Uncertainties come from the Jacobian J at the optimum (linearized): cov = (JᵀJ)⁻¹·s².
 Without ``sigma``, s² = Σr²/(N − p) (the residual variance estimates the noise); with
 ``sigma`` the σ_i are taken as the true standard deviations, s² = 1 (the χ² convention;
 χ²/dof near 1 says they were right).  A parameter the data cannot determine (a
 near-singular column-normalized J, or a correlation above 0.99) is reported in
-``warnings``; its standard error is then not meaningful.
+``warnings``; its standard error is then not meaningful.  With ``profile=True`` each
+parameter also gets its profile-likelihood interval, where the cost minimized over the
+others rises by Δχ² = 1.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..evaluators import registry
-from ..evaluators.backends import backend_name
 from ..errors import InputError
 from ..results.summary import Summary, capped, number, pandas
 from .fit_data import check_data
+from .fit_problems import PROBLEMS, MomentProblem, Problem
 from .sensitivity import check_derivatives
 from ..scene.scene import Scene, load_scene
-from ..scene.chain import input_chain
 
 #: |correlation| above which two parameters are reported as not separately identifiable
 CORRELATION_LIMIT = 0.99
@@ -40,6 +36,8 @@ CORRELATION_LIMIT = 0.99
 CONDITION_LIMIT = 1e8
 #: FitResult.jacobian of each ``derivatives`` (the method scipy is given)
 JACOBIAN_OF = {"exact": "exact", "difference": "2-point"}
+#: FitResult.jacobian of a problem that differences itself (a ring-down's peaks)
+OWN_DIFFERENCES = "forward differences, relative step sqrt(rtol)"
 
 
 @dataclass(repr=False)
@@ -75,6 +73,14 @@ class FitResult(Summary):
     #: (68.3 %, one parameter); a side is None where the profile stays below the level
     #: up to the parameter's bound
     intervals: dict[str, list[float | None]] | None = None
+    #: what was compared (the load's ``fit_data``): "moment" or "peaks", and the column
+    #: of the data that was measured
+    model: str = "moment"
+    measured: str = "Mbar"
+    #: tied inputs: name -> {"expression", "value", "standard_error" (linearized), "unit"}
+    tied: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: residuals in units of sigma (the data's, else the estimate s from the residuals)
+    normalized_residuals: list[float] = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         from ..results.result import jsonable
@@ -82,11 +88,13 @@ class FitResult(Summary):
         return jsonable(dict(self.__dict__))
 
     def to_dataframe(self):
-        """One row per data point: the data's columns, ``fitted`` (the model's M̄ there)
-        and ``residuals``, as a ``pandas.DataFrame`` (needs pandas)."""
+        """One row per data point: the data's columns, ``fitted`` (the model's value
+        there), ``residuals`` and ``normalized_residuals`` (in σ), as a
+        ``pandas.DataFrame`` (needs pandas)."""
         pd = pandas()
         cols = {k: np.asarray(v) for k, v in self.data.items()}
-        cols.update(fitted=np.asarray(self.fitted), residuals=np.asarray(self.residuals))
+        cols.update(fitted=np.asarray(self.fitted), residuals=np.asarray(self.residuals),
+                    normalized_residuals=np.asarray(self.normalized_residuals))
         return pd.DataFrame(cols)
 
     def _summary(self):
@@ -99,6 +107,8 @@ class FitResult(Summary):
         rows = capped([(n, f"{number(self.estimates[n], self.units.get(n))} ± "
                            f"{number(self.standard_errors[n])}{interval(n)}")
                        for n in self.free], 8)
+        rows += [(n, f"{number(t['value'], t.get('unit'))} ± {number(t['standard_error'])} "
+                     f"(tied: {t['expression']})") for n, t in self.tied.items()]
         rows += [("points", str(len(self.residuals))), ("residual_rms", number(self.residual_rms)),
                  ("chi2_dof", number(self.chi2_dof)), ("converged", str(self.converged)),
                  ("backend", self.backend)]
@@ -156,98 +166,6 @@ def _bound_pair(name: str, b: Any) -> tuple:
             raise InputError(f"bounds: {name} = {b!r} is not {valid}", argument="bounds",
                              key=name, value=b, valid=valid)
     return lo, hi
-
-
-class Problem:
-    """Residuals and their exact Jacobian in the free inputs (one data set, one scene)."""
-
-    def __init__(self, scene: Scene, data: Mapping[str, np.ndarray], free: Sequence[str],
-                 start: Mapping[str, float] | None = None, backend: str = "auto"):
-        self.scene, self.free = scene, tuple(free)
-        self.backend = backend_name(backend)
-        self.be = scene.backend(self.backend)  # the scene's model: its own law included
-        self.psi, self.Mbar = data["psi"], data["Mbar"]
-        self.sigma = data.get("sigma")
-        self.weights = 1.0 / self.sigma if self.sigma is not None else np.ones_like(self.psi)
-        self.base = _start_values(start)
-        v0 = scene.resolve(self.base)
-        rate = any(i.rate_dependent for i in scene.infos)
-        if "psidot" in data:
-            self.psidot = data["psidot"]
-        elif rate and "psidot" not in v0:
-            raise InputError(f"the scene's {scene.load} load has no constant rate: the data "
-                             "need a psidot column")
-        else:
-            self.psidot = np.full_like(self.psi, float(v0.get("psidot", 1.0)))
-        self.args = sorted({a for i in scene.infos for a in i.moment_args if a != "psi"})
-        chain = input_chain(scene, v0, self.args, self.backend)
-        valid = [n for n in chain.inputs if not (n == "psidot" and "psidot" in data)]
-        for n in self.free:
-            if n not in valid:
-                raise InputError(f"free: {n!r} is not an input the model depends on here: "
-                                 f"valid are {', '.join(valid)}", argument="free", key=n,
-                                 valid=", ".join(valid))
-        if len(set(self.free)) != len(self.free):
-            raise InputError("free names a parameter twice", argument="free",
-                             value=self.free)
-        if not self.free:
-            raise InputError("free names no parameter", argument="free", value=self.free,
-                             valid=", ".join(valid))
-        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
-        self.units = {n: chain.units[n] for n in self.free}
-        self.exact = all(i.moment_gradient for i in scene.infos)
-        self._cache: tuple[bytes, dict] | None = None
-
-    def values(self, x) -> dict[str, Any]:
-        key = np.asarray(x, float).tobytes()
-        if self._cache is None or self._cache[0] != key:
-            over = {**self.base, **{n: float(xi) for n, xi in zip(self.free, x)}}
-            self._cache = (key, self.scene.resolve(over))
-        return self._cache[1]
-
-    def model(self, x) -> np.ndarray:
-        from .run import moment_parts
-
-        return moment_parts(self.scene, self.psi, self.psidot, self.values(x),
-                            self.be)["Mbar"]
-
-    def residuals(self, x) -> np.ndarray:
-        from ..scene.scene import SceneError
-
-        try:
-            r = (self.model(x) - self.Mbar) * self.weights
-        except SceneError:
-            # a trial point the scene refuses (the trust region shrinks away from it)
-            return np.full_like(self.psi, np.nan)
-        lock = self.values(x).get("psi_lock")
-        if lock is not None and self.scene.engages:
-            # beyond locking the model has no value (the scales cannot rotate further)
-            r = np.where(self.psi < lock, r, np.nan)
-        return r
-
-    def jacobian(self, x) -> np.ndarray:
-        """∂r_i/∂x_j from the gradient kernels and the scene's input chain."""
-        v = self.values(x)
-        be, psi = self.be, self.psi
-        grads: dict[str, np.ndarray] = {}
-        engaged = None
-        if self.scene.engages:
-            engaged = np.asarray(registry.call(be, "theta", v, psi=psi)) >= v["theta0"]
-        for info in self.scene.infos:
-            if not info.moment_gradient:
-                raise InputError(f"no gradient kernel for {info.name}",
-                                 hint="fit with derivatives='difference'")
-            outs = registry.call_outputs(be, info.moment_gradient, v, psi=psi,
-                                         psidot=self.psidot)
-            for a in info.moment_args[1:]:
-                g = np.broadcast_to(np.asarray(outs[f"d_{a}"], float), psi.shape)
-                if info.engaged_only:
-                    # dH/dθ0 is a Dirac mass at engagement: zero at every data point
-                    g = np.where(engaged, g, 0.0)
-                grads[a] = grads.get(a, 0.0) + g
-        d = input_chain(self.scene, v, list(grads), self.backend).contract(grads)
-        cols = [np.broadcast_to(np.asarray(d[n], float), psi.shape) for n in self.free]
-        return np.stack(cols, axis=1) * self.weights[:, None]
 
 
 def _uncertainty(J: np.ndarray, r: np.ndarray, dof: int, weighted: bool):
@@ -353,7 +271,8 @@ def _profile_cost(prob, x_opt, i: int, theta: float, lb, ub) -> float:
         return x
     if not rest:
         return _cost(prob, full(np.empty(0)))
-    jac = (lambda y: prob.jacobian(full(y))[:, rest]) if prob.exact else "2-point"
+    how = prob.jac(prob.chosen)
+    jac = (lambda y: how(full(y))[:, rest]) if callable(how) else how
     y0 = np.clip(x_opt[rest], lb[rest], ub[rest])
     res = least_squares(lambda y: prob.residuals(full(y)), y0, jac=jac,
                         bounds=(lb[rest], ub[rest]), max_nfev=100 * len(rest), **LSQ)
@@ -396,19 +315,41 @@ def profile_intervals(prob, x_opt, se, lb, ub, dof: int, weighted: bool
     return out
 
 
-def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
+def _derivatives(prob: Problem, derivatives: str | None) -> str:
+    """The problem's best derivatives when None; one it lacks is refused in one line."""
+    if derivatives is None:
+        return "exact" if getattr(prob, "exact", False) else prob.derivatives[-1]
+    check_derivatives(derivatives)
+    if derivatives not in prob.derivatives:
+        valid = ", ".join(map(repr, prob.derivatives))
+        raise InputError(f"derivatives = {derivatives!r}: a fit to {prob.measured_column} "
+                         f"data has {valid} only", argument="derivatives",
+                         key="derivatives", value=derivatives, valid=valid)
+    return derivatives
+
+
+def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str | os.PathLike,
         free: Sequence[str], bounds: Mapping[str, tuple] | None = None,
-        backend: str = "auto", derivatives: str = "exact",
+        backend: str = "auto", derivatives: str | None = None,
         start: Mapping[str, float] | None = None, max_nfev: int | None = None,
-        profile: bool = False) -> FitResult:
+        profile: bool = False, tied: Mapping[str, Any] | None = None) -> FitResult:
     """Fit the scene inputs ``free`` (a sequence of names, e.g. ``("m", "Lambda")``) to
-    ``data`` (columns ``psi``, ``Mbar``, optional ``psidot``, ``sigma``; or a CSV path),
-    starting from the scene's values with ``start`` (name → number) overriding them.
-    ``bounds`` maps a name to (lower, upper), either side None for the scene key's own
-    limit (the default).  ``derivatives`` is "exact" (generated gradient kernels) or
-    "difference" (scipy's 2-point finite differences).  With ``profile``, each
-    parameter also gets its profile-likelihood interval (``intervals``): exact where the
-    model is nonlinear in it, where the standard error is only the linearization.
+    ``data`` (a dict of arrays, a DataFrame or a CSV path) by least squares.
+
+    What the data are depends on the scene's load: M̄(ψ) for a ramp (columns ``psi`` in
+    rad, ``Mbar``, optional ``psidot`` in rad/s, ``sigma``), a loop for a sine (the same,
+    ``psidot`` with its sign), the peaks of a ring-down for a free vibration (``t`` in s,
+    ``psi_mid`` in rad with its sign, optional ``sigma``).  The fit starts from the
+    scene's values with ``start`` (name → number, SI) overriding them.  ``bounds`` maps a
+    name to (lower, upper), either side None for the scene key's own limit (the
+    default).  ``tied`` maps an input that is not free to a SymPy expression in the free
+    names, or to a callable of their dict (``{"Lambda": lambda p: 2 * p["m"]}``); it
+    follows them and gets a propagated standard error.  ``derivatives`` is "exact"
+    (generated gradient kernels), "difference" (finite differences), or None: exact
+    where the data's model has them (M̄), else differences (a ring-down).  With
+    ``profile``, each parameter also gets its profile-likelihood interval
+    (``intervals``): exact where the model is nonlinear in it, where the standard error
+    is only the linearization.
 
     >>> r = fit("default", "data.csv", free=("mu0",), profile=True)   # doctest: +SKIP
     >>> r.estimates["mu0"], r.intervals["mu0"]                        # doctest: +SKIP
@@ -417,12 +358,16 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
 
     from .fit_data import read_data
 
-    check_derivatives(derivatives)
+    if derivatives is not None:
+        check_derivatives(derivatives)
     scene = scene if isinstance(scene, Scene) else load_scene(scene)
-    data = read_data(data) if isinstance(data, str) else check_data(data)
+    kind, signed = scene.loading.fit_data, scene.loading.signed_rate
+    data = (read_data(data, kind, signed) if isinstance(data, (str, os.PathLike))
+            else check_data(data, kind=kind, signed_rate=signed))
     free = _free_names(free)
     bounds = {n: _bound_pair(n, b) for n, b in (bounds or {}).items()}
-    prob = Problem(scene, data, free, start, backend)
+    prob = PROBLEMS[kind](scene, data, free, _start_values(start), backend, tied)
+    prob.chosen = chosen = _derivatives(prob, derivatives)
     unknown = [n for n in bounds if n not in free]
     if unknown:
         raise InputError(f"bounds: {unknown[0]!r} is not a free parameter: free are "
@@ -436,24 +381,21 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
                              f"[{float(lo)!r}, {float(hi)!r}]", argument="start", key=n,
                              value=float(x0), valid=f"[{float(lo)!r}, {float(hi)!r}]",
                              hint="set the start (start=) or widen the bounds (bounds=)")
-    N, p = prob.psi.size, len(free)
+    if hasattr(prob, "bounds"):
+        prob.bounds(lb, ub)
+    N, p = prob.measured.size, len(free)
     if N <= p:
         raise InputError(f"{N} data points cannot determine {p} free parameters: need "
                          "more points than parameters")
     r0 = prob.residuals(prob.x0)
     bad = np.flatnonzero(~np.isfinite(r0))
     if bad.size:
-        i = bad[0]
-        lock = float(np.asarray(prob.values(prob.x0).get("psi_lock", np.nan)))
-        raise InputError(f"data row {i + 1}: psi = {float(prob.psi[i])!r} is out of range "
-                         f"at the start values: valid range [0, psi_lock) = [0, {lock:.12g})"
-                         " rad (the model is not finite there)")
-    jac = prob.jacobian if derivatives == "exact" else "2-point"
-    res = least_squares(prob.residuals, prob.x0, jac=jac, bounds=(lb, ub),
+        _refuse_start(prob, bad[0])
+    res = least_squares(prob.residuals, prob.x0, jac=prob.jac(chosen), bounds=(lb, ub),
                         max_nfev=max_nfev or 200 * (p + 1), **LSQ)
     x = res.x
     r = prob.residuals(x)
-    J = prob.jacobian(x) if prob.exact else res.jac
+    J = prob.jacobian(x) if callable(prob.jac(chosen)) else res.jac
     dof = N - p
     weighted = prob.sigma is not None
     se, corr, cond = _uncertainty(J, r, dof, weighted)
@@ -463,8 +405,9 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
     finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(r)))
     converged = bool(res.status > 0 and finite)
     message = res.message if finite else "the fit ended at a non-finite point"
-    resid = fitted - prob.Mbar
+    resid = fitted - prob.measured
     chi2 = float(r @ r) if weighted else None
+    s_hat = 1.0 if weighted else float(np.sqrt(r @ r / dof))
     intervals = (profile_intervals(prob, np.asarray(x, float), se, lb, ub, dof, weighted)
                  if profile and converged else None)
     return FitResult(
@@ -477,11 +420,40 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str,
         residual_rms=float(np.sqrt(np.mean(resid**2))), chi2=chi2,
         chi2_dof=chi2 / dof if weighted else None, dof=dof, weighted=weighted,
         converged=converged, message=message, n_evals=int(res.nfev),
-        n_jacobian_evals=int(res.njev or 0), jacobian=JACOBIAN_OF[derivatives],
+        n_jacobian_evals=int(res.njev or 0),
+        jacobian=JACOBIAN_OF[chosen] if isinstance(prob, MomentProblem) else OWN_DIFFERENCES,
         condition_number=float(cond), warnings=warns, backend=prob.be.name,
-        data={k: a.tolist() for k, a in {**data, "psidot": prob.psidot}.items()},
-        fitted=fitted.tolist(), residuals=resid.tolist(), intervals=intervals)
+        data={k: np.asarray(a).tolist() for k, a in prob.reported_data().items()},
+        fitted=fitted.tolist(), residuals=resid.tolist(), intervals=intervals,
+        model=kind, measured=prob.measured_column,
+        tied=_tied_report(prob, x, se, corr),
+        normalized_residuals=(r / s_hat if s_hat > 0 else r).tolist())
 
 
-__all__ = ["FitResult", "Problem", "fit", "CORRELATION_LIMIT", "CONDITION_LIMIT",
+def _refuse_start(prob: Problem, i: int):
+    """The one line for a data row the model has no value at, at the start values."""
+    if isinstance(prob, MomentProblem):
+        lock = float(np.asarray(prob.values(prob.x0).get("psi_lock", np.nan)))
+        raise InputError(f"data row {i + 1}: psi = {float(prob.psi[i])!r} is out of range "
+                         f"at the start values: valid range [0, psi_lock) = [0, {lock:.12g})"
+                         " rad (the model is not finite there)")
+    raise InputError(f"data row {i + 1}: the model has no finite value there at the start "
+                     "values", argument="data")
+
+
+def _tied_report(prob: Problem, x, se, corr) -> dict[str, dict[str, Any]]:
+    """Each tie's value and its standard error gᵀ·cov·g (linearized)."""
+    p = prob.free_values(x)
+    cov = corr * np.outer(se, se)
+    out = {}
+    for t in prob.ties:
+        g = np.array([t.gradient(p).get(n, 0.0) for n in prob.free])
+        var = float(g @ cov @ g) if np.all(np.isfinite(cov)) else float("inf")
+        out[t.name] = {"expression": t.text, "value": t.value(p),
+                       "standard_error": float(np.sqrt(max(var, 0.0))),
+                       "unit": prob.units.get(t.name, "1")}
+    return out
+
+
+__all__ = ["FitResult", "Problem", "MomentProblem", "fit", "OWN_DIFFERENCES", "CORRELATION_LIMIT", "CONDITION_LIMIT",
            "JACOBIAN_OF", "PROFILE_LEVEL", "profile_intervals"]

@@ -95,6 +95,26 @@ def parse_values(texts: Iterable[str] | None, option: str) -> dict[str, float]:
             for n, t in parse_assignments(texts, option).items()}
 
 
+def parse_ties(texts: Iterable[str] | None, free: Iterable[str], option: str = "--tie"
+               ) -> dict:
+    """``--tie "Lambda=2*m"`` (repeatable) → {"Lambda": 2*m} as SymPy expressions in the
+    free names, parsed by the scene laws' safe parser (nothing is evaluated)."""
+    from ..model.custom_law import VARIABLE, parse_viscosity
+
+    names = {n: 0.0 for n in free}  # real symbols: no sign is assumed
+    out = {}
+    for text in texts or ():
+        name, expr = _assignment(text, option, "NAME=EXPRESSION in the free names")
+        if name in out:
+            raise InputError(f"{option} {name} is given twice", key=name, value=text)
+        law = parse_viscosity(expr, names, key=f"{option} {name}")
+        if any(s.name == VARIABLE for s in law.expr.free_symbols):
+            raise InputError(f"{option} {name}: {VARIABLE!r} is not a free parameter: free "
+                             f"are {', '.join(names)}", key=name, value=expr)
+        out[name] = law.expr
+    return out
+
+
 def parse_names(text: str) -> list[str]:
     """``"m, Lambda"`` → ["m", "Lambda"] (empty items dropped)."""
     return [n.strip() for n in str(text).split(",") if n.strip()]

@@ -13,7 +13,7 @@ from scalebeam_sym.evaluators import reference as R
 from scalebeam_sym.evaluators import registry
 from scalebeam_sym.cli.app import main
 from scalebeam_sym.errors import InputError
-from scalebeam_sym.analysis.fitting import Problem, fit
+from scalebeam_sym.analysis.fitting import MomentProblem, fit
 from scalebeam_sym.scene.scene import load_scene
 
 SCENE = load_scene("ramp_carreau")
@@ -132,7 +132,7 @@ def richardson_jacobian(prob, x, rel=1e-4):
 
 def jacobian_mismatch(scene, data, free, x):
     """Largest |exact − finite difference| per column, relative to the column's size."""
-    prob = Problem(scene, data, free, backend="numpy")
+    prob = MomentProblem(scene, data, free, backend="numpy")
     x = np.asarray(x, float)
     J, F = prob.jacobian(x), richardson_jacobian(prob, x)
     return float(np.max(np.max(np.abs(J - F), axis=0) / np.max(np.abs(F), axis=0)))
@@ -302,9 +302,9 @@ def test_a_nonlinear_parameters_profile_interval_raises_chi2_by_one():
     assert lo < x < hi
     # each end lies where chi² is the minimum plus 1; checked with the fit's own cost
     # (brentq stops within 1e-12 of the parameter, where chi² moves by far less than 1e-6)
-    from scalebeam_sym.analysis.fitting import Problem
+    from scalebeam_sym.analysis.fitting import MomentProblem
 
-    prob = Problem(load_scene("default"), data, ("delta_L",), None, "numpy")
+    prob = MomentProblem(load_scene("default"), data, ("delta_L",), None, "numpy")
     c = lambda v: float(np.sum(prob.residuals(np.array([v])) ** 2))  # noqa: E731
     for end in (lo, hi):
         assert c(end) - c(x) == pytest.approx(1.0, abs=1e-6)
