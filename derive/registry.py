@@ -12,6 +12,7 @@ import sympy as sp
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS
 from scalebeam_sym.model.groups import GROUPS
+from scalebeam_sym.model.moment import bounded_by_lock
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, psi
 
 from .spec import KIN_ARGS, FunctionSpec
@@ -65,6 +66,8 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "harmonic": harmonic, "harmonic_args": harmonic_args,
             "energy_gradient": f"grad_U_{name}" if f"grad_U_{name}" in by_name else None,
             "odd_in": list(moment.odd_in), "linear_in": list(moment.linear_in),
+            # its domain in ψ: the kinematics' |ψ| < ψ_lock where it uses them
+            "bounded_by_lock": bounded_by_lock(name),
             "branch": branch,
             "viscosity_ratio": (f"viscosity_ratio_{label}"
                                 if f"viscosity_ratio_{label}" in by_name else None),

@@ -54,6 +54,9 @@ class EffectInfo:
     #: order); its arguments are phi, A, Omega, s_psi, s_rate and the phase form's others
     harmonic: str | None = None
     harmonic_args: tuple[str, ...] = ()
+    #: its M̄ uses the scales' kinematics, defined for |ψ| < ψ_lock only (derived from
+    #: the term: model.moment.bounded_by_lock); otherwise it is defined for every ψ
+    bounded_by_lock: bool = False
 
     @property
     def stored(self) -> bool:
@@ -282,7 +285,8 @@ def _row_info(row: dict) -> EffectInfo:
         row.get("viscosity_ratio"), bool(row.get("always", False)),
         bool(row.get("conditional", False)), row.get("moment_gradient"),
         row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
-        row.get("harmonic"), _tuple(row, "harmonic_args"))
+        row.get("harmonic"), _tuple(row, "harmonic_args"),
+        bool(row.get("bounded_by_lock", False)))
 
 
 def composition_function(effects) -> str | None:

@@ -275,6 +275,40 @@ def _switches(model: ModalModel) -> list:
     return out
 
 
+#: the run stops this close (relative) to a bound of the terms' domain in ψ: near
+#: ψ_lock the kinematics' θ' grows like 1/√(1 − ψ/ψ_lock), about 700 here
+DOMAIN_MARGIN = 1e-6
+
+
+def _domain_event(model: ModalModel):
+    """A terminal event where ψ somewhere on the span comes to a bound of the domain its
+    active terms are defined on (ModalModel.domain), or None where they have none."""
+    lower, upper = model.domain()
+    if not (np.isfinite(lower) or np.isfinite(upper)):
+        return None
+    m = model.modes
+    lo, hi = lower * (1 - DOMAIN_MARGIN), upper * (1 - DOMAIN_MARGIN)
+
+    def g(tau, y):
+        pmin, pmax = model.span_extremes(y[:m])
+        return min(pmin - lo, hi - pmax)
+    g.terminal, g.direction = True, -1.0
+    return g
+
+
+def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
+    """Why the run stopped at a bound of the domain (the integrator's status)."""
+    pmin, pmax = model.span_extremes(a)
+    lower, upper = model.domain()
+    low = abs(pmin - lower) < abs(upper - pmax)
+    psi, bound = (pmin, lower) if low else (pmax, upper)
+    terms = ", ".join(model.bounded_labels(low))
+    return (f"stopped at t = {tau / model.omega_n:.6g} s, where the swing came to psi = "
+            f"{psi:.6g} rad: the scales' kinematics, which {terms} uses, are defined for "
+            f"|psi| < psi_lock = {abs(bound):.6g} rad only; the result covers the run up "
+            "to there")
+
+
 def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
                watch: "_Watch | None" = None) -> _Solution:
     """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
@@ -289,6 +323,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
     def extremum(tau, y):
         return float(model.s_mid @ y[m:2 * m])
 
+    domain = _domain_event(model)
     switches = _switches(model)
     # every switch is crossed downward first (the start is at ψ_mid = A > ψ_e, at rest
     # with a positive slope at the supports); then the direction alternates, and a
@@ -315,6 +350,8 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
                 return g(tau, yy)
             ev.terminal, ev.direction = True, d
             events.append(ev)
+        if domain is not None:
+            events.append(domain)
         sol = solve_ivp(rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
                         dense_output=True, events=events)
         segments += 1
@@ -323,6 +360,12 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
             keep(sol, tau_end)
             break
         hit = [i for i in range(len(switches)) if sol.t_events[i + 1].size]
+        if domain is not None and sol.t_events[-1].size and (
+                not hit or sol.t_events[-1][0] <= min(sol.t_events[i + 1][0] for i in hit)):
+            t_out = float(sol.t_events[-1][0])
+            keep(sol, t_out)
+            msg = _domain_message(model, sol.y_events[-1][0][:m], t_out)
+            break
         t_hit = min(float(sol.t_events[i + 1][0]) for i in hit)
         for i in hit:
             directions[i] = -directions[i]

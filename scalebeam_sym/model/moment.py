@@ -139,6 +139,15 @@ def is_odd_in(expr: sp.Expr, symbol: sp.Symbol) -> bool:
 
 
 @lru_cache(maxsize=None)
+def bounded_by_lock(effect_name: str) -> bool:
+    """Whether this effect's M̄ term uses the scales' kinematics (θ, θ', r̄, r̄'), which
+    are defined for |ψ| < ψ_lock only (θ = asin(ηψ cos(ψ/2)) − ψ/2): its domain in ψ,
+    found from the term, not declared.  Bending, a substrate's damping and other terms
+    of ψ alone are defined for every ψ."""
+    return bool(moment_term(effect_name).free_symbols & {TH, DTH, RB, DRB})
+
+
+@lru_cache(maxsize=None)
 def odd_in(effect_name: str, symbol: sp.Symbol) -> bool:
     """Whether this effect's M̄ term changes sign with ``symbol`` (the fluid's with ψ̇:
     then a sine load's falling arc dissipates what its rising arc does)."""

@@ -69,6 +69,33 @@ class ModalModel:
     #: the most right-hand-side evaluations allowed (RhsBudgetExceeded beyond)
     rhs_budget: float = field(default=float("inf"), init=False)
 
+    def domain(self) -> tuple[float, float]:
+        """(lower, upper): the ψ range the active terms are defined on.  A term that uses
+        the kinematics (``bounded_by_lock``) needs |ψ| < ψ_lock where it acts: an engaged
+        term on the engaged side ψ ≥ ψ_e > 0 only, any other term on both sides."""
+        lock = float(self.values.get("psi_lock", np.inf))
+        lower, upper = -np.inf, np.inf
+        for info in self.infos:
+            if not info.bounded_by_lock:
+                continue
+            if info.engaged_only:
+                if self.psi_e is not None and np.isfinite(self.psi_e):
+                    upper = lock
+            else:
+                lower, upper = -lock, lock
+        return lower, upper
+
+    def bounded_labels(self, lower_side: bool) -> list[str]:
+        """The labels of the terms that bound ψ on that side (for a note)."""
+        return [i.label for i in self.infos if i.bounded_by_lock
+                and not (lower_side and i.engaged_only)]
+
+    def span_extremes(self, a: np.ndarray) -> tuple[float, float]:
+        """(min, max) of ψ(ξ) = Σ a_k sin(kπξ) over the half span, on the grid of the
+        engagement brackets (exact at mid-span, where one mode has its extreme)."""
+        psi = self._S_grid @ a
+        return float(psi.min()), float(psi.max())
+
     def __post_init__(self) -> None:
         self.be = get_backend(self.backend)
         self.k = odd_modes(self.modes)
@@ -82,6 +109,12 @@ class ModalModel:
         n = 16 * self.modes + 1
         self._grid = np.linspace(0.0, 0.5, n)
         self._C_grid = np.cos(np.pi * np.outer(self._grid, self.k))
+        self._S_grid = np.sin(np.pi * np.outer(self._grid, self.k))
+        # a term defined on both sides of zero only within the lock sees ψ clipped to it:
+        # nothing changes inside, and a step's trial stages beyond the bound (the run
+        # stops at the bound: loads/ringdown.py) stay finite instead of NaN
+        lower, upper = self.domain()
+        self._clip = (lower, upper) if np.isfinite(lower) else None
         self.set_panels(self.panels)
 
     # ------------------------------------------------------------ span quadrature
@@ -183,7 +216,10 @@ class ModalModel:
                 if info.dissipated:
                     diss[idx] += term
                 continue
-            term = np.asarray(call(self.be, info.moment, self.values, psi=psi,
+            at = psi
+            if self._clip is not None and info.bounded_by_lock:
+                at = np.clip(psi, *self._clip)
+            term = np.asarray(call(self.be, info.moment, self.values, psi=at,
                                    psidot=psidot), float)
             total += term
             if info.dissipated:
