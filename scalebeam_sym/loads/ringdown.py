@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import CannotRun, InputError, ModelDomainError
 from ..numerics import decay
 from ..numerics import energy as en
-from ..numerics.vibration import ModalModel, RhsBudgetExceeded
+from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
 
 #: samples of the curves per period when the scene does not set output.points
 SAMPLES_PER_PERIOD = 40
@@ -273,11 +273,6 @@ def _switches(model: ModalModel) -> list:
     if pe == 0.0 and m > 1:
         out.append(lambda tau, y: float(model.k @ y[:m]))
     return out
-
-
-#: the run stops this close (relative) to a bound of the terms' domain in ψ: near
-#: ψ_lock the kinematics' θ' grows like 1/√(1 − ψ/ψ_lock), about 700 here
-DOMAIN_MARGIN = 1e-6
 
 
 def _domain_event(model: ModalModel):

@@ -35,6 +35,11 @@ _G7_ON_15 = np.zeros(15)
 _G7_ON_15[_GAUSS_IDX] = GAUSS7_WEIGHTS
 
 
+#: a run stops this close (relative) to a bound of its terms' domain in ψ: near ψ_lock
+#: the kinematics' θ' grows like 1/√(1 − ψ/ψ_lock), about 700 here, and is infinite at it
+DOMAIN_MARGIN = 1e-6
+
+
 def odd_modes(count: int) -> np.ndarray:
     """The mode numbers 1, 3, ..., 2·count − 1."""
     return 2.0 * np.arange(count) + 1.0
@@ -114,7 +119,8 @@ class ModalModel:
         # nothing changes inside, and a step's trial stages beyond the bound (the run
         # stops at the bound: loads/ringdown.py) stay finite instead of NaN
         lower, upper = self.domain()
-        self._clip = (lower, upper) if np.isfinite(lower) else None
+        self._clip = ((lower * (1 - DOMAIN_MARGIN), upper * (1 - DOMAIN_MARGIN))
+                      if np.isfinite(lower) else None)
         self.set_panels(self.panels)
 
     # ------------------------------------------------------------ span quadrature
@@ -298,4 +304,4 @@ class ModalModel:
             self.set_panels(2 * self.panels)
 
 
-__all__ = ["ModalModel", "RhsBudgetExceeded", "odd_modes"]
+__all__ = ["ModalModel", "RhsBudgetExceeded", "odd_modes", "DOMAIN_MARGIN"]

@@ -16,68 +16,8 @@ import sys
 import pytest
 
 from derive import lint as L
-from model_overlay import ROOT, Overlay
-
-SYMBOLS_PY = "scalebeam_sym/symbols.py"
-EFFECTS_PY = "scalebeam_sym/model/effects.py"
-GROUPS_PY = "scalebeam_sym/model/groups.py"
-SCENE_PY = "scalebeam_sym/scene/scene.py"
-
-#: the pieces of the complete change, as source text; a test replaces one of them
-COMPLETE = dict(
-    meaning='"torsional stiffness of a scale base"', unit='"N m"', upper="1e3",
-    default="2e-4", table='"scales"', dims="(1, 2, -2)", sign=True, row=True, group=True,
-    groups='("K_t",)', params='("k_t", "E_B", "b", "H", "d", "theta0")',
-    description='"torsional spring at the scale base, ½k_t(θ−θ0)²/d"', required_keys="()",
-    derived_units=True)
-
-
-def planted(where, **change) -> Overlay:
-    """A copy of the model with the torsional spring added (``change``: pieces that
-    differ from the complete change)."""
-    c = {**COMPLETE, **change}
-    ov = Overlay(where)
-    if c["row"]:
-        anchor = '''        Param("rho_B", r"\\rho_B",'''
-        row = (f'''        Param("k_t", "k_t", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
-              lower_open=False, upper_open=False, default={c["default"]},
-              table={c["table"]}),
-''')
-        ov.replace(SYMBOLS_PY, anchor, row + anchor)
-        if c["dims"] is not None:
-            ov.replace(SYMBOLS_PY, '"L_B": (0, 1, 0), "rho_B": (1, -3, 0),',
-                       f'"L_B": (0, 1, 0), "rho_B": (1, -3, 0), "k_t": {c["dims"]},')
-        if c["sign"]:
-            ov.replace(SYMBOLS_PY, '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B"}',
-                       '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "k_t"}')
-        constant = "from ..symbols import k_t"
-    else:  # the constant made where it is used, with no row in the table
-        constant = 'k_t = sp.Symbol("k_t", nonnegative=True)'
-    ov.append("scalebeam_sym/model/energies.py", f'''
-        def torsion_energy() -> sp.Expr:
-            """A torsional spring at each scale base, ½k_t(θ − θ0)² per scale, per length."""
-            {constant}
-
-            return k_t * (theta - theta0) ** 2 / (2 * d)
-        ''')
-    if c["group"]:
-        ov.append(GROUPS_PY, '''
-            from ..symbols import b, k_t  # noqa: E402
-
-            K_t = sp.Symbol("K_t", nonnegative=True)
-            GROUPS["K_t"] = Group(K_t, 12 * k_t * d / (E_B * b * H**3),
-                                  "torsion prefactor k_t d/(E_B I_B)", "1", k_t)
-            ''')
-    ov.replace(EFFECTS_PY, '''              required_keys=("fluid.m",)),
-''', f'''              required_keys=("fluid.m",)),
-        Effect("torsion", energies.torsion_energy, "stored", True, {c["params"]},
-               {c["groups"]}, ("scales",), description={c["description"]},
-               required_keys={c["required_keys"]}),
-''')
-    if c["derived_units"]:
-        ov.replace(SCENE_PY, '"tau_c": "s", "mu_ratio": "1",',
-                   '"tau_c": "s", "mu_ratio": "1", "K_t": "1",')
-    return ov
+from model_overlay import (COMPLETE, EFFECTS_PY, GROUPS_PY, ROOT, SCENE_PY,  # noqa: F401
+                           SYMBOLS_PY, Overlay, torsion_spring as planted)
 
 
 def _lines(proc: subprocess.CompletedProcess) -> list[str]:

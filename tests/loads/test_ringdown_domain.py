@@ -81,3 +81,32 @@ def test_the_built_in_free_scene_swings_past_minus_lock_where_nothing_needs_it()
     v = SCENE.resolve()
     assert r.scalars["converged"] is True
     assert np.min(r.curves["psi_mid"]) < -float(v["psi_lock"])
+
+
+@pytest.mark.slow  # a model copy derived, its library compiled: about 20 s
+def test_a_torsion_spring_acting_on_both_sides_is_flagged_not_integrated_past_the_lock(
+        tmp_path):
+    # the model change of the recipe (a stored term with a new constant), made to act on
+    # both sides of zero: the soft side's swing past -psi_lock leaves its domain
+    from model_overlay import torsion_spring
+
+    ov = torsion_spring(tmp_path, engaged="False")
+    proc = ov.derive()
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    man = ov.manifest()
+    torsion = next(e for e in man["model"]["effects"] if e["name"] == "torsion")
+    assert torsion["bounded_by_lock"] is True and torsion["engaged_only"] is False
+    out = ov.run_json('''
+        import json, warnings
+        import scalebeam_sym as sb
+        warnings.simplefilter("error")
+        s = sb.load_scene({"effects": ["bending", "scales", "torsion"],
+                           "load": {"kind": "free", "amplitude": 0.15, "periods": 3}})
+        r = sb.run(s)
+        print(json.dumps({"converged": r.scalars["converged"], "notes": r.notes,
+                          "psi_min": float(min(r.curves["psi_mid"])),
+                          "lock": float(s.resolve()["psi_lock"])}))
+        ''')
+    assert out["converged"] is False
+    assert any("stopped at t =" in n and "torsion" in n for n in out["notes"])
+    assert out["psi_min"] >= -out["lock"]
