@@ -35,11 +35,13 @@ def test_fit_repr_and_html(fitted):
 def test_fit_to_dataframe_is_data_fitted_residuals(fitted):
     pytest.importorskip("pandas")
     df = fitted.to_dataframe()
-    assert list(df.columns) == [*fitted.data, "fitted", "residuals"]
+    assert list(df.columns) == [*fitted.data, "fitted", "residuals", "normalized_residuals"]
     for k, v in fitted.data.items():
         assert np.array_equal(df[k].to_numpy(), np.asarray(v, float))
     assert np.array_equal(df["fitted"].to_numpy(), np.asarray(fitted.fitted))
     assert np.array_equal(df["residuals"].to_numpy(), np.asarray(fitted.residuals))
+    assert np.array_equal(df["normalized_residuals"].to_numpy(),
+                          np.asarray(fitted.normalized_residuals))
 
 
 def test_fit_to_dict_is_unchanged(fitted):
