@@ -14,7 +14,7 @@ import math
 
 import pytest
 
-from model_overlay import Overlay
+from model_overlay import ROOT, Overlay, torsion_spring
 
 pytestmark = pytest.mark.slow
 
@@ -250,3 +250,44 @@ def test_a_kinematic_relation_with_a_new_parameter_reaches_every_caller(tmp_path
             print(json.dumps({"error": str(exc)}))
         ''')
     assert msg["error"] and "below theta(0)" in msg["error"], msg
+
+
+#: the consistency suite: the 50-digit references, the finite-difference gradients, the
+#: model's identities (M̄ = dŪ/dψ, group forms, unit scalings) and the symmetries, all
+#: parametrized from the registry and the parameter table
+CONSISTENCY = ("tests/evaluators/test_generated_accuracy.py",
+               "tests/evaluators/test_gradient_kernels.py", "tests/model/test_model.py",
+               "tests/model/test_symmetry.py")
+
+
+@pytest.mark.slow  # a model copy derived and compiled, and its suite run: a minute or two
+def test_the_consistency_suite_covers_a_new_term_without_an_edit(tmp_path):
+    """The recipe's torsional spring (a stored term with a new constant k_t and a group
+    K_t), and the checkout's consistency tests copied unchanged beside it: they collect
+    cases of the new term and its group, and pass."""
+    import shutil
+    import subprocess
+    import sys
+
+    ov = torsion_spring(tmp_path)
+    _derived(ov)
+    shutil.copytree(ROOT / "tests", ov.root / "tests",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", ov.root / "pyproject.toml")
+
+    def pytest_run(*args):
+        return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                               *args, *CONSISTENCY], cwd=ov.root, env=ov.env,
+                              capture_output=True, text=True, timeout=1800)
+
+    listed = pytest_run("--collect-only").stdout
+    new = [ln for ln in listed.splitlines() if "torsion" in ln or "K_t" in ln]
+    # the new term's reference, gradient and identity cases on both backends, its group's
+    assert any("test_state_functions_match_reference[c-Mbar_torsion]" in ln for ln in new)
+    assert any("test_gradient_is_the_derivative_of_the_value[numpy-grad_Mbar_torsion]" in ln
+               for ln in new)
+    assert any("test_stored_moment_is_psi_derivative_of_normalized_energy[torsion]" in ln
+               for ln in new)
+    assert any("group_K_t" in ln for ln in new) and len(new) >= 20, new
+    proc = pytest_run()
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
