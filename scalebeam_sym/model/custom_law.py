@@ -39,6 +39,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
 from ..errors import InputError
+from .law_forms import finite_form, singular_points, stress
 
 VARIABLE = "gamma_dot"
 MAX_TEXT_LENGTH = 2000
@@ -169,10 +170,14 @@ def parse_viscosity(text: str, parameters: Mapping[str, float], *,
 
 def check_viscosity(law: CustomLaw, values: Mapping[str, float], gamma_dot_max: float, *,
                     key: str = "fluid.viscosity", points: int = 400) -> None:
-    """Refuse a law that is not positive and finite on shear rates in [0, gamma_dot_max].
+    """Refuse a law whose stress τ = μ·γ̇ is not finite, or whose viscosity is not positive,
+    at a shear rate in [0, gamma_dot_max].
 
-    The law is sampled at 0 and on a log-spaced grid from 1e-9·gamma_dot_max to
-    gamma_dot_max; the message names the smallest failing shear rate.
+    μ may be +inf at γ̇ = 0 (a power law with n < 1) as long as τ has a finite limit
+    there; removable singularities at rest count by their limits (law_forms).  The law is
+    sampled at 0, on a log-spaced grid from 1e-9·gamma_dot_max to gamma_dot_max, and at
+    every rate in range where SymPy finds a denominator or a logarithm's argument
+    vanishing; the message names the smallest failing rate and what fails there.
     """
     if not (math.isfinite(gamma_dot_max) and gamma_dot_max >= 0):
         raise ValueError(f"gamma_dot_max = {gamma_dot_max!r} must be finite and >= 0")
@@ -187,21 +192,48 @@ def check_viscosity(law: CustomLaw, values: Mapping[str, float], gamma_dot_max: 
             raise CustomLawError(f"{_sibling(key, name)} = {v!r}: the law was parsed with "
                                  f"{name} > 0; parse it again with this value")
         args.append(float(v))
+    g = law.variable
+    # the forms derive emits, in the law's symbols (numbers put into SymPy could overflow
+    # its arbitrary-precision floats where floating point gives inf)
+    forms = {"mu": finite_form(law.expr, g).expr,
+             "tau": finite_form(stress(law.expr, g), g).expr}
+    symbols = [g, *(law.symbol(n) for n in law.parameters)]
+    fns = {k: sp.lambdify(symbols, f, modules=["scipy", "numpy"]) for k, f in forms.items()}
     rates = np.concatenate(([0.0], np.geomspace(1e-9 * gamma_dot_max, gamma_dot_max, points)
                             if gamma_dot_max > 0 else []))
-    symbols = [law.variable, *(law.symbol(n) for n in law.parameters)]
-    f = sp.lambdify(symbols, law.expr, modules=["scipy", "numpy"])
+    eps = float(np.finfo(float).eps)
+    points_at = sp.lambdify(symbols[1:], list(dict.fromkeys(
+        singular_points(forms["mu"], g) + singular_points(forms["tau"], g))), modules="numpy")
+    with np.errstate(all="ignore"):
+        for r in np.asarray(points_at(*args), dtype=complex).ravel():
+            if r.imag == 0 and 0 < r.real <= gamma_dot_max * (1 + 1e-6):
+                rates = np.concatenate((rates, r.real * (1 + np.array([0, -4 * eps, 4 * eps]))))
+    rates = np.sort(rates)
     with np.errstate(all="ignore"):
         # parameters as arrays of the rates' shape: a condition on parameters alone
         # (where(mu0 > 2, ...)) must give a mask like one on the rate
-        mu = np.broadcast_to(np.asarray(f(rates, *(np.full_like(rates, a) for a in args)),
-                                        dtype=complex), rates.shape)
-    good = np.isfinite(mu) & (mu.imag == 0) & (mu.real > 0)
-    if not good.all():
-        i = int(np.argmin(good))
-        y = mu[i].real if mu[i].imag == 0 else mu[i]
-        raise CustomLawError(f"{key}: not positive and finite at {VARIABLE} = "
-                             f"{rates[i]:.6g} 1/s (value {y:.6g})")
+        value = {k: np.broadcast_to(np.asarray(f(rates, *(np.full_like(rates, a) for a in args)),
+                                               dtype=complex), rates.shape)
+                 for k, f in fns.items()}
+    mu_v, tau_v = value["mu"], value["tau"]
+    real = (mu_v.imag == 0) & (tau_v.imag == 0)
+    good_mu = real & (mu_v.real > 0) & (np.isfinite(mu_v) | ((rates == 0) & (mu_v.real ==
+                                                                               np.inf)))
+    good_tau = real & np.isfinite(tau_v)
+    if not (good_mu & good_tau).all():
+        i = int(np.argmin(good_mu & good_tau))
+        valid = (f"valid: mu > 0 and tau = mu*{VARIABLE} finite for 0 <= {VARIABLE} <= "
+                 f"{gamma_dot_max:.6g} 1/s")
+        y = mu_v[i].real if mu_v[i].imag == 0 else mu_v[i]
+        t = tau_v[i].real if tau_v[i].imag == 0 else tau_v[i]
+        at = f"{VARIABLE} = {rates[i]:.6g} 1/s"
+        if not (real[i] and mu_v[i].real > 0):
+            what = f"not positive and finite at {at} (value {y:.6g})"
+        elif not good_tau[i]:
+            what = f"the stress mu*{VARIABLE} is not finite at {at} (mu = {y:.6g}, tau = {t:.6g})"
+        else:
+            what = f"the viscosity diverges at {at} (value {y:.6g})"
+        raise CustomLawError(f"{key}: {what}; {valid}")
 
 
 def _sibling(key: str, name: str) -> str:

@@ -29,10 +29,14 @@ def nest(fn: str, depth: int, inner: str) -> str:
 REFUSED = {
     "0*mu0": "not positive and finite at gamma_dot = 0 1/s (value 0)",
     "mu0 - mu0 - 1": "not positive and finite at gamma_dot = 0 1/s (value -1)",
-    "mu0/gamma_dot": "not positive and finite at gamma_dot = 0 1/s",
+    # the stress, not the viscosity, must be finite at rest: mu0/gamma_dot (a constant
+    # stress) runs, and a stress that diverges at rest is refused
+    "mu0/gamma_dot**2": "the stress mu*gamma_dot is not finite at gamma_dot = 0 1/s "
+                        "(mu = inf, tau = inf)",
+    "mu0/sqrt(gamma_dot)/gamma_dot": "the stress mu*gamma_dot is not finite at gamma_dot = 0",
     "log(gamma_dot)": "not positive and finite at gamma_dot = 0 1/s",
     "sqrt(gamma_dot - mu0)": "not positive and finite at gamma_dot = 0 1/s",
-    nest("exp", MAX_CALL_DEPTH, "mu0 + 1000"): "value inf",
+    nest("exp", MAX_CALL_DEPTH, "mu0 + 1000"): "(mu = inf, tau = nan)",
     nest("tanh", MAX_CALL_DEPTH + 1, "mu0 + gamma_dot"): f"nested more than {MAX_CALL_DEPTH}",
     nest("tanh", 60, "mu0 + gamma_dot"): f"nested more than {MAX_CALL_DEPTH}",
     "".join(["where(gamma_dot < 1, "] * (MAX_CALL_DEPTH + 1)) + "mu0"

@@ -283,7 +283,8 @@ def test_non_positive_viscosity_is_found_where_it_starts():
         check_viscosity(law, CARREAU, 10.0)
     message = str(info.value)
     found = re.fullmatch(r"fluid\.viscosity: not positive and finite at gamma_dot = (\S+) 1/s "
-                         r"\(value (\S+)\)", message)
+                         r"\(value (\S+)\); valid: mu > 0 and tau = mu\*gamma_dot finite for "
+                         r"0 <= gamma_dot <= 10 1/s", message)
     assert found, message
     rate, value = float(found[1]), float(found[2])
     # the first grid point at or past mu0 = 1 (399 steps over ten decades); both numbers
@@ -293,7 +294,6 @@ def test_non_positive_viscosity_is_found_where_it_starts():
 
 @pytest.mark.parametrize("text, at, value", [
     ("log(gamma_dot)", "0", "-inf"),
-    ("mu0/gamma_dot", "0", "inf"),
     ("0*gamma_dot", "0", "0"),
     ("mu_inf - mu0", "0", "-0.99"),
 ])
