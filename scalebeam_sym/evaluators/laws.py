@@ -33,7 +33,8 @@ from .model import Overlay
 from ..errors import InputError
 
 #: changes whenever the files generated for a law would change
-GENERATOR = "custom-law/3"
+GENERATOR = "custom-law/4"
+_EPS = float(np.finfo(float).eps)
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
 #: this process's laws by key, as model overlays (a cache keyed by its inputs: the key
@@ -222,28 +223,113 @@ def _load(token: str, text: str, values: Mapping[str, float], key: str) -> Law:
     return _attach(files, key)
 
 
+#: relative offsets from a rate where SymPy says the law is singular: a pole's position
+#: computed in floating point may miss the exact point by a few ulps
+_NEAR = (0.0, -4 * _EPS, 4 * _EPS, -1e-6, 1e-6)
+#: a stress that grows more than this from 1e-6 to 4 ulps of a singular rate diverges
+#: there (a pole of order p grows by (1e-6/4e-16)^p, 2.5e9 for p = 1, 5e4 for p = 1/2;
+#: a smooth stress changes by a factor near 1)
+_GROWTH = 100.0
+
+
+def _valid(rate_max) -> str:
+    return (f"valid: mu > 0 and tau = mu*gamma_dot finite for 0 <= gamma_dot <= "
+            f"{rate_max:.6g} 1/s")
+
+
 def check_rates(law_function: str, values: Mapping[str, object], rate_max, key: str,
                 points: int = 400, be=None) -> None:
-    """Refuse a law that is not positive and finite at the shear rates in [0, rate_max]
-    (sampled at 0 and log-spaced from 1e-9·rate_max), naming the first failing rate;
-    ``values`` and ``rate_max`` may be arrays over the points of a sweep."""
+    """Refuse a law whose stress τ = μ·γ̇ is not finite, or whose viscosity is not
+    positive, at a shear rate in [0, rate_max], naming the first failing rate and what
+    fails; ``values`` and ``rate_max`` may be arrays over the points of a sweep.
+
+    The rates: 0 (where μ may be +inf, a power law's, as long as τ is finite), a log grid
+    from 1e-9·rate_max, and every rate in range where SymPy found a denominator or a
+    logarithm's argument of the law vanishing (``singular_<law>``), with points a few
+    ulps and 1e-6 beside it, so a pole narrower than the grid is not missed."""
     rate_max = np.asarray(rate_max, float)
     grid = np.concatenate(([0.0], np.geomspace(1e-9, 1.0, points)))
     rates = rate_max[..., None] * grid
     be = be if be is not None else backends.get_backend("numpy")
+    stem = law_function[len("law_"):]
     fn = registry.function(law_function, be)
     rate_arg = fn["args"][0]
-    vals = {k: np.asarray(v, float)[..., None] for k, v in values.items()
-            if k in fn["args"]}
+
+    def values_for(name):
+        args = registry.function(name, be)["args"]
+        return {k: np.asarray(v, float)[..., None] for k, v in values.items() if k in args}
+
+    def call(name, at):
+        with np.errstate(all="ignore"):
+            out = registry.call(be, name, values_for(name), **{rate_arg: at})
+        return out
+
+    singular = _singular_rates(f"singular_{stem}", be, call, rates)
+    if singular is not None:
+        near = singular[..., None] * (1.0 + np.asarray(_NEAR))
+        rates = np.concatenate([np.broadcast_to(rates, np.broadcast_shapes(
+            rates.shape[:-1], near.shape[:-2]) + rates.shape[-1:]),
+            near.reshape(near.shape[:-2] + (-1,))], axis=-1)
+        rates = np.where(np.isfinite(rates) & (rates >= 0)
+                         & (rates <= rate_max[..., None] * (1 + 1e-6)), rates, 0.0)
+    mu = np.asarray(call(law_function, rates), float)
+    tau = np.asarray(call(f"stress_{stem}", rates), float)
+    mu, tau, rates = np.broadcast_arrays(mu, tau, rates)
+    reach = np.broadcast_to(rate_max[..., None], rates.shape)
+    at_rest = rates == 0
+    bad_tau = ~np.isfinite(tau)
+    bad_mu = ~((mu > 0) & (np.isfinite(mu) | (at_rest & (mu == np.inf))))
+    if singular is not None:
+        bad_tau = bad_tau | _diverging(tau, singular.shape[-1])
+    bad = bad_tau | bad_mu
+    if bad.any():
+        # the smallest failing rate of the first failing point
+        first = np.unravel_index(int(np.argmax(bad.reshape(-1, bad.shape[-1]).any(-1))),
+                                 bad.shape[:-1])
+        row = bad[first]
+        k = int(np.argmin(np.where(row, rates[first], np.inf)))
+        i = first + (k,)
+        at = f"{rate_arg} = {rates[i]:.6g} 1/s"
+        if not mu[i] > 0:
+            what = f"not positive and finite at {at} (value {mu[i]:.6g})"
+        elif bad_tau[i]:
+            what = (f"the stress mu*{rate_arg} is not finite at {at} (mu = {mu[i]:.6g}, "
+                    f"tau = {tau[i]:.6g})")
+        else:
+            what = f"the viscosity diverges at {at} (value {mu[i]:.6g})"
+        raise InputError(f"{key}: {what}; the scene reaches {float(reach[i]):.6g} 1/s "
+                         f"({_valid(float(reach[i]))})")
+
+
+def _singular_rates(name: str, be, call, rates):
+    """The law's singular rates (SymPy's, evaluated at the parameters), shape (..., k),
+    or None when the law has none."""
+    try:
+        entry = registry.function(name, be)
+    except KeyError:
+        return None
+    out = call(name, rates[..., :1])
+    out = out if isinstance(out, tuple) else (out,)
+    vals = [np.asarray(o, float) for o in out]
+    shape = np.broadcast_shapes(rates[..., :1].shape, *(v.shape for v in vals))
+    assert len(vals) == len(entry["outputs"])
+    return np.concatenate([np.broadcast_to(v, shape) for v in vals], axis=-1)
+
+
+def _diverging(tau, k: int):
+    """True at the singular rates (the last 5·k columns) where the stress grows more than
+    _GROWTH from 1e-6 to 4 ulps beside the rate."""
+    n = len(_NEAR)
+    near = np.abs(tau[..., -n * k:]).reshape(tau.shape[:-1] + (k, n))
     with np.errstate(all="ignore"):
-        mu = np.asarray(registry.call(be, law_function, vals, **{rate_arg: rates}), float)
-    mu, rates = np.broadcast_arrays(mu, rates)
-    good = np.isfinite(mu) & (mu > 0)
-    if not good.all():
-        i = np.unravel_index(int(np.argmin(good)), good.shape)
-        reach = float(np.max(np.broadcast_to(rate_max[..., None], rates.shape)[i]))
-        raise InputError(f"{key}: not positive and finite at {rate_arg} = {rates[i]:.6g} "
-                         f"1/s (value {mu[i]:.6g}); the scene reaches {reach:.6g} 1/s")
+        growth = np.maximum(near[..., 1], near[..., 2]) / np.maximum(
+            np.minimum(near[..., 3], near[..., 4]), np.finfo(float).tiny)
+    out = np.zeros(tau.shape, bool)
+    # flagged at the rate and 4 ulps beside it (the smallest is then the one named)
+    flag = np.repeat((growth > _GROWTH)[..., None], n, axis=-1)
+    flag[..., 3:] = False
+    out[..., -n * k:] = flag.reshape(flag.shape[:-2] + (-1,))
+    return out
 
 
 __all__ = ["Law", "ensure", "law_key", "law_parameters", "check_rates", "GENERATOR",

@@ -5,6 +5,12 @@ written as text (parsed safely by :mod:`.custom_law`).  :func:`custom_effect` tu
 into an ordinary registry entry: the same energy (the film's Couette dissipation), the
 same Leibniz rule, the groups wherever the law's parameters are the groups' own
 (μ0, μ∞, Λ), and derive then emits it like any built-in effect.
+
+A law that is finite at rest as written (Carreau, Cross) enters the drag as μ·v, as a
+built-in law does.  One that is not (μ → ∞ or 0/0 at γ̇ = 0: a power law, Sisko,
+Herschel–Bulkley, Bingham–Papanastasiou) enters through its stress (law_forms): the drag
+is a_c·sign(v)·τ(|v|/h), exactly μ a_c v/h, and finite wherever τ is, so M̄ is finite at
+ψ̇ = 0 and 0 where the stress vanishes.
 """
 from __future__ import annotations
 
@@ -15,6 +21,7 @@ import sympy as sp
 from ..symbols import PARAMS, SYMBOLS, h
 from . import energies
 from .custom_law import VARIABLE, CustomLaw
+from .law_forms import finite_form, is_regular_at_rest, stress
 from .effects import _FILM_PARAMS, EFFECTS, Effect
 from .groups import GROUPS
 
@@ -45,13 +52,22 @@ def custom_effect(token: str, law: CustomLaw, name: str) -> Effect:
         raise KeyError(f"{token!r} takes no custom law; valid: {', '.join(CUSTOM_SLOTS)}")
     # the law's parameters that are the model's own get the model's symbols (and their
     # assumptions), so the group rewrite finds them
-    canon = {s: SYMBOLS[s.name] for s in law.expr.free_symbols if s.name in PARAMS}
-    expr = law.expr.xreplace(canon)
+    expr = law_expression(law)
+    plain = is_regular_at_rest(expr, law.variable)
+    mu = expr if plain else finite_form(expr, law.variable).expr
+    tau = None if plain else stress_expression(law)
 
     def viscosity(rdot: sp.Expr) -> sp.Expr:
-        return expr.subs(law.variable, sp.Abs(rdot) / h)
+        return mu.subs(law.variable, sp.Abs(rdot) / h)
 
-    eff = Effect(name, lambda: energies.fluid_dissipation(viscosity), "dissipated", True,
+    def drag_viscosity(rdot: sp.Expr) -> sp.Expr:
+        # sign(v)·τ(|v|/h)·h/v: the drag μ a_c v/h becomes a_c sign(v) τ(|v|/h), the v
+        # cancelling exactly
+        if tau is None:
+            return viscosity(rdot)
+        return sp.sign(rdot) * tau.subs(law.variable, sp.Abs(rdot) / h) * h / rdot
+
+    eff = Effect(name, lambda: energies.fluid_dissipation(drag_viscosity), "dissipated", True,
                  tuple(dict.fromkeys(_FILM_PARAMS + law.parameters)), (), ("scales",),
                  f"Couette drag of a film with mu = {law.text.strip()}", token=token,
                  variant=CUSTOM_SLOTS[token].variant, viscosity=viscosity)
@@ -70,4 +86,17 @@ def law_expression(law: CustomLaw) -> sp.Expr:
     return law.expr.xreplace(canon)
 
 
-__all__ = ["CustomSlot", "CUSTOM_SLOTS", "custom_effect", "law_expression"]
+def finite_law_expression(law: CustomLaw) -> sp.Expr:
+    """μ with its removable singularities at rest written as series branches
+    (law_forms.finite_form): the generated law function, finite at γ̇ = 0 where the limit
+    is (Bingham–Papanastasiou: μ_p + τ_y M)."""
+    return finite_form(law_expression(law), law.variable).expr
+
+
+def stress_expression(law: CustomLaw) -> sp.Expr:
+    """τ = μ·γ̇ in Pa, finite at rest where its limit is (law_forms.stress, finite_form)."""
+    return finite_form(stress(law_expression(law), law.variable), law.variable).expr
+
+
+__all__ = ["CustomSlot", "CUSTOM_SLOTS", "custom_effect", "law_expression",
+           "finite_law_expression", "stress_expression"]

@@ -1,0 +1,115 @@
+"""Laws with μ → ∞ or 0/0 at rest, derived and generated: their μ and stress τ = μ·γ̇ on
+NumPy and C against the plain law at 50 digits (tests/law_cases.py), M̄ finite at ψ = 0 and
+ψ̇ = 0, scenes that run, and a pole inside the reached rates refused, never converged.
+
+Tolerance 1e-14 relative, as in tests/model/test_law_forms.py (the plain cancelling form
+is off by 1e-4 at γ̇ = 1e-14 and NaN at rest; a truncated series past its switch by more
+than 2^-53).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from law_cases import LAWS, RATES, near_switch, reference, relative_error
+
+pytestmark = pytest.mark.slow
+
+TOL = 1e-14
+FILM = {"alpha_L": 0.01, "delta_L": 2e-4}
+
+
+@pytest.fixture(scope="module")
+def derived(law_cache):
+    from scalebeam_sym.evaluators import laws
+
+    return {name: laws.ensure("fluid", text, values) for name, (text, values) in LAWS.items()}
+
+
+def _backends(law):
+    out = {"numpy": law.overlay.numpy}
+    if law.overlay.c is not None:
+        out["c"] = law.overlay.c
+    return out
+
+
+def _call(fns, law, name, values, **given):
+    args = law.overlay.functions[name]["args"]
+    with np.errstate(all="ignore"):
+        return np.asarray(fns[name](*(given[a] if a in given else values[a] for a in args)),
+                          float)
+
+
+@pytest.mark.parametrize("what", ["law", "stress"])
+@pytest.mark.parametrize("name", list(LAWS))
+def test_generated_mu_and_stress_hold_to_50_digits(derived, name, what):
+    law = derived[name]
+    values = LAWS[name][1]
+    fname = what + law.function[len("law"):]
+    rate_arg = law.overlay.functions[fname]["args"][0]
+    rates = np.concatenate((RATES, near_switch(name)))
+    want = reference(name, rates, "mu" if what == "law" else "tau")
+    seen = []
+    for be, fns in _backends(law).items():
+        got = np.broadcast_to(_call(fns, law, fname, values, **{rate_arg: rates}), rates.shape)
+        err = relative_error(got, want)
+        assert err.max() <= TOL, (be, rates[err.argmax()], got[err.argmax()], want[err.argmax()])
+        seen.append(be)
+    assert "numpy" in seen
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_the_film_term_is_finite_at_rest_and_zero_where_the_stress_vanishes(derived, name):
+    from scalebeam_sym.scene.scene import load_scene
+
+    law = derived[name]
+    text, params = LAWS[name]
+    vals = load_scene({"fluid": {"model": "custom", "viscosity": text, **params,
+                                 **FILM}}).resolve()
+    mbar = f"Mbar_{law.info.name}"
+    psi = np.array([0.0, 0.05, 0.1])
+    for be, fns in _backends(law).items():
+        still = _call(fns, law, mbar, vals, psi=psi, psidot=np.zeros(3))
+        np.testing.assert_array_equal(still, 0.0)   # ψ̇ = 0: τ(0) = 0 for these laws
+        moving = _call(fns, law, mbar, vals, psi=psi, psidot=np.full(3, 0.5))
+        assert np.all(np.isfinite(moving)) and np.all(moving[1:] > 0), (be, moving)
+        assert np.isfinite(_call(fns, law, mbar, vals, psi=np.zeros(1),
+                                 psidot=np.full(1, 1e-300))).all()
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_scenes_with_these_laws_run_and_converge(derived, name):
+    from scalebeam_sym.analysis.run import run
+
+    text, params = LAWS[name]
+    fluid = {"model": "custom", "viscosity": text, **params, **FILM}
+    ramp = run({"fluid": fluid})
+    assert ramp.scalars["converged"] and ramp.scalars["W_D"] > 0
+    assert np.all(np.isfinite(ramp.curves["Mbar"]))
+    sine = run({"fluid": fluid, "load": {"kind": "sine", "omega_ratio": 1.0}})
+    assert sine.scalars["converged"] and sine.scalars["W_cycle"] > 0
+
+
+POLE = "mu0*(1 + 1/abs(gamma_dot - c_fl))"
+
+
+def test_a_pole_in_the_reached_rates_is_refused_and_out_of_them_runs(law_cache, monkeypatch):
+    from scalebeam_sym.analysis.run import run
+    from scalebeam_sym.errors import InputError
+    from scalebeam_sym.evaluators import laws
+    from scalebeam_sym.scene.scene import load_scene
+
+    fluid = {"model": "custom", "viscosity": POLE, "mu0": 1.0, "c_fl": 10.0, **FILM}
+    with pytest.raises(InputError) as info:
+        load_scene({"fluid": fluid}).resolve()
+    line = str(info.value)
+    assert line.startswith("fluid.viscosity: the stress mu*gamma_dot is not finite at "
+                           "gamma_dot = 10 1/s") and "valid: mu > 0" in line, line
+    assert "\n" not in line
+    # beyond the rates the ramp reaches, the same law (the same cache entry) runs
+    far = run({"fluid": {**fluid, "c_fl": 1e9}})
+    assert far.scalars["converged"]
+    # the tamper check: without SymPy's singular rates the grid misses the pole, and the
+    # scene would run on a law with a pole inside its range
+    monkeypatch.setattr(laws, "_singular_rates", lambda *a, **k: None)
+    load_scene({"fluid": fluid}).resolve()
