@@ -84,9 +84,18 @@ def _own_args(*exprs: sp.Expr) -> tuple[str, ...]:
     return tuple(n for n in order if n in names_)
 
 
+def _away_from_jumps(expr: sp.Expr) -> sp.Expr:
+    """A derivative with the Dirac masses of sign and |·| dropped: the derivative away
+    from their jump or kink, where every test point lies (at the point itself it is not
+    defined, and mpmath has no DiracDelta)."""
+    return expr.replace(sp.DiracDelta, lambda *a: sp.Integer(0))
+
+
 def _branch_reference(term: sp.Expr):
     """(rate, exponent) of the term's branching power, found here on the unrewritten term
-    independently of derive: (α + β r̄'²)^k with rate √(β/α)."""
+    independently of derive: one power (α + β r̄'²)^k, α and β nonzero and free of r̄', k
+    not an integer, with rate √(β/α); None for any other form (a power of |r̄'| alone,
+    as a power-law film's, has no branch points off the real line)."""
     from ..model.moment import DRB
 
     pows = [p for p in term.atoms(sp.Pow) if p.base.has(DRB) and not p.exp.is_Integer]
@@ -95,6 +104,9 @@ def _branch_reference(term: sp.Expr):
     base = sp.expand(pows[0].base)
     beta = base.coeff(DRB, 2)
     alpha = base.coeff(DRB, 0)
+    if alpha == 0 or beta == 0 or alpha.has(DRB) or beta.has(DRB) \
+            or sp.expand(base - alpha - beta * DRB**2) != 0:
+        return None
     return sp.sqrt(beta / alpha), pows[0].exp
 
 
@@ -146,7 +158,7 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
         args, ((_, expr),) = t[base]
         order = _manifest_args().get(f"grad_{base}", args)
         t[f"grad_{base}"] = (args, ((value_name, expr),) + tuple(
-            (f"d_{a}", sp.diff(expr, _ARG_SYMBOLS[a])) for a in order))
+            (f"d_{a}", _away_from_jumps(sp.diff(expr, _ARG_SYMBOLS[a]))) for a in order))
     add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
     add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t

@@ -139,6 +139,11 @@ def _check(backend, name: str, points) -> float:
                 if not np.isnan(g):
                     failures.append(f"{out}{args}: reference undefined, generated {g!r}")
                 continue
+            if mpmath.isinf(v):
+                # a true infinity (a power-law viscosity at rest): the same one, signed
+                if g != float(v):
+                    failures.append(f"{out}{args}: reference {v}, generated {g!r}")
+                continue
             bound = C_ULP * EPS * (abs(v) + s + _overlap_term(name, out, args, v))
             err = abs(mpmath.mpf(g) - v)
             if not np.isfinite(g) or err > bound:
