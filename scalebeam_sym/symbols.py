@@ -77,7 +77,7 @@ class Key:
 
     table: str
     name: str
-    kind: str  # "float" | "int" | "str" | "strlist"
+    kind: str  # "float" | "int" | "str" | "strlist" | "range" ([lower, upper] numbers)
     unit: str = "1"
     lower: float = -math.inf
     upper: float = math.inf

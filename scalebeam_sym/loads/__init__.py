@@ -9,12 +9,13 @@ A new load kind is one module with a :class:`~.base.Load` subclass and one entry
 from __future__ import annotations
 
 from .base import Load
+from .forced import ForcedLoad
 from .free import FreeLoad
 from .ramp import RampLoad
 from .sine import SineLoad
 
 #: the registered load kinds, in the order scenes list them
-KINDS: tuple[type[Load], ...] = (RampLoad, SineLoad, FreeLoad)
+KINDS: tuple[type[Load], ...] = (RampLoad, SineLoad, FreeLoad, ForcedLoad)
 
 #: kind → its load (a value: loads hold no state)
 LOADS: dict[str, Load] = {cls.kind: cls() for cls in KINDS}

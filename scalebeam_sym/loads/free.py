@@ -138,6 +138,12 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
                   units={q.name: q.unit for q in scene.loading.schema.quantities})
 
 
+#: the odd modes of the loads that vibrate (free and forced share the key)
+MODES = Key("load", "modes", "int", lower=1, upper=50, lower_open=False, upper_open=False,
+            default=1, source="scene",
+            meaning="odd modes k = 1, 3, ... of a free or forced vibration")
+
+
 class FreeLoad(Load):
     kind: ClassVar[str] = "free"
     meaning: ClassVar[str] = ("free vibration from rest in the first mode's shape, mid-span "
@@ -147,8 +153,7 @@ class FreeLoad(Load):
         Key("load", "periods", "int", lower=1, upper=100_000, lower_open=False,
             upper_open=False, default=20, source="scene",
             meaning="length of a free vibration in periods T_n = 2 pi/Omega_n"),
-        Key("load", "modes", "int", lower=1, upper=50, lower_open=False, upper_open=False,
-            default=1, source="scene", meaning="odd modes k = 1, 3, ... of a free vibration"),
+        MODES,
     )
     end_key: ClassVar[str] = "load.amplitude"
     needs_natural_frequency: ClassVar[bool] = True
@@ -202,4 +207,4 @@ def _null_paths(tree, prefix: str = "") -> list[str]:
     return list(dict.fromkeys(out))
 
 
-__all__ = ["FreeLoad", "SCHEMA", "run_free", "ENERGY_ERROR_FACTOR"]
+__all__ = ["FreeLoad", "SCHEMA", "MODES", "run_free", "ENERGY_ERROR_FACTOR"]

@@ -304,27 +304,43 @@ def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
             "to there")
 
 
+def _first_directions(switches, y0, rhs) -> list[float]:
+    """The direction in which each switch is crossed next from the state ``y0`` at τ = 0:
+    downward from above it, upward from below; on it, away from where ``rhs`` moves."""
+    out = []
+    for g in switches:
+        g0 = g(0.0, y0)
+        if g0 == 0.0:
+            f = rhs(0.0, y0)
+            g0 = g(0.0, y0 + 1e-8 * f / max(float(np.max(np.abs(f))), 1e-300))
+        out.append(-1.0 if g0 >= 0.0 else 1.0)
+    return out
+
+
 def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
-               watch: "_Watch | None" = None) -> _Solution:
+               watch: "_Watch | None" = None, rhs=None) -> _Solution:
     """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
     at every switch.  The step in which a switch is found straddled it, and its stages
     (and dense output) saw the kink: that step is redone from its start up to the switch,
-    so no accepted step crosses one.  ``watch`` is told the simulated time as it goes."""
+    so no accepted step crosses one.  ``watch`` is told the simulated time as it goes.
+    ``rhs``: the right-hand side (default ``model.rhs``; a forced one adds to it, and its
+    state may extend (a, a', D) with more integrals, which the events do not read)."""
     from scipy.integrate import solve_ivp
 
     m = model.modes
-    rhs = watch.wrap(model.rhs) if watch else model.rhs
+    rhs = model.rhs if rhs is None else rhs
+    rhs = watch.wrap(rhs) if watch else rhs
 
     def extremum(tau, y):
         return float(model.s_mid @ y[m:2 * m])
 
     domain = _domain_event(model)
     switches = _switches(model)
-    # every switch is crossed downward first (the start is at ψ_mid = A > ψ_e, at rest
-    # with a positive slope at the supports); then the direction alternates, and a
-    # restart never sees its own crossing again
-    directions = [-1.0] * len(switches)
+    # a switch is crossed first in the direction the start is away from it (a ring-down
+    # starts at ψ_mid = A > ψ_e, at rest with a positive slope at the supports: downward);
+    # then the direction alternates, and a restart never sees its own crossing again
     t0, y = 0.0, np.asarray(y0, float)
+    directions = _first_directions(switches, y, rhs)
     ts, ys, te, ye, segments, msg, cross = [], [], [], [], 0, "", []
 
     def keep(sol, upto):

@@ -16,11 +16,15 @@ from .base import run_figure, sweep_figure
 from .damping import (compare_figure, compare_series, damping_sweep_figure,
                       dissipated_loop_figure, has_dissipated_loop, loop_figure)
 from .fit import fit_figure
+from .forced import response_figure
 from .sensitivity import tornado_figure
 from .vibration import backbone_figure, history_figure
 
 #: a run's main figure by the set of files its load writes (``Load.files``)
 RUN_MAIN = {"run": run_figure, "vibration": history_figure}
+#: a run's main figure by the name its load gives (``Load.figure``), where the plot layer
+#: draws it beside the run figures of ``base``
+BY_FIGURE = {"response_curve": response_figure}
 
 
 def run_names(result, scene=None) -> tuple:
@@ -39,7 +43,10 @@ def run_names(result, scene=None) -> tuple:
 def _run_main(result, ax, **_):
     from ..loads import get
 
-    return RUN_MAIN[get(result.kind).files](result, ax)
+    load = get(result.kind)
+    if load.figure in BY_FIGURE:
+        return BY_FIGURE[load.figure](result, ax)
+    return RUN_MAIN[load.files](result, ax)
 
 
 def _design(result, ax, scene=None, backend="auto"):
@@ -118,4 +125,4 @@ def figure(result, ax=None, *, which: str | None = None, scene=None, backend: st
     return fig
 
 
-__all__ = ["figure", "FIGURES", "RUN_MAIN", "run_names"]
+__all__ = ["figure", "FIGURES", "RUN_MAIN", "BY_FIGURE", "run_names"]

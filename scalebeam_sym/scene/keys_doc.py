@@ -49,6 +49,7 @@ def _range(k: Key) -> str:
 
 
 _KIND = {"float": "number", "int": "integer", "str": "string", "strlist": "list of strings",
+         "range": "[lower, upper]",
          "text": "string"}
 
 

@@ -387,6 +387,19 @@ def _check_type(key: Key, value):
             raise SceneError(f"{p} = {_fmt(value)} is out of range: valid range "
                              f"{key.range_text()}")
         return v
+    if key.kind == "range":
+        # [lower, upper]: two numbers in the key's range, lower < upper
+        if isinstance(value, str) or not isinstance(value, (list, tuple)) or len(value) != 2 \
+                or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in value):
+            raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected [lower, "
+                             f"upper], two numbers in {key.range_text()}{_unit(key.unit)}")
+        lo, hi = (float(x) for x in value)
+        if not (math.isfinite(lo) and math.isfinite(hi) and key.contains(lo)
+                and key.contains(hi) and lo < hi):
+            raise SceneError(f"{p} = {_fmt(value)} is out of range: valid [lower, upper] "
+                             f"with lower < upper, each in {key.range_text()}"
+                             f"{_unit(key.unit)}")
+        return (lo, hi)
     if key.kind == "text":
         if not isinstance(value, str) or not value.strip():
             raise SceneError(f"{p} = {_fmt(value)} has the wrong type: expected a non-empty "
@@ -896,7 +909,7 @@ def _check_reached_rates(scene: Scene, token: str, law_fn: str, vals: dict, be) 
         # reached, and the law is checked at rest
         check_rates(law_fn, vals, 0.0, f"{token}.{slot['key']}", be=be)
         return
-    end = np.asarray(vals.get("psi_end", vals.get("amplitude")), float)
+    end = np.asarray(vals[scene.loading.end_name], float)
     s = np.linspace(0.0, 1.0, 65)
     kin = {n: np.asarray(vals[n], float)[..., None] for n in registry.kinematic_params()}
     drb = np.abs(np.asarray(registry.call(be, "drbar_dpsi", kin, psi=end[..., None] * s)))

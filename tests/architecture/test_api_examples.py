@@ -187,7 +187,7 @@ def test_example_check_paper_gives_verdicts_with_values():
 
 
 def test_example_loads_and_the_units_of_their_results():
-    assert list(sb.LOADS) == ["ramp", "sine", "free"]
+    assert list(sb.LOADS) == ["ramp", "sine", "free", "forced"]
     assert sb.LOADS["ramp"].quantities == ("RED", "W_D", "U_el")
     sine = {q.name: q.unit for q in sb.LOADS["sine"].schema.quantities}
     assert (sine["omega_n"], sine["T_n"], sine["loss_factor"]) == ("rad/s", "s", "1")

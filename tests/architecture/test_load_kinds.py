@@ -153,8 +153,9 @@ def toy(tmp_path_factory):
     (ov.root / "scalebeam_sym" / "loads" / "updown.py").write_text(TOY, "utf-8")
     ov.replace("scalebeam_sym/loads/__init__.py", "from .sine import SineLoad\n",
                "from .sine import SineLoad\nfrom .updown import UpDownLoad\n")
-    ov.replace("scalebeam_sym/loads/__init__.py", "(RampLoad, SineLoad, FreeLoad)",
-               "(RampLoad, SineLoad, FreeLoad, UpDownLoad)")
+    ov.replace("scalebeam_sym/loads/__init__.py",
+               "(RampLoad, SineLoad, FreeLoad, ForcedLoad)",
+               "(RampLoad, SineLoad, FreeLoad, ForcedLoad, UpDownLoad)")
     (ov.root / "toy.toml").write_text('[load]\nkind = "updown"\npsidot = 2.0\n'
                                       'psi_top = 0.15\n', "utf-8")
     return ov

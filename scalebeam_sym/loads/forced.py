@@ -1,0 +1,379 @@
+"""The forced response: a distributed load in the first mode's shape at frequency Ω, its periodic steady state over a range of Ω/Ω_n (``[load] kind = "forced"``).
+
+The load q(x, t) ∝ sin(πx/L_B) cos(Ωt) acts on the first mode alone (the odd modes are
+orthogonal): in τ = Ω_n t its Galerkin equation is the ring-down's (numerics/vibration.py)
+plus f cos(rτ), r = Ω/Ω_n.  ``force`` = F is the mid-span ψ the same load gives
+statically on the bare beam: f = K₁ F/s₁, with K₁ = c₁ ∂F₁/∂a₁ the bare beam's modal
+stiffness (its always-present stored terms through the modal force factor c₁; 1 for
+M̄ = ψ) and s₁ = sin(π/2) the mode's mid-span value, so the linear response at Ω → 0 is
+F.  The input power is 2κ₁ f cos(rτ) a₁' (κ₁ the modal kinetic factor), in the energy
+scale of the ring-down.
+
+**Shooting.** The periodic state z = (a, a') is the root of z_T(z) − z over one forcing
+period T = 2π/r (the dissipated energy D is integrated beside it but is not part of the
+periodic state: it grows by W_cycle every period).  The flow is the ring-down's
+integration (``ringdown._integrate``: DOP853, restarted at every engagement switch and
+the step that found it redone up to it, so no accepted step straddles the kink) with the
+forcing added and, as more states, the input work, the mean and the harmonics 1..3 of
+the mid-span ψ.  Newton, the continuation and the Floquet multipliers are
+:mod:`scalebeam_sym.numerics.periodic`: the monodromy is by central differences of the
+flow map with the step rtol^(1/3) (the integration's error rtol/h against the
+truncation h², balanced; variational equations would need ∂M̄/∂ψ, which the generated
+terms do not give, and a saltation matrix at every switch, which differences of the flow
+take in by themselves).  The curve is continued in Ω by pseudo-arclength, so it passes the
+folds, and each point's stability is from its multipliers.
+
+Results, one entry per point of the curve (the run's curves): ``omega_ratio``,
+``amplitude`` (first harmonic of mid-span ψ), ``phase`` (its lag behind the forcing, rad),
+``psi_max``, ``psi_min``, ``mean``, ``harmonic_2``, ``harmonic_3``, ``W_cycle``
+(dissipated per cycle), ``W_input`` (the forcing's work per cycle), ``zeta_eq`` =
+W_cycle/(4π U_max) (U_max the stored energy at the larger extremum of ψ_mid),
+``U_max``, ``multiplier`` (the largest |Floquet multiplier|), ``stable`` (|μ| ≤ 1 +
+10 × the monodromy's error estimate: closer to the circle the differences cannot tell a
+lightly damped orbit from a fold), ``residual`` (of the
+periodic state, relative), ``energy_error`` (|W_cycle − W_input|/W_input) and
+``converged``; the summary in the scalars.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+from ..evaluators.backends import get_backend
+from ..evaluators.model import law_notes
+from ..evaluators.registry import builtin_effects
+from ..numerics.periodic import continuation, first_harmonics
+from ..numerics.vibration import ModalModel, RhsBudgetExceeded
+from ..results.result import Result
+from ..results.schema import RUN, Quantity, Schema
+from ..symbols import Key
+from .base import Load
+from .free import MODES
+from .ringdown import (BUDGET_TIME, MAX_RHS_EVALUATIONS, _engagement_curvature, _integrate,
+                       ring_down_cost, scene_int)
+
+#: harmonics of the mid-span ψ integrated beside the state (1 is the amplitude)
+HARMONICS = 3
+#: the shooting's Newton stops when its correction is below this many rtol of the state
+NEWTON_TOL_FACTOR = 100.0
+#: a multiplier counts as outside the unit circle beyond this many times the
+#: monodromy's error estimate
+STABILITY_MARGIN = 10.0
+#: the largest Ω/Ω_n of the range (the first mode's response; mode k is at k²Ω_n)
+OMEGA_RATIO_MAX = 100.0
+#: flows of one point of the curve besides its differences: the corrector's, measured
+#: 2 to 3 on the built-in scene, and the points the adaptive step adds near a peak
+FLOWS_PER_POINT = 4.0
+
+RANGE = Key("load", "omega_ratio_range", "range", lower=0.0, upper=OMEGA_RATIO_MAX,
+            upper_open=False, default=(0.5, 2.0), source="scene",
+            meaning="[lower, upper] Omega/Omega_n of a forced response curve")
+FORCE = Key("load", "force", "float", unit="rad", lower=0.0,
+            meaning="forcing F: the mid-span psi the distributed load (first mode's shape) "
+                    "gives statically on the bare beam")
+POINTS = Key("load", "curve_points", "int", lower=3, upper=2000, lower_open=False,
+             upper_open=False, default=40, source="scene",
+             meaning="nominal points of a forced response curve (more near its folds)")
+
+#: a quantity of the run (per point: a curve; else a scalar of the summary)
+_q = lambda name, unit, meaning: Quantity(name, unit, meaning, shown=(RUN,))  # noqa: E731
+SCHEMA = Schema(
+    quantities=(
+        Quantity("omega_n", "rad/s", "natural frequency of the first mode", shown=(RUN,)),
+        Quantity("T_n", "s", "natural period 2 pi/Omega_n", shown=(RUN,)),
+        _q("force", "rad", "forcing F (static mid-span psi on the bare beam)"),
+        _q("omega_ratio", "1", "Omega/Omega_n of each point of the curve"),
+        _q("amplitude", "rad", "first harmonic of mid-span psi"),
+        _q("phase", "rad", "lag of the first harmonic behind the forcing"),
+        _q("psi_max", "rad", "largest mid-span psi of the cycle"),
+        _q("psi_min", "rad", "smallest mid-span psi of the cycle"),
+        _q("mean", "rad", "mean of mid-span psi over the cycle"),
+        _q("harmonic_2", "rad", "second harmonic of mid-span psi"),
+        _q("harmonic_3", "rad", "third harmonic of mid-span psi"),
+        _q("W_cycle", "1", "energy dissipated per cycle (E_B I_B L_B/d^2)"),
+        _q("W_input", "1", "work of the forcing per cycle (E_B I_B L_B/d^2)"),
+        _q("zeta_eq", "1", "W_cycle/(4 pi U_max), U_max at the larger extremum"),
+        _q("U_max", "1", "stored energy at the larger extremum (E_B I_B L_B/d^2)"),
+        _q("multiplier", "1", "largest |Floquet multiplier|"),
+        _q("stable", "1", "all Floquet multipliers inside the unit circle (to the "
+           "monodromy's accuracy)"),
+        _q("residual", "1", "|z(T) - z(0)| of the periodic state, relative"),
+        _q("energy_error", "1", "|W_cycle - W_input|/W_input"),
+        _q("point_converged", "1", "the periodic state met its tolerance"),
+        _q("points", "1", "points of the curve"),
+        _q("folds", "1", "points where Omega turns (saddle-node folds)"),
+        _q("peak_amplitude", "rad", "largest amplitude on the curve"),
+        _q("peak_omega_ratio", "1", "Omega/Omega_n of the largest amplitude"),
+        _q("harmonics", "1", "harmonics of mid-span psi kept (0 to this)"),
+        _q("flows", "1", "integrations over one period"),
+        _q("rhs_evaluations", "1", "evaluations of the ODE's right-hand side"),
+        _q("quadrature_error", "1", "largest estimate of the modal quadrature"),
+        _q("panels", "1", "panels of the modal quadrature"),
+        _q("modes", "1", "the odd modes k of the model"),
+        _q("psi_engage", "rad", "curvature at which the scales engage"),
+        _q("psi_lock", "rad", "locking curvature"),
+    ),
+)
+#: the per-point results, which the run holds as curves (the rest, its scalars, are the
+#: summary)
+CURVES = ("omega_ratio", "amplitude", "phase", "psi_max", "psi_min", "mean", "harmonic_2",
+          "harmonic_3", "W_cycle", "W_input", "zeta_eq", "U_max", "multiplier", "stable",
+          "residual", "energy_error", "point_converged")
+
+
+def curve_range(scene) -> tuple[float, float]:
+    """[lower, upper] Ω/Ω_n of the scene's curve (its default where it sets none)."""
+    lo, hi = scene.user.get(RANGE.path, RANGE.default)
+    return float(lo), float(hi)
+
+
+def forced_cost(points: int, modes: int, rtol: float, lo: float, hi: float) -> float:
+    """Estimated right-hand-side evaluations of a response curve: per point, the
+    corrector's flows and the 2 (2 modes + 1) of its differences, each a forcing period
+    of 1/r natural periods (averaged over the range) at the ring-down's cost per
+    period."""
+    per_period = ring_down_cost(1, modes, rtol)
+    mean_inv_r = math.log(hi / lo) / (hi - lo)
+    flows = points * (FLOWS_PER_POINT + 2 * (2 * modes + 1))
+    return flows * per_period * mean_inv_r
+
+
+def check_cost(scene) -> None:
+    """Refuse, before any work, a response curve whose estimated cost passes the
+    ring-down's budget."""
+    points, modes = scene_int(scene, POINTS.path), scene_int(scene, MODES.path)
+    lo, hi = curve_range(scene)
+    cost = forced_cost(points, modes, scene.rtol, lo, hi)
+    if cost > MAX_RHS_EVALUATIONS:
+        raise InputError(
+            f"load: a forced response of {points} points over Omega/Omega_n in [{lo:g}, "
+            f"{hi:g}] with {modes} mode{'s' if modes > 1 else ''} at rtol {scene.rtol:g} "
+            f"needs about {cost:.2g} evaluations of its right-hand side; at most "
+            f"{MAX_RHS_EVALUATIONS:.0e} ({BUDGET_TIME}) are allowed", key=POINTS.path,
+            value=points, valid=f"the estimate <= {MAX_RHS_EVALUATIONS:.0e}",
+            hint="fewer points or modes, a range further from 0, or a larger rtol")
+
+
+def bare_stiffness(model: ModalModel) -> float:
+    """K₁ = c₁ ∂F₁/∂a₁ of the bare beam: its always-present stored terms (they act with
+    or without scales) through the modal force factor, at a₁ = 1, at rest."""
+    bare = [i for i in builtin_effects().values() if i.always and i.stored]
+    beam = ModalModel(bare, model.values, model.modes, None, model.backend)
+    e1 = np.zeros(model.modes)
+    e1[0] = 1.0
+    return float(beam.c[0] * beam.forces(e1, np.zeros(model.modes))[0][0])
+
+
+class _Stopped(Exception):
+    """An integration over one period did not reach its end (a bound of the domain)."""
+
+
+class ForcedFlow:
+    """One forcing period of the Galerkin equations plus f cos(rτ) on the first mode: the
+    flow map z → z(T) of the periodic state z = (a, a'), with the cycle's integrals."""
+
+    def __init__(self, model: ModalModel, force: float, rtol: float):
+        self.model, self.rtol = model, float(rtol)
+        m = model.modes
+        self.m = m
+        self.K1 = bare_stiffness(model)
+        self.f = self.K1 * float(force) / float(model.s_mid[0])
+        self.h = np.arange(1, HARMONICS + 1)
+        self.calls = 0
+        scale = max(float(force), 1e-300)
+        E = max(model.stored(model.initial_state(scale)[:m]), 1e-300)
+        # a, a': the state; D, W_in: energies; the mean and harmonics: ψ over a period
+        self._atol = np.concatenate([np.full(2 * m, rtol * scale), [rtol * E] * 2,
+                                     np.full(1 + 2 * HARMONICS, rtol * scale)])
+
+    def rhs(self, r: float):
+        m, model, f, h = self.m, self.model, self.f, self.h
+        k1 = 2.0 * float(model.kappa[0])
+
+        def rhs(tau, y):
+            out = np.empty_like(y)
+            out[:2 * m + 1] = model.rhs(tau, y[:2 * m + 1])
+            c = math.cos(r * tau)
+            out[m] += f * c
+            psi = float(model.s_mid @ y[:m])
+            out[2 * m + 1] = k1 * f * c * y[m]
+            out[2 * m + 2] = psi
+            out[2 * m + 3::2] = psi * np.cos(h * r * tau)
+            out[2 * m + 4::2] = psi * np.sin(h * r * tau)
+            return out
+        return rhs
+
+    def __call__(self, z: np.ndarray, r: float):
+        m, model = self.m, self.model
+        self.calls += 1
+        T = 2.0 * np.pi / r
+        y0 = np.concatenate([z, np.zeros(3 + 2 * HARMONICS)])
+        atol = self._atol.copy()
+        atol[2 * m + 2:] *= T
+        sol = _integrate(model, y0, T, np.array([T]), self.rtol, atol, rhs=self.rhs(r))
+        if sol.t.size == 0 or sol.t[-1] < T:
+            raise _Stopped(sol.message)
+        y = sol.y[:, -1]
+        amp, phase = first_harmonics(y[2 * m + 3::2], y[2 * m + 4::2], T)
+        ye = sol.y_events[0]
+        psi_e = ye[:, :m] @ model.s_mid if ye.size else np.empty(0)
+        psi = np.concatenate([[float(model.s_mid @ z[:m])], psi_e])
+        ends = [ye[int(np.argmax(psi_e))][:m], ye[int(np.argmin(psi_e))][:m]] \
+            if ye.size else [z[:m]]
+        U_max = max(model.stored(a) for a in ends)
+        extra = {"amplitude": float(amp[0]), "phase": float(phase[0]),
+                 "harmonic_2": float(amp[1]), "harmonic_3": float(amp[2]),
+                 "mean": float(y[2 * m + 2] / T), "psi_max": float(psi.max()),
+                 "psi_min": float(psi.min()), "W_cycle": float(y[2 * m]),
+                 "W_input": float(y[2 * m + 1]), "U_max": float(U_max)}
+        return y[:2 * m], extra
+
+
+def _initial_guess(flow: ForcedFlow, r: float) -> np.ndarray:
+    """The bare beam's linear response a₁ = f cos(rτ)/(K₁ − r²) (undamped), at τ = 0."""
+    z = np.zeros(2 * flow.m)
+    den = flow.K1 - r * r
+    z[0] = flow.f / (den if abs(den) > 1e-3 * flow.K1 else 1e-3 * flow.K1)
+    return z
+
+
+def _folds(r: np.ndarray) -> int:
+    d = np.sign(np.diff(r))
+    d = d[d != 0]
+    return int(np.count_nonzero(d[1:] != d[:-1]))
+
+
+def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
+    """The response curve of a ``[load] kind = "forced"`` scene as a Result."""
+    modes = scene_int(scene, MODES.path)
+    points = scene_int(scene, POINTS.path)
+    lo, hi = curve_range(scene)
+    F = float(v["force"])
+    rtol = scene.rtol
+    model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
+    qtol = 0.1 * rtol
+    lock = float(v.get("psi_lock", np.inf))
+    # the panels for a swing up to the lock (where the scales act) or 50 F
+    model.choose_panels(min(50 * F, 0.9 * lock) if np.isfinite(lock) else 50 * F, qtol)
+    model.rhs_budget = MAX_RHS_EVALUATIONS
+    flow = ForcedFlow(model, F, rtol)
+    found = []
+    notes: list[str] = []
+    tol = NEWTON_TOL_FACTOR * rtol
+    step = rtol ** (1.0 / 3.0)
+    stopped = ""
+    try:
+        stopped = continuation(flow, _initial_guess(flow, lo), lo, hi, points=points,
+                               tol=tol, step=step, on_point=found.append).stopped
+    except _Stopped as exc:
+        stopped = f"an integration stopped: {exc}"
+    except RhsBudgetExceeded:
+        stopped = (f"the curve passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
+                   f"right-hand side ({BUDGET_TIME}); fewer points or modes, or a larger rtol")
+    if stopped:
+        notes.append(f"the curve stops early: {stopped}")
+    # the monodromy is good to about step² + rtol/step (numerics/periodic.py): a multiplier
+    # that close to the unit circle is a lightly damped stable orbit or a fold, and is
+    # reported stable
+    margin = STABILITY_MARGIN * (step * step + rtol / step)
+    cols: dict[str, list] = {k: [] for k in CURVES}
+    for p in found:
+        e = p.extra
+        W, Win = e["W_cycle"], e["W_input"]
+        mult = float(np.max(np.abs(p.multipliers)))
+        row = {"omega_ratio": p.r, "multiplier": mult, "stable": mult <= 1.0 + margin,
+               "U_max": e["U_max"],
+               "residual": p.residual, "point_converged": p.converged,
+               "zeta_eq": W / (4 * np.pi * e["U_max"]) if e["U_max"] > 0 else 0.0,
+               "energy_error": abs(W - Win) / abs(Win) if Win else 0.0,
+               **{k: e[k] for k in ("amplitude", "phase", "psi_max", "psi_min", "mean",
+                                    "harmonic_2", "harmonic_3", "W_cycle")},
+               "W_input": Win}
+        for k in CURVES:
+            cols[k].append(row[k])
+    pts = SCHEMA.values()
+    for k, x in cols.items():
+        pts.set(k, np.asarray(x, bool if k in ("stable", "point_converged") else float))
+    curves = dict(pts.value)
+    om_n = float(v["omega_n"])
+    out = SCHEMA.values().set("omega_n", om_n).set("T_n", float(v["T_n"])).set("force", F)
+    amp = curves["amplitude"]
+    out.set("points", len(found)).set("folds", _folds(curves["omega_ratio"]))
+    if amp.size:
+        i = int(np.argmax(amp))
+        out.set("peak_amplitude", float(amp[i]))
+        out.set("peak_omega_ratio", float(curves["omega_ratio"][i]))
+    out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
+    out.set("flows", flow.calls)
+    out.set("quadrature_error", model.max_quad_error).set("panels", model.panels)
+    out.set("modes", [int(k) for k in model.k])
+    if model.psi_e is not None and np.isfinite(model.psi_e):
+        out.set("psi_engage", model.psi_e).set("psi_lock", lock)
+    quad_ok = model.max_quad_error <= qtol
+    if not quad_ok:
+        notes.append(f"the span quadrature's estimate {model.max_quad_error:.3g} missed "
+                     f"rtol/10 = {qtol:.3g} on {model.panels} panels")
+    estimate = float(max([0.0, *curves["residual"], *curves["energy_error"]]))
+    converged = bool(not stopped and found and curves["point_converged"].all() and quad_ok)
+    scalars = SCHEMA.nested(out.judge(error_estimate=estimate, converged=converged))
+    load = {"kind": ForcedLoad.kind, "force": F, "omega_ratio_range": [lo, hi],
+            "curve_points": points, "modes": modes, "rtol": rtol}
+    assumptions = list(scene.assumptions())
+    assumptions.append("simply supported beam, odd modes sin(k pi x/L_B); the load is "
+                       "distributed in the first mode's shape, F cos(Omega t); the periodic "
+                       "steady state of each Omega (transients decayed); the section moment "
+                       "is the toolkit's M(psi, psidot) at every x")
+    be = get_backend(backend)
+    return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
+                  scalars=scalars, parameters=scene.describe_parameters(v),
+                  assumptions=assumptions, defaults_applied=scene.defaults_applied(),
+                  ignored=dict(scene.ignored),
+                  notes=list(scene.notes) + notes + law_notes(be),
+                  meta={"model_effects": list(scene.model_effects),
+                        "backend": be.name, "rtol": rtol},
+                  units={q.name: q.unit for q in SCHEMA.quantities})
+
+
+class ForcedLoad(Load):
+    kind: ClassVar[str] = "forced"
+    meaning: ClassVar[str] = ("a distributed load in the first mode's shape at Omega: the "
+                              "periodic response over a range of Omega/Omega_n")
+    keys: ClassVar[tuple[Key, ...]] = (FORCE, RANGE, POINTS, MODES)
+    end_key: ClassVar[str] = "load.force"
+    required: ClassVar[tuple[str, ...]] = ("load.force",)
+    example: ClassVar[Mapping[str, Any]] = {"load.force": 0.001}
+    needs_natural_frequency: ClassVar[bool] = True
+    pointwise: ClassVar[bool] = True
+    schema: ClassVar[Schema] = SCHEMA
+    figure: ClassVar[str] = "response_curve"
+    signed_rate: ClassVar[bool] = True
+
+    def end_assumption(self, scene) -> list[str]:
+        return []  # the force is required
+
+    def peak_rate(self, vals: Mapping[str, Any], natural_frequency) -> np.ndarray:
+        """A bound of |ψ̇| for the check of a scene's own law: the engaged side, where the
+        film acts, swings below ψ_lock, at most at the largest Ω/Ω_n a range may have
+        (the load's values do not hold the scene's range)."""
+        om_n = vals["omega_n"] if "omega_n" in vals else natural_frequency(vals)
+        swing = np.maximum(np.asarray(vals["force"], float),
+                           np.asarray(vals.get("psi_lock", 0.0), float))
+        return swing * OMEGA_RATIO_MAX * np.asarray(om_n, float)
+
+    def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
+        check_cost(scene)
+        backend = scene.backend(backend)  # the scene's model, its own law included
+        return run_forced(scene, v, backend)
+
+    def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
+              ) -> dict[str, Any]:
+        raise InputError("a forced load has no sweep yet: run one response curve per "
+                         "scene (its curve spans Omega/Omega_n already)",
+                         key="load.kind", value=self.kind)
+
+
+__all__ = ["ForcedLoad", "SCHEMA", "ForcedFlow", "run_forced", "forced_cost", "check_cost",
+           "bare_stiffness", "curve_range", "HARMONICS"]

@@ -1,0 +1,58 @@
+"""The figure of a forced response: the first harmonic of mid-span ψ against Ω/Ω_n, the stable branches drawn solid and the unstable ones dashed, with the phase below.
+
+``response_figure(result)`` reads the run's curves (``omega_ratio``, ``amplitude``,
+``phase``, ``stable``); a point's stability colours the segment from it to the next, so a
+branch between two folds shows as one dashed stretch.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..results.result import Result
+from .base import LEGEND_WIDTH, new_figure, no_axes, outside_legend
+
+
+def _segments(x, y, stable):
+    """Runs of consecutive points of the same stability, each with the next point's
+    first value, so the line is unbroken where it changes."""
+    out, start = [], 0
+    for i in range(1, len(x) + 1):
+        if i == len(x) or stable[i] != stable[start]:
+            end = min(i + 1, len(x))
+            out.append((x[start:end], y[start:end], bool(stable[start])))
+            start = i
+    return out
+
+
+def response_figure(result: Result, ax=None):
+    """Amplitude (first harmonic of mid-span ψ) against Ω/Ω_n, stable solid, unstable
+    dashed, and the phase lag behind the forcing below."""
+    no_axes(ax, "the response curve (amplitude and phase)")
+    c = result.curves
+    r = np.asarray(c["omega_ratio"], float)
+    amp = np.asarray(c["amplitude"], float)
+    phase = np.asarray(c["phase"], float)
+    stable = np.asarray(c["stable"], bool)
+    fig = new_figure((6.4 + LEGEND_WIDTH, 6.4))
+    top = fig.add_subplot(2, 1, 1)
+    low = fig.add_subplot(2, 1, 2, sharex=top)
+    seen = set()
+    for xs, ys, ok in _segments(r, amp, stable):
+        label = ("stable" if ok else "unstable") if ok not in seen else None
+        seen.add(ok)
+        top.plot(xs, ys, "b-" if ok else "r--", lw=1.4, label=label)
+    for xs, ys, ok in _segments(r, phase, stable):
+        low.plot(xs, ys, "b-" if ok else "r--", lw=1.2)
+    top.plot(r, amp, "k.", ms=3, label="computed points")
+    top.set_ylabel(r"amplitude of $\psi_{mid}$ (rad)")
+    top.set_title(f"forced response, {'+'.join(result.effects)}, F = "
+                  f"{result.load.get('force', float('nan')):g} rad")
+    outside_legend(top)
+    low.set_xlabel(r"$\Omega/\Omega_n$")
+    low.set_ylabel("phase lag (rad)")
+    for a in (top, low):
+        a.grid(alpha=0.3)
+    return fig
+
+
+__all__ = ["response_figure"]

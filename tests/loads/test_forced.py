@@ -1,0 +1,152 @@
+"""The forced response (``[load] kind = "forced"``): the linear oscillator's closed form,
+the periodic state against a long time integration, the energy balance per cycle, a fold
+passed with its unstable middle branch, the keys, the cost refusal and the figure."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scalebeam_sym as sb
+from scalebeam_sym.errors import InputError, UserError
+from scalebeam_sym.loads.forced import ForcedFlow, NEWTON_TOL_FACTOR, _initial_guess
+from scalebeam_sym.loads.ringdown import _engagement_curvature, _integrate
+from scalebeam_sym.numerics.periodic import shoot
+from scalebeam_sym.numerics.vibration import ModalModel
+from scalebeam_sym.scene.scene import load_scene
+
+TAU_B = 0.02
+KV = {"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": TAU_B},
+      "load": {"kind": "forced", "force": 0.01, "omega_ratio_range": [0.9, 1.1],
+               "curve_points": 4}}
+
+
+@pytest.fixture(scope="module")
+def kv():
+    return sb.run(KV)
+
+
+def test_bending_and_kelvin_voigt_is_the_linear_oscillator(kv):
+    # a₁'' + C a₁' + K a₁ = K F cos(rτ): K = c₁ ∫₀¹ sin²(πξ) dξ = c₁/2 for M̄ = ψ, and the
+    # substrate's M̄ = τ_B ψ̇ = τ_B Ω_n ψ' gives C = K τ_B Ω_n (c₁ the modal force factor)
+    scene = load_scene(KV)
+    v = scene.resolve()
+    c1 = float(ModalModel(scene.infos, v, 1, None, "numpy").c[0])
+    K, C = c1 / 2, c1 / 2 * v["tau_B"] * v["omega_n"]
+    assert v["tau_B"] == TAU_B
+    c = kv.curves
+    r = c["omega_ratio"]
+    H = K / np.sqrt((K - r**2) ** 2 + (C * r) ** 2)
+    # the shooting's fixed point is the integrator's, to about rtol = 1e-10 per period;
+    # 1e-8 is the issue's bound, and two decades above what it measures (2e-10)
+    assert np.max(np.abs(c["amplitude"] / (0.01 * H) - 1)) < 1e-8
+    assert np.max(np.abs(c["phase"] - np.arctan2(C * r, K - r**2))) < 1e-8
+    # zeta_eq = W/(4 pi U_max) = (C/2K) r for a viscous oscillator
+    assert np.max(np.abs(c["zeta_eq"] / (C / (2 * K) * r) - 1)) < 1e-8
+    assert r[0] == 0.9 and r[-1] == 1.1 and np.all(np.diff(r) > 0)
+    assert c["stable"].all() and kv.scalars["folds"] == 0 and kv.scalars["converged"]
+    # a linear orbit: no mean, no higher harmonics (to the integration's accuracy)
+    assert np.max(np.abs(c["harmonic_2"]) + np.abs(c["mean"])) < 1e-9 * c["amplitude"].min()
+
+
+def test_energy_dissipated_per_cycle_is_the_forcing_work(kv):
+    # W_input − W_cycle is the change of the beam's energy over the cycle: the periodic
+    # state's residual (relative, of the state) moves a quadratic energy by about twice
+    # that, plus the integrals' own rtol
+    c = kv.curves
+    bound = (4 * c["residual"] + 100 * kv.meta["rtol"]) * c["U_max"]
+    assert np.all(np.abs(c["W_cycle"] - c["W_input"]) <= bound)
+    assert np.max(c["energy_error"]) < 1e-7
+
+
+# ---------------------------------------------------------------- scales and a film
+WET = {"effects": ["bending", "scales", "fluid", "kelvin_voigt"], "beam": {"tau_B": 0.05},
+       "rtol": 1e-9, "load": {"kind": "forced", "force": 0.004}}
+
+
+def _flow(raw):
+    scene = load_scene(raw)
+    v = scene.resolve()
+    model = ModalModel(scene.infos, v, 1, _engagement_curvature(scene, v),
+                       scene.backend("auto"))
+    model.choose_panels(0.15, 0.1 * scene.rtol)
+    return ForcedFlow(model, v["force"], scene.rtol), scene.rtol
+
+
+@pytest.mark.parametrize("r", [1.25, 1.45])
+def test_the_periodic_state_is_where_a_long_integration_settles(r):
+    flow, rtol = _flow(WET)
+    p = shoot(flow, _initial_guess(flow, r), r, NEWTON_TOL_FACTOR * rtol, rtol ** (1 / 3))
+    assert p.converged and p.stable
+    # start 1 % off the periodic state and integrate 40 forcing periods in one run: the
+    # transient decays by the largest multiplier per period (about 0.7 here with the
+    # substrate's damping: 0.7^40 ~ 1e-6 of 1e-2)
+    mu = float(np.max(np.abs(p.multipliers)))
+    periods = 40
+    assert mu**periods * 1e-2 < 1e-8
+    m = flow.m
+    T = 2 * np.pi / r
+    y0 = np.concatenate([p.z * 1.01, np.zeros(3 + 2 * 3)])
+    atol = np.full(y0.size, rtol * 1e-3)
+    sol = _integrate(flow.model, y0, periods * T, np.array([periods * T]), rtol, atol,
+                     rhs=flow.rhs(r))
+    end = sol.y[:2 * m, -1]
+    assert np.max(np.abs(end - p.z)) / np.max(np.abs(p.z)) < 1e-6
+    # the cycle's energy balance with the scales and the film
+    e = p.extra
+    assert abs(e["W_cycle"] - e["W_input"]) <= (4 * p.residual + 100 * rtol) * e["U_max"]
+    assert e["psi_max"] > 0 > e["psi_min"] and e["harmonic_2"] > 0
+
+
+@pytest.mark.slow
+def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable():
+    # the scales stiffen the engaged side more as the swing grows (hardening): at
+    # F = 0.002 the curve of the default scene leans right and folds twice
+    res = sb.run({"rtol": 1e-8, "load": {"kind": "forced", "force": 0.002,
+                                          "omega_ratio_range": [1.3, 1.45],
+                                          "curve_points": 6}})
+    c = res.curves
+    r, stable = c["omega_ratio"], c["stable"]
+    assert res.scalars["converged"] and res.scalars["folds"] == 2
+    d = np.sign(np.diff(r))
+    turns = np.flatnonzero(d[1:] != d[:-1]) + 1  # the points where Omega turns
+    assert len(turns) == 2 and d[0] > 0 and d[turns[0]] < 0  # Omega goes back
+    inner = np.arange(turns[0] + 1, turns[1])
+    assert inner.size and not stable[inner].any()
+    assert (c["multiplier"][inner] > 1).all()
+    outer = np.r_[0:turns[0], turns[1] + 1:len(r)]
+    assert stable[outer].all()
+    # three coexisting states between the folds: one curve, one Omega, three amplitudes
+    mid = r[inner[0]]
+    crossings = np.flatnonzero(np.diff(np.sign(r - mid)) != 0)
+    assert len(crossings) >= 2
+
+
+# ---------------------------------------------------------------- keys, cost, figure
+@pytest.mark.parametrize("rng", [[1.5, 1.0], [0.5], ["a", 1.0], [0.0, 1.0], [1.0, 200.0]])
+def test_a_bad_range_is_a_one_line_error(rng):
+    with pytest.raises(UserError, match="load.omega_ratio_range"):
+        load_scene({"load": {"kind": "forced", "force": 0.001, "omega_ratio_range": rng}})
+
+
+def test_the_force_is_required():
+    with pytest.raises(UserError, match="load.force"):
+        load_scene({"load": {"kind": "forced"}})
+
+
+def test_a_curve_too_costly_is_refused_before_any_work():
+    with pytest.raises(InputError, match="evaluations of its right-hand side"):
+        sb.run({"load": {"kind": "forced", "force": 0.001, "curve_points": 2000,
+                         "modes": 5, "omega_ratio_range": [0.01, 0.02]}})
+
+
+def test_a_sweep_of_a_forced_load_says_it_has_none_yet():
+    with pytest.raises(InputError, match="no sweep yet"):
+        sb.sweep(KV, vary={"force": [0.01, 0.02]})
+
+
+def test_the_figure_draws_the_response_curve(kv, tmp_path):
+    fig = sb.figure(kv)
+    assert len(fig.axes) == 2
+    assert "amplitude" in fig.axes[0].get_ylabel()
+    written = sb.save(kv, tmp_path)
+    assert {p.suffix for p in written} == {".json", ".csv", ".png"}
