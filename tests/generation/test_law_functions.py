@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from scalebeam_derive.backends import CBackend, CConfig, NumpyBackend, manifest
-from scalebeam_derive.custom import _law_spec, numpy_config
+from scalebeam_derive.custom import _law_specs, numpy_config
 from scalebeam_derive.pipeline import lower_named
 from scalebeam_derive.spec import FunctionSpec, _checked
 from scalebeam_sym.model.custom_law import ALLOWED_FUNCTIONS, parse_viscosity
@@ -121,7 +121,8 @@ def printed(tmp_path_factory):
     for name, text, params, _ in LAWS:
         law = parse_viscosity(text, params)
         laws[name] = law
-        lowered.append(lower_named(_checked(_law_spec(name, "fluid", law))))
+        # the law, its stress and (where SymPy finds them) its singular rates
+        lowered += [lower_named(_checked(spec)) for spec in _law_specs(name, "fluid", law)]
     # the C-named constants in an integrand too: its panel kernel and graded driver have
     # parameters of their own (lo, hi, a, b, value, error, ...)
     law = laws["c_names"]
