@@ -45,6 +45,7 @@ from ..errors import InputError
 from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..evaluators.registry import builtin_effects
+from ..numerics import decay
 from ..numerics.periodic import continuation, first_harmonics
 from ..numerics.vibration import ModalModel, RhsBudgetExceeded
 from ..results.result import Result
@@ -53,7 +54,7 @@ from ..symbols import Key
 from .base import Load
 from .free import MODES
 from .ringdown import (BUDGET_TIME, MAX_RHS_EVALUATIONS, _engagement_curvature, _integrate,
-                       ring_down_cost, scene_int)
+                       ring_down, ring_down_cost, scene_int)
 
 #: harmonics of the mid-span ψ integrated beside the state (1 is the amplitude)
 HARMONICS = 3
@@ -138,7 +139,8 @@ def forced_cost(points: int, modes: int, rtol: float, lo: float, hi: float) -> f
     per_period = ring_down_cost(1, modes, rtol)
     mean_inv_r = math.log(hi / lo) / (hi - lo)
     flows = points * (FLOWS_PER_POINT + 2 * (2 * modes + 1))
-    return flows * per_period * mean_inv_r
+    # and the free ring-down of its backbone, at its longest
+    return flows * per_period * mean_inv_r + BACKBONE_PERIODS[1] * per_period
 
 
 def check_cost(scene) -> None:
@@ -246,6 +248,36 @@ def _folds(r: np.ndarray) -> int:
     return int(np.count_nonzero(d[1:] != d[:-1]))
 
 
+#: the free vibration a response curve is drawn against (its backbone): released at
+#: BACKBONE_MARGIN times the curve's largest peak of mid-span ψ, and run until the free
+#: decay at the damping the curve measured at that peak brings it to BACKBONE_DECAY of it,
+#: within BACKBONE_PERIODS
+BACKBONE_MARGIN = 1.02
+BACKBONE_DECAY = 0.6
+BACKBONE_PERIODS = (4, 40)
+
+
+def free_backbone(scene, v: Mapping[str, Any], backend: str, top: float, zeta: float,
+                  modes: int) -> dict[str, np.ndarray]:
+    """The backbone of the scene's free vibration through the curve's peak: per cycle of
+    the ring-down released at ``top`` (rad, a little above the largest forced peak), the
+    mean of its two positive peaks ``psi_max`` (rad) and its frequency ``omega_ratio``
+    (Ω/Ω_n) — the curve the forced peaks follow as the damping goes to zero.  Empty
+    where the release would pass ψ_lock."""
+    empty = {"psi_max": np.empty(0), "omega_ratio": np.empty(0)}
+    start = BACKBONE_MARGIN * top
+    if not (start > 0 and start < float(v.get("psi_lock", np.inf))):
+        return empty
+    lo, hi = BACKBONE_PERIODS
+    need = math.log(1.0 / BACKBONE_DECAY) / (2 * math.pi * zeta) if zeta > 0 else hi
+    periods = int(min(max(math.ceil(need), lo), hi))
+    rd = ring_down(scene, {**v, "amplitude": start}, backend, modes=modes,
+                   periods=periods, samples=8 * periods + 1)
+    (tp, vp), _ = decay.split_peaks(rd.peak_t, rd.peak_psi)
+    c = decay.cycles(tp, vp)
+    return {"psi_max": c.amplitude, "omega_ratio": c.frequency / float(v["omega_n"])}
+
+
 def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     """The response curve of a ``[load] kind = "forced"`` scene as a Result."""
     modes = scene_int(scene, MODES.path)
@@ -302,10 +334,14 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     out = SCHEMA.values().set("omega_n", om_n).set("T_n", float(v["T_n"])).set("force", F)
     amp = curves["amplitude"]
     out.set("points", len(found)).set("folds", _folds(curves["omega_ratio"]))
+    backbone = None
     if amp.size:
         i = int(np.argmax(amp))
         out.set("peak_amplitude", float(amp[i]))
         out.set("peak_omega_ratio", float(curves["omega_ratio"][i]))
+        j = int(np.argmax(curves["psi_max"]))
+        backbone = free_backbone(scene, v, backend, float(curves["psi_max"][j]),
+                                 float(curves["zeta_eq"][j]), modes)
     out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
     out.set("flows", flow.calls)
     out.set("quadrature_error", model.max_quad_error).set("panels", model.panels)
@@ -327,7 +363,9 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
                        "steady state of each Omega (transients decayed); the section moment "
                        "is the toolkit's M(psi, psidot) at every x")
     be = get_backend(backend)
+    tables = {"backbone": backbone} if backbone is not None else {}
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
+                  tables=tables,
                   scalars=scalars, parameters=scene.describe_parameters(v),
                   assumptions=assumptions, defaults_applied=scene.defaults_applied(),
                   ignored=dict(scene.ignored),

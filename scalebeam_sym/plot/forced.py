@@ -1,4 +1,6 @@
-"""The figure of a forced response: the first harmonic of mid-span ψ against Ω/Ω_n, the stable branches drawn solid and the unstable ones dashed, with the phase below.
+"""The figure of a forced response: the first harmonic of mid-span ψ against Ω/Ω_n, the
+stable branches drawn solid and the unstable ones dashed, the peaks of ψ over a period
+with the free vibration's backbone through them, and the phase below.
 
 ``response_figure(result)`` reads the run's curves (``omega_ratio``, ``amplitude``,
 ``phase``, ``stable``); a point's stability colours the segment from it to the next, so a
@@ -44,6 +46,13 @@ def response_figure(result: Result, ax=None):
     for xs, ys, ok in _segments(r, phase, stable):
         low.plot(xs, ys, "b-" if ok else "r--", lw=1.2)
     top.plot(r, amp, "k.", ms=3, label="computed points")
+    bb = result.tables.get("backbone")
+    if bb is not None and len(bb["psi_max"]):
+        # the forced peaks of psi_mid follow the free vibration's backbone (same measure)
+        top.plot(r, np.asarray(c["psi_max"], float), "-", color="0.55", lw=0.9,
+                 label=r"peak $\psi_{mid}$ over a period")
+        top.plot(bb["omega_ratio"], bb["psi_max"], "g:", lw=1.6,
+                 label="free backbone (peak $\\psi_{mid}$, per cycle)")
     top.set_ylabel(r"amplitude of $\psi_{mid}$ (rad)")
     top.set_title(f"forced response, {'+'.join(result.effects)}, F = "
                   f"{result.load.get('force', float('nan')):g} rad")

@@ -97,13 +97,18 @@ def test_the_periodic_state_is_where_a_long_integration_settles(r):
     assert e["psi_max"] > 0 > e["psi_min"] and e["harmonic_2"] > 0
 
 
-@pytest.mark.slow
-def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable():
+@pytest.fixture(scope="module")
+def folded():
     # the scales stiffen the engaged side more as the swing grows (hardening): at
     # F = 0.002 the curve of the default scene leans right and folds twice
-    res = sb.run({"rtol": 1e-8, "load": {"kind": "forced", "force": 0.002,
-                                          "omega_ratio_range": [1.3, 1.45],
-                                          "curve_points": 6}})
+    return sb.run({"rtol": 1e-8, "load": {"kind": "forced", "force": 0.002,
+                                           "omega_ratio_range": [1.3, 1.45],
+                                           "curve_points": 6}})
+
+
+@pytest.mark.slow
+def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable(folded):
+    res = folded
     c = res.curves
     r, stable = c["omega_ratio"], c["stable"]
     assert res.scalars["converged"] and res.scalars["folds"] == 2
@@ -119,6 +124,29 @@ def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable():
     mid = r[inner[0]]
     crossings = np.flatnonzero(np.diff(np.sign(r - mid)) != 0)
     assert len(crossings) >= 2
+
+
+@pytest.mark.slow
+def test_the_forced_peak_lies_on_the_free_backbone(folded):
+    # at small damping the peak of the response curve sits on the backbone of the free
+    # vibration (the frequency of each amplitude); the free backbone resolves it to the
+    # change of its frequency over one cycle, whose amplitude decays by 2 pi zeta in it
+    c, bb = folded.curves, folded.tables["backbone"]
+    j = int(np.argmax(c["psi_max"]))
+    zeta = c["zeta_eq"][j]
+    assert 0 < zeta < 0.01  # lightly damped: the comparison's premise
+    order = np.argsort(bb["psi_max"])
+    a, w = bb["psi_max"][order], bb["omega_ratio"][order]
+    assert a[0] < c["psi_max"][j] < a[-1]  # the backbone spans the peak
+    on = np.interp(c["psi_max"][j], a, w)
+    k = int(np.searchsorted(a, c["psi_max"][j]))
+    resolution = abs(w[k] - w[k - 1]) / on  # one cycle's change of frequency
+    assert resolution < 2 * np.pi * zeta  # (its scale: a hardening of order one)
+    assert abs(c["omega_ratio"][j] - on) / on < resolution
+    # and it is the backbone that says so: the linear natural frequency is far off
+    assert abs(c["omega_ratio"][j] - 1.0) > 100 * resolution
+    fig = sb.figure(folded)
+    assert any("backbone" in ln.get_label() for ln in fig.axes[0].get_lines())
 
 
 # ---------------------------------------------------------------- keys, cost, figure
