@@ -49,7 +49,7 @@ from ..numerics import decay
 from ..numerics.periodic import continuation, first_harmonics
 from ..numerics.vibration import ModalModel, RhsBudgetExceeded
 from ..results.result import Result
-from ..results.schema import RUN, Quantity, Schema
+from ..results.schema import BOTH, RUN, Quantity, Schema
 from ..symbols import Key
 from .base import Load
 from .free import MODES
@@ -83,7 +83,7 @@ POINTS = Key("load", "curve_points", "int", lower=3, upper=2000, lower_open=Fals
 _q = lambda name, unit, meaning: Quantity(name, unit, meaning, shown=(RUN,))  # noqa: E731
 SCHEMA = Schema(
     quantities=(
-        Quantity("omega_n", "rad/s", "natural frequency of the first mode", shown=(RUN,)),
+        Quantity("omega_n", "rad/s", "natural frequency of the first mode"),
         Quantity("T_n", "s", "natural period 2 pi/Omega_n", shown=(RUN,)),
         _q("force", "rad", "forcing F (static mid-span psi on the bare beam)"),
         _q("omega_ratio", "1", "Omega/Omega_n of each point of the curve"),
@@ -105,9 +105,9 @@ SCHEMA = Schema(
         _q("energy_error", "1", "|W_cycle - W_input|/W_input"),
         _q("point_converged", "1", "the periodic state met its tolerance"),
         _q("points", "1", "points of the curve"),
-        _q("folds", "1", "points where Omega turns (saddle-node folds)"),
-        _q("peak_amplitude", "rad", "largest amplitude on the curve"),
-        _q("peak_omega_ratio", "1", "Omega/Omega_n of the largest amplitude"),
+        Quantity("folds", "1", "points where Omega turns (saddle-node folds)", shown=BOTH),
+        Quantity("peak_amplitude", "rad", "largest amplitude on the curve", shown=BOTH),
+        Quantity("peak_omega_ratio", "1", "Omega/Omega_n of the largest amplitude", shown=BOTH),
         _q("harmonics", "1", "harmonics of mid-span psi kept (0 to this)"),
         _q("flows", "1", "integrations over one period"),
         _q("rhs_evaluations", "1", "evaluations of the ODE's right-hand side"),
@@ -118,6 +118,8 @@ SCHEMA = Schema(
         _q("psi_lock", "rad", "locking curvature"),
     ),
 )
+#: the columns of a sweep: one response curve per point, summarized
+SWEPT = ("peak_amplitude", "peak_omega_ratio", "folds", "omega_n")
 #: the per-point results, which the run holds as curves (the rest, its scalars, are the
 #: summary)
 CURVES = ("omega_ratio", "amplitude", "phase", "psi_max", "psi_min", "mean", "harmonic_2",
@@ -278,8 +280,10 @@ def free_backbone(scene, v: Mapping[str, Any], backend: str, top: float, zeta: f
     return {"psi_max": c.amplitude, "omega_ratio": c.frequency / float(v["omega_n"])}
 
 
-def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
-    """The response curve of a ``[load] kind = "forced"`` scene as a Result."""
+def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
+               backbone: bool = True) -> Result:
+    """The response curve of a ``[load] kind = "forced"`` scene as a Result (with the free
+    backbone through its peak unless ``backbone`` is False: a sweep's points)."""
     modes = scene_int(scene, MODES.path)
     points = scene_int(scene, POINTS.path)
     lo, hi = curve_range(scene)
@@ -334,12 +338,13 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto") -> Result:
     out = SCHEMA.values().set("omega_n", om_n).set("T_n", float(v["T_n"])).set("force", F)
     amp = curves["amplitude"]
     out.set("points", len(found)).set("folds", _folds(curves["omega_ratio"]))
-    backbone = None
+    drawn, backbone = backbone, None
     if amp.size:
         i = int(np.argmax(amp))
         out.set("peak_amplitude", float(amp[i]))
         out.set("peak_omega_ratio", float(curves["omega_ratio"][i]))
         j = int(np.argmax(curves["psi_max"]))
+    if amp.size and drawn:
         backbone = free_backbone(scene, v, backend, float(curves["psi_max"][j]),
                                  float(curves["zeta_eq"][j]), modes)
     out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
@@ -408,9 +413,27 @@ class ForcedLoad(Load):
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
-        raise InputError("a forced load has no sweep yet: run one response curve per "
-                         "scene (its curve spans Omega/Omega_n already)",
-                         key="load.kind", value=self.kind)
+        """One response curve per point of the block (over the force, the film, ...): its
+        peak, where it lies, its folds and Ω_n; a curve does not vectorize, so the
+        points run one by one (``pointwise``: on processes)."""
+        check_cost(scene)
+        backend = scene.backend(backend)  # the scene's model, its own law included
+        cols = {n: np.full(shape, np.nan) for n in SWEPT}
+        conv = np.zeros(shape, bool)
+        arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
+                  if isinstance(x, (int, float, np.ndarray))}
+        for idx in np.ndindex(shape):
+            vi = {**v, **{k: float(a[idx]) for k, a in arrays.items()}}
+            r = run_forced(scene, vi, backend, backbone=False)
+            for n in SWEPT:
+                x = r.scalars.get(n)
+                cols[n][idx] = np.nan if x is None else float(x)
+            conv[idx] = bool(r.scalars["converged"])
+        out = SCHEMA.values()
+        for n, x in cols.items():
+            out.set(n, x)
+        out.judge(converged=conv)
+        return {**SCHEMA.flat(out), "_stats": {"response_curves": int(np.prod(shape))}}
 
 
 __all__ = ["ForcedLoad", "SCHEMA", "ForcedFlow", "run_forced", "forced_cost", "check_cost",

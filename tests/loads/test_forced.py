@@ -167,9 +167,20 @@ def test_a_curve_too_costly_is_refused_before_any_work():
                          "modes": 5, "omega_ratio_range": [0.01, 0.02]}})
 
 
-def test_a_sweep_of_a_forced_load_says_it_has_none_yet():
-    with pytest.raises(InputError, match="no sweep yet"):
-        sb.sweep(KV, vary={"force": [0.01, 0.02]})
+def test_a_sweep_over_the_force_is_one_curve_per_point(kv):
+    # each point of the sweep is the run of its scene: the same curve, summarized
+    forces = [0.005, 0.01]
+    sw = sb.sweep(KV, vary={"force": forces}, workers=1)
+    res = sw.results
+    assert set(res) >= {"peak_amplitude", "peak_omega_ratio", "folds", "omega_n",
+                        "converged"}
+    i = forces.index(0.01)
+    for n in ("peak_amplitude", "peak_omega_ratio", "folds"):
+        assert res[n][i] == kv.scalars[n], n
+    assert bool(res["converged"][i]) is kv.scalars["converged"]
+    # linear: the response grows with the force, and no fold appears
+    assert res["peak_amplitude"][0] < res["peak_amplitude"][1]
+    assert list(res["folds"]) == [0, 0]
 
 
 def test_the_figure_draws_the_response_curve(kv, tmp_path):
