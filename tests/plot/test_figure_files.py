@@ -26,21 +26,6 @@ def png_size(data: bytes) -> tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
-@pytest.fixture(scope="module")
-def sine():
-    return sb.run("sine", backend="numpy")
-
-
-@pytest.fixture(scope="module")
-def ramp():
-    return sb.run("default", backend="numpy", sensitivities=True)
-
-
-@pytest.fixture(scope="module")
-def free():
-    return sb.run("free", backend="numpy")
-
-
 # ------------------------------------------------------------------ formats and dpi
 @pytest.mark.parametrize("fmt, magic", [("pdf", b"%PDF"), ("svg", b"<svg")])
 def test_a_run_saves_its_figures_as_pdf_or_svg_the_same_twice(sine, tmp_path, fmt, magic):

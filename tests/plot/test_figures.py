@@ -27,16 +27,6 @@ def saved(result, tmp_path, **kw) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def ramp():
-    return sb.run("default", backend="numpy", sensitivities=True)
-
-
-@pytest.fixture(scope="module")
-def sine():
-    return sb.run("sine", backend="numpy")
-
-
-@pytest.fixture(scope="module")
 def fitted():
     r = sb.run("ramp_carreau", backend="numpy")
     return sb.fit("ramp_carreau", {"psi": r.psi[::10], "Mbar": r.Mbar[::10] * 1.01},
