@@ -7,8 +7,8 @@ Units: each :class:`Group` states its own (``unit``): K_s and μ∞/μ0 are dime
 τ_f and τ_c are times in s.  :func:`group_values` takes the dimensional inputs in SI.
 
 >>> import scalebeam_sym as sb
->>> {name: g.unit for name, g in sb.GROUPS.items()}
-{'K_s': '1', 'tau_f': 's', 'tau_c': 's', 'mu_ratio': '1'}
+>>> [(name, sb.GROUPS[name].unit) for name in ("K_s", "tau_f", "tau_c", "mu_ratio")]
+[('K_s', '1'), ('tau_f', 's'), ('tau_c', 's'), ('mu_ratio', '1')]
 >>> v = sb.groups.group_values(mu0=1.0, E_B=3.4e5, alpha_L=0.01, delta_L=2e-4, eta=5.0,
 ...                            d=0.005, H=0.005)   # Pa s, Pa, 1, 1, 1, m, m
 >>> round(v["tau_f"], 6)   # s

@@ -206,8 +206,10 @@ def test_example_effects_and_their_energies():
 
 
 def test_example_groups_and_their_units():
-    assert {n: g.unit for n, g in sb.GROUPS.items()} == \
+    # the built-in groups (a model change may add others: they are the registry's)
+    assert {n: sb.GROUPS[n].unit for n in ("K_s", "tau_f", "tau_c", "mu_ratio")} == \
         {"K_s": "1", "tau_f": "s", "tau_c": "s", "mu_ratio": "1"}
+    assert all(g.unit for g in sb.GROUPS.values())
     # K_s at the defaults (SI) is the value the default scene resolves
     at = {sb.SYMBOLS[p]: sb.PARAMS[p].default for p in ("C_B", "L", "D", "n", "H", "d")}
     K_s = float(sb.GROUPS["K_s"].definition.subs(at))
