@@ -69,8 +69,11 @@ OMEGA_RATIO_MAX = 100.0
 #: 2 to 3 on the built-in scene, and the points the adaptive step adds near a peak
 FLOWS_PER_POINT = 4.0
 
+#: no default: a scale beam's response has superharmonic loops and folds (the default
+#: scene's main peak near 1.37 Omega_n), whose cost depends on the range, so the scene
+#: says where to look
 RANGE = Key("load", "omega_ratio_range", "range", lower=0.0, upper=OMEGA_RATIO_MAX,
-            upper_open=False, default=(0.5, 2.0), source="scene",
+            upper_open=False,
             meaning="[lower, upper] Omega/Omega_n of a forced response curve")
 FORCE = Key("load", "force", "float", unit="rad", lower=0.0,
             meaning="forcing F: the mid-span psi the distributed load (first mode's shape) "
@@ -128,8 +131,8 @@ CURVES = ("omega_ratio", "amplitude", "phase", "psi_max", "psi_min", "mean", "ha
 
 
 def curve_range(scene) -> tuple[float, float]:
-    """[lower, upper] Ω/Ω_n of the scene's curve (its default where it sets none)."""
-    lo, hi = scene.user.get(RANGE.path, RANGE.default)
+    """[lower, upper] Ω/Ω_n of the scene's curve (a key the scene must set)."""
+    lo, hi = scene.user[RANGE.path]
     return float(lo), float(hi)
 
 
@@ -386,8 +389,9 @@ class ForcedLoad(Load):
                               "periodic response over a range of Omega/Omega_n")
     keys: ClassVar[tuple[Key, ...]] = (FORCE, RANGE, POINTS, MODES)
     end_key: ClassVar[str] = "load.force"
-    required: ClassVar[tuple[str, ...]] = ("load.force",)
-    example: ClassVar[Mapping[str, Any]] = {"load.force": 0.001}
+    required: ClassVar[tuple[str, ...]] = ("load.force", "load.omega_ratio_range")
+    example: ClassVar[Mapping[str, Any]] = {"load.force": 0.001,
+                                            "load.omega_ratio_range": [0.9, 1.2]}
     needs_natural_frequency: ClassVar[bool] = True
     pointwise: ClassVar[bool] = True
     schema: ClassVar[Schema] = SCHEMA

@@ -60,7 +60,8 @@ def test_energy_dissipated_per_cycle_is_the_forcing_work(kv):
 
 # ---------------------------------------------------------------- scales and a film
 WET = {"effects": ["bending", "scales", "fluid", "kelvin_voigt"], "beam": {"tau_B": 0.05},
-       "rtol": 1e-9, "load": {"kind": "forced", "force": 0.004}}
+       "rtol": 1e-9, "load": {"kind": "forced", "force": 0.004,
+                              "omega_ratio_range": [1.2, 1.5]}}
 
 
 def _flow(raw):
@@ -156,9 +157,11 @@ def test_a_bad_range_is_a_one_line_error(rng):
         load_scene({"load": {"kind": "forced", "force": 0.001, "omega_ratio_range": rng}})
 
 
-def test_the_force_is_required():
+def test_the_force_and_the_range_are_required():
     with pytest.raises(UserError, match="load.force"):
-        load_scene({"load": {"kind": "forced"}})
+        load_scene({"load": {"kind": "forced", "omega_ratio_range": [0.9, 1.1]}})
+    with pytest.raises(UserError, match="load.omega_ratio_range"):
+        load_scene({"load": {"kind": "forced", "force": 0.001}})
 
 
 def test_a_curve_too_costly_is_refused_before_any_work():

@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 import tomllib
 
+import numpy as np
 import pytest
 
 from scalebeam_sym.analysis.run import run
@@ -82,4 +83,6 @@ def test_an_unknown_load_is_refused_naming_the_kinds():
 def test_every_required_key_has_an_example_in_range():
     for load in LOADS.values():
         for k in load.required:
-            assert bool(KEYS[k].contains(load.example[k])), (load.kind, k)
+            # a number, or each end of a [lower, upper] range
+            assert bool(np.all(KEYS[k].contains(np.asarray(load.example[k], float)))), \
+                (load.kind, k)
