@@ -16,6 +16,7 @@ from scalebeam_sym.plot.damping import dissipated_loop, has_dissipated_loop, loo
 from scalebeam_sym.plot.formats import DPI_RANGE, FIGURE_FORMATS, figure_bytes
 from scalebeam_sym.plot.sensitivity import ELASTICITY, input_label
 from scalebeam_sym.scene.scene import load_scene
+from figure_runs import free, ramp, sine  # noqa: F401 (fixtures)
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

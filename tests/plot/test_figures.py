@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 import scalebeam_sym as sb
 from scalebeam_sym.cli.app import main
+from figure_runs import free, ramp, sine  # noqa: F401 (fixtures)
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

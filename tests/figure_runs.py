@@ -1,4 +1,5 @@
-"""Runs the figure tests draw, one of each kind per test module."""
+"""Runs the figure tests draw, one of each kind per test module (fixtures imported by
+tests/plot; a conftest.py there would shadow the top-level one's helpers)."""
 from __future__ import annotations
 
 import pytest
