@@ -10,7 +10,10 @@ law) does not collide with prose ("cross-check", "never cross the jump"):
 
 - code, by whole tokens: a string literal that is a name, and an identifier whose words
   (split at ``_`` and at camel case) contain a name's words in a row (``carreau_ratio``,
-  ``KelvinVoigt``), never part of a word (``crossing`` is not ``cross``);
+  ``KelvinVoigt``), never part of a word (``crossing`` is not ``cross``).  A function's
+  local variable that is exactly a one-word name (``cross``, the switch crossings of a
+  ring-down) is the word: nothing outside the function sees it, and whatever it holds
+  came through a literal, an attribute, an argument or an import, which are checked;
 - prose (comments and the text of every string): a compound name (``kelvin_voigt``) in
   any spelling and case ("Kelvin–Voigt", "kelvin voigt"); a one-word variant only where
   it is used as a name: capitalized as the proper noun it is ("a Carreau film", "the
@@ -81,11 +84,36 @@ def _words(identifier: str) -> list[str]:
     return [w for w in spaced.lower().split("_") if w]
 
 
-def _identifiers(tree: ast.AST):
-    """(line, identifier) of every name the code defines or uses."""
+_SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
+
+
+def _function_locals(tree: ast.AST) -> set[int]:
+    """The ids of the ast.Name nodes that are variables of a function (inside a def or a
+    lambda, not declared global there): names no other module can use."""
+    out = set()
+
+    def visit(node, in_function: bool, globals_: frozenset):
+        if isinstance(node, _SCOPES):
+            declared = {n for sub in ast.walk(node) if isinstance(sub, ast.Global)
+                        for n in sub.names}
+            in_function, globals_ = True, globals_ | declared
+        elif isinstance(node, ast.Name) and in_function and node.id not in globals_:
+            out.add(id(node))
+        for child in ast.iter_child_nodes(node):
+            visit(child, in_function, globals_)
+
+    visit(tree, False, frozenset())
+    return out
+
+
+def _identifiers(tree: ast.AST, skip: set[str] = frozenset()):
+    """(line, identifier) of every name the code defines or uses, less a function's
+    variables named exactly one of ``skip``."""
+    local = _function_locals(tree) if skip else set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Name):
-            yield node.lineno, node.id
+            if not (node.id in skip and id(node) in local):
+                yield node.lineno, node.id
         elif isinstance(node, ast.Attribute):
             yield node.lineno, node.attr
         elif isinstance(node, ast.arg):
@@ -104,7 +132,7 @@ def identifier_names(source: str, names: set[str]) -> list[tuple[int, str]]:
     of one of ``names`` in a row."""
     runs = [n.split("_") for n in names]
     found = []
-    for line, ident in _identifiers(ast.parse(source)):
+    for line, ident in _identifiers(ast.parse(source), {n for n in names if "_" not in n}):
         w = _words(ident)
         if any(w[i:i + len(r)] == r for r in runs for i in range(len(w) - len(r) + 1)):
             found.append((line, ident))
@@ -166,6 +194,20 @@ def test_a_name_that_is_an_english_word_is_matched_as_a_name_only():
     assert literal_names('if law == "cross":\n    pass\n', names) == [(1, "cross")]
     assert identifier_names("def cross_viscosity(x):\n    return x\n", names) == [
         (1, "cross_viscosity")]
+    # a function's variable spelled as the word is the word (the ring-down's switch
+    # crossings); the same word as a module's name, a parameter, an attribute, a keyword,
+    # an import or a global a function assigns is a name others can use
+    assert identifier_names("def f(ts):\n    cross = []\n    cross.append(ts)\n"
+                            "    g = lambda: cross\n    return cross, g\n", names) == []
+    assert identifier_names("cross = 1\n", names) == [(1, "cross")]
+    assert identifier_names("def f(cross):\n    return cross\n", names) == [(1, "cross")]
+    assert identifier_names("def f(x):\n    return x.cross, g(cross=1)\n", names) == [
+        (2, "cross")]
+    assert identifier_names("def f():\n    from m import cross\n", names) == [
+        (2, "cross")]
+    assert identifier_names("def f():\n    global cross\n    cross = 1\n", names) == [
+        (3, "cross")]
+    assert identifier_names("def f():\n    cross_mu = 1\n", names) == [(2, "cross_mu")]
     assert prose_names("# the Cross law\n", prose) == [(1, "# the Cross law")]
     assert prose_names("x = 1  # set model = 'cross'\n", prose) == [
         (1, "# set model = 'cross'")]
