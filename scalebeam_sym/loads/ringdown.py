@@ -150,11 +150,12 @@ class _Watch:
 def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
               modes: int | None = None, periods: int | None = None,
               rtol: float | None = None, samples: int | None = None,
-              progress=None) -> RingDown:
+              progress=None, compiled: bool = True) -> RingDown:
     """Integrate the free vibration of ``scene`` (values ``v`` from ``scene.resolve()``);
     the keyword arguments override the scene's.  ``progress``: None, or a factory
     ``(total, label, unit) -> scalebeam_sym.results.progress.Progress`` that is given the
-    simulated periods done (closed when the run ends, fails or is interrupted)."""
+    simulated periods done (closed when the run ends, fails or is interrupted).
+    ``compiled``: False runs the Python reference path (see :func:`_integrate`)."""
     modes = modes or scene_int(scene, "load.modes")
     periods = periods or scene_int(scene, "load.periods")
     rtol = rtol or scene.rtol
@@ -180,7 +181,7 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     bar = progress(periods, "ring-down", "periods") if progress else None
     try:
         sol = _reruns(model, y0, tau_end, t_eval, rtol, atol, qtol, periods, modes,
-                      _Watch(bar, periods) if bar else None)
+                      _Watch(bar, periods) if bar else None, compiled)
         if bar and _reached(sol.message):
             bar.update(periods - bar.done)  # the last steps since the last look
     finally:
@@ -188,8 +189,9 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
             bar.close()
     Y = sol.y
     a, ad, D = Y[:m].T, Y[m:2 * m].T, Y[2 * m]
-    kin = np.array([model.kinetic(x) for x in ad])
-    sto = np.array([model.stored(x) for x in a])
+    kin = np.sum(model.kappa * ad**2, axis=1) if ad.size else np.empty(0)
+    sto = (sol.stored if sol.stored is not None
+           else np.array([model.stored(x) for x in a]))
     total = kin + sto + D
     # the start is the first extremum (at rest); an event found at τ = 0 is that one
     te, ye = sol.t_events[0], sol.y_events[0]
@@ -198,8 +200,11 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     pt = np.concatenate([[0.0], te])
     pp = np.concatenate([[A], ye[:, :m] @ model.s_mid if ye.size else []])
     pd = np.concatenate([[0.0], ye[:, 2 * m] if ye.size else []])
-    ek = np.array([model.kinetic(y[m:2 * m]) for y in ye]) if ye.size else np.empty(0)
-    es = np.array([model.stored(y[:m]) for y in ye]) if ye.size else np.empty(0)
+    ek = np.sum(model.kappa * ye[:, m:2 * m]**2, axis=1) if ye.size else np.empty(0)
+    if sol.stored_events is not None:
+        es = sol.stored_events[keep]
+    else:
+        es = np.array([model.stored(y[:m]) for y in ye]) if ye.size else np.empty(0)
     etot = np.concatenate([total, ek + es + pd[1:]])
     err = float(np.max(np.abs(etot - E0)) / E0) if E0 > 0 else 0.0
     return RingDown(sol.t / om, a @ model.s_mid, a, kin, sto, D, pt / om, pp, pd, E0, err,
@@ -207,13 +212,14 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
 
 
 def _reruns(model: ModalModel, y0, tau_end, t_eval, rtol, atol, qtol, periods: int,
-            modes: int, watch: "_Watch | None") -> "_Solution":
+            modes: int, watch: "_Watch | None", compiled: bool = True) -> "_Solution":
     """The ring-down, run again with twice the panels while the span quadrature's
     estimate missed ``qtol`` during the run (at most MAX_RERUNS times)."""
     for _ in range(MAX_RERUNS + 1):
         model.max_quad_error = 0.0
         try:
-            sol = _integrate(model, y0, tau_end, t_eval, rtol, atol, watch)
+            sol = _integrate(model, y0, tau_end, t_eval, rtol, atol, watch,
+                             compiled=compiled)
         except RhsBudgetExceeded as exc:
             raise CannotRun(
                 f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
@@ -259,6 +265,9 @@ class _Solution:
     message: str
     #: times at which ψ_mid crossed ψ_e (the first switch), down and up alternately
     crossings: np.ndarray
+    #: the stored energy at the samples and at the events, where the run computed them
+    stored: np.ndarray | None = None
+    stored_events: np.ndarray | None = None
 
 
 def _switches(model: ModalModel) -> list:
@@ -291,6 +300,31 @@ def _domain_event(model: ModalModel):
     return g
 
 
+def _compiled(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
+              watch: "_Watch | None") -> "_Solution | None":
+    """The run of :func:`_integrate` in C, or None where the model has no compiled path."""
+    from ..numerics.compiled import modal as cm
+
+    # the same stop as the Python path's: where _domain_event has none, none
+    bounds = model.domain() if _domain_event(model) is not None else (-np.inf, np.inf)
+    run = cm.integrate(model, y0, tau_end, t_eval, rtol, atol, model.rhs_budget - model.n_rhs,
+                       on_time=watch.reached if watch else None, domain=bounds)
+    if run is None:
+        return None
+    model.n_rhs += run.n_rhs
+    model.max_quad_error = max(model.max_quad_error, run.max_quad)
+    if run.status == cm.BUDGET:
+        raise RhsBudgetExceeded(run.t_stop, model.n_rhs)
+    if run.status == cm.DOMAIN:
+        msg = _domain_message(model, run.y_stop[:model.modes], run.t_stop)
+    elif run.status == cm.SMALL_STEP:
+        msg = "Required step size is less than spacing between numbers."
+    else:
+        msg = "The solver successfully reached the end of the integration interval."
+    return _Solution(run.t, run.y, [run.t_events], [run.y_events], run.segments, msg,
+                     run.crossings, run.stored, run.stored_events)
+
+
 def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
     """Why the run stopped at a bound of the domain (the integrator's status)."""
     pmin, pmax = model.span_extremes(a)
@@ -318,15 +352,23 @@ def _first_directions(switches, y0, rhs) -> list[float]:
 
 
 def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
-               watch: "_Watch | None" = None, rhs=None) -> _Solution:
+               watch: "_Watch | None" = None, rhs=None, compiled: bool = True) -> _Solution:
     """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
     at every switch.  The step in which a switch is found straddled it, and its stages
     (and dense output) saw the kink: that step is redone from its start up to the switch,
     so no accepted step crosses one.  ``watch`` is told the simulated time as it goes.
     ``rhs``: the right-hand side (default ``model.rhs``; a forced one adds to it, and its
-    state may extend (a, a', D) with more integrals, which the events do not read)."""
+    state may extend (a, a', D) with more integrals, which the events do not read).
+
+    With ``compiled`` (the default) the model's own right-hand side runs in one compiled
+    call (numerics.compiled: the same steps, events and restarts in C), where it can;
+    this Python path is the reference the tests hold it to."""
     from scipy.integrate import solve_ivp
 
+    if rhs is None and compiled:
+        fast = _compiled(model, y0, tau_end, t_eval, rtol, atol, watch)
+        if fast is not None:
+            return fast
     m = model.modes
     rhs = model.rhs if rhs is None else rhs
     rhs = watch.wrap(rhs) if watch else rhs

@@ -124,6 +124,9 @@ def _c_function(lib: ctypes.CDLL, entry: dict, prefix: str = "sb_"):
 
     call.__name__ = entry["name"]
     call.__doc__ = entry["doc"] + f" (generated C; outputs: {', '.join(entry['outputs'])})"
+    # the loop's address, for compiled drivers that call it themselves (numerics.compiled);
+    # the library stays loaded while this callable lives
+    call.c_array = ctypes.cast(fn, ctypes.c_void_p).value
     return call
 
 
