@@ -17,9 +17,10 @@ from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..numerics import decay
 from .ringdown import (ENERGY_ERROR_FACTOR, balanced, check_cost, comparison, integrated,
-                       ring_down, scene_int, sweep_point_results)
+                       ring_down, scene_int)
+from .ringdown_estimates import companion_estimates
 from ..results.result import Result
-from ..results.schema import BOTH, CONVERGED, ESTIMATE, RUN, SWEEP, Quantity, Schema
+from ..results.schema import BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, SWEEP, Quantity, Schema
 from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
 
@@ -27,18 +28,18 @@ from .base import AMPLITUDE, Load, non_finite
 #: the free vibration's named results.  Per sign (the positive and the negative peaks) the
 #: run shows every cycle, the sweep the first; the layouts are the order its run's JSON
 #: and its sweep's columns have always had
-_per_sign = lambda name, unit, meaning, views=(RUN,): Quantity(  # noqa: E731
-    name, unit, meaning, shown=(), parts=views, parts_key=name)
+_per_sign = lambda name, unit, meaning, views=(RUN,), errors=(): Quantity(  # noqa: E731
+    name, unit, meaning, shown=(), parts=views, parts_key=name, part_errors=errors)
 SCHEMA = Schema(
     quantities=(
         Quantity("omega_n", "rad/s", "natural frequency of the first mode"),
         Quantity("T_n", "s", "natural period 2 pi/Omega_n", shown=(RUN,)),
         Quantity("peaks", "s, rad", "times (s) and mid-span psi (rad) of the extrema",
-                 shown=(), parts=(RUN,), parts_key="peaks"),
-        _per_sign("amplitude", "rad", "mean peak of each cycle"),
+                 shown=(), parts=(RUN,), parts_key="peaks", part_errors=(RUN,)),
+        _per_sign("amplitude", "rad", "mean peak of each cycle", errors=(RUN,)),
         _per_sign("log_decrement", "1", "logarithmic decrement of each cycle"),
-        _per_sign("zeta", "1", "damping ratio of each cycle", BOTH),
-        _per_sign("frequency", "rad/s", "2 pi over the length of each cycle", BOTH),
+        _per_sign("zeta", "1", "damping ratio of each cycle", BOTH, (RUN,)),
+        _per_sign("frequency", "rad/s", "2 pi over the length of each cycle", BOTH, (RUN,)),
         Quantity("frequency_over_omega_n", "1", "frequency/Omega_n (sweep: of the first "
                  "positive cycle)", shown=(SWEEP,), parts=(RUN,),
                  parts_key="frequency_over_omega_n"),
@@ -58,7 +59,7 @@ SCHEMA = Schema(
     run_order=("omega_n", "T_n", "peaks", "amplitude", "log_decrement", "zeta", "frequency",
                "frequency_over_omega_n", "asymmetry", "energy_error", "quadrature_error",
                "panels", "rhs_evaluations", "modes", "psi_engage", "psi_lock",
-               "quasi_static", ESTIMATE, CONVERGED),
+               "quasi_static", ERRORS, ESTIMATE, CONVERGED),
     sweep_orders=(("zeta_*", "frequency_*", "frequency_over_omega_n", "energy_error",
                    "omega_n", CONVERGED),),
 )
@@ -72,6 +73,7 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
     rd = ring_down(scene, v, backend, progress=progress)
     (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
     pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
+    estimates = companion_estimates(scene, v, backend, rd, pos, neg)
     om_n = float(v["omega_n"])
     m = rd.model.modes
     curves: dict[str, np.ndarray] = {"t": rd.t, "t_over_Tn": rd.t * om_n / (2 * np.pi),
@@ -82,9 +84,12 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
                   E_dissipated=rd.dissipated / rd.energy0)
     per_sign = {"positive": pos, "negative": neg}
     out = SCHEMA.values().set("omega_n", om_n).set("T_n", float(v["T_n"]))
-    out.set("peaks", parts={"t": rd.peak_t, "psi_mid": rd.peak_psi})
+    out.set("peaks", parts={"t": rd.peak_t, "psi_mid": rd.peak_psi},
+            part_errors=estimates.errors["peaks"])
     for name in ("amplitude", "log_decrement", "zeta", "frequency"):
         out.set(name, parts={s: getattr(c, name) for s, c in per_sign.items()})
+        if name in estimates.errors:
+            out.set(name, part_errors=estimates.errors[name])
     out.set("frequency_over_omega_n",
             parts={s: c.frequency / om_n for s, c in per_sign.items()})
     out.set("asymmetry", parts=decay.asymmetry(pos, neg))
@@ -105,12 +110,14 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
     # rtol per step, and the balance over the run may drift to a few rtol
     bound = ENERGY_ERROR_FACTOR * scene.rtol
     bad = non_finite({k: out.value[k] for k in ("omega_n", "energy_error")})
-    converged = bool(reached and not bad and balanced(rd, scene.rtol))
-    scalars = SCHEMA.nested(out.judge(error_estimate=rd.energy_error, converged=converged))
-    if not converged and reached and not bad:
+    converged = bool(reached and not bad and balanced(rd, scene.rtol) and estimates.met)
+    scalars = SCHEMA.nested(out.judge(
+        error_estimate=max(float(rd.energy_error), estimates.worst), converged=converged))
+    if reached and not bad and not balanced(rd, scene.rtol):
         notes.append(f"the energy balance misses its bound: energy_error = "
                      f"{rd.energy_error:.3g} > {ENERGY_ERROR_FACTOR:g} rtol = {bound:.3g} "
                      "(a smaller rtol, or fewer periods, meets it)")
+    notes += estimates.notes
     nulls = _null_paths({**scalars, "quasi_static": out.value.get("quasi_static")})
     if nulls:
         few = min(pos.zeta.size, neg.zeta.size) == 0
@@ -192,6 +199,41 @@ class FreeLoad(Load):
         return {**SCHEMA.flat(out), "_stats": stats}
 
 
+def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str = "auto"
+                        ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, np.ndarray],
+                                   dict[str, Any]]:
+    """The first cycle of a free vibration at every point of resolved (array) values
+    ``v``, one ring-down per point (a free vibration does not vectorize): (ζ and ω from
+    the positive and from the negative peaks, by quantity and sign; ω/Ω_n of the positive
+    peaks, the energy error and Ω_n; whether each point converged, judged as a run is;
+    the block's stats)."""
+    per_sign = {n: {s: np.full(shape, np.nan) for s in ("positive", "negative")}
+                for n in ("zeta", "frequency")}
+    rest = {n: np.full(shape, np.nan)
+            for n in ("frequency_over_omega_n", "energy_error", "omega_n")}
+    conv = np.zeros(shape, bool)
+    arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
+              if isinstance(x, (int, float, np.ndarray))}
+    for idx in np.ndindex(shape):
+        vi = {**v, **{k: float(a[idx]) for k, a in arrays.items()}}
+        rd = ring_down(scene, vi, backend)
+        (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
+        pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
+        met = companion_estimates(scene, vi, backend, rd, pos, neg).met
+        for sign, c in (("positive", pos), ("negative", neg)):
+            if c.zeta.size:
+                per_sign["zeta"][sign][idx] = c.zeta[0]
+                per_sign["frequency"][sign][idx] = c.frequency[0]
+        rest["omega_n"][idx] = vi["omega_n"]
+        rest["frequency_over_omega_n"][idx] = (per_sign["frequency"]["positive"][idx] /
+                                               vi["omega_n"])
+        rest["energy_error"][idx] = rd.energy_error
+        # as the run judges it, and a first positive cycle to report
+        conv[idx] = (integrated(rd) and balanced(rd, scene.rtol) and met
+                     and bool(np.isfinite(per_sign["zeta"]["positive"][idx])))
+    return per_sign, rest, conv, {"ring_downs": int(np.prod(shape))}
+
+
 def _null_paths(tree, prefix: str = "") -> list[str]:
     """The dotted paths of the None values in a result's nested scalars (lists of
     cycles as ``name[*]``, each path once)."""
@@ -207,4 +249,5 @@ def _null_paths(tree, prefix: str = "") -> list[str]:
     return list(dict.fromkeys(out))
 
 
-__all__ = ["FreeLoad", "SCHEMA", "MODES", "run_free", "ENERGY_ERROR_FACTOR"]
+__all__ = ["FreeLoad", "SCHEMA", "MODES", "run_free", "ENERGY_ERROR_FACTOR",
+           "sweep_point_results"]

@@ -7,8 +7,8 @@ T_n = 2π/Ω_n; every extremum of the mid-span ψ is an event of the integrator 
 its dense output).  The dissipated energy is a state of the ODE, so the energy balance
 kinetic + stored + dissipated = initial is an independent check of the run.  Given a
 ``progress`` factory it reports the simulated periods t/T_n done (:class:`_Watch`).
-:class:`scalebeam_sym.loads.free.FreeLoad` turns it into a Result, and
-:func:`sweep_point_results` gives the scalars of a sweep, one ring-down per point.
+:class:`scalebeam_sym.loads.free.FreeLoad` turns it into a Result, or into the scalars
+of a sweep, one ring-down per point.
 """
 from __future__ import annotations
 
@@ -47,6 +47,24 @@ BUDGET_TIME = "about 15 minutes"
 ENERGY_ERROR_FACTOR = 10.0
 
 
+#: the integrator's step tolerance is the run's rtol divided by periods/DRIFT_PERIODS
+#: (at least 1): DOP853 keeps rtol per step, and its energy drift grows about linearly
+#: with the run (0.35 to 1.2 rtol per period measured on bending alone, the least damped
+#: case), so that a run of any length keeps its balance within ENERGY_ERROR_FACTOR x rtol
+#: at a cost that grows only as (periods/DRIFT_PERIODS)**(1/8)
+DRIFT_PERIODS = 4.0
+#: the tightest step tolerance used: rounding of the state, about 1e-16 a step, is of
+#: its order over a run; a run that needs less is judged by its balance as always
+MIN_STEP_RTOL = 1e-14
+
+
+def step_rtol(rtol: float, periods: float) -> float:
+    """The integrator's step tolerance for a run of ``periods`` periods asked for
+    ``rtol`` (see DRIFT_PERIODS)."""
+    return max(float(rtol) / max(1.0, float(periods) / DRIFT_PERIODS),
+               min(MIN_STEP_RTOL, float(rtol)))
+
+
 def integrated(rd: "RingDown") -> bool:
     """Whether the integrator reached the end of the run."""
     return _reached(rd.status)
@@ -72,7 +90,7 @@ def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
 def check_cost(scene) -> None:
     """Refuse, before any work, a ring-down whose estimated cost passes the budget."""
     periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
-    cost = ring_down_cost(periods, modes, scene.rtol)
+    cost = ring_down_cost(periods, modes, step_rtol(scene.rtol, periods))
     if cost > MAX_RHS_EVALUATIONS:
         raise InputError(
             f"load: a ring-down of {periods} periods with {modes} mode"
@@ -164,23 +182,24 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
         samples = (scene.points if "output.points" in scene.user
                    else SAMPLES_PER_PERIOD * periods + 1)
     model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
+    step = step_rtol(rtol, periods)
     # the quadrature is held an order tighter than the ODE, so it does not limit it
-    qtol = 0.1 * rtol
+    qtol = 0.1 * step
     model.choose_panels(A, qtol)
     om = model.omega_n
     m = modes
     tau_end = 2 * np.pi * periods
     y0 = model.initial_state(A)
     E0 = model.stored(y0[:m])
-    _check_resolvable(model, A, E0, rtol)
-    atol = np.full(y0.size, rtol * A)
-    atol[-1] = rtol * E0
+    _check_resolvable(model, A, E0, step)
+    atol = np.full(y0.size, step * A)
+    atol[-1] = step * E0
 
     t_eval = np.linspace(0.0, tau_end, samples)
     model.rhs_budget = MAX_RHS_EVALUATIONS
     bar = progress(periods, "ring-down", "periods") if progress else None
     try:
-        sol = _reruns(model, y0, tau_end, t_eval, rtol, atol, qtol, periods, modes,
+        sol = _reruns(model, y0, tau_end, t_eval, step, atol, qtol, periods, modes,
                       _Watch(bar, periods) if bar else None, compiled)
         if bar and _reached(sol.message):
             bar.update(periods - bar.done)  # the last steps since the last look
@@ -520,40 +539,7 @@ def comparison(scene, v: Mapping[str, Any], rd: RingDown, pos: decay.CycleDecay,
     return {"cycles": rows, "explanation": COMPARISON_NOTE}
 
 
-def sweep_point_results(scene, v: Mapping[str, Any], shape: tuple, backend: str = "auto"
-                        ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, np.ndarray],
-                                   dict[str, Any]]:
-    """The first cycle of a free vibration at every point of resolved (array) values
-    ``v``, one ring-down per point (a free vibration does not vectorize): (ζ and ω from
-    the positive and from the negative peaks, by quantity and sign; ω/Ω_n of the positive
-    peaks, the energy error and Ω_n; whether each point converged; the block's stats)."""
-    per_sign = {n: {s: np.full(shape, np.nan) for s in ("positive", "negative")}
-                for n in ("zeta", "frequency")}
-    rest = {n: np.full(shape, np.nan)
-            for n in ("frequency_over_omega_n", "energy_error", "omega_n")}
-    conv = np.zeros(shape, bool)
-    arrays = {k: np.broadcast_to(np.asarray(x, float), shape) for k, x in v.items()
-              if isinstance(x, (int, float, np.ndarray))}
-    for idx in np.ndindex(shape):
-        vi = {**v, **{k: float(a[idx]) for k, a in arrays.items()}}
-        rd = ring_down(scene, vi, backend)
-        (tp, vp), (tn, vn) = decay.split_peaks(rd.peak_t, rd.peak_psi)
-        pos, neg = decay.cycles(tp, vp), decay.cycles(tn, vn)
-        for sign, c in (("positive", pos), ("negative", neg)):
-            if c.zeta.size:
-                per_sign["zeta"][sign][idx] = c.zeta[0]
-                per_sign["frequency"][sign][idx] = c.frequency[0]
-        rest["omega_n"][idx] = vi["omega_n"]
-        rest["frequency_over_omega_n"][idx] = (per_sign["frequency"]["positive"][idx] /
-                                               vi["omega_n"])
-        rest["energy_error"][idx] = rd.energy_error
-        # as the run judges it, and a first positive cycle to report
-        conv[idx] = (integrated(rd) and balanced(rd, scene.rtol)
-                     and bool(np.isfinite(per_sign["zeta"]["positive"][idx])))
-    return per_sign, rest, conv, {"ring_downs": int(np.prod(shape))}
-
-
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
-           "sweep_point_results", "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
+           "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
            "RHS_PER_PERIOD", "ring_down_cost", "check_cost", "ENERGY_ERROR_FACTOR", "integrated",
-           "balanced"]
+           "balanced", "step_rtol", "DRIFT_PERIODS", "MIN_STEP_RTOL"]

@@ -144,16 +144,24 @@ def test_kelvin_voigt_substrate_alone_decays_with_zeta_tau_B_omega_over_two():
     assert s["energy_error"] < 1e-8
 
 
-def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound():
+def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound(monkeypatch):
+    from scalebeam_sym.loads import ringdown
     from scalebeam_sym.loads.free import ENERGY_ERROR_FACTOR
 
     ok = run({**WET, "load": {**WET["load"], "periods": 2}})
     s = ok.scalars
-    assert s["converged"] is True and s["error_estimate"] == s["energy_error"]
+    assert s["converged"] is True and s["error_estimate"] >= s["energy_error"]
     assert s["energy_error"] <= ENERGY_ERROR_FACTOR * ok.meta["rtol"]
-    # bending alone at the default rtol = 1e-10 over 10 periods: the balance drifts to
-    # about 1.1e-9, past 10 rtol, and the result says so instead of claiming convergence
-    drift = run({"effects": ["bending"], "load": {"kind": "free", "periods": 10}})
+    # bending alone, the least damped case, over 10 periods at the default rtol = 1e-10:
+    # the step tolerance is scaled with the run's length, and the balance holds
+    bare = {"effects": ["bending"], "load": {"kind": "free", "periods": 10}}
+    held = run(bare)
+    assert held.scalars["energy_error"] <= ENERGY_ERROR_FACTOR * held.meta["rtol"]
+    assert held.scalars["converged"] is True
+    # with the step tolerance at rtol itself the balance drifts to about 1.1e-9, past
+    # 10 rtol, and the result says so instead of claiming convergence
+    monkeypatch.setattr(ringdown, "DRIFT_PERIODS", 1e9)
+    drift = run(bare)
     t = drift.scalars
     assert t["energy_error"] > ENERGY_ERROR_FACTOR * drift.meta["rtol"]
     assert t["converged"] is False
@@ -218,10 +226,13 @@ def test_a_one_period_ring_down_says_why_its_nulls_are_null():
     assert not [n for n in r3.notes if n.startswith("null")]
 
 
-def test_a_free_sweep_judges_each_point_as_the_run_does():
+def test_a_free_sweep_judges_each_point_as_the_run_does(monkeypatch):
+    from scalebeam_sym.loads import ringdown
     from scalebeam_sym.sweeps.driver import sweep
 
-    # bending alone over 10 periods misses the energy bound (see above); 2 periods meets it
+    # with the step tolerance at rtol itself, bending alone over 10 periods misses the
+    # energy bound (see above); 2 periods meets it
+    monkeypatch.setattr(ringdown, "DRIFT_PERIODS", 1e9)
     for periods, expected in ((2, True), (10, False)):
         scene = {"effects": ["bending"], "load": {"kind": "free", "periods": periods}}
         res = sweep(scene, {"amplitude": [0.1, 0.15]}, workers=1, backend="numpy")

@@ -92,7 +92,10 @@ RUN_PATHS = {
         'asymmetry.zeta_ratio', 'asymmetry.zeta_relative_difference',
         'asymmetry.frequency_ratio', 'energy_error', 'quadrature_error', 'panels',
         'rhs_evaluations', 'modes', 'psi_engage', 'psi_lock', 'quasi_static.cycles',
-        'quasi_static.explanation', 'error_estimate', 'converged', 'assumptions',
+        'quasi_static.explanation', 'errors.peaks.t', 'errors.peaks.psi_mid',
+        'errors.amplitude.positive', 'errors.amplitude.negative', 'errors.zeta.positive',
+        'errors.zeta.negative', 'errors.frequency.positive', 'errors.frequency.negative',
+        'error_estimate', 'converged', 'assumptions',
         'parameters', 'defaults_applied', 'ignored.beam.b', 'notes', 'model_effects',
         'backend', 'rtol'],
     'sine_dry': [
