@@ -27,6 +27,12 @@ state is a root of G(z, r) = flow(z, r) − z.
   the points spread evenly on the response curve as it is drawn.
 * Stability: the eigenvalues of M (Floquet multipliers); stable where all lie inside the
   unit circle.
+* Failures are bounded and told: a flow that cannot be evaluated at a state raises
+  :class:`FlowFailed`, after which Newton halves its correction (at most
+  ``NEWTON_BACKTRACKS`` times) and the continuation its step; Newton takes at most
+  ``NEWTON_ITERATIONS`` iterations from each of at most ``FIRST_TRIES`` starts, and a
+  step is halved at most ``MAX_HALVINGS`` times before the curve stops, with
+  :attr:`Curve.stopped` saying where and why.
 """
 from __future__ import annotations
 
@@ -36,6 +42,27 @@ from typing import Any, Callable
 import numpy as np
 
 Flow = Callable[[np.ndarray, float], "tuple[np.ndarray, Any]"]
+
+#: Newton's iterations on one periodic state: it converges quadratically from a start in
+#: its basin (6 to 7 iterations measured from the linear response, or from rest, on the
+#: built-in scene), so more than twice that is a start outside it
+NEWTON_ITERATIONS = 12
+#: halvings of a Newton correction whose state the flow cannot take (past a bound of the
+#: right-hand side's domain): 1/16 of a correction that overshoots by that much is a
+#: start that Newton does not bring nearer anyway
+NEWTON_BACKTRACKS = 4
+#: starts tried for the first point of a curve (the caller's, in its order)
+FIRST_TRIES = 2
+#: halvings of one continuation step before the curve stops: each costs a Jacobian and
+#: up to 7 corrector flows, and a step 1/2^8 of the last one that still fails is a curve
+#: the continuation cannot follow at this accuracy, not a step too long
+MAX_HALVINGS = 8
+
+
+class FlowFailed(Exception):
+    """The flow map cannot be evaluated from this state (e.g. outside the domain of the
+    right-hand side, or the integration stopped short of the period); the message says
+    why."""
 
 
 @dataclass
@@ -99,28 +126,46 @@ def jacobian(flow: Flow, z: np.ndarray, r: float, zscale: float, step: float,
 
 
 def shoot(flow: Flow, z0: np.ndarray, r: float, tol: float, step: float,
-          max_iter: int = 12) -> OrbitPoint:
+          max_iter: int | None = None) -> OrbitPoint:
     """The periodic state at fixed ``r`` by Newton on G(z) = flow(z, r) − z from ``z0``;
     converged when the correction and the residual are below ``tol`` × the state's
-    scale."""
+    scale.  At most ``max_iter`` (default ``NEWTON_ITERATIONS``) iterations; a correction
+    the flow cannot take is halved up to ``NEWTON_BACKTRACKS`` times, and then Newton
+    stops (not converged, at the last state it could take).  Raises :class:`FlowFailed`
+    where the flow fails at ``z0`` itself or in the differences of the last state."""
+    max_iter = NEWTON_ITERATIONS if max_iter is None else int(max_iter)
     z = np.asarray(z0, float).copy()
-    scale = max(float(np.max(np.abs(z))), 1e-300)
-    it, res, ok = 0, np.inf, False
+    zT, extra = flow(z, r)
+    scale = max(float(np.max(np.abs(zT))), 1e-300)
+    it, ok = 0, False
     for it in range(1, max_iter + 1):
-        zT, extra = flow(z, r)
         G = zT - z
         scale = max(float(np.max(np.abs(zT))), 1e-300)
         res = float(np.max(np.abs(G))) / scale
         M, _ = jacobian(flow, z, r, scale, step, with_r=False)
-        dz = np.linalg.solve(M - np.eye(z.size), -G)
+        try:
+            dz = np.linalg.solve(M - np.eye(z.size), -G)
+        except np.linalg.LinAlgError:
+            break
+        if not np.all(np.isfinite(dz)):
+            break
+        for _ in range(NEWTON_BACKTRACKS + 1):
+            try:
+                zT_new, extra_new = flow(z + dz, r)
+                break
+            except FlowFailed:
+                dz = 0.5 * dz
+        else:
+            break
         z = z + dz
+        zT, extra = zT_new, extra_new
         if float(np.max(np.abs(dz))) <= tol * scale and res <= 1e3 * tol:
             ok = True
             break
-    zT, extra = flow(z, r)
     res = float(np.max(np.abs(zT - z))) / scale
     M, dr = jacobian(flow, z, r, scale, step)
-    return OrbitPoint(z, float(r), extra, M, dr, res, it, ok and res <= 10 * tol)
+    finite = bool(np.all(np.isfinite(z)) and np.all(np.isfinite(M)))
+    return OrbitPoint(z, float(r), extra, M, dr, res, it, ok and finite and res <= 10 * tol)
 
 
 def _tangent(p: OrbitPoint, Z: float, R: float, previous: np.ndarray | None) -> np.ndarray:
@@ -138,28 +183,52 @@ def _tangent(p: OrbitPoint, Z: float, R: float, previous: np.ndarray | None) -> 
     return t / np.linalg.norm(t)
 
 
-def continuation(flow: Flow, z0: np.ndarray, r0: float, r_end: float, *, points: int,
+def continuation(flow: Flow, z0, r0: float, r_end: float, *, points: int,
                  tol: float, step: float, max_points: int | None = None,
                  on_point: Callable[[OrbitPoint], None] | None = None) -> Curve:
     """The curve of periodic states from r0 to r_end (> r0) by pseudo-arclength.
 
-    ``points``: the curve's nominal number of points (the largest step is 3/points of the
-    scaled curve, whose flanks are about 1 long and whose peak is about 2); at most
-    ``max_points`` (default 6 × points) are computed.  The last point is solved at r_end
-    exactly.  ``on_point`` is told each point as it is found."""
+    ``z0``: the first point's start, or a sequence of starts tried in turn until Newton
+    converges (at most ``FIRST_TRIES``).  ``points``: the curve's nominal number of
+    points (the largest step is 3/points of the scaled curve, whose flanks are about 1
+    long and whose peak is about 2); at most ``max_points`` (default 6 × points) are
+    computed.  The last point is solved at r_end exactly.  ``on_point`` is told each
+    point as it is found.  Where the first point does not converge, or a step still fails
+    after ``MAX_HALVINGS`` halvings, the curve ends there with ``stopped`` saying why."""
     f = _Counted(flow)
     max_points = max_points or 6 * points
     curve = Curve()
     R = float(r_end - r0)
-    first = shoot(f, z0, r0, tol, step)
-    curve.points.append(first)
-    if on_point:
-        on_point(first)
-    if not first.converged:
+
+    def told(q: OrbitPoint) -> None:
+        curve.points.append(q)
+        if on_point:
+            on_point(q)
+
+    starts = [np.asarray(z0, float)] if np.ndim(z0) == 1 else [np.asarray(z, float)
+                                                                 for z in z0]
+    first, best, why = None, None, []
+    for k, z in enumerate(starts[:FIRST_TRIES], 1):
+        try:
+            q = shoot(f, z, r0, tol, step)
+        except FlowFailed as exc:
+            why.append(f"start {k}: {exc}")
+            continue
+        if q.converged:
+            first = q
+            break
+        why.append(f"start {k}: residual {q.residual:.3g} after {q.iterations} Newton "
+                   f"iteration{'s' if q.iterations != 1 else ''}")
+        if best is None or not q.residual >= best.residual:
+            best = q
+    if first is None:
+        if best is not None:
+            told(best)
         curve.stopped = (f"the periodic state at Omega/Omega_n = {r0:.6g} did not converge "
-                         f"(residual {first.residual:.3g})")
+                         f"({'; '.join(why)})")
         curve.flows = f.calls
         return curve
+    told(first)
     ds_max, ds_min = 3.0 / points, 1e-4 / points
     ds = 1.0 / points
     Z = max(float(np.max(np.abs(first.z))), 1e-300)
@@ -170,40 +239,50 @@ def continuation(flow: Flow, z0: np.ndarray, r0: float, r_end: float, *, points:
         Z = max(Z, float(np.max(np.abs(p.z))))
         t = _tangent(p, Z, R, direction)
         u0 = np.concatenate([p.z / Z, [p.r / R]])
-        new = None
-        while ds >= ds_min:
+        new, halvings, failure = None, 0, ""
+        while True:
             up = u0 + ds * t
             u = up.copy()
             ok, it = False, 0
-            # the Jacobian at the predicted point: the last point's is stale within a
-            # step where the period is long (the monodromy turns quickly with r there)
-            Mp, drp = jacobian(f, up[:n] * Z, up[n] * R, Z, step)
-            Jk = np.vstack([np.hstack([Mp - np.eye(n), (drp * R / Z)[:, None]]), t[None, :]])
-            last = None
-            for it in range(1, 8):
-                zT, _ = f(u[:n] * Z, u[n] * R)
-                G = (zT - u[:n] * Z) / Z
-                if last is not None:
-                    # Broyden's update of the rows of G, one flow per iteration
-                    du_prev, G_prev = last
-                    Jk[:n] += np.outer(G - G_prev - Jk[:n] @ du_prev, du_prev) / (
-                        du_prev @ du_prev)
-                H = np.concatenate([G, [t @ (u - up)]])
-                du = np.linalg.solve(Jk, -H)
-                last = (du, G)
-                u = u + du
-                if not np.all(np.isfinite(u)) or u[n] <= 0:
-                    break
-                if np.max(np.abs(du)) <= tol and np.max(np.abs(G)) <= 1e3 * tol:
-                    ok = True
-                    break
+            failure = "the corrector did not converge"
+            try:
+                # the Jacobian at the predicted point: the last point's is stale within a
+                # step where the period is long (the monodromy turns quickly with r there)
+                Mp, drp = jacobian(f, up[:n] * Z, up[n] * R, Z, step)
+                Jk = np.vstack([np.hstack([Mp - np.eye(n), (drp * R / Z)[:, None]]),
+                                t[None, :]])
+                last = None
+                for it in range(1, 8):
+                    zT, _ = f(u[:n] * Z, u[n] * R)
+                    G = (zT - u[:n] * Z) / Z
+                    if last is not None:
+                        # Broyden's update of the rows of G, one flow per iteration
+                        du_prev, G_prev = last
+                        Jk[:n] += np.outer(G - G_prev - Jk[:n] @ du_prev, du_prev) / (
+                            du_prev @ du_prev)
+                    H = np.concatenate([G, [t @ (u - up)]])
+                    du = np.linalg.solve(Jk, -H)
+                    last = (du, G)
+                    u = u + du
+                    if not np.all(np.isfinite(u)) or u[n] <= 0:
+                        failure = "the corrector left the finite states of positive Omega"
+                        break
+                    if np.max(np.abs(du)) <= tol and np.max(np.abs(G)) <= 1e3 * tol:
+                        ok = True
+                        break
+            except (FlowFailed, np.linalg.LinAlgError) as exc:
+                failure = f"the flow failed: {exc}"
             if ok:
                 new = (u, it)
                 break
+            if halvings >= MAX_HALVINGS or ds * 0.5 < ds_min:
+                break
             ds *= 0.5
+            halvings += 1
         if new is None:
             curve.stopped = (f"the continuation could not take a step beyond Omega/Omega_n "
-                             f"= {p.r:.6g} (the corrector failed down to the smallest step)")
+                             f"= {p.r:.6g} ({failure} at a step of {ds:.2g}, after "
+                             f"{halvings} halvings)")
             break
         u, it = new
         r = u[n] * R
@@ -211,23 +290,33 @@ def continuation(flow: Flow, z0: np.ndarray, r0: float, r_end: float, *, points:
             # the last point at the end of the range, predicted on the secant
             frac = (r_end - p.r) / (r - p.r)
             zg = p.z + frac * (u[:n] * Z - p.z)
-            q = shoot(f, zg, r_end, tol, step)
-            curve.points.append(q)
-            if on_point:
-                on_point(q)
+            try:
+                q = shoot(f, zg, r_end, tol, step)
+            except FlowFailed as exc:
+                curve.stopped = (f"the last point at Omega/Omega_n = {r_end:.6g} could not "
+                                 f"be computed: {exc}")
+                break
+            told(q)
             if not q.converged:
                 curve.stopped = f"the last point at Omega/Omega_n = {r_end:.6g} did not converge"
             break
         z = u[:n] * Z
-        zT, extra = f(z, r)
-        scale = max(float(np.max(np.abs(zT))), 1e-300)
-        M, dr = jacobian(f, z, r, scale, step)
+        try:
+            zT, extra = f(z, r)
+            scale = max(float(np.max(np.abs(zT))), 1e-300)
+            M, dr = jacobian(f, z, r, scale, step)
+        except FlowFailed as exc:
+            curve.stopped = (f"the monodromy at Omega/Omega_n = {r:.6g} could not be "
+                             f"computed: {exc}")
+            break
         res = float(np.max(np.abs(zT - z))) / scale
-        q = OrbitPoint(z, float(r), extra, M, dr, res, it, res <= 1e3 * tol)
+        finite = bool(np.all(np.isfinite(M)) and np.all(np.isfinite(dr)))
+        q = OrbitPoint(z, float(r), extra, M, dr, res, it, finite and res <= 1e3 * tol)
         direction = np.concatenate([q.z - p.z, [q.r - p.r]])
-        curve.points.append(q)
-        if on_point:
-            on_point(q)
+        told(q)
+        if not finite:
+            curve.stopped = f"the monodromy at Omega/Omega_n = {r:.6g} is not finite"
+            break
         if r <= r0 - 0.5 * R:
             curve.stopped = f"the curve turned back below Omega/Omega_n = {r0:.6g}"
             break
@@ -247,4 +336,5 @@ def first_harmonics(c: np.ndarray, s: np.ndarray, period: float):
     return np.hypot(C, S), np.arctan2(S, C)
 
 
-__all__ = ["OrbitPoint", "Curve", "continuation", "shoot", "jacobian", "first_harmonics"]
+__all__ = ["OrbitPoint", "Curve", "FlowFailed", "continuation", "shoot", "jacobian",
+           "first_harmonics"]
