@@ -55,6 +55,8 @@ class Config:
     zarr_points: int = 10_000_000
     #: free-vibration runs: (modes, periods of the toolkit, periods of the baseline)
     vibration_runs: tuple[tuple[int, int, int], ...] = ((1, 20, 20), (3, 20, 2))
+    #: the amplitude sweep of ring-downs (a backbone): (amplitudes, periods each)
+    backbone_run: tuple[int, int] = (20, 4)
 
     @staticmethod
     def make(quick: bool) -> "Config":
@@ -64,7 +66,7 @@ class Config:
                       eval_points=1_000_000, eval_ref_points=150, evalf_points=5,
                       map_pointwise=40, gl_orders=(8, 32), uniform_points=(101, 1001),
                       big_sweep=0, dask_points=0, zarr_points=0, executor_side=0,
-                      vibration_runs=((1, 1, 1),))
+                      vibration_runs=((1, 1, 1),), backbone_run=(3, 1))
 
 
 #: the progress of the command's run (commands/bench.py), while it runs; without one each

@@ -111,8 +111,10 @@ SECTION_TEXT = {
               "against one and over the chunk size, processes, Dask, a large sweep "
               "to Zarr with its peak memory, and two threads against two independent "
               "processes (the machine's control) on a large grid",
-    "vibration": "the free vibration's ring-down against solve_ivp with quad and "
-                 "hand-written NumPy, errors against a ring-down at rtol 1e-13",
+    "vibration": "the free vibration's ring-down, compiled and on its Python reference "
+                 "path, against solve_ivp with quad and hand-written NumPy, errors against "
+                 "a ring-down at rtol 1e-13; an amplitude sweep of ring-downs (a backbone) "
+                 "against the same script in a loop",
     "sensitivities": "the exact sensitivity vector (every input, every quantity) against "
                      "the value alone and against central differences",
     "fit": "a least-squares fit with the exact Jacobian against scipy's 2-point one",

@@ -379,23 +379,40 @@ def _run_sweeps(res: Results) -> None:
 
 
 def run_vibration(res: Results) -> None:
-    from .vibration import compare
+    from .vibration import backbone, compare
 
     for modes, periods, base_periods in res.config.vibration_runs:
         progress(f"free vibration, {modes} mode(s): toolkit {periods} periods, baseline "
                  f"{base_periods}")
         c = compare(modes, periods, baseline_periods=base_periods)
         case = f"free, {modes} mode{'s' if modes > 1 else ''}"
-        res.add(Row("vibration", case, "toolkit (GK15 span panels, DOP853)",
-                    f"rtol 1e-8, {periods} periods", c["toolkit_error"],
+        res.add(Row("vibration", case, "toolkit, compiled (one C call: span panels, "
+                    "DOP853, events)", f"rtol 1e-8, {periods} periods", c["toolkit_error"],
                     c["toolkit_seconds"] / periods, periods,
                     note=f"{c['toolkit_rhs']} RHS calls, energy error "
                          f"{c['toolkit_energy_error']:.1e}, backend {c['backend']}"))
+        res.add(Row("vibration", case, "toolkit, Python reference path (NumPy modal "
+                    "sums, solve_ivp)", f"rtol 1e-8, {base_periods} periods",
+                    c["python_error"], c["python_seconds"] / base_periods, base_periods,
+                    note=f"{c['python_rhs']} RHS calls"))
         res.add(Row("vibration", case, "solve_ivp + quad (hand-written NumPy)",
                     f"rtol 1e-8, {base_periods} periods", c["baseline_error"],
                     c["baseline_seconds"] / base_periods, base_periods,
                     note=f"{c['baseline_rhs']} RHS calls"))
         res.ratios[f"free_vibration_speedup[{modes} modes]"] = c["speedup_per_period"]
+        res.ratios[f"free_vibration_compiled_over_python[{modes} modes]"] = \
+            c["compiled_over_python"]
+    points, periods = res.config.backbone_run
+    progress(f"backbone: {points} ring-downs of {periods} periods, toolkit and baseline")
+    b = backbone(points, periods)
+    res.add(Row("vibration", f"backbone, {points} amplitudes", "sweep() (compiled, with "
+                "companion runs)", f"rtol 1e-8, {periods} periods each", float("nan"),
+                b["toolkit_seconds"] / points, points,
+                note=f"{b['converged']} of {points} converged"))
+    res.add(Row("vibration", f"backbone, {points} amplitudes", "solve_ivp + quad script "
+                "in a loop", f"rtol 1e-8, {periods} periods each", float("nan"),
+                b["baseline_seconds"] / points, points))
+    res.ratios[f"backbone_speedup[{points} amplitudes]"] = b["ratio"]
 
 
 def _run_sensitivities(res: Results) -> None:

@@ -1,5 +1,7 @@
 """Free vibration: the toolkit's ring-down against the code a researcher would write.
 
+The toolkit runs on its compiled path (numerics/compiled: the right-hand side and the
+integrator in one C call) and, for the ratio of the two, on its Python reference path.
 The baseline is ``scipy.integrate.solve_ivp`` (DOP853, the same rtol) driving a
 hand-written NumPy right-hand side: the Galerkin force of each mode is
 ``scipy.integrate.quad`` over the span of the hand-typed M̄ (bending + scales + Newtonian
@@ -24,7 +26,8 @@ def scene(modes: int, periods: int, rtol: float) -> dict:
                      "modes": modes}}
 
 
-def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.ndarray):
+def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.ndarray,
+             amplitude: float = AMPLITUDE):
     """(τ, ψ_mid at t_eval, RHS calls) of the hand-written NumPy + quad ring-down."""
     from scipy.integrate import quad, solve_ivp
 
@@ -50,26 +53,28 @@ def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.nda
         F = np.empty(modes)
         for j in range(modes):
             F[j] = quad(lambda x: mbar(x, a, adot) * np.sin(k[j] * np.pi * x), 0.0, 1.0,
-                        epsabs=1e-3 * rtol * AMPLITUDE, epsrel=1e-2 * rtol, limit=200)[0]
+                        epsabs=1e-3 * rtol * amplitude, epsrel=1e-2 * rtol, limit=200)[0]
         return np.concatenate([adot, -c * F])
 
     y0 = np.zeros(2 * modes)
-    y0[0] = AMPLITUDE
+    y0[0] = amplitude
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", rtol=rtol,
-                    atol=rtol * AMPLITUDE, t_eval=t_eval)
+                    atol=rtol * amplitude, t_eval=t_eval)
     s_mid = np.sin(k * np.pi / 2)
     return sol.t, s_mid @ sol.y[:modes], calls[0]
 
 
-def toolkit(modes: int, periods: int, rtol: float, samples: int, backend: str = "auto"):
-    """(the RingDown, seconds) of the toolkit's ring-down."""
+def toolkit(modes: int, periods: int, rtol: float, samples: int, backend: str = "auto",
+            compiled: bool = True):
+    """(the RingDown, seconds) of the toolkit's ring-down (``compiled``: its compiled
+    path, else its Python reference path)."""
     from ..loads.ringdown import ring_down
     from ..scene.scene import load_scene
 
     sc = load_scene(scene(modes, periods, rtol))
     v = sc.resolve()
     t = time.perf_counter()
-    rd = ring_down(sc, v, backend, samples=samples)
+    rd = ring_down(sc, v, backend, samples=samples, compiled=compiled)
     return rd, time.perf_counter() - t
 
 
@@ -82,10 +87,13 @@ def compare(modes: int, periods: int, rtol: float = 1e-8, baseline_periods: int 
     bp = baseline_periods or periods
     n = samples_per_period * periods + 1
     nb = samples_per_period * bp + 1
-    # the errors of both are taken over the periods the baseline runs
+    # the errors of both are taken over the periods the baseline runs (the reference
+    # also loads the compiled path, so its one-time cost is not in the timings)
     ref, _ = toolkit(modes, bp, 1e-13, nb, backend)
     rd, t_ours = toolkit(modes, periods, rtol, n, backend)
     err_ours = float(np.max(np.abs(rd.psi_mid[:nb] - ref.psi_mid)) / AMPLITUDE)
+    py, t_py = toolkit(modes, bp, rtol, nb, backend, compiled=False)
+    err_py = float(np.max(np.abs(py.psi_mid - ref.psi_mid)) / AMPLITUDE)
     v = load_scene(scene(modes, periods, rtol)).resolve()
     t_eval = 2 * np.pi * np.linspace(0.0, bp, nb)
     t = time.perf_counter()
@@ -96,8 +104,35 @@ def compare(modes: int, periods: int, rtol: float = 1e-8, baseline_periods: int 
             "toolkit_seconds": t_ours, "toolkit_error": err_ours,
             "toolkit_rhs": rd.model.n_rhs, "toolkit_energy_error": rd.energy_error,
             "baseline_seconds": t_base, "baseline_error": err_base, "baseline_rhs": calls,
+            "python_seconds": t_py, "python_error": err_py, "python_rhs": py.model.n_rhs,
             "speedup_per_period": (t_base / bp) / (t_ours / periods),
+            "compiled_over_python": (t_py / bp) / (t_ours / periods),
             "backend": rd.model.be.name}
 
 
-__all__ = ["baseline", "toolkit", "compare", "scene"]
+def backbone(points: int, periods: int, rtol: float = 1e-8) -> dict:
+    """The cost of an amplitude sweep of ring-downs (a backbone: the first cycle's
+    frequency against the amplitude) through sweep() on one worker, each point with its
+    companion run for the error estimates, and of the baseline script in a loop over the
+    same amplitudes (its accuracy per run is compare()'s)."""
+    from ..scene.scene import load_scene
+    from ..sweeps.driver import sweep
+
+    amps = np.linspace(0.05, AMPLITUDE, points)
+    sc = scene(1, periods, rtol)
+    t = time.perf_counter()
+    out = sweep(sc, {"amplitude": amps}, workers=1)
+    t_ours = time.perf_counter() - t
+    v = load_scene(sc).resolve()
+    t_eval = 2 * np.pi * np.linspace(0.0, periods, 40 * periods + 1)
+    t = time.perf_counter()
+    for A in amps:
+        baseline(v, 1, periods, rtol, t_eval, amplitude=float(A))
+    t_base = time.perf_counter() - t
+    conv = np.asarray(out.results["converged"], bool).ravel()
+    return {"points": points, "periods": periods, "rtol": rtol, "toolkit_seconds": t_ours,
+            "baseline_seconds": t_base, "converged": int(conv.sum()),
+            "ratio": t_base / t_ours}
+
+
+__all__ = ["baseline", "toolkit", "compare", "scene", "backbone"]

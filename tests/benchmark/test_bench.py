@@ -179,11 +179,18 @@ def test_times_print_in_the_unit_their_rounded_value_belongs_to():
 @pytest.mark.slow
 def test_vibration_rows_and_ratio(results):
     rows = [r for r in results.rows if r.group == "vibration"]
-    assert {r.method for r in rows} == {"toolkit (GK15 span panels, DOP853)",
-                                        "solve_ivp + quad (hand-written NumPy)"}
-    # both are measured against the rtol 1e-13 reference ring-down over the same periods
-    assert all(0 < r.max_rel_error < 1e-5 for r in rows)
+    runs = [r for r in rows if r.case.startswith("free")]
+    assert {r.method for r in runs} == {
+        "toolkit, compiled (one C call: span panels, DOP853, events)",
+        "toolkit, Python reference path (NumPy modal sums, solve_ivp)",
+        "solve_ivp + quad (hand-written NumPy)"}
+    # each is measured against the rtol 1e-13 reference ring-down over the same periods
+    assert all(0 < r.max_rel_error < 1e-5 for r in runs)
     assert results.ratios["free_vibration_speedup[1 modes]"] > 0
+    assert results.ratios["free_vibration_compiled_over_python[1 modes]"] > 0
+    backbone = [r for r in rows if r.case.startswith("backbone")]
+    assert len(backbone) == 2 and all(r.results == 2 for r in backbone)
+    assert results.ratios["backbone_speedup[2 amplitudes]"] > 0
 
 
 @pytest.mark.slow
