@@ -46,8 +46,8 @@ from ..evaluators.backends import get_backend
 from ..evaluators.model import law_notes
 from ..evaluators.registry import builtin_effects
 from ..numerics import decay
-from ..numerics.periodic import continuation, first_harmonics
-from ..numerics.vibration import ModalModel, RhsBudgetExceeded
+from ..numerics.periodic import FlowFailed, continuation, first_harmonics
+from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
 from ..results.result import Result
 from ..results.schema import BOTH, RUN, Quantity, Schema
 from ..symbols import Key
@@ -174,8 +174,9 @@ def bare_stiffness(model: ModalModel) -> float:
     return float(beam.c[0] * beam.forces(e1, np.zeros(model.modes))[0][0])
 
 
-class _Stopped(Exception):
-    """An integration over one period did not reach its end (a bound of the domain)."""
+class _Stopped(FlowFailed):
+    """An integration over one period cannot start or did not reach its end (a bound of
+    the domain, a right-hand side that is not finite)."""
 
 
 class ForcedFlow:
@@ -195,6 +196,8 @@ class ForcedFlow:
         # a, a': the state; D, W_in: energies; the mean and harmonics: ψ over a period
         self._atol = np.concatenate([np.full(2 * m, rtol * scale), [rtol * E] * 2,
                                      np.full(1 + 2 * HARMONICS, rtol * scale)])
+        lower, upper = model.domain()
+        self._bounds = (lower * (1 - DOMAIN_MARGIN), upper * (1 - DOMAIN_MARGIN))
 
     def rhs(self, r: float):
         m, model, f, h = self.m, self.model, self.f, self.h
@@ -217,13 +220,22 @@ class ForcedFlow:
         m, model = self.m, self.model
         self.calls += 1
         T = 2.0 * np.pi / r
+        self._check_start(z)
         y0 = np.concatenate([z, np.zeros(3 + 2 * HARMONICS)])
+        rhs = self.rhs(r)
+        # DOP853 from a state whose right-hand side is NaN takes a NaN first step, and its
+        # time then never reaches T: it runs until the budget is spent (a start past
+        # psi_lock did, 1e7 evaluations for one period); one evaluation refuses it
+        if not np.all(np.isfinite(rhs(0.0, y0))):
+            raise _Stopped("the right-hand side is not finite at the start of the period")
         atol = self._atol.copy()
         atol[2 * m + 2:] *= T
-        sol = _integrate(model, y0, T, np.array([T]), self.rtol, atol, rhs=self.rhs(r))
+        sol = _integrate(model, y0, T, np.array([T]), self.rtol, atol, rhs=rhs)
         if sol.t.size == 0 or sol.t[-1] < T:
             raise _Stopped(sol.message)
         y = sol.y[:, -1]
+        if not np.all(np.isfinite(y)):
+            raise _Stopped("the state after one period is not finite")
         amp, phase = first_harmonics(y[2 * m + 3::2], y[2 * m + 4::2], T)
         ye = sol.y_events[0]
         psi_e = ye[:, :m] @ model.s_mid if ye.size else np.empty(0)
@@ -238,12 +250,74 @@ class ForcedFlow:
                  "W_input": float(y[2 * m + 1]), "U_max": float(U_max)}
         return y[:2 * m], extra
 
+    def _check_start(self, z: np.ndarray) -> None:
+        """Refuse a start the right-hand side is not defined at (not finite, or ψ past a
+        bound of the terms' domain): the integration's bound is an event it meets on the
+        way out, not a start already beyond it."""
+        if not np.all(np.isfinite(z)):
+            raise _Stopped("the state is not finite")
+        lo, hi = self._bounds
+        pmin, pmax = self.model.span_extremes(z[:self.m])
+        if pmin <= lo or pmax >= hi:
+            psi, bound = (pmin, lo) if pmin <= lo else (pmax, hi)
+            raise _Stopped(f"a period cannot start at psi = {psi:.6g} rad, past {bound:.6g} "
+                           "rad, where the scales' kinematics end (|psi| < psi_lock)")
+
+
+#: the first guess's swing is at most this fraction of the way to the nearest bound of
+#: the domain (psi_lock on the engaged side): the guess is only Newton's start, a start
+#: past the bound cannot be integrated at all, and half the way leaves the orbit room to
+#: grow (the scales harden) before its first period meets the bound
+GUESS_SWING = 0.5
+
+
+def _small_swing(model: ModalModel, amplitude: float, rate: float) -> tuple[float, float]:
+    """(K, C): the first mode's stiffness and viscous damping of the scene's own model
+    at a swing ``amplitude`` of a₁ and a rate ``rate`` of a₁' (secants).  The scales act
+    on one side only: K is the bilinear oscillator's, whose free period is the sum of the
+    half periods π/√K± of its two sides; C is the mean of the two sides' (each acts for
+    about half the cycle)."""
+    e1 = np.zeros(model.modes)
+    e1[0] = 1.0
+    c1 = float(model.c[0])
+    K, C = [], []
+    for side in (1.0, -1.0):
+        a = side * amplitude * e1
+        at_rest = model.forces(a, np.zeros_like(e1))[0][0]
+        K.append(c1 * at_rest / (side * amplitude))
+        C.append(c1 * (model.forces(a, rate * e1)[0][0] - at_rest) / rate)
+    if min(K) <= 0:
+        return float("nan"), float("nan")
+    w = 2.0 / (1.0 / math.sqrt(K[0]) + 1.0 / math.sqrt(K[1]))
+    return w * w, 0.5 * (C[0] + C[1])
+
 
 def _initial_guess(flow: ForcedFlow, r: float) -> np.ndarray:
-    """The bare beam's linear response a₁ = f cos(rτ)/(K₁ − r²) (undamped), at τ = 0."""
-    z = np.zeros(2 * flow.m)
-    den = flow.K1 - r * r
-    z[0] = flow.f / (den if abs(den) > 1e-3 * flow.K1 else 1e-3 * flow.K1)
+    """The first point's start: the linear response a₁ = Re[A e^{irτ}], A = f/(K − r² +
+    iCr), of the scene's own model at the forcing's scale (:func:`_small_swing` at the
+    static swing), at τ = 0, its swing capped at GUESS_SWING of the way to the domain's
+    bound.
+
+    Why not the bare beam's response f/(K₁ − r²): the scales stiffen the beam (the
+    default scene's small swings resonate at 1.364 Ω_n, not 1), and at r = 1 that guess
+    was 1000 F, past ψ_lock.  Why not a few periods of time integration first: the film
+    barely damps small swings (multipliers 0.999998 at F = 0.001), so a transient would
+    not decay in any affordable number of periods; Newton, from the linear response or
+    even from rest, converges in 6 to 7 iterations there."""
+    model, m = flow.model, flow.m
+    s1 = float(model.s_mid[0])
+    swing = max(abs(flow.f / flow.K1), 1e-300)
+    K, C = _small_swing(model, swing, swing * r)
+    if not (np.isfinite(K) and np.isfinite(C)):
+        K, C = flow.K1, 0.0  # the bare beam (the model's terms do not reach this swing)
+    den = complex(K - r * r, C * r)
+    A = flow.f / den if den != 0 else complex(np.inf)
+    lo, hi = model.domain()
+    bound = GUESS_SWING * min(abs(lo), abs(hi)) / abs(s1)
+    if not abs(A) <= bound:
+        A = A / abs(A) * bound if np.isfinite(abs(A)) else complex(bound)
+    z = np.zeros(2 * m)
+    z[0], z[m] = A.real, -r * A.imag
     return z
 
 
@@ -304,9 +378,12 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     tol = NEWTON_TOL_FACTOR * rtol
     step = rtol ** (1.0 / 3.0)
     stopped = ""
+    # then from rest: always a state the flow can take, and where the response is nearly
+    # linear Newton converges from anywhere (onto the small-swing branch)
+    starts = [_initial_guess(flow, lo), np.zeros(2 * modes)]
     try:
-        stopped = continuation(flow, _initial_guess(flow, lo), lo, hi, points=points,
-                               tol=tol, step=step, on_point=found.append).stopped
+        stopped = continuation(flow, starts, lo, hi, points=points, tol=tol, step=step,
+                               on_point=found.append).stopped
     except _Stopped as exc:
         stopped = f"an integration stopped: {exc}"
     except RhsBudgetExceeded:
@@ -347,7 +424,8 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
         out.set("peak_amplitude", float(amp[i]))
         out.set("peak_omega_ratio", float(curves["omega_ratio"][i]))
         j = int(np.argmax(curves["psi_max"]))
-    if amp.size and drawn:
+    # a backbone through points that did not converge would draw nothing true
+    if amp.size and drawn and curves["point_converged"].any():
         backbone = free_backbone(scene, v, backend, float(curves["psi_max"][j]),
                                  float(curves["zeta_eq"][j]), modes)
     out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
@@ -360,8 +438,14 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     if not quad_ok:
         notes.append(f"the span quadrature's estimate {model.max_quad_error:.3g} missed "
                      f"rtol/10 = {qtol:.3g} on {model.panels} panels")
-    estimate = float(max([0.0, *curves["residual"], *curves["energy_error"]]))
-    converged = bool(not stopped and found and curves["point_converged"].all() and quad_ok)
+    finite = all(np.all(np.isfinite(x)) for x in curves.values())
+    if found and not finite:
+        bad = [k for k, x in curves.items() if not np.all(np.isfinite(x))]
+        notes.append(f"values of the curve are not finite: {', '.join(bad)}")
+    errors = np.concatenate([[0.0], curves["residual"], curves["energy_error"]])
+    estimate = float(errors.max()) if np.all(np.isfinite(errors)) else float("inf")
+    converged = bool(not stopped and found and curves["point_converged"].all() and quad_ok
+                     and finite)
     scalars = SCHEMA.nested(out.judge(error_estimate=estimate, converged=converged))
     load = {"kind": ForcedLoad.kind, "force": F, "omega_ratio_range": [lo, hi],
             "curve_points": points, "modes": modes, "rtol": rtol}
