@@ -1,6 +1,7 @@
 """The forced response (``[load] kind = "forced"``): the linear oscillator's closed form,
 the periodic state against a long time integration, the energy balance per cycle, a fold
-passed with its unstable middle branch, the keys, the cost refusal and the figure."""
+passed with its unstable middle branch, the first point near the bare beam's resonance,
+the early stops, the keys, the cost refusal and the figure."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,9 +9,11 @@ import pytest
 
 import scalebeam_sym as sb
 from scalebeam_sym.errors import InputError, UserError
+from scalebeam_sym.loads import forced
 from scalebeam_sym.loads.forced import ForcedFlow, NEWTON_TOL_FACTOR, _initial_guess
-from scalebeam_sym.loads.ringdown import _engagement_curvature, _integrate
-from scalebeam_sym.numerics.periodic import shoot
+from scalebeam_sym.loads.ringdown import MAX_RHS_EVALUATIONS, _engagement_curvature, _integrate
+from scalebeam_sym.numerics import periodic
+from scalebeam_sym.numerics.periodic import FlowFailed, continuation, shoot
 from scalebeam_sym.numerics.vibration import ModalModel
 from scalebeam_sym.scene.scene import load_scene
 
@@ -192,3 +195,134 @@ def test_the_figure_draws_the_response_curve(kv, tmp_path):
     assert "amplitude" in fig.axes[0].get_ylabel()
     written = sb.save(kv, tmp_path)
     assert {p.suffix for p in written} == {".json", ".csv", ".png"}
+
+
+# ---------------------------------------------------------------- the first point, stops
+#: the default scene driven at the bare beam's resonance: the scales stiffen it (its small
+#: swings resonate near 1.364 Omega_n), and the bare beam's undamped response, the former
+#: first guess, was 1000 F there, past psi_lock, from where one period spent the budget
+NEAR = {"load": {"kind": "forced", "force": 0.001, "omega_ratio_range": [1.0, 1.3],
+                 "curve_points": 3}}
+
+
+def test_the_first_guess_at_the_bare_resonance_is_near_the_periodic_state():
+    flow, rtol = _flow(NEAR)
+    guess = _initial_guess(flow, 1.0)
+    p = shoot(flow, guess, 1.0, NEWTON_TOL_FACTOR * rtol, rtol ** (1 / 3))
+    assert p.converged and p.iterations < periodic.NEWTON_ITERATIONS
+    # the scene's own small-swing response: 36 % off the periodic state here (the bilinear
+    # swing's mean and harmonics are not in it), where the bare beam's was 1000 times it
+    assert np.max(np.abs(guess - p.z)) / np.max(np.abs(p.z)) < 0.5
+
+
+def test_a_period_past_the_lock_is_refused_before_any_evaluation():
+    flow, _ = _flow(NEAR)
+    lock = flow.model.values["psi_lock"]
+    for z in (np.array([1.01 * lock, 0.0]), np.array([np.nan, 0.0])):
+        before = flow.model.n_rhs
+        with pytest.raises(FlowFailed):
+            flow(z, 1.0)
+        assert flow.model.n_rhs == before
+
+
+@pytest.fixture(scope="module")
+def near():
+    # the run, and the flow and points its continuation computed (to integrate them anew)
+    seen = {}
+
+    def recorded(flow, *args, **kwargs):
+        curve = continuation(flow, *args, **kwargs)
+        seen.update(flow=flow, curve=curve)
+        return curve
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(forced, "continuation", recorded)
+        res = sb.run(NEAR)
+    return res, seen["flow"], seen["curve"]
+
+
+@pytest.mark.slow
+def test_the_curve_from_the_bare_resonance_converges_on_periodic_states(near):
+    from scipy.integrate import solve_ivp
+
+    res, flow, curve = near
+    c = res.curves
+    assert res.scalars["converged"] and c["point_converged"].all()
+    assert c["omega_ratio"][0] == 1.0 and c["omega_ratio"][-1] == 1.3
+    assert all(np.all(np.isfinite(x)) for x in c.values())
+    # below the small swings' resonance (1.364) the amplitude grows towards it
+    assert np.all(np.diff(c["amplitude"]) > 0) and c["stable"].all()
+    assert [p.r for p in curve.points] == list(c["omega_ratio"])
+    # each point is a periodic state of a plain DOP853 integration, 100 times tighter and
+    # without the flow's restarts at the engagement: the flow's fixed point is its own
+    # integrator's, whose map over a period errs by about rtol (relative), and 100 rtol
+    # allows for its accumulation over the period's ~1400 evaluations (measured: at most
+    # 3.3e-10 at rtol 1e-10); a state 1 % off is 1e-2 off
+    rtol = res.meta["rtol"]
+    m = flow.m
+    for p in curve.points:
+        T = 2 * np.pi / p.r
+        Z = np.max(np.abs(p.z))
+        y0 = np.concatenate([p.z, np.zeros(3 + 2 * forced.HARMONICS)])
+        sol = solve_ivp(flow.rhs(p.r), (0.0, T), y0, method="DOP853", rtol=rtol / 100,
+                        atol=rtol / 100 * Z)
+        assert sol.success
+        assert np.max(np.abs(sol.y[:2 * m, -1] - p.z)) / Z <= p.residual + 100 * rtol
+
+
+def test_a_first_point_that_does_not_converge_stops_at_once_with_a_note(monkeypatch):
+    # one Newton iteration is too few from any start (the kink at the engagement takes 6):
+    # both starts fail, and the run ends there
+    monkeypatch.setattr(periodic, "NEWTON_ITERATIONS", 1)
+    res = sb.run(NEAR)
+    s = res.scalars
+    assert not s["converged"] and not res.curves["point_converged"].any()
+    note = " ".join(res.notes)
+    assert "stops early" in note and "Omega/Omega_n = 1 did not converge" in note
+    assert "start 2" in note
+    # each start: its flow, the differences (2 per component of the state (a, a')), one
+    # corrected flow, and the last state's differences in the state and in r
+    n = 2 * len(s["modes"])
+    assert s["flows"] == periodic.FIRST_TRIES * (1 + 2 * n + 1 + 2 * n + 2)
+    assert s["rhs_evaluations"] < 1e-2 * MAX_RHS_EVALUATIONS
+    assert "backbone" not in res.tables  # no converged point to release it from
+
+
+class _Toy:
+    """A flow map with the fixed point z*(r) = (1/r, r), contracting by ½ towards it, that
+    fails (raises FlowFailed) farther than ``reach`` from r = 1, or gives NaN."""
+
+    def __init__(self, reach=np.inf, nan=False):
+        self.reach, self.nan, self.calls, self.failed = reach, nan, 0, 0
+
+    def __call__(self, z, r):
+        self.calls += 1
+        if abs(r - 1.0) > self.reach:
+            self.failed += 1
+            raise FlowFailed(f"no flow at r = {r:.6g}")
+        star = np.array([1.0 / r, r])
+        zT = star + 0.5 * (z - star)
+        return (np.full(2, np.nan) if self.nan else zT), {}
+
+
+def test_a_step_that_keeps_failing_is_halved_a_bounded_number_of_times(monkeypatch):
+    monkeypatch.setattr(periodic, "MAX_HALVINGS", 3)
+    flow = _Toy(reach=1e-3)  # the first point and its differences only
+    curve = continuation(flow, np.array([0.9, 1.1]), 1.0, 2.0, points=4, tol=1e-10,
+                         step=1e-4)
+    assert len(curve.points) == 1 and curve.points[0].converged
+    assert "could not take a step beyond Omega/Omega_n = 1" in curve.stopped
+    assert "after 3 halvings" in curve.stopped and "no flow at r" in curve.stopped
+    # a try and three halvings, each ended by the first flow of its Jacobian
+    assert flow.failed == 4
+    # and without the failures the toy's curve reaches the end of the range
+    whole = continuation(_Toy(), np.array([0.9, 1.1]), 1.0, 2.0, points=4, tol=1e-10,
+                         step=1e-4)
+    assert not whole.stopped and whole.points[-1].r == 2.0
+    assert all(p.converged for p in whole.points)
+
+
+def test_a_nan_flow_is_never_a_converged_point():
+    curve = continuation(_Toy(nan=True), [np.array([0.9, 1.1]), np.zeros(2)], 1.0, 2.0,
+                         points=4, tol=1e-10, step=1e-4)
+    assert curve.stopped and "did not converge" in curve.stopped
+    assert not any(p.converged for p in curve.points)
