@@ -40,6 +40,28 @@ RHS_PER_PERIOD = 1400.0
 #: evaluation of the modal sums costs on this toolkit's backends on a laptop core)
 MAX_RHS_EVALUATIONS = 1e7
 BUDGET_TIME = "about 15 minutes"
+#: about the same time on the compiled path, per mode: an evaluation there costs 1 to 2
+#: µs with 1 to 3 modes and the film (measured; the bench's vibration section), and its
+#: modal sums grow with the modes
+MAX_COMPILED_RHS_EVALUATIONS = 5e8
+
+
+def rhs_budget(scene, backend: str = "auto", modes: int | None = None) -> float:
+    """The most right-hand-side evaluations a ring-down of ``scene`` may take: the
+    compiled path's (MAX_COMPILED_RHS_EVALUATIONS / modes) where it runs there, else
+    the Python path's."""
+    from ..evaluators.backends import get_backend
+    from ..numerics.compiled import modal as cm
+
+    modes = modes or scene_int(scene, "load.modes")
+    be = get_backend(scene.backend(backend))
+    return (compiled_budget(modes) if cm.runs_compiled(be, scene.infos)
+            else MAX_RHS_EVALUATIONS)
+
+
+def compiled_budget(modes: int) -> float:
+    """The compiled path's budget of a ring-down with ``modes`` modes."""
+    return MAX_COMPILED_RHS_EVALUATIONS / max(1, int(modes))
 
 
 #: a free vibration is converged when its energy balance (kinetic + stored + dissipated =
@@ -87,18 +109,20 @@ def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
     return RHS_PER_PERIOD * int(periods) * k_max**2 * (1e-10 / float(rtol)) ** 0.125
 
 
-def check_cost(scene) -> None:
-    """Refuse, before any work, a ring-down whose estimated cost passes the budget."""
+def check_cost(scene, backend: str = "auto") -> None:
+    """Refuse, before any work, a ring-down whose estimated cost passes the budget of
+    the path it would run on (:func:`rhs_budget`)."""
     periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
     cost = ring_down_cost(periods, modes, step_rtol(scene.rtol, periods))
-    if cost > MAX_RHS_EVALUATIONS:
+    budget = rhs_budget(scene, backend)
+    if cost > budget:
         raise InputError(
             f"load: a ring-down of {periods} periods with {modes} mode"
             f"{'s' if modes > 1 else ''} at rtol {scene.rtol:g} needs about {cost:.2g} "
-            f"evaluations of its right-hand side; at most {MAX_RHS_EVALUATIONS:.0e} "
+            f"evaluations of its right-hand side; at most {budget:.0e} "
             f"({BUDGET_TIME}) are allowed", key="load.periods", value=periods,
             valid=f"periods x (2 modes - 1)^2 x {RHS_PER_PERIOD:g} <= "
-                  f"{MAX_RHS_EVALUATIONS:.0e}", hint="fewer periods or modes, or a "
+                  f"{budget:.0e}", hint="fewer periods or modes, or a "
             "larger rtol")
 
 
@@ -196,7 +220,10 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     atol[-1] = step * E0
 
     t_eval = np.linspace(0.0, tau_end, samples)
-    model.rhs_budget = MAX_RHS_EVALUATIONS
+    from ..numerics.compiled import modal as cm
+
+    model.rhs_budget = (compiled_budget(modes) if compiled and cm.available(model)
+                        else MAX_RHS_EVALUATIONS)
     bar = progress(periods, "ring-down", "periods") if progress else None
     try:
         sol = _reruns(model, y0, tau_end, t_eval, step, atol, qtol, periods, modes,
@@ -241,7 +268,7 @@ def _reruns(model: ModalModel, y0, tau_end, t_eval, rtol, atol, qtol, periods: i
                              compiled=compiled)
         except RhsBudgetExceeded as exc:
             raise CannotRun(
-                f"load: the ring-down passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
+                f"load: the ring-down passed {model.rhs_budget:.0e} evaluations of its "
                 f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
                 f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
                 f"{model.panels} panels", key="load.periods", value=periods,
@@ -540,6 +567,7 @@ def comparison(scene, v: Mapping[str, Any], rd: RingDown, pos: decay.CycleDecay,
 
 
 __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_frequency",
-           "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS",
+           "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS", "MAX_COMPILED_RHS_EVALUATIONS",
+           "rhs_budget", "compiled_budget",
            "RHS_PER_PERIOD", "ring_down_cost", "check_cost", "ENERGY_ERROR_FACTOR", "integrated",
            "balanced", "step_rtol", "DRIFT_PERIODS", "MIN_STEP_RTOL"]

@@ -12,6 +12,8 @@ import pytest
 from scalebeam_sym.cli.app import main
 from scalebeam_sym.scene.scene import load_scene
 from scalebeam_sym.analysis.run import run
+import scalebeam_sym as sb
+from conftest import need_c
 
 WET = {"effects": ["bending", "scales", "fluid"], "rtol": 1e-9,
        "load": {"kind": "free", "amplitude": 0.15, "periods": 3}}
@@ -195,23 +197,46 @@ def test_a_ring_down_past_its_budget_stops_with_one_line(monkeypatch):
         run({"load": {"kind": "free", "periods": 3}}, backend="numpy")
 
 
-@pytest.mark.parametrize("load", [{"modes": 50, "periods": 1}, {"periods": 100_000},
-                                  {"modes": 12, "periods": 50}])
-def test_a_ring_down_beyond_the_budget_is_refused_before_work(load, monkeypatch):
+@pytest.mark.parametrize("backend,load", [
+    ("numpy", {"modes": 50, "periods": 1}), ("numpy", {"periods": 100_000}),
+    ("numpy", {"modes": 12, "periods": 50}),
+    # the compiled path's budget is 5e8 evaluations per mode: 1e7 with 50 modes
+    ("c", {"modes": 50, "periods": 1}), ("c", {"modes": 12, "periods": 50})])
+def test_a_ring_down_beyond_the_budget_is_refused_before_work(backend, load, monkeypatch):
     from scalebeam_sym.errors import InputError
     from scalebeam_sym.loads import ringdown
     from scalebeam_sym.sweeps.driver import sweep
+
+    if backend == "c":
+        need_c()
+    budget = ringdown.MAX_RHS_EVALUATIONS if backend == "numpy" else \
+        ringdown.compiled_budget(load.get("modes", 1))
+    # the budget is read from the path: the compiled one allows more than the Python one
+    assert (budget > ringdown.MAX_RHS_EVALUATIONS) == (backend == "c" and
+                                                       load.get("modes", 1) < 50)
 
     def no_work(*a, **k):
         raise AssertionError("the ring-down started")
 
     monkeypatch.setattr(ringdown, "_integrate", no_work)
     scene = {"load": {"kind": "free", **load}}
+    at_most = f"at most {budget:.0e}".replace("+", "\\+")
     with pytest.raises(InputError, match=r"load: a ring-down of .* needs about .* "
-                                         r"evaluations .* at most 1e\+07"):
-        run(scene)
-    with pytest.raises(InputError, match="at most 1e\\+07"):
-        sweep(scene, {"amplitude": [0.1, 0.15]}, workers=1)
+                                         r"evaluations .* " + at_most):
+        run(scene, backend=backend)
+    with pytest.raises(InputError, match=at_most):
+        sweep(scene, {"amplitude": [0.1, 0.15]}, workers=1, backend=backend)
+
+
+def test_a_long_ring_down_within_the_compiled_budget_is_not_refused():
+    from scalebeam_sym.loads import ringdown
+
+    need_c()
+    # 100 000 periods of one mode, refused on the Python path, fit the compiled one's
+    scene = sb.Scene.from_dict({"load": {"kind": "free", "periods": 100_000}})
+    ringdown.check_cost(scene, "c")
+    with pytest.raises(Exception, match="at most 1e\\+07"):
+        ringdown.check_cost(scene, "numpy")
 
 
 def test_a_one_period_ring_down_says_why_its_nulls_are_null():

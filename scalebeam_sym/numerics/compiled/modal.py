@@ -265,6 +265,22 @@ def _describe(model, force: float = 0.0, ratio: float = 0.0, harmonics: int = 0,
     return _Bound(md, [terms, *arrays])
 
 
+def runs_compiled(be, infos) -> bool:
+    """Whether a ring-down of the effects ``infos`` on the evaluators ``be`` takes the
+    compiled path (every term has its C loop, and the integrator library loads): what a
+    budget is chosen by before a model is built."""
+    for info in infos:
+        names = [info.moment] + ([info.energy] if info.stored and info.energy else [])
+        for name in names:
+            if _loop(getattr(be, name, None)) is None or len(args_of(name, be)) > MAX_ARGS:
+                return False
+    try:
+        library()
+    except cbuild.BuildError:
+        return False
+    return True
+
+
 def available(model) -> bool:
     """Whether :func:`integrate` can run ``model`` (its terms have C loops and the
     integrator library builds)."""
@@ -452,4 +468,5 @@ def selftest(path) -> int:
     return 0
 
 
-__all__ = ["integrate", "forces", "available", "library", "selftest", "Run", "MAX_ARGS"]
+__all__ = ["integrate", "forces", "available", "runs_compiled", "library", "selftest", "Run",
+           "MAX_ARGS"]
