@@ -183,8 +183,8 @@ class ForcedFlow:
     """One forcing period of the Galerkin equations plus f cos(rτ) on the first mode: the
     flow map z → z(T) of the periodic state z = (a, a'), with the cycle's integrals."""
 
-    def __init__(self, model: ModalModel, force: float, rtol: float):
-        self.model, self.rtol = model, float(rtol)
+    def __init__(self, model: ModalModel, force: float, rtol: float, compiled: bool = True):
+        self.model, self.rtol, self.compiled = model, float(rtol), bool(compiled)
         m = model.modes
         self.m = m
         self.K1 = bare_stiffness(model)
@@ -230,7 +230,11 @@ class ForcedFlow:
             raise _Stopped("the right-hand side is not finite at the start of the period")
         atol = self._atol.copy()
         atol[2 * m + 2:] *= T
-        sol = _integrate(model, y0, T, np.array([T]), self.rtol, atol, rhs=rhs)
+        # the same right-hand side in one compiled call where the model has one
+        forcing = {"force": self.f, "ratio": float(r), "harmonics": HARMONICS,
+                   "k1": 2.0 * float(model.kappa[0])}
+        sol = _integrate(model, y0, T, np.array([T]), self.rtol, atol, rhs=rhs,
+                         compiled=self.compiled, forcing=forcing)
         if sol.t.size == 0 or sol.t[-1] < T:
             raise _Stopped(sol.message)
         y = sol.y[:, -1]

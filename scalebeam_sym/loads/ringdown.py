@@ -347,14 +347,16 @@ def _domain_event(model: ModalModel):
 
 
 def _compiled(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
-              watch: "_Watch | None") -> "_Solution | None":
+              watch: "_Watch | None", forcing: Mapping[str, float] | None = None
+              ) -> "_Solution | None":
     """The run of :func:`_integrate` in C, or None where the model has no compiled path."""
     from ..numerics.compiled import modal as cm
 
     # the same stop as the Python path's: where _domain_event has none, none
     bounds = model.domain() if _domain_event(model) is not None else (-np.inf, np.inf)
     run = cm.integrate(model, y0, tau_end, t_eval, rtol, atol, model.rhs_budget - model.n_rhs,
-                       on_time=watch.reached if watch else None, domain=bounds)
+                       on_time=watch.reached if watch else None, domain=bounds,
+                       want_stored=forcing is None, **dict(forcing or {}))
     if run is None:
         return None
     model.n_rhs += run.n_rhs
@@ -367,8 +369,9 @@ def _compiled(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         msg = "Required step size is less than spacing between numbers."
     else:
         msg = "The solver successfully reached the end of the integration interval."
+    stored = (run.stored, run.stored_events) if forcing is None else (None, None)
     return _Solution(run.t, run.y, [run.t_events], [run.y_events], run.segments, msg,
-                     run.crossings, run.stored, run.stored_events)
+                     run.crossings, *stored)
 
 
 def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
@@ -398,7 +401,8 @@ def _first_directions(switches, y0, rhs) -> list[float]:
 
 
 def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
-               watch: "_Watch | None" = None, rhs=None, compiled: bool = True) -> _Solution:
+               watch: "_Watch | None" = None, rhs=None, compiled: bool = True,
+               forcing: Mapping[str, float] | None = None) -> _Solution:
     """DOP853 from 0 to ``tau_end`` with every extremum of ψ_mid as an event, restarted
     at every switch.  The step in which a switch is found straddled it, and its stages
     (and dense output) saw the kink: that step is redone from its start up to the switch,
@@ -408,11 +412,14 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
 
     With ``compiled`` (the default) the model's own right-hand side runs in one compiled
     call (numerics.compiled: the same steps, events and restarts in C), where it can;
-    this Python path is the reference the tests hold it to."""
+    this Python path is the reference the tests hold it to.  A forced ``rhs`` runs
+    compiled too when ``forcing`` describes it to the C side: ``force`` f and ``ratio``
+    r of f cos(rτ) on the first mode, the ``harmonics`` of ψ_mid it integrates and
+    ``k1`` (2κ₁, the input power's factor), the state of loads.forced.ForcedFlow."""
     from scipy.integrate import solve_ivp
 
-    if rhs is None and compiled:
-        fast = _compiled(model, y0, tau_end, t_eval, rtol, atol, watch)
+    if compiled and (rhs is None or forcing is not None):
+        fast = _compiled(model, y0, tau_end, t_eval, rtol, atol, watch, forcing)
         if fast is not None:
             return fast
     m = model.modes

@@ -187,3 +187,23 @@ def test_a_run_on_the_compiled_path_converges_with_its_energy_balance():
     r = sb.run(_scene(periods=4), backend="c")
     assert r.scalars["converged"] is True
     assert r.scalars["energy_error"] <= ringdown.ENERGY_ERROR_FACTOR * 1e-8
+
+
+@pytest.mark.parametrize("ratio", [0.95, 1.1, 1.3])
+def test_a_forced_period_compiled_is_the_python_one(ratio):
+    from scalebeam_sym.loads import forced
+
+    sc = load_scene({"effects": ["bending", "scales", "fluid"],
+                     "load": {"kind": "forced", "force": 0.005,
+                              "omega_ratio_range": [0.9, 1.2]}})
+    model = _model(sc, 1)
+    z = np.array([0.03, 0.01])
+    y, extra = forced.ForcedFlow(model, 0.005, 1e-10)(z, ratio)
+    y_ref, extra_ref = forced.ForcedFlow(model, 0.005, 1e-10, compiled=False)(z, ratio)
+    # one period at rtol 1e-10: both keep the step error below 1e-10 of the state; they
+    # differ by the forces' rounding carried through the period's steps
+    assert np.max(np.abs(y - y_ref)) <= 1e-10 * np.max(np.abs(y_ref))
+    for k, x in extra_ref.items():
+        scale = max(abs(x), abs(extra_ref["amplitude"]) if k != "phase" else 1.0,
+                    abs(extra_ref["W_input"]) if k.startswith("W") else 0.0)
+        assert abs(extra[k] - x) <= 1e-9 * scale, k
