@@ -406,12 +406,14 @@ def run_vibration(res: Results) -> None:
     progress(f"backbone: {points} ring-downs of {periods} periods, toolkit and baseline")
     b = backbone(points, periods)
     res.add(Row("vibration", f"backbone, {points} amplitudes", "sweep() (compiled, with "
-                "companion runs)", f"rtol 1e-8, {periods} periods each", float("nan"),
-                b["toolkit_seconds"] / points, points,
-                note=f"{b['converged']} of {points} converged"))
+                "companion runs)", f"rtol 1e-8, {periods} periods each",
+                b["toolkit_error"], b["toolkit_seconds"] / points, points,
+                note=f"{b['converged']} of {points} converged; error of the first cycle's "
+                     "frequency against the sweep at rtol 1e-12"))
     res.add(Row("vibration", f"backbone, {points} amplitudes", "solve_ivp + quad script "
-                "in a loop", f"rtol 1e-8, {periods} periods each", float("nan"),
-                b["baseline_seconds"] / points, points))
+                "in a loop", f"rtol 1e-8, {periods} periods each", b["baseline_error"],
+                b["baseline_seconds"] / points, points,
+                note="peaks from an event on psi_mid' = 0"))
     res.ratios[f"backbone_speedup[{points} amplitudes]"] = b["ratio"]
 
 

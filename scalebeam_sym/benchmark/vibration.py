@@ -27,7 +27,7 @@ def scene(modes: int, periods: int, rtol: float) -> dict:
 
 
 def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.ndarray,
-             amplitude: float = AMPLITUDE):
+             amplitude: float = AMPLITUDE, peaks: bool = False):
     """(τ, ψ_mid at t_eval, RHS calls) of the hand-written NumPy + quad ring-down."""
     from scipy.integrate import quad, solve_ivp
 
@@ -58,9 +58,15 @@ def baseline(values: dict, modes: int, periods: int, rtol: float, t_eval: np.nda
 
     y0 = np.zeros(2 * modes)
     y0[0] = amplitude
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", rtol=rtol,
-                    atol=rtol * amplitude, t_eval=t_eval)
     s_mid = np.sin(k * np.pi / 2)
+
+    def maximum(tau, y):  # the script's own peaks: where mid-span psi' falls through 0
+        return float(s_mid @ y[modes:])
+    maximum.direction = -1.0
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", rtol=rtol,
+                    atol=rtol * amplitude, t_eval=t_eval, events=maximum if peaks else None)
+    if peaks:
+        return sol.t, s_mid @ sol.y[:modes], calls[0], sol.t_events[0]
     return sol.t, s_mid @ sol.y[:modes], calls[0]
 
 
@@ -111,27 +117,37 @@ def compare(modes: int, periods: int, rtol: float = 1e-8, baseline_periods: int 
 
 
 def backbone(points: int, periods: int, rtol: float = 1e-8) -> dict:
-    """The cost of an amplitude sweep of ring-downs (a backbone: the first cycle's
-    frequency against the amplitude) through sweep() on one worker, each point with its
-    companion run for the error estimates, and of the baseline script in a loop over the
-    same amplitudes (its accuracy per run is compare()'s)."""
+    """The cost of an amplitude sweep of ring-downs (a backbone: the first positive
+    cycle's frequency against the amplitude) through sweep() on one worker, each point
+    with its companion run for the error estimates, and of the baseline script in a loop
+    over the same amplitudes (its peaks from an event on ψ_mid' = 0); each one's largest
+    relative error of that frequency against the toolkit's sweep at rtol 1e-12."""
     from ..scene.scene import load_scene
     from ..sweeps.driver import sweep
 
     amps = np.linspace(0.05, AMPLITUDE, points)
     sc = scene(1, periods, rtol)
+    ref = sweep(scene(1, periods, 1e-12), {"amplitude": amps}, workers=1)
+    f_ref = np.asarray(ref.results["frequency_positive"], float).ravel()
     t = time.perf_counter()
     out = sweep(sc, {"amplitude": amps}, workers=1)
     t_ours = time.perf_counter() - t
+    f_ours = np.asarray(out.results["frequency_positive"], float).ravel()
     v = load_scene(sc).resolve()
+    om = float(v["omega_n"])
     t_eval = 2 * np.pi * np.linspace(0.0, periods, 40 * periods + 1)
     t = time.perf_counter()
+    f_base = []
     for A in amps:
-        baseline(v, 1, periods, rtol, t_eval, amplitude=float(A))
+        *_, tops = baseline(v, 1, periods, rtol, t_eval, amplitude=float(A), peaks=True)
+        tops = tops[tops > 1e-9]  # the start, at rest, is the first maximum
+        f_base.append(2 * np.pi * om / tops[0] if tops.size else np.nan)
     t_base = time.perf_counter() - t
     conv = np.asarray(out.results["converged"], bool).ravel()
+    rel = lambda f: float(np.max(np.abs(np.asarray(f) / f_ref - 1)))  # noqa: E731
     return {"points": points, "periods": periods, "rtol": rtol, "toolkit_seconds": t_ours,
             "baseline_seconds": t_base, "converged": int(conv.sum()),
+            "toolkit_error": rel(f_ours), "baseline_error": rel(f_base),
             "ratio": t_base / t_ours}
 
 
