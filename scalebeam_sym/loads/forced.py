@@ -47,6 +47,7 @@ from ..evaluators.model import law_notes
 from ..evaluators.registry import builtin_effects
 from ..numerics import decay
 from ..numerics.periodic import FlowFailed, continuation, first_harmonics
+from ..numerics.compiled.modal import available as compiled_available
 from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
 from ..results.result import Result
 from ..results.schema import BOTH, RUN, Quantity, Schema
@@ -54,7 +55,7 @@ from ..symbols import Key
 from .base import Load
 from .free import MODES
 from .ringdown import (BUDGET_TIME, MAX_RHS_EVALUATIONS, _engagement_curvature, _integrate,
-                       ring_down, ring_down_cost, scene_int)
+                       compiled_budget, rhs_budget, ring_down, ring_down_cost, scene_int)
 
 #: harmonics of the mid-span ψ integrated beside the state (1 is the amplitude)
 HARMONICS = 3
@@ -148,19 +149,20 @@ def forced_cost(points: int, modes: int, rtol: float, lo: float, hi: float) -> f
     return flows * per_period * mean_inv_r + BACKBONE_PERIODS[1] * per_period
 
 
-def check_cost(scene) -> None:
+def check_cost(scene, backend: str = "auto") -> None:
     """Refuse, before any work, a response curve whose estimated cost passes the
-    ring-down's budget."""
+    ring-down's budget on the path it would run on (ringdown.rhs_budget)."""
     points, modes = scene_int(scene, POINTS.path), scene_int(scene, MODES.path)
     lo, hi = curve_range(scene)
     cost = forced_cost(points, modes, scene.rtol, lo, hi)
-    if cost > MAX_RHS_EVALUATIONS:
+    budget = rhs_budget(scene, backend, modes)
+    if cost > budget:
         raise InputError(
             f"load: a forced response of {points} points over Omega/Omega_n in [{lo:g}, "
             f"{hi:g}] with {modes} mode{'s' if modes > 1 else ''} at rtol {scene.rtol:g} "
             f"needs about {cost:.2g} evaluations of its right-hand side; at most "
-            f"{MAX_RHS_EVALUATIONS:.0e} ({BUDGET_TIME}) are allowed", key=POINTS.path,
-            value=points, valid=f"the estimate <= {MAX_RHS_EVALUATIONS:.0e}",
+            f"{budget:.0e} ({BUDGET_TIME}) are allowed", key=POINTS.path,
+            value=points, valid=f"the estimate <= {budget:.0e}",
             hint="fewer points or modes, a range further from 0, or a larger rtol")
 
 
@@ -375,7 +377,8 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     lock = float(v.get("psi_lock", np.inf))
     # the panels for a swing up to the lock (where the scales act) or 50 F
     model.choose_panels(min(50 * F, 0.9 * lock) if np.isfinite(lock) else 50 * F, qtol)
-    model.rhs_budget = MAX_RHS_EVALUATIONS
+    model.rhs_budget = (compiled_budget(modes) if compiled_available(model)
+                        else MAX_RHS_EVALUATIONS)
     flow = ForcedFlow(model, F, rtol)
     found = []
     notes: list[str] = []
@@ -391,7 +394,7 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     except _Stopped as exc:
         stopped = f"an integration stopped: {exc}"
     except RhsBudgetExceeded:
-        stopped = (f"the curve passed {MAX_RHS_EVALUATIONS:.0e} evaluations of its "
+        stopped = (f"the curve passed {model.rhs_budget:.0e} evaluations of its "
                    f"right-hand side ({BUDGET_TIME}); fewer points or modes, or a larger rtol")
     if stopped:
         notes.append(f"the curve stops early: {stopped}")
@@ -499,7 +502,7 @@ class ForcedLoad(Load):
         return swing * OMEGA_RATIO_MAX * np.asarray(om_n, float)
 
     def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
-        check_cost(scene)
+        check_cost(scene, backend)
         backend = scene.backend(backend)  # the scene's model, its own law included
         return run_forced(scene, v, backend)
 
@@ -508,7 +511,7 @@ class ForcedLoad(Load):
         """One response curve per point of the block (over the force, the film, ...): its
         peak, where it lies, its folds and Ω_n; a curve does not vectorize, so the
         points run one by one (``pointwise``: on processes)."""
-        check_cost(scene)
+        check_cost(scene, backend)
         backend = scene.backend(backend)  # the scene's model, its own law included
         cols = {n: np.full(shape, np.nan) for n in SWEPT}
         conv = np.zeros(shape, bool)

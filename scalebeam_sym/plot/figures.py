@@ -16,7 +16,7 @@ from .base import run_figure, sweep_figure
 from .damping import (compare_figure, compare_series, damping_sweep_figure,
                       dissipated_loop_figure, has_dissipated_loop, loop_figure)
 from .fit import fit_figure
-from .forced import response_figure
+from .forced import response_curves_figure, response_figure
 from .sensitivity import tornado_figure
 from .vibration import backbone_figure, history_figure
 
@@ -96,9 +96,25 @@ FIGURES = {
 AVAILABLE = {"Result": run_names}
 
 
+def _curves(results, ax, which):
+    """The response curves of several forced runs on one figure."""
+    from ..loads import get
+
+    if which is not None or not results or not all(
+            type(r).__name__ == "Result" and get(r.kind).figure in BY_FIGURE
+            for r in results):
+        raise TypeError("figure() of a list takes runs of a load with a response curve "
+                        "(several forcing levels on one figure), and no which=")
+    fig = response_curves_figure(results, ax)
+    if ax is None:
+        fig.tight_layout()
+    return fig
+
+
 def figure(result, ax=None, *, which: str | None = None, scene=None, backend: str = "auto"):
     """The matplotlib Figure the command line writes as PNG for ``result`` (a run, a
-    sweep held in memory, a fit, a design, a comparison or sensitivities).
+    sweep held in memory, a fit, a design, a comparison or sensitivities); for a list of
+    forced runs (several forcing levels), their response curves on one figure.
 
     ``ax``: draw into this matplotlib Axes instead (and return its figure), for a
     one-panel figure only; a figure of several panels refuses it with a ValueError.
@@ -107,6 +123,8 @@ def figure(result, ax=None, *, which: str | None = None, scene=None, backend: st
     ``scene`` (and ``backend``): a design's scene, whose landscape its figure draws; a
     run's scene, whose effect infos say which parts of its loop dissipate (default: the
     run's own record, its dissipated work per effect)."""
+    if isinstance(result, (list, tuple)):
+        return _curves(result, ax, which)
     kind = type(result).__name__
     if kind not in FIGURES:
         raise TypeError(f"figure() takes the result of run, sweep, fit, design, compare or "

@@ -4,7 +4,9 @@ with the free vibration's backbone through them, and the phase below.
 
 ``response_figure(result)`` reads the run's curves (``omega_ratio``, ``amplitude``,
 ``phase``, ``stable``); a point's stability colours the segment from it to the next, so a
-branch between two folds shows as one dashed stretch.
+branch between two folds shows as one dashed stretch.  ``response_curves_figure(results)``
+draws the curves of several forcing levels on one figure, each in its colour, with the
+free backbone of the strongest through their peaks.
 """
 from __future__ import annotations
 
@@ -64,4 +66,46 @@ def response_figure(result: Result, ax=None):
     return fig
 
 
-__all__ = ["response_figure"]
+def response_curves_figure(results, ax=None):
+    """The response curves of several forced runs (several F) on one figure: the peak of
+    mid-span ψ over a period against Ω/Ω_n per F, stable solid and unstable dashed, the
+    free backbone of the run with the largest response dotted through the peaks, and
+    the phase lag below."""
+    no_axes(ax, "response curves (amplitude and phase)")
+    results = sorted(results, key=lambda r: float(r.load.get("force", 0.0)))
+    if not results:
+        raise ValueError("response curves need at least one forced run")
+    fig = new_figure((6.4 + LEGEND_WIDTH, 6.4))
+    top = fig.add_subplot(2, 1, 1)
+    low = fig.add_subplot(2, 1, 2, sharex=top)
+    colours = [f"C{k % 10}" for k in range(len(results))]
+    for res, col in zip(results, colours):
+        c = res.curves
+        r = np.asarray(c["omega_ratio"], float)
+        peak = np.asarray(c["psi_max"], float)
+        phase = np.asarray(c["phase"], float)
+        stable = np.asarray(c["stable"], bool)
+        top.plot([], [], "-", color=col, lw=1.4,
+                 label=f"F = {float(res.load.get('force', float('nan'))):g} rad")
+        for xs, ys, ok in _segments(r, peak, stable):
+            top.plot(xs, ys, "-" if ok else "--", color=col, lw=1.4)
+        for xs, ys, ok in _segments(r, phase, stable):
+            low.plot(xs, ys, "-" if ok else "--", color=col, lw=1.2)
+    strongest = max(results, key=lambda x: float(np.nanmax(np.asarray(x.curves["psi_max"],
+                                                                         float))))
+    bb = strongest.tables.get("backbone")
+    if bb is not None and len(bb["psi_max"]):
+        top.plot(bb["omega_ratio"], bb["psi_max"], "k:", lw=1.6,
+                 label="free backbone (peak $\\psi_{mid}$, per cycle)")
+    top.plot([], [], "k--", lw=1.0, label="unstable")
+    top.set_ylabel(r"peak $\psi_{mid}$ over a period (rad)")
+    top.set_title(f"forced response, {'+'.join(results[0].effects)}")
+    outside_legend(top)
+    low.set_xlabel(r"$\Omega/\Omega_n$")
+    low.set_ylabel("phase lag (rad)")
+    for a in (top, low):
+        a.grid(alpha=0.3)
+    return fig
+
+
+__all__ = ["response_figure", "response_curves_figure"]

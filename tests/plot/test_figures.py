@@ -128,3 +128,16 @@ def test_what_has_no_figure_is_refused(ramp):
                                   "l": [0.02, 0.03]}, backend="numpy")
     with pytest.raises(ValueError, match="3 axes"):
         sb.figure(w)
+
+
+def test_several_forcing_levels_on_one_figure():
+    runs = [sb.run({"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": 0.02},
+                    "load": {"kind": "forced", "force": F, "omega_ratio_range": [0.95, 1.05],
+                             "curve_points": 3}}) for F in (0.01, 0.005)]
+    fig = sb.figure(runs)
+    top = fig.axes[0]
+    labels = [t.get_text() for t in top.get_legend().get_texts()]
+    # one entry per level, in the order of F, and the dashed key
+    assert labels[:2] == ["F = 0.005 rad", "F = 0.01 rad"] and "unstable" in labels
+    with pytest.raises(TypeError, match="response curve"):
+        sb.figure([sb.run("dry", backend="numpy")])
