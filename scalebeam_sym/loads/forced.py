@@ -47,6 +47,7 @@ from ..evaluators.model import law_notes
 from ..evaluators.registry import builtin_effects
 from ..numerics import decay
 from ..numerics.periodic import FlowFailed, continuation, first_harmonics
+from ..numerics import rig_sweeps
 from ..numerics.compiled.modal import available as compiled_available
 from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
 from ..results.result import Result
@@ -112,6 +113,8 @@ SCHEMA = Schema(
         Quantity("folds", "1", "points where Omega turns (saddle-node folds)", shown=BOTH),
         Quantity("peak_amplitude", "rad", "largest amplitude on the curve", shown=BOTH),
         Quantity("peak_omega_ratio", "1", "Omega/Omega_n of the largest amplitude", shown=BOTH),
+        _q("jumps_up", "1", "Omega/Omega_n where a slow upward sweep jumps (at a fold)"),
+        _q("jumps_down", "1", "Omega/Omega_n where a slow downward sweep jumps"),
         _q("harmonics", "1", "harmonics of mid-span psi kept (0 to this)"),
         _q("flows", "1", "integrations over one period"),
         _q("rhs_evaluations", "1", "evaluations of the ODE's right-hand side"),
@@ -435,6 +438,12 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     if amp.size and drawn and curves["point_converged"].any():
         backbone = free_backbone(scene, v, backend, float(curves["psi_max"][j]),
                                  float(curves["zeta_eq"][j]), modes)
+    sweeps = {}
+    if amp.size:
+        for name, up in (("sweep_up", True), ("sweep_down", False)):
+            path = rig_sweeps.sweep(curves["omega_ratio"], amp, curves["stable"], up)
+            sweeps[name] = {"omega_ratio": path.omega_ratio, "amplitude": path.response}
+            out.set(f"jumps_{'up' if up else 'down'}", [j[0] for j in path.jumps])
     out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
     out.set("flows", flow.calls)
     out.set("quadrature_error", model.max_quad_error).set("panels", model.panels)
@@ -462,7 +471,7 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
                        "steady state of each Omega (transients decayed); the section moment "
                        "is the toolkit's M(psi, psidot) at every x")
     be = get_backend(backend)
-    tables = {"backbone": backbone} if backbone is not None else {}
+    tables = {**({"backbone": backbone} if backbone is not None else {}), **sweeps}
     return Result(scene=scene.name, effects=list(scene.effects), load=load, curves=curves,
                   tables=tables,
                   scalars=scalars, parameters=scene.describe_parameters(v),

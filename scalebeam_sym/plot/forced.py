@@ -28,6 +28,24 @@ def _segments(x, y, stable):
     return out
 
 
+def _jumps(ax, result: Result) -> None:
+    """Arrows where a slow sweep up (down) jumps at a fold, from the branch that ends to
+    the one it lands on (the run's ``sweep_up``/``sweep_down`` tables)."""
+    for name, col, label in (("sweep_up", "tab:purple", "sweep up: jump"),
+                             ("sweep_down", "tab:green", "sweep down: jump")):
+        path = result.tables.get(name)
+        if path is None:
+            continue
+        x, y = np.asarray(path["omega_ratio"], float), np.asarray(path["amplitude"], float)
+        # a jump is a repeated Ω on the path: the end of one branch, then the landing
+        at = np.flatnonzero(np.diff(x) == 0)
+        for n, i in enumerate(at):
+            ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
+                        arrowprops={"arrowstyle": "->", "color": col, "lw": 1.3})
+            if n == 0:
+                ax.plot([], [], color=col, lw=1.3, label=label)
+
+
 def response_figure(result: Result, ax=None):
     """Amplitude (first harmonic of mid-span ψ) against Ω/Ω_n, stable solid, unstable
     dashed, and the phase lag behind the forcing below."""
@@ -48,6 +66,7 @@ def response_figure(result: Result, ax=None):
     for xs, ys, ok in _segments(r, phase, stable):
         low.plot(xs, ys, "b-" if ok else "r--", lw=1.2)
     top.plot(r, amp, "k.", ms=3, label="computed points")
+    _jumps(top, result)
     bb = result.tables.get("backbone")
     if bb is not None and len(bb["psi_max"]):
         # the forced peaks of psi_mid follow the free vibration's backbone (same measure)

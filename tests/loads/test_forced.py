@@ -130,6 +130,28 @@ def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable(folded):
     assert len(crossings) >= 2
 
 
+def test_slow_sweeps_up_and_down_jump_at_the_two_folds(folded):
+    c = folded.curves
+    r = c["omega_ratio"]
+    d = np.sign(np.diff(r))
+    turns = np.flatnonzero(d[1:] != d[:-1]) + 1
+    # up: along the upper branch to the fold where it ends (the larger Omega), then down;
+    # down: along the lower branch to the other fold, then up (hysteresis)
+    (up,), (down,) = folded.scalars["jumps_up"], folded.scalars["jumps_down"]
+    assert up == r[turns[0]] and down == r[turns[1]] and down < up
+    su, sd = folded.tables["sweep_up"], folded.tables["sweep_down"]
+    assert np.all(np.diff(su["omega_ratio"]) >= 0) and np.all(np.diff(sd["omega_ratio"]) <= 0)
+    i = int(np.flatnonzero(np.diff(su["omega_ratio"]) == 0)[0])
+    assert su["amplitude"][i + 1] < su["amplitude"][i]  # the up-sweep jumps down
+    j = int(np.flatnonzero(np.diff(sd["omega_ratio"]) == 0)[0])
+    assert sd["amplitude"][j + 1] > sd["amplitude"][j]  # the down-sweep jumps up
+    # neither path visits the branch between the folds (the unstable one; its ends are
+    # the folds, which the outer branches share)
+    inner = c["amplitude"][turns[0] + 1:turns[1]]
+    for path in (su, sd):
+        assert not np.isin(path["amplitude"], inner).any()
+
+
 @pytest.mark.slow
 def test_the_forced_peak_lies_on_the_free_backbone(folded):
     # at small damping the peak of the response curve sits on the backbone of the free
