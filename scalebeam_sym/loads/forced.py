@@ -366,10 +366,17 @@ def free_backbone(scene, v: Mapping[str, Any], backend: str, top: float, zeta: f
     return {"psi_max": c.amplitude, "omega_ratio": c.frequency / float(v["omega_n"])}
 
 
+#: the progress of a response curve: the share of its range of Ω/Ω_n passed, in percent
+#: (the number of points is not known before: they crowd near folds)
+PROGRESS_STEPS = 100
+
+
 def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
-               backbone: bool = True) -> Result:
+               backbone: bool = True, progress=None) -> Result:
     """The response curve of a ``[load] kind = "forced"`` scene as a Result (with the free
-    backbone through its peak unless ``backbone`` is False: a sweep's points)."""
+    backbone through its peak unless ``backbone`` is False: a sweep's points).
+    ``progress``: None, or a factory ``(total, label, unit) -> Progress``, told the share
+    of the range of Ω/Ω_n the curve has passed (closed when the run ends or fails)."""
     modes = scene_int(scene, MODES.path)
     points = scene_int(scene, POINTS.path)
     lo, hi = curve_range(scene)
@@ -391,14 +398,28 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     # then from rest: always a state the flow can take, and where the response is nearly
     # linear Newton converges from anywhere (onto the small-swing branch)
     starts = [_initial_guess(flow, lo), np.zeros(2 * modes)]
+    bar = progress(PROGRESS_STEPS, "response curve", "% of the range") if progress else None
+
+    def told(q) -> None:
+        found.append(q)
+        if bar is not None:
+            # the furthest Ω reached: the curve goes back between folds, the count does not
+            done = int(PROGRESS_STEPS * min(1.0, max(0.0, (q.r - lo) / (hi - lo))))
+            if done > bar.done:
+                bar.update(done - bar.done)
     try:
         stopped = continuation(flow, starts, lo, hi, points=points, tol=tol, step=step,
-                               on_point=found.append).stopped
+                               on_point=told).stopped
     except _Stopped as exc:
         stopped = f"an integration stopped: {exc}"
     except RhsBudgetExceeded:
         stopped = (f"the curve passed {model.rhs_budget:.0e} evaluations of its "
                    f"right-hand side ({BUDGET_TIME}); fewer points or modes, or a larger rtol")
+    finally:
+        if bar is not None:
+            if not stopped and found and found[-1].r >= hi:
+                bar.update(PROGRESS_STEPS - bar.done)
+            bar.close()
     if stopped:
         notes.append(f"the curve stops early: {stopped}")
     # the monodromy is good to about step² + rtol/step (numerics/periodic.py): a multiplier
@@ -497,6 +518,7 @@ class ForcedLoad(Load):
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "response_curve"
     signed_rate: ClassVar[bool] = True
+    reports_progress: ClassVar[bool] = True
 
     def end_assumption(self, scene) -> list[str]:
         return []  # the force is required
@@ -513,7 +535,7 @@ class ForcedLoad(Load):
     def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
         check_cost(scene, backend)
         backend = scene.backend(backend)  # the scene's model, its own law included
-        return run_forced(scene, v, backend)
+        return run_forced(scene, v, backend, progress=progress)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:

@@ -159,3 +159,17 @@ def test_plain_lines_say_a_restart_at_once_and_count_again():
     assert len(said) == 1 and "; rerun with 8 panels" in lines[said[0]]
     assert any("5/10" in line for line in lines[said[0]:])  # counted again from 0
     assert lines[-1].startswith("[ring-down] 10/10 periods (100%)")
+
+
+FORCED = {"effects": ["bending", "kelvin_voigt"], "beam": {"tau_B": 0.02},
+          "load": {"kind": "forced", "force": 0.01, "omega_ratio_range": [0.95, 1.05],
+                   "curve_points": 3}}
+
+
+def test_a_forced_curve_tells_the_share_of_its_range_passed(recorder):
+    r = run(FORCED, progress=recorder)
+    (p,) = recorder.made
+    assert (p.total, p.unit) == (100, "% of the range") and p.closed
+    assert p.done == p.total and p.updates >= 2  # the first point, then the end
+    plain = run(FORCED)
+    assert np.array_equal(plain.curves["amplitude"], r.curves["amplitude"])
