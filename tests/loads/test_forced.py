@@ -62,10 +62,6 @@ def test_energy_dissipated_per_cycle_is_the_forcing_work(kv):
 
 
 # ---------------------------------------------------------------- scales and a film
-WET = {"effects": ["bending", "scales", "fluid", "kelvin_voigt"], "beam": {"tau_B": 0.05},
-       "rtol": 1e-9, "load": {"kind": "forced", "force": 0.004,
-                              "omega_ratio_range": [1.2, 1.5]}}
-
 
 def _flow(raw):
     scene = load_scene(raw)
@@ -76,29 +72,72 @@ def _flow(raw):
     return ForcedFlow(model, v["force"], scene.rtol), scene.rtol
 
 
-@pytest.mark.parametrize("r", [1.25, 1.45])
-def test_the_periodic_state_is_where_a_long_integration_settles(r):
-    flow, rtol = _flow(WET)
-    p = shoot(flow, _initial_guess(flow, r), r, NEWTON_TOL_FACTOR * rtol, rtol ** (1 / 3))
-    assert p.converged and p.stable
-    # start 1 % off the periodic state and integrate 40 forcing periods in one run: the
-    # transient decays by the largest multiplier per period (about 0.7 here with the
-    # substrate's damping: 0.7^40 ~ 1e-6 of 1e-2)
+#: scales, film and a light substrate damping: the curve folds at 1.4216 and 1.4028, and
+#: the multipliers of its stable states stay below 0.994, so a transient decays within
+#: a few thousand periods
+FOLDING = {"effects": ["bending", "scales", "fluid", "kelvin_voigt"], "beam": {"tau_B": 0.002},
+           "rtol": 1e-9, "load": {"kind": "forced", "force": 0.01,
+                                  "omega_ratio_range": [1.2, 1.6]}}
+
+
+@pytest.fixture(scope="module")
+def folding_curve():
+    flow, rtol = _flow(FOLDING)
+    curve = continuation(flow, [_initial_guess(flow, 1.2), np.zeros(2)], 1.2, 1.6,
+                         points=40, tol=NEWTON_TOL_FACTOR * rtol, step=rtol ** (1 / 3))
+    r = np.array([q.r for q in curve.points])
+    d = np.sign(np.diff(r))
+    turns = np.flatnonzero(d[1:] != d[:-1]) + 1
+    assert len(turns) == 2 and not curve.stopped
+    return flow, rtol, curve.points, r, turns
+
+
+def _pick(points, r, idx, at):
+    i = idx[int(np.argmin(np.abs(r[idx] - at)))]
+    return points[i]
+
+
+@pytest.mark.parametrize("where", ["below", "upper branch, between the folds",
+                                   "lower branch, between the folds", "above", "far above"])
+def test_the_periodic_state_is_where_a_long_integration_settles(folding_curve, where):
+    flow, rtol, points, r, turns = folding_curve
+    n = len(points)
+    upper, lower = np.arange(0, turns[0]), np.arange(turns[1] + 1, n)
+    mid = 0.5 * (r[turns[0]] + r[turns[1]])
+    p = {"below": lambda: _pick(points, r, upper, 1.3),
+         "upper branch, between the folds": lambda: _pick(points, r, upper, mid),
+         "lower branch, between the folds": lambda: _pick(points, r, lower, mid),
+         "above": lambda: _pick(points, r, lower, 1.45),
+         "far above": lambda: _pick(points, r, lower, 1.58)}[where]()
+    assert p.converged
     mu = float(np.max(np.abs(p.multipliers)))
-    periods = 40
-    assert mu**periods * 1e-2 < 1e-8
+    assert mu < 1  # a stable state: the one a long integration settles on
+    # start 1 % off the periodic state and integrate in one run until the transient has
+    # decayed by the largest multiplier per period to 1e-8 of the state (1e-6 of 1e-2)
+    periods = int(np.ceil(np.log(1e-6) / np.log(mu))) + 10
     m = flow.m
-    T = 2 * np.pi / r
+    T = 2 * np.pi / p.r
     y0 = np.concatenate([p.z * 1.01, np.zeros(3 + 2 * 3)])
     atol = np.full(y0.size, rtol * 1e-3)
+    forcing = {"force": flow.f, "ratio": p.r, "harmonics": 3,
+               "k1": 2 * float(flow.model.kappa[0])}
     sol = _integrate(flow.model, y0, periods * T, np.array([periods * T]), rtol, atol,
-                     rhs=flow.rhs(r))
+                     rhs=flow.rhs(p.r), forcing=forcing)
     end = sol.y[:2 * m, -1]
-    assert np.max(np.abs(end - p.z)) / np.max(np.abs(p.z)) < 1e-6
+    assert np.max(np.abs(end - p.z)) / np.max(np.abs(p.z)) < 1e-6, (where, p.r, periods)
     # the cycle's energy balance with the scales and the film
     e = p.extra
     assert abs(e["W_cycle"] - e["W_input"]) <= (4 * p.residual + 100 * rtol) * e["U_max"]
     assert e["psi_max"] > 0 > e["psi_min"] and e["harmonic_2"] > 0
+
+
+def test_between_the_folds_two_stable_states_coexist(folding_curve):
+    flow, rtol, points, r, turns = folding_curve
+    n = len(points)
+    mid = 0.5 * (r[turns[0]] + r[turns[1]])
+    a = _pick(points, r, np.arange(0, turns[0]), mid).extra["amplitude"]
+    b = _pick(points, r, np.arange(turns[1] + 1, n), mid).extra["amplitude"]
+    assert a > 2 * b  # the upper and the lower branch at one Omega
 
 
 @pytest.fixture(scope="module")

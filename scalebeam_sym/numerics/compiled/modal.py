@@ -343,6 +343,8 @@ def integrate(model, y0: np.ndarray, tau_end: float, t_eval: np.ndarray, rtol: f
     state).  ``on_time(τ)`` is called about every millisecond of the run.  ``domain``:
     the bounds of ψ where the run stops (default the model's; infinite: no stop).  None
     where the compiled path cannot run the model."""
+    if not float(tau_end) > 0.0:  # forward in time only; the Python path takes the rest
+        return None
     bound = _describe(model, force, ratio, harmonics, k1, domain)
     if bound is None:
         return None
