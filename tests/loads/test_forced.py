@@ -149,7 +149,6 @@ def folded():
                                            "curve_points": 6}})
 
 
-@pytest.mark.slow
 def test_a_fold_is_passed_and_the_branch_between_folds_is_unstable(folded):
     res = folded
     c = res.curves
@@ -191,7 +190,6 @@ def test_slow_sweeps_up_and_down_jump_at_the_two_folds(folded):
         assert not np.isin(path["amplitude"], inner).any()
 
 
-@pytest.mark.slow
 def test_the_forced_peak_lies_on_the_free_backbone(folded):
     # at small damping the peak of the response curve sits on the backbone of the free
     # vibration (the frequency of each amplitude); the free backbone resolves it to the
@@ -301,7 +299,6 @@ def near():
     return res, seen["flow"], seen["curve"]
 
 
-@pytest.mark.slow
 def test_the_curve_from_the_bare_resonance_converges_on_periodic_states(near):
     from scipy.integrate import solve_ivp
 
