@@ -90,6 +90,11 @@ class ModalModel:
                 lower, upper = -lock, lock
         return lower, upper
 
+    @property
+    def clip(self) -> tuple[float, float] | None:
+        """The ψ range the terms defined on both sides of zero see (None: no clipping)."""
+        return self._clip
+
     def bounded_labels(self, lower_side: bool) -> list[str]:
         """The labels of the terms that bound ψ on that side (for a note)."""
         return [i.label for i in self.infos if i.bounded_by_lock

@@ -207,3 +207,23 @@ def test_a_forced_period_compiled_is_the_python_one(ratio):
         scale = max(abs(x), abs(extra_ref["amplitude"]) if k != "phase" else 1.0,
                     abs(extra_ref["W_input"]) if k.startswith("W") else 0.0)
         assert abs(extra[k] - x) <= 1e-9 * scale, k
+
+
+def test_without_the_integrator_library_the_python_path_runs_and_says_so_once(
+        monkeypatch, capsys):
+    from scalebeam_sym.evaluators.c.build import BuildError
+
+    def broken():
+        raise BuildError("cc: no such compiler")
+
+    monkeypatch.setattr(cm, "library", broken)
+    monkeypatch.setitem(cm._STATE, "noticed", False)
+    sc = _scene()
+    v = sc.resolve()
+    rd = ringdown.ring_down(sc, v, "c")
+    again = ringdown.ring_down(sc, v, "c")
+    err = capsys.readouterr().err
+    assert err.count("the compiled ring-down is unavailable (cc: no such compiler)") == 1
+    assert ringdown.balanced(rd, sc.rtol) and np.array_equal(rd.psi_mid, again.psi_mid)
+    ref = ringdown.ring_down(sc, v, "c", compiled=False)
+    assert np.array_equal(rd.psi_mid, ref.psi_mid)  # the Python path itself

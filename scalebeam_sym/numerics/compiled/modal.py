@@ -167,6 +167,19 @@ def _child_check(path, timeout: float) -> None:
         raise cbuild.BuildError(f"the integrator library failed its self-test: {why[:200]}")
 
 
+def _notice_once(exc: cbuild.BuildError) -> None:
+    """One line, once a process, where the compiled path cannot be had."""
+    with _LOCK:
+        if _STATE.get("noticed"):
+            return
+        _STATE["noticed"] = True
+    from ...evaluators.c.load import notice
+
+    again = (f"; remembered, {cbuild.RETRY_ENV}=1 builds again" if exc.remembered else "")
+    notice(f"the compiled ring-down is unavailable ({exc}{again}); vibrations run on the "
+           "Python path, about 40 to 100 times slower")
+
+
 def _tableau() -> tuple[_Tableau, list]:
     """scipy's Dormand–Prince 8(5,3) coefficients (one source for both integrators)."""
     from scipy.integrate._ivp import dop853_coefficients as d
@@ -231,7 +244,7 @@ def _describe(model, force: float = 0.0, ratio: float = 0.0, harmonics: int = 0,
         return c
 
     terms = (_Term * max(1, len(model.infos)))()
-    clip = model._clip
+    clip = model.clip
     for t, info in zip(terms, model.infos):
         moment = call(info.moment)
         if moment is None:
@@ -350,7 +363,8 @@ def integrate(model, y0: np.ndarray, tau_end: float, t_eval: np.ndarray, rtol: f
         return None
     try:
         lib = library()
-    except cbuild.BuildError:
+    except cbuild.BuildError as exc:
+        _notice_once(exc)
         return None
     tab, tab_keep = _tableau()
     y0 = np.ascontiguousarray(y0, dtype=np.float64)
