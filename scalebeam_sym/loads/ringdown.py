@@ -80,11 +80,20 @@ DRIFT_PERIODS = 4.0
 MIN_STEP_RTOL = 1e-14
 
 
-def step_rtol(rtol: float, periods: float) -> float:
+#: and divided by this for a rate law other than the Newtonian one: its kinks at rest
+#: (|γ̇|^n, a yield stress) and at rates of its own (a floor) left the peaks of three
+#: periods 20 to 90 rtol off with the step tolerance at rtol (Cross, Carreau–Yasuda,
+#: Ellis, a floored power law, Bingham, Herschel–Bulkley), 2 to 3 rtol at rtol/10
+NONLINEAR_RATE_FACTOR = 10.0
+
+
+def step_rtol(rtol: float, periods: float, nonlinear_rate: bool = False) -> float:
     """The integrator's step tolerance for a run of ``periods`` periods asked for
-    ``rtol`` (see DRIFT_PERIODS)."""
-    return max(float(rtol) / max(1.0, float(periods) / DRIFT_PERIODS),
-               min(MIN_STEP_RTOL, float(rtol)))
+    ``rtol`` (see DRIFT_PERIODS and NONLINEAR_RATE_FACTOR)."""
+    step = float(rtol) / max(1.0, float(periods) / DRIFT_PERIODS)
+    if nonlinear_rate:
+        step /= NONLINEAR_RATE_FACTOR
+    return max(step, min(MIN_STEP_RTOL, float(rtol)))
 
 
 def integrated(rd: "RingDown") -> bool:
@@ -206,7 +215,7 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
         samples = (scene.points if "output.points" in scene.user
                    else SAMPLES_PER_PERIOD * periods + 1)
     model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
-    step = step_rtol(rtol, periods)
+    step = step_rtol(rtol, periods, model.nonlinear_rate)
     # the quadrature is held an order tighter than the ODE, so it does not limit it
     qtol = 0.1 * step
     model.choose_panels(A, qtol)
@@ -319,14 +328,21 @@ class _Solution:
 def _switches(model: ModalModel) -> list:
     """Event functions of the states where the generalized force is not smooth: the
     engagement boundary enters the span at mid-span (ψ_mid = ψ_e) or, for ψ_e = 0, at
-    the supports (the slope of ψ there changes sign)."""
+    the supports (the slope of ψ there changes sign); and, for a rate law other than the
+    Newtonian one (ModalModel.nonlinear_rate), mid-span ψ' = 0, where with one mode the
+    whole span comes to rest (its ``rest`` attribute is True: each is an extremum)."""
     m = model.modes
-    if not model.engaged_terms or not np.isfinite(model.psi_e):
-        return []
-    pe = float(model.psi_e)
-    out = [lambda tau, y: float(model.s_mid @ y[:m]) - pe]
-    if pe == 0.0 and m > 1:
-        out.append(lambda tau, y: float(model.k @ y[:m]))
+    out = []
+    if model.engaged_terms and np.isfinite(model.psi_e):
+        pe = float(model.psi_e)
+        out.append(lambda tau, y: float(model.s_mid @ y[:m]) - pe)
+        if pe == 0.0 and m > 1:
+            out.append(lambda tau, y: float(model.k @ y[:m]))
+    if model.nonlinear_rate:
+        def rest(tau, y):
+            return float(model.s_mid @ y[m:2 * m])
+        rest.rest = True
+        out.append(rest)
     return out
 
 
@@ -387,6 +403,11 @@ def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
             "to there")
 
 
+def _never(tau, y) -> float:
+    """An event that never happens (solve_ivp's events keep their places)."""
+    return 1.0
+
+
 def _first_directions(switches, y0, rhs) -> list[float]:
     """The direction in which each switch is crossed next from the state ``y0`` at τ = 0:
     downward from above it, upward from below; on it, away from where ``rhs`` moves."""
@@ -431,6 +452,11 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
 
     domain = _domain_event(model)
     switches = _switches(model)
+    engagement = [i for i, g in enumerate(switches) if not getattr(g, "rest", False)][:1]
+    rest = [i for i, g in enumerate(switches) if getattr(g, "rest", False)]
+    # with the rest switch the extrema are its restarts, recorded here (the plain event
+    # would see a restart's own zero again, and a redo ends on one)
+    extrema = [] if rest else [extremum]
     # a switch is crossed first in the direction the start is away from it (a ring-down
     # starts at ψ_mid = A > ψ_e, at rest with a positive slope at the supports: downward);
     # then the direction alternates, and a restart never sees its own crossing again
@@ -450,7 +476,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
             ye.append(sol.y_events[0][take])
 
     while True:
-        events = [extremum]
+        events = [extremum] if extrema else [_never]
         for g, d in zip(switches, directions):
             def ev(tau, yy, g=g):
                 return g(tau, yy)
@@ -475,17 +501,21 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         t_hit = min(float(sol.t_events[i + 1][0]) for i in hit)
         for i in hit:
             directions[i] = -directions[i]
-        if 0 in hit:
-            cross.append(float(sol.t_events[1][0]))
+        if engagement and engagement[0] in hit:
+            cross.append(float(sol.t_events[1 + engagement[0]][0]))
         t_prev = float(sol.sol.ts[-2]) if sol.sol.ts.size > 1 else t0
         keep(sol, np.nextafter(t_prev, -np.inf))
         if t_hit > t_prev:
             redo = solve_ivp(rhs, (t_prev, t_hit), sol.sol(t_prev), method="DOP853",
-                             rtol=rtol, atol=atol, dense_output=True, events=[extremum])
+                             rtol=rtol, atol=atol, dense_output=True,
+                             events=extrema or [_never])
             keep(redo, t_hit)
             y = redo.y[:, -1].copy()
         else:
             y = sol.sol(t_hit)
+        if rest and rest[0] in hit:  # the extremum the restart sits on
+            te.append(np.array([t_hit]))
+            ye.append(y[None, :].copy())
         if t_hit >= tau_end:
             break
         t0 = t_hit
@@ -577,4 +607,4 @@ __all__ = ["RingDown", "ring_down", "quasi_static", "comparison", "engaged_half_
            "scene_int", "COMPARISON_NOTE", "MAX_RHS_EVALUATIONS", "MAX_COMPILED_RHS_EVALUATIONS",
            "rhs_budget", "compiled_budget",
            "RHS_PER_PERIOD", "ring_down_cost", "check_cost", "ENERGY_ERROR_FACTOR", "integrated",
-           "balanced", "step_rtol", "DRIFT_PERIODS", "MIN_STEP_RTOL"]
+           "balanced", "step_rtol", "DRIFT_PERIODS", "MIN_STEP_RTOL", "NONLINEAR_RATE_FACTOR"]

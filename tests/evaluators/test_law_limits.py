@@ -113,3 +113,64 @@ def test_a_pole_in_the_reached_rates_is_refused_and_out_of_them_runs(law_cache, 
     # scene would run on a law with a pole inside its range
     monkeypatch.setattr(laws, "_singular_rates", lambda *a, **k: None)
     load_scene({"fluid": fluid}).resolve()
+
+
+#: its Papanastasiou rise (M = 100 s, the stress reaching tau_y within 0.01 1/s) is
+#: nearly a jump just off rest, which steps straddle: at the default rtol its error
+#: estimates miss their bound, and the run says so (below)
+NEAR_JUMP = "HBP n=1.5"
+
+
+@pytest.mark.parametrize("name", [n for n in LAWS if n != NEAR_JUMP])
+def test_free_vibrations_with_these_laws_converge_compiled_and_in_python(derived, name):
+    from scalebeam_sym.analysis.run import run
+    from scalebeam_sym.loads import ringdown
+    from scalebeam_sym.scene.scene import load_scene
+
+    text, params = LAWS[name]
+    raw = {"fluid": {"model": "custom", "viscosity": text, **params, **FILM},
+           "load": {"kind": "free", "periods": 3}}
+    scene = load_scene(raw)
+    v = scene.resolve()
+    be = scene.backend("auto")
+    fast = ringdown.ring_down(scene, v, be)
+    ref = ringdown.ring_down(scene, v, be, compiled=False)
+    assert fast.model.nonlinear_rate  # restarted at the extrema, tighter steps
+    tol = ringdown.ENERGY_ERROR_FACTOR * scene.rtol
+    assert ringdown.balanced(fast, scene.rtol) and ringdown.balanced(ref, scene.rtol)
+    assert fast.peak_t.size == ref.peak_t.size >= 2 * 3 + 1  # a stiffer beam: more
+    assert np.max(np.abs(fast.peak_psi - ref.peak_psi)) <= tol * float(v["amplitude"])
+    r = run(raw)
+    assert r.scalars["converged"] is True, r.notes
+
+
+def test_without_the_restarts_at_rest_a_yield_stress_ring_down_misses_its_bounds(
+        derived, monkeypatch):
+    # the tamper check of the test above: the film's kink at zero rate straddled by steps
+    from scalebeam_sym.analysis.run import run
+    from scalebeam_sym.loads import ringdown
+    from scalebeam_sym.numerics import vibration
+
+    monkeypatch.setattr(ringdown, "NONLINEAR_RATE_FACTOR", 1.0)
+    init = vibration.ModalModel.__post_init__
+
+    def smooth(self):
+        init(self)
+        self.nonlinear_rate = False
+    monkeypatch.setattr(vibration.ModalModel, "__post_init__", smooth)
+    text, params = LAWS["HBP n=0.5"]
+    r = run({"fluid": {"model": "custom", "viscosity": text, **params, **FILM},
+             "load": {"kind": "free", "periods": 3}})
+    assert r.scalars["converged"] is False
+
+
+def test_a_near_jump_just_off_rest_is_not_claimed_converged(derived):
+    from scalebeam_sym.analysis.run import run
+
+    text, params = LAWS[NEAR_JUMP]
+    r = run({"fluid": {"model": "custom", "viscosity": text, **params, **FILM},
+             "load": {"kind": "free", "periods": 3}})
+    if r.scalars["converged"]:
+        assert r.scalars["error_estimate"] <= 10 * r.meta["rtol"]
+    else:
+        assert any("error estimates" in n or "energy balance" in n for n in r.notes)

@@ -57,7 +57,8 @@ class _Term(ctypes.Structure):
 
 class _Modal(ctypes.Structure):
     _fields_ = ([(n, ctypes.c_int) for n in ("modes", "panels", "engaged", "clip", "nterms",
-                                               "harmonics", "progress_every", "forced")]
+                                               "harmonics", "progress_every", "forced",
+                                               "rest_kink")]
                 + [(n, ctypes.c_double) for n in ("omega_n", "psi_e", "clip_lo", "clip_hi",
                                                   "dom_lo", "dom_hi", "force", "ratio", "k1")]
                 + [(n, ctypes.c_void_p) for n in ("k", "c", "s_mid", "pars", "terms")])
@@ -269,6 +270,7 @@ def _describe(model, force: float = 0.0, ratio: float = 0.0, harmonics: int = 0,
     md = _Modal(modes=model.modes, panels=model.panels, engaged=int(model.engaged_terms),
                 clip=int(clip is not None), nterms=len(model.infos), harmonics=harmonics,
                 progress_every=CALLBACK_EVERY, forced=int(force != 0.0 or harmonics > 0),
+                rest_kink=int(model.nonlinear_rate),
                 omega_n=model.omega_n, psi_e=float(psi_e),
                 clip_lo=clip[0] if clip else 0.0, clip_hi=clip[1] if clip else 0.0,
                 dom_lo=lower * (1 - DOMAIN_MARGIN), dom_hi=upper * (1 - DOMAIN_MARGIN),

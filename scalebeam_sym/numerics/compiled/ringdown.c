@@ -43,7 +43,7 @@ typedef struct {
 } sb_term;
 
 typedef struct {
-    int modes, panels, engaged, clip, nterms, harmonics, progress_every, forced;
+    int modes, panels, engaged, clip, nterms, harmonics, progress_every, forced, rest_kink;
     double omega_n, psi_e, clip_lo, clip_hi, dom_lo, dom_hi, force, ratio, k1;
     const double *k, *c, *s_mid, *pars;
     const sb_term *terms;
@@ -734,7 +734,11 @@ static void sb_rk_eval(const sb_rk *r, double t, double *out)
 }
 
 /* ------------------------------------------------------------------ events */
-enum { SB_EV_EXTREMUM = 0, SB_EV_SWITCH0 = 1, SB_EV_SWITCH1 = 2, SB_EV_DOMAIN = 3, SB_NEV = 4 };
+/* the extremum of psi_mid (recorded); the engagement switches; the bound of the domain;
+ * and, where the film's term has a kink at zero rate (rest_kink), the same extremum as a
+ * switch: psi_mid' = 0, where the whole span is at rest with one mode */
+enum { SB_EV_EXTREMUM = 0, SB_EV_SWITCH0 = 1, SB_EV_SWITCH1 = 2, SB_EV_DOMAIN = 3,
+       SB_EV_REST = 4, SB_NEV = 5 };
 
 static double sb_event(const sb_ws *w, int which, const double *y)
 {
@@ -743,6 +747,7 @@ static double sb_event(const sb_ws *w, int which, const double *y)
     double s = 0.0;
     switch (which) {
     case SB_EV_EXTREMUM:
+    case SB_EV_REST:
         for (int j = 0; j < m; ++j) s += md->s_mid[j] * y[m + j];
         return s;
     case SB_EV_SWITCH0:
@@ -883,7 +888,10 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
         if (io->want_stored) io->stored_s[io->n_out] = sb_stored(w, y0);
         io->n_out += 1;
     }
-    for (int e = 0; e < SB_NEV; ++e) g[e] = (e == 0 || (ev && ev->active[e]))
+    /* with the rest switch the extrema are its restarts, recorded by the caller (the plain
+     * extremum would see a restart's own zero again, and a redo ends on one) */
+    const int extrema = !w->md->rest_kink;
+    for (int e = 0; e < SB_NEV; ++e) g[e] = ((e == 0 && extrema) || (e > 0 && ev && ev->active[e]))
                                              ? sb_event(w, e, r->y) : 0.0;
     *which = -1;
     while (r->t < t_end) {
@@ -892,7 +900,7 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
         int any = 0, terminal = 0;
         int on[SB_NEV] = {0};
         for (int e = 0; e < SB_NEV; ++e) {
-            if (e > 0 && !(ev && ev->active[e])) continue;
+            if (e == 0 ? !extrema : !(ev && ev->active[e])) continue;
             gn[e] = sb_event(w, e, r->y);
             const double d = e == 0 ? 0.0 : ev->dir[e];
             const int up = g[e] <= 0 && gn[e] >= 0, down = g[e] >= 0 && gn[e] <= 0;
@@ -925,7 +933,8 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
                 return SB_END;
             }
             for (int e = 0; e < SB_NEV; ++e) hit[e] = e > 0 && on[e] && root[e] <= first;
-            *which = hit[SB_EV_SWITCH0] ? SB_EV_SWITCH0 : SB_EV_SWITCH1;
+            *which = hit[SB_EV_SWITCH0] ? SB_EV_SWITCH0 : hit[SB_EV_SWITCH1] ? SB_EV_SWITCH1
+                     : SB_EV_REST;
             return SB_END;
         }
         if (on[0]) {
@@ -964,8 +973,10 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
     ev.active[SB_EV_SWITCH0] = switches;
     ev.active[SB_EV_SWITCH1] = switches && md->psi_e == 0.0 && md->modes > 1;
     ev.active[SB_EV_DOMAIN] = isfinite(md->dom_lo) || isfinite(md->dom_hi);
+    ev.active[SB_EV_REST] = md->rest_kink;
     /* a switch is crossed first in the direction the start is away from it */
-    for (int e = SB_EV_SWITCH0; e <= SB_EV_SWITCH1; ++e) {
+    for (int e = SB_EV_SWITCH0; e <= SB_EV_REST; ++e) {
+        if (e == SB_EV_DOMAIN) continue;
         if (!ev.active[e]) continue;
         double g0 = sb_event(&w, e, y);
         if (g0 == 0.0) {
@@ -993,8 +1004,8 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
             io->t_stop = t_hit;
             break;
         }
-        for (int e = SB_EV_SWITCH0; e <= SB_EV_SWITCH1; ++e)
-            if (hit[e]) ev.dir[e] = -ev.dir[e];
+        for (int e = SB_EV_SWITCH0; e <= SB_EV_REST; ++e)
+            if (hit[e] && e != SB_EV_DOMAIN) ev.dir[e] = -ev.dir[e];
         if (hit[SB_EV_SWITCH0]) {
             if (io->n_cr >= io->cr_cap) { status = SB_EVENTS_FULL; break; }
             io->tc[io->n_cr++] = t_hit;
@@ -1010,6 +1021,13 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
             memcpy(y, redo.y, (size_t)ny * sizeof(double));
         } else {
             sb_rk_eval(&r, t_hit, y);
+        }
+        if (hit[SB_EV_REST]) {  /* the extremum the restart sits on */
+            if (io->n_ev >= io->ev_cap) { status = SB_EVENTS_FULL; break; }
+            io->te[io->n_ev] = t_hit;
+            memcpy(io->ye + io->n_ev * ny, y, (size_t)ny * sizeof(double));
+            if (io->want_stored) io->stored_e[io->n_ev] = sb_stored(&w, y);
+            io->n_ev += 1;
         }
         if (t_hit >= io->tau_end) break;
         t0 = t_hit;
