@@ -29,7 +29,8 @@ _API = {"run": (".analysis.run", "run"), "sweep": (".sweeps.driver", "sweep"),
         "LOADS": (".loads", "LOADS"), "save": (".plot.files", "save"),
         "keys": (".scene.keys_doc", "key_rows"),
         "scene_template": (".scene.template", "scene_template"),
-        "figure": (".plot.figures", "figure"), "check_paper": ("paper_check.check", "check_paper")}
+        "figure": (".plot.figures", "figure"), "check_paper": ("paper_check.check", "check_paper"),
+        "explain_law": (".analysis.law_view", "explain_law")}
 
 
 def __getattr__(name: str):
@@ -51,7 +52,7 @@ def __getattr__(name: str):
 
 
 __all__ = ["run", "sweep", "sensitivities", "fit", "design", "compare", "check_paper", "save",
-           "figure",
+           "figure", "explain_law",
            "Scene", "load_scene", "keys", "scene_template",
            "Model", "LOADS", "get_backend", "manifest", "kinematics", "rheology", "energies", "effects",
            "groups", "moment", "EFFECTS", "GROUPS", "PARAMS", "SYMBOLS", "psi_lock",

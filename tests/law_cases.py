@@ -25,6 +25,20 @@ LAWS = {
                               {"mu_p": 0.125, "tau_y": 2.0, "M_fl": 100.0}),
     "tanh Bingham": ("mu_p + tau_y*tanh(M_fl*gamma_dot)/gamma_dot",
                      {"mu_p": 0.125, "tau_y": 2.0, "M_fl": 100.0}),
+    # the rest of the README's shelf: finite at rest as written, or a yield stress
+    "Cross": ("mu_inf + (mu0 - mu_inf)/(1 + (Lambda*gamma_dot)**m)",
+              {"mu0": 1.0, "mu_inf": 0.015625, "Lambda": 0.0625, "m": 0.625}),
+    "Carreau-Yasuda": ("mu_inf + (mu0 - mu_inf)*(1 + (Lambda*gamma_dot)**a_fl)"
+                       "**((n_fl - 1)/a_fl)",
+                       {"mu0": 1.0, "mu_inf": 0.015625, "Lambda": 0.0625, "a_fl": 2.0,
+                        "n_fl": 0.375}),
+    "Ellis": ("mu0/(1 + (mu0*gamma_dot/tau_half)**(a_fl - 1))",
+              {"mu0": 1.0, "tau_half": 5.0, "a_fl": 2.5}),
+    "power law with floor": ("K_fl*max(gamma_dot, g_min)**(n_fl - 1)",
+                             {"K_fl": 0.5, "n_fl": 0.5, "g_min": 0.0078125}),
+    "Bingham": ("mu_p + tau_y/gamma_dot", {"mu_p": 0.125, "tau_y": 2.0}),
+    "Herschel-Bulkley": ("tau_y/gamma_dot + K_fl*gamma_dot**(n_fl - 1)",
+                         {"tau_y": 2.0, "K_fl": 0.5, "n_fl": 0.5}),
 }
 
 #: rates in 1/s: rest, the smallest, a log grid over [1e-12, 1e6]
@@ -73,7 +87,12 @@ def reference(name, rates, what="mu"):
     if what == "tau":
         plain = plain * g
     f = sp.lambdify(g, plain, "mpmath")
-    rest = sp.limit(plain, g, 0, "+")
+    try:
+        rest = sp.limit(plain, g, 0, "+")
+    except (ValueError, NotImplementedError):
+        # SymPy's limit does not take Max(g_min, gamma_dot); the law is continuous at rest
+        # there, so its value at 0 is the limit
+        rest = plain.subs(g, 0)
     out = []
     for r in np.asarray(rates, float):
         if r == 0:

@@ -80,10 +80,10 @@ DRIFT_PERIODS = 4.0
 MIN_STEP_RTOL = 1e-14
 
 
-#: and divided by this for a rate law other than the Newtonian one: its kinks at rest
+#: and divided by this for a rate law that is not linear in the rate: its kinks at rest
 #: (|γ̇|^n, a yield stress) and at rates of its own (a floor) left the peaks of three
-#: periods 20 to 90 rtol off with the step tolerance at rtol (Cross, Carreau–Yasuda,
-#: Ellis, a floored power law, Bingham, Herschel–Bulkley), 2 to 3 rtol at rtol/10
+#: periods 20 to 90 rtol off with the step tolerance at rtol (six laws of the shelf in
+#: docs/laws.md), 2 to 3 rtol at rtol/10
 NONLINEAR_RATE_FACTOR = 10.0
 
 
@@ -328,8 +328,8 @@ class _Solution:
 def _switches(model: ModalModel) -> list:
     """Event functions of the states where the generalized force is not smooth: the
     engagement boundary enters the span at mid-span (ψ_mid = ψ_e) or, for ψ_e = 0, at
-    the supports (the slope of ψ there changes sign); and, for a rate law other than the
-    Newtonian one (ModalModel.nonlinear_rate), mid-span ψ' = 0, where with one mode the
+    the supports (the slope of ψ there changes sign); and, for a rate law not linear in
+    the rate (ModalModel.nonlinear_rate), mid-span ψ' = 0, where with one mode the
     whole span comes to rest (its ``rest`` attribute is True: each is an extremum)."""
     m = model.modes
     out = []

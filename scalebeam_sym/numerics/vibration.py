@@ -114,8 +114,8 @@ class ModalModel:
         self.s_mid = np.sin(self.k * np.pi / 2)  # ψ at mid-span = s_mid · a
         self.omega_n = float(self.values["omega_n"])
         self.engaged_terms = any(i.engaged_only for i in self.infos)
-        # a dissipated term odd in the rate but not proportional to it (a rate law other
-        # than the Newtonian one) may have a kink at zero rate (|γ̇|^n, a yield stress)
+        # a dissipated term odd in the rate but not proportional to it (a rate law not
+        # linear in the rate) may have a kink at zero rate (|γ̇|^n, a yield stress)
         # and at rates of its own (a floor): the integrators restart where mid-span
         # ψ' = 0, where with one mode the whole span is at rest, so that no step straddles
         # it, and keep a tighter step tolerance (loads.ringdown.step_rtol)

@@ -28,7 +28,7 @@ import sympy as sp
 import scalebeam_sym as sb
 
 #: names whose docstring must hold an example that runs here
-WITH_EXAMPLES = ["run", "sweep", "sensitivities", "design", "compare", "Scene",
+WITH_EXAMPLES = ["run", "sweep", "sensitivities", "design", "compare", "Scene", "explain_law",
                  "load_scene", "keys", "scene_template", "Model", "get_backend", "manifest",
                  "psi_lock", "psi_engage", "ModelDomainError", "kinematics", "rheology",
                  "energies", "effects", "groups", "moment"]

@@ -185,14 +185,15 @@ def test_the_model_stands_on_errors_and_symbols_alone():
 
 
 def test_only_the_references_a_user_law_and_the_bench_cases_import_the_model():
-    # the 50-digit references, a user's law derived on demand, the benchmark's cases and
-    # the command line's fit ties (their text is read by the laws' safe parser); the
-    # numerics read the registry and the manifest instead
+    # the 50-digit references, a user's law derived on demand, the benchmark's cases,
+    # the command line's fit ties (their text is read by the laws' safe parser) and the
+    # explanation of a user's law (what the model's law forms find in it); the numerics
+    # read the registry and the manifest instead
     users = {m for m, ds in GRAPH.items() for d in ds
              if unit(d) == "model" and unit(m) != "model"}
     assert {m for m in users if unit(m) != "benchmark"} <= {
         "scalebeam_sym.evaluators.reference", "scalebeam_sym.evaluators.laws",
-        "scalebeam_sym.cli.grammar"}, users
+        "scalebeam_sym.cli.grammar", "scalebeam_sym.analysis.law_view"}, users
 
 
 def test_the_cli_and_the_tools_are_imported_from_above_only():

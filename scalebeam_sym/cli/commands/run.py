@@ -1,5 +1,6 @@
-"""scalebeam run [SCENE.toml] [--json] [--out DIR] [--quiet]: simulate a scene (default:
-built-in).
+"""scalebeam run [SCENE.toml] [--json] [--out DIR] [--quiet] [--explain-law]: simulate a
+scene (default: built-in), or with --explain-law print what the toolkit finds in the
+scene's own law and run nothing.
 
 With --json one JSON object goes to stdout; with --out the files the scene's
 ``output.write`` lists (JSON, CSV of the curves, PNG plot) are written to DIR as one
@@ -40,6 +41,9 @@ def add_parser(sub, name):
     add_figure_options(p, "the figures (the scene's output.write has \"png\")")
     p.add_argument("--quiet", action="store_true",
                    help="no progress on stderr (a free vibration's simulated periods)")
+    p.add_argument("--explain-law", action="store_true",
+                   help="print what the toolkit finds in the scene's own law (its stress, "
+                   "limits at rest, series branches, singular rates) and run nothing")
     return p
 
 
@@ -61,6 +65,18 @@ def _summary(result) -> str:
     for n in d["notes"]:
         lines.append(f"  note: {n}")
     return "\n".join(lines)
+
+
+def _finite_or_null(tree):
+    import math
+
+    if isinstance(tree, dict):
+        return {k: _finite_or_null(v) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return [_finite_or_null(v) for v in tree]
+    if isinstance(tree, float) and not math.isfinite(tree):
+        return None
+    return tree
 
 
 #: results given per cycle (a ring-down's), summarized by their first and last cycle
@@ -107,6 +123,18 @@ def run(args) -> int:
 
     out_dir = Path(args.out) if args.out else None
     scene = load_scene(args.scene)
+    if args.explain_law:
+        from ...analysis.law_view import explain_law, explanation_text
+
+        e = explain_law(scene)
+        if args.json:
+            import json
+
+            # JSON has no inf: an infinite limit is null, its expression says "oo"
+            print(json.dumps(_finite_or_null(e), indent=1, allow_nan=False))
+        else:
+            print("\n".join(explanation_text(e)))
+        return 0
     figures = figure_options(args, out_dir is not None and "png" in scene.write,
                              "needs --out DIR and a scene whose output.write has \"png\"")
     written = []
