@@ -174,3 +174,21 @@ def test_a_near_jump_just_off_rest_is_not_claimed_converged(derived):
         assert r.scalars["error_estimate"] <= 10 * r.meta["rtol"]
     else:
         assert any("error estimates" in n or "energy balance" in n for n in r.notes)
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_a_sweep_over_a_constant_runs_on_both_backends_alike(derived, name):
+    from scalebeam_sym.sweeps.driver import sweep
+
+    text, params = LAWS[name]
+    const = sorted(params)[0]
+    scene = {"fluid": {"model": "custom", "viscosity": text, **params, **FILM}}
+    got = {}
+    for be in ("numpy", "c"):
+        out = sweep(scene, {const: [params[const], 1.25 * params[const]]}, backend=be,
+                    workers=1)
+        assert np.all(out.results["converged"]), (name, be)
+        got[be] = np.asarray(out.results["W_D"], float)
+    # the same quadrature of the same law on two backends: their rounding, amplified by
+    # at most the adaptive meshes' tolerance (rtol 1e-10)
+    assert np.allclose(got["c"], got["numpy"], rtol=1e-10, atol=0), (name, got)

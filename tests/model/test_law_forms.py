@@ -57,8 +57,10 @@ def test_the_plain_form_would_fail_the_tolerance():
 def test_the_stress_is_finite_at_rest_and_the_law_passes_the_check(name):
     law, values = parsed(name)
     tau0 = rest_limit(stress(law.expr, law.variable), law.variable)
-    assert tau0 is not None and tau0.xreplace(
-        {law.symbol(k): v for k, v in values.items()}) == 0
+    # 0, or the yield stress where the law has one unregularized (the 50-digit limit)
+    (want,) = reference(name, [0.0], "tau")
+    assert tau0 is not None and float(tau0.xreplace(
+        {law.symbol(k): v for k, v in values.items()})) == want
     assert check_viscosity(law, values, 1e6) is None
 
 
