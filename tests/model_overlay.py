@@ -41,6 +41,33 @@ class Overlay:
         path = self.root / relpath
         path.write_text(path.read_text("utf-8") + "\n" + textwrap.dedent(text), "utf-8")
 
+    # A test's change is added at the end of a model file, into the tables the file has
+    # built, never spliced in beside a line of the model as committed: a model change the
+    # test runs beside (a third film after Carreau's entry, a new constant in _POSITIVE)
+    # edits those very lines, and an anchor on them would no longer match once.
+
+    def add_param(self, row: str, dims: str | None = None, sign: str | None = None) -> None:
+        """A row of the parameter table (``row``: a ``Param(...)`` expression), its
+        DIMENSIONS entry (``dims``, source text) and the sign set it joins (``sign``:
+        "_POSITIVE" or "_NONNEGATIVE"); None leaves that piece out."""
+        name = row.split('"')[1]
+        text = f"PARAMS[{name!r}] = {textwrap.dedent(row).strip()}\n"
+        if dims is not None:
+            text += f"DIMENSIONS[{name!r}] = {dims}\n"
+        if sign is not None:
+            text += f"{sign}.add({name!r})\n"
+        self.append(SYMBOLS_PY, text)
+
+    def add_effect(self, entry: str) -> None:
+        """An entry of the effects registry (``entry``: an ``Effect(...)`` or
+        ``_film(...)`` expression, in effects.py's names)."""
+        self.append(EFFECTS_PY, f"_added = {textwrap.dedent(entry).strip()}\n"
+                                "EFFECTS[_added.name] = _added\n")
+
+    def add_derived_unit(self, name: str, unit: str) -> None:
+        """The unit a result reports a new group in."""
+        self.append(SCENE_PY, f"DERIVED_UNITS[{name!r}] = {unit!r}\n")
+
     def _run(self, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, *args], cwd=self.root, env=self.env,
                               capture_output=True, text=True, timeout=timeout)
@@ -86,18 +113,10 @@ def torsion_spring(where, **change) -> Overlay:
     c = {**COMPLETE, **change}
     ov = Overlay(where)
     if c["row"]:
-        anchor = '''        Param("rho_B", r"\\rho_B",'''
-        row = (f'''        Param("k_t", "k_t", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
-              lower_open=False, upper_open=False, default={c["default"]},
-              table={c["table"]}),
-''')
-        ov.replace(SYMBOLS_PY, anchor, row + anchor)
-        if c["dims"] is not None:
-            ov.replace(SYMBOLS_PY, '"L_B": (0, 1, 0), "rho_B": (1, -3, 0),',
-                       f'"L_B": (0, 1, 0), "rho_B": (1, -3, 0), "k_t": {c["dims"]},')
-        if c["sign"]:
-            ov.replace(SYMBOLS_PY, '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B"}',
-                       '_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "k_t"}')
+        ov.add_param(f'''Param("k_t", "k_t", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
+                           lower_open=False, upper_open=False, default={c["default"]},
+                           table={c["table"]})''',
+                     dims=c["dims"], sign="_NONNEGATIVE" if c["sign"] else None)
         constant = "from ..symbols import k_t"
     else:  # the constant made where it is used, with no row in the table
         constant = 'k_t = sp.Symbol("k_t", nonnegative=True)'
@@ -116,13 +135,9 @@ def torsion_spring(where, **change) -> Overlay:
             GROUPS["K_t"] = Group(K_t, 12 * k_t * d / (E_B * b * H**3),
                                   "torsion prefactor k_t d/(E_B I_B)", "1", k_t)
             ''')
-    ov.replace(EFFECTS_PY, '''              required_keys=("fluid.m",)),
-''', f'''              required_keys=("fluid.m",)),
-        Effect("torsion", energies.torsion_energy, "stored", {c["engaged"]}, {c["params"]},
-               {c["groups"]}, ("scales",), description={c["description"]},
-               required_keys={c["required_keys"]}),
-''')
+    ov.add_effect(f'''Effect("torsion", energies.torsion_energy, "stored", {c["engaged"]},
+                         {c["params"]}, {c["groups"]}, ("scales",),
+                         description={c["description"]}, required_keys={c["required_keys"]})''')
     if c["derived_units"]:
-        ov.replace(SCENE_PY, '"tau_c": "s", "mu_ratio": "1",',
-                   '"tau_c": "s", "mu_ratio": "1", "K_t": "1",')
+        ov.add_derived_unit("K_t", "1")
     return ov

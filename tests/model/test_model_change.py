@@ -132,11 +132,8 @@ def test_a_new_rheology_is_rheology_plus_effects(tmp_path):
 
         VISCOSITY_LAWS["power"] = power_law_viscosity
         ''')
-    ov.replace("scalebeam_sym/model/effects.py", '''              required_keys=("fluid.m",)),
-''', '''              required_keys=("fluid.m",)),
-        _film("power", _FILM_PARAMS + ("Lambda", "m"), ("tau_f", "tau_c"),
-              "Couette drag of a power-law film", required_keys=("fluid.m",)),
-''')
+    ov.add_effect('''_film("power", _FILM_PARAMS + ("Lambda", "m"), ("tau_f", "tau_c"),
+                           "Couette drag of a power-law film", required_keys=("fluid.m",))''')
     man = _derived(ov)
     e = _effect(man, "fluid_power")
     assert e["token"] == "fluid" and e["variant"] == "power" and e["kind"] == "dissipated"
@@ -173,12 +170,10 @@ def test_an_energy_term_is_energies_plus_effects_plus_symbols(tmp_path):
     """Regularized Coulomb friction at the scale contact, F = b f_c tanh(ṙ/v_s): a
     dissipated effect with two new constants, not part of the default composition."""
     ov = Overlay(tmp_path)
-    ov.replace("scalebeam_sym/symbols.py", '''        Param("rho_B", r"\\rho_B",''', '''        Param("f_c", "f_c", "contact friction force per width and length", "N/m^2", 0.0,
-              INF, default=20.0, table="scales"),
-        Param("v_s", "v_s", "friction regularization speed", "m/s", 0.0, INF, default=5e-3,
-              table="scales"),
-        Param("rho_B", r"\\rho_B",''')
-    ov.replace("scalebeam_sym/symbols.py", '''    "L_B": (0, 1, 0), "rho_B": (1, -3, 0),''', '''    "L_B": (0, 1, 0), "rho_B": (1, -3, 0), "f_c": (1, -1, -2), "v_s": (0, 1, -1),''')
+    ov.add_param('''Param("f_c", "f_c", "contact friction force per width and length", "N/m^2",
+                          0.0, INF, default=20.0, table="scales")''', dims="(1, -1, -2)")
+    ov.add_param('''Param("v_s", "v_s", "friction regularization speed", "m/s", 0.0, INF,
+                          default=5e-3, table="scales")''', dims="(0, 1, -1)")
     ov.append("scalebeam_sym/model/energies.py", '''
         def contact_friction() -> sp.Expr:
             """Work of a regularized Coulomb friction at the contact, (1/d)∫ b f_c tanh(ṙ/v_s) dr."""
@@ -189,12 +184,9 @@ def test_an_energy_term_is_energies_plus_effects_plus_symbols(tmp_path):
             integrand = (b * f_c * sp.tanh(v / v_s) * dr_dpsi).subs(psi, _s)
             return sp.Integral(integrand, (_s, psi_e, psi)) / d
         ''')
-    ov.replace("scalebeam_sym/model/effects.py", '''              required_keys=("fluid.m",)),
-''', '''              required_keys=("fluid.m",)),
-        Effect("friction", energies.contact_friction, "dissipated", True,
-               ("f_c", "v_s", "E_B", "H", "d"), (), ("scales",),
-               "regularized Coulomb friction at the scale contact"),
-''')
+    ov.add_effect('''Effect("friction", energies.contact_friction, "dissipated", True,
+                           ("f_c", "v_s", "E_B", "H", "d"), (), ("scales",),
+                           "regularized Coulomb friction at the scale contact")''')
     man = _derived(ov)
     e = _effect(man, "friction")
     assert {"f_c", "v_s"} <= set(e["params"]) and e["odd_in"] == ["psidot"]
@@ -214,10 +206,9 @@ def test_a_kinematic_relation_with_a_new_parameter_reaches_every_caller(tmp_path
     """θ(ψ) = asin(ηψcos(ψ/2)) − ψ/2 + θ_r: a rest inclination θ(0) = θ_r ≠ 0, a new
     parameter every kinematic function (and so every caller) must take."""
     ov = Overlay(tmp_path)
-    ov.replace("scalebeam_sym/symbols.py", '''        Param("rho_B", r"\\rho_B",''', '''        Param("theta_r", r"\\theta_r", "rest inclination of the scales", "rad", -0.5, 0.5,
-              lower_open=False, upper_open=False, default=0.02, table="scales"),
-        Param("rho_B", r"\\rho_B",''')
-    ov.replace("scalebeam_sym/symbols.py", '''    "L_B": (0, 1, 0), "rho_B": (1, -3, 0),''', '''    "L_B": (0, 1, 0), "rho_B": (1, -3, 0), "theta_r": (0, 0, 0),''')
+    ov.add_param('''Param("theta_r", r"\\theta_r", "rest inclination of the scales", "rad",
+                          -0.5, 0.5, lower_open=False, upper_open=False, default=0.02,
+                          table="scales")''', dims="(0, 0, 0)")
     ov.replace("scalebeam_sym/model/kinematics.py", "from ..symbols import d, eta, l, psi",
                "from ..symbols import d, eta, l, psi, theta_r")
     ov.replace("scalebeam_sym/model/kinematics.py",
