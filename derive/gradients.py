@@ -48,25 +48,34 @@ def total_derivative(term: sp.Expr, a: sp.Symbol, closed: dict[sp.Symbol, sp.Exp
 
 
 def _pow_minus_one(add: sp.Expr):
-    """(s, x, k) when ``add`` is s·(1 − (1 + x)^k) literally (s = ±1, k not an integer)."""
+    """(s, x, k) when ``add`` is s·(1 − (1 + x)^k) literally (s = ±1, k not an integer or
+    k = −1)."""
     if not (add.is_Add and len(add.args) == 2):
         return None
     for one, other in ((add.args[0], add.args[1]), (add.args[1], add.args[0])):
         if one not in (1, -1):
             continue
         coeff, p = other.as_coeff_Mul()
-        if coeff != -one or not (p.is_Pow and not p.exp.is_Integer and p.base.is_Add
-                                  and 1 in p.base.args):
+        if coeff != -one or not (p.is_Pow and (not p.exp.is_Integer or p.exp == -1)
+                                  and p.base.is_Add and 1 in p.base.args):
             continue
         return one, p.base - 1, p.exp
     return None
 
 
-#: 1 − (1 + x)^k → −expm1(k log1p(x)): ∂M̄/∂(μ∞/μ0) of a film's rate law is ∝ 1 − (1 + z²)^k,
-#: which the plain form rounds to 0 for z² below eps (z → 0 near ψ = 0 and at slow rates)
+def _without_cancellation(s: int, x: sp.Expr, k: sp.Expr) -> sp.Expr:
+    # k = −1 (a rate law with a factor 1/(1 + z)): 1 − 1/(1 + x) is x/(1 + x), one
+    # rounding; expm1(−log1p(x)) would cost |log1p(x)| ulps at large x, which no
+    # parameter's condition number pays for (k is a number, not an argument)
+    return s * x / (1 + x) if k == -1 else -s * expm1(k * log1p(x))
+
+
+#: 1 − (1 + x)^k → −expm1(k log1p(x)), and 1 − 1/(1 + x) → x/(1 + x): ∂M̄/∂(μ∞/μ0) of a
+#: film's rate law is ∝ 1 − (1 + z²)^k or 1 − 1/(1 + z), which the plain form rounds to
+#: 0, or to a few digits, for small z (z → 0 near ψ = 0 and at slow rates)
 pow_minus_one = ReplaceOptim(
     lambda e: e.is_Add and _pow_minus_one(e) is not None,
-    lambda e: (lambda s, x, k: -s * expm1(k * log1p(x)))(*_pow_minus_one(e)),
+    lambda e: _without_cancellation(*_pow_minus_one(e)),
 )
 
 def _tanh_square(add: sp.Expr):

@@ -86,6 +86,7 @@ def test_derivative_rules_keep_the_small_values():
     # d tanh(u)/du at u = 20 is 4/(e^20 + e^-20)² ≈ 1.7e-17: the plain 1 − tanh² is 0 in
     # float64; 1 − (1 + z)^k at z = 1e-20 is −k·1e-20, the plain form 0
     import math
+    import sys
 
     import sympy as sp
 
@@ -100,3 +101,12 @@ def test_derivative_rules_keep_the_small_values():
     g = stable_derivative(1 - (1 + z) ** k)
     fg = sp.lambdify((z, k), g, "numpy")
     assert float(fg(1e-20, 0.5)) == pytest.approx(-0.5e-20, rel=1e-15)
+    # 1 − 1/(1 + z) (∂/∂(μ∞/μ0) of a law with 1/(1 + z)) at z = 3e-15 is 3e-15 to 1 ulp; the plain
+    # form keeps one digit of it, and at 1e-20 none
+    h = stable_derivative(1 - 1 / (1 + z))
+    fh = sp.lambdify(z, h, "math")
+    plain = sp.lambdify(z, 1 - 1 / (1 + z), "math")
+    for x in (3e-15, 1e-20, 0.5, 1e300):
+        exact = x / (1 + x)
+        assert fh(x) == pytest.approx(exact, rel=2 * sys.float_info.epsilon, abs=0), x
+    assert plain(1e-20) == 0.0 and abs(plain(3e-15) / 3e-15 - 1) > 1e-2
