@@ -69,6 +69,32 @@ def unit_dimensions(unit: str) -> tuple[int, int, int] | None:
     return tuple(total)
 
 
+#: a unit factor raised to a name rather than an integer: "s^n", "s^(n-1)", "s^n_fl"
+_NAMED_POWER = re.compile(r"^[A-Za-z]+\^\(?-?[A-Za-z_][^()]*\)?$")
+
+
+def parameter_exponent(unit: str) -> bool:
+    """Whether a factor of ``unit`` has a parameter for its exponent (a power law's
+    consistency K in "Pa s^n")."""
+    return any(_NAMED_POWER.match(f) for part in unit.split("/")
+               for f in part.replace("*", " ").replace("·", " ").split())
+
+
+def unit_problem(unit: str) -> str | None:
+    """Why lint cannot give ``unit`` its dimensions, in one line; None when it can."""
+    if unit_dimensions(unit) is not None:
+        return None
+    if parameter_exponent(unit):
+        # the dimension of K would change with the value of n: no DIMENSIONS entry, no
+        # group, no rescaling check can hold for it, whatever its value
+        return (f"unit {unit!r} has a parameter for an exponent, and a dimension cannot "
+                "depend on a value: reparametrize with fixed units, K γ̇^(n−1) = "
+                "μ_K (Λ_K γ̇)^(n−1) with μ_K in Pa s and Λ_K in s; on the film's keys, "
+                "μ0 (Λ γ̇)^(m−1) (docs/changing-the-model.md)")
+    return (f"unit {unit!r} is not one lint understands (SI symbols {', '.join(_UNITS)}, "
+            "with ^, spaces and /)")
+
+
 _LAMBDA = sp.symbols("lambda_M lambda_L lambda_T", positive=True)
 
 
@@ -162,8 +188,7 @@ def _param_findings(m: _Model) -> list[Finding]:
             f.append(Finding(who, "no DIMENSIONS entry", sym))
         ud = unit_dimensions(p.unit)
         if ud is None:
-            f.append(Finding(who, f"unit {p.unit!r} is not one lint understands (SI symbols "
-                             f"{', '.join(_UNITS)}, with ^, spaces and /)", sym))
+            f.append(Finding(who, unit_problem(p.unit), sym))
         elif dims is not None and tuple(dims) != ud:
             f.append(Finding(who, f"unit {p.unit!r} is (M, L, T) = {ud}, DIMENSIONS says "
                              f"{tuple(dims)}", sym))
@@ -223,7 +248,7 @@ def _group_findings(m: _Model) -> list[Finding]:
         ud = unit_dimensions(g.unit)
         dims = expression_dimensions(definition, m.DIMENSIONS) if not unknown else None
         if ud is None:
-            f.append(Finding(who, f"unit {g.unit!r} is not one lint understands", grp))
+            f.append(Finding(who, unit_problem(g.unit), grp))
         elif not unknown and dims != ud:
             f.append(Finding(who, f"unit {g.unit!r} is (M, L, T) = {ud}, its definition's "
                              f"DIMENSIONS give {dims}", grp))

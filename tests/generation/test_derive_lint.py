@@ -89,6 +89,12 @@ DEFECTS = {
         dict(unit='"N"', dims="(1, 1, -2)"),
         "effect 'torsion': its M̄ is not dimensionless with the DIMENSIONS of E_B, H, b, d, "
         f"k_t, theta0 ({SYMBOLS_PY})"),
+    "a parameter in the unit's exponent": (
+        dict(unit='"Pa s^n"', dims=None),
+        f"{_PAR}: unit 'Pa s^n' has a parameter for an exponent, and a dimension cannot "
+        "depend on a value: reparametrize with fixed units, K γ̇^(n−1) = μ_K (Λ_K γ̇)^(n−1) "
+        "with μ_K in Pa s and Λ_K in s; on the film's keys, μ0 (Λ γ̇)^(m−1) "
+        f"(docs/changing-the-model.md) ({SYMBOLS_PY})"),
     "no sign": (dict(sign=False),
                 f"{_PAR}: its range [0, 1000] is nonnegative but it is not in _NONNEGATIVE "
                 f"(SymPy cannot use its sign) ({SYMBOLS_PY})"),
@@ -133,6 +139,17 @@ def test_units_as_the_table_writes_them():
     assert L.unit_dimensions("rad/s") == (0, 0, -1)
     assert L.unit_dimensions("1") == (0, 0, 0)
     assert L.unit_dimensions("furlong") is None and L.unit_dimensions("m/") is None
+    # a power law's consistency, "Pa s^n": no dimensions, and the line says why and what
+    # to write instead; an integer power, or a unit lint does not know, says neither
+    for unit in ("Pa s^n", "Pa s^(n-1)", "Pa s^n_fl", "Pa s^-n"):
+        assert L.unit_dimensions(unit) is None and L.parameter_exponent(unit), unit
+        why = L.unit_problem(unit)
+        assert "\n" not in why and "cannot depend on a value" in why, why
+        assert "μ_K (Λ_K γ̇)^(n−1)" in why and "μ0 (Λ γ̇)^(m−1)" in why, why
+    for unit in ("kg/m^3", "s^-1", "furlong", "m/"):
+        assert not L.parameter_exponent(unit), unit
+    assert L.unit_problem("Pa s") is None
+    assert "not one lint understands" in L.unit_problem("furlong")
 
 
 def test_every_row_has_a_sample_inside_its_band():
