@@ -6,11 +6,12 @@ into an ordinary registry entry: the same energy (the film's Couette dissipation
 same Leibniz rule, the groups wherever the law's parameters are the groups' own
 (μ0, μ∞, Λ), and derive then emits it like any built-in effect.
 
-A law that is finite at rest as written (Carreau, Cross) enters the drag as μ·v, as a
-built-in law does.  One that is not (μ → ∞ or 0/0 at γ̇ = 0: a power law, Sisko,
+A law that is finite at rest as written (Carreau, Cross) enters the drag as μ·v.  One
+that is not (μ → ∞ or 0/0 at γ̇ = 0: a power law, Sisko,
 Herschel–Bulkley, Bingham–Papanastasiou) enters through its stress (law_forms): the drag
 is a_c·sign(v)·τ(|v|/h), exactly μ a_c v/h, and finite wherever τ is, so M̄ is finite at
-ψ̇ = 0 and 0 where the stress vanishes.
+ψ̇ = 0 and 0 where the stress vanishes.  A built-in law follows the same rule
+(effects._film).
 """
 from __future__ import annotations
 

@@ -32,10 +32,12 @@ unit there; its ``groups`` are the dimensionless groups and time scales of group
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable
 
 import sympy as sp
 
+from ..symbols import h
 from . import energies
 from .rheology import VISCOSITY_LAWS
 
@@ -80,13 +82,45 @@ class Effect:
         return self.token or self.name
 
 
+@lru_cache(maxsize=None)
+def _rest_forms(variant: str) -> tuple[sp.Expr, sp.Expr] | None:
+    """(μ, τ) in the shear rate γ̇ of a law not finite at rest as written (μ → ∞ or 0/0 at
+    γ̇ = 0: a power law with m < 1, a yield stress), finite there where their limits are
+    (law_forms); None for a law finite at rest (Newtonian, Carreau), which is used as
+    written.  The rule a scene's law follows (custom_effects), so that a law written here
+    and the same law written in a scene enter the drag alike."""
+    from .law_forms import finite_form, is_regular_at_rest, stress
+
+    mu = VISCOSITY_LAWS[variant](_RATE * h)
+    if is_regular_at_rest(mu, _RATE):
+        return None
+    return finite_form(mu, _RATE).expr, finite_form(stress(mu, _RATE), _RATE).expr
+
+
 def _film(variant: str, params: tuple[str, ...], groups: tuple[str, ...], description: str,
           default: bool = False, required_keys: tuple[str, ...] = ()) -> Effect:
     law = VISCOSITY_LAWS[variant]
-    return Effect(f"fluid_{variant}", lambda: energies.fluid_dissipation(law), "dissipated",
-                  True, params, groups, ("scales",), description, token="fluid",
-                  variant=variant, default=default, required_keys=required_keys,
-                  viscosity=law)
+
+    def viscosity(rdot: sp.Expr) -> sp.Expr:
+        forms = _rest_forms(variant)
+        return law(rdot) if forms is None else forms[0].subs(_RATE, sp.Abs(rdot) / h)
+
+    def drag_viscosity(rdot: sp.Expr) -> sp.Expr:
+        # through the stress, sign(v)·τ(|v|/h)·h/v: the drag μ a_c v/h becomes
+        # a_c sign(v) τ(|v|/h), the v cancelling exactly, finite (0 or ±a_c τ_y) at rest
+        forms = _rest_forms(variant)
+        if forms is None:
+            return law(rdot)
+        return sp.sign(rdot) * forms[1].subs(_RATE, sp.Abs(rdot) / h) * h / rdot
+
+    return Effect(f"fluid_{variant}", lambda: energies.fluid_dissipation(drag_viscosity),
+                  "dissipated", True, params, groups, ("scales",), description,
+                  token="fluid", variant=variant, default=default,
+                  required_keys=required_keys, viscosity=viscosity)
+
+
+#: the film's shear rate γ̇ = |ṙ|/h in 1/s, the variable of a law's forms at rest
+_RATE = sp.Symbol("gamma_dot", nonnegative=True)
 
 
 _FILM_PARAMS = ("mu0", "alpha_L", "delta_L", "E_B", "H", "d")

@@ -71,8 +71,18 @@ def to_groups(expr: sp.Expr) -> sp.Expr:
         definition = g.definition.subs(l, eta * d)
         sol = sp.solve(sp.Eq(g.symbol, definition), g.solves_for, dict=True)
         subs[g.solves_for] = sol[0][g.solves_for]
-    # mu_inf is defined through mu0: substitute mu_inf first, then mu0 inside it.
-    out = expr.subs(mu_inf, subs.pop(mu_inf))
+    # A group defined through another group's parameter (μ∞/μ0 through μ0) brings that
+    # parameter back in when it is replaced: replace it first, before the parameters it
+    # brings, then the rest at once (SymPy orders a dict's replacements by name, not by
+    # what each brings in, and a group τ_y m_p/μ0 would leave μ0 and m_p behind).
+    out = expr
+    while True:
+        brought = set().union(*(r.free_symbols for r in subs.values()))
+        first = [s for s, r in subs.items() if r.free_symbols & set(subs) and s not in brought]
+        if not first:
+            break
+        for s in first:
+            out = out.subs(s, subs.pop(s))
     out = out.subs(subs)
     # expand_power_base + powsimp cancel the dimensional factors without a global
     # simplify (which is slow and unstable on the Carreau term).

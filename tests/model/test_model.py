@@ -118,6 +118,10 @@ def test_dissipation_moment_by_leibniz_rule(name):
     expected = _plain(energy.xreplace({integral: integral.function.subs(s, psi)}).doit())
     got = moment_term_dimensional(name)
     assert psi_e not in got.free_symbols
+    # the powers in the form moment_term_dimensional writes them (exact for a rate law's
+    # nonnegative bases): SymPy's simplify does not see (Λ η|x|/δ)^(m−1)·|x| = Λ^(m−1)
+    # (η|x|/δ)^m η/δ... with Λ ≥ 0 (a power law's stress)
+    expected = sp.powsimp(sp.expand_power_base(expected, force=True), force=True)
     assert sp.simplify(got - expected) == 0
 
 
@@ -274,6 +278,61 @@ def test_group_values_reproduce_the_published_parameters():
     assert g["tau_f"] == pytest.approx(0.2205882, rel=5e-7)
     assert g["tau_c"] == pytest.approx(1250.0, rel=1e-14)
     assert g["mu_ratio"] == pytest.approx(0.01, rel=1e-14)
+
+
+def test_a_group_made_of_another_groups_parameter_is_rewritten_whole(monkeypatch):
+    # τ_y m_p/μ0 brings μ0 and m_p back in when τ_y is replaced: a rewrite in the order
+    # SymPy gives a dict (by name: m_p, mu0, then tau_y) left both behind
+    from scalebeam_sym.model.groups import Group
+
+    tau_y, m_p, B = (sp.Symbol(n, positive=True) for n in ("tau_y", "m_p", "B_test"))
+    tau_p = sp.Symbol("tau_p_test", positive=True)
+    monkeypatch.setitem(GROUPS, "tau_p_test", Group(tau_p, m_p * l / (SYMBOLS["delta_L"] * d),
+                                                    "a time", "s", m_p))
+    monkeypatch.setitem(GROUPS, "B_test", Group(B, tau_y * m_p / SYMBOLS["mu0"], "a number",
+                                                "1", tau_y))
+    tau_f = GROUPS["tau_f"].symbol
+    # the film's prefactor times τ_y(1 − e^(−m_p γ̇))/γ̇, with γ̇ = ψ̇ l/(δ_L d)
+    rate = psidot * eta / SYMBOLS["delta_L"]
+    prefactor = GROUPS["tau_f"].definition.subs(l, eta * d) / SYMBOLS["mu0"]
+    out = to_groups(prefactor * tau_y * (1 - sp.exp(-m_p * rate)) / rate)
+    assert out.free_symbols == {tau_f, B, tau_p, psidot}, out
+    assert sp.simplify(out - tau_f * B * (1 - sp.exp(-tau_p * psidot)) / (tau_p * psidot)) == 0
+
+
+def test_a_law_not_finite_at_rest_enters_the_drag_through_its_stress(monkeypatch):
+    # a Bingham–Papanastasiou film, μ = μ0 + τ_y(1 − e^(−M γ̇))/γ̇, 0/0 at rest as written:
+    # its registry entry (effects._film) drags with a_c sign(v) τ(|v|/h), 0 at rest, and
+    # μ at rest is its limit μ0 + τ_y M; away from rest both are the law's
+    from scalebeam_sym.model import effects, energies, rheology
+
+    mu0, tau_y, M = SYMBOLS["mu0"], sp.Symbol("tau_y", positive=True), sp.Symbol("M_t",
+                                                                                 positive=True)
+
+    def law(rdot):
+        rate = sp.Abs(rdot) / h
+        return mu0 + tau_y * (1 - sp.exp(-M * rate)) / rate
+
+    monkeypatch.setitem(rheology.VISCOSITY_LAWS, "rest_test", law)
+    eff = effects._film("rest_test", (), (), "a film with a yield stress")
+    values = {**_sample(), mu0: 2, tau_y: 3, M: 5, h: sp.Rational(1, 1000), a_c: 1}
+    del values[psidot]
+
+    def integrand(energy: sp.Expr) -> sp.Expr:
+        # the work's integrand, the drag times dr/dψ, at r̄' = 0.61
+        f = energy.atoms(sp.Integral).pop().function.subs(values)
+        return f.replace(lambda e: isinstance(e, sp.Derivative), lambda e: sp.Rational(61, 100))
+
+    stress_form = integrand(eff.energy())
+    plain = integrand(energies.fluid_dissipation(law))
+    assert stress_form.subs(psidot, 0) == 0
+    assert plain.subs(psidot, 0) is sp.nan  # the law as written, at rest
+    assert law(sp.Integer(0)).subs(values) is sp.nan
+    for rate in (sp.Rational(3, 10), -sp.Rational(7, 3)):
+        for a, b in ((stress_form.subs(psidot, rate), plain.subs(psidot, rate)),
+                     (eff.viscosity(rate).subs(values), law(rate).subs(values))):
+            assert abs(sp.N(a - b, 40)) < 1e-35 * abs(sp.N(b, 40)), (rate, a, b)
+    assert eff.viscosity(sp.Integer(0)).subs(values) == 2 + 3 * 5
 
 
 def test_to_groups_is_idempotent_on_group_forms():
