@@ -224,6 +224,29 @@ def test_groups_carry_their_stated_units(gname):
     assert ratio == (lam_t if g.unit == "s" else 1), (gname, g.unit, ratio)
 
 
+def _groups_kept(base: dict[str, float], other: dict[str, float]) -> dict[str, float]:
+    """``other`` with each group's ``solves_for`` parameter moved so that every group has
+    its value at ``base`` (times ψ̇ for a time); each group is a monomial in it, and a
+    group made of another's parameter (τ_y m_p/μ0 of m_p) is set again after it."""
+    out = dict(other)
+
+    def values(p: dict[str, float]) -> dict[str, float]:
+        return group_values(**{k: v for k, v in p.items() if k != "l"})  # l = η d
+
+    for _ in range(len(GROUPS) + 1):
+        g0, g1 = values(base), values(out)
+        off = {k: g1[k] / g0[k] * (out["psidot"] / base["psidot"]
+                                   if GROUPS[k].unit == "s" else 1.0) for k in g0}
+        moved = {k: r for k, r in off.items() if abs(r - 1) > 1e-14}
+        if not moved:
+            return out
+        for k, r in moved.items():
+            g = GROUPS[k]
+            power = sp.simplify(g.solves_for * sp.diff(sp.log(g.definition), g.solves_for))
+            out[g.solves_for.name] /= r ** (1.0 / float(power))
+    raise AssertionError(f"the groups' own parameters do not keep {sorted(moved)}")
+
+
 def test_moment_depends_on_dimensional_inputs_only_through_groups():
     """Two dimensional parameter sets that differ in every input but share the groups
     (a time group times ψ̇) give the same M̄ of every effect and composition to rounding
@@ -236,10 +259,12 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
     lm, ll, lt = 3.0, 0.2, 7.0
     other = {k: v * lm ** DIMENSIONS[k][0] * ll ** DIMENSIONS[k][1] * lt ** DIMENSIONS[k][2]
              for k, v in base.items()}
-    # and the dimensionless tribology traded against each other at fixed α_L/δ_L and Λ/δ_L
+    # and the dimensionless tribology traded against each other at fixed α_L/δ_L, each
+    # group kept at its value by its own parameter (Λ for τ_c = Λ l/(δ_L d)), read off the
+    # groups, so that a new group is kept too (a time m_p l/(δ_L d) by m_p)
     other["alpha_L"] *= 2.5
     other["delta_L"] *= 2.5
-    other["Lambda"] *= 2.5
+    other = _groups_kept(base, other)
     groups = registry.groups()
     psis = np.linspace(-0.75, 0.95, 8) / base["eta"]
 

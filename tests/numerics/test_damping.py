@@ -11,11 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from derive.lint import table_sample
 from scalebeam_sym.evaluators import registry
 from scalebeam_sym.numerics import damping
 from scalebeam_sym.numerics.energy import sine
 from scalebeam_sym.numerics.roots import psi_lock
 from scalebeam_sym.scene.scene import load_scene
+from scalebeam_sym.symbols import PARAMS
 
 EPS = np.finfo(float).eps
 RTOL = 1e-10
@@ -127,6 +129,10 @@ def test_odd_law_dissipates_twice_the_loading_quarter(name):
     tables = {"beam": {"tau_B": 0.05}, "scales": {"theta0_deg": 4.0}}
     if info.variant:
         tables["fluid"] = {"model": info.variant, "m": 0.75}
+    # and whatever else the effect requires (a law's own constants), at the table's sample
+    for key in info.required_keys:
+        table, param = key.split(".")
+        tables.setdefault(table, {}).setdefault(param, table_sample(PARAMS[param]))
     sc = _scene(effects, **tables)
     v = sc.resolve({"omega_ratio": np.geomspace(1e-3, 1e3, 5)})
     e_mirror = sine([name], v, v["amplitude"], v["omega"], rtol=RTOL)
