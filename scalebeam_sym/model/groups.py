@@ -66,24 +66,34 @@ def group_values(**values: float) -> dict[str, float]:
 
 def to_groups(expr: sp.Expr) -> sp.Expr:
     """Rewrite a dimensional expression in the groups (each replaces its ``solves_for``)."""
-    subs = {}
+    subs, needs = {}, {}
     for g in GROUPS.values():
         definition = g.definition.subs(l, eta * d)
         sol = sp.solve(sp.Eq(g.symbol, definition), g.solves_for, dict=True)
         subs[g.solves_for] = sol[0][g.solves_for]
+        needs[g.solves_for] = definition.free_symbols
+    out = expr
+
+    def applies(s: sp.Symbol) -> bool:
+        # a group stands for its parameters together: in an expression without one of
+        # them (a scene's law with τ_y but its own regularization time, where the group
+        # is τ_y m_p/μ0) the replacement would bring in a parameter the expression does
+        # not have, and a group the scene cannot compute; the parameter stays as it is
+        return needs[s] <= out.free_symbols
+
     # A group defined through another group's parameter (μ∞/μ0 through μ0) brings that
     # parameter back in when it is replaced: replace it first, before the parameters it
     # brings, then the rest at once (SymPy orders a dict's replacements by name, not by
     # what each brings in, and a group τ_y m_p/μ0 would leave μ0 and m_p behind).
-    out = expr
     while True:
         brought = set().union(*(r.free_symbols for r in subs.values()))
-        first = [s for s, r in subs.items() if r.free_symbols & set(subs) and s not in brought]
+        first = [s for s, r in subs.items() if r.free_symbols & set(subs) and s not in brought
+                 and applies(s)]
         if not first:
             break
         for s in first:
             out = out.subs(s, subs.pop(s))
-    out = out.subs(subs)
+    out = out.subs({s: r for s, r in subs.items() if applies(s)})
     # expand_power_base + powsimp cancel the dimensional factors without a global
     # simplify (which is slow and unstable on the Carreau term).
     out = sp.powsimp(sp.expand_power_base(out, force=True), force=True)

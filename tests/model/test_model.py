@@ -316,13 +316,22 @@ def test_a_group_made_of_another_groups_parameter_is_rewritten_whole(monkeypatch
                                                     "a time", "s", m_p))
     monkeypatch.setitem(GROUPS, "B_test", Group(B, tau_y * m_p / SYMBOLS["mu0"], "a number",
                                                 "1", tau_y))
-    tau_f = GROUPS["tau_f"].symbol
-    # the film's prefactor times τ_y(1 − e^(−m_p γ̇))/γ̇, with γ̇ = ψ̇ l/(δ_L d)
+    tau_f, mu0 = GROUPS["tau_f"].symbol, SYMBOLS["mu0"]
+    # the film's prefactor times μ0 + τ_y(1 − e^(−m_p γ̇))/γ̇, with γ̇ = ψ̇ l/(δ_L d)
     rate = psidot * eta / SYMBOLS["delta_L"]
-    prefactor = GROUPS["tau_f"].definition.subs(l, eta * d) / SYMBOLS["mu0"]
-    out = to_groups(prefactor * tau_y * (1 - sp.exp(-m_p * rate)) / rate)
+    prefactor = GROUPS["tau_f"].definition.subs(l, eta * d) / mu0
+    out = to_groups(prefactor * (mu0 + tau_y * (1 - sp.exp(-m_p * rate)) / rate))
     assert out.free_symbols == {tau_f, B, tau_p, psidot}, out
-    assert sp.simplify(out - tau_f * B * (1 - sp.exp(-tau_p * psidot)) / (tau_p * psidot)) == 0
+    assert sp.simplify(out - tau_f * (1 + B * (1 - sp.exp(-tau_p * psidot))
+                                      / (tau_p * psidot))) == 0
+    # and a law with τ_y but a time of its own (a scene's τ_y(1 − e^(−M γ̇))/γ̇) keeps
+    # τ_y: B_test would bring in m_p, which it does not have, and τ_p with it
+    M = sp.Symbol("M_fl", positive=True)
+    law = prefactor * (mu0 + tau_y * (1 - sp.exp(-M * rate)) / rate)
+    out = to_groups(law)
+    assert {tau_f, tau_y, M} <= out.free_symbols, out
+    assert not out.free_symbols & {B, tau_p, m_p}, out
+    assert sp.simplify(out.subs(tau_f, GROUPS["tau_f"].definition.subs(l, eta * d)) - law) == 0
 
 
 def test_a_law_not_finite_at_rest_enters_the_drag_through_its_stress(monkeypatch):
