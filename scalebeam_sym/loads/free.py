@@ -106,6 +106,8 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
     reached = integrated(rd)
     if not reached:
         notes.append(f"integrator: {rd.status}")
+    elif not rd.status.startswith("The solver successfully"):
+        notes.append(rd.status)  # reached, and how: at rest for good before the end
     # judged by the energy balance, an independent check of the whole run: the ODE keeps
     # rtol per step, and the balance over the run may drift to a few rtol
     bound = ENERGY_ERROR_FACTOR * scene.rtol

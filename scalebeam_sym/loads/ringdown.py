@@ -383,11 +383,64 @@ def _compiled(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         msg = _domain_message(model, run.y_stop[:model.modes], run.t_stop)
     elif run.status == cm.SMALL_STEP:
         msg = "Required step size is less than spacing between numbers."
+    elif run.status == cm.STUCK:
+        msg = _stuck_message(model, run.t_stop)
+        after = t_eval[t_eval > (run.t[-1] if run.t.size else -np.inf)]
+        if after.size:  # at rest for good: the rest of the run is that state
+            rest = _at_rest(run.y_stop, model.modes)
+            u = model.stored(rest[:model.modes])
+            return _Solution(np.concatenate([run.t, after]),
+                             np.concatenate([run.y, np.repeat(rest[:, None], after.size, 1)],
+                                            axis=1),
+                             [run.t_events], [run.y_events], run.segments, msg,
+                             run.crossings, np.concatenate([run.stored, np.full(after.size, u)]),
+                             run.stored_events)
     else:
         msg = "The solver successfully reached the end of the integration interval."
     stored = (run.stored, run.stored_events) if forcing is None else (None, None)
     return _Solution(run.t, run.y, [run.t_events], [run.y_events], run.segments, msg,
                      run.crossings, *stored)
+
+
+#: a run that comes to rest STICK_RESTARTS times in a row within STICK_SPAN of τ (a
+#: thousandth of a period) is held at rest by its film's yield stress: the velocity
+#: returns to zero at once after each restart, and integrating on would take ever shorter
+#: segments (a Zeno sequence); a free vibration held at rest stays there (the same
+#: numbers as numerics/compiled/ringdown.c)
+STICK_RESTARTS = 50
+STICK_SPAN = 2 * np.pi * 1e-3
+
+
+def _held(model: ModalModel, y: np.ndarray) -> bool:
+    """Whether one mode at rest at ``y`` is held there by its film's yield stress: the
+    accelerations just above and just below zero velocity both point back to it (the
+    sliding set of a Filippov system; the stress at a rate of 1e-200 is its limit at
+    rest).  Several modes are not judged (their velocities vanish at different places)."""
+    m = model.modes
+    if m != 1 or not model.nonlinear_rate:
+        return False
+    z = np.array(y[:2 * m + 1], float)
+    z[m] = 1e-200
+    up = model.rhs(0.0, z)[m]
+    z[m] = -1e-200
+    down = model.rhs(0.0, z)[m]
+    return bool(up < 0.0 < down)
+
+
+def _at_rest(y: np.ndarray, modes: int) -> np.ndarray:
+    """The state ``y`` with its velocities exactly 0 (held at rest)."""
+    out = np.array(y, float)
+    out[modes:2 * modes] = 0.0
+    return out
+
+
+def _stuck_message(model: ModalModel, tau: float) -> str:
+    """Why a run with a yield stress ends at rest before its end (the integrator reached
+    its end in the sense that the rest of the run is known)."""
+    return (f"The solver reached the end: the beam came to rest at t = "
+            f"{tau / model.omega_n:.6g} s and stays there, held by the film's yield stress "
+            "(mid-span psi' returns to zero at once after each restart); the rest of the run "
+            "is that state")
 
 
 def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
@@ -444,6 +497,8 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         if fast is not None:
             return fast
     m = model.modes
+    # a forced run is driven: a rest there is not held for good
+    driven = rhs is not None
     rhs = model.rhs if rhs is None else rhs
     rhs = watch.wrap(rhs) if watch else rhs
 
@@ -462,7 +517,13 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
     # then the direction alternates, and a restart never sees its own crossing again
     t0, y = 0.0, np.asarray(y0, float)
     directions = _first_directions(switches, y, rhs)
+    rests: list[float] = []  # the recent restarts at rest (a yield stress's stick)
+    stop = None
     ts, ys, te, ye, segments, msg, cross = [], [], [], [], 0, "", []
+    if rest and not driven and _held(model, y):  # held from the start
+        msg, stop = _stuck_message(model, 0.0), (0.0, y.copy())
+        ts.append(t_eval[:1])
+        ys.append(y[:, None].copy())
 
     def keep(sol, upto):
         sel = t_eval[(t_eval >= sol.t[0]) & (t_eval <= upto)]
@@ -475,7 +536,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
             te.append(e[take])
             ye.append(sol.y_events[0][take])
 
-    while True:
+    while stop is None:
         events = [extremum] if extrema else [_never]
         for g, d in zip(switches, directions):
             def ev(tau, yy, g=g):
@@ -516,9 +577,18 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         if rest and rest[0] in hit:  # the extremum the restart sits on
             te.append(np.array([t_hit]))
             ye.append(y[None, :].copy())
+            rests = [t for t in rests if t_hit - t <= STICK_SPAN] + [t_hit]
+            if len(rests) >= STICK_RESTARTS or (not driven and _held(model, y)):
+                msg, stop = _stuck_message(model, t_hit), (t_hit, y.copy())
+                break
         if t_hit >= tau_end:
             break
         t0 = t_hit
+    if stop is not None:  # at rest for good: the rest of the run is that state
+        after = t_eval[t_eval > (ts[-1][-1] if ts and ts[-1].size else -np.inf)]
+        if after.size:
+            ts.append(after)
+            ys.append(np.repeat(_at_rest(stop[1], m)[:, None], after.size, axis=1))
     t = np.concatenate(ts)
     Y = np.concatenate(ys, axis=1)
     t, idx = np.unique(t, return_index=True)

@@ -192,3 +192,44 @@ def test_a_sweep_over_a_constant_runs_on_both_backends_alike(derived, name):
     # the same quadrature of the same law on two backends: their rounding, amplified by
     # at most the adaptive meshes' tolerance (rtol 1e-10)
     assert np.allclose(got["c"], got["numpy"], rtol=1e-10, atol=0), (name, got)
+
+
+#: a yield stress that holds the default scene's beam at its release (the friction of
+#: the engaged film exceeds the restoring moment at psi_mid = 0.15)
+HOLDING = {"model": "custom", "viscosity": "mu_p + tau_y/gamma_dot", "mu_p": 0.125,
+           "tau_y": 1.5e5, **FILM}
+
+
+def test_a_yield_stress_that_holds_the_beam_keeps_it_at_rest_on_both_paths(derived):
+    from scalebeam_sym.analysis.run import run
+    from scalebeam_sym.loads import ringdown
+    from scalebeam_sym.scene.scene import load_scene
+
+    raw = {"fluid": HOLDING, "load": {"kind": "free", "periods": 4}}
+    scene = load_scene(raw)
+    v = scene.resolve()
+    be = scene.backend("auto")
+    for compiled in (True, False):
+        rd = ringdown.ring_down(scene, v, be, compiled=compiled)
+        assert "came to rest at t = 0 s" in rd.status and ringdown.integrated(rd)
+        assert np.all(rd.psi_mid == rd.psi_mid[0]) and rd.t.size == 4 * 40 + 1
+        assert rd.energy_error == 0.0
+    r = run(raw)
+    assert r.scalars["converged"] is True and any("came to rest" in n for n in r.notes)
+    # a tenth of that yield stress does not hold it: it swings
+    low = run({"fluid": {**HOLDING, "tau_y": 1.5e4}, "load": {"kind": "free", "periods": 4}})
+    assert low.scalars["converged"] and np.ptp(low.curves["psi_mid"]) > 0.1
+
+
+def test_a_stick_the_check_misses_ends_by_its_restarts_not_its_budget(derived, monkeypatch):
+    # the tamper check of the sliding test: without it the run chatters at rest, and
+    # STICK_RESTARTS restarts within STICK_SPAN end it there (the Python path; the C one
+    # has the same numbers)
+    from scalebeam_sym.loads import ringdown
+    from scalebeam_sym.scene.scene import load_scene
+
+    monkeypatch.setattr(ringdown, "_held", lambda model, y: False)
+    scene = load_scene({"fluid": HOLDING, "load": {"kind": "free", "periods": 4}})
+    rd = ringdown.ring_down(scene, scene.resolve(), scene.backend("auto"), compiled=False)
+    assert "came to rest at t = " in rd.status and ringdown.integrated(rd)
+    assert rd.model.n_rhs < 1e5  # stopped by its restarts, far below the budget

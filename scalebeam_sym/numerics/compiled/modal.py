@@ -35,7 +35,7 @@ MAX_ARGS = 24
 STEM = "sb_ringdown"
 HEADER = "/* ringdown.c declares what it exports itself */\n"
 #: status codes of sb_ringdown
-END, DOMAIN, SMALL_STEP, BUDGET, ABORTED, EVENTS_FULL, NO_MEMORY = range(7)
+END, DOMAIN, SMALL_STEP, BUDGET, ABORTED, EVENTS_FULL, NO_MEMORY, STUCK = range(8)
 #: right-hand-side evaluations between two calls back into Python (progress, and a
 #: chance for an interrupt to stop the run): about a millisecond of a run
 CALLBACK_EVERY = 64

@@ -27,7 +27,14 @@
 #endif
 
 enum { SB_END = 0, SB_DOMAIN = 1, SB_SMALL_STEP = 2, SB_BUDGET = 3, SB_ABORTED = 4,
-       SB_EVENTS_FULL = 5, SB_NO_MEMORY = 6 };
+       SB_EVENTS_FULL = 5, SB_NO_MEMORY = 6, SB_STUCK = 7 };
+
+/* a run that comes to rest this many times in a row within SB_STICK_SPAN of tau (a
+ * thousandth of a period) is held at rest by its film's yield stress: the velocity
+ * returns to zero at once after each restart, and integrating on would take ever
+ * shorter segments (a Zeno sequence) */
+#define SB_STICK_RESTARTS 50
+#define SB_STICK_SPAN 6.283185307179586e-3
 
 /* one generated array loop: argument i is psi (-1), the rate psidot (-2) or the shared
  * parameter pars[src[i]] (stride 0) */
@@ -948,6 +955,23 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
     return SB_END;
 }
 
+/* whether one mode at rest at y is held there by its film's yield stress: the
+ * accelerations just above and just below zero velocity both point back to it (the
+ * sliding set of a Filippov system); the stress at a rate of 1e-200 is its limit at rest */
+static int sb_held(sb_ws *w, const double *y, double *buf, double *out)
+{
+    const int m = w->m;
+    if (m != 1 || !w->md->rest_kink) return 0;
+    memcpy(buf, y, (size_t)w->ny * sizeof(double));
+    buf[m] = 1e-200;
+    sb_rhs(w, 0.0, buf, out);
+    const double up = out[m];
+    buf[m] = -1e-200;
+    sb_rhs(w, 0.0, buf, out);
+    const double down = out[m];
+    return up < 0.0 && down > 0.0;
+}
+
 /* the whole ring-down (loads.ringdown._integrate): restarted at every switch, the step
  * that found one redone from its start up to it, stopped at a bound of the domain */
 int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
@@ -991,7 +1015,17 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
         ev.dir[e] = g0 >= 0.0 ? -1.0 : 1.0;
     }
     ev.dir[SB_EV_DOMAIN] = -1.0;
-    double t0 = 0.0;
+    if (md->forced == 0 && sb_held(&w, y, buf, redo.y)) {  /* held from the start */
+        io->t_stop = 0.0;
+        memcpy(io->y_stop, y, (size_t)ny * sizeof(double));
+        io->n_rhs = w.n_rhs;
+        free(y); free(buf);
+        sb_rk_free(&r); sb_rk_free(&redo);
+        sb_ws_free(&w);
+        return SB_STUCK;
+    }
+    double t0 = 0.0, rest_first = -INFINITY;
+    int rests = 0;
     for (;;) {
         int which, hit[SB_NEV] = {0};
         double t_hit = INFINITY;
@@ -1028,6 +1062,18 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
             memcpy(io->ye + io->n_ev * ny, y, (size_t)ny * sizeof(double));
             if (io->want_stored) io->stored_e[io->n_ev] = sb_stored(&w, y);
             io->n_ev += 1;
+        }
+        if (hit[SB_EV_REST]) {
+            if (rests == 0 || t_hit - rest_first > SB_STICK_SPAN) {
+                rests = 0;
+                rest_first = t_hit;
+            }
+            if (++rests >= SB_STICK_RESTARTS || (md->forced == 0 && sb_held(&w, y, buf, redo.y))) {
+                status = SB_STUCK;
+                io->t_stop = t_hit;
+                memcpy(io->y_stop, y, (size_t)ny * sizeof(double));
+                break;
+            }
         }
         if (t_hit >= io->tau_end) break;
         t0 = t_hit;
