@@ -74,15 +74,9 @@ def response_figure(result: Result, ax=None):
                  label=r"peak $\psi_{mid}$ over a period")
         top.plot(bb["omega_ratio"], bb["psi_max"], "g:", lw=1.6,
                  label="free backbone (peak $\\psi_{mid}$, per cycle)")
-    top.set_ylabel(r"amplitude of $\psi_{mid}$ (rad)")
-    top.set_title(f"forced response, {'+'.join(result.effects)}, F = "
-                  f"{result.load.get('force', float('nan')):g} rad")
-    outside_legend(top)
-    low.set_xlabel(r"$\Omega/\Omega_n$")
-    low.set_ylabel("phase lag (rad)")
-    for a in (top, low):
-        a.grid(alpha=0.3)
-    return fig
+    return _finish(fig, top, low, r"amplitude of $\psi_{mid}$ (rad)",
+                   f"forced response, {'+'.join(result.effects)}, F = "
+                   f"{result.load.get('force', float('nan')):g} rad")
 
 
 def response_curves_figure(results, ax=None):
@@ -117,8 +111,14 @@ def response_curves_figure(results, ax=None):
         top.plot(bb["omega_ratio"], bb["psi_max"], "k:", lw=1.6,
                  label="free backbone (peak $\\psi_{mid}$, per cycle)")
     top.plot([], [], "k--", lw=1.0, label="unstable")
-    top.set_ylabel(r"peak $\psi_{mid}$ over a period (rad)")
-    top.set_title(f"forced response, {'+'.join(results[0].effects)}")
+    return _finish(fig, top, low, r"peak $\psi_{mid}$ over a period (rad)",
+                   f"forced response, {'+'.join(results[0].effects)}")
+
+
+def _finish(fig, top, low, ylabel: str, title: str):
+    """The labels, legend and grid both response figures share."""
+    top.set_ylabel(ylabel)
+    top.set_title(title)
     outside_legend(top)
     low.set_xlabel(r"$\Omega/\Omega_n$")
     low.set_ylabel("phase lag (rad)")

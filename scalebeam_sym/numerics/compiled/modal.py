@@ -289,18 +289,17 @@ def runs_compiled(be, infos) -> bool:
         for name in names:
             if _loop(getattr(be, name, None)) is None or len(args_of(name, be)) > MAX_ARGS:
                 return False
-    try:
-        library()
-    except cbuild.BuildError:
-        return False
-    return True
+    return _loads()
 
 
 def available(model) -> bool:
     """Whether :func:`integrate` can run ``model`` (its terms have C loops and the
     integrator library builds)."""
-    if _describe(model) is None:
-        return False
+    return _describe(model) is not None and _loads()
+
+
+def _loads() -> bool:
+    """Whether the integrator library can be had."""
     try:
         library()
     except cbuild.BuildError:
