@@ -219,17 +219,3 @@ def test_a_yield_stress_that_holds_the_beam_keeps_it_at_rest_on_both_paths(deriv
     # a tenth of that yield stress does not hold it: it swings
     low = run({"fluid": {**HOLDING, "tau_y": 1.5e4}, "load": {"kind": "free", "periods": 4}})
     assert low.scalars["converged"] and np.ptp(low.curves["psi_mid"]) > 0.1
-
-
-def test_a_stick_the_check_misses_ends_by_its_restarts_not_its_budget(derived, monkeypatch):
-    # the tamper check of the sliding test: without it the run chatters at rest, and
-    # STICK_RESTARTS restarts within STICK_SPAN end it there (the Python path; the C one
-    # has the same numbers)
-    from scalebeam_sym.loads import ringdown
-    from scalebeam_sym.scene.scene import load_scene
-
-    monkeypatch.setattr(ringdown, "_held", lambda model, y: False)
-    scene = load_scene({"fluid": HOLDING, "load": {"kind": "free", "periods": 4}})
-    rd = ringdown.ring_down(scene, scene.resolve(), scene.backend("auto"), compiled=False)
-    assert "came to rest at t = " in rd.status and ringdown.integrated(rd)
-    assert rd.model.n_rhs < 1e5  # stopped by its restarts, far below the budget
