@@ -87,7 +87,11 @@ def _own_args(*exprs: sp.Expr) -> tuple[str, ...]:
 def _away_from_jumps(expr: sp.Expr) -> sp.Expr:
     """A derivative with the Dirac masses of sign and |·| dropped: the derivative away
     from their jump or kink, where every test point lies (at the point itself it is not
-    defined, and mpmath has no DiracDelta)."""
+    defined, and mpmath has no DiracDelta).  The derivative of sign(u) is one too, left
+    unevaluated by SymPy when it cannot show u real (a film's sign(ψ̇ r̄') with the
+    kinematics put in, a law entering through its stress), and dropped alike."""
+    expr = expr.replace(lambda e: isinstance(e, sp.Derivative) and isinstance(e.expr, sp.sign),
+                        lambda e: sp.Integer(0))
     return expr.replace(sp.DiracDelta, lambda *a: sp.Integer(0))
 
 

@@ -110,3 +110,17 @@ def test_derivative_rules_keep_the_small_values():
         exact = x / (1 + x)
         assert fh(x) == pytest.approx(exact, rel=2 * sys.float_info.epsilon, abs=0), x
     assert plain(1e-20) == 0.0 and abs(plain(3e-15) / 3e-15 - 1) > 1e-2
+
+
+def test_the_reference_gradient_drops_the_jump_of_a_sign_it_cannot_show_real():
+    # sign(u) of a u SymPy cannot show real (x·sqrt(1 − x²), as ψ̇ r̄' with the kinematics
+    # put in) differentiates to an unevaluated Derivative, which mpmath cannot print; away
+    # from u = 0 it is 0, as the Dirac mass of sign(x) is
+    import sympy as sp
+
+    x = sp.Symbol("x", real=True)
+    u = x * sp.sqrt(1 - x**2)
+    d = sp.diff(sp.sign(u) * x, x)
+    assert d.has(sp.Derivative)
+    assert ref._away_from_jumps(d) == sp.sign(u)
+    assert ref._away_from_jumps(sp.diff(sp.sign(x) * x**2, x)) == 2 * x * sp.sign(x)
