@@ -268,8 +268,10 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
     groups = registry.groups()
     psis = np.linspace(-0.75, 0.95, 8) / base["eta"]
 
-    def state(p):
+    def state(p, doubled=None):
         g = {k: float(registry.call(be, gi.function, p)) for k, gi in groups.items()}
+        if doubled:
+            g[doubled] *= 2
         invariant = {k: g[k] * (p["psidot"] if groups[k].unit == "s" else 1.0) for k in g}
         vals = {**p, **g, "psi": psis}
         mbar = {e: np.asarray(registry.call(be, registry.effects()[e].moment, vals), float)
@@ -284,11 +286,15 @@ def test_moment_depends_on_dimensional_inputs_only_through_groups():
     for k in m1:
         assert np.all(np.isfinite(m1[k])), k
         np.testing.assert_allclose(m1[k], m2[k], rtol=1e-13, err_msg=k)
-    # while changing a group does change the M̄ of every effect using it (not vacuous)
+    # while a group follows its parameters, and changing a group does change the M̄ of
+    # every effect using it (not vacuous); the group is changed alone, since a parameter
+    # may move two groups whose effects cancel where a law saturates (m_p moves τ_p and
+    # τ_y m_p/μ0 alike, and a Papanastasiou term at m_p γ̇ ≫ 1 is τ_y whatever m_p is)
     for gname, gi in groups.items():
         p = next(p for p in gi.params if p != "eta")
-        moved = state(dict(other, **{p: other[p] * 2}))
-        assert moved[0][gname] != pytest.approx(g1[gname], rel=1e-6), (gname, p)
+        assert state(dict(other, **{p: other[p] * 2}))[0][gname] != pytest.approx(
+            g1[gname], rel=1e-6), (gname, p)
+        moved = state(other, doubled=gname)
         for e, info in MODEL.items():
             if gname in info.groups:
                 assert not np.allclose(moved[1][e], m1[e], rtol=1e-6), (gname, e)
