@@ -94,3 +94,27 @@ def test_a_dask_that_is_no_address_and_no_client_is_refused(bad):
 
     with pytest.raises(InputError, match="or a distributed.Client"):
         sweep(SCENE, THETA0, dask=bad)
+
+
+def test_a_local_cluster_leaves_dasks_global_scheduler_alone():
+    """The sweep's client is not dask's default: while it runs, and after, a dask
+    computation elsewhere in the process uses the scheduler it had (a default client sets
+    the global one, and a close that fails half-way would leave it pointing at a client
+    that is gone: every later xarray or dask call then fails)."""
+    import dask
+
+    from scalebeam_sym.results.progress import Progress
+
+    seen = []
+
+    class Watch(Progress):
+        def update(self, n=1):
+            seen.append(dask.config.get("scheduler", None))
+            super().update(n)
+
+    before = dask.config.get("scheduler", None)
+    sweep(SCENE, THETA0, workers=2, chunk_points=3, dask="local",
+          progress=lambda total, label, unit: Watch(total, label, unit))
+    assert seen and set(seen) == {before}
+    assert dask.config.get("scheduler", None) == before
+    assert dask.delayed(sum)([1, 2]).compute() == 3

@@ -73,7 +73,10 @@ def connect(address, workers: int = 2):
                 os.environ.clear()
                 os.environ.update(saved)
         try:
-            client = distributed.Client(cluster)
+            # not the default client: a default sets dask's global scheduler, which a
+            # close that fails half-way (a pool closed under it) leaves behind, and every
+            # later dask computation in the process then asks for a client that is gone
+            client = distributed.Client(cluster, set_as_default=False)
         except BaseException:
             cluster.close()
             shutil.rmtree(scratch, ignore_errors=True)
@@ -87,7 +90,7 @@ def connect(address, workers: int = 2):
                 shutil.rmtree(scratch, ignore_errors=True)
         return client, close
     try:
-        client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
+        client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - whatever answers there is not a scheduler
         # (a closed port, a time-out, or a service whose bytes dask reads as a 3 EiB frame)
         why = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
@@ -121,7 +124,7 @@ def run_blocks_dask(address, scene, axes: Sequence, plan, todo: Sequence[int],
             return f
 
         first = [submit(k) for k in itertools.islice(it, window)]
-        done = distributed.as_completed(first)
+        done = distributed.as_completed(first, loop=client.loop)  # not the default client's
         for f in done:
             k = futures.pop(f.key)
             try:
