@@ -98,8 +98,51 @@ tanh_derivative = ReplaceOptim(
     lambda e: (lambda a, u: a / sp.cosh(u) ** 2)(*_tanh_square(e)),
 )
 
+#: terms of the series of expm1(A) − A·e^A = Σ_{k≥2} (1 − k) A^k/k! used for |A| < 1,
+#: where the last one omitted, 20·A^21/21!, is below 2^-53 of the first, A²/2
+_EXPM1_SERIES_TERMS = 19
+
+
+def _expm1_pair(add: sp.Expr):
+    """(i, j, a, A) when terms i and j of ``add`` are a·expm1(A) and −a·A·exp(A), else
+    None."""
+    terms = sp.Add.make_args(add)
+    for i, t in enumerate(terms):
+        for e1 in t.atoms(expm1):
+            a = t / e1
+            if a.has(e1):
+                continue
+            A, e = e1.args[0], sp.exp(e1.args[0])
+            for j, u in enumerate(terms):
+                if j != i and u.has(e) and not (u / e).has(e) \
+                        and sp.cancel(u / e + a * A) == 0:
+                    return i, j, a, A
+    return None
+
+
+def _expm1_minus_x_exp(add: sp.Expr) -> sp.Expr:
+    i, j, a, A = _expm1_pair(add)
+    rest = [t for k, t in enumerate(sp.Add.make_args(add)) if k not in (i, j)]
+    # in Horner form in A: the powers A^k, written out, become products of the powers
+    # of A's factors (τ^20 |u|^20), which overflow where A does not
+    t = sp.Dummy("A")
+    series = sp.Integer(0)
+    for k in range(1 + _EXPM1_SERIES_TERMS, 1, -1):
+        series = sp.Rational(1 - k, sp.factorial(k)) + t * series
+    series = (t * t * series).xreplace({t: A})
+    return sp.Add(*rest) + a * sp.Piecewise((series, sp.Abs(A) < 1),
+                                            (expm1(A) - A * sp.exp(A), True))
+
+
+#: a·expm1(A) − a·A·e^A → a·(its series for |A| < 1, else the plain form): the derivative
+#: of expm1(−τx)/τ in the time τ (a Papanastasiou yield term's in m_p), which cancels to
+#: about A²/2 from terms of size |A|, losing digits as 2/|A| (three at A = 2.5e-5, all
+#: as A → 0 at ψ = 0 and at slow rates)
+expm1_minus_x_exp = ReplaceOptim(
+    lambda e: e.is_Add and _expm1_pair(e) is not None, _expm1_minus_x_exp)
+
 #: the rules the derivatives get (log(1 + x) → log1p(x): ∂/∂m of (1 + z²)^k)
-RULES = [pow_minus_one, tanh_derivative, log1p_opt]
+RULES = [pow_minus_one, tanh_derivative, expm1_minus_x_exp, log1p_opt]
 
 
 def stable_derivative(expr: sp.Expr) -> sp.Expr:

@@ -110,6 +110,26 @@ def test_derivative_rules_keep_the_small_values():
         exact = x / (1 + x)
         assert fh(x) == pytest.approx(exact, rel=2 * sys.float_info.epsilon, abs=0), x
     assert plain(1e-20) == 0.0 and abs(plain(3e-15) / 3e-15 - 1) > 1e-2
+    # d/dτ of expm1(−τx)/τ (a Papanastasiou term's derivative in its time) is
+    # (τx e^(−τx) + expm1(−τx))/τ², about −x²/2 for small τx: the plain form keeps 2/(τx)
+    # ulps of it, none at τx = 1e-17; the rule's series below τx = 1, the plain form above
+    from sympy.codegen.cfunctions import expm1
+
+    import mpmath
+
+    tau, x = sp.symbols("tau x", positive=True)
+    f = -expm1(-tau * x) / tau
+    fd = sp.lambdify((tau, x), stable_derivative(sp.diff(f, tau)), "numpy")
+    plain = sp.lambdify((tau, x), sp.diff(f, tau), "numpy")
+    with mpmath.workdps(60):
+        for t, xv in ((2.0, 5e-18), (2.0, 1.25e-5), (1e21, 1e-22), (2.0, 0.4995),
+                      (2.0, 0.5005), (2.0, 15.0)):
+            T, X = mpmath.mpf(t), mpmath.mpf(xv)
+            # 60 digits: the cancellation at τx = 1e-17 leaves 43
+            exact = float((T * X * mpmath.exp(-T * X) + mpmath.expm1(-T * X)) / T**2)
+            assert float(fd(t, xv)) == pytest.approx(exact, rel=8 * sys.float_info.epsilon,
+                                                     abs=0), (t, xv)
+    assert abs(plain(2.0, 5e-18) / fd(2.0, 5e-18) - 1) > 1e-2
 
 
 def test_the_reference_gradient_drops_the_jump_of_a_sign_it_cannot_show_real():
