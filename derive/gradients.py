@@ -135,9 +135,9 @@ def _expm1_minus_x_exp(add: sp.Expr) -> sp.Expr:
 
 
 #: a·expm1(A) − a·A·e^A → a·(its series for |A| < 1, else the plain form): the derivative
-#: of expm1(−τx)/τ in the time τ (a Papanastasiou yield term's in m_p), which cancels to
-#: about A²/2 from terms of size |A|, losing digits as 2/|A| (three at A = 2.5e-5, all
-#: as A → 0 at ψ = 0 and at slow rates)
+#: of expm1(−τx)/τ in its time τ (an exponentially regularized yield term's), which
+#: cancels to about A²/2 from terms of size |A|, losing digits as 2/|A| (three at
+#: A = 2.5e-5, all as A → 0 at ψ = 0 and at slow rates)
 expm1_minus_x_exp = ReplaceOptim(
     lambda e: e.is_Add and _expm1_pair(e) is not None, _expm1_minus_x_exp)
 
