@@ -261,12 +261,11 @@ def _group_findings(m: _Model) -> list[Finding]:
             f.append(Finding(who, "its symbol is declared "
                              f"{'positive' if s.is_positive else 'nonnegative'}, which its "
                              "definition is not shown to be", grp))
-        reported = m.scene.DERIVED_UNITS.get(name)
-        if reported is None:
-            f.append(Finding(who, "not in DERIVED_UNITS (a result's parameters would leave "
-                             "it out)", m.files["scene"]))
-        elif reported != g.unit:
-            f.append(Finding(who, f"DERIVED_UNITS says {reported!r}, groups.py {g.unit!r}",
+        # a result reports a group in its unit from the manifest; a name the scene
+        # derives for itself would be reported twice, in two meanings
+        if name in m.scene.DERIVED_UNITS:
+            f.append(Finding(who, "named like a value the scene derives "
+                             f"({', '.join(m.scene.DERIVED_UNITS)}); rename it",
                              m.files["scene"]))
     return f
 

@@ -64,10 +64,6 @@ class Overlay:
         self.append(EFFECTS_PY, f"_added = {textwrap.dedent(entry).strip()}\n"
                                 "EFFECTS[_added.name] = _added\n")
 
-    def add_derived_unit(self, name: str, unit: str) -> None:
-        """The unit a result reports a new group in."""
-        self.append(SCENE_PY, f"DERIVED_UNITS[{name!r}] = {unit!r}\n")
-
     def _run(self, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, *args], cwd=self.root, env=self.env,
                               capture_output=True, text=True, timeout=timeout)
@@ -102,7 +98,7 @@ COMPLETE = dict(
     default="2e-4", table='"scales"', dims="(1, 2, -2)", sign=True, row=True, group=True,
     groups='("K_t",)', params='("k_t", "E_B", "b", "H", "d", "theta0")',
     description='"torsional spring at the scale base, ½k_t(θ−θ0)²/d"', required_keys="()",
-    derived_units=True, engaged="True")
+    engaged="True")
 
 
 def torsion_spring(where, **change) -> Overlay:
@@ -138,6 +134,4 @@ def torsion_spring(where, **change) -> Overlay:
     ov.add_effect(f'''Effect("torsion", energies.torsion_energy, "stored", {c["engaged"]},
                          {c["params"]}, {c["groups"]}, ("scales",),
                          description={c["description"]}, required_keys={c["required_keys"]})''')
-    if c["derived_units"]:
-        ov.add_derived_unit("K_t", "1")
     return ov

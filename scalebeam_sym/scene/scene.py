@@ -280,7 +280,7 @@ class Scene:
                 k.default is not None or p in _COMPUTED_DEFAULTS) else "derived")
             out[k.name] = {"value": _jsonable(values.get(k.name)), "unit": k.unit,
                            "source": src}
-        for name, unit in DERIVED_UNITS.items():
+        for name, unit in derived_units().items():
             if name in values and name not in out:
                 out[name] = {"value": _jsonable(values[name]), "unit": unit,
                              "source": "derived"}
@@ -290,9 +290,16 @@ class Scene:
 #: keys whose default is computed from others (0.9/eta): the loads' ends
 _COMPUTED_DEFAULTS = tuple(dict.fromkeys(ld.end_key for ld in LOADS.values()))
 
+#: the units of the values a scene derives besides the groups (whose units the manifest
+#: holds, from ``model/groups.py``: a new group is reported with no edit here)
 DERIVED_UNITS = {"eta": "1", "l": "m", "theta0": "rad", "psi_end": "rad", "amplitude": "rad",
-                 "psi_lock": "rad", "K_s": "1", "tau_f": "s", "tau_c": "s", "mu_ratio": "1",
-                 "omega_n": "rad/s", "omega": "rad/s", "T_n": "s", "E_B_bar": "1"}
+                 "psi_lock": "rad", "omega_n": "rad/s", "omega": "rad/s", "T_n": "s",
+                 "E_B_bar": "1"}
+
+
+def derived_units() -> dict[str, str]:
+    """The unit of every value a scene derives: :data:`DERIVED_UNITS` and the groups."""
+    return {**DERIVED_UNITS, **{name: g.unit for name, g in registry.groups().items()}}
 
 
 class _OnTheClass:
@@ -927,4 +934,5 @@ def _num(x):
 
 __all__ = ["Scene", "SceneError", "Key", "KEYS", "BY_NAME", "NUMERIC_KEYS", "load_scene",
            "load_scene_file", "load_scene_text", "MAX_SCENE_BYTES", "from_dict",
-           "default_scene_path", "LOAD_KINDS", "DERIVED_UNITS", "DEFAULT_END_FRACTION"]
+           "default_scene_path", "LOAD_KINDS", "DERIVED_UNITS", "derived_units",
+           "DEFAULT_END_FRACTION"]

@@ -16,7 +16,7 @@ import sys
 import pytest
 
 from derive import lint as L
-from model_overlay import (COMPLETE, EFFECTS_PY, GROUPS_PY, ROOT, SCENE_PY,  # noqa: F401
+from model_overlay import (COMPLETE, EFFECTS_PY, GROUPS_PY, ROOT,  # noqa: F401
                            SYMBOLS_PY, Overlay, torsion_spring as planted)
 
 
@@ -62,7 +62,7 @@ _EFF = "effect 'torsion', parameter 'k_t'"
 _PAR = "parameter 'k_t'"
 #: one omission each → a line the lint must print (among others it may print)
 DEFECTS = {
-    "no group": (dict(group=False, groups="()", derived_units=False),
+    "no group": (dict(group=False, groups="()"),
                  "effect 'torsion': its M̄ depends on E_B, H, b, d, k_t outside any group "
                  "(define a dimensionless group or time scale of them in GROUPS and name it "
                  f"in the effect's groups) ({GROUPS_PY})"),
@@ -106,15 +106,11 @@ DEFECTS = {
         f"{_EFF}: its M̄ uses it but its params do not list it ({EFFECTS_PY})"),
     "no description": (dict(description='""'),
                        f"effect 'torsion': no description (its documentation) ({EFFECTS_PY})"),
-    "no row": (dict(row=False, group=False, groups="()", derived_units=False),
+    "no row": (dict(row=False, group=False, groups="()"),
                f"effect 'torsion': lists parameter 'k_t', which has no PARAMS row ({SYMBOLS_PY})"),
-    "no row, not listed": (dict(row=False, group=False, groups="()", derived_units=False,
+    "no row, not listed": (dict(row=False, group=False, groups="()",
                                 params='("E_B", "b", "H", "d", "theta0")'),
                            f"{_EFF}: no PARAMS row ({SYMBOLS_PY})"),
-    "group left out of the results": (
-        dict(derived_units=False),
-        "group 'K_t': not in DERIVED_UNITS (a result's parameters would leave it out) "
-        f"({SCENE_PY})"),
 }
 
 

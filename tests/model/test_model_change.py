@@ -262,6 +262,14 @@ def test_the_consistency_suite_covers_a_new_term_without_an_edit(tmp_path):
 
     ov = torsion_spring(tmp_path)
     _derived(ov)
+    # a result reports the new group in the unit groups.py gives it, with no other edit
+    reported = ov.run_json('''
+        import json
+        from scalebeam_sym.analysis.run import run
+        r = run({"effects": ["bending", "scales", "torsion"]})
+        print(json.dumps(r["parameters"]["K_t"]))
+        ''')
+    assert reported["unit"] == "1" and reported["source"] == "derived" and reported["value"] > 0
     shutil.copytree(ROOT / "tests", ov.root / "tests",
                     ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", ov.root / "pyproject.toml")
