@@ -212,7 +212,11 @@ def _lambdified(name: str) -> tuple[Callable, ...]:
         if extra:  # a closed form must depend on its arguments only
             raise RuntimeError(f"{name}.{out} depends on {sorted(map(str, extra))} "
                                "besides its arguments")
-    return tuple(sp.lambdify(syms, e, modules="mpmath") for _, e in outs)
+    # cse: a gradient's closed form repeats its subexpressions thousands of times (a
+    # yield-stress film's ∂M̄/∂ψ has 76 000 operations); evaluated once each, a point's
+    # sensitivity (each argument's derivative at 110 digits) took 0.1 s instead of 19 s,
+    # with the same digits
+    return tuple(sp.lambdify(syms, e, modules="mpmath", cse=True) for _, e in outs)
 
 
 def _real(v) -> mpmath.mpf:
