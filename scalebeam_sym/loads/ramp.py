@@ -1,7 +1,8 @@
 """The ramp: curvature raised at a constant rate ψ̇ from 0 to ψ_end (the paper's Sec. III).
 
 Results: the M̄ curves against ψ, U_el at ψ_end, and with a dissipated effect W_D, its
-parts per effect, RED = W_D/(U_el + W_D) and β = U_el/W_D with their error estimates.
+parts per effect, RED = W_D/(U_el + W_D) and β = U_el/W_D with their error estimates;
+with a film that has a yield stress, its plug (loads/plug.py).
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from ..results.schema import (BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, Quantity, 
 from ..symbols import Key
 from .base import (Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
+from .plug import plug, plug_note
 
 #: the ramp's named results (energies in E_B I_B L_B/d², so "1"); the layouts are the
 #: order its run's JSON and its sweep's columns have always had
@@ -33,8 +35,11 @@ SCHEMA = Schema(
         Quantity("beta", meaning="U_el/W_D (null where W_D = 0)", error=(RUN,)),
         Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
         Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
+        Quantity("plug", "rad", "intervals [a, b] of psi on the path where the film's "
+                 "yield stress would hold the beam at rest (a film with one only)",
+                 shown=(RUN,)),
     ),
-    run_order=("U_el", "psi_engage", "psi_lock", ERRORS, ESTIMATE, "W_D", "RED", "beta",
+    run_order=("U_el", "psi_engage", "psi_lock", "plug", ERRORS, ESTIMATE, "W_D", "RED", "beta",
                "W_D_parts", CONVERGED),
     error_order=("W_D", "RED", "beta", "W_D_parts"),
     sweep_orders=(("U_el", "psi_engage", "RED", "W_D", "beta", "RED_error", "W_D_error",
@@ -115,7 +120,12 @@ class RampLoad(Load):
         notes: list[str] = []
         e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
                     backend=backend)
-        scalars = SCHEMA.nested(ramp_values(scene, v, e))
+        values = ramp_values(scene, v, e)
+        held = plug(scene, vals, 0.0, v["psi_end"], backend)
+        if held is not None:
+            values.set("plug", held)
+            notes += [n for n in (plug_note(held),) if n]
+        scalars = SCHEMA.nested(values)
         if scene.engages and not bool(e.engaged):
             th = float(call(get_backend(backend), "theta", v, psi=v["psi_end"]))
             notes.append(never_engaged_note(v, "psi_end", th))

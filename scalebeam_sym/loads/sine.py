@@ -3,7 +3,8 @@
 Results: the M̄ curves in time, U_el at the peak, the damping measures of a steady cycle
 (loss factor, tan δ, ζ_eq, SDC, the loop), and with a dissipated effect W over the first
 quarter and the whole cycle, RED_quarter and RED_cycle, and W_D(t) accumulated along the
-run, each with its error estimate.
+run, each with its error estimate; with a film that has a yield stress, its plug
+(loads/plug.py).
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from ..symbols import Key
 from .base import (AMPLITUDE, Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
 from .loop import loop_curves
+from .plug import plug, plug_note
 
 #: points of a chunk below which two threads stop paying for a sine load whose every
 #: point integrates a rate law through the adaptive phase integrals (a term with ψ̇ other
@@ -69,10 +71,14 @@ SCHEMA = Schema(
         Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
         Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
         Quantity("t_engage", "s", "time of the first engagement", shown=(RUN,)),
+        Quantity("plug", "rad", "intervals [a, b] of psi in [-A, A] where the film's "
+                 "yield stress would hold the beam at rest (a film with one only)",
+                 shown=(RUN,)),
     ),
     run_order=("omega_n", "T_n", ERRORS, ESTIMATE, "U_el", "W_cycle", "U_max",
                "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss", "tan_delta",
-               "W_parts", "psi_engage", "psi_lock", "t_engage", "W_quarter", "RED_quarter",
+               "W_parts", "psi_engage", "psi_lock", "t_engage", "plug", "W_quarter",
+               "RED_quarter",
                "RED_cycle", "W_D_parts", CONVERGED),
     error_order=("W_quarter", "RED_quarter", "RED_cycle", "W_D_t", "W_D_parts", "W_cycle",
                  "U_max", "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss",
@@ -242,6 +248,10 @@ class SineLoad(Load):
                                       for val, err in measures.values())
         out.judge(converged=converged,
                   error_estimate=max(estimates.values()) if estimates else 0.0)
+        held = plug(scene, v, -v["amplitude"], v["amplitude"], backend)
+        if held is not None:
+            out.set("plug", held)
+            notes += [n for n in (plug_note(held),) if n]
         scalars = SCHEMA.nested(out)
         notes += convergence_notes(scene, scalars, estimates)
         result = assemble(scene, v, load, curves, scalars, notes, backend)

@@ -1,0 +1,83 @@
+"""The plug of a path with an ideal yield stress (a Bingham film, τ = τ_y sign(γ̇) + μ_p γ̇):
+its ends against an independent construction of the film's moment at rest, from the
+Newtonian film's generated M̄ (the same lever arm, a drag a_c μ0 v/h where the Bingham
+film's is a_c τ_y sign(v) at rest, so M̄_rest = M̄_Newtonian·τ_y/(μ0 γ̇)) and the kinematics'
+r̄′; no plug for a regularized or a viscous film."""
+import numpy as np
+import pytest
+
+from scalebeam_sym.analysis.run import run
+from scalebeam_sym.evaluators.backends import get_backend
+from scalebeam_sym.evaluators.registry import call
+from scalebeam_sym.scene.scene import load_scene
+
+pytestmark = pytest.mark.slow  # a law derived and compiled once for the module
+
+FILM = {"alpha_L": 0.01, "delta_L": 2e-4}
+BINGHAM = "mu_p + tau_y/gamma_dot"
+SCALES = {"theta0_deg": 10.0}
+
+
+def _bingham(tau_y, **load):
+    return {"fluid": {"model": "custom", "viscosity": BINGHAM, "mu_p": 0.125,
+                      "tau_y": tau_y, **FILM},
+            "effects": ["bending", "scales", "fluid"], "scales": SCALES,
+            **({"load": load} if load else {})}
+
+
+def _rest_and_stored(tau_y):
+    """M̄ the film carries at rest and M̄ of the springs, as functions of ψ, built from
+    the Newtonian film and the springs' generated terms (not from the plug's code)."""
+    newt = load_scene({"fluid": {"model": "newtonian", "mu0": 1.0, **FILM},
+                       "effects": ["bending", "scales", "fluid"], "scales": SCALES})
+    v = newt.resolve()
+    be = get_backend("numpy")
+    h = v["delta_L"] * v["d"]
+
+    def rest(psi):
+        rate = v["l"] * abs(float(call(be, "drbar_dpsi", v, psi=psi))) / h  # at ψ̇ = 1
+        return float(call(be, "Mbar_fluid_newtonian", v, psi=psi, psidot=1.0)) * tau_y / (
+            v["mu0"] * rate)
+
+    def stored(psi):
+        return sum(float(call(be, f"Mbar_{e}", v, psi=psi)) for e in ("bending", "scales"))
+    return rest, stored, v
+
+
+@pytest.mark.parametrize("tau_y", [5e4, 1e5])
+def test_the_plug_runs_from_engagement_to_where_the_springs_outgrow_the_yield_moment(
+        law_cache, tau_y):
+    import scalebeam_sym as sb
+
+    r = run(_bingham(tau_y))
+    rest, stored, v = _rest_and_stored(tau_y)
+    [[a, b]] = r.scalars["plug"]
+    psi_e = float(sb.psi_engage({"eta": v["eta"]}, v["theta0"]))
+    assert a == pytest.approx(psi_e, abs=1e-10)
+    assert 0.0 < a < b < v["psi_end"]
+    # at b the yield moment balances the springs, held below and slipping above
+    assert rest(b) == pytest.approx(stored(b), rel=1e-9)
+    assert rest(b - 1e-6) > stored(b - 1e-6) and rest(b + 1e-6) < stored(b + 1e-6)
+    assert any("plug" in n and f"{b:.6g}" in n for n in r.notes)
+    # the sine over [−A, A] finds the same stretch (nothing holds on the side that opens)
+    sine = run(_bingham(tau_y, kind="sine", omega_ratio=0.5, amplitude=v["psi_end"]))
+    [[sa, sb_]] = sine.scalars["plug"]
+    assert sa == pytest.approx(a, abs=1e-10) and sb_ == pytest.approx(b, abs=1e-10)
+
+
+def test_a_larger_yield_stress_holds_longer_and_a_small_one_nowhere(law_cache):
+    ends = [run(_bingham(t)).scalars["plug"] for t in (1e3, 5e4, 1e5, 1e6)]
+    assert ends[0] == []  # the film has a yield stress, too small to hold the springs
+    highs = [p[0][1] for p in ends[1:]]
+    assert highs[0] < highs[1] <= highs[2]
+    assert not any("plug" in n for n in run(_bingham(1e3)).notes)
+
+
+@pytest.mark.parametrize("fluid", [
+    {"model": "newtonian"}, {"model": "carreau", "m": 0.5},
+    {"model": "custom", "viscosity": "mu_p + tau_y*(1 - exp(-M_fl*gamma_dot))/gamma_dot",
+     "mu_p": 0.125, "tau_y": 1e5, "M_fl": 100.0}])
+def test_a_film_whose_stress_vanishes_at_rest_has_no_plug(law_cache, fluid):
+    r = run({"fluid": {**fluid, **FILM}, "effects": ["bending", "scales", "fluid"],
+             "scales": SCALES})
+    assert "plug" not in r.scalars
