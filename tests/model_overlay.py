@@ -96,42 +96,42 @@ SCENE_PY = "scalebeam_sym/scene/scene.py"
 COMPLETE = dict(
     meaning='"torsional stiffness of a scale base"', unit='"N m"', upper="1e3",
     default="2e-4", table='"scales"', dims="(1, 2, -2)", sign=True, row=True, group=True,
-    groups='("K_t",)', params='("k_t", "E_B", "b", "H", "d", "theta0")',
-    description='"torsional spring at the scale base, ½k_t(θ−θ0)²/d"', required_keys="()",
+    groups='("K_pt",)', params='("k_pt", "E_B", "b", "H", "d", "theta0")',
+    description='"torsional spring at the scale base, ½k_pt(θ−θ0)²/d"', required_keys="()",
     engaged="True")
 
 
 def torsion_spring(where, **change) -> Overlay:
-    """A copy of the model with a torsional spring at the scale base added, ½k_t(θ − θ0)²
-    per scale: a stored effect with a new constant k_t and a group K_t (``change``:
+    """A copy of the model with a torsional spring at the scale base added, ½k_pt(θ − θ0)²
+    per scale: a stored effect with a new constant k_pt and a group K_pt (``change``:
     pieces that differ from the complete change; ``engaged="False"`` makes it act on
     both sides of zero, as the spring of an always-attached scale would)."""
     c = {**COMPLETE, **change}
     ov = Overlay(where)
     if c["row"]:
-        ov.add_param(f'''Param("k_t", "k_t", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
+        ov.add_param(f'''Param("k_pt", "k_pt", {c["meaning"]}, {c["unit"]}, 0.0, {c["upper"]},
                            lower_open=False, upper_open=False, default={c["default"]},
                            table={c["table"]})''',
                      dims=c["dims"], sign="_NONNEGATIVE" if c["sign"] else None)
-        constant = "from ..symbols import k_t"
+        constant = "from ..symbols import k_pt"
     else:  # the constant made where it is used, with no row in the table
-        constant = 'k_t = sp.Symbol("k_t", nonnegative=True)'
+        constant = 'k_pt = sp.Symbol("k_pt", nonnegative=True)'
     ov.append("scalebeam_sym/model/energies.py", f'''
-        def torsion_energy() -> sp.Expr:
-            """A torsional spring at each scale base, ½k_t(θ − θ0)² per scale, per length."""
+        def planted_torsion_energy() -> sp.Expr:
+            """A torsional spring at each scale base, ½k_pt(θ − θ0)² per scale, per length."""
             {constant}
 
-            return k_t * (theta - theta0) ** 2 / (2 * d)
+            return k_pt * (theta - theta0) ** 2 / (2 * d)
         ''')
     if c["group"]:
         ov.append(GROUPS_PY, '''
-            from ..symbols import b, k_t  # noqa: E402
+            from ..symbols import b, k_pt  # noqa: E402
 
-            K_t = sp.Symbol("K_t", nonnegative=True)
-            GROUPS["K_t"] = Group(K_t, 12 * k_t * d / (E_B * b * H**3),
-                                  "torsion prefactor k_t d/(E_B I_B)", "1", k_t)
+            K_pt = sp.Symbol("K_pt", nonnegative=True)
+            GROUPS["K_pt"] = Group(K_pt, 12 * k_pt * d / (E_B * b * H**3),
+                                  "torsion prefactor k_pt d/(E_B I_B)", "1", k_pt)
             ''')
-    ov.add_effect(f'''Effect("torsion", energies.torsion_energy, "stored", {c["engaged"]},
+    ov.add_effect(f'''Effect("planted_torsion", energies.planted_torsion_energy, "stored", {c["engaged"]},
                          {c["params"]}, {c["groups"]}, ("scales",),
                          description={c["description"]}, required_keys={c["required_keys"]})''')
     return ov

@@ -1,10 +1,11 @@
 """python -m derive --lint: the model as committed lacks nothing, and each omission of a
 model change is named, with its file, and fails the run.
 
-The planted change is the torsional spring at the scale base, ½k_t(θ − θ0)² per scale:
-a stored effect with a new constant k_t and a group K_t = 12 k_t d/(E_B b H³).  Written
-completely (a symbols.py row, DIMENSIONS, the sign, the energy, the group, the effect and
-the unit a result reports the group in) it lints clean; each test leaves one piece out or
+The planted change is the torsional spring at the scale base, ½k_pt(θ − θ0)² per scale:
+a stored effect with a new constant k_pt and a group K_pt = 12 k_pt d/(E_B b H³), named
+so that a user's own torsion term in the model beside it does not collide.  Written
+completely (a symbols.py row, DIMENSIONS, the sign, the energy, the group and the effect)
+it lints clean; each test leaves one piece out or
 gets it wrong, in its own copy of the model (tests/model_overlay.py).
 """
 from __future__ import annotations
@@ -54,30 +55,30 @@ def test_a_complete_change_lints_clean(tmp_path):
 
 @pytest.mark.slow  # a model copy linted whole: seconds
 def test_a_required_key_stands_for_a_default(tmp_path):
-    proc = planted(tmp_path, default="None", required_keys='("scales.k_t",)').lint()
+    proc = planted(tmp_path, default="None", required_keys='("scales.k_pt",)').lint()
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-_EFF = "effect 'torsion', parameter 'k_t'"
-_PAR = "parameter 'k_t'"
+_EFF = "effect 'planted_torsion', parameter 'k_pt'"
+_PAR = "parameter 'k_pt'"
 #: one omission each → a line the lint must print (among others it may print)
 DEFECTS = {
     "no group": (dict(group=False, groups="()"),
-                 "effect 'torsion': its M̄ depends on E_B, H, b, d, k_t outside any group "
+                 "effect 'planted_torsion': its M̄ depends on E_B, H, b, d, k_pt outside any group "
                  "(define a dimensionless group or time scale of them in GROUPS and name it "
                  f"in the effect's groups) ({GROUPS_PY})"),
     "group not named by the effect": (
         dict(groups="()"),
-        f"effect 'torsion': its M̄ uses group 'K_t' but its groups do not name it "
+        f"effect 'planted_torsion': its M̄ uses group 'K_pt' but its groups do not name it "
         f"({EFFECTS_PY})"),
     "no default": (dict(default="None"),
-                   f"{_EFF}: no default ({SYMBOLS_PY}) and 'scales.k_t' not in the effect's "
+                   f"{_EFF}: no default ({SYMBOLS_PY}) and 'scales.k_pt' not in the effect's "
                    f"required_keys ({EFFECTS_PY})"),
     "no finite range": (dict(upper="INF"),
                         f"{_PAR}: no finite valid range ([0, inf]): the table's bands are "
                         f"wide but finite ({SYMBOLS_PY})"),
     "no meaning": (dict(meaning='""'), f"{_PAR}: no meaning (its documentation) ({SYMBOLS_PY})"),
-    "no sample": (dict(default="None", upper="INF", required_keys='("scales.k_t",)'),
+    "no sample": (dict(default="None", upper="INF", required_keys='("scales.k_pt",)'),
                   f"{_PAR}: no sample value for the tests (tests/samples.py takes the default, "
                   f"or a point of a finite band) ({SYMBOLS_PY})"),
     "no DIMENSIONS": (dict(dims=None), f"{_PAR}: no DIMENSIONS entry ({SYMBOLS_PY})"),
@@ -87,8 +88,8 @@ DEFECTS = {
         f"({SYMBOLS_PY})"),
     "wrong dimensions": (
         dict(unit='"N"', dims="(1, 1, -2)"),
-        "effect 'torsion': its M̄ is not dimensionless with the DIMENSIONS of E_B, H, b, d, "
-        f"k_t, theta0 ({SYMBOLS_PY})"),
+        "effect 'planted_torsion': its M̄ is not dimensionless with the DIMENSIONS of E_B, H, b, d, "
+        f"k_pt, theta0 ({SYMBOLS_PY})"),
     "a parameter in the unit's exponent": (
         dict(unit='"Pa s^n"', dims=None),
         f"{_PAR}: unit 'Pa s^n' has a parameter for an exponent, and a dimension cannot "
@@ -105,9 +106,9 @@ DEFECTS = {
         dict(params='("E_B", "b", "H", "d", "theta0")'),
         f"{_EFF}: its M̄ uses it but its params do not list it ({EFFECTS_PY})"),
     "no description": (dict(description='""'),
-                       f"effect 'torsion': no description (its documentation) ({EFFECTS_PY})"),
+                       f"effect 'planted_torsion': no description (its documentation) ({EFFECTS_PY})"),
     "no row": (dict(row=False, group=False, groups="()"),
-               f"effect 'torsion': lists parameter 'k_t', which has no PARAMS row ({SYMBOLS_PY})"),
+               f"effect 'planted_torsion': lists parameter 'k_pt', which has no PARAMS row ({SYMBOLS_PY})"),
     "no row, not listed": (dict(row=False, group=False, groups="()",
                                 params='("E_B", "b", "H", "d", "theta0")'),
                            f"{_EFF}: no PARAMS row ({SYMBOLS_PY})"),
@@ -124,8 +125,8 @@ def test_each_omission_is_one_line_and_fails(tmp_path, defect):
     assert expected in lines, "\n".join(lines)
     assert lines[-1].startswith("lint: ") and lines[-1].endswith(" missing")
     # every finding names its file, and none is about the model as committed
-    assert all(line.endswith(".py)") and ("torsion" in line or "k_t" in line
-                                          or "K_t" in line) for line in lines[:-1]), lines
+    assert all(line.endswith(".py)") and ("planted_torsion" in line or "k_pt" in line
+                                          or "K_pt" in line) for line in lines[:-1]), lines
 
 
 def test_units_as_the_table_writes_them():

@@ -94,13 +94,13 @@ def test_a_torsion_spring_acting_on_both_sides_is_flagged_not_integrated_past_th
     proc = ov.derive()
     assert proc.returncode == 0, proc.stderr[-3000:]
     man = ov.manifest()
-    torsion = next(e for e in man["model"]["effects"] if e["name"] == "torsion")
+    torsion = next(e for e in man["model"]["effects"] if e["name"] == "planted_torsion")
     assert torsion["bounded_by_lock"] is True and torsion["engaged_only"] is False
     out = ov.run_json('''
         import json, warnings
         import scalebeam_sym as sb
         warnings.simplefilter("error")
-        s = sb.load_scene({"effects": ["bending", "scales", "torsion"],
+        s = sb.load_scene({"effects": ["bending", "scales", "planted_torsion"],
                            "load": {"kind": "free", "amplitude": 0.15, "periods": 3}})
         r = sb.run(s)
         print(json.dumps({"converged": r.scalars["converged"], "notes": r.notes,
@@ -108,5 +108,5 @@ def test_a_torsion_spring_acting_on_both_sides_is_flagged_not_integrated_past_th
                           "lock": float(s.resolve()["psi_lock"])}))
         ''')
     assert out["converged"] is False
-    assert any("stopped at t =" in n and "torsion" in n for n in out["notes"])
+    assert any("stopped at t =" in n and "planted_torsion" in n for n in out["notes"])
     assert out["psi_min"] >= -out["lock"]

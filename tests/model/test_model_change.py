@@ -253,8 +253,8 @@ CONSISTENCY = ("tests/evaluators/test_generated_accuracy.py",
 
 @pytest.mark.slow  # a model copy derived and compiled, and its suite run: a minute or two
 def test_the_consistency_suite_covers_a_new_term_without_an_edit(tmp_path):
-    """The recipe's torsional spring (a stored term with a new constant k_t and a group
-    K_t), and the checkout's consistency tests copied unchanged beside it: they collect
+    """The recipe's torsional spring (a stored term with a new constant k_pt and a group
+    K_pt), and the checkout's consistency tests copied unchanged beside it: they collect
     cases of the new term and its group, and pass."""
     import shutil
     import subprocess
@@ -266,8 +266,8 @@ def test_the_consistency_suite_covers_a_new_term_without_an_edit(tmp_path):
     reported = ov.run_json('''
         import json
         from scalebeam_sym.analysis.run import run
-        r = run({"effects": ["bending", "scales", "torsion"]})
-        print(json.dumps(r["parameters"]["K_t"]))
+        r = run({"effects": ["bending", "scales", "planted_torsion"]})
+        print(json.dumps(r["parameters"]["K_pt"]))
         ''')
     assert reported["unit"] == "1" and reported["source"] == "derived" and reported["value"] > 0
     shutil.copytree(ROOT / "tests", ov.root / "tests",
@@ -280,13 +280,13 @@ def test_the_consistency_suite_covers_a_new_term_without_an_edit(tmp_path):
                               capture_output=True, text=True, timeout=1800)
 
     listed = pytest_run("--collect-only").stdout
-    new = [ln for ln in listed.splitlines() if "torsion" in ln or "K_t" in ln]
+    new = [ln for ln in listed.splitlines() if "planted_torsion" in ln or "K_pt" in ln]
     # the new term's reference, gradient and identity cases on both backends, its group's
-    assert any("test_state_functions_match_reference[c-Mbar_torsion]" in ln for ln in new)
-    assert any("test_gradient_is_the_derivative_of_the_value[numpy-grad_Mbar_torsion]" in ln
+    assert any("test_state_functions_match_reference[c-Mbar_planted_torsion]" in ln for ln in new)
+    assert any("test_gradient_is_the_derivative_of_the_value[numpy-grad_Mbar_planted_torsion]" in ln
                for ln in new)
-    assert any("test_stored_moment_is_psi_derivative_of_normalized_energy[torsion]" in ln
+    assert any("test_stored_moment_is_psi_derivative_of_normalized_energy[planted_torsion]" in ln
                for ln in new)
-    assert any("group_K_t" in ln for ln in new) and len(new) >= 20, new
+    assert any("group_K_pt" in ln for ln in new) and len(new) >= 20, new
     proc = pytest_run()
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
