@@ -39,8 +39,10 @@ _KINEMATICS = {TH: kin.theta, DTH: kin.dtheta_dpsi, RB: kin.rbar, DRB: DRBAR,
 
 def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
     """moment.substitute_kinematics with the stable r̄' (same mathematics); |·| and sign of
-    the real kinematic symbols stay printable (printers.RealAbs)."""
-    return real_abs_sign(expr).subs(_KINEMATICS)
+    the real kinematic symbols stay printable (printers.RealAbs).  xreplace: the values
+    are in ψ and η alone, so one exact pass is the same substitution, and ``subs`` spent
+    about 10 s of a scene law's 25 s first run on its checks."""
+    return real_abs_sign(expr).xreplace(_KINEMATICS)
 
 
 @dataclass(frozen=True)
