@@ -56,10 +56,13 @@ def connect(address, workers: int = 2):
         try:
             import dask
 
+            # CRITICAL: the scheduler runs in this process and logs its errors with their
+            # tracebacks, such as a scatter whose worker an interrupt took away; what
+            # matters of a chunk comes back as its future's exception, in one line
             with dask.config.set({"temporary-directory": scratch}):
                 cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                                    processes=True, dashboard_address=None,
-                                                   silence_logs=logging.ERROR,
+                                                   silence_logs=logging.CRITICAL,
                                                    local_directory=scratch)
         except BaseException:
             shutil.rmtree(scratch, ignore_errors=True)
