@@ -84,6 +84,8 @@ def connect(address, workers: int = 2):
             cluster.close()
             shutil.rmtree(scratch, ignore_errors=True)
             raise
+        for loop in {id(x): x for x in (cluster.loop, client.loop)}.values():
+            _quiet(loop)
 
         def close():
             try:
@@ -100,6 +102,15 @@ def connect(address, workers: int = 2):
         raise CannotRun(f"dask = {address!r}: no scheduler answered ({why})",
                         argument="dask", key="dask", value=address) from None
     return client, client.close
+
+
+def _quiet(loop) -> None:
+    """No report of the unretrieved exceptions of this cluster's own tasks: after an
+    interrupt, the scheduler's comm of a scatter to a worker that went away ends in a
+    KeyError that asyncio prints with its traceback when the task is collected."""
+    aio = getattr(loop, "asyncio_loop", None)
+    if aio is not None:
+        aio.call_soon_threadsafe(aio.set_exception_handler, lambda _loop, _context: None)
 
 
 def run_blocks_dask(address, scene, axes: Sequence, plan, todo: Sequence[int],
