@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import methods as M
+from .laws import law_costs
 from .measure import (_ACTIVE, Config, Results, Row, best_time, best_times_in_turns,  # noqa: F401
                       cli_once, cli_seconds,
                       progress, rel_err, PEAK_KIB)
@@ -325,6 +326,9 @@ def run_costs(res: Results) -> None:
                                   cwd=str(Path(__file__).resolve().parents[2]))
             res.facts["derive_seconds"] = time.perf_counter() - t
             res.facts["derive_ok"] = proc.returncode == 0
+        progress("a scene's own law: its first run (derived and compiled), a cached run, "
+                 "the built-in law's run")
+        res.facts.update(law_costs(3 if cfg.quick else 5))
     if cfg.big_sweep:
         progress(f"{cfg.big_sweep:.0e}-point state_carreau sweep: peak memory (subprocess)")
         for be in ("numpy", "c"):
