@@ -11,10 +11,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..evaluators.backends import get_backend
-from ..evaluators.registry import call
 from ..numerics.hold import REST_RATE, held_intervals, margin
-from .base import moment_term
+from .base import moment_parts, part_name
 
 #: samples of the path's range: an interval narrower than a step may be missed, its
 #: ends are refined by Brent's method to 1e-12 of the range
@@ -24,25 +22,16 @@ RELATIVE_WIDTH = 1e-12
 
 
 def _moments(scene, v: Mapping[str, Any], backend: str):
-    be = get_backend(backend)
-
     def at(psi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        psi = np.asarray(psi, float)
-        engaged = (np.asarray(call(be, "theta", v, psi=psi)) >= v["theta0"]
-                   if scene.engages else np.ones(psi.shape, bool))
-        stored = np.zeros(psi.shape)
-        up, down = np.zeros(psi.shape), np.zeros(psi.shape)
+        # the parts at ψ̇ = ±0 (engagement applied): the springs' do not depend on ψ̇
         with np.errstate(all="ignore"):
-            for info in scene.infos:
-                if info.stored:
-                    term = moment_term(be, info, psi, 0.0, v)
-                    stored = stored + (np.where(engaged, term, 0.0) if info.engaged_only
-                                       else term)
-                elif info.dissipated:
-                    for rate, acc in ((REST_RATE, up), (-REST_RATE, down)):
-                        term = moment_term(be, info, psi, rate, v)
-                        acc += np.where(engaged, term, 0.0) if info.engaged_only else term
-        return stored, up, down
+            up = moment_parts(scene, psi, REST_RATE, v, backend)
+            down = moment_parts(scene, psi, -REST_RATE, v, backend)
+        zero = np.zeros(np.shape(psi))
+        stored = sum((up[part_name(i)] for i in scene.infos if i.stored), zero)
+        films = [part_name(i) for i in scene.infos if i.dissipated]
+        return (stored, sum((up[k] for k in films), zero),
+                sum((down[k] for k in films), zero))
     return at
 
 
