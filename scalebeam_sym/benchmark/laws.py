@@ -7,15 +7,12 @@ first run pays for its law alone and the user's cache gains nothing.
 """
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
 from ..evaluators.c.build import cache_dir
+from .measure import cli_once
 
 #: a Herschel–Bulkley–Papanastasiou law, as a rheologist writes it
 LAW = ('viscosity = "tau_y*(1 - exp(-M_fl*gamma_dot))/gamma_dot + '
@@ -27,15 +24,7 @@ SCENES = {
 
 
 def _run(scene: Path, cache: Path) -> float:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    env["SCALEBEAM_CACHE"] = str(cache)
-    t = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", "run", str(scene),
-                           "--json"], capture_output=True, text=True, env=env)
-    dt = time.perf_counter() - t
-    if proc.returncode != 0:
-        raise RuntimeError(f"scalebeam run {scene.name} failed: {proc.stderr.strip()}")
-    return dt
+    return cli_once(["run", str(scene), "--json"], env={"SCALEBEAM_CACHE": str(cache)})
 
 
 def law_costs(repeats: int = 3) -> dict[str, float]:

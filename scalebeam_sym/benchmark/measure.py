@@ -161,11 +161,13 @@ class Results:
         return None
 
 
-def cli_once(args: list[str]) -> float:
+def cli_once(args: list[str], env: dict[str, str] | None = None) -> float:
     """Wall time of ``python -m scalebeam_sym ARGS`` in a fresh process, with byte-compiled
     modules as an installed package has them (PYTHONDONTWRITEBYTECODE would make every
-    start compile the package again, about 60 ms); raises RuntimeError when it fails."""
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    start compile the package again, about 60 ms); ``env``: variables set for it; raises
+    RuntimeError when it fails."""
+    env = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"},
+           **(env or {})}
     t = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "scalebeam_sym", *args],
                           capture_output=True, text=True, env=env)
