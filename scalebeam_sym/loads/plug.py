@@ -78,4 +78,17 @@ def plug_note(intervals: list[list[float]]) -> str | None:
             "(plug): stopped there with no load, it stays")
 
 
-__all__ = ["SAMPLES", "RELATIVE_WIDTH", "plug", "plug_note"]
+def report_plug(out, notes: list[str], scene, v: Mapping[str, Any], lo: float, hi: float,
+                backend: str) -> None:
+    """Put the plug of ψ ∈ [lo, hi] into a load's results ``out`` (its ``plug``) and its
+    note into ``notes``, where the scene has one."""
+    held = plug(scene, v, lo, hi, backend)
+    if held is None:
+        return
+    out.set("plug", held)
+    note = plug_note(held)
+    if note:
+        notes.append(note)
+
+
+__all__ = ["SAMPLES", "RELATIVE_WIDTH", "plug", "plug_note", "report_plug"]

@@ -22,7 +22,7 @@ from ..results.schema import (BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, Quantity, 
 from ..symbols import Key
 from .base import (Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
-from .plug import plug, plug_note
+from .plug import report_plug
 
 #: the ramp's named results (energies in E_B I_B L_B/d², so "1"); the layouts are the
 #: order its run's JSON and its sweep's columns have always had
@@ -121,10 +121,7 @@ class RampLoad(Load):
         e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
                     backend=backend)
         values = ramp_values(scene, v, e)
-        held = plug(scene, vals, 0.0, v["psi_end"], backend)
-        if held is not None:
-            values.set("plug", held)
-            notes += [n for n in (plug_note(held),) if n]
+        report_plug(values, notes, scene, vals, 0.0, v["psi_end"], backend)
         scalars = SCHEMA.nested(values)
         if scene.engages and not bool(e.engaged):
             th = float(call(get_backend(backend), "theta", v, psi=v["psi_end"]))

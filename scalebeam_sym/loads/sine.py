@@ -29,7 +29,7 @@ from ..symbols import Key
 from .base import (AMPLITUDE, Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
 from .loop import loop_curves
-from .plug import plug, plug_note
+from .plug import report_plug
 
 #: points of a chunk below which two threads stop paying for a sine load whose every
 #: point integrates a rate law through the adaptive phase integrals (a term with ψ̇ other
@@ -248,10 +248,7 @@ class SineLoad(Load):
                                       for val, err in measures.values())
         out.judge(converged=converged,
                   error_estimate=max(estimates.values()) if estimates else 0.0)
-        held = plug(scene, v, -v["amplitude"], v["amplitude"], backend)
-        if held is not None:
-            out.set("plug", held)
-            notes += [n for n in (plug_note(held),) if n]
+        report_plug(out, notes, scene, v, -v["amplitude"], v["amplitude"], backend)
         scalars = SCHEMA.nested(out)
         notes += convergence_notes(scene, scalars, estimates)
         result = assemble(scene, v, load, curves, scalars, notes, backend)
