@@ -30,10 +30,10 @@ def margin(stored: np.ndarray, rest_up: np.ndarray, rest_down: np.ndarray) -> np
 
 def held_intervals(margin_at: Callable[[np.ndarray], np.ndarray], psi: np.ndarray,
                    xtol: float = 1e-12) -> list[tuple[float, float]]:
-    """The intervals of ``psi`` (an increasing grid) where ``margin_at`` is ≥ 0 and some
-    of the film's interval is used (a point where all of it is 0, a disengaged film's,
-    holds only where nothing pushes: not a plug), with ends refined to ``xtol`` × the
-    range; an end where the margin jumps (the scales engaging) is the jump's place."""
+    """The intervals of ``psi`` (an increasing grid) where ``margin_at`` is ≥ 0, with ends
+    refined to ``xtol`` × the range (an end where the margin jumps, the scales engaging,
+    is the jump's place); a point alone, where the margin only touches 0, is no interval.
+    Whether a film carries anything there is the caller's to judge (loads/plug.py)."""
     psi = np.asarray(psi, float)
     g = np.asarray(margin_at(psi), float)
     inside = g >= 0.0
