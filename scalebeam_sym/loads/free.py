@@ -5,7 +5,8 @@ The ring-down, the decay analysis and the quasi-static comparison are in
 ``t_over_Tn``, ``psi_mid``, ``psi_mode_<k>`` and the energies as fractions of the
 initial one; scalars ``omega_n``, ``peaks``, per cycle ``amplitude``,
 ``log_decrement``, ``zeta``, ``frequency`` (each for the positive and the negative
-peaks), ``asymmetry``, ``energy_error``, ``quadrature_error`` and ``quasi_static``.
+peaks), ``asymmetry``, ``energy_error``, ``quadrature_error`` and ``quasi_static``;
+with a film that has a yield stress, its plug (loads/plug.py).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from ..results.result import Result
 from ..results.schema import BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, SWEEP, Quantity, Schema
 from ..symbols import Key
 from .base import AMPLITUDE, Load, non_finite
+from .plug import report_plug
 
 
 #: the free vibration's named results.  Per sign (the positive and the negative peaks) the
@@ -55,11 +57,14 @@ SCHEMA = Schema(
         Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
         Quantity("quasi_static", "1", "the decay against the quasi-static loss factor",
                  shown=(RUN,)),
+        Quantity("plug", "rad", "intervals [a, b] of psi in [-amplitude, amplitude] where "
+                 "the film's yield stress would hold the beam at rest (a film with one "
+                 "only): a stretch of the span that stops there stays bent", shown=(RUN,)),
     ),
     run_order=("omega_n", "T_n", "peaks", "amplitude", "log_decrement", "zeta", "frequency",
                "frequency_over_omega_n", "asymmetry", "energy_error", "quadrature_error",
                "panels", "rhs_evaluations", "modes", "psi_engage", "psi_lock",
-               "quasi_static", ERRORS, ESTIMATE, CONVERGED),
+               "quasi_static", "plug", ERRORS, ESTIMATE, CONVERGED),
     sweep_orders=(("zeta_*", "frequency_*", "frequency_over_omega_n", "energy_error",
                    "omega_n", CONVERGED),),
 )
@@ -103,6 +108,9 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
         out.set("quasi_static", comparison(scene, v, rd, pos, neg, backend))
     if rd.model.psi_e is not None and not np.isfinite(rd.model.psi_e):
         notes.append("the scales never engage: theta0 is at or beyond theta(psi_lock)")
+    # every point of the span moves within the mid-span's first swing
+    amp = abs(float(v["amplitude"]))
+    report_plug(out, notes, scene, v, -amp, amp, backend)
     reached = integrated(rd)
     if not reached:
         notes.append(f"integrator: {rd.status}")

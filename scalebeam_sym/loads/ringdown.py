@@ -409,6 +409,9 @@ def _compiled(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
 #: numbers as numerics/compiled/ringdown.c)
 STICK_RESTARTS = 50
 STICK_SPAN = 2 * np.pi * 1e-3
+#: one mode with a yield stress and no load: a stop where |ψ_mid'| falls to its absolute
+#: tolerance held by the film (_integrate), as the compiled path has it
+SLOW_STOP = True
 
 
 def _held(model: ModalModel, y: np.ndarray) -> bool:
@@ -416,15 +419,30 @@ def _held(model: ModalModel, y: np.ndarray) -> bool:
     accelerations just above and just below zero velocity both point back to it (the
     sliding set of a Filippov system; the stress at a rate of 1e-200 is its limit at
     rest).  Several modes are not judged (their velocities vanish at different places)."""
-    m = model.modes
-    if m != 1 or not model.nonlinear_rate:
+    if model.modes != 1 or not model.nonlinear_rate:
         return False
-    z = np.array(y[:2 * m + 1], float)
-    z[m] = 1e-200
-    up = model.rhs(0.0, z)[m]
-    z[m] = -1e-200
-    down = model.rhs(0.0, z)[m]
+    up, down = _rest_accelerations(model, y)
     return bool(up < 0.0 < down)
+
+
+def _rest_accelerations(model: ModalModel, y: np.ndarray) -> tuple[float, float]:
+    """One mode's accelerations at ``y`` with ψ̇ = +0 and −0 (a rate of ±1e-200, where a
+    film's stress is its limit at rest)."""
+    z = np.array(y[:3], float)
+    z[1] = 1e-200
+    up = model.rhs(0.0, z)[1]
+    z[1] = -1e-200
+    return float(up), float(model.rhs(0.0, z)[1])
+
+
+def _yields(model: ModalModel, y: np.ndarray) -> bool:
+    """Whether one mode's acceleration at ``y`` jumps between ψ̇ = +0 and −0: a film with a
+    stress at rest (a yield stress), which alone can hold the beam (a film whose stress
+    vanishes at rest, a regularized law, has a kink there and no jump)."""
+    if model.modes != 1 or not model.nonlinear_rate:
+        return False
+    up, down = _rest_accelerations(model, y)
+    return bool(abs(up - down) > 1e-12 * (abs(up) + abs(down)))
 
 
 def _at_rest(y: np.ndarray, modes: int) -> np.ndarray:
@@ -439,8 +457,8 @@ def _stuck_message(model: ModalModel, tau: float) -> str:
     its end in the sense that the rest of the run is known)."""
     return (f"The solver reached the end: the beam came to rest at t = "
             f"{tau / model.omega_n:.6g} s and stays there, held by the film's yield stress "
-            "(mid-span psi' returns to zero at once after each restart); the rest of the run "
-            "is that state")
+            "(its moment at rest holds the springs' there, or mid-span psi' returns to zero "
+            "at once after each restart); the rest of the run is that state")
 
 
 def _domain_message(model: ModalModel, a: np.ndarray, tau: float) -> str:
@@ -519,6 +537,16 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
     directions = _first_directions(switches, y, rhs)
     rests: list[float] = []  # the recent restarts at rest (a yield stress's stick)
     stop = None
+    # one mode with a yield stress and no load: |ψ_mid'| falling to its tolerance is a
+    # stick where the steps cannot reach the rest switch (each across its kink fails the
+    # error test); held there, the run is at rest for good (numerics/compiled/ringdown.c)
+    slow_on = SLOW_STOP and bool(rest) and not driven and m == 1 and _yields(model, y0)
+    v_tol = float(np.asarray(atol, float).reshape(-1)[m]) if slow_on else 0.0
+
+    def slow(tau, yy):
+        return abs(float(model.s_mid @ yy[m:2 * m])) - v_tol
+    slow.terminal, slow.direction = True, -1.0
+    slow_armed = slow_on
     ts, ys, te, ye, segments, msg, cross = [], [], [], [], 0, "", []
     if rest and not driven and _held(model, y):  # held from the start
         msg, stop = _stuck_message(model, 0.0), (0.0, y.copy())
@@ -543,8 +571,12 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
                 return g(tau, yy)
             ev.terminal, ev.direction = True, d
             events.append(ev)
+        i_domain = len(events) if domain is not None else None
         if domain is not None:
             events.append(domain)
+        i_slow = len(events) if slow_armed else None
+        if slow_armed:
+            events.append(slow)
         sol = solve_ivp(rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
                         dense_output=True, events=events)
         segments += 1
@@ -553,13 +585,19 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
             keep(sol, tau_end)
             break
         hit = [i for i in range(len(switches)) if sol.t_events[i + 1].size]
-        if domain is not None and sol.t_events[-1].size and (
-                not hit or sol.t_events[-1][0] <= min(sol.t_events[i + 1][0] for i in hit)):
-            t_out = float(sol.t_events[-1][0])
+        t_switch = min((float(sol.t_events[i + 1][0]) for i in hit), default=np.inf)
+        t_slow = (float(sol.t_events[i_slow][0]) if i_slow is not None
+                  and sol.t_events[i_slow].size else np.inf)
+        if domain is not None and sol.t_events[i_domain].size and \
+                sol.t_events[i_domain][0] <= min(t_switch, t_slow):
+            t_out = float(sol.t_events[i_domain][0])
             keep(sol, t_out)
-            msg = _domain_message(model, sol.y_events[-1][0][:m], t_out)
+            msg = _domain_message(model, sol.y_events[i_domain][0][:m], t_out)
             break
-        t_hit = min(float(sol.t_events[i + 1][0]) for i in hit)
+        at_slow = t_slow < t_switch
+        if at_slow:
+            hit = []
+        t_hit = min(t_switch, t_slow)
         for i in hit:
             directions[i] = -directions[i]
         if engagement and engagement[0] in hit:
@@ -574,9 +612,18 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
             y = redo.y[:, -1].copy()
         else:
             y = sol.sol(t_hit)
-        if rest and rest[0] in hit:  # the extremum the restart sits on
+        # at a slow point held there: at rest for good (its extremum); else on, the slow
+        # event off until the next restart (it sits at its own root)
+        slow_stop = at_slow and _held(model, y)
+        slow_armed = slow_on and not at_slow
+        at_rest = bool(rest) and rest[0] in hit
+        if at_rest or slow_stop:  # the extremum the restart or the stop sits on
             te.append(np.array([t_hit]))
             ye.append(y[None, :].copy())
+        if slow_stop:
+            msg, stop = _stuck_message(model, t_hit), (t_hit, y.copy())
+            break
+        if at_rest:
             rests = [t for t in rests if t_hit - t <= STICK_SPAN] + [t_hit]
             if len(rests) >= STICK_RESTARTS or (not driven and _held(model, y)):
                 msg, stop = _stuck_message(model, t_hit), (t_hit, y.copy())

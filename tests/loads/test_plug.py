@@ -2,7 +2,7 @@
 its ends against an independent construction of the film's moment at rest, from the
 Newtonian film's generated M̄ (the same lever arm, a drag a_c μ0 v/h where the Bingham
 film's is a_c τ_y sign(v) at rest, so M̄_rest = M̄_Newtonian·τ_y/(μ0 γ̇)) and the kinematics'
-r̄′; no plug for a regularized or a viscous film."""
+r̄′, on a ramp, a sine and a free vibration; no plug for a regularized or a viscous film."""
 import numpy as np
 import pytest
 
@@ -65,6 +65,18 @@ def test_the_plug_runs_from_engagement_to_where_the_springs_outgrow_the_yield_mo
     assert sa == pytest.approx(a, abs=1e-10) and sb_ == pytest.approx(b, abs=1e-10)
 
 
+
+def test_a_free_vibration_reports_the_plug_its_span_reaches(law_cache):
+    # from mid-span ψ = A at rest, over the curvatures its span reaches: the ramp's stretch
+    tau_y = 5e4
+    [[a, b]] = run(_bingham(tau_y)).scalars["plug"]
+    _, _, v = _rest_and_stored(tau_y)
+    free = run(_bingham(tau_y, kind="free", amplitude=v["psi_end"], periods=2))
+    [[fa, fb]] = free.scalars["plug"]
+    assert fa == pytest.approx(a, abs=1e-10) and fb == pytest.approx(b, abs=1e-10)
+    assert any("plug" in n for n in free.notes)
+
+
 def test_a_larger_yield_stress_holds_longer_and_a_small_one_nowhere(law_cache):
     ends = [run(_bingham(t)).scalars["plug"] for t in (1e3, 5e4, 1e5, 1e6)]
     assert ends[0] == []  # the film has a yield stress, too small to hold the springs
@@ -81,3 +93,38 @@ def test_a_film_whose_stress_vanishes_at_rest_has_no_plug(law_cache, fluid):
     r = run({"fluid": {**fluid, **FILM}, "effects": ["bending", "scales", "fluid"],
              "scales": SCALES})
     assert "plug" not in r.scalars
+
+
+def test_a_swing_stopped_by_the_yield_stress_rests_inside_its_plug_on_both_paths(
+        law_cache):
+    # τ_y = 1e5 stops the first swing inside the plug: there the steps cannot reach the
+    # velocity's zero (each across the kink fails its error test), and the stop where
+    # |ψ_mid'| falls to its tolerance, held by the film, ends the run at rest
+    from scalebeam_sym.loads import ringdown
+
+    scene = load_scene(_bingham(1e5, kind="free", amplitude=0.18, periods=2))
+    v = scene.resolve()
+    be = scene.backend("auto")
+    [[a, b]] = run(_bingham(1e5, kind="free", amplitude=0.18, periods=2)).scalars["plug"]
+    ends = []
+    for compiled in (True, False):
+        rd = ringdown.ring_down(scene, v, be, compiled=compiled)
+        assert "came to rest" in rd.status and ringdown.integrated(rd), rd.status
+        assert ringdown.balanced(rd, scene.rtol)
+        assert a < rd.psi_mid[-1] < b and rd.psi_mid[-1] == rd.psi_mid[-2]
+        ends.append((rd.peak_t[-1], rd.psi_mid[-1]))
+    # the same steps and events on both paths, to their rounding (the parity tests' bound)
+    (t_c, p_c), (t_p, p_p) = ends
+    assert t_c == pytest.approx(t_p, rel=1e-9) and p_c == pytest.approx(p_p, rel=1e-9)
+
+
+def test_without_the_slow_stop_that_swing_takes_the_evaluation_budget(law_cache,
+                                                                     monkeypatch):
+    # the tamper check of the test above (on the Python path, with a small budget)
+    from scalebeam_sym.loads import ringdown
+
+    monkeypatch.setattr(ringdown, "SLOW_STOP", False)
+    monkeypatch.setattr(ringdown, "MAX_RHS_EVALUATIONS", 2e4)
+    scene = load_scene(_bingham(1e5, kind="free", amplitude=0.18, periods=2))
+    with pytest.raises(Exception, match="evaluations"):
+        ringdown.ring_down(scene, scene.resolve(), scene.backend("auto"), compiled=False)

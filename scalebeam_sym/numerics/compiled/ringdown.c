@@ -66,6 +66,8 @@ typedef int (*sb_callback)(double tau);
 typedef struct {
     const sb_modal *md;
     int m, ny;
+    /* the slow event's velocity: mid-span psi' this small is at rest to the integrator */
+    double v_tol;
     long nmax, ngrid;
     /* the current layout's nodes: positions, K15 and G7 weights, sin(k pi xi) */
     long n;
@@ -743,9 +745,11 @@ static void sb_rk_eval(const sb_rk *r, double t, double *out)
 /* ------------------------------------------------------------------ events */
 /* the extremum of psi_mid (recorded); the engagement switches; the bound of the domain;
  * and, where the film's term has a kink at zero rate (rest_kink), the same extremum as a
- * switch: psi_mid' = 0, where the whole span is at rest with one mode */
+ * switch: psi_mid' = 0, where the whole span is at rest with one mode; and there, with
+ * one mode and no load, |psi_mid'| falling to v_tol (slow): a stick the steps cannot
+ * reach (each step across the kink fails its error test, so none crosses it) */
 enum { SB_EV_EXTREMUM = 0, SB_EV_SWITCH0 = 1, SB_EV_SWITCH1 = 2, SB_EV_DOMAIN = 3,
-       SB_EV_REST = 4, SB_NEV = 5 };
+       SB_EV_REST = 4, SB_EV_SLOW = 5, SB_NEV = 6 };
 
 static double sb_event(const sb_ws *w, int which, const double *y)
 {
@@ -757,6 +761,9 @@ static double sb_event(const sb_ws *w, int which, const double *y)
     case SB_EV_REST:
         for (int j = 0; j < m; ++j) s += md->s_mid[j] * y[m + j];
         return s;
+    case SB_EV_SLOW:
+        for (int j = 0; j < m; ++j) s += md->s_mid[j] * y[m + j];
+        return fabs(s) - w->v_tol;
     case SB_EV_SWITCH0:
         for (int j = 0; j < m; ++j) s += md->s_mid[j] * y[j];
         return s - md->psi_e;
@@ -941,7 +948,7 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
             }
             for (int e = 0; e < SB_NEV; ++e) hit[e] = e > 0 && on[e] && root[e] <= first;
             *which = hit[SB_EV_SWITCH0] ? SB_EV_SWITCH0 : hit[SB_EV_SWITCH1] ? SB_EV_SWITCH1
-                     : SB_EV_REST;
+                     : hit[SB_EV_REST] ? SB_EV_REST : SB_EV_SLOW;
             return SB_END;
         }
         if (on[0]) {
@@ -958,18 +965,35 @@ static int sb_segment(sb_ws *w, sb_run *io, sb_rk *r, const sb_tableau *tb, doub
 /* whether one mode at rest at y is held there by its film's yield stress: the
  * accelerations just above and just below zero velocity both point back to it (the
  * sliding set of a Filippov system); the stress at a rate of 1e-200 is its limit at rest */
-static int sb_held(sb_ws *w, const double *y, double *buf, double *out)
+static void sb_rest_accelerations(sb_ws *w, const double *y, double *buf, double *out,
+                                  double *up, double *down)
 {
     const int m = w->m;
-    if (m != 1 || !w->md->rest_kink) return 0;
     memcpy(buf, y, (size_t)w->ny * sizeof(double));
     buf[m] = 1e-200;
     sb_rhs(w, 0.0, buf, out);
-    const double up = out[m];
+    *up = out[m];
     buf[m] = -1e-200;
     sb_rhs(w, 0.0, buf, out);
-    const double down = out[m];
+    *down = out[m];
+}
+
+static int sb_held(sb_ws *w, const double *y, double *buf, double *out)
+{
+    if (w->m != 1 || !w->md->rest_kink) return 0;
+    double up, down;
+    sb_rest_accelerations(w, y, buf, out, &up, &down);
     return up < 0.0 && down > 0.0;
+}
+
+/* whether one mode's acceleration at y jumps between psi' = +0 and -0: a film with a
+ * stress at rest (a yield stress), which alone can hold the beam (loads.ringdown._yields) */
+static int sb_yields(sb_ws *w, const double *y, double *buf, double *out)
+{
+    if (w->m != 1 || !w->md->rest_kink) return 0;
+    double up, down;
+    sb_rest_accelerations(w, y, buf, out, &up, &down);
+    return fabs(up - down) > 1e-12 * (fabs(up) + fabs(down));
 }
 
 /* the whole ring-down (loads.ringdown._integrate): restarted at every switch, the step
@@ -998,6 +1022,12 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
     ev.active[SB_EV_SWITCH1] = switches && md->psi_e == 0.0 && md->modes > 1;
     ev.active[SB_EV_DOMAIN] = isfinite(md->dom_lo) || isfinite(md->dom_hi);
     ev.active[SB_EV_REST] = md->rest_kink;
+    /* the velocity's absolute tolerance: below it the steps do not see psi' */
+    const int slow = md->rest_kink && md->forced == 0 && md->modes == 1
+                     && sb_yields(&w, y, buf, redo.y);
+    w.v_tol = io->atol[md->modes];
+    ev.active[SB_EV_SLOW] = slow;
+    ev.dir[SB_EV_SLOW] = -1.0;
     /* a switch is crossed first in the direction the start is away from it */
     for (int e = SB_EV_SWITCH0; e <= SB_EV_REST; ++e) {
         if (e == SB_EV_DOMAIN) continue;
@@ -1056,12 +1086,22 @@ int sb_ringdown(const sb_modal *md, const sb_tableau *tb, const double *x15,
         } else {
             sb_rk_eval(&r, t_hit, y);
         }
-        if (hit[SB_EV_REST]) {  /* the extremum the restart sits on */
+        /* at a slow point held there: at rest for good (its extremum); else on, the slow
+         * event off until the next restart (it sits at its own root) */
+        const int slow_stop = which == SB_EV_SLOW && sb_held(&w, y, buf, redo.y);
+        ev.active[SB_EV_SLOW] = slow && which != SB_EV_SLOW;
+        if (hit[SB_EV_REST] || slow_stop) {  /* the extremum the restart sits on */
             if (io->n_ev >= io->ev_cap) { status = SB_EVENTS_FULL; break; }
             io->te[io->n_ev] = t_hit;
             memcpy(io->ye + io->n_ev * ny, y, (size_t)ny * sizeof(double));
             if (io->want_stored) io->stored_e[io->n_ev] = sb_stored(&w, y);
             io->n_ev += 1;
+        }
+        if (slow_stop) {
+            status = SB_STUCK;
+            io->t_stop = t_hit;
+            memcpy(io->y_stop, y, (size_t)ny * sizeof(double));
+            break;
         }
         if (hit[SB_EV_REST]) {
             if (rests == 0 || t_hit - rest_first > SB_STICK_SPAN) {
