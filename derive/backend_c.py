@@ -7,12 +7,14 @@ from dataclasses import dataclass, replace
 
 import sympy as sp
 
+from scalebeam_sym.evaluators.c.build import UNIT_MARK
+
 from . import panel_rules
 from .emit import PREAMBLE, printing
 from .fast_forms import Engaged, FastCall
 from .lowering import Branch, Lowered
 from .printers import C_HELPERS, LAW_C_HELPERS, ScalebeamC99Printer
-from .spec import FunctionSpec
+from .function_spec import FunctionSpec
 
 
 @dataclass(frozen=True)
@@ -226,18 +228,27 @@ class CBackend:
                "/* elements per chunk of the array loops: the chunk's temporaries stay in",
                " * cache and every loop without a libm call vectorizes */",
                f"#define SB_CHUNK {C_CHUNK}", ""] + C_HELPERS.split("\n")
-        at = len(src)
+        specs = [lw.spec for lw in lowered]
+        rules = panel_rules.by_spec(specs, self.config.prefix)
+        # one unit per family (an effect, the kinematics, the groups, ...): its functions
+        # with their kernels and drivers, built and cached on its own (c/build.py); what
+        # every unit needs (helpers, the rule's nodes, the mesh of one point) is static
+        # in the prologue before the first unit
+        units: dict[str, list[str]] = {}
         for lw in lowered:
             with printing(lw.spec.name, "C"):
                 h, c = self._function(p, lw)
             head += h
-            src += c
-        text = "\n".join(src[at:])
+            units.setdefault(lw.spec.family, []).extend(c + rules.get(lw.spec.name, []))
+        text = "\n".join("\n".join(u) for u in units.values())
         used = [h for name, h in LAW_C_HELPERS.items() if f"{name}(" in text]
-        src[at:at] = "\n".join(used + [""]).split("\n") if used else []
-        h, c = panel_rules.render([lw.spec for lw in lowered], self.config.prefix)
-        head += h + [f"#endif /* {guard} */"]
-        src += c
+        src += "\n".join(used + [""]).split("\n") if used else []
+        if rules:
+            src += panel_rules.constants() + panel_rules.mesh_static()
+            units.setdefault("mesh", []).extend(panel_rules.mesh_array())
+        for name, lines in units.items():
+            src += [f"{UNIT_MARK}{name} */", ""] + lines
+        head += panel_rules.header(specs, self.config.prefix) + [f"#endif /* {guard} */"]
         return {self.config.header_name: "\n".join(head) + "\n",
                 self.config.source_name: "\n".join(src)}
 

@@ -9,7 +9,7 @@ import sympy as sp
 from .emit import PREAMBLE, printing
 from .lowering import Branch, Lowered
 from .printers import ScalebeamNumPyPrinter
-from .spec import FunctionSpec
+from .function_spec import FunctionSpec
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,16 @@ def manifest(lowered: list[Lowered], model: dict | None = None) -> dict[str, str
     """A JSON index of the generated functions (arguments, outputs, family, costs, derived
     symmetries), their C panel rules and drivers, and the model section (effects, groups,
     kinematics: derive.registry) that the runtime reads instead of the symbolic model."""
+    return manifest_file(manifest_body(lowered, model))
+
+
+def manifest_file(body: dict) -> dict[str, str]:
+    """The manifest's file (name → text) of its ``body``."""
+    return {"manifest.json": json.dumps(body, indent=1, ensure_ascii=False) + "\n"}
+
+
+def manifest_body(lowered: list[Lowered], model: dict | None = None) -> dict:
+    """The manifest's content (see :func:`manifest`), as data."""
     entries = [{"name": lw.spec.name, "family": lw.spec.family,
                 "args": [a.name for a in lw.spec.args],
                 "outputs": [n for n, _ in lw.outputs], "doc": lw.spec.doc,
@@ -30,7 +40,7 @@ def manifest(lowered: list[Lowered], model: dict | None = None) -> dict[str, str
             "graded_drivers": panel_rules.driver_manifest_entries(specs)}
     if model is not None:
         body["model"] = model
-    return {"manifest.json": json.dumps(body, indent=1, ensure_ascii=False) + "\n"}
+    return body
 
 
 BACKENDS = {"numpy": NumpyBackend, "c": CBackend}
@@ -45,4 +55,4 @@ def get_backend(name: str):
 
 
 __all__ = ["BACKENDS", "CBackend", "CConfig", "NumpyBackend", "NumpyConfig", "get_backend",
-           "lower", "manifest"]
+           "lower", "manifest", "manifest_body", "manifest_file"]

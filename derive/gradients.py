@@ -20,7 +20,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 from sympy.codegen.rewriting import ReplaceOptim, log1p_opt, optimize
 
-from scalebeam_sym.model.moment import DRB, DTH, RB, TH
+from scalebeam_sym.model.placeholders import DRB, DTH, RB, TH
 from scalebeam_sym.symbols import psi
 
 #: placeholders of the second ψ-derivatives (dθ'/dψ, dr̄'/dψ), put in with the others

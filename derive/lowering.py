@@ -12,7 +12,7 @@ import sympy as sp
 
 from .fast_forms import FastCall, fast_calls, fast_forms
 from .rewrites import stabilize
-from .spec import FunctionSpec
+from .function_spec import FunctionSpec, ModelError
 
 
 @dataclass(frozen=True)
@@ -98,4 +98,13 @@ def lower(spec: FunctionSpec) -> Lowered:
     return Lowered(spec, (b1, b2), max(ops1, ops2), max(tr1, tr2))
 
 
-__all__ = ["Branch", "Lowered", "lower"]
+def lower_named(spec: FunctionSpec) -> Lowered:
+    """lower(spec), with a failure naming the function it happened in."""
+    try:
+        return lower(spec)
+    except Exception as exc:  # any SymPy failure: say where, keep the cause
+        raise ModelError(f"{spec.name}: cannot lower its expression "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from exc
+
+
+__all__ = ["Branch", "Lowered", "lower", "lower_named"]

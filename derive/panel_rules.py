@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from scalebeam_sym.numerics.rules.gauss_kronrod import GAUSS7_WEIGHTS, KRONROD_NODES, KRONROD_WEIGHTS
 
-from .spec import FunctionSpec
+from .function_spec import FunctionSpec
 
 #: panels per block: 17 × 15 = 255 nodes fill one SB_CHUNK (256) of the array loop
 PANELS_PER_BLOCK = 17
@@ -172,7 +172,26 @@ MESH_ARRAY_SIGNATURE = (
 
 
 def mesh_source() -> list[str]:
-    """C of the graded mesh (the rule of quadrature.graded_panels, one point at a time)."""
+    """C of the graded mesh (the rule of quadrature.graded_panels, one point at a time)
+    and of its exported table function."""
+    return mesh_static() + mesh_array()
+
+
+def mesh_array() -> list[str]:
+    """C of the exported mesh table (one definition in a library)."""
+    return [
+        "/* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */",
+        MESH_ARRAY_SIGNATURE + " {",
+        "    for (long p = 0; p < P; ++p) {",
+        "        panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],",
+        "                                   far[p*far_stride], opt, bp + p*SB_MESH_MAX);",
+        "    }",
+        "}",
+        ""]
+
+
+def mesh_static() -> list[str]:
+    """C of the graded mesh of one point (static: every unit that builds meshes has it)."""
     return [
         "/* Graded starting mesh of one interval [a, b], as quadrature.graded_panels builds",
         " * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns",
@@ -216,14 +235,6 @@ def mesh_source() -> list[str]:
         "    }",
         "    bp[n_p] = b;",
         "    return n_p;",
-        "}",
-        "",
-        "/* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */",
-        MESH_ARRAY_SIGNATURE + " {",
-        "    for (long p = 0; p < P; ++p) {",
-        "        panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],",
-        "                                   far[p*far_stride], opt, bp + p*SB_MESH_MAX);",
-        "    }",
         "}",
         ""]
 
@@ -326,19 +337,38 @@ def render(specs: list[FunctionSpec], prefix: str) -> tuple[list[str], list[str]
     rules = integrands(specs)
     if not rules:
         return [], []
+    src = constants()
+    for s in kernel_specs(specs):
+        src += kernel(s, prefix)
+    src += mesh_source()
+    for s in rules:
+        src += driver(s, prefix)
+    return header(specs, prefix), src
+
+
+def by_spec(specs: list[FunctionSpec], prefix: str) -> dict[str, list[str]]:
+    """Source lines of each spec's kernel and driver (if it has them), by spec name."""
+    kernels = {s.name for s in kernel_specs(specs)}
+    rules = {s.name for s in integrands(specs)}
+    return {s.name: (kernel(s, prefix) if s.name in kernels else [])
+            + (driver(s, prefix) if s.name in rules else [])
+            for s in specs if s.name in kernels or s.name in rules}
+
+
+def header(specs: list[FunctionSpec], prefix: str) -> list[str]:
+    """Header lines of every kernel, the mesh and every driver."""
+    rules = integrands(specs)
+    if not rules:
+        return []
     head = ["/* Gauss-Kronrod 7-15 panel kernels of the dissipation integrands and their",
             " * gradients: <integrand>_gk15(panels, lo, hi, owner, par, par_stride, ...,",
             " * k15, err), output o of panel p at o*panels + p */"]
-    src = constants()
     for s in kernel_specs(specs):
         head += [signature(s, prefix) + ";", ""]
-        src += kernel(s, prefix)
-    src += mesh_source()
     head += ["/* Graded starting meshes (quadrature.graded_panels) and the per-point",
              " * integrals on them: <integrand>_graded(points, a, b, near, far, opt,",
              " * par, par_stride, ..., value, error, abs_value, floor, panels) */",
              MESH_ARRAY_SIGNATURE + ";", ""]
     for s in rules:
         head += [driver_signature(s, prefix) + ";", ""]
-        src += driver(s, prefix)
-    return head, src
+    return head

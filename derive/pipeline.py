@@ -3,10 +3,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .backends import BACKENDS, get_backend, lower, manifest
+from .backends import BACKENDS, get_backend, manifest
 from .golden import compare_or_update_directory
+from .lowering import lower_named
 from .registry import model_manifest
-from .spec import FunctionSpec, ModelError, build_specs
+from .spec import build_specs
 
 #: the committed output directory (derive/ and generated/ are siblings in the checkout)
 GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
@@ -20,15 +21,6 @@ from either backend, or use scalebeam_generated.numpy_backend directly.
 if __name__ != "scalebeam_generated":
     raise ImportError(f"import the generated evaluators as scalebeam_generated, not {__name__}")
 '''
-
-
-def lower_named(spec: FunctionSpec):
-    """lower(spec), with a failure naming the function it happened in."""
-    try:
-        return lower(spec)
-    except Exception as exc:  # any SymPy failure: say where, keep the cause
-        raise ModelError(f"{spec.name}: cannot lower its expression "
-                         f"({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from exc
 
 
 def render_all() -> dict[str, str]:

@@ -98,10 +98,34 @@ def kinematics_entry() -> dict:
 
 def custom_entries() -> dict:
     """Where scenes may write their own laws (model/custom_effects.py)."""
-    from scalebeam_sym.model.custom_effects import CUSTOM_SLOTS
+    from scalebeam_sym.model.custom_slots import CUSTOM_SLOTS
 
     return {t: {"key": s.key, "variant": s.variant, "variable": s.variable, "unit": s.unit,
                 "meaning": s.meaning} for t, s in CUSTOM_SLOTS.items()}
+
+
+def lever_entry() -> dict:
+    """The film's lever functions (spec.lever_specs) and what derive shows of M̄ = K·τ(γ̇)
+    for any law: odd in ψ̇ (K odd, γ̇ even), plain factors of K that γ̇ does not use, and
+    its domain in ψ (|ψ| < ψ_lock where K or γ̇ uses the kinematics)."""
+    from scalebeam_sym.model.film_lever import film_lever, uses_kinematics
+    from scalebeam_sym.model.moment import is_odd_in
+    from scalebeam_sym.symbols import psidot
+
+    from .spec import LEVER, LEVER_GRADIENT, LEVER_HARMONIC, LEVER_PHASE, RATE, linear_factors
+
+    lever, rate = film_lever()
+    odd = is_odd_in(lever, psidot) and sp.expand(rate.subs(psidot, -psidot) - rate) == 0
+    linear = [a for a in linear_factors(lever, sorted(lever.free_symbols, key=str))
+              if a not in {s.name for s in rate.free_symbols}]
+    from scalebeam_sym.model.effects import _FILM_PARAMS
+
+    return {"value": LEVER, "gradient": LEVER_GRADIENT, "phase": LEVER_PHASE,
+            "harmonic": LEVER_HARMONIC, "rate": RATE,
+            # the parameters of every film's energy, a scene's law's with its own
+            "energy_params": list(_FILM_PARAMS),
+            "odd_in": ["psidot"] if odd else [], "linear_in": sorted(linear),
+            "bounded_by_lock": uses_kinematics(lever) or uses_kinematics(rate)}
 
 
 def model_manifest(specs: list[FunctionSpec]) -> dict:
@@ -111,4 +135,4 @@ def model_manifest(specs: list[FunctionSpec]) -> dict:
     return {"effects": effect_entries(specs), "groups": group_entries(),
             "kinematics": kinematics_entry(),
             "compositions": {k: list(v) for k, v in COMPOSITIONS.items()},
-            "custom": custom_entries()}
+            "custom": custom_entries(), "film_lever": lever_entry()}

@@ -7,27 +7,24 @@ beyond its arguments (:class:`ModelError`, naming the function and the symbols).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
 from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS, STATE_COMPOSITIONS
 from scalebeam_sym.model.energies import natural_frequency
 from scalebeam_sym.model import modes
-from scalebeam_sym.model.phase import HARMONIC_ARGS, PHASE_ARGS, harmonic_forms, phase_form
-from scalebeam_sym.model.groups import GROUPS, K_s, mu_ratio, tau_c, tau_f
+from scalebeam_sym.model.film_lever import film_lever
+from scalebeam_sym.model.phase import (HARMONIC_ARGS, PHASE_ARGS, at_phase, harmonic_forms,
+                                       phase_form)
+from scalebeam_sym.model.groups import GROUPS
 from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, energy_term, moment_term, odd_in,
                                         viscosity_ratio)
-from scalebeam_sym.symbols import SYMBOLS, d, eta, l, m, psi, psidot, theta0
+from scalebeam_sym.symbols import SYMBOLS, d, eta, l, psi, psidot, theta0
 
+from .function_spec import _ARG_CANON, FunctionSpec, ModelError, _args_of, _checked  # noqa: F401
 from .gradients import D2RB, D2TH, closed_gradient, gradient_outputs
 from .printers import real_abs_sign
 from .rewrites import stable_gradients
-
-
-class ModelError(Exception):
-    """The model cannot be generated as written (the message names the function)."""
 
 
 #: r̄' and r̄'' in their stable forms (rewrites.hypot_gradient), put in before substitution
@@ -43,40 +40,6 @@ def substitute_kinematics(expr: sp.Expr) -> sp.Expr:
     are in ψ and η alone, so one exact pass is the same substitution, and ``subs`` spent
     about 10 s of a scene law's 25 s first run on its checks."""
     return real_abs_sign(expr).xreplace(_KINEMATICS)
-
-
-@dataclass(frozen=True)
-class FunctionSpec:
-    name: str
-    args: tuple[sp.Symbol, ...]
-    outputs: tuple[tuple[str, sp.Expr], ...]
-    doc: str
-    #: which effect this function belongs to ("kinematics", "groups", "load" or an effect)
-    family: str
-    #: arguments in which the function is odd, f(−x) = −f(x) (shown symbolically)
-    odd_in: tuple[str, ...] = ()
-    #: arguments that enter as a plain factor, f = x·f|_{x=1} (shown symbolically)
-    linear_in: tuple[str, ...] = ()
-    #: whether the function is a dissipation integrand (W = ∫ f dψ): it gets C panel
-    #: kernels and graded-mesh drivers
-    integrand: bool = False
-    #: whether the function is the gradient of a dissipation integrand (∇W = ∫ ∇f dψ): it
-    #: gets a C panel kernel with one K15 and |K15 − G7| per output
-    gradient_integrand: bool = False
-    #: whether the function is a moment term in the phase of a sine load (∫ f dφ): it
-    #: gets a C panel kernel
-    phase_integrand: bool = False
-
-
-#: canonical argument order of generated functions: state first, then groups
-_ARG_CANON = (psi, eta, theta0, psidot, K_s, tau_f, tau_c, mu_ratio, m)
-
-
-def _args_of(expr: sp.Expr) -> tuple[sp.Symbol, ...]:
-    """The arguments an expression needs, in canonical order (new symbols sort last)."""
-    free = expr.free_symbols
-    extra = sorted(free - set(_ARG_CANON), key=lambda s: s.name)
-    return tuple(a for a in _ARG_CANON if a in free) + tuple(extra)
 
 
 def _with_psi(args: tuple[sp.Symbol, ...]) -> tuple[sp.Symbol, ...]:
@@ -142,18 +105,6 @@ def branch_structure(term: sp.Expr) -> tuple[sp.Expr, sp.Expr] | None:
     if sp.simplify(rate - sp.Abs(psidot) * rate.subs(psidot, 1)) != 0:
         return None
     return rate, p.exp
-
-
-def _checked(spec: FunctionSpec) -> FunctionSpec:
-    """The spec, if its expressions use no symbol beyond its arguments."""
-    free = set().union(*(e.free_symbols for _, e in spec.outputs))
-    extra = sorted(s.name for s in free - set(spec.args))
-    if extra:
-        raise ModelError(f"{spec.name}({', '.join(a.name for a in spec.args)}): its expression "
-                         f"uses {', '.join(extra)} beyond its arguments; add them to the "
-                         "model's argument lists (symbols.py and the registry in "
-                         "model/effects.py)")
-    return spec
 
 
 def _effect_specs(name: str) -> list[FunctionSpec]:
@@ -223,6 +174,43 @@ def _effect_specs(name: str) -> list[FunctionSpec]:
     return specs
 
 
+#: the names of the film's lever functions (a scene's law composes its M̄ terms from them)
+LEVER, LEVER_GRADIENT, LEVER_PHASE, LEVER_HARMONIC, RATE = (
+    "film_lever", "grad_film_lever", "film_lever_phase", "film_lever_harmonic", "film_rate")
+
+
+def lever_specs() -> list[FunctionSpec]:
+    """The film's lever K and rate γ̇ (model.film_lever: M̄ = K·τ(γ̇) for any law), their
+    gradients (d_<arg> of K, rate_d_<arg> of γ̇) and their forms in a sine load's phase
+    (K weighted, or its storage and loss parts, beside γ̇)."""
+    lever, rate = film_lever()
+    k, g = substitute_kinematics(lever), substitute_kinematics(rate)
+    args = _with_psi(_args_of(k + g))
+    grad = (gradient_outputs(lever, args, "lever", substitute_kinematics, _KINEMATICS)
+            + tuple((f"rate_{n}", e) for n, e in gradient_outputs(
+                rate, args, "rate", substitute_kinematics, _KINEMATICS)[1:]))
+    grad = grad[:1] + (("rate", g),) + grad[1:]
+    rest = tuple(a for a in args if a not in (psi, psidot))
+    storage, loss = harmonic_forms(k)
+    what = "the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s]"
+    return [
+        FunctionSpec(LEVER, args, (("lever", k), ("rate", g)), what + " (engaged form)",
+                     "film_lever"),
+        FunctionSpec(LEVER_GRADIENT, args, grad,
+                     what + ", ∂K/∂(each argument) (d_<arg>) and ∂γ̇/∂(each argument) "
+                     "(rate_d_<arg>) at fixed ψ, kinematics included", "film_lever"),
+        FunctionSpec(LEVER_PHASE, PHASE_ARGS + rest,
+                     (("lever", phase_form(k)), ("rate", at_phase(g))),
+                     what + " at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, K weighted by "
+                     "w_sin sin φ + w_cos cos φ", "film_lever"),
+        FunctionSpec(LEVER_HARMONIC, HARMONIC_ARGS + rest,
+                     (("storage", storage), ("loss", loss), ("rate", at_phase(g))),
+                     what + ": K s_ψ sin φ and K s_r cos φ and γ̇ at ψ = s_ψ A sin φ, "
+                     "ψ̇ = s_r A Ω cos φ", "film_lever"),
+        FunctionSpec(RATE, _with_psi(_args_of(g)), (("rate", g),),
+                     "the film's shear rate γ̇ = |ṙ|/h [1/s]", "film_lever")]
+
+
 def build_specs() -> list[FunctionSpec]:
     """Every generated function, in a fixed order; raises ModelError on an inconsistent
     model."""
@@ -251,6 +239,7 @@ def build_specs() -> list[FunctionSpec]:
                       ("dlock_residual_dpsi", kin.dlock_residual_dpsi)),
                      "g and ∂g/∂ψ in one pass (a Newton step of ψ_lock)", "kinematics"),
     ]
+    specs += lever_specs()
     for name in EFFECTS:
         specs += _effect_specs(name)
     for comp, effects in COMPOSITIONS.items():

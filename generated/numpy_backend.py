@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'film_lever', 'grad_film_lever', 'film_lever_phase', 'film_lever_harmonic', 'film_rate', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -425,6 +425,407 @@ def lock_residual_with_slope(psi, eta):
     Outputs: lock_residual, dlock_residual_dpsi. Ops after CSE: 10; transcendental calls: 2.
     """
     return _chunked(_lock_residual_with_slope_kernel, (_arr(psi), _arr(eta),))
+
+
+def _film_lever_branch0(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.cos(x2)
+        x4 = eta*psi*x3
+        x5 = numpy.sin(x2)
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
+        x8 = 4*x7 - 3
+        x9 = numpy.sqrt((1 - x4)*(x4 + 1))
+        x10 = x3*x8*x9 + x4*x6
+        x11 = -x1 - x10
+        x12 = eta*psi*x7*x8 - x6*x9
+        x13 = x0*x2 + x12
+        x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
+        x15 = (-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/_norm2(x11, x13)
+        x16 = psidot*x15
+        x17 = numpy.sign(x16)
+        return (12*alpha_L*d**3*(eta*eta)*x15*x17/(E_B*H**3), eta*x16*x17/delta_L)
+
+
+def _film_lever_branch1(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = eta*psi*x5*x6 - x4*x7
+        x10 = -x9
+        x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        x12 = (-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/_norm2(-eta*x8 + 1, -eta*x10 + (1/2)*psi)
+        x13 = (1/2)*psidot*x12
+        x14 = numpy.sign(x13)
+        return (6*alpha_L*d**3*(eta*eta)*x12*x14/(E_B*H**3), eta*x13*x14/delta_L)
+
+
+def _film_lever_condition(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    return numpy.less(eta, 2)
+
+
+def film_lever(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    """the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] (engaged form).
+
+    Outputs: lever, rate. Ops after CSE: 65; transcendental calls: 4.
+    """
+    return _branched(_film_lever_condition, _film_lever_branch0, _film_lever_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L),))
+
+
+def _grad_film_lever_branch0(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.sin(x2)
+        x4 = 3 - 4*(x3*x3)
+        x5 = numpy.cos(x2)
+        x6 = eta*x5
+        x7 = psi*x3
+        x8 = (x5*x5)
+        x9 = 4*x8 - 3
+        x10 = psi*x6
+        x11 = x10 + 1
+        x12 = 1 - x10
+        x13 = x11*x12
+        x14 = numpy.sqrt(x13)
+        x15 = x14*x5*x9 + x4*x6*x7
+        x16 = x1 + x15
+        x17 = -x16
+        x18 = eta*x8
+        x19 = psi*x18*x9
+        x20 = -x14*x3*x4 + x19
+        x21 = x0*x2 + x20
+        x22 = _norm2(x17, x21)
+        x23 = (1/x22)
+        x24 = -x20
+        x25 = x2*x3
+        x26 = -eta*x25 + eta*x5
+        x27 = (1/x14)
+        x28 = -x26*x27 + 3/2
+        x29 = x24*x28
+        x30 = 2*x15
+        x31 = -1/2*x1 - 1/2*x28*x30
+        x32 = x17*x29 + x21*x31
+        x33 = x23*x32
+        x34 = (1/E_B)
+        x35 = H**(-3.0)
+        x36 = d**3
+        x37 = alpha_L*x34*x35*x36
+        x38 = psidot*x33
+        x39 = numpy.sign(x38)
+        x40 = (eta*eta)
+        x41 = x39*x40
+        x42 = 12*x41
+        x43 = x37*x42
+        x44 = x39/delta_L
+        x45 = eta*x44
+        x46 = -psi*x0 + 2*x14*x3*x4 - 2*x19
+        x47 = (x16*x16) + (1/4)*(x46*x46)
+        x48 = -2*x5 + x7
+        x49 = eta*x27
+        x50 = x48*x49 + 3
+        x51 = (x50*x50)
+        x52 = 4*x51
+        x53 = x0 + x15*(-x48*x49 - 3)
+        x54 = x16*x24
+        x55 = psi*x5
+        x56 = x49*(psi*x40*(x48*x48)*x5/(x11*x12) - 4*x3 - x55)
+        x57 = (-x15*x16*x52 + (x24*x24)*x52 - 2*x46*(x15*x56 + x24*x51) + 4*(x53*x53) + 4*x54*x56 - (x46*x53 + 2*x50*x54)**2/x47)/numpy.sqrt(x47)
+        x58 = eta*x39
+        x59 = (1/x40)
+        x60 = 2*psi*x27*x5
+        x61 = (1/2)*x21
+        x62 = x27*x55
+        x63 = x15*x62
+        x64 = -(psi*psi)*x18*x26/x13**(3/2) - x27*(-x25 + x5)
+        x65 = x23*(x17*x24*x64 - x17*x28*x63 + x29*(-x24*x62 - x59) + x31*(-x2*x59 + x63) + x61*(-x29*x60 - x30*x64 - x59)) + x32*(-1/2*x17*(-x24*x60 - 2*x59) - x61*(-psi*x59 + x15*x60))/x22**3
+        x66 = x35*x42
+        x67 = alpha_L*x33
+        x68 = x33*x34*x36
+        x69 = 36*x41
+        x70 = psidot*x45
+        return (x33*x43, x38*x45, (3/4)*x37*x41*x57, 24*x33*x37*x58 + x43*x65, numpy.full_like(psi, 0), -x36*x66*x67/(E_B*E_B), -alpha_L*x68*x69/H**4, x66*x68, (d*d)*x34*x35*x67*x69, numpy.full_like(psi, 0), (1/16)*x57*x70, x38*x44 + x65*x70, x33*x45, numpy.full_like(psi, 0), numpy.full_like(psi, 0), numpy.full_like(psi, 0), numpy.full_like(psi, 0), -x38*x58/(delta_L*delta_L))
+
+
+def _grad_film_lever_branch1(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = numpy.sin(x1)
+        x4 = x1*x3
+        x5 = eta*x2 - eta*x4
+        x6 = eta*x2
+        x7 = psi*x6
+        x8 = x7 + 1
+        x9 = 1 - x7
+        x10 = x8*x9
+        x11 = numpy.sqrt(x10)
+        x12 = (1/x11)
+        x13 = -x12*x5 + 3/2
+        x14 = (x2*x2)
+        x15 = 4*x14 - 3
+        x16 = eta*x14
+        x17 = psi*x15*x16
+        x18 = 3 - 4*(x3*x3)
+        x19 = x11*x18*x3
+        x20 = x17 - x19
+        x21 = -x20
+        x22 = psi*x3
+        x23 = x18*x22*x6
+        x24 = x11*x15
+        x25 = x2*x24 + x23
+        x26 = psi*x25
+        x27 = x13*x26
+        x28 = x0*x1 + 2*x13*x21 + x20 - x27
+        x29 = eta*x25
+        x30 = 1 - x29
+        x31 = eta*x21
+        x32 = (1/2)*psi - x31
+        x33 = _norm2(x30, x32)
+        x34 = (1/x33)
+        x35 = (1/2)*x34
+        x36 = x28*x35
+        x37 = psidot*x36
+        x38 = numpy.sign(x37)
+        x39 = (eta*eta)
+        x40 = (1/E_B)
+        x41 = H**(-3.0)
+        x42 = d**3
+        x43 = x38*x39*x40*x41*x42
+        x44 = x28*x34
+        x45 = 6*x44
+        x46 = x43*x45
+        x47 = x38/delta_L
+        x48 = eta*x47
+        x49 = 2*x2
+        x50 = x22 - x49
+        x51 = eta*x12*x50 + 3
+        x52 = (x51*x51)
+        x53 = (1/8)*psi
+        x54 = x12*(psi*x2*x39*(x50*x50)/(x8*x9) - psi*x2 - 4*x3)
+        x55 = x34*(-1/4*eta*(x28*x28)/((x30*x30) + (x32*x32)) + (1/4)*x0 + x21*x52*x53 - 1/2*x25*x51 + (1/4)*x25*x52 + x29*x53*x54 - 1/4*x31*x54)
+        x56 = 12*alpha_L
+        x57 = x43*x56
+        x58 = eta*x38
+        x59 = x41*x42
+        x60 = x40*x44
+        x61 = x12*x49
+        x62 = (psi*psi)
+        x63 = -x12*(x2 - x4) - x16*x5*x62/x10**(3/2)
+        x64 = psi*x61
+        x65 = (1/2)*x28*(-1/2*x30*(-2*x23 - x24*x49 - x31*x64) - 1/2*x32*(2*x17 - 2*x19 + x29*x64))/x33**3 + x35*(psi*x12*x2*x25 - x1/x39 - x12*x13*x2*x21*x62 + 2*x21*x63 - x26*x63 - x27*x61)
+        x66 = alpha_L*x38*x39
+        x67 = 18*x60*x66
+        x68 = psidot*x48
+        return (alpha_L*x46, x37*x48, x55*x57, x56*x58*x59*x60 + x57*x65, numpy.full_like(psi, 0), -x45*x59*x66/(E_B*E_B), -x42*x67/H**4, x46, (d*d)*x41*x67, numpy.full_like(psi, 0), x55*x68, x37*x47 + x65*x68, x36*x48, numpy.full_like(psi, 0), numpy.full_like(psi, 0), numpy.full_like(psi, 0), numpy.full_like(psi, 0), -x37*x58/(delta_L*delta_L))
+
+
+def _grad_film_lever_condition(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    return numpy.less(eta, 2)
+
+
+def grad_film_lever(psi, eta, psidot, E_B, H, alpha_L, d, delta_L):
+    """the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s], ∂K/∂(each argument) (d_<arg>) and ∂γ̇/∂(each argument) (rate_d_<arg>) at fixed ψ, kinematics included.
+
+    Outputs: lever, rate, d_psi, d_eta, d_psidot, d_E_B, d_H, d_alpha_L, d_d, d_delta_L, rate_d_psi, rate_d_eta, rate_d_psidot, rate_d_E_B, rate_d_H, rate_d_alpha_L, rate_d_d, rate_d_delta_L. Ops after CSE: 232; transcendental calls: 6.
+    """
+    return _branched(_grad_film_lever_condition, _grad_film_lever_branch0, _grad_film_lever_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L),))
+
+
+def _film_lever_phase_branch0(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, E_B, H, alpha_L, d, delta_L):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = numpy.sin(phi)
+        x4 = A*s_psi*x3
+        x5 = (3/2)*x4
+        x6 = numpy.sin(x5)
+        x7 = (1/2)*x4
+        x8 = numpy.cos(x7)
+        x9 = eta*x4*x8
+        x10 = numpy.cos(x5)
+        x11 = numpy.sqrt((1 - x9)*(x9 + 1))
+        x12 = x10*x11 + x6*x9
+        x13 = -x12 - x2
+        x14 = x10*x9 - x11*x6
+        x15 = x1*x7 + x14
+        x16 = 3/2 - (-eta*x7*numpy.sin(x7) + eta*x8)/x11
+        x17 = (-x13*x14*x16 + (1/2)*x15*(-2*x12*x16 - x2))/_norm2(x13, x15)
+        x18 = A*Omega*s_rate*x0*x17
+        x19 = numpy.sign(x18)
+        return (12*alpha_L*d**3*(eta*eta)*x17*x19*(w_cos*x0 + w_sin*x3)/(E_B*H**3), eta*x18*x19/delta_L)
+
+
+def _film_lever_phase_branch1(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, E_B, H, alpha_L, d, delta_L):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = numpy.cos(phi)
+        x1 = numpy.sin(phi)
+        x2 = (1/2)*A
+        x3 = s_psi*x1
+        x4 = A*x3
+        x5 = (3/2)*x4
+        x6 = numpy.sin(x5)
+        x7 = x2*x3
+        x8 = numpy.cos(x7)
+        x9 = eta*x4*x8
+        x10 = numpy.cos(x5)
+        x11 = numpy.sqrt((1 - x9)*(x9 + 1))
+        x12 = x10*x11 + x6*x9
+        x13 = x10*x9 - x11*x6
+        x14 = -x13
+        x15 = 3/2 - (-eta*x7*numpy.sin(x7) + eta*x8)/x11
+        x16 = (-x12*x15*x4 + x13 + 2*x14*x15 + x7/eta)/_norm2(-eta*x12 + 1, -eta*x14 + x7)
+        x17 = Omega*s_rate*x0*x16*x2
+        x18 = numpy.sign(x17)
+        return (6*alpha_L*d**3*(eta*eta)*x16*x18*(w_cos*x0 + w_sin*x1)/(E_B*H**3), eta*x17*x18/delta_L)
+
+
+def _film_lever_phase_condition(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, E_B, H, alpha_L, d, delta_L):
+    return numpy.less(eta, 2)
+
+
+def film_lever_phase(phi, A, Omega, s_psi, s_rate, w_sin, w_cos, eta, E_B, H, alpha_L, d, delta_L):
+    """the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, K weighted by w_sin sin φ + w_cos cos φ.
+
+    Outputs: lever, rate. Ops after CSE: 70; transcendental calls: 8.
+    """
+    return _branched(_film_lever_phase_condition, _film_lever_phase_branch0, _film_lever_phase_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(w_sin), _arr(w_cos), _arr(eta), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L),))
+
+
+def _film_lever_harmonic_branch0(phi, A, Omega, s_psi, s_rate, eta, E_B, H, alpha_L, d, delta_L):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = s_psi*numpy.sin(phi)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = A*x0
+        x4 = (3/2)*x3
+        x5 = numpy.sin(x4)
+        x6 = (1/2)*x3
+        x7 = numpy.cos(x6)
+        x8 = eta*x3*x7
+        x9 = numpy.cos(x4)
+        x10 = numpy.sqrt((1 - x8)*(x8 + 1))
+        x11 = x10*x9 + x5*x8
+        x12 = -x11 - x2
+        x13 = -x10*x5 + x8*x9
+        x14 = x1*x6 + x13
+        x15 = 3/2 - (-eta*x6*numpy.sin(x6) + eta*x7)/x10
+        x16 = (-x12*x13*x15 + (1/2)*x14*(-2*x11*x15 - x2))/_norm2(x12, x14)
+        x17 = s_rate*x16*numpy.cos(phi)
+        x18 = A*Omega*x17
+        x19 = numpy.sign(x18)
+        x20 = 12*alpha_L*d**3*(eta*eta)*x19/(E_B*H**3)
+        return (x0*x16*x20, x17*x20, eta*x18*x19/delta_L)
+
+
+def _film_lever_harmonic_branch1(phi, A, Omega, s_psi, s_rate, eta, E_B, H, alpha_L, d, delta_L):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = s_psi*numpy.sin(phi)
+        x1 = A*x0
+        x2 = (3/2)*x1
+        x3 = numpy.sin(x2)
+        x4 = (1/2)*A
+        x5 = x0*x4
+        x6 = numpy.cos(x5)
+        x7 = eta*x1*x6
+        x8 = numpy.cos(x2)
+        x9 = numpy.sqrt((1 - x7)*(x7 + 1))
+        x10 = x3*x7 + x8*x9
+        x11 = -x3*x9 + x7*x8
+        x12 = -x11
+        x13 = 3/2 - (-eta*x5*numpy.sin(x5) + eta*x6)/x9
+        x14 = (-x1*x10*x13 + x11 + 2*x12*x13 + x5/eta)/_norm2(-eta*x10 + 1, -eta*x12 + x5)
+        x15 = s_rate*x14*numpy.cos(phi)
+        x16 = Omega*x15*x4
+        x17 = numpy.sign(x16)
+        x18 = 6*alpha_L*d**3*(eta*eta)*x17/(E_B*H**3)
+        return (x0*x14*x18, x15*x18, eta*x16*x17/delta_L)
+
+
+def _film_lever_harmonic_condition(phi, A, Omega, s_psi, s_rate, eta, E_B, H, alpha_L, d, delta_L):
+    return numpy.less(eta, 2)
+
+
+def film_lever_harmonic(phi, A, Omega, s_psi, s_rate, eta, E_B, H, alpha_L, d, delta_L):
+    """the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s]: K s_ψ sin φ and K s_r cos φ and γ̇ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ.
+
+    Outputs: storage, loss, rate. Ops after CSE: 68; transcendental calls: 8.
+    """
+    return _branched(_film_lever_harmonic_condition, _film_lever_harmonic_branch0, _film_lever_harmonic_branch1, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L),))
+
+
+def _film_rate_branch0(psi, eta, psidot, delta_L):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.cos(x2)
+        x4 = eta*psi*x3
+        x5 = numpy.sin(x2)
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
+        x8 = 4*x7 - 3
+        x9 = numpy.sqrt((1 - x4)*(x4 + 1))
+        x10 = x3*x8*x9 + x4*x6
+        x11 = -x1 - x10
+        x12 = eta*psi*x7*x8 - x6*x9
+        x13 = x0*x2 + x12
+        x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
+        x15 = psidot*(-x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14))/_norm2(x11, x13)
+        return eta*x15*numpy.sign(x15)/delta_L
+
+
+def _film_rate_branch1(psi, eta, psidot, delta_L):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = eta*psi*x5*x6 - x4*x7
+        x10 = -x9
+        x11 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        x12 = (1/2)*psidot*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/_norm2(-eta*x8 + 1, -eta*x10 + (1/2)*psi)
+        return eta*x12*numpy.sign(x12)/delta_L
+
+
+def _film_rate_condition(psi, eta, psidot, delta_L):
+    return numpy.less(eta, 2)
+
+
+def film_rate(psi, eta, psidot, delta_L):
+    """the film's shear rate γ̇ = |ṙ|/h [1/s].
+
+    Outputs: rate. Ops after CSE: 55; transcendental calls: 4.
+    """
+    return _branched(_film_rate_condition, _film_rate_branch0, _film_rate_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(delta_L),))
 
 
 def _Mbar_bending_kernel(psi):

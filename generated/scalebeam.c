@@ -87,6 +87,59 @@ static inline double sb_pow_1p2_sel(double z, double k) {
     return sb_pow_1p2_out(z, k) ? sb_pow_1p2(z, k) : sb_pow_1p2_fast(z, k);
 }
 
+/* gauss-kronrod 7-15: nodes on [-1, 1], Kronrod weights, embedded Gauss weights */
+#define SB_GK_NODES 15
+#define SB_GK_PANELS 17
+static const double sb_gk_x[SB_GK_NODES] = {-0.9914553711208126, -0.9491079123427585, -0.8648644233597691, -0.7415311855993945, -0.5860872354676911, -0.4058451513773972, -0.20778495500789848, 0.0, 0.20778495500789848, 0.4058451513773972, 0.5860872354676911, 0.7415311855993945, 0.8648644233597691, 0.9491079123427585, 0.9914553711208126};
+static const double sb_gk_wk[SB_GK_NODES] = {0.022935322010529224, 0.06309209262997856, 0.10479001032225019, 0.14065325971552592, 0.1690047266392679, 0.19035057806478542, 0.20443294007529889, 0.20948214108472782, 0.20443294007529889, 0.19035057806478542, 0.1690047266392679, 0.14065325971552592, 0.10479001032225019, 0.06309209262997856, 0.022935322010529224};
+static const double sb_gk_wg[SB_GK_NODES] = {0.0, 0.1294849661688697, 0.0, 0.27970539148927664, 0.0, 0.3818300505051189, 0.0, 0.4179591836734694, 0.0, 0.3818300505051189, 0.0, 0.27970539148927664, 0.0, 0.1294849661688697, 0.0};
+
+/* Graded starting mesh of one interval [a, b], as quadrature.graded_panels builds
+ * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns
+ * the panel count, or -1 when they exceed SB_MESH_MAX. */
+#define SB_MESH_MAX 512
+static long sb_graded_mesh(double a, double b, double near, double far,
+                           const double *opt, double *bp) {
+    const double q = opt[0], r = opt[1], first = opt[2], split = opt[3];
+    const double share = opt[4];
+    const double L = b - a, abs_L = fabs(L), z = a + split*L;
+    const int positive = L > 0;
+    const double first_near = first*near;
+    long n_left = 0;
+    double x0 = 0.0, log_ratio = 0.0;
+    /* comparisons are false for NaN and for near = inf: ungraded, as in NumPy */
+    if (first_near < split*abs_L && positive) {
+        const double lower = abs_L*share > near ? abs_L*share : near;
+        x0 = lower < first_near ? lower : first_near;
+        if (x0 < split*1e-10*abs_L) x0 = split*1e-10*abs_L;
+        const double log_span = log(split*L/x0);
+        n_left = (long)ceil(log_span*(1.0/log(q)));
+        log_ratio = log_span/(double)(n_left > 1 ? n_left : 1);
+    }
+    const double s = b - z + far, t = far/s;
+    const int to_lock = far > 0 && t < 0.5 && positive;
+    long n_right = 1;
+    if (to_lock) {
+        const double c = ceil(log(t)*(1.0/log(r)));
+        if (!(c < SB_MESH_MAX)) return -1;
+        n_right = c > 1 ? (long)c : 1;
+    }
+    const long n_l = n_left + 1, n_p = n_l + n_right;
+    if (n_p + 1 > SB_MESH_MAX) return -1;
+    bp[0] = a;
+    for (long k = 1; k < n_l; ++k) bp[k] = a + x0*exp(log_ratio*(double)(k - 1));
+    bp[n_l] = z;
+    const double log_t = log(t);
+    for (long i = 1; i < n_right; ++i) {
+        const double frac = (double)i/(double)n_right;
+        bp[n_l + i] = to_lock ? (b + far) - s*exp(log_t*frac) : z + (b - z)*frac;
+    }
+    bp[n_p] = b;
+    return n_p;
+}
+
+/* sb-unit: kinematics */
+
 /* scale angle θ(ψ) [rad]. Ops after CSE: 6. */
 double sb_theta(double psi, double eta) {
     const double x0 = (1.0/2.0)*psi;
@@ -1627,6 +1680,2471 @@ void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long ps
     }
 }
 
+/* sb-unit: film_lever */
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] (engaged form). Ops after CSE: 65. */
+void sb_film_lever(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sb_sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = -x1 - x10;
+        const double x12 = eta*psi*x7*x8 - x6*x9;
+        const double x13 = x0*x2 + x12;
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        const double x15 = (-x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14))/sb_norm2(x11, x13);
+        const double x16 = psidot*x15;
+        const double x17 = (double)(((x16) > 0) - ((x16) < 0));
+        *lever = 12*alpha_L*(d*d*d)*(eta*eta)*x15*x17/(E_B*(H*H*H));
+        *rate = eta*x16*x17/delta_L;
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sb_sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = eta*psi*x5*x6 - x4*x7;
+        const double x10 = -x9;
+        const double x11 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        const double x12 = (-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/sb_norm2(-eta*x8 + 1, -eta*x10 + (1.0/2.0)*psi);
+        const double x13 = (1.0/2.0)*psidot*x12;
+        const double x14 = (double)(((x13) > 0) - ((x13) < 0));
+        *lever = 6*alpha_L*(d*d*d)*(eta*eta)*x12*x14/(E_B*(H*H*H));
+        *rate = eta*x13*x14/delta_L;
+        return;
+    }
+}
+
+void sb_film_lever_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                    sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                x15[sb_i] = (-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/sb_f0[sb_i];
+                x16[sb_i] = sb_a_psidot[sb_i]*x15[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = (double)(((x16[sb_i]) > 0) - ((x16[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                lever[sb_0 + sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x15[sb_i]*x17[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x16[sb_i]*x17[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x10[sb_i] = -x9[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                x12[sb_i] = (-sb_a_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_a_eta[sb_i])/sb_f0[sb_i];
+                x13[sb_i] = (1.0/2.0)*sb_a_psidot[sb_i]*x12[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = (double)(((x13[sb_i]) > 0) - ((x13[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                lever[sb_0 + sb_i] = 6*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x12[sb_i]*x14[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x13[sb_i]*x14[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_o_lever[SB_CHUNK], sb_o_rate[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x3[sb_i];
+                        x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                        x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x8[sb_i] = 4*x7[sb_i] - 3;
+                        x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                        x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                        x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                        x12[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                            sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_g_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                        x15[sb_i] = (-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/sb_f0[sb_i];
+                        x16[sb_i] = sb_g_psidot[sb_i]*x15[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = (double)(((x16[sb_i]) > 0) - ((x16[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_lever[sb_i] = 12*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x15[sb_i]*x17[sb_i]/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x16[sb_i]*x17[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
+                        x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                        x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                        x6[sb_i] = 4*x5[sb_i] - 3;
+                        x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                        x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                        x9[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                        x10[sb_i] = -x9[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                        x12[sb_i] = (-sb_g_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_g_eta[sb_i])/sb_f0[sb_i];
+                        x13[sb_i] = (1.0/2.0)*sb_g_psidot[sb_i]*x12[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = (double)(((x13[sb_i]) > 0) - ((x13[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_lever[sb_i] = 6*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x12[sb_i]*x14[sb_i]/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x13[sb_i]*x14[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    lever[sb_0 + sb_ix[sb_i]] = sb_o_lever[sb_i];
+                    rate[sb_0 + sb_ix[sb_i]] = sb_o_rate[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s], ∂K/∂(each argument) (d_<arg>) and ∂γ̇/∂(each argument) (rate_d_<arg>) at fixed ψ, kinematics included. Ops after CSE: 232. */
+void sb_grad_film_lever(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate, double *d_psi, double *d_eta, double *d_psidot, double *d_E_B, double *d_H, double *d_alpha_L, double *d_d, double *d_delta_L, double *rate_d_psi, double *rate_d_eta, double *rate_d_psidot, double *rate_d_E_B, double *rate_d_H, double *rate_d_alpha_L, double *rate_d_d, double *rate_d_delta_L) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_sin(x2);
+        const double x4 = 3 - 4*(x3*x3);
+        const double x5 = sb_cos(x2);
+        const double x6 = eta*x5;
+        const double x7 = psi*x3;
+        const double x8 = (x5*x5);
+        const double x9 = 4*x8 - 3;
+        const double x10 = psi*x6;
+        const double x11 = x10 + 1;
+        const double x12 = 1 - x10;
+        const double x13 = x11*x12;
+        const double x14 = sqrt(x13);
+        const double x15 = x14*x5*x9 + x4*x6*x7;
+        const double x16 = x1 + x15;
+        const double x17 = -x16;
+        const double x18 = eta*x8;
+        const double x19 = psi*x18*x9;
+        const double x20 = -x14*x3*x4 + x19;
+        const double x21 = x0*x2 + x20;
+        const double x22 = sb_norm2(x17, x21);
+        const double x23 = 1.0/x22;
+        const double x24 = -x20;
+        const double x25 = x2*x3;
+        const double x26 = -eta*x25 + eta*x5;
+        const double x27 = 1.0/x14;
+        const double x28 = -x26*x27 + 3.0/2.0;
+        const double x29 = x24*x28;
+        const double x30 = 2*x15;
+        const double x31 = -1.0/2.0*x1 - 1.0/2.0*x28*x30;
+        const double x32 = x17*x29 + x21*x31;
+        const double x33 = x23*x32;
+        const double x34 = 1.0/E_B;
+        const double x35 = (1.0/(H*H*H));
+        const double x36 = (d*d*d);
+        const double x37 = alpha_L*x34*x35*x36;
+        const double x38 = psidot*x33;
+        const double x39 = (double)(((x38) > 0) - ((x38) < 0));
+        const double x40 = (eta*eta);
+        const double x41 = x39*x40;
+        const double x42 = 12*x41;
+        const double x43 = x37*x42;
+        const double x44 = x39/delta_L;
+        const double x45 = eta*x44;
+        const double x46 = -psi*x0 + 2*x14*x3*x4 - 2*x19;
+        const double x47 = (x16*x16) + (1.0/4.0)*(x46*x46);
+        const double x48 = -2*x5 + x7;
+        const double x49 = eta*x27;
+        const double x50 = x48*x49 + 3;
+        const double x51 = (x50*x50);
+        const double x52 = 4*x51;
+        const double x53 = x0 + x15*(-x48*x49 - 3);
+        const double x54 = x16*x24;
+        const double x55 = psi*x5;
+        const double x56 = x49*(psi*x40*(x48*x48)*x5/(x11*x12) - 4*x3 - x55);
+        const double x57 = (-x15*x16*x52 + (x24*x24)*x52 - 2*x46*(x15*x56 + x24*x51) + 4*(x53*x53) + 4*x54*x56 - pow(x46*x53 + 2*x50*x54, 2)/x47)/sqrt(x47);
+        const double x58 = eta*x39;
+        const double x59 = 1.0/x40;
+        const double x60 = 2*psi*x27*x5;
+        const double x61 = (1.0/2.0)*x21;
+        const double x62 = x27*x55;
+        const double x63 = x15*x62;
+        const double x64 = -(psi*psi)*x18*x26/pow(x13, 3.0/2.0) - x27*(-x25 + x5);
+        const double x65 = x23*(x17*x24*x64 - x17*x28*x63 + x29*(-x24*x62 - x59) + x31*(-x2*x59 + x63) + x61*(-x29*x60 - x30*x64 - x59)) + x32*(-1.0/2.0*x17*(-x24*x60 - 2*x59) - x61*(-psi*x59 + x15*x60))/(x22*x22*x22);
+        const double x66 = x35*x42;
+        const double x67 = alpha_L*x33;
+        const double x68 = x33*x34*x36;
+        const double x69 = 36*x41;
+        const double x70 = psidot*x45;
+        *lever = x33*x43;
+        *rate = x38*x45;
+        *d_psi = (3.0/4.0)*x37*x41*x57;
+        *d_eta = 24*x33*x37*x58 + x43*x65;
+        *d_psidot = 0;
+        *d_E_B = -x36*x66*x67/(E_B*E_B);
+        *d_H = -alpha_L*x68*x69/(H*H*H*H);
+        *d_alpha_L = x66*x68;
+        *d_d = (d*d)*x34*x35*x67*x69;
+        *d_delta_L = 0;
+        *rate_d_psi = (1.0/16.0)*x57*x70;
+        *rate_d_eta = x38*x44 + x65*x70;
+        *rate_d_psidot = x33*x45;
+        *rate_d_E_B = 0;
+        *rate_d_H = 0;
+        *rate_d_alpha_L = 0;
+        *rate_d_d = 0;
+        *rate_d_delta_L = -x38*x58/(delta_L*delta_L);
+        return;
+    } else {
+        const double x0 = 1.0/eta;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = sb_sin(x1);
+        const double x4 = x1*x3;
+        const double x5 = eta*x2 - eta*x4;
+        const double x6 = eta*x2;
+        const double x7 = psi*x6;
+        const double x8 = x7 + 1;
+        const double x9 = 1 - x7;
+        const double x10 = x8*x9;
+        const double x11 = sqrt(x10);
+        const double x12 = 1.0/x11;
+        const double x13 = -x12*x5 + 3.0/2.0;
+        const double x14 = (x2*x2);
+        const double x15 = 4*x14 - 3;
+        const double x16 = eta*x14;
+        const double x17 = psi*x15*x16;
+        const double x18 = 3 - 4*(x3*x3);
+        const double x19 = x11*x18*x3;
+        const double x20 = x17 - x19;
+        const double x21 = -x20;
+        const double x22 = psi*x3;
+        const double x23 = x18*x22*x6;
+        const double x24 = x11*x15;
+        const double x25 = x2*x24 + x23;
+        const double x26 = psi*x25;
+        const double x27 = x13*x26;
+        const double x28 = x0*x1 + 2*x13*x21 + x20 - x27;
+        const double x29 = eta*x25;
+        const double x30 = 1 - x29;
+        const double x31 = eta*x21;
+        const double x32 = (1.0/2.0)*psi - x31;
+        const double x33 = sb_norm2(x30, x32);
+        const double x34 = 1.0/x33;
+        const double x35 = (1.0/2.0)*x34;
+        const double x36 = x28*x35;
+        const double x37 = psidot*x36;
+        const double x38 = (double)(((x37) > 0) - ((x37) < 0));
+        const double x39 = (eta*eta);
+        const double x40 = 1.0/E_B;
+        const double x41 = (1.0/(H*H*H));
+        const double x42 = (d*d*d);
+        const double x43 = x38*x39*x40*x41*x42;
+        const double x44 = x28*x34;
+        const double x45 = 6*x44;
+        const double x46 = x43*x45;
+        const double x47 = x38/delta_L;
+        const double x48 = eta*x47;
+        const double x49 = 2*x2;
+        const double x50 = x22 - x49;
+        const double x51 = eta*x12*x50 + 3;
+        const double x52 = (x51*x51);
+        const double x53 = (1.0/8.0)*psi;
+        const double x54 = x12*(psi*x2*x39*(x50*x50)/(x8*x9) - psi*x2 - 4*x3);
+        const double x55 = x34*(-1.0/4.0*eta*(x28*x28)/((x30*x30) + (x32*x32)) + (1.0/4.0)*x0 + x21*x52*x53 - 1.0/2.0*x25*x51 + (1.0/4.0)*x25*x52 + x29*x53*x54 - 1.0/4.0*x31*x54);
+        const double x56 = 12*alpha_L;
+        const double x57 = x43*x56;
+        const double x58 = eta*x38;
+        const double x59 = x41*x42;
+        const double x60 = x40*x44;
+        const double x61 = x12*x49;
+        const double x62 = (psi*psi);
+        const double x63 = -x12*(x2 - x4) - x16*x5*x62/pow(x10, 3.0/2.0);
+        const double x64 = psi*x61;
+        const double x65 = (1.0/2.0)*x28*(-1.0/2.0*x30*(-2*x23 - x24*x49 - x31*x64) - 1.0/2.0*x32*(2*x17 - 2*x19 + x29*x64))/(x33*x33*x33) + x35*(psi*x12*x2*x25 - x1/x39 - x12*x13*x2*x21*x62 + 2*x21*x63 - x26*x63 - x27*x61);
+        const double x66 = alpha_L*x38*x39;
+        const double x67 = 18*x60*x66;
+        const double x68 = psidot*x48;
+        *lever = alpha_L*x46;
+        *rate = x37*x48;
+        *d_psi = x55*x57;
+        *d_eta = x56*x58*x59*x60 + x57*x65;
+        *d_psidot = 0;
+        *d_E_B = -x45*x59*x66/(E_B*E_B);
+        *d_H = -x42*x67/(H*H*H*H);
+        *d_alpha_L = x46;
+        *d_d = (d*d)*x41*x67;
+        *d_delta_L = 0;
+        *rate_d_psi = x55*x68;
+        *rate_d_eta = x37*x47 + x65*x68;
+        *rate_d_psidot = x36*x48;
+        *rate_d_E_B = 0;
+        *rate_d_H = 0;
+        *rate_d_alpha_L = 0;
+        *rate_d_d = 0;
+        *rate_d_delta_L = -x37*x58/(delta_L*delta_L);
+        return;
+    }
+}
+
+void sb_grad_film_lever_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate, double *d_psi, double *d_eta, double *d_psidot, double *d_E_B, double *d_H, double *d_alpha_L, double *d_d, double *d_delta_L, double *rate_d_psi, double *rate_d_eta, double *rate_d_psidot, double *rate_d_E_B, double *rate_d_H, double *rate_d_alpha_L, double *rate_d_d, double *rate_d_delta_L) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK], x23[SB_CHUNK], x24[SB_CHUNK], x25[SB_CHUNK], x26[SB_CHUNK], x27[SB_CHUNK], x28[SB_CHUNK], x29[SB_CHUNK], x30[SB_CHUNK], x31[SB_CHUNK], x32[SB_CHUNK], x33[SB_CHUNK], x34[SB_CHUNK], x35[SB_CHUNK], x36[SB_CHUNK], x37[SB_CHUNK], x38[SB_CHUNK], x39[SB_CHUNK], x40[SB_CHUNK], x41[SB_CHUNK], x42[SB_CHUNK], x43[SB_CHUNK], x44[SB_CHUNK], x45[SB_CHUNK], x46[SB_CHUNK], x47[SB_CHUNK], x48[SB_CHUNK], x49[SB_CHUNK], x50[SB_CHUNK], x51[SB_CHUNK], x52[SB_CHUNK], x53[SB_CHUNK], x54[SB_CHUNK], x55[SB_CHUNK], x56[SB_CHUNK], x57[SB_CHUNK], x58[SB_CHUNK], x59[SB_CHUNK], x60[SB_CHUNK], x61[SB_CHUNK], x62[SB_CHUNK], x63[SB_CHUNK], x64[SB_CHUNK], x65[SB_CHUNK], x66[SB_CHUNK], x67[SB_CHUNK], x68[SB_CHUNK], x69[SB_CHUNK], x70[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                x6[sb_i] = sb_a_eta[sb_i]*x5[sb_i];
+                x7[sb_i] = sb_a_psi[sb_i]*x3[sb_i];
+                x8[sb_i] = (x5[sb_i]*x5[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sb_a_psi[sb_i]*x6[sb_i];
+                x11[sb_i] = x10[sb_i] + 1;
+                x12[sb_i] = 1 - x10[sb_i];
+                x13[sb_i] = x11[sb_i]*x12[sb_i];
+                x14[sb_i] = sqrt(x13[sb_i]);
+                x15[sb_i] = x14[sb_i]*x5[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i]*x7[sb_i];
+                x16[sb_i] = x1[sb_i] + x15[sb_i];
+                x17[sb_i] = -x16[sb_i];
+                x18[sb_i] = sb_a_eta[sb_i]*x8[sb_i];
+                x19[sb_i] = sb_a_psi[sb_i]*x18[sb_i]*x9[sb_i];
+                x20[sb_i] = -x14[sb_i]*x3[sb_i]*x4[sb_i] + x19[sb_i];
+                x21[sb_i] = x0[sb_i]*x2[sb_i] + x20[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x22[sb_i] = sb_norm2_fast(x17[sb_i], x21[sb_i]);
+                    sb_out0 |= sb_norm2_out(x17[sb_i], x21[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x17[sb_i], x21[sb_i])) x22[sb_i] = hypot(x17[sb_i], x21[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x23[sb_i] = 1.0/x22[sb_i];
+                x24[sb_i] = -x20[sb_i];
+                x25[sb_i] = x2[sb_i]*x3[sb_i];
+                x26[sb_i] = -sb_a_eta[sb_i]*x25[sb_i] + sb_a_eta[sb_i]*x5[sb_i];
+                x27[sb_i] = 1.0/x14[sb_i];
+                x28[sb_i] = -x26[sb_i]*x27[sb_i] + 3.0/2.0;
+                x29[sb_i] = x24[sb_i]*x28[sb_i];
+                x30[sb_i] = 2*x15[sb_i];
+                x31[sb_i] = -1.0/2.0*x1[sb_i] - 1.0/2.0*x28[sb_i]*x30[sb_i];
+                x32[sb_i] = x17[sb_i]*x29[sb_i] + x21[sb_i]*x31[sb_i];
+                x33[sb_i] = x23[sb_i]*x32[sb_i];
+                x34[sb_i] = 1.0/sb_a_E_B[sb_i];
+                x35[sb_i] = (1.0/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x36[sb_i] = (sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i]);
+                x37[sb_i] = sb_a_alpha_L[sb_i]*x34[sb_i]*x35[sb_i]*x36[sb_i];
+                x38[sb_i] = sb_a_psidot[sb_i]*x33[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x39[sb_i] = (double)(((x38[sb_i]) > 0) - ((x38[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x40[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x41[sb_i] = x39[sb_i]*x40[sb_i];
+                x42[sb_i] = 12*x41[sb_i];
+                x43[sb_i] = x37[sb_i]*x42[sb_i];
+                x44[sb_i] = x39[sb_i]/sb_a_delta_L[sb_i];
+                x45[sb_i] = sb_a_eta[sb_i]*x44[sb_i];
+                x46[sb_i] = -sb_a_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x3[sb_i]*x4[sb_i] - 2*x19[sb_i];
+                x47[sb_i] = (x16[sb_i]*x16[sb_i]) + (1.0/4.0)*(x46[sb_i]*x46[sb_i]);
+                x48[sb_i] = -2*x5[sb_i] + x7[sb_i];
+                x49[sb_i] = sb_a_eta[sb_i]*x27[sb_i];
+                x50[sb_i] = x48[sb_i]*x49[sb_i] + 3;
+                x51[sb_i] = (x50[sb_i]*x50[sb_i]);
+                x52[sb_i] = 4*x51[sb_i];
+                x53[sb_i] = x0[sb_i] + x15[sb_i]*(-x48[sb_i]*x49[sb_i] - 3);
+                x54[sb_i] = x16[sb_i]*x24[sb_i];
+                x55[sb_i] = sb_a_psi[sb_i]*x5[sb_i];
+                x56[sb_i] = x49[sb_i]*(sb_a_psi[sb_i]*x40[sb_i]*(x48[sb_i]*x48[sb_i])*x5[sb_i]/(x11[sb_i]*x12[sb_i]) - 4*x3[sb_i] - x55[sb_i]);
+                x57[sb_i] = (-x15[sb_i]*x16[sb_i]*x52[sb_i] + (x24[sb_i]*x24[sb_i])*x52[sb_i] - 2*x46[sb_i]*(x15[sb_i]*x56[sb_i] + x24[sb_i]*x51[sb_i]) + 4*(x53[sb_i]*x53[sb_i]) + 4*x54[sb_i]*x56[sb_i] - pow(x46[sb_i]*x53[sb_i] + 2*x50[sb_i]*x54[sb_i], 2)/x47[sb_i])/sqrt(x47[sb_i]);
+                x58[sb_i] = sb_a_eta[sb_i]*x39[sb_i];
+                x59[sb_i] = 1.0/x40[sb_i];
+                x60[sb_i] = 2*sb_a_psi[sb_i]*x27[sb_i]*x5[sb_i];
+                x61[sb_i] = (1.0/2.0)*x21[sb_i];
+                x62[sb_i] = x27[sb_i]*x55[sb_i];
+                x63[sb_i] = x15[sb_i]*x62[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x64[sb_i] = -(sb_a_psi[sb_i]*sb_a_psi[sb_i])*x18[sb_i]*x26[sb_i]/pow(x13[sb_i], 3.0/2.0) - x27[sb_i]*(-x25[sb_i] + x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x65[sb_i] = x23[sb_i]*(x17[sb_i]*x24[sb_i]*x64[sb_i] - x17[sb_i]*x28[sb_i]*x63[sb_i] + x29[sb_i]*(-x24[sb_i]*x62[sb_i] - x59[sb_i]) + x31[sb_i]*(-x2[sb_i]*x59[sb_i] + x63[sb_i]) + x61[sb_i]*(-x29[sb_i]*x60[sb_i] - x30[sb_i]*x64[sb_i] - x59[sb_i])) + x32[sb_i]*(-1.0/2.0*x17[sb_i]*(-x24[sb_i]*x60[sb_i] - 2*x59[sb_i]) - x61[sb_i]*(-sb_a_psi[sb_i]*x59[sb_i] + x15[sb_i]*x60[sb_i]))/(x22[sb_i]*x22[sb_i]*x22[sb_i]);
+                x66[sb_i] = x35[sb_i]*x42[sb_i];
+                x67[sb_i] = sb_a_alpha_L[sb_i]*x33[sb_i];
+                x68[sb_i] = x33[sb_i]*x34[sb_i]*x36[sb_i];
+                x69[sb_i] = 36*x41[sb_i];
+                x70[sb_i] = sb_a_psidot[sb_i]*x45[sb_i];
+                lever[sb_0 + sb_i] = x33[sb_i]*x43[sb_i];
+                rate[sb_0 + sb_i] = x38[sb_i]*x45[sb_i];
+                d_psi[sb_0 + sb_i] = (3.0/4.0)*x37[sb_i]*x41[sb_i]*x57[sb_i];
+                d_eta[sb_0 + sb_i] = 24*x33[sb_i]*x37[sb_i]*x58[sb_i] + x43[sb_i]*x65[sb_i];
+                d_psidot[sb_0 + sb_i] = 0;
+                d_E_B[sb_0 + sb_i] = -x36[sb_i]*x66[sb_i]*x67[sb_i]/(sb_a_E_B[sb_i]*sb_a_E_B[sb_i]);
+                d_H[sb_0 + sb_i] = -sb_a_alpha_L[sb_i]*x68[sb_i]*x69[sb_i]/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
+                d_alpha_L[sb_0 + sb_i] = x66[sb_i]*x68[sb_i];
+                d_d[sb_0 + sb_i] = (sb_a_d[sb_i]*sb_a_d[sb_i])*x34[sb_i]*x35[sb_i]*x67[sb_i]*x69[sb_i];
+                d_delta_L[sb_0 + sb_i] = 0;
+                rate_d_psi[sb_0 + sb_i] = (1.0/16.0)*x57[sb_i]*x70[sb_i];
+                rate_d_eta[sb_0 + sb_i] = x38[sb_i]*x44[sb_i] + x65[sb_i]*x70[sb_i];
+                rate_d_psidot[sb_0 + sb_i] = x33[sb_i]*x45[sb_i];
+                rate_d_E_B[sb_0 + sb_i] = 0;
+                rate_d_H[sb_0 + sb_i] = 0;
+                rate_d_alpha_L[sb_0 + sb_i] = 0;
+                rate_d_d[sb_0 + sb_i] = 0;
+                rate_d_delta_L[sb_0 + sb_i] = -x38[sb_i]*x58[sb_i]/(sb_a_delta_L[sb_i]*sb_a_delta_L[sb_i]);
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x3[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x3[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = x1[sb_i]*x3[sb_i];
+                x5[sb_i] = sb_a_eta[sb_i]*x2[sb_i] - sb_a_eta[sb_i]*x4[sb_i];
+                x6[sb_i] = sb_a_eta[sb_i]*x2[sb_i];
+                x7[sb_i] = sb_a_psi[sb_i]*x6[sb_i];
+                x8[sb_i] = x7[sb_i] + 1;
+                x9[sb_i] = 1 - x7[sb_i];
+                x10[sb_i] = x8[sb_i]*x9[sb_i];
+                x11[sb_i] = sqrt(x10[sb_i]);
+                x12[sb_i] = 1.0/x11[sb_i];
+                x13[sb_i] = -x12[sb_i]*x5[sb_i] + 3.0/2.0;
+                x14[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x15[sb_i] = 4*x14[sb_i] - 3;
+                x16[sb_i] = sb_a_eta[sb_i]*x14[sb_i];
+                x17[sb_i] = sb_a_psi[sb_i]*x15[sb_i]*x16[sb_i];
+                x18[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                x19[sb_i] = x11[sb_i]*x18[sb_i]*x3[sb_i];
+                x20[sb_i] = x17[sb_i] - x19[sb_i];
+                x21[sb_i] = -x20[sb_i];
+                x22[sb_i] = sb_a_psi[sb_i]*x3[sb_i];
+                x23[sb_i] = x18[sb_i]*x22[sb_i]*x6[sb_i];
+                x24[sb_i] = x11[sb_i]*x15[sb_i];
+                x25[sb_i] = x2[sb_i]*x24[sb_i] + x23[sb_i];
+                x26[sb_i] = sb_a_psi[sb_i]*x25[sb_i];
+                x27[sb_i] = x13[sb_i]*x26[sb_i];
+                x28[sb_i] = x0[sb_i]*x1[sb_i] + 2*x13[sb_i]*x21[sb_i] + x20[sb_i] - x27[sb_i];
+                x29[sb_i] = sb_a_eta[sb_i]*x25[sb_i];
+                x30[sb_i] = 1 - x29[sb_i];
+                x31[sb_i] = sb_a_eta[sb_i]*x21[sb_i];
+                x32[sb_i] = (1.0/2.0)*sb_a_psi[sb_i] - x31[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x33[sb_i] = sb_norm2_fast(x30[sb_i], x32[sb_i]);
+                    sb_out0 |= sb_norm2_out(x30[sb_i], x32[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x30[sb_i], x32[sb_i])) x33[sb_i] = hypot(x30[sb_i], x32[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x34[sb_i] = 1.0/x33[sb_i];
+                x35[sb_i] = (1.0/2.0)*x34[sb_i];
+                x36[sb_i] = x28[sb_i]*x35[sb_i];
+                x37[sb_i] = sb_a_psidot[sb_i]*x36[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x38[sb_i] = (double)(((x37[sb_i]) > 0) - ((x37[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x39[sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i]);
+                x40[sb_i] = 1.0/sb_a_E_B[sb_i];
+                x41[sb_i] = (1.0/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x42[sb_i] = (sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i]);
+                x43[sb_i] = x38[sb_i]*x39[sb_i]*x40[sb_i]*x41[sb_i]*x42[sb_i];
+                x44[sb_i] = x28[sb_i]*x34[sb_i];
+                x45[sb_i] = 6*x44[sb_i];
+                x46[sb_i] = x43[sb_i]*x45[sb_i];
+                x47[sb_i] = x38[sb_i]/sb_a_delta_L[sb_i];
+                x48[sb_i] = sb_a_eta[sb_i]*x47[sb_i];
+                x49[sb_i] = 2*x2[sb_i];
+                x50[sb_i] = x22[sb_i] - x49[sb_i];
+                x51[sb_i] = sb_a_eta[sb_i]*x12[sb_i]*x50[sb_i] + 3;
+                x52[sb_i] = (x51[sb_i]*x51[sb_i]);
+                x53[sb_i] = (1.0/8.0)*sb_a_psi[sb_i];
+                x54[sb_i] = x12[sb_i]*(sb_a_psi[sb_i]*x2[sb_i]*x39[sb_i]*(x50[sb_i]*x50[sb_i])/(x8[sb_i]*x9[sb_i]) - sb_a_psi[sb_i]*x2[sb_i] - 4*x3[sb_i]);
+                x55[sb_i] = x34[sb_i]*(-1.0/4.0*sb_a_eta[sb_i]*(x28[sb_i]*x28[sb_i])/((x30[sb_i]*x30[sb_i]) + (x32[sb_i]*x32[sb_i])) + (1.0/4.0)*x0[sb_i] + x21[sb_i]*x52[sb_i]*x53[sb_i] - 1.0/2.0*x25[sb_i]*x51[sb_i] + (1.0/4.0)*x25[sb_i]*x52[sb_i] + x29[sb_i]*x53[sb_i]*x54[sb_i] - 1.0/4.0*x31[sb_i]*x54[sb_i]);
+                x56[sb_i] = 12*sb_a_alpha_L[sb_i];
+                x57[sb_i] = x43[sb_i]*x56[sb_i];
+                x58[sb_i] = sb_a_eta[sb_i]*x38[sb_i];
+                x59[sb_i] = x41[sb_i]*x42[sb_i];
+                x60[sb_i] = x40[sb_i]*x44[sb_i];
+                x61[sb_i] = x12[sb_i]*x49[sb_i];
+                x62[sb_i] = (sb_a_psi[sb_i]*sb_a_psi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x63[sb_i] = -x12[sb_i]*(x2[sb_i] - x4[sb_i]) - x16[sb_i]*x5[sb_i]*x62[sb_i]/pow(x10[sb_i], 3.0/2.0);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x64[sb_i] = sb_a_psi[sb_i]*x61[sb_i];
+                x65[sb_i] = (1.0/2.0)*x28[sb_i]*(-1.0/2.0*x30[sb_i]*(-2*x23[sb_i] - x24[sb_i]*x49[sb_i] - x31[sb_i]*x64[sb_i]) - 1.0/2.0*x32[sb_i]*(2*x17[sb_i] - 2*x19[sb_i] + x29[sb_i]*x64[sb_i]))/(x33[sb_i]*x33[sb_i]*x33[sb_i]) + x35[sb_i]*(sb_a_psi[sb_i]*x12[sb_i]*x2[sb_i]*x25[sb_i] - x1[sb_i]/x39[sb_i] - x12[sb_i]*x13[sb_i]*x2[sb_i]*x21[sb_i]*x62[sb_i] + 2*x21[sb_i]*x63[sb_i] - x26[sb_i]*x63[sb_i] - x27[sb_i]*x61[sb_i]);
+                x66[sb_i] = sb_a_alpha_L[sb_i]*x38[sb_i]*x39[sb_i];
+                x67[sb_i] = 18*x60[sb_i]*x66[sb_i];
+                x68[sb_i] = sb_a_psidot[sb_i]*x48[sb_i];
+                lever[sb_0 + sb_i] = sb_a_alpha_L[sb_i]*x46[sb_i];
+                rate[sb_0 + sb_i] = x37[sb_i]*x48[sb_i];
+                d_psi[sb_0 + sb_i] = x55[sb_i]*x57[sb_i];
+                d_eta[sb_0 + sb_i] = x56[sb_i]*x58[sb_i]*x59[sb_i]*x60[sb_i] + x57[sb_i]*x65[sb_i];
+                d_psidot[sb_0 + sb_i] = 0;
+                d_E_B[sb_0 + sb_i] = -x45[sb_i]*x59[sb_i]*x66[sb_i]/(sb_a_E_B[sb_i]*sb_a_E_B[sb_i]);
+                d_H[sb_0 + sb_i] = -x42[sb_i]*x67[sb_i]/(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]);
+                d_alpha_L[sb_0 + sb_i] = x46[sb_i];
+                d_d[sb_0 + sb_i] = (sb_a_d[sb_i]*sb_a_d[sb_i])*x41[sb_i]*x67[sb_i];
+                d_delta_L[sb_0 + sb_i] = 0;
+                rate_d_psi[sb_0 + sb_i] = x55[sb_i]*x68[sb_i];
+                rate_d_eta[sb_0 + sb_i] = x37[sb_i]*x47[sb_i] + x65[sb_i]*x68[sb_i];
+                rate_d_psidot[sb_0 + sb_i] = x36[sb_i]*x48[sb_i];
+                rate_d_E_B[sb_0 + sb_i] = 0;
+                rate_d_H[sb_0 + sb_i] = 0;
+                rate_d_alpha_L[sb_0 + sb_i] = 0;
+                rate_d_d[sb_0 + sb_i] = 0;
+                rate_d_delta_L[sb_0 + sb_i] = -x37[sb_i]*x58[sb_i]/(sb_a_delta_L[sb_i]*sb_a_delta_L[sb_i]);
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_o_lever[SB_CHUNK], sb_o_rate[SB_CHUNK], sb_o_d_psi[SB_CHUNK], sb_o_d_eta[SB_CHUNK], sb_o_d_psidot[SB_CHUNK], sb_o_d_E_B[SB_CHUNK], sb_o_d_H[SB_CHUNK], sb_o_d_alpha_L[SB_CHUNK], sb_o_d_d[SB_CHUNK], sb_o_d_delta_L[SB_CHUNK], sb_o_rate_d_psi[SB_CHUNK], sb_o_rate_d_eta[SB_CHUNK], sb_o_rate_d_psidot[SB_CHUNK], sb_o_rate_d_E_B[SB_CHUNK], sb_o_rate_d_H[SB_CHUNK], sb_o_rate_d_alpha_L[SB_CHUNK], sb_o_rate_d_d[SB_CHUNK], sb_o_rate_d_delta_L[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                        x6[sb_i] = sb_g_eta[sb_i]*x5[sb_i];
+                        x7[sb_i] = sb_g_psi[sb_i]*x3[sb_i];
+                        x8[sb_i] = (x5[sb_i]*x5[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sb_g_psi[sb_i]*x6[sb_i];
+                        x11[sb_i] = x10[sb_i] + 1;
+                        x12[sb_i] = 1 - x10[sb_i];
+                        x13[sb_i] = x11[sb_i]*x12[sb_i];
+                        x14[sb_i] = sqrt(x13[sb_i]);
+                        x15[sb_i] = x14[sb_i]*x5[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i]*x7[sb_i];
+                        x16[sb_i] = x1[sb_i] + x15[sb_i];
+                        x17[sb_i] = -x16[sb_i];
+                        x18[sb_i] = sb_g_eta[sb_i]*x8[sb_i];
+                        x19[sb_i] = sb_g_psi[sb_i]*x18[sb_i]*x9[sb_i];
+                        x20[sb_i] = -x14[sb_i]*x3[sb_i]*x4[sb_i] + x19[sb_i];
+                        x21[sb_i] = x0[sb_i]*x2[sb_i] + x20[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x22[sb_i] = sb_norm2_fast(x17[sb_i], x21[sb_i]);
+                            sb_out0 |= sb_norm2_out(x17[sb_i], x21[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x17[sb_i], x21[sb_i])) x22[sb_i] = hypot(x17[sb_i], x21[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x23[sb_i] = 1.0/x22[sb_i];
+                        x24[sb_i] = -x20[sb_i];
+                        x25[sb_i] = x2[sb_i]*x3[sb_i];
+                        x26[sb_i] = -sb_g_eta[sb_i]*x25[sb_i] + sb_g_eta[sb_i]*x5[sb_i];
+                        x27[sb_i] = 1.0/x14[sb_i];
+                        x28[sb_i] = -x26[sb_i]*x27[sb_i] + 3.0/2.0;
+                        x29[sb_i] = x24[sb_i]*x28[sb_i];
+                        x30[sb_i] = 2*x15[sb_i];
+                        x31[sb_i] = -1.0/2.0*x1[sb_i] - 1.0/2.0*x28[sb_i]*x30[sb_i];
+                        x32[sb_i] = x17[sb_i]*x29[sb_i] + x21[sb_i]*x31[sb_i];
+                        x33[sb_i] = x23[sb_i]*x32[sb_i];
+                        x34[sb_i] = 1.0/sb_g_E_B[sb_i];
+                        x35[sb_i] = (1.0/(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x36[sb_i] = (sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i]);
+                        x37[sb_i] = sb_g_alpha_L[sb_i]*x34[sb_i]*x35[sb_i]*x36[sb_i];
+                        x38[sb_i] = sb_g_psidot[sb_i]*x33[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x39[sb_i] = (double)(((x38[sb_i]) > 0) - ((x38[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x40[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x41[sb_i] = x39[sb_i]*x40[sb_i];
+                        x42[sb_i] = 12*x41[sb_i];
+                        x43[sb_i] = x37[sb_i]*x42[sb_i];
+                        x44[sb_i] = x39[sb_i]/sb_g_delta_L[sb_i];
+                        x45[sb_i] = sb_g_eta[sb_i]*x44[sb_i];
+                        x46[sb_i] = -sb_g_psi[sb_i]*x0[sb_i] + 2*x14[sb_i]*x3[sb_i]*x4[sb_i] - 2*x19[sb_i];
+                        x47[sb_i] = (x16[sb_i]*x16[sb_i]) + (1.0/4.0)*(x46[sb_i]*x46[sb_i]);
+                        x48[sb_i] = -2*x5[sb_i] + x7[sb_i];
+                        x49[sb_i] = sb_g_eta[sb_i]*x27[sb_i];
+                        x50[sb_i] = x48[sb_i]*x49[sb_i] + 3;
+                        x51[sb_i] = (x50[sb_i]*x50[sb_i]);
+                        x52[sb_i] = 4*x51[sb_i];
+                        x53[sb_i] = x0[sb_i] + x15[sb_i]*(-x48[sb_i]*x49[sb_i] - 3);
+                        x54[sb_i] = x16[sb_i]*x24[sb_i];
+                        x55[sb_i] = sb_g_psi[sb_i]*x5[sb_i];
+                        x56[sb_i] = x49[sb_i]*(sb_g_psi[sb_i]*x40[sb_i]*(x48[sb_i]*x48[sb_i])*x5[sb_i]/(x11[sb_i]*x12[sb_i]) - 4*x3[sb_i] - x55[sb_i]);
+                        x57[sb_i] = (-x15[sb_i]*x16[sb_i]*x52[sb_i] + (x24[sb_i]*x24[sb_i])*x52[sb_i] - 2*x46[sb_i]*(x15[sb_i]*x56[sb_i] + x24[sb_i]*x51[sb_i]) + 4*(x53[sb_i]*x53[sb_i]) + 4*x54[sb_i]*x56[sb_i] - pow(x46[sb_i]*x53[sb_i] + 2*x50[sb_i]*x54[sb_i], 2)/x47[sb_i])/sqrt(x47[sb_i]);
+                        x58[sb_i] = sb_g_eta[sb_i]*x39[sb_i];
+                        x59[sb_i] = 1.0/x40[sb_i];
+                        x60[sb_i] = 2*sb_g_psi[sb_i]*x27[sb_i]*x5[sb_i];
+                        x61[sb_i] = (1.0/2.0)*x21[sb_i];
+                        x62[sb_i] = x27[sb_i]*x55[sb_i];
+                        x63[sb_i] = x15[sb_i]*x62[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x64[sb_i] = -(sb_g_psi[sb_i]*sb_g_psi[sb_i])*x18[sb_i]*x26[sb_i]/pow(x13[sb_i], 3.0/2.0) - x27[sb_i]*(-x25[sb_i] + x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x65[sb_i] = x23[sb_i]*(x17[sb_i]*x24[sb_i]*x64[sb_i] - x17[sb_i]*x28[sb_i]*x63[sb_i] + x29[sb_i]*(-x24[sb_i]*x62[sb_i] - x59[sb_i]) + x31[sb_i]*(-x2[sb_i]*x59[sb_i] + x63[sb_i]) + x61[sb_i]*(-x29[sb_i]*x60[sb_i] - x30[sb_i]*x64[sb_i] - x59[sb_i])) + x32[sb_i]*(-1.0/2.0*x17[sb_i]*(-x24[sb_i]*x60[sb_i] - 2*x59[sb_i]) - x61[sb_i]*(-sb_g_psi[sb_i]*x59[sb_i] + x15[sb_i]*x60[sb_i]))/(x22[sb_i]*x22[sb_i]*x22[sb_i]);
+                        x66[sb_i] = x35[sb_i]*x42[sb_i];
+                        x67[sb_i] = sb_g_alpha_L[sb_i]*x33[sb_i];
+                        x68[sb_i] = x33[sb_i]*x34[sb_i]*x36[sb_i];
+                        x69[sb_i] = 36*x41[sb_i];
+                        x70[sb_i] = sb_g_psidot[sb_i]*x45[sb_i];
+                        sb_o_lever[sb_i] = x33[sb_i]*x43[sb_i];
+                        sb_o_rate[sb_i] = x38[sb_i]*x45[sb_i];
+                        sb_o_d_psi[sb_i] = (3.0/4.0)*x37[sb_i]*x41[sb_i]*x57[sb_i];
+                        sb_o_d_eta[sb_i] = 24*x33[sb_i]*x37[sb_i]*x58[sb_i] + x43[sb_i]*x65[sb_i];
+                        sb_o_d_psidot[sb_i] = 0;
+                        sb_o_d_E_B[sb_i] = -x36[sb_i]*x66[sb_i]*x67[sb_i]/(sb_g_E_B[sb_i]*sb_g_E_B[sb_i]);
+                        sb_o_d_H[sb_i] = -sb_g_alpha_L[sb_i]*x68[sb_i]*x69[sb_i]/(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]);
+                        sb_o_d_alpha_L[sb_i] = x66[sb_i]*x68[sb_i];
+                        sb_o_d_d[sb_i] = (sb_g_d[sb_i]*sb_g_d[sb_i])*x34[sb_i]*x35[sb_i]*x67[sb_i]*x69[sb_i];
+                        sb_o_d_delta_L[sb_i] = 0;
+                        sb_o_rate_d_psi[sb_i] = (1.0/16.0)*x57[sb_i]*x70[sb_i];
+                        sb_o_rate_d_eta[sb_i] = x38[sb_i]*x44[sb_i] + x65[sb_i]*x70[sb_i];
+                        sb_o_rate_d_psidot[sb_i] = x33[sb_i]*x45[sb_i];
+                        sb_o_rate_d_E_B[sb_i] = 0;
+                        sb_o_rate_d_H[sb_i] = 0;
+                        sb_o_rate_d_alpha_L[sb_i] = 0;
+                        sb_o_rate_d_d[sb_i] = 0;
+                        sb_o_rate_d_delta_L[sb_i] = -x38[sb_i]*x58[sb_i]/(sb_g_delta_L[sb_i]*sb_g_delta_L[sb_i]);
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x3[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x3[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = x1[sb_i]*x3[sb_i];
+                        x5[sb_i] = sb_g_eta[sb_i]*x2[sb_i] - sb_g_eta[sb_i]*x4[sb_i];
+                        x6[sb_i] = sb_g_eta[sb_i]*x2[sb_i];
+                        x7[sb_i] = sb_g_psi[sb_i]*x6[sb_i];
+                        x8[sb_i] = x7[sb_i] + 1;
+                        x9[sb_i] = 1 - x7[sb_i];
+                        x10[sb_i] = x8[sb_i]*x9[sb_i];
+                        x11[sb_i] = sqrt(x10[sb_i]);
+                        x12[sb_i] = 1.0/x11[sb_i];
+                        x13[sb_i] = -x12[sb_i]*x5[sb_i] + 3.0/2.0;
+                        x14[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x15[sb_i] = 4*x14[sb_i] - 3;
+                        x16[sb_i] = sb_g_eta[sb_i]*x14[sb_i];
+                        x17[sb_i] = sb_g_psi[sb_i]*x15[sb_i]*x16[sb_i];
+                        x18[sb_i] = 3 - 4*(x3[sb_i]*x3[sb_i]);
+                        x19[sb_i] = x11[sb_i]*x18[sb_i]*x3[sb_i];
+                        x20[sb_i] = x17[sb_i] - x19[sb_i];
+                        x21[sb_i] = -x20[sb_i];
+                        x22[sb_i] = sb_g_psi[sb_i]*x3[sb_i];
+                        x23[sb_i] = x18[sb_i]*x22[sb_i]*x6[sb_i];
+                        x24[sb_i] = x11[sb_i]*x15[sb_i];
+                        x25[sb_i] = x2[sb_i]*x24[sb_i] + x23[sb_i];
+                        x26[sb_i] = sb_g_psi[sb_i]*x25[sb_i];
+                        x27[sb_i] = x13[sb_i]*x26[sb_i];
+                        x28[sb_i] = x0[sb_i]*x1[sb_i] + 2*x13[sb_i]*x21[sb_i] + x20[sb_i] - x27[sb_i];
+                        x29[sb_i] = sb_g_eta[sb_i]*x25[sb_i];
+                        x30[sb_i] = 1 - x29[sb_i];
+                        x31[sb_i] = sb_g_eta[sb_i]*x21[sb_i];
+                        x32[sb_i] = (1.0/2.0)*sb_g_psi[sb_i] - x31[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x33[sb_i] = sb_norm2_fast(x30[sb_i], x32[sb_i]);
+                            sb_out0 |= sb_norm2_out(x30[sb_i], x32[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x30[sb_i], x32[sb_i])) x33[sb_i] = hypot(x30[sb_i], x32[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x34[sb_i] = 1.0/x33[sb_i];
+                        x35[sb_i] = (1.0/2.0)*x34[sb_i];
+                        x36[sb_i] = x28[sb_i]*x35[sb_i];
+                        x37[sb_i] = sb_g_psidot[sb_i]*x36[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x38[sb_i] = (double)(((x37[sb_i]) > 0) - ((x37[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x39[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i]);
+                        x40[sb_i] = 1.0/sb_g_E_B[sb_i];
+                        x41[sb_i] = (1.0/(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x42[sb_i] = (sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i]);
+                        x43[sb_i] = x38[sb_i]*x39[sb_i]*x40[sb_i]*x41[sb_i]*x42[sb_i];
+                        x44[sb_i] = x28[sb_i]*x34[sb_i];
+                        x45[sb_i] = 6*x44[sb_i];
+                        x46[sb_i] = x43[sb_i]*x45[sb_i];
+                        x47[sb_i] = x38[sb_i]/sb_g_delta_L[sb_i];
+                        x48[sb_i] = sb_g_eta[sb_i]*x47[sb_i];
+                        x49[sb_i] = 2*x2[sb_i];
+                        x50[sb_i] = x22[sb_i] - x49[sb_i];
+                        x51[sb_i] = sb_g_eta[sb_i]*x12[sb_i]*x50[sb_i] + 3;
+                        x52[sb_i] = (x51[sb_i]*x51[sb_i]);
+                        x53[sb_i] = (1.0/8.0)*sb_g_psi[sb_i];
+                        x54[sb_i] = x12[sb_i]*(sb_g_psi[sb_i]*x2[sb_i]*x39[sb_i]*(x50[sb_i]*x50[sb_i])/(x8[sb_i]*x9[sb_i]) - sb_g_psi[sb_i]*x2[sb_i] - 4*x3[sb_i]);
+                        x55[sb_i] = x34[sb_i]*(-1.0/4.0*sb_g_eta[sb_i]*(x28[sb_i]*x28[sb_i])/((x30[sb_i]*x30[sb_i]) + (x32[sb_i]*x32[sb_i])) + (1.0/4.0)*x0[sb_i] + x21[sb_i]*x52[sb_i]*x53[sb_i] - 1.0/2.0*x25[sb_i]*x51[sb_i] + (1.0/4.0)*x25[sb_i]*x52[sb_i] + x29[sb_i]*x53[sb_i]*x54[sb_i] - 1.0/4.0*x31[sb_i]*x54[sb_i]);
+                        x56[sb_i] = 12*sb_g_alpha_L[sb_i];
+                        x57[sb_i] = x43[sb_i]*x56[sb_i];
+                        x58[sb_i] = sb_g_eta[sb_i]*x38[sb_i];
+                        x59[sb_i] = x41[sb_i]*x42[sb_i];
+                        x60[sb_i] = x40[sb_i]*x44[sb_i];
+                        x61[sb_i] = x12[sb_i]*x49[sb_i];
+                        x62[sb_i] = (sb_g_psi[sb_i]*sb_g_psi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x63[sb_i] = -x12[sb_i]*(x2[sb_i] - x4[sb_i]) - x16[sb_i]*x5[sb_i]*x62[sb_i]/pow(x10[sb_i], 3.0/2.0);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x64[sb_i] = sb_g_psi[sb_i]*x61[sb_i];
+                        x65[sb_i] = (1.0/2.0)*x28[sb_i]*(-1.0/2.0*x30[sb_i]*(-2*x23[sb_i] - x24[sb_i]*x49[sb_i] - x31[sb_i]*x64[sb_i]) - 1.0/2.0*x32[sb_i]*(2*x17[sb_i] - 2*x19[sb_i] + x29[sb_i]*x64[sb_i]))/(x33[sb_i]*x33[sb_i]*x33[sb_i]) + x35[sb_i]*(sb_g_psi[sb_i]*x12[sb_i]*x2[sb_i]*x25[sb_i] - x1[sb_i]/x39[sb_i] - x12[sb_i]*x13[sb_i]*x2[sb_i]*x21[sb_i]*x62[sb_i] + 2*x21[sb_i]*x63[sb_i] - x26[sb_i]*x63[sb_i] - x27[sb_i]*x61[sb_i]);
+                        x66[sb_i] = sb_g_alpha_L[sb_i]*x38[sb_i]*x39[sb_i];
+                        x67[sb_i] = 18*x60[sb_i]*x66[sb_i];
+                        x68[sb_i] = sb_g_psidot[sb_i]*x48[sb_i];
+                        sb_o_lever[sb_i] = sb_g_alpha_L[sb_i]*x46[sb_i];
+                        sb_o_rate[sb_i] = x37[sb_i]*x48[sb_i];
+                        sb_o_d_psi[sb_i] = x55[sb_i]*x57[sb_i];
+                        sb_o_d_eta[sb_i] = x56[sb_i]*x58[sb_i]*x59[sb_i]*x60[sb_i] + x57[sb_i]*x65[sb_i];
+                        sb_o_d_psidot[sb_i] = 0;
+                        sb_o_d_E_B[sb_i] = -x45[sb_i]*x59[sb_i]*x66[sb_i]/(sb_g_E_B[sb_i]*sb_g_E_B[sb_i]);
+                        sb_o_d_H[sb_i] = -x42[sb_i]*x67[sb_i]/(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]);
+                        sb_o_d_alpha_L[sb_i] = x46[sb_i];
+                        sb_o_d_d[sb_i] = (sb_g_d[sb_i]*sb_g_d[sb_i])*x41[sb_i]*x67[sb_i];
+                        sb_o_d_delta_L[sb_i] = 0;
+                        sb_o_rate_d_psi[sb_i] = x55[sb_i]*x68[sb_i];
+                        sb_o_rate_d_eta[sb_i] = x37[sb_i]*x47[sb_i] + x65[sb_i]*x68[sb_i];
+                        sb_o_rate_d_psidot[sb_i] = x36[sb_i]*x48[sb_i];
+                        sb_o_rate_d_E_B[sb_i] = 0;
+                        sb_o_rate_d_H[sb_i] = 0;
+                        sb_o_rate_d_alpha_L[sb_i] = 0;
+                        sb_o_rate_d_d[sb_i] = 0;
+                        sb_o_rate_d_delta_L[sb_i] = -x37[sb_i]*x58[sb_i]/(sb_g_delta_L[sb_i]*sb_g_delta_L[sb_i]);
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    lever[sb_0 + sb_ix[sb_i]] = sb_o_lever[sb_i];
+                    rate[sb_0 + sb_ix[sb_i]] = sb_o_rate[sb_i];
+                    d_psi[sb_0 + sb_ix[sb_i]] = sb_o_d_psi[sb_i];
+                    d_eta[sb_0 + sb_ix[sb_i]] = sb_o_d_eta[sb_i];
+                    d_psidot[sb_0 + sb_ix[sb_i]] = sb_o_d_psidot[sb_i];
+                    d_E_B[sb_0 + sb_ix[sb_i]] = sb_o_d_E_B[sb_i];
+                    d_H[sb_0 + sb_ix[sb_i]] = sb_o_d_H[sb_i];
+                    d_alpha_L[sb_0 + sb_ix[sb_i]] = sb_o_d_alpha_L[sb_i];
+                    d_d[sb_0 + sb_ix[sb_i]] = sb_o_d_d[sb_i];
+                    d_delta_L[sb_0 + sb_ix[sb_i]] = sb_o_d_delta_L[sb_i];
+                    rate_d_psi[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_psi[sb_i];
+                    rate_d_eta[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_eta[sb_i];
+                    rate_d_psidot[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_psidot[sb_i];
+                    rate_d_E_B[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_E_B[sb_i];
+                    rate_d_H[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_H[sb_i];
+                    rate_d_alpha_L[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_alpha_L[sb_i];
+                    rate_d_d[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_d[sb_i];
+                    rate_d_delta_L[sb_0 + sb_ix[sb_i]] = sb_o_rate_d_delta_L[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, K weighted by w_sin sin φ + w_cos cos φ. Ops after CSE: 70. */
+void sb_film_lever_phase(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate) {
+    if (eta < 2) {
+        const double x0 = cos(phi);
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = sin(phi);
+        const double x4 = A*s_psi*x3;
+        const double x5 = (3.0/2.0)*x4;
+        const double x6 = sin(x5);
+        const double x7 = (1.0/2.0)*x4;
+        const double x8 = cos(x7);
+        const double x9 = eta*x4*x8;
+        const double x10 = cos(x5);
+        const double x11 = sqrt((1 - x9)*(x9 + 1));
+        const double x12 = x10*x11 + x6*x9;
+        const double x13 = -x12 - x2;
+        const double x14 = x10*x9 - x11*x6;
+        const double x15 = x1*x7 + x14;
+        const double x16 = 3.0/2.0 - (-eta*x7*sin(x7) + eta*x8)/x11;
+        const double x17 = (-x13*x14*x16 + (1.0/2.0)*x15*(-2*x12*x16 - x2))/sb_norm2(x13, x15);
+        const double x18 = A*Omega*s_rate*x0*x17;
+        const double x19 = (double)(((x18) > 0) - ((x18) < 0));
+        *lever = 12*alpha_L*(d*d*d)*(eta*eta)*x17*x19*(w_cos*x0 + w_sin*x3)/(E_B*(H*H*H));
+        *rate = eta*x18*x19/delta_L;
+        return;
+    } else {
+        const double x0 = cos(phi);
+        const double x1 = sin(phi);
+        const double x2 = (1.0/2.0)*A;
+        const double x3 = s_psi*x1;
+        const double x4 = A*x3;
+        const double x5 = (3.0/2.0)*x4;
+        const double x6 = sin(x5);
+        const double x7 = x2*x3;
+        const double x8 = cos(x7);
+        const double x9 = eta*x4*x8;
+        const double x10 = cos(x5);
+        const double x11 = sqrt((1 - x9)*(x9 + 1));
+        const double x12 = x10*x11 + x6*x9;
+        const double x13 = x10*x9 - x11*x6;
+        const double x14 = -x13;
+        const double x15 = 3.0/2.0 - (-eta*x7*sin(x7) + eta*x8)/x11;
+        const double x16 = (-x12*x15*x4 + x13 + 2*x14*x15 + x7/eta)/sb_norm2(-eta*x12 + 1, -eta*x14 + x7);
+        const double x17 = Omega*s_rate*x0*x16*x2;
+        const double x18 = (double)(((x17) > 0) - ((x17) < 0));
+        *lever = 6*alpha_L*(d*d*d)*(eta*eta)*x16*x18*(w_cos*x0 + w_sin*x1)/(E_B*(H*H*H));
+        *rate = eta*x17*x18/delta_L;
+        return;
+    }
+}
+
+void sb_film_lever_phase_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x3[sb_i];
+                x5[sb_i] = (3.0/2.0)*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sin(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = (1.0/2.0)*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x7[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sb_a_eta[sb_i]*x4[sb_i]*x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                x13[sb_i] = -x12[sb_i] - x2[sb_i];
+                x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                x15[sb_i] = x1[sb_i]*x7[sb_i] + x14[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                    sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_a_eta[sb_i]*x8[sb_i])/x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = (-x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x2[sb_i]))/sb_f0[sb_i];
+                x18[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*x17[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = (double)(((x18[sb_i]) > 0) - ((x18[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                lever[sb_0 + sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x17[sb_i]*x19[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x3[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x18[sb_i]*x19[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = cos(sb_a_phi[sb_i]);
+                x1[sb_i] = sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = (1.0/2.0)*sb_a_A[sb_i];
+                x3[sb_i] = sb_a_s_psi[sb_i]*x1[sb_i];
+                x4[sb_i] = sb_a_A[sb_i]*x3[sb_i];
+                x5[sb_i] = (3.0/2.0)*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sin(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = x2[sb_i]*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x7[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sb_a_eta[sb_i]*x4[sb_i]*x8[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                x14[sb_i] = -x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x12[sb_i] + 1, -sb_a_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x12[sb_i] + 1, -sb_a_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x12[sb_i] + 1, -sb_a_eta[sb_i]*x14[sb_i] + x7[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x12[sb_i] + 1, -sb_a_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_a_eta[sb_i]*x8[sb_i])/x11[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = (-x12[sb_i]*x15[sb_i]*x4[sb_i] + x13[sb_i] + 2*x14[sb_i]*x15[sb_i] + x7[sb_i]/sb_a_eta[sb_i])/sb_f0[sb_i];
+                x17[sb_i] = sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*x16[sb_i]*x2[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = (double)(((x17[sb_i]) > 0) - ((x17[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                lever[sb_0 + sb_i] = 6*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x16[sb_i]*x18[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x17[sb_i]*x18[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_w_sin[SB_CHUNK];
+                double sb_g_w_cos[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_o_lever[SB_CHUNK], sb_o_rate[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_w_sin[sb_i] = sb_a_w_sin[sb_ix[sb_i]];
+                    sb_g_w_cos[sb_i] = sb_a_w_cos[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sb_g_A[sb_i]*sb_g_s_psi[sb_i]*x3[sb_i];
+                        x5[sb_i] = (3.0/2.0)*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sin(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = (1.0/2.0)*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x7[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sb_g_eta[sb_i]*x4[sb_i]*x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = -x12[sb_i] - x2[sb_i];
+                        x14[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                        x15[sb_i] = x1[sb_i]*x7[sb_i] + x14[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                            sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_g_eta[sb_i]*x8[sb_i])/x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = (-x13[sb_i]*x14[sb_i]*x16[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x16[sb_i] - x2[sb_i]))/sb_f0[sb_i];
+                        x18[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*x0[sb_i]*x17[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = (double)(((x18[sb_i]) > 0) - ((x18[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_lever[sb_i] = 12*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x17[sb_i]*x19[sb_i]*(sb_g_w_cos[sb_i]*x0[sb_i] + sb_g_w_sin[sb_i]*x3[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x18[sb_i]*x19[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = cos(sb_g_phi[sb_i]);
+                        x1[sb_i] = sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = (1.0/2.0)*sb_g_A[sb_i];
+                        x3[sb_i] = sb_g_s_psi[sb_i]*x1[sb_i];
+                        x4[sb_i] = sb_g_A[sb_i]*x3[sb_i];
+                        x5[sb_i] = (3.0/2.0)*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sin(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = x2[sb_i]*x3[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x7[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sb_g_eta[sb_i]*x4[sb_i]*x8[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = sqrt((1 - x9[sb_i])*(x9[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i] + x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = x10[sb_i]*x9[sb_i] - x11[sb_i]*x6[sb_i];
+                        x14[sb_i] = -x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x12[sb_i] + 1, -sb_g_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x12[sb_i] + 1, -sb_g_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x12[sb_i] + 1, -sb_g_eta[sb_i]*x14[sb_i] + x7[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x12[sb_i] + 1, -sb_g_eta[sb_i]*x14[sb_i] + x7[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x7[sb_i]*sin(x7[sb_i]) + sb_g_eta[sb_i]*x8[sb_i])/x11[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = (-x12[sb_i]*x15[sb_i]*x4[sb_i] + x13[sb_i] + 2*x14[sb_i]*x15[sb_i] + x7[sb_i]/sb_g_eta[sb_i])/sb_f0[sb_i];
+                        x17[sb_i] = sb_g_Omega[sb_i]*sb_g_s_rate[sb_i]*x0[sb_i]*x16[sb_i]*x2[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = (double)(((x17[sb_i]) > 0) - ((x17[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_lever[sb_i] = 6*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x16[sb_i]*x18[sb_i]*(sb_g_w_cos[sb_i]*x0[sb_i] + sb_g_w_sin[sb_i]*x1[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x17[sb_i]*x18[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    lever[sb_0 + sb_ix[sb_i]] = sb_o_lever[sb_i];
+                    rate[sb_0 + sb_ix[sb_i]] = sb_o_rate[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s]: K s_ψ sin φ and K s_r cos φ and γ̇ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ. Ops after CSE: 68. */
+void sb_film_lever_harmonic(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double E_B, double H, double alpha_L, double d, double delta_L, double *storage, double *loss, double *rate) {
+    if (eta < 2) {
+        const double x0 = s_psi*sin(phi);
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = A*x0;
+        const double x4 = (3.0/2.0)*x3;
+        const double x5 = sin(x4);
+        const double x6 = (1.0/2.0)*x3;
+        const double x7 = cos(x6);
+        const double x8 = eta*x3*x7;
+        const double x9 = cos(x4);
+        const double x10 = sqrt((1 - x8)*(x8 + 1));
+        const double x11 = x10*x9 + x5*x8;
+        const double x12 = -x11 - x2;
+        const double x13 = -x10*x5 + x8*x9;
+        const double x14 = x1*x6 + x13;
+        const double x15 = 3.0/2.0 - (-eta*x6*sin(x6) + eta*x7)/x10;
+        const double x16 = (-x12*x13*x15 + (1.0/2.0)*x14*(-2*x11*x15 - x2))/sb_norm2(x12, x14);
+        const double x17 = s_rate*x16*cos(phi);
+        const double x18 = A*Omega*x17;
+        const double x19 = (double)(((x18) > 0) - ((x18) < 0));
+        const double x20 = 12*alpha_L*(d*d*d)*(eta*eta)*x19/(E_B*(H*H*H));
+        *storage = x0*x16*x20;
+        *loss = x17*x20;
+        *rate = eta*x18*x19/delta_L;
+        return;
+    } else {
+        const double x0 = s_psi*sin(phi);
+        const double x1 = A*x0;
+        const double x2 = (3.0/2.0)*x1;
+        const double x3 = sin(x2);
+        const double x4 = (1.0/2.0)*A;
+        const double x5 = x0*x4;
+        const double x6 = cos(x5);
+        const double x7 = eta*x1*x6;
+        const double x8 = cos(x2);
+        const double x9 = sqrt((1 - x7)*(x7 + 1));
+        const double x10 = x3*x7 + x8*x9;
+        const double x11 = -x3*x9 + x7*x8;
+        const double x12 = -x11;
+        const double x13 = 3.0/2.0 - (-eta*x5*sin(x5) + eta*x6)/x9;
+        const double x14 = (-x1*x10*x13 + x11 + 2*x12*x13 + x5/eta)/sb_norm2(-eta*x10 + 1, -eta*x12 + x5);
+        const double x15 = s_rate*x14*cos(phi);
+        const double x16 = Omega*x15*x4;
+        const double x17 = (double)(((x16) > 0) - ((x16) < 0));
+        const double x18 = 6*alpha_L*(d*d*d)*(eta*eta)*x17/(E_B*(H*H*H));
+        *storage = x0*x14*x18;
+        *loss = x15*x18;
+        *rate = eta*x16*x17/delta_L;
+        return;
+    }
+}
+
+void sb_film_lever_harmonic_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *storage, double *loss, double *rate) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+                x3[sb_i] = sb_a_A[sb_i]*x0[sb_i];
+                x4[sb_i] = (3.0/2.0)*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sin(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = (1.0/2.0)*x3[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = cos(x6[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = sb_a_eta[sb_i]*x3[sb_i]*x7[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = cos(x4[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                x14[sb_i] = x1[sb_i]*x6[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_a_eta[sb_i]*x7[sb_i])/x10[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = (-x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x2[sb_i]))/sb_f0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = sb_a_s_rate[sb_i]*x16[sb_i]*cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*x17[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = (double)(((x18[sb_i]) > 0) - ((x18[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x20[sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x19[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                storage[sb_0 + sb_i] = x0[sb_i]*x16[sb_i]*x20[sb_i];
+                loss[sb_0 + sb_i] = x17[sb_i]*x20[sb_i];
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x18[sb_i]*x19[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_a_A[sb_i]*x0[sb_i];
+                x2[sb_i] = (3.0/2.0)*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = (1.0/2.0)*sb_a_A[sb_i];
+                x5[sb_i] = x0[sb_i]*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = cos(x5[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x7[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x6[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x8[sb_i] = cos(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x9[sb_i] = sqrt((1 - x7[sb_i])*(x7[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x7[sb_i] + x8[sb_i]*x9[sb_i];
+                x11[sb_i] = -x3[sb_i]*x9[sb_i] + x7[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + x5[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x5[sb_i]*sin(x5[sb_i]) + sb_a_eta[sb_i]*x6[sb_i])/x9[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = (-x1[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x5[sb_i]/sb_a_eta[sb_i])/sb_f0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = sb_a_s_rate[sb_i]*x14[sb_i]*cos(sb_a_phi[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = sb_a_Omega[sb_i]*x15[sb_i]*x4[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x17[sb_i] = (double)(((x16[sb_i]) > 0) - ((x16[sb_i]) < 0));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = 6*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*x17[sb_i]/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                storage[sb_0 + sb_i] = x0[sb_i]*x14[sb_i]*x18[sb_i];
+                loss[sb_0 + sb_i] = x15[sb_i]*x18[sb_i];
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x16[sb_i]*x17[sb_i]/sb_a_delta_L[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_phi[SB_CHUNK];
+                double sb_g_A[SB_CHUNK];
+                double sb_g_Omega[SB_CHUNK];
+                double sb_g_s_psi[SB_CHUNK];
+                double sb_g_s_rate[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_o_storage[SB_CHUNK], sb_o_loss[SB_CHUNK], sb_o_rate[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_phi[sb_i] = sb_a_phi[sb_ix[sb_i]];
+                    sb_g_A[sb_i] = sb_a_A[sb_ix[sb_i]];
+                    sb_g_Omega[sb_i] = sb_a_Omega[sb_ix[sb_i]];
+                    sb_g_s_psi[sb_i] = sb_a_s_psi[sb_ix[sb_i]];
+                    sb_g_s_rate[sb_i] = sb_a_s_rate[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                        x3[sb_i] = sb_g_A[sb_i]*x0[sb_i];
+                        x4[sb_i] = (3.0/2.0)*x3[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sin(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = (1.0/2.0)*x3[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = cos(x6[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = sb_g_eta[sb_i]*x3[sb_i]*x7[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = cos(x4[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x10[sb_i] = sqrt((1 - x8[sb_i])*(x8[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x9[sb_i] + x5[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                        x13[sb_i] = -x10[sb_i]*x5[sb_i] + x8[sb_i]*x9[sb_i];
+                        x14[sb_i] = x1[sb_i]*x6[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x6[sb_i]*sin(x6[sb_i]) + sb_g_eta[sb_i]*x7[sb_i])/x10[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = (-x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x2[sb_i]))/sb_f0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = sb_g_s_rate[sb_i]*x16[sb_i]*cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = sb_g_A[sb_i]*sb_g_Omega[sb_i]*x17[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = (double)(((x18[sb_i]) > 0) - ((x18[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x20[sb_i] = 12*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x19[sb_i]/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_storage[sb_i] = x0[sb_i]*x16[sb_i]*x20[sb_i];
+                        sb_o_loss[sb_i] = x17[sb_i]*x20[sb_i];
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x18[sb_i]*x19[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = sb_g_s_psi[sb_i]*sin(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x1[sb_i] = sb_g_A[sb_i]*x0[sb_i];
+                        x2[sb_i] = (3.0/2.0)*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sin(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = (1.0/2.0)*sb_g_A[sb_i];
+                        x5[sb_i] = x0[sb_i]*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = cos(x5[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x7[sb_i] = sb_g_eta[sb_i]*x1[sb_i]*x6[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x8[sb_i] = cos(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x9[sb_i] = sqrt((1 - x7[sb_i])*(x7[sb_i] + 1));
+                        x10[sb_i] = x3[sb_i]*x7[sb_i] + x8[sb_i]*x9[sb_i];
+                        x11[sb_i] = -x3[sb_i]*x9[sb_i] + x7[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x11[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + x5[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + x5[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x5[sb_i]*sin(x5[sb_i]) + sb_g_eta[sb_i]*x6[sb_i])/x9[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = (-x1[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x5[sb_i]/sb_g_eta[sb_i])/sb_f0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = sb_g_s_rate[sb_i]*x14[sb_i]*cos(sb_g_phi[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = sb_g_Omega[sb_i]*x15[sb_i]*x4[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x17[sb_i] = (double)(((x16[sb_i]) > 0) - ((x16[sb_i]) < 0));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = 6*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i])*x17[sb_i]/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        sb_o_storage[sb_i] = x0[sb_i]*x14[sb_i]*x18[sb_i];
+                        sb_o_loss[sb_i] = x15[sb_i]*x18[sb_i];
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x16[sb_i]*x17[sb_i]/sb_g_delta_L[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    storage[sb_0 + sb_ix[sb_i]] = sb_o_storage[sb_i];
+                    loss[sb_0 + sb_ix[sb_i]] = sb_o_loss[sb_i];
+                    rate[sb_0 + sb_ix[sb_i]] = sb_o_rate[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* the film's shear rate γ̇ = |ṙ|/h [1/s]. Ops after CSE: 55. */
+double sb_film_rate(double psi, double eta, double psidot, double delta_L) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sb_sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = -x1 - x10;
+        const double x12 = eta*psi*x7*x8 - x6*x9;
+        const double x13 = x0*x2 + x12;
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        const double x15 = psidot*(-x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14))/sb_norm2(x11, x13);
+        return eta*x15*(double)(((x15) > 0) - ((x15) < 0))/delta_L;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sb_sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = eta*psi*x5*x6 - x4*x7;
+        const double x10 = -x9;
+        const double x11 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        const double x12 = (1.0/2.0)*psidot*(-psi*x11*x8 + 2*x10*x11 + x9 + x0/eta)/sb_norm2(-eta*x8 + 1, -eta*x10 + (1.0/2.0)*psi);
+        return eta*x12*(double)(((x12) > 0) - ((x12) < 0))/delta_L;
+    }
+}
+
+void sb_film_rate_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *delta_L, long delta_L_stride, double *rate) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                    sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                x15[sb_i] = sb_a_psidot[sb_i]*(-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/sb_f0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x15[sb_i]*(double)(((x15[sb_i]) > 0) - ((x15[sb_i]) < 0))/sb_a_delta_L[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x10[sb_i] = -x9[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x8[sb_i] + 1, -sb_a_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x11[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                x12[sb_i] = (1.0/2.0)*sb_a_psidot[sb_i]*(-sb_a_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_a_eta[sb_i])/sb_f0[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                rate[sb_0 + sb_i] = sb_a_eta[sb_i]*x12[sb_i]*(double)(((x12[sb_i]) > 0) - ((x12[sb_i]) < 0))/sb_a_delta_L[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_o_rate[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x3[sb_i];
+                        x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                        x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x8[sb_i] = 4*x7[sb_i] - 3;
+                        x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                        x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                        x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                        x12[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                            sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_g_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                        x15[sb_i] = sb_g_psidot[sb_i]*(-x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]))/sb_f0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x15[sb_i]*(double)(((x15[sb_i]) > 0) - ((x15[sb_i]) < 0))/sb_g_delta_L[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
+                        x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                        x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                        x6[sb_i] = 4*x5[sb_i] - 3;
+                        x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                        x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                        x9[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                        x10[sb_i] = -x9[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x8[sb_i] + 1, -sb_g_eta[sb_i]*x10[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x11[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                        x12[sb_i] = (1.0/2.0)*sb_g_psidot[sb_i]*(-sb_g_psi[sb_i]*x11[sb_i]*x8[sb_i] + 2*x10[sb_i]*x11[sb_i] + x9[sb_i] + x0[sb_i]/sb_g_eta[sb_i])/sb_f0[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_rate[sb_i] = sb_g_eta[sb_i]*x12[sb_i]*(double)(((x12[sb_i]) > 0) - ((x12[sb_i]) < 0))/sb_g_delta_L[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    rate[sb_0 + sb_ix[sb_i]] = sb_o_rate[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* sb-unit: bending */
+
 /* substrate bending, ½E_B I_B ψ²/d²: its M̄ term. Ops after CSE: 0. */
 double sb_Mbar_bending(double psi) {
     return psi;
@@ -1794,6 +4312,79 @@ void sb_Mphase_bending_array(long sb_count, const double *phi, long phi_stride, 
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_bending dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* substrate bending, ½E_B I_B ψ²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 10. */
 void sb_Mharmonic_bending(double phi, double A, double Omega, double s_psi, double s_rate, double *Mharmonic_bending_storage, double *Mharmonic_bending_loss) {
     const double x0 = sin(phi);
@@ -1857,6 +4448,77 @@ void sb_Mharmonic_bending_array(long sb_count, const double *phi, long phi_strid
         }
     }
 }
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_bending dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* sb-unit: scales */
 
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 22. */
 double sb_Mbar_scales(double psi, double eta, double theta0, double K_s) {
@@ -2323,6 +4985,100 @@ void sb_Mphase_scales_array(long sb_count, const double *phi, long phi_stride, c
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_scales dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_theta0 = theta0_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (theta0_stride) {
+                const double sb_v = theta0[sb_o*theta0_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* scale-base rotation spring, K_θ(θ−θ0)²/(2d): M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 29. */
 void sb_Mharmonic_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double theta0, double K_s, double *Mharmonic_scales_storage, double *Mharmonic_scales_loss) {
     const double x0 = s_psi*sin(phi);
@@ -2428,6 +5184,178 @@ void sb_Mharmonic_scales_array(long sb_count, const double *phi, long phi_stride
         }
     }
 }
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_scales dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_theta0 = theta0_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (theta0_stride) {
+                const double sb_v = theta0[sb_o*theta0_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* M̄ of bending + scales, engagement applied (H(0) = 1). Ops after CSE: 24. */
+double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    const double x3 = -theta0 - x0 + asin(x2);
+    return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)))));
+}
+
+void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar_total_dry[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)))));
+        }
+    }
+}
+
+/* sb-unit: fluid_newtonian */
 
 /* Couette drag of a Newtonian film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 56. */
 double sb_Mbar_fluid_newtonian(double psi, double eta, double psidot, double tau_f) {
@@ -2678,6 +5606,122 @@ void sb_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long psi_st
                 }
             }
         }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* ∫_a^b Mbar_fluid_newtonian dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_fluid_newtonian_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fa);
+        sb_Mbar_fluid_newtonian_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
     }
 }
 
@@ -3259,6 +6303,98 @@ void sb_grad_Mbar_fluid_newtonian_array(long sb_count, const double *psi, long p
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
+ * per panel and output (5 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* Couette drag of a Newtonian film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 60. */
 double sb_Mphase_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f) {
     if (eta < 2) {
@@ -3569,6 +6705,93 @@ void sb_Mphase_fluid_newtonian_array(long sb_count, const double *phi, long phi_
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_newtonian dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* Couette drag of a Newtonian film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 61. */
 void sb_Mharmonic_fluid_newtonian(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double *Mharmonic_fluid_newtonian_storage, double *Mharmonic_fluid_newtonian_loss) {
     if (eta < 2) {
@@ -3868,6 +7091,89 @@ void sb_Mharmonic_fluid_newtonian_array(long sb_count, const double *phi, long p
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_newtonian dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* newtonian μ/μ0 at the sliding rate ṙ = l ψ̇ ∂r̄/∂ψ. Ops after CSE: 0. */
 double sb_viscosity_ratio_newtonian(double psi) {
     return 1;
@@ -3889,6 +7195,308 @@ void sb_viscosity_ratio_newtonian_array(long sb_count, const double *psi, long p
         }
     }
 }
+
+/* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
+double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
+    if (eta < 2) {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sb_sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = 1.0/eta;
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x4*(3 - 4*(x4*x4));
+        const double x11 = eta*psi*x8*x9 - x10*x5;
+        const double x12 = x0*x7 + x11;
+        const double x13 = -x7;
+        const double x14 = x1*x5*x9 + x10*x2;
+        const double x15 = -x13 - x14;
+        const double x16 = x6 + 3.0/2.0;
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : (psidot*tau_f*pow(-x11*x15*x16 + (1.0/2.0)*x12*(-x13 - 2*x14*x16), 2)/((x12*x12) + (x15*x15))));
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = -theta0 - x0 + asin(x2);
+        const double x4 = sb_sin(x0);
+        const double x5 = sqrt((1 - x2)*(x2 + 1));
+        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
+        const double x7 = x4*(3 - 4*(x4*x4));
+        const double x8 = (x1*x1);
+        const double x9 = 4*x8 - 3;
+        const double x10 = x1*x5*x9 + x2*x7;
+        const double x11 = eta*psi*x8*x9 - x5*x7;
+        const double x12 = -x11;
+        const double x13 = x6 + 3.0/2.0;
+        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : ((1.0/4.0)*psidot*tau_f*pow(-psi*x10*x13 + x11 + 2*x12*x13 + x0/eta, 2)/(pow(-eta*x10 + 1, 2) + pow(-eta*x12 + x0, 2))));
+    }
+}
+
+void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_theta0[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_f[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (theta0_stride == 1) {
+            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (theta0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_f_stride == 1) {
+            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_f_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = 1.0/sb_a_eta[sb_i];
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
+                x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
+                x13[sb_i] = -x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
+                x15[sb_i] = -x13[sb_i] - x14[sb_i];
+                x16[sb_i] = x6[sb_i] + 3.0/2.0;
+                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i];
+                x13[sb_i] = x6[sb_i] + 3.0/2.0;
+                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-sb_a_psi[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x0[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_a_eta[sb_i]*x12[sb_i] + x0[sb_i], 2))));
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_theta0[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_K_s[SB_CHUNK];
+                double sb_g_tau_f[SB_CHUNK];
+                double sb_o_Mbar_total_newtonian[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_theta0[sb_i] = sb_a_theta0[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_K_s[sb_i] = sb_a_K_s[sb_ix[sb_i]];
+                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = -sb_g_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                        x6[sb_i] = -(-sb_g_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                        x7[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
+                        x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
+                        x13[sb_i] = -x7[sb_i];
+                        x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
+                        x15[sb_i] = -x13[sb_i] - x14[sb_i];
+                        x16[sb_i] = x6[sb_i] + 3.0/2.0;
+                        sb_o_Mbar_total_newtonian[sb_i] = sb_g_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*pow(-x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = -sb_g_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                        x6[sb_i] = -(-sb_g_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x5[sb_i];
+                        x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x8[sb_i] = (x1[sb_i]*x1[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
+                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
+                        x12[sb_i] = -x11[sb_i];
+                        x13[sb_i] = x6[sb_i] + 3.0/2.0;
+                        sb_o_Mbar_total_newtonian[sb_i] = sb_g_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*pow(-sb_g_psi[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x0[sb_i]/sb_g_eta[sb_i], 2)/(pow(-sb_g_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_g_eta[sb_i]*x12[sb_i] + x0[sb_i], 2))));
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    Mbar_total_newtonian[sb_0 + sb_ix[sb_i]] = sb_o_Mbar_total_newtonian[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* sb-unit: fluid_carreau */
 
 /* Couette drag of a Carreau film: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 67. */
 double sb_Mbar_fluid_carreau(double psi, double eta, double psidot, double tau_f, double tau_c, double mu_ratio, double m) {
@@ -4294,6 +7902,143 @@ void sb_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi_stri
                 }
             }
         }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* ∫_a^b Mbar_fluid_carreau dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_fluid_carreau_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fa);
+        sb_Mbar_fluid_carreau_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
     }
 }
 
@@ -5120,6 +8865,149 @@ void sb_grad_Mbar_fluid_carreau_array(long sb_count, const double *psi, long psi
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
+ * per panel and output (8 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES], sb_f6[SB_GK_PANELS*SB_GK_NODES], sb_f7[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5, sb_f6, sb_f7);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[6*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[6*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[7*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[7*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* Couette drag of a Carreau film: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 72. */
 double sb_Mphase_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double tau_f, double tau_c, double mu_ratio, double m) {
     if (eta < 2) {
@@ -5609,6 +9497,114 @@ void sb_Mphase_fluid_carreau_array(long sb_count, const double *phi, long phi_st
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_carreau dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
 /* Couette drag of a Carreau film: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 74. */
 void sb_Mharmonic_fluid_carreau(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double tau_f, double tau_c, double mu_ratio, double m, double *Mharmonic_fluid_carreau_storage, double *Mharmonic_fluid_carreau_loss) {
     if (eta < 2) {
@@ -6078,6 +10074,110 @@ void sb_Mharmonic_fluid_carreau_array(long sb_count, const double *phi, long phi
     }
 }
 
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_carreau dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
+    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
+    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
+    const double *sb_q_m = m_stride ? sb_p_m : m;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
+    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
+    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
+    const long sb_s_m = m_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_f_stride) {
+                const double sb_v = tau_f[sb_o*tau_f_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_c_stride) {
+                const double sb_v = tau_c[sb_o*tau_c_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (mu_ratio_stride) {
+                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (m_stride) {
+                const double sb_v = m[sb_o*m_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
 /* rate c of the branch points r̄' = ±i/c of the fluid_carreau term. Ops after CSE: 2. */
 double sb_branch_rate_fluid_carreau(double psidot, double tau_c) {
     return tau_c*fabs(psidot);
@@ -6509,968 +10609,6 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     viscosity_ratio_carreau[sb_0 + sb_ix[sb_i]] = sb_o_viscosity_ratio_carreau[sb_i];
-                }
-            }
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term. Ops after CSE: 1. */
-double sb_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B) {
-    return psidot*tau_B;
-}
-
-void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_bending) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_psidot[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (psidot_stride == 1) {
-            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psidot_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mbar_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 1. */
-void sb_grad_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
-    *Mbar = psidot*tau_B;
-    *d_psi = 0;
-    *d_psidot = tau_B;
-    *d_tau_B = psidot;
-    return;
-}
-
-void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_psidot[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (psidot_stride == 1) {
-            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psidot_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
-            d_psi[sb_0 + sb_i] = 0;
-            d_psidot[sb_0 + sb_i] = sb_a_tau_B[sb_i];
-            d_tau_B[sb_0 + sb_i] = sb_a_psidot[sb_i];
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 10. */
-double sb_Mphase_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double tau_B) {
-    const double x0 = cos(phi);
-    return A*Omega*s_rate*tau_B*x0*(w_cos*x0 + w_sin*sin(phi));
-}
-
-void sb_Mphase_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_bending) {
-    double sb_a_phi[SB_CHUNK];
-    double sb_a_A[SB_CHUNK];
-    double sb_a_Omega[SB_CHUNK];
-    double sb_a_s_psi[SB_CHUNK];
-    double sb_a_s_rate[SB_CHUNK];
-    double sb_a_w_sin[SB_CHUNK];
-    double sb_a_w_cos[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (phi_stride == 1) {
-            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (phi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
-        }
-        if (A_stride == 1) {
-            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (A_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
-        }
-        if (Omega_stride == 1) {
-            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (Omega_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
-        }
-        if (s_psi_stride == 1) {
-            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
-        }
-        if (s_rate_stride == 1) {
-            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_rate_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
-        }
-        if (w_sin_stride == 1) {
-            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (w_sin_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
-        }
-        if (w_cos_stride == 1) {
-            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (w_cos_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = cos(sb_a_phi[sb_i]);
-            Mphase_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*sin(sb_a_phi[sb_i]));
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 12. */
-void sb_Mharmonic_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double tau_B, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
-    const double x0 = cos(phi);
-    const double x1 = A*Omega*tau_B;
-    *Mharmonic_kelvin_voigt_bending_storage = s_psi*s_rate*x0*x1*sin(phi);
-    *Mharmonic_kelvin_voigt_bending_loss = (s_rate*s_rate)*(x0*x0)*x1;
-    return;
-}
-
-void sb_Mharmonic_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
-    double sb_a_phi[SB_CHUNK];
-    double sb_a_A[SB_CHUNK];
-    double sb_a_Omega[SB_CHUNK];
-    double sb_a_s_psi[SB_CHUNK];
-    double sb_a_s_rate[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (phi_stride == 1) {
-            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (phi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
-        }
-        if (A_stride == 1) {
-            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (A_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
-        }
-        if (Omega_stride == 1) {
-            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (Omega_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
-        }
-        if (s_psi_stride == 1) {
-            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
-        }
-        if (s_rate_stride == 1) {
-            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_rate_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = cos(sb_a_phi[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x1[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mharmonic_kelvin_voigt_bending_storage[sb_0 + sb_i] = sb_a_s_psi[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*sin(sb_a_phi[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mharmonic_kelvin_voigt_bending_loss[sb_0 + sb_i] = (sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x1[sb_i];
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
-double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = sb_cos(x0);
-    const double x2 = eta*psi*x1;
-    return K_s*psidot*tau_B*pow(-1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)), 2);
-}
-
-void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_psidot[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
-    double sb_f0[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (psidot_stride == 1) {
-            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psidot_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
-        }
-        {
-            int sb_out0 = 0, sb_out1 = 0;
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                sb_out0 |= sb_trig_out(x0[sb_i]);
-                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
-                sb_out1 |= sb_trig_out(x0[sb_i]);
-            }
-            if (sb_out0) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                }
-            }
-            if (sb_out1) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
-                }
-            }
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
-            Mbar_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)), 2);
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 58. */
-void sb_grad_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = sb_cos(x0);
-    const double x2 = sb_sin(x0);
-    const double x3 = x0*x2;
-    const double x4 = eta*x1 - eta*x3;
-    const double x5 = eta*psi*x1;
-    const double x6 = x5 + 1;
-    const double x7 = 1 - x5;
-    const double x8 = x6*x7;
-    const double x9 = pow(x8, -1.0/2.0);
-    const double x10 = x4*x9 - 1.0/2.0;
-    const double x11 = (x10*x10);
-    const double x12 = tau_B*x11;
-    const double x13 = K_s*x12;
-    const double x14 = K_s*psidot;
-    const double x15 = 2*tau_B*x10*x14;
-    *Mbar = psidot*x13;
-    *d_psi = eta*x15*x9*((1.0/4.0)*(eta*eta)*psi*x1*pow(psi*x2 - 2*x1, 2)/(x6*x7) - 1.0/4.0*psi*x1 - x2);
-    *d_eta = x15*(eta*(psi*psi)*(x1*x1)*x4/pow(x8, 3.0/2.0) + x9*(x1 - x3));
-    *d_psidot = x13;
-    *d_K_s = psidot*x12;
-    *d_tau_B = x11*x14;
-    return;
-}
-
-void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_psidot[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (psidot_stride == 1) {
-            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psidot_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
-        }
-        {
-            int sb_out0 = 0, sb_out1 = 0;
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                sb_out0 |= sb_trig_out(x0[sb_i]);
-                x2[sb_i] = sb_sin_poly(x0[sb_i]);
-                sb_out1 |= sb_trig_out(x0[sb_i]);
-            }
-            if (sb_out0) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                }
-            }
-            if (sb_out1) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) x2[sb_i] = sin(x0[sb_i]);
-                }
-            }
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x3[sb_i] = x0[sb_i]*x2[sb_i];
-            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i] - sb_a_eta[sb_i]*x3[sb_i];
-            x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
-            x6[sb_i] = x5[sb_i] + 1;
-            x7[sb_i] = 1 - x5[sb_i];
-            x8[sb_i] = x6[sb_i]*x7[sb_i];
-            x9[sb_i] = pow(x8[sb_i], -1.0/2.0);
-            x10[sb_i] = x4[sb_i]*x9[sb_i] - 1.0/2.0;
-            x11[sb_i] = (x10[sb_i]*x10[sb_i]);
-            x12[sb_i] = sb_a_tau_B[sb_i]*x11[sb_i];
-            x13[sb_i] = sb_a_K_s[sb_i]*x12[sb_i];
-            x14[sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i];
-            x15[sb_i] = 2*sb_a_tau_B[sb_i]*x10[sb_i]*x14[sb_i];
-            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x13[sb_i];
-            d_psi[sb_0 + sb_i] = sb_a_eta[sb_i]*x15[sb_i]*x9[sb_i]*((1.0/4.0)*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*x1[sb_i]*pow(sb_a_psi[sb_i]*x2[sb_i] - 2*x1[sb_i], 2)/(x6[sb_i]*x7[sb_i]) - 1.0/4.0*sb_a_psi[sb_i]*x1[sb_i] - x2[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            d_eta[sb_0 + sb_i] = x15[sb_i]*(sb_a_eta[sb_i]*(sb_a_psi[sb_i]*sb_a_psi[sb_i])*(x1[sb_i]*x1[sb_i])*x4[sb_i]/pow(x8[sb_i], 3.0/2.0) + x9[sb_i]*(x1[sb_i] - x3[sb_i]));
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            d_psidot[sb_0 + sb_i] = x13[sb_i];
-            d_K_s[sb_0 + sb_i] = sb_a_psidot[sb_i]*x12[sb_i];
-            d_tau_B[sb_0 + sb_i] = x11[sb_i]*x14[sb_i];
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 32. */
-double sb_Mphase_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double K_s, double tau_B) {
-    const double x0 = cos(phi);
-    const double x1 = sin(phi);
-    const double x2 = A*s_psi*x1;
-    const double x3 = (1.0/2.0)*x2;
-    const double x4 = cos(x3);
-    const double x5 = eta*x2*x4;
-    return A*K_s*Omega*s_rate*tau_B*x0*pow(-1.0/2.0 + (-eta*x3*sin(x3) + eta*x4)/sqrt((1 - x5)*(x5 + 1)), 2)*(w_cos*x0 + w_sin*x1);
-}
-
-void sb_Mphase_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_scales) {
-    double sb_a_phi[SB_CHUNK];
-    double sb_a_A[SB_CHUNK];
-    double sb_a_Omega[SB_CHUNK];
-    double sb_a_s_psi[SB_CHUNK];
-    double sb_a_s_rate[SB_CHUNK];
-    double sb_a_w_sin[SB_CHUNK];
-    double sb_a_w_cos[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (phi_stride == 1) {
-            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (phi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
-        }
-        if (A_stride == 1) {
-            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (A_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
-        }
-        if (Omega_stride == 1) {
-            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (Omega_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
-        }
-        if (s_psi_stride == 1) {
-            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
-        }
-        if (s_rate_stride == 1) {
-            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_rate_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
-        }
-        if (w_sin_stride == 1) {
-            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (w_sin_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
-        }
-        if (w_cos_stride == 1) {
-            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (w_cos_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = cos(sb_a_phi[sb_i]);
-            x1[sb_i] = sin(sb_a_phi[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x2[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x1[sb_i];
-            x3[sb_i] = (1.0/2.0)*x2[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x4[sb_i] = cos(x3[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x5[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x4[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mphase_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x3[sb_i]*sin(x3[sb_i]) + sb_a_eta[sb_i]*x4[sb_i])/sqrt((1 - x5[sb_i])*(x5[sb_i] + 1)), 2)*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i]);
-        }
-    }
-}
-
-/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 33. */
-void sb_Mharmonic_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double K_s, double tau_B, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
-    const double x0 = cos(phi);
-    const double x1 = A*s_psi*sin(phi);
-    const double x2 = (1.0/2.0)*x1;
-    const double x3 = cos(x2);
-    const double x4 = eta*x1*x3;
-    const double x5 = K_s*Omega*tau_B*pow(-1.0/2.0 + (-eta*x2*sin(x2) + eta*x3)/sqrt((1 - x4)*(x4 + 1)), 2);
-    *Mharmonic_kelvin_voigt_scales_storage = s_rate*x0*x1*x5;
-    *Mharmonic_kelvin_voigt_scales_loss = A*(s_rate*s_rate)*(x0*x0)*x5;
-    return;
-}
-
-void sb_Mharmonic_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
-    double sb_a_phi[SB_CHUNK];
-    double sb_a_A[SB_CHUNK];
-    double sb_a_Omega[SB_CHUNK];
-    double sb_a_s_psi[SB_CHUNK];
-    double sb_a_s_rate[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double sb_a_tau_B[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (phi_stride == 1) {
-            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (phi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
-        }
-        if (A_stride == 1) {
-            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (A_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
-        }
-        if (Omega_stride == 1) {
-            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (Omega_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
-        }
-        if (s_psi_stride == 1) {
-            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
-        }
-        if (s_rate_stride == 1) {
-            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (s_rate_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        if (tau_B_stride == 1) {
-            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_B_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = cos(sb_a_phi[sb_i]);
-            x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x2[sb_i] = (1.0/2.0)*x1[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x3[sb_i] = cos(x2[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x3[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x5[sb_i] = sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)), 2);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mharmonic_kelvin_voigt_scales_storage[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x5[sb_i];
-            Mharmonic_kelvin_voigt_scales_loss[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x5[sb_i];
-        }
-    }
-}
-
-/* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
-double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
-    if (eta < 2) {
-        const double x0 = (1.0/2.0)*psi;
-        const double x1 = sb_cos(x0);
-        const double x2 = eta*psi*x1;
-        const double x3 = -theta0 - x0 + asin(x2);
-        const double x4 = sb_sin(x0);
-        const double x5 = sqrt((1 - x2)*(x2 + 1));
-        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
-        const double x7 = 1.0/eta;
-        const double x8 = (x1*x1);
-        const double x9 = 4*x8 - 3;
-        const double x10 = x4*(3 - 4*(x4*x4));
-        const double x11 = eta*psi*x8*x9 - x10*x5;
-        const double x12 = x0*x7 + x11;
-        const double x13 = -x7;
-        const double x14 = x1*x5*x9 + x10*x2;
-        const double x15 = -x13 - x14;
-        const double x16 = x6 + 3.0/2.0;
-        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : (psidot*tau_f*pow(-x11*x15*x16 + (1.0/2.0)*x12*(-x13 - 2*x14*x16), 2)/((x12*x12) + (x15*x15))));
-    } else {
-        const double x0 = (1.0/2.0)*psi;
-        const double x1 = sb_cos(x0);
-        const double x2 = eta*psi*x1;
-        const double x3 = -theta0 - x0 + asin(x2);
-        const double x4 = sb_sin(x0);
-        const double x5 = sqrt((1 - x2)*(x2 + 1));
-        const double x6 = -(-eta*x0*x4 + eta*x1)/x5;
-        const double x7 = x4*(3 - 4*(x4*x4));
-        const double x8 = (x1*x1);
-        const double x9 = 4*x8 - 3;
-        const double x10 = x1*x5*x9 + x2*x7;
-        const double x11 = eta*psi*x8*x9 - x5*x7;
-        const double x12 = -x11;
-        const double x13 = x6 + 3.0/2.0;
-        return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-x6 - 1.0/2.0))) + ((x3) < 0 ? 0.0 : ((1.0/4.0)*psidot*tau_f*pow(-psi*x10*x13 + x11 + 2*x12*x13 + x0/eta, 2)/(pow(-eta*x10 + 1, 2) + pow(-eta*x12 + x0, 2))));
-    }
-}
-
-void sb_Mbar_total_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_f, long tau_f_stride, double *Mbar_total_newtonian) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_theta0[SB_CHUNK];
-    double sb_a_psidot[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double sb_a_tau_f[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (theta0_stride == 1) {
-            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (theta0_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-        }
-        if (psidot_stride == 1) {
-            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psidot_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        if (tau_f_stride == 1) {
-            memcpy(sb_a_tau_f, tau_f + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (tau_f_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_f[sb_i] = tau_f[(sb_0 + sb_i)*tau_f_stride];
-        }
-        int sb_all = 1, sb_none = 1;
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
-            sb_all &= sb_c;
-            sb_none &= !sb_c;
-        }
-        if (sb_all) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
-            }
-            {
-                int sb_out0 = 0, sb_out1 = 0;
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                    sb_out0 |= sb_trig_out(x0[sb_i]);
-                    x4[sb_i] = sb_sin_poly(x0[sb_i]);
-                    sb_out1 |= sb_trig_out(x0[sb_i]);
-                }
-                if (sb_out0) {
-                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                    }
-                }
-                if (sb_out1) {
-                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                        if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
-                    }
-                }
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
-                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
-                x7[sb_i] = 1.0/sb_a_eta[sb_i];
-                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
-                x9[sb_i] = 4*x8[sb_i] - 3;
-                x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
-                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
-                x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
-                x13[sb_i] = -x7[sb_i];
-                x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
-                x15[sb_i] = -x13[sb_i] - x14[sb_i];
-                x16[sb_i] = x6[sb_i] + 3.0/2.0;
-                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
-            }
-        } else if (sb_none) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
-            }
-            {
-                int sb_out0 = 0, sb_out1 = 0;
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                    sb_out0 |= sb_trig_out(x0[sb_i]);
-                    x4[sb_i] = sb_sin_poly(x0[sb_i]);
-                    sb_out1 |= sb_trig_out(x0[sb_i]);
-                }
-                if (sb_out0) {
-                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                    }
-                }
-                if (sb_out1) {
-                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                        if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
-                    }
-                }
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
-            }
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
-                x6[sb_i] = -(-sb_a_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x5[sb_i];
-                x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
-                x8[sb_i] = (x1[sb_i]*x1[sb_i]);
-                x9[sb_i] = 4*x8[sb_i] - 3;
-                x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
-                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
-                x12[sb_i] = -x11[sb_i];
-                x13[sb_i] = x6[sb_i] + 3.0/2.0;
-                Mbar_total_newtonian[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_a_psidot[sb_i]*sb_a_tau_f[sb_i]*pow(-sb_a_psi[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x0[sb_i]/sb_a_eta[sb_i], 2)/(pow(-sb_a_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_a_eta[sb_i]*x12[sb_i] + x0[sb_i], 2))));
-            }
-        } else {
-            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
-                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
-            }
-            for (int sb_s = 0; sb_s < 2; ++sb_s) {
-                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
-                double sb_g_psi[SB_CHUNK];
-                double sb_g_eta[SB_CHUNK];
-                double sb_g_theta0[SB_CHUNK];
-                double sb_g_psidot[SB_CHUNK];
-                double sb_g_K_s[SB_CHUNK];
-                double sb_g_tau_f[SB_CHUNK];
-                double sb_o_Mbar_total_newtonian[SB_CHUNK];
-                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
-                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
-                    sb_g_theta0[sb_i] = sb_a_theta0[sb_ix[sb_i]];
-                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
-                    sb_g_K_s[sb_i] = sb_a_K_s[sb_ix[sb_i]];
-                    sb_g_tau_f[sb_i] = sb_a_tau_f[sb_ix[sb_i]];
-                }
-                if (sb_s == 0) {
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
-                    }
-                    {
-                        int sb_out0 = 0, sb_out1 = 0;
-                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                            sb_out0 |= sb_trig_out(x0[sb_i]);
-                            x4[sb_i] = sb_sin_poly(x0[sb_i]);
-                            sb_out1 |= sb_trig_out(x0[sb_i]);
-                        }
-                        if (sb_out0) {
-                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                            }
-                        }
-                        if (sb_out1) {
-                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                                if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
-                            }
-                        }
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x3[sb_i] = -sb_g_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
-                        x6[sb_i] = -(-sb_g_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x5[sb_i];
-                        x7[sb_i] = 1.0/sb_g_eta[sb_i];
-                        x8[sb_i] = (x1[sb_i]*x1[sb_i]);
-                        x9[sb_i] = 4*x8[sb_i] - 3;
-                        x10[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
-                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x5[sb_i];
-                        x12[sb_i] = x0[sb_i]*x7[sb_i] + x11[sb_i];
-                        x13[sb_i] = -x7[sb_i];
-                        x14[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x10[sb_i]*x2[sb_i];
-                        x15[sb_i] = -x13[sb_i] - x14[sb_i];
-                        x16[sb_i] = x6[sb_i] + 3.0/2.0;
-                        sb_o_Mbar_total_newtonian[sb_i] = sb_g_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*pow(-x11[sb_i]*x15[sb_i]*x16[sb_i] + (1.0/2.0)*x12[sb_i]*(-x13[sb_i] - 2*x14[sb_i]*x16[sb_i]), 2)/((x12[sb_i]*x12[sb_i]) + (x15[sb_i]*x15[sb_i]))));
-                    }
-                } else {
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
-                    }
-                    {
-                        int sb_out0 = 0, sb_out1 = 0;
-                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                            sb_out0 |= sb_trig_out(x0[sb_i]);
-                            x4[sb_i] = sb_sin_poly(x0[sb_i]);
-                            sb_out1 |= sb_trig_out(x0[sb_i]);
-                        }
-                        if (sb_out0) {
-                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                            }
-                        }
-                        if (sb_out1) {
-                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                                if (sb_trig_out(x0[sb_i])) x4[sb_i] = sin(x0[sb_i]);
-                            }
-                        }
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x3[sb_i] = -sb_g_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
-                    }
-                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                        x5[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
-                        x6[sb_i] = -(-sb_g_eta[sb_i]*x0[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x5[sb_i];
-                        x7[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
-                        x8[sb_i] = (x1[sb_i]*x1[sb_i]);
-                        x9[sb_i] = 4*x8[sb_i] - 3;
-                        x10[sb_i] = x1[sb_i]*x5[sb_i]*x9[sb_i] + x2[sb_i]*x7[sb_i];
-                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x5[sb_i]*x7[sb_i];
-                        x12[sb_i] = -x11[sb_i];
-                        x13[sb_i] = x6[sb_i] + 3.0/2.0;
-                        sb_o_Mbar_total_newtonian[sb_i] = sb_g_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_g_K_s[sb_i]*x3[sb_i]*(-x6[sb_i] - 1.0/2.0))) + ((x3[sb_i]) < 0 ? 0.0 : ((1.0/4.0)*sb_g_psidot[sb_i]*sb_g_tau_f[sb_i]*pow(-sb_g_psi[sb_i]*x10[sb_i]*x13[sb_i] + x11[sb_i] + 2*x12[sb_i]*x13[sb_i] + x0[sb_i]/sb_g_eta[sb_i], 2)/(pow(-sb_g_eta[sb_i]*x10[sb_i] + 1, 2) + pow(-sb_g_eta[sb_i]*x12[sb_i] + x0[sb_i], 2))));
-                    }
-                }
-                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
-                    Mbar_total_newtonian[sb_0 + sb_ix[sb_i]] = sb_o_Mbar_total_newtonian[sb_i];
                 }
             }
         }
@@ -7928,86 +11066,6 @@ void sb_Mbar_total_carreau_array(long sb_count, const double *psi, long psi_stri
                     Mbar_total_carreau[sb_0 + sb_ix[sb_i]] = sb_o_Mbar_total_carreau[sb_i];
                 }
             }
-        }
-    }
-}
-
-/* M̄ of bending + scales, engagement applied (H(0) = 1). Ops after CSE: 24. */
-double sb_Mbar_total_dry(double psi, double eta, double theta0, double K_s) {
-    const double x0 = (1.0/2.0)*psi;
-    const double x1 = sb_cos(x0);
-    const double x2 = eta*psi*x1;
-    const double x3 = -theta0 - x0 + asin(x2);
-    return psi + ((x3) < 0 ? 0.0 : (K_s*x3*(-1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)))));
-}
-
-void sb_Mbar_total_dry_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *Mbar_total_dry) {
-    double sb_a_psi[SB_CHUNK];
-    double sb_a_eta[SB_CHUNK];
-    double sb_a_theta0[SB_CHUNK];
-    double sb_a_K_s[SB_CHUNK];
-    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK];
-    double sb_f0[SB_CHUNK];
-    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
-        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
-        if (psi_stride == 1) {
-            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (psi_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
-        }
-        if (eta_stride == 1) {
-            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (eta_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
-        }
-        if (theta0_stride == 1) {
-            memcpy(sb_a_theta0, theta0 + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (theta0_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_theta0[sb_i] = theta0[(sb_0 + sb_i)*theta0_stride];
-        }
-        if (K_s_stride == 1) {
-            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
-        } else if (K_s_stride == 0) {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
-        } else {
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
-        }
-        {
-            int sb_out0 = 0, sb_out1 = 0;
-            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                x1[sb_i] = sb_cos_poly(x0[sb_i]);
-                sb_out0 |= sb_trig_out(x0[sb_i]);
-                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
-                sb_out1 |= sb_trig_out(x0[sb_i]);
-            }
-            if (sb_out0) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
-                }
-            }
-            if (sb_out1) {
-                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
-                }
-            }
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            x3[sb_i] = -sb_a_theta0[sb_i] - x0[sb_i] + asin(x2[sb_i]);
-        }
-        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
-            Mbar_total_dry[sb_0 + sb_i] = sb_a_psi[sb_i] + ((x3[sb_i]) < 0 ? 0.0 : (sb_a_K_s[sb_i]*x3[sb_i]*(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)))));
         }
     }
 }
@@ -8548,6 +11606,1430 @@ void sb_state_carreau_array(long sb_count, const double *psi, long psi_stride, c
     }
 }
 
+/* sb-unit: kelvin_voigt_bending */
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term. Ops after CSE: 1. */
+double sb_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B) {
+    return psidot*tau_B;
+}
+
+void sb_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_bending) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* ∫_a^b Mbar_kelvin_voigt_bending dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_kelvin_voigt_bending_array(sb_m, a + sb_0*a_stride, a_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
+        sb_Mbar_kelvin_voigt_bending_array(sb_m, b + sb_0*b_stride, b_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 1. */
+void sb_grad_Mbar_kelvin_voigt_bending(double psi, double psidot, double tau_B, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
+    *Mbar = psidot*tau_B;
+    *d_psi = 0;
+    *d_psidot = tau_B;
+    *d_tau_B = psidot;
+    return;
+}
+
+void sb_grad_Mbar_kelvin_voigt_bending_array(long sb_count, const double *psi, long psi_stride, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_psidot, double *d_tau_B) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*sb_a_tau_B[sb_i];
+            d_psi[sb_0 + sb_i] = 0;
+            d_psidot[sb_0 + sb_i] = sb_a_tau_B[sb_i];
+            d_tau_B[sb_0 + sb_i] = sb_a_psidot[sb_i];
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
+ * per panel and output (4 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 10. */
+double sb_Mphase_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double tau_B) {
+    const double x0 = cos(phi);
+    return A*Omega*s_rate*tau_B*x0*(w_cos*x0 + w_sin*sin(phi));
+}
+
+void sb_Mphase_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_bending) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            Mphase_kelvin_voigt_bending[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*sin(sb_a_phi[sb_i]));
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_bending dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) in bending, Rayleigh ½E_B I_B τ_B ψ̇²/d²: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 12. */
+void sb_Mharmonic_kelvin_voigt_bending(double phi, double A, double Omega, double s_psi, double s_rate, double tau_B, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
+    const double x0 = cos(phi);
+    const double x1 = A*Omega*tau_B;
+    *Mharmonic_kelvin_voigt_bending_storage = s_psi*s_rate*x0*x1*sin(phi);
+    *Mharmonic_kelvin_voigt_bending_loss = (s_rate*s_rate)*(x0*x0)*x1;
+    return;
+}
+
+void sb_Mharmonic_kelvin_voigt_bending_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_bending_storage, double *Mharmonic_kelvin_voigt_bending_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x1[sb_i] = sb_a_A[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_bending_storage[sb_0 + sb_i] = sb_a_s_psi[sb_i]*sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_bending_loss[sb_0 + sb_i] = (sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x1[sb_i];
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_bending dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* sb-unit: kelvin_voigt_scales */
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term when engaged (θ ≥ θ0); the caller applies engagement. Ops after CSE: 21. */
+double sb_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = eta*psi*x1;
+    return K_s*psidot*tau_B*pow(-1.0/2.0 + (-eta*x0*sb_sin(x0) + eta*x1)/sqrt((1 - x2)*(x2 + 1)), 2);
+}
+
+void sb_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar_kelvin_voigt_scales) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                sb_f0[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) sb_f0[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            Mbar_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*sb_f0[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/sqrt((1 - x2[sb_i])*(x2[sb_i] + 1)), 2);
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* ∫_a^b Mbar_kelvin_voigt_scales dpsi per point on its graded starting mesh
+ * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
+ * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
+ * floor of the end values (through the array loop, as the kernel evaluates f);
+ * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
+ * SB_MESH_MAX. */
+void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
+    double sb_fa[256], sb_fb[256];
+    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
+        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
+        sb_Mbar_kelvin_voigt_scales_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
+        sb_Mbar_kelvin_voigt_scales_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
+        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
+            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
+            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
+            /* the larger end, NaN if either is (as numpy.maximum) */
+            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
+            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
+        }
+    }
+    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
+    int64_t sb_own[1024];
+    double sb_bp[SB_MESH_MAX];
+    long sb_n = 0;
+    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
+        value[sb_p] = 0.0;
+        error[sb_p] = 0.0;
+        abs_value[sb_p] = 0.0;
+        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
+                                          near[sb_p*near_stride], far[sb_p*far_stride],
+                                          opt, sb_bp);
+        panels[sb_p] = sb_np;
+        if (sb_np < 0) {
+            value[sb_p] = NAN;
+            error[sb_p] = INFINITY;
+            continue;
+        }
+        if (sb_n + sb_np > 1024) {
+            sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+                value[sb_own[sb_j]] += sb_k15[sb_j];
+                error[sb_own[sb_j]] += sb_err[sb_j];
+                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+            }
+            sb_n = 0;
+        }
+        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
+            sb_lo[sb_n] = sb_bp[sb_k];
+            sb_hi[sb_n] = sb_bp[sb_k + 1];
+            sb_own[sb_n] = sb_p;
+            ++sb_n;
+        }
+    }
+    if (sb_n > 0) {
+        sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            value[sb_own[sb_j]] += sb_k15[sb_j];
+            error[sb_own[sb_j]] += sb_err[sb_j];
+            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
+        }
+        sb_n = 0;
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: its M̄ term and ∂M̄/∂(each argument) at fixed ψ, kinematics included (engaged form). Ops after CSE: 58. */
+void sb_grad_Mbar_kelvin_voigt_scales(double psi, double eta, double psidot, double K_s, double tau_B, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
+    const double x0 = (1.0/2.0)*psi;
+    const double x1 = sb_cos(x0);
+    const double x2 = sb_sin(x0);
+    const double x3 = x0*x2;
+    const double x4 = eta*x1 - eta*x3;
+    const double x5 = eta*psi*x1;
+    const double x6 = x5 + 1;
+    const double x7 = 1 - x5;
+    const double x8 = x6*x7;
+    const double x9 = pow(x8, -1.0/2.0);
+    const double x10 = x4*x9 - 1.0/2.0;
+    const double x11 = (x10*x10);
+    const double x12 = tau_B*x11;
+    const double x13 = K_s*x12;
+    const double x14 = K_s*psidot;
+    const double x15 = 2*tau_B*x10*x14;
+    *Mbar = psidot*x13;
+    *d_psi = eta*x15*x9*((1.0/4.0)*(eta*eta)*psi*x1*pow(psi*x2 - 2*x1, 2)/(x6*x7) - 1.0/4.0*psi*x1 - x2);
+    *d_eta = x15*(eta*(psi*psi)*(x1*x1)*x4/pow(x8, 3.0/2.0) + x9*(x1 - x3));
+    *d_psidot = x13;
+    *d_K_s = psidot*x12;
+    *d_tau_B = x11*x14;
+    return;
+}
+
+void sb_grad_Mbar_kelvin_voigt_scales_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mbar, double *d_psi, double *d_eta, double *d_psidot, double *d_K_s, double *d_tau_B) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+        }
+        {
+            int sb_out0 = 0, sb_out1 = 0;
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                sb_out0 |= sb_trig_out(x0[sb_i]);
+                x2[sb_i] = sb_sin_poly(x0[sb_i]);
+                sb_out1 |= sb_trig_out(x0[sb_i]);
+            }
+            if (sb_out0) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                }
+            }
+            if (sb_out1) {
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    if (sb_trig_out(x0[sb_i])) x2[sb_i] = sin(x0[sb_i]);
+                }
+            }
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = x0[sb_i]*x2[sb_i];
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i] - sb_a_eta[sb_i]*x3[sb_i];
+            x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+            x6[sb_i] = x5[sb_i] + 1;
+            x7[sb_i] = 1 - x5[sb_i];
+            x8[sb_i] = x6[sb_i]*x7[sb_i];
+            x9[sb_i] = pow(x8[sb_i], -1.0/2.0);
+            x10[sb_i] = x4[sb_i]*x9[sb_i] - 1.0/2.0;
+            x11[sb_i] = (x10[sb_i]*x10[sb_i]);
+            x12[sb_i] = sb_a_tau_B[sb_i]*x11[sb_i];
+            x13[sb_i] = sb_a_K_s[sb_i]*x12[sb_i];
+            x14[sb_i] = sb_a_K_s[sb_i]*sb_a_psidot[sb_i];
+            x15[sb_i] = 2*sb_a_tau_B[sb_i]*x10[sb_i]*x14[sb_i];
+            Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x13[sb_i];
+            d_psi[sb_0 + sb_i] = sb_a_eta[sb_i]*x15[sb_i]*x9[sb_i]*((1.0/4.0)*(sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_psi[sb_i]*x1[sb_i]*pow(sb_a_psi[sb_i]*x2[sb_i] - 2*x1[sb_i], 2)/(x6[sb_i]*x7[sb_i]) - 1.0/4.0*sb_a_psi[sb_i]*x1[sb_i] - x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_eta[sb_0 + sb_i] = x15[sb_i]*(sb_a_eta[sb_i]*(sb_a_psi[sb_i]*sb_a_psi[sb_i])*(x1[sb_i]*x1[sb_i])*x4[sb_i]/pow(x8[sb_i], 3.0/2.0) + x9[sb_i]*(x1[sb_i] - x3[sb_i]));
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            d_psidot[sb_0 + sb_i] = x13[sb_i];
+            d_K_s[sb_0 + sb_i] = sb_a_psidot[sb_i]*x12[sb_i];
+            d_tau_B[sb_0 + sb_i] = x11[sb_i]*x14[sb_i];
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
+ * per panel and output (6 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_psidot = psidot_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (psidot_stride) {
+                const double sb_v = psidot[sb_o*psidot_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_grad_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, weighted by w_sin sin φ + w_cos cos φ (a sine load's integrals over its phase). Ops after CSE: 32. */
+double sb_Mphase_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double K_s, double tau_B) {
+    const double x0 = cos(phi);
+    const double x1 = sin(phi);
+    const double x2 = A*s_psi*x1;
+    const double x3 = (1.0/2.0)*x2;
+    const double x4 = cos(x3);
+    const double x5 = eta*x2*x4;
+    return A*K_s*Omega*s_rate*tau_B*x0*pow(-1.0/2.0 + (-eta*x3*sin(x3) + eta*x4)/sqrt((1 - x5)*(x5 + 1)), 2)*(w_cos*x0 + w_sin*x1);
+}
+
+void sb_Mphase_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mphase_kelvin_voigt_scales) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_w_sin[SB_CHUNK];
+    double sb_a_w_cos[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (w_sin_stride == 1) {
+            memcpy(sb_a_w_sin, w_sin + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_sin_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_sin[sb_i] = w_sin[(sb_0 + sb_i)*w_sin_stride];
+        }
+        if (w_cos_stride == 1) {
+            memcpy(sb_a_w_cos, w_cos + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (w_cos_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_w_cos[sb_i] = w_cos[(sb_0 + sb_i)*w_cos_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            x1[sb_i] = sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*x1[sb_i];
+            x3[sb_i] = (1.0/2.0)*x2[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = cos(x3[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sb_a_eta[sb_i]*x2[sb_i]*x4[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mphase_kelvin_voigt_scales[sb_0 + sb_i] = sb_a_A[sb_i]*sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_s_rate[sb_i]*sb_a_tau_B[sb_i]*x0[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x3[sb_i]*sin(x3[sb_i]) + sb_a_eta[sb_i]*x4[sb_i])/sqrt((1 - x5[sb_i])*(x5[sb_i] + 1)), 2)*(sb_a_w_cos[sb_i]*x0[sb_i] + sb_a_w_sin[sb_i]*x1[sb_i]);
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_scales dphi: K15 and |K15 − G7|
+ * per panel; the parameters of panel p are those of point owner[p]. */
+void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
+    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
+    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_sin_stride) {
+                const double sb_v = w_sin[sb_o*w_sin_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (w_cos_stride) {
+                const double sb_v = w_cos[sb_o*w_cos_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mphase_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            double sb_k15 = 0.0, sb_g7 = 0.0;
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
+            }
+            sb_k15 *= sb_half;
+            k15[sb_0 + sb_j] = sb_k15;
+            /* a non-finite value is an unbounded error: the panel keeps
+             * splitting, and its owner is reported unconverged if it stays */
+            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+        }
+    }
+}
+
+/* substrate viscosity (Kelvin–Voigt, retardation time τ_B) of the scale roots, Rayleigh ½K_θ τ_B θ̇²/d: M̄ s_ψ sin φ and M̄ s_r cos φ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ (the first harmonic's storage and loss integrands, fused). Ops after CSE: 33. */
+void sb_Mharmonic_kelvin_voigt_scales(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double K_s, double tau_B, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
+    const double x0 = cos(phi);
+    const double x1 = A*s_psi*sin(phi);
+    const double x2 = (1.0/2.0)*x1;
+    const double x3 = cos(x2);
+    const double x4 = eta*x1*x3;
+    const double x5 = K_s*Omega*tau_B*pow(-1.0/2.0 + (-eta*x2*sin(x2) + eta*x3)/sqrt((1 - x4)*(x4 + 1)), 2);
+    *Mharmonic_kelvin_voigt_scales_storage = s_rate*x0*x1*x5;
+    *Mharmonic_kelvin_voigt_scales_loss = A*(s_rate*s_rate)*(x0*x0)*x5;
+    return;
+}
+
+void sb_Mharmonic_kelvin_voigt_scales_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *Mharmonic_kelvin_voigt_scales_storage, double *Mharmonic_kelvin_voigt_scales_loss) {
+    double sb_a_phi[SB_CHUNK];
+    double sb_a_A[SB_CHUNK];
+    double sb_a_Omega[SB_CHUNK];
+    double sb_a_s_psi[SB_CHUNK];
+    double sb_a_s_rate[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_K_s[SB_CHUNK];
+    double sb_a_tau_B[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (phi_stride == 1) {
+            memcpy(sb_a_phi, phi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (phi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_phi[sb_i] = phi[(sb_0 + sb_i)*phi_stride];
+        }
+        if (A_stride == 1) {
+            memcpy(sb_a_A, A + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (A_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_A[sb_i] = A[(sb_0 + sb_i)*A_stride];
+        }
+        if (Omega_stride == 1) {
+            memcpy(sb_a_Omega, Omega + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Omega_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Omega[sb_i] = Omega[(sb_0 + sb_i)*Omega_stride];
+        }
+        if (s_psi_stride == 1) {
+            memcpy(sb_a_s_psi, s_psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_psi[sb_i] = s_psi[(sb_0 + sb_i)*s_psi_stride];
+        }
+        if (s_rate_stride == 1) {
+            memcpy(sb_a_s_rate, s_rate + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (s_rate_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_s_rate[sb_i] = s_rate[(sb_0 + sb_i)*s_rate_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (K_s_stride == 1) {
+            memcpy(sb_a_K_s, K_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (K_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_K_s[sb_i] = K_s[(sb_0 + sb_i)*K_s_stride];
+        }
+        if (tau_B_stride == 1) {
+            memcpy(sb_a_tau_B, tau_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_B[sb_i] = tau_B[(sb_0 + sb_i)*tau_B_stride];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x0[sb_i] = cos(sb_a_phi[sb_i]);
+            x1[sb_i] = sb_a_A[sb_i]*sb_a_s_psi[sb_i]*sin(sb_a_phi[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x2[sb_i] = (1.0/2.0)*x1[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x3[sb_i] = cos(x2[sb_i]);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x4[sb_i] = sb_a_eta[sb_i]*x1[sb_i]*x3[sb_i];
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            x5[sb_i] = sb_a_K_s[sb_i]*sb_a_Omega[sb_i]*sb_a_tau_B[sb_i]*pow(-1.0/2.0 + (-sb_a_eta[sb_i]*x2[sb_i]*sin(x2[sb_i]) + sb_a_eta[sb_i]*x3[sb_i])/sqrt((1 - x4[sb_i])*(x4[sb_i] + 1)), 2);
+        }
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            Mharmonic_kelvin_voigt_scales_storage[sb_0 + sb_i] = sb_a_s_rate[sb_i]*x0[sb_i]*x1[sb_i]*x5[sb_i];
+            Mharmonic_kelvin_voigt_scales_loss[sb_0 + sb_i] = sb_a_A[sb_i]*(sb_a_s_rate[sb_i]*sb_a_s_rate[sb_i])*(x0[sb_i]*x0[sb_i])*x5[sb_i];
+        }
+    }
+}
+
+/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_scales dphi: K15 and |K15 − G7|
+ * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
+void sb_Mharmonic_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
+    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
+    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
+    const double *sb_q_A = A_stride ? sb_p_A : A;
+    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
+    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
+    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
+    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
+    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
+    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
+    const long sb_s_A = A_stride ? 1 : 0;
+    const long sb_s_Omega = Omega_stride ? 1 : 0;
+    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
+    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
+    const long sb_s_eta = eta_stride ? 1 : 0;
+    const long sb_s_K_s = K_s_stride ? 1 : 0;
+    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
+    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
+        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            const int64_t sb_o = owner[sb_0 + sb_j];
+            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
+            }
+            if (A_stride) {
+                const double sb_v = A[sb_o*A_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (Omega_stride) {
+                const double sb_v = Omega[sb_o*Omega_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_psi_stride) {
+                const double sb_v = s_psi[sb_o*s_psi_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (s_rate_stride) {
+                const double sb_v = s_rate[sb_o*s_rate_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (eta_stride) {
+                const double sb_v = eta[sb_o*eta_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (K_s_stride) {
+                const double sb_v = K_s[sb_o*K_s_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+            if (tau_B_stride) {
+                const double sb_v = tau_B[sb_o*tau_B_stride];
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
+            }
+        }
+        sb_Mharmonic_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
+        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
+            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+            {
+                double sb_k15 = 0.0, sb_g7 = 0.0;
+                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
+                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
+                }
+                sb_k15 *= sb_half;
+                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
+                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
+            }
+        }
+    }
+}
+
+/* sb-unit: groups */
+
 /* scale-spring prefactor K_θ d/(E_B I_B) [1]. Ops after CSE: 9. */
 double sb_group_K_s(double d, double L, double D, double H, double C_B, double n) {
     return 12*C_B*(D*D)*d*pow(L/D, n)/(H*H*H);
@@ -9048,6 +13530,8 @@ void sb_grad_group_mu_ratio_array(long sb_count, const double *mu0, long mu0_str
     }
 }
 
+/* sb-unit: load */
+
 /* natural frequency Ω_n of the unscaled simply supported beam [rad/s]. Ops after CSE: 14. */
 double sb_omega_n(double H, double E_B, double L_B, double rho_B) {
     return (1.0/6.0)*sqrt(3)*pow(M_PI, 2)*sqrt(E_B)*H/((L_B*L_B)*sqrt(rho_B));
@@ -9214,2013 +13698,12 @@ void sb_modal_kinetic_factor_array(long sb_count, const double *k, long k_stride
     }
 }
 
-/* gauss-kronrod 7-15: nodes on [-1, 1], Kronrod weights, embedded Gauss weights */
-#define SB_GK_NODES 15
-#define SB_GK_PANELS 17
-static const double sb_gk_x[SB_GK_NODES] = {-0.9914553711208126, -0.9491079123427585, -0.8648644233597691, -0.7415311855993945, -0.5860872354676911, -0.4058451513773972, -0.20778495500789848, 0.0, 0.20778495500789848, 0.4058451513773972, 0.5860872354676911, 0.7415311855993945, 0.8648644233597691, 0.9491079123427585, 0.9914553711208126};
-static const double sb_gk_wk[SB_GK_NODES] = {0.022935322010529224, 0.06309209262997856, 0.10479001032225019, 0.14065325971552592, 0.1690047266392679, 0.19035057806478542, 0.20443294007529889, 0.20948214108472782, 0.20443294007529889, 0.19035057806478542, 0.1690047266392679, 0.14065325971552592, 0.10479001032225019, 0.06309209262997856, 0.022935322010529224};
-static const double sb_gk_wg[SB_GK_NODES] = {0.0, 0.1294849661688697, 0.0, 0.27970539148927664, 0.0, 0.3818300505051189, 0.0, 0.4179591836734694, 0.0, 0.3818300505051189, 0.0, 0.27970539148927664, 0.0, 0.1294849661688697, 0.0};
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_bending dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_bending dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_scales dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_theta0 = theta0_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (theta0_stride) {
-                const double sb_v = theta0[sb_o*theta0_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_scales dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *theta0, long theta0_stride, const double *K_s, long K_s_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_theta0[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_theta0 = theta0_stride ? sb_p_theta0 : theta0;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_theta0 = theta0_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (theta0_stride) {
-                const double sb_v = theta0[sb_o*theta0_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_theta0[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_theta0, sb_s_theta0, sb_q_K_s, sb_s_K_s, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_newtonian dpsi: K15 and |K15 − G7|
- * per panel and output (5 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_grad_Mbar_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_grad_Mbar_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_newtonian dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_newtonian dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_fluid_newtonian_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_fluid_newtonian_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
-    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
-    const double *sb_q_m = m_stride ? sb_p_m : m;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
-    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
-    const long sb_s_m = m_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_c_stride) {
-                const double sb_v = tau_c[sb_o*tau_c_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (mu_ratio_stride) {
-                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (m_stride) {
-                const double sb_v = m[sb_o*m_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_fluid_carreau dpsi: K15 and |K15 − G7|
- * per panel and output (8 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_grad_Mbar_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES], sb_f6[SB_GK_PANELS*SB_GK_NODES], sb_f7[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
-    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
-    const double *sb_q_m = m_stride ? sb_p_m : m;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
-    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
-    const long sb_s_m = m_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_c_stride) {
-                const double sb_v = tau_c[sb_o*tau_c_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (mu_ratio_stride) {
-                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (m_stride) {
-                const double sb_v = m[sb_o*m_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_grad_Mbar_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5, sb_f6, sb_f7);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f6[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[6*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[6*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f7[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[7*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[7*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_fluid_carreau dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
-    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
-    const double *sb_q_m = m_stride ? sb_p_m : m;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
-    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
-    const long sb_s_m = m_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_c_stride) {
-                const double sb_v = tau_c[sb_o*tau_c_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (mu_ratio_stride) {
-                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (m_stride) {
-                const double sb_v = m[sb_o*m_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_fluid_carreau dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_fluid_carreau_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_c[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_mu_ratio[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_m[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_tau_f = tau_f_stride ? sb_p_tau_f : tau_f;
-    const double *sb_q_tau_c = tau_c_stride ? sb_p_tau_c : tau_c;
-    const double *sb_q_mu_ratio = mu_ratio_stride ? sb_p_mu_ratio : mu_ratio;
-    const double *sb_q_m = m_stride ? sb_p_m : m;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_tau_f = tau_f_stride ? 1 : 0;
-    const long sb_s_tau_c = tau_c_stride ? 1 : 0;
-    const long sb_s_mu_ratio = mu_ratio_stride ? 1 : 0;
-    const long sb_s_m = m_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_f_stride) {
-                const double sb_v = tau_f[sb_o*tau_f_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_f[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_c_stride) {
-                const double sb_v = tau_c[sb_o*tau_c_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_c[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (mu_ratio_stride) {
-                const double sb_v = mu_ratio[sb_o*mu_ratio_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_mu_ratio[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (m_stride) {
-                const double sb_v = m[sb_o*m_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_m[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_fluid_carreau_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_tau_f, sb_s_tau_f, sb_q_tau_c, sb_s_tau_c, sb_q_mu_ratio, sb_s_mu_ratio, sb_q_m, sb_s_m, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_bending dpsi: K15 and |K15 − G7|
- * per panel and output (4 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_grad_Mbar_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_grad_Mbar_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_psidot, sb_s_psidot, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_bending dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_tau_B, sb_s_tau_B, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_bending dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_kelvin_voigt_bending_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_kelvin_voigt_bending_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ grad_Mbar_kelvin_voigt_scales dpsi: K15 and |K15 − G7|
- * per panel and output (6 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_grad_Mbar_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES], sb_f2[SB_GK_PANELS*SB_GK_NODES], sb_f3[SB_GK_PANELS*SB_GK_NODES], sb_f4[SB_GK_PANELS*SB_GK_NODES], sb_f5[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_psidot[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_psidot = psidot_stride ? sb_p_psidot : psidot;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_psidot = psidot_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (psidot_stride) {
-                const double sb_v = psidot[sb_o*psidot_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_psidot[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_grad_Mbar_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_eta, sb_s_eta, sb_q_psidot, sb_s_psidot, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1, sb_f2, sb_f3, sb_f4, sb_f5);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f2[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[2*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[2*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f3[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[3*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[3*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f4[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[4*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[4*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f5[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[5*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[5*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mphase_kelvin_voigt_scales dphi: K15 and |K15 − G7|
- * per panel; the parameters of panel p are those of point owner[p]. */
-void sb_Mphase_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_sin[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_w_cos[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_w_sin = w_sin_stride ? sb_p_w_sin : w_sin;
-    const double *sb_q_w_cos = w_cos_stride ? sb_p_w_cos : w_cos;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_w_sin = w_sin_stride ? 1 : 0;
-    const long sb_s_w_cos = w_cos_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_sin_stride) {
-                const double sb_v = w_sin[sb_o*w_sin_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_sin[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (w_cos_stride) {
-                const double sb_v = w_cos[sb_o*w_cos_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_w_cos[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mphase_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_w_sin, sb_s_w_sin, sb_q_w_cos, sb_s_w_cos, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            double sb_k15 = 0.0, sb_g7 = 0.0;
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_k15 += sb_gk_wk[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-                sb_g7 += sb_gk_wg[sb_k]*sb_f[sb_j*SB_GK_NODES + sb_k];
-            }
-            sb_k15 *= sb_half;
-            k15[sb_0 + sb_j] = sb_k15;
-            /* a non-finite value is an unbounded error: the panel keeps
-             * splitting, and its owner is reported unconverged if it stays */
-            err[sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-        }
-    }
-}
-
-/* gauss-kronrod 7-15 on panels of ∫ Mharmonic_kelvin_voigt_scales dphi: K15 and |K15 − G7|
- * per panel and output (2 outputs); the parameters of panel p are those of point owner[p]. */
-void sb_Mharmonic_kelvin_voigt_scales_gk15(long sb_panels, const double *lo, const double *hi, const int64_t *owner, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *k15, double *err) {
-    double sb_x[SB_GK_PANELS*SB_GK_NODES], sb_f0[SB_GK_PANELS*SB_GK_NODES], sb_f1[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_A[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_Omega[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_psi[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_s_rate[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_eta[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_K_s[SB_GK_PANELS*SB_GK_NODES];
-    double sb_p_tau_B[SB_GK_PANELS*SB_GK_NODES];
-    const double *sb_q_A = A_stride ? sb_p_A : A;
-    const double *sb_q_Omega = Omega_stride ? sb_p_Omega : Omega;
-    const double *sb_q_s_psi = s_psi_stride ? sb_p_s_psi : s_psi;
-    const double *sb_q_s_rate = s_rate_stride ? sb_p_s_rate : s_rate;
-    const double *sb_q_eta = eta_stride ? sb_p_eta : eta;
-    const double *sb_q_K_s = K_s_stride ? sb_p_K_s : K_s;
-    const double *sb_q_tau_B = tau_B_stride ? sb_p_tau_B : tau_B;
-    const long sb_s_A = A_stride ? 1 : 0;
-    const long sb_s_Omega = Omega_stride ? 1 : 0;
-    const long sb_s_s_psi = s_psi_stride ? 1 : 0;
-    const long sb_s_s_rate = s_rate_stride ? 1 : 0;
-    const long sb_s_eta = eta_stride ? 1 : 0;
-    const long sb_s_K_s = K_s_stride ? 1 : 0;
-    const long sb_s_tau_B = tau_B_stride ? 1 : 0;
-    for (long sb_0 = 0; sb_0 < sb_panels; sb_0 += SB_GK_PANELS) {
-        const long sb_n = sb_panels - sb_0 < SB_GK_PANELS ? sb_panels - sb_0 : SB_GK_PANELS;
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_mid = 0.5*(lo[sb_0 + sb_j] + hi[sb_0 + sb_j]);
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            const int64_t sb_o = owner[sb_0 + sb_j];
-            for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                sb_x[sb_j*SB_GK_NODES + sb_k] = sb_mid + sb_half*sb_gk_x[sb_k];
-            }
-            if (A_stride) {
-                const double sb_v = A[sb_o*A_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_A[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (Omega_stride) {
-                const double sb_v = Omega[sb_o*Omega_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_Omega[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_psi_stride) {
-                const double sb_v = s_psi[sb_o*s_psi_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_psi[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (s_rate_stride) {
-                const double sb_v = s_rate[sb_o*s_rate_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_s_rate[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (eta_stride) {
-                const double sb_v = eta[sb_o*eta_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_eta[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (K_s_stride) {
-                const double sb_v = K_s[sb_o*K_s_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_K_s[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-            if (tau_B_stride) {
-                const double sb_v = tau_B[sb_o*tau_B_stride];
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) sb_p_tau_B[sb_j*SB_GK_NODES + sb_k] = sb_v;
-            }
-        }
-        sb_Mharmonic_kelvin_voigt_scales_array(sb_n*SB_GK_NODES, sb_x, 1, sb_q_A, sb_s_A, sb_q_Omega, sb_s_Omega, sb_q_s_psi, sb_s_s_psi, sb_q_s_rate, sb_s_s_rate, sb_q_eta, sb_s_eta, sb_q_K_s, sb_s_K_s, sb_q_tau_B, sb_s_tau_B, sb_f0, sb_f1);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            const double sb_half = 0.5*(hi[sb_0 + sb_j] - lo[sb_0 + sb_j]);
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f0[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[0*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[0*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-            {
-                double sb_k15 = 0.0, sb_g7 = 0.0;
-                for (int sb_k = 0; sb_k < SB_GK_NODES; ++sb_k) {
-                    sb_k15 += sb_gk_wk[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                    sb_g7 += sb_gk_wg[sb_k]*sb_f1[sb_j*SB_GK_NODES + sb_k];
-                }
-                sb_k15 *= sb_half;
-                k15[1*sb_panels + sb_0 + sb_j] = sb_k15;
-                err[1*sb_panels + sb_0 + sb_j] = isfinite(sb_k15) ? fabs(sb_k15 - sb_half*sb_g7) : INFINITY;
-            }
-        }
-    }
-}
-
-/* Graded starting mesh of one interval [a, b], as quadrature.graded_panels builds
- * it: opt = (q, r, first, split, share).  Writes the breakpoints to bp and returns
- * the panel count, or -1 when they exceed SB_MESH_MAX. */
-#define SB_MESH_MAX 512
-static long sb_graded_mesh(double a, double b, double near, double far,
-                           const double *opt, double *bp) {
-    const double q = opt[0], r = opt[1], first = opt[2], split = opt[3];
-    const double share = opt[4];
-    const double L = b - a, abs_L = fabs(L), z = a + split*L;
-    const int positive = L > 0;
-    const double first_near = first*near;
-    long n_left = 0;
-    double x0 = 0.0, log_ratio = 0.0;
-    /* comparisons are false for NaN and for near = inf: ungraded, as in NumPy */
-    if (first_near < split*abs_L && positive) {
-        const double lower = abs_L*share > near ? abs_L*share : near;
-        x0 = lower < first_near ? lower : first_near;
-        if (x0 < split*1e-10*abs_L) x0 = split*1e-10*abs_L;
-        const double log_span = log(split*L/x0);
-        n_left = (long)ceil(log_span*(1.0/log(q)));
-        log_ratio = log_span/(double)(n_left > 1 ? n_left : 1);
-    }
-    const double s = b - z + far, t = far/s;
-    const int to_lock = far > 0 && t < 0.5 && positive;
-    long n_right = 1;
-    if (to_lock) {
-        const double c = ceil(log(t)*(1.0/log(r)));
-        if (!(c < SB_MESH_MAX)) return -1;
-        n_right = c > 1 ? (long)c : 1;
-    }
-    const long n_l = n_left + 1, n_p = n_l + n_right;
-    if (n_p + 1 > SB_MESH_MAX) return -1;
-    bp[0] = a;
-    for (long k = 1; k < n_l; ++k) bp[k] = a + x0*exp(log_ratio*(double)(k - 1));
-    bp[n_l] = z;
-    const double log_t = log(t);
-    for (long i = 1; i < n_right; ++i) {
-        const double frac = (double)i/(double)n_right;
-        bp[n_l + i] = to_lock ? (b + far) - s*exp(log_t*frac) : z + (b - z)*frac;
-    }
-    bp[n_p] = b;
-    return n_p;
-}
+/* sb-unit: mesh */
 
 /* The mesh of P points into a (P x SB_MESH_MAX) table (for tests and inspection). */
 void sb_graded_mesh_array(long P, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, double *bp, int64_t *panels) {
     for (long p = 0; p < P; ++p) {
         panels[p] = sb_graded_mesh(a[p*a_stride], b[p*b_stride], near[p*near_stride],
                                    far[p*far_stride], opt, bp + p*SB_MESH_MAX);
-    }
-}
-
-/* ∫_a^b Mbar_fluid_newtonian dpsi per point on its graded starting mesh
- * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
- * floor of the end values (through the array loop, as the kernel evaluates f);
- * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
- * SB_MESH_MAX. */
-void sb_Mbar_fluid_newtonian_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
-    double sb_fa[256], sb_fb[256];
-    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
-        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
-        sb_Mbar_fluid_newtonian_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fa);
-        sb_Mbar_fluid_newtonian_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, sb_fb);
-        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
-            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
-            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
-            /* the larger end, NaN if either is (as numpy.maximum) */
-            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
-            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
-        }
-    }
-    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
-    int64_t sb_own[1024];
-    double sb_bp[SB_MESH_MAX];
-    long sb_n = 0;
-    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
-        value[sb_p] = 0.0;
-        error[sb_p] = 0.0;
-        abs_value[sb_p] = 0.0;
-        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
-                                          near[sb_p*near_stride], far[sb_p*far_stride],
-                                          opt, sb_bp);
-        panels[sb_p] = sb_np;
-        if (sb_np < 0) {
-            value[sb_p] = NAN;
-            error[sb_p] = INFINITY;
-            continue;
-        }
-        if (sb_n + sb_np > 1024) {
-            sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
-            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-                value[sb_own[sb_j]] += sb_k15[sb_j];
-                error[sb_own[sb_j]] += sb_err[sb_j];
-                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-            }
-            sb_n = 0;
-        }
-        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
-            sb_lo[sb_n] = sb_bp[sb_k];
-            sb_hi[sb_n] = sb_bp[sb_k + 1];
-            sb_own[sb_n] = sb_p;
-            ++sb_n;
-        }
-    }
-    if (sb_n > 0) {
-        sb_Mbar_fluid_newtonian_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, sb_k15, sb_err);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            value[sb_own[sb_j]] += sb_k15[sb_j];
-            error[sb_own[sb_j]] += sb_err[sb_j];
-            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-        }
-        sb_n = 0;
-    }
-}
-
-/* ∫_a^b Mbar_fluid_carreau dpsi per point on its graded starting mesh
- * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
- * floor of the end values (through the array loop, as the kernel evaluates f);
- * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
- * SB_MESH_MAX. */
-void sb_Mbar_fluid_carreau_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *tau_f, long tau_f_stride, const double *tau_c, long tau_c_stride, const double *mu_ratio, long mu_ratio_stride, const double *m, long m_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
-    double sb_fa[256], sb_fb[256];
-    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
-        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
-        sb_Mbar_fluid_carreau_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fa);
-        sb_Mbar_fluid_carreau_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_f + sb_0*tau_f_stride, tau_f_stride, tau_c + sb_0*tau_c_stride, tau_c_stride, mu_ratio + sb_0*mu_ratio_stride, mu_ratio_stride, m + sb_0*m_stride, m_stride, sb_fb);
-        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
-            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
-            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
-            /* the larger end, NaN if either is (as numpy.maximum) */
-            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
-            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
-        }
-    }
-    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
-    int64_t sb_own[1024];
-    double sb_bp[SB_MESH_MAX];
-    long sb_n = 0;
-    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
-        value[sb_p] = 0.0;
-        error[sb_p] = 0.0;
-        abs_value[sb_p] = 0.0;
-        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
-                                          near[sb_p*near_stride], far[sb_p*far_stride],
-                                          opt, sb_bp);
-        panels[sb_p] = sb_np;
-        if (sb_np < 0) {
-            value[sb_p] = NAN;
-            error[sb_p] = INFINITY;
-            continue;
-        }
-        if (sb_n + sb_np > 1024) {
-            sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
-            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-                value[sb_own[sb_j]] += sb_k15[sb_j];
-                error[sb_own[sb_j]] += sb_err[sb_j];
-                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-            }
-            sb_n = 0;
-        }
-        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
-            sb_lo[sb_n] = sb_bp[sb_k];
-            sb_hi[sb_n] = sb_bp[sb_k + 1];
-            sb_own[sb_n] = sb_p;
-            ++sb_n;
-        }
-    }
-    if (sb_n > 0) {
-        sb_Mbar_fluid_carreau_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, tau_f, tau_f_stride, tau_c, tau_c_stride, mu_ratio, mu_ratio_stride, m, m_stride, sb_k15, sb_err);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            value[sb_own[sb_j]] += sb_k15[sb_j];
-            error[sb_own[sb_j]] += sb_err[sb_j];
-            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-        }
-        sb_n = 0;
-    }
-}
-
-/* ∫_a^b Mbar_kelvin_voigt_bending dpsi per point on its graded starting mesh
- * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
- * floor of the end values (through the array loop, as the kernel evaluates f);
- * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
- * SB_MESH_MAX. */
-void sb_Mbar_kelvin_voigt_bending_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *psidot, long psidot_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
-    double sb_fa[256], sb_fb[256];
-    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
-        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
-        sb_Mbar_kelvin_voigt_bending_array(sb_m, a + sb_0*a_stride, a_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
-        sb_Mbar_kelvin_voigt_bending_array(sb_m, b + sb_0*b_stride, b_stride, psidot + sb_0*psidot_stride, psidot_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
-        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
-            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
-            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
-            /* the larger end, NaN if either is (as numpy.maximum) */
-            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
-            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
-        }
-    }
-    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
-    int64_t sb_own[1024];
-    double sb_bp[SB_MESH_MAX];
-    long sb_n = 0;
-    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
-        value[sb_p] = 0.0;
-        error[sb_p] = 0.0;
-        abs_value[sb_p] = 0.0;
-        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
-                                          near[sb_p*near_stride], far[sb_p*far_stride],
-                                          opt, sb_bp);
-        panels[sb_p] = sb_np;
-        if (sb_np < 0) {
-            value[sb_p] = NAN;
-            error[sb_p] = INFINITY;
-            continue;
-        }
-        if (sb_n + sb_np > 1024) {
-            sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
-            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-                value[sb_own[sb_j]] += sb_k15[sb_j];
-                error[sb_own[sb_j]] += sb_err[sb_j];
-                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-            }
-            sb_n = 0;
-        }
-        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
-            sb_lo[sb_n] = sb_bp[sb_k];
-            sb_hi[sb_n] = sb_bp[sb_k + 1];
-            sb_own[sb_n] = sb_p;
-            ++sb_n;
-        }
-    }
-    if (sb_n > 0) {
-        sb_Mbar_kelvin_voigt_bending_gk15(sb_n, sb_lo, sb_hi, sb_own, psidot, psidot_stride, tau_B, tau_B_stride, sb_k15, sb_err);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            value[sb_own[sb_j]] += sb_k15[sb_j];
-            error[sb_own[sb_j]] += sb_err[sb_j];
-            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-        }
-        sb_n = 0;
-    }
-}
-
-/* ∫_a^b Mbar_kelvin_voigt_scales dpsi per point on its graded starting mesh
- * (sb_graded_mesh): sums of K15 (value), of |K15 − G7| (error) and of |K15|
- * (abs_value); floor = opt[floor]·max(|a|, |b|)·(|f(a)| + |f(b)|), the round-off
- * floor of the end values (through the array loop, as the kernel evaluates f);
- * panels = the point's panel count, or -1 (value NaN) when its mesh exceeds
- * SB_MESH_MAX. */
-void sb_Mbar_kelvin_voigt_scales_graded(long sb_points, const double *a, long a_stride, const double *b, long b_stride, const double *near, long near_stride, const double *far, long far_stride, const double *opt, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *K_s, long K_s_stride, const double *tau_B, long tau_B_stride, double *value, double *error, double *abs_value, double *floor, int64_t *panels) {
-    double sb_fa[256], sb_fb[256];
-    for (long sb_0 = 0; sb_0 < sb_points; sb_0 += 256) {
-        const long sb_m = sb_points - sb_0 < 256 ? sb_points - sb_0 : 256;
-        sb_Mbar_kelvin_voigt_scales_array(sb_m, a + sb_0*a_stride, a_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fa);
-        sb_Mbar_kelvin_voigt_scales_array(sb_m, b + sb_0*b_stride, b_stride, eta + sb_0*eta_stride, eta_stride, psidot + sb_0*psidot_stride, psidot_stride, K_s + sb_0*K_s_stride, K_s_stride, tau_B + sb_0*tau_B_stride, tau_B_stride, sb_fb);
-        for (long sb_j = 0; sb_j < sb_m; ++sb_j) {
-            const double sb_xa = fabs(a[(sb_0 + sb_j)*a_stride]);
-            const double sb_xb = fabs(b[(sb_0 + sb_j)*b_stride]);
-            /* the larger end, NaN if either is (as numpy.maximum) */
-            const double sb_x = (sb_xa >= sb_xb || isnan(sb_xa)) ? sb_xa : sb_xb;
-            floor[sb_0 + sb_j] = opt[5]*sb_x*(fabs(sb_fa[sb_j]) + fabs(sb_fb[sb_j]));
-        }
-    }
-    double sb_lo[1024], sb_hi[1024], sb_k15[1024], sb_err[1024];
-    int64_t sb_own[1024];
-    double sb_bp[SB_MESH_MAX];
-    long sb_n = 0;
-    for (long sb_p = 0; sb_p < sb_points; ++sb_p) {
-        value[sb_p] = 0.0;
-        error[sb_p] = 0.0;
-        abs_value[sb_p] = 0.0;
-        const long sb_np = sb_graded_mesh(a[sb_p*a_stride], b[sb_p*b_stride],
-                                          near[sb_p*near_stride], far[sb_p*far_stride],
-                                          opt, sb_bp);
-        panels[sb_p] = sb_np;
-        if (sb_np < 0) {
-            value[sb_p] = NAN;
-            error[sb_p] = INFINITY;
-            continue;
-        }
-        if (sb_n + sb_np > 1024) {
-            sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
-            for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-                value[sb_own[sb_j]] += sb_k15[sb_j];
-                error[sb_own[sb_j]] += sb_err[sb_j];
-                abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-            }
-            sb_n = 0;
-        }
-        for (long sb_k = 0; sb_k < sb_np; ++sb_k) {
-            sb_lo[sb_n] = sb_bp[sb_k];
-            sb_hi[sb_n] = sb_bp[sb_k + 1];
-            sb_own[sb_n] = sb_p;
-            ++sb_n;
-        }
-    }
-    if (sb_n > 0) {
-        sb_Mbar_kelvin_voigt_scales_gk15(sb_n, sb_lo, sb_hi, sb_own, eta, eta_stride, psidot, psidot_stride, K_s, K_s_stride, tau_B, tau_B_stride, sb_k15, sb_err);
-        for (long sb_j = 0; sb_j < sb_n; ++sb_j) {
-            value[sb_own[sb_j]] += sb_k15[sb_j];
-            error[sb_own[sb_j]] += sb_err[sb_j];
-            abs_value[sb_own[sb_j]] += fabs(sb_k15[sb_j]);
-        }
-        sb_n = 0;
     }
 }

@@ -56,6 +56,26 @@ void sb_grad_theta_array(long sb_count, const double *psi, long psi_stride, cons
 void sb_lock_residual_with_slope(double psi, double eta, double *lock_residual, double *dlock_residual_dpsi);
 void sb_lock_residual_with_slope_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, double *lock_residual, double *dlock_residual_dpsi);
 
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] (engaged form). Ops after CSE: 65. */
+void sb_film_lever(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate);
+void sb_film_lever_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate);
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s], ∂K/∂(each argument) (d_<arg>) and ∂γ̇/∂(each argument) (rate_d_<arg>) at fixed ψ, kinematics included. Ops after CSE: 232. */
+void sb_grad_film_lever(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate, double *d_psi, double *d_eta, double *d_psidot, double *d_E_B, double *d_H, double *d_alpha_L, double *d_d, double *d_delta_L, double *rate_d_psi, double *rate_d_eta, double *rate_d_psidot, double *rate_d_E_B, double *rate_d_H, double *rate_d_alpha_L, double *rate_d_d, double *rate_d_delta_L);
+void sb_grad_film_lever_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate, double *d_psi, double *d_eta, double *d_psidot, double *d_E_B, double *d_H, double *d_alpha_L, double *d_d, double *d_delta_L, double *rate_d_psi, double *rate_d_eta, double *rate_d_psidot, double *rate_d_E_B, double *rate_d_H, double *rate_d_alpha_L, double *rate_d_d, double *rate_d_delta_L);
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s] at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, K weighted by w_sin sin φ + w_cos cos φ. Ops after CSE: 70. */
+void sb_film_lever_phase(double phi, double A, double Omega, double s_psi, double s_rate, double w_sin, double w_cos, double eta, double E_B, double H, double alpha_L, double d, double delta_L, double *lever, double *rate);
+void sb_film_lever_phase_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *w_sin, long w_sin_stride, const double *w_cos, long w_cos_stride, const double *eta, long eta_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *lever, double *rate);
+
+/* the film's lever K (M̄ = K·τ(γ̇) for a law's stress τ) and rate γ̇ = |ṙ|/h [1/s]: K s_ψ sin φ and K s_r cos φ and γ̇ at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ. Ops after CSE: 68. */
+void sb_film_lever_harmonic(double phi, double A, double Omega, double s_psi, double s_rate, double eta, double E_B, double H, double alpha_L, double d, double delta_L, double *storage, double *loss, double *rate);
+void sb_film_lever_harmonic_array(long sb_count, const double *phi, long phi_stride, const double *A, long A_stride, const double *Omega, long Omega_stride, const double *s_psi, long s_psi_stride, const double *s_rate, long s_rate_stride, const double *eta, long eta_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, double *storage, double *loss, double *rate);
+
+/* the film's shear rate γ̇ = |ṙ|/h [1/s]. Ops after CSE: 55. */
+double sb_film_rate(double psi, double eta, double psidot, double delta_L);
+void sb_film_rate_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *delta_L, long delta_L_stride, double *rate);
+
 /* substrate bending, ½E_B I_B ψ²/d²: its M̄ term. Ops after CSE: 0. */
 double sb_Mbar_bending(double psi);
 void sb_Mbar_bending_array(long sb_count, const double *psi, long psi_stride, double *Mbar_bending);

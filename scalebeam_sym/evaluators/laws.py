@@ -1,9 +1,11 @@
 """A law written in a scene, derived on demand and cached: ``[fluid] model = "custom"``.
 
 The first time a law is seen, its text is parsed safely (model/custom_law.py: ``ast`` and
-a whitelist, never eval), turned into a registry effect (model/custom_effects.py) and put
-through derive (derive/custom.py): NumPy and C evaluators, C panel kernels and drivers, a
-manifest with the derived facts.  The files go to ``<cache>/laws/<key>/`` with a record of
+a whitelist, never eval) and its own functions are derived (derive/custom.py): μ, τ,
+τ's derivatives, its singular rates.  Its film's functions are composed of those and the
+built-in lever (M̄ = K·τ(γ̇), model/film_lever.py), with C panel kernels and drivers and a
+manifest with the derived facts; the law's C library calls the built-in library's lever
+through pointers it is handed when bound.  The files go to ``<cache>/laws/<key>/`` with a record of
 their SHA-256; the key hashes the law's syntax tree, the signs of its parameters (they set
 the symbols' assumptions), the built-in manifest (the model it extends) and the generator
 version.  Later runs with the same law verify the record and load the files without SymPy;
@@ -33,7 +35,7 @@ from .model import Overlay
 from ..errors import InputError
 
 #: changes whenever the files generated for a law would change
-GENERATOR = "custom-law/4"
+GENERATOR = "custom-law/5"
 _EPS = float(np.finfo(float).eps)
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 
@@ -126,12 +128,20 @@ def _write(directory: Path, files: dict[str, str]) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _levers() -> dict:
+    """The built-in manifest's lever functions (a law's film is composed of them) by name,
+    and its model's ``film_lever`` section as ``"model"``."""
+    info = backends.model_section()["film_lever"]
+    names = {info[k] for k in ("value", "gradient", "phase", "harmonic", "rate")}
+    out = {e["name"]: e for e in backends.manifest() if e["name"] in names}
+    out["model"] = info
+    return out
+
+
 def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> dict[str, str]:
     """Parse and derive (imports SymPy): the files of the law's effect."""
-    from ..model.custom_effects import CUSTOM_SLOTS, custom_effect
+    from ..model.custom_slots import CUSTOM_SLOTS
     from ..model.custom_law import check_viscosity, parse_viscosity
-
-    from ..model.effects import EFFECTS
 
     slot = CUSTOM_SLOTS[token]
     law = parse_viscosity(text, values, key=f"{token}.{slot.key}")
@@ -140,7 +150,7 @@ def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> d
     check_viscosity(law, values, 0.0, key=f"{token}.{slot.key}")
     from .c.load import notice
 
-    # a derivation takes seconds (SymPy): said once, as a C build is, after the checks
+    # a derivation takes a moment (SymPy): said once, as a C build is, after the checks
     # that refuse a law in milliseconds
     notice(f"deriving the scene's {token} law, once (cached in {_directory(key).parent})")
     name = f"{token}_custom_{key[:10]}"
@@ -148,13 +158,7 @@ def _generate(token: str, text: str, values: Mapping[str, float], key: str) -> d
         from scalebeam_derive.custom import render_custom
     except ImportError:  # running from a checkout without the installed name
         from derive.custom import render_custom
-    try:
-        # registered for the derivation only: the model's own registry (what `python -m
-        # derive` emits) never holds a scene's law
-        custom_effect(token, law, name)
-        return render_custom(name, token, law, f"law_{key}")
-    finally:
-        EFFECTS.pop(name, None)
+    return render_custom(name, token, law, f"law_{key}", _levers())
 
 
 def _module(path: Path, key: str) -> ModuleType:
@@ -172,13 +176,18 @@ def _attach(files: dict[str, Path], key: str) -> Law:
     names = [e["name"] for e in doc["functions"]]
     numpy_fns = {n: getattr(mod, n) for n in names}
     c_fns, failure = None, None
-    if backends.get_backend("auto").name == "c":
+    base = backends.get_backend("auto")
+    if base.name == "c":
         from .c.bind import CLibrary
         from .c.load import load_c, notice
 
+        # the law's film calls the built-in library's lever through pointers handed over
+        # when the law's library is bound (here and in its self-test's process)
         lib = CLibrary(f"law_{key}", files["law.c"].read_text("utf-8"),
                        files["law.h"].read_text("utf-8"), tuple(doc["functions"]),
-                       tuple(doc.get("panel_rules", ())), tuple(doc.get("graded_drivers", ())))
+                       tuple(doc.get("panel_rules", ())), tuple(doc.get("graded_drivers", ())),
+                       links=tuple(doc["model"]["links"]["functions"]), link_path=base.path,
+                       link_setter=doc["model"]["links"]["setter"])
         numpy_ns = SimpleNamespace(**numpy_fns, name="numpy")
         try:
             cns = load_c(lib, numpy_ns)

@@ -38,7 +38,8 @@ from ..model.energies import natural_frequency
 from ..model import modes
 from ..model.groups import GROUPS
 from ..model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
-from ..model.phase import PHASE_ARGS, harmonic_forms, phase_form
+from ..model.film_lever import film_lever
+from ..model.phase import PHASE_ARGS, at_phase, harmonic_forms, phase_form
 from ..symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
@@ -163,6 +164,18 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
         order = _manifest_args().get(f"grad_{base}", args)
         t[f"grad_{base}"] = (args, ((value_name, expr),) + tuple(
             (f"d_{a}", _away_from_jumps(sp.diff(expr, _ARG_SYMBOLS[a]))) for a in order))
+    # the film's lever and rate (M̄ = K·τ(γ̇) of a scene's law), their gradients
+    # differentiated here after substitution, and their phase forms
+    lever, rate = (substitute_kinematics(e) for e in film_lever())
+    add("film_lever", (("lever", lever), ("rate", rate)))
+    add("film_rate", (("rate", rate),))
+    order = _manifest_args().get("grad_film_lever", t["film_lever"][0])
+    t["grad_film_lever"] = (t["film_lever"][0], (("lever", lever), ("rate", rate)) + tuple(
+        (f"{pre}d_{a}", _away_from_jumps(sp.diff(e, _ARG_SYMBOLS[a])))
+        for pre, e in (("", lever), ("rate_", rate)) for a in order))
+    add("film_lever_phase", (("lever", phase_form(lever)), ("rate", at_phase(rate))))
+    add("film_lever_harmonic", tuple(zip(("storage", "loss"), harmonic_forms(lever)))
+        + (("rate", at_phase(rate)),))
     add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
     add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t

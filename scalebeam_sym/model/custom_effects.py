@@ -1,10 +1,12 @@
 """Effects built from a law a user writes in a scene (``[fluid] model = "custom"``).
 
 A scene token listed in :data:`CUSTOM_SLOTS` accepts, as its variant ``custom``, a law
-written as text (parsed safely by :mod:`.custom_law`).  :func:`custom_effect` turns it
-into an ordinary registry entry: the same energy (the film's Couette dissipation), the
-same Leibniz rule, the groups wherever the law's parameters are the groups' own
-(μ0, μ∞, Λ), and derive then emits it like any built-in effect.
+written as text (parsed safely by :mod:`.custom_law`).  derive emits a law's own
+functions and composes its film of them and the built-in lever (film_lever);
+:func:`custom_effect` states the same film the long way, as an ordinary registry entry:
+the same energy (the film's Couette dissipation), the same Leibniz rule, the groups
+wherever the law's parameters are the groups' own (μ0, μ∞, Λ).  The tests hold the
+composed film to it.
 
 A law that is finite at rest as written (Carreau, Cross) enters the drag as μ·v.  One
 that is not (μ → ∞ or 0/0 at γ̇ = 0: a power law, Sisko,
@@ -15,36 +17,18 @@ is a_c·sign(v)·τ(|v|/h), exactly μ a_c v/h, and finite wherever τ is, so M�
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import sympy as sp
 
-from ..symbols import PARAMS, SYMBOLS, h
+from ..symbols import h
 from . import energies
-from .custom_law import VARIABLE, CustomLaw
-from .law_forms import finite_form, is_regular_at_rest, stress
+from .custom_law import CustomLaw
+from .custom_slots import (CUSTOM_SLOTS, CustomSlot, finite_law_expression,  # noqa: F401
+                           law_expression, stress_expression)
+from .law_forms import finite_form, is_regular_at_rest
 from .effects import _FILM_PARAMS, EFFECTS, Effect
 from .groups import GROUPS
-
-
-@dataclass(frozen=True)
-class CustomSlot:
-    """Where a scene may write its own law: ``<token>.<key>`` when ``<token>.model`` is
-    ``variant``; the law is a function of ``variable`` in ``unit``."""
-
-    token: str
-    key: str
-    variant: str
-    variable: str
-    unit: str
-    meaning: str
-
-
-CUSTOM_SLOTS: dict[str, CustomSlot] = {
-    "fluid": CustomSlot("fluid", "viscosity", "custom", VARIABLE, "Pa s",
-                        "viscosity law mu(gamma_dot) in Pa s of the film, gamma_dot = "
-                        "|v_rel|/h in 1/s"),
-}
 
 
 def custom_effect(token: str, law: CustomLaw, name: str) -> Effect:
@@ -79,24 +63,6 @@ def custom_effect(token: str, law: CustomLaw, name: str) -> Effect:
     eff = replace(eff, groups=tuple(g for g, grp in GROUPS.items() if grp.symbol in used))
     EFFECTS[name] = eff
     return eff
-
-
-def law_expression(law: CustomLaw) -> sp.Expr:
-    """The law in the model's symbols (μ as a function of the shear-rate symbol)."""
-    canon = {s: SYMBOLS[s.name] for s in law.expr.free_symbols if s.name in PARAMS}
-    return law.expr.xreplace(canon)
-
-
-def finite_law_expression(law: CustomLaw) -> sp.Expr:
-    """μ with its removable singularities at rest written as series branches
-    (law_forms.finite_form): the generated law function, finite at γ̇ = 0 where the limit
-    is (Bingham–Papanastasiou: μ_p + τ_y M)."""
-    return finite_form(law_expression(law), law.variable).expr
-
-
-def stress_expression(law: CustomLaw) -> sp.Expr:
-    """τ = μ·γ̇ in Pa, finite at rest where its limit is (law_forms.stress, finite_form)."""
-    return finite_form(stress(law_expression(law), law.variable), law.variable).expr
 
 
 __all__ = ["CustomSlot", "CUSTOM_SLOTS", "custom_effect", "law_expression",

@@ -26,9 +26,8 @@ from . import kinematics
 from .effects import EFFECTS
 from .energies import I_B, rbar_of, theta_of
 from .groups import to_groups
-
-#: plain symbols standing for the kinematic quantities inside M̄
-TH, DTH, RB, DRB = sp.symbols("theta dtheta_dpsi rbar drbar_dpsi", real=True)
+#: the plain symbols standing for the kinematic quantities inside M̄
+from .placeholders import DRB, DTH, RB, TH
 
 _PLACEHOLDERS = {
     sp.Derivative(theta_of, psi): DTH,

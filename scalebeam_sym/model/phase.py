@@ -19,13 +19,17 @@ PHASE_ARGS = tuple(sp.Symbol(n, real=True)
                    for n in ("phi", "A", "Omega", "s_psi", "s_rate", "w_sin", "w_cos"))
 
 
+def at_phase(expr: sp.Expr) -> sp.Expr:
+    """``expr`` (a function of ψ and ψ̇) at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ."""
+    phi, A, om, s_psi, s_rate, _, _ = PHASE_ARGS
+    return expr.xreplace({psi: s_psi * A * sp.sin(phi), psidot: s_rate * A * om * sp.cos(phi)})
+
+
 def phase_form(expr: sp.Expr) -> sp.Expr:
     """``expr`` (a function of ψ and ψ̇) at ψ = s_ψ A sin φ, ψ̇ = s_r A Ω cos φ, times
     w_sin sin φ + w_cos cos φ."""
-    phi, A, om, s_psi, s_rate, w_sin, w_cos = PHASE_ARGS
-    sin, cos = sp.sin(phi), sp.cos(phi)
-    return expr.xreplace({psi: s_psi * A * sin, psidot: s_rate * A * om * cos}) \
-        * (w_sin * sin + w_cos * cos)
+    phi, _, _, _, _, w_sin, w_cos = PHASE_ARGS
+    return at_phase(expr) * (w_sin * sp.sin(phi) + w_cos * sp.cos(phi))
 
 
 #: the fused harmonic's leading arguments: the phase form's without the weights
@@ -41,4 +45,4 @@ def harmonic_forms(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
             form.xreplace({w_sin: sp.Integer(0), w_cos: s_rate}))
 
 
-__all__ = ["PHASE_ARGS", "HARMONIC_ARGS", "phase_form", "harmonic_forms"]
+__all__ = ["PHASE_ARGS", "HARMONIC_ARGS", "at_phase", "phase_form", "harmonic_forms"]

@@ -15,7 +15,6 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import brentq
 
 #: a rate standing for ψ̇ → 0±: a stress's limit at rest is its value there (the rate
 #: terms of a law, μ γ̇ or K γ̇^m, are below 1e-200 of their scale, far below an ulp)
@@ -34,6 +33,8 @@ def held_intervals(margin_at: Callable[[np.ndarray], np.ndarray], psi: np.ndarra
     refined to ``xtol`` × the range (an end where the margin jumps, the scales engaging,
     is the jump's place); a point alone, where the margin only touches 0, is no interval.
     Whether a film carries anything there is the caller's to judge (loads/plug.py)."""
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.2 s of every start-up
+
     psi = np.asarray(psi, float)
     g = np.asarray(margin_at(psi), float)
     inside = g >= 0.0

@@ -47,3 +47,18 @@ def test_a_start_imports_only_the_modules_of_its_command():
     # the sweep's options import the sweep driver and the stores: not for kinematics
     assert "scalebeam_sym.sweeps.grid" not in out and "scalebeam_sym.sweeps.stores" not in out
     assert "scalebeam_sym.cli.commands.kinematics" in out
+
+
+def test_a_run_starts_without_the_heavy_imports():
+    # scipy.optimize (0.2 s) and SymPy are imported by what needs them (a plug's roots, a
+    # fit, a scene's new law), not by every start: a ramp of the default scene needs none
+    code = ("import sys, json; from scalebeam_sym.cli import app; "
+            "app.main(['run', '--json', '--out', sys.argv[1]]); "
+            "print(json.dumps([m for m in ('scipy.optimize', 'sympy') if m in sys.modules]),"
+            " file=sys.stderr)")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        proc = subprocess.run([sys.executable, "-c", code, out], capture_output=True,
+                              text=True, check=True)
+    assert proc.stderr.strip().splitlines()[-1] == "[]", proc.stderr

@@ -92,6 +92,15 @@ def _calls(log: Path) -> int:
     return len(log.read_text().splitlines())
 
 
+def _attempts(log: Path) -> int:
+    """Builds attempted (one per flag set): the runs of calls with the same flags.  The
+    generated library compiles its units at once, and a failing unit stops the others,
+    which may be gone before they log: its calls per attempt are one or more."""
+    flags = [" ".join(w for w in line.split() if w.startswith("-") and w not in ("-c", "-o"))
+             for line in log.read_text().splitlines()]
+    return sum(1 for k, f in enumerate(flags) if k == 0 or f != flags[k - 1])
+
+
 def _load(lib: CLibrary):
     """load_c as a new process would call it: nothing of ``lib`` in the loader's memory."""
     cload._LOADED.pop(cload._content_key(lib), None)
@@ -317,21 +326,21 @@ def test_the_next_command_falls_back_at_once_saying_why_and_how_to_retry(fake):
         f"scalebeam: compiling the C backend, once (cached in {fake.cache})",
         f"scalebeam: C backend unavailable ({reason}; remembered: later runs use NumPy at "
         f"once, {cbuild.RETRY_ENV}=1 builds again); using NumPy"]
-    assert _calls(log) == 2
+    assert _attempts(log) == 2
     second = _scalebeam(env, *argv)
     assert second.returncode == 0 and json.loads(second.stdout)["backend"] == "numpy"
     assert second.stderr.splitlines() == [
         f"scalebeam: C backend unavailable ({reason}; remembered from an earlier build: "
         f"{cbuild.RETRY_ENV}=1 builds again); using NumPy"]
-    assert _calls(log) == 2
+    assert _attempts(log) == 2
     third = _scalebeam({**env, cbuild.RETRY_ENV: "1"}, *argv)
     assert third.returncode == 0 and "compiling the C backend" in third.stderr
-    assert _calls(log) == 4
+    assert _attempts(log) == 4
     code = ("from scalebeam_sym.evaluators.backends import get_backend, retry_c_backend\n"
             "retry_c_backend()\nprint(get_backend('auto').name)\n")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                           text=True, timeout=300)
-    assert proc.stdout.strip() == "numpy" and _calls(log) == 6, proc.stderr
+    assert proc.stdout.strip() == "numpy" and _attempts(log) == 6, proc.stderr
     bad = _scalebeam({**env, cbuild.RETRY_ENV: "yes"}, *argv)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.splitlines() == [f"scalebeam: error: {cbuild.RETRY_ENV} = 'yes' is out "
@@ -364,10 +373,11 @@ def test_a_session_whose_build_fails_fails_its_c_tests_with_one_reason(fake):
         == 2, out  # and as the one line of each test's failure
     assert proc.stderr.count("scalebeam: compiling the C backend, once") == 1
     assert "Traceback" not in out and "BuildError" not in out and "skipped" not in out
-    assert _calls(log) == 2  # one build for the session (two flag sets), not one per test
+    assert _attempts(log) == 2  # one build for the session (two flag sets), not one per test
     # the next session reuses the recorded failure and says how to retry
+    calls = _calls(log)
     again = _pytest(env)
-    assert "2 failed" in again.stdout and _calls(log) == 2
+    assert "2 failed" in again.stdout and _calls(log) == calls
     assert again.stdout.count("remembered from an earlier build: SCALEBEAM_C_RETRY=1") >= 2
 
 

@@ -1,8 +1,9 @@
 """A rheology written in the scene: derived, generated and compiled on demand, cached.
 
-The law goes through the same pipeline as a built-in effect; written as the Carreau law,
-it must give the built-in Carreau results (to 1e-13), on both backends, for ramp, sine
-and sweep scenes.  A second process with the same law loads the verified cache entry and
+The law's own functions go through the same pipeline as a built-in effect's, and its
+film is composed of them and the built-in lever; written as the Carreau law, it must give
+the built-in Carreau results (M̄ to 1e-13, integrals within their error estimates), on
+both backends, for ramp, sine and sweep scenes.  A second process with the same law loads the verified cache entry and
 never imports SymPy.  Hostile or unphysical laws are one-line errors with exit code 2.
 """
 from __future__ import annotations
@@ -39,7 +40,11 @@ def test_custom_carreau_equals_the_builtin_law(law_cache, backend, load):
     keys = ["U_el", "W_D", "RED"] if not load else ["W_quarter", "W_cycle", "RED_quarter",
                                                    "M_storage", "M_loss", "tan_delta"]
     for k in keys:
-        assert mine.scalars[k] == pytest.approx(ref.scalars[k], rel=1e-13, abs=0), k
+        # a scene's law is integrated on meshes of its own (it reports no branch points):
+        # two quadratures of one integral, apart by less than their error estimates
+        bound = mine.scalars["errors"].get(k, 0.0) + ref.scalars["errors"].get(k, 0.0)
+        assert abs(mine.scalars[k] - ref.scalars[k]) <= max(bound, 1e-13 * abs(ref.scalars[k])), k
+    # M̄ point by point (no quadrature): the same function to rounding
     np.testing.assert_allclose(mine.curves["Mbar"], ref.curves["Mbar"], rtol=1e-13, atol=0)
     assert mine.scalars["converged"]
 

@@ -119,7 +119,7 @@ def _near_engagement(name: str, args: tuple[float, ...]) -> bool:
 def _overlap_term(name: str, out: str, args: tuple[float, ...], v) -> float:
     """|f|·η/(η − 1) for an η-derivative (see the module docstring), else 0."""
     a = MANIFEST[name]["args"]
-    if out != "d_eta" or "eta" not in a:
+    if not (out == "d_eta" or out.endswith("_d_eta")) or "eta" not in a:
         return 0.0
     eta = args[a.index("eta")]
     return abs(v) * eta / (eta - 1.0)
@@ -191,7 +191,9 @@ def test_every_term_has_a_phase_form():
     from scalebeam_sym.evaluators.backends import model_section
 
     rows = model_section()["effects"]
-    assert {e["phase"] for e in rows} | {e["harmonic"] for e in rows} == set(PHASE_FUNCTIONS)
+    lever = model_section()["film_lever"]  # a scene's law's film is composed of these
+    assert {e["phase"] for e in rows} | {e["harmonic"] for e in rows} \
+        | {lever["phase"], lever["harmonic"]} == set(PHASE_FUNCTIONS)
     assert all(MANIFEST[e["harmonic"]]["outputs"] == [f"{e['harmonic']}_storage",
                                                       f"{e['harmonic']}_loss"] for e in rows)
 

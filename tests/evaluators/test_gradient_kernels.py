@@ -44,25 +44,41 @@ def _value_function(grad: str) -> str:
 
 @pytest.mark.parametrize("name", GRADIENTS)
 def test_every_value_function_has_its_gradient_named(name):
+    # the values (one, or each output of a fused value function), then d_<arg> of the
+    # first and <value>_d_<arg> of the others
     entry = MANIFEST[name]
     base = MANIFEST[_value_function(name)]
+    n = len(base["outputs"])
     assert entry["args"] == base["args"]
-    assert entry["outputs"][1:] == [f"d_{a}" for a in entry["args"]]
+    assert entry["outputs"][1:n] == base["outputs"][1:]
+    prefixes = [""] + [f"{v}_" for v in base["outputs"][1:]]
+    assert entry["outputs"][n:] == [f"{p}d_{a}" for p in prefixes for a in entry["args"]]
 
 
 @pytest.mark.parametrize("name", GRADIENTS)
 def test_gradient_is_the_derivative_of_the_value(backend, name):
     args = MANIFEST[name]["args"]
     points = POINTS if "psi" in args else [dict(POINTS[0], **DIMENSIONAL)]
+    n = len(MANIFEST[_value_function(name)]["outputs"])
     for point in points:
         x = [float(point[a]) for a in args]
         got = getattr(backend, name)(*x)
-        value = float(ref.reference(_value_function(name), *x))
-        assert float(got[0]) == pytest.approx(value, rel=1e-13, abs=1e-300)
-        for i, a in enumerate(args):
-            exact = float(ref.reference_derivative(_value_function(name), *x, wrt=i))
-            assert float(got[1 + i]) == pytest.approx(exact, rel=1e-12, abs=1e-14 * (
-                abs(value) + 1e-300)), f"{name} d_{a} at {point}"
+        values = ref.reference(_value_function(name), *x)
+        values = values if isinstance(values, tuple) else (values,)
+        for k in range(n):
+            value = float(values[k])
+            assert float(got[k]) == pytest.approx(value, rel=1e-13, abs=1e-300)
+            for i, a in enumerate(args):
+                exact = float(_derivative(_value_function(name), x, i, k))
+                assert float(got[n + k * len(args) + i]) == pytest.approx(
+                    exact, rel=1e-12, abs=1e-14 * (abs(value) + 1e-300)), \
+                    f"{name} d_{a} of output {k} at {point}"
+
+
+def _derivative(name: str, x: list[float], i: int, k: int):
+    """∂(output k of ``name``)/∂x_i by mpmath.diff of the 50-digit reference value."""
+    d = ref.reference_derivative(name, *x, wrt=i)
+    return d[k] if isinstance(d, tuple) else d
 
 
 def test_tampered_chain_rule_is_caught():

@@ -40,6 +40,8 @@ args = sys.argv[1:]
 with open({log!r}, "a") as fh:
     fh.write(" ".join(args) + "\\n")
 source = next((a for a in args if a.endswith(".c")), None)
+if source is None:  # the link of a library's units: what it links was compiled here
+    os.execv({real!r}, [{real!r}] + args + {flags!r})
 if {mode!r} == "fail":
     sys.stderr.write("fakecc: error: this compiler is broken\\n")
     sys.exit(1)
@@ -47,15 +49,15 @@ if {mode!r} == "hang":
     # as cc1 and as do: a temporary in TMPDIR that only a finished compile removes
     open(os.path.join(os.environ.get("TMPDIR", "/tmp"), "ccFAKE.s"), "w").write("; asm")
     child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(300)"])
-    with open({log!r} + ".pid", "w") as fh:
-        fh.write(str(child.pid))
+    with open({log!r} + ".pid", "a") as fh:
+        fh.write(str(child.pid) + "\\n")
     child.wait()
     sys.exit(0)
 if {mode!r} == "miscompile":
     text = open(source).read()
     open(source, "w").write(text.replace({old!r}, {new!r}, 1))
 if {mode!r} == "empty":
-    open(source, "w").write("int sb_nothing;\\n")
+    open(source, "w").write("static int sb_nothing;\\n")
 os.execv({real!r}, [{real!r}] + args + {flags!r})  # -O0 last: it wins
 '''
 
@@ -278,13 +280,18 @@ def test_hanging_compiler_is_stopped_at_the_time_limit(tmp_path):
     assert result["backend"] == "numpy"
     assert len(notices) == 2 and "did not finish within 1 s (SCALEBEAM_CC_TIMEOUT)" \
         in notices[1], notices
-    # one attempt only (a hang is not retried with other flags), and its child is gone
-    assert len(log.read_text().splitlines()) == 1
-    assert not _alive(int(Path(str(log) + ".pid").read_text()))
+    # one attempt only (a hang is not retried with other flags): the units it started at
+    # once, all with the first flag set, and every compiler's child is gone
+    calls = log.read_text().splitlines()
+    assert 1 <= len(calls) <= cbuild.build_jobs(), calls
+    assert all("-march=native" in c for c in calls), calls
+    pids = Path(str(log) + ".pid").read_text().split()
+    # a compiler killed before it started its child logged a call and left no pid
+    assert 1 <= len(pids) <= len(calls) and not any(_alive(int(p)) for p in pids)
     _nothing_cached(cache_dir)
     # the next run does not wait for the time limit again: it falls back at once
     result, notices = _run_c(env)
-    assert result["backend"] == "numpy" and len(log.read_text().splitlines()) == 1
+    assert result["backend"] == "numpy" and len(log.read_text().splitlines()) == len(calls)
     assert len(notices) == 1 and "remembered from an earlier build: SCALEBEAM_C_RETRY=1 or " \
         "a larger SCALEBEAM_CC_TIMEOUT builds again" in notices[0], notices
 
@@ -327,7 +334,7 @@ def test_interrupt_during_a_build_stops_the_compiler_and_leaves_nothing(tmp_path
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == code and out == "" and "Traceback" not in err, err
-    assert not _alive(int(pid_file.read_text()))
+    assert not any(_alive(int(p)) for p in pid_file.read_text().split())
     assert not list(tmpdir.iterdir())  # the compiler's temporaries went with its build
     _nothing_cached(cache_dir)
     assert not list(cache_dir.rglob(cbuild.FAILURE))  # an interrupt is not a failed build
@@ -372,8 +379,13 @@ def test_failed_build_is_not_retried_within_a_process(tmp_path):
     assert proc.stdout.strip() == "['numpy', 'numpy', 'numpy', 'numpy', 'numpy'] True"
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 2 and "compiling the C backend" in lines[0], lines
-    # built once per flag set (-march=native, then portable), never again
-    assert len(log.read_text().splitlines()) == 2
+    # built once per flag set (-march=native, then portable; the units started at once
+    # before the first failure stopped the set), never again
+    calls = log.read_text().splitlines()
+    native = [c for c in calls if "-march=native" in c]
+    assert 1 <= len(native) <= cbuild.build_jobs() and 1 <= len(calls) - len(native) \
+        <= cbuild.build_jobs(), calls
+    assert calls == native + [c for c in calls if c not in native], calls
 
 
 def test_sweep_with_a_failing_compiler_notices_once_and_reports_numpy(tmp_path):

@@ -31,11 +31,18 @@ class CLibrary:
     panel_rules: tuple[dict, ...] = field(default=(), repr=False)
     graded_drivers: tuple[dict, ...] = field(default=(), repr=False)
     prefix: str = "sb_"
+    #: functions of another library (at ``link_path``, bound and verified already) whose
+    #: array loops this one calls: their addresses go to ``<prefix><link_setter>`` at bind
+    links: tuple[str, ...] = ()
+    link_path: str | None = None
+    link_setter: str = ""
 
     def spec(self) -> dict:
         """The entries as JSON-ready data (what a child process needs to bind it)."""
         return {"functions": list(self.functions), "panel_rules": list(self.panel_rules),
-                "graded_drivers": list(self.graded_drivers), "prefix": self.prefix}
+                "graded_drivers": list(self.graded_drivers), "prefix": self.prefix,
+                "links": list(self.links), "link_path": self.link_path,
+                "link_setter": self.link_setter}
 
 
 def _check_arity(name: str, expected, got: int, what: str = "arguments") -> None:
@@ -221,6 +228,20 @@ def _c_graded_mesh(lib: ctypes.CDLL, mesh_max: int, prefix: str = "sb_"):
     return call
 
 
+def _link(lib: ctypes.CDLL, spec: dict, prefix: str) -> None:
+    """Hand ``lib`` the addresses of the array loops it calls in the library at
+    ``spec["link_path"]`` (the same process's copy: loading a path again shares it)."""
+    if not spec.get("link_path"):
+        raise OSError("the library calls another one, and none is given")
+    base = ctypes.CDLL(spec["link_path"])
+    names = spec["links"]
+    fns = (ctypes.c_void_p * len(names))(*(
+        ctypes.cast(getattr(base, f"{prefix}{n}_array"), ctypes.c_void_p).value for n in names))
+    setter = getattr(lib, f"{prefix}{spec['link_setter']}")
+    setter.argtypes, setter.restype = [ctypes.c_void_p], None
+    setter(ctypes.cast(fns, ctypes.c_void_p))
+
+
 def bind_library(path: str | os.PathLike, library: CLibrary | dict) -> SimpleNamespace:
     """Load the library at ``path`` and bind every function, kernel and driver that
     ``library`` (a :class:`CLibrary` or its :meth:`~CLibrary.spec`) lists; raises OSError
@@ -228,6 +249,8 @@ def bind_library(path: str | os.PathLike, library: CLibrary | dict) -> SimpleNam
     spec = library.spec() if isinstance(library, CLibrary) else library
     prefix = spec["prefix"]
     lib = ctypes.CDLL(str(path))
+    if spec.get("links"):
+        _link(lib, spec, prefix)
     ns = SimpleNamespace(**{e["name"]: _c_function(lib, e, prefix)
                             for e in spec["functions"]})
     for rule in spec["panel_rules"]:
@@ -240,6 +263,7 @@ def bind_library(path: str | os.PathLike, library: CLibrary | dict) -> SimpleNam
         # one mesh builder serves every driver
         ns.graded_mesh = _c_graded_mesh(lib, drivers[0]["mesh_max"], prefix)
     ns.name = "c"
+    ns.path = str(path)
     # the integrators' calls run without the GIL and hand a sweep thread's turn on
     # (turns.py): threads of a sweep on this backend take turns at their Python
     ns.gil_free = True

@@ -14,8 +14,17 @@ size and the hash before anything may load the library: a truncated, replaced or
 half-written file is reported and discarded, never mapped (a truncated mapping ends the
 process with SIGBUS).
 
-The compile has a time limit (``SCALEBEAM_CC_TIMEOUT`` seconds, default 120), after which
-the compiler's whole process group is killed.  ``CC`` may carry flags (``CC="gcc -O2"``); they come after the toolkit's own, so they win.
+A source in units (``/* sb-unit: <name> */`` lines, as derive writes the generated one:
+one unit per effect, the kinematics, the groups, ...) is built unit by unit: each unit,
+the prologue before the first mark followed by its own lines, is compiled to an object,
+as many at once as this process has CPUs, and the objects are linked.  Objects are
+cached apart (``cache_dir()/objects/<key>.o``, keyed by the unit's text, the header, the
+compiler, the flags and the host) with a record of their size and SHA-256, checked on
+the copy that is linked: a change to the model compiles only the units it touches.
+
+The build has a time limit (``SCALEBEAM_CC_TIMEOUT`` seconds, default 120, for its
+compiles and its link together), after which every compiler's whole process group is
+killed.  ``CC`` may carry flags (``CC="gcc -O2"``); they come after the toolkit's own, so they win.
 
 A build that fails (the compiler's error, the time limit, a library that fails its
 checks) is remembered in the entry as ``failed.json``, so that later processes fall back
@@ -62,6 +71,12 @@ MAX_REASON = 400
 #: a temporary build directory this old (seconds) belongs to a build that died
 STALE_BUILD_AGE = 3600.0
 _LIB_SUFFIX = ".so"
+#: the line that starts a unit of a C source, ``/* sb-unit: <name> */`` (derive writes
+#: them); the text before the first is every unit's prologue
+UNIT_MARK = "/* sb-unit: "
+#: where the units' objects are cached, apart from the libraries: ``<key>.o`` and its
+#: record ``<key>.json`` (size and SHA-256, checked before an object is linked)
+OBJECTS = "objects"
 
 
 class BuildError(RuntimeError):
@@ -199,6 +214,32 @@ def _clean(text: str) -> str:
     """``text`` as one printable line of at most MAX_REASON characters: what a failure
     record may hold, since it ends up on a terminal."""
     return "".join(c if c.isprintable() else " " for c in text).strip()[:MAX_REASON]
+
+
+def units(source: str) -> list[tuple[str, str]]:
+    """(name, text) of each unit of ``source``: the prologue, then the unit's own lines.
+    A source with fewer than two units is one, the whole text (named "")."""
+    lines = source.split("\n")
+    marks = [i for i, line in enumerate(lines) if line.startswith(UNIT_MARK)]
+    if len(marks) < 2:
+        return [("", source)]
+    prologue = lines[:marks[0]]
+    out = []
+    for k, i in enumerate(marks):
+        end = marks[k + 1] if k + 1 < len(marks) else len(lines)
+        name = lines[i][len(UNIT_MARK):].split("*/")[0].strip()
+        if not name.isidentifier() or any(name == n for n, _ in out):
+            raise ValueError(f"unit mark {lines[i]!r}: a unit needs a new identifier")
+        out.append((name, "\n".join(prologue + lines[i:end]) + "\n"))
+    return out
+
+
+def build_jobs() -> int:
+    """Compilers run at once for the units of one build: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
 @lru_cache(maxsize=16)
@@ -365,16 +406,23 @@ class Entry:
                              f"{exc.strerror or exc}", retry=False, remember=False) from None
         tmp = Path(tmp_dir)
         try:
-            (tmp / f"{self.stem}.c").write_text(self.source, "utf-8")
             (tmp / f"{self.stem}.h").write_text(self.header, "utf-8")
             # relative names and cwd: the library's bytes do not depend on the temp path
             # the words of $CC after the compiler come last, so that they take precedence
             built = tmp / f"lib{self.stem}{_LIB_SUFFIX}"
-            cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", built.name,
-                   f"{self.stem}.c", "-lm"]
-            if started is not None:
-                started()
-            _compile(cmd, tmp, timeout)
+            parts = units(self.source)
+            deadline = time.monotonic() + timeout
+            if len(parts) == 1:
+                (tmp / f"{self.stem}.c").write_text(self.source, "utf-8")
+                inputs = [f"{self.stem}.c"]
+                if started is not None:
+                    started()
+            else:
+                # one object per unit, compiled in parallel and cached apart: a change
+                # compiles only the units it touches, then one link
+                inputs = self._objects(parts, tmp, deadline, timeout, started)
+            cmd = [self.cc[0], *self.flags, *self.cc[1:], "-o", built.name, *inputs, "-lm"]
+            _compile(cmd, tmp, timeout, deadline)
             if not built.is_file() or built.stat().st_size == 0:
                 raise BuildError(f"{self.cc[0]} reported success but wrote no library")
             if check is not None:
@@ -395,6 +443,86 @@ class Entry:
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
+    def _object_key(self, text: str) -> str:
+        return _sha256_text(f"object {FORMAT}", text, self.header, self.stem, *self.cc,
+                            _host(self.flags), *self.flags)[:20]
+
+    def _objects(self, parts: list[tuple[str, str]], tmp: Path, deadline: float,
+                 timeout: float, started: Callable[[], None] | None) -> list[str]:
+        """The units' objects in ``tmp`` (names to link): each verified from the object
+        cache, or compiled (those missing, at once up to :func:`build_jobs`) and cached."""
+        store = self.directory.parent / OBJECTS
+        flags = [f for f in self.flags if f != "-shared"]
+        names, todo = [], []
+        for name, text in parts:
+            key = self._object_key(text)
+            obj = f"{name}.o"
+            names.append(obj)
+            if _copy_verified_object(store, key, tmp / obj):
+                continue
+            (tmp / f"{name}.c").write_text(text, "utf-8")
+            todo.append((key, obj, [self.cc[0], *flags, *self.cc[1:], "-c", "-o", obj,
+                                    f"{name}.c"]))
+        if started is not None:
+            started()
+        _compile_many([cmd for _, _, cmd in todo], tmp, deadline, timeout)
+        for key, obj, _ in todo:
+            if not (tmp / obj).is_file() or (tmp / obj).stat().st_size == 0:
+                raise BuildError(f"{self.cc[0]} reported success but wrote no object {obj}")
+            _store_object(store, key, tmp / obj)
+        return names
+
+
+def _object_record(store: Path, key: str) -> dict | None:
+    try:
+        rec = json.loads((store / f"{key}.json").read_text("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        return None
+    if not isinstance(rec, dict) or rec.get("format") != FORMAT or rec.get("key") != key:
+        return None
+    return rec
+
+
+def _copy_verified_object(store: Path, key: str, target: Path) -> bool:
+    """Copy the cached object ``key`` to ``target`` if the copy has the size and SHA-256
+    its record gives (anything else is never linked: the unit is compiled again)."""
+    rec = _object_record(store, key)
+    if rec is None:
+        return False
+    try:
+        shutil.copyfile(store / f"{key}.o", target)
+        if target.stat().st_size == rec.get("size") and _sha256_file(target) == rec.get("sha256"):
+            return True
+        target.unlink()
+    except OSError:
+        with contextlib.suppress(OSError):
+            target.unlink()
+    return False
+
+
+def _store_object(store: Path, key: str, built: Path) -> None:
+    """Copy a new object into the object cache, its record last (a crash leaves an
+    object without a record, which is never used); a cache that cannot be written keeps
+    nothing (the build goes on with its own copy)."""
+    try:
+        store.mkdir(parents=True, exist_ok=True)
+        tmp = store / f".{key}.{os.getpid()}.tmp"
+        shutil.copyfile(built, tmp)
+        os.replace(tmp, store / f"{key}.o")
+        record = {"format": FORMAT, "key": key, "size": built.stat().st_size,
+                  "sha256": _sha256_file(built)}
+        tmp_rec = store / f".{key}.{os.getpid()}.json.tmp"
+        tmp_rec.write_text(json.dumps(record) + "\n", "utf-8")
+        os.replace(tmp_rec, store / f"{key}.json")
+    except OSError:
+        return
+
+
+def _host(flags) -> str:
+    """What a build with ``flags`` depends on of the host: its CPU where the flags tune
+    for it, else nothing."""
+    return host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
+
 
 def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
           stem: str = "scalebeam") -> Entry:
@@ -402,41 +530,69 @@ def entry(cc: list[str], flags: tuple[str, ...], source: str, header: str,
     ``header``) built by ``cc`` with ``flags`` on this host."""
     if not stem.isidentifier():
         raise ValueError(f"library stem must be an identifier, got {stem!r}")
-    host = host_id() if any(f.startswith(("-march=", "-mcpu=")) for f in flags) else ""
     content = content_digest(stem, source, header)
-    key = _sha256_text(f"format {FORMAT}", content, *cc, host, *flags)[:16]
+    key = _sha256_text(f"format {FORMAT}", content, *cc, _host(flags), *flags)[:16]
     return Entry(cache_dir() / key, key, content, tuple(cc),
                  tuple(flags), stem, source, header)
 
 
-def _compile(cmd: list[str], cwd: Path, timeout: float) -> None:
-    """Run the compiler in its own process group; on the time limit (or an interrupt)
-    the whole group is killed, so no cc1 or linker outlives it."""
+def _compile(cmd: list[str], cwd: Path, timeout: float, deadline: float | None = None) -> None:
+    """Run one compile (see :func:`_compile_many`): ``deadline``, when the build's limit
+    ends (its earlier compiles counted), else ``timeout`` from now."""
+    _compile_many([cmd], cwd, time.monotonic() + timeout if deadline is None else deadline,
+                  timeout)
+
+
+def _failed(err: str, returncode: int) -> BuildError:
+    """The failure of a compile: its first line naming an error (else its first line)."""
+    lines = [ln for ln in err.splitlines() if "error" in ln] or err.splitlines() or [""]
+    why = lines[0].strip()[:200] or f"exit status {returncode}"
+    return BuildError(f"C compile failed: {why}")
+
+
+def _compile_many(cmds: list[list[str]], cwd: Path, deadline: float, timeout: float) -> None:
+    """Run the compiles, up to :func:`build_jobs` at once, each in its own process group;
+    the first failure, the time limit (``deadline``) or an interrupt kills every group
+    still running, so no cc1 or linker outlives the build."""
     import subprocess
 
+    jobs = build_jobs()
+    pending = list(cmds)
+    running: list[tuple[subprocess.Popen, list[str]]] = []
     try:
-        # TMPDIR: the compiler's own temporaries (cc*.s, cc*.o) go into the build's
-        # directory, which is removed whatever happens, also when the group is killed
-        proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                errors="replace", start_new_session=True,
-                                env={**os.environ, "TMPDIR": str(cwd)})
-    except OSError as exc:
-        raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}", retry=False,
-                         remember=False) from None
-    try:
-        _, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        _kill_group(proc)
-        raise BuildError(f"{cmd[0]} did not finish within {timeout:g} s ({TIMEOUT_ENV})",
-                         retry=False, timeout=timeout) from None
+        while pending or running:
+            while pending and len(running) < jobs:
+                cmd = pending.pop(0)
+                try:
+                    # TMPDIR: the compiler's own temporaries (cc*.s, cc*.o) go into the
+                    # build's directory, removed whatever happens, also when it is killed
+                    proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL,
+                                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                            text=True, errors="replace",
+                                            start_new_session=True,
+                                            env={**os.environ, "TMPDIR": str(cwd)})
+                except OSError as exc:
+                    raise BuildError(f"cannot run {cmd[0]}: {exc.strerror or exc}",
+                                     retry=False, remember=False) from None
+                running.append((proc, cmd))
+            proc, cmd = running[0]
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise BuildError(f"{cmd[0]} did not finish within {timeout:g} s "
+                                 f"({TIMEOUT_ENV})", retry=False, timeout=timeout)
+            # the oldest first: its stderr is read to the end while it runs (no pipe fills)
+            try:
+                _, err = proc.communicate(timeout=min(left, 0.05) if len(running) > 1 else left)
+            except subprocess.TimeoutExpired:
+                running.append(running.pop(0))  # the next one's turn to be waited on
+                continue
+            running.pop(0)
+            if proc.returncode != 0:
+                raise _failed(err, proc.returncode)
     except BaseException:
-        _kill_group(proc)
+        for proc, _ in running:
+            _kill_group(proc)
         raise
-    if proc.returncode != 0:
-        lines = [ln for ln in err.splitlines() if "error" in ln] or err.splitlines() or [""]
-        why = lines[0].strip()[:200] or f"exit status {proc.returncode}"
-        raise BuildError(f"C compile failed: {why}")
 
 
 def _kill_group(proc) -> None:
@@ -455,4 +611,5 @@ def _kill_group(proc) -> None:
 
 __all__ = ["BuildError", "CFLAGS", "NATIVE_FLAGS", "TIMEOUT_ENV", "RETRY_ENV",
            "DEFAULT_TIMEOUT", "Entry", "build_timeout", "cache_dir", "compiler_command", "entry",
-           "host_id", "missing_compiler_reason", "retry_hint", "retry_requested", "sources"]
+           "host_id", "missing_compiler_reason", "retry_hint", "retry_requested", "sources",
+           "units", "build_jobs", "UNIT_MARK", "OBJECTS"]
