@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import methods as M
+from .builds import c_build_costs
 from .laws import law_costs
 from .measure import (_ACTIVE, Config, Results, Row, best_time, best_times_in_turns,  # noqa: F401
                       cli_once, cli_seconds,
@@ -329,6 +330,9 @@ def run_costs(res: Results) -> None:
         progress("a scene's own law: its first run (derived and compiled), a cached run, "
                  "the built-in law's run")
         res.facts.update(law_costs(3 if cfg.quick else 5))
+        if not cfg.quick:
+            progress("the generated C library's build: every unit, then one unit changed")
+            res.facts.update(c_build_costs())
     if cfg.big_sweep:
         progress(f"{cfg.big_sweep:.0e}-point state_carreau sweep: peak memory (subprocess)")
         for be in ("numpy", "c"):
