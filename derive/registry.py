@@ -16,6 +16,7 @@ from scalebeam_sym.model.moment import bounded_by_lock
 from scalebeam_sym.symbols import SYMBOLS, d, eta, l, psi
 
 from .spec import KIN_ARGS, FunctionSpec
+from .state_spec import memory_entry
 
 
 def _order(names) -> list[str]:
@@ -39,6 +40,10 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
         # each group replaced by the parameters it is made of (bending needs none)
         args = {a.name for s in specs if s.family == name and s.name.startswith(("Mbar_", "U_"))
                 for a in s.args} - {"psi", "psidot"}
+        memory = memory_entry(name, by_name)
+        if memory is not None:
+            # its memory's parameters (λ_M) too; its state is not a parameter
+            args |= set(memory["args"]) - set(memory["state"]) - {"psi", "psidot"}
         params = set()
         for a in args:
             params |= _group_params(a) if a in GROUPS else {a}
@@ -71,6 +76,8 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "branch": branch,
             "viscosity_ratio": (f"viscosity_ratio_{label}"
                                 if f"viscosity_ratio_{label}" in by_name else None),
+            # its state, where it has one (derive.state_spec: a film's memory)
+            "memory": memory,
         })
     return rows
 

@@ -25,6 +25,7 @@ from .function_spec import _ARG_CANON, FunctionSpec, ModelError, _args_of, _chec
 from .gradients import D2RB, D2TH, closed_gradient, gradient_outputs
 from .printers import real_abs_sign
 from .rewrites import stable_gradients
+from .state_spec import memory_specs
 
 
 #: r̄' and r̄'' in their stable forms (rewrites.hypot_gradient), put in before substitution
@@ -242,6 +243,7 @@ def build_specs() -> list[FunctionSpec]:
     specs += lever_specs()
     for name in EFFECTS:
         specs += _effect_specs(name)
+    specs += memory_specs(substitute_kinematics, _with_psi)
     for comp, effects in COMPOSITIONS.items():
         expr = _moment_total(effects)
         specs.append(FunctionSpec(

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'film_lever', 'grad_film_lever', 'film_lever_phase', 'film_lever_harmonic', 'film_rate', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'film_lever', 'grad_film_lever', 'film_lever_phase', 'film_lever_harmonic', 'film_rate', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'memory_fluid_newtonian', 'memory_fluid_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -1883,6 +1883,136 @@ def Mharmonic_kelvin_voigt_scales(phi, A, Omega, s_psi, s_rate, eta, K_s, tau_B)
     Outputs: Mharmonic_kelvin_voigt_scales_storage, Mharmonic_kelvin_voigt_scales_loss. Ops after CSE: 33; transcendental calls: 5.
     """
     return _chunked(_Mharmonic_kelvin_voigt_scales_kernel, (_arr(phi), _arr(A), _arr(Omega), _arr(s_psi), _arr(s_rate), _arr(eta), _arr(K_s), _arr(tau_B),))
+
+
+def _memory_fluid_newtonian_branch0(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, lambda_M, mu0, tau_film):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/mu0)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = (1/2)*psi
+        x4 = numpy.cos(x3)
+        x5 = eta*psi*x4
+        x6 = numpy.sin(x3)
+        x7 = x6*(3 - 4*(x6*x6))
+        x8 = (x4*x4)
+        x9 = 4*x8 - 3
+        x10 = numpy.sqrt((1 - x5)*(x5 + 1))
+        x11 = x10*x4*x9 + x5*x7
+        x12 = -x11 - x2
+        x13 = eta*psi*x8*x9 - x10*x7
+        x14 = x1*x3 + x13
+        x15 = (1/_norm2(x12, x14))
+        x16 = 3/2 - (-eta*x3*x6 + eta*x4)/x10
+        x17 = -x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x2)
+        x18 = alpha_L*d**3/(E_B*H**3)
+        x19 = 12*x18
+        x20 = delta_L*eta*(tau_film*tau_film)*x0
+        return (mu0*(-tau_film*x0 + eta*psidot*x15*x17/delta_L)/lambda_M, (eta*eta)*tau_film*x15*x17*x19, 6*lambda_M*x18*x20, x19*x20)
+
+
+def _memory_fluid_newtonian_branch1(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, lambda_M, mu0, tau_film):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/mu0)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = eta*psi*x2
+        x4 = numpy.sin(x1)
+        x5 = x4*(3 - 4*(x4*x4))
+        x6 = (x2*x2)
+        x7 = 4*x6 - 3
+        x8 = numpy.sqrt((1 - x3)*(x3 + 1))
+        x9 = x2*x7*x8 + x3*x5
+        x10 = eta*psi*x6*x7 - x5*x8
+        x11 = -x10
+        x12 = (1/_norm2(-eta*x9 + 1, -eta*x11 + (1/2)*psi))
+        x13 = 3/2 - (-eta*x1*x4 + eta*x2)/x8
+        x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta
+        x15 = alpha_L*d**3/(E_B*H**3)
+        x16 = 6*x15
+        x17 = delta_L*eta*(tau_film*tau_film)*x0
+        return (mu0*(-tau_film*x0 + (1/2)*eta*psidot*x12*x14/delta_L)/lambda_M, (eta*eta)*tau_film*x12*x14*x16, lambda_M*x16*x17, 12*x15*x17)
+
+
+def _memory_fluid_newtonian_condition(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, lambda_M, mu0, tau_film):
+    return numpy.less(eta, 2)
+
+
+def memory_fluid_newtonian(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, lambda_M, mu0, tau_film):
+    """Couette drag of a Newtonian film with memory (Maxwell, modulus μ0/λ_M): the rate of its stress τ_film [Pa/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dtau_film_dt, Mbar, stored, dissipation. Ops after CSE: 78; transcendental calls: 4.
+    """
+    return _branched(_memory_fluid_newtonian_condition, _memory_fluid_newtonian_branch0, _memory_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(lambda_M), _arr(mu0), _arr(tau_film),))
+
+
+def _memory_fluid_carreau_branch0(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, lambda_M, mu0, mu_inf, tau_film):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = (1/2)*psi
+        x4 = numpy.cos(x3)
+        x5 = eta*psi*x4
+        x6 = numpy.sin(x3)
+        x7 = x6*(3 - 4*(x6*x6))
+        x8 = (x4*x4)
+        x9 = 4*x8 - 3
+        x10 = numpy.sqrt((1 - x5)*(x5 + 1))
+        x11 = x10*x4*x9 + x5*x7
+        x12 = -x11 - x2
+        x13 = eta*psi*x8*x9 - x10*x7
+        x14 = x1*x3 + x13
+        x15 = (1/_norm2(x12, x14))
+        x16 = 3/2 - (-eta*x3*x6 + eta*x4)/x10
+        x17 = -x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x2)
+        x18 = x15*x17
+        x19 = (1/(mu_inf + (mu0 - mu_inf)*_pow_1p2(Lambda*eta*psidot*x0*x18, m - 1)))
+        x20 = alpha_L*d**3/(E_B*H**3)
+        x21 = 12*x20
+        x22 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*(eta*psidot*x0*x15*x17 - tau_film*x19)/lambda_M, (eta*eta)*tau_film*x18*x21, 6*lambda_M*x20*x22/mu0, x19*x21*x22)
+
+
+def _memory_fluid_carreau_branch1(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, lambda_M, mu0, mu_inf, tau_film):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = eta*psi*x2
+        x4 = numpy.sin(x1)
+        x5 = x4*(3 - 4*(x4*x4))
+        x6 = (x2*x2)
+        x7 = 4*x6 - 3
+        x8 = numpy.sqrt((1 - x3)*(x3 + 1))
+        x9 = x2*x7*x8 + x3*x5
+        x10 = eta*psi*x6*x7 - x5*x8
+        x11 = -x10
+        x12 = (1/_norm2(-eta*x9 + 1, -eta*x11 + (1/2)*psi))
+        x13 = 3/2 - (-eta*x1*x4 + eta*x2)/x8
+        x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta
+        x15 = x12*x14
+        x16 = (1/(mu_inf + (mu0 - mu_inf)*_pow_1p2((1/2)*Lambda*eta*psidot*x0*x15, m - 1)))
+        x17 = alpha_L*d**3/(E_B*H**3)
+        x18 = 6*x17
+        x19 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*((1/2)*eta*psidot*x0*x12*x14 - tau_film*x16)/lambda_M, (eta*eta)*tau_film*x15*x18, lambda_M*x18*x19/mu0, 12*x16*x17*x19)
+
+
+def _memory_fluid_carreau_condition(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, lambda_M, mu0, mu_inf, tau_film):
+    return numpy.less(eta, 2)
+
+
+def memory_fluid_carreau(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, lambda_M, mu0, mu_inf, tau_film):
+    """Couette drag of a Carreau film with memory (Maxwell, modulus μ0/λ_M): the rate of its stress τ_film [Pa/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dtau_film_dt, Mbar, stored, dissipation. Ops after CSE: 90; transcendental calls: 5.
+    """
+    return _branched(_memory_fluid_carreau_condition, _memory_fluid_carreau_branch0, _memory_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(m), _arr(E_B), _arr(H), _arr(Lambda), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(lambda_M), _arr(mu0), _arr(mu_inf), _arr(tau_film),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):

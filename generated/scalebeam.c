@@ -7196,6 +7196,444 @@ void sb_viscosity_ratio_newtonian_array(long sb_count, const double *psi, long p
     }
 }
 
+/* Couette drag of a Newtonian film with memory (Maxwell, modulus μ0/λ_M): the rate of its stress τ_film [Pa/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 78. */
+void sb_memory_fluid_newtonian(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double lambda_M, double mu0, double tau_film, double *dtau_film_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/mu0;
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = (1.0/2.0)*psi;
+        const double x4 = sb_cos(x3);
+        const double x5 = eta*psi*x4;
+        const double x6 = sb_sin(x3);
+        const double x7 = x6*(3 - 4*(x6*x6));
+        const double x8 = (x4*x4);
+        const double x9 = 4*x8 - 3;
+        const double x10 = sqrt((1 - x5)*(x5 + 1));
+        const double x11 = x10*x4*x9 + x5*x7;
+        const double x12 = -x11 - x2;
+        const double x13 = eta*psi*x8*x9 - x10*x7;
+        const double x14 = x1*x3 + x13;
+        const double x15 = 1.0/sb_norm2(x12, x14);
+        const double x16 = 3.0/2.0 - (-eta*x3*x6 + eta*x4)/x10;
+        const double x17 = -x12*x13*x16 + (1.0/2.0)*x14*(-2*x11*x16 - x2);
+        const double x18 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x19 = 12*x18;
+        const double x20 = delta_L*eta*(tau_film*tau_film)*x0;
+        *dtau_film_dt = mu0*(-tau_film*x0 + eta*psidot*x15*x17/delta_L)/lambda_M;
+        *Mbar = (eta*eta)*tau_film*x15*x17*x19;
+        *stored = 6*lambda_M*x18*x20;
+        *dissipation = x19*x20;
+        return;
+    } else {
+        const double x0 = 1.0/mu0;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = eta*psi*x2;
+        const double x4 = sb_sin(x1);
+        const double x5 = x4*(3 - 4*(x4*x4));
+        const double x6 = (x2*x2);
+        const double x7 = 4*x6 - 3;
+        const double x8 = sqrt((1 - x3)*(x3 + 1));
+        const double x9 = x2*x7*x8 + x3*x5;
+        const double x10 = eta*psi*x6*x7 - x5*x8;
+        const double x11 = -x10;
+        const double x12 = 1.0/sb_norm2(-eta*x9 + 1, -eta*x11 + (1.0/2.0)*psi);
+        const double x13 = 3.0/2.0 - (-eta*x1*x4 + eta*x2)/x8;
+        const double x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta;
+        const double x15 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x16 = 6*x15;
+        const double x17 = delta_L*eta*(tau_film*tau_film)*x0;
+        *dtau_film_dt = mu0*(-tau_film*x0 + (1.0/2.0)*eta*psidot*x12*x14/delta_L)/lambda_M;
+        *Mbar = (eta*eta)*tau_film*x12*x14*x16;
+        *stored = lambda_M*x16*x17;
+        *dissipation = 12*x15*x17;
+        return;
+    }
+}
+
+void sb_memory_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *lambda_M, long lambda_M_stride, const double *mu0, long mu0_stride, const double *tau_film, long tau_film_stride, double *dtau_film_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_lambda_M[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_tau_film[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (lambda_M_stride == 1) {
+            memcpy(sb_a_lambda_M, lambda_M + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_M_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[(sb_0 + sb_i)*lambda_M_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (tau_film_stride == 1) {
+            memcpy(sb_a_tau_film, tau_film + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_film_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[(sb_0 + sb_i)*tau_film_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_mu0[sb_i];
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+                x3[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                    sb_out0 |= sb_trig_out(x3[sb_i]);
+                    x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                    sb_out1 |= sb_trig_out(x3[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x4[sb_i];
+                x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 1.0/sb_f0[sb_i];
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_a_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                x18[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x19[sb_i] = 12*x18[sb_i];
+                x20[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i])*x0[sb_i];
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*(-sb_a_tau_film[sb_i]*x0[sb_i] + sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x15[sb_i]*x17[sb_i]/sb_a_delta_L[sb_i])/sb_a_lambda_M[sb_i];
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x15[sb_i]*x17[sb_i]*x19[sb_i];
+                stored[sb_0 + sb_i] = 6*sb_a_lambda_M[sb_i]*x18[sb_i]*x20[sb_i];
+                dissipation[sb_0 + sb_i] = x19[sb_i]*x20[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_mu0[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                x10[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                x11[sb_i] = -x10[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x12[sb_i] = 1.0/sb_f0[sb_i];
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                x14[sb_i] = -sb_a_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_a_eta[sb_i];
+                x15[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x16[sb_i] = 6*x15[sb_i];
+                x17[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i])*x0[sb_i];
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*(-sb_a_tau_film[sb_i]*x0[sb_i] + (1.0/2.0)*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x12[sb_i]*x14[sb_i]/sb_a_delta_L[sb_i])/sb_a_lambda_M[sb_i];
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x12[sb_i]*x14[sb_i]*x16[sb_i];
+                stored[sb_0 + sb_i] = sb_a_lambda_M[sb_i]*x16[sb_i]*x17[sb_i];
+                dissipation[sb_0 + sb_i] = 12*x15[sb_i]*x17[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_lambda_M[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_tau_film[SB_CHUNK];
+                double sb_o_dtau_film_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_lambda_M[sb_i] = sb_a_lambda_M[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_tau_film[sb_i] = sb_a_tau_film[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_mu0[sb_i];
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                        x3[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                            sb_out0 |= sb_trig_out(x3[sb_i]);
+                            x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                            sb_out1 |= sb_trig_out(x3[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x4[sb_i];
+                        x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                        x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                        x13[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                        x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 1.0/sb_f0[sb_i];
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_g_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                        x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                        x18[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x19[sb_i] = 12*x18[sb_i];
+                        x20[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i])*x0[sb_i];
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*(-sb_g_tau_film[sb_i]*x0[sb_i] + sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x15[sb_i]*x17[sb_i]/sb_g_delta_L[sb_i])/sb_g_lambda_M[sb_i];
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x15[sb_i]*x17[sb_i]*x19[sb_i];
+                        sb_o_stored[sb_i] = 6*sb_g_lambda_M[sb_i]*x18[sb_i]*x20[sb_i];
+                        sb_o_dissipation[sb_i] = x19[sb_i]*x20[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_mu0[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x2[sb_i];
+                        x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x7[sb_i] = 4*x6[sb_i] - 3;
+                        x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                        x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                        x10[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                        x11[sb_i] = -x10[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x12[sb_i] = 1.0/sb_f0[sb_i];
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                        x14[sb_i] = -sb_g_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_g_eta[sb_i];
+                        x15[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x16[sb_i] = 6*x15[sb_i];
+                        x17[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i])*x0[sb_i];
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*(-sb_g_tau_film[sb_i]*x0[sb_i] + (1.0/2.0)*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x12[sb_i]*x14[sb_i]/sb_g_delta_L[sb_i])/sb_g_lambda_M[sb_i];
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x12[sb_i]*x14[sb_i]*x16[sb_i];
+                        sb_o_stored[sb_i] = sb_g_lambda_M[sb_i]*x16[sb_i]*x17[sb_i];
+                        sb_o_dissipation[sb_i] = 12*x15[sb_i]*x17[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dtau_film_dt[sb_0 + sb_ix[sb_i]] = sb_o_dtau_film_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
+                }
+            }
+        }
+    }
+}
+
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
     if (eta < 2) {
@@ -10609,6 +11047,542 @@ void sb_viscosity_ratio_carreau_array(long sb_count, const double *psi, long psi
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     viscosity_ratio_carreau[sb_0 + sb_ix[sb_i]] = sb_o_viscosity_ratio_carreau[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Carreau film with memory (Maxwell, modulus μ0/λ_M): the rate of its stress τ_film [Pa/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 90. */
+void sb_memory_fluid_carreau(double psi, double eta, double psidot, double m, double E_B, double H, double Lambda, double alpha_L, double d, double delta_L, double lambda_M, double mu0, double mu_inf, double tau_film, double *dtau_film_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/delta_L;
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = (1.0/2.0)*psi;
+        const double x4 = sb_cos(x3);
+        const double x5 = eta*psi*x4;
+        const double x6 = sb_sin(x3);
+        const double x7 = x6*(3 - 4*(x6*x6));
+        const double x8 = (x4*x4);
+        const double x9 = 4*x8 - 3;
+        const double x10 = sqrt((1 - x5)*(x5 + 1));
+        const double x11 = x10*x4*x9 + x5*x7;
+        const double x12 = -x11 - x2;
+        const double x13 = eta*psi*x8*x9 - x10*x7;
+        const double x14 = x1*x3 + x13;
+        const double x15 = 1.0/sb_norm2(x12, x14);
+        const double x16 = 3.0/2.0 - (-eta*x3*x6 + eta*x4)/x10;
+        const double x17 = -x12*x13*x16 + (1.0/2.0)*x14*(-2*x11*x16 - x2);
+        const double x18 = x15*x17;
+        const double x19 = 1.0/(mu_inf + (mu0 - mu_inf)*sb_pow_1p2_sel(Lambda*eta*psidot*x0*x18, m - 1));
+        const double x20 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x21 = 12*x20;
+        const double x22 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*(eta*psidot*x0*x15*x17 - tau_film*x19)/lambda_M;
+        *Mbar = (eta*eta)*tau_film*x18*x21;
+        *stored = 6*lambda_M*x20*x22/mu0;
+        *dissipation = x19*x21*x22;
+        return;
+    } else {
+        const double x0 = 1.0/delta_L;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = eta*psi*x2;
+        const double x4 = sb_sin(x1);
+        const double x5 = x4*(3 - 4*(x4*x4));
+        const double x6 = (x2*x2);
+        const double x7 = 4*x6 - 3;
+        const double x8 = sqrt((1 - x3)*(x3 + 1));
+        const double x9 = x2*x7*x8 + x3*x5;
+        const double x10 = eta*psi*x6*x7 - x5*x8;
+        const double x11 = -x10;
+        const double x12 = 1.0/sb_norm2(-eta*x9 + 1, -eta*x11 + (1.0/2.0)*psi);
+        const double x13 = 3.0/2.0 - (-eta*x1*x4 + eta*x2)/x8;
+        const double x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta;
+        const double x15 = x12*x14;
+        const double x16 = 1.0/(mu_inf + (mu0 - mu_inf)*sb_pow_1p2_sel((1.0/2.0)*Lambda*eta*psidot*x0*x15, m - 1));
+        const double x17 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x18 = 6*x17;
+        const double x19 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*((1.0/2.0)*eta*psidot*x0*x12*x14 - tau_film*x16)/lambda_M;
+        *Mbar = (eta*eta)*tau_film*x15*x18;
+        *stored = lambda_M*x18*x19/mu0;
+        *dissipation = 12*x16*x17*x19;
+        return;
+    }
+}
+
+void sb_memory_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *m, long m_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *Lambda, long Lambda_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *lambda_M, long lambda_M_stride, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, const double *tau_film, long tau_film_stride, double *dtau_film_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_Lambda[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_lambda_M[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double sb_a_tau_film[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK];
+    double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (Lambda_stride == 1) {
+            memcpy(sb_a_Lambda, Lambda + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Lambda_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (lambda_M_stride == 1) {
+            memcpy(sb_a_lambda_M, lambda_M + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_M_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[(sb_0 + sb_i)*lambda_M_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        if (tau_film_stride == 1) {
+            memcpy(sb_a_tau_film, tau_film + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_film_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[(sb_0 + sb_i)*tau_film_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+                x3[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                    sb_out0 |= sb_trig_out(x3[sb_i]);
+                    x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                    sb_out1 |= sb_trig_out(x3[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x4[sb_i];
+                x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 1.0/sb_f0[sb_i];
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_a_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                x18[sb_i] = x15[sb_i]*x17[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = 1.0/(sb_a_mu_inf[sb_i] + sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]));
+                x20[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x21[sb_i] = 12*x20[sb_i];
+                x22[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*(sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i]*x17[sb_i] - sb_a_tau_film[sb_i]*x19[sb_i])/sb_a_lambda_M[sb_i];
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x18[sb_i]*x21[sb_i];
+                stored[sb_0 + sb_i] = 6*sb_a_lambda_M[sb_i]*x20[sb_i]*x22[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = x19[sb_i]*x21[sb_i]*x22[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                x10[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                x11[sb_i] = -x10[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x12[sb_i] = 1.0/sb_f0[sb_i];
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                x14[sb_i] = -sb_a_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_a_eta[sb_i];
+                x15[sb_i] = x12[sb_i]*x14[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast((1.0/2.0)*sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out((1.0/2.0)*sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out((1.0/2.0)*sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2((1.0/2.0)*sb_a_Lambda[sb_i]*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 1.0/(sb_a_mu_inf[sb_i] + sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]));
+                x17[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x18[sb_i] = 6*x17[sb_i];
+                x19[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*((1.0/2.0)*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x12[sb_i]*x14[sb_i] - sb_a_tau_film[sb_i]*x16[sb_i])/sb_a_lambda_M[sb_i];
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x15[sb_i]*x18[sb_i];
+                stored[sb_0 + sb_i] = sb_a_lambda_M[sb_i]*x18[sb_i]*x19[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = 12*x16[sb_i]*x17[sb_i]*x19[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_Lambda[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_lambda_M[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_mu_inf[SB_CHUNK];
+                double sb_g_tau_film[SB_CHUNK];
+                double sb_o_dtau_film_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_Lambda[sb_i] = sb_a_Lambda[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_lambda_M[sb_i] = sb_a_lambda_M[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_mu_inf[sb_i] = sb_a_mu_inf[sb_ix[sb_i]];
+                    sb_g_tau_film[sb_i] = sb_a_tau_film[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                        x3[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                            sb_out0 |= sb_trig_out(x3[sb_i]);
+                            x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                            sb_out1 |= sb_trig_out(x3[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x4[sb_i];
+                        x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                        x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                        x13[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                        x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 1.0/sb_f0[sb_i];
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_g_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                        x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                        x18[sb_i] = x15[sb_i]*x17[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = 1.0/(sb_g_mu_inf[sb_i] + sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]));
+                        x20[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x21[sb_i] = 12*x20[sb_i];
+                        x22[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*(sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i]*x17[sb_i] - sb_g_tau_film[sb_i]*x19[sb_i])/sb_g_lambda_M[sb_i];
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x18[sb_i]*x21[sb_i];
+                        sb_o_stored[sb_i] = 6*sb_g_lambda_M[sb_i]*x20[sb_i]*x22[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = x19[sb_i]*x21[sb_i]*x22[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x2[sb_i];
+                        x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x7[sb_i] = 4*x6[sb_i] - 3;
+                        x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                        x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                        x10[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                        x11[sb_i] = -x10[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x12[sb_i] = 1.0/sb_f0[sb_i];
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                        x14[sb_i] = -sb_g_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_g_eta[sb_i];
+                        x15[sb_i] = x12[sb_i]*x14[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast((1.0/2.0)*sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out((1.0/2.0)*sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out((1.0/2.0)*sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2((1.0/2.0)*sb_g_Lambda[sb_i]*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 1.0/(sb_g_mu_inf[sb_i] + sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]));
+                        x17[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x18[sb_i] = 6*x17[sb_i];
+                        x19[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*((1.0/2.0)*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x12[sb_i]*x14[sb_i] - sb_g_tau_film[sb_i]*x16[sb_i])/sb_g_lambda_M[sb_i];
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x15[sb_i]*x18[sb_i];
+                        sb_o_stored[sb_i] = sb_g_lambda_M[sb_i]*x18[sb_i]*x19[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = 12*x16[sb_i]*x17[sb_i]*x19[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dtau_film_dt[sb_0 + sb_ix[sb_i]] = sb_o_dtau_film_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
                 }
             }
         }

@@ -169,6 +169,9 @@ PARAMS: dict[str, Param] = {
         Param("tau_B", r"\tau_B", "substrate retardation time (its viscosity over its "
               "modulus, eta_B/E_B)", "s", 0.0, 1e6, False, False, source="scene (no paper value)",
               table="beam"),
+        Param("lambda_M", r"\lambda_M", "relaxation time of the film's memory (a Maxwell "
+              "film, modulus mu0/lambda_M; 0: no memory)", "s", 0.0, 1e6, False, False,
+              default=0.0, source="scene (no paper value)", table="fluid"),
     ]
 }
 
@@ -190,7 +193,7 @@ for _table, _names in _TABLES.items():
 # Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
 _POSITIVE = {"eta", "d", "l", "L", "D", "H", "b", "E_B", "E_sc", "C_B", "mu0", "a_c", "h",
              "alpha_L", "delta_L", "L_B", "rho_B", "m"}
-_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B"}
+_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "lambda_M"}
 _SYMBOLS: dict = {}
 
 
@@ -226,6 +229,7 @@ DIMENSIONS: dict[str, tuple[int, int, int]] = {
     "mu0": (1, -1, -1), "mu_inf": (1, -1, -1), "Lambda": (0, 0, 1), "m": (0, 0, 0),
     "a_c": (0, 2, 0), "h": (0, 1, 0), "alpha_L": (0, 0, 0), "delta_L": (0, 0, 0),
     "L_B": (0, 1, 0), "rho_B": (1, -3, 0), "tau_B": (0, 0, 1),
+    "lambda_M": (0, 0, 1),
 }
 
 

@@ -86,6 +86,12 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str, per_point: 
     scene's load differentiates its quantities; ``converged`` per point with
     ``per_point``, else for all points together."""
     notes: list[str] = []
+    for key, value in scene.memory_keys(v):
+        # the state's sensitivities are not derived yet: refused, never the viscous ones
+        raise InputError(
+            f"exact sensitivities of an effect with state are not available yet ({key} = "
+            f"{value:g})", key=key, value=value, valid="0",
+            hint=f"use finite differences of runs, or {key} = 0")
     values, d, err, g = scene.loading.gradient(scene, v, backend, per_point)
     conv = np.asarray(g.converged, bool) if per_point else bool(np.all(g.converged))
     engaged = bool(np.all(g.engaged))

@@ -39,12 +39,14 @@ from ..model import modes
 from ..model.groups import GROUPS
 from ..model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
 from ..model.film_lever import film_lever
+from ..model.memory import TAU
 from ..model.phase import PHASE_ARGS, at_phase, harmonic_forms, phase_form
 from ..symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
 _ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()},
-                                      "k": modes.k, **{s.name: s for s in PHASE_ARGS}}
+                                      "k": modes.k, **{s.name: s for s in PHASE_ARGS},
+                                      TAU.name: TAU}
 
 _KIN_NAMES = ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
               "lock_residual", "dlock_residual_dpsi")
@@ -115,6 +117,27 @@ def _branch_reference(term: sp.Expr):
     return sp.sqrt(beta / alpha), pows[0].exp
 
 
+def _memory_reference(name: str) -> tuple[tuple[str, sp.Expr], ...]:
+    """A Maxwell film's rate and terms by another route than derive's: its lever from the
+    viscous film's own M̄ (the energy balance's term, divided by μ γ̇_s), the groups
+    written out in their parameters, and the Maxwell element written plainly, τ̇ =
+    G(γ̇_s − τ/μ), G = μ0/λ_M, stored τ²/(2G) and dissipated τ²/μ per unit volume."""
+    from ..model.moment import DRB
+    from ..symbols import delta_L, lambda_M, mu0, psidot
+
+    tau = TAU
+    rate = eta * DRB * psidot / delta_L           # ṙ/h with ṙ = l r̄' ψ̇, h = δ_L d, l = η d
+    ratio = viscosity_ratio(name)                 # μ/μ0 at that rate
+    lever = sp.cancel(moment_term(name) / (mu0 * ratio * rate))
+    volume = sp.cancel(lever * psidot / rate)
+    dimensional = {g.symbol: g.definition.subs(l, eta * d) for g in GROUPS.values()}
+    mu = mu0 * ratio
+    G = mu0 / lambda_M
+    outs = (("dtau_film_dt", G * (rate - tau / mu)), ("Mbar", lever * tau),
+            ("stored", volume * tau**2 / (2 * G)), ("dissipation", volume * tau**2 / mu))
+    return tuple((n, substitute_kinematics(e.subs(dimensional))) for n, e in outs)
+
+
 @lru_cache(maxsize=None)
 def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]]:
     """name → (argument names, ((output name, closed form in the arguments), ...))."""
@@ -176,6 +199,9 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
     add("film_lever_phase", (("lever", phase_form(lever)), ("rate", at_phase(rate))))
     add("film_lever_harmonic", tuple(zip(("storage", "loss"), harmonic_forms(lever)))
         + (("rate", at_phase(rate)),))
+    for name, eff in EFFECTS.items():
+        if eff.viscosity is not None:
+            add(f"memory_{name}", _memory_reference(name))
     add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
     add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t

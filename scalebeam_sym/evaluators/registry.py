@@ -57,6 +57,8 @@ class EffectInfo:
     #: its M̄ uses the scales' kinematics, defined for |ψ| < ψ_lock only (derived from
     #: the term: model.moment.bounded_by_lock); otherwise it is defined for every ψ
     bounded_by_lock: bool = False
+    #: its state, where it can have one (a film's memory): derive.state_spec
+    memory: "MemoryInfo | None" = None
 
     @property
     def stored(self) -> bool:
@@ -82,6 +84,43 @@ class EffectInfo:
         """The name of its part in results: its variant's token for a variant effect (the
         same part whichever variant a scene picks), else its own name."""
         return self.token if self.variant else self.name
+
+
+@dataclass(frozen=True)
+class MemoryInfo:
+    """An effect's state as the manifest describes it (model/memory.py): the generated
+    function giving its state's rates and its terms, its variables, their values at rest,
+    and the parameter whose value 0 means the effect has no state."""
+
+    function: str
+    args: tuple[str, ...]
+    state: tuple[str, ...]
+    rates: tuple[str, ...]
+    meanings: tuple[tuple[str, str], ...]
+    initial: tuple[float, ...]
+    switch: str
+    #: the function's outputs for M̄, the stored energy and the dissipation rate
+    moment: str = "Mbar"
+    stored: str = "stored"
+    dissipation: str = "dissipation"
+
+    def active(self, values: Mapping[str, Any]) -> bool:
+        """Whether the effect has state at these values (its switch is nonzero at a
+        point)."""
+        import numpy as np
+
+        return bool(np.any(np.asarray(values.get(self.switch, 0.0), float) != 0.0))
+
+
+def _memory_info(row: dict | None) -> MemoryInfo | None:
+    if not row:
+        return None
+    terms = row.get("terms", {})
+    return MemoryInfo(row["function"], tuple(row["args"]), tuple(row["state"]),
+                      tuple(row["rates"]), tuple(tuple(m) for m in row["meanings"]),
+                      tuple(float(x) for x in row["initial"]), row["switch"],
+                      terms.get("moment", "Mbar"), terms.get("stored", "stored"),
+                      terms.get("dissipation", "dissipation"))
 
 
 @dataclass(frozen=True)
@@ -286,7 +325,7 @@ def _row_info(row: dict) -> EffectInfo:
         bool(row.get("conditional", False)), row.get("moment_gradient"),
         row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
         row.get("harmonic"), _tuple(row, "harmonic_args"),
-        bool(row.get("bounded_by_lock", False)))
+        bool(row.get("bounded_by_lock", False)), _memory_info(row.get("memory")))
 
 
 def composition_function(effects) -> str | None:

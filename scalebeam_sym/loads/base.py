@@ -182,8 +182,10 @@ def moment_term(be, info: EffectInfo, psi, psidot, v: Mapping[str, Any]) -> np.n
 
 
 def moment_parts(scene, psi, psidot, v: Mapping[str, Any],
-                 backend: str = "numpy") -> dict[str, np.ndarray]:
-    """M̄ parts of the scene's effects at (ψ, ψ̇), engagement applied, and their sum."""
+                 backend: str = "numpy", state_curves=None) -> dict[str, np.ndarray]:
+    """M̄ parts of the scene's effects at (ψ, ψ̇), engagement applied, and their sum; an
+    effect with state takes its M̄ from its run along the path (``state_curves``, by
+    effect name: "psi" and "Mbar" at these ψ)."""
     be = get_backend(backend)
     psi = np.asarray(psi, float)
     parts: dict[str, np.ndarray] = {}
@@ -191,6 +193,10 @@ def moment_parts(scene, psi, psidot, v: Mapping[str, Any],
     if scene.engages:
         engaged = np.asarray(call(be, "theta", v, psi=psi)) >= v["theta0"]  # H(0) = 1
     for info in scene.infos:
+        curve = (state_curves or {}).get(info.name)
+        if curve:
+            parts[part_name(info)] = np.interp(psi, curve["psi"], curve["Mbar"])
+            continue
         term = moment_term(be, info, psi, psidot, v)
         if info.engaged_only:
             # where not engaged the term is exactly zero (no evaluation noise leaks in)

@@ -31,7 +31,12 @@ SCHEMA = Schema(
         Quantity("RED", meaning="W_D/(U_el + W_D) at psi_end", error=BOTH, exact=True),
         Quantity("W_D", meaning="energy dissipated by the ramp", error=BOTH, parts=BOTH,
                  part_errors=(RUN,), exact=True),
-        Quantity("U_el", meaning="elastic energy stored at psi_end", exact=True),
+        Quantity("U_el", meaning="elastic energy stored at psi_end (a film with memory's "
+                 "U_film included)", exact=True),
+        Quantity("U_film", meaning="energy stored in the film's memory at psi_end (a "
+                 "Maxwell film, lambda_M > 0), part of U_el", error=BOTH),
+        Quantity("De", meaning="Deborah number lambda_M*psidot of the ramp (a film with "
+                 "memory only)"),
         Quantity("beta", meaning="U_el/W_D (null where W_D = 0)", error=(RUN,)),
         Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
         Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),
@@ -39,11 +44,11 @@ SCHEMA = Schema(
                  "yield stress would hold the beam at rest (a film with one only)",
                  shown=(RUN,)),
     ),
-    run_order=("U_el", "psi_engage", "psi_lock", "plug", ERRORS, ESTIMATE, "W_D", "RED", "beta",
+    run_order=("U_el", "U_film", "De", "psi_engage", "psi_lock", "plug", ERRORS, ESTIMATE, "W_D", "RED", "beta",
                "W_D_parts", CONVERGED),
-    error_order=("W_D", "RED", "beta", "W_D_parts"),
+    error_order=("W_D", "RED", "beta", "U_film", "W_D_parts"),
     sweep_orders=(("U_el", "psi_engage", "RED", "W_D", "beta", "RED_error", "W_D_error",
-                   CONVERGED, "W_D_*"),),
+                   CONVERGED, "W_D_*", "U_film", "U_film_error", "De"),),
 )
 
 
@@ -57,6 +62,10 @@ def ramp_values(scene, v: Mapping[str, Any], e, shape: tuple | None = None) -> V
     out = SCHEMA.values()
     out.set("U_el", float(e.U_el) if one else
             np.broadcast_to(np.asarray(e.U_el, float), shape))
+    if scene.remembers(v):
+        out.set("U_film", num(e.U_film), error=num(e.U_film_error))
+        out.set("De", scene.deborah(v, v.get("psidot", 1.0)) if one else
+                np.broadcast_to(scene.deborah(v, v.get("psidot", 1.0)), shape))
     if scene.engages:
         out.set("psi_engage", (float(e.psi_engage) if bool(e.engaged) else None) if one
                 else e.psi_engage)
@@ -113,13 +122,14 @@ class RampLoad(Load):
         vals = {**v, "psidot": psidot}
         ramp = RampPath(psidot, v["psi_end"])
         psi = ramp.samples(scene.points)
-        curves = {"psi": psi, **moment_parts(scene, psi, psidot, vals, backend)}
         load = {"kind": self.kind, "psi_end": v["psi_end"]}
         if any(i.rate_dependent for i in scene.infos):
             load["psidot"] = psidot
         notes: list[str] = []
         e = en.ramp(scene.model_effects, vals, v["psi_end"], rtol=scene.rtol,
-                    backend=backend)
+                    backend=backend, samples=psi)
+        curves = {"psi": psi, **moment_parts(scene, psi, psidot, vals, backend,
+                                             e.state_curves)}
         values = ramp_values(scene, v, e)
         report_plug(values, notes, scene, vals, 0.0, v["psi_end"], backend)
         scalars = SCHEMA.nested(values)

@@ -40,6 +40,7 @@ from ..errors import ModelDomainError
 from ..evaluators.registry import (DEFAULT_VARIANT, EffectInfo, args_for, call, infos_of,
                         effects as registry_effects)
 from .geometry import Geometry, geometry, kinematic_values
+from .memory_paths import ramp_state
 from .phase import phase_integrand
 from .points import common_shape, distinct_points, on_varying_axes, unique_rows
 from .quadrature import FIRST_SHARE, QuadResult, graded_panels, integrate, integrate_graded
@@ -63,6 +64,13 @@ class RampEnergy:
     #: W of each dissipated effect (by effect name) and its error estimate
     W_parts: dict = field(default_factory=dict)
     W_parts_error: dict = field(default_factory=dict)
+    #: the energy stored in effects with state at psi_end (a film's memory), in U_el too
+    U_film: np.ndarray | float = 0.0
+    U_film_error: np.ndarray | float = 0.0
+    #: at one point with samples asked for: each stateful effect's ψ, state and M̄
+    state_curves: dict = field(default_factory=dict)
+    #: the worst relative energy-balance error of the state runs (0: none)
+    state_balance: float = 0.0
 
 
 @dataclass
@@ -224,15 +232,18 @@ def _row_values(vals, names, row_pars) -> dict:
 
 
 def ramp(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
-         rtol: float = 1e-10, backend: str = "numpy") -> RampEnergy:
+         rtol: float = 1e-10, backend: str = "numpy", samples=None) -> RampEnergy:
     """U_el, W_D (and W_parts), RED, β of ramps from 0 to ``psi_end`` at the rate
-    ``values["psidot"]``, vectorized over the broadcast values."""
+    ``values["psidot"]``, vectorized over the broadcast values; an effect with state
+    (a film's memory, where its switch is nonzero) is integrated with it, its stored
+    energy at the end in U_el (``samples``: its curves at those ψ, one point only)."""
     be = get_backend(backend)
     infos, vals, end, shape, geo, U = _setup(effects, values, psi_end, backend)
     W = np.zeros(shape)
     W_err = np.zeros(shape)
     conv = np.ones(shape, bool)
     parts, part_errs, stats = {}, {}, {}
+    U_film, U_film_err, curves, balance = np.zeros(shape), np.zeros(shape), {}, 0.0
     lock = geo.psi_lock - end
     for info in infos:
         if not info.dissipated:
@@ -240,6 +251,16 @@ def ramp(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         a = geo.start(end) if info.engaged_only else np.zeros(shape)
         w, e, c, st = _ramp_term(be, info, vals, shape, a, np.broadcast_to(end, shape),
                                  np.broadcast_to(lock, shape), rtol, backend)
+        if info.memory is not None and info.memory.active(vals):
+            s = ramp_state(be, info, vals, shape, a, np.broadcast_to(end, shape), rtol,
+                           samples)
+            w, e, c = (np.where(s.active, x, y) for x, y in
+                       ((s.W, w), (s.W_error, e), (s.converged, c)))
+            u, ue = (np.where(geo.engaged, x, 0.0) for x in (s.U, s.U_error))
+            U_film, U_film_err = U_film + u, U_film_err + ue
+            curves[info.name] = s.curve
+            balance = max(balance, s.balance)
+            st = {**st, **s.stats}
         if info.engaged_only:
             w, e = np.where(geo.engaged, w, 0.0), np.where(geo.engaged, e, 0.0)
         _check_finite(info.name, w, e, end, geo.psi_lock)
@@ -247,9 +268,11 @@ def ramp(effects: Sequence[str], values: Mapping[str, Any], psi_end, *,
         W, W_err, conv = W + w, W_err + e, conv & c
         stats = st if not stats else _merge(stats, st)
     conv = meets(W, W_err, rtol, conv)
+    U = np.asarray(U, float) + U_film
     red, beta, red_err = _red(U, W, W_err)
-    return RampEnergy(np.asarray(U, float).copy(), W, red, beta, geo.psi_e, geo.engaged,
-                      W_err, red_err, conv, stats, parts, part_errs)
+    return RampEnergy(U, W, red, beta, geo.psi_e, geo.engaged,
+                      W_err, red_err, conv, stats, parts, part_errs, U_film, U_film_err,
+                      curves, balance)
 
 
 def _merge(a: dict, b: dict) -> dict:

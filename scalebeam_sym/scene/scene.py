@@ -224,6 +224,29 @@ class Scene:
         """Whether an effect dissipates energy."""
         return any(i.dissipated for i in self.infos)
 
+    def remembers(self, values: Mapping[str, Any]) -> bool:
+        """Whether an effect has state at these values (a film with memory, λ_M > 0)."""
+        return any(i.memory is not None and i.memory.active(values) for i in self.infos)
+
+    def memory_keys(self, values: Mapping[str, Any]) -> list[tuple[str, float]]:
+        """(scene key, largest value) of each switch that gives an effect state here."""
+        out = []
+        for i in self.infos:
+            if i.memory is not None and i.memory.active(values):
+                p = PARAMS[i.memory.switch]
+                value = float(np.max(np.asarray(values[i.memory.switch], float)))
+                out.append((f"{p.table}.{p.name}", value))
+        return out
+
+    def deborah(self, values: Mapping[str, Any], rate):
+        """The Deborah number of the scene's memory at a load's rate (1/s): its time (the
+        effects' switch, λ_M) times the rate; 0 without memory."""
+        times = [np.asarray(values.get(i.memory.switch, 0.0), float) for i in self.infos
+                 if i.memory is not None]
+        time = np.maximum.reduce(times) if times else 0.0
+        out = time * np.abs(np.asarray(rate, float))
+        return float(out) if np.ndim(out) == 0 else out
+
     @property
     def rtol(self) -> float:
         return float(self.user.get("rtol", KEYS["rtol"].default))

@@ -1,0 +1,131 @@
+"""Films with memory: an effect whose moment follows a state with its own rate equation.
+
+A film's drag is the lever K (film_lever: M̄ = K·τ) times its stress.  A viscous film's
+stress is its law at the rate, τ = μ(γ̇) γ̇.  A Maxwell film's stress is a state:
+
+    τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ0/λ_M,
+
+with γ̇_s = ṙ/h the signed rate of the sliding.  This is the White–Metzner form with a
+constant modulus G (its relaxation time λ_M μ(γ̇)/μ0 follows the law's viscosity); with
+μ constant it is the upper-convected Maxwell fluid's shear stress, τ + λ_M τ̇ = μ0 γ̇_s,
+exactly.  The modulus is constant so that the stored energy τ²/(2G) per unit volume
+closes the balance for any law: with λ_M fixed instead, d/dt(τ²λ_M/2μ) carries a term in
+μ̇ that is neither stored nor dissipated.
+
+Per unit volume the film stores τ²/(2G) and dissipates τ²/μ; the volume factor V that
+turns these into the normalized energies of M̄ is the lever's, V = K ψ̇/γ̇_s (constant:
+the film's volume does not move with ψ).  Where the scales are disengaged the film is
+not sheared (γ̇_s = 0, M̄ = 0) and τ relaxes at the law's viscosity at rest.
+
+:func:`balance_residual` is the check derive runs: d(stored)/dt + dissipation − M̄ψ̇,
+which must vanish identically, engaged and not.
+
+Units: τ in Pa, λ_M in s, G in Pa; M̄, the stored energy and the dissipation rate (per
+second) in the normalized units of every other M̄ term.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from ..symbols import h, l, lambda_M, mu0, psi, psidot
+from .effects import EFFECTS
+from .film_lever import STRESS, film_lever
+from .moment import _nondimensionalize
+from .placeholders import DRB
+
+#: the film's shear stress, signed with the sliding (Pa): the Maxwell film's state
+TAU = sp.Symbol("tau_film", real=True)
+
+
+@dataclass(frozen=True)
+class StateLaw:
+    """An effect with state: its variables, their rate equations and its energy terms.
+
+    Every expression is in ψ, ψ̇, the kinematic placeholders, the state and the
+    parameters; ``rates`` and ``moment`` are the engaged form, ``rest_rates`` the form
+    where the effect's scales are disengaged (its moment is then 0)."""
+
+    effect: str
+    state: tuple[sp.Symbol, ...]
+    #: the state's meaning and unit, for the manifest and the docs
+    meanings: tuple[tuple[str, str], ...]
+    rates: tuple[sp.Expr, ...]
+    rest_rates: tuple[sp.Expr, ...]
+    moment: sp.Expr
+    stored: sp.Expr
+    dissipation: sp.Expr
+    rest_dissipation: sp.Expr
+    #: the state of a film at rest, relaxed
+    initial: tuple[float, ...]
+    #: the parameter whose value 0 means the effect has no state (its viscous form)
+    switch: sp.Symbol
+
+
+def _sign_free(expr: sp.Expr, arg: sp.Expr) -> sp.Expr:
+    """``expr``·sign(arg) with sign(arg)² = 1 (the lever's sign taken out: the stress
+    carries it now)."""
+    return sp.expand(expr * sp.sign(arg)).replace(
+        lambda e: e.is_Pow and isinstance(e.base, sp.sign) and e.exp == 2, lambda e: 1)
+
+
+@lru_cache(maxsize=None)
+def signed_lever() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(K_s, γ̇_s, V): the lever and the sliding's rate with their common sign removed
+    (M̄ = K_s τ for a stress τ signed with the sliding), and the volume factor V =
+    K_s ψ̇/γ̇_s; raises ValueError if V depends on the state of the beam."""
+    lever, rate = film_lever()
+    v = _nondimensionalize(l * DRB * psidot / h)
+    K_s = sp.factor_terms(_sign_free(lever, v))
+    if K_s.has(sp.sign):
+        raise ValueError(f"the film's lever has a sign the sliding does not: {lever}")
+    rate_s = sp.factor_terms(sp.cancel(_sign_free(rate, v)))
+    V = sp.cancel(K_s * psidot / rate_s)
+    if V.free_symbols & {psi, psidot, DRB}:
+        raise ValueError(f"the film's volume factor moves with the beam: {V}")
+    return K_s, rate_s, V
+
+
+def _viscosity(effect: str, rate_s: sp.Expr) -> sp.Expr:
+    law = EFFECTS[effect].viscosity
+    if law is None:
+        raise ValueError(f"{effect} has no viscosity law")
+    # the law's own argument is the sliding velocity ṙ = γ̇_s h
+    return _nondimensionalize(law(_nondimensionalize(rate_s * h)))
+
+
+@lru_cache(maxsize=None)
+def maxwell(effect: str) -> StateLaw:
+    """The Maxwell (White–Metzner, constant modulus) form of a film effect."""
+    K_s, rate_s, V = signed_lever()
+    G = mu0 / lambda_M
+    mu = _viscosity(effect, rate_s)
+    mu_rest = _viscosity(effect, sp.Integer(0))
+    return StateLaw(
+        effect=effect,
+        state=(TAU,),
+        meanings=(("the film's shear stress, signed with the sliding", "Pa"),),
+        rates=(G * (rate_s - TAU / mu),),
+        rest_rates=(-G * TAU / mu_rest,),
+        moment=K_s * TAU,
+        stored=V * TAU**2 / (2 * G),
+        dissipation=V * TAU**2 / mu,
+        rest_dissipation=V * TAU**2 / mu_rest,
+        initial=(0.0,),
+        switch=lambda_M)
+
+
+def balance_residual(law: StateLaw, engaged: bool = True) -> sp.Expr:
+    """d(stored)/dt + dissipation − M̄ ψ̇ along the law's own rates (0 when it closes);
+    disengaged, the moment is 0 and the rates are the rest rates."""
+    rates = law.rates if engaged else law.rest_rates
+    dissipation = law.dissipation if engaged else law.rest_dissipation
+    power = law.moment * psidot if engaged else sp.Integer(0)
+    du = sum((sp.diff(law.stored, x) * r for x, r in zip(law.state, rates)), sp.Integer(0))
+    du += sp.diff(law.stored, psi) * psidot
+    return sp.simplify(sp.cancel(du + dissipation - power))
+
+
+__all__ = ["StateLaw", "TAU", "balance_residual", "maxwell", "signed_lever", "STRESS"]
