@@ -80,6 +80,8 @@ class Load:
     #: periods); only then is :meth:`run` passed a ``progress``, so a load whose run
     #: takes no such argument still runs
     reports_progress: ClassVar[bool] = False
+    #: whether it integrates the state of an effect that has one (a film's memory)
+    with_state: ClassVar[bool] = False
 
     @property
     def quantities(self) -> tuple[str, ...]:

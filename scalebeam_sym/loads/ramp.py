@@ -99,6 +99,7 @@ class RampLoad(Load):
     end_key: ClassVar[str] = "load.psi_end"
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "moment_vs_psi"
+    with_state: ClassVar[bool] = True
 
     def energies(self, scene, v: Mapping[str, Any], backend: str):
         """U_el and W_D (with their parts, RED, β, errors) at every point of ``v``."""

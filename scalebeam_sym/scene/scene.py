@@ -922,6 +922,13 @@ def _resolve(scene: Scene, overrides: dict) -> dict[str, Any]:
                 vals[g] = _num(registry.call(be, groups[g].function, vals))
     for token, _, _, law_fn in scene.custom:
         _check_reached_rates(scene, token, law_fn, vals, be)
+    if not loading.with_state:
+        for key, value in scene.memory_keys(vals):
+            # the load would run the viscous film instead: refused, never a silent answer
+            raise InputError(f"{key} = {value:g}: a {scene.load} load has no effects with "
+                             "state yet", key=key, value=value, valid="0",
+                             hint=f"set {key} = 0, or run a "
+                             f"{' or '.join(k for k, c in LOADS.items() if c.with_state)} load")
     loading.derive_values(vals, lambda x: registry.call(be, "omega_n", x))
     if "E_B" in vals and "E_sc" in vals:
         vals["E_B_bar"] = _num(np.asarray(vals["E_B"]) / np.asarray(vals["E_sc"]))

@@ -115,3 +115,13 @@ def test_a_sweep_over_lambda_m_and_sensitivities_refused():
     with pytest.raises(sb.errors.InputError) as exc:
         sb.sensitivities({"fluid": {"lambda_M": 0.05}})
     assert exc.value.key == "fluid.lambda_M" and exc.value.value == 0.05
+
+
+@pytest.mark.parametrize("kind", [k for k, c in sb.LOADS.items() if not c.with_state])
+def test_a_load_without_state_refuses_memory_instead_of_running_the_viscous_film(kind):
+    load = {"kind": kind, **{k.partition(".")[2]: x for k, x in sb.LOADS[kind].example.items()}}
+    viscous = sb.load_scene({"load": load})
+    viscous.resolve()   # the load runs without memory
+    with pytest.raises(sb.errors.InputError) as exc:
+        sb.load_scene({"fluid": {"lambda_M": 0.2}, "load": load}).resolve()
+    assert exc.value.key == "fluid.lambda_M" and exc.value.value == 0.2
