@@ -197,7 +197,9 @@ def moment_parts(scene, psi, psidot, v: Mapping[str, Any],
     for info in scene.infos:
         curve = (state_curves or {}).get(info.name)
         if curve:
-            parts[part_name(info)] = np.interp(psi, curve["psi"], curve["Mbar"])
+            # a ramp's run samples ψ in order (read back by ψ); a cycle's, at these times
+            parts[part_name(info)] = (np.asarray(curve["Mbar"], float) if curve["psi"] is None
+                                      else np.interp(psi, curve["psi"], curve["Mbar"]))
             continue
         term = moment_term(be, info, psi, psidot, v)
         if info.engaged_only:

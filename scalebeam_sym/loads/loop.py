@@ -16,15 +16,11 @@ from ..evaluators.backends import get_backend
 from ..evaluators.registry import call
 
 
-def loop_curves(scene, v: Mapping[str, Any], psi_e: float | None, points: int,
-                backend: str = "numpy") -> dict[str, np.ndarray]:
-    """Columns of the loop: ``phi``, ``psi``, ``psidot``, ``engaged`` (0/1), ``Mbar`` and
-    ``Mbar_<label>`` per effect; ``psi_e`` None when nothing engages on the cycle."""
-    be = get_backend(backend)
-    A, om = float(v["amplitude"]), float(v["omega"])
+def loop_phases(scene, A: float, psi_e: float | None, points: int):
+    """(φ, engaged) of the loop's samples: a uniform grid of [0, 2π] with each
+    engagement phase twice, before and after its jump."""
     phi = np.linspace(0.0, 2 * np.pi, max(int(points), 8))
     inside = np.ones(phi.shape, bool)
-    edges: list[float] = []
     if scene.engages:
         if psi_e is None:
             inside = np.zeros(phi.shape, bool)
@@ -42,16 +38,32 @@ def loop_curves(scene, v: Mapping[str, Any], psi_e: float | None, points: int,
             phi = np.concatenate([phi, extra])
             order = np.lexsort((rank, phi))
             phi, inside = phi[order], inside[order]
+    return phi, inside
+
+
+def loop_curves(scene, v: Mapping[str, Any], psi_e: float | None, points: int,
+                backend: str = "numpy", state_moments=None) -> dict[str, np.ndarray]:
+    """Columns of the loop: ``phi``, ``psi``, ``psidot``, ``engaged`` (0/1), ``Mbar`` and
+    ``Mbar_<label>`` per effect; ``psi_e`` None when nothing engages on the cycle; an
+    effect with state takes its engaged-form M̄ at the loop's phases (loop_phases) from
+    ``state_moments`` (by effect name: its periodic cycle's)."""
+    be = get_backend(backend)
+    A, om = float(v["amplitude"]), float(v["omega"])
+    phi, inside = loop_phases(scene, A, psi_e, points)
     psi, rate = A * np.sin(phi), A * om * np.cos(phi)
     if scene.engages and psi_e is not None:
         # the jump sits at ψ_e itself, not at A sin(asin(ψ_e/A)) rounded
+        phi_e = float(np.arcsin(np.clip(psi_e / A, 0.0, 1.0)))
+        edges = [phi_e, np.pi - phi_e] if phi_e > 0 else [np.pi]
         psi = np.where(np.isin(phi, edges), psi_e, psi)
     cols: dict[str, np.ndarray] = {"phi": phi, "psi": psi, "psidot": rate,
                                    "engaged": inside.astype(float)}
     parts = {}
     for info in scene.infos:
-        term = np.broadcast_to(np.asarray(call(be, info.moment, v, psi=psi, psidot=rate),
-                                          float), psi.shape)
+        given = (state_moments or {}).get(info.name)
+        term = np.broadcast_to(np.asarray(
+            given if given is not None else call(be, info.moment, v, psi=psi, psidot=rate),
+            float), psi.shape)
         parts[f"Mbar_{info.label}"] = np.where(inside, term, 0.0) if info.engaged_only \
             else term
     cols["Mbar"] = sum(parts.values())
@@ -66,4 +78,4 @@ def loop_area(cols: Mapping[str, np.ndarray], name: str = "Mbar") -> float:
     return float(np.sum(0.5 * (m[1:] + m[:-1]) * np.diff(psi)))
 
 
-__all__ = ["loop_curves", "loop_area"]
+__all__ = ["loop_curves", "loop_phases", "loop_area"]

@@ -18,6 +18,7 @@ from ..evaluators.backends import get_backend
 from ..evaluators.registry import call
 from ..numerics import damping
 from ..numerics import energy as en
+from ..numerics.geometry import geometry
 from ..numerics.gradients import ratio_gradient, sine_gradient
 from ..numerics.paths import Sine as SinePath
 from ..numerics.published import default_end, sine_quarter_samples
@@ -28,7 +29,7 @@ from ..results.schema import (BOTH, CONVERGED, ERRORS, ESTIMATE, RUN, Quantity, 
 from ..symbols import Key
 from .base import (AMPLITUDE, Load, assemble, convergence_notes, moment_parts,
                    never_engaged_note, ratio_error, red, rel)
-from .loop import loop_curves
+from .loop import loop_curves, loop_phases
 from .plug import report_plug
 
 #: points of a chunk below which two threads stop paying for a sine load whose every
@@ -74,14 +75,22 @@ SCHEMA = Schema(
         Quantity("plug", "rad", "intervals [a, b] of psi in [-A, A] where the film's "
                  "yield stress would hold the beam at rest (a film with one only)",
                  shown=(RUN,)),
+        Quantity("U_film", meaning="energy stored in the film's memory at the peak psi = A "
+                 "of the periodic cycle (a Maxwell film, lambda_M > 0), part of U_el",
+                 error=BOTH),
+        Quantity("De", meaning="Deborah number lambda_M*Omega of the sine (a film with "
+                 "memory only)"),
+        Quantity("transient_cycles", meaning="cycles a start from rest takes to come "
+                 "within rtol of the periodic cycle (a film with memory only)"),
     ),
     run_order=("omega_n", "T_n", ERRORS, ESTIMATE, "U_el", "W_cycle", "U_max",
                "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss", "tan_delta",
                "W_parts", "psi_engage", "psi_lock", "t_engage", "plug", "W_quarter",
-               "RED_quarter", "RED_cycle", "W_D_parts", CONVERGED),
+               "RED_quarter", "RED_cycle", "W_D_parts", "U_film", "De", "transient_cycles",
+               CONVERGED),
     error_order=("W_quarter", "RED_quarter", "RED_cycle", "W_D_t", "W_D_parts", "W_cycle",
                  "U_max", "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss",
-                 "tan_delta", "W_parts"),
+                 "tan_delta", "W_parts", "U_film"),
     sweep_orders=(
         # nothing dissipated: the measures of the elastic cycle alone
         ("omega_n", "U_el", "psi_engage", "W_cycle", "W_cycle_error", "U_max",
@@ -92,7 +101,8 @@ SCHEMA = Schema(
          "RED_quarter_error", "RED_cycle_error", CONVERGED, "W_cycle_error", "U_max",
          "U_max_error", "loss_factor", "loss_factor_error", "zeta_eq", "zeta_eq_error",
          "SDC", "SDC_error", "M_storage", "M_storage_error", "M_loss", "M_loss_error",
-         "tan_delta", "tan_delta_error", "W_cycle_*"),
+         "tan_delta", "tan_delta_error", "W_cycle_*", "U_film", "U_film_error", "De",
+         "transient_cycles"),
     ),
 )
 
@@ -111,6 +121,12 @@ def sine_values(scene, v: Mapping[str, Any], e, m, shape: tuple | None = None) -
         lambda x: np.broadcast_to(np.asarray(x, float), shape))
     out.set("omega_n", v["omega_n"] if one else bc(v["omega_n"]))
     out.set("U_el", bc(e.U_peak))
+    if scene.remembers(v):
+        out.set("U_film", bc(e.U_film), error=bc(e.U_film_error))
+        out.set("De", bc(scene.deborah(v, v["omega"])))
+        out.set("transient_cycles", bc(np.maximum.reduce(
+            [np.broadcast_to(st.transient, np.shape(e.U_peak))
+             for st in e.state_terms.values()])))
     if scene.engages:
         out.set("psi_engage", (float(e.psi_engage) if bool(e.engaged) else None) if one
                 else e.psi_engage)
@@ -155,6 +171,7 @@ class SineLoad(Load):
     figure: ClassVar[str] = "moment_vs_time"
     cyclic: ClassVar[bool] = True
     signed_rate: ClassVar[bool] = True
+    with_state: ClassVar[bool] = True
 
     def assumptions(self, scene) -> list[str]:
         out = []
@@ -164,6 +181,11 @@ class SineLoad(Load):
                        "W_cycle) with the dissipation of one whole cycle and the peak stored "
                        "energy U_el(A) (every cycle dissipates the same: the model has no "
                        "memory)")
+        if any(i.memory is not None for i in scene.infos):
+            out.append("an effect with state (a film with memory) is taken on its periodic "
+                       "cycle, found by shooting from t = 0 (psi = 0, rising): the quarter, "
+                       "the cycle, the harmonics and the loop are that cycle's, its stored "
+                       "energy at the peak in U_el(A)")
         return out
 
     def derive_values(self, vals: dict[str, Any], natural_frequency) -> None:
@@ -203,12 +225,14 @@ class SineLoad(Load):
         psi, psidot = sine.psi(t), sine.psidot_at(t)
         curves: dict[str, np.ndarray] = {"t": t, "t_over_Tn": t / v["T_n"], "psi": psi,
                                          "psidot": psidot}
-        curves.update(moment_parts(scene, psi, psidot, v, backend))
         load = {"kind": self.kind, "amplitude": v["amplitude"], "omega_ratio": v["omega_ratio"],
                 "omega": v["omega"], "cycles": scene.cycles, "period": sine.period}
         notes: list[str] = []
+        at = _StateSamples(scene, v, sine, t, backend) if scene.remembers(v) else None
         e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=scene.rtol,
-                    backend=backend)
+                    backend=backend, samples=at.times if at else None)
+        curves.update(moment_parts(scene, psi, psidot, v, backend,
+                                   at.moments(e) if at else None))
         m = damping.cycle_measures(scene.model_effects, v, v["amplitude"], v["omega"],
                                    rtol=scene.rtol, backend=backend, energy=e)
         out = sine_values(scene, v, e, m).set("T_n", v["T_n"])
@@ -225,7 +249,8 @@ class SineLoad(Load):
             Wq, Wc = out.value["W_quarter"], out.value["W_cycle"]
             if engaged or not scene.engages:
                 W_t, W_t_err, conv_t = dissipation_history(
-                    scene, v, sine, t, float(e.psi_engage) if engaged else 0.0, backend)
+                    scene, v, sine, t, float(e.psi_engage) if engaged else 0.0, backend,
+                    at.histories(e) if at else None)
             else:
                 W_t, W_t_err, conv_t = np.zeros_like(t), 0.0, True
             curves["W_D_t"] = W_t
@@ -252,7 +277,7 @@ class SineLoad(Load):
         notes += convergence_notes(scene, scalars, estimates)
         result = assemble(scene, v, load, curves, scalars, notes, backend)
         result.tables["loop"] = loop_curves(scene, v, scalars.get("psi_engage"), scene.points,
-                                            backend)
+                                            backend, at.loop_moments(e) if at else None)
         return result
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
@@ -293,10 +318,48 @@ class SineLoad(Load):
         return values, d, err, g
 
 
+class _StateSamples:
+    """The times of the periodic cycle a sine run asks an effect with state for (its
+    samples modulo the period and the loop's phases), and its curves read back there:
+    the run's later cycles repeat the periodic one."""
+
+    def __init__(self, scene, v, sine: SinePath, t: np.ndarray, backend):
+        self.T, self.om, self.t = sine.period, sine.omega, np.asarray(t, float)
+        g = geometry(v, v["amplitude"], (), engagement=scene.engages, backend=backend)
+        psi_e = float(g.psi_e) if scene.engages and bool(g.engaged) else None
+        if not scene.engages:
+            psi_e = 0.0
+        self.phi_loop, _ = loop_phases(scene, float(v["amplitude"]), psi_e, scene.points)
+        self.cycle = np.mod(self.t, self.T)
+        self.times = np.unique(np.concatenate([self.cycle, self.phi_loop / self.om]))
+        self.times = self.times[self.times <= self.T]
+
+    def _at(self, curve, key, times):
+        return np.asarray(curve[key], float)[np.searchsorted(curve["t"], times)]
+
+    def moments(self, e) -> dict:
+        return {n: {"psi": None, "Mbar": self._at(st.curve, "Mbar", self.cycle)}
+                for n, st in e.state_terms.items()}
+
+    def loop_moments(self, e) -> dict:
+        return {n: self._at(st.curve, "Mbar_engaged", self.phi_loop / self.om)
+                for n, st in e.state_terms.items()}
+
+    def histories(self, e) -> dict:
+        out = {}
+        for n, st in e.state_terms.items():
+            whole = np.floor(self.t / self.T)
+            W = whole * float(st.W_cycle) + self._at(st.curve, "dissipated", self.cycle)
+            out[n] = (W, float(st.W_cycle_error) * max(float(whole[-1]), 1.0),
+                      bool(st.converged))
+        return out
+
+
 def dissipation_history(scene, v: Mapping[str, Any], sine: SinePath, t: np.ndarray,
-                        psi_e: float, backend: str = "numpy"):
+                        psi_e: float, backend: str = "numpy", given=None):
     """W_D(t): dissipated energy accumulated from 0 to each t, summed over the dissipated
-    effects (engaged terms over their engaged windows only).
+    effects (engaged terms over their engaged windows only); an effect with state takes
+    its history from ``given`` (by effect name: (W(t), error, converged)).
 
     Returns (W_D_t, absolute error estimate of the last value, converged).
     """
@@ -304,7 +367,8 @@ def dissipation_history(scene, v: Mapping[str, Any], sine: SinePath, t: np.ndarr
     err_total, ok = 0.0, True
     for info in scene.infos:
         if info.dissipated:
-            W, err, conv = _term_history(scene, info, v, sine, t, psi_e, backend)
+            W, err, conv = ((given or {}).get(info.name) or
+                            _term_history(scene, info, v, sine, t, psi_e, backend))
             total, err_total, ok = total + W, err_total + err, ok and conv
     return total, err_total, ok
 

@@ -143,9 +143,11 @@ def _fused_rows(f, info, a0, A, om, c, pars, rtol):
 
 
 def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
-             rtol: float = 1e-10, backend: str = "numpy") -> Harmonic:
+             rtol: float = 1e-10, backend: str = "numpy", state_terms=None) -> Harmonic:
     """M_storage and M_loss of ψ = A sin Ωt for the composition ``effects``, with error
-    estimates, by direct integration of M̄(t) sin φ and M̄(t) cos φ over every quarter."""
+    estimates, by direct integration of M̄(t) sin φ and M̄(t) cos φ over every quarter;
+    an effect with state takes its integrals from its periodic cycle (``state_terms``
+    by effect name, energy.sine's)."""
     be = get_backend(backend)
     reg = effects_of(be)
     infos = [reg[e] for e in effects]
@@ -199,9 +201,20 @@ def harmonic(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega
             err = err + edge
             if info.dissipated:
                 eW = eW + edge[~storage].sum(0) * Af
+        ok = ok if inv is None else ok[inv]
+        st = (state_terms or {}).get(info.name)
+        if st is not None:
+            on = np.broadcast_to(st.active, shape).reshape(-1)
+            for rows, integral, error in ((storage, st.S, st.S_error),
+                                          (~storage, st.L, st.L_error)):
+                val[rows] = np.where(on, 0.0, val[rows])
+                err[rows] = np.where(on, 0.0, err[rows])
+                val[np.flatnonzero(rows)[0]] += np.where(on, flat(integral), 0.0)
+                err[np.flatnonzero(rows)[0]] += np.where(on, flat(error), 0.0)
+            ok = np.where(on, flat(st.converged) > 0, ok)
         S, eS = S + val[storage].sum(0), eS + err[storage].sum(0)
         L, eL = L + val[~storage].sum(0), eL + err[~storage].sum(0)
-        conv &= ok if inv is None else ok[inv]
+        conv &= ok
     back = lambda x: x.reshape(shape)  # noqa: E731
     with np.errstate(over="ignore", invalid="ignore"):  # a subnormal amplitude: flagged
         scale = 1.0 / (np.pi * Af)
@@ -246,7 +259,8 @@ def cycle_measures(effects: Sequence[str], values: Mapping[str, Any], amplitude,
     caller has it already."""
     e = energy if energy is not None else sine(effects, values, amplitude, omega, rtol=rtol,
                                                backend=backend)
-    h = harmonic(effects, values, amplitude, omega, rtol=rtol, backend=backend)
+    h = harmonic(effects, values, amplitude, omega, rtol=rtol, backend=backend,
+                 state_terms=e.state_terms)
     shape = np.broadcast_shapes(np.shape(e.W_cycle), np.shape(h.M_loss))
     bc = lambda x: np.broadcast_to(np.asarray(x, float), shape).copy()  # noqa: E731
     W, eW = bc(e.W_cycle), bc(e.W_cycle_error) + bc(h.W_engagement_error)

@@ -40,7 +40,7 @@ from ..errors import ModelDomainError
 from ..evaluators.registry import (DEFAULT_VARIANT, EffectInfo, args_for, call, infos_of,
                         effects as registry_effects)
 from .geometry import Geometry, geometry, kinematic_values
-from .memory_paths import ramp_state
+from .memory_paths import ramp_state, sine_state
 from .phase import phase_integrand
 from .points import common_shape, distinct_points, on_varying_axes, unique_rows
 from .quadrature import FIRST_SHARE, QuadResult, graded_panels, integrate, integrate_graded
@@ -93,6 +93,11 @@ class SineEnergy:
     #: whole-cycle W of each dissipated effect (by effect name) and its error estimate
     W_parts: dict = field(default_factory=dict)
     W_parts_error: dict = field(default_factory=dict)
+    #: the energy stored in effects with state at the peak (t = T/4), in U_peak too
+    U_film: np.ndarray | float = 0.0
+    U_film_error: np.ndarray | float = 0.0
+    #: each stateful effect's periodic cycle (memory_paths.SineStateTerm), by name
+    state_terms: dict = field(default_factory=dict)
 
 
 def _infos(effects: Sequence[str], backend) -> list[EffectInfo]:
@@ -417,10 +422,13 @@ def falling_mirrors_rising(info: EffectInfo) -> bool:
 
 
 def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
-         rtol: float = 1e-10, backend: str = "numpy", mirror: bool = True) -> SineEnergy:
+         rtol: float = 1e-10, backend: str = "numpy", mirror: bool = True,
+         samples=None) -> SineEnergy:
     """Energies of ψ = A sin(Ωt): first-quarter and whole-cycle W_D, RED, per point.
     ``mirror=False`` integrates every falling quarter, even of a term odd in ψ̇ (a check
-    of the symmetry the default relies on)."""
+    of the symmetry the default relies on).  An effect with state is taken on its
+    periodic cycle, its stored energy at the peak in U_peak (``samples``: times of the
+    cycle for its curves, one point only)."""
     be = get_backend(backend)
     # The stored energy and engagement are those of the peak curvature A (ψ_end = A).
     infos, vals, A, shape, geo, U = _setup(effects, values, amplitude, backend)
@@ -433,6 +441,7 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
     ec = np.zeros(shape)
     conv = np.ones(shape, bool)
     parts, part_errs, stats = {}, {}, {}
+    U_film, U_film_err, state_terms = np.zeros(shape), np.zeros(shape), {}
     for info in infos:
         if not info.dissipated:
             continue
@@ -482,6 +491,19 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
         e_q = back(up.error) * np.abs(scale)
         e_u = back(down.error + up_neg_err) * np.abs(scale)
         cv = back(up.converged & down.converged & neg_conv)
+        if info.memory is not None and info.memory.active(vals):
+            # on its periodic cycle: the quarter from t = 0 (ψ = 0 rising) to the peak,
+            # the falling part the rest of the cycle (the state breaks the mirror)
+            s = sine_state(be, info, vals, shape, A_b, np.broadcast_to(om, shape),
+                           np.where(geo.engaged, geo.psi_e, np.inf) if info.engaged_only
+                           else np.zeros(shape), rtol, samples)
+            on = s.active
+            wq, e_q = np.where(on, s.W_quarter, wq), np.where(on, s.W_quarter_error, e_q)
+            wu = np.where(on, s.W_cycle - s.W_quarter, wu)
+            e_u = np.where(on, s.W_cycle_error, e_u)
+            cv = np.where(on, s.converged, cv)
+            U_film, U_film_err = U_film + s.U_peak, U_film_err + s.U_peak_error
+            state_terms[info.name] = s
         if info.engaged_only:
             on = np.broadcast_to(geo.engaged, shape)
             wq, wu, e_q, e_u = (np.where(on, x, 0.0) for x in (wq, wu, e_q, e_u))
@@ -497,13 +519,14 @@ def sine(effects: Sequence[str], values: Mapping[str, Any], amplitude, omega, *,
     # judged on the reported sums, as ramp() does: the quarters' own flags may disagree
     # with the estimate of their sum
     conv = meets(Wq, eq, rtol, conv) & meets(Wc, ec, rtol, conv)
-    Ub = np.broadcast_to(U, shape)
+    Ub = np.broadcast_to(U, shape) + U_film
     red_q, _, red_q_err = _red(Ub, Wq, eq)
     red_c, _, red_c_err = _red(Ub, Wc, ec)
     return SineEnergy(np.asarray(Ub, float).copy(), Wq, Wc, red_q, red_c,
                       np.broadcast_to(geo.psi_e, shape).copy(),
                       np.broadcast_to(geo.engaged, shape).copy(), eq, ec, red_q_err,
-                      red_c_err, conv, stats, parts, part_errs)
+                      red_c_err, conv, stats, parts, part_errs, U_film, U_film_err,
+                      state_terms)
 
 
 # ---------------------------------------------------------------- the paper's composition

@@ -33,10 +33,12 @@ EPS = float(np.finfo(float).eps)
 class StateRun:
     """One state history along a path, with its energies (normalized like M̄'s)."""
 
-    #: times of the samples asked for, and the state and the effect's M̄ there
+    #: times of the samples asked for, and the state, the effect's M̄ and the energy it
+    #: has dissipated since the start there
     t: np.ndarray
     state: np.ndarray
     moment: np.ndarray
+    dissipated: np.ndarray
     #: the state at the path's end
     state_end: np.ndarray
     #: energy dissipated, work done on the effect, stored energy at the start and end
@@ -44,12 +46,18 @@ class StateRun:
     work: float
     U_start: float
     U_end: float
-    #: error estimates of W and of U_end (the companion run's difference)
+    #: error estimates of W and of U_end (the companion run's difference and a floor)
     W_error: float
     U_error: float
     steps: int
     success: bool
     message: str = ""
+    #: the integrated vector at each segment's end (state, W, work, then ∫ M̄ w_k dt of
+    #: each weight) and its error estimate
+    ends: list = None
+    ends_error: list = None
+    #: the effect's M̄ at the samples in its engaged form (where it is not engaged too)
+    engaged_moment: np.ndarray = None
 
     @property
     def balance_error(self) -> float:
@@ -80,14 +88,20 @@ class StateTerms:
         return float(self(psi, 0.0, np.asarray(state, float))[1][self.memory.stored])
 
 
-def _one(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol, t_eval):
+def advance(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol,
+            t_eval=None, weights=()):
+    """One integration over ``segments`` from the state ``y0``: (the vector at each
+    segment's end, (times, states, moments, dissipated) at the ``t_eval`` samples),
+    function evaluations, message; None for the first where the integrator failed.  The
+    vector is the state, W, the work and ∫ M̄ w(t) dt for each weight w."""
     from scipy.integrate import solve_ivp  # here: scipy.integrate costs start-up time
 
     memory, n = terms.memory, terms.n
-    y = np.concatenate([np.asarray(y0, float), [0.0, 0.0]])
-    ts, states, moments, evals = [], [], [], 0
+    y = np.concatenate([np.asarray(y0, float), np.zeros(2 + len(weights))])
+    ends, ts, states, moments, dissipated, evals = [], [], [], [], [], 0
     for i, (ta, tb, engaged) in enumerate(segments):
         if not tb > ta:
+            ends.append(y.copy())
             continue
         last = i == len(segments) - 1
 
@@ -96,53 +110,76 @@ def _one(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol, t_eval)
             # finite differences in one call)
             rate = float(psidot_of(t))
             rates, at = terms(float(psi_of(t)), rate if engaged else 0.0, yy[:n])
-            work = at[memory.moment] * rate if engaged else 0.0
-            cols = yy.shape[1:]
-            rows = [np.broadcast_to(np.asarray(r, float), cols) for r in rates]
-            rows += [np.broadcast_to(np.asarray(at[memory.dissipation], float), cols),
-                     np.broadcast_to(np.asarray(work, float), cols)]
-            return np.stack(rows)
+            m = at[memory.moment] if engaged else 0.0
+            out = np.empty(yy.shape)
+            for i, r in enumerate(rates):
+                out[i] = r
+            out[n] = at[memory.dissipation]
+            out[n + 1] = m * rate
+            for j, w in enumerate(weights):
+                out[n + 2 + j] = m * float(w(t))
+            return out
 
         inside = (t_eval[(t_eval >= ta) & ((t_eval < tb) | last) & (t_eval <= tb)]
                   if t_eval is not None else None)
+        # the segment's end is always an output: the next segment starts from it
+        wanted = None if inside is None else np.append(inside, tb)
         # Radau: implicit, so a state that relaxes fast (λ_M → 0) costs no tiny steps
         sol = solve_ivp(rhs, (ta, tb), y, method="Radau", rtol=rtol, atol=atol,
-                        vectorized=True, t_eval=inside)
+                        vectorized=True, t_eval=None if wanted is None else np.unique(wanted))
         evals += int(sol.nfev)
-        if sol.status != 0 or not np.isfinite(sol.y).all():
+        if sol.status != 0 or not np.isfinite(sol.y).all() or sol.t[-1] != tb:
             return None, evals, f"the state's integrator: {sol.message}"
         if inside is not None and inside.size:
-            ts.append(sol.t)
-            states.append(sol.y[:n].T)
-            _, at = terms(psi_of(sol.t), psidot_of(sol.t), sol.y[:n])
-            moments.append(np.asarray(at[memory.moment], float) * (1.0 if engaged else 0.0))
+            keep = np.isin(sol.t, inside)
+            tk, yk = sol.t[keep], sol.y[:, keep]
+            ts.append(tk)
+            states.append(yk[:n].T)
+            dissipated.append(yk[n])
+            _, at = terms(psi_of(tk), psidot_of(tk), yk[:n])
+            # the engaged form (a loop's sample on the engaged side of a jump needs it),
+            # with the engagement flag beside it
+            moments.append(np.stack([np.broadcast_to(np.asarray(at[memory.moment], float),
+                                                     tk.shape),
+                                     np.full(tk.shape, 1.0 if engaged else 0.0)]))
         y = sol.y[:, -1]
-    return (y, ts, states, moments), evals, ""
+        ends.append(y.copy())
+    return (ends, (ts, states, moments, dissipated)), evals, ""
+
+
+def tolerances(rtol: float, state_scale, energy_scale: float, weights=()) -> np.ndarray:
+    """The absolute tolerances of the integrated vector: rtol times each scale."""
+    return np.concatenate([rtol * np.asarray(state_scale, float),
+                           [rtol * energy_scale] * (2 + len(weights))])
 
 
 def run_state(be, memory: MemoryInfo, values: Mapping[str, Any],
               psi_of: Callable, psidot_of: Callable,
               segments: Sequence[tuple[float, float, bool]], y0, *, rtol: float,
               state_scale: Sequence[float], energy_scale: float,
-              t_eval: np.ndarray | None = None) -> StateRun:
+              t_eval: np.ndarray | None = None, weights=()) -> StateRun:
     """The state and energies of ``memory``'s effect along ψ(t) over ``segments``
     ((t_a, t_b, engaged), in order), from the state ``y0``; absolute tolerances from
-    the scales of the state and of the energies (rtol times each)."""
-    atol = np.concatenate([rtol * np.asarray(state_scale, float), [rtol * energy_scale] * 2])
+    the scales of the state and of the energies (rtol times each); ``weights``:
+    functions w(t) whose ∫ M̄ w dt each segment's end carries too."""
+    atol = tolerances(rtol, state_scale, energy_scale, weights)
     t_eval = None if t_eval is None else np.asarray(t_eval, float)
     terms = StateTerms(be, memory, values)
-    main, steps, msg = _one(terms, psi_of, psidot_of, segments, y0, rtol * COMPANION,
-                            atol * COMPANION, t_eval)
-    loose, steps2, msg2 = _one(terms, psi_of, psidot_of, segments, y0, rtol, atol, None)
+    main, steps, msg = advance(terms, psi_of, psidot_of, segments, y0, rtol * COMPANION,
+                               atol * COMPANION, t_eval, weights)
+    loose, steps2, msg2 = advance(terms, psi_of, psidot_of, segments, y0, rtol, atol, None,
+                                  weights)
     n = terms.n
     t_end = segments[-1][1]
     if main is None or loose is None:
         nan = float("nan")
-        return StateRun(np.array([]), np.zeros((0, n)), np.array([]),
-                        np.full(n, nan), nan, nan, nan, nan, nan, nan, steps + steps2, False,
-                        msg or msg2)
-    y, ts, states, moments = main
-    y_loose = loose[0]
+        empty = np.array([])
+        return StateRun(empty, np.zeros((0, n)), empty, empty, np.full(n, nan), nan, nan,
+                        nan, nan, nan, nan, steps + steps2, False, msg or msg2)
+    ends, (ts, states, moments, dissipated) = main
+    both = np.concatenate(moments, axis=1) if moments else np.zeros((2, 0))
+    ends_loose = loose[0]
+    y, y_loose = ends[-1], ends_loose[-1]
     U0 = terms.stored(psi_of(segments[0][0]), y0)
     U1 = terms.stored(psi_of(t_end), y[:n])
     U1_loose = terms.stored(psi_of(t_end), y_loose[:n])
@@ -150,11 +187,13 @@ def run_state(be, memory: MemoryInfo, values: Mapping[str, Any],
     # the rounding of the main run's sums: one rounding per evaluation at most, which the
     # companion's difference does not see (both runs round alike)
     floor = steps * EPS
-    W_err = abs(float(y[n] - y_loose[n])) + floor * abs(float(y[n]))
+    ends_error = [np.abs(a - b) + floor * np.abs(a) for a, b in zip(ends, ends_loose)]
     U_err = abs(U1 - U1_loose) + floor * abs(U1)
     return StateRun(cat(ts, np.array([])), cat(states, np.zeros((0, n))),
-                    cat(moments, np.array([])), y[:n].copy(), float(y[n]), float(y[n + 1]),
-                    U0, U1, W_err, U_err, steps + steps2, True)
+                    both[0] * both[1], cat(dissipated, np.array([])),
+                    y[:n].copy(), float(y[n]), float(y[n + 1]), U0, U1,
+                    float(ends_error[-1][n]), U_err, steps + steps2, True, "", ends,
+                    ends_error, both[0])
 
 
 def checked(run: StateRun, name: str) -> StateRun:
@@ -165,4 +204,5 @@ def checked(run: StateRun, name: str) -> StateRun:
     return run
 
 
-__all__ = ["COMPANION", "StateRun", "StateTerms", "checked", "run_state"]
+__all__ = ["COMPANION", "StateRun", "StateTerms", "advance", "checked", "run_state",
+           "tolerances"]

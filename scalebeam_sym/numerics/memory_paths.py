@@ -1,19 +1,25 @@
-"""Effects with state on the load paths: a ramp's, point by point of a batch.
+"""Effects with state on the load paths, point by point of a batch: a ramp's from rest,
+a sine's on its periodic cycle.
 
 A point whose switch is 0 (λ_M = 0: no memory) keeps the viscous term's quadrature; the
-others integrate their state (numerics.memory) along the path, from rest and relaxed,
-with the engagement as a segment boundary.  The term's dissipated work, its stored
-energy at the end and their error estimates come back on the batch's shape.
+others integrate their state (numerics.memory) along the path, with the engagement as a
+segment boundary: a ramp from rest and relaxed; a sine on the cycle its state repeats,
+found by shooting (Newton on the cycle map, whose largest multiplier gives the length of
+the transient from rest).  The term's energies and their error estimates come back on
+the batch's shape.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
 
 from ..evaluators.registry import EffectInfo, MemoryInfo
-from .memory import StateRun, StateTerms, checked, run_state
+from ..errors import ModelDomainError
+from .memory import (COMPANION, EPS, StateRun, StateTerms, advance, checked, run_state,
+                     tolerances)
 
 
 @dataclass
@@ -94,4 +100,178 @@ def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
                      {"state_points": int(np.count_nonzero(active)), "state_rhs_evals": steps})
 
 
-__all__ = ["StateTerm", "ramp_state"]
+
+
+@dataclass
+class SineStateTerm:
+    """A term with state on sines ψ = A sin Ωt over a batch, on its periodic cycle
+    (t = 0 at ψ = 0 rising): where it has state (``active``), the first quarter's and the
+    cycle's dissipated work, its stored energy at the peak (t = T/4), the cycle's
+    ∫ M̄ sin φ dφ and ∫ M̄ cos φ dφ (``S``, ``L``), each with its error; the cycles a
+    start from rest takes to come within rtol of the cycle (``transient``) and the
+    cycle map's largest multiplier."""
+
+    active: np.ndarray
+    W_quarter: np.ndarray
+    W_quarter_error: np.ndarray
+    W_cycle: np.ndarray
+    W_cycle_error: np.ndarray
+    U_peak: np.ndarray
+    U_peak_error: np.ndarray
+    S: np.ndarray
+    S_error: np.ndarray
+    L: np.ndarray
+    L_error: np.ndarray
+    transient: np.ndarray
+    multiplier: np.ndarray
+    converged: np.ndarray
+    balance: float
+    #: at one point with samples asked for: {"t", "Mbar", "dissipated"} at those times of
+    #: the cycle
+    curve: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+
+
+#: Newton steps of the periodic state after the first, at most (the map of a linear
+#: state is affine: the first step lands on it, and the cycle's own run confirms it)
+SHOOTING_STEPS = 8
+
+
+def _cycle_map(terms: StateTerms, psi_of, psidot_of, segments, rtol, atol):
+    """The cycle map P (the state at t = T from the state at t = 0), counting its
+    evaluations in ``P.evals``."""
+    def P(y):
+        out, k, msg = advance(terms, psi_of, psidot_of, segments, y, rtol, atol)
+        P.evals += k
+        if out is None:
+            raise _Failed(msg)
+        return out[0][-1][:terms.n]
+    P.evals = 0
+    return P
+
+
+def _newton(P, y, p, scale):
+    """One Newton step of P(y) − y = 0 from y with P(y) = p, its Jacobian by differences
+    (exact for an affine map, a linear state's), and the largest multiplier |eig P'|."""
+    n = y.size
+    J = np.empty((n, n))
+    for i in range(n):
+        h = 1e-3 * scale[i]
+        J[:, i] = (P(y + h * np.eye(n)[i]) - p) / h
+    step = np.linalg.solve(J - np.eye(n), -(p - y))
+    return y + step, J, float(np.max(np.abs(np.linalg.eigvals(J)))) if n else 0.0
+
+
+class _Failed(Exception):
+    pass
+
+
+def periodic_cycle(be, memory: MemoryInfo, values: Mapping[str, Any], psi_of, psidot_of,
+                   segments, *, rtol: float, state_scale, energy_scale: float,
+                   t_eval=None, weights=(), name: str = "") -> tuple[StateRun, float, int]:
+    """The run (numerics.memory.run_state) of the periodic cycle of a path periodic over
+    ``segments``, by shooting on its state at the start: (the run, the cycle map's
+    largest multiplier, evaluations, the periodic state at the start).  Newton's first step from the state at rest lands on
+    an affine map's fixed point; the cycle's own run then says whether its end came back
+    to its start (within rtol of the state's scale), else Newton goes on."""
+    terms = StateTerms(be, memory, values)
+    n, scale = terms.n, np.asarray(state_scale, float)
+    P = _cycle_map(terms, psi_of, psidot_of, segments, rtol,
+                   tolerances(rtol, scale, energy_scale))
+    y = np.asarray(memory.initial, float)
+    steps = 0
+    try:
+        y, J, a = _newton(P, y, P(y), scale)
+        for _ in range(SHOOTING_STEPS):
+            run: StateRun = checked(run_state(
+                be, memory, values, psi_of, psidot_of, segments, y, rtol=rtol,
+                state_scale=scale, energy_scale=energy_scale, t_eval=t_eval,
+                weights=weights), name)
+            steps += run.steps
+            miss = run.state_end - y
+            if np.all(np.abs(miss) <= rtol * scale):
+                break
+            y = y - np.linalg.solve(J - np.eye(n), miss)
+    except _Failed as exc:
+        raise ModelDomainError(f"{name}: the periodic state's integration failed "
+                               f"({exc})") from None
+    return run, a, steps + P.evals, y
+
+
+def transient_cycles(start, periodic, multiplier: float, scale, rtol: float) -> float:
+    """The whole cycles a start at ``start`` takes to come within rtol (of the state's
+    scale) of the periodic state, its distance shrinking by ``multiplier`` a cycle."""
+    d0 = float(np.max(np.abs(np.asarray(periodic) - np.asarray(start)) /
+                      np.asarray(scale, float))) if np.size(start) else 0.0
+    if d0 <= rtol:
+        return 0.0
+    if multiplier >= 1:
+        return math.inf
+    if multiplier == 0:
+        return 1.0
+    return float(max(1.0, math.ceil(math.log(rtol / d0) / math.log(multiplier))))
+
+
+def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tuple,
+               amplitude, omega, psi_e, rtol: float,
+               samples: np.ndarray | None = None) -> SineStateTerm:
+    """The term ``info`` with its state on the periodic cycle of ψ = A sin Ωt, engaged
+    for ψ ≥ ψ_e (``psi_e`` ≥ A: never); ``samples`` (times in [0, T], one point) asks
+    for its curve."""
+    memory = info.memory
+    active = np.broadcast_to(np.asarray(vals[memory.switch], float) != 0.0, shape)
+    z = lambda: np.zeros(shape)  # noqa: E731
+    Wq, eWq, Wc, eWc, U, eU, S, eS, L, eL = (z() for _ in range(10))
+    transient, mult = z(), z()
+    conv = np.ones(shape, bool)
+    worst, steps, curve = 0.0, 0, {}
+    for idx in np.ndindex(shape):
+        if not active[idx]:
+            continue
+        v = _point(vals, shape, idx)
+        A = float(np.broadcast_to(amplitude, shape)[idx])
+        om = float(np.broadcast_to(omega, shape)[idx])
+        pe = float(np.broadcast_to(psi_e, shape)[idx])
+        T = 2 * np.pi / om
+        phi_e = float(np.arcsin(np.clip(pe / A, 0.0, 1.0))) if np.isfinite(pe) else np.pi / 2
+        te = phi_e / om
+        # the quarter T/4 is a boundary too: its end carries W_quarter and U at the peak
+        segments = [(0.0, te, False), (te, T / 4, True), (T / 4, T / 2 - te, True),
+                    (T / 2 - te, T, False)]
+        psi_of = (lambda t: A * np.sin(om * np.asarray(t, float)))  # noqa: E731
+        psidot_of = (lambda t: A * om * np.cos(om * np.asarray(t, float)))  # noqa: E731
+        weights = (lambda t: om * np.sin(om * t), lambda t: om * np.cos(om * t))
+        terms = StateTerms(be, memory, v)
+        scale, energy = _scales(be, memory, v, A * np.sin(np.linspace(phi_e, np.pi / 2, 9)),
+                                A * om, T)
+        n = terms.n
+        run, a, k, y0 = periodic_cycle(be, memory, v, psi_of, psidot_of, segments,
+                                       rtol=rtol, state_scale=scale, energy_scale=energy,
+                                       t_eval=samples, weights=weights, name=info.name)
+        steps += k
+        quarter, quarter_err = run.ends[1], run.ends_error[1]
+        end, end_err = run.ends[-1], run.ends_error[-1]
+        # a cycle that does not close (the periodic state to its tolerance) stores or
+        # releases ΔU: counted in the cycle's error
+        gap = abs(run.U_end - run.U_start)
+        Wq[idx], eWq[idx] = quarter[n], quarter_err[n]
+        Wc[idx], eWc[idx] = end[n], end_err[n] + gap
+        U[idx] = terms.stored(A, quarter[:n])
+        eU[idx] = abs(U[idx] - terms.stored(A, quarter[:n] + quarter_err[:n])) + EPS * U[idx]
+        S[idx], eS[idx] = end[n + 2], end_err[n + 2]
+        L[idx], eL[idx] = end[n + 3], end_err[n + 3]
+        mult[idx] = a
+        transient[idx] = transient_cycles(memory.initial, y0, a, scale, rtol)
+        conv[idx] = a < 1 and eWc[idx] <= rtol * max(abs(Wc[idx]), 1e-300)
+        worst = max(worst, run.balance_error)
+        if samples is not None:
+            curve = {"t": run.t, "Mbar": run.moment, "Mbar_engaged": run.engaged_moment,
+                     "dissipated": run.dissipated}
+    return SineStateTerm(active, Wq, eWq, Wc, eWc, U, eU, S, eS, L, eL, transient, mult,
+                         conv, worst, curve,
+                         {"state_points": int(np.count_nonzero(active)),
+                          "state_rhs_evals": steps})
+
+
+__all__ = ["SineStateTerm", "StateTerm", "periodic_cycle", "ramp_state", "sine_state",
+           "transient_cycles"]
