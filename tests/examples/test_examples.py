@@ -51,7 +51,7 @@ def test_examples_are_scripts_not_a_package():
         "setuptools"]["packages"]
     assert not [p for p in packages if p.split(".")[0] == "examples"]
     assert {p.name for p in EXAMPLES.glob("*.py")} == {
-        "fig7_map.py", "damping_comparison.py", "fit_fig3a.py"}
+        "fig7_map.py", "damping_comparison.py", "fit_fig3a.py", "film_memory.py"}
 
 
 def test_fig7_map(tmp_path):
@@ -79,3 +79,11 @@ def test_fit_fig3a(tmp_path):
                ["m", "Lambda"], start={"m": 0.5, "Lambda": 0.2})
     assert abs(got["m"] - r.estimates["m"]) <= 1e-6
     assert abs(got["Lambda"] - r.estimates["Lambda"]) <= 1e-6
+
+
+def test_film_memory(tmp_path):
+    stdout, _ = run_example("film_memory", tmp_path)
+    got = numbers(stdout, "peak")
+    r = sb.run({"fluid": {"lambda_M": 0.5},
+                "load": {"kind": "sine", "omega_ratio": got["omega_ratio"]}})
+    assert abs(got["loss_factor"] - r.scalars["loss_factor"]) <= 1e-9 * got["loss_factor"]
