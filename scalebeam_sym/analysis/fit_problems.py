@@ -110,6 +110,11 @@ class MomentProblem(Problem):
         super().__init__(scene, data, free, start, backend, tied)
         self.psi = data["psi"]
         v0 = scene.resolve(self.base)
+        for key, value in scene.memory_keys(v0):
+            # M̄ at the data's (ψ, ψ̇) has no history: it would be the viscous film's
+            raise InputError(f"a fit to M̄ data of an effect with state is not available yet "
+                             f"({key} = {value:g})", key=key, value=value, valid="0",
+                             hint=f"fit with {key} = 0, or compare runs of the scene")
         rate = any(i.rate_dependent for i in scene.infos)
         if "psidot" in data:
             self.psidot = data["psidot"]

@@ -125,3 +125,11 @@ def test_a_load_without_state_refuses_memory_instead_of_running_the_viscous_film
     with pytest.raises(sb.errors.InputError) as exc:
         sb.load_scene({"fluid": {"lambda_M": 0.2}, "load": load}).resolve()
     assert exc.value.key == "fluid.lambda_M" and exc.value.value == 0.2
+
+
+def test_a_fit_to_moment_data_with_memory_is_refused_not_fitted_viscous():
+    data = {"psi": np.linspace(0.02, 0.15, 6), "Mbar": np.linspace(0.1, 1.0, 6)}
+    sb.fit({}, data, ["mu0"])   # without memory it fits
+    with pytest.raises(sb.errors.InputError) as exc:
+        sb.fit({"fluid": {"lambda_M": 0.1}}, data, ["mu0"])
+    assert exc.value.key == "fluid.lambda_M"
