@@ -11,13 +11,17 @@ Each run is made twice, at ``rtol`` and at ``rtol``/10, and reports the tighter 
 the difference, plus a rounding floor of one ulp per evaluation, as its error estimate
 (the looser run's error bounds the tighter one's truncation; the floor, the rounding of
 its sums, which both runs share).
-The integrator is implicit (Radau), which keeps λ_M → 0 cheap: the state then follows
-its viscous value within a relaxation time, and no step is spent resolving that.
+The integrator is LSODA (Adams where the state is smooth, BDF where it is stiff), which
+keeps λ_M → 0 cheap: the state then follows its viscous value within a relaxation time
+and no step is spent resolving that; where LSODA gives up (a state relaxing in 1e-13 of
+the path's time) the segment is redone with Radau.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
+
+import warnings
 
 import numpy as np
 
@@ -88,6 +92,39 @@ class StateTerms:
         return float(self(psi, 0.0, np.asarray(state, float))[1][self.memory.stored])
 
 
+#: LSODA's tolerances are 3e-3 of the run's (its global error runs to a hundred times
+#: its local tolerance), no tighter than it can take
+LSODA_SHARE, LSODA_FLOOR = 3e-3, 3e-14
+
+
+class _Solution:
+    def __init__(self, t, y, nfev, status=0, message=""):
+        self.t, self.y, self.nfev, self.status, self.message = t, y, nfev, status, message
+
+
+def _lsoda(rhs, times, y0, rtol, atol):
+    """The solution at ``times`` (its first the start) by LSODA (ODEPACK: Adams where the
+    state is smooth, BDF where it is stiff, switched automatically), or None where it
+    fails; the Fortran loop calls only the right-hand side back."""
+    from scipy.integrate import odeint
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # its failures are read off its message below (a trial step far off the path may
+        # overflow, and LSODA shortens it)
+        warnings.simplefilter("ignore")
+        Y, info = odeint(lambda yy, t: rhs(t, yy[:, None])[:, 0], y0, times,
+                         rtol=max(rtol * LSODA_SHARE, LSODA_FLOOR),
+                         atol=np.asarray(atol) * LSODA_SHARE, full_output=True,
+                         mxstep=MAX_STEPS)
+    if info["message"] != "Integration successful." or not np.isfinite(Y).all():
+        return None
+    return _Solution(times, Y.T, int(np.sum(info["nfe"])))
+
+
+#: the steps LSODA may take between two outputs
+MAX_STEPS = 500_000
+
+
 def advance(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol,
             t_eval=None, weights=()):
     """One integration over ``segments`` from the state ``y0``: (the vector at each
@@ -123,10 +160,13 @@ def advance(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol,
         inside = (t_eval[(t_eval >= ta) & ((t_eval < tb) | last) & (t_eval <= tb)]
                   if t_eval is not None else None)
         # the segment's end is always an output: the next segment starts from it
-        wanted = None if inside is None else np.append(inside, tb)
-        # Radau: implicit, so a state that relaxes fast (λ_M → 0) costs no tiny steps
-        sol = solve_ivp(rhs, (ta, tb), y, method="Radau", rtol=rtol, atol=atol,
-                        vectorized=True, t_eval=None if wanted is None else np.unique(wanted))
+        times = np.unique(np.concatenate([[ta], [] if inside is None else inside, [tb]]))
+        sol = _lsoda(rhs, times, y, rtol, atol)
+        if sol is None:
+            # Radau where LSODA gives up (a state relaxing in 1e-13 of the path's time)
+            with np.errstate(over="ignore"):  # its Jacobian's differences, tiny atol
+                sol = solve_ivp(rhs, (ta, tb), y, method="Radau", rtol=rtol, atol=atol,
+                                vectorized=True, t_eval=times if inside is not None else None)
         evals += int(sol.nfev)
         if sol.status != 0 or not np.isfinite(sol.y).all() or sol.t[-1] != tb:
             return None, evals, f"the state's integrator: {sol.message}"
@@ -147,10 +187,16 @@ def advance(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol,
     return (ends, (ts, states, moments, dissipated)), evals, ""
 
 
+#: the share of a scale (the largest value along the path) an absolute tolerance is:
+#: smaller values, early in a path, keep their relative accuracy
+ATOL_SHARE = 1e-2
+
+
 def tolerances(rtol: float, state_scale, energy_scale: float, weights=()) -> np.ndarray:
-    """The absolute tolerances of the integrated vector: rtol times each scale."""
-    return np.concatenate([rtol * np.asarray(state_scale, float),
-                           [rtol * energy_scale] * (2 + len(weights))])
+    """The absolute tolerances of the integrated vector: rtol times a share of each
+    scale."""
+    return ATOL_SHARE * np.concatenate([rtol * np.asarray(state_scale, float),
+                                        [rtol * energy_scale] * (2 + len(weights))])
 
 
 def run_state(be, memory: MemoryInfo, values: Mapping[str, Any],

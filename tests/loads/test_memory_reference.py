@@ -3,6 +3,8 @@ solver on the reference's own closed forms of the film (evaluators.reference, wh
 builds the lever from the viscous film's M̄ and writes the Maxwell element plainly)."""
 from __future__ import annotations
 
+import functools
+
 import mpmath
 import pytest
 
@@ -41,6 +43,12 @@ PSI_END = 0.06   # De = λ_M/(ψ_end/ψ̇) ≈ 0.8: memory matters
 
 @pytest.fixture(scope="module")
 def exact():
+    return _exact()
+
+
+@functools.lru_cache(maxsize=None)
+def _exact():
+    # once per session: the backends' parameters would set the module's fixture up twice
     return _reference(VALUES, PSI_END, VALUES["psidot"])
 
 

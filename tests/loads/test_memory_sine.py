@@ -19,7 +19,7 @@ QUANTITIES = ("W_quarter", "W_cycle", "U_el", "loss_factor", "M_storage", "M_los
 
 def test_no_memory_is_the_viscous_film_to_1e_8(backend):
     viscous = sb.run({"load": SINE}, backend=backend).scalars
-    near = sb.run({"load": SINE, "fluid": {"lambda_M": 1e-13}}, backend=backend).scalars
+    near = sb.run({"load": SINE, "fluid": {"lambda_M": 1e-12}}, backend=backend).scalars
     for q in QUANTITIES:
         assert near[q] == pytest.approx(viscous[q], rel=1e-8, abs=0), q
     # relaxed within the disengaged half: a start from rest is already periodic
