@@ -34,7 +34,7 @@ SCHEMA = Schema(
         Quantity("U_el", meaning="elastic energy stored at psi_end (a film with memory's "
                  "U_film included)", exact=True),
         Quantity("U_film", meaning="energy stored in the film's memory at psi_end (a "
-                 "Maxwell film, lambda_M > 0), part of U_el", error=BOTH),
+                 "film with memory, lambda_M > 0), part of U_el", error=BOTH),
         Quantity("De", meaning="Deborah number lambda_M*psidot of the ramp (a film with "
                  "memory only)"),
         Quantity("beta", meaning="U_el/W_D (null where W_D = 0)", error=(RUN,)),

@@ -76,7 +76,7 @@ SCHEMA = Schema(
                  "yield stress would hold the beam at rest (a film with one only)",
                  shown=(RUN,)),
         Quantity("U_film", meaning="energy stored in the film's memory at the peak psi = A "
-                 "of the periodic cycle (a Maxwell film, lambda_M > 0), part of U_el",
+                 "of the periodic cycle (a film with memory, lambda_M > 0), part of U_el",
                  error=BOTH),
         Quantity("De", meaning="Deborah number lambda_M*Omega of the sine (a film with "
                  "memory only)"),

@@ -1,6 +1,6 @@
 """An effect with state along an imposed path: its rate equations integrated in time.
 
-The state (a Maxwell film's stress) follows its generated rates (registry.MemoryInfo);
+The state (a film's stress, where it has memory) follows its generated rates (registry.MemoryInfo);
 beside it the integrator carries the energy the effect dissipates, ∫ D dt, and the work
 done on it, ∫ M̄ ψ̇ dt, so that work = Δ(stored) + dissipated is a check of the run, not
 an identity of it.  A path is cut into segments at the engagement switches (and a

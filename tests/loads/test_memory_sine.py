@@ -94,3 +94,18 @@ def test_a_sweep_of_the_loss_factor_with_memory():
     # the memory costs more loss the faster the cycle (De = λ_M Ω grows)
     assert np.all(memory < viscous)
     assert memory[1] / viscous[1] < memory[0] / viscous[0]
+
+
+@pytest.mark.parametrize("lam", [0.02, 0.5])
+def test_over_the_periodic_cycle_work_is_stored_plus_dissipated(lam):
+    """The run's own accumulations: the work done on the film over the cycle equals what
+    it dissipated plus what its stored energy changed (≈ 0 on the periodic cycle)."""
+    from scalebeam_sym.numerics import energy as en
+
+    scene = sb.load_scene({"load": SINE})
+    v = {**scene.resolve(), "lambda_M": lam}
+    e = en.sine(scene.model_effects, v, v["amplitude"], v["omega"], rtol=1e-10,
+                backend="numpy")
+    (st,) = e.state_terms.values()
+    assert st.balance <= 10 * 1e-10
+    assert bool(st.converged) and float(st.W_cycle) > 0

@@ -18,6 +18,7 @@ from scalebeam_sym.model.moment import (DRB, DTH, RB, TH, _plain, energy_term, m
                                         substitute_kinematics, total_moment)
 from scalebeam_sym.symbols import (DIMENSIONS, PARAMS, SYMBOLS, E_B, H, a_c, b, d, eta, h, l,
                                    in_interval, psi, psidot, theta0)
+from derive.lint import band_sample
 from samples import sample_values
 
 #: the model as imported (laws a scene writes are added to EFFECTS later in a test run)
@@ -41,7 +42,8 @@ def _generic(values: dict[str, float]) -> dict[str, float]:
 
 #: a point of the dimensional parameter space (SI): every parameter of the table
 #: (symbols.PARAMS, with the samples' state), generic so no identity holds by accident
-SAMPLE = _generic({k: v for k, v in sample_values().items() if k in PARAMS and k != "psi"})
+SAMPLE = _generic({k: (v if v != 0.0 else band_sample(PARAMS[k]))
+                   for k, v in sample_values().items() if k in PARAMS and k != "psi"})
 KIN_SAMPLE = {TH: 0.23, DTH: 3.1, RB: 0.87, DRB: 0.61, psi: 0.12}
 
 

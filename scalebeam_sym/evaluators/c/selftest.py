@@ -38,8 +38,11 @@ GROUP_VALUE = 0.5
 #: the amplitude of the phase forms (ψ = s_ψ A sin φ): small enough that ψ stays below
 #: ψ_lock at every test point, where M̄ is finite
 AMPLITUDE = 0.2
-#: an argument whose table default is 0 takes these instead (θ0: engaged at every ψ > 0)
+#: an argument whose table default is 0 takes these instead (θ0: engaged at every ψ > 0),
+#: or, where 0 is the end of its band (a relaxation time: 0 means none, and the rates
+#: with it are infinite), the second
 ZERO_DEFAULT = (0.0, 0.02, 0.05)
+ZERO_END_DEFAULT = (0.01, 0.02, 0.05)
 
 
 def point_values(name: str) -> np.ndarray:
@@ -52,7 +55,7 @@ def point_values(name: str) -> np.ndarray:
     base = p.default if p is not None and p.default is not None else (
         AMPLITUDE if name == "A" else GROUP_VALUE)
     if base == 0.0:
-        return np.array(ZERO_DEFAULT)
+        return np.array(ZERO_END_DEFAULT if p is not None and p.lower == 0.0 else ZERO_DEFAULT)
     return base * np.array(SCALE)
 
 
