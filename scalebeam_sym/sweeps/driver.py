@@ -251,6 +251,7 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
             return None
         return results, summary
 
+    done = None
     try:
         if dask is not None:
             from .executors.dask_cluster import run_blocks_dask
@@ -273,6 +274,10 @@ def run_sweep(scene: Scene, axes: Sequence[Axis], *, backend: str = DEFAULT_BACK
         if finished != set(todo):  # an executor that lost a chunk must not pass silently
             raise RuntimeError(f"sweep chunks never finished: {sorted(set(todo) - finished)}")
     finally:
+        # an executor's own clean-up (its cluster, its pool, their scratch) runs now, also
+        # when the error or the signal came here between two chunks: a generator left
+        # suspended would run it only when collected, at exit perhaps never
+        getattr(done, "close", lambda: None)()
         if bar:
             bar.close()
     getattr(sink, "finish", lambda: None)()  # e.g. a store's consolidated metadata

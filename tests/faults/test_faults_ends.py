@@ -101,3 +101,26 @@ def test_a_signalled_sweep_leaves_no_process_and_no_scratch(tmp_path, how, sig, 
         "scalebeam: interrupted"), err
     assert not gone(mark), "processes left running"
     assert not list(work.iterdir()) and not list(tmp.iterdir())
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_sweep_signalled_while_its_cluster_starts_leaves_nothing(tmp_path, sig, code):
+    # the signal arrives while the nannies start their workers (a worker process has
+    # appeared; a worker takes seconds to import its modules): dask's own close fails on
+    # a nanny still starting, and its exit hook would print that failure
+    proc, mark, work, tmp = start(CASES["dask_local"], tmp_path)
+    try:
+        end = time.monotonic() + 300
+        while len(marked(mark)) < 2 and proc.poll() is None and time.monotonic() < end:
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and "never retrieved" not in err, err
+    assert err.strip().splitlines()[-1].startswith("scalebeam: interrupted"), err
+    assert not gone(mark), "processes left running"
+    assert not list(work.iterdir()) and not list(tmp.iterdir())

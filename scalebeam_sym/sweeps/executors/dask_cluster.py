@@ -53,6 +53,7 @@ def connect(address, workers: int = 2):
         # the workers' scratch (dask-scratch-space, their locks and spill files) in a
         # directory of this sweep's own, removed with the cluster
         scratch = tempfile.mkdtemp(prefix="scalebeam-dask-")
+        before, spared = _clusters(), worker_processes()
         try:
             import dask
 
@@ -65,6 +66,11 @@ def connect(address, workers: int = 2):
                                                    silence_logs=logging.CRITICAL,
                                                    local_directory=scratch)
         except BaseException:
+            # an interrupt while the workers start: the cluster half built is not ours
+            # to hold yet, but its processes are running and writing to the scratch
+            for half in _clusters() - before:
+                _close_local(None, half, scratch, spared)
+            end_workers(spared)
             shutil.rmtree(scratch, ignore_errors=True)
             raise
         finally:
@@ -81,18 +87,13 @@ def connect(address, workers: int = 2):
             # later dask computation in the process then asks for a client that is gone
             client = distributed.Client(cluster, set_as_default=False)
         except BaseException:
-            cluster.close()
-            shutil.rmtree(scratch, ignore_errors=True)
+            _close_local(None, cluster, scratch, spared)
             raise
         for loop in {id(x): x for x in (cluster.loop, client.loop)}.values():
             _quiet(loop)
 
         def close():
-            try:
-                client.close()
-                cluster.close()
-            finally:
-                shutil.rmtree(scratch, ignore_errors=True)
+            _close_local(client, cluster, scratch, spared)
         return client, close
     try:
         client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
@@ -104,13 +105,96 @@ def connect(address, workers: int = 2):
     return client, client.close
 
 
+#: seconds for the cluster to close, then for its worker processes to end when killed
+CLOSE_TIMEOUT = 20
+#: the name dask's nannies give their worker processes (multiprocessing children of the
+#: process that runs the nannies, this one for a local cluster)
+WORKER_NAME = "Dask Worker process"
+
+
+def _close_local(client, cluster, scratch: str, spared=frozenset()) -> None:
+    """Close a local cluster whatever state an interrupt left it in, then remove its
+    scratch once no worker process is left to write there (``client``: None for none;
+    ``spared``: worker processes that were running before, another cluster's).
+
+    A signal can arrive while the nannies start their workers; dask's close then fails
+    an assertion on a nanny's state, leaves its process running, and its own exit hook
+    tries again and prints the traceback.  So: close politely, kill the workers left,
+    until none comes back (a nanny still starting spawns one late), remove the scratch
+    (a live worker would write there again), and take the cluster off the list that
+    exit hook walks."""
+    import shutil
+
+    # the nannies' start-up tasks that the kills below fail must not be reported at exit
+    loop = getattr(cluster, "loop", None)
+    if loop is not None:
+        _quiet(loop)
+    for step in (getattr(client, "close", lambda: None),
+                 lambda: cluster.close(timeout=CLOSE_TIMEOUT)):
+        try:
+            step()
+        except Exception:  # noqa: BLE001 - what is left is killed below
+            pass
+    _instances().discard(cluster)
+    end_workers(spared)
+    shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _instances():
+    """dask's set of the clusters its exit hook closes (a weak set; empty without it)."""
+    try:
+        from distributed.deploy.spec import SpecCluster
+
+        return SpecCluster._instances
+    except (ImportError, AttributeError):
+        return set()
+
+
+def _clusters() -> set:
+    """The clusters of this process now."""
+    return set(_instances())
+
+
+def worker_processes() -> set:
+    """The dask worker processes this process has started and not yet reaped."""
+    import multiprocessing
+
+    return {p for p in multiprocessing.active_children()
+            if p.name.startswith(WORKER_NAME)}
+
+
+def end_workers(spared=frozenset(), wait: float = CLOSE_TIMEOUT, quiet: float = 0.5
+                ) -> None:
+    """Kill the dask worker processes running (but ``spared``) and reap them, until
+    none has been seen for ``quiet`` s, for at most ``wait`` s.  A process object kills
+    only its own process (not a pid another process may have by now)."""
+    import time
+
+    end = time.monotonic() + wait
+    calm = time.monotonic() + quiet
+    while time.monotonic() < end:
+        left = worker_processes() - set(spared)
+        for p in left:
+            p.kill()
+        for p in left:
+            p.join(max(0.0, min(1.0, end - time.monotonic())))
+        now = time.monotonic()
+        if left:
+            calm = now + quiet
+        elif now >= calm:
+            return
+        time.sleep(0.05)
+
+
 def _quiet(loop) -> None:
     """No report of the unretrieved exceptions of this cluster's own tasks: after an
     interrupt, the scheduler's comm of a scatter to a worker that went away ends in a
     KeyError that asyncio prints with its traceback when the task is collected."""
     aio = getattr(loop, "asyncio_loop", None)
     if aio is not None:
-        aio.call_soon_threadsafe(aio.set_exception_handler, lambda _loop, _context: None)
+        # the handler is one attribute of the loop, set whatever thread runs it (a call
+        # scheduled on it would not run on a loop that an interrupt has stopped)
+        aio.set_exception_handler(lambda _loop, _context: None)
 
 
 def run_blocks_dask(address, scene, axes: Sequence, plan, todo: Sequence[int],
