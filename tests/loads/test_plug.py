@@ -106,16 +106,31 @@ def test_a_swing_stopped_by_the_yield_stress_rests_inside_its_plug_on_both_paths
     v = scene.resolve()
     be = scene.backend("auto")
     [[a, b]] = run(_bingham(1e5, kind="free", amplitude=0.18, periods=2)).scalars["plug"]
-    ends = []
+    ends, steps = [], []
     for compiled in (True, False):
         rd = ringdown.ring_down(scene, v, be, compiled=compiled)
         assert "came to rest" in rd.status and ringdown.integrated(rd), rd.status
         assert ringdown.balanced(rd, scene.rtol)
         assert a < rd.psi_mid[-1] < b and rd.psi_mid[-1] == rd.psi_mid[-2]
         ends.append((rd.peak_t[-1], rd.psi_mid[-1]))
-    # the same steps and events on both paths, to their rounding (the parity tests' bound)
+        # DOP853 spends 12 evaluations a step (rejected ones too: more steps than taken)
+        steps.append(rd.model.n_rhs / 12)
     (t_c, p_c), (t_p, p_p) = ends
-    assert t_c == pytest.approx(t_p, rel=1e-9) and p_c == pytest.approx(p_p, rel=1e-9)
+    # At the stick the steps across the kink pass or fail their error test by a rounding,
+    # so the paths' step sequences may part there: they then agree to their integration
+    # error, not to rounding.  Each path's velocity error is at most its local tolerances
+    # summed over its steps (a dissipative run does not amplify them), and a velocity
+    # error δv moves the stop, where ψ_mid' meets its tolerance at the slope ψ_mid'', by
+    # δv / |ψ_mid''| (the smaller of the slopes on the two sides of rest: the larger time)
+    A, om = v["amplitude"], rd.model.omega_n
+    step = ringdown.step_rtol(scene.rtol, 2, rd.model.nonlinear_rate)
+    v_max = float(np.sqrt(np.max(rd.kinetic) / rd.model.kappa[0]))
+    local = step * A + step * v_max  # the velocity's atol and rtol share, a step
+    slope = min(abs(x) for x in ringdown._rest_accelerations(
+        rd.model, np.array([p_p / rd.model.s_mid[0], 0.0, 0.0])))
+    assert abs(t_c - t_p) <= sum(steps) * local / slope / om
+    # the rest position is where the film holds the springs: insensitive to the stop time
+    assert p_c == pytest.approx(p_p, rel=1e-9)
 
 
 def test_without_the_slow_stop_that_swing_takes_the_evaluation_budget(law_cache,
