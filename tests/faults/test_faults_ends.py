@@ -80,27 +80,39 @@ def test_a_finished_sweep_leaves_no_process_and_no_scratch(tmp_path, how):
     assert not list(work.iterdir()) and not list(tmp.iterdir())
 
 
-@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("how", list(CASES))
-def test_a_signalled_sweep_leaves_no_process_and_no_scratch(tmp_path, how, sig, code):
-    proc, mark, work, tmp = start(CASES[how], tmp_path)
+def signalled(argv, tmp_path, sig, processes: int, settle: float):
+    """Run ``argv``, send ``sig`` once ``processes`` marked processes run (the command
+    and its workers) and ``settle`` s more have passed; then every process and scratch
+    must be gone, with one line saying so and no traceback."""
+    proc, mark, work, tmp = start(argv, tmp_path)
     try:
-        # wait until the workers run: the command and at least two more processes
         end = time.monotonic() + 300
-        while len(marked(mark)) < 3 and proc.poll() is None and time.monotonic() < end:
-            time.sleep(0.2)
+        while len(marked(mark)) < processes and proc.poll() is None \
+                and time.monotonic() < end:
+            time.sleep(0.05)
         assert proc.poll() is None, proc.communicate()
-        time.sleep(1.0)  # into the chunks' work, past the workers' start-up
+        time.sleep(settle)
         proc.send_signal(sig)
         out, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == code, err
-    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(
-        "scalebeam: interrupted"), err
+    return proc.returncode, err, mark, work, tmp
+
+
+def assert_clean_end(returncode, err, mark, work, tmp, code):
+    assert returncode == code, err
+    assert "Traceback" not in err and "never retrieved" not in err, err
+    assert err.strip().splitlines()[-1].startswith("scalebeam: interrupted"), err
     assert not gone(mark), "processes left running"
     assert not list(work.iterdir()) and not list(tmp.iterdir())
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("how", list(CASES))
+def test_a_signalled_sweep_leaves_no_process_and_no_scratch(tmp_path, how, sig, code):
+    # the command and at least two workers run; a second on, into the chunks' work
+    assert_clean_end(*signalled(CASES[how], tmp_path, sig, 3, 1.0), code)
 
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -108,19 +120,4 @@ def test_a_sweep_signalled_while_its_cluster_starts_leaves_nothing(tmp_path, sig
     # the signal arrives while the nannies start their workers (a worker process has
     # appeared; a worker takes seconds to import its modules): dask's own close fails on
     # a nanny still starting, and its exit hook would print that failure
-    proc, mark, work, tmp = start(CASES["dask_local"], tmp_path)
-    try:
-        end = time.monotonic() + 300
-        while len(marked(mark)) < 2 and proc.poll() is None and time.monotonic() < end:
-            time.sleep(0.05)
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(sig)
-        out, err = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == code, err
-    assert "Traceback" not in err and "never retrieved" not in err, err
-    assert err.strip().splitlines()[-1].startswith("scalebeam: interrupted"), err
-    assert not gone(mark), "processes left running"
-    assert not list(work.iterdir()) and not list(tmp.iterdir())
+    assert_clean_end(*signalled(CASES["dask_local"], tmp_path, sig, 2, 0.0), code)
