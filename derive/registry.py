@@ -13,7 +13,7 @@ from scalebeam_sym.model import kinematics as kin
 from scalebeam_sym.model.effects import COMPOSITIONS, EFFECTS
 from scalebeam_sym.model.groups import GROUPS
 from scalebeam_sym.model.moment import bounded_by_lock
-from scalebeam_sym.symbols import SYMBOLS, d, eta, l, psi
+from scalebeam_sym.symbols import CHOICES, SYMBOLS, d, eta, l, psi
 
 from .spec import KIN_ARGS, FunctionSpec
 from .state_spec import memory_entry
@@ -40,10 +40,13 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
         # each group replaced by the parameters it is made of (bending needs none)
         args = {a.name for s in specs if s.family == name and s.name.startswith(("Mbar_", "U_"))
                 for a in s.args} - {"psi", "psidot"}
-        memory = memory_entry(name, by_name)
-        if memory is not None:
-            # its memory's parameters (λ_M) too; its state is not a parameter
-            args |= set(memory["args"]) - set(memory["state"]) - {"psi", "psidot"}
+        states = memory_entry(name, by_name)
+        gated = {p for c in CHOICES for p in c.params}
+        for form in states:
+            # its state's parameters (λ_M) too, but those of a form a scene chooses by a
+            # key (a structure's t_b, k_b, μ∞): they are used where it is chosen
+            if not set(form["switches"]) & gated:
+                args |= set(form["params"])
         params = set()
         for a in args:
             params |= _group_params(a) if a in GROUPS else {a}
@@ -76,8 +79,9 @@ def effect_entries(specs: list[FunctionSpec], names=None) -> list[dict]:
             "branch": branch,
             "viscosity_ratio": (f"viscosity_ratio_{label}"
                                 if f"viscosity_ratio_{label}" in by_name else None),
-            # its state, where it has one (derive.state_spec: a film's memory)
-            "memory": memory,
+            # its state's forms, where it has one (derive.state_spec: a film's memory,
+            # its structure, both), each chosen by its switches
+            "states": states,
         })
     return rows
 

@@ -6,7 +6,7 @@ Large inputs are evaluated in chunks of NUMPY_CHUNK elements.
 """
 import numpy
 
-__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'film_lever', 'grad_film_lever', 'film_lever_phase', 'film_lever_harmonic', 'film_rate', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'memory_fluid_newtonian', 'memory_fluid_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
+__all__ = ['theta', 'dtheta_dpsi', 'd2theta_dpsi2', 'rbar', 'drbar_dpsi', 'd2rbar_dpsi2', 'lock_residual', 'dlock_residual_dpsi', 'kinematics', 'theta_with_slope', 'grad_theta', 'lock_residual_with_slope', 'film_lever', 'grad_film_lever', 'film_lever_phase', 'film_lever_harmonic', 'film_rate', 'Mbar_bending', 'grad_Mbar_bending', 'U_bending', 'grad_U_bending', 'Mphase_bending', 'Mharmonic_bending', 'Mbar_scales', 'grad_Mbar_scales', 'U_scales', 'grad_U_scales', 'Mphase_scales', 'Mharmonic_scales', 'Mbar_fluid_newtonian', 'grad_Mbar_fluid_newtonian', 'Mphase_fluid_newtonian', 'Mharmonic_fluid_newtonian', 'viscosity_ratio_newtonian', 'Mbar_fluid_carreau', 'grad_Mbar_fluid_carreau', 'Mphase_fluid_carreau', 'Mharmonic_fluid_carreau', 'branch_rate_fluid_carreau', 'branch_exponent_fluid_carreau', 'viscosity_ratio_carreau', 'Mbar_kelvin_voigt_bending', 'grad_Mbar_kelvin_voigt_bending', 'Mphase_kelvin_voigt_bending', 'Mharmonic_kelvin_voigt_bending', 'Mbar_kelvin_voigt_scales', 'grad_Mbar_kelvin_voigt_scales', 'Mphase_kelvin_voigt_scales', 'Mharmonic_kelvin_voigt_scales', 'memory_fluid_newtonian', 'structure_fluid_newtonian', 'memory_structure_fluid_newtonian', 'memory_fluid_carreau', 'structure_fluid_carreau', 'memory_structure_fluid_carreau', 'Mbar_total_newtonian', 'Mbar_total_carreau', 'Mbar_total_dry', 'state_carreau', 'group_K_s', 'grad_group_K_s', 'group_tau_f', 'grad_group_tau_f', 'group_tau_c', 'grad_group_tau_c', 'group_mu_ratio', 'grad_group_mu_ratio', 'omega_n', 'grad_omega_n', 'modal_force_factor', 'modal_kinetic_factor']
 
 NUMPY_CHUNK = 8192
 
@@ -1948,6 +1948,132 @@ def memory_fluid_newtonian(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, lambda
     return _branched(_memory_fluid_newtonian_condition, _memory_fluid_newtonian_branch0, _memory_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(lambda_M), _arr(mu0), _arr(tau_film),))
 
 
+def _structure_fluid_newtonian_branch0(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = (1/2)*psi
+        x4 = numpy.cos(x3)
+        x5 = eta*psi*x4
+        x6 = numpy.sin(x3)
+        x7 = x6*(3 - 4*(x6*x6))
+        x8 = (x4*x4)
+        x9 = 4*x8 - 3
+        x10 = numpy.sqrt((1 - x5)*(x5 + 1))
+        x11 = x10*x4*x9 + x5*x7
+        x12 = -x11 - x2
+        x13 = eta*psi*x8*x9 - x10*x7
+        x14 = x1*x3 + x13
+        x15 = 3/2 - (-eta*x3*x6 + eta*x4)/x10
+        x16 = -x12*x13*x15 + (1/2)*x14*(-2*x11*x15 - x2)
+        x17 = 12*alpha_L*d**3*eta**3*x0*(x16*x16)*(lambda_s*(mu0 - mu_inf) + mu_inf)/(E_B*H**3*((x12*x12) + (x14*x14)))
+        return (-eta*k_b*lambda_s*x0*numpy.abs(psidot*x16/_norm2(x12, x14)) + (1 - lambda_s)/t_b, psidot*x17, numpy.full_like(psi, 0), (psidot*psidot)*x17)
+
+
+def _structure_fluid_newtonian_branch1(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = eta*psi*x2
+        x4 = numpy.sin(x1)
+        x5 = x4*(3 - 4*(x4*x4))
+        x6 = (x2*x2)
+        x7 = 4*x6 - 3
+        x8 = numpy.sqrt((1 - x3)*(x3 + 1))
+        x9 = x2*x7*x8 + x3*x5
+        x10 = -eta*x9 + 1
+        x11 = eta*psi*x6*x7 - x5*x8
+        x12 = -x11
+        x13 = -eta*x12 + (1/2)*psi
+        x14 = 3/2 - (-eta*x1*x4 + eta*x2)/x8
+        x15 = -psi*x14*x9 + x11 + 2*x12*x14 + x1/eta
+        x16 = 3*alpha_L*d**3*eta**3*x0*(x15*x15)*(lambda_s*(mu0 - mu_inf) + mu_inf)/(E_B*H**3*((x10*x10) + (x13*x13)))
+        return (-eta*k_b*lambda_s*x0*numpy.abs((1/2)*psidot*x15/_norm2(x10, x13)) + (1 - lambda_s)/t_b, psidot*x16, numpy.full_like(psi, 0), (psidot*psidot)*x16)
+
+
+def _structure_fluid_newtonian_condition(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    return numpy.less(eta, 2)
+
+
+def structure_fluid_newtonian(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    """Couette drag of a Newtonian film with structure (Moore, rebuilt in t_b, broken by k_b|γ̇|): the rate of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dlambda_s_dt, Mbar, stored, dissipation. Ops after CSE: 82; transcendental calls: 4.
+    """
+    return _branched(_structure_fluid_newtonian_condition, _structure_fluid_newtonian_branch0, _structure_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(k_b), _arr(lambda_s), _arr(mu0), _arr(mu_inf), _arr(t_b),))
+
+
+def _memory_structure_fluid_newtonian_branch0(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/(lambda_s*(mu0 - mu_inf) + mu_inf))
+        x1 = (1/delta_L)
+        x2 = (1/eta)
+        x3 = -x2
+        x4 = (1/2)*psi
+        x5 = numpy.cos(x4)
+        x6 = eta*psi*x5
+        x7 = numpy.sin(x4)
+        x8 = x7*(3 - 4*(x7*x7))
+        x9 = (x5*x5)
+        x10 = 4*x9 - 3
+        x11 = numpy.sqrt((1 - x6)*(x6 + 1))
+        x12 = x10*x11*x5 + x6*x8
+        x13 = -x12 - x3
+        x14 = eta*psi*x10*x9 - x11*x8
+        x15 = x14 + x2*x4
+        x16 = (1/_norm2(x13, x15))
+        x17 = 3/2 - (-eta*x4*x7 + eta*x5)/x11
+        x18 = -x13*x14*x17 + (1/2)*x15*(-2*x12*x17 - x3)
+        x19 = x16*x18
+        x20 = alpha_L*d**3/(E_B*H**3)
+        x21 = 12*x20
+        x22 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*(eta*psidot*x1*x16*x18 - tau_film*x0)/lambda_M, -eta*k_b*lambda_s*x1*numpy.abs(psidot*x19) + (1 - lambda_s)/t_b, (eta*eta)*tau_film*x19*x21, 6*lambda_M*x20*x22/mu0, x0*x21*x22)
+
+
+def _memory_structure_fluid_newtonian_branch1(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/(lambda_s*(mu0 - mu_inf) + mu_inf))
+        x1 = (1/delta_L)
+        x2 = (1/2)*psi
+        x3 = numpy.cos(x2)
+        x4 = eta*psi*x3
+        x5 = numpy.sin(x2)
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
+        x8 = 4*x7 - 3
+        x9 = numpy.sqrt((1 - x4)*(x4 + 1))
+        x10 = x3*x8*x9 + x4*x6
+        x11 = eta*psi*x7*x8 - x6*x9
+        x12 = -x11
+        x13 = (1/_norm2(-eta*x10 + 1, -eta*x12 + (1/2)*psi))
+        x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
+        x15 = -psi*x10*x14 + x11 + 2*x12*x14 + x2/eta
+        x16 = x13*x15
+        x17 = alpha_L*d**3/(E_B*H**3)
+        x18 = 6*x17
+        x19 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*((1/2)*eta*psidot*x1*x13*x15 - tau_film*x0)/lambda_M, -eta*k_b*lambda_s*x1*numpy.abs((1/2)*psidot*x16) + (1 - lambda_s)/t_b, (eta*eta)*tau_film*x16*x18, lambda_M*x18*x19/mu0, 12*x0*x17*x19)
+
+
+def _memory_structure_fluid_newtonian_condition(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    return numpy.less(eta, 2)
+
+
+def memory_structure_fluid_newtonian(psi, eta, psidot, E_B, H, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    """Couette drag of a Newtonian film with memory and structure: the rates of its stress τ_film [Pa/s] and of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dtau_film_dt, dlambda_s_dt, Mbar, stored, dissipation. Ops after CSE: 93; transcendental calls: 4.
+    """
+    return _branched(_memory_structure_fluid_newtonian_condition, _memory_structure_fluid_newtonian_branch0, _memory_structure_fluid_newtonian_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(E_B), _arr(H), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(k_b), _arr(lambda_M), _arr(lambda_s), _arr(mu0), _arr(mu_inf), _arr(t_b), _arr(tau_film),))
+
+
 def _memory_fluid_carreau_branch0(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, lambda_M, mu0, mu_inf, tau_film):
     # where eta < 2
     with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
@@ -2013,6 +2139,140 @@ def memory_fluid_carreau(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_
     Outputs: dtau_film_dt, Mbar, stored, dissipation. Ops after CSE: 90; transcendental calls: 5.
     """
     return _branched(_memory_fluid_carreau_condition, _memory_fluid_carreau_branch0, _memory_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(m), _arr(E_B), _arr(H), _arr(Lambda), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(lambda_M), _arr(mu0), _arr(mu_inf), _arr(tau_film),))
+
+
+def _structure_fluid_carreau_branch0(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/eta)
+        x1 = -x0
+        x2 = (1/2)*psi
+        x3 = numpy.cos(x2)
+        x4 = eta*psi*x3
+        x5 = numpy.sin(x2)
+        x6 = x5*(3 - 4*(x5*x5))
+        x7 = (x3*x3)
+        x8 = 4*x7 - 3
+        x9 = numpy.sqrt((1 - x4)*(x4 + 1))
+        x10 = x3*x8*x9 + x4*x6
+        x11 = -x1 - x10
+        x12 = eta*psi*x7*x8 - x6*x9
+        x13 = x0*x2 + x12
+        x14 = 3/2 - (-eta*x2*x5 + eta*x3)/x9
+        x15 = -x11*x12*x14 + (1/2)*x13*(-x1 - 2*x10*x14)
+        x16 = psidot*x15/_norm2(x11, x13)
+        x17 = (1/delta_L)
+        x18 = eta*x17
+        x19 = 12*alpha_L*d**3*eta**3*(x15*x15)*x17*(lambda_s*(mu0 - mu_inf)*_pow_1p2(Lambda*x16*x18, m - 1) + mu_inf)/(E_B*H**3*((x11*x11) + (x13*x13)))
+        return (-k_b*lambda_s*x18*numpy.abs(x16) + (1 - lambda_s)/t_b, psidot*x19, numpy.full_like(psi, 0), (psidot*psidot)*x19)
+
+
+def _structure_fluid_carreau_branch1(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/2)*psi
+        x1 = numpy.cos(x0)
+        x2 = eta*psi*x1
+        x3 = numpy.sin(x0)
+        x4 = x3*(3 - 4*(x3*x3))
+        x5 = (x1*x1)
+        x6 = 4*x5 - 3
+        x7 = numpy.sqrt((1 - x2)*(x2 + 1))
+        x8 = x1*x6*x7 + x2*x4
+        x9 = -eta*x8 + 1
+        x10 = eta*psi*x5*x6 - x4*x7
+        x11 = -x10
+        x12 = -eta*x11 + (1/2)*psi
+        x13 = 3/2 - (-eta*x0*x3 + eta*x1)/x7
+        x14 = -psi*x13*x8 + x10 + 2*x11*x13 + x0/eta
+        x15 = (1/2)*psidot*x14/_norm2(x9, x12)
+        x16 = (1/delta_L)
+        x17 = eta*x16
+        x18 = 3*alpha_L*d**3*eta**3*(x14*x14)*x16*(lambda_s*(mu0 - mu_inf)*_pow_1p2(Lambda*x15*x17, m - 1) + mu_inf)/(E_B*H**3*((x12*x12) + (x9*x9)))
+        return (-k_b*lambda_s*x17*numpy.abs(x15) + (1 - lambda_s)/t_b, psidot*x18, numpy.full_like(psi, 0), (psidot*psidot)*x18)
+
+
+def _structure_fluid_carreau_condition(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    return numpy.less(eta, 2)
+
+
+def structure_fluid_carreau(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_s, mu0, mu_inf, t_b):
+    """Couette drag of a Carreau film with structure (Moore, rebuilt in t_b, broken by k_b|γ̇|): the rate of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dlambda_s_dt, Mbar, stored, dissipation. Ops after CSE: 87; transcendental calls: 5.
+    """
+    return _branched(_structure_fluid_carreau_condition, _structure_fluid_carreau_branch0, _structure_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(m), _arr(E_B), _arr(H), _arr(Lambda), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(k_b), _arr(lambda_s), _arr(mu0), _arr(mu_inf), _arr(t_b),))
+
+
+def _memory_structure_fluid_carreau_branch0(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    # where eta < 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/eta)
+        x2 = -x1
+        x3 = (1/2)*psi
+        x4 = numpy.cos(x3)
+        x5 = eta*psi*x4
+        x6 = numpy.sin(x3)
+        x7 = x6*(3 - 4*(x6*x6))
+        x8 = (x4*x4)
+        x9 = 4*x8 - 3
+        x10 = numpy.sqrt((1 - x5)*(x5 + 1))
+        x11 = x10*x4*x9 + x5*x7
+        x12 = -x11 - x2
+        x13 = eta*psi*x8*x9 - x10*x7
+        x14 = x1*x3 + x13
+        x15 = (1/_norm2(x12, x14))
+        x16 = 3/2 - (-eta*x3*x6 + eta*x4)/x10
+        x17 = -x12*x13*x16 + (1/2)*x14*(-2*x11*x16 - x2)
+        x18 = x15*x17
+        x19 = psidot*x18
+        x20 = eta*x0
+        x21 = (1/(lambda_s*(mu0 - mu_inf)*_pow_1p2(Lambda*x19*x20, m - 1) + mu_inf))
+        x22 = alpha_L*d**3/(E_B*H**3)
+        x23 = 12*x22
+        x24 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*(eta*psidot*x0*x15*x17 - tau_film*x21)/lambda_M, -k_b*lambda_s*x20*numpy.abs(x19) + (1 - lambda_s)/t_b, (eta*eta)*tau_film*x18*x23, 6*lambda_M*x22*x24/mu0, x21*x23*x24)
+
+
+def _memory_structure_fluid_carreau_branch1(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    # where eta >= 2
+    with numpy.errstate(invalid='ignore', divide='ignore', over='ignore'):
+        x0 = (1/delta_L)
+        x1 = (1/2)*psi
+        x2 = numpy.cos(x1)
+        x3 = eta*psi*x2
+        x4 = numpy.sin(x1)
+        x5 = x4*(3 - 4*(x4*x4))
+        x6 = (x2*x2)
+        x7 = 4*x6 - 3
+        x8 = numpy.sqrt((1 - x3)*(x3 + 1))
+        x9 = x2*x7*x8 + x3*x5
+        x10 = eta*psi*x6*x7 - x5*x8
+        x11 = -x10
+        x12 = (1/_norm2(-eta*x9 + 1, -eta*x11 + (1/2)*psi))
+        x13 = 3/2 - (-eta*x1*x4 + eta*x2)/x8
+        x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta
+        x15 = x12*x14
+        x16 = (1/2)*psidot*x15
+        x17 = eta*x0
+        x18 = (1/(lambda_s*(mu0 - mu_inf)*_pow_1p2(Lambda*x16*x17, m - 1) + mu_inf))
+        x19 = alpha_L*d**3/(E_B*H**3)
+        x20 = 6*x19
+        x21 = delta_L*eta*(tau_film*tau_film)
+        return (mu0*((1/2)*eta*psidot*x0*x12*x14 - tau_film*x18)/lambda_M, -k_b*lambda_s*x17*numpy.abs(x16) + (1 - lambda_s)/t_b, (eta*eta)*tau_film*x15*x20, lambda_M*x20*x21/mu0, 12*x18*x19*x21)
+
+
+def _memory_structure_fluid_carreau_condition(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    return numpy.less(eta, 2)
+
+
+def memory_structure_fluid_carreau(psi, eta, psidot, m, E_B, H, Lambda, alpha_L, d, delta_L, k_b, lambda_M, lambda_s, mu0, mu_inf, t_b, tau_film):
+    """Couette drag of a Carreau film with memory and structure: the rates of its stress τ_film [Pa/s] and of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0).
+
+    Outputs: dtau_film_dt, dlambda_s_dt, Mbar, stored, dissipation. Ops after CSE: 98; transcendental calls: 5.
+    """
+    return _branched(_memory_structure_fluid_carreau_condition, _memory_structure_fluid_carreau_branch0, _memory_structure_fluid_carreau_branch1, (_arr(psi), _arr(eta), _arr(psidot), _arr(m), _arr(E_B), _arr(H), _arr(Lambda), _arr(alpha_L), _arr(d), _arr(delta_L), _arr(k_b), _arr(lambda_M), _arr(lambda_s), _arr(mu0), _arr(mu_inf), _arr(t_b), _arr(tau_film),))
 
 
 def _Mbar_total_newtonian_branch0(psi, eta, theta0, psidot, K_s, tau_f):

@@ -7634,6 +7634,981 @@ void sb_memory_fluid_newtonian_array(long sb_count, const double *psi, long psi_
     }
 }
 
+/* Couette drag of a Newtonian film with structure (Moore, rebuilt in t_b, broken by k_b|γ̇|): the rate of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 82. */
+void sb_structure_fluid_newtonian(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double k_b, double lambda_s, double mu0, double mu_inf, double t_b, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/delta_L;
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = (1.0/2.0)*psi;
+        const double x4 = sb_cos(x3);
+        const double x5 = eta*psi*x4;
+        const double x6 = sb_sin(x3);
+        const double x7 = x6*(3 - 4*(x6*x6));
+        const double x8 = (x4*x4);
+        const double x9 = 4*x8 - 3;
+        const double x10 = sqrt((1 - x5)*(x5 + 1));
+        const double x11 = x10*x4*x9 + x5*x7;
+        const double x12 = -x11 - x2;
+        const double x13 = eta*psi*x8*x9 - x10*x7;
+        const double x14 = x1*x3 + x13;
+        const double x15 = 3.0/2.0 - (-eta*x3*x6 + eta*x4)/x10;
+        const double x16 = -x12*x13*x15 + (1.0/2.0)*x14*(-2*x11*x15 - x2);
+        const double x17 = 12*alpha_L*(d*d*d)*(eta*eta*eta)*x0*(x16*x16)*(lambda_s*(mu0 - mu_inf) + mu_inf)/(E_B*(H*H*H)*((x12*x12) + (x14*x14)));
+        *dlambda_s_dt = -eta*k_b*lambda_s*x0*fabs(psidot*x16/sb_norm2(x12, x14)) + (1 - lambda_s)/t_b;
+        *Mbar = psidot*x17;
+        *stored = 0;
+        *dissipation = (psidot*psidot)*x17;
+        return;
+    } else {
+        const double x0 = 1.0/delta_L;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = eta*psi*x2;
+        const double x4 = sb_sin(x1);
+        const double x5 = x4*(3 - 4*(x4*x4));
+        const double x6 = (x2*x2);
+        const double x7 = 4*x6 - 3;
+        const double x8 = sqrt((1 - x3)*(x3 + 1));
+        const double x9 = x2*x7*x8 + x3*x5;
+        const double x10 = -eta*x9 + 1;
+        const double x11 = eta*psi*x6*x7 - x5*x8;
+        const double x12 = -x11;
+        const double x13 = -eta*x12 + (1.0/2.0)*psi;
+        const double x14 = 3.0/2.0 - (-eta*x1*x4 + eta*x2)/x8;
+        const double x15 = -psi*x14*x9 + x11 + 2*x12*x14 + x1/eta;
+        const double x16 = 3*alpha_L*(d*d*d)*(eta*eta*eta)*x0*(x15*x15)*(lambda_s*(mu0 - mu_inf) + mu_inf)/(E_B*(H*H*H)*((x10*x10) + (x13*x13)));
+        *dlambda_s_dt = -eta*k_b*lambda_s*x0*fabs((1.0/2.0)*psidot*x15/sb_norm2(x10, x13)) + (1 - lambda_s)/t_b;
+        *Mbar = psidot*x16;
+        *stored = 0;
+        *dissipation = (psidot*psidot)*x16;
+        return;
+    }
+}
+
+void sb_structure_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *k_b, long k_b_stride, const double *lambda_s, long lambda_s_stride, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, const double *t_b, long t_b_stride, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_k_b[SB_CHUNK];
+    double sb_a_lambda_s[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double sb_a_t_b[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (k_b_stride == 1) {
+            memcpy(sb_a_k_b, k_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[(sb_0 + sb_i)*k_b_stride];
+        }
+        if (lambda_s_stride == 1) {
+            memcpy(sb_a_lambda_s, lambda_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[(sb_0 + sb_i)*lambda_s_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        if (t_b_stride == 1) {
+            memcpy(sb_a_t_b, t_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (t_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[(sb_0 + sb_i)*t_b_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+                x3[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                    sb_out0 |= sb_trig_out(x3[sb_i]);
+                    x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                    sb_out1 |= sb_trig_out(x3[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x4[sb_i];
+                x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_a_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                x16[sb_i] = -x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x2[sb_i]);
+                x17[sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*x0[sb_i]*(x16[sb_i]*x16[sb_i])*(sb_a_lambda_s[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i])));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_eta[sb_i]*sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x0[sb_i]*fabs(sb_a_psidot[sb_i]*x16[sb_i]/sb_f0[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x17[sb_i];
+                stored[sb_0 + sb_i] = 0;
+                dissipation[sb_0 + sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x17[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                x10[sb_i] = -sb_a_eta[sb_i]*x9[sb_i] + 1;
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                x12[sb_i] = -x11[sb_i];
+                x13[sb_i] = -sb_a_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x10[sb_i], x13[sb_i]);
+                    sb_out0 |= sb_norm2_out(x10[sb_i], x13[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x10[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x10[sb_i], x13[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                x15[sb_i] = -sb_a_psi[sb_i]*x14[sb_i]*x9[sb_i] + x11[sb_i] + 2*x12[sb_i]*x14[sb_i] + x1[sb_i]/sb_a_eta[sb_i];
+                x16[sb_i] = 3*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*x0[sb_i]*(x15[sb_i]*x15[sb_i])*(sb_a_lambda_s[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*((x10[sb_i]*x10[sb_i]) + (x13[sb_i]*x13[sb_i])));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_eta[sb_i]*sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x0[sb_i]*fabs((1.0/2.0)*sb_a_psidot[sb_i]*x15[sb_i]/sb_f0[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x16[sb_i];
+                stored[sb_0 + sb_i] = 0;
+                dissipation[sb_0 + sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x16[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_k_b[SB_CHUNK];
+                double sb_g_lambda_s[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_mu_inf[SB_CHUNK];
+                double sb_g_t_b[SB_CHUNK];
+                double sb_o_dlambda_s_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_k_b[sb_i] = sb_a_k_b[sb_ix[sb_i]];
+                    sb_g_lambda_s[sb_i] = sb_a_lambda_s[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_mu_inf[sb_i] = sb_a_mu_inf[sb_ix[sb_i]];
+                    sb_g_t_b[sb_i] = sb_a_t_b[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                        x3[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                            sb_out0 |= sb_trig_out(x3[sb_i]);
+                            x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                            sb_out1 |= sb_trig_out(x3[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x4[sb_i];
+                        x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                        x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                        x13[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                        x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_g_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                        x16[sb_i] = -x12[sb_i]*x13[sb_i]*x15[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x15[sb_i] - x2[sb_i]);
+                        x17[sb_i] = 12*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i]*sb_g_eta[sb_i])*x0[sb_i]*(x16[sb_i]*x16[sb_i])*(sb_g_lambda_s[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i])*((x12[sb_i]*x12[sb_i]) + (x14[sb_i]*x14[sb_i])));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_eta[sb_i]*sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x0[sb_i]*fabs(sb_g_psidot[sb_i]*x16[sb_i]/sb_f0[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x17[sb_i];
+                        sb_o_stored[sb_i] = 0;
+                        sb_o_dissipation[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x17[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x2[sb_i];
+                        x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x7[sb_i] = 4*x6[sb_i] - 3;
+                        x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                        x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                        x10[sb_i] = -sb_g_eta[sb_i]*x9[sb_i] + 1;
+                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                        x12[sb_i] = -x11[sb_i];
+                        x13[sb_i] = -sb_g_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x10[sb_i], x13[sb_i]);
+                            sb_out0 |= sb_norm2_out(x10[sb_i], x13[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x10[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x10[sb_i], x13[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                        x15[sb_i] = -sb_g_psi[sb_i]*x14[sb_i]*x9[sb_i] + x11[sb_i] + 2*x12[sb_i]*x14[sb_i] + x1[sb_i]/sb_g_eta[sb_i];
+                        x16[sb_i] = 3*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i]*sb_g_eta[sb_i])*x0[sb_i]*(x15[sb_i]*x15[sb_i])*(sb_g_lambda_s[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i])*((x10[sb_i]*x10[sb_i]) + (x13[sb_i]*x13[sb_i])));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_eta[sb_i]*sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x0[sb_i]*fabs((1.0/2.0)*sb_g_psidot[sb_i]*x15[sb_i]/sb_f0[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x16[sb_i];
+                        sb_o_stored[sb_i] = 0;
+                        sb_o_dissipation[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x16[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dlambda_s_dt[sb_0 + sb_ix[sb_i]] = sb_o_dlambda_s_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Newtonian film with memory and structure: the rates of its stress τ_film [Pa/s] and of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 93. */
+void sb_memory_structure_fluid_newtonian(double psi, double eta, double psidot, double E_B, double H, double alpha_L, double d, double delta_L, double k_b, double lambda_M, double lambda_s, double mu0, double mu_inf, double t_b, double tau_film, double *dtau_film_dt, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/(lambda_s*(mu0 - mu_inf) + mu_inf);
+        const double x1 = 1.0/delta_L;
+        const double x2 = 1.0/eta;
+        const double x3 = -x2;
+        const double x4 = (1.0/2.0)*psi;
+        const double x5 = sb_cos(x4);
+        const double x6 = eta*psi*x5;
+        const double x7 = sb_sin(x4);
+        const double x8 = x7*(3 - 4*(x7*x7));
+        const double x9 = (x5*x5);
+        const double x10 = 4*x9 - 3;
+        const double x11 = sqrt((1 - x6)*(x6 + 1));
+        const double x12 = x10*x11*x5 + x6*x8;
+        const double x13 = -x12 - x3;
+        const double x14 = eta*psi*x10*x9 - x11*x8;
+        const double x15 = x14 + x2*x4;
+        const double x16 = 1.0/sb_norm2(x13, x15);
+        const double x17 = 3.0/2.0 - (-eta*x4*x7 + eta*x5)/x11;
+        const double x18 = -x13*x14*x17 + (1.0/2.0)*x15*(-2*x12*x17 - x3);
+        const double x19 = x16*x18;
+        const double x20 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x21 = 12*x20;
+        const double x22 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*(eta*psidot*x1*x16*x18 - tau_film*x0)/lambda_M;
+        *dlambda_s_dt = -eta*k_b*lambda_s*x1*fabs(psidot*x19) + (1 - lambda_s)/t_b;
+        *Mbar = (eta*eta)*tau_film*x19*x21;
+        *stored = 6*lambda_M*x20*x22/mu0;
+        *dissipation = x0*x21*x22;
+        return;
+    } else {
+        const double x0 = 1.0/(lambda_s*(mu0 - mu_inf) + mu_inf);
+        const double x1 = 1.0/delta_L;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sb_sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = eta*psi*x7*x8 - x6*x9;
+        const double x12 = -x11;
+        const double x13 = 1.0/sb_norm2(-eta*x10 + 1, -eta*x12 + (1.0/2.0)*psi);
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        const double x15 = -psi*x10*x14 + x11 + 2*x12*x14 + x2/eta;
+        const double x16 = x13*x15;
+        const double x17 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x18 = 6*x17;
+        const double x19 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*((1.0/2.0)*eta*psidot*x1*x13*x15 - tau_film*x0)/lambda_M;
+        *dlambda_s_dt = -eta*k_b*lambda_s*x1*fabs((1.0/2.0)*psidot*x16) + (1 - lambda_s)/t_b;
+        *Mbar = (eta*eta)*tau_film*x16*x18;
+        *stored = lambda_M*x18*x19/mu0;
+        *dissipation = 12*x0*x17*x19;
+        return;
+    }
+}
+
+void sb_memory_structure_fluid_newtonian_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *k_b, long k_b_stride, const double *lambda_M, long lambda_M_stride, const double *lambda_s, long lambda_s_stride, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, const double *t_b, long t_b_stride, const double *tau_film, long tau_film_stride, double *dtau_film_dt, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_k_b[SB_CHUNK];
+    double sb_a_lambda_M[SB_CHUNK];
+    double sb_a_lambda_s[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double sb_a_t_b[SB_CHUNK];
+    double sb_a_tau_film[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK];
+    double sb_f0[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (k_b_stride == 1) {
+            memcpy(sb_a_k_b, k_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[(sb_0 + sb_i)*k_b_stride];
+        }
+        if (lambda_M_stride == 1) {
+            memcpy(sb_a_lambda_M, lambda_M + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_M_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[(sb_0 + sb_i)*lambda_M_stride];
+        }
+        if (lambda_s_stride == 1) {
+            memcpy(sb_a_lambda_s, lambda_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[(sb_0 + sb_i)*lambda_s_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        if (t_b_stride == 1) {
+            memcpy(sb_a_t_b, t_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (t_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[(sb_0 + sb_i)*t_b_stride];
+        }
+        if (tau_film_stride == 1) {
+            memcpy(sb_a_tau_film, tau_film + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_film_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[(sb_0 + sb_i)*tau_film_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/(sb_a_lambda_s[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i]);
+                x1[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x2[sb_i] = 1.0/sb_a_eta[sb_i];
+                x3[sb_i] = -x2[sb_i];
+                x4[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x5[sb_i] = sb_cos_poly(x4[sb_i]);
+                    sb_out0 |= sb_trig_out(x4[sb_i]);
+                    x7[sb_i] = sb_sin_poly(x4[sb_i]);
+                    sb_out1 |= sb_trig_out(x4[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x4[sb_i])) x5[sb_i] = cos(x4[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x4[sb_i])) x7[sb_i] = sin(x4[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x6[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i];
+                x8[sb_i] = x7[sb_i]*(3 - 4*(x7[sb_i]*x7[sb_i]));
+                x9[sb_i] = (x5[sb_i]*x5[sb_i]);
+                x10[sb_i] = 4*x9[sb_i] - 3;
+                x11[sb_i] = sqrt((1 - x6[sb_i])*(x6[sb_i] + 1));
+                x12[sb_i] = x10[sb_i]*x11[sb_i]*x5[sb_i] + x6[sb_i]*x8[sb_i];
+                x13[sb_i] = -x12[sb_i] - x3[sb_i];
+                x14[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x10[sb_i]*x9[sb_i] - x11[sb_i]*x8[sb_i];
+                x15[sb_i] = x14[sb_i] + x2[sb_i]*x4[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                    sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x16[sb_i] = 1.0/sb_f0[sb_i];
+                x17[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x4[sb_i]*x7[sb_i] + sb_a_eta[sb_i]*x5[sb_i])/x11[sb_i];
+                x18[sb_i] = -x13[sb_i]*x14[sb_i]*x17[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x17[sb_i] - x3[sb_i]);
+                x19[sb_i] = x16[sb_i]*x18[sb_i];
+                x20[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x21[sb_i] = 12*x20[sb_i];
+                x22[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*(sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x1[sb_i]*x16[sb_i]*x18[sb_i] - sb_a_tau_film[sb_i]*x0[sb_i])/sb_a_lambda_M[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_eta[sb_i]*sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x1[sb_i]*fabs(sb_a_psidot[sb_i]*x19[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x19[sb_i]*x21[sb_i];
+                stored[sb_0 + sb_i] = 6*sb_a_lambda_M[sb_i]*x20[sb_i]*x22[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = x0[sb_i]*x21[sb_i]*x22[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/(sb_a_lambda_s[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i]);
+                x1[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x12[sb_i] = -x11[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x10[sb_i] + 1, -sb_a_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x13[sb_i] = 1.0/sb_f0[sb_i];
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                x15[sb_i] = -sb_a_psi[sb_i]*x10[sb_i]*x14[sb_i] + x11[sb_i] + 2*x12[sb_i]*x14[sb_i] + x2[sb_i]/sb_a_eta[sb_i];
+                x16[sb_i] = x13[sb_i]*x15[sb_i];
+                x17[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x18[sb_i] = 6*x17[sb_i];
+                x19[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*((1.0/2.0)*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x1[sb_i]*x13[sb_i]*x15[sb_i] - sb_a_tau_film[sb_i]*x0[sb_i])/sb_a_lambda_M[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_eta[sb_i]*sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x1[sb_i]*fabs((1.0/2.0)*sb_a_psidot[sb_i]*x16[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x16[sb_i]*x18[sb_i];
+                stored[sb_0 + sb_i] = sb_a_lambda_M[sb_i]*x18[sb_i]*x19[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = 12*x0[sb_i]*x17[sb_i]*x19[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_k_b[SB_CHUNK];
+                double sb_g_lambda_M[SB_CHUNK];
+                double sb_g_lambda_s[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_mu_inf[SB_CHUNK];
+                double sb_g_t_b[SB_CHUNK];
+                double sb_g_tau_film[SB_CHUNK];
+                double sb_o_dtau_film_dt[SB_CHUNK], sb_o_dlambda_s_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_k_b[sb_i] = sb_a_k_b[sb_ix[sb_i]];
+                    sb_g_lambda_M[sb_i] = sb_a_lambda_M[sb_ix[sb_i]];
+                    sb_g_lambda_s[sb_i] = sb_a_lambda_s[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_mu_inf[sb_i] = sb_a_mu_inf[sb_ix[sb_i]];
+                    sb_g_t_b[sb_i] = sb_a_t_b[sb_ix[sb_i]];
+                    sb_g_tau_film[sb_i] = sb_a_tau_film[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/(sb_g_lambda_s[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i]);
+                        x1[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x2[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x3[sb_i] = -x2[sb_i];
+                        x4[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x5[sb_i] = sb_cos_poly(x4[sb_i]);
+                            sb_out0 |= sb_trig_out(x4[sb_i]);
+                            x7[sb_i] = sb_sin_poly(x4[sb_i]);
+                            sb_out1 |= sb_trig_out(x4[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x4[sb_i])) x5[sb_i] = cos(x4[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x4[sb_i])) x7[sb_i] = sin(x4[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x6[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x5[sb_i];
+                        x8[sb_i] = x7[sb_i]*(3 - 4*(x7[sb_i]*x7[sb_i]));
+                        x9[sb_i] = (x5[sb_i]*x5[sb_i]);
+                        x10[sb_i] = 4*x9[sb_i] - 3;
+                        x11[sb_i] = sqrt((1 - x6[sb_i])*(x6[sb_i] + 1));
+                        x12[sb_i] = x10[sb_i]*x11[sb_i]*x5[sb_i] + x6[sb_i]*x8[sb_i];
+                        x13[sb_i] = -x12[sb_i] - x3[sb_i];
+                        x14[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x10[sb_i]*x9[sb_i] - x11[sb_i]*x8[sb_i];
+                        x15[sb_i] = x14[sb_i] + x2[sb_i]*x4[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x13[sb_i], x15[sb_i]);
+                            sb_out0 |= sb_norm2_out(x13[sb_i], x15[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x13[sb_i], x15[sb_i])) sb_f0[sb_i] = hypot(x13[sb_i], x15[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x16[sb_i] = 1.0/sb_f0[sb_i];
+                        x17[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x4[sb_i]*x7[sb_i] + sb_g_eta[sb_i]*x5[sb_i])/x11[sb_i];
+                        x18[sb_i] = -x13[sb_i]*x14[sb_i]*x17[sb_i] + (1.0/2.0)*x15[sb_i]*(-2*x12[sb_i]*x17[sb_i] - x3[sb_i]);
+                        x19[sb_i] = x16[sb_i]*x18[sb_i];
+                        x20[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x21[sb_i] = 12*x20[sb_i];
+                        x22[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*(sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x1[sb_i]*x16[sb_i]*x18[sb_i] - sb_g_tau_film[sb_i]*x0[sb_i])/sb_g_lambda_M[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_eta[sb_i]*sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x1[sb_i]*fabs(sb_g_psidot[sb_i]*x19[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x19[sb_i]*x21[sb_i];
+                        sb_o_stored[sb_i] = 6*sb_g_lambda_M[sb_i]*x20[sb_i]*x22[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = x0[sb_i]*x21[sb_i]*x22[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/(sb_g_lambda_s[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i]);
+                        x1[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x3[sb_i];
+                        x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                        x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x8[sb_i] = 4*x7[sb_i] - 3;
+                        x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                        x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                        x11[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                        x12[sb_i] = -x11[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x10[sb_i] + 1, -sb_g_eta[sb_i]*x12[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x13[sb_i] = 1.0/sb_f0[sb_i];
+                        x14[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_g_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                        x15[sb_i] = -sb_g_psi[sb_i]*x10[sb_i]*x14[sb_i] + x11[sb_i] + 2*x12[sb_i]*x14[sb_i] + x2[sb_i]/sb_g_eta[sb_i];
+                        x16[sb_i] = x13[sb_i]*x15[sb_i];
+                        x17[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x18[sb_i] = 6*x17[sb_i];
+                        x19[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*((1.0/2.0)*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x1[sb_i]*x13[sb_i]*x15[sb_i] - sb_g_tau_film[sb_i]*x0[sb_i])/sb_g_lambda_M[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_eta[sb_i]*sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x1[sb_i]*fabs((1.0/2.0)*sb_g_psidot[sb_i]*x16[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x16[sb_i]*x18[sb_i];
+                        sb_o_stored[sb_i] = sb_g_lambda_M[sb_i]*x18[sb_i]*x19[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = 12*x0[sb_i]*x17[sb_i]*x19[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dtau_film_dt[sb_0 + sb_ix[sb_i]] = sb_o_dtau_film_dt[sb_i];
+                    dlambda_s_dt[sb_0 + sb_ix[sb_i]] = sb_o_dlambda_s_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
+                }
+            }
+        }
+    }
+}
+
 /* M̄ of bending + scales + fluid_newtonian, engagement applied (H(0) = 1). Ops after CSE: 68. */
 double sb_Mbar_total_newtonian(double psi, double eta, double theta0, double psidot, double K_s, double tau_f) {
     if (eta < 2) {
@@ -11580,6 +12555,1157 @@ void sb_memory_fluid_carreau_array(long sb_count, const double *psi, long psi_st
                 }
                 for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
                     dtau_film_dt[sb_0 + sb_ix[sb_i]] = sb_o_dtau_film_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Carreau film with structure (Moore, rebuilt in t_b, broken by k_b|γ̇|): the rate of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 87. */
+void sb_structure_fluid_carreau(double psi, double eta, double psidot, double m, double E_B, double H, double Lambda, double alpha_L, double d, double delta_L, double k_b, double lambda_s, double mu0, double mu_inf, double t_b, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/eta;
+        const double x1 = -x0;
+        const double x2 = (1.0/2.0)*psi;
+        const double x3 = sb_cos(x2);
+        const double x4 = eta*psi*x3;
+        const double x5 = sb_sin(x2);
+        const double x6 = x5*(3 - 4*(x5*x5));
+        const double x7 = (x3*x3);
+        const double x8 = 4*x7 - 3;
+        const double x9 = sqrt((1 - x4)*(x4 + 1));
+        const double x10 = x3*x8*x9 + x4*x6;
+        const double x11 = -x1 - x10;
+        const double x12 = eta*psi*x7*x8 - x6*x9;
+        const double x13 = x0*x2 + x12;
+        const double x14 = 3.0/2.0 - (-eta*x2*x5 + eta*x3)/x9;
+        const double x15 = -x11*x12*x14 + (1.0/2.0)*x13*(-x1 - 2*x10*x14);
+        const double x16 = psidot*x15/sb_norm2(x11, x13);
+        const double x17 = 1.0/delta_L;
+        const double x18 = eta*x17;
+        const double x19 = 12*alpha_L*(d*d*d)*(eta*eta*eta)*(x15*x15)*x17*(lambda_s*(mu0 - mu_inf)*sb_pow_1p2_sel(Lambda*x16*x18, m - 1) + mu_inf)/(E_B*(H*H*H)*((x11*x11) + (x13*x13)));
+        *dlambda_s_dt = -k_b*lambda_s*x18*fabs(x16) + (1 - lambda_s)/t_b;
+        *Mbar = psidot*x19;
+        *stored = 0;
+        *dissipation = (psidot*psidot)*x19;
+        return;
+    } else {
+        const double x0 = (1.0/2.0)*psi;
+        const double x1 = sb_cos(x0);
+        const double x2 = eta*psi*x1;
+        const double x3 = sb_sin(x0);
+        const double x4 = x3*(3 - 4*(x3*x3));
+        const double x5 = (x1*x1);
+        const double x6 = 4*x5 - 3;
+        const double x7 = sqrt((1 - x2)*(x2 + 1));
+        const double x8 = x1*x6*x7 + x2*x4;
+        const double x9 = -eta*x8 + 1;
+        const double x10 = eta*psi*x5*x6 - x4*x7;
+        const double x11 = -x10;
+        const double x12 = -eta*x11 + (1.0/2.0)*psi;
+        const double x13 = 3.0/2.0 - (-eta*x0*x3 + eta*x1)/x7;
+        const double x14 = -psi*x13*x8 + x10 + 2*x11*x13 + x0/eta;
+        const double x15 = (1.0/2.0)*psidot*x14/sb_norm2(x9, x12);
+        const double x16 = 1.0/delta_L;
+        const double x17 = eta*x16;
+        const double x18 = 3*alpha_L*(d*d*d)*(eta*eta*eta)*(x14*x14)*x16*(lambda_s*(mu0 - mu_inf)*sb_pow_1p2_sel(Lambda*x15*x17, m - 1) + mu_inf)/(E_B*(H*H*H)*((x12*x12) + (x9*x9)));
+        *dlambda_s_dt = -k_b*lambda_s*x17*fabs(x15) + (1 - lambda_s)/t_b;
+        *Mbar = psidot*x18;
+        *stored = 0;
+        *dissipation = (psidot*psidot)*x18;
+        return;
+    }
+}
+
+void sb_structure_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *m, long m_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *Lambda, long Lambda_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *k_b, long k_b_stride, const double *lambda_s, long lambda_s_stride, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, const double *t_b, long t_b_stride, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_Lambda[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_k_b[SB_CHUNK];
+    double sb_a_lambda_s[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double sb_a_t_b[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK];
+    double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (Lambda_stride == 1) {
+            memcpy(sb_a_Lambda, Lambda + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Lambda_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (k_b_stride == 1) {
+            memcpy(sb_a_k_b, k_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[(sb_0 + sb_i)*k_b_stride];
+        }
+        if (lambda_s_stride == 1) {
+            memcpy(sb_a_lambda_s, lambda_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[(sb_0 + sb_i)*lambda_s_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        if (t_b_stride == 1) {
+            memcpy(sb_a_t_b, t_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (t_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[(sb_0 + sb_i)*t_b_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_eta[sb_i];
+                x1[sb_i] = -x0[sb_i];
+                x2[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                    sb_out0 |= sb_trig_out(x2[sb_i]);
+                    x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                    sb_out1 |= sb_trig_out(x2[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x4[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x3[sb_i];
+                x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                x8[sb_i] = 4*x7[sb_i] - 3;
+                x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                x12[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                    sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x14[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_a_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                x15[sb_i] = -x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]);
+                x16[sb_i] = sb_a_psidot[sb_i]*x15[sb_i]/sb_f0[sb_i];
+                x17[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x18[sb_i] = sb_a_eta[sb_i]*x17[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x19[sb_i] = 12*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*(x15[sb_i]*x15[sb_i])*x17[sb_i]*(sb_a_lambda_s[sb_i]*sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*((x11[sb_i]*x11[sb_i]) + (x13[sb_i]*x13[sb_i])));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x18[sb_i]*fabs(x16[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x19[sb_i];
+                stored[sb_0 + sb_i] = 0;
+                dissipation[sb_0 + sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x19[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                    sb_out0 |= sb_trig_out(x0[sb_i]);
+                    x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                    sb_out1 |= sb_trig_out(x0[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x2[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x1[sb_i];
+                x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                x6[sb_i] = 4*x5[sb_i] - 3;
+                x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                x9[sb_i] = -sb_a_eta[sb_i]*x8[sb_i] + 1;
+                x10[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                x11[sb_i] = -x10[sb_i];
+                x12[sb_i] = -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x9[sb_i], x12[sb_i]);
+                    sb_out0 |= sb_norm2_out(x9[sb_i], x12[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x9[sb_i], x12[sb_i])) sb_f0[sb_i] = hypot(x9[sb_i], x12[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_a_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                x14[sb_i] = -sb_a_psi[sb_i]*x13[sb_i]*x8[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x0[sb_i]/sb_a_eta[sb_i];
+                x15[sb_i] = (1.0/2.0)*sb_a_psidot[sb_i]*x14[sb_i]/sb_f0[sb_i];
+                x16[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x17[sb_i] = sb_a_eta[sb_i]*x16[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = 3*sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])*(sb_a_eta[sb_i]*sb_a_eta[sb_i]*sb_a_eta[sb_i])*(x14[sb_i]*x14[sb_i])*x16[sb_i]*(sb_a_lambda_s[sb_i]*sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i])*((x12[sb_i]*x12[sb_i]) + (x9[sb_i]*x9[sb_i])));
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x17[sb_i]*fabs(x15[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = sb_a_psidot[sb_i]*x18[sb_i];
+                stored[sb_0 + sb_i] = 0;
+                dissipation[sb_0 + sb_i] = (sb_a_psidot[sb_i]*sb_a_psidot[sb_i])*x18[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_Lambda[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_k_b[SB_CHUNK];
+                double sb_g_lambda_s[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_mu_inf[SB_CHUNK];
+                double sb_g_t_b[SB_CHUNK];
+                double sb_o_dlambda_s_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_Lambda[sb_i] = sb_a_Lambda[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_k_b[sb_i] = sb_a_k_b[sb_ix[sb_i]];
+                    sb_g_lambda_s[sb_i] = sb_a_lambda_s[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_mu_inf[sb_i] = sb_a_mu_inf[sb_ix[sb_i]];
+                    sb_g_t_b[sb_i] = sb_a_t_b[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x1[sb_i] = -x0[sb_i];
+                        x2[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x3[sb_i] = sb_cos_poly(x2[sb_i]);
+                            sb_out0 |= sb_trig_out(x2[sb_i]);
+                            x5[sb_i] = sb_sin_poly(x2[sb_i]);
+                            sb_out1 |= sb_trig_out(x2[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x3[sb_i] = cos(x2[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x2[sb_i])) x5[sb_i] = sin(x2[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x4[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x3[sb_i];
+                        x6[sb_i] = x5[sb_i]*(3 - 4*(x5[sb_i]*x5[sb_i]));
+                        x7[sb_i] = (x3[sb_i]*x3[sb_i]);
+                        x8[sb_i] = 4*x7[sb_i] - 3;
+                        x9[sb_i] = sqrt((1 - x4[sb_i])*(x4[sb_i] + 1));
+                        x10[sb_i] = x3[sb_i]*x8[sb_i]*x9[sb_i] + x4[sb_i]*x6[sb_i];
+                        x11[sb_i] = -x1[sb_i] - x10[sb_i];
+                        x12[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x7[sb_i]*x8[sb_i] - x6[sb_i]*x9[sb_i];
+                        x13[sb_i] = x0[sb_i]*x2[sb_i] + x12[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x11[sb_i], x13[sb_i]);
+                            sb_out0 |= sb_norm2_out(x11[sb_i], x13[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x11[sb_i], x13[sb_i])) sb_f0[sb_i] = hypot(x11[sb_i], x13[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x14[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x2[sb_i]*x5[sb_i] + sb_g_eta[sb_i]*x3[sb_i])/x9[sb_i];
+                        x15[sb_i] = -x11[sb_i]*x12[sb_i]*x14[sb_i] + (1.0/2.0)*x13[sb_i]*(-x1[sb_i] - 2*x10[sb_i]*x14[sb_i]);
+                        x16[sb_i] = sb_g_psidot[sb_i]*x15[sb_i]/sb_f0[sb_i];
+                        x17[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x18[sb_i] = sb_g_eta[sb_i]*x17[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_Lambda[sb_i]*x16[sb_i]*x18[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x19[sb_i] = 12*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i]*sb_g_eta[sb_i])*(x15[sb_i]*x15[sb_i])*x17[sb_i]*(sb_g_lambda_s[sb_i]*sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i])*((x11[sb_i]*x11[sb_i]) + (x13[sb_i]*x13[sb_i])));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x18[sb_i]*fabs(x16[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x19[sb_i];
+                        sb_o_stored[sb_i] = 0;
+                        sb_o_dissipation[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x19[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x1[sb_i] = sb_cos_poly(x0[sb_i]);
+                            sb_out0 |= sb_trig_out(x0[sb_i]);
+                            x3[sb_i] = sb_sin_poly(x0[sb_i]);
+                            sb_out1 |= sb_trig_out(x0[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x1[sb_i] = cos(x0[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x0[sb_i])) x3[sb_i] = sin(x0[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x2[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x1[sb_i];
+                        x4[sb_i] = x3[sb_i]*(3 - 4*(x3[sb_i]*x3[sb_i]));
+                        x5[sb_i] = (x1[sb_i]*x1[sb_i]);
+                        x6[sb_i] = 4*x5[sb_i] - 3;
+                        x7[sb_i] = sqrt((1 - x2[sb_i])*(x2[sb_i] + 1));
+                        x8[sb_i] = x1[sb_i]*x6[sb_i]*x7[sb_i] + x2[sb_i]*x4[sb_i];
+                        x9[sb_i] = -sb_g_eta[sb_i]*x8[sb_i] + 1;
+                        x10[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x5[sb_i]*x6[sb_i] - x4[sb_i]*x7[sb_i];
+                        x11[sb_i] = -x10[sb_i];
+                        x12[sb_i] = -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x9[sb_i], x12[sb_i]);
+                            sb_out0 |= sb_norm2_out(x9[sb_i], x12[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x9[sb_i], x12[sb_i])) sb_f0[sb_i] = hypot(x9[sb_i], x12[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x0[sb_i]*x3[sb_i] + sb_g_eta[sb_i]*x1[sb_i])/x7[sb_i];
+                        x14[sb_i] = -sb_g_psi[sb_i]*x13[sb_i]*x8[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x0[sb_i]/sb_g_eta[sb_i];
+                        x15[sb_i] = (1.0/2.0)*sb_g_psidot[sb_i]*x14[sb_i]/sb_f0[sb_i];
+                        x16[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x17[sb_i] = sb_g_eta[sb_i]*x16[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_Lambda[sb_i]*x15[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = 3*sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])*(sb_g_eta[sb_i]*sb_g_eta[sb_i]*sb_g_eta[sb_i])*(x14[sb_i]*x14[sb_i])*x16[sb_i]*(sb_g_lambda_s[sb_i]*sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i])*((x12[sb_i]*x12[sb_i]) + (x9[sb_i]*x9[sb_i])));
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x17[sb_i]*fabs(x15[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = sb_g_psidot[sb_i]*x18[sb_i];
+                        sb_o_stored[sb_i] = 0;
+                        sb_o_dissipation[sb_i] = (sb_g_psidot[sb_i]*sb_g_psidot[sb_i])*x18[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dlambda_s_dt[sb_0 + sb_ix[sb_i]] = sb_o_dlambda_s_dt[sb_i];
+                    Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
+                    stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
+                    dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];
+                }
+            }
+        }
+    }
+}
+
+/* Couette drag of a Carreau film with memory and structure: the rates of its stress τ_film [Pa/s] and of its structure λ_s [1/s], its M̄ term, its stored energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0). Ops after CSE: 98. */
+void sb_memory_structure_fluid_carreau(double psi, double eta, double psidot, double m, double E_B, double H, double Lambda, double alpha_L, double d, double delta_L, double k_b, double lambda_M, double lambda_s, double mu0, double mu_inf, double t_b, double tau_film, double *dtau_film_dt, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    if (eta < 2) {
+        const double x0 = 1.0/delta_L;
+        const double x1 = 1.0/eta;
+        const double x2 = -x1;
+        const double x3 = (1.0/2.0)*psi;
+        const double x4 = sb_cos(x3);
+        const double x5 = eta*psi*x4;
+        const double x6 = sb_sin(x3);
+        const double x7 = x6*(3 - 4*(x6*x6));
+        const double x8 = (x4*x4);
+        const double x9 = 4*x8 - 3;
+        const double x10 = sqrt((1 - x5)*(x5 + 1));
+        const double x11 = x10*x4*x9 + x5*x7;
+        const double x12 = -x11 - x2;
+        const double x13 = eta*psi*x8*x9 - x10*x7;
+        const double x14 = x1*x3 + x13;
+        const double x15 = 1.0/sb_norm2(x12, x14);
+        const double x16 = 3.0/2.0 - (-eta*x3*x6 + eta*x4)/x10;
+        const double x17 = -x12*x13*x16 + (1.0/2.0)*x14*(-2*x11*x16 - x2);
+        const double x18 = x15*x17;
+        const double x19 = psidot*x18;
+        const double x20 = eta*x0;
+        const double x21 = 1.0/(lambda_s*(mu0 - mu_inf)*sb_pow_1p2_sel(Lambda*x19*x20, m - 1) + mu_inf);
+        const double x22 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x23 = 12*x22;
+        const double x24 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*(eta*psidot*x0*x15*x17 - tau_film*x21)/lambda_M;
+        *dlambda_s_dt = -k_b*lambda_s*x20*fabs(x19) + (1 - lambda_s)/t_b;
+        *Mbar = (eta*eta)*tau_film*x18*x23;
+        *stored = 6*lambda_M*x22*x24/mu0;
+        *dissipation = x21*x23*x24;
+        return;
+    } else {
+        const double x0 = 1.0/delta_L;
+        const double x1 = (1.0/2.0)*psi;
+        const double x2 = sb_cos(x1);
+        const double x3 = eta*psi*x2;
+        const double x4 = sb_sin(x1);
+        const double x5 = x4*(3 - 4*(x4*x4));
+        const double x6 = (x2*x2);
+        const double x7 = 4*x6 - 3;
+        const double x8 = sqrt((1 - x3)*(x3 + 1));
+        const double x9 = x2*x7*x8 + x3*x5;
+        const double x10 = eta*psi*x6*x7 - x5*x8;
+        const double x11 = -x10;
+        const double x12 = 1.0/sb_norm2(-eta*x9 + 1, -eta*x11 + (1.0/2.0)*psi);
+        const double x13 = 3.0/2.0 - (-eta*x1*x4 + eta*x2)/x8;
+        const double x14 = -psi*x13*x9 + x10 + 2*x11*x13 + x1/eta;
+        const double x15 = x12*x14;
+        const double x16 = (1.0/2.0)*psidot*x15;
+        const double x17 = eta*x0;
+        const double x18 = 1.0/(lambda_s*(mu0 - mu_inf)*sb_pow_1p2_sel(Lambda*x16*x17, m - 1) + mu_inf);
+        const double x19 = alpha_L*(d*d*d)/(E_B*(H*H*H));
+        const double x20 = 6*x19;
+        const double x21 = delta_L*eta*(tau_film*tau_film);
+        *dtau_film_dt = mu0*((1.0/2.0)*eta*psidot*x0*x12*x14 - tau_film*x18)/lambda_M;
+        *dlambda_s_dt = -k_b*lambda_s*x17*fabs(x16) + (1 - lambda_s)/t_b;
+        *Mbar = (eta*eta)*tau_film*x15*x20;
+        *stored = lambda_M*x20*x21/mu0;
+        *dissipation = 12*x18*x19*x21;
+        return;
+    }
+}
+
+void sb_memory_structure_fluid_carreau_array(long sb_count, const double *psi, long psi_stride, const double *eta, long eta_stride, const double *psidot, long psidot_stride, const double *m, long m_stride, const double *E_B, long E_B_stride, const double *H, long H_stride, const double *Lambda, long Lambda_stride, const double *alpha_L, long alpha_L_stride, const double *d, long d_stride, const double *delta_L, long delta_L_stride, const double *k_b, long k_b_stride, const double *lambda_M, long lambda_M_stride, const double *lambda_s, long lambda_s_stride, const double *mu0, long mu0_stride, const double *mu_inf, long mu_inf_stride, const double *t_b, long t_b_stride, const double *tau_film, long tau_film_stride, double *dtau_film_dt, double *dlambda_s_dt, double *Mbar, double *stored, double *dissipation) {
+    double sb_a_psi[SB_CHUNK];
+    double sb_a_eta[SB_CHUNK];
+    double sb_a_psidot[SB_CHUNK];
+    double sb_a_m[SB_CHUNK];
+    double sb_a_E_B[SB_CHUNK];
+    double sb_a_H[SB_CHUNK];
+    double sb_a_Lambda[SB_CHUNK];
+    double sb_a_alpha_L[SB_CHUNK];
+    double sb_a_d[SB_CHUNK];
+    double sb_a_delta_L[SB_CHUNK];
+    double sb_a_k_b[SB_CHUNK];
+    double sb_a_lambda_M[SB_CHUNK];
+    double sb_a_lambda_s[SB_CHUNK];
+    double sb_a_mu0[SB_CHUNK];
+    double sb_a_mu_inf[SB_CHUNK];
+    double sb_a_t_b[SB_CHUNK];
+    double sb_a_tau_film[SB_CHUNK];
+    double x0[SB_CHUNK], x1[SB_CHUNK], x2[SB_CHUNK], x3[SB_CHUNK], x4[SB_CHUNK], x5[SB_CHUNK], x6[SB_CHUNK], x7[SB_CHUNK], x8[SB_CHUNK], x9[SB_CHUNK], x10[SB_CHUNK], x11[SB_CHUNK], x12[SB_CHUNK], x13[SB_CHUNK], x14[SB_CHUNK], x15[SB_CHUNK], x16[SB_CHUNK], x17[SB_CHUNK], x18[SB_CHUNK], x19[SB_CHUNK], x20[SB_CHUNK], x21[SB_CHUNK], x22[SB_CHUNK], x23[SB_CHUNK], x24[SB_CHUNK];
+    double sb_f0[SB_CHUNK], sb_f1[SB_CHUNK];
+    for (long sb_0 = 0; sb_0 < sb_count; sb_0 += SB_CHUNK) {
+        const long sb_n = sb_count - sb_0 < SB_CHUNK ? sb_count - sb_0 : SB_CHUNK;
+        if (psi_stride == 1) {
+            memcpy(sb_a_psi, psi + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psi_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psi[sb_i] = psi[(sb_0 + sb_i)*psi_stride];
+        }
+        if (eta_stride == 1) {
+            memcpy(sb_a_eta, eta + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (eta_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_eta[sb_i] = eta[(sb_0 + sb_i)*eta_stride];
+        }
+        if (psidot_stride == 1) {
+            memcpy(sb_a_psidot, psidot + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (psidot_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_psidot[sb_i] = psidot[(sb_0 + sb_i)*psidot_stride];
+        }
+        if (m_stride == 1) {
+            memcpy(sb_a_m, m + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (m_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_m[sb_i] = m[(sb_0 + sb_i)*m_stride];
+        }
+        if (E_B_stride == 1) {
+            memcpy(sb_a_E_B, E_B + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (E_B_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_E_B[sb_i] = E_B[(sb_0 + sb_i)*E_B_stride];
+        }
+        if (H_stride == 1) {
+            memcpy(sb_a_H, H + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (H_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_H[sb_i] = H[(sb_0 + sb_i)*H_stride];
+        }
+        if (Lambda_stride == 1) {
+            memcpy(sb_a_Lambda, Lambda + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (Lambda_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_Lambda[sb_i] = Lambda[(sb_0 + sb_i)*Lambda_stride];
+        }
+        if (alpha_L_stride == 1) {
+            memcpy(sb_a_alpha_L, alpha_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (alpha_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_alpha_L[sb_i] = alpha_L[(sb_0 + sb_i)*alpha_L_stride];
+        }
+        if (d_stride == 1) {
+            memcpy(sb_a_d, d + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (d_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_d[sb_i] = d[(sb_0 + sb_i)*d_stride];
+        }
+        if (delta_L_stride == 1) {
+            memcpy(sb_a_delta_L, delta_L + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (delta_L_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_delta_L[sb_i] = delta_L[(sb_0 + sb_i)*delta_L_stride];
+        }
+        if (k_b_stride == 1) {
+            memcpy(sb_a_k_b, k_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (k_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_k_b[sb_i] = k_b[(sb_0 + sb_i)*k_b_stride];
+        }
+        if (lambda_M_stride == 1) {
+            memcpy(sb_a_lambda_M, lambda_M + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_M_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_M[sb_i] = lambda_M[(sb_0 + sb_i)*lambda_M_stride];
+        }
+        if (lambda_s_stride == 1) {
+            memcpy(sb_a_lambda_s, lambda_s + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (lambda_s_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_lambda_s[sb_i] = lambda_s[(sb_0 + sb_i)*lambda_s_stride];
+        }
+        if (mu0_stride == 1) {
+            memcpy(sb_a_mu0, mu0 + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu0_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu0[sb_i] = mu0[(sb_0 + sb_i)*mu0_stride];
+        }
+        if (mu_inf_stride == 1) {
+            memcpy(sb_a_mu_inf, mu_inf + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (mu_inf_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_mu_inf[sb_i] = mu_inf[(sb_0 + sb_i)*mu_inf_stride];
+        }
+        if (t_b_stride == 1) {
+            memcpy(sb_a_t_b, t_b + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (t_b_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_t_b[sb_i] = t_b[(sb_0 + sb_i)*t_b_stride];
+        }
+        if (tau_film_stride == 1) {
+            memcpy(sb_a_tau_film, tau_film + sb_0, (size_t)sb_n*sizeof(double));
+        } else if (tau_film_stride == 0) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[0];
+        } else {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) sb_a_tau_film[sb_i] = tau_film[(sb_0 + sb_i)*tau_film_stride];
+        }
+        int sb_all = 1, sb_none = 1;
+        for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+            const int sb_c = (sb_a_eta[sb_i] < 2) != 0;
+            sb_all &= sb_c;
+            sb_none &= !sb_c;
+        }
+        if (sb_all) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = 1.0/sb_a_eta[sb_i];
+                x2[sb_i] = -x1[sb_i];
+                x3[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                    sb_out0 |= sb_trig_out(x3[sb_i]);
+                    x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                    sb_out1 |= sb_trig_out(x3[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x5[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x4[sb_i];
+                x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                x9[sb_i] = 4*x8[sb_i] - 3;
+                x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                x13[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                    sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x15[sb_i] = 1.0/sb_f0[sb_i];
+                x16[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_a_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                x18[sb_i] = x15[sb_i]*x17[sb_i];
+                x19[sb_i] = sb_a_psidot[sb_i]*x18[sb_i];
+                x20[sb_i] = sb_a_eta[sb_i]*x0[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x21[sb_i] = 1.0/(sb_a_lambda_s[sb_i]*sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i]);
+                x22[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x23[sb_i] = 12*x22[sb_i];
+                x24[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*(sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x15[sb_i]*x17[sb_i] - sb_a_tau_film[sb_i]*x21[sb_i])/sb_a_lambda_M[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x20[sb_i]*fabs(x19[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x18[sb_i]*x23[sb_i];
+                stored[sb_0 + sb_i] = 6*sb_a_lambda_M[sb_i]*x22[sb_i]*x24[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = x21[sb_i]*x23[sb_i]*x24[sb_i];
+            }
+        } else if (sb_none) {
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x0[sb_i] = 1.0/sb_a_delta_L[sb_i];
+                x1[sb_i] = (1.0/2.0)*sb_a_psi[sb_i];
+            }
+            {
+                int sb_out0 = 0, sb_out1 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                    sb_out0 |= sb_trig_out(x1[sb_i]);
+                    x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                    sb_out1 |= sb_trig_out(x1[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                    }
+                }
+                if (sb_out1) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x3[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x2[sb_i];
+                x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                x7[sb_i] = 4*x6[sb_i] - 3;
+                x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                x10[sb_i] = sb_a_eta[sb_i]*sb_a_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                x11[sb_i] = -x10[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f0[sb_i] = sb_norm2_fast(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    sb_out0 |= sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_norm2_out(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_a_eta[sb_i]*x9[sb_i] + 1, -sb_a_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_a_psi[sb_i]);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x12[sb_i] = 1.0/sb_f0[sb_i];
+                x13[sb_i] = 3.0/2.0 - (-sb_a_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_a_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                x14[sb_i] = -sb_a_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_a_eta[sb_i];
+                x15[sb_i] = x12[sb_i]*x14[sb_i];
+                x16[sb_i] = (1.0/2.0)*sb_a_psidot[sb_i]*x15[sb_i];
+                x17[sb_i] = sb_a_eta[sb_i]*x0[sb_i];
+            }
+            {
+                int sb_out0 = 0;
+                for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                    sb_f1[sb_i] = sb_pow_1p2_fast(sb_a_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                    sb_out0 |= sb_pow_1p2_out(sb_a_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                }
+                if (sb_out0) {
+                    for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                        if (sb_pow_1p2_out(sb_a_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_a_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_a_m[sb_i] - 1);
+                    }
+                }
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                x18[sb_i] = 1.0/(sb_a_lambda_s[sb_i]*sb_f1[sb_i]*(sb_a_mu0[sb_i] - sb_a_mu_inf[sb_i]) + sb_a_mu_inf[sb_i]);
+                x19[sb_i] = sb_a_alpha_L[sb_i]*(sb_a_d[sb_i]*sb_a_d[sb_i]*sb_a_d[sb_i])/(sb_a_E_B[sb_i]*(sb_a_H[sb_i]*sb_a_H[sb_i]*sb_a_H[sb_i]));
+                x20[sb_i] = 6*x19[sb_i];
+                x21[sb_i] = sb_a_delta_L[sb_i]*sb_a_eta[sb_i]*(sb_a_tau_film[sb_i]*sb_a_tau_film[sb_i]);
+                dtau_film_dt[sb_0 + sb_i] = sb_a_mu0[sb_i]*((1.0/2.0)*sb_a_eta[sb_i]*sb_a_psidot[sb_i]*x0[sb_i]*x12[sb_i]*x14[sb_i] - sb_a_tau_film[sb_i]*x18[sb_i])/sb_a_lambda_M[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                dlambda_s_dt[sb_0 + sb_i] = -sb_a_k_b[sb_i]*sb_a_lambda_s[sb_i]*x17[sb_i]*fabs(x16[sb_i]) + (1 - sb_a_lambda_s[sb_i])/sb_a_t_b[sb_i];
+            }
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                Mbar[sb_0 + sb_i] = (sb_a_eta[sb_i]*sb_a_eta[sb_i])*sb_a_tau_film[sb_i]*x15[sb_i]*x20[sb_i];
+                stored[sb_0 + sb_i] = sb_a_lambda_M[sb_i]*x20[sb_i]*x21[sb_i]/sb_a_mu0[sb_i];
+                dissipation[sb_0 + sb_i] = 12*x18[sb_i]*x19[sb_i]*x21[sb_i];
+            }
+        } else {
+            long sb_idx[2][SB_CHUNK], sb_m[2] = {0, 0};
+            for (long sb_i = 0; sb_i < sb_n; ++sb_i) {
+                const int sb_side = (sb_a_eta[sb_i] < 2) == 0;
+                sb_idx[sb_side][sb_m[sb_side]++] = sb_i;
+            }
+            for (int sb_s = 0; sb_s < 2; ++sb_s) {
+                const long *sb_ix = sb_idx[sb_s], sb_k = sb_m[sb_s];
+                double sb_g_psi[SB_CHUNK];
+                double sb_g_eta[SB_CHUNK];
+                double sb_g_psidot[SB_CHUNK];
+                double sb_g_m[SB_CHUNK];
+                double sb_g_E_B[SB_CHUNK];
+                double sb_g_H[SB_CHUNK];
+                double sb_g_Lambda[SB_CHUNK];
+                double sb_g_alpha_L[SB_CHUNK];
+                double sb_g_d[SB_CHUNK];
+                double sb_g_delta_L[SB_CHUNK];
+                double sb_g_k_b[SB_CHUNK];
+                double sb_g_lambda_M[SB_CHUNK];
+                double sb_g_lambda_s[SB_CHUNK];
+                double sb_g_mu0[SB_CHUNK];
+                double sb_g_mu_inf[SB_CHUNK];
+                double sb_g_t_b[SB_CHUNK];
+                double sb_g_tau_film[SB_CHUNK];
+                double sb_o_dtau_film_dt[SB_CHUNK], sb_o_dlambda_s_dt[SB_CHUNK], sb_o_Mbar[SB_CHUNK], sb_o_stored[SB_CHUNK], sb_o_dissipation[SB_CHUNK];
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    sb_g_psi[sb_i] = sb_a_psi[sb_ix[sb_i]];
+                    sb_g_eta[sb_i] = sb_a_eta[sb_ix[sb_i]];
+                    sb_g_psidot[sb_i] = sb_a_psidot[sb_ix[sb_i]];
+                    sb_g_m[sb_i] = sb_a_m[sb_ix[sb_i]];
+                    sb_g_E_B[sb_i] = sb_a_E_B[sb_ix[sb_i]];
+                    sb_g_H[sb_i] = sb_a_H[sb_ix[sb_i]];
+                    sb_g_Lambda[sb_i] = sb_a_Lambda[sb_ix[sb_i]];
+                    sb_g_alpha_L[sb_i] = sb_a_alpha_L[sb_ix[sb_i]];
+                    sb_g_d[sb_i] = sb_a_d[sb_ix[sb_i]];
+                    sb_g_delta_L[sb_i] = sb_a_delta_L[sb_ix[sb_i]];
+                    sb_g_k_b[sb_i] = sb_a_k_b[sb_ix[sb_i]];
+                    sb_g_lambda_M[sb_i] = sb_a_lambda_M[sb_ix[sb_i]];
+                    sb_g_lambda_s[sb_i] = sb_a_lambda_s[sb_ix[sb_i]];
+                    sb_g_mu0[sb_i] = sb_a_mu0[sb_ix[sb_i]];
+                    sb_g_mu_inf[sb_i] = sb_a_mu_inf[sb_ix[sb_i]];
+                    sb_g_t_b[sb_i] = sb_a_t_b[sb_ix[sb_i]];
+                    sb_g_tau_film[sb_i] = sb_a_tau_film[sb_ix[sb_i]];
+                }
+                if (sb_s == 0) {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = 1.0/sb_g_eta[sb_i];
+                        x2[sb_i] = -x1[sb_i];
+                        x3[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x4[sb_i] = sb_cos_poly(x3[sb_i]);
+                            sb_out0 |= sb_trig_out(x3[sb_i]);
+                            x6[sb_i] = sb_sin_poly(x3[sb_i]);
+                            sb_out1 |= sb_trig_out(x3[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x4[sb_i] = cos(x3[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x3[sb_i])) x6[sb_i] = sin(x3[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x5[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x4[sb_i];
+                        x7[sb_i] = x6[sb_i]*(3 - 4*(x6[sb_i]*x6[sb_i]));
+                        x8[sb_i] = (x4[sb_i]*x4[sb_i]);
+                        x9[sb_i] = 4*x8[sb_i] - 3;
+                        x10[sb_i] = sqrt((1 - x5[sb_i])*(x5[sb_i] + 1));
+                        x11[sb_i] = x10[sb_i]*x4[sb_i]*x9[sb_i] + x5[sb_i]*x7[sb_i];
+                        x12[sb_i] = -x11[sb_i] - x2[sb_i];
+                        x13[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x8[sb_i]*x9[sb_i] - x10[sb_i]*x7[sb_i];
+                        x14[sb_i] = x1[sb_i]*x3[sb_i] + x13[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(x12[sb_i], x14[sb_i]);
+                            sb_out0 |= sb_norm2_out(x12[sb_i], x14[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(x12[sb_i], x14[sb_i])) sb_f0[sb_i] = hypot(x12[sb_i], x14[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x15[sb_i] = 1.0/sb_f0[sb_i];
+                        x16[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x3[sb_i]*x6[sb_i] + sb_g_eta[sb_i]*x4[sb_i])/x10[sb_i];
+                        x17[sb_i] = -x12[sb_i]*x13[sb_i]*x16[sb_i] + (1.0/2.0)*x14[sb_i]*(-2*x11[sb_i]*x16[sb_i] - x2[sb_i]);
+                        x18[sb_i] = x15[sb_i]*x17[sb_i];
+                        x19[sb_i] = sb_g_psidot[sb_i]*x18[sb_i];
+                        x20[sb_i] = sb_g_eta[sb_i]*x0[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_Lambda[sb_i]*x19[sb_i]*x20[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x21[sb_i] = 1.0/(sb_g_lambda_s[sb_i]*sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i]);
+                        x22[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x23[sb_i] = 12*x22[sb_i];
+                        x24[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*(sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x15[sb_i]*x17[sb_i] - sb_g_tau_film[sb_i]*x21[sb_i])/sb_g_lambda_M[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x20[sb_i]*fabs(x19[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x18[sb_i]*x23[sb_i];
+                        sb_o_stored[sb_i] = 6*sb_g_lambda_M[sb_i]*x22[sb_i]*x24[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = x21[sb_i]*x23[sb_i]*x24[sb_i];
+                    }
+                } else {
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x0[sb_i] = 1.0/sb_g_delta_L[sb_i];
+                        x1[sb_i] = (1.0/2.0)*sb_g_psi[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0, sb_out1 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            x2[sb_i] = sb_cos_poly(x1[sb_i]);
+                            sb_out0 |= sb_trig_out(x1[sb_i]);
+                            x4[sb_i] = sb_sin_poly(x1[sb_i]);
+                            sb_out1 |= sb_trig_out(x1[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x2[sb_i] = cos(x1[sb_i]);
+                            }
+                        }
+                        if (sb_out1) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_trig_out(x1[sb_i])) x4[sb_i] = sin(x1[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x3[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x2[sb_i];
+                        x5[sb_i] = x4[sb_i]*(3 - 4*(x4[sb_i]*x4[sb_i]));
+                        x6[sb_i] = (x2[sb_i]*x2[sb_i]);
+                        x7[sb_i] = 4*x6[sb_i] - 3;
+                        x8[sb_i] = sqrt((1 - x3[sb_i])*(x3[sb_i] + 1));
+                        x9[sb_i] = x2[sb_i]*x7[sb_i]*x8[sb_i] + x3[sb_i]*x5[sb_i];
+                        x10[sb_i] = sb_g_eta[sb_i]*sb_g_psi[sb_i]*x6[sb_i]*x7[sb_i] - x5[sb_i]*x8[sb_i];
+                        x11[sb_i] = -x10[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f0[sb_i] = sb_norm2_fast(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            sb_out0 |= sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_norm2_out(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i])) sb_f0[sb_i] = hypot(-sb_g_eta[sb_i]*x9[sb_i] + 1, -sb_g_eta[sb_i]*x11[sb_i] + (1.0/2.0)*sb_g_psi[sb_i]);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x12[sb_i] = 1.0/sb_f0[sb_i];
+                        x13[sb_i] = 3.0/2.0 - (-sb_g_eta[sb_i]*x1[sb_i]*x4[sb_i] + sb_g_eta[sb_i]*x2[sb_i])/x8[sb_i];
+                        x14[sb_i] = -sb_g_psi[sb_i]*x13[sb_i]*x9[sb_i] + x10[sb_i] + 2*x11[sb_i]*x13[sb_i] + x1[sb_i]/sb_g_eta[sb_i];
+                        x15[sb_i] = x12[sb_i]*x14[sb_i];
+                        x16[sb_i] = (1.0/2.0)*sb_g_psidot[sb_i]*x15[sb_i];
+                        x17[sb_i] = sb_g_eta[sb_i]*x0[sb_i];
+                    }
+                    {
+                        int sb_out0 = 0;
+                        for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                            sb_f1[sb_i] = sb_pow_1p2_fast(sb_g_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                            sb_out0 |= sb_pow_1p2_out(sb_g_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                        }
+                        if (sb_out0) {
+                            for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                                if (sb_pow_1p2_out(sb_g_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1)) sb_f1[sb_i] = sb_pow_1p2(sb_g_Lambda[sb_i]*x16[sb_i]*x17[sb_i], sb_g_m[sb_i] - 1);
+                            }
+                        }
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        x18[sb_i] = 1.0/(sb_g_lambda_s[sb_i]*sb_f1[sb_i]*(sb_g_mu0[sb_i] - sb_g_mu_inf[sb_i]) + sb_g_mu_inf[sb_i]);
+                        x19[sb_i] = sb_g_alpha_L[sb_i]*(sb_g_d[sb_i]*sb_g_d[sb_i]*sb_g_d[sb_i])/(sb_g_E_B[sb_i]*(sb_g_H[sb_i]*sb_g_H[sb_i]*sb_g_H[sb_i]));
+                        x20[sb_i] = 6*x19[sb_i];
+                        x21[sb_i] = sb_g_delta_L[sb_i]*sb_g_eta[sb_i]*(sb_g_tau_film[sb_i]*sb_g_tau_film[sb_i]);
+                        sb_o_dtau_film_dt[sb_i] = sb_g_mu0[sb_i]*((1.0/2.0)*sb_g_eta[sb_i]*sb_g_psidot[sb_i]*x0[sb_i]*x12[sb_i]*x14[sb_i] - sb_g_tau_film[sb_i]*x18[sb_i])/sb_g_lambda_M[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_dlambda_s_dt[sb_i] = -sb_g_k_b[sb_i]*sb_g_lambda_s[sb_i]*x17[sb_i]*fabs(x16[sb_i]) + (1 - sb_g_lambda_s[sb_i])/sb_g_t_b[sb_i];
+                    }
+                    for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                        sb_o_Mbar[sb_i] = (sb_g_eta[sb_i]*sb_g_eta[sb_i])*sb_g_tau_film[sb_i]*x15[sb_i]*x20[sb_i];
+                        sb_o_stored[sb_i] = sb_g_lambda_M[sb_i]*x20[sb_i]*x21[sb_i]/sb_g_mu0[sb_i];
+                        sb_o_dissipation[sb_i] = 12*x18[sb_i]*x19[sb_i]*x21[sb_i];
+                    }
+                }
+                for (long sb_i = 0; sb_i < sb_k; ++sb_i) {
+                    dtau_film_dt[sb_0 + sb_ix[sb_i]] = sb_o_dtau_film_dt[sb_i];
+                    dlambda_s_dt[sb_0 + sb_ix[sb_i]] = sb_o_dlambda_s_dt[sb_i];
                     Mbar[sb_0 + sb_ix[sb_i]] = sb_o_Mbar[sb_i];
                     stored[sb_0 + sb_ix[sb_i]] = sb_o_stored[sb_i];
                     dissipation[sb_0 + sb_ix[sb_i]] = sb_o_dissipation[sb_i];

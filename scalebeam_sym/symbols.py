@@ -172,8 +172,39 @@ PARAMS: dict[str, Param] = {
         Param("lambda_M", r"\lambda_M", "relaxation time of the film's memory (a Maxwell "
               "film, modulus mu0/lambda_M; 0: no memory)", "s", 0.0, 1e6, False, False,
               default=0.0, source="scene (no paper value)", table="fluid"),
+        Param("t_b", "t_b", "rebuilding time of the film's structure (a Moore film; 0: no "
+              "structure)", "s", 0.0, 1e6, False, False, default=0.0,
+              source="scene (no paper value)", table="fluid"),
+        Param("k_b", "k_b", "breakdown coefficient of the film's structure (its rate is "
+              "k_b |rate| per unit structure)", "1", 0.0, 1e6, False, False, default=1.0,
+              source="scene (no paper value)", table="fluid"),
     ]
 }
+
+@dataclass(frozen=True)
+class Choice:
+    """A scene key that chooses a part of the model by name and, with it, the keys of
+    its parameters: they are valid only where it is chosen, the first required there."""
+
+    table: str
+    name: str
+    off: str
+    on: str
+    params: tuple[str, ...]
+    meaning: str
+
+    @property
+    def path(self) -> str:
+        return f"{self.table}.{self.name}"
+
+
+#: the scene's choices of the model's parts with parameters of their own
+CHOICES = (
+    Choice("fluid", "structure", "none", "moore", ("t_b", "k_b"),
+           "the film's structure: none, or moore: a Moore structure rebuilt in t_b and "
+           "broken down by k_b |rate| (t_b required; t_b = 0 is the structure-free film)"),
+)
+
 
 #: the parameters a scene may set, by scene table, the tables in the order their keys are
 #: listed (a new parameter's row may say its own table instead)
@@ -193,7 +224,7 @@ for _table, _names in _TABLES.items():
 # Real, and positive where the physics says so, so SymPy can simplify sqrt and powers.
 _POSITIVE = {"eta", "d", "l", "L", "D", "H", "b", "E_B", "E_sc", "C_B", "mu0", "a_c", "h",
              "alpha_L", "delta_L", "L_B", "rho_B", "m"}
-_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "lambda_M"}
+_NONNEGATIVE = {"mu_inf", "Lambda", "tau_B", "lambda_M", "t_b", "k_b"}
 _SYMBOLS: dict = {}
 
 
@@ -229,7 +260,7 @@ DIMENSIONS: dict[str, tuple[int, int, int]] = {
     "mu0": (1, -1, -1), "mu_inf": (1, -1, -1), "Lambda": (0, 0, 1), "m": (0, 0, 0),
     "a_c": (0, 2, 0), "h": (0, 1, 0), "alpha_L": (0, 0, 0), "delta_L": (0, 0, 0),
     "L_B": (0, 1, 0), "rho_B": (1, -3, 0), "tau_B": (0, 0, 1),
-    "lambda_M": (0, 0, 1),
+    "lambda_M": (0, 0, 1), "t_b": (0, 0, 1), "k_b": (0, 0, 0),
 }
 
 

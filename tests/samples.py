@@ -15,8 +15,8 @@ from scalebeam_sym.symbols import PARAMS
 
 #: the state and the parameters without a usable default; a sine load's phase (ψ =
 #: s_ψ A sin φ = 0.064, below ψ_lock at the default η)
-STATE = dict(psi=0.1, theta0=0.05, psidot=1.0, m=1.25, tau_B=0.05, tau_film=2.0, k=3.0,
-             phi=0.7, A=0.1,
+STATE = dict(psi=0.1, theta0=0.05, psidot=1.0, m=1.25, tau_B=0.05, tau_film=2.0,
+             lambda_s=0.7, k=3.0, phi=0.7, A=0.1,
              Omega=2.0, s_psi=1.0, s_rate=-1.0, w_sin=0.5, w_cos=0.25)
 
 

@@ -39,14 +39,14 @@ from ..model import modes
 from ..model.groups import GROUPS
 from ..model.moment import TH, energy_term, moment_term, substitute_kinematics, viscosity_ratio
 from ..model.film_lever import film_lever
-from ..model.memory import TAU
+from ..model.memory import STRUCTURE, TAU
 from ..model.phase import PHASE_ARGS, at_phase, harmonic_forms, phase_form
 from ..symbols import SYMBOLS, d, eta, l, psi, theta0
 
 #: every symbol a generated function may take, by argument name
 _ARG_SYMBOLS: dict[str, sp.Symbol] = {**SYMBOLS, **{k: g.symbol for k, g in GROUPS.items()},
                                       "k": modes.k, **{s.name: s for s in PHASE_ARGS},
-                                      TAU.name: TAU}
+                                      TAU.name: TAU, STRUCTURE.name: STRUCTURE}
 
 _KIN_NAMES = ("theta", "dtheta_dpsi", "d2theta_dpsi2", "rbar", "drbar_dpsi", "d2rbar_dpsi2",
               "lock_residual", "dlock_residual_dpsi")
@@ -138,6 +138,32 @@ def _memory_reference(name: str) -> tuple[tuple[str, sp.Expr], ...]:
     return tuple((n, substitute_kinematics(e.subs(dimensional))) for n, e in outs)
 
 
+def _structure_reference(name: str, memory: bool) -> tuple[tuple[str, sp.Expr], ...]:
+    """A Moore film's rates and terms the same other way: the lever and the volume from
+    the viscous film's M̄, μ = μ∞ + (μ(γ̇) − μ∞) λ_s written plainly, the structure's rate
+    (1 − λ_s)/t_b − k_b |γ̇| λ_s; without memory its stress is μ γ̇, it stores nothing
+    and dissipates μ γ̇² per unit volume."""
+    from ..model.moment import DRB
+    from ..symbols import delta_L, k_b, lambda_M, mu0, mu_inf, psidot, t_b
+
+    lam = STRUCTURE
+    rate = eta * DRB * psidot / delta_L
+    ratio = viscosity_ratio(name)
+    lever = sp.cancel(moment_term(name) / (mu0 * ratio * rate))
+    volume = sp.cancel(lever * psidot / rate)
+    dimensional = {g.symbol: g.definition.subs(l, eta * d) for g in GROUPS.values()}
+    mu = mu_inf + (mu0 * ratio - mu_inf) * lam
+    structure = ("dlambda_s_dt", (1 - lam) / t_b - k_b * sp.Abs(rate) * lam)
+    if memory:
+        G = mu0 / lambda_M
+        outs = (("dtau_film_dt", G * (rate - TAU / mu)), structure, ("Mbar", lever * TAU),
+                ("stored", volume * TAU**2 / (2 * G)), ("dissipation", volume * TAU**2 / mu))
+    else:
+        outs = (structure, ("Mbar", lever * mu * rate), ("stored", sp.Integer(0)),
+                ("dissipation", volume * mu * rate**2))
+    return tuple((n, substitute_kinematics(e.subs(dimensional))) for n, e in outs)
+
+
 @lru_cache(maxsize=None)
 def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]]]:
     """name → (argument names, ((output name, closed form in the arguments), ...))."""
@@ -202,6 +228,8 @@ def _table() -> dict[str, tuple[tuple[str, ...], tuple[tuple[str, sp.Expr], ...]
     for name, eff in EFFECTS.items():
         if eff.viscosity is not None:
             add(f"memory_{name}", _memory_reference(name))
+            add(f"structure_{name}", _structure_reference(name, memory=False))
+            add(f"memory_structure_{name}", _structure_reference(name, memory=True))
     add("modal_force_factor", (("modal_force_factor", modes.force_factor()),))
     add("modal_kinetic_factor", (("modal_kinetic_factor", modes.kinetic_factor()),))
     return t

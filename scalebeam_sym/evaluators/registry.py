@@ -57,8 +57,9 @@ class EffectInfo:
     #: its M̄ uses the scales' kinematics, defined for |ψ| < ψ_lock only (derived from
     #: the term: model.moment.bounded_by_lock); otherwise it is defined for every ψ
     bounded_by_lock: bool = False
-    #: its state, where it can have one (a film's memory): derive.state_spec
-    memory: "MemoryInfo | None" = None
+    #: its state's forms, where it can have one (a film's memory, its structure):
+    #: derive.state_spec
+    memory: "StateChoice | None" = None
 
     @property
     def stored(self) -> bool:
@@ -88,9 +89,10 @@ class EffectInfo:
 
 @dataclass(frozen=True)
 class MemoryInfo:
-    """An effect's state as the manifest describes it (model/memory.py): the generated
-    function giving its state's rates and its terms, its variables, their values at rest,
-    and the parameter whose value 0 means the effect has no state."""
+    """One form of an effect's state as the manifest describes it (model/memory.py):
+    the generated function giving its state's rates and its terms, its variables, their
+    values at rest, and the parameters (times) that are all nonzero where it is the
+    effect's form."""
 
     function: str
     args: tuple[str, ...]
@@ -98,29 +100,67 @@ class MemoryInfo:
     rates: tuple[str, ...]
     meanings: tuple[tuple[str, str], ...]
     initial: tuple[float, ...]
-    switch: str
+    switches: tuple[str, ...]
+    form: str = ""
+    #: the parameters its function takes (groups written out in theirs)
+    params: tuple[str, ...] = ()
     #: the function's outputs for M̄, the stored energy and the dissipation rate
     moment: str = "Mbar"
     stored: str = "stored"
     dissipation: str = "dissipation"
 
-    def active(self, values: Mapping[str, Any]) -> bool:
-        """Whether the effect has state at these values (its switch is nonzero at a
-        point)."""
+    def time(self, values: Mapping[str, Any]) -> float:
+        """The shortest of its times at one point (its switches' values, s)."""
+        return min(float(values[s]) for s in self.switches)
+
+
+@dataclass(frozen=True)
+class StateChoice:
+    """The forms an effect's state can take, each chosen where exactly its switches are
+    nonzero (λ_M: memory, t_b: structure, both: both); none nonzero, the effect has no
+    state."""
+
+    forms: tuple[MemoryInfo, ...]
+
+    @property
+    def switches(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(s for f in self.forms for s in f.switches))
+
+    def mask(self, values: Mapping[str, Any], shape: tuple = ()):
+        """Where (over a batch of ``shape``) the effect has state: a switch nonzero."""
         import numpy as np
 
-        return bool(np.any(np.asarray(values.get(self.switch, 0.0), float) != 0.0))
+        out = np.zeros(shape, bool)
+        for s in self.switches:
+            out = out | (np.broadcast_to(np.asarray(values.get(s, 0.0), float), shape) != 0)
+        return out
+
+    def active(self, values: Mapping[str, Any]) -> bool:
+        """Whether the effect has state at a point of these values."""
+        import numpy as np
+
+        return any(bool(np.any(np.asarray(values.get(s, 0.0), float) != 0.0))
+                   for s in self.switches)
+
+    def at(self, point: Mapping[str, Any]) -> MemoryInfo | None:
+        """The form of the state at one point's values (None: no state there)."""
+        on = {s for s in self.switches if float(point.get(s, 0.0)) != 0.0}
+        return next((f for f in self.forms if set(f.switches) == on), None)
 
 
-def _memory_info(row: dict | None) -> MemoryInfo | None:
-    if not row:
+def _memory_info(rows) -> StateChoice | None:
+    if not rows:
         return None
-    terms = row.get("terms", {})
-    return MemoryInfo(row["function"], tuple(row["args"]), tuple(row["state"]),
-                      tuple(row["rates"]), tuple(tuple(m) for m in row["meanings"]),
-                      tuple(float(x) for x in row["initial"]), row["switch"],
-                      terms.get("moment", "Mbar"), terms.get("stored", "stored"),
-                      terms.get("dissipation", "dissipation"))
+    forms = []
+    for row in rows:
+        terms = row.get("terms", {})
+        forms.append(MemoryInfo(
+            row["function"], tuple(row["args"]), tuple(row["state"]), tuple(row["rates"]),
+            tuple(tuple(m) for m in row["meanings"]),
+            tuple(float(x) for x in row["initial"]), tuple(row["switches"]),
+            row.get("form", ""), tuple(row.get("params", ())), terms.get("moment", "Mbar"),
+            terms.get("stored", "stored"), terms.get("dissipation", "dissipation")))
+    return StateChoice(tuple(forms))
 
 
 @dataclass(frozen=True)
@@ -325,7 +365,7 @@ def _row_info(row: dict) -> EffectInfo:
         bool(row.get("conditional", False)), row.get("moment_gradient"),
         row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
         row.get("harmonic"), _tuple(row, "harmonic_args"),
-        bool(row.get("bounded_by_lock", False)), _memory_info(row.get("memory")))
+        bool(row.get("bounded_by_lock", False)), _memory_info(row.get("states")))
 
 
 def composition_function(effects) -> str | None:

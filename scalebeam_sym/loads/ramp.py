@@ -34,9 +34,10 @@ SCHEMA = Schema(
         Quantity("U_el", meaning="elastic energy stored at psi_end (a film with memory's "
                  "U_film included)", exact=True),
         Quantity("U_film", meaning="energy stored in the film's memory at psi_end (a "
-                 "film with memory, lambda_M > 0), part of U_el", error=BOTH),
-        Quantity("De", meaning="Deborah number lambda_M*psidot of the ramp (a film with "
-                 "memory only)"),
+                 "film with memory, lambda_M > 0; 0 for a structure alone), part of U_el",
+                 error=BOTH),
+        Quantity("De", meaning="Deborah number of the ramp: the film's longest "
+                 "time (lambda_M, t_b) times psidot (a film with state only)"),
         Quantity("beta", meaning="U_el/W_D (null where W_D = 0)", error=(RUN,)),
         Quantity("psi_engage", "rad", "curvature at which the scales engage (null: never)"),
         Quantity("psi_lock", "rad", "locking curvature", shown=(RUN,)),

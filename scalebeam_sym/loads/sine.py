@@ -76,12 +76,13 @@ SCHEMA = Schema(
                  "yield stress would hold the beam at rest (a film with one only)",
                  shown=(RUN,)),
         Quantity("U_film", meaning="energy stored in the film's memory at the peak psi = A "
-                 "of the periodic cycle (a film with memory, lambda_M > 0), part of U_el",
+                 "of the periodic cycle (a film with memory, lambda_M > 0; 0 for a structure "
+                 "alone), part of U_el",
                  error=BOTH),
-        Quantity("De", meaning="Deborah number lambda_M*Omega of the sine (a film with "
-                 "memory only)"),
+        Quantity("De", meaning="Deborah number of the sine: the film's longest "
+                 "time (lambda_M, t_b) times Omega (a film with state only)"),
         Quantity("transient_cycles", meaning="cycles a start from rest takes to come "
-                 "within rtol of the periodic cycle (a film with memory only)"),
+                 "within rtol of the periodic cycle (a film with state only)"),
     ),
     run_order=("omega_n", "T_n", ERRORS, ESTIMATE, "U_el", "W_cycle", "U_max",
                "loss_factor", "zeta_eq", "SDC", "M_storage", "M_loss", "tan_delta",

@@ -30,7 +30,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from ..symbols import h, l, lambda_M, mu0, psi, psidot
+from ..symbols import h, k_b, l, lambda_M, mu0, mu_inf, psi, psidot, t_b
 from .effects import EFFECTS
 from .film_lever import STRESS, film_lever
 from .moment import _nondimensionalize
@@ -38,6 +38,8 @@ from .placeholders import DRB
 
 #: the film's shear stress, signed with the sliding (Pa): the Maxwell film's state
 TAU = sp.Symbol("tau_film", real=True)
+#: the film's structure, 1 built up, 0 broken down (1): the Moore film's state
+STRUCTURE = sp.Symbol("lambda_s", real=True)
 
 
 @dataclass(frozen=True)
@@ -60,8 +62,11 @@ class StateLaw:
     rest_dissipation: sp.Expr
     #: the state of a film at rest, relaxed
     initial: tuple[float, ...]
-    #: the parameter whose value 0 means the effect has no state (its viscous form)
-    switch: sp.Symbol
+    #: the parameters that are all nonzero where this law is the effect's (each 0 is
+    #: the law without that part of the state: no memory, no structure)
+    switches: tuple[sp.Symbol, ...]
+    #: what its generated function holds beside the terms, for its docstring
+    what: str = ""
 
 
 def _sign_free(expr: sp.Expr, arg: sp.Expr) -> sp.Expr:
@@ -96,6 +101,16 @@ def _viscosity(effect: str, rate_s: sp.Expr) -> sp.Expr:
     return _nondimensionalize(law(_nondimensionalize(rate_s * h)))
 
 
+def _structured(mu: sp.Expr) -> sp.Expr:
+    """A Moore film's viscosity: the law's above μ∞ in proportion to the structure
+    (μ∞ + (μ0 − μ∞) λ_s for a constant law)."""
+    return mu_inf + (mu - mu_inf) * STRUCTURE
+
+
+_STRESS_MEANING = ("the film's shear stress, signed with the sliding", "Pa")
+_STRUCTURE_MEANING = ("the film's structure (1 built up, 0 broken down)", "1")
+
+
 @lru_cache(maxsize=None)
 def maxwell(effect: str) -> StateLaw:
     """The Maxwell (White–Metzner, constant modulus) form of a film effect."""
@@ -106,7 +121,7 @@ def maxwell(effect: str) -> StateLaw:
     return StateLaw(
         effect=effect,
         state=(TAU,),
-        meanings=(("the film's shear stress, signed with the sliding", "Pa"),),
+        meanings=(_STRESS_MEANING,),
         rates=(G * (rate_s - TAU / mu),),
         rest_rates=(-G * TAU / mu_rest,),
         moment=K_s * TAU,
@@ -114,7 +129,68 @@ def maxwell(effect: str) -> StateLaw:
         dissipation=V * TAU**2 / mu,
         rest_dissipation=V * TAU**2 / mu_rest,
         initial=(0.0,),
-        switch=lambda_M)
+        switches=(lambda_M,),
+        what="with memory (Maxwell, modulus μ0/λ_M): the rate of its stress τ_film [Pa/s]")
+
+
+def _structure_rates(rate_s: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """dλ_s/dt sheared at γ̇_s and at rest: rebuilt in t_b, broken by k_b |γ̇|."""
+    return ((1 - STRUCTURE) / t_b - k_b * sp.Abs(rate_s) * STRUCTURE,
+            (1 - STRUCTURE) / t_b)
+
+
+@lru_cache(maxsize=None)
+def moore(effect: str) -> StateLaw:
+    """The thixotropic (Moore) form of a film effect without memory: its stress the
+    structured viscosity at the rate, τ = μ(λ_s, γ̇) γ̇_s; the structure stores no
+    energy, so the film dissipates all the work done on it."""
+    K_s, rate_s, V = signed_lever()
+    mu = _structured(_viscosity(effect, rate_s))
+    build, rebuild = _structure_rates(rate_s)
+    return StateLaw(
+        effect=effect,
+        state=(STRUCTURE,),
+        meanings=(_STRUCTURE_MEANING,),
+        rates=(build,),
+        rest_rates=(rebuild,),
+        moment=K_s * mu * rate_s,
+        stored=sp.Integer(0),
+        dissipation=V * mu * rate_s**2,
+        rest_dissipation=sp.Integer(0),
+        initial=(1.0,),
+        switches=(t_b,),
+        what="with structure (Moore, rebuilt in t_b, broken by k_b|γ̇|): the rate of its "
+             "structure λ_s [1/s]")
+
+
+@lru_cache(maxsize=None)
+def maxwell_moore(effect: str) -> StateLaw:
+    """The thixotropic film with memory: the Maxwell stress relaxing at the structured
+    viscosity, τ̇ = G (γ̇_s − τ/μ(λ_s, γ̇)), beside the structure's own rate."""
+    K_s, rate_s, V = signed_lever()
+    G = mu0 / lambda_M
+    mu = _structured(_viscosity(effect, rate_s))
+    mu_rest = _structured(_viscosity(effect, sp.Integer(0)))
+    build, rebuild = _structure_rates(rate_s)
+    return StateLaw(
+        effect=effect,
+        state=(TAU, STRUCTURE),
+        meanings=(_STRESS_MEANING, _STRUCTURE_MEANING),
+        rates=(G * (rate_s - TAU / mu), build),
+        rest_rates=(-G * TAU / mu_rest, rebuild),
+        moment=K_s * TAU,
+        stored=V * TAU**2 / (2 * G),
+        dissipation=V * TAU**2 / mu,
+        rest_dissipation=V * TAU**2 / mu_rest,
+        initial=(0.0, 1.0),
+        switches=(lambda_M, t_b),
+        what="with memory and structure: the rates of its stress τ_film [Pa/s] and of its "
+             "structure λ_s [1/s]")
+
+
+#: the state laws a film has, each chosen where its switches are all nonzero (and the
+#: others 0): the name of its generated function's family and the law
+FORMS = (("memory", maxwell), ("structure", moore), ("memory_structure", maxwell_moore))
 
 
 def balance_residual(law: StateLaw, engaged: bool = True) -> sp.Expr:
@@ -128,4 +204,5 @@ def balance_residual(law: StateLaw, engaged: bool = True) -> sp.Expr:
     return sp.simplify(sp.cancel(du + dissipation - power))
 
 
-__all__ = ["StateLaw", "TAU", "balance_residual", "maxwell", "signed_lever", "STRESS"]
+__all__ = ["FORMS", "STRUCTURE", "StateLaw", "TAU", "balance_residual", "maxwell",
+           "maxwell_moore", "moore", "signed_lever", "STRESS"]

@@ -1,7 +1,7 @@
 """Effects with state on the load paths, point by point of a batch: a ramp's from rest,
 a sine's on its periodic cycle.
 
-A point whose switch is 0 (λ_M = 0: no memory) keeps the viscous term's quadrature; the
+A point whose switches are all 0 (λ_M = t_b = 0: no state) keeps the viscous term's quadrature; the
 others integrate their state (numerics.memory) along the path, with the engagement as a
 segment boundary: a ramp from rest and relaxed; a sine on the cycle its state repeats,
 found by shooting (Newton on the cycle map, whose largest multiplier gives the length of
@@ -46,13 +46,16 @@ def _point(vals: Mapping[str, np.ndarray], shape, idx) -> dict[str, float]:
 
 def _scales(be, memory: MemoryInfo, v, psi, psidot, duration) -> tuple[np.ndarray, float]:
     """The state's scale (its rate from rest times the shorter of the path's duration
-    and the state's own time, the switch) and the energies' (the power at that state
-    over the duration), from the path's samples ``psi``."""
+    and the state's own time, a switch's, or its value at rest where that is larger: a
+    structure's 1) and the energies' (the power at that state over the duration), from
+    the path's samples ``psi``."""
     terms = StateTerms(be, memory, v)
-    rest = np.zeros((terms.n, psi.size))
+    initial = np.asarray(memory.initial, float)
+    rest = np.broadcast_to(initial[:, None], (terms.n, psi.size))
     rates, _ = terms(psi, np.full(psi.size, psidot), rest)
-    horizon = min(duration, float(v[memory.switch]))
+    horizon = min(duration, memory.time(v))
     scale = np.array([np.max(np.abs(r)) * horizon for r in rates])
+    scale = np.maximum(scale, np.abs(initial))
     scale = np.where(scale > 0, scale, 1.0)
     _, at = terms(psi, np.full(psi.size, psidot), np.broadcast_to(scale[:, None],
                                                                   (terms.n, psi.size)))
@@ -65,8 +68,7 @@ def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
                samples: np.ndarray | None = None) -> StateTerm:
     """The term ``info`` with its state on ramps at ``vals["psidot"]`` from 0 to ``end``,
     engaged from ``start``; ``samples`` (ψ, at a single point) asks for its curve."""
-    memory = info.memory
-    active = np.broadcast_to(np.asarray(vals[memory.switch], float) != 0.0, shape)
+    active = info.memory.mask(vals, shape)
     W = np.zeros(shape)
     W_err, U, U_err = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     conv = np.ones(shape, bool)
@@ -75,6 +77,7 @@ def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         if not active[idx]:
             continue
         v = _point(vals, shape, idx)
+        memory = info.memory.at(v)
         rate = v["psidot"]
         a = max(float(np.broadcast_to(start, shape)[idx]), 0.0)
         b = float(np.broadcast_to(end, shape)[idx])
@@ -218,8 +221,7 @@ def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
     """The term ``info`` with its state on the periodic cycle of ψ = A sin Ωt, engaged
     for ψ ≥ ψ_e (``psi_e`` ≥ A: never); ``samples`` (times in [0, T], one point) asks
     for its curve."""
-    memory = info.memory
-    active = np.broadcast_to(np.asarray(vals[memory.switch], float) != 0.0, shape)
+    active = info.memory.mask(vals, shape)
     z = lambda: np.zeros(shape)  # noqa: E731
     Wq, eWq, Wc, eWc, U, eU, S, eS, L, eL = (z() for _ in range(10))
     transient, mult = z(), z()
@@ -229,6 +231,7 @@ def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         if not active[idx]:
             continue
         v = _point(vals, shape, idx)
+        memory = info.memory.at(v)
         A = float(np.broadcast_to(amplitude, shape)[idx])
         om = float(np.broadcast_to(omega, shape)[idx])
         pe = float(np.broadcast_to(psi_e, shape)[idx])

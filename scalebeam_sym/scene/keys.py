@@ -14,7 +14,7 @@ import numpy as np
 
 from ..evaluators import registry
 from ..loads import DEFAULT_KIND, LOADS
-from ..symbols import PARAM_TABLES, PARAMS, Key
+from ..symbols import CHOICES, PARAM_TABLES, PARAMS, Key
 
 
 def _from_param(table: str, name: str, **override) -> Key:
@@ -114,7 +114,9 @@ def _key_list() -> list[Key]:
                 upper_open=False, default=1e-10, source="scene",
                 meaning="relative tolerance of every integral")]
     params = _param_keys()
-    variant = _variant_keys()
+    variant = _variant_keys() + [
+        Key(c.table, c.name, "str", choices=(c.off, c.on), default=c.off, source="scene",
+            meaning=c.meaning) for c in CHOICES]
     by_table = {t: [k for k in variant if k.table == t] + [k for k in params if k.table == t]
                 for t in TABLES}
     load = [

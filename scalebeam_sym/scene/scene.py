@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, reduce
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -61,7 +61,7 @@ from ..package_files import package_file
 from .keys import (_KEY_LIST, ASSUMPTION_TEXT, BY_NAME, GEOMETRY, KEYS,  # noqa: F401
                          LOAD_KINDS, NUMERIC_KEYS, TABLES, WRITE_KINDS, Key, _custom_key,
                          _custom_slot, _suggest, suggest)
-from ..symbols import PARAMS
+from ..symbols import CHOICES, PARAMS
 
 
 class SceneError(InputError):
@@ -225,25 +225,27 @@ class Scene:
         return any(i.dissipated for i in self.infos)
 
     def remembers(self, values: Mapping[str, Any]) -> bool:
-        """Whether an effect has state at these values (a film with memory, λ_M > 0)."""
+        """Whether an effect has state at these values (a film with memory, λ_M > 0, or
+        with structure, t_b > 0)."""
         return any(i.memory is not None and i.memory.active(values) for i in self.infos)
 
     def memory_keys(self, values: Mapping[str, Any]) -> list[tuple[str, float]]:
         """(scene key, largest value) of each switch that gives an effect state here."""
         out = []
         for i in self.infos:
-            if i.memory is not None and i.memory.active(values):
-                p = PARAMS[i.memory.switch]
-                value = float(np.max(np.asarray(values[i.memory.switch], float)))
-                out.append((f"{p.table}.{p.name}", value))
+            for s in (i.memory.switches if i.memory is not None else ()):
+                value = float(np.max(np.asarray(values.get(s, 0.0), float)))
+                if value != 0.0:
+                    p = PARAMS[s]
+                    out.append((f"{p.table}.{p.name}", value))
         return out
 
     def deborah(self, values: Mapping[str, Any], rate):
-        """The Deborah number of the scene's memory at a load's rate (1/s): its time (the
-        effects' switch, λ_M) times the rate; 0 without memory."""
-        times = [np.asarray(values.get(i.memory.switch, 0.0), float) for i in self.infos
-                 if i.memory is not None]
-        time = np.maximum.reduce(times) if times else 0.0
+        """The Deborah number of the scene's state at a load's rate (1/s): its longest
+        time (the effects' switches: λ_M, t_b) times the rate; 0 without state."""
+        times = [np.asarray(values.get(s, 0.0), float) for i in self.infos
+                 if i.memory is not None for s in i.memory.switches]
+        time = reduce(np.maximum, times) if times else 0.0
         out = time * np.abs(np.asarray(rate, float))
         return float(out) if np.ndim(out) == 0 else out
 
@@ -539,6 +541,15 @@ def _used_keys(infos, load, user, extra=()) -> dict[str, str]:
             used.setdefault(p, f"default {loading.end_name} = 0.9/eta")
     if "beam.E_B" in used:
         used["beam.E_sc"] = "reported ratio E_B_bar = E_B/E_sc"
+    for c in CHOICES:  # a part chosen by its key: its parameters, its forms' others
+        if user.get(c.path, c.off) != c.on:
+            continue
+        used.setdefault(c.path, f"chooses {', '.join(c.params)}")
+        for info in infos:
+            forms = info.memory.forms if info.memory is not None else ()
+            for name in {p for f in forms if c.params[0] in f.switches for p in f.params}:
+                for p in _param_path(name, user, extra):
+                    used.setdefault(p, f"{info.token} ({c.name} = {c.on})")
     return used
 
 
@@ -597,6 +608,25 @@ def _custom_info(token: str, slot: dict, user):
     return law.info, law.function
 
 
+def _check_choices(user: Mapping[str, Any]) -> None:
+    """A chosen part's parameters only where it is chosen, its first one given there."""
+    for c in CHOICES:
+        chosen = user.get(c.path, c.off) == c.on
+        for p in c.params:
+            path = f"{c.table}.{p}"
+            if path in user and not chosen:
+                raise SceneError(f"{path} is a parameter of {c.path} = {c.on!r}, which this "
+                                 f"scene does not choose ({c.path} = "
+                                 f"{user.get(c.path, c.off)!r})", key=path,
+                                 value=user[path], valid=f"{c.path} = {c.on!r}")
+        first = f"{c.table}.{c.params[0]}"
+        if chosen and first not in user:
+            key = KEYS[first]
+            raise SceneError(f"missing required key {first!r} for {c.path} = {c.on!r}: "
+                             f"{key.meaning}, a number in {key.range_text()}", key=first,
+                             valid=key.range_text())
+
+
 def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     """Validate a scene given as a dict (the parsed TOML)."""
     flat = _flatten(raw)
@@ -626,6 +656,7 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
                              f"{slot['variant']!r} (this scene's is "
                              f"{user.get(model_key, registry.default_variant(t))!r})",
                              key=law_key, valid=f"{model_key} = {slot['variant']!r}")
+    _check_choices(user)
     custom: list[tuple] = []
     infos = []
     for t in effects:

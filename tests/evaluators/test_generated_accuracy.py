@@ -45,9 +45,10 @@ PSI_TINY = (1e-12, -1e-12, 1e-6)
 #: another rate)
 _CHOSEN = (
     dict(theta0=0.05, psidot=1.0, K_s=0.1781497, tau_f=0.2205882, tau_c=1250.0,
-         mu_ratio=0.01, m=1.25, tau_B=0.05, lambda_M=0.5, tau_film=2.0),
+         mu_ratio=0.01, m=1.25, tau_B=0.05, lambda_M=0.5, tau_film=2.0, t_b=2.0, k_b=0.5,
+         lambda_s=0.7),
     dict(theta0=0.0, psidot=-0.3, K_s=2.5, tau_f=3.0, tau_c=20.0, mu_ratio=0.2, m=0.4,
-         tau_B=3e-4, lambda_M=3e-3, tau_film=-40.0),
+         tau_B=3e-4, lambda_M=3e-3, tau_film=-40.0, t_b=1e-3, k_b=30.0, lambda_s=0.05),
 )
 #: dimensional inputs chosen for the same two sets
 _CHOSEN_DIMENSIONAL = (

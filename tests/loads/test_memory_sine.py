@@ -52,13 +52,13 @@ def test_small_cycles_about_an_engaged_state_are_the_maxwell_elements(lam_omega)
     info = scene.infos[-1]
     lam, omega, psi0, a = 0.3, lam_omega / 0.3, 0.1, 1e-7
     v = {**scene.resolve(), "lambda_M": lam}
-    names = ref.arguments(info.memory.function)
-    outs = ref.outputs(info.memory.function)
+    law = info.memory.at(v)
+    names = ref.arguments(law.function)
+    outs = ref.outputs(law.function)
 
     def at(**given):
         vals = {**v, **given}
-        return dict(zip(outs, ref.reference(info.memory.function,
-                                            *(vals[k] for k in names))))
+        return dict(zip(outs, ref.reference(law.function, *(vals[k] for k in names))))
     K_s = float(at(psi=psi0, psidot=0.0, tau_film=1.0)["Mbar"])
     G = v["mu0"] / lam
     rate = float(at(psi=psi0, psidot=1.0, tau_film=0.0)["dtau_film_dt"]) / G  # γ̇_s/ψ̇
@@ -69,13 +69,13 @@ def test_small_cycles_about_an_engaged_state_are_the_maxwell_elements(lam_omega)
 
     T = 2 * math.pi / omega
     run, mult, _, _ = periodic_cycle(
-        sb.get_backend("auto"), info.memory, v,
+        sb.get_backend("auto"), law, v,
         lambda t: psi0 + a * np.sin(omega * np.asarray(t, float)),
         lambda t: a * omega * np.cos(omega * np.asarray(t, float)),
         [(0.0, T, True)], rtol=1e-11, state_scale=[v["mu0"] * rate * a * omega],
         energy_scale=K_s * G * strain * a * omega * T,
         weights=(lambda t: omega * math.sin(omega * t), lambda t: omega * math.cos(omega * t)))
-    n = len(info.memory.state)
+    n = len(law.state)
     S, L = run.ends[-1][n + 2] / math.pi, run.ends[-1][n + 3] / math.pi
     assert S == pytest.approx(storage, rel=1e-8)
     assert L == pytest.approx(loss, rel=1e-8)

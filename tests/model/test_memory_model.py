@@ -19,7 +19,8 @@ FILMS = [n for n, e in EFFECTS.items() if e.viscosity is not None]
 
 
 def test_every_film_has_a_memory_and_derive_checks_them_all():
-    assert FILMS and {law.effect for law in state_laws()} == set(FILMS)
+    assert FILMS and {law.effect for form, law in state_laws() if form == "memory"} \
+        == set(FILMS)
 
 
 @pytest.mark.parametrize("film", FILMS)
@@ -71,3 +72,51 @@ def test_the_volume_factor_is_the_films_volume_in_the_moments_units():
     volume = (a_c * h / d) * d**2 / (E_B * I_B)
     tribology = {a_c: alpha_L * b * l, h: delta_L * d}
     assert sp.simplify(V - volume.subs(tribology).subs(l, eta * d)) == 0
+
+
+# --- the forms of a film's state: memory, structure, both (model.memory.FORMS) ---
+
+def test_every_film_has_every_form_and_derive_checks_them_all():
+    from scalebeam_sym.model.memory import FORMS
+
+    have = {(form, law.effect) for form, law in state_laws()}
+    assert have == {(form, film) for form, _ in FORMS for film in FILMS}
+
+
+@pytest.mark.parametrize("film", FILMS)
+@pytest.mark.parametrize("engaged", [True, False])
+@pytest.mark.parametrize("form", ["moore", "maxwell_moore"])
+def test_the_energy_balance_of_a_structured_film_closes(film, engaged, form):
+    from scalebeam_sym.model import memory
+
+    assert balance_residual(getattr(memory, form)(film), engaged) == 0
+
+
+@pytest.mark.parametrize("change", ["dissipation", "moment"])
+def test_a_structured_law_whose_balance_does_not_close_is_refused(change):
+    from scalebeam_sym.model.memory import moore
+
+    law = moore(FILMS[0])
+    bad = replace(law, **{change: getattr(law, change) * sp.Rational(11, 10)})
+    with pytest.raises(ModelError, match="energy balance"):
+        checked_law(bad)
+
+
+@pytest.mark.parametrize("film", FILMS)
+def test_built_up_the_structured_film_is_its_law(film):
+    """At λ_s = 1 the Moore film's stress is the law's own, μ(γ̇) γ̇_s (the M̄ of
+    the Maxwell form at its viscous stress), and its structure rate is the breakdown's
+    alone; broken down (λ_s = 0) its viscosity is μ∞."""
+    from scalebeam_sym.model.memory import STRUCTURE, moore
+    from scalebeam_sym.symbols import k_b, mu_inf
+
+    law = moore(film)
+    K_s, rate_s, V = signed_lever()
+    mu = mu0 * viscosity_ratio(film)
+    dimensional = {g.symbol: g.definition.subs(l, eta * d) for g in GROUPS.values()}
+    built = law.moment.subs(STRUCTURE, 1).subs(dimensional)
+    viscous = maxwell(film).moment.subs(TAU, mu * rate_s).subs(dimensional)
+    assert sp.simplify(built - viscous) == 0
+    assert sp.simplify(law.rates[0].subs(STRUCTURE, 1) + k_b * sp.Abs(rate_s)) == 0
+    broken = law.moment.subs(STRUCTURE, 0)
+    assert sp.simplify(broken - K_s * mu_inf * rate_s) == 0
