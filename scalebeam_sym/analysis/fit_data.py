@@ -8,6 +8,9 @@ the scene's load compares (its ``fit_data``):
   file; either sign for a load whose rate changes sign, such as a loop) optionally;
 - ``peaks`` (a ring-down): ``t`` (s) and ``psi_mid`` (rad, the mid-span curvature at an
   extremum, with its sign), one row per peak in time order;
+- ``cycle`` (a sine's loops where the film has state): ``t`` (s, the time in the
+  periodic cycle from ψ = 0 rising; later times are taken modulo the period), ``omega``
+  (rad/s, the frequency of the row's sine: several loops in one file) and ``Mbar``;
 
 and ``sigma`` (the standard deviation of each measured value, same unit) optionally.
 Every value must be a finite number; nothing in the file is evaluated.
@@ -42,7 +45,8 @@ class DataSpec:
 
 #: the data of each kind of fit (a load's ``fit_data``)
 SPECS = {"moment": DataSpec(("psi", "Mbar"), ("psidot", "sigma"), "Mbar"),
-         "peaks": DataSpec(("t", "psi_mid"), ("sigma",), "psi_mid")}
+         "peaks": DataSpec(("t", "psi_mid"), ("sigma",), "psi_mid"),
+         "cycle": DataSpec(("t", "omega", "Mbar"), ("sigma",), "Mbar")}
 #: every column a data file may have
 COLUMNS = tuple(dict.fromkeys(c for spec in SPECS.values() for c in spec.columns))
 REQUIRED = SPECS["moment"].required
@@ -87,6 +91,7 @@ def check_data(data: Mapping[str, Any], where: str = "data", kind: str = "moment
     if out[spec.required[0]].size == 0:
         raise InputError(f"{where}: no data rows")
     _positive(out, "sigma", where, "sigma > 0")
+    _positive(out, "omega", where, "omega > 0 rad/s")
     if "psidot" in out:
         top = PARAMS["psidot"].upper
         if not signed_rate:
@@ -116,9 +121,10 @@ def check_data(data: Mapping[str, Any], where: str = "data", kind: str = "moment
         neg = np.flatnonzero(out["t"] < 0)
         if neg.size:
             raise InputError(f"{where}: t = {float(out['t'][neg[0]])!r} at data row {neg[0] + 1} is out "
-                             "of range: valid range t >= 0 s (from the release)")
-        back = np.flatnonzero(np.diff(out["t"]) <= 0)
-        if back.size:
+                             "of range: valid range t >= 0 s (from the release, or the "
+                             "cycle's start)")
+        back = np.flatnonzero(np.diff(out["t"]) <= 0) if kind == "peaks" else []
+        if len(back):
             i = back[0] + 2
             raise InputError(f"{where}: t = {float(out['t'][i - 1])!r} at data row {i} is not after "
                              f"the row before (t = {float(out['t'][i - 2])!r}): peaks in "

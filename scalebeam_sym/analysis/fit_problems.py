@@ -192,7 +192,34 @@ class MomentProblem(Problem):
         return {**self.data, "psidot": self.psidot}
 
 
-class PeakProblem(Problem):
+class _Differences:
+    """Forward differences of the residuals with the relative step ``self.step``,
+    stepping away from a near bound (a model with no derivatives of its own)."""
+
+    def bounds(self, lb, ub) -> None:
+        self._lb, self._ub = np.asarray(lb, float), np.asarray(ub, float)
+
+    def jacobian(self, x) -> np.ndarray:
+        """Forward differences of the residuals, stepping away from a near bound."""
+        x = np.asarray(x, float)
+        r0 = self.residuals(x)
+        lb = getattr(self, "_lb", np.full(x.size, -np.inf))
+        ub = getattr(self, "_ub", np.full(x.size, np.inf))
+        J = np.empty((r0.size, x.size))
+        for j in range(x.size):
+            h = self.step * max(abs(x[j]), np.finfo(float).tiny)
+            if x[j] + h > ub[j]:
+                h = -h
+            xj = x.copy()
+            xj[j] += h
+            J[:, j] = (self.residuals(xj) - r0) / (xj[j] - x[j])
+        return J
+
+    def jac(self, derivatives: str):
+        return self.jacobian
+
+
+class PeakProblem(_Differences, Problem):
     """The extrema of a ring-down's mid-span ψ at the data's peak times."""
 
     measured_column: ClassVar[str] = "psi_mid"
@@ -259,30 +286,53 @@ class PeakProblem(Problem):
             return np.full(self.index.size, np.nan)  # the run lost a peak: step back
         return peaks[self.index]
 
-    def bounds(self, lb, ub) -> None:
-        self._lb, self._ub = np.asarray(lb, float), np.asarray(ub, float)
+class CycleProblem(_Differences, Problem):
+    """M̄ of a sine's periodic cycle at the data's times, each row at its own frequency:
+    the film's state makes M̄ at (ψ, ψ̇) depend on the path's history, so a loop is
+    run, not evaluated (one periodic cycle per frequency in the data, by shooting).  Its
+    derivatives are forward differences with the relative step √rtol, as a ring-down's:
+    the cycle's error estimate is held to rtol, so a difference quotient is good to about
+    √rtol."""
 
-    def jacobian(self, x) -> np.ndarray:
-        """Forward differences of the residuals, stepping away from a near bound."""
-        x = np.asarray(x, float)
-        r0 = self.residuals(x)
-        lb = getattr(self, "_lb", np.full(x.size, -np.inf))
-        ub = getattr(self, "_ub", np.full(x.size, np.inf))
-        J = np.empty((r0.size, x.size))
-        for j in range(x.size):
-            h = self.step * max(abs(x[j]), np.finfo(float).tiny)
-            if x[j] + h > ub[j]:
-                h = -h
-            xj = x.copy()
-            xj[j] += h
-            J[:, j] = (self.residuals(xj) - r0) / (xj[j] - x[j])
-        return J
+    measured_column: ClassVar[str] = "Mbar"
+    derivatives: ClassVar[tuple[str, ...]] = ("difference",)
 
-    def jac(self, derivatives: str):
-        return self.jacobian
+    def __init__(self, scene, data, free, start=None, backend="auto", tied=None):
+        super().__init__(scene, data, free, start, backend, tied)
+        self.t, self.omega = data["t"], data["omega"]
+        v0 = scene.resolve(self.base)
+        inputs = scene_inputs(scene, v0)
+        self._check_free(list(inputs), tied)
+        v0 = self.values([float(np.asarray(v0[n])) for n in self.free])
+        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
+        self.units = {n: inputs[n]["unit"] for n in self.free + tuple(t.name for t in self.ties)}
+        self.exact = False
+        self.step = float(np.sqrt(max(scene.rtol, np.finfo(float).eps)))
+        self.loops = {float(w): np.flatnonzero(self.omega == w) for w in np.unique(self.omega)}
+
+    def model(self, x) -> np.ndarray:
+        from ..loads.base import moment_parts
+        from ..numerics.energy import sine
+
+        v = self.values(x)
+        A = float(v["amplitude"])
+        out = np.empty(self.t.size)
+        for om, rows in self.loops.items():
+            t = np.mod(self.t[rows], 2 * np.pi / om)  # later cycles repeat the periodic one
+            times = np.unique(t)
+            run = sine(self.scene.model_effects, v, A, om, rtol=self.scene.rtol,
+                       backend=self.be.name, samples=times)
+            if not bool(np.all(run.converged)):
+                return np.full(self.t.size, np.nan)  # a trial point the cycle misses
+            curves = {n: {"psi": None, "Mbar": np.asarray(st.curve["Mbar"], float)[
+                np.searchsorted(st.curve["t"], t)]} for n, st in run.state_terms.items()}
+            psi, psidot = A * np.sin(om * t), A * om * np.cos(om * t)
+            out[rows] = moment_parts(self.scene, psi, psidot, v, self.be,
+                                     state_curves=curves)["Mbar"]
+        return out
 
 
-#: the problem of each kind of fit data (a load's ``fit_data``)
-PROBLEMS = {"moment": MomentProblem, "peaks": PeakProblem}
+#: the problem of each kind of fit data (a load's ``fit_data``, ``fit_data_with_state``)
+PROBLEMS = {"moment": MomentProblem, "peaks": PeakProblem, "cycle": CycleProblem}
 
-__all__ = ["Problem", "MomentProblem", "PeakProblem", "PROBLEMS"]
+__all__ = ["Problem", "CycleProblem", "MomentProblem", "PeakProblem", "PROBLEMS"]

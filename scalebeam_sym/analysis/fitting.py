@@ -339,7 +339,10 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str | 
     What the data are depends on the scene's load: M̄(ψ) for a ramp (columns ``psi`` in
     rad, ``Mbar``, optional ``psidot`` in rad/s, ``sigma``), a loop for a sine (the same,
     ``psidot`` with its sign), the peaks of a ring-down for a free vibration (``t`` in s,
-    ``psi_mid`` in rad with its sign, optional ``sigma``).  The fit starts from the
+    ``psi_mid`` in rad with its sign, optional ``sigma``); for a sine whose film has
+    state (λ_M or t_b > 0 in the scene or ``start``), loops of its periodic cycle at one
+    or more frequencies (``t`` in s from ψ = 0 rising, ``omega`` in rad/s, ``Mbar``,
+    optional ``sigma``), e.g. λ_M fitted to loops at two frequencies.  The fit starts from the
     scene's values with ``start`` (name → number, SI) overriding them.  ``bounds`` maps a
     name to (lower, upper), either side None for the scene key's own limit (the
     default).  ``tied`` maps an input that is not free to a SymPy expression in the free
@@ -361,7 +364,9 @@ def fit(scene: Scene | str | Mapping[str, Any], data: Mapping[str, Any] | str | 
     if derivatives is not None:
         check_derivatives(derivatives)
     scene = scene if isinstance(scene, Scene) else load_scene(scene)
-    kind, signed = scene.loading.fit_data, scene.loading.signed_rate
+    # a film with state at the start: M̄ has a history, which the load's own fit reads
+    remembers = scene.remembers(scene.resolve(_start_values(start)))
+    kind, signed = scene.loading.fit_kind(remembers), scene.loading.signed_rate
     data = (read_data(data, kind, signed) if isinstance(data, (str, os.PathLike))
             else check_data(data, kind=kind, signed_rate=signed))
     free = _free_names(free)

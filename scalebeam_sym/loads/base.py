@@ -82,6 +82,15 @@ class Load:
     reports_progress: ClassVar[bool] = False
     #: whether it integrates the state of an effect that has one (a film's memory)
     with_state: ClassVar[bool] = False
+    #: what a fit compares where an effect has state (M̄ at a point has a history then):
+    #: None, refused (a fit with state is not available for it)
+    fit_data_with_state: ClassVar[str | None] = None
+
+    def fit_kind(self, remembers: bool) -> str:
+        """What a fit of this load compares with measured data, with an effect's state
+        or without (:attr:`fit_data`, :attr:`fit_data_with_state`)."""
+        return self.fit_data_with_state if remembers and self.fit_data_with_state \
+            else self.fit_data
 
     @property
     def quantities(self) -> tuple[str, ...]:

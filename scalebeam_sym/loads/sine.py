@@ -173,6 +173,8 @@ class SineLoad(Load):
     cyclic: ClassVar[bool] = True
     signed_rate: ClassVar[bool] = True
     with_state: ClassVar[bool] = True
+    # a film with state: M̄ on the periodic cycle at the data's times and frequencies
+    fit_data_with_state: ClassVar[str | None] = "cycle"
 
     def assumptions(self, scene) -> list[str]:
         out = []
