@@ -3,7 +3,9 @@
 
 The data CSV has a header row.  For a ramp: psi, Mbar, optional psidot (several rates in
 one file) and sigma; for a sine's loops the same, psidot with its sign; for a free
-vibration the peaks: t, psi_mid and optional sigma.  Least squares (scipy's trust-region
+vibration the peaks: t, psi_mid and optional sigma; for a sine whose film has state the
+loops of its periodic cycle: t, omega (several frequencies in one file), Mbar and
+optional sigma.  Least squares (scipy's trust-region
 reflective) with the exact Jacobian of the generated gradient kernels where the data are
 M̄, forward differences for a ring-down; estimates, standard errors, correlations, tied
 inputs, residual RMS, χ²/dof and warnings about parameters the data cannot determine.
@@ -34,7 +36,9 @@ def add_parser(sub, name):
     p = sub.add_parser(name, help=HELP)
     p.add_argument("scene", help="scene TOML file or built-in name (its values are the start)")
     p.add_argument("data", help="CSV with a header: psi, Mbar[, psidot][, sigma] (a ramp, a "
-                                "sine's loops) or t, psi_mid[, sigma] (ring-down peaks)")
+                                "sine's loops), t, psi_mid[, sigma] (ring-down peaks) or "
+                                "t, omega, Mbar[, sigma] (a sine's loops with a film with "
+                                "state)")
     p.add_argument("--free", required=True, metavar="NAMES",
                    help="comma-separated scene inputs to fit, e.g. m,Lambda")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
