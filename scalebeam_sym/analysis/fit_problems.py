@@ -196,6 +196,18 @@ class _Differences:
     """Forward differences of the residuals with the relative step ``self.step``,
     stepping away from a near bound (a model with no derivatives of its own)."""
 
+    def _start_inputs(self, scene, tied) -> None:
+        """The free inputs (any scene input: the model is a run), their start, units and
+        the difference step √rtol."""
+        v0 = scene.resolve(self.base)
+        inputs = scene_inputs(scene, v0)
+        self._check_free(list(inputs), tied)
+        v0 = self.values([float(np.asarray(v0[n])) for n in self.free])
+        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
+        self.units = {n: inputs[n]["unit"] for n in self.free + tuple(t.name for t in self.ties)}
+        self.exact = False
+        self.step = float(np.sqrt(max(scene.rtol, np.finfo(float).eps)))
+
     def bounds(self, lb, ub) -> None:
         self._lb, self._ub = np.asarray(lb, float), np.asarray(ub, float)
 
@@ -231,14 +243,7 @@ class PeakProblem(_Differences, Problem):
         super().__init__(scene, data, free, start, backend, tied)
         check_cost(scene)  # an oversize ring-down is refused before the first one runs
         self.t = data["t"]
-        v0 = scene.resolve(self.base)
-        inputs = scene_inputs(scene, v0)
-        self._check_free(list(inputs), tied)
-        v0 = self.values([float(np.asarray(v0[n])) for n in self.free])
-        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
-        self.units = {n: inputs[n]["unit"] for n in self.free + tuple(t.name for t in self.ties)}
-        self.exact = False
-        self.step = float(np.sqrt(max(scene.rtol, np.finfo(float).eps)))
+        self._start_inputs(scene, tied)
         self._ring: tuple[bytes, Any] | None = None
         self.index = self._match(self.ring(self.x0))
 
@@ -300,14 +305,7 @@ class CycleProblem(_Differences, Problem):
     def __init__(self, scene, data, free, start=None, backend="auto", tied=None):
         super().__init__(scene, data, free, start, backend, tied)
         self.t, self.omega = data["t"], data["omega"]
-        v0 = scene.resolve(self.base)
-        inputs = scene_inputs(scene, v0)
-        self._check_free(list(inputs), tied)
-        v0 = self.values([float(np.asarray(v0[n])) for n in self.free])
-        self.x0 = np.array([float(np.asarray(v0[n])) for n in self.free])
-        self.units = {n: inputs[n]["unit"] for n in self.free + tuple(t.name for t in self.ties)}
-        self.exact = False
-        self.step = float(np.sqrt(max(scene.rtol, np.finfo(float).eps)))
+        self._start_inputs(scene, tied)
         self.loops = {float(w): np.flatnonzero(self.omega == w) for w in np.unique(self.omega)}
 
     def model(self, x) -> np.ndarray:
