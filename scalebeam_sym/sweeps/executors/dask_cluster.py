@@ -68,10 +68,13 @@ def connect(address, workers: int = 2):
         except BaseException:
             # an interrupt while the workers start: the cluster half built is not ours
             # to hold yet, but its processes are running and writing to the scratch
-            for half in _clusters() - before:
+            halves = _clusters() - before
+            for half in halves:
                 _close_local(None, half, scratch, spared)
-            end_workers(spared)
-            shutil.rmtree(scratch, ignore_errors=True)
+            if not halves:
+                # interrupted before dask listed the cluster: its workers may still run
+                end_workers(spared)
+                shutil.rmtree(scratch, ignore_errors=True)
             raise
         finally:
             # a nanny puts its workers' pre-spawn environment (OMP_NUM_THREADS=1,
