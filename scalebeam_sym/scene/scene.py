@@ -627,6 +627,28 @@ def _check_choices(user: Mapping[str, Any]) -> None:
                              valid=key.range_text())
 
 
+def _check_stateless(infos, user: Mapping[str, Any]) -> None:
+    """A switch of a state (λ_M, a choice of structure) set for an effect that has no
+    state (a scene's own law): refused, never the film without it."""
+    switches = {s for i in registry.builtin_effects().values() if i.memory is not None
+                for s in i.memory.switches}
+    for info in infos:
+        if info.memory is not None:
+            continue
+        why = f"the {info.description} has no state yet"
+        for s in sorted(switches):
+            path = f"{PARAMS[s].table}.{PARAMS[s].name}"
+            value = user.get(path, 0.0)
+            if PARAMS[s].table == info.token and isinstance(value, float) and value != 0.0:
+                raise SceneError(f"{path} = {value!r}: {why}", key=path, value=value,
+                                 valid="0", hint=f"set {path} = 0, or a built-in "
+                                 f"{registry.variant_key(info.token)}")
+        for c in CHOICES:
+            if c.table == info.token and user.get(c.path, c.off) == c.on:
+                raise SceneError(f"{c.path} = {c.on!r}: {why}", key=c.path, value=c.on,
+                                 valid=repr(c.off))
+
+
 def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
     """Validate a scene given as a dict (the parsed TOML)."""
     flat = _flatten(raw)
@@ -700,6 +722,7 @@ def from_dict(raw: Mapping[str, Any], name: str = "scene") -> Scene:
             raise SceneError(f"scales.eta = {user['scales.eta']!r} is inconsistent with "
                              f"scales.l / scales.d = {user['scales.l']!r} / {d!r} = "
                              f"{user['scales.l'] / d!r}: give one of eta and l")
+    _check_stateless(infos, user)
     used = _used_keys(infos, load, user, extra)
     for c in custom:
         used[f"{c[0]}.{slots[c[0]]['key']}"] = f"{c[0]} (custom law)"
