@@ -46,16 +46,21 @@ def _point(vals: Mapping[str, np.ndarray], shape, idx) -> dict[str, float]:
 
 def _scales(be, memory: MemoryInfo, v, psi, psidot, duration) -> tuple[np.ndarray, float]:
     """The state's scale (its rate from rest times the shorter of the path's duration
-    and the state's own time, a switch's, or its value at rest where that is larger: a
-    structure's 1) and the energies' (the power at that state over the duration), from
-    the path's samples ``psi``."""
+    and the state's own time, a switch's, or its value at rest where that is larger or
+    where the rate drives the state from it toward 0: a structure's 1) and the
+    energies' (the power at that state over the duration), from the path's samples
+    ``psi``."""
     terms = StateTerms(be, memory, v)
     initial = np.asarray(memory.initial, float)
     rest = np.broadcast_to(initial[:, None], (terms.n, psi.size))
     rates, _ = terms(psi, np.full(psi.size, psidot), rest)
     horizon = min(duration, memory.time(v))
     scale = np.array([np.max(np.abs(r)) * horizon for r in rates])
-    scale = np.maximum(scale, np.abs(initial))
+    # a state that starts away from 0 and is driven toward it (a structure broken down
+    # by the shear) stays within its start: its rate times the horizon is no scale of it
+    decays = np.array([np.all(np.asarray(r) * x0 <= 0) for r, x0 in zip(rates, initial)])
+    scale = np.where(decays & (initial != 0), np.abs(initial), np.maximum(scale,
+                                                                          np.abs(initial)))
     scale = np.where(scale > 0, scale, 1.0)
     _, at = terms(psi, np.full(psi.size, psidot), np.broadcast_to(scale[:, None],
                                                                   (terms.n, psi.size)))

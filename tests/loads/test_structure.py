@@ -143,3 +143,17 @@ def test_the_structures_keys_need_their_choice_and_its_time():
     # t_b = 0 is the structure-free film: the scene has no state there
     scene = sb.load_scene({"fluid": {"structure": "moore", "t_b": 0.0}})
     assert not scene.remembers(scene.resolve())
+
+
+def test_a_structure_broken_down_at_once_keeps_the_run_within_its_tolerance():
+    """At k_b = 1 the film's rate (~1e4 1/s) breaks the structure down in ~1e-4 s of a
+    0.2 s ramp, to λ_s ~ 1e-4: the state's tolerance must be scaled by its start (1), not
+    by its rate from rest times the path (~1e3: a state 1e7 times too loose).  The run at
+    the default rtol converges, and a run a thousand times tighter is within its
+    estimate."""
+    fluid = {"structure": "moore", "t_b": 0.5}
+    r = sb.run({"fluid": fluid, "rtol": 1e-8})
+    tight = sb.run({"fluid": fluid, "rtol": 1e-11})
+    assert r["converged"]
+    assert abs(r["W_D"] - tight["W_D"]) <= r["errors"]["W_D"]
+    assert r["errors"]["W_D"] <= 1e-8 * r["W_D"]
