@@ -119,6 +119,10 @@ SECTION_TEXT = {
                      "the value alone and against central differences",
     "fit": "a least-squares fit with the exact Jacobian against scipy's 2-point one",
     "design": "inverse design with exact gradients against SLSQP's 2-point differences",
+    "state": "a ramp point and a sine point of a film with memory, with structure and "
+             "with both (the state integrated along the path, for the sine to its periodic "
+             "cycle) against the same film without state, each energy against a run at a "
+             "thousandth of its tolerance",
 }
 
 

@@ -443,11 +443,17 @@ def _run_design(res: Results) -> None:
     run_design(res)
 
 
+def _run_state(res: Results) -> None:
+    from .state import run_state
+
+    run_state(res)
+
+
 SECTIONS = {"integration": _run_integration_and_sizes, "map": run_newtonian_map,
             "evaluators": run_evaluators, "derivatives": run_derivatives, "costs": run_costs,
             "sweeps": _run_sweeps, "vibration": run_vibration,
             "sensitivities": _run_sensitivities, "fit": _run_fit,
-            "design": _run_design}
+            "design": _run_design, "state": _run_state}
 
 
 def run(cfg: Config, sections: tuple[str, ...] = tuple(SECTIONS), bar=None) -> Results:

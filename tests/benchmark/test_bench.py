@@ -27,7 +27,7 @@ def results():
 def test_every_section_has_rows(results):
     groups = {r.group for r in results.rows}
     assert groups == {"integration", "map", "evaluators", "derivatives", "sweeps",
-                      "vibration", "sensitivities", "fit", "design"}
+                      "vibration", "sensitivities", "fit", "design", "state"}
     methods = {(r.group, r.method) for r in results.rows}
     for need in [("integration", "default (adaptive GK15)"),
                  ("integration", "published trapezoid"), ("integration", "Gauss-Legendre"),
@@ -227,6 +227,19 @@ def test_sensitivity_rows_and_ratios(results):
     for key in ("ramp", "sine"):
         assert results.ratios[f"sensitivities_cost_vs_value[{key}]"] > 0
         assert results.ratios[f"inputs[{key}]"] >= 10
+
+
+@pytest.mark.slow
+def test_state_rows_and_ratios(results):
+    rows = [r for r in results.rows if r.group == "state"]
+    assert {(r.case, r.method) for r in rows} == {
+        (f"{load} point", case) for load in ("ramp", "sine")
+        for case in ("no state", "memory (lambda_M = 0.1 s)")}
+    # each run meets rtol 1e-8 by its own estimate (inf where it did not converge), and
+    # that estimate bounds its error: a run a thousand times tighter agrees to within it
+    assert all(r.max_rel_error <= 1e-8 for r in rows)
+    for load in ("ramp", "sine"):
+        assert results.ratios[f"state_cost_vs_viscous[{load}, memory (lambda_M = 0.1 s)]"] > 0
 
 
 def test_best_times_in_turns_alternates_the_calls_and_keeps_each_best(monkeypatch):
