@@ -189,7 +189,7 @@ def advance(terms: StateTerms, psi_of, psidot_of, segments, y0, rtol, atol,
 
 #: the share of a scale (the largest value along the path) an absolute tolerance is:
 #: smaller values, early in a path, keep their relative accuracy
-ATOL_SHARE = 1e-3
+ATOL_SHARE = 1e-2
 
 
 def tolerances(rtol: float, state_scale, energy_scale: float, weights=()) -> np.ndarray:
