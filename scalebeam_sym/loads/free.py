@@ -104,8 +104,12 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
     if rd.model.psi_e is not None and np.isfinite(rd.model.psi_e):
         out.set("psi_engage", rd.model.psi_e).set("psi_lock", float(v["psi_lock"]))
     notes: list[str] = []
-    if scene.dissipates and pos.zeta.size:
+    if scene.dissipates and pos.zeta.size and not scene.remembers(v):
         out.set("quasi_static", comparison(scene, v, rd, pos, neg, backend))
+    elif scene.remembers(v):
+        notes.append("the film's state is carried at the span's fixed quadrature nodes "
+                     "(E_stored includes the film's stored energy); the quasi-static "
+                     "comparison is not given for a film with state")
     if rd.model.psi_e is not None and not np.isfinite(rd.model.psi_e):
         notes.append("the scales never engage: theta0 is at or beyond theta(psi_lock)")
     # every point of the span moves within the mid-span's first swing
@@ -181,6 +185,7 @@ class FreeLoad(Load):
     fit_data: ClassVar[str] = "peaks"
     signed_rate: ClassVar[bool] = True
     reports_progress: ClassVar[bool] = True
+    with_state: ClassVar[bool] = True
 
     def end_assumption(self, scene) -> list[str]:
         # the run adds the amplitude's default itself, after the model's assumptions

@@ -21,6 +21,7 @@ from ..errors import CannotRun, InputError, ModelDomainError
 from ..numerics import decay
 from ..numerics import energy as en
 from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
+from ..numerics.vibration_state import StateModalModel, state_effect
 
 #: samples of the curves per period when the scene does not set output.points
 SAMPLES_PER_PERIOD = 40
@@ -201,12 +202,18 @@ class _Watch:
 def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
               modes: int | None = None, periods: int | None = None,
               rtol: float | None = None, samples: int | None = None,
-              progress=None, compiled: bool = True) -> RingDown:
+              progress=None, compiled: bool = True, panels: int | None = None
+              ) -> RingDown:
     """Integrate the free vibration of ``scene`` (values ``v`` from ``scene.resolve()``);
     the keyword arguments override the scene's.  ``progress``: None, or a factory
     ``(total, label, unit) -> scalebeam_sym.results.progress.Progress`` that is given the
     simulated periods done (closed when the run ends, fails or is interrupted).
-    ``compiled``: False runs the Python reference path (see :func:`_integrate`)."""
+    ``compiled``: False runs the Python reference path (see :func:`_integrate`);
+    ``panels``: the fewest fixed panels of the span quadrature.
+
+    An effect with state (numerics/vibration_state.py) carries it at the span's fixed
+    nodes, on the Python path; its panels are those the same film without state needs,
+    and they stay fixed over the run (the state lives on them)."""
     modes = modes or scene_int(scene, "load.modes")
     periods = periods or scene_int(scene, "load.periods")
     rtol = rtol or scene.rtol
@@ -214,39 +221,54 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     if samples is None:
         samples = (scene.points if "output.points" in scene.user
                    else SAMPLES_PER_PERIOD * periods + 1)
-    model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
+    psi_e = _engagement_curvature(scene, v)
+    model = ModalModel(scene.infos, v, modes, psi_e, backend, panels or 2)
     step = step_rtol(rtol, periods, model.nonlinear_rate)
     # the quadrature is held an order tighter than the ODE, so it does not limit it
     qtol = 0.1 * step
     model.choose_panels(A, qtol)
+    stateful = state_effect(scene.infos, v) is not None
+    if stateful:
+        _check_state_engagement(v, psi_e, A)
+        model = StateModalModel(scene.infos, v, modes, psi_e, backend, model.panels)
     om = model.omega_n
     m = modes
     tau_end = 2 * np.pi * periods
     y0 = model.initial_state(A)
-    E0 = model.stored(y0[:m])
+    E0 = model.stored_state(y0)
     _check_resolvable(model, A, E0, step)
-    atol = np.full(y0.size, step * A)
-    atol[-1] = step * E0
+    if stateful:
+        atol = model.tolerances(A, E0, step)
+    else:
+        atol = np.full(y0.size, step * A)
+        atol[-1] = step * E0
 
     t_eval = np.linspace(0.0, tau_end, samples)
     from ..numerics.compiled import modal as cm
 
-    model.rhs_budget = (compiled_budget(modes) if compiled and cm.available(model)
-                        else MAX_RHS_EVALUATIONS)
+    model.rhs_budget = (compiled_budget(modes) if compiled and not stateful
+                        and cm.available(model) else MAX_RHS_EVALUATIONS)
     bar = progress(periods, "ring-down", "periods") if progress else None
     try:
-        sol = _reruns(model, y0, tau_end, t_eval, step, atol, qtol, periods, modes,
-                      _Watch(bar, periods) if bar else None, compiled)
+        watch = _Watch(bar, periods) if bar else None
+        if stateful:
+            model, sol = _state_reruns(model, A, tau_end, t_eval, step, atol, rtol, periods,
+                                       watch)
+        else:
+            sol = _reruns(model, y0, tau_end, t_eval, step, atol, qtol, periods, modes,
+                          watch, compiled)
         if bar and _reached(sol.message):
             bar.update(periods - bar.done)  # the last steps since the last look
     finally:
         if bar:
             bar.close()
+    if stateful:  # of the model the last run had (its panels)
+        E0 = model.stored_state(model.initial_state(A))
     Y = sol.y
     a, ad, D = Y[:m].T, Y[m:2 * m].T, Y[2 * m]
     kin = np.sum(model.kappa * ad**2, axis=1) if ad.size else np.empty(0)
     sto = (sol.stored if sol.stored is not None
-           else np.array([model.stored(x) for x in a]))
+           else np.array([model.stored_state(x) for x in Y.T]))
     total = kin + sto + D
     # the start is the first extremum (at rest); an event found at τ = 0 is that one
     te, ye = sol.t_events[0], sol.y_events[0]
@@ -259,11 +281,89 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     if sol.stored_events is not None:
         es = sol.stored_events[keep]
     else:
-        es = np.array([model.stored(y[:m]) for y in ye]) if ye.size else np.empty(0)
+        es = np.array([model.stored_state(y) for y in ye]) if ye.size else np.empty(0)
     etot = np.concatenate([total, ek + es + pd[1:]])
     err = float(np.max(np.abs(etot - E0)) / E0) if E0 > 0 else 0.0
     return RingDown(sol.t / om, a @ model.s_mid, a, kin, sto, D, pt / om, pp, pd, E0, err,
                     model, sol.segments, sol.message, sol.crossings / om)
+
+
+def _budgeted(model: ModalModel, y0, tau_end, t_eval, rtol, atol, periods: int,
+              watch: "_Watch | None") -> "_Solution":
+    """One run on the Python path, its budget's overrun a CannotRun."""
+    try:
+        return _integrate(model, y0, tau_end, t_eval, rtol, atol, watch, compiled=False)
+    except RhsBudgetExceeded as exc:
+        raise _over_budget(model, exc, periods) from None
+
+
+def _check_state_engagement(v: Mapping[str, Any], psi_e: float | None, amplitude: float
+                            ) -> None:
+    """Refuse a ring-down with state whose engagement boundary would move inside the
+    span (0 < ψ_e < amplitude): every fixed node's rates jump as the boundary crosses it,
+    and the steps around each crossing cost hundreds of evaluations without the balance
+    meeting rtol (θ0 = 10°, λ_M Ω_n = 0.2: 1.4e-5 at rtol 1e-6 with 8 panels in 210 s
+    for two periods; 2.6e-4 at rtol 1e-5 with 16).  With ψ_e = 0 (θ0 = θ(0)) the whole
+    span engages at once, at a switch the integrator restarts on."""
+    from ..symbols import PARAMS
+
+    if psi_e is None or not np.isfinite(psi_e) or not 0.0 < psi_e < abs(amplitude):
+        return
+    p = PARAMS["theta0"]
+    deg = float(np.degrees(float(v["theta0"])))
+    raise InputError(
+        f"{p.table}.theta0_deg = {deg:g}: a free vibration whose film has state needs the "
+        f"whole span to engage at once (theta0 = theta(0), psi_engage = 0; here "
+        f"psi_engage = {psi_e:.4g} rad, inside the swing of {abs(amplitude):g} rad): the "
+        "engagement boundary moving along the span is not supported with state yet",
+        key=f"{p.table}.theta0_deg", value=deg, valid="0",
+        hint="theta0_deg = 0, an amplitude below psi_engage, or the film without state")
+
+
+def _state_reruns(model: StateModalModel, amplitude: float, tau_end, t_eval, step, atol,
+                  rtol: float, periods: int, watch: "_Watch | None"):
+    """(model, run) of a ring-down with state, run again with twice the panels while
+    its energy balance at the samples missed ENERGY_ERROR_FACTOR x ``rtol`` and a cut
+    panel's state was interpolated (at most MAX_RERUNS times): the balance sees the
+    interpolation's error, which the K15 - G7 estimate does not."""
+    for attempt in range(MAX_RERUNS + 1):
+        y0 = model.initial_state(amplitude)
+        sol = _budgeted(model, y0, tau_end, t_eval, step, atol, periods, watch)
+        if attempt == MAX_RERUNS or not model.interpolated or not _reached(sol.message) \
+                or _sampled_balance(model, sol, y0) <= ENERGY_ERROR_FACTOR * rtol:
+            return model, sol
+        finer = StateModalModel(model.infos, model.values, model.modes, model.psi_e,
+                                model.backend, 2 * model.panels)
+        finer.n_rhs, finer.rhs_budget = model.n_rhs, model.rhs_budget
+        atol = finer.tolerances(amplitude, finer.stored_state(finer.initial_state(
+            amplitude)), step)
+        model = finer
+        if watch:
+            watch.progress.restart(f"rerun with {model.panels} panels (the energy balance "
+                                   "missed its tolerance)")
+    return model, sol
+
+
+def _sampled_balance(model: ModalModel, sol: "_Solution", y0) -> float:
+    """The largest drift of kinetic + stored + dissipated at the run's samples,
+    relative to the initial energy."""
+    m = model.modes
+    E0 = model.stored_state(y0)
+    if sol.y.size == 0 or E0 <= 0:
+        return 0.0
+    total = np.array([model.kinetic(y[m:2 * m]) + model.stored_state(y) + y[2 * m]
+                      for y in sol.y.T])
+    return float(np.max(np.abs(total - E0)) / E0)
+
+
+def _over_budget(model: ModalModel, exc: RhsBudgetExceeded, periods: int) -> CannotRun:
+    modes = model.modes
+    return CannotRun(
+        f"load: the ring-down passed {model.rhs_budget:.0e} evaluations of its "
+        f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
+        f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
+        f"{model.panels} panels", key="load.periods", value=periods,
+        hint="fewer periods or modes, or a larger rtol")
 
 
 def _reruns(model: ModalModel, y0, tau_end, t_eval, rtol, atol, qtol, periods: int,
@@ -276,12 +376,7 @@ def _reruns(model: ModalModel, y0, tau_end, t_eval, rtol, atol, qtol, periods: i
             sol = _integrate(model, y0, tau_end, t_eval, rtol, atol, watch,
                              compiled=compiled)
         except RhsBudgetExceeded as exc:
-            raise CannotRun(
-                f"load: the ring-down passed {model.rhs_budget:.0e} evaluations of its "
-                f"right-hand side ({BUDGET_TIME}) at t = {exc.tau / (2 * np.pi):.3g} T_n "
-                f"of {periods} periods, with {modes} mode{'s' if modes > 1 else ''} and "
-                f"{model.panels} panels", key="load.periods", value=periods,
-                hint="fewer periods or modes, or a larger rtol") from None
+            raise _over_budget(model, exc, periods) from None
         if model.max_quad_error <= qtol or model.panels >= 256:
             return sol
         model.set_panels(2 * model.panels)
@@ -577,7 +672,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         i_slow = len(events) if slow_armed else None
         if slow_armed:
             events.append(slow)
-        sol = solve_ivp(rhs, (t0, tau_end), y, method="DOP853", rtol=rtol, atol=atol,
+        sol = solve_ivp(rhs, (t0, tau_end), y, method=model.method, rtol=rtol, atol=atol,
                         dense_output=True, events=events)
         segments += 1
         msg = sol.message
@@ -605,7 +700,7 @@ def _integrate(model: ModalModel, y0, tau_end, t_eval, rtol, atol,
         t_prev = float(sol.sol.ts[-2]) if sol.sol.ts.size > 1 else t0
         keep(sol, np.nextafter(t_prev, -np.inf))
         if t_hit > t_prev:
-            redo = solve_ivp(rhs, (t_prev, t_hit), sol.sol(t_prev), method="DOP853",
+            redo = solve_ivp(rhs, (t_prev, t_hit), sol.sol(t_prev), method=model.method,
                              rtol=rtol, atol=atol, dense_output=True,
                              events=extrema or [_never])
             keep(redo, t_hit)

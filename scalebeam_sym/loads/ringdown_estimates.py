@@ -42,7 +42,8 @@ def companion_estimates(scene, v: Mapping[str, Any], backend, rd, pos, neg) -> E
     the energy balance is (a global error of an ODE run): within ENERGY_ERROR_FACTOR x
     rtol of its scale, which is T_n for a time, the initial amplitude for ψ, the value
     itself for a frequency, and 1 (critical damping) for ζ, which may be 0."""
-    comp = ring_down(scene, v, backend, rtol=scene.rtol / COMPANION_RTOL_RATIO, samples=2)
+    comp = ring_down(scene, v, backend, rtol=scene.rtol / COMPANION_RTOL_RATIO, samples=2,
+                     panels=rd.model.companion_panels)
     T, A = float(v["T_n"]), float(v["amplitude"])
     bound = ENERGY_ERROR_FACTOR * scene.rtol
     if comp.peak_t.size != rd.peak_t.size:

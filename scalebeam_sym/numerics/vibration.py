@@ -133,6 +133,9 @@ class ModalModel:
         lower, upper = self.domain()
         self._clip = ((lower * (1 - DOMAIN_MARGIN), upper * (1 - DOMAIN_MARGIN))
                       if np.isfinite(lower) else None)
+        # the effects whose terms are functions of (ψ, ψ̇) alone (a model with state
+        # integrates the others itself: numerics/vibration_state.py)
+        self.term_infos = list(self.infos)
         self.set_panels(self.panels)
 
     # ------------------------------------------------------------ span quadrature
@@ -198,16 +201,20 @@ class ModalModel:
         """Kronrod nodes (panels × 15) and the K15 and G7 weights of the half span."""
         return self._layout(self.engagement_roots(a))[:3]
 
+    def panel_bounds(self, roots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of the fixed panels cut at ``roots``."""
+        br = self._fixed if roots.size == 0 else np.unique(np.concatenate([self._fixed,
+                                                                            roots]))
+        lo, hi = br[:-1], br[1:]
+        keep = hi > lo
+        return lo[keep], hi[keep]
+
     def _layout(self, roots: np.ndarray):
         """(nodes, K15 weights, G7 weights, sin(kπξ) at the nodes) of the fixed panels cut
         at ``roots``; the uncut layout is kept, as most evaluations use it."""
         if roots.size == 0 and self._plain is not None:
             return self._plain
-        br = self._fixed if roots.size == 0 else np.unique(np.concatenate([self._fixed,
-                                                                            roots]))
-        lo, hi = br[:-1], br[1:]
-        keep = hi > lo
-        lo, hi = lo[keep], hi[keep]
+        lo, hi = self.panel_bounds(roots)
         half = 0.5 * (hi - lo)
         xi = (0.5 * (lo + hi))[:, None] + half[:, None] * KRONROD_NODES
         # flat (nodes × modes) sine table, weights flat over the nodes
@@ -224,7 +231,7 @@ class ModalModel:
         diss = np.zeros(psi.shape)
         engaged = (psi >= self.psi_e) & (psi > 0) if self.engaged_terms else None
         idx = np.flatnonzero(engaged) if self.engaged_terms else None
-        for info in self.infos:
+        for info in self.term_infos:
             if info.engaged_only:
                 if idx.size == 0:
                     continue
@@ -247,7 +254,11 @@ class ModalModel:
     def forces(self, a: np.ndarray, adot: np.ndarray):
         """(∫₀¹ M̄ sin(kπξ) dξ per mode, dissipated power ∫₀¹ M̄_diss ψ' dξ) at the state
         (a, a' = da/dτ), and the relative quadrature error estimate."""
-        xi, wk, wg, S = self._layout(self.engagement_roots(a))
+        return self.forces_on(self._layout(self.engagement_roots(a)), a, adot)
+
+    def forces_on(self, layout, a: np.ndarray, adot: np.ndarray):
+        """:meth:`forces` on a given ``layout`` (of :meth:`_layout`)."""
+        xi, wk, wg, S = layout
         psi = S @ a
         psip = S @ adot
         M, Md = self._terms(psi, self.omega_n * psip)
@@ -286,12 +297,26 @@ class ModalModel:
         psi = S @ a
         u = np.zeros(psi.shape)
         engaged = (psi >= self.psi_e) & (psi > 0) if self.engaged_terms else None
-        for info in self.infos:
+        for info in self.term_infos:
             if not info.stored:
                 continue
             term = np.asarray(call(self.be, info.energy, self.values, psi=psi), float)
             u = u + (np.where(engaged, term, 0.0) if info.engaged_only else term)
         return 2.0 * float(np.sum(wk * u.reshape(wk.shape)))
+
+    def stored_state(self, y: np.ndarray) -> float:
+        """The stored energy at the ODE's vector ``y`` (of its ψ amplitudes here)."""
+        return self.stored(np.asarray(y[:self.modes], float))
+
+    #: the integrator of its ODE (scipy's solve_ivp method)
+    method = "DOP853"
+
+    @property
+    def companion_panels(self) -> int | None:
+        """The fewest panels of the run that estimates this one's error at a tighter
+        rtol (None: its own choice, as the K15 - G7 estimate holds the span quadrature to
+        its tolerance during a run)."""
+        return None
 
     def kinetic(self, adot: np.ndarray) -> float:
         """Σ κ_k a_k'² (a' = da/dτ), in E_B I_B L_B/d²."""
