@@ -6,7 +6,9 @@ input p of the scene (SI per unit of p; θ0 per degree, as the scene gives it), 
 elasticities p/q·∂q/∂p.  The derivatives in the model's arguments come from
 numerics.gradients (generated gradient kernels and the Leibniz terms), those of the
 arguments in the inputs from scene_chain (the groups' generated gradients, η = l/d, the
-default end 0.9/η, Ω = ratio·Ω_n): nothing is differenced.
+default end 0.9/η, Ω = ratio·Ω_n): nothing is differenced, except where the film has
+state, whose derivatives in the model's arguments are differences of runs
+(analysis/state_gradient.py) composed through the same chain.
 
 Error estimates are the quadrature estimates carried through the chain (absolute values
 of the chain factors); ``converged`` says whether every interior integral met rtol.
@@ -86,13 +88,19 @@ def model_gradient(scene: Scene, v: Mapping[str, Any], backend: str, per_point: 
     scene's load differentiates its quantities; ``converged`` per point with
     ``per_point``, else for all points together."""
     notes: list[str] = []
-    for key, value in scene.memory_keys(v):
-        # the state's sensitivities are not derived yet: refused, never the viscous ones
-        raise InputError(
-            f"exact sensitivities of an effect with state are not available yet ({key} = "
-            f"{value:g})", key=key, value=value, valid="0",
-            hint=f"use finite differences of runs, or {key} = 0")
-    values, d, err, g = scene.loading.gradient(scene, v, backend, per_point)
+    if scene.remembers(v):
+        # the state's exact derivatives are not derived: differences of runs instead,
+        # composed through the same input chain
+        from .state_gradient import difference_gradient
+
+        values, d, err, g = difference_gradient(scene, v, backend, per_point)
+        keys = ", ".join(f"{k} = {x:g}" for k, x in scene.memory_keys(v))
+        notes.append(f"the film has state ({keys}): its derivatives are central "
+                     "differences of runs in each model argument (relative step "
+                     "rtol^(1/3); forward at 0), their errors estimated from the steps h "
+                     "and 2h, not exact")
+    else:
+        values, d, err, g = scene.loading.gradient(scene, v, backend, per_point)
     conv = np.asarray(g.converged, bool) if per_point else bool(np.all(g.converged))
     engaged = bool(np.all(g.engaged))
     if scene.engages and not engaged:

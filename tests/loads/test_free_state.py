@@ -127,3 +127,19 @@ def test_a_sweep_over_lambda_M_runs_each_point_with_its_own_state():
     (tp, vp), _ = decay.split_peaks(viscous.peak_t, viscous.peak_psi)
     assert zeta[0] == pytest.approx(float(decay.cycles(tp, vp).zeta[0]), rel=1e-6)
     assert zeta[1] < 0.5 * zeta[0]
+
+
+def test_a_fit_of_lambda_M_to_ring_down_peaks_finds_it():
+    # peaks of a ring-down with λ_M = 0.3 s, fitted from λ_M = 0.2 s (forward
+    # differences, the ring-down's): the data are the model's own at the fit's rtol, so
+    # λ_M comes back to the runs' error (measured 1e-12 at rtol 1e-7)
+    import scalebeam_sym as sb
+
+    scene = {"effects": ["bending", "scales", "fluid"],
+             "fluid": {"model": "newtonian", "lambda_M": 0.3},
+             "load": {"kind": "free", "amplitude": 0.15, "periods": 2}, "rtol": 1e-7}
+    s = load_scene(scene)
+    rd = ring_down(s, s.resolve({}), "numpy")
+    data = {"t": rd.peak_t[1:], "psi_mid": rd.peak_psi[1:]}
+    r = sb.fit(scene, data, free=("lambda_M",), start={"lambda_M": 0.2}, backend="numpy")
+    assert r.estimates["lambda_M"] == pytest.approx(0.3, rel=1e-6)
