@@ -44,7 +44,7 @@ def _point(vals: Mapping[str, np.ndarray], shape, idx) -> dict[str, float]:
     return {k: float(np.broadcast_to(x, shape)[idx]) for k, x in vals.items()}
 
 
-def _scales(be, memory: MemoryInfo, v, psi, psidot, duration) -> tuple[np.ndarray, float]:
+def path_scales(be, memory: MemoryInfo, v, psi, psidot, duration) -> tuple[np.ndarray, float]:
     """The state's scale (its rate from rest times the shorter of the path's duration
     and the state's own time, a switch's, or its value at rest where that is larger or
     where the rate drives the state from it toward 0: a structure's 1) and the
@@ -90,7 +90,7 @@ def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         duration = b / speed
         psi_of = (lambda t: speed * np.asarray(t, float))  # noqa: E731
         psidot_of = (lambda t: np.full(np.shape(t), rate))  # noqa: E731
-        scale, energy = _scales(be, memory, v, np.linspace(a, b, 9), rate, duration)
+        scale, energy = path_scales(be, memory, v, np.linspace(a, b, 9), rate, duration)
         t_eval = None if samples is None else np.asarray(samples, float) / speed
         run: StateRun = checked(run_state(
             be, memory, v, psi_of, psidot_of,
@@ -250,7 +250,7 @@ def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         psidot_of = (lambda t: A * om * np.cos(om * np.asarray(t, float)))  # noqa: E731
         weights = (lambda t: om * np.sin(om * t), lambda t: om * np.cos(om * t))
         terms = StateTerms(be, memory, v)
-        scale, energy = _scales(be, memory, v, A * np.sin(np.linspace(phi_e, np.pi / 2, 9)),
+        scale, energy = path_scales(be, memory, v, A * np.sin(np.linspace(phi_e, np.pi / 2, 9)),
                                 A * om, T)
         n = terms.n
         run, a, k, y0 = periodic_cycle(be, memory, v, psi_of, psidot_of, segments,
@@ -281,5 +281,5 @@ def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
                           "state_rhs_evals": steps})
 
 
-__all__ = ["SineStateTerm", "StateTerm", "periodic_cycle", "ramp_state", "sine_state",
-           "transient_cycles"]
+__all__ = ["SineStateTerm", "StateTerm", "path_scales", "periodic_cycle", "ramp_state",
+           "sine_state", "transient_cycles"]

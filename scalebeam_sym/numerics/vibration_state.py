@@ -26,7 +26,7 @@ import numpy as np
 
 from ..evaluators.registry import EffectInfo, MemoryInfo
 from .memory import ATOL_SHARE, StateTerms
-from .memory_paths import _scales
+from .memory_paths import path_scales
 from .vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
 
 #: fixed nodes the state of a cut piece of a panel is interpolated from (the nearest on
@@ -99,9 +99,9 @@ class StateModalModel(ModalModel):
 
     def state_scales(self, amplitude: float) -> np.ndarray:
         """The scale of each state variable over a swing of ``amplitude`` (its rate from
-        rest at the peak rate A Ω_n over a period, or its start: memory_paths._scales)."""
+        rest at the peak rate A Ω_n over a period, or its start: memory_paths.path_scales)."""
         psi = np.linspace(0.0, abs(amplitude), 9)
-        scale, _ = _scales(self.be, self.form, self.values, psi, abs(amplitude) * self.omega_n,
+        scale, _ = path_scales(self.be, self.form, self.values, psi, abs(amplitude) * self.omega_n,
                            2 * np.pi / self.omega_n)
         return scale
 

@@ -107,14 +107,16 @@ def test_a_scene_reports_its_stored_film_energy_and_deborah_number():
     assert r.curves["Mbar_fluid"][-1] < viscous.curves["Mbar_fluid"][-1]
 
 
-def test_a_sweep_over_lambda_m_and_sensitivities_refused():
+def test_a_sweep_over_lambda_m_and_sensitivities_by_differences():
     r = sb.sweep({}, vary={"lambda_M": [0.0, 0.05]})
     W = np.asarray(r.results["W_D"])
     assert W[1] < W[0]
     assert np.all(np.asarray(r.results["converged"]))
-    with pytest.raises(sb.errors.InputError) as exc:
-        sb.sensitivities({"fluid": {"lambda_M": 0.05}})
-    assert exc.value.key == "fluid.lambda_M" and exc.value.value == 0.05
+    # the state's derivatives are differences of runs, said so (never the viscous ones:
+    # ∂W_D/∂λ_M is there, and it is negative, as the sweep's W_D falls with λ_M)
+    s = sb.sensitivities({"fluid": {"lambda_M": 0.05}})
+    assert s.sensitivities["lambda_M"]["W_D"] < 0
+    assert any("differences of runs" in n for n in s.notes)
 
 
 @pytest.mark.parametrize("kind", [k for k, c in sb.LOADS.items() if not c.with_state])

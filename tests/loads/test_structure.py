@@ -115,10 +115,12 @@ def test_a_load_without_state_refuses_structure_by_its_key(kind):
     assert exc.value.key == "fluid.t_b" and exc.value.value == 0.4
 
 
-def test_sensitivities_refuse_structure_and_a_sweep_runs_over_t_b():
-    with pytest.raises(sb.errors.InputError) as exc:
-        sb.sensitivities({"fluid": {"structure": "moore", "t_b": 0.4}})
-    assert exc.value.key == "fluid.t_b"
+def test_sensitivities_of_structure_by_differences_and_a_sweep_runs_over_t_b():
+    s = sb.sensitivities({"fluid": {"structure": "moore", "t_b": 0.4}})
+    assert any("differences of runs" in n for n in s.notes)
+    # a faster breakdown (k_b up) leaves a thinner film on the same path: less dissipated
+    assert s.sensitivities["k_b"]["W_D"] < 0
+    assert np.isfinite(s.sensitivities["t_b"]["W_D"])
     r = sb.sweep({"fluid": {"structure": "moore", "t_b": 0.0, "k_b": 1e-3}},
                  vary={"t_b": [0.0, 0.3]})
     W = np.asarray(r.results["W_D"])
