@@ -104,9 +104,10 @@ def run_free(scene, v: Mapping[str, Any], backend: str = "auto", progress=None) 
     if rd.model.psi_e is not None and np.isfinite(rd.model.psi_e):
         out.set("psi_engage", rd.model.psi_e).set("psi_lock", float(v["psi_lock"]))
     notes: list[str] = []
-    if scene.dissipates and pos.zeta.size and not scene.remembers(v):
+    remembers = scene.remembers(v)
+    if scene.dissipates and pos.zeta.size and not remembers:
         out.set("quasi_static", comparison(scene, v, rd, pos, neg, backend))
-    elif scene.remembers(v):
+    elif remembers:
         notes.append("the film's state is carried at the span's fixed quadrature nodes "
                      "(E_stored includes the film's stored energy); the quasi-static "
                      "comparison is not given for a film with state")

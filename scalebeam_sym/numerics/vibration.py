@@ -262,16 +262,20 @@ class ModalModel:
         psi = S @ a
         psip = S @ adot
         M, Md = self._terms(psi, self.omega_n * psip)
+        F, rel = self.project(layout, M)
+        power = 2.0 * float(wk.ravel() @ (Md * psip))
+        return F, power, rel
+
+    def project(self, layout, M: np.ndarray) -> tuple[np.ndarray, float]:
+        """(∫₀¹ M sin(kπξ) dξ per mode by K15 on ``layout``, the largest |K15 − G7| of
+        a mode relative to the largest ∫|M sin(kπξ)| dξ) of M at the layout's nodes."""
+        _, wk, wg, S = layout
         MS = (M[:, None] * S).reshape(wk.shape + (self.modes,))
         fk = 2.0 * np.einsum("pn,pnm->pm", wk, MS)
         fg = 2.0 * np.einsum("pn,pnm->pm", wg, MS)
-        F = fk.sum(axis=0)
         err = np.abs(fk - fg).sum(axis=0)
-        scale = 2.0 * (wk.ravel() @ np.abs(MS).reshape(-1, self.modes))
-        power = 2.0 * float(wk.ravel() @ (Md * psip))
-        top = float(scale.max())
-        rel = float(err.max() / top) if top > 0 else 0.0
-        return F, power, rel
+        top = float((2.0 * (wk.ravel() @ np.abs(MS).reshape(-1, self.modes))).max())
+        return fk.sum(axis=0), (float(err.max() / top) if top > 0 else 0.0)
 
     # ------------------------------------------------------------ ODE and energies
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:

@@ -132,8 +132,7 @@ class StateModalModel(ModalModel):
         lock = float(self.values.get("psi_lock", np.inf)) * (1 - DOMAIN_MARGIN)
         return np.where(engaged, psi, np.clip(psi, -lock, lock))
 
-    def _state_on(self, layout, roots: np.ndarray, st: np.ndarray, a: np.ndarray
-                  ) -> np.ndarray:
+    def _state_on(self, layout, roots: np.ndarray, st: np.ndarray) -> np.ndarray:
         """The state at the nodes of ``layout`` (the fixed panels cut at ``roots``): the
         fixed nodes' own where a panel is uncut, interpolated on a cut piece."""
         if roots.size == 0:
@@ -165,24 +164,18 @@ class StateModalModel(ModalModel):
         """(generalized forces, dissipated power per τ, relative G7 estimate, the
         state's rates at the fixed nodes where the layout is uncut, else None) of the
         effect with state on ``layout``."""
-        xi, wk, wg, S = layout
+        _, wk, _, S = layout
         psi = S @ a
         rate = self.omega_n * (S @ adot)
         eng = self._engaged(psi)
-        sc = self._state_on(layout, roots, st, a)
+        sc = self._state_on(layout, roots, st)
         rates, at = self.terms(self._where(psi, eng), np.where(eng, rate, 0.0), sc)
         M = np.where(eng, np.asarray(at[self.form.moment], float), 0.0)
-        MS = (M[:, None] * S).reshape(wk.shape + (self.modes,))
-        fk = 2.0 * np.einsum("pn,pnm->pm", wk, MS)
-        fg = 2.0 * np.einsum("pn,pnm->pm", wg, MS)
+        F, rel = self.project(layout, M)
         diss = np.broadcast_to(np.asarray(at[self.form.dissipation], float), psi.shape)
         power = 2.0 * float(wk.ravel() @ diss) / self.omega_n
-        scale = 2.0 * (wk.ravel() @ np.abs(MS).reshape(-1, self.modes))
-        top = float(scale.max())
-        err = np.abs(fk - fg).sum(axis=0)
         # uncut, the layout's nodes are the fixed ones: their rates are the state's
-        return (fk.sum(axis=0), power, (float(err.max() / top) if top > 0 else 0.0),
-                rates if roots.size == 0 else None)
+        return F, power, rel, rates if roots.size == 0 else None
 
     def rhs(self, tau: float, y: np.ndarray) -> np.ndarray:
         """d/dτ of y = (a, a', D, state at the fixed nodes)."""
@@ -219,9 +212,9 @@ class StateModalModel(ModalModel):
         a = np.asarray(y[:m], float)
         roots = self.engagement_roots(a)
         layout = self._layout(roots)
-        xi, wk, _, S = layout
+        _, wk, _, S = layout
         psi = S @ a
-        sc = self._state_on(layout, roots, self.state_of(y), a)
+        sc = self._state_on(layout, roots, self.state_of(y))
         _, at = self.terms(self._where(psi, self._engaged(psi)), np.zeros(psi.shape), sc)
         u = np.broadcast_to(np.asarray(at[self.form.stored], float), psi.shape)
         return 2.0 * float(wk.ravel() @ u)
