@@ -312,6 +312,7 @@ def test_a_nonlinear_parameters_profile_interval_raises_chi2_by_one():
     assert abs((hi - x) - (x - lo)) > 1e-3 * (hi - lo)
 
 
+@pytest.mark.slow
 def test_profile_of_a_pair_refits_the_other_and_flags_an_open_side():
     data = _noisy_curve()
     # mu0 and delta_L enter the film's moment only as mu0/delta_L: each alone is free to

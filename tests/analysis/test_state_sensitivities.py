@@ -18,6 +18,7 @@ def maxwell():
     return sb.sensitivities({"fluid": {"lambda_M": 0.1}}, backend="numpy")
 
 
+@pytest.mark.slow
 def test_the_film_s_linearity_in_mu0_gives_elasticity_one(maxwell):
     e = maxwell.elasticities["mu0"]["W_D"]
     err = maxwell.errors["mu0"]["W_D"] * 1.0 / maxwell.values["W_D"]  # mu0 = 1 Pa s
@@ -33,6 +34,7 @@ def test_the_state_s_own_parameter_has_a_derivative(maxwell):
     assert d < 0 and maxwell.errors["lambda_M"]["W_D"] < 1e-3 * abs(d)
 
 
+@pytest.mark.slow
 def test_a_short_memory_s_derivatives_are_the_viscous_film_s_exact_ones():
     # λ_M = 1e-6 s: the derivatives differ from the exact viscous ones (kernels, no
     # differences) by O(λ_M), with a slope set by the fastest change of the film's rate

@@ -116,6 +116,7 @@ def test_check_command_line_exit_code(tmp_path):
     assert proc.stderr == ""
 
 
+@pytest.mark.slow
 def test_headers_hold_no_timestamps_versions_or_paths():
     import sympy
 

@@ -299,6 +299,7 @@ def near():
     return res, seen["flow"], seen["curve"]
 
 
+@pytest.mark.slow
 def test_the_curve_from_the_bare_resonance_converges_on_periodic_states(near):
     from scipy.integrate import solve_ivp
 

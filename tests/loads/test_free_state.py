@@ -67,6 +67,7 @@ def test_a_long_memory_dissipates_less_than_the_viscous_film(maxwell, viscous):
     assert maxwell.dissipated[-1] < viscous.dissipated[-1]
 
 
+@pytest.mark.slow
 def test_lambda_M_to_0_recovers_the_viscous_ring_down_to_1e_8():
     # λ_M = 1e-8 s (De = 2e-8, stiff: Radau) at rtol 1e-9 against the viscous film at
     # 1e-10: the peaks to 1e-8 rad and the dissipated energy to 1e-8 of the initial one
@@ -111,6 +112,7 @@ def test_a_free_scene_with_memory_runs_to_a_result():
     assert any("fixed quadrature nodes" in n for n in r.notes)
 
 
+@pytest.mark.slow
 def test_a_sweep_over_lambda_M_runs_each_point_with_its_own_state():
     import scalebeam_sym as sb
 
@@ -129,6 +131,7 @@ def test_a_sweep_over_lambda_M_runs_each_point_with_its_own_state():
     assert zeta[1] < 0.5 * zeta[0]
 
 
+@pytest.mark.slow
 def test_a_fit_of_lambda_M_to_ring_down_peaks_finds_it():
     # peaks of a ring-down with λ_M = 0.3 s, fitted from λ_M = 0.2 s (forward
     # differences, the ring-down's): the data are the model's own at the fit's rtol, so

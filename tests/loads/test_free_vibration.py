@@ -171,6 +171,7 @@ def test_a_free_vibration_says_whether_its_energy_balance_meets_its_bound(monkey
 
 
 # ----------------------------------------------------------------------------- bounds
+@pytest.mark.slow
 @pytest.mark.parametrize("modes,periods", [(1, 3), (2, 2), (3, 1)])
 def test_the_cost_estimate_bounds_the_evaluations_a_ring_down_takes(modes, periods):
     from scalebeam_sym.loads.ringdown import ring_down_cost

@@ -48,6 +48,7 @@ def unbounded_film(monkeypatch):
     monkeypatch.setattr(Scene, "infos", property(lambda self: infos))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["numpy", "c"])
 def test_a_swing_past_the_lock_stops_there_flagged(unbounded_film, backend):
     v = SCENE.resolve()

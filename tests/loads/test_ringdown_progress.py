@@ -53,6 +53,7 @@ def long_run(monkeypatch):
     monkeypatch.setattr("scalebeam_sym.results.progress.QUIET_BELOW", 0.0)
 
 
+@pytest.mark.slow
 def test_cli_run_of_a_free_load_shows_periods_on_stderr_and_none_when_quiet(
         tmp_path, capsys, long_run):
     scene = tmp_path / "ring.toml"
@@ -125,6 +126,7 @@ def test_the_progress_is_closed_when_the_budget_stops_the_run(monkeypatch, recor
     assert p.closed and p.done < p.total
 
 
+@pytest.mark.slow
 def test_a_rerun_with_more_panels_starts_the_count_again(monkeypatch, recorder):
     from scalebeam_sym.numerics.vibration import ModalModel
 

@@ -115,6 +115,7 @@ def test_a_load_without_state_refuses_structure_by_its_key(kind):
     assert exc.value.key == "fluid.t_b" and exc.value.value == 0.4
 
 
+@pytest.mark.slow
 def test_sensitivities_of_structure_by_differences_and_a_sweep_runs_over_t_b():
     s = sb.sensitivities({"fluid": {"structure": "moore", "t_b": 0.4}})
     assert any("differences of runs" in n for n in s.notes)

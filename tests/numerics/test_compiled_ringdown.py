@@ -84,6 +84,7 @@ def test_the_compiled_forces_and_stored_energy_are_the_python_ones(name):
         assert abs(Sc - S) <= ROUNDING * S, name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_the_compiled_ring_down_is_the_python_one(name):
     sc, modes = _case(name)
