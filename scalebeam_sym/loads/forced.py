@@ -23,6 +23,11 @@ terms do not give, and a saltation matrix at every switch, which differences of 
 take in by themselves).  The curve is continued in Ω by pseudo-arclength, so it passes the
 folds, and each point's stability is from its multipliers.
 
+**With state** (a film's memory or structure, numerics/vibration_state.py): the state at
+the span's nodes joins the flow's vector, and is slaved to each mechanical start
+(numerics/periodic_state.py: the state the period returns with, at that start), so the
+shooting and the continuation run on (a, a') alone, on the Python path.
+
 Results, one entry per point of the curve (the run's curves): ``omega_ratio``,
 ``amplitude`` (first harmonic of mid-span ψ), ``phase`` (its lag behind the forcing, rad),
 ``psi_max``, ``psi_min``, ``mean``, ``harmonic_2``, ``harmonic_3``, ``W_cycle``
@@ -47,16 +52,19 @@ from ..evaluators.model import law_notes
 from ..evaluators.registry import builtin_effects
 from ..numerics import decay
 from ..numerics.periodic import FlowFailed, continuation, first_harmonics
+from ..numerics.periodic_state import SlavedFlow
 from ..numerics import rig_sweeps
 from ..numerics.compiled.modal import available as compiled_available
 from ..numerics.vibration import DOMAIN_MARGIN, ModalModel, RhsBudgetExceeded
+from ..numerics.vibration_state import StateModalModel, state_effect
 from ..results.result import Result
 from ..results.schema import BOTH, RUN, Quantity, Schema
 from ..symbols import Key
 from .base import Load
 from .free import MODES
-from .ringdown import (BUDGET_TIME, MAX_RHS_EVALUATIONS, _engagement_curvature, _integrate,
-                       compiled_budget, rhs_budget, ring_down, ring_down_cost, scene_int)
+from .ringdown import (BUDGET_TIME, MAX_RHS_EVALUATIONS, _check_state_engagement,
+                       _engagement_curvature, _integrate, compiled_budget, rhs_budget,
+                       ring_down, ring_down_cost, scene_int)
 
 #: harmonics of the mid-span ψ integrated beside the state (1 is the amplitude)
 HARMONICS = 3
@@ -117,6 +125,8 @@ SCHEMA = Schema(
         _q("jumps_down", "1", "Omega/Omega_n where a slow downward sweep jumps"),
         _q("harmonics", "1", "harmonics of mid-span psi kept (0 to this)"),
         _q("flows", "1", "integrations over one period"),
+        _q("state_cycles", "1", "periods integrated to settle an effect's state at the "
+           "mechanical starts (with state)"),
         _q("rhs_evaluations", "1", "evaluations of the ODE's right-hand side"),
         _q("quadrature_error", "1", "largest estimate of the modal quadrature"),
         _q("panels", "1", "panels of the modal quadrature"),
@@ -186,10 +196,13 @@ class _Stopped(FlowFailed):
 
 class ForcedFlow:
     """One forcing period of the Galerkin equations plus f cos(rτ) on the first mode: the
-    flow map z → z(T) of the periodic state z = (a, a'), with the cycle's integrals."""
+    flow map z → z(T) of the periodic state z = (a, a', and an effect's state at the
+    span's nodes where the model has one), with the cycle's integrals."""
 
     def __init__(self, model: ModalModel, force: float, rtol: float, compiled: bool = True):
-        self.model, self.rtol, self.compiled = model, float(rtol), bool(compiled)
+        self.model, self.rtol = model, float(rtol)
+        # an effect's state runs on the Python path only
+        self.compiled = bool(compiled) and not isinstance(model, StateModalModel)
         m = model.modes
         self.m = m
         self.K1 = bare_stiffness(model)
@@ -198,26 +211,29 @@ class ForcedFlow:
         self.calls = 0
         scale = max(float(force), 1e-300)
         E = max(model.stored(model.initial_state(scale)[:m]), 1e-300)
-        # a, a': the state; D, W_in: energies; the mean and harmonics: ψ over a period
-        self._atol = np.concatenate([np.full(2 * m, rtol * scale), [rtol * E] * 2,
+        #: the model's own vector (a, a', D and an effect's state at the span's nodes),
+        #: then W_in, the mean and the harmonics of ψ over a period
+        self.n0 = n0 = model.size()
+        self._atol = np.concatenate([model.tolerances(scale, E, rtol), [rtol * E],
                                      np.full(1 + 2 * HARMONICS, rtol * scale)])
+        self._extras = slice(n0 + 1, None)
         lower, upper = model.domain()
         self._bounds = (lower * (1 - DOMAIN_MARGIN), upper * (1 - DOMAIN_MARGIN))
 
     def rhs(self, r: float):
-        m, model, f, h = self.m, self.model, self.f, self.h
+        m, model, f, h, n0 = self.m, self.model, self.f, self.h, self.n0
         k1 = 2.0 * float(model.kappa[0])
 
         def rhs(tau, y):
             out = np.empty_like(y)
-            out[:2 * m + 1] = model.rhs(tau, y[:2 * m + 1])
+            out[:n0] = model.rhs(tau, y[:n0])
             c = math.cos(r * tau)
             out[m] += f * c
             psi = float(model.s_mid @ y[:m])
-            out[2 * m + 1] = k1 * f * c * y[m]
-            out[2 * m + 2] = psi
-            out[2 * m + 3::2] = psi * np.cos(h * r * tau)
-            out[2 * m + 4::2] = psi * np.sin(h * r * tau)
+            out[n0] = k1 * f * c * y[m]
+            out[n0 + 1] = psi
+            out[n0 + 2::2] = psi * np.cos(h * r * tau)
+            out[n0 + 3::2] = psi * np.sin(h * r * tau)
             return out
         return rhs
 
@@ -226,7 +242,8 @@ class ForcedFlow:
         self.calls += 1
         T = 2.0 * np.pi / r
         self._check_start(z)
-        y0 = np.concatenate([z, np.zeros(3 + 2 * HARMONICS)])
+        # z: (a, a') and the effect's state at the span's nodes where it has one
+        y0 = np.concatenate([z[:2 * m], [0.0], z[2 * m:], np.zeros(2 + 2 * HARMONICS)])
         rhs = self.rhs(r)
         # DOP853 from a state whose right-hand side is NaN takes a NaN first step, and its
         # time then never reaches T: it runs until the budget is spent (a start past
@@ -234,7 +251,7 @@ class ForcedFlow:
         if not np.all(np.isfinite(rhs(0.0, y0))):
             raise _Stopped("the right-hand side is not finite at the start of the period")
         atol = self._atol.copy()
-        atol[2 * m + 2:] *= T
+        atol[self._extras] *= T
         # the same right-hand side in one compiled call where the model has one
         forcing = {"force": self.f, "ratio": float(r), "harmonics": HARMONICS,
                    "k1": 2.0 * float(model.kappa[0])}
@@ -245,19 +262,21 @@ class ForcedFlow:
         y = sol.y[:, -1]
         if not np.all(np.isfinite(y)):
             raise _Stopped("the state after one period is not finite")
-        amp, phase = first_harmonics(y[2 * m + 3::2], y[2 * m + 4::2], T)
+        n0 = self.n0
+        amp, phase = first_harmonics(y[n0 + 2::2], y[n0 + 3::2], T)
         ye = sol.y_events[0]
         psi_e = ye[:, :m] @ model.s_mid if ye.size else np.empty(0)
         psi = np.concatenate([[float(model.s_mid @ z[:m])], psi_e])
-        ends = [ye[int(np.argmax(psi_e))][:m], ye[int(np.argmin(psi_e))][:m]] \
-            if ye.size else [z[:m]]
-        U_max = max(model.stored(a) for a in ends)
+        # the stored energy of every effect, the state's film included
+        ends = [ye[int(np.argmax(psi_e))][:n0], ye[int(np.argmin(psi_e))][:n0]] \
+            if ye.size else [y0[:n0]]
+        U_max = max(model.stored_state(x) for x in ends)
         extra = {"amplitude": float(amp[0]), "phase": float(phase[0]),
                  "harmonic_2": float(amp[1]), "harmonic_3": float(amp[2]),
-                 "mean": float(y[2 * m + 2] / T), "psi_max": float(psi.max()),
+                 "mean": float(y[n0 + 1] / T), "psi_max": float(psi.max()),
                  "psi_min": float(psi.min()), "W_cycle": float(y[2 * m]),
-                 "W_input": float(y[2 * m + 1]), "U_max": float(U_max)}
-        return y[:2 * m], extra
+                 "W_input": float(y[n0]), "U_max": float(U_max)}
+        return np.concatenate([y[:2 * m], y[2 * m + 1:n0]]), extra
 
     def _check_start(self, z: np.ndarray) -> None:
         """Refuse a start the right-hand side is not defined at (not finite, or ψ past a
@@ -382,14 +401,21 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
     lo, hi = curve_range(scene)
     F = float(v["force"])
     rtol = scene.rtol
-    model = ModalModel(scene.infos, v, modes, _engagement_curvature(scene, v), backend)
+    psi_e = _engagement_curvature(scene, v)
+    model = ModalModel(scene.infos, v, modes, psi_e, backend)
     qtol = 0.1 * rtol
     lock = float(v.get("psi_lock", np.inf))
     # the panels for a swing up to the lock (where the scales act) or 50 F
     model.choose_panels(min(50 * F, 0.9 * lock) if np.isfinite(lock) else 50 * F, qtol)
-    model.rhs_budget = (compiled_budget(modes) if compiled_available(model)
+    stateful = state_effect(scene.infos, v) is not None
+    if stateful:
+        # the response swings from 0 past any psi_engage > 0
+        _check_state_engagement(v, psi_e, np.inf)
+        model = StateModalModel(scene.infos, v, modes, psi_e, backend, model.panels)
+    model.rhs_budget = (compiled_budget(modes) if compiled_available(model) and not stateful
                         else MAX_RHS_EVALUATIONS)
     flow = ForcedFlow(model, F, rtol)
+    shooting = _slaved(flow, model, F, rtol) if stateful else flow
     found = []
     notes: list[str] = []
     tol = NEWTON_TOL_FACTOR * rtol
@@ -408,7 +434,7 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
             if done > bar.done:
                 bar.update(done - bar.done)
     try:
-        stopped = continuation(flow, starts, lo, hi, points=points, tol=tol, step=step,
+        stopped = continuation(shooting, starts, lo, hi, points=points, tol=tol, step=step,
                                on_point=told).stopped
     except _Stopped as exc:
         stopped = f"an integration stopped: {exc}"
@@ -467,6 +493,12 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
             out.set(f"jumps_{'up' if up else 'down'}", [j[0] for j in path.jumps])
     out.set("harmonics", HARMONICS).set("rhs_evaluations", model.n_rhs)
     out.set("flows", flow.calls)
+    if stateful:
+        out.set("state_cycles", shooting.cycles)
+        notes.append("the film's state at the span's nodes is solved at every mechanical "
+                     "start for the value it returns with after one period (cycles with "
+                     "a secant per node), and the periodic orbit shot in (a, a') alone "
+                     "(numerics/periodic_state.py)")
     out.set("quadrature_error", model.max_quad_error).set("panels", model.panels)
     out.set("modes", [int(k) for k in model.k])
     if model.psi_e is not None and np.isfinite(model.psi_e):
@@ -504,6 +536,16 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
                   units={q.name: q.unit for q in SCHEMA.quantities})
 
 
+def _slaved(flow: ForcedFlow, model: StateModalModel, force: float, rtol: float
+            ) -> SlavedFlow:
+    """The forced flow with the state slaved to each mechanical start, solved to rtol of
+    each state variable's scale at the forcing's swing (the curve's smallest)."""
+    m = model.modes
+    tol = np.repeat(rtol * model.state_scales(max(force, 1e-300)), model.nodes_count)
+    rest = model.initial_state(0.0)[2 * m + 1:]
+    return SlavedFlow(flow, 2 * m, tol, rest)
+
+
 class ForcedLoad(Load):
     kind: ClassVar[str] = "forced"
     meaning: ClassVar[str] = ("a distributed load in the first mode's shape at Omega: the "
@@ -515,6 +557,7 @@ class ForcedLoad(Load):
                                             "load.omega_ratio_range": [0.9, 1.2]}
     needs_natural_frequency: ClassVar[bool] = True
     pointwise: ClassVar[bool] = True
+    with_state: ClassVar[bool] = True
     schema: ClassVar[Schema] = SCHEMA
     figure: ClassVar[str] = "response_curve"
     signed_rate: ClassVar[bool] = True

@@ -237,11 +237,7 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     y0 = model.initial_state(A)
     E0 = model.stored_state(y0)
     _check_resolvable(model, A, E0, step)
-    if stateful:
-        atol = model.tolerances(A, E0, step)
-    else:
-        atol = np.full(y0.size, step * A)
-        atol[-1] = step * E0
+    atol = model.tolerances(A, E0, step)
 
     t_eval = np.linspace(0.0, tau_end, samples)
     from ..numerics.compiled import modal as cm
@@ -299,8 +295,8 @@ def _budgeted(model: ModalModel, y0, tau_end, t_eval, rtol, atol, periods: int,
 
 def _check_state_engagement(v: Mapping[str, Any], psi_e: float | None, amplitude: float
                             ) -> None:
-    """Refuse a ring-down with state whose engagement boundary would move inside the
-    span (0 < ψ_e < amplitude): every fixed node's rates jump as the boundary crosses it,
+    """Refuse a vibration with state whose engagement boundary would move inside the
+    span (0 < ψ_e < amplitude; a forced response swings from 0 up: amplitude ∞): every fixed node's rates jump as the boundary crosses it,
     and the steps around each crossing cost hundreds of evaluations without the balance
     meeting rtol (θ0 = 10°, λ_M Ω_n = 0.2: 1.4e-5 at rtol 1e-6 with 8 panels in 210 s
     for two periods; 2.6e-4 at rtol 1e-5 with 16).  With ψ_e = 0 (θ0 = θ(0)) the whole
@@ -312,12 +308,12 @@ def _check_state_engagement(v: Mapping[str, Any], psi_e: float | None, amplitude
     p = PARAMS["theta0"]
     deg = float(np.degrees(float(v["theta0"])))
     raise InputError(
-        f"{p.table}.theta0_deg = {deg:g}: a free vibration whose film has state needs the "
+        f"{p.table}.theta0_deg = {deg:g}: a vibration whose film has state needs the "
         f"whole span to engage at once (theta0 = theta(0), psi_engage = 0; here "
         f"psi_engage = {psi_e:.4g} rad, inside the swing of {abs(amplitude):g} rad): the "
         "engagement boundary moving along the span is not supported with state yet",
         key=f"{p.table}.theta0_deg", value=deg, valid="0",
-        hint="theta0_deg = 0, an amplitude below psi_engage, or the film without state")
+        hint="theta0_deg = 0, a free swing below psi_engage, or the film without state")
 
 
 def _state_reruns(model: StateModalModel, amplitude: float, tau_end, t_eval, step, atol,

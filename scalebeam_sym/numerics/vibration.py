@@ -326,6 +326,17 @@ class ModalModel:
         """Σ κ_k a_k'² (a' = da/dτ), in E_B I_B L_B/d²."""
         return float(np.sum(self.kappa * adot**2))
 
+    def size(self) -> int:
+        """The length of the ODE's vector (a, a', D)."""
+        return 2 * self.modes + 1
+
+    def tolerances(self, amplitude: float, energy: float, step: float) -> np.ndarray:
+        """Absolute tolerances of the vector: ``step`` × the amplitude for (a, a'), ×
+        the energy for D."""
+        atol = np.full(self.size(), step * amplitude)
+        atol[2 * self.modes] = step * energy
+        return atol
+
     def initial_state(self, amplitude: float) -> np.ndarray:
         """At rest in the first mode's shape with mid-span ψ = ``amplitude``."""
         y = np.zeros(2 * self.modes + 1)
