@@ -119,8 +119,12 @@ def test_a_sweep_over_lambda_m_and_sensitivities_by_differences():
     assert any("differences of runs" in n for n in s.notes)
 
 
-@pytest.mark.parametrize("kind", [k for k, c in sb.LOADS.items() if not c.with_state])
-def test_a_load_without_state_refuses_memory_instead_of_running_the_viscous_film(kind):
+def test_a_load_without_state_refuses_memory_instead_of_running_the_viscous_film(
+        monkeypatch):
+    # every load runs with state now: a load class that declares none stands in for a
+    # new load kind before its state is built
+    kind = "forced"
+    monkeypatch.setattr(sb.LOADS[kind], "with_state", False)
     load = {"kind": kind, **{k.partition(".")[2]: x for k, x in sb.LOADS[kind].example.items()}}
     viscous = sb.load_scene({"load": load})
     viscous.resolve()   # the load runs without memory

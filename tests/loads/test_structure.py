@@ -107,8 +107,9 @@ def test_under_a_sine_the_loop_area_is_the_dissipation(fluid):
     assert r["De"] == pytest.approx(fluid["t_b"] * r["omega_n"], rel=1e-15)
 
 
-@pytest.mark.parametrize("kind", [k for k, c in sb.LOADS.items() if not c.with_state])
-def test_a_load_without_state_refuses_structure_by_its_key(kind):
+def test_a_load_without_state_refuses_structure_by_its_key(monkeypatch):
+    kind = "forced"  # a load class declaring no state stands in for a new load kind
+    monkeypatch.setattr(sb.LOADS[kind], "with_state", False)
     load = {"kind": kind, **{k.partition(".")[2]: x for k, x in sb.LOADS[kind].example.items()}}
     with pytest.raises(sb.errors.InputError) as exc:
         sb.load_scene({"fluid": {"structure": "moore", "t_b": 0.4}, "load": load}).resolve()
