@@ -162,13 +162,14 @@ def forced_cost(points: int, modes: int, rtol: float, lo: float, hi: float) -> f
     return flows * per_period * mean_inv_r + BACKBONE_PERIODS[1] * per_period
 
 
-def check_cost(scene, backend: str = "auto") -> None:
+def check_cost(scene, backend: str = "auto", v: Mapping[str, Any] | None = None) -> None:
     """Refuse, before any work, a response curve whose estimated cost passes the
-    ring-down's budget on the path it would run on (ringdown.rhs_budget)."""
+    ring-down's budget on the path it would run on (ringdown.rhs_budget; the Python
+    path's where an effect has state at the values ``v``)."""
     points, modes = scene_int(scene, POINTS.path), scene_int(scene, MODES.path)
     lo, hi = curve_range(scene)
     cost = forced_cost(points, modes, scene.rtol, lo, hi)
-    budget = rhs_budget(scene, backend, modes)
+    budget = rhs_budget(scene, backend, modes, state=v is not None and scene.remembers(v))
     if cost > budget:
         raise InputError(
             f"load: a forced response of {points} points over Omega/Omega_n in [{lo:g}, "
@@ -576,7 +577,7 @@ class ForcedLoad(Load):
         return swing * OMEGA_RATIO_MAX * np.asarray(om_n, float)
 
     def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
-        check_cost(scene, backend)
+        check_cost(scene, backend, v)
         backend = scene.backend(backend)  # the scene's model, its own law included
         return run_forced(scene, v, backend, progress=progress)
 
@@ -585,7 +586,7 @@ class ForcedLoad(Load):
         """One response curve per point of the block (over the force, the film, ...): its
         peak, where it lies, its folds and Ω_n; a curve does not vectorize, so the
         points run one by one (``pointwise``: on processes)."""
-        check_cost(scene, backend)
+        check_cost(scene, backend, v)
         backend = scene.backend(backend)  # the scene's model, its own law included
         cols = {n: np.full(shape, np.nan) for n in SWEPT}
         conv = np.zeros(shape, bool)

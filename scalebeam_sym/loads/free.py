@@ -197,13 +197,13 @@ class FreeLoad(Load):
         return np.asarray(vals["amplitude"], float) * np.asarray(om_n, float)
 
     def run(self, scene, v: Mapping[str, Any], backend: str, progress=None) -> Result:
-        check_cost(scene, backend)
+        check_cost(scene, backend, v)
         backend = scene.backend(backend)  # the scene's model, its own law included
         return run_free(scene, v, backend, progress)
 
     def batch(self, scene, v: Mapping[str, Any], shape: tuple, backend: str
               ) -> dict[str, Any]:
-        check_cost(scene, backend)
+        check_cost(scene, backend, v)
         backend = scene.backend(backend)  # the scene's model, its own law included
         per_sign, rest, conv, stats = sweep_point_results(scene, v, shape, backend)
         out = SCHEMA.values()

@@ -47,16 +47,18 @@ BUDGET_TIME = "about 15 minutes"
 MAX_COMPILED_RHS_EVALUATIONS = 5e8
 
 
-def rhs_budget(scene, backend: str = "auto", modes: int | None = None) -> float:
+def rhs_budget(scene, backend: str = "auto", modes: int | None = None,
+               state: bool = False) -> float:
     """The most right-hand-side evaluations a ring-down of ``scene`` may take: the
     compiled path's (MAX_COMPILED_RHS_EVALUATIONS / modes) where it runs there, else
-    the Python path's."""
+    the Python path's — always with ``state`` (an effect's state has no compiled
+    path)."""
     from ..evaluators.backends import get_backend
     from ..numerics.compiled import modal as cm
 
     modes = modes or scene_int(scene, "load.modes")
     be = get_backend(scene.backend(backend))
-    return (compiled_budget(modes) if cm.runs_compiled(be, scene.infos)
+    return (compiled_budget(modes) if not state and cm.runs_compiled(be, scene.infos)
             else MAX_RHS_EVALUATIONS)
 
 
@@ -119,12 +121,13 @@ def ring_down_cost(periods: int, modes: int, rtol: float) -> float:
     return RHS_PER_PERIOD * int(periods) * k_max**2 * (1e-10 / float(rtol)) ** 0.125
 
 
-def check_cost(scene, backend: str = "auto") -> None:
+def check_cost(scene, backend: str = "auto", v: Mapping[str, Any] | None = None) -> None:
     """Refuse, before any work, a ring-down whose estimated cost passes the budget of
-    the path it would run on (:func:`rhs_budget`)."""
+    the path it would run on (:func:`rhs_budget`; the Python path's where an effect has
+    state at the values ``v``)."""
     periods, modes = scene_int(scene, "load.periods"), scene_int(scene, "load.modes")
     cost = ring_down_cost(periods, modes, step_rtol(scene.rtol, periods))
-    budget = rhs_budget(scene, backend)
+    budget = rhs_budget(scene, backend, state=v is not None and scene.remembers(v))
     if cost > budget:
         raise InputError(
             f"load: a ring-down of {periods} periods with {modes} mode"

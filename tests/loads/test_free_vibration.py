@@ -240,6 +240,29 @@ def test_a_long_ring_down_within_the_compiled_budget_is_not_refused():
         ringdown.check_cost(scene, "numpy")
 
 
+def test_a_ring_down_with_state_is_held_to_the_python_path_s_budget():
+    from scalebeam_sym.loads import forced, ringdown
+
+    need_c()
+    # the film's state has no compiled path: its runs take the Python one, and the cost
+    # check reads that path's budget even where the backend is C
+    raw = {"fluid": {"lambda_M": 0.1}, "load": {"kind": "free", "periods": 100_000}}
+    scene = sb.Scene.from_dict(raw)
+    ringdown.check_cost(scene, "c")  # the values unknown: the scene's path
+    with pytest.raises(Exception, match="at most 1e\\+07"):
+        ringdown.check_cost(scene, "c", scene.resolve())
+    with pytest.raises(Exception, match="at most 1e\\+07"):
+        sb.run(raw, backend="c")
+    # a forced curve too: 200 points over a low range pass the compiled budget only
+    curve = {"fluid": {"lambda_M": 0.1}, "load": {"kind": "forced", "force": 0.001,
+             "curve_points": 200, "omega_ratio_range": [0.05, 0.1]}}
+    scene = sb.Scene.from_dict(curve)
+    forced.check_cost(scene, "c", {k: v for k, v in scene.resolve().items()
+                                   if k != "lambda_M"})
+    with pytest.raises(Exception, match="at most 1e\\+07"):
+        forced.check_cost(scene, "c", scene.resolve())
+
+
 def test_a_one_period_ring_down_says_why_its_nulls_are_null():
     r = run({"load": {"kind": "free", "periods": 1}}, backend="numpy")
     d = r.to_dict()
