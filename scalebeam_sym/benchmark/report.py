@@ -122,9 +122,7 @@ SECTION_TEXT = {
     "state": "a ramp point and a sine point of a film with memory, with structure and "
              "with both (the state integrated along the path, for the sine to its periodic "
              "cycle) against the same film without state, each energy against a run at a "
-             "thousandth of its tolerance; a full run adds a two-period ring-down (the "
-             "state at every node of the span) and a short forced response curve with "
-             "memory (its largest amplitude against a run at a hundredth of its tolerance)",
+             "thousandth of its tolerance",
 }
 
 

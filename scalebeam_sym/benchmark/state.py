@@ -4,29 +4,20 @@ ring-down, against the same film without it, in one run.
 Each case is one `run` of the built-in Newtonian scene: without state (the panel
 quadrature), with memory (λ_M), with structure (t_b) and with both (the state's rates
 integrated along the path, and for a sine to its periodic cycle); a full run adds two
-periods of a ring-down (the state at every node of the span) and a short forced response
-curve with memory (the nodes' state slaved to each start of the period).  A row's error is that of
+periods of a ring-down (the state at every node of the span).  A row's error is that of
 its quantity (W_D on the ramp, the cycle's dissipation on the sine, the last peak of the
-ring-down, the curve's largest amplitude) against the same run at a tolerance a thousand times smaller.
+ring-down) against the same run at a tolerance a thousand times smaller.
 """
 from __future__ import annotations
 
 #: the loads, each with the quantity its rows compare, its tolerance and the tight one
-#: (a thousand times smaller; a hundred for the forced curve, whose tight run takes
-#: minutes), and whether a quick run has it
+#: (a thousand times smaller), and whether a quick run has it
 LOADS = (("ramp", {"kind": "ramp"}, lambda r: r["W_D"], 1e-8, 1e-11, True),
          ("sine", {"kind": "sine", "omega_ratio": 1.0}, lambda r: r["W_cycle"], 1e-8,
           1e-11, True),
          # two periods of the free scene's ring-down: the last peak of mid-span ψ
          ("ring-down", {"kind": "free", "amplitude": 0.15, "periods": 2},
-          lambda r: r["peaks"]["psi_mid"][-1], 1e-6, 1e-9, False),
-         # a short forced response curve below the main peak: its largest amplitude
-         ("forced curve", {"kind": "forced", "force": 0.002,
-                           "omega_ratio_range": [1.25, 1.26], "curve_points": 3},
-          lambda r: r["peak_amplitude"], 1e-5, 1e-7, False))
-#: loads whose curve with state takes minutes: the memory alone, timed once after the
-#: warm-up call
-HEAVY = ("forced curve",)
+          lambda r: r["peaks"]["psi_mid"][-1], 1e-6, 1e-9, False))
 #: the film's state in each case (None: the film without state)
 STATES = (
     ("no state", None),
@@ -55,11 +46,10 @@ def run_state(res) -> None:
         if cfg.quick and not quick:
             continue
         base = None
-        heavy = load_name in HEAVY
-        for case, state in (states[:2] if heavy else states):
+        for case, state in states:
             progress(f"state: a {load_name} point, {case}")
             scene = _scene(load, state, rtol)
-            t, r = best_time(lambda: run(scene), 1 if heavy else cfg.repeats)
+            t, r = best_time(lambda: run(scene), cfg.repeats)
             ref = quantity(run(_scene(load, state, tight)))
             err = abs(quantity(r) - ref) / abs(ref)
             res.add(Row("state", f"{load_name} point", case, f"rtol {rtol:g}",
