@@ -355,7 +355,9 @@ C_TESTS = ["tests/evaluators/test_c_selftest.py::test_the_built_library_passes_a
 
 
 def _pytest(env: dict) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-rfs", "-p",
+    # one session in one process (-n 0): the session's build and its one reason are
+    # what is checked
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-rfs", "-n", "0", "-p",
                            "no:cacheprovider", *C_TESTS], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=600)
 
