@@ -299,8 +299,9 @@ def _budgeted(model: ModalModel, y0, tau_end, t_eval, rtol, atol, periods: int,
 def _check_state_engagement(v: Mapping[str, Any], psi_e: float | None, amplitude: float
                             ) -> None:
     """Refuse a vibration with state whose engagement boundary would move inside the
-    span (0 < ψ_e < amplitude; a forced response swings from 0 up: amplitude ∞): every fixed node's rates jump as the boundary crosses it,
-    and the steps around each crossing cost hundreds of evaluations without the balance
+    span (0 < ψ_e < amplitude; a forced response swings from 0 up: amplitude ∞): every
+    fixed node's rates jump as the boundary crosses it, and the steps around each
+    crossing cost hundreds of evaluations without the balance
     meeting rtol (θ0 = 10°, λ_M Ω_n = 0.2: 1.4e-5 at rtol 1e-6 with 8 panels in 210 s
     for two periods; 2.6e-4 at rtol 1e-5 with 16).  With ψ_e = 0 (θ0 = θ(0)) the whole
     span engages at once, at a switch the integrator restarts on."""

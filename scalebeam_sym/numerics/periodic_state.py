@@ -73,8 +73,12 @@ class SlavedFlow:
         self.max_cycles = int(max_cycles)
         #: cycles of the full flow over all calls
         self.cycles = 0
-        #: the state S of the last call (the orbit's state after a converged point)
-        self.state = self._guess.copy()
+
+    @property
+    def state(self) -> np.ndarray:
+        """The state S of the last call (the orbit's state after a converged point): the
+        next call's first guess."""
+        return self._guess.copy()
 
     def __call__(self, z: np.ndarray, r: float):
         nz = self.nz
@@ -94,7 +98,6 @@ class SlavedFlow:
             worst = float(np.max(np.abs(g) / self.tol))
             if worst <= 1.0:
                 self._guess = s
-                self.state = s.copy()
                 return xT[:nz], {**extra, "state_cycles": k}
             if scale is None and last is not None:
                 ds, dg = s - last[0], g - last[1]

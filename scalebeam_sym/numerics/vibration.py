@@ -339,7 +339,7 @@ class ModalModel:
 
     def initial_state(self, amplitude: float) -> np.ndarray:
         """At rest in the first mode's shape with mid-span ψ = ``amplitude``."""
-        y = np.zeros(2 * self.modes + 1)
+        y = np.zeros(self.size())
         y[0] = amplitude / self.s_mid[0]
         return y
 
