@@ -523,7 +523,7 @@ def _held(model: ModalModel, y: np.ndarray) -> bool:
 def _rest_accelerations(model: ModalModel, y: np.ndarray) -> tuple[float, float]:
     """One mode's accelerations at ``y`` with ψ̇ = +0 and −0 (a rate of ±1e-200, where a
     film's stress is its limit at rest)."""
-    z = np.array(y[:3], float)
+    z = np.array(y, float)  # the whole vector: a film's state, where it has one, too
     z[1] = 1e-200
     up = model.rhs(0.0, z)[1]
     z[1] = -1e-200
