@@ -97,6 +97,17 @@ class StateTerms:
 LSODA_SHARE, LSODA_FLOOR = 3e-3, 3e-14
 
 
+def _lsoda_rtol(rtol: float) -> float:
+    return max(rtol * LSODA_SHARE, LSODA_FLOOR)
+
+
+def companion_resolves(rtol: float) -> bool:
+    """Whether a run at ``rtol`` and its companion integrate at tolerances apart (LSODA's
+    at least 3× apart, its floor taken into account): only then does their difference
+    estimate the looser one's error."""
+    return _lsoda_rtol(rtol) >= 3 * _lsoda_rtol(rtol * COMPANION)
+
+
 class _Solution:
     def __init__(self, t, y, nfev, status=0, message=""):
         self.t, self.y, self.nfev, self.status, self.message = t, y, nfev, status, message
@@ -113,7 +124,7 @@ def _lsoda(rhs, times, y0, rtol, atol):
         # overflow, and LSODA shortens it)
         warnings.simplefilter("ignore")
         Y, info = odeint(lambda yy, t: rhs(t, yy[:, None])[:, 0], y0, times,
-                         rtol=max(rtol * LSODA_SHARE, LSODA_FLOOR),
+                         rtol=_lsoda_rtol(rtol),
                          atol=np.asarray(atol) * LSODA_SHARE, full_output=True,
                          mxstep=MAX_STEPS)
     if info["message"] != "Integration successful." or not np.isfinite(Y).all():
@@ -250,5 +261,5 @@ def checked(run: StateRun, name: str) -> StateRun:
     return run
 
 
-__all__ = ["COMPANION", "StateRun", "StateTerms", "advance", "checked", "run_state",
-           "tolerances"]
+__all__ = ["COMPANION", "StateRun", "StateTerms", "advance", "checked",
+           "companion_resolves", "run_state", "tolerances"]

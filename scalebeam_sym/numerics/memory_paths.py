@@ -18,8 +18,8 @@ import numpy as np
 
 from ..evaluators.registry import EffectInfo, MemoryInfo
 from ..errors import ModelDomainError
-from .memory import (COMPANION, EPS, StateRun, StateTerms, advance, checked, run_state,
-                     tolerances)
+from .memory import (COMPANION, EPS, StateRun, StateTerms, advance, checked,
+                     companion_resolves, run_state, tolerances)
 
 
 @dataclass
@@ -38,6 +38,22 @@ class StateTerm:
     #: at one point with samples asked for: ψ, the state and M̄ of the term there
     curve: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+
+
+#: a point whose error estimate misses RETRY_SHARE × rtol runs once more with its
+#: integrations at RETIGHTEN × rtol, judged against rtol still: the estimate is the
+#: difference from a companion at rtol/10, which bounds the looser run's error and lands
+#: near rtol itself; the load adds the other terms' estimates to it, so the state's part
+#: keeps room for them (a Carreau film's sine at λ_M = 1e-3 s: 0.85 rtol here, 1.33 rtol
+#: in the sum).  Only where the tighter pair still differs in tolerance (LSODA above its
+#: floor: memory.companion_resolves, rtol > 1e-10): else their difference bounds nothing.
+RETIGHTEN, RETRY_SHARE = 1e-1, 0.5
+
+
+def _passes(rtol: float) -> tuple[float, ...]:
+    """The tolerances a point's state may be integrated at, in turn (see RETIGHTEN)."""
+    tight = rtol * RETIGHTEN
+    return (rtol, tight) if companion_resolves(tight) else (rtol,)
 
 
 def _point(vals: Mapping[str, np.ndarray], shape, idx) -> dict[str, float]:
@@ -68,6 +84,13 @@ def path_scales(be, memory: MemoryInfo, v, psi, psidot, duration) -> tuple[np.nd
     return scale, (energy if energy > 0 else 1.0)
 
 
+def _met(run: StateRun, rtol: float) -> bool:
+    """Whether a ramp's run met rtol: its work, and its stored energy against the work
+    done on the film."""
+    return bool(run.W_error <= rtol * max(abs(run.W), 1e-300)
+                and run.U_error <= rtol * max(abs(run.U_end) + abs(run.W), 1e-300))
+
+
 def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tuple,
                start: np.ndarray, end: np.ndarray, rtol: float,
                samples: np.ndarray | None = None) -> StateTerm:
@@ -92,16 +115,18 @@ def ramp_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         psidot_of = (lambda t: np.full(np.shape(t), rate))  # noqa: E731
         scale, energy = path_scales(be, memory, v, np.linspace(a, b, 9), rate, duration)
         t_eval = None if samples is None else np.asarray(samples, float) / speed
-        run: StateRun = checked(run_state(
-            be, memory, v, psi_of, psidot_of,
-            [(0.0, a / speed, False), (a / speed, duration, True)], memory.initial,
-            rtol=rtol, state_scale=scale, energy_scale=energy, t_eval=t_eval),
-            info.name)
+        for tight in _passes(rtol):
+            run: StateRun = checked(run_state(
+                be, memory, v, psi_of, psidot_of,
+                [(0.0, a / speed, False), (a / speed, duration, True)], memory.initial,
+                rtol=tight, state_scale=scale, energy_scale=energy, t_eval=t_eval),
+                info.name)
+            steps += run.steps
+            conv[idx] = _met(run, rtol)
+            if _met(run, RETRY_SHARE * rtol):
+                break
         W[idx], W_err[idx], U[idx], U_err[idx] = run.W, run.W_error, run.U_end, run.U_error
-        conv[idx] = run.W_error <= rtol * max(abs(run.W), 1e-300) \
-            and run.U_error <= rtol * max(abs(run.U_end) + abs(run.W), 1e-300)
         worst = max(worst, run.balance_error)
-        steps += run.steps
         if samples is not None:
             curve = {"psi": speed * run.t, "state": run.state, "Mbar": run.moment}
     return StateTerm(active, W, W_err, U, U_err, conv, worst, curve,
@@ -206,6 +231,15 @@ def periodic_cycle(be, memory: MemoryInfo, values: Mapping[str, Any], psi_of, ps
     return run, a, steps + P.evals, y
 
 
+def _parts_met(run: StateRun, n: int, rtol: float) -> bool:
+    """Whether the cycle's other parts a load judges met rtol too: the quarter's work, and
+    the first harmonic's components against the harmonic's size."""
+    (quarter, quarter_err), (end, end_err) = ((run.ends[k], run.ends_error[k]) for k in (1, -1))
+    size = max(math.hypot(end[n + 2], end[n + 3]), 1e-300)
+    return bool(quarter_err[n] <= rtol * max(abs(quarter[n]), 1e-300)
+                and max(end_err[n + 2], end_err[n + 3]) <= rtol * size)
+
+
 def transient_cycles(start, periodic, multiplier: float, scale, rtol: float) -> float:
     """The whole cycles a start at ``start`` takes to come within rtol (of the state's
     scale) of the periodic state, its distance shrinking by ``multiplier`` a cycle."""
@@ -253,24 +287,30 @@ def sine_state(be, info: EffectInfo, vals: Mapping[str, np.ndarray], shape: tupl
         scale, energy = path_scales(be, memory, v, A * np.sin(np.linspace(phi_e, np.pi / 2, 9)),
                                 A * om, T)
         n = terms.n
-        run, a, k, y0 = periodic_cycle(be, memory, v, psi_of, psidot_of, segments,
-                                       rtol=rtol, state_scale=scale, energy_scale=energy,
-                                       t_eval=samples, weights=weights, name=info.name)
-        steps += k
+        for tight in _passes(rtol):
+            run, a, k, y0 = periodic_cycle(be, memory, v, psi_of, psidot_of, segments,
+                                           rtol=tight, state_scale=scale,
+                                           energy_scale=energy, t_eval=samples,
+                                           weights=weights, name=info.name)
+            steps += k
+            # a cycle that does not close (the periodic state to its tolerance) stores or
+            # releases ΔU: counted in the cycle's error
+            Wc[idx] = run.ends[-1][n]
+            eWc[idx] = run.ends_error[-1][n] + abs(run.U_end - run.U_start)
+            conv[idx] = a < 1 and eWc[idx] <= rtol * max(abs(Wc[idx]), 1e-300)
+            share = RETRY_SHARE * rtol
+            if a >= 1 or (eWc[idx] <= share * max(abs(Wc[idx]), 1e-300)
+                          and _parts_met(run, n, share)):
+                break
         quarter, quarter_err = run.ends[1], run.ends_error[1]
         end, end_err = run.ends[-1], run.ends_error[-1]
-        # a cycle that does not close (the periodic state to its tolerance) stores or
-        # releases ΔU: counted in the cycle's error
-        gap = abs(run.U_end - run.U_start)
         Wq[idx], eWq[idx] = quarter[n], quarter_err[n]
-        Wc[idx], eWc[idx] = end[n], end_err[n] + gap
         U[idx] = terms.stored(A, quarter[:n])
         eU[idx] = abs(U[idx] - terms.stored(A, quarter[:n] + quarter_err[:n])) + EPS * U[idx]
         S[idx], eS[idx] = end[n + 2], end_err[n + 2]
         L[idx], eL[idx] = end[n + 3], end_err[n + 3]
         mult[idx] = a
         transient[idx] = transient_cycles(memory.initial, y0, a, scale, rtol)
-        conv[idx] = a < 1 and eWc[idx] <= rtol * max(abs(Wc[idx]), 1e-300)
         worst = max(worst, run.balance_error)
         if samples is not None:
             curve = {"t": run.t, "Mbar": run.moment, "Mbar_engaged": run.engaged_moment,
