@@ -8,7 +8,10 @@ rates where it may be singular, each put through the same stability rewrites, CS
 printers as the built-in functions.  The film's functions (M̄, its gradient, its phase
 and harmonic forms, μ/μ0 along the path) are composed of those and the built-in lever
 (derive.law_compose), in NumPy by calls of the built-in module and in C by calls through
-pointers the built-in library hands over when the law's library is bound.
+pointers the built-in library hands over when the law's library is bound.  A law finite
+at rest also gets its film's memory, ``memory_<law>``: the built-in Maxwell state law
+with the law's viscosity (model.memory.maxwell_of), checked and lowered like the
+built-in films' (derive.state_spec).
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ import sympy as sp
 
 from scalebeam_sym.model.custom_law import CustomLaw
 from scalebeam_sym.model.custom_slots import (CUSTOM_SLOTS, finite_law_expression,
-                                              stress_expression)
+                                              memory_viscosity, stress_expression)
 from scalebeam_sym.model.law_forms import singular_points
 from scalebeam_sym.model.phase import HARMONIC_ARGS, PHASE_ARGS
 
@@ -175,15 +178,35 @@ def _panel_specs(composed: list[Composed]) -> list[FunctionSpec]:
     return out
 
 
+def _memory(name: str, law: CustomLaw) -> list[tuple[str, object, FunctionSpec]]:
+    """(form, state law, its spec) of the law's film with memory (Maxwell, the same
+    form as a built-in film's, model.memory.maxwell_of), its energy balance checked;
+    none where the law is not finite at rest (memory_viscosity)."""
+    viscosity = memory_viscosity(law)
+    if viscosity is None:
+        return []
+    from scalebeam_sym.model.memory import maxwell_of
+
+    from .spec import _with_psi, substitute_kinematics
+    from .state_spec import checked_law, state_spec
+
+    state = checked_law(maxwell_of(name, viscosity))
+    spec = state_spec("memory", state, substitute_kinematics, _with_psi,
+                      f"Couette drag of a film with mu = {law.text.strip()}")
+    return [("memory", state, spec)]
+
+
 def _effect_row(name: str, token: str, law: CustomLaw, composed: list[Composed],
-                levers: dict) -> dict:
+                levers: dict, states: list[dict]) -> dict:
     info = levers["model"]
     mbar, grad, phase, harmonic, ratio = composed
     return {
         "name": name, "kind": "dissipated", "engaged_only": True, "token": token,
         "variant": CUSTOM_SLOTS[token].variant, "default": False, "always": False,
         "conditional": False, "requires": ["scales"], "required_keys": [],
-        "params": [a for a in mbar.args if a not in ("psi", "psidot")],
+        # its memory's parameters (λ_M) too: a scene's law has no form chosen by a key
+        "params": list(dict.fromkeys([a for a in mbar.args if a not in ("psi", "psidot")]
+                                     + [p for st in states for p in st["params"]])),
         "energy_params": list(dict.fromkeys(tuple(info["energy_params"]) + law.parameters)),
         "groups": [],
         "description": f"Couette drag of a film with mu = {law.text.strip()}",
@@ -192,7 +215,7 @@ def _effect_row(name: str, token: str, law: CustomLaw, composed: list[Composed],
         "harmonic": harmonic.name, "harmonic_args": list(harmonic.args),
         "energy_gradient": None, **_facts(info, mbar),
         "bounded_by_lock": bool(info["bounded_by_lock"]), "branch": None,
-        "viscosity_ratio": ratio.name}
+        "viscosity_ratio": ratio.name, "states": states}
 
 
 def render_custom(name: str, token: str, law: CustomLaw, stem: str,
@@ -202,7 +225,8 @@ def render_custom(name: str, token: str, law: CustomLaw, stem: str,
     manifest's lever entries by function name, and its model's ``film_lever`` section
     as ``"model"``."""
     specs = [_checked(s) for s in _law_specs(name, token, law)]
-    lowered = [lower_named(s) for s in specs]
+    memory = _memory(name, law)
+    lowered = [lower_named(s) for s in specs + [_checked(m[2]) for m in memory]]
     composed = _composed(name, specs, levers)
     files = NumpyBackend(numpy_config(token)).render(lowered)
     text = files[NUMPY_MODULE]
@@ -228,7 +252,11 @@ def render_custom(name: str, token: str, law: CustomLaw, stem: str,
     for cf in composed:
         body += law_compose.c_function(cf, cfg.prefix)
     files.update({C_SOURCE: source + "\n".join(body + s_rules) + "\n", C_HEADER: header})
-    model = {"effects": [_effect_row(name, token, law, composed, levers)],
+    from .state_spec import memory_entry
+
+    states = memory_entry(name, {m[2].name: m[2] for m in memory},
+                          [(form, state) for form, state, _ in memory])
+    model = {"effects": [_effect_row(name, token, law, composed, levers, states)],
              "laws": {name: {"function": f"law_{name}", "stress": f"stress_{name}",
                              "singular": (f"singular_{name}" if len(specs) > 3 else None),
                              "token": token, "variable": CUSTOM_SLOTS[token].variable}},

@@ -42,34 +42,40 @@ def state_laws() -> list[tuple[str, StateLaw]]:
             if eff.viscosity is not None for form, make in FORMS]
 
 
-def memory_specs(substitute, with_psi) -> list[FunctionSpec]:
-    """One FunctionSpec per state law: its rates and terms in the engaged form, the
+def state_spec(form: str, law: StateLaw, substitute, with_psi, description: str
+               ) -> FunctionSpec:
+    """The FunctionSpec of one state law: its rates and terms in the engaged form, the
     kinematics put in by ``substitute``; disengaged, the caller passes ψ̇ = 0 (the film
     is not sheared) and takes the moment as 0."""
-    specs = []
-    for form, law in state_laws():
-        outs = tuple((f"d{x.name}_dt", substitute(r)) for x, r in zip(law.state, law.rates))
-        outs += tuple((n, substitute(getattr(law, n if n != "Mbar" else "moment")))
-                      for n in TERMS)
-        args = with_psi(_args_of(sp.Add(*(e for _, e in outs))))
-        specs.append(FunctionSpec(
-            state_function(law.effect, form), args, outs,
-            f"{EFFECTS[law.effect].description} {law.what}, its M̄ term, its stored "
-            "energy and its dissipation rate [1/s] (engaged form; disengaged: ψ̇ = 0 and "
-            "M̄ = 0)", law.effect))
-    return specs
+    outs = tuple((f"d{x.name}_dt", substitute(r)) for x, r in zip(law.state, law.rates))
+    outs += tuple((n, substitute(getattr(law, n if n != "Mbar" else "moment")))
+                  for n in TERMS)
+    args = with_psi(_args_of(sp.Add(*(e for _, e in outs))))
+    return FunctionSpec(
+        state_function(law.effect, form), args, outs,
+        f"{description} {law.what}, its M̄ term, its stored energy and its dissipation "
+        "rate [1/s] (engaged form; disengaged: ψ̇ = 0 and M̄ = 0)", law.effect)
 
 
-def memory_entry(effect: str, by_name: dict) -> list[dict]:
+def memory_specs(substitute, with_psi) -> list[FunctionSpec]:
+    """One FunctionSpec per state law of the built-in films (:func:`state_spec`)."""
+    return [state_spec(form, law, substitute, with_psi, EFFECTS[law.effect].description)
+            for form, law in state_laws()]
+
+
+def memory_entry(effect: str, by_name: dict, laws=None) -> list[dict]:
     """The manifest's view of an effect's state: each form's function and variables,
     and the switches that choose it (the form whose switches are all nonzero and the
-    others' 0)."""
+    others' 0).  ``laws``: (form, law) of the effect's forms; the built-in film's by
+    default (model.memory.FORMS)."""
     rows = []
-    for form, make in FORMS:
+    if laws is None:
+        laws = [(form, make(effect)) for form, make in FORMS
+                if state_function(effect, form) in by_name]
+    for form, law in laws:
         spec = by_name.get(state_function(effect, form))
         if spec is None:
             continue
-        law = make(effect)
         rows.append({
             "form": form, "function": spec.name, "args": [a.name for a in spec.args],
             "state": [x.name for x in law.state],
@@ -97,4 +103,4 @@ def _params(args) -> list[str]:
 
 
 __all__ = ["TERMS", "checked_law", "memory_entry", "memory_specs", "state_function",
-           "state_laws"]
+           "state_laws", "state_spec"]

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..symbols import PARAMS, SYMBOLS
+from ..symbols import PARAMS, SYMBOLS, h
 from .custom_law import VARIABLE, CustomLaw
-from .law_forms import finite_form, stress
+from .law_forms import finite_form, is_regular_at_rest, stress
 
 
 @dataclass(frozen=True)
@@ -48,10 +48,25 @@ def finite_law_expression(law: CustomLaw) -> sp.Expr:
     return finite_form(law_expression(law), law.variable).expr
 
 
+def memory_viscosity(law: CustomLaw):
+    """The law as a film's viscosity, a function of the sliding velocity ṙ (μ at
+    |ṙ|/h), for its memory (model.memory.maxwell_of); None where μ is not finite at rest
+    as written (a power law, Bingham): the stress of a film with memory relaxes at rest
+    at τ/μ(0), which such a law does not give."""
+    mu = law_expression(law)
+    if not is_regular_at_rest(mu, law.variable):
+        return None
+
+    def viscosity(rdot: sp.Expr) -> sp.Expr:
+        return mu.subs(law.variable, sp.Abs(rdot) / h)
+
+    return viscosity
+
+
 def stress_expression(law: CustomLaw) -> sp.Expr:
     """τ = μ·γ̇ in Pa, finite at rest where its limit is (law_forms.stress, finite_form)."""
     return finite_form(stress(law_expression(law), law.variable), law.variable).expr
 
 
 __all__ = ["CustomSlot", "CUSTOM_SLOTS", "law_expression", "finite_law_expression",
-           "stress_expression"]
+           "memory_viscosity", "stress_expression"]

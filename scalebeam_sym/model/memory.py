@@ -3,7 +3,7 @@
 A film's drag is the lever K (film_lever: M̄ = K·τ) times its stress.  A viscous film's
 stress is its law at the rate, τ = μ(γ̇) γ̇.  A Maxwell film's stress is a state:
 
-    τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ0/λ_M,
+    τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ(0)/λ_M  (μ0/λ_M for the built-in laws),
 
 with γ̇_s = ṙ/h the signed rate of the sliding.  This is the White–Metzner form with a
 constant modulus G (its relaxation time λ_M μ(γ̇)/μ0 follows the law's viscosity); with
@@ -93,8 +93,10 @@ def signed_lever() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     return K_s, rate_s, V
 
 
-def _viscosity(effect: str, rate_s: sp.Expr) -> sp.Expr:
-    law = EFFECTS[effect].viscosity
+def _viscosity(effect: str, rate_s: sp.Expr, law=None) -> sp.Expr:
+    """The effect's viscosity (or ``law``'s, a function of the sliding velocity) at the
+    signed rate ``rate_s``."""
+    law = law or EFFECTS[effect].viscosity
     if law is None:
         raise ValueError(f"{effect} has no viscosity law")
     # the law's own argument is the sliding velocity ṙ = γ̇_s h
@@ -114,10 +116,18 @@ _STRUCTURE_MEANING = ("the film's structure (1 built up, 0 broken down)", "1")
 @lru_cache(maxsize=None)
 def maxwell(effect: str) -> StateLaw:
     """The Maxwell (White–Metzner, constant modulus) form of a film effect."""
+    return maxwell_of(effect, EFFECTS[effect].viscosity)
+
+
+def maxwell_of(effect: str, viscosity) -> StateLaw:
+    """The Maxwell form of a film whose viscosity is ``viscosity`` (a function of the
+    sliding velocity ṙ, as an effect's): a scene's own law takes its memory here."""
     K_s, rate_s, V = signed_lever()
-    G = mu0 / lambda_M
-    mu = _viscosity(effect, rate_s)
-    mu_rest = _viscosity(effect, sp.Integer(0))
+    mu = _viscosity(effect, rate_s, viscosity)
+    mu_rest = _viscosity(effect, sp.Integer(0), viscosity)
+    # the modulus of the law's viscosity at rest: μ0 for the built-in laws, and for a
+    # scene's own law its own zero-shear viscosity, whatever its constants are called
+    G = mu_rest / lambda_M
     return StateLaw(
         effect=effect,
         state=(TAU,),
@@ -205,4 +215,4 @@ def balance_residual(law: StateLaw, engaged: bool = True) -> sp.Expr:
 
 
 __all__ = ["FORMS", "STRUCTURE", "StateLaw", "TAU", "balance_residual", "maxwell",
-           "maxwell_moore", "moore", "signed_lever", "STRESS"]
+           "maxwell_moore", "maxwell_of", "moore", "signed_lever", "STRESS"]

@@ -629,14 +629,16 @@ def _check_choices(user: Mapping[str, Any]) -> None:
 
 def _check_stateless(infos, user: Mapping[str, Any]) -> None:
     """A switch of a state (λ_M, a choice of structure) set for an effect that has no
-    state (a scene's own law): refused, never the film without it."""
+    such state (a scene's own law: memory where the law is finite at rest, never
+    structure): refused, never the film without it."""
     switches = {s for i in registry.builtin_effects().values() if i.memory is not None
                 for s in i.memory.switches}
     for info in infos:
-        if info.memory is not None:
+        has = set(info.memory.switches) if info.memory is not None else set()
+        if has >= switches:
             continue
-        why = f"the {info.description} has no state yet"
-        for s in sorted(switches):
+        why = f"the {info.description} has no {'such ' if has else ''}state yet"
+        for s in sorted(switches - has):
             path = f"{PARAMS[s].table}.{PARAMS[s].name}"
             value = user.get(path, 0.0)
             if PARAMS[s].table == info.token and isinstance(value, float) and value != 0.0:
@@ -644,7 +646,8 @@ def _check_stateless(infos, user: Mapping[str, Any]) -> None:
                                  valid="0", hint=f"set {path} = 0, or a built-in "
                                  f"{registry.variant_key(info.token)}")
         for c in CHOICES:
-            if c.table == info.token and user.get(c.path, c.off) == c.on:
+            if c.table == info.token and user.get(c.path, c.off) == c.on \
+                    and not has & set(c.params):
                 raise SceneError(f"{c.path} = {c.on!r}: {why}", key=c.path, value=c.on,
                                  valid=repr(c.off))
 

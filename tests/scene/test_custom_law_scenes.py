@@ -62,22 +62,22 @@ def test_the_scales_exponent_stays_the_scales_when_a_law_has_its_own(laws):
 
 
 @pytest.mark.parametrize("state, key, value", [
-    ({"lambda_M": 0.3}, "fluid.lambda_M", 0.3),
     ({"structure": "moore", "t_b": 0.5}, "fluid.t_b", 0.5),
     ({"structure": "moore", "t_b": 0.0}, "fluid.structure", "moore"),
 ])
-def test_a_law_of_the_scenes_own_refuses_a_state_by_its_key(laws, state, key, value):
-    """A scene's own law has no state forms: its film with memory or structure would be
-    the film without them, so the switch is refused, never listed as ignored."""
+def test_a_law_of_the_scenes_own_refuses_structure_by_its_key(laws, state, key, value):
+    """A scene's own law has memory (tests/loads/test_custom_memory.py) but no structure:
+    its film with structure would be the film without it, so the switch is refused,
+    never listed as ignored."""
     from scalebeam_sym.scene.scene import load_scene
 
     law = _law("mu0*n_fl + 0*gamma_dot", **NEWTONIAN, n_fl=0.5)
     with pytest.raises(UserError) as info:
         load_scene({"fluid": {**law, **state}})
     assert info.value.key == key and info.value.value == value
-    assert "has no state yet" in str(info.value) and "\n" not in str(info.value)
+    assert "has no such state yet" in str(info.value) and "\n" not in str(info.value)
     # the switch at 0 is the film itself
-    assert load_scene({"fluid": {**law, "lambda_M": 0.0}}).resolve()["n_fl"] == 0.5
+    assert load_scene({"fluid": {**law, "structure": "none"}}).resolve()["n_fl"] == 0.5
 
 
 def test_a_law_that_is_zero_is_refused_at_rest_in_one_line(laws):
