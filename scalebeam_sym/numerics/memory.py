@@ -129,7 +129,8 @@ def _lsoda(rhs, times, y0, rtol, atol):
                          mxstep=MAX_STEPS)
     if info["message"] != "Integration successful." or not np.isfinite(Y).all():
         return None
-    return _Solution(times, Y.T, int(np.sum(info["nfe"])))
+    # its counts are cumulative at each output time: the run's are the last
+    return _Solution(times, Y.T, int(info["nfe"][-1]))
 
 
 #: the steps LSODA may take between two outputs
