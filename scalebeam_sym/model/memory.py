@@ -6,7 +6,7 @@ stress is its law at the rate, τ = μ(γ̇) γ̇.  A Maxwell film's stress is a
     τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ(0)/λ_M  (μ0/λ_M for the built-in laws),
 
 with γ̇_s = ṙ/h the signed rate of the sliding.  This is the White–Metzner form with a
-constant modulus G (its relaxation time λ_M μ(γ̇)/μ0 follows the law's viscosity); with
+constant modulus G (its relaxation time λ_M μ(γ̇)/μ(0) follows the law's viscosity); with
 μ constant it is the upper-convected Maxwell fluid's shear stress, τ + λ_M τ̇ = μ0 γ̇_s,
 exactly.  The modulus is constant so that the stored energy τ²/(2G) per unit volume
 closes the balance for any law: with λ_M fixed instead, d/dt(τ²λ_M/2μ) carries a term in

@@ -43,10 +43,11 @@ class StateTerm:
 #: a point whose error estimate misses RETRY_SHARE × rtol runs once more with its
 #: integrations at RETIGHTEN × rtol, judged against rtol still: the estimate is the
 #: difference from a companion at rtol/10, which bounds the looser run's error and lands
-#: near rtol itself; the load adds the other terms' estimates to it, so the state's part
-#: keeps room for them (a Carreau film's sine at λ_M = 1e-3 s: 0.85 rtol here, 1.33 rtol
-#: in the sum).  Only where the tighter pair still differs in tolerance (LSODA above its
-#: floor: memory.companion_resolves, rtol > 1e-10): else their difference bounds nothing.
+#: near rtol itself (a scene's own thinning law on a ramp at λ_M = 0.1 s and rtol 1e-8:
+#: 1.29 rtol); the load adds the other terms' estimates to it, so the state's part keeps
+#: room for them.  Only where the tighter pair still differs in tolerance (LSODA above
+#: its floor: memory.companion_resolves, rtol > 1e-10): else their difference bounds
+#: nothing.
 RETIGHTEN, RETRY_SHARE = 1e-1, 0.5
 
 
@@ -204,9 +205,10 @@ def periodic_cycle(be, memory: MemoryInfo, values: Mapping[str, Any], psi_of, ps
                    t_eval=None, weights=(), name: str = "") -> tuple[StateRun, float, int]:
     """The run (numerics.memory.run_state) of the periodic cycle of a path periodic over
     ``segments``, by shooting on its state at the start: (the run, the cycle map's
-    largest multiplier, evaluations, the periodic state at the start).  Newton's first step from the state at rest lands on
-    an affine map's fixed point; the cycle's own run then says whether its end came back
-    to its start (within rtol of the state's scale), else Newton goes on."""
+    largest multiplier, evaluations, the periodic state at the start).  Newton's first
+    step from the state at rest lands on an affine map's fixed point; the cycle's own run
+    then says whether its end came back to its start (within rtol of the state's scale),
+    else Newton goes on."""
     terms = StateTerms(be, memory, values)
     n, scale = terms.n, np.asarray(state_scale, float)
     P = _cycle_map(terms, psi_of, psidot_of, segments, rtol,
@@ -234,7 +236,8 @@ def periodic_cycle(be, memory: MemoryInfo, values: Mapping[str, Any], psi_of, ps
 def _parts_met(run: StateRun, n: int, rtol: float) -> bool:
     """Whether the cycle's other parts a load judges met rtol too: the quarter's work, and
     the first harmonic's components against the harmonic's size."""
-    (quarter, quarter_err), (end, end_err) = ((run.ends[k], run.ends_error[k]) for k in (1, -1))
+    quarter, quarter_err = run.ends[1], run.ends_error[1]
+    end, end_err = run.ends[-1], run.ends_error[-1]
     size = max(math.hypot(end[n + 2], end[n + 3]), 1e-300)
     return bool(quarter_err[n] <= rtol * max(abs(quarter[n]), 1e-300)
                 and max(end_err[n + 2], end_err[n + 3]) <= rtol * size)
