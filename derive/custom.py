@@ -215,7 +215,11 @@ def _effect_row(name: str, token: str, law: CustomLaw, composed: list[Composed],
         "harmonic": harmonic.name, "harmonic_args": list(harmonic.args),
         "energy_gradient": None, **_facts(info, mbar),
         "bounded_by_lock": bool(info["bounded_by_lock"]), "branch": None,
-        "viscosity_ratio": ratio.name, "states": states}
+        "viscosity_ratio": ratio.name, "states": states,
+        "stateless_why": ("structure is the built-in laws' only (mu_inf + (mu(0) - mu_inf)"
+                          "*lambda_s)" + ("" if states else "; memory needs a viscosity "
+                                          "finite at rest as written (its stress relaxes "
+                                          "at tau/mu(0))"))}
 
 
 def render_custom(name: str, token: str, law: CustomLaw, stem: str,

@@ -35,7 +35,7 @@ from .model import Overlay
 from ..errors import InputError
 
 #: changes whenever the files generated for a law would change
-GENERATOR = "custom-law/6"
+GENERATOR = "custom-law/7"
 _EPS = float(np.finfo(float).eps)
 _FILES = ("numpy_law.py", "law.c", "law.h", "manifest.json")
 

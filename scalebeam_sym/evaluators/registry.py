@@ -60,6 +60,9 @@ class EffectInfo:
     #: its state's forms, where it can have one (a film's memory, its structure):
     #: derive.state_spec
     memory: "StateChoice | None" = None
+    #: why it lacks a form of state the built-in films have (a scene's own law), where
+    #: its manifest says
+    stateless_why: str | None = None
 
     @property
     def stored(self) -> bool:
@@ -365,7 +368,8 @@ def _row_info(row: dict) -> EffectInfo:
         bool(row.get("conditional", False)), row.get("moment_gradient"),
         row.get("energy_gradient"), row.get("phase"), _tuple(row, "phase_args"),
         row.get("harmonic"), _tuple(row, "harmonic_args"),
-        bool(row.get("bounded_by_lock", False)), _memory_info(row.get("states")))
+        bool(row.get("bounded_by_lock", False)), _memory_info(row.get("states")),
+        row.get("stateless_why"))
 
 
 def composition_function(effects) -> str | None:

@@ -637,7 +637,8 @@ def _check_stateless(infos, user: Mapping[str, Any]) -> None:
         has = set(info.memory.switches) if info.memory is not None else set()
         if has >= switches:
             continue
-        why = f"the {info.description} has no {'such ' if has else ''}state yet"
+        why = f"the {info.description} has no {'such ' if has else ''}state" + (
+            f": {info.stateless_why}" if info.stateless_why else " yet")
         for s in sorted(switches - has):
             path = f"{PARAMS[s].table}.{PARAMS[s].name}"
             value = user.get(path, 0.0)

@@ -153,18 +153,21 @@ def test_a_ring_down_with_the_laws_memory_closes_its_balance(laws):
     assert r["energy_error"] > 0 and viscous["converged"] is True
 
 
-@pytest.mark.parametrize("fluid, key, value", [
+@pytest.mark.parametrize("fluid, key, value, why", [
     ({"viscosity": "K_fl*gamma_dot**(n_fl - 1)", "K_fl": 1.0, "n_fl": 0.5,
-      "lambda_M": 0.3}, "fluid.lambda_M", 0.3),
-    ({"viscosity": CROSS, **PARAMS, "structure": "moore", "t_b": 0.5}, "fluid.t_b", 0.5),
+      "lambda_M": 0.3}, "fluid.lambda_M", 0.3,
+     "has no state: structure is the built-in laws' only (mu_inf + (mu(0) - mu_inf)"
+     "*lambda_s); memory needs a viscosity finite at rest as written"),
+    ({"viscosity": CROSS, **PARAMS, "structure": "moore", "t_b": 0.5}, "fluid.t_b", 0.5,
+     "has no such state: structure is the built-in laws' only"),
     ({"viscosity": CROSS, **PARAMS, "structure": "moore", "t_b": 0.0}, "fluid.structure",
-     "moore"),
+     "moore", "has no such state: structure is the built-in laws' only"),
 ])
-def test_a_state_the_law_cannot_have_is_refused_by_its_key(laws, fluid, key, value):
+def test_a_state_the_law_cannot_have_is_refused_by_its_key(laws, fluid, key, value, why):
     """Memory needs μ finite at rest (a stress relaxing at τ/μ(0)): a power law has
     none; no scene's law has structure (μ∞ + (μ0 − μ∞) λ_s is the built-in laws')."""
     with pytest.raises(UserError) as info:
         sb.load_scene({"fluid": {"model": "custom", "alpha_L": 0.01, "delta_L": 2e-4,
                                  **fluid}})
     assert info.value.key == key and info.value.value == value
-    assert "state yet" in str(info.value) and "\n" not in str(info.value)
+    assert why in str(info.value) and "\n" not in str(info.value)

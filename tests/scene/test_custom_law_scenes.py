@@ -75,7 +75,8 @@ def test_a_law_of_the_scenes_own_refuses_structure_by_its_key(laws, state, key, 
     with pytest.raises(UserError) as info:
         load_scene({"fluid": {**law, **state}})
     assert info.value.key == key and info.value.value == value
-    assert "has no such state yet" in str(info.value) and "\n" not in str(info.value)
+    assert "has no such state: structure is the built-in laws' only" in str(info.value)
+    assert "\n" not in str(info.value)
     # the switch at 0 is the film itself
     assert load_scene({"fluid": {**law, "structure": "none"}}).resolve()["n_fl"] == 0.5
 
