@@ -46,8 +46,8 @@ class StateTerm:
 #: near rtol itself (a scene's own thinning law on a ramp at λ_M = 0.1 s and rtol 1e-8:
 #: 1.29 rtol); the load adds the other terms' estimates to it, so the state's part keeps
 #: room for them.  Only where the tighter pair still differs in tolerance (LSODA above
-#: its floor: memory.companion_resolves, rtol > 1e-10): else their difference bounds
-#: nothing.
+#: its floor: memory.companion_resolves, rtol > 1e-10): else they differ in their
+#: absolute tolerances alone, and their difference does not measure the tighter rtol's error.
 RETIGHTEN, RETRY_SHARE = 1e-1, 0.5
 
 

@@ -117,7 +117,8 @@ def test_a_point_that_misses_its_tolerance_is_run_once_more_tighter(laws, monkey
 
 def test_no_tighter_pass_where_it_could_not_tell_its_error():
     """At rtol 1e-10 a tenth of it puts the run and its companion at LSODA's floor, the
-    same tolerance: their difference would bound nothing, so there is no such pass."""
+    same relative tolerance (their absolute ones alone apart): their difference would not
+    measure the tighter rtol's error, so there is no such pass."""
     from scalebeam_sym.numerics import memory as mem
     from scalebeam_sym.numerics import memory_paths as mp
 
