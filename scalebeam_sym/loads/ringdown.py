@@ -215,8 +215,9 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     ``panels``: the fewest fixed panels of the span quadrature.
 
     An effect with state (numerics/vibration_state.py) carries it at the span's fixed
-    nodes, on the Python path; its panels are those the same film without state needs,
-    and they stay fixed over the run (the state lives on them)."""
+    nodes, on the Python path; its panels start as those the same film without state
+    chooses, stay fixed over a run (the state lives on them), and are doubled for a run
+    again where its quadrature or balance missed (:func:`_state_reruns`)."""
     modes = modes or scene_int(scene, "load.modes")
     periods = periods or scene_int(scene, "load.periods")
     rtol = rtol or scene.rtol
@@ -251,8 +252,8 @@ def ring_down(scene, v: Mapping[str, Any], backend: str = "auto",
     try:
         watch = _Watch(bar, periods) if bar else None
         if stateful:
-            model, sol = _state_reruns(model, A, tau_end, t_eval, step, atol, rtol, periods,
-                                       watch)
+            model, sol = _state_reruns(model, A, tau_end, t_eval, step, atol, rtol, qtol,
+                                       periods, watch)
         else:
             sol = _reruns(model, y0, tau_end, t_eval, step, atol, qtol, periods, modes,
                           watch, compiled)
@@ -321,16 +322,21 @@ def _check_state_engagement(v: Mapping[str, Any], psi_e: float | None, amplitude
 
 
 def _state_reruns(model: StateModalModel, amplitude: float, tau_end, t_eval, step, atol,
-                  rtol: float, periods: int, watch: "_Watch | None"):
-    """(model, run) of a ring-down with state, run again with twice the panels while
-    its energy balance at the samples missed ENERGY_ERROR_FACTOR x ``rtol`` and a cut
-    panel's state was interpolated (at most MAX_RERUNS times): the balance sees the
-    interpolation's error, which the K15 - G7 estimate does not."""
+                  rtol: float, qtol: float, periods: int, watch: "_Watch | None"):
+    """(model, run) of a ring-down with state, run again with twice the panels (at most
+    MAX_RERUNS times) while the span quadrature's estimate missed ``qtol`` during the
+    run, as a run without state is, or its energy balance at the samples missed
+    ENERGY_ERROR_FACTOR x ``rtol`` and a cut panel's state was interpolated: the balance
+    sees the interpolation's error, which the K15 - G7 estimate does not; the estimate
+    sees the quadrature's, which the balance does not (the run is consistent with the
+    force it integrated, however coarse)."""
     for attempt in range(MAX_RERUNS + 1):
         y0 = model.initial_state(amplitude)
         sol = _budgeted(model, y0, tau_end, t_eval, step, atol, periods, watch)
-        if attempt == MAX_RERUNS or not model.interpolated or not _reached(sol.message) \
-                or _sampled_balance(model, sol, y0) <= ENERGY_ERROR_FACTOR * rtol:
+        coarse = model.max_quad_error > qtol and model.panels < 256
+        if attempt == MAX_RERUNS or not _reached(sol.message) or not coarse and (
+                not model.interpolated
+                or _sampled_balance(model, sol, y0) <= ENERGY_ERROR_FACTOR * rtol):
             return model, sol
         finer = StateModalModel(model.infos, model.values, model.modes, model.psi_e,
                                 model.backend, 2 * model.panels)
@@ -339,7 +345,8 @@ def _state_reruns(model: StateModalModel, amplitude: float, tau_end, t_eval, ste
             amplitude)), step)
         model = finer
         if watch:
-            watch.progress.restart(f"rerun with {model.panels} panels (the energy balance "
+            missed = "span quadrature" if coarse else "energy balance"
+            watch.progress.restart(f"rerun with {model.panels} panels (the {missed} "
                                    "missed its tolerance)")
     return model, sol
 

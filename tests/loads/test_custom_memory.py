@@ -30,9 +30,10 @@ def laws(law_cache):
     return law_cache
 
 
-def _scene(lam: float, load: dict | None = None, law: str = CROSS, **extra):
+def _scene(lam: float, load: dict | None = None, law: str = CROSS, rtol=None, **extra):
     fluid = {"model": "custom", "viscosity": law, **PARAMS, "lambda_M": lam, **extra}
-    return sb.load_scene({"fluid": fluid, **({"load": load} if load else {})})
+    return sb.load_scene({"fluid": fluid, **({"load": load} if load else {}),
+                          **({"rtol": rtol} if rtol else {})})
 
 
 def _ramp(scene, rtol=RTOL):
@@ -145,13 +146,16 @@ def test_a_sine_with_the_laws_memory_is_on_its_cycle(laws):
 @pytest.mark.slow
 def test_a_ring_down_with_the_laws_memory_closes_its_balance(laws):
     """Two periods of free vibration, the film's stress at every node: kinetic + stored
-    (beam, scales, film) + dissipated is the start's energy to 10 × rtol; memory stores
-    part of what the viscous film dissipates."""
+    (beam, scales, film) + dissipated is the start's energy to 10 × rtol, and the span
+    quadrature's estimate met its tolerance (a tenth of rtol: the panels are doubled
+    until it does, with state as without)."""
+    rtol = 1e-8
     free = {"kind": "free", "periods": 2}
-    r = sb.run(_scene(0.1, free)).scalars
-    assert r["converged"] is True and r["energy_error"] <= 10 * RTOL
-    viscous = sb.run(_scene(0.0, free)).scalars
-    assert r["energy_error"] > 0 and viscous["converged"] is True
+    r = sb.run(_scene(0.1, free, rtol=rtol)).scalars
+    assert r["converged"] is True and 0 < r["energy_error"] <= 10 * rtol
+    assert r["quadrature_error"] <= 0.1 * rtol
+    viscous = sb.run(_scene(0.0, free, rtol=rtol)).scalars
+    assert viscous["converged"] is True
 
 
 @pytest.mark.parametrize("fluid, key, value, why", [

@@ -52,6 +52,18 @@ def test_a_ring_down_with_memory_keeps_its_energy_balance(maxwell):
     assert np.all(np.isfinite(maxwell.stored))
 
 
+def test_the_span_quadrature_meets_its_tolerance_with_state(maxwell, monkeypatch):
+    """The balance cannot see the span quadrature's error (the run is consistent with
+    the force it integrated), so a run with state is run again with twice the panels
+    while the K15 - G7 estimate misses a tenth of the step's rtol, as one without state
+    is.  Tamper: with no rerun allowed the first run's estimate misses it."""
+    from scalebeam_sym.loads import ringdown
+
+    assert maxwell.model.max_quad_error <= 0.1 * RTOL
+    monkeypatch.setattr(ringdown, "MAX_RERUNS", 0)
+    assert _ring({"lambda_M": 0.3}).model.max_quad_error > 0.1 * RTOL
+
+
 def test_the_balance_sees_the_film_s_stored_energy(maxwell, monkeypatch):
     # tamper: the film's stored energy left out of the balance breaks it
     monkeypatch.setattr(vs.StateModalModel, "film_stored", lambda self, y: 0.0)
