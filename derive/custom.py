@@ -190,7 +190,7 @@ def _memory(name: str, law: CustomLaw) -> list[tuple[str, object, FunctionSpec]]
     from .spec import _with_psi, substitute_kinematics
     from .state_spec import checked_law, state_spec
 
-    state = checked_law(maxwell_of(name, viscosity))
+    state = checked_law(maxwell_of(name, viscosity, own_modulus=True))
     spec = state_spec("memory", state, substitute_kinematics, _with_psi,
                       f"Couette drag of a film with mu = {law.text.strip()}")
     return [("memory", state, spec)]

@@ -170,7 +170,7 @@ PARAMS: dict[str, Param] = {
               "modulus, eta_B/E_B)", "s", 0.0, 1e6, False, False, source="scene (no paper value)",
               table="beam"),
         Param("lambda_M", r"\lambda_M", "relaxation time of the film's memory (a Maxwell "
-              "film, modulus mu(0)/lambda_M; 0: no memory)", "s", 0.0, 1e6, False, False,
+              "film, modulus mu0/lambda_M; 0: no memory)", "s", 0.0, 1e6, False, False,
               default=0.0, source="scene (no paper value)", table="fluid"),
         Param("t_b", "t_b", "rebuilding time of the film's structure (a Moore film; 0: no "
               "structure)", "s", 0.0, 1e6, False, False, default=0.0,

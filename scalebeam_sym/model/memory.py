@@ -3,10 +3,10 @@
 A film's drag is the lever K (film_lever: M̄ = K·τ) times its stress.  A viscous film's
 stress is its law at the rate, τ = μ(γ̇) γ̇.  A Maxwell film's stress is a state:
 
-    τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ(0)/λ_M  (μ0/λ_M for the built-in laws),
+    τ̇ = G (γ̇_s − τ/μ(γ̇)),   G = μ0/λ_M  (a scene's own law: μ(0)/λ_M),
 
 with γ̇_s = ṙ/h the signed rate of the sliding.  This is the White–Metzner form with a
-constant modulus G (its relaxation time λ_M μ(γ̇)/μ(0) follows the law's viscosity); with
+constant modulus G (its relaxation time λ_M μ(γ̇)/μ0 follows the law's viscosity); with
 μ constant it is the upper-convected Maxwell fluid's shear stress, τ + λ_M τ̇ = μ0 γ̇_s,
 exactly.  The modulus is constant so that the stored energy τ²/(2G) per unit volume
 closes the balance for any law: with λ_M fixed instead, d/dt(τ²λ_M/2μ) carries a term in
@@ -119,15 +119,16 @@ def maxwell(effect: str) -> StateLaw:
     return maxwell_of(effect, EFFECTS[effect].viscosity)
 
 
-def maxwell_of(effect: str, viscosity) -> StateLaw:
+def maxwell_of(effect: str, viscosity, own_modulus: bool = False) -> StateLaw:
     """The Maxwell form of a film whose viscosity is ``viscosity`` (a function of the
-    sliding velocity ṙ, as an effect's): a scene's own law takes its memory here."""
+    sliding velocity ṙ, as an effect's): a scene's own law takes its memory here, with
+    ``own_modulus`` its viscosity at rest over λ_M (finite: it is taken only for a law
+    finite at rest), else the model's μ0/λ_M (a built-in law's, whatever its form)."""
     K_s, rate_s, V = signed_lever()
     mu = _viscosity(effect, rate_s, viscosity)
     mu_rest = _viscosity(effect, sp.Integer(0), viscosity)
-    # the modulus of the law's viscosity at rest: μ0 for the built-in laws, and for a
-    # scene's own law its own zero-shear viscosity, whatever its constants are called
-    G = mu_rest / lambda_M
+    # a scene's law's own zero-shear viscosity, whatever its constants are called
+    G = (mu_rest if own_modulus else mu0) / lambda_M
     return StateLaw(
         effect=effect,
         state=(TAU,),
