@@ -498,8 +498,8 @@ def run_forced(scene, v: Mapping[str, Any], backend: str = "auto",
         out.set("state_cycles", shooting.cycles)
         notes.append("the film's state at the span's nodes is solved at every mechanical "
                      "start for the value it returns with after one period (cycles with "
-                     "a secant per node and Anderson mixing), and the periodic orbit shot in (a, a') alone "
-                     "(numerics/periodic_state.py)")
+                     "a secant per node and Anderson mixing), and the periodic orbit "
+                     "shot in (a, a') alone (numerics/periodic_state.py)")
     out.set("quadrature_error", model.max_quad_error).set("panels", model.panels)
     out.set("modes", [int(k) for k in model.k])
     if model.psi_e is not None and np.isfinite(model.psi_e):
